@@ -1,0 +1,98 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/core/ofdm_numerology.h"
+
+#include "csipos/core/error.h"
+
+#include <cmath>
+#include <cstdlib>
+
+namespace csipos {
+namespace {
+
+// Appends the centred indices of subcarrier numbers lo..hi and -hi..-lo.
+void add_symmetric_band(std::vector<int>& used, int lo, int hi, int num_subcarriers) {
+  for (int s = -hi; s <= -lo; ++s) used.push_back(subcarrier_index(s, num_subcarriers));
+  for (int s = lo; s <= hi; ++s) used.push_back(subcarrier_index(s, num_subcarriers));
+}
+
+}  // namespace
+
+ofdm_numerology vht_numerology(double bandwidth_hz, double carrier_hz) {
+  ofdm_numerology n;
+  n.carrier_hz = carrier_hz;
+  n.bandwidth_hz = bandwidth_hz;
+  n.subcarrier_spacing_hz = 312.5e3;
+  const long mhz = std::lround(bandwidth_hz / 1e6);
+  switch (mhz) {
+    case 20:
+      n.num_subcarriers = 64;
+      add_symmetric_band(n.used_subcarriers, 1, 28, 64);
+      break;
+    case 40:
+      n.num_subcarriers = 128;
+      add_symmetric_band(n.used_subcarriers, 2, 58, 128);
+      break;
+    case 80:
+      n.num_subcarriers = 256;
+      add_symmetric_band(n.used_subcarriers, 2, 122, 256);
+      break;
+    case 160:
+      n.num_subcarriers = 512;
+      // Two VHT80 segments around their own DC at +-128: tones +-6..126 and +-130..250.
+      for (int s = -250; s <= -130; ++s) n.used_subcarriers.push_back(subcarrier_index(s, 512));
+      for (int s = -126; s <= -6; ++s) n.used_subcarriers.push_back(subcarrier_index(s, 512));
+      for (int s = 6; s <= 126; ++s) n.used_subcarriers.push_back(subcarrier_index(s, 512));
+      for (int s = 130; s <= 250; ++s) n.used_subcarriers.push_back(subcarrier_index(s, 512));
+      break;
+    default:
+      raise("unsupported bandwidth {} Hz; must be 20, 40, 80 or 160 MHz", bandwidth_hz);
+  }
+  if (std::abs(bandwidth_hz - static_cast<double>(mhz) * 1e6) > 1.0) {
+    raise("unsupported bandwidth {} Hz; must be 20, 40, 80 or 160 MHz", bandwidth_hz);
+  }
+  n.cp_length = n.num_subcarriers / 4;
+  return n;
+}
+
+double subcarrier_frequency_hz(const ofdm_numerology& numerology, int array_index) {
+  return numerology.carrier_hz +
+         subcarrier_number(array_index, numerology.num_subcarriers) *
+             numerology.subcarrier_spacing_hz;
+}
+
+void validate(const ofdm_numerology& n) {
+  if (!(n.carrier_hz > 0.0) || !std::isfinite(n.carrier_hz)) {
+    raise("ofdm_numerology::carrier_hz = {}; must be finite and > 0", n.carrier_hz);
+  }
+  if (!(n.bandwidth_hz > 0.0) || !std::isfinite(n.bandwidth_hz)) {
+    raise("ofdm_numerology::bandwidth_hz = {}; must be finite and > 0", n.bandwidth_hz);
+  }
+  if (n.num_subcarriers < 2 || n.num_subcarriers % 2 != 0 || n.num_subcarriers > 4096) {
+    raise("ofdm_numerology::num_subcarriers = {}; must be even and in [2, 4096]",
+          n.num_subcarriers);
+  }
+  if (!(n.subcarrier_spacing_hz > 0.0) || !std::isfinite(n.subcarrier_spacing_hz)) {
+    raise("ofdm_numerology::subcarrier_spacing_hz = {}; must be finite and > 0",
+          n.subcarrier_spacing_hz);
+  }
+  if (n.used_subcarriers.empty()) {
+    raise("ofdm_numerology::used_subcarriers is empty; at least one tone must be trained");
+  }
+  int previous = -1;
+  for (int i : n.used_subcarriers) {
+    if (i < 0 || i >= n.num_subcarriers) {
+      raise("ofdm_numerology::used_subcarriers contains {}; must be in [0, {})", i,
+            n.num_subcarriers);
+    }
+    if (i <= previous) {
+      raise("ofdm_numerology::used_subcarriers is not strictly ascending at {}", i);
+    }
+    previous = i;
+  }
+  if (n.cp_length < 1 || n.cp_length > static_cast<int>(n.used_subcarriers.size())) {
+    raise("ofdm_numerology::cp_length = {}; must be in [1, {}] (number of used subcarriers)",
+          n.cp_length, n.used_subcarriers.size());
+  }
+}
+
+}  // namespace csipos

@@ -1,0 +1,7 @@
+# SPDX-License-Identifier: MIT
+csipos_add_module(io
+  SOURCES dataset.cpp hdf5_support.cpp
+  DEPS csipos::core
+  PRIVATE_DEPS hdf5::hdf5_cpp hdf5::hdf5)
+# The HDF5 C++ headers live under hdf5/serial on Debian.
+target_include_directories(csipos_io PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -1,0 +1,448 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/io/dataset.h"
+
+#include "csipos/core/check.h"
+#include "csipos/core/error.h"
+#include "hdf5_support_impl.h"
+
+#include <algorithm>
+#include <cmath>
+#include <system_error>
+
+namespace csipos::io {
+namespace {
+
+constexpr const char* format_name = "csipos-dataset";
+
+std::size_t csi_row_size(const dataset_header& h, std::size_t ap) {
+  return static_cast<std::size_t>(h.numerology.num_subcarriers) *
+         static_cast<std::size_t>(h.aps[ap].num_rx) * static_cast<std::size_t>(h.aps[ap].num_tx);
+}
+
+// HDF5 chunk height giving roughly 1 MiB per chunk of the largest AP's CSI.
+hsize_t default_chunk_rows(const dataset_header& h) {
+  std::size_t row_bytes = 1;
+  for (std::size_t b = 0; b < h.aps.size(); ++b) {
+    row_bytes = std::max(row_bytes, csi_row_size(h, b) * sizeof(cf32));
+  }
+  return std::clamp<hsize_t>((1u << 20) / row_bytes, 1, 4096);
+}
+
+}  // namespace
+
+void validate(const dataset_header& h) {
+  validate(h.numerology);
+  if (h.num_dims != 2 && h.num_dims != 3) {
+    raise("dataset_header::num_dims = {}; must be 2 or 3", h.num_dims);
+  }
+  if (h.aps.empty()) raise("dataset_header::aps is empty; a dataset needs at least one AP");
+  for (std::size_t b = 0; b < h.aps.size(); ++b) {
+    const auto& ap = h.aps[b];
+    if (ap.num_rx < 1 || ap.num_rx > 64) {
+      raise("dataset_header::aps[{}].num_rx = {}; must be in [1, 64]", b, ap.num_rx);
+    }
+    if (ap.num_tx < 1 || ap.num_tx > 64) {
+      raise("dataset_header::aps[{}].num_tx = {}; must be in [1, 64]", b, ap.num_tx);
+    }
+  }
+  const bool has_area = !h.area_min_m.empty() || !h.area_max_m.empty();
+  if (has_area) {
+    if (h.area_min_m.size() != static_cast<std::size_t>(h.num_dims) ||
+        h.area_max_m.size() != static_cast<std::size_t>(h.num_dims)) {
+      raise("dataset_header::area_min_m/area_max_m must both have num_dims = {} values",
+            h.num_dims);
+    }
+    for (int d = 0; d < h.num_dims; ++d) {
+      if (!(h.area_min_m[d] < h.area_max_m[d])) {
+        raise("dataset_header::area_min_m[{}] = {} must be < area_max_m[{}] = {}", d,
+              h.area_min_m[d], d, h.area_max_m[d]);
+      }
+    }
+  }
+}
+
+dataset_chunk make_chunk(const dataset_header& h, std::size_t n) {
+  dataset_chunk c;
+  c.num_samples = n;
+  c.positions.assign(n * static_cast<std::size_t>(h.num_dims), 0.0);
+  if (h.has_time) c.time_s.assign(n, 0.0);
+  for (std::size_t b = 0; b < h.aps.size(); ++b) {
+    c.csi.emplace_back(n * csi_row_size(h, b));
+    if (h.has_valid) c.valid.emplace_back(n, std::uint8_t{1});
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writer
+
+struct dataset_writer::impl {
+  std::filesystem::path path;
+  std::filesystem::path partial_path;
+  dataset_header header;
+  std::vector<bool> trained;  // [W]
+  H5::H5File file;
+  H5::DataSet positions, time_s;
+  std::vector<H5::DataSet> csi, valid;
+  std::size_t rows = 0;
+  bool committed = false;
+};
+
+dataset_writer::dataset_writer(std::filesystem::path path, const dataset_header& header,
+                               std::size_t chunk_rows)
+    : impl_(std::make_unique<impl>()) {
+  hdf5::silence_library_errors();
+  validate(header);
+  auto& s = *impl_;
+  s.path = std::move(path);
+  s.partial_path = s.path;
+  s.partial_path += ".partial";
+  s.header = header;
+  s.trained.assign(static_cast<std::size_t>(header.numerology.num_subcarriers), false);
+  for (int i : header.numerology.used_subcarriers) s.trained[static_cast<std::size_t>(i)] = true;
+  const hsize_t chunk = chunk_rows > 0 ? chunk_rows : default_chunk_rows(header);
+  const auto& n = header.numerology;
+  try {
+    s.file = H5::H5File(s.partial_path.string(), H5F_ACC_TRUNC);
+    hdf5::write_attribute(s.file, "format", std::string(format_name));
+    hdf5::write_attribute(s.file, "version", std::int64_t{dataset_format_version});
+    hdf5::write_attribute(s.file, "carrier_hz", n.carrier_hz);
+    hdf5::write_attribute(s.file, "bandwidth_hz", n.bandwidth_hz);
+    hdf5::write_attribute(s.file, "num_subcarriers", std::int64_t{n.num_subcarriers});
+    hdf5::write_attribute(s.file, "subcarrier_spacing_hz", n.subcarrier_spacing_hz);
+    hdf5::write_attribute(s.file, "cp_length", std::int64_t{n.cp_length});
+    if (!header.scenario.empty()) hdf5::write_attribute(s.file, "scenario", header.scenario);
+    hdf5::write_attribute(s.file, "created_by",
+                          header.created_by.empty() ? std::string("csipos") : header.created_by);
+    if (!header.area_min_m.empty()) {
+      hdf5::write_attribute(s.file, "area_min_m", header.area_min_m);
+      hdf5::write_attribute(s.file, "area_max_m", header.area_max_m);
+    }
+    const hsize_t num_used = n.used_subcarriers.size();
+    H5::DataSet used = s.file.createDataSet("subcarriers_used", H5::PredType::STD_I32LE,
+                                            H5::DataSpace(1, &num_used));
+    used.write(n.used_subcarriers.data(), H5::PredType::NATIVE_INT);
+
+    H5::Group root = s.file.openGroup("/");
+    s.positions = hdf5::create_extendible(root, "positions", H5::PredType::IEEE_F64LE,
+                                          {static_cast<hsize_t>(header.num_dims)}, chunk * 16);
+    if (header.has_time) {
+      s.time_s = hdf5::create_extendible(root, "time_s", H5::PredType::IEEE_F64LE, {}, chunk * 16);
+    }
+    H5::Group aps = s.file.createGroup("ap");
+    for (std::size_t b = 0; b < header.aps.size(); ++b) {
+      const auto& ap = header.aps[b];
+      H5::Group g = aps.createGroup(std::to_string(b));
+      hdf5::write_attribute(g, "name", ap.name.empty() ? "AP" + std::to_string(b + 1) : ap.name);
+      hdf5::write_attribute(g, "num_rx", std::int64_t{ap.num_rx});
+      hdf5::write_attribute(g, "num_tx", std::int64_t{ap.num_tx});
+      if (ap.position_m) {
+        hdf5::write_attribute(g, "position_m",
+                              std::vector<double>(ap.position_m->begin(), ap.position_m->end()));
+      }
+      s.csi.push_back(hdf5::create_extendible(
+          g, "csi", hdf5::complex64_type(),
+          {static_cast<hsize_t>(n.num_subcarriers), static_cast<hsize_t>(ap.num_rx),
+           static_cast<hsize_t>(ap.num_tx)},
+          chunk));
+      if (header.has_valid) {
+        s.valid.push_back(
+            hdf5::create_extendible(g, "valid", H5::PredType::STD_U8LE, {}, chunk * 16));
+      }
+    }
+  } catch (const H5::Exception& e) {
+    std::error_code ignored;
+    std::filesystem::remove(s.partial_path, ignored);
+    raise("cannot create '{}': {}", s.partial_path.string(), hdf5::describe(e));
+  }
+}
+
+dataset_writer::~dataset_writer() {
+  if (!impl_ || impl_->committed) return;
+  try {
+    impl_->file.close();
+  } catch (...) {
+    // Nothing to report from a destructor; the partial file is removed below either way.
+  }
+  std::error_code ignored;
+  std::filesystem::remove(impl_->partial_path, ignored);
+}
+
+void dataset_writer::append(const dataset_chunk& chunk) {
+  auto& s = *impl_;
+  CSIPOS_CHECK(!s.committed, "append after commit");
+  const auto& h = s.header;
+  const std::size_t n = chunk.num_samples;
+  const auto where = [&] { return fmt::format("cannot write '{}'", s.path.string()); };
+  if (chunk.positions.size() != n * static_cast<std::size_t>(h.num_dims)) {
+    raise("{}: positions has {} values, expected {} x {}", where(), chunk.positions.size(), n,
+          h.num_dims);
+  }
+  for (std::size_t i = 0; i < chunk.positions.size(); ++i) {
+    if (!std::isfinite(chunk.positions[i])) {
+      raise("{}: position of row {} is not finite", where(), s.rows + i / h.num_dims);
+    }
+  }
+  if (h.has_time && chunk.time_s.size() != n) {
+    raise("{}: time_s has {} values, expected {}", where(), chunk.time_s.size(), n);
+  }
+  if (chunk.csi.size() != h.aps.size()) {
+    raise("{}: chunk has CSI of {} APs, expected {}", where(), chunk.csi.size(), h.aps.size());
+  }
+  if (h.has_valid && chunk.valid.size() != h.aps.size()) {
+    raise("{}: chunk has valid flags of {} APs, expected {}", where(), chunk.valid.size(),
+          h.aps.size());
+  }
+  const std::size_t num_subcarriers = static_cast<std::size_t>(h.numerology.num_subcarriers);
+  std::vector<cf32> row_block;
+  try {
+    for (std::size_t b = 0; b < h.aps.size(); ++b) {
+      const std::size_t row = csi_row_size(h, b);
+      if (chunk.csi[b].size() != n * row) {
+        raise("{}: AP {} CSI has {} values, expected {} x {}", where(), b, chunk.csi[b].size(), n,
+              row);
+      }
+      if (h.has_valid && chunk.valid[b].size() != n) {
+        raise("{}: AP {} valid has {} values, expected {}", where(), b, chunk.valid[b].size(), n);
+      }
+      // Zero the untrained tones (the format stores them as 0) and refuse non-finite values.
+      row_block.assign(chunk.csi[b].begin(), chunk.csi[b].end());
+      const std::size_t per_tone = row / num_subcarriers;
+      for (std::size_t i = 0; i < row_block.size(); ++i) {
+        const std::size_t tone = (i % row) / per_tone;
+        if (!s.trained[tone]) {
+          row_block[i] = 0.0f;
+        } else if (!std::isfinite(row_block[i].real()) || !std::isfinite(row_block[i].imag())) {
+          raise("{}: AP {} CSI of row {} is not finite", where(), b, s.rows + i / row);
+        }
+      }
+      hdf5::append_rows(s.csi[b], hdf5::complex64_type(), row_block.data(), n);
+      if (h.has_valid) {
+        hdf5::append_rows(s.valid[b], H5::PredType::NATIVE_UINT8, chunk.valid[b].data(), n);
+      }
+    }
+    hdf5::append_rows(s.positions, H5::PredType::NATIVE_DOUBLE, chunk.positions.data(), n);
+    if (h.has_time) hdf5::append_rows(s.time_s, H5::PredType::NATIVE_DOUBLE, chunk.time_s.data(), n);
+  } catch (const H5::Exception& e) {
+    raise("{}: {}", where(), hdf5::describe(e));
+  }
+  s.rows += n;
+}
+
+std::size_t dataset_writer::num_samples() const { return impl_->rows; }
+
+void dataset_writer::commit() {
+  auto& s = *impl_;
+  CSIPOS_CHECK(!s.committed, "commit twice");
+  try {
+    s.file.flush(H5F_SCOPE_GLOBAL);
+    s.file.close();
+  } catch (const H5::Exception& e) {
+    raise("cannot write '{}': {}", s.path.string(), hdf5::describe(e));
+  }
+  std::error_code ec;
+  std::filesystem::rename(s.partial_path, s.path, ec);
+  if (ec) raise("cannot write '{}': rename failed: {}", s.path.string(), ec.message());
+  s.committed = true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reader
+
+struct dataset_reader::impl {
+  std::filesystem::path path;
+  dataset_header header;
+  std::size_t rows = 0;
+  H5::H5File file;
+  H5::DataSet positions, time_s;
+  std::vector<H5::DataSet> csi, valid;
+
+  std::string where() const { return fmt::format("cannot read '{}'", path.string()); }
+};
+
+namespace {
+
+void expect_dims(const H5::DataSet& dataset, const std::string& name,
+                 const std::vector<hsize_t>& expected, const std::string& where) {
+  const auto dims = hdf5::dims_of(dataset);
+  auto text = [](const std::vector<hsize_t>& d) { return fmt::format("[{}]", fmt::join(d, ", ")); };
+  if (dims != expected) {
+    raise("{}: {} has shape {}, expected {}", where, name, text(dims), text(expected));
+  }
+}
+
+}  // namespace
+
+dataset_reader::dataset_reader(std::filesystem::path path) : impl_(std::make_unique<impl>()) {
+  hdf5::silence_library_errors();
+  auto& s = *impl_;
+  s.path = std::move(path);
+  const std::string where = s.where();
+  if (!std::filesystem::exists(s.path)) raise("{}: no such file", where);
+  auto& h = s.header;
+  try {
+    if (H5::H5File::isHdf5(s.path.string()) <= 0) raise("{}: not an HDF5 file", where);
+    s.file = H5::H5File(s.path.string(), H5F_ACC_RDONLY);
+    const std::string format = hdf5::read_string_attribute(s.file, "format", where);
+    if (format != format_name) {
+      raise("{}: attribute 'format' is '{}', expected '{}'", where, format, format_name);
+    }
+    const auto version = hdf5::read_integer_attribute(s.file, "version", where);
+    if (version != dataset_format_version) {
+      raise("{}: dataset version {} is not supported (this build reads version {})", where,
+            version, dataset_format_version);
+    }
+    auto& n = h.numerology;
+    n.carrier_hz = hdf5::read_double_attribute(s.file, "carrier_hz", where);
+    n.bandwidth_hz = hdf5::read_double_attribute(s.file, "bandwidth_hz", where);
+    n.num_subcarriers =
+        static_cast<int>(hdf5::read_integer_attribute(s.file, "num_subcarriers", where));
+    n.subcarrier_spacing_hz = hdf5::read_double_attribute(s.file, "subcarrier_spacing_hz", where);
+    n.cp_length = static_cast<int>(hdf5::read_integer_attribute(s.file, "cp_length", where));
+    h.created_by = hdf5::read_string_attribute(s.file, "created_by", where);
+    if (s.file.attrExists("scenario")) {
+      h.scenario = hdf5::read_string_attribute(s.file, "scenario", where);
+    }
+    if (!s.file.nameExists("subcarriers_used")) raise("{}: missing /subcarriers_used", where);
+    const H5::DataSet used = s.file.openDataSet("subcarriers_used");
+    const auto used_dims = hdf5::dims_of(used);
+    if (used_dims.size() != 1 || used.getTypeClass() != H5T_INTEGER) {
+      raise("{}: /subcarriers_used must be a 1-D integer array", where);
+    }
+    n.used_subcarriers.resize(used_dims[0]);
+    if (used_dims[0] > 0) used.read(n.used_subcarriers.data(), H5::PredType::NATIVE_INT);
+    try {
+      validate(n);
+    } catch (const error& e) {
+      raise("{}: {}", where, e.what());
+    }
+
+    if (!s.file.nameExists("positions")) raise("{}: missing /positions", where);
+    s.positions = s.file.openDataSet("positions");
+    const auto pos_dims = hdf5::dims_of(s.positions);
+    if (pos_dims.size() != 2 || (pos_dims[1] != 2 && pos_dims[1] != 3) ||
+        s.positions.getTypeClass() != H5T_FLOAT) {
+      raise("{}: /positions must be a float array [N, 2] or [N, 3]", where);
+    }
+    s.rows = pos_dims[0];
+    h.num_dims = static_cast<int>(pos_dims[1]);
+    if (s.file.attrExists("area_min_m") || s.file.attrExists("area_max_m")) {
+      h.area_min_m = hdf5::read_double_array_attribute(s.file, "area_min_m", where);
+      h.area_max_m = hdf5::read_double_array_attribute(s.file, "area_max_m", where);
+    }
+    if (s.file.nameExists("time_s")) {
+      s.time_s = s.file.openDataSet("time_s");
+      expect_dims(s.time_s, "/time_s", {s.rows}, where);
+      h.has_time = true;
+    }
+
+    if (!s.file.nameExists("ap")) raise("{}: missing group /ap", where);
+    const H5::Group aps = s.file.openGroup("ap");
+    const hsize_t num_aps = aps.getNumObjs();
+    if (num_aps == 0) raise("{}: /ap has no access points", where);
+    for (hsize_t b = 0; b < num_aps; ++b) {
+      const std::string name = std::to_string(b);
+      if (!aps.nameExists(name)) {
+        raise("{}: /ap must hold groups 0..{}, but /ap/{} is missing", where, num_aps - 1, b);
+      }
+      const H5::Group g = aps.openGroup(name);
+      const std::string ap_where = fmt::format("{}: /ap/{}", where, b);
+      ap_info ap;
+      ap.name = hdf5::read_string_attribute(g, "name", ap_where);
+      ap.num_rx = static_cast<int>(hdf5::read_integer_attribute(g, "num_rx", ap_where));
+      ap.num_tx = static_cast<int>(hdf5::read_integer_attribute(g, "num_tx", ap_where));
+      if (g.attrExists("position_m")) {
+        const auto p = hdf5::read_double_array_attribute(g, "position_m", ap_where);
+        if (p.size() != 3) raise("{}: attribute 'position_m' must have 3 values", ap_where);
+        ap.position_m = std::array<double, 3>{p[0], p[1], p[2]};
+      }
+      if (ap.num_rx < 1 || ap.num_rx > 64 || ap.num_tx < 1 || ap.num_tx > 64) {
+        raise("{}: num_rx = {}, num_tx = {}; each must be in [1, 64]", ap_where, ap.num_rx,
+              ap.num_tx);
+      }
+      if (!g.nameExists("csi")) raise("{}/csi is missing", ap_where);
+      H5::DataSet csi = g.openDataSet("csi");
+      if (!hdf5::is_complex_compound(csi.getDataType())) {
+        raise("{}/csi must be complex (an h5py compound {{r, i}} of floats)", ap_where);
+      }
+      expect_dims(csi, "/ap/" + name + "/csi",
+                  {s.rows, static_cast<hsize_t>(n.num_subcarriers),
+                   static_cast<hsize_t>(ap.num_rx), static_cast<hsize_t>(ap.num_tx)},
+                  where);
+      s.csi.push_back(csi);
+      const bool ap_has_valid = g.nameExists("valid");
+      if (b > 0 && ap_has_valid != h.has_valid) {
+        raise("{}: /ap/{}/valid must exist for every AP or for none", where, b);
+      }
+      h.has_valid = ap_has_valid;
+      if (ap_has_valid) {
+        H5::DataSet valid = g.openDataSet("valid");
+        expect_dims(valid, "/ap/" + name + "/valid", {s.rows}, where);
+        if (valid.getTypeClass() != H5T_INTEGER) raise("{}/valid must be uint8", ap_where);
+        s.valid.push_back(valid);
+      }
+      h.aps.push_back(std::move(ap));
+    }
+  } catch (const H5::Exception& e) {
+    raise("{}: {}", where, hdf5::describe(e));
+  }
+}
+
+dataset_reader::~dataset_reader() = default;
+dataset_reader::dataset_reader(dataset_reader&&) noexcept = default;
+dataset_reader& dataset_reader::operator=(dataset_reader&&) noexcept = default;
+
+const dataset_header& dataset_reader::header() const { return impl_->header; }
+std::size_t dataset_reader::num_samples() const { return impl_->rows; }
+const std::filesystem::path& dataset_reader::path() const { return impl_->path; }
+
+dataset_chunk dataset_reader::read(std::size_t first, std::size_t count) const {
+  const auto& s = *impl_;
+  const auto& h = s.header;
+  CSIPOS_CHECK(first <= s.rows, "first row {} beyond {} rows", first, s.rows);
+  count = std::min(count, s.rows - first);
+  dataset_chunk c = make_chunk(h, count);
+  try {
+    hdf5::read_rows(s.positions, H5::PredType::NATIVE_DOUBLE, c.positions.data(), first, count);
+    if (h.has_time) {
+      hdf5::read_rows(s.time_s, H5::PredType::NATIVE_DOUBLE, c.time_s.data(), first, count);
+    }
+    for (std::size_t b = 0; b < h.aps.size(); ++b) {
+      hdf5::read_rows(s.csi[b], hdf5::complex64_type(), c.csi[b].data(), first, count);
+      if (h.has_valid) {
+        hdf5::read_rows(s.valid[b], H5::PredType::NATIVE_UINT8, c.valid[b].data(), first, count);
+      }
+    }
+  } catch (const H5::Exception& e) {
+    raise("{}: {}", s.where(), hdf5::describe(e));
+  }
+  for (std::size_t i = 0; i < c.positions.size(); ++i) {
+    if (!std::isfinite(c.positions[i])) {
+      raise("{}: /positions row {} is not finite", s.where(), first + i / h.num_dims);
+    }
+  }
+  for (std::size_t b = 0; b < h.aps.size(); ++b) {
+    const std::size_t row = csi_row_size(h, b);
+    const auto& csi = c.csi[b];
+    for (std::size_t i = 0; i < csi.size(); ++i) {
+      if (!std::isfinite(csi[i].real()) || !std::isfinite(csi[i].imag())) [[unlikely]] {
+        raise("{}: /ap/{}/csi row {} has a non-finite value (NaN or Inf)", s.where(), b,
+              first + i / row);
+      }
+    }
+  }
+  return c;
+}
+
+std::vector<double> dataset_reader::read_positions() const {
+  const auto& s = *impl_;
+  std::vector<double> positions(s.rows * static_cast<std::size_t>(s.header.num_dims));
+  try {
+    hdf5::read_rows(s.positions, H5::PredType::NATIVE_DOUBLE, positions.data(), 0, s.rows);
+  } catch (const H5::Exception& e) {
+    raise("{}: {}", s.where(), hdf5::describe(e));
+  }
+  return positions;
+}
+
+}  // namespace csipos::io

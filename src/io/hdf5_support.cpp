@@ -1,0 +1,195 @@
+// SPDX-License-Identifier: MIT
+#include "hdf5_support_impl.h"
+
+#include "csipos/core/error.h"
+
+#include <mutex>
+
+namespace csipos::io::hdf5 {
+namespace {
+
+herr_t keep_innermost(unsigned n, const H5E_error2_t* entry, void* client) {
+  auto* text = static_cast<std::string*>(client);
+  if (n == 0 && entry->desc != nullptr) *text = entry->desc;
+  return 0;
+}
+
+}  // namespace
+
+void silence_library_errors() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    H5::Exception::dontPrint();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  });
+}
+
+std::string describe(const H5::Exception& e) {
+  std::string text;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost, &text);
+  H5Eclear2(H5E_DEFAULT);
+  if (text.empty()) text = e.getDetailMsg();
+  return text;
+}
+
+const H5::CompType& complex64_type() {
+  static const H5::CompType type = [] {
+    H5::CompType t(sizeof(cf32));
+    t.insertMember("r", 0, H5::PredType::NATIVE_FLOAT);
+    t.insertMember("i", sizeof(float), H5::PredType::NATIVE_FLOAT);
+    return t;
+  }();
+  return type;
+}
+
+bool is_complex_compound(const H5::DataType& type) {
+  if (type.getClass() != H5T_COMPOUND) return false;
+  const H5::CompType compound(type.getId());
+  if (compound.getNmembers() != 2) return false;
+  for (int m = 0; m < 2; ++m) {
+    if (compound.getMemberClass(static_cast<unsigned>(m)) != H5T_FLOAT) return false;
+  }
+  return compound.getMemberName(0) == "r" && compound.getMemberName(1) == "i";
+}
+
+namespace {
+
+H5::Attribute recreate(H5::H5Object& object, const std::string& name, const H5::DataType& type,
+                       const H5::DataSpace& space) {
+  if (object.attrExists(name)) object.removeAttr(name);
+  return object.createAttribute(name, type, space);
+}
+
+H5::Attribute open_attribute(const H5::H5Object& object, const std::string& name,
+                             const std::string& where) {
+  if (!object.attrExists(name)) raise("{}: missing attribute '{}'", where, name);
+  return object.openAttribute(name);
+}
+
+}  // namespace
+
+void write_attribute(H5::H5Object& object, const std::string& name, double value) {
+  recreate(object, name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR))
+      .write(H5::PredType::NATIVE_DOUBLE, &value);
+}
+
+void write_attribute(H5::H5Object& object, const std::string& name, std::int64_t value) {
+  recreate(object, name, H5::PredType::NATIVE_INT64, H5::DataSpace(H5S_SCALAR))
+      .write(H5::PredType::NATIVE_INT64, &value);
+}
+
+void write_attribute(H5::H5Object& object, const std::string& name, const std::string& value) {
+  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+  type.setCset(H5T_CSET_UTF8);
+  recreate(object, name, type, H5::DataSpace(H5S_SCALAR)).write(type, value);
+}
+
+void write_attribute(H5::H5Object& object, const std::string& name,
+                     const std::vector<double>& values) {
+  const hsize_t n = values.size();
+  recreate(object, name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(1, &n))
+      .write(H5::PredType::NATIVE_DOUBLE, values.data());
+}
+
+double read_double_attribute(const H5::H5Object& object, const std::string& name,
+                             const std::string& where) {
+  const H5::Attribute attr = open_attribute(object, name, where);
+  const auto cls = attr.getTypeClass();
+  if ((cls != H5T_FLOAT && cls != H5T_INTEGER) || attr.getSpace().getSimpleExtentNpoints() != 1) {
+    raise("{}: attribute '{}' must be a number", where, name);
+  }
+  double value = 0.0;
+  attr.read(H5::PredType::NATIVE_DOUBLE, &value);
+  return value;
+}
+
+std::int64_t read_integer_attribute(const H5::H5Object& object, const std::string& name,
+                                    const std::string& where) {
+  const H5::Attribute attr = open_attribute(object, name, where);
+  if (attr.getTypeClass() != H5T_INTEGER || attr.getSpace().getSimpleExtentNpoints() != 1) {
+    raise("{}: attribute '{}' must be an integer", where, name);
+  }
+  std::int64_t value = 0;
+  attr.read(H5::PredType::NATIVE_INT64, &value);
+  return value;
+}
+
+std::string read_string_attribute(const H5::H5Object& object, const std::string& name,
+                                  const std::string& where) {
+  const H5::Attribute attr = open_attribute(object, name, where);
+  if (attr.getTypeClass() != H5T_STRING || attr.getSpace().getSimpleExtentNpoints() != 1) {
+    raise("{}: attribute '{}' must be a string", where, name);
+  }
+  std::string value;
+  attr.read(attr.getStrType(), value);
+  // Fixed-length strings written by other tools may carry NUL padding.
+  if (auto nul = value.find('\0'); nul != std::string::npos) value.resize(nul);
+  return value;
+}
+
+std::vector<double> read_double_array_attribute(const H5::H5Object& object,
+                                                const std::string& name,
+                                                const std::string& where) {
+  const H5::Attribute attr = open_attribute(object, name, where);
+  const auto cls = attr.getTypeClass();
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER) {
+    raise("{}: attribute '{}' must be numeric", where, name);
+  }
+  const auto n = attr.getSpace().getSimpleExtentNpoints();
+  std::vector<double> values(static_cast<std::size_t>(n));
+  if (n > 0) attr.read(H5::PredType::NATIVE_DOUBLE, values.data());
+  return values;
+}
+
+std::vector<hsize_t> dims_of(const H5::DataSet& dataset) {
+  const H5::DataSpace space = dataset.getSpace();
+  std::vector<hsize_t> dims(static_cast<std::size_t>(space.getSimpleExtentNdims()));
+  if (!dims.empty()) space.getSimpleExtentDims(dims.data());
+  return dims;
+}
+
+H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
+                              const H5::DataType& type, const std::vector<hsize_t>& row_dims,
+                              hsize_t chunk_rows) {
+  std::vector<hsize_t> dims{0}, max_dims{H5S_UNLIMITED}, chunk{std::max<hsize_t>(chunk_rows, 1)};
+  for (auto d : row_dims) {
+    dims.push_back(d);
+    max_dims.push_back(d);
+    chunk.push_back(d);
+  }
+  H5::DSetCreatPropList props;
+  props.setChunk(static_cast<int>(chunk.size()), chunk.data());
+  const H5::DataSpace space(static_cast<int>(dims.size()), dims.data(), max_dims.data());
+  return parent.createDataSet(name, type, space, props);
+}
+
+void append_rows(H5::DataSet& dataset, const H5::DataType& memory_type, const void* data,
+                 hsize_t rows) {
+  if (rows == 0) return;
+  std::vector<hsize_t> dims = dims_of(dataset);
+  const hsize_t first = dims[0];
+  dims[0] += rows;
+  dataset.extend(dims.data());
+  std::vector<hsize_t> offset(dims.size(), 0), count = dims;
+  offset[0] = first;
+  count[0] = rows;
+  H5::DataSpace file_space = dataset.getSpace();
+  file_space.selectHyperslab(H5S_SELECT_SET, count.data(), offset.data());
+  const H5::DataSpace memory_space(static_cast<int>(count.size()), count.data());
+  dataset.write(data, memory_type, memory_space, file_space);
+}
+
+void read_rows(const H5::DataSet& dataset, const H5::DataType& memory_type, void* out,
+               hsize_t first, hsize_t rows) {
+  if (rows == 0) return;
+  const std::vector<hsize_t> dims = dims_of(dataset);
+  std::vector<hsize_t> offset(dims.size(), 0), count = dims;
+  offset[0] = first;
+  count[0] = rows;
+  H5::DataSpace file_space = dataset.getSpace();
+  file_space.selectHyperslab(H5S_SELECT_SET, count.data(), offset.data());
+  const H5::DataSpace memory_space(static_cast<int>(count.size()), count.data());
+  dataset.read(out, memory_type, memory_space, file_space);
+}
+
+}  // namespace csipos::io::hdf5

@@ -1,0 +1,62 @@
+// SPDX-License-Identifier: MIT
+// HDF5 helpers shared by the dataset file and the other HDF5 files csipos writes (features,
+// predictions). Private to src/: H5Cpp.h never reaches a public header.
+#pragma once
+
+#include "csipos/core/complex.h"
+
+#include <H5Cpp.h>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace csipos::io::hdf5 {
+
+/// Silences HDF5's own stderr error printing; csipos reports errors itself. Idempotent.
+void silence_library_errors();
+
+/// The innermost message of HDF5's current error stack (e.g. "truncated file: eof = ..."), or
+/// the exception's own text when the stack is empty.
+std::string describe(const H5::Exception& e);
+
+/// h5py's complex64 convention: compound {r: float32, i: float32}.
+const H5::CompType& complex64_type();
+/// True when `type` is a compound of exactly two floating-point members named r and i.
+bool is_complex_compound(const H5::DataType& type);
+
+// Attributes. Writers overwrite; readers throw csipos::error("<where> ...") when the attribute is
+// missing or has the wrong class.
+void write_attribute(H5::H5Object& object, const std::string& name, double value);
+void write_attribute(H5::H5Object& object, const std::string& name, std::int64_t value);
+void write_attribute(H5::H5Object& object, const std::string& name, const std::string& value);
+void write_attribute(H5::H5Object& object, const std::string& name,
+                     const std::vector<double>& values);
+
+double read_double_attribute(const H5::H5Object& object, const std::string& name,
+                             const std::string& where);
+std::int64_t read_integer_attribute(const H5::H5Object& object, const std::string& name,
+                                    const std::string& where);
+std::string read_string_attribute(const H5::H5Object& object, const std::string& name,
+                                  const std::string& where);
+std::vector<double> read_double_array_attribute(const H5::H5Object& object,
+                                                const std::string& name,
+                                                const std::string& where);
+
+/// Dimensions of a dataset's dataspace.
+std::vector<hsize_t> dims_of(const H5::DataSet& dataset);
+
+/// Creates a chunked dataset whose first dimension starts at 0 rows and is unlimited.
+H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
+                              const H5::DataType& type, const std::vector<hsize_t>& row_dims,
+                              hsize_t chunk_rows);
+/// Grows `dataset` along its first dimension by `rows` and writes `data` ([rows, row_dims...])
+/// into the new rows.
+void append_rows(H5::DataSet& dataset, const H5::DataType& memory_type, const void* data,
+                 hsize_t rows);
+/// Reads rows [first, first + rows) of `dataset` into `out` ([rows, row_dims...]).
+void read_rows(const H5::DataSet& dataset, const H5::DataType& memory_type, void* out,
+               hsize_t first, hsize_t rows);
+
+}  // namespace csipos::io::hdf5

@@ -1,0 +1,3 @@
+# SPDX-License-Identifier: MIT
+add_subdirectory(unit)
+add_subdirectory(integration)
