@@ -9,7 +9,7 @@ csipos_add_test(test_io
   SOURCES io/dataset_test.cpp io/dataset_reader_rejects_test.cpp io/dataset_test_support.cpp
   DEPS csipos::io hdf5::hdf5 LABELS io)
 target_include_directories(test_io PRIVATE ${HDF5_INCLUDE_DIRS})
-#csipos_add_test(test_sim
-#  SOURCES sim/image_source_test.cpp sim/frequency_response_test.cpp sim/impairments_test.cpp
-#          sim/trajectory_test.cpp sim/scenario_test.cpp sim/simulator_test.cpp
-#  DEPS csipos::sim csipos::io LABELS sim)
+csipos_add_test(test_sim
+  SOURCES sim/image_source_test.cpp sim/frequency_response_test.cpp sim/impairments_test.cpp
+          sim/trajectory_test.cpp sim/scenario_test.cpp sim/simulator_test.cpp
+  DEPS csipos::sim csipos::io LABELS sim)

@@ -1,0 +1,55 @@
+// SPDX-License-Identifier: MIT
+// Simulating whole measurement campaigns into dataset files: the robot's training and test
+// paths, the channel at every packet for every AP, written chunk by chunk to train.h5 and
+// test.h5 (DESIGN.md section 3).
+#pragma once
+
+#include "csipos/sim/scenario.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+
+namespace csipos::sim {
+
+/// What to simulate and where to put it.
+struct campaign_request {
+  sim::scenario scenario;
+  /// Seed of everything random in the campaign (paths, people, impairments, noise).
+  std::uint64_t seed = 1;
+  /// Rows of train.h5 and test.h5, >= 1.
+  std::size_t num_train = 16000;
+  std::size_t num_test = 2000;
+  /// Directory for train.h5 and test.h5 (created if missing).
+  std::filesystem::path out_dir;
+  /// Worker threads, >= 1.
+  int num_threads = 2;
+  /// Rows simulated and written per step (memory ~ rows x 16 KiB per 4x2 AP).
+  std::size_t chunk_rows = 1024;
+  /// Called after each chunk with (rows done, rows total); may be empty.
+  std::function<void(std::size_t, std::size_t)> progress;
+  /// Recorded as created_by.
+  std::string created_by = "csipos simulate";
+};
+
+/// What was written.
+struct campaign_summary {
+  std::filesystem::path train_path, test_path;
+  std::size_t num_train = 0, num_test = 0;
+  double elapsed_s = 0.0;
+};
+
+/// The robot poses of the training and the test campaign. For a holdout test trajectory both
+/// come from one walk, of which a random 20 % (num_test rows) are the test rows.
+struct campaign_paths {
+  std::vector<pose> train, test;
+};
+campaign_paths plan_paths(const scenario& s, std::uint64_t seed, std::size_t num_train,
+                          std::size_t num_test);
+
+/// Simulates and writes both files; throws csipos::error on invalid input or I/O failure,
+/// in which case no partial file is left behind.
+campaign_summary simulate_campaign(const campaign_request& request);
+
+}  // namespace csipos::sim

@@ -1,0 +1,183 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/sim/campaign.h"
+
+#include "csipos/core/error.h"
+#include "csipos/core/rng.h"
+#include "csipos/io/dataset.h"
+#include "csipos/sim/channel_model.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+namespace csipos::sim {
+namespace {
+
+constexpr std::uint64_t train_path_stream = 11;
+constexpr std::uint64_t test_path_stream = 12;
+constexpr std::uint64_t holdout_stream = 13;
+constexpr double holdout_fraction = 0.2;
+
+io::dataset_header header_of(const scenario& s) {
+  io::dataset_header h;
+  h.numerology = numerology_of(s);
+  h.num_dims = 2;
+  for (const auto& ap : s.aps) {
+    h.aps.push_back(io::ap_info{ap.name, ap.num_rx, s.ue.num_tx,
+                                std::array<double, 3>{ap.position_m.x, ap.position_m.y,
+                                                      ap.position_m.z}});
+  }
+  h.scenario = s.name;
+  h.has_time = true;
+  h.area_min_m = {s.area.x_min, s.area.y_min};
+  h.area_max_m = {s.area.x_max, s.area.y_max};
+  return h;
+}
+
+// Runs body(i) for i in [0, n) on `num_threads` threads; rethrows the first exception.
+template <typename Body>
+void parallel_for(std::size_t n, int num_threads, Body&& body) {
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto worker = [&] {
+    try {
+      for (std::size_t i = next++; i < n; i = next++) body(i);
+    } catch (...) {
+      std::lock_guard lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      next = n;
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 1; t < num_threads; ++t) threads.emplace_back(worker);
+  worker();
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+// Simulates one chunk of a campaign: row i is the packet at poses[i] with stream sample_index[i].
+void simulate_rows(const channel_model& model, std::span<const pose> poses,
+                   std::span<const std::uint64_t> sample_index, io::dataset_chunk& chunk,
+                   int num_threads) {
+  const auto& s = model.config();
+  const auto w = static_cast<std::size_t>(model.numerology().num_subcarriers);
+  parallel_for(poses.size(), num_threads, [&](std::size_t i) {
+    thread_local ray_set scratch;
+    chunk.positions[2 * i] = poses[i].x_m;
+    chunk.positions[2 * i + 1] = poses[i].y_m;
+    chunk.time_s[i] = poses[i].time_s;
+    for (std::size_t b = 0; b < s.aps.size(); ++b) {
+      const std::size_t row = w * static_cast<std::size_t>(s.aps[b].num_rx * s.ue.num_tx);
+      model.measured_csi(b, poses[i], sample_index[i],
+                         std::span<cf32>(chunk.csi[b]).subspan(i * row, row), scratch);
+    }
+  });
+}
+
+double duration_of(std::span<const pose> poses) {
+  double t = 0.0;
+  for (const auto& p : poses) t = std::max(t, p.time_s);
+  return t;
+}
+
+}  // namespace
+
+campaign_paths plan_paths(const scenario& s, std::uint64_t seed, std::size_t num_train,
+                          std::size_t num_test) {
+  campaign_paths paths;
+  rng train_engine(derive_seed(seed, train_path_stream));
+  const auto& test_cfg = s.test_trajectory;
+  switch (test_cfg.kind) {
+    case trajectory_kind::holdout: {
+      // One recording; a random 20 % of it (here exactly num_test rows) is held out.
+      const std::size_t total = num_train + num_test;
+      auto walk = random_walk_trajectory(s.area, total, s.train_trajectory, train_engine);
+      rng pick(derive_seed(seed, holdout_stream));
+      const auto test_rows = random_holdout(total, static_cast<double>(num_test) / total, pick);
+      std::vector<bool> is_test(total, false);
+      for (auto i : test_rows) is_test[i] = true;
+      for (std::size_t i = 0; i < total; ++i) (is_test[i] ? paths.test : paths.train).push_back(walk[i]);
+      return paths;
+    }
+    case trajectory_kind::vip:
+    case trajectory_kind::rectangle: {
+      paths.train = random_walk_trajectory(s.area, num_train, s.train_trajectory, train_engine);
+      const auto waypoints = test_cfg.kind == trajectory_kind::vip
+                                 ? vip_waypoints(s.area, test_cfg.inset_m)
+                                 : rectangle_waypoints(s.area, test_cfg.inset_m);
+      paths.test = polyline_trajectory(waypoints, num_test, test_cfg);
+      return paths;
+    }
+    case trajectory_kind::random_walk: {
+      paths.train = random_walk_trajectory(s.area, num_train, s.train_trajectory, train_engine);
+      rng test_engine(derive_seed(seed, test_path_stream));
+      paths.test = random_walk_trajectory(s.area, num_test, test_cfg, test_engine);
+      return paths;
+    }
+  }
+  return paths;
+}
+
+campaign_summary simulate_campaign(const campaign_request& request) {
+  const auto start = std::chrono::steady_clock::now();
+  const auto& s = request.scenario;
+  validate(s);
+  if (request.num_train < 1 || request.num_test < 1) {
+    raise("simulate: --train and --test must be >= 1 (got {} and {})", request.num_train,
+          request.num_test);
+  }
+  if (request.num_threads < 1) raise("simulate: threads = {}; must be >= 1", request.num_threads);
+  if (request.chunk_rows < 1) raise("simulate: chunk_rows must be >= 1");
+  std::error_code ec;
+  std::filesystem::create_directories(request.out_dir, ec);
+  if (ec) raise("cannot create directory '{}': {}", request.out_dir.string(), ec.message());
+
+  const auto paths = plan_paths(s, request.seed, request.num_train, request.num_test);
+  const bool holdout = s.test_trajectory.kind == trajectory_kind::holdout;
+  auto header = header_of(s);
+  header.created_by = request.created_by;
+
+  campaign_summary summary;
+  summary.train_path = request.out_dir / "train.h5";
+  summary.test_path = request.out_dir / "test.h5";
+  const std::size_t total = paths.train.size() + paths.test.size();
+  std::size_t done = 0;
+
+  // A holdout split is one recording (campaign 0) whose rows are dealt to two files; other test
+  // paths are a separate recording (campaign 1), with people and timing of their own.
+  const channel_model train_model(s, request.seed, 0,
+                                  std::max(duration_of(paths.train), duration_of(paths.test)));
+  const channel_model test_model(s, request.seed, holdout ? 0 : 1, duration_of(paths.test));
+
+  // Sample indices pick each packet's impairment stream; in a holdout split the test rows are
+  // numbered after the training rows, so the two files never share a stream.
+  auto write = [&](const std::filesystem::path& path, std::span<const pose> poses,
+                   const channel_model& model, std::uint64_t index_offset) {
+    io::dataset_writer writer(path, header);
+    for (std::size_t first = 0; first < poses.size(); first += request.chunk_rows) {
+      const std::size_t n = std::min(request.chunk_rows, poses.size() - first);
+      auto chunk = io::make_chunk(header, n);
+      std::vector<std::uint64_t> index(n);
+      for (std::size_t i = 0; i < n; ++i) index[i] = index_offset + first + i;
+      simulate_rows(model, poses.subspan(first, n), index, chunk, request.num_threads);
+      writer.append(chunk);
+      done += n;
+      if (request.progress) request.progress(done, total);
+    }
+    writer.commit();
+  };
+  write(summary.train_path, paths.train, train_model, 0);
+  write(summary.test_path, paths.test, test_model, holdout ? paths.train.size() : 0);
+
+  summary.num_train = paths.train.size();
+  summary.num_test = paths.test.size();
+  summary.elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace csipos::sim
