@@ -34,6 +34,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
 
 add_subdirectory(src)
 if(CSIPOS_BUILD_APPS)

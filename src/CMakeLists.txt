@@ -5,7 +5,7 @@ csipos_add_module(core
   DEPS fmt::fmt)
 
 csipos_add_module(dsp
-  SOURCES dsp/dft_fftw.cpp dsp/dft_reference.cpp dsp/complex_matrix.cpp
+  SOURCES dsp/dft_fftw.cpp dsp/dft_reference.cpp dsp/complex_matrix.cpp dsp/snr_estimate.cpp
   DEPS csipos::core
   PRIVATE_DEPS PkgConfig::FFTW3F Eigen3::Eigen)
 

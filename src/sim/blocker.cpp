@@ -16,8 +16,9 @@ double ramp(double depth_m, double width_m) {
 }
 
 double blocked_amplitude(double depth_m, double width_m, double attenuation_db) {
-  const double full = db_to_amplitude(-attenuation_db);
-  return 1.0 - (1.0 - full) * ramp(depth_m, width_m);
+  const double r = ramp(depth_m, width_m);
+  if (r == 0.0) return 1.0;  // clear of the obstacle; skips the pow in the common case
+  return 1.0 - (1.0 - db_to_amplitude(-attenuation_db)) * r;
 }
 
 }  // namespace
@@ -41,7 +42,8 @@ double transmission(const cylinder_blocker& c, const vec3& a, const vec3& b) {
   double t = 0.0;
   if (len2 > 0.0) t = std::clamp(((c.base_m.x - a.x) * dx + (c.base_m.y - a.y) * dy) / len2, 0.0, 1.0);
   const vec3 p = a + (b - a) * t;
-  const double horizontal = std::hypot(p.x - c.base_m.x, p.y - c.base_m.y);
+  const double hx = p.x - c.base_m.x, hy = p.y - c.base_m.y;
+  const double horizontal = std::sqrt(hx * hx + hy * hy);
   // Above the head, nothing is blocked; the top edge is soft like the sides.
   const double depth = std::min(c.radius_m - horizontal, c.height_m - p.z);
   return blocked_amplitude(depth, c.edge_width_m, c.attenuation_db);

@@ -11,9 +11,53 @@
 namespace csipos::sim {
 namespace {
 
-constexpr int lanes = 8;  // tones advanced together; a multiple of the SIMD width
+// Tones advanced together. GCC's generic vectors lower to whatever the target has: two SSE
+// registers on baseline x86-64, one AVX register in the avx2 clone below. (16 lanes spill.)
+constexpr int lanes = 8;
+typedef float lane_vector __attribute__((vector_size(lanes * sizeof(float))));
+// The same vector at float alignment: loads and stores through it need no 32-byte alignment,
+// which std::allocator does not promise for this type when the baseline TU lacks AVX.
+typedef float unaligned_lane_vector
+    __attribute__((vector_size(lanes * sizeof(float)), aligned(alignof(float))));
+
+// Phase reduced to [-pi, pi]; cheaper than std::remainder and exact enough for |x| < 1e6.
+double wrap(double x) { return x - two_pi * std::nearbyint(x / two_pi); }
 
 }  // namespace
+
+namespace detail {
+
+// Accumulates one ray of one antenna pair over `num_blocks` blocks of `lanes` tones:
+// acc[t] += a exp(j (phase0 + t step)), t = 0 .. num_blocks * lanes - 1.
+// The recursion runs over blocks, each lane starting from a double-precision value, so the float
+// round-off stays ~1e-6.
+__attribute__((target_clones("avx2", "default"))) void accumulate_ray(
+    double a, double phase0, double step, int num_blocks, unaligned_lane_vector* acc_re,
+    unaligned_lane_vector* acc_im) {
+  lane_vector z_re, z_im;
+  const cf64 rot(std::cos(step), std::sin(step));
+  cf64 z(a * std::cos(phase0), a * std::sin(phase0));
+  for (int k = 0; k < lanes; ++k) {
+    z_re[k] = static_cast<float>(z.real());
+    z_im[k] = static_cast<float>(z.imag());
+    z *= rot;
+  }
+  // z = a rot^lanes exp(j phase0) now; rot^lanes itself by repeated squaring (lanes = 2^3).
+  cf64 block_rot = rot;
+  for (int k = 1; k < lanes; k *= 2) block_rot *= block_rot;
+  const float b_re = static_cast<float>(block_rot.real());
+  const float b_im = static_cast<float>(block_rot.imag());
+  for (int block = 0; block < num_blocks; ++block) {
+    acc_re[block] += z_re;
+    acc_im[block] += z_im;
+    const lane_vector next_re = z_re * b_re - z_im * b_im;
+    const lane_vector next_im = z_re * b_im + z_im * b_re;
+    z_re = next_re;
+    z_im = next_im;
+  }
+}
+
+}  // namespace detail
 
 void synthesize_frequency_response(const ray_set& rays, const ofdm_numerology& numerology,
                                    int num_rx, int num_tx, std::span<cf32> csi) {
@@ -28,50 +72,26 @@ void synthesize_frequency_response(const ray_set& rays, const ofdm_numerology& n
   // Tones first..last in blocks of `lanes`; untrained tones in between are computed and dropped.
   const int first = used.front(), last = used.back();
   const int num_blocks = (last - first + lanes) / lanes;
-  const std::size_t span_tones = static_cast<std::size_t>(num_blocks) * lanes;
-  std::vector<float> acc_re(span_tones), acc_im(span_tones);
+  std::vector<unaligned_lane_vector> acc_re(static_cast<std::size_t>(num_blocks));
+  std::vector<unaligned_lane_vector> acc_im(static_cast<std::size_t>(num_blocks));
   const double f_first = subcarrier_frequency_hz(numerology, first);
   const double k_phase = -two_pi / speed_of_light_m_per_s;
 
   for (std::size_t pair = 0; pair < num_pairs; ++pair) {
-    std::fill(acc_re.begin(), acc_re.end(), 0.0f);
-    std::fill(acc_im.begin(), acc_im.end(), 0.0f);
+    std::fill(acc_re.begin(), acc_re.end(), unaligned_lane_vector{});
+    std::fill(acc_im.begin(), acc_im.end(), unaligned_lane_vector{});
     for (std::size_t r = 0; r < rays.size(); ++r) {
       const double d = rays.length_m(r)[pair];
-      const double a = rays.amplitude(r)[pair];
-      // Reduce the large start phase (~500 rad) modulo 2 pi in double before going to float.
-      const double phase0 = std::remainder(rays.phase_rad(r) + k_phase * f_first * d, two_pi);
-      const double step = std::remainder(k_phase * numerology.subcarrier_spacing_hz * d, two_pi);
-      const cf64 rot(std::cos(step), std::sin(step));
-      float z_re[lanes], z_im[lanes];
-      cf64 z = std::polar(a, phase0);
-      for (int k = 0; k < lanes; ++k) {
-        z_re[k] = static_cast<float>(z.real());
-        z_im[k] = static_cast<float>(z.imag());
-        z *= rot;
-      }
-      // The block rotation rot^lanes comes from its own sincos, not from repeated products.
-      const double block_step = std::remainder(lanes * step, two_pi);
-      const float b_re = static_cast<float>(std::cos(block_step));
-      const float b_im = static_cast<float>(std::sin(block_step));
-      float* __restrict re = acc_re.data();
-      float* __restrict im = acc_im.data();
-      for (int block = 0; block < num_blocks; ++block) {
-        float* __restrict block_re = re + block * lanes;
-        float* __restrict block_im = im + block * lanes;
-        for (int k = 0; k < lanes; ++k) {
-          block_re[k] += z_re[k];
-          block_im[k] += z_im[k];
-          const float nr = z_re[k] * b_re - z_im[k] * b_im;
-          const float ni = z_re[k] * b_im + z_im[k] * b_re;
-          z_re[k] = nr;
-          z_im[k] = ni;
-        }
-      }
+      // Reduce the large start phase (~500 rad) in double before anything goes to float.
+      const double phase0 = wrap(rays.phase_rad(r) + k_phase * f_first * d);
+      const double step = wrap(k_phase * numerology.subcarrier_spacing_hz * d);
+      detail::accumulate_ray(rays.amplitude(r)[pair], phase0, step, num_blocks, acc_re.data(),
+                     acc_im.data());
     }
     for (int i : used) {
-      const std::size_t t = static_cast<std::size_t>(i - first);
-      csi[static_cast<std::size_t>(i) * num_pairs + pair] = cf32(acc_re[t], acc_im[t]);
+      const int t = i - first;
+      csi[static_cast<std::size_t>(i) * num_pairs + pair] =
+          cf32(acc_re[t / lanes][t % lanes], acc_im[t / lanes][t % lanes]);
     }
   }
 }

@@ -49,10 +49,13 @@ void apply_delay(std::span<cf32> csi, int num_subcarriers, int num_antenna_pairs
                  double delay_samples) {
   CSIPOS_CHECK_EQ(csi.size(), static_cast<std::size_t>(num_subcarriers) * num_antenna_pairs);
   if (delay_samples == 0.0) return;
-  for (int i = 0; i < num_subcarriers; ++i) {
-    const double s = subcarrier_number(i, num_subcarriers);
-    const cf32 rot(std::polar(1.0, -two_pi * s * delay_samples / num_subcarriers));
-    for (int p = 0; p < num_antenna_pairs; ++p) csi[static_cast<std::size_t>(i) * num_antenna_pairs + p] *= rot;
+  // exp(-j 2 pi s delay / W) by recursion over tones in double (error ~1e-14 after W steps).
+  const double step = -two_pi * delay_samples / num_subcarriers;
+  const cf64 step_rot(std::cos(step), std::sin(step));
+  cf64 rot = std::polar(1.0, step * subcarrier_number(0, num_subcarriers));
+  for (int i = 0; i < num_subcarriers; ++i, rot *= step_rot) {
+    const cf32 r(rot);
+    for (int p = 0; p < num_antenna_pairs; ++p) csi[static_cast<std::size_t>(i) * num_antenna_pairs + p] *= r;
   }
 }
 
@@ -75,7 +78,11 @@ void apply_rx_chain_phases(std::span<cf32> csi, int num_rx, int num_tx,
   CSIPOS_CHECK(csi.size() % pairs == 0);
   std::vector<cf32> rot(static_cast<std::size_t>(num_rx));
   for (int n = 0; n < num_rx; ++n) rot[n] = cf32(std::polar(1.0, phases_rad[n]));
-  for (std::size_t i = 0; i < csi.size(); ++i) csi[i] *= rot[(i % pairs) / num_tx];
+  for (std::size_t tone = 0; tone < csi.size(); tone += pairs) {
+    for (int n = 0; n < num_rx; ++n) {
+      for (int m = 0; m < num_tx; ++m) csi[tone + static_cast<std::size_t>(n * num_tx + m)] *= rot[n];
+    }
+  }
 }
 
 double add_noise(std::span<cf32> csi, const ofdm_numerology& numerology, int num_antenna_pairs,

@@ -3,7 +3,7 @@ csipos_add_test(test_core
   SOURCES core/rng_test.cpp core/ofdm_numerology_test.cpp core/md_span_test.cpp core/check_test.cpp
   DEPS csipos::core LABELS core)
 csipos_add_test(test_dsp
-  SOURCES dsp/dft_test.cpp dsp/pseudo_inverse_test.cpp
+  SOURCES dsp/dft_test.cpp dsp/pseudo_inverse_test.cpp dsp/snr_estimate_test.cpp
   DEPS csipos::dsp LABELS dsp)
 csipos_add_test(test_io
   SOURCES io/dataset_test.cpp io/dataset_reader_rejects_test.cpp io/dataset_test_support.cpp

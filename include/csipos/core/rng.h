@@ -62,7 +62,10 @@ class rng {
     __extension__ using u128 = unsigned __int128;
     return static_cast<std::uint64_t>((static_cast<u128>((*this)()) * n) >> 64);
   }
-  /// Standard normal N(0, 1) by Box-Muller (no rejection, so a fixed number of draws per call).
+  /// Standard normal N(0, 1) by the Marsaglia-Tsang ziggurat (128 layers): one 64-bit draw
+  /// and a table look-up in 99 % of calls, so AWGN on thousands of tones per packet is cheap.
+  /// The layer index and the value come from disjoint bits of the draw (the original
+  /// algorithm's shared bits correlate them).
   double normal();
   /// Circularly-symmetric complex normal CN(0, variance).
   cf64 complex_normal(double variance = 1.0);

@@ -54,6 +54,27 @@ TEST(rng, normal_has_zero_mean_unit_variance) {
   EXPECT_NEAR(sum_sq / num_draws, 1.0, 5.0 * std::sqrt(2.0 / num_draws));
 }
 
+TEST(rng, normal_matches_the_gaussian_cdf_including_the_tails) {
+  rng r(11);
+  constexpr int n = 1'000'000;
+  int below_minus_1 = 0, below_0 = 0, above_2 = 0, beyond_3_5 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = r.normal();
+    below_minus_1 += x < -1.0;
+    below_0 += x < 0.0;
+    above_2 += x > 2.0;
+    beyond_3_5 += std::abs(x) > 3.5;  // the ziggurat's tail branch starts at 3.44
+  }
+  // Expected probabilities from Phi; each bound is 5 binomial standard errors.
+  auto expect_fraction = [&](int count, double p) {
+    EXPECT_NEAR(count / double(n), p, 5.0 * std::sqrt(p * (1 - p) / n)) << p;
+  };
+  expect_fraction(below_minus_1, 0.15865525393145707);
+  expect_fraction(below_0, 0.5);
+  expect_fraction(above_2, 0.022750131948179209);
+  expect_fraction(beyond_3_5, 4.6525816723839e-4);
+}
+
 TEST(rng, complex_normal_has_requested_variance) {
   rng r(3);
   const double variance = 2.5;

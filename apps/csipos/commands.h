@@ -1,0 +1,16 @@
+// SPDX-License-Identifier: MIT
+// One function per subcommand registers it with the CLI; each lives in its own file.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace csipos::app {
+
+void add_simulate_command(CLI::App& app);
+void add_sim_stats_command(CLI::App& app);
+void add_inspect_command(CLI::App& app);
+
+/// Threads to use when the user does not say: every core.
+int default_thread_count();
+
+}  // namespace csipos::app

@@ -1,0 +1,117 @@
+// SPDX-License-Identifier: MIT
+// csipos inspect FILE: a human summary of a dataset file.
+#include "commands.h"
+#include "csipos/core/units.h"
+#include "csipos/dsp/snr_estimate.h"
+#include "csipos/io/dataset.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace csipos::app {
+namespace {
+
+constexpr std::size_t read_chunk_rows = 1024;
+constexpr std::size_t max_snr_rows = 2000;
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+void run_inspect(const std::string& path) {
+  const io::dataset_reader reader(path);
+  const auto& h = reader.header();
+  const auto& n = h.numerology;
+  const std::size_t rows = reader.num_samples();
+  fmt::print("{}\n", path);
+  fmt::print("  created by      {}{}\n", h.created_by,
+             h.scenario.empty() ? "" : fmt::format(", scenario '{}'", h.scenario));
+  fmt::print("  samples         {} ({}-D positions{}{})\n", rows, h.num_dims,
+             h.has_time ? ", timestamps" : "", h.has_valid ? ", per-AP valid flags" : "");
+  const int s_lo = subcarrier_number(n.used_subcarriers.front(), n.num_subcarriers);
+  const int s_hi = subcarrier_number(n.used_subcarriers.back(), n.num_subcarriers);
+  fmt::print("  OFDM            carrier {:.4f} GHz, bandwidth {:.0f} MHz, W = {}, spacing {:.1f} kHz, "
+             "CP {} samples\n",
+             n.carrier_hz / 1e9, n.bandwidth_hz / 1e6, n.num_subcarriers,
+             n.subcarrier_spacing_hz / 1e3, n.cp_length);
+  fmt::print("  trained tones   {} of {} (subcarriers {} .. {})\n", n.used_subcarriers.size(),
+             n.num_subcarriers, s_lo, s_hi);
+  if (!h.area_min_m.empty()) {
+    fmt::print("  target area     [{:.2f}, {:.2f}] x [{:.2f}, {:.2f}] m\n", h.area_min_m[0],
+               h.area_max_m[0], h.area_min_m[1], h.area_max_m[1]);
+  }
+
+  // One streaming pass: bounding box, time range, per-AP power and SNR on a row subsample.
+  std::vector<double> lo(h.num_dims, std::numeric_limits<double>::infinity());
+  std::vector<double> hi(h.num_dims, -std::numeric_limits<double>::infinity());
+  double t_min = std::numeric_limits<double>::infinity(), t_max = -t_min;
+  const std::size_t num_aps = h.aps.size();
+  std::vector<double> power(num_aps, 0.0);
+  std::vector<std::size_t> heard(num_aps, 0);
+  std::vector<std::vector<double>> snr(num_aps);
+  const std::size_t snr_stride = std::max<std::size_t>(1, rows / max_snr_rows);
+  for (std::size_t first = 0; first < rows; first += read_chunk_rows) {
+    const auto c = reader.read(first, read_chunk_rows);
+    for (std::size_t i = 0; i < c.num_samples; ++i) {
+      for (int d = 0; d < h.num_dims; ++d) {
+        lo[d] = std::min(lo[d], c.positions[i * h.num_dims + d]);
+        hi[d] = std::max(hi[d], c.positions[i * h.num_dims + d]);
+      }
+      if (h.has_time) {
+        t_min = std::min(t_min, c.time_s[i]);
+        t_max = std::max(t_max, c.time_s[i]);
+      }
+    }
+    for (std::size_t b = 0; b < num_aps; ++b) {
+      const int pairs = h.aps[b].num_rx * h.aps[b].num_tx;
+      const std::size_t row = static_cast<std::size_t>(n.num_subcarriers) * pairs;
+      for (std::size_t i = 0; i < c.num_samples; ++i) {
+        if (h.has_valid && c.valid[b][i] == 0) continue;
+        const std::span<const cf32> csi(c.csi[b].data() + i * row, row);
+        double p = 0.0;
+        for (const auto& x : csi) p += std::norm(x);
+        power[b] += p / static_cast<double>(n.used_subcarriers.size() * pairs);
+        ++heard[b];
+        if ((first + i) % snr_stride == 0) snr[b].push_back(dsp::estimate_snr(csi, n, pairs).snr_db());
+      }
+    }
+  }
+  if (rows > 0) {
+    if (h.num_dims == 2) {
+      fmt::print("  positions       x {:.3f} .. {:.3f} m, y {:.3f} .. {:.3f} m\n", lo[0], hi[0], lo[1], hi[1]);
+    } else {
+      fmt::print("  positions       x {:.3f} .. {:.3f} m, y {:.3f} .. {:.3f} m, z {:.3f} .. {:.3f} m\n",
+                 lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]);
+    }
+    if (h.has_time) fmt::print("  time            {:.3f} .. {:.3f} s\n", t_min, t_max);
+  }
+  fmt::print("  access points   {}\n", num_aps);
+  for (std::size_t b = 0; b < num_aps; ++b) {
+    const auto& ap = h.aps[b];
+    std::string where;
+    if (ap.position_m) where = fmt::format(" at ({:.2f}, {:.2f}, {:.2f}) m", (*ap.position_m)[0],
+                                           (*ap.position_m)[1], (*ap.position_m)[2]);
+    const double mean_power = heard[b] > 0 ? power[b] / static_cast<double>(heard[b]) : 0.0;
+    fmt::print("    /ap/{} {:<8} {} RX x {} TX{}: heard {} of {}, mean power {:.1f} dB per tone and "
+               "antenna pair, SNR ~ {:.1f} dB (median of {} rows)\n",
+               b, ap.name, ap.num_rx, ap.num_tx, where, heard[b], rows,
+               mean_power > 0 ? power_to_db(mean_power) : -std::numeric_limits<double>::infinity(),
+               median(snr[b]), snr[b].size());
+  }
+}
+
+}  // namespace
+
+void add_inspect_command(CLI::App& app) {
+  auto path = std::make_shared<std::string>();
+  auto* cmd = app.add_subcommand("inspect", "print a summary of a dataset file");
+  cmd->add_option("file", *path, "dataset file (.h5)")->required();
+  cmd->callback([path] { run_inspect(*path); });
+}
+
+}  // namespace csipos::app
