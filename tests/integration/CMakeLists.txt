@@ -1,1 +1,13 @@
 # SPDX-License-Identifier: MIT
+# End-to-end checks at tiny sizes, through the CLI as a user runs it.
+if(CSIPOS_BUILD_APPS)
+  add_test(NAME cli_simulate_inspect
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_simulate_inspect_test.sh $<TARGET_FILE:csipos>)
+  add_test(NAME cli_bad_input
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_input_test.sh $<TARGET_FILE:csipos>)
+  add_test(NAME h5py_reads_dataset
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/h5py_reads_dataset_test.sh $<TARGET_FILE:csipos>
+                   ${PROJECT_SOURCE_DIR}/docs/dataset-format.md)
+  set_tests_properties(cli_simulate_inspect cli_bad_input h5py_reads_dataset
+                       PROPERTIES LABELS "integration;sim;io" TIMEOUT 300)
+endif()

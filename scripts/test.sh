@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# The whole test suite: set-up, Release build, every ctest, then the non-Torch unit tests again
+# under AddressSanitizer + UndefinedBehaviorSanitizer. This is the README's test command and
+# what .ci/run calls.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+start=$(date +%s)
+bash scripts/setup.sh
+bash scripts/build.sh
+(cd build && ctest --output-on-failure -j "$(nproc)")
+release_done=$(date +%s)
+
+if [[ "${CSIPOS_SKIP_SANITIZERS:-0}" != 1 ]]; then
+  echo "== sanitizer build (address;undefined) of the non-Torch tests"
+  BUILD_DIR="$root/build-asan" bash scripts/build.sh -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    "-DCSIPOS_SANITIZE=address;undefined" -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+     ctest --output-on-failure -j "$(nproc)" -LE torch)
+fi
+end=$(date +%s)
+echo "test.sh: release suite $((release_done - start)) s, sanitizer suite $((end - release_done)) s"

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# Bad input gets one clear line on stderr naming the thing, a non-zero exit, and no output file.
+set -euo pipefail
+csipos=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+# expect_error "substring" command...
+expect_error() {
+  local want=$1; shift
+  set +e
+  "$@" > "$work/stdout" 2> "$work/stderr"
+  local rc=$?
+  set -e
+  [[ $rc -ne 0 ]] || fail "'$*' exited 0"
+  grep -qF -- "$want" "$work/stderr" || fail "'$*': expected '$want' in stderr, got: $(cat "$work/stderr")"
+  [[ $(wc -l < "$work/stderr") -le 2 ]] || fail "'$*': more than one error line: $(cat "$work/stderr")"
+}
+
+expect_error "unknown scenario 'garage'; presets are lab-los" "$csipos" simulate --scenario garage --out "$work/x"
+expect_error "--out DIR is required" "$csipos" simulate --scenario lab-los
+expect_error "cannot read 'missing.json'" "$csipos" simulate --config missing.json --out "$work/x"
+echo '{"preset": "lab-los", "room": {"colour": "blue"}}' > "$work/typo.json"
+expect_error "scenario.room.colour is not a known field" "$csipos" simulate --config "$work/typo.json" --out "$work/x"
+echo '{"preset": "lab-los", "aps": [{"position_m": [9, 1, 1]}]}' > "$work/outside.json"
+expect_error "scenario.aps[0].position_m = (9, 1, 1) lies outside" "$csipos" simulate --config "$work/outside.json" --out "$work/x"
+[[ ! -e "$work/x" ]] || fail "an invalid scenario created output"
+
+expect_error "cannot read 'nope.h5': no such file" "$csipos" inspect nope.h5
+echo "not hdf5" > "$work/text.h5"
+expect_error "not an HDF5 file" "$csipos" inspect "$work/text.h5"
+"$csipos" simulate --scenario lab-los --out "$work/ok" --train 100 --test 20 >/dev/null 2>&1
+head -c 100000 "$work/ok/train.h5" > "$work/cut.h5"
+expect_error "cannot read '$work/cut.h5'" "$csipos" inspect "$work/cut.h5"
+
+# An existing good file survives a failed overwrite attempt.
+cp "$work/ok/train.h5" "$work/keep.h5"
+chmod 500 "$work/ok"
+if [[ $(id -u) -ne 0 ]]; then
+  expect_error "cannot create" "$csipos" simulate --scenario lab-los --out "$work/ok" --train 100 --test 20
+fi
+chmod 700 "$work/ok"
+cmp "$work/ok/train.h5" "$work/keep.h5" || fail "good file changed"
+echo "cli_bad_input: ok"
