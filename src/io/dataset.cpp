@@ -103,7 +103,10 @@ dataset_writer::dataset_writer(std::filesystem::path path, const dataset_header&
   const hsize_t chunk = chunk_rows > 0 ? chunk_rows : default_chunk_rows(header);
   const auto& n = header.numerology;
   try {
-    s.file = H5::H5File(s.partial_path.string(), H5F_ACC_TRUNC);
+    // The file-creation list is also the root group's creation list: no time stamp there either.
+    H5::FileCreatPropList file_props;
+    H5Pset_obj_track_times(file_props.getId(), 0);
+    s.file = H5::H5File(s.partial_path.string(), H5F_ACC_TRUNC, file_props);
     hdf5::write_attribute(s.file, "format", std::string(format_name));
     hdf5::write_attribute(s.file, "version", std::int64_t{dataset_format_version});
     hdf5::write_attribute(s.file, "carrier_hz", n.carrier_hz);
@@ -120,7 +123,8 @@ dataset_writer::dataset_writer(std::filesystem::path path, const dataset_header&
     }
     const hsize_t num_used = n.used_subcarriers.size();
     H5::DataSet used = s.file.createDataSet("subcarriers_used", H5::PredType::STD_I32LE,
-                                            H5::DataSpace(1, &num_used));
+                                            H5::DataSpace(1, &num_used),
+                                            hdf5::untimed_dataset_properties());
     used.write(n.used_subcarriers.data(), H5::PredType::NATIVE_INT);
 
     H5::Group root = s.file.openGroup("/");
@@ -129,10 +133,10 @@ dataset_writer::dataset_writer(std::filesystem::path path, const dataset_header&
     if (header.has_time) {
       s.time_s = hdf5::create_extendible(root, "time_s", H5::PredType::IEEE_F64LE, {}, chunk * 16);
     }
-    H5::Group aps = s.file.createGroup("ap");
+    H5::Group aps = hdf5::create_untimed_group(root, "ap");
     for (std::size_t b = 0; b < header.aps.size(); ++b) {
       const auto& ap = header.aps[b];
-      H5::Group g = aps.createGroup(std::to_string(b));
+      H5::Group g = hdf5::create_untimed_group(aps, std::to_string(b));
       hdf5::write_attribute(g, "name", ap.name.empty() ? "AP" + std::to_string(b + 1) : ap.name);
       hdf5::write_attribute(g, "num_rx", std::int64_t{ap.num_rx});
       hdf5::write_attribute(g, "num_tx", std::int64_t{ap.num_tx});

@@ -148,6 +148,23 @@ std::vector<hsize_t> dims_of(const H5::DataSet& dataset) {
   return dims;
 }
 
+H5::DSetCreatPropList untimed_dataset_properties() {
+  H5::DSetCreatPropList props;
+  H5Pset_obj_track_times(props.getId(), 0);
+  return props;
+}
+
+H5::Group create_untimed_group(H5::Group& parent, const std::string& name) {
+  const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  H5Pset_obj_track_times(gcpl, 0);
+  const hid_t id = H5Gcreate2(parent.getId(), name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  H5Pclose(gcpl);
+  if (id < 0) throw H5::GroupIException("create_untimed_group", "cannot create group " + name);
+  H5::Group group(id);
+  H5Gclose(id);  // H5::Group took its own reference
+  return group;
+}
+
 H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
                               const H5::DataType& type, const std::vector<hsize_t>& row_dims,
                               hsize_t chunk_rows) {
@@ -157,7 +174,7 @@ H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
     max_dims.push_back(d);
     chunk.push_back(d);
   }
-  H5::DSetCreatPropList props;
+  H5::DSetCreatPropList props = untimed_dataset_properties();
   props.setChunk(static_cast<int>(chunk.size()), chunk.data());
   const H5::DataSpace space(static_cast<int>(dims.size()), dims.data(), max_dims.data());
   return parent.createDataSet(name, type, space, props);

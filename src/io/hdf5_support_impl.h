@@ -47,6 +47,12 @@ std::vector<double> read_double_array_attribute(const H5::H5Object& object,
 /// Dimensions of a dataset's dataspace.
 std::vector<hsize_t> dims_of(const H5::DataSet& dataset);
 
+/// Creation properties without modification times, so equal content gives equal bytes
+/// (HDF5 stamps every object header with the time by default).
+H5::DSetCreatPropList untimed_dataset_properties();
+/// Creates a group without a modification time.
+H5::Group create_untimed_group(H5::Group& parent, const std::string& name);
+
 /// Creates a chunked dataset whose first dimension starts at 0 rows and is unlimited.
 H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
                               const H5::DataType& type, const std::vector<hsize_t>& row_dims,

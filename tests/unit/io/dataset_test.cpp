@@ -6,7 +6,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
+#include <thread>
 #include <iterator>
 
 namespace csipos::io {
@@ -71,6 +73,8 @@ TEST(dataset, same_content_gives_byte_identical_files) {
   temp_dir dir("dataset");
   const auto header = testing_support::small_header();
   testing_support::write_random_dataset(dir / "a.h5", header, 2, 5);
+  // HDF5 stamps objects with a time in seconds unless told not to; straddle a second boundary.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
   testing_support::write_random_dataset(dir / "b.h5", header, 2, 5);
   EXPECT_EQ(file_bytes(dir / "a.h5"), file_bytes(dir / "b.h5"));
 }
