@@ -56,9 +56,11 @@ trajectory_kind trajectory_kind_from_string(const std::string& name);
 struct trajectory_config {
   trajectory_kind kind = trajectory_kind::random_walk;
   /// Driving speed [m/s], > 0.
-  double speed_m_per_s = 0.2;
-  /// Packets per second, > 0. Speed / rate is the spacing between samples (1 cm by default).
-  double packet_rate_hz = 20.0;
+  double speed_m_per_s = 0.25;
+  /// Packets per second, > 0. Speed / rate is the spacing between samples: 2.5 cm by default,
+  /// so the default 16,000 training rows trace 400 m of path and cover a 3 x 4.5 m area with
+  /// lines ~3 cm apart (at 1 cm spacing they would cover it three times more sparsely).
+  double packet_rate_hz = 10.0;
   /// Turning speed when the robot turns in place at a corner [rad/s], > 0; packets keep
   /// coming while it turns (same position, new heading).
   double turn_rate_rad_per_s = 1.5;
