@@ -4,10 +4,17 @@ csipos_add_module(core
   SOURCES core/check.cpp core/rng.cpp core/ofdm_numerology.cpp
   DEPS fmt::fmt)
 
+find_path(OPENBLAS_INCLUDE_DIR cblas.h PATHS /usr/include/x86_64-linux-gnu/openblas-openmp
+          /usr/include/openblas NO_DEFAULT_PATH REQUIRED)
+find_library(OPENBLAS_LIBRARY openblas REQUIRED)
+
 csipos_add_module(dsp
   SOURCES dsp/dft_fftw.cpp dsp/dft_reference.cpp dsp/complex_matrix.cpp dsp/snr_estimate.cpp
+          dsp/gemm.cpp
   DEPS csipos::core
-  PRIVATE_DEPS PkgConfig::FFTW3F Eigen3::Eigen)
+  PRIVATE_DEPS PkgConfig::FFTW3F Eigen3::Eigen ${OPENBLAS_LIBRARY})
+target_include_directories(csipos_dsp PRIVATE ${OPENBLAS_INCLUDE_DIR})
 
 add_subdirectory(io)
 add_subdirectory(sim)
+add_subdirectory(features)

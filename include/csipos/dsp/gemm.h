@@ -1,0 +1,21 @@
+// SPDX-License-Identifier: MIT
+// Dense single-precision complex matrix product through OpenBLAS (runtime-dispatched AVX2/AVX-512
+// kernels). The one place csipos calls BLAS; cblas.h stays in src/.
+#pragma once
+
+#include "csipos/core/complex.h"
+
+#include <cstddef>
+#include <span>
+
+namespace csipos::dsp {
+
+/// c [m, n] = a [m, k] * b [k, n]^T when `b_transposed` (b stored as [n, k]), else a * b with b
+/// stored [k, n]. All row-major, contiguous.
+void gemm_cf32(std::size_t m, std::size_t n, std::size_t k, std::span<const cf32> a,
+               std::span<const cf32> b, bool b_transposed, std::span<cf32> c);
+
+/// Threads OpenBLAS may use for one call (process-wide setting of the library).
+void set_blas_threads(int num_threads);
+
+}  // namespace csipos::dsp

@@ -1,0 +1,39 @@
+// SPDX-License-Identifier: MIT
+// The instantaneous 2-D autocorrelation over receive antennas and delay taps,
+// Eq. (autocorrelation_features), with indices taken modulo the zero-padded size:
+//   P = T zero-padded from [MR, C] to [2MR, 2C]
+//   R[kappa, tau] = sum_n sum_k P[n, k] conj(P[(n + kappa) mod 2MR, (k + tau) mod 2C])
+// i.e. the full linear autocorrelation; row kappa >= MR holds lag kappa - 2MR, likewise tau.
+// And the frequency-domain variant (DESIGN section 4.5), exactly invariant to timing offsets:
+//   q_kappa[s] = sum_n H_n[s] conj(H_{n+kappa}[s]),  R[kappa, tau] = sum_s q_kappa[s] e^{+j2pi s tau/W}
+// stored in the same [2MR, 2C] modular layout (row kappa = -MR is identically 0).
+#pragma once
+
+#include "csipos/core/complex.h"
+#include "csipos/core/ofdm_numerology.h"
+
+#include <span>
+#include <vector>
+
+namespace csipos::dsp {
+class dft;
+}
+
+namespace csipos::features {
+
+/// Direct O(MR^2 C^2) evaluation of R from taps [MR, C] into out [2MR, 2C]. Reference for tests.
+void autocorrelation_direct(std::span<const cf32> taps, int num_rx, int num_taps,
+                            std::span<cf32> out);
+
+/// The same R by zero-padded 2-D FFT: R = conj(IFFT2(|FFT2(P)|^2)) / (4 MR C).
+/// `work` is scratch of at least 4 MR C values.
+void autocorrelation_fft(std::span<const cf32> taps, int num_rx, int num_taps,
+                         const dsp::dft& dft, std::span<cf32> out, std::span<cf32> work);
+
+/// Frequency-domain variant for TX antenna `tx` of one packet's csi [W, MR, MT], keeping delay
+/// lags -C..C-1, into out [2MR, 2C]. `work` is scratch of at least 2 MR W values.
+void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology& numerology,
+                               int num_rx, int num_tx, int tx, int num_taps,
+                               const dsp::dft& dft, std::span<cf32> out, std::span<cf32> work);
+
+}  // namespace csipos::features

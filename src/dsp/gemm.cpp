@@ -1,0 +1,25 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/dsp/gemm.h"
+
+#include "csipos/core/check.h"
+
+#include <cblas.h>
+
+namespace csipos::dsp {
+
+void gemm_cf32(std::size_t m, std::size_t n, std::size_t k, std::span<const cf32> a,
+               std::span<const cf32> b, bool b_transposed, std::span<cf32> c) {
+  CSIPOS_CHECK_EQ(a.size(), m * k);
+  CSIPOS_CHECK_EQ(b.size(), k * n);
+  CSIPOS_CHECK_EQ(c.size(), m * n);
+  if (m == 0 || n == 0) return;
+  const cf32 one(1.0f), zero(0.0f);
+  cblas_cgemm(CblasRowMajor, CblasNoTrans, b_transposed ? CblasTrans : CblasNoTrans,
+              static_cast<blasint>(m), static_cast<blasint>(n), static_cast<blasint>(k), &one,
+              a.data(), static_cast<blasint>(k), b.data(),
+              static_cast<blasint>(b_transposed ? k : n), &zero, c.data(), static_cast<blasint>(n));
+}
+
+void set_blas_threads(int num_threads) { openblas_set_num_threads(num_threads); }
+
+}  // namespace csipos::dsp

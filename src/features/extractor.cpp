@@ -1,0 +1,157 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/features/extractor.h"
+
+#include "csipos/core/check.h"
+#include "csipos/dsp/dft.h"
+#include "csipos/dsp/gemm.h"
+#include "csipos/features/autocorrelation.h"
+#include "csipos/features/beamspace.h"
+#include "csipos/features/feature_vector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+namespace csipos::features {
+
+feature_extractor::feature_extractor(const feature_config& config,
+                                     const ofdm_numerology& numerology, int num_rx, int num_tx,
+                                     int num_threads)
+    : config_(config),
+      numerology_(numerology),
+      num_rx_(num_rx),
+      num_tx_(num_tx),
+      num_taps_(resolved_num_taps(config, numerology)),
+      num_threads_(std::max(1, num_threads)) {
+  validate(config_, numerology_, num_rx, num_tx);
+  features_per_tx_ = features::features_per_tx(config_, numerology_, num_rx);
+  num_features_ = features_per_tx_ * static_cast<std::size_t>(num_tx);
+  dft_ = dsp::make_dft_fftw();
+  if (config_.type != feature_type::autocorr_freq) {
+    transform_ = std::make_unique<delay_transform>(numerology_, num_taps_, config_.first_tap,
+                                                   config_.delay);
+  }
+}
+
+feature_extractor::~feature_extractor() = default;
+
+std::size_t feature_extractor::extract(std::span<const cf32> csi, std::size_t num_samples,
+                                       std::span<float> features,
+                                       std::span<std::uint8_t> valid) const {
+  const std::size_t row = static_cast<std::size_t>(numerology_.num_subcarriers * num_rx_ * num_tx_);
+  CSIPOS_CHECK_EQ(csi.size(), num_samples * row);
+  CSIPOS_CHECK_EQ(features.size(), num_samples * num_features_);
+  CSIPOS_CHECK_EQ(valid.size(), num_samples);
+  // Threads take whole blocks of block_samples rows (aligned to the first row), so each row is
+  // computed in the same block shape whatever the thread count: results are bit-identical for
+  // 1 or N threads.
+  const std::size_t num_blocks = (num_samples + block_samples - 1) / block_samples;
+  const std::size_t blocks_per_thread = (num_blocks + num_threads_ - 1) / num_threads_;
+  const std::size_t per_thread = blocks_per_thread * block_samples;
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  std::vector<std::thread> threads;
+  for (int t = 0; t < num_threads_; ++t) {
+    const std::size_t first = std::min(num_samples, t * per_thread);
+    const std::size_t count = std::min(per_thread, num_samples - first);
+    if (count == 0) continue;
+    auto work = [&, first, count] {
+      try {
+        extract_range(csi, first, count, features, valid);
+      } catch (...) {
+        std::lock_guard lock(failure_mutex);
+        if (!failure) failure = std::current_exception();
+      }
+    };
+    if (t + 1 == num_threads_) {
+      work();
+    } else {
+      threads.emplace_back(work);
+    }
+  }
+  for (auto& th : threads) th.join();
+  if (failure) std::rethrow_exception(failure);
+  return static_cast<std::size_t>(std::count(valid.begin(), valid.end(), std::uint8_t{1}));
+}
+
+void feature_extractor::extract_range(std::span<const cf32> csi, std::size_t first,
+                                      std::size_t count, std::span<float> features,
+                                      std::span<std::uint8_t> valid) const {
+  // One BLAS thread per worker: our threads already share the cores, and OpenBLAS's OpenMP
+  // partitioning (whose thread count is a per-thread setting) must not change the rounding.
+  dsp::set_blas_threads(1);
+  const std::size_t w = static_cast<std::size_t>(numerology_.num_subcarriers);
+  const std::size_t mr = static_cast<std::size_t>(num_rx_), mt = static_cast<std::size_t>(num_tx_);
+  const std::size_t c = static_cast<std::size_t>(num_taps_);
+  const std::size_t row = w * mr * mt;
+  const std::size_t lags = (2 * mr) * (2 * c);
+  std::vector<cf32> taps(block_samples * mt * mr * c), transform_work, padded;
+  std::vector<cf32> r(mt * lags), scratch(std::max(lags, 2 * mr * w));
+  std::vector<float> reordered(num_features_);
+  for (std::size_t b0 = first; b0 < first + count; b0 += block_samples) {
+    const std::size_t n = std::min(block_samples, first + count - b0);
+    std::span<const cf32> block_csi = csi.subspan(b0 * row, n * row);
+    if (transform_) {
+      // The delay transform always sees a full block (a short last block is zero-padded): the
+      // BLAS kernel, and so the rounding, is then the same for every row.
+      if (n < block_samples) {
+        padded.assign(block_samples * row, cf32(0.0f));
+        std::copy(block_csi.begin(), block_csi.end(), padded.begin());
+        block_csi = padded;
+      }
+      transform_->apply(block_csi, block_samples, num_rx_, num_tx_, taps, transform_work);
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t sample = b0 + i;
+      const auto out = features.subspan(sample * num_features_, num_features_);
+      // Per TX antenna: the complex lag array (autocorr types) or magnitudes (beamspace).
+      for (std::size_t m = 0; m < mt; ++m) {
+        const auto f_m = out.subspan(m * features_per_tx_, features_per_tx_);
+        const std::span<cf32> r_m(r.data() + m * lags, lags);
+        switch (config_.type) {
+          case feature_type::autocorr:
+            autocorrelation_fft(std::span<const cf32>(taps).subspan((i * mt + m) * mr * c, mr * c),
+                                num_rx_, num_taps_, *dft_, r_m, scratch);
+            break;
+          case feature_type::autocorr_freq:
+            autocorrelation_frequency(block_csi.subspan(i * row, row), numerology_, num_rx_,
+                                      num_tx_, static_cast<int>(m), num_taps_, *dft_, r_m, scratch);
+            break;
+          case feature_type::beamspace:
+            beamspace_magnitude(std::span<const cf32>(taps).subspan((i * mt + m) * mr * c, mr * c),
+                                num_rx_, num_taps_, f_m);
+            break;
+        }
+        if (config_.type != feature_type::beamspace) {
+          if (config_.compact) {
+            stack_compact(r_m, 1, static_cast<int>(2 * mr), static_cast<int>(2 * c), f_m);
+          } else {
+            stack_real_imag(r_m, f_m);
+          }
+        }
+      }
+      // Eq. (CSIfeatures) normalisation, over the AP's vector or each TX block alone. The
+      // per-AP [Re; Im] order is over (m, kappa, tau): reorder the per-TX blocks into it.
+      bool ok = true;
+      if (config_.per_tx) {
+        for (std::size_t m = 0; m < mt; ++m) ok &= normalise(out.subspan(m * features_per_tx_, features_per_tx_));
+      } else {
+        if (config_.type != feature_type::beamspace && !config_.compact && mt > 1) {
+          // [Re r_0; Im r_0; Re r_1; Im r_1] -> [Re r_0; Re r_1; Im r_0; Im r_1].
+          for (std::size_t m = 0; m < mt; ++m) {
+            std::copy_n(out.data() + m * 2 * lags, lags, reordered.data() + m * lags);
+            std::copy_n(out.data() + m * 2 * lags + lags, lags, reordered.data() + (mt + m) * lags);
+          }
+          std::copy(reordered.begin(), reordered.end(), out.begin());
+        }
+        ok = normalise(out);
+      }
+      valid[sample] = ok ? 1 : 0;
+      if (!ok) std::fill(out.begin(), out.end(), 0.0f);
+    }
+  }
+}
+
+}  // namespace csipos::features

@@ -1,0 +1,61 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/features/feature_vector.h"
+
+#include "csipos/core/check.h"
+
+#include <cmath>
+#include <numbers>
+
+namespace csipos::features {
+
+void stack_real_imag(std::span<const cf32> r, std::span<float> out) {
+  CSIPOS_CHECK_EQ(out.size(), 2 * r.size());
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    out[i] = r[i].real();
+    out[r.size() + i] = r[i].imag();
+  }
+}
+
+std::size_t compact_size(std::size_t num_blocks, int rows, int cols) {
+  return num_blocks * static_cast<std::size_t>(rows * cols);
+}
+
+void stack_compact(std::span<const cf32> r, std::size_t num_blocks, int rows, int cols,
+                   std::span<float> out) {
+  const std::size_t n = static_cast<std::size_t>(rows * cols);
+  CSIPOS_CHECK(rows % 2 == 0 && cols % 2 == 0);
+  CSIPOS_CHECK_EQ(r.size(), num_blocks * n);
+  CSIPOS_CHECK_EQ(out.size(), compact_size(num_blocks, rows, cols));
+  const float root2 = std::numbers::sqrt2_v<float>;
+  // Flat index of the conjugate partner of (a, b): (-a mod rows, -b mod cols).
+  auto partner = [&](std::size_t f) {
+    const std::size_t a = f / cols, b = f % cols;
+    return ((rows - a) % rows) * cols + (cols - b) % cols;
+  };
+  // Real parts first (representatives and self-conjugate entries), then imaginary parts.
+  std::size_t o = 0;
+  for (std::size_t blk = 0; blk < num_blocks; ++blk) {
+    for (std::size_t f = 0; f < n; ++f) {
+      const std::size_t g = partner(f);
+      if (f < g) out[o++] = root2 * r[blk * n + f].real();
+      if (f == g) out[o++] = r[blk * n + f].real();
+    }
+  }
+  for (std::size_t blk = 0; blk < num_blocks; ++blk) {
+    for (std::size_t f = 0; f < n; ++f) {
+      if (f < partner(f)) out[o++] = root2 * r[blk * n + f].imag();
+    }
+  }
+  CSIPOS_CHECK_EQ(o, out.size());
+}
+
+bool normalise(std::span<float> v) {
+  double sum = 0.0;
+  for (float x : v) sum += static_cast<double>(x) * x;
+  if (!(sum > 0.0) || !std::isfinite(sum)) return false;
+  const float scale = static_cast<float>(1.0 / std::sqrt(sum));
+  for (float& x : v) x *= scale;
+  return true;
+}
+
+}  // namespace csipos::features

@@ -1,0 +1,68 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/core/rng.h"
+#include "csipos/dsp/dft.h"
+#include "csipos/features/autocorrelation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <tuple>
+
+namespace csipos::features {
+namespace {
+
+// FFT in float against a double direct sum: error ~ eps * log(N) * |R|max.
+constexpr double relative_tolerance = 2e-5;
+
+std::vector<cf32> random_taps(int mr, int c, std::uint64_t seed) {
+  rng r(seed);
+  std::vector<cf32> t(static_cast<std::size_t>(mr * c));
+  for (auto& x : t) x = cf32(r.complex_normal());
+  return t;
+}
+
+double max_abs(const std::vector<cf32>& v) {
+  double m = 0;
+  for (auto x : v) m = std::max(m, double(std::abs(x)));
+  return m;
+}
+
+class autocorrelation_sizes : public testing::TestWithParam<std::tuple<int, int>> {};
+
+TEST_P(autocorrelation_sizes, fft_equals_the_direct_sum) {
+  const auto [mr, c] = GetParam();
+  const auto taps = random_taps(mr, c, 100 * mr + c);
+  std::vector<cf32> direct(4 * mr * c), fast(4 * mr * c), work(4 * mr * c);
+  autocorrelation_direct(taps, mr, c, direct);
+  autocorrelation_fft(taps, mr, c, *dsp::make_dft_fftw(), fast, work);
+  const double scale = max_abs(direct);
+  for (std::size_t i = 0; i < direct.size(); ++i) {
+    ASSERT_NEAR(std::abs(fast[i] - direct[i]) / scale, 0.0, relative_tolerance) << i;
+  }
+}
+
+TEST_P(autocorrelation_sizes, is_hermitian) {
+  const auto [mr, c] = GetParam();
+  const auto taps = random_taps(mr, c, 7);
+  std::vector<cf32> r(4 * mr * c), work(4 * mr * c);
+  autocorrelation_fft(taps, mr, c, *dsp::make_dft_fftw(), r, work);
+  const int rows = 2 * mr, cols = 2 * c;
+  const double scale = max_abs(r);
+  for (int a = 0; a < rows; ++a) {
+    for (int b = 0; b < cols; ++b) {
+      const cf32 x = r[a * cols + b], y = r[((rows - a) % rows) * cols + (cols - b) % cols];
+      ASSERT_NEAR(std::abs(x - std::conj(y)) / scale, 0.0, relative_tolerance);
+    }
+  }
+  // Zero lag is the total energy.
+  double energy = 0;
+  for (auto t : taps) energy += std::norm(t);
+  EXPECT_NEAR(r[0].real(), energy, 1e-4 * energy);
+}
+
+INSTANTIATE_TEST_SUITE_P(antennas_and_taps, autocorrelation_sizes,
+                         testing::Values(std::tuple{1, 1}, std::tuple{1, 16}, std::tuple{2, 8},
+                                         std::tuple{3, 5}, std::tuple{4, 64}, std::tuple{8, 16}));
+
+}  // namespace
+}  // namespace csipos::features
