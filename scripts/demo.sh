@@ -15,5 +15,10 @@ for scenario in lab-los livingroom-nlos kitchen-nlos livingroom-multipoint; do
   "$csipos" inspect "$out/$scenario/train.h5"
 done
 "$csipos" sim-stats --all --positions 300 | tee "$out/channel-stats.md"
+for type in autocorr autocorr-freq; do
+  "$csipos" features --in "$out/lab-los/train.h5" --out "$out/lab-los/features-$type.h5" --type "$type"
+done
+build/bench/feature_similarity lab-los 300 | tee "$out/feature-similarity.md"
 echo
-echo "datasets in $out/<scenario>/{train,test}.h5; channel statistics in $out/channel-stats.md"
+echo "datasets in $out/<scenario>/{train,test}.h5, features in $out/lab-los/features-*.h5;"
+echo "channel statistics in $out/channel-stats.md, feature similarity in $out/feature-similarity.md"

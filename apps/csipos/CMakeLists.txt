@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
 add_executable(csipos main.cpp progress_bar.cpp scenario_options.cpp simulate.cpp sim_stats.cpp
-                      inspect.cpp)
-target_link_libraries(csipos PRIVATE csipos::sim csipos::io csipos::dsp CLI11::CLI11)
+                      inspect.cpp features.cpp)
+target_link_libraries(csipos PRIVATE csipos::sim csipos::features csipos::io csipos::dsp CLI11::CLI11)
 csipos_target_defaults(csipos)

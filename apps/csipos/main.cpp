@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   csipos::app::add_simulate_command(app);
   csipos::app::add_sim_stats_command(app);
   csipos::app::add_inspect_command(app);
+  csipos::app::add_features_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

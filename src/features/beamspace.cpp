@@ -27,7 +27,8 @@ void beamspace_magnitude(std::span<const cf32> taps, int num_rx, int num_taps,
     for (std::size_t k = 0; k < c; ++k) {
       cf32 y(0.0f);
       for (std::size_t n = 0; n < mr; ++n) y += f[u * mr + n] * taps[n * c + k];
-      out[u * c + k] = std::abs(y);
+      // sqrt of the squares: std::abs calls hypotf, whose overflow care costs 5x here.
+      out[u * c + k] = std::sqrt(y.real() * y.real() + y.imag() * y.imag());
     }
   }
 }

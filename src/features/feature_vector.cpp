@@ -50,8 +50,17 @@ void stack_compact(std::span<const cf32> r, std::size_t num_blocks, int rows, in
 }
 
 bool normalise(std::span<float> v) {
+  // Eight partial sums: a single running sum is latency-bound (no reassociation without
+  // -ffast-math) and the fixed split keeps the result deterministic.
+  constexpr std::size_t ways = 8;
+  double partial[ways] = {};
+  std::size_t i = 0;
+  for (; i + ways <= v.size(); i += ways) {
+    for (std::size_t k = 0; k < ways; ++k) partial[k] += static_cast<double>(v[i + k]) * v[i + k];
+  }
+  for (; i < v.size(); ++i) partial[0] += static_cast<double>(v[i]) * v[i];
   double sum = 0.0;
-  for (float x : v) sum += static_cast<double>(x) * x;
+  for (double p : partial) sum += p;
   if (!(sum > 0.0) || !std::isfinite(sum)) return false;
   const float scale = static_cast<float>(1.0 / std::sqrt(sum));
   for (float& x : v) x *= scale;

@@ -10,4 +10,7 @@ if(CSIPOS_BUILD_APPS)
                    ${PROJECT_SOURCE_DIR}/docs/dataset-format.md)
   set_tests_properties(cli_simulate_inspect cli_bad_input h5py_reads_dataset
                        PROPERTIES LABELS "integration;sim;io" TIMEOUT 300)
+  add_test(NAME cli_features
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_features_test.sh $<TARGET_FILE:csipos>)
+  set_tests_properties(cli_features PROPERTIES LABELS "integration;features" TIMEOUT 300)
 endif()

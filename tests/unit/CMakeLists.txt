@@ -7,6 +7,7 @@ csipos_add_test(test_dsp
   DEPS csipos::dsp LABELS dsp)
 csipos_add_test(test_io
   SOURCES io/dataset_test.cpp io/dataset_reader_rejects_test.cpp io/dataset_test_support.cpp
+          io/feature_file_test.cpp
   DEPS csipos::io hdf5::hdf5 LABELS io)
 target_include_directories(test_io PRIVATE ${HDF5_INCLUDE_DIRS})
 csipos_add_test(test_sim

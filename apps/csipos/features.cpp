@@ -1,0 +1,164 @@
+// SPDX-License-Identifier: MIT
+// csipos features --in data.h5 --out feats.h5 [--type autocorr|autocorr-freq|beamspace]
+//   [--delay ls|ifft] [--per-tx] [--ap B|all] [--compact] [--taps C] [--first-tap K]
+#include "commands.h"
+#include "csipos/core/error.h"
+#include "csipos/features/extractor.h"
+#include "csipos/io/dataset.h"
+#include "csipos/io/feature_file.h"
+#include "progress_bar.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+
+namespace csipos::app {
+namespace {
+
+constexpr std::size_t chunk_rows = 1024;
+
+struct features_options {
+  std::string in, out, type = "autocorr", delay = "ls", ap = "0";
+  bool per_tx = false, compact = false;
+  int taps = 0, first_tap = 0, threads = 0;
+};
+
+void run_features(const features_options& o) {
+  const auto start = std::chrono::steady_clock::now();
+  const io::dataset_reader reader(o.in);
+  const auto& h = reader.header();
+  features::feature_config config;
+  config.type = features::feature_type_from_string(o.type);
+  config.delay = features::delay_method_from_string(o.delay);
+  config.num_taps = o.taps;
+  config.first_tap = o.first_tap;
+  config.per_tx = o.per_tx;
+  config.compact = o.compact;
+
+  // Which APs: one, or all stacked (each (AP, TX) vector normalised alone, as DESIGN 4.3).
+  std::vector<std::size_t> aps;
+  if (o.ap == "all") {
+    for (std::size_t b = 0; b < h.aps.size(); ++b) aps.push_back(b);
+    config.per_tx = true;
+  } else {
+    std::size_t b = 0;
+    try {
+      b = std::stoul(o.ap);
+    } catch (const std::exception&) {
+      raise("--ap {}: must be an AP index or 'all'", o.ap);
+    }
+    if (b >= h.aps.size()) raise("--ap {}: '{}' has APs 0..{}", b, o.in, h.aps.size() - 1);
+    aps.push_back(b);
+  }
+  const int threads = o.threads > 0 ? o.threads : default_thread_count();
+  std::vector<std::unique_ptr<features::feature_extractor>> extractors;
+  std::size_t row_features = 0;
+  for (auto b : aps) {
+    try {
+      extractors.push_back(std::make_unique<features::feature_extractor>(
+          config, h.numerology, h.aps[b].num_rx, h.aps[b].num_tx, threads));
+    } catch (const error& e) {
+      raise("{}: {}", o.in, e.what());
+    }
+    row_features += extractors.back()->num_features();
+  }
+
+  io::feature_file_header fh;
+  fh.type = features::to_string(config.type);
+  fh.delay = features::to_string(config.delay);
+  fh.cp_length = features::resolved_num_taps(config, h.numerology);
+  fh.first_tap = config.first_tap;
+  fh.num_rx = h.aps[aps[0]].num_rx;
+  fh.num_tx = h.aps[aps[0]].num_tx;
+  fh.ap = aps.size() == 1 ? static_cast<int>(aps[0]) : -1;
+  fh.per_tx = config.per_tx;
+  fh.compact = config.compact;
+  fh.num_dims = h.num_dims;
+  fh.source = o.in;
+  if (aps.size() == 1 && config.per_tx) {
+    fh.row_shape = {static_cast<std::size_t>(fh.num_tx), extractors[0]->features_per_tx()};
+  } else {
+    fh.row_shape = {row_features};
+  }
+  io::feature_writer writer(o.out, fh);
+
+  const std::size_t n = reader.num_samples();
+  std::size_t not_heard = 0, bad = 0;
+  std::vector<float> row_block, per_ap, kept;
+  std::vector<double> positions;
+  std::vector<std::int64_t> sources;
+  std::vector<std::uint8_t> valid;
+  progress_bar bar("features", "rows");
+  for (std::size_t first = 0; first < n; first += chunk_rows) {
+    const auto chunk = reader.read(first, chunk_rows);
+    const std::size_t m = chunk.num_samples;
+    row_block.assign(m * row_features, 0.0f);
+    std::vector<std::uint8_t> keep(m, 1);
+    std::size_t offset = 0;
+    for (std::size_t k = 0; k < aps.size(); ++k) {
+      const auto& x = *extractors[k];
+      per_ap.resize(m * x.num_features());
+      valid.assign(m, 0);
+      x.extract(chunk.csi[aps[k]], m, per_ap, valid);
+      for (std::size_t i = 0; i < m; ++i) {
+        if (h.has_valid && chunk.valid[aps[k]][i] == 0) {
+          if (keep[i]) ++not_heard;
+          keep[i] = 0;
+        } else if (!valid[i]) {
+          if (keep[i]) ++bad;
+          keep[i] = 0;
+        }
+        std::copy_n(per_ap.data() + i * x.num_features(), x.num_features(),
+                    row_block.data() + i * row_features + offset);
+      }
+      offset += x.num_features();
+    }
+    kept.clear();
+    positions.clear();
+    sources.clear();
+    for (std::size_t i = 0; i < m; ++i) {
+      if (!keep[i]) continue;
+      kept.insert(kept.end(), row_block.begin() + i * row_features, row_block.begin() + (i + 1) * row_features);
+      positions.insert(positions.end(), chunk.positions.begin() + i * h.num_dims,
+                       chunk.positions.begin() + (i + 1) * h.num_dims);
+      sources.push_back(static_cast<std::int64_t>(first + i));
+    }
+    writer.append(sources.size(), kept, positions, sources);
+    bar.update(first + m, n);
+  }
+  bar.finish();
+  writer.commit(not_heard + bad);
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  fmt::print("read {} rows of '{}'; wrote {} rows x {} features ({}, delay {}, C = {}{}{}) to '{}' "
+             "in {:.2f} s ({:.0f} rows/s)\n",
+             n, o.in, writer.num_rows(), row_features, fh.type, fh.delay, fh.cp_length,
+             config.per_tx ? ", per TX" : "", config.compact ? ", compact" : "", o.out, elapsed,
+             static_cast<double>(n) / elapsed);
+  if (not_heard + bad > 0) {
+    fmt::print("dropped {} rows: {} not heard by an AP (valid = 0), {} all-zero or non-finite CSI\n",
+               not_heard + bad, not_heard, bad);
+  }
+}
+
+}  // namespace
+
+void add_features_command(CLI::App& app) {
+  auto o = std::make_shared<features_options>();
+  auto* cmd = app.add_subcommand("features", "extract CSI features from a dataset");
+  cmd->add_option("--in", o->in, "dataset file")->required();
+  cmd->add_option("--out", o->out, "features file to write")->required();
+  cmd->add_option("--type", o->type, "autocorr (paper), autocorr-freq (offset-invariant) or beamspace")
+      ->capture_default_str();
+  cmd->add_option("--delay", o->delay, "delay transform: ls (paper) or ifft")->capture_default_str();
+  cmd->add_option("--ap", o->ap, "AP index, or 'all' for stacked (AP, TX) features")->capture_default_str();
+  cmd->add_flag("--per-tx", o->per_tx, "one vector per TX antenna, each normalised: [N, MT, F_m]");
+  cmd->add_flag("--compact", o->compact, "non-redundant half of the Hermitian autocorrelation");
+  cmd->add_option("--taps", o->taps, "delay taps C (default: the dataset's cp_length)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--first-tap", o->first_tap, "first tap of the delay window (default 0)");
+  cmd->add_option("--threads", o->threads, "worker threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->callback([o] { run_features(*o); });
+}
+
+}  // namespace csipos::app

@@ -1,0 +1,152 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/io/feature_file.h"
+
+#include "csipos/core/check.h"
+#include "csipos/core/error.h"
+#include "hdf5_support_impl.h"
+
+#include <system_error>
+
+namespace csipos::io {
+
+struct feature_writer::impl {
+  std::filesystem::path path, partial_path;
+  feature_file_header header;
+  std::size_t row_size = 1, rows = 0;
+  H5::H5File file;
+  H5::DataSet features, positions, source_rows;
+  bool committed = false;
+};
+
+feature_writer::feature_writer(std::filesystem::path path, const feature_file_header& header)
+    : impl_(std::make_unique<impl>()) {
+  hdf5::silence_library_errors();
+  auto& s = *impl_;
+  s.path = std::move(path);
+  s.partial_path = s.path;
+  s.partial_path += ".partial";
+  s.header = header;
+  CSIPOS_CHECK(!header.row_shape.empty());
+  for (auto d : header.row_shape) s.row_size *= d;
+  try {
+    H5::FileCreatPropList file_props;
+    H5Pset_obj_track_times(file_props.getId(), 0);
+    s.file = H5::H5File(s.partial_path.string(), H5F_ACC_TRUNC, file_props);
+    hdf5::write_attribute(s.file, "format", std::string("csipos-features"));
+    hdf5::write_attribute(s.file, "version", std::int64_t{1});
+    hdf5::write_attribute(s.file, "type", header.type);
+    hdf5::write_attribute(s.file, "delay", header.delay);
+    hdf5::write_attribute(s.file, "cp_length", std::int64_t{header.cp_length});
+    hdf5::write_attribute(s.file, "first_tap", std::int64_t{header.first_tap});
+    hdf5::write_attribute(s.file, "num_rx", std::int64_t{header.num_rx});
+    hdf5::write_attribute(s.file, "num_tx", std::int64_t{header.num_tx});
+    hdf5::write_attribute(s.file, "ap", std::int64_t{header.ap});
+    hdf5::write_attribute(s.file, "per_tx", std::int64_t{header.per_tx ? 1 : 0});
+    hdf5::write_attribute(s.file, "compact", std::int64_t{header.compact ? 1 : 0});
+    hdf5::write_attribute(s.file, "source", header.source);
+    H5::Group root = s.file.openGroup("/");
+    std::vector<hsize_t> row_dims(header.row_shape.begin(), header.row_shape.end());
+    const hsize_t chunk = std::max<hsize_t>(1, (1u << 20) / (s.row_size * sizeof(float)));
+    s.features = hdf5::create_extendible(root, "features", H5::PredType::IEEE_F32LE, row_dims, chunk);
+    s.positions = hdf5::create_extendible(root, "positions", H5::PredType::IEEE_F64LE,
+                                          {static_cast<hsize_t>(header.num_dims)}, 4096);
+    s.source_rows = hdf5::create_extendible(root, "source_row", H5::PredType::STD_I64LE, {}, 4096);
+  } catch (const H5::Exception& e) {
+    std::error_code ignored;
+    std::filesystem::remove(s.partial_path, ignored);
+    raise("cannot create '{}': {}", s.partial_path.string(), hdf5::describe(e));
+  }
+}
+
+feature_writer::~feature_writer() {
+  if (!impl_ || impl_->committed) return;
+  try {
+    impl_->file.close();
+  } catch (...) {
+    // The partial file is removed below either way.
+  }
+  std::error_code ignored;
+  std::filesystem::remove(impl_->partial_path, ignored);
+}
+
+void feature_writer::append(std::size_t n, std::span<const float> features,
+                            std::span<const double> positions,
+                            std::span<const std::int64_t> source_rows) {
+  auto& s = *impl_;
+  CSIPOS_CHECK_EQ(features.size(), n * s.row_size);
+  CSIPOS_CHECK_EQ(positions.size(), n * static_cast<std::size_t>(s.header.num_dims));
+  CSIPOS_CHECK_EQ(source_rows.size(), n);
+  try {
+    hdf5::append_rows(s.features, H5::PredType::NATIVE_FLOAT, features.data(), n);
+    hdf5::append_rows(s.positions, H5::PredType::NATIVE_DOUBLE, positions.data(), n);
+    hdf5::append_rows(s.source_rows, H5::PredType::NATIVE_INT64, source_rows.data(), n);
+  } catch (const H5::Exception& e) {
+    raise("cannot write '{}': {}", s.path.string(), hdf5::describe(e));
+  }
+  s.rows += n;
+}
+
+std::size_t feature_writer::num_rows() const { return impl_->rows; }
+
+void feature_writer::commit(std::size_t num_dropped) {
+  auto& s = *impl_;
+  try {
+    hdf5::write_attribute(s.file, "num_dropped", static_cast<std::int64_t>(num_dropped));
+    s.file.close();
+  } catch (const H5::Exception& e) {
+    raise("cannot write '{}': {}", s.path.string(), hdf5::describe(e));
+  }
+  std::error_code ec;
+  std::filesystem::rename(s.partial_path, s.path, ec);
+  if (ec) raise("cannot write '{}': rename failed: {}", s.path.string(), ec.message());
+  s.committed = true;
+}
+
+feature_file read_feature_file(const std::filesystem::path& path) {
+  hdf5::silence_library_errors();
+  const std::string where = fmt::format("cannot read '{}'", path.string());
+  if (!std::filesystem::exists(path)) raise("{}: no such file", where);
+  feature_file out;
+  auto& h = out.header;
+  try {
+    if (H5::H5File::isHdf5(path.string()) <= 0) raise("{}: not an HDF5 file", where);
+    H5::H5File file(path.string(), H5F_ACC_RDONLY);
+    if (hdf5::read_string_attribute(file, "format", where) != "csipos-features") {
+      raise("{}: not a csipos features file (attribute 'format')", where);
+    }
+    h.type = hdf5::read_string_attribute(file, "type", where);
+    h.delay = hdf5::read_string_attribute(file, "delay", where);
+    h.cp_length = static_cast<int>(hdf5::read_integer_attribute(file, "cp_length", where));
+    h.first_tap = static_cast<int>(hdf5::read_integer_attribute(file, "first_tap", where));
+    h.num_rx = static_cast<int>(hdf5::read_integer_attribute(file, "num_rx", where));
+    h.num_tx = static_cast<int>(hdf5::read_integer_attribute(file, "num_tx", where));
+    h.ap = static_cast<int>(hdf5::read_integer_attribute(file, "ap", where));
+    h.per_tx = hdf5::read_integer_attribute(file, "per_tx", where) != 0;
+    h.compact = hdf5::read_integer_attribute(file, "compact", where) != 0;
+    h.source = hdf5::read_string_attribute(file, "source", where);
+    out.num_dropped = static_cast<std::size_t>(hdf5::read_integer_attribute(file, "num_dropped", where));
+    const H5::DataSet features = file.openDataSet("features");
+    const H5::DataSet positions = file.openDataSet("positions");
+    const H5::DataSet source_rows = file.openDataSet("source_row");
+    const auto fd = hdf5::dims_of(features), pd = hdf5::dims_of(positions);
+    if (fd.size() < 2 || pd.size() != 2 || pd[0] != fd[0] || hdf5::dims_of(source_rows) != std::vector<hsize_t>{fd[0]}) {
+      raise("{}: /features, /positions and /source_row disagree in rows", where);
+    }
+    out.num_rows = fd[0];
+    h.num_dims = static_cast<int>(pd[1]);
+    h.row_shape.assign(fd.begin() + 1, fd.end());
+    std::size_t row = 1;
+    for (auto d : h.row_shape) row *= d;
+    out.features.resize(out.num_rows * row);
+    out.positions.resize(out.num_rows * pd[1]);
+    out.source_rows.resize(out.num_rows);
+    hdf5::read_rows(features, H5::PredType::NATIVE_FLOAT, out.features.data(), 0, out.num_rows);
+    hdf5::read_rows(positions, H5::PredType::NATIVE_DOUBLE, out.positions.data(), 0, out.num_rows);
+    hdf5::read_rows(source_rows, H5::PredType::NATIVE_INT64, out.source_rows.data(), 0, out.num_rows);
+  } catch (const H5::Exception& e) {
+    raise("{}: {}", where, hdf5::describe(e));
+  }
+  return out;
+}
+
+}  // namespace csipos::io
