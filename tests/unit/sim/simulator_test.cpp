@@ -100,6 +100,24 @@ TEST(simulator, files_follow_the_dataset_contract_for_every_preset) {
   }
 }
 
+TEST(simulator, narrower_bandwidths_use_their_vht_numerology) {
+  for (double bandwidth : {20e6, 40e6}) {
+    temp_dir dir;
+    auto r = small_request("kitchen-nlos", dir / "out");
+    r.scenario.bandwidth_hz = bandwidth;
+    r.scenario.ue.num_tx = 1;
+    r.scenario.aps[0].num_rx = 1;
+    const auto summary = simulate_campaign(r);
+    const io::dataset_reader reader(summary.train_path);
+    const auto& n = reader.header().numerology;
+    EXPECT_EQ(n.num_subcarriers, bandwidth == 20e6 ? 64 : 128);
+    EXPECT_EQ(n.used_subcarriers.size(), bandwidth == 20e6 ? 56u : 114u);
+    EXPECT_EQ(reader.header().aps[0].num_rx, 1);
+    const auto rows = reader.read(0, 1);
+    EXPECT_GT(std::norm(rows.csi[0][n.used_subcarriers[0]]), 0.0f);
+  }
+}
+
 TEST(simulator, holdout_split_keeps_train_and_test_rows_apart) {
   const auto s = preset("kitchen-nlos");
   const auto paths = plan_paths(s, 3, 800, 200);
