@@ -18,3 +18,6 @@ csipos_add_test(test_features
   SOURCES features/autocorrelation_test.cpp features/delay_transform_test.cpp
           features/features_test.cpp
   DEPS csipos::features LABELS features)
+csipos_add_test(test_grid
+  SOURCES grid/targets_test.cpp
+  DEPS csipos::grid glpk LABELS grid)
