@@ -7,8 +7,8 @@ csipos_add_test(test_dsp
   DEPS csipos::dsp LABELS dsp)
 csipos_add_test(test_io
   SOURCES io/dataset_test.cpp io/dataset_reader_rejects_test.cpp io/dataset_test_support.cpp
-          io/feature_file_test.cpp
-  DEPS csipos::io hdf5::hdf5 LABELS io)
+          io/feature_file_test.cpp io/point_file_test.cpp
+  DEPS csipos::io hdf5::hdf5 hdf5::hdf5_cpp LABELS io)
 target_include_directories(test_io PRIVATE ${HDF5_INCLUDE_DIRS})
 csipos_add_test(test_sim
   SOURCES sim/image_source_test.cpp sim/frequency_response_test.cpp sim/impairments_test.cpp

@@ -1,0 +1,55 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/core/error.h"
+#include "csipos/io/point_file.h"
+#include "dataset_test_support.h"
+
+#include <H5Cpp.h>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+namespace csipos::io {
+namespace {
+
+using testing::HasSubstr;
+
+TEST(point_file, csv_with_header_comments_and_blank_lines) {
+  testing_support::temp_dir dir("points");
+  std::ofstream(dir / "g.csv") << "x,y\n# survey of 2026-12-01\n0.5, 1.0\n\n1.5,2.25\r\n3,4\n";
+  const auto p = read_point_file(dir / "g.csv");
+  EXPECT_EQ(p.num_dims, 2);
+  EXPECT_EQ(p.points, (std::vector<double>{0.5, 1.0, 1.5, 2.25, 3, 4}));
+}
+
+TEST(point_file, csv_errors_name_file_and_line) {
+  testing_support::temp_dir dir("points");
+  std::ofstream(dir / "a.csv") << "1,2\n3,4,5\n";
+  EXPECT_THAT([&] { read_point_file(dir / "a.csv"); },
+              testing::ThrowsMessage<error>(HasSubstr("line 2 has 3 coordinates, earlier lines 2")));
+  std::ofstream(dir / "b.csv") << "1,2\n3,abc\n";
+  EXPECT_THAT([&] { read_point_file(dir / "b.csv"); },
+              testing::ThrowsMessage<error>(HasSubstr("line 2: 'abc' is not a number")));
+  EXPECT_THAT([&] { read_point_file(dir / "none.csv"); },
+              testing::ThrowsMessage<error>(HasSubstr("no such file")));
+  EXPECT_THAT([&] { read_point_file(dir / "g.json"); },
+              testing::ThrowsMessage<error>(HasSubstr("unknown grid file type '.json'")));
+}
+
+TEST(point_file, hdf5_grid_points) {
+  testing_support::temp_dir dir("points");
+  {
+    H5::H5File f((dir / "g.h5").string(), H5F_ACC_TRUNC);
+    const hsize_t dims[2] = {2, 3};
+    const double v[6] = {0, 1, 2, 3, 4, 5};
+    f.createDataSet("grid_points", H5::PredType::IEEE_F64LE, H5::DataSpace(2, dims))
+        .write(v, H5::PredType::NATIVE_DOUBLE);
+  }
+  const auto p = read_point_file(dir / "g.h5");
+  EXPECT_EQ(p.num_dims, 3);
+  EXPECT_EQ(p.points[5], 5.0);
+}
+
+}  // namespace
+}  // namespace csipos::io
