@@ -17,6 +17,7 @@ option(CSIPOS_BUILD_TESTS "Build the unit and integration tests" ${csipos_is_top
 option(CSIPOS_BUILD_BENCH "Build the benchmarks" ${csipos_is_top_level})
 option(CSIPOS_BUILD_APPS "Build the csipos command-line tool" ON)
 set(CSIPOS_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
+option(CSIPOS_WITH_TORCH "Build the LibTorch modules (nn) and what needs them" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

@@ -15,7 +15,8 @@ release_done=$(date +%s)
 if [[ "${CSIPOS_SKIP_SANITIZERS:-0}" != 1 ]]; then
   echo "== sanitizer build (address;undefined) of the non-Torch tests"
   BUILD_DIR="$root/build-asan" bash scripts/build.sh -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    "-DCSIPOS_SANITIZE=address;undefined" -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF
+    "-DCSIPOS_SANITIZE=address;undefined" -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF \
+    -DCSIPOS_WITH_TORCH=OFF
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
      ctest --output-on-failure -j "$(nproc)" -LE torch)
 fi

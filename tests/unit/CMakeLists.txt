@@ -21,3 +21,11 @@ csipos_add_test(test_features
 csipos_add_test(test_grid
   SOURCES grid/targets_test.cpp
   DEPS csipos::grid glpk LABELS grid)
+if(CSIPOS_WITH_TORCH)
+  find_package(Torch REQUIRED)
+  csipos_add_test(test_nn
+    SOURCES nn/model_test.cpp
+    DEPS csipos::nn ${TORCH_LIBRARIES} LABELS "nn;torch")
+  target_include_directories(test_nn PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_compile_options(test_nn PRIVATE -Wno-conversion -Wno-shadow -Wno-pedantic -Wno-unused-parameter)
+endif()

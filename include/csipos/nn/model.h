@@ -1,0 +1,137 @@
+// SPDX-License-Identifier: MIT
+// The positioning networks of section III-B, behind a Torch-free interface (Torch types stay in
+// src/nn): the probability-map net (six linear layers, ReLU after the first five, BatchNorm after
+// linear 1 and 2, softmax over K grid points, BCE loss) and the coordinate-regression baseline
+// (same trunk, D linear outputs, MSE loss).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace csipos::nn {
+
+enum class output_kind {
+  /// Softmax over K grid points, trained with BCE against the target PMFs.
+  probmap,
+  /// D coordinates [m], trained with MSE against the positions.
+  coords,
+};
+
+std::string to_string(output_kind kind);
+output_kind output_kind_from_string(const std::string& name);
+
+/// Architecture. Defaults: the measured sweep in docs/training.md.
+struct network_config {
+  output_kind output = output_kind::probmap;
+  /// Widths of the five hidden layers (linear 1..5), each >= 1.
+  std::vector<int> hidden{1024, 512, 512, 256, 256};
+};
+
+/// Checks the configuration; throws csipos::error naming the field.
+void validate(const network_config& config);
+
+/// Optimisation recipe (Adam, cosine-decayed learning rate, early stopping).
+struct training_config {
+  /// Passes over the training rows, >= 1.
+  int epochs = 60;
+  /// Rows per step, >= 2 (BatchNorm needs a batch).
+  int batch_size = 128;
+  /// Peak learning rate of Adam, > 0; decays to lr * final_lr_fraction along a cosine.
+  double learning_rate = 1e-3;
+  double final_lr_fraction = 0.02;
+  /// Decoupled weight decay (AdamW), >= 0.
+  double weight_decay = 0.0;
+  /// Share of the training rows held out for validation, in [0, 0.5).
+  double validation_fraction = 0.1;
+  /// Stop when the validation mean distance error has not improved for this many epochs
+  /// (0: never stop early). The best epoch's weights are kept.
+  int patience = 15;
+  /// Seed of initialisation, shuffling and the validation split.
+  std::uint64_t seed = 1;
+  /// Intra-op threads for Torch, >= 1.
+  int threads = 2;
+};
+
+void validate(const training_config& config);
+
+/// What happened in one epoch.
+struct epoch_report {
+  int epoch = 0;
+  double train_loss = 0.0;
+  double validation_mean_m = 0.0;
+  double learning_rate = 0.0;
+  double samples_per_s = 0.0;
+};
+
+/// The whole run.
+struct training_report {
+  std::vector<epoch_report> epochs;
+  int best_epoch = 0;
+  double best_validation_mean_m = 0.0;
+  double elapsed_s = 0.0;
+  std::size_t num_train = 0, num_validation = 0;
+};
+
+/// Training data: features [N, F] with either target PMFs [N, K] (probmap) or positions [N, D]
+/// (coords). Positions are always given: validation measures distance error with them. For
+/// probmap models the grid [K, D] maps PMFs to positions (x_hat = G p).
+struct training_data {
+  std::size_t num_samples = 0;
+  std::size_t num_features = 0;
+  std::span<const float> features;
+  std::span<const float> targets;   // probmap only: [N, K]
+  std::span<const double> positions;  // [N, D]
+  int num_dims = 2;
+};
+
+/// A trained (or freshly initialised) network with its input and output sizes.
+class positioning_model {
+ public:
+  /// A new network with Glorot-uniform weights (zero biases) from `seed`.
+  /// num_outputs: K for probmap, D for coords.
+  positioning_model(const network_config& config, std::size_t num_features,
+                    std::size_t num_outputs, std::span<const double> grid_points,
+                    std::uint64_t seed);
+  ~positioning_model();
+  positioning_model(positioning_model&&) noexcept;
+  positioning_model& operator=(positioning_model&&) noexcept;
+
+  const network_config& config() const;
+  std::size_t num_features() const;
+  std::size_t num_outputs() const;
+
+  /// Trains in place; `progress` is called after every epoch.
+  training_report train(const training_data& data, const training_config& config,
+                        const std::function<void(const epoch_report&)>& progress = {});
+
+  /// Inference (evaluation mode): outputs [n, num_outputs] - PMFs or coordinates.
+  void predict(std::span<const float> features, std::size_t n, std::span<float> outputs) const;
+
+  /// Number of trainable parameters.
+  std::size_t num_parameters() const;
+
+  /// Saves weights plus `metadata` (a JSON text with everything needed to use them) to one
+  /// file, atomically.
+  void save(const std::filesystem::path& path, const std::string& metadata) const;
+  /// Loads a file written by save(); `metadata` receives its JSON text. Throws csipos::error
+  /// when the file is not a csipos checkpoint or is damaged.
+  static positioning_model load(const std::filesystem::path& path, std::string& metadata);
+
+ private:
+  struct impl;
+  explicit positioning_model(std::unique_ptr<impl> state);
+  std::unique_ptr<impl> impl_;
+};
+
+/// Numerically stable BCE between softmax(logits) and target PMFs, both [n, K]:
+/// -mean over n and k of [p log q + (1 - p) log(1 - q)], with log q = log_softmax(logits) and
+/// log(1 - q) = log(-expm1(log q)) (finite even for saturated logits). For tests and tools.
+double bce_loss(std::span<const float> logits, std::span<const float> targets, std::size_t n,
+                std::size_t k);
+
+}  // namespace csipos::nn

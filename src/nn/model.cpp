@@ -1,0 +1,281 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/core/check.h"
+#include "csipos/core/error.h"
+#include "csipos/core/rng.h"
+#include "torch_support_impl.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <system_error>
+
+namespace csipos::nn {
+
+struct positioning_model::impl {
+  network_config config;
+  std::int64_t num_features = 0, num_outputs = 0;
+  torch::Tensor grid;  // [K, D] float32, probmap only
+  std::shared_ptr<detail::network> net;
+
+  // Positions estimated from raw network outputs: x_hat = softmax(z) G (probmap) or z (coords).
+  torch::Tensor positions_from(const torch::Tensor& out) const {
+    return config.output == output_kind::probmap ? torch::softmax(out, 1).matmul(grid) : out;
+  }
+};
+
+namespace {
+
+constexpr std::int64_t checkpoint_version = 1;
+
+torch::Tensor as_tensor(std::span<const float> v, std::int64_t rows, std::int64_t cols) {
+  // from_blob does not copy: callers keep the span alive while the tensor is used.
+  return torch::from_blob(const_cast<float*>(v.data()), {rows, cols}, torch::kFloat32);
+}
+
+}  // namespace
+
+positioning_model::positioning_model(std::unique_ptr<impl> state) : impl_(std::move(state)) {}
+
+positioning_model::positioning_model(const network_config& config, std::size_t num_features,
+                                     std::size_t num_outputs, std::span<const double> grid_points,
+                                     std::uint64_t seed)
+    : impl_(std::make_unique<impl>()) {
+  validate(config);
+  CSIPOS_CHECK(num_features > 0 && num_outputs > 0);
+  auto& s = *impl_;
+  s.config = config;
+  s.num_features = static_cast<std::int64_t>(num_features);
+  s.num_outputs = static_cast<std::int64_t>(num_outputs);
+  if (config.output == output_kind::probmap) {
+    CSIPOS_CHECK(grid_points.size() % num_outputs == 0 && !grid_points.empty(),
+                 "a probmap model needs the K x D grid");
+    const auto d = static_cast<std::int64_t>(grid_points.size() / num_outputs);
+    s.grid = torch::from_blob(const_cast<double*>(grid_points.data()), {s.num_outputs, d}, torch::kFloat64)
+                 .to(torch::kFloat32).clone();
+  }
+  torch::manual_seed(seed);
+  s.net = std::make_shared<detail::network>(config, s.num_features, s.num_outputs);
+  detail::glorot_initialise(*s.net);
+}
+
+positioning_model::~positioning_model() = default;
+positioning_model::positioning_model(positioning_model&&) noexcept = default;
+positioning_model& positioning_model::operator=(positioning_model&&) noexcept = default;
+
+const network_config& positioning_model::config() const { return impl_->config; }
+std::size_t positioning_model::num_features() const { return static_cast<std::size_t>(impl_->num_features); }
+std::size_t positioning_model::num_outputs() const { return static_cast<std::size_t>(impl_->num_outputs); }
+
+std::size_t positioning_model::num_parameters() const {
+  std::size_t n = 0;
+  for (const auto& p : impl_->net->parameters()) n += static_cast<std::size_t>(p.numel());
+  return n;
+}
+
+training_report positioning_model::train(const training_data& data, const training_config& config,
+                                         const std::function<void(const epoch_report&)>& progress) {
+  validate(config);
+  auto& s = *impl_;
+  const auto start = std::chrono::steady_clock::now();
+  const auto n = static_cast<std::int64_t>(data.num_samples);
+  if (static_cast<std::int64_t>(data.num_features) != s.num_features) {
+    raise("training data has {} features per row, the network expects {}", data.num_features, s.num_features);
+  }
+  CSIPOS_CHECK_EQ(data.features.size(), data.num_samples * data.num_features);
+  CSIPOS_CHECK_EQ(data.positions.size(), data.num_samples * static_cast<std::size_t>(data.num_dims));
+  torch::set_num_threads(config.threads);
+  torch::manual_seed(config.seed);
+
+  // Validation split from the training rows: a seeded random subset.
+  std::vector<std::int64_t> order(static_cast<std::size_t>(n));
+  for (std::int64_t i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
+  rng split_engine(derive_seed(config.seed, 1));
+  for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[split_engine.uniform_index(i)]);
+  const auto num_val = static_cast<std::int64_t>(std::llround(config.validation_fraction * static_cast<double>(n)));
+  const auto num_train = n - num_val;
+  if (num_train < config.batch_size) {
+    raise("only {} training rows after the validation split; need at least the batch size {}", num_train,
+          config.batch_size);
+  }
+  const auto all_x = as_tensor(data.features, n, s.num_features);
+  const auto all_pos = torch::from_blob(const_cast<double*>(data.positions.data()), {n, data.num_dims},
+                                        torch::kFloat64).to(torch::kFloat32);
+  torch::Tensor all_y;
+  if (s.config.output == output_kind::probmap) {
+    CSIPOS_CHECK_EQ(data.targets.size(), data.num_samples * static_cast<std::size_t>(s.num_outputs));
+    all_y = as_tensor(data.targets, n, s.num_outputs);
+  } else {
+    CSIPOS_CHECK_EQ(static_cast<std::int64_t>(data.num_dims), s.num_outputs);
+    all_y = all_pos;
+  }
+  const auto index = torch::tensor(order, torch::kInt64);
+  const auto train_index = index.slice(0, 0, num_train);
+  const auto val_index = index.slice(0, num_train, n);
+  // Contiguous copies: index_select per batch on a contiguous block is the cheapest gather.
+  const auto train_x = all_x.index_select(0, train_index);
+  const auto train_y = all_y.index_select(0, train_index);
+  const auto val_x = all_x.index_select(0, val_index);
+  const auto val_pos = all_pos.index_select(0, val_index);
+
+  torch::optim::AdamW optimizer(s.net->parameters(),
+                                torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
+  const std::int64_t steps_per_epoch = num_train / config.batch_size;  // drop the ragged batch
+  const double total_steps = static_cast<double>(steps_per_epoch) * config.epochs;
+  const double lr_min = config.learning_rate * config.final_lr_fraction;
+
+  training_report report;
+  report.num_train = static_cast<std::size_t>(num_train);
+  report.num_validation = static_cast<std::size_t>(num_val);
+  report.best_validation_mean_m = std::numeric_limits<double>::infinity();
+  std::vector<torch::Tensor> best_state;
+  auto snapshot = [&] {
+    best_state.clear();
+    for (const auto& p : s.net->parameters()) best_state.push_back(p.detach().clone());
+    for (const auto& b : s.net->buffers()) best_state.push_back(b.detach().clone());
+  };
+  int since_best = 0;
+  rng shuffle_engine(derive_seed(config.seed, 2));
+  std::vector<std::int64_t> perm(static_cast<std::size_t>(num_train));
+  std::int64_t step = 0;
+  for (int epoch = 1; epoch <= config.epochs; ++epoch) {
+    const auto epoch_start = std::chrono::steady_clock::now();
+    for (std::int64_t i = 0; i < num_train; ++i) perm[static_cast<std::size_t>(i)] = i;
+    for (std::size_t i = perm.size(); i > 1; --i) std::swap(perm[i - 1], perm[shuffle_engine.uniform_index(i)]);
+    const auto perm_tensor = torch::tensor(perm, torch::kInt64);
+    s.net->train();
+    double loss_sum = 0.0;
+    double lr = config.learning_rate;
+    for (std::int64_t b = 0; b < steps_per_epoch; ++b, ++step) {
+      lr = lr_min + 0.5 * (config.learning_rate - lr_min) *
+                        (1.0 + std::cos(std::numbers::pi * static_cast<double>(step) / total_steps));
+      for (auto& group : optimizer.param_groups()) {
+        static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+      }
+      const auto idx = perm_tensor.slice(0, b * config.batch_size, (b + 1) * config.batch_size);
+      const auto x = train_x.index_select(0, idx);
+      const auto y = train_y.index_select(0, idx);
+      optimizer.zero_grad();
+      const auto out = s.net->forward(x);
+      const auto loss = s.config.output == output_kind::probmap ? detail::bce_softmax_loss(out, y)
+                                                                : torch::mse_loss(out, y);
+      loss.backward();
+      optimizer.step();
+      loss_sum += loss.item<double>();
+    }
+    epoch_report e;
+    e.epoch = epoch;
+    e.train_loss = loss_sum / static_cast<double>(std::max<std::int64_t>(1, steps_per_epoch));
+    e.learning_rate = lr;
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
+    e.samples_per_s = static_cast<double>(steps_per_epoch * config.batch_size) / seconds;
+    if (num_val > 0) {
+      torch::NoGradGuard no_grad;
+      s.net->eval();
+      const auto est = s.positions_from(s.net->forward(val_x));
+      e.validation_mean_m = (est - val_pos).norm(2, 1).mean().item<double>();
+    } else {
+      e.validation_mean_m = std::nan("");
+    }
+    report.epochs.push_back(e);
+    if (progress) progress(e);
+    const bool better = num_val == 0 || e.validation_mean_m < report.best_validation_mean_m;
+    if (better) {
+      report.best_validation_mean_m = num_val == 0 ? e.validation_mean_m : e.validation_mean_m;
+      report.best_epoch = epoch;
+      snapshot();
+      since_best = 0;
+    } else if (config.patience > 0 && ++since_best >= config.patience) {
+      break;
+    }
+  }
+  // Keep the best epoch's weights and BatchNorm statistics.
+  {
+    torch::NoGradGuard no_grad;
+    std::size_t i = 0;
+    for (auto& p : s.net->parameters()) p.copy_(best_state[i++]);
+    for (auto& b : s.net->buffers()) b.copy_(best_state[i++]);
+  }
+  s.net->eval();
+  report.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+void positioning_model::predict(std::span<const float> features, std::size_t n,
+                                std::span<float> outputs) const {
+  const auto& s = *impl_;
+  CSIPOS_CHECK_EQ(features.size(), n * static_cast<std::size_t>(s.num_features));
+  CSIPOS_CHECK_EQ(outputs.size(), n * static_cast<std::size_t>(s.num_outputs));
+  if (n == 0) return;
+  torch::NoGradGuard no_grad;
+  s.net->eval();
+  auto out = s.net->forward(as_tensor(features, static_cast<std::int64_t>(n), s.num_features));
+  if (s.config.output == output_kind::probmap) out = torch::softmax(out, 1);
+  out = out.contiguous();
+  std::copy_n(out.data_ptr<float>(), outputs.size(), outputs.data());
+}
+
+void positioning_model::save(const std::filesystem::path& path, const std::string& metadata) const {
+  const auto& s = *impl_;
+  std::filesystem::path partial = path;
+  partial += ".partial";
+  try {
+    torch::serialize::OutputArchive archive;
+    s.net->save(archive);
+    std::vector<std::int64_t> arch{checkpoint_version, s.num_features, s.num_outputs,
+                                   s.config.output == output_kind::probmap ? 0 : 1};
+    arch.insert(arch.end(), s.config.hidden.begin(), s.config.hidden.end());
+    archive.write("csipos_architecture", torch::tensor(arch, torch::kInt64));
+    if (s.grid.defined()) archive.write("csipos_grid", s.grid);
+    std::vector<std::int64_t> bytes(metadata.begin(), metadata.end());
+    archive.write("csipos_metadata", torch::tensor(bytes, torch::kInt64).to(torch::kUInt8));
+    archive.save_to(partial.string());
+  } catch (const c10::Error& e) {
+    std::error_code ignored;
+    std::filesystem::remove(partial, ignored);
+    raise("cannot write '{}': {}", path.string(), e.what_without_backtrace());
+  }
+  std::error_code ec;
+  std::filesystem::rename(partial, path, ec);
+  if (ec) raise("cannot write '{}': rename failed: {}", path.string(), ec.message());
+}
+
+positioning_model positioning_model::load(const std::filesystem::path& path, std::string& metadata) {
+  if (!std::filesystem::exists(path)) raise("cannot read '{}': no such file", path.string());
+  auto state = std::make_unique<impl>();
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path.string());
+    torch::Tensor arch;
+    if (!archive.try_read("csipos_architecture", arch)) {
+      raise("cannot read '{}': not a csipos checkpoint (no architecture record)", path.string());
+    }
+    arch = arch.contiguous();
+    const auto* a = arch.data_ptr<std::int64_t>();
+    if (arch.numel() != 9 || a[0] != checkpoint_version) {
+      raise("cannot read '{}': unsupported checkpoint version", path.string());
+    }
+    state->num_features = a[1];
+    state->num_outputs = a[2];
+    state->config.output = a[3] == 0 ? output_kind::probmap : output_kind::coords;
+    state->config.hidden.assign(a + 4, a + 9);
+    validate(state->config);
+    if (state->config.output == output_kind::probmap) {
+      if (!archive.try_read("csipos_grid", state->grid)) raise("cannot read '{}': probmap checkpoint without its grid", path.string());
+    }
+    torch::Tensor bytes;
+    if (archive.try_read("csipos_metadata", bytes)) {
+      bytes = bytes.contiguous();
+      metadata.assign(reinterpret_cast<const char*>(bytes.data_ptr<std::uint8_t>()), static_cast<std::size_t>(bytes.numel()));
+    }
+    state->net = std::make_shared<detail::network>(state->config, state->num_features, state->num_outputs);
+    state->net->load(archive);
+    state->net->eval();
+  } catch (const c10::Error& e) {
+    raise("cannot read '{}': not a readable checkpoint ({})", path.string(),
+          std::string(e.what_without_backtrace()).substr(0, 200));
+  }
+  return positioning_model(std::move(state));
+}
+
+}  // namespace csipos::nn

@@ -1,0 +1,193 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/core/error.h"
+#include "csipos/core/rng.h"
+#include "csipos/nn/model.h"
+#include "nn/torch_support_impl.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+
+namespace csipos::nn {
+namespace {
+
+using testing::HasSubstr;
+
+std::filesystem::path temp_path(const std::string& name) {
+  return std::filesystem::temp_directory_path() / ("csipos-nn-" + std::to_string(::getpid()) + "-" + name);
+}
+
+TEST(bce_loss, equals_the_hand_computed_value) {
+  // K = 3, logits (1, 2, 3): q = softmax; target (0.2, 0.8, 0).
+  const std::vector<float> z{1, 2, 3}, p{0.2f, 0.8f, 0.0f};
+  const double s = std::exp(1.0) + std::exp(2.0) + std::exp(3.0);
+  double expected = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double q = std::exp(z[k]) / s;
+    expected -= p[k] * std::log(q) + (1 - p[k]) * std::log(1 - q);
+  }
+  expected /= 3.0;
+  EXPECT_NEAR(bce_loss(z, p, 1, 3), expected, 1e-6);
+  // Two equal logits, one-hot target: -(log 0.5 + log 0.5) / 2 = ln 2.
+  EXPECT_NEAR(bce_loss(std::vector<float>{0, 0}, std::vector<float>{1, 0}, 1, 2), std::log(2.0), 1e-7);
+}
+
+TEST(bce_loss, is_finite_at_saturated_logits) {
+  const std::vector<float> z{1000, -1000, 0}, p{0, 1, 0};
+  const double loss = bce_loss(z, p, 1, 3);
+  EXPECT_TRUE(std::isfinite(loss));
+  EXPECT_GT(loss, 100.0);  // confidently wrong is expensive
+  // And the gradient is finite too.
+  auto logits = torch::tensor({1000.0f, -1000.0f, 0.0f}).reshape({1, 3}).set_requires_grad(true);
+  detail::bce_softmax_loss(logits, torch::tensor({0.0f, 1.0f, 0.0f}).reshape({1, 3})).backward();
+  EXPECT_TRUE(torch::isfinite(logits.grad()).all().item<bool>());
+}
+
+TEST(network, gradients_match_central_differences) {
+  torch::manual_seed(3);
+  network_config c{.hidden = {6, 5, 5, 4, 4}};
+  detail::network net(c, 3, 7);
+  detail::glorot_initialise(net);
+  net.to(torch::kFloat64);
+  net.train();
+  const auto x = torch::randn({8, 3}, torch::kFloat64);
+  const auto p = torch::softmax(torch::randn({8, 7}, torch::kFloat64), 1);
+  auto loss_of = [&] { return detail::bce_softmax_loss(net.forward(x), p); };
+  net.zero_grad();
+  loss_of().backward();
+  for (auto* w : {&net.l1->weight, &net.l3->weight, &net.l6->weight}) {
+    auto grad = w->grad().clone();
+    torch::NoGradGuard no_grad;
+    for (int i = 0; i < 4; ++i) {
+      const auto flat = w->view({-1});
+      const double h = 1e-6, original = flat[i].item<double>();
+      flat[i] = original + h;
+      const double up = loss_of().item<double>();
+      flat[i] = original - h;
+      const double down = loss_of().item<double>();
+      flat[i] = original;
+      EXPECT_NEAR(grad.view({-1})[i].item<double>(), (up - down) / (2 * h), 1e-6);
+    }
+  }
+}
+
+// A smooth learnable map: 64 random Fourier features of a position in [0, 1]^2.
+struct toy_problem {
+  std::vector<float> features;
+  std::vector<double> positions;
+  std::size_t n;
+};
+
+toy_problem make_toy(std::size_t n, std::uint64_t seed) {
+  rng w(99), r(seed);  // fixed feature map, random positions
+  std::vector<double> freq(64 * 2), phase(64);
+  for (auto& f : freq) f = 4.0 * w.normal();
+  for (auto& ph : phase) ph = w.uniform(0, 6.283);
+  toy_problem t{{}, {}, n};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = r.uniform(), y = r.uniform();
+    t.positions.push_back(x);
+    t.positions.push_back(y);
+    for (int k = 0; k < 64; ++k) t.features.push_back(static_cast<float>(std::cos(freq[2 * k] * x + freq[2 * k + 1] * y + phase[k])));
+  }
+  return t;
+}
+
+// Bilinear targets on a 6 x 6 grid over the unit square.
+std::vector<float> bilinear_targets(const std::vector<double>& pos, std::vector<double>& grid) {
+  grid.clear();
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) grid.push_back(i / 5.0), grid.push_back(j / 5.0);
+  std::vector<float> t(pos.size() / 2 * 36, 0.0f);
+  for (std::size_t s = 0; s < pos.size() / 2; ++s) {
+    const double u = pos[2 * s] * 5, v = pos[2 * s + 1] * 5;
+    const int i = std::min(4, int(u)), j = std::min(4, int(v));
+    const double fu = u - i, fv = v - j;
+    t[s * 36 + i * 6 + j] += float((1 - fu) * (1 - fv));
+    t[s * 36 + (i + 1) * 6 + j] += float(fu * (1 - fv));
+    t[s * 36 + i * 6 + j + 1] += float((1 - fu) * fv);
+    t[s * 36 + (i + 1) * 6 + j + 1] += float(fu * fv);
+  }
+  return t;
+}
+
+double mean_error(const positioning_model& m, const toy_problem& test, const std::vector<double>& grid) {
+  std::vector<float> out(test.n * m.num_outputs());
+  m.predict(test.features, test.n, out);
+  double sum = 0.0;
+  for (std::size_t s = 0; s < test.n; ++s) {
+    double x = 0, y = 0;
+    if (m.config().output == output_kind::probmap) {
+      for (std::size_t k = 0; k < 36; ++k) x += out[s * 36 + k] * grid[2 * k], y += out[s * 36 + k] * grid[2 * k + 1];
+    } else {
+      x = out[2 * s], y = out[2 * s + 1];
+    }
+    sum += std::hypot(x - test.positions[2 * s], y - test.positions[2 * s + 1]);
+  }
+  return sum / static_cast<double>(test.n);
+}
+
+TEST(positioning_model, learns_a_toy_map_to_a_stated_error) {
+  const auto train = make_toy(3000, 1), test = make_toy(500, 2);
+  std::vector<double> grid;
+  const auto targets = bilinear_targets(train.positions, grid);
+  const training_config tc{.epochs = 25, .batch_size = 64, .learning_rate = 2e-3, .patience = 0, .threads = 2};
+  for (auto output : {output_kind::probmap, output_kind::coords}) {
+    positioning_model m({.output = output, .hidden = {128, 128, 64, 64, 64}}, 64,
+                        output == output_kind::probmap ? 36 : 2, grid, 5);
+    const training_data data{3000, 64, train.features, targets, train.positions, 2};
+    const auto report = m.train(data, tc);
+    EXPECT_EQ(report.num_validation, 300u);
+    // Guessing the centre gives 0.38 m; a working pipeline gets well under 5 cm on this map.
+    const double error = mean_error(m, test, grid);
+    EXPECT_LT(error, 0.05) << to_string(output);
+    EXPECT_LT(report.epochs.back().train_loss, report.epochs.front().train_loss);
+  }
+}
+
+TEST(positioning_model, checkpoint_round_trip_gives_bit_identical_predictions) {
+  const auto train = make_toy(400, 3);
+  std::vector<double> grid;
+  const auto targets = bilinear_targets(train.positions, grid);
+  positioning_model m({.hidden = {32, 32, 16, 16, 16}}, 64, 36, grid, 7);
+  m.train({400, 64, train.features, targets, train.positions, 2}, {.epochs = 2, .batch_size = 32});
+  const auto path = temp_path("ckpt");
+  m.save(path, R"({"hello": 1})");
+  std::string metadata;
+  const auto loaded = positioning_model::load(path, metadata);
+  EXPECT_EQ(metadata, R"({"hello": 1})");
+  EXPECT_EQ(loaded.num_parameters(), m.num_parameters());
+  std::vector<float> a(400 * 36), b(400 * 36);
+  m.predict(train.features, 400, a);
+  loaded.predict(train.features, 400, b);
+  EXPECT_EQ(a, b);
+  std::filesystem::remove(path);
+}
+
+TEST(positioning_model, bad_inputs_are_clear_errors) {
+  std::vector<double> grid{0, 0, 1, 0, 0, 1};
+  positioning_model m({.hidden = {4, 4, 4, 4, 4}}, 10, 3, grid, 1);
+  const std::vector<float> f(5 * 9), t(5 * 3);
+  const std::vector<double> p(5 * 2);
+  EXPECT_THAT([&] { m.train({5, 9, f, t, p, 2}, {}); },
+              testing::ThrowsMessage<error>(HasSubstr("has 9 features per row, the network expects 10")));
+  const auto junk = temp_path("junk");
+  std::ofstream(junk) << "not a checkpoint";
+  std::string metadata;
+  EXPECT_THAT([&] { positioning_model::load(junk, metadata); },
+              testing::ThrowsMessage<error>(HasSubstr("not a readable checkpoint")));
+  std::filesystem::remove(junk);
+  EXPECT_THAT([&] { positioning_model::load(temp_path("absent"), metadata); },
+              testing::ThrowsMessage<error>(HasSubstr("no such file")));
+  EXPECT_THAT([] { validate(training_config{.batch_size = 1}); },
+              testing::ThrowsMessage<error>(HasSubstr("batch_size = 1")));
+  EXPECT_THAT([] { validate(network_config{.hidden = {1, 2}}); },
+              testing::ThrowsMessage<error>(HasSubstr("has 2 widths")));
+}
+
+}  // namespace
+}  // namespace csipos::nn
