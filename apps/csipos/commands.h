@@ -10,6 +10,9 @@ void add_simulate_command(CLI::App& app);
 void add_sim_stats_command(CLI::App& app);
 void add_inspect_command(CLI::App& app);
 void add_features_command(CLI::App& app);
+void add_train_command(CLI::App& app);
+void add_predict_command(CLI::App& app);
+void add_evaluate_command(CLI::App& app);
 
 /// Threads to use when the user does not say: every core.
 int default_thread_count();

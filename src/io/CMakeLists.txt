@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 csipos_add_module(io
-  SOURCES dataset.cpp feature_file.cpp point_file.cpp hdf5_support.cpp
+  SOURCES dataset.cpp feature_file.cpp point_file.cpp prediction_file.cpp hdf5_support.cpp
   DEPS csipos::core
   PRIVATE_DEPS hdf5::hdf5_cpp hdf5::hdf5)
 # The HDF5 C++ headers live under hdf5/serial on Debian.

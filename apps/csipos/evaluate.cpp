@@ -1,0 +1,61 @@
+// SPDX-License-Identifier: MIT
+// csipos evaluate --pred pred.h5 --truth test.h5 [--json out.json]
+#include "commands.h"
+#include "csipos/core/error.h"
+#include "csipos/eval/metrics.h"
+#include "csipos/io/dataset.h"
+#include "csipos/io/prediction_file.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+namespace csipos::app {
+
+void add_evaluate_command(CLI::App& app) {
+  struct options {
+    std::string pred, truth, json;
+  };
+  auto o = std::make_shared<options>();
+  auto* cmd = app.add_subcommand("evaluate", "distance errors of predictions against ground truth");
+  cmd->add_option("--pred", o->pred, "predictions file")->required();
+  cmd->add_option("--truth", o->truth, "the dataset the predictions are for")->required();
+  cmd->add_option("--json", o->json, "also write the summary as JSON");
+  cmd->callback([o] {
+    const auto p = io::read_prediction_file(o->pred);
+    const io::dataset_reader truth(o->truth);
+    if (truth.header().num_dims != p.num_dims) {
+      raise("'{}' has {}-D predictions, '{}' {}-D positions", o->pred, p.num_dims, o->truth, truth.header().num_dims);
+    }
+    const auto all = truth.read_positions();
+    const auto d = static_cast<std::size_t>(p.num_dims);
+    std::vector<double> matched(p.num_rows * d);
+    for (std::size_t i = 0; i < p.num_rows; ++i) {
+      const auto row = p.source_rows[i];
+      if (row < 0 || static_cast<std::size_t>(row) >= truth.num_samples()) {
+        raise("'{}' row {} refers to row {} of '{}', which has {} rows", o->pred, i, row, o->truth, truth.num_samples());
+      }
+      std::copy_n(all.begin() + static_cast<std::ptrdiff_t>(row * d), d, matched.begin() + static_cast<std::ptrdiff_t>(i * d));
+    }
+    const auto errors = eval::distance_errors(p.positions_est, matched, p.num_dims);
+    const auto s = eval::summarise(errors);
+    fmt::print("{}: n = {}  mean {:.2f} cm  median {:.2f} cm  95th percentile {:.2f} cm\n",
+               p.method.empty() ? o->pred : p.method, s.n, 100 * s.mean_m, 100 * s.median_m, 100 * s.p95_m);
+    if (!o->json.empty()) {
+      const nlohmann::ordered_json j = {{"n", s.n}, {"mean_m", s.mean_m}, {"median_m", s.median_m},
+                                        {"p95_m", s.p95_m}, {"method", p.method}, {"pred", o->pred},
+                                        {"truth", o->truth}};
+      const std::string partial = o->json + ".partial";
+      {
+        std::ofstream out(partial);
+        out << j.dump(2) << "\n";
+        if (!out) raise("cannot write '{}'", o->json);
+      }
+      std::filesystem::rename(partial, o->json);
+    }
+  });
+}
+
+}  // namespace csipos::app

@@ -1,0 +1,39 @@
+// SPDX-License-Identifier: MIT
+// csipos predict --model model.ckpt --in test.h5 --out pred.h5
+#include "commands.h"
+#include "csipos/eval/pipeline.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+
+namespace csipos::app {
+
+void add_predict_command(CLI::App& app) {
+  struct options {
+    std::string model, in, out;
+    int threads = 0;
+  };
+  auto o = std::make_shared<options>();
+  auto* cmd = app.add_subcommand("predict", "apply a trained model to a dataset");
+  cmd->add_option("--model", o->model, "checkpoint from csipos train")->required();
+  cmd->add_option("--in", o->in, "dataset")->required();
+  cmd->add_option("--out", o->out, "predictions file to write")->required();
+  cmd->add_option("--threads", o->threads, "threads (default: all cores)");
+  cmd->callback([o] {
+    const auto start = std::chrono::steady_clock::now();
+    const auto m = eval::load_model(o->model);
+    const io::dataset_reader reader(o->in);
+    auto p = eval::predict(m, reader, o->threads > 0 ? o->threads : default_thread_count());
+    p.model = o->model;
+    p.method = fmt::format("1 NN, {}", m.spec.ap == -1 ? "stacked features"
+                                                       : fmt::format("AP{} TX{}", m.spec.ap + 1,
+                                                                     m.spec.tx == -1 ? std::string("all") : std::to_string(m.spec.tx + 1)));
+    io::write_prediction_file(o->out, p);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fmt::print("predicted {} rows of '{}' ({} dropped) with '{}' in {:.2f} s; wrote '{}'\n", p.num_rows, o->in,
+               p.num_dropped, o->model, s, o->out);
+  });
+}
+
+}  // namespace csipos::app

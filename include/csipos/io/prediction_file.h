@@ -1,0 +1,33 @@
+// SPDX-License-Identifier: MIT
+// The predictions file written by `csipos predict` and `csipos fuse` (docs/training.md):
+//   /positions_est  float64 [N, D]   estimated positions [m]
+//   /variance       float64 [N, D]   per-axis variance of the probability map [m^2] (probmap only)
+//   /probmaps       float32 [N, K]   probability maps (probmap models only)
+//   /grid_points    float64 [K, D]   the grid of the maps (probmap only)
+//   /source_row     int64   [N]      the test dataset row of each prediction
+// Root attributes: format = "csipos-predictions", version = 1, method, model, source.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace csipos::io {
+
+struct prediction_file {
+  std::string method, model, source;
+  int num_dims = 2;
+  std::size_t num_rows = 0, num_grid_points = 0, num_dropped = 0;
+  std::vector<double> positions_est, variance;  // [N, D]; variance empty for coordinate models
+  std::vector<float> probmaps;                  // [N, K] or empty
+  std::vector<double> grid_points;              // [K, D] or empty
+  std::vector<std::int64_t> source_rows;        // [N]
+};
+
+/// Writes atomically (temporary file, then rename).
+void write_prediction_file(const std::filesystem::path& path, const prediction_file& p);
+/// Reads and validates shapes; throws csipos::error naming the file and the problem.
+prediction_file read_prediction_file(const std::filesystem::path& path);
+
+}  // namespace csipos::io

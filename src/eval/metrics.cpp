@@ -1,0 +1,59 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/eval/metrics.h"
+
+#include "csipos/core/check.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace csipos::eval {
+
+std::vector<double> distance_errors(std::span<const double> estimates, std::span<const double> truth,
+                                    int num_dims) {
+  CSIPOS_CHECK_EQ(estimates.size(), truth.size());
+  const auto d = static_cast<std::size_t>(num_dims);
+  std::vector<double> out(estimates.size() / d);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    double s = 0.0;
+    for (std::size_t a = 0; a < d; ++a) s += std::pow(estimates[i * d + a] - truth[i * d + a], 2);
+    out[i] = std::sqrt(s);
+  }
+  return out;
+}
+
+double quantile(std::vector<double> v, double q) {
+  CSIPOS_CHECK(!v.empty() && q >= 0.0 && q <= 1.0);
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+error_summary summarise(std::span<const double> errors) {
+  error_summary s;
+  s.n = errors.size();
+  if (errors.empty()) return s;
+  double sum = 0.0;
+  for (double e : errors) sum += e;
+  s.mean_m = sum / static_cast<double>(errors.size());
+  const std::vector<double> v(errors.begin(), errors.end());
+  s.median_m = quantile(v, 0.5);
+  s.p95_m = quantile(v, 0.95);
+  return s;
+}
+
+std::vector<std::pair<double, double>> error_cdf(std::span<const double> errors, std::size_t num_points) {
+  std::vector<double> v(errors.begin(), errors.end());
+  std::sort(v.begin(), v.end());
+  std::vector<std::pair<double, double>> out;
+  if (v.empty() || num_points < 2) return out;
+  for (std::size_t i = 0; i < num_points; ++i) {
+    const double e = v.back() * static_cast<double>(i) / static_cast<double>(num_points - 1);
+    const auto below = std::upper_bound(v.begin(), v.end(), e) - v.begin();
+    out.emplace_back(e, static_cast<double>(below) / static_cast<double>(v.size()));
+  }
+  return out;
+}
+
+}  // namespace csipos::eval

@@ -1,0 +1,115 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/io/prediction_file.h"
+
+#include "csipos/core/check.h"
+#include "csipos/core/error.h"
+#include "hdf5_support_impl.h"
+
+#include <system_error>
+
+namespace csipos::io {
+namespace {
+
+void write_2d(H5::H5File& f, const char* name, const H5::PredType& file_type,
+              const H5::PredType& mem_type, const void* data, hsize_t rows, hsize_t cols) {
+  const hsize_t dims[2] = {rows, cols};
+  f.createDataSet(name, file_type, H5::DataSpace(cols == 0 ? 1 : 2, dims), hdf5::untimed_dataset_properties())
+      .write(data, mem_type);
+}
+
+}  // namespace
+
+void write_prediction_file(const std::filesystem::path& path, const prediction_file& p) {
+  hdf5::silence_library_errors();
+  const auto d = static_cast<std::size_t>(p.num_dims);
+  CSIPOS_CHECK_EQ(p.positions_est.size(), p.num_rows * d);
+  CSIPOS_CHECK_EQ(p.source_rows.size(), p.num_rows);
+  CSIPOS_CHECK(p.variance.empty() || p.variance.size() == p.num_rows * d);
+  CSIPOS_CHECK(p.probmaps.empty() || p.probmaps.size() == p.num_rows * p.num_grid_points);
+  std::filesystem::path partial = path;
+  partial += ".partial";
+  try {
+    H5::FileCreatPropList props;
+    H5Pset_obj_track_times(props.getId(), 0);
+    H5::H5File f(partial.string(), H5F_ACC_TRUNC, props);
+    hdf5::write_attribute(f, "format", std::string("csipos-predictions"));
+    hdf5::write_attribute(f, "version", std::int64_t{1});
+    hdf5::write_attribute(f, "method", p.method);
+    hdf5::write_attribute(f, "model", p.model);
+    hdf5::write_attribute(f, "source", p.source);
+    hdf5::write_attribute(f, "num_dropped", static_cast<std::int64_t>(p.num_dropped));
+    write_2d(f, "positions_est", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE,
+             p.positions_est.data(), p.num_rows, d);
+    const hsize_t n = p.num_rows;
+    f.createDataSet("source_row", H5::PredType::STD_I64LE, H5::DataSpace(1, &n), hdf5::untimed_dataset_properties())
+        .write(p.source_rows.data(), H5::PredType::NATIVE_INT64);
+    if (!p.variance.empty()) {
+      write_2d(f, "variance", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, p.variance.data(), n, d);
+    }
+    if (!p.probmaps.empty()) {
+      write_2d(f, "probmaps", H5::PredType::IEEE_F32LE, H5::PredType::NATIVE_FLOAT, p.probmaps.data(), n,
+               p.num_grid_points);
+      write_2d(f, "grid_points", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, p.grid_points.data(),
+               p.num_grid_points, d);
+    }
+  } catch (const H5::Exception& e) {
+    std::error_code ignored;
+    std::filesystem::remove(partial, ignored);
+    raise("cannot write '{}': {}", path.string(), hdf5::describe(e));
+  }
+  std::error_code ec;
+  std::filesystem::rename(partial, path, ec);
+  if (ec) raise("cannot write '{}': rename failed: {}", path.string(), ec.message());
+}
+
+prediction_file read_prediction_file(const std::filesystem::path& path) {
+  hdf5::silence_library_errors();
+  const std::string where = fmt::format("cannot read '{}'", path.string());
+  if (!std::filesystem::exists(path)) raise("{}: no such file", where);
+  prediction_file p;
+  try {
+    if (H5::H5File::isHdf5(path.string()) <= 0) raise("{}: not an HDF5 file", where);
+    H5::H5File f(path.string(), H5F_ACC_RDONLY);
+    if (!f.attrExists("format") || hdf5::read_string_attribute(f, "format", where) != "csipos-predictions") {
+      raise("{}: not a csipos predictions file (attribute 'format')", where);
+    }
+    p.method = hdf5::read_string_attribute(f, "method", where);
+    p.model = hdf5::read_string_attribute(f, "model", where);
+    p.source = hdf5::read_string_attribute(f, "source", where);
+    p.num_dropped = static_cast<std::size_t>(hdf5::read_integer_attribute(f, "num_dropped", where));
+    const H5::DataSet pos = f.openDataSet("positions_est");
+    const auto pd = hdf5::dims_of(pos);
+    if (pd.size() != 2 || (pd[1] != 2 && pd[1] != 3)) raise("{}: /positions_est must be [N, 2] or [N, 3]", where);
+    p.num_rows = pd[0];
+    p.num_dims = static_cast<int>(pd[1]);
+    p.positions_est.resize(pd[0] * pd[1]);
+    if (p.num_rows) pos.read(p.positions_est.data(), H5::PredType::NATIVE_DOUBLE);
+    const H5::DataSet rows = f.openDataSet("source_row");
+    if (hdf5::dims_of(rows) != std::vector<hsize_t>{pd[0]}) raise("{}: /source_row must have N = {} rows", where, pd[0]);
+    p.source_rows.resize(p.num_rows);
+    if (p.num_rows) rows.read(p.source_rows.data(), H5::PredType::NATIVE_INT64);
+    if (f.nameExists("variance")) {
+      const H5::DataSet v = f.openDataSet("variance");
+      if (hdf5::dims_of(v) != pd) raise("{}: /variance must match /positions_est", where);
+      p.variance.resize(p.positions_est.size());
+      if (p.num_rows) v.read(p.variance.data(), H5::PredType::NATIVE_DOUBLE);
+    }
+    if (f.nameExists("probmaps")) {
+      const H5::DataSet m = f.openDataSet("probmaps"), g = f.openDataSet("grid_points");
+      const auto md = hdf5::dims_of(m), gd = hdf5::dims_of(g);
+      if (md.size() != 2 || md[0] != pd[0] || gd.size() != 2 || gd[0] != md[1] || gd[1] != pd[1]) {
+        raise("{}: /probmaps [N, K] and /grid_points [K, D] disagree", where);
+      }
+      p.num_grid_points = md[1];
+      p.probmaps.resize(md[0] * md[1]);
+      p.grid_points.resize(gd[0] * gd[1]);
+      if (p.num_rows) m.read(p.probmaps.data(), H5::PredType::NATIVE_FLOAT);
+      g.read(p.grid_points.data(), H5::PredType::NATIVE_DOUBLE);
+    }
+  } catch (const H5::Exception& e) {
+    raise("{}: {}", where, hdf5::describe(e));
+  }
+  return p;
+}
+
+}  // namespace csipos::io
