@@ -13,4 +13,7 @@ if(CSIPOS_BUILD_APPS)
   add_test(NAME cli_features
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_features_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(cli_features PROPERTIES LABELS "integration;features" TIMEOUT 300)
+  add_test(NAME cli_train_predict
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_train_predict_test.sh $<TARGET_FILE:csipos>)
+  set_tests_properties(cli_train_predict PROPERTIES LABELS "integration;nn;torch" TIMEOUT 600)
 endif()

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# train -> predict -> evaluate on a tiny simulated dataset; checkpoint mismatch and bad options
+# give one clear line and a non-zero exit.
+set -euo pipefail
+csipos=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+"$csipos" simulate --scenario lab-los --out "$work/lab" --train 600 --test 100 >/dev/null 2>&1
+"$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 200 --test 50 >/dev/null 2>&1
+small=(--hidden 64 64 32 32 32 --epochs 3 --batch 32 --grid 6 --threads 2 --quiet)
+
+"$csipos" train --train "$work/lab/train.h5" --out "$work/m.ckpt" "${small[@]}" > "$work/train.txt" 2>&1
+grep -q "best epoch" "$work/train.txt" || fail "train summary: $(cat "$work/train.txt")"
+"$csipos" predict --model "$work/m.ckpt" --in "$work/lab/test.h5" --out "$work/pred.h5" > "$work/p.txt"
+grep -q "predicted 100 rows" "$work/p.txt" || fail "predict: $(cat "$work/p.txt")"
+"$csipos" evaluate --pred "$work/pred.h5" --truth "$work/lab/test.h5" --json "$work/e.json" > "$work/e.txt"
+grep -qE "n = 100  mean [0-9.]+ cm  median [0-9.]+ cm  95th percentile [0-9.]+ cm" "$work/e.txt" || fail "evaluate: $(cat "$work/e.txt")"
+/usr/bin/python3 - "$work" <<'PY'
+import json, sys, h5py, numpy as np
+w = sys.argv[1]
+e = json.load(open(f"{w}/e.json"))
+assert set(["n", "mean_m", "median_m", "p95_m"]) <= set(e) and e["n"] == 100
+with h5py.File(f"{w}/pred.h5") as f:
+    p = f["probmaps"][:]
+    assert p.shape == (100, 36) and np.allclose(p.sum(1), 1, atol=1e-4) and (p >= 0).all()
+    g = f["grid_points"][:]
+    assert np.allclose(p @ g, f["positions_est"][:], atol=1e-5)
+    assert f["variance"].shape == (100, 2) and (f["variance"][:] >= 0).all()
+with h5py.File(f"{w}/lab/test.h5") as t, h5py.File(f"{w}/pred.h5") as f:
+    err = np.linalg.norm(t["positions"][:][f["source_row"][:]] - f["positions_est"][:], axis=1)
+    assert abs(err.mean() - e["mean_m"]) < 1e-9, (err.mean(), e["mean_m"])
+print("train/predict/evaluate files ok")
+PY
+
+# Coordinates model and per-TX features.
+"$csipos" train --train "$work/lab/train.h5" --out "$work/c.ckpt" --output coords --tx 1 --features autocorr "${small[@]}" >/dev/null 2>&1
+"$csipos" predict --model "$work/c.ckpt" --in "$work/lab/test.h5" --out "$work/c.h5" >/dev/null
+"$csipos" evaluate --pred "$work/c.h5" --truth "$work/lab/test.h5" | grep -q "1 NN, AP1 TX2" || fail "coords method label"
+
+# A model trained on AP 0 of a 2-AP dataset cannot read a dataset without it, and a model is
+# not a dataset.
+"$csipos" train --train "$work/mp/train.h5" --out "$work/mp.ckpt" --ap 1 "${small[@]}" >/dev/null 2>&1
+set +e
+"$csipos" predict --model "$work/mp.ckpt" --in "$work/lab/test.h5" --out "$work/x.h5" 2> "$work/err.txt"; rc=$?
+set -e
+[[ $rc -ne 0 ]] && grep -q "model reads AP 1; '$work/lab/test.h5' has APs 0..0" "$work/err.txt" || fail "mismatch: $(cat "$work/err.txt")"
+[[ ! -e "$work/x.h5" ]] || fail "a failed predict wrote output"
+set +e
+"$csipos" predict --model "$work/lab/test.h5" --in "$work/lab/test.h5" --out "$work/x.h5" 2> "$work/err.txt"; rc=$?
+set -e
+[[ $rc -ne 0 ]] && grep -q "not a readable checkpoint" "$work/err.txt" || fail "not a checkpoint: $(cat "$work/err.txt")"
+set +e
+"$csipos" train --train "$work/lab/train.h5" --out "$work/y.ckpt" --tx 5 "${small[@]}" 2> "$work/err.txt"; rc=$?
+set -e
+[[ $rc -ne 0 ]] && grep -q "TX antenna 5 does not exist" "$work/err.txt" || fail "bad tx: $(cat "$work/err.txt")"
+echo "cli_train_predict: ok"
