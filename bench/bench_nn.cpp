@@ -1,0 +1,68 @@
+// SPDX-License-Identifier: MIT
+// The probability-map network on LibTorch: training steps/s (batch 128, AdamW, BCE) and
+// inference latency (batch 1) and throughput (batch 1024) through positioning_model::predict,
+// F = 4096 features, K = 484 outputs, default widths. Same shapes as bench/peers/nn_peer.py.
+#include "csipos/core/rng.h"
+#include "csipos/nn/model.h"
+#include "nn/torch_support_impl.h"
+
+#include <benchmark/benchmark.h>
+
+#include <malloc.h>
+
+namespace csipos::nn {
+namespace {
+
+constexpr std::int64_t features = 4096, outputs = 484, batch = 128;
+
+void bm_train_step(benchmark::State& state) {
+  torch::set_num_threads(static_cast<int>(state.range(0)));
+  torch::manual_seed(1);
+  detail::network net(network_config{}, features, outputs);
+  detail::glorot_initialise(net);
+  torch::optim::AdamW opt(net.parameters(), torch::optim::AdamWOptions(1e-3));
+  const auto x = torch::randn({batch * 8, features});
+  const auto p = torch::softmax(torch::randn({batch * 8, outputs}), 1);
+  net.train();
+  std::int64_t i = 0;
+  for (auto _ : state) {
+    const auto xb = x.slice(0, (i % 8) * batch, (i % 8 + 1) * batch);
+    const auto pb = p.slice(0, (i % 8) * batch, (i % 8 + 1) * batch);
+    opt.zero_grad();
+    auto loss = detail::bce_softmax_loss(net.forward(xb), pb);
+    loss.backward();
+    opt.step();
+    benchmark::DoNotOptimize(loss.item<float>());
+    ++i;
+  }
+  state.SetItemsProcessed(state.iterations() * batch);
+}
+BENCHMARK(bm_train_step)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+void bm_predict(benchmark::State& state) {
+  torch::set_num_threads(2);
+  const auto n = static_cast<std::size_t>(state.range(0));
+  std::vector<double> grid(outputs * 2, 0.0);
+  const positioning_model m(network_config{}, features, outputs, grid, 1);
+  rng r(1);
+  std::vector<float> x(n * features), out(n * outputs);
+  for (auto& v : x) v = static_cast<float>(r.normal());
+  for (auto _ : state) {
+    m.predict(x, n, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * n));
+}
+BENCHMARK(bm_predict)->Arg(1)->Arg(1024)->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace csipos::nn
+
+int main(int argc, char** argv) {
+  // The same allocator policy as the csipos CLI (apps/csipos/main.cpp).
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  return 0;
+}
