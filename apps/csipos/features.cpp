@@ -3,7 +3,7 @@
 //   [--delay ls|ifft] [--per-tx] [--ap B|all] [--compact] [--taps C] [--first-tap K]
 #include "commands.h"
 #include "csipos/core/error.h"
-#include "csipos/features/extractor.h"
+#include "csipos/eval/pipeline.h"
 #include "csipos/io/dataset.h"
 #include "csipos/io/feature_file.h"
 #include "progress_bar.h"
@@ -51,17 +51,8 @@ void run_features(const features_options& o) {
     aps.push_back(b);
   }
   const int threads = o.threads > 0 ? o.threads : default_thread_count();
-  std::vector<std::unique_ptr<features::feature_extractor>> extractors;
-  std::size_t row_features = 0;
-  for (auto b : aps) {
-    try {
-      extractors.push_back(std::make_unique<features::feature_extractor>(
-          config, h.numerology, h.aps[b].num_rx, h.aps[b].num_tx, threads));
-    } catch (const error& e) {
-      raise("{}: {}", o.in, e.what());
-    }
-    row_features += extractors.back()->num_features();
-  }
+  const eval::chunk_feature_extractor extractor(h, o.in, aps, config, /*tx=*/-1, threads);
+  const std::size_t row_features = extractor.num_features();
 
   io::feature_file_header fh;
   fh.type = features::to_string(config.type);
@@ -76,7 +67,7 @@ void run_features(const features_options& o) {
   fh.num_dims = h.num_dims;
   fh.source = o.in;
   if (aps.size() == 1 && config.per_tx) {
-    fh.row_shape = {static_cast<std::size_t>(fh.num_tx), extractors[0]->features_per_tx()};
+    fh.row_shape = {static_cast<std::size_t>(fh.num_tx), extractor.features_per_tx(0)};
   } else {
     fh.row_shape = {row_features};
   }
@@ -84,47 +75,28 @@ void run_features(const features_options& o) {
 
   const std::size_t n = reader.num_samples();
   std::size_t not_heard = 0, bad = 0;
-  std::vector<float> row_block, per_ap, kept;
+  eval::chunk_feature_extractor::rows rows;
+  std::vector<float> kept;
   std::vector<double> positions;
   std::vector<std::int64_t> sources;
-  std::vector<std::uint8_t> valid;
   progress_bar bar("features", "rows");
   for (std::size_t first = 0; first < n; first += chunk_rows) {
     const auto chunk = reader.read(first, chunk_rows);
-    const std::size_t m = chunk.num_samples;
-    row_block.assign(m * row_features, 0.0f);
-    std::vector<std::uint8_t> keep(m, 1);
-    std::size_t offset = 0;
-    for (std::size_t k = 0; k < aps.size(); ++k) {
-      const auto& x = *extractors[k];
-      per_ap.resize(m * x.num_features());
-      valid.assign(m, 0);
-      x.extract(chunk.csi[aps[k]], m, per_ap, valid);
-      for (std::size_t i = 0; i < m; ++i) {
-        if (h.has_valid && chunk.valid[aps[k]][i] == 0) {
-          if (keep[i]) ++not_heard;
-          keep[i] = 0;
-        } else if (!valid[i]) {
-          if (keep[i]) ++bad;
-          keep[i] = 0;
-        }
-        std::copy_n(per_ap.data() + i * x.num_features(), x.num_features(),
-                    row_block.data() + i * row_features + offset);
-      }
-      offset += x.num_features();
-    }
+    extractor.extract(chunk, rows);
+    not_heard += rows.not_heard;
+    bad += rows.bad;
     kept.clear();
     positions.clear();
     sources.clear();
-    for (std::size_t i = 0; i < m; ++i) {
-      if (!keep[i]) continue;
-      kept.insert(kept.end(), row_block.begin() + i * row_features, row_block.begin() + (i + 1) * row_features);
+    for (std::size_t i = 0; i < chunk.num_samples; ++i) {
+      if (!rows.keep[i]) continue;
+      kept.insert(kept.end(), rows.values.begin() + i * row_features, rows.values.begin() + (i + 1) * row_features);
       positions.insert(positions.end(), chunk.positions.begin() + i * h.num_dims,
                        chunk.positions.begin() + (i + 1) * h.num_dims);
       sources.push_back(static_cast<std::int64_t>(first + i));
     }
     writer.append(sources.size(), kept, positions, sources);
-    bar.update(first + m, n);
+    bar.update(first + chunk.num_samples, n);
   }
   bar.finish();
   writer.commit(not_heard + bad);

@@ -50,56 +50,78 @@ std::string fingerprint(const io::dataset_reader& reader) {
 
 }  // namespace
 
-feature_matrix extract_features(const io::dataset_reader& reader, const model_spec& spec, int threads) {
-  const auto& h = reader.header();
-  const auto file = reader.path().string();
-  const auto aps = aps_of(spec, h, file);
-  const auto config = extractor_config(spec);
-  std::vector<std::unique_ptr<features::feature_extractor>> extractors;
-  for (auto b : aps) {
-    if (spec.tx >= h.aps[b].num_tx) {
-      raise("TX antenna {} does not exist: AP {} of '{}' has {} TX antennas", spec.tx, b, file, h.aps[b].num_tx);
+chunk_feature_extractor::chunk_feature_extractor(const io::dataset_header& header,
+                                                 const std::string& file, std::vector<std::size_t> aps,
+                                                 const features::feature_config& config, int tx,
+                                                 int threads)
+    : header_(&header), aps_(std::move(aps)), tx_(tx) {
+  for (auto b : aps_) {
+    if (tx_ >= header.aps[b].num_tx) {
+      raise("TX antenna {} does not exist: AP {} of '{}' has {} TX antennas", tx_, b, file, header.aps[b].num_tx);
     }
     try {
-      extractors.push_back(std::make_unique<features::feature_extractor>(
-          config, h.numerology, h.aps[b].num_rx, h.aps[b].num_tx, threads));
+      extractors_.push_back(std::make_unique<features::feature_extractor>(
+          config, header.numerology, header.aps[b].num_rx, header.aps[b].num_tx, threads));
     } catch (const error& e) {
       raise("{}: {}", file, e.what());
     }
+    num_features_ += tx_ >= 0 ? extractors_.back()->features_per_tx() : extractors_.back()->num_features();
   }
-  feature_matrix out;
-  for (const auto& x : extractors) {
-    out.num_features += spec.tx >= 0 ? x->features_per_tx() : x->num_features();
-  }
+}
+
+chunk_feature_extractor::~chunk_feature_extractor() = default;
+
+std::size_t chunk_feature_extractor::features_per_tx(std::size_t k) const {
+  return extractors_.at(k)->features_per_tx();
+}
+
+void chunk_feature_extractor::extract(const io::dataset_chunk& chunk, rows& out) const {
+  const std::size_t m = chunk.num_samples;
+  out.values.assign(m * num_features_, 0.0f);
+  out.keep.assign(m, 1);
+  out.not_heard = out.bad = 0;
   std::vector<float> per_ap;
   std::vector<std::uint8_t> valid;
+  std::size_t offset = 0;
+  for (std::size_t k = 0; k < aps_.size(); ++k) {
+    const auto& x = *extractors_[k];
+    per_ap.resize(m * x.num_features());
+    valid.assign(m, 0);
+    x.extract(chunk.csi[aps_[k]], m, per_ap, valid);
+    const std::size_t take = tx_ >= 0 ? x.features_per_tx() : x.num_features();
+    const std::size_t from = tx_ >= 0 ? static_cast<std::size_t>(tx_) * x.features_per_tx() : 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      if (header_->has_valid && chunk.valid[aps_[k]][i] == 0) {
+        if (out.keep[i]) ++out.not_heard;
+        out.keep[i] = 0;
+      } else if (!valid[i]) {
+        if (out.keep[i]) ++out.bad;
+        out.keep[i] = 0;
+      }
+      std::memcpy(out.values.data() + i * num_features_ + offset, per_ap.data() + i * x.num_features() + from,
+                  take * sizeof(float));
+    }
+    offset += take;
+  }
+}
+
+feature_matrix extract_features(const io::dataset_reader& reader, const model_spec& spec, int threads) {
+  const auto& h = reader.header();
+  const auto file = reader.path().string();
+  const chunk_feature_extractor x(h, file, aps_of(spec, h, file), extractor_config(spec), spec.tx, threads);
+  feature_matrix out;
+  out.num_features = x.num_features();
+  chunk_feature_extractor::rows rows;
   for (std::size_t first = 0; first < reader.num_samples(); first += chunk_rows) {
     const auto chunk = reader.read(first, chunk_rows);
-    const std::size_t m = chunk.num_samples;
-    std::vector<float> rows(m * out.num_features);
-    std::vector<std::uint8_t> keep(m, 1);
-    std::size_t offset = 0;
-    for (std::size_t k = 0; k < aps.size(); ++k) {
-      const auto& x = *extractors[k];
-      per_ap.resize(m * x.num_features());
-      valid.assign(m, 0);
-      x.extract(chunk.csi[aps[k]], m, per_ap, valid);
-      const std::size_t take = spec.tx >= 0 ? x.features_per_tx() : x.num_features();
-      const std::size_t from = spec.tx >= 0 ? static_cast<std::size_t>(spec.tx) * x.features_per_tx() : 0;
-      for (std::size_t i = 0; i < m; ++i) {
-        if (!valid[i] || (h.has_valid && chunk.valid[aps[k]][i] == 0)) keep[i] = 0;
-        std::memcpy(rows.data() + i * out.num_features + offset, per_ap.data() + i * x.num_features() + from,
-                    take * sizeof(float));
-      }
-      offset += take;
-    }
-    for (std::size_t i = 0; i < m; ++i) {
-      if (!keep[i]) {
+    x.extract(chunk, rows);
+    for (std::size_t i = 0; i < chunk.num_samples; ++i) {
+      if (!rows.keep[i]) {
         ++out.num_dropped;
         continue;
       }
-      out.values.insert(out.values.end(), rows.begin() + i * out.num_features,
-                        rows.begin() + (i + 1) * out.num_features);
+      out.values.insert(out.values.end(), rows.values.begin() + i * out.num_features,
+                        rows.values.begin() + (i + 1) * out.num_features);
       out.positions.insert(out.positions.end(), chunk.positions.begin() + i * h.num_dims,
                            chunk.positions.begin() + (i + 1) * h.num_dims);
       out.rows.push_back(static_cast<std::int64_t>(first + i));

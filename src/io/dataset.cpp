@@ -78,14 +78,12 @@ dataset_chunk make_chunk(const dataset_header& h, std::size_t n) {
 
 struct dataset_writer::impl {
   std::filesystem::path path;
-  std::filesystem::path partial_path;
   dataset_header header;
   std::vector<bool> trained;  // [W]
-  H5::H5File file;
+  std::unique_ptr<hdf5::partial_file> out;
   H5::DataSet positions, time_s;
   std::vector<H5::DataSet> csi, valid;
   std::size_t rows = 0;
-  bool committed = false;
 };
 
 dataset_writer::dataset_writer(std::filesystem::path path, const dataset_header& header,
@@ -95,39 +93,35 @@ dataset_writer::dataset_writer(std::filesystem::path path, const dataset_header&
   validate(header);
   auto& s = *impl_;
   s.path = std::move(path);
-  s.partial_path = s.path;
-  s.partial_path += ".partial";
   s.header = header;
   s.trained.assign(static_cast<std::size_t>(header.numerology.num_subcarriers), false);
   for (int i : header.numerology.used_subcarriers) s.trained[static_cast<std::size_t>(i)] = true;
   const hsize_t chunk = chunk_rows > 0 ? chunk_rows : default_chunk_rows(header);
   const auto& n = header.numerology;
+  s.out = std::make_unique<hdf5::partial_file>(s.path);
+  H5::H5File& file = s.out->file();
   try {
-    // The file-creation list is also the root group's creation list: no time stamp there either.
-    H5::FileCreatPropList file_props;
-    H5Pset_obj_track_times(file_props.getId(), 0);
-    s.file = H5::H5File(s.partial_path.string(), H5F_ACC_TRUNC, file_props);
-    hdf5::write_attribute(s.file, "format", std::string(format_name));
-    hdf5::write_attribute(s.file, "version", std::int64_t{dataset_format_version});
-    hdf5::write_attribute(s.file, "carrier_hz", n.carrier_hz);
-    hdf5::write_attribute(s.file, "bandwidth_hz", n.bandwidth_hz);
-    hdf5::write_attribute(s.file, "num_subcarriers", std::int64_t{n.num_subcarriers});
-    hdf5::write_attribute(s.file, "subcarrier_spacing_hz", n.subcarrier_spacing_hz);
-    hdf5::write_attribute(s.file, "cp_length", std::int64_t{n.cp_length});
-    if (!header.scenario.empty()) hdf5::write_attribute(s.file, "scenario", header.scenario);
-    hdf5::write_attribute(s.file, "created_by",
+    hdf5::write_attribute(file, "format", std::string(format_name));
+    hdf5::write_attribute(file, "version", std::int64_t{dataset_format_version});
+    hdf5::write_attribute(file, "carrier_hz", n.carrier_hz);
+    hdf5::write_attribute(file, "bandwidth_hz", n.bandwidth_hz);
+    hdf5::write_attribute(file, "num_subcarriers", std::int64_t{n.num_subcarriers});
+    hdf5::write_attribute(file, "subcarrier_spacing_hz", n.subcarrier_spacing_hz);
+    hdf5::write_attribute(file, "cp_length", std::int64_t{n.cp_length});
+    if (!header.scenario.empty()) hdf5::write_attribute(file, "scenario", header.scenario);
+    hdf5::write_attribute(file, "created_by",
                           header.created_by.empty() ? std::string("csipos") : header.created_by);
     if (!header.area_min_m.empty()) {
-      hdf5::write_attribute(s.file, "area_min_m", header.area_min_m);
-      hdf5::write_attribute(s.file, "area_max_m", header.area_max_m);
+      hdf5::write_attribute(file, "area_min_m", header.area_min_m);
+      hdf5::write_attribute(file, "area_max_m", header.area_max_m);
     }
     const hsize_t num_used = n.used_subcarriers.size();
-    H5::DataSet used = s.file.createDataSet("subcarriers_used", H5::PredType::STD_I32LE,
+    H5::DataSet used = file.createDataSet("subcarriers_used", H5::PredType::STD_I32LE,
                                             H5::DataSpace(1, &num_used),
                                             hdf5::untimed_dataset_properties());
     used.write(n.used_subcarriers.data(), H5::PredType::NATIVE_INT);
 
-    H5::Group root = s.file.openGroup("/");
+    H5::Group root = file.openGroup("/");
     s.positions = hdf5::create_extendible(root, "positions", H5::PredType::IEEE_F64LE,
                                           {static_cast<hsize_t>(header.num_dims)}, chunk * 16);
     if (header.has_time) {
@@ -155,26 +149,15 @@ dataset_writer::dataset_writer(std::filesystem::path path, const dataset_header&
       }
     }
   } catch (const H5::Exception& e) {
-    std::error_code ignored;
-    std::filesystem::remove(s.partial_path, ignored);
-    raise("cannot create '{}': {}", s.partial_path.string(), hdf5::describe(e));
+    raise("cannot create '{}': {}", s.path.string(), hdf5::describe(e));
   }
 }
 
-dataset_writer::~dataset_writer() {
-  if (!impl_ || impl_->committed) return;
-  try {
-    impl_->file.close();
-  } catch (...) {
-    // Nothing to report from a destructor; the partial file is removed below either way.
-  }
-  std::error_code ignored;
-  std::filesystem::remove(impl_->partial_path, ignored);
-}
+dataset_writer::~dataset_writer() = default;
 
 void dataset_writer::append(const dataset_chunk& chunk) {
   auto& s = *impl_;
-  CSIPOS_CHECK(!s.committed, "append after commit");
+  CSIPOS_CHECK(!s.out->committed(), "append after commit");
   const auto& h = s.header;
   const std::size_t n = chunk.num_samples;
   const auto where = [&] { return fmt::format("cannot write '{}'", s.path.string()); };
@@ -237,17 +220,13 @@ std::size_t dataset_writer::num_samples() const { return impl_->rows; }
 
 void dataset_writer::commit() {
   auto& s = *impl_;
-  CSIPOS_CHECK(!s.committed, "commit twice");
-  try {
-    s.file.flush(H5F_SCOPE_GLOBAL);
-    s.file.close();
-  } catch (const H5::Exception& e) {
-    raise("cannot write '{}': {}", s.path.string(), hdf5::describe(e));
-  }
-  std::error_code ec;
-  std::filesystem::rename(s.partial_path, s.path, ec);
-  if (ec) raise("cannot write '{}': rename failed: {}", s.path.string(), ec.message());
-  s.committed = true;
+  CSIPOS_CHECK(!s.out->committed(), "commit twice");
+  // Datasets must be closed before the file: drop our handles first.
+  s.positions = {};
+  s.time_s = {};
+  s.csi.clear();
+  s.valid.clear();
+  s.out->commit();
 }
 
 // ---------------------------------------------------------------------------------------------

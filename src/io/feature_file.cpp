@@ -5,17 +5,15 @@
 #include "csipos/core/error.h"
 #include "hdf5_support_impl.h"
 
-#include <system_error>
 
 namespace csipos::io {
 
 struct feature_writer::impl {
-  std::filesystem::path path, partial_path;
+  std::filesystem::path path;
   feature_file_header header;
   std::size_t row_size = 1, rows = 0;
-  H5::H5File file;
+  std::unique_ptr<hdf5::partial_file> out;
   H5::DataSet features, positions, source_rows;
-  bool committed = false;
 };
 
 feature_writer::feature_writer(std::filesystem::path path, const feature_file_header& header)
@@ -23,28 +21,25 @@ feature_writer::feature_writer(std::filesystem::path path, const feature_file_he
   hdf5::silence_library_errors();
   auto& s = *impl_;
   s.path = std::move(path);
-  s.partial_path = s.path;
-  s.partial_path += ".partial";
   s.header = header;
   CSIPOS_CHECK(!header.row_shape.empty());
   for (auto d : header.row_shape) s.row_size *= d;
+  s.out = std::make_unique<hdf5::partial_file>(s.path);
+  H5::H5File& file = s.out->file();
   try {
-    H5::FileCreatPropList file_props;
-    H5Pset_obj_track_times(file_props.getId(), 0);
-    s.file = H5::H5File(s.partial_path.string(), H5F_ACC_TRUNC, file_props);
-    hdf5::write_attribute(s.file, "format", std::string("csipos-features"));
-    hdf5::write_attribute(s.file, "version", std::int64_t{1});
-    hdf5::write_attribute(s.file, "type", header.type);
-    hdf5::write_attribute(s.file, "delay", header.delay);
-    hdf5::write_attribute(s.file, "cp_length", std::int64_t{header.cp_length});
-    hdf5::write_attribute(s.file, "first_tap", std::int64_t{header.first_tap});
-    hdf5::write_attribute(s.file, "num_rx", std::int64_t{header.num_rx});
-    hdf5::write_attribute(s.file, "num_tx", std::int64_t{header.num_tx});
-    hdf5::write_attribute(s.file, "ap", std::int64_t{header.ap});
-    hdf5::write_attribute(s.file, "per_tx", std::int64_t{header.per_tx ? 1 : 0});
-    hdf5::write_attribute(s.file, "compact", std::int64_t{header.compact ? 1 : 0});
-    hdf5::write_attribute(s.file, "source", header.source);
-    H5::Group root = s.file.openGroup("/");
+    hdf5::write_attribute(file, "format", std::string("csipos-features"));
+    hdf5::write_attribute(file, "version", std::int64_t{1});
+    hdf5::write_attribute(file, "type", header.type);
+    hdf5::write_attribute(file, "delay", header.delay);
+    hdf5::write_attribute(file, "cp_length", std::int64_t{header.cp_length});
+    hdf5::write_attribute(file, "first_tap", std::int64_t{header.first_tap});
+    hdf5::write_attribute(file, "num_rx", std::int64_t{header.num_rx});
+    hdf5::write_attribute(file, "num_tx", std::int64_t{header.num_tx});
+    hdf5::write_attribute(file, "ap", std::int64_t{header.ap});
+    hdf5::write_attribute(file, "per_tx", std::int64_t{header.per_tx ? 1 : 0});
+    hdf5::write_attribute(file, "compact", std::int64_t{header.compact ? 1 : 0});
+    hdf5::write_attribute(file, "source", header.source);
+    H5::Group root = file.openGroup("/");
     std::vector<hsize_t> row_dims(header.row_shape.begin(), header.row_shape.end());
     const hsize_t chunk = std::max<hsize_t>(1, (1u << 20) / (s.row_size * sizeof(float)));
     s.features = hdf5::create_extendible(root, "features", H5::PredType::IEEE_F32LE, row_dims, chunk);
@@ -52,22 +47,11 @@ feature_writer::feature_writer(std::filesystem::path path, const feature_file_he
                                           {static_cast<hsize_t>(header.num_dims)}, 4096);
     s.source_rows = hdf5::create_extendible(root, "source_row", H5::PredType::STD_I64LE, {}, 4096);
   } catch (const H5::Exception& e) {
-    std::error_code ignored;
-    std::filesystem::remove(s.partial_path, ignored);
-    raise("cannot create '{}': {}", s.partial_path.string(), hdf5::describe(e));
+    raise("cannot create '{}': {}", s.path.string(), hdf5::describe(e));
   }
 }
 
-feature_writer::~feature_writer() {
-  if (!impl_ || impl_->committed) return;
-  try {
-    impl_->file.close();
-  } catch (...) {
-    // The partial file is removed below either way.
-  }
-  std::error_code ignored;
-  std::filesystem::remove(impl_->partial_path, ignored);
-}
+feature_writer::~feature_writer() = default;
 
 void feature_writer::append(std::size_t n, std::span<const float> features,
                             std::span<const double> positions,
@@ -91,15 +75,14 @@ std::size_t feature_writer::num_rows() const { return impl_->rows; }
 void feature_writer::commit(std::size_t num_dropped) {
   auto& s = *impl_;
   try {
-    hdf5::write_attribute(s.file, "num_dropped", static_cast<std::int64_t>(num_dropped));
-    s.file.close();
+    hdf5::write_attribute(s.out->file(), "num_dropped", static_cast<std::int64_t>(num_dropped));
   } catch (const H5::Exception& e) {
     raise("cannot write '{}': {}", s.path.string(), hdf5::describe(e));
   }
-  std::error_code ec;
-  std::filesystem::rename(s.partial_path, s.path, ec);
-  if (ec) raise("cannot write '{}': rename failed: {}", s.path.string(), ec.message());
-  s.committed = true;
+  s.features = {};
+  s.positions = {};
+  s.source_rows = {};
+  s.out->commit();
 }
 
 feature_file read_feature_file(const std::filesystem::path& path) {

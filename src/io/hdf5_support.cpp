@@ -4,6 +4,7 @@
 #include "csipos/core/error.h"
 
 #include <mutex>
+#include <system_error>
 
 namespace csipos::io::hdf5 {
 namespace {
@@ -139,6 +140,44 @@ std::vector<double> read_double_array_attribute(const H5::H5Object& object,
   std::vector<double> values(static_cast<std::size_t>(n));
   if (n > 0) attr.read(H5::PredType::NATIVE_DOUBLE, values.data());
   return values;
+}
+
+partial_file::partial_file(std::filesystem::path final_path) : path_(std::move(final_path)) {
+  silence_library_errors();
+  partial_path_ = path_;
+  partial_path_ += ".partial";
+  try {
+    // The file-creation list is also the root group's creation list: no time stamp there.
+    H5::FileCreatPropList props;
+    H5Pset_obj_track_times(props.getId(), 0);
+    file_ = H5::H5File(partial_path_.string(), H5F_ACC_TRUNC, props);
+  } catch (const H5::Exception& e) {
+    raise("cannot create '{}': {}", partial_path_.string(), describe(e));
+  }
+}
+
+partial_file::~partial_file() {
+  if (committed_) return;
+  try {
+    file_.close();
+  } catch (...) {
+    // Nothing to report from a destructor; the partial file is removed below either way.
+  }
+  std::error_code ignored;
+  std::filesystem::remove(partial_path_, ignored);
+}
+
+void partial_file::commit() {
+  try {
+    file_.flush(H5F_SCOPE_GLOBAL);
+    file_.close();
+  } catch (const H5::Exception& e) {
+    raise("cannot write '{}': {}", path_.string(), describe(e));
+  }
+  std::error_code ec;
+  std::filesystem::rename(partial_path_, path_, ec);
+  if (ec) raise("cannot write '{}': rename failed: {}", path_.string(), ec.message());
+  committed_ = true;
 }
 
 std::vector<hsize_t> dims_of(const H5::DataSet& dataset) {

@@ -8,6 +8,7 @@
 #include <H5Cpp.h>
 
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -43,6 +44,29 @@ std::string read_string_attribute(const H5::H5Object& object, const std::string&
 std::vector<double> read_double_array_attribute(const H5::H5Object& object,
                                                 const std::string& name,
                                                 const std::string& where);
+
+/// An HDF5 file written as `<path>.partial` (without object time stamps) that appears under its
+/// real name only on commit(); destroyed uncommitted, it closes and removes the partial file.
+/// All csipos writers go through it, so no reader ever sees a half-written file.
+class partial_file {
+ public:
+  /// Creates the partial file; throws csipos::error "cannot create '<path>.partial': ...".
+  explicit partial_file(std::filesystem::path final_path);
+  ~partial_file();
+  partial_file(const partial_file&) = delete;
+  partial_file& operator=(const partial_file&) = delete;
+
+  H5::H5File& file() { return file_; }
+  const std::filesystem::path& path() const { return path_; }
+  bool committed() const { return committed_; }
+  /// Closes and renames into place; throws csipos::error "cannot write '<path>': ...".
+  void commit();
+
+ private:
+  std::filesystem::path path_, partial_path_;
+  H5::H5File file_;
+  bool committed_ = false;
+};
 
 /// Dimensions of a dataset's dataspace.
 std::vector<hsize_t> dims_of(const H5::DataSet& dataset);

@@ -5,7 +5,6 @@
 #include "csipos/core/error.h"
 #include "hdf5_support_impl.h"
 
-#include <system_error>
 
 namespace csipos::io {
 namespace {
@@ -26,12 +25,9 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
   CSIPOS_CHECK_EQ(p.source_rows.size(), p.num_rows);
   CSIPOS_CHECK(p.variance.empty() || p.variance.size() == p.num_rows * d);
   CSIPOS_CHECK(p.probmaps.empty() || p.probmaps.size() == p.num_rows * p.num_grid_points);
-  std::filesystem::path partial = path;
-  partial += ".partial";
+  hdf5::partial_file out(path);
+  H5::H5File& f = out.file();
   try {
-    H5::FileCreatPropList props;
-    H5Pset_obj_track_times(props.getId(), 0);
-    H5::H5File f(partial.string(), H5F_ACC_TRUNC, props);
     hdf5::write_attribute(f, "format", std::string("csipos-predictions"));
     hdf5::write_attribute(f, "version", std::int64_t{1});
     hdf5::write_attribute(f, "method", p.method);
@@ -53,13 +49,9 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
                p.num_grid_points, d);
     }
   } catch (const H5::Exception& e) {
-    std::error_code ignored;
-    std::filesystem::remove(partial, ignored);
     raise("cannot write '{}': {}", path.string(), hdf5::describe(e));
   }
-  std::error_code ec;
-  std::filesystem::rename(partial, path, ec);
-  if (ec) raise("cannot write '{}': rename failed: {}", path.string(), ec.message());
+  out.commit();
 }
 
 prediction_file read_prediction_file(const std::filesystem::path& path) {

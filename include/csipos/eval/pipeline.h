@@ -5,6 +5,7 @@
 // experiment runner.
 #pragma once
 
+#include "csipos/features/extractor.h"
 #include "csipos/features/feature_config.h"
 #include "csipos/grid/grid.h"
 #include "csipos/grid/targets.h"
@@ -40,6 +41,36 @@ struct model_spec {
   nn::training_config training;
   grid_spec grid;
   grid::target_config targets;
+};
+
+/// Feature rows of dataset chunks for a set of APs: one extractor per AP, each AP's vector (or
+/// TX antenna `tx`'s own vector) concatenated in AP order. A row is kept only when every chosen
+/// AP heard the packet (valid flag) and gave valid features. `header` must outlive it.
+class chunk_feature_extractor {
+ public:
+  chunk_feature_extractor(const io::dataset_header& header, const std::string& file,
+                          std::vector<std::size_t> aps, const features::feature_config& config,
+                          int tx, int threads);
+  ~chunk_feature_extractor();
+
+  std::size_t num_features() const { return num_features_; }
+  /// Reals per TX antenna of AP k's extractor.
+  std::size_t features_per_tx(std::size_t k) const;
+
+  struct rows {
+    std::vector<float> values;        // [n, num_features()]
+    std::vector<std::uint8_t> keep;   // [n]
+    /// Rows of this chunk dropped because an AP did not hear them / for invalid features.
+    std::size_t not_heard = 0, bad = 0;
+  };
+  void extract(const io::dataset_chunk& chunk, rows& out) const;
+
+ private:
+  const io::dataset_header* header_;
+  std::vector<std::size_t> aps_;
+  int tx_;
+  std::size_t num_features_ = 0;
+  std::vector<std::unique_ptr<features::feature_extractor>> extractors_;
 };
 
 /// Features of a dataset for a spec: rows whose features are invalid (zero or non-finite CSI,
