@@ -28,7 +28,9 @@ std::vector<vec3> ap_antenna_positions(const scenario& s, std::size_t ap_index) 
   const auto& ap = s.aps.at(ap_index);
   const double spacing =
       ap.antenna_spacing_m > 0.0 ? ap.antenna_spacing_m : 0.5 * wavelength_m(s.carrier_hz);
-  const vec3 axis{std::cos(ap.array_azimuth_rad), std::sin(ap.array_azimuth_rad), 0.0};
+  const double c = std::cos(ap.array_tilt_rad);
+  const vec3 axis{c * std::cos(ap.array_azimuth_rad), c * std::sin(ap.array_azimuth_rad),
+                  std::sin(ap.array_tilt_rad)};
   std::vector<vec3> out;
   for (int n = 0; n < ap.num_rx; ++n) {
     out.push_back(ap.position_m + axis * ((n - 0.5 * (ap.num_rx - 1)) * spacing));

@@ -53,6 +53,9 @@ void validate(const scenario& s) {
     const std::string field = fmt::format("scenario.aps[{}]", b);
     check_inside(s.room, ap.position_m, field + ".position_m");
     if (ap.num_rx < 1 || ap.num_rx > 16) raise("{}.num_rx = {}; must be in [1, 16]", field, ap.num_rx);
+    if (!(std::abs(ap.array_tilt_rad) <= std::numbers::pi / 2)) {
+      raise("{}.array_tilt_rad = {}; must be in [-pi/2, pi/2]", field, ap.array_tilt_rad);
+    }
     if (!(ap.antenna_spacing_m >= 0.0)) {
       raise("{}.antenna_spacing_m = {}; must be >= 0 (0: half a wavelength)", field,
             ap.antenna_spacing_m);
@@ -139,7 +142,7 @@ scenario lab_los() {
       "side of the area, two people walking; test path: VIP letters";
   s.room = {{6.0, 7.0, 3.0}, {-0.5, -0.5, -0.55, -0.55, -0.6, -0.4}};
   s.area = {1.6, 1.6, 4.1, 5.4};
-  s.aps = {ap_config{"AP1", {0.6, 3.5, 1.0}, half_pi, 4, 0.0}};
+  s.aps = {ap_config{.name = "AP1", .position_m = {0.6, 3.5, 1.0}, .array_azimuth_rad = half_pi}};
   s.scatterers = furnish(s.room, s.area, 16, 0.2, 2.0, 0xA11);
   s.people.count = 2;
   s.test_trajectory.kind = trajectory_kind::vip;
@@ -157,7 +160,7 @@ scenario livingroom_nlos() {
       "(25 dB panel), one person walking; test path: VIP letters";
   s.room = living_room();
   s.area = living_room_area();
-  s.aps = {ap_config{"AP1", {0.35, 3.25, 0.9}, half_pi, 4, 0.0}};
+  s.aps = {ap_config{.name = "AP1", .position_m = {0.35, 3.25, 0.9}, .array_azimuth_rad = half_pi}};
   s.blockers = {panel_blocker{{0.55, 3.25, 0.95}, {0, 1, 0}, {0, 0, 1}, 0.65, 0.4, 25.0, 0.1}};
   s.scatterers = furnish(s.room, s.area, 14, 0.2, 2.0, 0xB22);
   s.people.count = 1;
@@ -173,7 +176,7 @@ scenario kitchen_nlos() {
       "(12 dB), tiled walls and metal appliances; test rows: a random 20 % hold-out";
   s.room = {{3.2, 3.8, 2.6}, {-0.6, -0.6, -0.6, -0.6, -0.6, -0.45}};
   s.area = {0.9, 1.0, 2.65, 3.0};
-  s.aps = {ap_config{"AP1", {0.3, 2.0, 0.9}, half_pi, 4, 0.0}};
+  s.aps = {ap_config{.name = "AP1", .position_m = {0.3, 2.0, 0.9}, .array_azimuth_rad = half_pi}};
   s.blockers = {panel_blocker{{0.6, 1.9, 1.1}, {0, 1, 0}, {0, 0, 1}, 1.7, 1.1, 12.0, 0.1}};
   s.scatterers = furnish(s.room, s.area, 10, 0.5, 5.0, 0xC33);
   s.people.count = 1;
@@ -189,8 +192,8 @@ scenario livingroom_multipoint() {
       "wall, no TV in the way; test path: a rectangle";
   s.room = living_room();
   s.area = living_room_area();
-  s.aps = {ap_config{"AP1", {0.35, 3.25, 0.9}, half_pi, 4, 0.0},
-           ap_config{"AP2", {2.7, 6.15, 1.0}, 0.0, 4, 0.0}};
+  s.aps = {ap_config{.name = "AP1", .position_m = {0.35, 3.25, 0.9}, .array_azimuth_rad = half_pi},
+           ap_config{.name = "AP2", .position_m = {2.7, 6.15, 1.0}, .array_azimuth_rad = 0.0}};
   s.scatterers = furnish(s.room, s.area, 14, 0.2, 2.0, 0xB22);
   s.people.count = 1;
   s.test_trajectory.kind = trajectory_kind::rectangle;

@@ -165,6 +165,7 @@ void describe_fields(V& v, scenario& s) {
     a.field("name", ap.name);
     a.field("position_m", ap.position_m);
     a.field("array_azimuth_rad", ap.array_azimuth_rad);
+    a.field("array_tilt_rad", ap.array_tilt_rad);
     a.field("num_rx", ap.num_rx);
     a.field("antenna_spacing_m", ap.antenna_spacing_m);
   });

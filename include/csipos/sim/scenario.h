@@ -25,6 +25,9 @@ struct ap_config {
   vec3 position_m{0.3, 1.0, 1.2};
   /// Direction of the array axis, counter-clockwise from +x in the horizontal plane [rad].
   double array_azimuth_rad = 1.5707963267948966;
+  /// Elevation of the array axis above the horizontal plane [rad], in [-pi/2, pi/2]; 0 is a
+  /// horizontal array (azimuth only), pi/2 a vertical one (elevation only).
+  double array_tilt_rad = 0.0;
   /// Receive antennas MR, in [1, 16].
   int num_rx = 4;
   /// Element spacing [m]; 0 means half a wavelength at the carrier.

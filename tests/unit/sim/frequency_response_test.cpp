@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 namespace csipos::sim {
 namespace {
@@ -96,6 +97,12 @@ TEST(frequency_response, array_geometry_is_half_wavelength_ula) {
   for (std::size_t n = 1; n < rx.size(); ++n) EXPECT_NEAR(distance(rx[n], rx[n - 1]), half_lambda, 1e-12);
   // Centred on the configured position.
   EXPECT_NEAR(distance((rx[0] + rx[3]) * 0.5, s.aps[0].position_m), 0.0, 1e-12);
+  // A vertical array stacks its elements along z.
+  scenario v = s;
+  v.aps[0].array_tilt_rad = std::numbers::pi / 2;
+  const auto vertical = ap_antenna_positions(v, 0);
+  EXPECT_NEAR(vertical[1].z - vertical[0].z, half_lambda, 1e-12);
+  EXPECT_NEAR(vertical[1].y - vertical[0].y, 0.0, 1e-12);
   // UE antennas lie across the heading.
   const auto tx = ue_antenna_positions(s, pose{2.0, 3.0, 0.0, 0.0});
   EXPECT_NEAR(tx[0].x, tx[1].x, 1e-12);

@@ -88,6 +88,9 @@ TEST(scenario, validator_names_each_invalid_field) {
   s.aps[0].num_rx = 0;
   expect_invalid(s, "scenario.aps[0].num_rx");
   s = good;
+  s.aps[0].array_tilt_rad = 2.0;
+  expect_invalid(s, "scenario.aps[0].array_tilt_rad = 2");
+  s = good;
   s.aps.clear();
   expect_invalid(s, "scenario.aps is empty");
   s = good;
