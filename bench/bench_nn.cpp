@@ -39,13 +39,15 @@ void bm_train_step(benchmark::State& state) {
 }
 BENCHMARK(bm_train_step)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
+// Args: batch, input features (4096 full, 2048 compact), threads.
 void bm_predict(benchmark::State& state) {
-  torch::set_num_threads(2);
   const auto n = static_cast<std::size_t>(state.range(0));
+  const auto f = static_cast<std::size_t>(state.range(1));
+  torch::set_num_threads(static_cast<int>(state.range(2)));
   std::vector<double> grid(outputs * 2, 0.0);
-  const positioning_model m(network_config{}, features, outputs, grid, 1);
+  const positioning_model m(network_config{}, f, outputs, grid, 1);
   rng r(1);
-  std::vector<float> x(n * features), out(n * outputs);
+  std::vector<float> x(n * f), out(n * outputs);
   for (auto& v : x) v = static_cast<float>(r.normal());
   for (auto _ : state) {
     m.predict(x, n, out);
@@ -53,7 +55,10 @@ void bm_predict(benchmark::State& state) {
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * n));
 }
-BENCHMARK(bm_predict)->Arg(1)->Arg(1024)->UseRealTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(bm_predict)
+    ->Args({1, 4096, 2})->Args({1, 4096, 1})->Args({1, 2048, 2})->Args({1, 2048, 1})
+    ->Args({1024, 4096, 2})->Args({1024, 2048, 2})
+    ->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace csipos::nn
