@@ -136,14 +136,15 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
   nn::validate(spec.network);
   nn::validate(spec.training);
   const auto& h = reader.header();
-  const auto data = extract_features(reader, spec, spec.training.threads);
+  auto data = extract_features(reader, spec, spec.training.threads);
   if (data.num_rows == 0) raise("'{}' has no usable rows for training", reader.path().string());
 
   grid::grid g;
   std::vector<float> targets;
   grid::target_counts counts;
-  std::vector<double> positions = data.positions;
-  std::vector<float> values = data.values;
+  // Moved, not copied: the feature matrix is the largest allocation of a run (N x F floats).
+  std::vector<double> positions = std::move(data.positions);
+  std::vector<float> values = std::move(data.values);
   std::size_t n = data.num_rows;
   if (spec.network.output == nn::output_kind::probmap) {
     if (!spec.grid.file.empty()) {
@@ -159,13 +160,13 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
       if (!h.area_min_m.empty() && spec.grid.margin_m == 0.0) {
         g = grid::make_regular_grid(h.area_min_m, h.area_max_m, spec.grid.counts);
       } else {
-        g = grid::regular_grid_over(data.positions, h.num_dims, spec.grid.counts, spec.grid.margin_m);
+        g = grid::regular_grid_over(positions, h.num_dims, spec.grid.counts, spec.grid.margin_m);
       }
     }
     const grid::target_builder builder(g, spec.targets);
     targets.assign(n * g.size(), 0.0f);
     std::vector<std::uint8_t> kept(n);
-    counts = builder.targets(data.positions, targets, kept);
+    counts = builder.targets(positions, targets, kept);
     if (counts.rejected > 0) {  // drop rejected rows
       std::size_t w = 0;
       for (std::size_t i = 0; i < n; ++i) {

@@ -105,12 +105,13 @@ void channel_model::rays(std::size_t ap_index, const pose& p, ray_set& out) cons
 
   // Specular paths. Lengths are exact per antenna pair (the image of each UE antenna);
   // blockage, a smooth function of geometry, is evaluated once on the centre-to-centre path.
-  std::vector<vec3> polyline;
+  // Scratch reused across rays (and across calls on one thread): no allocation per ray.
+  thread_local std::vector<vec3> polyline;
   std::vector<vec3> tx_images(num_tx);
   for (const auto& index : images_) {
     polyline.clear();
     polyline.push_back(ue_centre);
-    for (const auto& q : reflection_points(s.room, index, ue_centre, ap_centre)) polyline.push_back(q);
+    append_reflection_points(s.room, index, ue_centre, ap_centre, polyline);
     polyline.push_back(ap_centre);
     const double blocked = transmission(s.blockers, people, polyline);
     const std::size_t k =

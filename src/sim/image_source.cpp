@@ -59,11 +59,13 @@ vec3 image_position(const room& r, const image_index& index, const vec3& source)
   return image;
 }
 
-std::vector<vec3> reflection_points(const room& r, const image_index& index, const vec3& source,
-                                    const vec3& receiver) {
+void append_reflection_points(const room& r, const image_index& index, const vec3& source,
+                              const vec3& receiver, std::vector<vec3>& out) {
   const vec3 image = image_position(r, index, source);
-  // Parameters t in (0, 1) along image -> receiver where the line crosses a plane u = k * L.
-  std::vector<double> crossings;
+  // Parameters t in (0, 1) along image -> receiver where the line crosses a plane u = k * L;
+  // there are exactly `order` of them (order <= 12), so a fixed array holds them.
+  std::array<double, 16> crossings{};
+  std::size_t count = 0;
   for (int a = 0; a < 3; ++a) {
     const double u0 = image[a], u1 = receiver[a], length = r.size_m[a];
     if (u0 == u1) continue;
@@ -71,17 +73,24 @@ std::vector<vec3> reflection_points(const room& r, const image_index& index, con
     const double k_hi = std::floor(std::max(u0, u1) / length);
     for (double k = k_lo; k <= k_hi; ++k) {
       const double t = (k * length - u0) / (u1 - u0);
-      if (t > 1e-12 && t < 1.0 - 1e-12) crossings.push_back(t);
+      if (t > 1e-12 && t < 1.0 - 1e-12) {
+        CSIPOS_CHECK(count < crossings.size(), "more crossings than any order allows");
+        crossings[count++] = t;
+      }
     }
   }
-  std::sort(crossings.begin(), crossings.end());
-  std::vector<vec3> points;
-  points.reserve(crossings.size());
-  for (double t : crossings) {
-    const vec3 unfolded = image + (receiver - image) * t;
-    points.push_back({fold(unfolded.x, r.size_m.x), fold(unfolded.y, r.size_m.y),
-                      fold(unfolded.z, r.size_m.z)});
+  std::sort(crossings.begin(), crossings.begin() + static_cast<std::ptrdiff_t>(count));
+  for (std::size_t i = 0; i < count; ++i) {
+    const vec3 unfolded = image + (receiver - image) * crossings[i];
+    out.push_back({fold(unfolded.x, r.size_m.x), fold(unfolded.y, r.size_m.y),
+                   fold(unfolded.z, r.size_m.z)});
   }
+}
+
+std::vector<vec3> reflection_points(const room& r, const image_index& index, const vec3& source,
+                                    const vec3& receiver) {
+  std::vector<vec3> points;
+  append_reflection_points(r, index, source, receiver, points);
   return points;
 }
 

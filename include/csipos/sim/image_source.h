@@ -36,5 +36,8 @@ vec3 image_position(const room& r, const image_index& index, const vec3& source)
 /// reflection points, which fold back into the room.
 std::vector<vec3> reflection_points(const room& r, const image_index& index, const vec3& source,
                                     const vec3& receiver);
+/// The same points appended to `out` (no allocation once `out` has capacity: the hot path).
+void append_reflection_points(const room& r, const image_index& index, const vec3& source,
+                              const vec3& receiver, std::vector<vec3>& out);
 
 }  // namespace csipos::sim
