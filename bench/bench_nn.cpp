@@ -3,6 +3,7 @@
 // inference latency (batch 1) and throughput (batch 1024) through positioning_model::predict,
 // F = 4096 features, K = 484 outputs, default widths. Same shapes as bench/peers/nn_peer.py.
 #include "csipos/core/rng.h"
+#include "csipos/nn/dense_network.h"
 #include "csipos/nn/model.h"
 #include "nn/torch_support_impl.h"
 
@@ -58,6 +59,31 @@ void bm_predict(benchmark::State& state) {
 BENCHMARK(bm_predict)
     ->Args({1, 4096, 2})->Args({1, 4096, 1})->Args({1, 2048, 2})->Args({1, 2048, 1})
     ->Args({1024, 4096, 2})->Args({1024, 2048, 2})
+    ->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+// The folded inference form (nn/dense_network.h). Args: batch, input features, threads,
+// precision (0: f32, 1: f16 weights).
+void bm_dense_predict(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const auto f = static_cast<std::size_t>(state.range(1));
+  const int threads = static_cast<int>(state.range(2));
+  const auto precision = state.range(3) == 0 ? weight_precision::f32 : weight_precision::f16;
+  std::vector<double> grid(outputs * 2, 0.0);
+  const positioning_model m(network_config{}, f, outputs, grid, 1);
+  const auto net = m.to_dense(precision);
+  rng r(1);
+  std::vector<float> x(n * f), out(n * outputs);
+  for (auto& v : x) v = static_cast<float>(r.normal());
+  for (auto _ : state) {
+    net.forward(x, n, out, threads);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * n));
+  state.counters["weight_MB"] = static_cast<double>(net.weight_bytes()) / 1e6;
+}
+BENCHMARK(bm_dense_predict)
+    ->Args({1, 4096, 2, 0})->Args({1, 4096, 2, 1})->Args({1, 2048, 2, 0})->Args({1, 2048, 2, 1})
+    ->Args({1, 2048, 1, 1})->Args({1024, 2048, 2, 0})
     ->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 }  // namespace

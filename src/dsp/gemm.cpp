@@ -20,6 +20,22 @@ void gemm_cf32(std::size_t m, std::size_t n, std::size_t k, std::span<const cf32
               static_cast<blasint>(b_transposed ? k : n), &zero, c.data(), static_cast<blasint>(n));
 }
 
+void gemm_f32_bt(std::size_t m, std::size_t n, std::size_t k, std::span<const float> a,
+                 std::span<const float> b, std::span<float> c) {
+  CSIPOS_CHECK_EQ(a.size(), m * k);
+  CSIPOS_CHECK_EQ(b.size(), n * k);
+  CSIPOS_CHECK_EQ(c.size(), m * n);
+  if (m == 0 || n == 0) return;
+  if (m == 1) {  // one row: a matrix-vector product, c = B a
+    cblas_sgemv(CblasRowMajor, CblasNoTrans, static_cast<blasint>(n), static_cast<blasint>(k), 1.0f,
+                b.data(), static_cast<blasint>(k), a.data(), 1, 0.0f, c.data(), 1);
+    return;
+  }
+  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, static_cast<blasint>(m), static_cast<blasint>(n),
+              static_cast<blasint>(k), 1.0f, a.data(), static_cast<blasint>(k), b.data(),
+              static_cast<blasint>(k), 0.0f, c.data(), static_cast<blasint>(n));
+}
+
 void set_blas_threads(int num_threads) { openblas_set_num_threads(num_threads); }
 
 }  // namespace csipos::dsp

@@ -183,14 +183,18 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
     }
   }
   const std::size_t outputs = spec.network.output == nn::output_kind::probmap ? g.size() : static_cast<std::size_t>(h.num_dims);
-  trained_model m{spec, g, nn::positioning_model(spec.network, data.num_features, outputs, g.points, spec.training.seed)};
-  m.num_subcarriers = h.numerology.num_subcarriers;
-  m.used_subcarriers = h.numerology.used_subcarriers;
-  m.num_rx = h.aps[spec.ap == -1 ? 0 : static_cast<std::size_t>(spec.ap)].num_rx;
-  m.num_tx = h.aps[spec.ap == -1 ? 0 : static_cast<std::size_t>(spec.ap)].num_tx;
-  m.num_aps = static_cast<int>(h.aps.size());
-  m.dataset_fingerprint = fingerprint(reader);
-  m.target_counts = counts;
+  const auto& ap = h.aps[spec.ap == -1 ? 0 : static_cast<std::size_t>(spec.ap)];
+  trained_model m{.spec = spec,
+                  .grid = g,
+                  .model = nn::positioning_model(spec.network, data.num_features, outputs, g.points, spec.training.seed),
+                  .num_subcarriers = h.numerology.num_subcarriers,
+                  .num_rx = ap.num_rx,
+                  .num_tx = ap.num_tx,
+                  .num_aps = static_cast<int>(h.aps.size()),
+                  .used_subcarriers = h.numerology.used_subcarriers,
+                  .dataset_fingerprint = fingerprint(reader),
+                  .report = {},
+                  .target_counts = counts};
   const nn::training_data td{n, data.num_features, values, targets, positions, h.num_dims};
   m.report = m.model.train(td, spec.training, progress);
   return m;
@@ -341,14 +345,18 @@ trained_model load_model(const std::filesystem::path& path) {
     if (g.is_regular()) s.grid.counts = g.shape;
     s.targets.epsilon_m = j.at("targets").at("epsilon_m");
     s.targets.outside = grid::outside_policy_from_string(j.at("targets").at("outside"));
-    trained_model m{s, g, std::move(model)};
     const auto& d = j.at("data");
-    m.num_subcarriers = d.at("num_subcarriers");
-    m.used_subcarriers = d.at("used_subcarriers").get<std::vector<int>>();
-    m.num_rx = d.at("num_rx");
-    m.num_tx = d.at("num_tx");
-    m.num_aps = d.at("num_aps");
-    m.dataset_fingerprint = d.at("fingerprint");
+    trained_model m{.spec = s,
+                    .grid = g,
+                    .model = std::move(model),
+                    .num_subcarriers = d.at("num_subcarriers"),
+                    .num_rx = d.at("num_rx"),
+                    .num_tx = d.at("num_tx"),
+                    .num_aps = d.at("num_aps"),
+                    .used_subcarriers = d.at("used_subcarriers").get<std::vector<int>>(),
+                    .dataset_fingerprint = d.at("fingerprint"),
+                    .report = {},
+                    .target_counts = {}};
     m.report.best_epoch = j.at("report").at("best_epoch");
     m.report.best_validation_mean_m = j.at("report").at("best_validation_mean_m");
     m.report.elapsed_s = j.at("report").at("train_s");

@@ -2,6 +2,7 @@
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/rng.h"
+#include "csipos/nn/dense_network.h"
 #include "torch_support_impl.h"
 
 #include <algorithm>
@@ -213,6 +214,39 @@ void positioning_model::predict(std::span<const float> features, std::size_t n,
   if (s.config.output == output_kind::probmap) out = torch::softmax(out, 1);
   out = out.contiguous();
   std::copy_n(out.data_ptr<float>(), outputs.size(), outputs.data());
+}
+
+dense_network positioning_model::to_dense(weight_precision precision) const {
+  const auto& s = *impl_;
+  torch::NoGradGuard no_grad;
+  const auto to_vector = [](const torch::Tensor& t) {
+    const auto c = t.to(torch::kFloat32).contiguous();
+    return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+  };
+  std::vector<dense_layer> layers;
+  const torch::nn::Linear* linears[] = {&s.net->l1, &s.net->l2, &s.net->l3, &s.net->l4, &s.net->l5, &s.net->l6};
+  for (std::size_t i = 0; i < 6; ++i) {
+    const auto& lin = *linears[i];
+    auto w = lin->weight.to(torch::kFloat64);
+    auto b = lin->bias.to(torch::kFloat64);
+    if (i < 2) {
+      // Evaluation-mode BatchNorm is gamma (z - mean) / sqrt(var + eps) + beta: fold it into
+      // the linear layer before it (in double, rounded once).
+      const auto& bn = i == 0 ? s.net->bn1 : s.net->bn2;
+      const auto scale = bn->weight.to(torch::kFloat64) /
+                         torch::sqrt(bn->running_var.to(torch::kFloat64) + bn->options.eps());
+      w = w * scale.unsqueeze(1);
+      b = (b - bn->running_mean.to(torch::kFloat64)) * scale + bn->bias.to(torch::kFloat64);
+    }
+    dense_layer l;
+    l.out = static_cast<std::size_t>(w.size(0));
+    l.in = static_cast<std::size_t>(w.size(1));
+    l.weight = to_vector(w);
+    l.bias = to_vector(b);
+    l.relu = i < 5;
+    layers.push_back(std::move(l));
+  }
+  return dense_network(std::move(layers), s.config.output, precision);
 }
 
 void positioning_model::save(const std::filesystem::path& path, const std::string& metadata) const {

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 csipos_add_test(test_core
   SOURCES core/rng_test.cpp core/ofdm_numerology_test.cpp core/md_span_test.cpp core/check_test.cpp
+          core/half_test.cpp
   DEPS csipos::core LABELS core)
 csipos_add_test(test_dsp
   SOURCES dsp/dft_test.cpp dsp/pseudo_inverse_test.cpp dsp/snr_estimate_test.cpp
@@ -30,3 +31,6 @@ if(CSIPOS_WITH_TORCH)
   csipos_add_test(test_eval SOURCES eval/metrics_test.cpp DEPS csipos::eval LABELS "eval;torch")
   target_compile_options(test_nn PRIVATE -Wno-conversion -Wno-shadow -Wno-pedantic -Wno-unused-parameter)
 endif()
+csipos_add_test(test_fusion
+  SOURCES fusion/fusion_test.cpp
+  DEPS csipos::fusion LABELS fusion)

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Dense single-precision complex matrix product through OpenBLAS (runtime-dispatched AVX2/AVX-512
+// Dense single-precision (complex and real) matrix products through OpenBLAS (runtime-dispatched AVX2/AVX-512
 // kernels). The one place csipos calls BLAS; cblas.h stays in src/.
 #pragma once
 
@@ -14,6 +14,11 @@ namespace csipos::dsp {
 /// stored [k, n]. All row-major, contiguous.
 void gemm_cf32(std::size_t m, std::size_t n, std::size_t k, std::span<const cf32> a,
                std::span<const cf32> b, bool b_transposed, std::span<cf32> c);
+
+/// c [m, n] = a [m, k] * b [n, k]^T (b stored as [n, k], the layout of a linear layer's
+/// weights [out, in]). All row-major, contiguous.
+void gemm_f32_bt(std::size_t m, std::size_t n, std::size_t k, std::span<const float> a,
+                 std::span<const float> b, std::span<float> c);
 
 /// Threads OpenBLAS may use for one call (process-wide setting of the library).
 void set_blas_threads(int num_threads);

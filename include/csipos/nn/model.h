@@ -89,6 +89,9 @@ struct training_data {
   int num_dims = 2;
 };
 
+class dense_network;       // csipos/nn/dense_network.h
+enum class weight_precision;
+
 /// A trained (or freshly initialised) network with its input and output sizes.
 class positioning_model {
  public:
@@ -111,6 +114,10 @@ class positioning_model {
 
   /// Inference (evaluation mode): outputs [n, num_outputs] - PMFs or coordinates.
   void predict(std::span<const float> features, std::size_t n, std::span<float> outputs) const;
+
+  /// The Torch-free inference form (BatchNorm folded; weights in `precision`), for fast
+  /// batch-1 inference. Include csipos/nn/dense_network.h to use it.
+  dense_network to_dense(weight_precision precision) const;
 
   /// Number of trainable parameters.
   std::size_t num_parameters() const;

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/core/error.h"
+#include "csipos/core/half.h"
 #include "csipos/core/rng.h"
+#include "csipos/nn/dense_network.h"
 #include "csipos/nn/model.h"
 #include "nn/torch_support_impl.h"
 
@@ -166,6 +168,65 @@ TEST(positioning_model, checkpoint_round_trip_gives_bit_identical_predictions) {
   loaded.predict(train.features, 400, b);
   EXPECT_EQ(a, b);
   std::filesystem::remove(path);
+}
+
+TEST(dense_network, folded_form_equals_the_torch_network) {
+  // Trained for a few epochs so BatchNorm's running statistics are far from (0, 1) and the fold
+  // matters; odd widths exercise the kernels' tails.
+  const auto train = make_toy(600, 4);
+  std::vector<double> grid;
+  const auto targets = bilinear_targets(train.positions, grid);
+  for (auto output : {output_kind::probmap, output_kind::coords}) {
+    positioning_model m({.output = output, .hidden = {37, 29, 17, 13, 11}}, 64,
+                        output == output_kind::probmap ? 36 : 2, grid, 8);
+    m.train({600, 64, train.features, targets, train.positions, 2}, {.epochs = 3, .batch_size = 32});
+    const std::size_t n = 50, k = m.num_outputs();
+    const std::span<const float> x(train.features.data(), n * 64);
+    std::vector<float> expected(n * k);
+    m.predict(x, n, expected);
+    const auto f32 = m.to_dense(weight_precision::f32);
+    EXPECT_EQ(f32.num_features(), 64u);
+    EXPECT_EQ(f32.num_outputs(), k);
+    std::vector<float> batched(n * k), single(k);
+    f32.forward(x, n, batched, 2);
+    for (std::size_t i = 0; i < n * k; ++i) EXPECT_NEAR(batched[i], expected[i], 2e-5) << i;
+    for (std::size_t s = 0; s < n; ++s) {
+      f32.forward(x.subspan(s * 64, 64), 1, single, 2);
+      for (std::size_t j = 0; j < k; ++j) EXPECT_NEAR(single[j], expected[s * k + j], 2e-5);
+    }
+    // Half-precision weights: every weight within 2^-11 relative, outputs close; the batch and
+    // batch-1 paths see the same rounded weights.
+    const auto f16 = m.to_dense(weight_precision::f16);
+    EXPECT_EQ(f16.weight_bytes() * 2, f32.weight_bytes());
+    std::vector<float> batched16(n * k);
+    f16.forward(x, n, batched16, 1);
+    for (std::size_t s = 0; s < n; ++s) {
+      f16.forward(x.subspan(s * 64, 64), 1, single, 2);
+      for (std::size_t j = 0; j < k; ++j) {
+        EXPECT_NEAR(single[j], batched16[s * k + j], 2e-5);
+        EXPECT_NEAR(single[j], expected[s * k + j], 2e-2 * (1 + std::abs(expected[s * k + j])));
+      }
+    }
+  }
+}
+
+TEST(gemv_f16, equals_the_float_product_of_the_rounded_weights) {
+  rng r(11);
+  for (const std::size_t rows : {1u, 3u, 4u, 9u, 300u}) {
+    for (const std::size_t cols : {1u, 15u, 16u, 33u, 700u}) {
+      std::vector<std::uint16_t> w(rows * cols);
+      std::vector<float> x(cols), b(rows), y(rows);
+      for (auto& v : w) v = float_to_half_bits(static_cast<float>(r.normal()));
+      for (auto& v : x) v = static_cast<float>(r.normal());
+      for (auto& v : b) v = static_cast<float>(r.normal());
+      gemv_f16(w, x, b, y, 2);
+      for (std::size_t i = 0; i < rows; ++i) {
+        double expected = b[i];
+        for (std::size_t j = 0; j < cols; ++j) expected += double(half_bits_to_float(w[i * cols + j])) * x[j];
+        EXPECT_NEAR(y[i], expected, 1e-5 * (1.0 + std::sqrt(double(cols))) * 4) << rows << "x" << cols;
+      }
+    }
+  }
 }
 
 TEST(positioning_model, bad_inputs_are_clear_errors) {

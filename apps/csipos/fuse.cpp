@@ -1,0 +1,104 @@
+// SPDX-License-Identifier: MIT
+// csipos fuse --method avg|prob|gauss|nn --pred a.h5 --pred b.h5 ... --out fused.h5
+//             [--temperature T] [--fit-pred ta.h5 --fit-pred tb.h5 ... --fit-truth train.h5]
+#include "commands.h"
+#include "csipos/core/error.h"
+#include "csipos/eval/fuse.h"
+#include "csipos/io/dataset.h"
+#include "csipos/io/prediction_file.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <optional>
+
+namespace csipos::app {
+
+namespace {
+
+std::vector<io::prediction_file> read_all(const std::vector<std::string>& paths) {
+  std::vector<io::prediction_file> out;
+  for (const auto& p : paths) out.push_back(io::read_prediction_file(p));
+  return out;
+}
+
+// Positions of the aligned source rows from the training dataset.
+std::vector<double> truth_for(const io::dataset_reader& truth, const std::vector<std::int64_t>& rows,
+                              const std::string& pred_name) {
+  const auto all = truth.read_positions();
+  const auto d = static_cast<std::size_t>(truth.header().num_dims);
+  std::vector<double> out;
+  out.reserve(rows.size() * d);
+  for (const auto row : rows) {
+    if (row < 0 || static_cast<std::size_t>(row) >= truth.num_samples()) {
+      raise("'{}' refers to row {} of '{}', which has {} rows", pred_name, row, truth.path().string(), truth.num_samples());
+    }
+    out.insert(out.end(), all.begin() + row * static_cast<std::int64_t>(d), all.begin() + (row + 1) * static_cast<std::int64_t>(d));
+  }
+  return out;
+}
+
+}  // namespace
+
+void add_fuse_command(CLI::App& app) {
+  struct options {
+    std::string method = "gauss", out, fit_truth;
+    std::vector<std::string> preds, fit_preds;
+    double temperature = 1.0;
+    fusion::linear_fusion_config nn;
+  };
+  auto o = std::make_shared<options>();
+  auto* cmd = app.add_subcommand("fuse", "fuse the probability maps of several networks (section IV)");
+  cmd->add_option("--method", o->method, "avg (averaging), prob (probability conflation), gauss (Gaussian conflation) or nn (NN fusion)")
+      ->capture_default_str();
+  cmd->add_option("--pred", o->preds, "predictions file of one network (repeat: one per AP/TX)")->required();
+  cmd->add_option("--out", o->out, "fused predictions file to write")->required();
+  cmd->add_option("--temperature", o->temperature, "prob: temper the product, p^(1/T) (1: the paper's conflation)")
+      ->capture_default_str();
+  cmd->add_option("--fit-pred", o->fit_preds, "nn: the same networks' predictions on the training set (same order as --pred)");
+  cmd->add_option("--fit-truth", o->fit_truth, "nn: the training dataset (ground truth for --fit-pred)");
+  cmd->add_option("--epochs", o->nn.epochs, "nn: training epochs")->capture_default_str();
+  cmd->add_option("--lr", o->nn.learning_rate, "nn: Adam step size")->capture_default_str();
+  cmd->add_option("--batch", o->nn.batch_size, "nn: rows per step")->capture_default_str();
+  cmd->callback([o] {
+    eval::fuse_options f;
+    f.method = fusion::method_from_string(o->method);
+    f.conflation.temperature = o->temperature;
+    fusion::validate(f.conflation);
+    const auto inputs = read_all(o->preds);
+    eval::check_fusable(inputs, o->preds, f.method);
+    std::optional<fusion::linear_fusion> nn;
+    if (f.method == fusion::method::nn_fusion) {
+      if (o->fit_preds.size() != o->preds.size() || o->fit_truth.empty()) {
+        raise("--method nn needs --fit-truth and one --fit-pred per --pred ({} given, {} needed)", o->fit_preds.size(),
+              o->preds.size());
+      }
+      fusion::validate(o->nn);
+      const auto fit = read_all(o->fit_preds);
+      eval::check_fusable(fit, o->fit_preds, f.method);
+      if (fit[0].grid_points != inputs[0].grid_points) raise("'{}' and '{}' have different grids", o->fit_preds[0], o->preds[0]);
+      const auto rows = eval::align_rows(fit);
+      const io::dataset_reader truth(o->fit_truth);
+      const auto positions = truth_for(truth, rows.source_rows, o->fit_preds[0]);
+      nn = fusion::linear_fusion::averaging(inputs[0].grid_points, inputs[0].num_dims, inputs.size());
+      const auto history = nn->train(eval::stacked_maps(fit, rows), positions, rows.source_rows.size(), o->nn);
+      fmt::print("nn fusion: trained on {} rows for {} epochs; training MDE {:.2f} cm -> {:.2f} cm\n",
+                 rows.source_rows.size(), o->nn.epochs, 100 * history.front(), 100 * history.back());
+    }
+    auto fused = eval::fuse_predictions(inputs, f, nn ? &*nn : nullptr);
+    fused.predictions.model = fmt::format("{}", fmt::join(o->preds, ","));
+    fused.predictions.source = inputs[0].source;
+    io::write_prediction_file(o->out, fused.predictions);
+    std::size_t fewest = inputs[0].num_rows;
+    for (const auto& p : inputs) fewest = std::min(fewest, p.num_rows);
+    fmt::print("fused {} maps with {} on {} shared rows ({} rows in the smallest input){}; {} reals per sample to the "
+               "central processor; wrote '{}'\n",
+               inputs.size(), fusion::paper_label(f.method), fused.predictions.num_rows, fewest,
+               f.method == fusion::method::probability_conflation
+                   ? fmt::format(", {} with disjoint maps (floor rule)", fused.num_floored)
+                   : std::string{},
+               fusion::transfer_reals(f.method, inputs[0].num_grid_points, inputs.size(), inputs[0].num_dims), o->out);
+  });
+}
+
+}  // namespace csipos::app

@@ -1,0 +1,102 @@
+#!/usr/bin/python3
+# SPDX-License-Identifier: MIT
+"""Accuracy peer of `csipos train`: the straightforward NumPy/PyTorch pipeline the issue measures
+on QuaDRiGa channels, run on csipos feature files so both see the same inputs.
+
+Same network (six linear layers, BatchNorm after 1 and 2, ReLU, softmax over a 22 x 22 grid
+spanning the dataset's area), bilinear minimum-variance targets, the stable BCE, Adam at a fixed
+learning rate 1e-3, batch 128, a fixed number of epochs, no validation split and no schedule.
+Reads `csipos features` files (`/features`, `/positions`) and the dataset file for the area.
+Prints one JSON line: mean / median / p95 test error [m] and the training time [s]."""
+import argparse
+import json
+import time
+
+import h5py
+import numpy as np
+import torch
+
+
+def make_net(f, hidden, k):
+    h = hidden
+    return torch.nn.Sequential(
+        torch.nn.Linear(f, h[0]), torch.nn.BatchNorm1d(h[0]), torch.nn.ReLU(),
+        torch.nn.Linear(h[0], h[1]), torch.nn.BatchNorm1d(h[1]), torch.nn.ReLU(),
+        torch.nn.Linear(h[1], h[2]), torch.nn.ReLU(),
+        torch.nn.Linear(h[2], h[3]), torch.nn.ReLU(),
+        torch.nn.Linear(h[3], h[4]), torch.nn.ReLU(),
+        torch.nn.Linear(h[4], k))
+
+
+def bilinear_targets(pos, lo, hi, kx, ky):
+    """PMF over the kx * ky grid (x fastest) whose mean is pos, clamped into the area."""
+    u = np.clip((pos[:, 0] - lo[0]) / (hi[0] - lo[0]) * (kx - 1), 0, kx - 1)
+    v = np.clip((pos[:, 1] - lo[1]) / (hi[1] - lo[1]) * (ky - 1), 0, ky - 1)
+    i = np.minimum(np.floor(u).astype(int), kx - 2)
+    j = np.minimum(np.floor(v).astype(int), ky - 2)
+    fu, fv = u - i, v - j
+    p = np.zeros((len(pos), kx * ky), np.float32)
+    rows = np.arange(len(pos))
+    for di, dj, w in ((0, 0, (1 - fu) * (1 - fv)), (1, 0, fu * (1 - fv)),
+                      (0, 1, (1 - fu) * fv), (1, 1, fu * fv)):
+        np.add.at(p, (rows, (j + dj) * kx + i + di), w)
+    return p
+
+
+def bce(logits, p):
+    log_q = torch.log_softmax(logits, 1)
+    log_not_q = torch.log(-torch.expm1(log_q.clamp_max(-1e-12)))
+    return -(p * log_q + (1 - p) * log_not_q).mean()
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--train-features", required=True)
+    ap.add_argument("--test-features", required=True)
+    ap.add_argument("--dataset", required=True, help="dataset file with area_min_m/area_max_m")
+    ap.add_argument("--hidden", type=int, nargs=5, default=[1024, 512, 512, 256, 256])
+    ap.add_argument("--grid", type=int, default=22)
+    ap.add_argument("--epochs", type=int, default=30)
+    ap.add_argument("--batch", type=int, default=128)
+    ap.add_argument("--lr", type=float, default=1e-3)
+    ap.add_argument("--threads", type=int, default=2)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(1)
+    with h5py.File(args.dataset) as d:
+        lo, hi = d.attrs["area_min_m"], d.attrs["area_max_m"]
+    with h5py.File(args.train_features) as f:
+        x_train = torch.from_numpy(f["features"][:].astype(np.float32))
+        pos_train = f["positions"][:, :2]
+    with h5py.File(args.test_features) as f:
+        x_test = torch.from_numpy(f["features"][:].astype(np.float32))
+        pos_test = f["positions"][:, :2]
+    k = args.grid
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], k), np.linspace(lo[1], hi[1], k))
+    grid = torch.from_numpy(np.stack([gx.ravel(), gy.ravel()], 1).astype(np.float32))
+    p_train = torch.from_numpy(bilinear_targets(pos_train, lo, hi, k, k))
+
+    net = make_net(x_train.shape[1], args.hidden, k * k)
+    opt = torch.optim.Adam(net.parameters(), lr=args.lr)
+    start = time.perf_counter()
+    n = len(x_train)
+    for _ in range(args.epochs):
+        net.train()
+        order = torch.randperm(n)
+        for b in range(0, n - args.batch + 1, args.batch):
+            idx = order[b:b + args.batch]
+            opt.zero_grad()
+            bce(net(x_train[idx]), p_train[idx]).backward()
+            opt.step()
+    train_s = time.perf_counter() - start
+    net.eval()
+    with torch.no_grad():
+        est = torch.softmax(net(x_test), 1) @ grid
+    err = np.linalg.norm(est.numpy() - pos_test, axis=1)
+    print(json.dumps({"epochs": args.epochs, "train_s": train_s, "n": len(err),
+                      "mean_m": float(err.mean()), "median_m": float(np.median(err)),
+                      "p95_m": float(np.percentile(err, 95))}))
+
+
+if __name__ == "__main__":
+    main()

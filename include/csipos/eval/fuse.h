@@ -1,0 +1,50 @@
+// SPDX-License-Identifier: MIT
+// Fusing the prediction files of several per-(AP, TX) networks for the same test rows
+// (section IV): rows are matched by their source row, so files that dropped different unusable
+// rows still fuse on the rows they share.
+#pragma once
+
+#include "csipos/fusion/linear_fusion.h"
+#include "csipos/fusion/probability_conflation.h"
+#include "csipos/fusion/transfer.h"
+#include "csipos/io/prediction_file.h"
+
+#include <span>
+
+namespace csipos::eval {
+
+struct fuse_options {
+  fusion::method method = fusion::method::gaussian_conflation;
+  fusion::conflation_config conflation;
+  /// Gaussian conflation's variance floor [m^2] (fusion/gaussian_conflation.h).
+  double variance_floor_m2 = 1e-6;
+};
+
+/// Rows of `inputs` aligned on the source rows they all contain (in increasing source row):
+/// row_index[b][i] is the row of input b for the i-th shared source row.
+struct aligned_rows {
+  std::vector<std::int64_t> source_rows;
+  std::vector<std::vector<std::size_t>> row_index;
+};
+aligned_rows align_rows(std::span<const io::prediction_file> inputs);
+
+/// Stacked maps [N_shared, B' K] of the aligned rows; every input must carry maps on one grid.
+std::vector<float> stacked_maps(std::span<const io::prediction_file> inputs, const aligned_rows& rows);
+
+/// Checks the inputs can be fused with `method` (>= 1 input, same D; maps on the same grid for
+/// prob / nn / gauss); throws csipos::error naming input `names[b]` and the mismatch.
+void check_fusable(std::span<const io::prediction_file> inputs, std::span<const std::string> names,
+                   fusion::method method);
+
+struct fused_predictions {
+  io::prediction_file predictions;
+  /// Probability conflation: samples whose maps were disjoint (the floor rule decided).
+  std::size_t num_floored = 0;
+};
+
+/// Fuses aligned rows. `nn` is required for method nn_fusion (trained weights), else ignored.
+fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
+                                   const fuse_options& options,
+                                   const fusion::linear_fusion* nn = nullptr);
+
+}  // namespace csipos::eval

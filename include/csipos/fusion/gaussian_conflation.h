@@ -1,0 +1,25 @@
+// SPDX-License-Identifier: MIT
+// Gaussian conflation, Eq. (Gaussianconflation) with Hill's Thm. 6.1: B' estimates mu_b with
+// per-axis error variances sigma2_{b,d} (from each map's covariance, Eq. (covariancematrix));
+//   x_hat_d = sum_b mu_{b,d} / sigma2_{b,d}  /  sum_b 1 / sigma2_{b,d},
+//   fused variance_d = 1 / sum_b 1 / sigma2_{b,d}
+// (the paper prints the fused variance without the outer inverse: a typo; the inverse-variance
+// weighted mean of independent Gaussians has exactly this variance). Only 2 D B' reals travel
+// to the central processor.
+#pragma once
+
+#include <span>
+
+namespace csipos::fusion {
+
+/// Variances below `variance_floor_m2` are raised to it: a map concentrated on one grid point
+/// has zero variance, which would give it all the weight (and 1/0). The default, (1 mm)^2, is
+/// far below any map's real uncertainty, so it only guards the degenerate case.
+inline constexpr double default_variance_floor_m2 = 1e-6;
+
+/// x_hat [D] and its variance [D] from means [B', D] and variances [B', D] (row-major, m, m^2).
+void gaussian_conflation(std::span<const double> means_bd, std::span<const double> variances_bd,
+                         int num_dims, std::span<double> x_hat_d, std::span<double> variance_d,
+                         double variance_floor_m2 = default_variance_floor_m2);
+
+}  // namespace csipos::fusion

@@ -1,0 +1,29 @@
+// SPDX-License-Identifier: MIT
+// Reals each fusion method moves from the APs to the central processor per sample (the paper's
+// remarks in section IV): K B' for probability conflation and NN fusion (whole maps), 2 D B'
+// for Gaussian conflation (mean and variance per axis), D B' for averaging (means only), and
+// the stacked feature length sum F for "1 NN, stacked features" (features travel, one net).
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+namespace csipos::fusion {
+
+enum class method {
+  averaging,
+  probability_conflation,
+  gaussian_conflation,
+  nn_fusion,
+};
+
+/// "avg", "prob", "gauss", "nn" (the CLI's names).
+std::string to_string(method m);
+method method_from_string(const std::string& name);
+/// The paper's label: "averaging", "prob. conflation", "Gaussian conflation", "NN fusion".
+std::string paper_label(method m);
+
+/// Reals per sample sent to the central processor.
+std::size_t transfer_reals(method m, std::size_t num_grid_points, std::size_t num_maps, int num_dims);
+
+}  // namespace csipos::fusion

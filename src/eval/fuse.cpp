@@ -1,0 +1,147 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/eval/fuse.h"
+
+#include "csipos/core/check.h"
+#include "csipos/core/error.h"
+#include "csipos/fusion/averaging.h"
+#include "csipos/fusion/gaussian_conflation.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <unordered_map>
+
+namespace csipos::eval {
+
+aligned_rows align_rows(std::span<const io::prediction_file> inputs) {
+  CSIPOS_CHECK(!inputs.empty());
+  std::vector<std::unordered_map<std::int64_t, std::size_t>> where(inputs.size());
+  for (std::size_t b = 0; b < inputs.size(); ++b) {
+    for (std::size_t i = 0; i < inputs[b].num_rows; ++i) where[b].emplace(inputs[b].source_rows[i], i);
+  }
+  aligned_rows a;
+  a.row_index.resize(inputs.size());
+  std::vector<std::int64_t> rows(inputs[0].source_rows.begin(), inputs[0].source_rows.end());
+  std::sort(rows.begin(), rows.end());
+  for (const auto row : rows) {
+    bool everywhere = true;
+    for (std::size_t b = 1; b < inputs.size() && everywhere; ++b) everywhere = where[b].contains(row);
+    if (!everywhere) continue;
+    a.source_rows.push_back(row);
+    for (std::size_t b = 0; b < inputs.size(); ++b) a.row_index[b].push_back(where[b].at(row));
+  }
+  return a;
+}
+
+void check_fusable(std::span<const io::prediction_file> inputs, std::span<const std::string> names,
+                   fusion::method method) {
+  CSIPOS_CHECK(names.size() == inputs.size());
+  if (inputs.empty()) raise("fusion needs at least one predictions file");
+  const auto& first = inputs[0];
+  for (std::size_t b = 0; b < inputs.size(); ++b) {
+    const auto& p = inputs[b];
+    if (p.num_dims != first.num_dims) {
+      raise("'{}' has {}-D positions but '{}' has {}-D", names[b], p.num_dims, names[0], first.num_dims);
+    }
+    if (p.probmaps.empty()) {
+      raise("'{}' has no probability maps (a coordinate model); {} fusion needs maps", names[b],
+            fusion::paper_label(method));
+    }
+    if (method != fusion::method::averaging && p.grid_points != first.grid_points) {
+      raise("'{}' and '{}' have maps on different grids ({} and {} points); {} needs one grid",
+            names[0], names[b], first.num_grid_points, p.num_grid_points, fusion::paper_label(method));
+    }
+  }
+}
+
+std::vector<float> stacked_maps(std::span<const io::prediction_file> inputs, const aligned_rows& rows) {
+  const std::size_t k = inputs[0].num_grid_points, b_count = inputs.size();
+  std::vector<float> out(rows.source_rows.size() * b_count * k);
+  for (std::size_t i = 0; i < rows.source_rows.size(); ++i) {
+    for (std::size_t b = 0; b < b_count; ++b) {
+      const float* src = inputs[b].probmaps.data() + rows.row_index[b][i] * k;
+      std::copy_n(src, k, out.data() + (i * b_count + b) * k);
+    }
+  }
+  return out;
+}
+
+fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
+                                   const fuse_options& options, const fusion::linear_fusion* nn) {
+  CSIPOS_CHECK(!inputs.empty());
+  fusion::validate(options.conflation);
+  const auto rows = align_rows(inputs);
+  const auto d = static_cast<std::size_t>(inputs[0].num_dims);
+  const std::size_t n = rows.source_rows.size(), b_count = inputs.size(), k = inputs[0].num_grid_points;
+  fused_predictions f;
+  auto& out = f.predictions;
+  out.method = fmt::format("{} NN, {}", b_count, fusion::paper_label(options.method));
+  out.num_dims = inputs[0].num_dims;
+  out.num_rows = n;
+  out.source_rows = rows.source_rows;
+  out.positions_est.resize(n * d);
+  out.variance.resize(n * d);
+  std::vector<double> means(b_count * d), variances(b_count * d);
+  std::vector<float> stacked(b_count * k);
+  const bool keeps_map = options.method == fusion::method::probability_conflation;
+  if (keeps_map) {
+    out.num_grid_points = k;
+    out.grid_points = inputs[0].grid_points;
+    out.probmaps.resize(n * k);
+  }
+  if (options.method == fusion::method::nn_fusion) {
+    if (nn == nullptr) raise("nn fusion needs trained weights");
+    if (nn->num_maps() != b_count || nn->num_grid_points() != k || nn->num_dims() != inputs[0].num_dims) {
+      raise("nn fusion weights are for {} maps of {} points, the inputs are {} maps of {}", nn->num_maps(),
+            nn->num_grid_points(), b_count, k);
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t b = 0; b < b_count; ++b) {
+      const std::size_t r = rows.row_index[b][i];
+      std::copy_n(inputs[b].positions_est.data() + r * d, d, means.data() + b * d);
+      if (!inputs[b].variance.empty()) std::copy_n(inputs[b].variance.data() + r * d, d, variances.data() + b * d);
+      if (!inputs[b].probmaps.empty()) std::copy_n(inputs[b].probmaps.data() + r * k, k, stacked.data() + b * k);
+    }
+    const std::span<double> x(out.positions_est.data() + i * d, d), var(out.variance.data() + i * d, d);
+    switch (options.method) {
+      case fusion::method::averaging:
+        fusion::average_means(means, out.num_dims, x);
+        // Spread of the averaged estimate if the maps' errors were independent: sum var / B'^2.
+        for (std::size_t j = 0; j < d; ++j) {
+          double s = 0.0;
+          for (std::size_t b = 0; b < b_count; ++b) s += variances[b * d + j];
+          var[j] = s / static_cast<double>(b_count * b_count);
+        }
+        break;
+      case fusion::method::gaussian_conflation:
+        fusion::gaussian_conflation(means, variances, out.num_dims, x, var, options.variance_floor_m2);
+        break;
+      case fusion::method::probability_conflation: {
+        const std::span<float> fused(out.probmaps.data() + i * k, k);
+        if (fusion::conflate_maps(stacked, b_count, options.conflation, fused).floored) ++f.num_floored;
+        // Mean and per-axis variance of the fused map, Eqs. (expectedlocation, covariancematrix).
+        std::fill(x.begin(), x.end(), 0.0);
+        for (std::size_t q = 0; q < k; ++q) {
+          for (std::size_t j = 0; j < d; ++j) x[j] += fused[q] * inputs[0].grid_points[q * d + j];
+        }
+        std::fill(var.begin(), var.end(), 0.0);
+        for (std::size_t q = 0; q < k; ++q) {
+          for (std::size_t j = 0; j < d; ++j) {
+            const double e = inputs[0].grid_points[q * d + j] - x[j];
+            var[j] += fused[q] * e * e;
+          }
+        }
+        break;
+      }
+      case fusion::method::nn_fusion:
+        nn->apply(stacked, x);
+        std::fill(var.begin(), var.end(), 0.0);  // a linear layer gives no uncertainty
+        break;
+    }
+  }
+  if (options.method == fusion::method::nn_fusion) out.variance.clear();
+  return f;
+}
+
+}  // namespace csipos::eval

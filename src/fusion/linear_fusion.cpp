@@ -1,0 +1,107 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/fusion/linear_fusion.h"
+
+#include "csipos/core/check.h"
+#include "csipos/core/error.h"
+#include "csipos/core/rng.h"
+
+#include <cmath>
+#include <numeric>
+
+namespace csipos::fusion {
+
+void validate(const linear_fusion_config& c) {
+  if (c.epochs < 1) raise("linear_fusion_config::epochs = {}; must be >= 1", c.epochs);
+  if (c.batch_size < 1) raise("linear_fusion_config::batch_size = {}; must be >= 1", c.batch_size);
+  if (!(c.learning_rate > 0.0)) raise("linear_fusion_config::learning_rate = {}; must be > 0", c.learning_rate);
+}
+
+linear_fusion linear_fusion::averaging(std::span<const double> grid_points_kd, int num_dims,
+                                       std::size_t num_maps) {
+  const auto d = static_cast<std::size_t>(num_dims);
+  CSIPOS_CHECK(d >= 1 && num_maps >= 1 && !grid_points_kd.empty() && grid_points_kd.size() % d == 0);
+  linear_fusion f;
+  f.num_maps_ = num_maps;
+  f.num_grid_points_ = grid_points_kd.size() / d;
+  f.num_dims_ = num_dims;
+  const std::size_t cols = num_maps * f.num_grid_points_;
+  f.weights_.assign(d * cols, 0.0);
+  for (std::size_t j = 0; j < d; ++j) {
+    for (std::size_t b = 0; b < num_maps; ++b) {
+      for (std::size_t k = 0; k < f.num_grid_points_; ++k) {
+        f.weights_[j * cols + b * f.num_grid_points_ + k] = grid_points_kd[k * d + j] / static_cast<double>(num_maps);
+      }
+    }
+  }
+  return f;
+}
+
+void linear_fusion::apply(std::span<const float> stacked_maps, std::span<double> x_hat_d) const {
+  const std::size_t cols = num_maps_ * num_grid_points_;
+  CSIPOS_CHECK(stacked_maps.size() == cols && x_hat_d.size() == static_cast<std::size_t>(num_dims_));
+  for (std::size_t j = 0; j < x_hat_d.size(); ++j) {
+    const double* w = weights_.data() + j * cols;
+    double s = 0.0;
+    for (std::size_t c = 0; c < cols; ++c) s += w[c] * stacked_maps[c];
+    x_hat_d[j] = s;
+  }
+}
+
+std::vector<double> linear_fusion::train(std::span<const float> stacked_maps,
+                                         std::span<const double> positions, std::size_t num_rows,
+                                         const linear_fusion_config& config) {
+  validate(config);
+  const std::size_t cols = num_maps_ * num_grid_points_, d = static_cast<std::size_t>(num_dims_);
+  CSIPOS_CHECK(stacked_maps.size() == num_rows * cols && positions.size() == num_rows * d);
+  if (num_rows == 0) raise("nn fusion: no training rows");
+  // Adam (Kingma & Ba) with the usual constants; the loss is convex in the weights, so plain
+  // mini-batch Adam from the averaging start converges without a schedule.
+  constexpr double beta1 = 0.9, beta2 = 0.999, eps = 1e-8;
+  std::vector<double> m(weights_.size(), 0.0), v(weights_.size(), 0.0), grad(weights_.size());
+  std::vector<std::size_t> order(num_rows);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  rng r(config.seed);
+  std::vector<double> x_hat(d), history;
+  std::int64_t step = 0;
+  const auto batch = static_cast<std::size_t>(config.batch_size);
+  for (int epoch = 0; epoch < config.epochs; ++epoch) {
+    for (std::size_t i = num_rows; i > 1; --i) std::swap(order[i - 1], order[r.uniform_index(i)]);
+    double loss_sum = 0.0;
+    for (std::size_t start = 0; start < num_rows; start += batch) {
+      const std::size_t stop = std::min(num_rows, start + batch);
+      std::fill(grad.begin(), grad.end(), 0.0);
+      for (std::size_t s = start; s < stop; ++s) {
+        const std::size_t row = order[s];
+        const auto p = stacked_maps.subspan(row * cols, cols);
+        apply(p, x_hat);
+        double norm2 = 0.0;
+        for (std::size_t j = 0; j < d; ++j) {
+          x_hat[j] -= positions[row * d + j];
+          norm2 += x_hat[j] * x_hat[j];
+        }
+        const double norm = std::sqrt(norm2);
+        loss_sum += norm;
+        if (norm < 1e-12) continue;  // |e| is not differentiable at 0; its subgradient 0 is fine
+        for (std::size_t j = 0; j < d; ++j) {
+          const double g = x_hat[j] / norm;
+          double* gj = grad.data() + j * cols;
+          for (std::size_t c = 0; c < cols; ++c) gj[c] += g * p[c];
+        }
+      }
+      ++step;
+      const double inv_n = 1.0 / static_cast<double>(stop - start);
+      const double c1 = 1.0 - std::pow(beta1, static_cast<double>(step));
+      const double c2 = 1.0 - std::pow(beta2, static_cast<double>(step));
+      for (std::size_t i = 0; i < weights_.size(); ++i) {
+        const double g = grad[i] * inv_n;
+        m[i] = beta1 * m[i] + (1 - beta1) * g;
+        v[i] = beta2 * v[i] + (1 - beta2) * g * g;
+        weights_[i] -= config.learning_rate * (m[i] / c1) / (std::sqrt(v[i] / c2) + eps);
+      }
+    }
+    history.push_back(loss_sum / static_cast<double>(num_rows));
+  }
+  return history;
+}
+
+}  // namespace csipos::fusion

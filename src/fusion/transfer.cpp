@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/fusion/transfer.h"
+
+#include "csipos/core/error.h"
+
+namespace csipos::fusion {
+
+std::string to_string(method m) {
+  switch (m) {
+    case method::averaging: return "avg";
+    case method::probability_conflation: return "prob";
+    case method::gaussian_conflation: return "gauss";
+    case method::nn_fusion: return "nn";
+  }
+  return "?";
+}
+
+method method_from_string(const std::string& name) {
+  if (name == "avg") return method::averaging;
+  if (name == "prob") return method::probability_conflation;
+  if (name == "gauss") return method::gaussian_conflation;
+  if (name == "nn") return method::nn_fusion;
+  raise("unknown fusion method '{}'; must be avg, prob, gauss or nn", name);
+}
+
+std::string paper_label(method m) {
+  switch (m) {
+    case method::averaging: return "averaging";
+    case method::probability_conflation: return "prob. conflation";
+    case method::gaussian_conflation: return "Gaussian conflation";
+    case method::nn_fusion: return "NN fusion";
+  }
+  return "?";
+}
+
+std::size_t transfer_reals(method m, std::size_t num_grid_points, std::size_t num_maps, int num_dims) {
+  const auto d = static_cast<std::size_t>(num_dims);
+  switch (m) {
+    case method::averaging: return d * num_maps;
+    case method::probability_conflation:
+    case method::nn_fusion: return num_grid_points * num_maps;
+    case method::gaussian_conflation: return 2 * d * num_maps;
+  }
+  return 0;
+}
+
+}  // namespace csipos::fusion

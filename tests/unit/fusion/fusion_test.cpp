@@ -1,0 +1,197 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/core/error.h"
+#include "csipos/core/rng.h"
+#include "csipos/fusion/averaging.h"
+#include "csipos/fusion/gaussian_conflation.h"
+#include "csipos/fusion/linear_fusion.h"
+#include "csipos/fusion/probability_conflation.h"
+#include "csipos/fusion/transfer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+
+namespace csipos::fusion {
+namespace {
+
+std::vector<float> random_pmf(rng& r, std::size_t k, double sharpness) {
+  std::vector<float> p(k);
+  double s = 0.0;
+  for (auto& v : p) s += (v = static_cast<float>(std::exp(sharpness * r.normal())));
+  for (auto& v : p) v = static_cast<float>(v / s);
+  return p;
+}
+
+std::vector<float> stack(const std::vector<float>& a, const std::vector<float>& b) {
+  auto s = a;
+  s.insert(s.end(), b.begin(), b.end());
+  return s;
+}
+
+TEST(probability_conflation, is_the_normalised_product) {
+  rng r(1);
+  const auto a = random_pmf(r, 30, 1.0), b = random_pmf(r, 30, 1.0);
+  std::vector<float> fused(30);
+  const auto result = conflate_maps(stack(a, b), 2, {}, fused);
+  EXPECT_FALSE(result.floored);
+  double z = 0.0;
+  for (std::size_t k = 0; k < 30; ++k) z += double(a[k]) * b[k];
+  for (std::size_t k = 0; k < 30; ++k) EXPECT_NEAR(fused[k], a[k] * double(b[k]) / z, 1e-6);
+}
+
+TEST(probability_conflation, is_symmetric_in_its_inputs) {
+  rng r(2);
+  const auto a = random_pmf(r, 50, 2.0), b = random_pmf(r, 50, 2.0), c = random_pmf(r, 50, 2.0);
+  std::vector<float> abc(50), cab(50);
+  conflate_maps(stack(stack(a, b), c), 3, {}, abc);
+  conflate_maps(stack(stack(c, a), b), 3, {}, cab);
+  for (std::size_t k = 0; k < 50; ++k) EXPECT_NEAR(abc[k], cab[k], 1e-7);
+}
+
+TEST(probability_conflation, a_uniform_map_changes_nothing) {
+  rng r(3);
+  const auto a = random_pmf(r, 40, 3.0);
+  const std::vector<float> uniform(40, 1.0f / 40);
+  std::vector<float> fused(40);
+  conflate_maps(stack(a, uniform), 2, {}, fused);
+  for (std::size_t k = 0; k < 40; ++k) EXPECT_NEAR(fused[k], a[k], 1e-6 * (1 + a[k]));
+}
+
+TEST(probability_conflation, disjoint_confident_maps_follow_the_floor_rule) {
+  // Map a is certain of point 0, map b of point 3; everything else is exactly zero, so the
+  // plain product is 0 everywhere. The documented rule: every point scores
+  // sum_b log max(p, floor); points 0 and 3 tie (one certain map, one floor each) and share the
+  // mass, the rest get floor^2 / floor ~ 1e-30 of it. No NaN.
+  std::vector<float> a(6, 0.0f), b(6, 0.0f), fused(6);
+  a[0] = 1.0f;
+  b[3] = 1.0f;
+  const auto result = conflate_maps(stack(a, b), 2, {}, fused);
+  EXPECT_TRUE(result.floored);
+  for (const float v : fused) EXPECT_TRUE(std::isfinite(v));
+  EXPECT_NEAR(fused[0], 0.5f, 1e-6);
+  EXPECT_NEAR(fused[3], 0.5f, 1e-6);
+  EXPECT_NEAR(std::accumulate(fused.begin(), fused.end(), 0.0), 1.0, 1e-6);
+}
+
+TEST(probability_conflation, temperature_b_is_the_normalised_geometric_mean) {
+  rng r(4);
+  const auto a = random_pmf(r, 20, 2.0), b = random_pmf(r, 20, 2.0);
+  std::vector<float> fused(20);
+  conflate_maps(stack(a, b), 2, {.temperature = 2.0}, fused);
+  double z = 0.0;
+  for (std::size_t k = 0; k < 20; ++k) z += std::sqrt(double(a[k]) * b[k]);
+  for (std::size_t k = 0; k < 20; ++k) EXPECT_NEAR(fused[k], std::sqrt(double(a[k]) * b[k]) / z, 1e-6);
+  EXPECT_THROW(validate(conflation_config{.temperature = 0.0}), error);
+}
+
+TEST(gaussian_conflation, equals_the_closed_form_for_two_estimates) {
+  // Two 2-D estimates: x = (m1 s2^2 + m2 s1^2) / (s1^2 + s2^2), var = s1^2 s2^2 / (s1^2 + s2^2).
+  const std::vector<double> mu{1.0, 2.0, 3.0, -1.0}, var{0.04, 0.09, 0.01, 0.01};
+  std::vector<double> x(2), v(2);
+  gaussian_conflation(mu, var, 2, x, v);
+  EXPECT_NEAR(x[0], (1.0 * 0.01 + 3.0 * 0.04) / 0.05, 1e-12);
+  EXPECT_NEAR(v[0], 0.04 * 0.01 / 0.05, 1e-12);
+  EXPECT_NEAR(x[1], (2.0 * 0.01 + -1.0 * 0.09) / 0.10, 1e-12);
+  EXPECT_NEAR(v[1], 0.09 * 0.01 / 0.10, 1e-12);
+  // Symmetric, and equal variances give averaging.
+  const std::vector<double> mu_swapped{3.0, -1.0, 1.0, 2.0}, var_swapped{0.01, 0.01, 0.04, 0.09};
+  std::vector<double> xs(2), vs(2), avg(2);
+  gaussian_conflation(mu_swapped, var_swapped, 2, xs, vs);
+  EXPECT_NEAR(xs[0], x[0], 1e-14);
+  EXPECT_NEAR(vs[1], v[1], 1e-14);
+  gaussian_conflation(mu, std::vector<double>(4, 0.3), 2, xs, vs);
+  average_means(mu, 2, avg);
+  EXPECT_NEAR(xs[0], avg[0], 1e-14);
+  EXPECT_NEAR(xs[1], avg[1], 1e-14);
+}
+
+TEST(gaussian_conflation, a_zero_variance_is_floored_not_infinite) {
+  const std::vector<double> mu{1.0, 0.0}, var{0.0, 0.01};
+  std::vector<double> x(1), v(1);
+  gaussian_conflation(mu, var, 1, x, v);
+  EXPECT_TRUE(std::isfinite(x[0]));
+  EXPECT_NEAR(x[0], 1.0, 1e-3);  // nearly all weight on the confident map
+  EXPECT_NEAR(v[0], 1.0 / (1e6 + 100), 1e-12);
+}
+
+// A 1-D line grid with two maps per sample: map 1 is unbiased, map 2 reads 0.3 m too high.
+struct fusion_problem {
+  std::vector<double> grid;
+  std::vector<float> maps;
+  std::vector<double> positions;
+  std::size_t n = 0;
+};
+
+fusion_problem make_problem(std::size_t n, std::uint64_t seed) {
+  fusion_problem p;
+  p.n = n;
+  for (int k = 0; k < 21; ++k) p.grid.push_back(k * 0.1);
+  rng r(seed);
+  const auto tent = [&](double x, std::vector<float>& out) {  // bilinear weights on the line
+    const double u = std::clamp(x, 0.0, 2.0) / 0.1;
+    const auto i = std::min<std::size_t>(19, static_cast<std::size_t>(u));
+    for (int k = 0; k < 21; ++k) out.push_back(0.0f);
+    out[out.size() - 21 + i] = static_cast<float>(1.0 - (u - double(i)));
+    out[out.size() - 21 + i + 1] = static_cast<float>(u - double(i));
+  };
+  for (std::size_t s = 0; s < n; ++s) {
+    const double x = r.uniform(0.2, 1.6);
+    p.positions.push_back(x);
+    tent(x + 0.02 * r.normal(), p.maps);
+    tent(x + 0.3 + 0.02 * r.normal(), p.maps);
+  }
+  return p;
+}
+
+TEST(linear_fusion, before_training_equals_averaging_exactly) {
+  rng r(5);
+  std::vector<double> grid;
+  for (int i = 0; i < 25; ++i) grid.push_back(r.uniform()), grid.push_back(r.uniform());
+  const auto f = linear_fusion::averaging(grid, 2, 3);
+  const auto a = random_pmf(r, 25, 1.0), b = random_pmf(r, 25, 1.0), c = random_pmf(r, 25, 1.0);
+  std::vector<double> means, x(2), avg(2);
+  for (const auto* p : {&a, &b, &c}) {
+    double mx = 0, my = 0;
+    for (std::size_t k = 0; k < 25; ++k) mx += (*p)[k] * grid[2 * k], my += (*p)[k] * grid[2 * k + 1];
+    means.push_back(mx);
+    means.push_back(my);
+  }
+  f.apply(stack(stack(a, b), c), x);
+  average_means(means, 2, avg);
+  EXPECT_NEAR(x[0], avg[0], 1e-12);
+  EXPECT_NEAR(x[1], avg[1], 1e-12);
+}
+
+TEST(linear_fusion, training_learns_to_correct_a_biased_map) {
+  const auto train = make_problem(3000, 1), test = make_problem(500, 2);
+  auto f = linear_fusion::averaging(train.grid, 1, 2);
+  const auto mde = [&](const linear_fusion& fu) {
+    double s = 0.0, x = 0.0;
+    for (std::size_t i = 0; i < test.n; ++i) {
+      fu.apply(std::span<const float>(test.maps).subspan(i * 42, 42), std::span<double>(&x, 1));
+      s += std::abs(x - test.positions[i]);
+    }
+    return s / static_cast<double>(test.n);
+  };
+  const double before = mde(f);
+  EXPECT_NEAR(before, 0.15, 0.01);  // averaging inherits half of map 2's 0.3 m bias
+  const auto history = f.train(train.maps, train.positions, train.n, {.epochs = 60, .batch_size = 64, .learning_rate = 3e-3});
+  EXPECT_LT(history.back(), history.front());
+  // Ignoring map 2 (or subtracting its bias) gives the map-1 noise level, 0.02 m * sqrt(2/pi).
+  EXPECT_LT(mde(f), 0.03);
+}
+
+TEST(transfer, reals_per_method) {
+  EXPECT_EQ(transfer_reals(method::probability_conflation, 484, 4, 2), 1936u);
+  EXPECT_EQ(transfer_reals(method::nn_fusion, 484, 2, 2), 968u);
+  EXPECT_EQ(transfer_reals(method::gaussian_conflation, 484, 4, 2), 16u);
+  EXPECT_EQ(transfer_reals(method::averaging, 484, 4, 2), 8u);
+  for (const auto m : {method::averaging, method::probability_conflation, method::gaussian_conflation, method::nn_fusion}) {
+    EXPECT_EQ(method_from_string(to_string(m)), m);
+  }
+  EXPECT_THROW(method_from_string("median"), error);
+}
+
+}  // namespace
+}  // namespace csipos::fusion
