@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   csipos::app::add_predict_command(app);
   csipos::app::add_evaluate_command(app);
   csipos::app::add_fuse_command(app);
+  csipos::app::add_experiment_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

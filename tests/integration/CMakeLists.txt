@@ -16,4 +16,7 @@ if(CSIPOS_BUILD_APPS)
   add_test(NAME cli_train_predict
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_train_predict_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(cli_train_predict PROPERTIES LABELS "integration;nn;torch" TIMEOUT 600)
+  add_test(NAME cli_experiment_fuse
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_experiment_fuse_test.sh $<TARGET_FILE:csipos>)
+  set_tests_properties(cli_experiment_fuse PROPERTIES LABELS "integration;fusion;eval;torch" TIMEOUT 600)
 endif()

@@ -1,0 +1,151 @@
+// SPDX-License-Identifier: MIT
+// csipos experiment (--scenario NAME | --config FILE | --train T.h5 --test S.h5) --out DIR
+//                   [--suite NAME ...] [--train-rows N --test-rows N] [recipe options]
+// Writes DIR/results.json, DIR/results.md, DIR/plots/*.png and DIR/config.json (the effective
+// configuration); with a scenario, the simulated data goes to DIR/data/{train,test}.h5.
+#include "commands.h"
+#include "csipos/core/error.h"
+#include "csipos/eval/experiment.h"
+#include "csipos/eval/report.h"
+#include "csipos/sim/campaign.h"
+#include "progress_bar.h"
+#include "scenario_options.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <optional>
+
+namespace csipos::app {
+namespace {
+
+struct experiment_options {
+  scenario_options scenario;
+  std::string train, test, out;
+  std::vector<std::string> suites;
+  std::optional<std::size_t> train_rows, test_rows;
+  std::uint64_t sim_seed = 1;
+  std::vector<int> grid{22};
+  std::vector<int> sweep{4, 6, 12, 22, 32, 42};
+  std::vector<int> hidden;
+  bool full_features = false, no_extra = false;
+  int threads = 0;
+  nn::training_config training{.epochs = 20, .batch_size = 256, .learning_rate = 2e-3};
+};
+
+std::string config_json(const experiment_options& o, const eval::experiment_config& c, const std::string& train,
+                        const std::string& test) {
+  nlohmann::ordered_json j;
+  j["train"] = train;
+  j["test"] = test;
+  j["scenario"] = o.scenario.name.empty() ? o.scenario.config_path : o.scenario.name;
+  j["suites"] = c.suites;
+  j["grid"] = c.base.grid.counts;
+  j["sweep_counts"] = c.sweep_counts;
+  j["features"] = {{"compact", c.base.features.compact}, {"delay", features::to_string(c.base.features.delay)},
+                   {"paper_type", "autocorr"}, {"invariant_extra", c.invariant_extra}};
+  j["network"] = {{"hidden", c.base.network.hidden}};
+  const auto& t = c.base.training;
+  j["training"] = {{"epochs", t.epochs},       {"batch_size", t.batch_size},
+                   {"learning_rate", t.learning_rate}, {"final_lr_fraction", t.final_lr_fraction},
+                   {"weight_decay", t.weight_decay},   {"validation_fraction", t.validation_fraction},
+                   {"patience", t.patience},           {"seed", t.seed},
+                   {"threads", t.threads}};
+  j["targets"] = {{"epsilon_m", c.base.targets.epsilon_m}, {"outside", grid::to_string(c.base.targets.outside)}};
+  return j.dump(2) + "\n";
+}
+
+void run_experiment_command(const experiment_options& o) {
+  const bool from_files = !o.train.empty() || !o.test.empty();
+  const bool from_scenario = !o.scenario.name.empty() || !o.scenario.config_path.empty();
+  if (from_files == from_scenario) raise("experiment: give either --scenario/--config or --train and --test");
+  if (from_files && (o.train.empty() || o.test.empty())) raise("experiment: --train and --test go together");
+  const std::filesystem::path dir = o.out;
+  std::filesystem::create_directories(dir);
+  const int threads = o.threads > 0 ? o.threads : default_thread_count();
+  std::string train_path = o.train, test_path = o.test;
+  if (from_scenario) {
+    const auto s = o.scenario.load();
+    sim::campaign_request request;
+    request.scenario = s;
+    request.seed = o.sim_seed;
+    request.num_train = o.train_rows.value_or(static_cast<std::size_t>(s.default_num_train));
+    request.num_test = o.test_rows.value_or(static_cast<std::size_t>(s.default_num_test));
+    request.out_dir = dir / "data";
+    request.num_threads = threads;
+    request.created_by = "csipos 0.1.0 experiment";
+    fmt::print(stderr, "simulating '{}': {} train + {} test rows\n", s.name, request.num_train, request.num_test);
+    progress_bar bar("simulate", "rows");
+    request.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total); };
+    const auto summary = sim::simulate_campaign(request);
+    bar.finish();
+    train_path = summary.train_path.string();
+    test_path = summary.test_path.string();
+  }
+  const io::dataset_reader train(train_path), test(test_path);
+  eval::experiment_config c;
+  c.suites = o.suites.empty() ? (from_files ? eval::suites_for(train.header()) : std::vector<std::string>{"paper"}) : o.suites;
+  eval::expand_suites(c.suites);  // unknown names fail before any training
+  c.base.features.compact = !o.full_features;
+  if (!o.hidden.empty()) c.base.network.hidden = o.hidden;
+  c.base.training = o.training;
+  c.base.training.threads = threads;
+  nn::validate(c.base.training);
+  c.base.grid.counts.assign(static_cast<std::size_t>(train.header().num_dims), o.grid[0]);
+  if (o.grid.size() == c.base.grid.counts.size()) c.base.grid.counts = o.grid;
+  c.sweep_counts = o.sweep;
+  for (const int k : o.sweep) {
+    if (k < 2) raise("--sweep {}: every K must be >= 2", k);
+  }
+  c.invariant_extra = !o.no_extra;
+  c.threads = threads;
+  eval::write_text_file(dir / "config.json", config_json(o, c, train_path, test_path));
+  fmt::print(stderr, "experiment on '{}' ({} train, {} test rows): suites {}; {} epochs per network, {} threads\n",
+             train.header().scenario, train.num_samples(), test.num_samples(), fmt::join(c.suites, ", "),
+             c.base.training.epochs, threads);
+  const auto start = std::chrono::steady_clock::now();
+  const auto report = eval::run_experiment(train, test, c, [&](const std::string& line) {
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fmt::print(stderr, "[{:6.1f} s] {}\n", t, line);
+  });
+  std::string why_not;
+  const auto plots = eval::write_plots(report, dir, why_not);
+  if (!why_not.empty()) fmt::print(stderr, "note: {}\n", why_not);
+  eval::write_text_file(dir / "results.json", eval::results_json(report));
+  eval::write_text_file(dir / "results.md", eval::results_markdown(report, plots));
+  fmt::print("{} methods in {:.0f} s; report: {}, {}, {} plots in {}\n", report.methods.size(), report.elapsed_s,
+             (dir / "results.md").string(), (dir / "results.json").string(), plots.size(), (dir / "plots").string());
+}
+
+}  // namespace
+
+void add_experiment_command(CLI::App& app) {
+  auto o = std::make_shared<experiment_options>();
+  auto* cmd = app.add_subcommand("experiment", "train, fuse and evaluate the paper's methods; write a report");
+  o->scenario.add_to(*cmd);
+  cmd->add_option("--train", o->train, "training dataset (instead of a scenario)");
+  cmd->add_option("--test", o->test, "test dataset (instead of a scenario)");
+  cmd->add_option("--out", o->out, "report directory (created if missing)")->required();
+  cmd->add_option("--suite", o->suites,
+                  "multi-antenna, multi-point, multi-point-multi-antenna, compare, grid-sweep or paper (repeatable; "
+                  "default: paper for a scenario, what the data supports for files)");
+  cmd->add_option("--train-rows", o->train_rows, "simulated training rows (default: the scenario's)")->check(CLI::PositiveNumber);
+  cmd->add_option("--test-rows", o->test_rows, "simulated test rows (default: the scenario's)")->check(CLI::PositiveNumber);
+  cmd->add_option("--sim-seed", o->sim_seed, "simulation seed")->capture_default_str();
+  cmd->add_option("--grid", o->grid, "regular grid points per axis")->capture_default_str();
+  cmd->add_option("--sweep", o->sweep, "grid-sweep suite: K values of the K x K grids")->capture_default_str();
+  cmd->add_option("--hidden", o->hidden, "five hidden widths (default 1024 512 512 256 256)")->expected(5);
+  cmd->add_flag("--full-features", o->full_features, "the redundant full autocorrelation instead of its compact half");
+  cmd->add_flag("--no-extra", o->no_extra, "skip the offset-invariant extra rows");
+  cmd->add_option("--epochs", o->training.epochs, "epochs per network")->capture_default_str();
+  cmd->add_option("--batch", o->training.batch_size, "batch size")->capture_default_str();
+  cmd->add_option("--lr", o->training.learning_rate, "peak learning rate")->capture_default_str();
+  cmd->add_option("--patience", o->training.patience, "early-stopping patience (0: off)")->capture_default_str();
+  cmd->add_option("--seed", o->training.seed, "training seed")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "threads (default: all cores)");
+  cmd->callback([o] { run_experiment_command(*o); });
+}
+
+}  // namespace csipos::app

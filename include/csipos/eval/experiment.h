@@ -1,0 +1,92 @@
+// SPDX-License-Identifier: MIT
+// The experiment runner of section V: trains the networks a suite needs (each one once, shared
+// between suites), fuses their maps and measures every method of the paper's tables on the test
+// set. Suites (docs/experiments.md):
+//   multi-antenna              one AP, its TX antennas: 1 NN per TX, stacked, {MT} NN fusions
+//   multi-point                one TX antenna, every AP: 1 NN per AP, stacked, {B} NN fusions
+//   multi-point-multi-antenna  every (AP, TX): 1 NN each, stacked, {B MT} NN fusions
+//   compare                    conventional vs. paper features x coordinates vs. maps (Fig. 8)
+//   grid-sweep                 K x K grids, K in {4, 6, 12, 22, 32, 42} (Fig. 7)
+//   paper                      all of the above that the data supports
+// The paper's suites use its feature definition (autocorr); each also reports its best method
+// recomputed with the offset-invariant features (autocorr-freq) as an extra, labelled row.
+#pragma once
+
+#include "csipos/eval/metrics.h"
+#include "csipos/eval/pipeline.h"
+#include "csipos/io/dataset.h"
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace csipos::eval {
+
+/// Suite names, in the order `paper` runs them.
+std::vector<std::string> suite_names();
+/// Expands "paper" and checks names; throws csipos::error for an unknown suite.
+std::vector<std::string> expand_suites(const std::vector<std::string>& names);
+/// The suites a dataset supports (multi-antenna needs MT >= 2; multi-point needs >= 2 APs):
+/// for --train/--test files without --suite.
+std::vector<std::string> suites_for(const io::dataset_header& header);
+
+struct experiment_config {
+  /// Suites to run ("paper" = all that the data supports).
+  std::vector<std::string> suites{"paper"};
+  /// Recipe shared by every network: network widths, training, grid, targets, feature options
+  /// (type, AP and TX are set per method).
+  model_spec base;
+  /// The grid-sweep suite's K values.
+  std::vector<int> sweep_counts{4, 6, 12, 22, 32, 42};
+  /// Add the offset-invariant row to each paper suite.
+  bool invariant_extra = true;
+  int threads = 2;
+};
+
+/// One row of a results table.
+struct method_result {
+  std::string suite, name, features;
+  error_summary summary;
+  /// Reals per sample sent to the central processor.
+  std::size_t transfer_reals = 0;
+  /// Training time of everything the method needs [s] (shared networks counted in full).
+  double train_s = 0.0;
+  /// Batched inference time per test sample of everything the method runs [us].
+  double infer_us_per_sample = 0.0;
+  /// True for the offset-invariant extra rows.
+  bool extra = false;
+  /// Per test sample (aligned with `rows`): estimates [N, D] and distance errors [N].
+  std::vector<std::int64_t> rows;
+  std::vector<double> estimates, errors;
+};
+
+/// One test sample's maps, for the figure "maps per network next to the fused map".
+struct example_maps {
+  std::string suite;
+  std::int64_t row = -1;
+  std::vector<double> truth;                 // [D]
+  std::vector<std::string> names;            // one per map, the fused map last
+  std::vector<std::vector<float>> maps;      // [K] each
+  std::vector<double> grid_points;           // [K, D]
+  std::vector<int> grid_shape;
+};
+
+struct experiment_report {
+  std::string scenario, train_file, test_file;
+  std::size_t num_train = 0, num_test = 0;
+  std::vector<int> grid;
+  std::vector<std::string> suites;
+  std::vector<method_result> methods;
+  std::vector<example_maps> examples;
+  /// Test positions [N, D] by dataset row, for plots.
+  std::vector<double> test_positions;
+  int num_dims = 2;
+  double elapsed_s = 0.0;
+};
+
+/// Runs the suites; `progress` gets one line per step ("training 1 NN, AP1 TX2 (3 of 9)").
+experiment_report run_experiment(const io::dataset_reader& train, const io::dataset_reader& test,
+                                 const experiment_config& config,
+                                 const std::function<void(const std::string&)>& progress = {});
+
+}  // namespace csipos::eval

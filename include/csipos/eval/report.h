@@ -1,0 +1,29 @@
+// SPDX-License-Identifier: MIT
+// The experiment report: DIR/results.json (the DESIGN section 8 contract plus per-suite detail),
+// DIR/results.md (the paper's tables) and DIR/plots/*.png drawn by gnuplot (pngcairo) from the
+// data files it leaves in DIR/plots/data/ (docs/experiments.md lists every plot). Every file
+// is written to a temporary name and renamed, so an interrupted run leaves no half file.
+#pragma once
+
+#include "csipos/eval/experiment.h"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace csipos::eval {
+
+/// results.json as text (ordered keys: scenario, n_train, n_test, grid, methods, ...).
+std::string results_json(const experiment_report& report);
+/// results.md as text.
+std::string results_markdown(const experiment_report& report, const std::vector<std::string>& plots);
+
+/// Writes `text` to `path` atomically (path.partial, then rename).
+void write_text_file(const std::filesystem::path& path, const std::string& text);
+
+/// Draws every plot into dir/plots; returns the PNG paths relative to `dir`. When gnuplot is not
+/// installed, returns nothing and sets `why_not`.
+std::vector<std::string> write_plots(const experiment_report& report, const std::filesystem::path& dir,
+                                     std::string& why_not);
+
+}  // namespace csipos::eval

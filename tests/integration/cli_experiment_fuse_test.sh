@@ -1,0 +1,102 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# fuse: each method against its closed form on real predictions; experiment: a tiny run of
+# every suite produces every file, and results.json meets the DESIGN section 8 contract.
+set -euo pipefail
+csipos=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+"$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 400 --test 60 >/dev/null 2>&1
+small=(--hidden 32 32 16 16 16 --epochs 2 --batch 32 --grid 6 --threads 2)
+
+for b in 0 1; do
+  "$csipos" train --train "$work/mp/train.h5" --out "$work/ap$b.ckpt" --ap $b --tx 0 --quiet "${small[@]}" >/dev/null 2>&1
+  "$csipos" predict --model "$work/ap$b.ckpt" --in "$work/mp/test.h5" --out "$work/ap$b.h5" >/dev/null
+  "$csipos" predict --model "$work/ap$b.ckpt" --in "$work/mp/train.h5" --out "$work/ap$b-train.h5" >/dev/null
+done
+for m in avg prob gauss; do
+  "$csipos" fuse --method $m --pred "$work/ap0.h5" --pred "$work/ap1.h5" --out "$work/$m.h5" > "$work/$m.txt"
+done
+"$csipos" fuse --method nn --pred "$work/ap0.h5" --pred "$work/ap1.h5" --out "$work/nn.h5" \
+  --fit-pred "$work/ap0-train.h5" --fit-pred "$work/ap1-train.h5" --fit-truth "$work/mp/train.h5" --epochs 5 > "$work/nn.txt"
+grep -q "8 reals per sample" "$work/gauss.txt" && grep -q "72 reals per sample" "$work/prob.txt" || fail "transfer sizes"
+grep -q "nn fusion: trained on 400 rows" "$work/nn.txt" || fail "nn fusion summary: $(cat "$work/nn.txt")"
+"$csipos" evaluate --pred "$work/gauss.h5" --truth "$work/mp/test.h5" | grep -q "2 NN, Gaussian conflation" || fail "label"
+/usr/bin/python3 - "$work" <<'PY'
+import sys, h5py, numpy as np
+w = sys.argv[1]
+a, b = h5py.File(f"{w}/ap0.h5"), h5py.File(f"{w}/ap1.h5")
+assert (a["source_row"][:] == b["source_row"][:]).all()
+mu = np.stack([a["positions_est"][:], b["positions_est"][:]])
+var = np.maximum(np.stack([a["variance"][:], b["variance"][:]]), 1e-6)
+with h5py.File(f"{w}/avg.h5") as f:
+    assert np.allclose(f["positions_est"][:], mu.mean(0), atol=1e-12)
+with h5py.File(f"{w}/gauss.h5") as f:
+    x = (mu / var).sum(0) / (1 / var).sum(0)
+    assert np.allclose(f["positions_est"][:], x, atol=1e-9)
+    assert np.allclose(f["variance"][:], 1 / (1 / var).sum(0), rtol=1e-9)
+with h5py.File(f"{w}/prob.h5") as f:
+    p = a["probmaps"][:].astype(np.float64) * b["probmaps"][:]
+    p /= p.sum(1, keepdims=True)
+    assert np.allclose(f["probmaps"][:], p, atol=1e-6)
+    assert np.allclose(f["positions_est"][:], p @ a["grid_points"][:], atol=1e-5)
+with h5py.File(f"{w}/nn.h5") as f:
+    assert f["positions_est"].shape == mu.shape[1:] and np.isfinite(f["positions_est"][:]).all()
+print("fuse closed forms ok")
+PY
+
+# Bad input: a coordinate model's predictions cannot be conflated; unknown methods are named.
+"$csipos" train --train "$work/mp/train.h5" --out "$work/c.ckpt" --output coords --quiet "${small[@]}" >/dev/null 2>&1
+"$csipos" predict --model "$work/c.ckpt" --in "$work/mp/test.h5" --out "$work/c.h5" >/dev/null
+set +e
+"$csipos" fuse --method prob --pred "$work/ap0.h5" --pred "$work/c.h5" --out "$work/x.h5" 2> "$work/err.txt"; rc=$?
+set -e
+[[ $rc -ne 0 ]] && grep -q "'$work/c.h5' has no probability maps" "$work/err.txt" || fail "coords input: $(cat "$work/err.txt")"
+[[ ! -e "$work/x.h5" ]] || fail "a failed fuse wrote output"
+set +e
+"$csipos" fuse --method median --pred "$work/ap0.h5" --out "$work/x.h5" 2> "$work/err.txt"; rc=$?
+set -e
+[[ $rc -ne 0 ]] && grep -q "unknown fusion method 'median'" "$work/err.txt" || fail "bad method: $(cat "$work/err.txt")"
+
+# The experiment runner, every suite, tiny.
+start=$(date +%s)
+"$csipos" experiment --train "$work/mp/train.h5" --test "$work/mp/test.h5" --out "$work/exp" --suite paper \
+  --sweep 4 6 "${small[@]}" > "$work/exp.txt" 2> "$work/exp.err" || fail "experiment: $(tail -5 "$work/exp.err")"
+echo "experiment: $(( $(date +%s) - start )) s"
+for f in results.json results.md config.json plots/bars-multi-point-multi-antenna.png plots/cdf-compare.png \
+         plots/scatter-multi-antenna.png plots/grid-size.png plots/maps-multi-point.png; do
+  [[ -s "$work/exp/$f" ]] || fail "experiment did not write $f"
+done
+ls "$work/exp" "$work/exp/plots" | grep -q partial && fail "partial files left behind"
+/usr/bin/python3 - "$work/exp" <<'PY'
+import json, math, sys
+d = sys.argv[1]
+r = json.load(open(f"{d}/results.json"))
+for key, kind in [("scenario", str), ("n_train", int), ("n_test", int), ("grid", list), ("methods", list)]:
+    assert isinstance(r[key], kind), key
+assert r["n_train"] == 400 and r["n_test"] == 60 and r["grid"] == [6, 6]
+names = {(m["suite"], m["name"]) for m in r["methods"]}
+for m in r["methods"]:
+    for k in ["mean_m", "median_m", "p95_m", "train_s", "infer_us_per_sample"]:
+        assert isinstance(m[k], (int, float)) and math.isfinite(m[k]) and m[k] >= 0, (m["name"], k)
+    assert isinstance(m["transfer_reals"], int) and m["transfer_reals"] > 0
+    assert m["median_m"] <= m["p95_m"] + 1e-12
+expected = [("multi-antenna", "1 NN, AP1 TX1"), ("multi-antenna", "1 NN, AP1 TX2"), ("multi-antenna", "1 NN, stacked features"),
+            ("multi-antenna", "2 NN, Gaussian conflation"), ("multi-point", "2 NN, prob. conflation"),
+            ("multi-point-multi-antenna", "4 NN, NN fusion"), ("multi-point-multi-antenna", "4 NN, averaging"),
+            ("compare", "conventional features, coordinates"), ("compare", "our features, probability map"),
+            ("grid-sweep", "K = 4 (16 points)"), ("grid-sweep", "K = 6 (36 points)")]
+for e in expected:
+    assert e in names, (e, sorted(names))
+assert any(m["extra"] and "offset-invariant" in m["name"] for m in r["methods"] if m["suite"] == "multi-point")
+g = [m for m in r["methods"] if m["name"] == "4 NN, Gaussian conflation"][0]
+assert g["transfer_reals"] == 16, g
+md = open(f"{d}/results.md").read()
+assert "## multi-point-multi-antenna" in md and "| 4 NN, Gaussian conflation |" in md and "![plots/" in md
+png = open(f"{d}/plots/bars-compare.png", "rb").read(8)
+assert png == b"\x89PNG\r\n\x1a\n"
+print("experiment report ok")
+PY
+grep -q "report: $work/exp/results.md" "$work/exp.txt" || fail "the user is not told where the report is"
+echo "cli_experiment_fuse: ok"
