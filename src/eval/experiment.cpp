@@ -303,8 +303,10 @@ class runner {
       }
     }
     if (config_.invariant_extra) {
-      add_single("compare", spec(feature_type::autocorr_freq, 0, -1, nn::output_kind::probmap), "", true,
-                 "our features, probability map");
+      for (const auto output : {nn::output_kind::coords, nn::output_kind::probmap}) {
+        add_single("compare", spec(feature_type::autocorr_freq, 0, -1, output), "", true,
+                   output == nn::output_kind::probmap ? "our features, probability map" : "our features, coordinates");
+      }
     }
   }
 

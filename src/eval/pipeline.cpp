@@ -105,6 +105,13 @@ void chunk_feature_extractor::extract(const io::dataset_chunk& chunk, rows& out)
   }
 }
 
+std::unique_ptr<chunk_feature_extractor> make_feature_extractor(const model_spec& spec,
+                                                                const io::dataset_header& header,
+                                                                const std::string& file, int threads) {
+  return std::make_unique<chunk_feature_extractor>(header, file, aps_of(spec, header, file), extractor_config(spec),
+                                                   spec.tx, threads);
+}
+
 feature_matrix extract_features(const io::dataset_reader& reader, const model_spec& spec, int threads) {
   const auto& h = reader.header();
   const auto file = reader.path().string();

@@ -1,7 +1,9 @@
 # SPDX-License-Identifier: MIT
+pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
 csipos_add_module(io
   SOURCES dataset.cpp feature_file.cpp point_file.cpp prediction_file.cpp hdf5_support.cpp
+          nexmon.cpp pcap_reader.cpp nexmon_import.cpp csi_capture.cpp
   DEPS csipos::core
-  PRIVATE_DEPS hdf5::hdf5_cpp hdf5::hdf5)
+  PRIVATE_DEPS hdf5::hdf5_cpp hdf5::hdf5 PkgConfig::PCAP)
 # The HDF5 C++ headers live under hdf5/serial on Debian.
 target_include_directories(csipos_io PRIVATE ${HDF5_INCLUDE_DIRS})

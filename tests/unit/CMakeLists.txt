@@ -8,7 +8,7 @@ csipos_add_test(test_dsp
   DEPS csipos::dsp LABELS dsp)
 csipos_add_test(test_io
   SOURCES io/dataset_test.cpp io/dataset_reader_rejects_test.cpp io/dataset_test_support.cpp
-          io/feature_file_test.cpp io/point_file_test.cpp
+          io/feature_file_test.cpp io/point_file_test.cpp io/golden_support.cpp io/nexmon_test.cpp
   DEPS csipos::io hdf5::hdf5 hdf5::hdf5_cpp LABELS io)
 target_include_directories(test_io PRIVATE ${HDF5_INCLUDE_DIRS})
 csipos_add_test(test_sim
@@ -28,7 +28,8 @@ if(CSIPOS_WITH_TORCH)
     SOURCES nn/model_test.cpp
     DEPS csipos::nn ${TORCH_LIBRARIES} LABELS "nn;torch")
   target_include_directories(test_nn PRIVATE ${PROJECT_SOURCE_DIR}/src)
-  csipos_add_test(test_eval SOURCES eval/metrics_test.cpp DEPS csipos::eval LABELS "eval;torch")
+  csipos_add_test(test_eval SOURCES eval/metrics_test.cpp eval/locator_test.cpp
+    DEPS csipos::eval csipos::sim LABELS "eval;torch")
   target_compile_options(test_nn PRIVATE -Wno-conversion -Wno-shadow -Wno-pedantic -Wno-unused-parameter)
 endif()
 csipos_add_test(test_fusion

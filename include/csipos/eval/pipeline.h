@@ -15,6 +15,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -72,6 +73,12 @@ class chunk_feature_extractor {
   std::size_t num_features_ = 0;
   std::vector<std::unique_ptr<features::feature_extractor>> extractors_;
 };
+
+/// The extractor a spec reads with (its APs, TX selection and per-TX normalisation); throws
+/// csipos::error naming `file` when the spec's AP or TX antenna does not exist in `header`.
+std::unique_ptr<chunk_feature_extractor> make_feature_extractor(const model_spec& spec,
+                                                                const io::dataset_header& header,
+                                                                const std::string& file, int threads);
 
 /// Features of a dataset for a spec: rows whose features are invalid (zero or non-finite CSI,
 /// or an AP that did not hear the packet) are dropped and counted.

@@ -35,14 +35,16 @@ struct network_config {
 /// Checks the configuration; throws csipos::error naming the field.
 void validate(const network_config& config);
 
-/// Optimisation recipe (Adam, cosine-decayed learning rate, early stopping).
+/// Optimisation recipe (Adam, cosine-decayed learning rate, early stopping). Defaults: the
+/// measured sweep in docs/training.md (batch 256 at 2e-3 matches batch 128 at 1e-3 in accuracy
+/// at half the time; 60 epochs gain nothing over 30 at 16,000 rows).
 struct training_config {
   /// Passes over the training rows, >= 1.
-  int epochs = 60;
+  int epochs = 30;
   /// Rows per step, >= 2 (BatchNorm needs a batch).
-  int batch_size = 128;
+  int batch_size = 256;
   /// Peak learning rate of Adam, > 0; decays to lr * final_lr_fraction along a cosine.
-  double learning_rate = 1e-3;
+  double learning_rate = 2e-3;
   double final_lr_fraction = 0.02;
   /// Decoupled weight decay (AdamW), >= 0.
   double weight_decay = 0.0;

@@ -1,0 +1,52 @@
+// SPDX-License-Identifier: MIT
+// Deployed positioning, end to end: CSI of every AP for a sample -> each network's features ->
+// each network (the Torch-free folded form, nn/dense_network.h) -> fusion -> position and
+// per-axis variance. What a central processor runs; benchmarked against a NumPy + PyTorch peer
+// in bench/bench_locate.cpp.
+#pragma once
+
+#include "csipos/eval/pipeline.h"
+#include "csipos/fusion/linear_fusion.h"
+#include "csipos/fusion/probability_conflation.h"
+#include "csipos/fusion/transfer.h"
+#include "csipos/nn/dense_network.h"
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+namespace csipos::eval {
+
+struct locator_config {
+  /// How the maps of several networks combine (ignored for a single network).
+  fusion::method method = fusion::method::gaussian_conflation;
+  fusion::conflation_config conflation;
+  /// Inference weights: f16 halves the memory traffic of batch-1 inference (dense_network.h).
+  nn::weight_precision precision = nn::weight_precision::f32;
+  /// Threads for features and networks, >= 1.
+  int threads = 2;
+};
+
+class locator {
+ public:
+  /// Networks trained on data shaped like `header` (checked); probability-map models must share
+  /// one grid when fused. `nn` holds trained NN-fusion weights for method nn_fusion.
+  locator(std::vector<trained_model> models, const io::dataset_header& header, const locator_config& config,
+          std::optional<fusion::linear_fusion> nn = std::nullopt);
+  ~locator();
+
+  std::size_t num_networks() const { return nets_.size(); }
+
+  /// Positions x [n, D] and per-axis variances [n, D] for the n rows of `chunk` (every AP's
+  /// CSI). Rows some network cannot use (an AP did not hear the packet, zero CSI) get NaN.
+  void locate(const io::dataset_chunk& chunk, std::span<double> x, std::span<double> variance) const;
+
+ private:
+  struct network_slot;
+  std::vector<std::unique_ptr<network_slot>> nets_;
+  locator_config config_;
+  std::optional<fusion::linear_fusion> nn_;
+  int num_dims_ = 2;
+};
+
+}  // namespace csipos::eval
