@@ -15,6 +15,8 @@ void add_predict_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_fuse_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
+void add_import_command(CLI::App& app);
+void add_match_command(CLI::App& app);
 
 /// Threads to use when the user does not say: every core.
 int default_thread_count();

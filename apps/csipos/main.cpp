@@ -37,6 +37,8 @@ int main(int argc, char** argv) {
   csipos::app::add_evaluate_command(app);
   csipos::app::add_fuse_command(app);
   csipos::app::add_experiment_command(app);
+  csipos::app::add_import_command(app);
+  csipos::app::add_match_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -18,7 +18,8 @@ std::size_t import_report::num_dropped() const {
 }
 
 std::string import_report::summary() const {
-  std::string s = fmt::format("read {} packets, kept {} rows", packets_read, rows_kept);
+  std::string s = fmt::format("read {} packet{}, kept {} row{}", packets_read, packets_read == 1 ? "" : "s", rows_kept,
+                              rows_kept == 1 ? "" : "s");
   if (dropped.empty()) return s + ", dropped none";
   s += "; dropped:";
   bool first = true;

@@ -18,5 +18,9 @@ if(CSIPOS_BUILD_APPS)
   set_tests_properties(cli_train_predict PROPERTIES LABELS "integration;nn;torch" TIMEOUT 600)
   add_test(NAME cli_experiment_fuse
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_experiment_fuse_test.sh $<TARGET_FILE:csipos>)
+  add_test(NAME cli_import_match
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_import_match_test.sh $<TARGET_FILE:csipos>
+                   ${PROJECT_SOURCE_DIR}/../shared/fixtures)
+  set_tests_properties(cli_import_match PROPERTIES LABELS "integration;io;torch" TIMEOUT 600)
   set_tests_properties(cli_experiment_fuse PROPERTIES LABELS "integration;fusion;eval;torch" TIMEOUT 600)
 endif()

@@ -1,0 +1,145 @@
+// SPDX-License-Identifier: MIT
+// csipos import nexmon|intel5300|esp32 (--capture F ... | --survey DIR --coords C.csv)
+//               [--gt GT.csv [--gt-columns t,x,y[,z]] [--gt-time-unit-s U] [--gt-unit-m U]
+//                [--clock-offset-s S] [--max-gap-s G] | --position X Y [Z]]
+//               [format options] --out ds.h5
+#include "commands.h"
+#include "csipos/core/error.h"
+#include "csipos/io/capture_import.h"
+#include "csipos/io/ground_truth.h"
+#include "csipos/io/nexmon.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <sstream>
+
+namespace csipos::app {
+namespace {
+
+struct import_options {
+  std::string format, out, survey, coords, gt, gt_columns = "time,x,y", chip = "4366c0", mac, ltf = "lltf", ap_name = "AP1";
+  std::vector<std::string> captures;
+  std::vector<double> position;
+  double gt_time_unit_s = 1.0, gt_unit_m = 1.0, bandwidth_mhz = 0.0;
+  io::alignment_config alignment;
+  std::size_t max_per_file = 0;
+  int channel = 0, num_rx = 0, num_tx = 0, intel_channel = 36;
+  bool q_before_i = false, keep_phy_status = false, raw = false;
+};
+
+void print_report(const std::string& what, const io::import_report& r) { fmt::print("{}: {}\n", what, r.summary()); }
+
+void run_import(const import_options& o) {
+  const auto format = io::capture_format_from_string(o.format);
+  io::capture_import_options c;
+  c.nexmon.decode.chip = io::nexmon_chip_from_string(o.chip);
+  c.nexmon.decode.q_before_i = o.q_before_i;
+  c.nexmon.phy_status_words = !o.keep_phy_status;
+  if (!o.mac.empty()) c.nexmon.source_mac = io::mac_from_string(o.mac);
+  if (o.channel > 0) c.nexmon.channel = o.channel;
+  if (o.bandwidth_mhz > 0) c.nexmon.bandwidth_hz = o.bandwidth_mhz * 1e6;
+  c.nexmon.num_rx = o.num_rx;
+  c.nexmon.num_tx = o.num_tx;
+  c.intel5300.channel = o.intel_channel;
+  c.intel5300.raw = o.raw;
+  c.esp32.ltf = io::esp32_ltf_from_string(o.ltf);
+  if (!o.mac.empty()) c.esp32.source_mac = io::mac_to_string(io::mac_from_string(o.mac));
+  const bool survey = !o.survey.empty();
+  if (survey == !o.captures.empty()) raise("import: give either --capture FILE ... or --survey DIR --coords FILE");
+  if (survey && o.coords.empty()) raise("import: --survey needs --coords (a CSV file,x,y[,z])");
+  if (survey && (!o.gt.empty() || !o.position.empty())) raise("import: a survey's positions come from --coords; drop --gt/--position");
+  if (!survey && o.gt.empty() == o.position.empty()) raise("import: positions come from --gt GT.csv or --position X Y [Z] (one of them)");
+  if (!o.position.empty() && o.position.size() != 2 && o.position.size() != 3) {
+    raise("--position has {} values; must be X Y or X Y Z", o.position.size());
+  }
+  io::csi_capture capture;
+  std::vector<double> positions;
+  int num_dims = 2;
+  if (survey) {
+    auto s = io::import_survey(format, o.survey, o.coords, c, o.max_per_file);
+    fmt::print("survey '{}': {} files listed in '{}'", o.survey, s.files_used, o.coords);
+    if (!s.unlisted_files.empty()) fmt::print("; skipped {} unlisted: {}", s.unlisted_files.size(), fmt::join(s.unlisted_files, ", "));
+    fmt::print("\n");
+    capture = std::move(s.capture);
+    positions = std::move(s.positions);
+    num_dims = s.num_dims;
+  } else {
+    for (const auto& f : o.captures) {
+      const auto one = io::import_capture(format, f, c);
+      print_report(f, one.report);
+      io::append_capture(capture, one, f);
+    }
+    if (!o.gt.empty()) {
+      io::ground_truth_format g;
+      std::vector<std::string> cols;
+      std::stringstream ss(o.gt_columns);
+      for (std::string part; std::getline(ss, part, ',');) cols.push_back(part);
+      if (cols.size() != 3 && cols.size() != 4) raise("--gt-columns '{}': must be time,x,y or time,x,y,z", o.gt_columns);
+      g.time_column = cols[0];
+      g.x_column = cols[1];
+      g.y_column = cols[2];
+      if (cols.size() == 4) g.z_column = cols[3];
+      g.time_unit_s = o.gt_time_unit_s;
+      g.position_unit_m = o.gt_unit_m;
+      const auto truth = io::read_ground_truth(o.gt, g);
+      const auto a = io::align_to_ground_truth(capture.time_s, truth, o.alignment);
+      fmt::print("ground truth '{}': {} samples over {:.1f} s; aligned {} of {} CSI rows (clock offset {} s), dropped {} "
+                 "outside its coverage and {} in gaps > {} s\n",
+                 o.gt, truth.time_s.size(), truth.time_s.back() - truth.time_s.front(), a.rows.size(), capture.num_rows(),
+                 o.alignment.clock_offset_s, a.outside_coverage, a.in_gaps, o.alignment.max_gap_s);
+      auto kept = io::select_rows(capture, a.rows);
+      if (a.outside_coverage) kept.report.drop("outside the ground truth's coverage", a.outside_coverage);
+      if (a.in_gaps) kept.report.drop("in a ground-truth gap", a.in_gaps);
+      capture = std::move(kept);
+      positions = a.positions;
+      num_dims = truth.num_dims;
+    } else {
+      num_dims = static_cast<int>(o.position.size());
+      for (std::size_t i = 0; i < capture.num_rows(); ++i) positions.insert(positions.end(), o.position.begin(), o.position.end());
+    }
+  }
+  io::write_capture_dataset(o.out, capture, positions, num_dims, o.ap_name, "csipos 0.1.0 import " + o.format);
+  fmt::print("wrote '{}': {} row{}, {} x {} antennas, W = {} ({} trained tones), {:.0f} MHz at {:.3f} GHz; {}\n", o.out,
+             capture.num_rows(), capture.num_rows() == 1 ? "" : "s", capture.num_rx, capture.num_tx,
+             capture.numerology.num_subcarriers,
+             capture.numerology.used_subcarriers.size(), capture.numerology.bandwidth_hz / 1e6,
+             capture.numerology.carrier_hz / 1e9, capture.report.summary());
+}
+
+}  // namespace
+
+void add_import_command(CLI::App& app) {
+  auto o = std::make_shared<import_options>();
+  auto* cmd = app.add_subcommand("import", "turn CSI captures (Nexmon pcap, Intel 5300 .dat, ESP32 CSV) into a dataset");
+  cmd->add_option("format", o->format, "nexmon, intel5300 or esp32")->required();
+  cmd->add_option("--capture", o->captures, "capture file (repeat to concatenate)");
+  cmd->add_option("--survey", o->survey, "folder of captures, one per reference point");
+  cmd->add_option("--coords", o->coords, "survey coordinates: CSV with header file,x,y[,z]");
+  cmd->add_option("--max-per-file", o->max_per_file, "survey: keep at most this many rows per file (0: all)");
+  cmd->add_option("--gt", o->gt, "ground-truth CSV (motion capture)");
+  cmd->add_option("--gt-columns", o->gt_columns, "its time and position columns")->capture_default_str();
+  cmd->add_option("--gt-time-unit-s", o->gt_time_unit_s, "seconds per time unit (0.001: ms)")->capture_default_str();
+  cmd->add_option("--gt-unit-m", o->gt_unit_m, "metres per position unit (0.001: mm)")->capture_default_str();
+  cmd->add_option("--clock-offset-s", o->alignment.clock_offset_s, "added to CSI times to get ground-truth time")
+      ->capture_default_str();
+  cmd->add_option("--max-gap-s", o->alignment.max_gap_s, "longest ground-truth gap interpolated over")->capture_default_str();
+  cmd->add_option("--position", o->position, "fixed position X Y [Z] of every row (no ground truth)");
+  cmd->add_option("--out", o->out, "dataset file to write")->required();
+  cmd->add_option("--ap-name", o->ap_name, "name of the receiver in the dataset")->capture_default_str();
+  cmd->add_option("--mac", o->mac, "keep only this transmitter (aa:bb:cc:dd:ee:ff)");
+  cmd->add_option("--chip", o->chip, "nexmon: 4339, 43455c0, 4358 or 4366c0")->capture_default_str();
+  cmd->add_flag("--q-before-i", o->q_before_i, "nexmon: int16 Q before I (43455c0 firmware before mid-2020)");
+  cmd->add_flag("--keep-phy-status-words", o->keep_phy_status, "nexmon: trust CSI words 0..2 / 28..30 (pre-2020 firmware)");
+  cmd->add_option("--channel", o->channel, "nexmon: keep only this channel");
+  cmd->add_option("--bandwidth-mhz", o->bandwidth_mhz, "nexmon: keep only this bandwidth");
+  cmd->add_option("--rx", o->num_rx, "nexmon: RX cores per frame (default: from the capture)");
+  cmd->add_option("--tx", o->num_tx, "nexmon: spatial streams per frame (default: from the capture)");
+  cmd->add_option("--intel-channel", o->intel_channel, "intel5300: the capture's Wi-Fi channel (sets the carrier)")
+      ->capture_default_str();
+  cmd->add_flag("--raw", o->raw, "intel5300: keep raw int8 CSI instead of get_scaled_csi's");
+  cmd->add_option("--ltf", o->ltf, "esp32: lltf or htltf")->capture_default_str();
+  cmd->callback([o] { run_import(*o); });
+}
+
+}  // namespace csipos::app

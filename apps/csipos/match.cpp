@@ -1,0 +1,32 @@
+// SPDX-License-Identifier: MIT
+// csipos match --in a.h5 --in b.h5 [...] [--max-dist-m 0.03] --out ds.h5
+#include "commands.h"
+#include "csipos/io/match.h"
+
+#include <fmt/format.h>
+
+namespace csipos::app {
+
+void add_match_command(CLI::App& app) {
+  struct options {
+    std::vector<std::string> inputs;
+    std::string out;
+    double max_dist_m = 0.03;
+  };
+  auto o = std::make_shared<options>();
+  auto* cmd = app.add_subcommand("match", "pair separately recorded per-AP datasets by position into one multi-AP dataset");
+  cmd->add_option("--in", o->inputs, "per-AP dataset (repeat; the first is the reference)")->required();
+  cmd->add_option("--max-dist-m", o->max_dist_m, "largest ground-truth distance of a pair [m]")->capture_default_str();
+  cmd->add_option("--out", o->out, "dataset to write")->required();
+  cmd->callback([o] {
+    std::vector<std::filesystem::path> in(o->inputs.begin(), o->inputs.end());
+    const auto r = io::match_datasets(in, o->out, o->max_dist_m);
+    for (std::size_t k = 0; k < in.size(); ++k) {
+      fmt::print("'{}': {} rows, {} matched, {} dropped\n", o->inputs[k], r.rows_in[k], r.rows_out, r.rows_in[k] - r.rows_out);
+    }
+    fmt::print("wrote '{}': {} rows; pair distance mean {:.2f} cm, max {:.2f} cm (limit {:.2f} cm)\n", o->out, r.rows_out,
+               100 * r.mean_distance_m, 100 * r.max_distance_m, 100 * o->max_dist_m);
+  });
+}
+
+}  // namespace csipos::app
