@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # The whole test suite: set-up, Release build, every ctest, then the non-Torch unit tests again
-# under AddressSanitizer + UndefinedBehaviorSanitizer. This is the README's test command and
-# what .ci/run calls.
+# under AddressSanitizer + UndefinedBehaviorSanitizer, then a short libFuzzer run of every capture
+# parser (scripts/fuzz.sh). This is the README's test command and what .ci/run calls.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -20,5 +20,11 @@ if [[ "${CSIPOS_SKIP_SANITIZERS:-0}" != 1 ]]; then
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
      ctest --output-on-failure -j "$(nproc)" -LE torch)
 fi
+sanitizer_done=$(date +%s)
+if [[ "${CSIPOS_SKIP_FUZZ:-0}" != 1 ]]; then
+  echo "== short fuzzing run of the capture parsers"
+  bash scripts/fuzz.sh "${CSIPOS_FUZZ_SECONDS:-20}"
+fi
 end=$(date +%s)
-echo "test.sh: release suite $((release_done - start)) s, sanitizer suite $((end - release_done)) s"
+echo "test.sh: release suite $((release_done - start)) s, sanitizer suite $((sanitizer_done - release_done)) s," \
+     "fuzzing $((end - sanitizer_done)) s"

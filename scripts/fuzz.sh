@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# Fuzzes every capture parser with libFuzzer (clang, ASan + UBSan) for SECONDS each (default
+# 60), starting from the real captures in ../shared/fixtures. Any crash, leak, UB report or
+# allocation above 256 MB fails the run; the reproducer is left in build-fuzz/artifacts/.
+#   bash scripts/fuzz.sh [SECONDS]
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+seconds=${1:-60}
+build=$root/build-fuzz
+fixtures=$root/../shared/fixtures
+command -v clang++ >/dev/null || { echo "fuzz.sh: clang++ not found (apt-get install clang)" >&2; exit 1; }
+CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  "-DCSIPOS_SANITIZE=address;undefined;fuzzer-no-link" -DCSIPOS_WITH_TORCH=OFF -DCSIPOS_BUILD_TESTS=OFF \
+  -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF -DCSIPOS_BUILD_FUZZERS=ON > "$build.log" 2>&1 \
+  || { cat "$build.log" >&2; exit 1; }
+cmake --build "$build" --target nexmon_fuzz intel5300_fuzz esp32_fuzz >> "$build.log" 2>&1 || { tail -30 "$build.log" >&2; exit 1; }
+mkdir -p "$build/artifacts"
+run() {  # name, seed files...
+  local name=$1; shift
+  local corpus=$build/corpus/$name
+  mkdir -p "$corpus"
+  for seed in "$@"; do cp -f "$seed" "$corpus/"; done
+  echo "== fuzzing $name for $seconds s"
+  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    "$build/tests/fuzz/${name}_fuzz" -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=256 \
+    -max_len="${MAX_LEN:-65536}" -print_final_stats=1 -artifact_prefix="$build/artifacts/$name-" "$corpus" 2>&1 \
+    | grep -E "^(#[0-9]+ *DONE|INFO: Running|stat::number_of_executed_units|==[0-9]+==ERROR|SUMMARY|.*deadly signal)" || true
+  [[ ${PIPESTATUS[0]} -eq 0 ]] || { echo "fuzz.sh: $name failed; reproducer in $build/artifacts/" >&2; exit 1; }
+}
+# The Nexmon target reads a chip byte first: seed with each fixture behind its chip's byte.
+seeds=$build/seeds
+mkdir -p "$seeds"
+{ printf '\x03'; cat "$fixtures/nexmon/example_4366c0.pcap"; } > "$seeds/4366c0"
+{ printf '\x09'; cat "$fixtures/nexmon/example_43455c0.pcap"; } > "$seeds/43455c0"
+{ printf '\x02'; cat "$fixtures/nexmon/example_4358.pcap"; } > "$seeds/4358"
+run nexmon "$seeds/4366c0" "$seeds/43455c0" "$seeds/4358"
+run intel5300 "$fixtures/intel5300/example.dat"
+printf 'CSI_DATA,STA,aa:bb:cc:dd:ee:ff,-43,11,1,0,0,1,0,0,0,0,0,-93,0,6,0,1000,0,100,0,0,0,4,[1 2 3 4]\n' > "$seeds/esp32.csv"
+run esp32 "$seeds/esp32.csv"
+echo "fuzz.sh: no crash in 3 targets x $seconds s"
