@@ -5,8 +5,17 @@
 
 #include <fmt/format.h>
 
+#include <immintrin.h>
+
+#include <bit>
+#include <cstring>
 #include <cmath>
 #include <cstring>
+
+// The AVX2 path is compiled for that target only and chosen at run time.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+static_assert(std::endian::native == std::endian::little, "the CSI word decoding assumes a little-endian host");
 
 namespace csipos::io {
 
@@ -29,16 +38,61 @@ nexmon_chip nexmon_chip_from_string(const std::string& name) {
 
 namespace {
 
-// Packed float: sign/magnitude for I and Q sharing one two's-complement exponent.
-cf32 packed_float(std::uint32_t w, int sign_i, int mag_i, int sign_q, int mag_q, int mag_bits, int exp_bits) {
-  const std::uint32_t mag_mask = (1u << mag_bits) - 1u, exp_mask = (1u << exp_bits) - 1u;
-  int e = static_cast<int>(w & exp_mask);
-  if (e >= (1 << (exp_bits - 1))) e -= 1 << exp_bits;
-  auto i = static_cast<float>(std::ldexp(static_cast<double>((w >> mag_i) & mag_mask), e));
-  auto q = static_cast<float>(std::ldexp(static_cast<double>((w >> mag_q) & mag_mask), e));
-  if ((w >> sign_i) & 1u) i = -i;
-  if ((w >> sign_q) & 1u) q = -q;
+// Packed float: sign/magnitude for I and Q sharing one two's-complement exponent. The bit
+// positions are template parameters so the per-word loop compiles to shifts and masks; 2^e is
+// built from its bit pattern (e is within float's normal range for both formats) rather than
+// with ldexp, a libm call per value.
+template <int sign_i, int mag_i, int sign_q, int mag_q, int mag_bits, int exp_bits>
+cf32 packed_float(std::uint32_t w) {
+  constexpr std::uint32_t mag_mask = (1u << mag_bits) - 1u, exp_mask = (1u << exp_bits) - 1u;
+  // Sign-extend the exponent field, then 2^e as a float bit pattern.
+  const int e = static_cast<int>((w & exp_mask) << (32 - exp_bits)) >> (32 - exp_bits);
+  const float scale = std::bit_cast<float>(static_cast<std::uint32_t>(127 + e) << 23);
+  // Branch-free signs (they are random bits: a branch would mispredict half the time).
+  const float i = std::bit_cast<float>(std::bit_cast<std::uint32_t>(static_cast<float>((w >> mag_i) & mag_mask) * scale) ^
+                                       (((w >> sign_i) & 1u) << 31));
+  const float q = std::bit_cast<float>(std::bit_cast<std::uint32_t>(static_cast<float>((w >> mag_q) & mag_mask) * scale) ^
+                                       (((w >> sign_q) & 1u) << 31));
   return {i, q};
+}
+
+// Eight packed-float words at a time: the same arithmetic as packed_float on AVX2 lanes, then
+// I and Q interleaved into complex pairs. Selected at run time; the scalar loop is the
+// reference (tests compare both on every fixture).
+template <int sign_i, int mag_i, int sign_q, int mag_q, int mag_bits, int exp_bits>
+__attribute__((target("avx2"))) std::size_t packed_float_avx2(const std::uint8_t* p, std::size_t n, cf32* out) {
+  const __m256i mag_mask = _mm256_set1_epi32((1 << mag_bits) - 1), one = _mm256_set1_epi32(1);
+  const __m256i bias = _mm256_set1_epi32(127);
+  std::size_t k = 0;
+  for (; k + 8 <= n; k += 8) {
+    const __m256i w = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 4 * k));
+    const __m256i e = _mm256_srai_epi32(_mm256_slli_epi32(w, 32 - exp_bits), 32 - exp_bits);
+    const __m256 scale = _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_add_epi32(e, bias), 23));
+    const __m256 mi = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, mag_i), mag_mask)), scale);
+    const __m256 mq = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, mag_q), mag_mask)), scale);
+    const __m256 si = _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_and_si256(_mm256_srli_epi32(w, sign_i), one), 31));
+    const __m256 sq = _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_and_si256(_mm256_srli_epi32(w, sign_q), one), 31));
+    const __m256 i = _mm256_xor_ps(mi, si), q = _mm256_xor_ps(mq, sq);
+    // (i0 q0 i1 q1 | i4 q4 i5 q5) and (i2 q2 i3 q3 | i6 q6 i7 q7) -> lanes in order.
+    const __m256 lo = _mm256_unpacklo_ps(i, q), hi = _mm256_unpackhi_ps(i, q);
+    _mm256_storeu_ps(reinterpret_cast<float*>(out + k), _mm256_permute2f128_ps(lo, hi, 0x20));
+    _mm256_storeu_ps(reinterpret_cast<float*>(out + k + 4), _mm256_permute2f128_ps(lo, hi, 0x31));
+  }
+  return k;
+}
+
+bool has_avx2() {
+  static const bool yes = __builtin_cpu_supports("avx2");
+  return yes;
+}
+
+template <typename Decode>
+void decode_words(const std::uint8_t* p, std::size_t n, cf32* out, Decode decode) {
+  for (std::size_t k = 0; k < n; ++k, p += 4) {
+    std::uint32_t w;
+    std::memcpy(&w, p, 4);  // little-endian host (x86, ARM): the capture's byte order
+    out[k] = decode(w);
+  }
 }
 
 std::uint16_t le16(const std::uint8_t* p) { return static_cast<std::uint16_t>(p[0] | (p[1] << 8)); }
@@ -59,11 +113,11 @@ double bandwidth_of(std::uint16_t chanspec) {
 
 }  // namespace
 
-cf32 decode_nexmon_float_4366c0(std::uint32_t word) { return packed_float(word, 29, 18, 17, 6, 11, 6); }
-cf32 decode_nexmon_float_4358(std::uint32_t word) { return packed_float(word, 22, 14, 13, 5, 8, 5); }
+cf32 decode_nexmon_float_4366c0(std::uint32_t word) { return packed_float<29, 18, 17, 6, 11, 6>(word); }
+cf32 decode_nexmon_float_4358(std::uint32_t word) { return packed_float<22, 14, 13, 5, 8, 5>(word); }
 
-nexmon_decode_result decode_nexmon_payload(std::span<const std::uint8_t> payload, const nexmon_options& o) {
-  nexmon_decode_result r;
+nexmon_header_result decode_nexmon_header(std::span<const std::uint8_t> payload, const nexmon_options& o) {
+  nexmon_header_result r;
   const std::uint8_t* p = payload.data();
   std::size_t n = payload.size(), at = 0;
   nexmon_header h;
@@ -115,23 +169,48 @@ nexmon_decode_result decode_nexmon_payload(std::span<const std::uint8_t> payload
     r.skip_reason = "CSI longer than the bandwidth's FFT";
     return r;
   }
-  nexmon_frame f;
-  f.csi.resize(nfft);
-  const std::uint8_t* w = p + at;
-  for (std::size_t k = 0; k < nfft; ++k, w += 4) {
-    switch (o.chip) {
-      case nexmon_chip::bcm4339:
-      case nexmon_chip::bcm43455c0: {
-        const auto a = static_cast<float>(static_cast<std::int16_t>(le16(w)));
-        const auto b = static_cast<float>(static_cast<std::int16_t>(le16(w + 2)));
-        f.csi[k] = o.q_before_i ? cf32(b, a) : cf32(a, b);
-        break;
-      }
-      case nexmon_chip::bcm4358: f.csi[k] = decode_nexmon_float_4358(le32(w)); break;
-      case nexmon_chip::bcm4366c0: f.csi[k] = decode_nexmon_float_4366c0(le32(w)); break;
+  r.csi_words = payload.subspan(at, nfft * 4);
+  r.header = h;
+  return r;
+}
+
+void decode_nexmon_words(std::span<const std::uint8_t> csi_words, const nexmon_options& o, std::span<cf32> out) {
+  const std::size_t nfft = csi_words.size() / 4;
+  if (out.size() != nfft) raise("decode_nexmon_words: {} words into {} values", nfft, out.size());
+  const std::uint8_t* w = csi_words.data();
+  switch (o.chip) {
+    case nexmon_chip::bcm4339:
+    case nexmon_chip::bcm43455c0:
+      decode_words(w, nfft, out.data(), [q_first = o.q_before_i](std::uint32_t v) {
+        const auto a = static_cast<float>(static_cast<std::int16_t>(v & 0xffff));
+        const auto b = static_cast<float>(static_cast<std::int16_t>(v >> 16));
+        return q_first ? cf32(b, a) : cf32(a, b);
+      });
+      break;
+    case nexmon_chip::bcm4358: {
+      const std::size_t done = has_avx2() ? packed_float_avx2<22, 14, 13, 5, 8, 5>(w, nfft, out.data()) : 0;
+      decode_words(w + 4 * done, nfft - done, out.data() + done, decode_nexmon_float_4358);
+      break;
+    }
+    case nexmon_chip::bcm4366c0: {
+      const std::size_t done = has_avx2() ? packed_float_avx2<29, 18, 17, 6, 11, 6>(w, nfft, out.data()) : 0;
+      decode_words(w + 4 * done, nfft - done, out.data() + done, decode_nexmon_float_4366c0);
+      break;
     }
   }
-  f.header = h;
+}
+
+nexmon_decode_result decode_nexmon_payload(std::span<const std::uint8_t> payload, const nexmon_options& o) {
+  nexmon_decode_result r;
+  const auto h = decode_nexmon_header(payload, o);
+  if (!h.header) {
+    r.skip_reason = h.skip_reason;
+    return r;
+  }
+  nexmon_frame f;
+  f.header = *h.header;
+  f.csi.resize(h.csi_words.size() / 4);
+  decode_nexmon_words(h.csi_words, o, f.csi);
   r.frame = std::move(f);
   return r;
 }

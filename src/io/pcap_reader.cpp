@@ -13,7 +13,6 @@ namespace csipos::io {
 struct pcap_reader::impl {
   pcap_t* handle = nullptr;
   std::FILE* memory = nullptr;  // fmemopen stream for in-memory captures (pcap_close closes it)
-  std::vector<std::uint8_t> copy;
   std::string name;
   ~impl() {
     if (handle != nullptr) pcap_close(handle);
@@ -30,9 +29,10 @@ pcap_reader::pcap_reader(const std::filesystem::path& path) : impl_(std::make_un
 pcap_reader::pcap_reader(std::span<const std::uint8_t> bytes, std::string_view name) : impl_(std::make_unique<impl>()) {
   char err[PCAP_ERRBUF_SIZE] = {};
   impl_->name = name;
-  impl_->copy.assign(bytes.begin(), bytes.end());
-  if (impl_->copy.empty()) raise("cannot read '{}': empty capture", name);
-  impl_->memory = fmemopen(impl_->copy.data(), impl_->copy.size(), "rb");
+  if (bytes.empty()) raise("cannot read '{}': empty capture", name);
+  // fmemopen takes a non-const buffer but never writes to it in "rb" mode; the caller keeps the
+  // bytes alive while the reader exists (no copy: this is the fuzzing and benchmark path).
+  impl_->memory = fmemopen(const_cast<std::uint8_t*>(bytes.data()), bytes.size(), "rb");
   if (impl_->memory == nullptr) raise("cannot read '{}': fmemopen failed", name);
   impl_->handle = pcap_fopen_offline_with_tstamp_precision(impl_->memory, PCAP_TSTAMP_PRECISION_NANO, err);
   if (impl_->handle == nullptr) {

@@ -9,6 +9,7 @@
 #include "csipos/core/ofdm_numerology.h"
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -44,6 +45,9 @@ struct csi_capture {
     return static_cast<std::size_t>(numerology.num_subcarriers) * static_cast<std::size_t>(num_rx * num_tx);
   }
 };
+
+/// The whole file, for the importers; throws csipos::error naming an unreadable file.
+std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path);
 
 /// Appends `b`'s rows to `a` (same grid and antennas, else csipos::error naming `b_name`).
 void append_capture(csi_capture& a, const csi_capture& b, const std::string& b_name);

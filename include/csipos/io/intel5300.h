@@ -65,7 +65,4 @@ std::array<int, 30> intel5300_subcarriers(bool ht40);
 csi_capture import_intel5300(const std::filesystem::path& path, const intel5300_import_options& options);
 csi_capture import_intel5300_bytes(std::span<const std::uint8_t> bytes, const intel5300_import_options& options);
 
-/// The whole file (helper shared by the text and binary importers); throws csipos::error.
-std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path);
-
 }  // namespace csipos::io

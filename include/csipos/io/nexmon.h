@@ -76,6 +76,18 @@ struct nexmon_decode_result {
 /// implies.
 nexmon_decode_result decode_nexmon_payload(std::span<const std::uint8_t> payload, const nexmon_options& options);
 
+/// The header alone and where the CSI words are (for importers that decode straight into
+/// their own buffers): csi_words is the NFFT words' bytes.
+struct nexmon_header_result {
+  std::optional<nexmon_header> header;
+  std::string_view skip_reason;
+  std::span<const std::uint8_t> csi_words;
+};
+nexmon_header_result decode_nexmon_header(std::span<const std::uint8_t> payload, const nexmon_options& options);
+
+/// Decodes csi_words.size() / 4 CSI words into out (same count), no allocation.
+void decode_nexmon_words(std::span<const std::uint8_t> csi_words, const nexmon_options& options, std::span<cf32> out);
+
 /// The packed floating-point CSI words, exactly (exposed for tests).
 cf32 decode_nexmon_float_4366c0(std::uint32_t word);
 cf32 decode_nexmon_float_4358(std::uint32_t word);

@@ -24,7 +24,8 @@ class pcap_reader {
  public:
   /// Opens a capture file; throws csipos::error naming the file and libpcap's reason.
   explicit pcap_reader(const std::filesystem::path& path);
-  /// Reads a capture held in memory (for fuzzing and tests); `name` appears in messages.
+  /// Reads a capture held in memory (fuzzing, tests, benchmarks); `bytes` must outlive the
+  /// reader. `name` appears in messages.
   pcap_reader(std::span<const std::uint8_t> bytes, std::string_view name);
   ~pcap_reader();
   pcap_reader(const pcap_reader&) = delete;

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/core/error.h"
+#include "csipos/core/rng.h"
 #include "csipos/io/nexmon.h"
 #include "csipos/io/nexmon_import.h"
 #include "csipos/io/pcap_reader.h"
@@ -8,6 +9,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <cstring>
 
@@ -134,6 +136,29 @@ TEST(nexmon_fixture, bcm43455c0_int16_matches_and_padding_is_not_data) {
   }
   EXPECT_EQ(padded, 18u);
   EXPECT_EQ(row, 548u);
+}
+
+TEST(nexmon_words, vector_decoding_equals_the_scalar_reference_bit_for_bit) {
+  // decode_nexmon_words runs 8 words per AVX2 step where the CPU has it; every bit pattern
+  // class (signs, exponents, magnitudes) must give exactly the scalar result, tails included.
+  rng r(9);
+  for (const std::size_t n : {1u, 7u, 8u, 9u, 256u, 259u}) {
+    std::vector<std::uint8_t> bytes(4 * n);
+    for (auto& b : bytes) b = static_cast<std::uint8_t>(r() & 0xff);
+    for (const auto chip : {nexmon_chip::bcm4358, nexmon_chip::bcm4366c0, nexmon_chip::bcm43455c0}) {
+      std::vector<cf32> got(n);
+      decode_nexmon_words(bytes, {.chip = chip}, got);
+      for (std::size_t k = 0; k < n; ++k) {
+        std::uint32_t w;
+        std::memcpy(&w, bytes.data() + 4 * k, 4);
+        const cf32 want = chip == nexmon_chip::bcm4358    ? decode_nexmon_float_4358(w)
+                          : chip == nexmon_chip::bcm4366c0 ? decode_nexmon_float_4366c0(w)
+                                                           : cf32(static_cast<float>(static_cast<std::int16_t>(w & 0xffff)),
+                                                                  static_cast<float>(static_cast<std::int16_t>(w >> 16)));
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(got[k]), std::bit_cast<std::uint64_t>(want)) << to_string(chip) << " " << k;
+      }
+    }
+  }
 }
 
 TEST(nexmon_import, fixture_becomes_centred_rows_on_the_chanspec_grid) {

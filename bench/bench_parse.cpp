@@ -1,0 +1,69 @@
+// SPDX-License-Identifier: MIT
+// Capture parsing throughput: the 4366c0 Nexmon fixture (293 packets) and the Intel 5300
+// fixture (26 records) decoded and grouped from memory, packets/s. Peer:
+// bench/peers/parse_peer.py (bench/run_parse_bench.sh runs both).
+#include "csipos/io/intel5300.h"
+#include "csipos/io/nexmon_import.h"
+
+#include <benchmark/benchmark.h>
+
+#include <malloc.h>
+
+#include <filesystem>
+
+namespace csipos::io {
+namespace {
+
+const std::filesystem::path fixtures{CSIPOS_FIXTURES_DIR};
+
+void bm_nexmon_4366c0(benchmark::State& state) {
+  const auto bytes = read_file_bytes(fixtures / "nexmon/example_4366c0.pcap");
+  nexmon_import_options o;
+  o.decode.chip = nexmon_chip::bcm4366c0;
+  std::size_t packets = 0;
+  for (auto _ : state) {
+    const auto c = import_nexmon_bytes(bytes, o);
+    packets += c.report.packets_read;
+    benchmark::DoNotOptimize(c.csi.data());
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(packets));
+}
+BENCHMARK(bm_nexmon_4366c0)->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+// The same from the file (page cache), as `csipos import` reads it.
+void bm_nexmon_4366c0_file(benchmark::State& state) {
+  nexmon_import_options o;
+  o.decode.chip = nexmon_chip::bcm4366c0;
+  std::size_t packets = 0;
+  for (auto _ : state) {
+    const auto c = import_nexmon(fixtures / "nexmon/example_4366c0.pcap", o);
+    packets += c.report.packets_read;
+    benchmark::DoNotOptimize(c.csi.data());
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(packets));
+}
+BENCHMARK(bm_nexmon_4366c0_file)->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+void bm_intel5300(benchmark::State& state) {
+  const auto bytes = read_file_bytes(fixtures / "intel5300/example.dat");
+  std::size_t packets = 0;
+  for (auto _ : state) {
+    const auto c = import_intel5300_bytes(bytes, {});
+    packets += c.report.packets_read;
+    benchmark::DoNotOptimize(c.csi.data());
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(packets));
+}
+BENCHMARK(bm_intel5300)->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace csipos::io
+
+int main(int argc, char** argv) {
+  // The same allocator policy as the csipos CLI (apps/csipos/main.cpp).
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  return 0;
+}
