@@ -1,24 +1,38 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# The README's main job: set up, build, simulate the paper's scenarios on the built-in
-# simulator, inspect them and measure the channel statistics. Output in OUT (default: out/).
+# The README's main job: set up, build, and run the paper's experiments on the built-in
+# simulator - the multi-point multi-antenna experiment (two APs x two TX antennas: four
+# probability-map networks, every fusion method, the stacked network) on the two-AP living room,
+# and the feature/output comparison (the paper's Fig. "compare") on the LoS lab - each writing a
+# report with tables and plots. Output in OUT (default: out/).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 out=${OUT:-$root/out}
+rows=${DEMO_TRAIN_ROWS:-12000}
 bash scripts/setup.sh
 bash scripts/build.sh
 csipos=build/apps/csipos/csipos
 mkdir -p "$out"
-for scenario in lab-los livingroom-nlos kitchen-nlos livingroom-multipoint; do
-  "$csipos" simulate --scenario "$scenario" --out "$out/$scenario" --train 4000 --test 1000
-  "$csipos" inspect "$out/$scenario/train.h5"
-done
-"$csipos" sim-stats --all --positions 300 | tee "$out/channel-stats.md"
-for type in autocorr autocorr-freq; do
-  "$csipos" features --in "$out/lab-los/train.h5" --out "$out/lab-los/features-$type.h5" --type "$type"
-done
-build/bench/feature_similarity lab-los 300 | tee "$out/feature-similarity.md"
+start=$(date +%s)
+"$csipos" experiment --scenario livingroom-multipoint --suite multi-point-multi-antenna \
+  --train-rows "$rows" --test-rows 1500 --out "$out/multipoint"
+"$csipos" experiment --scenario lab-los --suite compare --train-rows "$rows" --test-rows 1500 --out "$out/compare"
+"$csipos" sim-stats --all --positions 300 > "$out/channel-stats.md"
+end=$(date +%s)
+cat > "$out/README.md" <<MD
+# csipos main job
+
+- [multipoint/results.md](multipoint/results.md): two APs x two TX antennas on the simulated
+  two-AP living room - four networks, averaging, probability conflation, Gaussian conflation, NN
+  fusion, and one network on the stacked features (the paper's Fig. 11).
+- [compare/results.md](compare/results.md): conventional vs. the paper's features, coordinates vs.
+  probability maps, on the simulated LoS lab (the paper's Fig. "compare"), plus the
+  offset-invariant features.
+- [channel-stats.md](channel-stats.md): the simulator's channel statistics per scenario.
+
+$rows training rows per scenario; $(( end - start )) s on $(nproc) cores.
+MD
 echo
-echo "datasets in $out/<scenario>/{train,test}.h5, features in $out/lab-los/features-*.h5;"
-echo "channel statistics in $out/channel-stats.md, feature similarity in $out/feature-similarity.md"
+echo "main job done in $(( end - start )) s. Report: $out/README.md"
+echo "  $out/multipoint/results.md (+ plots/), $out/compare/results.md (+ plots/), $out/channel-stats.md"

@@ -49,8 +49,8 @@ def main():
         aps = sorted(k for k in f["ap"].keys())
         csi = []
         for a in aps:
-            c = f["ap"][a]["csi"][: max(args.batch, 512)]
-            csi.append((c["r"] + 1j * c["i"]).astype(np.complex64))
+            # h5py reads the {r, i} compound as complex64 directly.
+            csi.append(np.asarray(f["ap"][a]["csi"][: max(args.batch, 512)]).astype(np.complex64))
         lo, hi = f.attrs["area_min_m"], f.attrs["area_max_m"]
     taps = 64
     mt = csi[0].shape[3]

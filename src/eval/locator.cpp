@@ -6,19 +6,31 @@
 #include "csipos/fusion/averaging.h"
 #include "csipos/fusion/gaussian_conflation.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 namespace csipos::eval {
 
+// Features shared by the per-TX networks of one AP: the extractor computes every TX antenna's
+// vector anyway, so it runs once per AP and each network reads its TX antenna's slice.
+struct locator::shared_features {
+  std::unique_ptr<chunk_feature_extractor> extractor;
+  mutable chunk_feature_extractor::rows rows;
+};
+
 struct locator::network_slot {
   explicit network_slot(trained_model m) : model(std::move(m)) {}
   trained_model model;
-  std::unique_ptr<chunk_feature_extractor> extractor;
+  std::unique_ptr<chunk_feature_extractor> extractor;  // when not shared
+  int shared = -1;                                     // index into shared_, or -1
+  std::size_t offset = 0;                              // of this network's slice in the shared row
   nn::dense_network dense;
   // Scratch reused across calls (a locator is used from one thread at a time).
   mutable chunk_feature_extractor::rows rows;
-  mutable std::vector<float> out;
+  mutable std::vector<float> input, out;
 };
 
 locator::locator(std::vector<trained_model> models, const io::dataset_header& header, const locator_config& config,
@@ -29,10 +41,34 @@ locator::locator(std::vector<trained_model> models, const io::dataset_header& he
   fusion::validate(config.conflation);
   for (auto& m : models) {
     auto n = std::make_unique<network_slot>(std::move(m));
-    n->extractor = make_feature_extractor(n->model.spec, header, "the locator's input", config.threads);
-    if (n->extractor->num_features() != n->model.model.num_features()) {
-      raise("locator: a network expects {} features, the data gives {}", n->model.model.num_features(),
-            n->extractor->num_features());
+    const auto& spec = n->model.spec;
+    // One thread per extractor: locate() runs extractors and networks in parallel instead.
+    std::size_t features = 0;
+    if (spec.ap >= 0 && spec.tx >= 0) {
+      model_spec all_tx = spec;
+      all_tx.tx = -1;
+      all_tx.features.per_tx = true;  // the same per-TX normalisation a single-TX network sees
+      const auto key = fmt::format("{}|{}|{}|{}|{}|{}", spec.ap, features::to_string(spec.features.type),
+                                   features::to_string(spec.features.delay), spec.features.num_taps,
+                                   spec.features.first_tap, spec.features.compact);
+      auto it = std::find(shared_keys_.begin(), shared_keys_.end(), key);
+      if (it == shared_keys_.end()) {
+        auto sf = std::make_unique<shared_features>();
+        sf->extractor = make_feature_extractor(all_tx, header, "the locator's input", 1);
+        shared_.push_back(std::move(sf));
+        shared_keys_.push_back(key);
+        it = shared_keys_.end() - 1;
+      }
+      n->shared = static_cast<int>(it - shared_keys_.begin());
+      const auto& x = *shared_[static_cast<std::size_t>(n->shared)]->extractor;
+      features = x.features_per_tx(0);
+      n->offset = static_cast<std::size_t>(spec.tx) * features;
+    } else {
+      n->extractor = make_feature_extractor(spec, header, "the locator's input", 1);
+      features = n->extractor->num_features();
+    }
+    if (features != n->model.model.num_features()) {
+      raise("locator: a network expects {} features, the data gives {}", n->model.model.num_features(), features);
     }
     n->dense = n->model.model.to_dense(config.precision);
     nets_.push_back(std::move(n));
@@ -59,10 +95,39 @@ locator::~locator() = default;
 void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::span<double> variance) const {
   const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(num_dims_), b_count = nets_.size();
   CSIPOS_CHECK(x.size() == n * d && variance.size() == n * d);
-  for (const auto& slot : nets_) {
-    slot->extractor->extract(chunk, slot->rows);
-    slot->out.resize(n * slot->dense.num_outputs());
-    slot->dense.forward(slot->rows.values, n, slot->out, config_.threads);
+  // The networks run side by side, each on one thread: a batch-1 pass is a chain of small
+  // GEMVs, and splitting each of them across threads costs more in fork/join barriers (24 per
+  // sample for four networks) than it gains. A single network gets all the threads.
+  const int outer = std::min<int>(config_.threads, static_cast<int>(nets_.size()));
+  const int inner = nets_.size() == 1 ? config_.threads : 1;
+  const int outer_shared = std::min<int>(config_.threads, static_cast<int>(shared_.size()));
+#pragma omp parallel for num_threads(outer_shared) schedule(static) if (outer_shared > 1)
+  for (std::size_t k = 0; k < shared_.size(); ++k) shared_[k]->extractor->extract(chunk, shared_[k]->rows);
+#pragma omp parallel for num_threads(outer) schedule(static) if (outer > 1)
+  for (std::size_t b = 0; b < nets_.size(); ++b) {
+    auto& slot = *nets_[b];
+    const std::size_t f = slot.dense.num_features();
+    std::span<const float> input;
+    if (slot.shared >= 0) {
+      const auto& sf = *shared_[static_cast<std::size_t>(slot.shared)];
+      const std::size_t row = sf.rows.values.size() / std::max<std::size_t>(1, n);
+      slot.rows.keep = sf.rows.keep;
+      if (n == 1) {
+        input = std::span<const float>(sf.rows.values).subspan(slot.offset, f);
+      } else {
+        slot.input.resize(n * f);
+        for (std::size_t i = 0; i < n; ++i) {
+          std::copy_n(sf.rows.values.begin() + static_cast<std::ptrdiff_t>(i * row + slot.offset), f,
+                      slot.input.begin() + static_cast<std::ptrdiff_t>(i * f));
+        }
+        input = slot.input;
+      }
+    } else {
+      slot.extractor->extract(chunk, slot.rows);
+      input = slot.rows.values;
+    }
+    slot.out.resize(n * slot.dense.num_outputs());
+    slot.dense.forward(input, n, slot.out, inner);
   }
   const std::size_t k = nets_[0]->model.grid.size();
   std::vector<double> means(b_count * d), variances(b_count * d), cov(d * d);

@@ -13,6 +13,7 @@
 
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace csipos::eval {
@@ -43,7 +44,10 @@ class locator {
 
  private:
   struct network_slot;
+  struct shared_features;
   std::vector<std::unique_ptr<network_slot>> nets_;
+  std::vector<std::unique_ptr<shared_features>> shared_;
+  std::vector<std::string> shared_keys_;
   locator_config config_;
   std::optional<fusion::linear_fusion> nn_;
   int num_dims_ = 2;
