@@ -12,12 +12,14 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 for ((i = 0; i < runs; i++)); do
   "$build/bench/bench_parse" --benchmark_filter=bm_nexmon --benchmark_format=json 2>/dev/null \
-    | /usr/bin/python3 -c "import json,sys; print(json.load(sys.stdin)['benchmarks'][0]['items_per_second'])" >> "$work/c.txt"
+    | /usr/bin/python3 -c "import json,sys; b = json.load(sys.stdin)['benchmarks']; print(b[0]['items_per_second'], b[1]['items_per_second'])" >> "$work/c.txt"
   /usr/bin/python3 "$here/peers/parse_peer.py" --pcap "$pcap" >> "$work/p.jsonl"
 done
 /usr/bin/python3 - "$work/c.txt" "$work/p.jsonl" <<'PY'
 import json, statistics, sys
-c = statistics.median(float(l) for l in open(sys.argv[1]))
+rows = [tuple(map(float, l.split())) for l in open(sys.argv[1])]
+mem, disk = statistics.median(r[0] for r in rows), statistics.median(r[1] for r in rows)
 p = statistics.median(json.loads(l)["packets_per_s"] for l in open(sys.argv[2]))
-print(f"Nexmon 4366c0 parse + group, medians of 5 runs: csipos {c:,.0f} packets/s, Python peer {p:,.0f} packets/s, ratio {c / p:.1f}x")
+print(f"Nexmon 4366c0 parse + group, medians of {len(rows)} runs (packets/s):")
+print(f"  csipos from memory {mem:,.0f} ({mem / p:.1f}x), from the file {disk:,.0f} ({disk / p:.1f}x); Python peer (reads the file) {p:,.0f}")
 PY

@@ -112,11 +112,17 @@ class runner {
                          fusion::method::gaussian_conflation, fusion::method::nn_fusion}) {
       add_fused(suite, parts, m, false);
     }
+    // Beyond the paper: tempered conflation, p ~ prod p_b^(1/T) (docs/fusion.md), the remedy for
+    // the snapping of sharp products onto grid points. Marked extra; uses the same networks.
+    std::vector<double> temperatures{2.0};
+    if (parts.size() > 2) temperatures.push_back(static_cast<double>(parts.size()));  // geometric mean
+    for (const double t : temperatures) add_fused(suite, parts, fusion::method::probability_conflation, true, t);
     add_example(suite, parts);
     if (!config_.invariant_extra) return;
     // The suite's best method (lowest mean) recomputed with the offset-invariant features.
     std::size_t best = first;
     for (std::size_t i = first; i < report_.methods.size(); ++i) {
+      if (report_.methods[i].extra) continue;
       if (report_.methods[i].summary.mean_m < report_.methods[best].summary.mean_m) best = i;
     }
     const std::string best_name = report_.methods[best].name;
@@ -217,7 +223,8 @@ class runner {
     report_.methods.push_back(std::move(r));
   }
 
-  void add_fused(const std::string& suite, const std::vector<model_spec>& parts, fusion::method m, bool extra) {
+  void add_fused(const std::string& suite, const std::vector<model_spec>& parts, fusion::method m, bool extra,
+                 double temperature = 1.0) {
     const bool nn_fusion = m == fusion::method::nn_fusion;
     std::vector<io::prediction_file> inputs, fit;
     double train_s = 0.0, infer_s = 0.0;
@@ -245,11 +252,16 @@ class runner {
     t0 = clock_type::now();
     fuse_options options;
     options.method = m;
+    options.conflation.temperature = temperature;
     const auto fused = fuse_predictions(inputs, options, weights ? &*weights : nullptr);
     infer_s += seconds_since(t0);
     auto r = measure(suite, fused.predictions.method, fused.predictions,
                      features::to_string(parts[0].features.type), extra);
-    if (extra) r.name += " [offset-invariant features]";
+    if (temperature != 1.0) {
+      r.name += fmt::format(", tempered T = {:g}", temperature);
+    } else if (extra) {
+      r.name += " [offset-invariant features]";
+    }
     r.train_s = train_s;
     r.infer_us_per_sample = 1e6 * infer_s / static_cast<double>(std::max<std::size_t>(1, r.rows.size()));
     r.transfer_reals = fusion::transfer_reals(m, inputs[0].num_grid_points, inputs.size(), inputs[0].num_dims);

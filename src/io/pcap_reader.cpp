@@ -6,6 +6,7 @@
 #include <pcap/pcap.h>
 
 #include <cstdio>
+#include <cstring>
 #include <string>
 
 namespace csipos::io {
@@ -14,10 +15,26 @@ struct pcap_reader::impl {
   pcap_t* handle = nullptr;
   std::FILE* memory = nullptr;  // fmemopen stream for in-memory captures (pcap_close closes it)
   std::string name;
+  // In-memory classic pcap files are walked directly (libpcap's per-record stdio reads cost more
+  // than decoding the CSI); pcapng and streamed files go through libpcap.
+  std::span<const std::uint8_t> bytes;
+  std::size_t at = 0;
+  bool direct = false, swapped = false, nano = false;
+  int link = 0;
   ~impl() {
     if (handle != nullptr) pcap_close(handle);
   }
+  std::uint32_t read32(std::size_t offset) const {
+    std::uint32_t v;
+    std::memcpy(&v, bytes.data() + offset, 4);
+    return swapped ? __builtin_bswap32(v) : v;
+  }
 };
+
+namespace {
+// libpcap's limit for one record (MAXIMUM_SNAPLEN): a larger length means a corrupt record.
+constexpr std::uint32_t max_record_bytes = 262144;
+}  // namespace
 
 pcap_reader::pcap_reader(const std::filesystem::path& path) : impl_(std::make_unique<impl>()) {
   char err[PCAP_ERRBUF_SIZE] = {};
@@ -30,6 +47,22 @@ pcap_reader::pcap_reader(std::span<const std::uint8_t> bytes, std::string_view n
   char err[PCAP_ERRBUF_SIZE] = {};
   impl_->name = name;
   if (bytes.empty()) raise("cannot read '{}': empty capture", name);
+  if (bytes.size() >= 24) {
+    std::uint32_t magic;
+    std::memcpy(&magic, bytes.data(), 4);
+    const bool known = magic == 0xa1b2c3d4u || magic == 0xa1b23c4du || magic == 0xd4c3b2a1u || magic == 0x4d3cb2a1u;
+    if (known) {
+      auto& m = *impl_;
+      m.swapped = magic == 0xd4c3b2a1u || magic == 0x4d3cb2a1u;
+      m.nano = magic == 0xa1b23c4du || magic == 0x4d3cb2a1u;
+      m.bytes = bytes;
+      m.at = 24;
+      m.link = static_cast<int>(m.read32(20) & 0x0fffffffu);  // upper bits: FCS flags (pcap-linktype)
+      if (m.link == 101) m.link = DLT_RAW;  // LINKTYPE_RAW in files is DLT_RAW in the API
+      m.direct = true;
+      return;
+    }
+  }
   // fmemopen takes a non-const buffer but never writes to it in "rb" mode; the caller keeps the
   // bytes alive while the reader exists (no copy: this is the fuzzing and benchmark path).
   impl_->memory = fmemopen(const_cast<std::uint8_t*>(bytes.data()), bytes.size(), "rb");
@@ -43,9 +76,27 @@ pcap_reader::pcap_reader(std::span<const std::uint8_t> bytes, std::string_view n
 
 pcap_reader::~pcap_reader() = default;
 
-int pcap_reader::link_type() const { return pcap_datalink(impl_->handle); }
+int pcap_reader::link_type() const { return impl_->direct ? impl_->link : pcap_datalink(impl_->handle); }
 
 std::optional<pcap_packet> pcap_reader::next() {
+  if (impl_->direct) {
+    auto& m = *impl_;
+    if (m.at == m.bytes.size()) return std::nullopt;
+    if (m.bytes.size() - m.at < 16) {
+      truncated_ = true;
+      m.at = m.bytes.size();
+      return std::nullopt;
+    }
+    const std::uint32_t sec = m.read32(m.at), frac = m.read32(m.at + 4), incl = m.read32(m.at + 8);
+    if (incl > max_record_bytes || m.bytes.size() - m.at - 16 < incl) {
+      truncated_ = true;
+      m.at = m.bytes.size();
+      return std::nullopt;
+    }
+    const auto data = m.bytes.subspan(m.at + 16, incl);
+    m.at += 16 + incl;
+    return pcap_packet{static_cast<double>(sec) + (m.nano ? 1e-9 : 1e-6) * static_cast<double>(frac), data};
+  }
   pcap_pkthdr* header = nullptr;
   const u_char* data = nullptr;
   const int rc = pcap_next_ex(impl_->handle, &header, &data);

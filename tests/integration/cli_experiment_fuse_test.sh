@@ -90,6 +90,8 @@ expected = [("multi-antenna", "1 NN, AP1 TX1"), ("multi-antenna", "1 NN, AP1 TX2
 for e in expected:
     assert e in names, (e, sorted(names))
 assert any(m["extra"] and "offset-invariant" in m["name"] for m in r["methods"] if m["suite"] == "multi-point")
+assert ("multi-point-multi-antenna", "4 NN, prob. conflation, tempered T = 4") in names
+assert ("multi-point", "2 NN, prob. conflation, tempered T = 2") in names
 g = [m for m in r["methods"] if m["name"] == "4 NN, Gaussian conflation"][0]
 assert g["transfer_reals"] == 16, g
 md = open(f"{d}/results.md").read()
