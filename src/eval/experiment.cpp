@@ -208,10 +208,9 @@ class runner {
     return r;
   }
 
-  void add_single(const std::string& suite, const model_spec& s, const std::string& name, bool extra,
-                  const std::string& label_override = {}) {
+  void add_single(const std::string& suite, const model_spec& s, const std::string& name, bool extra) {
     auto& n = net(s, false);
-    auto r = measure(suite, label_override.empty() ? name : label_override, n.test,
+    auto r = measure(suite, name, n.test,
                      features::to_string(s.features.type), extra);
     if (extra) r.name += " [offset-invariant features]";
     r.train_s = n.train_s;
@@ -310,14 +309,15 @@ class runner {
     for (const auto& [type, label] : kinds) {
       for (const auto output : {nn::output_kind::coords, nn::output_kind::probmap}) {
         const auto s = spec(type, 0, -1, output);
-        add_single("compare", s, "", false,
-                   fmt::format("{} features, {}", label, output == nn::output_kind::probmap ? "probability map" : "coordinates"));
+        add_single("compare", s,
+                   fmt::format("{} features, {}", label, output == nn::output_kind::probmap ? "probability map" : "coordinates"),
+                   false);
       }
     }
     if (config_.invariant_extra) {
       for (const auto output : {nn::output_kind::coords, nn::output_kind::probmap}) {
-        add_single("compare", spec(feature_type::autocorr_freq, 0, -1, output), "", true,
-                   output == nn::output_kind::probmap ? "our features, probability map" : "our features, coordinates");
+        add_single("compare", spec(feature_type::autocorr_freq, 0, -1, output),
+                   output == nn::output_kind::probmap ? "our features, probability map" : "our features, coordinates", true);
       }
     }
   }
@@ -327,7 +327,7 @@ class runner {
       auto s = spec(features::feature_type::autocorr, 0, -1, nn::output_kind::probmap);
       s.grid.counts.assign(d_, k);
       s.grid.file.clear();
-      add_single("grid-sweep", s, "", false, fmt::format("K = {} ({} points)", k, static_cast<int>(std::pow(k, static_cast<double>(d_)))));
+      add_single("grid-sweep", s, fmt::format("K = {} ({} points)", k, static_cast<int>(std::pow(k, static_cast<double>(d_)))), false);
     }
   }
 

@@ -248,6 +248,9 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
   if (std::system(cmd.c_str()) != 0) {
     raise("gnuplot failed on '{}'; see '{}'", script_file.string(), (plot_dir / "gnuplot.log").string());
   }
+  if (std::filesystem::exists(plot_dir / "gnuplot.log") && std::filesystem::file_size(plot_dir / "gnuplot.log") == 0) {
+    std::filesystem::remove(plot_dir / "gnuplot.log");
+  }
   for (const auto& p : pngs) {
     const auto png = dir / p;
     auto partial = png;
