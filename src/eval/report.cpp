@@ -155,7 +155,9 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
       }
       const auto file = data_dir / fmt::format("cdf-{}-{}.dat", s, i);
       write_text_file(file, rows);
-      cdf_plot += fmt::format("{}{} using 1:2 with lines lw 2 title {}", i ? ", " : "", quoted(file.string()), quoted(ms[i]->name));
+      // gnuplot cycles 8 colours: later methods get dashes so no two lines look alike.
+      cdf_plot += fmt::format("{}{} using 1:2 with lines lw 2 dt {} title {}", i ? ", " : "", quoted(file.string()), 1 + i / 8,
+                              quoted(ms[i]->name));
     }
     output("cdf-" + s + ".png");
     script += fmt::format(
