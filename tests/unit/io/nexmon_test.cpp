@@ -300,6 +300,16 @@ TEST(nexmon_import, broken_captures_are_clear_errors_or_counted) {
   const auto c = import_nexmon_bytes(cut, options_for(nexmon_chip::bcm43455c0));
   EXPECT_EQ(c.num_rows(), 2u);
   EXPECT_EQ(c.report.dropped.at("truncated record at the end of the capture"), 1u);
+  // An absurd record length (4 GB) is a corrupt record, not an allocation.
+  auto huge = cap;
+  huge[24 + 8] = huge[24 + 9] = huge[24 + 10] = 0xff;
+  huge[24 + 11] = 0xff;
+  const auto h = import_nexmon_bytes(huge, options_for(nexmon_chip::bcm43455c0));
+  EXPECT_EQ(h.num_rows(), 0u);
+  EXPECT_EQ(h.report.dropped.at("truncated record at the end of the capture"), 1u);
+  // The 4339 shares the 43455c0's layout.
+  EXPECT_EQ(import_nexmon_bytes(cap, options_for(nexmon_chip::bcm4339)).csi,
+            import_nexmon_bytes(cap, options_for(nexmon_chip::bcm43455c0)).csi);
   // Wrong magic.
   auto bad = cap;
   bad[0] = 0;
