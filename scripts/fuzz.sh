@@ -11,6 +11,7 @@ build=$root/build-fuzz
 fixtures=$root/../shared/fixtures
 command -v clang++ >/dev/null || { echo "fuzz.sh: clang++ not found (apt-get install clang)" >&2; exit 1; }
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" \
   "-DCSIPOS_SANITIZE=address;undefined;fuzzer-no-link" -DCSIPOS_WITH_TORCH=OFF -DCSIPOS_BUILD_TESTS=OFF \
   -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF -DCSIPOS_BUILD_FUZZERS=ON > "$build.log" 2>&1 \
   || { cat "$build.log" >&2; exit 1; }

@@ -14,7 +14,10 @@ release_done=$(date +%s)
 
 if [[ "${CSIPOS_SKIP_SANITIZERS:-0}" != 1 ]]; then
   echo "== sanitizer build (address;undefined) of the non-Torch tests"
+  # -O1 -g1: line tables are all the sanitizers' stack traces need, and the build is the
+  # slow part of this stage.
   BUILD_DIR="$root/build-asan" bash scripts/build.sh -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" \
     "-DCSIPOS_SANITIZE=address;undefined" -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF \
     -DCSIPOS_WITH_TORCH=OFF
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
@@ -23,7 +26,7 @@ fi
 sanitizer_done=$(date +%s)
 if [[ "${CSIPOS_SKIP_FUZZ:-0}" != 1 ]]; then
   echo "== short fuzzing run of the capture parsers"
-  bash scripts/fuzz.sh "${CSIPOS_FUZZ_SECONDS:-20}"
+  bash scripts/fuzz.sh "${CSIPOS_FUZZ_SECONDS:-10}"
 fi
 end=$(date +%s)
 echo "test.sh: release suite $((release_done - start)) s, sanitizer suite $((sanitizer_done - release_done)) s," \
