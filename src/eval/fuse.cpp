@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <unordered_map>
 
 namespace csipos::eval {
@@ -66,6 +67,42 @@ std::vector<float> stacked_maps(std::span<const io::prediction_file> inputs, con
   return out;
 }
 
+bool fuse_sample(const fuse_options& options, const grid::grid& g, std::span<const double> means,
+                 std::span<const double> variances, std::span<const float> maps, const fusion::linear_fusion* nn,
+                 std::span<double> x, std::span<double> variance, std::span<float> fused_map) {
+  const auto d = static_cast<std::size_t>(g.num_dims);
+  const std::size_t b_count = means.size() / d;
+  switch (options.method) {
+    case fusion::method::averaging:
+      fusion::average_means(means, g.num_dims, x);
+      // Spread of the averaged estimate if the maps' errors were independent: sum var / B'^2.
+      for (std::size_t j = 0; j < d; ++j) {
+        double s = 0.0;
+        for (std::size_t b = 0; b < b_count; ++b) s += variances[b * d + j];
+        variance[j] = s / static_cast<double>(b_count * b_count);
+      }
+      return false;
+    case fusion::method::gaussian_conflation:
+      fusion::gaussian_conflation(means, variances, g.num_dims, x, variance, options.variance_floor_m2);
+      return false;
+    case fusion::method::probability_conflation: {
+      const bool floored = fusion::conflate_maps(maps, b_count, options.conflation, fused_map).floored;
+      // Mean and per-axis variance of the fused map, Eqs. (expectedlocation, covariancematrix).
+      std::array<double, 9> cov{};
+      grid::expected_location(g, fused_map, x);
+      grid::covariance(g, fused_map, std::span<double>(cov.data(), d * d));
+      for (std::size_t j = 0; j < d; ++j) variance[j] = cov[j * d + j];
+      return floored;
+    }
+    case fusion::method::nn_fusion:
+      CSIPOS_CHECK(nn != nullptr);
+      nn->apply(maps, x);
+      std::fill(variance.begin(), variance.end(), 0.0);  // a linear layer gives no uncertainty
+      return false;
+  }
+  return false;
+}
+
 fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
                                    const fuse_options& options, const fusion::linear_fusion* nn) {
   CSIPOS_CHECK(!inputs.empty());
@@ -81,8 +118,11 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
   out.source_rows = rows.source_rows;
   out.positions_est.resize(n * d);
   out.variance.resize(n * d);
+  grid::grid g;
+  g.num_dims = inputs[0].num_dims;
+  g.points = inputs[0].grid_points;
   std::vector<double> means(b_count * d), variances(b_count * d);
-  std::vector<float> stacked(b_count * k);
+  std::vector<float> stacked(b_count * k), scratch_map(k);
   const bool keeps_map = options.method == fusion::method::probability_conflation;
   if (keeps_map) {
     out.num_grid_points = k;
@@ -103,41 +143,10 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
       if (!inputs[b].variance.empty()) std::copy_n(inputs[b].variance.data() + r * d, d, variances.data() + b * d);
       if (!inputs[b].probmaps.empty()) std::copy_n(inputs[b].probmaps.data() + r * k, k, stacked.data() + b * k);
     }
-    const std::span<double> x(out.positions_est.data() + i * d, d), var(out.variance.data() + i * d, d);
-    switch (options.method) {
-      case fusion::method::averaging:
-        fusion::average_means(means, out.num_dims, x);
-        // Spread of the averaged estimate if the maps' errors were independent: sum var / B'^2.
-        for (std::size_t j = 0; j < d; ++j) {
-          double s = 0.0;
-          for (std::size_t b = 0; b < b_count; ++b) s += variances[b * d + j];
-          var[j] = s / static_cast<double>(b_count * b_count);
-        }
-        break;
-      case fusion::method::gaussian_conflation:
-        fusion::gaussian_conflation(means, variances, out.num_dims, x, var, options.variance_floor_m2);
-        break;
-      case fusion::method::probability_conflation: {
-        const std::span<float> fused(out.probmaps.data() + i * k, k);
-        if (fusion::conflate_maps(stacked, b_count, options.conflation, fused).floored) ++f.num_floored;
-        // Mean and per-axis variance of the fused map, Eqs. (expectedlocation, covariancematrix).
-        std::fill(x.begin(), x.end(), 0.0);
-        for (std::size_t q = 0; q < k; ++q) {
-          for (std::size_t j = 0; j < d; ++j) x[j] += fused[q] * inputs[0].grid_points[q * d + j];
-        }
-        std::fill(var.begin(), var.end(), 0.0);
-        for (std::size_t q = 0; q < k; ++q) {
-          for (std::size_t j = 0; j < d; ++j) {
-            const double e = inputs[0].grid_points[q * d + j] - x[j];
-            var[j] += fused[q] * e * e;
-          }
-        }
-        break;
-      }
-      case fusion::method::nn_fusion:
-        nn->apply(stacked, x);
-        std::fill(var.begin(), var.end(), 0.0);  // a linear layer gives no uncertainty
-        break;
+    const std::span<float> fused_map = keeps_map ? std::span<float>(out.probmaps.data() + i * k, k) : std::span<float>(scratch_map);
+    if (fuse_sample(options, g, means, variances, stacked, nn, std::span<double>(out.positions_est.data() + i * d, d),
+                    std::span<double>(out.variance.data() + i * d, d), fused_map)) {
+      ++f.num_floored;
     }
   }
   if (options.method == fusion::method::nn_fusion) out.variance.clear();

@@ -3,12 +3,12 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
-#include "csipos/fusion/averaging.h"
-#include "csipos/fusion/gaussian_conflation.h"
+#include "csipos/eval/fuse.h"
 
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -130,8 +130,19 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
     slot.dense.forward(input, n, slot.out, inner);
   }
   const std::size_t k = nets_[0]->model.grid.size();
-  std::vector<double> means(b_count * d), variances(b_count * d), cov(d * d);
-  std::vector<float> stacked(b_count * k), fused(k);
+  auto& means = scratch_means_;
+  auto& variances = scratch_variances_;
+  auto& stacked = scratch_maps_;
+  auto& fused = scratch_fused_;
+  means.resize(b_count * d);
+  variances.resize(b_count * d);
+  stacked.resize(b_count * k);
+  fused.resize(k);
+  std::array<double, 9> cov{};
+  const std::span<double> cov_dd(cov.data(), d * d);
+  fuse_options options;
+  options.method = config_.method;
+  options.conflation = config_.conflation;
   for (std::size_t i = 0; i < n; ++i) {
     bool usable = true;
     for (std::size_t b = 0; b < b_count; ++b) usable = usable && nets_[b]->rows.keep[i];
@@ -148,7 +159,7 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
       const std::span<double> mean(means.data() + b * d, d);
       if (slot.model.spec.network.output == nn::output_kind::probmap) {
         grid::expected_location(slot.model.grid, o, mean);
-        grid::covariance(slot.model.grid, o, cov);
+        grid::covariance(slot.model.grid, o, cov_dd);
         for (std::size_t a = 0; a < d; ++a) variances[b * d + a] = cov[a * d + a];
         if (k == outputs) std::copy(o.begin(), o.end(), stacked.begin() + static_cast<std::ptrdiff_t>(b * k));
       } else {
@@ -160,29 +171,7 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
       std::copy(variances.begin(), variances.end(), vi.begin());
       continue;
     }
-    switch (config_.method) {
-      case fusion::method::averaging:
-        fusion::average_means(means, num_dims_, xi);
-        for (std::size_t a = 0; a < d; ++a) {
-          double s = 0.0;
-          for (std::size_t b = 0; b < b_count; ++b) s += variances[b * d + a];
-          vi[a] = s / static_cast<double>(b_count * b_count);
-        }
-        break;
-      case fusion::method::gaussian_conflation:
-        fusion::gaussian_conflation(means, variances, num_dims_, xi, vi);
-        break;
-      case fusion::method::probability_conflation:
-        fusion::conflate_maps(stacked, b_count, config_.conflation, fused);
-        grid::expected_location(nets_[0]->model.grid, fused, xi);
-        grid::covariance(nets_[0]->model.grid, fused, cov);
-        for (std::size_t a = 0; a < d; ++a) vi[a] = cov[a * d + a];
-        break;
-      case fusion::method::nn_fusion:
-        nn_->apply(stacked, xi);
-        std::fill(vi.begin(), vi.end(), 0.0);
-        break;
-    }
+    fuse_sample(options, nets_[0]->model.grid, means, variances, stacked, nn_ ? &*nn_ : nullptr, xi, vi, fused);
   }
 }
 

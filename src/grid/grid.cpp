@@ -5,6 +5,7 @@
 #include "csipos/core/error.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -131,7 +132,9 @@ void expected_location(const grid& g, std::span<const float> pmf, std::span<doub
 void covariance(const grid& g, std::span<const float> pmf, std::span<double> cov) {
   const std::size_t d = static_cast<std::size_t>(g.num_dims);
   CSIPOS_CHECK_EQ(cov.size(), d * d);
-  std::vector<double> mean(d);
+  CSIPOS_CHECK(d >= 1 && d <= 3);
+  std::array<double, 3> mean_storage{};  // D <= 3: no allocation per map
+  const std::span<double> mean(mean_storage.data(), d);
   expected_location(g, pmf, mean);
   std::fill(cov.begin(), cov.end(), 0.0);
   for (std::size_t k = 0; k < pmf.size(); ++k) {

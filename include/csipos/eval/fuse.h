@@ -5,6 +5,7 @@
 #pragma once
 
 #include "csipos/fusion/linear_fusion.h"
+#include "csipos/grid/grid.h"
 #include "csipos/fusion/probability_conflation.h"
 #include "csipos/fusion/transfer.h"
 #include "csipos/io/prediction_file.h"
@@ -41,6 +42,16 @@ struct fused_predictions {
   /// Probability conflation: samples whose maps were disjoint (the floor rule decided).
   std::size_t num_floored = 0;
 };
+
+/// One sample: B' maps over `g` with their means [B', D] and per-axis variances [B', D], and the
+/// maps themselves stacked [B', K] -> fused position x [D] and per-axis variance [D].
+/// Probability conflation also writes the fused map to `fused_map` [K] and returns whether the
+/// floor rule decided it (disjoint maps); the other methods leave `fused_map` alone. `nn` is
+/// required for nn_fusion. The one place the fusion rules meet the maps' moments: used by
+/// fuse_predictions (files) and the locator (deployed).
+bool fuse_sample(const fuse_options& options, const grid::grid& g, std::span<const double> means,
+                 std::span<const double> variances, std::span<const float> maps, const fusion::linear_fusion* nn,
+                 std::span<double> x, std::span<double> variance, std::span<float> fused_map);
 
 /// Fuses aligned rows. `nn` is required for method nn_fusion (trained weights), else ignored.
 fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,

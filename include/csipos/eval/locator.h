@@ -48,6 +48,9 @@ class locator {
   std::vector<std::unique_ptr<network_slot>> nets_;
   std::vector<std::unique_ptr<shared_features>> shared_;
   std::vector<std::string> shared_keys_;
+  // Per-sample fusion scratch, reused across calls (one thread at a time).
+  mutable std::vector<double> scratch_means_, scratch_variances_;
+  mutable std::vector<float> scratch_maps_, scratch_fused_;
   locator_config config_;
   std::optional<fusion::linear_fusion> nn_;
   int num_dims_ = 2;
