@@ -5,20 +5,18 @@
 //   bench_locate --data test.h5 --model a.ckpt --model b.ckpt ... [--method gauss]
 //                [--precision f32|f16] [--threads 2] [--calls 600] [--batch 1024]
 // Prints one JSON line.
+#include "csipos/core/heap_policy.h"
 #include "csipos/eval/locator.h"
 #include "csipos/io/dataset.h"
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
-#include <malloc.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
 int main(int argc, char** argv) {
-  mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
-  mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
+  csipos::use_reusable_heap();  // the CLI's allocator policy (core/heap_policy.h)
   std::string data, method = "gauss", precision = "f32";
   std::vector<std::string> models;
   int threads = 2, calls = 600;

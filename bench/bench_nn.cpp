@@ -2,14 +2,13 @@
 // The probability-map network on LibTorch: training steps/s (batch 128, AdamW, BCE) and
 // inference latency (batch 1) and throughput (batch 1024) through positioning_model::predict,
 // F = 4096 features, K = 484 outputs, default widths. Same shapes as bench/peers/nn_peer.py.
+#include "csipos/core/heap_policy.h"
 #include "csipos/core/rng.h"
 #include "csipos/nn/dense_network.h"
 #include "csipos/nn/model.h"
 #include "nn/torch_support_impl.h"
 
 #include <benchmark/benchmark.h>
-
-#include <malloc.h>
 
 namespace csipos::nn {
 namespace {
@@ -90,9 +89,7 @@ BENCHMARK(bm_dense_predict)
 }  // namespace csipos::nn
 
 int main(int argc, char** argv) {
-  // The same allocator policy as the csipos CLI (apps/csipos/main.cpp).
-  mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
-  mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
+  csipos::use_reusable_heap();  // the CLI's allocator policy (core/heap_policy.h)
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   return 0;

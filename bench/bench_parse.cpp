@@ -2,12 +2,11 @@
 // Capture parsing throughput: the 4366c0 Nexmon fixture (293 packets) and the Intel 5300
 // fixture (26 records) decoded and grouped from memory, packets/s. Peer:
 // bench/peers/parse_peer.py (bench/run_parse_bench.sh runs both).
+#include "csipos/core/heap_policy.h"
 #include "csipos/io/intel5300.h"
 #include "csipos/io/nexmon_import.h"
 
 #include <benchmark/benchmark.h>
-
-#include <malloc.h>
 
 #include <filesystem>
 
@@ -60,9 +59,7 @@ BENCHMARK(bm_intel5300)->UseRealTime()->Unit(benchmark::kMicrosecond);
 }  // namespace csipos::io
 
 int main(int argc, char** argv) {
-  // The same allocator policy as the csipos CLI (apps/csipos/main.cpp).
-  mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
-  mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
+  csipos::use_reusable_heap();  // the CLI's allocator policy (core/heap_policy.h)
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   return 0;

@@ -2,12 +2,11 @@
 // csipos: CSI-based indoor positioning with probability fusion. The only place that decides to
 // exit: library errors arrive as exceptions and leave as one line on stderr and a status.
 #include "commands.h"
+#include "csipos/core/heap_policy.h"
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 
 #include <fmt/format.h>
-
-#include <malloc.h>
 
 #include <exception>
 #include <thread>
@@ -21,10 +20,9 @@ int default_thread_count() {
 }  // namespace csipos::app
 
 int main(int argc, char** argv) {
-  // Large training batches allocate and free hundreds of MB per step; keeping freed memory
-  // instead of returning it to the kernel gave ~1.5x training throughput (measured).
-  mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
-  mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
+  // Large training batches and capture rows allocate and free hundreds of MB; keep freed memory
+  // for reuse (core/heap_policy.h: ~1.5x training throughput, measured).
+  csipos::use_reusable_heap();
   CLI::App app{"csipos: CSI-based indoor positioning with probability fusion"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "csipos 0.1.0");

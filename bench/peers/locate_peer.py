@@ -15,7 +15,6 @@ import h5py
 import numpy as np
 import torch
 
-from features_peer import MR, C  # noqa: F401  (MR = 4, C = 64 as csipos)
 from nn_peer import make_net
 
 

@@ -16,16 +16,7 @@ import h5py
 import numpy as np
 import torch
 
-
-def make_net(f, hidden, k):
-    h = hidden
-    return torch.nn.Sequential(
-        torch.nn.Linear(f, h[0]), torch.nn.BatchNorm1d(h[0]), torch.nn.ReLU(),
-        torch.nn.Linear(h[0], h[1]), torch.nn.BatchNorm1d(h[1]), torch.nn.ReLU(),
-        torch.nn.Linear(h[1], h[2]), torch.nn.ReLU(),
-        torch.nn.Linear(h[2], h[3]), torch.nn.ReLU(),
-        torch.nn.Linear(h[3], h[4]), torch.nn.ReLU(),
-        torch.nn.Linear(h[4], k))
+from nn_peer import bce, make_net  # the same network and loss as the throughput peer
 
 
 def bilinear_targets(pos, lo, hi, kx, ky):
@@ -41,12 +32,6 @@ def bilinear_targets(pos, lo, hi, kx, ky):
                       (0, 1, (1 - fu) * fv), (1, 1, fu * fv)):
         np.add.at(p, (rows, (j + dj) * kx + i + di), w)
     return p
-
-
-def bce(logits, p):
-    log_q = torch.log_softmax(logits, 1)
-    log_not_q = torch.log(-torch.expm1(log_q.clamp_max(-1e-12)))
-    return -(p * log_q + (1 - p) * log_not_q).mean()
 
 
 def main():

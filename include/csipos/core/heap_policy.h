@@ -1,0 +1,13 @@
+// SPDX-License-Identifier: MIT
+// Process-wide allocator policy for csipos programs (the CLI and the benchmarks that measure it).
+#pragma once
+
+namespace csipos {
+
+/// Raises glibc malloc's mmap threshold (256 MiB) and trim threshold (512 MiB), so the large,
+/// short-lived buffers of training batches and capture rows are reused from the heap instead of
+/// being mapped, faulted in and unmapped on every allocation (measured: ~1.5x on training,
+/// ~3x on capture parsing). Call once at start-up, before any large allocation.
+void use_reusable_heap();
+
+}  // namespace csipos
