@@ -118,6 +118,23 @@ match_report match_datasets(const std::vector<std::filesystem::path>& inputs, co
   dataset_writer w(out, h);
   double sum = 0.0;
   constexpr std::size_t block = 512;
+  // Matched rows follow the tracks, so each input's rows come in runs: read them a window of
+  // consecutive rows at a time (one HDF5 read per window, not per row) and reuse the window
+  // while the rows fall inside it.
+  constexpr std::size_t window = 256;
+  struct row_window {
+    std::size_t first = 0;
+    dataset_chunk rows;
+  };
+  std::vector<row_window> windows(readers.size());
+  const auto row_of = [&](std::size_t k, std::size_t row) -> std::pair<const dataset_chunk*, std::size_t> {
+    auto& win = windows[k];
+    if (win.rows.num_samples == 0 || row < win.first || row >= win.first + win.rows.num_samples) {
+      win.first = row;
+      win.rows = readers[k].read(row, window);
+    }
+    return {&win.rows, row - win.first};
+  };
   for (std::size_t first = 0; first < n; first += block) {
     const std::size_t m = std::min(block, n - first);
     auto chunk = make_chunk(h, m);
@@ -125,15 +142,17 @@ match_report match_datasets(const std::vector<std::filesystem::path>& inputs, co
     for (std::size_t k = 0; k < readers.size(); ++k) {
       const auto& hk = readers[k].header();
       for (std::size_t i = 0; i < m; ++i) {
-        // Rows are read one at a time: matched rows are scattered through each input.
-        const auto row = readers[k].read(rows[k][first + i], 1);
+        const auto [src_chunk, r] = row_of(k, rows[k][first + i]);
         for (std::size_t b = 0; b < hk.aps.size(); ++b) {
-          const auto& src = row.csi[b];
-          std::copy(src.begin(), src.end(), chunk.csi[ap_out + b].begin() + static_cast<std::ptrdiff_t>(i * src.size()));
-          if (h.has_valid) chunk.valid[ap_out + b][i] = hk.has_valid ? row.valid[b][0] : std::uint8_t{1};
+          const std::size_t size = src_chunk->csi[b].size() / src_chunk->num_samples;
+          std::copy_n(src_chunk->csi[b].begin() + static_cast<std::ptrdiff_t>(r * size), size,
+                      chunk.csi[ap_out + b].begin() + static_cast<std::ptrdiff_t>(i * size));
+          if (h.has_valid) chunk.valid[ap_out + b][i] = hk.has_valid ? src_chunk->valid[b][r] : std::uint8_t{1};
         }
-        if (k == 0 && h.has_time) chunk.time_s[i] = row.time_s[0];
-        for (std::size_t a = 0; a < d; ++a) chunk.positions[i * d + a] += row.positions[a] / static_cast<double>(readers.size());
+        if (k == 0 && h.has_time) chunk.time_s[i] = src_chunk->time_s[r];
+        for (std::size_t a = 0; a < d; ++a) {
+          chunk.positions[i * d + a] += src_chunk->positions[r * d + a] / static_cast<double>(readers.size());
+        }
       }
       ap_out += hk.aps.size();
     }
