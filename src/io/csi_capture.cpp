@@ -50,12 +50,10 @@ void import_report::merge(const import_report& o) {
 }
 
 void append_capture(csi_capture& a, const csi_capture& b, const std::string& b_name) {
-  if (a.num_rows() == 0 && a.csi.empty()) {
-    const auto report = a.report;
+  if (a.csi.empty()) {  // nothing kept yet: take b's grid and antennas, keep a's counts
+    auto report = a.report;
     a = b;
     a.report.merge(report);
-    a.report.packets_read = report.packets_read + b.report.packets_read;
-    a.report.rows_kept = report.rows_kept + b.report.rows_kept;
     return;
   }
   if (a.numerology.num_subcarriers != b.numerology.num_subcarriers || a.numerology.used_subcarriers != b.numerology.used_subcarriers ||

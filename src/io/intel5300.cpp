@@ -40,21 +40,6 @@ std::optional<intel5300_record> parse_bfee(std::span<const std::uint8_t> b, impo
     return std::nullopt;
   }
   const std::uint8_t* payload = b.data() + 20;
-  std::vector<cf32> raw(30 * pairs);  // [30][Nrx * Ntx], tx fastest (read_bfee.c order)
-  std::size_t index = 0;
-  for (std::size_t i = 0; i < 30; ++i) {
-    index += 3;
-    const std::size_t rem = index % 8;
-    for (std::size_t j = 0; j < pairs; ++j) {
-      // The last pair may read one byte past the data: it is inside the record (calc_len
-      // rounds up) except for the very last bit group, so guard the access.
-      const auto byte = [&](std::size_t at) -> unsigned { return at < calc_len ? payload[at] : 0u; };
-      const auto re = static_cast<std::int8_t>(static_cast<std::uint8_t>((byte(index / 8) >> rem) | (byte(index / 8 + 1) << (8 - rem))));
-      const auto im = static_cast<std::int8_t>(static_cast<std::uint8_t>((byte(index / 8 + 1) >> rem) | (byte(index / 8 + 2) << (8 - rem))));
-      raw[i * pairs + j] = {static_cast<float>(re), static_cast<float>(im)};
-      index += 16;
-    }
-  }
   r.perm = {r.antenna_sel & 0x3, (r.antenna_sel >> 2) & 0x3, (r.antenna_sel >> 4) & 0x3};
   // read_bf_file.m: csi(:, perm(1:Nrx), :) = csi(:, 1:Nrx, :) - only when perm is a
   // permutation of 0..Nrx-1 (it warns and leaves the CSI alone otherwise).
@@ -65,12 +50,29 @@ std::optional<intel5300_record> parse_bfee(std::span<const std::uint8_t> b, impo
       if (r.perm[static_cast<std::size_t>(j)] >= r.num_rx || seen[static_cast<std::size_t>(r.perm[static_cast<std::size_t>(j)])]++) valid_perm = false;
     }
   }
-  r.csi.assign(30 * pairs, cf32{});
   const auto ntx = static_cast<std::size_t>(r.num_tx), nrx = static_cast<std::size_t>(r.num_rx);
+  std::array<std::size_t, 3> to_rx{0, 1, 2};  // raw RX index -> RX index after the permutation
+  if (r.num_rx > 1 && valid_perm) {
+    for (std::size_t rx = 0; rx < nrx; ++rx) to_rx[rx] = static_cast<std::size_t>(r.perm[rx]);
+  }
+  // Decoded straight into place: pair j of group i is (rx, tx) = (j / Ntx, j % Ntx), tx fastest
+  // (read_bfee.c order); the output is [Ntx, Nrx, 30] with RX permuted.
+  r.csi.assign(30 * pairs, cf32{});
+  const auto byte = [&](std::size_t at) -> unsigned {
+    // The last pair may read one byte past the data: inside the record (calc_len rounds up)
+    // except for the very last bit group, so guard the access.
+    return at < calc_len ? payload[at] : 0u;
+  };
+  std::size_t index = 0;
   for (std::size_t i = 0; i < 30; ++i) {
-    for (std::size_t rx = 0; rx < nrx; ++rx) {
-      const std::size_t to = (r.num_rx > 1 && valid_perm) ? static_cast<std::size_t>(r.perm[rx]) : rx;
-      for (std::size_t tx = 0; tx < ntx; ++tx) r.csi[(tx * nrx + to) * 30 + i] = raw[i * pairs + rx * ntx + tx];
+    index += 3;
+    const std::size_t rem = index % 8;
+    for (std::size_t j = 0; j < pairs; ++j) {
+      const auto re = static_cast<std::int8_t>(static_cast<std::uint8_t>((byte(index / 8) >> rem) | (byte(index / 8 + 1) << (8 - rem))));
+      const auto im = static_cast<std::int8_t>(static_cast<std::uint8_t>((byte(index / 8 + 1) >> rem) | (byte(index / 8 + 2) << (8 - rem))));
+      const std::size_t rx = j / ntx, tx = j % ntx;
+      r.csi[(tx * nrx + to_rx[rx]) * 30 + i] = {static_cast<float>(re), static_cast<float>(im)};
+      index += 16;
     }
   }
   return r;
