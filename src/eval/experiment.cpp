@@ -208,6 +208,13 @@ class runner {
     return r;
   }
 
+  // Prints the row's errors and adds it to the report.
+  void keep(method_result r) {
+    say(fmt::format("  {:<44} mean {:6.2f} cm  median {:6.2f} cm  p95 {:6.2f} cm", r.name, 100 * r.summary.mean_m,
+                    100 * r.summary.median_m, 100 * r.summary.p95_m));
+    report_.methods.push_back(std::move(r));
+  }
+
   void add_single(const std::string& suite, const model_spec& s, const std::string& name, bool extra) {
     auto& n = net(s, false);
     auto r = measure(suite, name, n.test,
@@ -217,9 +224,7 @@ class runner {
     r.infer_us_per_sample = 1e6 * n.infer_s / static_cast<double>(std::max<std::size_t>(1, n.test.num_rows));
     // Features travel to the central processor when one network sees all of them.
     r.transfer_reals = s.ap == -1 ? n.model->model.num_features() : d_;
-    say(fmt::format("  {:<44} mean {:6.2f} cm  median {:6.2f} cm  p95 {:6.2f} cm", r.name, 100 * r.summary.mean_m,
-                    100 * r.summary.median_m, 100 * r.summary.p95_m));
-    report_.methods.push_back(std::move(r));
+    keep(std::move(r));
   }
 
   void add_fused(const std::string& suite, const std::vector<model_spec>& parts, fusion::method m, bool extra,
@@ -264,9 +269,7 @@ class runner {
     r.train_s = train_s;
     r.infer_us_per_sample = 1e6 * infer_s / static_cast<double>(std::max<std::size_t>(1, r.rows.size()));
     r.transfer_reals = fusion::transfer_reals(m, inputs[0].num_grid_points, inputs.size(), inputs[0].num_dims);
-    say(fmt::format("  {:<44} mean {:6.2f} cm  median {:6.2f} cm  p95 {:6.2f} cm", r.name, 100 * r.summary.mean_m,
-                    100 * r.summary.median_m, 100 * r.summary.p95_m));
-    report_.methods.push_back(std::move(r));
+    keep(std::move(r));
   }
 
   // The test sample in the middle of the test path: each network's map and their conflation.
