@@ -32,9 +32,10 @@ struct kept_frame {
 template <typename OnFrame>
 void for_each_frame(pcap_reader& pcap, const nexmon_import_options& o, import_report* report, OnFrame on_frame) {
   const int link = pcap.link_type();
-  const auto drop = [&](const std::string& why) {
+  const auto drop = [&](std::string_view why) {
     if (report) report->drop(why);
   };
+  const std::string other_port = fmt::format("not UDP port {}", o.udp_port);
   while (const auto packet = pcap.next()) {
     if (report) ++report->packets_read;
     const auto udp = udp_in_packet(link, packet->bytes);
@@ -43,12 +44,12 @@ void for_each_frame(pcap_reader& pcap, const nexmon_import_options& o, import_re
       continue;
     }
     if (udp->destination_port != o.udp_port) {
-      drop(fmt::format("not UDP port {}", o.udp_port));
+      drop(other_port);
       continue;
     }
     const auto r = decode_nexmon_header(udp->payload, o.decode);
     if (!r.header) {
-      drop(std::string(r.skip_reason));
+      drop(r.skip_reason);
       continue;
     }
     const auto& h = *r.header;

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace csipos::io {
@@ -22,9 +23,18 @@ struct import_report {
   std::size_t packets_read = 0;
   std::size_t rows_kept = 0;
   /// Reason -> count, e.g. "incomplete (core, stream) group" -> 3.
-  std::map<std::string, std::size_t> dropped;
+  std::map<std::string, std::size_t, std::less<>> dropped;
 
-  void drop(const std::string& reason, std::size_t count = 1) { dropped[reason] += count; }
+  /// Counts `count` rows or packets dropped for `reason`; allocates only the first time a reason
+  /// appears (it runs once per bad packet).
+  void drop(std::string_view reason, std::size_t count = 1) {
+    const auto it = dropped.find(reason);
+    if (it != dropped.end()) {
+      it->second += count;
+    } else {
+      dropped.emplace(reason, count);
+    }
+  }
   std::size_t num_dropped() const;
   /// One line: "read 584 packets, kept 146 rows; dropped: 2 incomplete (core, stream) group".
   std::string summary() const;
