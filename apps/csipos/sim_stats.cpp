@@ -24,19 +24,30 @@ void run_sim_stats(const sim_stats_options& o) {
   } else {
     scenarios.push_back(o.scenario.load());
   }
-  fmt::print("| scenario | AP | RMS delay spread [ns] | max excess delay [ns] | K-factor [dB] | "
-             "path gain [dB] | power beyond CP | corr 1 cm | corr 5 cm | corr 30 cm |\n");
-  fmt::print("|---|---|---|---|---|---|---|---|---|---|\n");
+  fmt::print("| scenario | AP | RMS delay spread [ns] | K-factor [dB] | AP azimuth spread [deg] | "
+             "max excess delay [ns] | path gain [dB] | power beyond CP | corr 1 cm | corr 5 cm | "
+             "corr 30 cm |\n");
+  fmt::print("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  // Log-normal statistics as "median (sigma of log10)", K as "median (sigma dB)".
+  auto lognormal = [](double median, double lg_sigma) { return fmt::format("{:.1f} ({:.2f})", median, lg_sigma); };
   for (const auto& s : scenarios) {
     for (std::size_t b = 0; b < s.aps.size(); ++b) {
       const auto st = sim::measure_channel_stats(s, b, o.positions, o.seed);
-      fmt::print("| {} | {} | {:.1f} | {:.1f} | {:.1f} | {:.1f} to {:.1f} | {:.1e} | {:.3f} | {:.3f} | {:.3f} |\n",
-                 s.name, s.aps[b].name, st.rms_delay_spread_s * 1e9, st.max_excess_delay_s * 1e9,
-                 st.k_factor_db, st.path_gain_min_db, st.path_gain_max_db, st.power_beyond_cp,
-                 st.correlation_1cm, st.correlation_5cm, st.correlation_30cm);
+      fmt::print("| {} | {} | {} | {:.1f} ({:.1f}) | {} | {:.1f} | {:.1f} to {:.1f} | {:.1e} | {:.3f} | {:.3f} | {:.3f} |\n",
+                 s.name, s.aps[b].name, lognormal(st.rms_delay_spread_s * 1e9, st.lg_delay_spread_sigma),
+                 st.k_factor_db, st.k_factor_sigma_db,
+                 lognormal(st.ap_azimuth_spread_deg, st.lg_ap_azimuth_spread_sigma),
+                 st.max_excess_delay_s * 1e9, st.path_gain_min_db, st.path_gain_max_db,
+                 st.power_beyond_cp, st.correlation_1cm, st.correlation_5cm, st.correlation_30cm);
     }
+    const auto band = sim::published_band_of(s);
+    fmt::print("| *{}* | {} | {} | {} | {} | | | | | | |\n", s.name, band.source,
+               lognormal(band.delay_spread_s * 1e9, band.lg_delay_spread_sigma),
+               band.has_k_factor ? fmt::format("{:.1f} ({:.1f})", band.k_factor_db, band.k_factor_sigma_db) : "-",
+               lognormal(band.ap_azimuth_spread_deg, band.lg_ap_azimuth_spread_sigma));
   }
-  fmt::print("\nmedians over {} random positions per AP (path gain: min to max), seed {}\n",
+  fmt::print("\nmedians over {} random positions per AP (in brackets: the standard deviation of log10, "
+             "or of dB for K; path gain: min to max), seed {}; italic rows: the published band\n",
              o.positions, o.seed);
 }
 

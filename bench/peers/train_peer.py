@@ -5,7 +5,8 @@ on QuaDRiGa channels, run on csipos feature files so both see the same inputs.
 
 Same network (six linear layers, BatchNorm after 1 and 2, ReLU, softmax over a 22 x 22 grid
 spanning the dataset's area), bilinear minimum-variance targets, the stable BCE, Adam at a fixed
-learning rate 1e-3, batch 128, a fixed number of epochs, no validation split and no schedule.
+learning rate 1e-3 (or cosine decay to 0, --schedule cosine), batch 128, a fixed number of epochs, no
+validation split. --init glorot gives Glorot-uniform weights as DESIGN §6 asks.
 Reads `csipos features` files (`/features`, `/positions`) and the dataset file for the area.
 Prints one JSON line: mean / median / p95 test error [m] and the training time [s]."""
 import argparse
@@ -45,6 +46,10 @@ def main():
     ap.add_argument("--batch", type=int, default=128)
     ap.add_argument("--lr", type=float, default=1e-3)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--schedule", choices=["constant", "cosine"], default="constant",
+                    help="learning rate: fixed, or cosine decay to 0 over the epochs")
+    ap.add_argument("--init", choices=["torch", "glorot"], default="torch",
+                    help="linear-layer weights: PyTorch's default or Glorot-uniform (zero biases)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(1)
@@ -62,7 +67,15 @@ def main():
     p_train = torch.from_numpy(bilinear_targets(pos_train, lo, hi, k, k))
 
     net = make_net(x_train.shape[1], args.hidden, k * k)
+    if args.init == "glorot":
+        for layer in net:
+            if isinstance(layer, torch.nn.Linear):
+                torch.nn.init.xavier_uniform_(layer.weight)
+                torch.nn.init.zeros_(layer.bias)
     opt = torch.optim.Adam(net.parameters(), lr=args.lr)
+    steps_per_epoch = len(x_train) // args.batch
+    sched = (torch.optim.lr_scheduler.CosineAnnealingLR(opt, args.epochs * steps_per_epoch)
+             if args.schedule == "cosine" else None)
     start = time.perf_counter()
     n = len(x_train)
     for _ in range(args.epochs):
@@ -73,6 +86,8 @@ def main():
             opt.zero_grad()
             bce(net(x_train[idx]), p_train[idx]).backward()
             opt.step()
+            if sched is not None:
+                sched.step()
     train_s = time.perf_counter() - start
     net.eval()
     with torch.no_grad():

@@ -18,6 +18,8 @@ namespace {
 constexpr std::uint64_t people_stream = 1;
 constexpr std::uint64_t rx_phase_stream = 2;
 constexpr std::uint64_t packet_stream_base = 1'000;
+// Cluster layouts: one stream per AP under the layout seed (not the campaign seed).
+constexpr std::uint64_t cluster_stream_base = 500;
 constexpr double person_chest_height_m = 1.2;
 // (4 pi)^1.5 of the bistatic scattering amplitude lambda sqrt(rcs) / ((4 pi)^1.5 d1 d2).
 const double four_pi_pow_1_5 = std::pow(4.0 * std::numbers::pi, 1.5);
@@ -40,7 +42,8 @@ std::vector<vec3> ap_antenna_positions(const scenario& s, std::size_t ap_index) 
 
 std::vector<vec3> ue_antenna_positions(const scenario& s, const pose& p) {
   const vec3 centre{p.x_m, p.y_m, s.ue.height_m};
-  const vec3 across{-std::sin(p.heading_rad), std::cos(p.heading_rad), 0.0};
+  const double yaw = s.ue.turns_with_robot ? p.heading_rad : s.ue.fixed_yaw_rad;
+  const vec3 across{-std::sin(yaw), std::cos(yaw), 0.0};
   std::vector<vec3> out;
   for (int m = 0; m < s.ue.num_tx; ++m) {
     out.push_back(centre + across * ((m - 0.5 * (s.ue.num_tx - 1)) * s.ue.antenna_spacing_m));
@@ -62,6 +65,17 @@ channel_model::channel_model(scenario s, std::uint64_t seed, int campaign, doubl
     ap_antennas_.push_back(ap_antenna_positions(scenario_, b));
     rx_phases_.push_back(
         draw_rx_chain_phases(scenario_.impairments, scenario_.aps[b].num_rx, phase_engine));
+    // The room's clusters are part of its layout: the same for every campaign and seed. Their
+    // statistics hold at the reference position, the centre of the area at antenna height.
+    if (scenario_.clusters.enabled) {
+      const auto& a = scenario_.area;
+      const vec3 reference{0.5 * (a.x_min + a.x_max), 0.5 * (a.y_min + a.y_max), scenario_.ue.height_m};
+      cluster_rays_.push_back(draw_cluster_rays(
+          scenario_.clusters, scenario_.room, scenario_.aps[b].position_m, reference, wavelength_m_,
+          derive_seed(static_cast<std::uint64_t>(scenario_.clusters.layout_seed), cluster_stream_base + b)));
+    } else {
+      cluster_rays_.emplace_back();
+    }
   }
   // People walk over the whole floor (0.3 m from the walls), one pose every people_step_s_.
   const auto& r = scenario_.room;
@@ -114,16 +128,19 @@ void channel_model::rays(std::size_t ap_index, const pose& p, ray_set& out) cons
     append_reflection_points(s.room, index, ue_centre, ap_centre, polyline);
     polyline.push_back(ap_centre);
     const double blocked = transmission(s.blockers, people, polyline);
-    const std::size_t k =
-        out.add(index.order == 0 ? ray_kind::direct : ray_kind::reflected, index.order, 0.0);
+    const std::size_t k = out.add(index.order == 0 ? ray_kind::direct : ray_kind::reflected,
+                                  index.order, 0.0, polyline[polyline.size() - 2]);
     auto length = out.length_m(k);
     auto amplitude = out.amplitude(k);
     for (std::size_t m = 0; m < num_tx; ++m) tx_images[m] = image_position(s.room, index, tx[m]);
+    // Incidence angles, like blockage, from the centre-to-centre path.
+    const double gain =
+        reflection_gain(s.room, index, ap_centre - image_position(s.room, index, ue_centre));
     for (std::size_t n = 0; n < num_rx; ++n) {
       for (std::size_t m = 0; m < num_tx; ++m) {
         const double d = distance(rx[n], tx_images[m]);
         length[n * num_tx + m] = d;
-        amplitude[n * num_tx + m] = index.reflection_gain * blocked * free_space / d;
+        amplitude[n * num_tx + m] = gain * blocked * free_space / d;
       }
     }
   }
@@ -134,7 +151,7 @@ void channel_model::rays(std::size_t ap_index, const pose& p, ray_set& out) cons
     const vec3 path[3] = {ue_centre, where, ap_centre};
     const double blocked = transmission(s.blockers, shadowing, path);
     const double scale = wavelength_m_ * std::sqrt(rcs_m2) / four_pi_pow_1_5 * blocked;
-    const std::size_t k = out.add(ray_kind::scattered, 0, phase_rad);
+    const std::size_t k = out.add(ray_kind::scattered, 0, phase_rad, where);
     auto length = out.length_m(k);
     auto amplitude = out.amplitude(k);
     for (std::size_t n = 0; n < num_rx; ++n) {
@@ -154,6 +171,31 @@ void channel_model::rays(std::size_t ap_index, const pose& p, ray_set& out) cons
     const vec3 chest{people[i].base_m.x, people[i].base_m.y, person_chest_height_m};
     // A body's scattering phase is fixed per person; its motion changes the path length.
     add_scatterer(chest, s.people.rcs_m2, 0.7 * static_cast<double>(i + 1), others);
+  }
+
+  // The cluster component: amplitude follows spherical spreading over the unfolded length.
+  // People shadow each ray's two real segments (the virtual middle stands for bounces
+  // elsewhere); the fixed panels do not, because the clusters' statistics are those of the
+  // room's LoS / NLoS condition, which already includes them.
+  const std::span<const panel_blocker> no_panels;
+  for (const auto& cr : cluster_rays_[ap_index]) {
+    const vec3 near_ue[2] = {ue_centre, cr.first_bounce_m};
+    const vec3 near_ap[2] = {cr.last_bounce_m, ap_centre};
+    const double blocked = people.empty() ? 1.0
+                                          : transmission(no_panels, people, near_ue) *
+                                                transmission(no_panels, people, near_ap);
+    const double scale = cr.reference_amplitude * cr.reference_length_m * blocked /
+                         unfolded_length_m(cr, ue_centre, ap_centre);
+    const std::size_t k = out.add(ray_kind::clustered, 0, cr.phase_rad, cr.last_bounce_m);
+    auto length = out.length_m(k);
+    auto amplitude = out.amplitude(k);
+    for (std::size_t n = 0; n < num_rx; ++n) {
+      const double d2 = cr.middle_length_m + distance(cr.last_bounce_m, rx[n]);
+      for (std::size_t m = 0; m < num_tx; ++m) {
+        length[n * num_tx + m] = distance(tx[m], cr.first_bounce_m) + d2;
+        amplitude[n * num_tx + m] = scale;
+      }
+    }
   }
 }
 

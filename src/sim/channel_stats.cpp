@@ -31,7 +31,47 @@ double correlation(std::span<const cf32> a, std::span<const cf32> b) {
   return std::abs(inner) / std::sqrt(na * nb);
 }
 
+// Standard deviation of log10(v).
+double lg_sigma(const std::vector<double>& v) {
+  double mean = 0.0, second = 0.0;
+  for (double x : v) mean += std::log10(x) / static_cast<double>(v.size());
+  for (double x : v) second += std::pow(std::log10(x) - mean, 2) / static_cast<double>(v.size());
+  return std::sqrt(second);
+}
+
+double sigma(const std::vector<double>& v) {
+  double mean = 0.0, second = 0.0;
+  for (double x : v) mean += x / static_cast<double>(v.size());
+  for (double x : v) second += (x - mean) * (x - mean) / static_cast<double>(v.size());
+  return std::sqrt(second);
+}
+
 }  // namespace
+
+channel_stats_band inh_office_band(bool los, double carrier_hz) {
+  // Table 7.5-6 Part 2, InH-Office; fc in GHz; the same numbers as inh_office_clusters.
+  const double lf = std::log10(1.0 + carrier_hz / 1e9);
+  channel_stats_band b;
+  if (los) {
+    b.source = "3GPP TR 38.901 InH-Office LoS";
+    b.delay_spread_s = std::pow(10.0, -0.01 * lf - 7.692);
+    b.lg_delay_spread_sigma = 0.18;
+    b.has_k_factor = true;
+    b.k_factor_db = 7.0;
+    b.k_factor_sigma_db = 4.0;
+    b.ap_azimuth_spread_deg = std::pow(10.0, 1.60);
+    b.lg_ap_azimuth_spread_sigma = 0.18;
+  } else {
+    b.source = "3GPP TR 38.901 InH-Office NLoS";
+    b.delay_spread_s = std::pow(10.0, -0.28 * lf - 7.173);
+    b.lg_delay_spread_sigma = 0.10 * lf + 0.055;
+    b.ap_azimuth_spread_deg = std::pow(10.0, 1.62);
+    b.lg_ap_azimuth_spread_sigma = 0.25;
+  }
+  return b;
+}
+
+channel_stats_band published_band_of(const scenario& s) { return inh_office_band(s.clusters.los, s.carrier_hz); }
 
 channel_stats measure_channel_stats(const scenario& s, std::size_t ap_index,
                                     std::size_t num_positions, std::uint64_t seed) {
@@ -45,7 +85,8 @@ channel_stats measure_channel_stats(const scenario& s, std::size_t ap_index,
   const std::size_t csi_size = static_cast<std::size_t>(numerology.num_subcarriers) * num_pairs;
   rng engine(derive_seed(seed, 77));
 
-  std::vector<double> spread, excess, k_factor, gain, beyond, c1, c5, c30;
+  std::vector<double> spread, excess, k_factor, azimuth_spread, gain, beyond, c1, c5, c30;
+  const vec3& ap_centre = s.aps[ap_index].position_m;
   ray_set rays;
   std::vector<cf32> h(csi_size), h_moved(csi_size);
   for (std::size_t k = 0; k < num_positions; ++k) {
@@ -70,6 +111,13 @@ channel_stats measure_channel_stats(const scenario& s, std::size_t ap_index,
       first_s = std::min(first_s, delay[r]);
       last_s = std::max(last_s, delay[r]);
     }
+    cf64 phasor_sum = 0.0;
+    for (std::size_t r = 0; r < rays.size(); ++r) {
+      const vec3 from = rays.arrival_point_m(r) - ap_centre;
+      phasor_sum += power[r] * std::polar(1.0, std::atan2(from.y, from.x));
+    }
+    const double resultant = std::min(std::abs(phasor_sum) / total, 1.0);
+    azimuth_spread.push_back(std::max(std::sqrt(-2.0 * std::log(resultant)), 1e-6) * 180.0 / std::numbers::pi);
     double mean_delay = 0.0, late = 0.0;
     for (std::size_t r = 0; r < rays.size(); ++r) {
       mean_delay += power[r] * delay[r] / total;
@@ -101,6 +149,10 @@ channel_stats measure_channel_stats(const scenario& s, std::size_t ap_index,
   channel_stats st;
   st.num_positions = num_positions;
   st.rms_delay_spread_s = median(spread);
+  st.lg_delay_spread_sigma = lg_sigma(spread);
+  st.k_factor_sigma_db = sigma(k_factor);
+  st.ap_azimuth_spread_deg = median(azimuth_spread);
+  st.lg_ap_azimuth_spread_sigma = lg_sigma(azimuth_spread);
   st.max_excess_delay_s = median(excess);
   st.k_factor_db = median(k_factor);
   st.path_gain_min_db = *std::min_element(gain.begin(), gain.end());

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <span>
 #include <vector>
 
 namespace csipos::sim {
@@ -27,33 +29,75 @@ double wrap(double x) { return x - two_pi * std::nearbyint(x / two_pi); }
 
 namespace detail {
 
-// Accumulates one ray of one antenna pair over `num_blocks` blocks of `lanes` tones:
-// acc[t] += a exp(j (phase0 + t step)), t = 0 .. num_blocks * lanes - 1.
-// The recursion runs over blocks, each lane starting from a double-precision value, so the float
-// round-off stays ~1e-6.
-__attribute__((target_clones("avx2", "default"))) void accumulate_ray(
-    double a, double phase0, double step, int num_blocks, unaligned_lane_vector* acc_re,
-    unaligned_lane_vector* acc_im) {
-  lane_vector z_re, z_im;
+// The first `lanes` values a exp(j (phase0 + k step)), k = 0 .. lanes - 1, of one ray and the
+// rotation by `lanes` tones, from double precision (so the float round-off stays ~1e-6).
+// Plain floats: a vector-typed member would make the struct 32-byte aligned, which the AVX2
+// clone's aligned loads then assume of every element.
+struct ray_start {
+  float re[lanes], im[lanes];
+  float block_re, block_im;
+};
+
+inline lane_vector load(const float* p) {
+  lane_vector v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+inline ray_start start_ray(double a, double phase0, double step) {
+  ray_start s;
   const cf64 rot(std::cos(step), std::sin(step));
   cf64 z(a * std::cos(phase0), a * std::sin(phase0));
   for (int k = 0; k < lanes; ++k) {
-    z_re[k] = static_cast<float>(z.real());
-    z_im[k] = static_cast<float>(z.imag());
+    s.re[k] = static_cast<float>(z.real());
+    s.im[k] = static_cast<float>(z.imag());
     z *= rot;
   }
-  // z = a rot^lanes exp(j phase0) now; rot^lanes itself by repeated squaring (lanes = 2^3).
+  // rot^lanes by repeated squaring (lanes = 2^3).
   cf64 block_rot = rot;
   for (int k = 1; k < lanes; k *= 2) block_rot *= block_rot;
-  const float b_re = static_cast<float>(block_rot.real());
-  const float b_im = static_cast<float>(block_rot.imag());
-  for (int block = 0; block < num_blocks; ++block) {
-    acc_re[block] += z_re;
-    acc_im[block] += z_im;
-    const lane_vector next_re = z_re * b_re - z_im * b_im;
-    const lane_vector next_im = z_re * b_im + z_im * b_re;
-    z_re = next_re;
-    z_im = next_im;
+  s.block_re = static_cast<float>(block_rot.real());
+  s.block_im = static_cast<float>(block_rot.imag());
+  return s;
+}
+
+// Accumulates rays over `num_blocks` blocks of `lanes` tones:
+// acc[t] += a exp(j (phase0 + t step)), t = 0 .. num_blocks * lanes - 1, for each ray.
+// Each ray's recursion over blocks is a chain of dependent multiplies; two rays advance side by
+// side so the chains overlap (the loop is latency-bound with one).
+__attribute__((target_clones("avx2", "default"))) void accumulate_rays(
+    std::span<const ray_start> rays, int num_blocks, unaligned_lane_vector* acc_re,
+    unaligned_lane_vector* acc_im) {
+  std::size_t r = 0;
+  for (; r + 2 <= rays.size(); r += 2) {
+    lane_vector z0_re = load(rays[r].re), z0_im = load(rays[r].im);
+    lane_vector z1_re = load(rays[r + 1].re), z1_im = load(rays[r + 1].im);
+    const float b0_re = rays[r].block_re, b0_im = rays[r].block_im;
+    const float b1_re = rays[r + 1].block_re, b1_im = rays[r + 1].block_im;
+    for (int block = 0; block < num_blocks; ++block) {
+      acc_re[block] += z0_re + z1_re;
+      acc_im[block] += z0_im + z1_im;
+      const lane_vector n0_re = z0_re * b0_re - z0_im * b0_im;
+      const lane_vector n0_im = z0_re * b0_im + z0_im * b0_re;
+      const lane_vector n1_re = z1_re * b1_re - z1_im * b1_im;
+      const lane_vector n1_im = z1_re * b1_im + z1_im * b1_re;
+      z0_re = n0_re;
+      z0_im = n0_im;
+      z1_re = n1_re;
+      z1_im = n1_im;
+    }
+  }
+  for (; r < rays.size(); ++r) {
+    lane_vector z_re = load(rays[r].re), z_im = load(rays[r].im);
+    const float b_re = rays[r].block_re, b_im = rays[r].block_im;
+    for (int block = 0; block < num_blocks; ++block) {
+      acc_re[block] += z_re;
+      acc_im[block] += z_im;
+      const lane_vector next_re = z_re * b_re - z_im * b_im;
+      const lane_vector next_im = z_re * b_im + z_im * b_re;
+      z_re = next_re;
+      z_im = next_im;
+    }
   }
 }
 
@@ -77,6 +121,8 @@ void synthesize_frequency_response(const ray_set& rays, const ofdm_numerology& n
   const double f_first = subcarrier_frequency_hz(numerology, first);
   const double k_phase = -two_pi / speed_of_light_m_per_s;
 
+  thread_local std::vector<detail::ray_start> starts;
+  starts.resize(rays.size());
   for (std::size_t pair = 0; pair < num_pairs; ++pair) {
     std::fill(acc_re.begin(), acc_re.end(), unaligned_lane_vector{});
     std::fill(acc_im.begin(), acc_im.end(), unaligned_lane_vector{});
@@ -85,9 +131,9 @@ void synthesize_frequency_response(const ray_set& rays, const ofdm_numerology& n
       // Reduce the large start phase (~500 rad) in double before anything goes to float.
       const double phase0 = wrap(rays.phase_rad(r) + k_phase * f_first * d);
       const double step = wrap(k_phase * numerology.subcarrier_spacing_hz * d);
-      detail::accumulate_ray(rays.amplitude(r)[pair], phase0, step, num_blocks, acc_re.data(),
-                     acc_im.data());
+      starts[r] = detail::start_ray(rays.amplitude(r)[pair], phase0, step);
     }
+    detail::accumulate_rays(starts, num_blocks, acc_re.data(), acc_im.data());
     for (int i : used) {
       const int t = i - first;
       csi[static_cast<std::size_t>(i) * num_pairs + pair] =

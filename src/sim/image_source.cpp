@@ -50,6 +50,20 @@ std::vector<image_index> image_indices(const room& r, int max_order) {
   return out;
 }
 
+double reflection_gain(const room& r, const image_index& index, const vec3& unfolded_direction) {
+  if (r.model == reflection_model::fixed || index.order == 0) return index.reflection_gain;
+  const double length = norm(unfolded_direction);
+  double gain = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    const int lo = low_hits(index.parity[a], index.lattice[a]), hi = high_hits(index.lattice[a]);
+    if (lo + hi == 0) continue;
+    const double c = std::abs(unfolded_direction[a]) / length;
+    gain *= std::pow(reflection_coefficient(r, static_cast<surface>(2 * a), c), lo) *
+            std::pow(reflection_coefficient(r, static_cast<surface>(2 * a + 1), c), hi);
+  }
+  return gain;
+}
+
 vec3 image_position(const room& r, const image_index& index, const vec3& source) {
   vec3 image;
   for (int a = 0; a < 3; ++a) {

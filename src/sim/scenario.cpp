@@ -6,7 +6,9 @@
 #include "csipos/core/units.h"
 
 #include <cmath>
+#include <array>
 #include <numbers>
+#include <span>
 
 namespace csipos::sim {
 namespace {
@@ -33,6 +35,11 @@ void validate(const scenario& s) {
   for (std::size_t i = 0; i < 6; ++i) {
     if (!(std::abs(s.room.reflection[i]) <= 1.0)) {
       raise("scenario.room.reflection[{}] = {}; must be in [-1, 1]", i, s.room.reflection[i]);
+    }
+  }
+  for (std::size_t i = 0; i < 6; ++i) {
+    if (!(s.room.permittivity[i] >= 1.0) || !std::isfinite(s.room.permittivity[i])) {
+      raise("scenario.room.permittivity[{}] = {}; must be >= 1", i, s.room.permittivity[i]);
     }
   }
   try {
@@ -64,6 +71,7 @@ void validate(const scenario& s) {
   if (s.ue.num_tx < 1 || s.ue.num_tx > 8) raise("scenario.ue.num_tx = {}; must be in [1, 8]", s.ue.num_tx);
   check_positive(s.ue.antenna_spacing_m, "scenario.ue.antenna_spacing_m");
   check_positive(s.ue.height_m, "scenario.ue.height_m");
+  if (!std::isfinite(s.ue.fixed_yaw_rad)) raise("scenario.ue.fixed_yaw_rad = {}; must be finite", s.ue.fixed_yaw_rad);
   if (s.ue.height_m >= s.room.size_m.z) {
     raise("scenario.ue.height_m = {}; must be below the ceiling ({} m)", s.ue.height_m, s.room.size_m.z);
   }
@@ -96,11 +104,13 @@ void validate(const scenario& s) {
   if (s.max_reflection_order < 0 || s.max_reflection_order > 6) {
     raise("scenario.max_reflection_order = {}; must be in [0, 6]", s.max_reflection_order);
   }
+  if (s.clusters.enabled) validate(s.clusters, "scenario.clusters");
   validate(s.impairments);
   validate(s.train_trajectory, s.area);
   validate(s.test_trajectory, s.area);
-  if (s.train_trajectory.kind != trajectory_kind::random_walk) {
-    raise("scenario.train_trajectory.kind = {}; training paths must be random-walk",
+  if (s.train_trajectory.kind != trajectory_kind::random_walk &&
+      s.train_trajectory.kind != trajectory_kind::uniform) {
+    raise("scenario.train_trajectory.kind = {}; training paths must be random-walk or uniform",
           to_string(s.train_trajectory.kind));
   }
   if (s.default_num_train < 1 || s.default_num_test < 1) {
@@ -116,10 +126,35 @@ ofdm_numerology numerology_of(const scenario& s) { return vht_numerology(s.bandw
 
 namespace {
 
-// `count` scatterers in the room but outside the robot area (grown by 0.2 m), heights from
-// the floor to 2 m, RCS log-uniform in [rcs_min, rcs_max].
-std::vector<point_scatterer> furnish(const room& r, const area_rect& area, int count,
-                                     double rcs_min, double rcs_max, std::uint64_t layout_seed) {
+// Surface materials of ITU-R P.2040 Table 3 at 5.2 GHz: relative permittivity a f^b (b = 0 for
+// these). The conductivity term, 17.98 c f^d / f, moves |Gamma| by < 0.01 and is left out.
+// Ceramic tiles are not in the table; ceramic has eps ~ 6, as glass (6.31).
+struct material {
+  double permittivity;
+  // (1 - sqrt(eps)) / (1 + sqrt(eps)): the coefficient at normal incidence, for the fixed model.
+  double normal_reflection() const { return (1.0 - std::sqrt(permittivity)) / (1.0 + std::sqrt(permittivity)); }
+};
+constexpr material concrete{5.24}, brick{3.91}, plasterboard{2.73}, floorboard{3.66},
+    ceiling_board{1.48}, ceramic_tile{6.31};
+
+// A room of those materials (x_min, x_max, y_min, y_max, floor, ceiling), Fresnel reflections.
+room room_of(const vec3& size_m, const std::array<material, 6>& surfaces) {
+  room r;
+  r.size_m = size_m;
+  r.model = reflection_model::fresnel;
+  for (std::size_t i = 0; i < 6; ++i) {
+    r.permittivity[i] = surfaces[i].permittivity;
+    r.reflection[i] = surfaces[i].normal_reflection();
+  }
+  return r;
+}
+
+// Furniture keeps furniture_clearance_m from every AP: an AP is mounted clear of objects (a
+// cabinet 20 cm in front of the array would outshine the direct path).
+constexpr double furniture_clearance_m = 1.0;
+
+std::vector<point_scatterer> furnish(const room& r, const area_rect& area, std::span<const ap_config> aps,
+                                     int count, double rcs_min, double rcs_max, std::uint64_t layout_seed) {
   rng engine(layout_seed);
   std::vector<point_scatterer> out;
   while (static_cast<int>(out.size()) < count) {
@@ -128,6 +163,9 @@ std::vector<point_scatterer> furnish(const room& r, const area_rect& area, int c
     const bool in_area = p.x > area.x_min - 0.2 && p.x < area.x_max + 0.2 &&
                          p.y > area.y_min - 0.2 && p.y < area.y_max + 0.2;
     if (in_area) continue;
+    bool near_ap = false;
+    for (const auto& ap : aps) near_ap = near_ap || distance(ap.position_m, p) < furniture_clearance_m;
+    if (near_ap) continue;
     const double rcs = rcs_min * std::pow(rcs_max / rcs_min, engine.uniform());
     out.push_back({p, rcs, engine.uniform(0.0, two_pi)});
   }
@@ -140,16 +178,18 @@ scenario lab_los() {
   s.description =
       "(a) single-point LoS lab: 2.5 x 3.8 m area in a 6 x 7 x 3 m lab, one 4-antenna AP at the "
       "side of the area, two people walking; test path: VIP letters";
-  s.room = {{6.0, 7.0, 3.0}, {-0.5, -0.5, -0.55, -0.55, -0.6, -0.4}};
+  s.room = room_of({6.0, 7.0, 3.0}, {plasterboard, plasterboard, plasterboard, plasterboard, concrete, ceiling_board});
   s.area = {1.6, 1.6, 4.1, 5.4};
   s.aps = {ap_config{.name = "AP1", .position_m = {0.6, 3.5, 1.0}, .array_azimuth_rad = half_pi}};
-  s.scatterers = furnish(s.room, s.area, 16, 0.2, 2.0, 0xA11);
+  s.scatterers = furnish(s.room, s.area, s.aps, 16, 0.2, 2.0, 0xA11);
   s.people.count = 2;
   s.test_trajectory.kind = trajectory_kind::vip;
+  s.clusters = inh_office_clusters(true, s.carrier_hz);
+  s.clusters.layout_seed = 0xA11;
   return s;
 }
 
-room living_room() { return {{5.0, 6.5, 2.6}, {-0.45, -0.45, -0.45, -0.45, -0.5, -0.4}}; }
+room living_room() { return room_of({5.0, 6.5, 2.6}, {brick, brick, brick, brick, floorboard, plasterboard}); }
 area_rect living_room_area() { return {1.2, 1.0, 4.2, 5.5}; }
 
 scenario livingroom_nlos() {
@@ -162,9 +202,11 @@ scenario livingroom_nlos() {
   s.area = living_room_area();
   s.aps = {ap_config{.name = "AP1", .position_m = {0.35, 3.25, 0.9}, .array_azimuth_rad = half_pi}};
   s.blockers = {panel_blocker{{0.55, 3.25, 0.95}, {0, 1, 0}, {0, 0, 1}, 0.65, 0.4, 25.0, 0.1}};
-  s.scatterers = furnish(s.room, s.area, 14, 0.2, 2.0, 0xB22);
+  s.scatterers = furnish(s.room, s.area, s.aps, 14, 0.2, 2.0, 0xB22);
   s.people.count = 1;
   s.test_trajectory.kind = trajectory_kind::vip;
+  s.clusters = inh_office_clusters(false, s.carrier_hz);
+  s.clusters.layout_seed = 0xB22;
   return s;
 }
 
@@ -174,13 +216,15 @@ scenario kitchen_nlos() {
   s.description =
       "(c) single-point non-LoS kitchen: 1.75 x 2 m area, AP1 behind a partition with cabinets "
       "(12 dB), tiled walls and metal appliances; test rows: a random 20 % hold-out";
-  s.room = {{3.2, 3.8, 2.6}, {-0.6, -0.6, -0.6, -0.6, -0.6, -0.45}};
+  s.room = room_of({3.2, 3.8, 2.6}, {ceramic_tile, ceramic_tile, ceramic_tile, ceramic_tile, ceramic_tile, plasterboard});
   s.area = {0.9, 1.0, 2.65, 3.0};
   s.aps = {ap_config{.name = "AP1", .position_m = {0.3, 2.0, 0.9}, .array_azimuth_rad = half_pi}};
   s.blockers = {panel_blocker{{0.6, 1.9, 1.1}, {0, 1, 0}, {0, 0, 1}, 1.7, 1.1, 12.0, 0.1}};
-  s.scatterers = furnish(s.room, s.area, 10, 0.5, 5.0, 0xC33);
+  s.scatterers = furnish(s.room, s.area, s.aps, 10, 0.5, 5.0, 0xC33);
   s.people.count = 1;
   s.test_trajectory.kind = trajectory_kind::holdout;
+  s.clusters = inh_office_clusters(false, s.carrier_hz);
+  s.clusters.layout_seed = 0xC33;
   return s;
 }
 
@@ -194,9 +238,11 @@ scenario livingroom_multipoint() {
   s.area = living_room_area();
   s.aps = {ap_config{.name = "AP1", .position_m = {0.35, 3.25, 0.9}, .array_azimuth_rad = half_pi},
            ap_config{.name = "AP2", .position_m = {2.7, 6.15, 1.0}, .array_azimuth_rad = 0.0}};
-  s.scatterers = furnish(s.room, s.area, 14, 0.2, 2.0, 0xB22);
+  s.scatterers = furnish(s.room, s.area, s.aps, 14, 0.2, 2.0, 0xB22);
   s.people.count = 1;
   s.test_trajectory.kind = trajectory_kind::rectangle;
+  s.clusters = inh_office_clusters(true, s.carrier_hz);
+  s.clusters.layout_seed = 0xD44;
   return s;
 }
 

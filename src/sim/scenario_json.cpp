@@ -44,6 +44,7 @@ class json_writer {
  private:
   static json to_value(const vec3& v) { return json::array({v.x, v.y, v.z}); }
   static json to_value(const trajectory_kind& k) { return to_string(k); }
+  static json to_value(const reflection_model& m) { return to_string(m); }
   template <typename T>
   static json to_value(const T& v) { return v; }
   json& node_;
@@ -112,6 +113,16 @@ class json_reader {
       raise("cannot read scenario '{}': {}: {}", origin_, where, e.what());
     }
   }
+  void from_value(const json& j, reflection_model& m, const std::string& where) const {
+    const auto name = j.get<std::string>();
+    if (name == "fixed") {
+      m = reflection_model::fixed;
+    } else if (name == "fresnel") {
+      m = reflection_model::fresnel;
+    } else {
+      raise("cannot read scenario '{}': {} = '{}'; must be fixed or fresnel", origin_, where, name);
+    }
+  }
   void from_value(const json& j, double& v, const std::string& where) const {
     if (!j.is_number()) fail(where, "must be a number");
     v = j.get<double>();
@@ -152,6 +163,8 @@ void describe_fields(V& v, scenario& s) {
   v.object("room", [&](V& r) {
     r.field("size_m", s.room.size_m);
     r.field("reflection", s.room.reflection);
+    r.field("model", s.room.model);
+    r.field("permittivity", s.room.permittivity);
   });
   v.field("carrier_hz", s.carrier_hz);
   v.field("bandwidth_hz", s.bandwidth_hz);
@@ -173,6 +186,8 @@ void describe_fields(V& v, scenario& s) {
     u.field("num_tx", s.ue.num_tx);
     u.field("antenna_spacing_m", s.ue.antenna_spacing_m);
     u.field("height_m", s.ue.height_m);
+    u.field("turns_with_robot", s.ue.turns_with_robot);
+    u.field("fixed_yaw_rad", s.ue.fixed_yaw_rad);
   });
   v.list("scatterers", s.scatterers, [](V& a, point_scatterer& p) {
     a.field("position_m", p.position_m);
@@ -197,6 +212,27 @@ void describe_fields(V& v, scenario& s) {
     p.field("rcs_m2", s.people.rcs_m2);
   });
   v.field("max_reflection_order", s.max_reflection_order);
+  v.object("clusters", [&](V& c) {
+    auto& k = s.clusters;
+    c.field("enabled", k.enabled);
+    c.field("los", k.los);
+    c.field("num_clusters", k.num_clusters);
+    c.field("rays_per_cluster", k.rays_per_cluster);
+    c.field("delay_spread_s", k.delay_spread_s);
+    c.field("delay_scaling", k.delay_scaling);
+    c.field("k_factor_db", k.k_factor_db);
+    c.field("cluster_shadowing_db", k.cluster_shadowing_db);
+    c.field("ap_azimuth_spread_deg", k.ap_azimuth_spread_deg);
+    c.field("ap_zenith_spread_deg", k.ap_zenith_spread_deg);
+    c.field("ue_azimuth_spread_deg", k.ue_azimuth_spread_deg);
+    c.field("ue_zenith_spread_deg", k.ue_zenith_spread_deg);
+    c.field("cluster_ap_azimuth_spread_deg", k.cluster_ap_azimuth_spread_deg);
+    c.field("cluster_ap_zenith_spread_deg", k.cluster_ap_zenith_spread_deg);
+    c.field("cluster_ue_azimuth_spread_deg", k.cluster_ue_azimuth_spread_deg);
+    c.field("cluster_ue_zenith_spread_deg", k.cluster_ue_zenith_spread_deg);
+    c.field("power_db", k.power_db);
+    c.field("layout_seed", k.layout_seed);
+  });
   v.object("impairments", [&](V& i) {
     auto& c = s.impairments;
     i.field("timing_offset", c.timing_offset);

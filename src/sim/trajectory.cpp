@@ -17,16 +17,18 @@ std::string to_string(trajectory_kind kind) {
     case trajectory_kind::vip: return "vip";
     case trajectory_kind::rectangle: return "rectangle";
     case trajectory_kind::holdout: return "holdout";
+    case trajectory_kind::uniform: return "uniform";
   }
   return "?";
 }
 
 trajectory_kind trajectory_kind_from_string(const std::string& name) {
   for (auto k : {trajectory_kind::random_walk, trajectory_kind::vip, trajectory_kind::rectangle,
-                 trajectory_kind::holdout}) {
+                 trajectory_kind::holdout, trajectory_kind::uniform}) {
     if (to_string(k) == name) return k;
   }
-  raise("unknown trajectory kind '{}'; must be random-walk, vip, rectangle or holdout", name);
+  raise("unknown trajectory kind '{}'; must be random-walk, vip, rectangle, holdout or uniform",
+        name);
 }
 
 void validate(const trajectory_config& c, const area_rect& area) {
@@ -90,6 +92,20 @@ std::vector<pose> random_walk_trajectory(const area_rect& area, std::size_t num_
       remaining_leg -= step;
       emit();
     }
+  }
+  return out;
+}
+
+std::vector<pose> uniform_trajectory(const area_rect& area, std::size_t num_samples,
+                                     const trajectory_config& c, rng& engine) {
+  std::vector<pose> out;
+  out.reserve(num_samples);
+  const double dt = 1.0 / c.packet_rate_hz;
+  for (std::size_t k = 0; k < num_samples; ++k) {
+    const double x = engine.uniform(area.x_min, area.x_max);
+    const double y = engine.uniform(area.y_min, area.y_max);
+    const double heading = engine.uniform(-std::numbers::pi, std::numbers::pi);
+    out.push_back({x, y, heading, static_cast<double>(k) * dt});
   }
   return out;
 }

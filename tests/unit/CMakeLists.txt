@@ -14,6 +14,7 @@ target_include_directories(test_io PRIVATE ${HDF5_INCLUDE_DIRS})
 csipos_add_test(test_sim
   SOURCES sim/image_source_test.cpp sim/frequency_response_test.cpp sim/impairments_test.cpp
           sim/trajectory_test.cpp sim/scenario_test.cpp sim/simulator_test.cpp
+          sim/clusters_test.cpp
   DEPS csipos::sim csipos::io LABELS sim)
 csipos_add_test(test_features
   SOURCES features/autocorrelation_test.cpp features/delay_transform_test.cpp

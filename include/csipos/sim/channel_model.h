@@ -5,6 +5,7 @@
 #pragma once
 
 #include "csipos/core/complex.h"
+#include "csipos/sim/clusters.h"
 #include "csipos/sim/image_source.h"
 #include "csipos/sim/ray.h"
 #include "csipos/sim/scenario.h"
@@ -54,6 +55,7 @@ class channel_model {
   std::vector<image_index> images_;
   std::vector<std::vector<vec3>> ap_antennas_;     // per AP [num_rx]
   std::vector<std::vector<double>> rx_phases_;     // per AP [num_rx]
+  std::vector<std::vector<cluster_ray>> cluster_rays_;  // per AP, empty when clusters are off
   double people_step_s_ = 0.1;
   std::vector<std::vector<pose>> people_walks_;    // per person, one pose per people_step_s_
 };

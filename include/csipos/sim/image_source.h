@@ -27,6 +27,12 @@ struct image_index {
 /// All reflection sequences of order <= max_order, direct path first, then by order.
 std::vector<image_index> image_indices(const room& r, int max_order);
 
+/// Product of the reflection coefficients of the path `index` whose unfolded straight line
+/// (from the image of the source to the receiver) runs along `unfolded_direction`: every
+/// reflection off a surface normal to axis a meets it at cos(incidence) = |u_a| / |u|. Equals
+/// index.reflection_gain for the fixed reflection model.
+double reflection_gain(const room& r, const image_index& index, const vec3& unfolded_direction);
+
 /// Position of the image of `source` under reflection sequence `index`.
 vec3 image_position(const room& r, const image_index& index, const vec3& source);
 

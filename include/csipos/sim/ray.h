@@ -5,6 +5,7 @@
 #pragma once
 
 #include "csipos/core/check.h"
+#include "csipos/sim/geometry.h"
 
 #include <cstddef>
 #include <span>
@@ -13,7 +14,15 @@
 namespace csipos::sim {
 
 /// How a ray reached the receiver.
-enum class ray_kind { direct, reflected, scattered };
+enum class ray_kind {
+  direct,
+  /// Specular reflections off the room's surfaces (image sources).
+  reflected,
+  /// Single bounce off a point scatterer (furniture, a person).
+  scattered,
+  /// A ray of the diffuse cluster component (clusters.h).
+  clustered,
+};
 
 /// Rays of one link; per-pair values in row-major [num_rays, num_rx, num_tx] order.
 class ray_set {
@@ -26,16 +35,20 @@ class ray_set {
     kind_.clear();
     order_.clear();
     phase_rad_.clear();
+    arrival_point_m_.clear();
     length_m_.clear();
     amplitude_.clear();
   }
 
   /// Appends a ray; returns its index. Fill its per-pair values through length_m(i) and
   /// amplitude(i).
-  std::size_t add(ray_kind kind, int order, double phase_rad) {
+  /// `arrival_point_m` is the point the ray reaches the AP from (its last interaction, or the
+  /// UE for the direct ray): the arrival direction for angle statistics.
+  std::size_t add(ray_kind kind, int order, double phase_rad, const vec3& arrival_point_m = {}) {
     kind_.push_back(kind);
     order_.push_back(order);
     phase_rad_.push_back(phase_rad);
+    arrival_point_m_.push_back(arrival_point_m);
     length_m_.resize(length_m_.size() + num_pairs_);
     amplitude_.resize(amplitude_.size() + num_pairs_);
     return kind_.size() - 1;
@@ -48,6 +61,8 @@ class ray_set {
   int order(std::size_t i) const { return order_[i]; }
   /// Extra phase of the interaction (a scatterer's phase) [rad].
   double phase_rad(std::size_t i) const { return phase_rad_[i]; }
+  /// Last interaction point before the AP [m] (see add).
+  const vec3& arrival_point_m(std::size_t i) const { return arrival_point_m_[i]; }
   /// Path length per antenna pair [m].
   std::span<double> length_m(std::size_t i) { return {length_m_.data() + i * num_pairs_, num_pairs_}; }
   std::span<const double> length_m(std::size_t i) const {
@@ -64,6 +79,7 @@ class ray_set {
   std::vector<ray_kind> kind_;
   std::vector<int> order_;
   std::vector<double> phase_rad_;
+  std::vector<vec3> arrival_point_m_;
   std::vector<double> length_m_;
   std::vector<double> amplitude_;
 };

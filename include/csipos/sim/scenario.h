@@ -7,6 +7,7 @@
 
 #include "csipos/core/ofdm_numerology.h"
 #include "csipos/sim/blocker.h"
+#include "csipos/sim/clusters.h"
 #include "csipos/sim/geometry.h"
 #include "csipos/sim/impairments.h"
 #include "csipos/sim/room.h"
@@ -42,6 +43,12 @@ struct ue_config {
   double antenna_spacing_m = 0.05;
   /// Antenna height above the floor [m], > 0.
   double height_m = 0.25;
+  /// true: the array turns with the robot (across its heading); false: it keeps the fixed
+  /// yaw below whatever the robot does (a UE on a stabilised turret, or a simulation that
+  /// wants the heading effect out).
+  bool turns_with_robot = true;
+  /// Direction of the array's normal when it does not turn, counter-clockwise from +x [rad].
+  double fixed_yaw_rad = 0.0;
 };
 
 /// A fixed point scatterer (furniture, appliances): single-bounce bistatic scattering with
@@ -83,6 +90,8 @@ struct scenario {
   people_config people;
   /// Highest reflection order of the image-source model, in [0, 6].
   int max_reflection_order = 3;
+  /// The diffuse cluster component (3GPP TR 38.901 large-scale parameters), one draw per AP.
+  cluster_config clusters;
   impairment_config impairments;
   trajectory_config train_trajectory;
   trajectory_config test_trajectory{.kind = trajectory_kind::vip};

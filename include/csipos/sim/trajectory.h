@@ -45,9 +45,12 @@ enum class trajectory_kind {
   rectangle,
   /// A random walk of train + test packets; test rows are a random 20 % of it (scenario c).
   holdout,
+  /// Independent positions drawn uniformly over the area, each with a uniformly random
+  /// heading: no path at all (a random survey; the usual benchmark of channel-model papers).
+  uniform,
 };
 
-/// "random-walk", "vip", "rectangle", "holdout".
+/// "random-walk", "vip", "rectangle", "holdout", "uniform".
 std::string to_string(trajectory_kind kind);
 /// Inverse of to_string; throws csipos::error for an unknown name.
 trajectory_kind trajectory_kind_from_string(const std::string& name);
@@ -76,6 +79,11 @@ void validate(const trajectory_config& config, const area_rect& area);
 /// `num_samples` packets of a random walk in `area`, starting at a random point.
 std::vector<pose> random_walk_trajectory(const area_rect& area, std::size_t num_samples,
                                          const trajectory_config& config, rng& engine);
+
+/// `num_samples` independent uniformly random poses in `area` (heading uniform in [-pi, pi)),
+/// one packet period apart in time.
+std::vector<pose> uniform_trajectory(const area_rect& area, std::size_t num_samples,
+                                     const trajectory_config& config, rng& engine);
 
 /// `num_samples` packets evenly spaced along the polyline `waypoints` (heading = direction of
 /// the current leg; the robot does not stop at corners).

@@ -68,6 +68,9 @@ TEST(frequency_response, channel_is_reciprocal) {
   // Swap the UE and a single-antenna AP at the same height: the channel must not change.
   scenario s = preset("lab-los");
   s.people.count = 0;
+  // The cluster layout is drawn for an AP placement: swapping the ends draws another one.
+  // Reciprocity is a property of the geometric part.
+  s.clusters.enabled = false;
   s.ue.num_tx = 1;
   s.aps[0].num_rx = 1;
   const vec3 a{2.0, 2.5, s.ue.height_m}, b{3.5, 4.9, s.ue.height_m};

@@ -116,5 +116,60 @@ TEST(image_source, path_lengths_are_reciprocal) {
   }
 }
 
+// Closed forms of the Fresnel coefficients (room.h).
+constexpr double coefficient_tolerance = 1e-12;
+
+TEST(fresnel, normal_incidence_gives_the_half_space_coefficient) {
+  for (double eps : {1.48, 2.73, 5.24}) {
+    const double expected = (1.0 - std::sqrt(eps)) / (1.0 + std::sqrt(eps));
+    EXPECT_NEAR(fresnel_te(eps, 1.0), expected, coefficient_tolerance);
+    // The TM sign convention follows the vertical field (two-ray ground model).
+    EXPECT_NEAR(fresnel_tm(eps, 1.0), -expected, coefficient_tolerance);
+  }
+}
+
+TEST(fresnel, tm_vanishes_at_the_brewster_angle_and_both_invert_at_grazing) {
+  for (double eps : {2.73, 5.24}) {
+    const double cos_brewster = 1.0 / std::sqrt(1.0 + eps);  // tan(theta_B) = sqrt(eps)
+    EXPECT_NEAR(fresnel_tm(eps, cos_brewster), 0.0, coefficient_tolerance);
+    EXPECT_NEAR(fresnel_te(eps, 0.0), -1.0, coefficient_tolerance);
+    EXPECT_NEAR(fresnel_tm(eps, 0.0), -1.0, coefficient_tolerance);
+    EXPECT_LT(fresnel_te(eps, 0.5), 0.0);
+  }
+  // No contrast, no reflection.
+  EXPECT_NEAR(fresnel_te(1.0, 0.3), 0.0, coefficient_tolerance);
+  EXPECT_NEAR(fresnel_tm(1.0, 0.3), 0.0, coefficient_tolerance);
+}
+
+TEST(fresnel, path_gain_uses_the_incidence_of_the_unfolded_line) {
+  room r = test_room;
+  const auto indices = image_indices(r, 2);
+  const vec3 source{1.0, 2.0, 0.5}, receiver{3.0, 3.5, 1.5};
+  // Fixed model: the precomputed product.
+  for (const auto& index : indices) {
+    EXPECT_EQ(reflection_gain(r, index, receiver - image_position(r, index, source)), index.reflection_gain);
+  }
+  r.model = reflection_model::fresnel;
+  r.permittivity = {2.0, 3.0, 4.0, 5.0, 6.0, 7.0};
+  for (const auto& index : indices) {
+    if (index.order != 1) continue;
+    const vec3 u = receiver - image_position(r, index, source);
+    for (int a = 0; a < 3; ++a) {
+      if (index.parity[a] == 0 && index.lattice[a] == 0) continue;
+      // The one reflecting surface: the low one for m = 0, the high one for m = 1.
+      const int surface_index = 2 * a + (index.lattice[a] == 0 ? 0 : 1);
+      const double c = std::abs(u[a]) / norm(u);
+      const double expected = a == 2 ? fresnel_tm(r.permittivity[surface_index], c)
+                                     : fresnel_te(r.permittivity[surface_index], c);
+      EXPECT_NEAR(reflection_gain(r, index, u), expected, coefficient_tolerance) << "axis " << a;
+      // ... which equals the incidence at the reflection point itself.
+      const auto points = reflection_points(r, index, source, receiver);
+      ASSERT_EQ(points.size(), 1u);
+      const vec3 in = points[0] - source;
+      EXPECT_NEAR(std::abs(in[a]) / norm(in), c, 1e-12);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace csipos::sim

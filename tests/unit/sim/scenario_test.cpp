@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/core/error.h"
+#include "csipos/sim/channel_model.h"
 #include "csipos/sim/channel_stats.h"
 #include "csipos/sim/scenario.h"
 
@@ -62,6 +63,7 @@ TEST(scenario, json_errors_name_the_file_and_the_field) {
   expect_error(R"({"aps": [{"position_m": [1, 2]}]})", "scenario.aps[0].position_m must be a list of 3");
   expect_error(R"({"test_trajectory": {"kind": "zigzag"}})", "unknown trajectory kind 'zigzag'");
   expect_error(R"({"room": )", "invalid JSON");
+  expect_error(R"({"room": {"model": "mirror"}})", "scenario.room.model = 'mirror'; must be fixed or fresnel");
 }
 
 TEST(scenario, validator_names_each_invalid_field) {
@@ -118,6 +120,35 @@ TEST(scenario, validator_names_each_invalid_field) {
   s = good;
   s.impairments.snr_db = 500;
   expect_invalid(s, "snr_db");
+  s = good;
+  s.room.permittivity[4] = 0.5;
+  expect_invalid(s, "scenario.room.permittivity[4] = 0.5");
+  s = good;
+  s.clusters.rays_per_cluster = 30;
+  expect_invalid(s, "scenario.clusters.rays_per_cluster = 30");
+  s = good;
+  s.ue.fixed_yaw_rad = std::nan("");
+  expect_invalid(s, "scenario.ue.fixed_yaw_rad");
+}
+
+TEST(scenario, a_fixed_yaw_ue_array_ignores_the_robot_heading) {
+  scenario s = preset("lab-los");
+  const pose a{2.0, 3.0, 0.0, 0.0}, b{2.0, 3.0, 1.2, 0.0};
+  EXPECT_NE(ue_antenna_positions(s, a)[0], ue_antenna_positions(s, b)[0]);
+  s.ue.turns_with_robot = false;
+  s.ue.fixed_yaw_rad = 0.4;
+  EXPECT_EQ(ue_antenna_positions(s, a)[0], ue_antenna_positions(s, b)[0]);
+  const auto json = to_json(s);
+  const auto back = scenario_from_json(json, "round trip");
+  EXPECT_FALSE(back.ue.turns_with_robot);
+  EXPECT_EQ(back.ue.fixed_yaw_rad, 0.4);
+}
+
+TEST(scenario, training_may_be_a_uniform_survey) {
+  scenario s = preset("lab-los");
+  s.train_trajectory.kind = trajectory_kind::uniform;
+  s.test_trajectory.kind = trajectory_kind::uniform;
+  EXPECT_NO_THROW(validate(s));
 }
 
 TEST(scenario, non_los_presets_have_a_weaker_direct_path_than_los) {

@@ -107,3 +107,32 @@ TEST(trajectory, validator_names_each_invalid_field) {
 
 }  // namespace
 }  // namespace csipos::sim
+
+namespace csipos::sim {
+namespace {
+
+TEST(trajectory, uniform_positions_cover_the_area_independently) {
+  rng r(3);
+  trajectory_config c;
+  c.kind = trajectory_kind::uniform;
+  const auto poses = uniform_trajectory(area, 8000, c, r);
+  ASSERT_EQ(poses.size(), 8000u);
+  double mean_x = 0.0, mean_step = 0.0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    ASSERT_GE(poses[i].x_m, area.x_min);
+    ASSERT_LE(poses[i].x_m, area.x_max);
+    ASSERT_GE(poses[i].y_m, area.y_min);
+    ASSERT_LE(poses[i].y_m, area.y_max);
+    mean_x += poses[i].x_m / 8000.0;
+    if (i > 0) mean_step += std::hypot(poses[i].x_m - poses[i - 1].x_m, poses[i].y_m - poses[i - 1].y_m) / 7999.0;
+  }
+  // Uniform: the mean sits at the centre (std of the mean = 2.5 / sqrt(12 * 8000) = 0.008 m);
+  // independent: consecutive poses are about a mean inter-point distance apart (~1.2 m here),
+  // not one path step.
+  EXPECT_NEAR(mean_x, 0.5 * (area.x_min + area.x_max), 0.04);
+  EXPECT_GT(mean_step, 0.8);
+  EXPECT_EQ(trajectory_kind_from_string("uniform"), trajectory_kind::uniform);
+}
+
+}  // namespace
+}  // namespace csipos::sim
