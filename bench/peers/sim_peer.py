@@ -38,14 +38,47 @@ def image_lattice(room, max_order):
     keep = order <= max_order
     P, M, low, high = P[keep], M[keep], low[keep], high[keep]
     gain = np.prod(refl[0::2] ** low * refl[1::2] ** high, axis=1)
-    return P, M, L, gain
+    return P, M, L, gain, low, high
+
+
+def fresnel_gain(room, u, low, high):
+    """Per-image product of Fresnel coefficients (walls TE, floor/ceiling TM, as csipos's
+    `fresnel` model) for unfolded directions u [B, I, 3]."""
+    eps = np.array(room["permittivity"])
+    c = np.abs(u) / np.linalg.norm(u, axis=-1, keepdims=True)              # [B, I, 3]
+    root_lo = np.sqrt(np.maximum(eps[0::2] - (1 - c ** 2), 0))
+    root_hi = np.sqrt(np.maximum(eps[1::2] - (1 - c ** 2), 0))
+    te = lambda e, r: (c - r) / (c + r)
+    tm = lambda e, r: (e * c - r) / (e * c + r)
+    g_lo = np.where([True, True, False], te(eps[0::2], root_lo), tm(eps[0::2], root_lo))
+    g_hi = np.where([True, True, False], te(eps[1::2], root_hi), tm(eps[1::2], root_hi))
+    return np.prod(g_lo ** low * g_hi ** high, axis=-1)                     # [B, I]
+
+
+def cluster_rays(sc, ap, rng):
+    """Ray geometry of the same size as csipos's cluster component (clusters x rays, first and
+    last bounce inside the room, a middle length, fixed amplitude and phase): the same work per
+    packet; the peer does not reproduce the 38.901 draw itself."""
+    c = sc.get("clusters", {})
+    if not c.get("enabled", False):
+        return None
+    n = c["num_clusters"] * c["rays_per_cluster"]
+    L = np.array(sc["room"]["size_m"])
+    first = rng.uniform(0.1, 1, (n, 3)) * L
+    last = rng.uniform(0.1, 1, (n, 3)) * L
+    mid = np.linalg.norm(first - last, axis=1) + rng.exponential(3.0, n)
+    lam = C / sc["carrier_hz"]
+    amp = lam / (4 * np.pi * 3.0) * 10 ** (c["power_db"] / 20) / np.sqrt(n) * np.exp(1j * rng.uniform(0, 2 * np.pi, n))
+    ref = np.linalg.norm(first - ap, axis=1) + mid + np.linalg.norm(last - ap, axis=1)
+    return first, last, mid, amp, ref
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--scenario-json", required=True)
     ap.add_argument("--samples", type=int, default=2000)
-    ap.add_argument("--batch", type=int, default=128)
+    ap.add_argument("--batch", type=int, default=0,
+                    help="packets per vectorised step; 0: as many as keep the phase tensor ~64 MB")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--single", action="store_true",
                     help="complex64 phasors (phase still reduced in float64)")
@@ -55,7 +88,8 @@ def main():
     W, s = vht_tones(sc["bandwidth_hz"])
     f = sc["carrier_hz"] + s * 312.5e3                      # [T]
     lam = C / sc["carrier_hz"]
-    P, M, L, gain = image_lattice(sc["room"], sc["max_reflection_order"])
+    P, M, L, gain, low, high = image_lattice(sc["room"], sc["max_reflection_order"])
+    fresnel = sc["room"].get("model", "fixed") == "fresnel"
     a = sc["aps"][0]
     nrx = a["num_rx"]
     spacing = a["antenna_spacing_m"] or lam / 2
@@ -69,6 +103,7 @@ def main():
     people = sc["people"]["count"]
     imp = sc["impairments"]
     rng = np.random.default_rng(args.seed)
+    clusters = cluster_rays(sc, np.array(a["position_m"]), rng)
 
     def batch_csi(B):
         x = rng.uniform(area["x_min"], area["x_max"], B)
@@ -82,7 +117,13 @@ def main():
         sign = 1 - 2 * P                                               # [I, 3]
         img = sign[None, None] * tx[:, :, None, :] + 2 * M[None, None] * L  # [B, MT, I, 3]
         d_img = np.linalg.norm(rx[None, :, None, None, :] - img[:, None], axis=-1)  # [B, MR, MT, I]
-        a_img = gain * lam / (4 * np.pi) / d_img
+        if fresnel:
+            # Incidence from the centre-to-centre unfolded line, as csipos.
+            img_c = sign[None] * centre[:, None, :] + 2 * M[None] * L              # [B, I, 3]
+            g = fresnel_gain(sc["room"], np.array(a["position_m"])[None, None] - img_c, low, high)
+            a_img = g[:, None, None, :] * lam / (4 * np.pi) / d_img
+        else:
+            a_img = gain * lam / (4 * np.pi) / d_img
         # Furniture and people as single-bounce scatterers.
         pp = np.stack([rng.uniform(0.3, L[0] - 0.3, (B, people)),
                        rng.uniform(0.3, L[1] - 0.3, (B, people)),
@@ -96,6 +137,14 @@ def main():
         a_sc = lam * np.sqrt(srcs) / (4 * np.pi) ** 1.5 / (d1[:, None] * d2[:, :, None])
         d = np.concatenate([d_img, d_sc], axis=-1)                        # [B, MR, MT, R]
         amp = np.concatenate([a_img, a_sc * np.exp(1j * sph)], axis=-1)
+        if clusters is not None:
+            first, last, mid, c_amp, ref = clusters
+            d1 = np.linalg.norm(tx[:, :, None, :] - first[None, None], axis=-1)   # [B, MT, K]
+            d2 = np.linalg.norm(last[None] - rx[:, None], axis=-1)                 # [MR, K]
+            d_cl = d1[:, None] + mid + d2[None, :, None]                           # [B, MR, MT, K]
+            a_cl = c_amp * ref / d_cl
+            d = np.concatenate([d, d_cl], axis=-1)
+            amp = np.concatenate([amp, a_cl], axis=-1)
         # Frequency response: H[b, t, n, m] = sum_r amp exp(-j 2 pi f_t d / c).
         if args.single:
             # Phase in float64 (it is ~1000 rad), reduced mod 2 pi, then complex64 exp/sum.
@@ -118,6 +167,10 @@ def main():
         out[:, s + W // 2] = H
         return out
 
+    if args.batch <= 0:
+        num_rays = len(P) + len(sc["scatterers"]) + people + (0 if clusters is None else len(clusters[0]))
+        per_packet = nrx * ntx * num_rays * len(s)
+        args.batch = int(np.clip(8_000_000 // per_packet, 1, 128))
     start = time.perf_counter()
     done = 0
     while done < args.samples:

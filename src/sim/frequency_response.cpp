@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <numbers>
 #include <span>
 #include <vector>
 
@@ -44,20 +45,51 @@ inline lane_vector load(const float* p) {
   return v;
 }
 
+// cos and sin of a phase already wrapped to [-pi, pi], to ~1e-15: reduction to |y| <= pi/4 by
+// quadrant, then Taylor polynomials to degree 13/14 (the next term is < 3e-14). Several times
+// cheaper than std::cos + std::sin, which a packet calls thousands of times.
+inline void sin_cos(double x, double& sin_x, double& cos_x) {
+  const double quadrant = std::nearbyint(x * (2.0 / std::numbers::pi));
+  const double y = x - quadrant * (std::numbers::pi / 2.0);
+  const double y2 = y * y;
+  const double sin_y =
+      y * (1.0 + y2 * (-1.0 / 6 + y2 * (1.0 / 120 + y2 * (-1.0 / 5040 + y2 * (1.0 / 362880 +
+          y2 * (-1.0 / 39916800 + y2 * (1.0 / 6227020800.0)))))));
+  const double cos_y =
+      1.0 + y2 * (-0.5 + y2 * (1.0 / 24 + y2 * (-1.0 / 720 + y2 * (1.0 / 40320 +
+          y2 * (-1.0 / 3628800 + y2 * (1.0 / 479001600 + y2 * (-1.0 / 87178291200.0)))))));
+  switch (static_cast<int>(quadrant) & 3) {
+    case 0: sin_x = sin_y; cos_x = cos_y; break;
+    case 1: sin_x = cos_y; cos_x = -sin_y; break;
+    case 2: sin_x = -sin_y; cos_x = -cos_y; break;
+    default: sin_x = -cos_y; cos_x = sin_y; break;
+  }
+}
+
 inline ray_start start_ray(double a, double phase0, double step) {
   ray_start s;
-  const cf64 rot(std::cos(step), std::sin(step));
-  cf64 z(a * std::cos(phase0), a * std::sin(phase0));
+  // Plain real arithmetic: std::complex<double> products go through __muldc3 (NaN rules).
+  double rot_im, rot_re, z_im, z_re;
+  sin_cos(step, rot_im, rot_re);
+  sin_cos(phase0, z_im, z_re);
+  z_re *= a;
+  z_im *= a;
   for (int k = 0; k < lanes; ++k) {
-    s.re[k] = static_cast<float>(z.real());
-    s.im[k] = static_cast<float>(z.imag());
-    z *= rot;
+    s.re[k] = static_cast<float>(z_re);
+    s.im[k] = static_cast<float>(z_im);
+    const double next_re = z_re * rot_re - z_im * rot_im;
+    z_im = z_re * rot_im + z_im * rot_re;
+    z_re = next_re;
   }
   // rot^lanes by repeated squaring (lanes = 2^3).
-  cf64 block_rot = rot;
-  for (int k = 1; k < lanes; k *= 2) block_rot *= block_rot;
-  s.block_re = static_cast<float>(block_rot.real());
-  s.block_im = static_cast<float>(block_rot.imag());
+  double b_re = rot_re, b_im = rot_im;
+  for (int k = 1; k < lanes; k *= 2) {
+    const double next_re = b_re * b_re - b_im * b_im;
+    b_im = 2.0 * b_re * b_im;
+    b_re = next_re;
+  }
+  s.block_re = static_cast<float>(b_re);
+  s.block_im = static_cast<float>(b_im);
   return s;
 }
 

@@ -15,14 +15,15 @@ bool contains(const room& r, const vec3& p) {
 
 const char* to_string(reflection_model m) { return m == reflection_model::fresnel ? "fresnel" : "fixed"; }
 
+// Both coefficients tend to -1 at grazing incidence; eps = 1 and c = 0 together would be 0 / 0.
 double fresnel_te(double eps, double c) {
   const double root = std::sqrt(std::max(eps - (1.0 - c * c), 0.0));
-  return (c - root) / (c + root);
+  return c + root > 0.0 ? (c - root) / (c + root) : -1.0;
 }
 
 double fresnel_tm(double eps, double c) {
   const double root = std::sqrt(std::max(eps - (1.0 - c * c), 0.0));
-  return (eps * c - root) / (eps * c + root);
+  return eps * c + root > 0.0 ? (eps * c - root) / (eps * c + root) : -1.0;
 }
 
 double reflection_coefficient(const room& r, surface s, double cos_incidence) {
