@@ -49,25 +49,19 @@ double sigma(const std::vector<double>& v) {
 }  // namespace
 
 channel_stats_band inh_office_band(bool los, double carrier_hz) {
-  // Table 7.5-6 Part 2, InH-Office; fc in GHz; the same numbers as inh_office_clusters.
+  // The medians are the cluster component's parameters (one table, in inh_office_clusters);
+  // the spreads of Table 7.5-6 Part 2 over positions are added here.
+  const auto c = inh_office_clusters(los, carrier_hz);
   const double lf = std::log10(1.0 + carrier_hz / 1e9);
   channel_stats_band b;
-  if (los) {
-    b.source = "3GPP TR 38.901 InH-Office LoS";
-    b.delay_spread_s = std::pow(10.0, -0.01 * lf - 7.692);
-    b.lg_delay_spread_sigma = 0.18;
-    b.has_k_factor = true;
-    b.k_factor_db = 7.0;
-    b.k_factor_sigma_db = 4.0;
-    b.ap_azimuth_spread_deg = std::pow(10.0, 1.60);
-    b.lg_ap_azimuth_spread_sigma = 0.18;
-  } else {
-    b.source = "3GPP TR 38.901 InH-Office NLoS";
-    b.delay_spread_s = std::pow(10.0, -0.28 * lf - 7.173);
-    b.lg_delay_spread_sigma = 0.10 * lf + 0.055;
-    b.ap_azimuth_spread_deg = std::pow(10.0, 1.62);
-    b.lg_ap_azimuth_spread_sigma = 0.25;
-  }
+  b.source = los ? "3GPP TR 38.901 InH-Office LoS" : "3GPP TR 38.901 InH-Office NLoS";
+  b.delay_spread_s = c.delay_spread_s;
+  b.lg_delay_spread_sigma = los ? 0.18 : 0.10 * lf + 0.055;
+  b.has_k_factor = los;
+  b.k_factor_db = los ? c.k_factor_db : 0.0;
+  b.k_factor_sigma_db = los ? 4.0 : 0.0;
+  b.ap_azimuth_spread_deg = c.ap_azimuth_spread_deg;
+  b.lg_ap_azimuth_spread_sigma = los ? 0.18 : 0.25;
   return b;
 }
 

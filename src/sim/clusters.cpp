@@ -184,6 +184,8 @@ std::vector<cluster_ray> draw_cluster_rays(const cluster_config& c, const room& 
     power[i] = std::exp(-delay_s[i] * (c.delay_scaling - 1.0) / (c.delay_scaling * c.delay_spread_s)) *
                std::pow(10.0, -shadow_db / 10.0);
   }
+  // (7.5-3)'s C_tau is kept for fidelity to the procedure; the exact-DS scaling below
+  // supersedes it (it is scale-invariant).
   if (c.los) {
     const double c_tau = 0.7705 - 0.0433 * k_db + 0.0002 * k_db * k_db + 0.000017 * k_db * k_db * k_db;
     for (auto& d : delay_s) d /= c_tau;
@@ -257,8 +259,13 @@ std::vector<cluster_ray> draw_cluster_rays(const cluster_config& c, const room& 
                                                              ray_offsets[perm_zen_ue[m]], 0.01, std::numbers::pi - 0.01));
       // Bounce points somewhere along the two directions inside the room; pulled in towards
       // the antennas until the path closes with the cluster's length (triangle inequality).
-      const double reach_ap = std::max(distance_to_wall(r, ap_m, u_ap) - wall_margin_m, min_bounce_distance_m);
-      const double reach_ue = std::max(distance_to_wall(r, ue_reference_m, u_ue) - wall_margin_m, min_bounce_distance_m);
+      // An antenna close to a surface (an AP under the ceiling) may have less room than
+      // min_bounce_distance_m in this direction: then the bounce lies in what there is.
+      auto reach = [&r](const vec3& from, const vec3& u) {
+        const double wall = distance_to_wall(r, from, u);
+        return wall - wall_margin_m >= min_bounce_distance_m ? wall - wall_margin_m : 0.5 * wall;
+      };
+      const double reach_ap = reach(ap_m, u_ap), reach_ue = reach(ue_reference_m, u_ue);
       double r_ap = engine.uniform(std::min(min_bounce_distance_m, reach_ap), reach_ap);
       double r_ue = engine.uniform(std::min(min_bounce_distance_m, reach_ue), reach_ue);
       cluster_ray ray;

@@ -45,10 +45,12 @@ inline lane_vector load(const float* p) {
   return v;
 }
 
-// cos and sin of a phase already wrapped to [-pi, pi], to ~1e-15: reduction to |y| <= pi/4 by
-// quadrant, then Taylor polynomials to degree 13/14 (the next term is < 3e-14). Several times
+// cos and sin of a phase already wrapped to [-pi, pi], to ~2e-14: reduction to |y| <= pi/4 by
+// quadrant, then Taylor polynomials to degree 13/14 (error < 3e-14 at |y| = pi/4). Several times
 // cheaper than std::cos + std::sin, which a packet calls thousands of times.
 inline void sin_cos(double x, double& sin_x, double& cos_x) {
+  // Also keeps NaN (a broken path length) away from the float-to-int conversion below.
+  CSIPOS_CHECK(std::abs(x) <= 4.0, "phase {} not wrapped", x);
   const double quadrant = std::nearbyint(x * (2.0 / std::numbers::pi));
   const double y = x - quadrant * (std::numbers::pi / 2.0);
   const double y2 = y * y;

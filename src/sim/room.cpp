@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/sim/room.h"
 
+#include "csipos/core/error.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -14,6 +16,12 @@ bool contains(const room& r, const vec3& p) {
 }
 
 const char* to_string(reflection_model m) { return m == reflection_model::fresnel ? "fresnel" : "fixed"; }
+
+reflection_model reflection_model_from_string(const std::string& name) {
+  if (name == "fixed") return reflection_model::fixed;
+  if (name == "fresnel") return reflection_model::fresnel;
+  raise("unknown reflection model '{}'; must be fixed or fresnel", name);
+}
 
 // Both coefficients tend to -1 at grazing incidence; eps = 1 and c = 0 together would be 0 / 0.
 double fresnel_te(double eps, double c) {

@@ -114,13 +114,10 @@ class json_reader {
     }
   }
   void from_value(const json& j, reflection_model& m, const std::string& where) const {
-    const auto name = j.get<std::string>();
-    if (name == "fixed") {
-      m = reflection_model::fixed;
-    } else if (name == "fresnel") {
-      m = reflection_model::fresnel;
-    } else {
-      raise("cannot read scenario '{}': {} = '{}'; must be fixed or fresnel", origin_, where, name);
+    try {
+      m = reflection_model_from_string(j.get<std::string>());
+    } catch (const error& e) {
+      raise("cannot read scenario '{}': {}: {}", origin_, where, e.what());
     }
   }
   void from_value(const json& j, double& v, const std::string& where) const {

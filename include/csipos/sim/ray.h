@@ -44,7 +44,7 @@ class ray_set {
   /// amplitude(i).
   /// `arrival_point_m` is the point the ray reaches the AP from (its last interaction, or the
   /// UE for the direct ray): the arrival direction for angle statistics.
-  std::size_t add(ray_kind kind, int order, double phase_rad, const vec3& arrival_point_m = {}) {
+  std::size_t add(ray_kind kind, int order, double phase_rad, const vec3& arrival_point_m) {
     kind_.push_back(kind);
     order_.push_back(order);
     phase_rad_.push_back(phase_rad);

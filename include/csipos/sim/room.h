@@ -6,6 +6,7 @@
 #include "csipos/sim/geometry.h"
 
 #include <array>
+#include <string>
 
 namespace csipos::sim {
 
@@ -24,6 +25,8 @@ enum class reflection_model {
 
 /// "fixed", "fresnel".
 const char* to_string(reflection_model m);
+/// Inverse of to_string; throws csipos::error naming the valid names.
+reflection_model reflection_model_from_string(const std::string& name);
 
 /// Rectangular room.
 struct room {

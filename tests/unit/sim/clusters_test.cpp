@@ -49,6 +49,20 @@ TEST(clusters, every_ray_is_realisable_inside_the_room) {
   }
 }
 
+TEST(clusters, antennas_next_to_a_surface_keep_their_bounces_inside) {
+  // An AP 5 cm under the ceiling and a UE 10 cm above the floor: less room than the usual
+  // minimum bounce distance in some directions.
+  const vec3 ceiling_ap{3.0, 3.5, 2.95}, low_ue{2.0, 2.0, 0.1};
+  for (bool los : {true, false}) {
+    const auto rays = draw_cluster_rays(inh_office_clusters(los, 5.21e9), box, ceiling_ap, low_ue, lambda, 4);
+    for (const auto& r : rays) {
+      EXPECT_TRUE(contains(box, r.first_bounce_m));
+      EXPECT_TRUE(contains(box, r.last_bounce_m));
+      EXPECT_GE(r.middle_length_m, distance(r.first_bounce_m, r.last_bounce_m) - 1e-12);
+    }
+  }
+}
+
 TEST(clusters, rays_of_one_cluster_share_its_delay_at_the_reference_position) {
   const auto c = inh_office_clusters(true, 5.21e9);
   const auto rays = draw_cluster_rays(c, box, ap, ue, lambda, 5);

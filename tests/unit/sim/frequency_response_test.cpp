@@ -21,7 +21,7 @@ TEST(frequency_response, single_path_is_a_times_exp_minus_j_2pi_f_tau) {
     const auto n = vht_numerology(bandwidth, 5.21e9);
     ray_set rays(1);
     const double a = 0.0123, d = 7.345678;
-    const auto k = rays.add(ray_kind::direct, 0, 0.0);
+    const auto k = rays.add(ray_kind::direct, 0, 0.0, {});
     rays.length_m(k)[0] = d;
     rays.amplitude(k)[0] = a;
     std::vector<cf32> h(static_cast<std::size_t>(n.num_subcarriers));
@@ -48,8 +48,8 @@ TEST(frequency_response, is_linear_in_the_rays_and_keeps_pairs_apart) {
   for (int p = 0; p < 2; ++p) {
     auto& target = p == 0 ? first : second;
     const double phase = r.uniform(0, 6);
-    const auto kb = both.add(ray_kind::scattered, 0, phase);
-    const auto kt = target.add(ray_kind::scattered, 0, phase);
+    const auto kb = both.add(ray_kind::scattered, 0, phase, {});
+    const auto kt = target.add(ray_kind::scattered, 0, phase, {});
     for (int q = 0; q < 2; ++q) {
       both.length_m(kb)[q] = target.length_m(kt)[q] = r.uniform(2, 20);
       both.amplitude(kb)[q] = target.amplitude(kt)[q] = r.uniform(0.001, 0.01);

@@ -63,7 +63,7 @@ TEST(scenario, json_errors_name_the_file_and_the_field) {
   expect_error(R"({"aps": [{"position_m": [1, 2]}]})", "scenario.aps[0].position_m must be a list of 3");
   expect_error(R"({"test_trajectory": {"kind": "zigzag"}})", "unknown trajectory kind 'zigzag'");
   expect_error(R"({"room": )", "invalid JSON");
-  expect_error(R"({"room": {"model": "mirror"}})", "scenario.room.model = 'mirror'; must be fixed or fresnel");
+  expect_error(R"({"room": {"model": "mirror"}})", "scenario.room.model: unknown reflection model 'mirror'; must be fixed or fresnel");
 }
 
 TEST(scenario, validator_names_each_invalid_field) {
