@@ -51,6 +51,19 @@ def merge(base, change):
     return out
 
 
+def floor_change(base, factor):
+    """Scales the floor's reflection by `factor`: its coefficient in a `fixed` room; in a
+    `fresnel` room the permittivity whose normal-incidence coefficient is `factor` times the
+    floor's (factor 0: permittivity 1, no reflection)."""
+    room = base["room"]
+    if room.get("model", "fixed") == "fixed":
+        refl = room["reflection"]
+        return {"room": {"reflection": refl[:4] + [refl[4] * factor] + refl[5:]}}
+    eps = room["permittivity"]
+    g = factor * (np.sqrt(eps[4]) - 1) / (np.sqrt(eps[4]) + 1)
+    return {"room": {"permittivity": eps[:4] + [float(((1 + g) / (1 - g)) ** 2)] + eps[5:]}}
+
+
 def variants(base):
     """(name, one-line description, change) triples, each changing one thing of `base`."""
     refl = base["room"]["reflection"]
@@ -59,9 +72,8 @@ def variants(base):
     rows = [
         ("baseline", "the preset as shipped", {}),
         ("people-off", "no people walking", {"people": {"count": 0}}),
-        ("floor-off", "floor reflection coefficient 0", {"room": {"reflection": refl[:4] + [0.0] + refl[5:]}}),
-        ("floor-weak", "floor reflection coefficient halved",
-         {"room": {"reflection": refl[:4] + [refl[4] / 2] + refl[5:]}}),
+        ("floor-off", "floor reflection coefficient 0", floor_change(base, 0.0)),
+        ("floor-weak", "floor reflection coefficient halved (at normal incidence)", floor_change(base, 0.5)),
         ("ue-fixed-yaw", "UE array keeps one yaw while the robot turns",
          {"ue": {"turns_with_robot": False, "fixed_yaw_rad": 0.0}}),
         ("order-1", "reflection order 1", {"max_reflection_order": 1}),
