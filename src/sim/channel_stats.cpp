@@ -31,19 +31,17 @@ double correlation(std::span<const cf32> a, std::span<const cf32> b) {
   return std::abs(inner) / std::sqrt(na * nb);
 }
 
-// Standard deviation of log10(v).
-double lg_sigma(const std::vector<double>& v) {
-  double mean = 0.0, second = 0.0;
-  for (double x : v) mean += std::log10(x) / static_cast<double>(v.size());
-  for (double x : v) second += std::pow(std::log10(x) - mean, 2) / static_cast<double>(v.size());
-  return std::sqrt(second);
-}
-
 double sigma(const std::vector<double>& v) {
   double mean = 0.0, second = 0.0;
   for (double x : v) mean += x / static_cast<double>(v.size());
   for (double x : v) second += (x - mean) * (x - mean) / static_cast<double>(v.size());
   return std::sqrt(second);
+}
+
+// Standard deviation of log10(v).
+double lg_sigma(std::vector<double> v) {
+  for (auto& x : v) x = std::log10(x);
+  return sigma(v);
 }
 
 }  // namespace

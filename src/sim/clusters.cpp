@@ -235,14 +235,18 @@ std::vector<cluster_ray> draw_cluster_rays(const cluster_config& c, const room& 
 
   // Clusters far below the strongest are dropped; the kept ones carry the component's power.
   const double strongest = *std::max_element(power.begin(), power.end());
+  std::vector<bool> keep(n);
   double kept = 0.0;
-  for (double p : power) kept += power_to_db(p / strongest) < weakest_cluster_db ? 0.0 : p;
+  for (std::size_t i = 0; i < n; ++i) {
+    keep[i] = power_to_db(power[i] / strongest) >= weakest_cluster_db;
+    if (keep[i]) kept += power[i];
+  }
   const double los_amplitude = wavelength_m / (4.0 * std::numbers::pi * d0);
   const double scale = los_amplitude * std::sqrt(db_to_power(c.power_db));
   const auto m_rays = static_cast<std::size_t>(c.rays_per_cluster);
   std::vector<cluster_ray> out;
   for (std::size_t i = 0; i < n; ++i) {
-    if (power_to_db(power[i] / strongest) < weakest_cluster_db) continue;
+    if (!keep[i]) continue;
     // Step 8: the AP-side and UE-side ray offsets are paired at random.
     std::array<std::size_t, 20> perm_ue{}, perm_zen_ap{}, perm_zen_ue{};
     for (auto* perm : {&perm_ue, &perm_zen_ap, &perm_zen_ue}) {

@@ -131,8 +131,8 @@ namespace {
 // Ceramic tiles are not in the table; ceramic has eps ~ 6, as glass (6.31).
 struct material {
   double permittivity;
-  // (1 - sqrt(eps)) / (1 + sqrt(eps)): the coefficient at normal incidence, for the fixed model.
-  double normal_reflection() const { return (1.0 - std::sqrt(permittivity)) / (1.0 + std::sqrt(permittivity)); }
+  // The coefficient at normal incidence, for the fixed model.
+  double normal_reflection() const { return fresnel_te(permittivity, 1.0); }
 };
 constexpr material concrete{5.24}, brick{3.91}, plasterboard{2.73}, floorboard{3.66},
     ceiling_board{1.48}, ceramic_tile{6.31};
