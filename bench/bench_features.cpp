@@ -49,14 +49,13 @@ BENCHMARK_CAPTURE(bm_extract, beamspace_ls, feature_type::beamspace, delay_metho
 void bm_cgemm_rate(benchmark::State& state) {
   const std::size_t m = 8 * batch, k = 242, nn = 64;
   std::vector<cf32> a(m * k, cf32(0.5f, -0.25f)), b(nn * k, cf32(0.1f, 0.3f)), c(m * nn);
-  dsp::set_blas_threads(static_cast<int>(state.range(0)));
+  const dsp::blas_thread_scope blas_threads(static_cast<int>(state.range(0)));
   for (auto _ : state) {
     dsp::gemm_cf32(m, nn, k, a, b, true, c);
     benchmark::DoNotOptimize(c.data());
   }
   state.counters["GFLOP/s"] = benchmark::Counter(
       8.0 * m * nn * k * static_cast<double>(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
-  dsp::set_blas_threads(1);
 }
 BENCHMARK(bm_cgemm_rate)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 

@@ -1,12 +1,13 @@
 // SPDX-License-Identifier: MIT
 // End-to-end inference (issue 5): CSI of every AP for one sample -> features -> every network
-// -> fusion -> position, through eval::locator. Loads checkpoints and a test dataset, reports
+// -> fusion -> position, through model::locator. Loads checkpoints and a test dataset, reports
 // batch-1 latency (median and 99th percentile over the test rows) and batched positions/s.
 //   bench_locate --data test.h5 --model a.ckpt --model b.ckpt ... [--method gauss]
 //                [--precision f32|f16] [--threads 2] [--calls 600] [--batch 1024]
 // Prints one JSON line.
 #include "csipos/core/heap_policy.h"
-#include "csipos/eval/locator.h"
+#include "csipos/model/checkpoint.h"
+#include "csipos/model/locator.h"
 #include "csipos/io/dataset.h"
 
 #include <CLI/CLI.hpp>
@@ -33,13 +34,13 @@ int main(int argc, char** argv) {
   try {
     using namespace csipos;
     const io::dataset_reader reader(data);
-    std::vector<eval::trained_model> nets;
-    for (const auto& m : models) nets.push_back(eval::load_model(m));
-    eval::locator_config config;
+    std::vector<model::trained_model> nets;
+    for (const auto& m : models) nets.push_back(model::load_model(m));
+    model::locator_config config;
     config.method = fusion::method_from_string(method);
     config.precision = nn::weight_precision_from_string(precision);
     config.threads = threads;
-    const eval::locator loc(std::move(nets), reader.header(), config);
+    model::locator loc(std::move(nets), reader.header(), config);
     const std::size_t d = static_cast<std::size_t>(reader.header().num_dims);
     const std::size_t rows = std::min<std::size_t>(reader.num_samples(), 512);
     std::vector<io::dataset_chunk> singles;

@@ -8,11 +8,12 @@ find_path(OPENBLAS_INCLUDE_DIR cblas.h PATHS /usr/include/x86_64-linux-gnu/openb
           /usr/include/openblas NO_DEFAULT_PATH REQUIRED)
 find_library(OPENBLAS_LIBRARY openblas REQUIRED)
 
+find_package(OpenMP REQUIRED)
 csipos_add_module(dsp
   SOURCES dsp/dft_fftw.cpp dsp/dft_reference.cpp dsp/complex_matrix.cpp dsp/snr_estimate.cpp
           dsp/gemm.cpp
   DEPS csipos::core
-  PRIVATE_DEPS PkgConfig::FFTW3F Eigen3::Eigen ${OPENBLAS_LIBRARY})
+  PRIVATE_DEPS PkgConfig::FFTW3F Eigen3::Eigen ${OPENBLAS_LIBRARY} OpenMP::OpenMP_CXX)
 target_include_directories(csipos_dsp PRIVATE ${OPENBLAS_INCLUDE_DIR})
 
 add_subdirectory(io)
@@ -20,7 +21,10 @@ add_subdirectory(sim)
 add_subdirectory(features)
 add_subdirectory(grid)
 add_subdirectory(fusion)
+add_subdirectory(pipeline)
+add_subdirectory(eval)
 if(CSIPOS_WITH_TORCH)
   add_subdirectory(nn)
-  add_subdirectory(eval)
+  add_subdirectory(model)
+  add_subdirectory(experiment)
 endif()

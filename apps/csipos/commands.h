@@ -1,24 +1,34 @@
 // SPDX-License-Identifier: MIT
-// One function per subcommand registers it with the CLI; each lives in its own file.
+// One function per subcommand registers it with the CLI; each lives in its own file. Commands
+// that train or run a LibTorch model (train, predict, experiment) live in the csipos-model
+// executable, which the csipos front end runs for them, so every other command starts without
+// loading LibTorch (docs/architecture.md).
 #pragma once
 
 #include <CLI/CLI.hpp>
 
 namespace csipos::app {
 
+// The front end (csipos), Torch-free.
 void add_simulate_command(CLI::App& app);
 void add_sim_stats_command(CLI::App& app);
 void add_inspect_command(CLI::App& app);
 void add_features_command(CLI::App& app);
-void add_train_command(CLI::App& app);
-void add_predict_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_fuse_command(CLI::App& app);
-void add_experiment_command(CLI::App& app);
 void add_import_command(CLI::App& app);
 void add_match_command(CLI::App& app);
 
+// csipos-model: the commands that need LibTorch.
+void add_train_command(CLI::App& app);
+void add_predict_command(CLI::App& app);
+void add_experiment_command(CLI::App& app);
+
 /// Threads to use when the user does not say: every core.
 int default_thread_count();
+
+/// Parses and runs `app`: the only place that decides to exit. Library errors arrive as
+/// exceptions and leave as one line on stderr and a status (1; 70 for an internal error).
+int run_cli(CLI::App& app, int argc, char** argv);
 
 }  // namespace csipos::app

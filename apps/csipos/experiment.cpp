@@ -5,9 +5,9 @@
 // configuration); with a scenario, the simulated data goes to DIR/data/{train,test}.h5.
 #include "commands.h"
 #include "csipos/core/error.h"
-#include "csipos/eval/experiment.h"
-#include "csipos/eval/report.h"
-#include "csipos/sim/campaign.h"
+#include "csipos/experiment/experiment.h"
+#include "csipos/experiment/report.h"
+#include "csipos/pipeline/campaign.h"
 #include "progress_bar.h"
 #include "scenario_options.h"
 
@@ -35,7 +35,7 @@ struct experiment_options {
   nn::training_config training;  // the measured best, as csipos train (docs/accuracy.md)
 };
 
-std::string config_json(const experiment_options& o, const eval::experiment_config& c, const std::string& train,
+std::string config_json(const experiment_options& o, const experiment::experiment_config& c, const std::string& train,
                         const std::string& test) {
   nlohmann::ordered_json j;
   j["train"] = train;
@@ -44,7 +44,7 @@ std::string config_json(const experiment_options& o, const eval::experiment_conf
   j["suites"] = c.suites;
   j["grid"] = c.base.grid.counts;
   j["sweep_counts"] = c.sweep_counts;
-  j["features"] = {{"compact", c.base.features.compact}, {"delay", features::to_string(c.base.features.delay)},
+  j["features"] = {{"compact", c.base.input.features.compact}, {"delay", features::to_string(c.base.input.features.delay)},
                    {"paper_type", "autocorr"}, {"invariant_extra", c.invariant_extra}};
   j["network"] = {{"hidden", c.base.network.hidden}};
   const auto& t = c.base.training;
@@ -68,7 +68,7 @@ void run_experiment_command(const experiment_options& o) {
   std::string train_path = o.train, test_path = o.test;
   if (from_scenario) {
     const auto s = o.scenario.load();
-    sim::campaign_request request;
+    pipeline::campaign_request request;
     request.scenario = s;
     request.seed = o.sim_seed;
     request.num_train = o.train_rows.value_or(static_cast<std::size_t>(s.default_num_train));
@@ -79,16 +79,16 @@ void run_experiment_command(const experiment_options& o) {
     fmt::print(stderr, "simulating '{}': {} train + {} test rows\n", s.name, request.num_train, request.num_test);
     progress_bar bar("simulate", "rows");
     request.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total); };
-    const auto summary = sim::simulate_campaign(request);
+    const auto summary = pipeline::simulate_campaign(request);
     bar.finish();
     train_path = summary.train_path.string();
     test_path = summary.test_path.string();
   }
   const io::dataset_reader train(train_path), test(test_path);
-  eval::experiment_config c;
-  c.suites = o.suites.empty() ? (from_files ? eval::suites_for(train.header()) : std::vector<std::string>{"paper"}) : o.suites;
-  eval::expand_suites(c.suites);  // unknown names fail before any training
-  c.base.features.compact = !o.full_features;
+  experiment::experiment_config c;
+  c.suites = o.suites.empty() ? (from_files ? experiment::suites_for(train.header()) : std::vector<std::string>{"paper"}) : o.suites;
+  experiment::expand_suites(c.suites);  // unknown names fail before any training
+  c.base.input.features.compact = !o.full_features;
   if (!o.hidden.empty()) c.base.network.hidden = o.hidden;
   c.base.training = o.training;
   c.base.training.threads = threads;
@@ -101,20 +101,20 @@ void run_experiment_command(const experiment_options& o) {
   }
   c.invariant_extra = !o.no_extra;
   c.threads = threads;
-  eval::write_text_file(dir / "config.json", config_json(o, c, train_path, test_path));
+  experiment::write_text_file(dir / "config.json", config_json(o, c, train_path, test_path));
   fmt::print(stderr, "experiment on '{}' ({} train, {} test rows): suites {}; {} epochs per network, {} threads\n",
              train.header().scenario, train.num_samples(), test.num_samples(), fmt::join(c.suites, ", "),
              c.base.training.epochs, threads);
   const auto start = std::chrono::steady_clock::now();
-  const auto report = eval::run_experiment(train, test, c, [&](const std::string& line) {
+  const auto report = experiment::run_experiment(train, test, c, [&](const std::string& line) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     fmt::print(stderr, "[{:6.1f} s] {}\n", t, line);
   });
   std::string why_not;
-  const auto plots = eval::write_plots(report, dir, why_not);
+  const auto plots = experiment::write_plots(report, dir, why_not);
   if (!why_not.empty()) fmt::print(stderr, "note: {}\n", why_not);
-  eval::write_text_file(dir / "results.json", eval::results_json(report));
-  eval::write_text_file(dir / "results.md", eval::results_markdown(report, plots));
+  experiment::write_text_file(dir / "results.json", experiment::results_json(report));
+  experiment::write_text_file(dir / "results.md", experiment::results_markdown(report, plots));
   fmt::print("{} methods in {:.0f} s; report: {}, {}, {} plots in {}\n", report.methods.size(), report.elapsed_s,
              (dir / "results.md").string(), (dir / "results.json").string(), plots.size(), (dir / "plots").string());
 }

@@ -3,7 +3,7 @@
 //   [--delay ls|ifft] [--per-tx] [--ap B|all] [--compact] [--taps C] [--first-tap K]
 #include "commands.h"
 #include "csipos/core/error.h"
-#include "csipos/eval/pipeline.h"
+#include "csipos/pipeline/feature_stream.h"
 #include "csipos/io/dataset.h"
 #include "csipos/io/feature_file.h"
 #include "progress_bar.h"
@@ -15,7 +15,7 @@
 namespace csipos::app {
 namespace {
 
-constexpr std::size_t chunk_rows = 1024;
+using pipeline::chunk_rows;
 
 struct features_options {
   std::string in, out, type = "autocorr", delay = "ls", ap = "0";
@@ -36,11 +36,8 @@ void run_features(const features_options& o) {
   config.compact = o.compact;
 
   // Which APs: one, or all stacked (each (AP, TX) vector normalised alone, as DESIGN 4.3).
-  std::vector<std::size_t> aps;
-  if (o.ap == "all") {
-    for (std::size_t b = 0; b < h.aps.size(); ++b) aps.push_back(b);
-    config.per_tx = true;
-  } else {
+  pipeline::feature_selection selection{.features = config, .ap = std::nullopt, .tx = std::nullopt};
+  if (o.ap != "all") {
     std::size_t b = 0;
     try {
       b = std::stoul(o.ap);
@@ -48,10 +45,12 @@ void run_features(const features_options& o) {
       raise("--ap {}: must be an AP index or 'all'", o.ap);
     }
     if (b >= h.aps.size()) raise("--ap {}: '{}' has APs 0..{}", b, o.in, h.aps.size() - 1);
-    aps.push_back(b);
+    selection.ap = static_cast<int>(b);
   }
+  config = pipeline::extractor_config(selection);
   const int threads = o.threads > 0 ? o.threads : default_thread_count();
-  const eval::chunk_feature_extractor extractor(h, o.in, aps, config, /*tx=*/-1, threads);
+  const pipeline::chunk_feature_extractor extractor(h, o.in, selection, threads);
+  const auto& aps = extractor.aps();
   const std::size_t row_features = extractor.num_features();
 
   io::feature_file_header fh;
@@ -75,7 +74,7 @@ void run_features(const features_options& o) {
 
   const std::size_t n = reader.num_samples();
   std::size_t not_heard = 0, bad = 0;
-  eval::chunk_feature_extractor::rows rows;
+  pipeline::chunk_feature_extractor::rows rows;
   std::vector<float> kept;
   std::vector<double> positions;
   std::vector<std::int64_t> sources;

@@ -3,7 +3,7 @@
 //             [--temperature T] [--refine R] [--fit-pred ta.h5 --fit-pred tb.h5 ... --fit-truth train.h5]
 #include "commands.h"
 #include "csipos/core/error.h"
-#include "csipos/eval/fuse.h"
+#include "csipos/pipeline/prediction_fusion.h"
 #include "csipos/io/dataset.h"
 #include "csipos/io/prediction_file.h"
 
@@ -39,8 +39,8 @@ std::vector<double> truth_for(const io::dataset_reader& truth, const std::vector
 }
 
 // The maps the rule fuses, read from `files`: groups of `members` consecutive files become each
-// group's ensemble mean (eval::ensemble_mean), named after the group's first file; then every
-// map is refined `refine` times (eval::refine_predictions).
+// group's ensemble mean (pipeline::ensemble_mean), named after the group's first file; then every
+// map is refined `refine` times (pipeline::refine_predictions).
 struct loaded_maps {
   std::vector<io::prediction_file> files;
   std::vector<std::string> names;
@@ -56,11 +56,11 @@ loaded_maps load_maps(const std::vector<std::string>& paths, int members, int re
       out.files.push_back(std::move(all[g]));
       out.names.push_back(paths[g]);
     } else {
-      out.files.push_back(eval::ensemble_mean(std::span<const io::prediction_file>(all).subspan(g, m),
+      out.files.push_back(pipeline::ensemble_mean(std::span<const io::prediction_file>(all).subspan(g, m),
                                               std::span<const std::string>(paths).subspan(g, m)));
       out.names.push_back(fmt::format("{} (+{} seeds)", paths[g], members - 1));
     }
-    if (refine != 1) out.files.back() = eval::refine_predictions(out.files.back(), refine, out.names.back());
+    if (refine != 1) out.files.back() = pipeline::refine_predictions(out.files.back(), refine, out.names.back());
   }
   return out;
 }
@@ -100,12 +100,12 @@ void add_fuse_command(CLI::App& app) {
                   "nn: share of the --fit rows held out to pick the epoch (averaging included)")
       ->capture_default_str();
   cmd->callback([o] {
-    eval::fuse_options f;
+    fusion::fuse_options f;
     f.method = fusion::method_from_string(o->method);
     f.conflation.temperature = o->temperature;
     fusion::validate(f.conflation);
     const auto [inputs, names] = load_maps(o->preds, o->members, o->refine);
-    eval::check_fusable(inputs, names, f.method);
+    pipeline::check_fusable(inputs, names, f.method);
     std::optional<fusion::linear_fusion> nn;
     if (f.method == fusion::method::nn_fusion) {
       if (o->fit_preds.size() != o->preds.size() || o->fit_truth.empty()) {
@@ -114,13 +114,13 @@ void add_fuse_command(CLI::App& app) {
       }
       fusion::validate(o->nn);
       const auto [fit, fit_names] = load_maps(o->fit_preds, o->members, o->refine);
-      eval::check_fusable(fit, fit_names, f.method);
+      pipeline::check_fusable(fit, fit_names, f.method);
       if (fit[0].grid_points != inputs[0].grid_points) raise("'{}' and '{}' have different grids", o->fit_preds[0], o->preds[0]);
-      const auto rows = eval::align_rows(fit);
+      const auto rows = pipeline::align_rows(fit);
       const io::dataset_reader truth(o->fit_truth);
       const auto positions = truth_for(truth, rows.source_rows, o->fit_preds[0]);
       nn = fusion::linear_fusion::averaging(inputs[0].grid_points, inputs[0].num_dims, inputs.size());
-      const auto r = nn->train(eval::stacked_maps(fit, rows), positions, rows.source_rows.size(), o->nn);
+      const auto r = nn->train(pipeline::stacked_maps(fit, rows), positions, rows.source_rows.size(), o->nn);
       const std::string held_out =
           r.num_validation == 0
               ? std::string("no held-out rows, the last epoch kept")
@@ -130,7 +130,7 @@ void add_fuse_command(CLI::App& app) {
       fmt::print("nn fusion: trained on {} rows for {} epochs; training MDE {:.2f} cm -> {:.2f} cm; {}\n", r.num_train,
                  o->nn.epochs, 100 * r.train_mde.front(), 100 * r.train_mde.back(), held_out);
     }
-    auto fused = eval::fuse_predictions(inputs, f, nn ? &*nn : nullptr);
+    auto fused = pipeline::fuse_predictions(inputs, f, nn ? &*nn : nullptr);
     if (o->members > 1) {
       fused.predictions.method = fmt::format("{} NN ({} seeds each), {}", inputs.size(), o->members, fusion::paper_label(f.method));
     }

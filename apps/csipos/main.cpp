@@ -1,55 +1,66 @@
 // SPDX-License-Identifier: MIT
-// csipos: CSI-based indoor positioning with probability fusion. The only place that decides to
-// exit: library errors arrive as exceptions and leave as one line on stderr and a status.
+// csipos: CSI-based indoor positioning with probability fusion. The front end: every command
+// that needs no LibTorch runs here; train, predict and experiment run in csipos-model (beside
+// this executable), started in place of this process, so `csipos --version`, `inspect`,
+// `features` or `fuse` never pay LibTorch's loading (about a second on 2 cores).
 #include "commands.h"
-#include "csipos/core/heap_policy.h"
-#include "csipos/core/check.h"
-#include "csipos/core/error.h"
 
 #include <fmt/format.h>
 
-#include <exception>
-#include <thread>
+#include <unistd.h>
 
-namespace csipos::app {
+#include <array>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <string_view>
 
-int default_thread_count() {
-  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+namespace {
+
+constexpr std::array<std::string_view, 3> model_commands{"train", "predict", "experiment"};
+
+// The csipos-model executable next to this one (/proc/self/exe: the real file, not argv[0]).
+std::filesystem::path model_executable() {
+  std::error_code ec;
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return (ec ? std::filesystem::path(".") : self.parent_path()) / "csipos-model";
 }
 
-}  // namespace csipos::app
+// Replaces this process with csipos-model for a model command; returns only on failure.
+int run_model_command(const std::string_view command, char** argv) {
+  const auto path = model_executable();
+  if (!std::filesystem::exists(path)) {
+    fmt::print(stderr, "csipos {}: this build has no LibTorch ('{}' is missing): configure with -DCSIPOS_WITH_TORCH=ON\n",
+               command, path.string());
+    return 2;
+  }
+  ::execv(path.c_str(), argv);
+  fmt::print(stderr, "csipos {}: cannot start '{}': {}\n", command, path.string(), std::strerror(errno));
+  return 1;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  // Large training batches and capture rows allocate and free hundreds of MB; keep freed memory
-  // for reuse (core/heap_policy.h: ~1.5x training throughput, measured).
-  csipos::use_reusable_heap();
-  CLI::App app{"csipos: CSI-based indoor positioning with probability fusion"};
+  if (argc > 1) {
+    for (const auto c : model_commands) {
+      if (c == argv[1]) return run_model_command(c, argv);
+    }
+  }
+  CLI::App app{"csipos: CSI-based indoor positioning with probability fusion", "csipos"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "csipos 0.1.0");
   csipos::app::add_simulate_command(app);
   csipos::app::add_sim_stats_command(app);
   csipos::app::add_inspect_command(app);
   csipos::app::add_features_command(app);
-  csipos::app::add_train_command(app);
-  csipos::app::add_predict_command(app);
+  // Listed in --help here; run by csipos-model (above).
+  app.add_subcommand("train", "train a positioning network on a dataset");
+  app.add_subcommand("predict", "apply a trained model to a dataset");
   csipos::app::add_evaluate_command(app);
   csipos::app::add_fuse_command(app);
-  csipos::app::add_experiment_command(app);
+  app.add_subcommand("experiment", "train, fuse and evaluate the paper's methods; write a report");
   csipos::app::add_import_command(app);
   csipos::app::add_match_command(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  } catch (const csipos::error& e) {
-    fmt::print(stderr, "csipos: error: {}\n", e.what());
-    return 1;
-  } catch (const csipos::internal_error& e) {
-    fmt::print(stderr, "csipos: {} (please report this)\n", e.what());
-    return 70;
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "csipos: error: {}\n", e.what());
-    return 1;
-  }
-  return 0;
+  return csipos::app::run_cli(app, argc, argv);
 }

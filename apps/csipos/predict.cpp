@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // csipos predict --model model.ckpt --in test.h5 --out pred.h5
 #include "commands.h"
-#include "csipos/eval/pipeline.h"
+#include "csipos/model/checkpoint.h"
+#include "csipos/model/model.h"
 
 #include <fmt/format.h>
 
@@ -22,13 +23,14 @@ void add_predict_command(CLI::App& app) {
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
   cmd->callback([o] {
     const auto start = std::chrono::steady_clock::now();
-    const auto m = eval::load_model(o->model);
+    const auto m = model::load_model(o->model);
     const io::dataset_reader reader(o->in);
-    auto p = eval::predict(m, reader, o->threads > 0 ? o->threads : default_thread_count());
+    auto p = model::predict(m, reader, o->threads > 0 ? o->threads : default_thread_count());
     p.model = o->model;
-    p.method = fmt::format("1 NN, {}", m.spec.ap == -1 ? "stacked features"
-                                                       : fmt::format("AP{} TX{}", m.spec.ap + 1,
-                                                                     m.spec.tx == -1 ? std::string("all") : std::to_string(m.spec.tx + 1)));
+    const auto& in = m.spec.input;
+    p.method = fmt::format("1 NN, {}", in.stacked() ? std::string("stacked features")
+                                                    : fmt::format("AP{} TX{}", *in.ap + 1,
+                                                                  in.tx ? std::to_string(*in.tx + 1) : std::string("all")));
     io::write_prediction_file(o->out, p);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     fmt::print("predicted {} rows of '{}' ({} dropped) with '{}' in {:.2f} s; wrote '{}'\n", p.num_rows, o->in,

@@ -2,7 +2,7 @@
 // csipos simulate --scenario NAME --out DIR [--train N] [--test N] [--seed S] [--config FILE]
 #include "commands.h"
 #include "csipos/core/error.h"
-#include "csipos/sim/campaign.h"
+#include "csipos/pipeline/campaign.h"
 #include "progress_bar.h"
 #include "scenario_options.h"
 
@@ -29,7 +29,7 @@ void run_simulate(const simulate_options& o) {
     return;
   }
   if (o.out_dir.empty()) raise("simulate: --out DIR is required");
-  sim::campaign_request request;
+  pipeline::campaign_request request;
   request.scenario = s;
   request.seed = o.seed;
   request.num_train = o.num_train.value_or(static_cast<std::size_t>(s.default_num_train));
@@ -43,7 +43,7 @@ void run_simulate(const simulate_options& o) {
              request.num_threads);
   progress_bar bar("simulate", "rows");
   request.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total); };
-  const auto summary = sim::simulate_campaign(request);
+  const auto summary = pipeline::simulate_campaign(request);
   bar.finish();
   const double rows = static_cast<double>(summary.num_train + summary.num_test);
   fmt::print("wrote {} ({} rows) and {} ({} rows) in {:.1f} s ({:.0f} rows/s)\n",

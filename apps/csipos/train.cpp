@@ -3,11 +3,13 @@
 //   [--features autocorr|autocorr-freq|beamspace] [--output probmap|coords] [--grid 22 | --grid-file F]
 #include "commands.h"
 #include "csipos/core/error.h"
-#include "csipos/eval/pipeline.h"
+#include "csipos/model/checkpoint.h"
+#include "csipos/model/model.h"
 
 #include <fmt/format.h>
 
 #include <cmath>
+#include <optional>
 
 namespace csipos::app {
 namespace {
@@ -21,11 +23,12 @@ struct train_options {
   bool compact = true, quiet = false;
   int taps = 0, first_tap = 0, threads = 0;
   nn::training_config training;
-  eval::augmentation_config augmentation;
+  pipeline::augmentation_config augmentation;
 };
 
-int parse_index(const std::string& text, const char* option) {
-  if (text == "all") return -1;
+// An index, or 'all' (empty).
+std::optional<int> parse_index(const std::string& text, const char* option) {
+  if (text == "all") return std::nullopt;
   try {
     std::size_t used = 0;
     const int v = std::stoi(text, &used);
@@ -36,20 +39,20 @@ int parse_index(const std::string& text, const char* option) {
 }
 
 void run_train(train_options o) {
-  eval::model_spec spec;
-  spec.features.type = features::feature_type_from_string(o.features);
-  spec.features.delay = features::delay_method_from_string(o.delay);
-  spec.features.num_taps = o.taps;
-  spec.features.first_tap = o.first_tap;
-  spec.features.compact = o.compact;
-  spec.ap = parse_index(o.ap, "--ap");
-  spec.tx = parse_index(o.tx, "--tx");
+  model::model_spec spec;
+  spec.input.features.type = features::feature_type_from_string(o.features);
+  spec.input.features.delay = features::delay_method_from_string(o.delay);
+  spec.input.features.num_taps = o.taps;
+  spec.input.features.first_tap = o.first_tap;
+  spec.input.features.compact = o.compact;
+  spec.input.ap = parse_index(o.ap, "--ap");
+  spec.input.tx = parse_index(o.tx, "--tx");
   spec.network.output = nn::output_kind_from_string(o.output);
   if (!o.hidden.empty()) spec.network.hidden = o.hidden;
   spec.training = o.training;
   spec.training.threads = o.threads > 0 ? o.threads : default_thread_count();
   spec.augmentation = o.augmentation;
-  if (spec.augmentation.enabled) eval::validate(spec.augmentation);
+  if (spec.augmentation.enabled) pipeline::validate(spec.augmentation);
   spec.grid.file = o.grid_file;
   spec.grid.margin_m = o.margin_m;
   spec.targets.epsilon_m = o.epsilon_m;
@@ -69,8 +72,8 @@ void run_train(train_options o) {
     fmt::print(stderr, "epoch {:3}/{}  loss {:.5f}  {}  lr {:.2e}  {:.0f} samples/s\n", e.epoch, epochs, e.train_loss,
                validation, e.learning_rate, e.samples_per_s);
   };
-  const auto m = eval::train_model(reader, spec, progress);
-  eval::save_model(m, o.out);
+  const auto m = model::train_model(reader, spec, progress);
+  model::save_model(m, o.out);
   const std::string kept = m.report.num_validation == 0
                                ? fmt::format("no validation rows, the last epoch ({}) kept", m.report.best_epoch)
                                : fmt::format("best epoch {} with validation mean error {:.2f} cm", m.report.best_epoch,

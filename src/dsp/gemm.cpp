@@ -4,6 +4,7 @@
 #include "csipos/core/check.h"
 
 #include <cblas.h>
+#include <omp.h>
 
 namespace csipos::dsp {
 
@@ -36,6 +37,13 @@ void gemm_f32_bt(std::size_t m, std::size_t n, std::size_t k, std::span<const fl
               static_cast<blasint>(k), 0.0f, c.data(), static_cast<blasint>(n));
 }
 
-void set_blas_threads(int num_threads) { openblas_set_num_threads(num_threads); }
+// OpenBLAS (OpenMP build) sizes each call by the calling thread's OpenMP setting; its own getter
+// reports a process-wide value another thread may just have set, so the calling thread's setting
+// is read from OpenMP, and set unconditionally.
+blas_thread_scope::blas_thread_scope(int num_threads) : previous_(omp_get_max_threads()) {
+  openblas_set_num_threads(num_threads);
+}
+
+blas_thread_scope::~blas_thread_scope() { openblas_set_num_threads(previous_); }
 
 }  // namespace csipos::dsp

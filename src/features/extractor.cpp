@@ -2,6 +2,7 @@
 #include "csipos/features/extractor.h"
 
 #include "csipos/core/check.h"
+#include "csipos/core/parallel.h"
 #include "csipos/dsp/dft.h"
 #include "csipos/dsp/gemm.h"
 #include "csipos/features/autocorrelation.h"
@@ -10,9 +11,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <exception>
-#include <mutex>
-#include <thread>
 
 namespace csipos::features {
 
@@ -50,29 +48,11 @@ std::size_t feature_extractor::extract(std::span<const cf32> csi, std::size_t nu
   const std::size_t num_blocks = (num_samples + block_samples - 1) / block_samples;
   const std::size_t blocks_per_thread = (num_blocks + num_threads_ - 1) / num_threads_;
   const std::size_t per_thread = blocks_per_thread * block_samples;
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  std::vector<std::thread> threads;
-  for (int t = 0; t < num_threads_; ++t) {
-    const std::size_t first = std::min(num_samples, t * per_thread);
-    const std::size_t count = std::min(per_thread, num_samples - first);
-    if (count == 0) continue;
-    auto work = [&, first, count] {
-      try {
-        extract_range(csi, first, count, features, valid);
-      } catch (...) {
-        std::lock_guard lock(failure_mutex);
-        if (!failure) failure = std::current_exception();
-      }
-    };
-    if (t + 1 == num_threads_) {
-      work();
-    } else {
-      threads.emplace_back(work);
-    }
-  }
-  for (auto& th : threads) th.join();
-  if (failure) std::rethrow_exception(failure);
+  const std::size_t num_ranges = num_samples == 0 ? 0 : (num_samples + per_thread - 1) / per_thread;
+  parallel_for(num_ranges, num_threads_, [&](std::size_t t) {
+    const std::size_t first = t * per_thread;
+    extract_range(csi, first, std::min(per_thread, num_samples - first), features, valid);
+  });
   return static_cast<std::size_t>(std::count(valid.begin(), valid.end(), std::uint8_t{1}));
 }
 
@@ -80,8 +60,8 @@ void feature_extractor::extract_range(std::span<const cf32> csi, std::size_t fir
                                       std::size_t count, std::span<float> features,
                                       std::span<std::uint8_t> valid) const {
   // One BLAS thread per worker: our threads already share the cores, and OpenBLAS's OpenMP
-  // partitioning (whose thread count is a per-thread setting) must not change the rounding.
-  dsp::set_blas_threads(1);
+  // partitioning must not change the rounding (dsp/gemm.h: the setting is the calling thread's).
+  const dsp::blas_thread_scope one_blas_thread(1);
   const std::size_t w = static_cast<std::size_t>(numerology_.num_subcarriers);
   const std::size_t mr = static_cast<std::size_t>(num_rx_), mt = static_cast<std::size_t>(num_tx_);
   const std::size_t c = static_cast<std::size_t>(num_taps_);

@@ -3,5 +3,5 @@
 # trained with its analytic gradient, linear_fusion.h).
 csipos_add_module(fusion
   SOURCES averaging.cpp probability_conflation.cpp gaussian_conflation.cpp linear_fusion.cpp
-          transfer.cpp
-  DEPS csipos::core)
+          transfer.cpp fuse_sample.cpp
+  DEPS csipos::core csipos::grid)

@@ -144,4 +144,13 @@ void covariance(const grid& g, std::span<const float> pmf, std::span<double> cov
   }
 }
 
+void map_moments(const grid& g, std::span<const float> pmf, std::span<double> x_hat, std::span<double> variance) {
+  const auto d = static_cast<std::size_t>(g.num_dims);
+  CSIPOS_CHECK(x_hat.size() == d && variance.size() == d && d <= 3);
+  std::array<double, 9> cov{};
+  expected_location(g, pmf, x_hat);
+  covariance(g, pmf, std::span<double>(cov.data(), d * d));
+  for (std::size_t j = 0; j < d; ++j) variance[j] = cov[j * d + j];
+}
+
 }  // namespace csipos::grid

@@ -181,7 +181,7 @@ void dense_network::forward(std::span<const float> features, std::size_t n, std:
   thread_local std::vector<float> ping, pong;
   ping.resize(n * widest);
   pong.resize(n * widest);
-  if (n > 1 || precision_ == weight_precision::f32) dsp::set_blas_threads(threads);
+  const dsp::blas_thread_scope blas_threads(n > 1 || precision_ == weight_precision::f32 ? threads : 1);
   std::span<const float> in = features;
   for (std::size_t i = 0; i < layers_.size(); ++i) {
     const auto& l = layers_[i];

@@ -13,6 +13,7 @@ if(CSIPOS_BUILD_APPS)
   add_test(NAME cli_features
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_features_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(cli_features PROPERTIES LABELS "integration;features" TIMEOUT 300)
+  if(CSIPOS_WITH_TORCH)  # train, predict and experiment run in csipos-model
   add_test(NAME cli_train_predict
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_train_predict_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(cli_train_predict PROPERTIES LABELS "integration;nn;torch" TIMEOUT 600)
@@ -25,4 +26,5 @@ if(CSIPOS_BUILD_APPS)
   set_tests_properties(cli_import_match PROPERTIES LABELS "integration;io;torch" TIMEOUT 600
                        SKIP_RETURN_CODE 77)
   set_tests_properties(cli_experiment_fuse PROPERTIES LABELS "integration;fusion;eval;torch" TIMEOUT 600)
+  endif()
 endif()

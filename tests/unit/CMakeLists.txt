@@ -13,7 +13,7 @@ csipos_add_test(test_io
 target_include_directories(test_io PRIVATE ${HDF5_INCLUDE_DIRS})
 csipos_add_test(test_sim
   SOURCES sim/image_source_test.cpp sim/frequency_response_test.cpp sim/impairments_test.cpp
-          sim/trajectory_test.cpp sim/scenario_test.cpp sim/simulator_test.cpp
+          sim/trajectory_test.cpp sim/scenario_test.cpp
           sim/clusters_test.cpp
   DEPS csipos::sim csipos::io LABELS sim)
 csipos_add_test(test_features
@@ -29,10 +29,13 @@ if(CSIPOS_WITH_TORCH)
     SOURCES nn/model_test.cpp
     DEPS csipos::nn ${TORCH_LIBRARIES} LABELS "nn;torch")
   target_include_directories(test_nn PRIVATE ${PROJECT_SOURCE_DIR}/src)
-  csipos_add_test(test_eval SOURCES eval/metrics_test.cpp eval/locator_test.cpp eval/augmentation_test.cpp
-    DEPS csipos::eval csipos::sim LABELS "eval;torch")
+  csipos_add_test(test_model SOURCES model/locator_test.cpp
+    DEPS csipos::model csipos::sim LABELS "model;torch")
   target_compile_options(test_nn PRIVATE -Wno-conversion -Wno-shadow -Wno-pedantic -Wno-unused-parameter)
 endif()
+csipos_add_test(test_eval SOURCES eval/metrics_test.cpp DEPS csipos::eval LABELS eval)
+csipos_add_test(test_pipeline SOURCES pipeline/augmentation_test.cpp pipeline/campaign_test.cpp
+  DEPS csipos::pipeline LABELS pipeline)
 csipos_add_test(test_fusion
   SOURCES fusion/fusion_test.cpp
   DEPS csipos::fusion LABELS fusion)

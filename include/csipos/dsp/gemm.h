@@ -20,7 +20,21 @@ void gemm_cf32(std::size_t m, std::size_t n, std::size_t k, std::span<const cf32
 void gemm_f32_bt(std::size_t m, std::size_t n, std::size_t k, std::span<const float> a,
                  std::span<const float> b, std::span<float> c);
 
-/// Threads OpenBLAS may use for one call (process-wide setting of the library).
-void set_blas_threads(int num_threads);
+/// The BLAS thread count of the calling thread while the scope lives, then the previous one.
+/// With the OpenMP build of OpenBLAS the count is the calling thread's OpenMP setting, so one
+/// thread's scope does not change another's. The thread policy (docs/architecture.md): csipos
+/// never sets BLAS threads outside such a scope - the feature extractor's workers run BLAS on one
+/// thread each (they already share the cores), a batch network product uses the threads its
+/// caller gives it.
+class blas_thread_scope {
+ public:
+  explicit blas_thread_scope(int num_threads);
+  ~blas_thread_scope();
+  blas_thread_scope(const blas_thread_scope&) = delete;
+  blas_thread_scope& operator=(const blas_thread_scope&) = delete;
+
+ private:
+  int previous_;
+};
 
 }  // namespace csipos::dsp

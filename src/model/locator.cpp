@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "csipos/eval/locator.h"
+#include "csipos/model/locator.h"
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
-#include "csipos/eval/fuse.h"
+#include "csipos/fusion/fuse_sample.h"
 
 #include <fmt/format.h>
 
@@ -12,25 +12,25 @@
 #include <cmath>
 #include <limits>
 
-namespace csipos::eval {
+namespace csipos::model {
 
 // Features shared by the per-TX networks of one AP: the extractor computes every TX antenna's
 // vector anyway, so it runs once per AP and each network reads its TX antenna's slice.
 struct locator::shared_features {
-  std::unique_ptr<chunk_feature_extractor> extractor;
-  mutable chunk_feature_extractor::rows rows;
+  std::unique_ptr<pipeline::chunk_feature_extractor> extractor;
+  pipeline::chunk_feature_extractor::rows rows;
 };
 
 struct locator::network_slot {
   explicit network_slot(trained_model m) : model(std::move(m)) {}
   trained_model model;
-  std::unique_ptr<chunk_feature_extractor> extractor;  // when not shared
-  int shared = -1;                                     // index into shared_, or -1
+  std::unique_ptr<pipeline::chunk_feature_extractor> extractor;  // when not shared
+  std::optional<std::size_t> shared;                   // index into shared_, when shared
   std::size_t offset = 0;                              // of this network's slice in the shared row
   nn::dense_network dense;
-  // Scratch reused across calls (a locator is used from one thread at a time).
-  mutable chunk_feature_extractor::rows rows;
-  mutable std::vector<float> input, out;
+  // Buffers reused across calls (locate is not const: one thread at a time).
+  pipeline::chunk_feature_extractor::rows rows;
+  std::vector<float> input, out;
 };
 
 locator::locator(std::vector<trained_model> models, const io::dataset_header& header, const locator_config& config,
@@ -44,27 +44,28 @@ locator::locator(std::vector<trained_model> models, const io::dataset_header& he
     const auto& spec = n->model.spec;
     // One thread per extractor: locate() runs extractors and networks in parallel instead.
     std::size_t features = 0;
-    if (spec.ap >= 0 && spec.tx >= 0) {
-      model_spec all_tx = spec;
-      all_tx.tx = -1;
+    const auto& in = spec.input;
+    if (in.ap && in.tx) {
+      pipeline::feature_selection all_tx = in;
+      all_tx.tx.reset();
       all_tx.features.per_tx = true;  // the same per-TX normalisation a single-TX network sees
-      const auto key = fmt::format("{}|{}|{}|{}|{}|{}", spec.ap, features::to_string(spec.features.type),
-                                   features::to_string(spec.features.delay), spec.features.num_taps,
-                                   spec.features.first_tap, spec.features.compact);
+      const auto key = fmt::format("{}|{}|{}|{}|{}|{}", *in.ap, features::to_string(in.features.type),
+                                   features::to_string(in.features.delay), in.features.num_taps,
+                                   in.features.first_tap, in.features.compact);
       auto it = std::find(shared_keys_.begin(), shared_keys_.end(), key);
       if (it == shared_keys_.end()) {
         auto sf = std::make_unique<shared_features>();
-        sf->extractor = make_feature_extractor(all_tx, header, "the locator's input", 1);
+        sf->extractor = std::make_unique<pipeline::chunk_feature_extractor>(header, "the locator's input", all_tx, 1);
         shared_.push_back(std::move(sf));
         shared_keys_.push_back(key);
         it = shared_keys_.end() - 1;
       }
-      n->shared = static_cast<int>(it - shared_keys_.begin());
-      const auto& x = *shared_[static_cast<std::size_t>(n->shared)]->extractor;
+      n->shared = static_cast<std::size_t>(it - shared_keys_.begin());
+      const auto& x = *shared_[*n->shared]->extractor;
       features = x.features_per_tx(0);
-      n->offset = static_cast<std::size_t>(spec.tx) * features;
+      n->offset = static_cast<std::size_t>(*in.tx) * features;
     } else {
-      n->extractor = make_feature_extractor(spec, header, "the locator's input", 1);
+      n->extractor = std::make_unique<pipeline::chunk_feature_extractor>(header, "the locator's input", in, 1);
       features = n->extractor->num_features();
     }
     if (features != n->model.model.num_features()) {
@@ -92,7 +93,7 @@ locator::locator(std::vector<trained_model> models, const io::dataset_header& he
 
 locator::~locator() = default;
 
-void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::span<double> variance) const {
+void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::span<double> variance) {
   const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(num_dims_), b_count = nets_.size();
   CSIPOS_CHECK(x.size() == n * d && variance.size() == n * d);
   // The networks run side by side, each on one thread: a batch-1 pass is a chain of small
@@ -108,8 +109,8 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
     auto& slot = *nets_[b];
     const std::size_t f = slot.dense.num_features();
     std::span<const float> input;
-    if (slot.shared >= 0) {
-      const auto& sf = *shared_[static_cast<std::size_t>(slot.shared)];
+    if (slot.shared) {
+      const auto& sf = *shared_[*slot.shared];
       const std::size_t row = sf.rows.values.size() / std::max<std::size_t>(1, n);
       slot.rows.keep = sf.rows.keep;
       if (n == 1) {
@@ -130,17 +131,15 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
     slot.dense.forward(input, n, slot.out, inner);
   }
   const std::size_t k = nets_[0]->model.grid.size();
-  auto& means = scratch_means_;
-  auto& variances = scratch_variances_;
-  auto& stacked = scratch_maps_;
-  auto& fused = scratch_fused_;
+  auto& means = means_;
+  auto& variances = variances_;
+  auto& stacked = maps_;
+  auto& fused = fused_;
   means.resize(b_count * d);
   variances.resize(b_count * d);
   stacked.resize(b_count * k);
   fused.resize(k);
-  std::array<double, 9> cov{};
-  const std::span<double> cov_dd(cov.data(), d * d);
-  fuse_options options;
+  fusion::fuse_options options;
   options.method = config_.method;
   options.conflation = config_.conflation;
   for (std::size_t i = 0; i < n; ++i) {
@@ -158,9 +157,7 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
       const std::span<const float> o(slot.out.data() + i * outputs, outputs);
       const std::span<double> mean(means.data() + b * d, d);
       if (slot.model.spec.network.output == nn::output_kind::probmap) {
-        grid::expected_location(slot.model.grid, o, mean);
-        grid::covariance(slot.model.grid, o, cov_dd);
-        for (std::size_t a = 0; a < d; ++a) variances[b * d + a] = cov[a * d + a];
+        grid::map_moments(slot.model.grid, o, mean, std::span<double>(variances.data() + b * d, d));
         if (k == outputs) std::copy(o.begin(), o.end(), stacked.begin() + static_cast<std::ptrdiff_t>(b * k));
       } else {
         for (std::size_t a = 0; a < d; ++a) mean[a] = o[a], variances[b * d + a] = 0.0;
@@ -171,8 +168,8 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
       std::copy(variances.begin(), variances.end(), vi.begin());
       continue;
     }
-    fuse_sample(options, nets_[0]->model.grid, means, variances, stacked, nn_ ? &*nn_ : nullptr, xi, vi, fused);
+    fusion::fuse_sample(options, nets_[0]->model.grid, means, variances, stacked, nn_ ? &*nn_ : nullptr, xi, vi, fused);
   }
 }
 
-}  // namespace csipos::eval
+}  // namespace csipos::model

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "csipos/eval/augmentation.h"
+#include "csipos/pipeline/augmentation.h"
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
@@ -7,7 +7,7 @@
 
 #include <cmath>
 
-namespace csipos::eval {
+namespace csipos::pipeline {
 
 void validate(const augmentation_config& c) {
   if (!(c.rx_gain_std_db >= 0.0 && c.rx_gain_std_db <= 20.0)) {
@@ -38,4 +38,4 @@ void augment_row(std::span<cf32> csi, const ofdm_numerology& numerology, int num
   sim::add_noise(csi, numerology, num_rx * num_tx, config.snr_db, engine);
 }
 
-}  // namespace csipos::eval
+}  // namespace csipos::pipeline

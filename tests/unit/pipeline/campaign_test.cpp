@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/core/error.h"
 #include "csipos/io/dataset.h"
-#include "csipos/sim/campaign.h"
+#include "csipos/pipeline/campaign.h"
+#include "csipos/sim/campaign_paths.h"
 #include "csipos/sim/channel_model.h"
 
 #include <gtest/gtest.h>
@@ -11,7 +12,9 @@
 #include <fstream>
 #include <iterator>
 
-namespace csipos::sim {
+namespace csipos::pipeline {
+
+using namespace sim;
 namespace {
 
 class temp_dir {
@@ -162,4 +165,4 @@ TEST(simulator, bad_requests_are_refused_before_anything_is_written) {
 }
 
 }  // namespace
-}  // namespace csipos::sim
+}  // namespace csipos::pipeline

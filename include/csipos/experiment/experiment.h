@@ -13,14 +13,14 @@
 #pragma once
 
 #include "csipos/eval/metrics.h"
-#include "csipos/eval/pipeline.h"
+#include "csipos/model/model.h"
 #include "csipos/io/dataset.h"
 
 #include <functional>
 #include <string>
 #include <vector>
 
-namespace csipos::eval {
+namespace csipos::experiment {
 
 /// Suite names, in the order `paper` runs them.
 std::vector<std::string> suite_names();
@@ -35,7 +35,7 @@ struct experiment_config {
   std::vector<std::string> suites{"paper"};
   /// Recipe shared by every network: network widths, training, grid, targets, feature options
   /// (type, AP and TX are set per method).
-  model_spec base;
+  model::model_spec base;
   /// The grid-sweep suite's K values.
   std::vector<int> sweep_counts{4, 6, 12, 22, 32, 42};
   /// Add the offset-invariant row to each paper suite.
@@ -46,7 +46,7 @@ struct experiment_config {
 /// One row of a results table.
 struct method_result {
   std::string suite, name, features;
-  error_summary summary;
+  eval::error_summary summary;
   /// Reals per sample sent to the central processor.
   std::size_t transfer_reals = 0;
   /// Training time of everything the method needs [s] (shared networks counted in full).
@@ -89,4 +89,4 @@ experiment_report run_experiment(const io::dataset_reader& train, const io::data
                                  const experiment_config& config,
                                  const std::function<void(const std::string&)>& progress = {});
 
-}  // namespace csipos::eval
+}  // namespace csipos::experiment

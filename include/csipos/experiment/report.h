@@ -5,13 +5,13 @@
 // is written to a temporary name and renamed, so an interrupted run leaves no half file.
 #pragma once
 
-#include "csipos/eval/experiment.h"
+#include "csipos/experiment/experiment.h"
 
 #include <filesystem>
 #include <string>
 #include <vector>
 
-namespace csipos::eval {
+namespace csipos::experiment {
 
 /// results.json as text (ordered keys: scenario, n_train, n_test, grid, methods, ...).
 std::string results_json(const experiment_report& report);
@@ -26,4 +26,4 @@ void write_text_file(const std::filesystem::path& path, const std::string& text)
 std::vector<std::string> write_plots(const experiment_report& report, const std::filesystem::path& dir,
                                      std::string& why_not);
 
-}  // namespace csipos::eval
+}  // namespace csipos::experiment

@@ -5,10 +5,10 @@
 // in bench/bench_locate.cpp.
 #pragma once
 
-#include "csipos/eval/pipeline.h"
 #include "csipos/fusion/linear_fusion.h"
 #include "csipos/fusion/probability_conflation.h"
 #include "csipos/fusion/transfer.h"
+#include "csipos/model/model.h"
 #include "csipos/nn/dense_network.h"
 
 #include <memory>
@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-namespace csipos::eval {
+namespace csipos::model {
 
 struct locator_config {
   /// How the maps of several networks combine (ignored for a single network).
@@ -40,7 +40,9 @@ class locator {
 
   /// Positions x [n, D] and per-axis variances [n, D] for the n rows of `chunk` (every AP's
   /// CSI). Rows some network cannot use (an AP did not hear the packet, zero CSI) get NaN.
-  void locate(const io::dataset_chunk& chunk, std::span<double> x, std::span<double> variance) const;
+  /// Not const: it reuses its buffers, so one thread at a time calls it (it runs its own
+  /// threads inside, config.threads).
+  void locate(const io::dataset_chunk& chunk, std::span<double> x, std::span<double> variance);
 
  private:
   struct network_slot;
@@ -48,12 +50,12 @@ class locator {
   std::vector<std::unique_ptr<network_slot>> nets_;
   std::vector<std::unique_ptr<shared_features>> shared_;
   std::vector<std::string> shared_keys_;
-  // Per-sample fusion scratch, reused across calls (one thread at a time).
-  mutable std::vector<double> scratch_means_, scratch_variances_;
-  mutable std::vector<float> scratch_maps_, scratch_fused_;
+  // Per-sample fusion buffers, reused across calls.
+  std::vector<double> means_, variances_;
+  std::vector<float> maps_, fused_;
   locator_config config_;
   std::optional<fusion::linear_fusion> nn_;
   int num_dims_ = 2;
 };
 
-}  // namespace csipos::eval
+}  // namespace csipos::model

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Simulating whole measurement campaigns into dataset files: the robot's training and test
 // paths, the channel at every packet for every AP, written chunk by chunk to train.h5 and
-// test.h5 (DESIGN.md section 3).
+// test.h5 (DESIGN.md section 3). The simulator computes the channels (sim/); this floor writes
+// them.
 #pragma once
 
 #include "csipos/sim/scenario.h"
@@ -11,7 +12,7 @@
 #include <functional>
 #include <string>
 
-namespace csipos::sim {
+namespace csipos::pipeline {
 
 /// What to simulate and where to put it.
 struct campaign_request {
@@ -40,16 +41,8 @@ struct campaign_summary {
   double elapsed_s = 0.0;
 };
 
-/// The robot poses of the training and the test campaign. For a holdout test trajectory both
-/// come from one walk, of which a random 20 % (num_test rows) are the test rows.
-struct campaign_paths {
-  std::vector<pose> train, test;
-};
-campaign_paths plan_paths(const scenario& s, std::uint64_t seed, std::size_t num_train,
-                          std::size_t num_test);
-
 /// Simulates and writes both files; throws csipos::error on invalid input or I/O failure,
 /// in which case no partial file is left behind.
 campaign_summary simulate_campaign(const campaign_request& request);
 
-}  // namespace csipos::sim
+}  // namespace csipos::pipeline

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "csipos/eval/report.h"
+#include "csipos/experiment/report.h"
 
 #include "csipos/core/error.h"
 
@@ -13,7 +13,7 @@
 #include <map>
 #include <sstream>
 
-namespace csipos::eval {
+namespace csipos::experiment {
 
 namespace {
 
@@ -262,4 +262,4 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
   return pngs;
 }
 
-}  // namespace csipos::eval
+}  // namespace csipos::experiment

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // The deployed path (locator: features -> folded networks -> fusion) gives the same positions
 // as the file-based path (predict -> fuse_predictions) on the same data.
-#include "csipos/eval/fuse.h"
-#include "csipos/eval/locator.h"
-#include "csipos/sim/campaign.h"
+#include "csipos/model/locator.h"
+#include "csipos/pipeline/campaign.h"
+#include "csipos/pipeline/prediction_fusion.h"
 
 #include <gtest/gtest.h>
 
@@ -11,28 +11,28 @@
 
 #include <cmath>
 
-namespace csipos::eval {
+namespace csipos::model {
 namespace {
 
 class locator_test : public testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = std::filesystem::temp_directory_path() / ("csipos-locator-" + std::to_string(::getpid()));
-    sim::campaign_request r;
+    pipeline::campaign_request r;
     r.scenario = sim::preset("livingroom-multipoint");
     r.num_train = 300;
     r.num_test = 40;
     r.out_dir = dir_;
-    sim::simulate_campaign(r);
+    pipeline::simulate_campaign(r);
   }
   static void TearDownTestSuite() { std::filesystem::remove_all(dir_); }
 
   static trained_model tiny_model(const io::dataset_reader& train, int ap, int tx) {
     model_spec s;
-    s.features.type = features::feature_type::autocorr_freq;
-    s.features.compact = true;
-    s.ap = ap;
-    s.tx = tx;
+    s.input.features.type = features::feature_type::autocorr_freq;
+    s.input.features.compact = true;
+    s.input.ap = ap;
+    s.input.tx = tx;
     s.network.hidden = {24, 20, 16, 12, 12};
     s.training.epochs = 2;
     s.training.batch_size = 32;
@@ -51,7 +51,7 @@ TEST_F(locator_test, single_network_matches_predict) {
   nets.push_back(std::move(m));
   locator_config config;
   config.threads = 2;
-  const locator loc(std::move(nets), test.header(), config);
+  locator loc(std::move(nets), test.header(), config);
   const auto chunk = test.read(0, test.num_samples());
   std::vector<double> x(chunk.num_samples * 2), v(chunk.num_samples * 2);
   loc.locate(chunk, x, v);
@@ -77,16 +77,16 @@ TEST_F(locator_test, fused_networks_match_fuse_predictions) {
   }
   for (const auto method : {fusion::method::averaging, fusion::method::gaussian_conflation,
                             fusion::method::probability_conflation}) {
-    fuse_options o;
+    fusion::fuse_options o;
     o.method = method;
-    const auto expected = fuse_predictions(preds, o).predictions;
+    const auto expected = pipeline::fuse_predictions(preds, o).predictions;
     for (const auto precision : {nn::weight_precision::f32, nn::weight_precision::f16}) {
       std::vector<trained_model> again;  // the same seed trains the same weights
       for (int ap = 0; ap < 2; ++ap) again.push_back(tiny_model(train, ap, 1));
       locator_config config;
       config.method = method;
       config.precision = precision;
-      const locator loc(std::move(again), test.header(), config);
+      locator loc(std::move(again), test.header(), config);
       const auto chunk = test.read(0, test.num_samples());
       std::vector<double> x(chunk.num_samples * 2), v(chunk.num_samples * 2);
       loc.locate(chunk, x, v);
@@ -98,4 +98,4 @@ TEST_F(locator_test, fused_networks_match_fuse_predictions) {
 }
 
 }  // namespace
-}  // namespace csipos::eval
+}  // namespace csipos::model

@@ -4,22 +4,13 @@
 // rows still fuse on the rows they share.
 #pragma once
 
-#include "csipos/fusion/linear_fusion.h"
+#include "csipos/fusion/fuse_sample.h"
 #include "csipos/grid/grid.h"
-#include "csipos/fusion/probability_conflation.h"
-#include "csipos/fusion/transfer.h"
 #include "csipos/io/prediction_file.h"
 
 #include <span>
 
-namespace csipos::eval {
-
-struct fuse_options {
-  fusion::method method = fusion::method::gaussian_conflation;
-  fusion::conflation_config conflation;
-  /// Gaussian conflation's variance floor [m^2] (fusion/gaussian_conflation.h).
-  double variance_floor_m2 = 1e-6;
-};
+namespace csipos::pipeline {
 
 /// Rows of `inputs` aligned on the source rows they all contain (in increasing source row):
 /// row_index[b][i] is the row of input b for the i-th shared source row.
@@ -43,16 +34,6 @@ struct fused_predictions {
   std::size_t num_floored = 0;
 };
 
-/// One sample: B' maps over `g` with their means [B', D] and per-axis variances [B', D], and the
-/// maps themselves stacked [B', K] -> fused position x [D] and per-axis variance [D].
-/// Probability conflation also writes the fused map to `fused_map` [K] and returns whether the
-/// floor rule decided it (disjoint maps); the other methods leave `fused_map` alone. `nn` is
-/// required for nn_fusion. The one place the fusion rules meet the maps' moments: used by
-/// fuse_predictions (files) and the locator (deployed).
-bool fuse_sample(const fuse_options& options, const grid::grid& g, std::span<const double> means,
-                 std::span<const double> variances, std::span<const float> maps, const fusion::linear_fusion* nn,
-                 std::span<double> x, std::span<double> variance, std::span<float> fused_map);
-
 /// The predictions with every map interpolated onto a regular grid `factor` times finer
 /// (grid/refine.h) and their means and per-axis variances recomputed from the refined maps:
 /// probability conflation then multiplies maps that have room between the training grid's
@@ -71,7 +52,7 @@ io::prediction_file ensemble_mean(std::span<const io::prediction_file> members, 
 
 /// Fuses aligned rows. `nn` is required for method nn_fusion (trained weights), else ignored.
 fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
-                                   const fuse_options& options,
+                                   const fusion::fuse_options& options,
                                    const fusion::linear_fusion* nn = nullptr);
 
-}  // namespace csipos::eval
+}  // namespace csipos::pipeline

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "csipos/eval/experiment.h"
+#include "csipos/experiment/experiment.h"
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
-#include "csipos/eval/fuse.h"
+#include "csipos/pipeline/prediction_fusion.h"
 
 #include <fmt/format.h>
 
@@ -12,7 +12,10 @@
 #include <map>
 #include <memory>
 
-namespace csipos::eval {
+namespace csipos::experiment {
+
+using model::model_spec;
+using model::trained_model;
 
 std::vector<std::string> suite_names() {
   return {"multi-antenna", "multi-point", "multi-point-multi-antenna", "compare", "grid-sweep"};
@@ -64,8 +67,9 @@ struct trained_net {
 };
 
 std::string net_label(const model_spec& s) {
-  if (s.ap == -1) return "1 NN, stacked features";
-  return s.tx == -1 ? fmt::format("1 NN, AP{}", s.ap + 1) : fmt::format("1 NN, AP{} TX{}", s.ap + 1, s.tx + 1);
+  const auto& in = s.input;
+  if (in.stacked()) return "1 NN, stacked features";
+  return in.tx ? fmt::format("1 NN, AP{} TX{}", *in.ap + 1, *in.tx + 1) : fmt::format("1 NN, AP{}", *in.ap + 1);
 }
 
 class runner {
@@ -86,15 +90,15 @@ class runner {
     const auto& h = train_.header();
     const int num_aps = static_cast<int>(h.aps.size()), num_tx = h.aps[0].num_tx;
     std::vector<model_spec> parts;
-    model_spec stacked = spec(features::feature_type::autocorr, 0, -1, nn::output_kind::probmap);
+    model_spec stacked = spec(features::feature_type::autocorr, 0, std::nullopt, nn::output_kind::probmap);
     if (suite == "multi-antenna") {
       if (num_tx < 2) raise("suite multi-antenna needs >= 2 TX antennas; '{}' has {}", train_.path().string(), num_tx);
       for (int m = 0; m < num_tx; ++m) parts.push_back(spec(features::feature_type::autocorr, 0, m, nn::output_kind::probmap));
     } else if (suite == "multi-point") {
       if (num_aps < 2) raise("suite multi-point needs >= 2 APs; '{}' has {}", train_.path().string(), num_aps);
       for (int b = 0; b < num_aps; ++b) parts.push_back(spec(features::feature_type::autocorr, b, 0, nn::output_kind::probmap));
-      stacked.ap = -1;
-      stacked.tx = 0;
+      stacked.input.ap.reset();
+      stacked.input.tx = 0;
     } else {
       if (num_aps < 2 || num_tx < 2) {
         raise("suite multi-point-multi-antenna needs >= 2 APs with >= 2 TX antennas; '{}' has {} x {}",
@@ -103,7 +107,7 @@ class runner {
       for (int b = 0; b < num_aps; ++b) {
         for (int m = 0; m < num_tx; ++m) parts.push_back(spec(features::feature_type::autocorr, b, m, nn::output_kind::probmap));
       }
-      stacked.ap = -1;
+      stacked.input.ap.reset();
     }
     const std::size_t first = report_.methods.size();
     for (const auto& p : parts) add_single(suite, p, net_label(p), false);
@@ -123,8 +127,8 @@ class runner {
     }
     const std::string best_name = report_.methods[best].name;
     const auto invariant = [this](model_spec s) {
-      s.features.type = features::feature_type::autocorr_freq;
-      s.features.compact = config_.base.features.compact;
+      s.input.features.type = features::feature_type::autocorr_freq;
+      s.input.features.compact = config_.base.input.features.compact;
       return s;
     };
     if (best_name.find(" NN, ") != std::string::npos && best_name.rfind("1 NN", 0) != 0) {
@@ -146,19 +150,20 @@ class runner {
   }
 
  private:
-  model_spec spec(features::feature_type type, int ap, int tx, nn::output_kind output) const {
+  model_spec spec(features::feature_type type, std::optional<int> ap, std::optional<int> tx, nn::output_kind output) const {
     model_spec s = config_.base;
-    s.features.type = type;
+    s.input.features.type = type;
     // The compact half exists for the autocorrelations only (beamspace has no redundancy).
-    s.features.compact = config_.base.features.compact && type != features::feature_type::beamspace;
-    s.ap = ap;
-    s.tx = tx;
+    s.input.features.compact = config_.base.input.features.compact && type != features::feature_type::beamspace;
+    s.input.ap = ap;
+    s.input.tx = tx;
     s.network.output = output;
     return s;
   }
 
   static std::string key_of(const model_spec& s) {
-    return fmt::format("{}|{}|{}|{}|{}|{}", features::to_string(s.features.type), s.ap, s.tx,
+    return fmt::format("{}|{}|{}|{}|{}|{}", features::to_string(s.input.features.type), s.input.ap.value_or(-1),
+                       s.input.tx.value_or(-1),
                        nn::to_string(s.network.output), fmt::join(s.grid.counts, "x"), s.grid.file);
   }
 
@@ -168,13 +173,13 @@ class runner {
     if (it == nets_.end()) {
       trained_net n;
       n.label = net_label(s);
-      say(fmt::format("training {} ({} features, {})", n.label, features::to_string(s.features.type),
+      say(fmt::format("training {} ({} features, {})", n.label, features::to_string(s.input.features.type),
                       nn::to_string(s.network.output)));
       auto t0 = clock_type::now();
-      n.model = std::make_unique<trained_model>(train_model(train_, s));
+      n.model = std::make_unique<trained_model>(model::train_model(train_, s));
       n.train_s = seconds_since(t0);
       t0 = clock_type::now();
-      n.test = predict(*n.model, test_, config_.threads);
+      n.test = model::predict(*n.model, test_, config_.threads);
       n.infer_s = seconds_since(t0);
       const auto& rep = n.model->report;
       say(rep.num_validation == 0
@@ -184,7 +189,7 @@ class runner {
       it = nets_.emplace(key, std::move(n)).first;
     }
     if (need_train_predictions && !it->second.has_train) {
-      it->second.train = predict(*it->second.model, train_, config_.threads);
+      it->second.train = model::predict(*it->second.model, train_, config_.threads);
       it->second.has_train = true;
     }
     return it->second;
@@ -204,8 +209,8 @@ class runner {
       std::copy_n(truth_.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(p.source_rows[i]) * d_), d_,
                   truth.begin() + static_cast<std::ptrdiff_t>(i * d_));
     }
-    r.errors = distance_errors(p.positions_est, truth, static_cast<int>(d_));
-    r.summary = summarise(r.errors);
+    r.errors = eval::distance_errors(p.positions_est, truth, static_cast<int>(d_));
+    r.summary = eval::summarise(r.errors);
     return r;
   }
 
@@ -219,12 +224,12 @@ class runner {
   void add_single(const std::string& suite, const model_spec& s, const std::string& name, bool extra) {
     auto& n = net(s, false);
     auto r = measure(suite, name, n.test,
-                     features::to_string(s.features.type), extra);
+                     features::to_string(s.input.features.type), extra);
     if (extra) r.name += " [offset-invariant features]";
     r.train_s = n.train_s;
     r.infer_us_per_sample = 1e6 * n.infer_s / static_cast<double>(std::max<std::size_t>(1, n.test.num_rows));
     // Features travel to the central processor when one network sees all of them.
-    r.transfer_reals = s.ap == -1 ? n.model->model.num_features() : d_;
+    r.transfer_reals = s.input.stacked() ? n.model->model.num_features() : d_;
     keep(std::move(r));
   }
 
@@ -252,16 +257,16 @@ class runner {
       auto& n = net(p, nn_fusion);
       sent_k = n.test.num_grid_points;
       const auto t_refine = clock_type::now();
-      inputs.push_back(refine_predictions(n.test, refine, n.label));
+      inputs.push_back(pipeline::refine_predictions(n.test, refine, n.label));
       infer_s += seconds_since(t_refine);
-      if (nn_fusion) fit.push_back(refine_predictions(n.train, refine, n.label));
+      if (nn_fusion) fit.push_back(pipeline::refine_predictions(n.train, refine, n.label));
       train_s += n.train_s;
       infer_s += n.infer_s;
     }
     std::optional<fusion::linear_fusion> weights;
     auto t0 = clock_type::now();
     if (nn_fusion) {
-      const auto rows = align_rows(fit);
+      const auto rows = pipeline::align_rows(fit);
       std::vector<double> positions;
       positions.reserve(rows.source_rows.size() * d_);
       for (const auto row : rows.source_rows) {
@@ -269,17 +274,17 @@ class runner {
         positions.insert(positions.end(), begin, begin + static_cast<std::ptrdiff_t>(d_));
       }
       weights = fusion::linear_fusion::averaging(inputs[0].grid_points, inputs[0].num_dims, inputs.size());
-      weights->train(stacked_maps(fit, rows), positions, rows.source_rows.size(), {});
+      weights->train(pipeline::stacked_maps(fit, rows), positions, rows.source_rows.size(), {});
       train_s += seconds_since(t0);
     }
     t0 = clock_type::now();
-    fuse_options options;
+    fusion::fuse_options options;
     options.method = m;
     options.conflation.temperature = temperature;
-    const auto fused = fuse_predictions(inputs, options, weights ? &*weights : nullptr);
+    const auto fused = pipeline::fuse_predictions(inputs, options, weights ? &*weights : nullptr);
     infer_s += seconds_since(t0);
     auto r = measure(suite, fused.predictions.method, fused.predictions,
-                     features::to_string(parts[0].features.type), extra);
+                     features::to_string(parts[0].input.features.type), extra);
     if (temperature != 1.0) r.name += fmt::format(", tempered T = {:g}", temperature);
     if (refine != 1) r.name += fmt::format(", maps refined x{}", refine);
     if (extra && invariant) r.name += " [offset-invariant features]";
@@ -297,7 +302,7 @@ class runner {
       inputs.push_back(net(p, false).test);
       names.push_back(net_label(p));
     }
-    const auto rows = align_rows(inputs);
+    const auto rows = pipeline::align_rows(inputs);
     if (rows.source_rows.empty()) return;
     const std::size_t i = rows.source_rows.size() / 2;
     example_maps e;
@@ -308,7 +313,7 @@ class runner {
     e.grid_points = inputs[0].grid_points;
     e.grid_shape = net(parts[0], false).model->grid.shape;
     const std::size_t k = inputs[0].num_grid_points;
-    const auto stacked = stacked_maps(inputs, rows);
+    const auto stacked = pipeline::stacked_maps(inputs, rows);
     for (std::size_t b = 0; b < inputs.size(); ++b) {
       e.names.push_back(names[b]);
       e.maps.emplace_back(stacked.begin() + static_cast<std::ptrdiff_t>((i * inputs.size() + b) * k),
@@ -328,7 +333,7 @@ class runner {
                                                          {feature_type::autocorr, "our"}};
     for (const auto& [type, label] : kinds) {
       for (const auto output : {nn::output_kind::coords, nn::output_kind::probmap}) {
-        const auto s = spec(type, 0, -1, output);
+        const auto s = spec(type, 0, std::nullopt, output);
         add_single("compare", s,
                    fmt::format("{} features, {}", label, output == nn::output_kind::probmap ? "probability map" : "coordinates"),
                    false);
@@ -336,7 +341,7 @@ class runner {
     }
     if (config_.invariant_extra) {
       for (const auto output : {nn::output_kind::coords, nn::output_kind::probmap}) {
-        add_single("compare", spec(feature_type::autocorr_freq, 0, -1, output),
+        add_single("compare", spec(feature_type::autocorr_freq, 0, std::nullopt, output),
                    output == nn::output_kind::probmap ? "our features, probability map" : "our features, coordinates", true);
       }
     }
@@ -344,7 +349,7 @@ class runner {
 
   void run_grid_sweep() {
     for (const int k : config_.sweep_counts) {
-      auto s = spec(features::feature_type::autocorr, 0, -1, nn::output_kind::probmap);
+      auto s = spec(features::feature_type::autocorr, 0, std::nullopt, nn::output_kind::probmap);
       s.grid.counts.assign(d_, k);
       s.grid.file.clear();
       add_single("grid-sweep", s, fmt::format("K = {} ({} points)", k, static_cast<int>(std::pow(k, static_cast<double>(d_)))), false);
@@ -404,4 +409,4 @@ experiment_report run_experiment(const io::dataset_reader& train, const io::data
   return rep;
 }
 
-}  // namespace csipos::eval
+}  // namespace csipos::experiment

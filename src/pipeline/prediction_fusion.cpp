@@ -1,10 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "csipos/eval/fuse.h"
+#include "csipos/pipeline/prediction_fusion.h"
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
-#include "csipos/fusion/averaging.h"
-#include "csipos/fusion/gaussian_conflation.h"
+#include "csipos/fusion/fuse_sample.h"
 #include "csipos/grid/refine.h"
 
 #include <fmt/format.h>
@@ -13,20 +12,7 @@
 #include <array>
 #include <unordered_map>
 
-namespace csipos::eval {
-
-namespace {
-
-// A map's mean and per-axis variance, Eqs. (expectedlocation, covariancematrix).
-void map_moments(const grid::grid& g, std::span<const float> map, std::span<double> x, std::span<double> variance) {
-  const std::size_t d = x.size();
-  std::array<double, 9> cov{};
-  grid::expected_location(g, map, x);
-  grid::covariance(g, map, std::span<double>(cov.data(), d * d));
-  for (std::size_t j = 0; j < d; ++j) variance[j] = cov[j * d + j];
-}
-
-}  // namespace
+namespace csipos::pipeline {
 
 aligned_rows align_rows(std::span<const io::prediction_file> inputs) {
   CSIPOS_CHECK(!inputs.empty());
@@ -81,52 +67,6 @@ std::vector<float> stacked_maps(std::span<const io::prediction_file> inputs, con
   return out;
 }
 
-bool fuse_sample(const fuse_options& options, const grid::grid& g, std::span<const double> means,
-                 std::span<const double> variances, std::span<const float> maps, const fusion::linear_fusion* nn,
-                 std::span<double> x, std::span<double> variance, std::span<float> fused_map) {
-  const auto d = static_cast<std::size_t>(g.num_dims);
-  const std::size_t b_count = means.size() / d;
-  switch (options.method) {
-    case fusion::method::averaging:
-      fusion::average_means(means, g.num_dims, x);
-      // Spread of the averaged estimate if the maps' errors were independent: sum var / B'^2.
-      for (std::size_t j = 0; j < d; ++j) {
-        double s = 0.0;
-        for (std::size_t b = 0; b < b_count; ++b) s += variances[b * d + j];
-        variance[j] = s / static_cast<double>(b_count * b_count);
-      }
-      return false;
-    case fusion::method::gaussian_conflation:
-      fusion::gaussian_conflation(means, variances, g.num_dims, x, variance, options.variance_floor_m2);
-      return false;
-    case fusion::method::gaussian_conflation_full: {
-      // The full covariance of each map, Eq. (covariancematrix), from the map itself.
-      const std::size_t k = g.size();
-      thread_local std::vector<double> covariances;
-      covariances.resize(b_count * d * d);
-      for (std::size_t b = 0; b < b_count; ++b) {
-        grid::covariance(g, maps.subspan(b * k, k), std::span<double>(covariances.data() + b * d * d, d * d));
-      }
-      std::array<double, 9> cov{};
-      fusion::gaussian_conflation_full(means, covariances, g.num_dims, x, std::span<double>(cov.data(), d * d),
-                                       options.variance_floor_m2);
-      for (std::size_t j = 0; j < d; ++j) variance[j] = cov[j * d + j];
-      return false;
-    }
-    case fusion::method::probability_conflation: {
-      const bool floored = fusion::conflate_maps(maps, b_count, options.conflation, fused_map).floored;
-      map_moments(g, fused_map, x, variance);
-      return floored;
-    }
-    case fusion::method::nn_fusion:
-      CSIPOS_CHECK(nn != nullptr);
-      nn->apply(maps, x);
-      std::fill(variance.begin(), variance.end(), 0.0);  // a linear layer gives no uncertainty
-      return false;
-  }
-  return false;
-}
-
 io::prediction_file refine_predictions(const io::prediction_file& p, int factor, const std::string& name) {
   if (factor < 1 || factor > 16) raise("--refine {}: must be in [1, 16]", factor);
   if (factor == 1) return p;
@@ -153,7 +93,7 @@ io::prediction_file refine_predictions(const io::prediction_file& p, int factor,
   for (std::size_t i = 0; i < p.num_rows; ++i) {
     const std::span<float> map(out.probmaps.data() + i * kf, kf);
     to_fine.apply(std::span<const float>(p.probmaps.data() + i * k, k), map);
-    map_moments(fine, map, std::span<double>(out.positions_est.data() + i * d, d), std::span<double>(out.variance.data() + i * d, d));
+    grid::map_moments(fine, map, std::span<double>(out.positions_est.data() + i * d, d), std::span<double>(out.variance.data() + i * d, d));
   }
   return out;
 }
@@ -188,13 +128,13 @@ io::prediction_file ensemble_mean(std::span<const io::prediction_file> members, 
     }
     const std::span<float> map(out.probmaps.data() + i * k, k);
     for (std::size_t j = 0; j < k; ++j) map[j] = static_cast<float>(sum[j] * inv);
-    map_moments(g, map, std::span<double>(out.positions_est.data() + i * d, d), std::span<double>(out.variance.data() + i * d, d));
+    grid::map_moments(g, map, std::span<double>(out.positions_est.data() + i * d, d), std::span<double>(out.variance.data() + i * d, d));
   }
   return out;
 }
 
 fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
-                                   const fuse_options& options, const fusion::linear_fusion* nn) {
+                                   const fusion::fuse_options& options, const fusion::linear_fusion* nn) {
   CSIPOS_CHECK(!inputs.empty());
   fusion::validate(options.conflation);
   const auto rows = align_rows(inputs);
@@ -234,7 +174,7 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
       if (!inputs[b].probmaps.empty()) std::copy_n(inputs[b].probmaps.data() + r * k, k, stacked.data() + b * k);
     }
     const std::span<float> fused_map = keeps_map ? std::span<float>(out.probmaps.data() + i * k, k) : std::span<float>(scratch_map);
-    if (fuse_sample(options, g, means, variances, stacked, nn, std::span<double>(out.positions_est.data() + i * d, d),
+    if (fusion::fuse_sample(options, g, means, variances, stacked, nn, std::span<double>(out.positions_est.data() + i * d, d),
                     std::span<double>(out.variance.data() + i * d, d), fused_map)) {
       ++f.num_floored;
     }
@@ -243,4 +183,4 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
   return f;
 }
 
-}  // namespace csipos::eval
+}  // namespace csipos::pipeline

@@ -14,7 +14,7 @@
 
 #include <span>
 
-namespace csipos::eval {
+namespace csipos::pipeline {
 
 struct augmentation_config {
   /// Whether training rows are augmented (off: the paper's training).
@@ -38,4 +38,4 @@ void validate(const augmentation_config& config);
 void augment_row(std::span<cf32> csi, const ofdm_numerology& numerology, int num_rx, int num_tx,
                  const augmentation_config& config, rng& engine);
 
-}  // namespace csipos::eval
+}  // namespace csipos::pipeline

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/core/error.h"
-#include "csipos/eval/augmentation.h"
+#include "csipos/pipeline/augmentation.h"
 #include "csipos/features/extractor.h"
 
 #include <gmock/gmock.h>
@@ -8,7 +8,7 @@
 
 #include <cmath>
 
-namespace csipos::eval {
+namespace csipos::pipeline {
 namespace {
 
 // A random frequency-selective 4 x 2 channel on VHT80's trained tones.
@@ -82,4 +82,4 @@ TEST(augmentation, the_validator_names_the_flag) {
 }
 
 }  // namespace
-}  // namespace csipos::eval
+}  // namespace csipos::pipeline

@@ -1,25 +1,19 @@
 // SPDX-License-Identifier: MIT
-#include "csipos/sim/campaign.h"
+#include "csipos/pipeline/campaign.h"
 
 #include "csipos/core/error.h"
-#include "csipos/core/rng.h"
+#include "csipos/core/parallel.h"
 #include "csipos/io/dataset.h"
+#include "csipos/sim/campaign_paths.h"
 #include "csipos/sim/channel_model.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
-#include <exception>
-#include <mutex>
-#include <thread>
 
-namespace csipos::sim {
+namespace csipos::pipeline {
+
+using namespace sim;
 namespace {
-
-constexpr std::uint64_t train_path_stream = 11;
-constexpr std::uint64_t test_path_stream = 12;
-constexpr std::uint64_t holdout_stream = 13;
-constexpr double holdout_fraction = 0.2;
 
 io::dataset_header header_of(const scenario& s) {
   io::dataset_header h;
@@ -35,28 +29,6 @@ io::dataset_header header_of(const scenario& s) {
   h.area_min_m = {s.area.x_min, s.area.y_min};
   h.area_max_m = {s.area.x_max, s.area.y_max};
   return h;
-}
-
-// Runs body(i) for i in [0, n) on `num_threads` threads; rethrows the first exception.
-template <typename Body>
-void parallel_for(std::size_t n, int num_threads, Body&& body) {
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto worker = [&] {
-    try {
-      for (std::size_t i = next++; i < n; i = next++) body(i);
-    } catch (...) {
-      std::lock_guard lock(failure_mutex);
-      if (!failure) failure = std::current_exception();
-      next = n;
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 1; t < num_threads; ++t) threads.emplace_back(worker);
-  worker();
-  for (auto& t : threads) t.join();
-  if (failure) std::rethrow_exception(failure);
 }
 
 // Simulates one chunk of a campaign: row i is the packet at poses[i] with stream sample_index[i].
@@ -86,59 +58,16 @@ double duration_of(std::span<const pose> poses) {
 
 }  // namespace
 
-campaign_paths plan_paths(const scenario& s, std::uint64_t seed, std::size_t num_train,
-                          std::size_t num_test) {
-  campaign_paths paths;
-  rng train_engine(derive_seed(seed, train_path_stream));
-  // The training kind is random-walk or uniform (validate checks it); each kind draws its
-  // poses in one place.
-  auto draw = [&s](const trajectory_config& cfg, std::size_t n, rng& engine) {
-    return cfg.kind == trajectory_kind::uniform ? uniform_trajectory(s.area, n, cfg, engine)
-                                                : random_walk_trajectory(s.area, n, cfg, engine);
-  };
-  const auto& test_cfg = s.test_trajectory;
-  switch (test_cfg.kind) {
-    case trajectory_kind::holdout: {
-      // One recording; a random 20 % of it (here exactly num_test rows) is held out.
-      const std::size_t total = num_train + num_test;
-      auto walk = draw(s.train_trajectory, total, train_engine);
-      rng pick(derive_seed(seed, holdout_stream));
-      const auto test_rows = random_holdout(total, static_cast<double>(num_test) / total, pick);
-      std::vector<bool> is_test(total, false);
-      for (auto i : test_rows) is_test[i] = true;
-      for (std::size_t i = 0; i < total; ++i) (is_test[i] ? paths.test : paths.train).push_back(walk[i]);
-      return paths;
-    }
-    case trajectory_kind::vip:
-    case trajectory_kind::rectangle: {
-      paths.train = draw(s.train_trajectory, num_train, train_engine);
-      const auto waypoints = test_cfg.kind == trajectory_kind::vip
-                                 ? vip_waypoints(s.area, test_cfg.inset_m)
-                                 : rectangle_waypoints(s.area, test_cfg.inset_m);
-      paths.test = polyline_trajectory(waypoints, num_test, test_cfg);
-      return paths;
-    }
-    case trajectory_kind::random_walk:
-    case trajectory_kind::uniform: {
-      paths.train = draw(s.train_trajectory, num_train, train_engine);
-      rng test_engine(derive_seed(seed, test_path_stream));
-      paths.test = draw(test_cfg, num_test, test_engine);
-      return paths;
-    }
-  }
-  return paths;
-}
-
 campaign_summary simulate_campaign(const campaign_request& request) {
   const auto start = std::chrono::steady_clock::now();
   const auto& s = request.scenario;
   validate(s);
   if (request.num_train < 1 || request.num_test < 1) {
-    raise("simulate: --train and --test must be >= 1 (got {} and {})", request.num_train,
+    raise("campaign: num_train and num_test must be >= 1 (got {} and {})", request.num_train,
           request.num_test);
   }
-  if (request.num_threads < 1) raise("simulate: threads = {}; must be >= 1", request.num_threads);
-  if (request.chunk_rows < 1) raise("simulate: chunk_rows must be >= 1");
+  if (request.num_threads < 1) raise("campaign: num_threads = {}; must be >= 1", request.num_threads);
+  if (request.chunk_rows < 1) raise("campaign: chunk_rows must be >= 1");
   std::error_code ec;
   std::filesystem::create_directories(request.out_dir, ec);
   if (ec) raise("cannot create directory '{}': {}", request.out_dir.string(), ec.message());
@@ -187,4 +116,4 @@ campaign_summary simulate_campaign(const campaign_request& request) {
   return summary;
 }
 
-}  // namespace csipos::sim
+}  // namespace csipos::pipeline

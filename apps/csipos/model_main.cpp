@@ -1,0 +1,15 @@
+// SPDX-License-Identifier: MIT
+// csipos-model: the commands that train or run a LibTorch model (train, predict, experiment).
+// Users run them as `csipos train ...`; the front end (main.cpp) starts this executable with
+// the same arguments.
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"csipos: CSI-based indoor positioning with probability fusion", "csipos"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "csipos 0.1.0");
+  csipos::app::add_train_command(app);
+  csipos::app::add_predict_command(app);
+  csipos::app::add_experiment_command(app);
+  return csipos::app::run_cli(app, argc, argv);
+}

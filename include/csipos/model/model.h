@@ -1,0 +1,60 @@
+// SPDX-License-Identifier: MIT
+// One positioning model end to end: what defines it (the receivers and features it reads, the
+// network, the recipe, the grid and targets), training it on a dataset, and applying it to a
+// test dataset. The model floor: with nn, the only code that runs LibTorch. Used by
+// `csipos train/predict`, the experiment runner and the deployed locator.
+#pragma once
+
+#include "csipos/grid/grid.h"
+#include "csipos/grid/targets.h"
+#include "csipos/io/dataset.h"
+#include "csipos/io/prediction_file.h"
+#include "csipos/nn/model.h"
+#include "csipos/pipeline/augmentation.h"
+#include "csipos/pipeline/feature_stream.h"
+#include "csipos/pipeline/grid_spec.h"
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace csipos::model {
+
+/// Everything that defines a model.
+struct model_spec {
+  /// The receivers (AP, TX antenna, or stacked) and the features computed from them.
+  pipeline::feature_selection input;
+  nn::network_config network;
+  nn::training_config training;
+  pipeline::grid_spec grid;
+  grid::target_config targets;
+  /// Fresh impairment draws on the training rows before every epoch (beyond the paper).
+  pipeline::augmentation_config augmentation;
+};
+
+/// A model and what it needs to be used.
+struct trained_model {
+  model_spec spec;
+  grid::grid grid;  // empty points for coordinate models
+  nn::positioning_model model;
+  /// Structural signature of the training data: predicting on data that differs is an error.
+  int num_subcarriers = 0, num_rx = 0, num_tx = 0, num_aps = 0;
+  std::vector<int> used_subcarriers;
+  /// Identity of the training dataset (file name, rows, hash of its positions).
+  std::string dataset_fingerprint;
+  nn::training_report report;
+  grid::target_counts target_counts;
+};
+
+/// Trains a model on `reader`; `progress` gets every epoch.
+trained_model train_model(const io::dataset_reader& reader, const model_spec& spec,
+                          const std::function<void(const nn::epoch_report&)>& progress = {});
+
+/// Checks that `reader` fits the model (same OFDM grid, antennas, APs); throws csipos::error
+/// naming the mismatch, e.g. "model expects 4 RX antennas at AP 0, 'test.h5' has 3".
+void check_compatible(const trained_model& m, const io::dataset_reader& reader);
+
+/// Predictions for every usable row of `reader` (PMFs, positions, per-axis variance).
+io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads);
+
+}  // namespace csipos::model

@@ -1,0 +1,88 @@
+// SPDX-License-Identifier: MIT
+// Dataset rows -> CSI features, streamed chunk by chunk: which receivers a model reads (one AP,
+// one TX antenna, or every (AP, TX) stacked) and the feature rows of those receivers for every
+// packet they all heard. Torch-free: `csipos features`, training, prediction and the deployed
+// locator all read through it.
+#pragma once
+
+#include "csipos/features/extractor.h"
+#include "csipos/features/feature_config.h"
+#include "csipos/io/dataset.h"
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace csipos::pipeline {
+
+/// The receivers a model reads and the features it computes from them.
+struct feature_selection {
+  features::feature_config features;
+  /// One AP's features, or (empty) every AP's stacked ("1 NN, stacked features").
+  std::optional<int> ap = 0;
+  /// One TX antenna m's own normalised vector f_m, or (empty) every TX antenna of the AP.
+  std::optional<int> tx;
+
+  bool stacked() const { return !ap.has_value(); }
+  /// The AP whose shape (antennas) the model was built for: the chosen one, AP 0 when stacked.
+  std::size_t first_ap() const { return ap ? static_cast<std::size_t>(*ap) : 0; }
+};
+
+/// The feature configuration the extractors run with: a single TX antenna and stacked (AP, TX)
+/// vectors are normalised per TX antenna (DESIGN section 4.3).
+features::feature_config extractor_config(const feature_selection& selection);
+
+/// Feature rows of dataset chunks for a selection: one extractor per chosen AP, each AP's vector
+/// (or TX antenna `tx`'s own vector) concatenated in AP order. A row is kept only when every
+/// chosen AP heard the packet (valid flag) and gave valid features. `header` must outlive it.
+class chunk_feature_extractor {
+ public:
+  /// Throws csipos::error naming `file` when the selection's AP or TX antenna does not exist in
+  /// `header` or the features cannot be computed on its OFDM grid.
+  chunk_feature_extractor(const io::dataset_header& header, const std::string& file,
+                          const feature_selection& selection, int threads);
+  ~chunk_feature_extractor();
+
+  std::size_t num_features() const { return num_features_; }
+  /// The dataset's AP indices read, in the order their features are concatenated.
+  const std::vector<std::size_t>& aps() const { return aps_; }
+  /// Reals per TX antenna of the k-th chosen AP.
+  std::size_t features_per_tx(std::size_t k) const;
+
+  struct rows {
+    std::vector<float> values;        // [n, num_features()]
+    std::vector<std::uint8_t> keep;   // [n]
+    /// Rows of this chunk dropped because an AP did not hear them / for invalid features.
+    std::size_t not_heard = 0, bad = 0;
+    /// One AP's features and validity before the concatenation; kept to be reused.
+    std::vector<float> per_ap;
+    std::vector<std::uint8_t> per_ap_valid;
+  };
+  /// Features of every row of `chunk` into `out` (its buffers are reused across calls).
+  void extract(const io::dataset_chunk& chunk, rows& out) const;
+
+ private:
+  const io::dataset_header* header_;
+  std::vector<std::size_t> aps_;
+  std::optional<int> tx_;
+  std::size_t num_features_ = 0;
+  std::vector<std::unique_ptr<features::feature_extractor>> extractors_;
+};
+
+/// Features of a dataset for a selection: rows whose features are invalid (zero or non-finite
+/// CSI, or an AP that did not hear the packet) are dropped and counted.
+struct feature_matrix {
+  std::size_t num_rows = 0, num_features = 0, num_dropped = 0;
+  std::vector<float> values;          // [N, F]
+  std::vector<double> positions;      // [N, D]
+  std::vector<std::int64_t> rows;     // dataset row of each feature row
+};
+
+/// Rows read from the dataset per step by the streaming readers.
+inline constexpr std::size_t chunk_rows = 1024;
+
+/// Extracts the selection's features from every row of `reader`, streaming it in chunks.
+feature_matrix extract_features(const io::dataset_reader& reader, const feature_selection& selection, int threads);
+
+}  // namespace csipos::pipeline

@@ -1,0 +1,62 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/model/model.h"
+
+#include "csipos/core/error.h"
+
+namespace csipos::model {
+
+void check_compatible(const trained_model& m, const io::dataset_reader& reader) {
+  const auto& h = reader.header();
+  const auto file = reader.path().string();
+  if (h.numerology.num_subcarriers != m.num_subcarriers || h.numerology.used_subcarriers != m.used_subcarriers) {
+    raise("model was trained on W = {} with {} trained tones; '{}' has W = {} with {}", m.num_subcarriers,
+          m.used_subcarriers.size(), file, h.numerology.num_subcarriers, h.numerology.used_subcarriers.size());
+  }
+  if (m.spec.input.stacked() && static_cast<int>(h.aps.size()) != m.num_aps) {
+    raise("model stacks {} APs; '{}' has {}", m.num_aps, file, h.aps.size());
+  }
+  const std::size_t b = m.spec.input.first_ap();
+  if (b >= h.aps.size()) raise("model reads AP {}; '{}' has APs 0..{}", b, file, h.aps.size() - 1);
+  if (h.aps[b].num_rx != m.num_rx || h.aps[b].num_tx != m.num_tx) {
+    raise("model expects {} RX x {} TX antennas at AP {}; '{}' has {} x {}", m.num_rx, m.num_tx, b, file,
+          h.aps[b].num_rx, h.aps[b].num_tx);
+  }
+  if (!m.grid.points.empty() && m.grid.num_dims != h.num_dims) {
+    raise("model grid is {}-D; '{}' has {}-D positions", m.grid.num_dims, file, h.num_dims);
+  }
+}
+
+io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads) {
+  check_compatible(m, reader);
+  const auto data = pipeline::extract_features(reader, m.spec.input, threads);
+  if (data.num_features != m.model.num_features()) {
+    raise("model expects {} features per row, '{}' gives {}", m.model.num_features(), reader.path().string(),
+          data.num_features);
+  }
+  io::prediction_file p;
+  p.num_dims = reader.header().num_dims;
+  p.num_rows = data.num_rows;
+  p.num_dropped = data.num_dropped;
+  p.source_rows = data.rows;
+  p.source = reader.path().string();
+  const auto d = static_cast<std::size_t>(p.num_dims);
+  std::vector<float> out(data.num_rows * m.model.num_outputs());
+  m.model.predict(data.values, data.num_rows, out);
+  p.positions_est.resize(data.num_rows * d);
+  if (m.spec.network.output == nn::output_kind::probmap) {
+    const std::size_t k = m.grid.size();
+    p.num_grid_points = k;
+    p.grid_points = m.grid.points;
+    p.probmaps = out;
+    p.variance.resize(data.num_rows * d);
+    for (std::size_t i = 0; i < data.num_rows; ++i) {
+      grid::map_moments(m.grid, std::span<const float>(out.data() + i * k, k),
+                        std::span<double>(p.positions_est.data() + i * d, d), std::span<double>(p.variance.data() + i * d, d));
+    }
+  } else {
+    for (std::size_t i = 0; i < out.size(); ++i) p.positions_est[i] = out[i];
+  }
+  return p;
+}
+
+}  // namespace csipos::model

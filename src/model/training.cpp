@@ -1,0 +1,93 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/model/model.h"
+
+#include "csipos/core/error.h"
+#include "csipos/pipeline/augmented_features.h"
+
+#include <fmt/format.h>
+
+#include <memory>
+
+namespace csipos::model {
+namespace {
+
+std::string fingerprint(const io::dataset_reader& reader) {
+  // FNV-1a over the positions' bytes: cheap, stable, enough to tell datasets apart.
+  const auto positions = reader.read_positions();
+  std::uint64_t hash = 1469598103934665603ull;
+  const auto* bytes = reinterpret_cast<const unsigned char*>(positions.data());
+  for (std::size_t i = 0; i < positions.size() * sizeof(double); ++i) {
+    hash = (hash ^ bytes[i]) * 1099511628211ull;
+  }
+  return fmt::format("{} rows={} positions-fnv1a={:016x}", reader.path().filename().string(),
+                     reader.num_samples(), hash);
+}
+
+}  // namespace
+
+trained_model train_model(const io::dataset_reader& reader, const model_spec& spec,
+                          const std::function<void(const nn::epoch_report&)>& progress) {
+  nn::validate(spec.network);
+  nn::validate(spec.training);
+  const auto& h = reader.header();
+  auto data = pipeline::extract_features(reader, spec.input, spec.training.threads);
+  if (data.num_rows == 0) raise("'{}' has no usable rows for training", reader.path().string());
+
+  grid::grid g;
+  std::vector<float> targets;
+  grid::target_counts counts;
+  // Moved, not copied: the feature matrix is the largest allocation of a run (N x F floats).
+  std::vector<double> positions = std::move(data.positions);
+  std::vector<float> values = std::move(data.values);
+  std::vector<std::int64_t> source_rows = std::move(data.rows);
+  std::size_t n = data.num_rows;
+  if (spec.network.output == nn::output_kind::probmap) {
+    g = pipeline::make_grid(spec.grid, h, positions);
+    const grid::target_builder builder(g, spec.targets);
+    targets.assign(n * g.size(), 0.0f);
+    std::vector<std::uint8_t> kept(n);
+    counts = builder.targets(positions, targets, kept);
+    if (counts.rejected > 0) {  // drop rejected rows
+      std::size_t w = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!kept[i]) continue;
+        std::copy_n(values.begin() + i * data.num_features, data.num_features, values.begin() + w * data.num_features);
+        std::copy_n(targets.begin() + i * g.size(), g.size(), targets.begin() + w * g.size());
+        std::copy_n(positions.begin() + i * h.num_dims, h.num_dims, positions.begin() + w * h.num_dims);
+        source_rows[w] = source_rows[i];
+        ++w;
+      }
+      n = w;
+      values.resize(n * data.num_features);
+      targets.resize(n * g.size());
+      positions.resize(n * h.num_dims);
+      source_rows.resize(n);
+    }
+  }
+  const std::size_t outputs = spec.network.output == nn::output_kind::probmap ? g.size() : static_cast<std::size_t>(h.num_dims);
+  const auto& ap = h.aps[spec.input.first_ap()];
+  trained_model m{.spec = spec,
+                  .grid = g,
+                  .model = nn::positioning_model(spec.network, data.num_features, outputs, g.points, spec.training.seed),
+                  .num_subcarriers = h.numerology.num_subcarriers,
+                  .num_rx = ap.num_rx,
+                  .num_tx = ap.num_tx,
+                  .num_aps = static_cast<int>(h.aps.size()),
+                  .used_subcarriers = h.numerology.used_subcarriers,
+                  .dataset_fingerprint = fingerprint(reader),
+                  .report = {},
+                  .target_counts = counts};
+  nn::training_data td{n, data.num_features, values, targets, positions, h.num_dims, {}};
+  std::unique_ptr<pipeline::augmented_features> augmenter;
+  if (spec.augmentation.enabled) {
+    augmenter = std::make_unique<pipeline::augmented_features>(reader, spec.input, spec.augmentation, spec.training.seed,
+                                                               spec.training.threads, source_rows, values);
+    td.refresh = [&](int epoch, std::span<const std::int64_t> rows, std::span<float> out) {
+      augmenter->features(epoch, rows, out);
+    };
+  }
+  m.report = m.model.train(td, spec.training, progress);
+  return m;
+}
+
+}  // namespace csipos::model

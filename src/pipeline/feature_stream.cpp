@@ -1,0 +1,111 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/pipeline/feature_stream.h"
+
+#include "csipos/core/error.h"
+
+#include <cstring>
+
+namespace csipos::pipeline {
+namespace {
+
+std::vector<std::size_t> aps_of(const feature_selection& s, const io::dataset_header& h, const std::string& file) {
+  if (s.stacked()) {
+    std::vector<std::size_t> all(h.aps.size());
+    for (std::size_t b = 0; b < all.size(); ++b) all[b] = b;
+    return all;
+  }
+  if (*s.ap < 0 || static_cast<std::size_t>(*s.ap) >= h.aps.size()) {
+    raise("AP {} does not exist: '{}' has APs 0..{}", *s.ap, file, h.aps.size() - 1);
+  }
+  return {static_cast<std::size_t>(*s.ap)};
+}
+
+}  // namespace
+
+features::feature_config extractor_config(const feature_selection& selection) {
+  auto c = selection.features;
+  c.per_tx = selection.tx.has_value() || selection.stacked() || selection.features.per_tx;
+  return c;
+}
+
+chunk_feature_extractor::chunk_feature_extractor(const io::dataset_header& header, const std::string& file,
+                                                 const feature_selection& selection, int threads)
+    : header_(&header), aps_(aps_of(selection, header, file)), tx_(selection.tx) {
+  const auto config = extractor_config(selection);
+  for (auto b : aps_) {
+    if (tx_ && (*tx_ < 0 || *tx_ >= header.aps[b].num_tx)) {
+      raise("TX antenna {} does not exist: AP {} of '{}' has {} TX antennas", *tx_, b, file, header.aps[b].num_tx);
+    }
+    try {
+      extractors_.push_back(std::make_unique<features::feature_extractor>(
+          config, header.numerology, header.aps[b].num_rx, header.aps[b].num_tx, threads));
+    } catch (const error& e) {
+      raise("{}: {}", file, e.what());
+    }
+    num_features_ += tx_ ? extractors_.back()->features_per_tx() : extractors_.back()->num_features();
+  }
+}
+
+chunk_feature_extractor::~chunk_feature_extractor() = default;
+
+std::size_t chunk_feature_extractor::features_per_tx(std::size_t k) const {
+  return extractors_.at(k)->features_per_tx();
+}
+
+void chunk_feature_extractor::extract(const io::dataset_chunk& chunk, rows& out) const {
+  const std::size_t m = chunk.num_samples;
+  out.values.resize(m * num_features_);
+  out.keep.assign(m, 1);
+  out.not_heard = out.bad = 0;
+  std::size_t offset = 0;
+  for (std::size_t k = 0; k < aps_.size(); ++k) {
+    const auto& x = *extractors_[k];
+    out.per_ap.resize(m * x.num_features());
+    out.per_ap_valid.assign(m, 0);
+    x.extract(chunk.csi[aps_[k]], m, out.per_ap, out.per_ap_valid);
+    const std::size_t take = tx_ ? x.features_per_tx() : x.num_features();
+    const std::size_t from = tx_ ? static_cast<std::size_t>(*tx_) * x.features_per_tx() : 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      if (header_->has_valid && chunk.valid[aps_[k]][i] == 0) {
+        if (out.keep[i]) ++out.not_heard;
+        out.keep[i] = 0;
+      } else if (!out.per_ap_valid[i]) {
+        if (out.keep[i]) ++out.bad;
+        out.keep[i] = 0;
+      }
+      std::memcpy(out.values.data() + i * num_features_ + offset, out.per_ap.data() + i * x.num_features() + from,
+                  take * sizeof(float));
+    }
+    offset += take;
+  }
+}
+
+feature_matrix extract_features(const io::dataset_reader& reader, const feature_selection& selection, int threads) {
+  const auto& h = reader.header();
+  const chunk_feature_extractor x(h, reader.path().string(), selection, threads);
+  feature_matrix out;
+  out.num_features = x.num_features();
+  out.values.reserve(reader.num_samples() * out.num_features);
+  out.positions.reserve(reader.num_samples() * static_cast<std::size_t>(h.num_dims));
+  out.rows.reserve(reader.num_samples());
+  chunk_feature_extractor::rows rows;
+  for (std::size_t first = 0; first < reader.num_samples(); first += chunk_rows) {
+    const auto chunk = reader.read(first, chunk_rows);
+    x.extract(chunk, rows);
+    for (std::size_t i = 0; i < chunk.num_samples; ++i) {
+      if (!rows.keep[i]) {
+        ++out.num_dropped;
+        continue;
+      }
+      out.values.insert(out.values.end(), rows.values.begin() + i * out.num_features,
+                        rows.values.begin() + (i + 1) * out.num_features);
+      out.positions.insert(out.positions.end(), chunk.positions.begin() + i * h.num_dims,
+                           chunk.positions.begin() + (i + 1) * h.num_dims);
+      out.rows.push_back(static_cast<std::int64_t>(first + i));
+      ++out.num_rows;
+    }
+  }
+  return out;
+}
+
+}  // namespace csipos::pipeline
