@@ -10,12 +10,15 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 
 namespace csipos::app {
 namespace {
 
-using pipeline::chunk_rows;
+// Rows per step: 256 rows keep the CSI and feature buffers (4 + 4 MB for a 4 x 2 AP) in the
+// last-level cache and touch fresh pages once, where 1024 rows spent a fifth of a run on page faults.
+constexpr std::size_t chunk_rows = 256;
 
 struct features_options {
   std::string in, out, type = "autocorr", delay = "ls", ap = "0";
@@ -74,27 +77,33 @@ void run_features(const features_options& o) {
 
   const std::size_t n = reader.num_samples();
   std::size_t not_heard = 0, bad = 0;
+  // One chunk, one feature block and one output staging area, reused for every chunk.
+  io::dataset_chunk chunk;
   pipeline::chunk_feature_extractor::rows rows;
-  std::vector<float> kept;
   std::vector<double> positions;
   std::vector<std::int64_t> sources;
   progress_bar bar("features", "rows");
   for (std::size_t first = 0; first < n; first += chunk_rows) {
-    const auto chunk = reader.read(first, chunk_rows);
+    reader.read_into(first, chunk_rows, chunk);
     extractor.extract(chunk, rows);
     not_heard += rows.not_heard;
     bad += rows.bad;
-    kept.clear();
+    // Kept rows compacted in place (a row only moves towards the front).
+    std::size_t w = 0;
     positions.clear();
     sources.clear();
     for (std::size_t i = 0; i < chunk.num_samples; ++i) {
       if (!rows.keep[i]) continue;
-      kept.insert(kept.end(), rows.values.begin() + i * row_features, rows.values.begin() + (i + 1) * row_features);
+      if (w != i) {
+        std::copy_n(rows.values.begin() + static_cast<std::ptrdiff_t>(i * row_features), row_features,
+                    rows.values.begin() + static_cast<std::ptrdiff_t>(w * row_features));
+      }
       positions.insert(positions.end(), chunk.positions.begin() + i * h.num_dims,
                        chunk.positions.begin() + (i + 1) * h.num_dims);
       sources.push_back(static_cast<std::int64_t>(first + i));
+      ++w;
     }
-    writer.append(sources.size(), kept, positions, sources);
+    writer.append(w, std::span<const float>(rows.values).first(w * row_features), positions, sources);
     bar.update(first + chunk.num_samples, n);
   }
   bar.finish();

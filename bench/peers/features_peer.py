@@ -5,7 +5,15 @@ batch the way a careful NumPy user would write it: the LS transform as one compl
 (OpenBLAS), the autocorrelation as a zero-padded 2-D FFT, then [Re; Im] and L2 normalisation.
 
 Prints one JSON line per feature type: {"type": ..., "samples_per_s": ...}.
+
+File to file (what `csipos features --in --out` does): --in DATASET --out FEATURES --type T reads
+/ap/0/csi with h5py in batches, computes the features and writes them with their positions and
+source rows to an HDF5 file, and prints {"type": T, "rows": N, "seconds": ...} timed from the
+start of the script (imports included, as a user pays them).
 """
+import sys
+import time as _time
+_START = _time.perf_counter()
 import argparse
 import json
 import time
@@ -70,11 +78,40 @@ def beamspace(T):
     return f / np.linalg.norm(f, axis=1, keepdims=True)
 
 
+def file_to_file(args):
+    import h5py
+    P = ls_operator()
+    kinds = {
+        "autocorr": lambda H: finish(autocorr(taps_ls(H, P))),
+        "autocorr-freq": lambda H: finish(autocorr_freq(H)),
+        "beamspace": lambda H: beamspace(taps_ls(H, P)),
+    }
+    fn = kinds[args.type]
+    with h5py.File(args.input, "r") as f, h5py.File(args.output, "w") as g:
+        csi, positions = f["ap/0/csi"], f["positions"]
+        n = csi.shape[0]
+        out = None
+        for first in range(0, n, args.batch):
+            H = csi[first:first + args.batch]
+            feats = fn(H)
+            if out is None:
+                out = g.create_dataset("features", (n, feats.shape[1]), np.float32)
+            out[first:first + len(H)] = feats
+        g["positions"] = positions[:]
+        g["source_row"] = np.arange(n, dtype=np.int64)
+    print(json.dumps({"type": args.type, "rows": n, "seconds": _time.perf_counter() - _START}))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--samples", type=int, default=4096)
     ap.add_argument("--batch", type=int, default=512)
+    ap.add_argument("--in", dest="input")
+    ap.add_argument("--out", dest="output")
+    ap.add_argument("--type", default="autocorr")
     args = ap.parse_args()
+    if args.input:
+        return file_to_file(args)
     rng = np.random.default_rng(1)
     H = np.zeros((args.batch, W, MR, MT), np.complex64)
     H[:, USED] = (rng.standard_normal((args.batch, len(USED), MR, MT)) +

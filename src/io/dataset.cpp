@@ -380,11 +380,26 @@ std::size_t dataset_reader::num_samples() const { return impl_->rows; }
 const std::filesystem::path& dataset_reader::path() const { return impl_->path; }
 
 dataset_chunk dataset_reader::read(std::size_t first, std::size_t count) const {
+  dataset_chunk c;
+  read_into(first, count, c);
+  return c;
+}
+
+void dataset_reader::read_into(std::size_t first, std::size_t count, dataset_chunk& c) const {
   const auto& s = *impl_;
   const auto& h = s.header;
   CSIPOS_CHECK(first <= s.rows, "first row {} beyond {} rows", first, s.rows);
   count = std::min(count, s.rows - first);
-  dataset_chunk c = make_chunk(h, count);
+  // Every element below is overwritten by the read: resizing only, no zero-fill of reused memory.
+  c.num_samples = count;
+  c.positions.resize(count * static_cast<std::size_t>(h.num_dims));
+  c.time_s.resize(h.has_time ? count : 0);
+  c.csi.resize(h.aps.size());
+  c.valid.resize(h.has_valid ? h.aps.size() : 0);
+  for (std::size_t b = 0; b < h.aps.size(); ++b) {
+    c.csi[b].resize(count * csi_row_size(h, b));
+    if (h.has_valid) c.valid[b].resize(count);
+  }
   try {
     hdf5::read_rows(s.positions, H5::PredType::NATIVE_DOUBLE, c.positions.data(), first, count);
     if (h.has_time) {
@@ -414,7 +429,6 @@ dataset_chunk dataset_reader::read(std::size_t first, std::size_t count) const {
       }
     }
   }
-  return c;
 }
 
 std::vector<double> dataset_reader::read_positions() const {

@@ -190,6 +190,9 @@ std::vector<hsize_t> dims_of(const H5::DataSet& dataset) {
 H5::DSetCreatPropList untimed_dataset_properties() {
   H5::DSetCreatPropList props;
   H5Pset_obj_track_times(props.getId(), 0);
+  // Every row csipos extends a dataset by is written at once: filling new chunks with the fill
+  // value first only costs a memset of every chunk (a fifth of `csipos features`, measured).
+  H5Pset_fill_time(props.getId(), H5D_FILL_TIME_NEVER);
   return props;
 }
 

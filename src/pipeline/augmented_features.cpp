@@ -23,8 +23,9 @@ augmented_features::augmented_features(const io::dataset_reader& reader, const f
   csi_.resize(aps.size());
   for (std::size_t k = 0; k < aps.size(); ++k) csi_[k].reserve(source_rows.size() * csi_row_size(aps[k]));
   // Rows in increasing source order, read chunk by chunk.
+  io::dataset_chunk chunk;
   for (std::size_t first = 0, next = 0; first < reader.num_samples() && next < source_rows.size(); first += chunk_rows) {
-    const auto chunk = reader.read(first, chunk_rows);
+    reader.read_into(first, chunk_rows, chunk);
     while (next < source_rows.size() && static_cast<std::size_t>(source_rows[next]) < first + chunk.num_samples) {
       const auto i = static_cast<std::size_t>(source_rows[next]) - first;
       for (std::size_t k = 0; k < aps.size(); ++k) {

@@ -57,6 +57,21 @@ void chunk_feature_extractor::extract(const io::dataset_chunk& chunk, rows& out)
   out.values.resize(m * num_features_);
   out.keep.assign(m, 1);
   out.not_heard = out.bad = 0;
+  if (aps_.size() == 1 && !tx_) {
+    // One AP's whole vector: the extractor writes the rows in place.
+    out.per_ap_valid.assign(m, 0);
+    extractors_[0]->extract(chunk.csi[aps_[0]], m, out.values, out.per_ap_valid);
+    for (std::size_t i = 0; i < m; ++i) {
+      if (header_->has_valid && chunk.valid[aps_[0]][i] == 0) {
+        ++out.not_heard;
+        out.keep[i] = 0;
+      } else if (!out.per_ap_valid[i]) {
+        ++out.bad;
+        out.keep[i] = 0;
+      }
+    }
+    return;
+  }
   std::size_t offset = 0;
   for (std::size_t k = 0; k < aps_.size(); ++k) {
     const auto& x = *extractors_[k];
@@ -88,9 +103,10 @@ feature_matrix extract_features(const io::dataset_reader& reader, const feature_
   out.values.reserve(reader.num_samples() * out.num_features);
   out.positions.reserve(reader.num_samples() * static_cast<std::size_t>(h.num_dims));
   out.rows.reserve(reader.num_samples());
+  io::dataset_chunk chunk;
   chunk_feature_extractor::rows rows;
   for (std::size_t first = 0; first < reader.num_samples(); first += chunk_rows) {
-    const auto chunk = reader.read(first, chunk_rows);
+    reader.read_into(first, chunk_rows, chunk);
     x.extract(chunk, rows);
     for (std::size_t i = 0; i < chunk.num_samples; ++i) {
       if (!rows.keep[i]) {

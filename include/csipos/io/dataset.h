@@ -121,6 +121,9 @@ class dataset_reader {
 
   /// Rows [first, first + count); count is clipped to the end of the file.
   dataset_chunk read(std::size_t first, std::size_t count) const;
+  /// The same rows into `out`, reusing its buffers: a streaming loop that reads every chunk into
+  /// one dataset_chunk touches its memory once, not once per chunk.
+  void read_into(std::size_t first, std::size_t count, dataset_chunk& out) const;
   /// All positions [N, D] (small even for large files).
   std::vector<double> read_positions() const;
 
