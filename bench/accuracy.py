@@ -134,10 +134,10 @@ def main():
     ap.add_argument("--csipos", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--only", nargs="*", default=None, help="parts: fusion recipe ensemble augment multipoint")
+    ap.add_argument("--only", nargs="*", default=None, help="parts: fusion recipe ensemble augment stack multipoint")
     args = ap.parse_args()
     s = study(os.path.abspath(args.csipos), args.out, args.threads)
-    parts = args.only or ["fusion", "recipe", "ensemble", "augment", "multipoint"]
+    parts = args.only or ["fusion", "recipe", "ensemble", "augment", "stack", "multipoint"]
     lab = s.data("lab-los", 1)
     t = lambda name: s.done[name]["train_s"]
     if "fusion" in parts or "ensemble" in parts:
@@ -187,6 +187,13 @@ def main():
         s.csipos_net("lab csipos tx0 augment noise 30 dB", lab, 0, 0,
                      ["--augment", "--augment-gain-db", "0", "--augment-delay", "0"])
         s.csipos_net("lab csipos tx0 augment gain 1 dB + noise 30 dB + delay 0.5", lab, 0, 0, ["--augment"])
+    if "stack" in parts:
+        # The levers together: augmentation on both TX networks, then every fusion rule.
+        full = "augment gain 1 dB + noise 30 dB + delay 0.5"
+        c = [s.csipos_net(f"lab csipos tx{m} {full}", lab, 0, m, ["--augment"]) for m in (0, 1)]
+        cost = sum(t(f"lab csipos tx{m} {full}") for m in (0, 1))
+        for method, extra in METHODS:
+            s.csipos_fuse(f"lab csipos 2 TX augmented {label(method, extra)}", lab, c, method, extra, cost)
     if "multipoint" in parts:
         mp = s.data("livingroom-multipoint", 2)
         c = [s.csipos_net(f"mp csipos ap{b} tx{m}", mp, b, m) for b in (0, 1) for m in (0, 1)]

@@ -9,14 +9,16 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-60}
 build=$root/build-fuzz
+log=$build/configure-and-build.log
+mkdir -p "$build"
 fixtures=${CSIPOS_FIXTURES_DIR:-$root/../shared/fixtures}
 command -v clang++ >/dev/null || { echo "fuzz.sh: clang++ not found (apt-get install clang)" >&2; exit 1; }
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" \
   "-DCSIPOS_SANITIZE=address;undefined;fuzzer-no-link" -DCSIPOS_WITH_TORCH=OFF -DCSIPOS_BUILD_TESTS=OFF \
-  -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF -DCSIPOS_BUILD_FUZZERS=ON > "$build.log" 2>&1 \
-  || { cat "$build.log" >&2; exit 1; }
-cmake --build "$build" --target nexmon_fuzz intel5300_fuzz esp32_fuzz >> "$build.log" 2>&1 || { tail -30 "$build.log" >&2; exit 1; }
+  -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF -DCSIPOS_BUILD_FUZZERS=ON > "$log" 2>&1 \
+  || { cat "$log" >&2; exit 1; }
+cmake --build "$build" --target nexmon_fuzz intel5300_fuzz esp32_fuzz >> "$log" 2>&1 || { tail -30 "$log" >&2; exit 1; }
 mkdir -p "$build/artifacts"
 run() {  # name, seed files...
   local name=$1; shift

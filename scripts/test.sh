@@ -13,12 +13,12 @@ bash scripts/build.sh
 release_done=$(date +%s)
 
 if [[ "${CSIPOS_SKIP_SANITIZERS:-0}" != 1 ]]; then
-  echo "== sanitizer build (address;undefined) of the non-Torch tests"
+  echo "== sanitizer build (address;undefined) without LibTorch: every non-Torch test and command"
   # -O1 -g1: line tables are all the sanitizers' stack traces need, and the build is the
   # slow part of this stage.
   BUILD_DIR="$root/build-asan" bash scripts/build.sh -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" \
-    "-DCSIPOS_SANITIZE=address;undefined" -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF \
+    "-DCSIPOS_SANITIZE=address;undefined" -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=ON \
     -DCSIPOS_WITH_TORCH=OFF
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
      ctest --output-on-failure -j "$(nproc)" -LE torch)

@@ -38,7 +38,7 @@ void run_features(const features_options& o) {
   config.per_tx = o.per_tx;
   config.compact = o.compact;
 
-  // Which APs: one, or all stacked (each (AP, TX) vector normalised alone, as DESIGN 4.3).
+  // Which APs: one, or all stacked (each (AP, TX) vector normalised alone, docs/features.md).
   pipeline::feature_selection selection{.features = config, .ap = std::nullopt, .tx = std::nullopt};
   if (o.ap != "all") {
     std::size_t b = 0;

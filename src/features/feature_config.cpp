@@ -63,9 +63,4 @@ std::size_t features_per_tx(const feature_config& c, const ofdm_numerology& n, i
   return c.compact ? complex_lags : 2 * complex_lags;
 }
 
-std::size_t features_per_ap(const feature_config& c, const ofdm_numerology& n, int num_rx,
-                            int num_tx) {
-  return static_cast<std::size_t>(num_tx) * features_per_tx(c, n, num_rx);
-}
-
 }  // namespace csipos::features

@@ -3,6 +3,7 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
+#include "csipos/core/vec3.h"
 
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Delaunay_triangulation_3.h>
@@ -30,30 +31,23 @@ using delaunay_3 = CGAL::Delaunay_triangulation_3<
 // (rounding on shared edges); weights are then clipped to >= 0 and renormalised.
 constexpr double inside_tolerance = 1e-10;
 
-using vec = std::array<double, 3>;
+using vec = vec3;
 
 vec load(std::span<const double> p, int d) { return {p[0], p[1], d == 3 ? p[2] : 0.0}; }
-vec sub(const vec& a, const vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-vec add_scaled(const vec& a, const vec& b, double s) { return {a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]}; }
-double dot(const vec& a, const vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-vec cross(const vec& a, const vec& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double norm(const vec& a) { return std::sqrt(dot(a, a)); }
 
 // Barycentric coordinates of y in the simplex with vertices v[0..d] (d = 2: triangle in the
 // plane z = 0; d = 3: tetrahedron). Empty when the simplex is degenerate.
 std::optional<std::array<double, 4>> barycentric(const std::array<vec, 4>& v, int d, const vec& y) {
   std::array<double, 4> l{};
   if (d == 2) {
-    const vec e1 = sub(v[1], v[0]), e2 = sub(v[2], v[0]), r = sub(y, v[0]);
+    const vec e1 = (v[1] - v[0]), e2 = (v[2] - v[0]), r = (y - v[0]);
     const double det = e1[0] * e2[1] - e1[1] * e2[0];
     if (det == 0.0) return std::nullopt;
     l[1] = (r[0] * e2[1] - r[1] * e2[0]) / det;
     l[2] = (e1[0] * r[1] - e1[1] * r[0]) / det;
     l[0] = 1.0 - l[1] - l[2];
   } else {
-    const vec e1 = sub(v[1], v[0]), e2 = sub(v[2], v[0]), e3 = sub(v[3], v[0]), r = sub(y, v[0]);
+    const vec e1 = (v[1] - v[0]), e2 = (v[2] - v[0]), e3 = (v[3] - v[0]), r = (y - v[0]);
     const double det = dot(e1, cross(e2, e3));
     if (det == 0.0) return std::nullopt;
     l[1] = dot(r, cross(e2, e3)) / det;
@@ -66,33 +60,33 @@ std::optional<std::array<double, 4>> barycentric(const std::array<vec, 4>& v, in
 
 // Closest point to p on segment [a, b].
 vec closest_on_segment(const vec& p, const vec& a, const vec& b) {
-  const vec ab = sub(b, a);
+  const vec ab = (b - a);
   const double len2 = dot(ab, ab);
-  const double t = len2 > 0 ? std::clamp(dot(sub(p, a), ab) / len2, 0.0, 1.0) : 0.0;
-  return add_scaled(a, ab, t);
+  const double t = len2 > 0 ? std::clamp(dot((p - a), ab) / len2, 0.0, 1.0) : 0.0;
+  return a + ab * t;
 }
 
 // Closest point to p on triangle abc (Ericson, Real-Time Collision Detection, 5.1.5).
 vec closest_on_triangle(const vec& p, const vec& a, const vec& b, const vec& c) {
-  const vec ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
+  const vec ab = (b - a), ac = (c - a), ap = (p - a);
   const double d1 = dot(ab, ap), d2 = dot(ac, ap);
   if (d1 <= 0 && d2 <= 0) return a;
-  const vec bp = sub(p, b);
+  const vec bp = (p - b);
   const double d3 = dot(ab, bp), d4 = dot(ac, bp);
   if (d3 >= 0 && d4 <= d3) return b;
   const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return add_scaled(a, ab, d1 / (d1 - d3));
-  const vec cp = sub(p, c);
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
+  const vec cp = (p - c);
   const double d5 = dot(ab, cp), d6 = dot(ac, cp);
   if (d6 >= 0 && d5 <= d6) return c;
   const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return add_scaled(a, ac, d2 / (d2 - d6));
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
   const double va = d3 * d6 - d5 * d4;
   if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    return add_scaled(b, sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
   }
   const double denom = 1.0 / (va + vb + vc);
-  return add_scaled(add_scaled(a, ab, vb * denom), ac, vc * denom);
+  return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
 // Clips tiny negative weights (rounding) and renormalises.
@@ -217,7 +211,7 @@ vec target_builder::impl::project_to_hull(const vec& x, sparse_pmf& on_facet) co
   for (const auto& f : hull) {
     const vec q = d == 2 ? closest_on_segment(x, vertex(f[0]), vertex(f[1]))
                          : closest_on_triangle(x, vertex(f[0]), vertex(f[1]), vertex(f[2]));
-    const vec diff = sub(q, x);
+    const vec diff = (q - x);
     const double dist = dot(diff, diff);
     if (dist < best) {
       best = dist;
@@ -225,14 +219,14 @@ vec target_builder::impl::project_to_hull(const vec& x, sparse_pmf& on_facet) co
       // Weights of q on the facet (the lower envelope there is the facet's own interpolation).
       on_facet.count = d;
       if (d == 2) {
-        const vec a = vertex(f[0]), ab = sub(vertex(f[1]), a);
+        const vec a = vertex(f[0]), ab = (vertex(f[1]) - a);
         const double len2 = dot(ab, ab);
-        const double t = len2 > 0 ? std::clamp(dot(sub(q, a), ab) / len2, 0.0, 1.0) : 0.0;
+        const double t = len2 > 0 ? std::clamp(dot((q - a), ab) / len2, 0.0, 1.0) : 0.0;
         on_facet.index = {f[0], f[1]};
         on_facet.weight = {1.0 - t, t};
       } else {
         const vec a = vertex(f[0]);
-        const vec v0 = sub(vertex(f[1]), a), v1 = sub(vertex(f[2]), a), v2 = sub(q, a);
+        const vec v0 = (vertex(f[1]) - a), v1 = (vertex(f[2]) - a), v2 = (q - a);
         const double d00 = dot(v0, v0), d01 = dot(v0, v1), d11 = dot(v1, v1);
         const double d20 = dot(v2, v0), d21 = dot(v2, v1);
         const double denom = d00 * d11 - d01 * d01;
@@ -316,23 +310,23 @@ void target_builder::impl::minimise_in_ball(const vec& x, sparse_pmf& out) const
     candidates.clear();
     candidates.push_back(x);
     for (int i = 0; i <= d; ++i) {
-      if (norm(sub(v[i], x)) <= eps) candidates.push_back(v[i]);
+      if (norm((v[i] - x)) <= eps) candidates.push_back(v[i]);
     }
     for (int i = 0; i <= d; ++i) {
       for (int j = i + 1; j <= d; ++j) {
         // Segment v_i + t (v_j - v_i) meets the sphere |y - x| = eps.
-        const vec e = sub(v[j], v[i]), w = sub(v[i], x);
+        const vec e = (v[j] - v[i]), w = (v[i] - x);
         const double qa = dot(e, e), qb = 2 * dot(e, w), qc = dot(w, w) - eps * eps;
         const double disc = qb * qb - 4 * qa * qc;
         if (qa == 0 || disc < 0) continue;
         for (double sign : {-1.0, 1.0}) {
           const double t = (-qb + sign * std::sqrt(disc)) / (2 * qa);
-          if (t >= 0 && t <= 1) candidates.push_back(add_scaled(v[i], e, t));
+          if (t >= 0 && t <= 1) candidates.push_back(v[i] + e * t);
         }
       }
     }
     const double gnorm = norm(grad);
-    if (gnorm > 0) candidates.push_back(add_scaled(x, grad, -eps / gnorm));
+    if (gnorm > 0) candidates.push_back(x + grad * (-eps / gnorm));
     if (d == 3) {
       for (int skip = 0; skip < 4; ++skip) {
         std::array<vec, 3> f{};
@@ -340,29 +334,29 @@ void target_builder::impl::minimise_in_ball(const vec& x, sparse_pmf& out) const
         for (int i = 0; i < 4; ++i) {
           if (i != skip) f[n++] = v[i];
         }
-        vec nrm = cross(sub(f[1], f[0]), sub(f[2], f[0]));
+        vec nrm = cross((f[1] - f[0]), (f[2] - f[0]));
         const double nn = norm(nrm);
         if (nn == 0) continue;
         nrm = {nrm[0] / nn, nrm[1] / nn, nrm[2] / nn};
-        const double dist = dot(sub(x, f[0]), nrm);
+        const double dist = dot((x - f[0]), nrm);
         if (std::abs(dist) > eps) continue;
-        const vec centre = add_scaled(x, nrm, -dist);
+        const vec centre = x + nrm * (-dist);
         const double radius = std::sqrt(eps * eps - dist * dist);
-        const vec g_plane = add_scaled(grad, nrm, -dot(grad, nrm));
+        const vec g_plane = grad + nrm * (-dot(grad, nrm));
         const double gp = norm(g_plane);
-        if (gp > 0) candidates.push_back(add_scaled(centre, g_plane, -radius / gp));
+        if (gp > 0) candidates.push_back(centre + g_plane * (-radius / gp));
       }
     }
-    const double scale = std::max(1.0, norm(sub(v[1], v[0])));
+    const double scale = std::max(1.0, norm((v[1] - v[0])));
     for (const auto& y : candidates) {
-      if (norm(sub(y, x)) > eps * (1 + 1e-12) + 1e-15) continue;
+      if (norm((y - x)) > eps * (1 + 1e-12) + 1e-15) continue;
       const auto l = barycentric(v, d, y);
       if (!l) continue;
       bool inside = true;
       for (int i = 0; i <= d; ++i) inside &= (*l)[i] >= -inside_tolerance * scale;
       if (!inside) continue;
       double objective = 0.0;  // sum_k p_k |g_k - x|^2 with p = l
-      for (int i = 0; i <= d; ++i) objective += (*l)[i] * dot(sub(v[i], x), sub(v[i], x));
+      for (int i = 0; i <= d; ++i) objective += (*l)[i] * dot((v[i] - x), (v[i] - x));
       if (objective < best) {
         best = objective;
         out.count = d + 1;

@@ -29,7 +29,7 @@ campaign_paths plan_paths(const scenario& s, std::uint64_t seed, std::size_t num
       const std::size_t total = num_train + num_test;
       auto walk = draw(s.train_trajectory, total, train_engine);
       rng pick(derive_seed(seed, holdout_stream));
-      const auto test_rows = random_holdout(total, static_cast<double>(num_test) / total, pick);
+      const auto test_rows = random_holdout(total, static_cast<double>(num_test) / static_cast<double>(total), pick);
       std::vector<bool> is_test(total, false);
       for (auto i : test_rows) is_test[i] = true;
       for (std::size_t i = 0; i < total; ++i) (is_test[i] ? paths.test : paths.train).push_back(walk[i]);

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 csipos_add_test(test_core
-  SOURCES core/rng_test.cpp core/ofdm_numerology_test.cpp core/md_span_test.cpp core/check_test.cpp
+  SOURCES core/rng_test.cpp core/ofdm_numerology_test.cpp core/check_test.cpp
           core/half_test.cpp
   DEPS csipos::core LABELS core)
 csipos_add_test(test_dsp

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // OFDM numerology of IEEE 802.11 VHT/HT channels: FFT size, subcarrier spacing, cyclic prefix and
-// the trained tones, in the centred subcarrier order used throughout csipos (DESIGN.md section 2):
+// the trained tones, in the centred subcarrier order used throughout csipos (docs/dataset-format.md):
 // array index i = s + W/2 for subcarrier number s in {-W/2 ... W/2-1}; DC at i = W/2.
 #pragma once
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // A plain dense complex matrix and the linear algebra the pipeline needs (the left pseudo-inverse
-// of DESIGN.md section 4.1). Eigen does the work inside src/; it does not leak into headers.
+// of docs/features.md, "Delay-domain transform"). Eigen does the work inside src/; it does not leak into headers.
 #pragma once
 
 #include "csipos/core/check.h"

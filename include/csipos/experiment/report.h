@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The experiment report: DIR/results.json (the DESIGN section 8 contract plus per-suite detail),
+// The experiment report: DIR/results.json (the contract in docs/experiments.md plus per-suite detail),
 // DIR/results.md (the paper's tables) and DIR/plots/*.png drawn by gnuplot (pngcairo) from the
 // data files it leaves in DIR/plots/data/ (docs/experiments.md lists every plot). Every file
 // is written to a temporary name and renamed, so an interrupted run leaves no half file.

@@ -4,7 +4,7 @@
 //   P = T zero-padded from [MR, C] to [2MR, 2C]
 //   R[kappa, tau] = sum_n sum_k P[n, k] conj(P[(n + kappa) mod 2MR, (k + tau) mod 2C])
 // i.e. the full linear autocorrelation; row kappa >= MR holds lag kappa - 2MR, likewise tau.
-// And the frequency-domain variant (DESIGN section 4.5), exactly invariant to timing offsets:
+// And the frequency-domain variant (docs/features.md, "Offset-invariant variant"), exactly invariant to timing offsets:
 //   q_kappa[s] = sum_n H_n[s] conj(H_{n+kappa}[s]),  R[kappa, tau] = sum_s q_kappa[s] e^{+j2pi s tau/W}
 // stored in the same [2MR, 2C] modular layout (row kappa = -MR is identically 0).
 #pragma once

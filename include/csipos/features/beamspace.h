@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Conventional baseline features (DESIGN section 4.4, after Lei et al. / channel charting):
+// Conventional baseline features (docs/features.md, "Beamspace baseline"; after Lei et al. / channel charting):
 // beamspace-delay magnitudes |Y_m| with Y_m = F_MR T_m, F_MR the unitary MR-point DFT over the
 // receive antennas. Real, MR x C per TX antenna.
 #pragma once

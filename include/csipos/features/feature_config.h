@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Which CSI features to compute (DESIGN.md section 4, docs/features.md).
+// Which CSI features to compute (docs/features.md).
 #pragma once
 
 #include "csipos/core/ofdm_numerology.h"
@@ -15,9 +15,9 @@ enum class feature_type {
   /// antennas and taps, Eq. (autocorrelation_features).
   autocorr,
   /// Beyond the paper: lag products over antennas per subcarrier first, then a DFT over
-  /// subcarriers (DESIGN section 4.5); exactly invariant to any common timing offset.
+  /// subcarriers (docs/features.md); exactly invariant to any common timing offset.
   autocorr_freq,
-  /// Conventional baseline: beamspace-delay magnitudes |F_MR T_m| (DESIGN section 4.4).
+  /// Conventional baseline: beamspace-delay magnitudes |F_MR T_m| (docs/features.md).
   beamspace,
 };
 
@@ -60,10 +60,8 @@ int resolved_num_taps(const feature_config& config, const ofdm_numerology& numer
 void validate(const feature_config& config, const ofdm_numerology& numerology, int num_rx,
               int num_tx);
 
-/// Reals per TX antenna (F_m) and per AP (MT * F_m) for the configuration.
+/// Reals per TX antenna (F_m) for the configuration; an AP's vector has MT of them.
 std::size_t features_per_tx(const feature_config& config, const ofdm_numerology& numerology,
                             int num_rx);
-std::size_t features_per_ap(const feature_config& config, const ofdm_numerology& numerology,
-                            int num_rx, int num_tx);
 
 }  // namespace csipos::features

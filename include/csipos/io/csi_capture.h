@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // What every importer produces: the CSI of one receiver (one AP) as rows on an OFDM grid, with
 // the capture's time stamps and an account of everything read, kept and dropped. Positions come
-// later (ground_truth.h, survey.h); write_capture_dataset turns captures plus positions into a
-// dataset file (DESIGN section 3).
+// later (ground_truth.h); write_capture_dataset turns captures plus positions into a
+// dataset file (docs/dataset-format.md).
 #pragma once
 
 #include "csipos/core/complex.h"

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The csipos dataset file (DESIGN.md section 3, docs/dataset-format.md): one HDF5 file per
+// The csipos dataset file (docs/dataset-format.md): one HDF5 file per
 // campaign holding ground-truth positions and, per AP, complex CSI [N, W, MR, MT]. Readable by
 // h5py and MATLAB without csipos; complex values use h5py's {r, i} compound of float32.
 //

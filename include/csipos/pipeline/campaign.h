@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Simulating whole measurement campaigns into dataset files: the robot's training and test
 // paths, the channel at every packet for every AP, written chunk by chunk to train.h5 and
-// test.h5 (DESIGN.md section 3). The simulator computes the channels (sim/); this floor writes
+// test.h5 (docs/dataset-format.md). The simulator computes the channels (sim/); this floor writes
 // them.
 #pragma once
 

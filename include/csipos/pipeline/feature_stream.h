@@ -30,7 +30,7 @@ struct feature_selection {
 };
 
 /// The feature configuration the extractors run with: a single TX antenna and stacked (AP, TX)
-/// vectors are normalised per TX antenna (DESIGN section 4.3).
+/// vectors are normalised per TX antenna (docs/features.md, "Feature vector").
 features::feature_config extractor_config(const feature_selection& selection);
 
 /// Feature rows of dataset chunks for a selection: one extractor per chosen AP, each AP's vector

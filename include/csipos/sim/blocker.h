@@ -5,7 +5,7 @@
 // diffraction around the edge, so the attenuation ramps in smoothly over `edge_width_m`.
 #pragma once
 
-#include "csipos/sim/geometry.h"
+#include "csipos/core/vec3.h"
 
 #include <span>
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The robot's paths of a measurement campaign: the training walk and the test path of a
-// scenario, drawn from the campaign's seed (DESIGN.md section 3). Writing them into dataset files
+// scenario, drawn from the campaign's seed (docs/simulator.md). Writing them into dataset files
 // is the pipeline's job (pipeline/campaign.h).
 #pragma once
 

@@ -10,7 +10,7 @@
 // the delays, powers and angles are exactly the drawn ones.
 #pragma once
 
-#include "csipos/sim/geometry.h"
+#include "csipos/core/vec3.h"
 #include "csipos/sim/room.h"
 
 #include <cstdint>

@@ -5,7 +5,7 @@
 // |m - p| reflections off the surface at 0 and |m| off the surface at L.
 #pragma once
 
-#include "csipos/sim/geometry.h"
+#include "csipos/core/vec3.h"
 #include "csipos/sim/room.h"
 
 #include <array>

@@ -5,7 +5,7 @@
 #pragma once
 
 #include "csipos/core/check.h"
-#include "csipos/sim/geometry.h"
+#include "csipos/core/vec3.h"
 
 #include <cstddef>
 #include <span>

@@ -3,7 +3,7 @@
 // reflection coefficient per surface.
 #pragma once
 
-#include "csipos/sim/geometry.h"
+#include "csipos/core/vec3.h"
 
 #include <array>
 #include <string>

@@ -8,7 +8,7 @@
 #include "csipos/core/ofdm_numerology.h"
 #include "csipos/sim/blocker.h"
 #include "csipos/sim/clusters.h"
-#include "csipos/sim/geometry.h"
+#include "csipos/core/vec3.h"
 #include "csipos/sim/impairments.h"
 #include "csipos/sim/room.h"
 #include "csipos/sim/trajectory.h"

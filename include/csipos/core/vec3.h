@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
-// 3-D points and vectors [m] for the simulator's geometry.
+// 3-D points and vectors [m]: the simulator's room geometry and the grid's simplices.
 #pragma once
 
 #include <cmath>
 
-namespace csipos::sim {
+namespace csipos {
 
 /// A point or vector in the room frame [m]: x, y horizontal, z up.
 struct vec3 {
@@ -25,4 +25,4 @@ constexpr vec3 cross(const vec3& a, const vec3& b) {
 inline double norm(const vec3& a) { return std::sqrt(dot(a, a)); }
 inline double distance(const vec3& a, const vec3& b) { return norm(a - b); }
 
-}  // namespace csipos::sim
+}  // namespace csipos
