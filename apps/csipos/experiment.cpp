@@ -41,7 +41,9 @@ std::string config_json(const experiment_options& o, const experiment::experimen
   j["train"] = train;
   j["test"] = test;
   j["scenario"] = o.scenario.name.empty() ? o.scenario.config_path : o.scenario.name;
-  j["suites"] = c.suites;
+  auto suites = nlohmann::ordered_json::array();
+  for (const auto s : c.suites) suites.push_back(experiment::to_string(s));
+  j["suites"] = suites;
   j["grid"] = c.base.grid.counts;
   j["sweep_counts"] = c.sweep_counts;
   j["features"] = {{"compact", c.base.input.features.compact}, {"delay", features::to_string(c.base.input.features.delay)},
@@ -62,6 +64,9 @@ void run_experiment_command(const experiment_options& o) {
   const bool from_scenario = !o.scenario.name.empty() || !o.scenario.config_path.empty();
   if (from_files == from_scenario) raise("experiment: give either --scenario/--config or --train and --test");
   if (from_files && (o.train.empty() || o.test.empty())) raise("experiment: --train and --test go together");
+  experiment::experiment_config c;
+  // Unknown suite names fail before anything is simulated or trained.
+  experiment::set_suites(c, o.suites.empty() ? std::vector<std::string>{"paper"} : o.suites);
   const std::filesystem::path dir = o.out;
   std::filesystem::create_directories(dir);
   const int threads = o.threads > 0 ? o.threads : default_thread_count();
@@ -85,9 +90,10 @@ void run_experiment_command(const experiment_options& o) {
     test_path = summary.test_path.string();
   }
   const io::dataset_reader train(train_path), test(test_path);
-  experiment::experiment_config c;
-  c.suites = o.suites.empty() ? (from_files ? experiment::suites_for(train.header()) : std::vector<std::string>{"paper"}) : o.suites;
-  experiment::expand_suites(c.suites);  // unknown names fail before any training
+  if (o.suites.empty() && from_files) {
+    c.suites = experiment::suites_for(train.header());
+    c.skip_unsupported = false;
+  }
   c.base.input.features.compact = !o.full_features;
   if (!o.hidden.empty()) c.base.network.hidden = o.hidden;
   c.base.training = o.training;
@@ -102,9 +108,11 @@ void run_experiment_command(const experiment_options& o) {
   c.invariant_extra = !o.no_extra;
   c.threads = threads;
   experiment::write_text_file(dir / "config.json", config_json(o, c, train_path, test_path));
-  fmt::print(stderr, "experiment on '{}' ({} train, {} test rows): suites {}; {} epochs per network, {} threads\n",
-             train.header().scenario, train.num_samples(), test.num_samples(), fmt::join(c.suites, ", "),
-             c.base.training.epochs, threads);
+  std::vector<std::string> suite_names;
+  for (const auto s : c.suites) suite_names.push_back(experiment::to_string(s));
+  fmt::print(stderr, "experiment on '{}' ({} train, {} test rows): suites {}{}; {} epochs per network, {} threads\n",
+             train.header().scenario, train.num_samples(), test.num_samples(), fmt::join(suite_names, ", "),
+             c.skip_unsupported ? " (those the data supports)" : "", c.base.training.epochs, threads);
   const auto start = std::chrono::steady_clock::now();
   const auto report = experiment::run_experiment(train, test, c, [&](const std::string& line) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -9,7 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
-#include <map>
+#include <deque>
 #include <memory>
 
 namespace csipos::experiment {
@@ -17,35 +17,30 @@ namespace csipos::experiment {
 using model::model_spec;
 using model::trained_model;
 
-std::vector<std::string> suite_names() {
-  return {"multi-antenna", "multi-point", "multi-point-multi-antenna", "compare", "grid-sweep"};
+std::vector<suite> suites_for(const io::dataset_header& h) {
+  const bool multi_tx = h.aps[0].num_tx >= 2, multi_ap = h.aps.size() >= 2;
+  if (multi_ap && multi_tx) return {suite::multi_point_multi_antenna};
+  if (multi_ap) return {suite::multi_point};
+  if (multi_tx) return {suite::multi_antenna};
+  return {suite::compare};
 }
 
-std::vector<std::string> expand_suites(const std::vector<std::string>& names) {
-  std::vector<std::string> out;
-  const auto known = suite_names();
+void set_suites(experiment_config& config, const std::vector<std::string>& names) {
+  std::vector<suite> out;
+  bool paper = false;
+  const auto add = [&out](suite s) {
+    if (std::find(out.begin(), out.end(), s) == out.end()) out.push_back(s);
+  };
   for (const auto& n : names) {
     if (n == "paper") {
-      for (const auto& s : known) {
-        if (std::find(out.begin(), out.end(), s) == out.end()) out.push_back(s);
-      }
-      continue;
+      paper = true;
+      for (const auto s : all_suites) add(s);
+    } else {
+      add(suite_from_string(n));
     }
-    if (std::find(known.begin(), known.end(), n) == known.end()) {
-      raise("unknown suite '{}'; must be one of {}, or paper", n, fmt::join(known, ", "));
-    }
-    if (std::find(out.begin(), out.end(), n) == out.end()) out.push_back(n);
   }
-  return out;
-}
-
-std::vector<std::string> suites_for(const io::dataset_header& h) {
-  std::vector<std::string> out;
-  const bool multi_tx = h.aps[0].num_tx >= 2, multi_ap = h.aps.size() >= 2;
-  if (multi_ap && multi_tx) return {"multi-point-multi-antenna"};
-  if (multi_ap) return {"multi-point"};
-  if (multi_tx) return {"multi-antenna"};
-  return {"compare"};
+  config.suites = std::move(out);
+  config.skip_unsupported = paper;
 }
 
 namespace {
@@ -66,11 +61,20 @@ struct trained_net {
   double train_s = 0.0, infer_s = 0.0;
 };
 
-std::string net_label(const model_spec& s) {
-  const auto& in = s.input;
-  if (in.stacked()) return "1 NN, stacked features";
-  return in.tx ? fmt::format("1 NN, AP{} TX{}", *in.ap + 1, *in.tx + 1) : fmt::format("1 NN, AP{}", *in.ap + 1);
+// The row measuring one network of `suite`: one receiver's, or (kind stacked_network) the one
+// on every receiver of the suite stacked - all TX antennas of the AP in multi-antenna, every AP
+// in the multi-point suites.
+method single_method(suite in_suite, const model_spec& s, method::kind what = method::kind::single_network) {
+  method m;
+  m.suite = in_suite;
+  m.what = s.input.stacked() ? method::kind::stacked_network : what;
+  m.inputs = {s.input};
+  m.output = s.network.output;
+  return m;
 }
+
+// A network's name in progress lines and map figures: its row's name in a multi-* suite.
+std::string net_label(const model_spec& s) { return label(single_method(suite::multi_antenna, s), 2); }
 
 class runner {
  public:
@@ -84,17 +88,17 @@ class runner {
 
   experiment_report& report() { return report_; }
 
-  void run_suite(const std::string& suite) {
-    if (suite == "compare") return run_compare();
-    if (suite == "grid-sweep") return run_grid_sweep();
+  void run_suite(suite in_suite) {
+    if (in_suite == suite::compare) return run_compare();
+    if (in_suite == suite::grid_sweep) return run_grid_sweep();
     const auto& h = train_.header();
     const int num_aps = static_cast<int>(h.aps.size()), num_tx = h.aps[0].num_tx;
     std::vector<model_spec> parts;
     model_spec stacked = spec(features::feature_type::autocorr, 0, std::nullopt, nn::output_kind::probmap);
-    if (suite == "multi-antenna") {
+    if (in_suite == suite::multi_antenna) {
       if (num_tx < 2) raise("suite multi-antenna needs >= 2 TX antennas; '{}' has {}", train_.path().string(), num_tx);
       for (int m = 0; m < num_tx; ++m) parts.push_back(spec(features::feature_type::autocorr, 0, m, nn::output_kind::probmap));
-    } else if (suite == "multi-point") {
+    } else if (in_suite == suite::multi_point) {
       if (num_aps < 2) raise("suite multi-point needs >= 2 APs; '{}' has {}", train_.path().string(), num_aps);
       for (int b = 0; b < num_aps; ++b) parts.push_back(spec(features::feature_type::autocorr, b, 0, nn::output_kind::probmap));
       stacked.input.ap.reset();
@@ -110,14 +114,14 @@ class runner {
       stacked.input.ap.reset();
     }
     const std::size_t first = report_.methods.size();
-    for (const auto& p : parts) add_single(suite, p, net_label(p), false);
-    add_single(suite, stacked, "1 NN, stacked features", false);
+    for (const auto& p : parts) add_single(in_suite, p);
+    add_single(in_suite, stacked, method::kind::stacked_network);
     for (const auto m : {fusion::method::averaging, fusion::method::probability_conflation,
                          fusion::method::gaussian_conflation, fusion::method::nn_fusion}) {
-      add_fused(suite, parts, m, false);
+      add_fused(in_suite, parts, m);
     }
-    add_beyond_paper(suite, parts, false);
-    add_example(suite, parts);
+    add_beyond_paper(in_suite, parts);
+    add_example(in_suite, parts);
     if (!config_.invariant_extra) return;
     // The suite's best method (lowest mean) recomputed with the offset-invariant features.
     std::size_t best = first;
@@ -125,27 +129,33 @@ class runner {
       if (report_.methods[i].extra) continue;
       if (report_.methods[i].summary.mean_m < report_.methods[best].summary.mean_m) best = i;
     }
-    const std::string best_name = report_.methods[best].name;
+    const method best_method = report_.methods[best].method;
     const auto invariant = [this](model_spec s) {
       s.input.features.type = features::feature_type::autocorr_freq;
       s.input.features.compact = config_.base.input.features.compact;
       return s;
     };
-    if (best_name.find(" NN, ") != std::string::npos && best_name.rfind("1 NN", 0) != 0) {
-      std::vector<model_spec> inv;
-      for (const auto& p : parts) inv.push_back(invariant(p));
-      // Every fusion rule on the invariant networks: once trained, fusing them costs little.
-      for (const auto m : {fusion::method::averaging, fusion::method::probability_conflation,
-                           fusion::method::gaussian_conflation, fusion::method::nn_fusion}) {
-        add_fused(suite, inv, m, true);
+    switch (best_method.what) {
+      case method::kind::fused: {
+        std::vector<model_spec> inv;
+        for (const auto& p : parts) inv.push_back(invariant(p));
+        // Every fusion rule on the invariant networks: once trained, fusing them costs little.
+        for (const auto m : {fusion::method::averaging, fusion::method::probability_conflation,
+                             fusion::method::gaussian_conflation, fusion::method::nn_fusion}) {
+          add_fused(in_suite, inv, m);
+        }
+        add_beyond_paper(in_suite, inv);
+        break;
       }
-      add_beyond_paper(suite, inv, true);
-    } else if (best_name == "1 NN, stacked features") {
-      add_single(suite, invariant(stacked), best_name, true);
-    } else {
-      for (const auto& p : parts) {
-        if (net_label(p) == best_name) add_single(suite, invariant(p), best_name, true);
-      }
+      case method::kind::stacked_network:
+        add_single(in_suite, invariant(stacked), method::kind::stacked_network);
+        break;
+      case method::kind::single_network:
+        for (const auto& p : parts) {
+          const auto& best_in = best_method.inputs.front();
+          if (p.input.ap == best_in.ap && p.input.tx == best_in.tx) add_single(in_suite, invariant(p));
+        }
+        break;
     }
   }
 
@@ -161,15 +171,15 @@ class runner {
     return s;
   }
 
-  static std::string key_of(const model_spec& s) {
-    return fmt::format("{}|{}|{}|{}|{}|{}", features::to_string(s.input.features.type), s.input.ap.value_or(-1),
-                       s.input.tx.value_or(-1),
-                       nn::to_string(s.network.output), fmt::join(s.grid.counts, "x"), s.grid.file);
+  // Two specs train the same network when they read the same receivers and features and
+  // predict the same thing on the same grid (the recipe is the experiment's, shared).
+  static bool same_network(const model_spec& a, const model_spec& b) {
+    return a.input == b.input && a.network.output == b.network.output && a.grid.counts == b.grid.counts &&
+           a.grid.file == b.grid.file;
   }
 
   trained_net& net(const model_spec& s, bool need_train_predictions) {
-    const auto key = key_of(s);
-    auto it = nets_.find(key);
+    auto it = std::find_if(nets_.begin(), nets_.end(), [&](const trained_net& n) { return same_network(n.model->spec, s); });
     if (it == nets_.end()) {
       trained_net n;
       n.label = net_label(s);
@@ -186,22 +196,22 @@ class runner {
               ? fmt::format("  trained in {:.1f} s (all rows, last epoch {})", n.train_s, rep.best_epoch)
               : fmt::format("  trained in {:.1f} s (best epoch {}, validation {:.2f} cm)", n.train_s, rep.best_epoch,
                             100 * rep.best_validation_mean_m));
-      it = nets_.emplace(key, std::move(n)).first;
+      nets_.push_back(std::move(n));
+      it = nets_.end() - 1;
     }
-    if (need_train_predictions && !it->second.has_train) {
-      it->second.train = model::predict(*it->second.model, train_, config_.threads);
-      it->second.has_train = true;
+    if (need_train_predictions && !it->has_train) {
+      it->train = model::predict(*it->model, train_, config_.threads);
+      it->has_train = true;
     }
-    return it->second;
+    return *it;
   }
 
-  method_result measure(const std::string& suite, const std::string& name, const io::prediction_file& p,
-                        const std::string& features, bool extra) {
+  method_result measure(const method& id, const io::prediction_file& p) {
     method_result r;
-    r.suite = suite;
-    r.name = name;
-    r.features = features;
-    r.extra = extra;
+    r.method = id;
+    r.name = label(id, static_cast<int>(d_));
+    r.features = features::to_string(id.inputs.front().features.type);
+    r.extra = beyond_paper(id);
     r.rows = p.source_rows;
     r.estimates = p.positions_est;
     std::vector<double> truth(p.num_rows * d_);
@@ -221,11 +231,12 @@ class runner {
     report_.methods.push_back(std::move(r));
   }
 
-  void add_single(const std::string& suite, const model_spec& s, const std::string& name, bool extra) {
+  void add_single(suite in_suite, const model_spec& s, method::kind what = method::kind::single_network,
+                  int grid_count = 0) {
     auto& n = net(s, false);
-    auto r = measure(suite, name, n.test,
-                     features::to_string(s.input.features.type), extra);
-    if (extra) r.name += " [offset-invariant features]";
+    auto id = single_method(in_suite, s, what);
+    id.grid_count = grid_count;
+    auto r = measure(id, n.test);
     r.train_s = n.train_s;
     r.infer_us_per_sample = 1e6 * n.infer_s / static_cast<double>(std::max<std::size_t>(1, n.test.num_rows));
     // Features travel to the central processor when one network sees all of them.
@@ -237,16 +248,16 @@ class runner {
   // p ~ prod p_b^(1/T), conflation of the maps refined onto a 4x finer grid (both remedies for
   // the snapping of sharp products onto grid points), and Gaussian conflation with each map's
   // full covariance.
-  void add_beyond_paper(const std::string& suite, const std::vector<model_spec>& parts, bool invariant) {
+  void add_beyond_paper(suite in_suite, const std::vector<model_spec>& parts) {
     std::vector<double> temperatures{2.0};
     if (parts.size() > 2) temperatures.push_back(static_cast<double>(parts.size()));  // geometric mean
-    for (const double t : temperatures) add_fused(suite, parts, fusion::method::probability_conflation, true, t, 1, invariant);
-    add_fused(suite, parts, fusion::method::probability_conflation, true, 1.0, 4, invariant);
-    add_fused(suite, parts, fusion::method::gaussian_conflation_full, true, 1.0, 1, invariant);
+    for (const double t : temperatures) add_fused(in_suite, parts, fusion::method::probability_conflation, t);
+    add_fused(in_suite, parts, fusion::method::probability_conflation, 1.0, 4);
+    add_fused(in_suite, parts, fusion::method::gaussian_conflation_full);
   }
 
-  void add_fused(const std::string& suite, const std::vector<model_spec>& parts, fusion::method m, bool extra,
-                 double temperature = 1.0, int refine = 1, bool invariant = true) {
+  void add_fused(suite in_suite, const std::vector<model_spec>& parts, fusion::method m, double temperature = 1.0,
+                 int refine = 1) {
     const bool nn_fusion = m == fusion::method::nn_fusion;
     std::vector<io::prediction_file> inputs, fit;
     double train_s = 0.0, infer_s = 0.0;
@@ -283,11 +294,14 @@ class runner {
     options.conflation.temperature = temperature;
     const auto fused = pipeline::fuse_predictions(inputs, options, weights ? &*weights : nullptr);
     infer_s += seconds_since(t0);
-    auto r = measure(suite, fused.predictions.method, fused.predictions,
-                     features::to_string(parts[0].input.features.type), extra);
-    if (temperature != 1.0) r.name += fmt::format(", tempered T = {:g}", temperature);
-    if (refine != 1) r.name += fmt::format(", maps refined x{}", refine);
-    if (extra && invariant) r.name += " [offset-invariant features]";
+    method id;
+    id.suite = in_suite;
+    id.what = method::kind::fused;
+    for (const auto& p : parts) id.inputs.push_back(p.input);
+    id.rule = m;
+    id.temperature = temperature;
+    id.refine = refine;
+    auto r = measure(id, fused.predictions);
     r.train_s = train_s;
     r.infer_us_per_sample = 1e6 * infer_s / static_cast<double>(std::max<std::size_t>(1, r.rows.size()));
     r.transfer_reals = fusion::transfer_reals(m, sent_k, inputs.size(), inputs[0].num_dims);
@@ -295,7 +309,7 @@ class runner {
   }
 
   // The test sample in the middle of the test path: each network's map and their conflation.
-  void add_example(const std::string& suite, const std::vector<model_spec>& parts) {
+  void add_example(suite in_suite, const std::vector<model_spec>& parts) {
     std::vector<io::prediction_file> inputs;
     std::vector<std::string> names;
     for (const auto& p : parts) {
@@ -306,7 +320,7 @@ class runner {
     if (rows.source_rows.empty()) return;
     const std::size_t i = rows.source_rows.size() / 2;
     example_maps e;
-    e.suite = suite;
+    e.suite = in_suite;
     e.row = rows.source_rows[i];
     e.truth.assign(truth_.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(e.row) * d_),
                    truth_.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(e.row) * d_ + d_));
@@ -329,20 +343,11 @@ class runner {
 
   void run_compare() {
     using features::feature_type;
-    const std::pair<feature_type, const char*> kinds[] = {{feature_type::beamspace, "conventional"},
-                                                         {feature_type::autocorr, "our"}};
-    for (const auto& [type, label] : kinds) {
+    std::vector<feature_type> types{feature_type::beamspace, feature_type::autocorr};
+    if (config_.invariant_extra) types.push_back(feature_type::autocorr_freq);
+    for (const auto type : types) {
       for (const auto output : {nn::output_kind::coords, nn::output_kind::probmap}) {
-        const auto s = spec(type, 0, std::nullopt, output);
-        add_single("compare", s,
-                   fmt::format("{} features, {}", label, output == nn::output_kind::probmap ? "probability map" : "coordinates"),
-                   false);
-      }
-    }
-    if (config_.invariant_extra) {
-      for (const auto output : {nn::output_kind::coords, nn::output_kind::probmap}) {
-        add_single("compare", spec(feature_type::autocorr_freq, 0, std::nullopt, output),
-                   output == nn::output_kind::probmap ? "our features, probability map" : "our features, coordinates", true);
+        add_single(suite::compare, spec(type, 0, std::nullopt, output));
       }
     }
   }
@@ -352,7 +357,7 @@ class runner {
       auto s = spec(features::feature_type::autocorr, 0, std::nullopt, nn::output_kind::probmap);
       s.grid.counts.assign(d_, k);
       s.grid.file.clear();
-      add_single("grid-sweep", s, fmt::format("K = {} ({} points)", k, static_cast<int>(std::pow(k, static_cast<double>(d_)))), false);
+      add_single(suite::grid_sweep, s, method::kind::single_network, k);
     }
   }
 
@@ -366,7 +371,7 @@ class runner {
   std::function<void(const std::string&)> progress_;
   std::vector<double> truth_, train_truth_;
   std::size_t d_ = 2;
-  std::map<std::string, trained_net> nets_;
+  std::deque<trained_net> nets_;  // a deque: references to its elements stay valid as it grows
   experiment_report report_;
 };
 
@@ -391,18 +396,16 @@ experiment_report run_experiment(const io::dataset_reader& train, const io::data
   rep.grid = config.base.grid.counts;
   rep.num_dims = h.num_dims;
   rep.test_positions = test.read_positions();
-  rep.suites = expand_suites(config.suites);
-  // "paper" keeps only what the data supports; a suite named explicitly must be supported.
-  const bool everything = std::find(config.suites.begin(), config.suites.end(), "paper") != config.suites.end();
-  if (everything) {
+  rep.suites = config.suites;
+  if (config.skip_unsupported) {
     const bool multi_tx = h.aps[0].num_tx >= 2, multi_ap = h.aps.size() >= 2;
-    std::erase_if(rep.suites, [&](const std::string& s) {
-      return (s == "multi-antenna" && !multi_tx) || (s == "multi-point" && !multi_ap) ||
-             (s == "multi-point-multi-antenna" && !(multi_tx && multi_ap));
+    std::erase_if(rep.suites, [&](suite s) {
+      return (s == suite::multi_antenna && !multi_tx) || (s == suite::multi_point && !multi_ap) ||
+             (s == suite::multi_point_multi_antenna && !(multi_tx && multi_ap));
     });
   }
   for (std::size_t i = 0; i < rep.suites.size(); ++i) {
-    if (progress) progress(fmt::format("suite {} ({} of {})", rep.suites[i], i + 1, rep.suites.size()));
+    if (progress) progress(fmt::format("suite {} ({} of {})", to_string(rep.suites[i]), i + 1, rep.suites.size()));
     r.run_suite(rep.suites[i]);
   }
   rep.elapsed_s = seconds_since(t0);

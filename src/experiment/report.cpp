@@ -17,10 +17,10 @@ namespace csipos::experiment {
 
 namespace {
 
-std::vector<const method_result*> methods_of(const experiment_report& r, const std::string& suite) {
+std::vector<const method_result*> methods_of(const experiment_report& r, suite in_suite) {
   std::vector<const method_result*> out;
   for (const auto& m : r.methods) {
-    if (m.suite == suite) out.push_back(&m);
+    if (m.method.suite == in_suite) out.push_back(&m);
   }
   return out;
 }
@@ -74,13 +74,15 @@ std::string results_json(const experiment_report& r) {
                        {"transfer_reals", m.transfer_reals},
                        {"train_s", m.train_s},
                        {"infer_us_per_sample", m.infer_us_per_sample},
-                       {"suite", m.suite},
+                       {"suite", to_string(m.method.suite)},
                        {"features", m.features},
                        {"n", m.summary.n},
                        {"extra", m.extra}});
   }
   j["methods"] = methods;
-  j["suites"] = r.suites;
+  auto suites = nlohmann::ordered_json::array();
+  for (const auto s : r.suites) suites.push_back(to_string(s));
+  j["suites"] = suites;
   j["train_file"] = r.train_file;
   j["test_file"] = r.test_file;
   j["elapsed_s"] = r.elapsed_s;
@@ -92,20 +94,23 @@ std::string results_markdown(const experiment_report& r, const std::vector<std::
                                "{} grid; {:.0f} s in total.\n",
                                r.scenario, r.num_train, r.train_file, r.num_test, r.test_file,
                                fmt::join(r.grid, " x "), r.elapsed_s);
-  for (const auto& suite : r.suites) {
+  for (const auto in_suite : r.suites) {
     md += fmt::format("\n## {}\n\n| method | features | mean [cm] | median [cm] | p95 [cm] | reals sent | train [s] | "
                       "infer [us/sample] |\n|---|---|---:|---:|---:|---:|---:|---:|\n",
-                      suite);
-    for (const auto* m : methods_of(r, suite)) {
+                      to_string(in_suite));
+    for (const auto* m : methods_of(r, in_suite)) {
       md += fmt::format("| {}{} | {} | {:.2f} | {:.2f} | {:.2f} | {} | {:.1f} | {:.0f} |\n", m->name, m->extra ? " *" : "",
                         m->features, 100 * m->summary.mean_m, 100 * m->summary.median_m, 100 * m->summary.p95_m,
                         m->transfer_reals, m->train_s, m->infer_us_per_sample);
     }
     bool any_extra = false;
-    for (const auto* m : methods_of(r, suite)) any_extra = any_extra || m->extra;
-    if (any_extra) md += "\n\\* beyond the paper: the suite's best method with the offset-invariant features (autocorr-freq).\n";
+    for (const auto* m : methods_of(r, in_suite)) any_extra = any_extra || m->extra;
+    if (any_extra) {
+      md += "\n\\* beyond the paper: the offset-invariant features (autocorr-freq), or a fusion rule the paper does not "
+            "have (tempered or refined conflation, full-covariance Gaussian conflation).\n";
+    }
     for (const auto& p : plots) {
-      if (p.find(slug(suite) + ".png") != std::string::npos) md += fmt::format("\n![{}]({})\n", p, p);
+      if (p.find(slug(to_string(in_suite)) + ".png") != std::string::npos) md += fmt::format("\n![{}]({})\n", p, p);
     }
   }
   return md;
@@ -126,10 +131,10 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
     pngs.push_back("plots/" + name);
   };
   const std::size_t d = static_cast<std::size_t>(r.num_dims);
-  for (const auto& suite : r.suites) {
-    const auto ms = methods_of(r, suite);
+  for (const auto in_suite : r.suites) {
+    const auto ms = methods_of(r, in_suite);
     if (ms.empty()) continue;
-    const auto s = slug(suite);
+    const auto s = slug(to_string(in_suite));
     // Bars: mean / median / p95 per method (the paper's Figs. 9-11), one cluster per method.
     std::string bars;
     for (const auto* m : ms) {
@@ -143,7 +148,7 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
         "set ylabel 'distance error [cm]'\nset xtics rotate by -30 left noenhanced\nset key top left\nset yrange [0:*]\n"
         "plot {} using 2:xtic(1) title 'mean', '' using 3 title 'median', '' using 4 title '95th percentile'\n"
         "unset style\nset xtics norotate\nunset yrange\n",
-        quoted(suite + ": distance errors on the test set"), quoted((data_dir / ("bars-" + s + ".dat")).string()));
+        quoted(to_string(in_suite) + ": distance errors on the test set"), quoted((data_dir / ("bars-" + s + ".dat")).string()));
     // CDFs.
     std::string cdf_plot;
     for (std::size_t i = 0; i < ms.size(); ++i) {
@@ -163,15 +168,16 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
     script += fmt::format(
         "set title {}\nset xlabel 'distance error [cm]'\nset ylabel 'share of test samples'\nset key bottom right noenhanced\n"
         "set logscale x\nset yrange [0:1]\nplot {}\nunset logscale x\nunset yrange\nunset xlabel\n",
-        quoted(suite + ": error CDF"), cdf_plot);
+        quoted(to_string(in_suite) + ": error CDF"), cdf_plot);
     // Ground truth vs. estimates (Fig. 12): the first single map, the stacked net, Gaussian conflation.
-    if (d >= 2 && suite != "grid-sweep") {
+    if (d >= 2 && in_suite != suite::grid_sweep) {
       std::vector<const method_result*> picks;
       for (const auto* m : ms) {
         if (m->extra) continue;
-        const bool single = m->name.rfind("1 NN, AP", 0) == 0, stacked = m->name == "1 NN, stacked features",
-                   gauss = m->name.ends_with("Gaussian conflation");
-        if ((single && picks.empty()) || stacked || gauss || (suite == "compare")) picks.push_back(m);
+        const auto& id = m->method;
+        const bool single = id.what == method::kind::single_network, stacked = id.what == method::kind::stacked_network,
+                   gauss = id.rule == fusion::method::gaussian_conflation;
+        if ((single && picks.empty()) || stacked || gauss || in_suite == suite::compare) picks.push_back(m);
       }
       if (!picks.empty()) {
         std::string truth_rows;
@@ -202,12 +208,10 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
     }
   }
   // Grid sweep: errors against K (Fig. 7).
-  if (const auto ms = methods_of(r, "grid-sweep"); !ms.empty()) {
+  if (const auto ms = methods_of(r, suite::grid_sweep); !ms.empty()) {
     std::string rows;
     for (const auto* m : ms) {
-      int k = 0;
-      std::sscanf(m->name.c_str(), "K = %d", &k);
-      rows += fmt::format("{}\t{:.4f}\t{:.4f}\t{:.4f}\n", k, 100 * m->summary.mean_m, 100 * m->summary.median_m,
+      rows += fmt::format("{}\t{:.4f}\t{:.4f}\t{:.4f}\n", m->method.grid_count, 100 * m->summary.mean_m, 100 * m->summary.median_m,
                           100 * m->summary.p95_m);
     }
     const auto file = data_dir / "grid-sweep.dat";
@@ -222,11 +226,11 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
   // One sample's maps per network next to the fused map.
   for (const auto& e : r.examples) {
     if (d < 2) continue;
-    const auto s = slug(e.suite);
+    const auto s = slug(to_string(e.suite));
     output("maps-" + s + ".png");
     script += fmt::format("set multiplot layout 1,{} title {}\nset size ratio -1\nunset key\nset palette defined (0 'white', 1 '#08306b')\n"
                           "set cbrange [0:*]\n",
-                          e.maps.size(), quoted(fmt::format("{}: test sample {} (truth: red cross)", e.suite, e.row)));
+                          e.maps.size(), quoted(fmt::format("{}: test sample {} (truth: red cross)", to_string(e.suite), e.row)));
     const auto truth_file = data_dir / fmt::format("maps-{}-truth.dat", s);
     write_text_file(truth_file, fmt::format("{:.5f}\t{:.5f}\n", e.truth[0], e.truth[1]));
     for (std::size_t b = 0; b < e.maps.size(); ++b) {

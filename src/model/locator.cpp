@@ -17,6 +17,7 @@ namespace csipos::model {
 // Features shared by the per-TX networks of one AP: the extractor computes every TX antenna's
 // vector anyway, so it runs once per AP and each network reads its TX antenna's slice.
 struct locator::shared_features {
+  pipeline::feature_selection selection;  // one AP, every TX antenna
   std::unique_ptr<pipeline::chunk_feature_extractor> extractor;
   pipeline::chunk_feature_extractor::rows rows;
 };
@@ -49,18 +50,15 @@ locator::locator(std::vector<trained_model> models, const io::dataset_header& he
       pipeline::feature_selection all_tx = in;
       all_tx.tx.reset();
       all_tx.features.per_tx = true;  // the same per-TX normalisation a single-TX network sees
-      const auto key = fmt::format("{}|{}|{}|{}|{}|{}", *in.ap, features::to_string(in.features.type),
-                                   features::to_string(in.features.delay), in.features.num_taps,
-                                   in.features.first_tap, in.features.compact);
-      auto it = std::find(shared_keys_.begin(), shared_keys_.end(), key);
-      if (it == shared_keys_.end()) {
+      auto it = std::find_if(shared_.begin(), shared_.end(), [&](const auto& sf) { return sf->selection == all_tx; });
+      if (it == shared_.end()) {
         auto sf = std::make_unique<shared_features>();
+        sf->selection = all_tx;
         sf->extractor = std::make_unique<pipeline::chunk_feature_extractor>(header, "the locator's input", all_tx, 1);
         shared_.push_back(std::move(sf));
-        shared_keys_.push_back(key);
-        it = shared_keys_.end() - 1;
+        it = shared_.end() - 1;
       }
-      n->shared = static_cast<std::size_t>(it - shared_keys_.begin());
+      n->shared = static_cast<std::size_t>(it - shared_.begin());
       const auto& x = *shared_[*n->shared]->extractor;
       features = x.features_per_tx(0);
       n->offset = static_cast<std::size_t>(*in.tx) * features;

@@ -31,11 +31,14 @@ if(CSIPOS_WITH_TORCH)
   target_include_directories(test_nn PRIVATE ${PROJECT_SOURCE_DIR}/src)
   csipos_add_test(test_model SOURCES model/locator_test.cpp
     DEPS csipos::model csipos::sim LABELS "model;torch")
+  csipos_add_test(test_experiment SOURCES experiment/method_test.cpp
+    DEPS csipos::experiment LABELS "experiment;torch")
   target_compile_options(test_nn PRIVATE -Wno-conversion -Wno-shadow -Wno-pedantic -Wno-unused-parameter)
 endif()
 csipos_add_test(test_eval SOURCES eval/metrics_test.cpp DEPS csipos::eval LABELS eval)
 csipos_add_test(test_pipeline SOURCES pipeline/augmentation_test.cpp pipeline/campaign_test.cpp
-  DEPS csipos::pipeline LABELS pipeline)
+          pipeline/feature_stream_test.cpp io/dataset_test_support.cpp
+  DEPS csipos::pipeline hdf5::hdf5 hdf5::hdf5_cpp LABELS pipeline)
 csipos_add_test(test_fusion
   SOURCES fusion/fusion_test.cpp
   DEPS csipos::fusion LABELS fusion)

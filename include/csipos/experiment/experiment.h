@@ -13,6 +13,7 @@
 #pragma once
 
 #include "csipos/eval/metrics.h"
+#include "csipos/experiment/method.h"
 #include "csipos/model/model.h"
 #include "csipos/io/dataset.h"
 
@@ -22,17 +23,15 @@
 
 namespace csipos::experiment {
 
-/// Suite names, in the order `paper` runs them.
-std::vector<std::string> suite_names();
-/// Expands "paper" and checks names; throws csipos::error for an unknown suite.
-std::vector<std::string> expand_suites(const std::vector<std::string>& names);
-/// The suites a dataset supports (multi-antenna needs MT >= 2; multi-point needs >= 2 APs):
+/// The suite a dataset is made for (multi-antenna needs MT >= 2; multi-point needs >= 2 APs):
 /// for --train/--test files without --suite.
-std::vector<std::string> suites_for(const io::dataset_header& header);
+std::vector<suite> suites_for(const io::dataset_header& header);
 
 struct experiment_config {
-  /// Suites to run ("paper" = all that the data supports).
-  std::vector<std::string> suites{"paper"};
+  /// Suites to run, in this order.
+  std::vector<suite> suites{all_suites.begin(), all_suites.end()};
+  /// Leave out the suites the data cannot support (`--suite paper`) instead of refusing them.
+  bool skip_unsupported = true;
   /// Recipe shared by every network: network widths, training, grid, targets, feature options
   /// (type, AP and TX are set per method).
   model::model_spec base;
@@ -43,9 +42,17 @@ struct experiment_config {
   int threads = 2;
 };
 
+/// `--suite` names: "paper" (every suite the data supports) and suite names, in order; throws
+/// csipos::error naming an unknown one.
+void set_suites(experiment_config& config, const std::vector<std::string>& names);
+
 /// One row of a results table.
 struct method_result {
-  std::string suite, name, features;
+  experiment::method method;
+  /// label(method): the row's name everywhere it is shown.
+  std::string name;
+  /// The networks' feature type ("autocorr", "autocorr-freq", "beamspace").
+  std::string features;
   eval::error_summary summary;
   /// Reals per sample sent to the central processor.
   std::size_t transfer_reals = 0;
@@ -53,7 +60,7 @@ struct method_result {
   double train_s = 0.0;
   /// Batched inference time per test sample of everything the method runs [us].
   double infer_us_per_sample = 0.0;
-  /// True for the offset-invariant extra rows.
+  /// beyond_paper(method): marked * in the tables.
   bool extra = false;
   /// Per test sample (aligned with `rows`): estimates [N, D] and distance errors [N].
   std::vector<std::int64_t> rows;
@@ -62,7 +69,7 @@ struct method_result {
 
 /// One test sample's maps, for the figure "maps per network next to the fused map".
 struct example_maps {
-  std::string suite;
+  experiment::suite suite = experiment::suite::multi_antenna;
   std::int64_t row = -1;
   std::vector<double> truth;                 // [D]
   std::vector<std::string> names;            // one per map, the fused map last
@@ -75,7 +82,7 @@ struct experiment_report {
   std::string scenario, train_file, test_file;
   std::size_t num_train = 0, num_test = 0;
   std::vector<int> grid;
-  std::vector<std::string> suites;
+  std::vector<suite> suites;
   std::vector<method_result> methods;
   std::vector<example_maps> examples;
   /// Test positions [N, D] by dataset row, for plots.

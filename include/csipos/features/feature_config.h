@@ -50,6 +50,8 @@ struct feature_config {
   /// Entries that stand for a conjugate pair are scaled by sqrt(2), so the compact vector has
   /// the same norm and inner products as the full one.
   bool compact = false;
+
+  bool operator==(const feature_config&) const = default;
 };
 
 /// The tap count actually used: config.num_taps, or the dataset's C when 0.

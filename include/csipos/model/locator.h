@@ -49,7 +49,6 @@ class locator {
   struct shared_features;
   std::vector<std::unique_ptr<network_slot>> nets_;
   std::vector<std::unique_ptr<shared_features>> shared_;
-  std::vector<std::string> shared_keys_;
   // Per-sample fusion buffers, reused across calls.
   std::vector<double> means_, variances_;
   std::vector<float> maps_, fused_;

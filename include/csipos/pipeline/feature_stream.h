@@ -27,6 +27,8 @@ struct feature_selection {
   bool stacked() const { return !ap.has_value(); }
   /// The AP whose shape (antennas) the model was built for: the chosen one, AP 0 when stacked.
   std::size_t first_ap() const { return ap ? static_cast<std::size_t>(*ap) : 0; }
+
+  bool operator==(const feature_selection&) const = default;
 };
 
 /// The feature configuration the extractors run with: a single TX antenna and stacked (AP, TX)

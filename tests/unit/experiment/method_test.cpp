@@ -1,0 +1,83 @@
+// SPDX-License-Identifier: MIT
+// A results row is a value; its name is rendered from it. These are the names the tables, the
+// JSON and docs/results.md show, so they are pinned here.
+#include "csipos/core/error.h"
+#include "csipos/experiment/experiment.h"
+#include "csipos/experiment/method.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace csipos::experiment {
+namespace {
+
+pipeline::feature_selection at(std::optional<int> ap, std::optional<int> tx,
+                               features::feature_type type = features::feature_type::autocorr) {
+  pipeline::feature_selection s;
+  s.features.type = type;
+  s.ap = ap;
+  s.tx = tx;
+  return s;
+}
+
+TEST(method, every_suite_name_round_trips_and_an_unknown_one_is_named) {
+  for (const auto s : all_suites) EXPECT_EQ(suite_from_string(to_string(s)), s);
+  EXPECT_THAT([] { suite_from_string("multipoint"); },
+              testing::ThrowsMessage<error>(testing::AllOf(testing::HasSubstr("'multipoint'"),
+                                                           testing::HasSubstr("multi-point-multi-antenna"))));
+}
+
+TEST(method, paper_expands_to_every_suite_and_skips_what_the_data_lacks) {
+  experiment_config c;
+  set_suites(c, {"compare", "paper"});
+  EXPECT_TRUE(c.skip_unsupported);
+  ASSERT_EQ(c.suites.size(), all_suites.size());
+  EXPECT_EQ(c.suites.front(), suite::compare);  // named first, then the rest once each
+  set_suites(c, {"grid-sweep", "grid-sweep"});
+  EXPECT_FALSE(c.skip_unsupported);
+  EXPECT_EQ(c.suites, std::vector<suite>{suite::grid_sweep});
+}
+
+TEST(method, labels_of_networks) {
+  method m{.suite = suite::multi_point_multi_antenna, .what = method::kind::single_network, .inputs = {at(1, 0)}};
+  EXPECT_EQ(label(m, 2), "1 NN, AP2 TX1");
+  m.inputs = {at(0, std::nullopt)};
+  EXPECT_EQ(label(m, 2), "1 NN, AP1");
+  m.what = method::kind::stacked_network;
+  EXPECT_EQ(label(m, 2), "1 NN, stacked features");
+  EXPECT_FALSE(beyond_paper(m));
+  m.inputs = {at(std::nullopt, std::nullopt, features::feature_type::autocorr_freq)};
+  EXPECT_EQ(label(m, 2), "1 NN, stacked features [offset-invariant features]");
+  EXPECT_TRUE(beyond_paper(m));
+}
+
+TEST(method, labels_of_fusions_and_their_variants) {
+  method m{.suite = suite::multi_point, .what = method::kind::fused, .inputs = {at(0, 0), at(1, 0)},
+           .rule = fusion::method::probability_conflation};
+  EXPECT_EQ(label(m, 2), "2 NN, prob. conflation");
+  EXPECT_FALSE(beyond_paper(m));
+  m.temperature = 2.0;
+  m.refine = 4;
+  EXPECT_EQ(label(m, 2), "2 NN, prob. conflation, tempered T = 2, maps refined x4");
+  EXPECT_TRUE(beyond_paper(m));
+  m.temperature = 1.0;
+  m.refine = 1;
+  m.rule = fusion::method::gaussian_conflation_full;
+  EXPECT_TRUE(beyond_paper(m));
+}
+
+TEST(method, labels_of_the_compare_and_grid_sweep_suites) {
+  method m{.suite = suite::compare, .inputs = {at(0, std::nullopt, features::feature_type::beamspace)},
+           .output = nn::output_kind::coords};
+  EXPECT_EQ(label(m, 2), "conventional features, coordinates");
+  m.inputs = {at(0, std::nullopt)};
+  m.output = nn::output_kind::probmap;
+  EXPECT_EQ(label(m, 2), "our features, probability map");
+  m.suite = suite::grid_sweep;
+  m.grid_count = 12;
+  EXPECT_EQ(label(m, 2), "K = 12 (144 points)");
+  EXPECT_EQ(label(m, 3), "K = 12 (1728 points)");
+}
+
+}  // namespace
+}  // namespace csipos::experiment

@@ -1,0 +1,99 @@
+// SPDX-License-Identifier: MIT
+// Which receivers a model reads, as a value: one TX antenna's features are that slice of the
+// AP's per-TX vector, stacked APs are their per-TX vectors concatenated, and a row is kept only
+// when every chosen AP heard it.
+#include "csipos/core/error.h"
+#include "csipos/core/parallel.h"
+#include "csipos/pipeline/feature_stream.h"
+#include "csipos/pipeline/grid_spec.h"
+#include "unit/io/dataset_test_support.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <stdexcept>
+
+namespace csipos::pipeline {
+namespace {
+
+feature_selection selection(std::optional<int> ap, std::optional<int> tx, bool per_tx = true) {
+  feature_selection s;
+  s.features.type = features::feature_type::autocorr_freq;
+  s.features.per_tx = per_tx;
+  s.ap = ap;
+  s.tx = tx;
+  return s;
+}
+
+TEST(feature_stream, one_tx_antenna_is_its_slice_of_the_per_tx_vector) {
+  const auto h = io::testing_support::small_header();
+  const auto chunk = io::testing_support::random_chunk(h, 40, 3);
+  const chunk_feature_extractor all(h, "mem", selection(0, std::nullopt), 2), second(h, "mem", selection(0, 1), 2);
+  chunk_feature_extractor::rows a, b;
+  all.extract(chunk, a);
+  second.extract(chunk, b);
+  const std::size_t f = all.features_per_tx(0);
+  ASSERT_EQ(second.num_features(), f);
+  ASSERT_EQ(all.num_features(), 2 * f);
+  for (std::size_t i = 0; i < chunk.num_samples; ++i) {
+    for (std::size_t j = 0; j < f; ++j) ASSERT_EQ(b.values[i * f + j], a.values[i * 2 * f + f + j]);
+  }
+  EXPECT_EQ(a.keep, b.keep);
+}
+
+TEST(feature_stream, stacked_aps_concatenate_per_tx_vectors_and_keep_rows_every_ap_heard) {
+  const auto h = io::testing_support::small_header();
+  const auto chunk = io::testing_support::random_chunk(h, 40, 4);
+  const chunk_feature_extractor stacked(h, "mem", selection(std::nullopt, std::nullopt, false), 1);
+  const chunk_feature_extractor ap0(h, "mem", selection(0, std::nullopt), 1), ap1(h, "mem", selection(1, std::nullopt), 1);
+  EXPECT_EQ(stacked.aps(), (std::vector<std::size_t>{0, 1}));
+  chunk_feature_extractor::rows s, r0, r1;
+  stacked.extract(chunk, s);
+  ap0.extract(chunk, r0);
+  ap1.extract(chunk, r1);
+  const std::size_t f0 = ap0.num_features(), f1 = ap1.num_features();
+  ASSERT_EQ(stacked.num_features(), f0 + f1);
+  std::size_t heard_by_both = 0;
+  for (std::size_t i = 0; i < chunk.num_samples; ++i) {
+    const bool both = chunk.valid[0][i] && chunk.valid[1][i];
+    heard_by_both += both;
+    EXPECT_EQ(s.keep[i], both ? 1 : 0) << i;
+    for (std::size_t j = 0; j < f0; ++j) ASSERT_EQ(s.values[i * (f0 + f1) + j], r0.values[i * f0 + j]);
+    for (std::size_t j = 0; j < f1; ++j) ASSERT_EQ(s.values[i * (f0 + f1) + f0 + j], r1.values[i * f1 + j]);
+  }
+  EXPECT_EQ(s.not_heard, chunk.num_samples - heard_by_both);
+  EXPECT_EQ(s.bad, 0u);
+}
+
+TEST(feature_stream, a_receiver_that_does_not_exist_is_named_with_the_file) {
+  const auto h = io::testing_support::small_header();
+  EXPECT_THAT([&] { chunk_feature_extractor(h, "x.h5", selection(2, std::nullopt), 1); },
+              testing::ThrowsMessage<error>(testing::AllOf(testing::HasSubstr("AP 2"), testing::HasSubstr("'x.h5'"))));
+  EXPECT_THAT([&] { chunk_feature_extractor(h, "x.h5", selection(1, 1), 1); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("TX antenna 1 does not exist")));
+}
+
+TEST(grid_spec, counts_must_match_the_positions_dimension) {
+  const auto h = io::testing_support::small_header();
+  grid_spec spec;
+  spec.counts = {5, 5, 5};
+  EXPECT_THAT([&] { make_grid(spec, h, {}); }, testing::ThrowsMessage<error>(testing::HasSubstr("3 given, 2-D")));
+  spec.counts = {5, 4};
+  const auto g = make_grid(spec, h, {});  // the dataset's area
+  EXPECT_EQ(g.size(), 20u);
+}
+
+TEST(parallel_for, every_index_runs_once_and_the_first_exception_reaches_the_caller) {
+  for (const int threads : {1, 2, 5}) {
+    std::vector<std::atomic<int>> seen(100);
+    parallel_for(seen.size(), threads, [&](std::size_t i) { ++seen[i]; });
+    for (const auto& s : seen) EXPECT_EQ(s.load(), 1);
+    EXPECT_THROW(parallel_for(100, threads, [](std::size_t i) { if (i == 37) throw std::runtime_error("37"); }),
+                 std::runtime_error);
+  }
+  parallel_for(0, 4, [](std::size_t) { FAIL(); });
+}
+
+}  // namespace
+}  // namespace csipos::pipeline
