@@ -4,6 +4,7 @@
 // Writes DIR/results.json, DIR/results.md, DIR/plots/*.png and DIR/config.json (the effective
 // configuration); with a scenario, the simulated data goes to DIR/data/{train,test}.h5.
 #include "commands.h"
+#include "field_options.h"
 #include "csipos/core/error.h"
 #include "csipos/experiment/experiment.h"
 #include "csipos/experiment/report.h"
@@ -33,6 +34,7 @@ struct experiment_options {
   bool full_features = false, no_extra = false;
   int threads = 0;
   nn::training_config training;  // the measured best, as csipos train (docs/accuracy.md)
+  pipeline::augmentation_config augmentation;
 };
 
 std::string config_json(const experiment_options& o, const experiment::experiment_config& c, const std::string& train,
@@ -49,12 +51,10 @@ std::string config_json(const experiment_options& o, const experiment::experimen
   j["features"] = {{"compact", c.base.input.features.compact}, {"delay", features::to_string(c.base.input.features.delay)},
                    {"paper_type", "autocorr"}, {"invariant_extra", c.invariant_extra}};
   j["network"] = {{"hidden", c.base.network.hidden}};
-  const auto& t = c.base.training;
-  j["training"] = {{"epochs", t.epochs},       {"batch_size", t.batch_size},
-                   {"learning_rate", t.learning_rate}, {"final_lr_fraction", t.final_lr_fraction},
-                   {"weight_decay", t.weight_decay},   {"validation_fraction", t.validation_fraction},
-                   {"patience", t.patience},           {"seed", t.seed},
-                   {"threads", t.threads}};
+  json_field_writer training(j["training"]);
+  nn::visit_fields(training, c.base.training);
+  json_field_writer augmentation(j["augmentation"]);
+  pipeline::visit_fields(augmentation, c.base.augmentation);
   j["targets"] = {{"epsilon_m", c.base.targets.epsilon_m}, {"outside", grid::to_string(c.base.targets.outside)}};
   return j.dump(2) + "\n";
 }
@@ -99,6 +99,7 @@ void run_experiment_command(const experiment_options& o) {
   c.base.training = o.training;
   c.base.training.threads = threads;
   nn::validate(c.base.training);
+  c.base.augmentation = o.augmentation;
   c.base.grid.counts.assign(static_cast<std::size_t>(train.header().num_dims), o.grid[0]);
   if (o.grid.size() == c.base.grid.counts.size()) c.base.grid.counts = o.grid;
   c.sweep_counts = o.sweep;
@@ -147,14 +148,10 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_option("--hidden", o->hidden, "five hidden widths (default 1024 512 512 256 256)")->expected(5);
   cmd->add_flag("--full-features", o->full_features, "the redundant full autocorrelation instead of its compact half");
   cmd->add_flag("--no-extra", o->no_extra, "skip the offset-invariant extra rows");
-  cmd->add_option("--epochs", o->training.epochs, "epochs per network")->capture_default_str();
-  cmd->add_option("--batch", o->training.batch_size, "batch size")->capture_default_str();
-  cmd->add_option("--lr", o->training.learning_rate, "peak learning rate")->capture_default_str();
-  cmd->add_option("--val-fraction", o->training.validation_fraction,
-                  "share of the training rows held out for early stopping (0: every row trains)")
-      ->capture_default_str();
-  cmd->add_option("--patience", o->training.patience, "early-stopping patience (0: off)")->capture_default_str();
-  cmd->add_option("--seed", o->training.seed, "training seed")->capture_default_str();
+  // The recipe and the augmentation shared by every network: the same options as `csipos train`.
+  cli_field_binder fields(*cmd);
+  nn::visit_fields(fields, o->training);
+  pipeline::visit_fields(fields, o->augmentation);
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
   cmd->callback([o] { run_experiment_command(*o); });
 }

@@ -2,6 +2,7 @@
 // csipos train --train train.h5 --out model.ckpt [--ap B|all] [--tx M|all]
 //   [--features autocorr|autocorr-freq|beamspace] [--output probmap|coords] [--grid 22 | --grid-file F]
 #include "commands.h"
+#include "field_options.h"
 #include "csipos/core/error.h"
 #include "csipos/model/checkpoint.h"
 #include "csipos/model/model.h"
@@ -52,7 +53,6 @@ void run_train(train_options o) {
   spec.training = o.training;
   spec.training.threads = o.threads > 0 ? o.threads : default_thread_count();
   spec.augmentation = o.augmentation;
-  if (spec.augmentation.enabled) pipeline::validate(spec.augmentation);
   spec.grid.file = o.grid_file;
   spec.grid.margin_m = o.margin_m;
   spec.targets.epsilon_m = o.epsilon_m;
@@ -110,24 +110,12 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--outside", o->outside, "positions outside the grid's hull: project or reject")
       ->capture_default_str();
   cmd->add_option("--hidden", o->hidden, "five hidden widths (default 1024 512 512 256 256)")->expected(5);
-  cmd->add_option("--epochs", o->training.epochs, "epochs")->capture_default_str();
-  cmd->add_option("--batch", o->training.batch_size, "batch size")->capture_default_str();
-  cmd->add_option("--lr", o->training.learning_rate, "peak learning rate (Adam)")->capture_default_str();
-  cmd->add_option("--weight-decay", o->training.weight_decay, "AdamW weight decay")->capture_default_str();
-  cmd->add_option("--val-fraction", o->training.validation_fraction, "validation share of the rows")
-      ->capture_default_str();
-  cmd->add_option("--patience", o->training.patience, "early-stopping patience in epochs (0: off)")
-      ->capture_default_str();
-  cmd->add_option("--seed", o->training.seed, "seed")->capture_default_str();
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
-  cmd->add_flag("--augment", o->augmentation.enabled,
-                "fresh receiver-gain, noise and delay draws on the training rows every epoch (beyond the paper)");
-  cmd->add_option("--augment-gain-db", o->augmentation.rx_gain_std_db, "--augment: gain per RX antenna, std [dB]")
-      ->capture_default_str();
-  cmd->add_option("--augment-snr-db", o->augmentation.snr_db, "--augment: SNR of the extra noise [dB]")
-      ->capture_default_str();
-  cmd->add_option("--augment-delay", o->augmentation.delay_max_samples, "--augment: extra delay, up to [samples]")
-      ->capture_default_str();
+  // The recipe and the augmentation: their field lists declare the options (nn/model.h,
+  // pipeline/augmentation.h), the same ones `csipos experiment` has.
+  cli_field_binder fields(*cmd);
+  nn::visit_fields(fields, o->training);
+  pipeline::visit_fields(fields, o->augmentation);
   cmd->add_flag("--quiet", o->quiet, "no per-epoch lines");
   cmd->callback([o] { run_train(*o); });
 }

@@ -2,6 +2,7 @@
 #include "csipos/model/checkpoint.h"
 
 #include "csipos/core/error.h"
+#include "csipos/core/fields.h"
 
 #include <nlohmann/json.hpp>
 
@@ -35,14 +36,10 @@ json spec_to_json(const trained_model& m) {
   j["ap"] = s.input.ap ? json(*s.input.ap) : json(nullptr);
   j["tx"] = s.input.tx ? json(*s.input.tx) : json(nullptr);
   j["network"] = {{"output", nn::to_string(s.network.output)}, {"hidden", s.network.hidden}};
-  const auto& t = s.training;
-  j["training"] = {{"epochs", t.epochs}, {"batch_size", t.batch_size}, {"learning_rate", t.learning_rate},
-                   {"final_lr_fraction", t.final_lr_fraction}, {"weight_decay", t.weight_decay},
-                   {"validation_fraction", t.validation_fraction}, {"patience", t.patience},
-                   {"seed", t.seed}, {"threads", t.threads}};
-  const auto& a = s.augmentation;
-  j["augmentation"] = {{"enabled", a.enabled}, {"rx_gain_std_db", a.rx_gain_std_db}, {"snr_db", a.snr_db},
-                       {"delay_max_samples", a.delay_max_samples}};
+  json_field_writer training(j["training"]);
+  nn::visit_fields(training, s.training);
+  json_field_writer augmentation(j["augmentation"]);
+  pipeline::visit_fields(augmentation, s.augmentation);
   j["grid"] = {{"num_dims", m.grid.num_dims}, {"points", m.grid.points}, {"shape", m.grid.shape},
                {"origin_m", m.grid.origin_m}, {"spacing_m", m.grid.spacing_m}, {"file", s.grid.file}};
   j["targets"] = {{"epsilon_m", s.targets.epsilon_m}, {"outside", grid::to_string(s.targets.outside)},
@@ -88,22 +85,12 @@ trained_model load_model(const std::filesystem::path& path) {
     s.input.tx = optional_index(j.at("tx"));
     s.network.output = nn::output_kind_from_string(j.at("network").at("output"));
     s.network.hidden = j.at("network").at("hidden").get<std::vector<int>>();
-    const auto& t = j.at("training");
-    s.training.epochs = t.at("epochs");
-    s.training.batch_size = t.at("batch_size");
-    s.training.learning_rate = t.at("learning_rate");
-    s.training.final_lr_fraction = t.at("final_lr_fraction");
-    s.training.weight_decay = t.at("weight_decay");
-    s.training.validation_fraction = t.at("validation_fraction");
-    s.training.patience = t.at("patience");
-    s.training.seed = t.at("seed");
-    s.training.threads = t.at("threads");
+    const auto where = fmt::format("cannot read '{}': checkpoint metadata", path.string());
+    json_field_reader training(j.at("training"), where + ", training");
+    nn::visit_fields(training, s.training);
     if (j.contains("augmentation")) {  // checkpoints before augmentation existed have none
-      const auto& a = j.at("augmentation");
-      s.augmentation.enabled = a.at("enabled");
-      s.augmentation.rx_gain_std_db = a.at("rx_gain_std_db");
-      s.augmentation.snr_db = a.at("snr_db");
-      s.augmentation.delay_max_samples = a.at("delay_max_samples");
+      json_field_reader augmentation(j.at("augmentation"), where + ", augmentation");
+      pipeline::visit_fields(augmentation, s.augmentation);
     }
     const auto& gj = j.at("grid");
     grid::grid g;

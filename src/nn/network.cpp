@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/core/error.h"
+#include "csipos/core/fields.h"
 #include "torch_support_impl.h"
 
 namespace csipos::nn {
@@ -20,18 +21,8 @@ void validate(const network_config& c) {
 }
 
 void validate(const training_config& c) {
-  if (c.epochs < 1) raise("training_config::epochs = {}; must be >= 1", c.epochs);
-  if (c.batch_size < 2) raise("training_config::batch_size = {}; must be >= 2 (BatchNorm)", c.batch_size);
-  if (!(c.learning_rate > 0.0)) raise("training_config::learning_rate = {}; must be > 0", c.learning_rate);
-  if (!(c.final_lr_fraction > 0.0 && c.final_lr_fraction <= 1.0)) {
-    raise("training_config::final_lr_fraction = {}; must be in (0, 1]", c.final_lr_fraction);
-  }
-  if (!(c.weight_decay >= 0.0)) raise("training_config::weight_decay = {}; must be >= 0", c.weight_decay);
-  if (!(c.validation_fraction >= 0.0 && c.validation_fraction < 0.5)) {
-    raise("training_config::validation_fraction = {}; must be in [0, 0.5)", c.validation_fraction);
-  }
-  if (c.patience < 0) raise("training_config::patience = {}; must be >= 0", c.patience);
-  if (c.threads < 1) raise("training_config::threads = {}; must be >= 1", c.threads);
+  field_validator v("training_config");
+  visit_fields(v, c);
 }
 
 namespace detail {

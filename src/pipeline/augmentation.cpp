@@ -3,6 +3,7 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
+#include "csipos/core/fields.h"
 #include "csipos/sim/impairments.h"
 
 #include <cmath>
@@ -10,13 +11,8 @@
 namespace csipos::pipeline {
 
 void validate(const augmentation_config& c) {
-  if (!(c.rx_gain_std_db >= 0.0 && c.rx_gain_std_db <= 20.0)) {
-    raise("--augment-gain-db = {}; must be in [0, 20] dB", c.rx_gain_std_db);
-  }
-  if (!(c.snr_db >= 0.0 && c.snr_db <= 80.0)) raise("--augment-snr-db = {}; must be in [0, 80] dB", c.snr_db);
-  if (!(c.delay_max_samples >= 0.0 && c.delay_max_samples <= 16.0)) {
-    raise("--augment-delay = {}; must be in [0, 16] samples", c.delay_max_samples);
-  }
+  field_validator v("augmentation_config");
+  visit_fields(v, c);
 }
 
 void augment_row(std::span<cf32> csi, const ofdm_numerology& numerology, int num_rx, int num_tx,

@@ -71,6 +71,6 @@ grep -q "nan" "$work/v.txt" && fail "a NaN in the no-validation output: $(cat "$
 set +e
 "$csipos" train --train "$work/lab/train.h5" --out "$work/y.ckpt" --augment --augment-snr-db 120 "${small[@]}" 2> "$work/err.txt"; rc=$?
 set -e
-[[ $rc -ne 0 ]] && grep -q "augment-snr-db = 120" "$work/err.txt" || fail "bad augmentation: $(cat "$work/err.txt")"
+[[ $rc -ne 0 ]] && grep -q "augment-snr-db: value 120; must be in \[0, 80\]" "$work/err.txt" || fail "bad augmentation: $(cat "$work/err.txt")"
 [[ ! -e "$work/y.ckpt" ]] || fail "a refused training wrote a checkpoint"
 echo "cli_train_predict: ok"

@@ -11,6 +11,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace csipos::nn {
@@ -62,6 +63,28 @@ struct training_config {
   int threads = 2;
 };
 
+/// The field list of training_config (core/fields.h): checkpoints, config.json, validation and
+/// the `csipos train` / `csipos experiment` options all go through it.
+template <typename Visitor, typename Config>
+  requires std::is_same_v<std::remove_const_t<Config>, training_config>
+void visit_fields(Visitor& v, Config& c) {
+  v.field("epochs", c.epochs, {.flag = "--epochs", .help = "passes over the training rows", .min = 1});
+  v.field("batch_size", c.batch_size, {.flag = "--batch", .help = "rows per step (BatchNorm needs >= 2)", .min = 2});
+  v.field("learning_rate", c.learning_rate,
+          {.flag = "--lr", .help = "peak learning rate of Adam (cosine decay)", .min = 0, .min_open = true});
+  v.field("final_lr_fraction", c.final_lr_fraction,
+          {.flag = "--final-lr-fraction", .help = "the cosine ends at lr times this", .min = 0, .max = 1, .min_open = true});
+  v.field("weight_decay", c.weight_decay, {.flag = "--weight-decay", .help = "AdamW weight decay", .min = 0});
+  v.field("validation_fraction", c.validation_fraction,
+          {.flag = "--val-fraction", .help = "share of the rows held out for early stopping (0: every row trains)",
+           .min = 0, .max = 0.5, .max_open = true});
+  v.field("patience", c.patience, {.flag = "--patience", .help = "early-stopping patience in epochs (0: off)", .min = 0});
+  v.field("seed", c.seed, {.flag = "--seed", .help = "seed of initialisation, shuffling and the split"});
+  // Set from the command's --threads (default: every core).
+  v.field("threads", c.threads, {.flag = nullptr, .help = "Torch intra-op threads", .min = 1});
+}
+
+/// Checks every field's range; throws csipos::error naming it ("training_config::epochs = 0; ...").
 void validate(const training_config& config);
 
 /// What happened in one epoch.

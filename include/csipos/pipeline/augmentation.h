@@ -13,6 +13,7 @@
 #include "csipos/core/rng.h"
 
 #include <span>
+#include <type_traits>
 
 namespace csipos::pipeline {
 
@@ -30,8 +31,21 @@ struct augmentation_config {
   double delay_max_samples = 0.5;
 };
 
-/// Checks ranges; throws csipos::error naming the field by its `--augment-*` flag (the only way
-/// users set it).
+/// The field list of augmentation_config (core/fields.h).
+template <typename Visitor, typename Config>
+  requires std::is_same_v<std::remove_const_t<Config>, augmentation_config>
+void visit_fields(Visitor& v, Config& c) {
+  v.field("enabled", c.enabled,
+          {.flag = "--augment",
+           .help = "fresh receiver-gain, noise and delay draws on the training rows every epoch (beyond the paper)"});
+  v.field("rx_gain_std_db", c.rx_gain_std_db,
+          {.flag = "--augment-gain-db", .help = "--augment: gain per RX antenna, std [dB]", .min = 0, .max = 20});
+  v.field("snr_db", c.snr_db, {.flag = "--augment-snr-db", .help = "--augment: SNR of the extra noise [dB]", .min = 0, .max = 80});
+  v.field("delay_max_samples", c.delay_max_samples,
+          {.flag = "--augment-delay", .help = "--augment: extra delay, up to [samples]", .min = 0, .max = 16});
+}
+
+/// Checks ranges; throws csipos::error naming the field ("augmentation_config::snr_db = 120; ...").
 void validate(const augmentation_config& config);
 
 /// One fresh draw applied to one row's CSI [W, MR, MT] (centred order) in place.

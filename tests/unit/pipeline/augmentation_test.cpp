@@ -76,9 +76,9 @@ TEST(augmentation, gains_per_receive_antenna_and_noise_have_the_configured_stren
 
 TEST(augmentation, the_validator_names_the_flag) {
   EXPECT_THAT([] { validate(augmentation_config{.rx_gain_std_db = -1.0}); },
-              testing::ThrowsMessage<error>(testing::HasSubstr("--augment-gain-db = -1")));
+              testing::ThrowsMessage<error>(testing::HasSubstr("augmentation_config::rx_gain_std_db = -1; must be in [0, 20]")));
   EXPECT_THAT([] { validate(augmentation_config{.snr_db = 100.0}); },
-              testing::ThrowsMessage<error>(testing::HasSubstr("--augment-snr-db = 100")));
+              testing::ThrowsMessage<error>(testing::HasSubstr("augmentation_config::snr_db = 100; must be in [0, 80]")));
 }
 
 }  // namespace
