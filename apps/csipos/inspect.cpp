@@ -14,8 +14,10 @@
 namespace csipos::app {
 namespace {
 
-constexpr std::size_t read_chunk_rows = 1024;
-constexpr std::size_t max_snr_rows = 2000;
+// 4 blocks of 16 rows: 64 rows, enough for a median SNR and a mean power to 0.1 dB, and a few
+// HDF5 chunks read (the estimate, not the read, is what costs: ~0.1 ms per row).
+constexpr std::size_t sample_blocks = 4;
+constexpr std::size_t sample_block_rows = 16;
 
 double median(std::vector<double> v) {
   if (v.empty()) return std::nan("");
@@ -46,27 +48,36 @@ void run_inspect(const std::string& path) {
                h.area_max_m[0], h.area_min_m[1], h.area_max_m[1]);
   }
 
-  // One streaming pass: bounding box, time range, per-AP power and SNR on a row subsample.
+  // Bounding box, time range and who heard what from the small datasets; power and SNR from a
+  // sample of the CSI: up to sample_blocks blocks of sample_block_rows rows spread over the
+  // file, so inspecting a large file reads a few MB, not all of it.
+  const auto positions = reader.read_positions();
   std::vector<double> lo(h.num_dims, std::numeric_limits<double>::infinity());
   std::vector<double> hi(h.num_dims, -std::numeric_limits<double>::infinity());
-  double t_min = std::numeric_limits<double>::infinity(), t_max = -t_min;
-  const std::size_t num_aps = h.aps.size();
-  std::vector<double> power(num_aps, 0.0);
-  std::vector<std::size_t> heard(num_aps, 0);
-  std::vector<std::vector<double>> snr(num_aps);
-  const std::size_t snr_stride = std::max<std::size_t>(1, rows / max_snr_rows);
-  for (std::size_t first = 0; first < rows; first += read_chunk_rows) {
-    const auto c = reader.read(first, read_chunk_rows);
-    for (std::size_t i = 0; i < c.num_samples; ++i) {
-      for (int d = 0; d < h.num_dims; ++d) {
-        lo[d] = std::min(lo[d], c.positions[i * h.num_dims + d]);
-        hi[d] = std::max(hi[d], c.positions[i * h.num_dims + d]);
-      }
-      if (h.has_time) {
-        t_min = std::min(t_min, c.time_s[i]);
-        t_max = std::max(t_max, c.time_s[i]);
-      }
+  for (std::size_t i = 0; i < rows; ++i) {
+    for (int d = 0; d < h.num_dims; ++d) {
+      lo[d] = std::min(lo[d], positions[i * h.num_dims + d]);
+      hi[d] = std::max(hi[d], positions[i * h.num_dims + d]);
     }
+  }
+  const auto times = reader.read_times();
+  const auto [t_min_it, t_max_it] = std::minmax_element(times.begin(), times.end());
+  const double t_min = times.empty() ? 0.0 : *t_min_it, t_max = times.empty() ? 0.0 : *t_max_it;
+  const std::size_t num_aps = h.aps.size();
+  std::vector<std::size_t> heard(num_aps, rows);
+  for (std::size_t b = 0; b < num_aps && h.has_valid; ++b) {
+    const auto valid = reader.read_valid(b);
+    heard[b] = static_cast<std::size_t>(std::count(valid.begin(), valid.end(), std::uint8_t{1}));
+  }
+  std::vector<double> power(num_aps, 0.0);
+  std::vector<std::size_t> sampled(num_aps, 0);
+  std::vector<std::vector<double>> snr(num_aps);
+  const std::size_t blocks = std::min(sample_blocks, (rows + sample_block_rows - 1) / sample_block_rows);
+  io::dataset_chunk c;
+  for (std::size_t k = 0; k < blocks; ++k) {
+    // Block k starts at the k-th of `blocks` equal steps through the file.
+    const std::size_t first = blocks > 1 ? k * (rows - std::min(rows, sample_block_rows)) / (blocks - 1) : 0;
+    reader.read_into(first, sample_block_rows, c);
     for (std::size_t b = 0; b < num_aps; ++b) {
       const int pairs = h.aps[b].num_rx * h.aps[b].num_tx;
       const std::size_t row = static_cast<std::size_t>(n.num_subcarriers) * pairs;
@@ -76,8 +87,8 @@ void run_inspect(const std::string& path) {
         double p = 0.0;
         for (const auto& x : csi) p += std::norm(x);
         power[b] += p / static_cast<double>(n.used_subcarriers.size() * pairs);
-        ++heard[b];
-        if ((first + i) % snr_stride == 0) snr[b].push_back(dsp::estimate_snr(csi, n, pairs).snr_db());
+        ++sampled[b];
+        snr[b].push_back(dsp::estimate_snr(csi, n, pairs).snr_db());
       }
     }
   }
@@ -96,9 +107,9 @@ void run_inspect(const std::string& path) {
     std::string where;
     if (ap.position_m) where = fmt::format(" at ({:.2f}, {:.2f}, {:.2f}) m", (*ap.position_m)[0],
                                            (*ap.position_m)[1], (*ap.position_m)[2]);
-    const double mean_power = heard[b] > 0 ? power[b] / static_cast<double>(heard[b]) : 0.0;
+    const double mean_power = sampled[b] > 0 ? power[b] / static_cast<double>(sampled[b]) : 0.0;
     fmt::print("    /ap/{} {:<8} {} RX x {} TX{}: heard {} of {}, mean power {:.1f} dB per tone and "
-               "antenna pair, SNR ~ {:.1f} dB (median of {} rows)\n",
+               "antenna pair, SNR ~ {:.1f} dB (median; both over {} sampled rows)\n",
                b, ap.name, ap.num_rx, ap.num_tx, where, heard[b], rows,
                mean_power > 0 ? power_to_db(mean_power) : -std::numeric_limits<double>::infinity(),
                median(snr[b]), snr[b].size());

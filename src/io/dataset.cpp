@@ -442,4 +442,29 @@ std::vector<double> dataset_reader::read_positions() const {
   return positions;
 }
 
+std::vector<double> dataset_reader::read_times() const {
+  const auto& s = *impl_;
+  std::vector<double> t(s.header.has_time ? s.rows : 0);
+  if (t.empty()) return t;
+  try {
+    hdf5::read_rows(s.time_s, H5::PredType::NATIVE_DOUBLE, t.data(), 0, s.rows);
+  } catch (const H5::Exception& e) {
+    raise("{}: {}", s.where(), hdf5::describe(e));
+  }
+  return t;
+}
+
+std::vector<std::uint8_t> dataset_reader::read_valid(std::size_t ap) const {
+  const auto& s = *impl_;
+  CSIPOS_CHECK(ap < s.header.aps.size());
+  std::vector<std::uint8_t> v(s.header.has_valid ? s.rows : 0);
+  if (v.empty()) return v;
+  try {
+    hdf5::read_rows(s.valid[ap], H5::PredType::NATIVE_UINT8, v.data(), 0, s.rows);
+  } catch (const H5::Exception& e) {
+    raise("{}: {}", s.where(), hdf5::describe(e));
+  }
+  return v;
+}
+
 }  // namespace csipos::io

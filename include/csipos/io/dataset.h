@@ -126,6 +126,10 @@ class dataset_reader {
   void read_into(std::size_t first, std::size_t count, dataset_chunk& out) const;
   /// All positions [N, D] (small even for large files).
   std::vector<double> read_positions() const;
+  /// All timestamps [N]; empty when the dataset has none.
+  std::vector<double> read_times() const;
+  /// AP b's valid flags [N]; empty when the dataset has none.
+  std::vector<std::uint8_t> read_valid(std::size_t ap) const;
 
  private:
   struct impl;
