@@ -86,7 +86,8 @@ void add_fuse_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--refine", o->refine,
                   "interpolate every map onto a grid R times finer before fusing (beyond the paper; regular grids)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(1, 16));
   cmd->add_option("--members", o->members,
                   "test-time ensemble: the --pred files come in groups of N seeds of one network; each group's "
                   "maps are averaged before the rule")

@@ -68,7 +68,7 @@ std::vector<std::pair<std::size_t, std::size_t>> match_positions(std::span<const
 
 match_report match_datasets(const std::vector<std::filesystem::path>& inputs, const std::filesystem::path& out,
                             double max_dist_m) {
-  if (inputs.size() < 2) raise("match needs at least two datasets (--in a.h5 --in b.h5)");
+  if (inputs.size() < 2) raise("matching needs at least two datasets, got {}", inputs.size());
   std::vector<dataset_reader> readers;
   for (const auto& p : inputs) readers.emplace_back(p);
   const auto& h0 = readers[0].header();

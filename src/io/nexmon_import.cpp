@@ -92,7 +92,7 @@ csi_capture import(const std::function<std::unique_ptr<pcap_reader>()>& open_cap
         bw = f.header.bandwidth_hz;
         channel = f.header.channel;
       } else if (f.header.bandwidth_hz != bw) {
-        raise("'{}' mixes {:.0f} and {:.0f} MHz frames; choose one with --bandwidth-mhz", name, bw / 1e6,
+        raise("'{}' mixes {:.0f} and {:.0f} MHz frames; choose one (the import's bandwidth_hz)", name, bw / 1e6,
               f.header.bandwidth_hz / 1e6);
       }
       max_core = std::max(max_core, f.header.core);

@@ -68,18 +68,18 @@ std::vector<float> stacked_maps(std::span<const io::prediction_file> inputs, con
 }
 
 io::prediction_file refine_predictions(const io::prediction_file& p, int factor, const std::string& name) {
-  if (factor < 1 || factor > 16) raise("--refine {}: must be in [1, 16]", factor);
+  if (factor < 1 || factor > 16) raise("refinement factor {}: must be in [1, 16]", factor);
   if (factor == 1) return p;
   if (p.probmaps.empty()) raise("'{}' has no probability maps to refine (a coordinate model)", name);
   const auto coarse = grid::recognise_regular(p.grid_points, p.num_dims);
   if (!coarse) raise("'{}' has maps on an irregular grid; only regular grids can be refined", name);
   std::size_t fine_points = 1;
   for (const int n : coarse->shape) {
-    if ((n - 1) * factor + 1 > 1000) raise("--refine {}: '{}' would have {} points along an axis (at most 1,000)", factor, name, (n - 1) * factor + 1);
+    if ((n - 1) * factor + 1 > 1000) raise("refinement factor {}: '{}' would have {} points along an axis (at most 1,000)", factor, name, (n - 1) * factor + 1);
     fine_points *= static_cast<std::size_t>((n - 1) * factor + 1);
   }
   if (fine_points > 250'000) {
-    raise("--refine {}: '{}' has a {}-point grid; refined it would have {} points (at most 250,000)", factor, name,
+    raise("refinement factor {}: '{}' has a {}-point grid; refined it would have {} points (at most 250,000)", factor, name,
           coarse->size(), fine_points);
   }
   const auto fine = grid::refined(*coarse, factor);
@@ -101,9 +101,9 @@ io::prediction_file refine_predictions(const io::prediction_file& p, int factor,
 io::prediction_file ensemble_mean(std::span<const io::prediction_file> members, std::span<const std::string> names) {
   CSIPOS_CHECK(names.size() == members.size() && !members.empty());
   for (std::size_t b = 0; b < members.size(); ++b) {
-    if (members[b].probmaps.empty()) raise("--members: '{}' has no probability maps to average", names[b]);
+    if (members[b].probmaps.empty()) raise("ensemble: '{}' has no probability maps to average", names[b]);
     if (members[b].grid_points != members[0].grid_points) {
-      raise("--members: '{}' and '{}' have maps on different grids", names[0], names[b]);
+      raise("ensemble: '{}' and '{}' have maps on different grids", names[0], names[b]);
     }
   }
   const auto rows = align_rows(members);
