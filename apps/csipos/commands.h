@@ -6,6 +6,10 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <stdexcept>
+#include <string>
 
 namespace csipos::app {
 
@@ -23,6 +27,16 @@ void add_match_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_predict_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
+
+/// A command line that cannot work (a missing or contradictory option): run_cli reports it like
+/// CLI11's own parse errors, with exit status 2.
+struct usage_error : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+template <typename... Args>
+[[noreturn]] void usage(fmt::format_string<Args...> format, Args&&... args) {
+  throw usage_error(fmt::format(format, std::forward<Args>(args)...));
+}
 
 /// Threads to use when the user does not say: every core.
 int default_thread_count();

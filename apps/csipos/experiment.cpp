@@ -62,8 +62,8 @@ std::string config_json(const experiment_options& o, const experiment::experimen
 void run_experiment_command(const experiment_options& o) {
   const bool from_files = !o.train.empty() || !o.test.empty();
   const bool from_scenario = !o.scenario.name.empty() || !o.scenario.config_path.empty();
-  if (from_files == from_scenario) raise("experiment: give either --scenario/--config or --train and --test");
-  if (from_files && (o.train.empty() || o.test.empty())) raise("experiment: --train and --test go together");
+  if (from_files == from_scenario) usage("give either --scenario/--config or --train and --test");
+  if (from_files && (o.train.empty() || o.test.empty())) usage("--train and --test go together");
   experiment::experiment_config c;
   // Unknown suite names fail before anything is simulated or trained.
   experiment::set_suites(c, o.suites.empty() ? std::vector<std::string>{"paper"} : o.suites);
@@ -104,7 +104,7 @@ void run_experiment_command(const experiment_options& o) {
   if (o.grid.size() == c.base.grid.counts.size()) c.base.grid.counts = o.grid;
   c.sweep_counts = o.sweep;
   for (const int k : o.sweep) {
-    if (k < 2) raise("--sweep {}: every K must be >= 2", k);
+    if (k < 2) usage("--sweep {}: every K must be >= 2", k);
   }
   c.invariant_extra = !o.no_extra;
   c.threads = threads;

@@ -45,7 +45,7 @@ void run_features(const features_options& o) {
     try {
       b = std::stoul(o.ap);
     } catch (const std::exception&) {
-      raise("--ap {}: must be an AP index or 'all'", o.ap);
+      usage("--ap {}: must be an AP index or 'all'", o.ap);
     }
     if (b >= h.aps.size()) raise("--ap {}: '{}' has APs 0..{}", b, o.in, h.aps.size() - 1);
     selection.ap = static_cast<int>(b);

@@ -46,9 +46,9 @@ struct loaded_maps {
   std::vector<std::string> names;
 };
 loaded_maps load_maps(const std::vector<std::string>& paths, int members, int refine) {
-  if (members < 1) raise("--members {}: must be >= 1", members);
+  if (members < 1) usage("--members {}: must be >= 1", members);
   const auto m = static_cast<std::size_t>(members);
-  if (paths.size() % m != 0) raise("--members {}: {} --pred files do not form groups of {}", members, paths.size(), members);
+  if (paths.size() % m != 0) usage("--members {}: {} --pred files do not form groups of {}", members, paths.size(), members);
   auto all = read_all(paths);
   loaded_maps out;
   for (std::size_t g = 0; g < all.size(); g += m) {
@@ -110,7 +110,7 @@ void add_fuse_command(CLI::App& app) {
     std::optional<fusion::linear_fusion> nn;
     if (f.method == fusion::method::nn_fusion) {
       if (o->fit_preds.size() != o->preds.size() || o->fit_truth.empty()) {
-        raise("--method nn needs --fit-truth and one --fit-pred per --pred ({} given, {} needed)", o->fit_preds.size(),
+        usage("--method nn needs --fit-truth and one --fit-pred per --pred ({} given, {} needed)", o->fit_preds.size(),
               o->preds.size());
       }
       fusion::validate(o->nn);

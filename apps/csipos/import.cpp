@@ -46,12 +46,12 @@ void run_import(const import_options& o) {
   c.esp32.ltf = io::esp32_ltf_from_string(o.ltf);
   if (!o.mac.empty()) c.esp32.source_mac = io::mac_to_string(io::mac_from_string(o.mac));
   const bool survey = !o.survey.empty();
-  if (survey == !o.captures.empty()) raise("import: give either --capture FILE ... or --survey DIR --coords FILE");
-  if (survey && o.coords.empty()) raise("import: --survey needs --coords (a CSV file,x,y[,z])");
-  if (survey && (!o.gt.empty() || !o.position.empty())) raise("import: a survey's positions come from --coords; drop --gt/--position");
-  if (!survey && o.gt.empty() == o.position.empty()) raise("import: positions come from --gt GT.csv or --position X Y [Z] (one of them)");
+  if (survey == !o.captures.empty()) usage("give either --capture FILE ... or --survey DIR --coords FILE");
+  if (survey && o.coords.empty()) usage("--survey needs --coords (a CSV file,x,y[,z])");
+  if (survey && (!o.gt.empty() || !o.position.empty())) usage("a survey's positions come from --coords; drop --gt/--position");
+  if (!survey && o.gt.empty() == o.position.empty()) usage("positions come from --gt GT.csv or --position X Y [Z] (one of them)");
   if (!o.position.empty() && o.position.size() != 2 && o.position.size() != 3) {
-    raise("--position has {} values; must be X Y or X Y Z", o.position.size());
+    usage("--position has {} values; must be X Y or X Y Z", o.position.size());
   }
   io::csi_capture capture;
   std::vector<double> positions;
@@ -75,7 +75,7 @@ void run_import(const import_options& o) {
       std::vector<std::string> cols;
       std::stringstream ss(o.gt_columns);
       for (std::string part; std::getline(ss, part, ',');) cols.push_back(part);
-      if (cols.size() != 3 && cols.size() != 4) raise("--gt-columns '{}': must be time,x,y or time,x,y,z", o.gt_columns);
+      if (cols.size() != 3 && cols.size() != 4) usage("--gt-columns '{}': must be time,x,y or time,x,y,z", o.gt_columns);
       g.time_column = cols[0];
       g.x_column = cols[1];
       g.y_column = cols[2];

@@ -20,7 +20,7 @@ void add_match_command(CLI::App& app) {
   cmd->add_option("--max-dist-m", o->max_dist_m, "largest ground-truth distance of a pair [m]")->capture_default_str();
   cmd->add_option("--out", o->out, "dataset to write")->required();
   cmd->callback([o] {
-    if (o->inputs.size() < 2) raise("--in: give at least two datasets (--in a.h5 --in b.h5), got {}", o->inputs.size());
+    if (o->inputs.size() < 2) usage("--in: give at least two datasets (--in a.h5 --in b.h5), got {}", o->inputs.size());
     std::vector<std::filesystem::path> in(o->inputs.begin(), o->inputs.end());
     const auto r = io::match_datasets(in, o->out, o->max_dist_m);
     for (std::size_t k = 0; k < in.size(); ++k) {

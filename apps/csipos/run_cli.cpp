@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <exception>
+#include <new>
+#include <string>
 #include <thread>
 
 namespace csipos::app {
@@ -16,22 +18,45 @@ int default_thread_count() {
   return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
+namespace {
+
+// "csipos train" for a parsed subcommand, "csipos" before one.
+std::string command_name(const CLI::App& app) {
+  std::string name = "csipos";
+  for (const auto* sub : app.get_subcommands()) name += " " + sub->get_name();
+  return name;
+}
+
+}  // namespace
+
 int run_cli(CLI::App& app, int argc, char** argv) {
   // Large training batches and capture rows allocate and free hundreds of MB; keep freed memory
   // for reuse (core/heap_policy.h: ~1.5x training throughput, measured).
   use_reusable_heap();
+  // One style: "csipos <command>: <what>: <why>"; exit 2 for usage errors (CLI11's own codes,
+  // 101-115, are mapped), 1 for everything that went wrong while running, 70 for a bug.
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    const auto name = command_name(app);
+    fmt::print(stderr, "{}: {}\nRun '{} --help' for the options.\n", name, e.what(), name);
+    return 2;
+  } catch (const usage_error& e) {
+    const auto name = command_name(app);
+    fmt::print(stderr, "{}: {}\nRun '{} --help' for the options.\n", name, e.what(), name);
+    return 2;
   } catch (const error& e) {
-    fmt::print(stderr, "csipos: error: {}\n", e.what());
+    fmt::print(stderr, "{}: {}\n", command_name(app), e.what());
     return 1;
   } catch (const internal_error& e) {
-    fmt::print(stderr, "csipos: {} (please report this)\n", e.what());
+    fmt::print(stderr, "{}: {} (please report this)\n", command_name(app), e.what());
     return 70;
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "{}: out of memory (a size too large for this machine?)\n", command_name(app));
+    return 1;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "csipos: error: {}\n", e.what());
+    fmt::print(stderr, "{}: {}\n", command_name(app), e.what());
     return 1;
   }
   return 0;

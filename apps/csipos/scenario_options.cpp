@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "scenario_options.h"
 
+#include "commands.h"
+
 #include "csipos/core/error.h"
 
 #include <fmt/format.h>
@@ -28,7 +30,7 @@ sim::scenario scenario_options::load() const {
     text << in.rdbuf();
     s = sim::scenario_from_json(text.str(), config_path);
     if (!name.empty() && name != s.name) {
-      raise("--scenario {} and --config '{}' (scenario '{}') disagree; give one", name,
+      usage("--scenario {} and --config '{}' (scenario '{}') disagree; give one", name,
             config_path, s.name);
     }
   } else {

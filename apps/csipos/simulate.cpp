@@ -28,7 +28,7 @@ void run_simulate(const simulate_options& o) {
     fmt::print("{}", sim::to_json(s));
     return;
   }
-  if (o.out_dir.empty()) raise("simulate: --out DIR is required");
+  if (o.out_dir.empty()) usage("--out DIR is required");
   pipeline::campaign_request request;
   request.scenario = s;
   request.seed = o.seed;

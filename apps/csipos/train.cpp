@@ -36,7 +36,7 @@ std::optional<int> parse_index(const std::string& text, const char* option) {
     if (used == text.size() && v >= 0) return v;
   } catch (const std::exception&) {
   }
-  raise("{} {}: must be a non-negative index or 'all'", option, text);
+  usage("{} {}: must be a non-negative index or 'all'", option, text);
 }
 
 void run_train(train_options o) {
@@ -60,7 +60,7 @@ void run_train(train_options o) {
   const io::dataset_reader reader(o.train);
   spec.grid.counts.assign(static_cast<std::size_t>(reader.header().num_dims), o.grid[0]);
   if (o.grid.size() == spec.grid.counts.size()) spec.grid.counts = o.grid;
-  else if (o.grid.size() != 1) raise("--grid takes one count (square grid) or one per axis");
+  else if (o.grid.size() != 1) usage("--grid takes one count (square grid) or one per axis");
 
   fmt::print(stderr, "training {} model on '{}' ({} rows): AP {}, TX {}, features {} ({}), {} threads\n",
              o.output, o.train, reader.num_samples(), o.ap, o.tx, o.features, o.delay, spec.training.threads);

@@ -109,8 +109,13 @@ std::string results_markdown(const experiment_report& r, const std::vector<std::
       md += "\n\\* beyond the paper: the offset-invariant features (autocorr-freq), or a fusion rule the paper does not "
             "have (tempered or refined conflation, full-covariance Gaussian conflation).\n";
     }
+    // This suite's plots only: "multi-antenna" is also the tail of "multi-point-multi-antenna".
+    const auto own = slug(to_string(in_suite)) + ".png";
     for (const auto& p : plots) {
-      if (p.find(slug(to_string(in_suite)) + ".png") != std::string::npos) md += fmt::format("\n![{}]({})\n", p, p);
+      for (const char* kind : {"plots/bars-", "plots/cdf-", "plots/scatter-", "plots/maps-"}) {
+        if (p == kind + own) md += fmt::format("\n![{}]({})\n", p, p);
+      }
+      if (in_suite == suite::grid_sweep && p == "plots/grid-size.png") md += fmt::format("\n![{}]({})\n", p, p);
     }
   }
   return md;

@@ -19,6 +19,14 @@ expect_error() {
   [[ $(wc -l < "$work/stderr") -le 2 ]] || fail "'$*': more than one error line: $(cat "$work/stderr")"
 }
 
+# One style, "csipos <command>: <what>: <why>"; usage errors exit 2, runtime errors 1.
+exit_code() { set +e; "$@" > /dev/null 2> "$work/stderr"; local rc=$?; set -e; echo $rc; }
+[[ $(exit_code "$csipos" simulate --scenario lab-los) -eq 2 ]] || fail "a missing option is a usage error (exit 2)"
+[[ $(exit_code "$csipos" simulate --scenario lab-los --out "$work/x" --train 0) -eq 2 ]] || fail "--train 0: exit 2"
+[[ $(exit_code "$csipos" inspect "$work/missing.h5") -eq 1 ]] || fail "a missing file is a runtime error (exit 1)"
+grep -qF "csipos inspect: cannot read '$work/missing.h5'" "$work/stderr" || fail "message style: $(cat "$work/stderr")"
+[[ $(exit_code "$csipos" --version) -eq 0 ]] || fail "--version exits 0"
+
 expect_error "unknown scenario 'garage'; presets are lab-los" "$csipos" simulate --scenario garage --out "$work/x"
 expect_error "--out DIR is required" "$csipos" simulate --scenario lab-los
 expect_error "cannot read 'missing.json'" "$csipos" simulate --config missing.json --out "$work/x"

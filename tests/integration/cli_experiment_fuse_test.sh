@@ -138,6 +138,15 @@ g = [m for m in r["methods"] if m["name"] == "4 NN, Gaussian conflation"][0]
 assert g["transfer_reals"] == 16, g
 md = open(f"{d}/results.md").read()
 assert "## multi-point-multi-antenna" in md and "| 4 NN, Gaussian conflation |" in md and "![plots/" in md
+# Every plot written is linked exactly once, in its own suite's section.
+import os, re
+links = re.findall(r"!\[(plots/[^\]]+)\]", md)
+written = sorted("plots/" + f for f in os.listdir(f"{d}/plots") if f.endswith(".png"))
+assert sorted(links) == written, (sorted(links), written)
+for section in md.split("\n## ")[1:]:
+    name = section.split("\n", 1)[0]
+    for link in re.findall(r"!\[(plots/[^\]]+)\]", section):
+        assert link.endswith("-" + name + ".png") or (name == "grid-sweep" and link == "plots/grid-size.png"), (name, link)
 png = open(f"{d}/plots/bars-compare.png", "rb").read(8)
 assert png == b"\x89PNG\r\n\x1a\n"
 print("experiment report ok")
