@@ -6,6 +6,11 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+
+namespace csipos::io {
+struct prediction_file;
+class dataset_reader;
+}  // namespace csipos::io
 #include <fmt/format.h>
 
 #include <stdexcept>
@@ -40,6 +45,14 @@ template <typename... Args>
 
 /// Threads to use when the user does not say: every core.
 int default_thread_count();
+/// A command's --threads: 0 (not given) is every core; otherwise it must be in [1, 4 x cores]
+/// (usage error naming the flag).
+int thread_count(int requested);
+
+/// Refuses predictions made on another dataset than `data` (their recorded content fingerprint
+/// differs) unless `allow_mismatch`; csipos::error naming both files.
+void check_same_source(const io::prediction_file& p, const std::string& pred_path, const io::dataset_reader& data,
+                       bool allow_mismatch);
 
 /// Parses and runs `app`: the only place that decides to exit. Library errors arrive as
 /// exceptions and leave as one line on stderr and a status (1; 70 for an internal error).

@@ -4,28 +4,49 @@
 #include "csipos/core/error.h"
 #include "csipos/eval/metrics.h"
 #include "csipos/io/dataset.h"
+#include "csipos/io/output_path.h"
 #include "csipos/io/prediction_file.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
 namespace csipos::app {
 
+void check_same_source(const io::prediction_file& p, const std::string& pred_path, const io::dataset_reader& data,
+                       bool allow_mismatch) {
+  if (allow_mismatch || p.source_fingerprint.empty()) return;  // files from before fingerprints: nothing to compare
+  const auto fingerprint = io::dataset_fingerprint(data);
+  if (p.source_fingerprint != fingerprint) {
+    raise("'{}' was predicted on '{}' ({}), not on '{}' ({}); --allow-mismatch if you mean it", pred_path, p.source,
+          p.source_fingerprint, data.path().string(), fingerprint);
+  }
+}
+
 void add_evaluate_command(CLI::App& app) {
   struct options {
     std::string pred, truth, json;
+    bool allow_mismatch = false;
   };
   auto o = std::make_shared<options>();
   auto* cmd = app.add_subcommand("evaluate", "distance errors of predictions against ground truth");
   cmd->add_option("--pred", o->pred, "predictions file")->required();
   cmd->add_option("--truth", o->truth, "the dataset the predictions are for")->required();
   cmd->add_option("--json", o->json, "also write the summary as JSON");
+  cmd->add_flag("--allow-mismatch", o->allow_mismatch,
+                "evaluate even when the predictions were made on another dataset than --truth");
   cmd->callback([o] {
+    if (!o->json.empty()) {
+      const std::filesystem::path inputs[] = {o->pred, o->truth};
+      io::check_output_path(o->json, inputs);
+    }
     const auto p = io::read_prediction_file(o->pred);
     const io::dataset_reader truth(o->truth);
+    check_same_source(p, o->pred, truth, o->allow_mismatch);
+    if (p.num_rows == 0) raise("'{}' has no predictions to evaluate (0 rows)", o->pred);
     if (truth.header().num_dims != p.num_dims) {
       raise("'{}' has {}-D predictions, '{}' {}-D positions", o->pred, p.num_dims, o->truth, truth.header().num_dims);
     }
@@ -38,6 +59,9 @@ void add_evaluate_command(CLI::App& app) {
         raise("'{}' row {} refers to row {} of '{}', which has {} rows", o->pred, i, row, o->truth, truth.num_samples());
       }
       std::copy_n(all.begin() + static_cast<std::ptrdiff_t>(row * d), d, matched.begin() + static_cast<std::ptrdiff_t>(i * d));
+    }
+    for (std::size_t i = 0; i < p.positions_est.size(); ++i) {
+      if (!std::isfinite(p.positions_est[i])) raise("'{}' row {} has a non-finite position", o->pred, i / d);
     }
     const auto errors = eval::distance_errors(p.positions_est, matched, p.num_dims);
     const auto s = eval::summarise(errors);

@@ -69,7 +69,7 @@ void run_experiment_command(const experiment_options& o) {
   experiment::set_suites(c, o.suites.empty() ? std::vector<std::string>{"paper"} : o.suites);
   const std::filesystem::path dir = o.out;
   std::filesystem::create_directories(dir);
-  const int threads = o.threads > 0 ? o.threads : default_thread_count();
+  const int threads = thread_count(o.threads);
   std::string train_path = o.train, test_path = o.test;
   if (from_scenario) {
     const auto s = o.scenario.load();
@@ -140,8 +140,8 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_option("--suite", o->suites,
                   "multi-antenna, multi-point, multi-point-multi-antenna, compare, grid-sweep or paper (repeatable; "
                   "default: paper for a scenario, what the data supports for files)");
-  cmd->add_option("--train-rows", o->train_rows, "simulated training rows (default: the scenario's)")->check(CLI::PositiveNumber);
-  cmd->add_option("--test-rows", o->test_rows, "simulated test rows (default: the scenario's)")->check(CLI::PositiveNumber);
+  cmd->add_option("--train-rows", o->train_rows, "simulated training rows (default: the scenario's)")->check(at_least(1));
+  cmd->add_option("--test-rows", o->test_rows, "simulated test rows (default: the scenario's)")->check(at_least(1));
   cmd->add_option("--sim-seed", o->sim_seed, "simulation seed")->capture_default_str();
   cmd->add_option("--grid", o->grid, "regular grid points per axis")->capture_default_str();
   cmd->add_option("--sweep", o->sweep, "grid-sweep suite: K values of the K x K grids")->capture_default_str();

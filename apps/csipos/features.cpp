@@ -2,6 +2,8 @@
 // csipos features --in data.h5 --out feats.h5 [--type autocorr|autocorr-freq|beamspace]
 //   [--delay ls|ifft] [--per-tx] [--ap B|all] [--compact] [--taps C] [--first-tap K]
 #include "commands.h"
+#include "field_options.h"
+#include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
 #include "csipos/pipeline/feature_stream.h"
 #include "csipos/io/dataset.h"
@@ -28,6 +30,8 @@ struct features_options {
 
 void run_features(const features_options& o) {
   const auto start = std::chrono::steady_clock::now();
+  const std::filesystem::path inputs[] = {o.in};
+  io::check_output_path(o.out, inputs);
   const io::dataset_reader reader(o.in);
   const auto& h = reader.header();
   features::feature_config config;
@@ -51,7 +55,7 @@ void run_features(const features_options& o) {
     selection.ap = static_cast<int>(b);
   }
   config = pipeline::extractor_config(selection);
-  const int threads = o.threads > 0 ? o.threads : default_thread_count();
+  const int threads = thread_count(o.threads);
   const pipeline::chunk_feature_extractor extractor(h, o.in, selection, threads);
   const auto& aps = extractor.aps();
   const std::size_t row_features = extractor.num_features();
@@ -134,10 +138,9 @@ void add_features_command(CLI::App& app) {
   cmd->add_flag("--per-tx", o->per_tx, "one vector per TX antenna, each normalised: [N, MT, F_m]");
   cmd->add_flag("--compact", o->compact, "non-redundant half of the Hermitian autocorrelation");
   cmd->add_option("--taps", o->taps, "delay taps C (default: the dataset's cp_length)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(at_least(0));
   cmd->add_option("--first-tap", o->first_tap, "first tap of the delay window (default 0)");
-  cmd->add_option("--threads", o->threads, "worker threads (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", o->threads, "worker threads (default: all cores)");
   cmd->callback([o] { run_features(*o); });
 }
 

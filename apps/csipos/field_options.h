@@ -12,6 +12,23 @@
 
 namespace csipos::app {
 
+/// A check for options outside field lists: the value as typed, then "must be >= min" (CLI11's
+/// own range checks print the type's whole range, a 309-digit number for doubles).
+inline CLI::Validator at_least(double min) {
+  const field_info info{.min = min};
+  return CLI::Validator(
+      [info](std::string& text) -> std::string {
+        try {
+          std::size_t used = 0;
+          const double v = std::stod(text, &used);
+          if (used == text.size() && in_range(v, info)) return {};
+        } catch (const std::exception&) {
+        }
+        return "value " + text + "; " + range_text(info);
+      },
+      "");
+}
+
 class cli_field_binder {
  public:
   explicit cli_field_binder(CLI::App& command) : command_(command) {}

@@ -2,6 +2,7 @@
 // csipos fuse --method avg|prob|gauss|gauss-full|nn --pred a.h5 --pred b.h5 ... --out fused.h5
 //             [--temperature T] [--refine R] [--fit-pred ta.h5 --fit-pred tb.h5 ... --fit-truth train.h5]
 #include "commands.h"
+#include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
 #include "csipos/pipeline/prediction_fusion.h"
 #include "csipos/io/dataset.h"
@@ -72,6 +73,7 @@ void add_fuse_command(CLI::App& app) {
     std::string method = "gauss", out, fit_truth;
     std::vector<std::string> preds, fit_preds;
     double temperature = 1.0;
+    bool allow_mismatch = false;
     int refine = 1, members = 1;
     fusion::linear_fusion_config nn;
   };
@@ -100,13 +102,26 @@ void add_fuse_command(CLI::App& app) {
   cmd->add_option("--val-fraction", o->nn.validation_fraction,
                   "nn: share of the --fit rows held out to pick the epoch (averaging included)")
       ->capture_default_str();
+  cmd->add_flag("--allow-mismatch", o->allow_mismatch, "fuse even predictions made on different datasets");
   cmd->callback([o] {
+    std::vector<std::filesystem::path> all_inputs(o->preds.begin(), o->preds.end());
+    all_inputs.insert(all_inputs.end(), o->fit_preds.begin(), o->fit_preds.end());
+    if (!o->fit_truth.empty()) all_inputs.emplace_back(o->fit_truth);
+    io::check_output_path(o->out, all_inputs);
     fusion::fuse_options f;
     f.method = fusion::method_from_string(o->method);
     f.conflation.temperature = o->temperature;
     fusion::validate(f.conflation);
     const auto [inputs, names] = load_maps(o->preds, o->members, o->refine);
     pipeline::check_fusable(inputs, names, f.method);
+    // Maps of different test sets share row numbers, not rows: refuse them.
+    for (std::size_t b = 1; b < inputs.size() && !o->allow_mismatch; ++b) {
+      const auto &x = inputs[0].source_fingerprint, &y = inputs[b].source_fingerprint;
+      if (!x.empty() && !y.empty() && x != y) {
+        raise("'{}' was predicted on '{}', '{}' on '{}' (different data); --allow-mismatch if you mean it", names[b],
+              inputs[b].source, names[0], inputs[0].source);
+      }
+    }
     std::optional<fusion::linear_fusion> nn;
     if (f.method == fusion::method::nn_fusion) {
       if (o->fit_preds.size() != o->preds.size() || o->fit_truth.empty()) {
@@ -137,6 +152,7 @@ void add_fuse_command(CLI::App& app) {
     }
     fused.predictions.model = fmt::format("{}", fmt::join(o->preds, ","));
     fused.predictions.source = inputs[0].source;
+    fused.predictions.source_fingerprint = inputs[0].source_fingerprint;
     io::write_prediction_file(o->out, fused.predictions);
     std::size_t fewest = inputs[0].num_rows;
     for (const auto& p : inputs) fewest = std::min(fewest, p.num_rows);

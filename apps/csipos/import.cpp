@@ -4,6 +4,7 @@
 //                [--clock-offset-s S] [--max-gap-s G] | --position X Y [Z]]
 //               [format options] --out ds.h5
 #include "commands.h"
+#include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
 #include "csipos/io/capture_import.h"
 #include "csipos/io/ground_truth.h"
@@ -53,6 +54,11 @@ void run_import(const import_options& o) {
   if (!o.position.empty() && o.position.size() != 2 && o.position.size() != 3) {
     usage("--position has {} values; must be X Y or X Y Z", o.position.size());
   }
+  std::vector<std::filesystem::path> inputs(o.captures.begin(), o.captures.end());
+  for (const auto* f : {&o.gt, &o.coords}) {
+    if (!f->empty()) inputs.emplace_back(*f);
+  }
+  io::check_output_path(o.out, inputs);
   io::csi_capture capture;
   std::vector<double> positions;
   int num_dims = 2;

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // csipos predict --model model.ckpt --in test.h5 --out pred.h5
 #include "commands.h"
+#include "csipos/io/output_path.h"
 #include "csipos/model/checkpoint.h"
 #include "csipos/model/model.h"
 
@@ -23,9 +24,11 @@ void add_predict_command(CLI::App& app) {
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
   cmd->callback([o] {
     const auto start = std::chrono::steady_clock::now();
+    const std::filesystem::path inputs[] = {o->model, o->in};
+    io::check_output_path(o->out, inputs);
     const auto m = model::load_model(o->model);
     const io::dataset_reader reader(o->in);
-    auto p = model::predict(m, reader, o->threads > 0 ? o->threads : default_thread_count());
+    auto p = model::predict(m, reader, thread_count(o->threads));
     p.model = o->model;
     const auto& in = m.spec.input;
     p.method = fmt::format("1 NN, {}", in.stacked() ? std::string("stacked features")

@@ -18,6 +18,15 @@ int default_thread_count() {
   return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
+int thread_count(int requested) {
+  if (requested == 0) return default_thread_count();
+  const int most = 4 * default_thread_count();
+  if (requested < 1 || requested > most) {
+    usage("--threads {}: must be in [1, {}] (up to 4 x the {} cores)", requested, most, default_thread_count());
+  }
+  return requested;
+}
+
 namespace {
 
 // "csipos train" for a parsed subcommand, "csipos" before one.

@@ -2,6 +2,7 @@
 // csipos sim-stats [--scenario NAME | --config FILE | --all]: the sanity table of
 // docs/simulator.md, measured on the clean simulated channel.
 #include "commands.h"
+#include "field_options.h"
 #include "csipos/sim/channel_stats.h"
 #include "scenario_options.h"
 
@@ -59,7 +60,7 @@ void add_sim_stats_command(CLI::App& app) {
   options->scenario.add_to(*cmd);
   cmd->add_flag("--all", options->all, "every built-in preset");
   cmd->add_option("--positions", options->positions, "random positions per AP")
-      ->check(CLI::PositiveNumber);
+      ->check(at_least(1));
   cmd->add_option("--seed", options->seed, "random seed");
   cmd->callback([options] { run_sim_stats(*options); });
 }

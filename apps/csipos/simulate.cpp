@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // csipos simulate --scenario NAME --out DIR [--train N] [--test N] [--seed S] [--config FILE]
 #include "commands.h"
+#include "field_options.h"
 #include "csipos/core/error.h"
 #include "csipos/pipeline/campaign.h"
 #include "progress_bar.h"
@@ -35,7 +36,7 @@ void run_simulate(const simulate_options& o) {
   request.num_train = o.num_train.value_or(static_cast<std::size_t>(s.default_num_train));
   request.num_test = o.num_test.value_or(static_cast<std::size_t>(s.default_num_test));
   request.out_dir = o.out_dir;
-  request.num_threads = o.threads > 0 ? o.threads : default_thread_count();
+  request.num_threads = thread_count(o.threads);
   request.created_by = "csipos 0.1.0 simulate";
   fmt::print(stderr, "simulating '{}' ({} AP{}, {}x{} antennas, {:.0f} MHz): {} train + {} test rows, seed {}, {} threads\n",
              s.name, s.aps.size(), s.aps.size() == 1 ? "" : "s", s.aps[0].num_rx, s.ue.num_tx,
@@ -60,12 +61,11 @@ void add_simulate_command(CLI::App& app) {
   options->scenario.add_to(*cmd);
   cmd->add_option("--out", options->out_dir, "output directory (created if missing)");
   cmd->add_option("--train", options->num_train, "training rows (default: the scenario's)")
-      ->check(CLI::PositiveNumber);
+      ->check(at_least(1));
   cmd->add_option("--test", options->num_test, "test rows (default: the scenario's)")
-      ->check(CLI::PositiveNumber);
+      ->check(at_least(1));
   cmd->add_option("--seed", options->seed, "random seed (paths, people, impairments, noise)");
-  cmd->add_option("--threads", options->threads, "worker threads (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", options->threads, "worker threads (default: all cores)");
   cmd->add_flag("--dump-config", options->dump_config,
                 "print the scenario as JSON (a template for --config) and exit");
   cmd->callback([options] { run_simulate(*options); });

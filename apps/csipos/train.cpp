@@ -2,6 +2,7 @@
 // csipos train --train train.h5 --out model.ckpt [--ap B|all] [--tx M|all]
 //   [--features autocorr|autocorr-freq|beamspace] [--output probmap|coords] [--grid 22 | --grid-file F]
 #include "commands.h"
+#include "csipos/io/output_path.h"
 #include "field_options.h"
 #include "csipos/core/error.h"
 #include "csipos/model/checkpoint.h"
@@ -51,12 +52,19 @@ void run_train(train_options o) {
   spec.network.output = nn::output_kind_from_string(o.output);
   if (!o.hidden.empty()) spec.network.hidden = o.hidden;
   spec.training = o.training;
-  spec.training.threads = o.threads > 0 ? o.threads : default_thread_count();
+  spec.training.threads = thread_count(o.threads);
   spec.augmentation = o.augmentation;
   spec.grid.file = o.grid_file;
   spec.grid.margin_m = o.margin_m;
   spec.targets.epsilon_m = o.epsilon_m;
   spec.targets.outside = grid::outside_policy_from_string(o.outside);
+  // Refused before a single epoch: an output that cannot be written, or the training set itself.
+  const std::filesystem::path inputs[] = {o.train};
+  io::check_output_path(o.out, inputs);
+  if (!o.grid_file.empty()) {
+    const std::filesystem::path grid_input[] = {o.grid_file};
+    io::check_output_path(o.out, grid_input);
+  }
   const io::dataset_reader reader(o.train);
   spec.grid.counts.assign(static_cast<std::size_t>(reader.header().num_dims), o.grid[0]);
   if (o.grid.size() == spec.grid.counts.size()) spec.grid.counts = o.grid;

@@ -33,6 +33,7 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
     hdf5::write_attribute(f, "method", p.method);
     hdf5::write_attribute(f, "model", p.model);
     hdf5::write_attribute(f, "source", p.source);
+    hdf5::write_attribute(f, "source_fingerprint", p.source_fingerprint);
     hdf5::write_attribute(f, "num_dropped", static_cast<std::int64_t>(p.num_dropped));
     write_2d(f, "positions_est", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE,
              p.positions_est.data(), p.num_rows, d);
@@ -68,6 +69,7 @@ prediction_file read_prediction_file(const std::filesystem::path& path) {
     p.method = hdf5::read_string_attribute(f, "method", where);
     p.model = hdf5::read_string_attribute(f, "model", where);
     p.source = hdf5::read_string_attribute(f, "source", where);
+    if (f.attrExists("source_fingerprint")) p.source_fingerprint = hdf5::read_string_attribute(f, "source_fingerprint", where);
     p.num_dropped = static_cast<std::size_t>(hdf5::read_integer_attribute(f, "num_dropped", where));
     const H5::DataSet pos = f.openDataSet("positions_est");
     const auto pd = hdf5::dims_of(pos);

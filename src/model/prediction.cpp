@@ -39,6 +39,7 @@ io::prediction_file predict(const trained_model& m, const io::dataset_reader& re
   p.num_dropped = data.num_dropped;
   p.source_rows = data.rows;
   p.source = reader.path().string();
+  p.source_fingerprint = io::dataset_fingerprint(reader);
   const auto d = static_cast<std::size_t>(p.num_dims);
   std::vector<float> out(data.num_rows * m.model.num_outputs());
   m.model.predict(data.values, data.num_rows, out);

@@ -11,16 +11,9 @@
 namespace csipos::model {
 namespace {
 
+// The training dataset's name and content identity, recorded in the checkpoint.
 std::string fingerprint(const io::dataset_reader& reader) {
-  // FNV-1a over the positions' bytes: cheap, stable, enough to tell datasets apart.
-  const auto positions = reader.read_positions();
-  std::uint64_t hash = 1469598103934665603ull;
-  const auto* bytes = reinterpret_cast<const unsigned char*>(positions.data());
-  for (std::size_t i = 0; i < positions.size() * sizeof(double); ++i) {
-    hash = (hash ^ bytes[i]) * 1099511628211ull;
-  }
-  return fmt::format("{} rows={} positions-fnv1a={:016x}", reader.path().filename().string(),
-                     reader.num_samples(), hash);
+  return fmt::format("{}: {}", reader.path().filename().string(), io::dataset_fingerprint(reader));
 }
 
 }  // namespace

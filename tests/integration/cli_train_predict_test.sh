@@ -73,4 +73,35 @@ set +e
 set -e
 [[ $rc -ne 0 ]] && grep -q "augment-snr-db: value 120; must be in \[0, 80\]" "$work/err.txt" || fail "bad augmentation: $(cat "$work/err.txt")"
 [[ ! -e "$work/y.ckpt" ]] || fail "a refused training wrote a checkpoint"
+
+# A user's files are safe: an output naming an input is refused before any work, the input is
+# byte-identical afterwards; data from different datasets is not combined silently.
+refused() {  # rc, fragment, command...
+  local want_rc=$1 want=$2; shift 2
+  set +e; "$@" > /dev/null 2> "$work/err.txt"; local rc=$?; set -e
+  [[ $rc -eq $want_rc ]] || fail "'$*' exited $rc, not $want_rc: $(cat "$work/err.txt")"
+  grep -qF -- "$want" "$work/err.txt" || fail "'$*': expected '$want', got: $(cat "$work/err.txt")"
+}
+cp "$work/lab/test.h5" "$work/x.h5"
+sums=$(md5sum "$work/x.h5" "$work/m.ckpt" "$work/lab/test.h5" "$work/lab/train.h5" "$work/pred.h5")
+refused 1 "'$work/x.h5' is also an input" "$csipos" features --in "$work/x.h5" --out "$work/x.h5"
+refused 1 "is also an input" "$csipos" predict --model "$work/m.ckpt" --in "$work/x.h5" --out "$work/m.ckpt"
+refused 1 "is also an input" "$csipos" predict --model "$work/m.ckpt" --in "$work/x.h5" --out "$work/../$(basename "$work")/x.h5"
+refused 1 "is also an input" "$csipos" train --train "$work/lab/train.h5" --out "$work/lab/train.h5" "${small[@]}"
+refused 1 "is also an input" "$csipos" evaluate --pred "$work/pred.h5" --truth "$work/lab/test.h5" --json "$work/lab/test.h5"
+refused 1 "is also an input" "$csipos" fuse --method avg --pred "$work/pred.h5" --pred "$work/a.h5" --out "$work/pred.h5"
+[[ "$(md5sum "$work/x.h5" "$work/m.ckpt" "$work/lab/test.h5" "$work/lab/train.h5" "$work/pred.h5")" == "$sums" ]] \
+  || fail "an input changed"
+start=$(date +%s)
+refused 1 "directory '$work/nodir' does not exist" "$csipos" train --train "$work/lab/train.h5" --out "$work/nodir/m.ckpt" "${small[@]}"
+(( $(date +%s) - start < 5 )) || fail "a bad --out was noticed only after training"
+refused 2 "--threads 1000: must be in [1," "$csipos" predict --model "$work/m.ckpt" --in "$work/x.h5" --out "$work/t.h5" --threads 1000
+# Predictions on the training set are not predictions on the test set.
+"$csipos" predict --model "$work/m.ckpt" --in "$work/lab/train.h5" --out "$work/ptrain.h5" >/dev/null
+refused 1 "was predicted on '$work/lab/train.h5'" "$csipos" evaluate --pred "$work/ptrain.h5" --truth "$work/lab/test.h5"
+"$csipos" evaluate --pred "$work/ptrain.h5" --truth "$work/lab/train.h5" >/dev/null || fail "evaluate on its own dataset"
+"$csipos" evaluate --pred "$work/pred.h5" --truth "$work/x.h5" >/dev/null || fail "a copy of the test set is the same data"
+refused 1 "(different data); --allow-mismatch" "$csipos" fuse --method avg --pred "$work/pred.h5" --pred "$work/ptrain.h5" --out "$work/f.h5"
+"$csipos" fuse --method avg --pred "$work/pred.h5" --pred "$work/ptrain.h5" --out "$work/f.h5" --allow-mismatch >/dev/null \
+  || fail "--allow-mismatch"
 echo "cli_train_predict: ok"

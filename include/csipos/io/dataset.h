@@ -136,4 +136,9 @@ class dataset_reader {
   std::unique_ptr<impl> impl_;
 };
 
+/// The content identity of a dataset: its row count and a hash (FNV-1a) of its positions, e.g.
+/// "4000 rows, positions fnv1a 3f2a...". Derived files record it; commands that combine them
+/// compare it, so a file renamed or copied keeps its identity and another dataset never has it.
+std::string dataset_fingerprint(const dataset_reader& reader);
+
 }  // namespace csipos::io

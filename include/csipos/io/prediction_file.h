@@ -5,7 +5,8 @@
 //   /probmaps       float32 [N, K]   probability maps (probmap models only)
 //   /grid_points    float64 [K, D]   the grid of the maps (probmap only)
 //   /source_row     int64   [N]      the test dataset row of each prediction
-// Root attributes: format = "csipos-predictions", version = 1, method, model, source.
+// Root attributes: format = "csipos-predictions", version = 1, method, model, source, and
+// source_fingerprint (dataset_fingerprint of the source; files written before it have none).
 #pragma once
 
 #include <cstdint>
@@ -17,6 +18,8 @@ namespace csipos::io {
 
 struct prediction_file {
   std::string method, model, source;
+  /// io::dataset_fingerprint of the dataset the rows come from; empty when unknown.
+  std::string source_fingerprint;
   int num_dims = 2;
   std::size_t num_rows = 0, num_grid_points = 0, num_dropped = 0;
   std::vector<double> positions_est, variance;  // [N, D]; variance empty for coordinate models
