@@ -73,6 +73,10 @@ trained_model load_model(const std::filesystem::path& path) {
   }
   try {
     if (j.value("format", "") != "csipos-model") raise("cannot read '{}': not a csipos model", path.string());
+    if (j.value("version", 0) != 1) {
+      raise("cannot read '{}': checkpoint metadata version {} (this csipos reads version 1)", path.string(),
+            j.value("version", 0));
+    }
     model_spec s;
     const auto& f = j.at("features");
     s.input.features.type = features::feature_type_from_string(f.at("type"));

@@ -3,6 +3,8 @@
 
 #include "csipos/core/error.h"
 
+#include <cmath>
+
 namespace csipos::model {
 
 void check_compatible(const trained_model& m, const io::dataset_reader& reader) {
@@ -43,6 +45,12 @@ io::prediction_file predict(const trained_model& m, const io::dataset_reader& re
   const auto d = static_cast<std::size_t>(p.num_dims);
   std::vector<float> out(data.num_rows * m.model.num_outputs());
   m.model.predict(data.values, data.num_rows, out);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (!std::isfinite(out[i])) {
+      raise("the model gives a non-finite output for row {} of '{}' (dataset row {}); its weights or this row's features are broken",
+            i / m.model.num_outputs(), reader.path().string(), data.rows[i / m.model.num_outputs()]);
+    }
+  }
   p.positions_est.resize(data.num_rows * d);
   if (m.spec.network.output == nn::output_kind::probmap) {
     const std::size_t k = m.grid.size();

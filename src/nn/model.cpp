@@ -255,6 +255,36 @@ dense_network positioning_model::to_dense(weight_precision precision) const {
   return dense_network(std::move(layers), s.config.output, precision);
 }
 
+namespace {
+
+// FNV-1a over every parameter's and buffer's bytes, in the module's own order: a damaged
+// archive whose tensors still parse is caught on load.
+std::int64_t weights_checksum(const torch::nn::Module& net) {
+  std::uint64_t hash = 1469598103934665603ull;
+  const auto add = [&hash](const torch::Tensor& t) {
+    const auto c = t.detach().contiguous().to(torch::kCPU);
+    const auto* bytes = static_cast<const unsigned char*>(c.data_ptr());
+    const auto n = static_cast<std::size_t>(c.numel()) * c.element_size();
+    for (std::size_t i = 0; i < n; ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
+  };
+  for (const auto& p : net.named_parameters()) add(p.value());
+  for (const auto& b : net.named_buffers()) add(b.value());
+  return static_cast<std::int64_t>(hash);
+}
+
+// The first parameter or buffer with a NaN or an infinity, or an empty string.
+std::string first_non_finite(const torch::nn::Module& net) {
+  for (const auto& p : net.named_parameters()) {
+    if (!torch::isfinite(p.value()).all().item<bool>()) return p.key();
+  }
+  for (const auto& b : net.named_buffers()) {
+    if (b.value().is_floating_point() && !torch::isfinite(b.value()).all().item<bool>()) return b.key();
+  }
+  return {};
+}
+
+}  // namespace
+
 void positioning_model::save(const std::filesystem::path& path, const std::string& metadata) const {
   const auto& s = *impl_;
   std::filesystem::path partial = path;
@@ -269,6 +299,7 @@ void positioning_model::save(const std::filesystem::path& path, const std::strin
     if (s.grid.defined()) archive.write("csipos_grid", s.grid);
     std::vector<std::int64_t> bytes(metadata.begin(), metadata.end());
     archive.write("csipos_metadata", torch::tensor(bytes, torch::kInt64).to(torch::kUInt8));
+    archive.write("csipos_weights_fnv1a", torch::tensor({weights_checksum(*s.net)}, torch::kInt64));
     archive.save_to(partial.string());
   } catch (const c10::Error& e) {
     std::error_code ignored;
@@ -311,6 +342,13 @@ positioning_model positioning_model::load(const std::filesystem::path& path, std
     state->net = std::make_shared<detail::network>(state->config, state->num_features, state->num_outputs);
     state->net->load(archive);
     state->net->eval();
+    if (const auto bad = first_non_finite(*state->net); !bad.empty()) {
+      raise("cannot read '{}': the weights of {} are not finite (NaN or Inf); the checkpoint is damaged", path.string(), bad);
+    }
+    torch::Tensor checksum;  // checkpoints before the checksum have none
+    if (archive.try_read("csipos_weights_fnv1a", checksum) && checksum.item<std::int64_t>() != weights_checksum(*state->net)) {
+      raise("cannot read '{}': the weights do not match their checksum; the checkpoint is damaged", path.string());
+    }
   } catch (const c10::Error& e) {
     raise("cannot read '{}': not a readable checkpoint ({})", path.string(),
           std::string(e.what_without_backtrace()).substr(0, 200));

@@ -104,4 +104,22 @@ refused 1 "was predicted on '$work/lab/train.h5'" "$csipos" evaluate --pred "$wo
 refused 1 "(different data); --allow-mismatch" "$csipos" fuse --method avg --pred "$work/pred.h5" --pred "$work/ptrain.h5" --out "$work/f.h5"
 "$csipos" fuse --method avg --pred "$work/pred.h5" --pred "$work/ptrain.h5" --out "$work/f.h5" --allow-mismatch >/dev/null \
   || fail "--allow-mismatch"
+# A damaged checkpoint is refused on load: bytes of the largest weight record overwritten with
+# NaNs, or with finite values (caught by the weights' checksum).
+/usr/bin/python3 - "$work" <<'PY'
+import sys, zipfile
+w = sys.argv[1]
+data = bytearray(open(f"{w}/m.ckpt", "rb").read())
+big = max((i for i in zipfile.ZipFile(f"{w}/m.ckpt").infolist() if "/data/" in i.filename), key=lambda i: i.file_size)
+n = int.from_bytes(data[big.header_offset + 26:big.header_offset + 28], "little")
+e = int.from_bytes(data[big.header_offset + 28:big.header_offset + 30], "little")
+start = big.header_offset + 30 + n + e + 64
+for name, fill in (("nan", b"\xff\xff\xff\x7f" * 4), ("finite", b"\x00\x00\x80\x3f" * 4)):
+    d = bytearray(data)
+    d[start:start + 16] = fill
+    open(f"{w}/{name}.ckpt", "wb").write(d)
+PY
+refused 1 "are not finite (NaN or Inf); the checkpoint is damaged" "$csipos" predict --model "$work/nan.ckpt" --in "$work/x.h5" --out "$work/n.h5"
+refused 1 "do not match their checksum" "$csipos" predict --model "$work/finite.ckpt" --in "$work/x.h5" --out "$work/n.h5"
+[[ ! -e "$work/n.h5" ]] || fail "a refused checkpoint wrote predictions"
 echo "cli_train_predict: ok"
