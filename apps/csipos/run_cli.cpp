@@ -3,6 +3,7 @@
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/heap_policy.h"
+#include "csipos/core/partial_files.h"
 
 #include <fmt/format.h>
 
@@ -42,6 +43,8 @@ int run_cli(CLI::App& app, int argc, char** argv) {
   // Large training batches and capture rows allocate and free hundreds of MB; keep freed memory
   // for reuse (core/heap_policy.h: ~1.5x training throughput, measured).
   use_reusable_heap();
+  // An interrupted command leaves no <name>.partial behind (core/partial_files.h).
+  install_partial_cleanup();
   // One style: "csipos <command>: <what>: <why>"; exit 2 for usage errors (CLI11's own codes,
   // 101-115, are mapped), 1 for everything that went wrong while running, 70 for a bug.
   try {

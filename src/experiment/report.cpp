@@ -2,6 +2,7 @@
 #include "csipos/experiment/report.h"
 
 #include "csipos/core/error.h"
+#include "csipos/core/partial_files.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -46,6 +47,7 @@ std::string quoted(const std::string& s) {
 void write_text_file(const std::filesystem::path& path, const std::string& text) {
   auto partial = path;
   partial += ".partial";
+  const partial_registration removed_on_signal(partial);
   {
     std::ofstream out(partial, std::ios::binary);
     out << text;

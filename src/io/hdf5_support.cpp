@@ -146,6 +146,7 @@ partial_file::partial_file(std::filesystem::path final_path) : path_(std::move(f
   silence_library_errors();
   partial_path_ = path_;
   partial_path_ += ".partial";
+  registration_ = std::make_unique<partial_registration>(partial_path_);
   try {
     // The file-creation list is also the root group's creation list: no time stamp there.
     H5::FileCreatPropList props;

@@ -4,11 +4,13 @@
 #pragma once
 
 #include "csipos/core/complex.h"
+#include "csipos/core/partial_files.h"
 
 #include <H5Cpp.h>
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -64,6 +66,7 @@ class partial_file {
 
  private:
   std::filesystem::path path_, partial_path_;
+  std::unique_ptr<partial_registration> registration_;  // removed on SIGINT/SIGTERM too
   H5::H5File file_;
   bool committed_ = false;
 };

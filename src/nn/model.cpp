@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
+#include "csipos/core/partial_files.h"
 #include "csipos/core/rng.h"
 #include "csipos/nn/dense_network.h"
 #include "torch_support_impl.h"
@@ -289,6 +290,7 @@ void positioning_model::save(const std::filesystem::path& path, const std::strin
   const auto& s = *impl_;
   std::filesystem::path partial = path;
   partial += ".partial";
+  const partial_registration removed_on_signal(partial);
   try {
     torch::serialize::OutputArchive archive;
     s.net->save(archive);

@@ -51,4 +51,15 @@ if [[ $(id -u) -ne 0 ]]; then
 fi
 chmod 700 "$work/ok"
 cmp "$work/ok/train.h5" "$work/keep.h5" || fail "good file changed"
+# An interrupted command leaves no half-written file: SIGINT during simulate removes
+# train.h5.partial and ends the process as SIGINT does (status 130).
+"$csipos" simulate --scenario lab-los --out "$work/int" --train 16000 --test 100 > /dev/null 2>&1 &
+pid=$!
+for _ in $(seq 200); do [[ -e "$work/int/train.h5.partial" ]] && break; sleep 0.05; done
+[[ -e "$work/int/train.h5.partial" ]] || fail "simulate never started writing"
+kill -INT "$pid"
+set +e; wait "$pid"; rc=$?; set -e
+[[ $rc -eq 130 ]] || fail "SIGINT: status $rc, not 130"
+[[ -z "$(ls -A "$work/int")" ]] || fail "SIGINT left files behind: $(ls "$work/int")"
+
 echo "cli_bad_input: ok"
