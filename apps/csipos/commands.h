@@ -54,6 +54,10 @@ int thread_count(int requested);
 void check_same_source(const io::prediction_file& p, const std::string& pred_path, const io::dataset_reader& data,
                        bool allow_mismatch);
 
+/// The top-level application both executables build: name, description, --version, and one
+/// subcommand required.
+void set_up_app(CLI::App& app);
+
 /// Parses and runs `app`: the only place that decides to exit. Library errors arrive as
 /// exceptions and leave as one line on stderr and a status (1; 70 for an internal error).
 int run_cli(CLI::App& app, int argc, char** argv);

@@ -47,9 +47,8 @@ int main(int argc, char** argv) {
       if (c == argv[1]) return run_model_command(c, argv);
     }
   }
-  CLI::App app{"csipos: CSI-based indoor positioning with probability fusion", "csipos"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", "csipos 0.1.0");
+  CLI::App app;
+  csipos::app::set_up_app(app);
   csipos::app::add_simulate_command(app);
   csipos::app::add_sim_stats_command(app);
   csipos::app::add_inspect_command(app);

@@ -5,9 +5,8 @@
 #include "commands.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"csipos: CSI-based indoor positioning with probability fusion", "csipos"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", "csipos 0.1.0");
+  CLI::App app;
+  csipos::app::set_up_app(app);
   csipos::app::add_train_command(app);
   csipos::app::add_predict_command(app);
   csipos::app::add_experiment_command(app);

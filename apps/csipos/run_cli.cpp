@@ -39,6 +39,13 @@ std::string command_name(const CLI::App& app) {
 
 }  // namespace
 
+void set_up_app(CLI::App& app) {
+  app.name("csipos");
+  app.description("csipos: CSI-based indoor positioning with probability fusion");
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "csipos 0.1.0");
+}
+
 int run_cli(CLI::App& app, int argc, char** argv) {
   // Large training batches and capture rows allocate and free hundreds of MB; keep freed memory
   // for reuse (core/heap_policy.h: ~1.5x training throughput, measured).
