@@ -2,6 +2,7 @@
 // csipos evaluate --pred pred.h5 --truth test.h5 [--json out.json]
 #include "commands.h"
 #include "csipos/core/error.h"
+#include "csipos/core/partial_files.h"
 #include "csipos/eval/metrics.h"
 #include "csipos/io/dataset.h"
 #include "csipos/io/output_path.h"
@@ -72,12 +73,22 @@ void add_evaluate_command(CLI::App& app) {
                                         {"p95_m", s.p95_m}, {"method", p.method}, {"pred", o->pred},
                                         {"truth", o->truth}};
       const std::string partial = o->json + ".partial";
+      const partial_registration removed_on_signal(partial);
       {
         std::ofstream out(partial);
         out << j.dump(2) << "\n";
-        if (!out) raise("cannot write '{}'", o->json);
+        if (!out) {
+          std::error_code ignored;
+          std::filesystem::remove(partial, ignored);
+          raise("cannot write '{}'", o->json);
+        }
       }
-      std::filesystem::rename(partial, o->json);
+      std::error_code ec;
+      std::filesystem::rename(partial, o->json, ec);
+      if (ec) {
+        std::filesystem::remove(partial, ec);
+        raise("cannot write '{}': rename failed", o->json);
+      }
     }
   });
 }

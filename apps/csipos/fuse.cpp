@@ -39,6 +39,21 @@ std::vector<double> truth_for(const io::dataset_reader& truth, const std::vector
   return out;
 }
 
+// Maps of different test sets share row numbers, not rows: every file (ensemble members
+// included) must come from the dataset of the first one that records its source.
+void check_one_source(const std::vector<io::prediction_file>& files, const std::vector<std::string>& paths) {
+  std::size_t first = files.size();
+  for (std::size_t b = 0; b < files.size(); ++b) {
+    if (files[b].source_fingerprint.empty()) continue;
+    if (first == files.size()) {
+      first = b;
+    } else if (files[b].source_fingerprint != files[first].source_fingerprint) {
+      raise("'{}' was predicted on '{}', '{}' on '{}' (different data); --allow-mismatch if you mean it", paths[b],
+            files[b].source, paths[first], files[first].source);
+    }
+  }
+}
+
 // The maps the rule fuses, read from `files`: groups of `members` consecutive files become each
 // group's ensemble mean (pipeline::ensemble_mean), named after the group's first file; then every
 // map is refined `refine` times (pipeline::refine_predictions).
@@ -46,11 +61,12 @@ struct loaded_maps {
   std::vector<io::prediction_file> files;
   std::vector<std::string> names;
 };
-loaded_maps load_maps(const std::vector<std::string>& paths, int members, int refine) {
+loaded_maps load_maps(const std::vector<std::string>& paths, int members, int refine, bool allow_mismatch) {
   if (members < 1) usage("--members {}: must be >= 1", members);
   const auto m = static_cast<std::size_t>(members);
   if (paths.size() % m != 0) usage("--members {}: {} --pred files do not form groups of {}", members, paths.size(), members);
   auto all = read_all(paths);
+  if (!allow_mismatch) check_one_source(all, paths);
   loaded_maps out;
   for (std::size_t g = 0; g < all.size(); g += m) {
     if (m == 1) {
@@ -112,16 +128,8 @@ void add_fuse_command(CLI::App& app) {
     f.method = fusion::method_from_string(o->method);
     f.conflation.temperature = o->temperature;
     fusion::validate(f.conflation);
-    const auto [inputs, names] = load_maps(o->preds, o->members, o->refine);
+    const auto [inputs, names] = load_maps(o->preds, o->members, o->refine, o->allow_mismatch);
     pipeline::check_fusable(inputs, names, f.method);
-    // Maps of different test sets share row numbers, not rows: refuse them.
-    for (std::size_t b = 1; b < inputs.size() && !o->allow_mismatch; ++b) {
-      const auto &x = inputs[0].source_fingerprint, &y = inputs[b].source_fingerprint;
-      if (!x.empty() && !y.empty() && x != y) {
-        raise("'{}' was predicted on '{}', '{}' on '{}' (different data); --allow-mismatch if you mean it", names[b],
-              inputs[b].source, names[0], inputs[0].source);
-      }
-    }
     std::optional<fusion::linear_fusion> nn;
     if (f.method == fusion::method::nn_fusion) {
       if (o->fit_preds.size() != o->preds.size() || o->fit_truth.empty()) {
@@ -129,11 +137,12 @@ void add_fuse_command(CLI::App& app) {
               o->preds.size());
       }
       fusion::validate(o->nn);
-      const auto [fit, fit_names] = load_maps(o->fit_preds, o->members, o->refine);
+      const auto [fit, fit_names] = load_maps(o->fit_preds, o->members, o->refine, o->allow_mismatch);
       pipeline::check_fusable(fit, fit_names, f.method);
       if (fit[0].grid_points != inputs[0].grid_points) raise("'{}' and '{}' have different grids", o->fit_preds[0], o->preds[0]);
       const auto rows = pipeline::align_rows(fit);
       const io::dataset_reader truth(o->fit_truth);
+      check_same_source(fit[0], o->fit_preds[0], truth, o->allow_mismatch);  // the fit maps' own ground truth
       const auto positions = truth_for(truth, rows.source_rows, o->fit_preds[0]);
       nn = fusion::linear_fusion::averaging(inputs[0].grid_points, inputs[0].num_dims, inputs.size());
       const auto r = nn->train(pipeline::stacked_maps(fit, rows), positions, rows.source_rows.size(), o->nn);

@@ -19,20 +19,24 @@ namespace {
 
 constexpr std::array<std::string_view, 3> model_commands{"train", "predict", "experiment"};
 
-// The csipos-model executable next to this one (/proc/self/exe: the real file, not argv[0]).
-std::filesystem::path model_executable() {
+// The csipos-model executable next to this one: /proc/self/exe is the real file; without /proc,
+// argv[0] when it names a path; else there is none to find (empty).
+std::filesystem::path model_executable(const char* argv0) {
   std::error_code ec;
   const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return (ec ? std::filesystem::path(".") : self.parent_path()) / "csipos-model";
+  if (!ec) return self.parent_path() / "csipos-model";
+  const std::filesystem::path given(argv0);
+  if (given.has_parent_path()) return given.parent_path() / "csipos-model";
+  return {};
 }
 
 // Replaces this process with csipos-model for a model command; returns only on failure.
 int run_model_command(const std::string_view command, char** argv) {
-  const auto path = model_executable();
-  if (!std::filesystem::exists(path)) {
+  const auto path = model_executable(argv[0]);
+  if (path.empty() || !std::filesystem::exists(path)) {
     fmt::print(stderr, "csipos {}: this build has no LibTorch ('{}' is missing): configure with -DCSIPOS_WITH_TORCH=ON\n",
-               command, path.string());
-    return 2;
+               command, path.empty() ? std::string("csipos-model") : path.string());
+    return 1;
   }
   ::execv(path.c_str(), argv);
   fmt::print(stderr, "csipos {}: cannot start '{}': {}\n", command, path.string(), std::strerror(errno));

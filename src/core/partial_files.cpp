@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/core/partial_files.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <array>
 #include <atomic>
-#include <csignal>
 #include <cstring>
 
 namespace csipos {
@@ -14,30 +14,52 @@ namespace {
 constexpr int max_slots = 64;
 constexpr std::size_t max_path = 4096;
 
-// Fixed storage the handler can read without allocating or locking. A writer claims a free
-// slot, writes its path, then marks it live; the handler reads live slots only; a slot stops
-// being live before it is freed for reuse.
+// Fixed storage the handler reads without allocating or locking. A writer claims a free slot,
+// then writes its path between two increments of `generation` (odd while writing, a seqlock),
+// then marks it live. The handler copies a live slot's path and unlinks the copy only if the
+// generation did not move meanwhile, so it never acts on a half-written path.
 struct slot {
   std::atomic<bool> claimed{false}, live{false};
+  std::atomic<unsigned> generation{0};
   std::array<char, max_path> path{};
 };
 std::array<slot, max_slots> slots;
 std::atomic<bool> installed{false};
 
 extern "C" void remove_partials_and_reraise(int signal_number) {
+  char copy[max_path];
   for (auto& s : slots) {
-    if (s.live.load()) ::unlink(s.path.data());  // async-signal-safe
+    const unsigned before = s.generation.load();
+    if (before % 2 != 0 || !s.live.load()) continue;
+    for (std::size_t i = 0; i < max_path; ++i) copy[i] = s.path[i];  // a plain loop: nothing unsafe in a handler
+    copy[max_path - 1] = '\0';
+    if (s.generation.load() == before && s.live.load()) ::unlink(copy);
   }
-  std::signal(signal_number, SIG_DFL);
-  std::raise(signal_number);
+  struct sigaction defaults {};
+  defaults.sa_handler = SIG_DFL;
+  sigemptyset(&defaults.sa_mask);
+  ::sigaction(signal_number, &defaults, nullptr);
+  ::raise(signal_number);
+}
+
+// Installs the handler for `signal_number` unless the signal is ignored: a command started in
+// the background with SIGINT ignored must stay immune to Ctrl-C.
+void install_for(int signal_number) {
+  struct sigaction old {};
+  if (::sigaction(signal_number, nullptr, &old) != 0 || old.sa_handler == SIG_IGN) return;
+  struct sigaction handler {};
+  handler.sa_handler = remove_partials_and_reraise;
+  sigemptyset(&handler.sa_mask);
+  ::sigaction(signal_number, &handler, nullptr);
 }
 
 }  // namespace
 
 void install_partial_cleanup() {
   if (installed.exchange(true)) return;
-  std::signal(SIGINT, remove_partials_and_reraise);
-  std::signal(SIGTERM, remove_partials_and_reraise);
+  install_for(SIGINT);
+  install_for(SIGTERM);
+  install_for(SIGHUP);
 }
 
 partial_registration::partial_registration(const std::filesystem::path& path) {
@@ -47,7 +69,9 @@ partial_registration::partial_registration(const std::filesystem::path& path) {
     auto& s = slots[static_cast<std::size_t>(i)];
     bool expected = false;
     if (!s.claimed.compare_exchange_strong(expected, true)) continue;
+    s.generation.fetch_add(1);  // odd: being written
     std::memcpy(s.path.data(), text.c_str(), text.size() + 1);
+    s.generation.fetch_add(1);  // even: stable
     s.live.store(true);
     slot_ = i;
     return;

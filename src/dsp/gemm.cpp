@@ -37,13 +37,17 @@ void gemm_f32_bt(std::size_t m, std::size_t n, std::size_t k, std::span<const fl
               static_cast<blasint>(k), 0.0f, c.data(), static_cast<blasint>(n));
 }
 
-// OpenBLAS (OpenMP build) sizes each call by the calling thread's OpenMP setting; its own getter
-// reports a process-wide value another thread may just have set, so the calling thread's setting
-// is read from OpenMP, and set unconditionally.
-blas_thread_scope::blas_thread_scope(int num_threads) : previous_(omp_get_max_threads()) {
-  openblas_set_num_threads(num_threads);
+// OpenBLAS (OpenMP build) sizes each call by the calling thread's OpenMP setting, which
+// omp_set_num_threads changes for that thread alone. openblas_set_num_threads would also
+// rewrite process-wide state (its thread count and, unlocked, its shared buffers), which many
+// threads entering scopes at once must not do. Inside an OpenMP region BLAS runs on one thread
+// anyway, so the scope leaves the setting alone there.
+blas_thread_scope::blas_thread_scope(int num_threads) : previous_(omp_get_max_threads()), active_(!omp_in_parallel()) {
+  if (active_) omp_set_num_threads(num_threads);
 }
 
-blas_thread_scope::~blas_thread_scope() { openblas_set_num_threads(previous_); }
+blas_thread_scope::~blas_thread_scope() {
+  if (active_) omp_set_num_threads(previous_);
+}
 
 }  // namespace csipos::dsp

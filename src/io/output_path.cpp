@@ -9,6 +9,7 @@ namespace csipos::io {
 
 void check_output_path(const std::filesystem::path& output, std::span<const std::filesystem::path> inputs) {
   namespace fs = std::filesystem;
+  if (output.empty()) raise("an output file name is empty");
   std::error_code ec;
   for (const auto& in : inputs) {
     if (fs::exists(output, ec) && fs::exists(in, ec) && fs::equivalent(output, in, ec)) {

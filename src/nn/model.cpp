@@ -310,7 +310,11 @@ void positioning_model::save(const std::filesystem::path& path, const std::strin
   }
   std::error_code ec;
   std::filesystem::rename(partial, path, ec);
-  if (ec) raise("cannot write '{}': rename failed: {}", path.string(), ec.message());
+  if (ec) {
+    const auto why = ec.message();
+    std::filesystem::remove(partial, ec);
+    raise("cannot write '{}': rename failed: {}", path.string(), why);
+  }
 }
 
 positioning_model positioning_model::load(const std::filesystem::path& path, std::string& metadata) {

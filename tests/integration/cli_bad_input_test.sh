@@ -51,15 +51,16 @@ if [[ $(id -u) -ne 0 ]]; then
 fi
 chmod 700 "$work/ok"
 cmp "$work/ok/train.h5" "$work/keep.h5" || fail "good file changed"
-# An interrupted command leaves no half-written file: SIGINT during simulate removes
-# train.h5.partial and ends the process as SIGINT does (status 130).
+# An interrupted command leaves no half-written file: SIGTERM during simulate removes
+# train.h5.partial and ends the process as SIGTERM does (status 143). (SIGINT is ignored by a
+# background job of a script, and csipos leaves an ignored signal ignored.)
 "$csipos" simulate --scenario lab-los --out "$work/int" --train 16000 --test 100 > /dev/null 2>&1 &
 pid=$!
 for _ in $(seq 200); do [[ -e "$work/int/train.h5.partial" ]] && break; sleep 0.05; done
 [[ -e "$work/int/train.h5.partial" ]] || fail "simulate never started writing"
-kill -INT "$pid"
+kill -TERM "$pid"
 set +e; wait "$pid"; rc=$?; set -e
-[[ $rc -eq 130 ]] || fail "SIGINT: status $rc, not 130"
-[[ -z "$(ls -A "$work/int")" ]] || fail "SIGINT left files behind: $(ls "$work/int")"
+[[ $rc -eq 143 ]] || fail "SIGTERM: status $rc, not 143"
+[[ -z "$(ls -A "$work/int")" ]] || fail "SIGTERM left files behind: $(ls "$work/int")"
 
 echo "cli_bad_input: ok"

@@ -33,7 +33,11 @@ void parallel_for(std::size_t n, int num_threads, Body&& body) {
   const auto extra = static_cast<std::size_t>(std::max(1, num_threads)) - 1;
   std::vector<std::thread> threads;
   threads.reserve(std::min(extra, n));
-  for (std::size_t t = 0; t < extra && t + 1 < n; ++t) threads.emplace_back(worker);
+  try {
+    for (std::size_t t = 0; t < extra && t + 1 < n; ++t) threads.emplace_back(worker);
+  } catch (...) {
+    // No more threads (a system limit): the ones started and this one do the work.
+  }
   worker();
   for (auto& t : threads) t.join();
   if (failure) std::rethrow_exception(failure);

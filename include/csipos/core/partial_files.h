@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // Temporary outputs (`<name>.partial`) that an interrupted command must not leave behind. Each
 // writer registers its partial file for as long as it exists. Once install_partial_cleanup()
-// has run, SIGINT and SIGTERM unlink every registered file, then end the process as the signal
-// would have (the default action, re-raised), so the shell still sees "killed by SIGINT".
+// has run, SIGINT, SIGTERM and SIGHUP (unless ignored at start) unlink every registered file,
+// then end the process as the signal would have (the default action, re-raised), so the shell
+// still sees "killed by SIGINT".
 #pragma once
 
 #include <filesystem>

@@ -35,6 +35,7 @@ class blas_thread_scope {
 
  private:
   int previous_;
+  bool active_;
 };
 
 }  // namespace csipos::dsp
