@@ -83,12 +83,7 @@ void add_evaluate_command(CLI::App& app) {
           raise("cannot write '{}'", o->json);
         }
       }
-      std::error_code ec;
-      std::filesystem::rename(partial, o->json, ec);
-      if (ec) {
-        std::filesystem::remove(partial, ec);
-        raise("cannot write '{}': rename failed", o->json);
-      }
+      rename_into_place(partial, o->json);
     }
   });
 }

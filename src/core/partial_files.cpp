@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/core/partial_files.h"
 
+#include "csipos/core/error.h"
+
 #include <signal.h>
 #include <unistd.h>
 
@@ -54,6 +56,15 @@ void install_for(int signal_number) {
 }
 
 }  // namespace
+
+void rename_into_place(const std::filesystem::path& partial, const std::filesystem::path& path) {
+  std::error_code ec;
+  std::filesystem::rename(partial, path, ec);
+  if (!ec) return;
+  const auto why = ec.message();
+  std::filesystem::remove(partial, ec);
+  raise("cannot write '{}': rename failed: {}", path.string(), why);
+}
 
 void install_partial_cleanup() {
   if (installed.exchange(true)) return;

@@ -58,13 +58,7 @@ void write_text_file(const std::filesystem::path& path, const std::string& text)
       raise("cannot write '{}'", path.string());
     }
   }
-  std::error_code ec;
-  std::filesystem::rename(partial, path, ec);
-  if (ec) {
-    const auto why = ec.message();
-    std::filesystem::remove(partial, ec);
-    raise("cannot write '{}': rename failed: {}", path.string(), why);
-  }
+  rename_into_place(partial, path);
 }
 
 std::string results_json(const experiment_report& r) {

@@ -175,9 +175,7 @@ void partial_file::commit() {
   } catch (const H5::Exception& e) {
     raise("cannot write '{}': {}", path_.string(), describe(e));
   }
-  std::error_code ec;
-  std::filesystem::rename(partial_path_, path_, ec);
-  if (ec) raise("cannot write '{}': rename failed: {}", path_.string(), ec.message());
+  rename_into_place(partial_path_, path_);
   committed_ = true;
 }
 

@@ -308,13 +308,7 @@ void positioning_model::save(const std::filesystem::path& path, const std::strin
     std::filesystem::remove(partial, ignored);
     raise("cannot write '{}': {}", path.string(), e.what_without_backtrace());
   }
-  std::error_code ec;
-  std::filesystem::rename(partial, path, ec);
-  if (ec) {
-    const auto why = ec.message();
-    std::filesystem::remove(partial, ec);
-    raise("cannot write '{}': rename failed: {}", path.string(), why);
-  }
+  rename_into_place(partial, path);
 }
 
 positioning_model positioning_model::load(const std::filesystem::path& path, std::string& metadata) {

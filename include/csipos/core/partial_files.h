@@ -10,6 +10,10 @@
 
 namespace csipos {
 
+/// Renames a finished `partial` to `path`. If the rename fails, removes `partial` and throws
+/// csipos::error "cannot write '<path>': rename failed: <why>".
+void rename_into_place(const std::filesystem::path& partial, const std::filesystem::path& path);
+
 /// Installs the SIGINT/SIGTERM handler once per process; later calls do nothing.
 void install_partial_cleanup();
 
