@@ -5,7 +5,7 @@ add_library(csipos_cli STATIC run_cli.cpp progress_bar.cpp scenario_options.cpp)
 target_link_libraries(csipos_cli PUBLIC csipos::core csipos::sim CLI11::CLI11 fmt::fmt)
 csipos_target_defaults(csipos_cli)
 
-add_executable(csipos main.cpp simulate.cpp sim_stats.cpp inspect.cpp features.cpp evaluate.cpp fuse.cpp
+add_executable(csipos main.cpp provenance.cpp simulate.cpp sim_stats.cpp inspect.cpp features.cpp evaluate.cpp fuse.cpp
                       import.cpp match.cpp)
 target_link_libraries(csipos PRIVATE csipos_cli csipos::pipeline csipos::eval csipos::io csipos::dsp
                                      nlohmann_json::nlohmann_json)

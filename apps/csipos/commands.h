@@ -49,11 +49,6 @@ int default_thread_count();
 /// (usage error naming the flag).
 int thread_count(int requested);
 
-/// Refuses predictions made on another dataset than `data` (their recorded content fingerprint
-/// differs) unless `allow_mismatch`; csipos::error naming both files.
-void check_same_source(const io::prediction_file& p, const std::string& pred_path, const io::dataset_reader& data,
-                       bool allow_mismatch);
-
 /// The top-level application both executables build: name, description, --version, and one
 /// subcommand required.
 void set_up_app(CLI::App& app);

@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: MIT
 // csipos evaluate --pred pred.h5 --truth test.h5 [--json out.json]
 #include "commands.h"
+#include "provenance.h"
 #include "csipos/core/error.h"
-#include "csipos/core/partial_files.h"
 #include "csipos/eval/metrics.h"
 #include "csipos/io/dataset.h"
 #include "csipos/io/output_path.h"
+#include "csipos/io/text_file.h"
 #include "csipos/io/prediction_file.h"
 
 #include <fmt/format.h>
@@ -13,19 +14,8 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 
 namespace csipos::app {
-
-void check_same_source(const io::prediction_file& p, const std::string& pred_path, const io::dataset_reader& data,
-                       bool allow_mismatch) {
-  if (allow_mismatch || p.source_fingerprint.empty()) return;  // files from before fingerprints: nothing to compare
-  const auto fingerprint = io::dataset_fingerprint(data);
-  if (p.source_fingerprint != fingerprint) {
-    raise("'{}' was predicted on '{}' ({}), not on '{}' ({}); --allow-mismatch if you mean it", pred_path, p.source,
-          p.source_fingerprint, data.path().string(), fingerprint);
-  }
-}
 
 void add_evaluate_command(CLI::App& app) {
   struct options {
@@ -72,18 +62,7 @@ void add_evaluate_command(CLI::App& app) {
       const nlohmann::ordered_json j = {{"n", s.n}, {"mean_m", s.mean_m}, {"median_m", s.median_m},
                                         {"p95_m", s.p95_m}, {"method", p.method}, {"pred", o->pred},
                                         {"truth", o->truth}};
-      const std::string partial = o->json + ".partial";
-      const partial_registration removed_on_signal(partial);
-      {
-        std::ofstream out(partial);
-        out << j.dump(2) << "\n";
-        if (!out) {
-          std::error_code ignored;
-          std::filesystem::remove(partial, ignored);
-          raise("cannot write '{}'", o->json);
-        }
-      }
-      rename_into_place(partial, o->json);
+      io::write_text_file(o->json, j.dump(2) + "\n");
     }
   });
 }

@@ -8,6 +8,7 @@
 #include "csipos/core/error.h"
 #include "csipos/experiment/experiment.h"
 #include "csipos/experiment/report.h"
+#include "csipos/io/text_file.h"
 #include "csipos/pipeline/campaign.h"
 #include "progress_bar.h"
 #include "scenario_options.h"
@@ -108,7 +109,7 @@ void run_experiment_command(const experiment_options& o) {
   }
   c.invariant_extra = !o.no_extra;
   c.threads = threads;
-  experiment::write_text_file(dir / "config.json", config_json(o, c, train_path, test_path));
+  io::write_text_file(dir / "config.json", config_json(o, c, train_path, test_path));
   std::vector<std::string> suite_names;
   for (const auto s : c.suites) suite_names.push_back(experiment::to_string(s));
   fmt::print(stderr, "experiment on '{}' ({} train, {} test rows): suites {}{}; {} epochs per network, {} threads\n",
@@ -122,8 +123,8 @@ void run_experiment_command(const experiment_options& o) {
   std::string why_not;
   const auto plots = experiment::write_plots(report, dir, why_not);
   if (!why_not.empty()) fmt::print(stderr, "note: {}\n", why_not);
-  experiment::write_text_file(dir / "results.json", experiment::results_json(report));
-  experiment::write_text_file(dir / "results.md", experiment::results_markdown(report, plots));
+  io::write_text_file(dir / "results.json", experiment::results_json(report));
+  io::write_text_file(dir / "results.md", experiment::results_markdown(report, plots));
   fmt::print("{} methods in {:.0f} s; report: {}, {}, {} plots in {}\n", report.methods.size(), report.elapsed_s,
              (dir / "results.md").string(), (dir / "results.json").string(), plots.size(), (dir / "plots").string());
 }

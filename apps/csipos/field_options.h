@@ -12,10 +12,9 @@
 
 namespace csipos::app {
 
-/// A check for options outside field lists: the value as typed, then "must be >= min" (CLI11's
-/// own range checks print the type's whole range, a 309-digit number for doubles).
-inline CLI::Validator at_least(double min) {
-  const field_info info{.min = min};
+/// The CLI check of a field's range: the value as typed, then the range ("value 0; must be >= 1").
+/// CLI11's own range checks print the type's whole range, a 309-digit number for doubles.
+inline CLI::Validator range_check(const field_info& info) {
   return CLI::Validator(
       [info](std::string& text) -> std::string {
         try {
@@ -29,6 +28,9 @@ inline CLI::Validator at_least(double min) {
       "");
 }
 
+/// The same for options outside field lists.
+inline CLI::Validator at_least(double min) { return range_check(field_info{.min = min}); }
+
 class cli_field_binder {
  public:
   explicit cli_field_binder(CLI::App& command) : command_(command) {}
@@ -40,20 +42,7 @@ class cli_field_binder {
       command_.add_flag(info.flag, value, info.help);
     } else {
       auto* option = command_.add_option(info.flag, value, info.help)->capture_default_str();
-      const auto range = range_text(info);
-      if (!range.empty()) {
-        option->check(CLI::Validator(
-            [info, range](std::string& text) -> std::string {
-              try {
-                std::size_t used = 0;
-                const double v = std::stod(text, &used);
-                if (used == text.size() && in_range(v, info)) return {};
-              } catch (const std::exception&) {
-              }
-              return "value " + text + "; " + range;
-            },
-            ""));
-      }
+      if (!range_text(info).empty()) option->check(range_check(info));
     }
   }
 

@@ -2,6 +2,7 @@
 // csipos fuse --method avg|prob|gauss|gauss-full|nn --pred a.h5 --pred b.h5 ... --out fused.h5
 //             [--temperature T] [--refine R] [--fit-pred ta.h5 --fit-pred tb.h5 ... --fit-truth train.h5]
 #include "commands.h"
+#include "provenance.h"
 #include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
 #include "csipos/pipeline/prediction_fusion.h"
@@ -37,21 +38,6 @@ std::vector<double> truth_for(const io::dataset_reader& truth, const std::vector
     out.insert(out.end(), all.begin() + row * static_cast<std::int64_t>(d), all.begin() + (row + 1) * static_cast<std::int64_t>(d));
   }
   return out;
-}
-
-// Maps of different test sets share row numbers, not rows: every file (ensemble members
-// included) must come from the dataset of the first one that records its source.
-void check_one_source(const std::vector<io::prediction_file>& files, const std::vector<std::string>& paths) {
-  std::size_t first = files.size();
-  for (std::size_t b = 0; b < files.size(); ++b) {
-    if (files[b].source_fingerprint.empty()) continue;
-    if (first == files.size()) {
-      first = b;
-    } else if (files[b].source_fingerprint != files[first].source_fingerprint) {
-      raise("'{}' was predicted on '{}', '{}' on '{}' (different data); --allow-mismatch if you mean it", paths[b],
-            files[b].source, paths[first], files[first].source);
-    }
-  }
 }
 
 // The maps the rule fuses, read from `files`: groups of `members` consecutive files become each

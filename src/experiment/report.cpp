@@ -2,7 +2,7 @@
 #include "csipos/experiment/report.h"
 
 #include "csipos/core/error.h"
-#include "csipos/core/partial_files.h"
+#include "csipos/io/text_file.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -43,23 +43,6 @@ std::string quoted(const std::string& s) {
 }
 
 }  // namespace
-
-void write_text_file(const std::filesystem::path& path, const std::string& text) {
-  auto partial = path;
-  partial += ".partial";
-  const partial_registration removed_on_signal(partial);
-  {
-    std::ofstream out(partial, std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(partial, ignored);
-      raise("cannot write '{}'", path.string());
-    }
-  }
-  rename_into_place(partial, path);
-}
 
 std::string results_json(const experiment_report& r) {
   nlohmann::ordered_json j;
@@ -148,7 +131,7 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
       bars += fmt::format("{}\t{:.4f}\t{:.4f}\t{:.4f}\n", quoted(m->name), 100 * m->summary.mean_m,
                           100 * m->summary.median_m, 100 * m->summary.p95_m);
     }
-    write_text_file(data_dir / ("bars-" + s + ".dat"), bars);
+    io::write_text_file(data_dir / ("bars-" + s + ".dat"), bars);
     output("bars-" + s + ".png");
     script += fmt::format(
         "set title {}\nset style data histograms\nset style histogram clustered gap 1\nset style fill solid 0.8 border -1\n"
@@ -166,7 +149,7 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
         rows += fmt::format("{:.5f}\t{:.5f}\n", 100 * e[k], static_cast<double>(k + 1) / static_cast<double>(e.size()));
       }
       const auto file = data_dir / fmt::format("cdf-{}-{}.dat", s, i);
-      write_text_file(file, rows);
+      io::write_text_file(file, rows);
       // gnuplot cycles 8 colours: later methods get dashes so no two lines look alike.
       cdf_plot += fmt::format("{}{} using 1:2 with lines lw 2 dt {} title {}", i ? ", " : "", quoted(file.string()), 1 + i / 8,
                               quoted(ms[i]->name));
@@ -192,7 +175,7 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
           truth_rows += fmt::format("{:.5f}\t{:.5f}\n", r.test_positions[i * d], r.test_positions[i * d + 1]);
         }
         const auto truth_file = data_dir / "truth.dat";
-        write_text_file(truth_file, truth_rows);
+        io::write_text_file(truth_file, truth_rows);
         output("scatter-" + s + ".png");
         script += fmt::format("set multiplot layout 1,{}\nset size ratio -1\nunset key\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n",
                               picks.size());
@@ -203,7 +186,7 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
                                 100 * picks[i]->errors[k]);
           }
           const auto file = data_dir / fmt::format("scatter-{}-{}.dat", s, i);
-          write_text_file(file, rows);
+          io::write_text_file(file, rows);
           script += fmt::format(
               "set title {} noenhanced\nplot {} using 1:2 with points pt 7 ps 0.25 lc rgb '#999999', {} using 1:2 with points "
               "pt 7 ps 0.3 lc rgb '#1f77b4'\n",
@@ -222,7 +205,7 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
                           100 * m->summary.p95_m);
     }
     const auto file = data_dir / "grid-sweep.dat";
-    write_text_file(file, rows);
+    io::write_text_file(file, rows);
     output("grid-size.png");
     script += fmt::format(
         "set title 'grid resolution (K x K grid)'\nset xlabel 'K'\nset ylabel 'distance error [cm]'\nset key top right\n"
@@ -239,14 +222,14 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
                           "set cbrange [0:*]\n",
                           e.maps.size(), quoted(fmt::format("{}: test sample {} (truth: red cross)", to_string(e.suite), e.row)));
     const auto truth_file = data_dir / fmt::format("maps-{}-truth.dat", s);
-    write_text_file(truth_file, fmt::format("{:.5f}\t{:.5f}\n", e.truth[0], e.truth[1]));
+    io::write_text_file(truth_file, fmt::format("{:.5f}\t{:.5f}\n", e.truth[0], e.truth[1]));
     for (std::size_t b = 0; b < e.maps.size(); ++b) {
       std::string rows;
       for (std::size_t k = 0; k < e.maps[b].size(); ++k) {
         rows += fmt::format("{:.5f}\t{:.5f}\t{:.6g}\n", e.grid_points[k * d], e.grid_points[k * d + 1], e.maps[b][k]);
       }
       const auto file = data_dir / fmt::format("maps-{}-{}.dat", s, b);
-      write_text_file(file, rows);
+      io::write_text_file(file, rows);
       script += fmt::format(
           "set title {} noenhanced\nplot {} using 1:2:3 with points pt 5 ps 1.2 lc palette, {} using 1:2 with points pt 2 ps 2 "
           "lw 2 lc rgb 'red'\n",
@@ -256,7 +239,7 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
   }
   script += "unset output\n";
   const auto script_file = plot_dir / "plots.gp";
-  write_text_file(script_file, script);
+  io::write_text_file(script_file, script);
   const auto cmd = fmt::format("gnuplot {} 2> {}", quoted(script_file.string()), quoted((plot_dir / "gnuplot.log").string()));
   if (std::system(cmd.c_str()) != 0) {
     raise("gnuplot failed on '{}'; see '{}'", script_file.string(), (plot_dir / "gnuplot.log").string());

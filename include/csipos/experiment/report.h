@@ -18,9 +18,6 @@ std::string results_json(const experiment_report& report);
 /// results.md as text.
 std::string results_markdown(const experiment_report& report, const std::vector<std::string>& plots);
 
-/// Writes `text` to `path` atomically (path.partial, then rename).
-void write_text_file(const std::filesystem::path& path, const std::string& text);
-
 /// Draws every plot into dir/plots; returns the PNG paths relative to `dir`. When gnuplot is not
 /// installed, returns nothing and sets `why_not`.
 std::vector<std::string> write_plots(const experiment_report& report, const std::filesystem::path& dir,
