@@ -29,34 +29,22 @@ struct experiment_options {
   std::vector<std::string> suites;
   std::optional<std::size_t> train_rows, test_rows;
   std::uint64_t sim_seed = 1;
-  std::vector<int> grid{22};
-  std::vector<int> sweep{4, 6, 12, 22, 32, 42};
-  std::vector<int> hidden;
-  bool full_features = false, no_extra = false;
   int threads = 0;
-  nn::training_config training;  // the measured best, as csipos train (docs/accuracy.md)
-  pipeline::augmentation_config augmentation;
+  /// The recipe, grid, features and sweep, declared by experiment_config's field list
+  /// (experiment/experiment.h); the recipe's defaults are csipos train's (model/model.h).
+  experiment::experiment_config config;
 };
 
+// DIR/config.json: the inputs, then every field of the effective configuration.
 std::string config_json(const experiment_options& o, const experiment::experiment_config& c, const std::string& train,
                         const std::string& test) {
   nlohmann::ordered_json j;
   j["train"] = train;
   j["test"] = test;
   j["scenario"] = o.scenario.name.empty() ? o.scenario.config_path : o.scenario.name;
-  auto suites = nlohmann::ordered_json::array();
-  for (const auto s : c.suites) suites.push_back(experiment::to_string(s));
-  j["suites"] = suites;
-  j["grid"] = c.base.grid.counts;
-  j["sweep_counts"] = c.sweep_counts;
-  j["features"] = {{"compact", c.base.input.features.compact}, {"delay", features::to_string(c.base.input.features.delay)},
-                   {"paper_type", "autocorr"}, {"invariant_extra", c.invariant_extra}};
-  j["network"] = {{"hidden", c.base.network.hidden}};
-  json_field_writer training(j["training"]);
-  nn::visit_fields(training, c.base.training);
-  json_field_writer augmentation(j["augmentation"]);
-  pipeline::visit_fields(augmentation, c.base.augmentation);
-  j["targets"] = {{"epsilon_m", c.base.targets.epsilon_m}, {"outside", grid::to_string(c.base.targets.outside)}};
+  j["sim_seed"] = o.sim_seed;
+  json_field_writer writer(j);
+  visit_fields(writer, c);
   return j.dump(2) + "\n";
 }
 
@@ -65,7 +53,7 @@ void run_experiment_command(const experiment_options& o) {
   const bool from_scenario = !o.scenario.name.empty() || !o.scenario.config_path.empty();
   if (from_files == from_scenario) usage("give either --scenario/--config or --train and --test");
   if (from_files && (o.train.empty() || o.test.empty())) usage("--train and --test go together");
-  experiment::experiment_config c;
+  experiment::experiment_config c = o.config;
   // Unknown suite names fail before anything is simulated or trained.
   experiment::set_suites(c, o.suites.empty() ? std::vector<std::string>{"paper"} : o.suites);
   const std::filesystem::path dir = o.out;
@@ -95,20 +83,14 @@ void run_experiment_command(const experiment_options& o) {
     c.suites = experiment::suites_for(train.header());
     c.skip_unsupported = false;
   }
-  c.base.input.features.compact = !o.full_features;
-  if (!o.hidden.empty()) c.base.network.hidden = o.hidden;
-  c.base.training = o.training;
   c.base.training.threads = threads;
-  nn::validate(c.base.training);
-  c.base.augmentation = o.augmentation;
-  c.base.grid.counts.assign(static_cast<std::size_t>(train.header().num_dims), o.grid[0]);
-  if (o.grid.size() == c.base.grid.counts.size()) c.base.grid.counts = o.grid;
-  c.sweep_counts = o.sweep;
-  for (const int k : o.sweep) {
-    if (k < 2) usage("--sweep {}: every K must be >= 2", k);
-  }
-  c.invariant_extra = !o.no_extra;
   c.threads = threads;
+  try {
+    c.base.grid.counts = pipeline::counts_per_axis(c.base.grid, train.header().num_dims);
+  } catch (const error& e) {
+    usage("--grid: {}", e.what());
+  }
+  experiment::validate(c);
   io::write_text_file(dir / "config.json", config_json(o, c, train_path, test_path));
   std::vector<std::string> suite_names;
   for (const auto s : c.suites) suite_names.push_back(experiment::to_string(s));
@@ -144,15 +126,10 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_option("--train-rows", o->train_rows, "simulated training rows (default: the scenario's)")->check(at_least(1));
   cmd->add_option("--test-rows", o->test_rows, "simulated test rows (default: the scenario's)")->check(at_least(1));
   cmd->add_option("--sim-seed", o->sim_seed, "simulation seed")->capture_default_str();
-  cmd->add_option("--grid", o->grid, "regular grid points per axis")->capture_default_str();
-  cmd->add_option("--sweep", o->sweep, "grid-sweep suite: K values of the K x K grids")->capture_default_str();
-  cmd->add_option("--hidden", o->hidden, "five hidden widths (default 1024 512 512 256 256)")->expected(5);
-  cmd->add_flag("--full-features", o->full_features, "the redundant full autocorrelation instead of its compact half");
-  cmd->add_flag("--no-extra", o->no_extra, "skip the offset-invariant extra rows");
-  // The recipe and the augmentation shared by every network: the same options as `csipos train`.
-  cli_field_binder fields(*cmd);
-  nn::visit_fields(fields, o->training);
-  pipeline::visit_fields(fields, o->augmentation);
+  // The shared recipe, grid, targets, feature options and sweep from experiment_config's field
+  // list: the same options as `csipos train`, less those each method sets itself.
+  cli_field_binder fields(*cmd, {"type", "per_tx", "output"});
+  experiment::visit_fields(fields, o->config);
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
   cmd->callback([o] { run_experiment_command(*o); });
 }

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// csipos features --in data.h5 --out feats.h5 [--type autocorr|autocorr-freq|beamspace]
+// csipos features --in data.h5 --out feats.h5 [--features autocorr|autocorr-freq|beamspace]
 //   [--delay ls|ifft] [--per-tx] [--ap B|all] [--compact] [--taps C] [--first-tap K]
 #include "commands.h"
 #include "field_options.h"
@@ -23,9 +23,10 @@ namespace {
 constexpr std::size_t chunk_rows = 256;
 
 struct features_options {
-  std::string in, out, type = "autocorr", delay = "ls", ap = "0";
-  bool per_tx = false, compact = false;
-  int taps = 0, first_tap = 0, threads = 0;
+  std::string in, out;
+  int threads = 0;
+  /// The features and the AP, declared by their field lists; defaults: the paper's features of AP 0.
+  pipeline::feature_selection selection;
 };
 
 void run_features(const features_options& o) {
@@ -34,27 +35,12 @@ void run_features(const features_options& o) {
   io::check_output_path(o.out, inputs);
   const io::dataset_reader reader(o.in);
   const auto& h = reader.header();
-  features::feature_config config;
-  config.type = features::feature_type_from_string(o.type);
-  config.delay = features::delay_method_from_string(o.delay);
-  config.num_taps = o.taps;
-  config.first_tap = o.first_tap;
-  config.per_tx = o.per_tx;
-  config.compact = o.compact;
-
   // Which APs: one, or all stacked (each (AP, TX) vector normalised alone, docs/features.md).
-  pipeline::feature_selection selection{.features = config, .ap = std::nullopt, .tx = std::nullopt};
-  if (o.ap != "all") {
-    std::size_t b = 0;
-    try {
-      b = std::stoul(o.ap);
-    } catch (const std::exception&) {
-      usage("--ap {}: must be an AP index or 'all'", o.ap);
-    }
-    if (b >= h.aps.size()) raise("--ap {}: '{}' has APs 0..{}", b, o.in, h.aps.size() - 1);
-    selection.ap = static_cast<int>(b);
+  const auto& selection = o.selection;
+  if (selection.ap && static_cast<std::size_t>(*selection.ap) >= h.aps.size()) {
+    raise("--ap {}: '{}' has APs 0..{}", *selection.ap, o.in, h.aps.size() - 1);
   }
-  config = pipeline::extractor_config(selection);
+  const auto config = pipeline::extractor_config(selection);
   const int threads = thread_count(o.threads);
   const pipeline::chunk_feature_extractor extractor(h, o.in, selection, threads);
   const auto& aps = extractor.aps();
@@ -131,15 +117,10 @@ void add_features_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("features", "extract CSI features from a dataset");
   cmd->add_option("--in", o->in, "dataset file")->required();
   cmd->add_option("--out", o->out, "features file to write")->required();
-  cmd->add_option("--type", o->type, "autocorr (paper), autocorr-freq (offset-invariant) or beamspace")
-      ->capture_default_str();
-  cmd->add_option("--delay", o->delay, "delay transform: ls (paper) or ifft")->capture_default_str();
-  cmd->add_option("--ap", o->ap, "AP index, or 'all' for stacked (AP, TX) features")->capture_default_str();
-  cmd->add_flag("--per-tx", o->per_tx, "one vector per TX antenna, each normalised: [N, MT, F_m]");
-  cmd->add_flag("--compact", o->compact, "non-redundant half of the Hermitian autocorrelation");
-  cmd->add_option("--taps", o->taps, "delay taps C (default: the dataset's cp_length)")
-      ->check(at_least(0));
-  cmd->add_option("--first-tap", o->first_tap, "first tap of the delay window (default 0)");
+  // --features/--type, --delay, --taps, --first-tap, --per-tx, --compact and --ap from the
+  // field lists (features/feature_config.h, pipeline/feature_stream.h); a file holds every TX.
+  cli_field_binder fields(*cmd, {"tx"});
+  pipeline::visit_fields(fields, o->selection);
   cmd->add_option("--threads", o->threads, "worker threads (default: all cores)");
   cmd->callback([o] { run_features(*o); });
 }

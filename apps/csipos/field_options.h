@@ -3,12 +3,17 @@
 // option per field with a flag, its default shown, its range checked with the flag named.
 #pragma once
 
+#include "csipos/core/error.h"
 #include "csipos/core/fields.h"
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <initializer_list>
+#include <optional>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 namespace csipos::app {
 
@@ -17,6 +22,7 @@ namespace csipos::app {
 inline CLI::Validator range_check(const field_info& info) {
   return CLI::Validator(
       [info](std::string& text) -> std::string {
+        if (info.none != nullptr && text == info.none) return {};
         try {
           std::size_t used = 0;
           const double v = std::stod(text, &used);
@@ -31,23 +37,92 @@ inline CLI::Validator range_check(const field_info& info) {
 /// The same for options outside field lists.
 inline CLI::Validator at_least(double min) { return range_check(field_info{.min = min}); }
 
+/// The check of an enumeration's name: the parser's own message ("unknown output 'x'; must be
+/// probmap or coords").
+template <typename E>
+CLI::Validator name_check() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        try {
+          E e{};
+          parse(text, e);
+          return {};
+        } catch (const error& ex) {
+          return ex.what();
+        }
+      },
+      "");
+}
+
+/// Declares the options of every field (and section) with a flag, except the keys in `skip`:
+/// those a command sets itself.
 class cli_field_binder {
  public:
-  explicit cli_field_binder(CLI::App& command) : command_(command) {}
+  explicit cli_field_binder(CLI::App& command, std::initializer_list<const char*> skip = {})
+      : command_(command), skip_(skip.begin(), skip.end()) {}
 
   template <typename T>
-  void field(const char*, T& value, const field_info& info) {
-    if (info.flag == nullptr) return;
+  void field(const char* key, T& value, const field_info& info) {
+    if (info.flag == nullptr || skipped(key)) return;
     if constexpr (std::is_same_v<T, bool>) {
-      command_.add_flag(info.flag, value, info.help);
+      // CLI11 shows no default for a flag; a flag that starts on says so.
+      command_.add_flag(info.flag, value, value ? std::string(info.help) + " (on by default)" : std::string(info.help));
+    } else if constexpr (std::is_enum_v<T>) {
+      command_
+          .add_option_function<std::string>(
+              info.flag, [&value](const std::string& text) { parse(text, value); }, info.help)
+          ->default_str(to_string(value))
+          ->check(name_check<T>());
+    } else if constexpr (detail::is_optional<T>::value) {
+      // A whole number or the `none` word ("all"), parsed as text.
+      const std::string none = info.none != nullptr ? info.none : "";
+      command_
+          .add_option_function<std::string>(
+              info.flag,
+              [&value, none](const std::string& text) {
+                if (text == none) {
+                  value.reset();
+                } else {
+                  value = static_cast<typename T::value_type>(std::stoll(text));
+                }
+              },
+              info.help)
+          ->default_str(value ? std::to_string(*value) : none)
+          ->check(CLI::Validator(
+              [info, none](std::string& text) -> std::string {
+                if (text == none) return {};
+                try {
+                  std::size_t used = 0;
+                  const long long v = std::stoll(text, &used);
+                  if (used == text.size() && in_range(static_cast<double>(v), info)) return {};
+                } catch (const std::exception&) {
+                }
+                return fmt::format("value {}; must be a whole number{}{}", text, range_text(info).empty() ? "" : ", " + range_text(info).substr(8), none.empty() ? "" : ", or " + none);
+              },
+              ""));
+    } else if constexpr (detail::is_vector<T>::value) {
+      auto* option = command_.add_option(info.flag, value, info.help)->capture_default_str();
+      const int most = info.max_count > 1000 ? -1 : static_cast<int>(info.max_count);  // -1: unbounded
+      option->expected(static_cast<int>(std::max<std::size_t>(info.min_count, 1)), most);
+      if (!range_text(info).empty()) option->check(range_check(info));
     } else {
       auto* option = command_.add_option(info.flag, value, info.help)->capture_default_str();
       if (!range_text(info).empty()) option->check(range_check(info));
     }
   }
 
+  template <typename Config>
+  void section(const char*, Config& c) {
+    visit_fields(*this, c);
+  }
+
  private:
+  bool skipped(const char* key) const {
+    return std::any_of(skip_.begin(), skip_.end(), [&](const char* s) { return std::string(s) == key; });
+  }
+
   CLI::App& command_;
+  std::vector<const char*> skip_;
 };
 
 }  // namespace csipos::app

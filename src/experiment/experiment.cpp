@@ -3,6 +3,7 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
+#include "csipos/core/fields.h"
 #include "csipos/pipeline/prediction_fusion.h"
 
 #include <fmt/format.h>
@@ -16,6 +17,11 @@ namespace csipos::experiment {
 
 using model::model_spec;
 using model::trained_model;
+
+void validate(const experiment_config& config) {
+  field_validator v("experiment_config");
+  visit_fields(v, config);
+}
 
 std::vector<suite> suites_for(const io::dataset_header& h) {
   const bool multi_tx = h.aps[0].num_tx >= 2, multi_ap = h.aps.size() >= 2;
@@ -381,6 +387,7 @@ experiment_report run_experiment(const io::dataset_reader& train, const io::data
                                  const experiment_config& config,
                                  const std::function<void(const std::string&)>& progress) {
   const auto t0 = clock_type::now();
+  validate(config);
   const auto& h = train.header();
   if (test.header().num_dims != h.num_dims || test.header().aps.size() != h.aps.size()) {
     raise("'{}' and '{}' do not match: {} and {} APs, {}-D and {}-D positions", train.path().string(),

@@ -2,6 +2,7 @@
 #include "csipos/model/model.h"
 
 #include "csipos/core/error.h"
+#include "csipos/core/fields.h"
 #include "csipos/pipeline/augmented_features.h"
 
 #include <fmt/format.h>
@@ -18,10 +19,14 @@ std::string fingerprint(const io::dataset_reader& reader) {
 
 }  // namespace
 
+void validate(const model_spec& spec) {
+  field_validator v("model_spec");
+  visit_fields(v, spec);
+}
+
 trained_model train_model(const io::dataset_reader& reader, const model_spec& spec,
                           const std::function<void(const nn::epoch_report&)>& progress) {
-  nn::validate(spec.network);
-  nn::validate(spec.training);
+  validate(spec);
   const auto& h = reader.header();
   auto data = pipeline::extract_features(reader, spec.input, spec.training.threads);
   if (data.num_rows == 0) raise("'{}' has no usable rows for training", reader.path().string());

@@ -14,10 +14,8 @@ output_kind output_kind_from_string(const std::string& name) {
 }
 
 void validate(const network_config& c) {
-  if (c.hidden.size() != 5) raise("network_config::hidden has {} widths; the network has 5 hidden layers", c.hidden.size());
-  for (std::size_t i = 0; i < c.hidden.size(); ++i) {
-    if (c.hidden[i] < 1 || c.hidden[i] > 65536) raise("network_config::hidden[{}] = {}; must be in [1, 65536]", i, c.hidden[i]);
-  }
+  field_validator v("network_config");
+  visit_fields(v, c);
 }
 
 void validate(const training_config& c) {

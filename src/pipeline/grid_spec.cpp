@@ -6,6 +6,15 @@
 
 namespace csipos::pipeline {
 
+std::vector<int> counts_per_axis(const grid_spec& spec, int num_dims) {
+  if (spec.counts.size() == 1) return std::vector<int>(static_cast<std::size_t>(num_dims), spec.counts[0]);
+  if (static_cast<int>(spec.counts.size()) != num_dims) {
+    raise("grid counts: {} given, {}-D positions need {} (or one for every axis)", spec.counts.size(), num_dims,
+          num_dims);
+  }
+  return spec.counts;
+}
+
 grid::grid make_grid(const grid_spec& spec, const io::dataset_header& header, std::span<const double> positions_m) {
   if (!spec.file.empty()) {
     auto points = io::read_point_file(spec.file);
@@ -14,13 +23,11 @@ grid::grid make_grid(const grid_spec& spec, const io::dataset_header& header, st
     }
     return grid::make_irregular_grid(std::move(points.points), points.num_dims);
   }
-  if (static_cast<int>(spec.counts.size()) != header.num_dims) {
-    raise("grid counts: {} given, {}-D positions need {}", spec.counts.size(), header.num_dims, header.num_dims);
-  }
+  const auto counts = counts_per_axis(spec, header.num_dims);
   if (!header.area_min_m.empty() && spec.margin_m == 0.0) {
-    return grid::make_regular_grid(header.area_min_m, header.area_max_m, spec.counts);
+    return grid::make_regular_grid(header.area_min_m, header.area_max_m, counts);
   }
-  return grid::regular_grid_over(positions_m, header.num_dims, spec.counts, spec.margin_m);
+  return grid::regular_grid_over(positions_m, header.num_dims, counts, spec.margin_m);
 }
 
 }  // namespace csipos::pipeline

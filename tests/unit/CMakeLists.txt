@@ -29,7 +29,7 @@ if(CSIPOS_WITH_TORCH)
     SOURCES nn/model_test.cpp
     DEPS csipos::nn ${TORCH_LIBRARIES} LABELS "nn;torch")
   target_include_directories(test_nn PRIVATE ${PROJECT_SOURCE_DIR}/src)
-  csipos_add_test(test_model SOURCES model/locator_test.cpp
+  csipos_add_test(test_model SOURCES model/locator_test.cpp model/checkpoint_test.cpp
     DEPS csipos::model csipos::sim LABELS "model;torch")
   csipos_add_test(test_experiment SOURCES experiment/method_test.cpp
     DEPS csipos::experiment LABELS "experiment;torch")

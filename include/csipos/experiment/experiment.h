@@ -19,6 +19,7 @@
 
 #include <functional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace csipos::experiment {
@@ -40,7 +41,33 @@ struct experiment_config {
   /// Add the offset-invariant row to each paper suite.
   bool invariant_extra = true;
   int threads = 2;
+
+  bool operator==(const experiment_config&) const = default;
 };
+
+/// The field list of experiment_config (core/fields.h): the report's config.json and the
+/// `csipos experiment` options. The base spec's sections stand at the top level; its feature
+/// type, AP, TX antenna and output are set per method, so they are not listed.
+template <typename Visitor, typename Config>
+  requires std::is_same_v<std::remove_const_t<Config>, experiment_config>
+void visit_fields(Visitor& v, Config& c) {
+  v.field("suites", c.suites, {});
+  v.field("skip_unsupported", c.skip_unsupported, {});
+  v.field("sweep_counts", c.sweep_counts,
+          {.flag = "--sweep", .help = "grid-sweep suite: K values of the K x K grids", .min = 2, .min_count = 1});
+  v.field("invariant_extra", c.invariant_extra,
+          {.flag = "--extra,!--no-extra", .help = "add the offset-invariant extra row to each paper suite, or not"});
+  v.field("threads", c.threads, {.min = 1});
+  v.section("features", c.base.input.features);
+  v.section("network", c.base.network);
+  v.section("training", c.base.training);
+  v.section("grid", c.base.grid);
+  v.section("targets", c.base.targets);
+  v.section("augmentation", c.base.augmentation);
+}
+
+/// Checks every field's range; throws csipos::error naming the section and field.
+void validate(const experiment_config& config);
 
 /// `--suite` names: "paper" (every suite the data supports) and suite names, in order; throws
 /// csipos::error naming an unknown one.

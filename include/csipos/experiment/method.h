@@ -28,6 +28,7 @@ inline constexpr std::array all_suites{suite::multi_antenna, suite::multi_point,
 std::string to_string(suite s);
 /// Parses a suite name; throws csipos::error naming it and listing the names.
 suite suite_from_string(const std::string& name);
+inline void parse(const std::string& name, suite& out) { out = suite_from_string(name); }
 
 struct method {
   enum class kind {
@@ -44,7 +45,7 @@ struct method {
   std::vector<pipeline::feature_selection> inputs;
   nn::output_kind output = nn::output_kind::probmap;
   /// The fusion rule (fused only).
-  std::optional<fusion::method> rule;
+  std::optional<fusion::method> rule{};
   /// Beyond the paper: conflation of tempered maps p^(1/T), of maps refined onto a finer grid.
   double temperature = 1.0;
   int refine = 1;

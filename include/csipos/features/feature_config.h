@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <string>
+#include <type_traits>
 
 namespace csipos::features {
 
@@ -34,6 +35,9 @@ std::string to_string(delay_method method);
 /// Parse "autocorr", "autocorr-freq", "beamspace" / "ls", "ifft"; throw csipos::error otherwise.
 feature_type feature_type_from_string(const std::string& name);
 delay_method delay_method_from_string(const std::string& name);
+/// The same, for field lists (core/fields.h).
+inline void parse(const std::string& name, feature_type& out) { out = feature_type_from_string(name); }
+inline void parse(const std::string& name, delay_method& out) { out = delay_method_from_string(name); }
 
 /// Feature configuration. Validated against a dataset by validate().
 struct feature_config {
@@ -53,6 +57,23 @@ struct feature_config {
 
   bool operator==(const feature_config&) const = default;
 };
+
+/// The field list of feature_config (core/fields.h): the features file's attributes, the
+/// checkpoint's "features" section and the `csipos features` / `csipos train` options. The
+/// ranges that depend on the dataset are checked by validate() below.
+template <typename Visitor, typename Config>
+  requires std::is_same_v<std::remove_const_t<Config>, feature_config>
+void visit_fields(Visitor& v, Config& c) {
+  v.field("type", c.type,
+          {.flag = "--features,--type", .help = "autocorr (paper), autocorr-freq (offset-invariant) or beamspace"});
+  v.field("delay", c.delay, {.flag = "--delay", .help = "delay transform: ls (paper) or ifft"});
+  v.field("num_taps", c.num_taps, {.flag = "--taps", .help = "delay taps C (0: the dataset's cp_length)", .min = 0});
+  v.field("first_tap", c.first_tap, {.flag = "--first-tap", .help = "first tap of the delay window [samples]"});
+  v.field("per_tx", c.per_tx, {.flag = "--per-tx", .help = "one vector per TX antenna, each normalised on its own"});
+  v.field("compact", c.compact,
+          {.flag = "--compact,!--full-features",
+           .help = "the non-redundant half of the Hermitian autocorrelation (an isometry of the full one), or the full one"});
+}
 
 /// The tap count actually used: config.num_taps, or the dataset's C when 0.
 int resolved_num_taps(const feature_config& config, const ofdm_numerology& numerology);

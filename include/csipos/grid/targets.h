@@ -29,12 +29,23 @@ enum class outside_policy {
 
 std::string to_string(outside_policy policy);
 outside_policy outside_policy_from_string(const std::string& name);
+inline void parse(const std::string& name, outside_policy& out) { out = outside_policy_from_string(name); }
 
 struct target_config {
   /// Allowed distance between G p and x [m], >= 0.
   double epsilon_m = 0.0;
   outside_policy outside = outside_policy::project;
+
+  bool operator==(const target_config&) const = default;
 };
+
+/// The field list of target_config (core/fields.h).
+template <typename Visitor, typename Config>
+  requires std::is_same_v<std::remove_const_t<Config>, target_config>
+void visit_fields(Visitor& v, Config& c) {
+  v.field("epsilon_m", c.epsilon_m, {.flag = "--epsilon", .help = "target tolerance |G p - x| <= eps [m]", .min = 0});
+  v.field("outside", c.outside, {.flag = "--outside", .help = "positions outside the grid's hull: project or reject"});
+}
 
 /// A target PMF: at most 8 non-zero weights (D + 1 for simplices, 2^D for regular cells).
 struct sparse_pmf {

@@ -16,21 +16,45 @@
 
 #include <functional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace csipos::model {
 
-/// Everything that defines a model.
+/// Everything that defines a model. Defaults: the measured recipe (docs/accuracy.md), which
+/// `csipos train` starts from - AP 0, every TX antenna, the offset-invariant autocorr-freq
+/// features in their compact half; the paper's autocorr features are `--features autocorr`.
 struct model_spec {
   /// The receivers (AP, TX antenna, or stacked) and the features computed from them.
-  pipeline::feature_selection input;
+  pipeline::feature_selection input{
+      .features = {.type = features::feature_type::autocorr_freq, .compact = true}, .ap = 0, .tx = std::nullopt};
   nn::network_config network;
   nn::training_config training;
   pipeline::grid_spec grid;
   grid::target_config targets;
   /// Fresh impairment draws on the training rows before every epoch (beyond the paper).
   pipeline::augmentation_config augmentation;
+
+  bool operator==(const model_spec&) const = default;
 };
+
+/// The field list of model_spec (core/fields.h): the checkpoint's metadata and the
+/// `csipos train` options. The selection's fields stand at the top level, each other part in
+/// its own section.
+template <typename Visitor, typename Config>
+  requires std::is_same_v<std::remove_const_t<Config>, model_spec>
+void visit_fields(Visitor& v, Config& c) {
+  pipeline::visit_fields(v, c.input);
+  v.section("network", c.network);
+  v.section("training", c.training);
+  v.section("grid", c.grid);
+  v.section("targets", c.targets);
+  v.section("augmentation", c.augmentation);
+}
+
+/// Checks every field's range; throws csipos::error naming the section and field
+/// ("training::epochs = 0; must be >= 1").
+void validate(const model_spec& spec);
 
 /// A model and what it needs to be used.
 struct trained_model {

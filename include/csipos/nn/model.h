@@ -25,15 +25,27 @@ enum class output_kind {
 
 std::string to_string(output_kind kind);
 output_kind output_kind_from_string(const std::string& name);
+inline void parse(const std::string& name, output_kind& out) { out = output_kind_from_string(name); }
 
 /// Architecture. Defaults: the measured sweep in docs/training.md.
 struct network_config {
   output_kind output = output_kind::probmap;
   /// Widths of the five hidden layers (linear 1..5), each >= 1.
   std::vector<int> hidden{1024, 512, 512, 256, 256};
+
+  bool operator==(const network_config&) const = default;
 };
 
-/// Checks the configuration; throws csipos::error naming the field.
+/// The field list of network_config (core/fields.h).
+template <typename Visitor, typename Config>
+  requires std::is_same_v<std::remove_const_t<Config>, network_config>
+void visit_fields(Visitor& v, Config& c) {
+  v.field("output", c.output, {.flag = "--output", .help = "probmap (probability map) or coords (coordinates)"});
+  v.field("hidden", c.hidden,
+          {.flag = "--hidden", .help = "the five hidden widths", .min = 1, .max = 65536, .min_count = 5, .max_count = 5});
+}
+
+/// Checks the configuration; throws csipos::error naming the field ("network_config::hidden ...").
 void validate(const network_config& config);
 
 /// Optimisation recipe (Adam, cosine-decayed learning rate, optional hold-out with early
@@ -61,6 +73,8 @@ struct training_config {
   std::uint64_t seed = 1;
   /// Intra-op threads for Torch, >= 1.
   int threads = 2;
+
+  bool operator==(const training_config&) const = default;
 };
 
 /// The field list of training_config (core/fields.h): checkpoints, config.json, validation and

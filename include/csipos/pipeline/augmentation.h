@@ -29,6 +29,8 @@ struct augmentation_config {
   /// Extra delay per row, uniform in [0, delay_max_samples] [samples], in [0, 16]: timing jitter and
   /// sampling-rate-offset slope (the offset-invariant features ignore it; the LS ones do not).
   double delay_max_samples = 0.5;
+
+  bool operator==(const augmentation_config&) const = default;
 };
 
 /// The field list of augmentation_config (core/fields.h).

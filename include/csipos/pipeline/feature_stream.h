@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace csipos::pipeline {
@@ -30,6 +31,17 @@ struct feature_selection {
 
   bool operator==(const feature_selection&) const = default;
 };
+
+/// The field list of feature_selection (core/fields.h): the features section, then "ap" and
+/// "tx" (null, and "all" on the command line, for every one).
+template <typename Visitor, typename Config>
+  requires std::is_same_v<std::remove_const_t<Config>, feature_selection>
+void visit_fields(Visitor& v, Config& c) {
+  v.section("features", c.features);
+  v.field("ap", c.ap, {.flag = "--ap", .help = "AP index, or 'all' for stacked features of every AP", .min = 0, .none = "all"});
+  v.field("tx", c.tx,
+          {.flag = "--tx", .help = "TX antenna index (its own feature vector), or 'all'", .min = 0, .none = "all"});
+}
 
 /// The feature configuration the extractors run with: a single TX antenna and stacked (AP, TX)
 /// vectors are normalised per TX antenna (docs/features.md, "Feature vector").

@@ -14,6 +14,116 @@
 namespace csipos {
 namespace {
 
+// A configuration with every kind of field, its enumeration named by to_string/parse.
+enum class colour { red, green };
+std::string to_string(colour c) { return c == colour::red ? "red" : "green"; }
+void parse(const std::string& name, colour& out) {
+  if (name == "red") out = colour::red;
+  else if (name == "green") out = colour::green;
+  else raise("unknown colour '{}'; must be red or green", name);
+}
+
+struct inner_config {
+  double size_m = 1.0;
+  bool operator==(const inner_config&) const = default;
+};
+template <typename V, typename C>
+  requires std::is_same_v<std::remove_const_t<C>, inner_config>
+void visit_fields(V& v, C& c) {
+  v.field("size_m", c.size_m, {.min = 0, .min_open = true});
+}
+
+struct outer_config {
+  colour paint = colour::red;
+  std::optional<int> index = 3;
+  std::vector<int> widths{4, 4};
+  std::vector<colour> palette{colour::red};
+  std::string name = "a";
+  bool on = false;
+  inner_config inner;
+  bool operator==(const outer_config&) const = default;
+};
+template <typename V, typename C>
+  requires std::is_same_v<std::remove_const_t<C>, outer_config>
+void visit_fields(V& v, C& c) {
+  v.field("paint", c.paint, {});
+  v.field("index", c.index, {.min = 0});
+  v.field("widths", c.widths, {.min = 1, .min_count = 2, .max_count = 2});
+  v.field("palette", c.palette, {});
+  v.field("name", c.name, {});
+  v.field("on", c.on, {});
+  v.section("inner", c.inner);
+}
+
+TEST(fields, enumerations_optionals_vectors_and_sections_survive_a_round_trip) {
+  outer_config a{.paint = colour::green,
+                 .index = std::nullopt,
+                 .widths = {7, 9},
+                 .palette = {colour::green, colour::red},
+                 .name = "b",
+                 .on = true,
+                 .inner = {.size_m = 2.5}};
+  nlohmann::json j;
+  json_field_writer w(j);
+  visit_fields(w, a);
+  EXPECT_EQ(j["paint"], "green");  // by name, not by number
+  EXPECT_TRUE(j["index"].is_null());
+  EXPECT_EQ(j["palette"][0], "green");
+  EXPECT_EQ(j["inner"]["size_m"], 2.5);
+  outer_config b;
+  json_field_reader r(j, "f");
+  visit_fields(r, b);
+  EXPECT_EQ(b, a);
+  a.index = 0;
+  json_field_writer w2(j);
+  visit_fields(w2, a);
+  visit_fields(r, b);
+  EXPECT_EQ(b.index, 0);
+}
+
+TEST(fields, a_bad_file_names_the_field) {
+  nlohmann::json j;
+  outer_config c;
+  json_field_writer w(j);
+  visit_fields(w, c);
+  j["paint"] = "blue";
+  json_field_reader r(j, "cfg.json");
+  EXPECT_THAT([&] { visit_fields(r, c); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("cfg.json: field 'paint': unknown colour 'blue'")));
+  j["paint"] = "red";
+  j["inner"].erase("size_m");
+  EXPECT_THAT([&] { visit_fields(r, c); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("cfg.json, inner: field 'size_m' is missing")));
+  // Files written before a field existed: the missing field keeps its value.
+  json_field_reader lenient(j, "old.json", true);
+  c.inner.size_m = 4.0;
+  visit_fields(lenient, c);
+  EXPECT_EQ(c.inner.size_m, 4.0);
+  j.erase("inner");
+  EXPECT_THAT([&] { visit_fields(r, c); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("cfg.json: section 'inner' is missing")));
+}
+
+TEST(fields, the_validator_checks_vectors_optionals_and_sections) {
+  outer_config c;
+  field_validator v("outer_config");
+  visit_fields(v, c);  // the defaults are valid
+  c.widths = {1, 2, 3};
+  EXPECT_THAT([&] { visit_fields(v, c); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("outer_config::widths has 3 entries; must have 2")));
+  c.widths = {1, 0};
+  EXPECT_THAT([&] { visit_fields(v, c); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("outer_config::widths[1] = 0; must be >= 1")));
+  c.widths = {1, 1};
+  c.index = -2;
+  EXPECT_THAT([&] { visit_fields(v, c); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("outer_config::index = -2; must be >= 0")));
+  c.index = std::nullopt;  // empty is always allowed
+  c.inner.size_m = 0;
+  EXPECT_THAT([&] { visit_fields(v, c); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("inner::size_m = 0; must be > 0")));
+}
+
 TEST(fields, ranges_read_as_they_check) {
   const field_info positive{.min = 0, .min_open = true}, unit{.min = 0, .max = 1, .max_open = true}, any{};
   EXPECT_EQ(range_text(positive), "must be > 0");

@@ -5,8 +5,11 @@
 #include "csipos/experiment/experiment.h"
 #include "csipos/experiment/method.h"
 
+#include "csipos/core/fields.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 namespace csipos::experiment {
 namespace {
@@ -36,6 +39,35 @@ TEST(method, paper_expands_to_every_suite_and_skips_what_the_data_lacks) {
   set_suites(c, {"grid-sweep", "grid-sweep"});
   EXPECT_FALSE(c.skip_unsupported);
   EXPECT_EQ(c.suites, std::vector<suite>{suite::grid_sweep});
+}
+
+TEST(experiment_config, config_json_reads_back_into_the_same_configuration) {
+  experiment_config a;
+  a.suites = {suite::grid_sweep, suite::multi_point};
+  a.skip_unsupported = false;
+  a.sweep_counts = {3, 5};
+  a.invariant_extra = false;
+  a.threads = 1;
+  a.base.input.features.compact = false;
+  a.base.input.features.delay = features::delay_method::ifft;
+  a.base.network.hidden = {8, 8, 8, 8, 8};
+  a.base.training.epochs = 3;
+  a.base.grid.counts = {7};
+  a.base.targets.outside = grid::outside_policy::reject;
+  a.base.augmentation.enabled = true;
+  nlohmann::ordered_json j;
+  json_field_writer w(j);
+  visit_fields(w, a);
+  EXPECT_EQ(j["suites"][0], "grid-sweep");
+  EXPECT_FALSE(j.contains("ap"));  // set per method, so not part of the configuration
+  experiment_config b;
+  json_field_reader r(j, "config.json");
+  visit_fields(r, b);
+  EXPECT_EQ(b, a);
+  validate(b);
+  b.sweep_counts = {1};
+  EXPECT_THAT([&] { validate(b); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("experiment_config::sweep_counts[0] = 1; must be >= 2")));
 }
 
 TEST(method, labels_of_networks) {

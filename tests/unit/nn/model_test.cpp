@@ -280,7 +280,9 @@ TEST(positioning_model, bad_inputs_are_clear_errors) {
   EXPECT_THAT([] { validate(training_config{.batch_size = 1}); },
               testing::ThrowsMessage<error>(HasSubstr("batch_size = 1")));
   EXPECT_THAT([] { validate(network_config{.hidden = {1, 2}}); },
-              testing::ThrowsMessage<error>(HasSubstr("has 2 widths")));
+              testing::ThrowsMessage<error>(HasSubstr("network_config::hidden has 2 entries; must have 5")));
+  EXPECT_THAT([] { validate(network_config{.hidden = {8, 8, 0, 8, 8}}); },
+              testing::ThrowsMessage<error>(HasSubstr("network_config::hidden[2] = 0; must be in [1, 65536]")));
 }
 
 }  // namespace

@@ -1,0 +1,127 @@
+// SPDX-License-Identifier: MIT
+// The checkpoint saves a model's whole spec through its field list: every field comes back as
+// it was trained, files of metadata version 1 still load, and bad metadata names its field.
+#include "csipos/model/checkpoint.h"
+#include "csipos/core/error.h"
+#include "csipos/pipeline/campaign.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+
+namespace csipos::model {
+namespace {
+
+using testing::HasSubstr;
+
+class checkpoint_test : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = std::filesystem::temp_directory_path() / ("csipos-checkpoint-" + std::to_string(::getpid()));
+    pipeline::campaign_request r;
+    r.scenario = sim::preset("livingroom-multipoint");
+    r.num_train = 200;
+    r.num_test = 10;
+    r.out_dir = dir_;
+    pipeline::simulate_campaign(r);
+    // A spec with no field at its default, so a field that is not restored shows.
+    model_spec s;
+    s.input.features = {.type = features::feature_type::autocorr,
+                        .delay = features::delay_method::ifft,
+                        .num_taps = 8,
+                        .first_tap = -1,
+                        .per_tx = false,
+                        .compact = false};
+    s.input.ap = 1;
+    s.input.tx = 0;
+    s.network.hidden = {16, 12, 12, 8, 8};
+    s.training = {.epochs = 2, .batch_size = 32, .learning_rate = 2e-3, .final_lr_fraction = 0.1,
+                  .weight_decay = 1e-4, .validation_fraction = 0.2, .patience = 3, .seed = 5, .threads = 1};
+    s.grid = {.counts = {4, 5}, .margin_m = 0.1, .file = ""};
+    s.targets = {.epsilon_m = 0.01, .outside = grid::outside_policy::reject};
+    s.augmentation = {.enabled = true, .rx_gain_std_db = 0.5, .snr_db = 25, .delay_max_samples = 0.25};
+    model_ = new trained_model(train_model(io::dataset_reader(dir_ / "train.h5"), s));
+    save_model(*model_, dir_ / "m.ckpt");
+  }
+  static void TearDownTestSuite() {
+    delete model_;
+    std::filesystem::remove_all(dir_);
+  }
+
+  // The metadata of the saved checkpoint, to be edited and saved again under `name`.
+  static nlohmann::json metadata() {
+    std::string text;
+    nn::positioning_model::load(dir_ / "m.ckpt", text);
+    return nlohmann::json::parse(text);
+  }
+  static std::filesystem::path resave(const nlohmann::json& j, const std::string& name) {
+    const auto path = dir_ / name;
+    model_->model.save(path, j.dump());
+    return path;
+  }
+
+  static inline std::filesystem::path dir_;
+  static inline trained_model* model_ = nullptr;
+};
+
+TEST_F(checkpoint_test, every_spec_field_comes_back) {
+  const auto m = load_model(dir_ / "m.ckpt");
+  EXPECT_EQ(m.spec, model_->spec);
+  EXPECT_EQ(m.grid.shape, (std::vector<int>{4, 5}));
+  EXPECT_EQ(m.grid.points, model_->grid.points);
+  EXPECT_EQ(m.target_counts.inside, model_->target_counts.inside);
+  EXPECT_EQ(m.target_counts.rejected, model_->target_counts.rejected);
+  EXPECT_EQ(m.used_subcarriers, model_->used_subcarriers);
+  EXPECT_EQ(m.dataset_fingerprint, model_->dataset_fingerprint);
+  EXPECT_EQ(m.report.num_train, model_->report.num_train);
+  EXPECT_EQ(m.report.best_epoch, model_->report.best_epoch);
+  EXPECT_DOUBLE_EQ(m.report.best_validation_mean_m, model_->report.best_validation_mean_m);
+  ASSERT_EQ(m.report.epochs.size(), 2u);  // the loss curve, epoch by epoch
+  EXPECT_EQ(m.report.epochs[1].train_loss, model_->report.epochs[1].train_loss);
+  EXPECT_EQ(metadata()["version"], 2);
+  EXPECT_EQ(metadata()["features"]["delay"], "ifft");  // enumerations by name
+}
+
+TEST_F(checkpoint_test, version_1_metadata_still_loads) {
+  // What version 1 wrote: -1 for every TX antenna, no grid counts or margin, no augmentation,
+  // no loss curve.
+  auto j = metadata();
+  j["version"] = 1;
+  j["tx"] = -1;
+  j["grid"].erase("counts");
+  j["grid"].erase("margin_m");
+  j.erase("augmentation");
+  j["report"].erase("train_loss");
+  j["report"].erase("learning_rate");
+  j["report"]["epochs_run"] = 2;
+  const auto m = load_model(resave(j, "v1.ckpt"));
+  EXPECT_FALSE(m.spec.input.tx.has_value());
+  EXPECT_EQ(m.spec.grid.counts, (std::vector<int>{4, 5}));  // from the saved grid's shape
+  EXPECT_EQ(m.spec.grid.margin_m, 0.0);
+  EXPECT_EQ(m.spec.augmentation, pipeline::augmentation_config{});
+  EXPECT_EQ(m.spec.training, model_->spec.training);
+  // Version 2 has no such leniency: a missing field is an error.
+  j["version"] = 2;
+  EXPECT_THAT([&] { load_model(resave(j, "v2-missing.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("field 'counts' is missing")));
+}
+
+TEST_F(checkpoint_test, bad_metadata_names_the_field) {
+  auto j = metadata();
+  j["training"]["epochs"] = 0;
+  EXPECT_THAT([&] { load_model(resave(j, "epochs.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("checkpoint metadata: training::epochs = 0; must be >= 1")));
+  j = metadata();
+  j["targets"]["outside"] = "clip";
+  EXPECT_THAT([&] { load_model(resave(j, "outside.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("targets: field 'outside': unknown")));
+  j = metadata();
+  j["version"] = 7;
+  EXPECT_THAT([&] { load_model(resave(j, "v7.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("metadata version 7")));
+}
+
+}  // namespace
+}  // namespace csipos::model
