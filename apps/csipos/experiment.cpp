@@ -8,6 +8,7 @@
 #include "csipos/core/error.h"
 #include "csipos/experiment/experiment.h"
 #include "csipos/experiment/report.h"
+#include "csipos/io/staged_directory.h"
 #include "csipos/io/text_file.h"
 #include "csipos/pipeline/campaign.h"
 #include "progress_bar.h"
@@ -30,6 +31,7 @@ struct experiment_options {
   std::optional<std::size_t> train_rows, test_rows;
   std::uint64_t sim_seed = 1;
   int threads = 0;
+  experiment::plot_options plots;
   /// The recipe, grid, features and sweep, declared by experiment_config's field list
   /// (experiment/experiment.h); the recipe's defaults are csipos train's (model/model.h).
   experiment::experiment_config config;
@@ -56,8 +58,13 @@ void run_experiment_command(const experiment_options& o) {
   experiment::experiment_config c = o.config;
   // Unknown suite names fail before anything is simulated or trained.
   experiment::set_suites(c, o.suites.empty() ? std::vector<std::string>{"paper"} : o.suites);
-  const std::filesystem::path dir = o.out;
-  std::filesystem::create_directories(dir);
+  // The report is built beside DIR and swapped in whole (io/staged_directory.h): an
+  // interrupted or failed run leaves DIR as the last complete run left it.
+  std::vector<std::filesystem::path> inputs;
+  if (from_files) inputs = {o.train, o.test};
+  if (!o.scenario.config_path.empty()) inputs.emplace_back(o.scenario.config_path);
+  io::staged_directory out(o.out, "results.json", inputs);
+  const auto& dir = out.staging();
   const int threads = thread_count(o.threads);
   std::string train_path = o.train, test_path = o.test;
   if (from_scenario) {
@@ -91,24 +98,31 @@ void run_experiment_command(const experiment_options& o) {
     usage("--grid: {}", e.what());
   }
   experiment::validate(c);
-  io::write_text_file(dir / "config.json", config_json(o, c, train_path, test_path));
+  // Where the data will be once the report is in place.
+  const std::string train_shown = from_scenario ? out.final_path("data/train.h5").string() : train_path;
+  const std::string test_shown = from_scenario ? out.final_path("data/test.h5").string() : test_path;
+  io::write_text_file(dir / "config.json", config_json(o, c, train_shown, test_shown));
   std::vector<std::string> suite_names;
   for (const auto s : c.suites) suite_names.push_back(experiment::to_string(s));
   fmt::print(stderr, "experiment on '{}' ({} train, {} test rows): suites {}{}; {} epochs per network, {} threads\n",
              train.header().scenario, train.num_samples(), test.num_samples(), fmt::join(suite_names, ", "),
              c.skip_unsupported ? " (those the data supports)" : "", c.base.training.epochs, threads);
   const auto start = std::chrono::steady_clock::now();
-  const auto report = experiment::run_experiment(train, test, c, [&](const std::string& line) {
+  auto report = experiment::run_experiment(train, test, c, [&](const std::string& line) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     fmt::print(stderr, "[{:6.1f} s] {}\n", t, line);
   });
+  report.train_file = train_shown;
+  report.test_file = test_shown;
   std::string why_not;
-  const auto plots = experiment::write_plots(report, dir, why_not);
+  const auto plots = experiment::write_plots(report, dir, why_not, o.plots);
   if (!why_not.empty()) fmt::print(stderr, "note: {}\n", why_not);
   io::write_text_file(dir / "results.json", experiment::results_json(report));
   io::write_text_file(dir / "results.md", experiment::results_markdown(report, plots));
+  out.commit();
   fmt::print("{} methods in {:.0f} s; report: {}, {}, {} plots in {}\n", report.methods.size(), report.elapsed_s,
-             (dir / "results.md").string(), (dir / "results.json").string(), plots.size(), (dir / "plots").string());
+             out.final_path("results.md").string(), out.final_path("results.json").string(), plots.size(),
+             out.final_path("plots").string());
 }
 
 }  // namespace
@@ -131,6 +145,7 @@ void add_experiment_command(CLI::App& app) {
   cli_field_binder fields(*cmd, {"type", "per_tx", "output"});
   experiment::visit_fields(fields, o->config);
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
+  cmd->add_flag("--cdf-log", o->plots.cdf_log_x, "error CDFs on a log axis (default: linear, up to the largest p99)");
   cmd->callback([o] { run_experiment_command(*o); });
 }
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // csipos predict --model model.ckpt --in test.h5 --out pred.h5
 #include "commands.h"
+#include "csipos/core/error.h"
 #include "csipos/io/output_path.h"
 #include "csipos/model/checkpoint.h"
 #include "csipos/model/model.h"
@@ -15,6 +16,7 @@ void add_predict_command(CLI::App& app) {
   struct options {
     std::string model, in, out;
     int threads = 0;
+    bool allow_mismatch = false;
   };
   auto o = std::make_shared<options>();
   auto* cmd = app.add_subcommand("predict", "apply a trained model to a dataset");
@@ -22,12 +24,21 @@ void add_predict_command(CLI::App& app) {
   cmd->add_option("--in", o->in, "dataset")->required();
   cmd->add_option("--out", o->out, "predictions file to write")->required();
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
+  cmd->add_flag("--allow-mismatch", o->allow_mismatch, "predict on a dataset of another scenario or target area");
   cmd->callback([o] {
     const auto start = std::chrono::steady_clock::now();
     const std::filesystem::path inputs[] = {o->model, o->in};
     io::check_output_path(o->out, inputs);
     const auto m = model::load_model(o->model);
     const io::dataset_reader reader(o->in);
+    model::check_compatible(m, reader);  // a structural mismatch first: it is never allowed
+    if (!o->allow_mismatch) {
+      try {
+        model::check_same_room(m, reader);
+      } catch (const error& e) {
+        raise("{}; --allow-mismatch to predict anyway", e.what());
+      }
+    }
     auto p = model::predict(m, reader, thread_count(o->threads));
     p.model = o->model;
     const auto& in = m.spec.input;

@@ -2,13 +2,17 @@
 #include "csipos/experiment/report.h"
 
 #include "csipos/core/error.h"
+#include "csipos/core/partial_files.h"
 #include "csipos/io/text_file.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -40,6 +44,13 @@ std::string quoted(const std::string& s) {
     out += c;
   }
   return out + "\"";
+}
+
+// A shell word: single quotes, each ' written as '\''.
+std::string shell_quoted(const std::string& s) {
+  std::string out = "'";
+  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
 }
 
 }  // namespace
@@ -106,7 +117,8 @@ std::string results_markdown(const experiment_report& r, const std::vector<std::
   return md;
 }
 
-std::vector<std::string> write_plots(const experiment_report& r, const std::filesystem::path& dir, std::string& why_not) {
+std::vector<std::string> write_plots(const experiment_report& r, const std::filesystem::path& dir, std::string& why_not,
+                                     const plot_options& options) {
   if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) {
     why_not = "gnuplot is not installed (apt-get install gnuplot-nox); no plots drawn";
     return {};
@@ -114,51 +126,73 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
   const auto plot_dir = dir / "plots", data_dir = plot_dir / "data";
   std::filesystem::create_directories(data_dir);
   std::vector<std::string> pngs;
-  std::string script = "set terminal pngcairo size 1400,520 font 'Sans,10'\nset grid ytics\n";
-  const auto output = [&](const std::string& name) {
-    const auto png = plot_dir / name;
-    script += fmt::format("set output {}\n", quoted(png.string() + ".partial"));
+  // Paths relative to plots/: the script changes to its own directory, so `gnuplot
+  // path/to/plots.gp` redraws from anywhere, and the report can move.
+  std::string script = fmt::format(
+      "# Redraws every plot of this report: gnuplot path/to/plots/plots.gp (from any directory).\n"
+      "# Edit and rerun; cdf_log = 1 draws the error CDFs on a log axis.\n"
+      "if (strlen(ARG0) > 0) {{ cd system(sprintf(\"dirname '%s'\", ARG0)) }}\n"
+      "cdf_log = {}\n"
+      "# csipos draws into name.png.partial (suffix set with -e) and renames each when all are drawn.\n"
+      "if (!exists(\"suffix\")) suffix = \"\"\n"
+      "set grid ytics\n",
+      options.cdf_log_x ? 1 : 0);
+  const auto output = [&](const std::string& name, int width, int height) {
+    script += fmt::format("set terminal pngcairo size {},{} font 'Sans,11'\nset output {}.suffix\n", width, height,
+                          quoted(name));
     pngs.push_back("plots/" + name);
+  };
+  const auto data_file = [&](const std::string& name, const std::string& rows) {
+    io::write_text_file(data_dir / name, rows);
+    return quoted("data/" + name);
   };
   const std::size_t d = static_cast<std::size_t>(r.num_dims);
   for (const auto in_suite : r.suites) {
     const auto ms = methods_of(r, in_suite);
     if (ms.empty()) continue;
     const auto s = slug(to_string(in_suite));
-    // Bars: mean / median / p95 per method (the paper's Figs. 9-11), one cluster per method.
+    // Bars: mean / median / p95 per method (the paper's Figs. 9-11), one cluster per method,
+    // drawn across so the methods' names read horizontally, the first method on top.
     std::string bars;
     for (const auto* m : ms) {
       bars += fmt::format("{}\t{:.4f}\t{:.4f}\t{:.4f}\n", quoted(m->name), 100 * m->summary.mean_m,
                           100 * m->summary.median_m, 100 * m->summary.p95_m);
     }
-    io::write_text_file(data_dir / ("bars-" + s + ".dat"), bars);
-    output("bars-" + s + ".png");
+    const auto bars_file = data_file("bars-" + s + ".dat", bars);
+    output("bars-" + s + ".png", 1300, 150 + 34 * static_cast<int>(ms.size()));
     script += fmt::format(
-        "set title {}\nset style data histograms\nset style histogram clustered gap 1\nset style fill solid 0.8 border -1\n"
-        "set ylabel 'distance error [cm]'\nset xtics rotate by -30 left noenhanced\nset key top left\nset yrange [0:*]\n"
-        "plot {} using 2:xtic(1) title 'mean', '' using 3 title 'median', '' using 4 title '95th percentile'\n"
-        "unset style\nset xtics norotate\nunset yrange\n",
-        quoted(to_string(in_suite) + ": distance errors on the test set"), quoted((data_dir / ("bars-" + s + ".dat")).string()));
-    // CDFs.
+        "set title {0}\nset xlabel 'distance error [cm]'\nset xrange [0:*]\nset yrange [-{1}.6:0.6]\nset grid xtics\n"
+        "set ytics scale 0 noenhanced\nset key outside right top\nset style fill solid 0.85 border -1\n"
+        "plot {2} using (0):(-$0+0.28):(0):2:(-$0+0.16):(-$0+0.40) with boxxyerror lc rgb '#1f77b4' title 'mean', "
+        "'' using (0):(-$0):(0):3:(-$0-0.12):(-$0+0.12):ytic(1) with boxxyerror lc rgb '#2ca02c' title 'median', "
+        "'' using (0):(-$0-0.28):(0):4:(-$0-0.40):(-$0-0.16) with boxxyerror lc rgb '#ff7f0e' title '95th percentile'\n"
+        "unset style\nset ytics scale default autofreq\nset xrange [*:*]\nset yrange [*:*]\nunset grid\nset grid ytics\n"
+        "unset xlabel\nset key default\n",
+        quoted(to_string(in_suite) + ": distance errors on the test set"), ms.size() - 1, bars_file);
+    // CDFs on a linear axis up to the largest 99th percentile (the tail beyond it would squeeze
+    // the curves into the left edge); cdf_log = 1 shows the whole range on a log axis.
     std::string cdf_plot;
+    double x99 = 0.0, x_min = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < ms.size(); ++i) {
       auto e = ms[i]->errors;
       std::sort(e.begin(), e.end());
       std::string rows;
       for (std::size_t k = 0; k < e.size(); ++k) {
         rows += fmt::format("{:.5f}\t{:.5f}\n", 100 * e[k], static_cast<double>(k + 1) / static_cast<double>(e.size()));
+        if (e[k] > 0) x_min = std::min(x_min, 100 * e[k]);
       }
-      const auto file = data_dir / fmt::format("cdf-{}-{}.dat", s, i);
-      io::write_text_file(file, rows);
+      if (!e.empty()) x99 = std::max(x99, 100 * e[std::min(e.size() - 1, (99 * e.size()) / 100)]);
       // gnuplot cycles 8 colours: later methods get dashes so no two lines look alike.
-      cdf_plot += fmt::format("{}{} using 1:2 with lines lw 2 dt {} title {}", i ? ", " : "", quoted(file.string()), 1 + i / 8,
-                              quoted(ms[i]->name));
+      cdf_plot += fmt::format("{}{} using 1:2 with lines lw 2 dt {} title {}", i ? ", " : "",
+                              data_file(fmt::format("cdf-{}-{}.dat", s, i), rows), 1 + i / 8, quoted(ms[i]->name));
     }
-    output("cdf-" + s + ".png");
+    output("cdf-" + s + ".png", 1500, 650);
     script += fmt::format(
-        "set title {}\nset xlabel 'distance error [cm]'\nset ylabel 'share of test samples'\nset key bottom right noenhanced\n"
-        "set logscale x\nset yrange [0:1]\nplot {}\nunset logscale x\nunset yrange\nunset xlabel\n",
-        quoted(to_string(in_suite) + ": error CDF"), cdf_plot);
+        "set title {}\nset xlabel 'distance error [cm]'\nset ylabel 'share of test samples'\n"
+        "set key outside right top noenhanced\nset yrange [0:1]\nset ytics 0.1\n"
+        "if (cdf_log) {{ set logscale x; set xrange [{:.4g}:*] }} else {{ set xrange [0:{:.4g}] }}\n"
+        "plot {}\nunset logscale x\nset xrange [*:*]\nunset yrange\nset ytics autofreq\nunset xlabel\nunset ylabel\nset key default\n",
+        quoted(to_string(in_suite) + ": error CDF"), std::isfinite(x_min) ? x_min : 0.1, x99 > 0 ? 1.05 * x99 : 1.0, cdf_plot);
     // Ground truth vs. estimates (Fig. 12): the first single map, the stacked net, Gaussian conflation.
     if (d >= 2 && in_suite != suite::grid_sweep) {
       std::vector<const method_result*> picks;
@@ -174,26 +208,25 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
         for (std::size_t i = 0; i < r.test_positions.size() / d; ++i) {
           truth_rows += fmt::format("{:.5f}\t{:.5f}\n", r.test_positions[i * d], r.test_positions[i * d + 1]);
         }
-        const auto truth_file = data_dir / "truth.dat";
-        io::write_text_file(truth_file, truth_rows);
-        output("scatter-" + s + ".png");
-        script += fmt::format("set multiplot layout 1,{}\nset size ratio -1\nunset key\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n",
-                              picks.size());
+        const auto truth_file = data_file("truth.dat", truth_rows);
+        output("scatter-" + s + ".png", 480 * static_cast<int>(picks.size()) + 80, 520);
+        script += fmt::format(
+            "set multiplot layout 1,{} title 'test positions (grey) and estimates (blue)'\nset size ratio -1\nunset key\n"
+            "set xlabel 'x [m]'\nset ylabel 'y [m]'\n",
+            picks.size());
         for (std::size_t i = 0; i < picks.size(); ++i) {
           std::string rows;
           for (std::size_t k = 0; k < picks[i]->errors.size(); ++k) {
             rows += fmt::format("{:.5f}\t{:.5f}\t{:.5f}\n", picks[i]->estimates[k * d], picks[i]->estimates[k * d + 1],
                                 100 * picks[i]->errors[k]);
           }
-          const auto file = data_dir / fmt::format("scatter-{}-{}.dat", s, i);
-          io::write_text_file(file, rows);
           script += fmt::format(
               "set title {} noenhanced\nplot {} using 1:2 with points pt 7 ps 0.25 lc rgb '#999999', {} using 1:2 with points "
               "pt 7 ps 0.3 lc rgb '#1f77b4'\n",
-              quoted(fmt::format("{} (mean {:.1f} cm)", picks[i]->name, 100 * picks[i]->summary.mean_m)),
-              quoted(truth_file.string()), quoted(file.string()));
+              quoted(fmt::format("{} (mean {:.1f} cm)", picks[i]->name, 100 * picks[i]->summary.mean_m)), truth_file,
+              data_file(fmt::format("scatter-{}-{}.dat", s, i), rows));
         }
-        script += "unset multiplot\nset size noratio\nunset xlabel\nset key\n";
+        script += "unset multiplot\nset size noratio\nunset xlabel\nunset ylabel\nset key\n";
       }
     }
   }
@@ -204,54 +237,72 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
       rows += fmt::format("{}\t{:.4f}\t{:.4f}\t{:.4f}\n", m->method.grid_count, 100 * m->summary.mean_m, 100 * m->summary.median_m,
                           100 * m->summary.p95_m);
     }
-    const auto file = data_dir / "grid-sweep.dat";
-    io::write_text_file(file, rows);
-    output("grid-size.png");
+    const auto file = data_file("grid-sweep.dat", rows);
+    output("grid-size.png", 1000, 600);
     script += fmt::format(
         "set title 'grid resolution (K x K grid)'\nset xlabel 'K'\nset ylabel 'distance error [cm]'\nset key top right\n"
+        "set yrange [0:*]\n"
         "plot {0} using 1:2 with linespoints lw 2 title 'mean', {0} using 1:3 with linespoints lw 2 title 'median', "
-        "{0} using 1:4 with linespoints lw 2 title '95th percentile'\nunset xlabel\n",
-        quoted(file.string()));
+        "{0} using 1:4 with linespoints lw 2 title '95th percentile'\nunset xlabel\nunset ylabel\nunset yrange\n",
+        file);
   }
-  // One sample's maps per network next to the fused map.
+  // One test sample's maps per network next to the fused map: each grid point a square shaded
+  // by its probability, the truth a red cross, each map's estimate (its mean, G p) a circle.
   for (const auto& e : r.examples) {
     if (d < 2) continue;
     const auto s = slug(to_string(e.suite));
-    output("maps-" + s + ".png");
-    script += fmt::format("set multiplot layout 1,{} title {}\nset size ratio -1\nunset key\nset palette defined (0 'white', 1 '#08306b')\n"
-                          "set cbrange [0:*]\n",
-                          e.maps.size(), quoted(fmt::format("{}: test sample {} (truth: red cross)", to_string(e.suite), e.row)));
-    const auto truth_file = data_dir / fmt::format("maps-{}-truth.dat", s);
-    io::write_text_file(truth_file, fmt::format("{:.5f}\t{:.5f}\n", e.truth[0], e.truth[1]));
+    const int panels = static_cast<int>(e.maps.size());
+    const int columns = std::min(panels, 4), rows_of_panels = (panels + columns - 1) / columns;
+    output("maps-" + s + ".png", 500 * columns + 60, 460 * rows_of_panels + 60);
+    script += fmt::format(
+        "set multiplot layout {},{} title {}\nset size ratio -1\nunset key\n"
+        "set palette defined (0 'white', 1 '#08306b')\nset cbrange [0:*]\n"
+        "set xlabel 'x [m]'\nset ylabel 'y [m]'\n",
+        rows_of_panels, columns,
+        quoted(fmt::format("{}: probability maps of test sample {} - truth (red cross), each map's estimate (orange circle)", to_string(e.suite),
+                           e.row)));
+    const auto truth_file = data_file(fmt::format("maps-{}-truth.dat", s), fmt::format("{:.5f}\t{:.5f}\n", e.truth[0], e.truth[1]));
+    // A regular grid is drawn as an image, one cell per point; an irregular one as squares about
+    // the points' spacing on the page.
+    int cells = 1;
+    for (const int n : e.grid_shape) cells *= n;
+    const bool regular = e.grid_shape.size() == 2 && static_cast<std::size_t>(cells) * d == e.grid_points.size();
+    const double point_size = std::clamp(300.0 / (8.0 * std::sqrt(static_cast<double>(e.grid_points.size() / d))), 0.3, 4.0);
     for (std::size_t b = 0; b < e.maps.size(); ++b) {
       std::string rows;
+      double mean[2] = {0, 0}, mass = 0;
       for (std::size_t k = 0; k < e.maps[b].size(); ++k) {
         rows += fmt::format("{:.5f}\t{:.5f}\t{:.6g}\n", e.grid_points[k * d], e.grid_points[k * d + 1], e.maps[b][k]);
+        mean[0] += e.maps[b][k] * e.grid_points[k * d];
+        mean[1] += e.maps[b][k] * e.grid_points[k * d + 1];
+        mass += e.maps[b][k];
       }
-      const auto file = data_dir / fmt::format("maps-{}-{}.dat", s, b);
-      io::write_text_file(file, rows);
+      if (mass > 0) mean[0] /= mass, mean[1] /= mass;
+      const double error_cm = 100 * std::hypot(mean[0] - e.truth[0], mean[1] - e.truth[1]);
       script += fmt::format(
-          "set title {} noenhanced\nplot {} using 1:2:3 with points pt 5 ps 1.2 lc palette, {} using 1:2 with points pt 2 ps 2 "
-          "lw 2 lc rgb 'red'\n",
-          quoted(e.names[b]), quoted(file.string()), quoted(truth_file.string()));
+          "set title {} noenhanced\nplot {} using 1:2:3 {}, {} using 1:2 with points pt 6 ps 2.5 lw 3 lc rgb '#ff7f0e', "
+          "{} using 1:2 with points pt 2 ps 2.5 lw 3 lc rgb 'red'\n",
+          quoted(fmt::format("{} (error {:.1f} cm)", e.names[b], error_cm)), data_file(fmt::format("maps-{}-{}.dat", s, b), rows),
+          regular ? std::string("with image") : fmt::format("with points pt 5 ps {:.2f} lc palette", point_size),
+          data_file(fmt::format("maps-{}-{}-estimate.dat", s, b), fmt::format("{:.5f}\t{:.5f}\n", mean[0], mean[1])),
+          truth_file);
     }
-    script += "unset multiplot\nset size noratio\nset key\n";
+    script += "unset multiplot\nset size noratio\nunset xlabel\nunset ylabel\nset key\n";
   }
   script += "unset output\n";
   const auto script_file = plot_dir / "plots.gp";
   io::write_text_file(script_file, script);
-  const auto cmd = fmt::format("gnuplot {} 2> {}", quoted(script_file.string()), quoted((plot_dir / "gnuplot.log").string()));
-  if (std::system(cmd.c_str()) != 0) {
-    raise("gnuplot failed on '{}'; see '{}'", script_file.string(), (plot_dir / "gnuplot.log").string());
-  }
-  if (std::filesystem::exists(plot_dir / "gnuplot.log") && std::filesystem::file_size(plot_dir / "gnuplot.log") == 0) {
-    std::filesystem::remove(plot_dir / "gnuplot.log");
-  }
+  const auto log = plot_dir / "gnuplot.log";
+  const auto cmd =
+      fmt::format("gnuplot -e \"suffix='.partial'\" {} 2> {}", shell_quoted(script_file.string()), shell_quoted(log.string()));
+  if (std::system(cmd.c_str()) != 0) raise("gnuplot failed on '{}'; see '{}'", script_file.string(), log.string());
+  std::error_code ec;
+  if (std::filesystem::exists(log, ec) && std::filesystem::file_size(log, ec) == 0) std::filesystem::remove(log, ec);
   for (const auto& p : pngs) {
     const auto png = dir / p;
     auto partial = png;
     partial += ".partial";
-    if (std::filesystem::exists(partial)) std::filesystem::rename(partial, png);
+    rename_into_place(partial, png);
   }
   return pngs;
 }

@@ -261,10 +261,9 @@ dataset_reader::dataset_reader(std::filesystem::path path) : impl_(std::make_uni
   auto& s = *impl_;
   s.path = std::move(path);
   const std::string where = s.where();
-  if (!std::filesystem::exists(s.path)) raise("{}: no such file", where);
   auto& h = s.header;
   try {
-    if (H5::H5File::isHdf5(s.path.string()) <= 0) raise("{}: not an HDF5 file", where);
+    hdf5::check_input_file(s.path, where);
     s.file = H5::H5File(s.path.string(), H5F_ACC_RDONLY);
     const std::string format = hdf5::read_string_attribute(s.file, "format", where);
     if (format != format_name) {

@@ -88,11 +88,10 @@ void feature_writer::commit(std::size_t num_dropped) {
 feature_file read_feature_file(const std::filesystem::path& path) {
   hdf5::silence_library_errors();
   const std::string where = fmt::format("cannot read '{}'", path.string());
-  if (!std::filesystem::exists(path)) raise("{}: no such file", where);
   feature_file out;
   auto& h = out.header;
   try {
-    if (H5::H5File::isHdf5(path.string()) <= 0) raise("{}: not an HDF5 file", where);
+    hdf5::check_input_file(path, where);
     H5::H5File file(path.string(), H5F_ACC_RDONLY);
     if (hdf5::read_string_attribute(file, "format", where) != "csipos-features") {
       raise("{}: not a csipos features file (attribute 'format')", where);

@@ -3,6 +3,11 @@
 
 #include "csipos/core/error.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <mutex>
 #include <system_error>
 
@@ -30,7 +35,23 @@ std::string describe(const H5::Exception& e) {
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost, &text);
   H5Eclear2(H5E_DEFAULT);
   if (text.empty()) text = e.getDetailMsg();
-  return text;
+  // A system call's failure comes as "file read failed: time = ..., errno = 21, error message =
+  // 'Is a directory', buf = ..." over two lines: the system's message is the reason.
+  const std::string marker = "error message = '";
+  if (const auto at = text.find(marker); at != std::string::npos) {
+    const auto from = at + marker.size();
+    const auto to = text.find('\'', from);
+    return text.substr(from, to == std::string::npos ? std::string::npos : to - from);
+  }
+  return text.substr(0, text.find('\n'));
+}
+
+void check_input_file(const std::filesystem::path& path, const std::string& where) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) raise("{}: no such file", where);
+  if (std::filesystem::is_directory(path, ec)) raise("{}: is a directory, not a file", where);
+  if (::access(path.c_str(), R_OK) != 0) raise("{}: {}", where, std::strerror(errno));
+  if (H5::H5File::isHdf5(path.string()) <= 0) raise("{}: not an HDF5 file", where);
 }
 
 const H5::CompType& complex64_type() {
@@ -147,6 +168,11 @@ partial_file::partial_file(std::filesystem::path final_path) : path_(std::move(f
   partial_path_ = path_;
   partial_path_ += ".partial";
   registration_ = std::make_unique<partial_registration>(partial_path_);
+  // Created once by hand first: HDF5 reports a failure to create as "H5Fcreate failed", the
+  // system says why.
+  const int fd = ::open(partial_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) raise("cannot create '{}': {}", partial_path_.string(), std::strerror(errno));
+  ::close(fd);
   try {
     // The file-creation list is also the root group's creation list: no time stamp there.
     H5::FileCreatPropList props;

@@ -24,6 +24,10 @@ void silence_library_errors();
 /// the exception's own text when the stack is empty.
 std::string describe(const H5::Exception& e);
 
+/// Checks a file before HDF5 opens it; throws csipos::error "<where>: no such file" / "is a
+/// directory, not a file" / the system's reason it cannot be read / "not an HDF5 file".
+void check_input_file(const std::filesystem::path& path, const std::string& where);
+
 /// h5py's complex64 convention: compound {r: float32, i: float32}.
 const H5::CompType& complex64_type();
 /// True when `type` is a compound of exactly two floating-point members named r and i.

@@ -70,10 +70,9 @@ point_list read_csv(const std::filesystem::path& path) {
 point_list read_hdf5(const std::filesystem::path& path) {
   hdf5::silence_library_errors();
   const std::string where = fmt::format("cannot read '{}'", path.string());
-  if (!std::filesystem::exists(path)) raise("{}: no such file", where);
   point_list out;
   try {
-    if (H5::H5File::isHdf5(path.string()) <= 0) raise("{}: not an HDF5 file", where);
+    hdf5::check_input_file(path, where);
     H5::H5File file(path.string(), H5F_ACC_RDONLY);
     if (!file.nameExists("grid_points")) raise("{}: missing /grid_points", where);
     const H5::DataSet d = file.openDataSet("grid_points");

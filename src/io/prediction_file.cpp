@@ -58,10 +58,9 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
 prediction_file read_prediction_file(const std::filesystem::path& path) {
   hdf5::silence_library_errors();
   const std::string where = fmt::format("cannot read '{}'", path.string());
-  if (!std::filesystem::exists(path)) raise("{}: no such file", where);
   prediction_file p;
   try {
-    if (H5::H5File::isHdf5(path.string()) <= 0) raise("{}: not an HDF5 file", where);
+    hdf5::check_input_file(path, where);
     H5::H5File f(path.string(), H5F_ACC_RDONLY);
     if (!f.attrExists("format") || hdf5::read_string_attribute(f, "format", where) != "csipos-predictions") {
       raise("{}: not a csipos predictions file (attribute 'format')", where);

@@ -16,7 +16,8 @@ using json = nlohmann::ordered_json;
 namespace {
 
 // Version 2: the whole model_spec through its field list (grid counts and margin, every
-// feature option); version 1 files are read with the fields they lack at their defaults.
+// feature option) and the training room; version 1 files are read with the fields they lack at
+// their defaults.
 constexpr int metadata_version = 2;
 
 // The grid itself, saved beside its spec in the "grid" section: an irregular grid's points
@@ -47,6 +48,9 @@ void visit_data_fields(Visitor& v, Model& m) {
   v.field("num_tx", m.num_tx, {});
   v.field("num_aps", m.num_aps, {});
   v.field("fingerprint", m.dataset_fingerprint, {});
+  v.field("scenario", m.scenario, {});
+  v.field("area_min_m", m.area_min_m, {});
+  v.field("area_max_m", m.area_max_m, {});
 }
 
 // The "report" section as saved: the per-epoch curve as lists, no validation error as null.
@@ -156,6 +160,9 @@ trained_model load_model(const std::filesystem::path& path) {
                   .model = std::move(model),
                   .used_subcarriers = {},
                   .dataset_fingerprint = {},
+                  .scenario = {},
+                  .area_min_m = {},
+                  .area_max_m = {},
                   .report = {},
                   .target_counts = {}};
   json_field_reader reader(j, where, keep_missing);
@@ -165,7 +172,7 @@ trained_model load_model(const std::filesystem::path& path) {
   if (keep_missing && !j["grid"].contains("counts") && m.grid.is_regular()) m.spec.grid.counts = m.grid.shape;
   json_field_reader count_reader(j["targets"], where + ", targets");
   visit_target_count_fields(count_reader, m.target_counts);
-  json_field_reader data_reader(j["data"], where + ", data");
+  json_field_reader data_reader(j["data"], where + ", data", keep_missing);
   visit_data_fields(data_reader, m);
   saved_report report;
   json_field_reader report_reader(j["report"], where + ", report", keep_missing);

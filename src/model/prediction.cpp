@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/model/model.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include "csipos/core/error.h"
 
 #include <cmath>
@@ -25,6 +28,20 @@ void check_compatible(const trained_model& m, const io::dataset_reader& reader) 
   }
   if (!m.grid.points.empty() && m.grid.num_dims != h.num_dims) {
     raise("model grid is {}-D; '{}' has {}-D positions", m.grid.num_dims, file, h.num_dims);
+  }
+}
+
+void check_same_room(const trained_model& m, const io::dataset_reader& reader) {
+  const auto& h = reader.header();
+  const auto file = reader.path().string();
+  if (!m.scenario.empty() && !h.scenario.empty() && m.scenario != h.scenario) {
+    raise("model was trained on scenario '{}', '{}' is scenario '{}': another room, whose positions are in another frame",
+          m.scenario, file, h.scenario);
+  }
+  if (!m.area_min_m.empty() && !h.area_min_m.empty() && (m.area_min_m != h.area_min_m || m.area_max_m != h.area_max_m)) {
+    raise("model was trained on the target area [{}] to [{}] m, '{}' has [{}] to [{}] m: another room or another frame",
+          fmt::join(m.area_min_m, ", "), fmt::join(m.area_max_m, ", "), file, fmt::join(h.area_min_m, ", "),
+          fmt::join(h.area_max_m, ", "));
   }
 }
 

@@ -58,6 +58,38 @@ double duration_of(std::span<const pose> poses) {
 
 }  // namespace
 
+namespace {
+
+// Refuses a campaign whose files would not fit on the disk before any row is planned: the
+// paths and poses alone are proportional to the rows, so 10^12 rows would fail on memory first.
+void check_disk_space(const io::dataset_header& header, std::size_t rows, const std::filesystem::path& dir) {
+  double bytes_per_row = 8.0 * header.num_dims + 8.0;  // position and time
+  for (const auto& ap : header.aps) {
+    bytes_per_row += 8.0 * header.numerology.num_subcarriers * ap.num_rx * ap.num_tx + 1.0;  // complex64 CSI, valid
+  }
+  const double need = bytes_per_row * static_cast<double>(rows);
+  std::error_code ec;
+  auto existing = std::filesystem::absolute(dir, ec);  // the directory may not exist yet
+  while (!existing.empty() && !std::filesystem::exists(existing, ec) && existing != existing.parent_path()) {
+    existing = existing.parent_path();
+  }
+  const auto space = std::filesystem::space(existing, ec);
+  if (ec) return;  // unknown: let the writer report what happens
+  const double available = static_cast<double>(space.available);
+  if (need > available) {
+    const auto size = [](double b) {
+      const char* units[] = {"B", "kB", "MB", "GB", "TB", "PB", "EB"};
+      int u = 0;
+      while (b >= 1000 && u < 6) b /= 1000, ++u;
+      return fmt::format("{:.3g} {}", b, units[u]);
+    };
+    raise("{} rows need about {} in '{}', which has {} free; simulate fewer rows or write elsewhere", rows, size(need),
+          dir.string(), size(available));
+  }
+}
+
+}  // namespace
+
 campaign_summary simulate_campaign(const campaign_request& request) {
   const auto start = std::chrono::steady_clock::now();
   const auto& s = request.scenario;
@@ -68,13 +100,14 @@ campaign_summary simulate_campaign(const campaign_request& request) {
   }
   if (request.num_threads < 1) raise("campaign: num_threads = {}; must be >= 1", request.num_threads);
   if (request.chunk_rows < 1) raise("campaign: chunk_rows must be >= 1");
+
+  auto header = header_of(s);
+  check_disk_space(header, request.num_train + request.num_test, request.out_dir);
   std::error_code ec;
   std::filesystem::create_directories(request.out_dir, ec);
   if (ec) raise("cannot create directory '{}': {}", request.out_dir.string(), ec.message());
-
   const auto paths = plan_paths(s, request.seed, request.num_train, request.num_test);
   const bool holdout = s.test_trajectory.kind == trajectory_kind::holdout;
-  auto header = header_of(s);
   header.created_by = request.created_by;
 
   campaign_summary summary;

@@ -18,9 +18,16 @@ std::string results_json(const experiment_report& report);
 /// results.md as text.
 std::string results_markdown(const experiment_report& report, const std::vector<std::string>& plots);
 
-/// Draws every plot into dir/plots; returns the PNG paths relative to `dir`. When gnuplot is not
-/// installed, returns nothing and sets `why_not`.
+struct plot_options {
+  /// Error CDFs on a log axis over the whole range, instead of a linear one up to the largest
+  /// 99th percentile (DIR/plots/plots.gp has the same switch, `cdf_log`).
+  bool cdf_log_x = false;
+};
+
+/// Draws every plot into dir/plots, with dir/plots/plots.gp, which redraws them from any
+/// directory; returns the PNG paths relative to `dir`. When gnuplot is not installed, returns
+/// nothing and sets `why_not`.
 std::vector<std::string> write_plots(const experiment_report& report, const std::filesystem::path& dir,
-                                     std::string& why_not);
+                                     std::string& why_not, const plot_options& options = {});
 
 }  // namespace csipos::experiment

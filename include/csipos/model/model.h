@@ -66,6 +66,10 @@ struct trained_model {
   std::vector<int> used_subcarriers;
   /// Identity of the training dataset (file name, rows, hash of its positions).
   std::string dataset_fingerprint;
+  /// The room it was trained in: the dataset's scenario name and target area (empty when the
+  /// dataset has none). Positions are in that room's frame.
+  std::string scenario;
+  std::vector<double> area_min_m, area_max_m;
   nn::training_report report;
   grid::target_counts target_counts;
 };
@@ -77,6 +81,10 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
 /// Checks that `reader` fits the model (same OFDM grid, antennas, APs); throws csipos::error
 /// naming the mismatch, e.g. "model expects 4 RX antennas at AP 0, 'test.h5' has 3".
 void check_compatible(const trained_model& m, const io::dataset_reader& reader);
+
+/// Checks that `reader` is the room the model was trained in: the same scenario name and
+/// target area where both datasets record them. Throws csipos::error naming both otherwise.
+void check_same_room(const trained_model& m, const io::dataset_reader& reader);
 
 /// Predictions for every usable row of `reader` (PMFs, positions, per-axis variance).
 io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads);
