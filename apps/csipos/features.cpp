@@ -63,9 +63,10 @@ void run_features(const features_options& o) {
   } else {
     fh.row_shape = {row_features};
   }
+  const std::size_t n = reader.num_samples();
+  if (n == 0) raise("'{}' has no rows", o.in);
   io::feature_writer writer(o.out, fh);
 
-  const std::size_t n = reader.num_samples();
   std::size_t not_heard = 0, bad = 0;
   // One chunk, one feature block and one output staging area, reused for every chunk.
   io::dataset_chunk chunk;
@@ -97,6 +98,10 @@ void run_features(const features_options& o) {
     bar.update(first + chunk.num_samples, n);
   }
   bar.finish();
+  if (writer.num_rows() == 0) {
+    raise("'{}' has no rows with usable CSI: {} not heard by an AP (valid = 0), {} all-zero or non-finite", o.in,
+          not_heard, bad);
+  }
   writer.commit(not_heard + bad);
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   fmt::print("read {} rows of '{}'; wrote {} rows x {} features ({}, delay {}, C = {}{}{}) to '{}' "

@@ -97,7 +97,7 @@ class cli_field_binder {
                   if (used == text.size() && in_range(static_cast<double>(v), info)) return {};
                 } catch (const std::exception&) {
                 }
-                return fmt::format("value {}; must be a whole number{}{}", text, range_text(info).empty() ? "" : ", " + range_text(info).substr(8), none.empty() ? "" : ", or " + none);
+                return fmt::format("value {}; must be a whole number{}{}", text, range_text(info).empty() ? "" : " " + range_text(info).substr(8), none.empty() ? "" : ", or " + none);
               },
               ""));
     } else if constexpr (detail::is_vector<T>::value) {

@@ -48,6 +48,10 @@ void check_same_room(const trained_model& m, const io::dataset_reader& reader) {
 io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads) {
   check_compatible(m, reader);
   const auto data = pipeline::extract_features(reader, m.spec.input, threads);
+  if (data.num_rows == 0) {
+    raise("'{}' has no rows{}", reader.path().string(),
+          reader.num_samples() == 0 ? std::string() : fmt::format(" with usable CSI ({} dropped)", data.num_dropped));
+  }
   if (data.num_features != m.model.num_features()) {
     raise("model expects {} features per row, '{}' gives {}", m.model.num_features(), reader.path().string(),
           data.num_features);

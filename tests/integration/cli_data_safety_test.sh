@@ -1,0 +1,118 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# A user's data is safe (issue 13's cases not covered by the other scripts): outputs never
+# replace inputs, data from different sources or rooms is not combined silently, an interrupted
+# experiment leaves its report directory as the last complete run left it, and every refusal is
+# one line naming the thing, with exit 2 for usage errors and 1 for the rest. After each refusal
+# every input and earlier output is byte-identical.
+set -euo pipefail
+csipos=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+# refused RC FRAGMENT command...: exit RC, FRAGMENT in stderr, one error line ("csipos <command>: ...").
+refused() {
+  local want_rc=$1 want=$2; shift 2
+  set +e; "$@" > /dev/null 2> "$work/err.txt"; local rc=$?; set -e
+  [[ $rc -eq $want_rc ]] || fail "'$*' exited $rc, not $want_rc: $(cat "$work/err.txt")"
+  grep -qF -- "$want" "$work/err.txt" || fail "'$*': expected '$want', got: $(cat "$work/err.txt")"
+  [[ $(grep -c "^csipos [a-z]*: " "$work/err.txt") -eq 1 ]] || fail "'$*': not one error line: $(cat "$work/err.txt")"
+  [[ $(grep -vc "^csipos [a-z]*: \|^Run 'csipos\|^simulating " "$work/err.txt") -eq 0 ]] || fail "'$*': other output: $(cat "$work/err.txt")"
+}
+sums() { find "$work" -type f -not -name err.txt -print0 | sort -z | xargs -0 md5sum; }
+small=(--hidden 32 32 32 32 32 --epochs 2 --batch 32 --threads 2)
+
+"$csipos" simulate --scenario lab-los --out "$work/lab" --train 300 --test 60 >/dev/null 2>&1
+"$csipos" simulate --scenario kitchen-nlos --out "$work/kitchen" --train 40 --test 30 >/dev/null 2>&1
+"$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 300 --test 60 >/dev/null 2>&1
+"$csipos" train --train "$work/lab/train.h5" --out "$work/g6.ckpt" --grid 6 "${small[@]}" >/dev/null 2>&1
+"$csipos" train --train "$work/lab/train.h5" --out "$work/g4.ckpt" --grid 4 "${small[@]}" >/dev/null 2>&1
+"$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/test.h5" --out "$work/p6.h5" >/dev/null
+"$csipos" predict --model "$work/g4.ckpt" --in "$work/lab/test.h5" --out "$work/p4.h5" >/dev/null
+before=$(sums)
+
+# Outputs that name an input.
+refused 1 "is also an input" "$csipos" match --in "$work/mp/train.h5" --in "$work/lab/train.h5" --out "$work/lab/train.h5"
+# Another room with the same antennas and OFDM grid: its positions are in another frame.
+refused 1 "model was trained on scenario 'lab-los', '$work/kitchen/test.h5' is scenario 'kitchen-nlos'" \
+  "$csipos" predict --model "$work/g6.ckpt" --in "$work/kitchen/test.h5" --out "$work/pk.h5"
+[[ ! -e "$work/pk.h5" ]] || fail "a refused predict wrote output"
+# Truth of another length (another dataset).
+refused 1 "was predicted on" "$csipos" evaluate --pred "$work/p6.h5" --truth "$work/kitchen/test.h5"
+# Conflation needs one grid; the order of the inputs does not matter.
+refused 1 "have maps on different grids (36 and 16 points)" "$csipos" fuse --method prob --pred "$work/p6.h5" --pred "$work/p4.h5" --out "$work/f.h5"
+refused 1 "have maps on different grids (16 and 36 points)" "$csipos" fuse --method gauss --pred "$work/p4.h5" --pred "$work/p6.h5" --out "$work/f.h5"
+# Usage errors: exit 2, the flag and its range in user terms (no 309-digit bound, no struct names).
+refused 2 "--lr: value -1; must be > 0" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --lr -1
+grep -q "training_config\|[0-9]\{40\}" "$work/err.txt" && fail "internals in: $(cat "$work/err.txt")"
+refused 2 "--epochs" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --epochs abc
+refused 2 "--threads -1: must be in [1," "$csipos" features --in "$work/lab/test.h5" --out "$work/x.h5" --threads -1
+refused 2 "--ap: value x; must be a whole number >= 0, or all" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --ap x
+refused 2 "--hidden" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --hidden 1 2
+# Runtime errors: the file and the system's reason.
+refused 1 "cannot read '$work/lab': is a directory, not a file" "$csipos" features --in "$work/lab" --out "$work/x.h5"
+refused 1 "cannot read '$work/lab': is a directory, not a file" "$csipos" inspect "$work/lab"
+refused 1 "cannot create '/proc/x.h5.partial': No such file or directory" "$csipos" features --in "$work/lab/test.h5" --out /proc/x.h5
+refused 1 "rows need about 16.4 PB in '$work/huge'" "$csipos" simulate --scenario lab-los --out "$work/huge" --train 1000000000000
+[[ ! -e "$work/huge" ]] || fail "a refused simulate created its directory"
+[[ "$(sums)" == "$before" ]] || fail "a refused command changed a file"
+
+# Averaging uses only each map's mean: maps on different grids fuse (in either order), to the
+# mean of the estimates, and the output has no map.
+"$csipos" fuse --method avg --pred "$work/p6.h5" --pred "$work/p4.h5" --out "$work/a64.h5" >/dev/null
+"$csipos" fuse --method avg --pred "$work/p4.h5" --pred "$work/p6.h5" --out "$work/a46.h5" >/dev/null
+/usr/bin/python3 - "$work" <<'PY'
+import sys, h5py, numpy as np
+w = sys.argv[1]
+a, b = h5py.File(f"{w}/p6.h5"), h5py.File(f"{w}/p4.h5")
+for name in ("a64", "a46"):
+    with h5py.File(f"{w}/{name}.h5") as f:
+        assert "probmaps" not in f, name
+        assert np.allclose(f["positions_est"][:], (a["positions_est"][:] + b["positions_est"][:]) / 2, atol=1e-12), name
+PY
+
+# Empty datasets are errors, not "n = 0, mean 0.00 cm".
+cp "$work/lab/test.h5" "$work/empty.h5"
+/usr/bin/python3 -c "
+import h5py, sys
+with h5py.File(sys.argv[1], 'r+') as f:
+    for name in ('ap/0/csi', 'positions', 'time_s'): f[name].resize(0, axis=0)" "$work/empty.h5"
+refused 1 "no rows" "$csipos" features --in "$work/empty.h5" --out "$work/x.h5"
+refused 1 "no rows" "$csipos" predict --model "$work/g6.ckpt" --in "$work/empty.h5" --out "$work/x.h5"
+[[ ! -e "$work/x.h5" && ! -e "$work/x.h5.partial" ]] || fail "an empty input left an output"
+
+# The experiment's report directory always holds one whole run.
+exp=(--train "$work/mp/train.h5" --test "$work/mp/test.h5" --suite multi-point --sweep 4 --grid 6 --hidden 32 32 32 32 32
+     --batch 32 --threads 2)
+"$csipos" experiment "${exp[@]}" --epochs 2 --out "$work/exp" >/dev/null 2>&1 || fail "experiment"
+report=$(cd "$work/exp" && find . -type f -print0 | sort -z | xargs -0 md5sum)
+grep -q '"train": "'"$work"'/mp/train.h5"' "$work/exp/config.json" || fail "config.json names the inputs: $(head -3 "$work/exp/config.json")"
+# Killed during training: the old report stays, byte for byte.
+"$csipos" experiment "${exp[@]}" --epochs 200 --out "$work/exp" > /dev/null 2>&1 &
+pid=$!
+for _ in $(seq 400); do [[ -e "$work/.exp.partial/config.json" ]] && break; sleep 0.05; done
+[[ -e "$work/.exp.partial/config.json" ]] || fail "the second experiment never started"
+sleep 0.5
+kill -TERM "$pid"
+set +e; wait "$pid"; rc=$?; set -e
+[[ $rc -eq 143 ]] || fail "SIGTERM: status $rc"
+[[ "$(cd "$work/exp" && find . -type f -print0 | sort -z | xargs -0 md5sum)" == "$report" ]] || fail "an interrupted experiment changed the report"
+# The next run clears what the killed one left and replaces the report whole.
+"$csipos" experiment "${exp[@]}" --epochs 2 --seed 2 --out "$work/exp" >/dev/null 2>&1 || fail "experiment after a kill"
+[[ ! -e "$work/.exp.partial" ]] || fail "the staging directory was left"
+grep -q '"seed": 2' "$work/exp/config.json" || fail "the new run's config"
+ls "$work/exp/plots" | grep -q partial && fail "partial plots"
+# A directory that is not a report, or one holding an input, is never replaced.
+mkdir -p "$work/home" && echo "years of work" > "$work/home/thesis.tex"
+refused 1 "holds files that are not a csipos report" "$csipos" experiment "${exp[@]}" --epochs 2 --out "$work/home"
+[[ "$(cat "$work/home/thesis.tex")" == "years of work" ]] || fail "a user's directory changed"
+cp -r "$work/mp" "$work/exp/data"
+refused 1 "lies inside '$work/exp'" "$csipos" experiment --train "$work/exp/data/train.h5" --test "$work/mp/test.h5" \
+  --suite multi-point --out "$work/exp" "${small[@]}"
+# plots.gp redraws from anywhere.
+if command -v gnuplot > /dev/null; then
+  rm "$work/exp/plots/cdf-multi-point.png"
+  (cd / && gnuplot "$work/exp/plots/plots.gp" 2>/dev/null)
+  [[ -s "$work/exp/plots/cdf-multi-point.png" ]] || fail "plots.gp did not redraw from /"
+fi
+echo "cli_data_safety: ok"
