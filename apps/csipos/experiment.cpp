@@ -63,7 +63,11 @@ void run_experiment_command(const experiment_options& o) {
   std::vector<std::filesystem::path> inputs;
   if (from_files) inputs = {o.train, o.test};
   if (!o.scenario.config_path.empty()) inputs.emplace_back(o.scenario.config_path);
-  io::staged_directory out(o.out, "results.json", inputs);
+  if (!c.base.grid.file.empty()) inputs.emplace_back(c.base.grid.file);
+  // What a report of an earlier csipos (before the manifest) holds: it may be replaced.
+  const std::string earlier_report[] = {"config.json", "results.json", "results.md", "data/train.h5", "data/test.h5",
+                                        "plots/*.png", "plots/plots.gp", "plots/gnuplot.log", "plots/data/*.dat"};
+  io::staged_directory out(o.out, inputs, earlier_report);
   const auto& dir = out.staging();
   const int threads = thread_count(o.threads);
   std::string train_path = o.train, test_path = o.test;
@@ -99,8 +103,10 @@ void run_experiment_command(const experiment_options& o) {
   }
   experiment::validate(c);
   // Where the data will be once the report is in place.
-  const std::string train_shown = from_scenario ? out.final_path("data/train.h5").string() : train_path;
-  const std::string test_shown = from_scenario ? out.final_path("data/test.h5").string() : test_path;
+  const std::string train_shown =
+      from_scenario ? out.final_path("data/train.h5").string() : std::filesystem::absolute(train_path).lexically_normal().string();
+  const std::string test_shown =
+      from_scenario ? out.final_path("data/test.h5").string() : std::filesystem::absolute(test_path).lexically_normal().string();
   io::write_text_file(dir / "config.json", config_json(o, c, train_shown, test_shown));
   std::vector<std::string> suite_names;
   for (const auto s : c.suites) suite_names.push_back(experiment::to_string(s));
@@ -114,10 +120,16 @@ void run_experiment_command(const experiment_options& o) {
   });
   report.train_file = train_shown;
   report.test_file = test_shown;
-  std::string why_not;
-  const auto plots = experiment::write_plots(report, dir, why_not, o.plots);
-  if (!why_not.empty()) fmt::print(stderr, "note: {}\n", why_not);
+  // The numbers first: a plot that fails costs its figures, never the run.
   io::write_text_file(dir / "results.json", experiment::results_json(report));
+  std::string why_not;
+  std::vector<std::string> plots;
+  try {
+    plots = experiment::write_plots(report, dir, why_not, o.plots);
+  } catch (const error& e) {
+    why_not = fmt::format("{}; the tables are complete, the plots are not", e.what());
+  }
+  if (!why_not.empty()) fmt::print(stderr, "note: {}\n", why_not);
   io::write_text_file(dir / "results.md", experiment::results_markdown(report, plots));
   out.commit();
   fmt::print("{} methods in {:.0f} s; report: {}, {}, {} plots in {}\n", report.methods.size(), report.elapsed_s,

@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace csipos::app {
@@ -89,17 +90,22 @@ class cli_field_binder {
               info.help)
           ->default_str(value ? std::to_string(*value) : none)
           ->check(CLI::Validator(
-              [info, none](std::string& text) -> std::string {
+              [info, none](std::string& text) -> std::string {  // the index fits its type: 2^32 is not AP 0
                 if (text == none) return {};
                 try {
                   std::size_t used = 0;
                   const long long v = std::stoll(text, &used);
-                  if (used == text.size() && in_range(static_cast<double>(v), info)) return {};
+                  if (used == text.size() && std::in_range<typename T::value_type>(v) &&
+                      in_range(static_cast<double>(v), info)) {
+                    return {};
+                  }
                 } catch (const std::exception&) {
                 }
                 return fmt::format("value {}; must be a whole number{}{}", text, range_text(info).empty() ? "" : " " + range_text(info).substr(8), none.empty() ? "" : ", or " + none);
               },
               ""));
+    } else if constexpr (detail::is_enum_vector<T>::value) {
+      raise("field '{}': a list of names has no command-line form; give it no flag", key);
     } else if constexpr (detail::is_vector<T>::value) {
       auto* option = command_.add_option(info.flag, value, info.help)->capture_default_str();
       const int most = info.max_count > 1000 ? -1 : static_cast<int>(info.max_count);  // -1: unbounded

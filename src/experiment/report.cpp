@@ -131,7 +131,9 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
   std::string script = fmt::format(
       "# Redraws every plot of this report: gnuplot path/to/plots/plots.gp (from any directory).\n"
       "# Edit and rerun; cdf_log = 1 draws the error CDFs on a log axis.\n"
-      "if (strlen(ARG0) > 0) {{ cd system(sprintf(\"dirname '%s'\", ARG0)) }}\n"
+      "here = ARG0; i = strlen(here)\n"
+      "while (i > 0 && here[i:i] ne \"/\") {{ i = i - 1 }}\n"
+      "if (i > 1) {{ cd here[1:i-1] }}\n"
       "cdf_log = {}\n"
       "# csipos draws into name.png.partial (suffix set with -e) and renames each when all are drawn.\n"
       "if (!exists(\"suffix\")) suffix = \"\"\n"

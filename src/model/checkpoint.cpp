@@ -4,8 +4,10 @@
 #include "csipos/core/error.h"
 #include "csipos/core/fields.h"
 
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 
@@ -106,6 +108,49 @@ nn::training_report from_saved(const saved_report& s) {
   return r;
 }
 
+// Version 1 metadata brought to version 2: exactly the fields added since, at the values a
+// version-1 model had; every field version 1 wrote stays required.
+void upgrade_version_1(json& j) {
+  for (const char* key : {"ap", "tx"}) {  // -1 stood for "every AP / TX antenna"
+    if (j.contains(key) && j[key].is_number_integer() && j[key].get<int>() == -1) j[key] = nullptr;
+  }
+  auto& g = j["grid"];
+  if (!g.contains("counts")) {
+    const bool regular = g.contains("shape") && g["shape"].is_array() && !g["shape"].empty();
+    g["counts"] = regular ? g["shape"] : json(pipeline::grid_spec{}.counts);
+  }
+  if (!g.contains("margin_m")) g["margin_m"] = 0.0;
+  if (!j.contains("augmentation")) {
+    const pipeline::augmentation_config off;
+    json_field_writer writer(j["augmentation"]);
+    visit_fields(writer, off);
+  }
+  auto& d = j["data"];
+  if (!d.contains("scenario")) d["scenario"] = "";
+  if (!d.contains("area_min_m")) d["area_min_m"] = json::array();
+  if (!d.contains("area_max_m")) d["area_max_m"] = json::array();
+  auto& r = j["report"];
+  if (!r.contains("train_loss")) r["train_loss"] = json::array();
+  if (!r.contains("learning_rate")) r["learning_rate"] = json::array();
+}
+
+// The saved grid is consistent: D in [1, 3], whole points, a regular grid's shape matching.
+void check_grid(const grid::grid& g, nn::output_kind output, const std::string& where) {
+  if (output != nn::output_kind::probmap && g.points.empty()) return;  // coordinate models have none
+  if (g.num_dims < 1 || g.num_dims > 3) raise("{}: grid num_dims = {}; must be in [1, 3]", where, g.num_dims);
+  const auto d = static_cast<std::size_t>(g.num_dims);
+  if (g.points.empty() || g.points.size() % d != 0) {
+    raise("{}: grid has {} coordinates, not a whole number of {}-D points", where, g.points.size(), d);
+  }
+  if (!g.shape.empty()) {
+    std::size_t cells = 1;
+    for (const int n : g.shape) cells *= static_cast<std::size_t>(std::max(n, 0));
+    if (g.shape.size() != d || cells != g.points.size() / d || g.origin_m.size() != d || g.spacing_m.size() != d) {
+      raise("{}: grid shape [{}] does not match its {} points", where, fmt::join(g.shape, ", "), g.points.size() / d);
+    }
+  }
+}
+
 json metadata_json(const trained_model& m) {
   json j;
   j["format"] = "csipos-model";
@@ -140,21 +185,19 @@ trained_model load_model(const std::filesystem::path& path) {
     raise("cannot read '{}': checkpoint metadata is not valid JSON", path.string());
   }
   const auto where = fmt::format("cannot read '{}': checkpoint metadata", path.string());
-  if (!j.is_object() || j.value("format", "") != "csipos-model") raise("cannot read '{}': not a csipos model", path.string());
-  const int version = j.value("version", 0);
+  if (!j.is_object() || !j.contains("format") || j["format"] != "csipos-model") {
+    raise("cannot read '{}': not a csipos model", path.string());
+  }
+  if (!j.contains("version") || !j["version"].is_number_integer()) raise("{}: 'version' is missing or not a number", where);
+  const auto version = j["version"].get<std::int64_t>();
   if (version != 1 && version != metadata_version) {
     raise("cannot read '{}': checkpoint metadata version {} (this csipos reads versions 1 and {})", path.string(), version,
           metadata_version);
   }
-  const bool keep_missing = version == 1;
-  if (keep_missing) {  // version 1 wrote -1 for "every AP / TX antenna"
-    for (const char* key : {"ap", "tx"}) {
-      if (j.contains(key) && j[key].is_number() && j[key].get<int>() == -1) j[key] = nullptr;
-    }
-  }
   for (const char* key : {"grid", "targets", "data", "report"}) {
     if (!j.contains(key) || !j[key].is_object()) raise("{}: section '{}' is missing", where, key);
   }
+  if (version == 1) upgrade_version_1(j);
   trained_model m{.spec = {},
                   .grid = {},
                   .model = std::move(model),
@@ -165,17 +208,17 @@ trained_model load_model(const std::filesystem::path& path) {
                   .area_max_m = {},
                   .report = {},
                   .target_counts = {}};
-  json_field_reader reader(j, where, keep_missing);
+  json_field_reader reader(j, where);
   visit_fields(reader, m.spec);
   json_field_reader grid_reader(j["grid"], where + ", grid");
   visit_grid_fields(grid_reader, m.grid);
-  if (keep_missing && !j["grid"].contains("counts") && m.grid.is_regular()) m.spec.grid.counts = m.grid.shape;
+  check_grid(m.grid, m.spec.network.output, where);
   json_field_reader count_reader(j["targets"], where + ", targets");
   visit_target_count_fields(count_reader, m.target_counts);
-  json_field_reader data_reader(j["data"], where + ", data", keep_missing);
+  json_field_reader data_reader(j["data"], where + ", data");
   visit_data_fields(data_reader, m);
   saved_report report;
-  json_field_reader report_reader(j["report"], where + ", report", keep_missing);
+  json_field_reader report_reader(j["report"], where + ", report");
   visit_report_fields(report_reader, report);
   m.report = from_saved(report);
   try {

@@ -62,12 +62,12 @@ namespace {
 
 // Refuses a campaign whose files would not fit on the disk before any row is planned: the
 // paths and poses alone are proportional to the rows, so 10^12 rows would fail on memory first.
-void check_disk_space(const io::dataset_header& header, std::size_t rows, const std::filesystem::path& dir) {
+void check_disk_space(const io::dataset_header& header, double rows, const std::filesystem::path& dir) {
   double bytes_per_row = 8.0 * header.num_dims + 8.0;  // position and time
   for (const auto& ap : header.aps) {
     bytes_per_row += 8.0 * header.numerology.num_subcarriers * ap.num_rx * ap.num_tx + 1.0;  // complex64 CSI, valid
   }
-  const double need = bytes_per_row * static_cast<double>(rows);
+  const double need = bytes_per_row * rows;  // in double: the row counts' sum may not fit a size_t
   std::error_code ec;
   auto existing = std::filesystem::absolute(dir, ec);  // the directory may not exist yet
   while (!existing.empty() && !std::filesystem::exists(existing, ec) && existing != existing.parent_path()) {
@@ -83,7 +83,7 @@ void check_disk_space(const io::dataset_header& header, std::size_t rows, const 
       while (b >= 1000 && u < 6) b /= 1000, ++u;
       return fmt::format("{:.3g} {}", b, units[u]);
     };
-    raise("{} rows need about {} in '{}', which has {} free; simulate fewer rows or write elsewhere", rows, size(need),
+    raise("{:.0f} rows need about {} in '{}', which has {} free; simulate fewer rows or write elsewhere", rows, size(need),
           dir.string(), size(available));
   }
 }
@@ -102,7 +102,7 @@ campaign_summary simulate_campaign(const campaign_request& request) {
   if (request.chunk_rows < 1) raise("campaign: chunk_rows must be >= 1");
 
   auto header = header_of(s);
-  check_disk_space(header, request.num_train + request.num_test, request.out_dir);
+  check_disk_space(header, static_cast<double>(request.num_train) + static_cast<double>(request.num_test), request.out_dir);
   std::error_code ec;
   std::filesystem::create_directories(request.out_dir, ec);
   if (ec) raise("cannot create directory '{}': {}", request.out_dir.string(), ec.message());

@@ -48,11 +48,14 @@ grep -q "training_config\|[0-9]\{40\}" "$work/err.txt" && fail "internals in: $(
 refused 2 "--epochs" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --epochs abc
 refused 2 "--threads -1: must be in [1," "$csipos" features --in "$work/lab/test.h5" --out "$work/x.h5" --threads -1
 refused 2 "--ap: value x; must be a whole number >= 0, or all" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --ap x
+refused 2 "--ap: value 4294967296; must be a whole number >= 0, or all" "$csipos" features --in "$work/lab/test.h5" --out "$work/x.h5" --ap 4294967296
 refused 2 "--hidden" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --hidden 1 2
 # Runtime errors: the file and the system's reason.
 refused 1 "cannot read '$work/lab': is a directory, not a file" "$csipos" features --in "$work/lab" --out "$work/x.h5"
 refused 1 "cannot read '$work/lab': is a directory, not a file" "$csipos" inspect "$work/lab"
-refused 1 "cannot create '/proc/x.h5.partial': No such file or directory" "$csipos" features --in "$work/lab/test.h5" --out /proc/x.h5
+if [[ -d /proc/self ]]; then  # a directory where nothing can be created, even by root
+  refused 1 "cannot create '/proc/x.h5.partial': No such file or directory" "$csipos" features --in "$work/lab/test.h5" --out /proc/x.h5
+fi
 refused 1 "rows need about 16.4 PB in '$work/huge'" "$csipos" simulate --scenario lab-los --out "$work/huge" --train 1000000000000
 [[ ! -e "$work/huge" ]] || fail "a refused simulate created its directory"
 [[ "$(sums)" == "$before" ]] || fail "a refused command changed a file"
@@ -104,11 +107,24 @@ grep -q '"seed": 2' "$work/exp/config.json" || fail "the new run's config"
 ls "$work/exp/plots" | grep -q partial && fail "partial plots"
 # A directory that is not a report, or one holding an input, is never replaced.
 mkdir -p "$work/home" && echo "years of work" > "$work/home/thesis.tex"
-refused 1 "holds files that are not a csipos report" "$csipos" experiment "${exp[@]}" --epochs 2 --out "$work/home"
+refused 1 "holds 'thesis.tex', which no csipos report wrote" "$csipos" experiment "${exp[@]}" --epochs 2 --out "$work/home"
 [[ "$(cat "$work/home/thesis.tex")" == "years of work" ]] || fail "a user's directory changed"
-cp -r "$work/mp" "$work/exp/data"
-refused 1 "lies inside '$work/exp'" "$csipos" experiment --train "$work/exp/data/train.h5" --test "$work/mp/test.h5" \
-  --suite multi-point --out "$work/exp" "${small[@]}"
+echo "my notes" > "$work/exp/notes.txt"  # added to a report: the report is no longer only csipos's
+refused 1 "holds 'notes.txt'" "$csipos" experiment "${exp[@]}" --epochs 2 --out "$work/exp"
+rm "$work/exp/notes.txt"
+printf '1,1\n2,2\n1,2\n' > "$work/exp/grid.csv"
+refused 1 "holds 'grid.csv'" "$csipos" experiment "${exp[@]}" --epochs 2 --grid-file "$work/exp/grid.csv" --out "$work/exp"
+rm "$work/exp/grid.csv"
+# An input inside the report directory (its own simulated data) would be deleted by the swap.
+"$csipos" experiment --scenario livingroom-multipoint --train-rows 200 --test-rows 40 --suite multi-point --grid 6 \
+  "${small[@]}" --out "$work/sim" >/dev/null 2>&1 || fail "experiment on a scenario"
+refused 1 "lies inside '$work/sim'" "$csipos" experiment --train "$work/sim/data/train.h5" --test "$work/mp/test.h5" \
+  --suite multi-point --out "$work/sim" "${small[@]}"
+# A quote in the report's path: the plots are drawn all the same.
+"$csipos" experiment "${exp[@]}" --epochs 1 --out "$work/bob's report" >/dev/null 2>&1 || fail "a quote in --out"
+if command -v gnuplot > /dev/null; then
+  [[ -s "$work/bob's report/plots/cdf-multi-point.png" ]] || fail "no plots under a path with a quote"
+fi
 # plots.gp redraws from anywhere.
 if command -v gnuplot > /dev/null; then
   rm "$work/exp/plots/cdf-multi-point.png"

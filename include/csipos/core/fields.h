@@ -19,7 +19,9 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <cstdint>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace csipos {
@@ -203,16 +205,30 @@ class json_field_reader {
         from_json(node, key, inner);
         value = inner;
       }
-    } else if constexpr (detail::is_enum_vector<T>::value) {
-      if (!node.is_array()) raise("{}: field '{}' has the wrong type", where_, key);
+    } else if constexpr (detail::is_vector<T>::value) {
+      if (!node.is_array()) raise("{}: field '{}' has the wrong type (a list)", where_, key);
       value.assign(node.size(), {});
       for (std::size_t i = 0; i < node.size(); ++i) from_json(node[i], key, value[i]);
-    } else {
-      try {
-        node.get_to(value);
-      } catch (const std::exception&) {
-        raise("{}: field '{}' has the wrong type", where_, key);
+    } else if constexpr (std::is_same_v<T, bool>) {
+      if (!node.is_boolean()) raise("{}: field '{}' has the wrong type (true or false)", where_, key);
+      value = node.template get<bool>();
+    } else if constexpr (std::is_integral_v<T>) {
+      // A whole number that fits: 1.9, true or 2^32 for an int is a damaged file, not 1, 1 or 0.
+      bool fits = false;
+      if (node.is_number_unsigned()) {
+        fits = std::in_range<T>(node.template get<std::uint64_t>());
+      } else if (node.is_number_integer()) {
+        fits = std::in_range<T>(node.template get<std::int64_t>());
       }
+      if (!fits) raise("{}: field '{}' = {} is not a whole number in the range of its type", where_, key, node.dump());
+      value = node.is_number_unsigned() ? static_cast<T>(node.template get<std::uint64_t>())
+                                        : static_cast<T>(node.template get<std::int64_t>());
+    } else if constexpr (std::is_floating_point_v<T>) {
+      if (!node.is_number()) raise("{}: field '{}' has the wrong type (a number)", where_, key);
+      value = node.template get<T>();
+    } else {
+      if (!node.is_string()) raise("{}: field '{}' has the wrong type (text)", where_, key);
+      value = node.template get<std::string>();
     }
   }
 

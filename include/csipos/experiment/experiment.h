@@ -28,14 +28,22 @@ namespace csipos::experiment {
 /// for --train/--test files without --suite.
 std::vector<suite> suites_for(const io::dataset_header& header);
 
+/// csipos train's recipe with the paper's features (autocorr, compact).
+inline model::model_spec paper_base() {
+  model::model_spec s;
+  s.input.features.type = features::feature_type::autocorr;
+  return s;
+}
+
 struct experiment_config {
   /// Suites to run, in this order.
   std::vector<suite> suites{all_suites.begin(), all_suites.end()};
   /// Leave out the suites the data cannot support (`--suite paper`) instead of refusing them.
   bool skip_unsupported = true;
   /// Recipe shared by every network: network widths, training, grid, targets, feature options
-  /// (type, AP and TX are set per method).
-  model::model_spec base;
+  /// (AP and TX are set per method; the type is the paper's, autocorr, except in the compare
+  /// suite and the offset-invariant extra rows, which name theirs).
+  model::model_spec base = paper_base();
   /// The grid-sweep suite's K values.
   std::vector<int> sweep_counts{4, 6, 12, 22, 32, 42};
   /// Add the offset-invariant row to each paper suite.

@@ -104,6 +104,30 @@ TEST(fields, a_bad_file_names_the_field) {
               testing::ThrowsMessage<error>(testing::HasSubstr("cfg.json: section 'inner' is missing")));
 }
 
+TEST(fields, numbers_of_the_wrong_kind_are_refused_not_converted) {
+  outer_config c;
+  nlohmann::json good;
+  json_field_writer w(good);
+  visit_fields(w, c);
+  json_field_reader r(good, "f");
+  visit_fields(r, c);
+  for (const nlohmann::json& bad : {nlohmann::json(1.9), nlohmann::json(true), nlohmann::json(4294967296LL), nlohmann::json("3")}) {
+    auto j = good;
+    j["index"] = bad;
+    json_field_reader rb(j, "f");
+    EXPECT_THAT([&] { visit_fields(rb, c); }, testing::ThrowsMessage<error>(testing::HasSubstr("field 'index'"))) << bad.dump();
+  }
+  auto j = good;
+  j["on"] = 1;  // a number for a flag
+  json_field_reader rb(j, "f");
+  EXPECT_THAT([&] { visit_fields(rb, c); }, testing::ThrowsMessage<error>(testing::HasSubstr("field 'on' has the wrong type")));
+  j = good;
+  j["inner"]["size_m"] = 3;  // a whole number is a fine double
+  json_field_reader ri(j, "f");
+  visit_fields(ri, c);
+  EXPECT_EQ(c.inner.size_m, 3.0);
+}
+
 TEST(fields, the_validator_checks_vectors_optionals_and_sections) {
   outer_config c;
   field_validator v("outer_config");

@@ -38,12 +38,21 @@ class staged_directory_test : public testing::Test {
   fs::path root_;
 };
 
+// A report as a run leaves it: written through a staged directory, so it has its manifest.
+void make_report(const fs::path& target, const std::string& text) {
+  staged_directory out(target, {});
+  std::filesystem::create_directories(out.staging() / "plots");
+  std::ofstream(out.staging() / "results.json") << text;
+  std::ofstream(out.staging() / "plots" / "a.png") << text;
+  out.commit();
+}
+
 TEST_F(staged_directory_test, commit_replaces_the_old_report_whole) {
   const auto target = root_ / "report";
-  write(target / "results.json", "old");
-  write(target / "plots" / "stale.png", "old plot");
+  make_report(target, "old");
+  write(target / "plots" / "a.png", "old plot");
   {
-    staged_directory out(target, "results.json", {});
+    staged_directory out(target, {});
     EXPECT_EQ(out.staging().parent_path(), root_);
     write(out.staging() / "results.json", "new");
     EXPECT_EQ(read(target / "results.json"), "old");  // untouched until commit
@@ -51,51 +60,95 @@ TEST_F(staged_directory_test, commit_replaces_the_old_report_whole) {
     EXPECT_EQ(out.final_path("results.json"), target / "results.json");
   }
   EXPECT_EQ(read(target / "results.json"), "new");
-  EXPECT_FALSE(fs::exists(target / "plots" / "stale.png"));  // nothing of the old run is mixed in
-  EXPECT_EQ(std::distance(fs::directory_iterator(root_), fs::directory_iterator{}), 1);  // no staging left
+  EXPECT_FALSE(fs::exists(target / "plots" / "a.png"));  // nothing of the old run is mixed in
+  EXPECT_EQ(read(target / staged_directory::manifest_name), "csipos-report 1\nresults.json\n");
+  EXPECT_FALSE(fs::exists(root_ / ".report.partial"));
 }
 
 TEST_F(staged_directory_test, a_failed_run_leaves_the_target_as_it_was) {
   const auto target = root_ / "report";
-  write(target / "results.json", "old");
+  make_report(target, "old");
   try {
-    staged_directory out(target, "results.json", {});
+    staged_directory out(target, {});
     write(out.staging() / "results.json", "half");
     throw std::runtime_error("training failed");
   } catch (const std::runtime_error&) {
   }
   EXPECT_EQ(read(target / "results.json"), "old");
-  EXPECT_EQ(std::distance(fs::directory_iterator(root_), fs::directory_iterator{}), 1);
+  EXPECT_FALSE(fs::exists(root_ / ".report.partial"));
 }
 
 TEST_F(staged_directory_test, a_new_target_is_created_and_a_killed_runs_staging_is_cleared) {
   const auto target = root_ / "new";
   write(root_ / ".new.partial" / "junk", "from a killed run");
-  staged_directory out(target, "results.json", {});
+  staged_directory out(target, {});
   EXPECT_FALSE(fs::exists(out.staging() / "junk"));
   write(out.staging() / "results.json", "new");
   out.commit();
   EXPECT_EQ(read(target / "results.json"), "new");
 }
 
-TEST_F(staged_directory_test, refuses_what_it_would_destroy) {
-  write(root_ / "home" / "thesis.tex", "years of work");
-  EXPECT_THAT([&] { staged_directory(root_ / "home", "results.json", {}); },
-              testing::ThrowsMessage<error>(HasSubstr("holds files that are not a csipos report (no results.json)")));
-  EXPECT_EQ(read(root_ / "home" / "thesis.tex"), "years of work");
-  write(root_ / "report" / "results.json", "old");
-  write(root_ / "report" / "data" / "train.h5", "data");
-  const fs::path inputs[] = {root_ / "report" / "data" / "train.h5"};
-  EXPECT_THAT([&] { staged_directory(root_ / "report/", "results.json", inputs); },
-              testing::ThrowsMessage<error>(HasSubstr("lies inside")));
-  write(root_ / "file", "x");
-  EXPECT_THAT([&] { staged_directory(root_ / "file", "results.json", {}); },
-              testing::ThrowsMessage<error>(HasSubstr("exists and is not a directory")));
-  EXPECT_THAT([&] { staged_directory(root_ / "missing" / "report", "results.json", {}); },
-              testing::ThrowsMessage<error>(HasSubstr("does not exist")));
-  // An empty directory is fine: nothing to lose.
+TEST_F(staged_directory_test, refuses_a_directory_holding_anything_no_run_wrote) {
+  // Someone else's results.json, a user's notes added to a real report: both would be lost.
+  write(root_ / "proj" / "results.json", "another tool");
+  write(root_ / "proj" / "thesis.tex", "years of work");
+  EXPECT_THAT([&] { staged_directory(root_ / "proj", {}); },
+              testing::ThrowsMessage<error>(HasSubstr("which no csipos report wrote")));
+  make_report(root_ / "report", "r");
+  write(root_ / "report" / "plots" / "notes.txt", "my notes");
+  EXPECT_THAT([&] { staged_directory(root_ / "report", {}); },
+              testing::ThrowsMessage<error>(HasSubstr("holds 'plots/notes.txt'")));
+  EXPECT_EQ(read(root_ / "report" / "plots" / "notes.txt"), "my notes");
+  // A report of an earlier version (no manifest) may be replaced when it holds only what such a
+  // report holds.
+  write(root_ / "old" / "results.json", "r");
+  write(root_ / "old" / "config.json", "c");
+  write(root_ / "old" / "plots" / "cdf-x.png", "p");
+  const std::string legacy[] = {"results.json", "config.json", "plots/*.png"};
+  staged_directory(root_ / "old", {}, legacy);
+  write(root_ / "old" / "plots" / "sub" / "x.png", "p");  // '*' does not cross directories
+  EXPECT_THAT([&] { staged_directory(root_ / "old", {}, legacy); },
+              testing::ThrowsMessage<error>(HasSubstr("holds 'plots/sub/x.png'")));
+  // An empty directory holds nothing to lose.
   fs::create_directories(root_ / "empty");
-  staged_directory ok(root_ / "empty", "results.json", {});
+  staged_directory(root_ / "empty", {});
+}
+
+TEST_F(staged_directory_test, refuses_what_it_cannot_replace_safely) {
+  make_report(root_ / "report", "r");
+  write(root_ / "report" / "data" / "train.h5", "data");
+  EXPECT_THAT([&] { staged_directory(root_ / "report", {}); }, testing::ThrowsMessage<error>(HasSubstr("data/train.h5")));
+  fs::remove(root_ / "report" / "data" / "train.h5");
+  write(root_ / "input.h5", "data");
+  fs::create_symlink(root_ / "input.h5", root_ / "report" / "link.h5");
+  EXPECT_THAT([&] { staged_directory(root_ / "report", {}); }, testing::ThrowsMessage<error>(HasSubstr("holds 'link.h5'")));
+  fs::remove(root_ / "report" / "link.h5");
+  {  // a report whose run simulated its data: the data is the report's, and may not be an input
+    staged_directory out(root_ / "report", {});
+    write(out.staging() / "data" / "train.h5", "data");
+    out.commit();
+  }
+  const fs::path inputs[] = {root_ / "report" / "data" / "train.h5"};
+  EXPECT_THAT([&] { staged_directory(root_ / "report/", inputs); }, testing::ThrowsMessage<error>(HasSubstr("lies inside")));
+  write(root_ / "file", "x");
+  EXPECT_THAT([&] { staged_directory(root_ / "file", {}); },
+              testing::ThrowsMessage<error>(HasSubstr("exists and is not a directory")));
+  EXPECT_THAT([&] { staged_directory(root_ / "missing" / "report", {}); },
+              testing::ThrowsMessage<error>(HasSubstr("does not exist")));
+  // The current directory, or a directory above it: replacing it would pull the floor away.
+  const auto cwd = fs::current_path();
+  fs::current_path(root_ / "report" / "data");
+  EXPECT_THAT([&] { staged_directory(root_ / "report", {}); },
+              testing::ThrowsMessage<error>(HasSubstr("is the current directory or holds it")));
+  EXPECT_THAT([&] { staged_directory(".", {}); }, testing::ThrowsMessage<error>(HasSubstr("current directory")));
+  fs::current_path(cwd);
+}
+
+TEST_F(staged_directory_test, two_runs_into_one_directory_exclude_each_other) {
+  staged_directory first(root_ / "report", {});
+  EXPECT_THAT([&] { staged_directory(root_ / "report", {}); },
+              testing::ThrowsMessage<error>(HasSubstr("another csipos run is writing")));
+  EXPECT_TRUE(fs::exists(first.staging()));  // the second did not clear the first's staging
 }
 
 }  // namespace

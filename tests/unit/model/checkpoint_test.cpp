@@ -32,7 +32,7 @@ class checkpoint_test : public testing::Test {
                         .delay = features::delay_method::ifft,
                         .num_taps = 8,
                         .first_tap = -1,
-                        .per_tx = false,
+                        .per_tx = true,
                         .compact = false};
     s.input.ap = 1;
     s.input.tx = 0;
@@ -102,6 +102,16 @@ TEST_F(checkpoint_test, version_1_metadata_still_loads) {
   EXPECT_EQ(m.spec.grid.margin_m, 0.0);
   EXPECT_EQ(m.spec.augmentation, pipeline::augmentation_config{});
   EXPECT_EQ(m.spec.training, model_->spec.training);
+  // Only the fields added since version 1 may be missing from it: a version-1 file without its
+  // features would otherwise load with today's defaults and compute the wrong features.
+  auto no_features = j;
+  no_features.erase("features");
+  EXPECT_THAT([&] { load_model(resave(no_features, "v1-no-features.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("section 'features' is missing")));
+  auto no_rx = j;
+  no_rx["data"].erase("num_rx");
+  EXPECT_THAT([&] { load_model(resave(no_rx, "v1-no-rx.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("field 'num_rx' is missing")));
   // Version 2 has no such leniency: a missing field is an error.
   j["version"] = 2;
   EXPECT_THAT([&] { load_model(resave(j, "v2-missing.ckpt")); },
@@ -117,6 +127,28 @@ TEST_F(checkpoint_test, bad_metadata_names_the_field) {
   j["targets"]["outside"] = "clip";
   EXPECT_THAT([&] { load_model(resave(j, "outside.ckpt")); },
               testing::ThrowsMessage<error>(HasSubstr("targets: field 'outside': unknown")));
+  // Numbers of the wrong kind are damage, not values: 0.7 is not AP 0, 2^32 is not 0, true is not 1.
+  for (const auto& [key, bad] : std::vector<std::pair<std::string, nlohmann::json>>{
+           {"ap", 0.7}, {"ap", 4294967296LL}, {"ap", true}}) {
+    j = metadata();
+    j[key] = bad;
+    EXPECT_THAT([&] { load_model(resave(j, "type.ckpt")); },
+                testing::ThrowsMessage<error>(HasSubstr("field 'ap' = ")))
+        << bad.dump();
+  }
+  j = metadata();
+  j["report"]["num_train"] = -5;
+  EXPECT_THAT([&] { load_model(resave(j, "neg.ckpt")); }, testing::ThrowsMessage<error>(HasSubstr("'num_train' = -5")));
+  j = metadata();
+  j["grid"]["num_dims"] = 0;  // once a division by zero
+  EXPECT_THAT([&] { load_model(resave(j, "dims.ckpt")); }, testing::ThrowsMessage<error>(HasSubstr("grid num_dims = 0")));
+  j = metadata();
+  j["grid"]["shape"] = {3, 3};
+  EXPECT_THAT([&] { load_model(resave(j, "shape.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("grid shape [3, 3] does not match its 20 points")));
+  j = metadata();
+  j["version"] = "2";
+  EXPECT_THAT([&] { load_model(resave(j, "vs.ckpt")); }, testing::ThrowsMessage<error>(HasSubstr("'version' is missing or not a number")));
   j = metadata();
   j["version"] = 7;
   EXPECT_THAT([&] { load_model(resave(j, "v7.ckpt")); },
