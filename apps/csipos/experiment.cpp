@@ -157,7 +157,7 @@ void add_experiment_command(CLI::App& app) {
   cli_field_binder fields(*cmd, {"type", "per_tx", "output"});
   experiment::visit_fields(fields, o->config);
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
-  cmd->add_flag("--cdf-log", o->plots.cdf_log_x, "error CDFs on a log axis (default: linear, up to the largest p99)");
+  cmd->add_flag("--cdf-log", o->plots.cdf_log_x, "error CDFs on a log axis (default: linear, up to 1.15 x the largest p95)");
   cmd->callback([o] { run_experiment_command(*o); });
 }
 

@@ -171,10 +171,11 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
         "unset style\nset ytics scale default autofreq\nset xrange [*:*]\nset yrange [*:*]\nunset grid\nset grid ytics\n"
         "unset xlabel\nset key default\n",
         quoted(to_string(in_suite) + ": distance errors on the test set"), ms.size() - 1, bars_file);
-    // CDFs on a linear axis up to the largest 99th percentile (the tail beyond it would squeeze
-    // the curves into the left edge); cdf_log = 1 shows the whole range on a log axis.
+    // CDFs on a linear axis up to 1.15 x the largest 95th percentile, where the worst method
+    // reaches 0.95 (the longest tails would squeeze the curves into the left edge); cdf_log = 1
+    // shows the whole range on a log axis.
     std::string cdf_plot;
-    double x99 = 0.0, x_min = std::numeric_limits<double>::infinity();
+    double x95 = 0.0, x_min = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < ms.size(); ++i) {
       auto e = ms[i]->errors;
       std::sort(e.begin(), e.end());
@@ -183,7 +184,7 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
         rows += fmt::format("{:.5f}\t{:.5f}\n", 100 * e[k], static_cast<double>(k + 1) / static_cast<double>(e.size()));
         if (e[k] > 0) x_min = std::min(x_min, 100 * e[k]);
       }
-      if (!e.empty()) x99 = std::max(x99, 100 * e[std::min(e.size() - 1, (99 * e.size()) / 100)]);
+      x95 = std::max(x95, 100 * ms[i]->summary.p95_m);
       // gnuplot cycles 8 colours: later methods get dashes so no two lines look alike.
       cdf_plot += fmt::format("{}{} using 1:2 with lines lw 2 dt {} title {}", i ? ", " : "",
                               data_file(fmt::format("cdf-{}-{}.dat", s, i), rows), 1 + i / 8, quoted(ms[i]->name));
@@ -194,7 +195,7 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
         "set key outside right top noenhanced\nset yrange [0:1]\nset ytics 0.1\n"
         "if (cdf_log) {{ set logscale x; set xrange [{:.4g}:*] }} else {{ set xrange [0:{:.4g}] }}\n"
         "plot {}\nunset logscale x\nset xrange [*:*]\nunset yrange\nset ytics autofreq\nunset xlabel\nunset ylabel\nset key default\n",
-        quoted(to_string(in_suite) + ": error CDF"), std::isfinite(x_min) ? x_min : 0.1, x99 > 0 ? 1.05 * x99 : 1.0, cdf_plot);
+        quoted(to_string(in_suite) + ": error CDF"), std::isfinite(x_min) ? x_min : 0.1, x95 > 0 ? 1.15 * x95 : 1.0, cdf_plot);
     // Ground truth vs. estimates (Fig. 12): the first single map, the stacked net, Gaussian conflation.
     if (d >= 2 && in_suite != suite::grid_sweep) {
       std::vector<const method_result*> picks;

@@ -19,8 +19,8 @@ std::string results_json(const experiment_report& report);
 std::string results_markdown(const experiment_report& report, const std::vector<std::string>& plots);
 
 struct plot_options {
-  /// Error CDFs on a log axis over the whole range, instead of a linear one up to the largest
-  /// 99th percentile (DIR/plots/plots.gp has the same switch, `cdf_log`).
+  /// Error CDFs on a log axis over the whole range, instead of a linear one up to 1.15 x the
+  /// largest 95th percentile (DIR/plots/plots.gp has the same switch, `cdf_log`).
   bool cdf_log_x = false;
 };
 
