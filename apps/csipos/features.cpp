@@ -58,6 +58,7 @@ void run_features(const features_options& o) {
   fh.compact = config.compact;
   fh.num_dims = h.num_dims;
   fh.source = o.in;
+  fh.source_fingerprint = io::dataset_fingerprint(reader);
   if (aps.size() == 1 && config.per_tx) {
     fh.row_shape = {static_cast<std::size_t>(fh.num_tx), extractor.features_per_tx(0)};
   } else {

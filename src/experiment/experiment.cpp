@@ -398,6 +398,8 @@ experiment_report run_experiment(const io::dataset_reader& train, const io::data
   rep.scenario = h.scenario.empty() ? train.path().stem().string() : h.scenario;
   rep.train_file = train.path().string();
   rep.test_file = test.path().string();
+  rep.train_fingerprint = io::dataset_fingerprint(train);
+  rep.test_fingerprint = io::dataset_fingerprint(test);
   rep.num_train = train.num_samples();
   rep.num_test = test.num_samples();
   rep.grid = config.base.grid.counts;

@@ -81,6 +81,8 @@ std::string results_json(const experiment_report& r) {
   j["suites"] = suites;
   j["train_file"] = r.train_file;
   j["test_file"] = r.test_file;
+  j["train_fingerprint"] = r.train_fingerprint;
+  j["test_fingerprint"] = r.test_fingerprint;
   j["elapsed_s"] = r.elapsed_s;
   return j.dump(2) + "\n";
 }

@@ -115,6 +115,8 @@ struct example_maps {
 
 struct experiment_report {
   std::string scenario, train_file, test_file;
+  /// io::dataset_fingerprint of the two files: what the numbers were measured on.
+  std::string train_fingerprint, test_fingerprint;
   std::size_t num_train = 0, num_test = 0;
   std::vector<int> grid;
   std::vector<suite> suites;

@@ -28,8 +28,9 @@ struct feature_file_header {
   int num_dims = 2;
   /// Shape of one row of /features: {F} or {MT, F_m}.
   std::vector<std::size_t> row_shape;
-  /// The dataset the features came from.
-  std::string source;
+  /// The dataset the features came from, and its io::dataset_fingerprint (attribute
+  /// source_fingerprint; empty in files written before it existed).
+  std::string source{}, source_fingerprint{};
 };
 
 class feature_writer {

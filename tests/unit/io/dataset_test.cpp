@@ -79,6 +79,18 @@ TEST(dataset, same_content_gives_byte_identical_files) {
   EXPECT_EQ(file_bytes(dir / "a.h5"), file_bytes(dir / "b.h5"));
 }
 
+TEST(dataset, a_failed_rename_names_the_file_and_leaves_no_partial) {
+  temp_dir dir("dataset");
+  const auto header = testing_support::small_header();
+  dataset_writer writer(dir / "a.h5", header);
+  writer.append(testing_support::random_chunk(header, 3, 1));
+  // The name became a non-empty directory while the file was written: rename(2) fails.
+  std::filesystem::create_directories(dir / "a.h5" / "x");
+  EXPECT_THAT([&] { writer.commit(); }, testing::ThrowsMessage<error>(testing::HasSubstr("a.h5")));
+  EXPECT_FALSE(std::filesystem::exists(dir / "a.h5.partial"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "a.h5" / "x"));
+}
+
 TEST(dataset, uncommitted_writer_leaves_no_file_and_keeps_the_old_one) {
   temp_dir dir("dataset");
   const auto header = testing_support::small_header();
