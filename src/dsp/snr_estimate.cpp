@@ -35,11 +35,12 @@ snr_estimate estimate_snr(std::span<const cf32> csi, const ofdm_numerology& nume
       total_power += std::norm(h(i));
       ++num_values;
     }
-    const double slope = std::arg(slope_sum);
+    // One rotation per antenna pair, not two sincos per tone.
+    const cf64 forward = std::polar(1.0, std::arg(slope_sum)), backward = std::conj(forward);
     for (int i : used) {
       if (i < 1 || i + 1 >= numerology.num_subcarriers || !trained[i - 1] || !trained[i + 1]) continue;
-      const cf64 prev = h(i - 1) * std::polar(1.0, slope);
-      const cf64 next = h(i + 1) * std::polar(1.0, -slope);
+      const cf64 prev = h(i - 1) * forward;
+      const cf64 next = h(i + 1) * backward;
       difference_power += std::norm(prev - 2.0 * h(i) + next);
       ++num_differences;
     }
