@@ -1,12 +1,19 @@
 // SPDX-License-Identifier: MIT
 // Feature extraction kernels: AP-samples/s for MR = 4, MT = 2, W = 256, C = 64 for each feature
-// type on 1 and 2 threads, and the machine's cgemm rate on the LS transform's own shape (the
-// roofline denominator: FLOPs per sample / cgemm FLOP/s).
+// type on 1 and 2 threads, and the machine's rates for the limit of each type, measured on the
+// kernels' own shapes in the same run: cgemm on the LS transform's shape, FFTW on the
+// autocorrelation's 8 x 128 2-D and the 256-point 1-D transforms (GFLOP/s at 5 N log2 N), and a
+// STREAM-like copy (GB/s, read + write) on 1 and 2 threads.
 #include "csipos/core/rng.h"
+#include "csipos/core/parallel.h"
+#include "csipos/dsp/dft.h"
 #include "csipos/dsp/gemm.h"
 #include "csipos/features/extractor.h"
 
 #include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstring>
 
 namespace csipos::features {
 namespace {
@@ -58,6 +65,49 @@ void bm_cgemm_rate(benchmark::State& state) {
       8.0 * m * nn * k * static_cast<double>(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
 }
 BENCHMARK(bm_cgemm_rate)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// FFTW on `rows` x `cols` transforms (rows = 1: 1-D) as the extractor runs them: each thread
+// transforms its own few arrays, which stay in its cache, 256 times per iteration. Reports
+// GFLOP/s by the 5 N log2 N convention.
+void bm_fft_rate(benchmark::State& state) {
+  const auto rows = static_cast<std::size_t>(state.range(0)), cols = static_cast<std::size_t>(state.range(1));
+  const int threads = static_cast<int>(state.range(2));
+  const std::size_t n = rows * cols, per_thread = 4, reps = 256;
+  const auto fft = dsp::make_dft_fftw();
+  const std::size_t dims2[2] = {rows, cols}, dims1[1] = {cols};
+  const std::span<const std::size_t> dims = rows > 1 ? std::span<const std::size_t>(dims2) : std::span<const std::size_t>(dims1);
+  std::vector<std::vector<cf32>> data(static_cast<std::size_t>(threads), std::vector<cf32>(per_thread * n, cf32(0.5f, -0.25f)));
+  for (auto& d : data) fft->transform(d, d, dims, dsp::dft_direction::forward);  // plans made before timing
+  for (auto _ : state) {
+    parallel_for(static_cast<std::size_t>(threads), threads, [&](std::size_t t) {
+      auto& d = data[t];
+      for (std::size_t r = 0; r < reps; ++r) {
+        fft->transform(d, d, dims, r % 2 ? dsp::dft_direction::inverse : dsp::dft_direction::forward);
+      }
+    });
+    benchmark::DoNotOptimize(data.data());
+  }
+  const double flops = 5.0 * static_cast<double>(n) * std::log2(static_cast<double>(n)) *
+                       static_cast<double>(per_thread * reps * static_cast<std::size_t>(threads));
+  state.counters["GFLOP/s"] = benchmark::Counter(flops * static_cast<double>(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
+}
+BENCHMARK(bm_fft_rate)->Args({8, 128, 1})->Args({8, 128, 2})->Args({1, 256, 1})->Args({1, 256, 2})
+    ->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Memory bandwidth: a 256 MB copy (read + write counted), split over range(0) threads.
+void bm_stream_copy(benchmark::State& state) {
+  const std::size_t bytes = 256u << 20;
+  const int threads = static_cast<int>(state.range(0));
+  std::vector<char> a(bytes, 1), b(bytes, 0);
+  const std::size_t per = bytes / static_cast<std::size_t>(threads);
+  for (auto _ : state) {
+    parallel_for(static_cast<std::size_t>(threads), threads, [&](std::size_t t) { std::memcpy(b.data() + t * per, a.data() + t * per, per); });
+    benchmark::DoNotOptimize(b.data());
+  }
+  state.counters["GB/s"] = benchmark::Counter(2.0 * bytes * static_cast<double>(state.iterations()) / 1e9,
+                                              benchmark::Counter::kIsRate);
+}
+BENCHMARK(bm_stream_copy)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace csipos::features

@@ -4,9 +4,11 @@
 #   - start-up: `csipos --version`, `csipos inspect` (the front end, no LibTorch) next to
 #     `csipos-model --version` (what every command paid before the split: LibTorch's loading);
 #   - `csipos features` file to file on 4,000 rows of lab-los (one AP, 4 x 2, VHT80) next to the
-#     NumPy + h5py peer doing the same file to file (bench/peers/features_peer.py --in/--out, its
-#     interpreter and imports included), and the kernel's own rate on 2 threads (bench_features),
-#     the limit a file-to-file run can approach.
+#     fair NumPy/SciPy + h5py peer doing the same file to file (bench/peers/features_peer.py
+#     --in/--out, its interpreter and imports included, csipos's allocator policy, best of 1 and 2
+#     threads), and the limit of a file-to-file run: the start-up of `csipos --version` plus the
+#     rows at the kernel's limit on 2 cores (bench/feature_limits.py, rates measured in this run).
+# Prints a markdown section (bench/run_all.sh collects it into bench/results.md).
 #   bash bench/run_cli_bench.sh [BUILD_DIR]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -15,16 +17,20 @@ runs=${RUNS:-7}
 csipos=$build/apps/csipos/csipos
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
 
 "$csipos" simulate --scenario lab-los --out "$work/lab" --train 1 --test 4000 >/dev/null 2>&1
-"$build/bench/bench_features" --benchmark_filter='bm_extract/(autocorr_ls|autocorr_freq)/2' \
+/usr/bin/python3 -c "import sys; sys.path.insert(0, '$here'); import feature_limits; print(feature_limits.RATE_FILTER)" > "$work/filter"
+"$build/bench/bench_features" --benchmark_filter="bm_extract/(autocorr_ls|autocorr_freq)/2|$(cat "$work/filter")" \
   --benchmark_repetitions=3 --benchmark_report_aggregates_only=true --benchmark_format=json \
   > "$work/kernel.json" 2>/dev/null
 
-/usr/bin/python3 - "$csipos" "$build/apps/csipos/csipos-model" "$work" "$here/peers/features_peer.py" "$runs" <<'PY'
+PYTHONPATH="$here" /usr/bin/python3 - "$csipos" "$build/apps/csipos/csipos-model" "$work" "$here/peers/features_peer.py" "$runs" <<'PY'
 import json, statistics, subprocess, sys, time
+from feature_limits import medians_by_name, seconds_per_sample
 csipos, model, work, peer, runs = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], int(sys.argv[5])
 test = f"{work}/lab/test.h5"
+rows = 4000
 
 def wall(cmd):
     t = time.perf_counter()
@@ -35,18 +41,26 @@ def median(cmd):
     wall(cmd)  # warm the page cache
     return statistics.median(wall(cmd) for _ in range(runs))
 
-print(f"start-up, process start to exit, median of {runs} [ms]")
+print(f"## Command line, process start to exit (medians of {runs})\n")
+print("| command | ms |\n|---|---|")
+startup = {}
 for name, cmd in [("csipos --version", [csipos, "--version"]),
-                  ("csipos inspect test.h5", [csipos, "inspect", test]),
+                  ("csipos inspect test.h5 (4,000 rows)", [csipos, "inspect", test]),
                   ("csipos-model --version (LibTorch loaded)", [model, "--version"])]:
-    print(f"  {name:<42}{1000 * median(cmd):8.1f}")
+    startup[name] = median(cmd)
+    print(f"| `{name}` | {1000 * startup[name]:.1f} |")
 
-kernel = {b["run_name"].split("/")[1]: b["items_per_second"] for b in json.load(open(f"{work}/kernel.json"))["benchmarks"]
-          if b.get("aggregate_name") == "median"}
-print(f"features on 4,000 rows (AP-samples/s), file to file, median of {runs}")
-print(f"  {'type':<15}{'csipos':>10}{'NumPy peer':>12}{'ratio':>8}{'kernel, 2 thr':>15}{'of kernel':>11}")
+med = medians_by_name(json.load(open(f"{work}/kernel.json")))
+print(f"\n## `csipos features` file to file, 4,000 lab-los rows (AP-samples/s, medians of {runs})\n")
+print("| type | csipos | fair peer (best of 1, 2 thr) | ratio | kernel, 2 thr | limit of a run | csipos / limit |")
+print("|---|---|---|---|---|---|---|")
 for t, k in [("autocorr", "autocorr_ls"), ("autocorr-freq", "autocorr_freq")]:
     c = median([csipos, "features", "--in", test, "--out", f"{work}/c.h5", "--type", t])
-    p = median(["/usr/bin/python3", peer, "--in", test, "--out", f"{work}/p.h5", "--type", t])
-    print(f"  {t:<15}{4000 / c:>10.0f}{4000 / p:>12.0f}{p / c:>7.1f}x{kernel[k]:>15.0f}{100 * 4000 / c / kernel[k]:>10.0f}%")
+    p = min(median(["/usr/bin/python3", peer, "--in", test, "--out", f"{work}/p.h5", "--type", t, "--threads", str(th)])
+            for th in (1, 2))
+    kernel = med[f"bm_extract/{k}/2/real_time"]["items_per_second"]
+    limit = rows / (startup["csipos --version"] + rows * seconds_per_sample(k, med))
+    print(f"| {t} | {rows / c:,.0f} | {rows / p:,.0f} | {p / c:.1f}x | {kernel:,.0f} | {limit:,.0f} | {100 * rows / c / limit:.0f} % |")
+print("\nThe limit of a run: the start-up of `csipos --version` plus 4,000 rows at the kernel's limit on 2 cores "
+      "(bench/feature_limits.py); reading the CSI and writing the features are inside the kernel's limit at the copy rate.")
 PY

@@ -12,7 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
   clang libclang-rt-14-dev
-  python3-numpy python3-torch python3-h5py
+  python3-numpy python3-torch python3-h5py python3-scipy
 )
 
 missing=()

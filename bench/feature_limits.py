@@ -1,0 +1,37 @@
+# SPDX-License-Identifier: MIT
+"""The limit of each feature type on this machine (MR = 4, MT = 2, W = 256, C = 64), from the rates
+bench_features measured in the same run: each stage's FLOPs at its own measured rate (cgemm on
+the LS shape, in-cache FFTW 8 x 128 2-D and 256-point 1-D, 5 N log2 N FLOPs per FFT) plus the
+bytes moved (16 KB of CSI in, the features out) at the copy rate, all on 2 threads. Used by
+run_features_bench.sh and run_cli_bench.sh."""
+
+KERNELS = {"autocorr_ls": 4096, "autocorr_ifft": 4096, "autocorr_freq": 4096, "beamspace_ls": 512}  # reals per sample
+RATE_FILTER = "bm_cgemm_rate/2|bm_fft_rate/8/128/2|bm_fft_rate/1/256/2|bm_stream_copy/2"
+
+
+def rates(medians):
+    """(cgemm, fft 2-D, fft 1-D) FLOP/s and copy B/s from Google Benchmark medians by run name."""
+    return (medians["bm_cgemm_rate/2/real_time"]["GFLOP/s"] * 1e9,
+            medians["bm_fft_rate/8/128/2/real_time"]["GFLOP/s"] * 1e9,
+            medians["bm_fft_rate/1/256/2/real_time"]["GFLOP/s"] * 1e9,
+            medians["bm_stream_copy/2/real_time"]["GB/s"] * 1e9)
+
+
+def seconds_per_sample(kernel, medians):
+    gemm, fft2, fft1, copy = rates(medians)
+    ls = 8 * 8 * 64 * 242 / gemm                   # LS delay transform: [8 x 242] x [242 x 64] complex
+    acf = 4 * 5 * 1024 * 10 / fft2                 # per TX: forward and inverse 8 x 128 2-D FFT
+    ifft = 8 * 5 * 256 * 8 / fft1                  # one 256-point IFFT per antenna pair
+    lags = 16 * 256 * 2 * 8 / gemm                 # autocorr-freq: 16 (RX, RX') products per tone and TX
+    lag_ifft = 16 * 5 * 256 * 8 / fft1             # ... then 2 MR lag rows per TX through a 256-point IFFT
+    moved = (256 * 8 * 8 + 4 * KERNELS[kernel]) / copy
+    return moved + {
+        "autocorr_ls": ls + acf,
+        "autocorr_ifft": ifft + acf,
+        "autocorr_freq": lags + lag_ifft,
+        "beamspace_ls": ls + 2 * 64 * 5 * 4 * 2 / fft1,
+    }[kernel]
+
+
+def medians_by_name(benchmark_json):
+    return {b["run_name"]: b for b in benchmark_json["benchmarks"] if b.get("aggregate_name") == "median"}

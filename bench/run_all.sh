@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# One benchmark report: runs the capability benchmarks whose peers have been made fair (issue 14)
+# and writes bench/results.md - per capability csipos, the fair peer, the ratio, the limit on this
+# machine and the share of it, medians of RUNS (default 5), with the CPU, the date and the commit.
+#   bash bench/run_all.sh [BUILD_DIR]
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+build=${1:-$here/../build}
+export RUNS=${RUNS:-5}
+out=$here/results.md
+tmp=$(mktemp "$here/.results.md.XXXXXX")
+trap 'rm -f "$tmp"' EXIT
+cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
+{
+  echo "# csipos benchmarks"
+  echo
+  echo "Written by \`bash bench/run_all.sh\` on $(date -u +%Y-%m-%d) at commit $(git -C "$here/.." rev-parse --short HEAD 2>/dev/null || echo unknown):"
+  echo "$cpu, $(nproc) cores, $(free -g | awk '/^Mem:/ {print $2}') GB RAM. Medians of $RUNS runs; ratios are csipos / peer,"
+  echo "measured in the same run. Peers: \`bench/peers/\`, each written as a competent NumPy/SciPy/PyTorch user would"
+  echo "(single precision, vectorised, warmed up, the allocator policy csipos uses, the best of 1 and 2 threads)."
+  echo
+  bash "$here/run_features_bench.sh" "$build"
+  echo
+  bash "$here/run_cli_bench.sh" "$build"
+  echo
+  echo "## Not in this report yet"
+  echo
+  echo "The simulator (\`run_sim_bench.sh\`), batch-1 inference (\`run_nn_bench.sh\`, \`run_locate_bench.sh\`),"
+  echo "training (\`run_train_bench.sh\`) and capture parsing (\`run_parse_bench.sh\`) still compare against their"
+  echo "earlier peers, whose setups issue 14 lists as unfair; their figures in docs/ are not quoted here until"
+  echo "their peers have been reviewed."
+} > "$tmp"
+mv "$tmp" "$out"
+trap - EXIT
+echo "wrote $out"
