@@ -67,7 +67,8 @@ void bm_cgemm_rate(benchmark::State& state) {
 BENCHMARK(bm_cgemm_rate)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // FFTW on `rows` x `cols` transforms (rows = 1: 1-D) as the extractor runs them: each thread
-// transforms its own few arrays, which stay in its cache, 256 times per iteration. Reports
+// transforms its own few arrays, which stay in its cache, 256 times per iteration, forward and
+// inverse in turn, out of place from an input that never changes (so no value grows). Reports
 // GFLOP/s by the 5 N log2 N convention.
 void bm_fft_rate(benchmark::State& state) {
   const auto rows = static_cast<std::size_t>(state.range(0)), cols = static_cast<std::size_t>(state.range(1));
@@ -76,16 +77,19 @@ void bm_fft_rate(benchmark::State& state) {
   const auto fft = dsp::make_dft_fftw();
   const std::size_t dims2[2] = {rows, cols}, dims1[1] = {cols};
   const std::span<const std::size_t> dims = rows > 1 ? std::span<const std::size_t>(dims2) : std::span<const std::size_t>(dims1);
-  std::vector<std::vector<cf32>> data(static_cast<std::size_t>(threads), std::vector<cf32>(per_thread * n, cf32(0.5f, -0.25f)));
-  for (auto& d : data) fft->transform(d, d, dims, dsp::dft_direction::forward);  // plans made before timing
+  const std::vector<cf32> in(per_thread * n, cf32(0.5f, -0.25f));
+  std::vector<std::vector<cf32>> out(static_cast<std::size_t>(threads), std::vector<cf32>(per_thread * n));
+  for (auto& o : out) {  // both plans made before timing
+    fft->transform(in, o, dims, dsp::dft_direction::forward);
+    fft->transform(in, o, dims, dsp::dft_direction::inverse);
+  }
   for (auto _ : state) {
     parallel_for(static_cast<std::size_t>(threads), threads, [&](std::size_t t) {
-      auto& d = data[t];
       for (std::size_t r = 0; r < reps; ++r) {
-        fft->transform(d, d, dims, r % 2 ? dsp::dft_direction::inverse : dsp::dft_direction::forward);
+        fft->transform(in, out[t], dims, r % 2 ? dsp::dft_direction::inverse : dsp::dft_direction::forward);
       }
     });
-    benchmark::DoNotOptimize(data.data());
+    benchmark::DoNotOptimize(out.data());
   }
   const double flops = 5.0 * static_cast<double>(n) * std::log2(static_cast<double>(n)) *
                        static_cast<double>(per_thread * reps * static_cast<std::size_t>(threads));

@@ -15,7 +15,7 @@ cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
 {
   echo "# csipos benchmarks"
   echo
-  echo "Written by \`bash bench/run_all.sh\` on $(date -u +%Y-%m-%d) at commit $(git -C "$here/.." rev-parse --short HEAD 2>/dev/null || echo unknown):"
+  echo "Written by \`bash bench/run_all.sh\` on $(date -u +%Y-%m-%d) at $(git -C "$here/.." describe --always --dirty 2>/dev/null || echo "an unknown commit") (the build in \`$build\`):"
   echo "$cpu, $(nproc) cores, $(free -g | awk '/^Mem:/ {print $2}') GB RAM. Medians of $RUNS runs; ratios are csipos / peer,"
   echo "measured in the same run. Peers: \`bench/peers/\`, each written as a competent NumPy/SciPy/PyTorch user would"
   echo "(single precision, vectorised, warmed up, the allocator policy csipos uses, the best of 1 and 2 threads)."
@@ -24,13 +24,16 @@ cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
   echo
   bash "$here/run_cli_bench.sh" "$build"
   echo
+  bash "$here/run_sim_bench.sh" "$build"
+  echo
   echo "## Not in this report yet"
   echo
-  echo "The simulator (\`run_sim_bench.sh\`), batch-1 inference (\`run_nn_bench.sh\`, \`run_locate_bench.sh\`),"
+  echo "Batch-1 inference (\`run_nn_bench.sh\`, \`run_locate_bench.sh\`),"
   echo "training (\`run_train_bench.sh\`) and capture parsing (\`run_parse_bench.sh\`) still compare against their"
   echo "earlier peers, whose setups issue 14 lists as unfair; their figures in docs/ are not quoted here until"
   echo "their peers have been reviewed."
 } > "$tmp"
+chmod 644 "$tmp"  # mktemp made it private
 mv "$tmp" "$out"
 trap - EXIT
 echo "wrote $out"

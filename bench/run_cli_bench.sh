@@ -20,10 +20,10 @@ trap 'rm -rf "$work"' EXIT
 export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
 
 "$csipos" simulate --scenario lab-los --out "$work/lab" --train 1 --test 4000 >/dev/null 2>&1
-/usr/bin/python3 -c "import sys; sys.path.insert(0, '$here'); import feature_limits; print(feature_limits.RATE_FILTER)" > "$work/filter"
+PYTHONPATH="$here" /usr/bin/python3 -c "import feature_limits; print(feature_limits.RATE_FILTER)" > "$work/filter"
 "$build/bench/bench_features" --benchmark_filter="bm_extract/(autocorr_ls|autocorr_freq)/2|$(cat "$work/filter")" \
   --benchmark_repetitions=3 --benchmark_report_aggregates_only=true --benchmark_format=json \
-  > "$work/kernel.json" 2>/dev/null
+  > "$work/kernel.json" 2> "$work/kernel.err" || { cat "$work/kernel.err" >&2; exit 1; }
 
 PYTHONPATH="$here" /usr/bin/python3 - "$csipos" "$build/apps/csipos/csipos-model" "$work" "$here/peers/features_peer.py" "$runs" <<'PY'
 import json, statistics, subprocess, sys, time

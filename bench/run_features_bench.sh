@@ -19,7 +19,7 @@ trap 'rm -rf "$work"' EXIT
 export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
 
 "$build/bench/bench_features" --benchmark_repetitions="$runs" --benchmark_report_aggregates_only=true \
-  --benchmark_format=json > "$work/csipos.json" 2>/dev/null
+  --benchmark_format=json > "$work/csipos.json" 2> "$work/bench.err" || { cat "$work/bench.err" >&2; exit 1; }
 /usr/bin/python3 "$here/peers/features_peer.py" --check > /dev/null
 for ((i = 0; i < runs; i++)); do
   for t in 1 2; do /usr/bin/python3 "$here/peers/features_peer.py" --samples 4096 --threads "$t" >> "$work/peer.jsonl"; done
@@ -48,5 +48,6 @@ for t in ["autocorr_ls", "autocorr_ifft", "autocorr_freq", "beamspace_ls"]:
     print(f"| {t} | {c1:,.0f} | {c2:,.0f} | {p[best]:,.0f} ({best} thr) | {c2 / p[best]:.1f}x | {lim:,.0f} | "
           f"{100 * c2 / lim:.0f} % | {100 * p[best] / lim:.0f} % |")
 print("\nThe limit adds each stage's time at its own measured rate (bench/feature_limits.py); the peer's "
-      "figure is its best of 1 and 2 threads. No implementation can be more than limit / peer times the peer.")
+      "figure is its best of 1 and 2 threads. The limit is that of the algorithm csipos runs (its stages and their FLOPs); "
+      "pruning the zero padding or using the lags' symmetry would lower the work itself.")
 PY

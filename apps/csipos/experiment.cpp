@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <fstream>
 #include <optional>
 
 namespace csipos::app {
@@ -50,6 +51,33 @@ std::string config_json(const experiment_options& o, const experiment::experimen
   return j.dump(2) + "\n";
 }
 
+// What DIR may hold when it is a report of a csipos from before the manifest
+// (io/staged_directory.h), recognised by its results.json (the keys that csipos wrote, its data
+// files named in it); nothing when DIR is anything else, so every file in it counts as foreign.
+std::vector<std::string> earlier_report_files(const std::filesystem::path& dir) {
+  std::error_code ec;
+  if (std::filesystem::exists(dir / io::staged_directory::manifest_name, ec)) return {};
+  std::ifstream in(dir / "results.json");
+  if (!in) return {};
+  const auto j = nlohmann::json::parse(in, nullptr, false);
+  if (!j.is_object()) return {};
+  for (const char* key : {"scenario", "n_train", "n_test", "grid", "methods", "suites", "train_file", "test_file", "elapsed_s"}) {
+    if (!j.contains(key)) return {};
+  }
+  if (!j["methods"].is_array() || !j["train_file"].is_string() || !j["test_file"].is_string()) return {};
+  std::vector<std::string> files = {"config.json", "results.json", "results.md", "plots/", "plots/data/", "plots/*.png",
+                                    "plots/plots.gp", "plots/gnuplot.log", "plots/data/*.dat"};
+  for (const char* key : {"train_file", "test_file"}) {  // the data it simulated, only as results.json names it
+    const std::filesystem::path named = j[key].get<std::string>();
+    if (named.parent_path().filename() == "data" &&
+        std::filesystem::equivalent(named.parent_path().parent_path(), dir, ec)) {
+      files.push_back("data/");
+      files.push_back("data/" + named.filename().string());
+    }
+  }
+  return files;
+}
+
 void run_experiment_command(const experiment_options& o) {
   const bool from_files = !o.train.empty() || !o.test.empty();
   const bool from_scenario = !o.scenario.name.empty() || !o.scenario.config_path.empty();
@@ -64,10 +92,7 @@ void run_experiment_command(const experiment_options& o) {
   if (from_files) inputs = {o.train, o.test};
   if (!o.scenario.config_path.empty()) inputs.emplace_back(o.scenario.config_path);
   if (!c.base.grid.file.empty()) inputs.emplace_back(c.base.grid.file);
-  // What a report of an earlier csipos (before the manifest) holds: it may be replaced.
-  const std::string earlier_report[] = {"config.json", "results.json", "results.md", "data/train.h5", "data/test.h5",
-                                        "plots/*.png", "plots/plots.gp", "plots/gnuplot.log", "plots/data/*.dat"};
-  io::staged_directory out(o.out, inputs, earlier_report);
+  io::staged_directory out(o.out, inputs, earlier_report_files(o.out));
   const auto& dir = out.staging();
   const int threads = thread_count(o.threads);
   std::string train_path = o.train, test_path = o.test;
@@ -126,7 +151,7 @@ void run_experiment_command(const experiment_options& o) {
   std::vector<std::string> plots;
   try {
     plots = experiment::write_plots(report, dir, why_not, o.plots);
-  } catch (const error& e) {
+  } catch (const std::exception& e) {  // csipos::error, or the file system's own
     why_not = fmt::format("{}; the tables are complete, the plots are not", e.what());
   }
   if (!why_not.empty()) fmt::print(stderr, "note: {}\n", why_not);

@@ -4,14 +4,36 @@
 impairments -> noise for a scenario JSON (from `csipos simulate --dump-config`), written the way
 a careful NumPy user would: vectorised over a batch of packets, rays, antenna pairs and tones.
 
-Prints one JSON line: {"samples_per_s": ..., "samples": N}.
+The frequency response H[t] = sum_r a_r exp(-j 2 pi f_t d_r / c) has three forms:
+  --variant direct      one exp per (ray, tone), float64;
+  --variant single      the same in complex64 (phase reduced in float64);
+  --variant factorised  (the fast one a competent user writes) f_t = f_0 + u_t df with the tone
+                        offset u = 16 q + p: exp(-j 2 pi f_t d / c) = e0 * A[q] * B[p], two
+                        16-entry phase tables per ray (powers of one phasor each, by doubling)
+                        and one batched complex64 matmul [16 x R] @ [R x 16] per antenna pair:
+                        3 sincos per ray instead of 242.
+--threads N sets BLAS's threads (bench scripts report the best of 1 and 2); run it with csipos's
+allocator policy (MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912).
+--check asserts the factorised and single forms equal the direct one.
+
+Prints one JSON line: {"samples_per_s": ..., "samples": N, "variant": ..., "threads": N}.
 """
 import argparse
 import json
+import os
 import sys
 import time
 
-import numpy as np
+
+def _early_threads():
+    for i, a in enumerate(sys.argv):
+        if a == "--threads" and i + 1 < len(sys.argv):
+            return sys.argv[i + 1]
+    return "1"
+
+
+os.environ["OPENBLAS_NUM_THREADS"] = os.environ["OMP_NUM_THREADS"] = _early_threads()
+import numpy as np  # noqa: E402
 
 C = 299_792_458.0
 
@@ -73,16 +95,79 @@ def cluster_rays(sc, ap, rng):
     return first, last, mid, amp, ref
 
 
+def response(amp, d, f, variant):
+    """H [B, T, MR, MT] = sum_r amp exp(-j 2 pi f_t d / c) for amp, d [B, MR, MT, R], tones f [T]."""
+    if variant == "direct":
+        phase = np.exp(-2j * np.pi / C * d[..., None] * f)            # [B, MR, MT, R, T]
+        return np.einsum("bnmr,bnmrt->btnm", amp, phase)
+    if variant == "single":
+        # Phase in float64 (it is ~1000 rad), reduced mod 2 pi, then complex64 exp/sum.
+        arg = np.mod(-2 * np.pi / C * d[..., None] * f, 2 * np.pi).astype(np.float32)
+        phase = np.exp(1j * arg)                                      # complex64
+        return np.einsum("bnmr,bnmrt->btnm", amp.astype(np.complex64), phase)
+    # Factorised: f_t = f[0] + u_t df, u = 16 q + p.
+    df = np.min(np.diff(f))                                           # the tone spacing (f skips the DC tones)
+    u = np.rint((f - f[0]) / df).astype(int)
+    Q = int(u.max()) // 16 + 1
+    k = -2 * np.pi / C * d                                            # [B, MR, MT, R], rad per Hz
+
+    def cis(x):  # complex64 phasor of a float64 phase (reduced first: it is ~1000 rad)
+        r = np.mod(x, 2 * np.pi).astype(np.float32)
+        out = np.empty(r.shape, np.complex64)
+        out.real = np.cos(r)
+        out.imag = np.sin(r)
+        return out
+
+    def powers(step, n):  # step^0 .. step^(n-1) along a new first axis, doubling: log2(n) products
+        table = np.empty((n,) + step.shape, np.complex64)
+        table[0] = 1
+        have, square = 1, step
+        while have < n:
+            m = min(have, n - have)
+            np.multiply(table[:m], square, out=table[have:have + m])
+            have += m
+            square = square * square
+        return table
+
+    base = amp.astype(np.complex64) * cis(k * f[0])                   # [B, MR, MT, R]
+    A = np.moveaxis(powers(cis(k * (16 * df)), Q), 0, -2)             # [B, MR, MT, Q, R]
+    Bp = np.moveaxis(powers(cis(k * df), 16), 0, -1)                  # [B, MR, MT, R, 16]
+    G = np.matmul(A * base[..., None, :], Bp)                         # [B, MR, MT, Q, 16]
+    H = G.reshape(G.shape[:3] + (Q * 16,))[..., u]                    # [B, MR, MT, T]
+    return H.transpose(0, 3, 1, 2)
+
+
+def check():
+    rng = np.random.default_rng(3)
+    f = 5.21e9 + np.r_[np.arange(-122, -1), np.arange(2, 123)] * 312.5e3
+    d = rng.uniform(1, 40, (3, 4, 2, 50))
+    amp = (rng.standard_normal(d.shape) + 1j * rng.standard_normal(d.shape)) / d
+    ref = response(amp, d, f, "direct")
+    scale = np.abs(ref).max()
+    for v in ("single", "factorised"):
+        err = np.abs(response(amp, d, f, v) - ref).max() / scale
+        assert err < 2e-5, (v, err)
+    print("sim_peer: single and factorised responses equal the direct one")
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--scenario-json", required=True)
+    ap.add_argument("--scenario-json")
     ap.add_argument("--samples", type=int, default=2000)
     ap.add_argument("--batch", type=int, default=0,
                     help="packets per vectorised step; 0: as many as keep the phase tensor ~64 MB")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--single", action="store_true",
-                    help="complex64 phasors (phase still reduced in float64)")
+    ap.add_argument("--variant", choices=["direct", "single", "factorised"], default="factorised")
+    ap.add_argument("--single", action="store_true", help="the same as --variant single")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--check", action="store_true")
     args = ap.parse_args()
+    if args.check:
+        return check()
+    if not args.scenario_json:
+        ap.error("--scenario-json is required")
+    if args.single:
+        args.variant = "single"
     sc = json.load(open(args.scenario_json))
 
     W, s = vht_tones(sc["bandwidth_hz"])
@@ -146,14 +231,7 @@ def main():
             d = np.concatenate([d, d_cl], axis=-1)
             amp = np.concatenate([amp, a_cl], axis=-1)
         # Frequency response: H[b, t, n, m] = sum_r amp exp(-j 2 pi f_t d / c).
-        if args.single:
-            # Phase in float64 (it is ~1000 rad), reduced mod 2 pi, then complex64 exp/sum.
-            arg = np.mod(-2 * np.pi / C * d[..., None] * f, 2 * np.pi).astype(np.float32)
-            phase = np.exp(1j * arg)                                      # complex64
-            H = np.einsum("bnmr,bnmrt->btnm", amp.astype(np.complex64), phase)
-        else:
-            phase = np.exp(-2j * np.pi / C * d[..., None] * f)            # [B, MR, MT, R, T]
-            H = np.einsum("bnmr,bnmrt->btnm", amp, phase)
+        H = response(amp, d, f, args.variant)
         # Impairments: timing + SFO linear phase, common phase, AGC gain, then AWGN.
         delay = rng.uniform(0, imp["timing_offset_max_samples"], B) + \
             imp["sfo_slope_std_samples"] * rng.standard_normal(B)
@@ -171,6 +249,7 @@ def main():
         num_rays = len(P) + len(sc["scatterers"]) + people + (0 if clusters is None else len(clusters[0]))
         per_packet = nrx * ntx * num_rays * len(s)
         args.batch = int(np.clip(8_000_000 // per_packet, 1, 128))
+    batch_csi(args.batch)  # warm-up: first-touch pages, BLAS buffers
     start = time.perf_counter()
     done = 0
     while done < args.samples:
@@ -178,7 +257,8 @@ def main():
         batch_csi(B)
         done += B
     elapsed = time.perf_counter() - start
-    print(json.dumps({"samples_per_s": done / elapsed, "samples": done}))
+    print(json.dumps({"samples_per_s": done / elapsed, "samples": done, "variant": args.variant,
+                      "threads": int(os.environ["OMP_NUM_THREADS"])}))
 
 
 if __name__ == "__main__":

@@ -300,7 +300,15 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
   const auto log = plot_dir / "gnuplot.log";
   const auto cmd =
       fmt::format("gnuplot -e \"suffix='.partial'\" {} 2> {}", shell_quoted(script_file.string()), shell_quoted(log.string()));
-  if (std::system(cmd.c_str()) != 0) raise("gnuplot failed on '{}'; see '{}'", script_file.string(), log.string());
+  if (std::system(cmd.c_str()) != 0) {
+    for (const auto& p : pngs) {  // no half-drawn plot stays behind
+      auto partial = dir / p;
+      partial += ".partial";
+      std::error_code ec;
+      std::filesystem::remove(partial, ec);
+    }
+    raise("gnuplot failed on '{}'; see '{}'", script_file.string(), log.string());
+  }
   std::error_code ec;
   if (std::filesystem::exists(log, ec) && std::filesystem::file_size(log, ec) == 0) std::filesystem::remove(log, ec);
   for (const auto& p : pngs) {

@@ -42,46 +42,82 @@ bool matches(const std::string& name, const std::string& pattern) {
   return middle.find('/') == std::string::npos;
 }
 
-// Every file below `dir`, relative to it, in order; directories are implied by their files.
-std::vector<std::string> files_below(const fs::path& dir) {
+// Every entry below `dir`, relative to it, in order: files as they are, directories with a
+// trailing '/'. Symbolic links are entries of their own, never followed.
+std::vector<std::string> entries_below(const fs::path& dir) {
   std::vector<std::string> out;
   for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator(); ++it) {
-    if (!it->is_directory()) out.push_back(it->path().lexically_relative(dir).string());
+    const auto rel = it->path().lexically_relative(dir).string();
+    out.push_back(it->symlink_status().type() == fs::file_type::directory ? rel + "/" : rel);
   }
   std::sort(out.begin(), out.end());
   return out;
 }
 
-// The first file below `dir` that no earlier run wrote, or "" (an empty directory holds nothing
-// to lose). Without a manifest, `legacy` applies to a report of an earlier csipos, recognised by
-// its results.json and config.json.
-std::string foreign_entry(const fs::path& dir, std::span<const std::string> legacy) {
+// The manifest's entries, or nothing when `dir` has no manifest (a regular file, at most 16 MB:
+// a link or a device in its place is no manifest).
+std::set<std::string> manifest_of(const fs::path& dir, bool& has_manifest) {
   std::set<std::string> written;
-  const bool has_manifest = fs::exists(dir / staged_directory::manifest_name);
-  if (has_manifest) {
-    std::ifstream in(dir / staged_directory::manifest_name);
-    std::string line;
-    std::getline(in, line);  // the format line
-    while (std::getline(in, line)) written.insert(line);
+  const auto path = dir / staged_directory::manifest_name;
+  std::error_code ec;
+  const auto status = fs::symlink_status(path, ec);
+  has_manifest = !ec && status.type() == fs::file_type::regular && fs::file_size(path, ec) < (16u << 20);
+  if (!has_manifest) return written;
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  if (line.rfind("csipos-report ", 0) != 0) {
+    has_manifest = false;
+    return written;
   }
-  const bool old_report = !has_manifest && fs::exists(dir / "results.json") && fs::exists(dir / "config.json");
-  for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator(); ++it) {
-    const auto rel = it->path().lexically_relative(dir).string();  // a symlink names itself, not its target
-    if (it->is_directory()) continue;
-    if (rel == staged_directory::manifest_name || written.count(rel) != 0) continue;
-    if (old_report && std::any_of(legacy.begin(), legacy.end(), [&](const std::string& p) { return matches(rel, p); })) {
+  while (std::getline(in, line)) written.insert(line);
+  return written;
+}
+
+// The first entry below `dir` that no earlier run wrote, or "". Without a manifest, `legacy`
+// lists what a report of an earlier csipos may hold (the caller decides whether `dir` is one).
+std::string foreign_entry(const fs::path& dir, std::span<const std::string> legacy) {
+  bool has_manifest = false;
+  const auto written = manifest_of(dir, has_manifest);
+  for (const auto& e : entries_below(dir)) {
+    if (e == staged_directory::manifest_name || written.count(e) != 0) continue;
+    if (!has_manifest && std::any_of(legacy.begin(), legacy.end(), [&](const std::string& p) { return matches(e, p); })) {
       continue;
     }
-    return rel;
+    return e;
   }
   return "";
 }
 
+// Removes `dir` (write permission restored first: a report made read-only is still ours to
+// remove); throws csipos::error naming what could not be removed.
+void remove_tree(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::exists(fs::symlink_status(dir, ec))) return;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (it->symlink_status().type() == fs::file_type::directory) fs::permissions(it->path(), fs::perms::owner_all, fs::perm_options::add, ec);
+  }
+  fs::permissions(dir, fs::perms::owner_all, fs::perm_options::add, ec);
+  fs::remove_all(dir, ec);
+  if (ec) raise("cannot remove '{}': {}", dir.string(), ec.message());
+}
+
+std::string hidden_name(const fs::path& target, const char* suffix) {
+  std::string name = ".";  // built piecewise: GCC 12 warns falsely (-Wrestrict) on "." + string
+  name += target.filename().string();
+  name += suffix;
+  return name;
+}
+
 }  // namespace
 
-staged_directory::staged_directory(const fs::path& target, std::span<const fs::path> inputs, std::span<const std::string> legacy) {
+staged_directory::staged_directory(const fs::path& target, std::span<const fs::path> inputs, std::span<const std::string> legacy)
+    : legacy_(legacy.begin(), legacy.end()) {
   if (target.empty()) raise("an output directory name is empty");
   std::error_code ec;
+  if (fs::is_symlink(fs::symlink_status(target, ec)) && !fs::exists(target, ec)) {
+    raise("'{}' is a link to nothing; name a directory for the report", target.string());
+  }
   target_ = fs::weakly_canonical(fs::absolute(target), ec);
   if (ec) target_ = fs::absolute(target).lexically_normal();
   if (!target_.has_filename()) target_ = target_.parent_path();
@@ -91,94 +127,133 @@ staged_directory::staged_directory(const fs::path& target, std::span<const fs::p
   if (::access(parent.c_str(), W_OK) != 0) {
     raise("cannot write '{}': directory '{}' is not writable", target.string(), parent.string());
   }
-  if (fs::exists(target_, ec)) {
-    if (!fs::is_directory(target_, ec)) raise("'{}' exists and is not a directory", target.string());
-    const auto cwd = fs::weakly_canonical(fs::current_path(ec), ec);
-    if (inside(cwd, target_)) {
-      raise("'{}' is the current directory or holds it; it would be replaced - name a directory below it", target.string());
+  staging_ = parent / hidden_name(target_, ".partial");
+  old_ = parent / hidden_name(target_, ".old");
+  const auto cwd = fs::weakly_canonical(fs::current_path(ec), ec);
+  for (const auto& replaced : {target_, staging_, old_}) {
+    if (inside(cwd, replaced)) {
+      raise("'{}' is the current directory or holds it; it would be replaced - name a directory below it",
+            replaced.string());
     }
-    struct stat self{}, up{};
-    if (::stat(target_.c_str(), &self) == 0 && ::stat(parent.c_str(), &up) == 0 && self.st_dev != up.st_dev) {
-      raise("'{}' is a mount point, which cannot be replaced; name a directory inside it", target.string());
-    }
-    if (const auto foreign = foreign_entry(target_, legacy); !foreign.empty()) {
-      raise("'{}' holds '{}', which no csipos report wrote; the directory would be replaced - move it or choose a new "
-            "directory",
-            target.string(), foreign);
-    }
-  }
-  for (const auto& in : inputs) {
-    if (!fs::exists(in, ec)) continue;  // the reader names a missing input
-    const auto p = fs::weakly_canonical(fs::absolute(in), ec);
-    if (inside(p, target_)) {
-      raise("'{}' lies inside '{}', which is replaced as a whole; move it or write to another directory", in.string(),
-            target.string());
+    for (const auto& in : inputs) {
+      if (!fs::exists(in, ec)) continue;  // the reader names a missing input
+      if (inside(fs::weakly_canonical(fs::absolute(in), ec), replaced)) {
+        raise("'{}' lies inside '{}', which is replaced as a whole; move it or write to another directory", in.string(),
+              replaced.string());
+      }
     }
   }
-  // Names built piecewise: GCC 12 warns falsely (-Wrestrict) on "." + string.
-  std::string base = ".";
-  base += target_.filename().string();
-  const auto lock = parent / (base + ".lock");
-  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  const auto lock = parent / hidden_name(target_, ".lock");
+  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
   if (lock_fd_ < 0) raise("cannot create '{}': {}", lock.string(), std::strerror(errno));
   if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
     ::close(lock_fd_);
     lock_fd_ = -1;
     raise("another csipos run is writing '{}' (it holds '{}')", target.string(), lock.string());
   }
-  staging_ = parent / (base + ".partial");
-  fs::remove_all(staging_, ec);  // what a killed run left
-  if (!fs::create_directory(staging_, ec)) raise("cannot create '{}': {}", staging_.string(), ec.message());
+  try {  // the lock is released when the constructor fails (no destructor runs then)
+    check_target();
+    // What an earlier run left beside the target: a killed run's staging directory is removed; a
+    // finished report that a failed swap kept (it has its manifest) is not ours to remove.
+    for (const auto& leftover : {staging_, old_}) {
+      bool finished = false;
+      if (fs::exists(fs::symlink_status(leftover, ec))) manifest_of(leftover, finished);
+      if (finished) {
+        raise("'{}' holds a finished report that an earlier run could not swap in; move it away first", leftover.string());
+      }
+    }
+    remove_tree(staging_);
+    if (!fs::create_directory(staging_, ec)) {
+      raise("cannot create '{}': {}", staging_.string(), ec ? ec.message() : std::string("it already exists"));
+    }
+  } catch (...) {
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    throw;
+  }
+}
+
+void staged_directory::check_target() const {
+  std::error_code ec;
+  if (!fs::exists(target_, ec)) return;
+  if (!fs::is_directory(target_, ec)) raise("'{}' exists and is not a directory", target_.string());
+  if (::access(target_.c_str(), W_OK) != 0) {
+    raise("'{}' is not writable (a protected report?); make it writable or choose a new directory", target_.string());
+  }
+  struct stat self{}, up{};
+  if (::stat(target_.c_str(), &self) == 0 && ::stat(target_.parent_path().c_str(), &up) == 0 && self.st_dev != up.st_dev) {
+    raise("'{}' is a mount point, which cannot be replaced; name a directory inside it", target_.string());
+  }
+  if (const auto foreign = foreign_entry(target_, legacy_); !foreign.empty()) {
+    raise("'{}' holds '{}', which no csipos report wrote; the directory would be replaced - move it or choose a new "
+          "directory",
+          target_.string(), foreign);
+  }
 }
 
 staged_directory::~staged_directory() {
-  std::error_code ec;
-  if (!keep_staging_) fs::remove_all(staging_, ec);
+  if (!keep_staging_) {
+    try {
+      remove_tree(staging_);
+    } catch (const error&) {
+      // Nothing to report from a destructor; the next run clears it.
+    }
+  }
   if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock; the empty lock file stays for the next run
 }
 
 void staged_directory::commit() {
+  keep_staging_ = true;  // from here on, a failure keeps the finished report where the error says
   std::error_code ec;
   {
     std::ofstream manifest(staging_ / manifest_name);
     manifest << "csipos-report 1\n";
-    for (const auto& f : files_below(staging_)) {
-      if (f != manifest_name) manifest << f << '\n';
+    for (const auto& e : entries_below(staging_)) {
+      if (e != manifest_name) manifest << e << '\n';
     }
-    if (!manifest) raise("cannot write '{}'", (staging_ / manifest_name).string());
+    if (!manifest) raise("cannot write '{}'; the finished report is kept in '{}'", (staging_ / manifest_name).string(), staging_.string());
   }
   const auto kept = [&](const char* what) {
-    keep_staging_ = true;
     raise("cannot replace '{}' ({}: {}); the finished report is kept in '{}'", target_.string(), what, std::strerror(errno),
           staging_.string());
   };
+  // Checked again: the run took minutes, and a file put into the target meanwhile is not ours.
+  try {
+    check_target();
+  } catch (const error& e) {
+    raise("{}; the finished report is kept in '{}'", e.what(), staging_.string());
+  }
   if (!fs::exists(target_, ec)) {
     if (::rename(staging_.c_str(), target_.c_str()) != 0) kept("rename");
-    keep_staging_ = true;  // it is the target now
     return;
   }
-  fs::permissions(staging_, fs::status(target_, ec).permissions(), ec);  // keep the directory's mode
-  // One atomic exchange: the target is the old report or the new one, never a mixture.
-  if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) != 0) {
+  const auto mode = fs::status(target_, ec).permissions();
+  if (!ec) fs::permissions(staging_, mode, ec);  // keep the directory's mode
+  // One atomic exchange: the target is the old report or the new one, never a mixture. The old
+  // one then steps aside to .<name>.old before it is removed, so a crash in between leaves no
+  // old report where a finished one is expected.
+  if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) == 0) {
+    if (::rename(staging_.c_str(), old_.c_str()) != 0) raise("cannot rename '{}': {}", staging_.string(), std::strerror(errno));
+  } else {
     if (errno != EINVAL && errno != ENOSYS) kept("exchange");
     // A file system without the exchange (NFS, older ZFS): the old report steps aside first.
-    std::string old_name = ".";
-    old_name += target_.filename().string();
-    const auto old = target_.parent_path() / (old_name + ".old");
-    fs::remove_all(old, ec);
-    if (::rename(target_.c_str(), old.c_str()) != 0) kept("rename");
+    if (::rename(target_.c_str(), old_.c_str()) != 0) kept("rename");
     if (::rename(staging_.c_str(), target_.c_str()) != 0) {
       const int saved = errno;
-      ::rename(old.c_str(), target_.c_str());  // put the old report back
+      if (::rename(old_.c_str(), target_.c_str()) != 0) {
+        raise("cannot replace '{}' ({}); the old report is in '{}', the new one in '{}'", target_.string(), std::strerror(saved),
+              old_.string(), staging_.string());
+      }
       errno = saved;
       kept("rename");
     }
-    fs::remove_all(old, ec);
-    keep_staging_ = true;
-    return;
   }
-  fs::remove_all(staging_, ec);  // now the old contents
-  keep_staging_ = true;
+  // Anything foreign in the old contents (put there between the check and the swap) stays.
+  if (const auto foreign = foreign_entry(old_, legacy_); !foreign.empty()) {
+    raise("the report is in place, but the old contents held '{}', which no csipos report wrote; they are kept in '{}'", foreign,
+          old_.string());
+  }
+  remove_tree(old_);
 }
 
 }  // namespace csipos::io

@@ -61,7 +61,9 @@ struct saved_report {
   std::optional<double> best_validation_mean_m;
   double train_s = 0.0;
   std::size_t num_train = 0, num_validation = 0;
-  std::vector<double> train_loss, learning_rate;
+  /// The loss curve; null where an epoch's loss was not finite (JSON has no NaN).
+  std::vector<std::optional<double>> train_loss;
+  std::vector<double> learning_rate;
 };
 
 template <typename Visitor, typename Report>
@@ -85,8 +87,8 @@ saved_report to_saved(const nn::training_report& r) {
                  .learning_rate = {}};
   if (std::isfinite(r.best_validation_mean_m)) s.best_validation_mean_m = r.best_validation_mean_m;
   for (const auto& e : r.epochs) {
-    s.train_loss.push_back(e.train_loss);
-    s.learning_rate.push_back(e.learning_rate);
+    s.train_loss.push_back(std::isfinite(e.train_loss) ? std::optional<double>(e.train_loss) : std::nullopt);
+    s.learning_rate.push_back(std::isfinite(e.learning_rate) ? e.learning_rate : 0.0);
   }
   return s;
 }
@@ -100,7 +102,7 @@ nn::training_report from_saved(const saved_report& s) {
   r.num_validation = s.num_validation;
   for (std::size_t i = 0; i < s.train_loss.size(); ++i) {
     r.epochs.push_back({.epoch = static_cast<int>(i) + 1,
-                        .train_loss = s.train_loss[i],
+                        .train_loss = s.train_loss[i].value_or(std::nan("")),
                         .validation_mean_m = std::nan(""),  // per-epoch validation is not saved
                         .learning_rate = i < s.learning_rate.size() ? s.learning_rate[i] : std::nan(""),
                         .samples_per_s = std::nan("")});
@@ -119,7 +121,7 @@ void upgrade_version_1(json& j) {
     const bool regular = g.contains("shape") && g["shape"].is_array() && !g["shape"].empty();
     g["counts"] = regular ? g["shape"] : json(pipeline::grid_spec{}.counts);
   }
-  if (!g.contains("margin_m")) g["margin_m"] = 0.0;
+  if (!g.contains("margin_m")) g["margin_m"] = 0.0;  // not saved by version 1: unknown, and the grid itself is saved
   if (!j.contains("augmentation")) {
     const pipeline::augmentation_config off;
     json_field_writer writer(j["augmentation"]);
@@ -142,11 +144,20 @@ void check_grid(const grid::grid& g, nn::output_kind output, const std::string& 
   if (g.points.empty() || g.points.size() % d != 0) {
     raise("{}: grid has {} coordinates, not a whole number of {}-D points", where, g.points.size(), d);
   }
+  for (const double x : g.points) {
+    if (!std::isfinite(x)) raise("{}: grid has a non-finite coordinate", where);
+  }
   if (!g.shape.empty()) {
     std::size_t cells = 1;
     for (const int n : g.shape) cells *= static_cast<std::size_t>(std::max(n, 0));
     if (g.shape.size() != d || cells != g.points.size() / d || g.origin_m.size() != d || g.spacing_m.size() != d) {
       raise("{}: grid shape [{}] does not match its {} points", where, fmt::join(g.shape, ", "), g.points.size() / d);
+    }
+    for (std::size_t a = 0; a < d; ++a) {
+      if (g.shape[a] < 2 || !(g.spacing_m[a] > 0) || !std::isfinite(g.spacing_m[a]) || !std::isfinite(g.origin_m[a])) {
+        raise("{}: grid axis {} has {} points spaced {} m; a regular grid needs >= 2 points and a finite spacing > 0", where,
+              a, g.shape[a], g.spacing_m[a]);
+      }
     }
   }
 }

@@ -113,7 +113,7 @@ echo "my notes" > "$work/exp/notes.txt"  # added to a report: the report is no l
 refused 1 "holds 'notes.txt'" "$csipos" experiment "${exp[@]}" --epochs 2 --out "$work/exp"
 rm "$work/exp/notes.txt"
 printf '1,1\n2,2\n1,2\n' > "$work/exp/grid.csv"
-refused 1 "holds 'grid.csv'" "$csipos" experiment "${exp[@]}" --epochs 2 --grid-file "$work/exp/grid.csv" --out "$work/exp"
+refused 1 "grid.csv' lies inside" "$csipos" experiment "${exp[@]}" --epochs 2 --grid-file "$work/exp/grid.csv" --out "$work/exp"
 rm "$work/exp/grid.csv"
 # An input inside the report directory (its own simulated data) would be deleted by the swap.
 "$csipos" experiment --scenario livingroom-multipoint --train-rows 200 --test-rows 40 --suite multi-point --grid 6 \

@@ -146,7 +146,7 @@ class json_field_writer {
       return Json(to_string(value));
     } else if constexpr (detail::is_optional<T>::value) {
       return value ? to_json(*value) : Json(nullptr);
-    } else if constexpr (detail::is_enum_vector<T>::value) {
+    } else if constexpr (detail::is_vector<T>::value) {  // entry by entry: names, nulls
       Json list = Json::array();
       for (const auto& e : value) list.push_back(to_json(e));
       return list;
@@ -158,8 +158,8 @@ class json_field_writer {
   Json& node_;
 };
 
-/// Reads every field from a JSON object; a missing field, a wrong type or an unknown name
-/// throws csipos::error naming `where` and the key. With `keep_missing`, a missing field keeps
+/// Reads every field from a JSON object; a missing field, a wrong type or an unknown enumeration
+/// name throws csipos::error naming `where` and the key (keys the list does not name are ignored). With `keep_missing`, a missing field keeps
 /// its value (for files written before the field existed).
 template <typename Json>
 class json_field_reader {

@@ -15,6 +15,11 @@
 #include <string>
 #include <vector>
 
+// A finished report is never removed by csipos: a failed swap keeps it in ".<name>.partial"
+// (and says so), and a later run refuses to start until it has been moved. The old contents
+// step aside to ".<name>.old" before they are removed; the target is checked again for foreign
+// files just before the swap, and the old contents once more after it.
+
 namespace csipos::io {
 
 class staged_directory {
@@ -24,28 +29,36 @@ class staged_directory {
 
   /// Checks `target` before any work, takes the lock and creates the staging directory (a
   /// staging directory a killed run left is removed). Throws csipos::error when `target` exists
-  /// and is not a directory; holds an entry no earlier run wrote (`legacy` lists the relative
-  /// paths a report written before the manifest may hold: "plots/*.png" patterns with one `*`);
-  /// is a mount point, the current directory or one of its parents; contains one of `inputs`;
-  /// its parent is missing or not writable; or another run holds the lock.
+  /// and is not a writable directory; holds an entry (file, directory or link) no earlier run
+  /// wrote - `legacy` lists, for a target without a manifest that the caller has recognised as
+  /// an earlier csipos's report, the relative paths it may hold ("plots/*.png", one `*`,
+  /// directories with a trailing '/'); is a mount point, a link to nothing, the current
+  /// directory or one of its parents; it, its staging or its old directory contains one of
+  /// `inputs`; its parent is missing or not writable; another run holds the lock; or a finished
+  /// report that a failed swap kept is in the way.
   staged_directory(const std::filesystem::path& target, std::span<const std::filesystem::path> inputs,
                    std::span<const std::string> legacy = {});
   staged_directory(const staged_directory&) = delete;
   staged_directory& operator=(const staged_directory&) = delete;
-  /// Removes the staging directory unless commit() succeeded or failed (a failed swap keeps
-  /// the finished contents where the error message says); releases the lock.
+  /// Removes the staging directory unless commit() was called (a failed commit keeps the
+  /// finished contents where its error message says); releases the lock.
   ~staged_directory();
 
   /// Where to write.
   const std::filesystem::path& staging() const { return staging_; }
   /// The final place of `staging() / relative`.
   std::filesystem::path final_path(const std::filesystem::path& relative) const { return target_ / relative; }
-  /// Writes the manifest, swaps the staging directory in for the target and removes the old
-  /// contents. On failure the staging directory is kept and the error names it.
+  /// Writes the manifest (every file and directory of the staging directory), checks the target
+  /// again, swaps the staging directory in for it and removes the old contents. On failure the
+  /// finished report is kept and the error names where.
   void commit();
 
  private:
-  std::filesystem::path target_, staging_;
+  /// The checks on the target that commit() repeats.
+  void check_target() const;
+
+  std::filesystem::path target_, staging_, old_;
+  std::vector<std::string> legacy_;
   int lock_fd_ = -1;
   bool keep_staging_ = false;
 };

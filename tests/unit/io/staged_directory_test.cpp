@@ -104,21 +104,59 @@ TEST_F(staged_directory_test, refuses_a_directory_holding_anything_no_run_wrote)
   write(root_ / "old" / "results.json", "r");
   write(root_ / "old" / "config.json", "c");
   write(root_ / "old" / "plots" / "cdf-x.png", "p");
-  const std::string legacy[] = {"results.json", "config.json", "plots/*.png"};
+  const std::string legacy[] = {"results.json", "config.json", "plots/", "plots/*.png"};
   staged_directory(root_ / "old", {}, legacy);
   write(root_ / "old" / "plots" / "sub" / "x.png", "p");  // '*' does not cross directories
   EXPECT_THAT([&] { staged_directory(root_ / "old", {}, legacy); },
-              testing::ThrowsMessage<error>(HasSubstr("holds 'plots/sub/x.png'")));
-  // An empty directory holds nothing to lose.
+              testing::ThrowsMessage<error>(HasSubstr("holds 'plots/sub/'")));
+  // A link or an empty directory the user made is theirs too.
+  make_report(root_ / "r2", "r");
+  fs::create_directory_symlink(root_, root_ / "r2" / "mydata");
+  EXPECT_THAT([&] { staged_directory(root_ / "r2", {}); }, testing::ThrowsMessage<error>(HasSubstr("holds 'mydata'")));
+  fs::remove(root_ / "r2" / "mydata");
+  fs::create_directories(root_ / "r2" / "emptydir");
+  EXPECT_THAT([&] { staged_directory(root_ / "r2", {}); }, testing::ThrowsMessage<error>(HasSubstr("holds 'emptydir/'")));
+  // An empty target holds nothing to lose.
   fs::create_directories(root_ / "empty");
   staged_directory(root_ / "empty", {});
+}
+
+TEST_F(staged_directory_test, a_file_put_into_the_target_during_the_run_is_kept) {
+  make_report(root_ / "report", "old");
+  {
+    staged_directory out(root_ / "report", {});
+    write(out.staging() / "results.json", "new");
+    write(root_ / "report" / "notes.txt", "written while the run trained");
+    EXPECT_THAT([&] { out.commit(); }, testing::ThrowsMessage<error>(HasSubstr("the finished report is kept in")));
+  }
+  EXPECT_EQ(read(root_ / "report" / "notes.txt"), "written while the run trained");
+  EXPECT_EQ(read(root_ / ".report.partial" / "results.json"), "new");  // the finished report, kept
+  // The next run does not clear a finished report: it refuses until it has been moved.
+  fs::remove(root_ / "report" / "notes.txt");
+  EXPECT_THAT([&] { staged_directory(root_ / "report", {}); },
+              testing::ThrowsMessage<error>(HasSubstr("holds a finished report that an earlier run could not swap in")));
+}
+
+TEST_F(staged_directory_test, refuses_protected_and_dangling_targets) {
+  make_report(root_ / "report", "r");
+  fs::create_symlink(root_ / "nowhere", root_ / "dangling");
+  EXPECT_THAT([&] { staged_directory(root_ / "dangling", {}); }, testing::ThrowsMessage<error>(HasSubstr("a link to nothing")));
+  if (::geteuid() != 0) {  // root may write anywhere
+    fs::permissions(root_ / "report", fs::perms::owner_read | fs::perms::owner_exec);
+    EXPECT_THAT([&] { staged_directory(root_ / "report", {}); }, testing::ThrowsMessage<error>(HasSubstr("is not writable")));
+    fs::permissions(root_ / "report", fs::perms::owner_all);
+  }
+  // An input inside the staging directory a killed run left is refused too: clearing it would delete the input.
+  write(root_ / ".report.partial" / "data" / "train.h5", "d");
+  const fs::path inputs[] = {root_ / ".report.partial" / "data" / "train.h5"};
+  EXPECT_THAT([&] { staged_directory(root_ / "report", inputs); }, testing::ThrowsMessage<error>(HasSubstr("lies inside")));
 }
 
 TEST_F(staged_directory_test, refuses_what_it_cannot_replace_safely) {
   make_report(root_ / "report", "r");
   write(root_ / "report" / "data" / "train.h5", "data");
-  EXPECT_THAT([&] { staged_directory(root_ / "report", {}); }, testing::ThrowsMessage<error>(HasSubstr("data/train.h5")));
-  fs::remove(root_ / "report" / "data" / "train.h5");
+  EXPECT_THAT([&] { staged_directory(root_ / "report", {}); }, testing::ThrowsMessage<error>(HasSubstr("holds 'data/'")));
+  fs::remove_all(root_ / "report" / "data");
   write(root_ / "input.h5", "data");
   fs::create_symlink(root_ / "input.h5", root_ / "report" / "link.h5");
   EXPECT_THAT([&] { staged_directory(root_ / "report", {}); }, testing::ThrowsMessage<error>(HasSubstr("holds 'link.h5'")));

@@ -11,6 +11,8 @@
 
 #include <unistd.h>
 
+#include <cmath>
+
 namespace csipos::model {
 namespace {
 
@@ -149,6 +151,10 @@ TEST_F(checkpoint_test, bad_metadata_names_the_field) {
   j = metadata();
   j["version"] = "2";
   EXPECT_THAT([&] { load_model(resave(j, "vs.ckpt")); }, testing::ThrowsMessage<error>(HasSubstr("'version' is missing or not a number")));
+  // A diverged epoch's loss is not finite: saved as null, read back as NaN.
+  j = metadata();
+  j["report"]["train_loss"][0] = nullptr;
+  EXPECT_TRUE(std::isnan(load_model(resave(j, "nan-loss.ckpt")).report.epochs[0].train_loss));
   j = metadata();
   j["version"] = 7;
   EXPECT_THAT([&] { load_model(resave(j, "v7.ckpt")); },
