@@ -6,7 +6,7 @@
 #   bash bench/run_all.sh [BUILD_DIR]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-build=${1:-$here/../build}
+build=$(cd "${1:-$here/../build}" && pwd)
 export RUNS=${RUNS:-5}
 out=$here/results.md
 tmp=$(mktemp "$here/.results.md.XXXXXX")

@@ -25,7 +25,9 @@ for ((i = 0; i < runs; i++)); do
     2>/dev/null | sed -E 's/.*\(([0-9.]+) rows\/s\).*/{"csipos": \1}/' >> "$work/runs.jsonl"
   for variant in direct single factorised; do
     for t in 1 2; do
-      /usr/bin/python3 "$here/peers/sim_peer.py" --scenario-json "$work/scenario.json" --samples 1000 --seed $((i + 1)) \
+      samples=1000
+      [[ $variant == factorised ]] || samples=200  # the slow forms: ~60 packets/s
+      /usr/bin/python3 "$here/peers/sim_peer.py" --scenario-json "$work/scenario.json" --samples "$samples" --seed $((i + 1)) \
         --variant "$variant" --threads "$t" >> "$work/runs.jsonl"
     done
   done
