@@ -157,6 +157,14 @@ def check():
     ref /= np.linalg.norm(ref, axis=1, keepdims=True)
     fast = kinds(ls_operator())
     assert np.allclose(fast["autocorr"](H.astype(np.complex64)), ref, atol=2e-5), "autocorr"
+    # The IFFT taps: t[k] = (1/W) sum_s h[s] exp(+j 2 pi s k / W) over the trained subcarriers s.
+    Ti = np.einsum("ks,bsrm->bmrk", np.exp(2j * np.pi * np.outer(np.arange(C), S) / W) / W, H[:, USED])
+    Pi = np.zeros((8, MT, 2 * MR, 2 * C), complex)
+    Pi[:, :, :MR, :C] = Ti
+    Ri = np.conj(np.fft.ifft2(np.abs(np.fft.fft2(Pi)) ** 2)).reshape(8, -1)
+    ref_i = np.concatenate([Ri.real, Ri.imag], 1)
+    ref_i /= np.linalg.norm(ref_i, axis=1, keepdims=True)
+    assert np.allclose(finish(autocorr(taps_ifft(H.astype(np.complex64)))), ref_i, atol=2e-5), "autocorr ifft"
     Y = np.abs(np.fft.fft(T, axis=2)).reshape(8, -1)
     assert np.allclose(fast["beamspace"](H.astype(np.complex64)), Y / np.linalg.norm(Y, axis=1, keepdims=True), atol=2e-5)
     q = np.zeros((8, MT, 2 * MR, W), complex)
