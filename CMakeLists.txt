@@ -37,7 +37,24 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# Debian's shared libhdf5 needs libcurl (for its S3 driver), and libcurl brings 35 more
+# libraries that every process start maps and relocates. The static archive pulls the driver in
+# only when it is used, and csipos never uses it.
+option(CSIPOS_STATIC_HDF5 "link HDF5 statically (drops libcurl's libraries from every start)" ON)
+if(CSIPOS_STATIC_HDF5)
+  set(HDF5_USE_STATIC_LIBRARIES ON)
+endif()
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
+if(CSIPOS_STATIC_HDF5)
+  find_package(ZLIB REQUIRED)
+  find_library(CSIPOS_SZ_LIBRARY sz REQUIRED)
+  # Static archives resolve left to right: the C++ wrapper needs the C library after it, and the
+  # C library needs zlib and szip after it.
+  set_property(TARGET hdf5::hdf5 APPEND PROPERTY INTERFACE_LINK_LIBRARIES ZLIB::ZLIB ${CSIPOS_SZ_LIBRARY} ${CMAKE_DL_LIBS} m)
+  if(TARGET hdf5::hdf5_cpp)
+    set_property(TARGET hdf5::hdf5_cpp APPEND PROPERTY INTERFACE_LINK_LIBRARIES hdf5::hdf5)
+  endif()
+endif()
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
