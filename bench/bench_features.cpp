@@ -12,6 +12,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -64,7 +65,10 @@ void bm_cgemm_rate(benchmark::State& state) {
   state.counters["GFLOP/s"] = benchmark::Counter(
       8.0 * m * nn * k * static_cast<double>(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
 }
-BENCHMARK(bm_cgemm_rate)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+// A limit uses the best rate the machine reached, not a typical one: the "max" aggregate.
+double best_of(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
+
+BENCHMARK(bm_cgemm_rate)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond)->ComputeStatistics("max", best_of);
 
 // FFTW on `rows` x `cols` transforms (rows = 1: 1-D) as the extractor runs them: each thread
 // transforms its own few arrays, which stay in its cache, 256 times per iteration, forward and
@@ -96,7 +100,7 @@ void bm_fft_rate(benchmark::State& state) {
   state.counters["GFLOP/s"] = benchmark::Counter(flops * static_cast<double>(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
 }
 BENCHMARK(bm_fft_rate)->Args({8, 128, 1})->Args({8, 128, 2})->Args({1, 256, 1})->Args({1, 256, 2})
-    ->UseRealTime()->Unit(benchmark::kMillisecond);
+    ->UseRealTime()->Unit(benchmark::kMillisecond)->ComputeStatistics("max", best_of);
 
 // Memory bandwidth: a 256 MB copy (read + write counted), split over range(0) threads.
 void bm_stream_copy(benchmark::State& state) {
@@ -111,7 +115,7 @@ void bm_stream_copy(benchmark::State& state) {
   state.counters["GB/s"] = benchmark::Counter(2.0 * bytes * static_cast<double>(state.iterations()) / 1e9,
                                               benchmark::Counter::kIsRate);
 }
-BENCHMARK(bm_stream_copy)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(bm_stream_copy)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond)->ComputeStatistics("max", best_of);
 
 }  // namespace
 }  // namespace csipos::features

@@ -10,14 +10,17 @@ RATE_FILTER = "bm_cgemm_rate/2|bm_fft_rate/8/128/2|bm_fft_rate/1/256/2|bm_stream
 
 
 def rates(medians):
-    """(cgemm, fft 2-D, fft 1-D) FLOP/s and copy B/s from Google Benchmark medians by run name."""
-    return (medians["bm_cgemm_rate/2/real_time"]["GFLOP/s"] * 1e9,
-            medians["bm_fft_rate/8/128/2/real_time"]["GFLOP/s"] * 1e9,
-            medians["bm_fft_rate/1/256/2/real_time"]["GFLOP/s"] * 1e9,
-            medians["bm_stream_copy/2/real_time"]["GB/s"] * 1e9)
+    """(cgemm, fft 2-D, fft 1-D) FLOP/s and copy B/s: the best of the repetitions (the "max"
+    aggregate bench_features reports for its rate benchmarks; a limit takes the best rate seen)."""
+    best = medians.get("max", medians)
+    return (best["bm_cgemm_rate/2/real_time"]["GFLOP/s"] * 1e9,
+            best["bm_fft_rate/8/128/2/real_time"]["GFLOP/s"] * 1e9,
+            best["bm_fft_rate/1/256/2/real_time"]["GFLOP/s"] * 1e9,
+            best["bm_stream_copy/2/real_time"]["GB/s"] * 1e9)
 
 
 def seconds_per_sample(kernel, medians):
+    """Seconds per AP-sample at the limit, on 2 threads."""
     gemm, fft2, fft1, copy = rates(medians)
     ls = 8 * 8 * 64 * 242 / gemm                   # LS delay transform: [8 x 242] x [242 x 64] complex
     acf = 4 * 5 * 1024 * 10 / fft2                 # per TX: forward and inverse 8 x 128 2-D FFT
@@ -34,4 +37,7 @@ def seconds_per_sample(kernel, medians):
 
 
 def medians_by_name(benchmark_json):
-    return {b["run_name"]: b for b in benchmark_json["benchmarks"] if b.get("aggregate_name") == "median"}
+    """Medians by run name; under "max", the maxima of the benchmarks that report one."""
+    out = {b["run_name"]: b for b in benchmark_json["benchmarks"] if b.get("aggregate_name") == "median"}
+    out["max"] = {b["run_name"]: b for b in benchmark_json["benchmarks"] if b.get("aggregate_name") == "max"}
+    return out

@@ -52,7 +52,7 @@ c = statistics.median(csipos)
 best = max(peer, key=lambda k: statistics.median(peer[k]))
 p = statistics.median(peer[best])
 sim = medians_by_name(json.load(open(f"{work}/sim.json")))
-gemm1 = medians_by_name(json.load(open(f"{work}/gemm.json")))["bm_cgemm_rate/1/real_time"]["GFLOP/s"] * 1e9
+gemm1 = medians_by_name(json.load(open(f"{work}/gemm.json")))["max"]["bm_cgemm_rate/1/real_time"]["GFLOP/s"] * 1e9  # the best rate seen
 rays = sim["bm_rays"]["rays"]
 synth = sim["bm_synthesize"]["items_per_second"]
 limit = gemm1 / (8 * rays * 242 * 8)      # 8 antenna pairs x rays x 242 tones, 8 FLOPs per complex multiply-add
