@@ -9,7 +9,8 @@ here=$(cd "$(dirname "$0")" && pwd)
 build=$(cd "${1:-$here/../build}" && pwd)
 export RUNS=${RUNS:-5}
 out=$here/results.md
-tmp=$(mktemp "$here/.results.md.XXXXXX")
+# Written as results.md.partial and renamed when complete, as csipos writes its own files.
+tmp=$out.partial
 trap 'rm -f "$tmp"' EXIT
 cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
 {
@@ -33,7 +34,6 @@ cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
   echo "earlier peers, whose setups issue 14 lists as unfair; their figures in docs/ are not quoted here until"
   echo "their peers have been reviewed."
 } > "$tmp"
-chmod 644 "$tmp"  # mktemp made it private
 mv "$tmp" "$out"
 trap - EXIT
 echo "wrote $out"

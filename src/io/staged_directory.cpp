@@ -4,6 +4,7 @@
 #include "csipos/core/error.h"
 
 #include <fcntl.h>
+#include <fnmatch.h>
 #include <stdio.h>
 #include <sys/file.h>
 #include <sys/stat.h>
@@ -31,15 +32,9 @@ bool inside(const fs::path& path, const fs::path& dir) {
   return true;
 }
 
-// `name` matches `pattern` with at most one '*' (any run of characters without '/').
+// `name` matches the shell pattern `pattern`, where '*' does not cross a '/'.
 bool matches(const std::string& name, const std::string& pattern) {
-  const auto star = pattern.find('*');
-  if (star == std::string::npos) return name == pattern;
-  const auto head = pattern.substr(0, star), tail = pattern.substr(star + 1);
-  if (name.size() < head.size() + tail.size()) return false;
-  if (name.compare(0, head.size(), head) != 0 || name.compare(name.size() - tail.size(), tail.size(), tail) != 0) return false;
-  const auto middle = name.substr(head.size(), name.size() - head.size() - tail.size());
-  return middle.find('/') == std::string::npos;
+  return ::fnmatch(pattern.c_str(), name.c_str(), FNM_PATHNAME | FNM_PERIOD) == 0;
 }
 
 // Every entry below `dir`, relative to it, in order: files as they are, directories with a

@@ -31,8 +31,8 @@ class staged_directory {
   /// staging directory a killed run left is removed). Throws csipos::error when `target` exists
   /// and is not a writable directory; holds an entry (file, directory or link) no earlier run
   /// wrote - `legacy` lists, for a target without a manifest that the caller has recognised as
-  /// an earlier csipos's report, the relative paths it may hold ("plots/*.png", one `*`,
-  /// directories with a trailing '/'); is a mount point, a link to nothing, the current
+  /// an earlier csipos's report, the relative paths it may hold (shell patterns such
+  /// as "plots/*.png", where '*' does not cross a '/'; directories with a trailing '/'); is a mount point, a link to nothing, the current
   /// directory or one of its parents; it, its staging or its old directory contains one of
   /// `inputs`; its parent is missing or not writable; another run holds the lock; or a finished
   /// report that a failed swap kept is in the way.
