@@ -5,8 +5,8 @@
 #     `csipos-model --version` (what every command paid before the split: LibTorch's loading);
 #   - `csipos features` file to file on 4,000 rows of lab-los (one AP, 4 x 2, VHT80) next to the
 #     fair NumPy/SciPy + h5py peer doing the same file to file (bench/peers/features_peer.py
-#     --in/--out, its interpreter and imports included, csipos's allocator policy, best of 1 and 2
-#     threads), and the limit of a file-to-file run: the start-up of `csipos --version` plus the
+#     --in/--out, its interpreter and imports included, csipos's allocator policy and huge-page
+#     heap, best of 1 and 2 threads), and the limit of a file-to-file run: the start-up of `csipos --version` plus the
 #     rows at the kernel's limit on 2 cores (bench/feature_limits.py, rates measured in this run).
 # Prints a markdown section (bench/run_all.sh collects it into bench/results.md).
 #   bash bench/run_cli_bench.sh [BUILD_DIR]
@@ -18,6 +18,9 @@ csipos=$build/apps/csipos/csipos
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
+# And the peers' heap in transparent huge pages, as csipos marks its own (core/heap_policy.cpp):
+# a fresh 4 MB buffer then costs 2 page faults instead of 1,024. Only the peers get it: csipos
+# runs as a user runs it.
 
 "$csipos" simulate --scenario lab-los --out "$work/lab" --train 1 --test 4000 >/dev/null 2>&1
 PYTHONPATH="$here" /usr/bin/python3 -c "import feature_limits; print(feature_limits.RATE_FILTER)" > "$work/filter"
@@ -56,7 +59,7 @@ print("| type | csipos | fair peer (best of 1, 2 thr) | ratio | kernel, 2 thr | 
 print("|---|---|---|---|---|---|---|")
 for t, k in [("autocorr", "autocorr_ls"), ("autocorr-freq", "autocorr_freq")]:
     c = median([csipos, "features", "--in", test, "--out", f"{work}/c.h5", "--type", t])
-    p = min(median(["/usr/bin/python3", peer, "--in", test, "--out", f"{work}/p.h5", "--type", t, "--threads", str(th)])
+    p = min(median(["env", "GLIBC_TUNABLES=glibc.malloc.hugetlb=1", "/usr/bin/python3", peer, "--in", test, "--out", f"{work}/p.h5", "--type", t, "--threads", str(th)])
             for th in (1, 2))
     kernel = med[f"bm_extract/{k}/2/real_time"]["items_per_second"]
     limit = rows / (startup["csipos --version"] + rows * seconds_per_sample(k, med))

@@ -17,12 +17,16 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 # The same heap for both sides: csipos sets it with mallopt (core/heap_policy.h).
 export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
+# And the peers' heap in transparent huge pages, as csipos marks its own (core/heap_policy.cpp):
+# a fresh 4 MB buffer then costs 2 page faults instead of 1,024. Only the peers get it: csipos
+# runs as a user runs it.
+peer_env=(env GLIBC_TUNABLES=glibc.malloc.hugetlb=1)
 
 "$build/bench/bench_features" --benchmark_repetitions="$runs" --benchmark_report_aggregates_only=true \
   --benchmark_format=json > "$work/csipos.json" 2> "$work/bench.err" || { cat "$work/bench.err" >&2; exit 1; }
 /usr/bin/python3 "$here/peers/features_peer.py" --check > /dev/null
 for ((i = 0; i < runs; i++)); do
-  for t in 1 2; do /usr/bin/python3 "$here/peers/features_peer.py" --samples 4096 --threads "$t" >> "$work/peer.jsonl"; done
+  for t in 1 2; do "${peer_env[@]}" /usr/bin/python3 "$here/peers/features_peer.py" --samples 4096 --threads "$t" >> "$work/peer.jsonl"; done
 done
 
 PYTHONPATH="$here" /usr/bin/python3 - "$work/csipos.json" "$work/peer.jsonl" "$runs" <<'PY'

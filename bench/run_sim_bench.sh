@@ -17,6 +17,10 @@ scenario=${SCENARIO:-lab-los}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
+# And the peers' heap in transparent huge pages, as csipos marks its own (core/heap_policy.cpp):
+# a fresh 4 MB buffer then costs 2 page faults instead of 1,024. Only the peers get it: csipos
+# runs as a user runs it.
+peer_env=(env GLIBC_TUNABLES=glibc.malloc.hugetlb=1)
 
 "$csipos" simulate --scenario "$scenario" --dump-config > "$work/scenario.json"
 /usr/bin/python3 "$here/peers/sim_peer.py" --check > /dev/null
@@ -27,7 +31,7 @@ for ((i = 0; i < runs; i++)); do
     for t in 1 2; do
       samples=1000
       [[ $variant == factorised ]] || samples=200  # the slow forms: ~60 packets/s
-      /usr/bin/python3 "$here/peers/sim_peer.py" --scenario-json "$work/scenario.json" --samples "$samples" --seed $((i + 1)) \
+      "${peer_env[@]}" /usr/bin/python3 "$here/peers/sim_peer.py" --scenario-json "$work/scenario.json" --samples "$samples" --seed $((i + 1)) \
         --variant "$variant" --threads "$t" >> "$work/runs.jsonl"
     done
   done

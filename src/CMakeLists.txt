@@ -11,7 +11,7 @@ find_library(OPENBLAS_LIBRARY openblas REQUIRED)
 find_package(OpenMP REQUIRED)
 csipos_add_module(dsp
   SOURCES dsp/dft_fftw.cpp dsp/dft_reference.cpp dsp/complex_matrix.cpp dsp/snr_estimate.cpp
-          dsp/gemm.cpp
+          dsp/gemm.cpp dsp/partial_dft_inverse.cpp
   DEPS csipos::core
   PRIVATE_DEPS PkgConfig::FFTW3F Eigen3::Eigen ${OPENBLAS_LIBRARY} OpenMP::OpenMP_CXX)
 target_include_directories(csipos_dsp PRIVATE ${OPENBLAS_INCLUDE_DIR})

@@ -18,10 +18,6 @@
 namespace csipos::app {
 namespace {
 
-// Rows per step: 256 rows keep the CSI and feature buffers (4 + 4 MB for a 4 x 2 AP) in the
-// last-level cache and touch fresh pages once, where 1024 rows spent a fifth of a run on page faults.
-constexpr std::size_t chunk_rows = 256;
-
 struct features_options {
   std::string in, out;
   int threads = 0;
@@ -69,15 +65,14 @@ void run_features(const features_options& o) {
   io::feature_writer writer(o.out, fh);
 
   std::size_t not_heard = 0, bad = 0;
-  // One chunk, one feature block and one output staging area, reused for every chunk.
-  io::dataset_chunk chunk;
-  pipeline::chunk_feature_extractor::rows rows;
+  // The kept rows' positions and dataset rows, reused for every chunk.
   std::vector<double> positions;
   std::vector<std::int64_t> sources;
   progress_bar bar("features", "rows");
-  for (std::size_t first = 0; first < n; first += chunk_rows) {
-    reader.read_into(first, chunk_rows, chunk);
-    extractor.extract(chunk, rows);
+  // Reading chunk k + 1 and writing chunk k - 1 run beside chunk k's features (one thread more).
+  pipeline::stream_features(reader, extractor, threads > 1,
+                            [&](std::size_t first, const io::dataset_chunk& chunk,
+                                pipeline::chunk_feature_extractor::rows& rows) {
     not_heard += rows.not_heard;
     bad += rows.bad;
     // Kept rows compacted in place (a row only moves towards the front).
@@ -97,7 +92,7 @@ void run_features(const features_options& o) {
     }
     writer.append(w, std::span<const float>(rows.values).first(w * row_features), positions, sources);
     bar.update(first + chunk.num_samples, n);
-  }
+  });
   bar.finish();
   if (writer.num_rows() == 0) {
     raise("'{}' has no rows with usable CSI: {} not heard by an AP (valid = 0), {} all-zero or non-finite", o.in,

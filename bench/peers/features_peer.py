@@ -6,8 +6,8 @@ a competent NumPy user would make it fast: vectorised over a batch, complex64/fl
 one complex64 matmul (OpenBLAS), the autocorrelation as a zero-padded 2-D FFT with |F|^2 as
 re^2 + im^2, then [Re; Im] and L2 normalisation. --threads N sets OpenBLAS's threads and
 scipy.fft's workers (bench scripts report the best of 1 and 2). Run it with the allocator
-policy csipos uses (MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912, set
-by the bench scripts): the same heap for both sides.
+policy csipos uses (MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
+GLIBC_TUNABLES=glibc.malloc.hugetlb=1, set by the bench scripts): the same heap for both sides.
 
 Prints one JSON line per feature type: {"type": ..., "samples_per_s": ..., "threads": N}.
 

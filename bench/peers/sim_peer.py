@@ -13,7 +13,8 @@ The frequency response H[t] = sum_r a_r exp(-j 2 pi f_t d_r / c) has three forms
                         and one batched complex64 matmul [16 x R] @ [R x 16] per antenna pair:
                         3 sincos per ray instead of 242.
 --threads N sets BLAS's threads (bench scripts report the best of 1 and 2); run it with csipos's
-allocator policy (MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912).
+allocator policy (MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
+GLIBC_TUNABLES=glibc.malloc.hugetlb=1).
 --check asserts the factorised and single forms equal the direct one.
 
 Prints one JSON line: {"samples_per_s": ..., "samples": N, "variant": ..., "threads": N}.

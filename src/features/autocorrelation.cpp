@@ -5,6 +5,7 @@
 #include "csipos/dsp/dft.h"
 
 #include <algorithm>
+#include <complex>
 
 namespace csipos::features {
 
@@ -30,26 +31,101 @@ void autocorrelation_direct(std::span<const cf32> taps, int num_rx, int num_taps
   }
 }
 
-void autocorrelation_fft(std::span<const cf32> taps, int num_rx, int num_taps,
-                         const dsp::dft& dft, std::span<cf32> out, std::span<cf32> work) {
-  const std::size_t rows = 2 * static_cast<std::size_t>(num_rx);
-  const std::size_t cols = 2 * static_cast<std::size_t>(num_taps);
-  const std::size_t n = rows * cols;
-  CSIPOS_CHECK_EQ(taps.size(), static_cast<std::size_t>(num_rx * num_taps));
-  CSIPOS_CHECK_EQ(out.size(), n);
-  CSIPOS_CHECK(work.size() >= n);
-  const std::span<cf32> x = work.first(n);
-  std::fill(x.begin(), x.end(), cf32(0.0f));
-  for (int r = 0; r < num_rx; ++r) {
-    std::copy_n(taps.data() + static_cast<std::size_t>(r * num_taps), num_taps, x.data() + r * cols);
+autocorrelation_fft::autocorrelation_fft(int num_tx, int num_rx, int num_taps)
+    : num_tx_(num_tx), num_rx_(num_rx), num_taps_(num_taps) {
+  CSIPOS_CHECK(num_tx >= 1 && num_rx >= 1 && num_taps >= 1);
+}
+
+std::size_t autocorrelation_fft::work_size() const {
+  const std::size_t rows = 2 * static_cast<std::size_t>(num_rx_), cols = 2 * static_cast<std::size_t>(num_taps_);
+  const std::size_t mt = static_cast<std::size_t>(num_tx_), pairs = (mt + 1) / 2;
+  return mt * static_cast<std::size_t>(num_rx_) * cols + pairs * rows * cols + mt * rows * cols + mt;
+}
+
+void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft& dft, std::span<cf32> out,
+                                     std::span<cf32> work) const {
+  const std::size_t mt = static_cast<std::size_t>(num_tx_), mr = static_cast<std::size_t>(num_rx_);
+  const std::size_t c = static_cast<std::size_t>(num_taps_);
+  const std::size_t rows = 2 * mr, cols = 2 * c, n = rows * cols, pairs = (mt + 1) / 2;
+  CSIPOS_CHECK_EQ(taps.size(), mt * mr * c);
+  CSIPOS_CHECK_EQ(out.size(), mt * n);
+  CSIPOS_CHECK(work.size() >= work_size());
+  const std::span<cf32> y = work.first(mt * mr * cols);
+  const std::span<cf32> z = work.subspan(mt * mr * cols, pairs * n);
+  const std::span<cf32> t = work.subspan(mt * mr * cols + pairs * n, mt * n);
+  const std::span<cf32> scale = work.subspan(mt * mr * cols + pairs * n + mt * n, mt);  // real parts
+  // Delay axis: every receive row's C taps, zero-padded to 2C, in one batched transform.
+  for (std::size_t row = 0; row < mt * mr; ++row) {
+    std::copy_n(taps.data() + row * c, c, y.data() + row * cols);
+    std::fill_n(y.data() + row * cols + c, c, cf32(0.0f));
+  }
+  dft.transform_1d(y, y, cols, dsp::dft_direction::forward);
+  // Each TX antenna's half of its pair is scaled to unit power (1 / its taps' energy, undone after
+  // the FFT), so that its rounding does not scale with a much stronger partner's: a blocked
+  // antenna 30 dB down would otherwise keep 3 digits fewer.
+  auto unit = [&](std::size_t m) {
+    const float* t = reinterpret_cast<const float*>(taps.data() + m * mr * c);
+    float e[4] = {0, 0, 0, 0};  // independent sums, so the loop does not wait on one addition
+    for (std::size_t i = 0; i < 2 * mr * c; i += 4) {
+      for (std::size_t l = 0; l < 4 && i + l < 2 * mr * c; ++l) e[l] += t[i + l] * t[i + l];
+    }
+    const float energy = (e[0] + e[1]) + (e[2] + e[3]);
+    return energy > 0 ? 1.0f / energy : 1.0f;
+  };
+  // Antenna axis: each TX antenna's rows transposed to [2C, 2MR] (rows MR..2MR-1 of P are the
+  // zero padding), transformed in one batch of length-2MR FFTs, and the power |X|^2 scaled, TX
+  // antenna m's into the real part of pair m / 2 and m + 1's into its imaginary part.
+  for (std::size_t m = 0; m < mt; ++m) {
+    const cf32* ym = y.data() + m * mr * cols;
+    cf32* tm = t.data() + m * cols * rows;
+    for (std::size_t k = 0; k < cols; ++k) {
+      for (std::size_t r = 0; r < mr; ++r) tm[k * rows + r] = ym[r * cols + k];
+      std::fill_n(tm + k * rows + mr, mr, cf32(0.0f));
+    }
+  }
+  dft.transform_1d(t, t, rows, dsp::dft_direction::forward);
+  for (std::size_t m = 0; m < mt; ++m) {
+    const float unit_m = unit(m);
+    scale[m] = unit_m;
+    const float* tm = reinterpret_cast<const float*>(t.data() + m * cols * rows);
+    float* zm = reinterpret_cast<float*>(z.data() + (m / 2) * n) + (m % 2);  // re or im of each value
+    for (std::size_t kappa = 0; kappa < rows; ++kappa) {
+      for (std::size_t k = 0; k < cols; ++k) {
+        const float re = tm[2 * (k * rows + kappa)], im = tm[2 * (k * rows + kappa) + 1];
+        zm[2 * (kappa * cols + k)] = (re * re + im * im) * unit_m;
+      }
+    }
   }
   const std::size_t dims[2] = {rows, cols};
-  dft.transform(x, x, dims, dsp::dft_direction::forward);
-  for (auto& v : x) v = cf32(std::norm(v), 0.0f);
-  dft.transform(x, out, dims, dsp::dft_direction::inverse);
-  // R = conj(IDFT(|X|^2)) / N (see the header); the lag sign comes from the conjugate.
-  const float inv_n = 1.0f / static_cast<float>(n);
-  for (auto& v : out) v = std::conj(v) * inv_n;
+  dft.transform(z, z, dims, dsp::dft_direction::forward);
+  // Z = F(P_m) + j F(P_m+1), each F(P) Hermitian: F(P_m)[k] = (Z[k] + conj Z[-k]) / 2 and
+  // F(P_m+1)[k] = (Z[k] - conj Z[-k]) / 2j, indices negated modulo (2MR, 2C); then / N and the
+  // scale undone.
+  for (std::size_t m = 0; m < mt; m += 2) {
+    const float* zq = reinterpret_cast<const float*>(z.data() + (m / 2) * n);
+    float* ra = reinterpret_cast<float*>(out.data() + m * n);
+    float* rb = m + 1 < mt ? reinterpret_cast<float*>(out.data() + (m + 1) * n) : nullptr;
+    const float fa = 0.5f / (static_cast<float>(n) * scale[m].real());
+    const float fb = rb ? 0.5f / (static_cast<float>(n) * scale[m + 1].real()) : 0.0f;
+    for (std::size_t kappa = 0; kappa < rows; ++kappa) {
+      const float* za = zq + 2 * kappa * cols;
+      const float* zb = zq + 2 * ((rows - kappa) % rows) * cols;  // row -kappa
+      float* oa = ra + 2 * kappa * cols;
+      float* ob = rb ? rb + 2 * kappa * cols : nullptr;
+      for (std::size_t tau = 0; tau < cols; ++tau) {
+        const std::size_t neg = tau == 0 ? 0 : cols - tau;
+        // a = Z[kappa, tau], b = conj Z[-kappa, -tau]
+        const float ar = za[2 * tau], ai = za[2 * tau + 1], br = zb[2 * neg], bi = -zb[2 * neg + 1];
+        oa[2 * tau] = (ar + br) * fa;
+        oa[2 * tau + 1] = (ai + bi) * fa;
+        if (ob) {
+          // (a - b) / 2j = -j (a - b) / 2
+          ob[2 * tau] = (ai - bi) * fb;
+          ob[2 * tau + 1] = -(ar - br) * fb;
+        }
+      }
+    }
+  }
 }
 
 void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology& numerology,

@@ -3,7 +3,7 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/units.h"
-#include "csipos/dsp/complex_matrix.h"
+#include "csipos/dsp/partial_dft_inverse.h"
 #include "csipos/dsp/gemm.h"
 
 #include <cmath>
@@ -17,19 +17,10 @@ delay_transform::delay_transform(const ofdm_numerology& numerology, int num_taps
   CSIPOS_CHECK(num_taps >= 1 && num_taps <= static_cast<int>(numerology.used_subcarriers.size()));
   const int w = numerology.num_subcarriers;
   if (method == delay_method::ls) {
-    // D[j, k] = exp(-j 2 pi s_j (first_tap + k) / W) over the trained tones, in double.
-    const std::size_t num_used = numerology.used_subcarriers.size();
-    dsp::complex_matrix d(num_used, static_cast<std::size_t>(num_taps));
-    for (std::size_t j = 0; j < num_used; ++j) {
-      const long s = subcarrier_number(numerology.used_subcarriers[j], w);
-      for (int k = 0; k < num_taps; ++k) {
-        // Reduce s * tap modulo W first: the angle stays exact.
-        const long tap = first_tap + k;
-        const long r = ((s * tap) % w + w) % w;
-        d(j, static_cast<std::size_t>(k)) = std::polar(1.0, -two_pi * static_cast<double>(r) / w);
-      }
-    }
-    const auto p = dsp::pseudo_inverse(d);
+    // pinv(D), D[j, k] = exp(-j 2 pi s_j (first_tap + k) / W) over the trained tones, in double.
+    std::vector<long> tones;
+    for (int index : numerology.used_subcarriers) tones.push_back(subcarrier_number(index, w));
+    const auto p = dsp::partial_dft_pseudo_inverse(tones, w, first_tap, num_taps);
     pinv_.resize(p.data.size());
     for (std::size_t i = 0; i < p.data.size(); ++i) pinv_[i] = cf32(p.data[i]);
   } else {

@@ -10,6 +10,7 @@
 #include "csipos/features/feature_vector.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 namespace csipos::features {
@@ -27,6 +28,9 @@ feature_extractor::feature_extractor(const feature_config& config,
   features_per_tx_ = features::features_per_tx(config_, numerology_, num_rx);
   num_features_ = features_per_tx_ * static_cast<std::size_t>(num_tx);
   dft_ = dsp::make_dft_fftw();
+  if (config_.type == feature_type::autocorr) {
+    autocorrelation_ = std::make_unique<autocorrelation_fft>(num_tx, num_rx, num_taps_);
+  }
   if (config_.type != feature_type::autocorr_freq) {
     transform_ = std::make_unique<delay_transform>(numerology_, num_taps_, config_.first_tap,
                                                    config_.delay);
@@ -35,6 +39,12 @@ feature_extractor::feature_extractor(const feature_config& config,
 
 feature_extractor::~feature_extractor() = default;
 
+// One worker's buffers, allocated once per extract() call and reused for each of its blocks.
+struct feature_extractor::scratch {
+  std::vector<cf32> taps, transform_work, padded, r, lags_work;
+  std::vector<float> reordered;
+};
+
 std::size_t feature_extractor::extract(std::span<const cf32> csi, std::size_t num_samples,
                                        std::span<float> features,
                                        std::span<std::uint8_t> valid) const {
@@ -42,95 +52,101 @@ std::size_t feature_extractor::extract(std::span<const cf32> csi, std::size_t nu
   CSIPOS_CHECK_EQ(csi.size(), num_samples * row);
   CSIPOS_CHECK_EQ(features.size(), num_samples * num_features_);
   CSIPOS_CHECK_EQ(valid.size(), num_samples);
-  // Threads take whole blocks of block_samples rows (aligned to the first row), so each row is
-  // computed in the same block shape whatever the thread count: results are bit-identical for
-  // 1 or N threads.
+  // Workers take whole blocks of block_samples rows (aligned to the first row) from a shared
+  // counter, so each row is computed in the same block shape whichever worker takes it: results
+  // are bit-identical for 1 or N threads.
   const std::size_t num_blocks = (num_samples + block_samples - 1) / block_samples;
-  const std::size_t blocks_per_thread = (num_blocks + num_threads_ - 1) / num_threads_;
-  const std::size_t per_thread = blocks_per_thread * block_samples;
-  const std::size_t num_ranges = num_samples == 0 ? 0 : (num_samples + per_thread - 1) / per_thread;
-  parallel_for(num_ranges, num_threads_, [&](std::size_t t) {
-    const std::size_t first = t * per_thread;
-    extract_range(csi, first, std::min(per_thread, num_samples - first), features, valid);
+  const std::size_t workers = std::min<std::size_t>(static_cast<std::size_t>(num_threads_), num_blocks);
+  const std::size_t w = static_cast<std::size_t>(numerology_.num_subcarriers);
+  const std::size_t mr = static_cast<std::size_t>(num_rx_), mt = static_cast<std::size_t>(num_tx_);
+  const std::size_t c = static_cast<std::size_t>(num_taps_);
+  const std::size_t lags = (2 * mr) * (2 * c);
+  std::atomic<std::size_t> next_block{0};
+  parallel_for(workers, num_threads_, [&](std::size_t) {
+    // One BLAS thread per worker: our threads already share the cores, and OpenBLAS's OpenMP
+    // partitioning must not change the rounding (dsp/gemm.h: the setting is the calling thread's).
+    const dsp::blas_thread_scope one_blas_thread(1);
+    scratch s;
+    s.taps.resize(block_samples * mt * mr * c);
+    s.r.resize(mt * lags);
+    s.lags_work.resize(std::max({lags, 2 * mr * w, autocorrelation_ ? autocorrelation_->work_size() : 0}));
+    s.reordered.resize(num_features_);
+    for (std::size_t b = next_block++; b < num_blocks; b = next_block++) {
+      const std::size_t first = b * block_samples;
+      extract_block(csi, first, std::min(block_samples, num_samples - first), features, valid, s);
+    }
   });
   return static_cast<std::size_t>(std::count(valid.begin(), valid.end(), std::uint8_t{1}));
 }
 
-void feature_extractor::extract_range(std::span<const cf32> csi, std::size_t first,
-                                      std::size_t count, std::span<float> features,
-                                      std::span<std::uint8_t> valid) const {
-  // One BLAS thread per worker: our threads already share the cores, and OpenBLAS's OpenMP
-  // partitioning must not change the rounding (dsp/gemm.h: the setting is the calling thread's).
-  const dsp::blas_thread_scope one_blas_thread(1);
+void feature_extractor::extract_block(std::span<const cf32> csi, std::size_t b0, std::size_t n,
+                                      std::span<float> features, std::span<std::uint8_t> valid,
+                                      scratch& s) const {
   const std::size_t w = static_cast<std::size_t>(numerology_.num_subcarriers);
   const std::size_t mr = static_cast<std::size_t>(num_rx_), mt = static_cast<std::size_t>(num_tx_);
   const std::size_t c = static_cast<std::size_t>(num_taps_);
   const std::size_t row = w * mr * mt;
   const std::size_t lags = (2 * mr) * (2 * c);
-  std::vector<cf32> taps(block_samples * mt * mr * c), transform_work, padded;
-  std::vector<cf32> r(mt * lags), scratch(std::max(lags, 2 * mr * w));
-  std::vector<float> reordered(num_features_);
-  for (std::size_t b0 = first; b0 < first + count; b0 += block_samples) {
-    const std::size_t n = std::min(block_samples, first + count - b0);
-    std::span<const cf32> block_csi = csi.subspan(b0 * row, n * row);
-    if (transform_) {
-      // The delay transform always sees a full block (a short last block is zero-padded): the
-      // BLAS kernel, and so the rounding, is then the same for every row.
-      if (n < block_samples) {
-        padded.assign(block_samples * row, cf32(0.0f));
-        std::copy(block_csi.begin(), block_csi.end(), padded.begin());
-        block_csi = padded;
-      }
-      transform_->apply(block_csi, block_samples, num_rx_, num_tx_, taps, transform_work);
+  std::span<const cf32> block_csi = csi.subspan(b0 * row, n * row);
+  if (transform_) {
+    // The delay transform always sees a full block (a short last block is zero-padded): the
+    // BLAS kernel, and so the rounding, is then the same for every row.
+    if (n < block_samples) {
+      s.padded.assign(block_samples * row, cf32(0.0f));
+      std::copy(block_csi.begin(), block_csi.end(), s.padded.begin());
+      block_csi = s.padded;
     }
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t sample = b0 + i;
-      const auto out = features.subspan(sample * num_features_, num_features_);
-      // Per TX antenna: the complex lag array (autocorr types) or magnitudes (beamspace).
-      for (std::size_t m = 0; m < mt; ++m) {
-        const auto f_m = out.subspan(m * features_per_tx_, features_per_tx_);
-        const std::span<cf32> r_m(r.data() + m * lags, lags);
-        switch (config_.type) {
-          case feature_type::autocorr:
-            autocorrelation_fft(std::span<const cf32>(taps).subspan((i * mt + m) * mr * c, mr * c),
-                                num_rx_, num_taps_, *dft_, r_m, scratch);
-            break;
-          case feature_type::autocorr_freq:
-            autocorrelation_frequency(block_csi.subspan(i * row, row), numerology_, num_rx_,
-                                      num_tx_, static_cast<int>(m), num_taps_, *dft_, r_m, scratch);
-            break;
-          case feature_type::beamspace:
-            beamspace_magnitude(std::span<const cf32>(taps).subspan((i * mt + m) * mr * c, mr * c),
-                                num_rx_, num_taps_, f_m);
-            break;
-        }
-        if (config_.type != feature_type::beamspace) {
-          if (config_.compact) {
-            stack_compact(r_m, 1, static_cast<int>(2 * mr), static_cast<int>(2 * c), f_m);
-          } else {
-            stack_real_imag(r_m, f_m);
-          }
-        }
-      }
-      // Eq. (CSIfeatures) normalisation, over the AP's vector or each TX block alone. The
-      // per-AP [Re; Im] order is over (m, kappa, tau): reorder the per-TX blocks into it.
-      bool ok = true;
-      if (config_.per_tx) {
-        for (std::size_t m = 0; m < mt; ++m) ok &= normalise(out.subspan(m * features_per_tx_, features_per_tx_));
-      } else {
-        if (config_.type != feature_type::beamspace && !config_.compact && mt > 1) {
-          // [Re r_0; Im r_0; Re r_1; Im r_1] -> [Re r_0; Re r_1; Im r_0; Im r_1].
-          for (std::size_t m = 0; m < mt; ++m) {
-            std::copy_n(out.data() + m * 2 * lags, lags, reordered.data() + m * lags);
-            std::copy_n(out.data() + m * 2 * lags + lags, lags, reordered.data() + (mt + m) * lags);
-          }
-          std::copy(reordered.begin(), reordered.end(), out.begin());
-        }
-        ok = normalise(out);
-      }
-      valid[sample] = ok ? 1 : 0;
-      if (!ok) std::fill(out.begin(), out.end(), 0.0f);
+    transform_->apply(block_csi, block_samples, num_rx_, num_tx_, s.taps, s.transform_work);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t sample = b0 + i;
+    const auto out = features.subspan(sample * num_features_, num_features_);
+    // Every TX antenna's lag array at once (they share FFTs), then per TX antenna: the complex
+    // lag array (autocorr types) or magnitudes (beamspace).
+    if (autocorrelation_) {
+      (*autocorrelation_)(std::span<const cf32>(s.taps).subspan(i * mt * mr * c, mt * mr * c), *dft_, s.r, s.lags_work);
     }
+    for (std::size_t m = 0; m < mt; ++m) {
+      const auto f_m = out.subspan(m * features_per_tx_, features_per_tx_);
+      const std::span<cf32> r_m(s.r.data() + m * lags, lags);
+      switch (config_.type) {
+        case feature_type::autocorr:
+          break;  // computed above
+        case feature_type::autocorr_freq:
+          autocorrelation_frequency(block_csi.subspan(i * row, row), numerology_, num_rx_,
+                                    num_tx_, static_cast<int>(m), num_taps_, *dft_, r_m, s.lags_work);
+          break;
+        case feature_type::beamspace:
+          beamspace_magnitude(std::span<const cf32>(s.taps).subspan((i * mt + m) * mr * c, mr * c),
+                              num_rx_, num_taps_, f_m);
+          break;
+      }
+      if (config_.type != feature_type::beamspace) {
+        if (config_.compact) {
+          stack_compact(r_m, 1, static_cast<int>(2 * mr), static_cast<int>(2 * c), f_m);
+        } else {
+          stack_real_imag(r_m, f_m);
+        }
+      }
+    }
+    // Eq. (CSIfeatures) normalisation, over the AP's vector or each TX block alone. The
+    // per-AP [Re; Im] order is over (m, kappa, tau): reorder the per-TX blocks into it.
+    bool ok = true;
+    if (config_.per_tx) {
+      for (std::size_t m = 0; m < mt; ++m) ok &= normalise(out.subspan(m * features_per_tx_, features_per_tx_));
+    } else {
+      if (config_.type != feature_type::beamspace && !config_.compact && mt > 1) {
+        // [Re r_0; Im r_0; Re r_1; Im r_1] -> [Re r_0; Re r_1; Im r_0; Im r_1].
+        for (std::size_t m = 0; m < mt; ++m) {
+          std::copy_n(out.data() + m * 2 * lags, lags, s.reordered.data() + m * lags);
+          std::copy_n(out.data() + m * 2 * lags + lags, lags, s.reordered.data() + (mt + m) * lags);
+        }
+        std::copy(s.reordered.begin(), s.reordered.end(), out.begin());
+      }
+      ok = normalise(out);
+    }
+    valid[sample] = ok ? 1 : 0;
+    if (!ok) std::fill(out.begin(), out.end(), 0.0f);
   }
 }
 

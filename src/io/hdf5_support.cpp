@@ -168,16 +168,22 @@ partial_file::partial_file(std::filesystem::path final_path) : path_(std::move(f
   partial_path_ = path_;
   partial_path_ += ".partial";
   registration_ = std::make_unique<partial_registration>(partial_path_);
-  // Created once by hand first: HDF5 reports a failure to create as "H5Fcreate failed", the
-  // system says why.
-  const int fd = ::open(partial_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  // A partial file left by a killed run is ours to replace. Then the file is created once by hand:
+  // HDF5 reports a failure to create as "H5Fcreate failed", the system says why. It is removed
+  // again so that HDF5 creates it anew (H5F_ACC_EXCL) rather than truncating it: ext4 flushes a
+  // file truncated to zero on close (its "replace via truncate" heuristic), 12 ms for 64 MB of
+  // features, and the rename into place already does that flush once.
+  std::error_code ignored;
+  std::filesystem::remove(partial_path_, ignored);
+  const int fd = ::open(partial_path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) raise("cannot create '{}': {}", partial_path_.string(), std::strerror(errno));
   ::close(fd);
+  ::unlink(partial_path_.c_str());
   try {
     // The file-creation list is also the root group's creation list: no time stamp there.
     H5::FileCreatPropList props;
     H5Pset_obj_track_times(props.getId(), 0);
-    file_ = H5::H5File(partial_path_.string(), H5F_ACC_TRUNC, props);
+    file_ = H5::H5File(partial_path_.string(), H5F_ACC_EXCL, props);
   } catch (const H5::Exception& e) {
     raise("cannot create '{}': {}", partial_path_.string(), describe(e));
   }
@@ -192,6 +198,14 @@ partial_file::~partial_file() {
   }
   std::error_code ignored;
   std::filesystem::remove(partial_path_, ignored);
+}
+
+void partial_file::start_writeback() {
+  void* handle = nullptr;
+  if (H5Fget_vfd_handle(file_.getId(), H5P_DEFAULT, &handle) < 0 || handle == nullptr) return;
+  // The default (sec2) driver's handle is the file descriptor. A failure only costs the speed-up:
+  // the data is still written, at the rename at the latest.
+  ::sync_file_range(*static_cast<int*>(handle), 0, 0, SYNC_FILE_RANGE_WRITE);
 }
 
 void partial_file::commit() {

@@ -3,7 +3,9 @@
 
 #include "csipos/core/error.h"
 
+#include <array>
 #include <cstring>
+#include <future>
 
 namespace csipos::pipeline {
 namespace {
@@ -95,6 +97,47 @@ void chunk_feature_extractor::extract(const io::dataset_chunk& chunk, rows& out)
   }
 }
 
+void stream_features(const io::dataset_reader& reader, const chunk_feature_extractor& x, bool overlap,
+                     const chunk_consumer& consume) {
+  struct slot {
+    std::size_t first = 0;
+    io::dataset_chunk chunk;
+    chunk_feature_extractor::rows rows;
+  };
+  const std::size_t n = reader.num_samples();
+  if (!overlap) {
+    slot s;
+    for (s.first = 0; s.first < n; s.first += chunk_rows) {
+      reader.read_into(s.first, chunk_rows, s.chunk);
+      x.extract(s.chunk, s.rows);
+      consume(s.first, s.chunk, s.rows);
+    }
+    return;
+  }
+  // Two slots: the kernel works on one while the other is consumed, then refilled.
+  std::array<slot, 2> slots;
+  const std::size_t num_chunks = (n + chunk_rows - 1) / chunk_rows;
+  if (num_chunks == 0) return;
+  reader.read_into(0, chunk_rows, slots[0].chunk);
+  for (std::size_t k = 0; k < num_chunks; ++k) {
+    slot& current = slots[k % 2];
+    slot& other = slots[(k + 1) % 2];
+    // The future's destructor waits for the thread, so an error from extract() below never
+    // leaves it running on `other`.
+    auto io = std::async(std::launch::async, [&, k] {
+      if (k > 0) consume(other.first, other.chunk, other.rows);
+      if (k + 1 < num_chunks) {
+        other.first = (k + 1) * chunk_rows;
+        reader.read_into(other.first, chunk_rows, other.chunk);
+      }
+    });
+    x.extract(current.chunk, current.rows);
+    io.get();
+  }
+  slot& last = slots[(num_chunks - 1) % 2];
+  consume(last.first, last.chunk, last.rows);
+}
+
 feature_matrix extract_features(const io::dataset_reader& reader, const feature_selection& selection, int threads) {
   const auto& h = reader.header();
   const chunk_feature_extractor x(h, reader.path().string(), selection, threads);
@@ -103,11 +146,8 @@ feature_matrix extract_features(const io::dataset_reader& reader, const feature_
   out.values.reserve(reader.num_samples() * out.num_features);
   out.positions.reserve(reader.num_samples() * static_cast<std::size_t>(h.num_dims));
   out.rows.reserve(reader.num_samples());
-  io::dataset_chunk chunk;
-  chunk_feature_extractor::rows rows;
-  for (std::size_t first = 0; first < reader.num_samples(); first += chunk_rows) {
-    reader.read_into(first, chunk_rows, chunk);
-    x.extract(chunk, rows);
+  const auto d = static_cast<std::size_t>(h.num_dims);
+  stream_features(reader, x, threads > 1, [&](std::size_t first, const io::dataset_chunk& chunk, chunk_feature_extractor::rows& rows) {
     for (std::size_t i = 0; i < chunk.num_samples; ++i) {
       if (!rows.keep[i]) {
         ++out.num_dropped;
@@ -115,12 +155,11 @@ feature_matrix extract_features(const io::dataset_reader& reader, const feature_
       }
       out.values.insert(out.values.end(), rows.values.begin() + i * out.num_features,
                         rows.values.begin() + (i + 1) * out.num_features);
-      out.positions.insert(out.positions.end(), chunk.positions.begin() + i * h.num_dims,
-                           chunk.positions.begin() + (i + 1) * h.num_dims);
+      out.positions.insert(out.positions.end(), chunk.positions.begin() + i * d, chunk.positions.begin() + (i + 1) * d);
       out.rows.push_back(static_cast<std::int64_t>(first + i));
       ++out.num_rows;
     }
-  }
+  });
   return out;
 }
 

@@ -4,7 +4,7 @@ csipos_add_test(test_core
           core/half_test.cpp
   DEPS csipos::core nlohmann_json::nlohmann_json LABELS core)
 csipos_add_test(test_dsp
-  SOURCES dsp/dft_test.cpp dsp/pseudo_inverse_test.cpp dsp/snr_estimate_test.cpp
+  SOURCES dsp/dft_test.cpp dsp/pseudo_inverse_test.cpp dsp/partial_dft_inverse_test.cpp dsp/snr_estimate_test.cpp
   DEPS csipos::dsp LABELS dsp)
 csipos_add_test(test_io
   SOURCES io/dataset_test.cpp io/dataset_reader_rejects_test.cpp io/dataset_test_support.cpp

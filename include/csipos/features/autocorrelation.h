@@ -25,10 +25,27 @@ namespace csipos::features {
 void autocorrelation_direct(std::span<const cf32> taps, int num_rx, int num_taps,
                             std::span<cf32> out);
 
-/// The same R by zero-padded 2-D FFT: R = conj(IFFT2(|FFT2(P)|^2)) / (4 MR C).
-/// `work` is scratch of at least 4 MR C values.
-void autocorrelation_fft(std::span<const cf32> taps, int num_rx, int num_taps,
-                         const dsp::dft& dft, std::span<cf32> out, std::span<cf32> work);
+/// The same R for every TX antenna of one packet, by zero-padded FFT without the work the
+/// padding makes redundant: R = FFT2(|FFT2(P)|^2) / (4 MR C) (the real power's FFT is the
+/// conjugate of its inverse), where
+///   - along the delay axis only the MR rows that hold taps are transformed (rows MR..2MR-1 of
+///     P are 0), then the antenna axis, all TX antennas in one batch each;
+///   - the power spectra are real, so two TX antennas share one complex FFT (P_m + j P_{m+1}),
+///     split afterwards by the Hermitian symmetry of each half.
+/// That is about 60 % of the FFT work of transforming each TX antenna's padded [2MR, 2C] array
+/// twice. Each packet is transformed alone, so its features never depend on its neighbours.
+class autocorrelation_fft {
+ public:
+  autocorrelation_fft(int num_tx, int num_rx, int num_taps);
+
+  /// taps [MT, MR, C] -> out [MT, 2MR, 2C]; `work` holds at least work_size() values.
+  void operator()(std::span<const cf32> taps, const dsp::dft& dft, std::span<cf32> out,
+                  std::span<cf32> work) const;
+  std::size_t work_size() const;
+
+ private:
+  int num_tx_, num_rx_, num_taps_;
+};
 
 /// Frequency-domain variant for TX antenna `tx` of one packet's csi [W, MR, MT], keeping delay
 /// lags -C..C-1, into out [2MR, 2C]. `work` is scratch of at least 2 MR W values.

@@ -2,6 +2,7 @@
 // Batch feature extraction over dataset rows: multi-threaded, one chunk at a time.
 #pragma once
 
+#include "csipos/features/autocorrelation.h"
 #include "csipos/features/delay_transform.h"
 #include "csipos/features/feature_config.h"
 
@@ -16,7 +17,8 @@ namespace csipos::features {
 class feature_extractor {
  public:
   /// For a link with num_rx x num_tx antennas on `numerology`; validates the configuration.
-  /// `num_threads` worker threads (>= 1) share each batch.
+  /// `num_threads` worker threads (>= 1) share each batch, block by block (a worker that is
+  /// slowed, e.g. by the I/O thread of a stream, takes fewer blocks).
   feature_extractor(const feature_config& config, const ofdm_numerology& numerology, int num_rx,
                     int num_tx, int num_threads = 1);
   ~feature_extractor();
@@ -35,8 +37,10 @@ class feature_extractor {
                       std::span<float> features, std::span<std::uint8_t> valid) const;
 
  private:
-  void extract_range(std::span<const cf32> csi, std::size_t first, std::size_t count,
-                     std::span<float> features, std::span<std::uint8_t> valid) const;
+  struct scratch;
+  /// Rows [first, first + count) of one block, with one worker's scratch buffers.
+  void extract_block(std::span<const cf32> csi, std::size_t first, std::size_t count,
+                     std::span<float> features, std::span<std::uint8_t> valid, scratch& s) const;
 
   /// Rows per delay-transform call (one cgemm of 32 x MR x MT rows).
   static constexpr std::size_t block_samples = 32;
@@ -47,6 +51,7 @@ class feature_extractor {
   std::size_t features_per_tx_, num_features_;
   std::unique_ptr<dsp::dft> dft_;
   std::unique_ptr<delay_transform> transform_;
+  std::unique_ptr<autocorrelation_fft> autocorrelation_;  // autocorr type only
 };
 
 }  // namespace csipos::features

@@ -9,6 +9,7 @@
 #include "csipos/features/feature_config.h"
 #include "csipos/io/dataset.h"
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -93,8 +94,24 @@ struct feature_matrix {
   std::vector<std::int64_t> rows;     // dataset row of each feature row
 };
 
-/// Rows read from the dataset per step by the streaming readers.
-inline constexpr std::size_t chunk_rows = 1024;
+/// Rows read from the dataset per step by the streaming readers: 256 rows of a 4 x 2 AP keep
+/// the CSI and feature buffers (4 + 4 MB) in the last-level cache, where 1024 rows spent a fifth
+/// of `csipos features` on page faults.
+inline constexpr std::size_t chunk_rows = 256;
+
+/// What stream_features hands over for each chunk, in row order: the chunk read from the
+/// dataset (its first row `first`) and its feature rows, which the consumer may change in place.
+using chunk_consumer =
+    std::function<void(std::size_t first, const io::dataset_chunk& chunk, chunk_feature_extractor::rows& rows)>;
+
+/// Streams every row of `reader` through `x`, chunk_rows at a time, and calls `consume` once per
+/// chunk in row order. With `overlap`, a second thread reads chunk k + 1 and consumes chunk k - 1
+/// while chunk k's features are computed, so the file's reads and whatever `consume` writes run
+/// beside the kernel (`csipos features`: 1.3x file to file, bench/run_cli_bench.sh); `consume` then
+/// runs on that thread, never two at once, and must not touch the reader. The first error, from
+/// reading, extracting or consuming, is rethrown once both threads have stopped.
+void stream_features(const io::dataset_reader& reader, const chunk_feature_extractor& x, bool overlap,
+                     const chunk_consumer& consume);
 
 /// Extracts the selection's features from every row of `reader`, streaming it in chunks.
 feature_matrix extract_features(const io::dataset_reader& reader, const feature_selection& selection, int threads);

@@ -32,9 +32,10 @@ class autocorrelation_sizes : public testing::TestWithParam<std::tuple<int, int>
 TEST_P(autocorrelation_sizes, fft_equals_the_direct_sum) {
   const auto [mr, c] = GetParam();
   const auto taps = random_taps(mr, c, 100 * mr + c);
-  std::vector<cf32> direct(4 * mr * c), fast(4 * mr * c), work(4 * mr * c);
+  const autocorrelation_fft fft(1, mr, c);
+  std::vector<cf32> direct(4 * mr * c), fast(4 * mr * c), work(fft.work_size());
   autocorrelation_direct(taps, mr, c, direct);
-  autocorrelation_fft(taps, mr, c, *dsp::make_dft_fftw(), fast, work);
+  fft(taps, *dsp::make_dft_fftw(), fast, work);
   const double scale = max_abs(direct);
   for (std::size_t i = 0; i < direct.size(); ++i) {
     ASSERT_NEAR(std::abs(fast[i] - direct[i]) / scale, 0.0, relative_tolerance) << i;
@@ -44,8 +45,9 @@ TEST_P(autocorrelation_sizes, fft_equals_the_direct_sum) {
 TEST_P(autocorrelation_sizes, is_hermitian) {
   const auto [mr, c] = GetParam();
   const auto taps = random_taps(mr, c, 7);
-  std::vector<cf32> r(4 * mr * c), work(4 * mr * c);
-  autocorrelation_fft(taps, mr, c, *dsp::make_dft_fftw(), r, work);
+  const autocorrelation_fft fft(1, mr, c);
+  std::vector<cf32> r(4 * mr * c), work(fft.work_size());
+  fft(taps, *dsp::make_dft_fftw(), r, work);
   const int rows = 2 * mr, cols = 2 * c;
   const double scale = max_abs(r);
   for (int a = 0; a < rows; ++a) {
@@ -58,6 +60,45 @@ TEST_P(autocorrelation_sizes, is_hermitian) {
   double energy = 0;
   for (auto t : taps) energy += std::norm(t);
   EXPECT_NEAR(r[0].real(), energy, 1e-4 * energy);
+}
+
+TEST_P(autocorrelation_sizes, every_tx_antenna_equals_its_own_direct_sum) {
+  // Antennas share FFTs in pairs; an odd count leaves the last one alone.
+  const auto [mr, c] = GetParam();
+  const auto dft = dsp::make_dft_fftw();
+  for (int mt : {2, 3, 4}) {
+    const auto taps = random_taps(mt * mr, c, 31 * mt + mr);
+    const autocorrelation_fft fft(mt, mr, c);
+    const std::size_t lags = 4 * static_cast<std::size_t>(mr * c);
+    std::vector<cf32> all(mt * lags), work(fft.work_size());
+    fft(taps, *dft, all, work);
+    for (int m = 0; m < mt; ++m) {
+      const std::vector<cf32> own(taps.begin() + m * mr * c, taps.begin() + (m + 1) * mr * c);
+      std::vector<cf32> direct(lags);
+      autocorrelation_direct(own, mr, c, direct);
+      const double scale = max_abs(direct);
+      for (std::size_t i = 0; i < lags; ++i) {
+        ASSERT_NEAR(std::abs(all[m * lags + i] - direct[i]) / scale, 0.0, relative_tolerance)
+            << "MT " << mt << ", antenna " << m << ", lag " << i;
+      }
+    }
+  }
+}
+
+TEST(autocorrelation_fft, an_antenna_is_unaffected_by_a_much_stronger_partner) {
+  // Antenna 1 is 1e3 x antenna 0 (60 dB): the pair shares one FFT, yet antenna 0's lags keep
+  // the precision of its own scale.
+  const int mr = 4, c = 16;
+  auto taps = random_taps(2 * mr, c, 5);
+  for (int i = mr * c; i < 2 * mr * c; ++i) taps[static_cast<std::size_t>(i)] *= 1e3f;
+  const autocorrelation_fft fft(2, mr, c);
+  std::vector<cf32> all(2 * 4 * mr * c), work(fft.work_size()), direct(4 * mr * c);
+  fft(taps, *dsp::make_dft_fftw(), all, work);
+  autocorrelation_direct(std::vector<cf32>(taps.begin(), taps.begin() + mr * c), mr, c, direct);
+  const double scale = max_abs(direct);
+  double worst = 0;
+  for (std::size_t i = 0; i < direct.size(); ++i) worst = std::max(worst, double(std::abs(all[i] - direct[i])) / scale);
+  EXPECT_LT(worst, relative_tolerance);
 }
 
 INSTANTIATE_TEST_SUITE_P(antennas_and_taps, autocorrelation_sizes,
