@@ -77,7 +77,7 @@ BENCHMARK(bm_cgemm_rate)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillis
 void bm_fft_rate(benchmark::State& state) {
   const auto rows = static_cast<std::size_t>(state.range(0)), cols = static_cast<std::size_t>(state.range(1));
   const int threads = static_cast<int>(state.range(2));
-  const std::size_t n = rows * cols, per_thread = 4, reps = 256;
+  const std::size_t n = rows * cols, per_thread = static_cast<std::size_t>(state.range(3)), reps = 256;
   const auto fft = dsp::make_dft_fftw();
   const std::size_t dims2[2] = {rows, cols}, dims1[1] = {cols};
   const std::span<const std::size_t> dims = rows > 1 ? std::span<const std::size_t>(dims2) : std::span<const std::size_t>(dims1);
@@ -99,7 +99,11 @@ void bm_fft_rate(benchmark::State& state) {
                        static_cast<double>(per_thread * reps * static_cast<std::size_t>(threads));
   state.counters["GFLOP/s"] = benchmark::Counter(flops * static_cast<double>(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
 }
-BENCHMARK(bm_fft_rate)->Args({8, 128, 1})->Args({8, 128, 2})->Args({1, 256, 1})->Args({1, 256, 2})
+// Args: rows (1: a 1-D transform), length, threads, arrays per call. The autocorrelation's shapes
+// (features/autocorrelation.h): 8 delay rows of 128 points, 256 antenna columns of 8 points and
+// one 8 x 128 array per call; autocorr-freq's and the IFFT transform's 256-point rows.
+BENCHMARK(bm_fft_rate)->Args({8, 128, 1, 4})->Args({8, 128, 2, 1})->Args({1, 256, 1, 4})->Args({1, 256, 2, 4})
+    ->Args({1, 128, 2, 8})->Args({1, 8, 2, 256})
     ->UseRealTime()->Unit(benchmark::kMillisecond)->ComputeStatistics("max", best_of);
 
 // Memory bandwidth: a 256 MB copy (read + write counted), split over range(0) threads.

@@ -1,12 +1,12 @@
 # SPDX-License-Identifier: MIT
 """The limit of each feature type on this machine (MR = 4, MT = 2, W = 256, C = 64), from the rates
 bench_features measured in the same run: each stage's FLOPs at its own measured rate (cgemm on
-the LS shape, in-cache FFTW 8 x 128 2-D and 256-point 1-D, 5 N log2 N FLOPs per FFT) plus the
+the LS shape, in-cache FFTW on each FFT's own shape and batch, 5 N log2 N FLOPs per FFT) plus the
 bytes moved (16 KB of CSI in, the features out) at the copy rate, all on 2 threads. Used by
 run_features_bench.sh and run_cli_bench.sh."""
 
 KERNELS = {"autocorr_ls": 4096, "autocorr_ifft": 4096, "autocorr_freq": 4096, "beamspace_ls": 512}  # reals per sample
-RATE_FILTER = "bm_cgemm_rate/2|bm_fft_rate/8/128/2|bm_fft_rate/1/256/2|bm_stream_copy/2"
+RATE_FILTER = "bm_cgemm_rate/2|bm_fft_rate/8/128/2/1|bm_fft_rate/1/256/2/4|bm_fft_rate/1/128/2/8|bm_fft_rate/1/8/2/256|bm_stream_copy/2"
 
 
 def rates(medians):
@@ -14,16 +14,27 @@ def rates(medians):
     aggregate bench_features reports for its rate benchmarks; a limit takes the best rate seen)."""
     best = medians.get("max", medians)
     return (best["bm_cgemm_rate/2/real_time"]["GFLOP/s"] * 1e9,
-            best["bm_fft_rate/8/128/2/real_time"]["GFLOP/s"] * 1e9,
-            best["bm_fft_rate/1/256/2/real_time"]["GFLOP/s"] * 1e9,
+            best["bm_fft_rate/8/128/2/1/real_time"]["GFLOP/s"] * 1e9,
+            best["bm_fft_rate/1/256/2/4/real_time"]["GFLOP/s"] * 1e9,
             best["bm_stream_copy/2/real_time"]["GB/s"] * 1e9)
+
+
+def short_fft_rates(medians):
+    """FLOP/s of the autocorrelation's batched 128-point delay rows and 8-point antenna columns."""
+    best = medians.get("max", medians)
+    return (best["bm_fft_rate/1/128/2/8/real_time"]["GFLOP/s"] * 1e9,
+            best["bm_fft_rate/1/8/2/256/real_time"]["GFLOP/s"] * 1e9)
 
 
 def seconds_per_sample(kernel, medians):
     """Seconds per AP-sample at the limit, on 2 threads."""
     gemm, fft2, fft1, copy = rates(medians)
+    fft128, fft8 = short_fft_rates(medians)
     ls = 8 * 8 * 64 * 242 / gemm                   # LS delay transform: [8 x 242] x [242 x 64] complex
-    acf = 4 * 5 * 1024 * 10 / fft2                 # per TX: forward and inverse 8 x 128 2-D FFT
+    # autocorr (features/autocorrelation.h): per packet, 8 (TX, RX) delay rows through a 128-point
+    # FFT, 2 x 128 antenna columns through an 8-point FFT, then one 8 x 128 2-D FFT for both TX
+    # antennas' real power spectra. (Transforming each TX's padded array twice: 204,800 FLOPs.)
+    acf = 8 * 5 * 128 * 7 / fft128 + 256 * 5 * 8 * 3 / fft8 + 5 * 1024 * 10 / fft2
     ifft = 8 * 5 * 256 * 8 / fft1                  # one 256-point IFFT per antenna pair
     lags = 16 * 256 * 2 * 8 / gemm                 # autocorr-freq: 16 (RX, RX') products per tone and TX
     lag_ifft = 16 * 5 * 256 * 8 / fft1             # ... then 2 MR lag rows per TX through a 256-point IFFT

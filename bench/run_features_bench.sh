@@ -31,16 +31,18 @@ done
 
 PYTHONPATH="$here" /usr/bin/python3 - "$work/csipos.json" "$work/peer.jsonl" "$runs" <<'PY'
 import json, statistics, sys
-from feature_limits import medians_by_name, rates, seconds_per_sample
+from feature_limits import medians_by_name, rates, seconds_per_sample, short_fft_rates
 med = medians_by_name(json.load(open(sys.argv[1])))
 peer = {}
 for line in open(sys.argv[2]):
     r = json.loads(line)
     peer.setdefault((r["type"], r["threads"]), []).append(r["samples_per_s"])
 gemm, fft2, fft1, copy = rates(med)
+fft128, fft8 = short_fft_rates(med)
 print(f"## Feature extraction kernels (AP-samples/s, MR = 4, MT = 2, W = 256, C = 64; medians of {sys.argv[3]})\n")
-print(f"Rates measured in the same run: cgemm on the LS shape {gemm / 1e9:.0f} GFLOP/s, FFTW 8 x 128 2-D "
-      f"{fft2 / 1e9:.1f} and 256-point 1-D {fft1 / 1e9:.1f} GFLOP/s (in cache), copy {copy / 1e9:.1f} GB/s, all on 2 threads.\n")
+print(f"Rates measured in the same run: cgemm on the LS shape {gemm / 1e9:.0f} GFLOP/s, FFTW (in cache, 5 N log2 N) "
+      f"8 x 128 2-D {fft2 / 1e9:.1f}, 256-point {fft1 / 1e9:.1f}, 128-point {fft128 / 1e9:.1f} and 8-point {fft8 / 1e9:.1f} "
+      f"GFLOP/s, copy {copy / 1e9:.1f} GB/s, all on 2 threads.\n")
 print("| type | csipos 1 thr | csipos 2 thr | fair peer (best of 1, 2 thr) | ratio | limit on 2 cores | csipos / limit | peer / limit |")
 print("|---|---|---|---|---|---|---|---|")
 for t in ["autocorr_ls", "autocorr_ifft", "autocorr_freq", "beamspace_ls"]:

@@ -7,7 +7,9 @@ namespace csipos {
 /// Raises glibc malloc's mmap threshold (256 MiB) and trim threshold (512 MiB), so the large,
 /// short-lived buffers of training batches and capture rows are reused from the heap instead of
 /// being mapped, faulted in and unmapped on every allocation (measured: ~1.5x on training,
-/// ~3x on capture parsing). Call once at start-up, before any large allocation.
+/// ~3x on capture parsing). Then reserves the main heap's next 128 MiB (address space only) and
+/// marks them for transparent huge pages, as glibc.malloc.hugetlb=1 would: the first touch of a
+/// 4 MB buffer costs 2 faults instead of 1,024. Call once at start-up, before any large allocation.
 void use_reusable_heap();
 
 }  // namespace csipos
