@@ -72,8 +72,9 @@ BENCHMARK(bm_cgemm_rate)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillis
 
 // FFTW on `rows` x `cols` transforms (rows = 1: 1-D) as the extractor runs them: each thread
 // transforms its own few arrays, which stay in its cache, 256 times per iteration, forward and
-// inverse in turn, out of place from an input that never changes (so no value grows). Reports
-// GFLOP/s by the 5 N log2 N convention.
+// inverse in turn, in place. Reports GFLOP/s by the 5 N log2 N convention. (Out of place, FFTW's
+// plans for these shapes add a copy and measured half the rate: the limit would have been
+// below what the extractor reaches.)
 void bm_fft_rate(benchmark::State& state) {
   const auto rows = static_cast<std::size_t>(state.range(0)), cols = static_cast<std::size_t>(state.range(1));
   const int threads = static_cast<int>(state.range(2));
@@ -81,19 +82,20 @@ void bm_fft_rate(benchmark::State& state) {
   const auto fft = dsp::make_dft_fftw();
   const std::size_t dims2[2] = {rows, cols}, dims1[1] = {cols};
   const std::span<const std::size_t> dims = rows > 1 ? std::span<const std::size_t>(dims2) : std::span<const std::size_t>(dims1);
-  const std::vector<cf32> in(per_thread * n, cf32(0.5f, -0.25f));
-  std::vector<std::vector<cf32>> out(static_cast<std::size_t>(threads), std::vector<cf32>(per_thread * n));
-  for (auto& o : out) {  // both plans made before timing
-    fft->transform(in, o, dims, dsp::dft_direction::forward);
-    fft->transform(in, o, dims, dsp::dft_direction::inverse);
+  // In place, as the extractor transforms, on zeros: FFTW's arithmetic does not depend on the
+  // values, and zeros neither grow nor turn subnormal over 256 unnormalised transforms.
+  std::vector<std::vector<cf32>> data(static_cast<std::size_t>(threads), std::vector<cf32>(per_thread * n));
+  for (auto& d : data) {  // both plans made before timing
+    fft->transform(d, d, dims, dsp::dft_direction::forward);
+    fft->transform(d, d, dims, dsp::dft_direction::inverse);
   }
   for (auto _ : state) {
     parallel_for(static_cast<std::size_t>(threads), threads, [&](std::size_t t) {
       for (std::size_t r = 0; r < reps; ++r) {
-        fft->transform(in, out[t], dims, r % 2 ? dsp::dft_direction::inverse : dsp::dft_direction::forward);
+        fft->transform(data[t], data[t], dims, r % 2 ? dsp::dft_direction::inverse : dsp::dft_direction::forward);
       }
     });
-    benchmark::DoNotOptimize(out.data());
+    benchmark::DoNotOptimize(data.data());
   }
   const double flops = 5.0 * static_cast<double>(n) * std::log2(static_cast<double>(n)) *
                        static_cast<double>(per_thread * reps * static_cast<std::size_t>(threads));
