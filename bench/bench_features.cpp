@@ -5,6 +5,7 @@
 // autocorrelation's 8 x 128 2-D and the 256-point 1-D transforms (GFLOP/s at 5 N log2 N), and a
 // STREAM-like copy (GB/s, read + write) on 1 and 2 threads.
 #include "csipos/core/rng.h"
+#include "csipos/core/heap_policy.h"
 #include "csipos/core/parallel.h"
 #include "csipos/dsp/dft.h"
 #include "csipos/dsp/gemm.h"
@@ -126,4 +127,9 @@ BENCHMARK(bm_stream_copy)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMilli
 }  // namespace
 }  // namespace csipos::features
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  csipos::use_reusable_heap();  // the CLI's allocator policy (core/heap_policy.h), as the peers get
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  return 0;
+}

@@ -3,9 +3,9 @@
 # Feature-extraction kernels (MR = 4, MT = 2, W = 256, C = 64), AP-samples/s, medians of RUNS:
 #   - csipos on 1 and 2 threads (bench_features, Google Benchmark);
 #   - the fair NumPy/SciPy peer (bench/peers/features_peer.py: complex64, SciPy FFT, warm-up),
-#     with csipos's allocator policy, on 1 and 2 threads; its best is the one compared;
+#     with csipos's allocator policy and huge-page heap, on 1 and 2 threads; its best is the one compared;
 #   - the limit of each type on this machine, measured in the same run: the sum over its stages
-#     of FLOPs / the stage's rate on its own shape (cgemm, in-cache FFTW 2-D 8 x 128 and 1-D 256)
+#     of FLOPs / the stage's rate on its own shape (cgemm, in-cache FFTW on each FFT's shape)
 #     plus the bytes moved (16 KB of CSI in, the features out) / the STREAM-like copy rate.
 # Prints a markdown section (bench/run_all.sh collects it into bench/results.md).
 #   bash bench/run_features_bench.sh [BUILD_DIR]
@@ -54,6 +54,6 @@ for t in ["autocorr_ls", "autocorr_ifft", "autocorr_freq", "beamspace_ls"]:
     print(f"| {t} | {c1:,.0f} | {c2:,.0f} | {p[best]:,.0f} ({best} thr) | {c2 / p[best]:.1f}x | {lim:,.0f} | "
           f"{100 * c2 / lim:.0f} % | {100 * p[best] / lim:.0f} % |")
 print("\nThe limit adds each stage's time at its own measured rate (bench/feature_limits.py); the peer's "
-      "figure is its best of 1 and 2 threads. The limit is that of the algorithm csipos runs (its stages and their FLOPs); "
-      "pruning the zero padding or using the lags' symmetry would lower the work itself.")
+      "figure is its best of 1 and 2 threads. The limit is that of the algorithm csipos runs (its stages and their FLOPs, "
+      "the autocorrelation's without the zero padding's redundant FFT work: features/autocorrelation.h).")
 PY

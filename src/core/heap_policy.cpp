@@ -17,8 +17,8 @@ constexpr std::uintptr_t huge_page = 2 * mib;
 // The main heap's next `bytes` are reserved now (one brk, address space only) and marked for
 // transparent huge pages, as glibc's own `glibc.malloc.hugetlb=1` tunable would: a 4 MB buffer
 // then costs 2 page faults instead of 1,024 (16 us each on the 2-core VM, measured by
-// bench/run_cli_bench.sh: a tenth of `csipos features`). Where THP is off, madvise fails and
-// nothing changes.
+// bench/run_cli_bench.sh: a tenth of `csipos features`). Where THP is off ("never"), the
+// advice has no effect.
 void reserve_huge_page_heap(std::size_t bytes) {
   mallopt(M_TOP_PAD, static_cast<int>(bytes));
   auto* before = static_cast<char*>(sbrk(0));

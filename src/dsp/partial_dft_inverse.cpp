@@ -53,8 +53,9 @@ complex_matrix partial_dft_pseudo_inverse(std::span<const long> tone_numbers, in
     for (std::size_t b = 0; b < u; ++b) s(a, b) = (a == b ? static_cast<double>(w) : 0.0) - tap_sum(left_out[a] - left_out[b]);
     for (std::size_t j = 0; j < j_count; ++j) e_dh(a, j) = tap_sum(left_out[a] - kept[j]);
   }
-  // The eigenvalues of S are the squared singular values of D below W (and W itself, where E
-  // has fewer rows than columns), and W bounds the largest: cond(D)^2 <= W / min eig(S).
+  // The eigenvalues of S are W minus those of E E^H: the squared singular values of D below W
+  // (and W itself, U - C times, where E has more rows than columns). W bounds the largest
+  // singular value squared, so cond(D)^2 <= W / min eig(S).
   if (u > 0) {
     const Eigen::SelfAdjointEigenSolver<matrix> eig(s, Eigen::EigenvaluesOnly);
     if (eig.eigenvalues().minCoeff() * max_condition * max_condition < static_cast<double>(w)) {

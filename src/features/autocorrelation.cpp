@@ -84,6 +84,8 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
     }
   }
   dft.transform_1d(t, t, rows, dsp::dft_direction::forward);
+  // With an odd MT the last pair has no partner: its imaginary half is 0 (work is reused).
+  if (mt % 2 == 1) std::fill(z.begin() + static_cast<std::ptrdiff_t>((pairs - 1) * n), z.end(), cf32(0.0f));
   for (std::size_t m = 0; m < mt; ++m) {
     const float unit_m = unit(m);
     scale[m] = unit_m;

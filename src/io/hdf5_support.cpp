@@ -23,11 +23,13 @@ herr_t keep_innermost(unsigned n, const H5E_error2_t* entry, void* client) {
 }  // namespace
 
 void silence_library_errors() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    H5::Exception::dontPrint();
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  });
+  // Debian's HDF5 is the thread-safe build: the default error stack, and whether it prints, is
+  // each thread's own (the I/O thread of pipeline::stream_features reads and writes too).
+  thread_local bool silenced = false;
+  if (silenced) return;
+  H5::Exception::dontPrint();
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  silenced = true;
 }
 
 std::string describe(const H5::Exception& e) {
@@ -168,13 +170,18 @@ partial_file::partial_file(std::filesystem::path final_path) : path_(std::move(f
   partial_path_ = path_;
   partial_path_ += ".partial";
   registration_ = std::make_unique<partial_registration>(partial_path_);
-  // A partial file left by a killed run is ours to replace. Then the file is created once by hand:
+  // A partial file left by a killed run is ours to replace (a directory of that name is not). Then the file is created once by hand:
   // HDF5 reports a failure to create as "H5Fcreate failed", the system says why. It is removed
   // again so that HDF5 creates it anew (H5F_ACC_EXCL) rather than truncating it: ext4 flushes a
   // file truncated to zero on close (its "replace via truncate" heuristic), 12 ms for 64 MB of
   // features, and the rename into place already does that flush once.
-  std::error_code ignored;
-  std::filesystem::remove(partial_path_, ignored);
+  std::error_code ec;
+  if (std::filesystem::is_directory(std::filesystem::symlink_status(partial_path_, ec))) {
+    raise("cannot create '{}': it is a directory", partial_path_.string());
+  }
+  if (!std::filesystem::remove(partial_path_, ec) && ec && ec != std::errc::no_such_file_or_directory) {
+    raise("cannot create '{}': {}", partial_path_.string(), ec.message());
+  }
   const int fd = ::open(partial_path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) raise("cannot create '{}': {}", partial_path_.string(), std::strerror(errno));
   ::close(fd);
@@ -263,6 +270,7 @@ H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
 
 void append_rows(H5::DataSet& dataset, const H5::DataType& memory_type, const void* data,
                  hsize_t rows) {
+  silence_library_errors();
   if (rows == 0) return;
   std::vector<hsize_t> dims = dims_of(dataset);
   const hsize_t first = dims[0];
@@ -279,6 +287,7 @@ void append_rows(H5::DataSet& dataset, const H5::DataType& memory_type, const vo
 
 void read_rows(const H5::DataSet& dataset, const H5::DataType& memory_type, void* out,
                hsize_t first, hsize_t rows) {
+  silence_library_errors();
   if (rows == 0) return;
   const std::vector<hsize_t> dims = dims_of(dataset);
   std::vector<hsize_t> offset(dims.size(), 0), count = dims;

@@ -17,7 +17,7 @@ namespace csipos::dsp {
 /// the U = W - J tones left out; the Woodbury identity then needs only a U x U solve:
 ///   pinv(D) = (1 / W) (D^H + E^H (W I_U - E E^H)^-1 E D^H),
 /// with every entry of E E^H and E D^H a sum of W-th roots of unity indexed exactly (integer
-/// angles modulo W). For VHT80 (U = 14, 64 taps) that is 0.3 ms where an SVD takes 8-30 ms, on
+/// angles modulo W). For VHT80 (U = 14, 64 taps) the LS operator takes 2-4 ms where an SVD took 9-17 ms, on
 /// the start-up path of every command that extracts LS features. When D is ill-conditioned
 /// (condition number above 100, where the closed form would lose digits), the result is
 /// dsp::pseudo_inverse's (an SVD, with its cut-off for tiny singular values) instead.

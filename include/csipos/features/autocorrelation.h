@@ -30,7 +30,8 @@ void autocorrelation_direct(std::span<const cf32> taps, int num_rx, int num_taps
 /// conjugate of its inverse), where
 ///   - along the delay axis only the MR rows that hold taps are transformed (rows MR..2MR-1 of
 ///     P are 0), then the antenna axis, all TX antennas in one batch each;
-///   - the power spectra are real, so two TX antennas share one complex FFT (P_m + j P_{m+1}),
+///   - the power spectra are real, so two TX antennas share one complex FFT
+///     (|FFT2(P_m)|^2 / E_m + j |FFT2(P_m+1)|^2 / E_m+1, each scaled by its taps' energy E),
 ///     split afterwards by the Hermitian symmetry of each half.
 /// That is about 60 % of the FFT work of transforming each TX antenna's padded [2MR, 2C] array
 /// twice. Each packet is transformed alone, so its features never depend on its neighbours.

@@ -108,8 +108,9 @@ using chunk_consumer =
 /// chunk in row order. With `overlap`, a second thread reads chunk k + 1 and consumes chunk k - 1
 /// while chunk k's features are computed, so the file's reads and whatever `consume` writes run
 /// beside the kernel (`csipos features`: 1.3x file to file, bench/run_cli_bench.sh); `consume` then
-/// runs on that thread, never two at once, and must not touch the reader. The first error, from
-/// reading, extracting or consuming, is rethrown once both threads have stopped.
+/// runs on that thread (the last chunk on the calling one), never two at once, and must not touch
+/// the reader. An error from reading, extracting or consuming is rethrown once both threads have
+/// stopped (when extracting and the I/O thread fail at once, extracting's).
 void stream_features(const io::dataset_reader& reader, const chunk_feature_extractor& x, bool overlap,
                      const chunk_consumer& consume);
 

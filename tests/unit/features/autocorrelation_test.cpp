@@ -85,6 +85,21 @@ TEST_P(autocorrelation_sizes, every_tx_antenna_equals_its_own_direct_sum) {
   }
 }
 
+TEST(autocorrelation_fft, reused_work_leaves_no_trace_with_an_odd_tx_count) {
+  const int mr = 4, c = 16;
+  const auto dft = dsp::make_dft_fftw();
+  for (int mt : {1, 3}) {
+    const autocorrelation_fft fft(mt, mr, c);
+    std::vector<cf32> work(fft.work_size(), cf32(0.0f)), fresh(fft.work_size(), cf32(0.0f));
+    std::vector<cf32> out(mt * 4 * mr * c), expected(out.size());
+    for (int packet = 0; packet < 40; ++packet) fft(random_taps(mt * mr, c, 900 + packet), *dft, out, work);
+    const auto taps = random_taps(mt * mr, c, 77);
+    fft(taps, *dft, out, work);
+    fft(taps, *dft, expected, fresh);
+    EXPECT_EQ(out, expected) << "MT " << mt;
+  }
+}
+
 TEST(autocorrelation_fft, an_antenna_is_unaffected_by_a_much_stronger_partner) {
   // Antenna 1 is 1e3 x antenna 0 (60 dB): the pair shares one FFT, yet antenna 0's lags keep
   // the precision of its own scale.

@@ -199,6 +199,31 @@ TEST(features, thread_count_does_not_change_the_result) {
   }
 }
 
+TEST(features, odd_tx_counts_give_each_packet_its_own_features_for_any_thread_count) {
+  // With an odd MT one TX antenna has no FFT partner; its buffers are reused packet after packet.
+  const auto n = vht_numerology(80e6);
+  for (int mt : {1, 3}) {
+    std::vector<cf32> csi;
+    for (int b = 0; b < 70; ++b) {
+      const auto h = tapped_channel(n, 4, mt, {0.2 * b, 3.0}, 50 + b);
+      csi.insert(csi.end(), h.begin(), h.end());
+    }
+    const feature_extractor one({.type = feature_type::autocorr}, n, 4, mt, 1),
+        two({.type = feature_type::autocorr}, n, 4, mt, 2);
+    const std::size_t f = one.num_features();
+    std::vector<float> a(70 * f), b(a.size()), alone(f);
+    std::vector<std::uint8_t> va(70), vb(70), v1(1);
+    one.extract(csi, 70, a, va);
+    two.extract(csi, 70, b, vb);
+    EXPECT_EQ(a, b) << "MT " << mt;
+    // The last packet extracted on its own equals its row in the batch, bit for bit.
+    const std::size_t row = csi.size() / 70;
+    one.extract(std::span<const cf32>(csi).subspan(69 * row, row), 1, alone, v1);
+    EXPECT_TRUE(std::equal(alone.begin(), alone.end(), a.begin() + 69 * static_cast<std::ptrdiff_t>(f))) << "MT " << mt;
+    EXPECT_EQ(std::count(va.begin(), va.end(), 1), 70) << "MT " << mt;
+  }
+}
+
 TEST(features, config_validator_names_each_invalid_field) {
   const auto n = vht_numerology(80e6);
   auto expect_invalid = [&](feature_config c, const char* text) {
