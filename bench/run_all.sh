@@ -27,10 +27,12 @@ cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
   echo
   bash "$here/run_sim_bench.sh" "$build"
   echo
+  RUNS=$(( RUNS < 3 ? RUNS : 3 )) bash "$here/run_nn_bench.sh" "$build"
+  echo
   echo "## Not in this report yet"
   echo
-  echo "Batch-1 inference (\`run_nn_bench.sh\`, \`run_locate_bench.sh\`),"
-  echo "training (\`run_train_bench.sh\`) and capture parsing (\`run_parse_bench.sh\`) still compare against their"
+  echo "The deployed chain end to end (\`run_locate_bench.sh\`), a whole training run's accuracy and time"
+  echo "(\`run_train_bench.sh\`) and capture parsing (\`run_parse_bench.sh\`) still compare against their"
   echo "earlier peers, whose setups issue 14 lists as unfair; their figures in docs/ are not quoted here until"
   echo "their peers have been reviewed."
 } > "$tmp"
