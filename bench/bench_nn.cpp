@@ -93,35 +93,6 @@ BENCHMARK(bm_dense_predict)
     ->Args({1, 2048, 1, 1})->Args({1024, 2048, 2, 0})
     ->UseRealTime()->Unit(benchmark::kMicrosecond);
 
-// Batch 1 with the weights out of every cache: before each timed pass the benchmark reads and
-// writes a 64 MB buffer, so the pass reads its weights from DRAM, as a locator that ran something else
-// between two packets would. Args: input features, threads, precision. Manual time: the pass only.
-void bm_dense_predict_cold(benchmark::State& state) {
-  const auto f = static_cast<std::size_t>(state.range(0));
-  const int threads = static_cast<int>(state.range(1));
-  const auto precision = state.range(2) == 0 ? weight_precision::f32 : weight_precision::f16;
-  std::vector<double> grid(outputs * 2, 0.0);
-  const positioning_model m(network_config{}, f, outputs, grid, 1);
-  const auto net = m.to_dense(precision);
-  rng r(1);
-  std::vector<float> x(f), out(outputs);
-  for (auto& v : x) v = static_cast<float>(r.normal());
-  std::vector<char> evict(64u << 20);
-  for (auto _ : state) {
-    // Read and write every cache line of the 64 MB (memset's non-temporal stores would bypass
-    // the caches and leave the weights in them).
-    for (std::size_t i = 0; i < evict.size(); i += 64) evict[i] = static_cast<char>(evict[i] + 1);
-    benchmark::ClobberMemory();
-    const auto start = std::chrono::steady_clock::now();
-    net.forward(x, 1, out, threads);
-    benchmark::DoNotOptimize(out.data());
-    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  }
-  state.counters["weight_MB"] = static_cast<double>(net.weight_bytes()) / 1e6;
-}
-BENCHMARK(bm_dense_predict_cold)->Args({4096, 2, 0})->Args({4096, 2, 1})->Args({4096, 1, 0})->Args({4096, 1, 1})
-    ->UseManualTime()->Unit(benchmark::kMicrosecond);
-
 // Sum of n floats with eight independent vector sums, so the loop is bound by the loads and not by
 // the latency of one addition chain, in the widest vectors the CPU has (what OpenBLAS's sgemv
 // and the f16 kernel load with): AVX-512, AVX2, or the SSE2 every x86-64 has.
@@ -157,27 +128,69 @@ float sum_sse2(const float* p, std::size_t n) {
   return lanes[0] + lanes[1] + lanes[2] + lanes[3];
 }
 
-// The physical limit of a batch-1 pass: reading the weights. range(0) MB summed by range(1)
-// threads, again and again, so the buffer stays wherever its size lets it (the weights' 11 or
-// 21 MB: the caches if they fit; 256 MB: DRAM). Reports GB/s read.
+float (*fastest_sum())(const float*, std::size_t) {
+  return __builtin_cpu_supports("avx512f") ? sum_avx512 : __builtin_cpu_supports("avx2") ? sum_avx2 : sum_sse2;
+}
+
+// Batch 1 with the weights out of every cache: before each timed pass the benchmark reads a
+// 64 MB buffer on each of the pass's threads, so the pass reads its weights from DRAM, as a locator that ran something else
+// between two packets would. Args: input features, threads, precision. Manual time: the pass only.
+void bm_dense_predict_cold(benchmark::State& state) {
+  const auto f = static_cast<std::size_t>(state.range(0));
+  const int threads = static_cast<int>(state.range(1));
+  const auto precision = state.range(2) == 0 ? weight_precision::f32 : weight_precision::f16;
+  std::vector<double> grid(outputs * 2, 0.0);
+  const positioning_model m(network_config{}, f, outputs, grid, 1);
+  const auto net = m.to_dense(precision);
+  rng r(1);
+  std::vector<float> x(f), out(outputs);
+  for (auto& v : x) v = static_cast<float>(r.normal());
+  std::vector<float> evict((64u << 20) / sizeof(float), 1.0f);
+  benchmark::DoNotOptimize(evict.data());
+  auto* sum = fastest_sum();
+  std::vector<float> sums(static_cast<std::size_t>(threads) * 16);
+  const std::size_t slice = evict.size() / static_cast<std::size_t>(threads);
+  for (auto _ : state) {
+    // Every thread that runs the pass reads its share of the 64 MB (reads only: written lines
+    // would be written back during the timed pass), so each core's caches lose the weights.
+    parallel_for(static_cast<std::size_t>(threads), threads,
+                 [&](std::size_t t) { sums[t * 16] = sum(evict.data() + t * slice, slice); });
+    benchmark::DoNotOptimize(sums.data());
+    benchmark::ClobberMemory();
+    const auto start = std::chrono::steady_clock::now();
+    net.forward(x, 1, out, threads);
+    benchmark::DoNotOptimize(out.data());
+    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  state.counters["weight_MB"] = static_cast<double>(net.weight_bytes()) / 1e6;
+}
+BENCHMARK(bm_dense_predict_cold)->Args({4096, 2, 0})->Args({4096, 2, 1})->Args({4096, 1, 0})->Args({4096, 1, 1})
+    ->UseManualTime()->Unit(benchmark::kMicrosecond);
+
+// The physical limit of a batch-1 pass: reading the weights. range(0) MiB summed by range(1)
+// threads, again and again, so the buffer stays wherever its size lets it (about the weights'
+// 10.6 or 21.2 MB: the caches if they fit; 256 MiB: DRAM). Reports GB/s read.
 void bm_read_rate(benchmark::State& state) {
   const std::size_t bytes = static_cast<std::size_t>(state.range(0)) << 20;
   const int threads = static_cast<int>(state.range(1));
   std::vector<float> a(bytes / sizeof(float), 1.0f);
   const std::size_t per = a.size() / static_cast<std::size_t>(threads);
-  auto* sum = __builtin_cpu_supports("avx512f") ? sum_avx512 : __builtin_cpu_supports("avx2") ? sum_avx2 : sum_sse2;
+  auto* sum = fastest_sum();
   std::vector<float> sums(static_cast<std::size_t>(threads) * 16);
+  // Each thread reads its own half 16 times per start, so the threads' start-up is not charged to
+  // the bandwidth (the network's passes run on thread pools that already exist).
+  constexpr int passes = 16;
   for (auto _ : state) {
-    parallel_for(static_cast<std::size_t>(threads), threads,
-                 [&](std::size_t t) { sums[t * 16] = sum(a.data() + t * per, per); });
+    parallel_for(static_cast<std::size_t>(threads), threads, [&](std::size_t t) {
+      for (int r = 0; r < passes; ++r) sums[t * 16] += sum(a.data() + t * per, per);
+    });
     benchmark::DoNotOptimize(sums.data());
   }
-  state.counters["GB/s"] = benchmark::Counter(static_cast<double>(bytes) * static_cast<double>(state.iterations()) / 1e9,
+  state.counters["GB/s"] = benchmark::Counter(static_cast<double>(bytes) * passes * static_cast<double>(state.iterations()) / 1e9,
                                               benchmark::Counter::kIsRate);
 }
-double best_of(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
 BENCHMARK(bm_read_rate)->Args({11, 2})->Args({21, 2})->Args({256, 2})->Args({11, 1})->Args({21, 1})->Args({256, 1})
-    ->Repetitions(5)->UseRealTime()->Unit(benchmark::kMillisecond)->ComputeStatistics("max", best_of);
+    ->Repetitions(5)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace csipos::nn

@@ -6,7 +6,7 @@
 #     OpenBLAS, the peer with csipos's allocator policy and huge-page heap;
 #   - batch-1 latency of the folded inference form (nn/dense_network.h, f32 and f16 weights)
 #     against the peer's folded BatchNorm + torch.addmv in float32, with the weights warm (the same
-#     pass again and again) and cold (a 64 MB buffer read and written before each pass: from DRAM);
+#     pass again and again) and cold (a 64 MB buffer read before each pass: from DRAM);
 #   - the limit of a batch-1 pass: its weight bytes at the read bandwidth this machine reaches on
 #     a buffer of the weights' size (warm) and of 256 MB (DRAM), measured in the same run.
 # Prints a markdown section (bench/run_all.sh collects it into bench/results.md).
@@ -66,8 +66,9 @@ for label, p in [("f32 weights", 0), ("f16 weights", 1)]:
     print(f"| batch 1, weights from DRAM, {label}, us | {c_cold:.0f} | {pc:.0f} (f32, {pct} thr) | {pc / c_cold:.2f}x | "
           f"{lim_cold:.0f} | {100 * lim_cold / c_cold:.0f} % |")
 print(f"\nRead bandwidth measured in the same run (bench_nn bm_read_rate, best of 1 and 2 threads): "
-      f"{warm_rate[0]:.0f} GB/s on 21 MB, {warm_rate[1]:.0f} GB/s on 11 MB, {dram_rate:.0f} GB/s on 256 MB. "
-      "The limit of a batch-1 pass is its weight bytes at that rate; csipos's batch-1 figures are its best of 1 and 2 threads. "
+      f"{warm_rate[0]:.0f} GB/s on 21 MiB, {warm_rate[1]:.0f} GB/s on 11 MiB, {dram_rate:.0f} GB/s on 256 MiB. "
+      "The limit of a batch-1 pass is its weight bytes at that rate; csipos's batch-1 figures are its best of 1 and 2 threads, "
+      "each the mean over Google Benchmark's iterations (the peer's: the median of its passes). "
       "The f16 rows compare csipos's half-precision weights with the peer's float32: like for like is the f32 row. "
       "Both sides run training on the same LibTorch and OpenBLAS, so its ratio measures csipos's loop around them.")
 PY
