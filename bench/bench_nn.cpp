@@ -152,9 +152,13 @@ void bm_dense_predict_cold(benchmark::State& state) {
   const std::size_t slice = evict.size() / static_cast<std::size_t>(threads);
   for (auto _ : state) {
     // Every thread that runs the pass reads its share of the 64 MB (reads only: written lines
-    // would be written back during the timed pass), so each core's caches lose the weights.
-    parallel_for(static_cast<std::size_t>(threads), threads,
-                 [&](std::size_t t) { sums[t * 16] = sum(evict.data() + t * slice, slice); });
+    // would be written back during the timed pass), so each core's caches lose the weights. On
+    // the OpenMP pool the pass itself runs on (OpenBLAS's and the f16 kernel's), as the peer's
+    // eviction runs on PyTorch's: both passes then start with awake threads.
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (int t = 0; t < threads; ++t) {
+      sums[static_cast<std::size_t>(t) * 16] = sum(evict.data() + static_cast<std::size_t>(t) * slice, slice);
+    }
     benchmark::DoNotOptimize(sums.data());
     benchmark::ClobberMemory();
     const auto start = std::chrono::steady_clock::now();
