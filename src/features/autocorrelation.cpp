@@ -39,7 +39,7 @@ autocorrelation_fft::autocorrelation_fft(int num_tx, int num_rx, int num_taps)
 std::size_t autocorrelation_fft::work_size() const {
   const std::size_t rows = 2 * static_cast<std::size_t>(num_rx_), cols = 2 * static_cast<std::size_t>(num_taps_);
   const std::size_t mt = static_cast<std::size_t>(num_tx_), pairs = (mt + 1) / 2;
-  return mt * static_cast<std::size_t>(num_rx_) * cols + pairs * rows * cols + mt * rows * cols + mt;
+  return mt * static_cast<std::size_t>(num_rx_) * cols + pairs * rows * cols + mt * rows * cols;
 }
 
 void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft& dft, std::span<cf32> out,
@@ -53,7 +53,6 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
   const std::span<cf32> y = work.first(mt * mr * cols);
   const std::span<cf32> z = work.subspan(mt * mr * cols, pairs * n);
   const std::span<cf32> t = work.subspan(mt * mr * cols + pairs * n, mt * n);
-  const std::span<cf32> scale = work.subspan(mt * mr * cols + pairs * n + mt * n, mt);  // real parts
   // Delay axis: every receive row's C taps, zero-padded to 2C, in one batched transform.
   for (std::size_t row = 0; row < mt * mr; ++row) {
     std::copy_n(taps.data() + row * c, c, y.data() + row * cols);
@@ -63,11 +62,12 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
   // Each TX antenna's half of its pair is scaled to unit power (1 / its taps' energy, undone after
   // the FFT), so that its rounding does not scale with a much stronger partner's: a blocked
   // antenna 30 dB down would otherwise keep 3 digits fewer.
+  // Cheap beside the FFTs, so computed where it is needed rather than kept.
   auto unit = [&](std::size_t m) {
-    const float* t = reinterpret_cast<const float*>(taps.data() + m * mr * c);
+    const float* v = reinterpret_cast<const float*>(taps.data() + m * mr * c);
     float e[4] = {0, 0, 0, 0};  // independent sums, so the loop does not wait on one addition
     for (std::size_t i = 0; i < 2 * mr * c; i += 4) {
-      for (std::size_t l = 0; l < 4 && i + l < 2 * mr * c; ++l) e[l] += t[i + l] * t[i + l];
+      for (std::size_t l = 0; l < 4 && i + l < 2 * mr * c; ++l) e[l] += v[i + l] * v[i + l];
     }
     const float energy = (e[0] + e[1]) + (e[2] + e[3]);
     return energy > 0 ? 1.0f / energy : 1.0f;
@@ -88,7 +88,6 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
   if (mt % 2 == 1) std::fill(z.begin() + static_cast<std::ptrdiff_t>((pairs - 1) * n), z.end(), cf32(0.0f));
   for (std::size_t m = 0; m < mt; ++m) {
     const float unit_m = unit(m);
-    scale[m] = unit_m;
     const float* tm = reinterpret_cast<const float*>(t.data() + m * cols * rows);
     float* zm = reinterpret_cast<float*>(z.data() + (m / 2) * n) + (m % 2);  // re or im of each value
     for (std::size_t kappa = 0; kappa < rows; ++kappa) {
@@ -107,8 +106,8 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
     const float* zq = reinterpret_cast<const float*>(z.data() + (m / 2) * n);
     float* ra = reinterpret_cast<float*>(out.data() + m * n);
     float* rb = m + 1 < mt ? reinterpret_cast<float*>(out.data() + (m + 1) * n) : nullptr;
-    const float fa = 0.5f / (static_cast<float>(n) * scale[m].real());
-    const float fb = rb ? 0.5f / (static_cast<float>(n) * scale[m + 1].real()) : 0.0f;
+    const float fa = 0.5f / (static_cast<float>(n) * unit(m));
+    const float fb = rb ? 0.5f / (static_cast<float>(n) * unit(m + 1)) : 0.0f;
     for (std::size_t kappa = 0; kappa < rows; ++kappa) {
       const float* za = zq + 2 * kappa * cols;
       const float* zb = zq + 2 * ((rows - kappa) % rows) * cols;  // row -kappa

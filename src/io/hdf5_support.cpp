@@ -170,11 +170,12 @@ partial_file::partial_file(std::filesystem::path final_path) : path_(std::move(f
   partial_path_ = path_;
   partial_path_ += ".partial";
   registration_ = std::make_unique<partial_registration>(partial_path_);
-  // A partial file left by a killed run is ours to replace (a directory of that name is not). Then the file is created once by hand:
-  // HDF5 reports a failure to create as "H5Fcreate failed", the system says why. It is removed
-  // again so that HDF5 creates it anew (H5F_ACC_EXCL) rather than truncating it: ext4 flushes a
-  // file truncated to zero on close (its "replace via truncate" heuristic), 12 ms for 64 MB of
-  // features, and the rename into place already does that flush once.
+  // A partial file left by a killed run is ours to replace (a directory of that name is not).
+  // Then the file is created once by hand: HDF5 reports a failure to create as "H5Fcreate
+  // failed", the system says why. It is removed again so that HDF5 creates it anew
+  // (H5F_ACC_EXCL) rather than truncating it: ext4 flushes a file truncated to zero on close
+  // (its "replace via truncate" heuristic), 12 ms for 64 MB of features, and the rename into
+  // place already does that flush once.
   std::error_code ec;
   if (std::filesystem::is_directory(std::filesystem::symlink_status(partial_path_, ec))) {
     raise("cannot create '{}': it is a directory", partial_path_.string());

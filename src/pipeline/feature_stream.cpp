@@ -105,16 +105,9 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
     chunk_feature_extractor::rows rows;
   };
   const std::size_t n = reader.num_samples();
-  if (!overlap) {
-    slot s;
-    for (s.first = 0; s.first < n; s.first += chunk_rows) {
-      reader.read_into(s.first, chunk_rows, s.chunk);
-      x.extract(s.chunk, s.rows);
-      consume(s.first, s.chunk, s.rows);
-    }
-    return;
-  }
-  // Two slots: the kernel works on one while the other is consumed, then refilled.
+  // Two slots: the kernel works on one while the other is consumed, then refilled. Without
+  // overlap that step is deferred to io.get(), so it runs on this thread after the kernel.
+  const auto policy = overlap ? std::launch::async : std::launch::deferred;
   std::array<slot, 2> slots;
   const std::size_t num_chunks = (n + chunk_rows - 1) / chunk_rows;
   if (num_chunks == 0) return;
@@ -124,7 +117,7 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
     slot& other = slots[(k + 1) % 2];
     // The future's destructor waits for the thread, so an error from extract() below never
     // leaves it running on `other`.
-    auto io = std::async(std::launch::async, [&, k] {
+    auto io = std::async(policy, [&, k] {
       if (k > 0) consume(other.first, other.chunk, other.rows);
       if (k + 1 < num_chunks) {
         other.first = (k + 1) * chunk_rows;
