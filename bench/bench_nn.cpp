@@ -5,6 +5,7 @@
 #include "csipos/core/heap_policy.h"
 #include "csipos/core/parallel.h"
 #include "csipos/core/rng.h"
+#include "csipos/dsp/gemm.h"
 #include "csipos/nn/dense_network.h"
 #include "csipos/nn/model.h"
 #include "nn/torch_support_impl.h"
@@ -133,8 +134,10 @@ float (*fastest_sum())(const float*, std::size_t) {
 }
 
 // Batch 1 with the weights out of every cache: before each timed pass the benchmark reads a
-// 64 MB buffer on each of the pass's threads, so the pass reads its weights from DRAM, as a locator that ran something else
-// between two packets would. Args: input features, threads, precision. Manual time: the pass only.
+// 256 MiB buffer on each of the pass's threads, so the pass reads its weights from DRAM, as a
+// locator that ran something else between two packets would. 256 MiB, as bm_read_rate's DRAM
+// size: 64 MB left part of the weights in a large L3 (a 480 MB Xeon: cold 514 against warm
+// 414 us, where DRAM allows no better than 850). Args: input features, threads, precision. Manual time: the pass only.
 void bm_dense_predict_cold(benchmark::State& state) {
   const auto f = static_cast<std::size_t>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
@@ -145,13 +148,13 @@ void bm_dense_predict_cold(benchmark::State& state) {
   rng r(1);
   std::vector<float> x(f), out(outputs);
   for (auto& v : x) v = static_cast<float>(r.normal());
-  std::vector<float> evict((64u << 20) / sizeof(float), 1.0f);
+  std::vector<float> evict((256u << 20) / sizeof(float), 1.0f);
   benchmark::DoNotOptimize(evict.data());
   auto* sum = fastest_sum();
   std::vector<float> sums(static_cast<std::size_t>(threads) * 16);
   const std::size_t slice = evict.size() / static_cast<std::size_t>(threads);
   for (auto _ : state) {
-    // Every thread that runs the pass reads its share of the 64 MB (reads only: written lines
+    // Every thread that runs the pass reads its share of the 256 MiB (reads only: written lines
     // would be written back during the timed pass), so each core's caches lose the weights. On
     // the OpenMP pool the pass itself runs on (OpenBLAS's and the f16 kernel's), as the peer's
     // eviction runs on PyTorch's: both passes then start with awake threads.
@@ -168,8 +171,9 @@ void bm_dense_predict_cold(benchmark::State& state) {
   }
   state.counters["weight_MB"] = static_cast<double>(net.weight_bytes()) / 1e6;
 }
+// 300 passes: each pays an untimed eviction of about 10 ms.
 BENCHMARK(bm_dense_predict_cold)->Args({4096, 2, 0})->Args({4096, 2, 1})->Args({4096, 1, 0})->Args({4096, 1, 1})
-    ->UseManualTime()->Unit(benchmark::kMicrosecond);
+    ->Iterations(300)->UseManualTime()->Unit(benchmark::kMicrosecond);
 
 // The physical limit of a batch-1 pass: reading the weights. range(0) MiB summed by range(1)
 // threads, again and again, so the buffer stays wherever its size lets it (about the weights'
@@ -193,8 +197,24 @@ void bm_read_rate(benchmark::State& state) {
   state.counters["GB/s"] = benchmark::Counter(static_cast<double>(bytes) * passes * static_cast<double>(state.iterations()) / 1e9,
                                               benchmark::Counter::kIsRate);
 }
-BENCHMARK(bm_read_rate)->Args({11, 2})->Args({21, 2})->Args({256, 2})->Args({11, 1})->Args({21, 1})->Args({256, 1})
+// 17 and 33 MiB: the four networks of the deployed chain (bench/run_locate_bench.sh), f16 and f32.
+BENCHMARK(bm_read_rate)->ArgsProduct({{11, 17, 21, 33, 256}, {2, 1}})
     ->Repetitions(5)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The limit of a batched pass: its FLOPs at the sgemm rate on the widest layer's shape (a
+// batch of 1,024 times a 1,024 x 1,024 weight, as dense_network runs it), on 1 or 2 BLAS threads.
+void bm_sgemm_rate(benchmark::State& state) {
+  const std::size_t m = 1024, n = 1024, k = 1024;
+  std::vector<float> a(m * k, 0.5f), b(n * k, 0.25f), c(m * n);
+  const dsp::blas_thread_scope blas_threads(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    dsp::gemm_f32_bt(m, n, k, a, b, c);
+    benchmark::DoNotOptimize(c.data());
+  }
+  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * m * n * k * static_cast<double>(state.iterations()) / 1e9,
+                                                 benchmark::Counter::kIsRate);
+}
+BENCHMARK(bm_sgemm_rate)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace csipos::nn

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Capture parsing throughput: the 4366c0 Nexmon fixture (293 packets) and the Intel 5300
-// fixture (26 records) decoded and grouped from memory, packets/s. Peer:
+// fixture (26 records) decoded and grouped from memory, packets/s; and the copy rate on the
+// same byte count, for the limit (bytes in + bytes out at that rate). Peer:
 // bench/peers/parse_peer.py (bench/run_parse_bench.sh runs both).
 #include "csipos/core/heap_policy.h"
 #include "csipos/io/intel5300.h"
@@ -8,7 +9,9 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cstring>
 #include <filesystem>
+#include <vector>
 
 namespace csipos::io {
 namespace {
@@ -54,6 +57,20 @@ void bm_intel5300(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(packets));
 }
 BENCHMARK(bm_intel5300)->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+// The parse's limit on one thread: its bytes moved at the rate a memcpy of the capture's size
+// reaches (in cache, as the parse's input and output are). Bytes read + written per second.
+void bm_copy_capture_size(benchmark::State& state) {
+  const auto bytes = read_file_bytes(fixtures / "nexmon/example_4366c0.pcap");
+  std::vector<std::uint8_t> dst(bytes.size());
+  for (auto _ : state) {
+    std::memcpy(dst.data(), bytes.data(), bytes.size());
+    benchmark::DoNotOptimize(dst.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * 2 * bytes.size()));
+}
+BENCHMARK(bm_copy_capture_size)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace csipos::io

@@ -11,7 +11,7 @@ export RUNS=${RUNS:-5}
 out=$here/results.md
 # Written as results.md.partial and renamed when complete, as csipos writes its own files.
 tmp=$out.partial
-trap 'rm -f "$tmp"' EXIT
+trap 'rm -f "$tmp" "$tmp.err"' EXIT
 cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
 {
   echo "# csipos benchmarks"
@@ -29,13 +29,18 @@ cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
   echo
   RUNS=$(( RUNS < 3 ? RUNS : 3 )) bash "$here/run_nn_bench.sh" "$build"
   echo
-  echo "## Not in this report yet"
+  bash "$here/run_locate_bench.sh" "$build"
   echo
-  echo "The deployed chain end to end (\`run_locate_bench.sh\`), a whole training run's accuracy and time"
-  echo "(\`run_train_bench.sh\`) and capture parsing (\`run_parse_bench.sh\`) still compare against their"
-  echo "earlier peers, whose setups issue 14 lists as unfair; their figures in docs/ are not quoted here until"
-  echo "their peers have been reviewed."
+  RUNS=$(( RUNS < 3 ? RUNS : 3 )) bash "$here/run_train_bench.sh" "$build"
+  echo
+  # The parse runs on a reference capture of ../shared/fixtures (or CSIPOS_FIXTURES_DIR).
+  if ! bash "$here/run_parse_bench.sh" "$build" 2> "$tmp.err"; then
+    echo "## Capture parsing"
+    echo
+    echo "Not measured: $(cat "$tmp.err")"
+  fi
 } > "$tmp"
 mv "$tmp" "$out"
+rm -f "$tmp.err"
 trap - EXIT
 echo "wrote $out"

@@ -6,7 +6,7 @@
 #     OpenBLAS, the peer with csipos's allocator policy and huge-page heap;
 #   - batch-1 latency of the folded inference form (nn/dense_network.h, f32 and f16 weights)
 #     against the peer's folded BatchNorm + torch.addmv in float32, with the weights warm (the same
-#     pass again and again) and cold (a 64 MB buffer read before each pass: from DRAM);
+#     pass again and again) and cold (a 256 MiB buffer read before each pass: from DRAM);
 #   - the limit of a batch-1 pass: its weight bytes at the read bandwidth this machine reaches on
 #     a buffer of the weights' size (warm) and of 256 MB (DRAM), measured in the same run.
 # Prints a markdown section (bench/run_all.sh collects it into bench/results.md).
@@ -33,7 +33,7 @@ for f in glob.glob(f"{work}/c*.json"):
     for b in json.load(open(f))["benchmarks"]:
         if b.get("run_type") == "aggregate":
             continue
-        rows.setdefault(b["name"].replace("/repeats:5", ""), []).append(b)
+        rows.setdefault(b["name"].replace("/repeats:5", "").replace("/iterations:300", ""), []).append(b)
 med = lambda name, key: statistics.median(b[key] for b in rows[name])
 best = lambda name, key: max(b[key] for b in rows[name])
 peer = [json.loads(l) for l in open(f"{work}/peer.jsonl")]

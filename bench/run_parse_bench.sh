@@ -1,7 +1,15 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# Capture parse throughput (4366c0 Nexmon fixture): csipos (bench_parse) next to the Python
-# struct/NumPy peer (bench/peers/parse_peer.py), same session, medians of RUNS runs.
+# Capture parsing on the 4366c0 Nexmon fixture (293 frames, VHT80), medians of RUNS runs:
+#   - memory vs memory: csipos's importer on the capture's bytes (bench_parse bm_nexmon_4366c0)
+#     next to the fair NumPy peer on the same bytes (bench/peers/parse_peer.py);
+#   - file vs file: the same with the file opened and read inside each timed pass (page cache);
+#   - process start to exit: `csipos import nexmon` writing its dataset file next to the peer's
+#     script parsing the capture and writing the CSI and times with h5py;
+#   - the limit: the bytes moved (the capture in, complex64 CSI out) at the rate a memcpy of the
+#     capture's size reaches on one thread (bench_parse bm_copy_capture_size, same run).
+# Both sides get csipos's allocator policy (the peer also its huge-page heap), as in every bench.
+# Prints a markdown section (bench/run_all.sh collects it into bench/results.md).
 #   bash bench/run_parse_bench.sh [BUILD_DIR]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -11,16 +19,48 @@ pcap=${CSIPOS_FIXTURES_DIR:-$here/../../shared/fixtures}/nexmon/example_4366c0.p
 [[ -f $pcap ]] || { echo "run_parse_bench.sh: no reference capture at '$pcap' (set CSIPOS_FIXTURES_DIR)" >&2; exit 1; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-for ((i = 0; i < runs; i++)); do
-  "$build/bench/bench_parse" --benchmark_filter=bm_nexmon --benchmark_format=json 2>/dev/null \
-    | /usr/bin/python3 -c "import json,sys; b = json.load(sys.stdin)['benchmarks']; print(b[0]['items_per_second'], b[1]['items_per_second'])" >> "$work/c.txt"
-  /usr/bin/python3 "$here/peers/parse_peer.py" --pcap "$pcap" >> "$work/p.jsonl"
-done
-/usr/bin/python3 - "$work/c.txt" "$work/p.jsonl" <<'PY'
-import json, statistics, sys
-rows = [tuple(map(float, l.split())) for l in open(sys.argv[1])]
-mem, disk = statistics.median(r[0] for r in rows), statistics.median(r[1] for r in rows)
-p = statistics.median(json.loads(l)["packets_per_s"] for l in open(sys.argv[2]))
-print(f"Nexmon 4366c0 parse + group, medians of {len(rows)} runs (packets/s):")
-print(f"  csipos from memory {mem:,.0f} ({mem / p:.1f}x), from the file {disk:,.0f} ({disk / p:.1f}x); Python peer (reads the file) {p:,.0f}")
+export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
+peer=(env GLIBC_TUNABLES=glibc.malloc.hugetlb=1 /usr/bin/python3 "$here/peers/parse_peer.py" --pcap "$pcap")
+"$build/bench/bench_parse" --benchmark_filter='bm_nexmon|bm_copy' --benchmark_repetitions="$runs" \
+  --benchmark_report_aggregates_only=true --benchmark_format=json > "$work/c.json" 2> "$work/c.err" \
+  || { cat "$work/c.err" >&2; exit 1; }
+for ((i = 0; i < runs; i++)); do "${peer[@]}" >> "$work/p.jsonl"; done
+
+/usr/bin/python3 - "$work" "$build/apps/csipos/csipos" "$pcap" "$runs" "${peer[@]}" <<'PY'
+import json, os, statistics, subprocess, sys, time
+work, csipos, pcap, runs, peer = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4]), sys.argv[5:]
+med = {b["run_name"]: b for b in json.load(open(f"{work}/c.json"))["benchmarks"] if b.get("aggregate_name") == "median"}
+rate = lambda name: med[name + "/real_time"]["items_per_second"]
+p = [json.loads(l) for l in open(f"{work}/p.jsonl")]
+pm = statistics.median(r["memory_packets_per_s"] for r in p)
+pf = statistics.median(r["file_packets_per_s"] for r in p)
+cm, cf = rate("bm_nexmon_4366c0"), rate("bm_nexmon_4366c0_file")
+frames = 293
+moved = os.path.getsize(pcap) + frames * 256 * 8            # the capture in, complex64 CSI out
+copy = med["bm_copy_capture_size/real_time"]["bytes_per_second"]
+limit = frames * copy / moved                                # frames/s at the copy rate
+
+def wall(cmd):
+    t = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t
+
+def median_wall(cmd):
+    wall(cmd)  # warm the page cache
+    return statistics.median(wall(cmd) for _ in range(runs))
+
+out = f"{work}/c.h5"
+ci = median_wall([csipos, "import", "nexmon", "--capture", pcap, "--chip", "4366c0", "--position", "0", "0", "--out", out])
+pi = median_wall(peer + ["--write", f"{work}/p.h5"])
+print(f"## Capture parsing, Nexmon 4366c0 fixture ({frames} frames, VHT80; medians of {runs})\n")
+print("| pair | csipos | fair peer | ratio | limit | csipos / limit |\n|---|---|---|---|---|---|")
+print(f"| memory to memory, frames/s (1 thr) | {cm:,.0f} | {pm:,.0f} | {cm / pm:.1f}x | {limit:,.0f} | {100 * cm / limit:.0f} % |")
+print(f"| file to memory (page cache), frames/s | {cf:,.0f} | {pf:,.0f} | {cf / pf:.1f}x | | |")
+print(f"| process start to exit, writing HDF5, ms | {1000 * ci:.1f} | {1000 * pi:.1f} | {pi / ci:.1f}x | | |")
+print(f"\nThe limit: the capture's {os.path.getsize(pcap) / 1e3:.0f} kB in and the complex64 CSI's {frames * 2048 / 1e3:.0f} kB out at the "
+      f"rate of a memcpy of the capture's size on one thread ({copy / 1e9:.1f} GB/s read + write, bench_parse, same run). "
+      "The peer (bench/peers/parse_peer.py) loops in Python only over the record headers and decodes, fftshifts "
+      "and groups the whole capture vectorised; it does slightly less than csipos (no zeroing of untrained tones, no "
+      "drop report). Process start to exit includes the interpreter and NumPy/h5py imports, as a user pays them; "
+      "csipos writes its full dataset file (positions, metadata), the peer the CSI and times.")
 PY

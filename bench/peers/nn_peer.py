@@ -9,7 +9,7 @@ Batch 1 is measured the way a competent user deploys it, next to the module call
 folded into linear 1 and 2 (W' = s W, b' = s (b - mean) + beta, as csipos's dense form does), the
 weights contiguous float32, and each layer one torch.addmv (a matrix-vector product: nn.Linear on
 x[:1] is an M = 1 GEMM that repacks the weights on every call) with relu_ in place. Warm: the
-same input again and again (weights stay in cache where they fit); cold: a 64 MB tensor read
+same input again and again (weights stay in cache where they fit); cold: a 256 MiB tensor read
 before each timed pass, so the weights come from DRAM. Run it with csipos's allocator policy
 (the bench script sets MALLOC_MMAP_THRESHOLD_, MALLOC_TRIM_THRESHOLD_, glibc.malloc.hugetlb)."""
 import argparse
@@ -63,7 +63,7 @@ def folded_forward(layers, x):
 
 
 def batch1_latencies(layers, x, cold, repeats=300):
-    evict = torch.ones(16 << 20) if cold else None  # 64 MB
+    evict = torch.ones(64 << 20) if cold else None  # 256 MiB, as csipos's benchmark
     out = []
     with torch.no_grad():
         for _ in range(20):

@@ -1,74 +1,122 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: MIT
-"""Python peer of csipos's Nexmon importer on a 4366c0 capture: read the pcap records with
-`struct`, check Ethernet/IPv4/UDP and the Nexmon header, decode the packed floats of all packets
-at once with NumPy (vectorised bit fields, exact +-m * 2^e), group by (MAC, sequence, core,
-stream) and fftshift - the same output as `csipos import nexmon`. Prints packets/s (best effort
-a NumPy user would write: one vectorised decode for the whole file)."""
+"""Python peer of csipos's Nexmon importer on a 4366c0 capture, as a competent NumPy user would
+write it: one Python loop over the pcap record headers (the only sequential step: each record's
+length gives the next one's offset), then everything vectorised over the whole capture - the
+Ethernet/IPv4/UDP/Nexmon checks on gathered header bytes, the packed-float decode with the sign
+as arithmetic and `ldexp` in float32, fftshift, and the grouping by (MAC, sequence) with
+`np.unique` on the 8 key bytes viewed as one uint64, scattered into [rows, W, MR, MT].
+
+Three timings, each the median over repeated passes after a warm-up pass:
+  memory: the capture's bytes already in memory (csipos: bench_parse bm_nexmon_4366c0);
+  file:   open + read + parse per pass, from the page cache (csipos: bm_nexmon_4366c0_file);
+  --write OUT: one pass, then the CSI and times written with h5py - for process start-to-exit
+          timing against `csipos import nexmon` (bench/run_parse_bench.sh times the process).
+The peer does slightly less than csipos: it does not zero the untrained tones, keeps no drop
+report, and takes (MAC, sequence) as the group key (csipos also splits a group when a (core,
+stream) repeats)."""
 import argparse
 import json
+import statistics
 import struct
 import time
 
 import numpy as np
 
+NEXMON_PORT = 5500
+CSI_OFFSET = 42 + 18  # Ethernet 14 + IPv4 20 + UDP 8, then the 18-byte Nexmon header
 
-def parse(raw):
-    off, payloads, times = 24, [], []
-    while off + 16 <= len(raw):
-        sec, usec, incl, _ = struct.unpack_from("<IIII", raw, off)
-        pkt = raw[off + 16: off + 16 + incl]
-        off += 16 + incl
-        if len(pkt) < 42 or pkt[12:14] != b"\x08\x00" or pkt[23] != 17:
-            continue
-        ip_len = struct.unpack_from(">H", pkt, 16)[0]
-        if struct.unpack_from(">H", pkt, 36)[0] != 5500:
-            continue
-        payload = pkt[42: 14 + ip_len]
-        if payload[:4] != b"\x11\x11\x11\x11":
-            continue
-        payloads.append(payload)
+
+def record_offsets(raw):
+    """(offset of each record's packet bytes, its captured length, its time in s)."""
+    offs, lens, times = [], [], []
+    off, n = 24, len(raw)
+    unpack = struct.Struct("<IIII").unpack_from
+    while off + 16 <= n:
+        sec, usec, incl, _ = unpack(raw, off)
+        if off + 16 + incl > n:
+            break
+        offs.append(off + 16)
+        lens.append(incl)
         times.append(sec + 1e-6 * usec)
-    n = len(payloads)
-    hdr = np.frombuffer(b"".join(p[:18] for p in payloads), np.uint8).reshape(n, 18)
-    words = np.frombuffer(b"".join(p[18:18 + 1024] for p in payloads), "<u4").reshape(n, 256)
+        off += 16 + incl
+    return np.array(offs, np.int64), np.array(lens, np.int64), np.array(times)
+
+
+def packet_bytes(buf, offs, nbytes):
+    """[len(offs), nbytes] bytes from each offset: a strided view copied once when the records are
+    evenly spaced (a capture of one frame size), a gather otherwise."""
+    if len(offs) > 1 and (np.diff(offs) == offs[1] - offs[0]).all():
+        start, stride = offs[0], offs[1] - offs[0]
+        return np.lib.stride_tricks.as_strided(buf[start:], (len(offs), nbytes), (stride, 1)).copy()
+    return buf[offs[:, None] + np.arange(nbytes)]
+
+
+def parse(raw, width=256):
+    buf = np.frombuffer(raw, np.uint8)
+    offs, lens, times = record_offsets(raw)
+    nbytes = CSI_OFFSET + 4 * width
+    offs, times = offs[lens >= nbytes], times[lens >= nbytes]
+    head = packet_bytes(buf, offs, CSI_OFFSET)
+    port = head[:, 36].astype(np.int32) << 8 | head[:, 37]
+    keep = ((head[:, 12] == 8) & (head[:, 13] == 0) & (head[:, 23] == 17) & (port == NEXMON_PORT)
+            & (head[:, 42:46] == 0x11).all(axis=1))
+    offs, times, head = offs[keep], times[keep], head[keep]
+    n = len(offs)
+    words = packet_bytes(buf, offs + CSI_OFFSET, 4 * width).view("<u4").reshape(n, width)
+    # 4366c0 packed float: 11-bit mantissas of I and Q with their signs, a shared 6-bit exponent.
     e = (words & 0x3f).astype(np.int32)
-    e[e >= 32] -= 64
-    scale = np.ldexp(1.0, e).astype(np.float32)
-    re = ((words >> 18) & 0x7ff).astype(np.float32) * scale
-    im = ((words >> 6) & 0x7ff).astype(np.float32) * scale
-    re[(words >> 29) & 1 == 1] *= -1
-    im[(words >> 17) & 1 == 1] *= -1
-    csi = np.fft.fftshift(re + 1j * im, axes=1).astype(np.complex64)
-    core_stream = hdr[:, 12].astype(np.int32) | (hdr[:, 13].astype(np.int32) << 8)
+    e -= (e >= 32) * 64
+    w = words.view(np.int32)  # the fields below are at most 11 bits: signed arithmetic is safe
+    re = (((w >> 18) & 0x7ff) * (1 - 2 * ((w >> 29) & 1))).astype(np.float32)
+    im = (((w >> 6) & 0x7ff) * (1 - 2 * ((w >> 17) & 1))).astype(np.float32)
+    csi = np.empty((n, width), np.complex64)
+    csi.real = np.ldexp(re, e)
+    csi.imag = np.ldexp(im, e)
+    csi = np.fft.fftshift(csi, axes=1)
+    core_stream = head[:, 54].astype(np.int32) | (head[:, 55].astype(np.int32) << 8)
     core, stream = (core_stream >> 8) & 7, (core_stream >> 11) & 7
-    key = [bytes(h[4:12]) for h in hdr]  # MAC + sequence control
-    groups = {}
-    for i, k in enumerate(key):
-        groups.setdefault(k, []).append(i)
-    mr, mt = core.max() + 1, stream.max() + 1
-    rows = []
-    for k, idx in groups.items():
-        if len(idx) != mr * mt:
-            continue
-        m = np.zeros((256, mr, mt), np.complex64)
-        m[:, core[idx], stream[idx]] = csi[idx].T
-        rows.append(m)
-    return n, np.stack(rows)
+    key = np.ascontiguousarray(head[:, 46:54]).view("<u8").ravel()  # MAC + sequence control
+    uniq, first, group, count = np.unique(key, return_index=True, return_inverse=True, return_counts=True)
+    mr, mt = int(core.max()) + 1, int(stream.max()) + 1
+    rows = np.zeros((len(uniq), width, mr, mt), np.complex64)
+    rows[group, :, core, stream] = csi
+    complete = np.flatnonzero(count == mr * mt)
+    order = complete[np.argsort(first[complete])]  # rows in the order of their first frame
+    return n, rows[order], times[first[order]]
+
+
+def median_rate(fn, seconds):
+    fn()  # warm-up
+    rates, t_end = [], time.perf_counter() + seconds
+    while time.perf_counter() < t_end or len(rates) < 5:
+        t0 = time.perf_counter()
+        n = fn()
+        rates.append(n / (time.perf_counter() - t0))
+    return statistics.median(rates)
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--pcap", required=True)
-    ap.add_argument("--seconds", type=float, default=2.0)
+    ap.add_argument("--seconds", type=float, default=2.0, help="per timing")
+    ap.add_argument("--write", help="parse once and write the CSI and times to this HDF5 file, then exit")
     args = ap.parse_args()
+    if args.write:
+        import h5py
+        with open(args.pcap, "rb") as f:
+            _, csi, t = parse(f.read())
+        with h5py.File(args.write, "w") as f:
+            f["csi"], f["time_s"] = csi, t
+        return
     raw = open(args.pcap, "rb").read()
-    parse(raw)
-    done, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < args.seconds:
-        n, _ = parse(raw)
-        done += n
-    print(json.dumps({"packets_per_s": done / (time.perf_counter() - t0)}))
+
+    def from_file():
+        with open(args.pcap, "rb") as f:
+            return parse(f.read())[0]
+
+    print(json.dumps({"memory_packets_per_s": median_rate(lambda: parse(raw)[0], args.seconds),
+                      "file_packets_per_s": median_rate(from_file, args.seconds)}))
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ on QuaDRiGa channels, run on csipos feature files so both see the same inputs.
 
 Same network (six linear layers, BatchNorm after 1 and 2, ReLU, softmax over a 22 x 22 grid
 spanning the dataset's area), bilinear minimum-variance targets, the stable BCE, Adam at a fixed
-learning rate 1e-3 (or cosine decay to 0, --schedule cosine), batch 128, a fixed number of epochs, no
+learning rate 1e-3 (or cosine decay to --lr-floor of it, --schedule cosine), batch 128, a fixed number of epochs, no
 validation split. --init glorot gives Glorot-uniform weights as DESIGN §6 asks.
 Reads `csipos features` files (`/features`, `/positions`) and the dataset file for the area.
 Prints one JSON line: mean / median / p95 test error [m] and the training time [s]."""
@@ -55,6 +55,8 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--schedule", choices=["constant", "cosine"], default="constant",
                     help="learning rate: fixed, or cosine decay to 0 over the epochs")
+    ap.add_argument("--lr-floor", type=float, default=0.0,
+                    help="cosine: decay to this fraction of --lr (csipos train: 0.02)")
     ap.add_argument("--init", choices=["torch", "glorot"], default="torch",
                     help="linear-layer weights: PyTorch's default or Glorot-uniform (zero biases)")
     ap.add_argument("--tx", type=int, default=None,
@@ -86,7 +88,7 @@ def main():
                 torch.nn.init.zeros_(layer.bias)
     opt = torch.optim.Adam(net.parameters(), lr=args.lr)
     steps_per_epoch = len(x_train) // args.batch
-    sched = (torch.optim.lr_scheduler.CosineAnnealingLR(opt, args.epochs * steps_per_epoch)
+    sched = (torch.optim.lr_scheduler.CosineAnnealingLR(opt, args.epochs * steps_per_epoch, eta_min=args.lr_floor * args.lr)
              if args.schedule == "cosine" else None)
     start = time.perf_counter()
     n = len(x_train)
