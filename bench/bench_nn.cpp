@@ -135,9 +135,10 @@ float (*fastest_sum())(const float*, std::size_t) {
 
 // Batch 1 with the weights out of every cache: before each timed pass the benchmark reads a
 // 256 MiB buffer on each of the pass's threads, so the pass reads its weights from DRAM, as a
-// locator that ran something else between two packets would. 256 MiB, as bm_read_rate's DRAM
-// size: 64 MB left part of the weights in a large L3 (a 480 MB Xeon: cold 514 against warm
-// 414 us, where DRAM allows no better than 850). Args: input features, threads, precision. Manual time: the pass only.
+// locator that ran something else between two packets would. Measured on a VM whose CPU reports
+// a 480 MiB L3: a 64 MB buffer left part of the weights cached (cold 514 against warm 414 us);
+// 256 MiB is read at half the rate of 21 MiB (25 against 52 GB/s), so it is not held in the
+// cache this VM gets, and the cold pass (787 us) sits at the DRAM rate's 850 us. Args: input features, threads, precision. Manual time: the pass only.
 void bm_dense_predict_cold(benchmark::State& state) {
   const auto f = static_cast<std::size_t>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
@@ -171,13 +172,14 @@ void bm_dense_predict_cold(benchmark::State& state) {
   }
   state.counters["weight_MB"] = static_cast<double>(net.weight_bytes()) / 1e6;
 }
-// 300 passes: each pays an untimed eviction of about 10 ms.
+// 300 passes: each pays an untimed eviction (10-20 ms).
 BENCHMARK(bm_dense_predict_cold)->Args({4096, 2, 0})->Args({4096, 2, 1})->Args({4096, 1, 0})->Args({4096, 1, 1})
     ->Iterations(300)->UseManualTime()->Unit(benchmark::kMicrosecond);
 
 // The physical limit of a batch-1 pass: reading the weights. range(0) MiB summed by range(1)
 // threads, again and again, so the buffer stays wherever its size lets it (about the weights'
-// 10.6 or 21.2 MB: the caches if they fit; 256 MiB: DRAM). Reports GB/s read.
+// 10.6 or 21.2 MB, one network's; 17 and 33 MiB, the deployed chain's four: the caches if they
+// fit; 256 MiB: DRAM). Reports GB/s read.
 void bm_read_rate(benchmark::State& state) {
   const std::size_t bytes = static_cast<std::size_t>(state.range(0)) << 20;
   const int threads = static_cast<int>(state.range(1));

@@ -11,36 +11,41 @@ export RUNS=${RUNS:-5}
 out=$here/results.md
 # Written as results.md.partial and renamed when complete, as csipos writes its own files.
 tmp=$out.partial
-trap 'rm -f "$tmp" "$tmp.err"' EXIT
+trap 'rm -f "$tmp" "$tmp.err" "$tmp.section"' EXIT
+# One section per capability; a section that fails says so in the report (its error's last
+# line; the whole error on the terminal) and the others are kept.
+section() {
+  local title=$1 script=$2
+  if bash "$here/$script" "$build" > "$tmp.section" 2> "$tmp.err"; then
+    cat "$tmp.section"
+    cat "$tmp.err" >&2
+  else
+    cat "$tmp.err" >&2
+    echo "## $title"
+    echo
+    echo "Not measured: \`$script\` failed: $(tail -n 1 "$tmp.err")"
+  fi
+  echo
+}
 cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
 {
   echo "# csipos benchmarks"
   echo
   echo "Written by \`bash bench/run_all.sh\` on $(date -u +%Y-%m-%d) at $(git -C "$here/.." describe --always --dirty 2>/dev/null || echo "an unknown commit") (the build in \`$build\`):"
-  echo "$cpu, $(nproc) cores, $(free -g | awk '/^Mem:/ {print $2}') GB RAM. Medians of $RUNS runs; ratios are csipos / peer,"
-  echo "measured in the same run. Peers: \`bench/peers/\`, each written as a competent NumPy/SciPy/PyTorch user would"
+  echo "$cpu, $(nproc) cores, $(free -g | awk '/^Mem:/ {print $2}') GB RAM. Medians of $RUNS runs; speed-ups are csipos's"
+  echo "rate / the peer's (or the peer's time / csipos's: > 1 means csipos is faster), measured in the same run. Peers: \`bench/peers/\`, each written as a competent NumPy/SciPy/PyTorch user would"
   echo "(single precision, vectorised, warmed up, the allocator policy csipos uses, the best of 1 and 2 threads)."
   echo
-  bash "$here/run_features_bench.sh" "$build"
-  echo
-  bash "$here/run_cli_bench.sh" "$build"
-  echo
-  bash "$here/run_sim_bench.sh" "$build"
-  echo
-  RUNS=$(( RUNS < 3 ? RUNS : 3 )) bash "$here/run_nn_bench.sh" "$build"
-  echo
-  bash "$here/run_locate_bench.sh" "$build"
-  echo
-  RUNS=$(( RUNS < 3 ? RUNS : 3 )) bash "$here/run_train_bench.sh" "$build"
-  echo
+  section "Feature extraction kernels" run_features_bench.sh
+  section "Command line" run_cli_bench.sh
+  section "Simulator" run_sim_bench.sh
+  RUNS=$(( RUNS < 3 ? RUNS : 3 )) section "Probability-map network" run_nn_bench.sh
+  section "Deployed chain end to end" run_locate_bench.sh
+  RUNS=$(( RUNS < 3 ? RUNS : 3 )) section "A whole training run" run_train_bench.sh
   # The parse runs on a reference capture of ../shared/fixtures (or CSIPOS_FIXTURES_DIR).
-  if ! bash "$here/run_parse_bench.sh" "$build" 2> "$tmp.err"; then
-    echo "## Capture parsing"
-    echo
-    echo "Not measured: $(cat "$tmp.err")"
-  fi
+  section "Capture parsing" run_parse_bench.sh
 } > "$tmp"
 mv "$tmp" "$out"
-rm -f "$tmp.err"
+rm -f "$tmp.err" "$tmp.section"
 trap - EXIT
 echo "wrote $out"

@@ -21,7 +21,8 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
 peer_env=(env GLIBC_TUNABLES=glibc.malloc.hugetlb=1)
-"$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 600 --test 1100 >/dev/null 2>&1
+"$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 600 --test 1100 > "$work/setup.log" 2>&1 \
+  || { cat "$work/setup.log" >&2; exit 1; }
 models=()
 for b in 0 1; do
   for m in 0 1; do
@@ -75,7 +76,8 @@ pp = med([x for x in peer if x["threads"] == plt], "latency_p99_us")
 pr, prt = best(peer, "positions_per_s", False)
 print(f"## Deployed chain end to end: CSI of 2 APs -> features -> 4 networks -> Gaussian conflation (medians of {runs})\n")
 batched_limit = sgemm / (2 * params)
-print("| | batch-1 median, us | batch-1 p99, us | batched (1,024), positions/s | batch-1 speed-up | batched speed-up | batch-1 limit, us | csipos / limit | batched: csipos / limit |")
+sizes_used = []
+print("| | batch-1 median, us | batch-1 p99, us | batched (1,024), positions/s | batch-1 speed-up | batched speed-up | batch-1 limit, us | batch-1 share of the limit | batched share of its limit |")
 print("|---|---|---|---|---|---|---|---|---|")
 for p, nbytes in (("f32", 4), ("f16", 2)):
     r = [x for x in rows if x["precision"] == p]
@@ -83,15 +85,20 @@ for p, nbytes in (("f32", 4), ("f16", 2)):
     q = med([x for x in r if x["threads"] == lt], "latency_p99_us")
     t, tt = best(r, "positions_per_s", False)
     rate, size = read_rate(params * nbytes / 2**20)
+    sizes_used.append(size)
     limit = params * nbytes / (rate * 1e9) * 1e6
     print(f"| csipos, {p} weights | {l:.0f} ({lt} thr) | {q:.0f} | {t:,.0f} ({tt} thr) | {pl / l:.2f}x | {t / pr:.2f}x | "
           f"{limit:.0f} | {100 * limit / l:.0f} % | {100 * t / batched_limit:.0f} % |")
-print(f"| fair peer, f32 | {pl:.0f} ({plt} thr) | {pp:.0f} | {pr:,.0f} ({prt} thr) | | | | | {100 * pr / batched_limit:.0f} % |")
+f32_limit = params * 4 / (read_rate(params * 4 / 2**20)[0] * 1e9) * 1e6
+print(f"| fair peer, f32 | {pl:.0f} ({plt} thr, {peer[0]['batch1_form']}) | {pp:.0f} | {pr:,.0f} ({prt} thr) | | | {f32_limit:.0f} | "
+      f"{100 * f32_limit / pl:.0f} % | {100 * pr / batched_limit:.0f} % |")
 print(f"\n{peer[0]['networks']} networks of {params / 1e6:.2f} M parameters in all ({f} compact features each); the batch-1 limit "
-      f"is their bytes at the read bandwidth measured in the same run on a buffer of at least that size (bench_nn "
-      "bm_read_rate, best of 1 and 2 threads): a call streams every weight once, so nothing can be faster. The batched "
+      f"is their bytes at the read bandwidth measured in the same run on a buffer of at least that size ("
+      f"{' and '.join(str(x) for x in sizes_used)} MiB; bench_nn bm_read_rate, best of 1 and 2 threads): a call streams every weight once, so nothing can be faster. The batched "
       f"limit is {batched_limit:,.0f} positions/s: 2 FLOPs per weight at the sgemm rate on the widest layer's shape "
       f"({sgemm / 1e9:.0f} GFLOP/s, best of 1 and 2 threads, same run). The weights "
       "stay in cache between calls (the loop repeats the same 512 rows), as they would on an AP that serves one stream. "
-      "The f16 row compares csipos's half-precision weights with the peer's float32; like for like is the f32 row.")
+      "The f16 row compares csipos's half-precision weights with the peer's float32; like for like is the f32 row. "
+      "The peer's batch 1 is the faster of one addmv per layer and network and the four networks stacked as one "
+      f"baddbmm per layer (medians {peer[0]['batch1_per_net_median_us']:.0f} and {peer[0]['batch1_stacked_median_us']:.0f} us in its first run).")
 PY

@@ -8,7 +8,7 @@
 #     against the peer's folded BatchNorm + torch.addmv in float32, with the weights warm (the same
 #     pass again and again) and cold (a 256 MiB buffer read before each pass: from DRAM);
 #   - the limit of a batch-1 pass: its weight bytes at the read bandwidth this machine reaches on
-#     a buffer of the weights' size (warm) and of 256 MB (DRAM), measured in the same run.
+#     a buffer of the weights' size (warm) and of 256 MiB (DRAM), measured in the same run.
 # Prints a markdown section (bench/run_all.sh collects it into bench/results.md).
 #   bash bench/run_nn_bench.sh [BUILD_DIR]
 set -euo pipefail
@@ -19,7 +19,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 # The peer gets csipos's heap: csipos sets it with mallopt and madvise (core/heap_policy.h).
 peer_env=(env MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912 GLIBC_TUNABLES=glibc.malloc.hugetlb=1)
-filter='bm_train_step/2|bm_dense_predict/1/4096/|bm_dense_predict_cold/4096/|bm_read_rate/'
+filter='bm_train_step/2|bm_dense_predict/1/4096/|bm_dense_predict_cold/4096/|bm_read_rate/(11|21|256)/'
 for ((i = 0; i < runs; i++)); do
   "$build/bench/bench_nn" --benchmark_filter="$filter" --benchmark_format=json 2> "$work/err" > "$work/c$i.json" \
     || { cat "$work/err" >&2; exit 1; }
@@ -50,7 +50,7 @@ ptrain, pt = peer_best("train_samples_per_s", False)
 print("| step | csipos | fair peer (best of 1, 2 thr) | csipos speed-up | limit | csipos / limit |\n|---|---|---|---|---|---|")
 print(f"| training, samples/s (batch 128, AdamW, 2 thr) | {train:,.0f} | {ptrain:,.0f} ({pt} thr) | {train / ptrain:.2f}x | | |")
 mb = {p: med(f"bm_dense_predict_cold/4096/2/{p}/manual_time", "weight_MB") for p in (0, 1)}
-# Read bandwidth on the weights' own size (warm) and on 256 MB (DRAM), best of 1 and 2 threads.
+# Read bandwidth on the weights' own size (warm) and on 256 MiB (DRAM), best of 1 and 2 threads.
 warm_rate = {0: max(best(f"bm_read_rate/21/{t}/real_time", "GB/s") for t in (1, 2)),
              1: max(best(f"bm_read_rate/11/{t}/real_time", "GB/s") for t in (1, 2))}
 dram_rate = max(best(f"bm_read_rate/256/{t}/real_time", "GB/s") for t in (1, 2))

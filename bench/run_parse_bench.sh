@@ -24,6 +24,10 @@ peer=(env GLIBC_TUNABLES=glibc.malloc.hugetlb=1 /usr/bin/python3 "$here/peers/pa
 "$build/bench/bench_parse" --benchmark_filter='bm_nexmon|bm_copy' --benchmark_repetitions="$runs" \
   --benchmark_report_aggregates_only=true --benchmark_format=json > "$work/c.json" 2> "$work/c.err" \
   || { cat "$work/c.err" >&2; exit 1; }
+# The peer must produce csipos's CSI before it is timed.
+"$build/apps/csipos/csipos" import nexmon --capture "$pcap" --chip 4366c0 --position 0 0 --out "$work/ref.h5" > "$work/import.log" 2>&1 \
+  || { cat "$work/import.log" >&2; exit 1; }
+"${peer[@]}" --check "$work/ref.h5"
 for ((i = 0; i < runs; i++)); do "${peer[@]}" >> "$work/p.jsonl"; done
 
 /usr/bin/python3 - "$work" "$build/apps/csipos/csipos" "$pcap" "$runs" "${peer[@]}" <<'PY'
@@ -35,8 +39,11 @@ p = [json.loads(l) for l in open(f"{work}/p.jsonl")]
 pm = statistics.median(r["memory_packets_per_s"] for r in p)
 pf = statistics.median(r["file_packets_per_s"] for r in p)
 cm, cf = rate("bm_nexmon_4366c0"), rate("bm_nexmon_4366c0_file")
-frames = 293
-moved = os.path.getsize(pcap) + frames * 256 * 8            # the capture in, complex64 CSI out
+import h5py
+with h5py.File(f"{work}/ref.h5") as f:
+    rows, w, mr, mt = f["ap/0/csi"].shape
+frames = rows * mr * mt                                       # one frame per row and (core, stream)
+moved = os.path.getsize(pcap) + rows * w * mr * mt * 8        # the capture in, complex64 CSI out
 copy = med["bm_copy_capture_size/real_time"]["bytes_per_second"]
 limit = frames * copy / moved                                # frames/s at the copy rate
 
@@ -52,15 +59,15 @@ def median_wall(cmd):
 out = f"{work}/c.h5"
 ci = median_wall([csipos, "import", "nexmon", "--capture", pcap, "--chip", "4366c0", "--position", "0", "0", "--out", out])
 pi = median_wall(peer + ["--write", f"{work}/p.h5"])
-print(f"## Capture parsing, Nexmon 4366c0 fixture ({frames} frames, VHT80; medians of {runs})\n")
-print("| pair | csipos | fair peer | ratio | limit | csipos / limit |\n|---|---|---|---|---|---|")
+print(f"## Capture parsing, Nexmon 4366c0 fixture ({frames} frames, W = {w}; medians of {runs})\n")
+print("| pair | csipos | fair peer | csipos speed-up | limit | csipos / limit |\n|---|---|---|---|---|---|")
 print(f"| memory to memory, frames/s (1 thr) | {cm:,.0f} | {pm:,.0f} | {cm / pm:.1f}x | {limit:,.0f} | {100 * cm / limit:.0f} % |")
 print(f"| file to memory (page cache), frames/s | {cf:,.0f} | {pf:,.0f} | {cf / pf:.1f}x | | |")
 print(f"| process start to exit, writing HDF5, ms | {1000 * ci:.1f} | {1000 * pi:.1f} | {pi / ci:.1f}x | | |")
-print(f"\nThe limit: the capture's {os.path.getsize(pcap) / 1e3:.0f} kB in and the complex64 CSI's {frames * 2048 / 1e3:.0f} kB out at the "
+print(f"\nThe limit: the capture's {os.path.getsize(pcap) / 1e3:.0f} kB in and the complex64 CSI's {rows * w * mr * mt * 8 / 1e3:.0f} kB out at the "
       f"rate of a memcpy of the capture's size on one thread ({copy / 1e9:.1f} GB/s read + write, bench_parse, same run). "
       "The peer (bench/peers/parse_peer.py) loops in Python only over the record headers and decodes, fftshifts "
-      "and groups the whole capture vectorised; it does slightly less than csipos (no zeroing of untrained tones, no "
-      "drop report). Process start to exit includes the interpreter and NumPy/h5py imports, as a user pays them; "
+      "and groups the whole capture vectorised, and is checked to give csipos's CSI exactly; it keeps no drop report. "
+      "The parse is decode-bound, not bandwidth-bound: the copy rate is an upper bound no decoder reaches. Process start to exit includes the interpreter and NumPy/h5py imports, as a user pays them; "
       "csipos writes its full dataset file (positions, metadata), the peer the CSI and times.")
 PY

@@ -5,8 +5,9 @@ a competent user would deploy it: for each sample, the CSI of every AP -> the of
 autocorrelation per (AP, TX antenna) (autocorr-freq: complex64 throughout, SciPy's FFT, the sign
 in float32; the compact isometry of docs/features.md through precomputed index arrays; L2
 normalised) -> one probability-map network per (AP, TX) (same widths; BatchNorm folded into the
-linear layers, as csipos's deployed form does; batch 1 as torch.addmv per layer, batches as
-torch.addmm; relu_ in place) -> softmax, expected location and per-axis variance on the grid ->
+linear layers, as csipos's deployed form does; batch 1 as torch.addmv per layer and network, or
+the four networks stacked as one torch.baddbmm per layer - both measured, the faster kept;
+batches as torch.addmm; relu_ in place) -> softmax, expected location and per-axis variance on the grid ->
 Gaussian conflation. Same networks count, shapes and grid; the weights are random (timing only).
 
 --threads N sets OpenBLAS's, SciPy's and PyTorch's threads (the bench script reports the best of
@@ -48,7 +49,7 @@ class autocorr_freq_compact:
     def __init__(self, w, mr, taps):
         self.mr, self.w = mr, w
         tau = np.r_[np.arange(0, taps), np.arange(-taps, 0)]
-        self.cols = tau % w                                     # lattice column tau mod 2C
+        self.cols = tau % w                                     # source index tau mod W (column order: tau mod 2C)
         self.sign = ((-1.0) ** tau * w).astype(np.float32)      # R = W (-1)^tau IDFT(q)[tau mod W]
         rows, cols = 2 * mr, 2 * taps
         f = np.arange(rows * cols)
@@ -136,36 +137,59 @@ def main():
         w = 1.0 / np.maximum(var, 1e-6)
         return (mu * w).sum(0) / w.sum(0)
 
-    def locate_one(r):
+    def locate_one(r):  # one network at a time: 6 addmv each
         mus, variances = [], []
         for b, H in enumerate(csi):
             f = torch.from_numpy(features(H[r:r + 1])[0])
             for m in range(mt):
-                s = moments.t().mv(forward_one(nets[b * mt + m], f[m])).numpy()   # E[x], E[y], E[x^2], E[y^2]
+                s = moments.t().mv(forward_one(nets[b * mt + m], f[m])).double().numpy()  # E[x], E[y], E[x^2], E[y^2]
                 mus.append(s[:2])
                 variances.append(s[2:] - s[:2] ** 2)
         return conflate(np.stack(mus)[:, None], np.stack(variances)[:, None])
+
+    # The networks have one shape: stacked, each layer is one baddbmm for all of them, and the
+    # APs' CSI one feature call.
+    stacked = [(torch.stack([n[i][0] for n in nets]), torch.stack([n[i][1] for n in nets]).unsqueeze(2), nets[0][i][2])
+               for i in range(len(nets[0]))]
+
+    def locate_one_stacked(r):
+        f = torch.from_numpy(features(np.stack([H[r] for H in csi])).reshape(len(nets), -1, 1))  # [nets, F, 1]
+        x = f
+        for w, b, relu in stacked:
+            x = torch.baddbmm(b, w, x)
+            if relu:
+                x.relu_()
+        s = torch.softmax(x[:, :, 0], 1).mm(moments).double().numpy()  # [nets, 4]
+        return conflate(s[:, None, :2], s[:, None, 2:] - s[:, None, :2] ** 2)
 
     def locate_batch(rows):
         mus, variances = [], []
         for b, H in enumerate(csi):
             f = torch.from_numpy(features(H[rows]))
             for m in range(mt):
-                s = forward_batch(nets[b * mt + m], f[:, m]).mm(moments).numpy()
+                s = forward_batch(nets[b * mt + m], f[:, m]).mm(moments).double().numpy()
                 mus.append(s[:, :2])
                 variances.append(s[:, 2:] - s[:, :2] ** 2)
         return conflate(np.stack(mus), np.stack(variances))
 
     n_rows = min(512, csi[0].shape[0])
-    with torch.no_grad():
+
+    def latencies(fn, calls):
         for i in range(30):
-            locate_one(i % n_rows)
-        lat = []
-        for i in range(args.calls):
+            fn(i % n_rows)
+        out = []
+        for i in range(calls):
             t0 = time.perf_counter()
-            locate_one(i % n_rows)
-            lat.append(time.perf_counter() - t0)
-        lat.sort()
+            fn(i % n_rows)
+            out.append(time.perf_counter() - t0)
+        return sorted(out)
+
+    with torch.no_grad():
+        assert np.allclose(locate_one(3), locate_one_stacked(3), rtol=1e-4, atol=1e-4)
+        # A user deploys the faster form: each measured, the better median kept.
+        variants = {"per-net": latencies(locate_one, args.calls), "stacked": latencies(locate_one_stacked, args.calls)}
+        form = min(variants, key=lambda k: variants[k][len(variants[k]) // 2])
+        lat = variants[form]
         batch = min(args.batch, csi[0].shape[0])
         locate_batch(slice(0, batch))
         t0 = time.perf_counter()
@@ -174,7 +198,9 @@ def main():
             locate_batch(slice(0, batch))
             reps += 1
         rate = reps * batch / (time.perf_counter() - t0)
-    print(json.dumps({"networks": len(nets), "features_per_net": n_features, "threads": args.threads,
+    print(json.dumps({"networks": len(nets), "features_per_net": n_features, "threads": args.threads, "batch1_form": form,
+                      "batch1_per_net_median_us": 1e6 * variants["per-net"][args.calls // 2],
+                      "batch1_stacked_median_us": 1e6 * variants["stacked"][args.calls // 2],
                       "latency_median_us": 1e6 * lat[len(lat) // 2],
                       "latency_p99_us": 1e6 * lat[int(0.99 * (len(lat) - 1))],
                       "batch": batch, "positions_per_s": rate}))

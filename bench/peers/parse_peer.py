@@ -12,13 +12,14 @@ Three timings, each the median over repeated passes after a warm-up pass:
   file:   open + read + parse per pass, from the page cache (csipos: bm_nexmon_4366c0_file);
   --write OUT: one pass, then the CSI and times written with h5py - for process start-to-exit
           timing against `csipos import nexmon` (bench/run_parse_bench.sh times the process).
-The peer does slightly less than csipos: it does not zero the untrained tones, keeps no drop
-report, and takes (MAC, sequence) as the group key (csipos also splits a group when a (core,
-stream) repeats)."""
+The peer does slightly less than csipos: it keeps no drop report and takes (MAC, sequence) as
+the group key (csipos also splits a group when a (core, stream) repeats); --check compares its
+CSI with csipos's import of the same capture first."""
 import argparse
 import json
 import statistics
 import struct
+import sys
 import time
 
 import numpy as np
@@ -52,28 +53,46 @@ def packet_bytes(buf, offs, nbytes):
     return buf[offs[:, None] + np.arange(nbytes)]
 
 
+def untrained_tones(width):
+    """Centred indices csipos zeroes at 80 MHz: outside subcarriers +-(2..122), and the raw words 0..2
+    (PHY status on 2020+ firmware), i.e. subcarriers 0, 1, 2."""
+    s = np.arange(width) - width // 2
+    return np.flatnonzero((np.abs(s) < 2) | (np.abs(s) > 122) | ((s >= 0) & (s <= 2)))
+
+
+def check(raw, dataset):
+    """The peer's CSI against `csipos import nexmon`'s dataset of the same capture: equal values."""
+    import h5py
+    _, rows, _ = parse(raw)
+    ref = np.asarray(h5py.File(dataset)["ap/0/csi"][:])
+    assert ref.shape == rows.shape, f"parse_peer: {rows.shape} rows against csipos's {ref.shape}"
+    err = np.abs(rows - ref).max() / np.abs(ref).max()
+    assert err < 1e-6, f"parse_peer: CSI differs from '{dataset}' by {err:.2e} of its largest value"
+    print(f"parse_peer: CSI equals csipos's import to {err:.1e}", file=sys.stderr)
+
+
 def parse(raw, width=256):
     buf = np.frombuffer(raw, np.uint8)
     offs, lens, times = record_offsets(raw)
     nbytes = CSI_OFFSET + 4 * width
-    offs, times = offs[lens >= nbytes], times[lens >= nbytes]
+    offs, times = offs[lens == nbytes], times[lens == nbytes]  # csipos rejects longer CSI too
     head = packet_bytes(buf, offs, CSI_OFFSET)
     port = head[:, 36].astype(np.int32) << 8 | head[:, 37]
     keep = ((head[:, 12] == 8) & (head[:, 13] == 0) & (head[:, 23] == 17) & (port == NEXMON_PORT)
-            & (head[:, 42:46] == 0x11).all(axis=1))
+            & (head[:, 42] == 0x11) & (head[:, 43] == 0x11))  # the 2-byte magic (new firmware)
     offs, times, head = offs[keep], times[keep], head[keep]
     n = len(offs)
     words = packet_bytes(buf, offs + CSI_OFFSET, 4 * width).view("<u4").reshape(n, width)
-    # 4366c0 packed float: 11-bit mantissas of I and Q with their signs, a shared 6-bit exponent.
-    e = (words & 0x3f).astype(np.int32)
-    e -= (e >= 32) * 64
+    # 4366c0 packed float: 11-bit mantissas of I and Q with their signs, a shared 6-bit exponent;
+    # 2^e built from its float32 bit pattern (a libm ldexp per value would be the slow part).
     w = words.view(np.int32)  # the fields below are at most 11 bits: signed arithmetic is safe
-    re = (((w >> 18) & 0x7ff) * (1 - 2 * ((w >> 29) & 1))).astype(np.float32)
-    im = (((w >> 6) & 0x7ff) * (1 - 2 * ((w >> 17) & 1))).astype(np.float32)
+    e = (w << 26) >> 26       # sign-extended exponent
+    scale = ((e + 127) << 23).view(np.float32)
     csi = np.empty((n, width), np.complex64)
-    csi.real = np.ldexp(re, e)
-    csi.imag = np.ldexp(im, e)
+    csi.real = (((w >> 18) & 0x7ff) * (1 - 2 * ((w >> 29) & 1))).astype(np.float32) * scale
+    csi.imag = (((w >> 6) & 0x7ff) * (1 - 2 * ((w >> 17) & 1))).astype(np.float32) * scale
     csi = np.fft.fftshift(csi, axes=1)
+    csi[:, untrained_tones(width)] = 0  # DC, guards and the PHY-status words, as csipos does
     core_stream = head[:, 54].astype(np.int32) | (head[:, 55].astype(np.int32) << 8)
     core, stream = (core_stream >> 8) & 7, (core_stream >> 11) & 7
     key = np.ascontiguousarray(head[:, 46:54]).view("<u8").ravel()  # MAC + sequence control
@@ -100,6 +119,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--pcap", required=True)
     ap.add_argument("--seconds", type=float, default=2.0, help="per timing")
+    ap.add_argument("--check", help="compare with this `csipos import nexmon` dataset of the capture and exit")
     ap.add_argument("--write", help="parse once and write the CSI and times to this HDF5 file, then exit")
     args = ap.parse_args()
     if args.write:
@@ -110,6 +130,8 @@ def main():
             f["csi"], f["time_s"] = csi, t
         return
     raw = open(args.pcap, "rb").read()
+    if args.check:
+        return check(raw, args.check)
 
     def from_file():
         with open(args.pcap, "rb") as f:
