@@ -27,6 +27,7 @@ void add_evaluate_command(CLI::App& app);
 void add_fuse_command(CLI::App& app);
 void add_import_command(CLI::App& app);
 void add_match_command(CLI::App& app);
+void add_fusion_service_command(CLI::App& app);
 
 // csipos-model: the commands that need LibTorch.
 void add_train_command(CLI::App& app);

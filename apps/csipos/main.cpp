@@ -65,5 +65,6 @@ int main(int argc, char** argv) {
   app.add_subcommand("experiment", "train, fuse and evaluate the paper's methods; write a report");
   csipos::app::add_import_command(app);
   csipos::app::add_match_command(app);
+  csipos::app::add_fusion_service_command(app);
   return csipos::app::run_cli(app, argc, argv);
 }

@@ -1,5 +1,14 @@
 # SPDX-License-Identifier: MIT
-# The live system's pieces that are plain data (issue 15): the report wire format. Torch-free.
+# The live system's pieces that are plain data and arithmetic (issue 15): the report wire format,
+# the aligner, the fusion of a packet's reports, the tracker. Torch-free; MQTT stays in the apps.
 csipos_add_module(live
-  SOURCES report_message.cpp
-  DEPS csipos::core)
+  SOURCES report_message.cpp report_aligner.cpp position_fix.cpp position_tracker.cpp
+  DEPS csipos::core csipos::fusion
+  PRIVATE_DEPS nlohmann_json::nlohmann_json Eigen3::Eigen)
+
+# The MQTT client apart, so the pieces above need no network library.
+pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
+csipos_add_module(live_mqtt
+  SOURCES mqtt_client.cpp
+  DEPS csipos::core
+  PRIVATE_DEPS PkgConfig::MOSQUITTO)

@@ -26,6 +26,10 @@ if(CSIPOS_BUILD_APPS)
   set_tests_properties(cli_import_match PROPERTIES LABELS "integration;io;torch" TIMEOUT 600
                        SKIP_RETURN_CODE 77)
   set_tests_properties(cli_experiment_fuse PROPERTIES LABELS "integration;fusion;eval;torch" TIMEOUT 600)
+  # The live central processor over a real broker; exit 77 (skip) when mosquitto is absent.
+  add_test(NAME live_fusion_service
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_fusion_service_test.sh $<TARGET_FILE:csipos>)
+  set_tests_properties(live_fusion_service PROPERTIES LABELS "integration;live;torch" TIMEOUT 300 SKIP_RETURN_CODE 77)
   add_test(NAME cli_data_safety
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_data_safety_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(cli_data_safety PROPERTIES LABELS "integration;io;torch" TIMEOUT 600)

@@ -42,4 +42,6 @@ csipos_add_test(test_pipeline SOURCES pipeline/augmentation_test.cpp pipeline/ca
 csipos_add_test(test_fusion
   SOURCES fusion/fusion_test.cpp
   DEPS csipos::fusion LABELS fusion)
-csipos_add_test(test_live SOURCES live/report_message_test.cpp DEPS csipos::live LABELS live)
+csipos_add_test(test_live
+  SOURCES live/report_message_test.cpp live/report_aligner_test.cpp live/position_tracker_test.cpp live/position_fix_test.cpp
+  DEPS csipos::live nlohmann_json::nlohmann_json LABELS live)

@@ -1,0 +1,235 @@
+// SPDX-License-Identifier: MIT
+// csipos fusion-service --site S [--method gauss] [MQTT options] [--aps AP1 AP2 ...] [--align sequence|time]
+//                       [--no-track] [--share-group G] [--positions-out F.jsonl] [--idle-exit S]
+// The paper's central processor, live (issue 15): subscribes to csipos/v1/<site>/reports/#,
+// aligns each device's reports across APs, fuses them, tracks the device and publishes
+// csipos/v1/<site>/positions/<device> (QoS 1). Bad messages are counted, never fatal; SIGTERM
+// or SIGINT flushes the packets in flight, waits for the broker's acknowledgements and exits 0.
+#include "commands.h"
+#include "field_options.h"
+#include "csipos/core/error.h"
+#include "csipos/io/output_path.h"
+#include "csipos/io/text_file.h"
+#include "csipos/live/mqtt_client.h"
+#include "csipos/live/position_fix.h"
+#include "csipos/live/position_tracker.h"
+#include "csipos/live/report_aligner.h"
+#include "csipos/live/report_message.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <csignal>
+#include <deque>
+#include <map>
+#include <mutex>
+
+namespace csipos::app {
+
+namespace {
+
+struct service_options {
+  std::string site;
+  std::string method = "gauss";
+  live::mqtt_config mqtt;
+  live::aligner_config align;
+  live::tracker_config track;
+  bool no_track = false;
+  std::string share_group;
+  double variance_floor_m2 = 1e-6;
+  int queue = 10000;
+  std::string positions_out;
+  double idle_exit_s = 0.0;
+  double stats_every_s = 0.0;
+};
+
+std::atomic<bool> stop_requested{false};
+extern "C" void request_stop(int) { stop_requested.store(true); }
+
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// Reports decoded on the network thread wait here for the service loop; a full queue drops
+// (counted) rather than grow without bound or stall the broker connection.
+class report_queue {
+ public:
+  explicit report_queue(std::size_t capacity) : capacity_(capacity) {}
+  void push(live::device_report r, double arrived_s) {
+    {
+      std::lock_guard lock(mutex_);
+      if (items_.size() >= capacity_) {
+        ++dropped_;
+        return;
+      }
+      items_.emplace_back(std::move(r), arrived_s);
+    }
+    ready_.notify_one();
+  }
+  void reject(std::string_view reason) {
+    std::lock_guard lock(mutex_);
+    ++rejected_[std::string(reason)];
+  }
+  // Everything queued, waiting at most timeout_s for the first.
+  std::deque<std::pair<live::device_report, double>> take(double timeout_s) {
+    std::unique_lock lock(mutex_);
+    ready_.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return !items_.empty(); });
+    std::deque<std::pair<live::device_report, double>> out;
+    out.swap(items_);
+    return out;
+  }
+  std::uint64_t dropped() const {
+    std::lock_guard lock(mutex_);
+    return dropped_;
+  }
+  std::map<std::string, std::uint64_t> rejected() const {
+    std::lock_guard lock(mutex_);
+    return rejected_;
+  }
+
+ private:
+  std::size_t capacity_;
+  mutable std::mutex mutex_;
+  std::condition_variable ready_;
+  std::deque<std::pair<live::device_report, double>> items_;
+  std::uint64_t dropped_ = 0;
+  std::map<std::string, std::uint64_t> rejected_;
+};
+
+std::string summary(const live::aligner_counters& c, const report_queue& q, std::uint64_t published) {
+  std::uint64_t rejected = 0;
+  std::string reasons;
+  for (const auto& [why, n] : q.rejected()) {
+    rejected += n;
+    reasons += fmt::format("{}{}: {}", reasons.empty() ? "" : ", ", why, n);
+  }
+  return fmt::format("{} reports accepted, {} rejected{}; {} packets fused ({} with every AP, {} missing some), {} late, {} duplicates, "
+                     "{} dropped (queue full), {} evicted; {} positions published",
+                     c.reports, rejected, reasons.empty() ? "" : " (" + reasons + ")", c.complete_sets + c.partial_sets,
+                     c.complete_sets, c.partial_sets, c.late, c.duplicates, q.dropped(), c.evicted_sets, published);
+}
+
+void run(const service_options& o) {
+  if (!live::valid_name(o.site)) usage("--site '{}': 1..64 printable characters without '/', '+', '#' or spaces", o.site);
+  const auto method = fusion::method_from_string(o.method);
+  if (!live::fuses_from_moments(method)) {
+    usage("--method {}: the service fuses the reports' moments; use avg, gauss or gauss-full", o.method);
+  }
+  live::validate(o.align);
+  live::validate(o.track);
+  if (o.queue < 1) usage("--queue {}; must be >= 1", o.queue);
+  if (!o.positions_out.empty()) io::check_output_path(o.positions_out, {});
+  auto mqtt = o.mqtt;
+  if (mqtt.client_id.empty()) mqtt.client_id = fmt::format("csipos-fusion-{}{}", o.site, o.share_group.empty() ? "" : "-" + o.share_group);
+
+  report_queue queue(static_cast<std::size_t>(o.queue));
+  live::mqtt_client client(
+      mqtt,
+      [&](std::string_view topic, std::span<const std::uint8_t> payload) {
+        auto got = live::decode_report_on_topic(topic, payload);
+        if (!got.report) return queue.reject(got.reject_reason);
+        if (got.report->site != o.site) return queue.reject("site differs from the service's");
+        queue.push(std::move(*got.report), now_s());
+      },
+      [](std::string_view reason) {
+        if (!reason.empty()) fmt::print(stderr, "fusion-service: broker: {}; reconnecting\n", reason);
+      });
+  client.connect();
+  const auto filter = fmt::format("csipos/v1/{}/reports/#", o.site);
+  client.subscribe(o.share_group.empty() ? filter : fmt::format("$share/{}/{}", o.share_group, filter), 1);
+  struct sigaction stop{};
+  stop.sa_handler = request_stop;
+  sigemptyset(&stop.sa_mask);
+  sigaction(SIGTERM, &stop, nullptr);
+  sigaction(SIGINT, &stop, nullptr);
+  fmt::print(stderr, "fusion-service: site '{}', {} fusion{}, listening on {}:{} ({})\n", o.site, fusion::paper_label(method),
+             o.no_track ? "" : " + tracking", mqtt.host, mqtt.port, filter);
+
+  live::report_aligner aligner(o.align);
+  std::map<std::string, live::position_tracker> trackers;
+  std::vector<std::string> positions;  // JSON lines for --positions-out
+  std::uint64_t published = 0;
+  std::vector<std::string> expected;
+  double last_report = now_s(), last_stats = now_s();
+  const double tick = std::min(0.05, o.align.wait_s / 4);
+  const auto publish_sets = [&](std::vector<live::aligned_set>& sets) {
+    for (const auto& set : sets) {
+      auto fix = live::fuse_set(set, method, o.variance_floor_m2);
+      if (!o.no_track) {
+        auto it = trackers.try_emplace(set.device, o.track, fix.dims).first;
+        const auto d = static_cast<std::size_t>(fix.dims);
+        fix.tracked = it->second.update(fix.time_s, std::span<const double>(fix.fused.data(), d),
+                                        std::span<const double>(fix.covariance.data(), d * d),
+                                        std::span<double>(fix.position.data(), d), std::span<double>(fix.covariance.data(), d * d));
+      }
+      const auto text = live::encode_position(fix);
+      client.publish(live::position_topic(o.site, fix.device),
+                     std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), 1);
+      ++published;
+      if (!o.positions_out.empty()) positions.push_back(text);
+    }
+    sets.clear();
+  };
+  std::vector<live::aligned_set> sets;
+  while (!stop_requested.load()) {
+    auto batch = queue.take(tick);
+    const double now = now_s();
+    if (!batch.empty()) last_report = now;
+    for (auto& [report, arrived] : batch) aligner.add(std::move(report), arrived, sets);
+    aligner.expire(now, sets);
+    publish_sets(sets);
+    if (const auto e = aligner.expected_aps(now); e != expected) {
+      if (!expected.empty()) {
+        fmt::print(stderr, "fusion-service: now fusing {} AP(s): {} (was {})\n", e.size(), fmt::join(e, ", "), fmt::join(expected, ", "));
+      }
+      expected = e;
+    }
+    if (o.stats_every_s > 0 && now - last_stats >= o.stats_every_s) {
+      fmt::print(stderr, "fusion-service: {}\n", summary(aligner.counters(), queue, published));
+      last_stats = now;
+    }
+    if (o.idle_exit_s > 0 && now - last_report >= o.idle_exit_s) break;
+  }
+  // Shutdown: what arrived, then every packet still waiting, then the broker's acknowledgements.
+  for (auto& [report, arrived] : queue.take(0.0)) aligner.add(std::move(report), arrived, sets);
+  aligner.flush(now_s(), sets);
+  publish_sets(sets);
+  const bool drained = client.drain(5.0);
+  client.disconnect();
+  if (!o.positions_out.empty()) {
+    std::string text;
+    for (const auto& p : positions) text += p + "\n";
+    io::write_text_file(o.positions_out, text);
+  }
+  fmt::print(stderr, "fusion-service: {}{}\n", summary(aligner.counters(), queue, published),
+             drained ? "" : fmt::format("; {} not acknowledged by the broker", client.in_flight()));
+}
+
+}  // namespace
+
+void add_fusion_service_command(CLI::App& app) {
+  auto o = std::make_shared<service_options>();
+  auto* cmd = app.add_subcommand("fusion-service", "the central processor, live: fuse the APs' reports over MQTT into positions");
+  cmd->add_option("--site", o->site, "the site whose reports to fuse (the topics' <site>)")->required();
+  cmd->add_option("--method", o->method, "avg, gauss (Gaussian conflation) or gauss-full (with each map's full covariance)")
+      ->capture_default_str();
+  cli_field_binder fields(*cmd);
+  visit_fields(fields, o->mqtt);
+  visit_fields(fields, o->align);
+  visit_fields(fields, o->track);
+  cmd->add_flag("--no-track", o->no_track, "publish each packet's fused position without the tracker");
+  cmd->add_option("--share-group", o->share_group,
+                  "MQTT 5 shared subscription: instances with one group split the devices between them");
+  cmd->add_option("--variance-floor", o->variance_floor_m2, "Gaussian conflation's variance floor [m^2]")
+      ->capture_default_str()->check(range_check({.min = 0.0, .min_open = true}));
+  cmd->add_option("--queue", o->queue, "reports waiting to be fused at most (then dropped, counted)")->capture_default_str();
+  cmd->add_option("--positions-out", o->positions_out, "also write every published position to this file (JSON lines, at exit)");
+  cmd->add_option("--idle-exit", o->idle_exit_s, "exit after this long without a report [s] (0: run until SIGTERM)")
+      ->capture_default_str()->check(range_check({.min = 0.0}));
+  cmd->add_option("--stats-every", o->stats_every_s, "print the counters this often [s] (0: at exit only)")
+      ->capture_default_str()->check(range_check({.min = 0.0}));
+  cmd->callback([o] { run(*o); });
+}
+
+}  // namespace csipos::app

@@ -1,0 +1,204 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/live/mqtt_client.h"
+
+#include "csipos/core/error.h"
+
+#include <mosquitto.h>
+#include <mqtt_protocol.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <condition_variable>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <vector>
+
+namespace csipos::live {
+
+void validate(const mqtt_config& config) {
+  field_validator v("mqtt_config");
+  visit_fields(v, config);
+}
+
+namespace {
+
+std::once_flag library_ready;
+
+std::string read_password(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  if (!in || !std::getline(in, line)) raise("cannot read the MQTT password from '{}'", path);
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  return line;
+}
+
+// The broker's answer to a connection (MQTT 5 reason codes, or libmosquitto's own errors).
+std::string connect_reason(int rc) {
+  if (rc == MQTT_RC_NOT_AUTHORIZED || rc == MQTT_RC_BAD_USERNAME_OR_PASSWORD) return "not authorised (user or password refused)";
+  const char* text = mosquitto_reason_string(rc);
+  return text ? text : fmt::format("reason code {}", rc);
+}
+
+}  // namespace
+
+struct mqtt_client::impl {
+  mqtt_config config;
+  message_handler on_message;
+  connection_handler on_connection;
+  mosquitto* mosq = nullptr;
+  bool loop_running = false;
+
+  mutable std::mutex mutex;
+  std::condition_variable changed;
+  bool connected = false;
+  int connect_rc = -1;  // the last CONNACK's reason (0: accepted), -1 before any
+  std::vector<std::pair<std::string, int>> subscriptions;
+  std::set<int> pending, acked_early;  // QoS > 0 message ids not yet / already acknowledged
+
+  static impl& of(void* obj) { return *static_cast<impl*>(obj); }
+
+  static void on_connect(mosquitto* m, void* obj, int rc, int, const mosquitto_property*) {
+    auto& s = of(obj);
+    std::vector<std::pair<std::string, int>> subs;
+    {
+      std::lock_guard lock(s.mutex);
+      s.connect_rc = rc;
+      s.connected = rc == 0;
+      if (rc == 0) subs = s.subscriptions;
+    }
+    // Again after every reconnection: a broker that lost the session state has none.
+    for (const auto& [filter, qos] : subs) mosquitto_subscribe_v5(m, nullptr, filter.c_str(), qos, 0, nullptr);
+    s.changed.notify_all();
+    if (s.on_connection) s.on_connection(rc == 0 ? std::string_view{} : std::string_view(connect_reason(rc)));
+  }
+  static void on_disconnect(mosquitto*, void* obj, int rc, const mosquitto_property*) {
+    auto& s = of(obj);
+    {
+      std::lock_guard lock(s.mutex);
+      s.connected = false;
+    }
+    s.changed.notify_all();
+    if (s.on_connection && rc != 0) s.on_connection(fmt::format("connection lost ({})", mosquitto_strerror(rc)));
+  }
+  static void on_publish(mosquitto*, void* obj, int mid, int, const mosquitto_property*) {
+    auto& s = of(obj);
+    {
+      std::lock_guard lock(s.mutex);
+      if (s.pending.erase(mid) == 0) s.acked_early.insert(mid);
+    }
+    s.changed.notify_all();
+  }
+  static void on_message_cb(mosquitto*, void* obj, const mosquitto_message* msg, const mosquitto_property*) {
+    auto& s = of(obj);
+    if (!s.on_message || msg->topic == nullptr) return;
+    s.on_message(msg->topic, {static_cast<const std::uint8_t*>(msg->payload), static_cast<std::size_t>(msg->payloadlen)});
+  }
+};
+
+mqtt_client::mqtt_client(const mqtt_config& config, message_handler on_message, connection_handler on_connection)
+    : impl_(std::make_unique<impl>()) {
+  validate(config);
+  if (config.client_id.empty()) raise("mqtt_config::client_id is empty; a persistent session needs a name");
+  std::call_once(library_ready, [] { mosquitto_lib_init(); });
+  auto& s = *impl_;
+  s.config = config;
+  s.on_message = std::move(on_message);
+  s.on_connection = std::move(on_connection);
+  s.mosq = mosquitto_new(config.client_id.c_str(), false, &s);  // false: keep the session
+  if (!s.mosq) raise("mqtt: cannot create a client ({})", mosquitto_strerror(errno));
+  mosquitto_int_option(s.mosq, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V5);
+  mosquitto_connect_v5_callback_set(s.mosq, impl::on_connect);
+  mosquitto_disconnect_v5_callback_set(s.mosq, impl::on_disconnect);
+  mosquitto_publish_v5_callback_set(s.mosq, impl::on_publish);
+  mosquitto_message_v5_callback_set(s.mosq, impl::on_message_cb);
+  mosquitto_reconnect_delay_set(s.mosq, 1, 8, true);
+  if (!config.username.empty()) {
+    const std::string password = config.password_file.empty() ? std::string() : read_password(config.password_file);
+    if (const int rc = mosquitto_username_pw_set(s.mosq, config.username.c_str(), config.password_file.empty() ? nullptr : password.c_str());
+        rc != MOSQ_ERR_SUCCESS) {
+      raise("mqtt: cannot set the user: {}", mosquitto_strerror(rc));
+    }
+  }
+  if (!config.tls_ca_file.empty()) {
+    if (const int rc = mosquitto_tls_set(s.mosq, config.tls_ca_file.c_str(), nullptr, nullptr, nullptr, nullptr); rc != MOSQ_ERR_SUCCESS) {
+      raise("mqtt: cannot use the CA file '{}': {}", config.tls_ca_file, mosquitto_strerror(rc));
+    }
+  }
+}
+
+mqtt_client::~mqtt_client() {
+  disconnect();
+  if (impl_->mosq) mosquitto_destroy(impl_->mosq);
+}
+
+void mqtt_client::connect() {
+  auto& s = *impl_;
+  const auto where = fmt::format("mqtt {}:{}", s.config.host, s.config.port);
+  mosquitto_property* props = nullptr;
+  // MQTT 5: the broker keeps the session (subscriptions, queued QoS 1 messages) for an hour.
+  mosquitto_property_add_int32(&props, MQTT_PROP_SESSION_EXPIRY_INTERVAL, 3600);
+  // The TCP connection here (a refused or unreachable broker fails at once); the broker's
+  // CONNACK arrives on the network thread.
+  const int rc = mosquitto_connect_bind_v5(s.mosq, s.config.host.c_str(), s.config.port, s.config.keepalive_s, nullptr, props);
+  const int saved_errno = errno;
+  mosquitto_property_free_all(&props);
+  if (rc == MOSQ_ERR_ERRNO) raise("{}: {}", where, std::strerror(saved_errno));
+  if (rc != MOSQ_ERR_SUCCESS) raise("{}: {}", where, mosquitto_strerror(rc));
+  if (const int lr = mosquitto_loop_start(s.mosq); lr != MOSQ_ERR_SUCCESS) raise("{}: cannot start the network thread: {}", where, mosquitto_strerror(lr));
+  s.loop_running = true;
+  std::unique_lock lock(s.mutex);
+  const bool answered = s.changed.wait_for(lock, std::chrono::duration<double>(s.config.connect_timeout_s),
+                                           [&] { return s.connect_rc >= 0; });
+  const int answer = s.connect_rc;
+  lock.unlock();
+  if (!answered || answer != 0) {
+    disconnect();
+    if (!answered) raise("{}: no answer within {} s (is a broker listening there?)", where, s.config.connect_timeout_s);
+    raise("{}: {}", where, connect_reason(answer));
+  }
+}
+
+void mqtt_client::subscribe(const std::string& filter, int qos) {
+  auto& s = *impl_;
+  {
+    std::lock_guard lock(s.mutex);
+    s.subscriptions.emplace_back(filter, qos);
+  }
+  if (const int rc = mosquitto_subscribe_v5(s.mosq, nullptr, filter.c_str(), qos, 0, nullptr); rc != MOSQ_ERR_SUCCESS && rc != MOSQ_ERR_NO_CONN) {
+    raise("mqtt: cannot subscribe to '{}': {}", filter, mosquitto_strerror(rc));
+  }
+}
+
+void mqtt_client::publish(const std::string& topic, std::span<const std::uint8_t> payload, int qos, bool retain) {
+  auto& s = *impl_;
+  int mid = 0;
+  const int rc = mosquitto_publish_v5(s.mosq, &mid, topic.c_str(), static_cast<int>(payload.size()), payload.data(), qos, retain, nullptr);
+  // Not connected: libmosquitto keeps QoS > 0 messages and sends them after reconnecting.
+  if (rc != MOSQ_ERR_SUCCESS && !(rc == MOSQ_ERR_NO_CONN && qos > 0)) raise("mqtt: cannot publish to '{}': {}", topic, mosquitto_strerror(rc));
+  if (qos == 0) return;
+  std::lock_guard lock(s.mutex);
+  if (s.acked_early.erase(mid) == 0) s.pending.insert(mid);
+}
+
+std::size_t mqtt_client::in_flight() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->pending.size();
+}
+
+bool mqtt_client::drain(double timeout_s) {
+  auto& s = *impl_;
+  std::unique_lock lock(s.mutex);
+  return s.changed.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return s.pending.empty(); });
+}
+
+void mqtt_client::disconnect() {
+  auto& s = *impl_;
+  if (!s.loop_running) return;
+  mosquitto_disconnect_v5(s.mosq, MQTT_RC_NORMAL_DISCONNECTION, nullptr);
+  mosquitto_loop_stop(s.mosq, false);
+  s.loop_running = false;
+}
+
+}  // namespace csipos::live

@@ -1,0 +1,138 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/live/report_aligner.h"
+
+#include "csipos/core/error.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace csipos::live {
+
+namespace {
+// How many handed-on packets per device are remembered to recognise late reports: at 1,000
+// packets/s and wait_s = 0.05, 50 are in flight; 256 is well beyond and a fraction of the
+// 4,096 sequence numbers, so a wrapped sequence is not mistaken for a late one.
+constexpr std::size_t remembered = 256;
+}  // namespace
+
+std::string to_string(align_key key) { return key == align_key::sequence ? "sequence" : "time"; }
+
+align_key align_key_from_string(const std::string& name) {
+  if (name == "sequence") return align_key::sequence;
+  if (name == "time") return align_key::time;
+  raise("unknown alignment '{}'; must be sequence or time", name);
+}
+
+void validate(const aligner_config& config) {
+  field_validator v("aligner_config");
+  visit_fields(v, config);
+  for (const auto& ap : config.aps) {
+    if (!valid_name(ap)) raise("aligner_config::aps: '{}' is not a valid AP name", ap);
+  }
+}
+
+report_aligner::report_aligner(const aligner_config& config) : config_(config) { validate(config); }
+
+std::vector<std::string> report_aligner::expected_aps(double now_s) const {
+  if (!config_.aps.empty()) return config_.aps;
+  std::vector<std::string> out;
+  for (const auto& [ap, t] : last_heard_s_) {
+    if (now_s - t <= config_.ap_timeout_s) out.push_back(ap);
+  }
+  return out;
+}
+
+bool report_aligner::already_handed_on(const device_state& d, const device_report& r) const {
+  if (config_.key == align_key::sequence) {
+    return std::find(d.recent_sequences.begin(), d.recent_sequences.end(), r.sequence) != d.recent_sequences.end();
+  }
+  return std::any_of(d.recent_times.begin(), d.recent_times.end(),
+                     [&](double t) { return std::abs(t - r.time_s) <= config_.time_window_s; });
+}
+
+void report_aligner::hand_on(device_state& d, std::size_t index, double now_s, std::vector<aligned_set>& out) {
+  auto set = std::move(d.open[index].set);
+  d.open.erase(d.open.begin() + static_cast<std::ptrdiff_t>(index));
+  for (const auto& ap : expected_aps(now_s)) {
+    const bool heard = std::any_of(set.reports.begin(), set.reports.end(), [&](const auto& r) { return r.ap == ap; });
+    if (!heard) set.missing_aps.push_back(ap);
+  }
+  ++(set.missing_aps.empty() ? counters_.complete_sets : counters_.partial_sets);
+  if (config_.key == align_key::sequence) {
+    d.recent_sequences.push_back(set.sequence);
+    if (d.recent_sequences.size() > remembered) d.recent_sequences.pop_front();
+  } else {
+    d.recent_times.push_back(set.time_s);
+    if (d.recent_times.size() > remembered) d.recent_times.pop_front();
+  }
+  out.push_back(std::move(set));
+}
+
+void report_aligner::add(device_report r, double now_s, std::vector<aligned_set>& out) {
+  ++counters_.reports;
+  last_heard_s_[r.ap] = now_s;
+  auto it = devices_.find(r.device);
+  if (it == devices_.end()) {
+    if (devices_.size() >= static_cast<std::size_t>(config_.max_devices)) {
+      ++counters_.dropped_devices;
+      return;
+    }
+    it = devices_.emplace(r.device, device_state{}).first;
+  }
+  auto& d = it->second;
+  d.last_heard_s = now_s;
+  const auto joins = [&](const open_set& o) {
+    return config_.key == align_key::sequence ? o.set.sequence == r.sequence
+                                              : std::abs(o.set.time_s - r.time_s) <= config_.time_window_s;
+  };
+  auto open = std::find_if(d.open.begin(), d.open.end(), joins);
+  if (open == d.open.end()) {
+    if (already_handed_on(d, r)) {
+      ++counters_.late;
+      return;
+    }
+    if (d.open.size() >= static_cast<std::size_t>(config_.max_open_sets)) {
+      ++counters_.evicted_sets;
+      hand_on(d, 0, now_s, out);  // the oldest
+    }
+    open_set o;
+    o.set.device = r.device;
+    o.set.sequence = r.sequence;
+    o.set.time_s = r.time_s;
+    o.first_arrival_s = now_s;
+    d.open.push_back(std::move(o));
+    open = d.open.end() - 1;
+  } else if (std::any_of(open->set.reports.begin(), open->set.reports.end(), [&](const auto& x) { return x.ap == r.ap; })) {
+    ++counters_.duplicates;
+    return;
+  }
+  open->set.time_s = std::min(open->set.time_s, r.time_s);
+  open->set.reports.push_back(std::move(r));
+  const auto expected = expected_aps(now_s);
+  const bool complete = std::all_of(expected.begin(), expected.end(), [&](const std::string& ap) {
+    return std::any_of(open->set.reports.begin(), open->set.reports.end(), [&](const auto& x) { return x.ap == ap; });
+  });
+  if (complete) hand_on(d, static_cast<std::size_t>(open - d.open.begin()), now_s, out);
+}
+
+void report_aligner::expire(double now_s, std::vector<aligned_set>& out) {
+  for (auto it = devices_.begin(); it != devices_.end();) {
+    auto& d = it->second;
+    for (std::size_t i = 0; i < d.open.size();) {
+      if (now_s - d.open[i].first_arrival_s >= config_.wait_s) {
+        hand_on(d, i, now_s, out);
+      } else {
+        ++i;
+      }
+    }
+    it = d.open.empty() && now_s - d.last_heard_s > config_.device_timeout_s ? devices_.erase(it) : std::next(it);
+  }
+}
+
+void report_aligner::flush(double now_s, std::vector<aligned_set>& out) {
+  for (auto& [device, d] : devices_) {
+    while (!d.open.empty()) hand_on(d, 0, now_s, out);
+  }
+}
+
+}  // namespace csipos::live

@@ -1,0 +1,167 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# The live central processor end to end on loopback (issue 15): mosquitto with users and ACLs on
+# a free port; two APs' reports (from real `csipos predict` maps) published over MQTT; `csipos
+# fusion-service` fuses them into the positions `csipos fuse` computes offline from the same
+# maps. Also: an unauthenticated client and an AP writing another AP's topic are refused, and 20
+# kinds of malformed payload are counted while the service keeps serving.
+set -euo pipefail
+csipos=$1
+here=$(cd "$(dirname "$0")" && pwd)
+fail() { echo "FAIL: $*" >&2; exit 1; }
+for tool in mosquitto mosquitto_passwd mosquitto_pub; do
+  command -v "$tool" >/dev/null || { echo "skipped: '$tool' is not installed (scripts/setup.sh installs mosquitto)"; exit 77; }
+done
+/usr/bin/python3 -c "import paho.mqtt.client" 2>/dev/null || { echo "skipped: python3-paho-mqtt is not installed"; exit 77; }
+work=$(mktemp -d)
+broker=
+service=
+cleanup() {
+  [[ -n $service ]] && kill "$service" 2>/dev/null || true
+  [[ -n $broker ]] && kill "$broker" 2>/dev/null || true
+  wait 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+# Two APs' maps of the same 50 test rows.
+"$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 300 --test 50 >/dev/null 2>&1
+for b in 0 1; do
+  "$csipos" train --train "$work/mp/train.h5" --out "$work/ap$b.ckpt" --ap $b --tx 0 --quiet \
+    --hidden 32 32 16 16 16 --epochs 2 --batch 32 --grid 6 --threads 2 >/dev/null 2>&1
+  "$csipos" predict --model "$work/ap$b.ckpt" --in "$work/mp/test.h5" --out "$work/ap$b.h5" >/dev/null
+done
+for m in gauss gauss-full; do
+  "$csipos" fuse --method $m --pred "$work/ap0.h5" --pred "$work/ap1.h5" --out "$work/fused-$m.h5" >/dev/null
+done
+
+# The broker: users, ACLs (an AP writes only its own reports; the service reads reports and
+# writes positions), persistence, a free loopback port.
+port=$(/usr/bin/python3 -c "import socket; s = socket.socket(); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
+for u in fusion ap1 ap2; do echo "pw-$u" > "$work/$u.pw"; done
+mosquitto_passwd -b -c "$work/passwd" fusion pw-fusion 2>/dev/null
+mosquitto_passwd -b "$work/passwd" ap1 pw-ap1 2>/dev/null
+mosquitto_passwd -b "$work/passwd" ap2 pw-ap2 2>/dev/null
+cat > "$work/acl" <<ACL
+user fusion
+topic read csipos/v1/lab/reports/#
+topic write csipos/v1/lab/positions/#
+user ap1
+topic write csipos/v1/lab/reports/AP1/#
+user ap2
+topic write csipos/v1/lab/reports/AP2/#
+ACL
+cat > "$work/mosquitto.conf" <<CONF
+listener $port 127.0.0.1
+allow_anonymous false
+password_file $work/passwd
+acl_file $work/acl
+persistence true
+persistence_location $work/
+CONF
+mosquitto -c "$work/mosquitto.conf" > "$work/broker.log" 2>&1 &
+broker=$!
+for ((i = 0; i < 50; i++)); do
+  /usr/bin/python3 -c "import socket; socket.create_connection(('127.0.0.1', $port), 0.2)" 2>/dev/null && break
+  sleep 0.1
+done
+
+# An unauthenticated client is refused.
+set +e
+timeout 10 mosquitto_pub -h 127.0.0.1 -p "$port" -t csipos/v1/lab/reports/AP1/x -m hi -q 1 2> "$work/anon.txt"; rc=$?
+set -e
+[[ $rc -ne 0 ]] || fail "an unauthenticated client could publish"
+set +e
+"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/ap1.pw" --idle-exit 1 \
+  2> "$work/badpw.txt"; rc=$?
+set -e
+[[ $rc -eq 1 ]] && grep -q "mqtt 127.0.0.1:$port: not authorised" "$work/badpw.txt" || fail "wrong password: rc $rc, $(cat "$work/badpw.txt")"
+
+# The service, without tracking: its positions must be csipos fuse's.
+"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --no-track \
+  --aps AP1 AP2 --wait 2 --idle-exit 3 --positions-out "$work/positions.jsonl" 2> "$work/service.txt" &
+service=$!
+for ((i = 0; i < 100; i++)); do grep -q "listening on" "$work/service.txt" && break; sleep 0.1; done
+grep -q "listening on" "$work/service.txt" || fail "service did not start: $(cat "$work/service.txt")"
+
+PYTHONPATH="$here" /usr/bin/python3 - "$work" "$port" <<'PY'
+import sys, time
+import h5py, numpy as np
+import paho.mqtt.client as mqtt
+from live_reports import encode_report, map_covariance
+w, port = sys.argv[1], int(sys.argv[2])
+device = "02:00:00:00:00:01"
+
+def client(user):
+    c = mqtt.Client(client_id=f"test-{user}", protocol=mqtt.MQTTv5)
+    c.username_pw_set(user, f"pw-{user}")
+    c.connect("127.0.0.1", port)
+    c.loop_start()
+    return c
+
+pubs = {ap: client(ap.lower()) for ap in ("AP1", "AP2")}
+infos = []
+for b, ap in enumerate(("AP1", "AP2")):
+    with h5py.File(f"{w}/ap{b}.h5") as f:
+        mu, var, maps, grid, rows = (f["positions_est"][:], f["variance"][:], f["probmaps"][:], f["grid_points"][:],
+                                     f["source_row"][:])
+    for i in range(len(rows)):
+        cov = map_covariance(maps[i], grid)
+        np.fill_diagonal(cov, var[i])   # the per-axis variances as csipos computed them
+        payload = encode_report("lab", ap, device, 1000.0 + 0.01 * int(rows[i]), int(rows[i]), 7, [(0, mu[i], cov)])
+        infos.append(pubs[ap].publish(f"csipos/v1/lab/reports/{ap}/{device}", payload, qos=1))
+# AP1 writing AP2's topic: the broker refuses it (ACL), so the service never sees it.
+good = encode_report("lab", "AP2", "intruder", 2000.0, 1, 7, [(0, [1.0, 1.0], np.eye(2))])
+infos.append(pubs["AP1"].publish(f"csipos/v1/lab/reports/AP2/intruder", good, qos=1))
+# 20 kinds of malformed payload on AP1's own topic: counted by the service, never fatal.
+base = bytearray(encode_report("lab", "AP1", "bad", 3000.0, 5, 7, [(0, [1.0, 2.0], np.eye(2) * 0.01)]))
+def damaged(k):
+    b = bytearray(base)
+    if k == 0: return b""
+    if k == 1: return b"{\"x\": 1}"
+    if k == 2: b[3] = 2; return bytes(b)
+    if k == 3: return bytes(b[:10])
+    if k == 4: return bytes(b) + b"\0"
+    if k == 5: b[4] = 4; return bytes(b)
+    if k == 6: b[5] = 0; return bytes(b)
+    if k == 7: b[5] = 9; return bytes(b)
+    if k == 8: b[6] = 2; return bytes(b)
+    if k == 9: b[8:16] = np.float64(np.nan).tobytes(); return bytes(b)
+    if k == 10: b[8:16] = np.float64(-1).tobytes(); return bytes(b)
+    if k == 11: b[16:20] = (5000).to_bytes(4, "little"); return bytes(b)
+    if k == 12: b[29 + 2] = ord("/"); return bytes(b)
+    if k == 13: return encode_report("lab", "AP1", "bad", 3000.0, 5, 7, [(0, [np.inf, 2.0], np.eye(2))])
+    if k == 14: return encode_report("lab", "AP1", "bad", 3000.0, 5, 7, [(0, [1.0, 2.0], -np.eye(2))])
+    if k == 15: return encode_report("lab", "AP1", "bad", 3000.0, 5, 7, [(0, [1.0, 2.0], [[1, 2], [2, 1]])])
+    if k == 16: return encode_report("lab", "AP1", "bad", 3000.0, 5, 7, [(0, [1.0, 2.0], np.eye(2)), (0, [1.0, 2.0], np.eye(2))])
+    if k == 17: return encode_report("lab", "AP1", "bad", 3000.0, 5, 7, [(0, [1.0, 2.0], np.eye(2))], maps=[np.full(4, 0.5)])
+    if k == 18: return encode_report("other", "AP1", "bad", 3000.0, 5, 7, [(0, [1.0, 2.0], np.eye(2))])
+    if k == 19: return encode_report("lab", "AP1", "someone-else", 3000.0, 5, 7, [(0, [1.0, 2.0], np.eye(2))])
+for k in range(20):
+    infos.append(pubs["AP1"].publish(f"csipos/v1/lab/reports/AP1/bad", damaged(k), qos=1))
+for i in infos:
+    i.wait_for_publish(10)
+for c in pubs.values():
+    c.loop_stop(); c.disconnect()
+PY
+
+wait "$service" || fail "service exited with $?: $(cat "$work/service.txt")"
+service=
+grep -q "100 reports accepted, 20 rejected" "$work/service.txt" || fail "counts: $(cat "$work/service.txt")"
+grep -q "50 packets fused (50 with every AP, 0 missing some)" "$work/service.txt" || fail "sets: $(cat "$work/service.txt")"
+grep -q "50 positions published" "$work/service.txt" || fail "published: $(cat "$work/service.txt")"
+/usr/bin/python3 - "$work" <<'PY'
+import json, sys
+import h5py, numpy as np
+w = sys.argv[1]
+pos = [json.loads(l) for l in open(f"{w}/positions.jsonl")]
+assert len(pos) == 50, len(pos)
+with h5py.File(f"{w}/fused-gauss.h5") as f:
+    ref = dict(zip(f["source_row"][:].tolist(), f["positions_est"][:]))
+got = {p["sequence"]: np.array(p["position"]) for p in pos}
+err = max(np.abs(got[r] - ref[r]).max() for r in ref)
+assert err < 1e-9, f"live positions differ from csipos fuse by {err}"
+assert all(p["aps"] == ["AP1", "AP2"] and p["maps"] == 2 and not p["tracked"] for p in pos)
+print(f"live fusion equals csipos fuse (gauss) to {err:.1e} on 50 packets")
+PY
+echo "PASS"

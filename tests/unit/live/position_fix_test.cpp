@@ -1,0 +1,106 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/core/error.h"
+#include "csipos/live/position_fix.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace csipos::live {
+namespace {
+
+using testing::ElementsAre;
+using testing::HasSubstr;
+
+tx_estimate estimate(double x, double y, double vx, double vy, double cxy = 0.0) {
+  tx_estimate t;
+  t.mean = {x, y};
+  t.covariance = {vx, cxy, cxy, vy};
+  return t;
+}
+
+aligned_set two_aps() {
+  aligned_set s;
+  s.device = "dev";
+  s.sequence = 9;
+  s.time_s = 12.5;
+  device_report a, b;
+  a.site = b.site = "lab";
+  a.device = b.device = "dev";
+  a.ap = "AP2";
+  b.ap = "AP1";
+  a.tx = {estimate(1.0, 2.0, 0.01, 0.04), estimate(1.2, 2.2, 0.04, 0.01)};
+  b.tx = {estimate(0.8, 1.9, 0.02, 0.02)};
+  s.reports = {a, b};
+  return s;
+}
+
+// Eq. (Gaussianconflation) by hand: per axis, the inverse-variance weighted mean.
+TEST(position_fix, gaussian_conflation_weights_each_map_by_its_inverse_variance) {
+  const auto f = fuse_set(two_aps(), fusion::method::gaussian_conflation, 1e-6);
+  const double wx = 1 / 0.01 + 1 / 0.04 + 1 / 0.02, wy = 1 / 0.04 + 1 / 0.01 + 1 / 0.02;
+  EXPECT_NEAR(f.position[0], (1.0 / 0.01 + 1.2 / 0.04 + 0.8 / 0.02) / wx, 1e-12);
+  EXPECT_NEAR(f.position[1], (2.0 / 0.04 + 2.2 / 0.01 + 1.9 / 0.02) / wy, 1e-12);
+  EXPECT_NEAR(f.covariance[0], 1 / wx, 1e-15);
+  EXPECT_NEAR(f.covariance[3], 1 / wy, 1e-15);
+  EXPECT_EQ(f.covariance[1], 0.0);
+  EXPECT_EQ(f.num_maps, 3);
+  EXPECT_THAT(f.aps, ElementsAre("AP1", "AP2"));
+  EXPECT_EQ(f.sequence, 9u);
+  EXPECT_EQ(f.time_s, 12.5);
+  EXPECT_EQ(f.position, f.fused);
+  EXPECT_FALSE(f.tracked);
+}
+
+TEST(position_fix, averaging_is_the_mean_of_the_means) {
+  const auto f = fuse_set(two_aps(), fusion::method::averaging, 1e-6);
+  EXPECT_NEAR(f.position[0], 1.0, 1e-12);
+  EXPECT_NEAR(f.position[1], (2.0 + 2.2 + 1.9) / 3, 1e-12);
+  EXPECT_NEAR(f.covariance[0], (0.01 + 0.04 + 0.02) / 9, 1e-15);
+}
+
+// With diagonal covariances the full form equals the per-axis one; with correlated ones it
+// keeps the correlation (two ridges crossing).
+TEST(position_fix, full_covariance_conflation_keeps_the_correlation) {
+  const auto diag = fuse_set(two_aps(), fusion::method::gaussian_conflation_full, 1e-12);
+  const auto axis = fuse_set(two_aps(), fusion::method::gaussian_conflation, 1e-12);
+  EXPECT_NEAR(diag.position[0], axis.position[0], 1e-9);
+  EXPECT_NEAR(diag.position[1], axis.position[1], 1e-9);
+  auto s = two_aps();
+  s.reports[0].tx = {estimate(0.0, 0.0, 1.0, 1.0, 0.99)};   // a ridge along x = y through 0
+  s.reports[1].tx = {estimate(2.0, 0.0, 1.0, 1.0, -0.99)};  // a ridge along x + y = 2
+  const auto cross = fuse_set(s, fusion::method::gaussian_conflation_full, 1e-12);
+  // (A1 + A2)^-1 A2 mu2 with A = C^-1: A1 + A2 = 2 I / (1 - rho^2), A2 mu2 = 2 (1, rho) / (1 - rho^2),
+  // so x = (1, rho): next to where the ridges cross, (1, 1).
+  EXPECT_NEAR(cross.position[0], 1.0, 1e-9);
+  EXPECT_NEAR(cross.position[1], 0.99, 1e-9);
+}
+
+TEST(position_fix, refuses_the_rules_that_need_maps_and_mixed_dimensions) {
+  EXPECT_THAT([] { fuse_set(two_aps(), fusion::method::probability_conflation, 1e-6); },
+              testing::ThrowsMessage<error>(HasSubstr("needs the maps themselves")));
+  auto s = two_aps();
+  s.reports[1].dims = 3;
+  EXPECT_THAT([&] { fuse_set(s, fusion::method::gaussian_conflation, 1e-6); },
+              testing::ThrowsMessage<error>(HasSubstr("AP 'AP1' reports 3-D")));
+}
+
+TEST(position_fix, the_message_is_versioned_json_on_the_device_topic) {
+  auto f = fuse_set(two_aps(), fusion::method::gaussian_conflation, 1e-6);
+  f.missing_aps = {"AP3"};
+  const auto j = nlohmann::json::parse(encode_position(f));
+  EXPECT_EQ(j["v"], 1);
+  EXPECT_EQ(j["site"], "lab");
+  EXPECT_EQ(j["device"], "dev");
+  EXPECT_EQ(j["sequence"], 9);
+  EXPECT_EQ(j["position"].size(), 2u);
+  EXPECT_EQ(j["covariance"].size(), 4u);
+  EXPECT_EQ(j["position"][0].get<double>(), f.position[0]);  // shortest round-trip doubles
+  EXPECT_EQ(j["aps"], nlohmann::json({"AP1", "AP2"}));
+  EXPECT_EQ(j["missing_aps"], nlohmann::json({"AP3"}));
+  EXPECT_EQ(j["maps"], 3);
+  EXPECT_EQ(position_topic("lab", "dev"), "csipos/v1/lab/positions/dev");
+}
+
+}  // namespace
+}  // namespace csipos::live
