@@ -14,8 +14,6 @@ constexpr std::uint8_t magic[3] = {'C', 'S', 'R'};
 constexpr std::size_t max_name = 64, max_tx = 8, max_cells = 65536;
 constexpr std::uint16_t known_flags = 1;
 
-std::size_t triangle(int dims) { return static_cast<std::size_t>(dims * (dims + 1) / 2); }
-
 // Symmetric positive definite by Cholesky on the (tiny) matrix: every pivot > 0.
 bool positive_definite(const std::vector<double>& c, int d) {
   double l[3][3] = {};

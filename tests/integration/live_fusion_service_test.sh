@@ -51,7 +51,9 @@ topic write csipos/v1/lab/reports/AP1/#
 user ap2
 topic write csipos/v1/lab/reports/AP2/#
 ACL
+# Started as root, mosquitto would switch to its own user, which cannot read this directory.
 cat > "$work/mosquitto.conf" <<CONF
+user $(id -un)
 listener $port 127.0.0.1
 allow_anonymous false
 password_file $work/passwd
@@ -65,6 +67,8 @@ for ((i = 0; i < 50; i++)); do
   /usr/bin/python3 -c "import socket; socket.create_connection(('127.0.0.1', $port), 0.2)" 2>/dev/null && break
   sleep 0.1
 done
+kill -0 "$broker" 2>/dev/null || fail "mosquitto did not start: $(cat "$work/broker.log")"
+grep -q "running" "$work/broker.log" || fail "mosquitto is not listening: $(cat "$work/broker.log")"
 
 # An unauthenticated client is refused.
 set +e
@@ -78,13 +82,7 @@ set -e
 [[ $rc -eq 1 ]] && grep -q "mqtt 127.0.0.1:$port: not authorised" "$work/badpw.txt" || fail "wrong password: rc $rc, $(cat "$work/badpw.txt")"
 
 # The service, without tracking: its positions must be csipos fuse's.
-"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --no-track \
-  --aps AP1 AP2 --wait 2 --idle-exit 3 --positions-out "$work/positions.jsonl" 2> "$work/service.txt" &
-service=$!
-for ((i = 0; i < 100; i++)); do grep -q "listening on" "$work/service.txt" && break; sleep 0.1; done
-grep -q "listening on" "$work/service.txt" || fail "service did not start: $(cat "$work/service.txt")"
-
-PYTHONPATH="$here" /usr/bin/python3 - "$work" "$port" <<'PY'
+cat > "$work/publish.py" <<'PY'
 import sys, time
 import h5py, numpy as np
 import paho.mqtt.client as mqtt
@@ -144,6 +142,15 @@ for i in infos:
 for c in pubs.values():
     c.loop_stop(); c.disconnect()
 PY
+start_service() {  # extra options...; waits until it listens
+  "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" \
+    --aps AP1 AP2 --wait 2 --idle-exit 3 "$@" 2> "$work/service.txt" &
+  service=$!
+  for ((i = 0; i < 100; i++)); do grep -q "listening on" "$work/service.txt" && break; sleep 0.1; done
+  grep -q "listening on" "$work/service.txt" || fail "service did not start: $(cat "$work/service.txt")"
+}
+start_service --no-track --positions-out "$work/positions.jsonl"
+PYTHONPATH="$here" /usr/bin/python3 "$work/publish.py" "$work" "$port"
 
 wait "$service" || fail "service exited with $?: $(cat "$work/service.txt")"
 service=
@@ -164,4 +171,25 @@ assert err < 1e-9, f"live positions differ from csipos fuse by {err}"
 assert all(p["aps"] == ["AP1", "AP2"] and p["maps"] == 2 and not p["tracked"] for p in pos)
 print(f"live fusion equals csipos fuse (gauss) to {err:.1e} on 50 packets")
 PY
+
+# Full-covariance conflation with the tracker: "fused" is csipos fuse's, "position" the track's.
+start_service --method gauss-full --positions-out "$work/tracked.jsonl"
+PYTHONPATH="$here" /usr/bin/python3 "$work/publish.py" "$work" "$port"
+wait "$service" || fail "service exited with $?: $(cat "$work/service.txt")"
+service=
+/usr/bin/python3 - "$work" <<'PY'
+import json, sys
+import h5py, numpy as np
+w = sys.argv[1]
+pos = [json.loads(l) for l in open(f"{w}/tracked.jsonl")]
+assert len(pos) == 50, len(pos)
+with h5py.File(f"{w}/fused-gauss-full.h5") as f:
+    ref = dict(zip(f["source_row"][:].tolist(), f["positions_est"][:]))
+err = max(np.abs(np.array(p["fused"]) - ref[p["sequence"]]).max() for p in pos)
+assert err < 1e-9, f"live gauss-full differs from csipos fuse by {err}"
+assert not pos[0]["tracked"] and all(p["tracked"] for p in pos[1:]), "every fix after the first continues the track"
+assert any(np.abs(np.array(p["position"]) - p["fused"]).max() > 1e-6 for p in pos[1:]), "the tracker changed nothing"
+print(f"live gauss-full equals csipos fuse to {err:.1e}; tracked 49 of 50 fixes")
+PY
+cat "$work/service.txt"
 echo "PASS"

@@ -31,7 +31,7 @@ inline void parse(const std::string& name, align_key& out) { out = align_key_fro
 struct aligner_config {
   align_key key = align_key::sequence;
   /// The APs a set waits for; empty: every AP heard from within ap_timeout_s.
-  std::vector<std::string> aps;
+  std::vector<std::string> aps{};
   /// How long a set waits for its missing APs after its first report arrived [s], > 0.
   double wait_s = 0.05;
   /// key = time: reports of one packet have capture times at most this far apart [s], > 0.

@@ -41,6 +41,39 @@ TEST(frequency_response, single_path_is_a_times_exp_minus_j_2pi_f_tau) {
   }
 }
 
+// Many rays of every phase quadrant, a count that is not a multiple of the chains the
+// accumulation runs side by side (4, 2, 1): the sum equals the direct double-precision sum.
+TEST(frequency_response, many_rays_equal_the_direct_sum_of_exponentials) {
+  const auto n = vht_numerology(80e6, 5.21e9);
+  rng r(5);
+  for (const std::size_t count : {1u, 2u, 3u, 5u, 67u}) {
+    ray_set rays(4);
+    for (std::size_t k = 0; k < count; ++k) {
+      const auto id = rays.add(ray_kind::direct, 0, two_pi * r.uniform() - std::numbers::pi, {});
+      for (std::size_t pair = 0; pair < 4; ++pair) {
+        rays.length_m(id)[pair] = 1.0 + 30.0 * r.uniform();
+        rays.amplitude(id)[pair] = 0.001 + r.uniform();
+      }
+    }
+    std::vector<cf32> h(static_cast<std::size_t>(n.num_subcarriers) * 4);
+    synthesize_frequency_response(rays, n, 2, 2, h);
+    for (const int i : n.used_subcarriers) {
+      const double f = subcarrier_frequency_hz(n, i);
+      for (std::size_t pair = 0; pair < 4; ++pair) {
+        cf64 expected = 0.0;
+        double scale = 0.0;
+        for (std::size_t k = 0; k < count; ++k) {
+          const double a = rays.amplitude(k)[pair];
+          expected += std::polar(a, rays.phase_rad(k) - two_pi * std::fmod(f * rays.length_m(k)[pair] / speed_of_light_m_per_s, 1.0));
+          scale += a;
+        }
+        ASSERT_NEAR(std::abs(cf64(h[static_cast<std::size_t>(i) * 4 + pair]) - expected) / scale, 0.0, relative_tolerance)
+            << count << " rays, tone " << i << ", pair " << pair;
+      }
+    }
+  }
+}
+
 TEST(frequency_response, is_linear_in_the_rays_and_keeps_pairs_apart) {
   const auto n = vht_numerology(80e6);
   rng r(3);
