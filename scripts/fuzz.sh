@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# Fuzzes every capture parser with libFuzzer (clang, ASan + UBSan) for SECONDS each (default
+# Fuzzes every capture parser and the live report decoder with libFuzzer (clang, ASan + UBSan) for SECONDS each (default
 # 60), starting from the real captures in CSIPOS_FIXTURES_DIR (default ../shared/fixtures; without
 # them, from minimal constructed seeds, said so). Any crash, leak, UB report or
 # allocation above 256 MB fails the run; the reproducer is left in build-fuzz/artifacts/.
@@ -18,7 +18,7 @@ CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Re
   "-DCSIPOS_SANITIZE=address;undefined;fuzzer-no-link" -DCSIPOS_WITH_TORCH=OFF -DCSIPOS_BUILD_TESTS=OFF \
   -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF -DCSIPOS_BUILD_FUZZERS=ON > "$log" 2>&1 \
   || { cat "$log" >&2; exit 1; }
-cmake --build "$build" --target nexmon_fuzz intel5300_fuzz esp32_fuzz >> "$log" 2>&1 || { tail -30 "$log" >&2; exit 1; }
+cmake --build "$build" --target nexmon_fuzz intel5300_fuzz esp32_fuzz report_fuzz >> "$log" 2>&1 || { tail -30 "$log" >&2; exit 1; }
 mkdir -p "$build/artifacts"
 run() {  # name, seed files...
   local name=$1; shift
@@ -51,4 +51,14 @@ run nexmon "$seeds/4366c0" "$seeds/43455c0" "$seeds/4358"
 run intel5300 "$seeds/intel5300.dat"
 printf 'CSI_DATA,STA,aa:bb:cc:dd:ee:ff,-43,11,1,0,0,1,0,0,0,0,0,-93,0,6,0,1000,0,100,0,0,0,4,[1 2 3 4]\n' > "$seeds/esp32.csv"
 run esp32 "$seeds/esp32.csv"
-echo "fuzz.sh: no crash in 3 targets x $seconds s"
+# A valid report with and without maps, written by the documented format's Python encoder.
+PYTHONPATH="$root/tests/integration" /usr/bin/python3 - "$seeds" <<'PY'
+import sys
+from live_reports import encode_report
+s = sys.argv[1]
+est = [(0, [1.5, -2.0], [[0.04, 0.01], [0.01, 0.09]]), (1, [1.0, 2.0], [[0.02, 0.0], [0.0, 0.02]])]
+open(f"{s}/report", "wb").write(encode_report("lab", "AP1", "02:00:00:00:00:01", 1.0e9, 7, 42, est))
+open(f"{s}/report-maps", "wb").write(encode_report("lab", "AP1", "dev", 1.0e9, 8, 42, est, maps=[[0.25] * 4, [0.5, 0.5, 0, 0]]))
+PY
+run report "$seeds/report" "$seeds/report-maps"
+echo "fuzz.sh: no crash in 4 targets x $seconds s"

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // csipos fusion-service --site S [--method gauss] [MQTT options] [--aps AP1 AP2 ...] [--align sequence|time]
-//                       [--no-track] [--share-group G] [--positions-out F.jsonl] [--idle-exit S]
+//                       [--no-track] [--positions-out F.jsonl] [--idle-exit S]
 // The paper's central processor, live (issue 15): subscribes to csipos/v1/<site>/reports/#,
 // aligns each device's reports across APs, fuses them, tracks the device and publishes
 // csipos/v1/<site>/positions/<device> (QoS 1). Bad messages are counted, never fatal; SIGTERM
@@ -26,6 +26,7 @@
 #include <deque>
 #include <map>
 #include <mutex>
+#include <optional>
 
 namespace csipos::app {
 
@@ -38,7 +39,6 @@ struct service_options {
   live::aligner_config align;
   live::tracker_config track;
   bool no_track = false;
-  std::string share_group;
   double variance_floor_m2 = 1e-6;
   int queue = 10000;
   std::string positions_out;
@@ -104,10 +104,11 @@ std::string summary(const live::aligner_counters& c, const report_queue& q, std:
     rejected += n;
     reasons += fmt::format("{}{}: {}", reasons.empty() ? "" : ", ", why, n);
   }
-  return fmt::format("{} reports accepted, {} rejected{}; {} packets fused ({} with every AP, {} missing some), {} late, {} duplicates, "
-                     "{} dropped (queue full), {} evicted; {} positions published",
-                     c.reports, rejected, reasons.empty() ? "" : " (" + reasons + ")", c.complete_sets + c.partial_sets,
-                     c.complete_sets, c.partial_sets, c.late, c.duplicates, q.dropped(), c.evicted_sets, published);
+  return fmt::format("{} reports decoded, {} rejected{}; {} packets ({} with every AP, {} missing some), {} late, {} duplicates, "
+                     "{} dropped (queue full), {} of devices beyond --max-devices, {} packets handed on early (--max-open); "
+                     "{} positions published",
+                     c.reports + q.dropped(), rejected, reasons.empty() ? "" : " (" + reasons + ")", c.complete_sets + c.partial_sets,
+                     c.complete_sets, c.partial_sets, c.late, c.duplicates, q.dropped(), c.dropped_devices, c.evicted_sets, published);
 }
 
 void run(const service_options& o) {
@@ -121,7 +122,7 @@ void run(const service_options& o) {
   if (o.queue < 1) usage("--queue {}; must be >= 1", o.queue);
   if (!o.positions_out.empty()) io::check_output_path(o.positions_out, {});
   auto mqtt = o.mqtt;
-  if (mqtt.client_id.empty()) mqtt.client_id = fmt::format("csipos-fusion-{}{}", o.site, o.share_group.empty() ? "" : "-" + o.share_group);
+  if (mqtt.client_id.empty()) mqtt.client_id = fmt::format("csipos-fusion-{}", o.site);
 
   report_queue queue(static_cast<std::size_t>(o.queue));
   live::mqtt_client client(
@@ -130,6 +131,8 @@ void run(const service_options& o) {
         auto got = live::decode_report_on_topic(topic, payload);
         if (!got.report) return queue.reject(got.reject_reason);
         if (got.report->site != o.site) return queue.reject("site differs from the service's");
+        // The fusion uses the moments only: maps (up to 2 MB a report) would only fill the queue.
+        for (auto& t : got.report->tx) std::vector<float>().swap(t.map);
         queue.push(std::move(*got.report), now_s());
       },
       [](std::string_view reason) {
@@ -137,7 +140,7 @@ void run(const service_options& o) {
       });
   client.connect();
   const auto filter = fmt::format("csipos/v1/{}/reports/#", o.site);
-  client.subscribe(o.share_group.empty() ? filter : fmt::format("$share/{}/{}", o.share_group, filter), 1);
+  client.subscribe(filter, 1);
   struct sigaction stop{};
   stop.sa_handler = request_stop;
   sigemptyset(&stop.sa_mask);
@@ -147,35 +150,62 @@ void run(const service_options& o) {
              o.no_track ? "" : " + tracking", mqtt.host, mqtt.port, filter);
 
   live::report_aligner aligner(o.align);
-  std::map<std::string, live::position_tracker> trackers;
-  std::vector<std::string> positions;  // JSON lines for --positions-out
-  std::uint64_t published = 0;
+  struct track {
+    live::position_tracker tracker;
+    double last_update_s = 0.0;  // service clock
+  };
+  std::map<std::string, track> trackers;
+  std::map<std::string, std::uint64_t> failed;  // packets that could not be fused, by reason
+  std::vector<std::string> positions;  // JSON lines for --positions-out (kept until exit: for tests and scripts)
+  std::uint64_t published = 0, out_of_order = 0;
   std::vector<std::string> expected;
-  double last_report = now_s(), last_stats = now_s();
-  const double tick = std::min(0.05, o.align.wait_s / 4);
+  double last_report = now_s(), last_stats = now_s(), last_prune = now_s();
+  std::optional<double> first_report, last_position;  // for the throughput line at exit
+  const double tick = std::min(0.05, std::max(0.001, o.align.wait_s / 4));
+  const auto publish_one = [&](const live::aligned_set& set) {
+    auto fix = live::fuse_set(set, method, o.variance_floor_m2);
+    if (!o.no_track) {
+      // One clock per device: capture times with --align time (the APs' clocks agree), else
+      // when the packet's first report arrived here (the APs' clocks may not).
+      const double t = o.align.key == live::align_key::time ? fix.time_s : set.first_arrival_s;
+      auto it = trackers.find(set.device);
+      if (it == trackers.end() || it->second.tracker.num_dims() != fix.dims) {
+        it = trackers.insert_or_assign(set.device, track{live::position_tracker(o.track, fix.dims), 0.0}).first;
+      }
+      it->second.last_update_s = now_s();
+      const auto d = static_cast<std::size_t>(fix.dims);
+      const auto step = it->second.tracker.update(t, std::span<const double>(fix.fused.data(), d),
+                                                  std::span<const double>(fix.covariance.data(), d * d),
+                                                  std::span<double>(fix.position.data(), d), std::span<double>(fix.covariance.data(), d * d));
+      fix.tracked = step == live::track_step::continued;
+      out_of_order += step == live::track_step::out_of_order;
+    }
+    const auto text = live::encode_position(fix);
+    client.publish(live::position_topic(o.site, fix.device),
+                   std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), 1);
+    ++published;
+    if (!o.positions_out.empty()) positions.push_back(text);
+  };
   const auto publish_sets = [&](std::vector<live::aligned_set>& sets) {
     for (const auto& set : sets) {
-      auto fix = live::fuse_set(set, method, o.variance_floor_m2);
-      if (!o.no_track) {
-        auto it = trackers.try_emplace(set.device, o.track, fix.dims).first;
-        const auto d = static_cast<std::size_t>(fix.dims);
-        fix.tracked = it->second.update(fix.time_s, std::span<const double>(fix.fused.data(), d),
-                                        std::span<const double>(fix.covariance.data(), d * d),
-                                        std::span<double>(fix.position.data(), d), std::span<double>(fix.covariance.data(), d * d));
+      // A packet that cannot be fused (its APs disagree on the dimensions) is counted, not fatal.
+      try {
+        publish_one(set);
+      } catch (const error& e) {
+        ++failed[e.what()];
       }
-      const auto text = live::encode_position(fix);
-      client.publish(live::position_topic(o.site, fix.device),
-                     std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), 1);
-      ++published;
-      if (!o.positions_out.empty()) positions.push_back(text);
     }
+    if (!sets.empty()) last_position = now_s();
     sets.clear();
   };
   std::vector<live::aligned_set> sets;
   while (!stop_requested.load()) {
     auto batch = queue.take(tick);
     const double now = now_s();
-    if (!batch.empty()) last_report = now;
+    if (!batch.empty()) {
+      last_report = now;
+      if (!first_report) first_report = batch.front().second;
+    }
     for (auto& [report, arrived] : batch) aligner.add(std::move(report), arrived, sets);
     aligner.expire(now, sets);
     publish_sets(sets);
@@ -184,6 +214,10 @@ void run(const service_options& o) {
         fmt::print(stderr, "fusion-service: now fusing {} AP(s): {} (was {})\n", e.size(), fmt::join(e, ", "), fmt::join(expected, ", "));
       }
       expected = e;
+    }
+    if (now - last_prune >= 1.0) {  // trackers of devices silent as long as the aligner forgets them
+      std::erase_if(trackers, [&](const auto& t) { return now - t.second.last_update_s > o.align.device_timeout_s; });
+      last_prune = now;
     }
     if (o.stats_every_s > 0 && now - last_stats >= o.stats_every_s) {
       fmt::print(stderr, "fusion-service: {}\n", summary(aligner.counters(), queue, published));
@@ -202,8 +236,18 @@ void run(const service_options& o) {
     for (const auto& p : positions) text += p + "\n";
     io::write_text_file(o.positions_out, text);
   }
-  fmt::print(stderr, "fusion-service: {}{}\n", summary(aligner.counters(), queue, published),
-             drained ? "" : fmt::format("; {} not acknowledged by the broker", client.in_flight()));
+  std::string notes;
+  for (const auto& [why, n] : failed) notes += fmt::format("; {} packets not fused: {}", n, why);
+  if (out_of_order > 0) notes += fmt::format("; {} fixes older than their track's last (passed through untracked)", out_of_order);
+  if (client.refused_publishes() > 0) notes += fmt::format("; {} positions refused by the broker", client.refused_publishes());
+  if (client.handler_failures() > 0) notes += fmt::format("; {} messages failed in the handler", client.handler_failures());
+  if (!drained) notes += fmt::format("; {} not acknowledged by the broker", client.in_flight());
+  fmt::print(stderr, "fusion-service: {}{}\n", summary(aligner.counters(), queue, published), notes);
+  if (first_report && last_position && *last_position > *first_report) {
+    const double span = *last_position - *first_report;
+    fmt::print(stderr, "fusion-service: first report to last position {:.3f} s: {:.0f} reports/s\n", span,
+               static_cast<double>(aligner.counters().reports) / span);
+  }
 }
 
 }  // namespace
@@ -219,8 +263,6 @@ void add_fusion_service_command(CLI::App& app) {
   visit_fields(fields, o->align);
   visit_fields(fields, o->track);
   cmd->add_flag("--no-track", o->no_track, "publish each packet's fused position without the tracker");
-  cmd->add_option("--share-group", o->share_group,
-                  "MQTT 5 shared subscription: instances with one group split the devices between them");
   cmd->add_option("--variance-floor", o->variance_floor_m2, "Gaussian conflation's variance floor [m^2]")
       ->capture_default_str()->check(range_check({.min = 0.0, .min_open = true}));
   cmd->add_option("--queue", o->queue, "reports waiting to be fused at most (then dropped, counted)")->capture_default_str();

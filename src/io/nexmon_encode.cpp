@@ -71,8 +71,11 @@ std::uint16_t nexmon_chanspec(int channel, double bandwidth_hz) {
 }
 
 std::vector<std::uint8_t> encode_nexmon_payload(const nexmon_header& h, std::span<const cf32> csi, const nexmon_options& o) {
+  if (h.generation != 2) raise("Nexmon payload: generation {}; only new-firmware (2) headers are written", h.generation);
   if (h.core < 0 || h.core > 7 || h.stream < 0 || h.stream > 7)
     raise("Nexmon payload: core {} / stream {} outside 0..7", h.core, h.stream);
+  if (h.sequence > 4095 || h.fragment > 15) raise("Nexmon payload: sequence {} / fragment {} beyond 4095 / 15", h.sequence, h.fragment);
+  if (h.rssi_dbm && (*h.rssi_dbm < -128 || *h.rssi_dbm > 127)) raise("Nexmon payload: RSSI {} dBm outside -128..127", *h.rssi_dbm);
   std::vector<std::uint8_t> b;
   b.reserve(18 + 4 * csi.size());
   put16(b, 0x1111);
@@ -111,7 +114,7 @@ std::vector<std::uint8_t> nexmon_udp_frame(std::span<const std::uint8_t> payload
   std::vector<std::uint8_t> f;
   f.reserve(42 + payload.size());
   for (int i = 0; i < 6; ++i) f.push_back(0xff);                         // destination: broadcast
-  for (const std::uint8_t x : {0x4e, 0x45, 0x58, 0x4d, 0x4f, 0x4e}) f.push_back(x);  // source "NEXMON"
+  for (const char x : {'N', 'E', 'X', 'M', 'O', 'N'}) f.push_back(static_cast<std::uint8_t>(x));  // source "NEXMON"
   put16be(f, 0x0800);
   const auto ip_len = static_cast<std::uint16_t>(20 + 8 + payload.size());
   f.push_back(0x45), f.push_back(0);

@@ -12,6 +12,7 @@
 #include <condition_variable>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <vector>
 
@@ -43,6 +44,9 @@ std::string connect_reason(int rc) {
 
 }  // namespace
 
+// The connection closed before the broker answered (e.g. a TLS or protocol mismatch).
+constexpr int closed_before_answer = 0x10000;
+
 struct mqtt_client::impl {
   mqtt_config config;
   message_handler on_message;
@@ -52,12 +56,25 @@ struct mqtt_client::impl {
 
   mutable std::mutex mutex;
   std::condition_variable changed;
-  bool connected = false;
-  int connect_rc = -1;  // the last CONNACK's reason (0: accepted), -1 before any
+  std::optional<int> connect_rc;  // the last CONNACK's reason (0: accepted)
   std::vector<std::pair<std::string, int>> subscriptions;
-  std::set<int> pending, acked_early;  // QoS > 0 message ids not yet / already acknowledged
+  std::set<int> pending;  // QoS > 0 message ids not yet acknowledged
+  std::uint64_t refused_publishes = 0, handler_failures = 0;
 
+  ~impl() {
+    if (mosq) mosquitto_destroy(mosq);
+  }
   static impl& of(void* obj) { return *static_cast<impl*>(obj); }
+  // The handlers run on libmosquitto's thread inside its C frames: nothing may unwind out.
+  template <typename F>
+  void guarded(F&& f) noexcept {
+    try {
+      f();
+    } catch (...) {
+      std::lock_guard lock(mutex);
+      ++handler_failures;
+    }
+  }
 
   static void on_connect(mosquitto* m, void* obj, int rc, int, const mosquitto_property*) {
     auto& s = of(obj);
@@ -65,35 +82,43 @@ struct mqtt_client::impl {
     {
       std::lock_guard lock(s.mutex);
       s.connect_rc = rc;
-      s.connected = rc == 0;
       if (rc == 0) subs = s.subscriptions;
     }
     // Again after every reconnection: a broker that lost the session state has none.
     for (const auto& [filter, qos] : subs) mosquitto_subscribe_v5(m, nullptr, filter.c_str(), qos, 0, nullptr);
     s.changed.notify_all();
-    if (s.on_connection) s.on_connection(rc == 0 ? std::string_view{} : std::string_view(connect_reason(rc)));
+    if (s.on_connection) s.guarded([&] { s.on_connection(rc == 0 ? std::string() : connect_reason(rc)); });
   }
   static void on_disconnect(mosquitto*, void* obj, int rc, const mosquitto_property*) {
     auto& s = of(obj);
     {
       std::lock_guard lock(s.mutex);
-      s.connected = false;
+      if (!s.connect_rc) s.connect_rc = closed_before_answer;
     }
     s.changed.notify_all();
-    if (s.on_connection && rc != 0) s.on_connection(fmt::format("connection lost ({})", mosquitto_strerror(rc)));
+    if (s.on_connection && rc != 0) s.guarded([&] { s.on_connection(fmt::format("connection lost ({})", mosquitto_strerror(rc))); });
   }
-  static void on_publish(mosquitto*, void* obj, int mid, int, const mosquitto_property*) {
+  static void on_publish(mosquitto*, void* obj, int mid, int reason, const mosquitto_property*) {
     auto& s = of(obj);
     {
       std::lock_guard lock(s.mutex);
-      if (s.pending.erase(mid) == 0) s.acked_early.insert(mid);
+      // QoS 0 ids were never pending; a reason >= 0x80 is the broker refusing (e.g. its ACL).
+      if (s.pending.erase(mid) > 0 && reason >= 0x80) ++s.refused_publishes;
     }
     s.changed.notify_all();
+  }
+  static void on_subscribe(mosquitto*, void* obj, int, int count, const int* granted, const mosquitto_property*) {
+    auto& s = of(obj);
+    for (int i = 0; i < count; ++i) {
+      if (granted[i] >= 0x80 && s.on_connection) s.guarded([&] { s.on_connection("the broker refused the subscription (its ACL?)"); });
+    }
   }
   static void on_message_cb(mosquitto*, void* obj, const mosquitto_message* msg, const mosquitto_property*) {
     auto& s = of(obj);
     if (!s.on_message || msg->topic == nullptr) return;
-    s.on_message(msg->topic, {static_cast<const std::uint8_t*>(msg->payload), static_cast<std::size_t>(msg->payloadlen)});
+    s.guarded([&] {
+      s.on_message(msg->topic, {static_cast<const std::uint8_t*>(msg->payload), static_cast<std::size_t>(msg->payloadlen)});
+    });
   }
 };
 
@@ -113,6 +138,7 @@ mqtt_client::mqtt_client(const mqtt_config& config, message_handler on_message, 
   mosquitto_disconnect_v5_callback_set(s.mosq, impl::on_disconnect);
   mosquitto_publish_v5_callback_set(s.mosq, impl::on_publish);
   mosquitto_message_v5_callback_set(s.mosq, impl::on_message_cb);
+  mosquitto_subscribe_v5_callback_set(s.mosq, impl::on_subscribe);
   mosquitto_reconnect_delay_set(s.mosq, 1, 8, true);
   if (!config.username.empty()) {
     const std::string password = config.password_file.empty() ? std::string() : read_password(config.password_file);
@@ -128,10 +154,7 @@ mqtt_client::mqtt_client(const mqtt_config& config, message_handler on_message, 
   }
 }
 
-mqtt_client::~mqtt_client() {
-  disconnect();
-  if (impl_->mosq) mosquitto_destroy(impl_->mosq);
-}
+mqtt_client::~mqtt_client() { disconnect(); }
 
 void mqtt_client::connect() {
   auto& s = *impl_;
@@ -150,12 +173,13 @@ void mqtt_client::connect() {
   s.loop_running = true;
   std::unique_lock lock(s.mutex);
   const bool answered = s.changed.wait_for(lock, std::chrono::duration<double>(s.config.connect_timeout_s),
-                                           [&] { return s.connect_rc >= 0; });
-  const int answer = s.connect_rc;
+                                           [&] { return s.connect_rc.has_value(); });
+  const int answer = s.connect_rc.value_or(0);
   lock.unlock();
   if (!answered || answer != 0) {
     disconnect();
     if (!answered) raise("{}: no answer within {} s (is a broker listening there?)", where, s.config.connect_timeout_s);
+    if (answer == closed_before_answer) raise("{}: the connection closed before the broker answered (TLS or protocol mismatch?)", where);
     raise("{}: {}", where, connect_reason(answer));
   }
 }
@@ -174,12 +198,23 @@ void mqtt_client::subscribe(const std::string& filter, int qos) {
 void mqtt_client::publish(const std::string& topic, std::span<const std::uint8_t> payload, int qos, bool retain) {
   auto& s = *impl_;
   int mid = 0;
+  // Held across the call, so the acknowledgement (on the network thread) finds the id pending.
+  // libmosquitto calls no callback from inside publish, and its callbacks take only this lock.
+  std::lock_guard lock(s.mutex);
   const int rc = mosquitto_publish_v5(s.mosq, &mid, topic.c_str(), static_cast<int>(payload.size()), payload.data(), qos, retain, nullptr);
   // Not connected: libmosquitto keeps QoS > 0 messages and sends them after reconnecting.
   if (rc != MOSQ_ERR_SUCCESS && !(rc == MOSQ_ERR_NO_CONN && qos > 0)) raise("mqtt: cannot publish to '{}': {}", topic, mosquitto_strerror(rc));
-  if (qos == 0) return;
-  std::lock_guard lock(s.mutex);
-  if (s.acked_early.erase(mid) == 0) s.pending.insert(mid);
+  if (qos > 0) s.pending.insert(mid);
+}
+
+std::uint64_t mqtt_client::refused_publishes() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->refused_publishes;
+}
+
+std::uint64_t mqtt_client::handler_failures() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->handler_failures;
 }
 
 std::size_t mqtt_client::in_flight() const {

@@ -6,6 +6,8 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
+
 namespace csipos::live {
 
 namespace {
@@ -28,23 +30,30 @@ position_tracker::position_tracker(const tracker_config& config, int num_dims) :
   if (num_dims != 2 && num_dims != 3) raise("position_tracker: {} dimensions; must be 2 or 3", num_dims);
 }
 
-bool position_tracker::update(double time_s, std::span<const double> z, std::span<const double> r,
-                              std::span<double> position, std::span<double> covariance) {
+track_step position_tracker::update(double time_s, std::span<const double> z, std::span<const double> r,
+                                    std::span<double> position, std::span<double> covariance) {
   const int d = dims_, n = 2 * d;
   const auto du = static_cast<std::size_t>(d);
   CSIPOS_CHECK(z.size() == du && r.size() == du * du && position.size() == du && covariance.size() == du * du);
+  if (started_ && time_s < time_s_) {
+    // Passed through unchanged (the outputs may be the inputs).
+    if (position.data() != z.data()) std::copy(z.begin(), z.end(), position.begin());
+    if (covariance.data() != r.data()) std::copy(r.begin(), r.end(), covariance.begin());
+    return track_step::out_of_order;
+  }
   matrix_view p(p_.data(), n, n);
   vector_view s(s_.data(), n);
-  const const_vector_view zv(z.data(), d);
-  const const_matrix_view rm(r.data(), d, d);
+  // A copy: position and covariance may be z's and r's memory, written below.
+  const matrix fix_r = const_matrix_view(r.data(), d, d);
+  const vector fix_z = const_vector_view(z.data(), d);
   const double dt = time_s - time_s_;
-  const bool restart = !started_ || dt < 0.0 || dt > config_.max_gap_s;
+  const bool restart = !started_ || dt > config_.max_gap_s;
   if (restart) {
     // The fix is the position; the velocity is unknown within its prior.
     s.setZero();
-    s.head(d) = zv;
+    s.head(d) = fix_z;
     p.setZero();
-    p.topLeftCorner(d, d) = rm;
+    p.topLeftCorner(d, d) = fix_r;
     p.bottomRightCorner(d, d).diagonal().setConstant(config_.initial_speed_sd_m_s * config_.initial_speed_sd_m_s);
     started_ = true;
   } else {
@@ -59,17 +68,17 @@ bool position_tracker::update(double time_s, std::span<const double> z, std::spa
     s = f * s;
     p = f * p * f.transpose() + qm;
     // Update, H = [I 0]: H P H^T is P's top-left block, P H^T its left columns.
-    const matrix innovation_cov = p.topLeftCorner(d, d) + rm;
+    const matrix innovation_cov = p.topLeftCorner(d, d) + fix_r;
     const matrix k = innovation_cov.ldlt().solve(p.leftCols(d).transpose()).transpose();  // [n, d]
-    s += k * (zv - s.head(d));
+    s += k * (fix_z - s.head(d));
     matrix ikh = matrix::Identity(n, n);
     ikh.leftCols(d) -= k;
-    p = ikh * p * ikh.transpose() + k * rm * k.transpose();  // Joseph form: stays symmetric PSD
+    p = ikh * p * ikh.transpose() + k * fix_r * k.transpose();  // Joseph form: stays symmetric PSD
   }
   time_s_ = time_s;
   vector_view(position.data(), d) = s.head(d);
   matrix_view(covariance.data(), d, d) = p.topLeftCorner(d, d);
-  return !restart;
+  return restart ? track_step::started : track_step::continued;
 }
 
 }  // namespace csipos::live

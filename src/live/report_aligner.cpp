@@ -8,13 +8,6 @@
 
 namespace csipos::live {
 
-namespace {
-// How many handed-on packets per device are remembered to recognise late reports: at 1,000
-// packets/s and wait_s = 0.05, 50 are in flight; 256 is well beyond and a fraction of the
-// 4,096 sequence numbers, so a wrapped sequence is not mistaken for a late one.
-constexpr std::size_t remembered = 256;
-}  // namespace
-
 std::string to_string(align_key key) { return key == align_key::sequence ? "sequence" : "time"; }
 
 align_key align_key_from_string(const std::string& name) {
@@ -42,29 +35,22 @@ std::vector<std::string> report_aligner::expected_aps(double now_s) const {
   return out;
 }
 
-bool report_aligner::already_handed_on(const device_state& d, const device_report& r) const {
-  if (config_.key == align_key::sequence) {
-    return std::find(d.recent_sequences.begin(), d.recent_sequences.end(), r.sequence) != d.recent_sequences.end();
-  }
-  return std::any_of(d.recent_times.begin(), d.recent_times.end(),
-                     [&](double t) { return std::abs(t - r.time_s) <= config_.time_window_s; });
+bool report_aligner::already_handed_on(device_state& d, const device_report& r, double now_s) const {
+  while (!d.recent.empty() && now_s - d.recent.front().second > late_horizon_s()) d.recent.pop_front();
+  return std::any_of(d.recent.begin(), d.recent.end(), [&](const auto& k) {
+    return config_.key == align_key::sequence ? k.first == r.sequence : std::abs(k.first - r.time_s) <= config_.time_window_s;
+  });
 }
 
 void report_aligner::hand_on(device_state& d, std::size_t index, double now_s, std::vector<aligned_set>& out) {
-  auto set = std::move(d.open[index].set);
+  auto set = std::move(d.open[index]);
   d.open.erase(d.open.begin() + static_cast<std::ptrdiff_t>(index));
   for (const auto& ap : expected_aps(now_s)) {
     const bool heard = std::any_of(set.reports.begin(), set.reports.end(), [&](const auto& r) { return r.ap == ap; });
     if (!heard) set.missing_aps.push_back(ap);
   }
   ++(set.missing_aps.empty() ? counters_.complete_sets : counters_.partial_sets);
-  if (config_.key == align_key::sequence) {
-    d.recent_sequences.push_back(set.sequence);
-    if (d.recent_sequences.size() > remembered) d.recent_sequences.pop_front();
-  } else {
-    d.recent_times.push_back(set.time_s);
-    if (d.recent_times.size() > remembered) d.recent_times.pop_front();
-  }
+  d.recent.emplace_back(config_.key == align_key::sequence ? static_cast<double>(set.sequence) : set.time_s, now_s);
   out.push_back(std::move(set));
 }
 
@@ -81,13 +67,22 @@ void report_aligner::add(device_report r, double now_s, std::vector<aligned_set>
   }
   auto& d = it->second;
   d.last_heard_s = now_s;
-  const auto joins = [&](const open_set& o) {
-    return config_.key == align_key::sequence ? o.set.sequence == r.sequence
-                                              : std::abs(o.set.time_s - r.time_s) <= config_.time_window_s;
-  };
-  auto open = std::find_if(d.open.begin(), d.open.end(), joins);
+  // The set it belongs to: its sequence number, or the nearest capture time within the window.
+  auto open = d.open.end();
+  if (config_.key == align_key::sequence) {
+    open = std::find_if(d.open.begin(), d.open.end(), [&](const aligned_set& o) { return o.sequence == r.sequence; });
+  } else {
+    double best = config_.time_window_s;
+    for (auto it2 = d.open.begin(); it2 != d.open.end(); ++it2) {
+      const double gap = std::abs(it2->time_s - r.time_s);
+      if (gap <= best) {
+        best = gap;
+        open = it2;
+      }
+    }
+  }
   if (open == d.open.end()) {
-    if (already_handed_on(d, r)) {
+    if (already_handed_on(d, r, now_s)) {
       ++counters_.late;
       return;
     }
@@ -95,22 +90,22 @@ void report_aligner::add(device_report r, double now_s, std::vector<aligned_set>
       ++counters_.evicted_sets;
       hand_on(d, 0, now_s, out);  // the oldest
     }
-    open_set o;
-    o.set.device = r.device;
-    o.set.sequence = r.sequence;
-    o.set.time_s = r.time_s;
+    aligned_set o;
+    o.device = r.device;
+    o.sequence = r.sequence;
+    o.time_s = r.time_s;
     o.first_arrival_s = now_s;
     d.open.push_back(std::move(o));
     open = d.open.end() - 1;
-  } else if (std::any_of(open->set.reports.begin(), open->set.reports.end(), [&](const auto& x) { return x.ap == r.ap; })) {
+  } else if (std::any_of(open->reports.begin(), open->reports.end(), [&](const auto& x) { return x.ap == r.ap; })) {
     ++counters_.duplicates;
     return;
   }
-  open->set.time_s = std::min(open->set.time_s, r.time_s);
-  open->set.reports.push_back(std::move(r));
+  open->time_s = std::min(open->time_s, r.time_s);
+  open->reports.push_back(std::move(r));
   const auto expected = expected_aps(now_s);
   const bool complete = std::all_of(expected.begin(), expected.end(), [&](const std::string& ap) {
-    return std::any_of(open->set.reports.begin(), open->set.reports.end(), [&](const auto& x) { return x.ap == ap; });
+    return std::any_of(open->reports.begin(), open->reports.end(), [&](const auto& x) { return x.ap == ap; });
   });
   if (complete) hand_on(d, static_cast<std::size_t>(open - d.open.begin()), now_s, out);
 }

@@ -3,6 +3,7 @@
 
 #include "csipos/core/error.h"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -14,12 +15,21 @@ constexpr std::uint8_t magic[3] = {'C', 'S', 'R'};
 constexpr std::size_t max_name = 64, max_tx = 8, max_cells = 65536;
 constexpr std::uint16_t known_flags = 1;
 
-// Symmetric positive definite by Cholesky on the (tiny) matrix: every pivot > 0.
-bool positive_definite(const std::vector<double>& c, int d) {
+// Positive semi-definite, to rounding: Cholesky of c + eps tr(c) I has every pivot > 0. A map on
+// one grid point has c = 0 and a map on a line of points a singular c; both are valid (the
+// fusion floors and regularises them), and so is a tiny negative eigenvalue from rounding.
+bool positive_semidefinite(const std::vector<double>& c, int d) {
+  double trace = 0.0;
+  for (int i = 0; i < d; ++i) {
+    if (c[static_cast<std::size_t>(i * d + i)] < 0.0) return false;
+    trace += c[static_cast<std::size_t>(i * d + i)];
+  }
+  if (trace == 0.0) return std::all_of(c.begin(), c.end(), [](double v) { return v == 0.0; });
+  const double eps = 1e-9 * trace;
   double l[3][3] = {};
   for (int i = 0; i < d; ++i) {
     for (int j = 0; j <= i; ++j) {
-      double s = c[static_cast<std::size_t>(i * d + j)];
+      double s = c[static_cast<std::size_t>(i * d + j)] + (i == j ? eps : 0.0);
       for (int k = 0; k < j; ++k) s -= l[i][k] * l[j][k];
       if (i == j) {
         if (!(s > 0.0)) return false;
@@ -56,7 +66,7 @@ std::string_view invalid(const device_report& r) {
     for (std::size_t i = 0; i < d; ++i)
       for (std::size_t j = 0; j < i; ++j)
         if (t.covariance[i * d + j] != t.covariance[j * d + i]) return "covariance not symmetric";
-    if (!positive_definite(t.covariance, r.dims)) return "covariance not positive definite";
+    if (!positive_semidefinite(t.covariance, r.dims)) return "covariance not positive semi-definite";
     if (t.map.size() != cells) return "maps of different sizes";
     if (!t.map.empty()) {
       if (cells > max_cells) return "map larger than 65536 cells";

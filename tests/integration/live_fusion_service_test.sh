@@ -154,8 +154,14 @@ PYTHONPATH="$here" /usr/bin/python3 "$work/publish.py" "$work" "$port"
 
 wait "$service" || fail "service exited with $?: $(cat "$work/service.txt")"
 service=
-grep -q "100 reports accepted, 20 rejected" "$work/service.txt" || fail "counts: $(cat "$work/service.txt")"
-grep -q "50 packets fused (50 with every AP, 0 missing some)" "$work/service.txt" || fail "sets: $(cat "$work/service.txt")"
+grep -q "100 reports decoded, 20 rejected" "$work/service.txt" || fail "counts: $(cat "$work/service.txt")"
+for why in "not a csipos report: 2" "unsupported version: 1" "truncated: 1" "trailing bytes: 1" "dims not 2 or 3: 1" \
+    "TX count not 1..8: 2" "unknown flags: 1" "time not finite and >= 0: 2" "sequence beyond 4095: 1" "invalid site name: 1" \
+    "mean not finite: 1" "covariance not positive semi-definite: 2" "TX index repeated: 1" "map does not sum to 1: 1" \
+    "site differs from the topic's: 1" "device differs from the topic's: 1"; do
+  grep -q "$why" "$work/service.txt" || fail "reason '$why' not counted: $(cat "$work/service.txt")"
+done
+grep -q "50 packets (50 with every AP, 0 missing some)" "$work/service.txt" || fail "sets: $(cat "$work/service.txt")"
 grep -q "50 positions published" "$work/service.txt" || fail "published: $(cat "$work/service.txt")"
 /usr/bin/python3 - "$work" <<'PY'
 import json, sys

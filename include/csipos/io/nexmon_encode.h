@@ -7,7 +7,9 @@
 // (decode(encode(decode(w))) == decode(w)); any other value goes to the nearest representable
 // one (round to nearest on the shared exponent's grid), so |error| <= 2^(e-1) per component
 // with e the word's exponent, i.e. a relative error of at most 2^-11 (4366c0) or 2^-8 (4358)
-// of the larger component. Values beyond the format's range saturate.
+// of the larger component while it is above the smallest exponent's range (2^-22 / 2^-9);
+// below it, half the smallest step. Values beyond the format's range saturate; the int16 chips
+// round to nearest and saturate (NaN to 0).
 #pragma once
 
 #include "csipos/core/complex.h"
@@ -23,13 +25,16 @@ namespace csipos::io {
 std::uint32_t encode_nexmon_float_4366c0(cf32 value);
 std::uint32_t encode_nexmon_float_4358(cf32 value);
 
-/// The chanspec of a channel and bandwidth (20, 40, 80 or 160 MHz; throws otherwise).
+/// The chanspec of a channel and bandwidth (20, 40, 80 or 160 MHz; throws otherwise): channel
+/// and bandwidth bits only (no band or sideband bits). The channel is the centre channel, as the
+/// importer reads it (42 for 80 MHz at 36-48).
 std::uint16_t nexmon_chanspec(int channel, double bandwidth_hz);
 
 /// One new-firmware (generation 2) payload: magic 0x1111, RSSI (0 when absent), frame control,
 /// MAC, sequence control (sequence << 4 | fragment), core/stream in the chip's bits, the header's
 /// chanspec and chip id, then `csi_raw_order` (NFFT values, the chip's FFT order) as words.
-/// Throws csipos::error when NFFT does not match the chanspec's bandwidth or core/stream > 7.
+/// Throws csipos::error when NFFT does not match the chanspec's bandwidth, core/stream > 7,
+/// sequence > 4095, fragment > 15, RSSI outside int8, or the header is not generation 2.
 std::vector<std::uint8_t> encode_nexmon_payload(const nexmon_header& header, std::span<const cf32> csi_raw_order,
                                                 const nexmon_options& options);
 

@@ -54,7 +54,8 @@ class mqtt_client {
  public:
   /// Called on the network thread for every message; must not block for long.
   using message_handler = std::function<void(std::string_view topic, std::span<const std::uint8_t> payload)>;
-  /// Called on the network thread when the connection is lost (reason) or back (empty reason).
+  /// Called on the network thread when the connection is lost (reason) or back (empty reason),
+  /// and when the broker refuses a subscription.
   using connection_handler = std::function<void(std::string_view reason)>;
 
   mqtt_client(const mqtt_config& config, message_handler on_message, connection_handler on_connection = {});
@@ -72,6 +73,10 @@ class mqtt_client {
   void publish(const std::string& topic, std::span<const std::uint8_t> payload, int qos, bool retain = false);
   /// QoS > 0 messages published and not yet acknowledged by the broker.
   std::size_t in_flight() const;
+  /// QoS > 0 messages the broker acknowledged with a refusal (reason >= 0x80, e.g. its ACL).
+  std::uint64_t refused_publishes() const;
+  /// Handler calls that threw (caught on the network thread, counted).
+  std::uint64_t handler_failures() const;
   /// Waits up to timeout_s for in_flight() to reach 0; returns whether it did.
   bool drain(double timeout_s);
   /// Disconnects cleanly and stops the network thread (also done by the destructor).

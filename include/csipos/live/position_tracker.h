@@ -27,7 +27,7 @@ struct tracker_config {
   double acceleration_psd_m2_s3 = 0.25;
   /// Standard deviation of the velocity before the first fix has shown any [m/s], >= 0.
   double initial_speed_sd_m_s = 1.0;
-  /// A gap longer than this [s] (or a fix earlier than the last) restarts the track, > 0.
+  /// A gap longer than this [s] restarts the track, > 0.
   double max_gap_s = 2.0;
 };
 
@@ -39,22 +39,35 @@ void visit_fields(Visitor& v, Config& c) {
   v.field("initial_speed_sd_m_s", c.initial_speed_sd_m_s,
           {.flag = "--track-initial-speed", .help = "tracker: velocity standard deviation before the first fix [m/s]", .min = 0.0});
   v.field("max_gap_s", c.max_gap_s,
-          {.flag = "--track-max-gap", .help = "tracker: a longer gap between fixes restarts the track [s]", .min = 0.0, .min_open = true});
+          {.flag = "--track-max-gap", .help = "tracker: a longer gap between fixes restarts the track [s]", .min = 0.0,
+           .min_open = true});
 }
 
 /// Throws csipos::error naming the field ("tracker_config::max_gap_s = 0; must be > 0").
 void validate(const tracker_config& config);
+
+/// What a fix did to the track.
+enum class track_step {
+  /// The track (re)started at this fix: the first one, or after a gap > max_gap_s.
+  started,
+  /// The fix updated the running track.
+  continued,
+  /// The fix is older than the track's last one (a packet fused late): the track is left
+  /// alone and the fix passed through as it came.
+  out_of_order,
+};
 
 /// One device's track in D = 2 or 3 dimensions.
 class position_tracker {
  public:
   position_tracker(const tracker_config& config, int num_dims);
 
-  /// Takes the fix z [D] with covariance r [D, D] (row-major, symmetric positive definite) at
-  /// time_s; writes the filtered position [D] and its covariance [D, D]. Returns false when the
-  /// track (re)started at this fix (first fix, a gap > max_gap_s, or time going backwards).
-  bool update(double time_s, std::span<const double> z, std::span<const double> r, std::span<double> position,
-              std::span<double> covariance);
+  /// Takes the fix z [D] with covariance r [D, D] (row-major, symmetric positive semi-definite)
+  /// at time_s [s, one clock for the device]; writes the filtered position [D] and its
+  /// covariance [D, D] (which may be the same memory as z and r).
+  track_step update(double time_s, std::span<const double> z, std::span<const double> r, std::span<double> position,
+                    std::span<double> covariance);
+  int num_dims() const { return dims_; }
 
   /// The filtered velocity [D] after the last update [m/s].
   std::span<const double> velocity() const { return {s_.data() + dims_, static_cast<std::size_t>(dims_)}; }

@@ -34,7 +34,8 @@ struct aligner_config {
   std::vector<std::string> aps{};
   /// How long a set waits for its missing APs after its first report arrived [s], > 0.
   double wait_s = 0.05;
-  /// key = time: reports of one packet have capture times at most this far apart [s], > 0.
+  /// key = time: reports of one packet have capture times at most this far apart [s], > 0;
+  /// below half the device's packet interval, or two packets merge.
   double time_window_s = 0.002;
   /// aps empty: an AP not heard from for this long is no longer waited for [s], > 0.
   double ap_timeout_s = 2.0;
@@ -68,8 +69,11 @@ void validate(const aligner_config& config);
 struct aligned_set {
   std::string device;
   std::uint32_t sequence = 0;
-  /// The earliest capture time among the reports [s].
+  /// The earliest capture time among the reports [s] (the APs' clocks).
   double time_s = 0.0;
+  /// When its first report arrived [s, the service's monotonic clock]: one clock for every
+  /// packet of a device, whichever APs heard it (what the tracker runs on with key = sequence).
+  double first_arrival_s = 0.0;
   std::vector<device_report> reports;
   /// Expected APs that did not report in time (empty for a complete set).
   std::vector<std::string> missing_aps;
@@ -77,7 +81,7 @@ struct aligned_set {
 
 struct aligner_counters {
   std::uint64_t reports = 0, complete_sets = 0, partial_sets = 0;
-  /// A report for a packet already handed on (after wait_s) / a second report of one AP.
+  /// A report for a packet already handed on (complete, or after wait_s) / a second report of one AP.
   std::uint64_t late = 0, duplicates = 0;
   /// Sets handed on early because a device had max_open_sets waiting / reports of devices beyond max_devices.
   std::uint64_t evicted_sets = 0, dropped_devices = 0;
@@ -102,18 +106,17 @@ class report_aligner {
   std::vector<std::string> expected_aps(double now_s) const;
 
  private:
-  struct open_set {
-    aligned_set set;
-    double first_arrival_s = 0.0;
-  };
   struct device_state {
-    std::vector<open_set> open;
-    std::deque<std::uint32_t> recent_sequences;  // handed on (key = sequence)
-    std::deque<double> recent_times;             // handed on (key = time)
+    std::vector<aligned_set> open;  // packets waiting, oldest first
+    // Packets handed on within late_horizon_s: key (sequence or capture time) and when.
+    std::deque<std::pair<double, double>> recent;
     double last_heard_s = 0.0;
   };
   void hand_on(device_state& d, std::size_t index, double now_s, std::vector<aligned_set>& out);
-  bool already_handed_on(const device_state& d, const device_report& r) const;
+  bool already_handed_on(device_state& d, const device_report& r, double now_s) const;
+  // How long a handed-on packet's key marks its stragglers as late: 10 wait_s (a report later
+  // than that is indistinguishable from a new packet with a recycled sequence number).
+  double late_horizon_s() const { return 10.0 * config_.wait_s; }
 
   aligner_config config_;
   std::map<std::string, device_state> devices_;

@@ -13,8 +13,9 @@
 //   u64 model_id          which trained models produced it (their checkpoints' hash)
 //   u8 len + bytes        site, AP and device names (1..64 bytes each, printable ASCII)
 //   num_tx x { u8 tx; f64 mean[dims]; f64 covariance upper triangle, row-major [dims (dims+1) / 2] }
+//                         (positive semi-definite to rounding: a map on one point has covariance 0)
 //   if maps: u32 K (1..65536), then num_tx x f32 map[K] (probabilities: >= 0, sum 1 within 1e-3)
-// Anything else - short, long, another version, a non-finite or non-positive-definite moment, a
+// Anything else - short, long, another version, a non-finite or indefinite moment, a
 // topic that names another site, AP or device - is rejected with a reason the service counts.
 #pragma once
 
@@ -35,7 +36,7 @@ struct tx_estimate {
   int tx = 0;
   /// [dims] metres.
   std::vector<double> mean;
-  /// [dims x dims] symmetric positive definite, m^2.
+  /// [dims x dims] symmetric positive semi-definite, m^2.
   std::vector<double> covariance;
   /// [K] or empty.
   std::vector<float> map;

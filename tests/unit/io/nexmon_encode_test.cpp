@@ -83,7 +83,7 @@ TEST(nexmon_encode, payloads_decode_to_their_header_and_csi_for_every_chip) {
       h.source_mac = {0x02, 0x11, 0x22, 0x33, 0x44, 0x55};
       h.sequence = 4000, h.fragment = 3;
       h.core = 3, h.stream = 2;
-      h.chanspec = nexmon_chanspec(36, 80e6);
+      h.chanspec = nexmon_chanspec(42, 80e6);
       h.chip_id = 0x4366;
       // Integer-valued CSI for the int16 chips (exact there), any values for the float chips.
       auto csi = random_csi(256, 900.0, 3);
@@ -101,13 +101,18 @@ TEST(nexmon_encode, payloads_decode_to_their_header_and_csi_for_every_chip) {
       EXPECT_EQ(g.fragment, 3);
       EXPECT_EQ(g.core, 3);
       EXPECT_EQ(g.stream, 2);
-      EXPECT_EQ(g.channel, 36);
+      EXPECT_EQ(g.channel, 42);
       EXPECT_EQ(g.bandwidth_hz, 80e6);
       EXPECT_EQ(g.chip_id, 0x4366);
+      const bool int16 = chip == nexmon_chip::bcm4339 || chip == nexmon_chip::bcm43455c0;
       const double tol = chip == nexmon_chip::bcm4358 ? std::ldexp(1.0, -7) : std::ldexp(1.0, -10);
       for (std::size_t i = 0; i < csi.size(); ++i) {
         const double m = std::max(std::abs(csi[i].real()), std::abs(csi[i].imag()));
-        ASSERT_LE(std::abs(got.frame->csi[i] - csi[i]), 1.5 * tol * m) << i;
+        if (int16) {
+          ASSERT_EQ(got.frame->csi[i], csi[i]) << i;  // integers: exact
+        } else {
+          ASSERT_LE(std::abs(got.frame->csi[i] - csi[i]), 1.5 * tol * m) << i;
+        }
       }
     }
   }
@@ -123,6 +128,27 @@ TEST(nexmon_encode, refuses_a_payload_it_could_not_read_back) {
   const std::vector<cf32> csi(256);
   EXPECT_THAT([&] { encode_nexmon_payload(h, csi, {}); }, testing::ThrowsMessage<error>(HasSubstr("core 8")));
   EXPECT_THAT([] { nexmon_chanspec(36, 30e6); }, testing::ThrowsMessage<error>(HasSubstr("30 MHz")));
+  h.core = 0;
+  h.sequence = 4096;
+  EXPECT_THAT([&] { encode_nexmon_payload(h, csi, {}); }, testing::ThrowsMessage<error>(HasSubstr("sequence 4096")));
+  h.sequence = 1;
+  h.generation = 1;
+  EXPECT_THAT([&] { encode_nexmon_payload(h, csi, {}); }, testing::ThrowsMessage<error>(HasSubstr("generation 1")));
+}
+
+// The int16 chips round to the nearest integer and saturate.
+TEST(nexmon_encode, int16_chips_round_and_saturate) {
+  nexmon_header h;
+  h.chanspec = nexmon_chanspec(6, 20e6);
+  std::vector<cf32> csi(64, cf32(2.5f, -2.5f));
+  csi[1] = cf32(1e6f, -1e6f);
+  csi[2] = cf32(0.49f, -0.51f);
+  const nexmon_options o{.chip = nexmon_chip::bcm43455c0};
+  const auto got = decode_nexmon_payload(encode_nexmon_payload(h, csi, o), o);
+  ASSERT_TRUE(got.frame);
+  EXPECT_EQ(got.frame->csi[0], cf32(2.0f, -2.0f));  // ties to even
+  EXPECT_EQ(got.frame->csi[1], cf32(32767.0f, -32768.0f));
+  EXPECT_EQ(got.frame->csi[2], cf32(0.0f, -1.0f));
 }
 
 TEST(nexmon_encode, udp_frames_carry_a_valid_ipv4_header) {

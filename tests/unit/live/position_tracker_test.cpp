@@ -16,13 +16,15 @@ using testing::HasSubstr;
 
 struct fix_out {
   std::vector<double> p = std::vector<double>(2), c = std::vector<double>(4);
+  track_step step = track_step::started;
   bool continued = false;
 };
 
 fix_out feed(position_tracker& t, double time_s, double x, double y, double var) {
   fix_out o;
   const std::vector<double> z{x, y}, r{var, 0.0, 0.0, var};
-  o.continued = t.update(time_s, z, r, o.p, o.c);
+  o.step = t.update(time_s, z, r, o.p, o.c);
+  o.continued = o.step == track_step::continued;
   return o;
 }
 
@@ -76,15 +78,36 @@ TEST(position_tracker, tracking_a_noisy_walk_reduces_the_error) {
   EXPECT_LT(tracked / n, 0.4 * raw / n);
 }
 
-TEST(position_tracker, restarts_after_a_gap_or_when_time_goes_back) {
+TEST(position_tracker, restarts_after_a_gap_and_passes_a_late_fix_through) {
   position_tracker t({.max_gap_s = 1.0}, 2);
-  EXPECT_FALSE(feed(t, 10.0, 0.0, 0.0, 0.01).continued);
-  EXPECT_TRUE(feed(t, 10.5, 0.1, 0.0, 0.01).continued);
+  EXPECT_EQ(feed(t, 10.0, 0.0, 0.0, 0.01).step, track_step::started);
+  EXPECT_EQ(feed(t, 10.5, 0.1, 0.0, 0.01).step, track_step::continued);
   const auto gap = feed(t, 12.0, 5.0, 5.0, 0.04);
-  EXPECT_FALSE(gap.continued);
+  EXPECT_EQ(gap.step, track_step::started);
   EXPECT_EQ(gap.p, (std::vector<double>{5.0, 5.0}));
   EXPECT_EQ(gap.c, (std::vector<double>{0.04, 0.0, 0.0, 0.04}));
-  EXPECT_FALSE(feed(t, 11.0, 1.0, 1.0, 0.04).continued);
+  // A packet fused after a later one: passed through, the track untouched.
+  const auto late = feed(t, 11.9, 1.0, 1.0, 0.09);
+  EXPECT_EQ(late.step, track_step::out_of_order);
+  EXPECT_EQ(late.p, (std::vector<double>{1.0, 1.0}));
+  const auto next = feed(t, 12.1, 5.0, 5.0, 0.04);
+  EXPECT_EQ(next.step, track_step::continued);
+  EXPECT_NEAR(next.p[0], 5.0, 1e-9);  // as if the late fix had not come
+}
+
+// The outputs may be the inputs' memory (the service filters a fix in place).
+TEST(position_tracker, updates_in_place) {
+  position_tracker a({}, 3), b({}, 3);
+  std::vector<double> z{1.0, 2.0, 0.5}, r{0.04, 0.01, 0.0, 0.01, 0.09, 0.0, 0.0, 0.0, 0.25};
+  std::vector<double> p(3), c(9);
+  for (int k = 0; k < 5; ++k) {
+    z[0] += 0.05;
+    auto zi = z, ri = r;
+    a.update(0.1 * k, z, r, p, c);
+    b.update(0.1 * k, zi, ri, zi, ri);
+    EXPECT_EQ(zi, p);
+    EXPECT_EQ(ri, c);
+  }
 }
 
 TEST(position_tracker, validates_its_config) {
@@ -92,6 +115,8 @@ TEST(position_tracker, validates_its_config) {
               testing::ThrowsMessage<error>(HasSubstr("tracker_config::max_gap_s = 0")));
   EXPECT_THAT([] { position_tracker({.acceleration_psd_m2_s3 = -1.0}, 2); },
               testing::ThrowsMessage<error>(HasSubstr("tracker_config::acceleration_psd_m2_s3 = -1")));
+  EXPECT_THAT([] { position_tracker({.initial_speed_sd_m_s = -0.5}, 2); },
+              testing::ThrowsMessage<error>(HasSubstr("tracker_config::initial_speed_sd_m_s = -0.5")));
   EXPECT_THAT([] { position_tracker({}, 4); }, testing::ThrowsMessage<error>(HasSubstr("4 dimensions")));
 }
 

@@ -76,6 +76,25 @@ TEST(report_aligner, a_redelivered_report_is_counted_once) {
   EXPECT_EQ(a.counters().late, 1u);
 }
 
+// Sequence numbers are 12 bits: they wrap, and a device's counter comes back to old values. A
+// straggler is late only within 10 wait_s of its packet; after that the number is a new packet.
+TEST(report_aligner, a_sequence_number_is_a_new_packet_again_after_the_late_horizon) {
+  report_aligner a({.aps = {"AP1", "AP2"}, .wait_s = 0.05});
+  std::vector<aligned_set> out;
+  for (const std::uint32_t seq : {4095u, 0u}) {
+    a.add(report("AP1", seq, 0.0), 0.0, out);
+    a.add(report("AP2", seq, 0.0), 0.001, out);
+  }
+  ASSERT_EQ(out.size(), 2u);
+  a.add(report("AP1", 4095, 0.2), 0.2, out);  // 0.2 s after: a straggler of the first packet
+  EXPECT_EQ(a.counters().late, 1u);
+  a.add(report("AP1", 4095, 0.6), 0.6, out);  // 0.6 s after (> 0.5 s): a new packet
+  a.add(report("AP2", 4095, 0.6), 0.601, out);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_EQ(out[2].first_arrival_s, 0.6);
+  EXPECT_EQ(a.counters().late, 1u);
+}
+
 TEST(report_aligner, learns_the_aps_and_stops_waiting_for_a_silent_one) {
   report_aligner a({.wait_s = 0.05, .ap_timeout_s = 1.0});
   std::vector<aligned_set> out;
@@ -135,6 +154,13 @@ TEST(report_aligner, forgets_silent_devices) {
 
 TEST(report_aligner, validates_its_config) {
   EXPECT_THAT([] { report_aligner({.wait_s = 0.0}); }, testing::ThrowsMessage<error>(HasSubstr("aligner_config::wait_s = 0")));
+  EXPECT_THAT([] { report_aligner({.time_window_s = -1.0}); },
+              testing::ThrowsMessage<error>(HasSubstr("aligner_config::time_window_s = -1")));
+  EXPECT_THAT([] { report_aligner({.ap_timeout_s = 0.0}); }, testing::ThrowsMessage<error>(HasSubstr("aligner_config::ap_timeout_s = 0")));
+  EXPECT_THAT([] { report_aligner({.max_open_sets = 0}); }, testing::ThrowsMessage<error>(HasSubstr("aligner_config::max_open_sets = 0")));
+  EXPECT_THAT([] { report_aligner({.max_devices = 0}); }, testing::ThrowsMessage<error>(HasSubstr("aligner_config::max_devices = 0")));
+  EXPECT_THAT([] { report_aligner({.device_timeout_s = 0.0}); },
+              testing::ThrowsMessage<error>(HasSubstr("aligner_config::device_timeout_s = 0")));
   EXPECT_THAT([] { report_aligner({.aps = {"AP/1"}}); }, testing::ThrowsMessage<error>(HasSubstr("'AP/1'")));
   EXPECT_THAT([] { align_key_from_string("seq"); }, testing::ThrowsMessage<error>(HasSubstr("unknown alignment 'seq'")));
 }

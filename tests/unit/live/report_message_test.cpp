@@ -66,8 +66,8 @@ TEST(report_message, round_trips_exactly_with_and_without_maps_in_2_and_3_dims) 
   }
 }
 
-// Compact: the moments of 2 TX antennas in 2-D take 8 + 8 + 4 + 8 bytes of header, the names,
-// and 41 bytes per antenna.
+// Compact: 28 bytes of header (magic and version, dims, TX count, flags, time, sequence, model
+// id), the names with their lengths, and 41 bytes per TX antenna in 2-D.
 TEST(report_message, is_compact) {
   const auto r = sample();
   EXPECT_EQ(encode_report(r).size(), 4 + 4 + 8 + 4 + 8 + (1 + 5) + (1 + 3) + (1 + 17) + 2 * (1 + 16 + 24));
@@ -76,10 +76,21 @@ TEST(report_message, is_compact) {
 TEST(report_message, the_encoder_refuses_what_the_decoder_would_reject) {
   auto r = sample();
   r.tx[1].covariance = {1.0, 2.0, 2.0, 1.0};  // indefinite
-  EXPECT_THAT([&] { encode_report(r); }, testing::ThrowsMessage<error>(HasSubstr("covariance not positive definite")));
+  EXPECT_THAT([&] { encode_report(r); }, testing::ThrowsMessage<error>(HasSubstr("covariance not positive semi-definite")));
   r = sample();
   r.site = "lab/7";
   EXPECT_THAT([&] { encode_report(r); }, testing::ThrowsMessage<error>(HasSubstr("invalid site name")));
+}
+
+// A map on one grid point has covariance 0, a map on a line a singular one: both are valid.
+TEST(report_message, accepts_zero_and_singular_covariances) {
+  auto r = sample();
+  r.tx[0].covariance = {0.0, 0.0, 0.0, 0.0};
+  r.tx[1].covariance = {0.04, 0.02, 0.02, 0.01};  // rank 1: a ridge along (2, 1)
+  const auto got = decode_report(encode_report(r));
+  ASSERT_TRUE(got.report) << got.reject_reason;
+  r.tx[1].covariance = {0.04, 0.02 + 1e-6, 0.02 + 1e-6, 0.01};  // beyond rounding: indefinite
+  EXPECT_THAT([&] { encode_report(r); }, testing::ThrowsMessage<error>(HasSubstr("not positive semi-definite")));
 }
 
 // Byte offsets in sample()'s encoding.
@@ -124,8 +135,8 @@ TEST(report_message, rejects_each_kind_of_malformed_payload_with_its_reason) {
       {"TX index repeated", [](auto& b) { b[first_tx_at] = 1; }, "TX index repeated"},
       {"infinite mean", [](auto& b) { put_f64(b, first_mean_at, HUGE_VAL); }, "mean not finite"},
       {"NaN covariance", [&](auto& b) { put_f64(b, first_cov_at + 8, nan); }, "covariance not finite"},
-      {"negative variance", [](auto& b) { put_f64(b, first_cov_at, -0.04); }, "covariance not positive definite"},
-      {"indefinite covariance", [](auto& b) { put_f64(b, first_cov_at + 8, 0.07); }, "covariance not positive definite"},
+      {"negative variance", [](auto& b) { put_f64(b, first_cov_at, -0.04); }, "covariance not positive semi-definite"},
+      {"indefinite covariance", [](auto& b) { put_f64(b, first_cov_at + 8, 0.07); }, "covariance not positive semi-definite"},
       {"map of 0 cells", [](auto& b) { std::memset(b.data() + b.size() - 36, 0, 4); }, "map size not 1..65536", true},
       {"map of 70,000 cells", [](auto& b) { const std::uint32_t n = 70000; std::memcpy(b.data() + b.size() - 36, &n, 4); },
        "map size not 1..65536", true},
