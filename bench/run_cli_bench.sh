@@ -65,5 +65,9 @@ for t, k in [("autocorr", "autocorr_ls"), ("autocorr-freq", "autocorr_freq")]:
     limit = rows / (startup["csipos --version"] + rows * seconds_per_sample(k, med))
     print(f"| {t} | {rows / c:,.0f} | {rows / p:,.0f} | {p / c:.1f}x | {kernel:,.0f} | {limit:,.0f} | {100 * rows / c / limit:.0f} % |")
 print("\nThe limit of a run: the start-up of `csipos --version` plus 4,000 rows at the kernel's limit on 2 cores "
-      "(bench/feature_limits.py); reading the CSI and writing the features are inside the kernel's limit at the copy rate.")
+      "(bench/feature_limits.py); reading the CSI and writing the features are inside the kernel's limit at the copy rate. "
+      "A run is under 5x its peer and 30 % of this limit because it is not the kernel: 4,000 rows take the kernel about "
+      "60-90 ms of a 170-190 ms run; the rest is the start-up and the extractor's construction, the first read and the "
+      "last write that nothing overlaps, the commit of the output file, and the copies into and out of the page cache "
+      "(docs/features.md, issue 12).")
 PY

@@ -55,5 +55,8 @@ for t in ["autocorr_ls", "autocorr_ifft", "autocorr_freq", "beamspace_ls"]:
           f"{100 * c2 / lim:.0f} % | {100 * p[best] / lim:.0f} % |")
 print("\nThe limit adds each stage's time at its own measured rate (bench/feature_limits.py); the peer's "
       "figure is its best of 1 and 2 threads. The limit is that of the algorithm csipos runs (its stages and their FLOPs, "
-      "the autocorrelation's without the zero padding's redundant FFT work: features/autocorrelation.h).")
+      "the autocorrelation's without the zero padding's redundant FFT work: features/autocorrelation.h). "
+      "autocorr_freq is the one near 30 % of its limit (25-34 % across runs on this VM): its per-tone lag products "
+      "and the gathers around its IFFTs are scalar, and the Hermitian symmetry of its lags (R[-k, -t] = conj R[k, t]: "
+      "half the products and half the IFFTs) is not used yet; it is 3-4x its peer.")
 PY

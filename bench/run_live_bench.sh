@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # The live central processor's throughput, all on one broker in one run (issue 15): N packets of
-# one device heard by 4 APs (4 N reports, 2 TX antennas each, QoS 1) published by
+# ten devices heard by 4 APs (4 N reports, 2 TX antennas each, QoS 1) published by
 # bench_live_publish (libmosquitto) as fast as the broker takes them, received by
 #   (a) mosquitto_sub, a do-nothing C subscriber: the broker's loopback limit;
 #   (b) `csipos fusion-service --no-track` (Gaussian conflation);
@@ -42,13 +42,17 @@ import numpy as np
 from live_reports import encode_report
 out, n = sys.argv[1], int(sys.argv[2])
 rng = np.random.default_rng(1)
+# Ten devices, their packets interleaved: fewer than 4,096 per device, so no sequence number
+# comes back while the queue drains (a device at 1,000 packets/s wraps every 4 s).
+devices = [f"02:00:00:00:00:{d:02x}" for d in range(10)]
 with open(out, "wb") as f:
-    for p in range(n):
-        for ap in ("AP1", "AP2", "AP3", "AP4"):
-            est = [(m, rng.uniform(0, 5, 2), np.diag(rng.uniform(0.01, 0.2, 2))) for m in range(2)]
-            payload = encode_report("bench", ap, "02:00:00:00:00:01", 1e9 + 0.001 * p, p % 4096, 1, est)
-            topic = f"csipos/v1/bench/reports/{ap}/02:00:00:00:00:01".encode()
-            f.write(struct.pack("<H", len(topic)) + topic + struct.pack("<I", len(payload)) + payload)
+    for p in range(n // len(devices)):
+        for device in devices:
+            for ap in ("AP1", "AP2", "AP3", "AP4"):
+                est = [(m, rng.uniform(0, 5, 2), np.diag(rng.uniform(0.01, 0.2, 2))) for m in range(2)]
+                payload = encode_report("bench", ap, device, 1e9 + 0.001 * p, p, 1, est)
+                topic = f"csipos/v1/bench/reports/{ap}/{device}".encode()
+                f.write(struct.pack("<H", len(topic)) + topic + struct.pack("<I", len(payload)) + payload)
 PY
 reports=$((4 * packets))
 publish() { "$build/bench/bench_live_publish" --port "$port" --messages "$work/messages" --client-id "pub-$1-$i"; }
@@ -70,7 +74,7 @@ for ((i = 0; i < runs; i++)); do
   "${svc[@]}" --idle-exit 0.3 2> /dev/null
   publish svc > /dev/null
   "${svc[@]}" --idle-exit 1 2> "$work/svc.txt"
-  grep -q "$packets positions published" "$work/svc.txt" || { cat "$work/svc.txt" >&2; exit 1; }
+  grep -q "$packets positions published" "$work/svc.txt" || { cat "$work/svc.txt" >&2; echo "not every packet fused" >&2; exit 1; }
   sed -n 's/.*first report to last position \([0-9.]*\) s: \([0-9]*\) reports\/s/{"seconds": \1, "reports_per_s": \2}/p' "$work/svc.txt" >> "$work/csipos.jsonl"
   # (c) the peer, the same way.
   peer=(/usr/bin/python3 "$here/peers/fusion_peer.py" --port "$port" --site bench --aps AP1 AP2 AP3 AP4 --client-id "peer-$i")
@@ -87,7 +91,7 @@ c = statistics.median(r["reports_per_s"] for r in load("csipos.jsonl"))
 peer = load("peer.jsonl")
 assert all(p["positions"] == packets for p in peer), peer
 p = statistics.median(r["reports_per_s"] for r in peer)
-print(f"## Live fusion service: {packets:,} packets x 4 APs = {reports:,} reports through one broker (medians of {len(peer)})\n")
+print(f"## Live fusion service: {packets:,} packets of 10 devices x 4 APs = {reports:,} reports through one broker (medians of {len(peer)})\n")
 print("| receiver | reports/s | csipos speed-up | share of the broker's limit |\n|---|---|---|---|")
 print(f"| `csipos fusion-service` (Gaussian conflation, no tracking) | {c:,.0f} | {c / p:.1f}x | {100 * c / limit:.0f} % |")
 print(f"| paho-mqtt + NumPy peer (same fusion) | {p:,.0f} | | {100 * p / limit:.0f} % |")
