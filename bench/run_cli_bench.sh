@@ -57,6 +57,7 @@ med = medians_by_name(json.load(open(f"{work}/kernel.json")))
 print(f"\n## `csipos features` file to file, 4,000 lab-los rows (AP-samples/s, medians of {runs})\n")
 print("| type | csipos | fair peer (best of 1, 2 thr) | ratio | kernel, 2 thr | limit of a run | csipos / limit |")
 print("|---|---|---|---|---|---|---|")
+shares = []
 for t, k in [("autocorr", "autocorr_ls"), ("autocorr-freq", "autocorr_freq")]:
     c = median([csipos, "features", "--in", test, "--out", f"{work}/c.h5", "--type", t])
     p = min(median(["env", "GLIBC_TUNABLES=glibc.malloc.hugetlb=1", "/usr/bin/python3", peer, "--in", test, "--out", f"{work}/p.h5", "--type", t, "--threads", str(th)])
@@ -64,10 +65,11 @@ for t, k in [("autocorr", "autocorr_ls"), ("autocorr-freq", "autocorr_freq")]:
     kernel = med[f"bm_extract/{k}/2/real_time"]["items_per_second"]
     limit = rows / (startup["csipos --version"] + rows * seconds_per_sample(k, med))
     print(f"| {t} | {rows / c:,.0f} | {rows / p:,.0f} | {p / c:.1f}x | {kernel:,.0f} | {limit:,.0f} | {100 * rows / c / limit:.0f} % |")
+    shares.append(f"{1000 * rows / kernel:.0f} ms of a {1000 * c:.0f} ms run ({t})")
 print("\nThe limit of a run: the start-up of `csipos --version` plus 4,000 rows at the kernel's limit on 2 cores "
       "(bench/feature_limits.py); reading the CSI and writing the features are inside the kernel's limit at the copy rate. "
-      "A run is under 5x its peer and 30 % of this limit because it is not the kernel: 4,000 rows take the kernel about "
-      "60-90 ms of a 170-190 ms run; the rest is the start-up and the extractor's construction, the first read and the "
+      f"A run is under 5x its peer and 30 % of this limit because it is not the kernel: 4,000 rows take the kernel "
+      f"{' and '.join(shares)}; the rest is the start-up and the extractor's construction, the first read and the "
       "last write that nothing overlaps, the commit of the output file, and the copies into and out of the page cache "
       "(docs/features.md, issue 12).")
 PY
