@@ -4,7 +4,7 @@
 write it: one Python loop over the pcap record headers (the only sequential step: each record's
 length gives the next one's offset), then everything vectorised over the whole capture - the
 Ethernet/IPv4/UDP/Nexmon checks on gathered header bytes, the packed-float decode with the sign
-as arithmetic and `ldexp` in float32, fftshift, and the grouping by (MAC, sequence) with
+as arithmetic and 2^e from its float32 bit pattern, fftshift, and the grouping by (MAC, sequence) with
 `np.unique` on the 8 key bytes viewed as one uint64, scattered into [rows, W, MR, MT].
 
 Three timings, each the median over repeated passes after a warm-up pass:
