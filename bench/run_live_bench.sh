@@ -22,20 +22,8 @@ work=$(mktemp -d)
 broker=
 cleanup() { [[ -n $broker ]] && kill "$broker" 2>/dev/null; wait 2>/dev/null || true; rm -rf "$work"; }
 trap cleanup EXIT
-port=$(/usr/bin/python3 -c "import socket; s = socket.socket(); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
-cat > "$work/mosquitto.conf" <<CONF
-user $(id -un)
-listener $port 127.0.0.1
-allow_anonymous true
-max_queued_messages 0
-CONF
-mosquitto -c "$work/mosquitto.conf" > "$work/broker.log" 2>&1 &
-broker=$!
-for ((i = 0; i < 50; i++)); do
-  /usr/bin/python3 -c "import socket; socket.create_connection(('127.0.0.1', $port), 0.2)" 2>/dev/null && break
-  sleep 0.1
-done
-kill -0 "$broker" 2>/dev/null || { cat "$work/broker.log" >&2; exit 1; }
+source "$here/../tests/integration/mosquitto_support.sh"
+start_mosquitto "$work" "allow_anonymous true" "max_queued_messages 0"
 PYTHONPATH="$here/../tests/integration" /usr/bin/python3 - "$work/messages" "$packets" <<'PY'
 import struct, sys
 import numpy as np

@@ -40,7 +40,7 @@ import numpy as np  # noqa: E402
 import scipy.fft as sfft  # noqa: E402
 import torch  # noqa: E402
 
-from nn_peer import folded_layers, make_net  # noqa: E402
+from nn_peer import folded_forward, folded_layers, make_net  # noqa: E402
 
 
 class autocorr_freq_compact:
@@ -76,14 +76,6 @@ class autocorr_freq_compact:
         np.multiply(R.imag[..., self.im], np.float32(np.sqrt(2.0)), out=f[..., n_re:])
         f /= np.sqrt(np.einsum("bmi,bmi->bm", f, f))[..., None]
         return f
-
-
-def forward_one(layers, x):
-    for w, b, relu in layers:
-        x = torch.addmv(b, w, x)
-        if relu:
-            x.relu_()
-    return torch.softmax(x, 0)
 
 
 def forward_batch(layers, x):
@@ -142,7 +134,7 @@ def main():
         for b, H in enumerate(csi):
             f = torch.from_numpy(features(H[r:r + 1])[0])
             for m in range(mt):
-                s = moments.t().mv(forward_one(nets[b * mt + m], f[m])).double().numpy()  # E[x], E[y], E[x^2], E[y^2]
+                s = moments.t().mv(folded_forward(nets[b * mt + m], f[m])).double().numpy()  # E[x], E[y], E[x^2], E[y^2]
                 mus.append(s[:2])
                 variances.append(s[2:] - s[:2] ** 2)
         return conflate(np.stack(mus)[:, None], np.stack(variances)[:, None])

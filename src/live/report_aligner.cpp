@@ -26,12 +26,25 @@ void validate(const aligner_config& config) {
 
 report_aligner::report_aligner(const aligner_config& config) : config_(config) { validate(config); }
 
+namespace {
+bool reported(const aligned_set& set, const std::string& ap) {
+  return std::any_of(set.reports.begin(), set.reports.end(), [&](const device_report& r) { return r.ap == ap; });
+}
+}  // namespace
+
+template <typename F>
+bool report_aligner::all_expected_aps(double now_s, F&& f) const {
+  if (!config_.aps.empty()) return std::all_of(config_.aps.begin(), config_.aps.end(), f);
+  return std::all_of(last_heard_s_.begin(), last_heard_s_.end(),
+                     [&](const auto& heard) { return now_s - heard.second > config_.ap_timeout_s || f(heard.first); });
+}
+
 std::vector<std::string> report_aligner::expected_aps(double now_s) const {
-  if (!config_.aps.empty()) return config_.aps;
   std::vector<std::string> out;
-  for (const auto& [ap, t] : last_heard_s_) {
-    if (now_s - t <= config_.ap_timeout_s) out.push_back(ap);
-  }
+  all_expected_aps(now_s, [&](const std::string& ap) {
+    out.push_back(ap);
+    return true;
+  });
   return out;
 }
 
@@ -45,10 +58,10 @@ bool report_aligner::already_handed_on(device_state& d, const device_report& r, 
 void report_aligner::hand_on(device_state& d, std::size_t index, double now_s, std::vector<aligned_set>& out) {
   auto set = std::move(d.open[index]);
   d.open.erase(d.open.begin() + static_cast<std::ptrdiff_t>(index));
-  for (const auto& ap : expected_aps(now_s)) {
-    const bool heard = std::any_of(set.reports.begin(), set.reports.end(), [&](const auto& r) { return r.ap == ap; });
-    if (!heard) set.missing_aps.push_back(ap);
-  }
+  all_expected_aps(now_s, [&](const std::string& ap) {
+    if (!reported(set, ap)) set.missing_aps.push_back(ap);
+    return true;
+  });
   ++(set.missing_aps.empty() ? counters_.complete_sets : counters_.partial_sets);
   d.recent.emplace_back(config_.key == align_key::sequence ? static_cast<double>(set.sequence) : set.time_s, now_s);
   out.push_back(std::move(set));
@@ -97,16 +110,14 @@ void report_aligner::add(device_report r, double now_s, std::vector<aligned_set>
     o.first_arrival_s = now_s;
     d.open.push_back(std::move(o));
     open = d.open.end() - 1;
-  } else if (std::any_of(open->reports.begin(), open->reports.end(), [&](const auto& x) { return x.ap == r.ap; })) {
+  } else if (reported(*open, r.ap)) {
     ++counters_.duplicates;
     return;
   }
   open->time_s = std::min(open->time_s, r.time_s);
   open->reports.push_back(std::move(r));
-  const auto expected = expected_aps(now_s);
-  const bool complete = std::all_of(expected.begin(), expected.end(), [&](const std::string& ap) {
-    return std::any_of(open->reports.begin(), open->reports.end(), [&](const auto& x) { return x.ap == ap; });
-  });
+  // Once per report: no list of the expected APs is built.
+  const bool complete = all_expected_aps(now_s, [&](const std::string& ap) { return reported(*open, ap); });
   if (complete) hand_on(d, static_cast<std::size_t>(open - d.open.begin()), now_s, out);
 }
 

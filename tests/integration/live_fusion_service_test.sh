@@ -9,6 +9,7 @@ set -euo pipefail
 csipos=$1
 here=$(cd "$(dirname "$0")" && pwd)
 fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$here/mosquitto_support.sh"
 for tool in mosquitto mosquitto_passwd mosquitto_pub; do
   command -v "$tool" >/dev/null || { echo "skipped: '$tool' is not installed (scripts/setup.sh installs mosquitto)"; exit 77; }
 done
@@ -37,7 +38,6 @@ done
 
 # The broker: users, ACLs (an AP writes only its own reports; the service reads reports and
 # writes positions), persistence, a free loopback port.
-port=$(/usr/bin/python3 -c "import socket; s = socket.socket(); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
 for u in fusion ap1 ap2; do echo "pw-$u" > "$work/$u.pw"; done
 mosquitto_passwd -b -c "$work/passwd" fusion pw-fusion 2>/dev/null
 mosquitto_passwd -b "$work/passwd" ap1 pw-ap1 2>/dev/null
@@ -51,24 +51,8 @@ topic write csipos/v1/lab/reports/AP1/#
 user ap2
 topic write csipos/v1/lab/reports/AP2/#
 ACL
-# Started as root, mosquitto would switch to its own user, which cannot read this directory.
-cat > "$work/mosquitto.conf" <<CONF
-user $(id -un)
-listener $port 127.0.0.1
-allow_anonymous false
-password_file $work/passwd
-acl_file $work/acl
-persistence true
-persistence_location $work/
-CONF
-mosquitto -c "$work/mosquitto.conf" > "$work/broker.log" 2>&1 &
-broker=$!
-for ((i = 0; i < 50; i++)); do
-  /usr/bin/python3 -c "import socket; socket.create_connection(('127.0.0.1', $port), 0.2)" 2>/dev/null && break
-  sleep 0.1
-done
-kill -0 "$broker" 2>/dev/null || fail "mosquitto did not start: $(cat "$work/broker.log")"
-grep -q "running" "$work/broker.log" || fail "mosquitto is not listening: $(cat "$work/broker.log")"
+start_mosquitto "$work" "allow_anonymous false" "password_file $work/passwd" "acl_file $work/acl" \
+  "persistence true" "persistence_location $work/" || fail "no broker"
 
 # An unauthenticated client is refused.
 set +e

@@ -113,6 +113,9 @@ class report_aligner {
     double last_heard_s = 0.0;
   };
   void hand_on(device_state& d, std::size_t index, double now_s, std::vector<aligned_set>& out);
+  // f(ap) for every expected AP until one returns false; whether all returned true.
+  template <typename F>
+  bool all_expected_aps(double now_s, F&& f) const;
   bool already_handed_on(device_state& d, const device_report& r, double now_s) const;
   // How long a handed-on packet's key marks its stragglers as late: 10 wait_s (a report later
   // than that is indistinguishable from a new packet with a recycled sequence number).

@@ -1,0 +1,23 @@
+# SPDX-License-Identifier: MIT
+# Sourced by the live system's test and benchmark: a mosquitto broker of their own on a free
+# loopback port. Sets `port` and `broker` (its pid; the caller's EXIT trap kills it).
+#   start_mosquitto DIR [config line ...]   (writes DIR/mosquitto.conf and DIR/broker.log)
+# Returns non-zero, the broker's log on stderr, when it does not come up within 5 s.
+start_mosquitto() {
+  local dir=$1
+  shift
+  port=$(/usr/bin/python3 -c "import socket; s = socket.socket(); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
+  # Started as root, mosquitto would switch to its own user, which cannot read the caller's files.
+  { echo "user $(id -un)"; echo "listener $port 127.0.0.1"; printf '%s\n' "$@"; } > "$dir/mosquitto.conf"
+  mosquitto -c "$dir/mosquitto.conf" > "$dir/broker.log" 2>&1 &
+  broker=$!
+  local i
+  for ((i = 0; i < 50; i++)); do
+    /usr/bin/python3 -c "import socket; socket.create_connection(('127.0.0.1', $port), 0.2)" 2>/dev/null && break
+    sleep 0.1
+  done
+  if ! kill -0 "$broker" 2>/dev/null || ! grep -q "running" "$dir/broker.log"; then
+    echo "mosquitto did not start: $(cat "$dir/broker.log")" >&2
+    return 1
+  fi
+}
