@@ -28,11 +28,13 @@ void add_fuse_command(CLI::App& app);
 void add_import_command(CLI::App& app);
 void add_match_command(CLI::App& app);
 void add_fusion_service_command(CLI::App& app);
+void add_export_nexmon_command(CLI::App& app);
 
 // csipos-model: the commands that need LibTorch.
 void add_train_command(CLI::App& app);
 void add_predict_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
+void add_agent_command(CLI::App& app);
 
 /// A command line that cannot work (a missing or contradictory option): run_cli reports it like
 /// CLI11's own parse errors, with exit status 2.

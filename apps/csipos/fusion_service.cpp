@@ -125,6 +125,7 @@ void run(const service_options& o) {
   if (mqtt.client_id.empty()) mqtt.client_id = fmt::format("csipos-fusion-{}", o.site);
 
   report_queue queue(static_cast<std::size_t>(o.queue));
+  std::atomic<bool> connected{true};
   live::mqtt_client client(
       mqtt,
       [&](std::string_view topic, std::span<const std::uint8_t> payload) {
@@ -135,8 +136,9 @@ void run(const service_options& o) {
         for (auto& t : got.report->tx) std::vector<float>().swap(t.map);
         queue.push(std::move(*got.report), now_s());
       },
-      [](std::string_view reason) {
-        if (!reason.empty()) fmt::print(stderr, "fusion-service: broker: {}; reconnecting\n", reason);
+      [&](std::string_view reason) {
+        connected.store(reason.empty());
+        if (!reason.empty()) fmt::print(stderr, "fusion-service: broker: {}; reconnecting (packets wait meanwhile)\n", reason);
       });
   client.connect();
   const auto filter = fmt::format("csipos/v1/{}/reports/#", o.site);
@@ -160,6 +162,9 @@ void run(const service_options& o) {
   std::uint64_t published = 0, out_of_order = 0;
   std::vector<std::string> expected;
   double last_report = now_s(), last_stats = now_s(), last_prune = now_s();
+  // The aligner's clock stands still while the broker is away: the reports queued at the
+  // agents arrive after it returns, and a packet must not give up on its APs meanwhile.
+  double paused_s = 0.0, last_tick = now_s();
   std::optional<double> first_report, last_position;  // for the throughput line at exit
   const double tick = std::min(0.05, std::max(0.001, o.align.wait_s / 4));
   const auto publish_one = [&](const live::aligned_set& set) {
@@ -172,7 +177,7 @@ void run(const service_options& o) {
       if (it == trackers.end() || it->second.tracker.num_dims() != fix.dims) {
         it = trackers.insert_or_assign(set.device, track{live::position_tracker(o.track, fix.dims), 0.0}).first;
       }
-      it->second.last_update_s = now_s();
+      it->second.last_update_s = now_s() - paused_s;
       const auto d = static_cast<std::size_t>(fix.dims);
       const auto step = it->second.tracker.update(t, std::span<const double>(fix.fused.data(), d),
                                                   std::span<const double>(fix.covariance.data(), d * d),
@@ -202,21 +207,27 @@ void run(const service_options& o) {
   while (!stop_requested.load()) {
     auto batch = queue.take(tick);
     const double now = now_s();
+    if (!connected.load()) {
+      paused_s += now - last_tick;
+      last_report = now;  // an outage is not idleness (--idle-exit)
+    }
+    last_tick = now;
+    const double clock = now - paused_s;
     if (!batch.empty()) {
       last_report = now;
       if (!first_report) first_report = batch.front().second;
     }
-    for (auto& [report, arrived] : batch) aligner.add(std::move(report), arrived, sets);
-    aligner.expire(now, sets);
+    for (auto& [report, arrived] : batch) aligner.add(std::move(report), arrived - paused_s, sets);
+    aligner.expire(clock, sets);
     publish_sets(sets);
-    if (const auto e = aligner.expected_aps(now); e != expected) {
+    if (const auto e = aligner.expected_aps(clock); e != expected) {
       if (!expected.empty()) {
         fmt::print(stderr, "fusion-service: now fusing {} AP(s): {} (was {})\n", e.size(), fmt::join(e, ", "), fmt::join(expected, ", "));
       }
       expected = e;
     }
     if (now - last_prune >= 1.0) {  // trackers of devices silent as long as the aligner forgets them
-      std::erase_if(trackers, [&](const auto& t) { return now - t.second.last_update_s > o.align.device_timeout_s; });
+      std::erase_if(trackers, [&](const auto& t) { return clock - t.second.last_update_s > o.align.device_timeout_s; });
       last_prune = now;
     }
     if (o.stats_every_s > 0 && now - last_stats >= o.stats_every_s) {
@@ -226,8 +237,8 @@ void run(const service_options& o) {
     if (o.idle_exit_s > 0 && now - last_report >= o.idle_exit_s) break;
   }
   // Shutdown: what arrived, then every packet still waiting, then the broker's acknowledgements.
-  for (auto& [report, arrived] : queue.take(0.0)) aligner.add(std::move(report), arrived, sets);
-  aligner.flush(now_s(), sets);
+  for (auto& [report, arrived] : queue.take(0.0)) aligner.add(std::move(report), arrived - paused_s, sets);
+  aligner.flush(now_s() - paused_s, sets);
   publish_sets(sets);
   const bool drained = client.drain(5.0);
   client.disconnect();

@@ -17,7 +17,7 @@
 
 namespace {
 
-constexpr std::array<std::string_view, 3> model_commands{"train", "predict", "experiment"};
+constexpr std::array<std::string_view, 4> model_commands{"train", "predict", "experiment", "agent"};
 
 // The csipos-model executable next to this one: /proc/self/exe is the real file; without /proc,
 // argv[0] when it names a path; else there is none to find (empty).
@@ -65,6 +65,8 @@ int main(int argc, char** argv) {
   app.add_subcommand("experiment", "train, fuse and evaluate the paper's methods; write a report");
   csipos::app::add_import_command(app);
   csipos::app::add_match_command(app);
+  csipos::app::add_export_nexmon_command(app);
+  app.add_subcommand("agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT");
   csipos::app::add_fusion_service_command(app);
   return csipos::app::run_cli(app, argc, argv);
 }

@@ -139,9 +139,13 @@ void covariance(const grid& g, std::span<const float> pmf, std::span<double> cov
   std::fill(cov.begin(), cov.end(), 0.0);
   for (std::size_t k = 0; k < pmf.size(); ++k) {
     for (std::size_t a = 0; a < d; ++a)
-      for (std::size_t b = 0; b < d; ++b)
+      for (std::size_t b = a; b < d; ++b)
         cov[a * d + b] += pmf[k] * (g.points[k * d + a] - mean[a]) * (g.points[k * d + b] - mean[b]);
   }
+  // The lower triangle is the upper one: exactly symmetric (summed separately, p x_a x_b and
+  // p x_b x_a round differently, and a report's covariance must be symmetric).
+  for (std::size_t a = 0; a < d; ++a)
+    for (std::size_t b = 0; b < a; ++b) cov[a * d + b] = cov[b * d + a];
 }
 
 void map_moments(const grid& g, std::span<const float> pmf, std::span<double> x_hat, std::span<double> variance) {

@@ -109,6 +109,27 @@ std::vector<std::uint8_t> encode_nexmon_payload(const nexmon_header& h, std::spa
   return b;
 }
 
+std::vector<std::vector<std::uint8_t>> encode_nexmon_row(std::span<const cf32> csi, int num_rx, int num_tx, nexmon_header h,
+                                                         const nexmon_options& o) {
+  if (num_rx < 1 || num_tx < 1 || csi.size() % static_cast<std::size_t>(num_rx * num_tx) != 0) {
+    raise("Nexmon row: {} CSI values are not W x {} x {}", csi.size(), num_rx, num_tx);
+  }
+  const auto mr = static_cast<std::size_t>(num_rx), mt = static_cast<std::size_t>(num_tx);
+  const std::size_t w = csi.size() / (mr * mt);
+  std::vector<cf32> raw(w);
+  std::vector<std::vector<std::uint8_t>> out;
+  out.reserve(mr * mt);
+  for (std::size_t r = 0; r < mr; ++r) {
+    for (std::size_t t = 0; t < mt; ++t) {
+      // Centred index i holds subcarrier i - W/2: raw word k = (i + W/2) mod W (fftshift back).
+      for (std::size_t i = 0; i < w; ++i) raw[(i + w / 2) % w] = csi[(i * mr + r) * mt + t];
+      h.core = static_cast<int>(r), h.stream = static_cast<int>(t);
+      out.push_back(encode_nexmon_payload(h, raw, o));
+    }
+  }
+  return out;
+}
+
 std::vector<std::uint8_t> nexmon_udp_frame(std::span<const std::uint8_t> payload) {
   if (payload.size() > 65535 - 28) raise("Nexmon UDP frame: a {}-byte payload does not fit a datagram", payload.size());
   std::vector<std::uint8_t> f;

@@ -91,9 +91,13 @@ locator::locator(std::vector<trained_model> models, const io::dataset_header& he
 
 locator::~locator() = default;
 
-void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::span<double> variance) {
-  const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(num_dims_), b_count = nets_.size();
-  CSIPOS_CHECK(x.size() == n * d && variance.size() == n * d);
+const trained_model& locator::network(std::size_t b) const {
+  CSIPOS_CHECK(b < nets_.size());
+  return nets_[b]->model;
+}
+
+void locator::run_networks(const io::dataset_chunk& chunk) {
+  const std::size_t n = chunk.num_samples;
   // The networks run side by side, each on one thread: a batch-1 pass is a chain of small
   // GEMVs, and splitting each of them across threads costs more in fork/join barriers (24 per
   // sample for four networks) than it gains. A single network gets all the threads.
@@ -128,6 +132,46 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
     slot.out.resize(n * slot.dense.num_outputs());
     slot.dense.forward(input, n, slot.out, inner);
   }
+}
+
+void locator::estimate(const io::dataset_chunk& chunk, estimates& out, bool with_maps) {
+  const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(num_dims_), b_count = nets_.size();
+  const std::size_t k = nets_[0]->model.grid.size();
+  if (with_maps) {
+    for (const auto& slot : nets_) {
+      if (slot->model.spec.network.output != nn::output_kind::probmap || slot->model.grid.points != nets_[0]->model.grid.points) {
+        raise("locator: maps need every network to be a probability map on one grid");
+      }
+    }
+  }
+  run_networks(chunk);
+  out.means.assign(n * b_count * d, 0.0);
+  out.covariances.assign(n * b_count * d * d, 0.0);
+  out.usable.assign(n, 1);
+  out.maps.assign(with_maps ? n * b_count * k : 0, 0.0f);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t b = 0; b < b_count; ++b) out.usable[i] = out.usable[i] && nets_[b]->rows.keep[i];
+    if (!out.usable[i]) continue;
+    for (std::size_t b = 0; b < b_count; ++b) {
+      const auto& slot = *nets_[b];
+      const std::size_t outputs = slot.dense.num_outputs();
+      const std::span<const float> o(slot.out.data() + i * outputs, outputs);
+      const std::span<double> mean(out.means.data() + (i * b_count + b) * d, d);
+      if (slot.model.spec.network.output == nn::output_kind::probmap) {
+        grid::expected_location(slot.model.grid, o, mean);
+        grid::covariance(slot.model.grid, o, std::span<double>(out.covariances.data() + (i * b_count + b) * d * d, d * d));
+        if (with_maps) std::copy(o.begin(), o.end(), out.maps.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * k));
+      } else {
+        for (std::size_t a = 0; a < d; ++a) mean[a] = o[a];
+      }
+    }
+  }
+}
+
+void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::span<double> variance) {
+  const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(num_dims_), b_count = nets_.size();
+  CSIPOS_CHECK(x.size() == n * d && variance.size() == n * d);
+  run_networks(chunk);
   const std::size_t k = nets_[0]->model.grid.size();
   auto& means = means_;
   auto& variances = variances_;

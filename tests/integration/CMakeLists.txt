@@ -30,6 +30,10 @@ if(CSIPOS_BUILD_APPS)
   add_test(NAME live_fusion_service
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_fusion_service_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(live_fusion_service PROPERTIES LABELS "integration;live;torch" TIMEOUT 300 SKIP_RETURN_CODE 77)
+  # Nexmon UDP frames -> two agents -> broker -> service, with an agent and the broker restarted.
+  add_test(NAME live_agents
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_agents_test.sh $<TARGET_FILE:csipos>)
+  set_tests_properties(live_agents PROPERTIES LABELS "integration;live;torch" TIMEOUT 400 SKIP_RETURN_CODE 77)
   add_test(NAME cli_data_safety
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_data_safety_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(cli_data_safety PROPERTIES LABELS "integration;io;torch" TIMEOUT 600)

@@ -21,3 +21,17 @@ start_mosquitto() {
     return 1
   fi
 }
+
+# Starts the broker of DIR again on the same port and configuration (after it was stopped).
+restart_mosquitto() {
+  local dir=$1
+  mosquitto -c "$dir/mosquitto.conf" >> "$dir/broker.log" 2>&1 &
+  broker=$!
+  local i
+  for ((i = 0; i < 50; i++)); do
+    /usr/bin/python3 -c "import socket; socket.create_connection(('127.0.0.1', $port), 0.2)" 2>/dev/null && return 0
+    sleep 0.1
+  done
+  echo "mosquitto did not restart: $(tail -5 "$dir/broker.log")" >&2
+  return 1
+}

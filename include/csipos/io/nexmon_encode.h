@@ -38,6 +38,14 @@ std::uint16_t nexmon_chanspec(int channel, double bandwidth_hz);
 std::vector<std::uint8_t> encode_nexmon_payload(const nexmon_header& header, std::span<const cf32> csi_raw_order,
                                                 const nexmon_options& options);
 
+/// The num_rx x num_tx payloads of one dataset row `csi_wrt` [W, MR, MT] (centred subcarrier
+/// order, io/dataset.h): one per (RX core r, spatial stream t), core-major as the firmware
+/// sends them, each with `header`'s MAC, sequence and chanspec (its core and stream are set
+/// here). The inverse of nexmon_grouper: the grouper turns them back into the row, quantised to
+/// the chip's format.
+std::vector<std::vector<std::uint8_t>> encode_nexmon_row(std::span<const cf32> csi_wrt, int num_rx, int num_tx,
+                                                         nexmon_header header, const nexmon_options& options);
+
 /// An Ethernet II / IPv4 / UDP frame (to port 5500 from 5500, 10.10.10.10 -> 255.255.255.255,
 /// as nexmon_csi sends) around a payload.
 std::vector<std::uint8_t> nexmon_udp_frame(std::span<const std::uint8_t> payload);

@@ -11,6 +11,7 @@
 #include "csipos/model/model.h"
 #include "csipos/nn/dense_network.h"
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -44,7 +45,24 @@ class locator {
   /// threads inside, config.threads).
   void locate(const io::dataset_chunk& chunk, std::span<double> x, std::span<double> variance);
 
+  /// What each network concluded about each row of `chunk`, before fusion: the live agent's
+  /// report (live/report_message.h). Means [n, B, D] and covariance matrices [n, B, D, D]
+  /// (Eqs. expectedlocation, covariancematrix; a coordinate network's covariance is 0), rows
+  /// some network cannot use marked in `usable` [n]; with `with_maps` the maps [n, B, K] too
+  /// (every network a probability map on one grid; throws otherwise).
+  struct estimates {
+    std::vector<double> means, covariances;
+    std::vector<std::uint8_t> usable;
+    std::vector<float> maps;
+  };
+  void estimate(const io::dataset_chunk& chunk, estimates& out, bool with_maps);
+  /// The b-th network (in the order given to the constructor).
+  const trained_model& network(std::size_t b) const;
+
  private:
+  /// Features and every network's forward pass on `chunk` (into each slot's out and keep).
+  void run_networks(const io::dataset_chunk& chunk);
+
   struct network_slot;
   struct shared_features;
   std::vector<std::unique_ptr<network_slot>> nets_;

@@ -251,6 +251,24 @@ TEST(grid, covariance_of_a_two_point_map_has_the_closed_form) {
   EXPECT_NEAR(cov[3], 0.0, 1e-7);
 }
 
+// Exactly symmetric for any map (a live report's covariance is checked for it): p x_a x_b and
+// p x_b x_a, summed apart, would differ in the last bits.
+TEST(grid, covariance_is_exactly_symmetric) {
+  const double lo[3] = {0.1, -0.3, 0.2}, hi[3] = {3.7, 2.9, 1.3};
+  const int counts[3] = {7, 5, 3};
+  const grid g = make_regular_grid(lo, hi, counts);
+  std::vector<float> p(g.size());
+  for (std::size_t k = 0; k < p.size(); ++k) p[k] = static_cast<float>(1 + (k * 7919) % 13) / 7.0f;
+  float sum = 0;
+  for (const float x : p) sum += x;
+  for (auto& x : p) x /= sum;
+  double cov[9];
+  covariance(g, p, cov);
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) EXPECT_EQ(cov[a * 3 + b], cov[b * 3 + a]) << a << b;
+  EXPECT_GT(cov[1] * cov[1] + cov[2] * cov[2] + cov[5] * cov[5], 0.0);  // off-diagonal terms exist
+}
+
 TEST(grid, construction_errors_name_the_problem) {
   auto expect_error = [](auto f, const char* text) {
     EXPECT_THAT(f, testing::ThrowsMessage<error>(testing::HasSubstr(text)));

@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: MIT
+#include "csipos/core/error.h"
 #include "csipos/core/rng.h"
 #include "csipos/io/nexmon_encode.h"
 #include "csipos/io/nexmon_grouper.h"
@@ -93,6 +94,41 @@ TEST(nexmon_grouper, counts_what_it_cannot_use_and_expires_stale_packets) {
   EXPECT_TRUE(two.report().dropped.empty());
   two.expire(6.5, 1.0);
   EXPECT_EQ(two.report().dropped.at("incomplete (core, stream) group"), 1u);
+}
+
+// encode_nexmon_row is the grouper's inverse: a row of values the chip can represent (decoded
+// from random words) comes back bit for bit, untrained tones zero; others to the chip's rounding.
+TEST(nexmon_grouper, takes_back_the_row_encode_nexmon_row_wrote) {
+  const auto n = vht_numerology(80e6, 5.21e9);
+  const int mr = 3, mt = 2;
+  const std::size_t w = 256;
+  rng r(11);
+  std::vector<cf32> row(w * mr * mt);
+  for (auto& x : row) x = decode_nexmon_float_4366c0(static_cast<std::uint32_t>(r()));
+  std::vector<std::uint8_t> trained(w, 0);
+  for (const int i : n.used_subcarriers) trained[static_cast<std::size_t>(i)] = 1;
+  nexmon_header h;
+  h.source_mac = {2, 0, 0, 0, 0, 9};
+  h.sequence = 4095;
+  h.chanspec = nexmon_chanspec(42, 80e6);
+  const nexmon_options o{.chip = nexmon_chip::bcm4366c0};
+  const auto payloads = encode_nexmon_row(row, mr, mt, h, o);
+  ASSERT_EQ(payloads.size(), static_cast<std::size_t>(mr * mt));
+  nexmon_grouper g(n, mr, mt, o);
+  std::optional<nexmon_row> got;
+  for (std::size_t k = 0; k < payloads.size(); ++k) {
+    got = g.add(payloads[k], 5.0);
+    ASSERT_EQ(got.has_value(), k + 1 == payloads.size()) << k;
+  }
+  EXPECT_EQ(got->sequence, 4095);
+  EXPECT_EQ(got->source_mac, h.source_mac);
+  for (std::size_t i = 0; i < w; ++i) {
+    for (std::size_t s = 0; s < static_cast<std::size_t>(mr * mt); ++s) {
+      const std::size_t k = i * mr * mt + s;
+      ASSERT_EQ(got->csi[k], trained[i] ? row[k] : cf32{}) << i << " " << s;
+    }
+  }
+  EXPECT_THROW(encode_nexmon_row(std::span<const cf32>(row).first(w * mr * mt - 1), mr, mt, h, o), error);
 }
 
 }  // namespace

@@ -1,0 +1,362 @@
+// SPDX-License-Identifier: MIT
+// csipos agent --site S --ap NAME --model tx0.ckpt [--model tx1.ckpt ...]
+//              [--listen 0.0.0.0:5500 | --replay ap.pcap [--rate 1.0]] [--maps] [MQTT options]
+// One AP of the live system (issue 15): its Nexmon CSI frames (UDP from nexmon_csi, or a
+// capture replayed) grouped into packets (io/nexmon_grouper.h), each packet through the AP's
+// per-TX networks in their Torch-free form (model/locator.h), and one report per packet and
+// device published to csipos/v1/<site>/reports/<ap>/<device> (QoS 1, live/report_message.h):
+// the device is its MAC address as 12 lowercase hex digits. SIGTERM or SIGINT (and the end of a
+// replay) waits for the broker's acknowledgements and exits 0. Runs in csipos-model: reading a
+// checkpoint needs LibTorch; the networks then run without it.
+#include "commands.h"
+#include "field_options.h"
+#include "csipos/core/error.h"
+#include "csipos/core/heap_policy.h"
+#include "csipos/io/nexmon_grouper.h"
+#include "csipos/io/nexmon_import.h"
+#include "csipos/io/pcap_reader.h"
+#include "csipos/live/mqtt_client.h"
+#include "csipos/live/report_message.h"
+#include "csipos/model/checkpoint.h"
+#include "csipos/model/locator.h"
+
+#include <arpa/inet.h>
+#include <fmt/format.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <set>
+#include <thread>
+
+namespace csipos::app {
+namespace {
+
+/// What an agent does besides its MQTT connection (mqtt_config).
+struct agent_config {
+  /// The site and this AP's name in the topics (live::valid_name).
+  std::string site, ap;
+  /// Live input: the UDP address nexmon_csi sends to, "HOST:PORT".
+  std::string listen = "0.0.0.0:5500";
+  /// Replay input instead: a pcap of the frames, at `rate` times its recorded speed (0: as fast
+  /// as the agent can).
+  std::string replay;
+  double rate = 1.0;
+  /// UDP destination port of the frames in a replayed capture.
+  int udp_port = 5500;
+  /// The chip's number format (io/nexmon.h).
+  std::string chip = "4366c0";
+  bool q_before_i = false;
+  /// Transmitters to report (MAC addresses); empty: every one heard.
+  std::vector<std::string> devices;
+  /// A packet whose (core, stream) frames are not all in after this long is dropped [s].
+  double max_frame_age_s = 0.05;
+  /// Send each network's map too (K floats per TX: larger messages).
+  bool maps = false;
+  /// Threads for features and networks.
+  int threads = 1;
+  /// Inference weights: f32 or f16 (nn/dense_network.h).
+  std::string precision = "f32";
+  /// Exit after this long without a frame [s] (0: run until SIGTERM).
+  double idle_exit_s = 0.0;
+};
+
+template <typename Visitor, typename Config>
+  requires std::is_same_v<std::remove_const_t<Config>, agent_config>
+void visit_fields(Visitor& v, Config& c) {
+  v.field("listen", c.listen, {.flag = "--listen", .help = "UDP address of the CSI frames (HOST:PORT)"});
+  v.field("replay", c.replay, {.flag = "--replay", .help = "read the frames from this capture instead (pcap)"});
+  v.field("rate", c.rate, {.flag = "--rate", .help = "--replay: times the recorded speed (0: as fast as possible)", .min = 0.0});
+  v.field("udp_port", c.udp_port, {.flag = "--udp-port", .help = "--replay: UDP port of the CSI frames", .min = 1, .max = 65535});
+  v.field("chip", c.chip, {.flag = "--chip", .help = "Nexmon chip: 4339, 43455c0, 4358 or 4366c0"});
+  v.field("q_before_i", c.q_before_i, {.flag = "--q-before-i", .help = "int16 Q before I (43455c0 firmware before mid-2020)"});
+  v.field("devices", c.devices, {.flag = "--device", .help = "report only this transmitter (MAC; repeat)"});
+  v.field("max_frame_age_s", c.max_frame_age_s,
+          {.flag = "--max-frame-age", .help = "drop a packet still missing frames after this long [s]", .min = 0.0, .min_open = true});
+  v.field("maps", c.maps, {.flag = "--maps", .help = "send each network's probability map too"});
+  v.field("threads", c.threads, {.flag = "--threads", .help = "threads for features and networks", .min = 1, .max = 64});
+  v.field("precision", c.precision, {.flag = "--precision", .help = "inference weights: f32 or f16"});
+  v.field("idle_exit_s", c.idle_exit_s, {.flag = "--idle-exit", .help = "exit after this long without a frame [s] (0: never)", .min = 0.0});
+}
+
+std::atomic<bool> stop_requested{false};
+extern "C" void request_stop(int) { stop_requested.store(true); }
+
+double steady_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+double epoch_s() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
+
+std::string device_name(const std::array<std::uint8_t, 6>& mac) {
+  return fmt::format("{:02x}{:02x}{:02x}{:02x}{:02x}{:02x}", mac[0], mac[1], mac[2], mac[3], mac[4], mac[5]);
+}
+
+// FNV-1a over the checkpoints' bytes, in order: the reports' model id, so the service (and a
+// log) can tell which models produced them.
+std::uint64_t models_id(const std::vector<std::string>& files) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (const auto& f : files) {
+    std::ifstream in(f, std::ios::binary);
+    for (std::istreambuf_iterator<char> it(in), end; it != end; ++it) {
+      h ^= static_cast<std::uint8_t>(*it);
+      h *= 1099511628211ull;
+    }
+  }
+  return h;
+}
+
+// The dataset shape the AP's networks read: the models' OFDM grid and antennas at their AP.
+// Other APs' CSI is never read (each network selects its AP), so they get a 1 x 1 placeholder.
+io::dataset_header header_of(const std::vector<model::trained_model>& models, const std::vector<std::string>& files) {
+  const auto& m0 = models.front();
+  for (std::size_t k = 0; k < models.size(); ++k) {
+    const auto& m = models[k];
+    if (!m.spec.input.ap) raise("agent: '{}' stacks every AP's features; an agent runs one AP's networks", files[k]);
+    if (*m.spec.input.ap != *m0.spec.input.ap || m.num_subcarriers != m0.num_subcarriers ||
+        m.used_subcarriers != m0.used_subcarriers || m.num_rx != m0.num_rx || m.num_tx != m0.num_tx ||
+        m.grid.num_dims != m0.grid.num_dims) {
+      raise("agent: '{}' (AP {}, W = {}, {} x {} antennas) and '{}' (AP {}, W = {}, {} x {}) are not networks of one AP", files[0],
+            *m0.spec.input.ap + 1, m0.num_subcarriers, m0.num_rx, m0.num_tx, files[k], *m.spec.input.ap + 1, m.num_subcarriers,
+            m.num_rx, m.num_tx);
+    }
+  }
+  io::dataset_header h;
+  h.numerology = vht_numerology(m0.num_subcarriers * 312.5e3);
+  h.numerology.used_subcarriers = m0.used_subcarriers;
+  h.num_dims = m0.grid.num_dims;
+  h.aps.resize(static_cast<std::size_t>(m0.num_aps), io::ap_info{.name = "other", .num_rx = 1, .num_tx = 1, .position_m = {}});
+  auto& ap = h.aps.at(static_cast<std::size_t>(*m0.spec.input.ap));
+  ap = io::ap_info{.name = "this", .num_rx = m0.num_rx, .num_tx = m0.num_tx, .position_m = {}};
+  return h;
+}
+
+// Where the frames come from: a UDP socket, or a capture replayed on the recorded clock.
+class frame_source {
+ public:
+  struct frame {
+    std::span<const std::uint8_t> payload;
+    double time_s = 0.0;  // capture time: the pcap's, or arrival (seconds since the epoch)
+  };
+  explicit frame_source(const agent_config& c) : config_(c) {
+    if (!c.replay.empty()) {
+      pcap_.emplace(c.replay);
+      return;
+    }
+    const auto colon = c.listen.rfind(':');
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    int port = 0;
+    try {
+      port = colon == std::string::npos ? -1 : std::stoi(c.listen.substr(colon + 1));
+    } catch (const std::exception&) {
+      port = -1;
+    }
+    if (port < 1 || port > 65535 || inet_pton(AF_INET, c.listen.substr(0, colon).c_str(), &addr.sin_addr) != 1) {
+      usage("--listen '{}': must be IPV4-ADDRESS:PORT, e.g. 0.0.0.0:5500", c.listen);
+    }
+    addr.sin_port = htons(static_cast<std::uint16_t>(port));
+    fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    if (fd_ < 0) raise("agent: cannot open a UDP socket: {}", std::strerror(errno));
+    const int one = 1, buffer = 8 << 20;
+    ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    ::setsockopt(fd_, SOL_SOCKET, SO_BROADCAST, &one, sizeof one);
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);  // bursts while a packet is processed
+    if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
+      const int e = errno;
+      ::close(fd_);
+      raise("agent: cannot listen on UDP {}: {}", c.listen, std::strerror(e));
+    }
+    buffer_.resize(65536);
+  }
+  ~frame_source() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  frame_source(const frame_source&) = delete;
+  frame_source& operator=(const frame_source&) = delete;
+
+  /// The next frame; nullopt when none came within timeout_s (live) or the capture ended
+  /// (replay: then ended() is true).
+  std::optional<frame> next(double timeout_s) {
+    if (pcap_) return next_replayed();
+    pollfd p{.fd = fd_, .events = POLLIN, .revents = 0};
+    if (::poll(&p, 1, static_cast<int>(timeout_s * 1000)) <= 0) return std::nullopt;
+    const auto got = ::recv(fd_, buffer_.data(), buffer_.size(), 0);
+    if (got < 0) return std::nullopt;
+    return frame{std::span<const std::uint8_t>(buffer_.data(), static_cast<std::size_t>(got)), epoch_s()};
+  }
+  bool ended() const { return ended_; }
+
+ private:
+  std::optional<frame> next_replayed() {
+    while (auto packet = pcap_->next()) {
+      const auto udp = io::udp_in_packet(pcap_->link_type(), packet->bytes);
+      if (!udp || udp->destination_port != config_.udp_port) continue;
+      if (config_.rate > 0) {  // the recorded clock, scaled
+        if (!first_) first_ = std::pair{packet->time_s, steady_s()};
+        const double due = first_->second + (packet->time_s - first_->first) / config_.rate;
+        while (!stop_requested.load()) {
+          const double wait = due - steady_s();
+          if (wait <= 0) break;
+          std::this_thread::sleep_for(std::chrono::duration<double>(std::min(wait, 0.05)));
+        }
+      }
+      return frame{udp->payload, packet->time_s};
+    }
+    ended_ = true;
+    return std::nullopt;
+  }
+
+  const agent_config& config_;
+  std::optional<io::pcap_reader> pcap_;
+  std::optional<std::pair<double, double>> first_;  // (capture time, steady time) of the first frame
+  int fd_ = -1;
+  std::vector<std::uint8_t> buffer_;
+  bool ended_ = false;
+};
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::string>& model_files) {
+  use_reusable_heap();  // the allocator settings measured for batch-1 inference (core/heap_policy.h)
+  if (!live::valid_name(c.site)) usage("--site '{}': 1..64 printable characters without '/', '+', '#' or spaces", c.site);
+  if (!live::valid_name(c.ap)) usage("--ap '{}': 1..64 printable characters without '/', '+', '#' or spaces", c.ap);
+  std::set<std::array<std::uint8_t, 6>> devices;
+  for (const auto& d : c.devices) devices.insert(io::mac_from_string(d));
+  const io::nexmon_options decode{.chip = io::nexmon_chip_from_string(c.chip), .q_before_i = c.q_before_i};
+
+  std::vector<model::trained_model> models;
+  for (const auto& f : model_files) models.push_back(model::load_model(f));
+  const auto header = header_of(models, model_files);
+  const std::size_t ap = static_cast<std::size_t>(*models.front().spec.input.ap);
+  const int num_rx = models.front().num_rx, num_tx = models.front().num_tx;
+  std::vector<int> tx;  // each network's TX antenna in the report (all-TX networks: 0)
+  for (const auto& m : models) tx.push_back(m.spec.input.tx.value_or(0));
+  model::locator_config lc;
+  lc.precision = nn::weight_precision_from_string(c.precision);
+  lc.threads = c.threads;
+  model::locator locator(std::move(models), header, lc);
+  const std::uint64_t model_id = models_id(model_files);
+  io::nexmon_grouper grouper(header.numerology, num_rx, num_tx, decode);
+  frame_source source(c);
+
+  if (mqtt.client_id.empty()) mqtt.client_id = fmt::format("csipos-agent-{}-{}", c.site, c.ap);
+  live::mqtt_client client(mqtt, {}, [&](std::string_view reason) {
+    if (!reason.empty()) fmt::print(stderr, "agent {}: broker: {}; reconnecting\n", c.ap, reason);
+  });
+  client.connect();
+  struct sigaction stop{};
+  stop.sa_handler = request_stop;
+  sigemptyset(&stop.sa_mask);
+  sigaction(SIGTERM, &stop, nullptr);
+  sigaction(SIGINT, &stop, nullptr);
+  fmt::print(stderr, "agent {}: site '{}', AP {} of the models ({} network{}, {} x {} antennas, W = {}), {}, broker {}:{}\n", c.ap,
+             c.site, ap + 1, tx.size(), tx.size() == 1 ? "" : "s", num_rx, num_tx, header.numerology.num_subcarriers,
+             c.replay.empty() ? "listening on UDP " + c.listen : fmt::format("replaying '{}' at {}x", c.replay, c.rate), mqtt.host,
+             mqtt.port);
+
+  auto chunk = io::make_chunk(header, 1);
+  model::locator::estimates est;
+  const auto d = static_cast<std::size_t>(header.num_dims), b_count = tx.size();
+  std::uint64_t published = 0, unusable = 0, other_devices = 0;
+  std::map<std::string, std::uint64_t> failures;
+  std::vector<double> latency_s;  // packet complete -> report queued, per packet
+  double last_frame = steady_s(), last_expiry = steady_s(), frames_clock_s = 0.0;
+  while (!stop_requested.load()) {
+    const auto frame = source.next(0.02);
+    const double now = steady_s();
+    if (frame) {
+      last_frame = now;
+      if (auto row = grouper.add(frame->payload, frame->time_s)) {
+        if (!devices.empty() && !devices.contains(row->source_mac)) {
+          ++other_devices;
+        } else {
+          const double start = steady_s();
+          std::copy(row->csi.begin(), row->csi.end(), chunk.csi[ap].begin());
+          try {
+            locator.estimate(chunk, est, c.maps);
+            if (!est.usable[0]) {
+              ++unusable;
+            } else {
+              live::device_report r{.site = c.site, .ap = c.ap, .device = device_name(row->source_mac), .time_s = row->time_s,
+                                    .sequence = row->sequence, .model_id = model_id, .dims = static_cast<int>(d), .tx = {}};
+              const std::size_t k = c.maps ? est.maps.size() / b_count : 0;
+              for (std::size_t b = 0; b < b_count; ++b) {
+                live::tx_estimate t{.tx = tx[b],
+                                    .mean = std::vector<double>(est.means.begin() + static_cast<std::ptrdiff_t>(b * d),
+                                                                est.means.begin() + static_cast<std::ptrdiff_t>((b + 1) * d)),
+                                    .covariance = std::vector<double>(est.covariances.begin() + static_cast<std::ptrdiff_t>(b * d * d),
+                                                                      est.covariances.begin() + static_cast<std::ptrdiff_t>((b + 1) * d * d)),
+                                    .map = {}};
+                if (k > 0) t.map.assign(est.maps.begin() + static_cast<std::ptrdiff_t>(b * k), est.maps.begin() + static_cast<std::ptrdiff_t>((b + 1) * k));
+                r.tx.push_back(std::move(t));
+              }
+              client.publish(live::report_topic(c.site, c.ap, r.device), live::encode_report(r), 1);
+              ++published;
+              if (latency_s.size() < (1u << 22)) latency_s.push_back(steady_s() - start);
+            }
+          } catch (const error& e) {  // a packet that cannot be reported (a non-finite map) is counted, not fatal
+            ++failures[e.what()];
+          }
+        }
+      }
+    } else if (source.ended()) {
+      break;
+    }
+    // Live frames carry arrival times (epoch); replayed ones the capture's, so a replay expires
+    // packets on its own clock.
+    if (frame) frames_clock_s = frame->time_s;
+    if (now - last_expiry >= 0.01) {
+      grouper.expire(c.replay.empty() ? epoch_s() : frames_clock_s, c.max_frame_age_s);
+      last_expiry = now;
+    }
+    if (c.idle_exit_s > 0 && now - last_frame >= c.idle_exit_s) break;
+  }
+  const bool drained = client.drain(10.0);
+  client.disconnect();
+  const auto& g = grouper.report();
+  std::string dropped, notes;
+  for (const auto& [why, n] : g.dropped) dropped += fmt::format("{}{} {}", dropped.empty() ? " (dropped: " : ", ", n, why);
+  if (!dropped.empty()) dropped += ")";
+  for (const auto& [why, n] : failures) notes += fmt::format("; {} packets not reported: {}", n, why);
+  if (client.refused_publishes() > 0) notes += fmt::format("; {} reports refused by the broker (its ACL?)", client.refused_publishes());
+  if (!drained) notes += fmt::format("; {} not acknowledged by the broker", client.in_flight());
+  fmt::print(stderr,
+             "agent {}: {} frames, {} packets{}; {} reports published, {} packets unusable (zero CSI), {} of other devices; "
+             "packet to report p50 {:.0f} us, p99 {:.0f} us{}\n",
+             c.ap, g.packets_read, g.rows_kept, dropped, published, unusable, other_devices, 1e6 * percentile(latency_s, 0.5),
+             1e6 * percentile(latency_s, 0.99), notes);
+}
+
+}  // namespace
+
+void add_agent_command(CLI::App& app) {
+  struct options {
+    agent_config agent;
+    live::mqtt_config mqtt;
+    std::vector<std::string> models;
+  };
+  auto o = std::make_shared<options>();
+  auto* cmd = app.add_subcommand("agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT");
+  cmd->add_option("--site", o->agent.site, "the site (the topics' <site>)")->required();
+  cmd->add_option("--ap", o->agent.ap, "this AP's name in the topics (the broker's ACL names it)")->required();
+  cmd->add_option("--model", o->models, "a checkpoint of this AP's networks (repeat: one per TX antenna)")->required();
+  cli_field_binder fields(*cmd);
+  visit_fields(fields, o->agent);
+  visit_fields(fields, o->mqtt);
+  cmd->callback([o] { run(o->agent, o->mqtt, o->models); });
+}
+
+}  // namespace csipos::app

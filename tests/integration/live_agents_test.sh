@@ -1,0 +1,179 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# The live system end to end on loopback (issue 15): a simulated two-AP campaign written as the
+# Nexmon UDP frames its APs would send (`csipos export-nexmon`), sent over UDP to two `csipos
+# agent`s (one per AP, each running its AP's two per-TX networks), their reports through
+# mosquitto (users, ACLs, persistence) to `csipos fusion-service`:
+#   1. the positions equal `csipos predict` + `csipos fuse` offline on the rows the frames carry;
+#   2. an agent killed and restarted: the service fuses the remaining AP meanwhile and says so;
+#   3. the broker restarted mid-run: no report lost or duplicated in the published positions.
+set -euo pipefail
+csipos=$1
+here=$(cd "$(dirname "$0")" && pwd)
+fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$here/mosquitto_support.sh"
+for tool in mosquitto mosquitto_passwd; do
+  command -v "$tool" >/dev/null || { echo "skipped: '$tool' is not installed (scripts/setup.sh installs mosquitto)"; exit 77; }
+done
+py=/usr/bin/python3
+work=$(mktemp -d)
+broker=
+pids=()
+cleanup() {
+  for p in "${pids[@]}" $broker; do kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+free_port() { $py -c "import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])"; }
+
+# Two APs, two TX antennas each: four small networks; the test rows as frames.
+"$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 300 --test 300 >/dev/null 2>&1
+for b in 0 1; do
+  for t in 0 1; do
+    "$csipos" train --train "$work/mp/train.h5" --out "$work/ap$b-tx$t.ckpt" --ap $b --tx $t --quiet \
+      --hidden 32 32 16 16 16 --epochs 2 --batch 32 --grid 6 --threads 2 >/dev/null 2>&1
+  done
+done
+"$csipos" export-nexmon --in "$work/mp/test.h5" --out-dir "$work/frames" > "$work/export.txt"
+grep -q "300 rows as 4800 Nexmon 4366c0 frames (2 AP captures" "$work/export.txt" || fail "export: $(cat "$work/export.txt")"
+# Offline, on the rows the frames carry (the chip's number format applied).
+for b in 0 1; do
+  for t in 0 1; do "$csipos" predict --model "$work/ap$b-tx$t.ckpt" --in "$work/frames/rows.h5" --out "$work/p$b$t.h5" >/dev/null; done
+done
+"$csipos" fuse --method gauss --pred "$work/p00.h5" --pred "$work/p01.h5" --pred "$work/p10.h5" --pred "$work/p11.h5" \
+  --out "$work/fused.h5" >/dev/null
+
+# The broker: an AP's agent writes only its own reports, the service reads reports and writes
+# positions; persistence on, so a restart keeps sessions and queued messages.
+for u in fusion ap1 ap2; do echo "pw-$u" > "$work/$u.pw"; done
+mosquitto_passwd -b -c "$work/passwd" fusion pw-fusion 2>/dev/null
+mosquitto_passwd -b "$work/passwd" ap1 pw-ap1 2>/dev/null
+mosquitto_passwd -b "$work/passwd" ap2 pw-ap2 2>/dev/null
+cat > "$work/acl" <<ACL
+user fusion
+topic read csipos/v1/lab/reports/#
+topic write csipos/v1/lab/positions/#
+user ap1
+topic write csipos/v1/lab/reports/AP1/#
+user ap2
+topic write csipos/v1/lab/reports/AP2/#
+ACL
+start_mosquitto "$work" "allow_anonymous false" "password_file $work/passwd" "acl_file $work/acl" \
+  "persistence true" "persistence_location $work/" || fail "no broker"
+udp1=$(free_port)
+udp2=$(free_port)
+
+agent() {  # agent N PHASE: AP N's agent on its UDP port, in the background; sets agent_pid
+  local n=$1 udp
+  udp=$([[ $n == 1 ]] && echo "$udp1" || echo "$udp2")
+  "$csipos" agent --site lab --ap "AP$n" --model "$work/ap$((n - 1))-tx0.ckpt" --model "$work/ap$((n - 1))-tx1.ckpt" \
+    --listen "127.0.0.1:$udp" --port "$port" --username "ap$n" --password-file "$work/ap$n.pw" --idle-exit 3 \
+    --threads 1 >> "$work/agent$n-$2.txt" 2>&1 &
+  agent_pid=$!
+  pids+=("$agent_pid")
+}
+service() {  # service PHASE OPTIONS...: in the background; sets service_pid
+  local phase=$1
+  shift
+  "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --no-track \
+    --client-id "fusion-$phase" --idle-exit 6 --positions-out "$work/pos-$phase.jsonl" "$@" 2> "$work/service-$phase.txt" &
+  service_pid=$!
+  pids+=("$service_pid")
+}
+wait_for() {  # wait_for FILE TEXT: until the file holds the text (10 s at most)
+  local i
+  for ((i = 0; i < 100; i++)); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.1; done
+  fail "'$1' never said '$2': $(cat "$1" 2>/dev/null)"
+}
+send() {  # send SPEED: every frame to the two agents
+  $py "$here/send_nexmon_frames.py" --speed "$1" "$work/frames/AP1.pcap=127.0.0.1:$udp1" "$work/frames/AP2.pcap=127.0.0.1:$udp2"
+}
+
+# 1. Frames -> agents -> broker -> service equals the offline result.
+service equal --aps AP1 AP2
+wait_for "$work/service-equal.txt" "listening on"
+agent 1 equal; a1=$agent_pid
+agent 2 equal; a2=$agent_pid
+wait_for "$work/agent1-equal.txt" "listening on UDP"
+wait_for "$work/agent2-equal.txt" "listening on UDP"
+send 20 >/dev/null   # 300 rows over 54 s of capture: 2.7 s
+wait "$a1" "$a2" "$service_pid" || fail "a process of phase 1 failed: $(cat "$work"/agent*-equal.txt "$work/service-equal.txt")"
+for n in 1 2; do
+  grep -q "agent AP$n: 2400 frames, 300 packets; 300 reports published" "$work/agent$n-equal.txt" ||
+    fail "agent $n: $(cat "$work/agent$n-equal.txt")"
+done
+grep -q "600 reports decoded, 0 rejected; 300 packets (300 with every AP, 0 missing some), 0 late, 0 duplicates" \
+  "$work/service-equal.txt" || fail "service: $(cat "$work/service-equal.txt")"
+$py - "$work" <<'PY'
+import json, sys
+import h5py, numpy as np
+w = sys.argv[1]
+pos = [json.loads(l) for l in open(f"{w}/pos-equal.jsonl")]
+with h5py.File(f"{w}/fused.h5") as f:
+    ref, rows = f["positions_est"][()], f["source_row"][()]
+assert len(pos) == 300 and sorted(p["sequence"] for p in pos) == list(range(300)), "not one position per packet"
+assert all(p["aps"] == ["AP1", "AP2"] and p["maps"] == 4 for p in pos), "a position without both APs' two maps"
+at = {int(r): k for k, r in enumerate(rows)}
+err = max(np.abs(np.array(p["position"]) - ref[at[p["sequence"]]]).max() for p in pos)
+# The agents run the networks' Torch-free form, csipos predict LibTorch's: float rounding apart.
+assert err < 1e-5, f"live positions differ from csipos predict + fuse by {err} m"
+print(f"UDP frames -> 2 agents -> broker -> service: 300 positions equal csipos predict + fuse to {err:.1e} m")
+PY
+
+# 2. AP2's agent killed mid-run and restarted: the service goes on with AP1 and says so.
+service kill --ap-timeout 0.5
+wait_for "$work/service-kill.txt" "listening on"
+agent 1 kill; a1=$agent_pid
+agent 2 kill; a2=$agent_pid
+wait_for "$work/agent2-kill.txt" "listening on UDP"
+send 4 >/dev/null & sender=$!   # 13 s
+pids+=("$sender")
+sleep 4
+kill -9 "$a2"
+wait "$a2" 2>/dev/null || true
+sleep 3
+agent 2 kill; a2=$agent_pid
+wait "$sender" "$a1" "$a2" "$service_pid" || fail "a process of phase 2 failed: $(cat "$work"/*-kill.txt)"
+wait_for "$work/service-kill.txt" "now fusing 1 AP(s): AP1 (was AP1, AP2)"
+grep -q "now fusing 2 AP(s): AP1, AP2 (was AP1)" "$work/service-kill.txt" || fail "AP2 never came back: $(cat "$work/service-kill.txt")"
+$py - "$work" <<'PY'
+import json, sys
+pos = [json.loads(l) for l in open(f"{sys.argv[1]}/pos-kill.jsonl")]
+alone = [p["sequence"] for p in pos if p["aps"] == ["AP1"]]
+both = [p["sequence"] for p in pos if p["aps"] == ["AP1", "AP2"]]
+assert len(alone) >= 20 and both and max(both) > max(alone) and min(both) < min(alone), (len(alone), len(both))
+assert len(set(p["sequence"] for p in pos)) == len(pos) == 300, "a packet lost or fused twice"
+print(f"agent AP2 killed and restarted: {len(alone)} of 300 packets fused from AP1 alone, the rest from both")
+PY
+
+# 3. The broker restarted mid-run: QoS 1 and persistent sessions lose and duplicate nothing.
+service restart --aps AP1 AP2 --wait 20 --max-open 1000  # an outage's packets wait, all of them
+wait_for "$work/service-restart.txt" "listening on"
+agent 1 restart; a1=$agent_pid
+agent 2 restart; a2=$agent_pid
+wait_for "$work/agent2-restart.txt" "listening on UDP"
+send 4 >/dev/null & sender=$!
+pids+=("$sender")
+sleep 4
+kill "$broker"
+wait "$broker" 2>/dev/null || true
+sleep 2
+restart_mosquitto "$work" || fail "the broker did not restart"
+wait "$sender" "$a1" "$a2" "$service_pid" || fail "a process of phase 3 failed: $(cat "$work"/*-restart.txt)"
+grep -q "broker: .*reconnecting" "$work/service-restart.txt" || fail "the service never lost the broker: $(cat "$work/service-restart.txt")"
+for n in 1 2; do
+  grep -q "300 reports published" "$work/agent$n-restart.txt" || fail "agent $n: $(cat "$work/agent$n-restart.txt")"
+  grep -q "not acknowledged" "$work/agent$n-restart.txt" && fail "agent $n lost reports: $(cat "$work/agent$n-restart.txt")"
+done
+grep -q "300 packets (300 with every AP, 0 missing some), 0 late" "$work/service-restart.txt" ||
+  fail "service: $(cat "$work/service-restart.txt")"
+$py - "$work" <<'PY'
+import json, sys
+pos = [json.loads(l) for l in open(f"{sys.argv[1]}/pos-restart.jsonl")]
+assert sorted(p["sequence"] for p in pos) == list(range(300)), "a packet lost or fused twice"
+assert all(p["aps"] == ["AP1", "AP2"] for p in pos), "a packet fused without an AP"
+print("broker restarted mid-run: 300 of 300 packets fused once, from both APs")
+PY
+grep -h "duplicates" "$work/service-restart.txt" | tail -1
+echo "PASS"
