@@ -81,9 +81,9 @@ service() {  # service PHASE OPTIONS...: in the background; sets service_pid
   service_pid=$!
   pids+=("$service_pid")
 }
-wait_for() {  # wait_for FILE TEXT: until the file holds the text (10 s at most)
+wait_for() {  # wait_for FILE TEXT: until the file holds the text (30 s at most: tests run side by side)
   local i
-  for ((i = 0; i < 100; i++)); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.1; done
+  for ((i = 0; i < 300; i++)); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.1; done
   fail "'$1' never said '$2': $(cat "$1" 2>/dev/null)"
 }
 send() {  # send SPEED: every frame to the two agents
