@@ -65,6 +65,9 @@ struct agent_config {
   bool maps = false;
   /// Threads for features and networks.
   int threads = 1;
+  /// Packets that have arrived while the last batch was computed go through the networks
+  /// together, at most this many.
+  int max_batch = 32;
   /// Inference weights: f32 or f16 (nn/dense_network.h).
   std::string precision = "f32";
   /// Exit after this long without a frame [s] (0: run until SIGTERM).
@@ -85,6 +88,7 @@ void visit_fields(Visitor& v, Config& c) {
           {.flag = "--max-frame-age", .help = "drop a packet still missing frames after this long [s]", .min = 0.0, .min_open = true});
   v.field("maps", c.maps, {.flag = "--maps", .help = "send each network's probability map too"});
   v.field("threads", c.threads, {.flag = "--threads", .help = "threads for features and networks", .min = 1, .max = 64});
+  v.field("max_batch", c.max_batch, {.flag = "--max-batch", .help = "packets waiting share one pass, at most this many", .min = 1, .max = 4096});
   v.field("precision", c.precision, {.flag = "--precision", .help = "inference weights: f32 or f16"});
   v.field("idle_exit_s", c.idle_exit_s, {.flag = "--idle-exit", .help = "exit after this long without a frame [s] (0: never)", .min = 0.0});
 }
@@ -182,10 +186,10 @@ class frame_source {
   frame_source(const frame_source&) = delete;
   frame_source& operator=(const frame_source&) = delete;
 
-  /// The next frame; nullopt when none came within timeout_s (live) or the capture ended
-  /// (replay: then ended() is true).
+  /// The next frame; nullopt when none came (live) or none is due (replay) within timeout_s,
+  /// or the capture ended (then ended() is true). The payload is valid until the next call.
   std::optional<frame> next(double timeout_s) {
-    if (pcap_) return next_replayed();
+    if (pcap_) return next_replayed(timeout_s);
     pollfd p{.fd = fd_, .events = POLLIN, .revents = 0};
     if (::poll(&p, 1, static_cast<int>(timeout_s * 1000)) <= 0) return std::nullopt;
     const auto got = ::recv(fd_, buffer_.data(), buffer_.size(), 0);
@@ -195,28 +199,34 @@ class frame_source {
   bool ended() const { return ended_; }
 
  private:
-  std::optional<frame> next_replayed() {
-    while (auto packet = pcap_->next()) {
+  // The next frame once it is due on the recorded clock (scaled), waiting at most timeout_s.
+  std::optional<frame> next_replayed(double timeout_s) {
+    while (!pending_) {
+      const auto packet = pcap_->next();
+      if (!packet) {
+        ended_ = true;
+        return std::nullopt;
+      }
       const auto udp = io::udp_in_packet(pcap_->link_type(), packet->bytes);
       if (!udp || udp->destination_port != config_.udp_port) continue;
-      if (config_.rate > 0) {  // the recorded clock, scaled
-        if (!first_) first_ = std::pair{packet->time_s, steady_s()};
-        const double due = first_->second + (packet->time_s - first_->first) / config_.rate;
-        while (!stop_requested.load()) {
-          const double wait = due - steady_s();
-          if (wait <= 0) break;
-          std::this_thread::sleep_for(std::chrono::duration<double>(std::min(wait, 0.05)));
-        }
-      }
-      return frame{udp->payload, packet->time_s};
+      pending_ = frame{udp->payload, packet->time_s};
     }
-    ended_ = true;
-    return std::nullopt;
+    if (config_.rate > 0) {
+      if (!first_) first_ = std::pair{pending_->time_s, steady_s()};
+      const double wait = first_->second + (pending_->time_s - first_->first) / config_.rate - steady_s();
+      if (wait > timeout_s) {
+        std::this_thread::sleep_for(std::chrono::duration<double>(timeout_s));
+        return std::nullopt;
+      }
+      if (wait > 0) std::this_thread::sleep_for(std::chrono::duration<double>(wait));
+    }
+    return std::exchange(pending_, std::nullopt);
   }
 
   const agent_config& config_;
   std::optional<io::pcap_reader> pcap_;
   std::optional<std::pair<double, double>> first_;  // (capture time, steady time) of the first frame
+  std::optional<frame> pending_;                     // read from the capture, not yet due
   int fd_ = -1;
   std::vector<std::uint8_t> buffer_;
   bool ended_ = false;
@@ -267,57 +277,90 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
              c.replay.empty() ? "listening on UDP " + c.listen : fmt::format("replaying '{}' at {}x", c.replay, c.rate), mqtt.host,
              mqtt.port);
 
-  auto chunk = io::make_chunk(header, 1);
+  io::dataset_chunk chunk;
   model::locator::estimates est;
   const auto d = static_cast<std::size_t>(header.num_dims), b_count = tx.size();
-  std::uint64_t published = 0, unusable = 0, other_devices = 0;
+  const std::size_t row_size = static_cast<std::size_t>(header.numerology.num_subcarriers * num_rx * num_tx);
+  std::uint64_t published = 0, unusable = 0, other_devices = 0, batches = 0;
   std::map<std::string, std::uint64_t> failures;
   std::vector<double> latency_s;  // packet complete -> report queued, per packet
+  std::vector<io::nexmon_row> ready;
+  std::vector<double> completed_at;
+  // Reports for the packets in `ready`, as one batch through the networks: when packets come
+  // faster than one at a time can be computed, the ones waiting share a pass (the weights are
+  // read once per batch, the cost of a batch-1 pass), so the agent keeps up instead of falling
+  // behind; at low rates every batch is one packet.
+  const auto report_ready = [&] {
+    const std::size_t n = ready.size();
+    if (chunk.num_samples != n) chunk = io::make_chunk(header, n);
+    for (std::size_t i = 0; i < n; ++i) std::copy(ready[i].csi.begin(), ready[i].csi.end(), chunk.csi[ap].begin() + static_cast<std::ptrdiff_t>(i * row_size));
+    try {
+      locator.estimate(chunk, est, c.maps);
+    } catch (const error& e) {  // e.g. maps asked of networks without one grid: every packet fails alike
+      failures[e.what()] += n;
+      ready.clear();
+      return;
+    }
+    ++batches;
+    const std::size_t k = c.maps ? est.maps.size() / (n * b_count) : 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!est.usable[i]) {
+        ++unusable;
+        continue;
+      }
+      live::device_report r{.site = c.site, .ap = c.ap, .device = device_name(ready[i].source_mac), .time_s = ready[i].time_s,
+                            .sequence = ready[i].sequence, .model_id = model_id, .dims = static_cast<int>(d), .tx = {}};
+      for (std::size_t b = 0; b < b_count; ++b) {
+        const auto m = est.means.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * d);
+        const auto v = est.covariances.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * d * d);
+        live::tx_estimate t{.tx = tx[b], .mean = {m, m + static_cast<std::ptrdiff_t>(d)}, .covariance = {v, v + static_cast<std::ptrdiff_t>(d * d)}, .map = {}};
+        if (k > 0) {
+          const auto p = est.maps.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * k);
+          t.map.assign(p, p + static_cast<std::ptrdiff_t>(k));
+        }
+        r.tx.push_back(std::move(t));
+      }
+      try {  // a report that cannot be sent (a non-finite moment) is counted, not fatal
+        client.publish(live::report_topic(c.site, c.ap, r.device), live::encode_report(r), 1);
+        ++published;
+        if (latency_s.size() < (1u << 22)) latency_s.push_back(steady_s() - completed_at[i]);
+      } catch (const error& e) {
+        ++failures[e.what()];
+      }
+    }
+    ready.clear();
+    completed_at.clear();
+  };
+  const auto take = [&](const frame_source::frame& f) {
+    auto row = grouper.add(f.payload, f.time_s);
+    if (!row) return;
+    if (!devices.empty() && !devices.contains(row->source_mac)) {
+      ++other_devices;
+      return;
+    }
+    ready.push_back(std::move(*row));
+    completed_at.push_back(steady_s());
+  };
   double last_frame = steady_s(), last_expiry = steady_s(), frames_clock_s = 0.0;
   while (!stop_requested.load()) {
-    const auto frame = source.next(0.02);
-    const double now = steady_s();
+    auto frame = source.next(0.02);
     if (frame) {
-      last_frame = now;
-      if (auto row = grouper.add(frame->payload, frame->time_s)) {
-        if (!devices.empty() && !devices.contains(row->source_mac)) {
-          ++other_devices;
-        } else {
-          const double start = steady_s();
-          std::copy(row->csi.begin(), row->csi.end(), chunk.csi[ap].begin());
-          try {
-            locator.estimate(chunk, est, c.maps);
-            if (!est.usable[0]) {
-              ++unusable;
-            } else {
-              live::device_report r{.site = c.site, .ap = c.ap, .device = device_name(row->source_mac), .time_s = row->time_s,
-                                    .sequence = row->sequence, .model_id = model_id, .dims = static_cast<int>(d), .tx = {}};
-              const std::size_t k = c.maps ? est.maps.size() / b_count : 0;
-              for (std::size_t b = 0; b < b_count; ++b) {
-                live::tx_estimate t{.tx = tx[b],
-                                    .mean = std::vector<double>(est.means.begin() + static_cast<std::ptrdiff_t>(b * d),
-                                                                est.means.begin() + static_cast<std::ptrdiff_t>((b + 1) * d)),
-                                    .covariance = std::vector<double>(est.covariances.begin() + static_cast<std::ptrdiff_t>(b * d * d),
-                                                                      est.covariances.begin() + static_cast<std::ptrdiff_t>((b + 1) * d * d)),
-                                    .map = {}};
-                if (k > 0) t.map.assign(est.maps.begin() + static_cast<std::ptrdiff_t>(b * k), est.maps.begin() + static_cast<std::ptrdiff_t>((b + 1) * k));
-                r.tx.push_back(std::move(t));
-              }
-              client.publish(live::report_topic(c.site, c.ap, r.device), live::encode_report(r), 1);
-              ++published;
-              if (latency_s.size() < (1u << 22)) latency_s.push_back(steady_s() - start);
-            }
-          } catch (const error& e) {  // a packet that cannot be reported (a non-finite map) is counted, not fatal
-            ++failures[e.what()];
-          }
-        }
+      last_frame = steady_s();
+      frames_clock_s = frame->time_s;
+      take(*frame);
+      // Whatever else has already arrived (never waiting), up to a batch of packets.
+      for (int more = 0; more < 4096 && ready.size() < static_cast<std::size_t>(c.max_batch); ++more) {
+        frame = source.next(0.0);
+        if (!frame) break;
+        frames_clock_s = frame->time_s;
+        take(*frame);
       }
-    } else if (source.ended()) {
-      break;
     }
+    if (!ready.empty()) report_ready();
+    if (!frame && source.ended()) break;
     // Live frames carry arrival times (epoch); replayed ones the capture's, so a replay expires
     // packets on its own clock.
-    if (frame) frames_clock_s = frame->time_s;
+    const double now = steady_s();
     if (now - last_expiry >= 0.01) {
       grouper.expire(c.replay.empty() ? epoch_s() : frames_clock_s, c.max_frame_age_s);
       last_expiry = now;
@@ -335,8 +378,8 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   if (!drained) notes += fmt::format("; {} not acknowledged by the broker", client.in_flight());
   fmt::print(stderr,
              "agent {}: {} frames, {} packets{}; {} reports published, {} packets unusable (zero CSI), {} of other devices; "
-             "packet to report p50 {:.0f} us, p99 {:.0f} us{}\n",
-             c.ap, g.packets_read, g.rows_kept, dropped, published, unusable, other_devices, 1e6 * percentile(latency_s, 0.5),
+             "{} batches; packet to report p50 {:.0f} us, p99 {:.0f} us{}\n",
+             c.ap, g.packets_read, g.rows_kept, dropped, published, unusable, other_devices, batches, 1e6 * percentile(latency_s, 0.5),
              1e6 * percentile(latency_s, 0.99), notes);
 }
 

@@ -134,6 +134,9 @@ mqtt_client::mqtt_client(const mqtt_config& config, message_handler on_message, 
   s.mosq = mosquitto_new(config.client_id.c_str(), false, &s);  // false: keep the session
   if (!s.mosq) raise("mqtt: cannot create a client ({})", mosquitto_strerror(errno));
   mosquitto_int_option(s.mosq, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V5);
+  // Nagle's algorithm off: a report or a position is a small message that should leave now,
+  // not wait (up to 40 ms, with the peer's delayed ACK) to be merged with the next.
+  mosquitto_int_option(s.mosq, MOSQ_OPT_TCP_NODELAY, 1);
   mosquitto_connect_v5_callback_set(s.mosq, impl::on_connect);
   mosquitto_disconnect_v5_callback_set(s.mosq, impl::on_disconnect);
   mosquitto_publish_v5_callback_set(s.mosq, impl::on_publish);
