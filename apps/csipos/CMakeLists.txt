@@ -8,7 +8,7 @@ csipos_target_defaults(csipos_cli)
 add_executable(csipos main.cpp provenance.cpp simulate.cpp sim_stats.cpp inspect.cpp features.cpp evaluate.cpp fuse.cpp
                       import.cpp match.cpp fusion_service.cpp export_nexmon.cpp)
 target_link_libraries(csipos PRIVATE csipos_cli csipos::pipeline csipos::eval csipos::io csipos::dsp csipos::live
-                                     csipos::live_mqtt nlohmann_json::nlohmann_json)
+                                     csipos::live_mqtt csipos::live_http nlohmann_json::nlohmann_json)
 csipos_target_defaults(csipos)
 
 if(CSIPOS_WITH_TORCH)

@@ -10,6 +10,8 @@
 #include "csipos/core/error.h"
 #include "csipos/io/output_path.h"
 #include "csipos/io/text_file.h"
+#include "csipos/io/dataset.h"
+#include "csipos/live/map_server.h"
 #include "csipos/live/mqtt_client.h"
 #include "csipos/live/position_fix.h"
 #include "csipos/live/position_tracker.h"
@@ -20,6 +22,7 @@
 #include <fmt/ranges.h>
 
 #include <atomic>
+#include <cstdio>
 #include <chrono>
 #include <condition_variable>
 #include <csignal>
@@ -44,7 +47,41 @@ struct service_options {
   std::string positions_out;
   double idle_exit_s = 0.0;
   double stats_every_s = 0.0;
+  std::string partition;  // "K/N": fuse only the devices whose name hashes to K of N instances
+  std::string http;   // the live map page's HOST:PORT; empty: none
+  std::string floor;  // a dataset whose target area and APs the page draws
 };
+
+// The page's floor: a dataset's target area and AP positions (the training data's, say).
+live::map_site floor_of(const std::string& site, const std::string& dataset) {
+  live::map_site m{.site = site, .area_min_m = {}, .area_max_m = {}, .aps = {}};
+  if (dataset.empty()) return m;
+  const io::dataset_reader reader(dataset);
+  const auto& h = reader.header();
+  m.area_min_m = h.area_min_m;
+  m.area_max_m = h.area_max_m;
+  for (const auto& ap : h.aps) m.aps.push_back({.name = ap.name, .position_m = ap.position_m});
+  return m;
+}
+
+std::unique_ptr<live::map_server> start_map(const service_options& o) {
+  if (o.http.empty()) {
+    if (!o.floor.empty()) usage("--floor draws the live map page: give --http HOST:PORT too");
+    return nullptr;
+  }
+  const auto colon = o.http.rfind(':');
+  live::map_server_config c;
+  try {
+    if (colon == std::string::npos) throw std::invalid_argument("no port");
+    c.host = o.http.substr(0, colon);
+    std::size_t used = 0;
+    c.port = std::stoi(o.http.substr(colon + 1), &used);
+    if (used != o.http.size() - colon - 1 || c.port < 0 || c.port > 65535) throw std::invalid_argument("port");
+  } catch (const std::exception&) {
+    usage("--http '{}': must be HOST:PORT, e.g. 0.0.0.0:8080", o.http);
+  }
+  return std::make_unique<live::map_server>(c, floor_of(o.site, o.floor));
+}
 
 std::atomic<bool> stop_requested{false};
 extern "C" void request_stop(int) { stop_requested.store(true); }
@@ -122,8 +159,26 @@ void run(const service_options& o) {
   if (o.queue < 1) usage("--queue {}; must be >= 1", o.queue);
   if (!o.positions_out.empty()) io::check_output_path(o.positions_out, {});
   auto mqtt = o.mqtt;
-  if (mqtt.client_id.empty()) mqtt.client_id = fmt::format("csipos-fusion-{}", o.site);
 
+
+  // Scale-out: N instances each take the devices that hash to their K. MQTT 5 shared
+  // subscriptions split messages, not devices, so a packet's reports from several APs would land
+  // on different instances; every instance reads every report and fuses its share instead.
+  std::uint32_t part = 0, parts = 1;
+  if (!o.partition.empty()) {
+    unsigned k = 0, n = 0;
+    char tail = 0;
+    if (std::sscanf(o.partition.c_str(), "%u/%u%c", &k, &n, &tail) != 2 || n < 1 || n > 1024 || k >= n) {
+      usage("--partition '{}': must be K/N with 0 <= K < N <= 1024, e.g. 0/2", o.partition);
+    }
+    part = k, parts = n;
+  }
+  std::atomic<std::uint64_t> other_partition{0};
+  // Each instance its own session (one id would make the broker drop the other).
+  if (mqtt.client_id.empty()) {
+    mqtt.client_id = parts > 1 ? fmt::format("csipos-fusion-{}-{}of{}", o.site, part, parts) : fmt::format("csipos-fusion-{}", o.site);
+  }
+  const auto map = start_map(o);
   report_queue queue(static_cast<std::size_t>(o.queue));
   std::atomic<bool> connected{true};
   live::mqtt_client client(
@@ -132,6 +187,7 @@ void run(const service_options& o) {
         auto got = live::decode_report_on_topic(topic, payload);
         if (!got.report) return queue.reject(got.reject_reason);
         if (got.report->site != o.site) return queue.reject("site differs from the service's");
+        if (parts > 1 && live::device_partition(got.report->device, parts) != part) return void(++other_partition);
         // The fusion uses the moments only: maps (up to 2 MB a report) would only fill the queue.
         for (auto& t : got.report->tx) std::vector<float>().swap(t.map);
         queue.push(std::move(*got.report), now_s());
@@ -148,8 +204,10 @@ void run(const service_options& o) {
   sigemptyset(&stop.sa_mask);
   sigaction(SIGTERM, &stop, nullptr);
   sigaction(SIGINT, &stop, nullptr);
-  fmt::print(stderr, "fusion-service: site '{}', {} fusion{}, listening on {}:{} ({})\n", o.site, fusion::paper_label(method),
-             o.no_track ? "" : " + tracking", mqtt.host, mqtt.port, filter);
+  fmt::print(stderr, "fusion-service: site '{}', {} fusion{}{}, listening on {}:{} ({})\n", o.site, fusion::paper_label(method),
+             o.no_track ? "" : " + tracking", parts > 1 ? fmt::format(", devices of partition {} of {}", part, parts) : "", mqtt.host,
+             mqtt.port, filter);
+  if (map) fmt::print(stderr, "fusion-service: live map on http://{}:{}/\n", o.http.substr(0, o.http.rfind(':')), map->port());
 
   live::report_aligner aligner(o.align);
   struct track {
@@ -189,6 +247,7 @@ void run(const service_options& o) {
     client.publish(live::position_topic(o.site, fix.device),
                    std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), 1);
     ++published;
+    if (map) map->push(fix.device, text);
     if (!o.positions_out.empty()) positions.push_back(text);
   };
   const auto publish_sets = [&](std::vector<live::aligned_set>& sets) {
@@ -253,6 +312,8 @@ void run(const service_options& o) {
   if (client.refused_publishes() > 0) notes += fmt::format("; {} positions refused by the broker", client.refused_publishes());
   if (client.handler_failures() > 0) notes += fmt::format("; {} messages failed in the handler", client.handler_failures());
   if (!drained) notes += fmt::format("; {} not acknowledged by the broker", client.in_flight());
+  if (parts > 1) notes += fmt::format("; {} reports of other partitions' devices", other_partition.load());
+  if (map && map->dropped() > 0) notes += fmt::format("; {} positions a slow map page missed", map->dropped());
   fmt::print(stderr, "fusion-service: {}{}\n", summary(aligner.counters(), queue, published), notes);
   if (first_report && last_position && *last_position > *first_report) {
     const double span = *last_position - *first_report;
@@ -280,6 +341,10 @@ void add_fusion_service_command(CLI::App& app) {
   cmd->add_option("--positions-out", o->positions_out, "also write every published position to this file (JSON lines, at exit)");
   cmd->add_option("--idle-exit", o->idle_exit_s, "exit after this long without a report [s] (0: run until SIGTERM)")
       ->capture_default_str()->check(range_check({.min = 0.0}));
+  cmd->add_option("--partition", o->partition, "K/N: this is instance K of N, fusing the devices that hash to K (scale-out)");
+  cmd->add_option("--http", o->http, "serve the live map page on HOST:PORT (port 0: any free one, printed)");
+  cmd->add_option("--floor", o->floor, "a dataset whose target area and AP positions the map draws (e.g. the training data)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--stats-every", o->stats_every_s, "print the counters this often [s] (0: at exit only)")
       ->capture_default_str()->check(range_check({.min = 0.0}));
   cmd->callback([o] { run(*o); });

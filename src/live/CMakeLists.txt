@@ -12,3 +12,10 @@ csipos_add_module(live_mqtt
   SOURCES mqtt_client.cpp
   DEPS csipos::core
   PRIVATE_DEPS PkgConfig::MOSQUITTO)
+
+# The live map page's HTTP server apart too (cpp-httplib).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+csipos_add_module(live_http
+  SOURCES map_server.cpp map_page.cpp
+  DEPS csipos::core
+  PRIVATE_DEPS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)

@@ -253,4 +253,13 @@ report_decode_result decode_report_on_topic(std::string_view topic, std::span<co
   return res;
 }
 
+std::uint32_t device_partition(std::string_view device, std::uint32_t parts) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (const char c : device) {
+    h ^= static_cast<std::uint8_t>(c);
+    h *= 1099511628211ull;
+  }
+  return parts == 0 ? 0 : static_cast<std::uint32_t>(h % parts);
+}
+
 }  // namespace csipos::live

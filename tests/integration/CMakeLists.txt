@@ -13,6 +13,10 @@ if(CSIPOS_BUILD_APPS)
   add_test(NAME cli_features
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_features_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(cli_features PROPERTIES LABELS "integration;features" TIMEOUT 300)
+  # The live map page in headless Chromium; exit 77 (skip) when mosquitto or chromium is absent.
+  add_test(NAME live_map
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_map_test.sh $<TARGET_FILE:csipos>)
+  set_tests_properties(live_map PROPERTIES LABELS "integration;live" TIMEOUT 300 SKIP_RETURN_CODE 77)
   if(CSIPOS_WITH_TORCH)  # train, predict and experiment run in csipos-model
   add_test(NAME cli_train_predict
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_train_predict_test.sh $<TARGET_FILE:csipos>)

@@ -182,4 +182,56 @@ assert any(np.abs(np.array(p["position"]) - p["fused"]).max() > 1e-6 for p in po
 print(f"live gauss-full equals csipos fuse to {err:.1e}; tracked 49 of 50 fixes")
 PY
 cat "$work/service.txt"
+
+# Scale-out: two instances (--partition 0/2, 1/2) split the devices between them; together they
+# publish exactly what one instance does, beside them on the same reports.
+parts=()
+for k in 0 1 all; do
+  extra=()
+  [[ $k != all ]] && extra=(--partition "$k/2")
+  "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --aps AP1 AP2 \
+    --no-track --idle-exit 3 --client-id "fusion-$k" --positions-out "$work/part-$k.jsonl" "${extra[@]}" 2> "$work/part-$k.txt" &
+  parts+=($!)
+done
+for k in 0 1 all; do
+  for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/part-$k.txt" && break; sleep 0.1; done
+done
+PYTHONPATH="$here" /usr/bin/python3 - "$port" <<'PY'
+import sys
+import numpy as np
+import paho.mqtt.client as mqtt
+from live_reports import encode_report
+rng = np.random.default_rng(3)
+pubs = {}
+for ap in ("AP1", "AP2"):
+    c = mqtt.Client(client_id=f"part-{ap}", protocol=mqtt.MQTTv5)
+    c.username_pw_set(ap.lower(), f"pw-{ap.lower()}")
+    c.connect("127.0.0.1", int(sys.argv[1]))
+    c.loop_start()
+    pubs[ap] = c
+infos = []
+for s in range(5):
+    for d in range(20):
+        device = f"02:00:00:00:01:{d:02x}"
+        for ap in ("AP1", "AP2"):
+            est = [(0, rng.uniform(0, 5, 2), np.diag(rng.uniform(0.01, 0.1, 2)))]
+            infos.append(pubs[ap].publish(f"csipos/v1/lab/reports/{ap}/{device}", encode_report("lab", ap, device, 10.0 + s, s, 7, est), qos=1))
+for i in infos:
+    i.wait_for_publish(10)
+for c in pubs.values():
+    c.loop_stop(); c.disconnect()
+PY
+for p in "${parts[@]}"; do wait "$p" || fail "a partitioned service failed: $(cat "$work"/part-*.txt)"; done
+/usr/bin/python3 - "$work" <<'PY'
+import json, sys
+w = sys.argv[1]
+load = lambda k: {(p["device"], p["sequence"]): p["position"] for p in map(json.loads, open(f"{w}/part-{k}.jsonl"))}
+a, b, one = load(0), load(1), load("all")
+devices = lambda part: {d for d, _ in part}
+assert len(one) == 100 and devices(a) and devices(b), (len(one), len(a), len(b))
+assert not devices(a) & devices(b), "a device fused by both instances"
+assert {**a, **b} == one, "the two instances together differ from one"
+print(f"scale-out: partitions 0/2 and 1/2 fused {len(devices(a))} and {len(devices(b))} of 20 devices, together what one instance did")
+PY
+grep -q "reports of other partitions' devices" "$work/part-0.txt" || fail "$(cat "$work/part-0.txt")"
 echo "PASS"

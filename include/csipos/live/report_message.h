@@ -76,6 +76,10 @@ std::optional<report_topic_parts> parse_report_topic(std::string_view topic);
 /// decode_report plus the topic check: the payload's site, AP and device must be the topic's.
 report_decode_result decode_report_on_topic(std::string_view topic, std::span<const std::uint8_t> payload);
 
+/// Which of `parts` fusion-service instances fuses `device` (--partition): FNV-1a of the name,
+/// mod parts - the same on every machine, so instances agree without talking.
+std::uint32_t device_partition(std::string_view device, std::uint32_t parts);
+
 /// Names (site, AP, device): 1..64 printable ASCII bytes without '/', '+', '#' or spaces - the
 /// characters MQTT gives a meaning in topics.
 bool valid_name(std::string_view name);

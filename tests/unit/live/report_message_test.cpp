@@ -3,6 +3,7 @@
 #include "csipos/live/report_message.h"
 
 #include <gmock/gmock.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -195,4 +196,15 @@ TEST(report_message, topics_name_the_site_ap_and_device_and_must_match_the_paylo
 }
 
 }  // namespace
+// Partitions: a fixed function of the name (FNV-1a 64, stated here so other implementations can
+// match it), every device in exactly one, and roughly even over many devices.
+TEST(report_message, devices_split_evenly_into_partitions) {
+  EXPECT_EQ(device_partition("", 1000), 14695981039346656037ull % 1000);
+  EXPECT_EQ(device_partition("a", 1u << 31), 0xaf63dc4c8601ec8cull % (1u << 31));
+  EXPECT_EQ(device_partition("anything", 1), 0u);
+  std::vector<int> counts(4, 0);
+  for (int d = 0; d < 4000; ++d) ++counts[device_partition(fmt::format("0200000{:05x}", d), 4)];
+  for (const int c : counts) EXPECT_NEAR(c, 1000, 120);
+}
+
 }  // namespace csipos::live

@@ -1,0 +1,163 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/live/map_server.h"
+
+#include "csipos/core/error.h"
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <set>
+#include <thread>
+
+namespace csipos::live {
+
+namespace {
+
+// Devices whose trails are kept for newcomers, at most.
+constexpr std::size_t max_trails = 1024;
+
+// One open event stream: the messages waiting for it.
+struct stream {
+  std::deque<std::string> queue;
+};
+
+}  // namespace
+
+struct map_server::impl {
+  map_server_config config;
+  std::string site_json;
+  httplib::Server server;
+  std::thread thread;
+  int port = 0;
+
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::set<std::shared_ptr<stream>> streams;
+  std::map<std::string, std::deque<std::string>> trails;  // device -> its recent positions
+  std::uint64_t dropped = 0;
+  bool stopping = false;
+};
+
+map_server::map_server(const map_server_config& config, map_site site) : impl_(std::make_unique<impl>()) {
+  auto& s = *impl_;
+  s.config = config;
+  if (config.max_clients < 1 || config.queue_length < 1 || config.trail_length < 1) {
+    raise("map page: max_clients, queue_length and trail_length must be >= 1");
+  }
+  nlohmann::json j{{"site", site.site}, {"area_min_m", site.area_min_m}, {"area_max_m", site.area_max_m}};
+  j["aps"] = nlohmann::json::array();
+  for (const auto& ap : site.aps) {
+    j["aps"].push_back({{"name", ap.name}, {"position_m", ap.position_m ? nlohmann::json(*ap.position_m) : nlohmann::json(nullptr)}});
+  }
+  s.site_json = j.dump();
+
+  s.server.Get("/", [&s](const httplib::Request&, httplib::Response& res) {
+    // The floor and the recent positions written into the page: drawn as it loads. (No name can
+    // close the script element: valid names hold no '/'.)
+    std::string recent = "[";
+    {
+      std::lock_guard lock(s.mutex);
+      for (const auto& [device, trail] : s.trails)
+        for (const auto& p : trail) recent += (recent.size() > 1 ? "," : "") + p;
+    }
+    recent += "]";
+    std::string page = map_page_html();
+    for (const auto& [mark, text] : {std::pair<std::string, const std::string*>{"/*SITE*/", &s.site_json}, {"/*RECENT*/", &recent}}) {
+      const auto at = page.find(mark);
+      const auto end = page.find(';', at);
+      page.replace(at, end - at, *text);
+    }
+    res.set_content(page, "text/html; charset=utf-8");
+  });
+  s.server.Get("/site", [&s](const httplib::Request&, httplib::Response& res) { res.set_content(s.site_json, "application/json"); });
+  s.server.Get("/events", [&s](const httplib::Request& req, httplib::Response& res) {
+    const bool only_new = req.get_param_value("since") == "now";  // the page has the recent ones already
+    auto mine = std::make_shared<stream>();
+    {
+      std::lock_guard lock(s.mutex);
+      if (s.streams.size() >= static_cast<std::size_t>(s.config.max_clients) || s.stopping) {
+        res.status = 503;
+        res.set_content("too many open map pages\n", "text/plain");
+        return;
+      }
+      if (!only_new) {
+        for (const auto& [device, trail] : s.trails) mine->queue.insert(mine->queue.end(), trail.begin(), trail.end());
+      }
+      s.streams.insert(mine);
+    }
+    res.set_header("Cache-Control", "no-cache");
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [&s, mine](std::size_t, httplib::DataSink& sink) {
+          std::deque<std::string> out;
+          {
+            std::unique_lock lock(s.mutex);
+            s.changed.wait_for(lock, std::chrono::seconds(1), [&] { return !mine->queue.empty() || s.stopping; });
+            if (s.stopping) return false;
+            out.swap(mine->queue);
+          }
+          if (out.empty()) return sink.write(": idle\n\n", 8);  // a comment: finds closed pages
+          std::string text;
+          for (const auto& m : out) text += "data: " + m + "\n\n";
+          return sink.write(text.data(), text.size());
+        },
+        [&s, mine](bool) {
+          std::lock_guard lock(s.mutex);
+          s.streams.erase(mine);
+        });
+  });
+  if (config.port == 0) {
+    s.port = s.server.bind_to_any_port(config.host);
+  } else {
+    s.port = s.server.bind_to_port(config.host, config.port) ? config.port : -1;
+  }
+  if (s.port <= 0) raise("map page {}:{}: cannot listen (address taken or invalid)", config.host, config.port);
+  s.thread = std::thread([&s] { s.server.listen_after_bind(); });
+}
+
+map_server::~map_server() { stop(); }
+
+int map_server::port() const { return impl_->port; }
+
+void map_server::push(const std::string& device, const std::string& position_json) {
+  auto& s = *impl_;
+  {
+    std::lock_guard lock(s.mutex);
+    if (!s.trails.contains(device) && s.trails.size() >= max_trails) s.trails.erase(s.trails.begin());  // bounded
+    auto& trail = s.trails[device];
+    trail.push_back(position_json);
+    if (trail.size() > static_cast<std::size_t>(s.config.trail_length)) trail.pop_front();
+    for (const auto& st : s.streams) {
+      if (st->queue.size() >= static_cast<std::size_t>(s.config.queue_length)) {
+        st->queue.pop_front();
+        ++s.dropped;
+      }
+      st->queue.push_back(position_json);
+    }
+  }
+  s.changed.notify_all();
+}
+
+std::uint64_t map_server::dropped() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->dropped;
+}
+
+void map_server::stop() {
+  auto& s = *impl_;
+  {
+    std::lock_guard lock(s.mutex);
+    s.stopping = true;
+  }
+  s.changed.notify_all();
+  s.server.stop();
+  if (s.thread.joinable()) s.thread.join();
+}
+
+}  // namespace csipos::live

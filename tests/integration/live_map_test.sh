@@ -1,0 +1,134 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# The live map page (issue 15): `csipos fusion-service --http` on a free loopback port, two
+# devices' reports published over MQTT while headless Chromium opens the page. Checks: the page
+# and /site serve what they should, /events streams the published positions, the rendered page
+# counts both devices, and its screenshot shows both devices' colours, the APs and the floor.
+# The screenshot is kept as live_map.png in the working directory (the build's test folder).
+set -euo pipefail
+csipos=$1
+here=$(cd "$(dirname "$0")" && pwd)
+fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$here/mosquitto_support.sh"
+command -v mosquitto >/dev/null || { echo "skipped: mosquitto is not installed (scripts/setup.sh installs it)"; exit 77; }
+command -v chromium >/dev/null || { echo "skipped: chromium is not installed (scripts/setup.sh installs it)"; exit 77; }
+py=/usr/bin/python3
+$py -c "import paho.mqtt.client" 2>/dev/null || { echo "skipped: python3-paho-mqtt is not installed"; exit 77; }
+work=$(mktemp -d)
+broker=
+pids=()
+cleanup() {
+  for p in "${pids[@]}" $broker; do kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+  [[ -n ${KEEP:-} ]] && echo "kept $work" || rm -rf "$work"
+}
+trap cleanup EXIT
+
+# Bad --http values are usage errors naming the flag.
+set +e
+"$csipos" fusion-service --site lab --http nonsense 2> "$work/bad.txt"; rc=$?
+set -e
+[[ $rc -eq 2 ]] && grep -q "\-\-http 'nonsense': must be HOST:PORT" "$work/bad.txt" || fail "bad --http: rc $rc, $(cat "$work/bad.txt")"
+
+"$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 10 --test 10 >/dev/null 2>&1
+start_mosquitto "$work" "allow_anonymous true" || fail "no broker"
+"$csipos" fusion-service --site lab --port "$port" --aps AP1 AP2 --http 127.0.0.1:0 --floor "$work/mp/test.h5" --idle-exit 20 \
+  2> "$work/service.txt" &
+service=$!
+pids+=("$service")
+for ((i = 0; i < 300; i++)); do grep -q "live map on" "$work/service.txt" && break; sleep 0.1; done
+url=$(grep -o "http://127.0.0.1:[0-9]*/" "$work/service.txt") || fail "no map page: $(cat "$work/service.txt")"
+
+# Two devices on circles, both APs, 25 packets/s each until the test ends.
+PYTHONPATH=$here $py - "$port" > "$work/publisher.txt" 2>&1 <<'PY' &
+import math, sys, time
+import numpy as np
+import paho.mqtt.client as mqtt
+from live_reports import encode_report
+c = mqtt.Client(client_id="publisher")
+c.connect("127.0.0.1", int(sys.argv[1]))
+c.loop_start()
+for k in range(1500):  # 60 s at most: stopped when the test ends
+    for d, (cx, cy, r) in enumerate([(2.7, 3.2, 1.0), (2.0, 4.5, 0.5)]):
+        x, y = cx + r * math.cos(0.03 * k + d), cy + r * math.sin(0.03 * k + d)
+        for ap in ("AP1", "AP2"):
+            est = [(0, [x + 0.05, y], np.diag([0.04, 0.01])), (1, [x - 0.05, y], np.diag([0.02, 0.03]))]
+            c.publish(f"csipos/v1/lab/reports/{ap}/dev{d}", encode_report("lab", ap, f"dev{d}", 1e9 + 0.04 * k, k, 1, est), qos=1)
+    time.sleep(0.04)
+c.loop_stop()
+PY
+pids+=($!)
+sleep 3
+
+# The routes, and the event stream carrying positions.
+$py - "$url" <<'PY'
+import json, sys, urllib.request
+url = sys.argv[1]
+page = urllib.request.urlopen(url, timeout=10).read().decode()
+assert "<canvas" in page and "EventSource" in page, "not the map page"
+assert 'src="http' not in page and "<link" not in page, "the page fetches something from elsewhere"
+site = json.loads(urllib.request.urlopen(url + "site", timeout=10).read())
+assert site["site"] == "lab" and [a["name"] for a in site["aps"]] == ["AP1", "AP2"] and len(site["area_min_m"]) == 2, site
+with urllib.request.urlopen(url + "events", timeout=10) as events:
+    assert events.headers["Content-Type"].startswith("text/event-stream")
+    got = []  # first each device's trail (device by device), then the new positions
+    for _ in range(2000):
+        line = events.readline().decode()
+        if line.startswith("data: "):
+            got.append(json.loads(line[6:]))
+        if len({p["device"] for p in got}) == 2 and len(got) >= 20:
+            break
+assert {p["device"] for p in got} == {"dev0", "dev1"} and all(p["aps"] == ["AP1", "AP2"] for p in got), got[:2]
+print(f"/, /site and /events serve the page, the floor ({len(site['aps'])} APs) and the positions")
+PY
+
+# Headless Chromium: the rendered page's own count, and a screenshot.
+# The page is drawn as it loads (the server writes the recent positions in); a profile of its own
+# per start, or a second Chromium on one profile hands its work to the first.
+browser=(timeout 60 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars)
+"${browser[@]}" --user-data-dir="$work/chromium-dom" --dump-dom "$url" > "$work/dom.html" 2> "$work/chromium.log" || fail "chromium: $(tail -3 "$work/chromium.log")"
+grep -q 'data-devices="2"' "$work/dom.html" || fail "the page does not show two devices: $(grep -o '<body[^>]*>' "$work/dom.html")"
+"${browser[@]}" --user-data-dir="$work/chromium-shot" --window-size=900,760 --screenshot="$work/map.png" "$url" 2>> "$work/chromium.log" >/dev/null ||
+  fail "chromium: $(tail -3 "$work/chromium.log")"
+cp "$work/map.png" live_map.png 2>/dev/null || true
+$py - "$work/map.png" <<'PY'
+import struct, sys, zlib
+# A PNG decoder for what Chromium writes (8-bit RGB or RGBA, not interlaced): the five filters.
+data = open(sys.argv[1], "rb").read()
+assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+at, idat = 8, b""
+while at < len(data):
+    n, kind = struct.unpack(">I4s", data[at:at + 8])
+    body = data[at + 8:at + 8 + n]
+    if kind == b"IHDR":
+        w, h, depth, colour, _, _, interlace = struct.unpack(">IIBBBBB", body)
+    elif kind == b"IDAT":
+        idat += body
+    at += 12 + n
+assert depth == 8 and colour in (2, 6) and interlace == 0, (depth, colour, interlace)
+bpp = 3 if colour == 2 else 4
+raw, stride = zlib.decompress(idat), w * bpp
+rows, prev = [], bytearray(stride)
+for y in range(h):
+    f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+    for i in range(stride):
+        a = line[i - bpp] if i >= bpp else 0
+        b, c = prev[i], prev[i - bpp] if i >= bpp else 0
+        if f == 1: line[i] = (line[i] + a) & 255
+        elif f == 2: line[i] = (line[i] + b) & 255
+        elif f == 3: line[i] = (line[i] + (a + b) // 2) & 255
+        elif f == 4:
+            p = a + b - c
+            pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+            line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+    rows.append(line)
+    prev = line
+def count(rgb, tol=12):
+    return sum(1 for line in rows[40:] for i in range(0, stride, bpp)
+               if all(abs(line[i + k] - rgb[k]) <= tol for k in range(3)))
+red, blue, ap = count((0xd3, 0x2f, 0x2f)), count((0x19, 0x76, 0xd2)), count((0x26, 0x32, 0x38))
+# Each device's dot alone is ~100 pixels (radius 6); the AP triangles and labels more.
+assert red > 80 and blue > 80 and ap > 100, (red, blue, ap)
+print(f"screenshot {w} x {h}: device colours {red} and {blue} pixels, APs {ap} pixels")
+PY
+echo "PASS"
