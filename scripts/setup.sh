@@ -12,7 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
   clang libclang-rt-14-dev
-  mosquitto mosquitto-clients libmosquitto-dev python3-paho-mqtt libcpp-httplib-dev chromium
+  mosquitto mosquitto-clients libmosquitto-dev python3-paho-mqtt libcpp-httplib-dev chromium openssl
   python3-numpy python3-torch python3-h5py python3-scipy
 )
 

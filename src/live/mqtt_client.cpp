@@ -60,6 +60,7 @@ struct mqtt_client::impl {
   std::vector<std::pair<std::string, int>> subscriptions;
   std::set<int> pending;  // QoS > 0 message ids not yet acknowledged
   std::uint64_t refused_publishes = 0, handler_failures = 0;
+  std::string last_error;  // libmosquitto's last error log line (a TLS failure says why only there)
 
   ~impl() {
     if (mosq) mosquitto_destroy(mosq);
@@ -97,6 +98,12 @@ struct mqtt_client::impl {
     }
     s.changed.notify_all();
     if (s.on_connection && rc != 0) s.guarded([&] { s.on_connection(fmt::format("connection lost ({})", mosquitto_strerror(rc))); });
+  }
+  static void on_log(mosquitto*, void* obj, int level, const char* text) {
+    if (level != MOSQ_LOG_ERR || text == nullptr) return;
+    auto& s = of(obj);
+    std::lock_guard lock(s.mutex);
+    s.last_error = text;
   }
   static void on_publish(mosquitto*, void* obj, int mid, int reason, const mosquitto_property*) {
     auto& s = of(obj);
@@ -142,6 +149,7 @@ mqtt_client::mqtt_client(const mqtt_config& config, message_handler on_message, 
   mosquitto_publish_v5_callback_set(s.mosq, impl::on_publish);
   mosquitto_message_v5_callback_set(s.mosq, impl::on_message_cb);
   mosquitto_subscribe_v5_callback_set(s.mosq, impl::on_subscribe);
+  mosquitto_log_callback_set(s.mosq, impl::on_log);
   mosquitto_reconnect_delay_set(s.mosq, 1, 8, true);
   if (!config.username.empty()) {
     const std::string password = config.password_file.empty() ? std::string() : read_password(config.password_file);
@@ -178,9 +186,11 @@ void mqtt_client::connect() {
   const bool answered = s.changed.wait_for(lock, std::chrono::duration<double>(s.config.connect_timeout_s),
                                            [&] { return s.connect_rc.has_value(); });
   const int answer = s.connect_rc.value_or(0);
+  const std::string last_error = s.last_error;
   lock.unlock();
   if (!answered || answer != 0) {
     disconnect();
+    if (!answered && !last_error.empty()) raise("{}: no answer within {} s: {}", where, s.config.connect_timeout_s, last_error);
     if (!answered) raise("{}: no answer within {} s (is a broker listening there?)", where, s.config.connect_timeout_s);
     if (answer == closed_before_answer) raise("{}: the connection closed before the broker answered (TLS or protocol mismatch?)", where);
     raise("{}: {}", where, connect_reason(answer));

@@ -234,4 +234,44 @@ assert {**a, **b} == one, "the two instances together differ from one"
 print(f"scale-out: partitions 0/2 and 1/2 fused {len(devices(a))} and {len(devices(b))} of 20 devices, together what one instance did")
 PY
 grep -q "reports of other partitions' devices" "$work/part-0.txt" || fail "$(cat "$work/part-0.txt")"
+# TLS: a broker with a certificate signed by a test CA; two `csipos agent`s (replaying the test
+# rows as Nexmon frames) and the service connect with --tls-ca; a client trusting another CA is
+# refused with the reason.
+if command -v openssl >/dev/null; then
+  t=$work/tls
+  mkdir -p "$t"
+  for ca in ca other; do
+    openssl req -x509 -newkey rsa:2048 -nodes -days 2 -subj "/CN=csipos test $ca" -keyout "$t/$ca.key" -out "$t/$ca.crt" 2>/dev/null
+  done
+  openssl req -newkey rsa:2048 -nodes -subj "/CN=127.0.0.1" -keyout "$t/server.key" -out "$t/server.csr" 2>/dev/null
+  printf 'subjectAltName=IP:127.0.0.1\n' > "$t/san.cnf"
+  openssl x509 -req -in "$t/server.csr" -CA "$t/ca.crt" -CAkey "$t/ca.key" -CAcreateserial -days 2 -extfile "$t/san.cnf" \
+    -out "$t/server.crt" 2>/dev/null
+  kill "$broker" && wait "$broker" 2>/dev/null || true
+  start_mosquitto "$t" "allow_anonymous true" "cafile $t/ca.crt" "certfile $t/server.crt" "keyfile $t/server.key" || fail "no TLS broker"
+  set +e
+  "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/other.crt" --connect-timeout 3 --idle-exit 1 2> "$t/wrong-ca.txt"; rc=$?
+  set -e
+  [[ $rc -eq 1 ]] && grep -q "mqtt 127.0.0.1:$port: .*certificate verify failed" "$t/wrong-ca.txt" || fail "a client trusting another CA: rc $rc, $(cat "$t/wrong-ca.txt")"
+  "$csipos" export-nexmon --in "$work/mp/test.h5" --out-dir "$t/frames" >/dev/null
+  "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/ca.crt" --aps AP1 AP2 --wait 10 --no-track --idle-exit 3 \
+    --positions-out "$t/positions.jsonl" 2> "$t/service.txt" &
+  service=$!
+  for ((i = 0; i < 300; i++)); do grep -q "listening on" "$t/service.txt" && break; sleep 0.1; done
+  agents=()
+  for b in 0 1; do
+    "$csipos" agent --site lab --ap "AP$((b + 1))" --model "$work/ap$b.ckpt" --replay "$t/frames/AP$((b + 1)).pcap" --rate 0 \
+      --port "$port" --tls-ca "$t/ca.crt" 2> "$t/agent$b.txt" &
+    agents+=($!)
+  done
+  for b in 0 1; do wait "${agents[$b]}" || fail "agent over TLS: $(cat "$t/agent$b.txt")"; done
+  wait "$service" || fail "service over TLS: $(cat "$t/service.txt")"
+  service=
+  n=$(wc -l < "$t/positions.jsonl")
+  [[ $n -eq 50 ]] && grep -q "50 packets (50 with every AP" "$t/service.txt" ||
+    fail "over TLS: $n positions of 50: $(cat "$t"/agent*.txt "$t/service.txt")"
+  echo "TLS: 2 agents -> broker -> service, 50 of 50 positions; a client trusting another CA refused: $(tail -1 "$t/wrong-ca.txt")"
+else
+  echo "TLS part skipped: openssl is not installed"
+fi
 echo "PASS"
