@@ -4,6 +4,7 @@
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/fields.h"
+#include "csipos/live/position_tracker.h"
 #include "csipos/pipeline/prediction_fusion.h"
 
 #include <fmt/format.h>
@@ -11,6 +12,8 @@
 #include <algorithm>
 #include <chrono>
 #include <deque>
+#include <map>
+#include <numeric>
 #include <memory>
 
 namespace csipos::experiment {
@@ -128,8 +131,13 @@ class runner {
     }
     add_beyond_paper(in_suite, parts);
     add_example(in_suite, parts);
-    if (!config_.invariant_extra) return;
-    // The suite's best method (lowest mean) recomputed with the offset-invariant features.
+    if (config_.invariant_extra) add_invariant_extra(in_suite, first, parts, stacked);
+    add_tracked(first);
+  }
+
+ private:
+  // The suite's best method (lowest mean) recomputed with the offset-invariant features.
+  void add_invariant_extra(suite in_suite, std::size_t first, const std::vector<model_spec>& parts, const model_spec& stacked) {
     std::size_t best = first;
     for (std::size_t i = first; i < report_.methods.size(); ++i) {
       if (report_.methods[i].extra) continue;
@@ -165,7 +173,45 @@ class runner {
     }
   }
 
- private:
+  // Beyond the paper: the suite's best fusion (lowest mean) tracked over time, on test data with
+  // times (the simulator's paths; captures with pcap times). The filter runs forward only, as
+  // the live service does: each estimate uses the packets up to its own.
+  void add_tracked(std::size_t first) {
+    if (!test_.header().has_time) return;
+    std::optional<std::size_t> best;
+    for (std::size_t i = first; i < report_.methods.size(); ++i) {
+      if (report_.methods[i].method.what != method::kind::fused || !fused_.contains(i)) continue;
+      if (!best || report_.methods[i].summary.mean_m < report_.methods[*best].summary.mean_m) best = i;
+    }
+    if (!best) return;
+    const auto& p = fused_.at(*best);
+    const auto times = test_.read_times();
+    const auto t0 = clock_type::now();
+    auto tracked = p;
+    std::vector<std::size_t> order(p.num_rows);
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    const auto time_of = [&](std::size_t i) { return times[static_cast<std::size_t>(p.source_rows[i])]; };
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return time_of(a) < time_of(b); });
+    live::position_tracker tracker(config_.tracker, static_cast<int>(d_));
+    std::vector<double> r(d_ * d_), cov(d_ * d_);
+    for (const std::size_t i : order) {
+      std::fill(r.begin(), r.end(), 0.0);
+      // The fused per-axis variances, floored as the service floors them (a map on one point
+      // has variance 0, which would pin the track to it).
+      for (std::size_t a = 0; a < d_; ++a) r[a * d_ + a] = std::max(p.variance.empty() ? 0.0 : p.variance[i * d_ + a], 1e-6);
+      const std::span<double> x(tracked.positions_est.data() + i * d_, d_);
+      tracker.update(time_of(i), x, r, x, cov);
+    }
+    const double track_s = seconds_since(t0);
+    auto id = report_.methods[*best].method;
+    id.tracked = true;
+    auto row = measure(id, tracked);
+    row.train_s = report_.methods[*best].train_s;
+    row.infer_us_per_sample = report_.methods[*best].infer_us_per_sample + 1e6 * track_s / static_cast<double>(std::max<std::size_t>(1, p.num_rows));
+    row.transfer_reals = report_.methods[*best].transfer_reals;
+    keep(std::move(row));
+  }
+
   model_spec spec(features::feature_type type, std::optional<int> ap, std::optional<int> tx, nn::output_kind output) const {
     model_spec s = config_.base;
     s.input.features.type = type;
@@ -308,6 +354,14 @@ class runner {
     id.temperature = temperature;
     id.refine = refine;
     auto r = measure(id, fused.predictions);
+    {  // for the tracked row (add_tracked): the moments, not the maps
+      auto& kept = fused_[report_.methods.size()];
+      kept.num_rows = fused.predictions.num_rows;
+      kept.num_dims = fused.predictions.num_dims;
+      kept.positions_est = fused.predictions.positions_est;
+      kept.variance = fused.predictions.variance;
+      kept.source_rows = fused.predictions.source_rows;
+    }
     r.train_s = train_s;
     r.infer_us_per_sample = 1e6 * infer_s / static_cast<double>(std::max<std::size_t>(1, r.rows.size()));
     r.transfer_reals = fusion::transfer_reals(m, sent_k, inputs.size(), inputs[0].num_dims);
@@ -378,6 +432,7 @@ class runner {
   std::vector<double> truth_, train_truth_;
   std::size_t d_ = 2;
   std::deque<trained_net> nets_;  // a deque: references to its elements stay valid as it grows
+  std::map<std::size_t, io::prediction_file> fused_;  // report_.methods index -> its fused moments
   experiment_report report_;
 };
 

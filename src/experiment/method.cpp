@@ -35,7 +35,7 @@ bool offset_invariant(const method& m) {
 }
 
 bool beyond_paper(const method& m) {
-  return offset_invariant(m) || m.temperature != 1.0 || m.refine != 1 ||
+  return offset_invariant(m) || m.temperature != 1.0 || m.refine != 1 || m.tracked ||
          m.rule == fusion::method::gaussian_conflation_full;
 }
 
@@ -60,6 +60,7 @@ std::string label(const method& m, int num_dims) {
         break;
     }
   }
+  if (m.tracked) out += " + tracking";
   if (offset_invariant(m)) out += " [offset-invariant features]";
   return out;
 }

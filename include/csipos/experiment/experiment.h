@@ -14,6 +14,7 @@
 
 #include "csipos/eval/metrics.h"
 #include "csipos/experiment/method.h"
+#include "csipos/live/position_tracker.h"
 #include "csipos/model/model.h"
 #include "csipos/io/dataset.h"
 
@@ -48,6 +49,8 @@ struct experiment_config {
   std::vector<int> sweep_counts{4, 6, 12, 22, 32, 42};
   /// Add the offset-invariant row to each paper suite.
   bool invariant_extra = true;
+  /// The tracker of the "+ tracking" row (test data with times only).
+  live::tracker_config tracker;
   int threads = 2;
 
   bool operator==(const experiment_config&) const = default;
@@ -66,6 +69,7 @@ void visit_fields(Visitor& v, Config& c) {
   v.field("invariant_extra", c.invariant_extra,
           {.flag = "--extra,!--no-extra", .help = "add the offset-invariant extra row to each paper suite, or not"});
   v.field("threads", c.threads, {.min = 1});
+  v.section("tracker", c.tracker);
   v.section("features", c.base.input.features);
   v.section("network", c.base.network);
   v.section("training", c.base.training);

@@ -51,12 +51,15 @@ struct method {
   int refine = 1;
   /// The grid-sweep suite's K (K x K grid); 0 elsewhere.
   int grid_count = 0;
+  /// Beyond the paper: the fused positions tracked over time (live/position_tracker.h, the
+  /// constant-velocity Kalman filter the live fusion service runs), in the test rows' time order.
+  bool tracked = false;
 };
 
 /// Whether the features are the offset-invariant ones (autocorr-freq) rather than the paper's.
 bool offset_invariant(const method& m);
-/// Beyond the paper: offset-invariant features, a tempered or refined conflation, or the
-/// full-covariance Gaussian conflation. Marked * in the tables.
+/// Beyond the paper: offset-invariant features, a tempered or refined conflation, the
+/// full-covariance Gaussian conflation, or tracking. Marked * in the tables.
 bool beyond_paper(const method& m);
 /// The row's name, e.g. "1 NN, AP1 TX2", "4 NN, prob. conflation, maps refined x4",
 /// "our features, coordinates", "K = 22 (484 points)", "... [offset-invariant features]".

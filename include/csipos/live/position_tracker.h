@@ -29,6 +29,8 @@ struct tracker_config {
   double initial_speed_sd_m_s = 1.0;
   /// A gap longer than this [s] restarts the track, > 0.
   double max_gap_s = 2.0;
+
+  bool operator==(const tracker_config&) const = default;
 };
 
 template <typename Visitor, typename Config>

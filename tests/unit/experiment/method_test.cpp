@@ -112,4 +112,19 @@ TEST(method, labels_of_the_compare_and_grid_sweep_suites) {
 }
 
 }  // namespace
+// The tracked row: named after its fusion, marked beyond the paper.
+TEST(method, a_tracked_fusion_is_labelled_and_beyond_the_paper) {
+  method m;
+  m.suite = suite::multi_point;
+  m.what = method::kind::fused;
+  m.inputs.resize(2);
+  m.inputs[0].ap = 0, m.inputs[1].ap = 1;
+  m.inputs[0].tx = m.inputs[1].tx = 0;
+  m.rule = fusion::method::probability_conflation;
+  EXPECT_FALSE(beyond_paper(m));
+  m.tracked = true;
+  EXPECT_TRUE(beyond_paper(m));
+  EXPECT_EQ(label(m, 2), "2 NN, prob. conflation + tracking");
+}
+
 }  // namespace csipos::experiment
