@@ -43,6 +43,7 @@ cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
   section "Deployed chain end to end" run_locate_bench.sh
   RUNS=$(( RUNS < 3 ? RUNS : 3 )) section "A whole training run" run_train_bench.sh
   section "Live fusion service" run_live_bench.sh
+  RUNS=$(( RUNS < 3 ? RUNS : 3 )) section "Live latency" run_live_latency.sh
   # The parse runs on a reference capture of ../shared/fixtures (or CSIPOS_FIXTURES_DIR).
   section "Capture parsing" run_parse_bench.sh
 } > "$tmp"

@@ -138,7 +138,8 @@ for c in sys.argv[6:]:
 print(f"\nThe floor: the broker's own publish-to-subscriber round trip on loopback (QoS 1, paho): p50 {floor50:.2f} ms, "
       f"p99 {floor99:.2f} ms; a report and then a position each cross it once.")
 for c in sys.argv[6:]:
-    print(f"\nAgents' own view, {c.replace(':', ' APs, ', 1).replace(':', ' packets/s, ')} threads:\n")
+    aps, rate, threads = c.split(":")
+    print(f"\nAgents' own view, {aps} AP(s) at {rate} packets/s, {threads} thread(s) each:\n")
     for line in open(f"{work}/view-{c.replace(':', '-')}.txt"):
         print("    " + line.strip())
 PY
