@@ -70,7 +70,7 @@ struct agent_config {
   int max_batch = 32;
   /// Inference weights: f32 or f16 (nn/dense_network.h).
   std::string precision = "f32";
-  /// Exit after this long without a frame [s] (0: run until SIGTERM).
+  /// Exit after this long without a frame, once frames came [s] (0: run until SIGTERM).
   double idle_exit_s = 0.0;
 };
 
@@ -90,7 +90,7 @@ void visit_fields(Visitor& v, Config& c) {
   v.field("threads", c.threads, {.flag = "--threads", .help = "threads for features and networks", .min = 1, .max = 64});
   v.field("max_batch", c.max_batch, {.flag = "--max-batch", .help = "packets waiting share one pass, at most this many", .min = 1, .max = 4096});
   v.field("precision", c.precision, {.flag = "--precision", .help = "inference weights: f32 or f16"});
-  v.field("idle_exit_s", c.idle_exit_s, {.flag = "--idle-exit", .help = "exit after this long without a frame [s] (0: never)", .min = 0.0});
+  v.field("idle_exit_s", c.idle_exit_s, {.flag = "--idle-exit", .help = "exit this long after the last frame [s] (0: never)", .min = 0.0});
 }
 
 std::atomic<bool> stop_requested{false};
@@ -159,7 +159,9 @@ class frame_source {
     addr.sin_family = AF_INET;
     int port = 0;
     try {
-      port = colon == std::string::npos ? -1 : std::stoi(c.listen.substr(colon + 1));
+      std::size_t used = 0;
+      port = colon == std::string::npos ? -1 : std::stoi(c.listen.substr(colon + 1), &used);
+      if (used != c.listen.size() - colon - 1) port = -1;
     } catch (const std::exception&) {
       port = -1;
     }
@@ -169,10 +171,18 @@ class frame_source {
     addr.sin_port = htons(static_cast<std::uint16_t>(port));
     fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     if (fd_ < 0) raise("agent: cannot open a UDP socket: {}", std::strerror(errno));
+    // No SO_REUSEADDR: a second agent on the port must fail, not share the frames.
     const int one = 1, buffer = 8 << 20;
-    ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
     ::setsockopt(fd_, SOL_SOCKET, SO_BROADCAST, &one, sizeof one);
-    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);  // bursts while a packet is processed
+    // Room for the frames that come while a batch is computed: 8 MiB, past net.core.rmem_max
+    // when allowed (SO_RCVBUFFORCE, root); the size granted is reported.
+    if (::setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &buffer, sizeof buffer) != 0) {
+      ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
+    }
+    socklen_t size = sizeof receive_buffer_;
+    ::getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &receive_buffer_, &size);
+    // The kernel's receive time of each datagram, not the time the agent got to it.
+    ::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one);
     if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
       const int e = errno;
       ::close(fd_);
@@ -192,11 +202,28 @@ class frame_source {
     if (pcap_) return next_replayed(timeout_s);
     pollfd p{.fd = fd_, .events = POLLIN, .revents = 0};
     if (::poll(&p, 1, static_cast<int>(timeout_s * 1000)) <= 0) return std::nullopt;
-    const auto got = ::recv(fd_, buffer_.data(), buffer_.size(), 0);
+    iovec io{.iov_base = buffer_.data(), .iov_len = buffer_.size()};
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+    msghdr msg{};
+    msg.msg_iov = &io;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+    const auto got = ::recvmsg(fd_, &msg, 0);
     if (got < 0) return std::nullopt;
-    return frame{std::span<const std::uint8_t>(buffer_.data(), static_cast<std::size_t>(got)), epoch_s()};
+    double arrived = epoch_s();
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+        timespec t{};
+        std::memcpy(&t, CMSG_DATA(c), sizeof t);
+        arrived = static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+      }
+    }
+    return frame{std::span<const std::uint8_t>(buffer_.data(), static_cast<std::size_t>(got)), arrived};
   }
   bool ended() const { return ended_; }
+  /// The UDP receive buffer the kernel granted [bytes] (0 for a replay).
+  int receive_buffer() const { return receive_buffer_; }
 
  private:
   // The next frame once it is due on the recorded clock (scaled), waiting at most timeout_s.
@@ -227,7 +254,7 @@ class frame_source {
   std::optional<io::pcap_reader> pcap_;
   std::optional<std::pair<double, double>> first_;  // (capture time, steady time) of the first frame
   std::optional<frame> pending_;                     // read from the capture, not yet due
-  int fd_ = -1;
+  int fd_ = -1, receive_buffer_ = 0;
   std::vector<std::uint8_t> buffer_;
   bool ended_ = false;
 };
@@ -244,8 +271,20 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   if (!live::valid_name(c.site)) usage("--site '{}': 1..64 printable characters without '/', '+', '#' or spaces", c.site);
   if (!live::valid_name(c.ap)) usage("--ap '{}': 1..64 printable characters without '/', '+', '#' or spaces", c.ap);
   std::set<std::array<std::uint8_t, 6>> devices;
-  for (const auto& d : c.devices) devices.insert(io::mac_from_string(d));
-  const io::nexmon_options decode{.chip = io::nexmon_chip_from_string(c.chip), .q_before_i = c.q_before_i};
+  for (const auto& d : c.devices) {
+    try {
+      devices.insert(io::mac_from_string(d));
+    } catch (const error& e) {
+      usage("--device '{}': {}", d, e.what());
+    }
+  }
+  io::nexmon_options decode{.chip = io::nexmon_chip::bcm4366c0, .q_before_i = c.q_before_i};
+  try {
+    decode.chip = io::nexmon_chip_from_string(c.chip);
+    nn::weight_precision_from_string(c.precision);
+  } catch (const error& e) {
+    usage("--chip '{}' / --precision '{}': {}", c.chip, c.precision, e.what());
+  }
 
   std::vector<model::trained_model> models;
   for (const auto& f : model_files) models.push_back(model::load_model(f));
@@ -254,7 +293,18 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   const int num_rx = models.front().num_rx, num_tx = models.front().num_tx;
   std::vector<int> tx;  // each network's TX antenna in the report (all-TX networks: 0)
   for (const auto& m : models) tx.push_back(m.spec.input.tx.value_or(0));
+  if (std::set<int>(tx.begin(), tx.end()).size() != tx.size()) {
+    usage("--model: two networks of one TX antenna (each report carries one estimate per TX antenna)");
+  }
+  if (c.maps) {
+    for (std::size_t b = 0; b < models.size(); ++b) {
+      if (models[b].spec.network.output != nn::output_kind::probmap || models[b].grid.points != models[0].grid.points) {
+        usage("--maps: '{}' is not a probability-map network on the first one's grid", model_files[b]);
+      }
+    }
+  }
   model::locator_config lc;
+  lc.method = fusion::method::averaging;  // the agent never fuses (estimate() only): no fusion precondition
   lc.precision = nn::weight_precision_from_string(c.precision);
   lc.threads = c.threads;
   model::locator locator(std::move(models), header, lc);
@@ -263,8 +313,8 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   frame_source source(c);
 
   if (mqtt.client_id.empty()) mqtt.client_id = fmt::format("csipos-agent-{}-{}", c.site, c.ap);
-  live::mqtt_client client(mqtt, {}, [&](std::string_view reason) {
-    if (!reason.empty()) fmt::print(stderr, "agent {}: broker: {}; reconnecting\n", c.ap, reason);
+  live::mqtt_client client(mqtt, {}, [&](live::mqtt_client::event what, std::string_view reason) {
+    if (what == live::mqtt_client::event::lost) fmt::print(stderr, "agent {}: broker: {}; reconnecting\n", c.ap, reason);
   });
   client.connect();
   struct sigaction stop{};
@@ -274,8 +324,9 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   sigaction(SIGINT, &stop, nullptr);
   fmt::print(stderr, "agent {}: site '{}', AP {} of the models ({} network{}, {} x {} antennas, W = {}), {}, broker {}:{}\n", c.ap,
              c.site, ap + 1, tx.size(), tx.size() == 1 ? "" : "s", num_rx, num_tx, header.numerology.num_subcarriers,
-             c.replay.empty() ? "listening on UDP " + c.listen : fmt::format("replaying '{}' at {}x", c.replay, c.rate), mqtt.host,
-             mqtt.port);
+             c.replay.empty() ? fmt::format("listening on UDP {} ({} KiB receive buffer)", c.listen, source.receive_buffer() / 1024)
+                              : fmt::format("replaying '{}' at {}x", c.replay, c.rate),
+             mqtt.host, mqtt.port);
 
   io::dataset_chunk chunk;
   model::locator::estimates est;
@@ -299,6 +350,7 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
     } catch (const error& e) {  // e.g. maps asked of networks without one grid: every packet fails alike
       failures[e.what()] += n;
       ready.clear();
+      completed_at.clear();
       return;
     }
     ++batches;
@@ -325,7 +377,8 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
         ++published;
         if (latency_s.size() < (1u << 22)) latency_s.push_back(steady_s() - completed_at[i]);
       } catch (const error& e) {
-        ++failures[e.what()];
+        // By reason (the message names the device: without a cap, every failing device a key).
+        ++failures[failures.size() < 16 || failures.contains(e.what()) ? std::string(e.what()) : std::string("other reasons")];
       }
     }
     ready.clear();
@@ -342,10 +395,12 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
     completed_at.push_back(steady_s());
   };
   double last_frame = steady_s(), last_expiry = steady_s(), frames_clock_s = 0.0;
+  bool frames_seen = false;  // --idle-exit counts from the last frame, once there was one
   while (!stop_requested.load()) {
     auto frame = source.next(0.02);
     if (frame) {
       last_frame = steady_s();
+      frames_seen = true;
       frames_clock_s = frame->time_s;
       take(*frame);
       // Whatever else has already arrived (never waiting), up to a batch of packets.
@@ -365,7 +420,7 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
       grouper.expire(c.replay.empty() ? epoch_s() : frames_clock_s, c.max_frame_age_s);
       last_expiry = now;
     }
-    if (c.idle_exit_s > 0 && now - last_frame >= c.idle_exit_s) break;
+    if (c.idle_exit_s > 0 && frames_seen && now - last_frame >= c.idle_exit_s) break;
   }
   const bool drained = client.drain(10.0);
   client.disconnect();
@@ -381,6 +436,7 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
              "{} batches; packet to report p50 {:.0f} us, p99 {:.0f} us{}\n",
              c.ap, g.packets_read, g.rows_kept, dropped, published, unusable, other_devices, batches, 1e6 * percentile(latency_s, 0.5),
              1e6 * percentile(latency_s, 0.99), notes);
+  if (!drained) raise("agent {}: {} reports were not acknowledged by the broker (lost)", c.ap, client.in_flight());
 }
 
 }  // namespace

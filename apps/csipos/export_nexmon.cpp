@@ -18,6 +18,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <set>
 
 namespace csipos::app {
 namespace {
@@ -42,13 +43,20 @@ int channel_of(double carrier_hz) {
 
 void run(const export_options& o) {
   if (!(o.interval_s > 0.0)) usage("--interval {}; must be > 0", o.interval_s);
+  if (o.channel < 0 || o.channel > 200) usage("--channel {}; must be 1..200 (0: the dataset's carrier)", o.channel);
   const io::dataset_reader reader(o.in);
   const auto& h = reader.header();
   const io::nexmon_options decode{.chip = io::nexmon_chip_from_string(o.chip)};
   io::nexmon_header frame;
   frame.source_mac = io::mac_from_string(o.mac);
   frame.chanspec = io::nexmon_chanspec(o.channel > 0 ? o.channel : channel_of(h.numerology.carrier_hz), h.numerology.bandwidth_hz);
+  std::set<std::string> names;
   for (const auto& ap : h.aps) {
+    // The AP's name becomes a file name: one of each, and nothing that leaves the folder.
+    if (ap.name.empty() || ap.name == "." || ap.name == ".." || ap.name.find_first_of("/\\") != std::string::npos ||
+        !names.insert(ap.name).second) {
+      raise("export-nexmon: '{}': AP name '{}' cannot name its capture file (empty, a path or a duplicate)", o.in, ap.name);
+    }
     if (ap.num_rx * ap.num_tx > 32) raise("export-nexmon: AP '{}' has {} x {} antennas; Nexmon frames carry at most 32 pairs", ap.name, ap.num_rx, ap.num_tx);
   }
   const std::filesystem::path inputs[] = {o.in};

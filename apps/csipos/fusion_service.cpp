@@ -64,10 +64,11 @@ live::map_site floor_of(const std::string& site, const std::string& dataset) {
   return m;
 }
 
-std::unique_ptr<live::map_server> start_map(const service_options& o) {
+// --http HOST:PORT, checked before anything starts; nullopt without --http.
+std::optional<live::map_server_config> map_config(const service_options& o) {
   if (o.http.empty()) {
     if (!o.floor.empty()) usage("--floor draws the live map page: give --http HOST:PORT too");
-    return nullptr;
+    return std::nullopt;
   }
   const auto colon = o.http.rfind(':');
   live::map_server_config c;
@@ -80,7 +81,7 @@ std::unique_ptr<live::map_server> start_map(const service_options& o) {
   } catch (const std::exception&) {
     usage("--http '{}': must be HOST:PORT, e.g. 0.0.0.0:8080", o.http);
   }
-  return std::make_unique<live::map_server>(c, floor_of(o.site, o.floor));
+  return c;
 }
 
 std::atomic<bool> stop_requested{false};
@@ -174,11 +175,12 @@ void run(const service_options& o) {
     part = k, parts = n;
   }
   std::atomic<std::uint64_t> other_partition{0};
+  const auto page = map_config(o);
+  const auto floor = floor_of(o.site, o.floor);  // read before the broker: a bad file fails at once
   // Each instance its own session (one id would make the broker drop the other).
   if (mqtt.client_id.empty()) {
     mqtt.client_id = parts > 1 ? fmt::format("csipos-fusion-{}-{}of{}", o.site, part, parts) : fmt::format("csipos-fusion-{}", o.site);
   }
-  const auto map = start_map(o);
   report_queue queue(static_cast<std::size_t>(o.queue));
   std::atomic<bool> connected{true};
   live::mqtt_client client(
@@ -192,11 +194,16 @@ void run(const service_options& o) {
         for (auto& t : got.report->tx) std::vector<float>().swap(t.map);
         queue.push(std::move(*got.report), now_s());
       },
-      [&](std::string_view reason) {
-        connected.store(reason.empty());
-        if (!reason.empty()) fmt::print(stderr, "fusion-service: broker: {}; reconnecting (packets wait meanwhile)\n", reason);
+      [&](live::mqtt_client::event what, std::string_view reason) {
+        if (what == live::mqtt_client::event::subscription_refused) return void(fmt::print(stderr, "fusion-service: broker: {}\n", reason));
+        connected.store(what == live::mqtt_client::event::connected);
+        if (what == live::mqtt_client::event::lost) {
+          fmt::print(stderr, "fusion-service: broker: {}; reconnecting (packets wait meanwhile)\n", reason);
+        }
       });
   client.connect();
+  // After the broker answered: an error before it leaves no server behind.
+  const auto map = page ? std::make_unique<live::map_server>(*page, floor) : nullptr;
   const auto filter = fmt::format("csipos/v1/{}/reports/#", o.site);
   client.subscribe(filter, 1);
   struct sigaction stop{};

@@ -93,9 +93,15 @@ function draw() {
     ctx.fill(); ctx.globalAlpha = 0.6; ctx.lineWidth = 1; ctx.stroke(); ctx.globalAlpha = 1;
     ctx.beginPath(); ctx.arc(px(x), py(y), 6, 0, 2 * Math.PI); ctx.fill();
   }
-  document.getElementById("devices").innerHTML = [...devices].map(([name, d]) =>
-    `<span style="color:${d.colour}">&#9679; ${name}: (${d.last.position.map(v => v.toFixed(2)).join(", ")}) m, ` +
-    `${d.last.aps.length} AP${d.last.aps.length === 1 ? "" : "s"}</span>`).join("");
+  // Names as text, never as HTML.
+  const list = document.getElementById("devices");
+  list.replaceChildren(...[...devices].map(([name, d]) => {
+    const span = document.createElement("span");
+    span.style.color = d.colour;
+    span.textContent = `\u25cf ${name}: (${d.last.position.map(v => v.toFixed(2)).join(", ")}) m, ` +
+                       `${d.last.aps.length} AP${d.last.aps.length === 1 ? "" : "s"}`;
+    return span;
+  }));
   document.getElementById("status").textContent = `${devices.size} device${devices.size === 1 ? "" : "s"}, ${received} positions`;
   document.body.dataset.devices = devices.size;
   document.body.dataset.positions = received;

@@ -22,6 +22,21 @@ namespace {
 // Devices whose trails are kept for newcomers, at most.
 constexpr std::size_t max_trails = 1024;
 
+// JSON text safe inside a <script> element: '<' as its \u003c escape, so no name or value can
+// open a comment or close the element.
+std::string script_safe(const std::string& json) {
+  std::string out;
+  out.reserve(json.size());
+  for (const char c : json) {
+    if (c == '<') {
+      out += "\\u003c";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 // One open event stream: the messages waiting for it.
 struct stream {
   std::deque<std::string> queue;
@@ -58,20 +73,21 @@ map_server::map_server(const map_server_config& config, map_site site) : impl_(s
   s.site_json = j.dump();
 
   s.server.Get("/", [&s](const httplib::Request&, httplib::Response& res) {
-    // The floor and the recent positions written into the page: drawn as it loads. (No name can
-    // close the script element: valid names hold no '/'.)
-    std::string recent = "[";
+    // The floor and the recent positions written into the page: drawn as it loads. Copied under
+    // the lock, the page built outside it (push() on the service's loop waits for the lock).
+    std::vector<std::string> copied;
     {
       std::lock_guard lock(s.mutex);
-      for (const auto& [device, trail] : s.trails)
-        for (const auto& p : trail) recent += (recent.size() > 1 ? "," : "") + p;
+      for (const auto& [device, trail] : s.trails) copied.insert(copied.end(), trail.begin(), trail.end());
     }
+    std::string recent = "[";
+    for (const auto& p : copied) recent += (recent.size() > 1 ? "," : "") + p;
     recent += "]";
     std::string page = map_page_html();
-    for (const auto& [mark, text] : {std::pair<std::string, const std::string*>{"/*SITE*/", &s.site_json}, {"/*RECENT*/", &recent}}) {
+    for (const auto& [mark, text] : {std::pair<std::string, std::string>{"/*SITE*/", script_safe(s.site_json)}, {"/*RECENT*/", script_safe(recent)}}) {
       const auto at = page.find(mark);
       const auto end = page.find(';', at);
-      page.replace(at, end - at, *text);
+      page.replace(at, end - at, text);
     }
     res.set_content(page, "text/html; charset=utf-8");
   });
@@ -86,8 +102,9 @@ map_server::map_server(const map_server_config& config, map_site site) : impl_(s
         res.set_content("too many open map pages\n", "text/plain");
         return;
       }
-      if (!only_new) {
+      if (!only_new) {  // the most recent positions, at most a queue's worth
         for (const auto& [device, trail] : s.trails) mine->queue.insert(mine->queue.end(), trail.begin(), trail.end());
+        while (mine->queue.size() > static_cast<std::size_t>(s.config.queue_length)) mine->queue.pop_front();
       }
       s.streams.insert(mine);
     }
@@ -112,6 +129,12 @@ map_server::map_server(const map_server_config& config, map_site site) : impl_(s
           s.streams.erase(mine);
         });
   });
+  // One worker per open page and a few for the page itself: an event stream holds its worker for
+  // its whole life, so the pool (not httplib's default of 8) decides how many pages can be open;
+  // the 503 above answers the rest.
+  s.server.new_task_queue = [n = static_cast<std::size_t>(config.max_clients) + 4] { return new httplib::ThreadPool(n); };
+  s.server.set_keep_alive_max_count(10);
+  s.server.set_keep_alive_timeout(1);
   if (config.port == 0) {
     s.port = s.server.bind_to_any_port(config.host);
   } else {
@@ -119,6 +142,14 @@ map_server::map_server(const map_server_config& config, map_site site) : impl_(s
   }
   if (s.port <= 0) raise("map page {}:{}: cannot listen (address taken or invalid)", config.host, config.port);
   s.thread = std::thread([&s] { s.server.listen_after_bind(); });
+  // Serving before the constructor returns: httplib's stop() does nothing until then, and a
+  // stop() that comes too early would leave the join in ~map_server waiting for ever.
+  for (int i = 0; i < 500 && !s.server.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (!s.server.is_running()) {
+    s.server.stop();
+    s.thread.join();  // listen_after_bind returned (it never ran its loop)
+    raise("map page {}:{}: the server did not start", config.host, config.port);
+  }
 }
 
 map_server::~map_server() { stop(); }

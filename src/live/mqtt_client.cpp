@@ -60,7 +60,11 @@ struct mqtt_client::impl {
   std::vector<std::pair<std::string, int>> subscriptions;
   std::set<int> pending;  // QoS > 0 message ids not yet acknowledged
   std::uint64_t refused_publishes = 0, handler_failures = 0;
-  std::string last_error;  // libmosquitto's last error log line (a TLS failure says why only there)
+  // libmosquitto's last error log line (a TLS failure says why only there). Its own lock:
+  // libmosquitto calls the log callback holding its log lock, and publish() logs while this
+  // class's mutex is held, so taking `mutex` here would invert the order.
+  std::mutex error_mutex;
+  std::string last_error;
 
   ~impl() {
     if (mosq) mosquitto_destroy(mosq);
@@ -88,7 +92,9 @@ struct mqtt_client::impl {
     // Again after every reconnection: a broker that lost the session state has none.
     for (const auto& [filter, qos] : subs) mosquitto_subscribe_v5(m, nullptr, filter.c_str(), qos, 0, nullptr);
     s.changed.notify_all();
-    if (s.on_connection) s.guarded([&] { s.on_connection(rc == 0 ? std::string() : connect_reason(rc)); });
+    if (s.on_connection) {
+      s.guarded([&] { s.on_connection(rc == 0 ? event::connected : event::lost, rc == 0 ? std::string() : connect_reason(rc)); });
+    }
   }
   static void on_disconnect(mosquitto*, void* obj, int rc, const mosquitto_property*) {
     auto& s = of(obj);
@@ -97,12 +103,14 @@ struct mqtt_client::impl {
       if (!s.connect_rc) s.connect_rc = closed_before_answer;
     }
     s.changed.notify_all();
-    if (s.on_connection && rc != 0) s.guarded([&] { s.on_connection(fmt::format("connection lost ({})", mosquitto_strerror(rc))); });
+    if (s.on_connection && rc != 0) {
+      s.guarded([&] { s.on_connection(event::lost, fmt::format("connection lost ({})", mosquitto_strerror(rc))); });
+    }
   }
   static void on_log(mosquitto*, void* obj, int level, const char* text) {
     if (level != MOSQ_LOG_ERR || text == nullptr) return;
     auto& s = of(obj);
-    std::lock_guard lock(s.mutex);
+    std::lock_guard lock(s.error_mutex);
     s.last_error = text;
   }
   static void on_publish(mosquitto*, void* obj, int mid, int reason, const mosquitto_property*) {
@@ -117,7 +125,9 @@ struct mqtt_client::impl {
   static void on_subscribe(mosquitto*, void* obj, int, int count, const int* granted, const mosquitto_property*) {
     auto& s = of(obj);
     for (int i = 0; i < count; ++i) {
-      if (granted[i] >= 0x80 && s.on_connection) s.guarded([&] { s.on_connection("the broker refused the subscription (its ACL?)"); });
+      if (granted[i] >= 0x80 && s.on_connection) {
+        s.guarded([&] { s.on_connection(event::subscription_refused, "the broker refused the subscription (its ACL?)"); });
+      }
     }
   }
   static void on_message_cb(mosquitto*, void* obj, const mosquitto_message* msg, const mosquitto_property*) {
@@ -179,20 +189,29 @@ void mqtt_client::connect() {
   const int saved_errno = errno;
   mosquitto_property_free_all(&props);
   if (rc == MOSQ_ERR_ERRNO) raise("{}: {}", where, std::strerror(saved_errno));
-  if (rc != MOSQ_ERR_SUCCESS) raise("{}: {}", where, mosquitto_strerror(rc));
+  if (rc != MOSQ_ERR_SUCCESS) {
+    std::lock_guard error_lock(s.error_mutex);  // a TLS handshake that failed says why in the log only
+    raise("{}: {}{}", where, mosquitto_strerror(rc), s.last_error.empty() ? "" : " (" + s.last_error + ")");
+  }
   if (const int lr = mosquitto_loop_start(s.mosq); lr != MOSQ_ERR_SUCCESS) raise("{}: cannot start the network thread: {}", where, mosquitto_strerror(lr));
   s.loop_running = true;
   std::unique_lock lock(s.mutex);
   const bool answered = s.changed.wait_for(lock, std::chrono::duration<double>(s.config.connect_timeout_s),
                                            [&] { return s.connect_rc.has_value(); });
   const int answer = s.connect_rc.value_or(0);
-  const std::string last_error = s.last_error;
   lock.unlock();
+  std::string last_error;
+  {
+    std::lock_guard error_lock(s.error_mutex);
+    last_error = s.last_error;
+  }
   if (!answered || answer != 0) {
     disconnect();
     if (!answered && !last_error.empty()) raise("{}: no answer within {} s: {}", where, s.config.connect_timeout_s, last_error);
     if (!answered) raise("{}: no answer within {} s (is a broker listening there?)", where, s.config.connect_timeout_s);
-    if (answer == closed_before_answer) raise("{}: the connection closed before the broker answered (TLS or protocol mismatch?)", where);
+    if (answer == closed_before_answer) {
+      raise("{}: the connection closed before the broker answered ({})", where, last_error.empty() ? "TLS or protocol mismatch?" : last_error);
+    }
     raise("{}: {}", where, connect_reason(answer));
   }
 }
@@ -212,7 +231,8 @@ void mqtt_client::publish(const std::string& topic, std::span<const std::uint8_t
   auto& s = *impl_;
   int mid = 0;
   // Held across the call, so the acknowledgement (on the network thread) finds the id pending.
-  // libmosquitto calls no callback from inside publish, and its callbacks take only this lock.
+  // libmosquitto calls no callback that takes this lock from inside publish (its log callback,
+  // which it may call, takes error_mutex only).
   std::lock_guard lock(s.mutex);
   const int rc = mosquitto_publish_v5(s.mosq, &mid, topic.c_str(), static_cast<int>(payload.size()), payload.data(), qos, retain, nullptr);
   // Not connected: libmosquitto keeps QoS > 0 messages and sends them after reconnecting.

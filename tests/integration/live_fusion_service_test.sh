@@ -190,11 +190,12 @@ for k in 0 1 all; do
   extra=()
   [[ $k != all ]] && extra=(--partition "$k/2")
   "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --aps AP1 AP2 \
-    --no-track --idle-exit 3 --client-id "fusion-$k" --positions-out "$work/part-$k.jsonl" "${extra[@]}" 2> "$work/part-$k.txt" &
+    --no-track --idle-exit 10 --client-id "fusion-$k" --positions-out "$work/part-$k.jsonl" "${extra[@]}" 2> "$work/part-$k.txt" &
   parts+=($!)
 done
 for k in 0 1 all; do
   for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/part-$k.txt" && break; sleep 0.1; done
+  grep -q "listening on" "$work/part-$k.txt" || fail "instance $k did not start: $(cat "$work/part-$k.txt")"
 done
 PYTHONPATH="$here" /usr/bin/python3 - "$port" <<'PY'
 import sys
@@ -252,9 +253,10 @@ if command -v openssl >/dev/null; then
   set +e
   "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/other.crt" --connect-timeout 3 --idle-exit 1 2> "$t/wrong-ca.txt"; rc=$?
   set -e
-  [[ $rc -eq 1 ]] && grep -q "mqtt 127.0.0.1:$port: .*certificate verify failed" "$t/wrong-ca.txt" || fail "a client trusting another CA: rc $rc, $(cat "$t/wrong-ca.txt")"
+  # The reason is OpenSSL's when libmosquitto logged it in time, else libmosquitto's own.
+  [[ $rc -eq 1 ]] && grep -Eq "mqtt 127.0.0.1:$port: .*(certificate verify failed|TLS error)" "$t/wrong-ca.txt" || fail "a client trusting another CA: rc $rc, $(cat "$t/wrong-ca.txt")"
   "$csipos" export-nexmon --in "$work/mp/test.h5" --out-dir "$t/frames" >/dev/null
-  "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/ca.crt" --aps AP1 AP2 --wait 10 --no-track --idle-exit 3 \
+  "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/ca.crt" --aps AP1 AP2 --wait 10 --no-track --idle-exit 15 \
     --positions-out "$t/positions.jsonl" 2> "$t/service.txt" &
   service=$!
   for ((i = 0; i < 300; i++)); do grep -q "listening on" "$t/service.txt" && break; sleep 0.1; done

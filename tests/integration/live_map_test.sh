@@ -131,4 +131,13 @@ red, blue, ap = count((0xd3, 0x2f, 0x2f)), count((0x19, 0x76, 0xd2)), count((0x2
 assert red > 80 and blue > 80 and ap > 100, (red, blue, ap)
 print(f"screenshot {w} x {h}: device colours {red} and {blue} pixels, APs {ap} pixels")
 PY
+# SIGTERM with a page's event stream open: the service stops serving and exits 0, promptly.
+$py -c "import sys, urllib.request; r = urllib.request.urlopen(sys.argv[1] + 'events', timeout=30); [r.readline() for _ in range(100000)]" \
+  "$url" > /dev/null 2>&1 &
+pids+=($!)
+sleep 1
+kill -TERM "$service"
+for ((i = 0; i < 100; i++)); do kill -0 "$service" 2>/dev/null || break; sleep 0.1; done
+kill -0 "$service" 2>/dev/null && fail "the service did not stop within 10 s of SIGTERM with a page open"
+wait "$service" || fail "the service exited $? on SIGTERM: $(tail -3 "$work/service.txt")"
 echo "PASS"

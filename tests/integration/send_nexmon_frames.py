@@ -6,7 +6,7 @@ captures' clock (scaled): the live system's test input.
 
 Every capture goes to its own address; frames of all captures are merged in time order. Only
 the UDP payloads are sent (the pcap's Ethernet/IPv4/UDP headers as csipos export-nexmon writes
-them are stripped). --first-row skips the frames of earlier sequence numbers' rows."""
+them are stripped)."""
 import argparse
 import socket
 import struct

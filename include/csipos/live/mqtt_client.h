@@ -54,9 +54,11 @@ class mqtt_client {
  public:
   /// Called on the network thread for every message; must not block for long.
   using message_handler = std::function<void(std::string_view topic, std::span<const std::uint8_t> payload)>;
-  /// Called on the network thread when the connection is lost (reason) or back (empty reason),
-  /// and when the broker refuses a subscription.
-  using connection_handler = std::function<void(std::string_view reason)>;
+  /// What the connection handler is told.
+  enum class event { connected, lost, subscription_refused };
+  /// Called on the network thread when the connection is back (connected, empty reason) or lost
+  /// (lost, the reason), and when the broker refuses a subscription.
+  using connection_handler = std::function<void(event what, std::string_view reason)>;
 
   mqtt_client(const mqtt_config& config, message_handler on_message, connection_handler on_connection = {});
   ~mqtt_client();
