@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// csipos fusion-service --site S [--method gauss] [MQTT options] [--aps AP1 AP2 ...] [--align sequence|time]
+// csipos fusion-service --site S [--method gauss|prob --grid-from TRAIN.h5] [MQTT options] [--aps AP1 AP2 ...] [--align sequence|time]
 //                       [--no-track] [--positions-out F.jsonl] [--idle-exit S]
 // The paper's central processor, live (issue 15): subscribes to csipos/v1/<site>/reports/#,
 // aligns each device's reports across APs, fuses them, tracks the device and publishes
@@ -11,6 +11,7 @@
 #include "csipos/io/output_path.h"
 #include "csipos/io/text_file.h"
 #include "csipos/io/dataset.h"
+#include "csipos/pipeline/grid_spec.h"
 #include "csipos/live/map_server.h"
 #include "csipos/live/mqtt_client.h"
 #include "csipos/live/position_fix.h"
@@ -50,6 +51,8 @@ struct service_options {
   std::string partition;  // "K/N": fuse only the devices whose name hashes to K of N instances
   std::string http;   // the live map page's HOST:PORT; empty: none
   std::string floor;  // a dataset whose target area and APs the page draws
+  std::string grid_from;   // prob: the training dataset the maps' grid was made on
+  pipeline::grid_spec grid;  // prob: the grid, as given to csipos train
 };
 
 // The page's floor: a dataset's target area and AP positions (the training data's, say).
@@ -152,8 +155,18 @@ std::string summary(const live::aligner_counters& c, const report_queue& q, std:
 void run(const service_options& o) {
   if (!live::valid_name(o.site)) usage("--site '{}': 1..64 printable characters without '/', '+', '#' or spaces", o.site);
   const auto method = fusion::method_from_string(o.method);
-  if (!live::fuses_from_moments(method)) {
-    usage("--method {}: the service fuses the reports' moments; use avg, gauss or gauss-full", o.method);
+  if (!live::fuses_from_moments(method) && !live::fuses_from_maps(method)) {
+    usage("--method {}: the service runs avg, gauss, gauss-full or prob (NN fusion needs trained weights)", o.method);
+  }
+  // Probability conflation multiplies the maps themselves: the service needs their grid, made
+  // as csipos train made it (the same dataset and --grid options).
+  std::optional<grid::grid> maps_grid;
+  if (live::fuses_from_maps(method)) {
+    if (o.grid_from.empty()) usage("--method {} fuses the maps: give --grid-from TRAIN.h5 (and the --grid options of csipos train)", o.method);
+    const io::dataset_reader reader(o.grid_from);
+    maps_grid = pipeline::make_grid(o.grid, reader.header(), reader.read_positions());
+  } else if (!o.grid_from.empty()) {
+    usage("--grid-from is for --method prob (the others fuse the maps' moments)");
   }
   live::validate(o.align);
   live::validate(o.track);
@@ -190,8 +203,10 @@ void run(const service_options& o) {
         if (!got.report) return queue.reject(got.reject_reason);
         if (got.report->site != o.site) return queue.reject("site differs from the service's");
         if (parts > 1 && live::device_partition(got.report->device, parts) != part) return void(++other_partition);
-        // The fusion uses the moments only: maps (up to 2 MB a report) would only fill the queue.
-        for (auto& t : got.report->tx) std::vector<float>().swap(t.map);
+        // Without prob the fusion uses the moments only: maps (up to 2 MB a report) would only fill the queue.
+        if (!maps_grid) {
+          for (auto& t : got.report->tx) std::vector<float>().swap(t.map);
+        }
         queue.push(std::move(*got.report), now_s());
       },
       [&](live::mqtt_client::event what, std::string_view reason) {
@@ -233,7 +248,7 @@ void run(const service_options& o) {
   std::optional<double> first_report, last_position;  // for the throughput line at exit
   const double tick = std::min(0.05, std::max(0.001, o.align.wait_s / 4));
   const auto publish_one = [&](const live::aligned_set& set) {
-    auto fix = live::fuse_set(set, method, o.variance_floor_m2);
+    auto fix = live::fuse_set(set, method, o.variance_floor_m2, maps_grid ? &*maps_grid : nullptr);
     if (!o.no_track) {
       // One clock per device: capture times with --align time (the APs' clocks agree), else
       // when the packet's first report arrived here (the APs' clocks may not).
@@ -335,10 +350,15 @@ void add_fusion_service_command(CLI::App& app) {
   auto o = std::make_shared<service_options>();
   auto* cmd = app.add_subcommand("fusion-service", "the central processor, live: fuse the APs' reports over MQTT into positions");
   cmd->add_option("--site", o->site, "the site whose reports to fuse (the topics' <site>)")->required();
-  cmd->add_option("--method", o->method, "avg, gauss (Gaussian conflation) or gauss-full (with each map's full covariance)")
+  cmd->add_option("--method", o->method,
+                  "avg, gauss (Gaussian conflation), gauss-full (with each map's full covariance) or prob (probability conflation "
+                  "of the maps: agents with --maps, and --grid-from)")
       ->capture_default_str();
   cli_field_binder fields(*cmd);
   visit_fields(fields, o->mqtt);
+  cmd->add_option("--grid-from", o->grid_from, "--method prob: the dataset the networks were trained on (their grid is made from it)")
+      ->check(CLI::ExistingFile);
+  visit_fields(fields, o->grid);
   visit_fields(fields, o->align);
   visit_fields(fields, o->track);
   cmd->add_flag("--no-track", o->no_track, "publish each packet's fused position without the tracker");

@@ -3,6 +3,7 @@
 
 #include "csipos/core/error.h"
 #include "csipos/fusion/averaging.h"
+#include "csipos/fusion/fuse_sample.h"
 #include "csipos/fusion/gaussian_conflation.h"
 
 #include <fmt/format.h>
@@ -17,11 +18,13 @@ bool fuses_from_moments(fusion::method m) {
          m == fusion::method::gaussian_conflation_full;
 }
 
-position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_floor_m2) {
-  if (!fuses_from_moments(m)) {
-    raise("the fusion service fuses from the maps' moments: {} needs the maps themselves (use avg, gauss or gauss-full)",
-          fusion::paper_label(m));
+bool fuses_from_maps(fusion::method m) { return m == fusion::method::probability_conflation; }
+
+position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_floor_m2, const grid::grid* g) {
+  if (!fuses_from_moments(m) && !fuses_from_maps(m)) {
+    raise("the fusion service runs avg, gauss, gauss-full or prob; {} needs trained weights", fusion::paper_label(m));
   }
+  if (fuses_from_maps(m) && g == nullptr) raise("fuse_set: {} needs the maps' grid", fusion::paper_label(m));
   if (set.reports.empty()) raise("fuse_set: a set without reports");
   position_fix fix;
   fix.device = set.device;
@@ -32,10 +35,19 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_
   fix.missing_aps = set.missing_aps;
   const auto d = static_cast<std::size_t>(fix.dims);
   std::vector<double> means, variances, covariances;
+  std::vector<float> maps;
+  const bool with_maps = fuses_from_maps(m);
   for (const auto& r : set.reports) {
     if (r.dims != fix.dims) raise("device '{}': AP '{}' reports {}-D, another {}-D", set.device, r.ap, r.dims, fix.dims);
     fix.aps.push_back(r.ap);
     for (const auto& t : r.tx) {
+      if (with_maps) {
+        if (t.map.size() != g->size()) {
+          raise("{} needs maps of {} points; AP '{}' sent {} (csipos agent --maps, the service's --grid)", fusion::paper_label(m),
+                g->size(), r.ap, t.map.size());
+        }
+        maps.insert(maps.end(), t.map.begin(), t.map.end());
+      }
       means.insert(means.end(), t.mean.begin(), t.mean.end());
       covariances.insert(covariances.end(), t.covariance.begin(), t.covariance.end());
       for (std::size_t j = 0; j < d; ++j) variances.push_back(t.covariance[j * d + j]);
@@ -58,6 +70,16 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_
     case fusion::method::gaussian_conflation:
       fusion::gaussian_conflation(means, variances, fix.dims, x, std::span<double>(var.data(), d), variance_floor_m2);
       break;
+    case fusion::method::probability_conflation: {
+      // The paper's rule on the maps themselves, exactly as csipos fuse runs it.
+      if (g->num_dims != fix.dims) raise("the service's grid is {}-D, the reports {}-D", g->num_dims, fix.dims);
+      fusion::fuse_options o;
+      o.method = m;
+      o.variance_floor_m2 = variance_floor_m2;
+      std::vector<float> fused(g->size());
+      fusion::fuse_sample(o, *g, means, variances, maps, nullptr, x, std::span<double>(var.data(), d), fused);
+      break;
+    }
     default:
       fusion::gaussian_conflation_full(means, covariances, fix.dims, x, cov, variance_floor_m2);
       break;

@@ -32,7 +32,7 @@ for b in 0 1; do
     --hidden 32 32 16 16 16 --epochs 2 --batch 32 --grid 6 --threads 2 >/dev/null 2>&1
   "$csipos" predict --model "$work/ap$b.ckpt" --in "$work/mp/test.h5" --out "$work/ap$b.h5" >/dev/null
 done
-for m in gauss gauss-full; do
+for m in gauss gauss-full prob; do
   "$csipos" fuse --method $m --pred "$work/ap0.h5" --pred "$work/ap1.h5" --out "$work/fused-$m.h5" >/dev/null
 done
 
@@ -183,6 +183,53 @@ print(f"live gauss-full equals csipos fuse to {err:.1e}; tracked 49 of 50 fixes"
 PY
 cat "$work/service.txt"
 
+# Probability conflation of the maps themselves (reports with maps): csipos fuse --method prob's.
+"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --aps AP1 AP2 \
+  --method prob --grid-from "$work/mp/train.h5" --grid 6 --no-track --idle-exit 10 --client-id fusion-prob \
+  --positions-out "$work/prob.jsonl" 2> "$work/prob.txt" &
+service=$!
+for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/prob.txt" && break; sleep 0.1; done
+grep -q "listening on" "$work/prob.txt" || fail "the prob service did not start: $(cat "$work/prob.txt")"
+PYTHONPATH="$here" /usr/bin/python3 - "$work" "$port" <<'PY'
+import sys
+import h5py, numpy as np
+import paho.mqtt.client as mqtt
+from live_reports import encode_report, map_covariance
+w, port = sys.argv[1], int(sys.argv[2])
+infos, pubs = [], {}
+for b, ap in enumerate(("AP1", "AP2")):
+    c = mqtt.Client(client_id=f"prob-{ap}", protocol=mqtt.MQTTv5)
+    c.username_pw_set(ap.lower(), f"pw-{ap.lower()}")
+    c.connect("127.0.0.1", port)
+    c.loop_start()
+    pubs[ap] = c
+    with h5py.File(f"{w}/ap{b}.h5") as f:
+        mu, maps, grid, rows = f["positions_est"][:], f["probmaps"][:], f["grid_points"][:], f["source_row"][:]
+    for i in range(len(rows)):
+        payload = encode_report("lab", ap, "dev", 1000.0 + 0.01 * int(rows[i]), int(rows[i]), 7,
+                                [(0, mu[i], map_covariance(maps[i], grid))], maps=[maps[i]])
+        infos.append(c.publish(f"csipos/v1/lab/reports/{ap}/dev", payload, qos=1))
+for i in infos:
+    i.wait_for_publish(10)
+for c in pubs.values():
+    c.loop_stop(); c.disconnect()
+PY
+kill -TERM "$service"
+wait "$service" || fail "the prob service failed: $(cat "$work/prob.txt")"
+service=
+/usr/bin/python3 - "$work" <<'PY'
+import json, sys
+import h5py, numpy as np
+w = sys.argv[1]
+pos = [json.loads(l) for l in open(f"{w}/prob.jsonl")]
+with h5py.File(f"{w}/fused-prob.h5") as f:
+    ref = dict(zip(f["source_row"][:].tolist(), f["positions_est"][:]))
+assert len(pos) == 50, len(pos)
+err = max(np.abs(np.array(p["position"]) - ref[p["sequence"]]).max() for p in pos)
+assert err < 1e-6, f"live prob differs from csipos fuse --method prob by {err}"
+print(f"live probability conflation of the maps equals csipos fuse --method prob to {err:.1e} on 50 packets")
+PY
+
 # Scale-out: two instances (--partition 0/2, 1/2) split the devices between them; together they
 # publish exactly what one instance does, beside them on the same reports.
 parts=()
@@ -236,8 +283,8 @@ print(f"scale-out: partitions 0/2 and 1/2 fused {len(devices(a))} and {len(devic
 PY
 grep -q "reports of other partitions' devices" "$work/part-0.txt" || fail "$(cat "$work/part-0.txt")"
 # TLS: a broker with a certificate signed by a test CA; two `csipos agent`s (replaying the test
-# rows as Nexmon frames) and the service connect with --tls-ca; a client trusting another CA is
-# refused with the reason.
+# rows as Nexmon frames, sending their maps) and the service (probability conflation of the maps)
+# connect with --tls-ca; a client trusting another CA is refused with the reason.
 if command -v openssl >/dev/null; then
   t=$work/tls
   mkdir -p "$t"
@@ -257,12 +304,13 @@ if command -v openssl >/dev/null; then
   [[ $rc -eq 1 ]] && grep -Eq "mqtt 127.0.0.1:$port: .*(certificate verify failed|TLS error)" "$t/wrong-ca.txt" || fail "a client trusting another CA: rc $rc, $(cat "$t/wrong-ca.txt")"
   "$csipos" export-nexmon --in "$work/mp/test.h5" --out-dir "$t/frames" >/dev/null
   "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/ca.crt" --aps AP1 AP2 --wait 10 --no-track --idle-exit 15 \
+    --method prob --grid-from "$work/mp/train.h5" --grid 6 \
     --positions-out "$t/positions.jsonl" 2> "$t/service.txt" &
   service=$!
   for ((i = 0; i < 300; i++)); do grep -q "listening on" "$t/service.txt" && break; sleep 0.1; done
   agents=()
   for b in 0 1; do
-    "$csipos" agent --site lab --ap "AP$((b + 1))" --model "$work/ap$b.ckpt" --replay "$t/frames/AP$((b + 1)).pcap" --rate 0 \
+    "$csipos" agent --site lab --ap "AP$((b + 1))" --model "$work/ap$b.ckpt" --replay "$t/frames/AP$((b + 1)).pcap" --rate 0 --maps \
       --port "$port" --tls-ca "$t/ca.crt" 2> "$t/agent$b.txt" &
     agents+=($!)
   done
@@ -272,7 +320,7 @@ if command -v openssl >/dev/null; then
   n=$(wc -l < "$t/positions.jsonl")
   [[ $n -eq 50 ]] && grep -q "50 packets (50 with every AP" "$t/service.txt" ||
     fail "over TLS: $n positions of 50: $(cat "$t"/agent*.txt "$t/service.txt")"
-  echo "TLS: 2 agents -> broker -> service, 50 of 50 positions; a client trusting another CA refused: $(tail -1 "$t/wrong-ca.txt")"
+  echo "TLS: 2 agents (with maps) -> broker -> service (prob), 50 of 50 positions; a client trusting another CA refused: $(tail -1 "$t/wrong-ca.txt")"
 else
   echo "TLS part skipped: openssl is not installed"
 fi

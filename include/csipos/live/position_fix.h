@@ -4,11 +4,13 @@
 //
 // The rules that need only each map's moments run here - averaging, Gaussian conflation
 // (per-axis) and its full-covariance form - which is what the paper's central processor
-// receives: D + D (D + 1) / 2 reals per (AP, TX) map instead of the map (fusion/transfer.h).
+// receives: D + D (D + 1) / 2 reals per (AP, TX) map instead of the map (fusion/transfer.h);
+// and probability conflation, on the maps themselves when the reports carry them.
 // The position equals `csipos fuse` on the same maps to rounding (tests/integration).
 #pragma once
 
 #include "csipos/fusion/transfer.h"
+#include "csipos/grid/grid.h"
 #include "csipos/live/report_aligner.h"
 
 #include <array>
@@ -37,10 +39,15 @@ struct position_fix {
 
 /// Whether the service can run `m` on reports' moments (averaging and both Gaussian conflations).
 bool fuses_from_moments(fusion::method m);
+/// Whether `m` fuses the maps themselves (probability conflation): the reports must carry maps
+/// (`csipos agent --maps`) on the grid the service is given.
+bool fuses_from_maps(fusion::method m);
 
-/// Fuses every (AP, TX) estimate of `set` with `m` (fuses_from_moments(m); throws otherwise, and
-/// when the reports disagree on dims). Gaussian conflation floors variances at variance_floor_m2.
-position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_floor_m2);
+/// Fuses every (AP, TX) estimate of `set` with `m`: from the moments (fuses_from_moments(m)), or
+/// from the maps on `g` (fuses_from_maps(m); every estimate's map must have g's K points).
+/// Throws when `m` is neither, when the reports disagree on dims, or a map is missing or of
+/// another size. Gaussian conflation floors variances at variance_floor_m2.
+position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_floor_m2, const grid::grid* g = nullptr);
 
 /// The position message: JSON, {"v": 1, "site", "device", "sequence", "time_s", "position",
 /// "covariance" (row-major), "fused", "tracked", "aps", "missing_aps", "maps"}.

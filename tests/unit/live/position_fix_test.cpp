@@ -76,9 +76,9 @@ TEST(position_fix, full_covariance_conflation_keeps_the_correlation) {
   EXPECT_NEAR(cross.position[1], 0.99, 1e-9);
 }
 
-TEST(position_fix, refuses_the_rules_that_need_maps_and_mixed_dimensions) {
-  EXPECT_THAT([] { fuse_set(two_aps(), fusion::method::probability_conflation, 1e-6); },
-              testing::ThrowsMessage<error>(HasSubstr("needs the maps themselves")));
+TEST(position_fix, refuses_nn_fusion_and_mixed_dimensions) {
+  EXPECT_THAT([] { fuse_set(two_aps(), fusion::method::nn_fusion, 1e-6); },
+              testing::ThrowsMessage<error>(HasSubstr("needs trained weights")));
   auto s = two_aps();
   s.reports[1].dims = 3;
   EXPECT_THAT([&] { fuse_set(s, fusion::method::gaussian_conflation, 1e-6); },
@@ -103,4 +103,27 @@ TEST(position_fix, the_message_is_versioned_json_on_the_device_topic) {
 }
 
 }  // namespace
+// Probability conflation on the maps (Eq. probabilityconflation): the normalised product, its
+// expected location by hand; a report without its map, or with another K, is an error naming it.
+TEST(position_fix, probability_conflation_multiplies_the_maps) {
+  const auto g = grid::make_irregular_grid({0, 0, 2, 0, 0, 1}, 2);
+  auto set = two_aps();
+  const std::vector<std::vector<float>> maps{{0.5f, 0.3f, 0.2f}, {0.2f, 0.3f, 0.5f}, {0.4f, 0.2f, 0.4f}};
+  set.reports[0].tx[0].map = maps[0];
+  set.reports[0].tx[1].map = maps[1];
+  set.reports[1].tx[0].map = maps[2];
+  std::array<double, 3> p{};
+  double sum = 0;
+  for (int k = 0; k < 3; ++k) sum += p[k] = double(maps[0][k]) * maps[1][k] * maps[2][k];
+  const auto f = fuse_set(set, fusion::method::probability_conflation, 1e-6, &g);
+  EXPECT_NEAR(f.position[0], 2 * p[1] / sum, 1e-6);
+  EXPECT_NEAR(f.position[1], 1 * p[2] / sum, 1e-6);
+  EXPECT_EQ(f.num_maps, 3);
+  set.reports[1].tx[0].map.clear();
+  EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation, 1e-6, &g); },
+              testing::ThrowsMessage<error>(HasSubstr("needs maps of 3 points; AP 'AP1' sent 0")));
+  EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation, 1e-6); },
+              testing::ThrowsMessage<error>(HasSubstr("needs the maps' grid")));
+}
+
 }  // namespace csipos::live
