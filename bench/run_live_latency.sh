@@ -23,13 +23,8 @@ command -v mosquitto >/dev/null || { echo "run_live_latency.sh: mosquitto is not
 work=$(mktemp -d)
 broker=
 pids=()
-cleanup() {
-  for p in "${pids[@]}" $broker; do kill "$p" 2>/dev/null || true; done
-  wait 2>/dev/null || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
 source "$here/../tests/integration/mosquitto_support.sh"
+trap stop_everything EXIT
 py=/usr/bin/python3
 
 # A four-AP room: livingroom-multipoint with two more APs on the other walls.

@@ -19,12 +19,7 @@ py=/usr/bin/python3
 work=$(mktemp -d)
 broker=
 pids=()
-cleanup() {
-  for p in "${pids[@]}" $broker; do kill "$p" 2>/dev/null || true; done
-  wait 2>/dev/null || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
+trap stop_everything EXIT
 free_port() { $py -c "import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])"; }
 
 # Two APs, two TX antennas each: four small networks; the test rows as frames.
@@ -46,19 +41,7 @@ done
 
 # The broker: an AP's agent writes only its own reports, the service reads reports and writes
 # positions; persistence on, so a restart keeps sessions and queued messages.
-for u in fusion ap1 ap2; do echo "pw-$u" > "$work/$u.pw"; done
-mosquitto_passwd -b -c "$work/passwd" fusion pw-fusion 2>/dev/null
-mosquitto_passwd -b "$work/passwd" ap1 pw-ap1 2>/dev/null
-mosquitto_passwd -b "$work/passwd" ap2 pw-ap2 2>/dev/null
-cat > "$work/acl" <<ACL
-user fusion
-topic read csipos/v1/lab/reports/#
-topic write csipos/v1/lab/positions/#
-user ap1
-topic write csipos/v1/lab/reports/AP1/#
-user ap2
-topic write csipos/v1/lab/reports/AP2/#
-ACL
+write_lab_users "$work"
 start_mosquitto "$work" "allow_anonymous false" "password_file $work/passwd" "acl_file $work/acl" \
   "persistence true" "persistence_location $work/" || fail "no broker"
 udp1=$(free_port)

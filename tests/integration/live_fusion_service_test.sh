@@ -38,19 +38,7 @@ done
 
 # The broker: users, ACLs (an AP writes only its own reports; the service reads reports and
 # writes positions), persistence, a free loopback port.
-for u in fusion ap1 ap2; do echo "pw-$u" > "$work/$u.pw"; done
-mosquitto_passwd -b -c "$work/passwd" fusion pw-fusion 2>/dev/null
-mosquitto_passwd -b "$work/passwd" ap1 pw-ap1 2>/dev/null
-mosquitto_passwd -b "$work/passwd" ap2 pw-ap2 2>/dev/null
-cat > "$work/acl" <<ACL
-user fusion
-topic read csipos/v1/lab/reports/#
-topic write csipos/v1/lab/positions/#
-user ap1
-topic write csipos/v1/lab/reports/AP1/#
-user ap2
-topic write csipos/v1/lab/reports/AP2/#
-ACL
+write_lab_users "$work"
 start_mosquitto "$work" "allow_anonymous false" "password_file $work/passwd" "acl_file $work/acl" \
   "persistence true" "persistence_location $work/" || fail "no broker"
 

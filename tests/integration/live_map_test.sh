@@ -17,12 +17,7 @@ $py -c "import paho.mqtt.client" 2>/dev/null || { echo "skipped: python3-paho-mq
 work=$(mktemp -d)
 broker=
 pids=()
-cleanup() {
-  for p in "${pids[@]}" $broker; do kill "$p" 2>/dev/null || true; done
-  wait 2>/dev/null || true
-  [[ -n ${KEEP:-} ]] && echo "kept $work" || rm -rf "$work"
-}
-trap cleanup EXIT
+trap stop_everything EXIT
 
 # Bad --http values are usage errors naming the flag.
 set +e

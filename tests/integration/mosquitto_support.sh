@@ -35,3 +35,34 @@ restart_mosquitto() {
   echo "mosquitto did not restart: $(tail -5 "$dir/broker.log")" >&2
   return 1
 }
+
+# The users and ACLs of site "lab" (docs/deploy.md): fusion reads reports and writes positions,
+# apN writes only AP N's reports; DIR/<user>.pw holds each password, DIR/passwd and DIR/acl the
+# broker's files (start_mosquitto ... "password_file DIR/passwd" "acl_file DIR/acl").
+#   write_lab_users DIR
+write_lab_users() {
+  local dir=$1 u
+  for u in fusion ap1 ap2; do echo "pw-$u" > "$dir/$u.pw"; done
+  mosquitto_passwd -b -c "$dir/passwd" fusion pw-fusion 2>/dev/null
+  mosquitto_passwd -b "$dir/passwd" ap1 pw-ap1 2>/dev/null
+  mosquitto_passwd -b "$dir/passwd" ap2 pw-ap2 2>/dev/null
+  cat > "$dir/acl" <<ACL
+user fusion
+topic read csipos/v1/lab/reports/#
+topic write csipos/v1/lab/positions/#
+user ap1
+topic write csipos/v1/lab/reports/AP1/#
+user ap2
+topic write csipos/v1/lab/reports/AP2/#
+ACL
+}
+
+# An EXIT trap for scripts that start processes: kills those in the `pids` array and the broker,
+# waits for them, removes `work` (kept, and named, when KEEP is set).
+#   work=$(mktemp -d); broker=; pids=(); trap stop_everything EXIT
+stop_everything() {
+  local p
+  for p in "${pids[@]}" $broker; do kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+  if [[ -n ${KEEP:-} ]]; then echo "kept $work"; else rm -rf "$work"; fi
+}
