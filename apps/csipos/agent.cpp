@@ -70,6 +70,9 @@ struct agent_config {
   int max_batch = 32;
   /// Inference weights: f32 or f16 (nn/dense_network.h).
   std::string precision = "f32";
+  /// Reports waiting for the broker's acknowledgement at most (an outage queues them); beyond
+  /// it new reports are dropped and counted, so an outage cannot exhaust the memory.
+  int max_queued = 100000;
   /// Exit after this long without a frame, once frames came [s] (0: run until SIGTERM).
   double idle_exit_s = 0.0;
 };
@@ -89,6 +92,8 @@ void visit_fields(Visitor& v, Config& c) {
   v.field("maps", c.maps, {.flag = "--maps", .help = "send each network's probability map too"});
   v.field("threads", c.threads, {.flag = "--threads", .help = "threads for features and networks", .min = 1, .max = 64});
   v.field("max_batch", c.max_batch, {.flag = "--max-batch", .help = "packets waiting share one pass, at most this many", .min = 1, .max = 4096});
+  v.field("max_queued", c.max_queued,
+          {.flag = "--max-queued", .help = "reports awaiting the broker at most (more are dropped, counted)", .min = 1});
   v.field("precision", c.precision, {.flag = "--precision", .help = "inference weights: f32 or f16"});
   v.field("idle_exit_s", c.idle_exit_s, {.flag = "--idle-exit", .help = "exit this long after the last frame [s] (0: never)", .min = 0.0});
 }
@@ -332,7 +337,7 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   model::locator::estimates est;
   const auto d = static_cast<std::size_t>(header.num_dims), b_count = tx.size();
   const std::size_t row_size = static_cast<std::size_t>(header.numerology.num_subcarriers * num_rx * num_tx);
-  std::uint64_t published = 0, unusable = 0, other_devices = 0, batches = 0;
+  std::uint64_t published = 0, unusable = 0, other_devices = 0, batches = 0, queue_full = 0;
   std::map<std::string, std::uint64_t> failures;
   std::vector<double> latency_s;  // packet complete -> report queued, per packet
   std::vector<io::nexmon_row> ready;
@@ -371,6 +376,10 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
           t.map.assign(p, p + static_cast<std::ptrdiff_t>(k));
         }
         r.tx.push_back(std::move(t));
+      }
+      if (client.in_flight() >= static_cast<std::size_t>(c.max_queued)) {  // the broker is away (or slow): bounded
+        ++queue_full;
+        continue;
       }
       try {  // a report that cannot be sent (a non-finite moment) is counted, not fatal
         client.publish(live::report_topic(c.site, c.ap, r.device), live::encode_report(r), 1);
@@ -430,6 +439,7 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   if (!dropped.empty()) dropped += ")";
   for (const auto& [why, n] : failures) notes += fmt::format("; {} packets not reported: {}", n, why);
   if (client.refused_publishes() > 0) notes += fmt::format("; {} reports refused by the broker (its ACL?)", client.refused_publishes());
+  if (queue_full > 0) notes += fmt::format("; {} reports dropped: {} awaited the broker (--max-queued)", queue_full, c.max_queued);
   if (!drained) notes += fmt::format("; {} not acknowledged by the broker", client.in_flight());
   fmt::print(stderr,
              "agent {}: {} frames, {} packets{}; {} reports published, {} packets unusable (zero CSI), {} of other devices; "
