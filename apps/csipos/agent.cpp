@@ -11,7 +11,9 @@
 #include "commands.h"
 #include "field_options.h"
 #include "csipos/core/error.h"
+#include "csipos/core/fnv1a.h"
 #include "csipos/core/heap_policy.h"
+#include "csipos/io/csi_capture.h"
 #include "csipos/io/nexmon_grouper.h"
 #include "csipos/io/nexmon_import.h"
 #include "csipos/io/pcap_reader.h"
@@ -33,8 +35,6 @@
 #include <chrono>
 #include <csignal>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <map>
 #include <set>
 #include <thread>
@@ -111,14 +111,8 @@ std::string device_name(const std::array<std::uint8_t, 6>& mac) {
 // FNV-1a over the checkpoints' bytes, in order: the reports' model id, so the service (and a
 // log) can tell which models produced them.
 std::uint64_t models_id(const std::vector<std::string>& files) {
-  std::uint64_t h = 14695981039346656037ull;
-  for (const auto& f : files) {
-    std::ifstream in(f, std::ios::binary);
-    for (std::istreambuf_iterator<char> it(in), end; it != end; ++it) {
-      h ^= static_cast<std::uint8_t>(*it);
-      h *= 1099511628211ull;
-    }
-  }
+  std::uint64_t h = fnv1a_offset;
+  for (const auto& f : files) h = fnv1a(io::read_file_bytes(f), h);
   return h;
 }
 

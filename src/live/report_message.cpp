@@ -2,6 +2,7 @@
 #include "csipos/live/report_message.h"
 
 #include "csipos/core/error.h"
+#include "csipos/core/fnv1a.h"
 
 #include <algorithm>
 #include <bit>
@@ -254,12 +255,7 @@ report_decode_result decode_report_on_topic(std::string_view topic, std::span<co
 }
 
 std::uint32_t device_partition(std::string_view device, std::uint32_t parts) {
-  std::uint64_t h = 14695981039346656037ull;
-  for (const char c : device) {
-    h ^= static_cast<std::uint8_t>(c);
-    h *= 1099511628211ull;
-  }
-  return parts == 0 ? 0 : static_cast<std::uint32_t>(h % parts);
+  return parts == 0 ? 0 : static_cast<std::uint32_t>(fnv1a(device) % parts);
 }
 
 }  // namespace csipos::live
