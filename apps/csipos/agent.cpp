@@ -116,9 +116,10 @@ std::uint64_t models_id(const std::vector<std::string>& files) {
   return h;
 }
 
-// The dataset shape the AP's networks read: the models' OFDM grid and antennas at their AP.
-// Other APs' CSI is never read (each network selects its AP), so they get a 1 x 1 placeholder.
-io::dataset_header header_of(const std::vector<model::trained_model>& models, const std::vector<std::string>& files) {
+// The rows the agent's networks read: one AP - this one - on the models' OFDM grid and antennas.
+// The networks were trained on one AP of a several-AP dataset; run() points them at AP 0 of
+// these rows, so no other AP's CSI is kept or copied.
+io::dataset_header one_ap_header(const std::vector<model::trained_model>& models, const std::vector<std::string>& files) {
   const auto& m0 = models.front();
   for (std::size_t k = 0; k < models.size(); ++k) {
     const auto& m = models[k];
@@ -135,9 +136,7 @@ io::dataset_header header_of(const std::vector<model::trained_model>& models, co
   h.numerology = vht_numerology(m0.num_subcarriers * 312.5e3);
   h.numerology.used_subcarriers = m0.used_subcarriers;
   h.num_dims = m0.grid.num_dims;
-  h.aps.resize(static_cast<std::size_t>(m0.num_aps), io::ap_info{.name = "other", .num_rx = 1, .num_tx = 1, .position_m = {}});
-  auto& ap = h.aps.at(static_cast<std::size_t>(*m0.spec.input.ap));
-  ap = io::ap_info{.name = "this", .num_rx = m0.num_rx, .num_tx = m0.num_tx, .position_m = {}};
+  h.aps = {io::ap_info{.name = "this", .num_rx = m0.num_rx, .num_tx = m0.num_tx, .position_m = {}}};
   return h;
 }
 
@@ -287,8 +286,9 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
 
   std::vector<model::trained_model> models;
   for (const auto& f : model_files) models.push_back(model::load_model(f));
-  const auto header = header_of(models, model_files);
-  const std::size_t ap = static_cast<std::size_t>(*models.front().spec.input.ap);
+  const auto header = one_ap_header(models, model_files);
+  const std::size_t ap = static_cast<std::size_t>(*models.front().spec.input.ap);  // in the training data
+  for (auto& m : models) m.spec.input.ap = 0;  // the agent's rows hold this AP only
   const int num_rx = models.front().num_rx, num_tx = models.front().num_tx;
   std::vector<int> tx;  // each network's TX antenna in the report (all-TX networks: 0)
   for (const auto& m : models) tx.push_back(m.spec.input.tx.value_or(0));
@@ -342,8 +342,12 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   // behind; at low rates every batch is one packet.
   const auto report_ready = [&] {
     const std::size_t n = ready.size();
-    if (chunk.num_samples != n) chunk = io::make_chunk(header, n);
-    for (std::size_t i = 0; i < n; ++i) std::copy(ready[i].csi.begin(), ready[i].csi.end(), chunk.csi[ap].begin() + static_cast<std::ptrdiff_t>(i * row_size));
+    // Made once for a full batch; a smaller one only shrinks the vectors (no allocation).
+    if (chunk.csi.empty()) chunk = io::make_chunk(header, static_cast<std::size_t>(c.max_batch));
+    chunk.num_samples = n;
+    chunk.positions.resize(n * d);
+    chunk.csi[0].resize(n * row_size);
+    for (std::size_t i = 0; i < n; ++i) std::copy(ready[i].csi.begin(), ready[i].csi.end(), chunk.csi[0].begin() + static_cast<std::ptrdiff_t>(i * row_size));
     try {
       locator.estimate(chunk, est, c.maps);
     } catch (const error& e) {  // e.g. maps asked of networks without one grid: every packet fails alike
