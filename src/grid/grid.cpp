@@ -129,12 +129,10 @@ void expected_location(const grid& g, std::span<const float> pmf, std::span<doub
   }
 }
 
-void covariance(const grid& g, std::span<const float> pmf, std::span<double> cov) {
+void mean_and_covariance(const grid& g, std::span<const float> pmf, std::span<double> mean, std::span<double> cov) {
   const std::size_t d = static_cast<std::size_t>(g.num_dims);
   CSIPOS_CHECK_EQ(cov.size(), d * d);
   CSIPOS_CHECK(d >= 1 && d <= 3);
-  std::array<double, 3> mean_storage{};  // D <= 3: no allocation per map
-  const std::span<double> mean(mean_storage.data(), d);
   expected_location(g, pmf, mean);
   std::fill(cov.begin(), cov.end(), 0.0);
   for (std::size_t k = 0; k < pmf.size(); ++k) {
@@ -148,12 +146,16 @@ void covariance(const grid& g, std::span<const float> pmf, std::span<double> cov
     for (std::size_t b = 0; b < a; ++b) cov[a * d + b] = cov[b * d + a];
 }
 
+void covariance(const grid& g, std::span<const float> pmf, std::span<double> cov) {
+  std::array<double, 3> mean{};  // D <= 3: no allocation per map
+  mean_and_covariance(g, pmf, std::span<double>(mean.data(), static_cast<std::size_t>(g.num_dims)), cov);
+}
+
 void map_moments(const grid& g, std::span<const float> pmf, std::span<double> x_hat, std::span<double> variance) {
   const auto d = static_cast<std::size_t>(g.num_dims);
   CSIPOS_CHECK(x_hat.size() == d && variance.size() == d && d <= 3);
   std::array<double, 9> cov{};
-  expected_location(g, pmf, x_hat);
-  covariance(g, pmf, std::span<double>(cov.data(), d * d));
+  mean_and_covariance(g, pmf, x_hat, std::span<double>(cov.data(), d * d));
   for (std::size_t j = 0; j < d; ++j) variance[j] = cov[j * d + j];
 }
 

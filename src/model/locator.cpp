@@ -91,11 +91,6 @@ locator::locator(std::vector<trained_model> models, const io::dataset_header& he
 
 locator::~locator() = default;
 
-const trained_model& locator::network(std::size_t b) const {
-  CSIPOS_CHECK(b < nets_.size());
-  return nets_[b]->model;
-}
-
 void locator::run_networks(const io::dataset_chunk& chunk) {
   const std::size_t n = chunk.num_samples;
   // The networks run side by side, each on one thread: a batch-1 pass is a chain of small
@@ -158,8 +153,7 @@ void locator::estimate(const io::dataset_chunk& chunk, estimates& out, bool with
       const std::span<const float> o(slot.out.data() + i * outputs, outputs);
       const std::span<double> mean(out.means.data() + (i * b_count + b) * d, d);
       if (slot.model.spec.network.output == nn::output_kind::probmap) {
-        grid::expected_location(slot.model.grid, o, mean);
-        grid::covariance(slot.model.grid, o, std::span<double>(out.covariances.data() + (i * b_count + b) * d * d, d * d));
+        grid::mean_and_covariance(slot.model.grid, o, mean, std::span<double>(out.covariances.data() + (i * b_count + b) * d * d, d * d));
         if (with_maps) std::copy(o.begin(), o.end(), out.maps.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * k));
       } else {
         for (std::size_t a = 0; a < d; ++a) mean[a] = o[a];

@@ -47,6 +47,9 @@ void expected_location(const grid& g, std::span<const float> pmf, std::span<doub
 /// Covariance C = sum_k p_k (g_k - x_hat)(g_k - x_hat)^T [D, D], Eq. (covariancematrix).
 void covariance(const grid& g, std::span<const float> pmf, std::span<double> cov);
 
+/// Both in one pass for the mean: x_hat [D] and C [D, D].
+void mean_and_covariance(const grid& g, std::span<const float> pmf, std::span<double> x_hat, std::span<double> cov);
+
 /// A map's mean x_hat [D] and per-axis variance (the diagonal of C) [D]: what a prediction file
 /// stores for every map, Eqs. (expectedlocation, covariancematrix).
 void map_moments(const grid& g, std::span<const float> pmf, std::span<double> x_hat, std::span<double> variance);

@@ -56,8 +56,6 @@ class locator {
     std::vector<float> maps;
   };
   void estimate(const io::dataset_chunk& chunk, estimates& out, bool with_maps);
-  /// The b-th network (in the order given to the constructor).
-  const trained_model& network(std::size_t b) const;
 
  private:
   /// Features and every network's forward pass on `chunk` (into each slot's out and keep).
