@@ -1,18 +1,21 @@
 // SPDX-License-Identifier: MIT
 // csipos fuse --method avg|prob|gauss|gauss-full|nn --pred a.h5 --pred b.h5 ... --out fused.h5
-//             [--temperature T] [--refine R] [--fit-pred ta.h5 --fit-pred tb.h5 ... --fit-truth train.h5]
+//             [--temperature T] [--refine R] [--fit-pred ta.h5 --fit-pred tb.h5 ... --fit-truth train.h5 [--save-weights W.h5]]
 #include "commands.h"
 #include "provenance.h"
 #include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
 #include "csipos/pipeline/prediction_fusion.h"
 #include "csipos/io/dataset.h"
+#include "csipos/io/fusion_weights_file.h"
 #include "csipos/io/prediction_file.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <optional>
+#include <ranges>
 
 namespace csipos::app {
 
@@ -68,11 +71,47 @@ loaded_maps load_maps(const std::vector<std::string>& paths, int members, int re
   return out;
 }
 
+// NN fusion's layer for the live service, its maps named by (AP, TX) as the agents' reports name
+// them: which network each --pred file came from (csipos predict records it).
+void save_weights(const std::string& path, const fusion::linear_fusion& nn, const fusion::linear_fusion_report& r,
+                  std::span<const io::prediction_file> inputs, std::span<const std::string> names, const io::dataset_reader& truth) {
+  io::fusion_weights_file w;
+  w.num_dims = nn.num_dims();
+  for (std::size_t b = 0; b < inputs.size(); ++b) {
+    if (inputs[b].ap.empty()) {
+      raise("--save-weights: '{}' does not say which AP's network made it (a network of every AP, or written before csipos "
+            "predict recorded it: predict again)", names[b]);
+    }
+    const io::map_slot slot{.ap = inputs[b].ap, .tx = inputs[b].tx};
+    if (std::find(w.slots.begin(), w.slots.end(), slot) != w.slots.end()) {
+      raise("--save-weights: '{}' is a second network of AP '{}' TX {}; the service tells maps apart by (AP, TX)", names[b], slot.ap,
+            slot.tx < 0 ? std::string("all") : std::to_string(slot.tx));
+    }
+    w.slots.push_back(slot);
+  }
+  w.grid_points = inputs[0].grid_points;
+  w.weights.assign(nn.weights().begin(), nn.weights().end());
+  w.residual_covariance = r.residual_covariance;
+  w.source = truth.path().string();
+  w.source_fingerprint = io::dataset_fingerprint(truth);
+  w.num_fit_rows = r.num_train + r.num_validation;
+  w.best_epoch = r.best_epoch;
+  w.averaging_mde_m = r.validation_mde.front();
+  w.validation_mde_m = r.validation_mde[static_cast<std::size_t>(r.best_epoch)];
+  io::write_fusion_weights_file(path, w);
+  fmt::print("nn fusion: wrote the layer ({} maps: {}) to '{}'\n", w.slots.size(),
+             fmt::join(w.slots | std::views::transform([](const io::map_slot& s) {
+                         return fmt::format("{} TX {}", s.ap, s.tx < 0 ? std::string("all") : std::to_string(s.tx));
+                       }),
+                       ", "),
+             path);
+}
+
 }  // namespace
 
 void add_fuse_command(CLI::App& app) {
   struct options {
-    std::string method = "gauss", out, fit_truth;
+    std::string method = "gauss", out, fit_truth, save_weights;
     std::vector<std::string> preds, fit_preds;
     double temperature = 1.0;
     bool allow_mismatch = false;
@@ -104,12 +143,21 @@ void add_fuse_command(CLI::App& app) {
   cmd->add_option("--val-fraction", o->nn.validation_fraction,
                   "nn: share of the --fit rows held out to pick the epoch (averaging included)")
       ->capture_default_str();
+  cmd->add_option("--save-weights", o->save_weights,
+                  "nn: also write the trained layer, for csipos fusion-service --method nn --nn-weights");
   cmd->add_flag("--allow-mismatch", o->allow_mismatch, "fuse even predictions made on different datasets");
   cmd->callback([o] {
     std::vector<std::filesystem::path> all_inputs(o->preds.begin(), o->preds.end());
     all_inputs.insert(all_inputs.end(), o->fit_preds.begin(), o->fit_preds.end());
     if (!o->fit_truth.empty()) all_inputs.emplace_back(o->fit_truth);
     io::check_output_path(o->out, all_inputs);
+    if (!o->save_weights.empty()) {
+      if (o->method != "nn") usage("--save-weights is for --method nn (the other rules have no weights)");
+      // The live service fuses the agents' maps as they come: one network per (AP, TX), unrefined.
+      if (o->members != 1 || o->refine != 1) usage("--save-weights: the fusion service fuses single networks' own maps; drop --members / --refine");
+      if (o->save_weights == o->out) usage("--save-weights '{}' is also --out", o->save_weights);
+      io::check_output_path(o->save_weights, all_inputs);
+    }
     fusion::fuse_options f;
     f.method = fusion::method_from_string(o->method);
     f.conflation.temperature = o->temperature;
@@ -140,6 +188,7 @@ void add_fuse_command(CLI::App& app) {
                             r.best_epoch, r.best_epoch == 0 ? " (averaging: training did not help)" : "");
       fmt::print("nn fusion: trained on {} rows for {} epochs; training MDE {:.2f} cm -> {:.2f} cm; {}\n", r.num_train,
                  o->nn.epochs, 100 * r.train_mde.front(), 100 * r.train_mde.back(), held_out);
+      if (!o->save_weights.empty()) save_weights(o->save_weights, *nn, r, inputs, o->preds, truth);
     }
     auto fused = pipeline::fuse_predictions(inputs, f, nn ? &*nn : nullptr);
     if (o->members > 1) {

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// csipos fusion-service --site S [--method gauss|prob --grid-from TRAIN.h5] [MQTT options] [--aps AP1 AP2 ...] [--align sequence|time]
+// csipos fusion-service --site S [--method gauss|prob --grid-from TRAIN.h5|nn --nn-weights W.h5] [MQTT options] [--aps AP1 AP2 ...] [--align sequence|time]
 //                       [--no-track] [--positions-out F.jsonl] [--idle-exit S]
 // The paper's central processor, live (issue 15): subscribes to csipos/v1/<site>/reports/#,
 // aligns each device's reports across APs, fuses them, tracks the device and publishes
@@ -11,6 +11,7 @@
 #include "csipos/io/output_path.h"
 #include "csipos/io/text_file.h"
 #include "csipos/io/dataset.h"
+#include "csipos/io/fusion_weights_file.h"
 #include "csipos/pipeline/grid_spec.h"
 #include "csipos/live/map_server.h"
 #include "csipos/live/mqtt_client.h"
@@ -22,6 +23,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <chrono>
@@ -31,6 +33,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <ranges>
 
 namespace csipos::app {
 
@@ -53,7 +56,29 @@ struct service_options {
   std::string floor;  // a dataset whose target area and APs the page draws
   std::string grid_from;   // prob: the training dataset the maps' grid was made on
   pipeline::grid_spec grid;  // prob: the grid, as given to csipos train
+  std::string nn_weights;    // nn: csipos fuse --method nn --save-weights's file
 };
+
+// NN fusion's layer from its file, its slots named as the agents' reports name their maps.
+live::nn_layer load_nn_layer(const std::string& path) {
+  auto w = io::read_fusion_weights_file(path);
+  live::nn_layer nn{.layer = fusion::linear_fusion::from_weights(std::move(w.weights), w.num_dims, w.slots.size(), w.num_grid_points()),
+                    .slots = {},
+                    .residual_covariance = std::move(w.residual_covariance)};
+  for (const auto& slot : w.slots) {
+    // An agent reports a network of every TX antenna as TX 0 (its only estimate).
+    const int tx = std::max(slot.tx, 0);
+    for (const auto& [ap, other] : nn.slots) {
+      if (ap == slot.ap && other == tx) raise("'{}': AP '{}' has a network of every TX antenna and one of TX 0; its reports cannot tell them apart", path, ap);
+    }
+    nn.slots.emplace_back(slot.ap, tx);
+  }
+  fmt::print(stderr, "fusion-service: NN fusion layer '{}': {} maps ({}) on {} grid points, fitted on '{}'; held-out MDE {:.2f} cm "
+             "(averaging: {:.2f} cm)\n", path, w.slots.size(), fmt::join(nn.slots | std::views::transform([](const auto& s) {
+               return fmt::format("{} TX {}", s.first, s.second);
+             }), ", "), w.num_grid_points(), w.source, 100 * w.validation_mde_m, 100 * w.averaging_mde_m);
+  return nn;
+}
 
 // The page's floor: a dataset's target area and AP positions (the training data's, say).
 live::map_site floor_of(const std::string& site, const std::string& dataset) {
@@ -156,18 +181,27 @@ void run(const service_options& o) {
   if (!live::valid_name(o.site)) usage("--site '{}': 1..64 printable characters without '/', '+', '#' or spaces", o.site);
   const auto method = fusion::method_from_string(o.method);
   if (!live::fuses_from_moments(method) && !live::fuses_from_maps(method)) {
-    usage("--method {}: the service runs avg, gauss, gauss-full or prob (NN fusion needs trained weights)", o.method);
+    usage("--method {}: the service runs avg, gauss, gauss-full, prob or nn", o.method);
   }
   // Probability conflation multiplies the maps themselves: the service needs their grid, made
-  // as csipos train made it (the same dataset and --grid options).
+  // as csipos train made it (the same dataset and --grid options). NN fusion's layer comes with
+  // its grid.
   std::optional<grid::grid> maps_grid;
-  if (live::fuses_from_maps(method)) {
+  std::optional<live::nn_layer> nn;
+  if (method == fusion::method::probability_conflation) {
     if (o.grid_from.empty()) usage("--method {} fuses the maps: give --grid-from TRAIN.h5 (and the --grid options of csipos train)", o.method);
     const io::dataset_reader reader(o.grid_from);
     maps_grid = pipeline::make_grid(o.grid, reader.header(), reader.read_positions());
   } else if (!o.grid_from.empty()) {
-    usage("--grid-from is for --method prob (the others fuse the maps' moments)");
+    usage("--grid-from is for --method prob (NN fusion's weights carry their grid; the others fuse the maps' moments)");
   }
+  if (method == fusion::method::nn_fusion) {
+    if (o.nn_weights.empty()) usage("--method nn needs --nn-weights W.h5 (csipos fuse --method nn --save-weights W.h5 writes it)");
+    nn = load_nn_layer(o.nn_weights);
+  } else if (!o.nn_weights.empty()) {
+    usage("--nn-weights is for --method nn");
+  }
+  const bool with_maps = live::fuses_from_maps(method);
   live::validate(o.align);
   live::validate(o.track);
   if (o.queue < 1) usage("--queue {}; must be >= 1", o.queue);
@@ -204,7 +238,7 @@ void run(const service_options& o) {
         if (got.report->site != o.site) return queue.reject("site differs from the service's");
         if (parts > 1 && live::device_partition(got.report->device, parts) != part) return void(++other_partition);
         // Without prob the fusion uses the moments only: maps (up to 2 MB a report) would only fill the queue.
-        if (!maps_grid) {
+        if (!with_maps) {
           for (auto& t : got.report->tx) std::vector<float>().swap(t.map);
         }
         queue.push(std::move(*got.report), now_s());
@@ -240,6 +274,7 @@ void run(const service_options& o) {
   std::map<std::string, std::uint64_t> failed;  // packets that could not be fused, by reason
   std::vector<std::string> positions;  // JSON lines for --positions-out (kept until exit: for tests and scripts)
   std::uint64_t published = 0, out_of_order = 0;
+  std::uint64_t averaged = 0, unused_maps = 0;  // NN fusion: packets without one of its maps; maps it has no slot for
   std::vector<std::string> expected;
   double last_report = now_s(), last_stats = now_s(), last_prune = now_s();
   // The aligner's clock stands still while the broker is away: the reports queued at the
@@ -248,7 +283,10 @@ void run(const service_options& o) {
   std::optional<double> first_report, last_position;  // for the throughput line at exit
   const double tick = std::min(0.05, std::max(0.001, o.align.wait_s / 4));
   const auto publish_one = [&](const live::aligned_set& set) {
-    auto fix = live::fuse_set(set, method, o.variance_floor_m2, maps_grid ? &*maps_grid : nullptr);
+    auto fix = live::fuse_set(set, method, o.variance_floor_m2,
+                              {.grid = maps_grid ? &*maps_grid : nullptr, .nn = nn ? &*nn : nullptr});
+    averaged += fix.rule != method;
+    unused_maps += static_cast<std::uint64_t>(fix.num_unused_maps);
     if (!o.no_track) {
       // One clock per device: capture times with --align time (the APs' clocks agree), else
       // when the packet's first report arrived here (the APs' clocks may not).
@@ -330,6 +368,8 @@ void run(const service_options& o) {
   }
   std::string notes;
   for (const auto& [why, n] : failed) notes += fmt::format("; {} packets not fused: {}", n, why);
+  if (averaged > 0) notes += fmt::format("; {} packets averaged (NN fusion lacked one of its maps)", averaged);
+  if (unused_maps > 0) notes += fmt::format("; {} maps of an (AP, TX) the NN fusion layer has no slot for, left out", unused_maps);
   if (out_of_order > 0) notes += fmt::format("; {} fixes older than their track's last (passed through untracked)", out_of_order);
   if (client.refused_publishes() > 0) notes += fmt::format("; {} positions refused by the broker", client.refused_publishes());
   if (client.handler_failures() > 0) notes += fmt::format("; {} messages failed in the handler", client.handler_failures());
@@ -352,13 +392,15 @@ void add_fusion_service_command(CLI::App& app) {
   cmd->add_option("--site", o->site, "the site whose reports to fuse (the topics' <site>)")->required();
   cmd->add_option("--method", o->method,
                   "avg, gauss (Gaussian conflation), gauss-full (with each map's full covariance) or prob (probability conflation "
-                  "of the maps: agents with --maps, and --grid-from)")
+                  "of the maps: agents with --maps, and --grid-from) or nn (NN fusion of the maps: agents with --maps, and --nn-weights)")
       ->capture_default_str();
   cli_field_binder fields(*cmd);
   visit_fields(fields, o->mqtt);
   cmd->add_option("--grid-from", o->grid_from, "--method prob: the dataset the networks were trained on (their grid is made from it)")
       ->check(CLI::ExistingFile);
   visit_fields(fields, o->grid);
+  cmd->add_option("--nn-weights", o->nn_weights, "--method nn: the layer csipos fuse --method nn --save-weights wrote")
+      ->check(CLI::ExistingFile);
   visit_fields(fields, o->align);
   visit_fields(fields, o->track);
   cmd->add_flag("--no-track", o->no_track, "publish each packet's fused position without the tracker");

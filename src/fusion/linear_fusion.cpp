@@ -39,6 +39,26 @@ linear_fusion linear_fusion::averaging(std::span<const double> grid_points_kd, i
   return f;
 }
 
+linear_fusion linear_fusion::from_weights(std::vector<double> weights, int num_dims, std::size_t num_maps,
+                                         std::size_t num_grid_points) {
+  if (num_dims < 1 || num_maps < 1 || num_grid_points < 1) {
+    raise("nn fusion weights: D = {}, B' = {}, K = {}; each must be >= 1", num_dims, num_maps, num_grid_points);
+  }
+  if (weights.size() != static_cast<std::size_t>(num_dims) * num_maps * num_grid_points) {
+    raise("nn fusion weights: {} values for D = {}, B' = {}, K = {} (D B' K = {})", weights.size(), num_dims, num_maps,
+          num_grid_points, static_cast<std::size_t>(num_dims) * num_maps * num_grid_points);
+  }
+  for (std::size_t i = 0; i < weights.size(); ++i) {
+    if (!std::isfinite(weights[i])) raise("nn fusion weights: value {} is {}", i, weights[i]);
+  }
+  linear_fusion f;
+  f.num_maps_ = num_maps;
+  f.num_grid_points_ = num_grid_points;
+  f.num_dims_ = num_dims;
+  f.weights_ = std::move(weights);
+  return f;
+}
+
 void linear_fusion::apply(std::span<const float> stacked_maps, std::span<double> x_hat_d) const {
   const std::size_t cols = num_maps_ * num_grid_points_;
   CSIPOS_CHECK(stacked_maps.size() == cols && x_hat_d.size() == static_cast<std::size_t>(num_dims_));
@@ -137,6 +157,15 @@ linear_fusion_report linear_fusion::train(std::span<const float> stacked_maps,
     }
   }
   weights_ = std::move(best);
+  const auto scored = num_val == 0 ? order_rows : held_out;
+  report.residual_covariance.assign(d * d, 0.0);
+  for (const auto row : scored) {
+    apply(stacked_maps.subspan(row * cols, cols), x_hat);
+    for (std::size_t j = 0; j < d; ++j) x_hat[j] -= positions[row * d + j];
+    for (std::size_t j = 0; j < d; ++j) {
+      for (std::size_t k = 0; k < d; ++k) report.residual_covariance[j * d + k] += x_hat[j] * x_hat[k] / static_cast<double>(scored.size());
+    }
+  }
   return report;
 }
 

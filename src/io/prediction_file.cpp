@@ -35,6 +35,10 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
     hdf5::write_attribute(f, "source", p.source);
     hdf5::write_attribute(f, "source_fingerprint", p.source_fingerprint);
     hdf5::write_attribute(f, "num_dropped", static_cast<std::int64_t>(p.num_dropped));
+    if (!p.ap.empty()) {
+      hdf5::write_attribute(f, "ap", p.ap);
+      hdf5::write_attribute(f, "tx", std::int64_t{p.tx});
+    }
     write_2d(f, "positions_est", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE,
              p.positions_est.data(), p.num_rows, d);
     const hsize_t n = p.num_rows;
@@ -70,6 +74,12 @@ prediction_file read_prediction_file(const std::filesystem::path& path) {
     p.source = hdf5::read_string_attribute(f, "source", where);
     if (f.attrExists("source_fingerprint")) p.source_fingerprint = hdf5::read_string_attribute(f, "source_fingerprint", where);
     p.num_dropped = static_cast<std::size_t>(hdf5::read_integer_attribute(f, "num_dropped", where));
+    if (f.attrExists("ap")) {
+      p.ap = hdf5::read_string_attribute(f, "ap", where);
+      const auto tx = hdf5::read_integer_attribute(f, "tx", where);
+      if (tx < -1 || tx > 255) raise("{}: attribute 'tx' = {}; must be a TX antenna index or -1 (all)", where, tx);
+      p.tx = static_cast<int>(tx);
+    }
     const H5::DataSet pos = f.openDataSet("positions_est");
     const auto pd = hdf5::dims_of(pos);
     if (pd.size() != 2 || (pd[1] != 2 && pd[1] != 3)) raise("{}: /positions_est must be [N, 2] or [N, 3]", where);

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <optional>
 
 namespace csipos::live {
 
@@ -18,13 +19,25 @@ bool fuses_from_moments(fusion::method m) {
          m == fusion::method::gaussian_conflation_full;
 }
 
-bool fuses_from_maps(fusion::method m) { return m == fusion::method::probability_conflation; }
+bool fuses_from_maps(fusion::method m) { return m == fusion::method::probability_conflation || m == fusion::method::nn_fusion; }
 
-position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_floor_m2, const grid::grid* g) {
-  if (!fuses_from_moments(m) && !fuses_from_maps(m)) {
-    raise("the fusion service runs avg, gauss, gauss-full or prob; {} needs trained weights", fusion::paper_label(m));
+namespace {
+
+// The slot of (AP, TX) in the layer, or nullopt.
+std::optional<std::size_t> slot_of(const nn_layer& nn, const std::string& ap, int tx) {
+  for (std::size_t b = 0; b < nn.slots.size(); ++b) {
+    if (nn.slots[b].first == ap && nn.slots[b].second == tx) return b;
   }
-  if (fuses_from_maps(m) && g == nullptr) raise("fuse_set: {} needs the maps' grid", fusion::paper_label(m));
+  return std::nullopt;
+}
+
+}  // namespace
+
+position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_floor_m2, map_rule_inputs in) {
+  if (!fuses_from_moments(m) && !fuses_from_maps(m)) raise("the fusion service runs avg, gauss, gauss-full, prob or nn, not {}", fusion::paper_label(m));
+  const bool nn = m == fusion::method::nn_fusion;
+  if (m == fusion::method::probability_conflation && in.grid == nullptr) raise("fuse_set: {} needs the maps' grid", fusion::paper_label(m));
+  if (nn && in.nn == nullptr) raise("fuse_set: NN fusion needs trained weights (csipos fuse --method nn --save-weights)");
   if (set.reports.empty()) raise("fuse_set: a set without reports");
   position_fix fix;
   fix.device = set.device;
@@ -33,20 +46,47 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_
   fix.time_s = set.time_s;
   fix.dims = set.reports.front().dims;
   fix.missing_aps = set.missing_aps;
+  fix.rule = m;
   const auto d = static_cast<std::size_t>(fix.dims);
+  const std::size_t k = nn ? in.nn->layer.num_grid_points() : in.grid != nullptr ? in.grid->size() : 0;
+  const int layer_dims = nn ? in.nn->layer.num_dims() : in.grid != nullptr ? in.grid->num_dims : fix.dims;
+  if (fuses_from_maps(m) && layer_dims != fix.dims) {
+    raise("the service's {} is {}-D, the reports {}-D", nn ? "NN fusion layer" : "grid", layer_dims, fix.dims);
+  }
+  if (nn && (in.nn->residual_covariance.size() != d * d || in.nn->slots.size() != in.nn->layer.num_maps())) {
+    raise("fuse_set: the NN fusion layer has {} slots for {} maps and a {}-value residual covariance", in.nn->slots.size(),
+          in.nn->layer.num_maps(), in.nn->residual_covariance.size());
+  }
   std::vector<double> means, variances, covariances;
   std::vector<float> maps;
+  std::vector<bool> filled(nn ? in.nn->slots.size() : 0, false);
+  if (nn) maps.assign(in.nn->slots.size() * k, 0.0f);
   const bool with_maps = fuses_from_maps(m);
   for (const auto& r : set.reports) {
     if (r.dims != fix.dims) raise("device '{}': AP '{}' reports {}-D, another {}-D", set.device, r.ap, r.dims, fix.dims);
     fix.aps.push_back(r.ap);
     for (const auto& t : r.tx) {
-      if (with_maps) {
-        if (t.map.size() != g->size()) {
-          raise("{} needs maps of {} points; AP '{}' sent {} (csipos agent --maps, the service's --grid)", fusion::paper_label(m),
-                g->size(), r.ap, t.map.size());
+      std::size_t slot = 0;
+      if (nn) {
+        const auto found = slot_of(*in.nn, r.ap, t.tx);
+        if (!found) {
+          ++fix.num_unused_maps;
+          continue;
         }
-        maps.insert(maps.end(), t.map.begin(), t.map.end());
+        slot = *found;
+      }
+      if (with_maps) {
+        if (t.map.size() != k) {
+          raise("{} needs maps of {} points; AP '{}' sent {} (csipos agent --maps, the service's grid)", fusion::paper_label(m), k, r.ap,
+                t.map.size());
+        }
+        if (nn) {
+          if (filled[slot]) raise("AP '{}' sent TX {} twice", r.ap, t.tx);
+          filled[slot] = true;
+          std::copy(t.map.begin(), t.map.end(), maps.begin() + static_cast<std::ptrdiff_t>(slot * k));
+        } else {
+          maps.insert(maps.end(), t.map.begin(), t.map.end());
+        }
       }
       means.insert(means.end(), t.mean.begin(), t.mean.end());
       covariances.insert(covariances.end(), t.covariance.begin(), t.covariance.end());
@@ -55,15 +95,19 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_
     }
   }
   std::sort(fix.aps.begin(), fix.aps.end());
+  if (nn && fix.num_maps == 0) raise("device '{}': none of the reports' maps is one of the NN fusion layer's (AP, TX)", set.device);
+  // The layer weighs all B' maps; without one of them it would weigh a zero map. Averaging of
+  // the maps there are is where its training started.
+  if (nn && std::find(filled.begin(), filled.end(), false) != filled.end()) fix.rule = fusion::method::averaging;
   const std::size_t b = static_cast<std::size_t>(fix.num_maps);
   std::span<double> x(fix.fused.data(), d), cov(fix.covariance.data(), d * d);
   std::array<double, 3> var{};
-  switch (m) {
+  switch (fix.rule) {
     case fusion::method::averaging:
       // As fuse_sample: the mean of the means, sum var / B'^2 per axis (independent errors).
       fusion::average_means(means, fix.dims, x);
       for (std::size_t j = 0; j < d; ++j) {
-        for (std::size_t k = 0; k < b; ++k) var[j] += variances[k * d + j];
+        for (std::size_t l = 0; l < b; ++l) var[j] += variances[l * d + j];
         var[j] /= static_cast<double>(b * b);
       }
       break;
@@ -72,19 +116,22 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_
       break;
     case fusion::method::probability_conflation: {
       // The paper's rule on the maps themselves, exactly as csipos fuse runs it.
-      if (g->num_dims != fix.dims) raise("the service's grid is {}-D, the reports {}-D", g->num_dims, fix.dims);
       fusion::fuse_options o;
       o.method = m;
       o.variance_floor_m2 = variance_floor_m2;
-      std::vector<float> fused(g->size());
-      fusion::fuse_sample(o, *g, means, variances, maps, nullptr, x, std::span<double>(var.data(), d), fused);
+      std::vector<float> fused(in.grid->size());
+      fusion::fuse_sample(o, *in.grid, means, variances, maps, nullptr, x, std::span<double>(var.data(), d), fused);
       break;
     }
-    default:
+    case fusion::method::nn_fusion:
+      in.nn->layer.apply(maps, x);
+      std::copy(in.nn->residual_covariance.begin(), in.nn->residual_covariance.end(), cov.begin());
+      break;
+    case fusion::method::gaussian_conflation_full:
       fusion::gaussian_conflation_full(means, covariances, fix.dims, x, cov, variance_floor_m2);
       break;
   }
-  if (m != fusion::method::gaussian_conflation_full) {
+  if (fix.rule != fusion::method::gaussian_conflation_full && fix.rule != fusion::method::nn_fusion) {
     std::fill(cov.begin(), cov.end(), 0.0);
     for (std::size_t j = 0; j < d; ++j) cov[j * d + j] = var[j];
   }
@@ -107,6 +154,7 @@ std::string encode_position(const position_fix& f) {
   j["aps"] = f.aps;
   j["missing_aps"] = f.missing_aps;
   j["maps"] = f.num_maps;
+  j["rule"] = fusion::to_string(f.rule);
   return j.dump();
 }
 

@@ -171,30 +171,33 @@ print(f"live gauss-full equals csipos fuse to {err:.1e}; tracked 49 of 50 fixes"
 PY
 cat "$work/service.txt"
 
-# Probability conflation of the maps themselves (reports with maps): csipos fuse --method prob's.
-"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --aps AP1 AP2 \
-  --method prob --grid-from "$work/mp/train.h5" --grid 6 --no-track --idle-exit 10 --client-id fusion-prob \
-  --positions-out "$work/prob.jsonl" 2> "$work/prob.txt" &
-service=$!
-for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/prob.txt" && break; sleep 0.1; done
-grep -q "listening on" "$work/prob.txt" || fail "the prob service did not start: $(cat "$work/prob.txt")"
-PYTHONPATH="$here" /usr/bin/python3 - "$work" "$port" <<'PY'
+# The rules on the maps themselves (reports with maps): probability conflation, and NN fusion
+# with the layer csipos fuse --method nn --save-weights trained offline; each equals csipos fuse.
+for b in 0 1; do
+  "$csipos" predict --model "$work/ap$b.ckpt" --in "$work/mp/train.h5" --out "$work/ap$b-train.h5" >/dev/null
+done
+"$csipos" fuse --method nn --pred "$work/ap0.h5" --pred "$work/ap1.h5" --fit-pred "$work/ap0-train.h5" --fit-pred "$work/ap1-train.h5" \
+  --fit-truth "$work/mp/train.h5" --epochs 5 --save-weights "$work/nn.h5" --out "$work/fused-nn.h5" > "$work/fuse-nn.txt"
+grep -q "wrote the layer (2 maps: AP1 TX 0, AP2 TX 0)" "$work/fuse-nn.txt" || fail "fuse --save-weights: $(cat "$work/fuse-nn.txt")"
+cat > "$work/publish_maps.py" <<'PY'
+# Each test row's maps from both APs as reports; with "partial", one more packet (4000) from AP1 only.
 import sys
 import h5py, numpy as np
 import paho.mqtt.client as mqtt
 from live_reports import encode_report, map_covariance
-w, port = sys.argv[1], int(sys.argv[2])
+w, port, partial = sys.argv[1], int(sys.argv[2]), len(sys.argv) > 3
 infos, pubs = [], {}
 for b, ap in enumerate(("AP1", "AP2")):
-    c = mqtt.Client(client_id=f"prob-{ap}", protocol=mqtt.MQTTv5)
+    c = mqtt.Client(client_id=f"maps-{ap}", protocol=mqtt.MQTTv5)
     c.username_pw_set(ap.lower(), f"pw-{ap.lower()}")
     c.connect("127.0.0.1", port)
     c.loop_start()
     pubs[ap] = c
     with h5py.File(f"{w}/ap{b}.h5") as f:
         mu, maps, grid, rows = f["positions_est"][:], f["probmaps"][:], f["grid_points"][:], f["source_row"][:]
-    for i in range(len(rows)):
-        payload = encode_report("lab", ap, "dev", 1000.0 + 0.01 * int(rows[i]), int(rows[i]), 7,
+    todo = [(i, int(rows[i])) for i in range(len(rows))] + ([(0, 4000)] if partial and b == 0 else [])
+    for i, seq in todo:
+        payload = encode_report("lab", ap, "dev", 1000.0 + 0.01 * seq, seq, 7,
                                 [(0, mu[i], map_covariance(maps[i], grid))], maps=[maps[i]])
         infos.append(c.publish(f"csipos/v1/lab/reports/{ap}/dev", payload, qos=1))
 for i in infos:
@@ -202,21 +205,49 @@ for i in infos:
 for c in pubs.values():
     c.loop_stop(); c.disconnect()
 PY
-kill -TERM "$service"
-wait "$service" || fail "the prob service failed: $(cat "$work/prob.txt")"
-service=
+for m in prob nn; do
+  rule=(--method prob --grid-from "$work/mp/train.h5" --grid 6)
+  [[ $m == nn ]] && rule=(--method nn --nn-weights "$work/nn.h5")
+  "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --aps AP1 AP2 \
+    "${rule[@]}" --no-track --idle-exit 10 --wait 1 --client-id "fusion-$m" --positions-out "$work/$m.jsonl" 2> "$work/$m.txt" &
+  service=$!
+  for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/$m.txt" && break; sleep 0.1; done
+  grep -q "listening on" "$work/$m.txt" || fail "the $m service did not start: $(cat "$work/$m.txt")"
+  PYTHONPATH="$here" /usr/bin/python3 "$work/publish_maps.py" "$work" "$port" ${m/prob/}
+  kill -TERM "$service"
+  wait "$service" || fail "the $m service failed: $(cat "$work/$m.txt")"
+  service=
+done
+grep -q "1 packets averaged (NN fusion lacked one of its maps)" "$work/nn.txt" || fail "nn: $(cat "$work/nn.txt")"
 /usr/bin/python3 - "$work" <<'PY'
 import json, sys
 import h5py, numpy as np
 w = sys.argv[1]
-pos = [json.loads(l) for l in open(f"{w}/prob.jsonl")]
-with h5py.File(f"{w}/fused-prob.h5") as f:
-    ref = dict(zip(f["source_row"][:].tolist(), f["positions_est"][:]))
-assert len(pos) == 50, len(pos)
-err = max(np.abs(np.array(p["position"]) - ref[p["sequence"]]).max() for p in pos)
-assert err < 1e-6, f"live prob differs from csipos fuse --method prob by {err}"
-print(f"live probability conflation of the maps equals csipos fuse --method prob to {err:.1e} on 50 packets")
+for m, tol in (("prob", 1e-6), ("nn", 1e-12)):
+    pos = {p["sequence"]: p for p in map(json.loads, open(f"{w}/{m}.jsonl"))}
+    with h5py.File(f"{w}/fused-{m}.h5") as f:
+        ref = dict(zip(f["source_row"][:].tolist(), f["positions_est"][:]))
+    assert len(pos) == 50 + (m == "nn"), len(pos)
+    err = max(np.abs(np.array(pos[s]["position"]) - ref[s]).max() for s in ref)
+    assert err <= tol, f"live {m} differs from csipos fuse --method {m} by {err}"
+    assert {pos[s]["rule"] for s in ref} == {m}
+    print(f"live {m} of the maps equals csipos fuse --method {m} to {err:.1e} on 50 packets")
+with h5py.File(f"{w}/nn.h5") as f:
+    cov = f["residual_covariance"][:]
+with h5py.File(f"{w}/ap0.h5") as f:
+    ap1_alone = f["positions_est"][0]
+p = pos[4000]
+assert p["rule"] == "avg" and p["aps"] == ["AP1"] and p["missing_aps"] == ["AP2"], p
+assert np.abs(np.array(p["position"]) - ap1_alone).max() < 1e-12, (p, ap1_alone)
+assert np.allclose(np.array(pos[next(iter(ref))]["covariance"]).reshape(2, 2), cov, rtol=0, atol=0), "nn covariance is not the layer's"
+print("nn: a packet AP2 missed was averaged from AP1's map and said so; fixes carry the layer's held-out error covariance")
 PY
+set +e
+"$csipos" fusion-service --site lab --method nn 2> "$work/nn-bad.txt"; rc1=$?
+"$csipos" fusion-service --site lab --method nn --nn-weights "$work/ap0.h5" 2>> "$work/nn-bad.txt"; rc2=$?
+set -e
+[[ $rc1 -ne 0 && $rc2 -ne 0 ]] && grep -q "needs --nn-weights" "$work/nn-bad.txt" && grep -q "ap0.h5': not a csipos NN fusion weights file" "$work/nn-bad.txt" ||
+  fail "bad nn options: $rc1 $rc2 $(cat "$work/nn-bad.txt")"
 
 # Scale-out: two instances (--partition 0/2, 1/2) split the devices between them; together they
 # publish exactly what one instance does, beside them on the same reports.

@@ -8,7 +8,7 @@ csipos_add_test(test_dsp
   DEPS csipos::dsp LABELS dsp)
 csipos_add_test(test_io
   SOURCES io/dataset_test.cpp io/dataset_reader_rejects_test.cpp io/dataset_test_support.cpp
-          io/feature_file_test.cpp io/point_file_test.cpp io/staged_directory_test.cpp io/golden_support.cpp io/nexmon_test.cpp io/nexmon_encode_test.cpp io/nexmon_grouper_test.cpp io/intel5300_test.cpp io/esp32_test.cpp io/alignment_match_test.cpp
+          io/feature_file_test.cpp io/point_file_test.cpp io/fusion_weights_file_test.cpp io/staged_directory_test.cpp io/golden_support.cpp io/nexmon_test.cpp io/nexmon_encode_test.cpp io/nexmon_grouper_test.cpp io/intel5300_test.cpp io/esp32_test.cpp io/alignment_match_test.cpp
   DEPS csipos::io hdf5::hdf5 hdf5::hdf5_cpp LABELS io)
 target_include_directories(test_io PRIVATE ${HDF5_INCLUDE_DIRS})
 csipos_add_test(test_sim

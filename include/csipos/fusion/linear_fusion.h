@@ -36,10 +36,14 @@ struct linear_fusion_config {
 /// What a training run did: the MDE [m] on the training rows (index 0: the averaging start;
 /// then each epoch's running mean while the weights move) and on the held-out rows after each
 /// epoch (exact; empty rows give 0), and the epoch whose weights were kept (0: averaging).
+/// residual_covariance [D, D] is E[e e^T] of the kept weights' errors e = x_hat - x on the
+/// held-out rows (the training rows when none are held out): the uncertainty of a fix, which
+/// the linear layer itself does not give and a tracker needs (docs/deploy.md).
 struct linear_fusion_report {
   std::vector<double> train_mde, validation_mde;
   int best_epoch = 0;
   std::size_t num_train = 0, num_validation = 0;
+  std::vector<double> residual_covariance;
 };
 
 void validate(const linear_fusion_config& config);
@@ -49,6 +53,11 @@ class linear_fusion {
   /// (1/B') [G, ..., G] for grid points G [K, D] (row-major) and B' = num_maps.
   static linear_fusion averaging(std::span<const double> grid_points_kd, int num_dims,
                                  std::size_t num_maps);
+
+  /// Trained weights G_bar [D, B' K] back (io/fusion_weights_file.h); throws csipos::error
+  /// when their size is not D B' K or one is not finite.
+  static linear_fusion from_weights(std::vector<double> weights, int num_dims, std::size_t num_maps,
+                                    std::size_t num_grid_points);
 
   std::size_t num_maps() const { return num_maps_; }
   std::size_t num_grid_points() const { return num_grid_points_; }

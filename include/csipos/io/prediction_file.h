@@ -6,7 +6,8 @@
 //   /grid_points    float64 [K, D]   the grid of the maps (probmap only)
 //   /source_row     int64   [N]      the test dataset row of each prediction
 // Root attributes: format = "csipos-predictions", version = 1, method, model, source, and
-// source_fingerprint (dataset_fingerprint of the source; files written before it have none).
+// source_fingerprint (dataset_fingerprint of the source; files written before it have none);
+// for a network of one AP, ap (the dataset's AP name) and tx (its TX antenna, -1: all of them).
 #pragma once
 
 #include <cstdint>
@@ -20,6 +21,11 @@ struct prediction_file {
   std::string method, model, source;
   /// io::dataset_fingerprint of the dataset the rows come from; empty when unknown.
   std::string source_fingerprint;
+  /// The network's input: the AP's name in the dataset and its TX antenna (-1: every TX
+  /// antenna). ap is empty for a network of every AP, a fused file, or a file that predates it.
+  /// NN fusion's weights name their maps by it (io/fusion_weights_file.h).
+  std::string ap;
+  int tx = -1;
   int num_dims = 2;
   std::size_t num_rows = 0, num_grid_points = 0, num_dropped = 0;
   std::vector<double> positions_est, variance;  // [N, D]; variance empty for coordinate models

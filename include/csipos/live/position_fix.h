@@ -5,10 +5,12 @@
 // The rules that need only each map's moments run here - averaging, Gaussian conflation
 // (per-axis) and its full-covariance form - which is what the paper's central processor
 // receives: D + D (D + 1) / 2 reals per (AP, TX) map instead of the map (fusion/transfer.h);
-// and probability conflation, on the maps themselves when the reports carry them.
+// and the rules on the maps themselves when the reports carry them: probability conflation, and
+// NN fusion with a layer trained offline (`csipos fuse --method nn --save-weights`).
 // The position equals `csipos fuse` on the same maps to rounding (tests/integration).
 #pragma once
 
+#include "csipos/fusion/linear_fusion.h"
 #include "csipos/fusion/transfer.h"
 #include "csipos/grid/grid.h"
 #include "csipos/live/report_aligner.h"
@@ -35,22 +37,48 @@ struct position_fix {
   std::vector<std::string> aps, missing_aps;
   /// (AP, TX) maps fused.
   int num_maps = 0;
+  /// The rule that made the fix: the service's, or averaging when NN fusion lacked one of its
+  /// maps (the layer weighs all B' of them; averaging is what it was trained from).
+  fusion::method rule = fusion::method::averaging;
+  /// NN fusion: maps of (AP, TX) the layer has no slot for, left out.
+  int num_unused_maps = 0;
+};
+
+/// NN fusion's trained layer as the service runs it: x_hat = G_bar [p[1]; ...; p[B']] over the
+/// maps of the (AP, TX) named by `slots` - the AP as the agents name it (--ap, the dataset's AP
+/// name) and the TX antenna their reports carry (0 for a network of every TX antenna).
+/// residual_covariance [D, D] is the layer's error covariance on its held-out rows: the fix's
+/// covariance, which the linear layer itself does not give and the tracker needs.
+struct nn_layer {
+  fusion::linear_fusion layer;
+  std::vector<std::pair<std::string, int>> slots;
+  std::vector<double> residual_covariance;
 };
 
 /// Whether the service can run `m` on reports' moments (averaging and both Gaussian conflations).
 bool fuses_from_moments(fusion::method m);
-/// Whether `m` fuses the maps themselves (probability conflation): the reports must carry maps
-/// (`csipos agent --maps`) on the grid the service is given.
+/// Whether `m` fuses the maps themselves (probability conflation, NN fusion): the reports must
+/// carry maps (`csipos agent --maps`) on the grid the service is given.
 bool fuses_from_maps(fusion::method m);
 
+/// What the rules on maps need besides the reports: the maps' grid (probability conflation) or
+/// the trained layer (NN fusion, whose weights come with their grid).
+struct map_rule_inputs {
+  const grid::grid* grid = nullptr;
+  const nn_layer* nn = nullptr;
+};
+
 /// Fuses every (AP, TX) estimate of `set` with `m`: from the moments (fuses_from_moments(m)), or
-/// from the maps on `g` (fuses_from_maps(m); every estimate's map must have g's K points).
-/// Throws when `m` is neither, when the reports disagree on dims, or a map is missing or of
-/// another size. Gaussian conflation floors variances at variance_floor_m2.
-position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_floor_m2, const grid::grid* g = nullptr);
+/// from the maps (fuses_from_maps(m); every estimate's map must have the grid's K points).
+/// NN fusion stacks the maps in the layer's slot order; a packet missing one of them is
+/// averaged instead (fix.rule says so), maps without a slot are left out (counted). Throws
+/// when `m` cannot run, when the reports disagree on dims, or a map is missing or of another
+/// size. Gaussian conflation floors variances at variance_floor_m2.
+position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_floor_m2, map_rule_inputs maps = {});
 
 /// The position message: JSON, {"v": 1, "site", "device", "sequence", "time_s", "position",
-/// "covariance" (row-major), "fused", "tracked", "aps", "missing_aps", "maps"}.
+/// "covariance" (row-major), "fused", "tracked", "aps", "missing_aps", "maps", "rule"} - rule as
+/// `csipos fuse --method` names it.
 std::string encode_position(const position_fix& fix);
 /// csipos/v1/<site>/positions/<device>.
 std::string position_topic(std::string_view site, std::string_view device);

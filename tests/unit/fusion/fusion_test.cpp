@@ -7,6 +7,7 @@
 #include "csipos/fusion/probability_conflation.h"
 #include "csipos/fusion/transfer.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -292,6 +293,29 @@ TEST(linear_fusion, a_training_that_only_hurts_keeps_the_averaging_weights) {
   for (std::size_t e = 1; e < report.validation_mde.size(); ++e) EXPECT_GT(report.validation_mde[e], report.validation_mde[0]);
   EXPECT_EQ(std::vector<double>(f.weights().begin(), f.weights().end()), before);
   EXPECT_THROW(validate(linear_fusion_config{.validation_fraction = 0.5}), error);
+}
+
+// The layer's error covariance is E[e e^T] of the kept weights (here on every row: no hold-out),
+// about zero, so a bias counts; weights written out and read back apply identically.
+TEST(linear_fusion, reports_its_error_covariance_and_comes_back_from_its_weights) {
+  const auto train = make_problem(400, 4);
+  auto f = linear_fusion::averaging(train.grid, 1, 2);
+  const auto report = f.train(train.maps, train.positions, train.n, {.epochs = 2, .batch_size = 64, .validation_fraction = 0.0});
+  double second_moment = 0.0, x = 0.0, y = 0.0;
+  const auto back = linear_fusion::from_weights(std::vector<double>(f.weights().begin(), f.weights().end()), 1, 2, 21);
+  for (std::size_t i = 0; i < train.n; ++i) {
+    const auto maps = std::span<const float>(train.maps).subspan(i * 42, 42);
+    f.apply(maps, std::span<double>(&x, 1));
+    back.apply(maps, std::span<double>(&y, 1));
+    EXPECT_EQ(x, y);
+    second_moment += (x - train.positions[i]) * (x - train.positions[i]) / static_cast<double>(train.n);
+  }
+  ASSERT_EQ(report.residual_covariance.size(), 1u);
+  EXPECT_NEAR(report.residual_covariance[0], second_moment, 1e-12 * second_moment);
+  EXPECT_THAT([] { linear_fusion::from_weights(std::vector<double>(41), 1, 2, 21); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("41 values for D = 1, B' = 2, K = 21")));
+  EXPECT_THAT([] { linear_fusion::from_weights({0.0, std::nan("")}, 1, 1, 2); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("value 1 is nan")));
 }
 
 TEST(transfer, reals_per_method) {

@@ -76,9 +76,7 @@ TEST(position_fix, full_covariance_conflation_keeps_the_correlation) {
   EXPECT_NEAR(cross.position[1], 0.99, 1e-9);
 }
 
-TEST(position_fix, refuses_nn_fusion_and_mixed_dimensions) {
-  EXPECT_THAT([] { fuse_set(two_aps(), fusion::method::nn_fusion, 1e-6); },
-              testing::ThrowsMessage<error>(HasSubstr("needs trained weights")));
+TEST(position_fix, refuses_mixed_dimensions) {
   auto s = two_aps();
   s.reports[1].dims = 3;
   EXPECT_THAT([&] { fuse_set(s, fusion::method::gaussian_conflation, 1e-6); },
@@ -115,15 +113,66 @@ TEST(position_fix, probability_conflation_multiplies_the_maps) {
   std::array<double, 3> p{};
   double sum = 0;
   for (int k = 0; k < 3; ++k) sum += p[k] = double(maps[0][k]) * maps[1][k] * maps[2][k];
-  const auto f = fuse_set(set, fusion::method::probability_conflation, 1e-6, &g);
+  const auto f = fuse_set(set, fusion::method::probability_conflation, 1e-6, {.grid = &g});
   EXPECT_NEAR(f.position[0], 2 * p[1] / sum, 1e-6);
   EXPECT_NEAR(f.position[1], 1 * p[2] / sum, 1e-6);
   EXPECT_EQ(f.num_maps, 3);
   set.reports[1].tx[0].map.clear();
-  EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation, 1e-6, &g); },
+  EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation, 1e-6, {.grid = &g}); },
               testing::ThrowsMessage<error>(HasSubstr("needs maps of 3 points; AP 'AP1' sent 0")));
   EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation, 1e-6); },
               testing::ThrowsMessage<error>(HasSubstr("needs the maps' grid")));
+}
+
+// NN fusion (section IV-C) live: the layer's weights applied to the maps stacked in its slot
+// order, whatever order the reports came in; its residual covariance is the fix's. A packet
+// without one of its maps is averaged (and says so); a map it has no slot for is left out.
+TEST(position_fix, nn_fusion_stacks_the_maps_in_the_layers_slot_order) {
+  const std::vector<double> grid_points{0, 0, 2, 0, 0, 1};
+  nn_layer nn{.layer = fusion::linear_fusion::averaging(grid_points, 2, 3),
+              .slots = {{"AP1", 0}, {"AP2", 0}, {"AP2", 1}},
+              .residual_covariance = {0.01, 0.001, 0.001, 0.02}};
+  // Different weights per slot, so a wrong order shows.
+  std::vector<double> w(nn.layer.weights().begin(), nn.layer.weights().end());
+  for (std::size_t i = 0; i < w.size(); ++i) w[i] *= 1.0 + 0.1 * static_cast<double>(i);
+  nn.layer = fusion::linear_fusion::from_weights(w, 2, 3, 3);
+  auto set = two_aps();  // reports: AP2 (TX 0, 1), then AP1 (TX 0)
+  set.reports[0].tx[1].tx = 1;
+  const std::vector<std::vector<float>> maps{{0.5f, 0.3f, 0.2f}, {0.2f, 0.3f, 0.5f}, {0.4f, 0.2f, 0.4f}};
+  set.reports[0].tx[0].map = maps[0];
+  set.reports[0].tx[1].map = maps[1];
+  set.reports[1].tx[0].map = maps[2];
+  std::vector<float> stacked(maps[2]);  // AP1 TX 0, AP2 TX 0, AP2 TX 1
+  stacked.insert(stacked.end(), maps[0].begin(), maps[0].end());
+  stacked.insert(stacked.end(), maps[1].begin(), maps[1].end());
+  std::vector<double> x(2);
+  nn.layer.apply(stacked, x);
+  const auto f = fuse_set(set, fusion::method::nn_fusion, 1e-6, {.nn = &nn});
+  EXPECT_EQ(f.rule, fusion::method::nn_fusion);
+  EXPECT_EQ(f.position[0], x[0]);
+  EXPECT_EQ(f.position[1], x[1]);
+  EXPECT_THAT(std::vector<double>(f.covariance.begin(), f.covariance.begin() + 4), ElementsAre(0.01, 0.001, 0.001, 0.02));
+  EXPECT_EQ(nlohmann::json::parse(encode_position(f))["rule"], "nn");
+  std::swap(set.reports[0], set.reports[1]);
+  EXPECT_EQ(fuse_set(set, fusion::method::nn_fusion, 1e-6, {.nn = &nn}).position, f.position);
+
+  auto partial = set;
+  partial.reports.pop_back();  // AP2 missing: AP1's one map, averaged
+  const auto a = fuse_set(partial, fusion::method::nn_fusion, 1e-6, {.nn = &nn});
+  EXPECT_EQ(a.rule, fusion::method::averaging);
+  EXPECT_EQ(a.position[0], 0.8);
+  EXPECT_EQ(nlohmann::json::parse(encode_position(a))["rule"], "avg");
+  auto extra = set;
+  extra.reports[0].tx[0].tx = 3;  // AP1 TX 3: no slot
+  const auto e = fuse_set(extra, fusion::method::nn_fusion, 1e-6, {.nn = &nn});
+  EXPECT_EQ(e.num_unused_maps, 1);
+  EXPECT_EQ(e.num_maps, 2);
+  EXPECT_EQ(e.rule, fusion::method::averaging);
+  extra.reports[1].tx[0].map.resize(2);
+  EXPECT_THAT([&] { fuse_set(extra, fusion::method::nn_fusion, 1e-6, {.nn = &nn}); },
+              testing::ThrowsMessage<error>(HasSubstr("NN fusion needs maps of 3 points; AP 'AP2' sent 2")));
+  EXPECT_THAT([&] { fuse_set(set, fusion::method::nn_fusion, 1e-6); },
+              testing::ThrowsMessage<error>(HasSubstr("needs trained weights")));
 }
 
 }  // namespace csipos::live

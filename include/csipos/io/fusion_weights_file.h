@@ -1,0 +1,50 @@
+// SPDX-License-Identifier: MIT
+// NN fusion's trained layer (section IV-C), as `csipos fuse --method nn --save-weights` writes it
+// and `csipos fusion-service --method nn --nn-weights` reads it (docs/fusion.md):
+//   /weights              float64 [D, B' K]  G_bar: x_hat = G_bar [p[1]; ...; p[B']]
+//   /grid_points          float64 [K, D]     the grid of every map [m]
+//   /residual_covariance  float64 [D, D]     E[e e^T] of the layer's errors on its held-out rows [m^2]
+//   /slot/<b>             group, b = 0..B'-1: which map p[b] is - attributes ap (the AP's name
+//                         in the dataset, as agents name it with --ap) and tx (its TX antenna,
+//                         -1: a network of every TX antenna, whose reports say TX 0)
+// Root attributes: format = "csipos-fusion-weights", version = 1, source (the training dataset
+// the layer was fitted on), source_fingerprint, num_fit_rows, best_epoch, and the held-out MDE
+// of averaging and of the kept weights [m] (averaging_mde_m, validation_mde_m).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace csipos::io {
+
+/// One input map of a fusion: the network of one AP's (name) TX antenna (-1: all of them).
+struct map_slot {
+  std::string ap;
+  int tx = -1;
+  friend bool operator==(const map_slot&, const map_slot&) = default;
+  friend auto operator<=>(const map_slot&, const map_slot&) = default;
+};
+
+struct fusion_weights_file {
+  int num_dims = 2;
+  std::vector<map_slot> slots;                // [B'], distinct
+  std::vector<double> grid_points;            // [K, D]
+  std::vector<double> weights;                // [D, B' K]
+  std::vector<double> residual_covariance;    // [D, D]
+  std::string source, source_fingerprint;
+  std::size_t num_fit_rows = 0;
+  int best_epoch = 0;
+  double averaging_mde_m = 0.0, validation_mde_m = 0.0;
+
+  std::size_t num_grid_points() const { return grid_points.size() / static_cast<std::size_t>(num_dims); }
+};
+
+/// Writes atomically (temporary file, then rename); throws csipos::error when the shapes disagree.
+void write_fusion_weights_file(const std::filesystem::path& path, const fusion_weights_file& w);
+/// Reads and validates (shapes, distinct slots, finite values, a symmetric positive
+/// semi-definite residual covariance); throws csipos::error naming the file and the problem.
+fusion_weights_file read_fusion_weights_file(const std::filesystem::path& path);
+
+}  // namespace csipos::io
