@@ -93,6 +93,11 @@ BENCHMARK(bm_dense_predict)
     ->Args({1, 2048, 2, 0})->Args({1, 2048, 2, 1})
     ->Args({1, 2048, 1, 1})->Args({1024, 2048, 2, 0})
     ->UseRealTime()->Unit(benchmark::kMicrosecond);
+// The live agent's regime (apps/csipos/agent.cpp): the packets that queued while the last batch
+// ran, a few at a time, on one thread, 1024 compact features.
+BENCHMARK(bm_dense_predict)
+    ->ArgsProduct({{1, 2, 4, 8, 16}, {1024}, {1}, {0, 1}})
+    ->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 // Sum of n floats with eight independent vector sums, so the loop is bound by the loads and not by
 // the latency of one addition chain, in the widest vectors the CPU has (what OpenBLAS's sgemv

@@ -5,10 +5,11 @@
 # the `csipos agent`s (each its AP's two per-TX networks at the default size), `csipos
 # fusion-service` (Gaussian conflation + tracking) and bench_live_latency, which sends every AP's
 # frames of a packet in one burst and times the position's arrival. Configurations
-# APS:RATE:THREADS (CONFIGS, default "1:1000:2 4:1000:1 4:250:1"): one agent alone (an AP's own
-# host), four sharing the cores. Beside them, the path's floor: the broker's own round trip, a
-# publish to mosquitto and back to a subscriber on loopback.
-# Medians of RUNS runs (default 3) of SECONDS_PER_RUN (default 10) each; PRECISION f32 or f16.
+# APS:RATE:THREADS[:HIDDEN[:PRECISION]] (CONFIGS; HIDDEN the five widths joined by '-', default
+# csipos train's 1024-512-512-256-256; PRECISION f32 or f16, default f32): one agent alone (an
+# AP's own host), four sharing the cores, at the default size and smaller. Beside them, the
+# path's floor: the broker's own round trip, a publish to mosquitto and back to a subscriber on
+# loopback. Medians of RUNS runs (default 3) of SECONDS_PER_RUN (default 10) each.
 # Prints a markdown section.
 #   bash bench/run_live_latency.sh [BUILD_DIR]
 set -euo pipefail
@@ -17,7 +18,7 @@ build=${1:-$here/../build}
 runs=${RUNS:-3}
 seconds=${SECONDS_PER_RUN:-10}
 rate=${RATE:-1000}
-precision=${PRECISION:-f32}   # the agents' inference weights
+default_hidden=1024-512-512-256-256
 csipos=$build/apps/csipos/csipos
 command -v mosquitto >/dev/null || { echo "run_live_latency.sh: mosquitto is not installed (scripts/setup.sh installs it)" >&2; exit 1; }
 work=$(mktemp -d)
@@ -39,12 +40,19 @@ json.dump(c, open(sys.argv[2], "w"), indent=1)
 PY
 "$csipos" simulate --config "$work/room.json" --out "$work/room" --train 300 --test 200 > "$work/setup.log" 2>&1 \
   || { cat "$work/setup.log" >&2; exit 1; }
-for b in 0 1 2 3; do
-  for m in 0 1; do
-    # Timing only: one epoch gives the networks their real shapes (default widths) and BatchNorm statistics.
-    "$csipos" train --train "$work/room/train.h5" --out "$work/n$b$m.ckpt" --ap $b --tx $m --epochs 1 --quiet >/dev/null 2>&1
+# Two per-TX networks per AP at the widths `hidden` (1024-512-...), trained once.
+# Timing only: one epoch gives the networks their real shapes and BatchNorm statistics.
+networks() {
+  local hidden=$1 b m
+  [[ -f $work/$hidden/n31.ckpt ]] && return
+  mkdir -p "$work/$hidden"
+  for b in 0 1 2 3; do
+    for m in 0 1; do
+      "$csipos" train --train "$work/room/train.h5" --out "$work/$hidden/n$b$m.ckpt" --ap $b --tx $m --epochs 1 --quiet \
+        --hidden ${hidden//-/ } >/dev/null 2>&1
+    done
   done
-done
+}
 "$csipos" export-nexmon --in "$work/room/test.h5" --out-dir "$work/frames" > /dev/null
 start_mosquitto "$work" "allow_anonymous true" "set_tcp_nodelay true"
 free_port() { $py -c "import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])"; }
@@ -73,13 +81,14 @@ cpu_s() {  # user + system CPU seconds of the agents and the service so far
 # One configuration: APS agents of THREADS threads, RATE packets/s per AP, RUNS runs; a JSON
 # line per run into runs.jsonl, tagged with the configuration.
 measure() {
-  local aps=$1 rate=$2 threads=$3 b f k i
+  local aps=$1 rate=$2 threads=$3 hidden=$4 precision=$5 tag=$6 b f k i
   local targets=()
+  networks "$hidden"
   pids=()
   for ((b = 1; b <= aps; b++)); do
     local udp
     udp=$(free_port)
-    "$csipos" agent --site bench --ap "AP$b" --model "$work/n$((b - 1))0.ckpt" --model "$work/n$((b - 1))1.ckpt" \
+    "$csipos" agent --site bench --ap "AP$b" --model "$work/$hidden/n$((b - 1))0.ckpt" --model "$work/$hidden/n$((b - 1))1.ckpt" \
       --listen "127.0.0.1:$udp" --port "$port" --threads "$threads" --precision "$precision" 2> "$work/agent$b.txt" &
     pids+=($!)
     targets+=("$work/frames/AP$b.pcap=127.0.0.1:$udp")
@@ -96,45 +105,51 @@ measure() {
   wall_before=$(date +%s.%N)
   for ((i = 0; i < runs; i++)); do
     "$build/bench/bench_live_latency" --port "$port" --site bench --rate "$rate" --seconds "$seconds" "${targets[@]}" \
-      | $py -c "import json, sys; r = json.loads(sys.stdin.read()); r['threads'] = $threads; print(json.dumps(r))" >> "$work/runs-$aps-$rate-$threads.jsonl"
+      | $py -c "import json, sys; r = json.loads(sys.stdin.read()); r['threads'] = $threads; print(json.dumps(r))" >> "$work/runs-$tag.jsonl"
   done
-  echo "$($py -c "print(($(cpu_s) - $cpu_before) / ($(date +%s.%N) - $wall_before))")" > "$work/cores-$aps-$rate-$threads"
+  echo "$($py -c "print(($(cpu_s) - $cpu_before) / ($(date +%s.%N) - $wall_before))")" > "$work/cores-$tag"
   kill "${pids[@]}"
   wait "${pids[@]}" 2>/dev/null || true
-  grep -h "packet to report" "$work"/agent[0-9].txt > "$work/view-$aps-$rate-$threads.txt" || true
+  grep -h "packet to report" "$work"/agent[0-9].txt > "$work/view-$tag.txt" || true
   rm -f "$work"/agent[0-9].txt
 }
 # One AP's agent (its own host in a deployment: both cores); then four agents sharing the
-# cores with everything else, at the goal's rate and at a quarter of it.
-configs=${CONFIGS:-"1:$rate:2 4:$rate:1 4:$((rate / 4)):1"}
+# cores with everything else, at the goal's rate and at a quarter of it; then four at the goal's
+# rate with networks of a quarter and a sixteenth of the default's weights.
+configs=${CONFIGS:-"1:$rate:2 4:$rate:1 4:$((rate / 4)):1 4:$rate:1:512-256-256-128-128 4:$rate:1:256-256-128-128-128 4:$rate:1:256-256-128-128-128:f16"}
+tags=()
 for c in $configs; do
-  IFS=: read -r a r t <<< "$c"
-  measure "$a" "$r" "$t"
+  IFS=: read -r a r t h p <<< "$c"
+  h=${h:-$default_hidden}
+  p=${p:-f32}
+  tags+=("$a:$r:$t:$h:$p")
+  measure "$a" "$r" "$t" "$h" "$p" "$a-$r-$t-$h-$p"
 done
-$py - "$work" "$floor_ms" "$seconds" "$precision" "$runs" $configs <<'PY'
+$py - "$work" "$floor_ms" "$seconds" "$runs" "${tags[@]}" <<'PY'
 import json, statistics, sys
-work, floor, seconds, precision, runs = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5]
+work, floor, seconds, runs = sys.argv[1:5]
 floor50, floor99 = map(float, floor.split())
 print("## Live latency: UDP frame to published position (issue 15)\n")
-print(f"`csipos agent`s (two default-size per-TX networks each: 1024 compact features, 1024-512-512-256-256), "
+print(f"`csipos agent`s (two per-TX networks each, 1024 compact features, the hidden widths and weight precision of each row), "
       f"`csipos fusion-service` (Gaussian conflation + tracking), mosquitto and the sender, all on this machine's 2 cores; "
       f"{seconds} s per run, medians of {runs} runs. The sender sends every AP's frames of a packet in one burst (one "
       f"transmission reaches every AP at once) and times the packet's position from that burst. Cores: the agents' and the "
-      f"service's CPU time over the runs' wall time (the sender's 2 s of settling per run included); {precision} weights.\n")
-print("| APs | threads per agent | packets/s per AP | positions / packets | p50 [ms] | p90 [ms] | p99 [ms] | max [ms] | cores used | goal p99 |")
-print("|---|---|---|---|---|---|---|---|---|---|")
-for c in sys.argv[6:]:
-    aps, rate, threads = c.split(":")
-    rs = [json.loads(l) for l in open(f"{work}/runs-{aps}-{rate}-{threads}.jsonl")]
+      f"service's CPU time over the runs' wall time (the sender's 2 s of settling per run included).\n")
+print("| APs | threads per agent | hidden widths | weights | packets/s per AP | positions / packets | p50 [ms] | p90 [ms] | p99 [ms] | max [ms] | cores used | goal p99 |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+for c in sys.argv[5:]:
+    aps, rate, threads, hidden, precision = c.split(":")
+    tag = c.replace(":", "-")
+    rs = [json.loads(l) for l in open(f"{work}/runs-{tag}.jsonl")]
     med = lambda k: statistics.median(r[k] for r in rs)
-    cores = float(open(f"{work}/cores-{aps}-{rate}-{threads}").read())
-    print(f"| {aps} | {threads} | {med('rate'):.0f} | {med('positions'):.0f} / {rs[0]['packets']} | {med('p50_ms'):.2f} | "
-          f"{med('p90_ms'):.2f} | {med('p99_ms'):.2f} | {med('max_ms'):.1f} | {cores:.2f} | 5 ms |")
+    cores = float(open(f"{work}/cores-{tag}").read())
+    print(f"| {aps} | {threads} | {hidden} | {precision} | {med('rate'):.0f} | {med('positions'):.0f} / {rs[0]['packets']} | "
+          f"{med('p50_ms'):.2f} | {med('p90_ms'):.2f} | {med('p99_ms'):.2f} | {med('max_ms'):.1f} | {cores:.2f} | 5 ms |")
 print(f"\nThe floor: the broker's own publish-to-subscriber round trip on loopback (QoS 1, paho): p50 {floor50:.2f} ms, "
       f"p99 {floor99:.2f} ms; a report and then a position each cross it once.")
-for c in sys.argv[6:]:
-    aps, rate, threads = c.split(":")
-    print(f"\nAgents' own view, {aps} AP(s) at {rate} packets/s, {threads} thread(s) each:\n")
+for c in sys.argv[5:]:
+    aps, rate, threads, hidden, precision = c.split(":")
+    print(f"\nAgents' own view, {aps} AP(s) at {rate} packets/s, {threads} thread(s) each, {hidden} {precision}:\n")
     for line in open(f"{work}/view-{c.replace(':', '-')}.txt"):
         print("    " + line.strip())
 PY

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 namespace csipos::nn {
 
@@ -86,6 +87,90 @@ __attribute__((target("avx2,fma,f16c"))) void gemv_rows_f16_avx2(
   gemv_rows_f16_scalar(w, x, b, y, r, r1, cols);
 }
 
+template <typename W>
+float weight_value(W v) {
+  if constexpr (std::is_same_v<W, float>) {
+    return v;
+  } else {
+    return half_bits_to_float(v);
+  }
+}
+
+template <typename W>
+__attribute__((target("avx2,fma,f16c"), always_inline)) inline __m256 load_weight8(const W* p) {
+  if constexpr (std::is_same_v<W, float>) {
+    return _mm256_loadu_ps(p);
+  } else {
+    return load_half8(p);
+  }
+}
+
+// y[r, j..j+R) += for R = 1 or 2 weight rows (w0, w1) against NB = 1..4 rows of x (stride cols):
+// every weight loaded once feeds NB FMAs, and the R NB accumulators are independent chains.
+template <typename W, int R, int NB>
+__attribute__((target("avx2,fma,f16c"), always_inline)) inline void small_batch_block(
+    const W* w0, const W* w1, const float* x, std::size_t cols, float* y, std::size_t y_stride) {
+  __m256 a[R][NB];
+  for (int i = 0; i < R; ++i) {
+    for (int r = 0; r < NB; ++r) a[i][r] = _mm256_setzero_ps();
+  }
+  std::size_t c = 0;
+  for (; c + 8 <= cols; c += 8) {
+    const __m256 v0 = load_weight8(w0 + c);
+    const __m256 v1 = R == 2 ? load_weight8(w1 + c) : v0;
+    for (int r = 0; r < NB; ++r) {
+      const __m256 xv = _mm256_loadu_ps(x + static_cast<std::size_t>(r) * cols + c);
+      a[0][r] = _mm256_fmadd_ps(v0, xv, a[0][r]);
+      if constexpr (R == 2) a[1][r] = _mm256_fmadd_ps(v1, xv, a[1][r]);
+    }
+  }
+  for (int r = 0; r < NB; ++r) {
+    const float* xr = x + static_cast<std::size_t>(r) * cols;
+    for (int i = 0; i < R; ++i) {
+      const W* w = i == 0 ? w0 : w1;
+      float s = horizontal_sum(a[i][r]);
+      for (std::size_t t = c; t < cols; ++t) s += weight_value(w[t]) * xr[t];
+      y[static_cast<std::size_t>(r) * y_stride + static_cast<std::size_t>(i)] = s;
+    }
+  }
+}
+
+template <typename W, int R>
+__attribute__((target("avx2,fma,f16c"), always_inline)) inline void small_batch_rows(const W* w0, const W* w1, const float* x,
+                                                                                     std::size_t n, std::size_t cols, float* y,
+                                                                                     std::size_t rows) {
+  std::size_t r = 0;
+  for (; r + 4 <= n; r += 4) small_batch_block<W, R, 4>(w0, w1, x + r * cols, cols, y + r * rows, rows);
+  switch (n - r) {
+    case 3: small_batch_block<W, R, 3>(w0, w1, x + r * cols, cols, y + r * rows, rows); break;
+    case 2: small_batch_block<W, R, 2>(w0, w1, x + r * cols, cols, y + r * rows, rows); break;
+    case 1: small_batch_block<W, R, 1>(w0, w1, x + r * cols, cols, y + r * rows, rows); break;
+    default: break;
+  }
+}
+
+// Output units [j0, j1) of y [n, rows] = x [n, cols] W^T: two weight rows at a time, each pair
+// against every row of x while the pair is in L1, so W streams from memory once per call.
+template <typename W>
+__attribute__((target("avx2,fma,f16c"))) void small_batch_units_avx2(const W* w, const float* x, std::size_t n, std::size_t cols,
+                                                                     float* y, std::size_t rows, std::size_t j0, std::size_t j1) {
+  std::size_t j = j0;
+  for (; j + 2 <= j1; j += 2) small_batch_rows<W, 2>(w + j * cols, w + (j + 1) * cols, x, n, cols, y + j, rows);
+  if (j < j1) small_batch_rows<W, 1>(w + j * cols, nullptr, x, n, cols, y + j, rows);
+}
+
+template <typename W>
+void small_batch_units_scalar(const W* w, const float* x, std::size_t n, std::size_t cols, float* y, std::size_t rows,
+                              std::size_t j0, std::size_t j1) {
+  for (std::size_t r = 0; r < n; ++r) {
+    for (std::size_t j = j0; j < j1; ++j) {
+      float s = 0.0f;
+      for (std::size_t c = 0; c < cols; ++c) s += weight_value(w[j * cols + c]) * x[r * cols + c];
+      y[r * rows + j] = s;
+    }
+  }
+}
+
 bool has_avx2_f16c() {
   static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
                           __builtin_cpu_supports("f16c");
@@ -132,6 +217,39 @@ void gemv_f16(std::span<const std::uint16_t> weight, std::span<const float> x,
     const std::size_t r1 = p + 1 == parts ? rows : std::min(rows, r0 + block);
     kernel(weight.data(), x.data(), bias.data(), y.data(), r0, r1, cols);
   }
+}
+
+namespace {
+
+template <typename W>
+void small_batch_product(std::span<const W> weight, std::span<const float> x, std::size_t n, std::span<float> y, int threads) {
+  CSIPOS_CHECK(n >= 1 && threads >= 1);
+  CSIPOS_CHECK_EQ(x.size() % n, 0u);
+  CSIPOS_CHECK_EQ(y.size() % n, 0u);
+  const std::size_t cols = x.size() / n, rows = y.size() / n;
+  CSIPOS_CHECK_EQ(weight.size(), rows * cols);
+  const auto kernel = has_avx2_f16c() ? small_batch_units_avx2<W> : small_batch_units_scalar<W>;
+  // Blocks of output units per thread (even-sized, so each runs the two-row kernel); small
+  // layers on one thread (a fork costs more than the product).
+  const auto parts = static_cast<std::size_t>(rows * cols * n >= (1u << 16) ? threads : 1);
+  const std::size_t block = (rows / 2 + parts - 1) / parts * 2;
+#pragma omp parallel for num_threads(static_cast<int>(parts)) schedule(static)
+  for (std::size_t p = 0; p < parts; ++p) {
+    const std::size_t j0 = std::min(rows, p * block);
+    const std::size_t j1 = p + 1 == parts ? rows : std::min(rows, j0 + block);
+    kernel(weight.data(), x.data(), n, cols, y.data(), rows, j0, j1);
+  }
+}
+
+}  // namespace
+
+void small_batch_gemm(std::span<const float> weight, std::span<const float> x, std::size_t n, std::span<float> y, int threads) {
+  small_batch_product(weight, x, n, y, threads);
+}
+
+void small_batch_gemm(std::span<const std::uint16_t> weight_f16, std::span<const float> x, std::size_t n, std::span<float> y,
+                      int threads) {
+  small_batch_product(weight_f16, x, n, y, threads);
 }
 
 dense_network::dense_network(std::vector<dense_layer> layers, output_kind output,
@@ -192,6 +310,13 @@ void dense_network::forward(std::span<const float> features, std::size_t n, std:
       if (l.relu) {
         for (auto& v : out) v = std::max(v, 0.0f);
       }
+    } else if (n > 1 && n <= small_batch_limit) {
+      if (precision_ == weight_precision::f16) {
+        small_batch_gemm(weight_f16_[i], in, n, out, threads);
+      } else {
+        small_batch_gemm(l.weight, in, n, out, threads);
+      }
+      bias_relu_rows(out, n, l);
     } else {
       dsp::gemm_f32_bt(n, l.out, l.in, in, l.weight, out);
       bias_relu_rows(out, n, l);

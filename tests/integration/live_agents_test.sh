@@ -6,7 +6,9 @@
 # mosquitto (users, ACLs, persistence) to `csipos fusion-service`:
 #   1. the positions equal `csipos predict` + `csipos fuse` offline on the rows the frames carry;
 #   2. an agent killed and restarted: the service fuses the remaining AP meanwhile and says so;
-#   3. the broker restarted mid-run: no report lost or duplicated in the published positions.
+#   3. the broker restarted mid-run: no report lost or duplicated in the published positions;
+#   4. the broker frozen (SIGSTOP): an agent holds at most --max-queued unacknowledged reports,
+#      drops and counts the rest, and exits 0 once the broker acknowledges what it holds.
 set -euo pipefail
 csipos=$1
 here=$(cd "$(dirname "$0")" && pwd)
@@ -47,12 +49,13 @@ start_mosquitto "$work" "allow_anonymous false" "password_file $work/passwd" "ac
 udp1=$(free_port)
 udp2=$(free_port)
 
-agent() {  # agent N PHASE: AP N's agent on its UDP port, in the background; sets agent_pid
-  local n=$1 udp
+agent() {  # agent N PHASE [OPTIONS...]: AP N's agent on its UDP port, in the background; sets agent_pid
+  local n=$1 phase=$2 udp
+  shift 2
   udp=$([[ $n == 1 ]] && echo "$udp1" || echo "$udp2")
-  "$csipos" agent --site lab --ap "AP$n" --model "$work/ap$((n - 1))-tx0.ckpt" --model "$work/ap$((n - 1))-tx1.ckpt" \
+  "$csipos" agent "$@" --site lab --ap "AP$n" --model "$work/ap$((n - 1))-tx0.ckpt" --model "$work/ap$((n - 1))-tx1.ckpt" \
     --listen "127.0.0.1:$udp" --port "$port" --username "ap$n" --password-file "$work/ap$n.pw" --idle-exit 3 \
-    --threads 1 >> "$work/agent$n-$2.txt" 2>&1 &
+    --threads 1 >> "$work/agent$n-$phase.txt" 2>&1 &
   agent_pid=$!
   pids+=("$agent_pid")
 }
@@ -182,4 +185,27 @@ print(f"broker restarted mid-run: the agents' {published} reports all reached th
       f"fused once, {both} from both APs ({600 - sum(published)} reports never made: frames lost before the agents)")
 PY
 grep -h "duplicates" "$work/service-restart.txt" | tail -1
+
+# 4. The broker frozen while the frames come: no acknowledgements, so each agent keeps 20
+# reports in flight (--max-queued 20) and drops the rest, counted; thawed, the broker
+# acknowledges the 20 and the agents exit 0.
+agent 1 frozen --max-queued 20; a1=$agent_pid
+agent 2 frozen --max-queued 20; a2=$agent_pid
+wait_for "$work/agent1-frozen.txt" "listening on UDP"
+wait_for "$work/agent2-frozen.txt" "listening on UDP"
+kill -STOP "$broker"
+send 8 >/dev/null
+kill -CONT "$broker"
+for n in 1 2; do
+  wait "$([[ $n == 1 ]] && echo "$a1" || echo "$a2")" || fail "agent $n with the broker frozen: $(cat "$work/agent$n-frozen.txt")"
+  line=$(grep "packets;" "$work/agent$n-frozen.txt")
+  $py - "$line" <<'PY' || fail "agent $n with the broker frozen: $line"
+import re, sys
+line = sys.argv[1]
+packets, published = (int(re.search(p, line).group(1)) for p in (r"(\d+) packets;", r"(\d+) reports published"))
+dropped = int(re.search(r"(\d+) reports dropped: 20 awaited the broker \(--max-queued\)", line).group(1))
+assert published == 20 and published + dropped == packets and packets > 250, (packets, published, dropped)
+print(f"broker frozen: {published} reports held for it, {dropped} dropped and counted, of {packets} packets")
+PY
+done
 echo "PASS"

@@ -77,6 +77,32 @@ assert {p["device"] for p in got} == {"dev0", "dev1"} and all(p["aps"] == ["AP1"
 print(f"/, /site and /events serve the page, the floor ({len(site['aps'])} APs) and the positions")
 PY
 
+# At most 16 event streams at once: a 17th is refused with 503 while they are open, and served
+# again once one closes.
+$py - "$url" <<'PY'
+import sys, urllib.error, urllib.request
+url = sys.argv[1] + "events?since=now"
+streams = [urllib.request.urlopen(url, timeout=10) for _ in range(16)]
+try:
+    urllib.request.urlopen(url, timeout=10)
+    raise SystemExit("a 17th event stream was served")
+except urllib.error.HTTPError as e:
+    assert e.code == 503, e.code
+streams.pop().close()
+for attempt in range(50):  # the server notices the closed stream at its next write
+    try:
+        urllib.request.urlopen(url, timeout=10).close()
+        break
+    except urllib.error.HTTPError as e:
+        assert e.code == 503, e.code
+        __import__("time").sleep(0.1)
+else:
+    raise SystemExit("a stream closed, yet a new one is still refused")
+for s in streams:
+    s.close()
+print("16 event streams served at once, a 17th refused with 503 until one closed")
+PY
+
 # Headless Chromium: the rendered page's own count, and a screenshot.
 # The page is drawn as it loads (the server writes the recent positions in); a profile of its own
 # per start, or a second Chromium on one profile hands its work to the first.

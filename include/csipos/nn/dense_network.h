@@ -52,8 +52,9 @@ class dense_network {
   std::size_t weight_bytes() const;
 
   /// outputs [n, num_outputs] (PMFs or coordinates) from features [n, num_features], on
-  /// `threads` threads (>= 1). Batches use OpenBLAS sgemm; n = 1 uses a matrix-vector kernel
-  /// (OpenBLAS sgemv for f32, a half-precision AVX2/F16C kernel for f16).
+  /// `threads` threads (>= 1). n = 1 uses a matrix-vector kernel (OpenBLAS sgemv for f32, a
+  /// half-precision AVX2/F16C kernel for f16), 2..small_batch_limit rows small_batch_gemm,
+  /// larger batches OpenBLAS sgemm.
   void forward(std::span<const float> features, std::size_t n, std::span<float> outputs,
                int threads = 1) const;
 
@@ -63,6 +64,17 @@ class dense_network {
   output_kind output_ = output_kind::probmap;
   weight_precision precision_ = weight_precision::f32;
 };
+
+/// Batches of at most this many rows use small_batch_gemm; larger ones OpenBLAS sgemm.
+inline constexpr std::size_t small_batch_limit = 16;
+
+/// y [n, rows] = x [n, cols] W^T (no bias) for a few rows of x, W [rows, cols] row-major as
+/// floats or binary16 bits, on `threads` threads: every weight is read once for all n rows.
+/// For the live agent's batches (the packets that queued during the last one): OpenBLAS's sgemm
+/// packs W before multiplying, which at n = 2 costs more than two matrix-vector products.
+void small_batch_gemm(std::span<const float> weight, std::span<const float> x, std::size_t n, std::span<float> y, int threads);
+void small_batch_gemm(std::span<const std::uint16_t> weight_f16, std::span<const float> x, std::size_t n, std::span<float> y,
+                      int threads);
 
 /// y [rows] = W x + b with W [rows, cols] stored as binary16 bits, on `threads` threads.
 /// Exposed for tests and benchmarks.

@@ -223,6 +223,9 @@ TEST(dense_network, folded_form_equals_the_torch_network) {
     std::vector<float> batched(n * k), single(k);
     f32.forward(x, n, batched, 2);
     for (std::size_t i = 0; i < n * k; ++i) EXPECT_NEAR(batched[i], expected[i], 2e-5) << i;
+    std::vector<float> few(3 * k);  // a batch small enough for small_batch_gemm
+    f32.forward(x.first(3 * 64), 3, few, 1);
+    for (std::size_t i = 0; i < 3 * k; ++i) EXPECT_NEAR(few[i], expected[i], 2e-5) << i;
     for (std::size_t s = 0; s < n; ++s) {
       f32.forward(x.subspan(s * 64, 64), 1, single, 2);
       for (std::size_t j = 0; j < k; ++j) EXPECT_NEAR(single[j], expected[s * k + j], 2e-5);
@@ -257,6 +260,36 @@ TEST(gemv_f16, equals_the_float_product_of_the_rounded_weights) {
         double expected = b[i];
         for (std::size_t j = 0; j < cols; ++j) expected += double(half_bits_to_float(w[i * cols + j])) * x[j];
         EXPECT_NEAR(y[i], expected, 1e-5 * (1.0 + std::sqrt(double(cols))) * 4) << rows << "x" << cols;
+      }
+    }
+  }
+}
+
+// Every batch size the kernel's blocks split into (4 rows at a time, then 3, 2, 1), odd unit
+// counts (the two-row blocks' tail) and column counts around its 8-wide vectors, on 1 and 2
+// threads, float and half weights: the float product of the weights it was given.
+TEST(small_batch_gemm, equals_the_float_product_for_every_batch_and_shape) {
+  rng r(12);
+  for (const std::size_t n : {1u, 2u, 3u, 4u, 5u, 7u, 9u, 16u}) {
+    for (const std::size_t rows : {1u, 3u, 8u, 301u}) {
+      for (const std::size_t cols : {1u, 7u, 8u, 33u, 700u}) {
+        std::vector<float> w(rows * cols), x(n * cols), y(n * rows), y16(n * rows);
+        std::vector<std::uint16_t> w16(rows * cols);
+        for (std::size_t i = 0; i < w.size(); ++i) w[i] = half_bits_to_float(w16[i] = float_to_half_bits(static_cast<float>(r.normal())));
+        for (auto& v : x) v = static_cast<float>(r.normal());
+        for (const int threads : {1, 2}) {
+          small_batch_gemm(w, x, n, y, threads);
+          small_batch_gemm(w16, x, n, y16, threads);
+          for (std::size_t b = 0; b < n; ++b) {
+            for (std::size_t j = 0; j < rows; ++j) {
+              double expected = 0.0;
+              for (std::size_t c = 0; c < cols; ++c) expected += double(w[j * cols + c]) * x[b * cols + c];
+              const double tol = 1e-5 * (1.0 + std::sqrt(double(cols))) * 4;
+              EXPECT_NEAR(y[b * rows + j], expected, tol) << n << " x " << rows << " x " << cols;
+              EXPECT_NEAR(y16[b * rows + j], expected, tol) << n << " x " << rows << " x " << cols;
+            }
+          }
+        }
       }
     }
   }
