@@ -115,7 +115,7 @@ measure() {
 }
 # One AP's agent (its own host in a deployment: both cores); then four agents sharing the
 # cores with everything else, at the goal's rate and at a quarter of it; then four at the goal's
-# rate with networks of a quarter and a sixteenth of the default's weights.
+# rate with networks of 39 % and 21 % of the default's weights (0.83 M and 0.46 M of 2.2 M).
 configs=${CONFIGS:-"1:$rate:2 4:$rate:1 4:$((rate / 4)):1 4:$rate:1:512-256-256-128-128 4:$rate:1:256-256-128-128-128 4:$rate:1:256-256-128-128-128:f16"}
 tags=()
 for c in $configs; do
