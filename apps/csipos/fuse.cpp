@@ -71,21 +71,33 @@ loaded_maps load_maps(const std::vector<std::string>& paths, int members, int re
   return out;
 }
 
+std::string tx_text(const std::optional<int>& tx) { return tx ? std::to_string(*tx) : std::string("all"); }
+
 // NN fusion's layer for the live service, its maps named by (AP, TX) as the agents' reports name
-// them: which network each --pred file came from (csipos predict records it).
+// them: which network each --fit-pred file came from (csipos predict records it). The layer's
+// column blocks follow the --fit-pred order, so every --pred file must be the same network.
 void save_weights(const std::string& path, const fusion::linear_fusion& nn, const fusion::linear_fusion_report& r,
+                  std::span<const io::prediction_file> fit, std::span<const std::string> fit_names,
                   std::span<const io::prediction_file> inputs, std::span<const std::string> names, const io::dataset_reader& truth) {
+  if (r.num_validation == 0) raise("--save-weights: {} fit rows leave no held-out rows for the layer's error covariance", r.num_train);
   io::fusion_weights_file w;
   w.num_dims = nn.num_dims();
-  for (std::size_t b = 0; b < inputs.size(); ++b) {
-    if (inputs[b].ap.empty()) {
+  for (std::size_t b = 0; b < fit.size(); ++b) {
+    if (fit[b].ap.empty()) {
       raise("--save-weights: '{}' does not say which AP's network made it (a network of every AP, or written before csipos "
-            "predict recorded it: predict again)", names[b]);
+            "predict recorded it: predict again)", fit_names[b]);
     }
-    const io::map_slot slot{.ap = inputs[b].ap, .tx = inputs[b].tx};
-    if (std::find(w.slots.begin(), w.slots.end(), slot) != w.slots.end()) {
-      raise("--save-weights: '{}' is a second network of AP '{}' TX {}; the service tells maps apart by (AP, TX)", names[b], slot.ap,
-            slot.tx < 0 ? std::string("all") : std::to_string(slot.tx));
+    const io::map_slot slot{.ap = fit[b].ap, .tx = fit[b].tx};
+    if (inputs[b].ap != slot.ap || inputs[b].tx != slot.tx) {
+      raise("--save-weights: --fit-pred '{}' is AP '{}' TX {}, its --pred '{}' AP '{}' TX {}: give both lists in one order", fit_names[b],
+            slot.ap, tx_text(slot.tx), names[b], inputs[b].ap.empty() ? "?" : inputs[b].ap, tx_text(inputs[b].tx));
+    }
+    for (const auto& other : w.slots) {
+      // An agent reports a network of every TX antenna as TX 0: it and one of TX 0 would look alike.
+      if (other.ap == slot.ap && (other.tx == slot.tx || other.tx.value_or(0) == slot.tx.value_or(0))) {
+        raise("--save-weights: '{}' (AP '{}' TX {}) and another network of AP '{}' TX {} reach the service under one (AP, TX)",
+              fit_names[b], slot.ap, tx_text(slot.tx), other.ap, tx_text(other.tx));
+      }
     }
     w.slots.push_back(slot);
   }
@@ -100,9 +112,7 @@ void save_weights(const std::string& path, const fusion::linear_fusion& nn, cons
   w.validation_mde_m = r.validation_mde[static_cast<std::size_t>(r.best_epoch)];
   io::write_fusion_weights_file(path, w);
   fmt::print("nn fusion: wrote the layer ({} maps: {}) to '{}'\n", w.slots.size(),
-             fmt::join(w.slots | std::views::transform([](const io::map_slot& s) {
-                         return fmt::format("{} TX {}", s.ap, s.tx < 0 ? std::string("all") : std::to_string(s.tx));
-                       }),
+             fmt::join(w.slots | std::views::transform([](const io::map_slot& s) { return fmt::format("{} TX {}", s.ap, tx_text(s.tx)); }),
                        ", "),
              path);
 }
@@ -156,6 +166,7 @@ void add_fuse_command(CLI::App& app) {
       // The live service fuses the agents' maps as they come: one network per (AP, TX), unrefined.
       if (o->members != 1 || o->refine != 1) usage("--save-weights: the fusion service fuses single networks' own maps; drop --members / --refine");
       if (o->save_weights == o->out) usage("--save-weights '{}' is also --out", o->save_weights);
+      if (o->nn.validation_fraction == 0) usage("--save-weights needs held-out rows (--val-fraction > 0): the service's fixes carry the layer's error covariance on them");
       io::check_output_path(o->save_weights, all_inputs);
     }
     fusion::fuse_options f;
@@ -188,7 +199,7 @@ void add_fuse_command(CLI::App& app) {
                             r.best_epoch, r.best_epoch == 0 ? " (averaging: training did not help)" : "");
       fmt::print("nn fusion: trained on {} rows for {} epochs; training MDE {:.2f} cm -> {:.2f} cm; {}\n", r.num_train,
                  o->nn.epochs, 100 * r.train_mde.front(), 100 * r.train_mde.back(), held_out);
-      if (!o->save_weights.empty()) save_weights(o->save_weights, *nn, r, inputs, o->preds, truth);
+      if (!o->save_weights.empty()) save_weights(o->save_weights, *nn, r, fit, fit_names, inputs, names, truth);
     }
     auto fused = pipeline::fuse_predictions(inputs, f, nn ? &*nn : nullptr);
     if (o->members > 1) {

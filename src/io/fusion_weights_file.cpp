@@ -13,6 +13,34 @@ namespace {
 
 constexpr const char* format_name = "csipos-fusion-weights";
 
+std::string tx_text(const std::optional<int>& tx) { return tx ? std::to_string(*tx) : std::string("all"); }
+
+// Whether the symmetric D x D matrix c is positive semi-definite: a Cholesky factorisation that
+// allows a zero pivot (to rounding) where the rest of its column is zero too.
+bool positive_semi_definite(const std::vector<double>& c, std::size_t d) {
+  std::vector<double> l(d * d, 0.0);
+  double scale = 0.0;
+  for (std::size_t j = 0; j < d; ++j) scale = std::max(scale, std::abs(c[j * d + j]));
+  const double tol = 1e-12 * (scale > 0 ? scale : 1.0);
+  for (std::size_t j = 0; j < d; ++j) {
+    double pivot = c[j * d + j];
+    for (std::size_t k = 0; k < j; ++k) pivot -= l[j * d + k] * l[j * d + k];
+    if (pivot < -tol) return false;
+    const double root = pivot > tol ? std::sqrt(pivot) : 0.0;
+    l[j * d + j] = root;
+    for (std::size_t i = j + 1; i < d; ++i) {
+      double v = c[i * d + j];
+      for (std::size_t k = 0; k < j; ++k) v -= l[i * d + k] * l[j * d + k];
+      if (root == 0.0) {
+        if (std::abs(v) > std::sqrt(tol * scale) + tol) return false;
+      } else {
+        l[i * d + j] = v / root;
+      }
+    }
+  }
+  return true;
+}
+
 // The rules a file must satisfy, for the writer (a bug: never write a file the reader refuses)
 // and the reader (a damaged or hand-made file); `where` names the file.
 void check_shapes(const fusion_weights_file& w, const std::string& where) {
@@ -27,24 +55,21 @@ void check_shapes(const fusion_weights_file& w, const std::string& where) {
   for (std::size_t i = 0; i < b; ++i) {
     const auto& s = w.slots[i];
     if (s.ap.empty()) raise("{}: /slot/{} has no AP name", where, i);
-    if (s.tx < -1 || s.tx > 255) raise("{}: /slot/{} tx = {}; must be a TX antenna index or -1 (all)", where, i, s.tx);
-    if (!seen.insert(s).second) raise("{}: /slot/{} (AP '{}', TX {}) appears twice", where, i, s.ap, s.tx);
+    if (s.tx && (*s.tx < 0 || *s.tx > 255)) raise("{}: /slot/{} tx = {}; must be a TX antenna index 0..255 or -1 (all)", where, i, *s.tx);
+    if (!seen.insert(s).second) raise("{}: /slot/{} (AP '{}', TX {}) appears twice", where, i, s.ap, tx_text(s.tx));
   }
-  for (const auto* values : {&w.weights, &w.grid_points, &w.residual_covariance}) {
-    for (const double v : *values) {
-      if (!std::isfinite(v)) raise("{}: a value is {}", where, v);
+  for (const auto& [name, values] : {std::pair{"weights", &w.weights}, {"grid_points", &w.grid_points}, {"residual_covariance", &w.residual_covariance}}) {
+    for (std::size_t i = 0; i < values->size(); ++i) {
+      if (!std::isfinite((*values)[i])) raise("{}: /{} value {} is {}", where, name, i, (*values)[i]);
     }
   }
   const auto& c = w.residual_covariance;
   for (std::size_t j = 0; j < d; ++j) {
-    if (c[j * d + j] < 0) raise("{}: /residual_covariance has a negative variance {}", where, c[j * d + j]);
     for (std::size_t l = 0; l < j; ++l) {
       if (std::abs(c[j * d + l] - c[l * d + j]) > 1e-12 * (1 + std::abs(c[j * d + l]))) raise("{}: /residual_covariance is not symmetric", where);
-      if (c[j * d + l] * c[j * d + l] > c[j * d + j] * c[l * d + l] * (1 + 1e-9)) {
-        raise("{}: /residual_covariance is not positive semi-definite", where);
-      }
     }
   }
+  if (!positive_semi_definite(c, d)) raise("{}: /residual_covariance is not positive semi-definite", where);
 }
 
 void write_2d(H5::Group& g, const char* name, const std::vector<double>& data, hsize_t rows, hsize_t cols) {
@@ -87,7 +112,7 @@ void write_fusion_weights_file(const std::filesystem::path& path, const fusion_w
     for (std::size_t b = 0; b < w.slots.size(); ++b) {
       H5::Group g = hdf5::create_untimed_group(slots, std::to_string(b));
       hdf5::write_attribute(g, "ap", w.slots[b].ap);
-      hdf5::write_attribute(g, "tx", std::int64_t{w.slots[b].tx});
+      hdf5::write_attribute(g, "tx", std::int64_t{w.slots[b].tx.value_or(-1)});
     }
   } catch (const H5::Exception& e) {
     raise("cannot write '{}': {}", path.string(), hdf5::describe(e));
@@ -103,7 +128,7 @@ fusion_weights_file read_fusion_weights_file(const std::filesystem::path& path) 
     hdf5::check_input_file(path, where);
     const H5::H5File f(path.string(), H5F_ACC_RDONLY);
     if (!f.attrExists("format") || hdf5::read_string_attribute(f, "format", where) != format_name) {
-      raise("{}: not a csipos NN fusion weights file (attribute 'format'; csipos fuse --method nn --save-weights writes one)", where);
+      raise("{}: not a csipos NN fusion weights file (attribute 'format' is not '{}')", where, format_name);
     }
     if (const auto v = hdf5::read_integer_attribute(f, "version", where); v != 1) raise("{}: version {}; this csipos reads version 1", where, v);
     w.source = hdf5::read_string_attribute(f, "source", where);
@@ -126,8 +151,9 @@ fusion_weights_file read_fusion_weights_file(const std::filesystem::path& path) 
       if (!slots.nameExists(name)) raise("{}: /slot has {} members but no /slot/{}", where, slots.getNumObjs(), name);
       const H5::Group g = slots.openGroup(name);
       const auto tx = hdf5::read_integer_attribute(g, "tx", where + " /slot/" + name);
+      if (tx < -1 || tx > 255) raise("{}: /slot/{} tx = {}; must be a TX antenna index 0..255 or -1 (all)", where, name, tx);
       w.slots.push_back({.ap = hdf5::read_string_attribute(g, "ap", where + " /slot/" + name),
-                         .tx = static_cast<int>(std::clamp<std::int64_t>(tx, -1000000, 1000000))});
+                         .tx = tx < 0 ? std::nullopt : std::optional<int>(static_cast<int>(tx))});
     }
   } catch (const H5::Exception& e) {
     raise("{}: {}", where, hdf5::describe(e));

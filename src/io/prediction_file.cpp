@@ -37,7 +37,7 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
     hdf5::write_attribute(f, "num_dropped", static_cast<std::int64_t>(p.num_dropped));
     if (!p.ap.empty()) {
       hdf5::write_attribute(f, "ap", p.ap);
-      hdf5::write_attribute(f, "tx", std::int64_t{p.tx});
+      hdf5::write_attribute(f, "tx", std::int64_t{p.tx.value_or(-1)});
     }
     write_2d(f, "positions_est", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE,
              p.positions_est.data(), p.num_rows, d);
@@ -77,8 +77,8 @@ prediction_file read_prediction_file(const std::filesystem::path& path) {
     if (f.attrExists("ap")) {
       p.ap = hdf5::read_string_attribute(f, "ap", where);
       const auto tx = hdf5::read_integer_attribute(f, "tx", where);
-      if (tx < -1 || tx > 255) raise("{}: attribute 'tx' = {}; must be a TX antenna index or -1 (all)", where, tx);
-      p.tx = static_cast<int>(tx);
+      if (tx < -1 || tx > 255) raise("{}: attribute 'tx' = {}; must be a TX antenna index 0..255 or -1 (all)", where, tx);
+      if (tx >= 0) p.tx = static_cast<int>(tx);
     }
     const H5::DataSet pos = f.openDataSet("positions_est");
     const auto pd = hdf5::dims_of(pos);

@@ -26,7 +26,7 @@ namespace {
 // The slot of (AP, TX) in the layer, or nullopt.
 std::optional<std::size_t> slot_of(const nn_layer& nn, const std::string& ap, int tx) {
   for (std::size_t b = 0; b < nn.slots.size(); ++b) {
-    if (nn.slots[b].first == ap && nn.slots[b].second == tx) return b;
+    if (nn.slots[b].ap == ap && nn.slots[b].tx == tx) return b;
   }
   return std::nullopt;
 }
@@ -37,7 +37,7 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_
   if (!fuses_from_moments(m) && !fuses_from_maps(m)) raise("the fusion service runs avg, gauss, gauss-full, prob or nn, not {}", fusion::paper_label(m));
   const bool nn = m == fusion::method::nn_fusion;
   if (m == fusion::method::probability_conflation && in.grid == nullptr) raise("fuse_set: {} needs the maps' grid", fusion::paper_label(m));
-  if (nn && in.nn == nullptr) raise("fuse_set: NN fusion needs trained weights (csipos fuse --method nn --save-weights)");
+  if (nn && in.nn == nullptr) raise("fuse_set: NN fusion needs its trained layer");
   if (set.reports.empty()) raise("fuse_set: a set without reports");
   position_fix fix;
   fix.device = set.device;
@@ -64,7 +64,7 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_
   const bool with_maps = fuses_from_maps(m);
   for (const auto& r : set.reports) {
     if (r.dims != fix.dims) raise("device '{}': AP '{}' reports {}-D, another {}-D", set.device, r.ap, r.dims, fix.dims);
-    fix.aps.push_back(r.ap);
+    const int maps_before = fix.num_maps;
     for (const auto& t : r.tx) {
       std::size_t slot = 0;
       if (nn) {
@@ -77,8 +77,8 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_
       }
       if (with_maps) {
         if (t.map.size() != k) {
-          raise("{} needs maps of {} points; AP '{}' sent {} (csipos agent --maps, the service's grid)", fusion::paper_label(m), k, r.ap,
-                t.map.size());
+          raise("{} needs maps of {} points; AP '{}' sent {} (the agents must send their maps, on the service's grid)",
+                fusion::paper_label(m), k, r.ap, t.map.size());
         }
         if (nn) {
           if (filled[slot]) raise("AP '{}' sent TX {} twice", r.ap, t.tx);
@@ -93,9 +93,17 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_
       for (std::size_t j = 0; j < d; ++j) variances.push_back(t.covariance[j * d + j]);
       ++fix.num_maps;
     }
+    if (fix.num_maps > maps_before) fix.aps.push_back(r.ap);  // NN fusion: an AP whose maps all lacked a slot did not go in
   }
   std::sort(fix.aps.begin(), fix.aps.end());
-  if (nn && fix.num_maps == 0) raise("device '{}': none of the reports' maps is one of the NN fusion layer's (AP, TX)", set.device);
+  if (nn && fix.num_maps == 0) {
+    std::string got, want;
+    for (const auto& r : set.reports) {
+      for (const auto& t : r.tx) got += fmt::format("{}{} TX {}", got.empty() ? "" : ", ", r.ap, t.tx);
+    }
+    for (const auto& s : in.nn->slots) want += fmt::format("{}{} TX {}", want.empty() ? "" : ", ", s.ap, s.tx);
+    raise("device '{}': the reports' maps ({}) are none of the NN fusion layer's ({})", set.device, got, want);
+  }
   // The layer weighs all B' maps; without one of them it would weigh a zero map. Averaging of
   // the maps there are is where its training started.
   if (nn && std::find(filled.begin(), filled.end(), false) != filled.end()) fix.rule = fusion::method::averaging;

@@ -65,7 +65,7 @@ io::prediction_file predict(const trained_model& m, const io::dataset_reader& re
   p.source_fingerprint = io::dataset_fingerprint(reader);
   if (const auto& in = m.spec.input; !in.stacked()) {
     p.ap = reader.header().aps[static_cast<std::size_t>(*in.ap)].name;
-    p.tx = in.tx.value_or(-1);
+    p.tx = in.tx;
   }
   const auto d = static_cast<std::size_t>(p.num_dims);
   std::vector<float> out(data.num_rows * m.model.num_outputs());

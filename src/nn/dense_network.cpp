@@ -310,7 +310,7 @@ void dense_network::forward(std::span<const float> features, std::size_t n, std:
       if (l.relu) {
         for (auto& v : out) v = std::max(v, 0.0f);
       }
-    } else if (n > 1 && n <= small_batch_limit) {
+    } else if (n > 1 && n <= small_batch_limit && has_avx2_f16c()) {  // (without AVX2, sgemm is the faster of the two)
       if (precision_ == weight_precision::f16) {
         small_batch_gemm(weight_f16_[i], in, n, out, threads);
       } else {

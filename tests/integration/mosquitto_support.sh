@@ -62,7 +62,8 @@ ACL
 #   work=$(mktemp -d); broker=; pids=(); trap stop_everything EXIT
 stop_everything() {
   local p
-  for p in "${pids[@]}" $broker; do kill "$p" 2>/dev/null || true; done
+  # (a test may have frozen the broker with SIGSTOP: a stopped process would never take its TERM)
+  for p in "${pids[@]}" $broker; do kill -CONT "$p" 2>/dev/null || true; kill "$p" 2>/dev/null || true; done
   wait 2>/dev/null || true
   if [[ -n ${KEEP:-} ]]; then echo "kept $work"; else rm -rf "$work"; fi
 }

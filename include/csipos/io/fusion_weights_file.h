@@ -5,7 +5,7 @@
 //   /grid_points          float64 [K, D]     the grid of every map [m]
 //   /residual_covariance  float64 [D, D]     E[e e^T] of the layer's errors on its held-out rows [m^2]
 //   /slot/<b>             group, b = 0..B'-1: which map p[b] is - attributes ap (the AP's name
-//                         in the dataset, as agents name it with --ap) and tx (its TX antenna,
+//                         in the dataset, as the agents name their AP) and tx (its TX antenna,
 //                         -1: a network of every TX antenna, whose reports say TX 0)
 // Root attributes: format = "csipos-fusion-weights", version = 1, source (the training dataset
 // the layer was fitted on), source_fingerprint, num_fit_rows, best_epoch, and the held-out MDE
@@ -14,15 +14,16 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace csipos::io {
 
-/// One input map of a fusion: the network of one AP's (name) TX antenna (-1: all of them).
+/// One input map of a fusion: the network of one AP's (name) TX antenna (nullopt: all of them).
 struct map_slot {
   std::string ap;
-  int tx = -1;
+  std::optional<int> tx;
   friend bool operator==(const map_slot&, const map_slot&) = default;
   friend auto operator<=>(const map_slot&, const map_slot&) = default;
 };

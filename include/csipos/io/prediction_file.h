@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,11 +22,12 @@ struct prediction_file {
   std::string method, model, source;
   /// io::dataset_fingerprint of the dataset the rows come from; empty when unknown.
   std::string source_fingerprint;
-  /// The network's input: the AP's name in the dataset and its TX antenna (-1: every TX
-  /// antenna). ap is empty for a network of every AP, a fused file, or a file that predates it.
-  /// NN fusion's weights name their maps by it (io/fusion_weights_file.h).
+  /// The network's input: the AP's name in the dataset and its TX antenna (nullopt: every TX
+  /// antenna; the file's attribute says -1). ap is empty for a network of every AP, a fused
+  /// file, or a file that predates it. NN fusion's weights name their maps by it
+  /// (io/fusion_weights_file.h).
   std::string ap;
-  int tx = -1;
+  std::optional<int> tx;
   int num_dims = 2;
   std::size_t num_rows = 0, num_grid_points = 0, num_dropped = 0;
   std::vector<double> positions_est, variance;  // [N, D]; variance empty for coordinate models

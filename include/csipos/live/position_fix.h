@@ -44,14 +44,20 @@ struct position_fix {
   int num_unused_maps = 0;
 };
 
+/// Which report map feeds slot b of NN fusion's layer: the AP as the agents name it (the
+/// dataset's AP name) and the TX antenna its reports carry (0 for a network of every TX antenna).
+struct nn_slot {
+  std::string ap;
+  int tx = 0;
+  friend bool operator==(const nn_slot&, const nn_slot&) = default;
+};
+
 /// NN fusion's trained layer as the service runs it: x_hat = G_bar [p[1]; ...; p[B']] over the
-/// maps of the (AP, TX) named by `slots` - the AP as the agents name it (--ap, the dataset's AP
-/// name) and the TX antenna their reports carry (0 for a network of every TX antenna).
-/// residual_covariance [D, D] is the layer's error covariance on its held-out rows: the fix's
-/// covariance, which the linear layer itself does not give and the tracker needs.
+/// maps of `slots`. residual_covariance [D, D] is the layer's error covariance on its held-out
+/// rows: the fix's covariance, which the linear layer itself does not give and the tracker needs.
 struct nn_layer {
   fusion::linear_fusion layer;
-  std::vector<std::pair<std::string, int>> slots;
+  std::vector<nn_slot> slots;
   std::vector<double> residual_covariance;
 };
 

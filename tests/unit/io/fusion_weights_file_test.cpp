@@ -6,6 +6,8 @@
 
 #include <H5Cpp.h>
 
+#include <cmath>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -17,7 +19,7 @@ using testing::HasSubstr;
 fusion_weights_file two_maps() {
   fusion_weights_file w;
   w.num_dims = 2;
-  w.slots = {{.ap = "AP1", .tx = 0}, {.ap = "AP2", .tx = -1}};
+  w.slots = {{.ap = "AP1", .tx = 0}, {.ap = "AP2", .tx = std::nullopt}};  // AP2: a network of every TX antenna
   w.grid_points = {0, 0, 1, 0, 0, 1};                                  // K = 3
   for (int i = 0; i < 12; ++i) w.weights.push_back(0.25 * i - 1.0);   // [2, 2 x 3]
   w.residual_covariance = {0.01, 0.002, 0.002, 0.04};
@@ -59,6 +61,18 @@ TEST(fusion_weights_file, the_writer_refuses_what_the_reader_would) {
   w = two_maps();
   w.residual_covariance = {0.01, 0.5, 0.5, 0.04};
   EXPECT_THAT([&] { write_fusion_weights_file(dir / "w.h5", w); }, testing::ThrowsMessage<error>(HasSubstr("not positive semi-definite")));
+  // In 3-D, every 2 x 2 minor of this matrix is positive semi-definite, the matrix is not.
+  w = two_maps();
+  w.num_dims = 3;
+  w.grid_points = {0, 0, 0, 1, 0, 0};
+  w.weights.assign(3 * 2 * 2, 0.1);
+  w.residual_covariance = {1, 0.9, 0.9, 0.9, 1, -0.9, 0.9, -0.9, 1};
+  EXPECT_THAT([&] { write_fusion_weights_file(dir / "w.h5", w); }, testing::ThrowsMessage<error>(HasSubstr("not positive semi-definite")));
+  w.residual_covariance = {1, 0.5, 0.5, 0.5, 1, 0.5, 0.5, 0.5, 1};
+  write_fusion_weights_file(dir / "w3.h5", w);
+  EXPECT_EQ(read_fusion_weights_file(dir / "w3.h5").num_dims, 3);
+  w.weights[4] = std::nan("");
+  EXPECT_THAT([&] { write_fusion_weights_file(dir / "w.h5", w); }, testing::ThrowsMessage<error>(HasSubstr("/weights value 4 is nan")));
   EXPECT_FALSE(std::filesystem::exists(dir / "w.h5"));
   EXPECT_FALSE(std::filesystem::exists(dir / "w.h5.partial"));
 }
@@ -100,6 +114,9 @@ TEST(prediction_file, records_the_networks_ap_and_tx) {
   const auto r = read_prediction_file(dir / "p.h5");
   EXPECT_EQ(r.ap, "AP2");
   EXPECT_EQ(r.tx, 1);
+  p.tx = std::nullopt;  // a network of every TX antenna
+  write_prediction_file(dir / "a.h5", p);
+  EXPECT_EQ(read_prediction_file(dir / "a.h5").tx, std::nullopt);
   p.ap.clear();
   write_prediction_file(dir / "q.h5", p);
   EXPECT_EQ(read_prediction_file(dir / "q.h5").ap, "");

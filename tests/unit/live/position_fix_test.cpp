@@ -130,7 +130,7 @@ TEST(position_fix, probability_conflation_multiplies_the_maps) {
 TEST(position_fix, nn_fusion_stacks_the_maps_in_the_layers_slot_order) {
   const std::vector<double> grid_points{0, 0, 2, 0, 0, 1};
   nn_layer nn{.layer = fusion::linear_fusion::averaging(grid_points, 2, 3),
-              .slots = {{"AP1", 0}, {"AP2", 0}, {"AP2", 1}},
+              .slots = {{.ap = "AP1", .tx = 0}, {.ap = "AP2", .tx = 0}, {.ap = "AP2", .tx = 1}},
               .residual_covariance = {0.01, 0.001, 0.001, 0.02}};
   // Different weights per slot, so a wrong order shows.
   std::vector<double> w(nn.layer.weights().begin(), nn.layer.weights().end());
@@ -167,12 +167,20 @@ TEST(position_fix, nn_fusion_stacks_the_maps_in_the_layers_slot_order) {
   const auto e = fuse_set(extra, fusion::method::nn_fusion, 1e-6, {.nn = &nn});
   EXPECT_EQ(e.num_unused_maps, 1);
   EXPECT_EQ(e.num_maps, 2);
+  EXPECT_THAT(e.aps, ElementsAre("AP2"));  // AP1's only map was left out
   EXPECT_EQ(e.rule, fusion::method::averaging);
   extra.reports[1].tx[0].map.resize(2);
   EXPECT_THAT([&] { fuse_set(extra, fusion::method::nn_fusion, 1e-6, {.nn = &nn}); },
               testing::ThrowsMessage<error>(HasSubstr("NN fusion needs maps of 3 points; AP 'AP2' sent 2")));
   EXPECT_THAT([&] { fuse_set(set, fusion::method::nn_fusion, 1e-6); },
-              testing::ThrowsMessage<error>(HasSubstr("needs trained weights")));
+              testing::ThrowsMessage<error>(HasSubstr("needs its trained layer")));
+  auto strangers = set;  // no map of the layer's (AP, TX): an error that says what came and what was expected
+  for (auto& r : strangers.reports) {
+    for (auto& t : r.tx) t.tx = 5;
+  }
+  EXPECT_THAT([&] { fuse_set(strangers, fusion::method::nn_fusion, 1e-6, {.nn = &nn}); },
+              testing::ThrowsMessage<error>(HasSubstr("maps (AP1 TX 5, AP2 TX 5, AP2 TX 5) are none of the NN fusion layer's "
+                                                      "(AP1 TX 0, AP2 TX 0, AP2 TX 1)")));
 }
 
 }  // namespace csipos::live

@@ -278,6 +278,8 @@ TEST(small_batch_gemm, equals_the_float_product_for_every_batch_and_shape) {
         for (std::size_t i = 0; i < w.size(); ++i) w[i] = half_bits_to_float(w16[i] = float_to_half_bits(static_cast<float>(r.normal())));
         for (auto& v : x) v = static_cast<float>(r.normal());
         for (const int threads : {1, 2}) {
+          std::fill(y.begin(), y.end(), std::nanf(""));  // an output unit a thread skipped stays NaN
+          std::fill(y16.begin(), y16.end(), std::nanf(""));
           small_batch_gemm(w, x, n, y, threads);
           small_batch_gemm(w16, x, n, y16, threads);
           for (std::size_t b = 0; b < n; ++b) {
