@@ -34,6 +34,8 @@ void reserve_huge_page_heap(std::size_t bytes) {
 
 }  // namespace
 
+void use_one_arena() { mallopt(M_ARENA_MAX, 1); }
+
 void use_reusable_heap() {
   mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
   mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);

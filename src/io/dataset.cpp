@@ -6,7 +6,11 @@
 #include "hdf5_support_impl.h"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
+#include <limits>
+#include <span>
 #include <system_error>
 
 namespace csipos::io {
@@ -26,6 +30,27 @@ hsize_t default_chunk_rows(const dataset_header& h) {
     row_bytes = std::max(row_bytes, csi_row_size(h, b) * sizeof(cf32));
   }
   return std::clamp<hsize_t>((1u << 20) / row_bytes, 1, 4096);
+}
+
+constexpr std::size_t no_index = static_cast<std::size_t>(-1);
+
+// The first value of `v` that is NaN or infinite, or no_index. Blocks of 1,024 are screened with
+// a branch-free test that vectorises - the largest |x| as IEEE bits, which reach the all-ones
+// exponent exactly for NaN and +-Inf - and only a block that fails is searched: checking every
+// value of the CSI read costs a fraction of copying it, not a branch per value.
+std::size_t first_non_finite(std::span<const float> v) {
+  constexpr std::size_t block = 1024;
+  constexpr std::uint32_t magnitude = 0x7fffffffu, exponent = 0x7f800000u;
+  for (std::size_t start = 0; start < v.size(); start += block) {
+    const std::size_t stop = std::min(v.size(), start + block);
+    std::uint32_t largest = 0;
+    for (std::size_t i = start; i < stop; ++i) largest = std::max(largest, std::bit_cast<std::uint32_t>(v[i]) & magnitude);
+    if (largest < exponent) [[likely]] continue;
+    for (std::size_t i = start; i < stop; ++i) {
+      if (!std::isfinite(v[i])) return i;
+    }
+  }
+  return no_index;
 }
 
 }  // namespace
@@ -343,7 +368,7 @@ dataset_reader::dataset_reader(std::filesystem::path path) : impl_(std::make_uni
               ap.num_tx);
       }
       if (!g.nameExists("csi")) raise("{}/csi is missing", ap_where);
-      H5::DataSet csi = g.openDataSet("csi");
+      H5::DataSet csi = g.openDataSet("csi", hdf5::uncached_access());
       if (!hdf5::is_complex_compound(csi.getDataType())) {
         raise("{}/csi must be complex (an h5py compound {{r, i}} of floats)", ap_where);
       }
@@ -421,11 +446,9 @@ void dataset_reader::read_into(std::size_t first, std::size_t count, dataset_chu
   for (std::size_t b = 0; b < h.aps.size(); ++b) {
     const std::size_t row = csi_row_size(h, b);
     const auto& csi = c.csi[b];
-    for (std::size_t i = 0; i < csi.size(); ++i) {
-      if (!std::isfinite(csi[i].real()) || !std::isfinite(csi[i].imag())) [[unlikely]] {
-        raise("{}: /ap/{}/csi row {} has a non-finite value (NaN or Inf)", s.where(), b,
-              first + i / row);
-      }
+    if (const auto i = first_non_finite(std::span<const float>(reinterpret_cast<const float*>(csi.data()), 2 * csi.size()));
+        i != no_index) [[unlikely]] {
+      raise("{}: /ap/{}/csi row {} has a non-finite value (NaN or Inf)", s.where(), b, first + i / 2 / row);
     }
   }
 }

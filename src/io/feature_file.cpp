@@ -43,7 +43,7 @@ feature_writer::feature_writer(std::filesystem::path path, const feature_file_he
     H5::Group root = file.openGroup("/");
     std::vector<hsize_t> row_dims(header.row_shape.begin(), header.row_shape.end());
     const hsize_t chunk = std::max<hsize_t>(1, (1u << 20) / (s.row_size * sizeof(float)));
-    s.features = hdf5::create_extendible(root, "features", H5::PredType::IEEE_F32LE, row_dims, chunk);
+    s.features = hdf5::create_extendible(root, "features", H5::PredType::IEEE_F32LE, row_dims, chunk, hdf5::uncached_access());
     s.positions = hdf5::create_extendible(root, "positions", H5::PredType::IEEE_F64LE,
                                           {static_cast<hsize_t>(header.num_dims)}, 4096);
     s.source_rows = hdf5::create_extendible(root, "source_row", H5::PredType::STD_I64LE, {}, 4096);

@@ -254,9 +254,15 @@ H5::Group create_untimed_group(H5::Group& parent, const std::string& name) {
   return group;
 }
 
+H5::DSetAccPropList uncached_access() {
+  H5::DSetAccPropList access;
+  access.setChunkCache(0, 0, 1.0);
+  return access;
+}
+
 H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
                               const H5::DataType& type, const std::vector<hsize_t>& row_dims,
-                              hsize_t chunk_rows) {
+                              hsize_t chunk_rows, const H5::DSetAccPropList& access) {
   std::vector<hsize_t> dims{0}, max_dims{H5S_UNLIMITED}, chunk{std::max<hsize_t>(chunk_rows, 1)};
   for (auto d : row_dims) {
     dims.push_back(d);
@@ -266,7 +272,7 @@ H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
   H5::DSetCreatPropList props = untimed_dataset_properties();
   props.setChunk(static_cast<int>(chunk.size()), chunk.data());
   const H5::DataSpace space(static_cast<int>(dims.size()), dims.data(), max_dims.data());
-  return parent.createDataSet(name, type, space, props);
+  return parent.createDataSet(name, type, space, props, access);
 }
 
 void append_rows(H5::DataSet& dataset, const H5::DataType& memory_type, const void* data,

@@ -89,10 +89,16 @@ H5::DSetCreatPropList untimed_dataset_properties();
 /// Creates a group without a modification time.
 H5::Group create_untimed_group(H5::Group& parent, const std::string& name);
 
+/// Access without HDF5's chunk cache, for datasets read or written in runs of whole chunks (the
+/// CSI and the features, hundreds of rows at a time): a chunk then moves between the page cache
+/// and the caller's buffer in one copy, instead of being copied into the cache's own buffer and
+/// out again. Rows written through it must not be rewritten in part later.
+H5::DSetAccPropList uncached_access();
+
 /// Creates a chunked dataset whose first dimension starts at 0 rows and is unlimited.
 H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
                               const H5::DataType& type, const std::vector<hsize_t>& row_dims,
-                              hsize_t chunk_rows);
+                              hsize_t chunk_rows, const H5::DSetAccPropList& access = H5::DSetAccPropList::DEFAULT);
 /// Grows `dataset` along its first dimension by `rows` and writes `data` ([rows, row_dims...])
 /// into the new rows.
 void append_rows(H5::DataSet& dataset, const H5::DataType& memory_type, const void* data,

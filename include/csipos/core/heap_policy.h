@@ -12,4 +12,12 @@ namespace csipos {
 /// 4 MB buffer costs 2 faults instead of 1,024. Call once at start-up, before any large allocation.
 void use_reusable_heap();
 
+/// Every thread allocates from the main heap (glibc's M_ARENA_MAX = 1) instead of an arena of
+/// its own: the buffers another thread allocates - the next chunk of CSI read beside the
+/// features, a worker's scratch - then come from the huge-page heap above too (`csipos
+/// features`: 3,077 page faults a run, 1,200-1,650 with it). For the Torch-free front end,
+/// whose threads allocate once per buffer; not for training, whose threads allocate tensors all
+/// the time and would contend for the one arena. Call before use_reusable_heap().
+void use_one_arena();
+
 }  // namespace csipos
