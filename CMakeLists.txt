@@ -19,6 +19,7 @@ option(CSIPOS_BUILD_APPS "Build the csipos command-line tool" ON)
 set(CSIPOS_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
 option(CSIPOS_WITH_TORCH "Build the LibTorch modules (nn) and what needs them" ON)
 option(CSIPOS_BUILD_FUZZERS "Build the libFuzzer targets (clang; see scripts/fuzz.sh)" OFF)
+option(CSIPOS_WITH_PYTHON "Build the Python module (pybind11, for /usr/bin/python3; skipped when pybind11 is missing)" ON)
 # The real reference captures some tests compare against (not part of the repository); tests
 # that need them are skipped, with the reason printed, when the directory does not exist.
 set(CSIPOS_FIXTURES_DIR "${PROJECT_SOURCE_DIR}/../shared/fixtures" CACHE PATH
@@ -67,6 +68,22 @@ if(CSIPOS_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+# After enable_testing(): the module registers its pytest run.
+if(CSIPOS_WITH_PYTHON)
+  # Debian's interpreter (python3-numpy, python3-h5py, python3-pytest), not whatever python3 the
+  # PATH finds first.
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.10 CONFIG QUIET)
+  if(pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "csipos: the Python module is skipped: pybind11 not found (scripts/setup.sh installs pybind11-dev)")
+    set(CSIPOS_WITH_PYTHON OFF)
+  endif()
 endif()
 if(CSIPOS_BUILD_FUZZERS)
   add_subdirectory(tests/fuzz)

@@ -46,6 +46,7 @@ cpu=$(lscpu | sed -n 's/^Model name: *//p' | head -1)
   RUNS=$(( RUNS < 3 ? RUNS : 3 )) section "Live latency" run_live_latency.sh
   # The parse runs on a reference capture of ../shared/fixtures (or CSIPOS_FIXTURES_DIR).
   section "Capture parsing" run_parse_bench.sh
+  section "csipos.features from Python" run_python_bench.sh
 } > "$tmp"
 mv "$tmp" "$out"
 rm -f "$tmp.err" "$tmp.section"

@@ -19,7 +19,7 @@ if [[ "${CSIPOS_SKIP_SANITIZERS:-0}" != 1 ]]; then
   BUILD_DIR="$root/build-asan" bash scripts/build.sh -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" \
     "-DCSIPOS_SANITIZE=address;undefined" -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=ON \
-    -DCSIPOS_WITH_TORCH=OFF
+    -DCSIPOS_WITH_TORCH=OFF -DCSIPOS_WITH_PYTHON=OFF
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
      ctest --output-on-failure -j "$(nproc)" -LE torch)
 fi

@@ -1,0 +1,22 @@
+# SPDX-License-Identifier: MIT
+# The Python module `csipos` (issue 16): the C++ kernels with NumPy arrays in and out, built with
+# pybind11 for Debian's /usr/bin/python3 into <build>/python (PYTHONPATH=<build>/python).
+# The modules it links are compiled position-independent, as a shared object needs.
+pybind11_add_module(csipos_python MODULE NO_EXTRAS src/module.cpp src/features.cpp)
+set_target_properties(csipos_python PROPERTIES OUTPUT_NAME csipos LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+target_link_libraries(csipos_python PRIVATE csipos::features)
+target_include_directories(csipos_python PRIVATE ${PROJECT_SOURCE_DIR}/python/src)
+csipos_target_defaults(csipos_python)
+foreach(module csipos_core csipos_dsp csipos_features)
+  set_target_properties(${module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endforeach()
+# The stubs beside the module, so editors and notebooks complete names with shapes and units.
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/csipos.pyi ${CMAKE_BINARY_DIR}/python/csipos.pyi COPYONLY)
+
+if(CSIPOS_BUILD_TESTS AND CSIPOS_BUILD_APPS)
+  # pytest against the command line's own output on the same rows (python/tests).
+  add_test(NAME python_bindings
+           COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/run.py ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  set_tests_properties(python_bindings PROPERTIES LABELS "python;integration" TIMEOUT 600 SKIP_RETURN_CODE 77
+                       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CSIPOS_CLI=$<TARGET_FILE:csipos>")
+endif()

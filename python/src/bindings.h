@@ -1,0 +1,13 @@
+// SPDX-License-Identifier: MIT
+// The pieces of the `csipos` Python module, one concept per file (python/src/*.cpp), each
+// adding its functions to the module.
+#pragma once
+
+#include <pybind11/pybind11.h>
+
+namespace csipos::python {
+
+/// csipos.features: CSI [N, W, MR, MT] complex64 -> features (features/extractor.h).
+void add_features(pybind11::module_& m);
+
+}  // namespace csipos::python

@@ -1,0 +1,140 @@
+// SPDX-License-Identifier: MIT
+// csipos.features: the paper's CSI features (Eq. CSIfeatures) of one AP's CSI, as `csipos
+// features` computes them, on a NumPy array - read in place, written in place, the GIL released
+// while the kernel runs.
+#include "bindings.h"
+#include "csipos/core/error.h"
+#include "csipos/core/ofdm_numerology.h"
+#include "csipos/features/extractor.h"
+
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <fmt/ranges.h>
+
+#include <algorithm>
+#include <complex>
+#include <memory>
+#include <optional>
+#include <vector>
+
+namespace py = pybind11;
+
+namespace csipos::python {
+namespace {
+
+using csi_array = py::array_t<std::complex<float>, py::array::c_style>;
+
+// The extractors of the last few configurations: building one (the LS operator, FFT plans) costs
+// milliseconds, a notebook's loop calls features() on batch after batch with the same options.
+// Used with the GIL held, so the GIL guards it.
+struct extractor_key {
+  features::feature_config config;
+  std::vector<int> used;
+  double carrier_hz;
+  int w, mr, mt, threads;
+  bool operator==(const extractor_key&) const = default;
+};
+
+const features::feature_extractor& cached_extractor(const extractor_key& key, const ofdm_numerology& numerology) {
+  static std::vector<std::pair<extractor_key, std::unique_ptr<features::feature_extractor>>> cache;
+  for (auto it = cache.begin(); it != cache.end(); ++it) {
+    if (it->first == key) {
+      std::rotate(cache.begin(), it, it + 1);  // most recent first
+      return *cache.front().second;
+    }
+  }
+  auto made = std::make_unique<features::feature_extractor>(key.config, numerology, key.mr, key.mt, key.threads);
+  if (cache.size() == 4) cache.pop_back();
+  cache.insert(cache.begin(), {key, std::move(made)});
+  return *cache.front().second;
+}
+
+py::tuple features(const py::array& csi_in, const std::string& type, const std::string& delay, int taps, int first_tap,
+                   bool per_tx, bool compact, std::optional<std::vector<int>> used, double carrier_hz, int threads,
+                   std::optional<py::array> out_in) {
+  // Checked, never converted: a silent copy of a large array is what this module exists to avoid.
+  if (!py::isinstance<csi_array>(csi_in) || !(csi_in.flags() & py::array::c_style)) {
+    throw py::type_error(fmt::format("csi: must be a C-contiguous complex64 array [N, W, MR, MT], got dtype {} ({}); "
+                                     "np.ascontiguousarray(csi, np.complex64) makes one",
+                                     std::string(py::str(csi_in.dtype())), csi_in.flags() & py::array::c_style ? "contiguous" : "not contiguous"));
+  }
+  const auto csi = py::reinterpret_borrow<csi_array>(csi_in);
+  if (csi.ndim() != 4) throw py::value_error(fmt::format("csi: must be [N, W, MR, MT], got {} dimensions", csi.ndim()));
+  const auto n = static_cast<std::size_t>(csi.shape(0));
+  const auto w = static_cast<int>(csi.shape(1)), mr = static_cast<int>(csi.shape(2)), mt = static_cast<int>(csi.shape(3));
+  if (threads < 1) throw py::value_error(fmt::format("threads = {}; must be >= 1", threads));
+  features::feature_config config;
+  config.type = features::feature_type_from_string(type);
+  config.delay = features::delay_method_from_string(delay);
+  config.num_taps = taps;
+  config.first_tap = first_tap;
+  config.per_tx = per_tx;
+  config.compact = compact;
+  // The VHT numerology of W (W x 312.5 kHz); `used` overrides its trained tones, as a dataset's
+  // /subcarriers_used does.
+  auto numerology = vht_numerology(w * 312.5e3, carrier_hz);
+  if (used) {
+    for (const int i : *used) {
+      if (i < 0 || i >= w) raise("used: subcarrier index {} is outside the W = {} array indices", i, w);
+    }
+    numerology.used_subcarriers = *used;
+  }
+  validate(numerology);
+  const auto& extractor = cached_extractor({config, numerology.used_subcarriers, carrier_hz, w, mr, mt, threads}, numerology);
+  const std::size_t f = extractor.num_features();
+  const std::vector<py::ssize_t> shape = per_tx ? std::vector<py::ssize_t>{static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(mt),
+                                                                           static_cast<py::ssize_t>(extractor.features_per_tx())}
+                                                : std::vector<py::ssize_t>{static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(f)};
+  // out=: an array to write into (a loop's reused buffer: a fresh 16 MB array costs its page
+  // faults on every call), else a new one.
+  py::array_t<float> out;
+  if (out_in) {
+    const bool fits = py::isinstance<py::array_t<float, py::array::c_style>>(*out_in) && (out_in->flags() & py::array::c_style) &&
+                      out_in->writeable() && std::vector<py::ssize_t>(out_in->shape(), out_in->shape() + out_in->ndim()) == shape;
+    if (!fits) {
+      throw py::value_error(fmt::format("out: must be a writeable C-contiguous float32 array of shape ({}), got dtype {} shape ({})",
+                                        fmt::join(shape, ", "), std::string(py::str(out_in->dtype())),
+                                        fmt::join(std::vector<py::ssize_t>(out_in->shape(), out_in->shape() + out_in->ndim()), ", ")));
+    }
+    out = py::reinterpret_borrow<py::array_t<float>>(*out_in);
+  } else {
+    out = py::array_t<float>(shape);
+  }
+  py::array_t<bool> usable(static_cast<py::ssize_t>(n));
+  const std::span<const cf32> in(csi.data(), n * static_cast<std::size_t>(w * mr * mt));
+  const std::span<float> values(out.mutable_data(), n * f);
+  const std::span<std::uint8_t> valid(reinterpret_cast<std::uint8_t*>(usable.mutable_data()), n);
+  {
+    const py::gil_scoped_release unlocked;
+    extractor.extract(in, n, values, valid);
+  }
+  return py::make_tuple(out, usable);
+}
+
+}  // namespace
+
+void add_features(py::module_& m) {
+  m.def("features", &features, py::arg("csi"), py::arg("type") = "autocorr", py::arg("delay") = "ls", py::kw_only(),
+        py::arg("taps") = 0, py::arg("first_tap") = 0, py::arg("per_tx") = false, py::arg("compact") = false,
+        py::arg("used") = py::none(), py::arg("carrier_hz") = 5.21e9, py::arg("threads") = 1, py::arg("out") = py::none(),
+        R"(CSI features of one AP (the paper's Eq. CSIfeatures), as `csipos features` computes them.
+
+csi: complex64 [N, W, MR, MT], C-contiguous - N packets, W subcarriers (the FFT size: 64, 128,
+     256 or 512), MR receive and MT transmit antennas. Read in place, never copied.
+type: "autocorr" (the paper's), "autocorr-freq" (offset-invariant) or "beamspace".
+delay: "ls" (the paper's least-squares delay transform) or "ifft".
+taps: delay taps C (0: the cyclic prefix, W/4); first_tap: first tap of the delay window [samples].
+per_tx: one vector per TX antenna, each normalised on its own; compact: the non-redundant half of
+     the Hermitian autocorrelation.
+used: the trained tones as array indices 0..W-1 (a dataset's /subcarriers_used); default: the
+     VHT numerology of W.
+carrier_hz: carrier frequency [Hz]; threads: worker threads (the GIL is released meanwhile).
+out: a float32 array of the result's shape to write into (a loop's reused buffer), else a new one.
+The extractors of the last 4 option sets are kept, so a loop over batches builds one once.
+
+Returns (features, usable): float32 [N, F] ([N, MT, F / MT] with per_tx) and bool [N]; a packet
+whose CSI is all zero or not finite is not usable, and its features are 0.)");
+}
+
+}  // namespace csipos::python

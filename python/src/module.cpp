@@ -1,0 +1,20 @@
+// SPDX-License-Identifier: MIT
+// The Python module `csipos` (issue 16, docs/python.md). Errors from the library reach Python as
+// ValueError with the library's one-line message.
+#include "bindings.h"
+#include "csipos/core/error.h"
+
+namespace py = pybind11;
+
+PYBIND11_MODULE(csipos, m) {
+  m.doc() = "csipos: CSI-based indoor positioning with probability fusion - the C++ kernels on NumPy arrays";
+  m.attr("__version__") = "0.1.0";
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const csipos::error& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    }
+  });
+  csipos::python::add_features(m);
+}

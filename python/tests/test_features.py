@@ -1,0 +1,98 @@
+# SPDX-License-Identifier: MIT
+"""csipos.features against `csipos features` on the same rows (bit-identical), its argument
+checks, and the GIL released while it runs."""
+import os
+import subprocess
+import threading
+
+import h5py
+import numpy as np
+import pytest
+
+import csipos
+
+CLI = os.environ["CSIPOS_CLI"]
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    """A small simulated LoS lab (one AP, 4 x 2 antennas, VHT80): its test rows, one row zeroed."""
+    d = tmp_path_factory.mktemp("lab")
+    subprocess.run([CLI, "simulate", "--scenario", "lab-los", "--out", str(d), "--train", "10", "--test", "70"],
+                   check=True, capture_output=True)
+    with h5py.File(d / "test.h5", "r+") as f:
+        f["ap/0/csi"][5] = 0  # a packet the AP did not hear: not usable, dropped by the CLI
+        csi, used, carrier = f["ap/0/csi"][:], f["subcarriers_used"][:], f.attrs["carrier_hz"]
+    return d, csi, used.tolist(), float(carrier)
+
+
+@pytest.mark.parametrize("options", [
+    [], ["--type", "autocorr-freq"], ["--type", "beamspace"], ["--delay", "ifft"], ["--compact"], ["--per-tx"],
+    ["--taps", "32", "--first-tap", "-4"],
+])
+def test_features_equal_the_command_line_bit_for_bit(lab, tmp_path, options):
+    d, csi, used, carrier = lab
+    out = tmp_path / "f.h5"
+    subprocess.run([CLI, "features", "--in", str(d / "test.h5"), "--out", str(out), *options], check=True, capture_output=True)
+    opt = dict(zip(options[::2], options[1::2])) if "--compact" not in options and "--per-tx" not in options else {}
+    kwargs = dict(type=opt.get("--type", "autocorr"), delay=opt.get("--delay", "ls"), taps=int(opt.get("--taps", 0)),
+                  first_tap=int(opt.get("--first-tap", 0)), compact="--compact" in options, per_tx="--per-tx" in options)
+    for threads in (1, 2):
+        values, usable = csipos.features(csi, **kwargs, used=used, carrier_hz=carrier, threads=threads)
+        with h5py.File(out) as f:
+            expected, rows = f["features"][:], f["source_row"][:]
+        assert usable.dtype == np.bool_ and usable.tolist() == [i != 5 for i in range(len(csi))]
+        assert np.array_equal(np.flatnonzero(usable), rows)
+        assert values.dtype == np.float32 and values[usable].shape == expected.shape
+        assert np.array_equal(values[usable], expected), f"{options}, {threads} threads"
+        assert not values[5].any()
+
+
+def test_out_is_written_in_place_and_checked(lab):
+    _, csi, used, carrier = lab
+    expected, _ = csipos.features(csi, used=used, carrier_hz=carrier)
+    out = np.full_like(expected, np.nan)
+    values, _ = csipos.features(csi, used=used, carrier_hz=carrier, out=out)
+    assert values is out and np.array_equal(out, expected)
+    with pytest.raises(ValueError, match=r"out: must be a writeable C-contiguous float32 array of shape \(70, 4096\)"):
+        csipos.features(csi, used=used, carrier_hz=carrier, out=np.zeros((70, 10), np.float32))
+    with pytest.raises(ValueError, match="got dtype float64"):
+        csipos.features(csi, used=used, carrier_hz=carrier, out=np.zeros(expected.shape))
+
+
+def test_bad_arrays_and_options_raise_with_the_reason():
+    good = np.ones((3, 256, 4, 2), np.complex64)
+    with pytest.raises(TypeError, match="complex64"):
+        csipos.features(good.astype(np.complex128))
+    with pytest.raises(TypeError, match="not contiguous"):
+        csipos.features(good[:, ::2])
+    with pytest.raises(ValueError, match=r"must be \[N, W, MR, MT\], got 3 dimensions"):
+        csipos.features(np.ones((3, 256, 4), np.complex64))
+    with pytest.raises(ValueError, match="unknown"):
+        csipos.features(good, type="wavelets")
+    with pytest.raises(ValueError, match="num_taps = 300"):
+        csipos.features(good, taps=300)
+    with pytest.raises(ValueError, match="subcarrier index 256"):
+        csipos.features(good, used=[1, 256])
+    with pytest.raises(ValueError, match="threads = 0"):
+        csipos.features(good, threads=0)
+
+
+def test_the_gil_is_released_while_the_kernel_runs():
+    """Python code runs in another thread while features() computes: with the GIL held, the
+    counter could not move until the call returned."""
+    csi = (np.random.default_rng(1).standard_normal((4000, 256, 4, 2)) * (1 + 1j)).astype(np.complex64)
+    ticks, done = [0], threading.Event()
+
+    def count():
+        while not done.is_set():
+            ticks[0] += 1
+
+    counter = threading.Thread(target=count)
+    counter.start()
+    before = ticks[0]
+    csipos.features(csi, threads=1)
+    during = ticks[0] - before
+    done.set()
+    counter.join()
+    assert during > 1000, f"the counter moved {during} times while features() ran"
