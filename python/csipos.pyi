@@ -30,3 +30,21 @@ def features(
     Returns (features float32 [N, F] or [N, MT, F/MT] with per_tx, usable bool [N]).
     """
     ...
+
+def fuse(
+    method: str,
+    means: npt.ArrayLike,
+    *,
+    variances: npt.ArrayLike | None = None,
+    maps: npt.NDArray[np.float32] | None = None,
+    grid: npt.ArrayLike | None = None,
+    temperature: float = 1.0,
+    variance_floor: float = 1e-6,
+) -> dict[str, np.ndarray | int]:
+    """Fuses B' estimates per sample with one of the paper's rules (section IV), as `csipos fuse` does.
+
+    method: "avg" | "gauss" | "prob" | "gauss-full". means [N, B, D] [m]; variances [N, B, D] [m^2]
+    (avg, gauss); maps float32 [N, B, K] on grid [K, D] [m] (prob, gauss-full); temperature: prob's T.
+    Returns {"positions": [N, D], "variance": [N, D]} and, for prob, "maps" [N, K] and "floored".
+    """
+    ...

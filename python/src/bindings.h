@@ -9,5 +9,7 @@ namespace csipos::python {
 
 /// csipos.features: CSI [N, W, MR, MT] complex64 -> features (features/extractor.h).
 void add_features(pybind11::module_& m);
+/// csipos.fuse: the paper's fusion rules on B' maps or moments per sample (fusion/fuse_sample.h).
+void add_fusion(pybind11::module_& m);
 
 }  // namespace csipos::python

@@ -17,4 +17,5 @@ PYBIND11_MODULE(csipos, m) {
     }
   });
   csipos::python::add_features(m);
+  csipos::python::add_fusion(m);
 }

@@ -1,0 +1,113 @@
+// SPDX-License-Identifier: MIT
+// csipos.fuse: the paper's fusion rules (section IV) on NumPy arrays of B' maps per sample, the
+// same function `csipos fuse` runs row by row (fusion/fuse_sample.h).
+#include "bindings.h"
+#include "csipos/core/error.h"
+#include "csipos/fusion/fuse_sample.h"
+#include "csipos/grid/grid.h"
+
+#include <fmt/ranges.h>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <optional>
+
+namespace py = pybind11;
+
+namespace csipos::python {
+namespace {
+
+using f64_array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using f32_array = py::array_t<float, py::array::c_style>;
+
+std::vector<py::ssize_t> shape_of(const py::array& a) { return {a.shape(), a.shape() + a.ndim()}; }
+
+void expect_shape(const py::array& a, const char* name, const std::vector<py::ssize_t>& shape) {
+  if (shape_of(a) != shape) {
+    throw py::value_error(fmt::format("{}: must have shape ({}), got ({})", name, fmt::join(shape, ", "), fmt::join(shape_of(a), ", ")));
+  }
+}
+
+py::dict fuse(const std::string& method_name, const f64_array& means, std::optional<f64_array> variances, std::optional<py::array> maps_in,
+              std::optional<f64_array> grid_points, double temperature, double variance_floor_m2) {
+  fusion::fuse_options options;
+  options.method = fusion::method_from_string(method_name);
+  if (options.method == fusion::method::nn_fusion) {
+    throw py::value_error("method 'nn': NN fusion needs its trained layer; csipos.fuse runs avg, prob, gauss and gauss-full");
+  }
+  options.conflation.temperature = temperature;
+  options.variance_floor_m2 = variance_floor_m2;
+  fusion::validate(options.conflation);
+  if (means.ndim() != 3) throw py::value_error(fmt::format("means: must be [N, B, D], got {} dimensions", means.ndim()));
+  const auto n = means.shape(0), b = means.shape(1), d = means.shape(2);
+  if (b < 1 || (d != 2 && d != 3)) throw py::value_error(fmt::format("means: [N, B, D] needs B >= 1 and D = 2 or 3, got ({})", fmt::join(shape_of(means), ", ")));
+  // Gaussian conflation weighs by the variances; averaging writes them out combined.
+  if (!variances && options.method != fusion::method::probability_conflation && options.method != fusion::method::gaussian_conflation_full) {
+    throw py::value_error(fmt::format("method '{}' needs variances [N, B, D]", method_name));
+  }
+  if (variances) expect_shape(*variances, "variances", {n, b, d});
+  const bool needs_maps = options.method == fusion::method::probability_conflation || options.method == fusion::method::gaussian_conflation_full;
+  if (needs_maps && (!maps_in || !grid_points)) throw py::value_error(fmt::format("method '{}' fuses the maps: give maps [N, B, K] and grid [K, D]", method_name));
+  grid::grid g;
+  g.num_dims = static_cast<int>(d);
+  py::ssize_t k = 0;
+  std::optional<f32_array> maps;
+  if (maps_in) {
+    if (!py::isinstance<f32_array>(*maps_in) || !(maps_in->flags() & py::array::c_style)) {
+      throw py::type_error(fmt::format("maps: must be a C-contiguous float32 array [N, B, K], got dtype {}", std::string(py::str(maps_in->dtype()))));
+    }
+    maps = py::reinterpret_borrow<f32_array>(*maps_in);
+    if (maps->ndim() != 3 || maps->shape(0) != n || maps->shape(1) != b) {
+      throw py::value_error(fmt::format("maps: must have shape ({}, {}, K), got ({})", n, b, fmt::join(shape_of(*maps), ", ")));
+    }
+    k = maps->shape(2);
+    if (!grid_points) throw py::value_error("maps need their grid [K, D]");
+    expect_shape(*grid_points, "grid", {k, d});
+    g.points.assign(grid_points->data(), grid_points->data() + k * d);
+  }
+  const auto nu = static_cast<std::size_t>(n), bu = static_cast<std::size_t>(b), du = static_cast<std::size_t>(d), ku = static_cast<std::size_t>(k);
+  py::array_t<double> positions({n, d}), variance({n, d});
+  const bool keeps_map = options.method == fusion::method::probability_conflation;
+  py::array_t<float> fused_maps(keeps_map ? std::vector<py::ssize_t>{n, k} : std::vector<py::ssize_t>{0, k});
+  std::size_t floored = 0;
+  {
+    const py::gil_scoped_release unlocked;
+    std::vector<double> no_variances(bu * du, 0.0);
+    std::vector<float> scratch(ku);
+    for (std::size_t i = 0; i < nu; ++i) {
+      const std::span<const double> m(means.data() + i * bu * du, bu * du);
+      const std::span<const double> v = variances ? std::span<const double>(variances->data() + i * bu * du, bu * du) : no_variances;
+      const std::span<const float> p = maps ? std::span<const float>(maps->data() + i * bu * ku, bu * ku) : std::span<const float>();
+      const std::span<float> out_map = keeps_map ? std::span<float>(fused_maps.mutable_data() + i * ku, ku) : std::span<float>(scratch);
+      floored += fusion::fuse_sample(options, g, m, v, p, nullptr, std::span<double>(positions.mutable_data() + i * du, du),
+                                     std::span<double>(variance.mutable_data() + i * du, du), out_map);
+    }
+  }
+  py::dict out;
+  out["positions"] = positions;
+  out["variance"] = variance;
+  if (keeps_map) {
+    out["maps"] = fused_maps;
+    out["floored"] = floored;
+  }
+  return out;
+}
+
+}  // namespace
+
+void add_fusion(py::module_& m) {
+  m.def("fuse", &fuse, py::arg("method"), py::arg("means"), py::kw_only(), py::arg("variances") = py::none(), py::arg("maps") = py::none(),
+        py::arg("grid") = py::none(), py::arg("temperature") = 1.0, py::arg("variance_floor") = 1e-6,
+        R"(Fuses B' estimates per sample with one of the paper's rules (section IV), as `csipos fuse` does.
+
+method: "avg" (averaging), "gauss" (Gaussian conflation), "prob" (probability conflation of the
+        maps) or "gauss-full" (Gaussian conflation with each map's full covariance; beyond the paper).
+means: [N, B, D] each map's expected location [m] (Eq. expectedlocation); variances: [N, B, D]
+        per-axis variances [m^2] (avg, gauss); maps: float32 [N, B, K], C-contiguous, on grid [K, D]
+        [m] (prob, gauss-full). temperature: prob's T (1: the paper's); variance_floor [m^2].
+
+Returns a dict: positions [N, D] and variance [N, D]; with prob also the fused maps [N, K] and
+"floored", the samples whose maps were disjoint (decided by the floor rule).)");
+}
+
+}  // namespace csipos::python

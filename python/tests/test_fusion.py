@@ -1,0 +1,74 @@
+# SPDX-License-Identifier: MIT
+"""csipos.fuse against `csipos fuse` on the same maps (bit-identical), and its argument checks."""
+import os
+import subprocess
+
+import h5py
+import numpy as np
+import pytest
+
+import csipos
+
+CLI = os.environ["CSIPOS_CLI"]
+
+
+def write_predictions(path, maps, grid):
+    """A predictions file (docs/training.md) of maps [N, K] on grid [K, D], its moments the maps'."""
+    mu = maps.astype(np.float64) @ grid
+    var = maps.astype(np.float64) @ grid**2 - mu**2
+    with h5py.File(path, "w") as f:
+        for k, v in dict(format="csipos-predictions", version=1, method="1 NN, test", model="test", source="test.h5",
+                         source_fingerprint="", num_dropped=0).items():
+            f.attrs[k] = v
+        f["positions_est"], f["variance"], f["probmaps"], f["grid_points"] = mu, var, maps, grid
+        f["source_row"] = np.arange(len(maps), dtype=np.int64)
+    return mu, var
+
+
+@pytest.fixture(scope="module")
+def two_networks(tmp_path_factory):
+    """Two networks' maps of 40 samples on a 6 x 6 grid: sharp and broad, overlapping."""
+    d = tmp_path_factory.mktemp("maps")
+    g = np.stack(np.meshgrid(np.linspace(0, 2.5, 6), np.linspace(0, 2.5, 6), indexing="ij"), -1).reshape(-1, 2)
+    rng = np.random.default_rng(3)
+    maps, mus, vars_ = [], [], []
+    for b, sharpness in enumerate((8.0, 2.0)):
+        m = rng.dirichlet(np.full(36, 1 / sharpness), size=40).astype(np.float32)
+        mu, var = write_predictions(d / f"p{b}.h5", m, g)
+        maps.append(m), mus.append(mu), vars_.append(var)
+    return d, np.stack(maps, 1), np.stack(mus, 1), np.stack(vars_, 1), g
+
+
+@pytest.mark.parametrize("method,extra", [("avg", []), ("gauss", []), ("prob", []), ("prob", ["--temperature", "2"]), ("gauss-full", [])])
+def test_fuse_equals_the_command_line_bit_for_bit(two_networks, tmp_path, method, extra):
+    d, maps, means, variances, grid = two_networks
+    subprocess.run([CLI, "fuse", "--method", method, "--pred", str(d / "p0.h5"), "--pred", str(d / "p1.h5"), "--out",
+                    str(tmp_path / "f.h5"), *extra], check=True, capture_output=True)
+    temperature = float(extra[1]) if extra else 1.0
+    got = csipos.fuse(method, means, variances=variances, maps=maps, grid=grid, temperature=temperature)
+    with h5py.File(tmp_path / "f.h5") as f:
+        assert np.array_equal(got["positions"], f["positions_est"][:])
+        assert np.array_equal(got["variance"], f["variance"][:])
+        if method == "prob":
+            assert np.array_equal(got["maps"], f["probmaps"][:])
+            assert got["floored"] == 0
+
+
+def test_bad_inputs_raise_with_the_reason(two_networks):
+    _, maps, means, variances, grid = two_networks
+    with pytest.raises(ValueError, match="needs variances"):
+        csipos.fuse("gauss", means)
+    with pytest.raises(ValueError, match=r"variances: must have shape \(40, 2, 2\)"):
+        csipos.fuse("gauss", means, variances=variances[:, :1])
+    with pytest.raises(ValueError, match="fuses the maps"):
+        csipos.fuse("prob", means)
+    with pytest.raises(TypeError, match="float32"):
+        csipos.fuse("prob", means, maps=maps.astype(np.float64), grid=grid)
+    with pytest.raises(ValueError, match=r"grid: must have shape \(36, 2\)"):
+        csipos.fuse("prob", means, maps=maps, grid=grid[:5])
+    with pytest.raises(ValueError, match="unknown"):
+        csipos.fuse("median", means, variances=variances)
+    with pytest.raises(ValueError, match="temperature"):
+        csipos.fuse("prob", means, maps=maps, grid=grid, temperature=0)
+    with pytest.raises(ValueError, match="NN fusion needs its trained layer"):
+        csipos.fuse("nn", means, maps=maps, grid=grid)
