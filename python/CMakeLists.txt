@@ -2,12 +2,12 @@
 # The Python module `csipos` (issue 16): the C++ kernels with NumPy arrays in and out, built with
 # pybind11 for Debian's /usr/bin/python3 into <build>/python (PYTHONPATH=<build>/python).
 # The modules it links are compiled position-independent, as a shared object needs.
-pybind11_add_module(csipos_python MODULE NO_EXTRAS src/module.cpp src/features.cpp src/fusion.cpp)
+pybind11_add_module(csipos_python MODULE NO_EXTRAS src/module.cpp src/features.cpp src/fusion.cpp src/grid.cpp src/metrics.cpp)
 set_target_properties(csipos_python PROPERTIES OUTPUT_NAME csipos LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
-target_link_libraries(csipos_python PRIVATE csipos::features csipos::fusion)
+target_link_libraries(csipos_python PRIVATE csipos::features csipos::fusion csipos::grid csipos::eval)
 target_include_directories(csipos_python PRIVATE ${PROJECT_SOURCE_DIR}/python/src)
 csipos_target_defaults(csipos_python)
-foreach(module csipos_core csipos_dsp csipos_features csipos_grid csipos_fusion)
+foreach(module csipos_core csipos_dsp csipos_features csipos_grid csipos_fusion csipos_eval)
   set_target_properties(${module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endforeach()
 # The stubs beside the module, so editors and notebooks complete names with shapes and units.

@@ -48,3 +48,36 @@ def fuse(
     Returns {"positions": [N, D], "variance": [N, D]} and, for prob, "maps" [N, K] and "floored".
     """
     ...
+
+class Grid:
+    """The grid G [K, D] of a probability map [m]: Grid.regular, Grid.over, or Grid(points) irregular."""
+    def __init__(self, points: npt.ArrayLike) -> None: ...
+    @staticmethod
+    def regular(min: Sequence[float], max: Sequence[float], counts: Sequence[int]) -> "Grid": ...
+    @staticmethod
+    def over(positions: npt.ArrayLike, counts: Sequence[int], margin: float = 0.0) -> "Grid": ...
+    @property
+    def points(self) -> npt.NDArray[np.float64]:
+        """[K, D] [m], read-only, no copy."""
+    @property
+    def num_dims(self) -> int: ...
+    @property
+    def shape(self) -> list[int]:
+        """Points per axis (regular grids; [] otherwise)."""
+    def __len__(self) -> int: ...
+    def moments(self, maps: npt.NDArray[np.float32]) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(mean [N, D] [m], covariance [N, D, D] [m^2]) of maps float32 [N, K]."""
+
+def targets(
+    positions: npt.ArrayLike, grid: Grid, *, epsilon: float = 0.0, outside: str = "project"
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_], dict[str, int]]:
+    """Training targets (pmfs [N, K], kept [N], counts) for positions [N, D] [m], as csipos train makes them."""
+    ...
+
+def errors(estimates: npt.ArrayLike, truth: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """Distance errors [N] [m] of positions [N, D]."""
+    ...
+
+def summary(estimates: npt.ArrayLike, truth: npt.ArrayLike) -> dict[str, float | int]:
+    """{n, mean_m, median_m, p95_m}, as csipos evaluate reports them."""
+    ...

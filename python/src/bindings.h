@@ -11,5 +11,9 @@ namespace csipos::python {
 void add_features(pybind11::module_& m);
 /// csipos.fuse: the paper's fusion rules on B' maps or moments per sample (fusion/fuse_sample.h).
 void add_fusion(pybind11::module_& m);
+/// csipos.Grid, csipos.targets: the maps' grid and the training targets (grid/).
+void add_grid(pybind11::module_& m);
+/// csipos.errors, csipos.summary: the distance-error metrics (eval/metrics.h).
+void add_metrics(pybind11::module_& m);
 
 }  // namespace csipos::python

@@ -17,5 +17,7 @@ PYBIND11_MODULE(csipos, m) {
     }
   });
   csipos::python::add_features(m);
+  csipos::python::add_grid(m);  // before fuse, whose docstrings name it
   csipos::python::add_fusion(m);
+  csipos::python::add_metrics(m);
 }

@@ -1,0 +1,46 @@
+// SPDX-License-Identifier: MIT
+// csipos.errors and csipos.summary: the distance-error metrics of section V-C (eval/metrics.h),
+// as `csipos evaluate` reports them.
+#include "bindings.h"
+#include "csipos/eval/metrics.h"
+
+#include <fmt/ranges.h>
+#include <pybind11/numpy.h>
+
+namespace py = pybind11;
+
+namespace csipos::python {
+namespace {
+
+using f64_array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+std::vector<double> errors_of(const f64_array& estimates, const f64_array& truth) {
+  const auto shape = [](const f64_array& a) { return std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()); };
+  if (estimates.ndim() != 2 || (estimates.shape(1) != 2 && estimates.shape(1) != 3) || shape(estimates) != shape(truth)) {
+    throw py::value_error(fmt::format("estimates and truth: must both be [N, 2] or [N, 3], got ({}) and ({})", fmt::join(shape(estimates), ", "),
+                                      fmt::join(shape(truth), ", ")));
+  }
+  return eval::distance_errors(std::span<const double>(estimates.data(), static_cast<std::size_t>(estimates.size())),
+                               std::span<const double>(truth.data(), static_cast<std::size_t>(truth.size())), static_cast<int>(estimates.shape(1)));
+}
+
+}  // namespace
+
+void add_metrics(py::module_& m) {
+  m.def("errors", [](const f64_array& estimates, const f64_array& truth) {
+    const auto e = errors_of(estimates, truth);
+    return py::array_t<double>(static_cast<py::ssize_t>(e.size()), e.data());
+  }, py::arg("estimates"), py::arg("truth"), "distance errors |estimate - truth| [m], [N], of positions [N, D]");
+  m.def("summary", [](const f64_array& estimates, const f64_array& truth) {
+    const auto s = eval::summarise(errors_of(estimates, truth));
+    py::dict d;
+    d["n"] = s.n;
+    d["mean_m"] = s.mean_m;
+    d["median_m"] = s.median_m;
+    d["p95_m"] = s.p95_m;
+    return d;
+  }, py::arg("estimates"), py::arg("truth"),
+        "{n, mean_m, median_m, p95_m} of the distance errors, as csipos evaluate reports them (percentiles as NumPy's linear)");
+}
+
+}  // namespace csipos::python

@@ -1,0 +1,73 @@
+# SPDX-License-Identifier: MIT
+"""csipos.Grid, csipos.targets (closed forms: a node's target is one-hot, G p = x inside, the
+hull's outside projected or rejected) and the metrics against `csipos evaluate`."""
+import json
+import os
+import subprocess
+
+import h5py
+import numpy as np
+import pytest
+
+import csipos
+
+CLI = os.environ["CSIPOS_CLI"]
+
+
+def test_a_regular_grid_is_row_major_over_its_box():
+    g = csipos.Grid.regular([0, 0], [2, 1], [3, 2])
+    assert len(g) == 6 and g.num_dims == 2 and g.shape == [3, 2]
+    assert np.array_equal(g.points, [[0, 0], [0, 1], [1, 0], [1, 1], [2, 0], [2, 1]])
+    assert not g.points.flags.writeable
+    over = csipos.Grid.over(np.array([[0.5, 0.5], [1.5, 2.5]]), [3], margin=0.5)
+    assert np.allclose(over.points[[0, -1]], [[0, 0], [2, 3]])
+    with pytest.raises(ValueError, match="one entry per axis"):
+        csipos.Grid.regular([0, 0], [2, 1], [3])
+
+
+def test_targets_put_the_expected_location_on_the_position():
+    g = csipos.Grid.regular([0, 0], [3, 3], [4, 4])
+    rng = np.random.default_rng(2)
+    x = np.vstack([[[1.0, 2.0]], rng.uniform(0, 3, (50, 2)), [[4.0, 1.5]]])
+    pmfs, kept, counts = csipos.targets(x, g)
+    assert pmfs.dtype == np.float32 and pmfs.shape == (52, 16) and kept.all()
+    assert counts == {"inside": 51, "projected": 1, "rejected": 0}
+    assert np.array_equal(pmfs[0], np.eye(16, dtype=np.float32)[6])        # the node (1, 2): one-hot
+    assert np.allclose(pmfs[:-1].astype(np.float64) @ g.points, x[:-1], atol=1e-6)  # Eq. expectedlocation: G p = x
+    assert np.allclose(pmfs[-1].astype(np.float64) @ g.points, [3.0, 1.5], atol=1e-6)  # projected onto the hull
+    pmfs, kept, counts = csipos.targets(x, g, outside="reject")
+    assert not kept[-1] and not pmfs[-1].any() and counts["rejected"] == 1
+    mean, cov = g.moments(pmfs[:-1])
+    assert np.allclose(mean, pmfs[:-1].astype(np.float64) @ g.points)
+    d = g.points[None] - mean[:, None]
+    assert np.allclose(cov, np.einsum("nk,nki,nkj->nij", pmfs[:-1].astype(np.float64), d, d))
+    with pytest.raises(ValueError, match=r"positions: must be \[N, 2\]"):
+        csipos.targets(np.zeros((3, 3)), g)
+    with pytest.raises(ValueError, match="unknown"):
+        csipos.targets(x, g, outside="wrap")
+    with pytest.raises(TypeError, match="float32"):
+        g.moments(pmfs.astype(np.float64))
+
+
+def test_summary_equals_csipos_evaluate(tmp_path):
+    subprocess.run([CLI, "simulate", "--scenario", "lab-los", "--out", str(tmp_path), "--train", "5", "--test", "60"],
+                   check=True, capture_output=True)
+    with h5py.File(tmp_path / "test.h5") as f:
+        truth = f["positions"][:]
+    rows = np.arange(0, 60, 2)
+    est = truth[rows] + np.random.default_rng(4).normal(0, 0.2, (len(rows), 2))
+    with h5py.File(tmp_path / "p.h5", "w") as f:
+        for k, v in dict(format="csipos-predictions", version=1, method="test", model="test", source=str(tmp_path / "test.h5"),
+                         source_fingerprint="", num_dropped=0).items():
+            f.attrs[k] = v
+        f["positions_est"], f["source_row"] = est, rows.astype(np.int64)
+    subprocess.run([CLI, "evaluate", "--pred", str(tmp_path / "p.h5"), "--truth", str(tmp_path / "test.h5"), "--json",
+                    str(tmp_path / "e.json")], check=True, capture_output=True)
+    expected = json.load(open(tmp_path / "e.json"))
+    got = csipos.summary(est, truth[rows])
+    assert got["n"] == expected["n"] == 30
+    for key in ("mean_m", "median_m", "p95_m"):
+        assert got[key] == expected[key], key
+    assert np.array_equal(csipos.errors(est, truth[rows]), np.linalg.norm(est - truth[rows], axis=1))
+    with pytest.raises(ValueError, match="must both be"):
+        csipos.summary(est, truth)
