@@ -7,6 +7,8 @@ set_target_properties(csipos_python PROPERTIES OUTPUT_NAME csipos LIBRARY_OUTPUT
 target_link_libraries(csipos_python PRIVATE csipos::features csipos::fusion csipos::grid csipos::eval)
 target_include_directories(csipos_python PRIVATE ${PROJECT_SOURCE_DIR}/python/src)
 csipos_target_defaults(csipos_python)
+# The static libraries' symbols (fmt's, HDF5's if linked) stay inside the module.
+target_link_options(csipos_python PRIVATE -Wl,--exclude-libs,ALL)
 foreach(module csipos_core csipos_dsp csipos_features csipos_grid csipos_fusion csipos_eval)
   set_target_properties(${module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endforeach()

@@ -27,7 +27,8 @@ using csi_array = py::array_t<std::complex<float>, py::array::c_style>;
 
 // The extractors of the last few configurations: building one (the LS operator, FFT plans) costs
 // milliseconds, a notebook's loop calls features() on batch after batch with the same options.
-// Used with the GIL held, so the GIL guards it.
+// The cache is used with the GIL held, so the GIL guards it; a call holds its extractor by a
+// shared_ptr while the GIL is released, so another thread's call that evicts it cannot free it.
 struct extractor_key {
   features::feature_config config;
   std::vector<int> used;
@@ -36,18 +37,18 @@ struct extractor_key {
   bool operator==(const extractor_key&) const = default;
 };
 
-const features::feature_extractor& cached_extractor(const extractor_key& key, const ofdm_numerology& numerology) {
-  static std::vector<std::pair<extractor_key, std::unique_ptr<features::feature_extractor>>> cache;
+std::shared_ptr<const features::feature_extractor> cached_extractor(const extractor_key& key, const ofdm_numerology& numerology) {
+  static std::vector<std::pair<extractor_key, std::shared_ptr<const features::feature_extractor>>> cache;
   for (auto it = cache.begin(); it != cache.end(); ++it) {
     if (it->first == key) {
       std::rotate(cache.begin(), it, it + 1);  // most recent first
-      return *cache.front().second;
+      return cache.front().second;
     }
   }
-  auto made = std::make_unique<features::feature_extractor>(key.config, numerology, key.mr, key.mt, key.threads);
+  auto made = std::make_shared<const features::feature_extractor>(key.config, numerology, key.mr, key.mt, key.threads);
   if (cache.size() == 4) cache.pop_back();
-  cache.insert(cache.begin(), {key, std::move(made)});
-  return *cache.front().second;
+  cache.insert(cache.begin(), {key, made});
+  return made;
 }
 
 py::tuple features(const py::array& csi_in, const std::string& type, const std::string& delay, int taps, int first_tap,
@@ -81,7 +82,8 @@ py::tuple features(const py::array& csi_in, const std::string& type, const std::
     numerology.used_subcarriers = *used;
   }
   validate(numerology);
-  const auto& extractor = cached_extractor({config, numerology.used_subcarriers, carrier_hz, w, mr, mt, threads}, numerology);
+  const auto held = cached_extractor({config, numerology.used_subcarriers, carrier_hz, w, mr, mt, threads}, numerology);
+  const auto& extractor = *held;
   const std::size_t f = extractor.num_features();
   const std::vector<py::ssize_t> shape = per_tx ? std::vector<py::ssize_t>{static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(mt),
                                                                            static_cast<py::ssize_t>(extractor.features_per_tx())}

@@ -78,6 +78,32 @@ def test_bad_arrays_and_options_raise_with_the_reason():
         csipos.features(good, threads=0)
 
 
+def test_threads_calling_with_many_option_sets_get_the_serial_results(lab):
+    """More option sets than the module keeps extractors for, from 4 threads at once: every
+    result equals the same call made alone (an extractor evicted mid-call stays alive)."""
+    _, csi, used, carrier = lab
+    sets = [dict(type="autocorr", delay=d, compact=c) for d in ("ls", "ifft") for c in (False, True)]
+    sets += [dict(type="beamspace", delay=d) for d in ("ls", "ifft")] + [dict(type="autocorr-freq")]
+    serial = [csipos.features(csi, **o, used=used, carrier_hz=carrier)[0] for o in sets]
+    results, errors = {}, []
+
+    def work(k):
+        try:
+            for r in range(3):
+                for i, o in enumerate(sets):
+                    results[(k, r, i)] = csipos.features(csi, **o, used=used, carrier_hz=carrier)[0]
+        except Exception as e:  # noqa: BLE001 - reported below
+            errors.append(e)
+
+    workers = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    assert not errors, errors
+    assert all(np.array_equal(v, serial[i]) for (_, _, i), v in results.items()) and len(results) == 4 * 3 * len(sets)
+
+
 def test_the_gil_is_released_while_the_kernel_runs():
     """Python code runs in another thread while features() computes: with the GIL held, the
     counter could not move until the call returned."""
