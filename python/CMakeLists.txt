@@ -9,8 +9,12 @@ target_include_directories(csipos_python PRIVATE ${PROJECT_SOURCE_DIR}/python/sr
 csipos_target_defaults(csipos_python)
 # The static libraries' symbols (fmt's, HDF5's if linked) stay inside the module.
 target_link_options(csipos_python PRIVATE -Wl,--exclude-libs,ALL)
+# The floors the module links are compiled position-independent (the command line's copies too:
+# one build of each library). -fno-semantic-interposition keeps the calls inside a library
+# direct and inlinable, as without -fPIC: nothing interposes csipos's own functions.
 foreach(module csipos_core csipos_dsp csipos_features csipos_grid csipos_fusion csipos_eval)
   set_target_properties(${module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(${module} PRIVATE -fno-semantic-interposition)
 endforeach()
 # The stubs beside the module, so editors and notebooks complete names with shapes and units.
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/csipos.pyi ${CMAKE_BINARY_DIR}/python/csipos.pyi COPYONLY)

@@ -5,6 +5,7 @@
 #include "field_options.h"
 #include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
+#include "csipos/core/heap_policy.h"
 #include "csipos/pipeline/feature_stream.h"
 #include "csipos/io/dataset.h"
 #include "csipos/io/feature_file.h"
@@ -27,6 +28,7 @@ struct features_options {
 
 void run_features(const features_options& o) {
   const auto start = std::chrono::steady_clock::now();
+  use_one_arena();  // before the I/O thread and the workers start (core/heap_policy.h)
   const std::filesystem::path inputs[] = {o.in};
   io::check_output_path(o.out, inputs);
   const io::dataset_reader reader(o.in);

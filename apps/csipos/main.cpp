@@ -4,7 +4,6 @@
 // this executable), started in place of this process, so `csipos --version`, `inspect`,
 // `features` or `fuse` never pay LibTorch's loading (about a second on 2 cores).
 #include "commands.h"
-#include "csipos/core/heap_policy.h"
 
 #include <fmt/format.h>
 
@@ -69,6 +68,5 @@ int main(int argc, char** argv) {
   csipos::app::add_export_nexmon_command(app);
   app.add_subcommand("agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT");
   csipos::app::add_fusion_service_command(app);
-  csipos::use_one_arena();  // before run_cli's heap policy (core/heap_policy.h)
   return csipos::app::run_cli(app, argc, argv);
 }

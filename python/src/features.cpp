@@ -82,7 +82,19 @@ py::tuple features(const py::array& csi_in, const std::string& type, const std::
     numerology.used_subcarriers = *used;
   }
   validate(numerology);
-  const auto held = cached_extractor({config, numerology.used_subcarriers, carrier_hz, w, mr, mt, threads}, numerology);
+  std::shared_ptr<const features::feature_extractor> held;
+  try {
+    held = cached_extractor({config, numerology.used_subcarriers, carrier_hz, w, mr, mt, threads}, numerology);
+  } catch (const error& e) {
+    // The library names its fields (feature_config::num_taps); here they are arguments.
+    std::string text = e.what();
+    for (const auto& [field, argument] : {std::pair{"feature_config::num_taps", "taps"}, {"feature_config::first_tap", "first_tap"},
+                                          {"feature_config::compact", "compact"}, {"feature_config::per_tx", "per_tx"},
+                                          {"feature_config::type", "type"}, {"feature_config::delay", "delay"}}) {
+      if (const auto at = text.find(field); at != std::string::npos) text.replace(at, std::string(field).size(), argument);
+    }
+    throw py::value_error(text);
+  }
   const auto& extractor = *held;
   const std::size_t f = extractor.num_features();
   const std::vector<py::ssize_t> shape = per_tx ? std::vector<py::ssize_t>{static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(mt),
@@ -100,6 +112,10 @@ py::tuple features(const py::array& csi_in, const std::string& type, const std::
                                         fmt::join(std::vector<py::ssize_t>(out_in->shape(), out_in->shape() + out_in->ndim()), ", ")));
     }
     out = py::reinterpret_borrow<py::array_t<float>>(*out_in);
+    // The kernel reads the CSI while it writes the features: they must not share memory.
+    const auto* c0 = reinterpret_cast<const char*>(csi.data());
+    const auto* o0 = reinterpret_cast<const char*>(out.data());
+    if (o0 < c0 + csi.nbytes() && c0 < o0 + out.nbytes()) throw py::value_error("out: shares memory with csi");
   } else {
     out = py::array_t<float>(shape);
   }

@@ -84,7 +84,10 @@ Grid.over(positions, counts, margin=0): regular, over the bounding box of positi
 by margin [m] per side - how csipos train makes its grid from training positions without a
 target area (with one, Grid.regular over the area); Grid(points): irregular, from points [K, D].)")
       .def(py::init([](const f64_array& points) {
-             if (points.ndim() != 2 || (points.shape(1) != 2 && points.shape(1) != 3)) throw py::value_error("points: must be [K, 2] or [K, 3]");
+             if (points.ndim() != 2 || (points.shape(1) != 2 && points.shape(1) != 3)) {
+               throw py::value_error(fmt::format("points: must be [K, 2] or [K, 3], got ({})",
+                                                 fmt::join(std::vector<py::ssize_t>(points.shape(), points.shape() + points.ndim()), ", ")));
+             }
              return grid::make_irregular_grid(std::vector<double>(points.data(), points.data() + points.size()), static_cast<int>(points.shape(1)));
            }),
            py::arg("points"))
@@ -95,7 +98,7 @@ target area (with one, Grid.regular over the area); Grid(points): irregular, fro
         return grid::make_regular_grid(min_m, max_m, counts);
       }, py::arg("min"), py::arg("max"), py::arg("counts"))
       .def_static("over", [](const f64_array& positions, std::vector<int> counts, double margin_m) {
-        if (positions.ndim() != 2) throw py::value_error("positions: must be [N, D]");
+        if (positions.ndim() != 2) throw py::value_error(fmt::format("positions: must be [N, D], got {} dimensions", positions.ndim()));
         const auto d = static_cast<int>(positions.shape(1));
         if (counts.size() == 1) counts.assign(static_cast<std::size_t>(d), counts[0]);
         rows_of(positions, "positions", d);

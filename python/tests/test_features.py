@@ -4,6 +4,7 @@ checks, and the GIL released while it runs."""
 import os
 import subprocess
 import threading
+import time
 
 import h5py
 import numpy as np
@@ -58,11 +59,22 @@ def test_out_is_written_in_place_and_checked(lab):
         csipos.features(csi, used=used, carrier_hz=carrier, out=np.zeros((70, 10), np.float32))
     with pytest.raises(ValueError, match="got dtype float64"):
         csipos.features(csi, used=used, carrier_hz=carrier, out=np.zeros(expected.shape))
+    frozen = np.zeros_like(expected)
+    frozen.flags.writeable = False
+    with pytest.raises(ValueError, match="out: must be a writeable"):
+        csipos.features(csi, used=used, carrier_hz=carrier, out=frozen)
+    with pytest.raises(ValueError, match="out: must be a writeable C-contiguous"):
+        csipos.features(csi, used=used, carrier_hz=carrier, out=np.zeros((70, 8192), np.float32)[:, ::2])
+    with pytest.raises(ValueError, match="got dtype >f4"):
+        csipos.features(csi, used=used, carrier_hz=carrier, out=np.zeros(expected.shape, ">f4"))
+    shared = np.zeros((70, 256, 4, 2), np.complex64)  # 70 x 4096 float32 fit inside it
+    with pytest.raises(ValueError, match="out: shares memory with csi"):
+        csipos.features(shared, used=used, carrier_hz=carrier, out=np.frombuffer(shared, np.float32, 70 * 4096).reshape(70, 4096))
 
 
 def test_bad_arrays_and_options_raise_with_the_reason():
     good = np.ones((3, 256, 4, 2), np.complex64)
-    with pytest.raises(TypeError, match="complex64"):
+    with pytest.raises(TypeError, match="got dtype complex128"):
         csipos.features(good.astype(np.complex128))
     with pytest.raises(TypeError, match="not contiguous"):
         csipos.features(good[:, ::2])
@@ -70,7 +82,7 @@ def test_bad_arrays_and_options_raise_with_the_reason():
         csipos.features(np.ones((3, 256, 4), np.complex64))
     with pytest.raises(ValueError, match="unknown"):
         csipos.features(good, type="wavelets")
-    with pytest.raises(ValueError, match="num_taps = 300"):
+    with pytest.raises(ValueError, match=r"^taps = 300; must be in \[1, 242\]"):
         csipos.features(good, taps=300)
     with pytest.raises(ValueError, match="subcarrier index 256"):
         csipos.features(good, used=[1, 256])
@@ -105,20 +117,24 @@ def test_threads_calling_with_many_option_sets_get_the_serial_results(lab):
 
 
 def test_the_gil_is_released_while_the_kernel_runs():
-    """Python code runs in another thread while features() computes: with the GIL held, the
-    counter could not move until the call returned."""
+    """Python code runs in another thread while features() computes: the other thread's clock
+    readings fall inside the middle half of the call. With the GIL held for the whole call, no
+    Python code could run between its start and its end."""
     csi = (np.random.default_rng(1).standard_normal((4000, 256, 4, 2)) * (1 + 1j)).astype(np.complex64)
-    ticks, done = [0], threading.Event()
+    stamps, done = [], threading.Event()
 
     def count():
         while not done.is_set():
-            ticks[0] += 1
+            stamps.append(time.perf_counter())
 
     counter = threading.Thread(target=count)
     counter.start()
-    before = ticks[0]
+    time.sleep(0.01)
+    t0 = time.perf_counter()
     csipos.features(csi, threads=1)
-    during = ticks[0] - before
+    t1 = time.perf_counter()
     done.set()
     counter.join()
-    assert during > 1000, f"the counter moved {during} times while features() ran"
+    quarter = (t1 - t0) / 4
+    inside = sum(t0 + quarter < s < t1 - quarter for s in stamps)
+    assert inside > 100, f"{inside} readings of the other thread fell inside the call's middle half ({1e3 * (t1 - t0):.0f} ms)"

@@ -62,7 +62,7 @@ def test_bad_inputs_raise_with_the_reason(two_networks):
         csipos.fuse("gauss", means, variances=variances[:, :1])
     with pytest.raises(ValueError, match="fuses the maps"):
         csipos.fuse("prob", means)
-    with pytest.raises(TypeError, match="float32"):
+    with pytest.raises(TypeError, match="got dtype float64"):
         csipos.fuse("prob", means, maps=maps.astype(np.float64), grid=grid)
     with pytest.raises(ValueError, match=r"grid: must have shape \(36, 2\)"):
         csipos.fuse("prob", means, maps=maps, grid=grid[:5])

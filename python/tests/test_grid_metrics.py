@@ -45,7 +45,7 @@ def test_targets_put_the_expected_location_on_the_position():
         csipos.targets(np.zeros((3, 3)), g)
     with pytest.raises(ValueError, match="unknown"):
         csipos.targets(x, g, outside="wrap")
-    with pytest.raises(TypeError, match="float32"):
+    with pytest.raises(TypeError, match="got dtype float64"):
         g.moments(pmfs.astype(np.float64))
 
 

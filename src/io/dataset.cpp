@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <span>
 #include <system_error>
 
@@ -32,13 +33,11 @@ hsize_t default_chunk_rows(const dataset_header& h) {
   return std::clamp<hsize_t>((1u << 20) / row_bytes, 1, 4096);
 }
 
-constexpr std::size_t no_index = static_cast<std::size_t>(-1);
-
-// The first value of `v` that is NaN or infinite, or no_index. Blocks of 1,024 are screened with
+// The first value of `v` that is NaN or infinite, if any. Blocks of 1,024 are screened with
 // a branch-free test that vectorises - the largest |x| as IEEE bits, which reach the all-ones
 // exponent exactly for NaN and +-Inf - and only a block that fails is searched: checking every
 // value of the CSI read costs a fraction of copying it, not a branch per value.
-std::size_t first_non_finite(std::span<const float> v) {
+std::optional<std::size_t> first_non_finite(std::span<const float> v) {
   constexpr std::size_t block = 1024;
   constexpr std::uint32_t magnitude = 0x7fffffffu, exponent = 0x7f800000u;
   for (std::size_t start = 0; start < v.size(); start += block) {
@@ -50,7 +49,7 @@ std::size_t first_non_finite(std::span<const float> v) {
       if (!std::isfinite(v[i])) return i;
     }
   }
-  return no_index;
+  return std::nullopt;
 }
 
 }  // namespace
@@ -368,7 +367,7 @@ dataset_reader::dataset_reader(std::filesystem::path path) : impl_(std::make_uni
               ap.num_tx);
       }
       if (!g.nameExists("csi")) raise("{}/csi is missing", ap_where);
-      H5::DataSet csi = g.openDataSet("csi", hdf5::uncached_access());
+      H5::DataSet csi = g.openDataSet("csi", hdf5::uncached_access_if_unfiltered(g, "csi"));
       if (!hdf5::is_complex_compound(csi.getDataType())) {
         raise("{}/csi must be complex (an h5py compound {{r, i}} of floats)", ap_where);
       }
@@ -446,9 +445,8 @@ void dataset_reader::read_into(std::size_t first, std::size_t count, dataset_chu
   for (std::size_t b = 0; b < h.aps.size(); ++b) {
     const std::size_t row = csi_row_size(h, b);
     const auto& csi = c.csi[b];
-    if (const auto i = first_non_finite(std::span<const float>(reinterpret_cast<const float*>(csi.data()), 2 * csi.size()));
-        i != no_index) [[unlikely]] {
-      raise("{}: /ap/{}/csi row {} has a non-finite value (NaN or Inf)", s.where(), b, first + i / 2 / row);
+    if (const auto i = first_non_finite(std::span<const float>(reinterpret_cast<const float*>(csi.data()), 2 * csi.size()))) [[unlikely]] {
+      raise("{}: /ap/{}/csi row {} has a non-finite value (NaN or Inf)", s.where(), b, first + *i / 2 / row);
     }
   }
 }

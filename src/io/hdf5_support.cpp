@@ -260,6 +260,12 @@ H5::DSetAccPropList uncached_access() {
   return access;
 }
 
+H5::DSetAccPropList uncached_access_if_unfiltered(const H5::Group& parent, const std::string& name) {
+  const H5::DataSet probe = parent.openDataSet(name);
+  const H5::DSetCreatPropList create = probe.getCreatePlist();
+  return create.getNfilters() == 0 ? uncached_access() : H5::DSetAccPropList();
+}
+
 H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
                               const H5::DataType& type, const std::vector<hsize_t>& row_dims,
                               hsize_t chunk_rows, const H5::DSetAccPropList& access) {

@@ -89,11 +89,13 @@ H5::DSetCreatPropList untimed_dataset_properties();
 /// Creates a group without a modification time.
 H5::Group create_untimed_group(H5::Group& parent, const std::string& name);
 
-/// Access without HDF5's chunk cache, for datasets read or written in runs of whole chunks (the
-/// CSI and the features, hundreds of rows at a time): a chunk then moves between the page cache
-/// and the caller's buffer in one copy, instead of being copied into the cache's own buffer and
-/// out again. Rows written through it must not be rewritten in part later.
+/// Access without HDF5's chunk cache, for the large datasets read or written hundreds of rows at
+/// a time (the CSI, the features): rows then move between the page cache and the caller's buffer
+/// in one copy, instead of through the cache's own chunk buffer. Only for unfiltered chunks:
+/// a compressed chunk would be decompressed again by every read that touches it.
 H5::DSetAccPropList uncached_access();
+/// uncached_access() for `dataset` when its chunks are unfiltered, else the default access.
+H5::DSetAccPropList uncached_access_if_unfiltered(const H5::Group& parent, const std::string& name);
 
 /// Creates a chunked dataset whose first dimension starts at 0 rows and is unlimited.
 H5::DataSet create_extendible(H5::Group& parent, const std::string& name,

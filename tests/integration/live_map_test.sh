@@ -27,7 +27,9 @@ set -e
 
 "$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 10 --test 10 >/dev/null 2>&1
 start_mosquitto "$work" "allow_anonymous true" || fail "no broker"
-"$csipos" fusion-service --site lab --port "$port" --aps AP1 AP2 --http 127.0.0.1:0 --floor "$work/mp/test.h5" --idle-exit 20 \
+# --wait 1: on a loaded machine an AP's report can come later than the default 50 ms, and this test
+# checks the page, not the alignment (every fix from both APs).
+"$csipos" fusion-service --site lab --port "$port" --aps AP1 AP2 --wait 1 --http 127.0.0.1:0 --floor "$work/mp/test.h5" --idle-exit 20 \
   2> "$work/service.txt" &
 service=$!
 pids+=("$service")

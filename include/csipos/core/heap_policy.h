@@ -15,9 +15,10 @@ void use_reusable_heap();
 /// Every thread allocates from the main heap (glibc's M_ARENA_MAX = 1) instead of an arena of
 /// its own: the buffers another thread allocates - the next chunk of CSI read beside the
 /// features, a worker's scratch - then come from the huge-page heap above too (`csipos
-/// features`: 3,077 page faults a run, 1,200-1,650 with it). For the Torch-free front end,
-/// whose threads allocate once per buffer; not for training, whose threads allocate tensors all
-/// the time and would contend for the one arena. Call before use_reusable_heap().
+/// features`: 3,077 page faults a run, 1,200-1,650 with it). For commands whose threads
+/// allocate once per buffer (`csipos features`); not for training or a server, whose threads
+/// allocate all the time and would contend for the one arena. Call before any thread starts:
+/// a thread that has allocated keeps its arena.
 void use_one_arena();
 
 }  // namespace csipos
