@@ -81,3 +81,18 @@ def errors(estimates: npt.ArrayLike, truth: npt.ArrayLike) -> npt.NDArray[np.flo
 def summary(estimates: npt.ArrayLike, truth: npt.ArrayLike) -> dict[str, float | int]:
     """{n, mean_m, median_m, p95_m}, as csipos evaluate reports them."""
     ...
+
+def simulate(
+    scenario: str = "lab-los",
+    *,
+    config: str | None = None,
+    train: int = 1000,
+    test: int = 200,
+    seed: int = 1,
+    threads: int = 2,
+) -> dict:
+    """A simulated campaign, as `csipos simulate` makes it: {"header": the room (aps, carrier_hz,
+    num_subcarriers, used, area_min_m/area_max_m), "train" / "test": {"csi": [complex64 [N, W, MR, MT]
+    per AP], "positions": [N, 2] [m], "time_s": [N] [s]}} - the files' rows bit for bit.
+    config: a scenario as JSON text (`csipos simulate --dump-config`) instead of a preset."""
+    ...

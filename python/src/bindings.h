@@ -15,5 +15,7 @@ void add_fusion(pybind11::module_& m);
 void add_grid(pybind11::module_& m);
 /// csipos.errors, csipos.summary: the distance-error metrics (eval/metrics.h).
 void add_metrics(pybind11::module_& m);
+/// csipos.simulate: a simulated campaign as arrays or files (pipeline/campaign.h).
+void add_simulate(pybind11::module_& m);
 
 }  // namespace csipos::python

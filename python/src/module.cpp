@@ -20,4 +20,5 @@ PYBIND11_MODULE(csipos, m) {
   csipos::python::add_grid(m);  // before fuse, whose docstrings name it
   csipos::python::add_fusion(m);
   csipos::python::add_metrics(m);
+  csipos::python::add_simulate(m);
 }

@@ -85,18 +85,6 @@ void validate(const dataset_header& h) {
   }
 }
 
-dataset_chunk make_chunk(const dataset_header& h, std::size_t n) {
-  dataset_chunk c;
-  c.num_samples = n;
-  c.positions.assign(n * static_cast<std::size_t>(h.num_dims), 0.0);
-  if (h.has_time) c.time_s.assign(n, 0.0);
-  for (std::size_t b = 0; b < h.aps.size(); ++b) {
-    c.csi.emplace_back(n * csi_row_size(h, b));
-    if (h.has_valid) c.valid.emplace_back(n, std::uint8_t{1});
-  }
-  return c;
-}
-
 // ---------------------------------------------------------------------------------------------
 // Writer
 

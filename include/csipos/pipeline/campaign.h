@@ -5,6 +5,7 @@
 // them.
 #pragma once
 
+#include "csipos/io/dataset.h"
 #include "csipos/sim/scenario.h"
 
 #include <cstdint>
@@ -44,5 +45,20 @@ struct campaign_summary {
 /// Simulates and writes both files; throws csipos::error on invalid input or I/O failure,
 /// in which case no partial file is left behind.
 campaign_summary simulate_campaign(const campaign_request& request);
+
+/// Checks a request (the scenario, row counts, threads, chunk size); throws csipos::error.
+void validate(const campaign_request& request);
+
+/// The header train.h5 and test.h5 get for a scenario (its numerology, APs and target area).
+io::dataset_header campaign_header(const sim::scenario& s);
+
+enum class campaign_split { train, test };
+/// Receives the campaign's rows chunk by chunk: first_row is the chunk's first row in its split.
+using campaign_consumer = std::function<void(campaign_split split, std::size_t first_row, const io::dataset_chunk& chunk)>;
+
+/// The rows simulate_campaign writes, handed to `consume` instead of files (the training rows,
+/// then the test rows; request.out_dir is not used): simulate_campaign is this with a writer,
+/// so the rows are the same bit for bit. Throws csipos::error on invalid input.
+void simulate_campaign_rows(const campaign_request& request, const campaign_consumer& consume);
 
 }  // namespace csipos::pipeline

@@ -1,0 +1,125 @@
+// SPDX-License-Identifier: MIT
+// csipos.simulate: a simulated measurement campaign (pipeline/campaign.h) as NumPy arrays - the
+// rows `csipos simulate` writes to train.h5 and test.h5, bit for bit.
+#include "bindings.h"
+#include "csipos/core/error.h"
+#include "csipos/pipeline/campaign.h"
+#include "csipos/sim/scenario.h"
+
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <complex>
+#include <memory>
+#include <optional>
+
+namespace py = pybind11;
+
+namespace csipos::python {
+namespace {
+
+// A NumPy array that owns `values` (moved, not copied), of the given shape.
+template <typename T>
+py::array owning_array(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
+  auto* held = new std::vector<T>(std::move(values));
+  const py::capsule free_when_done(held, [](void* p) { delete static_cast<std::vector<T>*>(p); });
+  return py::array_t<T>(shape, held->data(), free_when_done);
+}
+
+// One split's rows as they come, chunk after chunk.
+struct split_rows {
+  std::size_t n = 0;
+  std::vector<double> positions, time_s;
+  std::vector<std::vector<cf32>> csi;  // per AP
+};
+
+py::dict header_dict(const io::dataset_header& h) {
+  py::list aps;
+  for (const auto& ap : h.aps) {
+    py::dict a;
+    a["name"] = ap.name;
+    a["num_rx"] = ap.num_rx;
+    a["num_tx"] = ap.num_tx;
+    if (ap.position_m) a["position_m"] = std::vector<double>(ap.position_m->begin(), ap.position_m->end());
+    aps.append(a);
+  }
+  py::dict d;
+  d["scenario"] = h.scenario;
+  d["aps"] = aps;
+  d["carrier_hz"] = h.numerology.carrier_hz;
+  d["bandwidth_hz"] = h.numerology.bandwidth_hz;
+  d["num_subcarriers"] = h.numerology.num_subcarriers;
+  d["cp_length"] = h.numerology.cp_length;
+  d["used"] = h.numerology.used_subcarriers;
+  d["area_min_m"] = h.area_min_m;
+  d["area_max_m"] = h.area_max_m;
+  return d;
+}
+
+py::dict rows_dict(split_rows&& rows, const io::dataset_header& h) {
+  const auto n = static_cast<py::ssize_t>(rows.n);
+  py::list csi;
+  for (std::size_t b = 0; b < h.aps.size(); ++b) {
+    csi.append(owning_array(std::move(rows.csi[b]), {n, h.numerology.num_subcarriers, h.aps[b].num_rx, h.aps[b].num_tx}));
+  }
+  py::dict d;
+  d["csi"] = csi;
+  d["positions"] = owning_array(std::move(rows.positions), {n, static_cast<py::ssize_t>(h.num_dims)});
+  d["time_s"] = owning_array(std::move(rows.time_s), {n});
+  return d;
+}
+
+py::dict simulate(const std::string& scenario, std::optional<std::string> config_json, std::size_t train, std::size_t test,
+                  std::uint64_t seed, int threads) {
+  pipeline::campaign_request request;
+  request.scenario = config_json ? sim::scenario_from_json(*config_json, "config") : sim::preset(scenario);
+  request.seed = seed;
+  request.num_train = train;
+  request.num_test = test;
+  request.num_threads = threads;
+  request.created_by = "csipos (Python) simulate";
+  const auto header = pipeline::campaign_header(request.scenario);
+  py::dict out;
+  out["header"] = header_dict(header);
+  pipeline::validate(request);
+  std::array<split_rows, 2> rows;
+  for (std::size_t s = 0; s < 2; ++s) {
+    const std::size_t n = s == 0 ? train : test;
+    rows[s].positions.reserve(n * static_cast<std::size_t>(header.num_dims));
+    rows[s].time_s.reserve(n);
+    rows[s].csi.resize(header.aps.size());
+  }
+  {
+    const py::gil_scoped_release unlocked;
+    pipeline::simulate_campaign_rows(request, [&](pipeline::campaign_split split, std::size_t, const io::dataset_chunk& chunk) {
+      auto& r = rows[split == pipeline::campaign_split::train ? 0 : 1];
+      r.n += chunk.num_samples;
+      r.positions.insert(r.positions.end(), chunk.positions.begin(), chunk.positions.end());
+      r.time_s.insert(r.time_s.end(), chunk.time_s.begin(), chunk.time_s.end());
+      for (std::size_t b = 0; b < chunk.csi.size(); ++b) r.csi[b].insert(r.csi[b].end(), chunk.csi[b].begin(), chunk.csi[b].end());
+    });
+  }
+  out["train"] = rows_dict(std::move(rows[0]), header);
+  out["test"] = rows_dict(std::move(rows[1]), header);
+  return out;
+}
+
+}  // namespace
+
+void add_simulate(py::module_& m) {
+  m.def("simulate", &simulate, py::arg("scenario") = "lab-los", py::kw_only(), py::arg("config") = py::none(), py::arg("train") = 1000,
+        py::arg("test") = 200, py::arg("seed") = 1, py::arg("threads") = 2,
+        R"(A simulated measurement campaign, as `csipos simulate` makes it (docs/simulator.md).
+
+scenario: a preset (lab-los, livingroom-nlos, kitchen-nlos, livingroom-multipoint); config: a
+scenario as JSON text instead (`csipos simulate --dump-config` prints one); train, test: rows;
+seed; threads (the GIL is released meanwhile).
+
+Returns {"header": the room (aps with names and positions [m], carrier_hz, num_subcarriers,
+used: the trained tones, area_min_m / area_max_m), "train": rows, "test": rows}, rows being
+{"csi": one complex64 [N, W, MR, MT] array per AP, "positions": [N, 2] [m], "time_s": [N]} -
+the rows of train.h5 and test.h5 bit for bit (untrained tones 0). For the files themselves, run
+`csipos simulate` with the same scenario, rows and seed.)");
+}
+
+}  // namespace csipos::python

@@ -1,0 +1,46 @@
+# SPDX-License-Identifier: MIT
+"""csipos.simulate against `csipos simulate` (the same rows bit for bit) and its errors."""
+import json
+import os
+import subprocess
+
+import h5py
+import numpy as np
+import pytest
+
+import csipos
+
+CLI = os.environ["CSIPOS_CLI"]
+
+
+@pytest.mark.parametrize("scenario,threads", [("lab-los", 1), ("livingroom-multipoint", 2)])
+def test_simulate_equals_the_command_line_bit_for_bit(tmp_path, scenario, threads):
+    subprocess.run([CLI, "simulate", "--scenario", scenario, "--out", str(tmp_path), "--train", "40", "--test", "15", "--seed", "3"],
+                   check=True, capture_output=True)
+    got = csipos.simulate(scenario, train=40, test=15, seed=3, threads=threads)
+    h = got["header"]
+    for split in ("train", "test"):
+        with h5py.File(tmp_path / f"{split}.h5") as f:
+            rows = got[split]
+            assert len(rows["csi"]) == len(f["ap"]) == len(h["aps"])
+            for b, csi in enumerate(rows["csi"]):
+                assert csi.dtype == np.complex64 and csi.flags.c_contiguous
+                assert np.array_equal(csi, f[f"ap/{b}/csi"][:]), f"{split} AP {b}"
+                assert h["aps"][b]["name"] == f[f"ap/{b}"].attrs["name"]
+            assert np.array_equal(rows["positions"], f["positions"][:])
+            assert np.array_equal(rows["time_s"], f["time_s"][:])
+            assert h["used"] == f["subcarriers_used"][:].tolist() and h["carrier_hz"] == f.attrs["carrier_hz"]
+
+
+def test_a_scenario_as_json_and_bad_requests():
+    config = json.loads(subprocess.run([CLI, "simulate", "--scenario", "lab-los", "--dump-config"], check=True,
+                                       capture_output=True, text=True).stdout)
+    config["aps"][0]["name"] = "NorthWall"
+    got = csipos.simulate(config=json.dumps(config), train=5, test=5)
+    assert got["header"]["aps"][0]["name"] == "NorthWall" and got["train"]["csi"][0].shape == (5, 256, 4, 2)
+    with pytest.raises(ValueError, match="unknown scenario|no preset|unknown"):
+        csipos.simulate("moon-base", train=5, test=5)
+    with pytest.raises(ValueError, match="num_train and num_test must be >= 1"):
+        csipos.simulate(train=0, test=5)
+    with pytest.raises(ValueError, match="config"):
+        csipos.simulate(config="{not json", train=5, test=5)
