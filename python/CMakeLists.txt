@@ -2,7 +2,7 @@
 # The Python module `csipos` (issue 16): the C++ kernels with NumPy arrays in and out, built with
 # pybind11 for Debian's /usr/bin/python3 into <build>/python (PYTHONPATH=<build>/python).
 # The modules it links are compiled position-independent, as a shared object needs.
-pybind11_add_module(csipos_python MODULE NO_EXTRAS src/module.cpp src/features.cpp src/fusion.cpp src/grid.cpp src/metrics.cpp src/simulate.cpp)
+pybind11_add_module(csipos_python MODULE NO_EXTRAS src/module.cpp src/features.cpp src/fusion.cpp src/grid.cpp src/metrics.cpp src/simulate.cpp src/capture.cpp)
 set_target_properties(csipos_python PROPERTIES OUTPUT_NAME csipos LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(csipos_python PRIVATE csipos::features csipos::fusion csipos::grid csipos::eval csipos::pipeline)
 target_include_directories(csipos_python PRIVATE ${PROJECT_SOURCE_DIR}/python/src)

@@ -96,3 +96,28 @@ def simulate(
     per AP], "positions": [N, 2] [m], "time_s": [N] [s]}} - the files' rows bit for bit.
     config: a scenario as JSON text (`csipos simulate --dump-config`) instead of a preset."""
     ...
+
+def import_nexmon(
+    path: str,
+    *,
+    chip: str = "4366c0",
+    q_before_i: bool = False,
+    udp_port: int = 5500,
+    source_mac: str | None = None,
+    channel: int | None = None,
+    bandwidth_hz: float | None = None,
+    num_rx: int = 0,
+    num_tx: int = 0,
+    phy_status_words: bool = True,
+) -> dict:
+    """A Nexmon CSI pcap decoded as `csipos import nexmon` does: {"csi": complex64 [N, W, MR, MT],
+    "time_s": [N] [s], "used", "carrier_hz", "bandwidth_hz", "num_subcarriers", "report"}."""
+    ...
+
+def import_intel5300(path: str, *, channel: int = 36, raw: bool = False) -> dict:
+    """An Intel 5300 CSI Tool log decoded as `csipos import intel5300` does (same dict as import_nexmon)."""
+    ...
+
+def import_esp32(path: str, *, ltf: str = "lltf", source_mac: str = "") -> dict:
+    """An ESP32-CSI-Tool CSV log decoded as `csipos import esp32` does (same dict as import_nexmon)."""
+    ...

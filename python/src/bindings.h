@@ -17,5 +17,7 @@ void add_grid(pybind11::module_& m);
 void add_metrics(pybind11::module_& m);
 /// csipos.simulate: a simulated campaign as arrays or files (pipeline/campaign.h).
 void add_simulate(pybind11::module_& m);
+/// csipos.import_nexmon, import_intel5300, import_esp32: captures decoded into arrays (io/).
+void add_capture(pybind11::module_& m);
 
 }  // namespace csipos::python

@@ -21,4 +21,5 @@ PYBIND11_MODULE(csipos, m) {
   csipos::python::add_fusion(m);
   csipos::python::add_metrics(m);
   csipos::python::add_simulate(m);
+  csipos::python::add_capture(m);
 }
