@@ -3,9 +3,22 @@
 // adding its functions to the module.
 #pragma once
 
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <utility>
+#include <vector>
+
 namespace csipos::python {
+
+/// A NumPy array that owns `values` (moved into it, not copied), of the given shape: the arrays
+/// the library returns in std::vectors reach Python without a copy.
+template <typename T>
+pybind11::array owning_array(std::vector<T>&& values, std::vector<pybind11::ssize_t> shape) {
+  auto* held = new std::vector<T>(std::move(values));
+  const pybind11::capsule free_when_done(held, [](void* p) { delete static_cast<std::vector<T>*>(p); });
+  return pybind11::array_t<T>(shape, held->data(), free_when_done);
+}
 
 /// csipos.features: CSI [N, W, MR, MT] complex64 -> features (features/extractor.h).
 void add_features(pybind11::module_& m);

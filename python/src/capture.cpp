@@ -18,13 +18,6 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-template <typename T>
-py::array owning_array(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
-  auto* held = new std::vector<T>(std::move(values));
-  const py::capsule free_when_done(held, [](void* p) { delete static_cast<std::vector<T>*>(p); });
-  return py::array_t<T>(shape, held->data(), free_when_done);
-}
-
 py::dict capture_dict(io::csi_capture&& c) {
   const auto n = static_cast<py::ssize_t>(c.num_rows());
   py::dict report;

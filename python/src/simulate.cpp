@@ -18,14 +18,6 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-// A NumPy array that owns `values` (moved, not copied), of the given shape.
-template <typename T>
-py::array owning_array(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
-  auto* held = new std::vector<T>(std::move(values));
-  const py::capsule free_when_done(held, [](void* p) { delete static_cast<std::vector<T>*>(p); });
-  return py::array_t<T>(shape, held->data(), free_when_done);
-}
-
 // One split's rows as they come, chunk after chunk.
 struct split_rows {
   std::size_t n = 0;
