@@ -16,7 +16,8 @@ foreach(module csipos_core csipos_dsp csipos_features csipos_grid csipos_fusion 
   set_target_properties(${module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   target_compile_options(${module} PRIVATE -fno-semantic-interposition)
 endforeach()
-# The stubs beside the module, so editors and notebooks complete names with shapes and units.
+# The type stubs are copied beside the module, so that editors and notebooks complete its names
+# with their shapes and units.
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/csipos.pyi ${CMAKE_BINARY_DIR}/python/csipos.pyi COPYONLY)
 
 if(CSIPOS_BUILD_TESTS AND CSIPOS_BUILD_APPS)

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-# Type stubs of the csipos Python module (python/src/*.cpp; docs/python.md).
+# These are the type stubs of the csipos Python module; the bindings are python/src/*.cpp and
+# docs/python.md describes them.
 from typing import Sequence
 
 import numpy as np

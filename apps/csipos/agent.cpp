@@ -363,6 +363,10 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
         ++unusable;
         continue;
       }
+      if (client.in_flight() >= static_cast<std::size_t>(c.max_queued)) {  // the broker is away (or slow): bounded
+        ++queue_full;
+        continue;
+      }
       live::device_report r{.site = c.site, .ap = c.ap, .device = device_name(ready[i].source_mac), .time_s = ready[i].time_s,
                             .sequence = ready[i].sequence, .model_id = model_id, .dims = static_cast<int>(d), .tx = {}};
       for (std::size_t b = 0; b < b_count; ++b) {
@@ -374,10 +378,6 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
           t.map.assign(p, p + static_cast<std::ptrdiff_t>(k));
         }
         r.tx.push_back(std::move(t));
-      }
-      if (client.in_flight() >= static_cast<std::size_t>(c.max_queued)) {  // the broker is away (or slow): bounded
-        ++queue_full;
-        continue;
       }
       try {  // a report that cannot be sent (a non-finite moment) is counted, not fatal
         client.publish(live::report_topic(c.site, c.ap, r.device), live::encode_report(r), 1);

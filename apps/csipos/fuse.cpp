@@ -71,8 +71,6 @@ loaded_maps load_maps(const std::vector<std::string>& paths, int members, int re
   return out;
 }
 
-std::string tx_text(const std::optional<int>& tx) { return tx ? std::to_string(*tx) : std::string("all"); }
-
 // NN fusion's layer for the live service, its maps named by (AP, TX) as the agents' reports name
 // them: which network each --fit-pred file came from (csipos predict records it). The layer's
 // column blocks follow the --fit-pred order, so every --pred file must be the same network.
@@ -90,13 +88,13 @@ void save_weights(const std::string& path, const fusion::linear_fusion& nn, cons
     const io::map_slot slot{.ap = fit[b].ap, .tx = fit[b].tx};
     if (inputs[b].ap != slot.ap || inputs[b].tx != slot.tx) {
       raise("--save-weights: --fit-pred '{}' is AP '{}' TX {}, its --pred '{}' AP '{}' TX {}: give both lists in one order", fit_names[b],
-            slot.ap, tx_text(slot.tx), names[b], inputs[b].ap.empty() ? "?" : inputs[b].ap, tx_text(inputs[b].tx));
+            slot.ap, io::tx_name(slot.tx), names[b], inputs[b].ap.empty() ? "?" : inputs[b].ap, io::tx_name(inputs[b].tx));
     }
     for (const auto& other : w.slots) {
       // An agent reports a network of every TX antenna as TX 0: it and one of TX 0 would look alike.
       if (other.ap == slot.ap && (other.tx == slot.tx || other.tx.value_or(0) == slot.tx.value_or(0))) {
         raise("--save-weights: '{}' (AP '{}' TX {}) and another network of AP '{}' TX {} reach the service under one (AP, TX)",
-              fit_names[b], slot.ap, tx_text(slot.tx), other.ap, tx_text(other.tx));
+              fit_names[b], slot.ap, io::tx_name(slot.tx), other.ap, io::tx_name(other.tx));
       }
     }
     w.slots.push_back(slot);
@@ -112,7 +110,7 @@ void save_weights(const std::string& path, const fusion::linear_fusion& nn, cons
   w.validation_mde_m = r.validation_mde[static_cast<std::size_t>(r.best_epoch)];
   io::write_fusion_weights_file(path, w);
   fmt::print("nn fusion: wrote the layer ({} maps: {}) to '{}'\n", w.slots.size(),
-             fmt::join(w.slots | std::views::transform([](const io::map_slot& s) { return fmt::format("{} TX {}", s.ap, tx_text(s.tx)); }),
+             fmt::join(w.slots | std::views::transform([](const io::map_slot& s) { return fmt::format("{} TX {}", s.ap, io::tx_name(s.tx)); }),
                        ", "),
              path);
 }

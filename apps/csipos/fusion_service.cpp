@@ -214,7 +214,6 @@ void run(const service_options& o) {
   if (!o.positions_out.empty()) io::check_output_path(o.positions_out, {});
   auto mqtt = o.mqtt;
 
-
   // Scale-out: N instances each take the devices that hash to their K. MQTT 5 shared
   // subscriptions split messages, not devices, so a packet's reports from several APs would land
   // on different instances; every instance reads every report and fuses its share instead.

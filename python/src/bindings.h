@@ -3,13 +3,38 @@
 // adding its functions to the module.
 #pragma once
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <string>
 #include <utility>
 #include <vector>
 
 namespace csipos::python {
+
+/// Small float64 inputs (moments, positions, grids): converted when given otherwise.
+using f64_array = pybind11::array_t<double, pybind11::array::c_style | pybind11::array::forcecast>;
+
+/// The dimensions of `a`, and as errors print them: "70, 4096".
+inline std::vector<pybind11::ssize_t> shape_of(const pybind11::array& a) { return {a.shape(), a.shape() + a.ndim()}; }
+inline std::string shape_text(const pybind11::array& a) { return fmt::format("{}", fmt::join(shape_of(a), ", ")); }
+
+/// `a` as the C-contiguous array of T it must already be - a large input is checked, never
+/// copied silently: TypeError "<name>: must be a C-contiguous <dtype> array <what>, got dtype
+/// ... (not contiguous); np.ascontiguousarray(<name>, np.<dtype>) makes one".
+template <typename T>
+pybind11::array_t<T, pybind11::array::c_style> exact_array(const pybind11::array& a, const char* name, const char* what) {
+  using exact = pybind11::array_t<T, pybind11::array::c_style>;
+  if (!pybind11::isinstance<exact>(a) || !(a.flags() & pybind11::array::c_style)) {
+    const auto want = std::string(pybind11::str(pybind11::dtype::of<T>()));
+    throw pybind11::type_error(fmt::format("{}: must be a C-contiguous {} array {}, got dtype {} ({}); np.ascontiguousarray({}, np.{}) makes one",
+                                           name, want, what, std::string(pybind11::str(a.dtype())),
+                                           a.flags() & pybind11::array::c_style ? "contiguous" : "not contiguous", name, want));
+  }
+  return pybind11::reinterpret_borrow<exact>(a);
+}
 
 /// A NumPy array that owns `values` (moved into it, not copied), of the given shape: the arrays
 /// the library returns in std::vectors reach Python without a copy.

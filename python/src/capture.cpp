@@ -51,9 +51,8 @@ py::dict imported(Import&& run) {
 }  // namespace
 
 void add_capture(py::module_& m) {
-  static std::string nexmon_doc, intel_doc, esp32_doc;
-  // Static: pybind11 keeps a docstring's pointer.
-  static const std::string returns = R"(
+  // (pybind11 copies docstrings: the temporaries below may go.)
+  const std::string returns = R"(
 
 Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capture times [s],
 "used": the trained tones (array indices), "carrier_hz", "bandwidth_hz", "num_subcarriers",
@@ -75,7 +74,7 @@ Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capt
   }, py::arg("path"), py::kw_only(), py::arg("chip") = "4366c0", py::arg("q_before_i") = false, py::arg("udp_port") = 5500,
      py::arg("source_mac") = py::none(), py::arg("channel") = py::none(), py::arg("bandwidth_hz") = py::none(), py::arg("num_rx") = 0,
      py::arg("num_tx") = 0, py::arg("phy_status_words") = true,
-     (nexmon_doc = std::string("A Nexmon CSI pcap (nexmon_csi's UDP frames), as `csipos import nexmon` decodes it (docs/capture.md).\n\n"
+     (std::string("A Nexmon CSI pcap (nexmon_csi's UDP frames), as `csipos import nexmon` decodes it (docs/capture.md).\n\n"
                   "chip: 4339, 43455c0, 4358 or 4366c0; q_before_i: 43455c0 firmware before mid-2020; source_mac, channel, "
                   "bandwidth_hz: keep only those frames; num_rx, num_tx: a complete packet's RX cores and streams (0: the "
                   "largest seen + 1); phy_status_words: the PHY-status words of post-2020 firmware marked untrained.") + returns).c_str());
@@ -83,13 +82,13 @@ Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capt
     io::intel5300_import_options o{.channel = channel, .raw = raw};
     return imported([&] { return io::import_intel5300(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("channel") = 36, py::arg("raw") = false,
-     (intel_doc = std::string("An Intel 5300 CSI Tool log, as `csipos import intel5300` decodes it (docs/capture.md).\n\n"
+     (std::string("An Intel 5300 CSI Tool log, as `csipos import intel5300` decodes it (docs/capture.md).\n\n"
                   "channel: the Wi-Fi channel (the log does not record it); raw: the int8 CSI instead of get_scaled_csi's.") + returns).c_str());
   m.def("import_esp32", [](const std::string& path, const std::string& ltf, const std::string& source_mac) {
     io::esp32_import_options o{.ltf = io::esp32_ltf_from_string(ltf), .source_mac = source_mac};
     return imported([&] { return io::import_esp32(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("ltf") = "lltf", py::arg("source_mac") = "",
-     (esp32_doc = std::string("An ESP32-CSI-Tool CSV log, as `csipos import esp32` decodes it (docs/capture.md).\n\n"
+     (std::string("An ESP32-CSI-Tool CSV log, as `csipos import esp32` decodes it (docs/capture.md).\n\n"
                   "ltf: which training field's CSI; source_mac: keep only this transmitter (empty: all).") + returns).c_str());
 }
 

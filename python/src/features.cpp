@@ -23,8 +23,6 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-using csi_array = py::array_t<std::complex<float>, py::array::c_style>;
-
 // The extractors of the last few configurations: building one (the LS operator, FFT plans) costs
 // milliseconds, a notebook's loop calls features() on batch after batch with the same options.
 // The cache is used with the GIL held, so the GIL guards it; a call holds its extractor by a
@@ -54,13 +52,7 @@ std::shared_ptr<const features::feature_extractor> cached_extractor(const extrac
 py::tuple features(const py::array& csi_in, const std::string& type, const std::string& delay, int taps, int first_tap,
                    bool per_tx, bool compact, std::optional<std::vector<int>> used, double carrier_hz, int threads,
                    std::optional<py::array> out_in) {
-  // Checked, never converted: a silent copy of a large array is what this module exists to avoid.
-  if (!py::isinstance<csi_array>(csi_in) || !(csi_in.flags() & py::array::c_style)) {
-    throw py::type_error(fmt::format("csi: must be a C-contiguous complex64 array [N, W, MR, MT], got dtype {} ({}); "
-                                     "np.ascontiguousarray(csi, np.complex64) makes one",
-                                     std::string(py::str(csi_in.dtype())), csi_in.flags() & py::array::c_style ? "contiguous" : "not contiguous"));
-  }
-  const auto csi = py::reinterpret_borrow<csi_array>(csi_in);
+  const auto csi = exact_array<std::complex<float>>(csi_in, "csi", "[N, W, MR, MT]");
   if (csi.ndim() != 4) throw py::value_error(fmt::format("csi: must be [N, W, MR, MT], got {} dimensions", csi.ndim()));
   const auto n = static_cast<std::size_t>(csi.shape(0));
   const auto w = static_cast<int>(csi.shape(1)), mr = static_cast<int>(csi.shape(2)), mt = static_cast<int>(csi.shape(3));
@@ -105,11 +97,11 @@ py::tuple features(const py::array& csi_in, const std::string& type, const std::
   py::array_t<float> out;
   if (out_in) {
     const bool fits = py::isinstance<py::array_t<float, py::array::c_style>>(*out_in) && (out_in->flags() & py::array::c_style) &&
-                      out_in->writeable() && std::vector<py::ssize_t>(out_in->shape(), out_in->shape() + out_in->ndim()) == shape;
+                      out_in->writeable() && shape_of(*out_in) == shape;
     if (!fits) {
       throw py::value_error(fmt::format("out: must be a writeable C-contiguous float32 array of shape ({}), got dtype {} shape ({})",
                                         fmt::join(shape, ", "), std::string(py::str(out_in->dtype())),
-                                        fmt::join(std::vector<py::ssize_t>(out_in->shape(), out_in->shape() + out_in->ndim()), ", ")));
+                                        shape_text(*out_in)));
     }
     out = py::reinterpret_borrow<py::array_t<float>>(*out_in);
     // The kernel reads the CSI while it writes the features: they must not share memory.

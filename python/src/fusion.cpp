@@ -17,14 +17,9 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-using f64_array = py::array_t<double, py::array::c_style | py::array::forcecast>;
-using f32_array = py::array_t<float, py::array::c_style>;
-
-std::vector<py::ssize_t> shape_of(const py::array& a) { return {a.shape(), a.shape() + a.ndim()}; }
-
 void expect_shape(const py::array& a, const char* name, const std::vector<py::ssize_t>& shape) {
   if (shape_of(a) != shape) {
-    throw py::value_error(fmt::format("{}: must have shape ({}), got ({})", name, fmt::join(shape, ", "), fmt::join(shape_of(a), ", ")));
+    throw py::value_error(fmt::format("{}: must have shape ({}), got ({})", name, fmt::join(shape, ", "), shape_text(a)));
   }
 }
 
@@ -40,7 +35,7 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   fusion::validate(options.conflation);
   if (means.ndim() != 3) throw py::value_error(fmt::format("means: must be [N, B, D], got {} dimensions", means.ndim()));
   const auto n = means.shape(0), b = means.shape(1), d = means.shape(2);
-  if (b < 1 || (d != 2 && d != 3)) throw py::value_error(fmt::format("means: [N, B, D] needs B >= 1 and D = 2 or 3, got ({})", fmt::join(shape_of(means), ", ")));
+  if (b < 1 || (d != 2 && d != 3)) throw py::value_error(fmt::format("means: [N, B, D] needs B >= 1 and D = 2 or 3, got ({})", shape_text(means)));
   // Gaussian conflation weighs by the variances; averaging writes them out combined.
   if (!variances && options.method != fusion::method::probability_conflation && options.method != fusion::method::gaussian_conflation_full) {
     throw py::value_error(fmt::format("method '{}' needs variances [N, B, D]", method_name));
@@ -51,14 +46,11 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   grid::grid g;
   g.num_dims = static_cast<int>(d);
   py::ssize_t k = 0;
-  std::optional<f32_array> maps;
+  std::optional<py::array_t<float, py::array::c_style>> maps;
   if (maps_in) {
-    if (!py::isinstance<f32_array>(*maps_in) || !(maps_in->flags() & py::array::c_style)) {
-      throw py::type_error(fmt::format("maps: must be a C-contiguous float32 array [N, B, K], got dtype {}", std::string(py::str(maps_in->dtype()))));
-    }
-    maps = py::reinterpret_borrow<f32_array>(*maps_in);
+    maps = exact_array<float>(*maps_in, "maps", "[N, B, K]");
     if (maps->ndim() != 3 || maps->shape(0) != n || maps->shape(1) != b) {
-      throw py::value_error(fmt::format("maps: must have shape ({}, {}, K), got ({})", n, b, fmt::join(shape_of(*maps), ", ")));
+      throw py::value_error(fmt::format("maps: must have shape ({}, {}, K), got ({})", n, b, shape_text(*maps)));
     }
     k = maps->shape(2);
     if (!grid_points) throw py::value_error("maps need their grid [K, D]");

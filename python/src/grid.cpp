@@ -15,27 +15,23 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-using f64_array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 using f32_array = py::array_t<float, py::array::c_style>;
 
 // Positions [N, D] of the grid's dimension.
 std::size_t rows_of(const f64_array& a, const char* name, int d) {
   if (a.ndim() != 2 || a.shape(1) != d) {
-    throw py::value_error(fmt::format("{}: must be [N, {}], got ({})", name, d, fmt::join(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()), ", ")));
+    throw py::value_error(fmt::format("{}: must be [N, {}], got ({})", name, d, shape_text(a)));
   }
   return static_cast<std::size_t>(a.shape(0));
 }
 
 // Maps [N, K] on g, float32, read in place.
-f32_array maps_on(const grid::grid& g, const py::array& maps, const char* name) {
-  if (!py::isinstance<f32_array>(maps) || !(maps.flags() & py::array::c_style)) {
-    throw py::type_error(fmt::format("{}: must be a C-contiguous float32 array [N, K], got dtype {}", name, std::string(py::str(maps.dtype()))));
-  }
+f32_array maps_on(const grid::grid& g, const py::array& maps_in, const char* name) {
+  auto maps = exact_array<float>(maps_in, name, "[N, K]");
   if (maps.ndim() != 2 || maps.shape(1) != static_cast<py::ssize_t>(g.size())) {
-    throw py::value_error(fmt::format("{}: must be [N, {}] (the grid's K), got ({})", name, g.size(),
-                                      fmt::join(std::vector<py::ssize_t>(maps.shape(), maps.shape() + maps.ndim()), ", ")));
+    throw py::value_error(fmt::format("{}: must be [N, {}] (the grid's K), got ({})", name, g.size(), shape_text(maps)));
   }
-  return py::reinterpret_borrow<f32_array>(maps);
+  return maps;
 }
 
 py::tuple moments(const grid::grid& g, const py::array& maps_in) {
@@ -85,8 +81,7 @@ by margin [m] per side - how csipos train makes its grid from training positions
 target area (with one, Grid.regular over the area); Grid(points): irregular, from points [K, D].)")
       .def(py::init([](const f64_array& points) {
              if (points.ndim() != 2 || (points.shape(1) != 2 && points.shape(1) != 3)) {
-               throw py::value_error(fmt::format("points: must be [K, 2] or [K, 3], got ({})",
-                                                 fmt::join(std::vector<py::ssize_t>(points.shape(), points.shape() + points.ndim()), ", ")));
+               throw py::value_error(fmt::format("points: must be [K, 2] or [K, 3], got ({})", shape_text(points)));
              }
              return grid::make_irregular_grid(std::vector<double>(points.data(), points.data() + points.size()), static_cast<int>(points.shape(1)));
            }),

@@ -12,13 +12,10 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-using f64_array = py::array_t<double, py::array::c_style | py::array::forcecast>;
-
 std::vector<double> errors_of(const f64_array& estimates, const f64_array& truth) {
-  const auto shape = [](const f64_array& a) { return std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()); };
-  if (estimates.ndim() != 2 || (estimates.shape(1) != 2 && estimates.shape(1) != 3) || shape(estimates) != shape(truth)) {
-    throw py::value_error(fmt::format("estimates and truth: must both be [N, 2] or [N, 3], got ({}) and ({})", fmt::join(shape(estimates), ", "),
-                                      fmt::join(shape(truth), ", ")));
+  if (estimates.ndim() != 2 || (estimates.shape(1) != 2 && estimates.shape(1) != 3) || shape_of(estimates) != shape_of(truth)) {
+    throw py::value_error(fmt::format("estimates and truth: must both be [N, 2] or [N, 3], got ({}) and ({})", shape_text(estimates),
+                                      shape_text(truth)));
   }
   return eval::distance_errors(std::span<const double>(estimates.data(), static_cast<std::size_t>(estimates.size())),
                                std::span<const double>(truth.data(), static_cast<std::size_t>(truth.size())), static_cast<int>(estimates.shape(1)));

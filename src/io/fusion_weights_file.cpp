@@ -13,8 +13,6 @@ namespace {
 
 constexpr const char* format_name = "csipos-fusion-weights";
 
-std::string tx_text(const std::optional<int>& tx) { return tx ? std::to_string(*tx) : std::string("all"); }
-
 // Whether the symmetric D x D matrix c is positive semi-definite: a Cholesky factorisation that
 // allows a zero pivot (to rounding) where the rest of its column is zero too.
 bool positive_semi_definite(const std::vector<double>& c, std::size_t d) {
@@ -56,7 +54,7 @@ void check_shapes(const fusion_weights_file& w, const std::string& where) {
     const auto& s = w.slots[i];
     if (s.ap.empty()) raise("{}: /slot/{} has no AP name", where, i);
     if (s.tx && (*s.tx < 0 || *s.tx > 255)) raise("{}: /slot/{} tx = {}; must be a TX antenna index 0..255 or -1 (all)", where, i, *s.tx);
-    if (!seen.insert(s).second) raise("{}: /slot/{} (AP '{}', TX {}) appears twice", where, i, s.ap, tx_text(s.tx));
+    if (!seen.insert(s).second) raise("{}: /slot/{} ({}) appears twice", where, i, to_string(s));
   }
   for (const auto& [name, values] : {std::pair{"weights", &w.weights}, {"grid_points", &w.grid_points}, {"residual_covariance", &w.residual_covariance}}) {
     for (std::size_t i = 0; i < values->size(); ++i) {
@@ -72,12 +70,6 @@ void check_shapes(const fusion_weights_file& w, const std::string& where) {
   if (!positive_semi_definite(c, d)) raise("{}: /residual_covariance is not positive semi-definite", where);
 }
 
-void write_2d(H5::Group& g, const char* name, const std::vector<double>& data, hsize_t rows, hsize_t cols) {
-  const hsize_t dims[2] = {rows, cols};
-  g.createDataSet(name, H5::PredType::IEEE_F64LE, H5::DataSpace(2, dims), hdf5::untimed_dataset_properties())
-      .write(data.data(), H5::PredType::NATIVE_DOUBLE);
-}
-
 std::vector<double> read_2d(const H5::H5File& f, const char* name, const std::string& where, std::vector<hsize_t>& dims) {
   if (!f.nameExists(name)) raise("{}: missing /{}", where, name);
   const H5::DataSet s = f.openDataSet(name);
@@ -89,6 +81,10 @@ std::vector<double> read_2d(const H5::H5File& f, const char* name, const std::st
 }
 
 }  // namespace
+
+std::string tx_name(const std::optional<int>& tx) { return tx ? std::to_string(*tx) : std::string("all"); }
+
+std::string to_string(const map_slot& s) { return fmt::format("AP '{}', TX {}", s.ap, tx_name(s.tx)); }
 
 void write_fusion_weights_file(const std::filesystem::path& path, const fusion_weights_file& w) {
   hdf5::silence_library_errors();
@@ -105,9 +101,9 @@ void write_fusion_weights_file(const std::filesystem::path& path, const fusion_w
     hdf5::write_attribute(f, "best_epoch", std::int64_t{w.best_epoch});
     hdf5::write_attribute(f, "averaging_mde_m", w.averaging_mde_m);
     hdf5::write_attribute(f, "validation_mde_m", w.validation_mde_m);
-    write_2d(f, "weights", w.weights, d, w.weights.size() / d);
-    write_2d(f, "grid_points", w.grid_points, w.num_grid_points(), d);
-    write_2d(f, "residual_covariance", w.residual_covariance, d, d);
+    hdf5::write_2d(f, "weights", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, w.weights.data(), d, w.weights.size() / d);
+    hdf5::write_2d(f, "grid_points", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, w.grid_points.data(), w.num_grid_points(), d);
+    hdf5::write_2d(f, "residual_covariance", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, w.residual_covariance.data(), d, d);
     H5::Group slots = hdf5::create_untimed_group(f, "slot");
     for (std::size_t b = 0; b < w.slots.size(); ++b) {
       H5::Group g = hdf5::create_untimed_group(slots, std::to_string(b));

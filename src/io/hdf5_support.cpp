@@ -254,6 +254,12 @@ H5::Group create_untimed_group(H5::Group& parent, const std::string& name) {
   return group;
 }
 
+void write_2d(H5::Group& parent, const char* name, const H5::PredType& file_type, const H5::PredType& memory_type,
+              const void* data, hsize_t rows, hsize_t cols) {
+  const hsize_t dims[2] = {rows, cols};
+  parent.createDataSet(name, file_type, H5::DataSpace(cols == 0 ? 1 : 2, dims), untimed_dataset_properties()).write(data, memory_type);
+}
+
 H5::DSetAccPropList uncached_access() {
   H5::DSetAccPropList access;
   access.setChunkCache(0, 0, 1.0);

@@ -86,6 +86,9 @@ std::vector<hsize_t> dims_of(const H5::DataSet& dataset);
 /// Creation properties without modification times, so equal content gives equal bytes
 /// (HDF5 stamps every object header with the time by default).
 H5::DSetCreatPropList untimed_dataset_properties();
+/// Writes `data` as a new untimed dataset [rows, cols] (a 1-D [rows] one when cols is 0).
+void write_2d(H5::Group& parent, const char* name, const H5::PredType& file_type, const H5::PredType& memory_type,
+              const void* data, hsize_t rows, hsize_t cols);
 /// Creates a group without a modification time.
 H5::Group create_untimed_group(H5::Group& parent, const std::string& name);
 

@@ -7,16 +7,6 @@
 
 
 namespace csipos::io {
-namespace {
-
-void write_2d(H5::H5File& f, const char* name, const H5::PredType& file_type,
-              const H5::PredType& mem_type, const void* data, hsize_t rows, hsize_t cols) {
-  const hsize_t dims[2] = {rows, cols};
-  f.createDataSet(name, file_type, H5::DataSpace(cols == 0 ? 1 : 2, dims), hdf5::untimed_dataset_properties())
-      .write(data, mem_type);
-}
-
-}  // namespace
 
 void write_prediction_file(const std::filesystem::path& path, const prediction_file& p) {
   hdf5::silence_library_errors();
@@ -39,18 +29,18 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
       hdf5::write_attribute(f, "ap", p.ap);
       hdf5::write_attribute(f, "tx", std::int64_t{p.tx.value_or(-1)});
     }
-    write_2d(f, "positions_est", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE,
+    hdf5::write_2d(f, "positions_est", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE,
              p.positions_est.data(), p.num_rows, d);
     const hsize_t n = p.num_rows;
     f.createDataSet("source_row", H5::PredType::STD_I64LE, H5::DataSpace(1, &n), hdf5::untimed_dataset_properties())
         .write(p.source_rows.data(), H5::PredType::NATIVE_INT64);
     if (!p.variance.empty()) {
-      write_2d(f, "variance", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, p.variance.data(), n, d);
+      hdf5::write_2d(f, "variance", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, p.variance.data(), n, d);
     }
     if (!p.probmaps.empty()) {
-      write_2d(f, "probmaps", H5::PredType::IEEE_F32LE, H5::PredType::NATIVE_FLOAT, p.probmaps.data(), n,
+      hdf5::write_2d(f, "probmaps", H5::PredType::IEEE_F32LE, H5::PredType::NATIVE_FLOAT, p.probmaps.data(), n,
                p.num_grid_points);
-      write_2d(f, "grid_points", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, p.grid_points.data(),
+      hdf5::write_2d(f, "grid_points", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, p.grid_points.data(),
                p.num_grid_points, d);
     }
   } catch (const H5::Exception& e) {

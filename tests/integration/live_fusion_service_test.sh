@@ -206,8 +206,8 @@ for b, ap in enumerate(("AP1", "AP2")):
     pubs[ap] = c
     with h5py.File(f"{w}/ap{b}.h5") as f:
         mu, maps, grid, rows = f["positions_est"][:], f["probmaps"][:], f["grid_points"][:], f["source_row"][:]
-    todo = [(i, int(rows[i])) for i in range(len(rows))] + ([(0, 4000)] if partial and b == 0 else [])
-    for i, seq in todo:
+    packets = [(i, int(rows[i])) for i in range(len(rows))] + ([(0, 4000)] if partial and b == 0 else [])
+    for i, seq in packets:
         payload = encode_report("lab", ap, "dev", 1000.0 + 0.01 * seq, seq, 7,
                                 [(0, mu[i], map_covariance(maps[i], grid))], maps=[maps[i]])
         infos.append(c.publish(f"csipos/v1/lab/reports/{ap}/dev", payload, qos=1))

@@ -28,6 +28,11 @@ struct map_slot {
   friend auto operator<=>(const map_slot&, const map_slot&) = default;
 };
 
+/// A slot's TX antenna as messages name it: "0", or "all" for a network of every TX antenna.
+std::string tx_name(const std::optional<int>& tx);
+/// "AP 'AP1', TX 0", as errors name a slot.
+std::string to_string(const map_slot& slot);
+
 struct fusion_weights_file {
   int num_dims = 2;
   std::vector<map_slot> slots;                // [B'], distinct
