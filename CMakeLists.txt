@@ -56,6 +56,22 @@ if(CSIPOS_STATIC_HDF5)
     set_property(TARGET hdf5::hdf5_cpp APPEND PROPERTY INTERFACE_LINK_LIBRARIES hdf5::hdf5)
   endif()
 endif()
+# csipos::hdf5, the HDF5 that csipos_io's users link: the libraries found above, except for a
+# target with the property CSIPOS_SHARED_HDF5 set (the Python module). A shared object cannot
+# take Debian's static archives (they are not position-independent), and a Python process is
+# better off with the shared libhdf5_serial that h5py loads too: one HDF5 library, one set of
+# open files and locks, in the process.
+add_library(csipos_hdf5 INTERFACE)
+add_library(csipos::hdf5 ALIAS csipos_hdf5)
+if(CSIPOS_STATIC_HDF5)
+  find_library(CSIPOS_HDF5_SHARED_C NAMES libhdf5_serial.so libhdf5.so)
+  find_library(CSIPOS_HDF5_SHARED_CXX NAMES libhdf5_serial_cpp.so libhdf5_cpp.so)
+  set(shared "$<BOOL:$<TARGET_PROPERTY:CSIPOS_SHARED_HDF5>>")
+  target_link_libraries(csipos_hdf5 INTERFACE "$<${shared}:${CSIPOS_HDF5_SHARED_CXX}>" "$<${shared}:${CSIPOS_HDF5_SHARED_C}>"
+                        "$<$<NOT:${shared}>:hdf5::hdf5_cpp>" "$<$<NOT:${shared}>:hdf5::hdf5>")
+else()
+  target_link_libraries(csipos_hdf5 INTERFACE hdf5::hdf5_cpp hdf5::hdf5)
+endif()
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -1,24 +1,52 @@
 # SPDX-License-Identifier: MIT
-# The Python module `csipos` (issue 16): the C++ kernels with NumPy arrays in and out, built with
-# pybind11 for Debian's /usr/bin/python3 into <build>/python (PYTHONPATH=<build>/python).
-# The modules it links are compiled position-independent, as a shared object needs.
-pybind11_add_module(csipos_python MODULE NO_EXTRAS src/module.cpp src/features.cpp src/fusion.cpp src/grid.cpp src/metrics.cpp src/simulate.cpp src/capture.cpp)
-set_target_properties(csipos_python PROPERTIES OUTPUT_NAME csipos LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
-target_link_libraries(csipos_python PRIVATE csipos::features csipos::fusion csipos::grid csipos::eval csipos::pipeline)
-target_include_directories(csipos_python PRIVATE ${PROJECT_SOURCE_DIR}/python/src)
-csipos_target_defaults(csipos_python)
-# The static libraries' symbols (fmt's, HDF5's if linked) stay inside the module.
-target_link_options(csipos_python PRIVATE -Wl,--exclude-libs,ALL)
-# The floors the module links are compiled position-independent (the command line's copies too:
+# The Python package `csipos` (issue 16): the C++ kernels with NumPy arrays in and out, built with
+# pybind11 for Debian's /usr/bin/python3 into <build>/python/csipos (PYTHONPATH=<build>/python):
+#   csipos/__init__.py   brings _core's names into `csipos`, loads _model on first use
+#   csipos/_core...so    everything but trained networks; no LibTorch
+#   csipos/_model...so   Model and Locator (LibTorch reads the checkpoints), when built with Torch
+# `cmake --install <build> --component python` puts the package where /usr/bin/python3 finds it
+# (CSIPOS_PYTHON_INSTALL_DIR under the install prefix; /usr/local by default).
+set(package_dir ${CMAKE_BINARY_DIR}/python/csipos)
+set(CSIPOS_PYTHON_INSTALL_DIR "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages" CACHE STRING
+    "Where `cmake --install --component python` puts the csipos package, relative to the install prefix")
+
+# The floors the modules link are compiled position-independent (the command line's copies too:
 # one build of each library). -fno-semantic-interposition keeps the calls inside a library
 # direct and inlinable, as without -fPIC: nothing interposes csipos's own functions.
-foreach(module csipos_core csipos_dsp csipos_features csipos_grid csipos_fusion csipos_eval csipos_io csipos_sim csipos_pipeline)
+set(pic_modules csipos_core csipos_dsp csipos_features csipos_grid csipos_fusion csipos_eval csipos_io csipos_sim csipos_pipeline)
+if(CSIPOS_WITH_TORCH)
+  list(APPEND pic_modules csipos_nn csipos_model)
+endif()
+foreach(module ${pic_modules})
   set_target_properties(${module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   target_compile_options(${module} PRIVATE -fno-semantic-interposition)
 endforeach()
-# The type stubs are copied beside the module, so that editors and notebooks complete its names
-# with their shapes and units.
-configure_file(${CMAKE_CURRENT_SOURCE_DIR}/csipos.pyi ${CMAKE_BINARY_DIR}/python/csipos.pyi COPYONLY)
+
+# One extension module: its csipos libraries, the shared HDF5 (csipos::hdf5 in the top-level
+# CMakeLists.txt), the static libraries' symbols (fmt's) kept inside it.
+function(csipos_python_module target name)
+  pybind11_add_module(${target} MODULE NO_EXTRAS ${ARGN})
+  set_target_properties(${target} PROPERTIES OUTPUT_NAME ${name} LIBRARY_OUTPUT_DIRECTORY ${package_dir} CSIPOS_SHARED_HDF5 ON)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/python/src)
+  csipos_target_defaults(${target})
+  target_link_options(${target} PRIVATE -Wl,--exclude-libs,ALL)
+  install(TARGETS ${target} LIBRARY DESTINATION ${CSIPOS_PYTHON_INSTALL_DIR}/csipos COMPONENT python)
+endfunction()
+
+csipos_python_module(csipos_python _core src/module.cpp src/rows.cpp src/dataset.cpp src/features.cpp src/fusion.cpp src/grid.cpp
+                     src/metrics.cpp src/simulate.cpp src/capture.cpp)
+target_link_libraries(csipos_python PRIVATE csipos::features csipos::fusion csipos::grid csipos::eval csipos::pipeline csipos::io)
+if(CSIPOS_WITH_TORCH)
+  csipos_python_module(csipos_python_model _model src/model.cpp src/rows.cpp)
+  target_link_libraries(csipos_python_model PRIVATE csipos::model csipos::fusion csipos::io nlohmann_json::nlohmann_json)
+endif()
+
+# The package's Python part and type stubs (so editors and notebooks complete its names with
+# their shapes and units), copied beside the modules.
+foreach(file __init__.py __init__.pyi py.typed)
+  configure_file(${CMAKE_CURRENT_SOURCE_DIR}/csipos/${file} ${package_dir}/${file} COPYONLY)
+  install(FILES ${package_dir}/${file} DESTINATION ${CSIPOS_PYTHON_INSTALL_DIR}/csipos COMPONENT python)
+endforeach()
 
 if(CSIPOS_BUILD_TESTS AND CSIPOS_BUILD_APPS)
   # pytest against the command line's own output on the same rows (python/tests).

@@ -14,7 +14,7 @@ packages=(
   clang libclang-rt-14-dev
   mosquitto mosquitto-clients libmosquitto-dev python3-paho-mqtt libcpp-httplib-dev chromium openssl
   python3-numpy python3-torch python3-h5py python3-scipy
-  python3-dev pybind11-dev python3-pybind11 python3-pytest
+  python3-dev pybind11-dev python3-pybind11 python3-pytest python3-matplotlib
 )
 
 missing=()

@@ -3,11 +3,15 @@
 // adding its functions to the module.
 #pragma once
 
+#include "csipos/io/dataset.h"
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -45,6 +49,32 @@ pybind11::array owning_array(std::vector<T>&& values, std::vector<pybind11::ssiz
   return pybind11::array_t<T>(shape, held->data(), free_when_done);
 }
 
+/// A dataset header as the dict csipos.Dataset.header gives and csipos.write_dataset takes.
+pybind11::dict header_to_dict(const io::dataset_header& header);
+/// The header a dict describes; ValueError naming the key ("header['aps'][0]: missing 'num_rx'").
+io::dataset_header header_from_dict(const pybind11::dict& d);
+
+/// A chunk's rows as the dict csipos.Dataset.read gives ({"csi": [per AP], "positions", and
+/// "time_s" and "valid" where the header has them}); the chunk's buffers become the arrays.
+pybind11::dict rows_to_dict(io::dataset_chunk&& chunk, const io::dataset_header& header);
+
+/// The arrays of a rows dict, checked against the header's shapes (ValueError / TypeError
+/// naming the key): complex64 CSI as given (never copied to convert), the rest converted.
+struct row_arrays {
+  std::vector<pybind11::array_t<cf32, pybind11::array::c_style>> csi;  // per AP [N, W, MR, MT]
+  std::optional<f64_array> positions;                                  // [N, D]
+  std::optional<f64_array> time_s;                                     // [N]
+  std::vector<pybind11::array_t<std::uint8_t, pybind11::array::c_style | pybind11::array::forcecast>> valid;  // per AP [N]
+  std::size_t n = 0;
+};
+/// Checks `rows` against `header` and sets its has_time / has_valid to what the rows hold.
+row_arrays row_arrays_of(const pybind11::dict& rows, io::dataset_header& header, bool positions_required);
+/// Rows [first, first + count) of `a` into `chunk` (reallocated to `count` rows when its size
+/// differs); the GIL may be released meanwhile.
+void copy_rows(const row_arrays& a, const io::dataset_header& header, std::size_t first, std::size_t count, io::dataset_chunk& chunk);
+
+/// csipos.Dataset, csipos.write_dataset: dataset files to and from arrays (io/dataset.h).
+void add_dataset(pybind11::module_& m);
 /// csipos.features: CSI [N, W, MR, MT] complex64 -> features (features/extractor.h).
 void add_features(pybind11::module_& m);
 /// csipos.fuse: the paper's fusion rules on B' maps or moments per sample (fusion/fuse_sample.h).

@@ -4,7 +4,9 @@
 #include "bindings.h"
 #include "csipos/core/error.h"
 #include "csipos/fusion/fuse_sample.h"
+#include "csipos/fusion/linear_fusion.h"
 #include "csipos/grid/grid.h"
+#include "csipos/io/fusion_weights_file.h"
 
 #include <fmt/ranges.h>
 #include <pybind11/numpy.h>
@@ -24,11 +26,27 @@ void expect_shape(const py::array& a, const char* name, const std::vector<py::ss
 }
 
 py::dict fuse(const std::string& method_name, const f64_array& means, std::optional<f64_array> variances, std::optional<py::array> maps_in,
-              std::optional<f64_array> grid_points, double temperature, double variance_floor_m2) {
+              std::optional<f64_array> grid_points, double temperature, double variance_floor_m2, std::optional<std::string> weights) {
   fusion::fuse_options options;
   options.method = fusion::method_from_string(method_name);
+  // NN fusion's trained layer and the grid it was trained on come from its file.
+  std::optional<fusion::linear_fusion> layer;
+  std::optional<f64_array> layer_grid;
   if (options.method == fusion::method::nn_fusion) {
-    throw py::value_error("method 'nn': NN fusion needs its trained layer; csipos.fuse runs avg, prob, gauss and gauss-full");
+    if (!weights) throw py::value_error("method 'nn' needs weights: the file csipos fuse --method nn --save-weights writes");
+    auto w = io::read_fusion_weights_file(*weights);
+    layer = fusion::linear_fusion::from_weights(std::move(w.weights), w.num_dims, w.slots.size(), w.num_grid_points());
+    layer_grid = f64_array({static_cast<py::ssize_t>(w.num_grid_points()), static_cast<py::ssize_t>(w.num_dims)});
+    std::copy(w.grid_points.begin(), w.grid_points.end(), layer_grid->mutable_data());
+    if (grid_points && !py::module_::import("numpy").attr("array_equal")(*grid_points, *layer_grid).cast<bool>()) {
+      throw py::value_error(fmt::format("grid: differs from the grid of the NN fusion layer '{}' (leave grid out to use the layer's)", *weights));
+    }
+    grid_points = layer_grid;
+    if (means.ndim() == 3 && static_cast<std::size_t>(means.shape(1)) != layer->num_maps()) {
+      throw py::value_error(fmt::format("means: the NN fusion layer '{}' fuses {} maps per sample, got B = {}", *weights, layer->num_maps(), means.shape(1)));
+    }
+  } else if (weights) {
+    throw py::value_error(fmt::format("weights is for method 'nn', not '{}'", method_name));
   }
   options.conflation.temperature = temperature;
   options.variance_floor_m2 = variance_floor_m2;
@@ -37,11 +55,13 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   const auto n = means.shape(0), b = means.shape(1), d = means.shape(2);
   if (b < 1 || (d != 2 && d != 3)) throw py::value_error(fmt::format("means: [N, B, D] needs B >= 1 and D = 2 or 3, got ({})", shape_text(means)));
   // Gaussian conflation weighs by the variances; averaging writes them out combined.
-  if (!variances && options.method != fusion::method::probability_conflation && options.method != fusion::method::gaussian_conflation_full) {
+  if (!variances && options.method != fusion::method::probability_conflation && options.method != fusion::method::gaussian_conflation_full &&
+      options.method != fusion::method::nn_fusion) {
     throw py::value_error(fmt::format("method '{}' needs variances [N, B, D]", method_name));
   }
   if (variances) expect_shape(*variances, "variances", {n, b, d});
-  const bool needs_maps = options.method == fusion::method::probability_conflation || options.method == fusion::method::gaussian_conflation_full;
+  const bool needs_maps = options.method == fusion::method::probability_conflation || options.method == fusion::method::gaussian_conflation_full ||
+                          options.method == fusion::method::nn_fusion;
   if (needs_maps && (!maps_in || !grid_points)) throw py::value_error(fmt::format("method '{}' fuses the maps: give maps [N, B, K] and grid [K, D]", method_name));
   grid::grid g;
   g.num_dims = static_cast<int>(d);
@@ -71,7 +91,7 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
       const std::span<const double> v = variances ? std::span<const double>(variances->data() + i * bu * du, bu * du) : no_variances;
       const std::span<const float> p = maps ? std::span<const float>(maps->data() + i * bu * ku, bu * ku) : std::span<const float>();
       const std::span<float> out_map = keeps_map ? std::span<float>(fused_maps.mutable_data() + i * ku, ku) : std::span<float>(scratch);
-      floored += fusion::fuse_sample(options, g, m, v, p, nullptr, std::span<double>(positions.mutable_data() + i * du, du),
+      floored += fusion::fuse_sample(options, g, m, v, p, layer ? &*layer : nullptr, std::span<double>(positions.mutable_data() + i * du, du),
                                      std::span<double>(variance.mutable_data() + i * du, du), out_map);
     }
   }
@@ -89,11 +109,13 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
 
 void add_fusion(py::module_& m) {
   m.def("fuse", &fuse, py::arg("method"), py::arg("means"), py::kw_only(), py::arg("variances") = py::none(), py::arg("maps") = py::none(),
-        py::arg("grid") = py::none(), py::arg("temperature") = 1.0, py::arg("variance_floor") = 1e-6,
+        py::arg("grid") = py::none(), py::arg("temperature") = 1.0, py::arg("variance_floor") = 1e-6, py::arg("weights") = py::none(),
         R"(Fuses B' estimates per sample with one of the paper's rules (section IV), as `csipos fuse` does.
 
 method: "avg" (averaging), "gauss" (Gaussian conflation), "prob" (probability conflation of the
-        maps) or "gauss-full" (Gaussian conflation with each map's full covariance; beyond the paper).
+        maps), "gauss-full" (Gaussian conflation with each map's full covariance; beyond the paper)
+        or "nn" (NN fusion's trained layer: weights, the file `csipos fuse --method nn
+        --save-weights` writes; its grid is the layer's, its maps in the layer's slot order).
 means: [N, B, D] each map's expected location [m] (Eq. expectedlocation); variances: [N, B, D]
         per-axis variances [m^2] (avg, gauss); maps: float32 [N, B, K], C-contiguous, on grid [K, D]
         [m] (prob, gauss-full). temperature: prob's T (1: the paper's); variance_floor [m^2].

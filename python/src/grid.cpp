@@ -99,6 +99,23 @@ target area (with one, Grid.regular over the area); Grid(points): irregular, fro
         rows_of(positions, "positions", d);
         return grid::regular_grid_over(std::span<const double>(positions.data(), static_cast<std::size_t>(positions.size())), d, counts, margin_m);
       }, py::arg("positions"), py::arg("counts"), py::arg("margin") = 0.0)
+      .def_static("_stored", [](const f64_array& points, std::vector<int> shape, std::vector<double> origin_m, std::vector<double> spacing_m) {
+        // A grid exactly as a file stores it (csipos.Model.grid): the points as saved, its
+        // regular structure with them, nothing recomputed.
+        if (points.ndim() != 2 || (points.shape(1) != 2 && points.shape(1) != 3)) {
+          throw py::value_error(fmt::format("points: must be [K, 2] or [K, 3], got ({})", shape_text(points)));
+        }
+        const auto d = static_cast<int>(points.shape(1));
+        auto g = grid::make_irregular_grid(std::vector<double>(points.data(), points.data() + points.size()), d);
+        if (!shape.empty()) {
+          const auto axes = static_cast<std::size_t>(d);
+          if (shape.size() != axes || origin_m.size() != axes || spacing_m.size() != axes) throw py::value_error("shape, origin and spacing: one entry per axis");
+          g.shape = std::move(shape);
+          g.origin_m = std::move(origin_m);
+          g.spacing_m = std::move(spacing_m);
+        }
+        return g;
+      }, py::arg("points"), py::arg("shape"), py::arg("origin_m"), py::arg("spacing_m"))
       .def_property_readonly("points", [](const grid::grid& g) {
         // A read-only view of the grid's own points, kept alive by the Grid.
         py::array_t<double> a({static_cast<py::ssize_t>(g.size()), static_cast<py::ssize_t>(g.num_dims)}, g.points.data(), py::cast(g));
@@ -107,6 +124,8 @@ target area (with one, Grid.regular over the area); Grid(points): irregular, fro
       }, "points [K, D] [m] (read-only, no copy)")
       .def_property_readonly("num_dims", [](const grid::grid& g) { return g.num_dims; })
       .def_property_readonly("shape", [](const grid::grid& g) { return g.shape; }, "points per axis (regular grids; [] otherwise)")
+      .def_property_readonly("origin_m", [](const grid::grid& g) { return g.origin_m; }, "the first point [m] (regular grids; [] otherwise)")
+      .def_property_readonly("spacing_m", [](const grid::grid& g) { return g.spacing_m; }, "the spacing per axis [m] (regular grids; [] otherwise)")
       .def("__len__", &grid::grid::size)
       .def("moments", &moments, py::arg("maps"),
            "(mean [N, D] [m], covariance [N, D, D] [m^2]) of probability maps float32 [N, K] (Eqs. expectedlocation, covariancematrix)")

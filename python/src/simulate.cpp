@@ -25,29 +25,6 @@ struct split_rows {
   std::vector<std::vector<cf32>> csi;  // per AP
 };
 
-py::dict header_dict(const io::dataset_header& h) {
-  py::list aps;
-  for (const auto& ap : h.aps) {
-    py::dict a;
-    a["name"] = ap.name;
-    a["num_rx"] = ap.num_rx;
-    a["num_tx"] = ap.num_tx;
-    if (ap.position_m) a["position_m"] = std::vector<double>(ap.position_m->begin(), ap.position_m->end());
-    aps.append(a);
-  }
-  py::dict d;
-  d["scenario"] = h.scenario;
-  d["aps"] = aps;
-  d["carrier_hz"] = h.numerology.carrier_hz;
-  d["bandwidth_hz"] = h.numerology.bandwidth_hz;
-  d["num_subcarriers"] = h.numerology.num_subcarriers;
-  d["cp_length"] = h.numerology.cp_length;
-  d["used"] = h.numerology.used_subcarriers;
-  d["area_min_m"] = h.area_min_m;
-  d["area_max_m"] = h.area_max_m;
-  return d;
-}
-
 py::dict rows_dict(split_rows&& rows, const io::dataset_header& h) {
   const auto n = static_cast<py::ssize_t>(rows.n);
   py::list csi;
@@ -62,7 +39,7 @@ py::dict rows_dict(split_rows&& rows, const io::dataset_header& h) {
 }
 
 py::dict simulate(const std::string& scenario, std::optional<std::string> config_json, std::size_t train, std::size_t test,
-                  std::uint64_t seed, int threads) {
+                  std::uint64_t seed, int threads, std::optional<std::string> out_dir) {
   pipeline::campaign_request request;
   request.scenario = config_json ? sim::scenario_from_json(*config_json, "config") : sim::preset(scenario);
   request.seed = seed;
@@ -72,7 +49,18 @@ py::dict simulate(const std::string& scenario, std::optional<std::string> config
   request.created_by = "csipos (Python) simulate";
   const auto header = pipeline::campaign_header(request.scenario);
   py::dict out;
-  out["header"] = header_dict(header);
+  out["header"] = header_to_dict(header);
+  if (out_dir) {
+    request.out_dir = *out_dir;
+    pipeline::campaign_summary written;
+    {
+      const py::gil_scoped_release unlocked;
+      written = pipeline::simulate_campaign(request);
+    }
+    out["train"] = written.train_path.string();
+    out["test"] = written.test_path.string();
+    return out;
+  }
   pipeline::validate(request);
   std::array<split_rows, 2> rows;
   for (std::size_t s = 0; s < 2; ++s) {
@@ -100,7 +88,7 @@ py::dict simulate(const std::string& scenario, std::optional<std::string> config
 
 void add_simulate(py::module_& m) {
   m.def("simulate", &simulate, py::arg("scenario") = "lab-los", py::kw_only(), py::arg("config") = py::none(), py::arg("train") = 1000,
-        py::arg("test") = 200, py::arg("seed") = 1, py::arg("threads") = 2,
+        py::arg("test") = 200, py::arg("seed") = 1, py::arg("threads") = 2, py::arg("out") = py::none(),
         R"(A simulated measurement campaign, as `csipos simulate` makes it (docs/simulator.md).
 
 scenario: a preset (lab-los, livingroom-nlos, kitchen-nlos, livingroom-multipoint); config: a
@@ -110,8 +98,10 @@ seed; threads (the GIL is released meanwhile).
 Returns {"header": the room (aps with names and positions [m], carrier_hz, num_subcarriers,
 used: the trained tones, area_min_m / area_max_m), "train": rows, "test": rows}, rows being
 {"csi": one complex64 [N, W, MR, MT] array per AP, "positions": [N, 2] [m], "time_s": [N]} -
-the rows of train.h5 and test.h5 bit for bit (untrained tones 0). For the files themselves, run
-`csipos simulate` with the same scenario, rows and seed.)");
+the rows of train.h5 and test.h5 bit for bit (untrained tones 0).
+
+out: a directory instead - train.h5 and test.h5 are written there (created if missing), as
+`csipos simulate --out` writes them, and "train" and "test" are their paths.)");
 }
 
 }  // namespace csipos::python

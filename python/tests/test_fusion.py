@@ -70,5 +70,5 @@ def test_bad_inputs_raise_with_the_reason(two_networks):
         csipos.fuse("median", means, variances=variances)
     with pytest.raises(ValueError, match="temperature"):
         csipos.fuse("prob", means, maps=maps, grid=grid, temperature=0)
-    with pytest.raises(ValueError, match="NN fusion needs its trained layer"):
+    with pytest.raises(ValueError, match="method 'nn' needs weights"):
         csipos.fuse("nn", means, maps=maps, grid=grid)

@@ -23,8 +23,8 @@ struct locator::shared_features {
 };
 
 struct locator::network_slot {
-  explicit network_slot(trained_model m) : model(std::move(m)) {}
-  trained_model model;
+  explicit network_slot(std::shared_ptr<const trained_model> m) : model(std::move(m)) {}
+  std::shared_ptr<const trained_model> model;
   std::unique_ptr<pipeline::chunk_feature_extractor> extractor;  // when not shared
   std::optional<std::size_t> shared;                   // index into shared_, when shared
   std::size_t offset = 0;                              // of this network's slice in the shared row
@@ -34,15 +34,30 @@ struct locator::network_slot {
   std::vector<float> input, out;
 };
 
+namespace {
+
+std::vector<std::shared_ptr<const trained_model>> shared(std::vector<trained_model> models) {
+  std::vector<std::shared_ptr<const trained_model>> out;
+  for (auto& m : models) out.push_back(std::make_shared<const trained_model>(std::move(m)));
+  return out;
+}
+
+}  // namespace
+
 locator::locator(std::vector<trained_model> models, const io::dataset_header& header, const locator_config& config,
                  std::optional<fusion::linear_fusion> nn)
+    : locator(shared(std::move(models)), header, config, std::move(nn)) {}
+
+locator::locator(std::vector<std::shared_ptr<const trained_model>> models, const io::dataset_header& header,
+                 const locator_config& config, std::optional<fusion::linear_fusion> nn)
     : config_(config), nn_(std::move(nn)), num_dims_(header.num_dims) {
   if (models.empty()) raise("locator: no networks");
   if (config.threads < 1) raise("locator_config::threads = {}; must be >= 1", config.threads);
   fusion::validate(config.conflation);
   for (auto& m : models) {
+    if (!m) raise("locator: a network is missing (null)");
     auto n = std::make_unique<network_slot>(std::move(m));
-    const auto& spec = n->model.spec;
+    const auto& spec = n->model->spec;
     // One thread per extractor: locate() runs extractors and networks in parallel instead.
     std::size_t features = 0;
     const auto& in = spec.input;
@@ -66,26 +81,26 @@ locator::locator(std::vector<trained_model> models, const io::dataset_header& he
       n->extractor = std::make_unique<pipeline::chunk_feature_extractor>(header, "the locator's input", in, 1);
       features = n->extractor->num_features();
     }
-    if (features != n->model.model.num_features()) {
-      raise("locator: a network expects {} features, the data gives {}", n->model.model.num_features(), features);
+    if (features != n->model->model.num_features()) {
+      raise("locator: a network expects {} features, the data gives {}", n->model->model.num_features(), features);
     }
-    n->dense = n->model.model.to_dense(config.precision);
+    n->dense = n->model->model.to_dense(config.precision);
     nets_.push_back(std::move(n));
   }
   const bool fusing = nets_.size() > 1;
   if (fusing && config.method != fusion::method::averaging) {
     for (const auto& n : nets_) {
-      if (n->model.spec.network.output != nn::output_kind::probmap) {
+      if (n->model->spec.network.output != nn::output_kind::probmap) {
         raise("locator: {} fusion needs probability-map networks", fusion::paper_label(config.method));
       }
-      if (n->model.grid.points != nets_[0]->model.grid.points) {
+      if (n->model->grid.points != nets_[0]->model->grid.points) {
         raise("locator: {} fusion needs every network on one grid", fusion::paper_label(config.method));
       }
     }
   }
   if (fusing && config.method == fusion::method::nn_fusion &&
-      (!nn_ || nn_->num_maps() != nets_.size() || nn_->num_grid_points() != nets_[0]->model.grid.size())) {
-    raise("locator: NN fusion needs trained weights for {} maps of {} points", nets_.size(), nets_[0]->model.grid.size());
+      (!nn_ || nn_->num_maps() != nets_.size() || nn_->num_grid_points() != nets_[0]->model->grid.size())) {
+    raise("locator: NN fusion needs trained weights for {} maps of {} points", nets_.size(), nets_[0]->model->grid.size());
   }
 }
 
@@ -131,10 +146,10 @@ void locator::run_networks(const io::dataset_chunk& chunk) {
 
 void locator::estimate(const io::dataset_chunk& chunk, estimates& out, bool with_maps) {
   const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(num_dims_), b_count = nets_.size();
-  const std::size_t k = nets_[0]->model.grid.size();
+  const std::size_t k = nets_[0]->model->grid.size();
   if (with_maps) {
     for (const auto& slot : nets_) {
-      if (slot->model.spec.network.output != nn::output_kind::probmap || slot->model.grid.points != nets_[0]->model.grid.points) {
+      if (slot->model->spec.network.output != nn::output_kind::probmap || slot->model->grid.points != nets_[0]->model->grid.points) {
         raise("locator: maps need every network to be a probability map on one grid");
       }
     }
@@ -152,8 +167,8 @@ void locator::estimate(const io::dataset_chunk& chunk, estimates& out, bool with
       const std::size_t outputs = slot.dense.num_outputs();
       const std::span<const float> o(slot.out.data() + i * outputs, outputs);
       const std::span<double> mean(out.means.data() + (i * b_count + b) * d, d);
-      if (slot.model.spec.network.output == nn::output_kind::probmap) {
-        grid::mean_and_covariance(slot.model.grid, o, mean, std::span<double>(out.covariances.data() + (i * b_count + b) * d * d, d * d));
+      if (slot.model->spec.network.output == nn::output_kind::probmap) {
+        grid::mean_and_covariance(slot.model->grid, o, mean, std::span<double>(out.covariances.data() + (i * b_count + b) * d * d, d * d));
         if (with_maps) std::copy(o.begin(), o.end(), out.maps.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * k));
       } else {
         for (std::size_t a = 0; a < d; ++a) mean[a] = o[a];
@@ -166,7 +181,7 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
   const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(num_dims_), b_count = nets_.size();
   CSIPOS_CHECK(x.size() == n * d && variance.size() == n * d);
   run_networks(chunk);
-  const std::size_t k = nets_[0]->model.grid.size();
+  const std::size_t k = nets_[0]->model->grid.size();
   auto& means = means_;
   auto& variances = variances_;
   auto& stacked = maps_;
@@ -192,8 +207,8 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
       const std::size_t outputs = slot.dense.num_outputs();
       const std::span<const float> o(slot.out.data() + i * outputs, outputs);
       const std::span<double> mean(means.data() + b * d, d);
-      if (slot.model.spec.network.output == nn::output_kind::probmap) {
-        grid::map_moments(slot.model.grid, o, mean, std::span<double>(variances.data() + b * d, d));
+      if (slot.model->spec.network.output == nn::output_kind::probmap) {
+        grid::map_moments(slot.model->grid, o, mean, std::span<double>(variances.data() + b * d, d));
         if (k == outputs) std::copy(o.begin(), o.end(), stacked.begin() + static_cast<std::ptrdiff_t>(b * k));
       } else {
         for (std::size_t a = 0; a < d; ++a) mean[a] = o[a], variances[b * d + a] = 0.0;
@@ -204,7 +219,7 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
       std::copy(variances.begin(), variances.end(), vi.begin());
       continue;
     }
-    fusion::fuse_sample(options, nets_[0]->model.grid, means, variances, stacked, nn_ ? &*nn_ : nullptr, xi, vi, fused);
+    fusion::fuse_sample(options, nets_[0]->model->grid, means, variances, stacked, nn_ ? &*nn_ : nullptr, xi, vi, fused);
   }
 }
 

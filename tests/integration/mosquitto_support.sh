@@ -12,8 +12,11 @@ start_mosquitto() {
   mosquitto -c "$dir/mosquitto.conf" > "$dir/broker.log" 2>&1 &
   broker=$!
   local i
+  # Up when it accepts connections and has logged "running" (which may come a moment after the
+  # listener opens, on a loaded machine).
   for ((i = 0; i < 50; i++)); do
-    /usr/bin/python3 -c "import socket; socket.create_connection(('127.0.0.1', $port), 0.2)" 2>/dev/null && break
+    /usr/bin/python3 -c "import socket; socket.create_connection(('127.0.0.1', $port), 0.2)" 2>/dev/null &&
+      grep -q "running" "$dir/broker.log" && break
     sleep 0.1
   done
   if ! kill -0 "$broker" 2>/dev/null || ! grep -q "running" "$dir/broker.log"; then

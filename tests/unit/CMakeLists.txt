@@ -9,7 +9,7 @@ csipos_add_test(test_dsp
 csipos_add_test(test_io
   SOURCES io/dataset_test.cpp io/dataset_reader_rejects_test.cpp io/dataset_test_support.cpp
           io/feature_file_test.cpp io/point_file_test.cpp io/fusion_weights_file_test.cpp io/staged_directory_test.cpp io/golden_support.cpp io/nexmon_test.cpp io/nexmon_encode_test.cpp io/nexmon_grouper_test.cpp io/intel5300_test.cpp io/esp32_test.cpp io/alignment_match_test.cpp
-  DEPS csipos::io hdf5::hdf5 hdf5::hdf5_cpp LABELS io)
+  DEPS csipos::io csipos::hdf5 LABELS io)
 target_include_directories(test_io PRIVATE ${HDF5_INCLUDE_DIRS})
 csipos_add_test(test_sim
   SOURCES sim/image_source_test.cpp sim/frequency_response_test.cpp sim/impairments_test.cpp
@@ -38,7 +38,7 @@ endif()
 csipos_add_test(test_eval SOURCES eval/metrics_test.cpp DEPS csipos::eval LABELS eval)
 csipos_add_test(test_pipeline SOURCES pipeline/augmentation_test.cpp pipeline/campaign_test.cpp
           pipeline/feature_stream_test.cpp io/dataset_test_support.cpp
-  DEPS csipos::pipeline hdf5::hdf5 hdf5::hdf5_cpp LABELS pipeline)
+  DEPS csipos::pipeline csipos::hdf5 LABELS pipeline)
 csipos_add_test(test_fusion
   SOURCES fusion/fusion_test.cpp
   DEPS csipos::fusion LABELS fusion)

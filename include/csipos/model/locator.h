@@ -35,6 +35,10 @@ class locator {
   /// one grid when fused. `nn` holds trained NN-fusion weights for method nn_fusion.
   locator(std::vector<trained_model> models, const io::dataset_header& header, const locator_config& config,
           std::optional<fusion::linear_fusion> nn = std::nullopt);
+  /// The same with models shared with their owner (the Python module's csipos.Model objects):
+  /// the locator only reads them.
+  locator(std::vector<std::shared_ptr<const trained_model>> models, const io::dataset_header& header,
+          const locator_config& config, std::optional<fusion::linear_fusion> nn = std::nullopt);
   ~locator();
 
   std::size_t num_networks() const { return nets_.size(); }

@@ -1,0 +1,300 @@
+// SPDX-License-Identifier: MIT
+// csipos._model: csipos.Model and csipos.Locator, the trained networks (model/). LibTorch reads
+// the checkpoint; from there on everything runs the Torch-free inference form
+// (nn/dense_network.h: BatchNorm folded, f32 or f16 weights), as the deployed locator and the
+// live agent do. A separate extension module so that `import csipos` does not load LibTorch
+// (python/csipos/__init__.py loads this one on first use).
+#include "bindings.h"
+#include "csipos/core/error.h"
+#include "csipos/core/fields.h"
+#include "csipos/fusion/fuse_sample.h"
+#include "csipos/io/fusion_weights_file.h"
+#include "csipos/model/checkpoint.h"
+#include "csipos/model/locator.h"
+
+#include <nlohmann/json.hpp>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <map>
+#include <memory>
+#include <optional>
+
+namespace py = pybind11;
+
+namespace csipos::python {
+namespace {
+
+using model_ptr = std::shared_ptr<const model::trained_model>;
+
+// csipos.Model: one checkpoint, shared (read-only) with the Locators made from it.
+struct model_handle {
+  model_ptr m;
+  std::string path;
+  // The inference form per weight precision, made on first use.
+  mutable std::map<nn::weight_precision, std::shared_ptr<const nn::dense_network>> dense;
+
+  const nn::dense_network& dense_for(nn::weight_precision p) const {
+    auto& d = dense[p];
+    if (!d) d = std::make_shared<const nn::dense_network>(m->model.to_dense(p));
+    return *d;
+  }
+  bool probmap() const { return m->spec.network.output == nn::output_kind::probmap; }
+};
+
+// The `csipos._core` Grid of a model's points, made through Python: the two modules share no
+// C++ types.
+py::object grid_object(const grid::grid& g) {
+  if (g.points.empty()) return py::none();
+  const auto k = static_cast<py::ssize_t>(g.size());
+  py::array_t<double> points({k, static_cast<py::ssize_t>(g.num_dims)});
+  std::copy(g.points.begin(), g.points.end(), points.mutable_data());
+  return py::module_::import("csipos._core").attr("Grid").attr("_stored")(points, g.shape, g.origin_m, g.spacing_m);
+}
+
+py::object spec_dict(const model::model_spec& spec) {
+  nlohmann::ordered_json j;
+  json_field_writer writer(j);
+  visit_fields(writer, spec);
+  return py::module_::import("json").attr("loads")(j.dump());
+}
+
+py::dict report_dict(const model::trained_model& m) {
+  py::dict r;
+  r["best_epoch"] = m.report.best_epoch;
+  r["epochs"] = m.report.epochs.size();
+  r["train_s"] = m.report.elapsed_s;
+  r["num_train"] = m.report.num_train;
+  r["num_validation"] = m.report.num_validation;
+  return r;
+}
+
+// The rows dict as one chunk shaped for `header` (copied: the library's chunk owns its rows).
+io::dataset_chunk chunk_of(const py::dict& rows, io::dataset_header& header) {
+  const auto a = row_arrays_of(rows, header, false);
+  io::dataset_chunk chunk;
+  const py::gil_scoped_release unlocked;
+  copy_rows(a, header, 0, a.n, chunk);
+  return chunk;
+}
+
+// A model's outputs [n, K or D] as the prediction's arrays: PMFs with their moments, or
+// coordinates with zero variance; NaN in rows that are not usable.
+py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::vector<std::uint8_t>&& usable, std::size_t n) {
+  const auto& g = h.m->grid;
+  const std::size_t d = static_cast<std::size_t>(h.probmap() ? g.num_dims : static_cast<int>(h.m->model.num_outputs()));
+  const std::size_t k = h.probmap() ? g.size() : 0;
+  std::vector<double> positions(n * d, std::nan("")), variance(n * d, std::nan(""));
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!usable[i]) continue;
+    const std::span<double> x(positions.data() + i * d, d), v(variance.data() + i * d, d);
+    if (h.probmap()) {
+      grid::map_moments(g, std::span<const float>(out.data() + i * k, k), x, v);
+    } else {
+      for (std::size_t j = 0; j < d; ++j) x[j] = out[i * d + j];
+      std::fill(v.begin(), v.end(), 0.0);
+    }
+  }
+  py::dict r;
+  const auto rows_n = static_cast<py::ssize_t>(n);
+  r["positions"] = owning_array(std::move(positions), {rows_n, static_cast<py::ssize_t>(d)});
+  r["variance"] = owning_array(std::move(variance), {rows_n, static_cast<py::ssize_t>(d)});
+  if (h.probmap()) r["maps"] = owning_array(std::move(out), {rows_n, static_cast<py::ssize_t>(k)});
+  r["usable"] = owning_array(std::move(usable), {rows_n}).attr("view")("bool");
+  return r;
+}
+
+py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optional<py::dict> header_dict, std::optional<py::array> features_in,
+                 const std::string& precision_name, int threads) {
+  if (threads < 1) throw py::value_error(fmt::format("threads = {}; must be >= 1", threads));
+  const auto precision = nn::weight_precision_from_string(precision_name);
+  const auto& dense = h.dense_for(precision);
+  if (features_in) {
+    if (rows || header_dict) throw py::value_error("give either rows and header, or features, not both");
+    const auto x = exact_array<float>(*features_in, "features", "[N, F]");
+    if (x.ndim() != 2 || x.shape(1) != static_cast<py::ssize_t>(dense.num_features())) {
+      throw py::value_error(fmt::format("features: must have shape (N, {}) (the model's features), got ({})", dense.num_features(), shape_text(x)));
+    }
+    const auto n = static_cast<std::size_t>(x.shape(0));
+    std::vector<float> out(n * dense.num_outputs());
+    std::vector<std::uint8_t> usable(n, 1);
+    {
+      const py::gil_scoped_release unlocked;
+      if (n > 0) dense.forward(std::span<const float>(x.data(), n * dense.num_features()), n, out, threads);
+    }
+    return prediction_dict(h, std::move(out), std::move(usable), n);
+  }
+  if (!rows || !header_dict) throw py::value_error("give rows (as csipos.Dataset.read returns them) and their header, or features [N, F]");
+  auto header = header_from_dict(*header_dict);
+  const auto chunk = chunk_of(*rows, header);
+  // A one-network locator: the features and the inference form the deployed locator runs.
+  model::locator_config config;
+  config.method = fusion::method::averaging;
+  config.precision = precision;
+  config.threads = threads;
+  model::locator one(std::vector<model_ptr>{h.m}, header, config);
+  model::locator::estimates e;
+  {
+    const py::gil_scoped_release unlocked;
+    one.estimate(chunk, e, h.probmap());
+  }
+  const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(header.num_dims);
+  py::dict r;
+  std::vector<double> variance(n * d);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < d; ++j) {
+      variance[i * d + j] = e.usable[i] ? e.covariances[(i * d + j) * d + j] : std::nan("");
+      if (!e.usable[i]) e.means[i * d + j] = std::nan("");
+    }
+  }
+  const auto rows_n = static_cast<py::ssize_t>(n), dd = static_cast<py::ssize_t>(d);
+  r["positions"] = owning_array(std::move(e.means), {rows_n, dd});
+  r["variance"] = owning_array(std::move(variance), {rows_n, dd});
+  if (h.probmap()) r["maps"] = owning_array(std::move(e.maps), {rows_n, static_cast<py::ssize_t>(h.m->grid.size())});
+  r["usable"] = owning_array(std::move(e.usable), {rows_n}).attr("view")("bool");
+  return r;
+}
+
+// csipos.Locator: several networks fused, end to end from every AP's CSI.
+class locator_handle {
+ public:
+  locator_handle(const std::vector<model_handle>& models, const py::dict& header_dict, const std::string& method, double temperature,
+                 const std::string& precision, int threads, std::optional<std::string> nn_weights)
+      : header_(std::make_unique<io::dataset_header>(header_from_dict(header_dict))) {
+    model::locator_config config;
+    config.method = fusion::method_from_string(method);
+    config.conflation.temperature = temperature;
+    config.precision = nn::weight_precision_from_string(precision);
+    config.threads = threads;
+    std::vector<model_ptr> shared;
+    for (const auto& m : models) shared.push_back(m.m);
+    std::optional<fusion::linear_fusion> nn;
+    if (config.method == fusion::method::nn_fusion) {
+      if (!nn_weights) throw py::value_error("method 'nn' needs nn_weights: the file csipos fuse --method nn --save-weights writes");
+      nn = nn_layer(*nn_weights, models);
+    } else if (nn_weights) {
+      throw py::value_error(fmt::format("nn_weights is for method 'nn', not '{}'", method));
+    }
+    // The locator's feature extractors keep a pointer to the header: it lives in this object.
+    locator_ = std::make_unique<model::locator>(std::move(shared), *header_, config, std::move(nn));
+  }
+
+  py::dict locate(const py::dict& rows) {
+    auto header = *header_;
+    const auto chunk = chunk_of(rows, header);
+    const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(header.num_dims);
+    std::vector<double> x(n * d), v(n * d);
+    {
+      const py::gil_scoped_release unlocked;
+      if (n > 0) locator_->locate(chunk, x, v);
+    }
+    py::dict r;
+    r["positions"] = owning_array(std::move(x), {static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(d)});
+    r["variance"] = owning_array(std::move(v), {static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(d)});
+    return r;
+  }
+
+  std::size_t num_networks() const { return locator_->num_networks(); }
+
+ private:
+  // NN fusion's trained layer, its slots checked against the networks' order: map b of the
+  // layer is network b's (its AP by name in the header, its TX antenna).
+  fusion::linear_fusion nn_layer(const std::string& path, const std::vector<model_handle>& models) const {
+    auto w = io::read_fusion_weights_file(path);
+    if (w.slots.size() != models.size()) {
+      throw py::value_error(fmt::format("'{}': the NN fusion layer fuses {} maps, the Locator has {} networks", path, w.slots.size(), models.size()));
+    }
+    for (std::size_t b = 0; b < models.size(); ++b) {
+      const auto& in = models[b].m->spec.input;
+      if (!in.ap || *in.ap < 0 || static_cast<std::size_t>(*in.ap) >= header_->aps.size()) {
+        throw py::value_error(fmt::format("network {} ('{}'): NN fusion needs networks of one AP each", b, models[b].path));
+      }
+      const io::map_slot slot{.ap = header_->aps[static_cast<std::size_t>(*in.ap)].name, .tx = in.tx};
+      if (slot != w.slots[b]) {
+        throw py::value_error(fmt::format("network {} ('{}') is {}, but map {} of the NN fusion layer '{}' is {}: give the networks in the layer's order",
+                                          b, models[b].path, io::to_string(slot), b, path, io::to_string(w.slots[b])));
+      }
+    }
+    return fusion::linear_fusion::from_weights(std::move(w.weights), w.num_dims, w.slots.size(), w.num_grid_points());
+  }
+
+  std::unique_ptr<io::dataset_header> header_;
+  std::unique_ptr<model::locator> locator_;
+};
+
+}  // namespace
+}  // namespace csipos::python
+
+namespace py = pybind11;
+using namespace csipos::python;
+
+PYBIND11_MODULE(_model, m) {
+  m.doc() = "csipos._model: trained networks (csipos.Model, csipos.Locator); loads LibTorch";
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const csipos::error& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    }
+  });
+
+  py::class_<model_handle>(m, "Model", R"(A trained positioning network (a `csipos train` checkpoint, docs/training.md).
+
+Model.load(path) reads it (LibTorch); predict() then runs the Torch-free inference form, as the
+deployed locator does. m.spec: everything that defines it (the dict of the checkpoint's
+metadata: features, ap, tx, network, training, grid, targets, augmentation); m.output: "probmap"
+or "coords"; m.grid: its csipos.Grid (probmap models; None otherwise); m.num_features.)")
+      .def_static(
+          "load",
+          [](const std::string& path) {
+            std::optional<csipos::model::trained_model> loaded;
+            {
+              const py::gil_scoped_release unlocked;
+              loaded = csipos::model::load_model(path);
+            }
+            return model_handle{std::make_shared<const csipos::model::trained_model>(std::move(*loaded)), path, {}};
+          },
+          py::arg("path"), "Reads a checkpoint written by `csipos train`; ValueError naming the file when it is not one.")
+      .def_property_readonly("path", [](const model_handle& h) { return h.path; })
+      .def_property_readonly("spec", [](const model_handle& h) { return spec_dict(h.m->spec); })
+      .def_property_readonly("output", [](const model_handle& h) { return csipos::nn::to_string(h.m->spec.network.output); })
+      .def_property_readonly("grid", [](const model_handle& h) { return grid_object(h.m->grid); })
+      .def_property_readonly("num_features", [](const model_handle& h) { return h.m->model.num_features(); })
+      .def_property_readonly("report", [](const model_handle& h) { return report_dict(*h.m); },
+                             "How it was trained: best_epoch, epochs, train_s, num_train, num_validation.")
+      .def("predict", &predict, py::arg("rows") = py::none(), py::arg("header") = py::none(), py::kw_only(), py::arg("features") = py::none(),
+           py::arg("precision") = "f32", py::arg("threads") = 1,
+           R"(The network's estimates, from CSI or from its features.
+
+rows, header: every AP's CSI as csipos.Dataset.read or csipos.simulate gives the rows, with their
+header (the model reads its AP and TX antennas and computes its features, as `csipos predict`
+does); or features: float32 [N, F], C-contiguous, the model's own features (num_features).
+precision: "f32" or "f16" weights (half the memory traffic); threads >= 1 (the GIL is released).
+
+Returns {"positions": [N, D] [m], "variance": [N, D] per-axis [m^2] (0 for coordinate networks),
+"maps": float32 [N, K] (probmap models), "usable": bool [N]}. Rows it cannot use (the AP did not
+hear the packet, zero CSI) are NaN with usable False. Equal to `csipos predict` to within float
+rounding (the inference form folds BatchNorm into the weights).)")
+      .def("__repr__", [](const model_handle& h) {
+        return fmt::format("csipos.Model('{}': {}, {} features -> {} outputs)", h.path, csipos::nn::to_string(h.m->spec.network.output),
+                           h.m->model.num_features(), h.m->model.num_outputs());
+      });
+
+  py::class_<locator_handle>(m, "Locator", R"(Deployed positioning, end to end: every AP's CSI -> each network -> fusion -> position.
+
+Locator(models, header, method="gauss", temperature=1.0, precision="f32", threads=2,
+nn_weights=None): models: csipos.Model objects (shared, not copied); header: the rows' dataset
+header (csipos.Dataset.header); method: "avg", "gauss", "prob", "gauss-full" or "nn" (with
+nn_weights, the file `csipos fuse --method nn --save-weights` writes; the models in its slots'
+order); temperature: prob's T. The networks run the Torch-free inference form, as
+model/locator.h does for a central processor.)")
+      .def(py::init<const std::vector<model_handle>&, const py::dict&, const std::string&, double, const std::string&, int,
+                    std::optional<std::string>>(),
+           py::arg("models"), py::arg("header"), py::kw_only(), py::arg("method") = "gauss", py::arg("temperature") = 1.0,
+           py::arg("precision") = "f32", py::arg("threads") = 2, py::arg("nn_weights") = py::none())
+      .def_property_readonly("num_networks", &locator_handle::num_networks)
+      .def("locate", &locator_handle::locate, py::arg("rows"),
+           R"(Positions of the rows (the dict csipos.Dataset.read gives: every AP's CSI):
+{"positions": [N, D] [m], "variance": [N, D] per-axis [m^2]}; NaN where a network could not use
+the row. The GIL is released; one thread at a time per Locator.)");
+}

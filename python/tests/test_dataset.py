@@ -1,0 +1,138 @@
+# SPDX-License-Identifier: MIT
+"""csipos.Dataset and csipos.write_dataset against the command line's files (the same values, the
+same file) and their errors; csipos.simulate(out=) against `csipos simulate`."""
+import os
+import subprocess
+
+import h5py
+import numpy as np
+import pytest
+
+import csipos
+
+CLI = os.environ["CSIPOS_CLI"]
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    d = tmp_path_factory.mktemp("campaign")
+    subprocess.run([CLI, "simulate", "--scenario", "livingroom-multipoint", "--out", str(d), "--train", "30", "--test", "10", "--seed", "4"],
+                   check=True, capture_output=True)
+    return d
+
+
+def same_file_contents(a, b, skip_attrs=("created_by",)):
+    """Every dataset and attribute of two HDF5 files equal (attributes in skip_attrs aside)."""
+    with h5py.File(a) as fa, h5py.File(b) as fb:
+        names_a, names_b = [], []
+        fa.visit(names_a.append), fb.visit(names_b.append)
+        assert sorted(names_a) == sorted(names_b)
+        for name in names_a:
+            oa, ob = fa[name], fb[name]
+            assert sorted(oa.attrs) == sorted(ob.attrs), name
+            for k in oa.attrs:
+                if k not in skip_attrs:
+                    assert np.array_equal(oa.attrs[k], ob.attrs[k]), f"{name} attribute {k}"
+            if isinstance(oa, h5py.Dataset):
+                assert oa.dtype == ob.dtype and np.array_equal(oa[()], ob[()]), name
+        for k in fa.attrs:
+            if k not in skip_attrs:
+                assert np.array_equal(fa.attrs[k], fb.attrs[k]), f"attribute {k}"
+
+
+def test_read_equals_h5py_and_chunks_cover_the_rows(campaign):
+    path = campaign / "train.h5"
+    ds = csipos.Dataset(str(path))
+    assert len(ds) == 30 and "30 rows, 2 APs" in repr(ds)
+    rows = ds.read()
+    with h5py.File(path) as f:
+        for b in range(2):
+            assert rows["csi"][b].dtype == np.complex64 and rows["csi"][b].flags.owndata is False  # the reader's own buffer
+            assert np.array_equal(rows["csi"][b], f[f"ap/{b}/csi"][:])
+            assert ds.header["aps"][b]["name"] == f[f"ap/{b}"].attrs["name"]
+        assert np.array_equal(rows["positions"], f["positions"][:]) and np.array_equal(ds.positions(), f["positions"][:])
+        assert np.array_equal(rows["time_s"], f["time_s"][:])
+        assert ds.header["used"] == f["subcarriers_used"][:].tolist() and ds.header["carrier_hz"] == f.attrs["carrier_hz"]
+    part = ds.read(7, 5)
+    assert np.array_equal(part["csi"][1], rows["csi"][1][7:12]) and np.array_equal(part["positions"], rows["positions"][7:12])
+    assert len(ds.read(25, 100)["positions"]) == 5  # clipped to the end
+    firsts, chunks = zip(*ds.chunks(8))
+    assert firsts == (0, 8, 16, 24)
+    assert np.array_equal(np.concatenate([c["csi"][0] for c in chunks]), rows["csi"][0])
+    with pytest.raises(IndexError, match="first = 31: the dataset has 30 rows"):
+        ds.read(31)
+    ds.close()
+    with pytest.raises(ValueError, match="closed"):
+        ds.read()
+    with csipos.Dataset(str(path)) as again:
+        assert len(again) == 30
+
+
+def test_write_dataset_gives_the_command_line_file(campaign, tmp_path):
+    """Rows read and written back make the same file csipos simulate wrote, value for value;
+    the command line reads it as its own (features equal)."""
+    src = campaign / "test.h5"
+    ds = csipos.Dataset(str(src))
+    out = tmp_path / "copy.h5"
+    assert csipos.write_dataset(str(out), ds.header, ds.read(), chunk_rows=3) == 10
+    same_file_contents(src, out)
+    for f, name in ((src, "a"), (out, "b")):
+        subprocess.run([CLI, "features", "--in", str(f), "--out", str(tmp_path / f"{name}.h5"), "--ap", "1"], check=True, capture_output=True)
+    with h5py.File(tmp_path / "a.h5") as a, h5py.File(tmp_path / "b.h5") as b:
+        assert np.array_equal(a["features"][:], b["features"][:])
+
+
+def test_write_a_capture_with_valid_flags_and_a_minimal_header(tmp_path):
+    """An importer's arrays as a dataset: the header needs only the APs and the bandwidth."""
+    rng = np.random.default_rng(1)
+    csi = (rng.standard_normal((6, 64, 2, 1)) + 1j * rng.standard_normal((6, 64, 2, 1))).astype(np.complex64)
+    header = {"aps": [{"name": "kitchen", "num_rx": 2, "num_tx": 1}, {"name": "hall", "num_rx": 2, "num_tx": 1}], "bandwidth_hz": 20e6}
+    valid = [np.array([1, 1, 0, 1, 1, 1], bool), np.ones(6, bool)]
+    rows = {"csi": [csi, csi.copy()], "positions": rng.uniform(0, 3, (6, 2)), "valid": valid, "time_s": np.arange(6) * 0.1}
+    csipos.write_dataset(str(tmp_path / "cap.h5"), header, rows)
+    back = csipos.Dataset(str(tmp_path / "cap.h5"))
+    assert back.header["num_subcarriers"] == 64 and back.header["cp_length"] == 16 and len(back.header["used"]) == 56
+    assert "write_dataset" in back.header["created_by"]
+    got = back.read()
+    used = back.header["used"]
+    assert np.array_equal(got["csi"][0][:, used], csi[:, used])  # trained tones as given,
+    assert not np.any(np.delete(got["csi"][0], used, axis=1))      # the others stored as 0
+    assert got["valid"][0].dtype == bool and np.array_equal(got["valid"][0], valid[0])
+    assert np.array_equal(got["time_s"], rows["time_s"])
+    inspect = subprocess.run([CLI, "inspect", str(tmp_path / "cap.h5")], check=True, capture_output=True, text=True).stdout
+    assert "W = 64" in inspect
+
+
+def test_bad_headers_rows_and_files_raise_and_write_nothing(campaign, tmp_path):
+    ds = csipos.Dataset(str(campaign / "test.h5"))
+    rows, header = ds.read(), ds.header
+    out = tmp_path / "bad.h5"
+    cases = [
+        (dict(header, colour="red"), rows, ValueError, "header: unknown key 'colour'"),
+        ({k: v for k, v in header.items() if k != "aps"}, rows, ValueError, "header: missing 'aps'"),
+        (dict(header, aps=[dict(header["aps"][0], num_rx="4"), header["aps"][1]]), rows, ValueError,
+         r"header\['aps'\]\[0\]\['num_rx'\]: must be an integer, got str"),
+        (header, dict(rows, csi=rows["csi"][:1]), ValueError, "rows\\['csi'\\]: one array per AP, the header has 2 APs, got 1"),
+        (header, dict(rows, csi=[rows["csi"][0].astype(np.complex128), rows["csi"][1]]), TypeError, "must be a C-contiguous complex64 array"),
+        (header, dict(rows, csi=[rows["csi"][0][:, :, :2], rows["csi"][1]]), TypeError, "not contiguous"),
+        (header, dict(rows, positions=rows["positions"][:5]), ValueError, r"rows\['positions'\]: must have shape \(10, 2\)"),
+        (dict(header, bandwidth_hz=30e6), rows, ValueError, "30"),
+    ]
+    for h, r, error, message in cases:
+        with pytest.raises(error, match=message):
+            csipos.write_dataset(str(out), h, r)
+    bad = dict(rows, positions=np.where(np.arange(20).reshape(10, 2) == 13, np.nan, rows["positions"]))
+    with pytest.raises(ValueError, match="finite|NaN"):
+        csipos.write_dataset(str(out), header, bad, chunk_rows=4)  # fails in the second chunk
+    assert list(tmp_path.iterdir()) == [], "a failed write left a file"
+    with pytest.raises(ValueError, match="cannot read"):
+        csipos.Dataset(str(tmp_path / "missing.h5"))
+
+
+def test_simulate_to_files_equals_the_command_line(tmp_path):
+    subprocess.run([CLI, "simulate", "--scenario", "lab-los", "--out", str(tmp_path / "cli"), "--train", "12", "--test", "5", "--seed", "9"],
+                   check=True, capture_output=True)
+    got = csipos.simulate("lab-los", train=12, test=5, seed=9, out=str(tmp_path / "py"))
+    assert got["train"] == str(tmp_path / "py" / "train.h5") and got["header"]["scenario"] == "lab-los"
+    for split in ("train", "test"):
+        same_file_contents(tmp_path / "cli" / f"{split}.h5", tmp_path / "py" / f"{split}.h5")

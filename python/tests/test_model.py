@@ -1,0 +1,139 @@
+# SPDX-License-Identifier: MIT
+"""csipos.Model and csipos.Locator (the Torch-free inference form) against `csipos predict` and
+`csipos fuse` on the same rows, NN fusion from Python, their errors, and that `import csipos`
+leaves LibTorch unloaded."""
+import importlib.util
+import os
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+import csipos
+
+CLI = os.environ["CSIPOS_CLI"]
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("csipos._model") is None,
+                                reason="csipos._model is not built (-DCSIPOS_WITH_TORCH=OFF)")
+# The inference form folds BatchNorm into the weights: equal to LibTorch's pass within float rounding.
+TOL_M = 1e-5
+
+
+def run(*args):
+    return subprocess.run([CLI, *map(str, args)], check=True, capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """Two small probability-map networks (AP1 and AP2, TX 0) on a 2-AP room, their predictions
+    on the test rows, and NN fusion's layer fitted on their training-row maps."""
+    d = tmp_path_factory.mktemp("models")
+    run("simulate", "--scenario", "livingroom-multipoint", "--out", d / "mp", "--train", "300", "--test", "40", "--seed", "5")
+    small = ["--hidden", 64, 64, 32, 32, 32, "--epochs", 2, "--batch", 32, "--grid", 6, "--threads", 2, "--quiet"]
+    for b in (0, 1):
+        run("train", "--train", d / "mp/train.h5", "--out", d / f"ap{b}.ckpt", "--ap", b, "--tx", 0, *small)
+        run("predict", "--model", d / f"ap{b}.ckpt", "--in", d / "mp/test.h5", "--out", d / f"ap{b}.h5")
+        run("predict", "--model", d / f"ap{b}.ckpt", "--in", d / "mp/train.h5", "--out", d / f"ap{b}-train.h5")
+    run("train", "--train", d / "mp/train.h5", "--out", d / "coords.ckpt", "--ap", 0, "--output", "coords", *small)
+    run("fuse", "--method", "nn", "--pred", d / "ap0.h5", "--pred", d / "ap1.h5", "--fit-pred", d / "ap0-train.h5",
+        "--fit-pred", d / "ap1-train.h5", "--fit-truth", d / "mp/train.h5", "--epochs", 3, "--save-weights", d / "nn.h5",
+        "--out", d / "fused-nn.h5")
+    return d
+
+
+def test_predict_equals_csipos_predict(trained):
+    ds = csipos.Dataset(str(trained / "mp/test.h5"))
+    rows = ds.read()
+    for b in (0, 1):
+        m = csipos.Model.load(str(trained / f"ap{b}.ckpt"))
+        assert m.output == "probmap" and m.spec["ap"] == b and m.spec["tx"] == 0 and m.report["epochs"] == 2
+        got = m.predict(rows, ds.header)
+        with h5py.File(trained / f"ap{b}.h5") as f:
+            src = f["source_row"][:]
+            assert got["usable"].sum() == len(src)
+            assert np.abs(got["positions"][src] - f["positions_est"][:]).max() < TOL_M
+            assert np.abs(got["variance"][src] - f["variance"][:]).max() < TOL_M
+            assert np.abs(got["maps"][src] - f["probmaps"][:]).max() < 1e-6
+            assert np.array_equal(m.grid.points, f["grid_points"][:])
+        assert m.grid.shape == [6, 6]
+        # The same network on its own features (csipos.features of its AP and TX antenna).
+        spec = m.spec["features"]
+        x, ok = csipos.features(rows["csi"][b], spec["type"], compact=spec["compact"], per_tx=True, used=ds.header["used"],
+                                carrier_hz=ds.header["carrier_hz"])
+        on_features = m.predict(features=np.ascontiguousarray(x[:, 0]))
+        assert np.abs(on_features["positions"][ok] - got["positions"][ok]).max() < 1e-9
+        # Half-precision weights: the same estimates to within a few millimetres.
+        half = m.predict(rows, ds.header, precision="f16", threads=2)
+        assert np.nanmax(np.abs(half["positions"] - got["positions"])) < 5e-3
+
+
+def test_a_coordinate_network(trained):
+    m = csipos.Model.load(str(trained / "coords.ckpt"))
+    ds = csipos.Dataset(str(trained / "mp/test.h5"))
+    got = m.predict(ds.read(), ds.header)
+    assert m.output == "coords" and m.grid is None and "maps" not in got
+    assert got["positions"].shape == (40, 2) and not np.any(got["variance"][got["usable"]])
+
+
+def test_locator_equals_csipos_fuse(trained, tmp_path):
+    ds = csipos.Dataset(str(trained / "mp/test.h5"))
+    rows = ds.read()
+    models = [csipos.Model.load(str(trained / f"ap{b}.ckpt")) for b in (0, 1)]
+    for method in ("prob", "gauss", "avg", "nn"):
+        out = tmp_path / f"{method}.h5"
+        if method == "nn":
+            loc = csipos.Locator(models, ds.header, method="nn", nn_weights=str(trained / "nn.h5"))
+            out = trained / "fused-nn.h5"
+        else:
+            loc = csipos.Locator(models, ds.header, method=method)
+            run("fuse", "--method", method, "--pred", trained / "ap0.h5", "--pred", trained / "ap1.h5", "--out", out)
+        got = loc.locate(rows)
+        assert loc.num_networks == 2
+        with h5py.File(out) as f:
+            src = f["source_row"][:]
+            assert np.abs(got["positions"][src] - f["positions_est"][:]).max() < TOL_M, method
+
+
+def test_fuse_nn_from_python_equals_csipos_fuse(trained):
+    maps, means = [], []
+    for b in (0, 1):
+        with h5py.File(trained / f"ap{b}.h5") as f:
+            maps.append(f["probmaps"][:]), means.append(f["positions_est"][:])
+    got = csipos.fuse("nn", np.stack(means, 1), maps=np.ascontiguousarray(np.stack(maps, 1)), weights=str(trained / "nn.h5"))
+    with h5py.File(trained / "fused-nn.h5") as f:
+        assert np.array_equal(got["positions"], f["positions_est"][:])
+    with pytest.raises(ValueError, match="method 'nn' needs weights"):
+        csipos.fuse("nn", np.stack(means, 1), maps=np.ascontiguousarray(np.stack(maps, 1)))
+    with pytest.raises(ValueError, match="fuses 2 maps per sample, got B = 1"):
+        csipos.fuse("nn", means[0][:, None], maps=np.ascontiguousarray(maps[0][:, None]), weights=str(trained / "nn.h5"))
+
+
+def test_errors_name_what_is_wrong(trained):
+    ds = csipos.Dataset(str(trained / "mp/test.h5"))
+    m0, m1 = (csipos.Model.load(str(trained / f"ap{b}.ckpt")) for b in (0, 1))
+    with pytest.raises(ValueError, match="not a readable checkpoint"):
+        csipos.Model.load(str(trained / "mp/test.h5"))
+    with pytest.raises(ValueError, match=r"features: must have shape \(N, 1024\)"):
+        m0.predict(features=np.zeros((3, 7), np.float32))
+    with pytest.raises(TypeError, match="float32"):
+        m0.predict(features=np.zeros((3, 1024)))
+    with pytest.raises(ValueError, match="give rows"):
+        m0.predict()
+    with pytest.raises(ValueError, match="give the networks in the layer's order"):
+        csipos.Locator([m1, m0], ds.header, method="nn", nn_weights=str(trained / "nn.h5"))
+    with pytest.raises(ValueError, match="needs nn_weights"):
+        csipos.Locator([m0, m1], ds.header, method="nn")
+    one_ap = dict(ds.header, aps=ds.header["aps"][:1])
+    with pytest.raises(ValueError, match="AP"):
+        csipos.Locator([m0, m1], one_ap)
+
+
+def test_import_csipos_leaves_libtorch_unloaded():
+    code = ("import csipos, sys\n"
+            "csipos.features, csipos.Dataset\n"
+            "maps = open('/proc/self/maps').read()\n"
+            "assert 'libtorch' not in maps and 'csipos._model' not in sys.modules, 'LibTorch loaded by import csipos'\n"
+            "csipos.Model\n"
+            "assert 'libtorch' in open('/proc/self/maps').read()\n")
+    subprocess.run([sys.executable, "-c", code], check=True, env=os.environ)
