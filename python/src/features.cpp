@@ -4,6 +4,7 @@
 // while the kernel runs.
 #include "bindings.h"
 #include "csipos/core/error.h"
+#include "csipos/core/fields.h"
 #include "csipos/core/ofdm_numerology.h"
 #include "csipos/features/extractor.h"
 
@@ -16,6 +17,7 @@
 #include <complex>
 #include <memory>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 namespace py = pybind11;
@@ -49,6 +51,35 @@ std::shared_ptr<const features::feature_extractor> cached_extractor(const extrac
   return made;
 }
 
+// Each feature_config field's name in errors ("feature_config::num_taps") and the argument of
+// csipos.features that sets it, from the field list: the option's last spelling that is not a
+// negation, without its dashes ("--compact,!--full-features" -> compact, "--taps" -> taps).
+struct argument_name_collector {
+  std::vector<std::pair<std::string, std::string>> names;
+  template <typename T>
+  void field(const char* key, const T&, const field_info& info) {
+    std::string argument = key;
+    for (std::string_view rest = info.flag ? info.flag : ""; !rest.empty();) {
+      const auto comma = rest.find(',');
+      const auto alias = rest.substr(0, comma);
+      if (!alias.starts_with('!')) argument = std::string(alias.substr(alias.find_first_not_of('-')));
+      rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 1);
+    }
+    std::replace(argument.begin(), argument.end(), '-', '_');
+    names.emplace_back(std::string("feature_config::") + key, argument);
+  }
+};
+
+const std::vector<std::pair<std::string, std::string>>& argument_names() {
+  static const auto names = [] {
+    argument_name_collector c;
+    const features::feature_config config;
+    visit_fields(c, config);
+    return c.names;
+  }();
+  return names;
+}
+
 py::tuple features(const py::array& csi_in, const std::string& type, const std::string& delay, int taps, int first_tap,
                    bool per_tx, bool compact, std::optional<std::vector<int>> used, double carrier_hz, int threads,
                    std::optional<py::array> out_in) {
@@ -80,10 +111,8 @@ py::tuple features(const py::array& csi_in, const std::string& type, const std::
   } catch (const error& e) {
     // The library names its fields (feature_config::num_taps); here they are arguments.
     std::string text = e.what();
-    for (const auto& [field, argument] : {std::pair{"feature_config::num_taps", "taps"}, {"feature_config::first_tap", "first_tap"},
-                                          {"feature_config::compact", "compact"}, {"feature_config::per_tx", "per_tx"},
-                                          {"feature_config::type", "type"}, {"feature_config::delay", "delay"}}) {
-      if (const auto at = text.find(field); at != std::string::npos) text.replace(at, std::string(field).size(), argument);
+    for (const auto& [field, argument] : argument_names()) {
+      if (const auto at = text.find(field); at != std::string::npos) text.replace(at, field.size(), argument);
     }
     throw py::value_error(text);
   }
