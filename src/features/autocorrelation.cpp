@@ -129,40 +129,73 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
   }
 }
 
+std::size_t autocorrelation_frequency_work_size(int num_rx, std::size_t num_subcarriers) {
+  // q [MR, W] complex, the antennas' rows [2 MR, W] and the lag sums [2, W] as floats.
+  return static_cast<std::size_t>(num_rx) * num_subcarriers + static_cast<std::size_t>(num_rx) * num_subcarriers + num_subcarriers;
+}
+
 void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology& numerology,
                                int num_rx, int num_tx, int tx, int num_taps,
                                const dsp::dft& dft, std::span<cf32> out, std::span<cf32> work) {
   const std::size_t w = static_cast<std::size_t>(numerology.num_subcarriers);
-  const std::size_t pairs = static_cast<std::size_t>(num_rx * num_tx);
-  const std::size_t rows = 2 * static_cast<std::size_t>(num_rx);
-  const std::size_t cols = 2 * static_cast<std::size_t>(num_taps);
-  CSIPOS_CHECK_EQ(csi.size(), w * pairs);
+  const std::size_t mr = static_cast<std::size_t>(num_rx), mt = static_cast<std::size_t>(num_tx);
+  const std::size_t rows = 2 * mr, c = static_cast<std::size_t>(num_taps), cols = 2 * c;
+  CSIPOS_CHECK_EQ(csi.size(), w * mr * mt);
   CSIPOS_CHECK_EQ(out.size(), rows * cols);
-  CSIPOS_CHECK(work.size() >= rows * w && cols <= w);
-  // q[kappa row][i] for kappa = -(MR-1)..MR-1 at row kappa mod 2MR; row MR (lag -MR) stays 0.
-  const std::span<cf32> q = work.first(rows * w);
-  std::fill(q.begin(), q.end(), cf32(0.0f));
+  CSIPOS_CHECK(work.size() >= autocorrelation_frequency_work_size(num_rx, w) && cols <= w);
+  // Only the lags kappa = 0..MR-1 are computed: the products are Hermitian in the lag,
+  // q[-kappa][s] = conj q[kappa][s], so R[-kappa, tau] = conj R[kappa, -tau] (below) - half the
+  // products and half the transforms.
+  // The antennas' values are first laid out as rows over the tones (real parts [MR, W], then
+  // imaginary parts [MR, W]; untrained tones 0), so that each lag's products run along a row, W
+  // tones at a time, in plain float arithmetic the compiler vectorises.
+  const std::span<cf32> q = work.first(mr * w);
+  float* h_re = reinterpret_cast<float*>(work.data() + mr * w);
+  float* h_im = h_re + mr * w;
+  std::fill_n(h_re, 2 * mr * w, 0.0f);
   for (int i : numerology.used_subcarriers) {
-    const cf32* h = csi.data() + static_cast<std::size_t>(i) * pairs + tx;  // h[n * num_tx]
-    for (int kappa = -(num_rx - 1); kappa < num_rx; ++kappa) {
-      cf32 sum(0.0f);
-      for (int n = std::max(0, -kappa); n < std::min(num_rx, num_rx - kappa); ++n) {
-        sum += h[n * num_tx] * std::conj(h[(n + kappa) * num_tx]);
-      }
-      const std::size_t row = static_cast<std::size_t>((kappa + static_cast<int>(rows)) % static_cast<int>(rows));
-      q[row * w + static_cast<std::size_t>(i)] = sum;
+    const float* tone = reinterpret_cast<const float*>(csi.data() + static_cast<std::size_t>(i) * mr * mt + static_cast<std::size_t>(tx));
+    for (std::size_t n = 0; n < mr; ++n) {
+      h_re[n * w + static_cast<std::size_t>(i)] = tone[2 * n * mt];
+      h_im[n * w + static_cast<std::size_t>(i)] = tone[2 * n * mt + 1];
     }
+  }
+  // q[kappa][s] = sum_n h[n][s] conj(h[n + kappa][s]), the real and imaginary parts summed
+  // separately (in the work space behind the rows), then interleaved for the transform.
+  float* sum_re = h_im + mr * w;
+  float* sum_im = sum_re + w;
+  for (std::size_t kappa = 0; kappa < mr; ++kappa) {
+    std::fill_n(sum_re, 2 * w, 0.0f);
+    for (std::size_t n = 0; n + kappa < mr; ++n) {
+      const float* ar = h_re + n * w;
+      const float* ai = h_im + n * w;
+      const float* br = h_re + (n + kappa) * w;
+      const float* bi = h_im + (n + kappa) * w;
+      for (std::size_t s = 0; s < w; ++s) {
+        sum_re[s] += ar[s] * br[s] + ai[s] * bi[s];
+        sum_im[s] += ai[s] * br[s] - ar[s] * bi[s];
+      }
+    }
+    cf32* qk = q.data() + kappa * w;
+    for (std::size_t s = 0; s < w; ++s) qk[s] = cf32(sum_re[s], sum_im[s]);
   }
   // R[kappa, tau] = sum_s q[s] e^{+j 2 pi s tau / W} = (-1)^tau IDFT(q_centred)[tau mod W].
   dft.transform_1d(q, q, w, dsp::dft_direction::inverse);
-  for (std::size_t row = 0; row < rows; ++row) {
-    for (int tau = -num_taps; tau < num_taps; ++tau) {
-      const std::size_t col = static_cast<std::size_t>((tau + static_cast<int>(cols)) % static_cast<int>(cols));
-      const std::size_t src = static_cast<std::size_t>((tau + static_cast<int>(w)) % static_cast<int>(w));
-      const float sign = (tau % 2 == 0) ? 1.0f : -1.0f;
-      out[row * cols + col] = q[row * w + src] * sign;
-    }
+  // Row kappa mod 2MR holds lag kappa, columns tau mod 2C the delays -C..C-1; row MR (lag -MR)
+  // is 0. The negative lags' rows are the positive lags' conjugates with the delay reversed.
+  auto sign = [](std::size_t tau) { return tau % 2 == 0 ? 1.0f : -1.0f; };  // (-1)^tau = (-1)^-tau
+  for (std::size_t kappa = 0; kappa < mr; ++kappa) {
+    const cf32* qk = q.data() + kappa * w;
+    cf32* pos = out.data() + kappa * cols;  // lag +kappa
+    for (std::size_t tau = 0; tau < c; ++tau) pos[tau] = qk[tau] * sign(tau);                      // tau = 0..C-1
+    for (std::size_t t = 1; t <= c; ++t) pos[cols - t] = qk[w - t] * sign(t);                      // tau = -t
+    if (kappa == 0) continue;
+    cf32* neg = out.data() + (rows - kappa) * cols;  // lag -kappa: conj R[kappa, -tau]
+    neg[0] = std::conj(qk[0]);
+    for (std::size_t tau = 1; tau < c; ++tau) neg[tau] = std::conj(qk[w - tau]) * sign(tau);       // -tau = -1..-(C-1)
+    for (std::size_t t = 1; t <= c; ++t) neg[cols - t] = std::conj(qk[t]) * sign(t);               // tau = -t, -tau = t
   }
+  std::fill_n(out.data() + mr * cols, cols, cf32(0.0f));
 }
 
 }  // namespace csipos::features

@@ -69,7 +69,7 @@ std::size_t feature_extractor::extract(std::span<const cf32> csi, std::size_t nu
     scratch s;
     s.taps.resize(block_samples * mt * mr * c);
     s.r.resize(mt * lags);
-    s.lags_work.resize(std::max({lags, 2 * mr * w, autocorrelation_ ? autocorrelation_->work_size() : 0}));
+    s.lags_work.resize(std::max({lags, autocorrelation_frequency_work_size(num_rx_, w), autocorrelation_ ? autocorrelation_->work_size() : 0}));
     s.reordered.resize(num_features_);
     for (std::size_t b = next_block++; b < num_blocks; b = next_block++) {
       const std::size_t first = b * block_samples;

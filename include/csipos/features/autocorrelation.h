@@ -49,9 +49,11 @@ class autocorrelation_fft {
 };
 
 /// Frequency-domain variant for TX antenna `tx` of one packet's csi [W, MR, MT], keeping delay
-/// lags -C..C-1, into out [2MR, 2C]. `work` is scratch of at least 2 MR W values.
+/// lags -C..C-1, into out [2MR, 2C]. `work` is scratch of at least
+/// autocorrelation_frequency_work_size(MR, W) values.
 void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology& numerology,
                                int num_rx, int num_tx, int tx, int num_taps,
                                const dsp::dft& dft, std::span<cf32> out, std::span<cf32> work);
+std::size_t autocorrelation_frequency_work_size(int num_rx, std::size_t num_subcarriers);
 
 }  // namespace csipos::features

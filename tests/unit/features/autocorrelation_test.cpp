@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: MIT
+#include "csipos/core/ofdm_numerology.h"
 #include "csipos/core/rng.h"
 #include "csipos/dsp/dft.h"
 #include "csipos/features/autocorrelation.h"
@@ -6,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <tuple>
 
 namespace csipos::features {
@@ -115,6 +117,51 @@ TEST(autocorrelation_fft, an_antenna_is_unaffected_by_a_much_stronger_partner) {
   for (std::size_t i = 0; i < direct.size(); ++i) worst = std::max(worst, double(std::abs(all[i] - direct[i])) / scale);
   EXPECT_LT(worst, relative_tolerance);
 }
+
+// The frequency-domain variant against its definition, in double: R[kappa, tau] =
+// sum over trained tones s and antennas n of h[s, n] conj(h[s, n + kappa]) e^{+j 2 pi s tau / W},
+// at row kappa mod 2MR (row MR, lag -MR, is 0) and column tau mod 2C, tau = -C..C-1 - negative
+// lags included (the kernel derives them from the positive ones by symmetry).
+class autocorrelation_frequency_sizes : public testing::TestWithParam<std::tuple<int, int, int, double>> {};
+
+TEST_P(autocorrelation_frequency_sizes, equals_its_definition_for_every_tx_antenna) {
+  const auto [mr, mt, c, bandwidth_hz] = GetParam();
+  const auto numerology = vht_numerology(bandwidth_hz);
+  const int w = numerology.num_subcarriers, rows = 2 * mr, cols = 2 * c;
+  rng r(static_cast<std::uint64_t>(10 * mr + mt + c));
+  // Every tone random, the untrained ones too: the kernel must read the trained tones only.
+  std::vector<cf32> csi(static_cast<std::size_t>(w * mr * mt));
+  for (auto& x : csi) x = cf32(r.complex_normal());
+  const auto dft = dsp::make_dft_fftw();
+  std::vector<cf32> work(autocorrelation_frequency_work_size(mr, static_cast<std::size_t>(w)), cf32(7.0f));  // stale work
+  for (int tx = 0; tx < mt; ++tx) {
+    std::vector<cf32> got(static_cast<std::size_t>(rows * cols)), want(got.size());
+    autocorrelation_frequency(csi, numerology, mr, mt, tx, c, *dft, got, work);
+    for (int kappa = -(mr - 1); kappa < mr; ++kappa) {
+      for (int tau = -c; tau < c; ++tau) {
+        cf64 sum = 0.0;
+        for (int i : numerology.used_subcarriers) {
+          const double s = subcarrier_number(i, w);
+          cf64 q = 0.0;
+          for (int n = std::max(0, -kappa); n < std::min(mr, mr - kappa); ++n) {
+            q += cf64(csi[static_cast<std::size_t>((i * mr + n) * mt + tx)]) * std::conj(cf64(csi[static_cast<std::size_t>((i * mr + n + kappa) * mt + tx)]));
+          }
+          sum += q * std::polar(1.0, 2 * std::numbers::pi * s * tau / w);
+        }
+        want[static_cast<std::size_t>(((kappa + rows) % rows) * cols + (tau + cols) % cols)] = cf32(sum);
+      }
+    }
+    const double scale = max_abs(want);
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      ASSERT_LT(std::abs(cf64(got[i]) - cf64(want[i])) / scale, relative_tolerance)
+          << "TX " << tx << ", row " << i / static_cast<std::size_t>(cols) << ", column " << i % static_cast<std::size_t>(cols);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(antennas_taps_and_bandwidths, autocorrelation_frequency_sizes,
+                         testing::Values(std::tuple{4, 2, 64, 80e6}, std::tuple{3, 1, 16, 20e6}, std::tuple{1, 3, 8, 40e6},
+                                         std::tuple{8, 2, 32, 160e6}));
 
 INSTANTIATE_TEST_SUITE_P(antennas_and_taps, autocorrelation_sizes,
                          testing::Values(std::tuple{1, 1}, std::tuple{1, 16}, std::tuple{2, 8},
