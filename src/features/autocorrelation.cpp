@@ -2,6 +2,7 @@
 #include "csipos/features/autocorrelation.h"
 
 #include "csipos/core/check.h"
+#include "csipos/core/vector_clones.h"
 #include "csipos/dsp/dft.h"
 
 #include <algorithm>
@@ -129,6 +130,27 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
   }
 }
 
+namespace {
+
+// sum[s] += a[s] conj(b[s]) for s < n, on split real and imaginary parts.
+CSIPOS_VECTOR_CLONES void add_conjugate_products(const float* a_re, const float* a_im, const float* b_re, const float* b_im, std::size_t n,
+                                                 float* sum_re, float* sum_im) {
+  for (std::size_t s = 0; s < n; ++s) {
+    sum_re[s] += a_re[s] * b_re[s] + a_im[s] * b_im[s];
+    sum_im[s] += a_im[s] * b_re[s] - a_re[s] * b_im[s];
+  }
+}
+
+CSIPOS_VECTOR_CLONES void interleave(const float* re, const float* im, std::size_t n, cf32* out) {
+  float* o = reinterpret_cast<float*>(out);
+  for (std::size_t s = 0; s < n; ++s) {
+    o[2 * s] = re[s];
+    o[2 * s + 1] = im[s];
+  }
+}
+
+}  // namespace
+
 std::size_t autocorrelation_frequency_work_size(int num_rx, std::size_t num_subcarriers) {
   // q [MR, W] complex, the antennas' rows [2 MR, W] and the lag sums [2, W] as floats.
   return static_cast<std::size_t>(num_rx) * num_subcarriers + static_cast<std::size_t>(num_rx) * num_subcarriers + num_subcarriers;
@@ -153,11 +175,13 @@ void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology&
   float* h_re = reinterpret_cast<float*>(work.data() + mr * w);
   float* h_im = h_re + mr * w;
   std::fill_n(h_re, 2 * mr * w, 0.0f);
-  for (int i : numerology.used_subcarriers) {
-    const float* tone = reinterpret_cast<const float*>(csi.data() + static_cast<std::size_t>(i) * mr * mt + static_cast<std::size_t>(tx));
-    for (std::size_t n = 0; n < mr; ++n) {
-      h_re[n * w + static_cast<std::size_t>(i)] = tone[2 * n * mt];
-      h_im[n * w + static_cast<std::size_t>(i)] = tone[2 * n * mt + 1];
+  const float* values = reinterpret_cast<const float*>(csi.data()) + 2 * static_cast<std::size_t>(tx);
+  for (std::size_t n = 0; n < mr; ++n) {
+    const float* antenna = values + 2 * n * mt;
+    for (int i : numerology.used_subcarriers) {
+      const std::size_t at = static_cast<std::size_t>(i);
+      h_re[n * w + at] = antenna[2 * at * mr * mt];
+      h_im[n * w + at] = antenna[2 * at * mr * mt + 1];
     }
   }
   // q[kappa][s] = sum_n h[n][s] conj(h[n + kappa][s]), the real and imaginary parts summed
@@ -167,17 +191,9 @@ void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology&
   for (std::size_t kappa = 0; kappa < mr; ++kappa) {
     std::fill_n(sum_re, 2 * w, 0.0f);
     for (std::size_t n = 0; n + kappa < mr; ++n) {
-      const float* ar = h_re + n * w;
-      const float* ai = h_im + n * w;
-      const float* br = h_re + (n + kappa) * w;
-      const float* bi = h_im + (n + kappa) * w;
-      for (std::size_t s = 0; s < w; ++s) {
-        sum_re[s] += ar[s] * br[s] + ai[s] * bi[s];
-        sum_im[s] += ai[s] * br[s] - ar[s] * bi[s];
-      }
+      add_conjugate_products(h_re + n * w, h_im + n * w, h_re + (n + kappa) * w, h_im + (n + kappa) * w, w, sum_re, sum_im);
     }
-    cf32* qk = q.data() + kappa * w;
-    for (std::size_t s = 0; s < w; ++s) qk[s] = cf32(sum_re[s], sum_im[s]);
+    interleave(sum_re, sum_im, w, q.data() + kappa * w);
   }
   // R[kappa, tau] = sum_s q[s] e^{+j 2 pi s tau / W} = (-1)^tau IDFT(q_centred)[tau mod W].
   dft.transform_1d(q, q, w, dsp::dft_direction::inverse);

@@ -2,18 +2,46 @@
 #include "csipos/features/feature_vector.h"
 
 #include "csipos/core/check.h"
+#include "csipos/core/vector_clones.h"
 
 #include <cmath>
 #include <numbers>
 
 namespace csipos::features {
 
+namespace {
+
+CSIPOS_VECTOR_CLONES void deinterleave(const float* values, std::size_t n, float* re, float* im) {
+  for (std::size_t i = 0; i < n; ++i) {
+    re[i] = values[2 * i];
+    im[i] = values[2 * i + 1];
+  }
+}
+
+CSIPOS_VECTOR_CLONES double sum_of_squares(const float* v, std::size_t n) {
+  // Eight partial sums: a single running sum is latency-bound (no reassociation without
+  // -ffast-math) and the fixed split keeps the result deterministic.
+  constexpr std::size_t ways = 8;
+  double partial[ways] = {};
+  std::size_t i = 0;
+  for (; i + ways <= n; i += ways) {
+    for (std::size_t k = 0; k < ways; ++k) partial[k] += static_cast<double>(v[i + k]) * v[i + k];
+  }
+  for (; i < n; ++i) partial[0] += static_cast<double>(v[i]) * v[i];
+  double sum = 0.0;
+  for (double p : partial) sum += p;
+  return sum;
+}
+
+CSIPOS_VECTOR_CLONES void scale(float* v, std::size_t n, float factor) {
+  for (std::size_t i = 0; i < n; ++i) v[i] *= factor;
+}
+
+}  // namespace
+
 void stack_real_imag(std::span<const cf32> r, std::span<float> out) {
   CSIPOS_CHECK_EQ(out.size(), 2 * r.size());
-  for (std::size_t i = 0; i < r.size(); ++i) {
-    out[i] = r[i].real();
-    out[r.size() + i] = r[i].imag();
-  }
+  deinterleave(reinterpret_cast<const float*>(r.data()), r.size(), out.data(), out.data() + r.size());
 }
 
 std::size_t compact_size(std::size_t num_blocks, int rows, int cols) {
@@ -50,20 +78,9 @@ void stack_compact(std::span<const cf32> r, std::size_t num_blocks, int rows, in
 }
 
 bool normalise(std::span<float> v) {
-  // Eight partial sums: a single running sum is latency-bound (no reassociation without
-  // -ffast-math) and the fixed split keeps the result deterministic.
-  constexpr std::size_t ways = 8;
-  double partial[ways] = {};
-  std::size_t i = 0;
-  for (; i + ways <= v.size(); i += ways) {
-    for (std::size_t k = 0; k < ways; ++k) partial[k] += static_cast<double>(v[i + k]) * v[i + k];
-  }
-  for (; i < v.size(); ++i) partial[0] += static_cast<double>(v[i]) * v[i];
-  double sum = 0.0;
-  for (double p : partial) sum += p;
+  const double sum = sum_of_squares(v.data(), v.size());
   if (!(sum > 0.0) || !std::isfinite(sum)) return false;
-  const float scale = static_cast<float>(1.0 / std::sqrt(sum));
-  for (float& x : v) x *= scale;
+  scale(v.data(), v.size(), static_cast<float>(1.0 / std::sqrt(sum)));
   return true;
 }
 
