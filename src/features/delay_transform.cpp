@@ -51,20 +51,21 @@ void delay_transform::apply(std::span<const cf32> csi, std::size_t num_samples, 
   };
 
   if (method_ == delay_method::ls) {
-    // A[(b, p), j] = csi[b, Omega_j, p]; T = A pinv^T, one cgemm for the batch.
+    // A[(b, tx, rx), j] = csi[b, Omega_j, rx, tx]; taps = A pinv^T, one cgemm for the batch that
+    // writes the taps in place: A's rows are already in the taps' order.
     const std::size_t num_used = used.size();
-    work.resize(rows * num_used + rows * c);
+    work.resize(rows * num_used);
     const std::span<cf32> a(work.data(), rows * num_used);
-    const std::span<cf32> t(work.data() + rows * num_used, rows * c);
+    // Row by row of A: its stores run along the row, its loads (one sample's 16 KB) hit L1.
     for (std::size_t b = 0; b < num_samples; ++b) {
       const cf32* sample = csi.data() + b * w * pairs;
-      for (std::size_t j = 0; j < num_used; ++j) {
-        const cf32* tone = sample + static_cast<std::size_t>(used[j]) * pairs;
-        for (std::size_t p = 0; p < pairs; ++p) a[(b * pairs + p) * num_used + j] = tone[p];
+      for (std::size_t p = 0; p < pairs; ++p) {
+        const std::size_t rx = p / num_tx, tx = p % num_tx;
+        cf32* row = a.data() + ((b * num_tx + tx) * num_rx + rx) * num_used;
+        for (std::size_t j = 0; j < num_used; ++j) row[j] = sample[static_cast<std::size_t>(used[j]) * pairs + p];
       }
     }
-    dsp::gemm_cf32(rows, c, num_used, a, pinv_, /*b_transposed=*/true, t);
-    scatter(t, c, [](const cf32* row, std::size_t k) { return row[k]; });
+    dsp::gemm_cf32(rows, c, num_used, a, pinv_, /*b_transposed=*/true, taps);
     return;
   }
 
