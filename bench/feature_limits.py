@@ -36,8 +36,10 @@ def seconds_per_sample(kernel, medians):
     # antennas' real power spectra. (Transforming each TX's padded array twice: 204,800 FLOPs.)
     acf = 8 * 5 * 128 * 7 / fft128 + 256 * 5 * 8 * 3 / fft8 + 5 * 1024 * 10 / fft2
     ifft = 8 * 5 * 256 * 8 / fft1                  # one 256-point IFFT per antenna pair
-    lags = 16 * 256 * 2 * 8 / gemm                 # autocorr-freq: 16 (RX, RX') products per tone and TX
-    lag_ifft = 16 * 5 * 256 * 8 / fft1             # ... then 2 MR lag rows per TX through a 256-point IFFT
+    # autocorr-freq: the lags 0..MR-1 only (the negative ones are their conjugates): 10 (RX, RX')
+    # products per tone and TX, then MR lag rows per TX through a 256-point IFFT
+    lags = 10 * 256 * 2 * 8 / gemm
+    lag_ifft = 8 * 5 * 256 * 8 / fft1
     moved = (256 * 8 * 8 + 4 * KERNELS[kernel]) / copy
     return moved + {
         "autocorr_ls": ls + acf,

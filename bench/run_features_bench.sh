@@ -55,8 +55,7 @@ for t in ["autocorr_ls", "autocorr_ifft", "autocorr_freq", "beamspace_ls"]:
           f"{100 * c2 / lim:.0f} % | {100 * p[best] / lim:.0f} % |")
 print("\nThe limit adds each stage's time at its own measured rate (bench/feature_limits.py); the peer's "
       "figure is its best of 1 and 2 threads. The limit is that of the algorithm csipos runs (its stages and their FLOPs, "
-      "the autocorrelation's without the zero padding's redundant FFT work: features/autocorrelation.h). "
-      "autocorr_freq is the one near 30 % of its limit (25-34 % across runs on this VM): its per-tone lag products "
-      "and the gathers around its IFFTs are scalar, and the Hermitian symmetry of its lags (R[-k, -t] = conj R[k, t]: "
-      "half the products and half the IFFTs) is not used yet; it is 3-4x its peer.")
+      "the autocorrelation's without the zero padding's redundant FFT work, autocorr-freq's lags 0..MR-1 only, the negative "
+      "ones being their conjugates: features/autocorrelation.h). The rates move between runs on this VM (the cgemm rate "
+      "by up to 1.7x), and with them the limits; the ratios to the peer are measured side by side.")
 PY

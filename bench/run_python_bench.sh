@@ -11,7 +11,7 @@ build=${1:-$here/../build}
 runs=${RUNS:-5}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-[[ -f $(ls "$build"/python/csipos*.so 2>/dev/null | head -1) ]] || { echo "run_python_bench.sh: no Python module in $build/python (pybind11-dev missing?)" >&2; exit 1; }
+[[ -f $(ls "$build"/python/csipos/_core*.so 2>/dev/null | head -1) ]] || { echo "run_python_bench.sh: no Python module in $build/python (pybind11-dev missing?)" >&2; exit 1; }
 export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
 for ((i = 0; i < runs; i++)); do  # interleaved, so a noisy minute hits all three alike
   "$build/bench/bench_features" --benchmark_filter='bm_extract/.*/2/' --benchmark_format=json 2>/dev/null >> "$work/kernel.jsonl"
