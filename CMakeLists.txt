@@ -64,11 +64,12 @@ endif()
 add_library(csipos_hdf5 INTERFACE)
 add_library(csipos::hdf5 ALIAS csipos_hdf5)
 if(CSIPOS_STATIC_HDF5)
-  find_library(CSIPOS_HDF5_SHARED_C NAMES libhdf5_serial.so libhdf5.so)
-  find_library(CSIPOS_HDF5_SHARED_CXX NAMES libhdf5_serial_cpp.so libhdf5_cpp.so)
-  set(shared "$<BOOL:$<TARGET_PROPERTY:CSIPOS_SHARED_HDF5>>")
-  target_link_libraries(csipos_hdf5 INTERFACE "$<${shared}:${CSIPOS_HDF5_SHARED_CXX}>" "$<${shared}:${CSIPOS_HDF5_SHARED_C}>"
-                        "$<$<NOT:${shared}>:hdf5::hdf5_cpp>" "$<$<NOT:${shared}>:hdf5::hdf5>")
+  find_library(CSIPOS_HDF5_SHARED_C NAMES libhdf5_serial.so libhdf5.so REQUIRED)
+  find_library(CSIPOS_HDF5_SHARED_CXX NAMES libhdf5_serial_cpp.so libhdf5_cpp.so REQUIRED)
+  set(csipos_wants_shared_hdf5 "$<BOOL:$<TARGET_PROPERTY:CSIPOS_SHARED_HDF5>>")
+  target_link_libraries(csipos_hdf5 INTERFACE
+                        "$<${csipos_wants_shared_hdf5}:${CSIPOS_HDF5_SHARED_CXX}>" "$<${csipos_wants_shared_hdf5}:${CSIPOS_HDF5_SHARED_C}>"
+                        "$<$<NOT:${csipos_wants_shared_hdf5}>:hdf5::hdf5_cpp>" "$<$<NOT:${csipos_wants_shared_hdf5}>:hdf5::hdf5>")
 else()
   target_link_libraries(csipos_hdf5 INTERFACE hdf5::hdf5_cpp hdf5::hdf5)
 endif()

@@ -9,11 +9,13 @@ find_path(OPENBLAS_INCLUDE_DIR cblas.h PATHS /usr/include/x86_64-linux-gnu/openb
 find_library(OPENBLAS_LIBRARY openblas REQUIRED)
 
 find_package(OpenMP REQUIRED)
+# FFTW's thread-safe planner (fftwf_make_planner_thread_safe) lives in its threads library.
+find_library(FFTW3F_THREADS_LIBRARY fftw3f_threads REQUIRED)
 csipos_add_module(dsp
   SOURCES dsp/dft_fftw.cpp dsp/dft_reference.cpp dsp/complex_matrix.cpp dsp/snr_estimate.cpp
           dsp/gemm.cpp dsp/partial_dft_inverse.cpp
   DEPS csipos::core
-  PRIVATE_DEPS PkgConfig::FFTW3F Eigen3::Eigen ${OPENBLAS_LIBRARY} OpenMP::OpenMP_CXX)
+  PRIVATE_DEPS ${FFTW3F_THREADS_LIBRARY} PkgConfig::FFTW3F Eigen3::Eigen ${OPENBLAS_LIBRARY} OpenMP::OpenMP_CXX)
 target_include_directories(csipos_dsp PRIVATE ${OPENBLAS_INCLUDE_DIR})
 
 add_subdirectory(io)

@@ -5,7 +5,7 @@ Datasets (Dataset, write_dataset), the simulator (simulate), the capture decoder
 import_intel5300, import_esp32), the features (features), grids and targets (Grid, targets), the
 fusion rules (fuse) and the metrics (errors, summary) come from csipos._core. Trained networks
 (Model, Locator) come from csipos._model, which links LibTorch to read checkpoints: it is loaded
-the first time either name is used (about a second), so the rest imports without it.
+the first time either name is used (about half a second), so the rest imports without it.
 See docs/python.md.
 """
 from ._core import *  # noqa: F401,F403

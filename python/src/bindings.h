@@ -3,7 +3,10 @@
 // adding its functions to the module.
 #pragma once
 
+#include "csipos/core/error.h"
+#include "csipos/fusion/linear_fusion.h"
 #include "csipos/io/dataset.h"
+#include "csipos/io/fusion_weights_file.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -18,6 +21,26 @@
 
 namespace csipos::python {
 
+/// csipos::error reaches Python as ValueError with the library's one-line message (each
+/// extension module registers it for its own copy of the type).
+inline void register_error_translator() {
+  pybind11::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const error& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    }
+  });
+}
+
+/// NN fusion's trained layer from the file `csipos fuse --method nn --save-weights` writes: the
+/// file's contents (slots, grid, ...; its weights moved into the layer) and the layer.
+inline std::pair<io::fusion_weights_file, fusion::linear_fusion> read_nn_layer(const std::string& path) {
+  auto w = io::read_fusion_weights_file(path);
+  auto layer = fusion::linear_fusion::from_weights(std::move(w.weights), w.num_dims, w.slots.size(), w.num_grid_points());
+  return {std::move(w), std::move(layer)};
+}
+
 /// Small float64 inputs (moments, positions, grids): converted when given otherwise.
 using f64_array = pybind11::array_t<double, pybind11::array::c_style | pybind11::array::forcecast>;
 
@@ -29,8 +52,14 @@ inline std::string shape_text(const pybind11::array& a) { return fmt::format("{}
 /// copied silently: TypeError "<name>: must be a C-contiguous <dtype> array <what>, got dtype
 /// ... (not contiguous); np.ascontiguousarray(<name>, np.<dtype>) makes one".
 template <typename T>
-pybind11::array_t<T, pybind11::array::c_style> exact_array(const pybind11::array& a, const char* name, const char* what) {
+pybind11::array_t<T, pybind11::array::c_style> exact_array(const pybind11::handle& value, const char* name, const char* what) {
   using exact = pybind11::array_t<T, pybind11::array::c_style>;
+  if (!pybind11::isinstance<pybind11::array>(value)) {
+    const auto want = std::string(pybind11::str(pybind11::dtype::of<T>()));
+    throw pybind11::type_error(fmt::format("{}: must be a C-contiguous {} array {}, got {}; np.ascontiguousarray({}, np.{}) makes one", name, want,
+                                           what, std::string(pybind11::str(value.get_type().attr("__name__"))), name, want));
+  }
+  const auto a = pybind11::reinterpret_borrow<pybind11::array>(value);
   if (!pybind11::isinstance<exact>(a) || !(a.flags() & pybind11::array::c_style)) {
     const auto want = std::string(pybind11::str(pybind11::dtype::of<T>()));
     throw pybind11::type_error(fmt::format("{}: must be a C-contiguous {} array {}, got dtype {} ({}); np.ascontiguousarray({}, np.{}) makes one",
@@ -69,8 +98,9 @@ struct row_arrays {
 };
 /// Checks `rows` against `header` and sets its has_time / has_valid to what the rows hold.
 row_arrays row_arrays_of(const pybind11::dict& rows, io::dataset_header& header, bool positions_required);
-/// Rows [first, first + count) of `a` into `chunk` (reallocated to `count` rows when its size
-/// differs); the GIL may be released meanwhile.
+/// Rows [first, first + count) of `a` into `chunk` (reallocated to `count` rows when its shape
+/// differs); with header.has_valid set and no valid flags in `a`, every row is heard (1). The
+/// GIL may be released meanwhile.
 void copy_rows(const row_arrays& a, const io::dataset_header& header, std::size_t first, std::size_t count, io::dataset_chunk& chunk);
 
 /// csipos.Dataset, csipos.write_dataset: dataset files to and from arrays (io/dataset.h).

@@ -10,11 +10,8 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
-#include <cstring>
 #include <memory>
 #include <optional>
-#include <set>
-#include <type_traits>
 
 namespace py = pybind11;
 
@@ -26,14 +23,18 @@ class dataset {
  public:
   explicit dataset(const std::string& path) : reader_(std::make_shared<io::dataset_reader>(path)) {}
 
-  const io::dataset_reader& reader() const {
+  const io::dataset_reader& reader() const { return *held(); }
+  // The reader, shared with the caller: a read that releases the GIL keeps it alive even if
+  // another thread closes the dataset meanwhile.
+  std::shared_ptr<const io::dataset_reader> held() const {
     if (!reader_) throw py::value_error("the dataset is closed");
-    return *reader_;
+    return reader_;
   }
   void close() { reader_.reset(); }
 
   py::dict read(std::size_t first, std::optional<std::size_t> count) const {
-    const auto& r = reader();
+    const auto keep = held();
+    const auto& r = *keep;
     if (first > r.num_samples()) {
       throw py::index_error(fmt::format("first = {}: the dataset has {} rows", first, r.num_samples()));
     }
@@ -46,7 +47,7 @@ class dataset {
   }
 
  private:
-  std::shared_ptr<io::dataset_reader> reader_;
+  std::shared_ptr<const io::dataset_reader> reader_;
 };
 
 // for first, rows in ds.chunks(4096): ... - the rows in order, one read per chunk.

@@ -34,16 +34,25 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   std::optional<f64_array> layer_grid;
   if (options.method == fusion::method::nn_fusion) {
     if (!weights) throw py::value_error("method 'nn' needs weights: the file csipos fuse --method nn --save-weights writes");
-    auto w = io::read_fusion_weights_file(*weights);
-    layer = fusion::linear_fusion::from_weights(std::move(w.weights), w.num_dims, w.slots.size(), w.num_grid_points());
+    auto [w, trained] = read_nn_layer(*weights);
+    layer = std::move(trained);
     layer_grid = f64_array({static_cast<py::ssize_t>(w.num_grid_points()), static_cast<py::ssize_t>(w.num_dims)});
     std::copy(w.grid_points.begin(), w.grid_points.end(), layer_grid->mutable_data());
     if (grid_points && !py::module_::import("numpy").attr("array_equal")(*grid_points, *layer_grid).cast<bool>()) {
       throw py::value_error(fmt::format("grid: differs from the grid of the NN fusion layer '{}' (leave grid out to use the layer's)", *weights));
     }
     grid_points = layer_grid;
+    // What the layer fixes, checked against it by name (the grid is the layer's, not an argument).
     if (means.ndim() == 3 && static_cast<std::size_t>(means.shape(1)) != layer->num_maps()) {
       throw py::value_error(fmt::format("means: the NN fusion layer '{}' fuses {} maps per sample, got B = {}", *weights, layer->num_maps(), means.shape(1)));
+    }
+    if (means.ndim() == 3 && means.shape(2) != w.num_dims) {
+      throw py::value_error(fmt::format("means: the NN fusion layer '{}' is {}-D, got D = {}", *weights, w.num_dims, means.shape(2)));
+    }
+    if (maps_in && py::isinstance<py::array>(*maps_in) && maps_in->ndim() == 3 &&
+        static_cast<std::size_t>(maps_in->shape(2)) != w.num_grid_points()) {
+      throw py::value_error(fmt::format("maps: the NN fusion layer '{}' takes maps of {} grid points, got K = {}", *weights, w.num_grid_points(),
+                                        maps_in->shape(2)));
     }
   } else if (weights) {
     throw py::value_error(fmt::format("weights is for method 'nn', not '{}'", method_name));

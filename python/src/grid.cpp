@@ -110,6 +110,9 @@ target area (with one, Grid.regular over the area); Grid(points): irregular, fro
         if (!shape.empty()) {
           const auto axes = static_cast<std::size_t>(d);
           if (shape.size() != axes || origin_m.size() != axes || spacing_m.size() != axes) throw py::value_error("shape, origin and spacing: one entry per axis");
+          std::size_t count = 1;
+          for (int k : shape) count *= static_cast<std::size_t>(std::max(k, 0));
+          if (count != g.size()) throw py::value_error(fmt::format("shape {}: {} points, the grid has {}", fmt::join(shape, " x "), count, g.size()));
           g.shape = std::move(shape);
           g.origin_m = std::move(origin_m);
           g.spacing_m = std::move(spacing_m);

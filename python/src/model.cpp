@@ -17,6 +17,7 @@
 #include <pybind11/stl.h>
 
 #include <map>
+#include <mutex>
 #include <memory>
 #include <optional>
 
@@ -108,9 +109,9 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
                  const std::string& precision_name, int threads) {
   if (threads < 1) throw py::value_error(fmt::format("threads = {}; must be >= 1", threads));
   const auto precision = nn::weight_precision_from_string(precision_name);
-  const auto& dense = h.dense_for(precision);
   if (features_in) {
     if (rows || header_dict) throw py::value_error("give either rows and header, or features, not both");
+    const auto& dense = h.dense_for(precision);
     const auto x = exact_array<float>(*features_in, "features", "[N, F]");
     if (x.ndim() != 2 || x.shape(1) != static_cast<py::ssize_t>(dense.num_features())) {
       throw py::value_error(fmt::format("features: must have shape (N, {}) (the model's features), got ({})", dense.num_features(), shape_text(x)));
@@ -134,7 +135,7 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
   config.threads = threads;
   model::locator one(std::vector<model_ptr>{h.m}, header, config);
   model::locator::estimates e;
-  {
+  if (chunk.num_samples > 0) {
     const py::gil_scoped_release unlocked;
     one.estimate(chunk, e, h.probmap());
   }
@@ -161,6 +162,9 @@ class locator_handle {
   locator_handle(const std::vector<model_handle>& models, const py::dict& header_dict, const std::string& method, double temperature,
                  const std::string& precision, int threads, std::optional<std::string> nn_weights)
       : header_(std::make_unique<io::dataset_header>(header_from_dict(header_dict))) {
+    // Rows may carry valid flags (rows["valid"]); the extractors read them when the header says
+    // so, and rows without them are all heard (locate() fills the flags with 1).
+    header_->has_valid = true;
     model::locator_config config;
     config.method = fusion::method_from_string(method);
     config.conflation.temperature = temperature;
@@ -181,11 +185,16 @@ class locator_handle {
 
   py::dict locate(const py::dict& rows) {
     auto header = *header_;
-    const auto chunk = chunk_of(rows, header);
-    const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(header.num_dims);
+    const auto a = row_arrays_of(rows, header, false);
+    header.has_valid = true;
+    io::dataset_chunk chunk;
+    const std::size_t n = a.n, d = static_cast<std::size_t>(header.num_dims);
     std::vector<double> x(n * d), v(n * d);
     {
       const py::gil_scoped_release unlocked;
+      // The locator reuses its buffers: one call at a time, whatever Python threads do.
+      const std::lock_guard one_at_a_time(mutex_);
+      copy_rows(a, header, 0, n, chunk);
       if (n > 0) locator_->locate(chunk, x, v);
     }
     py::dict r;
@@ -200,7 +209,7 @@ class locator_handle {
   // NN fusion's trained layer, its slots checked against the networks' order: map b of the
   // layer is network b's (its AP by name in the header, its TX antenna).
   fusion::linear_fusion nn_layer(const std::string& path, const std::vector<model_handle>& models) const {
-    auto w = io::read_fusion_weights_file(path);
+    auto [w, layer] = read_nn_layer(path);
     if (w.slots.size() != models.size()) {
       throw py::value_error(fmt::format("'{}': the NN fusion layer fuses {} maps, the Locator has {} networks", path, w.slots.size(), models.size()));
     }
@@ -215,11 +224,12 @@ class locator_handle {
                                           b, models[b].path, io::to_string(slot), b, path, io::to_string(w.slots[b])));
       }
     }
-    return fusion::linear_fusion::from_weights(std::move(w.weights), w.num_dims, w.slots.size(), w.num_grid_points());
+    return std::move(layer);
   }
 
   std::unique_ptr<io::dataset_header> header_;
   std::unique_ptr<model::locator> locator_;
+  std::mutex mutex_;
 };
 
 }  // namespace
@@ -230,13 +240,7 @@ using namespace csipos::python;
 
 PYBIND11_MODULE(_model, m) {
   m.doc() = "csipos._model: trained networks (csipos.Model, csipos.Locator); loads LibTorch";
-  py::register_exception_translator([](std::exception_ptr p) {
-    try {
-      if (p) std::rethrow_exception(p);
-    } catch (const csipos::error& e) {
-      PyErr_SetString(PyExc_ValueError, e.what());
-    }
-  });
+  register_error_translator();
 
   py::class_<model_handle>(m, "Model", R"(A trained positioning network (a `csipos train` checkpoint, docs/training.md).
 
@@ -296,5 +300,6 @@ model/locator.h does for a central processor.)")
       .def("locate", &locator_handle::locate, py::arg("rows"),
            R"(Positions of the rows (the dict csipos.Dataset.read gives: every AP's CSI):
 {"positions": [N, D] [m], "variance": [N, D] per-axis [m^2]}; NaN where a network could not use
-the row. The GIL is released; one thread at a time per Locator.)");
+the row, or whose valid flag (rows["valid"], per AP) says its AP did not hear it. The GIL is
+released; calls from several threads take turns (the locator reuses its buffers).)");
 }

@@ -11,13 +11,7 @@ namespace py = pybind11;
 PYBIND11_MODULE(_core, m) {
   m.doc() = "csipos: CSI-based indoor positioning with probability fusion - the C++ kernels on NumPy arrays";
   m.attr("__version__") = "0.1.0";
-  py::register_exception_translator([](std::exception_ptr p) {
-    try {
-      if (p) std::rethrow_exception(p);
-    } catch (const csipos::error& e) {
-      PyErr_SetString(PyExc_ValueError, e.what());
-    }
-  });
+  csipos::python::register_error_translator();
   csipos::python::add_features(m);
   csipos::python::add_grid(m);  // before fuse, whose docstrings name it
   csipos::python::add_fusion(m);

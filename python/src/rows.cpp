@@ -141,12 +141,12 @@ row_arrays row_arrays_of(const py::dict& rows, io::dataset_header& h, bool posit
   if (!rows.contains("csi")) throw py::value_error("rows: missing 'csi'");
   const auto csi = entry<py::sequence>(rows["csi"], "rows['csi']");
   if (csi.size() != h.aps.size()) {
-    throw py::value_error(fmt::format("rows['csi']: one array per AP, the header has {} APs, got {} arrays", h.aps.size(), csi.size()));
+    throw py::value_error(fmt::format("rows['csi']: one array per AP: the header has {} APs, the rows {}", h.aps.size(), csi.size()));
   }
   row_arrays a;
   for (std::size_t b = 0; b < h.aps.size(); ++b) {
     const auto name = fmt::format("rows['csi'][{}]", b);
-    a.csi.push_back(exact_array<cf32>(csi[b].cast<py::array>(), name.c_str(), "[N, W, MR, MT]"));
+    a.csi.push_back(exact_array<cf32>(csi[b], name.c_str(), "[N, W, MR, MT]"));
     if (b == 0) a.n = a.csi[0].ndim() == 4 ? static_cast<std::size_t>(a.csi[0].shape(0)) : 0;
     const std::vector<py::ssize_t> want{static_cast<py::ssize_t>(a.n), h.numerology.num_subcarriers, h.aps[b].num_rx, h.aps[b].num_tx};
     if (shape_of(a.csi.back()) != want) {
@@ -183,7 +183,9 @@ row_arrays row_arrays_of(const py::dict& rows, io::dataset_header& h, bool posit
 }
 
 void copy_rows(const row_arrays& a, const io::dataset_header& h, std::size_t first, std::size_t count, io::dataset_chunk& chunk) {
-  if (chunk.num_samples != count) chunk = io::make_chunk(h, count);
+  if (chunk.num_samples != count || chunk.csi.size() != h.aps.size() || chunk.valid.size() != (h.has_valid ? h.aps.size() : 0)) {
+    chunk = io::make_chunk(h, count);
+  }
   const auto d = static_cast<std::size_t>(h.num_dims);
   if (a.positions) std::copy_n(a.positions->data() + first * d, count * d, chunk.positions.begin());
   if (a.time_s) std::copy_n(a.time_s->data() + first, count, chunk.time_s.begin());
@@ -191,7 +193,7 @@ void copy_rows(const row_arrays& a, const io::dataset_header& h, std::size_t fir
     const std::size_t row = static_cast<std::size_t>(h.numerology.num_subcarriers) * static_cast<std::size_t>(h.aps[b].num_rx) *
                             static_cast<std::size_t>(h.aps[b].num_tx);
     std::copy_n(a.csi[b].data() + first * row, count * row, chunk.csi[b].begin());
-    if (h.has_valid) std::copy_n(a.valid[b].data() + first, count, chunk.valid[b].begin());
+    if (h.has_valid && !a.valid.empty()) std::copy_n(a.valid[b].data() + first, count, chunk.valid[b].begin());
   }
 }
 

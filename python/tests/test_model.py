@@ -6,6 +6,7 @@ import importlib.util
 import os
 import subprocess
 import sys
+import threading
 
 import h5py
 import numpy as np
@@ -95,6 +96,28 @@ def test_locator_equals_csipos_fuse(trained, tmp_path):
             assert np.abs(got["positions"][src] - f["positions_est"][:]).max() < TOL_M, method
 
 
+def test_locator_honours_valid_flags_and_takes_turns_across_threads(trained):
+    """Rows an AP did not hear (rows["valid"]) give NaN, the others the same positions; two
+    threads calling one Locator get what one thread gets."""
+    ds = csipos.Dataset(str(trained / "mp/test.h5"))
+    rows = ds.read()
+    loc = csipos.Locator([csipos.Model.load(str(trained / f"ap{b}.ckpt")) for b in (0, 1)], ds.header, method="prob")
+    everything = loc.locate(rows)["positions"]
+    heard = np.ones(len(rows["positions"]), bool)
+    heard[[3, 17]] = False
+    got = loc.locate(dict(rows, valid=[np.ones_like(heard), heard]))["positions"]
+    assert np.isnan(got[[3, 17]]).all() and np.array_equal(np.delete(got, [3, 17], 0), np.delete(everything, [3, 17], 0))
+    results = [None] * 4
+    def run(k):
+        results[k] = loc.locate(rows)["positions"]
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert all(np.array_equal(r, everything) for r in results)
+
+
 def test_fuse_nn_from_python_equals_csipos_fuse(trained):
     maps, means = [], []
     for b in (0, 1):
@@ -107,6 +130,8 @@ def test_fuse_nn_from_python_equals_csipos_fuse(trained):
         csipos.fuse("nn", np.stack(means, 1), maps=np.ascontiguousarray(np.stack(maps, 1)))
     with pytest.raises(ValueError, match="fuses 2 maps per sample, got B = 1"):
         csipos.fuse("nn", means[0][:, None], maps=np.ascontiguousarray(maps[0][:, None]), weights=str(trained / "nn.h5"))
+    with pytest.raises(ValueError, match="takes maps of 36 grid points, got K = 35"):
+        csipos.fuse("nn", np.stack(means, 1), maps=np.ascontiguousarray(np.stack(maps, 1)[:, :, :35]), weights=str(trained / "nn.h5"))
 
 
 def test_errors_name_what_is_wrong(trained):
@@ -125,8 +150,10 @@ def test_errors_name_what_is_wrong(trained):
     with pytest.raises(ValueError, match="needs nn_weights"):
         csipos.Locator([m0, m1], ds.header, method="nn")
     one_ap = dict(ds.header, aps=ds.header["aps"][:1])
-    with pytest.raises(ValueError, match="AP"):
+    with pytest.raises(ValueError, match="AP 1 does not exist: 'the locator's input' has APs 0..0"):
         csipos.Locator([m0, m1], one_ap)
+    with pytest.raises(ValueError, match=r"positions are 2-D, the data's 3-D"):
+        csipos.Locator([m0, m1], dict(ds.header, num_dims=3))
 
 
 def test_import_csipos_leaves_libtorch_unloaded():

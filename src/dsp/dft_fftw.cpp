@@ -24,6 +24,15 @@ std::mutex& fftw_planner_mutex() {
   return m;
 }
 
+// FFTW's own planner lock (libfftw3f_threads), once per process: a process can hold more than
+// one copy of this file - the Python package's two extension modules each link csipos_dsp, with
+// their symbols hidden - and each copy's mutex above guards only its own callers, while the
+// FFTW library they plan with is one.
+void make_fftw_planner_thread_safe() {
+  static std::once_flag once;
+  std::call_once(once, [] { fftwf_make_planner_thread_safe(); });
+}
+
 struct plan_key {
   std::vector<int> dims;
   int batch;
@@ -95,6 +104,9 @@ class dft_fftw final : public dft {
 
 }  // namespace
 
-std::unique_ptr<dft> make_dft_fftw() { return std::make_unique<dft_fftw>(); }
+std::unique_ptr<dft> make_dft_fftw() {
+  make_fftw_planner_thread_safe();
+  return std::make_unique<dft_fftw>();
+}
 
 }  // namespace csipos::dsp

@@ -84,6 +84,11 @@ locator::locator(std::vector<std::shared_ptr<const trained_model>> models, const
     if (features != n->model->model.num_features()) {
       raise("locator: a network expects {} features, the data gives {}", n->model->model.num_features(), features);
     }
+    const bool probmap = spec.network.output == nn::output_kind::probmap;
+    const auto dims = probmap ? static_cast<std::size_t>(n->model->grid.num_dims) : n->model->model.num_outputs();
+    if (dims != static_cast<std::size_t>(header.num_dims)) {
+      raise("locator: a network's positions are {}-D, the data's {}-D", dims, header.num_dims);
+    }
     n->dense = n->model->model.to_dense(config.precision);
     nets_.push_back(std::move(n));
   }

@@ -115,10 +115,13 @@ for c in pubs.values():
     c.loop_stop(); c.disconnect()
 PY
 start_service() {  # extra options...; waits until it listens
+  # The last run's log goes first: its "listening on" would otherwise pass the wait below before
+  # the new service's redirection has emptied the file.
+  rm -f "$work/service.txt"
   "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" \
     --aps AP1 AP2 --wait 2 --idle-exit 3 "$@" 2> "$work/service.txt" &
   service=$!
-  for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/service.txt" && break; sleep 0.1; done  # 30 s: CI runs tests side by side
+  for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/service.txt" 2>/dev/null && break; sleep 0.1; done  # 30 s: CI runs tests side by side
   grep -q "listening on" "$work/service.txt" || fail "service did not start: $(cat "$work/service.txt")"
 }
 start_service --no-track --positions-out "$work/positions.jsonl"
