@@ -29,11 +29,25 @@ namespace {
 using model_ptr = std::shared_ptr<const model::trained_model>;
 
 // csipos.Model: one checkpoint, shared (read-only) with the Locators made from it.
+// The one-network locator Model.predict runs on rows, kept for the next call with the same
+// header and options: building one (the LS operator, FFT plans, the folded weights) costs
+// milliseconds, a notebook's loop may call predict packet by packet.
+struct predict_locator {
+  py::object header_dict;                     // compared with the next call's (Python ==)
+  nn::weight_precision precision{};
+  int threads = 0;
+  std::unique_ptr<io::dataset_header> header;  // the locator's extractors point at it
+  std::unique_ptr<model::locator> locator;
+  std::mutex mutex;                            // it reuses its buffers: one call at a time
+};
+
 struct model_handle {
   model_ptr m;
   std::string path;
   // The inference form per weight precision, made on first use.
   mutable std::map<nn::weight_precision, std::shared_ptr<const nn::dense_network>> dense;
+  // Read and replaced with the GIL held; a call keeps its own reference while it runs.
+  mutable std::shared_ptr<predict_locator> last_predict;
 
   const nn::dense_network& dense_for(nn::weight_precision p) const {
     auto& d = dense[p];
@@ -68,15 +82,6 @@ py::dict report_dict(const model::trained_model& m) {
   r["num_train"] = m.report.num_train;
   r["num_validation"] = m.report.num_validation;
   return r;
-}
-
-// The rows dict as one chunk shaped for `header` (copied: the library's chunk owns its rows).
-io::dataset_chunk chunk_of(const py::dict& rows, io::dataset_header& header) {
-  const auto a = row_arrays_of(rows, header, false);
-  io::dataset_chunk chunk;
-  const py::gil_scoped_release unlocked;
-  copy_rows(a, header, 0, a.n, chunk);
-  return chunk;
 }
 
 // A model's outputs [n, K or D] as the prediction's arrays: PMFs with their moments, or
@@ -127,17 +132,31 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
   }
   if (!rows || !header_dict) throw py::value_error("give rows (as csipos.Dataset.read returns them) and their header, or features [N, F]");
   auto header = header_from_dict(*header_dict);
-  const auto chunk = chunk_of(*rows, header);
-  // A one-network locator: the features and the inference form the deployed locator runs.
-  model::locator_config config;
-  config.method = fusion::method::averaging;
-  config.precision = precision;
-  config.threads = threads;
-  model::locator one(std::vector<model_ptr>{h.m}, header, config);
+  const auto a = row_arrays_of(*rows, header, false);
+  // The locator reads valid flags whenever the header says so; rows without them are all heard.
+  header.has_valid = true;
+  auto one = h.last_predict;
+  if (!one || one->precision != precision || one->threads != threads || !one->header_dict.equal(*header_dict)) {
+    // A one-network locator: the features and the inference form the deployed locator runs.
+    one = std::make_shared<predict_locator>();
+    one->header_dict = py::module_::import("copy").attr("deepcopy")(*header_dict);
+    one->precision = precision;
+    one->threads = threads;
+    one->header = std::make_unique<io::dataset_header>(header);
+    model::locator_config config;
+    config.method = fusion::method::averaging;
+    config.precision = precision;
+    config.threads = threads;
+    one->locator = std::make_unique<model::locator>(std::vector<model_ptr>{h.m}, *one->header, config);
+    h.last_predict = one;
+  }
+  io::dataset_chunk chunk;
   model::locator::estimates e;
-  if (chunk.num_samples > 0) {
+  {
     const py::gil_scoped_release unlocked;
-    one.estimate(chunk, e, h.probmap());
+    const std::lock_guard one_at_a_time(one->mutex);
+    copy_rows(a, header, 0, a.n, chunk);
+    if (chunk.num_samples > 0) one->locator->estimate(chunk, e, h.probmap());
   }
   const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(header.num_dims);
   py::dict r;
@@ -256,7 +275,7 @@ or "coords"; m.grid: its csipos.Grid (probmap models; None otherwise); m.num_fea
               const py::gil_scoped_release unlocked;
               loaded = csipos::model::load_model(path);
             }
-            return model_handle{std::make_shared<const csipos::model::trained_model>(std::move(*loaded)), path, {}};
+            return model_handle{std::make_shared<const csipos::model::trained_model>(std::move(*loaded)), path, {}, {}};
           },
           py::arg("path"), "Reads a checkpoint written by `csipos train`; ValueError naming the file when it is not one.")
       .def_property_readonly("path", [](const model_handle& h) { return h.path; })

@@ -67,6 +67,16 @@ def test_predict_equals_csipos_predict(trained):
         # Half-precision weights: the same estimates to within a few millimetres.
         half = m.predict(rows, ds.header, precision="f16", threads=2)
         assert np.nanmax(np.abs(half["positions"] - got["positions"])) < 5e-3
+        # Packet by packet (the locator kept between calls), the same as the batch to rounding, and after
+        # the f16 call in between the f32 weights again.
+        for i in (0, 9, 39):
+            one = m.predict({"csi": [c[i:i + 1] for c in rows["csi"]]}, ds.header)
+            assert np.abs(one["positions"][0] - got["positions"][i]).max() < 1e-6, i  # batch 1 runs gemv, a batch sgemm
+        # Rows flagged unheard at this network's AP are not usable.
+        heard = np.ones(40, bool)
+        heard[5] = False
+        flagged = m.predict(dict(rows, valid=[heard, heard]), ds.header)
+        assert not flagged["usable"][5] and np.isnan(flagged["positions"][5]).all() and flagged["usable"].sum() == got["usable"].sum() - 1
 
 
 def test_a_coordinate_network(trained):
