@@ -20,7 +20,7 @@ def rates(medians):
 
 
 def short_fft_rates(medians):
-    """FLOP/s of the autocorrelation's batched 128-point delay rows and 8-point antenna columns."""
+    """FLOP/s of the autocorrelation's batched 128-point delay rows and of 8-point transforms."""
     best = medians.get("max", medians)
     return (best["bm_fft_rate/1/128/2/8/real_time"]["GFLOP/s"] * 1e9,
             best["bm_fft_rate/1/8/2/256/real_time"]["GFLOP/s"] * 1e9)
@@ -32,9 +32,10 @@ def seconds_per_sample(kernel, medians):
     fft128, fft8 = short_fft_rates(medians)
     ls = 8 * 8 * 64 * 242 / gemm                   # LS delay transform: [8 x 242] x [242 x 64] complex
     # autocorr (features/autocorrelation.h): per packet, 8 (TX, RX) delay rows through a 128-point
-    # FFT, 2 x 128 antenna columns through an 8-point FFT, then one 8 x 128 2-D FFT for both TX
-    # antennas' real power spectra. (Transforming each TX's padded array twice: 204,800 FLOPs.)
-    acf = 8 * 5 * 128 * 7 / fft128 + 256 * 5 * 8 * 3 / fft8 + 5 * 1024 * 10 / fft2
+    # FFT; the antenna axis's 8-point DFT of 4 nonzero inputs as sums along the rows (2 TX x 8
+    # outputs x 4 inputs x 128 delays, 8 FLOPs each, at the cgemm rate as the vector rate); then one
+    # 8 x 128 2-D FFT for both TX antennas' real power spectra.
+    acf = 8 * 5 * 128 * 7 / fft128 + 2 * 8 * 4 * 128 * 8 / gemm + 5 * 1024 * 10 / fft2
     ifft = 8 * 5 * 256 * 8 / fft1                  # one 256-point IFFT per antenna pair
     # autocorr-freq: the lags 0..MR-1 only (the negative ones are their conjugates): 10 (RX, RX')
     # products per tone and TX, then MR lag rows per TX through a 256-point IFFT

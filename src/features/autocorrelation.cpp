@@ -7,8 +7,45 @@
 
 #include <algorithm>
 #include <complex>
+#include <numbers>
 
 namespace csipos::features {
+
+namespace {
+
+// acc += w y for a row y of n complex values (interleaved), acc split in real and imaginary parts.
+CSIPOS_VECTOR_CLONES void add_scaled_row(const float* y, float w_re, float w_im, std::size_t n, float* acc_re, float* acc_im) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const float a = y[2 * k], b = y[2 * k + 1];
+    acc_re[k] += a * w_re - b * w_im;
+    acc_im[k] += a * w_im + b * w_re;
+  }
+}
+
+// out[2 k] = (re[k]^2 + im[k]^2) scale: every other float, the real or imaginary parts of a
+// complex row.
+CSIPOS_VECTOR_CLONES void store_power(const float* re, const float* im, std::size_t n, float scale, float* out) {
+  for (std::size_t k = 0; k < n; ++k) out[2 * k] = (re[k] * re[k] + im[k] * im[k]) * scale;
+}
+
+// sum[s] += a[s] conj(b[s]) for s < n, on split real and imaginary parts.
+CSIPOS_VECTOR_CLONES void add_conjugate_products(const float* a_re, const float* a_im, const float* b_re, const float* b_im, std::size_t n,
+                                                 float* sum_re, float* sum_im) {
+  for (std::size_t s = 0; s < n; ++s) {
+    sum_re[s] += a_re[s] * b_re[s] + a_im[s] * b_im[s];
+    sum_im[s] += a_im[s] * b_re[s] - a_re[s] * b_im[s];
+  }
+}
+
+CSIPOS_VECTOR_CLONES void interleave(const float* re, const float* im, std::size_t n, cf32* out) {
+  float* o = reinterpret_cast<float*>(out);
+  for (std::size_t s = 0; s < n; ++s) {
+    o[2 * s] = re[s];
+    o[2 * s + 1] = im[s];
+  }
+}
+
+}  // namespace
 
 void autocorrelation_direct(std::span<const cf32> taps, int num_rx, int num_taps,
                             std::span<cf32> out) {
@@ -35,6 +72,9 @@ void autocorrelation_direct(std::span<const cf32> taps, int num_rx, int num_taps
 autocorrelation_fft::autocorrelation_fft(int num_tx, int num_rx, int num_taps)
     : num_tx_(num_tx), num_rx_(num_rx), num_taps_(num_taps) {
   CSIPOS_CHECK(num_tx >= 1 && num_rx >= 1 && num_taps >= 1);
+  // w^j = e^{-j 2 pi j / 2MR}, j = 0..2MR-1, computed in double.
+  const int rows = 2 * num_rx;
+  for (int j = 0; j < rows; ++j) twiddles_.push_back(cf32(std::polar(1.0, -2.0 * std::numbers::pi * j / rows)));
 }
 
 std::size_t autocorrelation_fft::work_size() const {
@@ -73,29 +113,25 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
     const float energy = (e[0] + e[1]) + (e[2] + e[3]);
     return energy > 0 ? 1.0f / energy : 1.0f;
   };
-  // Antenna axis: each TX antenna's rows transposed to [2C, 2MR] (rows MR..2MR-1 of P are the
-  // zero padding), transformed in one batch of length-2MR FFTs, and the power |X|^2 scaled, TX
-  // antenna m's into the real part of pair m / 2 and m + 1's into its imaginary part.
-  for (std::size_t m = 0; m < mt; ++m) {
-    const cf32* ym = y.data() + m * mr * cols;
-    cf32* tm = t.data() + m * cols * rows;
-    for (std::size_t k = 0; k < cols; ++k) {
-      for (std::size_t r = 0; r < mr; ++r) tm[k * rows + r] = ym[r * cols + k];
-      std::fill_n(tm + k * rows + mr, mr, cf32(0.0f));
-    }
-  }
-  dft.transform_1d(t, t, rows, dsp::dft_direction::forward);
+  // Antenna axis: the 2MR-point DFT of each delay column, whose rows MR..2MR-1 are 0, as sums
+  // along the rows - X_m[kappa, k] = sum_{r < MR} w^(kappa r) Y_m[r, k], w = e^{-j 2 pi / 2MR} -
+  // then the power |X|^2 scaled, TX antenna m's into the real part of pair m / 2 and m + 1's into
+  // its imaginary part. No transposes, every loop along a row of 2C delays.
   // With an odd MT the last pair has no partner: its imaginary half is 0 (work is reused).
   if (mt % 2 == 1) std::fill(z.begin() + static_cast<std::ptrdiff_t>((pairs - 1) * n), z.end(), cf32(0.0f));
+  float* acc_re = reinterpret_cast<float*>(t.data());
+  float* acc_im = acc_re + cols;
   for (std::size_t m = 0; m < mt; ++m) {
     const float unit_m = unit(m);
-    const float* tm = reinterpret_cast<const float*>(t.data() + m * cols * rows);
+    const float* ym = reinterpret_cast<const float*>(y.data() + m * mr * cols);
     float* zm = reinterpret_cast<float*>(z.data() + (m / 2) * n) + (m % 2);  // re or im of each value
     for (std::size_t kappa = 0; kappa < rows; ++kappa) {
-      for (std::size_t k = 0; k < cols; ++k) {
-        const float re = tm[2 * (k * rows + kappa)], im = tm[2 * (k * rows + kappa) + 1];
-        zm[2 * (kappa * cols + k)] = (re * re + im * im) * unit_m;
+      std::fill_n(acc_re, 2 * cols, 0.0f);
+      for (std::size_t r = 0; r < mr; ++r) {
+        const cf32 w = twiddles_[(kappa * r) % rows];
+        add_scaled_row(ym + 2 * r * cols, w.real(), w.imag(), cols, acc_re, acc_im);
       }
+      store_power(acc_re, acc_im, cols, unit_m, zm + 2 * kappa * cols);
     }
   }
   const std::size_t dims[2] = {rows, cols};
@@ -130,26 +166,6 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
   }
 }
 
-namespace {
-
-// sum[s] += a[s] conj(b[s]) for s < n, on split real and imaginary parts.
-CSIPOS_VECTOR_CLONES void add_conjugate_products(const float* a_re, const float* a_im, const float* b_re, const float* b_im, std::size_t n,
-                                                 float* sum_re, float* sum_im) {
-  for (std::size_t s = 0; s < n; ++s) {
-    sum_re[s] += a_re[s] * b_re[s] + a_im[s] * b_im[s];
-    sum_im[s] += a_im[s] * b_re[s] - a_re[s] * b_im[s];
-  }
-}
-
-CSIPOS_VECTOR_CLONES void interleave(const float* re, const float* im, std::size_t n, cf32* out) {
-  float* o = reinterpret_cast<float*>(out);
-  for (std::size_t s = 0; s < n; ++s) {
-    o[2 * s] = re[s];
-    o[2 * s + 1] = im[s];
-  }
-}
-
-}  // namespace
 
 std::size_t autocorrelation_frequency_work_size(int num_rx, std::size_t num_subcarriers) {
   // q [MR, W] complex, the antennas' rows [2 MR, W] and the lag sums [2, W] as floats.

@@ -29,7 +29,8 @@ void autocorrelation_direct(std::span<const cf32> taps, int num_rx, int num_taps
 /// padding makes redundant: R = FFT2(|FFT2(P)|^2) / (4 MR C) (the real power's FFT is the
 /// conjugate of its inverse), where
 ///   - along the delay axis only the MR rows that hold taps are transformed (rows MR..2MR-1 of
-///     P are 0), then the antenna axis, all TX antennas in one batch each;
+///     P are 0), all TX antennas in one batch; along the antenna axis, where only MR of the 2MR
+///     inputs are not 0, the DFT is computed as sums along the rows (no transposes);
 ///   - the power spectra are real, so two TX antennas share one complex FFT
 ///     (|FFT2(P_m)|^2 / E_m + j |FFT2(P_m+1)|^2 / E_m+1, each scaled by its taps' energy E),
 ///     split afterwards by the Hermitian symmetry of each half.
@@ -46,6 +47,7 @@ class autocorrelation_fft {
 
  private:
   int num_tx_, num_rx_, num_taps_;
+  std::vector<cf32> twiddles_;  // e^{-j 2 pi j / 2MR}, j = 0..2MR-1
 };
 
 /// Frequency-domain variant for TX antenna `tx` of one packet's csi [W, MR, MT], keeping delay
