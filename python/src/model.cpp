@@ -28,19 +28,65 @@ namespace {
 
 using model_ptr = std::shared_ptr<const model::trained_model>;
 
-// csipos.Model: one checkpoint, shared (read-only) with the Locators made from it.
+// A model::locator run on rows given as a dict. It owns the header its feature extractors point
+// at, with has_valid set: rows' valid flags are read, and rows without them count as heard. It
+// reuses its buffers, so calls take turns, whatever Python threads do.
+class held_locator {
+ public:
+  held_locator(std::vector<model_ptr> models, io::dataset_header header, const model::locator_config& config,
+               std::optional<fusion::linear_fusion> nn = std::nullopt)
+      : header_(std::make_unique<io::dataset_header>(std::move(header))) {
+    header_->has_valid = true;
+    locator_ = std::make_unique<model::locator>(std::move(models), *header_, config, std::move(nn));
+  }
+
+  const io::dataset_header& header() const { return *header_; }
+  std::size_t num_networks() const { return locator_->num_networks(); }
+
+  /// run(locator, chunk) on the rows as one chunk, with the GIL released and the other callers
+  /// waiting; not called for no rows. Returns the number of rows.
+  template <typename Run>
+  std::size_t on_rows(const py::dict& rows, Run&& run) {
+    auto header = *header_;
+    const auto a = row_arrays_of(rows, header, false);
+    header.has_valid = true;
+    const py::gil_scoped_release unlocked;
+    const std::lock_guard one_at_a_time(mutex_);
+    io::dataset_chunk chunk;
+    copy_rows(a, header, 0, a.n, chunk);
+    if (a.n > 0) run(*locator_, chunk);
+    return a.n;
+  }
+
+ private:
+  std::unique_ptr<io::dataset_header> header_;
+  std::unique_ptr<model::locator> locator_;
+  std::mutex mutex_;
+};
+
+model::locator_config locator_config_of(fusion::method method, double temperature, nn::weight_precision precision, int threads) {
+  model::locator_config config;
+  config.method = method;
+  config.conflation.temperature = temperature;
+  config.precision = precision;
+  config.threads = threads;
+  return config;
+}
+
 // The one-network locator Model.predict runs on rows, kept for the next call with the same
 // header and options: building one (the LS operator, FFT plans, the folded weights) costs
 // milliseconds, a notebook's loop may call predict packet by packet.
 struct predict_locator {
-  py::object header_dict;                     // compared with the next call's (Python ==)
-  nn::weight_precision precision{};
-  int threads = 0;
-  std::unique_ptr<io::dataset_header> header;  // the locator's extractors point at it
-  std::unique_ptr<model::locator> locator;
-  std::mutex mutex;                            // it reuses its buffers: one call at a time
+  predict_locator(const model_ptr& m, const py::dict& dict, nn::weight_precision p, int t)
+      : header_dict(py::module_::import("copy").attr("deepcopy")(dict)), precision(p), threads(t),
+        one({m}, header_from_dict(dict), locator_config_of(fusion::method::averaging, 1.0, p, t)) {}
+  py::object header_dict;  // compared with the next call's (Python ==)
+  nn::weight_precision precision;
+  int threads;
+  held_locator one;
 };
 
+// csipos.Model: one checkpoint, shared (read-only) with the Locators made from it.
 struct model_handle {
   model_ptr m;
   std::string path;
@@ -131,34 +177,15 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
     return prediction_dict(h, std::move(out), std::move(usable), n);
   }
   if (!rows || !header_dict) throw py::value_error("give rows (as csipos.Dataset.read returns them) and their header, or features [N, F]");
-  auto header = header_from_dict(*header_dict);
-  const auto a = row_arrays_of(*rows, header, false);
-  // The locator reads valid flags whenever the header says so; rows without them are all heard.
-  header.has_valid = true;
   auto one = h.last_predict;
   if (!one || one->precision != precision || one->threads != threads || !one->header_dict.equal(*header_dict)) {
     // A one-network locator: the features and the inference form the deployed locator runs.
-    one = std::make_shared<predict_locator>();
-    one->header_dict = py::module_::import("copy").attr("deepcopy")(*header_dict);
-    one->precision = precision;
-    one->threads = threads;
-    one->header = std::make_unique<io::dataset_header>(header);
-    model::locator_config config;
-    config.method = fusion::method::averaging;
-    config.precision = precision;
-    config.threads = threads;
-    one->locator = std::make_unique<model::locator>(std::vector<model_ptr>{h.m}, *one->header, config);
+    one = std::make_shared<predict_locator>(h.m, *header_dict, precision, threads);
     h.last_predict = one;
   }
-  io::dataset_chunk chunk;
   model::locator::estimates e;
-  {
-    const py::gil_scoped_release unlocked;
-    const std::lock_guard one_at_a_time(one->mutex);
-    copy_rows(a, header, 0, a.n, chunk);
-    if (chunk.num_samples > 0) one->locator->estimate(chunk, e, h.probmap());
-  }
-  const std::size_t n = chunk.num_samples, d = static_cast<std::size_t>(header.num_dims);
+  const std::size_t n = one->one.on_rows(*rows, [&](model::locator& l, const io::dataset_chunk& chunk) { l.estimate(chunk, e, h.probmap()); });
+  const std::size_t d = static_cast<std::size_t>(one->one.header().num_dims);
   py::dict r;
   std::vector<double> variance(n * d);
   for (std::size_t i = 0; i < n; ++i) {
@@ -180,64 +207,54 @@ class locator_handle {
  public:
   locator_handle(const std::vector<model_handle>& models, const py::dict& header_dict, const std::string& method, double temperature,
                  const std::string& precision, int threads, std::optional<std::string> nn_weights)
-      : header_(std::make_unique<io::dataset_header>(header_from_dict(header_dict))) {
-    // Rows may carry valid flags (rows["valid"]); the extractors read them when the header says
-    // so, and rows without them are all heard (locate() fills the flags with 1).
-    header_->has_valid = true;
-    model::locator_config config;
-    config.method = fusion::method_from_string(method);
-    config.conflation.temperature = temperature;
-    config.precision = nn::weight_precision_from_string(precision);
-    config.threads = threads;
-    std::vector<model_ptr> shared;
-    for (const auto& m : models) shared.push_back(m.m);
-    std::optional<fusion::linear_fusion> nn;
-    if (config.method == fusion::method::nn_fusion) {
-      if (!nn_weights) throw py::value_error("method 'nn' needs nn_weights: the file csipos fuse --method nn --save-weights writes");
-      nn = nn_layer(*nn_weights, models);
-    } else if (nn_weights) {
-      throw py::value_error(fmt::format("nn_weights is for method 'nn', not '{}'", method));
-    }
-    // The locator's feature extractors keep a pointer to the header: it lives in this object.
-    locator_ = std::make_unique<model::locator>(std::move(shared), *header_, config, std::move(nn));
-  }
+      : held_(make(models, header_from_dict(header_dict), method, temperature, precision, threads, std::move(nn_weights))) {}
 
   py::dict locate(const py::dict& rows) {
-    auto header = *header_;
-    const auto a = row_arrays_of(rows, header, false);
-    header.has_valid = true;
-    io::dataset_chunk chunk;
-    const std::size_t n = a.n, d = static_cast<std::size_t>(header.num_dims);
-    std::vector<double> x(n * d), v(n * d);
-    {
-      const py::gil_scoped_release unlocked;
-      // The locator reuses its buffers: one call at a time, whatever Python threads do.
-      const std::lock_guard one_at_a_time(mutex_);
-      copy_rows(a, header, 0, n, chunk);
-      if (n > 0) locator_->locate(chunk, x, v);
-    }
+    const std::size_t d = static_cast<std::size_t>(held_->header().num_dims);
+    std::vector<double> x, v;
+    const std::size_t n = held_->on_rows(rows, [&](model::locator& l, const io::dataset_chunk& chunk) {
+      x.resize(chunk.num_samples * d);
+      v.resize(chunk.num_samples * d);
+      l.locate(chunk, x, v);
+    });
     py::dict r;
     r["positions"] = owning_array(std::move(x), {static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(d)});
     r["variance"] = owning_array(std::move(v), {static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(d)});
     return r;
   }
 
-  std::size_t num_networks() const { return locator_->num_networks(); }
+  std::size_t num_networks() const { return held_->num_networks(); }
 
  private:
+  static std::unique_ptr<held_locator> make(const std::vector<model_handle>& models, io::dataset_header header, const std::string& method,
+                                            double temperature, const std::string& precision, int threads,
+                                            std::optional<std::string> nn_weights) {
+    const auto config = locator_config_of(fusion::method_from_string(method), temperature, nn::weight_precision_from_string(precision), threads);
+    std::vector<model_ptr> shared;
+    for (const auto& m : models) shared.push_back(m.m);
+    std::optional<fusion::linear_fusion> nn;
+    if (config.method == fusion::method::nn_fusion) {
+      if (!nn_weights) throw py::value_error("method 'nn' needs nn_weights: the file csipos fuse --method nn --save-weights writes");
+      nn = nn_layer(*nn_weights, models, header);
+    } else if (nn_weights) {
+      throw py::value_error(fmt::format("nn_weights is for method 'nn', not '{}'", method));
+    }
+    return std::make_unique<held_locator>(std::move(shared), std::move(header), config, std::move(nn));
+  }
+
   // NN fusion's trained layer, its slots checked against the networks' order: map b of the
   // layer is network b's (its AP by name in the header, its TX antenna).
-  fusion::linear_fusion nn_layer(const std::string& path, const std::vector<model_handle>& models) const {
+  static fusion::linear_fusion nn_layer(const std::string& path, const std::vector<model_handle>& models, const io::dataset_header& header) {
     auto [w, layer] = read_nn_layer(path);
     if (w.slots.size() != models.size()) {
       throw py::value_error(fmt::format("'{}': the NN fusion layer fuses {} maps, the Locator has {} networks", path, w.slots.size(), models.size()));
     }
     for (std::size_t b = 0; b < models.size(); ++b) {
       const auto& in = models[b].m->spec.input;
-      if (!in.ap || *in.ap < 0 || static_cast<std::size_t>(*in.ap) >= header_->aps.size()) {
+      if (!in.ap || *in.ap < 0 || static_cast<std::size_t>(*in.ap) >= header.aps.size()) {
         throw py::value_error(fmt::format("network {} ('{}'): NN fusion needs networks of one AP each", b, models[b].path));
       }
-      const io::map_slot slot{.ap = header_->aps[static_cast<std::size_t>(*in.ap)].name, .tx = in.tx};
+      const io::map_slot slot{.ap = header.aps[static_cast<std::size_t>(*in.ap)].name, .tx = in.tx};
       if (slot != w.slots[b]) {
         throw py::value_error(fmt::format("network {} ('{}') is {}, but map {} of the NN fusion layer '{}' is {}: give the networks in the layer's order",
                                           b, models[b].path, io::to_string(slot), b, path, io::to_string(w.slots[b])));
@@ -246,9 +263,7 @@ class locator_handle {
     return std::move(layer);
   }
 
-  std::unique_ptr<io::dataset_header> header_;
-  std::unique_ptr<model::locator> locator_;
-  std::mutex mutex_;
+  std::unique_ptr<held_locator> held_;
 };
 
 }  // namespace
