@@ -6,20 +6,20 @@ packets of VHT80 4 x 2 CSI, random on the trained tones. Prints one JSON line pe
 after a warm-up call (as Google Benchmark's iterations are timed after its own), writing into a
 reused out= array and into a fresh one per call."""
 import json
+import os
 import statistics
 import sys
 import time
 
-import numpy as np
+import numpy as np  # before the peer's module, whose import sets its BLAS thread count
 
 import csipos
 
-W, MR, MT = 256, 4, 2
-USED = np.r_[np.arange(-122, -1), np.arange(2, 123)] + W // 2
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "peers"))
+from features_peer import random_csi  # noqa: E402 - the peer's own array, so both time the same input
+
 threads = int(sys.argv[1]) if len(sys.argv) > 1 else 2
-rng = np.random.default_rng(1)
-csi = np.zeros((1024, W, MR, MT), np.complex64)
-csi[:, USED] = (rng.standard_normal((1024, len(USED), MR, MT)) + 1j * rng.standard_normal((1024, len(USED), MR, MT))).astype(np.complex64)
+csi = random_csi(1024)
 for name, kwargs in [("autocorr_ls", dict(type="autocorr")), ("autocorr_ifft", dict(type="autocorr", delay="ifft")),
                      ("autocorr_freq", dict(type="autocorr-freq")), ("beamspace_ls", dict(type="beamspace"))]:
     out, _ = csipos.features(csi, **kwargs, threads=threads)

@@ -41,8 +41,8 @@ if(CSIPOS_WITH_TORCH)
   target_link_libraries(csipos_python_model PRIVATE csipos::model csipos::fusion csipos::io nlohmann_json::nlohmann_json)
 endif()
 
-# The package's Python part and type stubs (so editors and notebooks complete its names with
-# their shapes and units), copied beside the modules.
+# __init__.py, the type stubs and py.typed are copied beside the modules.
+# The stubs give editors and notebooks every name's shapes and units.
 foreach(file __init__.py __init__.pyi py.typed)
   configure_file(${CMAKE_CURRENT_SOURCE_DIR}/csipos/${file} ${package_dir}/${file} COPYONLY)
   install(FILES ${package_dir}/${file} DESTINATION ${CSIPOS_PYTHON_INSTALL_DIR}/csipos COMPONENT python)

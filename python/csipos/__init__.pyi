@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
-# These are the type stubs of the csipos Python package; the bindings are python/src/*.cpp
-# (csipos._core; csipos._model for Model and Locator) and docs/python.md describes them.
+# Type stubs of the csipos Python package, for editors and notebooks.
+# The bindings are in python/src/*.cpp: csipos._core, and csipos._model for Model and Locator.
+# docs/python.md describes them.
 from typing import Iterator, Sequence, TypedDict
 
 import numpy as np
