@@ -80,7 +80,9 @@ autocorrelation_fft::autocorrelation_fft(int num_tx, int num_rx, int num_taps)
 std::size_t autocorrelation_fft::work_size() const {
   const std::size_t rows = 2 * static_cast<std::size_t>(num_rx_), cols = 2 * static_cast<std::size_t>(num_taps_);
   const std::size_t mt = static_cast<std::size_t>(num_tx_), pairs = (mt + 1) / 2;
-  return mt * static_cast<std::size_t>(num_rx_) * cols + pairs * rows * cols + mt * rows * cols;
+  // The delay rows [MT, MR, 2C], the TX pairs' power arrays [pairs, 2MR, 2C], and one row's
+  // antenna sums (2C complex values, split in real and imaginary parts).
+  return mt * static_cast<std::size_t>(num_rx_) * cols + pairs * rows * cols + cols;
 }
 
 void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft& dft, std::span<cf32> out,
@@ -93,7 +95,7 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
   CSIPOS_CHECK(work.size() >= work_size());
   const std::span<cf32> y = work.first(mt * mr * cols);
   const std::span<cf32> z = work.subspan(mt * mr * cols, pairs * n);
-  const std::span<cf32> t = work.subspan(mt * mr * cols + pairs * n, mt * n);
+  const std::span<cf32> sums = work.subspan(mt * mr * cols + pairs * n, cols);
   // Delay axis: every receive row's C taps, zero-padded to 2C, in one batched transform.
   for (std::size_t row = 0; row < mt * mr; ++row) {
     std::copy_n(taps.data() + row * c, c, y.data() + row * cols);
@@ -119,7 +121,7 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
   // its imaginary part. No transposes, every loop along a row of 2C delays.
   // With an odd MT the last pair has no partner: its imaginary half is 0 (work is reused).
   if (mt % 2 == 1) std::fill(z.begin() + static_cast<std::ptrdiff_t>((pairs - 1) * n), z.end(), cf32(0.0f));
-  float* acc_re = reinterpret_cast<float*>(t.data());
+  float* acc_re = reinterpret_cast<float*>(sums.data());
   float* acc_im = acc_re + cols;
   for (std::size_t m = 0; m < mt; ++m) {
     const float unit_m = unit(m);
@@ -165,7 +167,6 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
     }
   }
 }
-
 
 std::size_t autocorrelation_frequency_work_size(int num_rx, std::size_t num_subcarriers) {
   // q [MR, W] complex, the antennas' rows [2 MR, W] and the lag sums [2, W] as floats.
