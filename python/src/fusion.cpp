@@ -64,14 +64,11 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   const auto n = means.shape(0), b = means.shape(1), d = means.shape(2);
   if (b < 1 || (d != 2 && d != 3)) throw py::value_error(fmt::format("means: [N, B, D] needs B >= 1 and D = 2 or 3, got ({})", shape_text(means)));
   // Gaussian conflation weighs by the variances; averaging writes them out combined.
-  if (!variances && options.method != fusion::method::probability_conflation && options.method != fusion::method::gaussian_conflation_full &&
-      options.method != fusion::method::nn_fusion) {
+  if (!variances && fusion::reads_variances(options.method)) {
     throw py::value_error(fmt::format("method '{}' needs variances [N, B, D]", method_name));
   }
   if (variances) expect_shape(*variances, "variances", {n, b, d});
-  const bool needs_maps = options.method == fusion::method::probability_conflation || options.method == fusion::method::gaussian_conflation_full ||
-                          options.method == fusion::method::nn_fusion;
-  if (needs_maps && (!maps_in || !grid_points)) throw py::value_error(fmt::format("method '{}' fuses the maps: give maps [N, B, K] and grid [K, D]", method_name));
+  if (fusion::reads_maps(options.method) && (!maps_in || !grid_points)) throw py::value_error(fmt::format("method '{}' fuses the maps: give maps [N, B, K] and grid [K, D]", method_name));
   grid::grid g;
   g.num_dims = static_cast<int>(d);
   py::ssize_t k = 0;

@@ -57,4 +57,10 @@ bool fuse_sample(const fuse_options& options, const grid::grid& g, std::span<con
   return false;
 }
 
+bool reads_maps(method m) {
+  return m == method::probability_conflation || m == method::gaussian_conflation_full || m == method::nn_fusion;
+}
+
+bool reads_variances(method m) { return m == method::averaging || m == method::gaussian_conflation; }
+
 }  // namespace csipos::fusion

@@ -30,4 +30,10 @@ bool fuse_sample(const fuse_options& options, const grid::grid& g, std::span<con
                  std::span<const double> variances, std::span<const float> maps, const linear_fusion* nn,
                  std::span<double> x, std::span<double> variance, std::span<float> fused_map);
 
+/// What fuse_sample reads for a rule besides the means: the maps and their grid (prob,
+/// gauss-full, nn), the per-axis variances (avg, gauss). A caller with only some of them checks
+/// here which it must have.
+bool reads_maps(method m);
+bool reads_variances(method m);
+
 }  // namespace csipos::fusion

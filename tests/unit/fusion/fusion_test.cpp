@@ -2,10 +2,12 @@
 #include "csipos/core/error.h"
 #include "csipos/core/rng.h"
 #include "csipos/fusion/averaging.h"
+#include "csipos/fusion/fuse_sample.h"
 #include "csipos/fusion/gaussian_conflation.h"
 #include "csipos/fusion/linear_fusion.h"
 #include "csipos/fusion/probability_conflation.h"
 #include "csipos/fusion/transfer.h"
+#include "csipos/grid/grid.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -327,6 +329,40 @@ TEST(transfer, reals_per_method) {
     EXPECT_EQ(method_from_string(to_string(m)), m);
   }
   EXPECT_THROW(method_from_string("median"), error);
+}
+
+TEST(fuse_sample, reads_only_what_reads_maps_and_reads_variances_say) {
+  // Two maps on a 3 x 3 grid: every rule fuses them the same whether or not it is given the
+  // inputs it does not read (the maps zeroed, the variances zeroed), and differently when one it
+  // reads is zeroed.
+  const double lo[2] = {0.0, 0.0}, hi[2] = {2.0, 2.0};
+  const int counts[2] = {3, 3};
+  const auto g = grid::make_regular_grid(lo, hi, counts);
+  std::vector<float> maps = {0.05f, 0.1f, 0.05f, 0.1f, 0.4f, 0.1f, 0.05f, 0.1f, 0.05f,
+                             0.0f,  0.0f, 0.1f,  0.0f, 0.2f, 0.3f, 0.0f,  0.1f, 0.3f};
+  std::vector<double> means(4), variances(4);
+  for (std::size_t b = 0; b < 2; ++b) grid::map_moments(g, std::span<const float>(maps).subspan(b * 9, 9), std::span<double>(means).subspan(b * 2, 2),
+                                                        std::span<double>(variances).subspan(b * 2, 2));
+  const auto nn = linear_fusion::averaging(g.points, 2, 2);
+  auto fused = [&](method m, bool with_maps, bool with_variances) {
+    const std::vector<float> p = with_maps ? maps : std::vector<float>(maps.size(), 0.0f);
+    const std::vector<double> v = with_variances ? variances : std::vector<double>(variances.size(), 0.0);
+    std::vector<double> x(2), var(2);
+    std::vector<float> out(9);
+    fuse_sample({.method = m, .conflation = {}, .variance_floor_m2 = 1e-6}, g, means, v, p, &nn, x, var, out);
+    x.insert(x.end(), var.begin(), var.end());  // the position, then its variance
+    return x;
+  };
+  for (const auto m : {method::averaging, method::gaussian_conflation, method::gaussian_conflation_full, method::probability_conflation,
+                       method::nn_fusion}) {
+    const auto all = fused(m, true, true);
+    EXPECT_EQ(fused(m, reads_maps(m), reads_variances(m)), all) << to_string(m);
+    if (reads_maps(m)) {
+      EXPECT_NE(fused(m, false, true), all) << to_string(m);
+    }
+  }
+  EXPECT_TRUE(reads_variances(method::gaussian_conflation));
+  EXPECT_NE(fused(method::gaussian_conflation, true, false), fused(method::gaussian_conflation, true, true));
 }
 
 }  // namespace
