@@ -18,26 +18,6 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-// One split's rows as they come, chunk after chunk.
-struct split_rows {
-  std::size_t n = 0;
-  std::vector<double> positions, time_s;
-  std::vector<std::vector<cf32>> csi;  // per AP
-};
-
-py::dict rows_dict(split_rows&& rows, const io::dataset_header& h) {
-  const auto n = static_cast<py::ssize_t>(rows.n);
-  py::list csi;
-  for (std::size_t b = 0; b < h.aps.size(); ++b) {
-    csi.append(owning_array(std::move(rows.csi[b]), {n, h.numerology.num_subcarriers, h.aps[b].num_rx, h.aps[b].num_tx}));
-  }
-  py::dict d;
-  d["csi"] = csi;
-  d["positions"] = owning_array(std::move(rows.positions), {n, static_cast<py::ssize_t>(h.num_dims)});
-  d["time_s"] = owning_array(std::move(rows.time_s), {n});
-  return d;
-}
-
 py::dict simulate(const std::string& scenario, std::optional<std::string> config_json, std::size_t train, std::size_t test,
                   std::uint64_t seed, int threads, std::optional<std::string> out_dir) {
   pipeline::campaign_request request;
@@ -62,7 +42,8 @@ py::dict simulate(const std::string& scenario, std::optional<std::string> config
     return out;
   }
   pipeline::validate(request);
-  std::array<split_rows, 2> rows;
+  // Each split's rows as they come, chunk after chunk, gathered into one chunk of all of them.
+  std::array<io::dataset_chunk, 2> rows;
   for (std::size_t s = 0; s < 2; ++s) {
     const std::size_t n = s == 0 ? train : test;
     rows[s].positions.reserve(n * static_cast<std::size_t>(header.num_dims));
@@ -73,14 +54,14 @@ py::dict simulate(const std::string& scenario, std::optional<std::string> config
     const py::gil_scoped_release unlocked;
     pipeline::simulate_campaign_rows(request, [&](pipeline::campaign_split split, std::size_t, const io::dataset_chunk& chunk) {
       auto& r = rows[split == pipeline::campaign_split::train ? 0 : 1];
-      r.n += chunk.num_samples;
+      r.num_samples += chunk.num_samples;
       r.positions.insert(r.positions.end(), chunk.positions.begin(), chunk.positions.end());
       r.time_s.insert(r.time_s.end(), chunk.time_s.begin(), chunk.time_s.end());
       for (std::size_t b = 0; b < chunk.csi.size(); ++b) r.csi[b].insert(r.csi[b].end(), chunk.csi[b].begin(), chunk.csi[b].end());
     });
   }
-  out["train"] = rows_dict(std::move(rows[0]), header);
-  out["test"] = rows_dict(std::move(rows[1]), header);
+  out["train"] = rows_to_dict(std::move(rows[0]), header);
+  out["test"] = rows_to_dict(std::move(rows[1]), header);
   return out;
 }
 
