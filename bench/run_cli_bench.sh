@@ -68,8 +68,8 @@ for t, k in [("autocorr", "autocorr_ls"), ("autocorr-freq", "autocorr_freq")]:
     shares.append(f"{1000 * rows / kernel:.0f} ms of a {1000 * c:.0f} ms run ({t})")
 print("\nThe limit of a run: the start-up of `csipos --version` plus 4,000 rows at the kernel's limit on 2 cores "
       "(bench/feature_limits.py); reading the CSI and writing the features are inside the kernel's limit at the copy rate. "
-      f"Each run writes over the previous run's output, as a user's rerun does (ext4 then writes the new file's data "
-      f"out at the rename). A run is not the kernel alone: 4,000 rows take the kernel "
+      f"Each run writes over the previous run's output, as a user's rerun does (csipos exchanges the names and unlinks "
+      f"the old file, docs/safety.md). A run is not the kernel alone: 4,000 rows take the kernel "
       f"{' and '.join(shares)}; the rest is the start-up and the extractor's construction, the first read and the "
       "last write that nothing overlaps, the reads and writes beside the kernel on the same 2 cores, and the commit "
       "of the output file (docs/features.md, issue 12).")

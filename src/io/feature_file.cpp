@@ -69,7 +69,6 @@ void feature_writer::append(std::size_t n, std::span<const float> features,
     raise("cannot write '{}': {}", s.path.string(), hdf5::describe(e));
   }
   s.rows += n;
-  s.out->start_writeback();
 }
 
 std::size_t feature_writer::num_rows() const { return impl_->rows; }

@@ -174,8 +174,7 @@ partial_file::partial_file(std::filesystem::path final_path) : path_(std::move(f
   // Then the file is created once by hand: HDF5 reports a failure to create as "H5Fcreate
   // failed", the system says why. It is removed again so that HDF5 creates it anew
   // (H5F_ACC_EXCL) rather than truncating it: ext4 flushes a file truncated to zero on close
-  // (its "replace via truncate" heuristic), 12 ms for 64 MB of features, and the rename into
-  // place already does that flush once.
+  // (its "replace via truncate" heuristic), 12 ms for 64 MB of features.
   std::error_code ec;
   if (std::filesystem::is_directory(std::filesystem::symlink_status(partial_path_, ec))) {
     raise("cannot create '{}': it is a directory", partial_path_.string());
@@ -206,14 +205,6 @@ partial_file::~partial_file() {
   }
   std::error_code ignored;
   std::filesystem::remove(partial_path_, ignored);
-}
-
-void partial_file::start_writeback() {
-  void* handle = nullptr;
-  if (H5Fget_vfd_handle(file_.getId(), H5P_DEFAULT, &handle) < 0 || handle == nullptr) return;
-  // The default (sec2) driver's handle is the file descriptor. A failure only costs the speed-up:
-  // the data is still written, at the rename at the latest.
-  ::sync_file_range(*static_cast<int*>(handle), 0, 0, SYNC_FILE_RANGE_WRITE);
 }
 
 void partial_file::commit() {

@@ -65,11 +65,6 @@ class partial_file {
   H5::H5File& file() { return file_; }
   const std::filesystem::path& path() const { return path_; }
   bool committed() const { return committed_; }
-  /// Starts writing what is already in the file to disk, without waiting for it. Writers call it
-  /// after each batch of rows, so that the flush ext4 does when a file is renamed over another
-  /// (its "replace via rename" heuristic: 20 ms for 64 MB, on the caller's critical path) finds
-  /// little left to do, and the data reaches the disk while later rows are computed.
-  void start_writeback();
   /// Closes and renames into place; throws csipos::error "cannot write '<path>': ...".
   void commit();
 
