@@ -40,7 +40,8 @@ void run_features(const features_options& o) {
   }
   const auto config = pipeline::extractor_config(selection);
   const int threads = thread_count(o.threads);
-  const pipeline::chunk_feature_extractor extractor(h, o.in, selection, threads);
+  // One thread per chunk: stream_features shares the chunks out to `threads` workers.
+  const pipeline::chunk_feature_extractor extractor(h, o.in, selection, 1);
   const auto& aps = extractor.aps();
   const std::size_t row_features = extractor.num_features();
 
@@ -71,8 +72,8 @@ void run_features(const features_options& o) {
   std::vector<double> positions;
   std::vector<std::int64_t> sources;
   progress_bar bar("features", "rows");
-  // Reading chunk k + 1 and writing chunk k - 1 run beside chunk k's features (one thread more).
-  pipeline::stream_features(reader, extractor, threads > 1,
+  // Each worker's reads and writes run beside the other workers' features.
+  pipeline::stream_features(reader, extractor, threads,
                             [&](std::size_t first, const io::dataset_chunk& chunk,
                                 pipeline::chunk_feature_extractor::rows& rows) {
     not_heard += rows.not_heard;

@@ -3,6 +3,7 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
+#include "csipos/core/vector_clones.h"
 #include "hdf5_support_impl.h"
 
 #include <algorithm>
@@ -34,17 +35,20 @@ hsize_t default_chunk_rows(const dataset_header& h) {
 }
 
 // The first value of `v` that is NaN or infinite, if any. Blocks of 1,024 are screened with
-// a branch-free test that vectorises - the largest |x| as IEEE bits, which reach the all-ones
-// exponent exactly for NaN and +-Inf - and only a block that fails is searched: checking every
-// value of the CSI read costs a fraction of copying it, not a branch per value.
-std::optional<std::size_t> first_non_finite(std::span<const float> v) {
+// a branch-free test that vectorises - an exponent of all ones, exactly NaN and +-Inf, compared
+// as IEEE bits and or-ed over the block (three instructions per vector, SSE2's own) - and only
+// a block that fails is searched: checking every value of the CSI read costs a fraction of
+// copying it, not a branch per value.
+CSIPOS_VECTOR_CLONES std::optional<std::size_t> first_non_finite(std::span<const float> v) {
   constexpr std::size_t block = 1024;
-  constexpr std::uint32_t magnitude = 0x7fffffffu, exponent = 0x7f800000u;
+  constexpr std::uint32_t exponent = 0x7f800000u;
   for (std::size_t start = 0; start < v.size(); start += block) {
     const std::size_t stop = std::min(v.size(), start + block);
-    std::uint32_t largest = 0;
-    for (std::size_t i = start; i < stop; ++i) largest = std::max(largest, std::bit_cast<std::uint32_t>(v[i]) & magnitude);
-    if (largest < exponent) [[likely]] continue;
+    std::uint32_t any = 0;
+    for (std::size_t i = start; i < stop; ++i) {
+      any |= static_cast<std::uint32_t>((std::bit_cast<std::uint32_t>(v[i]) & exponent) == exponent);
+    }
+    if (any == 0) [[likely]] continue;
     for (std::size_t i = start; i < stop; ++i) {
       if (!std::isfinite(v[i])) return i;
     }

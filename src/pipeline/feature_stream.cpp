@@ -2,10 +2,11 @@
 #include "csipos/pipeline/feature_stream.h"
 
 #include "csipos/core/error.h"
+#include "csipos/core/parallel.h"
 
-#include <array>
+#include <condition_variable>
 #include <cstring>
-#include <future>
+#include <mutex>
 
 namespace csipos::pipeline {
 namespace {
@@ -97,50 +98,59 @@ void chunk_feature_extractor::extract(const io::dataset_chunk& chunk, rows& out)
   }
 }
 
-void stream_features(const io::dataset_reader& reader, const chunk_feature_extractor& x, bool overlap,
+void stream_features(const io::dataset_reader& reader, const chunk_feature_extractor& x, int threads,
                      const chunk_consumer& consume) {
-  struct slot {
-    std::size_t first = 0;
+  const std::size_t n = reader.num_samples();
+  const std::size_t num_chunks = (n + chunk_rows - 1) / chunk_rows;
+  // Each worker reads a chunk, extracts it and consumes it, then takes the next: as many
+  // threads as cores, and no step waits for a whole chunk of every worker. The dataset and
+  // whatever `consume` writes share one lock (the HDF5 library is not thread-safe); chunks are
+  // read in row order as they are taken and consumed in row order as they are done.
+  std::mutex io;
+  std::condition_variable turn;
+  std::size_t next_read = 0, next_consume = 0;
+  bool failed = false;
+  parallel_for(std::min<std::size_t>(num_chunks, static_cast<std::size_t>(std::max(1, threads))), threads, [&](std::size_t) {
     io::dataset_chunk chunk;
     chunk_feature_extractor::rows rows;
-  };
-  const std::size_t n = reader.num_samples();
-  // Two slots: the kernel works on one while the other is consumed, then refilled. Without
-  // overlap that step is deferred to io.get(), so it runs on this thread after the kernel.
-  const auto policy = overlap ? std::launch::async : std::launch::deferred;
-  std::array<slot, 2> slots;
-  const std::size_t num_chunks = (n + chunk_rows - 1) / chunk_rows;
-  if (num_chunks == 0) return;
-  reader.read_into(0, chunk_rows, slots[0].chunk);
-  for (std::size_t k = 0; k < num_chunks; ++k) {
-    slot& current = slots[k % 2];
-    slot& other = slots[(k + 1) % 2];
-    // The future's destructor waits for the thread, so an error from extract() below never
-    // leaves it running on `other`.
-    auto io = std::async(policy, [&, k] {
-      if (k > 0) consume(other.first, other.chunk, other.rows);
-      if (k + 1 < num_chunks) {
-        other.first = (k + 1) * chunk_rows;
-        reader.read_into(other.first, chunk_rows, other.chunk);
+    try {
+      for (;;) {
+        std::size_t k = 0;
+        {
+          const std::lock_guard lock(io);
+          if (failed || next_read == num_chunks) return;
+          k = next_read++;
+          reader.read_into(k * chunk_rows, chunk_rows, chunk);
+        }
+        x.extract(chunk, rows);
+        std::unique_lock lock(io);
+        turn.wait(lock, [&] { return failed || next_consume == k; });
+        if (failed) return;
+        consume(k * chunk_rows, chunk, rows);
+        ++next_consume;
+        turn.notify_all();
       }
-    });
-    x.extract(current.chunk, current.rows);
-    io.get();
-  }
-  slot& last = slots[(num_chunks - 1) % 2];
-  consume(last.first, last.chunk, last.rows);
+    } catch (...) {
+      {
+        const std::lock_guard lock(io);
+        failed = true;
+      }
+      turn.notify_all();
+      throw;  // parallel_for rethrows the first one once every worker has stopped
+    }
+  });
 }
 
 feature_matrix extract_features(const io::dataset_reader& reader, const feature_selection& selection, int threads) {
   const auto& h = reader.header();
-  const chunk_feature_extractor x(h, reader.path().string(), selection, threads);
+  const chunk_feature_extractor x(h, reader.path().string(), selection, 1);  // the chunks are shared out
   feature_matrix out;
   out.num_features = x.num_features();
   out.values.reserve(reader.num_samples() * out.num_features);
   out.positions.reserve(reader.num_samples() * static_cast<std::size_t>(h.num_dims));
   out.rows.reserve(reader.num_samples());
   const auto d = static_cast<std::size_t>(h.num_dims);
-  stream_features(reader, x, threads > 1, [&](std::size_t first, const io::dataset_chunk& chunk, chunk_feature_extractor::rows& rows) {
+  stream_features(reader, x, threads, [&](std::size_t first, const io::dataset_chunk& chunk, chunk_feature_extractor::rows& rows) {
     for (std::size_t i = 0; i < chunk.num_samples; ++i) {
       if (!rows.keep[i]) {
         ++out.num_dropped;

@@ -105,13 +105,13 @@ using chunk_consumer =
     std::function<void(std::size_t first, const io::dataset_chunk& chunk, chunk_feature_extractor::rows& rows)>;
 
 /// Streams every row of `reader` through `x`, chunk_rows at a time, and calls `consume` once per
-/// chunk in row order. With `overlap`, a second thread reads chunk k + 1 and consumes chunk k - 1
-/// while chunk k's features are computed, so the file's reads and whatever `consume` writes run
-/// beside the kernel (`csipos features`: 1.3x file to file, bench/run_cli_bench.sh); `consume` then
-/// runs on that thread (the last chunk on the calling one), never two at once, and must not touch
-/// the reader. An error from reading, extracting or consuming is rethrown once both threads have
-/// stopped (when extracting and the I/O thread fail at once, extracting's).
-void stream_features(const io::dataset_reader& reader, const chunk_feature_extractor& x, bool overlap,
+/// chunk in row order. `threads` workers each read a chunk, extract it (with `x`'s own threads:
+/// build `x` with one) and consume it, then take the next, so the file's reads and whatever
+/// `consume` writes run beside the other workers' extraction (`csipos features`, docs/features.md).
+/// Reads and `consume` take one lock, so `consume` never runs twice at once or beside a read and
+/// may use HDF5 (which is not thread-safe): write a file, even read `reader`. An error from reading, extracting or consuming stops every
+/// worker and reaches the caller once they have all stopped (the first one raised).
+void stream_features(const io::dataset_reader& reader, const chunk_feature_extractor& x, int threads,
                      const chunk_consumer& consume);
 
 /// Extracts the selection's features from every row of `reader`, streaming it in chunks.

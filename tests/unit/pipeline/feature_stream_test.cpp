@@ -74,6 +74,48 @@ TEST(feature_stream, a_receiver_that_does_not_exist_is_named_with_the_file) {
               testing::ThrowsMessage<error>(testing::HasSubstr("TX antenna 1 does not exist")));
 }
 
+// 700 rows: three chunks, the last one short.
+class stream_features_test : public testing::Test {
+ protected:
+  void SetUp() override {
+    io::testing_support::write_random_dataset(dir_ / "d.h5", io::testing_support::small_header(), 7, 100);
+  }
+  io::testing_support::temp_dir dir_{"stream"};
+};
+
+TEST_F(stream_features_test, every_chunk_is_consumed_once_in_row_order_as_its_own_extraction_for_any_thread_count) {
+  const io::dataset_reader reader(dir_ / "d.h5");
+  const chunk_feature_extractor x(reader.header(), "d.h5", selection(0, std::nullopt), 1);
+  ASSERT_EQ(reader.num_samples(), 700u);
+  for (const int threads : {1, 2, 3}) {
+    std::vector<std::size_t> firsts;
+    stream_features(reader, x, threads, [&](std::size_t first, const io::dataset_chunk& chunk, chunk_feature_extractor::rows& rows) {
+      firsts.push_back(first);
+      chunk_feature_extractor::rows alone;
+      x.extract(reader.read(first, chunk_rows), alone);
+      EXPECT_EQ(chunk.num_samples, std::min(chunk_rows, 700 - first));
+      EXPECT_EQ(rows.values, alone.values) << first;
+      EXPECT_EQ(rows.keep, alone.keep) << first;
+    });
+    EXPECT_EQ(firsts, (std::vector<std::size_t>{0, chunk_rows, 2 * chunk_rows})) << threads << " threads";
+  }
+}
+
+TEST_F(stream_features_test, an_error_while_consuming_stops_every_worker_and_reaches_the_caller) {
+  const io::dataset_reader reader(dir_ / "d.h5");
+  const chunk_feature_extractor x(reader.header(), "d.h5", selection(0, std::nullopt), 1);
+  for (const int threads : {1, 2, 3}) {
+    std::vector<std::size_t> firsts;
+    EXPECT_THAT([&] {
+      stream_features(reader, x, threads, [&](std::size_t first, const io::dataset_chunk&, chunk_feature_extractor::rows&) {
+        firsts.push_back(first);
+        if (first == chunk_rows) throw error("disk full");
+      });
+    }, testing::ThrowsMessage<error>(testing::HasSubstr("disk full")));
+    EXPECT_EQ(firsts, (std::vector<std::size_t>{0, chunk_rows})) << threads << " threads";
+  }
+}
+
 TEST(grid_spec, counts_must_match_the_positions_dimension) {
   const auto h = io::testing_support::small_header();
   grid_spec spec;
