@@ -6,6 +6,7 @@
 
 #include <condition_variable>
 #include <cstring>
+#include <map>
 #include <mutex>
 
 namespace csipos::pipeline {
@@ -100,42 +101,60 @@ void chunk_feature_extractor::extract(const io::dataset_chunk& chunk, rows& out)
 
 void stream_features(const io::dataset_reader& reader, const chunk_feature_extractor& x, int threads,
                      const chunk_consumer& consume) {
-  const std::size_t n = reader.num_samples();
-  const std::size_t num_chunks = (n + chunk_rows - 1) / chunk_rows;
-  // Each worker reads a chunk, extracts it and consumes it, then takes the next: as many
-  // threads as cores, and no step waits for a whole chunk of every worker. The dataset and
-  // whatever `consume` writes share one lock (the HDF5 library is not thread-safe); chunks are
-  // read in row order as they are taken and consumed in row order as they are done.
-  std::mutex io;
-  std::condition_variable turn;
-  std::size_t next_read = 0, next_consume = 0;
-  bool failed = false;
-  parallel_for(std::min<std::size_t>(num_chunks, static_cast<std::size_t>(std::max(1, threads))), threads, [&](std::size_t) {
+  struct slot {
+    std::size_t k = 0;
     io::dataset_chunk chunk;
     chunk_feature_extractor::rows rows;
+  };
+  const std::size_t n = reader.num_samples();
+  const std::size_t num_chunks = (n + chunk_rows - 1) / chunk_rows;
+  const std::size_t workers = std::min<std::size_t>(num_chunks, static_cast<std::size_t>(std::max(1, threads)));
+  // Each worker reads a chunk, extracts it, and consumes every finished chunk whose turn has
+  // come, then takes the next: as many threads as cores, and none waits for another's chunk. A
+  // chunk finished before its turn is parked and its worker goes on in a spare slot; there is
+  // one more slot than workers, so a run holds at most workers + 1 chunks. The dataset and
+  // whatever `consume` writes share one lock (the HDF5 library is not thread-safe); chunks are
+  // read in row order as they are taken and consumed in row order.
+  std::mutex io;
+  std::condition_variable freed;
+  std::vector<std::unique_ptr<slot>> spare;
+  spare.push_back(std::make_unique<slot>());
+  std::map<std::size_t, std::unique_ptr<slot>> parked;
+  std::size_t next_read = 0, next_consume = 0;
+  bool failed = false;
+  parallel_for(workers, threads, [&](std::size_t) {
+    auto s = std::make_unique<slot>();
     try {
       for (;;) {
-        std::size_t k = 0;
         {
           const std::lock_guard lock(io);
           if (failed || next_read == num_chunks) return;
-          k = next_read++;
-          reader.read_into(k * chunk_rows, chunk_rows, chunk);
+          s->k = next_read++;
+          reader.read_into(s->k * chunk_rows, chunk_rows, s->chunk);
         }
-        x.extract(chunk, rows);
+        x.extract(s->chunk, s->rows);
         std::unique_lock lock(io);
-        turn.wait(lock, [&] { return failed || next_consume == k; });
         if (failed) return;
-        consume(k * chunk_rows, chunk, rows);
-        ++next_consume;
-        turn.notify_all();
+        parked.emplace(s->k, std::move(s));
+        while (!parked.empty() && parked.begin()->first == next_consume) {
+          auto ready = std::move(parked.begin()->second);
+          parked.erase(parked.begin());
+          consume(ready->k * chunk_rows, ready->chunk, ready->rows);
+          ++next_consume;
+          spare.push_back(std::move(ready));
+        }
+        freed.notify_all();
+        freed.wait(lock, [&] { return failed || !spare.empty(); });
+        if (failed) return;
+        s = std::move(spare.back());
+        spare.pop_back();
       }
     } catch (...) {
       {
         const std::lock_guard lock(io);
         failed = true;
       }
-      turn.notify_all();
+      freed.notify_all();
       throw;  // parallel_for rethrows the first one once every worker has stopped
     }
   });

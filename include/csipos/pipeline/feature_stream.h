@@ -94,10 +94,11 @@ struct feature_matrix {
   std::vector<std::int64_t> rows;     // dataset row of each feature row
 };
 
-/// Rows read from the dataset per step by the streaming readers: 256 rows of a 4 x 2 AP keep
-/// the CSI and feature buffers (4 + 4 MB) in the last-level cache, where 1024 rows spent a fifth
-/// of `csipos features` on page faults.
-inline constexpr std::size_t chunk_rows = 256;
+/// Rows read from the dataset per step by the streaming readers: 128 rows of a 4 x 2 AP are 2 MB
+/// of CSI and 2 MB of features. 1024 rows spent a fifth of `csipos features` on page faults;
+/// with the chunks shared out to workers (stream_features), 128 rows ran 3-5 % faster than 256,
+/// their shorter last chunks leaving a worker idle less (docs/features.md).
+inline constexpr std::size_t chunk_rows = 128;
 
 /// What stream_features hands over for each chunk, in row order: the chunk read from the
 /// dataset (its first row `first`) and its feature rows, which the consumer may change in place.

@@ -74,7 +74,7 @@ TEST(feature_stream, a_receiver_that_does_not_exist_is_named_with_the_file) {
               testing::ThrowsMessage<error>(testing::HasSubstr("TX antenna 1 does not exist")));
 }
 
-// 700 rows: three chunks, the last one short.
+// 700 rows: several chunks, the last one short.
 class stream_features_test : public testing::Test {
  protected:
   void SetUp() override {
@@ -97,7 +97,10 @@ TEST_F(stream_features_test, every_chunk_is_consumed_once_in_row_order_as_its_ow
       EXPECT_EQ(rows.values, alone.values) << first;
       EXPECT_EQ(rows.keep, alone.keep) << first;
     });
-    EXPECT_EQ(firsts, (std::vector<std::size_t>{0, chunk_rows, 2 * chunk_rows})) << threads << " threads";
+    std::vector<std::size_t> every_chunk;
+    for (std::size_t first = 0; first < 700; first += chunk_rows) every_chunk.push_back(first);
+    ASSERT_GE(every_chunk.size(), 3u);
+    EXPECT_EQ(firsts, every_chunk) << threads << " threads";
   }
 }
 
