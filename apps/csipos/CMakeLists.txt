@@ -1,15 +1,30 @@
 # SPDX-License-Identifier: MIT
-# Two executables behind one command: csipos (the front end, Torch-free) and csipos-model (train,
-# predict, experiment), which csipos starts in its own place for those commands.
+# One command, four executables: csipos (the front end: the batch commands on datasets) and,
+# beside it, the executables for the commands that need a heavy library, which csipos starts in
+# its own place for them: csipos-model (LibTorch), csipos-capture (libpcap), csipos-live (MQTT,
+# HTTP). Each process then maps only the libraries its command uses (docs/architecture.md).
 add_library(csipos_cli STATIC run_cli.cpp progress_bar.cpp scenario_options.cpp)
 target_link_libraries(csipos_cli PUBLIC csipos::core csipos::sim CLI11::CLI11 fmt::fmt)
 csipos_target_defaults(csipos_cli)
 
-add_executable(csipos main.cpp provenance.cpp simulate.cpp sim_stats.cpp inspect.cpp features.cpp evaluate.cpp fuse.cpp
-                      import.cpp match.cpp fusion_service.cpp export_nexmon.cpp)
-target_link_libraries(csipos PRIVATE csipos_cli csipos::pipeline csipos::eval csipos::io csipos::dsp csipos::live
-                                     csipos::live_mqtt csipos::live_http nlohmann_json::nlohmann_json)
+add_executable(csipos main.cpp provenance.cpp simulate.cpp sim_stats.cpp inspect.cpp features.cpp evaluate.cpp fuse.cpp)
+target_link_libraries(csipos PRIVATE csipos_cli csipos::pipeline csipos::eval csipos::io csipos::dsp
+                                     nlohmann_json::nlohmann_json)
+# csipos::io links libpcap for the capture parsers, which this executable never calls: with
+# --as-needed the linker leaves it (and the 9 libraries it brings) out.
+target_link_options(csipos PRIVATE LINKER:--as-needed)
 csipos_target_defaults(csipos)
+
+add_executable(csipos-capture capture_main.cpp import.cpp match.cpp export_nexmon.cpp)
+target_link_libraries(csipos-capture PRIVATE csipos_cli csipos::io nlohmann_json::nlohmann_json)
+csipos_target_defaults(csipos-capture)
+
+add_executable(csipos-live live_main.cpp fusion_service.cpp)
+target_link_libraries(csipos-live PRIVATE csipos_cli csipos::pipeline csipos::io csipos::live csipos::live_mqtt
+                                          csipos::live_http nlohmann_json::nlohmann_json)
+target_link_options(csipos-live PRIVATE LINKER:--as-needed)
+csipos_target_defaults(csipos-live)
+add_dependencies(csipos csipos-capture csipos-live)  # `csipos import` needs them beside csipos
 
 if(CSIPOS_WITH_TORCH)
   add_executable(csipos-model model_main.cpp train.cpp predict.cpp experiment.cpp agent.cpp)

@@ -456,7 +456,7 @@ void add_agent_command(CLI::App& app) {
     std::vector<std::string> models;
   };
   auto o = std::make_shared<options>();
-  auto* cmd = app.add_subcommand("agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT");
+  auto* cmd = add_sibling_subcommand(app, "agent");
   cmd->add_option("--site", o->agent.site, "the site (the topics' <site>)")->required();
   cmd->add_option("--ap", o->agent.ap, "this AP's name in the topics (the broker's ACL names it)")->required();
   cmd->add_option("--model", o->models, "a checkpoint of this AP's networks (repeat: one per TX antenna)")->required();

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// One function per subcommand registers it with the CLI; each lives in its own file. Commands
-// that train or run a LibTorch model (train, predict, experiment) live in the csipos-model
-// executable, which the csipos front end runs for them, so every other command starts without
-// loading LibTorch (docs/architecture.md).
+// One function per subcommand registers it with the CLI; each lives in its own file. The
+// commands that need a heavy library live in executables of their own (sibling_commands), which
+// the csipos front end runs for them, so every other command starts without loading those
+// libraries (docs/architecture.md).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -13,22 +13,46 @@ class dataset_reader;
 }  // namespace csipos::io
 #include <fmt/format.h>
 
+#include <array>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace csipos::app {
 
-// The front end (csipos), Torch-free.
+/// The commands that run in an executable beside csipos, which csipos starts in its own place
+/// (main.cpp); `description` is their --help line in both executables.
+struct sibling_command {
+  std::string_view command, description, executable;
+};
+inline constexpr std::array<sibling_command, 8> sibling_commands{{
+    {"train", "train a positioning network on a dataset", "csipos-model"},
+    {"predict", "apply a trained model to a dataset", "csipos-model"},
+    {"experiment", "train, fuse and evaluate the paper's methods; write a report", "csipos-model"},
+    {"agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT", "csipos-model"},
+    {"import", "turn CSI captures (Nexmon pcap, Intel 5300 .dat, ESP32 CSV) into a dataset", "csipos-capture"},
+    {"match", "pair separately recorded per-AP datasets by position into one multi-AP dataset", "csipos-capture"},
+    {"export-nexmon", "write a dataset as the Nexmon UDP frames its APs would have sent (pcap per AP)", "csipos-capture"},
+    {"fusion-service", "the central processor, live: fuse the APs' reports over MQTT into positions", "csipos-live"},
+}};
+/// Registers sibling command `command` with its description from the table above.
+CLI::App* add_sibling_subcommand(CLI::App& app, std::string_view command);
+
+// The front end (csipos): the batch commands on datasets.
 void add_simulate_command(CLI::App& app);
 void add_sim_stats_command(CLI::App& app);
 void add_inspect_command(CLI::App& app);
 void add_features_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_fuse_command(CLI::App& app);
+
+// csipos-capture: the commands on real captures (libpcap).
 void add_import_command(CLI::App& app);
 void add_match_command(CLI::App& app);
-void add_fusion_service_command(CLI::App& app);
 void add_export_nexmon_command(CLI::App& app);
+
+// csipos-live: the live system's central processor (MQTT, HTTP).
+void add_fusion_service_command(CLI::App& app);
 
 // csipos-model: the commands that need LibTorch.
 void add_train_command(CLI::App& app);

@@ -166,7 +166,7 @@ void run_experiment_command(const experiment_options& o) {
 
 void add_experiment_command(CLI::App& app) {
   auto o = std::make_shared<experiment_options>();
-  auto* cmd = app.add_subcommand("experiment", "train, fuse and evaluate the paper's methods; write a report");
+  auto* cmd = add_sibling_subcommand(app, "experiment");
   o->scenario.add_to(*cmd);
   cmd->add_option("--train", o->train, "training dataset (instead of a scenario)");
   cmd->add_option("--test", o->test, "test dataset (instead of a scenario)");

@@ -113,7 +113,7 @@ void run(const export_options& o) {
 
 void add_export_nexmon_command(CLI::App& app) {
   auto o = std::make_shared<export_options>();
-  auto* cmd = app.add_subcommand("export-nexmon", "write a dataset as the Nexmon UDP frames its APs would have sent (pcap per AP)");
+  auto* cmd = add_sibling_subcommand(app, "export-nexmon");
   cmd->add_option("--in", o->in, "dataset to export")->required();
   cmd->add_option("--out-dir", o->out_dir, "folder for <AP name>.pcap per AP and rows.h5 (replaced as a whole)")->required();
   cmd->add_option("--chip", o->chip, "the number format: 4339, 43455c0, 4358 or 4366c0")->capture_default_str();

@@ -393,7 +393,7 @@ void run(const service_options& o) {
 
 void add_fusion_service_command(CLI::App& app) {
   auto o = std::make_shared<service_options>();
-  auto* cmd = app.add_subcommand("fusion-service", "the central processor, live: fuse the APs' reports over MQTT into positions");
+  auto* cmd = add_sibling_subcommand(app, "fusion-service");
   cmd->add_option("--site", o->site, "the site whose reports to fuse (the topics' <site>)")->required();
   cmd->add_option("--method", o->method,
                   "avg, gauss (Gaussian conflation), gauss-full (with each map's full covariance) or prob (probability conflation "

@@ -117,7 +117,7 @@ void run_import(const import_options& o) {
 
 void add_import_command(CLI::App& app) {
   auto o = std::make_shared<import_options>();
-  auto* cmd = app.add_subcommand("import", "turn CSI captures (Nexmon pcap, Intel 5300 .dat, ESP32 CSV) into a dataset");
+  auto* cmd = add_sibling_subcommand(app, "import");
   cmd->add_option("format", o->format, "nexmon, intel5300 or esp32")->required();
   cmd->add_option("--capture", o->captures, "capture file (repeat to concatenate)");
   cmd->add_option("--survey", o->survey, "folder of captures, one per reference point");

@@ -1,15 +1,17 @@
 // SPDX-License-Identifier: MIT
-// csipos: CSI-based indoor positioning with probability fusion. The front end: every command
-// that needs no LibTorch runs here; train, predict and experiment run in csipos-model (beside
-// this executable), started in place of this process, so `csipos --version`, `inspect`,
-// `features` or `fuse` never pay LibTorch's loading (about a second on 2 cores).
+// csipos: CSI-based indoor positioning with probability fusion. The front end: the batch commands
+// on datasets run here. The commands that need a heavy library run in an executable of their own
+// beside this one, started in place of this process, so `csipos --version`, `inspect`,
+// `features` or `fuse` never load them (docs/architecture.md):
+//   csipos-model    train, predict, experiment, agent   LibTorch (about a second on 2 cores)
+//   csipos-capture  import, match, export-nexmon        libpcap and its 9 libraries (2.5 ms)
+//   csipos-live     fusion-service                      libmosquitto, cpp-httplib, OpenSSL (3.9 ms)
 #include "commands.h"
 
 #include <fmt/format.h>
 
 #include <unistd.h>
 
-#include <array>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -17,29 +19,32 @@
 
 namespace {
 
-constexpr std::array<std::string_view, 4> model_commands{"train", "predict", "experiment", "agent"};
-
-// The csipos-model executable next to this one: /proc/self/exe is the real file; without /proc,
+// The executable `name` next to this one: /proc/self/exe is the real file; without /proc,
 // argv[0] when it names a path; else there is none to find (empty).
-std::filesystem::path model_executable(const char* argv0) {
+std::filesystem::path sibling_executable(const char* argv0, std::string_view name) {
   std::error_code ec;
   const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) return self.parent_path() / "csipos-model";
+  if (!ec) return self.parent_path() / name;
   const std::filesystem::path given(argv0);
-  if (given.has_parent_path()) return given.parent_path() / "csipos-model";
+  if (given.has_parent_path()) return given.parent_path() / name;
   return {};
 }
 
-// Replaces this process with csipos-model for a model command; returns only on failure.
-int run_model_command(const std::string_view command, char** argv) {
-  const auto path = model_executable(argv[0]);
+// Replaces this process with the command's executable; returns only on failure.
+int run_sibling_command(const csipos::app::sibling_command& c, char** argv) {
+  const auto path = sibling_executable(argv[0], c.executable);
   if (path.empty() || !std::filesystem::exists(path)) {
-    fmt::print(stderr, "csipos {}: this build has no LibTorch ('{}' is missing): configure with -DCSIPOS_WITH_TORCH=ON\n",
-               command, path.empty() ? std::string("csipos-model") : path.string());
+    const std::string shown = path.empty() ? std::string(c.executable) : path.string();
+    if (c.executable == "csipos-model") {
+      fmt::print(stderr, "csipos {}: this build has no LibTorch ('{}' is missing): configure with -DCSIPOS_WITH_TORCH=ON\n",
+                 c.command, shown);
+    } else {
+      fmt::print(stderr, "csipos {}: '{}' is missing: it is built beside csipos (cmake --build)\n", c.command, shown);
+    }
     return 1;
   }
   ::execv(path.c_str(), argv);
-  fmt::print(stderr, "csipos {}: cannot start '{}': {}\n", command, path.string(), std::strerror(errno));
+  fmt::print(stderr, "csipos {}: cannot start '{}': {}\n", c.command, path.string(), std::strerror(errno));
   return 1;
 }
 
@@ -47,8 +52,8 @@ int run_model_command(const std::string_view command, char** argv) {
 
 int main(int argc, char** argv) {
   if (argc > 1) {
-    for (const auto c : model_commands) {
-      if (c == argv[1]) return run_model_command(c, argv);
+    for (const auto& c : csipos::app::sibling_commands) {
+      if (c.command == argv[1]) return run_sibling_command(c, argv);
     }
   }
   CLI::App app;
@@ -57,16 +62,9 @@ int main(int argc, char** argv) {
   csipos::app::add_sim_stats_command(app);
   csipos::app::add_inspect_command(app);
   csipos::app::add_features_command(app);
-  // Listed in --help here; run by csipos-model (above).
-  app.add_subcommand("train", "train a positioning network on a dataset");
-  app.add_subcommand("predict", "apply a trained model to a dataset");
   csipos::app::add_evaluate_command(app);
   csipos::app::add_fuse_command(app);
-  app.add_subcommand("experiment", "train, fuse and evaluate the paper's methods; write a report");
-  csipos::app::add_import_command(app);
-  csipos::app::add_match_command(app);
-  csipos::app::add_export_nexmon_command(app);
-  app.add_subcommand("agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT");
-  csipos::app::add_fusion_service_command(app);
+  // Listed in --help here; run by their own executables (above).
+  for (const auto& c : csipos::app::sibling_commands) csipos::app::add_sibling_subcommand(app, c.command);
   return csipos::app::run_cli(app, argc, argv);
 }

@@ -16,7 +16,7 @@ void add_match_command(CLI::App& app) {
     double max_dist_m = 0.03;
   };
   auto o = std::make_shared<options>();
-  auto* cmd = app.add_subcommand("match", "pair separately recorded per-AP datasets by position into one multi-AP dataset");
+  auto* cmd = add_sibling_subcommand(app, "match");
   cmd->add_option("--in", o->inputs, "per-AP dataset (repeat; the first is the reference)")->required();
   cmd->add_option("--max-dist-m", o->max_dist_m, "largest ground-truth distance of a pair [m]")->capture_default_str();
   cmd->add_option("--out", o->out, "dataset to write")->required();

@@ -19,7 +19,7 @@ void add_predict_command(CLI::App& app) {
     bool allow_mismatch = false;
   };
   auto o = std::make_shared<options>();
-  auto* cmd = app.add_subcommand("predict", "apply a trained model to a dataset");
+  auto* cmd = add_sibling_subcommand(app, "predict");
   cmd->add_option("--model", o->model, "checkpoint from csipos train")->required();
   cmd->add_option("--in", o->in, "dataset")->required();
   cmd->add_option("--out", o->out, "predictions file to write")->required();

@@ -39,6 +39,13 @@ std::string command_name(const CLI::App& app) {
 
 }  // namespace
 
+CLI::App* add_sibling_subcommand(CLI::App& app, std::string_view command) {
+  for (const auto& c : sibling_commands) {
+    if (c.command == command) return app.add_subcommand(std::string(c.command), std::string(c.description));
+  }
+  throw std::logic_error(fmt::format("'{}' is not in sibling_commands", command));
+}
+
 void set_up_app(CLI::App& app) {
   app.name("csipos");
   app.description("csipos: CSI-based indoor positioning with probability fusion");

@@ -73,7 +73,7 @@ void run_train(train_options o) {
 
 void add_train_command(CLI::App& app) {
   auto o = std::make_shared<train_options>();
-  auto* cmd = app.add_subcommand("train", "train a positioning network on a dataset");
+  auto* cmd = add_sibling_subcommand(app, "train");
   cmd->add_option("--train", o->train, "training dataset")->required();
   cmd->add_option("--out", o->out, "checkpoint to write")->required();
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");

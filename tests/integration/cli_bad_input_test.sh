@@ -27,6 +27,18 @@ exit_code() { set +e; "$@" > /dev/null 2> "$work/stderr"; local rc=$?; set -e; e
 grep -qF "csipos inspect: cannot read '$work/missing.h5'" "$work/stderr" || fail "message style: $(cat "$work/stderr")"
 [[ $(exit_code "$csipos" --version) -eq 0 ]] || fail "--version exits 0"
 
+# A command whose executable is not beside csipos says which one is missing (exit 1).
+mkdir "$work/alone" && cp "$csipos" "$work/alone/csipos"
+for cmd in import:csipos-capture fusion-service:csipos-live train:csipos-model; do
+  [[ $(exit_code "$work/alone/csipos" "${cmd%%:*}" --help) -eq 1 ]] || fail "${cmd%%:*} without ${cmd##*:}: exit 1"
+  grep -qF "csipos ${cmd%%:*}: " "$work/stderr" && grep -qF "$work/alone/${cmd##*:}' is missing" "$work/stderr" ||
+    fail "${cmd%%:*} without ${cmd##*:}: $(cat "$work/stderr")"
+done
+# Beside csipos, the same --help as the executable that runs it.
+for cmd in import match export-nexmon fusion-service; do
+  "$csipos" "$cmd" --help > /dev/null || fail "csipos $cmd --help"
+done
+
 expect_error "unknown scenario 'garage'; presets are lab-los" "$csipos" simulate --scenario garage --out "$work/x"
 expect_error "--out DIR is required" "$csipos" simulate --scenario lab-los
 expect_error "cannot read 'missing.json'" "$csipos" simulate --config missing.json --out "$work/x"

@@ -1,0 +1,13 @@
+// SPDX-License-Identifier: MIT
+// csipos-live: the central processor of the live system (fusion-service), the only command that
+// needs MQTT and HTTP (libmosquitto, cpp-httplib and its OpenSSL). Users run it as
+// `csipos fusion-service ...`; the front end (main.cpp) starts this executable with the same
+// arguments. The AP agent reads checkpoints with LibTorch and so runs in csipos-model.
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app;
+  csipos::app::set_up_app(app);
+  csipos::app::add_fusion_service_command(app);
+  return csipos::app::run_cli(app, argc, argv);
+}
