@@ -87,11 +87,30 @@ std::size_t autocorrelation_fft::work_size() const {
 
 void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft& dft, std::span<cf32> out,
                                      std::span<cf32> work) const {
+  const std::size_t n = 4 * static_cast<std::size_t>(num_rx_) * static_cast<std::size_t>(num_taps_);
+  CSIPOS_CHECK_EQ(out.size(), static_cast<std::size_t>(num_tx_) * n);
+  float* o = reinterpret_cast<float*>(out.data());
+  compute(taps, dft, work, [&](std::size_t m, std::size_t i, float re, float im) {
+    o[2 * (m * n + i)] = re;
+    o[2 * (m * n + i) + 1] = im;
+  });
+}
+
+void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft& dft, split_lags out,
+                                     std::span<cf32> work) const {
+  compute(taps, dft, work, [&](std::size_t m, std::size_t i, float re, float im) {
+    out.re[m * out.stride + i] = re;
+    out.im[m * out.stride + i] = im;
+  });
+}
+
+template <typename Store>
+void autocorrelation_fft::compute(std::span<const cf32> taps, const dsp::dft& dft, std::span<cf32> work,
+                                  Store&& store) const {
   const std::size_t mt = static_cast<std::size_t>(num_tx_), mr = static_cast<std::size_t>(num_rx_);
   const std::size_t c = static_cast<std::size_t>(num_taps_);
   const std::size_t rows = 2 * mr, cols = 2 * c, n = rows * cols, pairs = (mt + 1) / 2;
   CSIPOS_CHECK_EQ(taps.size(), mt * mr * c);
-  CSIPOS_CHECK_EQ(out.size(), mt * n);
   CSIPOS_CHECK(work.size() >= work_size());
   const std::span<cf32> y = work.first(mt * mr * cols);
   const std::span<cf32> z = work.subspan(mt * mr * cols, pairs * n);
@@ -143,26 +162,19 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
   // scale undone.
   for (std::size_t m = 0; m < mt; m += 2) {
     const float* zq = reinterpret_cast<const float*>(z.data() + (m / 2) * n);
-    float* ra = reinterpret_cast<float*>(out.data() + m * n);
-    float* rb = m + 1 < mt ? reinterpret_cast<float*>(out.data() + (m + 1) * n) : nullptr;
+    const bool partner = m + 1 < mt;
     const float fa = 0.5f / (static_cast<float>(n) * unit(m));
-    const float fb = rb ? 0.5f / (static_cast<float>(n) * unit(m + 1)) : 0.0f;
+    const float fb = partner ? 0.5f / (static_cast<float>(n) * unit(m + 1)) : 0.0f;
     for (std::size_t kappa = 0; kappa < rows; ++kappa) {
       const float* za = zq + 2 * kappa * cols;
       const float* zb = zq + 2 * ((rows - kappa) % rows) * cols;  // row -kappa
-      float* oa = ra + 2 * kappa * cols;
-      float* ob = rb ? rb + 2 * kappa * cols : nullptr;
       for (std::size_t tau = 0; tau < cols; ++tau) {
         const std::size_t neg = tau == 0 ? 0 : cols - tau;
         // a = Z[kappa, tau], b = conj Z[-kappa, -tau]
         const float ar = za[2 * tau], ai = za[2 * tau + 1], br = zb[2 * neg], bi = -zb[2 * neg + 1];
-        oa[2 * tau] = (ar + br) * fa;
-        oa[2 * tau + 1] = (ai + bi) * fa;
-        if (ob) {
-          // (a - b) / 2j = -j (a - b) / 2
-          ob[2 * tau] = (ai - bi) * fb;
-          ob[2 * tau + 1] = -(ar - br) * fb;
-        }
+        store(m, kappa * cols + tau, (ar + br) * fa, (ai + bi) * fa);
+        // (a - b) / 2j = -j (a - b) / 2
+        if (partner) store(m + 1, kappa * cols + tau, (ai - bi) * fb, -(ar - br) * fb);
       }
     }
   }
@@ -173,14 +185,16 @@ std::size_t autocorrelation_frequency_work_size(int num_rx, std::size_t num_subc
   return static_cast<std::size_t>(num_rx) * num_subcarriers + static_cast<std::size_t>(num_rx) * num_subcarriers + num_subcarriers;
 }
 
-void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology& numerology,
-                               int num_rx, int num_tx, int tx, int num_taps,
-                               const dsp::dft& dft, std::span<cf32> out, std::span<cf32> work) {
+namespace {
+
+// The frequency-domain lags of TX antenna `tx`, value by value: store(flat index in [2MR, 2C], re, im).
+template <typename Store>
+void frequency_lags(std::span<const cf32> csi, const ofdm_numerology& numerology, int num_rx, int num_tx, int tx,
+                    int num_taps, const dsp::dft& dft, std::span<cf32> work, Store&& store) {
   const std::size_t w = static_cast<std::size_t>(numerology.num_subcarriers);
   const std::size_t mr = static_cast<std::size_t>(num_rx), mt = static_cast<std::size_t>(num_tx);
   const std::size_t rows = 2 * mr, c = static_cast<std::size_t>(num_taps), cols = 2 * c;
   CSIPOS_CHECK_EQ(csi.size(), w * mr * mt);
-  CSIPOS_CHECK_EQ(out.size(), rows * cols);
   CSIPOS_CHECK(work.size() >= autocorrelation_frequency_work_size(num_rx, w) && cols <= w);
   // Only the lags kappa = 0..MR-1 are computed: the products are Hermitian in the lag,
   // q[-kappa][s] = conj q[kappa][s], so R[-kappa, tau] = conj R[kappa, -tau] (below) - half the
@@ -219,16 +233,39 @@ void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology&
   auto sign = [](std::size_t tau) { return tau % 2 == 0 ? 1.0f : -1.0f; };  // (-1)^tau = (-1)^-tau
   for (std::size_t kappa = 0; kappa < mr; ++kappa) {
     const cf32* qk = q.data() + kappa * w;
-    cf32* pos = out.data() + kappa * cols;  // lag +kappa
-    for (std::size_t tau = 0; tau < c; ++tau) pos[tau] = qk[tau] * sign(tau);                      // tau = 0..C-1
-    for (std::size_t t = 1; t <= c; ++t) pos[cols - t] = qk[w - t] * sign(t);                      // tau = -t
+    const std::size_t pos = kappa * cols;  // lag +kappa
+    for (std::size_t tau = 0; tau < c; ++tau) store(pos + tau, qk[tau].real() * sign(tau), qk[tau].imag() * sign(tau));
+    for (std::size_t t = 1; t <= c; ++t) store(pos + cols - t, qk[w - t].real() * sign(t), qk[w - t].imag() * sign(t));  // tau = -t
     if (kappa == 0) continue;
-    cf32* neg = out.data() + (rows - kappa) * cols;  // lag -kappa: conj R[kappa, -tau]
-    neg[0] = std::conj(qk[0]);
-    for (std::size_t tau = 1; tau < c; ++tau) neg[tau] = std::conj(qk[w - tau]) * sign(tau);       // -tau = -1..-(C-1)
-    for (std::size_t t = 1; t <= c; ++t) neg[cols - t] = std::conj(qk[t]) * sign(t);               // tau = -t, -tau = t
+    const std::size_t neg = (rows - kappa) * cols;  // lag -kappa: conj R[kappa, -tau]
+    store(neg, qk[0].real(), -qk[0].imag());
+    for (std::size_t tau = 1; tau < c; ++tau) {  // -tau = -1..-(C-1)
+      store(neg + tau, qk[w - tau].real() * sign(tau), -qk[w - tau].imag() * sign(tau));
+    }
+    for (std::size_t t = 1; t <= c; ++t) store(neg + cols - t, qk[t].real() * sign(t), -qk[t].imag() * sign(t));  // tau = -t
   }
-  std::fill_n(out.data() + mr * cols, cols, cf32(0.0f));
+  for (std::size_t tau = 0; tau < cols; ++tau) store(mr * cols + tau, 0.0f, 0.0f);
+}
+
+}  // namespace
+
+void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology& numerology,
+                               int num_rx, int num_tx, int tx, int num_taps,
+                               const dsp::dft& dft, std::span<cf32> out, std::span<cf32> work) {
+  CSIPOS_CHECK_EQ(out.size(), 4 * static_cast<std::size_t>(num_rx) * static_cast<std::size_t>(num_taps));
+  frequency_lags(csi, numerology, num_rx, num_tx, tx, num_taps, dft, work,
+                 [&](std::size_t i, float re, float im) { out[i] = cf32(re, im); });
+}
+
+void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology& numerology,
+                               int num_rx, int num_tx, int tx, int num_taps,
+                               const dsp::dft& dft, std::span<float> re, std::span<float> im, std::span<cf32> work) {
+  const std::size_t n = 4 * static_cast<std::size_t>(num_rx) * static_cast<std::size_t>(num_taps);
+  CSIPOS_CHECK(re.size() == n && im.size() == n);
+  frequency_lags(csi, numerology, num_rx, num_tx, tx, num_taps, dft, work, [&](std::size_t i, float r, float m) {
+    re[i] = r;
+    im[i] = m;
+  });
 }
 
 }  // namespace csipos::features

@@ -42,7 +42,6 @@ feature_extractor::~feature_extractor() = default;
 // One worker's buffers, allocated once per extract() call and reused for each of its blocks.
 struct feature_extractor::scratch {
   std::vector<cf32> taps, transform_work, padded, r, lags_work;
-  std::vector<float> reordered;
 };
 
 std::size_t feature_extractor::extract(std::span<const cf32> csi, std::size_t num_samples,
@@ -70,7 +69,6 @@ std::size_t feature_extractor::extract(std::span<const cf32> csi, std::size_t nu
     s.taps.resize(block_samples * mt * mr * c);
     s.r.resize(mt * lags);
     s.lags_work.resize(std::max({lags, autocorrelation_frequency_work_size(num_rx_, w), autocorrelation_ ? autocorrelation_->work_size() : 0}));
-    s.reordered.resize(num_features_);
     for (std::size_t b = next_block++; b < num_blocks; b = next_block++) {
       const std::size_t first = b * block_samples;
       extract_block(csi, first, std::min(block_samples, num_samples - first), features, valid, s);
@@ -103,8 +101,18 @@ void feature_extractor::extract_block(std::span<const cf32> csi, std::size_t b0,
     const auto out = features.subspan(sample * num_features_, num_features_);
     // Every TX antenna's lag array at once (they share FFTs), then per TX antenna: the complex
     // lag array (autocorr types) or magnitudes (beamspace).
-    if (autocorrelation_) {
-      (*autocorrelation_)(std::span<const cf32>(s.taps).subspan(i * mt * mr * c, mt * mr * c), *dft_, s.r, s.lags_work);
+    const std::span<const cf32> taps_i = std::span<const cf32>(s.taps).subspan(i * mt * mr * c, mt * mr * c);
+    // Lag features go straight into the vector's [Re; Im] layout: over (m, kappa, tau) for the
+    // AP's vector, Eq. (CSIfeatures), or per TX block with per_tx. Compact ones stack the
+    // complex lags below.
+    const bool split = config_.type != feature_type::beamspace && !config_.compact;
+    const std::size_t stride = config_.per_tx ? 2 * lags : lags;  // from TX m's lags to m + 1's
+    float* const re = out.data();
+    float* const im = out.data() + (config_.per_tx ? lags : mt * lags);
+    if (autocorrelation_ && split) {
+      (*autocorrelation_)(taps_i, *dft_, autocorrelation_fft::split_lags{re, im, stride}, s.lags_work);
+    } else if (autocorrelation_) {
+      (*autocorrelation_)(taps_i, *dft_, s.r, s.lags_work);
     }
     for (std::size_t m = 0; m < mt; ++m) {
       const auto f_m = out.subspan(m * features_per_tx_, features_per_tx_);
@@ -113,36 +121,29 @@ void feature_extractor::extract_block(std::span<const cf32> csi, std::size_t b0,
         case feature_type::autocorr:
           break;  // computed above
         case feature_type::autocorr_freq:
-          autocorrelation_frequency(block_csi.subspan(i * row, row), numerology_, num_rx_,
-                                    num_tx_, static_cast<int>(m), num_taps_, *dft_, r_m, s.lags_work);
+          if (split) {
+            autocorrelation_frequency(block_csi.subspan(i * row, row), numerology_, num_rx_, num_tx_,
+                                      static_cast<int>(m), num_taps_, *dft_, std::span<float>(re + m * stride, lags),
+                                      std::span<float>(im + m * stride, lags), s.lags_work);
+          } else {
+            autocorrelation_frequency(block_csi.subspan(i * row, row), numerology_, num_rx_, num_tx_,
+                                      static_cast<int>(m), num_taps_, *dft_, r_m, s.lags_work);
+          }
           break;
         case feature_type::beamspace:
           beamspace_magnitude(std::span<const cf32>(s.taps).subspan((i * mt + m) * mr * c, mr * c),
                               num_rx_, num_taps_, f_m);
           break;
       }
-      if (config_.type != feature_type::beamspace) {
-        if (config_.compact) {
-          stack_compact(r_m, 1, static_cast<int>(2 * mr), static_cast<int>(2 * c), f_m);
-        } else {
-          stack_real_imag(r_m, f_m);
-        }
+      if (config_.type != feature_type::beamspace && !split) {
+        stack_compact(r_m, 1, static_cast<int>(2 * mr), static_cast<int>(2 * c), f_m);
       }
     }
-    // Eq. (CSIfeatures) normalisation, over the AP's vector or each TX block alone. The
-    // per-AP [Re; Im] order is over (m, kappa, tau): reorder the per-TX blocks into it.
+    // Eq. (CSIfeatures) normalisation, over the AP's vector or each TX block alone.
     bool ok = true;
     if (config_.per_tx) {
       for (std::size_t m = 0; m < mt; ++m) ok &= normalise(out.subspan(m * features_per_tx_, features_per_tx_));
     } else {
-      if (config_.type != feature_type::beamspace && !config_.compact && mt > 1) {
-        // [Re r_0; Im r_0; Re r_1; Im r_1] -> [Re r_0; Re r_1; Im r_0; Im r_1].
-        for (std::size_t m = 0; m < mt; ++m) {
-          std::copy_n(out.data() + m * 2 * lags, lags, s.reordered.data() + m * lags);
-          std::copy_n(out.data() + m * 2 * lags + lags, lags, s.reordered.data() + (mt + m) * lags);
-        }
-        std::copy(s.reordered.begin(), s.reordered.end(), out.begin());
-      }
       ok = normalise(out);
     }
     valid[sample] = ok ? 1 : 0;

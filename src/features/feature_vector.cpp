@@ -11,13 +11,6 @@ namespace csipos::features {
 
 namespace {
 
-CSIPOS_VECTOR_CLONES void deinterleave(const float* values, std::size_t n, float* re, float* im) {
-  for (std::size_t i = 0; i < n; ++i) {
-    re[i] = values[2 * i];
-    im[i] = values[2 * i + 1];
-  }
-}
-
 CSIPOS_VECTOR_CLONES double sum_of_squares(const float* v, std::size_t n) {
   // Eight partial sums: a single running sum is latency-bound (no reassociation without
   // -ffast-math) and the fixed split keeps the result deterministic.
@@ -38,11 +31,6 @@ CSIPOS_VECTOR_CLONES void scale(float* v, std::size_t n, float factor) {
 }
 
 }  // namespace
-
-void stack_real_imag(std::span<const cf32> r, std::span<float> out) {
-  CSIPOS_CHECK_EQ(out.size(), 2 * r.size());
-  deinterleave(reinterpret_cast<const float*>(r.data()), r.size(), out.data(), out.data() + r.size());
-}
 
 std::size_t compact_size(std::size_t num_blocks, int rows, int cols) {
   return num_blocks * static_cast<std::size_t>(rows * cols);

@@ -43,9 +43,22 @@ class autocorrelation_fft {
   /// taps [MT, MR, C] -> out [MT, 2MR, 2C]; `work` holds at least work_size() values.
   void operator()(std::span<const cf32> taps, const dsp::dft& dft, std::span<cf32> out,
                   std::span<cf32> work) const;
+  /// The same lags with their real and imaginary parts apart, straight into a feature vector's
+  /// layout: Re R_m [2MR, 2C] at re + m * stride and Im R_m at im + m * stride. The values are
+  /// those of the complex form, bit for bit.
+  struct split_lags {
+    float* re;
+    float* im;
+    std::size_t stride;
+  };
+  void operator()(std::span<const cf32> taps, const dsp::dft& dft, split_lags out, std::span<cf32> work) const;
   std::size_t work_size() const;
 
  private:
+  // The lags, value by value: store(m, flat index in [2MR, 2C], re, im).
+  template <typename Store>
+  void compute(std::span<const cf32> taps, const dsp::dft& dft, std::span<cf32> work, Store&& store) const;
+
   int num_tx_, num_rx_, num_taps_;
   std::vector<cf32> twiddles_;  // e^{-j 2 pi j / 2MR}, j = 0..2MR-1
 };
@@ -56,6 +69,10 @@ class autocorrelation_fft {
 void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology& numerology,
                                int num_rx, int num_tx, int tx, int num_taps,
                                const dsp::dft& dft, std::span<cf32> out, std::span<cf32> work);
+/// The same lags with their real and imaginary parts apart (re, im [2MR, 2C] each), bit for bit.
+void autocorrelation_frequency(std::span<const cf32> csi, const ofdm_numerology& numerology,
+                               int num_rx, int num_tx, int tx, int num_taps,
+                               const dsp::dft& dft, std::span<float> re, std::span<float> im, std::span<cf32> work);
 std::size_t autocorrelation_frequency_work_size(int num_rx, std::size_t num_subcarriers);
 
 }  // namespace csipos::features

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // From complex feature arrays to the real vectors networks see, Eq. (CSIfeatures):
 //   f_hat = [Re vec(R); Im vec(R)],  f = f_hat / ||f_hat||_2
-// with vec in row-major order over (m, kappa, tau).
+// with vec in row-major order over (m, kappa, tau). The autocorrelations write [Re; Im] into the
+// vector themselves (autocorrelation.h, split lags); here are the compact form and the norm.
 #pragma once
 
 #include "csipos/core/complex.h"
@@ -10,9 +11,6 @@
 #include <span>
 
 namespace csipos::features {
-
-/// [Re r; Im r] of a complex vector r into out (2 |r| reals).
-void stack_real_imag(std::span<const cf32> r, std::span<float> out);
 
 /// Number of reals of the compact form of `num_blocks` Hermitian arrays [rows, cols]
 /// (rows, cols even): rows * cols per block.

@@ -87,6 +87,30 @@ TEST_P(autocorrelation_sizes, every_tx_antenna_equals_its_own_direct_sum) {
   }
 }
 
+TEST_P(autocorrelation_sizes, split_lags_are_the_complex_lags_bit_for_bit_at_any_stride) {
+  const auto [mr, c] = GetParam();
+  const auto dft = dsp::make_dft_fftw();
+  for (int mt : {1, 2, 3}) {
+    const auto taps = random_taps(mt * mr, c, 11 * mt + mr);
+    const autocorrelation_fft fft(mt, mr, c);
+    const std::size_t lags = 4 * static_cast<std::size_t>(mr * c);
+    std::vector<cf32> complex_lags(mt * lags), work(fft.work_size());
+    fft(taps, *dft, complex_lags, work);
+    // The two layouts the extractor writes: the AP's [Re; Im] (stride lags) and per TX (2 lags).
+    for (const std::size_t stride : {lags, 2 * lags}) {
+      std::vector<float> v(2 * mt * lags, -1.0f);
+      float* im = stride == lags ? v.data() + mt * lags : v.data() + lags;
+      fft(taps, *dft, autocorrelation_fft::split_lags{v.data(), im, stride}, work);
+      for (std::size_t m = 0; m < static_cast<std::size_t>(mt); ++m) {
+        for (std::size_t i = 0; i < lags; ++i) {
+          ASSERT_EQ(v[m * stride + i], complex_lags[m * lags + i].real()) << "MT " << mt << ", stride " << stride;
+          ASSERT_EQ(im[m * stride + i], complex_lags[m * lags + i].imag()) << "MT " << mt << ", stride " << stride;
+        }
+      }
+    }
+  }
+}
+
 TEST(autocorrelation_fft, reused_work_leaves_no_trace_with_an_odd_tx_count) {
   const int mr = 4, c = 16;
   const auto dft = dsp::make_dft_fftw();
@@ -155,6 +179,13 @@ TEST_P(autocorrelation_frequency_sizes, equals_its_definition_for_every_tx_anten
     for (std::size_t i = 0; i < want.size(); ++i) {
       ASSERT_LT(std::abs(cf64(got[i]) - cf64(want[i])) / scale, relative_tolerance)
           << "TX " << tx << ", row " << i / static_cast<std::size_t>(cols) << ", column " << i % static_cast<std::size_t>(cols);
+    }
+    // Apart, the same values bit for bit.
+    std::vector<float> re(got.size(), -1.0f), im(got.size(), -1.0f);
+    autocorrelation_frequency(csi, numerology, mr, mt, tx, c, *dft, re, im, work);
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      ASSERT_EQ(re[i], got[i].real()) << "TX " << tx << ", value " << i;
+      ASSERT_EQ(im[i], got[i].imag()) << "TX " << tx << ", value " << i;
     }
   }
 }
