@@ -40,12 +40,15 @@ complex_matrix partial_dft_pseudo_inverse(std::span<const long> tone_numbers, in
   for (long r = 0; r < w; ++r) {
     if (!used[static_cast<std::size_t>(r)]) left_out.push_back(r);
   }
-  // sum_k exp(-i 2 pi d (first_tap + k) / W) for a tone difference d, by exact integer angles.
-  auto tap_sum = [&](long d) {
+  // sum_k exp(-i 2 pi d (first_tap + k) / W) for a tone difference d, by exact integer angles:
+  // a function of d modulo W, so tabulated once (W C terms instead of (U + J) U C).
+  std::vector<cf64> tap_sums(static_cast<std::size_t>(w));
+  for (long d = 0; d < w; ++d) {
     cf64 sum = 0.0;
     for (std::size_t k = 0; k < c; ++k) sum += root[static_cast<std::size_t>(residue(d * (first_tap + static_cast<long>(k))))];
-    return sum;
-  };
+    tap_sums[static_cast<std::size_t>(d)] = sum;
+  }
+  auto tap_sum = [&](long d) { return tap_sums[static_cast<std::size_t>(residue(d))]; };
   const std::size_t u = left_out.size();
   // S = W I - E E^H [U, U] and E D^H [U, J].
   matrix s(u, u), e_dh(u, j_count);
@@ -70,11 +73,13 @@ complex_matrix partial_dft_pseudo_inverse(std::span<const long> tone_numbers, in
   const matrix x = u > 0 ? matrix(s.llt().solve(e_dh)) : matrix(0, j_count);
   complex_matrix p(c, j_count);
   const double inv_w = 1.0 / static_cast<double>(w);
+  std::vector<cf64> conj_e(u);  // conj(E[a, k]) of the current tap
   for (std::size_t k = 0; k < c; ++k) {
     const long tap = first_tap + static_cast<long>(k);
+    for (std::size_t a = 0; a < u; ++a) conj_e[a] = std::conj(root[static_cast<std::size_t>(residue(left_out[a] * tap))]);
     for (std::size_t j = 0; j < j_count; ++j) {
       cf64 v = std::conj(root[static_cast<std::size_t>(residue(kept[j] * tap))]);
-      for (std::size_t a = 0; a < u; ++a) v += std::conj(root[static_cast<std::size_t>(residue(left_out[a] * tap))]) * x(a, j);
+      for (std::size_t a = 0; a < u; ++a) v += conj_e[a] * x(a, j);
       p(k, j) = v * inv_w;
     }
   }
