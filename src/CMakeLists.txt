@@ -6,7 +6,11 @@ csipos_add_module(core
 
 find_path(OPENBLAS_INCLUDE_DIR cblas.h PATHS /usr/include/x86_64-linux-gnu/openblas-openmp
           /usr/include/openblas NO_DEFAULT_PATH REQUIRED)
+# OpenBLAS is opened on the first matrix product (dsp/gemm.cpp), not linked: loading it costs
+# every process 2.3 ms (it brings libgfortran and libquadmath), and most commands never multiply
+# matrices. The library must still be installed; its soname is what the process opens.
 find_library(OPENBLAS_LIBRARY openblas REQUIRED)
+set(CSIPOS_OPENBLAS_SONAME "libopenblas.so.0")
 
 find_package(OpenMP REQUIRED)
 # FFTW's thread-safe planner (fftwf_make_planner_thread_safe) lives in its threads library.
@@ -15,8 +19,9 @@ csipos_add_module(dsp
   SOURCES dsp/dft_fftw.cpp dsp/dft_reference.cpp dsp/complex_matrix.cpp dsp/snr_estimate.cpp
           dsp/gemm.cpp dsp/partial_dft_inverse.cpp
   DEPS csipos::core
-  PRIVATE_DEPS ${FFTW3F_THREADS_LIBRARY} PkgConfig::FFTW3F Eigen3::Eigen ${OPENBLAS_LIBRARY} OpenMP::OpenMP_CXX)
+  PRIVATE_DEPS ${FFTW3F_THREADS_LIBRARY} PkgConfig::FFTW3F Eigen3::Eigen OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 target_include_directories(csipos_dsp PRIVATE ${OPENBLAS_INCLUDE_DIR})
+set_source_files_properties(dsp/gemm.cpp PROPERTIES COMPILE_DEFINITIONS CSIPOS_OPENBLAS_SONAME="${CSIPOS_OPENBLAS_SONAME}")
 
 add_subdirectory(io)
 add_subdirectory(sim)

@@ -2,11 +2,45 @@
 #include "csipos/dsp/gemm.h"
 
 #include "csipos/core/check.h"
+#include "csipos/core/error.h"
 
 #include <cblas.h>
+#include <dlfcn.h>
 #include <omp.h>
 
 namespace csipos::dsp {
+namespace {
+
+// OpenBLAS, opened by the first product: linking it would make every process load it (2.3 ms
+// of each start on 2 cores, with libgfortran and libquadmath), and most commands never call it.
+struct openblas {
+  decltype(&cblas_cgemm) cgemm;
+  decltype(&cblas_sgemm) sgemm;
+  decltype(&cblas_sgemv) sgemv;
+};
+
+template <typename F>
+F symbol(void* library, const char* name) {
+  void* f = ::dlsym(library, name);
+  if (f == nullptr) raise("OpenBLAS ('{}') has no {}: {}", CSIPOS_OPENBLAS_SONAME, name, ::dlerror());
+  return reinterpret_cast<F>(f);
+}
+
+const openblas& blas() {
+  static const openblas functions = [] {
+    void* library = ::dlopen(CSIPOS_OPENBLAS_SONAME, RTLD_NOW | RTLD_LOCAL);
+    if (library == nullptr) {
+      raise("cannot load OpenBLAS ('{}'; Debian: apt-get install libopenblas0-openmp): {}", CSIPOS_OPENBLAS_SONAME,
+            ::dlerror());
+    }
+    return openblas{symbol<decltype(&cblas_cgemm)>(library, "cblas_cgemm"),
+                    symbol<decltype(&cblas_sgemm)>(library, "cblas_sgemm"),
+                    symbol<decltype(&cblas_sgemv)>(library, "cblas_sgemv")};
+  }();
+  return functions;
+}
+
+}  // namespace
 
 void gemm_cf32(std::size_t m, std::size_t n, std::size_t k, std::span<const cf32> a,
                std::span<const cf32> b, bool b_transposed, std::span<cf32> c) {
@@ -15,7 +49,7 @@ void gemm_cf32(std::size_t m, std::size_t n, std::size_t k, std::span<const cf32
   CSIPOS_CHECK_EQ(c.size(), m * n);
   if (m == 0 || n == 0) return;
   const cf32 one(1.0f), zero(0.0f);
-  cblas_cgemm(CblasRowMajor, CblasNoTrans, b_transposed ? CblasTrans : CblasNoTrans,
+  blas().cgemm(CblasRowMajor, CblasNoTrans, b_transposed ? CblasTrans : CblasNoTrans,
               static_cast<blasint>(m), static_cast<blasint>(n), static_cast<blasint>(k), &one,
               a.data(), static_cast<blasint>(k), b.data(),
               static_cast<blasint>(b_transposed ? k : n), &zero, c.data(), static_cast<blasint>(n));
@@ -28,11 +62,11 @@ void gemm_f32_bt(std::size_t m, std::size_t n, std::size_t k, std::span<const fl
   CSIPOS_CHECK_EQ(c.size(), m * n);
   if (m == 0 || n == 0) return;
   if (m == 1) {  // one row: a matrix-vector product, c = B a
-    cblas_sgemv(CblasRowMajor, CblasNoTrans, static_cast<blasint>(n), static_cast<blasint>(k), 1.0f,
+    blas().sgemv(CblasRowMajor, CblasNoTrans, static_cast<blasint>(n), static_cast<blasint>(k), 1.0f,
                 b.data(), static_cast<blasint>(k), a.data(), 1, 0.0f, c.data(), 1);
     return;
   }
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, static_cast<blasint>(m), static_cast<blasint>(n),
+  blas().sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, static_cast<blasint>(m), static_cast<blasint>(n),
               static_cast<blasint>(k), 1.0f, a.data(), static_cast<blasint>(k), b.data(),
               static_cast<blasint>(k), 0.0f, c.data(), static_cast<blasint>(n));
 }
