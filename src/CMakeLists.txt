@@ -8,9 +8,13 @@ find_path(OPENBLAS_INCLUDE_DIR cblas.h PATHS /usr/include/x86_64-linux-gnu/openb
           /usr/include/openblas NO_DEFAULT_PATH REQUIRED)
 # OpenBLAS is opened on the first matrix product (dsp/gemm.cpp), not linked: loading it costs
 # every process 2.3 ms (it brings libgfortran and libquadmath), and most commands never multiply
-# matrices. The library must still be installed; its soname is what the process opens.
-find_library(OPENBLAS_LIBRARY openblas REQUIRED)
-set(CSIPOS_OPENBLAS_SONAME "libopenblas.so.0")
+# matrices. The OpenMP build's library beside the headers above is the one opened (by its full
+# path, whatever Debian's alternatives select), its soname where that file is missing.
+find_library(OPENBLAS_LIBRARY NAMES libopenblas.so.0 openblas PATHS /usr/lib/x86_64-linux-gnu/openblas-openmp
+             NO_DEFAULT_PATH)
+if(NOT OPENBLAS_LIBRARY)
+  find_library(OPENBLAS_LIBRARY openblas REQUIRED)
+endif()
 
 find_package(OpenMP REQUIRED)
 # FFTW's thread-safe planner (fftwf_make_planner_thread_safe) lives in its threads library.
@@ -21,7 +25,8 @@ csipos_add_module(dsp
   DEPS csipos::core
   PRIVATE_DEPS ${FFTW3F_THREADS_LIBRARY} PkgConfig::FFTW3F Eigen3::Eigen OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 target_include_directories(csipos_dsp PRIVATE ${OPENBLAS_INCLUDE_DIR})
-set_source_files_properties(dsp/gemm.cpp PROPERTIES COMPILE_DEFINITIONS CSIPOS_OPENBLAS_SONAME="${CSIPOS_OPENBLAS_SONAME}")
+target_compile_definitions(csipos_dsp PRIVATE CSIPOS_OPENBLAS_PATH="${OPENBLAS_LIBRARY}"
+                                              CSIPOS_OPENBLAS_SONAME="libopenblas.so.0")
 
 add_subdirectory(io)
 add_subdirectory(sim)

@@ -76,7 +76,7 @@ int default_thread_count();
 /// (usage error naming the flag).
 int thread_count(int requested);
 
-/// The top-level application both executables build: name, description, --version, and one
+/// The top-level application every csipos executable builds: name, description, --version, and one
 /// subcommand required.
 void set_up_app(CLI::App& app);
 

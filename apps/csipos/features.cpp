@@ -28,7 +28,7 @@ struct features_options {
 
 void run_features(const features_options& o) {
   const auto start = std::chrono::steady_clock::now();
-  use_one_arena();  // before the I/O thread and the workers start (core/heap_policy.h)
+  use_one_arena();  // before the workers start (core/heap_policy.h)
   const std::filesystem::path inputs[] = {o.in};
   io::check_output_path(o.out, inputs);
   const io::dataset_reader reader(o.in);

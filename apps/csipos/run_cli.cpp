@@ -43,7 +43,8 @@ CLI::App* add_sibling_subcommand(CLI::App& app, std::string_view command) {
   for (const auto& c : sibling_commands) {
     if (c.command == command) return app.add_subcommand(std::string(c.command), std::string(c.description));
   }
-  throw std::logic_error(fmt::format("'{}' is not in sibling_commands", command));
+  CSIPOS_CHECK(false, "'{}' is not in sibling_commands", command);
+  return nullptr;
 }
 
 void set_up_app(CLI::App& app) {

@@ -60,19 +60,22 @@ void install_for(int signal_number) {
 
 }  // namespace
 
-void rename_into_place(const std::filesystem::path& partial, const std::filesystem::path& path) {
-  // Over an existing file, the two names are exchanged atomically and the old file, now under
-  // the partial name, is unlinked. A plain rename over it makes ext4 write the new file's data
-  // out before the rename returns (its auto_da_alloc heuristic): 52-60 ms for 64 MB on this VM,
-  // against 3-4 ms for the exchange and the unlink. The new file is then as durable as any
-  // newly written one (docs/safety.md). A filesystem without RENAME_EXCHANGE gets the rename.
-  struct stat target {};
-  if (::lstat(path.c_str(), &target) == 0 && S_ISREG(target.st_mode) &&
-      ::renameat2(AT_FDCWD, partial.c_str(), AT_FDCWD, path.c_str(), RENAME_EXCHANGE) == 0) {
-    ::unlink(partial.c_str());  // a failure leaves the old output as <name>.partial, the next run's to replace
-    return;
-  }
+void rename_into_place(const std::filesystem::path& partial, const std::filesystem::path& path, replace_mode mode) {
   std::error_code ec;
+  struct stat target {};
+  if (mode == replace_mode::unflushed && ::lstat(path.c_str(), &target) == 0 && S_ISREG(target.st_mode) &&
+      ::renameat2(AT_FDCWD, partial.c_str(), AT_FDCWD, path.c_str(), RENAME_EXCHANGE) == 0) {
+    // The old file is now under the partial name. Anything else there (the path became a
+    // directory after the lstat) goes back where it was, and the new file is removed.
+    if (::unlink(partial.c_str()) == 0) return;
+    const std::string why = std::strerror(errno);
+    if (::renameat2(AT_FDCWD, partial.c_str(), AT_FDCWD, path.c_str(), RENAME_EXCHANGE) == 0) {
+      std::filesystem::remove(partial, ec);
+      raise("cannot write '{}': it changed while being replaced: {}", path.string(), why);
+    }
+    raise("cannot write '{}': it changed while being replaced ({}); what was there is now '{}'", path.string(), why,
+          partial.string());
+  }
   std::filesystem::rename(partial, path, ec);
   if (!ec) return;
   const auto why = ec.message();

@@ -8,34 +8,55 @@
 #include <dlfcn.h>
 #include <omp.h>
 
+#include <string>
+
 namespace csipos::dsp {
 namespace {
 
 // OpenBLAS, opened by the first product: linking it would make every process load it (2.3 ms
 // of each start on 2 cores, with libgfortran and libquadmath), and most commands never call it.
+// The OpenMP build the headers come from (its path found at configure time), else whichever the
+// soname names; either way it must be an OpenMP build, for blas_thread_scope below.
 struct openblas {
   decltype(&cblas_cgemm) cgemm;
   decltype(&cblas_sgemm) sgemm;
   decltype(&cblas_sgemv) sgemv;
 };
 
-template <typename F>
-F symbol(void* library, const char* name) {
-  void* f = ::dlsym(library, name);
-  if (f == nullptr) raise("OpenBLAS ('{}') has no {}: {}", CSIPOS_OPENBLAS_SONAME, name, ::dlerror());
-  return reinterpret_cast<F>(f);
+std::string loader_error() {
+  const char* why = ::dlerror();
+  return why != nullptr ? why : "unknown reason";
 }
 
 const openblas& blas() {
   static const openblas functions = [] {
-    void* library = ::dlopen(CSIPOS_OPENBLAS_SONAME, RTLD_NOW | RTLD_LOCAL);
+    void* library = ::dlopen(CSIPOS_OPENBLAS_PATH, RTLD_NOW | RTLD_LOCAL);
+    const char* opened = CSIPOS_OPENBLAS_PATH;
+    if (library == nullptr) {
+      library = ::dlopen(CSIPOS_OPENBLAS_SONAME, RTLD_NOW | RTLD_LOCAL);
+      opened = CSIPOS_OPENBLAS_SONAME;
+    }
     if (library == nullptr) {
       raise("cannot load OpenBLAS ('{}'; Debian: apt-get install libopenblas0-openmp): {}", CSIPOS_OPENBLAS_SONAME,
-            ::dlerror());
+            loader_error());
     }
-    return openblas{symbol<decltype(&cblas_cgemm)>(library, "cblas_cgemm"),
-                    symbol<decltype(&cblas_sgemm)>(library, "cblas_sgemm"),
-                    symbol<decltype(&cblas_sgemv)>(library, "cblas_sgemv")};
+    auto symbol = [&](const char* name) {
+      void* f = ::dlsym(library, name);
+      if (f == nullptr) {
+        const std::string why = loader_error();
+        ::dlclose(library);
+        raise("OpenBLAS ('{}') has no {}: {}", opened, name, why);
+      }
+      return f;
+    };
+    const auto parallel = reinterpret_cast<int (*)()>(symbol("openblas_get_parallel"));
+    if (parallel() != 2) {  // 0 serial, 1 pthreads, 2 OpenMP
+      ::dlclose(library);
+      raise("OpenBLAS '{}' is not the OpenMP build (Debian: apt-get install libopenblas0-openmp)", opened);
+    }
+    return openblas{reinterpret_cast<decltype(&cblas_cgemm)>(symbol("cblas_cgemm")),
+                    reinterpret_cast<decltype(&cblas_sgemm)>(symbol("cblas_sgemm")),
+                    reinterpret_cast<decltype(&cblas_sgemv)>(symbol("cblas_sgemv"))};
   }();
   return functions;
 }

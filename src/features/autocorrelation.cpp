@@ -98,6 +98,11 @@ void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft&
 
 void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft& dft, split_lags out,
                                      std::span<cf32> work) const {
+  const std::size_t n = 4 * static_cast<std::size_t>(num_rx_) * static_cast<std::size_t>(num_taps_);
+  const std::size_t extent = (static_cast<std::size_t>(num_tx_) - 1) * out.stride + n;
+  CSIPOS_CHECK(out.stride >= n && out.re.size() >= extent && out.im.size() >= extent,
+               "stride {}, {} and {} floats for {} TX antennas' {} lags", out.stride, out.re.size(), out.im.size(),
+               num_tx_, n);
   compute(taps, dft, work, [&](std::size_t m, std::size_t i, float re, float im) {
     out.re[m * out.stride + i] = re;
     out.im[m * out.stride + i] = im;

@@ -107,8 +107,8 @@ void feature_extractor::extract_block(std::span<const cf32> csi, std::size_t b0,
     // complex lags below.
     const bool split = config_.type != feature_type::beamspace && !config_.compact;
     const std::size_t stride = config_.per_tx ? 2 * lags : lags;  // from TX m's lags to m + 1's
-    float* const re = out.data();
-    float* const im = out.data() + (config_.per_tx ? lags : mt * lags);
+    const std::span<float> re = split ? out : std::span<float>();
+    const std::span<float> im = split ? out.subspan(config_.per_tx ? lags : mt * lags) : std::span<float>();
     if (autocorrelation_ && split) {
       (*autocorrelation_)(taps_i, *dft_, autocorrelation_fft::split_lags{re, im, stride}, s.lags_work);
     } else if (autocorrelation_) {
@@ -123,8 +123,8 @@ void feature_extractor::extract_block(std::span<const cf32> csi, std::size_t b0,
         case feature_type::autocorr_freq:
           if (split) {
             autocorrelation_frequency(block_csi.subspan(i * row, row), numerology_, num_rx_, num_tx_,
-                                      static_cast<int>(m), num_taps_, *dft_, std::span<float>(re + m * stride, lags),
-                                      std::span<float>(im + m * stride, lags), s.lags_work);
+                                      static_cast<int>(m), num_taps_, *dft_, re.subspan(m * stride, lags),
+                                      im.subspan(m * stride, lags), s.lags_work);
           } else {
             autocorrelation_frequency(block_csi.subspan(i * row, row), numerology_, num_rx_, num_tx_,
                                       static_cast<int>(m), num_taps_, *dft_, r_m, s.lags_work);

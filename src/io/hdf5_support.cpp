@@ -24,7 +24,7 @@ herr_t keep_innermost(unsigned n, const H5E_error2_t* entry, void* client) {
 
 void silence_library_errors() {
   // Debian's HDF5 is the thread-safe build: the default error stack, and whether it prints, is
-  // each thread's own (the I/O thread of pipeline::stream_features reads and writes too).
+  // each thread's own (every worker of pipeline::stream_features reads and writes too).
   thread_local bool silenced = false;
   if (silenced) return;
   H5::Exception::dontPrint();
@@ -214,7 +214,8 @@ void partial_file::commit() {
   } catch (const H5::Exception& e) {
     raise("cannot write '{}': {}", path_.string(), describe(e));
   }
-  rename_into_place(partial_path_, path_);
+  // HDF5 outputs are data files a rerun reproduces: replaced without ext4's flush.
+  rename_into_place(partial_path_, path_, replace_mode::unflushed);
   committed_ = true;
 }
 

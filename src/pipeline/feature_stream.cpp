@@ -102,7 +102,7 @@ void chunk_feature_extractor::extract(const io::dataset_chunk& chunk, rows& out)
 void stream_features(const io::dataset_reader& reader, const chunk_feature_extractor& x, int threads,
                      const chunk_consumer& consume) {
   struct slot {
-    std::size_t k = 0;
+    std::size_t chunk_index = 0;
     io::dataset_chunk chunk;
     chunk_feature_extractor::rows rows;
   };
@@ -113,8 +113,8 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
   // come, then takes the next: as many threads as cores, and none waits for another's chunk. A
   // chunk finished before its turn is parked and its worker goes on in a spare slot; there is
   // one more slot than workers, so a run holds at most workers + 1 chunks. The dataset and
-  // whatever `consume` writes share one lock (the HDF5 library is not thread-safe); chunks are
-  // read in row order as they are taken and consumed in row order.
+  // whatever `consume` writes share one lock (HDF5's own lock would serialise the calls anyway,
+  // in no order); chunks are read in row order as they are taken and consumed in row order.
   std::mutex io;
   std::condition_variable freed;
   std::vector<std::unique_ptr<slot>> spare;
@@ -129,21 +129,34 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
         {
           const std::lock_guard lock(io);
           if (failed || next_read == num_chunks) return;
-          s->k = next_read++;
-          reader.read_into(s->k * chunk_rows, chunk_rows, s->chunk);
+          s->chunk_index = next_read++;
+          try {
+            reader.read_into(s->chunk_index * chunk_rows, chunk_rows, s->chunk);
+          } catch (...) {
+            failed = true;  // before the lock is let go: no other worker reads after it
+            throw;
+          }
         }
         x.extract(s->chunk, s->rows);
         std::unique_lock lock(io);
         if (failed) return;
-        parked.emplace(s->k, std::move(s));
+        parked.emplace(s->chunk_index, std::move(s));
         while (!parked.empty() && parked.begin()->first == next_consume) {
           auto ready = std::move(parked.begin()->second);
           parked.erase(parked.begin());
-          consume(ready->k * chunk_rows, ready->chunk, ready->rows);
+          try {
+            consume(ready->chunk_index * chunk_rows, ready->chunk, ready->rows);
+          } catch (...) {
+            failed = true;
+            throw;
+          }
           ++next_consume;
           spare.push_back(std::move(ready));
         }
         freed.notify_all();
+        // Nothing left to read: a chunk parked here is consumed by the worker whose chunk comes
+        // before it, which is still extracting.
+        if (next_read == num_chunks) return;
         freed.wait(lock, [&] { return failed || !spare.empty(); });
         if (failed) return;
         s = std::move(spare.back());
@@ -152,7 +165,7 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
     } catch (...) {
       {
         const std::lock_guard lock(io);
-        failed = true;
+        failed = true;  // also an error of extract(), which runs without the lock
       }
       freed.notify_all();
       throw;  // parallel_for rethrows the first one once every worker has stopped

@@ -10,9 +10,23 @@
 
 namespace csipos {
 
-/// Renames a finished `partial` to `path`. If the rename fails, removes `partial` and throws
-/// csipos::error "cannot write '<path>': rename failed: <why>".
-void rename_into_place(const std::filesystem::path& partial, const std::filesystem::path& path);
+/// How rename_into_place replaces a file already at the path.
+enum class replace_mode {
+  /// rename(2) over it. On ext4 the new file's data is written out first (its auto_da_alloc
+  /// heuristic), so a power cut leaves the old file or the new one. For what a rerun cannot
+  /// cheaply reproduce: checkpoints, configurations, reports.
+  keep_one,
+  /// The two names exchanged atomically (renameat2 RENAME_EXCHANGE), then the old file unlinked:
+  /// no flush (3-4 ms instead of 52-60 ms for 64 MB on this VM), but a power cut before the
+  /// kernel writes the new file back (within about 30 s) can lose both. For the data files a
+  /// rerun reproduces: datasets, features, predictions (docs/safety.md).
+  unflushed,
+};
+
+/// Renames a finished `partial` to `path`, replacing a file there as `mode` says. If that fails,
+/// removes `partial` and throws csipos::error "cannot write '<path>': rename failed: <why>".
+void rename_into_place(const std::filesystem::path& partial, const std::filesystem::path& path,
+                       replace_mode mode = replace_mode::keep_one);
 
 /// Installs the SIGINT/SIGTERM handler once per process; later calls do nothing.
 void install_partial_cleanup();

@@ -44,11 +44,11 @@ class autocorrelation_fft {
   void operator()(std::span<const cf32> taps, const dsp::dft& dft, std::span<cf32> out,
                   std::span<cf32> work) const;
   /// The same lags with their real and imaginary parts apart, straight into a feature vector's
-  /// layout: Re R_m [2MR, 2C] at re + m * stride and Im R_m at im + m * stride. The values are
-  /// those of the complex form, bit for bit.
+  /// layout. The values are those of the complex form, bit for bit.
   struct split_lags {
-    float* re;
-    float* im;
+    /// Re R_m [2MR, 2C] at re[m * stride ...], Im R_m at im[m * stride ...].
+    std::span<float> re, im;
+    /// Floats from TX antenna m's lags to m + 1's: >= 4 MR C.
     std::size_t stride;
   };
   void operator()(std::span<const cf32> taps, const dsp::dft& dft, split_lags out, std::span<cf32> work) const;

@@ -18,7 +18,7 @@ class feature_extractor {
  public:
   /// For a link with num_rx x num_tx antennas on `numerology`; validates the configuration.
   /// `num_threads` worker threads (>= 1) share each batch, block by block (a worker that is
-  /// slowed, e.g. by the I/O thread of a stream, takes fewer blocks).
+  /// slowed, e.g. by another thread on its core, takes fewer blocks).
   feature_extractor(const feature_config& config, const ofdm_numerology& numerology, int num_rx,
                     int num_tx, int num_threads = 1);
   ~feature_extractor();

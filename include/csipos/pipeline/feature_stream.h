@@ -107,11 +107,12 @@ using chunk_consumer =
 
 /// Streams every row of `reader` through `x`, chunk_rows at a time, and calls `consume` once per
 /// chunk in row order. `threads` workers each read a chunk, extract it (with `x`'s own threads:
-/// build `x` with one) and consume it, then take the next, so the file's reads and whatever
-/// `consume` writes run beside the other workers' extraction (`csipos features`, docs/features.md).
-/// Reads and `consume` take one lock, so `consume` never runs twice at once or beside a read and
-/// may use HDF5 (which is not thread-safe): write a file, even read `reader`. An error from reading, extracting or consuming stops every
-/// worker and reaches the caller once they have all stopped (the first one raised).
+/// build `x` with one) and consume every finished chunk whose turn has come, then take the next,
+/// so the file's reads and whatever `consume` writes run beside the other workers' extraction
+/// (`csipos features`, docs/features.md). Reads and `consume` take one lock: `consume` never runs
+/// twice at once or beside a read, and HDF5 calls are serialised, so `consume` may write an HDF5
+/// file or even read `reader`. An error from reading, extracting or consuming stops every worker
+/// and reaches the caller once they have all stopped (the first one raised).
 void stream_features(const io::dataset_reader& reader, const chunk_feature_extractor& x, int threads,
                      const chunk_consumer& consume);
 

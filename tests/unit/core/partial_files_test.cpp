@@ -38,42 +38,48 @@ class rename_into_place_test : public testing::Test {
   fs::path dir_;
 };
 
-TEST_F(rename_into_place_test, a_new_name_receives_the_partial_file) {
+// Both modes: a file in the way is replaced by the partial file itself, and nothing is left.
+class rename_into_place_modes : public rename_into_place_test, public testing::WithParamInterface<replace_mode> {};
+
+TEST_P(rename_into_place_modes, a_new_name_receives_the_partial_file) {
   write(dir_ / "out.partial", "new");
-  rename_into_place(dir_ / "out.partial", dir_ / "out");
+  rename_into_place(dir_ / "out.partial", dir_ / "out", GetParam());
   EXPECT_EQ(read(dir_ / "out"), "new");
   EXPECT_FALSE(fs::exists(dir_ / "out.partial"));
 }
 
-TEST_F(rename_into_place_test, an_existing_file_is_replaced_by_the_partial_file_itself_and_nothing_is_left) {
+TEST_P(rename_into_place_modes, an_existing_file_is_replaced_by_the_partial_file_itself_and_nothing_is_left) {
   write(dir_ / "out", "old contents");
   write(dir_ / "out.partial", "new");
   const auto written = inode(dir_ / "out.partial");
-  rename_into_place(dir_ / "out.partial", dir_ / "out");
+  rename_into_place(dir_ / "out.partial", dir_ / "out", GetParam());
   EXPECT_EQ(read(dir_ / "out"), "new");
   EXPECT_EQ(inode(dir_ / "out"), written);  // moved, not copied
   EXPECT_FALSE(fs::exists(dir_ / "out.partial"));
   EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()), 1);
 }
 
-TEST_F(rename_into_place_test, a_link_in_the_way_is_replaced_and_its_target_kept) {
+TEST_P(rename_into_place_modes, a_link_in_the_way_is_replaced_and_its_target_kept) {
   write(dir_ / "target", "kept");
   fs::create_symlink(dir_ / "target", dir_ / "out");
   write(dir_ / "out.partial", "new");
-  rename_into_place(dir_ / "out.partial", dir_ / "out");
+  rename_into_place(dir_ / "out.partial", dir_ / "out", GetParam());
   EXPECT_FALSE(fs::is_symlink(dir_ / "out"));
   EXPECT_EQ(read(dir_ / "out"), "new");
   EXPECT_EQ(read(dir_ / "target"), "kept");
 }
 
-TEST_F(rename_into_place_test, a_directory_in_the_way_is_an_error_and_removes_the_partial_file) {
+TEST_P(rename_into_place_modes, a_directory_in_the_way_is_an_error_and_removes_the_partial_file) {
   fs::create_directories(dir_ / "out" / "inside");
   write(dir_ / "out.partial", "new");
-  EXPECT_THAT([&] { rename_into_place(dir_ / "out.partial", dir_ / "out"); },
+  EXPECT_THAT([&] { rename_into_place(dir_ / "out.partial", dir_ / "out", GetParam()); },
               testing::ThrowsMessage<error>(testing::HasSubstr("rename failed")));
   EXPECT_TRUE(fs::is_directory(dir_ / "out" / "inside"));
   EXPECT_FALSE(fs::exists(dir_ / "out.partial"));
 }
+
+INSTANTIATE_TEST_SUITE_P(keep_one_and_unflushed, rename_into_place_modes,
+                         testing::Values(replace_mode::keep_one, replace_mode::unflushed));
 
 }  // namespace
 }  // namespace csipos

@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <tuple>
 
@@ -15,6 +17,9 @@ namespace {
 
 // FFT in float against a double direct sum: error ~ eps * log(N) * |R|max.
 constexpr double relative_tolerance = 2e-5;
+
+// A float's IEEE bits: equal bits are equal values, +0 and -0 told apart.
+std::uint32_t bits(float x) { return std::bit_cast<std::uint32_t>(x); }
 
 std::vector<cf32> random_taps(int mr, int c, std::uint64_t seed) {
   rng r(seed);
@@ -99,12 +104,12 @@ TEST_P(autocorrelation_sizes, split_lags_are_the_complex_lags_bit_for_bit_at_any
     // The two layouts the extractor writes: the AP's [Re; Im] (stride lags) and per TX (2 lags).
     for (const std::size_t stride : {lags, 2 * lags}) {
       std::vector<float> v(2 * mt * lags, -1.0f);
-      float* im = stride == lags ? v.data() + mt * lags : v.data() + lags;
-      fft(taps, *dft, autocorrelation_fft::split_lags{v.data(), im, stride}, work);
+      const std::span<float> im = std::span<float>(v).subspan(stride == lags ? mt * lags : lags);
+      fft(taps, *dft, autocorrelation_fft::split_lags{v, im, stride}, work);
       for (std::size_t m = 0; m < static_cast<std::size_t>(mt); ++m) {
         for (std::size_t i = 0; i < lags; ++i) {
-          ASSERT_EQ(v[m * stride + i], complex_lags[m * lags + i].real()) << "MT " << mt << ", stride " << stride;
-          ASSERT_EQ(im[m * stride + i], complex_lags[m * lags + i].imag()) << "MT " << mt << ", stride " << stride;
+          ASSERT_EQ(bits(v[m * stride + i]), bits(complex_lags[m * lags + i].real())) << "MT " << mt << ", stride " << stride;
+          ASSERT_EQ(bits(im[m * stride + i]), bits(complex_lags[m * lags + i].imag())) << "MT " << mt << ", stride " << stride;
         }
       }
     }
@@ -184,8 +189,8 @@ TEST_P(autocorrelation_frequency_sizes, equals_its_definition_for_every_tx_anten
     std::vector<float> re(got.size(), -1.0f), im(got.size(), -1.0f);
     autocorrelation_frequency(csi, numerology, mr, mt, tx, c, *dft, re, im, work);
     for (std::size_t i = 0; i < got.size(); ++i) {
-      ASSERT_EQ(re[i], got[i].real()) << "TX " << tx << ", value " << i;
-      ASSERT_EQ(im[i], got[i].imag()) << "TX " << tx << ", value " << i;
+      ASSERT_EQ(bits(re[i]), bits(got[i].real())) << "TX " << tx << ", value " << i;
+      ASSERT_EQ(bits(im[i]), bits(got[i].imag())) << "TX " << tx << ", value " << i;
     }
   }
 }
