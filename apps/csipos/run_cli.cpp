@@ -40,11 +40,9 @@ std::string command_name(const CLI::App& app) {
 }  // namespace
 
 CLI::App* add_sibling_subcommand(CLI::App& app, std::string_view command) {
-  for (const auto& c : sibling_commands) {
-    if (c.command == command) return app.add_subcommand(std::string(c.command), std::string(c.description));
-  }
-  CSIPOS_CHECK(false, "'{}' is not in sibling_commands", command);
-  return nullptr;
+  const auto* c = std::ranges::find(sibling_commands, command, &sibling_command::command);
+  CSIPOS_CHECK(c != sibling_commands.end(), "'{}' is not in sibling_commands", command);
+  return app.add_subcommand(std::string(c->command), std::string(c->description));
 }
 
 void set_up_app(CLI::App& app) {

@@ -39,7 +39,9 @@ feature_extractor::feature_extractor(const feature_config& config,
 
 feature_extractor::~feature_extractor() = default;
 
-// One worker's buffers, allocated once per extract() call and reused for each of its blocks.
+// One worker thread's buffers. They live as long as the thread (thread_local in extract()): a
+// stream's worker calls extract() once per chunk, and allocating and zero-filling them on every
+// call would be done again for every 128 rows. Every buffer is written before it is read.
 struct feature_extractor::scratch {
   std::vector<cf32> taps, transform_work, padded, r, lags_work;
 };
@@ -65,7 +67,7 @@ std::size_t feature_extractor::extract(std::span<const cf32> csi, std::size_t nu
     // One BLAS thread per worker: our threads already share the cores, and OpenBLAS's OpenMP
     // partitioning must not change the rounding (dsp/gemm.h: the setting is the calling thread's).
     const dsp::blas_thread_scope one_blas_thread(1);
-    scratch s;
+    thread_local scratch s;
     s.taps.resize(block_samples * mt * mr * c);
     s.r.resize(mt * lags);
     s.lags_work.resize(std::max({lags, autocorrelation_frequency_work_size(num_rx_, w), autocorrelation_ ? autocorrelation_->work_size() : 0}));
@@ -96,17 +98,17 @@ void feature_extractor::extract_block(std::span<const cf32> csi, std::size_t b0,
     }
     transform_->apply(block_csi, block_samples, num_rx_, num_tx_, s.taps, s.transform_work);
   }
+  // Lag features go straight into the vector's [Re; Im] layout: over (m, kappa, tau) for the
+  // AP's vector, Eq. (CSIfeatures), or per TX block with per_tx. Compact ones stack the complex
+  // lags below.
+  const bool split = config_.type != feature_type::beamspace && !config_.compact;
+  const std::size_t stride = config_.per_tx ? 2 * lags : lags;  // from TX m's lags to m + 1's
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t sample = b0 + i;
     const auto out = features.subspan(sample * num_features_, num_features_);
-    // Every TX antenna's lag array at once (they share FFTs), then per TX antenna: the complex
-    // lag array (autocorr types) or magnitudes (beamspace).
+    // Every TX antenna's lag array at once (they share FFTs), then per TX antenna: the lags
+    // (autocorr types) or magnitudes (beamspace).
     const std::span<const cf32> taps_i = std::span<const cf32>(s.taps).subspan(i * mt * mr * c, mt * mr * c);
-    // Lag features go straight into the vector's [Re; Im] layout: over (m, kappa, tau) for the
-    // AP's vector, Eq. (CSIfeatures), or per TX block with per_tx. Compact ones stack the
-    // complex lags below.
-    const bool split = config_.type != feature_type::beamspace && !config_.compact;
-    const std::size_t stride = config_.per_tx ? 2 * lags : lags;  // from TX m's lags to m + 1's
     const std::span<float> re = split ? out : std::span<float>();
     const std::span<float> im = split ? out.subspan(config_.per_tx ? lags : mt * lags) : std::span<float>();
     if (autocorrelation_ && split) {

@@ -130,12 +130,7 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
           const std::lock_guard lock(io);
           if (failed || next_read == num_chunks) return;
           s->chunk_index = next_read++;
-          try {
-            reader.read_into(s->chunk_index * chunk_rows, chunk_rows, s->chunk);
-          } catch (...) {
-            failed = true;  // before the lock is let go: no other worker reads after it
-            throw;
-          }
+          reader.read_into(s->chunk_index * chunk_rows, chunk_rows, s->chunk);
         }
         x.extract(s->chunk, s->rows);
         std::unique_lock lock(io);
@@ -144,12 +139,7 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
         while (!parked.empty() && parked.begin()->first == next_consume) {
           auto ready = std::move(parked.begin()->second);
           parked.erase(parked.begin());
-          try {
-            consume(ready->chunk_index * chunk_rows, ready->chunk, ready->rows);
-          } catch (...) {
-            failed = true;
-            throw;
-          }
+          consume(ready->chunk_index * chunk_rows, ready->chunk, ready->rows);
           ++next_consume;
           spare.push_back(std::move(ready));
         }
@@ -164,8 +154,10 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
       }
     } catch (...) {
       {
+        // Between the error and here another worker may still read and extract one chunk; none
+        // is consumed after the failed one (its turn never comes).
         const std::lock_guard lock(io);
-        failed = true;  // also an error of extract(), which runs without the lock
+        failed = true;
       }
       freed.notify_all();
       throw;  // parallel_for rethrows the first one once every worker has stopped
