@@ -41,8 +41,10 @@ if(CSIPOS_WITH_TORCH)
   target_link_libraries(csipos_python_model PRIVATE csipos::model csipos::fusion csipos::io nlohmann_json::nlohmann_json)
 endif()
 
-# __init__.py, the type stubs and py.typed are copied beside the modules.
-# The stubs give editors and notebooks every name's shapes and units.
+# The package's Python files are copied beside the extension modules, so that <build>/python is
+# an importable package: __init__.py, the type stubs (__init__.pyi, from which editors and
+# notebooks learn every name's array shapes and units) and the py.typed marker that tells type
+# checkers to read them.
 foreach(file __init__.py __init__.pyi py.typed)
   configure_file(${CMAKE_CURRENT_SOURCE_DIR}/csipos/${file} ${package_dir}/${file} COPYONLY)
   install(FILES ${package_dir}/${file} DESTINATION ${CSIPOS_PYTHON_INSTALL_DIR}/csipos COMPONENT python)

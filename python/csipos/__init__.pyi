@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-# Type stubs of the csipos Python package, for editors and notebooks.
+# The type stubs of the csipos Python package: editors, notebooks and type checkers read every
+# function's arguments, array shapes and units from this file.
 # The bindings are in python/src/*.cpp: csipos._core, and csipos._model for Model and Locator.
 # docs/python.md describes them.
 from typing import Iterator, Sequence, TypedDict
