@@ -55,3 +55,43 @@ def medians_by_name(benchmark_json):
     out = {b["run_name"]: b for b in benchmark_json["benchmarks"] if b.get("aggregate_name") == "median"}
     out["max"] = {b["run_name"]: b for b in benchmark_json["benchmarks"] if b.get("aggregate_name") == "max"}
     return out
+
+
+def file_to_file_floor(source, out_bytes, work, runs=5, request=2 << 20):
+    """(copy, replace) seconds, medians of `runs`: what moving the bytes of a file-to-file run
+    costs this machine's page cache, without any feature work. `copy` reads every byte of `source`
+    and writes `out_bytes` to a new file, 2 MB a request on one thread (a CPU's work: both files
+    stay in the page cache); `replace` is what csipos's commit pays to put it in place of the
+    previous run's output, an unlink of an old file of `out_bytes` written moments before (its
+    pages still dirty). A run can do no better than start-up + kernel + copy / 2 + replace on 2
+    cores: the copies can share both cores with the kernel, the replace comes after both."""
+    import os
+    import statistics
+    import time
+    buf = bytearray(request)
+    view = memoryview(buf)
+    size = os.path.getsize(source)
+    copies, replaces = [], []
+    for r in range(runs + 1):
+        old, new = f"{work}/floor_old.bin", f"{work}/floor_new.bin"
+        t = time.perf_counter()
+        src = os.open(source, os.O_RDONLY)
+        dst = os.open(new, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        for at in range(0, size, request):
+            os.preadv(src, [view], at)
+        for at in range(0, out_bytes, request):
+            os.pwrite(dst, view[:min(request, out_bytes - at)], at)
+        os.close(dst)
+        os.close(src)
+        copied = time.perf_counter() - t
+        t = time.perf_counter()
+        if os.path.exists(old):
+            os.unlink(old)
+        replaced = time.perf_counter() - t
+        os.rename(new, old)  # the next round's old output, written moments before
+        if r:  # the first round warms the page cache and makes the first old file
+            copies.append(copied)
+            replaces.append(replaced)
+    os.unlink(f"{work}/floor_old.bin")
+    return statistics.median(copies), statistics.median(replaces)
+

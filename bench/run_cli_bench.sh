@@ -6,8 +6,10 @@
 #   - `csipos features` file to file on 4,000 rows of lab-los (one AP, 4 x 2, VHT80) next to the
 #     fair NumPy/SciPy + h5py peer doing the same file to file (bench/peers/features_peer.py
 #     --in/--out, its interpreter and imports included, csipos's allocator policy and huge-page
-#     heap, best of 1 and 2 threads), and the limit of a file-to-file run: the start-up of `csipos --version` plus the
-#     rows at the kernel's limit on 2 cores (bench/feature_limits.py, rates measured in this run).
+#     heap, best of 1 and 2 threads), and next to what a run could take at best on this machine,
+#     measured in this run: the start-up of `csipos --version`, the 4,000 rows at the kernel's own
+#     2-thread rate (bench_features), and moving the run's bytes through the page cache with no
+#     feature work (bench/feature_limits.py, file_to_file_floor).
 # Prints a markdown section (bench/run_all.sh collects it into bench/results.md).
 #   bash bench/run_cli_bench.sh [BUILD_DIR]
 set -euo pipefail
@@ -23,14 +25,13 @@ export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
 # runs as a user runs it.
 
 "$csipos" simulate --scenario lab-los --out "$work/lab" --train 1 --test 4000 >/dev/null 2>&1
-PYTHONPATH="$here" /usr/bin/python3 -c "import feature_limits; print(feature_limits.RATE_FILTER)" > "$work/filter"
-"$build/bench/bench_features" --benchmark_filter="bm_extract/(autocorr_ls|autocorr_freq)/2|$(cat "$work/filter")" \
+"$build/bench/bench_features" --benchmark_filter="bm_extract/(autocorr_ls|autocorr_freq)/2/" \
   --benchmark_repetitions=3 --benchmark_report_aggregates_only=true --benchmark_format=json \
   > "$work/kernel.json" 2> "$work/kernel.err" || { cat "$work/kernel.err" >&2; exit 1; }
 
 PYTHONPATH="$here" /usr/bin/python3 - "$csipos" "$build/apps/csipos/csipos-model" "$work" "$here/peers/features_peer.py" "$runs" <<'PY'
 import json, statistics, subprocess, sys, time
-from feature_limits import medians_by_name, seconds_per_sample
+from feature_limits import KERNELS, file_to_file_floor, medians_by_name
 csipos, model, work, peer, runs = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], int(sys.argv[5])
 test = f"{work}/lab/test.h5"
 rows = 4000
@@ -55,22 +56,23 @@ for name, cmd in [("csipos --version", [csipos, "--version"]),
 
 med = medians_by_name(json.load(open(f"{work}/kernel.json")))
 print(f"\n## `csipos features` file to file, 4,000 lab-los rows (AP-samples/s, medians of {runs})\n")
-print("| type | csipos | fair peer (best of 1, 2 thr) | ratio | kernel, 2 thr | limit of a run | csipos / limit |")
-print("|---|---|---|---|---|---|---|")
-shares = []
+print("| type | csipos | fair peer (best of 1, 2 thr) | ratio | kernel, 2 thr | moving the bytes: copy, replace | best run on this machine | csipos / best |")
+print("|---|---|---|---|---|---|---|---|")
 for t, k in [("autocorr", "autocorr_ls"), ("autocorr-freq", "autocorr_freq")]:
     c = median([csipos, "features", "--in", test, "--out", f"{work}/c.h5", "--type", t])
     p = min(median(["env", "GLIBC_TUNABLES=glibc.malloc.hugetlb=1", "/usr/bin/python3", peer, "--in", test, "--out", f"{work}/p.h5", "--type", t, "--threads", str(th)])
             for th in (1, 2))
     kernel = med[f"bm_extract/{k}/2/real_time"]["items_per_second"]
-    limit = rows / (startup["csipos --version"] + rows * seconds_per_sample(k, med))
-    print(f"| {t} | {rows / c:,.0f} | {rows / p:,.0f} | {p / c:.1f}x | {kernel:,.0f} | {limit:,.0f} | {100 * rows / c / limit:.0f} % |")
-    shares.append(f"{1000 * rows / kernel:.0f} ms of a {1000 * c:.0f} ms run ({t})")
-print("\nThe limit of a run: the start-up of `csipos --version` plus 4,000 rows at the kernel's limit on 2 cores "
-      "(bench/feature_limits.py); reading the CSI and writing the features are inside the kernel's limit at the copy rate. "
-      f"Each run writes over the previous run's output, as a user's rerun does (csipos exchanges the names and unlinks "
-      f"the old file, docs/safety.md). A run is not the kernel alone: 4,000 rows take the kernel "
-      f"{' and '.join(shares)}; the rest is the start-up and the extractor's construction, the first read and the "
-      "last write that nothing overlaps, the reads and writes beside the kernel on the same 2 cores, and the commit "
-      "of the output file (docs/features.md, issue 12).")
+    copy, replace = file_to_file_floor(test, rows * KERNELS[k] * 4, work, runs)
+    best = startup["csipos --version"] + rows / kernel + copy / 2 + replace
+    print(f"| {t} | {rows / c:,.0f} | {rows / p:,.0f} | {p / c:.1f}x | {kernel:,.0f} | {1000 * copy:.0f} ms, {1000 * replace:.1f} ms "
+          f"| {rows / best:,.0f} ({1000 * best:.0f} ms) | {100 * best / c:.0f} % |")
+print("\nThe best run on this machine: the start-up of `csipos --version`, 4,000 rows at the kernel's 2-thread rate, and "
+      "the run's bytes moved through the page cache with no feature work (bench/feature_limits.py): a copy on one thread "
+      "(reading the 66 MB dataset, writing 66 MB of features to a new file), half of which can run beside the kernel "
+      "on each of the 2 cores, then the replace (an unlink of the previous run's output, its pages still dirty). "
+      "Each csipos run writes over the previous run's output, as a user's rerun does (csipos exchanges the names and "
+      "unlinks the old file, docs/safety.md). The rest of a csipos run is the extractor's construction, the first read "
+      "and the last write that nothing overlaps, and the caches and memory bus the kernel shares with the copies "
+      "(docs/features.md, issue 12).")
 PY

@@ -68,6 +68,56 @@ def test_read_equals_h5py_and_chunks_cover_the_rows(campaign):
         assert len(again) == 30
 
 
+def rewrite_csi(src, dst, **csi_layout):
+    """src with every AP's CSI stored again with h5py's `csi_layout` (create_dataset's keywords)."""
+    with h5py.File(src) as fs, h5py.File(dst, "w") as fd:
+        for k, v in fs.attrs.items():
+            fd.attrs[k] = v
+        for name in fs:
+            if name != "ap":
+                fs.copy(name, fd)
+        for b in fs["ap"]:
+            g = fd.create_group(f"ap/{b}")
+            for k, v in fs[f"ap/{b}"].attrs.items():
+                g.attrs[k] = v
+            for name in fs[f"ap/{b}"]:
+                if name != "csi":
+                    fs.copy(f"ap/{b}/{name}", g)
+            csi = fs[f"ap/{b}/csi"][()]
+            layout = dict(csi_layout)
+            rows = layout.pop("rows", len(csi))  # written rows; the rest never allocated
+            d = g.create_dataset("csi", shape=csi.shape, dtype=csi.dtype, **layout)
+            d[:rows] = csi[:rows]
+
+
+# csipos copies the CSI of raw rows itself (whole-row chunks or contiguous) and leaves the rest to
+# HDF5: every layout h5py writes reads back as h5py reads it.
+@pytest.mark.parametrize("layout", [
+    {},                                                  # contiguous, h5py's default
+    {"chunks": (7, 256, 4, 2)},                          # whole rows, 7 a chunk
+    {"chunks": (4, 64, 2, 1)},                           # chunks of parts of rows
+    {"chunks": (5, 256, 4, 2), "compression": "gzip"},   # filtered
+    {"chunks": (8, 256, 4, 2), "rows": 12},              # chunks past row 16 never written
+], ids=["contiguous", "whole-row-chunks", "part-row-chunks", "gzip", "unwritten-chunks"])
+def test_every_csi_layout_reads_as_h5py_reads_it(campaign, tmp_path, layout):
+    path = tmp_path / "d.h5"
+    rewrite_csi(campaign / "train.h5", path, **layout)
+    ds = csipos.Dataset(str(path))
+    with h5py.File(path) as f:
+        for first, count in [(0, 30), (3, 11), (13, 9)]:
+            rows = ds.read(first, count)
+            for b in range(2):
+                assert np.array_equal(rows["csi"][b], f[f"ap/{b}/csi"][first:first + count]), (layout, first, b)
+
+
+def test_features_of_a_contiguous_csi_file_equal_the_chunked_files(campaign, tmp_path):
+    rewrite_csi(campaign / "train.h5", tmp_path / "d.h5")
+    for name, src in [("a.h5", campaign / "train.h5"), ("b.h5", tmp_path / "d.h5")]:
+        subprocess.run([CLI, "features", "--in", str(src), "--out", str(tmp_path / name), "--ap", "1"], check=True, capture_output=True)
+    with h5py.File(tmp_path / "a.h5") as fa, h5py.File(tmp_path / "b.h5") as fb:
+        assert np.array_equal(fa["features"][()], fb["features"][()]) and np.array_equal(fa["source_row"][()], fb["source_row"][()])
+
+
 def test_write_dataset_gives_the_command_line_file(campaign, tmp_path):
     """Rows read and written back make the same file csipos simulate wrote, value for value;
     the command line reads it as its own (features equal)."""

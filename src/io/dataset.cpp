@@ -5,6 +5,7 @@
 #include "csipos/core/error.h"
 #include "csipos/core/vector_clones.h"
 #include "hdf5_support_impl.h"
+#include "raw_rows_impl.h"
 
 #include <algorithm>
 #include <bit>
@@ -255,6 +256,10 @@ struct dataset_reader::impl {
   H5::H5File file;
   H5::DataSet positions, time_s;
   std::vector<H5::DataSet> csi, valid;
+  // The file's descriptor (hdf5::raw_descriptor) and per AP where its CSI rows lie, for copying
+  // them without HDF5; -1 or nullopt where HDF5 reads them.
+  int descriptor = -1;
+  std::vector<std::optional<hdf5::raw_rows>> csi_rows;
 
   std::string where() const { return fmt::format("cannot read '{}'", path.string()); }
 };
@@ -381,6 +386,10 @@ dataset_reader::dataset_reader(std::filesystem::path path) : impl_(std::make_uni
       }
       h.aps.push_back(std::move(ap));
     }
+    s.descriptor = hdf5::raw_descriptor(s.file);
+    for (const auto& csi : s.csi) {
+      s.csi_rows.push_back(s.descriptor >= 0 ? hdf5::raw_rows::probe(csi, hdf5::complex64_type()) : std::nullopt);
+    }
   } catch (const H5::Exception& e) {
     raise("{}: {}", where, hdf5::describe(e));
   }
@@ -401,6 +410,11 @@ dataset_chunk dataset_reader::read(std::size_t first, std::size_t count) const {
 }
 
 void dataset_reader::read_into(std::size_t first, std::size_t count, dataset_chunk& c) const {
+  std::mutex unshared;
+  read_into(first, count, c, unshared);
+}
+
+void dataset_reader::read_into(std::size_t first, std::size_t count, dataset_chunk& c, std::mutex& hdf5_calls) const {
   const auto& s = *impl_;
   const auto& h = s.header;
   CSIPOS_CHECK(first <= s.rows, "first row {} beyond {} rows", first, s.rows);
@@ -415,19 +429,31 @@ void dataset_reader::read_into(std::size_t first, std::size_t count, dataset_chu
     c.csi[b].resize(count * csi_row_size(h, b));
     if (h.has_valid) c.valid[b].resize(count);
   }
+  // Per AP, the file ranges of its CSI rows, copied below once the lock is let go; empty where
+  // HDF5 read them.
+  std::vector<std::vector<hdf5::file_range>> raw(h.aps.size());
   try {
+    const std::lock_guard lock(hdf5_calls);
     hdf5::read_rows(s.positions, H5::PredType::NATIVE_DOUBLE, c.positions.data(), first, count);
     if (h.has_time) {
       hdf5::read_rows(s.time_s, H5::PredType::NATIVE_DOUBLE, c.time_s.data(), first, count);
     }
     for (std::size_t b = 0; b < h.aps.size(); ++b) {
-      hdf5::read_rows(s.csi[b], hdf5::complex64_type(), c.csi[b].data(), first, count);
+      if (!(s.csi_rows[b] && s.csi_rows[b]->ranges(first, count, raw[b]))) {
+        raw[b].clear();
+        hdf5::read_rows(s.csi[b], hdf5::complex64_type(), c.csi[b].data(), first, count);
+      }
       if (h.has_valid) {
         hdf5::read_rows(s.valid[b], H5::PredType::NATIVE_UINT8, c.valid[b].data(), first, count);
       }
     }
   } catch (const H5::Exception& e) {
     raise("{}: {}", s.where(), hdf5::describe(e));
+  }
+  for (std::size_t b = 0; b < h.aps.size(); ++b) {
+    if (raw[b].empty()) continue;
+    hdf5::read_ranges(s.descriptor, raw[b], std::as_writable_bytes(std::span(c.csi[b])),
+                      fmt::format("{}: /ap/{}/csi rows {}..{}", s.where(), b, first, first + count - 1));
   }
   for (std::size_t i = 0; i < c.positions.size(); ++i) {
     if (!std::isfinite(c.positions[i])) {

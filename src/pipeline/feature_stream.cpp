@@ -4,6 +4,7 @@
 #include "csipos/core/error.h"
 #include "csipos/core/parallel.h"
 
+#include <algorithm>
 #include <condition_variable>
 #include <cstring>
 #include <map>
@@ -112,10 +113,12 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
   // Each worker reads a chunk, extracts it, and consumes every finished chunk whose turn has
   // come, then takes the next: as many threads as cores, and none waits for another's chunk. A
   // chunk finished before its turn is parked and its worker goes on in a spare slot; there is
-  // one more slot than workers, so a run holds at most workers + 1 chunks. The dataset and
-  // whatever `consume` writes share one lock (HDF5's own lock would serialise the calls anyway,
-  // in no order); chunks are read in row order as they are taken and consumed in row order.
-  std::mutex io;
+  // one more slot than workers, so a run holds at most workers + 1 chunks. The dataset's HDF5
+  // calls and `consume` share one lock (HDF5's own lock would serialise the calls anyway, in no
+  // order); chunks are consumed in row order. The bulk copies - the CSI read, and what `consume`
+  // leaves to do outside the lock - run without it: held through them, it made one worker's
+  // copies wait for another's (1-13 ms a run, docs/features.md).
+  std::mutex io;  // HDF5's calls and the stream's own state
   std::condition_variable freed;
   std::vector<std::unique_ptr<slot>> spare;
   spare.push_back(std::make_unique<slot>());
@@ -130,19 +133,30 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
           const std::lock_guard lock(io);
           if (failed || next_read == num_chunks) return;
           s->chunk_index = next_read++;
-          reader.read_into(s->chunk_index * chunk_rows, chunk_rows, s->chunk);
         }
+        reader.read_into(s->chunk_index * chunk_rows, chunk_rows, s->chunk, io);
         x.extract(s->chunk, s->rows);
         std::unique_lock lock(io);
         if (failed) return;
         parked.emplace(s->chunk_index, std::move(s));
+        // The chunks consumed here, and what is left to do with each once the lock is let go.
+        std::vector<std::pair<std::unique_ptr<slot>, outside_lock>> consumed;
         while (!parked.empty() && parked.begin()->first == next_consume) {
           auto ready = std::move(parked.begin()->second);
           parked.erase(parked.begin());
-          consume(ready->chunk_index * chunk_rows, ready->chunk, ready->rows);
+          auto rest = consume(ready->chunk_index * chunk_rows, ready->chunk, ready->rows);
           ++next_consume;
-          spare.push_back(std::move(ready));
+          consumed.emplace_back(std::move(ready), std::move(rest));
         }
+        if (std::ranges::any_of(consumed, [](const auto& c) { return static_cast<bool>(c.second); })) {
+          lock.unlock();
+          for (auto& [done, rest] : consumed) {
+            if (rest) rest();
+          }
+          lock.lock();
+          if (failed) return;
+        }
+        for (auto& [done, rest] : consumed) spare.push_back(std::move(done));
         freed.notify_all();
         // Nothing left to read: a chunk parked here is consumed by the worker whose chunk comes
         // before it, which is still extracting.
@@ -186,6 +200,7 @@ feature_matrix extract_features(const io::dataset_reader& reader, const feature_
       out.rows.push_back(static_cast<std::int64_t>(first + i));
       ++out.num_rows;
     }
+    return outside_lock{};
   });
   return out;
 }

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -124,6 +125,11 @@ class dataset_reader {
   /// The same rows into `out`, reusing its buffers: a streaming loop that reads every chunk into
   /// one dataset_chunk touches its memory once, not once per chunk.
   void read_into(std::size_t first, std::size_t count, dataset_chunk& out) const;
+  /// The same, for a reader shared by threads: every HDF5 call is made under `hdf5_calls` (the
+  /// lock that serialises the caller's other HDF5 calls), and the CSI, which HDF5 stores as raw
+  /// rows in csipos's files and h5py's, is copied from the file outside it, beside what the other
+  /// threads do. Concurrent calls on one reader are safe.
+  void read_into(std::size_t first, std::size_t count, dataset_chunk& out, std::mutex& hdf5_calls) const;
   /// All positions [N, D] (small even for large files).
   std::vector<double> read_positions() const;
   /// All timestamps [N]; empty when the dataset has none.

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <thread>
 #include <iterator>
+#include <mutex>
+#include <vector>
 
 namespace csipos::io {
 namespace {
@@ -67,6 +69,41 @@ TEST(dataset, round_trip_preserves_header_and_rows) {
     for (std::size_t i = 0; i < 25; ++i) EXPECT_EQ(chunk.valid[b][i], written.valid[b][5 + i]);
   }
   EXPECT_EQ(reader.read_positions(), written.positions);
+}
+
+// The CSI is copied from the file outside the shared lock: threads reading at once get what a
+// lone read gets, over reads that straddle the file's 7-row chunks.
+TEST(dataset, threads_sharing_a_reader_and_a_lock_read_the_rows_a_lone_read_gives) {
+  temp_dir dir("dataset");
+  testing_support::write_random_dataset(dir / "a.h5", testing_support::small_header(), 4, 25);
+  const dataset_reader reader(dir / "a.h5");
+  std::mutex hdf5_calls;
+  std::vector<dataset_chunk> got(10);
+  std::vector<std::thread> threads;
+  for (std::size_t t = 0; t < got.size(); ++t) {
+    threads.emplace_back([&, t] { reader.read_into(10 * t, 11, got[t], hdf5_calls); });
+  }
+  for (auto& t : threads) t.join();
+  for (std::size_t t = 0; t < got.size(); ++t) {
+    const auto alone = reader.read(10 * t, 11);
+    EXPECT_EQ(got[t].positions, alone.positions) << t;
+    EXPECT_EQ(got[t].csi, alone.csi) << t;
+    EXPECT_EQ(got[t].valid, alone.valid) << t;
+  }
+  EXPECT_EQ(got[9].num_samples, 10u);  // clipped to the 100 rows
+}
+
+// A file cut short after it was opened (HDF5 checked its size then) ends a read with the rows
+// and the byte where it ends, not with rows of zeros.
+TEST(dataset, a_file_truncated_while_open_is_an_error_naming_the_rows) {
+  temp_dir dir("dataset");
+  testing_support::write_random_dataset(dir / "a.h5", testing_support::small_header(), 4, 25);
+  const dataset_reader reader(dir / "a.h5");
+  (void)reader.read(0, 100);  // HDF5's own metadata, now cached
+  std::filesystem::resize_file(dir / "a.h5", std::filesystem::file_size(dir / "a.h5") / 2);
+  EXPECT_THAT([&] { (void)reader.read(90, 10); },
+              testing::ThrowsMessage<error>(testing::AllOf(HasSubstr("a.h5"), HasSubstr("/ap/"), HasSubstr("rows 90..99"),
+                                                           HasSubstr("truncated"))));
 }
 
 TEST(dataset, same_content_gives_byte_identical_files) {

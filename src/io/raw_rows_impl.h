@@ -1,0 +1,66 @@
+// SPDX-License-Identifier: MIT
+// The rows of an HDF5 dataset as byte ranges of its file, for datasets that store them as raw
+// bytes. The bulk of a dataset or feature file - CSI in, features out - is then read and written
+// with pread/pwrite outside HDF5's calls, whose lock serialises every thread: in
+// `csipos features` the copies of one worker then run beside another worker's HDF5 calls
+// (pipeline::stream_features, docs/features.md). Private to src/io.
+#pragma once
+
+#include "hdf5_support_impl.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace csipos::io::hdf5 {
+
+/// Bytes [offset, offset + bytes) of a file.
+struct file_range {
+  std::uint64_t offset = 0;
+  std::size_t bytes = 0;
+};
+
+/// The descriptor of `file` when HDF5 has it open on its default (sec2) driver without a user
+/// block, so that HDF5's addresses are offsets in it; -1 otherwise. It stays HDF5's: valid while
+/// `file` is open, never closed by the caller.
+int raw_descriptor(const H5::H5File& file);
+
+/// Where the rows [N, ...] of one dataset lie in its file, for a dataset stored as raw rows: no
+/// filters and no external storage, the file type equal to `memory_type` (the same members,
+/// offsets, sizes and byte order, so the bytes need no conversion), and laid out in chunks of
+/// whole rows or contiguously.
+class raw_rows {
+ public:
+  /// nullopt when the dataset is not stored as raw rows.
+  static std::optional<raw_rows> probe(const H5::DataSet& dataset, const H5::DataType& memory_type);
+
+  /// Bytes per row.
+  std::size_t row_bytes() const { return row_bytes_; }
+
+  /// The file ranges of rows [first, first + count), in row order: one per chunk they touch, or
+  /// one in all for a contiguous dataset. False when a chunk is not allocated (a never-written
+  /// chunk reads as fill values: read it through HDF5). HDF5 calls: serialise them with the
+  /// file's others.
+  bool ranges(std::size_t first, std::size_t count, std::vector<file_range>& out) const;
+
+ private:
+  raw_rows() = default;
+
+  hid_t dataset_ = H5I_INVALID_HID;  // the caller's own handle, which outlives this
+  std::size_t rank_ = 0;
+  std::size_t row_bytes_ = 0;
+  std::size_t chunk_rows_ = 0;           // 0: contiguous
+  std::uint64_t contiguous_offset_ = 0;  // where row 0 lies, contiguous only
+};
+
+/// Reads the ranges, one after another, into `out` (their total size); throws csipos::error
+/// "<what>: <the system's reason>" or "<what>: the file ends at byte <n>" for a truncated file.
+void read_ranges(int fd, std::span<const file_range> ranges, std::span<std::byte> out, const std::string& what);
+/// Writes `bytes` (the ranges' total size) to the ranges, one after another; throws csipos::error
+/// "<what>: <the system's reason>" (a full disk: "No space left on device").
+void write_ranges(int fd, std::span<const file_range> ranges, std::span<const std::byte> bytes, const std::string& what);
+
+}  // namespace csipos::io::hdf5
