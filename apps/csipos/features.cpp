@@ -93,13 +93,8 @@ void run_features(const features_options& o) {
       sources.push_back(static_cast<std::int64_t>(first + i));
       ++w;
     }
+    writer.append(w, std::span<const float>(rows.values).first(w * row_features), positions, sources);
     bar.update(first + chunk.num_samples, n);
-    // The features' bytes are copied into the file outside the stream's lock, beside the other
-    // worker's reads and HDF5 calls.
-    return [&writer, placed = writer.place(w, positions, sources),
-            features = std::span<const float>(rows.values).first(w * row_features)] {
-      writer.write_features(placed, features);
-    };
   });
   bar.finish();
   if (writer.num_rows() == 0) {

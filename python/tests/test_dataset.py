@@ -68,9 +68,9 @@ def test_read_equals_h5py_and_chunks_cover_the_rows(campaign):
         assert len(again) == 30
 
 
-def rewrite_csi(src, dst, **csi_layout):
+def rewrite_csi(src, dst, userblock_size=0, **csi_layout):
     """src with every AP's CSI stored again with h5py's `csi_layout` (create_dataset's keywords)."""
-    with h5py.File(src) as fs, h5py.File(dst, "w") as fd:
+    with h5py.File(src) as fs, h5py.File(dst, "w", userblock_size=userblock_size) as fd:
         for k, v in fs.attrs.items():
             fd.attrs[k] = v
         for name in fs:
@@ -86,7 +86,7 @@ def rewrite_csi(src, dst, **csi_layout):
             csi = fs[f"ap/{b}/csi"][()]
             layout = dict(csi_layout)
             rows = layout.pop("rows", len(csi))  # written rows; the rest never allocated
-            d = g.create_dataset("csi", shape=csi.shape, dtype=csi.dtype, **layout)
+            d = g.create_dataset("csi", shape=csi.shape, dtype=layout.pop("dtype", csi.dtype), **layout)
             d[:rows] = csi[:rows]
 
 
@@ -98,7 +98,9 @@ def rewrite_csi(src, dst, **csi_layout):
     {"chunks": (4, 64, 2, 1)},                           # chunks of parts of rows
     {"chunks": (5, 256, 4, 2), "compression": "gzip"},   # filtered
     {"chunks": (8, 256, 4, 2), "rows": 12},              # chunks past row 16 never written
-], ids=["contiguous", "whole-row-chunks", "part-row-chunks", "gzip", "unwritten-chunks"])
+    {"dtype": ">c8"},                                    # big-endian floats
+    {"userblock_size": 512},                             # HDF5's addresses start after 512 bytes
+], ids=["contiguous", "whole-row-chunks", "part-row-chunks", "gzip", "unwritten-chunks", "big-endian", "user-block"])
 def test_every_csi_layout_reads_as_h5py_reads_it(campaign, tmp_path, layout):
     path = tmp_path / "d.h5"
     rewrite_csi(campaign / "train.h5", path, **layout)

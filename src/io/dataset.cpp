@@ -432,8 +432,8 @@ void dataset_reader::read_into(std::size_t first, std::size_t count, dataset_chu
   // Per AP, the file ranges of its CSI rows, copied below once the lock is let go; empty where
   // HDF5 read them.
   std::vector<std::vector<hdf5::file_range>> raw(h.aps.size());
+  std::unique_lock lock(hdf5_calls);  // let go before the copies
   try {
-    const std::lock_guard lock(hdf5_calls);
     hdf5::read_rows(s.positions, H5::PredType::NATIVE_DOUBLE, c.positions.data(), first, count);
     if (h.has_time) {
       hdf5::read_rows(s.time_s, H5::PredType::NATIVE_DOUBLE, c.time_s.data(), first, count);
@@ -448,8 +448,9 @@ void dataset_reader::read_into(std::size_t first, std::size_t count, dataset_chu
       }
     }
   } catch (const H5::Exception& e) {
-    raise("{}: {}", s.where(), hdf5::describe(e));
+    raise("{}: {}", s.where(), hdf5::describe(e));  // describe() walks HDF5's error stack: still locked
   }
+  lock.unlock();
   for (std::size_t b = 0; b < h.aps.size(); ++b) {
     if (raw[b].empty()) continue;
     hdf5::read_ranges(s.descriptor, raw[b], std::as_writable_bytes(std::span(c.csi[b])),

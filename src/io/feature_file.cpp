@@ -4,7 +4,6 @@
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 #include "hdf5_support_impl.h"
-#include "raw_rows_impl.h"
 
 
 namespace csipos::io {
@@ -15,8 +14,6 @@ struct feature_writer::impl {
   std::size_t row_size = 1, rows = 0;
   std::unique_ptr<hdf5::partial_file> out;
   H5::DataSet features, positions, source_rows;
-  int descriptor = -1;                  // the partial file's, for write_features
-  std::optional<hdf5::raw_rows> placed;  // where the features' rows lie
 };
 
 feature_writer::feature_writer(std::filesystem::path path, const feature_file_header& header)
@@ -46,16 +43,7 @@ feature_writer::feature_writer(std::filesystem::path path, const feature_file_he
     H5::Group root = file.openGroup("/");
     std::vector<hsize_t> row_dims(header.row_shape.begin(), header.row_shape.end());
     const hsize_t chunk = std::max<hsize_t>(1, (1u << 20) / (s.row_size * sizeof(float)));
-    // Chunks allocated as the dataset grows (not at their first write, which HDF5 would make),
-    // so write_features() finds their place at once; never filled, every row is written.
-    H5::DSetCreatPropList allocated = hdf5::untimed_dataset_properties();
-    H5Pset_alloc_time(allocated.getId(), H5D_ALLOC_TIME_EARLY);
-    s.features = hdf5::create_extendible(root, "features", H5::PredType::IEEE_F32LE, row_dims, chunk,
-                                         hdf5::uncached_access(), allocated);
-    s.descriptor = hdf5::raw_descriptor(file);
-    s.placed = hdf5::raw_rows::probe(s.features, H5::PredType::NATIVE_FLOAT);
-    // The partial file is created on HDF5's default driver, and the dataset just so.
-    CSIPOS_CHECK(s.descriptor >= 0 && s.placed && s.placed->row_bytes() == s.row_size * sizeof(float));
+    s.features = hdf5::create_extendible(root, "features", H5::PredType::IEEE_F32LE, row_dims, chunk, hdf5::uncached_access());
     s.positions = hdf5::create_extendible(root, "positions", H5::PredType::IEEE_F64LE,
                                           {static_cast<hsize_t>(header.num_dims)}, 4096);
     s.source_rows = hdf5::create_extendible(root, "source_row", H5::PredType::STD_I64LE, {}, 4096);
@@ -73,40 +61,14 @@ void feature_writer::append(std::size_t n, std::span<const float> features,
   CSIPOS_CHECK_EQ(features.size(), n * s.row_size);
   CSIPOS_CHECK_EQ(positions.size(), n * static_cast<std::size_t>(s.header.num_dims));
   CSIPOS_CHECK_EQ(source_rows.size(), n);
-  write_features(place(n, positions, source_rows), features);
-}
-
-feature_writer::placed_rows feature_writer::place(std::size_t n, std::span<const double> positions,
-                                                  std::span<const std::int64_t> source_rows) {
-  auto& s = *impl_;
-  CSIPOS_CHECK_EQ(positions.size(), n * static_cast<std::size_t>(s.header.num_dims));
-  CSIPOS_CHECK_EQ(source_rows.size(), n);
-  placed_rows out;
-  out.num_rows = n;
-  std::vector<hdf5::file_range> ranges;
   try {
+    hdf5::append_rows(s.features, H5::PredType::NATIVE_FLOAT, features.data(), n);
     hdf5::append_rows(s.positions, H5::PredType::NATIVE_DOUBLE, positions.data(), n);
     hdf5::append_rows(s.source_rows, H5::PredType::NATIVE_INT64, source_rows.data(), n);
-    if (n > 0) {
-      std::vector<hsize_t> dims = hdf5::dims_of(s.features);
-      dims[0] += n;
-      s.features.extend(dims.data());
-    }
-    CSIPOS_CHECK(s.placed->ranges(s.rows, n, ranges), "rows {}..{} of an allocated dataset", s.rows, s.rows + n);
   } catch (const H5::Exception& e) {
     raise("cannot write '{}': {}", s.path.string(), hdf5::describe(e));
   }
-  for (const auto& r : ranges) out.ranges.emplace_back(r.offset, r.bytes);
   s.rows += n;
-  return out;
-}
-
-void feature_writer::write_features(const placed_rows& rows, std::span<const float> features) const {
-  const auto& s = *impl_;
-  CSIPOS_CHECK_EQ(features.size(), rows.num_rows * s.row_size);
-  std::vector<hdf5::file_range> ranges;
-  for (const auto& [offset, bytes] : rows.ranges) ranges.push_back({offset, bytes});
-  hdf5::write_ranges(s.descriptor, ranges, std::as_bytes(features), fmt::format("cannot write '{}'", s.path.string()));
 }
 
 std::size_t feature_writer::num_rows() const { return impl_->rows; }

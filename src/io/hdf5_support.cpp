@@ -266,15 +266,14 @@ H5::DSetAccPropList uncached_access_if_unfiltered(const H5::Group& parent, const
 
 H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
                               const H5::DataType& type, const std::vector<hsize_t>& row_dims,
-                              hsize_t chunk_rows, const H5::DSetAccPropList& access,
-                              const std::optional<H5::DSetCreatPropList>& creation) {
+                              hsize_t chunk_rows, const H5::DSetAccPropList& access) {
   std::vector<hsize_t> dims{0}, max_dims{H5S_UNLIMITED}, chunk{std::max<hsize_t>(chunk_rows, 1)};
   for (auto d : row_dims) {
     dims.push_back(d);
     max_dims.push_back(d);
     chunk.push_back(d);
   }
-  H5::DSetCreatPropList props = creation ? *creation : untimed_dataset_properties();
+  H5::DSetCreatPropList props = untimed_dataset_properties();
   props.setChunk(static_cast<int>(chunk.size()), chunk.data());
   const H5::DataSpace space(static_cast<int>(dims.size()), dims.data(), max_dims.data());
   return parent.createDataSet(name, type, space, props, access);

@@ -95,12 +95,10 @@ H5::DSetAccPropList uncached_access();
 /// uncached_access() for `dataset` when its chunks are unfiltered, else the default access.
 H5::DSetAccPropList uncached_access_if_unfiltered(const H5::Group& parent, const std::string& name);
 
-/// Creates a chunked dataset whose first dimension starts at 0 rows and is unlimited, with
-/// `creation`'s properties (by default untimed_dataset_properties()) and the chunking.
+/// Creates a chunked dataset whose first dimension starts at 0 rows and is unlimited.
 H5::DataSet create_extendible(H5::Group& parent, const std::string& name,
                               const H5::DataType& type, const std::vector<hsize_t>& row_dims,
-                              hsize_t chunk_rows, const H5::DSetAccPropList& access = H5::DSetAccPropList::DEFAULT,
-                              const std::optional<H5::DSetCreatPropList>& creation = std::nullopt);
+                              hsize_t chunk_rows, const H5::DSetAccPropList& access = H5::DSetAccPropList::DEFAULT);
 /// Grows `dataset` along its first dimension by `rows` and writes `data` ([rows, row_dims...])
 /// into the new rows.
 void append_rows(H5::DataSet& dataset, const H5::DataType& memory_type, const void* data,

@@ -58,7 +58,7 @@ std::optional<raw_rows> raw_rows::probe(const H5::DataSet& dataset, const H5::Da
           if (chunk[d] != dims[d]) return std::nullopt;
         }
         r.chunk_rows_ = chunk[0];
-        if (r.chunk_rows_ == 0) return std::nullopt;
+        if (r.chunk_rows_ == 0 || (dims[0] + r.chunk_rows_ - 1) / r.chunk_rows_ > max_chunks) return std::nullopt;
         return r;
       }
       default:
@@ -102,28 +102,12 @@ void read_ranges(int fd, std::span<const file_range> ranges, std::span<std::byte
       const ssize_t got = ::pread(fd, out.data() + at + done, r.bytes - done, static_cast<off_t>(r.offset + done));
       if (got < 0 && errno == EINTR) continue;
       if (got < 0) raise("{}: {}", what, std::strerror(errno));
-      if (got == 0) raise("{}: the file ends at byte {}, before its data (a truncated file)", what, r.offset + done);
+      if (got == 0) raise("{}: the file ends before byte {}, where its data lies (a truncated file)", what, r.offset + done + 1);
       done += static_cast<std::size_t>(got);
     }
     at += r.bytes;
   }
   CSIPOS_CHECK_EQ(at, out.size());
-}
-
-void write_ranges(int fd, std::span<const file_range> ranges, std::span<const std::byte> bytes, const std::string& what) {
-  std::size_t at = 0;
-  for (const auto& r : ranges) {
-    CSIPOS_CHECK(at + r.bytes <= bytes.size(), "{} bytes of ranges from {}", at + r.bytes, bytes.size());
-    for (std::size_t done = 0; done < r.bytes;) {
-      const ssize_t put = ::pwrite(fd, bytes.data() + at + done, r.bytes - done, static_cast<off_t>(r.offset + done));
-      if (put < 0 && errno == EINTR) continue;
-      if (put < 0) raise("{}: {}", what, std::strerror(errno));
-      if (put == 0) raise("{}: no byte written at byte {}", what, r.offset + done);
-      done += static_cast<std::size_t>(put);
-    }
-    at += r.bytes;
-  }
-  CSIPOS_CHECK_EQ(at, bytes.size());
 }
 
 }  // namespace csipos::io::hdf5

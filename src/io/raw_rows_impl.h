@@ -1,9 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The rows of an HDF5 dataset as byte ranges of its file, for datasets that store them as raw
-// bytes. The bulk of a dataset or feature file - CSI in, features out - is then read and written
-// with pread/pwrite outside HDF5's calls, whose lock serialises every thread: in
-// `csipos features` the copies of one worker then run beside another worker's HDF5 calls
-// (pipeline::stream_features, docs/features.md). Private to src/io.
+// bytes. The bulk of a dataset - its CSI - is then read with pread outside HDF5's calls, whose
+// lock serialises every thread: in `csipos features` one worker's copy then runs beside another
+// worker's HDF5 calls (pipeline::stream_features, docs/features.md). Private to src/io.
 #pragma once
 
 #include "hdf5_support_impl.h"
@@ -30,10 +29,16 @@ int raw_descriptor(const H5::H5File& file);
 
 /// Where the rows [N, ...] of one dataset lie in its file, for a dataset stored as raw rows: no
 /// filters and no external storage, the file type equal to `memory_type` (the same members,
-/// offsets, sizes and byte order, so the bytes need no conversion), and laid out in chunks of
-/// whole rows or contiguously.
+/// offsets, sizes and byte order, so the bytes need no conversion), and laid out contiguously or
+/// in at most max_chunks chunks of whole rows.
 class raw_rows {
  public:
+  /// HDF5 1.10 finds a chunk's address by walking its chunk index from the start
+  /// (H5Dget_chunk_info_by_coord, 19 ns a chunk here): at 4,096 chunks a lookup costs at most
+  /// 80 us, beside the 100-250 us of copying a 1 MiB chunk. A dataset of more chunks is read by
+  /// HDF5, whose own lookups do not walk the index.
+  static constexpr std::size_t max_chunks = 4096;
+
   /// nullopt when the dataset is not stored as raw rows.
   static std::optional<raw_rows> probe(const H5::DataSet& dataset, const H5::DataType& memory_type);
 
@@ -57,10 +62,8 @@ class raw_rows {
 };
 
 /// Reads the ranges, one after another, into `out` (their total size); throws csipos::error
-/// "<what>: <the system's reason>" or "<what>: the file ends at byte <n>" for a truncated file.
+/// "<what>: <the system's reason>" or "<what>: the file ends before byte <n>, ..." for a file
+/// truncated since it was opened.
 void read_ranges(int fd, std::span<const file_range> ranges, std::span<std::byte> out, const std::string& what);
-/// Writes `bytes` (the ranges' total size) to the ranges, one after another; throws csipos::error
-/// "<what>: <the system's reason>" (a full disk: "No space left on device").
-void write_ranges(int fd, std::span<const file_range> ranges, std::span<const std::byte> bytes, const std::string& what);
 
 }  // namespace csipos::io::hdf5

@@ -4,7 +4,6 @@
 #include "csipos/core/error.h"
 #include "csipos/core/parallel.h"
 
-#include <algorithm>
 #include <condition_variable>
 #include <cstring>
 #include <map>
@@ -114,11 +113,11 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
   // come, then takes the next: as many threads as cores, and none waits for another's chunk. A
   // chunk finished before its turn is parked and its worker goes on in a spare slot; there is
   // one more slot than workers, so a run holds at most workers + 1 chunks. The dataset's HDF5
-  // calls and `consume` share one lock (HDF5's own lock would serialise the calls anyway, in no
-  // order); chunks are consumed in row order. The bulk copies - the CSI read, and what `consume`
-  // leaves to do outside the lock - run without it: held through them, it made one worker's
-  // copies wait for another's (1-13 ms a run, docs/features.md).
-  std::mutex io;  // HDF5's calls and the stream's own state
+  // calls and whatever `consume` writes share one lock (HDF5's own lock would serialise the calls
+  // anyway, in no order); chunks are consumed in row order. The CSI's bytes are copied outside it
+  // (dataset_reader::read_into): held through that copy, the lock made one worker's write wait
+  // for another's read.
+  std::mutex io;
   std::condition_variable freed;
   std::vector<std::unique_ptr<slot>> spare;
   spare.push_back(std::make_unique<slot>());
@@ -139,24 +138,13 @@ void stream_features(const io::dataset_reader& reader, const chunk_feature_extra
         std::unique_lock lock(io);
         if (failed) return;
         parked.emplace(s->chunk_index, std::move(s));
-        // The chunks consumed here, and what is left to do with each once the lock is let go.
-        std::vector<std::pair<std::unique_ptr<slot>, outside_lock>> consumed;
         while (!parked.empty() && parked.begin()->first == next_consume) {
           auto ready = std::move(parked.begin()->second);
           parked.erase(parked.begin());
-          auto rest = consume(ready->chunk_index * chunk_rows, ready->chunk, ready->rows);
+          consume(ready->chunk_index * chunk_rows, ready->chunk, ready->rows);
           ++next_consume;
-          consumed.emplace_back(std::move(ready), std::move(rest));
+          spare.push_back(std::move(ready));
         }
-        if (std::ranges::any_of(consumed, [](const auto& c) { return static_cast<bool>(c.second); })) {
-          lock.unlock();
-          for (auto& [done, rest] : consumed) {
-            if (rest) rest();
-          }
-          lock.lock();
-          if (failed) return;
-        }
-        for (auto& [done, rest] : consumed) spare.push_back(std::move(done));
         freed.notify_all();
         // Nothing left to read: a chunk parked here is consumed by the worker whose chunk comes
         // before it, which is still extracting.
@@ -200,7 +188,6 @@ feature_matrix extract_features(const io::dataset_reader& reader, const feature_
       out.rows.push_back(static_cast<std::int64_t>(first + i));
       ++out.num_rows;
     }
-    return outside_lock{};
   });
   return out;
 }

@@ -11,7 +11,6 @@
 #include <memory>
 #include <span>
 #include <string>
-#include <utility>
 #include <vector>
 
 namespace csipos::io {
@@ -44,21 +43,6 @@ class feature_writer {
   /// Appends n rows: features [n, prod(row_shape)], positions [n, D], source rows [n].
   void append(std::size_t n, std::span<const float> features, std::span<const double> positions,
               std::span<const std::int64_t> source_rows);
-
-  /// Rows appended by place(), whose features are still to be written by write_features():
-  /// where they go in the file, [offset, bytes] per HDF5 chunk they touch.
-  struct placed_rows {
-    std::size_t num_rows = 0;
-    std::vector<std::pair<std::uint64_t, std::size_t>> ranges;
-  };
-  /// append() in two steps, so that the features' bytes are written beside other work: place()
-  /// appends n rows, writes their positions [n, D] and source rows [n] and allocates their
-  /// features' file space (HDF5 calls: serialise them with the process's others); then
-  /// write_features() copies the features [n, prod(row_shape)] there without calling HDF5, on
-  /// any thread, beside other placements' writes. Every placement must be written before
-  /// commit(); rows placed and never written read back as whatever the disk held.
-  placed_rows place(std::size_t n, std::span<const double> positions, std::span<const std::int64_t> source_rows);
-  void write_features(const placed_rows& rows, std::span<const float> features) const;
   std::size_t num_rows() const;
   /// Records the number of dataset rows that were dropped, then closes and renames into place.
   void commit(std::size_t num_dropped);

@@ -100,15 +100,10 @@ struct feature_matrix {
 /// their shorter last chunks leaving a worker idle less (docs/features.md).
 inline constexpr std::size_t chunk_rows = 128;
 
-/// What a consumer leaves to do outside stream_features's lock (empty: nothing).
-using outside_lock = std::function<void()>;
-
 /// What stream_features hands over for each chunk, in row order: the chunk read from the
 /// dataset (its first row `first`) and its feature rows, which the consumer may change in place.
-/// It returns what is left to do with them outside the lock (e.g. copy bytes it placed in a
-/// file), or an empty function.
-using chunk_consumer = std::function<outside_lock(std::size_t first, const io::dataset_chunk& chunk,
-                                                  chunk_feature_extractor::rows& rows)>;
+using chunk_consumer =
+    std::function<void(std::size_t first, const io::dataset_chunk& chunk, chunk_feature_extractor::rows& rows)>;
 
 /// Streams every row of `reader` through `x`, chunk_rows at a time, and calls `consume` once per
 /// chunk in row order. `threads` workers each read a chunk, extract it (with `x`'s own threads:
@@ -116,11 +111,8 @@ using chunk_consumer = std::function<outside_lock(std::size_t first, const io::d
 /// so the file's reads and whatever `consume` writes run beside the other workers' extraction
 /// (`csipos features`, docs/features.md). HDF5 calls and `consume` take one lock: `consume` never
 /// runs twice at once or beside a read's HDF5 calls, so it may write an HDF5 file or even read
-/// `reader`. The CSI's bytes are copied outside the lock (dataset_reader::read_into), and so is
-/// what `consume` returns: it runs on the consuming worker right after, perhaps beside other
-/// chunks' reads and returned work, and before the chunk's memory is used again. An error from
-/// reading, extracting, consuming or the returned work stops every worker and reaches the caller
-/// once they have all stopped (the first one raised).
+/// `reader`; the CSI's bytes are copied outside it (dataset_reader::read_into). An error from reading, extracting or consuming stops every worker
+/// and reaches the caller once they have all stopped (the first one raised).
 void stream_features(const io::dataset_reader& reader, const chunk_feature_extractor& x, int threads,
                      const chunk_consumer& consume);
 

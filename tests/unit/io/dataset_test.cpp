@@ -3,9 +3,12 @@
 #include "csipos/io/dataset.h"
 #include "dataset_test_support.h"
 
+#include <H5Cpp.h>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <thread>
@@ -84,10 +87,25 @@ TEST(dataset, threads_sharing_a_reader_and_a_lock_read_the_rows_a_lone_read_give
     threads.emplace_back([&, t] { reader.read_into(10 * t, 11, got[t], hdf5_calls); });
   }
   for (auto& t : threads) t.join();
+  // What HDF5 itself reads, through its own selection of the rows.
+  H5::H5File file((dir / "a.h5").string(), H5F_ACC_RDONLY);
+  H5::CompType complex64(sizeof(cf32));
+  complex64.insertMember("r", 0, H5::PredType::NATIVE_FLOAT);
+  complex64.insertMember("i", sizeof(float), H5::PredType::NATIVE_FLOAT);
+  for (std::size_t b = 0; b < 2; ++b) {
+    const H5::DataSet csi = file.openDataSet("ap/" + std::to_string(b) + "/csi");
+    std::vector<cf32> all(csi.getSpace().getSimpleExtentNpoints());
+    csi.read(all.data(), complex64);
+    const std::size_t row = all.size() / 100;
+    for (std::size_t t = 0; t < got.size(); ++t) {
+      const std::size_t n = got[t].num_samples;
+      ASSERT_EQ(got[t].csi[b].size(), n * row);
+      EXPECT_TRUE(std::equal(got[t].csi[b].begin(), got[t].csi[b].end(), all.begin() + 10 * t * row)) << b << " " << t;
+    }
+  }
   for (std::size_t t = 0; t < got.size(); ++t) {
     const auto alone = reader.read(10 * t, 11);
     EXPECT_EQ(got[t].positions, alone.positions) << t;
-    EXPECT_EQ(got[t].csi, alone.csi) << t;
     EXPECT_EQ(got[t].valid, alone.valid) << t;
   }
   EXPECT_EQ(got[9].num_samples, 10u);  // clipped to the 100 rows

@@ -6,12 +6,6 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <atomic>
-#include <thread>
-#include <utility>
-#include <vector>
-
 namespace csipos::io {
 namespace {
 
@@ -40,51 +34,6 @@ TEST(feature_file, round_trip_keeps_rows_and_attributes) {
   EXPECT_EQ(file.positions[3], 3.5);
   EXPECT_EQ(file.source_rows[1], 7);
   EXPECT_EQ(file.num_dropped, 5u);
-}
-
-// A row is 2 KB and the file's chunks 1 MiB, 512 rows: 1,300 rows placed 100 at a time
-// (the placements straddle chunks) and written from four threads in reverse order.
-TEST(feature_file, placed_rows_written_from_threads_in_any_order_read_back_in_placement_order) {
-  testing_support::temp_dir dir("features");
-  const std::size_t f = 512, n = 1300, step = 100;
-  feature_file_header h{.type = "autocorr", .delay = "ls", .num_dims = 2, .row_shape = {f}};
-  std::vector<float> features(n * f);
-  std::vector<double> positions(2 * n);
-  std::vector<std::int64_t> sources(n);
-  for (std::size_t i = 0; i < features.size(); ++i) features[i] = static_cast<float>(i % 9973) + 0.25f;
-  for (std::size_t i = 0; i < n; ++i) {
-    positions[2 * i] = static_cast<double>(i);
-    positions[2 * i + 1] = -static_cast<double>(i);
-    sources[i] = static_cast<std::int64_t>(3 * i);
-  }
-  {
-    feature_writer w(dir / "f.h5", h);
-    std::vector<std::pair<std::size_t, feature_writer::placed_rows>> placed;
-    for (std::size_t first = 0; first < n; first += step) {
-      const std::size_t m = std::min(step, n - first);
-      placed.emplace_back(first, w.place(m, std::span(positions).subspan(2 * first, 2 * m),
-                                         std::span(sources).subspan(first, m)));
-    }
-    std::ranges::reverse(placed);
-    std::atomic<std::size_t> next{0};
-    std::vector<std::thread> writers;
-    for (int t = 0; t < 4; ++t) {
-      writers.emplace_back([&] {
-        for (std::size_t k = next++; k < placed.size(); k = next++) {
-          const auto& [first, rows] = placed[k];
-          w.write_features(rows, std::span<const float>(features).subspan(first * f, rows.num_rows * f));
-        }
-      });
-    }
-    for (auto& t : writers) t.join();
-    EXPECT_EQ(w.num_rows(), n);
-    w.commit(0);
-  }
-  const auto file = read_feature_file(dir / "f.h5");
-  ASSERT_EQ(file.num_rows, n);
-  EXPECT_EQ(file.features, features);
-  EXPECT_EQ(file.positions, positions);
-  EXPECT_EQ(file.source_rows, sources);
 }
 
 TEST(feature_file, uncommitted_writer_leaves_nothing_and_a_dataset_is_not_a_features_file) {

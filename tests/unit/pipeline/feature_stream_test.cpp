@@ -11,11 +11,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <atomic>
-#include <chrono>
-#include <mutex>
-#include <thread>
 #include <stdexcept>
 
 namespace csipos::pipeline {
@@ -100,7 +96,6 @@ TEST_F(stream_features_test, every_chunk_is_consumed_once_in_row_order_as_its_ow
       EXPECT_EQ(chunk.num_samples, std::min(chunk_rows, 700 - first));
       EXPECT_EQ(rows.values, alone.values) << first;
       EXPECT_EQ(rows.keep, alone.keep) << first;
-      return outside_lock{};
     });
     std::vector<std::size_t> every_chunk;
     for (std::size_t first = 0; first < 700; first += chunk_rows) every_chunk.push_back(first);
@@ -118,54 +113,9 @@ TEST_F(stream_features_test, an_error_while_consuming_stops_every_worker_and_rea
       stream_features(reader, x, threads, [&](std::size_t first, const io::dataset_chunk&, chunk_feature_extractor::rows&) {
         firsts.push_back(first);
         if (first == chunk_rows) throw error("disk full");
-        return outside_lock{};
       });
     }, testing::ThrowsMessage<error>(testing::HasSubstr("disk full")));
     EXPECT_EQ(firsts, (std::vector<std::size_t>{0, chunk_rows})) << threads << " threads";
-  }
-}
-
-// What a consumer returns runs once per chunk, after its consumption and before the chunk's
-// memory holds another chunk: a worker reusing the slot too early would change the values it sees.
-TEST_F(stream_features_test, the_work_left_outside_the_lock_runs_once_per_chunk_on_the_chunks_own_rows) {
-  const io::dataset_reader reader(dir_ / "d.h5");
-  const chunk_feature_extractor x(reader.header(), "d.h5", selection(0, std::nullopt), 1);
-  for (const int threads : {1, 2, 3}) {
-    std::mutex seen_lock;
-    std::vector<std::size_t> seen;
-    stream_features(reader, x, threads, [&](std::size_t first, const io::dataset_chunk& chunk, chunk_feature_extractor::rows& rows) {
-      return outside_lock([&, first, values = rows.values, positions = chunk.positions] {
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));  // gives another worker time to reuse the slot
-        EXPECT_EQ(rows.values, values) << first;
-        EXPECT_EQ(chunk.positions, positions) << first;
-        const std::lock_guard lock(seen_lock);
-        seen.push_back(first);
-      });
-    });
-    std::ranges::sort(seen);
-    std::vector<std::size_t> every_chunk;
-    for (std::size_t first = 0; first < 700; first += chunk_rows) every_chunk.push_back(first);
-    EXPECT_EQ(seen, every_chunk) << threads << " threads";
-  }
-}
-
-TEST_F(stream_features_test, an_error_in_the_work_left_outside_the_lock_stops_the_stream) {
-  const io::dataset_reader reader(dir_ / "d.h5");
-  const chunk_feature_extractor x(reader.header(), "d.h5", selection(0, std::nullopt), 1);
-  for (const int threads : {1, 2, 3}) {
-    std::atomic<std::size_t> consumed{0};
-    EXPECT_THAT([&] {
-      stream_features(reader, x, threads, [&](std::size_t first, const io::dataset_chunk&, chunk_feature_extractor::rows&) {
-        ++consumed;
-        return outside_lock([first] {
-          if (first == chunk_rows) throw error("no space left on device");
-        });
-      });
-    }, testing::ThrowsMessage<error>(testing::HasSubstr("no space left")));
-    // One worker stops at the failing chunk; with more, the others may consume what they hold.
-    if (threads == 1) {
-      EXPECT_EQ(consumed.load(), 2u);
-    }
   }
 }
 
