@@ -126,9 +126,10 @@ class dataset_reader {
   /// one dataset_chunk touches its memory once, not once per chunk.
   void read_into(std::size_t first, std::size_t count, dataset_chunk& out) const;
   /// The same, for a reader shared by threads: every HDF5 call is made under `hdf5_calls` (the
-  /// lock that serialises the caller's other HDF5 calls), and the CSI, which HDF5 stores as raw
-  /// rows in csipos's files and h5py's, is copied from the file outside it, beside what the other
-  /// threads do. Concurrent calls on one reader are safe.
+  /// lock that serialises the caller's other HDF5 calls), and CSI that HDF5 stores as raw rows
+  /// (csipos's files and h5py's defaults, up to 4,096 chunks: io/raw_rows_impl.h) is copied from
+  /// the file outside it, beside what the other threads do. Concurrent calls on one reader are
+  /// safe.
   void read_into(std::size_t first, std::size_t count, dataset_chunk& out, std::mutex& hdf5_calls) const;
   /// All positions [N, D] (small even for large files).
   std::vector<double> read_positions() const;
