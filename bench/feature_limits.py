@@ -32,10 +32,10 @@ def seconds_per_sample(kernel, medians):
     fft128, fft8 = short_fft_rates(medians)
     ls = 8 * 8 * 64 * 242 / gemm                   # LS delay transform: [8 x 242] x [242 x 64] complex
     # autocorr (features/autocorrelation.h): per packet, 8 (TX, RX) delay rows through a 128-point
-    # FFT; the antenna axis's 8-point DFT of 4 nonzero inputs as sums along the rows (2 TX x 8
-    # outputs x 4 inputs x 128 delays, 8 FLOPs each, at the cgemm rate as the vector rate); then one
-    # 8 x 128 2-D FFT for both TX antennas' real power spectra.
-    acf = 8 * 5 * 128 * 7 / fft128 + 2 * 8 * 4 * 128 * 8 / gemm + 5 * 1024 * 10 / fft2
+    # FFT; per TX antenna the lags 0..MR-1 as products of those rows (10 (RX, RX') products per
+    # delay bin, 8 FLOPs each, at the cgemm rate as the vector rate); then the 8 lag rows through
+    # a 128-point FFT (the negative lags are the conjugates).
+    acf = 2 * 8 * 5 * 128 * 7 / fft128 + 2 * 10 * 128 * 8 / gemm
     ifft = 8 * 5 * 256 * 8 / fft1                  # one 256-point IFFT per antenna pair
     # autocorr-freq: the lags 0..MR-1 only (the negative ones are their conjugates): 10 (RX, RX')
     # products per tone and TX, then MR lag rows per TX through a 256-point IFFT

@@ -13,19 +13,13 @@ namespace csipos::features {
 
 namespace {
 
-// acc += w y for a row y of n complex values (interleaved), acc split in real and imaginary parts.
-CSIPOS_VECTOR_CLONES void add_scaled_row(const float* y, float w_re, float w_im, std::size_t n, float* acc_re, float* acc_im) {
-  for (std::size_t k = 0; k < n; ++k) {
-    const float a = y[2 * k], b = y[2 * k + 1];
-    acc_re[k] += a * w_re - b * w_im;
-    acc_im[k] += a * w_im + b * w_re;
+// acc[s] += a[s] conj(b[s]) for s < n, a, b and acc interleaved complex values.
+CSIPOS_VECTOR_CLONES void add_conjugate_products_interleaved(const float* a, const float* b, std::size_t n, float* acc) {
+  for (std::size_t s = 0; s < n; ++s) {
+    const float ar = a[2 * s], ai = a[2 * s + 1], br = b[2 * s], bi = b[2 * s + 1];
+    acc[2 * s] += ar * br + ai * bi;
+    acc[2 * s + 1] += ai * br - ar * bi;
   }
-}
-
-// out[2 k] = (re[k]^2 + im[k]^2) scale: every other float, the real or imaginary parts of a
-// complex row.
-CSIPOS_VECTOR_CLONES void store_power(const float* re, const float* im, std::size_t n, float scale, float* out) {
-  for (std::size_t k = 0; k < n; ++k) out[2 * k] = (re[k] * re[k] + im[k] * im[k]) * scale;
 }
 
 // sum[s] += a[s] conj(b[s]) for s < n, on split real and imaginary parts.
@@ -72,17 +66,11 @@ void autocorrelation_direct(std::span<const cf32> taps, int num_rx, int num_taps
 autocorrelation_fft::autocorrelation_fft(int num_tx, int num_rx, int num_taps)
     : num_tx_(num_tx), num_rx_(num_rx), num_taps_(num_taps) {
   CSIPOS_CHECK(num_tx >= 1 && num_rx >= 1 && num_taps >= 1);
-  // w^j = e^{-j 2 pi j / 2MR}, j = 0..2MR-1, computed in double.
-  const int rows = 2 * num_rx;
-  for (int j = 0; j < rows; ++j) twiddles_.push_back(cf32(std::polar(1.0, -2.0 * std::numbers::pi * j / rows)));
 }
 
 std::size_t autocorrelation_fft::work_size() const {
-  const std::size_t rows = 2 * static_cast<std::size_t>(num_rx_), cols = 2 * static_cast<std::size_t>(num_taps_);
-  const std::size_t mt = static_cast<std::size_t>(num_tx_), pairs = (mt + 1) / 2;
-  // The delay rows [MT, MR, 2C], the TX pairs' power arrays [pairs, 2MR, 2C], and one row's
-  // antenna sums (2C complex values, split in real and imaginary parts).
-  return mt * static_cast<std::size_t>(num_rx_) * cols + pairs * rows * cols + cols;
+  // The delay rows Y [MT, MR, 2C] and the lag rows S [MT, MR, 2C].
+  return 2 * static_cast<std::size_t>(num_tx_) * static_cast<std::size_t>(num_rx_) * 2 * static_cast<std::size_t>(num_taps_);
 }
 
 void autocorrelation_fft::operator()(std::span<const cf32> taps, const dsp::dft& dft, std::span<cf32> out,
@@ -114,74 +102,46 @@ void autocorrelation_fft::compute(std::span<const cf32> taps, const dsp::dft& df
                                   Store&& store) const {
   const std::size_t mt = static_cast<std::size_t>(num_tx_), mr = static_cast<std::size_t>(num_rx_);
   const std::size_t c = static_cast<std::size_t>(num_taps_);
-  const std::size_t rows = 2 * mr, cols = 2 * c, n = rows * cols, pairs = (mt + 1) / 2;
+  const std::size_t rows = 2 * mr, cols = 2 * c;
   CSIPOS_CHECK_EQ(taps.size(), mt * mr * c);
   CSIPOS_CHECK(work.size() >= work_size());
   const std::span<cf32> y = work.first(mt * mr * cols);
-  const std::span<cf32> z = work.subspan(mt * mr * cols, pairs * n);
-  const std::span<cf32> sums = work.subspan(mt * mr * cols + pairs * n, cols);
+  const std::span<cf32> lag = work.subspan(mt * mr * cols, mt * mr * cols);
   // Delay axis: every receive row's C taps, zero-padded to 2C, in one batched transform.
   for (std::size_t row = 0; row < mt * mr; ++row) {
     std::copy_n(taps.data() + row * c, c, y.data() + row * cols);
     std::fill_n(y.data() + row * cols + c, c, cf32(0.0f));
   }
   dft.transform_1d(y, y, cols, dsp::dft_direction::forward);
-  // Each TX antenna's half of its pair is scaled to unit power (1 / its taps' energy, undone after
-  // the FFT), so that its rounding does not scale with a much stronger partner's: a blocked
-  // antenna 30 dB down would otherwise keep 3 digits fewer.
-  // Cheap beside the FFTs, so computed where it is needed rather than kept.
-  auto unit = [&](std::size_t m) {
-    const float* v = reinterpret_cast<const float*>(taps.data() + m * mr * c);
-    float e[4] = {0, 0, 0, 0};  // independent sums, so the loop does not wait on one addition
-    for (std::size_t i = 0; i < 2 * mr * c; i += 4) {
-      for (std::size_t l = 0; l < 4 && i + l < 2 * mr * c; ++l) e[l] += v[i + l] * v[i + l];
-    }
-    const float energy = (e[0] + e[1]) + (e[2] + e[3]);
-    return energy > 0 ? 1.0f / energy : 1.0f;
-  };
-  // Antenna axis: the 2MR-point DFT of each delay column, whose rows MR..2MR-1 are 0, as sums
-  // along the rows - X_m[kappa, k] = sum_{r < MR} w^(kappa r) Y_m[r, k], w = e^{-j 2 pi / 2MR} -
-  // then the power |X|^2 scaled, TX antenna m's into the real part of pair m / 2 and m + 1's into
-  // its imaginary part. No transposes, every loop along a row of 2C delays.
-  // With an odd MT the last pair has no partner: its imaginary half is 0 (work is reused).
-  if (mt % 2 == 1) std::fill(z.begin() + static_cast<std::ptrdiff_t>((pairs - 1) * n), z.end(), cf32(0.0f));
-  float* acc_re = reinterpret_cast<float*>(sums.data());
-  float* acc_im = acc_re + cols;
+  // Antenna axis, per lag kappa = 0..MR-1 (the rows kappa < 0 are conjugates, below, and the
+  // padding makes row MR 0): S_m,kappa[f] = sum_{n + kappa < MR} Y_m,n[f] conj(Y_m,n+kappa[f]),
+  // whose transform along the delay axis is R_m[kappa, .] times 2C:
+  //   sum_k P[n, k] conj(P[n + kappa, k + tau]) = FFT(Y_n conj(Y_n+kappa))[tau] / 2C.
+  // MR (MR + 1) / 2 products per delay bin and TX antenna, each along a row.
   for (std::size_t m = 0; m < mt; ++m) {
-    const float unit_m = unit(m);
     const float* ym = reinterpret_cast<const float*>(y.data() + m * mr * cols);
-    float* zm = reinterpret_cast<float*>(z.data() + (m / 2) * n) + (m % 2);  // re or im of each value
-    for (std::size_t kappa = 0; kappa < rows; ++kappa) {
-      std::fill_n(acc_re, 2 * cols, 0.0f);
-      for (std::size_t r = 0; r < mr; ++r) {
-        const cf32 w = twiddles_[(kappa * r) % rows];
-        add_scaled_row(ym + 2 * r * cols, w.real(), w.imag(), cols, acc_re, acc_im);
+    for (std::size_t kappa = 0; kappa < mr; ++kappa) {
+      float* acc = reinterpret_cast<float*>(lag.data() + (m * mr + kappa) * cols);
+      std::fill_n(acc, 2 * cols, 0.0f);
+      for (std::size_t n = 0; n + kappa < mr; ++n) {
+        add_conjugate_products_interleaved(ym + 2 * n * cols, ym + 2 * (n + kappa) * cols, cols, acc);
       }
-      store_power(acc_re, acc_im, cols, unit_m, zm + 2 * kappa * cols);
     }
   }
-  const std::size_t dims[2] = {rows, cols};
-  dft.transform(z, z, dims, dsp::dft_direction::forward);
-  // Z = F(P_m) + j F(P_m+1), each F(P) Hermitian: F(P_m)[k] = (Z[k] + conj Z[-k]) / 2 and
-  // F(P_m+1)[k] = (Z[k] - conj Z[-k]) / 2j, indices negated modulo (2MR, 2C); then / N and the
-  // scale undone.
-  for (std::size_t m = 0; m < mt; m += 2) {
-    const float* zq = reinterpret_cast<const float*>(z.data() + (m / 2) * n);
-    const bool partner = m + 1 < mt;
-    const float fa = 0.5f / (static_cast<float>(n) * unit(m));
-    const float fb = partner ? 0.5f / (static_cast<float>(n) * unit(m + 1)) : 0.0f;
-    for (std::size_t kappa = 0; kappa < rows; ++kappa) {
-      const float* za = zq + 2 * kappa * cols;
-      const float* zb = zq + 2 * ((rows - kappa) % rows) * cols;  // row -kappa
-      for (std::size_t tau = 0; tau < cols; ++tau) {
-        const std::size_t neg = tau == 0 ? 0 : cols - tau;
-        // a = Z[kappa, tau], b = conj Z[-kappa, -tau]
-        const float ar = za[2 * tau], ai = za[2 * tau + 1], br = zb[2 * neg], bi = -zb[2 * neg + 1];
-        store(m, kappa * cols + tau, (ar + br) * fa, (ai + bi) * fa);
-        // (a - b) / 2j = -j (a - b) / 2
-        if (partner) store(m + 1, kappa * cols + tau, (ai - bi) * fb, -(ar - br) * fb);
-      }
+  dft.transform_1d(lag, lag, cols, dsp::dft_direction::forward);
+  // Row kappa mod 2MR holds lag kappa; the negative lags' rows are the positive lags' conjugates
+  // with the delay reversed, R[-kappa, -tau] = conj R[kappa, tau]; row MR (lag -MR) is 0.
+  const float scale = 1.0f / static_cast<float>(cols);
+  for (std::size_t m = 0; m < mt; ++m) {
+    for (std::size_t kappa = 0; kappa < mr; ++kappa) {
+      const cf32* r = lag.data() + (m * mr + kappa) * cols;
+      for (std::size_t tau = 0; tau < cols; ++tau) store(m, kappa * cols + tau, r[tau].real() * scale, r[tau].imag() * scale);
+      if (kappa == 0) continue;
+      const std::size_t neg = (rows - kappa) * cols;
+      store(m, neg, r[0].real() * scale, -r[0].imag() * scale);
+      for (std::size_t tau = 1; tau < cols; ++tau) store(m, neg + tau, r[cols - tau].real() * scale, -r[cols - tau].imag() * scale);
     }
+    for (std::size_t tau = 0; tau < cols; ++tau) store(m, mr * cols + tau, 0.0f, 0.0f);
   }
 }
 

@@ -26,16 +26,16 @@ void autocorrelation_direct(std::span<const cf32> taps, int num_rx, int num_taps
                             std::span<cf32> out);
 
 /// The same R for every TX antenna of one packet, by zero-padded FFT without the work the
-/// padding makes redundant: R = FFT2(|FFT2(P)|^2) / (4 MR C) (the real power's FFT is the
-/// conjugate of its inverse), where
+/// padding and the symmetry make redundant:
 ///   - along the delay axis only the MR rows that hold taps are transformed (rows MR..2MR-1 of
-///     P are 0), all TX antennas in one batch; along the antenna axis, where only MR of the 2MR
-///     inputs are not 0, the DFT is computed as sums along the rows (no transposes);
-///   - the power spectra are real, so two TX antennas share one complex FFT
-///     (|FFT2(P_m)|^2 / E_m + j |FFT2(P_m+1)|^2 / E_m+1, each scaled by its taps' energy E),
-///     split afterwards by the Hermitian symmetry of each half.
-/// That is about 60 % of the FFT work of transforming each TX antenna's padded [2MR, 2C] array
-/// twice. Each packet is transformed alone, so its features never depend on its neighbours.
+///     P are 0): Y_n = FFT(P[n, .]), every TX antenna's rows in one batch;
+///   - along the antenna axis the lags are sums of products of those rows,
+///     S_kappa = sum_{n + kappa < MR} Y_n conj(Y_n+kappa), and R[kappa, .] = FFT(S_kappa) / 2C,
+///     for kappa = 0..MR-1 only: R[-kappa, -tau] = conj R[kappa, tau], and row MR is 0.
+/// That is 2 MR transforms of 2C points per TX antenna, against 4 MR of them and 4 C of 2MR points
+/// for transforming its padded [2MR, 2C] array twice. Each packet is transformed alone, so its
+/// features never depend on its neighbours, and each TX antenna alone, so a weak one keeps its
+/// digits beside a strong partner.
 class autocorrelation_fft {
  public:
   autocorrelation_fft(int num_tx, int num_rx, int num_taps);
@@ -60,7 +60,6 @@ class autocorrelation_fft {
   void compute(std::span<const cf32> taps, const dsp::dft& dft, std::span<cf32> work, Store&& store) const;
 
   int num_tx_, num_rx_, num_taps_;
-  std::vector<cf32> twiddles_;  // e^{-j 2 pi j / 2MR}, j = 0..2MR-1
 };
 
 /// Frequency-domain variant for TX antenna `tx` of one packet's csi [W, MR, MT], keeping delay
