@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <complex>
-#include <numbers>
 
 namespace csipos::features {
 

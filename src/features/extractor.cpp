@@ -106,7 +106,7 @@ void feature_extractor::extract_block(std::span<const cf32> csi, std::size_t b0,
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t sample = b0 + i;
     const auto out = features.subspan(sample * num_features_, num_features_);
-    // Every TX antenna's lag array at once (they share FFTs), then per TX antenna: the lags
+    // Every TX antenna's lag array at once (one batch of transforms), then per TX antenna: the lags
     // (autocorr types) or magnitudes (beamspace).
     const std::span<const cf32> taps_i = std::span<const cf32>(s.taps).subspan(i * mt * mr * c, mt * mr * c);
     const std::span<float> re = split ? out : std::span<float>();

@@ -13,7 +13,6 @@
 #include "csipos/core/ofdm_numerology.h"
 
 #include <span>
-#include <vector>
 
 namespace csipos::dsp {
 class dft;

@@ -70,7 +70,7 @@ TEST_P(autocorrelation_sizes, is_hermitian) {
 }
 
 TEST_P(autocorrelation_sizes, every_tx_antenna_equals_its_own_direct_sum) {
-  // Antennas share FFTs in pairs; an odd count leaves the last one alone.
+  // Each TX antenna's lags from the one batch of every antenna's rows.
   const auto [mr, c] = GetParam();
   const auto dft = dsp::make_dft_fftw();
   for (int mt : {2, 3, 4}) {
@@ -116,7 +116,7 @@ TEST_P(autocorrelation_sizes, split_lags_are_the_complex_lags_bit_for_bit_at_any
   }
 }
 
-TEST(autocorrelation_fft, reused_work_leaves_no_trace_with_an_odd_tx_count) {
+TEST(autocorrelation_fft, reused_work_leaves_no_trace_for_one_or_three_tx_antennas) {
   const int mr = 4, c = 16;
   const auto dft = dsp::make_dft_fftw();
   for (int mt : {1, 3}) {
@@ -132,8 +132,8 @@ TEST(autocorrelation_fft, reused_work_leaves_no_trace_with_an_odd_tx_count) {
 }
 
 TEST(autocorrelation_fft, an_antenna_is_unaffected_by_a_much_stronger_partner) {
-  // Antenna 1 is 1e3 x antenna 0 (60 dB): the pair shares one FFT, yet antenna 0's lags keep
-  // the precision of its own scale.
+  // Antenna 1 is 1e3 x antenna 0 (60 dB) and shares its batch of transforms: antenna 0's lags
+  // keep the precision of its own scale (an implementation that mixed them would not).
   const int mr = 4, c = 16;
   auto taps = random_taps(2 * mr, c, 5);
   for (int i = mr * c; i < 2 * mr * c; ++i) taps[static_cast<std::size_t>(i)] *= 1e3f;
