@@ -453,8 +453,9 @@ void dataset_reader::read_into(std::size_t first, std::size_t count, dataset_chu
   lock.unlock();
   for (std::size_t b = 0; b < h.aps.size(); ++b) {
     if (raw[b].empty()) continue;
-    hdf5::read_ranges(s.descriptor, raw[b], std::as_writable_bytes(std::span(c.csi[b])),
-                      fmt::format("{}: /ap/{}/csi rows {}..{}", s.where(), b, first, first + count - 1));
+    if (const auto why = hdf5::read_ranges(s.descriptor, raw[b], std::as_writable_bytes(std::span(c.csi[b])))) {
+      raise("{}: /ap/{}/csi rows {}..{}: {}", s.where(), b, first, first + count - 1, *why);
+    }
   }
   for (std::size_t i = 0; i < c.positions.size(); ++i) {
     if (!std::isfinite(c.positions[i])) {

@@ -2,9 +2,9 @@
 #include "raw_rows_impl.h"
 
 #include "csipos/core/check.h"
-#include "csipos/core/error.h"
 
 #include <H5FDsec2.h>
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -94,20 +94,21 @@ bool raw_rows::ranges(std::size_t first, std::size_t count, std::vector<file_ran
   return true;
 }
 
-void read_ranges(int fd, std::span<const file_range> ranges, std::span<std::byte> out, const std::string& what) {
+std::optional<std::string> read_ranges(int fd, std::span<const file_range> ranges, std::span<std::byte> out) {
   std::size_t at = 0;
   for (const auto& r : ranges) {
     CSIPOS_CHECK(at + r.bytes <= out.size(), "{} bytes of ranges into {}", at + r.bytes, out.size());
     for (std::size_t done = 0; done < r.bytes;) {
       const ssize_t got = ::pread(fd, out.data() + at + done, r.bytes - done, static_cast<off_t>(r.offset + done));
       if (got < 0 && errno == EINTR) continue;
-      if (got < 0) raise("{}: {}", what, std::strerror(errno));
-      if (got == 0) raise("{}: the file ends before byte {}, where its data lies (a truncated file)", what, r.offset + done + 1);
+      if (got < 0) return std::strerror(errno);
+      if (got == 0) return fmt::format("the file ends before byte {}, where its data lies (a truncated file)", r.offset + done + 1);
       done += static_cast<std::size_t>(got);
     }
     at += r.bytes;
   }
   CSIPOS_CHECK_EQ(at, out.size());
+  return std::nullopt;
 }
 
 }  // namespace csipos::io::hdf5

@@ -61,9 +61,9 @@ class raw_rows {
   std::uint64_t contiguous_offset_ = 0;  // where row 0 lies, contiguous only
 };
 
-/// Reads the ranges, one after another, into `out` (their total size); throws csipos::error
-/// "<what>: <the system's reason>" or "<what>: the file ends before byte <n>, ..." for a file
-/// truncated since it was opened.
-void read_ranges(int fd, std::span<const file_range> ranges, std::span<std::byte> out, const std::string& what);
+/// Reads the ranges, one after another, into `out` (their total size). nullopt when every byte
+/// was read, else why not: the system's reason, or "the file ends before byte <n>, ..." for a
+/// file truncated since it was opened (the caller names the file and the rows, and only then).
+std::optional<std::string> read_ranges(int fd, std::span<const file_range> ranges, std::span<std::byte> out);
 
 }  // namespace csipos::io::hdf5
