@@ -4,8 +4,9 @@
 // same byte count, for the limit (bytes in + bytes out at that rate). Peer:
 // bench/peers/parse_peer.py (bench/run_parse_bench.sh runs both).
 #include "csipos/core/heap_policy.h"
-#include "csipos/io/intel5300.h"
-#include "csipos/io/nexmon_import.h"
+#include "csipos/capture/intel5300.h"
+#include "csipos/io/text_file.h"
+#include "csipos/capture/nexmon_import.h"
 
 #include <benchmark/benchmark.h>
 
@@ -13,7 +14,8 @@
 #include <filesystem>
 #include <vector>
 
-namespace csipos::io {
+namespace csipos::capture {
+using io::read_file_bytes;
 namespace {
 
 const std::filesystem::path fixtures{CSIPOS_FIXTURES_DIR};
@@ -73,7 +75,7 @@ void bm_copy_capture_size(benchmark::State& state) {
 BENCHMARK(bm_copy_capture_size)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 }  // namespace
-}  // namespace csipos::io
+}  // namespace csipos::capture
 
 int main(int argc, char** argv) {
   csipos::use_reusable_heap();  // the CLI's allocator policy (core/heap_policy.h)

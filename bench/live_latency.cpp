@@ -7,7 +7,7 @@
 // The captures (csipos export-nexmon) hold the same rows; packet k is row k mod rows, its
 // sequence number rewritten to k mod 4096 so the packets are new to the system.
 #include "csipos/core/error.h"
-#include "csipos/io/pcap_reader.h"
+#include "csipos/capture/pcap_reader.h"
 #include "csipos/live/mqtt_client.h"
 
 #include <CLI/CLI.hpp>
@@ -40,10 +40,10 @@ target load(const std::string& spec) {
   t.address.sin_family = AF_INET;
   t.address.sin_port = htons(static_cast<std::uint16_t>(std::stoi(spec.substr(colon + 1))));
   if (inet_pton(AF_INET, spec.substr(eq + 1, colon - eq - 1).c_str(), &t.address.sin_addr) != 1) raise("'{}': bad address", spec);
-  io::pcap_reader pcap(spec.substr(0, eq));
+  capture::pcap_reader pcap(spec.substr(0, eq));
   int last_sequence = -1;
   while (auto p = pcap.next()) {
-    const auto udp = io::udp_in_packet(pcap.link_type(), p->bytes);
+    const auto udp = capture::udp_in_packet(pcap.link_type(), p->bytes);
     if (!udp || udp->payload.size() < 12) continue;
     const int sequence = (udp->payload[10] | udp->payload[11] << 8) >> 4;
     if (sequence != last_sequence) t.packets.emplace_back();

@@ -4,7 +4,8 @@
 // client and broker take them, QoS 1, then waits for every acknowledgement. Prints one JSON line.
 //   bench_live_publish --port P --messages FILE [--client-id ID]
 #include "csipos/core/error.h"
-#include "csipos/io/csi_capture.h"
+#include "csipos/capture/csi_capture.h"
+#include "csipos/io/text_file.h"
 #include "csipos/live/mqtt_client.h"
 
 #include <CLI/CLI.hpp>

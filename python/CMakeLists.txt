@@ -35,7 +35,7 @@ endfunction()
 
 csipos_python_module(csipos_python _core src/module.cpp src/rows.cpp src/dataset.cpp src/features.cpp src/fusion.cpp src/grid.cpp
                      src/metrics.cpp src/simulate.cpp src/capture.cpp)
-target_link_libraries(csipos_python PRIVATE csipos::features csipos::fusion csipos::grid csipos::eval csipos::pipeline csipos::io)
+target_link_libraries(csipos_python PRIVATE csipos::features csipos::fusion csipos::grid csipos::eval csipos::pipeline csipos::capture csipos::io)
 if(CSIPOS_WITH_TORCH)
   csipos_python_module(csipos_python_model _model src/model.cpp src/rows.cpp)
   target_link_libraries(csipos_python_model PRIVATE csipos::model csipos::fusion csipos::io nlohmann_json::nlohmann_json)

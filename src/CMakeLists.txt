@@ -29,6 +29,7 @@ target_compile_definitions(csipos_dsp PRIVATE CSIPOS_OPENBLAS_PATH="${OPENBLAS_L
                                               CSIPOS_OPENBLAS_SONAME="libopenblas.so.0")
 
 add_subdirectory(io)
+add_subdirectory(capture)
 add_subdirectory(sim)
 add_subdirectory(features)
 add_subdirectory(grid)

@@ -10,26 +10,22 @@ csipos_target_defaults(csipos_cli)
 add_executable(csipos main.cpp provenance.cpp simulate.cpp sim_stats.cpp inspect.cpp features.cpp evaluate.cpp fuse.cpp)
 target_link_libraries(csipos PRIVATE csipos_cli csipos::pipeline csipos::eval csipos::io csipos::dsp
                                      nlohmann_json::nlohmann_json)
-# csipos::io links libpcap for the capture parsers, which this executable never calls: with
-# --as-needed the linker leaves it (and the 9 libraries it brings) out.
-target_link_options(csipos PRIVATE LINKER:--as-needed)
 csipos_target_defaults(csipos)
 
 add_executable(csipos-capture capture_main.cpp import.cpp match.cpp export_nexmon.cpp)
-target_link_libraries(csipos-capture PRIVATE csipos_cli csipos::io nlohmann_json::nlohmann_json)
+target_link_libraries(csipos-capture PRIVATE csipos_cli csipos::capture csipos::io nlohmann_json::nlohmann_json)
 csipos_target_defaults(csipos-capture)
 
 add_executable(csipos-live live_main.cpp fusion_service.cpp)
 target_link_libraries(csipos-live PRIVATE csipos_cli csipos::pipeline csipos::io csipos::live csipos::live_mqtt
                                           csipos::live_http nlohmann_json::nlohmann_json)
-target_link_options(csipos-live PRIVATE LINKER:--as-needed)
 csipos_target_defaults(csipos-live)
 add_dependencies(csipos csipos-capture csipos-live)  # `csipos import` needs them beside csipos
 
 if(CSIPOS_WITH_TORCH)
   add_executable(csipos-model model_main.cpp train.cpp predict.cpp experiment.cpp agent.cpp)
-  target_link_libraries(csipos-model PRIVATE csipos_cli csipos::experiment csipos::model csipos::live csipos::live_mqtt
-                                             nlohmann_json::nlohmann_json)
+  target_link_libraries(csipos-model PRIVATE csipos_cli csipos::experiment csipos::model csipos::capture csipos::live
+                                             csipos::live_mqtt nlohmann_json::nlohmann_json)
   csipos_target_defaults(csipos-model)
   add_dependencies(csipos csipos-model)  # `csipos train` needs it beside csipos
 endif()

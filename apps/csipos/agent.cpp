@@ -13,10 +13,11 @@
 #include "csipos/core/error.h"
 #include "csipos/core/fnv1a.h"
 #include "csipos/core/heap_policy.h"
-#include "csipos/io/csi_capture.h"
-#include "csipos/io/nexmon_grouper.h"
-#include "csipos/io/nexmon_import.h"
-#include "csipos/io/pcap_reader.h"
+#include "csipos/io/text_file.h"
+#include "csipos/capture/csi_capture.h"
+#include "csipos/capture/nexmon_grouper.h"
+#include "csipos/capture/nexmon_import.h"
+#include "csipos/capture/pcap_reader.h"
 #include "csipos/live/mqtt_client.h"
 #include "csipos/live/report_message.h"
 #include "csipos/model/checkpoint.h"
@@ -232,7 +233,7 @@ class frame_source {
         ended_ = true;
         return std::nullopt;
       }
-      const auto udp = io::udp_in_packet(pcap_->link_type(), packet->bytes);
+      const auto udp = capture::udp_in_packet(pcap_->link_type(), packet->bytes);
       if (!udp || udp->destination_port != config_.udp_port) continue;
       pending_ = frame{udp->payload, packet->time_s};
     }
@@ -249,7 +250,7 @@ class frame_source {
   }
 
   const agent_config& config_;
-  std::optional<io::pcap_reader> pcap_;
+  std::optional<capture::pcap_reader> pcap_;
   std::optional<std::pair<double, double>> first_;  // (capture time, steady time) of the first frame
   std::optional<frame> pending_;                     // read from the capture, not yet due
   int fd_ = -1, receive_buffer_ = 0;
@@ -271,14 +272,14 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   std::set<std::array<std::uint8_t, 6>> devices;
   for (const auto& d : c.devices) {
     try {
-      devices.insert(io::mac_from_string(d));
+      devices.insert(capture::mac_from_string(d));
     } catch (const error& e) {
       usage("--device '{}': {}", d, e.what());
     }
   }
-  io::nexmon_options decode{.chip = io::nexmon_chip::bcm4366c0, .q_before_i = c.q_before_i};
+  capture::nexmon_options decode{.chip = capture::nexmon_chip::bcm4366c0, .q_before_i = c.q_before_i};
   try {
-    decode.chip = io::nexmon_chip_from_string(c.chip);
+    decode.chip = capture::nexmon_chip_from_string(c.chip);
     nn::weight_precision_from_string(c.precision);
   } catch (const error& e) {
     usage("--chip '{}' / --precision '{}': {}", c.chip, c.precision, e.what());
@@ -308,7 +309,7 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   lc.threads = c.threads;
   model::locator locator(std::move(models), header, lc);
   const std::uint64_t model_id = models_id(model_files);
-  io::nexmon_grouper grouper(header.numerology, num_rx, num_tx, decode);
+  capture::nexmon_grouper grouper(header.numerology, num_rx, num_tx, decode);
   frame_source source(c);
 
   if (mqtt.client_id.empty()) mqtt.client_id = fmt::format("csipos-agent-{}-{}", c.site, c.ap);
@@ -334,7 +335,7 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   std::uint64_t published = 0, unusable = 0, other_devices = 0, batches = 0, queue_full = 0;
   std::map<std::string, std::uint64_t> failures;
   std::vector<double> latency_s;  // packet complete -> report queued, per packet
-  std::vector<io::nexmon_row> ready;
+  std::vector<capture::nexmon_row> ready;
   std::vector<double> completed_at;
   // Reports for the packets in `ready`, as one batch through the networks: when packets come
   // faster than one at a time can be computed, the ones waiting share a pass (the weights are

@@ -10,9 +10,9 @@
 #include "commands.h"
 #include "csipos/core/error.h"
 #include "csipos/io/dataset.h"
-#include "csipos/io/nexmon_encode.h"
-#include "csipos/io/nexmon_grouper.h"
-#include "csipos/io/nexmon_import.h"
+#include "csipos/capture/nexmon_encode.h"
+#include "csipos/capture/nexmon_grouper.h"
+#include "csipos/capture/nexmon_import.h"
 #include "csipos/io/staged_directory.h"
 
 #include <fmt/format.h>
@@ -46,10 +46,10 @@ void run(const export_options& o) {
   if (o.channel < 0 || o.channel > 200) usage("--channel {}; must be 1..200 (0: the dataset's carrier)", o.channel);
   const io::dataset_reader reader(o.in);
   const auto& h = reader.header();
-  const io::nexmon_options decode{.chip = io::nexmon_chip_from_string(o.chip)};
-  io::nexmon_header frame;
-  frame.source_mac = io::mac_from_string(o.mac);
-  frame.chanspec = io::nexmon_chanspec(o.channel > 0 ? o.channel : channel_of(h.numerology.carrier_hz), h.numerology.bandwidth_hz);
+  const capture::nexmon_options decode{.chip = capture::nexmon_chip_from_string(o.chip)};
+  capture::nexmon_header frame;
+  frame.source_mac = capture::mac_from_string(o.mac);
+  frame.chanspec = capture::nexmon_chanspec(o.channel > 0 ? o.channel : channel_of(h.numerology.carrier_hz), h.numerology.bandwidth_hz);
   std::set<std::string> names;
   for (const auto& ap : h.aps) {
     // The AP's name becomes a file name: one of each, and nothing that leaves the folder.
@@ -63,8 +63,8 @@ void run(const export_options& o) {
   io::staged_directory out(o.out_dir, inputs);
 
   const std::size_t n = reader.num_samples(), num_aps = h.aps.size();
-  std::vector<io::pcap_writer> pcaps(num_aps);
-  std::vector<io::nexmon_grouper> groupers;
+  std::vector<capture::pcap_writer> pcaps(num_aps);
+  std::vector<capture::nexmon_grouper> groupers;
   for (const auto& ap : h.aps) groupers.emplace_back(h.numerology, ap.num_rx, ap.num_tx, decode);
   io::dataset_header rows_header = h;
   rows_header.created_by = "csipos 0.1.0 export-nexmon";
@@ -85,9 +85,9 @@ void run(const export_options& o) {
         const auto per_row = chunk.csi[b].size() / chunk.num_samples;
         const std::span<cf32> row(chunk.csi[b].data() + i * per_row, per_row);
         if (!chunk.valid.empty() && !chunk.valid[b][i]) continue;  // the AP did not hear it: no frames
-        std::optional<io::nexmon_row> back;
-        for (const auto& payload : io::encode_nexmon_row(row, h.aps[b].num_rx, h.aps[b].num_tx, frame, decode)) {
-          pcaps[b].add(chunk.time_s[i], io::nexmon_udp_frame(payload));
+        std::optional<capture::nexmon_row> back;
+        for (const auto& payload : capture::encode_nexmon_row(row, h.aps[b].num_rx, h.aps[b].num_tx, frame, decode)) {
+          pcaps[b].add(chunk.time_s[i], capture::nexmon_udp_frame(payload));
           back = groupers[b].add(payload, chunk.time_s[i]);
           ++frames;
         }

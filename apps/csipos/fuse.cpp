@@ -5,6 +5,7 @@
 #include "provenance.h"
 #include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
+#include "csipos/fusion/transfer.h"
 #include "csipos/pipeline/prediction_fusion.h"
 #include "csipos/io/dataset.h"
 #include "csipos/io/fusion_weights_file.h"
@@ -167,21 +168,21 @@ void add_fuse_command(CLI::App& app) {
       if (o->nn.validation_fraction == 0) usage("--save-weights needs held-out rows (--val-fraction > 0): the service's fixes carry the layer's error covariance on them");
       io::check_output_path(o->save_weights, all_inputs);
     }
-    fusion::fuse_options f;
-    f.method = fusion::method_from_string(o->method);
-    f.conflation.temperature = o->temperature;
-    fusion::validate(f.conflation);
+    const auto rule = fusion::method_from_string(o->method);
+    fusion::fuse_context context;
+    context.conflation.temperature = o->temperature;
+    fusion::validate(context.conflation);
     const auto [inputs, names] = load_maps(o->preds, o->members, o->refine, o->allow_mismatch);
-    pipeline::check_fusable(inputs, names, f.method);
+    pipeline::check_fusable(inputs, names, rule);
     std::optional<fusion::linear_fusion> nn;
-    if (f.method == fusion::method::nn_fusion) {
+    if (rule == fusion::method::nn_fusion) {
       if (o->fit_preds.size() != o->preds.size() || o->fit_truth.empty()) {
         usage("--method nn needs --fit-truth and one --fit-pred per --pred ({} given, {} needed)", o->fit_preds.size(),
               o->preds.size());
       }
       fusion::validate(o->nn);
       const auto [fit, fit_names] = load_maps(o->fit_preds, o->members, o->refine, o->allow_mismatch);
-      pipeline::check_fusable(fit, fit_names, f.method);
+      pipeline::check_fusable(fit, fit_names, rule);
       if (fit[0].grid_points != inputs[0].grid_points) raise("'{}' and '{}' have different grids", o->fit_preds[0], o->preds[0]);
       const auto rows = pipeline::align_rows(fit);
       const io::dataset_reader truth(o->fit_truth);
@@ -199,23 +200,25 @@ void add_fuse_command(CLI::App& app) {
                  o->nn.epochs, 100 * r.train_mde.front(), 100 * r.train_mde.back(), held_out);
       if (!o->save_weights.empty()) save_weights(o->save_weights, *nn, r, fit, fit_names, inputs, names, truth);
     }
-    auto fused = pipeline::fuse_predictions(inputs, f, nn ? &*nn : nullptr);
+    context.nn = nn ? &*nn : nullptr;
+    auto fused = pipeline::fuse_predictions(inputs, rule, context);
     if (o->members > 1) {
-      fused.predictions.method = fmt::format("{} NN ({} seeds each), {}", inputs.size(), o->members, fusion::paper_label(f.method));
+      fused.predictions.method = fmt::format("{} NN ({} seeds each), {}", inputs.size(), o->members, fusion::paper_label(rule));
     }
     fused.predictions.model = fmt::format("{}", fmt::join(o->preds, ","));
     fused.predictions.source = inputs[0].source;
     fused.predictions.source_fingerprint = inputs[0].source_fingerprint;
+    fused.predictions.fingerprint_version = inputs[0].fingerprint_version;
     io::write_prediction_file(o->out, fused.predictions);
     std::size_t fewest = inputs[0].num_rows;
     for (const auto& p : inputs) fewest = std::min(fewest, p.num_rows);
     fmt::print("fused {} maps with {} on {} shared rows ({} rows in the smallest input){}; {} reals per sample to the "
                "central processor; wrote '{}'\n",
-               inputs.size(), fusion::paper_label(f.method), fused.predictions.num_rows, fewest,
-               f.method == fusion::method::probability_conflation
+               inputs.size(), fusion::paper_label(rule), fused.predictions.num_rows, fewest,
+               rule == fusion::method::probability_conflation
                    ? fmt::format(", {} with disjoint maps (floor rule)", fused.num_floored)
                    : std::string{},
-               fusion::transfer_reals(f.method, inputs[0].num_grid_points, inputs.size(), inputs[0].num_dims), o->out);
+               fusion::transfer_reals(rule, inputs[0].num_grid_points, inputs.size(), inputs[0].num_dims), o->out);
   });
 }
 

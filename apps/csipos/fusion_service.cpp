@@ -16,7 +16,7 @@
 #include "csipos/live/map_server.h"
 #include "csipos/live/mqtt_client.h"
 #include "csipos/live/position_fix.h"
-#include "csipos/live/position_tracker.h"
+#include "csipos/fusion/position_tracker.h"
 #include "csipos/live/report_aligner.h"
 #include "csipos/live/report_message.h"
 
@@ -44,9 +44,9 @@ struct service_options {
   std::string method = "gauss";
   live::mqtt_config mqtt;
   live::aligner_config align;
-  live::tracker_config track;
+  fusion::tracker_config track;
   bool no_track = false;
-  double variance_floor_m2 = 1e-6;
+  double variance_floor_m2 = fusion::default_variance_floor_m2;
   int queue = 10000;
   std::string positions_out;
   double idle_exit_s = 0.0;
@@ -186,30 +186,29 @@ std::string summary(const live::aligner_counters& c, const report_queue& q, std:
 void run(const service_options& o) {
   if (!live::valid_name(o.site)) usage("--site '{}': 1..64 printable characters without '/', '+', '#' or spaces", o.site);
   const auto method = fusion::method_from_string(o.method);
-  if (!live::fuses_from_moments(method) && !live::fuses_from_maps(method)) {
-    usage("--method {}: the service runs avg, gauss, gauss-full, prob or nn", o.method);
-  }
   // Probability conflation multiplies the maps themselves: the service needs their grid, made
   // as csipos train made it (the same dataset and --grid options). NN fusion's layer comes with
   // its grid.
   std::optional<grid::grid> maps_grid;
   std::optional<live::nn_layer> nn;
-  if (method == fusion::method::probability_conflation) {
+  if (fusion::reads(method).grid) {
     if (o.grid_from.empty()) usage("--method {} fuses the maps: give --grid-from TRAIN.h5 (and the --grid options of csipos train)", o.method);
     const io::dataset_reader reader(o.grid_from);
     maps_grid = pipeline::make_grid(o.grid, reader.header(), reader.read_positions());
   } else if (!o.grid_from.empty()) {
     usage("--grid-from is for --method prob (NN fusion's weights carry their grid; the others fuse the maps' moments)");
   }
-  if (method == fusion::method::nn_fusion) {
+  if (fusion::reads(method).weights) {
     if (o.nn_weights.empty()) usage("--method nn needs --nn-weights W.h5 (csipos fuse --method nn --save-weights W.h5 writes it)");
     nn = load_nn_layer(o.nn_weights, o.align.aps);
   } else if (!o.nn_weights.empty()) {
     usage("--nn-weights is for --method nn");
   }
-  const bool with_maps = live::fuses_from_maps(method);
+  const bool with_maps = fusion::reads(method).maps;
+  auto context = nn ? nn->context() : fusion::fuse_context{.grid = maps_grid ? &*maps_grid : nullptr};
+  context.variance_floor_m2 = o.variance_floor_m2;
   live::validate(o.align);
-  live::validate(o.track);
+  fusion::validate(o.track);
   if (o.queue < 1) usage("--queue {}; must be >= 1", o.queue);
   if (!o.positions_out.empty()) io::check_output_path(o.positions_out, {});
   auto mqtt = o.mqtt;
@@ -272,7 +271,7 @@ void run(const service_options& o) {
 
   live::report_aligner aligner(o.align);
   struct track {
-    live::position_tracker tracker;
+    fusion::position_tracker tracker;
     double last_update_s = 0.0;  // service clock
   };
   std::map<std::string, track> trackers;
@@ -288,8 +287,7 @@ void run(const service_options& o) {
   std::optional<double> first_report, last_position;  // for the throughput line at exit
   const double tick = std::min(0.05, std::max(0.001, o.align.wait_s / 4));
   const auto publish_one = [&](const live::aligned_set& set) {
-    auto fix = live::fuse_set(set, method, o.variance_floor_m2,
-                              {.grid = maps_grid ? &*maps_grid : nullptr, .nn = nn ? &*nn : nullptr});
+    auto fix = live::fuse_set(set, method, context, nn ? std::span<const live::nn_slot>(nn->slots) : std::span<const live::nn_slot>());
     averaged += fix.rule != method;
     unused_maps += static_cast<std::uint64_t>(fix.num_unused_maps);
     if (!o.no_track) {
@@ -298,15 +296,15 @@ void run(const service_options& o) {
       const double t = o.align.key == live::align_key::time ? fix.time_s : set.first_arrival_s;
       auto it = trackers.find(set.device);
       if (it == trackers.end() || it->second.tracker.num_dims() != fix.dims) {
-        it = trackers.insert_or_assign(set.device, track{live::position_tracker(o.track, fix.dims), 0.0}).first;
+        it = trackers.insert_or_assign(set.device, track{fusion::position_tracker(o.track, fix.dims), 0.0}).first;
       }
       it->second.last_update_s = now_s() - paused_s;
       const auto d = static_cast<std::size_t>(fix.dims);
       const auto step = it->second.tracker.update(t, std::span<const double>(fix.fused.data(), d),
                                                   std::span<const double>(fix.covariance.data(), d * d),
                                                   std::span<double>(fix.position.data(), d), std::span<double>(fix.covariance.data(), d * d));
-      fix.tracked = step == live::track_step::continued;
-      out_of_order += step == live::track_step::out_of_order;
+      fix.tracked = step == fusion::track_step::continued;
+      out_of_order += step == fusion::track_step::out_of_order;
     }
     const auto text = live::encode_position(fix);
     client.publish(live::position_topic(o.site, fix.device),

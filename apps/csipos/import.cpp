@@ -6,9 +6,9 @@
 #include "commands.h"
 #include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
-#include "csipos/io/capture_import.h"
-#include "csipos/io/ground_truth.h"
-#include "csipos/io/nexmon.h"
+#include "csipos/capture/capture_import.h"
+#include "csipos/capture/ground_truth.h"
+#include "csipos/capture/nexmon.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -23,29 +23,29 @@ struct import_options {
   std::vector<std::string> captures;
   std::vector<double> position;
   double gt_time_unit_s = 1.0, gt_unit_m = 1.0, bandwidth_mhz = 0.0;
-  io::alignment_config alignment;
+  capture::alignment_config alignment;
   std::size_t max_per_file = 0;
   int channel = 0, num_rx = 0, num_tx = 0, intel_channel = 36;
   bool q_before_i = false, keep_phy_status = false, raw = false;
 };
 
-void print_report(const std::string& what, const io::import_report& r) { fmt::print("{}: {}\n", what, r.summary()); }
+void print_report(const std::string& what, const capture::import_report& r) { fmt::print("{}: {}\n", what, r.summary()); }
 
 void run_import(const import_options& o) {
-  const auto format = io::capture_format_from_string(o.format);
-  io::capture_import_options c;
-  c.nexmon.decode.chip = io::nexmon_chip_from_string(o.chip);
+  const auto format = capture::capture_format_from_string(o.format);
+  capture::capture_import_options c;
+  c.nexmon.decode.chip = capture::nexmon_chip_from_string(o.chip);
   c.nexmon.decode.q_before_i = o.q_before_i;
   c.nexmon.phy_status_words = !o.keep_phy_status;
-  if (!o.mac.empty()) c.nexmon.source_mac = io::mac_from_string(o.mac);
+  if (!o.mac.empty()) c.nexmon.source_mac = capture::mac_from_string(o.mac);
   if (o.channel > 0) c.nexmon.channel = o.channel;
   if (o.bandwidth_mhz > 0) c.nexmon.bandwidth_hz = o.bandwidth_mhz * 1e6;
   c.nexmon.num_rx = o.num_rx;
   c.nexmon.num_tx = o.num_tx;
   c.intel5300.channel = o.intel_channel;
   c.intel5300.raw = o.raw;
-  c.esp32.ltf = io::esp32_ltf_from_string(o.ltf);
-  if (!o.mac.empty()) c.esp32.source_mac = io::mac_to_string(io::mac_from_string(o.mac));
+  c.esp32.ltf = capture::esp32_ltf_from_string(o.ltf);
+  if (!o.mac.empty()) c.esp32.source_mac = capture::mac_to_string(capture::mac_from_string(o.mac));
   const bool survey = !o.survey.empty();
   if (survey == !o.captures.empty()) usage("give either --capture FILE ... or --survey DIR --coords FILE");
   if (survey && o.coords.empty()) usage("--survey needs --coords (a CSV file,x,y[,z])");
@@ -59,11 +59,11 @@ void run_import(const import_options& o) {
     if (!f->empty()) inputs.emplace_back(*f);
   }
   io::check_output_path(o.out, inputs);
-  io::csi_capture capture;
+  capture::csi_capture capture;
   std::vector<double> positions;
   int num_dims = 2;
   if (survey) {
-    auto s = io::import_survey(format, o.survey, o.coords, c, o.max_per_file);
+    auto s = capture::import_survey(format, o.survey, o.coords, c, o.max_per_file);
     fmt::print("survey '{}': {} files listed in '{}'", o.survey, s.files_used, o.coords);
     if (!s.unlisted_files.empty()) fmt::print("; skipped {} unlisted: {}", s.unlisted_files.size(), fmt::join(s.unlisted_files, ", "));
     fmt::print("\n");
@@ -72,12 +72,12 @@ void run_import(const import_options& o) {
     num_dims = s.num_dims;
   } else {
     for (const auto& f : o.captures) {
-      const auto one = io::import_capture(format, f, c);
+      const auto one = capture::import_capture(format, f, c);
       print_report(f, one.report);
-      io::append_capture(capture, one, f);
+      capture::append_capture(capture, one, f);
     }
     if (!o.gt.empty()) {
-      io::ground_truth_format g;
+      capture::ground_truth_format g;
       std::vector<std::string> cols;
       std::stringstream ss(o.gt_columns);
       for (std::string part; std::getline(ss, part, ',');) cols.push_back(part);
@@ -88,13 +88,13 @@ void run_import(const import_options& o) {
       if (cols.size() == 4) g.z_column = cols[3];
       g.time_unit_s = o.gt_time_unit_s;
       g.position_unit_m = o.gt_unit_m;
-      const auto truth = io::read_ground_truth(o.gt, g);
-      const auto a = io::align_to_ground_truth(capture.time_s, truth, o.alignment);
+      const auto truth = capture::read_ground_truth(o.gt, g);
+      const auto a = capture::align_to_ground_truth(capture.time_s, truth, o.alignment);
       fmt::print("ground truth '{}': {} samples over {:.1f} s; aligned {} of {} CSI rows (clock offset {} s), dropped {} "
                  "outside its coverage and {} in gaps > {} s\n",
                  o.gt, truth.time_s.size(), truth.time_s.back() - truth.time_s.front(), a.rows.size(), capture.num_rows(),
                  o.alignment.clock_offset_s, a.outside_coverage, a.in_gaps, o.alignment.max_gap_s);
-      auto kept = io::select_rows(capture, a.rows);
+      auto kept = capture::select_rows(capture, a.rows);
       if (a.outside_coverage) kept.report.drop("outside the ground truth's coverage", a.outside_coverage);
       if (a.in_gaps) kept.report.drop("in a ground-truth gap", a.in_gaps);
       capture = std::move(kept);
@@ -105,7 +105,7 @@ void run_import(const import_options& o) {
       for (std::size_t i = 0; i < capture.num_rows(); ++i) positions.insert(positions.end(), o.position.begin(), o.position.end());
     }
   }
-  io::write_capture_dataset(o.out, capture, positions, num_dims, o.ap_name, "csipos 0.1.0 import " + o.format);
+  capture::write_capture_dataset(o.out, capture, positions, num_dims, o.ap_name, "csipos 0.1.0 import " + o.format);
   fmt::print("wrote '{}': {} row{}, {} x {} antennas, W = {} ({} trained tones), {:.0f} MHz at {:.3f} GHz; {}\n", o.out,
              capture.num_rows(), capture.num_rows() == 1 ? "" : "s", capture.num_rx, capture.num_tx,
              capture.numerology.num_subcarriers,

@@ -3,7 +3,7 @@
 #include "commands.h"
 #include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
-#include "csipos/io/match.h"
+#include "csipos/capture/match.h"
 
 #include <fmt/format.h>
 
@@ -24,7 +24,7 @@ void add_match_command(CLI::App& app) {
     if (o->inputs.size() < 2) usage("--in: give at least two datasets (--in a.h5 --in b.h5), got {}", o->inputs.size());
     std::vector<std::filesystem::path> in(o->inputs.begin(), o->inputs.end());
     io::check_output_path(o->out, in);
-    const auto r = io::match_datasets(in, o->out, o->max_dist_m);
+    const auto r = capture::match_datasets(in, o->out, o->max_dist_m);
     for (std::size_t k = 0; k < in.size(); ++k) {
       fmt::print("'{}': {} rows, {} matched, {} dropped\n", o->inputs[k], r.rows_in[k], r.rows_out, r.rows_in[k] - r.rows_out);
     }

@@ -89,6 +89,7 @@ def fuse(
     means: npt.ArrayLike,
     *,
     variances: npt.ArrayLike | None = None,
+    covariances: npt.ArrayLike | None = None,
     maps: npt.NDArray[np.float32] | None = None,
     grid: npt.ArrayLike | None = None,
     temperature: float = 1.0,
@@ -98,9 +99,11 @@ def fuse(
     """Fuses B' estimates per sample with one of the paper's rules (section IV), as `csipos fuse` does.
 
     method: "avg" | "gauss" | "prob" | "gauss-full" | "nn". means [N, B, D] [m]; variances [N, B, D]
-    [m^2] (avg, gauss); maps float32 [N, B, K] on grid [K, D] [m] (prob, gauss-full, nn); temperature:
-    prob's T; weights: nn's trained layer (`csipos fuse --method nn --save-weights`; its grid is used).
-    Returns {"positions": [N, D], "variance": [N, D]} and, for prob, "maps" [N, K] and "floored".
+    [m^2] (avg, gauss) or covariances [N, B, D, D] [m^2] (gauss-full; their diagonal serves avg and
+    gauss); maps float32 [N, B, K] on grid [K, D] [m] (prob, nn; gauss-full computes the covariances
+    from them when none are given); temperature: prob's T; weights: nn's trained layer (`csipos fuse
+    --method nn --save-weights`; its grid is used). Returns {"positions": [N, D], "variance": [N, D],
+    "covariance": [N, D, D]} and, for prob, "maps" [N, K] and "floored".
     """
     ...
 

@@ -107,7 +107,7 @@ void copy_rows(const row_arrays& a, const io::dataset_header& header, std::size_
 void add_dataset(pybind11::module_& m);
 /// csipos.features: CSI [N, W, MR, MT] complex64 -> features (features/extractor.h).
 void add_features(pybind11::module_& m);
-/// csipos.fuse: the paper's fusion rules on B' maps or moments per sample (fusion/fuse_sample.h).
+/// csipos.fuse: the paper's fusion rules on B' maps or moments per sample (fusion/fuse.h).
 void add_fusion(pybind11::module_& m);
 /// csipos.Grid, csipos.targets: the maps' grid and the training targets (grid/).
 void add_grid(pybind11::module_& m);

@@ -3,10 +3,10 @@
 // importers of io/, as `csipos import` runs them), with the account of what was dropped.
 #include "bindings.h"
 #include "csipos/core/error.h"
-#include "csipos/io/esp32.h"
-#include "csipos/io/intel5300.h"
-#include "csipos/io/nexmon.h"
-#include "csipos/io/nexmon_import.h"
+#include "csipos/capture/esp32.h"
+#include "csipos/capture/intel5300.h"
+#include "csipos/capture/nexmon.h"
+#include "csipos/capture/nexmon_import.h"
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
@@ -18,7 +18,7 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-py::dict capture_dict(io::csi_capture&& c) {
+py::dict capture_dict(capture::csi_capture&& c) {
   const auto n = static_cast<py::ssize_t>(c.num_rows());
   py::dict report;
   report["packets_read"] = c.report.packets_read;
@@ -40,7 +40,7 @@ py::dict capture_dict(io::csi_capture&& c) {
 
 template <typename Import>
 py::dict imported(Import&& run) {
-  io::csi_capture c;
+  capture::csi_capture c;
   {
     const py::gil_scoped_release unlocked;
     c = run();
@@ -59,18 +59,18 @@ Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capt
 "report": {"packets_read", "rows_kept", "dropped": {reason: count}, "summary"}}.)";
   m.def("import_nexmon", [](const std::string& path, const std::string& chip, bool q_before_i, int udp_port, std::optional<std::string> source_mac,
                             std::optional<int> channel, std::optional<double> bandwidth_hz, int num_rx, int num_tx, bool phy_status_words) {
-    io::nexmon_import_options o;
-    o.decode.chip = io::nexmon_chip_from_string(chip);
+    capture::nexmon_import_options o;
+    o.decode.chip = capture::nexmon_chip_from_string(chip);
     o.decode.q_before_i = q_before_i;
     if (udp_port < 1 || udp_port > 65535) raise("udp_port = {}; must be in [1, 65535]", udp_port);
     o.udp_port = static_cast<std::uint16_t>(udp_port);
-    if (source_mac) o.source_mac = io::mac_from_string(*source_mac);
+    if (source_mac) o.source_mac = capture::mac_from_string(*source_mac);
     o.channel = channel;
     o.bandwidth_hz = bandwidth_hz;
     o.num_rx = num_rx;
     o.num_tx = num_tx;
     o.phy_status_words = phy_status_words;
-    return imported([&] { return io::import_nexmon(path, o); });
+    return imported([&] { return capture::import_nexmon(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("chip") = "4366c0", py::arg("q_before_i") = false, py::arg("udp_port") = 5500,
      py::arg("source_mac") = py::none(), py::arg("channel") = py::none(), py::arg("bandwidth_hz") = py::none(), py::arg("num_rx") = 0,
      py::arg("num_tx") = 0, py::arg("phy_status_words") = true,
@@ -79,14 +79,14 @@ Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capt
                   "bandwidth_hz: keep only those frames; num_rx, num_tx: a complete packet's RX cores and streams (0: the "
                   "largest seen + 1); phy_status_words: the PHY-status words of post-2020 firmware marked untrained.") + returns).c_str());
   m.def("import_intel5300", [](const std::string& path, int channel, bool raw) {
-    io::intel5300_import_options o{.channel = channel, .raw = raw};
-    return imported([&] { return io::import_intel5300(path, o); });
+    capture::intel5300_import_options o{.channel = channel, .raw = raw};
+    return imported([&] { return capture::import_intel5300(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("channel") = 36, py::arg("raw") = false,
      (std::string("An Intel 5300 CSI Tool log, as `csipos import intel5300` decodes it (docs/capture.md).\n\n"
                   "channel: the Wi-Fi channel (the log does not record it); raw: the int8 CSI instead of get_scaled_csi's.") + returns).c_str());
   m.def("import_esp32", [](const std::string& path, const std::string& ltf, const std::string& source_mac) {
-    io::esp32_import_options o{.ltf = io::esp32_ltf_from_string(ltf), .source_mac = source_mac};
-    return imported([&] { return io::import_esp32(path, o); });
+    capture::esp32_import_options o{.ltf = capture::esp32_ltf_from_string(ltf), .source_mac = source_mac};
+    return imported([&] { return capture::import_esp32(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("ltf") = "lltf", py::arg("source_mac") = "",
      (std::string("An ESP32-CSI-Tool CSV log, as `csipos import esp32` decodes it (docs/capture.md).\n\n"
                   "ltf: which training field's CSI; source_mac: keep only this transmitter (empty: all).") + returns).c_str());

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // csipos.fuse: the paper's fusion rules (section IV) on NumPy arrays of B' maps per sample, the
-// same function `csipos fuse` runs row by row (fusion/fuse_sample.h).
+// same function `csipos fuse` runs row by row (fusion/fuse.h).
 #include "bindings.h"
 #include "csipos/core/error.h"
-#include "csipos/fusion/fuse_sample.h"
+#include "csipos/fusion/fuse.h"
 #include "csipos/fusion/linear_fusion.h"
 #include "csipos/grid/grid.h"
 #include "csipos/io/fusion_weights_file.h"
@@ -25,17 +25,20 @@ void expect_shape(const py::array& a, const char* name, const std::vector<py::ss
   }
 }
 
-py::dict fuse(const std::string& method_name, const f64_array& means, std::optional<f64_array> variances, std::optional<py::array> maps_in,
-              std::optional<f64_array> grid_points, double temperature, double variance_floor_m2, std::optional<std::string> weights) {
-  fusion::fuse_options options;
-  options.method = fusion::method_from_string(method_name);
+py::dict fuse(const std::string& method_name, const f64_array& means, std::optional<f64_array> variances,
+              std::optional<f64_array> covariances, std::optional<py::array> maps_in, std::optional<f64_array> grid_points,
+              double temperature, double variance_floor_m2, std::optional<std::string> weights) {
+  const auto rule = fusion::method_from_string(method_name);
+  const auto reads = fusion::reads(rule);
+  fusion::fuse_context context;
   // NN fusion's trained layer and the grid it was trained on come from its file.
   std::optional<fusion::linear_fusion> layer;
   std::optional<f64_array> layer_grid;
-  if (options.method == fusion::method::nn_fusion) {
+  if (reads.weights) {
     if (!weights) throw py::value_error("method 'nn' needs weights: the file csipos fuse --method nn --save-weights writes");
     auto [w, trained] = read_nn_layer(*weights);
     layer = std::move(trained);
+    context.nn = &*layer;
     layer_grid = f64_array({static_cast<py::ssize_t>(w.num_grid_points()), static_cast<py::ssize_t>(w.num_dims)});
     std::copy(w.grid_points.begin(), w.grid_points.end(), layer_grid->mutable_data());
     if (grid_points && !py::module_::import("numpy").attr("array_equal")(*grid_points, *layer_grid).cast<bool>()) {
@@ -57,18 +60,26 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   } else if (weights) {
     throw py::value_error(fmt::format("weights is for method 'nn', not '{}'", method_name));
   }
-  options.conflation.temperature = temperature;
-  options.variance_floor_m2 = variance_floor_m2;
-  fusion::validate(options.conflation);
+  context.conflation.temperature = temperature;
+  context.variance_floor_m2 = variance_floor_m2;
+  fusion::validate(context.conflation);
+  if (!(variance_floor_m2 > 0.0)) throw py::value_error(fmt::format("variance_floor: must be > 0, got {}", variance_floor_m2));
   if (means.ndim() != 3) throw py::value_error(fmt::format("means: must be [N, B, D], got {} dimensions", means.ndim()));
   const auto n = means.shape(0), b = means.shape(1), d = means.shape(2);
   if (b < 1 || (d != 2 && d != 3)) throw py::value_error(fmt::format("means: [N, B, D] needs B >= 1 and D = 2 or 3, got ({})", shape_text(means)));
-  // Gaussian conflation weighs by the variances; averaging writes them out combined.
-  if (!variances && fusion::reads_variances(options.method)) {
-    throw py::value_error(fmt::format("method '{}' needs variances [N, B, D]", method_name));
+  context.num_dims = static_cast<int>(d);
+  // What the rule reads (fusion::reads), asked for by name.
+  if (reads.variances && !variances && !covariances) {
+    throw py::value_error(fmt::format("method '{}' needs variances [N, B, D] (or covariances [N, B, D, D])", method_name));
   }
+  if (variances && covariances) throw py::value_error("give variances [N, B, D] or covariances [N, B, D, D], not both");
   if (variances) expect_shape(*variances, "variances", {n, b, d});
-  if (fusion::reads_maps(options.method) && (!maps_in || !grid_points)) throw py::value_error(fmt::format("method '{}' fuses the maps: give maps [N, B, K] and grid [K, D]", method_name));
+  if (covariances) expect_shape(*covariances, "covariances", {n, b, d, d});
+  if (reads.maps && !maps_in) throw py::value_error(fmt::format("method '{}' fuses the maps: give maps [N, B, K] and grid [K, D]", method_name));
+  if (reads.covariances && !covariances && (!maps_in || !grid_points)) {
+    throw py::value_error(fmt::format("method '{}' needs covariances [N, B, D, D], or the maps [N, B, K] and grid [K, D] to compute them", method_name));
+  }
+  if (reads.grid && !grid_points) throw py::value_error(fmt::format("method '{}' needs the maps' grid [K, D]", method_name));
   grid::grid g;
   g.num_dims = static_cast<int>(d);
   py::ssize_t k = 0;
@@ -82,28 +93,42 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
     if (!grid_points) throw py::value_error("maps need their grid [K, D]");
     expect_shape(*grid_points, "grid", {k, d});
     g.points.assign(grid_points->data(), grid_points->data() + k * d);
+    context.grid = &g;
   }
   const auto nu = static_cast<std::size_t>(n), bu = static_cast<std::size_t>(b), du = static_cast<std::size_t>(d), ku = static_cast<std::size_t>(k);
   py::array_t<double> positions({n, d}), variance({n, d});
-  const bool keeps_map = options.method == fusion::method::probability_conflation;
+  py::array_t<double> covariance({n, d, d});
+  const bool keeps_map = rule == fusion::method::probability_conflation;
   py::array_t<float> fused_maps(keeps_map ? std::vector<py::ssize_t>{n, k} : std::vector<py::ssize_t>{0, k});
   std::size_t floored = 0;
   {
     const py::gil_scoped_release unlocked;
-    std::vector<double> no_variances(bu * du, 0.0);
-    std::vector<float> scratch(ku);
+    std::vector<fusion::estimate> estimates(bu);
     for (std::size_t i = 0; i < nu; ++i) {
-      const std::span<const double> m(means.data() + i * bu * du, bu * du);
-      const std::span<const double> v = variances ? std::span<const double>(variances->data() + i * bu * du, bu * du) : no_variances;
-      const std::span<const float> p = maps ? std::span<const float>(maps->data() + i * bu * ku, bu * ku) : std::span<const float>();
-      const std::span<float> out_map = keeps_map ? std::span<float>(fused_maps.mutable_data() + i * ku, ku) : std::span<float>(scratch);
-      floored += fusion::fuse_sample(options, g, m, v, p, layer ? &*layer : nullptr, std::span<double>(positions.mutable_data() + i * du, du),
-                                     std::span<double>(variance.mutable_data() + i * du, du), out_map);
+      for (std::size_t e = 0; e < bu; ++e) {
+        auto& est = estimates[e];
+        const std::size_t at = i * bu + e;
+        std::copy_n(means.data() + at * du, du, est.mean.begin());
+        if (covariances) {
+          std::copy_n(covariances->data() + at * du * du, du * du, est.covariance.begin());
+          est.full_covariance = true;
+        } else {
+          for (std::size_t j = 0; j < du; ++j) est.covariance[j * du + j] = variances ? variances->data()[at * du + j] : 0.0;
+        }
+        if (maps) est.map = std::span<const float>(maps->data() + at * ku, ku);
+      }
+      const auto fused = fusion::fuse(rule, estimates, context,
+                                      keeps_map ? std::span<float>(fused_maps.mutable_data() + i * ku, ku) : std::span<float>());
+      std::copy_n(fused.position.begin(), du, positions.mutable_data() + i * du);
+      std::copy_n(fused.covariance.begin(), du * du, covariance.mutable_data() + i * du * du);
+      fusion::diagonal(fused, context.num_dims, std::span<double>(variance.mutable_data() + i * du, du));
+      floored += fused.floored;
     }
   }
   py::dict out;
   out["positions"] = positions;
   out["variance"] = variance;
+  out["covariance"] = covariance;
   if (keeps_map) {
     out["maps"] = fused_maps;
     out["floored"] = floored;
@@ -114,8 +139,9 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
 }  // namespace
 
 void add_fusion(py::module_& m) {
-  m.def("fuse", &fuse, py::arg("method"), py::arg("means"), py::kw_only(), py::arg("variances") = py::none(), py::arg("maps") = py::none(),
-        py::arg("grid") = py::none(), py::arg("temperature") = 1.0, py::arg("variance_floor") = 1e-6, py::arg("weights") = py::none(),
+  m.def("fuse", &fuse, py::arg("method"), py::arg("means"), py::kw_only(), py::arg("variances") = py::none(),
+        py::arg("covariances") = py::none(), py::arg("maps") = py::none(), py::arg("grid") = py::none(), py::arg("temperature") = 1.0,
+        py::arg("variance_floor") = fusion::default_variance_floor_m2, py::arg("weights") = py::none(),
         R"(Fuses B' estimates per sample with one of the paper's rules (section IV), as `csipos fuse` does.
 
 method: "avg" (averaging), "gauss" (Gaussian conflation), "prob" (probability conflation of the
@@ -123,11 +149,14 @@ method: "avg" (averaging), "gauss" (Gaussian conflation), "prob" (probability co
         or "nn" (NN fusion's trained layer: weights, the file `csipos fuse --method nn
         --save-weights` writes; its grid is the layer's, its maps in the layer's slot order).
 means: [N, B, D] each map's expected location [m] (Eq. expectedlocation); variances: [N, B, D]
-        per-axis variances [m^2] (avg, gauss); maps: float32 [N, B, K], C-contiguous, on grid [K, D]
-        [m] (prob, gauss-full). temperature: prob's T (1: the paper's); variance_floor [m^2].
+        per-axis variances [m^2] (avg, gauss), or covariances: [N, B, D, D] full ones (gauss-full;
+        their diagonal serves avg and gauss); maps: float32 [N, B, K], C-contiguous, on grid [K, D]
+        [m] (prob; gauss-full computes the covariances from them when none are given).
+        temperature: prob's T (1: the paper's); variance_floor [m^2].
 
-Returns a dict: positions [N, D] and variance [N, D]; with prob also the fused maps [N, K] and
-"floored", the samples whose maps were disjoint (decided by the floor rule).)");
+Returns a dict: positions [N, D], variance [N, D] and covariance [N, D, D] (diagonal for avg, gauss
+and prob); with prob also the fused maps [N, K] and "floored", the samples whose maps were
+disjoint (decided by the floor rule).)");
 }
 
 }  // namespace csipos::python

@@ -7,7 +7,7 @@
 #include "bindings.h"
 #include "csipos/core/error.h"
 #include "csipos/core/fields.h"
-#include "csipos/fusion/fuse_sample.h"
+#include "csipos/fusion/fuse.h"
 #include "csipos/io/fusion_weights_file.h"
 #include "csipos/model/checkpoint.h"
 #include "csipos/model/locator.h"

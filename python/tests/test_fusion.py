@@ -72,3 +72,25 @@ def test_bad_inputs_raise_with_the_reason(two_networks):
         csipos.fuse("prob", means, maps=maps, grid=grid, temperature=0)
     with pytest.raises(ValueError, match="method 'nn' needs weights"):
         csipos.fuse("nn", means, maps=maps, grid=grid)
+
+
+def test_gauss_full_takes_covariances_or_computes_them_from_the_maps(two_networks):
+    """Live reports carry each map's full covariance (Eq. covariancematrix); given them, gauss-full
+    equals gauss-full on the maps themselves, and the diagonal alone serves avg and gauss."""
+    _, maps, means, variances, grid = two_networks
+    m = maps.astype(np.float64)
+    centred = grid[None, None, :, :] - means[:, :, None, :]                      # [N, B, K, D]
+    covariances = np.einsum("nbk,nbki,nbkj->nbij", m, centred, centred)       # [N, B, D, D]
+    from_maps = csipos.fuse("gauss-full", means, maps=maps, grid=grid)
+    given = csipos.fuse("gauss-full", means, covariances=covariances)
+    np.testing.assert_allclose(given["positions"], from_maps["positions"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(given["covariance"], from_maps["covariance"], rtol=1e-9, atol=1e-15)
+    assert np.array_equal(np.diagonal(given["covariance"], axis1=1, axis2=2), given["variance"])
+    diagonal = np.ascontiguousarray(np.diagonal(covariances, axis1=2, axis2=3))
+    for rule in ("avg", "gauss"):
+        assert np.array_equal(csipos.fuse(rule, means, covariances=covariances)["positions"],
+                              csipos.fuse(rule, means, variances=diagonal)["positions"])
+    with pytest.raises(ValueError, match="needs covariances"):
+        csipos.fuse("gauss-full", means)
+    with pytest.raises(ValueError, match="not both"):
+        csipos.fuse("gauss", means, variances=variances, covariances=covariances)

@@ -4,7 +4,7 @@
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/fields.h"
-#include "csipos/live/position_tracker.h"
+#include "csipos/fusion/position_tracker.h"
 #include "csipos/pipeline/prediction_fusion.h"
 
 #include <fmt/format.h>
@@ -125,10 +125,7 @@ class runner {
     const std::size_t first = report_.methods.size();
     for (const auto& p : parts) add_single(in_suite, p);
     add_single(in_suite, stacked, method::kind::stacked_network);
-    for (const auto m : {fusion::method::averaging, fusion::method::probability_conflation,
-                         fusion::method::gaussian_conflation, fusion::method::nn_fusion}) {
-      add_fused(in_suite, parts, m);
-    }
+    for (const auto m : fusion::paper_methods) add_fused(in_suite, parts, m);
     add_beyond_paper(in_suite, parts);
     add_example(in_suite, parts);
     if (config_.invariant_extra) add_invariant_extra(in_suite, first, parts, stacked);
@@ -154,10 +151,7 @@ class runner {
         std::vector<model_spec> inv;
         for (const auto& p : parts) inv.push_back(invariant(p));
         // Every fusion rule on the invariant networks: once trained, fusing them costs little.
-        for (const auto m : {fusion::method::averaging, fusion::method::probability_conflation,
-                             fusion::method::gaussian_conflation, fusion::method::nn_fusion}) {
-          add_fused(in_suite, inv, m);
-        }
+        for (const auto m : fusion::paper_methods) add_fused(in_suite, inv, m);
         add_beyond_paper(in_suite, inv);
         break;
       }
@@ -192,13 +186,13 @@ class runner {
     std::iota(order.begin(), order.end(), std::size_t{0});
     const auto time_of = [&](std::size_t i) { return times[static_cast<std::size_t>(p.source_rows[i])]; };
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return time_of(a) < time_of(b); });
-    live::position_tracker tracker(config_.tracker, static_cast<int>(d_));
+    fusion::position_tracker tracker(config_.tracker, static_cast<int>(d_));
     std::vector<double> r(d_ * d_), cov(d_ * d_);
     for (const std::size_t i : order) {
       std::fill(r.begin(), r.end(), 0.0);
       // The fused per-axis variances, floored as the service floors them (a map on one point
       // has variance 0, which would pin the track to it).
-      for (std::size_t a = 0; a < d_; ++a) r[a * d_ + a] = std::max(p.variance.empty() ? 0.0 : p.variance[i * d_ + a], 1e-6);
+      for (std::size_t a = 0; a < d_; ++a) r[a * d_ + a] = std::max(p.variance.empty() ? 0.0 : p.variance[i * d_ + a], fusion::default_variance_floor_m2);
       const std::span<double> x(tracked.positions_est.data() + i * d_, d_);
       tracker.update(time_of(i), x, r, x, cov);
     }
@@ -341,10 +335,10 @@ class runner {
       train_s += seconds_since(t0);
     }
     t0 = clock_type::now();
-    fusion::fuse_options options;
-    options.method = m;
-    options.conflation.temperature = temperature;
-    const auto fused = pipeline::fuse_predictions(inputs, options, weights ? &*weights : nullptr);
+    fusion::fuse_context context;
+    context.conflation.temperature = temperature;
+    context.nn = weights ? &*weights : nullptr;
+    const auto fused = pipeline::fuse_predictions(inputs, m, context);
     infer_s += seconds_since(t0);
     method id;
     id.suite = in_suite;

@@ -1,9 +1,10 @@
 # SPDX-License-Identifier: MIT
-pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
+# The files csipos reads and writes: HDF5 datasets, features, predictions, NN-fusion weights,
+# point files, fingerprints, and the output policy (atomic writes, staged directories).
 csipos_add_module(io
-  SOURCES dataset.cpp dataset_chunk.cpp raw_rows.cpp output_path.cpp staged_directory.cpp text_file.cpp feature_file.cpp point_file.cpp prediction_file.cpp fusion_weights_file.cpp hdf5_support.cpp
-          nexmon.cpp nexmon_encode.cpp nexmon_grouper.cpp pcap_reader.cpp nexmon_import.cpp csi_capture.cpp capture_dataset.cpp intel5300.cpp esp32.cpp csv_table.cpp ground_truth.cpp match.cpp capture_import.cpp
+  SOURCES dataset.cpp dataset_chunk.cpp raw_rows.cpp output_path.cpp staged_directory.cpp text_file.cpp feature_file.cpp
+          point_file.cpp prediction_file.cpp fusion_weights_file.cpp fingerprint.cpp hdf5_support.cpp
   DEPS csipos::core
-  PRIVATE_DEPS csipos::hdf5 PkgConfig::PCAP)
+  PRIVATE_DEPS csipos::hdf5)
 # The HDF5 C++ headers live under hdf5/serial on Debian.
 target_include_directories(csipos_io PRIVATE ${HDF5_INCLUDE_DIRS})

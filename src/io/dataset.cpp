@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/io/dataset.h"
 
+
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/vector_clones.h"
@@ -505,14 +506,6 @@ std::vector<std::uint8_t> dataset_reader::read_valid(std::size_t ap) const {
     raise("{}: {}", s.where(), hdf5::describe(e));
   }
   return v;
-}
-
-std::string dataset_fingerprint(const dataset_reader& reader) {
-  const auto positions = reader.read_positions();
-  std::uint64_t hash = 1469598103934665603ull;
-  const auto* bytes = reinterpret_cast<const unsigned char*>(positions.data());
-  for (std::size_t i = 0; i < positions.size() * sizeof(double); ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
-  return fmt::format("{} rows, positions fnv1a {:016x}", reader.num_samples(), hash);
 }
 
 }  // namespace csipos::io

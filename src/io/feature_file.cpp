@@ -40,6 +40,7 @@ feature_writer::feature_writer(std::filesystem::path path, const feature_file_he
     hdf5::write_attribute(file, "compact", std::int64_t{header.compact ? 1 : 0});
     hdf5::write_attribute(file, "source", header.source);
     hdf5::write_attribute(file, "source_fingerprint", header.source_fingerprint);
+    hdf5::write_attribute(file, "fingerprint_version", std::int64_t{header.fingerprint_version});
     H5::Group root = file.openGroup("/");
     std::vector<hsize_t> row_dims(header.row_shape.begin(), header.row_shape.end());
     const hsize_t chunk = std::max<hsize_t>(1, (1u << 20) / (s.row_size * sizeof(float)));
@@ -108,6 +109,9 @@ feature_file read_feature_file(const std::filesystem::path& path) {
     h.compact = hdf5::read_integer_attribute(file, "compact", where) != 0;
     h.source = hdf5::read_string_attribute(file, "source", where);
     if (file.attrExists("source_fingerprint")) h.source_fingerprint = hdf5::read_string_attribute(file, "source_fingerprint", where);
+    h.fingerprint_version = checked_fingerprint_version(
+        file.attrExists("fingerprint_version") ? std::optional(hdf5::read_integer_attribute(file, "fingerprint_version", where)) : std::nullopt,
+        where);
     out.num_dropped = static_cast<std::size_t>(hdf5::read_integer_attribute(file, "num_dropped", where));
     const H5::DataSet features = file.openDataSet("features");
     const H5::DataSet positions = file.openDataSet("positions");

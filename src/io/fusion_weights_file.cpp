@@ -97,6 +97,7 @@ void write_fusion_weights_file(const std::filesystem::path& path, const fusion_w
     hdf5::write_attribute(f, "version", std::int64_t{1});
     hdf5::write_attribute(f, "source", w.source);
     hdf5::write_attribute(f, "source_fingerprint", w.source_fingerprint);
+    hdf5::write_attribute(f, "fingerprint_version", std::int64_t{w.fingerprint_version});
     hdf5::write_attribute(f, "num_fit_rows", static_cast<std::int64_t>(w.num_fit_rows));
     hdf5::write_attribute(f, "best_epoch", std::int64_t{w.best_epoch});
     hdf5::write_attribute(f, "averaging_mde_m", w.averaging_mde_m);
@@ -129,6 +130,8 @@ fusion_weights_file read_fusion_weights_file(const std::filesystem::path& path) 
     if (const auto v = hdf5::read_integer_attribute(f, "version", where); v != 1) raise("{}: version {}; this csipos reads version 1", where, v);
     w.source = hdf5::read_string_attribute(f, "source", where);
     w.source_fingerprint = hdf5::read_string_attribute(f, "source_fingerprint", where);
+    w.fingerprint_version = checked_fingerprint_version(
+        f.attrExists("fingerprint_version") ? std::optional(hdf5::read_integer_attribute(f, "fingerprint_version", where)) : std::nullopt, where);
     w.num_fit_rows = static_cast<std::size_t>(hdf5::read_integer_attribute(f, "num_fit_rows", where));
     w.best_epoch = static_cast<int>(hdf5::read_integer_attribute(f, "best_epoch", where));
     w.averaging_mde_m = hdf5::read_double_attribute(f, "averaging_mde_m", where);

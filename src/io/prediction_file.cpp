@@ -24,6 +24,7 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
     hdf5::write_attribute(f, "model", p.model);
     hdf5::write_attribute(f, "source", p.source);
     hdf5::write_attribute(f, "source_fingerprint", p.source_fingerprint);
+    hdf5::write_attribute(f, "fingerprint_version", std::int64_t{p.fingerprint_version});
     hdf5::write_attribute(f, "num_dropped", static_cast<std::int64_t>(p.num_dropped));
     if (!p.ap.empty()) {
       hdf5::write_attribute(f, "ap", p.ap);
@@ -63,6 +64,8 @@ prediction_file read_prediction_file(const std::filesystem::path& path) {
     p.model = hdf5::read_string_attribute(f, "model", where);
     p.source = hdf5::read_string_attribute(f, "source", where);
     if (f.attrExists("source_fingerprint")) p.source_fingerprint = hdf5::read_string_attribute(f, "source_fingerprint", where);
+    p.fingerprint_version = checked_fingerprint_version(
+        f.attrExists("fingerprint_version") ? std::optional(hdf5::read_integer_attribute(f, "fingerprint_version", where)) : std::nullopt, where);
     p.num_dropped = static_cast<std::size_t>(hdf5::read_integer_attribute(f, "num_dropped", where));
     if (f.attrExists("ap")) {
       p.ap = hdf5::read_string_attribute(f, "ap", where);

@@ -25,4 +25,16 @@ void write_text_file(const std::filesystem::path& path, const std::string& text)
   rename_into_place(partial, path);
 }
 
+std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) raise("cannot read '{}': no such file or not readable", path.string());
+  in.seekg(0, std::ios::end);
+  const auto size = static_cast<std::streamoff>(in.tellg());
+  if (size < 0) raise("cannot read '{}': not a regular file", path.string());
+  in.seekg(0);
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
+  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), size)) raise("cannot read '{}': read failed", path.string());
+  return bytes;
+}
+
 }  // namespace csipos::io

@@ -1,10 +1,10 @@
 # SPDX-License-Identifier: MIT
-# The live system's pieces that are plain data and arithmetic (issue 15): the report wire format,
-# the aligner, the fusion of a packet's reports, the tracker. Torch-free; MQTT stays in the apps.
+# The live system's pieces that are plain data and arithmetic: the report wire format, the
+# aligner, the fusion of a packet's reports (fusion::fuse). Torch-free; MQTT and HTTP apart.
 csipos_add_module(live
-  SOURCES report_message.cpp report_aligner.cpp position_fix.cpp position_tracker.cpp
+  SOURCES report_message.cpp report_aligner.cpp position_fix.cpp
   DEPS csipos::core csipos::fusion
-  PRIVATE_DEPS nlohmann_json::nlohmann_json Eigen3::Eigen)
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
 # The MQTT client apart, so the pieces above need no network library.
 pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)

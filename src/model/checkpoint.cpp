@@ -19,8 +19,9 @@ namespace {
 
 // Version 2: the whole model_spec through its field list (grid counts and margin, every
 // feature option) and the training room; version 1 files are read with the fields they lack at
-// their defaults.
-constexpr int metadata_version = 2;
+// their defaults. Version 3: the data section records its fingerprint's version
+// (io::dataset_fingerprint); older files have version 1 fingerprints.
+constexpr int metadata_version = 3;
 
 // The grid itself, saved beside its spec in the "grid" section: an irregular grid's points
 // cannot be rebuilt from the spec once the grid file is gone.
@@ -50,6 +51,7 @@ void visit_data_fields(Visitor& v, Model& m) {
   v.field("num_tx", m.num_tx, {});
   v.field("num_aps", m.num_aps, {});
   v.field("fingerprint", m.dataset_fingerprint, {});
+  v.field("fingerprint_version", m.fingerprint_version, {});
   v.field("scenario", m.scenario, {});
   v.field("area_min_m", m.area_min_m, {});
   v.field("area_max_m", m.area_max_m, {});
@@ -201,19 +203,21 @@ trained_model load_model(const std::filesystem::path& path) {
   }
   if (!j.contains("version") || !j["version"].is_number_integer()) raise("{}: 'version' is missing or not a number", where);
   const auto version = j["version"].get<std::int64_t>();
-  if (version != 1 && version != metadata_version) {
-    raise("cannot read '{}': checkpoint metadata version {} (this csipos reads versions 1 and {})", path.string(), version,
+  if (version < 1 || version > metadata_version) {
+    raise("cannot read '{}': checkpoint metadata version {} (this csipos reads versions 1 to {})", path.string(), version,
           metadata_version);
   }
   for (const char* key : {"grid", "targets", "data", "report"}) {
     if (!j.contains(key) || !j[key].is_object()) raise("{}: section '{}' is missing", where, key);
   }
   if (version == 1) upgrade_version_1(j);
+  if (version < 3) j["data"]["fingerprint_version"] = 1;
   trained_model m{.spec = {},
                   .grid = {},
                   .model = std::move(model),
                   .used_subcarriers = {},
                   .dataset_fingerprint = {},
+                  .fingerprint_version = 1,
                   .scenario = {},
                   .area_min_m = {},
                   .area_max_m = {},

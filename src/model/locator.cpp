@@ -3,7 +3,7 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
-#include "csipos/fusion/fuse_sample.h"
+#include "csipos/fusion/fuse.h"
 
 #include <fmt/format.h>
 
@@ -187,17 +187,12 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
   CSIPOS_CHECK(x.size() == n * d && variance.size() == n * d);
   run_networks(chunk);
   const std::size_t k = nets_[0]->model->grid.size();
-  auto& means = means_;
-  auto& variances = variances_;
   auto& stacked = maps_;
-  auto& fused = fused_;
-  means.resize(b_count * d);
-  variances.resize(b_count * d);
+  estimates_.assign(b_count, {});
   stacked.resize(b_count * k);
-  fused.resize(k);
-  fusion::fuse_options options;
-  options.method = config_.method;
-  options.conflation = config_.conflation;
+  fused_.resize(k);
+  fusion::fuse_context context{.num_dims = num_dims_, .grid = &nets_[0]->model->grid, .nn = nn_ ? &*nn_ : nullptr,
+                               .nn_covariance = {}, .conflation = config_.conflation};
   for (std::size_t i = 0; i < n; ++i) {
     bool usable = true;
     for (std::size_t b = 0; b < b_count; ++b) usable = usable && nets_[b]->rows.keep[i];
@@ -211,20 +206,27 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
       const auto& slot = *nets_[b];
       const std::size_t outputs = slot.dense.num_outputs();
       const std::span<const float> o(slot.out.data() + i * outputs, outputs);
-      const std::span<double> mean(means.data() + b * d, d);
+      auto& e = estimates_[b];
       if (slot.model->spec.network.output == nn::output_kind::probmap) {
-        grid::map_moments(slot.model->grid, o, mean, std::span<double>(variances.data() + b * d, d));
-        if (k == outputs) std::copy(o.begin(), o.end(), stacked.begin() + static_cast<std::ptrdiff_t>(b * k));
+        std::array<double, 3> v{};
+        grid::map_moments(slot.model->grid, o, std::span<double>(e.mean.data(), d), std::span<double>(v.data(), d));
+        for (std::size_t a = 0; a < d; ++a) e.covariance[a * d + a] = v[a];
+        if (k == outputs) {
+          std::copy(o.begin(), o.end(), stacked.begin() + static_cast<std::ptrdiff_t>(b * k));
+          e.map = std::span<const float>(stacked.data() + b * k, k);
+        }
       } else {
-        for (std::size_t a = 0; a < d; ++a) mean[a] = o[a], variances[b * d + a] = 0.0;
+        for (std::size_t a = 0; a < d; ++a) e.mean[a] = o[a], e.covariance[a * d + a] = 0.0;
       }
     }
     if (b_count == 1) {
-      std::copy(means.begin(), means.end(), xi.begin());
-      std::copy(variances.begin(), variances.end(), vi.begin());
+      std::copy_n(estimates_[0].mean.begin(), d, xi.begin());
+      for (std::size_t a = 0; a < d; ++a) vi[a] = estimates_[0].covariance[a * d + a];
       continue;
     }
-    fusion::fuse_sample(options, nets_[0]->model->grid, means, variances, stacked, nn_ ? &*nn_ : nullptr, xi, vi, fused);
+    const auto fused = fusion::fuse(config_.method, estimates_, context, fused_);
+    std::copy_n(fused.position.begin(), d, xi.begin());
+    fusion::diagonal(fused, num_dims_, vi);
   }
 }
 

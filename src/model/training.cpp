@@ -73,6 +73,7 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
                   .num_aps = static_cast<int>(h.aps.size()),
                   .used_subcarriers = h.numerology.used_subcarriers,
                   .dataset_fingerprint = fingerprint(reader),
+                  .fingerprint_version = io::fingerprint_version,
                   .scenario = h.scenario,
                   .area_min_m = h.area_min_m,
                   .area_max_m = h.area_max_m,

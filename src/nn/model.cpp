@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: MIT
+#include "csipos/core/fnv1a.h"
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/partial_files.h"
@@ -10,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <system_error>
 
 namespace csipos::nn {
@@ -259,14 +261,15 @@ dense_network positioning_model::to_dense(weight_precision precision) const {
 namespace {
 
 // FNV-1a over every parameter's and buffer's bytes, in the module's own order: a damaged
-// archive whose tensors still parse is caught on load.
-std::int64_t weights_checksum(const torch::nn::Module& net) {
-  std::uint64_t hash = 1469598103934665603ull;
+// archive whose tensors still parse is caught on load. Checkpoints store it as
+// csipos_weights_fnv1a64; older ones stored csipos_weights_fnv1a, computed from the legacy
+// offset basis (core/fnv1a.h), and are verified with that.
+std::int64_t weights_checksum(const torch::nn::Module& net, std::uint64_t offset_basis = fnv1a_offset) {
+  std::uint64_t hash = offset_basis;
   const auto add = [&hash](const torch::Tensor& t) {
     const auto c = t.detach().contiguous().to(torch::kCPU);
-    const auto* bytes = static_cast<const unsigned char*>(c.data_ptr());
     const auto n = static_cast<std::size_t>(c.numel()) * c.element_size();
-    for (std::size_t i = 0; i < n; ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
+    hash = fnv1a(std::span<const std::uint8_t>(static_cast<const std::uint8_t*>(c.data_ptr()), n), hash);
   };
   for (const auto& p : net.named_parameters()) add(p.value());
   for (const auto& b : net.named_buffers()) add(b.value());
@@ -301,7 +304,7 @@ void positioning_model::save(const std::filesystem::path& path, const std::strin
     if (s.grid.defined()) archive.write("csipos_grid", s.grid);
     std::vector<std::int64_t> bytes(metadata.begin(), metadata.end());
     archive.write("csipos_metadata", torch::tensor(bytes, torch::kInt64).to(torch::kUInt8));
-    archive.write("csipos_weights_fnv1a", torch::tensor({weights_checksum(*s.net)}, torch::kInt64));
+    archive.write("csipos_weights_fnv1a64", torch::tensor({weights_checksum(*s.net)}, torch::kInt64));
     archive.save_to(partial.string());
   } catch (const c10::Error& e) {
     std::error_code ignored;
@@ -346,9 +349,13 @@ positioning_model positioning_model::load(const std::filesystem::path& path, std
       raise("cannot read '{}': the weights of {} are not finite (NaN or Inf); the checkpoint is damaged", path.string(), bad);
     }
     torch::Tensor checksum;  // checkpoints before the checksum have none
-    if (archive.try_read("csipos_weights_fnv1a", checksum) && checksum.item<std::int64_t>() != weights_checksum(*state->net)) {
-      raise("cannot read '{}': the weights do not match their checksum; the checkpoint is damaged", path.string());
+    std::optional<std::int64_t> expected, recorded;
+    if (archive.try_read("csipos_weights_fnv1a64", checksum)) {
+      recorded = checksum.item<std::int64_t>(), expected = weights_checksum(*state->net);
+    } else if (archive.try_read("csipos_weights_fnv1a", checksum)) {
+      recorded = checksum.item<std::int64_t>(), expected = weights_checksum(*state->net, fnv1a_legacy_offset);
     }
+    if (recorded != expected) raise("cannot read '{}': the weights do not match their checksum; the checkpoint is damaged", path.string());
   } catch (const c10::Error& e) {
     raise("cannot read '{}': not a readable checkpoint ({})", path.string(),
           std::string(e.what_without_backtrace()).substr(0, 200));

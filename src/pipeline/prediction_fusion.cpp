@@ -3,7 +3,6 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
-#include "csipos/fusion/fuse_sample.h"
 #include "csipos/grid/refine.h"
 
 #include <fmt/format.h>
@@ -133,16 +132,15 @@ io::prediction_file ensemble_mean(std::span<const io::prediction_file> members, 
   return out;
 }
 
-fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
-                                   const fusion::fuse_options& options, const fusion::linear_fusion* nn) {
+fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs, fusion::method rule, fusion::fuse_context context) {
   CSIPOS_CHECK(!inputs.empty());
-  fusion::validate(options.conflation);
+  fusion::validate(context.conflation);
   const auto rows = align_rows(inputs);
   const auto d = static_cast<std::size_t>(inputs[0].num_dims);
   const std::size_t n = rows.source_rows.size(), b_count = inputs.size(), k = inputs[0].num_grid_points;
   fused_predictions f;
   auto& out = f.predictions;
-  out.method = fmt::format("{} NN, {}", b_count, fusion::paper_label(options.method));
+  out.method = fmt::format("{} NN, {}", b_count, fusion::paper_label(rule));
   out.num_dims = inputs[0].num_dims;
   out.num_rows = n;
   out.source_rows = rows.source_rows;
@@ -151,15 +149,18 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
   grid::grid g;
   g.num_dims = inputs[0].num_dims;
   g.points = inputs[0].grid_points;
-  std::vector<double> means(b_count * d), variances(b_count * d);
-  std::vector<float> stacked(b_count * k), scratch_map(k);
-  const bool keeps_map = options.method == fusion::method::probability_conflation;
+  context.grid = &g;
+  context.num_dims = inputs[0].num_dims;
+  std::vector<fusion::estimate> estimates(b_count);
+  std::vector<float> stacked(b_count * k);  // the sample's maps one after the other: fused in place
+  const bool keeps_map = rule == fusion::method::probability_conflation;
   if (keeps_map) {
     out.num_grid_points = k;
     out.grid_points = inputs[0].grid_points;
     out.probmaps.resize(n * k);
   }
-  if (options.method == fusion::method::nn_fusion) {
+  if (rule == fusion::method::nn_fusion) {
+    const auto* nn = context.nn;
     if (nn == nullptr) raise("nn fusion needs trained weights");
     if (nn->num_maps() != b_count || nn->num_grid_points() != k || nn->num_dims() != inputs[0].num_dims) {
       raise("nn fusion weights are for {} maps of {} points, the inputs are {} maps of {}", nn->num_maps(),
@@ -169,17 +170,20 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t b = 0; b < b_count; ++b) {
       const std::size_t r = rows.row_index[b][i];
-      std::copy_n(inputs[b].positions_est.data() + r * d, d, means.data() + b * d);
-      if (!inputs[b].variance.empty()) std::copy_n(inputs[b].variance.data() + r * d, d, variances.data() + b * d);
-      if (!inputs[b].probmaps.empty()) std::copy_n(inputs[b].probmaps.data() + r * k, k, stacked.data() + b * k);
+      auto& e = estimates[b];
+      std::copy_n(inputs[b].positions_est.data() + r * d, d, e.mean.begin());
+      for (std::size_t j = 0; j < d; ++j) e.covariance[j * d + j] = inputs[b].variance.empty() ? 0.0 : inputs[b].variance[r * d + j];
+      if (!inputs[b].probmaps.empty()) {
+        std::copy_n(inputs[b].probmaps.data() + r * k, k, stacked.data() + b * k);
+        e.map = std::span<const float>(stacked.data() + b * k, k);
+      }
     }
-    const std::span<float> fused_map = keeps_map ? std::span<float>(out.probmaps.data() + i * k, k) : std::span<float>(scratch_map);
-    if (fusion::fuse_sample(options, g, means, variances, stacked, nn, std::span<double>(out.positions_est.data() + i * d, d),
-                    std::span<double>(out.variance.data() + i * d, d), fused_map)) {
-      ++f.num_floored;
-    }
+    const auto fused = fusion::fuse(rule, estimates, context, keeps_map ? std::span<float>(out.probmaps.data() + i * k, k) : std::span<float>());
+    std::copy_n(fused.position.begin(), d, out.positions_est.data() + i * d);
+    fusion::diagonal(fused, out.num_dims, std::span<double>(out.variance.data() + i * d, d));
+    f.num_floored += fused.floored;
   }
-  if (options.method == fusion::method::nn_fusion) out.variance.clear();
+  if (rule == fusion::method::nn_fusion) out.variance.clear();
   return f;
 }
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // libFuzzer target: arbitrary text as an ESP32-CSI-Tool CSV log, both training fields.
 #include "csipos/core/error.h"
-#include "csipos/io/esp32.h"
+#include "csipos/capture/esp32.h"
 
 #include <cstddef>
 #include <cstdint>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // libFuzzer target: arbitrary bytes as an Intel 5300 log.
 #include "csipos/core/error.h"
-#include "csipos/io/intel5300.h"
+#include "csipos/capture/intel5300.h"
 
 #include <cmath>
 #include <cstddef>

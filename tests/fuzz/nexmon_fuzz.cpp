@@ -3,7 +3,7 @@
 // chip's decoder. Errors (an unreadable capture) are fine; crashes, leaks, UB and unbounded
 // allocations are not.
 #include "csipos/core/error.h"
-#include "csipos/io/nexmon_import.h"
+#include "csipos/capture/nexmon_import.h"
 
 #include <cstddef>
 #include <cstdint>

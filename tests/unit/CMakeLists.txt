@@ -8,9 +8,15 @@ csipos_add_test(test_dsp
   DEPS csipos::dsp LABELS dsp)
 csipos_add_test(test_io
   SOURCES io/dataset_test.cpp io/dataset_reader_rejects_test.cpp io/dataset_test_support.cpp
-          io/feature_file_test.cpp io/point_file_test.cpp io/fusion_weights_file_test.cpp io/staged_directory_test.cpp io/golden_support.cpp io/nexmon_test.cpp io/nexmon_encode_test.cpp io/nexmon_grouper_test.cpp io/intel5300_test.cpp io/esp32_test.cpp io/alignment_match_test.cpp
+          io/feature_file_test.cpp io/point_file_test.cpp io/fusion_weights_file_test.cpp io/staged_directory_test.cpp io/golden_support.cpp
+          io/fingerprint_test.cpp
   DEPS csipos::io csipos::hdf5 LABELS io)
 target_include_directories(test_io PRIVATE ${HDF5_INCLUDE_DIRS})
+csipos_add_test(test_capture
+  SOURCES capture/nexmon_test.cpp capture/nexmon_encode_test.cpp capture/nexmon_grouper_test.cpp capture/intel5300_test.cpp
+          capture/esp32_test.cpp capture/alignment_match_test.cpp io/golden_support.cpp io/dataset_test_support.cpp
+  DEPS csipos::capture csipos::io csipos::hdf5 LABELS capture)
+target_include_directories(test_capture PRIVATE ${HDF5_INCLUDE_DIRS})
 csipos_add_test(test_sim
   SOURCES sim/image_source_test.cpp sim/frequency_response_test.cpp sim/impairments_test.cpp
           sim/trajectory_test.cpp sim/scenario_test.cpp
@@ -40,8 +46,8 @@ csipos_add_test(test_pipeline SOURCES pipeline/augmentation_test.cpp pipeline/ca
           pipeline/feature_stream_test.cpp io/dataset_test_support.cpp
   DEPS csipos::pipeline csipos::hdf5 LABELS pipeline)
 csipos_add_test(test_fusion
-  SOURCES fusion/fusion_test.cpp
+  SOURCES fusion/fusion_test.cpp fusion/position_tracker_test.cpp
   DEPS csipos::fusion LABELS fusion)
 csipos_add_test(test_live
-  SOURCES live/report_message_test.cpp live/report_aligner_test.cpp live/position_tracker_test.cpp live/position_fix_test.cpp
+  SOURCES live/report_message_test.cpp live/report_aligner_test.cpp live/position_fix_test.cpp
   DEPS csipos::live nlohmann_json::nlohmann_json LABELS live)

@@ -14,7 +14,7 @@
 
 #include "csipos/eval/metrics.h"
 #include "csipos/experiment/method.h"
-#include "csipos/live/position_tracker.h"
+#include "csipos/fusion/position_tracker.h"
 #include "csipos/model/model.h"
 #include "csipos/io/dataset.h"
 
@@ -50,7 +50,7 @@ struct experiment_config {
   /// Add the offset-invariant row to each paper suite.
   bool invariant_extra = true;
   /// The tracker of the "+ tracking" row (test data with times only).
-  live::tracker_config tracker;
+  fusion::tracker_config tracker;
   int threads = 2;
 
   bool operator==(const experiment_config&) const = default;

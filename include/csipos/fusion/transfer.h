@@ -6,26 +6,11 @@
 // the stacked feature length sum F for "1 NN, stacked features" (features travel, one net).
 #pragma once
 
+#include "csipos/fusion/method.h"
+
 #include <cstddef>
-#include <string>
 
 namespace csipos::fusion {
-
-enum class method {
-  averaging,
-  probability_conflation,
-  gaussian_conflation,
-  nn_fusion,
-  /// Beyond the paper: Gaussian conflation with each map's full covariance matrix.
-  gaussian_conflation_full,
-};
-
-/// "avg", "prob", "gauss", "nn", "gauss-full" (the CLI's names).
-std::string to_string(method m);
-method method_from_string(const std::string& name);
-/// The paper's label: "averaging", "prob. conflation", "Gaussian conflation", "NN fusion"; and
-/// "Gaussian conflation (full cov.)" for the one beyond it.
-std::string paper_label(method m);
 
 /// Reals per sample sent to the central processor.
 std::size_t transfer_reals(method m, std::size_t num_grid_points, std::size_t num_maps, int num_dims);

@@ -7,6 +7,8 @@
 // larger than memory are fine.
 #pragma once
 
+#include "csipos/io/fingerprint.h"
+
 #include "csipos/core/complex.h"
 #include "csipos/core/ofdm_numerology.h"
 
@@ -143,9 +145,6 @@ class dataset_reader {
   std::unique_ptr<impl> impl_;
 };
 
-/// The content identity of a dataset: its row count and a hash (FNV-1a) of its positions, e.g.
-/// "4000 rows, positions fnv1a 3f2a...". Derived files record it; commands that combine them
-/// compare it, so a file renamed or copied keeps its identity and another dataset never has it.
-std::string dataset_fingerprint(const dataset_reader& reader);
+
 
 }  // namespace csipos::io

@@ -6,6 +6,8 @@
 // with the feature configuration as root attributes. Written streaming and atomically.
 #pragma once
 
+#include "csipos/io/fingerprint.h"
+
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -29,8 +31,10 @@ struct feature_file_header {
   /// Shape of one row of /features: {F} or {MT, F_m}.
   std::vector<std::size_t> row_shape;
   /// The dataset the features came from, and its io::dataset_fingerprint (attribute
-  /// source_fingerprint; empty in files written before it existed).
+  /// source_fingerprint; empty in files written before it existed) in version
+  /// fingerprint_version (attribute fingerprint_version; 1 in files written before it).
   std::string source{}, source_fingerprint{};
+  int fingerprint_version = io::fingerprint_version;
 };
 
 class feature_writer {

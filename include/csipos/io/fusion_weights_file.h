@@ -8,9 +8,11 @@
 //                         in the dataset, as the agents name their AP) and tx (its TX antenna,
 //                         -1: a network of every TX antenna, whose reports say TX 0)
 // Root attributes: format = "csipos-fusion-weights", version = 1, source (the training dataset
-// the layer was fitted on), source_fingerprint, num_fit_rows, best_epoch, and the held-out MDE
+// the layer was fitted on), source_fingerprint, fingerprint_version, num_fit_rows, best_epoch, and the held-out MDE
 // of averaging and of the kept weights [m] (averaging_mde_m, validation_mde_m).
 #pragma once
+
+#include "csipos/io/fingerprint.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -40,6 +42,8 @@ struct fusion_weights_file {
   std::vector<double> weights;                // [D, B' K]
   std::vector<double> residual_covariance;    // [D, D]
   std::string source, source_fingerprint;
+  /// The version of source_fingerprint (io::dataset_fingerprint; 1 in files written before it).
+  int fingerprint_version = io::fingerprint_version;
   std::size_t num_fit_rows = 0;
   int best_epoch = 0;
   double averaging_mde_m = 0.0, validation_mde_m = 0.0;

@@ -6,9 +6,12 @@
 //   /grid_points    float64 [K, D]   the grid of the maps (probmap only)
 //   /source_row     int64   [N]      the test dataset row of each prediction
 // Root attributes: format = "csipos-predictions", version = 1, method, model, source, and
-// source_fingerprint (dataset_fingerprint of the source; files written before it have none);
+// source_fingerprint (dataset_fingerprint of the source; files written before it have none) and
+// fingerprint_version (its version; files written before it have version 1);
 // for a network of one AP, ap (the dataset's AP name) and tx (its TX antenna, -1: all of them).
 #pragma once
+
+#include "csipos/io/fingerprint.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -20,8 +23,10 @@ namespace csipos::io {
 
 struct prediction_file {
   std::string method, model, source;
-  /// io::dataset_fingerprint of the dataset the rows come from; empty when unknown.
+  /// io::dataset_fingerprint of the dataset the rows come from, in version fingerprint_version
+  /// (attribute fingerprint_version; 1 in files written before it); empty when unknown.
   std::string source_fingerprint;
+  int fingerprint_version = io::fingerprint_version;
   /// The network's input: the AP's name in the dataset and its TX antenna (nullopt: every TX
   /// antenna; the file's attribute says -1). ap is empty for a network of every AP, a fused
   /// file, or a file that predates it. NN fusion's weights name their maps by it

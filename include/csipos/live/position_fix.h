@@ -10,9 +10,7 @@
 // The position equals `csipos fuse` on the same maps to rounding (tests/integration).
 #pragma once
 
-#include "csipos/fusion/linear_fusion.h"
-#include "csipos/fusion/transfer.h"
-#include "csipos/grid/grid.h"
+#include "csipos/fusion/fuse.h"
 #include "csipos/live/report_aligner.h"
 
 #include <array>
@@ -59,28 +57,19 @@ struct nn_layer {
   fusion::linear_fusion layer;
   std::vector<nn_slot> slots;
   std::vector<double> residual_covariance;
+  /// The fusion context that runs this layer (it points into *this).
+  fusion::fuse_context context() const { return {.nn = &layer, .nn_covariance = residual_covariance}; }
 };
 
-/// Whether the service can run `m` on reports' moments (averaging and both Gaussian conflations).
-bool fuses_from_moments(fusion::method m);
-/// Whether `m` fuses the maps themselves (probability conflation, NN fusion): the reports must
-/// carry maps (`csipos agent --maps`) on the grid the service is given.
-bool fuses_from_maps(fusion::method m);
-
-/// What the rules on maps need besides the reports: the maps' grid (probability conflation) or
-/// the trained layer (NN fusion, whose weights come with their grid).
-struct map_rule_inputs {
-  const grid::grid* grid = nullptr;
-  const nn_layer* nn = nullptr;
-};
-
-/// Fuses every (AP, TX) estimate of `set` with `m`: from the moments (fuses_from_moments(m)), or
-/// from the maps (fuses_from_maps(m); every estimate's map must have the grid's K points).
-/// NN fusion stacks the maps in the layer's slot order; a packet missing one of them is
-/// averaged instead (fix.rule says so), maps without a slot are left out (counted). Throws
-/// when `m` cannot run, when the reports disagree on dims, or a map is missing or of another
-/// size. Gaussian conflation floors variances at variance_floor_m2.
-position_fix fuse_set(const aligned_set& set, fusion::method m, double variance_floor_m2, map_rule_inputs maps = {});
+/// Fuses every (AP, TX) estimate of `set` with `m` (fusion::fuse): from the moments the
+/// reports carry (each a mean and a full covariance), and from their maps where the rule reads
+/// maps (fusion::reads(m).maps; every estimate's map must have the context grid's K points, or
+/// the layer's). NN fusion stacks the maps in `nn_slots` order (the context's layer); a packet
+/// missing one of them is averaged instead (fix.rule says so), maps without a slot are left out
+/// (counted). The context's D is the reports'. Throws when the rule's inputs are missing, when
+/// the reports disagree on dims, or a map is missing or of another size.
+position_fix fuse_set(const aligned_set& set, fusion::method m, const fusion::fuse_context& context = {},
+                      std::span<const nn_slot> nn_slots = {});
 
 /// The position message: JSON, {"v": 1, "site", "device", "sequence", "time_s", "position",
 /// "covariance" (row-major), "fused", "tracked", "aps", "missing_aps", "maps", "rule"} - rule as

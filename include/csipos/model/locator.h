@@ -5,9 +5,7 @@
 // in bench/bench_locate.cpp.
 #pragma once
 
-#include "csipos/fusion/linear_fusion.h"
-#include "csipos/fusion/probability_conflation.h"
-#include "csipos/fusion/transfer.h"
+#include "csipos/fusion/fuse.h"
 #include "csipos/model/model.h"
 #include "csipos/nn/dense_network.h"
 
@@ -70,7 +68,7 @@ class locator {
   std::vector<std::unique_ptr<network_slot>> nets_;
   std::vector<std::unique_ptr<shared_features>> shared_;
   // Per-sample fusion buffers, reused across calls.
-  std::vector<double> means_, variances_;
+  std::vector<fusion::estimate> estimates_;
   std::vector<float> maps_, fused_;
   locator_config config_;
   std::optional<fusion::linear_fusion> nn_;

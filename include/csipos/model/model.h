@@ -64,8 +64,10 @@ struct trained_model {
   /// Structural signature of the training data: predicting on data that differs is an error.
   int num_subcarriers = 0, num_rx = 0, num_tx = 0, num_aps = 0;
   std::vector<int> used_subcarriers;
-  /// Identity of the training dataset (file name, rows, hash of its positions).
+  /// Identity of the training dataset (file name, rows, hash of its positions), and the version
+  /// of that hash (io::dataset_fingerprint).
   std::string dataset_fingerprint;
+  int fingerprint_version = io::fingerprint_version;
   /// The room it was trained in: the dataset's scenario name and target area (empty when the
   /// dataset has none). Positions are in that room's frame.
   std::string scenario;

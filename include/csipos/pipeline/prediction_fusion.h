@@ -4,7 +4,7 @@
 // rows still fuse on the rows they share.
 #pragma once
 
-#include "csipos/fusion/fuse_sample.h"
+#include "csipos/fusion/fuse.h"
 #include "csipos/grid/grid.h"
 #include "csipos/io/prediction_file.h"
 
@@ -50,9 +50,9 @@ io::prediction_file refine_predictions(const io::prediction_file& p, int factor,
 /// not maps on one grid.
 io::prediction_file ensemble_mean(std::span<const io::prediction_file> members, std::span<const std::string> names);
 
-/// Fuses aligned rows. `nn` is required for method nn_fusion (trained weights), else ignored.
-fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs,
-                                   const fusion::fuse_options& options,
-                                   const fusion::linear_fusion* nn = nullptr);
+/// Fuses the aligned rows with `rule` (fusion::fuse, row by row). The context's grid and D are
+/// the inputs' own; its layer is required for nn_fusion (trained weights on the inputs' grid).
+fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs, fusion::method rule,
+                                   fusion::fuse_context context = {});
 
 }  // namespace csipos::pipeline

@@ -2,7 +2,7 @@
 #include "csipos/core/error.h"
 #include "csipos/core/rng.h"
 #include "csipos/fusion/averaging.h"
-#include "csipos/fusion/fuse_sample.h"
+#include "csipos/fusion/fuse.h"
 #include "csipos/fusion/gaussian_conflation.h"
 #include "csipos/fusion/linear_fusion.h"
 #include "csipos/fusion/probability_conflation.h"
@@ -331,38 +331,88 @@ TEST(transfer, reals_per_method) {
   EXPECT_THROW(method_from_string("median"), error);
 }
 
-TEST(fuse_sample, reads_only_what_reads_maps_and_reads_variances_say) {
-  // Two maps on a 3 x 3 grid: every rule fuses them the same whether or not it is given the
-  // inputs it does not read (the maps zeroed, the variances zeroed), and differently when one it
-  // reads is zeroed.
+// Two maps on a 3 x 3 grid, as estimates: every rule fuses them the same whether or not it is
+// given the inputs it does not read (maps left out, variances zeroed, no grid, no layer), and
+// differently when one it reads is changed. So reads() is what fuse() really reads.
+TEST(fuse, reads_only_what_reads_says) {
   const double lo[2] = {0.0, 0.0}, hi[2] = {2.0, 2.0};
   const int counts[2] = {3, 3};
   const auto g = grid::make_regular_grid(lo, hi, counts);
-  std::vector<float> maps = {0.05f, 0.1f, 0.05f, 0.1f, 0.4f, 0.1f, 0.05f, 0.1f, 0.05f,
-                             0.0f,  0.0f, 0.1f,  0.0f, 0.2f, 0.3f, 0.0f,  0.1f, 0.3f};
-  std::vector<double> means(4), variances(4);
-  for (std::size_t b = 0; b < 2; ++b) grid::map_moments(g, std::span<const float>(maps).subspan(b * 9, 9), std::span<double>(means).subspan(b * 2, 2),
-                                                        std::span<double>(variances).subspan(b * 2, 2));
+  const std::vector<float> maps = {0.05f, 0.1f, 0.05f, 0.1f, 0.4f, 0.1f, 0.05f, 0.1f, 0.05f,
+                                   0.0f,  0.0f, 0.1f,  0.0f, 0.2f, 0.3f, 0.0f,  0.1f, 0.3f};
+  const std::vector<float> other_maps = {0.1f, 0.1f, 0.1f, 0.1f, 0.2f, 0.1f, 0.1f, 0.1f, 0.1f,
+                                         0.3f, 0.0f, 0.1f, 0.0f, 0.2f, 0.1f, 0.0f, 0.1f, 0.2f};
   const auto nn = linear_fusion::averaging(g.points, 2, 2);
-  auto fused = [&](method m, bool with_maps, bool with_variances) {
-    const std::vector<float> p = with_maps ? maps : std::vector<float>(maps.size(), 0.0f);
-    const std::vector<double> v = with_variances ? variances : std::vector<double>(variances.size(), 0.0);
-    std::vector<double> x(2), var(2);
-    std::vector<float> out(9);
-    fuse_sample({.method = m, .conflation = {}, .variance_floor_m2 = 1e-6}, g, means, v, p, &nn, x, var, out);
-    x.insert(x.end(), var.begin(), var.end());  // the position, then its variance
-    return x;
+  struct given {
+    bool maps = true, variances = true, grid = true, weights = true;
+    const std::vector<float>* map_values = nullptr;
+  };
+  auto fused = [&](method m, given in) {
+    const auto& p = in.map_values != nullptr ? *in.map_values : maps;
+    std::vector<estimate> e(2);
+    for (std::size_t b = 0; b < 2; ++b) {
+      std::array<double, 2> v{};
+      grid::map_moments(g, std::span<const float>(maps).subspan(b * 9, 9), std::span<double>(e[b].mean.data(), 2), v);
+      if (in.variances) e[b].covariance = {v[0], 0.0, 0.0, v[1]};
+      if (in.maps) e[b].map = std::span<const float>(p).subspan(b * 9, 9);
+    }
+    const fuse_context c{.num_dims = 2, .grid = in.grid ? &g : nullptr, .nn = in.weights ? &nn : nullptr};
+    const auto f = fuse(m, e, c);
+    return std::vector<double>{f.position[0], f.position[1], f.covariance[0], f.covariance[1], f.covariance[3]};
   };
   for (const auto m : {method::averaging, method::gaussian_conflation, method::gaussian_conflation_full, method::probability_conflation,
                        method::nn_fusion}) {
-    const auto all = fused(m, true, true);
-    EXPECT_EQ(fused(m, reads_maps(m), reads_variances(m)), all) << to_string(m);
-    if (reads_maps(m)) {
-      EXPECT_NE(fused(m, false, true), all) << to_string(m);
+    const auto r = reads(m);
+    const auto all = fused(m, {});
+    // gauss-full reads the covariances, here computed from the maps over the grid.
+    const bool maps_read = r.maps || r.covariances, grid_read = r.grid || r.covariances;
+    EXPECT_EQ(fused(m, {.maps = maps_read, .variances = r.variances, .grid = grid_read, .weights = r.weights}), all) << to_string(m);
+    if (maps_read) {
+      EXPECT_NE(fused(m, {.map_values = &other_maps}), all) << to_string(m);
+    }
+    if (r.variances) {
+      EXPECT_NE(fused(m, {.variances = false}), all) << to_string(m);
+    }
+    if (grid_read) {
+      EXPECT_THAT([&] { fused(m, {.grid = false}); }, testing::ThrowsMessage<error>(testing::HasSubstr("grid"))) << to_string(m);
+    }
+    if (r.weights) {
+      EXPECT_THAT([&] { fused(m, {.weights = false}); }, testing::ThrowsMessage<error>(testing::HasSubstr("trained layer")));
     }
   }
-  EXPECT_TRUE(reads_variances(method::gaussian_conflation));
-  EXPECT_NE(fused(method::gaussian_conflation, true, false), fused(method::gaussian_conflation, true, true));
+}
+
+// The batch rows and the live reports reach the same numbers: an estimate with its full
+// covariance given equals one whose covariance gauss-full computes from its map; maps that are
+// not adjacent in memory fuse as the same maps stacked.
+TEST(fuse, full_covariances_given_or_computed_and_maps_in_place_or_gathered_agree) {
+  const double lo[2] = {0.0, 0.0}, hi[2] = {2.0, 2.0};
+  const int counts[2] = {3, 3};
+  const auto g = grid::make_regular_grid(lo, hi, counts);
+  const std::vector<float> stacked = {0.05f, 0.1f, 0.05f, 0.1f, 0.4f, 0.1f, 0.05f, 0.1f, 0.05f,
+                                      0.0f,  0.0f, 0.1f,  0.0f, 0.2f, 0.3f, 0.0f,  0.1f, 0.3f};
+  const std::vector<float> first(stacked.begin(), stacked.begin() + 9), second(stacked.begin() + 9, stacked.end());
+  std::vector<estimate> from_maps(2), given(2), apart(2);
+  for (std::size_t b = 0; b < 2; ++b) {
+    const auto map = std::span<const float>(stacked).subspan(b * 9, 9);
+    grid::mean_and_covariance(g, map, std::span<double>(from_maps[b].mean.data(), 2), std::span<double>(given[b].covariance.data(), 4));
+    from_maps[b].map = map;
+    for (std::size_t a = 0; a < 2; ++a) from_maps[b].covariance[a * 3] = given[b].covariance[a * 3];
+    given[b].mean = from_maps[b].mean;
+    given[b].full_covariance = true;
+    apart[b] = from_maps[b];
+    apart[b].map = b == 0 ? std::span<const float>(first) : std::span<const float>(second);
+  }
+  const fuse_context c{.num_dims = 2, .grid = &g};
+  const auto computed = fuse(method::gaussian_conflation_full, from_maps, c), known = fuse(method::gaussian_conflation_full, given, {});
+  // The two moment routines sum in another order: equal to rounding.
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(computed.covariance[i], known.covariance[i], 1e-15) << i;
+  for (std::size_t i = 0; i < 2; ++i) EXPECT_NEAR(computed.position[i], known.position[i], 1e-14) << i;
+  std::vector<float> in_place(9), gathered(9);
+  const auto p = fuse(method::probability_conflation, from_maps, c, in_place), q = fuse(method::probability_conflation, apart, c, gathered);
+  EXPECT_EQ(p.position, q.position);
+  EXPECT_EQ(in_place, gathered);
+  EXPECT_THAT([&] { fuse(method::averaging, {}, c); }, testing::ThrowsMessage<error>(testing::HasSubstr("no estimates")));
 }
 
 }  // namespace

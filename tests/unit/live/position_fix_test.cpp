@@ -37,7 +37,7 @@ aligned_set two_aps() {
 
 // Eq. (Gaussianconflation) by hand: per axis, the inverse-variance weighted mean.
 TEST(position_fix, gaussian_conflation_weights_each_map_by_its_inverse_variance) {
-  const auto f = fuse_set(two_aps(), fusion::method::gaussian_conflation, 1e-6);
+  const auto f = fuse_set(two_aps(), fusion::method::gaussian_conflation);
   const double wx = 1 / 0.01 + 1 / 0.04 + 1 / 0.02, wy = 1 / 0.04 + 1 / 0.01 + 1 / 0.02;
   EXPECT_NEAR(f.position[0], (1.0 / 0.01 + 1.2 / 0.04 + 0.8 / 0.02) / wx, 1e-12);
   EXPECT_NEAR(f.position[1], (2.0 / 0.04 + 2.2 / 0.01 + 1.9 / 0.02) / wy, 1e-12);
@@ -53,7 +53,7 @@ TEST(position_fix, gaussian_conflation_weights_each_map_by_its_inverse_variance)
 }
 
 TEST(position_fix, averaging_is_the_mean_of_the_means) {
-  const auto f = fuse_set(two_aps(), fusion::method::averaging, 1e-6);
+  const auto f = fuse_set(two_aps(), fusion::method::averaging);
   EXPECT_NEAR(f.position[0], 1.0, 1e-12);
   EXPECT_NEAR(f.position[1], (2.0 + 2.2 + 1.9) / 3, 1e-12);
   EXPECT_NEAR(f.covariance[0], (0.01 + 0.04 + 0.02) / 9, 1e-15);
@@ -62,14 +62,14 @@ TEST(position_fix, averaging_is_the_mean_of_the_means) {
 // With diagonal covariances the full form equals the per-axis one; with correlated ones it
 // keeps the correlation (two ridges crossing).
 TEST(position_fix, full_covariance_conflation_keeps_the_correlation) {
-  const auto diag = fuse_set(two_aps(), fusion::method::gaussian_conflation_full, 1e-12);
-  const auto axis = fuse_set(two_aps(), fusion::method::gaussian_conflation, 1e-12);
+  const auto diag = fuse_set(two_aps(), fusion::method::gaussian_conflation_full, {.variance_floor_m2 = 1e-12});
+  const auto axis = fuse_set(two_aps(), fusion::method::gaussian_conflation, {.variance_floor_m2 = 1e-12});
   EXPECT_NEAR(diag.position[0], axis.position[0], 1e-9);
   EXPECT_NEAR(diag.position[1], axis.position[1], 1e-9);
   auto s = two_aps();
   s.reports[0].tx = {estimate(0.0, 0.0, 1.0, 1.0, 0.99)};   // a ridge along x = y through 0
   s.reports[1].tx = {estimate(2.0, 0.0, 1.0, 1.0, -0.99)};  // a ridge along x + y = 2
-  const auto cross = fuse_set(s, fusion::method::gaussian_conflation_full, 1e-12);
+  const auto cross = fuse_set(s, fusion::method::gaussian_conflation_full, {.variance_floor_m2 = 1e-12});
   // (A1 + A2)^-1 A2 mu2 with A = C^-1: A1 + A2 = 2 I / (1 - rho^2), A2 mu2 = 2 (1, rho) / (1 - rho^2),
   // so x = (1, rho): next to where the ridges cross, (1, 1).
   EXPECT_NEAR(cross.position[0], 1.0, 1e-9);
@@ -79,12 +79,12 @@ TEST(position_fix, full_covariance_conflation_keeps_the_correlation) {
 TEST(position_fix, refuses_mixed_dimensions) {
   auto s = two_aps();
   s.reports[1].dims = 3;
-  EXPECT_THAT([&] { fuse_set(s, fusion::method::gaussian_conflation, 1e-6); },
+  EXPECT_THAT([&] { fuse_set(s, fusion::method::gaussian_conflation); },
               testing::ThrowsMessage<error>(HasSubstr("AP 'AP1' reports 3-D")));
 }
 
 TEST(position_fix, the_message_is_versioned_json_on_the_device_topic) {
-  auto f = fuse_set(two_aps(), fusion::method::gaussian_conflation, 1e-6);
+  auto f = fuse_set(two_aps(), fusion::method::gaussian_conflation);
   f.missing_aps = {"AP3"};
   const auto j = nlohmann::json::parse(encode_position(f));
   EXPECT_EQ(j["v"], 1);
@@ -113,14 +113,14 @@ TEST(position_fix, probability_conflation_multiplies_the_maps) {
   std::array<double, 3> p{};
   double sum = 0;
   for (int k = 0; k < 3; ++k) sum += p[k] = double(maps[0][k]) * maps[1][k] * maps[2][k];
-  const auto f = fuse_set(set, fusion::method::probability_conflation, 1e-6, {.grid = &g});
+  const auto f = fuse_set(set, fusion::method::probability_conflation, {.grid = &g});
   EXPECT_NEAR(f.position[0], 2 * p[1] / sum, 1e-6);
   EXPECT_NEAR(f.position[1], 1 * p[2] / sum, 1e-6);
   EXPECT_EQ(f.num_maps, 3);
   set.reports[1].tx[0].map.clear();
-  EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation, 1e-6, {.grid = &g}); },
+  EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation, {.grid = &g}); },
               testing::ThrowsMessage<error>(HasSubstr("needs maps of 3 points; AP 'AP1' sent 0")));
-  EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation, 1e-6); },
+  EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation); },
               testing::ThrowsMessage<error>(HasSubstr("needs the maps' grid")));
 }
 
@@ -147,38 +147,38 @@ TEST(position_fix, nn_fusion_stacks_the_maps_in_the_layers_slot_order) {
   stacked.insert(stacked.end(), maps[1].begin(), maps[1].end());
   std::vector<double> x(2);
   nn.layer.apply(stacked, x);
-  const auto f = fuse_set(set, fusion::method::nn_fusion, 1e-6, {.nn = &nn});
+  const auto f = fuse_set(set, fusion::method::nn_fusion, nn.context(), nn.slots);
   EXPECT_EQ(f.rule, fusion::method::nn_fusion);
   EXPECT_EQ(f.position[0], x[0]);
   EXPECT_EQ(f.position[1], x[1]);
   EXPECT_THAT(std::vector<double>(f.covariance.begin(), f.covariance.begin() + 4), ElementsAre(0.01, 0.001, 0.001, 0.02));
   EXPECT_EQ(nlohmann::json::parse(encode_position(f))["rule"], "nn");
   std::swap(set.reports[0], set.reports[1]);
-  EXPECT_EQ(fuse_set(set, fusion::method::nn_fusion, 1e-6, {.nn = &nn}).position, f.position);
+  EXPECT_EQ(fuse_set(set, fusion::method::nn_fusion, nn.context(), nn.slots).position, f.position);
 
   auto partial = set;
   partial.reports.pop_back();  // AP2 missing: AP1's one map, averaged
-  const auto a = fuse_set(partial, fusion::method::nn_fusion, 1e-6, {.nn = &nn});
+  const auto a = fuse_set(partial, fusion::method::nn_fusion, nn.context(), nn.slots);
   EXPECT_EQ(a.rule, fusion::method::averaging);
   EXPECT_EQ(a.position[0], 0.8);
   EXPECT_EQ(nlohmann::json::parse(encode_position(a))["rule"], "avg");
   auto extra = set;
   extra.reports[0].tx[0].tx = 3;  // AP1 TX 3: no slot
-  const auto e = fuse_set(extra, fusion::method::nn_fusion, 1e-6, {.nn = &nn});
+  const auto e = fuse_set(extra, fusion::method::nn_fusion, nn.context(), nn.slots);
   EXPECT_EQ(e.num_unused_maps, 1);
   EXPECT_EQ(e.num_maps, 2);
   EXPECT_THAT(e.aps, ElementsAre("AP2"));  // AP1's only map was left out
   EXPECT_EQ(e.rule, fusion::method::averaging);
   extra.reports[1].tx[0].map.resize(2);
-  EXPECT_THAT([&] { fuse_set(extra, fusion::method::nn_fusion, 1e-6, {.nn = &nn}); },
+  EXPECT_THAT([&] { fuse_set(extra, fusion::method::nn_fusion, nn.context(), nn.slots); },
               testing::ThrowsMessage<error>(HasSubstr("NN fusion needs maps of 3 points; AP 'AP2' sent 2")));
-  EXPECT_THAT([&] { fuse_set(set, fusion::method::nn_fusion, 1e-6); },
+  EXPECT_THAT([&] { fuse_set(set, fusion::method::nn_fusion); },
               testing::ThrowsMessage<error>(HasSubstr("needs its trained layer")));
   auto strangers = set;  // no map of the layer's (AP, TX): an error that says what came and what was expected
   for (auto& r : strangers.reports) {
     for (auto& t : r.tx) t.tx = 5;
   }
-  EXPECT_THAT([&] { fuse_set(strangers, fusion::method::nn_fusion, 1e-6, {.nn = &nn}); },
+  EXPECT_THAT([&] { fuse_set(strangers, fusion::method::nn_fusion, nn.context(), nn.slots); },
               testing::ThrowsMessage<error>(HasSubstr("maps (AP1 TX 5, AP2 TX 5, AP2 TX 5) are none of the NN fusion layer's "
                                                       "(AP1 TX 0, AP2 TX 0, AP2 TX 1)")));
 }

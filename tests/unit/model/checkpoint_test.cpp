@@ -77,12 +77,13 @@ TEST_F(checkpoint_test, every_spec_field_comes_back) {
   EXPECT_EQ(m.target_counts.rejected, model_->target_counts.rejected);
   EXPECT_EQ(m.used_subcarriers, model_->used_subcarriers);
   EXPECT_EQ(m.dataset_fingerprint, model_->dataset_fingerprint);
+  EXPECT_EQ(m.fingerprint_version, io::fingerprint_version);
   EXPECT_EQ(m.report.num_train, model_->report.num_train);
   EXPECT_EQ(m.report.best_epoch, model_->report.best_epoch);
   EXPECT_DOUBLE_EQ(m.report.best_validation_mean_m, model_->report.best_validation_mean_m);
   ASSERT_EQ(m.report.epochs.size(), 2u);  // the loss curve, epoch by epoch
   EXPECT_EQ(m.report.epochs[1].train_loss, model_->report.epochs[1].train_loss);
-  EXPECT_EQ(metadata()["version"], 2);
+  EXPECT_EQ(metadata()["version"], 3);
   EXPECT_EQ(metadata()["features"]["delay"], "ifft");  // enumerations by name
 }
 
@@ -118,6 +119,19 @@ TEST_F(checkpoint_test, version_1_metadata_still_loads) {
   j["version"] = 2;
   EXPECT_THAT([&] { load_model(resave(j, "v2-missing.ckpt")); },
               testing::ThrowsMessage<error>(HasSubstr("field 'counts' is missing")));
+}
+
+// Version 2 wrote no fingerprint version: its fingerprint is a version-1 one. Version 3 must
+// say which.
+TEST_F(checkpoint_test, older_metadata_has_version_1_fingerprints) {
+  auto j = metadata();
+  EXPECT_EQ(j["data"]["fingerprint_version"], io::fingerprint_version);
+  j["version"] = 2;
+  j["data"].erase("fingerprint_version");
+  EXPECT_EQ(load_model(resave(j, "v2.ckpt")).fingerprint_version, 1);
+  j["version"] = 3;
+  EXPECT_THAT([&] { load_model(resave(j, "v3-missing.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("field 'fingerprint_version' is missing")));
 }
 
 TEST_F(checkpoint_test, bad_metadata_names_the_field) {

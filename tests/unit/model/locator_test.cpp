@@ -77,9 +77,7 @@ TEST_F(locator_test, fused_networks_match_fuse_predictions) {
   }
   for (const auto method : {fusion::method::averaging, fusion::method::gaussian_conflation,
                             fusion::method::probability_conflation}) {
-    fusion::fuse_options o;
-    o.method = method;
-    const auto expected = pipeline::fuse_predictions(preds, o).predictions;
+    const auto expected = pipeline::fuse_predictions(preds, method).predictions;
     for (const auto precision : {nn::weight_precision::f32, nn::weight_precision::f16}) {
       std::vector<trained_model> again;  // the same seed trains the same weights
       for (int ap = 0; ap < 2; ++ap) again.push_back(tiny_model(train, ap, 1));

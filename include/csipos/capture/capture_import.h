@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: MIT
+// One entry point over the capture formats, and fingerprint surveys: a folder of captures, one
+// per reference point, with a CSV giving each file's coordinates (the layout of most public CSI
+// datasets).
+#pragma once
+
+#include "csipos/capture/csi_capture.h"
+#include "csipos/capture/esp32.h"
+#include "csipos/capture/intel5300.h"
+#include "csipos/capture/nexmon_import.h"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace csipos::capture {
+
+enum class capture_format { nexmon, intel5300, esp32 };
+
+capture_format capture_format_from_string(const std::string& name);
+std::string to_string(capture_format format);
+
+struct capture_import_options {
+  nexmon_import_options nexmon;
+  intel5300_import_options intel5300;
+  esp32_import_options esp32;
+};
+
+csi_capture import_capture(capture_format format, const std::filesystem::path& path, const capture_import_options& options);
+
+struct survey_import {
+  csi_capture capture;
+  int num_dims = 2;
+  /// [rows, D]: each row has its file's coordinates.
+  std::vector<double> positions;
+  std::size_t files_used = 0;
+  /// Files in the folder that the CSV does not list (skipped), sorted.
+  std::vector<std::string> unlisted_files;
+};
+
+/// Imports every file the coordinates CSV (header `file,x,y[,z]`; `file` relative to `folder`)
+/// lists, at most `max_per_file` rows each (0: all; evenly spaced when fewer are kept). A listed
+/// file that does not exist is an error naming it and the CSV line; files of the folder that are
+/// not listed are skipped and returned. All files must share one grid and antenna count.
+survey_import import_survey(capture_format format, const std::filesystem::path& folder,
+                            const std::filesystem::path& coordinates_csv, const capture_import_options& options,
+                            std::size_t max_per_file = 0);
+
+}  // namespace csipos::capture

@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: MIT
+// The fusion rules of section IV, as values: their names, and what each one reads. Every caller
+// that must know whether a rule needs the maps, their grid, covariances or trained weights asks
+// reads() here; fusion/fuse.h is the one place the rules are told apart to be run.
+#pragma once
+
+#include <array>
+#include <string>
+
+namespace csipos::fusion {
+
+enum class method {
+  averaging,
+  probability_conflation,
+  gaussian_conflation,
+  nn_fusion,
+  /// Beyond the paper: Gaussian conflation with each map's full covariance matrix.
+  gaussian_conflation_full,
+};
+
+/// The paper's four rules, in the order of its tables (Fig. 11): what an experiment runs first.
+inline constexpr std::array<method, 4> paper_methods = {method::averaging, method::probability_conflation,
+                                                        method::gaussian_conflation, method::nn_fusion};
+
+/// "avg", "prob", "gauss", "nn", "gauss-full" (the CLI's names).
+std::string to_string(method m);
+/// The inverse of to_string; throws csipos::error naming the names there are.
+method method_from_string(const std::string& name);
+/// The paper's label: "averaging", "prob. conflation", "Gaussian conflation", "NN fusion"; and
+/// "Gaussian conflation (full cov.)" for the one beyond it.
+std::string paper_label(method m);
+
+/// What a rule reads of each estimate besides its mean, and what it needs besides the estimates.
+struct rule_inputs {
+  /// Per-axis variances: Gaussian conflation's weights; averaging's reported spread.
+  bool variances = false;
+  /// Full D x D covariances (gauss-full): an estimate's own (a live report carries it), or
+  /// computed from its map over `grid` when the estimate has none.
+  bool covariances = false;
+  /// The maps themselves (prob, nn): K reals per estimate travel, not moments.
+  bool maps = false;
+  /// The maps' grid (prob; gauss-full when it computes the covariances from the maps).
+  bool grid = false;
+  /// A trained layer (nn), which comes with its own grid and slot order.
+  bool weights = false;
+};
+rule_inputs reads(method m);
+
+}  // namespace csipos::fusion

@@ -1,0 +1,83 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/capture/capture_import.h"
+
+#include "csipos/core/error.h"
+#include "csipos/capture/csv_table.h"
+#include "csipos/capture/ground_truth.h"
+
+#include <algorithm>
+#include <set>
+
+namespace csipos::capture {
+
+capture_format capture_format_from_string(const std::string& name) {
+  if (name == "nexmon") return capture_format::nexmon;
+  if (name == "intel5300") return capture_format::intel5300;
+  if (name == "esp32") return capture_format::esp32;
+  raise("unknown capture format '{}'; must be nexmon, intel5300 or esp32", name);
+}
+
+std::string to_string(capture_format f) {
+  switch (f) {
+    case capture_format::nexmon: return "nexmon";
+    case capture_format::intel5300: return "intel5300";
+    case capture_format::esp32: return "esp32";
+  }
+  return "?";
+}
+
+csi_capture import_capture(capture_format format, const std::filesystem::path& path, const capture_import_options& o) {
+  switch (format) {
+    case capture_format::nexmon: return import_nexmon(path, o.nexmon);
+    case capture_format::intel5300: return import_intel5300(path, o.intel5300);
+    case capture_format::esp32: return import_esp32(path, o.esp32);
+  }
+  raise("unknown capture format");
+}
+
+survey_import import_survey(capture_format format, const std::filesystem::path& folder,
+                            const std::filesystem::path& coordinates_csv, const capture_import_options& options,
+                            std::size_t max_per_file) {
+  if (!std::filesystem::is_directory(folder)) raise("survey folder '{}' is not a directory", folder.string());
+  const auto t = read_csv_table(coordinates_csv);
+  const std::size_t c_file = t.column("file"), c_x = t.column("x"), c_y = t.column("y");
+  const bool has_z = std::find(t.columns.begin(), t.columns.end(), "z") != t.columns.end();
+  survey_import s;
+  s.num_dims = has_z ? 3 : 2;
+  std::set<std::string> listed;
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    const auto& name = t.rows[r][c_file];
+    const auto path = folder / name;
+    if (!std::filesystem::is_regular_file(path)) {
+      raise("'{}' line {}: '{}' does not exist in '{}'", coordinates_csv.string(), t.line_numbers[r], name, folder.string());
+    }
+    if (!listed.insert(name).second) {
+      raise("'{}' line {}: '{}' is listed twice", coordinates_csv.string(), t.line_numbers[r], name);
+    }
+    std::vector<double> xyz{t.number(r, c_x), t.number(r, c_y)};
+    if (has_z) xyz.push_back(t.number(r, t.column("z")));
+    auto capture = import_capture(format, path, options);
+    if (max_per_file > 0 && capture.num_rows() > max_per_file) {
+      std::vector<std::size_t> keep;
+      const std::size_t n = capture.num_rows();
+      for (std::size_t k = 0; k < max_per_file; ++k) keep.push_back(k * n / max_per_file);
+      capture = select_rows(capture, keep);
+      capture.report.drop("beyond --max-per-file", n - max_per_file);
+    }
+    for (std::size_t i = 0; i < capture.num_rows(); ++i) s.positions.insert(s.positions.end(), xyz.begin(), xyz.end());
+    append_capture(s.capture, capture, path.string());
+    ++s.files_used;
+  }
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+    if (!entry.is_regular_file()) continue;
+    const auto name = entry.path().filename().string();
+    if (!listed.contains(name) && entry.path() != std::filesystem::absolute(coordinates_csv) &&
+        entry.path().filename() != coordinates_csv.filename()) {
+      s.unlisted_files.push_back(name);
+    }
+  }
+  std::sort(s.unlisted_files.begin(), s.unlisted_files.end());
+  return s;
+}
+
+}  // namespace csipos::capture

@@ -1,0 +1,204 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/capture/intel5300.h"
+
+#include "csipos/core/error.h"
+#include "csipos/io/text_file.h"
+#include "csipos/capture/nexmon_import.h"
+
+#include <cmath>
+
+namespace csipos::capture {
+
+namespace {
+
+// One bfee record body (after the code byte); empty optional with a reason when malformed.
+std::optional<intel5300_record> parse_bfee(std::span<const std::uint8_t> b, import_report& report) {
+  if (b.size() < 20) {
+    report.drop("truncated beamforming record");
+    return std::nullopt;
+  }
+  intel5300_record r;
+  r.timestamp_low = static_cast<std::uint32_t>(b[0] | (b[1] << 8) | (b[2] << 16)) | (static_cast<std::uint32_t>(b[3]) << 24);
+  r.bfee_count = static_cast<std::uint16_t>(b[4] | (b[5] << 8));
+  r.num_rx = b[8];
+  r.num_tx = b[9];
+  r.rssi_a = b[10];
+  r.rssi_b = b[11];
+  r.rssi_c = b[12];
+  r.noise = static_cast<std::int8_t>(b[13]);
+  r.agc = b[14];
+  r.antenna_sel = b[15];
+  const std::size_t len = static_cast<std::size_t>(b[16] | (b[17] << 8));
+  r.rate = static_cast<std::uint16_t>(b[18] | (b[19] << 8));
+  if (r.num_rx < 1 || r.num_rx > 3 || r.num_tx < 1 || r.num_tx > 3) {
+    report.drop("antenna counts outside 1..3");
+    return std::nullopt;
+  }
+  const std::size_t pairs = static_cast<std::size_t>(r.num_rx * r.num_tx);
+  const std::size_t calc_len = (30 * (pairs * 8 * 2 + 3) + 7) / 8;
+  if (len != calc_len || b.size() < 20 + calc_len) {
+    report.drop("CSI length does not match the antenna counts");
+    return std::nullopt;
+  }
+  const std::uint8_t* payload = b.data() + 20;
+  r.perm = {r.antenna_sel & 0x3, (r.antenna_sel >> 2) & 0x3, (r.antenna_sel >> 4) & 0x3};
+  // read_bf_file.m: csi(:, perm(1:Nrx), :) = csi(:, 1:Nrx, :) - only when perm is a
+  // permutation of 0..Nrx-1 (it warns and leaves the CSI alone otherwise).
+  bool valid_perm = true;
+  if (r.num_rx > 1) {
+    std::array<int, 3> seen{};
+    for (int j = 0; j < r.num_rx; ++j) {
+      if (r.perm[static_cast<std::size_t>(j)] >= r.num_rx || seen[static_cast<std::size_t>(r.perm[static_cast<std::size_t>(j)])]++) valid_perm = false;
+    }
+  }
+  const auto ntx = static_cast<std::size_t>(r.num_tx), nrx = static_cast<std::size_t>(r.num_rx);
+  std::array<std::size_t, 3> to_rx{0, 1, 2};  // raw RX index -> RX index after the permutation
+  if (r.num_rx > 1 && valid_perm) {
+    for (std::size_t rx = 0; rx < nrx; ++rx) to_rx[rx] = static_cast<std::size_t>(r.perm[rx]);
+  }
+  // Decoded straight into place: pair j of group i is (rx, tx) = (j / Ntx, j % Ntx), tx fastest
+  // (read_bfee.c order); the output is [Ntx, Nrx, 30] with RX permuted.
+  r.csi.assign(30 * pairs, cf32{});
+  const auto byte = [&](std::size_t at) -> unsigned {
+    // The last pair may read one byte past the data: inside the record (calc_len rounds up)
+    // except for the very last bit group, so guard the access.
+    return at < calc_len ? payload[at] : 0u;
+  };
+  std::size_t index = 0;
+  for (std::size_t i = 0; i < 30; ++i) {
+    index += 3;
+    const std::size_t rem = index % 8;
+    for (std::size_t j = 0; j < pairs; ++j) {
+      const auto re = static_cast<std::int8_t>(static_cast<std::uint8_t>((byte(index / 8) >> rem) | (byte(index / 8 + 1) << (8 - rem))));
+      const auto im = static_cast<std::int8_t>(static_cast<std::uint8_t>((byte(index / 8 + 1) >> rem) | (byte(index / 8 + 2) << (8 - rem))));
+      const std::size_t rx = j / ntx, tx = j % ntx;
+      r.csi[(tx * nrx + to_rx[rx]) * 30 + i] = {static_cast<float>(re), static_cast<float>(im)};
+      index += 16;
+    }
+  }
+  return r;
+}
+
+double dbinv(double x) { return std::pow(10.0, x / 10.0); }
+
+}  // namespace
+
+std::vector<std::complex<double>> intel5300_scaled_csi(const intel5300_record& r) {
+  double rssi_mag = 0.0;
+  for (const auto v : {r.rssi_a, r.rssi_b, r.rssi_c}) {
+    if (v != 0) rssi_mag += dbinv(v);
+  }
+  const double total_rss_db = 10.0 * std::log10(rssi_mag) - 44.0 - r.agc;
+  double csi_pwr = 0.0;
+  for (const auto& c : r.csi) csi_pwr += std::norm(std::complex<double>(c));
+  const double scale = dbinv(total_rss_db) / (csi_pwr / 30.0);
+  const double noise_db = r.noise == -127 ? -92.0 : static_cast<double>(r.noise);
+  const double total_noise = dbinv(noise_db) + scale * r.num_rx * r.num_tx;
+  double gain = std::sqrt(scale / total_noise);
+  if (r.num_tx == 2) gain *= std::sqrt(2.0);
+  if (r.num_tx == 3) gain *= std::sqrt(dbinv(4.5));
+  std::vector<std::complex<double>> out(r.csi.size());
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = std::complex<double>(r.csi[i]) * gain;
+  return out;
+}
+
+intel5300_parse parse_intel5300(std::span<const std::uint8_t> b) {
+  intel5300_parse out;
+  std::size_t at = 0;
+  while (at < b.size()) {
+    if (b.size() - at < 3) {
+      out.report.drop("truncated record at the end of the file");
+      break;
+    }
+    const std::size_t field_len = static_cast<std::size_t>((b[at] << 8) | b[at + 1]);
+    const std::uint8_t code = b[at + 2];
+    ++out.report.packets_read;
+    if (field_len < 1) {
+      out.report.drop("zero-length record");
+      at += 3;
+      continue;
+    }
+    if (b.size() - at - 2 < field_len) {
+      out.report.drop("truncated record at the end of the file");
+      break;
+    }
+    const auto body = b.subspan(at + 3, field_len - 1);
+    at += 2 + field_len;
+    if (code != 0xbb) {
+      out.report.drop("not a beamforming record");
+      continue;
+    }
+    if (auto r = parse_bfee(body, out.report)) out.records.push_back(std::move(*r));
+  }
+  return out;
+}
+
+std::array<int, 30> intel5300_subcarriers(bool ht40) {
+  std::array<int, 30> s{};
+  if (ht40) {
+    for (int i = 0; i < 15; ++i) s[static_cast<std::size_t>(i)] = -58 + 4 * i;       // -58 .. -2
+    for (int i = 0; i < 15; ++i) s[static_cast<std::size_t>(15 + i)] = 2 + 4 * i;    // 2 .. 58
+  } else {
+    for (int i = 0; i < 14; ++i) s[static_cast<std::size_t>(i)] = -28 + 2 * i;       // -28 .. -2
+    s[14] = -1;
+    for (int i = 0; i < 14; ++i) s[static_cast<std::size_t>(15 + i)] = 1 + 2 * i;    // 1 .. 27
+    s[29] = 28;
+  }
+  return s;
+}
+
+csi_capture import_intel5300_bytes(std::span<const std::uint8_t> bytes, const intel5300_import_options& o) {
+  auto parsed = parse_intel5300(bytes);
+  csi_capture c;
+  c.report = parsed.report;
+  if (parsed.records.empty()) return c;
+  const auto& first = parsed.records[0];
+  c.num_rx = first.num_rx;
+  c.num_tx = first.num_tx;
+  const bool ht40 = first.ht40();
+  const int w = ht40 ? 128 : 64;
+  c.numerology.bandwidth_hz = ht40 ? 40e6 : 20e6;
+  c.numerology.carrier_hz = wifi_channel_frequency_hz(o.channel);
+  c.numerology.num_subcarriers = w;
+  c.numerology.subcarrier_spacing_hz = 312.5e3;
+  const auto subs = intel5300_subcarriers(ht40);
+  for (const int s : subs) c.numerology.used_subcarriers.push_back(subcarrier_index(s, w));
+  // C <= |Omega| (30 trained tones): W/4 = 16 at 20 MHz; 30 instead of 32 at 40 MHz.
+  c.numerology.cp_length = std::min(w / 4, 30);
+  const std::size_t mr = static_cast<std::size_t>(c.num_rx), mt = static_cast<std::size_t>(c.num_tx);
+  double unwrapped = 0.0;
+  std::uint32_t last = first.timestamp_low;
+  for (const auto& r : parsed.records) {
+    if (r.num_rx != c.num_rx || r.num_tx != c.num_tx || r.ht40() != ht40) {
+      c.report.drop("antennas or bandwidth differ from the first record");
+      continue;
+    }
+    unwrapped += static_cast<double>(static_cast<std::uint32_t>(r.timestamp_low - last));  // modulo 2^32
+    last = r.timestamp_low;
+    c.time_s.push_back(1e-6 * (static_cast<double>(first.timestamp_low) + unwrapped));
+    std::vector<std::complex<double>> values;
+    if (o.raw) {
+      values.assign(r.csi.begin(), r.csi.end());
+    } else {
+      values = intel5300_scaled_csi(r);
+    }
+    const std::size_t row0 = c.csi.size();
+    c.csi.resize(row0 + static_cast<std::size_t>(w) * mr * mt);
+    for (std::size_t g = 0; g < 30; ++g) {
+      const auto i = static_cast<std::size_t>(subcarrier_index(subs[g], w));
+      for (std::size_t rx = 0; rx < mr; ++rx) {
+        for (std::size_t tx = 0; tx < mt; ++tx) {
+          c.csi[row0 + (i * mr + rx) * mt + tx] = cf32(values[(tx * mr + rx) * 30 + g]);
+        }
+      }
+    }
+    ++c.report.rows_kept;
+  }
+  return c;
+}
+
+csi_capture import_intel5300(const std::filesystem::path& path, const intel5300_import_options& options) {
+  return import_intel5300_bytes(io::read_file_bytes(path), options);
+}
+
+}  // namespace csipos::capture
