@@ -28,6 +28,25 @@ function(csipos_add_module name)
     PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(csipos_${name} PUBLIC ${arg_DEPS} PRIVATE ${arg_PRIVATE_DEPS})
   csipos_target_defaults(csipos_${name})
+  set_property(GLOBAL APPEND PROPERTY CSIPOS_MODULES ${name})
+endfunction()
+
+# Writes <build>/csipos-floors.txt: each module's and executable's direct link libraries as the
+# build has them (LINK_LIBRARIES, public and private), one "name: a;b;c" line each, and the
+# table's rows this configuration leaves out ("not built: ..."). A test compares it with the
+# floor table of docs/architecture.md.
+function(csipos_write_floor_table)
+  get_property(modules GLOBAL PROPERTY CSIPOS_MODULES)
+  set(lines "")
+  foreach(m IN LISTS modules)
+    string(APPEND lines "${m}: $<JOIN:$<TARGET_PROPERTY:csipos_${m},LINK_LIBRARIES>,;>\n")
+  endforeach()
+  foreach(exe IN ITEMS ${ARGN})
+    if(TARGET ${exe})
+      string(APPEND lines "${exe}: $<JOIN:$<TARGET_PROPERTY:${exe},LINK_LIBRARIES>,;>\n")
+    endif()
+  endforeach()
+  file(GENERATE OUTPUT "${PROJECT_BINARY_DIR}/csipos-floors.txt" CONTENT "${lines}")
 endfunction()
 
 # csipos_add_test(NAME SOURCES ... DEPS ... LABELS ...)
