@@ -8,7 +8,7 @@
 #include <string_view>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  using namespace csipos::io;
+  using namespace csipos::capture;
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   for (const auto ltf : {esp32_ltf::lltf, esp32_ltf::htltf}) {
     esp32_import_options o;

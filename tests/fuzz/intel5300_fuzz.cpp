@@ -8,7 +8,7 @@
 #include <cstdint>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  using namespace csipos::io;
+  using namespace csipos::capture;
   try {
     intel5300_import_options o;
     o.raw = size > 0 && (data[0] & 1);

@@ -9,7 +9,7 @@
 #include <cstdint>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  using namespace csipos::io;
+  using namespace csipos::capture;
   // The first byte picks the chip and the options; the rest is the capture.
   if (size < 1) return 0;
   nexmon_import_options o;
