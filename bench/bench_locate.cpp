@@ -34,8 +34,8 @@ int main(int argc, char** argv) {
   try {
     using namespace csipos;
     const io::dataset_reader reader(data);
-    std::vector<model::trained_model> nets;
-    for (const auto& m : models) nets.push_back(model::load_model(m));
+    std::vector<model::inference_model> nets;  // the deployed path: no LibTorch in the loop
+    for (const auto& m : models) nets.push_back(model::load_inference_model(m));
     model::locator_config config;
     config.method = fusion::method_from_string(method);
     config.precision = nn::weight_precision_from_string(precision);

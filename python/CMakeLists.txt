@@ -13,9 +13,10 @@ set(CSIPOS_PYTHON_INSTALL_DIR "lib/python${Python_VERSION_MAJOR}.${Python_VERSIO
 # The floors the modules link are compiled position-independent (the command line's copies too:
 # one build of each library). -fno-semantic-interposition keeps the calls inside a library
 # direct and inlinable, as without -fPIC: nothing interposes csipos's own functions.
-set(pic_modules csipos_core csipos_dsp csipos_features csipos_grid csipos_fusion csipos_eval csipos_io csipos_sim csipos_pipeline)
+set(pic_modules csipos_core csipos_dsp csipos_features csipos_grid csipos_fusion csipos_eval csipos_io csipos_capture csipos_sim csipos_pipeline
+                csipos_nn csipos_model)
 if(CSIPOS_WITH_TORCH)
-  list(APPEND pic_modules csipos_nn csipos_model)
+  list(APPEND pic_modules csipos_nn_torch csipos_model_torch)
 endif()
 foreach(module ${pic_modules})
   set_target_properties(${module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -38,7 +39,7 @@ csipos_python_module(csipos_python _core src/module.cpp src/rows.cpp src/dataset
 target_link_libraries(csipos_python PRIVATE csipos::features csipos::fusion csipos::grid csipos::eval csipos::pipeline csipos::capture csipos::io)
 if(CSIPOS_WITH_TORCH)
   csipos_python_module(csipos_python_model _model src/model.cpp src/rows.cpp)
-  target_link_libraries(csipos_python_model PRIVATE csipos::model csipos::fusion csipos::io nlohmann_json::nlohmann_json)
+  target_link_libraries(csipos_python_model PRIVATE csipos::model_torch csipos::fusion csipos::io nlohmann_json::nlohmann_json)
 endif()
 
 # The package's Python files are copied beside the extension modules, so that <build>/python is

@@ -2,6 +2,7 @@
 # One static library per pipeline stage; DEPS are each module's dependency contract.
 csipos_add_module(core
   SOURCES core/check.cpp core/rng.cpp core/ofdm_numerology.cpp core/heap_policy.cpp core/partial_files.cpp
+          core/stop_request.cpp
   DEPS fmt::fmt)
 
 find_path(OPENBLAS_INCLUDE_DIR cblas.h PATHS /usr/include/x86_64-linux-gnu/openblas-openmp
@@ -37,8 +38,8 @@ add_subdirectory(fusion)
 add_subdirectory(pipeline)
 add_subdirectory(eval)
 add_subdirectory(live)
+add_subdirectory(nn)
+add_subdirectory(model)
 if(CSIPOS_WITH_TORCH)
-  add_subdirectory(nn)
-  add_subdirectory(model)
   add_subdirectory(experiment)
 endif()

@@ -16,16 +16,15 @@ add_executable(csipos-capture capture_main.cpp import.cpp match.cpp export_nexmo
 target_link_libraries(csipos-capture PRIVATE csipos_cli csipos::capture csipos::io nlohmann_json::nlohmann_json)
 csipos_target_defaults(csipos-capture)
 
-add_executable(csipos-live live_main.cpp fusion_service.cpp)
-target_link_libraries(csipos-live PRIVATE csipos_cli csipos::pipeline csipos::io csipos::live csipos::live_mqtt
-                                          csipos::live_http nlohmann_json::nlohmann_json)
+add_executable(csipos-live live_main.cpp agent.cpp fusion_service.cpp)
+target_link_libraries(csipos-live PRIVATE csipos_cli csipos::model csipos::capture csipos::pipeline csipos::io csipos::live
+                                          csipos::live_mqtt csipos::live_http nlohmann_json::nlohmann_json)
 csipos_target_defaults(csipos-live)
 add_dependencies(csipos csipos-capture csipos-live)  # `csipos import` needs them beside csipos
 
 if(CSIPOS_WITH_TORCH)
-  add_executable(csipos-model model_main.cpp train.cpp predict.cpp experiment.cpp agent.cpp)
-  target_link_libraries(csipos-model PRIVATE csipos_cli csipos::experiment csipos::model csipos::capture csipos::live
-                                             csipos::live_mqtt nlohmann_json::nlohmann_json)
+  add_executable(csipos-model model_main.cpp train.cpp predict.cpp experiment.cpp upgrade_model.cpp)
+  target_link_libraries(csipos-model PRIVATE csipos_cli csipos::experiment csipos::model_torch nlohmann_json::nlohmann_json)
   csipos_target_defaults(csipos-model)
   add_dependencies(csipos csipos-model)  # `csipos train` needs it beside csipos
 endif()

@@ -6,11 +6,12 @@
 // per-TX networks in their Torch-free form (model/locator.h), and one report per packet and
 // device published to csipos/v1/<site>/reports/<ap>/<device> (QoS 1, live/report_message.h):
 // the device is its MAC address as 12 lowercase hex digits. SIGTERM or SIGINT (and the end of a
-// replay) waits for the broker's acknowledgements and exits 0. Runs in csipos-model: reading a
-// checkpoint needs LibTorch; the networks then run without it.
+// replay) waits for the broker's acknowledgements and exits 0. Runs in csipos-live, without
+// LibTorch: it reads its networks' inference form from the checkpoints (model/inference_model.h).
 #include "commands.h"
 #include "field_options.h"
 #include "csipos/core/error.h"
+#include "csipos/core/stop_request.h"
 #include "csipos/core/fnv1a.h"
 #include "csipos/core/heap_policy.h"
 #include "csipos/io/text_file.h"
@@ -20,7 +21,7 @@
 #include "csipos/capture/pcap_reader.h"
 #include "csipos/live/mqtt_client.h"
 #include "csipos/live/report_message.h"
-#include "csipos/model/checkpoint.h"
+#include "csipos/model/inference_model.h"
 #include "csipos/model/locator.h"
 
 #include <arpa/inet.h>
@@ -34,7 +35,6 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
-#include <csignal>
 #include <cstring>
 #include <map>
 #include <set>
@@ -99,9 +99,6 @@ void visit_fields(Visitor& v, Config& c) {
   v.field("idle_exit_s", c.idle_exit_s, {.flag = "--idle-exit", .help = "exit this long after the last frame [s] (0: never)", .min = 0.0});
 }
 
-std::atomic<bool> stop_requested{false};
-extern "C" void request_stop(int) { stop_requested.store(true); }
-
 double steady_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 double epoch_s() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
@@ -120,7 +117,7 @@ std::uint64_t models_id(const std::vector<std::string>& files) {
 // The rows the agent's networks read: one AP - this one - on the models' OFDM grid and antennas.
 // The networks were trained on one AP of a several-AP dataset; run() points them at AP 0 of
 // these rows, so no other AP's CSI is kept or copied.
-io::dataset_header one_ap_header(const std::vector<model::trained_model>& models, const std::vector<std::string>& files) {
+io::dataset_header one_ap_header(const std::vector<model::inference_model>& models, const std::vector<std::string>& files) {
   const auto& m0 = models.front();
   for (std::size_t k = 0; k < models.size(); ++k) {
     const auto& m = models[k];
@@ -285,8 +282,8 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
     usage("--chip '{}' / --precision '{}': {}", c.chip, c.precision, e.what());
   }
 
-  std::vector<model::trained_model> models;
-  for (const auto& f : model_files) models.push_back(model::load_model(f));
+  std::vector<model::inference_model> models;  // their inference form: no LibTorch
+  for (const auto& f : model_files) models.push_back(model::load_inference_model(f));
   const auto header = one_ap_header(models, model_files);
   const std::size_t ap = static_cast<std::size_t>(*models.front().spec.input.ap);  // in the training data
   for (auto& m : models) m.spec.input.ap = 0;  // the agent's rows hold this AP only
@@ -317,11 +314,7 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
     if (what == live::mqtt_client::event::lost) fmt::print(stderr, "agent {}: broker: {}; reconnecting\n", c.ap, reason);
   });
   client.connect();
-  struct sigaction stop{};
-  stop.sa_handler = request_stop;
-  sigemptyset(&stop.sa_mask);
-  sigaction(SIGTERM, &stop, nullptr);
-  sigaction(SIGINT, &stop, nullptr);
+  install_stop_request_handlers();
   fmt::print(stderr, "agent {}: site '{}', AP {} of the models ({} network{}, {} x {} antennas, W = {}), {}, broker {}:{}\n", c.ap,
              c.site, ap + 1, tx.size(), tx.size() == 1 ? "" : "s", num_rx, num_tx, header.numerology.num_subcarriers,
              c.replay.empty() ? fmt::format("listening on UDP {} ({} KiB receive buffer)", c.listen, source.receive_buffer() / 1024)
@@ -404,7 +397,7 @@ void run(const agent_config& c, live::mqtt_config mqtt, const std::vector<std::s
   };
   double last_frame = steady_s(), last_expiry = steady_s(), frames_clock_s = 0.0;
   bool frames_seen = false;  // --idle-exit counts from the last frame, once there was one
-  while (!stop_requested.load()) {
+  while (!stop_requested()) {
     auto frame = source.next(0.02);
     if (frame) {
       last_frame = steady_s();

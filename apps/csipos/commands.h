@@ -25,11 +25,12 @@ namespace csipos::app {
 struct sibling_command {
   std::string_view command, description, executable;
 };
-inline constexpr std::array<sibling_command, 8> sibling_commands{{
+inline constexpr std::array<sibling_command, 9> sibling_commands{{
     {"train", "train a positioning network on a dataset", "csipos-model"},
     {"predict", "apply a trained model to a dataset", "csipos-model"},
     {"experiment", "train, fuse and evaluate the paper's methods; write a report", "csipos-model"},
-    {"agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT", "csipos-model"},
+    {"upgrade-model", "add the Torch-free inference form to a checkpoint of an earlier csipos", "csipos-model"},
+    {"agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT", "csipos-live"},
     {"import", "turn CSI captures (Nexmon pcap, Intel 5300 .dat, ESP32 CSV) into a dataset", "csipos-capture"},
     {"match", "pair separately recorded per-AP datasets by position into one multi-AP dataset", "csipos-capture"},
     {"export-nexmon", "write a dataset as the Nexmon UDP frames its APs would have sent (pcap per AP)", "csipos-capture"},
@@ -51,14 +52,15 @@ void add_import_command(CLI::App& app);
 void add_match_command(CLI::App& app);
 void add_export_nexmon_command(CLI::App& app);
 
-// csipos-live: the live system's central processor (MQTT, HTTP).
+// csipos-live: the live system (MQTT, HTTP), Torch-free: the AP agent and the central processor.
+void add_agent_command(CLI::App& app);
 void add_fusion_service_command(CLI::App& app);
 
 // csipos-model: the commands that need LibTorch.
 void add_train_command(CLI::App& app);
 void add_predict_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
-void add_agent_command(CLI::App& app);
+void add_upgrade_model_command(CLI::App& app);
 
 /// A command line that cannot work (a missing or contradictory option): run_cli reports it like
 /// CLI11's own parse errors, with exit status 2.

@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "field_options.h"
 #include "csipos/core/error.h"
+#include "csipos/core/stop_request.h"
 #include "csipos/io/output_path.h"
 #include "csipos/io/text_file.h"
 #include "csipos/io/dataset.h"
@@ -28,7 +29,6 @@
 #include <cstdio>
 #include <chrono>
 #include <condition_variable>
-#include <csignal>
 #include <deque>
 #include <map>
 #include <mutex>
@@ -117,9 +117,6 @@ std::optional<live::map_server_config> map_config(const service_options& o) {
   }
   return c;
 }
-
-std::atomic<bool> stop_requested{false};
-extern "C" void request_stop(int) { stop_requested.store(true); }
 
 double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
@@ -259,11 +256,7 @@ void run(const service_options& o) {
   const auto map = page ? std::make_unique<live::map_server>(*page, floor) : nullptr;
   const auto filter = fmt::format("csipos/v1/{}/reports/#", o.site);
   client.subscribe(filter, 1);
-  struct sigaction stop{};
-  stop.sa_handler = request_stop;
-  sigemptyset(&stop.sa_mask);
-  sigaction(SIGTERM, &stop, nullptr);
-  sigaction(SIGINT, &stop, nullptr);
+  install_stop_request_handlers();
   fmt::print(stderr, "fusion-service: site '{}', {} fusion{}{}, listening on {}:{} ({})\n", o.site, fusion::paper_label(method),
              o.no_track ? "" : " + tracking", parts > 1 ? fmt::format(", devices of partition {} of {}", part, parts) : "", mqtt.host,
              mqtt.port, filter);
@@ -326,7 +319,7 @@ void run(const service_options& o) {
     sets.clear();
   };
   std::vector<live::aligned_set> sets;
-  while (!stop_requested.load()) {
+  while (!stop_requested()) {
     auto batch = queue.take(tick);
     const double now = now_s();
     if (!connected.load()) {

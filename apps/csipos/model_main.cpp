@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// csipos-model: the commands that train or run a LibTorch model (train, predict, experiment, agent).
-// Users run them as `csipos train ...`; the front end (main.cpp) starts this executable with
-// the same arguments.
+// csipos-model: the commands that train or run a LibTorch model (train, predict, experiment,
+// upgrade-model). Users run them as `csipos train ...`; the front end (main.cpp) starts this
+// executable with the same arguments.
 #include "commands.h"
 
 int main(int argc, char** argv) {
@@ -10,6 +10,6 @@ int main(int argc, char** argv) {
   csipos::app::add_train_command(app);
   csipos::app::add_predict_command(app);
   csipos::app::add_experiment_command(app);
-  csipos::app::add_agent_command(app);
+  csipos::app::add_upgrade_model_command(app);
   return csipos::app::run_cli(app, argc, argv);
 }

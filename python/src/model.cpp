@@ -27,13 +27,15 @@ namespace csipos::python {
 namespace {
 
 using model_ptr = std::shared_ptr<const model::trained_model>;
+// The deployed form the locators run (model/inference_model.h), made once per Model.
+using inference_ptr = std::shared_ptr<const model::inference_model>;
 
 // A model::locator run on rows given as a dict. It owns the header its feature extractors point
 // at, with has_valid set: rows' valid flags are read, and rows without them count as heard. It
 // reuses its buffers, so calls take turns, whatever Python threads do.
 class held_locator {
  public:
-  held_locator(std::vector<model_ptr> models, io::dataset_header header, const model::locator_config& config,
+  held_locator(std::vector<inference_ptr> models, io::dataset_header header, const model::locator_config& config,
                std::optional<fusion::linear_fusion> nn = std::nullopt)
       : header_(std::make_unique<io::dataset_header>(std::move(header))) {
     header_->has_valid = true;
@@ -77,7 +79,7 @@ model::locator_config locator_config_of(fusion::method method, double temperatur
 // header and options: building one (the LS operator, FFT plans, the folded weights) costs
 // milliseconds, a notebook's loop may call predict packet by packet.
 struct predict_locator {
-  predict_locator(const model_ptr& m, const py::dict& dict, nn::weight_precision p, int t)
+  predict_locator(const inference_ptr& m, const py::dict& dict, nn::weight_precision p, int t)
       : header_dict(py::module_::import("copy").attr("deepcopy")(dict)), precision(p), threads(t),
         one({m}, header_from_dict(dict), locator_config_of(fusion::method::averaging, 1.0, p, t)) {}
   py::object header_dict;  // compared with the next call's (Python ==)
@@ -89,6 +91,7 @@ struct predict_locator {
 // csipos.Model: one checkpoint, shared (read-only) with the Locators made from it.
 struct model_handle {
   model_ptr m;
+  inference_ptr inference;
   std::string path;
   // The inference form per weight precision, made on first use.
   mutable std::map<nn::weight_precision, std::shared_ptr<const nn::dense_network>> dense;
@@ -180,7 +183,7 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
   auto one = h.last_predict;
   if (!one || one->precision != precision || one->threads != threads || !one->header_dict.equal(*header_dict)) {
     // A one-network locator: the features and the inference form the deployed locator runs.
-    one = std::make_shared<predict_locator>(h.m, *header_dict, precision, threads);
+    one = std::make_shared<predict_locator>(h.inference, *header_dict, precision, threads);
     h.last_predict = one;
   }
   model::locator::estimates e;
@@ -230,8 +233,8 @@ class locator_handle {
                                             double temperature, const std::string& precision, int threads,
                                             std::optional<std::string> nn_weights) {
     const auto config = locator_config_of(fusion::method_from_string(method), temperature, nn::weight_precision_from_string(precision), threads);
-    std::vector<model_ptr> shared;
-    for (const auto& m : models) shared.push_back(m.m);
+    std::vector<inference_ptr> shared;
+    for (const auto& m : models) shared.push_back(m.inference);
     std::optional<fusion::linear_fusion> nn;
     if (config.method == fusion::method::nn_fusion) {
       if (!nn_weights) throw py::value_error("method 'nn' needs nn_weights: the file csipos fuse --method nn --save-weights writes");
@@ -286,11 +289,13 @@ or "coords"; m.grid: its csipos.Grid (probmap models; None otherwise); m.num_fea
           "load",
           [](const std::string& path) {
             std::optional<csipos::model::trained_model> loaded;
+            inference_ptr inference;
             {
               const py::gil_scoped_release unlocked;
               loaded = csipos::model::load_model(path);
+              inference = std::make_shared<const csipos::model::inference_model>(csipos::model::to_inference(*loaded));
             }
-            return model_handle{std::make_shared<const csipos::model::trained_model>(std::move(*loaded)), path, {}, {}};
+            return model_handle{std::make_shared<const csipos::model::trained_model>(std::move(*loaded)), std::move(inference), path, {}, {}};
           },
           py::arg("path"), "Reads a checkpoint written by `csipos train`; ValueError naming the file when it is not one.")
       .def_property_readonly("path", [](const model_handle& h) { return h.path; })

@@ -147,7 +147,7 @@ def test_fuse_nn_from_python_equals_csipos_fuse(trained):
 def test_errors_name_what_is_wrong(trained):
     ds = csipos.Dataset(str(trained / "mp/test.h5"))
     m0, m1 = (csipos.Model.load(str(trained / f"ap{b}.ckpt")) for b in (0, 1))
-    with pytest.raises(ValueError, match="not a readable checkpoint"):
+    with pytest.raises(ValueError, match="not a csipos checkpoint"):
         csipos.Model.load(str(trained / "mp/test.h5"))
     with pytest.raises(ValueError, match=r"features: must have shape \(N, 1024\)"):
         m0.predict(features=np.zeros((3, 7), np.float32))

@@ -165,7 +165,7 @@ std::vector<double> read_double_array_attribute(const H5::H5Object& object,
   return values;
 }
 
-partial_file::partial_file(std::filesystem::path final_path) : path_(std::move(final_path)) {
+partial_file::partial_file(std::filesystem::path final_path, replace_mode mode) : path_(std::move(final_path)), mode_(mode) {
   silence_library_errors();
   partial_path_ = path_;
   partial_path_ += ".partial";
@@ -214,8 +214,7 @@ void partial_file::commit() {
   } catch (const H5::Exception& e) {
     raise("cannot write '{}': {}", path_.string(), describe(e));
   }
-  // HDF5 outputs are data files a rerun reproduces: replaced without ext4's flush.
-  rename_into_place(partial_path_, path_, replace_mode::unflushed);
+  rename_into_place(partial_path_, path_, mode_);
   committed_ = true;
 }
 

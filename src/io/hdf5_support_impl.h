@@ -57,7 +57,9 @@ std::vector<double> read_double_array_attribute(const H5::H5Object& object,
 class partial_file {
  public:
   /// Creates the partial file; throws csipos::error "cannot create '<path>.partial': ...".
-  explicit partial_file(std::filesystem::path final_path);
+  /// `mode`: how commit() replaces an existing file (core/partial_files.h); data files a rerun
+  /// reproduces skip ext4's flush, checkpoints keep it.
+  explicit partial_file(std::filesystem::path final_path, replace_mode mode = replace_mode::unflushed);
   ~partial_file();
   partial_file(const partial_file&) = delete;
   partial_file& operator=(const partial_file&) = delete;
@@ -70,6 +72,7 @@ class partial_file {
 
  private:
   std::filesystem::path path_, partial_path_;
+  replace_mode mode_;
   std::unique_ptr<partial_registration> registration_;  // removed on SIGINT/SIGTERM too
   H5::H5File file_;
   bool committed_ = false;

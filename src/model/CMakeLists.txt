@@ -1,8 +1,15 @@
 # SPDX-License-Identifier: MIT
-# Models: training, prediction, checkpoints and the deployed locator - with nn, the only floor
-# that runs LibTorch (through nn's Torch-free headers).
+# Models. csipos::model is Torch-free: a model's spec and card, the checkpoint's metadata, the
+# deployed form read from a checkpoint (inference_model.h) and the locator that runs it.
+# csipos::model_torch trains, predicts and saves with LibTorch (through nn_torch).
 find_package(OpenMP REQUIRED)
 csipos_add_module(model
-  SOURCES training.cpp prediction.cpp checkpoint.cpp locator.cpp
+  SOURCES model_card.cpp checkpoint_metadata.cpp inference_model.cpp locator.cpp
   DEPS csipos::pipeline csipos::nn
-  PRIVATE_DEPS nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+  PRIVATE_DEPS csipos::io nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+if(CSIPOS_WITH_TORCH)
+  csipos_add_module(model_torch
+    SOURCES training.cpp prediction.cpp checkpoint.cpp
+    DEPS csipos::model csipos::nn_torch
+    PRIVATE_DEPS csipos::io nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+endif()

@@ -23,8 +23,8 @@ struct locator::shared_features {
 };
 
 struct locator::network_slot {
-  explicit network_slot(std::shared_ptr<const trained_model> m) : model(std::move(m)) {}
-  std::shared_ptr<const trained_model> model;
+  explicit network_slot(std::shared_ptr<const inference_model> m) : model(std::move(m)) {}
+  std::shared_ptr<const inference_model> model;
   std::unique_ptr<pipeline::chunk_feature_extractor> extractor;  // when not shared
   std::optional<std::size_t> shared;                   // index into shared_, when shared
   std::size_t offset = 0;                              // of this network's slice in the shared row
@@ -36,19 +36,19 @@ struct locator::network_slot {
 
 namespace {
 
-std::vector<std::shared_ptr<const trained_model>> shared(std::vector<trained_model> models) {
-  std::vector<std::shared_ptr<const trained_model>> out;
-  for (auto& m : models) out.push_back(std::make_shared<const trained_model>(std::move(m)));
+std::vector<std::shared_ptr<const inference_model>> shared(std::vector<inference_model> models) {
+  std::vector<std::shared_ptr<const inference_model>> out;
+  for (auto& m : models) out.push_back(std::make_shared<const inference_model>(std::move(m)));
   return out;
 }
 
 }  // namespace
 
-locator::locator(std::vector<trained_model> models, const io::dataset_header& header, const locator_config& config,
+locator::locator(std::vector<inference_model> models, const io::dataset_header& header, const locator_config& config,
                  std::optional<fusion::linear_fusion> nn)
     : locator(shared(std::move(models)), header, config, std::move(nn)) {}
 
-locator::locator(std::vector<std::shared_ptr<const trained_model>> models, const io::dataset_header& header,
+locator::locator(std::vector<std::shared_ptr<const inference_model>> models, const io::dataset_header& header,
                  const locator_config& config, std::optional<fusion::linear_fusion> nn)
     : config_(config), nn_(std::move(nn)), num_dims_(header.num_dims) {
   if (models.empty()) raise("locator: no networks");
@@ -81,15 +81,15 @@ locator::locator(std::vector<std::shared_ptr<const trained_model>> models, const
       n->extractor = std::make_unique<pipeline::chunk_feature_extractor>(header, "the locator's input", in, 1);
       features = n->extractor->num_features();
     }
-    if (features != n->model->model.num_features()) {
-      raise("locator: a network expects {} features, the data gives {}", n->model->model.num_features(), features);
+    if (features != n->model->num_features()) {
+      raise("locator: a network expects {} features, the data gives {}", n->model->num_features(), features);
     }
     const bool probmap = spec.network.output == nn::output_kind::probmap;
-    const auto dims = probmap ? static_cast<std::size_t>(n->model->grid.num_dims) : n->model->model.num_outputs();
+    const auto dims = probmap ? static_cast<std::size_t>(n->model->grid.num_dims) : n->model->num_outputs();
     if (dims != static_cast<std::size_t>(header.num_dims)) {
       raise("locator: a network's positions are {}-D, the data's {}-D", dims, header.num_dims);
     }
-    n->dense = n->model->model.to_dense(config.precision);
+    n->dense = n->model->network(config.precision);
     nets_.push_back(std::move(n));
   }
   const bool fusing = nets_.size() > 1;

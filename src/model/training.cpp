@@ -19,11 +19,6 @@ std::string fingerprint(const io::dataset_reader& reader) {
 
 }  // namespace
 
-void validate(const model_spec& spec) {
-  field_validator v("model_spec");
-  visit_fields(v, spec);
-}
-
 trained_model train_model(const io::dataset_reader& reader, const model_spec& spec,
                           const std::function<void(const nn::epoch_report&)>& progress) {
   validate(spec);
@@ -64,9 +59,8 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
   }
   const std::size_t outputs = spec.network.output == nn::output_kind::probmap ? g.size() : static_cast<std::size_t>(h.num_dims);
   const auto& ap = h.aps[spec.input.first_ap()];
-  trained_model m{.spec = spec,
+  trained_model m{model_card{.spec = spec,
                   .grid = g,
-                  .model = nn::positioning_model(spec.network, data.num_features, outputs, g.points, spec.training.seed),
                   .num_subcarriers = h.numerology.num_subcarriers,
                   .num_rx = ap.num_rx,
                   .num_tx = ap.num_tx,
@@ -78,7 +72,8 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
                   .area_min_m = h.area_min_m,
                   .area_max_m = h.area_max_m,
                   .report = {},
-                  .target_counts = counts};
+                  .target_counts = counts},
+                  nn::positioning_model(spec.network, data.num_features, outputs, g.points, spec.training.seed)};
   nn::training_data td{n, data.num_features, values, targets, positions, h.num_dims, {}};
   std::unique_ptr<pipeline::augmented_features> augmenter;
   if (spec.augmentation.enabled) {

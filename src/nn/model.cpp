@@ -12,6 +12,7 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
+#include <sstream>
 #include <system_error>
 
 namespace csipos::nn {
@@ -226,6 +227,10 @@ void positioning_model::predict(std::span<const float> features, std::size_t n,
 }
 
 dense_network positioning_model::to_dense(weight_precision precision) const {
+  return dense_network(folded_layers(), impl_->config.output, precision);
+}
+
+std::vector<dense_layer> positioning_model::folded_layers() const {
   const auto& s = *impl_;
   torch::NoGradGuard no_grad;
   const auto to_vector = [](const torch::Tensor& t) {
@@ -255,7 +260,7 @@ dense_network positioning_model::to_dense(weight_precision precision) const {
     l.relu = i < 5;
     layers.push_back(std::move(l));
   }
-  return dense_network(std::move(layers), s.config.output, precision);
+  return layers;
 }
 
 namespace {
@@ -289,22 +294,68 @@ std::string first_non_finite(const torch::nn::Module& net) {
 
 }  // namespace
 
+namespace {
+
+// The archive's records: architecture, grid, metadata, weights and their checksum.
+void write_archive(const positioning_model::impl& s, const std::string& metadata, torch::serialize::OutputArchive& archive) {
+  s.net->save(archive);
+  std::vector<std::int64_t> arch{checkpoint_version, s.num_features, s.num_outputs, s.config.output == output_kind::probmap ? 0 : 1};
+  arch.insert(arch.end(), s.config.hidden.begin(), s.config.hidden.end());
+  archive.write("csipos_architecture", torch::tensor(arch, torch::kInt64));
+  if (s.grid.defined()) archive.write("csipos_grid", s.grid);
+  std::vector<std::int64_t> bytes(metadata.begin(), metadata.end());
+  archive.write("csipos_metadata", torch::tensor(bytes, torch::kInt64).to(torch::kUInt8));
+  archive.write("csipos_weights_fnv1a64", torch::tensor({weights_checksum(*s.net)}, torch::kInt64));
+}
+
+// The network of an archive loaded from `name`, checked.
+std::unique_ptr<positioning_model::impl> read_archive(torch::serialize::InputArchive& archive, const std::string& name,
+                                                      std::string& metadata) {
+  auto state = std::make_unique<positioning_model::impl>();
+  torch::Tensor arch;
+  if (!archive.try_read("csipos_architecture", arch)) raise("cannot read '{}': not a csipos checkpoint (no architecture record)", name);
+  arch = arch.contiguous();
+  const auto* a = arch.data_ptr<std::int64_t>();
+  if (arch.numel() != 9 || a[0] != checkpoint_version) raise("cannot read '{}': unsupported checkpoint version", name);
+  state->num_features = a[1];
+  state->num_outputs = a[2];
+  state->config.output = a[3] == 0 ? output_kind::probmap : output_kind::coords;
+  state->config.hidden.assign(a + 4, a + 9);
+  validate(state->config);
+  if (state->config.output == output_kind::probmap) {
+    if (!archive.try_read("csipos_grid", state->grid)) raise("cannot read '{}': probmap checkpoint without its grid", name);
+  }
+  torch::Tensor bytes;
+  if (archive.try_read("csipos_metadata", bytes)) {
+    bytes = bytes.contiguous();
+    metadata.assign(reinterpret_cast<const char*>(bytes.data_ptr<std::uint8_t>()), static_cast<std::size_t>(bytes.numel()));
+  }
+  state->net = std::make_shared<detail::network>(state->config, state->num_features, state->num_outputs);
+  state->net->load(archive);
+  state->net->eval();
+  if (const auto bad = first_non_finite(*state->net); !bad.empty()) {
+    raise("cannot read '{}': the weights of {} are not finite (NaN or Inf); the checkpoint is damaged", name, bad);
+  }
+  torch::Tensor checksum;  // checkpoints before the checksum have none
+  std::optional<std::int64_t> expected, recorded;
+  if (archive.try_read("csipos_weights_fnv1a64", checksum)) {
+    recorded = checksum.item<std::int64_t>(), expected = weights_checksum(*state->net);
+  } else if (archive.try_read("csipos_weights_fnv1a", checksum)) {
+    recorded = checksum.item<std::int64_t>(), expected = weights_checksum(*state->net, fnv1a_legacy_offset);
+  }
+  if (recorded != expected) raise("cannot read '{}': the weights do not match their checksum; the checkpoint is damaged", name);
+  return state;
+}
+
+}  // namespace
+
 void positioning_model::save(const std::filesystem::path& path, const std::string& metadata) const {
-  const auto& s = *impl_;
   std::filesystem::path partial = path;
   partial += ".partial";
   const partial_registration removed_on_signal(partial);
   try {
     torch::serialize::OutputArchive archive;
-    s.net->save(archive);
-    std::vector<std::int64_t> arch{checkpoint_version, s.num_features, s.num_outputs,
-                                   s.config.output == output_kind::probmap ? 0 : 1};
-    arch.insert(arch.end(), s.config.hidden.begin(), s.config.hidden.end());
-    archive.write("csipos_architecture", torch::tensor(arch, torch::kInt64));
-    if (s.grid.defined()) archive.write("csipos_grid", s.grid);
-    std::vector<std::int64_t> bytes(metadata.begin(), metadata.end());
-    archive.write("csipos_metadata", torch::tensor(bytes, torch::kInt64).to(torch::kUInt8));
-    archive.write("csipos_weights_fnv1a64", torch::tensor({weights_checksum(*s.net)}, torch::kInt64));
+    write_archive(*impl_, metadata, archive);
     archive.save_to(partial.string());
   } catch (const c10::Error& e) {
     std::error_code ignored;
@@ -314,53 +365,39 @@ void positioning_model::save(const std::filesystem::path& path, const std::strin
   rename_into_place(partial, path);
 }
 
+std::vector<std::uint8_t> positioning_model::archive_bytes(const std::string& metadata) const {
+  std::ostringstream out;
+  try {
+    torch::serialize::OutputArchive archive;
+    write_archive(*impl_, metadata, archive);
+    archive.save_to(out);
+  } catch (const c10::Error& e) {
+    raise("cannot serialise the network: {}", e.what_without_backtrace());
+  }
+  const auto text = std::move(out).str();
+  return {text.begin(), text.end()};
+}
+
 positioning_model positioning_model::load(const std::filesystem::path& path, std::string& metadata) {
   if (!std::filesystem::exists(path)) raise("cannot read '{}': no such file", path.string());
-  auto state = std::make_unique<impl>();
   try {
     torch::serialize::InputArchive archive;
     archive.load_from(path.string());
-    torch::Tensor arch;
-    if (!archive.try_read("csipos_architecture", arch)) {
-      raise("cannot read '{}': not a csipos checkpoint (no architecture record)", path.string());
-    }
-    arch = arch.contiguous();
-    const auto* a = arch.data_ptr<std::int64_t>();
-    if (arch.numel() != 9 || a[0] != checkpoint_version) {
-      raise("cannot read '{}': unsupported checkpoint version", path.string());
-    }
-    state->num_features = a[1];
-    state->num_outputs = a[2];
-    state->config.output = a[3] == 0 ? output_kind::probmap : output_kind::coords;
-    state->config.hidden.assign(a + 4, a + 9);
-    validate(state->config);
-    if (state->config.output == output_kind::probmap) {
-      if (!archive.try_read("csipos_grid", state->grid)) raise("cannot read '{}': probmap checkpoint without its grid", path.string());
-    }
-    torch::Tensor bytes;
-    if (archive.try_read("csipos_metadata", bytes)) {
-      bytes = bytes.contiguous();
-      metadata.assign(reinterpret_cast<const char*>(bytes.data_ptr<std::uint8_t>()), static_cast<std::size_t>(bytes.numel()));
-    }
-    state->net = std::make_shared<detail::network>(state->config, state->num_features, state->num_outputs);
-    state->net->load(archive);
-    state->net->eval();
-    if (const auto bad = first_non_finite(*state->net); !bad.empty()) {
-      raise("cannot read '{}': the weights of {} are not finite (NaN or Inf); the checkpoint is damaged", path.string(), bad);
-    }
-    torch::Tensor checksum;  // checkpoints before the checksum have none
-    std::optional<std::int64_t> expected, recorded;
-    if (archive.try_read("csipos_weights_fnv1a64", checksum)) {
-      recorded = checksum.item<std::int64_t>(), expected = weights_checksum(*state->net);
-    } else if (archive.try_read("csipos_weights_fnv1a", checksum)) {
-      recorded = checksum.item<std::int64_t>(), expected = weights_checksum(*state->net, fnv1a_legacy_offset);
-    }
-    if (recorded != expected) raise("cannot read '{}': the weights do not match their checksum; the checkpoint is damaged", path.string());
+    return positioning_model(read_archive(archive, path.string(), metadata));
   } catch (const c10::Error& e) {
-    raise("cannot read '{}': not a readable checkpoint ({})", path.string(),
-          std::string(e.what_without_backtrace()).substr(0, 200));
+    raise("cannot read '{}': not a readable checkpoint ({})", path.string(), std::string(e.what_without_backtrace()).substr(0, 200));
   }
-  return positioning_model(std::move(state));
+}
+
+positioning_model positioning_model::from_archive(std::span<const std::uint8_t> bytes, const std::string& name, std::string& metadata) {
+  try {
+    std::istringstream in(std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+    torch::serialize::InputArchive archive;
+    archive.load_from(in);
+    return positioning_model(read_archive(archive, name, metadata));
+  } catch (const c10::Error& e) {
+    raise("cannot read '{}': its LibTorch archive is not readable ({})", name, std::string(e.what_without_backtrace()).substr(0, 200));
+  }
 }
 
 }  // namespace csipos::nn

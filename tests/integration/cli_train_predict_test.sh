@@ -52,7 +52,7 @@ set -e
 set +e
 "$csipos" predict --model "$work/lab/test.h5" --in "$work/lab/test.h5" --out "$work/x.h5" 2> "$work/err.txt"; rc=$?
 set -e
-[[ $rc -ne 0 ]] && grep -q "not a readable checkpoint" "$work/err.txt" || fail "not a checkpoint: $(cat "$work/err.txt")"
+[[ $rc -ne 0 ]] && grep -q "not a csipos checkpoint" "$work/err.txt" || fail "not a checkpoint: $(cat "$work/err.txt")"
 set +e
 "$csipos" train --train "$work/lab/train.h5" --out "$work/y.ckpt" --tx 5 "${small[@]}" 2> "$work/err.txt"; rc=$?
 set -e

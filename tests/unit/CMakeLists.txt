@@ -33,10 +33,11 @@ if(CSIPOS_WITH_TORCH)
   find_package(Torch REQUIRED)
   csipos_add_test(test_nn
     SOURCES nn/model_test.cpp
-    DEPS csipos::nn ${TORCH_LIBRARIES} LABELS "nn;torch")
+    DEPS csipos::nn_torch ${TORCH_LIBRARIES} LABELS "nn;torch")
   target_include_directories(test_nn PRIVATE ${PROJECT_SOURCE_DIR}/src)
   csipos_add_test(test_model SOURCES model/locator_test.cpp model/checkpoint_test.cpp
-    DEPS csipos::model csipos::sim LABELS "model;torch")
+    DEPS csipos::model_torch csipos::sim csipos::io csipos::hdf5 LABELS "model;torch")
+  target_include_directories(test_model PRIVATE ${HDF5_INCLUDE_DIRS})
   csipos_add_test(test_experiment SOURCES experiment/method_test.cpp
     DEPS csipos::experiment LABELS "experiment;torch")
   target_compile_options(test_nn PRIVATE -Wno-conversion -Wno-shadow -Wno-pedantic -Wno-unused-parameter)

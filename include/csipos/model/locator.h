@@ -6,7 +6,7 @@
 #pragma once
 
 #include "csipos/fusion/fuse.h"
-#include "csipos/model/model.h"
+#include "csipos/model/inference_model.h"
 #include "csipos/nn/dense_network.h"
 
 #include <cstdint>
@@ -31,11 +31,11 @@ class locator {
  public:
   /// Networks trained on data shaped like `header` (checked); probability-map models must share
   /// one grid when fused. `nn` holds trained NN-fusion weights for method nn_fusion.
-  locator(std::vector<trained_model> models, const io::dataset_header& header, const locator_config& config,
+  locator(std::vector<inference_model> models, const io::dataset_header& header, const locator_config& config,
           std::optional<fusion::linear_fusion> nn = std::nullopt);
   /// The same with models shared with their owner (the Python module's csipos.Model objects):
   /// the locator only reads them.
-  locator(std::vector<std::shared_ptr<const trained_model>> models, const io::dataset_header& header,
+  locator(std::vector<std::shared_ptr<const inference_model>> models, const io::dataset_header& header,
           const locator_config& config, std::optional<fusion::linear_fusion> nn = std::nullopt);
   ~locator();
 

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // One positioning model end to end: what defines it (the receivers and features it reads, the
 // network, the recipe, the grid and targets), training it on a dataset, and applying it to a
-// test dataset. The model floor: with nn, the only code that runs LibTorch. Used by
+// test dataset. model_spec, model_card and the checks are Torch-free (csipos::model);
+// trained_model, train_model and predict run LibTorch (csipos::model_torch). Used by
 // `csipos train/predict`, the experiment runner and the deployed locator.
 #pragma once
 
@@ -56,11 +57,13 @@ void visit_fields(Visitor& v, Config& c) {
 /// ("training::epochs = 0; must be >= 1").
 void validate(const model_spec& spec);
 
-/// A model and what it needs to be used.
-struct trained_model {
+/// What a trained model is, apart from its weights: what defines it, its grid, the data it was
+/// trained on and how the training went. Torch-free: the checkpoint's metadata
+/// (model/checkpoint.h), shared by the trainable model (trained_model, LibTorch) and the deployed
+/// one (inference_model, model/inference_model.h).
+struct model_card {
   model_spec spec;
   grid::grid grid;  // empty points for coordinate models
-  nn::positioning_model model;
   /// Structural signature of the training data: predicting on data that differs is an error.
   int num_subcarriers = 0, num_rx = 0, num_tx = 0, num_aps = 0;
   std::vector<int> used_subcarriers;
@@ -76,17 +79,22 @@ struct trained_model {
   grid::target_counts target_counts;
 };
 
+/// A model with its LibTorch network: what trains, and what a checkpoint stores.
+struct trained_model : model_card {
+  nn::positioning_model model;
+};
+
 /// Trains a model on `reader`; `progress` gets every epoch.
 trained_model train_model(const io::dataset_reader& reader, const model_spec& spec,
                           const std::function<void(const nn::epoch_report&)>& progress = {});
 
 /// Checks that `reader` fits the model (same OFDM grid, antennas, APs); throws csipos::error
 /// naming the mismatch, e.g. "model expects 4 RX antennas at AP 0, 'test.h5' has 3".
-void check_compatible(const trained_model& m, const io::dataset_reader& reader);
+void check_compatible(const model_card& m, const io::dataset_reader& reader);
 
 /// Checks that `reader` is the room the model was trained in: the same scenario name and
 /// target area where both datasets record them. Throws csipos::error naming both otherwise.
-void check_same_room(const trained_model& m, const io::dataset_reader& reader);
+void check_same_room(const model_card& m, const io::dataset_reader& reader);
 
 /// Predictions for every usable row of `reader` (PMFs, positions, per-axis variance).
 io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads);

@@ -136,6 +136,7 @@ struct training_data {
 };
 
 class dense_network;       // csipos/nn/dense_network.h
+struct dense_layer;
 enum class weight_precision;
 
 /// A trained (or freshly initialised) network with its input and output sizes.
@@ -164,6 +165,9 @@ class positioning_model {
   /// The Torch-free inference form (BatchNorm folded; weights in `precision`), for fast
   /// batch-1 inference. Include csipos/nn/dense_network.h to use it.
   dense_network to_dense(weight_precision precision) const;
+  /// The same six layers in float, BatchNorm folded: what a checkpoint stores as its inference
+  /// form (model/checkpoint.h).
+  std::vector<dense_layer> folded_layers() const;
 
   /// Number of trainable parameters.
   std::size_t num_parameters() const;
@@ -174,9 +178,14 @@ class positioning_model {
   /// Loads a file written by save(); `metadata` receives its JSON text. Throws csipos::error
   /// when the file is not a csipos checkpoint or is damaged.
   static positioning_model load(const std::filesystem::path& path, std::string& metadata);
+  /// The same as one LibTorch archive in memory (what a checkpoint file holds), and back;
+  /// `name` names it in errors.
+  std::vector<std::uint8_t> archive_bytes(const std::string& metadata) const;
+  static positioning_model from_archive(std::span<const std::uint8_t> bytes, const std::string& name, std::string& metadata);
+
+  struct impl;
 
  private:
-  struct impl;
   explicit positioning_model(std::unique_ptr<impl> state);
   std::unique_ptr<impl> impl_;
 };

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The checkpoint saves a model's whole spec through its field list: every field comes back as
 // it was trained, files of metadata version 1 still load, and bad metadata names its field.
+#include "csipos/io/checkpoint_file.h"
 #include "csipos/model/checkpoint.h"
 #include "csipos/core/error.h"
 #include "csipos/pipeline/campaign.h"
@@ -54,9 +55,7 @@ class checkpoint_test : public testing::Test {
 
   // The metadata of the saved checkpoint, to be edited and saved again under `name`.
   static nlohmann::json metadata() {
-    std::string text;
-    nn::positioning_model::load(dir_ / "m.ckpt", text);
-    return nlohmann::json::parse(text);
+    return nlohmann::json::parse(io::read_checkpoint_file(dir_ / "m.ckpt", false).metadata);
   }
   static std::filesystem::path resave(const nlohmann::json& j, const std::string& name) {
     const auto path = dir_ / name;

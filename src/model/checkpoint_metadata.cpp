@@ -1,0 +1,236 @@
+// SPDX-License-Identifier: MIT
+#include "checkpoint_metadata_impl.h"
+
+#include "csipos/core/error.h"
+#include "csipos/core/fields.h"
+
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+namespace csipos::model {
+
+using json = nlohmann::ordered_json;
+
+namespace {
+
+// Version 2: the whole model_spec through its field list (grid counts and margin, every
+// feature option) and the training room; version 1 files are read with the fields they lack at
+// their defaults. Version 3: the data section records its fingerprint's version
+// (io::dataset_fingerprint); older files have version 1 fingerprints.
+constexpr int metadata_version = 3;
+
+// The grid itself, saved beside its spec in the "grid" section: an irregular grid's points
+// cannot be rebuilt from the spec once the grid file is gone.
+template <typename Visitor, typename Grid>
+void visit_grid_fields(Visitor& v, Grid& g) {
+  v.field("num_dims", g.num_dims, {});
+  v.field("points", g.points, {});
+  v.field("shape", g.shape, {});
+  v.field("origin_m", g.origin_m, {});
+  v.field("spacing_m", g.spacing_m, {});
+}
+
+// How the training positions related to the grid, in the "targets" section.
+template <typename Visitor, typename Counts>
+void visit_target_count_fields(Visitor& v, Counts& c) {
+  v.field("inside", c.inside, {});
+  v.field("projected", c.projected, {});
+  v.field("rejected", c.rejected, {});
+}
+
+// The "data" section: the shape of the training data, which prediction checks.
+template <typename Visitor, typename Model>
+void visit_data_fields(Visitor& v, Model& m) {
+  v.field("num_subcarriers", m.num_subcarriers, {});
+  v.field("used_subcarriers", m.used_subcarriers, {});
+  v.field("num_rx", m.num_rx, {});
+  v.field("num_tx", m.num_tx, {});
+  v.field("num_aps", m.num_aps, {});
+  v.field("fingerprint", m.dataset_fingerprint, {});
+  v.field("fingerprint_version", m.fingerprint_version, {});
+  v.field("scenario", m.scenario, {});
+  v.field("area_min_m", m.area_min_m, {});
+  v.field("area_max_m", m.area_max_m, {});
+}
+
+// The "report" section as saved: the per-epoch curve as lists, no validation error as null.
+struct saved_report {
+  int best_epoch = 0;
+  std::optional<double> best_validation_mean_m;
+  double train_s = 0.0;
+  std::size_t num_train = 0, num_validation = 0;
+  /// The loss curve; null where an epoch's loss was not finite (JSON has no NaN).
+  std::vector<std::optional<double>> train_loss;
+  std::vector<double> learning_rate;
+};
+
+template <typename Visitor, typename Report>
+void visit_report_fields(Visitor& v, Report& r) {
+  v.field("best_epoch", r.best_epoch, {});
+  v.field("best_validation_mean_m", r.best_validation_mean_m, {});
+  v.field("train_s", r.train_s, {});
+  v.field("num_train", r.num_train, {});
+  v.field("num_validation", r.num_validation, {});
+  v.field("train_loss", r.train_loss, {});
+  v.field("learning_rate", r.learning_rate, {});
+}
+
+saved_report to_saved(const nn::training_report& r) {
+  saved_report s{.best_epoch = r.best_epoch,
+                 .best_validation_mean_m = std::nullopt,
+                 .train_s = r.elapsed_s,
+                 .num_train = r.num_train,
+                 .num_validation = r.num_validation,
+                 .train_loss = {},
+                 .learning_rate = {}};
+  if (std::isfinite(r.best_validation_mean_m)) s.best_validation_mean_m = r.best_validation_mean_m;
+  for (const auto& e : r.epochs) {
+    s.train_loss.push_back(std::isfinite(e.train_loss) ? std::optional<double>(e.train_loss) : std::nullopt);
+    s.learning_rate.push_back(std::isfinite(e.learning_rate) ? e.learning_rate : 0.0);
+  }
+  return s;
+}
+
+nn::training_report from_saved(const saved_report& s) {
+  nn::training_report r;
+  r.best_epoch = s.best_epoch;
+  r.best_validation_mean_m = s.best_validation_mean_m.value_or(std::nan(""));
+  r.elapsed_s = s.train_s;
+  r.num_train = s.num_train;
+  r.num_validation = s.num_validation;
+  for (std::size_t i = 0; i < s.train_loss.size(); ++i) {
+    r.epochs.push_back({.epoch = static_cast<int>(i) + 1,
+                        .train_loss = s.train_loss[i].value_or(std::nan("")),
+                        .validation_mean_m = std::nan(""),  // per-epoch validation is not saved
+                        .learning_rate = i < s.learning_rate.size() ? s.learning_rate[i] : std::nan(""),
+                        .samples_per_s = std::nan("")});
+  }
+  return r;
+}
+
+// Version 1 metadata brought to version 2: exactly the fields added since, at the values a
+// version-1 model had; every field version 1 wrote stays required.
+void upgrade_version_1(json& j) {
+  for (const char* key : {"ap", "tx"}) {  // -1 stood for "every AP / TX antenna"
+    if (j.contains(key) && j[key].is_number_integer() && j[key].get<int>() == -1) j[key] = nullptr;
+  }
+  auto& g = j["grid"];
+  if (!g.contains("counts")) {
+    const bool regular = g.contains("shape") && g["shape"].is_array() && !g["shape"].empty();
+    g["counts"] = regular ? g["shape"] : json(pipeline::grid_spec{}.counts);
+  }
+  if (!g.contains("margin_m")) g["margin_m"] = 0.0;  // not saved by version 1: unknown, and the grid itself is saved
+  if (!j.contains("augmentation")) {
+    const pipeline::augmentation_config off;
+    json_field_writer writer(j["augmentation"]);
+    visit_fields(writer, off);
+  }
+  auto& d = j["data"];
+  if (!d.contains("scenario")) d["scenario"] = "";
+  if (!d.contains("area_min_m")) d["area_min_m"] = json::array();
+  if (!d.contains("area_max_m")) d["area_max_m"] = json::array();
+  auto& r = j["report"];
+  if (!r.contains("train_loss")) r["train_loss"] = json::array();
+  if (!r.contains("learning_rate")) r["learning_rate"] = json::array();
+}
+
+// The saved grid is consistent: D in [1, 3], whole points, a regular grid's shape matching.
+void check_grid(const grid::grid& g, nn::output_kind output, const std::string& where) {
+  if (output != nn::output_kind::probmap && g.points.empty()) return;  // coordinate models have none
+  if (g.num_dims < 1 || g.num_dims > 3) raise("{}: grid num_dims = {}; must be in [1, 3]", where, g.num_dims);
+  const auto d = static_cast<std::size_t>(g.num_dims);
+  if (g.points.empty() || g.points.size() % d != 0) {
+    raise("{}: grid has {} coordinates, not a whole number of {}-D points", where, g.points.size(), d);
+  }
+  for (const double x : g.points) {
+    if (!std::isfinite(x)) raise("{}: grid has a non-finite coordinate", where);
+  }
+  if (!g.shape.empty()) {
+    std::size_t cells = 1;
+    for (const int n : g.shape) cells *= static_cast<std::size_t>(std::max(n, 0));
+    if (g.shape.size() != d || cells != g.points.size() / d || g.origin_m.size() != d || g.spacing_m.size() != d) {
+      raise("{}: grid shape [{}] does not match its {} points", where, fmt::join(g.shape, ", "), g.points.size() / d);
+    }
+    for (std::size_t a = 0; a < d; ++a) {
+      if (g.shape[a] < 2 || !(g.spacing_m[a] > 0) || !std::isfinite(g.spacing_m[a]) || !std::isfinite(g.origin_m[a])) {
+        raise("{}: grid axis {} has {} points spaced {} m; a regular grid needs >= 2 points and a finite spacing > 0", where,
+              a, g.shape[a], g.spacing_m[a]);
+      }
+    }
+  }
+}
+
+json metadata_json(const model_card& m) {
+  json j;
+  j["format"] = "csipos-model";
+  j["version"] = metadata_version;
+  json_field_writer writer(j);
+  visit_fields(writer, m.spec);
+  json_field_writer grid_writer(j["grid"]);
+  visit_grid_fields(grid_writer, m.grid);
+  json_field_writer count_writer(j["targets"]);
+  visit_target_count_fields(count_writer, m.target_counts);
+  json_field_writer data_writer(j["data"]);
+  visit_data_fields(data_writer, m);
+  json_field_writer report_writer(j["report"]);
+  const saved_report report = to_saved(m.report);
+  visit_report_fields(report_writer, report);
+  return j;
+}
+
+}  // namespace
+
+std::string metadata_text(const model_card& m) { return metadata_json(m).dump(); }
+
+model_card card_from_metadata(const std::string& text, const std::filesystem::path& path, std::size_t num_outputs) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::exception&) {
+    raise("cannot read '{}': checkpoint metadata is not valid JSON", path.string());
+  }
+  const auto where = fmt::format("cannot read '{}': checkpoint metadata", path.string());
+  if (!j.is_object() || !j.contains("format") || j["format"] != "csipos-model") {
+    raise("cannot read '{}': not a csipos model", path.string());
+  }
+  if (!j.contains("version") || !j["version"].is_number_integer()) raise("{}: 'version' is missing or not a number", where);
+  const auto version = j["version"].get<std::int64_t>();
+  if (version < 1 || version > metadata_version) {
+    raise("cannot read '{}': checkpoint metadata version {} (this csipos reads versions 1 to {})", path.string(), version,
+          metadata_version);
+  }
+  for (const char* key : {"grid", "targets", "data", "report"}) {
+    if (!j.contains(key) || !j[key].is_object()) raise("{}: section '{}' is missing", where, key);
+  }
+  if (version == 1) upgrade_version_1(j);
+  if (version < 3) j["data"]["fingerprint_version"] = 1;
+  model_card m;
+  json_field_reader reader(j, where);
+  visit_fields(reader, m.spec);
+  json_field_reader grid_reader(j["grid"], where + ", grid");
+  visit_grid_fields(grid_reader, m.grid);
+  check_grid(m.grid, m.spec.network.output, where);
+  json_field_reader count_reader(j["targets"], where + ", targets");
+  visit_target_count_fields(count_reader, m.target_counts);
+  json_field_reader data_reader(j["data"], where + ", data");
+  visit_data_fields(data_reader, m);
+  saved_report report;
+  json_field_reader report_reader(j["report"], where + ", report");
+  visit_report_fields(report_reader, report);
+  m.report = from_saved(report);
+  try {
+    validate(m.spec);
+  } catch (const error& e) {
+    raise("{}: {}", where, e.what());
+  }
+  if (m.spec.network.output == nn::output_kind::probmap && m.grid.size() != num_outputs) {
+    raise("cannot read '{}': grid has {} points but the network {} outputs", path.string(), m.grid.size(), num_outputs);
+  }
+  return m;
+}
+
+}  // namespace csipos::model

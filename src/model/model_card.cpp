@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: MIT
+// The Torch-free half of model.h: checking a model_spec, and whether a dataset fits a model.
+#include "csipos/model/model.h"
+
+#include "csipos/core/error.h"
+#include "csipos/core/fields.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+namespace csipos::model {
+
+void validate(const model_spec& spec) {
+  field_validator v("model_spec");
+  visit_fields(v, spec);
+}
+
+void check_compatible(const model_card& m, const io::dataset_reader& reader) {
+  const auto& h = reader.header();
+  const auto file = reader.path().string();
+  if (h.numerology.num_subcarriers != m.num_subcarriers || h.numerology.used_subcarriers != m.used_subcarriers) {
+    raise("model was trained on W = {} with {} trained tones; '{}' has W = {} with {}", m.num_subcarriers,
+          m.used_subcarriers.size(), file, h.numerology.num_subcarriers, h.numerology.used_subcarriers.size());
+  }
+  if (m.spec.input.stacked() && static_cast<int>(h.aps.size()) != m.num_aps) {
+    raise("model stacks {} APs; '{}' has {}", m.num_aps, file, h.aps.size());
+  }
+  const std::size_t b = m.spec.input.first_ap();
+  if (b >= h.aps.size()) raise("model reads AP {}; '{}' has APs 0..{}", b, file, h.aps.size() - 1);
+  if (h.aps[b].num_rx != m.num_rx || h.aps[b].num_tx != m.num_tx) {
+    raise("model expects {} RX x {} TX antennas at AP {}; '{}' has {} x {}", m.num_rx, m.num_tx, b, file,
+          h.aps[b].num_rx, h.aps[b].num_tx);
+  }
+  if (!m.grid.points.empty() && m.grid.num_dims != h.num_dims) {
+    raise("model grid is {}-D; '{}' has {}-D positions", m.grid.num_dims, file, h.num_dims);
+  }
+}
+
+void check_same_room(const model_card& m, const io::dataset_reader& reader) {
+  const auto& h = reader.header();
+  const auto file = reader.path().string();
+  if (!m.scenario.empty() && !h.scenario.empty() && m.scenario != h.scenario) {
+    raise("model was trained on scenario '{}', '{}' is scenario '{}': another room, whose positions are in another frame",
+          m.scenario, file, h.scenario);
+  }
+  if (!m.area_min_m.empty() && !h.area_min_m.empty() && (m.area_min_m != h.area_min_m || m.area_max_m != h.area_max_m)) {
+    raise("model was trained on the target area [{}] to [{}] m, '{}' has [{}] to [{}] m: another room or another frame",
+          fmt::join(m.area_min_m, ", "), fmt::join(m.area_max_m, ", "), file, fmt::join(h.area_min_m, ", "),
+          fmt::join(h.area_max_m, ", "));
+  }
+}
+
+}  // namespace csipos::model
