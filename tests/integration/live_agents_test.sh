@@ -4,7 +4,8 @@
 # Nexmon UDP frames its APs would send (`csipos export-nexmon`), sent over UDP to two `csipos
 # agent`s (one per AP, each running its AP's two per-TX networks), their reports through
 # mosquitto (users, ACLs, persistence) to `csipos fusion-service`:
-#   1. the positions equal `csipos predict` + `csipos fuse` offline on the rows the frames carry;
+#   1. the positions equal `csipos predict` + `csipos fuse` offline on the rows the frames carry,
+#      and the agents map no LibTorch;
 #   2. an agent killed and restarted: the service fuses the remaining AP meanwhile and says so;
 #   3. the broker restarted mid-run: no report lost or duplicated in the published positions;
 #   4. the broker frozen (SIGSTOP): an agent holds at most --max-queued unacknowledged reports,
@@ -90,6 +91,9 @@ agent 1 equal; a1=$agent_pid
 agent 2 equal; a2=$agent_pid
 wait_for "$work/agent1-equal.txt" "listening on UDP"
 wait_for "$work/agent2-equal.txt" "listening on UDP"
+# The agent runs its networks' inference form: no LibTorch in the process (csipos execs csipos-live).
+grep -q "csipos-live" "/proc/$a1/maps" || fail "agent 1 is not csipos-live: $(grep -m1 csipos "/proc/$a1/maps")"
+if grep -q "libtorch\|libc10" "/proc/$a1/maps"; then fail "agent 1 maps LibTorch: $(grep -m1 libtorch "/proc/$a1/maps")"; fi
 send 20 >/dev/null   # 300 rows over 54 s of capture: 2.7 s
 finish equal "$a1" "$a2"
 grep -q "0 rejected" "$work/service-equal.txt" || fail "service: $(cat "$work/service-equal.txt")"
