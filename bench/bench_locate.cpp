@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// End-to-end inference (issue 5): CSI of every AP for one sample -> features -> every network
+// End-to-end inference: CSI of every AP for one sample -> features -> every network
 // -> fusion -> position, through model::locator. Loads checkpoints and a test dataset, reports
 // batch-1 latency (median and 99th percentile over the test rows) and batched positions/s.
 //   bench_locate --data test.h5 --model a.ckpt --model b.ckpt ... [--method gauss]

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# One benchmark report: runs the capability benchmarks whose peers have been made fair (issue 14)
+# One benchmark report: runs the capability benchmarks whose peers have been made fair
 # and writes bench/results.md - per capability csipos, the fair peer, the ratio, the limit on this
 # machine and the share of it, medians of RUNS (default 5), with the CPU, the date and the commit.
 #   bash bench/run_all.sh [BUILD_DIR]

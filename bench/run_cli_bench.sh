@@ -74,5 +74,5 @@ print("\nThe best run on this machine: the start-up of `csipos --version`, 4,000
       "Each csipos run writes over the previous run's output, as a user's rerun does (csipos exchanges the names and "
       "unlinks the old file, docs/safety.md). The rest of a csipos run is the extractor's construction, the first read "
       "and the last write that nothing overlaps, and the caches and memory bus the kernel shares with the copies "
-      "(docs/features.md, issue 12).")
+      "(docs/features.md).")
 PY

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# The live central processor's throughput, all on one broker in one run (issue 15): N packets of
+# The live central processor's throughput, all on one broker in one run: N packets of
 # ten devices heard by 4 APs (4 N reports, 2 TX antennas each, QoS 1) published by
 # bench_live_publish (libmosquitto) as fast as the broker takes them, received by
 #   (a) mosquitto_sub, a do-nothing C subscriber: the broker's loopback limit;

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# The live system's latency, UDP frame to published position (issue 15 goal: p99 <= 5 ms at
+# The live system's latency, UDP frame to published position (goal: p99 <= 5 ms at
 # 1,000 packets/s per AP with four APs), everything on this machine's 2 cores at once: mosquitto,
 # the `csipos agent`s (each its AP's two per-TX networks at the default size), `csipos
 # fusion-service` (Gaussian conflation + tracking) and bench_live_latency, which sends every AP's
@@ -129,7 +129,7 @@ $py - "$work" "$floor_ms" "$seconds" "$runs" "${tags[@]}" <<'PY'
 import json, statistics, sys
 work, floor, seconds, runs = sys.argv[1:5]
 floor50, floor99 = map(float, floor.split())
-print("## Live latency: UDP frame to published position (issue 15)\n")
+print("## Live latency: UDP frame to published position\n")
 print(f"`csipos agent`s (two per-TX networks each, 1024 compact features, the hidden widths and weight precision of each row), "
       f"`csipos fusion-service` (Gaussian conflation + tracking), mosquitto and the sender, all on this machine's 2 cores; "
       f"{seconds} s per run, medians of {runs} runs. The sender sends every AP's frames of a packet in one burst (one "

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# csipos.features from Python (issue 16) beside, in the same run: the C++ kernel it wraps
+# csipos.features from Python beside, in the same run: the C++ kernel it wraps
 # (bench_features, Google Benchmark, the same 1,024-packet array shape) and the fair NumPy/SciPy
 # peer (bench/peers/features_peer.py, best of 1 and 2 threads). Goals: within 10 % of the kernel,
 # >= 5x the peer. Medians of RUNS (default 5). Prints a markdown section.
@@ -38,7 +38,7 @@ for t in ["autocorr_ls", "autocorr_ifft", "autocorr_freq", "beamspace_ls"]:
     p, fresh, k = statistics.median(py[(t, True)]), statistics.median(py[(t, False)]), statistics.median(kernel[t])
     q = max(statistics.median(peer[(t, th)]) for th in (1, 2))
     print(f"| {t} | {p:,.0f} | {fresh:,.0f} | {k:,.0f} | {100 * p / k:.0f} % | {q:,.0f} | {p / q:.1f}x |")
-print("\nGoals (issue 16): within 10 % of the C++ kernel, >= 5x the peer. The three run interleaved, on the same array shape; "
+print("\nGoals: within 10 % of the C++ kernel, >= 5x the peer. The three run interleaved, on the same array shape; "
       "the Python figures include the call and the argument checks; the extractor is built once (the module keeps the last 4). "
       "Python / kernel and the speed-up are for out= reused, as a loop over batches uses it; a fresh 16 MB array per call "
       "adds its page faults. The peer writes a fresh array per batch.")

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-# The Python package `csipos` (issue 16): the C++ kernels with NumPy arrays in and out, built with
+# The Python package `csipos`: the C++ kernels with NumPy arrays in and out, built with
 # pybind11 for Debian's /usr/bin/python3 into <build>/python/csipos (PYTHONPATH=<build>/python):
 #   csipos/__init__.py   brings _core's names into `csipos`, loads _model on first use
 #   csipos/_core...so    everything but trained networks; no LibTorch

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // csipos agent --site S --ap NAME --model tx0.ckpt [--model tx1.ckpt ...]
 //              [--listen 0.0.0.0:5500 | --replay ap.pcap [--rate 1.0]] [--maps] [MQTT options]
-// One AP of the live system (issue 15): its Nexmon CSI frames (UDP from nexmon_csi, or a
+// One AP of the live system: its Nexmon CSI frames (UDP from nexmon_csi, or a
 // capture replayed) grouped into packets (io/nexmon_grouper.h), each packet through the AP's
 // per-TX networks in their Torch-free form (model/locator.h), and one report per packet and
 // device published to csipos/v1/<site>/reports/<ap>/<device> (QoS 1, live/report_message.h):

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // csipos export-nexmon --in ds.h5 --out-dir DIR [--chip 4366c0] [--mac 02:00:00:00:00:01]
 //                      [--interval 0.01] [--channel N]
-// A dataset as the APs' Nexmon firmware would have sent it (issue 15): per AP b one capture
+// A dataset as the APs' Nexmon firmware would have sent it: per AP b one capture
 // DIR/<AP name>.pcap of the UDP frames (one per RX core and spatial stream of every row the AP
 // heard; sequence number = row mod 4096; the row's time, or row x --interval), and DIR/rows.h5,
 // the dataset as those frames carry it - the chip's number format applied, what an agent that

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // csipos fusion-service --site S [--method gauss|prob --grid-from TRAIN.h5|nn --nn-weights W.h5] [MQTT options] [--aps AP1 AP2 ...] [--align sequence|time]
 //                       [--no-track] [--positions-out F.jsonl] [--idle-exit S]
-// The paper's central processor, live (issue 15): subscribes to csipos/v1/<site>/reports/#,
+// The paper's central processor, live: subscribes to csipos/v1/<site>/reports/#,
 // aligns each device's reports across APs, fuses them, tracks the device and publishes
 // csipos/v1/<site>/positions/<device> (QoS 1). Bad messages are counted, never fatal; SIGTERM
 // or SIGINT flushes the packets in flight, waits for the broker's acknowledgements and exits 0.

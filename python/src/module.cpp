@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// csipos._core, the Torch-free part of the Python package `csipos` (issue 16, docs/python.md):
+// csipos._core, the Torch-free part of the Python package `csipos` (docs/python.md):
 // python/csipos/__init__.py brings its names into `csipos` and loads csipos._model (LibTorch)
 // only when Model or Locator is first used. Errors from the library reach Python as ValueError
 // with the library's one-line message.

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# A user's data is safe (issue 13's cases not covered by the other scripts): outputs never
+# A user's data is safe (the cases not covered by the other scripts): outputs never
 # replace inputs, data from different sources or rooms is not combined silently, an interrupted
 # experiment leaves its report directory as the last complete run left it, and every refusal is
 # one line naming the thing, with exit 2 for usage errors and 1 for the rest. After each refusal

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# The live system end to end on loopback (issue 15): a simulated two-AP campaign written as the
+# The live system end to end on loopback: a simulated two-AP campaign written as the
 # Nexmon UDP frames its APs would send (`csipos export-nexmon`), sent over UDP to two `csipos
 # agent`s (one per AP, each running its AP's two per-TX networks), their reports through
 # mosquitto (users, ACLs, persistence) to `csipos fusion-service`:

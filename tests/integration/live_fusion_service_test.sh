@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# The live central processor end to end on loopback (issue 15): mosquitto with users and ACLs on
+# The live central processor end to end on loopback: mosquitto with users and ACLs on
 # a free port; two APs' reports (from real `csipos predict` maps) published over MQTT; `csipos
 # fusion-service` fuses them into the positions `csipos fuse` computes offline from the same
 # maps. Also: an unauthenticated client and an AP writing another AP's topic are refused, and 20

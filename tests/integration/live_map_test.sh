@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# The live map page (issue 15): `csipos fusion-service --http` on a free loopback port, two
+# The live map page: `csipos fusion-service --http` on a free loopback port, two
 # devices' reports published over MQTT while headless Chromium opens the page. Checks: the page
 # and /site serve what they should, /events streams the published positions, the rendered page
 # counts both devices, and its screenshot shows both devices' colours, the APs and the floor.

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Nexmon frames into rows as they arrive (the live agent's input, issue 15): one row per packet
+// Nexmon frames into rows as they arrive (the live agent's input): one row per packet
 // of a transmitter, holding every (RX core, spatial stream) pair, grouped as `import_nexmon`
 // groups a capture - a new sequence number, or a pair the open packet already has, starts a
 // new one - but handed on as soon as it is complete instead of at the end of a file.

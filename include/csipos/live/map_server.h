@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The live map page (issue 15): an HTTP server (cpp-httplib, linked privately) that shows the
+// The live map page: an HTTP server (cpp-httplib, linked privately) that shows the
 // site's floor - its target area with a 0.5 m grid and the APs - and every device's position,
 // 95 % ellipse and trail, updated as the fusion service publishes them (server-sent events, no
 // polling). Routes:

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// From one packet's reports to one position (issue 15): the fusion service's step between the
+// From one packet's reports to one position: the fusion service's step between the
 // aligner and the tracker, and the message it publishes on csipos/v1/<site>/positions/<device>.
 //
 // The rules that need only each map's moments run here - averaging, Gaussian conflation

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Which reports belong together (issue 15): the fusion service hears each AP's report of a
+// Which reports belong together: the fusion service hears each AP's report of a
 // device's packet separately, in any order, some late, some twice (QoS 1 redelivers), some never.
 // The aligner groups them per device into one set per packet - by the packet's 802.11 sequence
 // number, or by capture time within a window for devices whose APs' clocks agree - and hands a
