@@ -2,7 +2,7 @@
 # The live system's pieces that are plain data and arithmetic: the report wire format, the
 # aligner, the fusion of a packet's reports (fusion::fuse). Torch-free; MQTT and HTTP apart.
 csipos_add_module(live
-  SOURCES report_message.cpp report_aligner.cpp position_fix.cpp
+  SOURCES report_message.cpp report_aligner.cpp position_fix.cpp fusion_service.cpp
   DEPS csipos::core csipos::fusion
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 

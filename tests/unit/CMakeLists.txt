@@ -50,5 +50,5 @@ csipos_add_test(test_fusion
   SOURCES fusion/fusion_test.cpp fusion/position_tracker_test.cpp
   DEPS csipos::fusion LABELS fusion)
 csipos_add_test(test_live
-  SOURCES live/report_message_test.cpp live/report_aligner_test.cpp live/position_fix_test.cpp
+  SOURCES live/report_message_test.cpp live/report_aligner_test.cpp live/position_fix_test.cpp live/fusion_service_test.cpp
   DEPS csipos::live nlohmann_json::nlohmann_json LABELS live)

@@ -26,6 +26,7 @@ inline constexpr std::array<method, 4> paper_methods = {method::averaging, metho
 std::string to_string(method m);
 /// The inverse of to_string; throws csipos::error naming the names there are.
 method method_from_string(const std::string& name);
+inline void parse(const std::string& name, method& out) { out = method_from_string(name); }
 /// The paper's label: "averaging", "prob. conflation", "Gaussian conflation", "NN fusion"; and
 /// "Gaussian conflation (full cov.)" for the one beyond it.
 std::string paper_label(method m);

@@ -58,7 +58,12 @@ struct nn_layer {
   std::vector<nn_slot> slots;
   std::vector<double> residual_covariance;
   /// The fusion context that runs this layer (it points into *this).
-  fusion::fuse_context context() const { return {.nn = &layer, .nn_covariance = residual_covariance}; }
+  fusion::fuse_context context() const {
+    fusion::fuse_context c;
+    c.nn = &layer;
+    c.nn_covariance = residual_covariance;
+    return c;
+  }
 };
 
 /// Fuses every (AP, TX) estimate of `set` with `m` (fusion::fuse): from the moments the

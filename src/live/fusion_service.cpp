@@ -1,0 +1,208 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/live/fusion_service.h"
+
+#include "csipos/core/error.h"
+#include "csipos/core/fields.h"
+#include "csipos/live/report_message.h"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <chrono>
+
+namespace csipos::live {
+namespace {
+
+// How often the trackers of silent devices are pruned [s].
+constexpr double prune_every_s = 1.0;
+
+}  // namespace
+
+partition partition_from_string(std::string_view text) {
+  const auto slash = text.find('/');
+  partition p;
+  const auto number = [](std::string_view s, std::uint32_t& out) {
+    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
+    return ec == std::errc() && end == s.data() + s.size() && !s.empty();
+  };
+  if (slash == std::string_view::npos || !number(text.substr(0, slash), p.index) || !number(text.substr(slash + 1), p.count) ||
+      p.count < 1 || p.count > 1024 || p.index >= p.count) {
+    raise("partition '{}': must be K/N with 0 <= K < N <= 1024, e.g. 0/2", text);
+  }
+  return p;
+}
+
+std::string to_string(const partition& p) { return fmt::format("{}/{}", p.index, p.count); }
+
+void validate(const fusion_service_config& c) {
+  if (!valid_name(c.site)) raise("fusion_service_config::site = '{}'; must be 1..64 printable characters without '/', '+', '#' or spaces", c.site);
+  field_validator v("fusion_service_config");
+  visit_fields(v, c);
+  validate(c.align);
+  fusion::validate(c.track);
+  if (c.part.count < 1 || c.part.index >= c.part.count) raise("fusion_service_config::part = {}; must be K/N with K < N", to_string(c.part));
+}
+
+std::string summary(const fusion_service_counters& c) {
+  std::uint64_t rejected = 0;
+  std::string reasons;
+  for (const auto& [why, n] : c.rejected) {
+    rejected += n;
+    reasons += fmt::format("{}{}: {}", reasons.empty() ? "" : ", ", why, n);
+  }
+  const auto& a = c.aligner;
+  return fmt::format("{} reports decoded, {} rejected{}; {} packets ({} with every AP, {} missing some), {} late, {} duplicates, "
+                     "{} dropped (queue full), {} of devices beyond --max-devices, {} packets handed on early (--max-open); "
+                     "{} positions published",
+                     c.decoded, rejected, reasons.empty() ? "" : " (" + reasons + ")", a.complete_sets + a.partial_sets,
+                     a.complete_sets, a.partial_sets, a.late, a.duplicates, c.queue_full, a.dropped_devices, a.evicted_sets,
+                     c.published);
+}
+
+fusion_service::fusion_service(fusion_service_config config, fusion::fuse_context context, std::vector<nn_slot> nn_slots,
+                               position_publisher& out)
+    : config_(std::move(config)),
+      context_(context),
+      nn_slots_(std::move(nn_slots)),
+      out_(out),
+      with_maps_(fusion::reads(config_.method).maps),
+      aligner_(config_.align) {
+  validate(config_);
+}
+
+void fusion_service::receive(std::string_view topic, std::span<const std::uint8_t> payload, double arrived_s) {
+  auto got = decode_report_on_topic(topic, payload);
+  const std::lock_guard lock(mutex_);
+  if (!got.report) {
+    ++received_.rejected[std::string(got.reject_reason)];
+    return;
+  }
+  auto& r = *got.report;
+  if (r.site != config_.site) {
+    ++received_.rejected["site differs from the service's"];
+    return;
+  }
+  if (config_.part.count > 1 && device_partition(r.device, config_.part.count) != config_.part.index) {
+    ++received_.other_partition;
+    return;
+  }
+  ++received_.decoded;
+  if (queue_.size() >= static_cast<std::size_t>(config_.queue)) {  // dropped rather than grow without bound
+    ++received_.queue_full;
+    return;
+  }
+  // Without a rule on maps the fusion uses the moments only: maps (up to 2 MB a report) would
+  // only fill the queue.
+  if (!with_maps_) {
+    for (auto& t : r.tx) std::vector<float>().swap(t.map);
+  }
+  queue_.push_back({std::move(r), arrived_s});
+  last_activity_s_ = arrived_s;  // a report to fuse: what --idle-exit waits for
+  ready_.notify_one();
+}
+
+void fusion_service::set_connected(bool connected) {
+  const std::lock_guard lock(mutex_);
+  connected_ = connected;
+}
+
+void fusion_service::advance_clock(double now_s) {
+  bool connected = true;
+  {
+    const std::lock_guard lock(mutex_);
+    connected = connected_;
+    if (!connected) last_activity_s_ = now_s;  // an outage is not idleness
+  }
+  if (last_step_s_ && !connected) paused_s_ += now_s - *last_step_s_;
+  last_step_s_ = now_s;
+}
+
+std::size_t fusion_service::step(double now_s, double wait_s) {
+  std::deque<queued> batch;
+  {
+    std::unique_lock lock(mutex_);
+    if (wait_s > 0) ready_.wait_for(lock, std::chrono::duration<double>(wait_s), [&] { return !queue_.empty(); });
+    batch.swap(queue_);
+  }
+  advance_clock(now_s);
+  const double clock = now_s - paused_s_;
+  std::vector<aligned_set> sets;
+  for (auto& q : batch) aligner_.add(std::move(q.report), q.arrived_s - paused_s_, sets);
+  aligner_.expire(clock, sets);
+  const auto before = fused_.published;
+  publish_sets(sets, clock);
+  if (now_s - last_prune_s_ >= prune_every_s) {  // the trackers of devices silent as long as the aligner forgets them
+    std::erase_if(trackers_, [&](const auto& t) { return clock - t.second.last_update_s > config_.align.device_timeout_s; });
+    last_prune_s_ = now_s;
+  }
+  return fused_.published - before;
+}
+
+std::size_t fusion_service::finish(double now_s) {
+  std::deque<queued> batch;
+  {
+    const std::lock_guard lock(mutex_);
+    batch.swap(queue_);
+  }
+  advance_clock(now_s);
+  const double clock = now_s - paused_s_;
+  std::vector<aligned_set> sets;
+  for (auto& q : batch) aligner_.add(std::move(q.report), q.arrived_s - paused_s_, sets);
+  aligner_.flush(clock, sets);
+  const auto before = fused_.published;
+  publish_sets(sets, clock);
+  return fused_.published - before;
+}
+
+void fusion_service::publish_sets(std::vector<aligned_set>& sets, double clock_s) {
+  for (const auto& set : sets) {
+    try {  // a packet that cannot be fused (its APs disagree on the dimensions) is counted, not fatal
+      auto fix = fuse_set(set, config_.method, context_, nn_slots_);
+      fused_.averaged += fix.rule != config_.method;
+      fused_.unused_maps += static_cast<std::uint64_t>(fix.num_unused_maps);
+      if (!config_.no_track) {
+        // One clock per device: capture times with --align time (the APs' clocks agree), else
+        // when the packet's first report arrived here (the APs' clocks may not).
+        const double t = config_.align.key == align_key::time ? fix.time_s : set.first_arrival_s;
+        auto it = trackers_.find(set.device);
+        if (it == trackers_.end() || it->second.tracker.num_dims() != fix.dims) {
+          it = trackers_.insert_or_assign(set.device, track{fusion::position_tracker(config_.track, fix.dims), 0.0}).first;
+        }
+        it->second.last_update_s = clock_s;
+        const auto d = static_cast<std::size_t>(fix.dims);
+        const auto step = it->second.tracker.update(t, std::span<const double>(fix.fused.data(), d),
+                                                    std::span<const double>(fix.covariance.data(), d * d),
+                                                    std::span<double>(fix.position.data(), d), std::span<double>(fix.covariance.data(), d * d));
+        fix.tracked = step == fusion::track_step::continued;
+        fused_.out_of_order += step == fusion::track_step::out_of_order;
+      }
+      out_.publish(fix, encode_position(fix));
+      ++fused_.published;
+    } catch (const error& e) {
+      ++fused_.not_fused[e.what()];
+    }
+  }
+  sets.clear();
+}
+
+std::vector<std::string> fusion_service::expected_aps(double now_s) const { return aligner_.expected_aps(now_s - paused_s_); }
+
+std::optional<double> fusion_service::last_activity_s() const {
+  const std::lock_guard lock(mutex_);
+  return last_activity_s_;
+}
+
+fusion_service_counters fusion_service::counters() const {
+  fusion_service_counters c = fused_;
+  {
+    const std::lock_guard lock(mutex_);
+    c.decoded = received_.decoded;
+    c.queue_full = received_.queue_full;
+    c.other_partition = received_.other_partition;
+    c.rejected = received_.rejected;
+  }
+  c.aligner = aligner_.counters();
+  return c;
+}
+
+}  // namespace csipos::live

@@ -1,0 +1,224 @@
+// SPDX-License-Identifier: MIT
+// The fusion service as a class, on its own clock and with a fake publisher: alignment across
+// APs, the wait for missing APs, late and duplicate reports, a full queue, partitions, rejects by
+// reason, an outage that stops the aligner's clock, the tracker and the flush at shutdown. Each
+// case runs in well under a millisecond of its own time: the times are the test's.
+#include "csipos/core/error.h"
+#include "csipos/live/fusion_service.h"
+#include "csipos/live/report_message.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace csipos::live {
+namespace {
+
+using testing::ElementsAre;
+using testing::HasSubstr;
+
+struct recorded : position_publisher {
+  std::vector<position_fix> fixes;
+  std::vector<std::string> messages;
+  void publish(const position_fix& fix, const std::string& message) override {
+    fixes.push_back(fix);
+    messages.push_back(message);
+  }
+};
+
+device_report report(const std::string& ap, const std::string& device, std::uint32_t sequence, double x, double y,
+                     double time_s = 100.0) {
+  device_report r;
+  r.site = "lab";
+  r.ap = ap;
+  r.device = device;
+  r.sequence = sequence;
+  r.time_s = time_s;
+  r.tx = {tx_estimate{.tx = 0, .mean = {x, y}, .covariance = {0.01, 0.0, 0.0, 0.04}, .map = {}}};
+  return r;
+}
+
+// Delivers `r` as the broker would: its topic and its wire bytes.
+void deliver(fusion_service& s, const device_report& r, double at_s) {
+  const auto bytes = encode_report(r);
+  s.receive(report_topic(r.site, r.ap, r.device), bytes, at_s);
+}
+
+fusion_service_config two_aps(double wait_s = 0.05) {
+  fusion_service_config c;
+  c.site = "lab";
+  c.align.aps = {"AP1", "AP2"};
+  c.align.wait_s = wait_s;
+  c.no_track = true;
+  return c;
+}
+
+TEST(fusion_service, fuses_a_packet_once_every_ap_reported_as_fuse_set_does) {
+  recorded out;
+  fusion_service s(two_aps(), {}, {}, out);
+  const auto a = report("AP1", "dev", 7, 1.0, 2.0), b = report("AP2", "dev", 7, 1.2, 2.4);
+  deliver(s, a, 10.0);
+  EXPECT_EQ(s.step(10.001), 0u);  // AP2 still to come, within the wait
+  deliver(s, b, 10.002);
+  EXPECT_EQ(s.step(10.003), 1u);
+  ASSERT_EQ(out.fixes.size(), 1u);
+  aligned_set set{.device = "dev", .sequence = 7, .time_s = 100.0, .first_arrival_s = 10.0, .reports = {a, b}, .missing_aps = {}};
+  const auto direct = fuse_set(set, fusion::method::gaussian_conflation);
+  EXPECT_EQ(out.fixes[0].position, direct.position);
+  EXPECT_THAT(out.fixes[0].aps, ElementsAre("AP1", "AP2"));
+  EXPECT_EQ(nlohmann::json::parse(out.messages[0])["sequence"], 7);
+  const auto c = s.counters();
+  EXPECT_EQ(c.aligner.complete_sets, 1u);
+  EXPECT_EQ(c.published, 1u);
+  EXPECT_EQ(c.decoded, 2u);
+}
+
+TEST(fusion_service, a_packet_missing_an_ap_waits_wait_s_then_goes_on_without_it) {
+  recorded out;
+  fusion_service s(two_aps(0.05), {}, {}, out);
+  deliver(s, report("AP1", "dev", 1, 1.0, 2.0), 10.0);
+  EXPECT_EQ(s.step(10.049), 0u);
+  EXPECT_EQ(s.step(10.051), 1u);
+  ASSERT_EQ(out.fixes.size(), 1u);
+  EXPECT_THAT(out.fixes[0].missing_aps, ElementsAre("AP2"));
+  EXPECT_EQ(out.fixes[0].position[0], 1.0);
+  // AP2's report of that packet, after it went on: late, not fused again.
+  deliver(s, report("AP2", "dev", 1, 1.2, 2.4), 10.06);
+  EXPECT_EQ(s.step(10.2), 0u);
+  EXPECT_EQ(s.counters().aligner.late, 1u);
+  EXPECT_EQ(s.counters().aligner.partial_sets, 1u);
+}
+
+TEST(fusion_service, a_second_report_of_one_ap_is_a_duplicate) {
+  recorded out;
+  fusion_service s(two_aps(), {}, {}, out);
+  deliver(s, report("AP1", "dev", 3, 1.0, 2.0), 10.0);
+  deliver(s, report("AP1", "dev", 3, 1.0, 2.0), 10.001);  // QoS 1 redelivers
+  deliver(s, report("AP2", "dev", 3, 1.2, 2.4), 10.002);
+  EXPECT_EQ(s.step(10.003), 1u);
+  EXPECT_EQ(s.counters().aligner.duplicates, 1u);
+}
+
+TEST(fusion_service, a_full_queue_drops_and_counts_rather_than_grows) {
+  recorded out;
+  auto c = two_aps();
+  c.queue = 2;
+  fusion_service s(c, {}, {}, out);
+  for (std::uint32_t q = 0; q < 3; ++q) deliver(s, report("AP1", "dev", q, 1.0, 2.0), 10.0);
+  EXPECT_EQ(s.counters().queue_full, 1u);
+  s.finish(10.01);
+  EXPECT_EQ(out.fixes.size(), 2u);
+}
+
+TEST(fusion_service, rejects_by_reason_and_fuses_only_its_partitions_devices) {
+  recorded out;
+  auto c = two_aps();
+  c.part = partition_from_string("0/2");
+  fusion_service s(c, {}, {}, out);
+  std::string mine, theirs;
+  for (int i = 0; mine.empty() || theirs.empty(); ++i) {
+    const auto name = "dev" + std::to_string(i);
+    (device_partition(name, 2) == 0 ? mine : theirs) = name;
+  }
+  deliver(s, report("AP1", theirs, 1, 1.0, 2.0), 10.0);
+  auto other_site = report("AP1", mine, 1, 1.0, 2.0);
+  other_site.site = "home";
+  deliver(s, other_site, 10.0);
+  const std::vector<std::uint8_t> junk{1, 2, 3};
+  s.receive(report_topic("lab", "AP1", mine), junk, 10.0);
+  deliver(s, report("AP1", mine, 1, 1.0, 2.0), 10.0);
+  s.finish(10.1);
+  const auto k = s.counters();
+  EXPECT_EQ(k.other_partition, 1u);
+  EXPECT_EQ(k.decoded, 1u);
+  std::uint64_t rejected = 0;
+  for (const auto& [why, n] : k.rejected) rejected += n;
+  EXPECT_EQ(rejected, 2u);  // another site (its topic too), and three bytes that are no report
+  ASSERT_EQ(out.fixes.size(), 1u);
+  EXPECT_EQ(out.fixes[0].device, mine);
+  EXPECT_THAT([] { partition_from_string("2/2"); }, testing::ThrowsMessage<error>(HasSubstr("must be K/N")));
+  EXPECT_THAT([] { partition_from_string("1/x"); }, testing::ThrowsMessage<error>(HasSubstr("'1/x'")));
+}
+
+// While the broker is away, the reports queued at the agents cannot arrive: a packet must not
+// give up on its APs meanwhile. The aligner's clock stands still until the connection is back.
+TEST(fusion_service, an_outage_stops_the_aligners_clock) {
+  recorded out;
+  fusion_service s(two_aps(0.05), {}, {}, out);
+  deliver(s, report("AP1", "dev", 5, 1.0, 2.0), 10.0);
+  EXPECT_EQ(s.step(10.01), 0u);
+  s.set_connected(false);
+  EXPECT_EQ(s.step(10.5), 0u);   // 0.49 s of outage: not counted as waiting
+  EXPECT_EQ(s.step(12.0), 0u);
+  s.set_connected(true);
+  EXPECT_EQ(s.step(12.02), 0u);  // 0.01 + 0.02 s waited in all: still within wait_s
+  deliver(s, report("AP2", "dev", 5, 1.2, 2.4), 12.03);
+  EXPECT_EQ(s.step(12.031), 1u);
+  EXPECT_EQ(s.counters().aligner.complete_sets, 1u);
+  EXPECT_EQ(*s.last_activity_s(), 12.03);
+}
+
+TEST(fusion_service, the_tracker_continues_a_device_and_passes_stale_fixes_through) {
+  recorded out;
+  auto c = two_aps();
+  c.no_track = false;
+  c.align.key = align_key::time;
+  fusion_service s(c, {}, {}, out);
+  for (int k = 0; k < 3; ++k) {
+    const double t = 100.0 + 0.1 * k;
+    deliver(s, report("AP1", "dev", static_cast<std::uint32_t>(k), 1.0 + 0.01 * k, 2.0, t), 10.0 + 0.1 * k);
+    deliver(s, report("AP2", "dev", static_cast<std::uint32_t>(k), 1.0 + 0.01 * k, 2.0, t), 10.0 + 0.1 * k);
+    s.step(10.0 + 0.1 * k + 0.001);
+  }
+  // A packet captured before the last one: passed through untracked, counted.
+  deliver(s, report("AP1", "dev", 9, 1.0, 2.0, 100.05), 10.4);
+  deliver(s, report("AP2", "dev", 9, 1.0, 2.0, 100.05), 10.4);
+  s.step(10.401);
+  ASSERT_EQ(out.fixes.size(), 4u);
+  EXPECT_FALSE(out.fixes[0].tracked);  // a track starts
+  EXPECT_TRUE(out.fixes[1].tracked);
+  EXPECT_TRUE(out.fixes[2].tracked);
+  EXPECT_FALSE(out.fixes[3].tracked);
+  EXPECT_EQ(s.counters().out_of_order, 1u);
+  EXPECT_NE(out.fixes[2].position, out.fixes[2].fused);  // the track smooths
+}
+
+TEST(fusion_service, finish_publishes_every_packet_still_waiting) {
+  recorded out;
+  fusion_service s(two_aps(10.0), {}, {}, out);
+  deliver(s, report("AP1", "a", 1, 1.0, 2.0), 10.0);
+  deliver(s, report("AP2", "b", 1, 1.0, 2.0), 10.0);
+  EXPECT_EQ(s.step(10.1), 0u);
+  deliver(s, report("AP1", "c", 1, 1.0, 2.0), 10.2);  // still queued at shutdown
+  EXPECT_EQ(s.finish(10.3), 3u);
+  EXPECT_EQ(s.counters().aligner.partial_sets, 3u);
+}
+
+TEST(fusion_service, a_packet_that_cannot_be_fused_is_counted_not_fatal) {
+  recorded out;
+  fusion_service s(two_aps(), {}, {}, out);
+  auto three_d = report("AP2", "dev", 1, 1.0, 2.0);
+  three_d.dims = 3;
+  three_d.tx[0].mean = {1.0, 2.0, 0.5};
+  three_d.tx[0].covariance = {0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.01};
+  deliver(s, report("AP1", "dev", 1, 1.0, 2.0), 10.0);
+  deliver(s, three_d, 10.0);
+  EXPECT_EQ(s.step(10.01), 0u);
+  const auto c = s.counters();
+  ASSERT_EQ(c.not_fused.size(), 1u);
+  EXPECT_THAT(c.not_fused.begin()->first, HasSubstr("reports 3-D"));
+  EXPECT_THAT(summary(c), HasSubstr("2 reports decoded, 0 rejected; 1 packets (1 with every AP"));
+}
+
+TEST(fusion_service, its_config_is_checked) {
+  recorded out;
+  auto c = two_aps();
+  c.site = "a/b";
+  EXPECT_THAT([&] { fusion_service(c, {}, {}, out); }, testing::ThrowsMessage<error>(HasSubstr("site = 'a/b'")));
+  c = two_aps();
+  c.queue = 0;
+  EXPECT_THAT([&] { fusion_service(c, {}, {}, out); }, testing::ThrowsMessage<error>(HasSubstr("queue = 0")));
+}
+
+}  // namespace
+}  // namespace csipos::live
