@@ -17,7 +17,7 @@ target_link_libraries(csipos-capture PRIVATE csipos_cli csipos::capture csipos::
 csipos_target_defaults(csipos-capture)
 
 add_executable(csipos-live live_main.cpp agent.cpp fusion_service.cpp)
-target_link_libraries(csipos-live PRIVATE csipos_cli csipos::model csipos::capture csipos::pipeline csipos::io csipos::live
+target_link_libraries(csipos-live PRIVATE csipos_cli csipos::live_agent csipos::model csipos::capture csipos::pipeline csipos::io csipos::live
                                           csipos::live_mqtt csipos::live_http nlohmann_json::nlohmann_json)
 csipos_target_defaults(csipos-live)
 add_dependencies(csipos csipos-capture csipos-live)  # `csipos import` needs them beside csipos

@@ -211,7 +211,8 @@ void run(const service_options& o) {
   double last_stats = start;
   const double tick = std::min(0.05, std::max(0.001, sc.align.wait_s / 4));
   while (!stop_requested()) {
-    service->step(now_s(), tick);
+    service->wait_for_reports(tick);
+    service->step(now_s());
     const double now = now_s();
     if (const auto e = service->expected_aps(now); e != expected) {
       if (!expected.empty()) {

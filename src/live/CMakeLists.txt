@@ -19,3 +19,9 @@ csipos_add_module(live_http
   SOURCES map_server.cpp map_page.cpp
   DEPS csipos::core
   PRIVATE_DEPS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+
+# The AP agent apart: it runs the AP's networks (model, Torch-free) on its frames (capture).
+csipos_add_module(live_agent
+  SOURCES agent.cpp
+  DEPS csipos::live csipos::model csipos::capture
+  PRIVATE_DEPS csipos::eval csipos::io)

@@ -117,11 +117,15 @@ void fusion_service::advance_clock(double now_s) {
   last_step_s_ = now_s;
 }
 
-std::size_t fusion_service::step(double now_s, double wait_s) {
+void fusion_service::wait_for_reports(double timeout_s) {
+  std::unique_lock lock(mutex_);
+  ready_.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return !queue_.empty(); });
+}
+
+std::size_t fusion_service::step(double now_s) {
   std::deque<queued> batch;
   {
-    std::unique_lock lock(mutex_);
-    if (wait_s > 0) ready_.wait_for(lock, std::chrono::duration<double>(wait_s), [&] { return !queue_.empty(); });
+    const std::lock_guard lock(mutex_);
     batch.swap(queue_);
   }
   advance_clock(now_s);

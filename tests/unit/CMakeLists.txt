@@ -35,6 +35,9 @@ if(CSIPOS_WITH_TORCH)
     SOURCES nn/model_test.cpp
     DEPS csipos::nn_torch ${TORCH_LIBRARIES} LABELS "nn;torch")
   target_include_directories(test_nn PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  # The agent class with trained (tiny) networks: the training needs LibTorch, the agent does not.
+  csipos_add_test(test_live_agent SOURCES live/agent_test.cpp
+    DEPS csipos::live_agent csipos::model_torch csipos::sim LABELS "live;torch")
   csipos_add_test(test_model SOURCES model/locator_test.cpp model/checkpoint_test.cpp
     DEPS csipos::model_torch csipos::sim csipos::io csipos::hdf5 LABELS "model;torch")
   target_include_directories(test_model PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -35,6 +35,7 @@ enum class nexmon_chip { bcm4339, bcm43455c0, bcm4358, bcm4366c0 };
 /// "4339", "43455c0", "4358", "4366c0".
 std::string to_string(nexmon_chip chip);
 nexmon_chip nexmon_chip_from_string(const std::string& name);
+inline void parse(const std::string& name, nexmon_chip& out) { out = nexmon_chip_from_string(name); }
 
 struct nexmon_header {
   /// 1: old firmware (4-byte magic, no RSSI), 2: new firmware (2-byte magic, RSSI, frame control).

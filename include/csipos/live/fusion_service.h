@@ -111,10 +111,12 @@ class fusion_service {
   /// its APs meanwhile.
   void set_connected(bool connected);
 
-  /// One turn of the service at now_s: every queued report (waiting up to wait_s for the first)
-  /// into the aligner, the sets that are complete or have waited long enough fused, tracked and
-  /// published. Returns the number published.
-  std::size_t step(double now_s, double wait_s = 0.0);
+  /// Waits until a report is queued, at most timeout_s [s of real time].
+  void wait_for_reports(double timeout_s);
+  /// One turn of the service at now_s: every queued report into the aligner, the sets that are
+  /// complete or have waited long enough fused, tracked and published. Returns the number
+  /// published.
+  std::size_t step(double now_s);
   /// Shutdown: what is queued and every packet still waiting, published.
   std::size_t finish(double now_s);
 

@@ -29,6 +29,7 @@ enum class weight_precision {
 
 std::string to_string(weight_precision precision);
 weight_precision weight_precision_from_string(const std::string& name);
+inline void parse(const std::string& name, weight_precision& out) { out = weight_precision_from_string(name); }
 
 /// One affine layer y = W x + b, W row-major [out, in].
 struct dense_layer {

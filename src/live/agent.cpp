@@ -1,0 +1,205 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/live/agent.h"
+
+#include "csipos/core/error.h"
+#include "csipos/core/fnv1a.h"
+#include "csipos/eval/metrics.h"
+#include "csipos/io/text_file.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+namespace csipos::live {
+namespace {
+
+// The rows the agent's networks read: one AP - this one - on the models' OFDM grid and antennas.
+// The networks were trained on one AP of a several-AP dataset; they are pointed at AP 0 of
+// these rows (networks_for_one_ap), so no other AP's CSI is kept or copied.
+io::dataset_header one_ap_header(const std::vector<model::inference_model>& models, const std::vector<std::string>& files) {
+  if (models.empty()) raise("agent: no networks");
+  const auto& m0 = models.front();
+  for (std::size_t k = 0; k < models.size(); ++k) {
+    const auto& m = models[k];
+    if (!m.spec.input.ap) raise("agent: '{}' stacks every AP's features; an agent runs one AP's networks", files[k]);
+    if (*m.spec.input.ap != *m0.spec.input.ap || m.num_subcarriers != m0.num_subcarriers ||
+        m.used_subcarriers != m0.used_subcarriers || m.num_rx != m0.num_rx || m.num_tx != m0.num_tx ||
+        m.grid.num_dims != m0.grid.num_dims) {
+      raise("agent: '{}' (AP {}, W = {}, {} x {} antennas) and '{}' (AP {}, W = {}, {} x {}) are not networks of one AP", files[0],
+            *m0.spec.input.ap + 1, m0.num_subcarriers, m0.num_rx, m0.num_tx, files[k], *m.spec.input.ap + 1, m.num_subcarriers,
+            m.num_rx, m.num_tx);
+    }
+  }
+  io::dataset_header h;
+  h.numerology = vht_numerology(m0.num_subcarriers * 312.5e3);
+  h.numerology.used_subcarriers = m0.used_subcarriers;
+  h.num_dims = m0.grid.num_dims;
+  h.aps = {io::ap_info{.name = "this", .num_rx = m0.num_rx, .num_tx = m0.num_tx, .position_m = {}}};
+  return h;
+}
+
+std::vector<int> tx_of(const std::vector<model::inference_model>& models) {
+  std::vector<int> tx;  // each network's TX antenna in the report (all-TX networks: 0)
+  for (const auto& m : models) tx.push_back(m.spec.input.tx.value_or(0));
+  if (std::set<int>(tx.begin(), tx.end()).size() != tx.size()) {
+    raise("agent: two networks of one TX antenna (each report carries one estimate per TX antenna)");
+  }
+  return tx;
+}
+
+std::vector<model::inference_model> networks_for_one_ap(std::vector<model::inference_model> models, bool maps,
+                                                        const std::vector<std::string>& files) {
+  if (maps) {
+    for (std::size_t b = 0; b < models.size(); ++b) {
+      if (models[b].spec.network.output != nn::output_kind::probmap || models[b].grid.points != models[0].grid.points) {
+        raise("agent: --maps: '{}' is not a probability-map network on the first one's grid", files[b]);
+      }
+    }
+  }
+  for (auto& m : models) m.spec.input.ap = 0;  // the agent's rows hold this AP only
+  return models;
+}
+
+model::locator_config locator_config_of(const agent_config& c) {
+  model::locator_config lc;
+  lc.method = fusion::method::averaging;  // the agent never fuses (estimate() only): no fusion precondition
+  lc.precision = c.precision;
+  lc.threads = c.threads;
+  return lc;
+}
+
+std::string device_name(const std::array<std::uint8_t, 6>& mac) {
+  return fmt::format("{:02x}{:02x}{:02x}{:02x}{:02x}{:02x}", mac[0], mac[1], mac[2], mac[3], mac[4], mac[5]);
+}
+
+std::set<std::array<std::uint8_t, 6>> macs_of(const std::vector<std::string>& devices) {
+  std::set<std::array<std::uint8_t, 6>> out;
+  for (const auto& d : devices) out.insert(capture::mac_from_string(d));
+  return out;
+}
+
+}  // namespace
+
+void validate(const agent_config& c) {
+  if (!valid_name(c.site)) raise("agent_config::site = '{}'; must be 1..64 printable characters without '/', '+', '#' or spaces", c.site);
+  if (!valid_name(c.ap)) raise("agent_config::ap = '{}'; must be 1..64 printable characters without '/', '+', '#' or spaces", c.ap);
+  for (const auto& d : c.devices) {
+    try {
+      capture::mac_from_string(d);
+    } catch (const error& e) {
+      raise("agent_config::devices: '{}': {}", d, e.what());
+    }
+  }
+  field_validator v("agent_config");
+  visit_fields(v, c);
+}
+
+agent::agent(agent_config config, std::vector<model::inference_model> models, const std::vector<std::string>& files,
+             std::uint64_t model_id, report_publisher& out)
+    : config_((validate(config), std::move(config))),
+      header_(one_ap_header(models, files)),
+      training_ap_(static_cast<std::size_t>(*models.front().spec.input.ap)),
+      tx_(tx_of(models)),
+      devices_(macs_of(config_.devices)),
+      model_id_(model_id),
+      out_(out),
+      locator_(networks_for_one_ap(std::move(models), config_.maps, files), header_, locator_config_of(config_)),
+      grouper_(header_.numerology, header_.aps[0].num_rx, header_.aps[0].num_tx,
+               capture::nexmon_options{.chip = config_.chip, .q_before_i = config_.q_before_i}) {}
+
+void agent::take(std::span<const std::uint8_t> payload, double capture_time_s, double now_s) {
+  auto row = grouper_.add(payload, capture_time_s);
+  if (!row) return;
+  if (!devices_.empty() && !devices_.contains(row->source_mac)) {
+    ++counters_.other_devices;
+    return;
+  }
+  ready_.push_back(std::move(*row));
+  completed_at_.push_back(now_s);
+}
+
+void agent::expire(double capture_time_s) { grouper_.expire(capture_time_s, config_.max_frame_age_s); }
+
+// The packets in ready_ as one batch through the networks: when packets come faster than one at
+// a time can be computed, the ones waiting share a pass (the weights are read once per batch, the
+// cost of a batch-1 pass), so the agent keeps up instead of falling behind; at low rates every
+// batch is one packet.
+void agent::report_ready(double now_s) {
+  const std::size_t n = ready_.size();
+  if (n == 0) return;
+  const auto d = static_cast<std::size_t>(header_.num_dims), b_count = tx_.size();
+  const std::size_t row_size = static_cast<std::size_t>(header_.numerology.num_subcarriers * header_.aps[0].num_rx * header_.aps[0].num_tx);
+  // Made once for a full batch; a smaller one only shrinks the vectors (no allocation).
+  if (chunk_.csi.empty()) chunk_ = io::make_chunk(header_, static_cast<std::size_t>(std::max<std::size_t>(n, static_cast<std::size_t>(config_.max_batch))));
+  chunk_.num_samples = n;
+  chunk_.positions.resize(n * d);
+  chunk_.csi[0].resize(n * row_size);
+  for (std::size_t i = 0; i < n; ++i) std::copy(ready_[i].csi.begin(), ready_[i].csi.end(), chunk_.csi[0].begin() + static_cast<std::ptrdiff_t>(i * row_size));
+  const auto done = [&] {
+    ready_.clear();
+    completed_at_.clear();
+  };
+  try {
+    locator_.estimate(chunk_, estimates_, config_.maps);
+  } catch (const error& e) {  // e.g. maps asked of networks without one grid: every packet fails alike
+    counters_.failures[e.what()] += n;
+    return done();
+  }
+  ++counters_.batches;
+  const auto& est = estimates_;
+  const std::size_t k = config_.maps ? est.maps.size() / (n * b_count) : 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!est.usable[i]) {
+      ++counters_.unusable;
+      continue;
+    }
+    if (out_.in_flight() >= static_cast<std::size_t>(config_.max_queued)) {  // the broker is away (or slow): bounded
+      ++counters_.queue_full;
+      continue;
+    }
+    device_report r{.site = config_.site, .ap = config_.ap, .device = device_name(ready_[i].source_mac), .time_s = ready_[i].time_s,
+                    .sequence = ready_[i].sequence, .model_id = model_id_, .dims = static_cast<int>(d), .tx = {}};
+    for (std::size_t b = 0; b < b_count; ++b) {
+      const auto m = est.means.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * d);
+      const auto v = est.covariances.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * d * d);
+      tx_estimate t{.tx = tx_[b], .mean = {m, m + static_cast<std::ptrdiff_t>(d)}, .covariance = {v, v + static_cast<std::ptrdiff_t>(d * d)}, .map = {}};
+      if (k > 0) {
+        const auto p = est.maps.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * k);
+        t.map.assign(p, p + static_cast<std::ptrdiff_t>(k));
+      }
+      r.tx.push_back(std::move(t));
+    }
+    try {  // a report that cannot be sent (a non-finite moment) is counted, not fatal
+      out_.publish(report_topic(config_.site, config_.ap, r.device), encode_report(r));
+      ++counters_.published;
+      if (counters_.latency_s.size() < (1u << 22)) counters_.latency_s.push_back(now_s - completed_at_[i]);
+    } catch (const error& e) {
+      // By reason (the message names the device: without a cap, every failing device a key).
+      auto& f = counters_.failures;
+      ++f[f.size() < 16 || f.contains(e.what()) ? std::string(e.what()) : std::string("other reasons")];
+    }
+  }
+  done();
+}
+
+std::uint64_t models_id(const std::vector<std::string>& files) {
+  std::uint64_t h = fnv1a_offset;
+  for (const auto& f : files) h = fnv1a(io::read_file_bytes(f), h);
+  return h;
+}
+
+std::string summary(const agent& a) {
+  const auto& g = a.frames();
+  const auto& c = a.counters();
+  std::string dropped, notes;
+  for (const auto& [why, n] : g.dropped) dropped += fmt::format("{}{} {}", dropped.empty() ? " (dropped: " : ", ", n, why);
+  if (!dropped.empty()) dropped += ")";
+  for (const auto& [why, n] : c.failures) notes += fmt::format("; {} packets not reported: {}", n, why);
+  const auto q = [&](double p) { return c.latency_s.empty() ? 0.0 : eval::quantile(c.latency_s, p); };
+  return fmt::format("{} frames, {} packets{}; {} reports published, {} packets unusable (zero CSI), {} of other devices; "
+                     "{} batches; packet to report p50 {:.0f} us, p99 {:.0f} us{}",
+                     g.packets_read, g.rows_kept, dropped, c.published, c.unusable, c.other_devices, c.batches, 1e6 * q(0.5),
+                     1e6 * q(0.99), notes);
+}
+
+}  // namespace csipos::live
