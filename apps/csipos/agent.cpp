@@ -195,7 +195,8 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
     if (what == live::mqtt_client::event::lost) fmt::print(stderr, "agent {}: broker: {}; reconnecting\n", c.ap, reason);
   });
   mqtt_reports reports(client);
-  live::agent agent(c, std::move(models), model_files, live::models_id(model_files), reports);
+  const auto model_id = live::models_id(models);
+  live::agent agent(c, std::move(models), model_files, model_id, reports);
   frame_source source(in);
   client.connect();
   install_stop_request_handlers();

@@ -2,8 +2,9 @@
 #include "csipos/io/checkpoint_file.h"
 
 #include "csipos/core/error.h"
-#include "csipos/core/fnv1a.h"
 #include "hdf5_support_impl.h"
+
+#include <xxhash.h>
 
 #include <array>
 #include <cmath>
@@ -21,15 +22,23 @@ std::span<const std::uint8_t> bytes_of(const std::vector<T>& v) {
   return {reinterpret_cast<const std::uint8_t*>(v.data()), v.size() * sizeof(T)};
 }
 
-// FNV-1a over the metadata and every layer, the part the deployed path trusts.
+// XXH3-64 over the metadata and every layer, the part the deployed path trusts: at ~10 GB/s
+// it checks a paper-sized network's 8 MB in about a millisecond, where FNV-1a byte by byte took
+// 15 ms of the agent's start-up.
 std::uint64_t checksum(const checkpoint_file& c) {
-  std::uint64_t h = fnv1a(std::string_view(c.metadata));
+  XXH3_state_t* state = XXH3_createState();
+  if (state == nullptr) throw std::bad_alloc();
+  XXH3_64bits_reset(state);
+  const auto add = [state](std::span<const std::uint8_t> bytes) { XXH3_64bits_update(state, bytes.data(), bytes.size()); };
+  add({reinterpret_cast<const std::uint8_t*>(c.metadata.data()), c.metadata.size()});
   for (const auto& l : c.layers) {
-    h = fnv1a(bytes_of(l.weight), h);
-    h = fnv1a(bytes_of(l.bias), h);
+    add(bytes_of(l.weight));
+    add(bytes_of(l.bias));
     const std::uint8_t relu = l.relu ? 1 : 0;
-    h = fnv1a(std::span<const std::uint8_t>(&relu, 1), h);
+    add({&relu, 1});
   }
+  const std::uint64_t h = XXH3_64bits_digest(state);
+  XXH3_freeState(state);
   return h;
 }
 
@@ -89,7 +98,7 @@ void write_checkpoint_file(const std::filesystem::path& path, const checkpoint_f
     hdf5::write_attribute(f, "format", std::string(format_name));
     hdf5::write_attribute(f, "version", container_version);
     hdf5::write_attribute(f, "num_layers", static_cast<std::int64_t>(c.layers.size()));
-    hdf5::write_attribute(f, "fnv1a", fmt::format("{:016x}", checksum(c)));
+    hdf5::write_attribute(f, "xxh3_64", fmt::format("{:016x}", checksum(c)));
     hdf5::write_2d(f, "metadata", H5::PredType::STD_U8LE, H5::PredType::NATIVE_UINT8, c.metadata.data(), c.metadata.size(), 0);
     H5::Group inference = hdf5::create_untimed_group(f, "inference");
     for (std::size_t i = 0; i < c.layers.size(); ++i) {
@@ -144,8 +153,9 @@ checkpoint_file read_checkpoint_file(const std::filesystem::path& path, bool wit
       l.relu = hdf5::read_integer_attribute(g, "relu", at) != 0;
       c.layers.push_back(std::move(l));
     }
-    const auto recorded = hdf5::read_string_attribute(f, "fnv1a", where);
-    if (recorded != fmt::format("{:016x}", checksum(c))) {
+    const auto recorded = hdf5::read_string_attribute(f, "xxh3_64", where);
+    c.checksum = checksum(c);
+    if (recorded != fmt::format("{:016x}", c.checksum)) {
       raise("{}: its metadata or inference layers do not match their checksum; the checkpoint is damaged", where);
     }
     if (with_torch_archive) c.torch_archive = read_bytes(f, "torch_archive", where);

@@ -4,7 +4,6 @@
 #include "csipos/core/error.h"
 #include "csipos/core/fnv1a.h"
 #include "csipos/eval/metrics.h"
-#include "csipos/io/text_file.h"
 
 #include <fmt/format.h>
 
@@ -182,9 +181,11 @@ void agent::report_ready(double now_s) {
   done();
 }
 
-std::uint64_t models_id(const std::vector<std::string>& files) {
+std::uint64_t models_id(const std::vector<model::inference_model>& models) {
   std::uint64_t h = fnv1a_offset;
-  for (const auto& f : files) h = fnv1a(io::read_file_bytes(f), h);
+  for (const auto& m : models) {
+    h = fnv1a(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(&m.content_checksum), sizeof m.content_checksum), h);
+  }
   return h;
 }
 

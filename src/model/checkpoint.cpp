@@ -57,7 +57,7 @@ trained_model load_model(const std::filesystem::path& path) {
 }
 
 inference_model to_inference(const trained_model& m) {
-  return inference_model{static_cast<const model_card&>(m), m.model.folded_layers()};
+  return inference_model{static_cast<const model_card&>(m), m.model.folded_layers(), 0};
 }
 
 }  // namespace csipos::model

@@ -14,7 +14,7 @@ nn::dense_network inference_model::network(nn::weight_precision precision) const
 inference_model load_inference_model(const std::filesystem::path& path) {
   auto c = io::read_checkpoint_file(path, false);
   const std::size_t outputs = c.layers.back().out;
-  inference_model m{card_from_metadata(c.metadata, path, outputs), {}};
+  inference_model m{card_from_metadata(c.metadata, path, outputs), {}, c.checksum};
   for (auto& l : c.layers) {
     m.layers.push_back({.in = l.in, .out = l.out, .weight = std::move(l.weight), .bias = std::move(l.bias), .relu = l.relu});
   }

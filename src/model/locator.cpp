@@ -36,27 +36,44 @@ struct locator::network_slot {
 
 namespace {
 
-std::vector<std::shared_ptr<const inference_model>> shared(std::vector<inference_model> models) {
-  std::vector<std::shared_ptr<const inference_model>> out;
-  for (auto& m : models) out.push_back(std::make_shared<const inference_model>(std::move(m)));
-  return out;
-}
-
 }  // namespace
 
 locator::locator(std::vector<inference_model> models, const io::dataset_header& header, const locator_config& config,
                  std::optional<fusion::linear_fusion> nn)
-    : locator(shared(std::move(models)), header, config, std::move(nn)) {}
+    : config_(config), nn_(std::move(nn)), num_dims_(header.num_dims) {
+  // Owned: each network's layers move into its inference form instead of being copied (a
+  // paper-sized network is 8 MB of weights, a tenth of the agent's start-up to copy).
+  std::vector<std::shared_ptr<const inference_model>> cards;
+  std::vector<nn::dense_network> dense;
+  for (auto& m : models) {
+    if (!m.layers.empty()) dense.push_back(nn::dense_network(std::move(m.layers), m.spec.network.output, config.precision));
+    m.layers.clear();
+    cards.push_back(std::make_shared<const inference_model>(std::move(m)));
+  }
+  if (dense.size() != cards.size()) raise("locator: a network has no layers");
+  init(std::move(cards), std::move(dense), header);
+}
 
 locator::locator(std::vector<std::shared_ptr<const inference_model>> models, const io::dataset_header& header,
                  const locator_config& config, std::optional<fusion::linear_fusion> nn)
     : config_(config), nn_(std::move(nn)), num_dims_(header.num_dims) {
+  std::vector<nn::dense_network> dense;
+  for (const auto& m : models) {
+    if (!m) raise("locator: a network is missing (null)");
+    dense.push_back(m->network(config.precision));
+  }
+  init(std::move(models), std::move(dense), header);
+}
+
+void locator::init(std::vector<std::shared_ptr<const inference_model>> models, std::vector<nn::dense_network> dense,
+                   const io::dataset_header& header) {
+  const auto& config = config_;
   if (models.empty()) raise("locator: no networks");
   if (config.threads < 1) raise("locator_config::threads = {}; must be >= 1", config.threads);
   fusion::validate(config.conflation);
-  for (auto& m : models) {
-    if (!m) raise("locator: a network is missing (null)");
-    auto n = std::make_unique<network_slot>(std::move(m));
+  for (std::size_t b = 0; b < models.size(); ++b) {
+    auto n = std::make_unique<network_slot>(std::move(models[b]));
+    n->dense = std::move(dense[b]);
     const auto& spec = n->model->spec;
     // One thread per extractor: locate() runs extractors and networks in parallel instead.
     std::size_t features = 0;
@@ -81,15 +98,14 @@ locator::locator(std::vector<std::shared_ptr<const inference_model>> models, con
       n->extractor = std::make_unique<pipeline::chunk_feature_extractor>(header, "the locator's input", in, 1);
       features = n->extractor->num_features();
     }
-    if (features != n->model->num_features()) {
-      raise("locator: a network expects {} features, the data gives {}", n->model->num_features(), features);
+    if (features != n->dense.num_features()) {
+      raise("locator: a network expects {} features, the data gives {}", n->dense.num_features(), features);
     }
     const bool probmap = spec.network.output == nn::output_kind::probmap;
-    const auto dims = probmap ? static_cast<std::size_t>(n->model->grid.num_dims) : n->model->num_outputs();
+    const auto dims = probmap ? static_cast<std::size_t>(n->model->grid.num_dims) : n->dense.num_outputs();
     if (dims != static_cast<std::size_t>(header.num_dims)) {
       raise("locator: a network's positions are {}-D, the data's {}-D", dims, header.num_dims);
     }
-    n->dense = n->model->network(config.precision);
     nets_.push_back(std::move(n));
   }
   const bool fusing = nets_.size() > 1;

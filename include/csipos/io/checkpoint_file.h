@@ -5,9 +5,9 @@
 //   /inference/<i>   group, i = 0..L-1  layer i of the folded inference form: weight float32
 //                                       [out, in], bias float32 [out], attribute relu (0/1)
 //   /torch_archive   uint8 [m]          the network as LibTorch saved it, for training on
-// Root attributes: format = "csipos-model", version = 2, num_layers, and fnv1a (FNV-1a over
-// the metadata's bytes, then every layer's weight and bias bytes in order: a damaged header or
-// layer is caught on read). Everything but the LibTorch archive is read without LibTorch: that
+// Root attributes: format = "csipos-model", version = 2, num_layers, and xxh3_64 (XXH3-64 over
+// the metadata's bytes, then every layer's weight and bias bytes and ReLU flag in order, as 16
+// hex digits: a damaged header or layer is caught on read). Everything but the LibTorch archive is read without LibTorch: that
 // is the deployed path (the agent, the locator). Version 1 checkpoints are a bare LibTorch
 // archive (a zip file); is_torch_archive tells them apart.
 #pragma once
@@ -33,6 +33,9 @@ struct checkpoint_file {
   std::vector<checkpoint_layer> layers;
   /// Empty when read without it.
   std::vector<std::uint8_t> torch_archive;
+  /// The content checksum (XXH3-64 of the metadata and the layers), set by the reader: what
+  /// identifies the model as deployed (a live report's model id).
+  std::uint64_t checksum = 0;
 };
 
 /// Writes atomically (temporary file, flushed, then renamed); throws csipos::error when the

@@ -135,9 +135,10 @@ class agent {
   agent_counters counters_;
 };
 
-/// FNV-1a over the checkpoints' bytes, in order: the reports' model id, so the service (and a
-/// log) can tell which models produced them.
-std::uint64_t models_id(const std::vector<std::string>& files);
+/// FNV-1a over the networks' content checksums (their checkpoints' metadata and inference form),
+/// in order: the reports' model id, so the service (and a log) can tell which models produced
+/// them.
+std::uint64_t models_id(const std::vector<model::inference_model>& models);
 
 /// The agent's exit line: frames, packets, reports, drops by reason, latency quantiles.
 std::string summary(const agent& a);

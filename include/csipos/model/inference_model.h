@@ -16,6 +16,8 @@ namespace csipos::model {
 struct inference_model : model_card {
   /// The folded layers in float: y = W x + b, ReLU after all but the last.
   std::vector<nn::dense_layer> layers;
+  /// The checkpoint's content checksum (io/checkpoint_file.h; 0 when not read from a file).
+  std::uint64_t content_checksum = 0;
 
   std::size_t num_features() const { return layers.empty() ? 0 : layers.front().in; }
   std::size_t num_outputs() const { return layers.empty() ? 0 : layers.back().out; }

@@ -62,6 +62,9 @@ class locator {
  private:
   /// Features and every network's forward pass on `chunk` (into each slot's out and keep).
   void run_networks(const io::dataset_chunk& chunk);
+  /// The constructors' common part: network b runs dense[b], made from models[b].
+  void init(std::vector<std::shared_ptr<const inference_model>> models, std::vector<nn::dense_network> dense,
+            const io::dataset_header& header);
 
   struct network_slot;
   struct shared_features;

@@ -146,13 +146,13 @@ TEST_F(locator_test, damaged_and_earlier_checkpoints) {
     io::write_checkpoint_file(dir_ / "bad.ckpt", c);
     // Restore the recorded checksum of the undamaged file, so only the data differs.
     H5::H5File f((dir_ / "bad.ckpt").string(), H5F_ACC_RDWR);
-    f.removeAttr("fnv1a");
+    f.removeAttr("xxh3_64");
     H5::H5File g((dir_ / "ok.ckpt").string(), H5F_ACC_RDONLY);
     std::string recorded;
-    const auto a = g.openAttribute("fnv1a");
+    const auto a = g.openAttribute("xxh3_64");
     a.read(a.getStrType(), recorded);
     const auto t = H5::StrType(H5::PredType::C_S1, recorded.size());
-    f.createAttribute("fnv1a", t, H5::DataSpace(H5S_SCALAR)).write(t, recorded);
+    f.createAttribute("xxh3_64", t, H5::DataSpace(H5S_SCALAR)).write(t, recorded);
   }
   EXPECT_THAT([&] { load_inference_model(dir_ / "bad.ckpt"); },
               testing::ThrowsMessage<error>(testing::HasSubstr("do not match their checksum")));
