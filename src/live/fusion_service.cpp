@@ -122,16 +122,20 @@ void fusion_service::wait_for_reports(double timeout_s) {
   ready_.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return !queue_.empty(); });
 }
 
-std::size_t fusion_service::step(double now_s) {
+double fusion_service::align_queued(double now_s, std::vector<aligned_set>& sets) {
   std::deque<queued> batch;
   {
     const std::lock_guard lock(mutex_);
     batch.swap(queue_);
   }
   advance_clock(now_s);
-  const double clock = now_s - paused_s_;
-  std::vector<aligned_set> sets;
   for (auto& q : batch) aligner_.add(std::move(q.report), q.arrived_s - paused_s_, sets);
+  return now_s - paused_s_;
+}
+
+std::size_t fusion_service::step(double now_s) {
+  std::vector<aligned_set> sets;
+  const double clock = align_queued(now_s, sets);
   aligner_.expire(clock, sets);
   const auto before = fused_.published;
   publish_sets(sets, clock);
@@ -143,15 +147,8 @@ std::size_t fusion_service::step(double now_s) {
 }
 
 std::size_t fusion_service::finish(double now_s) {
-  std::deque<queued> batch;
-  {
-    const std::lock_guard lock(mutex_);
-    batch.swap(queue_);
-  }
-  advance_clock(now_s);
-  const double clock = now_s - paused_s_;
   std::vector<aligned_set> sets;
-  for (auto& q : batch) aligner_.add(std::move(q.report), q.arrived_s - paused_s_, sets);
+  const double clock = align_queued(now_s, sets);
   aligner_.flush(clock, sets);
   const auto before = fused_.published;
   publish_sets(sets, clock);

@@ -138,6 +138,9 @@ class fusion_service {
     double last_update_s = 0.0;  // service clock (outages excluded)
   };
   void publish_sets(std::vector<aligned_set>& sets, double clock_s);
+  // Everything queued into the aligner at now_s (sets it completes into `sets`); returns the
+  // aligner's clock, outages left out.
+  double align_queued(double now_s, std::vector<aligned_set>& sets);
   void advance_clock(double now_s);
 
   fusion_service_config config_;

@@ -334,12 +334,18 @@ TEST(transfer, reals_per_method) {
 // Two maps on a 3 x 3 grid, as estimates: every rule fuses them the same whether or not it is
 // given the inputs it does not read (maps left out, variances zeroed, no grid, no layer), and
 // differently when one it reads is changed. So reads() is what fuse() really reads.
-TEST(fuse, reads_only_what_reads_says) {
+// A 3 x 3 grid over 2 m and two maps on it, one central, one in a corner: [2, 9].
+grid::grid three_by_three() {
   const double lo[2] = {0.0, 0.0}, hi[2] = {2.0, 2.0};
   const int counts[2] = {3, 3};
-  const auto g = grid::make_regular_grid(lo, hi, counts);
-  const std::vector<float> maps = {0.05f, 0.1f, 0.05f, 0.1f, 0.4f, 0.1f, 0.05f, 0.1f, 0.05f,
-                                   0.0f,  0.0f, 0.1f,  0.0f, 0.2f, 0.3f, 0.0f,  0.1f, 0.3f};
+  return grid::make_regular_grid(lo, hi, counts);
+}
+const std::vector<float> two_maps = {0.05f, 0.1f, 0.05f, 0.1f, 0.4f, 0.1f, 0.05f, 0.1f, 0.05f,
+                                     0.0f,  0.0f, 0.1f,  0.0f, 0.2f, 0.3f, 0.0f,  0.1f, 0.3f};
+
+TEST(fuse, reads_only_what_reads_says) {
+  const auto g = three_by_three();
+  const auto& maps = two_maps;
   const std::vector<float> other_maps = {0.1f, 0.1f, 0.1f, 0.1f, 0.2f, 0.1f, 0.1f, 0.1f, 0.1f,
                                          0.3f, 0.0f, 0.1f, 0.0f, 0.2f, 0.1f, 0.0f, 0.1f, 0.2f};
   const auto nn = linear_fusion::averaging(g.points, 2, 2);
@@ -386,11 +392,8 @@ TEST(fuse, reads_only_what_reads_says) {
 // covariance given equals one whose covariance gauss-full computes from its map; maps that are
 // not adjacent in memory fuse as the same maps stacked.
 TEST(fuse, full_covariances_given_or_computed_and_maps_in_place_or_gathered_agree) {
-  const double lo[2] = {0.0, 0.0}, hi[2] = {2.0, 2.0};
-  const int counts[2] = {3, 3};
-  const auto g = grid::make_regular_grid(lo, hi, counts);
-  const std::vector<float> stacked = {0.05f, 0.1f, 0.05f, 0.1f, 0.4f, 0.1f, 0.05f, 0.1f, 0.05f,
-                                      0.0f,  0.0f, 0.1f,  0.0f, 0.2f, 0.3f, 0.0f,  0.1f, 0.3f};
+  const auto g = three_by_three();
+  const auto& stacked = two_maps;
   const std::vector<float> first(stacked.begin(), stacked.begin() + 9), second(stacked.begin() + 9, stacked.end());
   std::vector<estimate> from_maps(2), given(2), apart(2);
   for (std::size_t b = 0; b < 2; ++b) {
