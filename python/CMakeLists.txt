@@ -3,7 +3,7 @@
 # pybind11 for Debian's /usr/bin/python3 into <build>/python/csipos (PYTHONPATH=<build>/python):
 #   csipos/__init__.py   brings _core's names into `csipos`, loads _model on first use
 #   csipos/_core...so    everything but trained networks; no LibTorch
-#   csipos/_model...so   Model and Locator (LibTorch reads the checkpoints), when built with Torch
+#   csipos/_model...so   Model and Locator: the checkpoints' inference form, no LibTorch either
 # `cmake --install <build> --component python` puts the package where /usr/bin/python3 finds it
 # (CSIPOS_PYTHON_INSTALL_DIR under the install prefix; /usr/local by default).
 set(package_dir ${CMAKE_BINARY_DIR}/python/csipos)
@@ -37,10 +37,8 @@ endfunction()
 csipos_python_module(csipos_python _core src/module.cpp src/rows.cpp src/dataset.cpp src/features.cpp src/fusion.cpp src/grid.cpp
                      src/metrics.cpp src/simulate.cpp src/capture.cpp)
 target_link_libraries(csipos_python PRIVATE csipos::features csipos::fusion csipos::grid csipos::eval csipos::pipeline csipos::capture csipos::io)
-if(CSIPOS_WITH_TORCH)
-  csipos_python_module(csipos_python_model _model src/model.cpp src/rows.cpp)
-  target_link_libraries(csipos_python_model PRIVATE csipos::model_torch csipos::fusion csipos::io nlohmann_json::nlohmann_json)
-endif()
+csipos_python_module(csipos_python_model _model src/model.cpp src/rows.cpp)
+target_link_libraries(csipos_python_model PRIVATE csipos::model csipos::fusion csipos::io nlohmann_json::nlohmann_json)
 
 # The package's Python files are copied beside the extension modules, so that <build>/python is
 # an importable package: __init__.py, the type stubs (__init__.pyi, from which editors and

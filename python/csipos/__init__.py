@@ -4,8 +4,9 @@
 Datasets (Dataset, write_dataset), the simulator (simulate), the capture decoders (import_nexmon,
 import_intel5300, import_esp32), the features (features), grids and targets (Grid, targets), the
 fusion rules (fuse) and the metrics (errors, summary) come from csipos._core. Trained networks
-(Model, Locator) come from csipos._model, which links LibTorch to read checkpoints: it is loaded
-the first time either name is used (about half a second), so the rest imports without it.
+(Model, Locator) come from csipos._model, which reads the checkpoints' Torch-free inference form:
+it is loaded the first time either name is used, so the rest imports without it. Neither loads
+LibTorch.
 See docs/python.md.
 """
 from ._core import *  # noqa: F401,F403
@@ -19,8 +20,8 @@ def __getattr__(name):
         try:
             from . import _model
         except ImportError as e:
-            raise ImportError(f"csipos.{name} needs csipos._model, the LibTorch part of the module, which this build "
-                              f"does not have (built with -DCSIPOS_WITH_TORCH=OFF?): {e}") from e
+            raise ImportError(f"csipos.{name} needs csipos._model, the trained networks' part of the module, which this "
+                              f"build does not have: {e}") from e
         return getattr(_model, name)
     raise AttributeError(f"module 'csipos' has no attribute '{name}'")
 

@@ -1,15 +1,14 @@
 // SPDX-License-Identifier: MIT
-// csipos._model: csipos.Model and csipos.Locator, the trained networks (model/). LibTorch reads
-// the checkpoint; from there on everything runs the Torch-free inference form
-// (nn/dense_network.h: BatchNorm folded, f32 or f16 weights), as the deployed locator and the
-// live agent do. A separate extension module so that `import csipos` does not load LibTorch
-// (python/csipos/__init__.py loads this one on first use).
+// csipos._model: csipos.Model and csipos.Locator, the trained networks (model/), read from the
+// checkpoint's Torch-free inference form (model/inference_model.h: BatchNorm folded, f32 or f16
+// weights) and run as the deployed locator and the live agent run them: no LibTorch. A
+// separate extension module, loaded on first use (python/csipos/__init__.py).
 #include "bindings.h"
 #include "csipos/core/error.h"
 #include "csipos/core/fields.h"
 #include "csipos/fusion/fuse.h"
 #include "csipos/io/fusion_weights_file.h"
-#include "csipos/model/checkpoint.h"
+#include "csipos/model/inference_model.h"
 #include "csipos/model/locator.h"
 
 #include <nlohmann/json.hpp>
@@ -26,8 +25,8 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-using model_ptr = std::shared_ptr<const model::trained_model>;
-// The deployed form the locators run (model/inference_model.h), made once per Model.
+// A checkpoint's deployed form (model/inference_model.h), read without LibTorch, shared
+// (read-only) by a Model and the Locators made from it.
 using inference_ptr = std::shared_ptr<const model::inference_model>;
 
 // A model::locator run on rows given as a dict. It owns the header its feature extractors point
@@ -90,8 +89,7 @@ struct predict_locator {
 
 // csipos.Model: one checkpoint, shared (read-only) with the Locators made from it.
 struct model_handle {
-  model_ptr m;
-  inference_ptr inference;
+  inference_ptr m;
   std::string path;
   // The inference form per weight precision, made on first use.
   mutable std::map<nn::weight_precision, std::shared_ptr<const nn::dense_network>> dense;
@@ -100,7 +98,7 @@ struct model_handle {
 
   const nn::dense_network& dense_for(nn::weight_precision p) const {
     auto& d = dense[p];
-    if (!d) d = std::make_shared<const nn::dense_network>(m->model.to_dense(p));
+    if (!d) d = std::make_shared<const nn::dense_network>(m->network(p));
     return *d;
   }
   bool probmap() const { return m->spec.network.output == nn::output_kind::probmap; }
@@ -123,7 +121,7 @@ py::object spec_dict(const model::model_spec& spec) {
   return py::module_::import("json").attr("loads")(j.dump());
 }
 
-py::dict report_dict(const model::trained_model& m) {
+py::dict report_dict(const model::model_card& m) {
   py::dict r;
   r["best_epoch"] = m.report.best_epoch;
   r["epochs"] = m.report.epochs.size();
@@ -137,7 +135,7 @@ py::dict report_dict(const model::trained_model& m) {
 // coordinates with zero variance; NaN in rows that are not usable.
 py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::vector<std::uint8_t>&& usable, std::size_t n) {
   const auto& g = h.m->grid;
-  const std::size_t d = static_cast<std::size_t>(h.probmap() ? g.num_dims : static_cast<int>(h.m->model.num_outputs()));
+  const std::size_t d = static_cast<std::size_t>(h.probmap() ? g.num_dims : static_cast<int>(h.m->num_outputs()));
   const std::size_t k = h.probmap() ? g.size() : 0;
   std::vector<double> positions(n * d, std::nan("")), variance(n * d, std::nan(""));
   for (std::size_t i = 0; i < n; ++i) {
@@ -183,7 +181,7 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
   auto one = h.last_predict;
   if (!one || one->precision != precision || one->threads != threads || !one->header_dict.equal(*header_dict)) {
     // A one-network locator: the features and the inference form the deployed locator runs.
-    one = std::make_shared<predict_locator>(h.inference, *header_dict, precision, threads);
+    one = std::make_shared<predict_locator>(h.m, *header_dict, precision, threads);
     h.last_predict = one;
   }
   model::locator::estimates e;
@@ -234,7 +232,7 @@ class locator_handle {
                                             std::optional<std::string> nn_weights) {
     const auto config = locator_config_of(fusion::method_from_string(method), temperature, nn::weight_precision_from_string(precision), threads);
     std::vector<inference_ptr> shared;
-    for (const auto& m : models) shared.push_back(m.inference);
+    for (const auto& m : models) shared.push_back(m.m);
     std::optional<fusion::linear_fusion> nn;
     if (config.method == fusion::method::nn_fusion) {
       if (!nn_weights) throw py::value_error("method 'nn' needs nn_weights: the file csipos fuse --method nn --save-weights writes");
@@ -288,21 +286,19 @@ or "coords"; m.grid: its csipos.Grid (probmap models; None otherwise); m.num_fea
       .def_static(
           "load",
           [](const std::string& path) {
-            std::optional<csipos::model::trained_model> loaded;
-            inference_ptr inference;
+            inference_ptr loaded;
             {
               const py::gil_scoped_release unlocked;
-              loaded = csipos::model::load_model(path);
-              inference = std::make_shared<const csipos::model::inference_model>(csipos::model::to_inference(*loaded));
+              loaded = std::make_shared<const csipos::model::inference_model>(csipos::model::load_inference_model(path));
             }
-            return model_handle{std::make_shared<const csipos::model::trained_model>(std::move(*loaded)), std::move(inference), path, {}, {}};
+            return model_handle{std::move(loaded), path, {}, {}};
           },
           py::arg("path"), "Reads a checkpoint written by `csipos train`; ValueError naming the file when it is not one.")
       .def_property_readonly("path", [](const model_handle& h) { return h.path; })
       .def_property_readonly("spec", [](const model_handle& h) { return spec_dict(h.m->spec); })
       .def_property_readonly("output", [](const model_handle& h) { return csipos::nn::to_string(h.m->spec.network.output); })
       .def_property_readonly("grid", [](const model_handle& h) { return grid_object(h.m->grid); })
-      .def_property_readonly("num_features", [](const model_handle& h) { return h.m->model.num_features(); })
+      .def_property_readonly("num_features", [](const model_handle& h) { return h.m->num_features(); })
       .def_property_readonly("report", [](const model_handle& h) { return report_dict(*h.m); },
                              "How it was trained: best_epoch, epochs, train_s, num_train, num_validation.")
       .def("predict", &predict, py::arg("rows") = py::none(), py::arg("header") = py::none(), py::kw_only(), py::arg("features") = py::none(),
@@ -320,7 +316,7 @@ hear the packet, zero CSI) are NaN with usable False. Equal to `csipos predict` 
 rounding (the inference form folds BatchNorm into the weights).)")
       .def("__repr__", [](const model_handle& h) {
         return fmt::format("csipos.Model('{}': {}, {} features -> {} outputs)", h.path, csipos::nn::to_string(h.m->spec.network.output),
-                           h.m->model.num_features(), h.m->model.num_outputs());
+                           h.m->num_features(), h.m->num_outputs());
       });
 
   py::class_<locator_handle>(m, "Locator", R"(Deployed positioning, end to end: every AP's CSI -> each network -> fusion -> position.

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 """csipos.Model and csipos.Locator (the Torch-free inference form) against `csipos predict` and
-`csipos fuse` on the same rows, NN fusion from Python, their errors, and that `import csipos`
-leaves LibTorch unloaded."""
+`csipos fuse` on the same rows, NN fusion from Python, their errors, and that they run without
+LibTorch."""
 import importlib.util
 import os
 import subprocess
@@ -166,11 +166,16 @@ def test_errors_name_what_is_wrong(trained):
         csipos.Locator([m0, m1], dict(ds.header, num_dims=3))
 
 
-def test_import_csipos_leaves_libtorch_unloaded():
+def test_models_run_without_libtorch(trained):
+    """Model and Locator read the checkpoints' inference form: no LibTorch in the process, before
+    or after a model is loaded and run."""
     code = ("import csipos, sys\n"
             "csipos.features, csipos.Dataset\n"
+            "assert 'csipos._model' not in sys.modules\n"
+            "m = csipos.Model.load(sys.argv[1])\n"
+            "ds = csipos.Dataset(sys.argv[2])\n"
+            "p = m.predict(ds.read(0, 4), ds.header)\n"
+            "assert p['positions'].shape == (4, 2)\n"
             "maps = open('/proc/self/maps').read()\n"
-            "assert 'libtorch' not in maps and 'csipos._model' not in sys.modules, 'LibTorch loaded by import csipos'\n"
-            "csipos.Model\n"
-            "assert 'libtorch' in open('/proc/self/maps').read()\n")
-    subprocess.run([sys.executable, "-c", code], check=True, env=os.environ)
+            "assert 'libtorch' not in maps and 'libc10' not in maps, 'LibTorch loaded'\n")
+    subprocess.run([sys.executable, "-c", code, str(trained / "ap0.ckpt"), str(trained / "mp/test.h5")], check=True, env=os.environ)
