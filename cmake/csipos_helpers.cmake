@@ -46,6 +46,9 @@ function(csipos_write_floor_table)
       string(APPEND lines "${exe}: $<JOIN:$<TARGET_PROPERTY:${exe},LINK_LIBRARIES>,;>\n")
     endif()
   endforeach()
+  if(NOT CSIPOS_WITH_TORCH)  # the table's LibTorch rows are expected to be missing
+    string(APPEND lines "not built: nn_torch;model_torch;experiment;csipos-model\n")
+  endif()
   file(GENERATE OUTPUT "${PROJECT_BINARY_DIR}/csipos-floors.txt" CONTENT "${lines}")
 endfunction()
 
