@@ -113,8 +113,9 @@ double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock:
 // The service's outputs: MQTT (QoS 1), the map page, and the lines --positions-out writes.
 class service_outputs : public live::position_publisher {
  public:
-  service_outputs(live::mqtt_client& client, live::map_server* map, bool keep_lines)
-      : client_(client), map_(map), keep_lines_(keep_lines) {}
+  service_outputs(live::mqtt_client& client, bool keep_lines) : client_(client), keep_lines_(keep_lines) {}
+  /// The map page, once it serves (before the first publish).
+  void set_map(live::map_server* map) { map_ = map; }
   void publish(const live::position_fix& fix, const std::string& message) override {
     client_.publish(live::position_topic(fix.site, fix.device),
                     std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(message.data()), message.size()), 1);
@@ -127,7 +128,7 @@ class service_outputs : public live::position_publisher {
 
  private:
   live::mqtt_client& client_;
-  live::map_server* map_;
+  live::map_server* map_ = nullptr;
   bool keep_lines_;
   std::string lines_;  // kept until exit: for tests and scripts
   std::optional<double> last_s_;
@@ -192,12 +193,15 @@ void run(const service_options& o) {
           fmt::print(stderr, "fusion-service: broker: {}; reconnecting (packets wait meanwhile)\n", reason);
         }
       });
+  // The service exists before the connection: a persistent session's queued reports arrive as
+  // soon as the broker has the client back, before any subscription.
+  service_outputs outputs(client, !o.positions_out.empty());
+  service = std::make_unique<live::fusion_service>(sc, context, nn ? nn->slots : std::vector<live::nn_slot>{}, outputs);
+  ready.store(service.get());
   client.connect();
   // After the broker answered: an error before it leaves no server behind.
   const auto map = page ? std::make_unique<live::map_server>(*page, floor) : nullptr;
-  service_outputs outputs(client, map.get(), !o.positions_out.empty());
-  service = std::make_unique<live::fusion_service>(sc, context, nn ? nn->slots : std::vector<live::nn_slot>{}, outputs);
-  ready.store(service.get());
+  outputs.set_map(map.get());
   const auto filter = fmt::format("csipos/v1/{}/reports/#", sc.site);
   client.subscribe(filter, 1);
   install_stop_request_handlers();

@@ -315,6 +315,34 @@ assert {**a, **b} == one, "the two instances together differ from one"
 print(f"scale-out: partitions 0/2 and 1/2 fused {len(devices(a))} and {len(devices(b))} of 20 devices, together what one instance did")
 PY
 grep -q "reports of other partitions' devices" "$work/part-0.txt" || fail "$(cat "$work/part-0.txt")"
+# A persistent session: reports published while the service was away reach it when it is back -
+# the broker delivers them as soon as it reconnects, before it subscribes again.
+svc=("$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --aps AP1 AP2
+     --no-track --client-id fusion-persistent)
+"${svc[@]}" --idle-exit 0.3 2> "$work/persist-1.txt" || fail "persistent session: $(cat "$work/persist-1.txt")"
+PYTHONPATH="$here" /usr/bin/python3 - "$port" <<'PY'
+import sys
+import numpy as np
+import paho.mqtt.client as mqtt
+from live_reports import encode_report
+infos, clients = [], []
+for ap in ("AP1", "AP2"):
+    c = mqtt.Client(client_id=f"persist-{ap}", protocol=mqtt.MQTTv5)
+    c.username_pw_set(ap.lower(), f"pw-{ap.lower()}")
+    c.connect("127.0.0.1", int(sys.argv[1]))
+    c.loop_start()
+    clients.append(c)
+    for s in range(20):
+        est = [(0, np.array([1.0, 2.0]), np.diag([0.01, 0.02]))]
+        infos.append(c.publish(f"csipos/v1/lab/reports/{ap}/02:00:00:00:02:01", encode_report("lab", ap, "02:00:00:00:02:01", 10.0 + s, s, 7, est), qos=1))
+for i in infos:
+    i.wait_for_publish(10)
+for c in clients:
+    c.loop_stop(); c.disconnect()
+PY
+"${svc[@]}" --idle-exit 1 2> "$work/persist-2.txt" || fail "persistent session: $(cat "$work/persist-2.txt")"
+grep -q "40 reports decoded, 0 rejected; 20 packets (20 with every AP" "$work/persist-2.txt" ||
+  fail "reports queued for a persistent session were lost: $(cat "$work/persist-2.txt")"
 # TLS: a broker with a certificate signed by a test CA; two `csipos agent`s (replaying the test
 # rows as Nexmon frames, sending their maps) and the service (probability conflation of the maps)
 # connect with --tls-ca; a client trusting another CA is refused with the reason.
