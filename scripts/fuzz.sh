@@ -11,6 +11,7 @@ seconds=${1:-60}
 build=$root/build-fuzz
 log=$build/configure-and-build.log
 mkdir -p "$build"
+export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$root} CCACHE_NOHASHDIR=${CCACHE_NOHASHDIR:-1}  # as scripts/build.sh
 fixtures=${CSIPOS_FIXTURES_DIR:-$root/../shared/fixtures}
 command -v clang++ >/dev/null || { echo "fuzz.sh: clang++ not found (apt-get install clang)" >&2; exit 1; }
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
