@@ -215,7 +215,7 @@ void add_fuse_command(CLI::App& app) {
     fmt::print("fused {} maps with {} on {} shared rows ({} rows in the smallest input){}; {} reals per sample to the "
                "central processor; wrote '{}'\n",
                inputs.size(), fusion::paper_label(rule), fused.predictions.num_rows, fewest,
-               rule == fusion::method::probability_conflation
+               fusion::gives_map(rule)
                    ? fmt::format(", {} with disjoint maps (floor rule)", fused.num_floored)
                    : std::string{},
                fusion::transfer_reals(rule, inputs[0].num_grid_points, inputs.size(), inputs[0].num_dims), o->out);

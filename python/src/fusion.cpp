@@ -98,7 +98,7 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   const auto nu = static_cast<std::size_t>(n), bu = static_cast<std::size_t>(b), du = static_cast<std::size_t>(d), ku = static_cast<std::size_t>(k);
   py::array_t<double> positions({n, d}), variance({n, d});
   py::array_t<double> covariance({n, d, d});
-  const bool keeps_map = rule == fusion::method::probability_conflation;
+  const bool keeps_map = fusion::gives_map(rule);
   py::array_t<float> fused_maps(keeps_map ? std::vector<py::ssize_t>{n, k} : std::vector<py::ssize_t>{0, k});
   std::size_t floored = 0;
   {

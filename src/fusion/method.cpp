@@ -47,4 +47,6 @@ rule_inputs reads(method m) {
   return {};
 }
 
+bool gives_map(method m) { return m == method::probability_conflation; }
+
 }  // namespace csipos::fusion

@@ -153,7 +153,7 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs, 
   context.num_dims = inputs[0].num_dims;
   std::vector<fusion::estimate> estimates(b_count);
   std::vector<float> stacked(b_count * k);  // the sample's maps one after the other: fused in place
-  const bool keeps_map = rule == fusion::method::probability_conflation;
+  const bool keeps_map = fusion::gives_map(rule);
   if (keeps_map) {
     out.num_grid_points = k;
     out.grid_points = inputs[0].grid_points;

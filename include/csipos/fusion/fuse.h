@@ -62,8 +62,8 @@ struct fused_estimate {
   bool floored = false;
 };
 
-/// Fuses B' >= 1 estimates of one sample with `rule`. Probability conflation also writes the
-/// fused map [K] to `fused_map` when it is given. Throws csipos::error when the rule's inputs
+/// Fuses B' >= 1 estimates of one sample with `rule`. A rule that gives a map (gives_map:
+/// probability conflation) also writes the fused map [K] to `fused_map` when it is given. Throws csipos::error when the rule's inputs
 /// are missing (a map, the grid, the layer) or of the wrong size.
 fused_estimate fuse(method rule, std::span<const estimate> estimates, const fuse_context& context,
                     std::span<float> fused_map = {});

@@ -46,5 +46,8 @@ struct rule_inputs {
   bool weights = false;
 };
 rule_inputs reads(method m);
+/// Whether the rule's result is itself a map over the grid (probability conflation): fuse()
+/// writes it to its fused_map, and a prediction file keeps it.
+bool gives_map(method m);
 
 }  // namespace csipos::fusion
