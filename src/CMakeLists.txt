@@ -2,7 +2,7 @@
 # One static library per pipeline stage; DEPS are each module's dependency contract.
 csipos_add_module(core
   SOURCES core/check.cpp core/rng.cpp core/ofdm_numerology.cpp core/heap_policy.cpp core/partial_files.cpp
-          core/stop_request.cpp core/host_port.cpp
+          core/stop_request.cpp core/host_port.cpp core/receiver_id.cpp
   DEPS fmt::fmt)
 
 find_path(OPENBLAS_INCLUDE_DIR cblas.h PATHS /usr/include/x86_64-linux-gnu/openblas-openmp

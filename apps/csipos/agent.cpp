@@ -201,12 +201,16 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   client.connect();
   install_stop_request_handlers();
   const auto& h = agent.header();
-  fmt::print(stderr, "agent {}: site '{}', AP {} of the models ({} network{}, {} x {} antennas, W = {}), {}, broker {}:{}\n", c.ap,
-             c.site, agent.training_ap() + 1, agent.tx().size(), agent.tx().size() == 1 ? "" : "s", h.aps[0].num_rx, h.aps[0].num_tx,
+  fmt::print(stderr, "agent {}: site '{}', AP '{}' of the models ({} network{}, {} x {} antennas, W = {}), {}, broker {}:{}\n", c.ap,
+             c.site, agent.model_ap(), agent.tx().size(), agent.tx().size() == 1 ? "" : "s", h.aps[0].num_rx, h.aps[0].num_tx,
              h.numerology.num_subcarriers,
              in.replay.empty() ? fmt::format("listening on UDP {} ({} KiB receive buffer)", in.listen, source.receive_buffer() / 1024)
                                : fmt::format("replaying '{}' at {}x", in.replay, in.rate),
              mqtt.host, mqtt.port);
+  if (c.ap != agent.model_ap()) {
+    fmt::print(stderr, "agent {}: note: the models call this AP '{}'; an NN fusion layer names its maps so, and must be fitted on "
+               "data naming it '{}'\n", c.ap, agent.model_ap(), c.ap);
+  }
 
   double last_frame = steady_s(), last_expiry = steady_s(), frames_clock_s = 0.0;
   bool frames_seen = false;  // --idle-exit counts from the last frame, once there was one

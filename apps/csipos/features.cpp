@@ -22,7 +22,7 @@ namespace {
 struct features_options {
   std::string in, out;
   int threads = 0;
-  /// The features and the AP, declared by their field lists; defaults: the paper's features of AP 0.
+  /// The features and the AP, declared by their field lists; defaults: the paper's features of the first AP.
   pipeline::feature_selection selection;
 };
 
@@ -35,9 +35,6 @@ void run_features(const features_options& o) {
   const auto& h = reader.header();
   // Which APs: one, or all stacked (each (AP, TX) vector normalised alone, docs/features.md).
   const auto& selection = o.selection;
-  if (selection.ap && static_cast<std::size_t>(*selection.ap) >= h.aps.size()) {
-    raise("--ap {}: '{}' has APs 0..{}", *selection.ap, o.in, h.aps.size() - 1);
-  }
   const auto config = pipeline::extractor_config(selection);
   const int threads = thread_count(o.threads);
   // One thread per chunk: stream_features shares the chunks out to `threads` workers.

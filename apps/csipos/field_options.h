@@ -74,6 +74,14 @@ class cli_field_binder {
               info.flag, [&value](const std::string& text) { parse(text, value); }, info.help)
           ->default_str(to_string(value))
           ->check(name_check<T>());
+    } else if constexpr (std::is_same_v<T, std::optional<std::string>>) {
+      // A name or the `none` word ("all").
+      const std::string none = info.none != nullptr ? info.none : "";
+      command_
+          .add_option_function<std::string>(
+              info.flag, [&value, none](const std::string& text) { value = text == none ? std::nullopt : std::optional(text); },
+              info.help)
+          ->default_str(value.value_or(none));
     } else if constexpr (detail::is_optional<T>::value) {
       // A whole number or the `none` word ("all"), parsed as text.
       const std::string none = info.none != nullptr ? info.none : "";

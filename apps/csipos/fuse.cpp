@@ -72,9 +72,9 @@ loaded_maps load_maps(const std::vector<std::string>& paths, int members, int re
   return out;
 }
 
-// NN fusion's layer for the live service, its maps named by (AP, TX) as the agents' reports name
-// them: which network each --fit-pred file came from (csipos predict records it). The layer's
-// column blocks follow the --fit-pred order, so every --pred file must be the same network.
+// NN fusion's layer for the live service, its maps named by their receivers as the agents'
+// reports name them: which network each --fit-pred file came from (csipos predict records it).
+// The layer's column blocks follow the --fit-pred order, so every --pred file must be the same network.
 void save_weights(const std::string& path, const fusion::linear_fusion& nn, const fusion::linear_fusion_report& r,
                   std::span<const io::prediction_file> fit, std::span<const std::string> fit_names,
                   std::span<const io::prediction_file> inputs, std::span<const std::string> names, const io::dataset_reader& truth) {
@@ -82,21 +82,18 @@ void save_weights(const std::string& path, const fusion::linear_fusion& nn, cons
   io::fusion_weights_file w;
   w.num_dims = nn.num_dims();
   for (std::size_t b = 0; b < fit.size(); ++b) {
-    if (fit[b].ap.empty()) {
+    if (!fit[b].receiver) {
       raise("--save-weights: '{}' does not say which AP's network made it (a network of every AP, or written before csipos "
             "predict recorded it: predict again)", fit_names[b]);
     }
-    const io::map_slot slot{.ap = fit[b].ap, .tx = fit[b].tx};
-    if (inputs[b].ap != slot.ap || inputs[b].tx != slot.tx) {
-      raise("--save-weights: --fit-pred '{}' is AP '{}' TX {}, its --pred '{}' AP '{}' TX {}: give both lists in one order", fit_names[b],
-            slot.ap, io::tx_name(slot.tx), names[b], inputs[b].ap.empty() ? "?" : inputs[b].ap, io::tx_name(inputs[b].tx));
+    const receiver_id& slot = *fit[b].receiver;
+    if (inputs[b].receiver != slot) {
+      raise("--save-weights: --fit-pred '{}' is {}, its --pred '{}' {}: give both lists in one order", fit_names[b], label(slot),
+            names[b], inputs[b].receiver ? label(*inputs[b].receiver) : std::string("of no one AP"));
     }
-    for (const auto& other : w.slots) {
-      // An agent reports a network of every TX antenna as TX 0: it and one of TX 0 would look alike.
-      if (other.ap == slot.ap && (other.tx == slot.tx || other.tx.value_or(0) == slot.tx.value_or(0))) {
-        raise("--save-weights: '{}' (AP '{}' TX {}) and another network of AP '{}' TX {} reach the service under one (AP, TX)",
-              fit_names[b], slot.ap, io::tx_name(slot.tx), other.ap, io::tx_name(other.tx));
-      }
+    if (std::find(w.slots.begin(), w.slots.end(), slot) != w.slots.end()) {
+      raise("--save-weights: '{}' and another --fit-pred file are both {}; each map of the layer is another receiver's",
+            fit_names[b], label(slot));
     }
     w.slots.push_back(slot);
   }
@@ -111,8 +108,7 @@ void save_weights(const std::string& path, const fusion::linear_fusion& nn, cons
   w.validation_mde_m = r.validation_mde[static_cast<std::size_t>(r.best_epoch)];
   io::write_fusion_weights_file(path, w);
   fmt::print("nn fusion: wrote the layer ({} maps: {}) to '{}'\n", w.slots.size(),
-             fmt::join(w.slots | std::views::transform([](const io::map_slot& s) { return fmt::format("{} TX {}", s.ap, io::tx_name(s.tx)); }),
-                       ", "),
+             fmt::join(w.slots | std::views::transform([](const receiver_id& s) { return label(s); }), "; "),
              path);
 }
 

@@ -55,30 +55,23 @@ struct service_options {
   std::string nn_weights;    // nn: csipos fuse --method nn --save-weights's file
 };
 
-// NN fusion's layer from its file, its slots named as the agents' reports name their maps: a
-// network of every TX antenna reports as TX 0 (its only estimate). `aps` (--aps) must hold every
-// slot's AP, or those maps would never come.
+// NN fusion's layer from its file, its slots the receivers the agents' reports name (the file's
+// slots are distinct). `aps` (--aps) must hold every slot's AP, or those maps would never come.
 live::nn_layer load_nn_layer(const std::string& path, const std::vector<std::string>& aps) {
   auto w = io::read_fusion_weights_file(path);
   live::nn_layer nn{.layer = fusion::linear_fusion::from_weights(std::move(w.weights), w.num_dims, w.slots.size(), w.num_grid_points()),
                     .slots = {},
                     .residual_covariance = std::move(w.residual_covariance)};
-  for (const auto& slot : w.slots) {
-    const live::nn_slot s{.ap = slot.ap, .tx = slot.tx.value_or(0)};
+  for (const auto& s : w.slots) {
     if (!live::valid_name(s.ap)) raise("'{}': AP name '{}' cannot be an agent's (1..64 printable characters without '/', '+', '#')", path, s.ap);
-    if (s.tx > 7) raise("'{}': AP '{}' TX {}: the reports carry TX antennas 0..7", path, s.ap, s.tx);
-    if (std::find(nn.slots.begin(), nn.slots.end(), s) != nn.slots.end()) {
-      raise("'{}': AP '{}' has a network of every TX antenna and one of TX 0; its reports cannot tell them apart", path, s.ap);
-    }
+    if (s.tx && *s.tx > 7) raise("'{}': {}: the reports carry TX antennas 0..7", path, label(s));
     if (!aps.empty() && std::find(aps.begin(), aps.end(), s.ap) == aps.end()) {
       usage("--aps {}: the NN fusion layer '{}' needs AP '{}' too", fmt::join(aps, " "), path, s.ap);
     }
-    nn.slots.push_back(s);
   }
+  nn.slots = std::move(w.slots);
   fmt::print(stderr, "fusion-service: NN fusion layer '{}': {} maps ({}) on {} grid points, fitted on '{}'; held-out MDE {:.2f} cm "
-             "(averaging: {:.2f} cm)\n", path, nn.slots.size(), fmt::join(nn.slots | std::views::transform([](const auto& s) {
-               return fmt::format("{} TX {}", s.ap, s.tx);
-             }), ", "), w.num_grid_points(), w.source, 100 * w.validation_mde_m, 100 * w.averaging_mde_m);
+             "(averaging: {:.2f} cm)\n", path, nn.slots.size(), fmt::join(nn.slots | std::views::transform([](const receiver_id& s) { return label(s); }), "; "), w.num_grid_points(), w.source, 100 * w.validation_mde_m, 100 * w.averaging_mde_m);
   return nn;
 }
 
@@ -196,7 +189,7 @@ void run(const service_options& o) {
   // The service exists before the connection: a persistent session's queued reports arrive as
   // soon as the broker has the client back, before any subscription.
   service_outputs outputs(client, !o.positions_out.empty());
-  service = std::make_unique<live::fusion_service>(sc, context, nn ? nn->slots : std::vector<live::nn_slot>{}, outputs);
+  service = std::make_unique<live::fusion_service>(sc, context, nn ? nn->slots : std::vector<receiver_id>{}, outputs);
   ready.store(service.get());
   client.connect();
   // After the broker answered: an error before it leaves no server behind.

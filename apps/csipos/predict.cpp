@@ -2,6 +2,7 @@
 // csipos predict --model model.ckpt --in test.h5 --out pred.h5
 #include "commands.h"
 #include "csipos/core/error.h"
+#include "csipos/experiment/method.h"
 #include "csipos/io/output_path.h"
 #include "csipos/model/checkpoint.h"
 #include "csipos/model/model.h"
@@ -41,10 +42,7 @@ void add_predict_command(CLI::App& app) {
     }
     auto p = model::predict(m, reader, thread_count(o->threads));
     p.model = o->model;
-    const auto& in = m.spec.input;
-    p.method = fmt::format("1 NN, {}", in.stacked() ? std::string("stacked features")
-                                                    : fmt::format("AP{} TX{}", *in.ap + 1,
-                                                                  in.tx ? std::to_string(*in.tx + 1) : std::string("all")));
+    p.method = experiment::network_label(pipeline::named_selection(m.spec.input, reader.header(), o->in));
     io::write_prediction_file(o->out, p);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     fmt::print("predicted {} rows of '{}' ({} dropped) with '{}' in {:.2f} s; wrote '{}'\n", p.num_rows, o->in,

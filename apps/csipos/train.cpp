@@ -41,10 +41,10 @@ void run_train(train_options o) {
     usage("--grid: {}", e.what());
   }
 
-  const auto index_text = [](const std::optional<int>& i) { return i ? std::to_string(*i) : std::string("all"); };
-  fmt::print(stderr, "training {} model on '{}' ({} rows): AP {}, TX {}, features {} ({}), {} threads\n",
-             nn::to_string(spec.network.output), o.train, reader.num_samples(), index_text(spec.input.ap),
-             index_text(spec.input.tx), features::to_string(spec.input.features.type),
+  const auto receivers = pipeline::named_selection(spec.input, reader.header(), o.train);
+  fmt::print(stderr, "training {} model on '{}' ({} rows): {}, features {} ({}), {} threads\n",
+             nn::to_string(spec.network.output), o.train, reader.num_samples(),
+             receivers.receiver() ? label(*receivers.receiver()) : fmt::format("every AP stacked, TX {}", tx_name(receivers.tx)), features::to_string(spec.input.features.type),
              features::to_string(spec.input.features.delay), spec.training.threads);
   const int epochs = spec.training.epochs;
   auto progress = [&](const nn::epoch_report& e) {

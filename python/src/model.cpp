@@ -244,7 +244,7 @@ class locator_handle {
   }
 
   // NN fusion's trained layer, its slots checked against the networks' order: map b of the
-  // layer is network b's (its AP by name in the header, its TX antenna).
+  // layer is network b's receiver (its AP as the header names it, its TX antenna).
   static fusion::linear_fusion nn_layer(const std::string& path, const std::vector<model_handle>& models, const io::dataset_header& header) {
     auto [w, layer] = read_nn_layer(path);
     if (w.slots.size() != models.size()) {
@@ -252,13 +252,11 @@ class locator_handle {
     }
     for (std::size_t b = 0; b < models.size(); ++b) {
       const auto& in = models[b].m->spec.input;
-      if (!in.ap || *in.ap < 0 || static_cast<std::size_t>(*in.ap) >= header.aps.size()) {
-        throw py::value_error(fmt::format("network {} ('{}'): NN fusion needs networks of one AP each", b, models[b].path));
-      }
-      const io::map_slot slot{.ap = header.aps[static_cast<std::size_t>(*in.ap)].name, .tx = in.tx};
+      if (in.stacked()) throw py::value_error(fmt::format("network {} ('{}'): NN fusion needs networks of one AP each", b, models[b].path));
+      const auto slot = pipeline::named_selection(in, header, "the Locator's header").receiver().value();
       if (slot != w.slots[b]) {
         throw py::value_error(fmt::format("network {} ('{}') is {}, but map {} of the NN fusion layer '{}' is {}: give the networks in the layer's order",
-                                          b, models[b].path, io::to_string(slot), b, path, io::to_string(w.slots[b])));
+                                          b, models[b].path, label(slot), b, path, label(w.slots[b])));
       }
     }
     return std::move(layer);

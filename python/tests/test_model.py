@@ -48,7 +48,7 @@ def test_predict_equals_csipos_predict(trained):
     rows = ds.read()
     for b in (0, 1):
         m = csipos.Model.load(str(trained / f"ap{b}.ckpt"))
-        assert m.output == "probmap" and m.spec["ap"] == b and m.spec["tx"] == 0 and m.report["epochs"] == 2
+        assert m.output == "probmap" and m.spec["ap"] == f"AP{b + 1}" and m.spec["tx"] == 0 and m.report["epochs"] == 2
         got = m.predict(rows, ds.header)
         with h5py.File(trained / f"ap{b}.h5") as f:
             src = f["source_row"][:]
@@ -160,7 +160,7 @@ def test_errors_name_what_is_wrong(trained):
     with pytest.raises(ValueError, match="needs nn_weights"):
         csipos.Locator([m0, m1], ds.header, method="nn")
     one_ap = dict(ds.header, aps=ds.header["aps"][:1])
-    with pytest.raises(ValueError, match="AP 1 does not exist: 'the locator's input' has APs 0..0"):
+    with pytest.raises(ValueError, match=r"AP 'AP2' does not exist: 'the locator's input' has APs 'AP1' \(or their indices 0..0\)"):
         csipos.Locator([m0, m1], one_ap)
     with pytest.raises(ValueError, match=r"positions are 2-D, the data's 3-D"):
         csipos.Locator([m0, m1], dict(ds.header, num_dims=3))

@@ -81,6 +81,21 @@ match_report match_datasets(const std::vector<std::filesystem::path>& inputs, co
             h.numerology.used_subcarriers.size(), h0.numerology.used_subcarriers.size(), h.num_dims, h0.num_dims);
     }
   }
+  // The output's APs are the inputs' in order; their names identify them from here on (models,
+  // predictions, live reports), so two inputs may not share one.
+  std::vector<std::pair<std::string, std::size_t>> names;  // (AP name, input)
+  for (std::size_t k = 0; k < readers.size(); ++k) {
+    for (std::size_t b = 0; b < readers[k].header().aps.size(); ++b) {
+      const auto name = io::ap_name(readers[k].header(), b);
+      for (const auto& [seen, k0] : names) {
+        if (seen == name) {
+          raise("'{}' and '{}' both have an AP named '{}'; import each campaign with its own --ap-name (names identify APs)",
+                inputs[k0].string(), inputs[k].string(), name);
+        }
+      }
+      names.emplace_back(name, k);
+    }
+  }
   const auto d = static_cast<std::size_t>(h0.num_dims);
   match_report report;
   std::vector<std::vector<double>> positions;

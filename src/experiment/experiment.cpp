@@ -109,7 +109,7 @@ class runner {
       for (int m = 0; m < num_tx; ++m) parts.push_back(spec(features::feature_type::autocorr, 0, m, nn::output_kind::probmap));
     } else if (in_suite == suite::multi_point) {
       if (num_aps < 2) raise("suite multi-point needs >= 2 APs; '{}' has {}", train_.path().string(), num_aps);
-      for (int b = 0; b < num_aps; ++b) parts.push_back(spec(features::feature_type::autocorr, b, 0, nn::output_kind::probmap));
+      for (std::size_t b = 0; b < h.aps.size(); ++b) parts.push_back(spec(features::feature_type::autocorr, b, 0, nn::output_kind::probmap));
       stacked.input.ap.reset();
       stacked.input.tx = 0;
     } else {
@@ -117,7 +117,7 @@ class runner {
         raise("suite multi-point-multi-antenna needs >= 2 APs with >= 2 TX antennas; '{}' has {} x {}",
               train_.path().string(), num_aps, num_tx);
       }
-      for (int b = 0; b < num_aps; ++b) {
+      for (std::size_t b = 0; b < h.aps.size(); ++b) {
         for (int m = 0; m < num_tx; ++m) parts.push_back(spec(features::feature_type::autocorr, b, m, nn::output_kind::probmap));
       }
       stacked.input.ap.reset();
@@ -206,12 +206,13 @@ class runner {
     keep(std::move(row));
   }
 
-  model_spec spec(features::feature_type type, std::optional<int> ap, std::optional<int> tx, nn::output_kind output) const {
+  // The model of the training dataset's AP `ap` (its index there; nullopt: every AP stacked).
+  model_spec spec(features::feature_type type, std::optional<std::size_t> ap, std::optional<int> tx, nn::output_kind output) const {
     model_spec s = config_.base;
     s.input.features.type = type;
     // The compact half exists for the autocorrelations only (beamspace has no redundancy).
     s.input.features.compact = config_.base.input.features.compact && type != features::feature_type::beamspace;
-    s.input.ap = ap;
+    s.input.ap = ap ? std::optional(io::ap_name(train_.header(), *ap)) : std::nullopt;
     s.input.tx = tx;
     s.network.output = output;
     return s;

@@ -39,6 +39,11 @@ bool beyond_paper(const method& m) {
          m.rule == fusion::method::gaussian_conflation_full;
 }
 
+std::string network_label(const pipeline::feature_selection& in) {
+  if (in.stacked()) return "1 NN, stacked features";
+  return in.tx ? fmt::format("1 NN, {} TX{}", *in.ap, *in.tx + 1) : fmt::format("1 NN, {}", *in.ap);
+}
+
 std::string label(const method& m, int num_dims) {
   std::string out;
   const auto& in = m.inputs.front();
@@ -49,9 +54,7 @@ std::string label(const method& m, int num_dims) {
     out = fmt::format("K = {} ({} points)", m.grid_count, static_cast<int>(std::pow(m.grid_count, num_dims)));
   } else {
     switch (m.what) {
-      case method::kind::single_network:
-        out = in.tx ? fmt::format("1 NN, AP{} TX{}", *in.ap + 1, *in.tx + 1) : fmt::format("1 NN, AP{}", *in.ap + 1);
-        break;
+      case method::kind::single_network: out = network_label(in); break;
       case method::kind::stacked_network: out = "1 NN, stacked features"; break;
       case method::kind::fused:
         out = fmt::format("{} NN, {}", m.inputs.size(), fusion::paper_label(m.rule.value()));

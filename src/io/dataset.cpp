@@ -1,15 +1,18 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/io/dataset.h"
 
-
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/vector_clones.h"
 #include "hdf5_support_impl.h"
 #include "raw_rows_impl.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <bit>
+#include <charconv>
 #include <cstdint>
 #include <cmath>
 #include <limits>
@@ -60,6 +63,26 @@ CSIPOS_VECTOR_CLONES std::optional<std::size_t> first_non_finite(std::span<const
 
 }  // namespace
 
+std::string ap_name(const dataset_header& h, std::size_t b) {
+  return h.aps[b].name.empty() ? fmt::format("AP{}", b + 1) : h.aps[b].name;
+}
+
+std::size_t ap_index(const dataset_header& h, const std::string& ap, const std::string& file) {
+  std::optional<std::size_t> found;
+  for (std::size_t b = 0; b < h.aps.size(); ++b) {
+    if (ap_name(h, b) != ap) continue;
+    if (found) raise("AP '{}' is ambiguous: '{}' has APs {} and {} of that name", ap, file, *found, b);
+    found = b;
+  }
+  if (found) return *found;
+  std::size_t index = 0;
+  const auto [end, ec] = std::from_chars(ap.data(), ap.data() + ap.size(), index);
+  if (ec == std::errc{} && end == ap.data() + ap.size() && !ap.empty() && index < h.aps.size()) return index;
+  std::vector<std::string> names;
+  for (std::size_t b = 0; b < h.aps.size(); ++b) names.push_back(fmt::format("'{}'", ap_name(h, b)));
+  raise("AP '{}' does not exist: '{}' has APs {} (or their indices 0..{})", ap, file, fmt::join(names, ", "), h.aps.size() - 1);
+}
+
 void validate(const dataset_header& h) {
   validate(h.numerology);
   if (h.num_dims != 2 && h.num_dims != 3) {
@@ -73,6 +96,9 @@ void validate(const dataset_header& h) {
     }
     if (ap.num_tx < 1 || ap.num_tx > 64) {
       raise("dataset_header::aps[{}].num_tx = {}; must be in [1, 64]", b, ap.num_tx);
+    }
+    for (std::size_t c = 0; c < b; ++c) {
+      if (ap_name(h, c) == ap_name(h, b)) raise("dataset_header::aps[{}] and aps[{}] are both named '{}'; names identify APs", c, b, ap_name(h, b));
     }
   }
   const bool has_area = !h.area_min_m.empty() || !h.area_max_m.empty();
@@ -149,7 +175,7 @@ dataset_writer::dataset_writer(std::filesystem::path path, const dataset_header&
     for (std::size_t b = 0; b < header.aps.size(); ++b) {
       const auto& ap = header.aps[b];
       H5::Group g = hdf5::create_untimed_group(aps, std::to_string(b));
-      hdf5::write_attribute(g, "name", ap.name.empty() ? "AP" + std::to_string(b + 1) : ap.name);
+      hdf5::write_attribute(g, "name", ap_name(header, b));
       hdf5::write_attribute(g, "num_rx", std::int64_t{ap.num_rx});
       hdf5::write_attribute(g, "num_tx", std::int64_t{ap.num_tx});
       if (ap.position_m) {

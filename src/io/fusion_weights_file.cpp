@@ -49,12 +49,12 @@ void check_shapes(const fusion_weights_file& w, const std::string& where) {
   const std::size_t k = w.num_grid_points(), b = w.slots.size();
   if (w.weights.size() != d * b * k) raise("{}: /weights has {} values; must be [D, B' K] = [{}, {}]", where, w.weights.size(), d, b * k);
   if (w.residual_covariance.size() != d * d) raise("{}: /residual_covariance must be [{}, {}]", where, d, d);
-  std::set<map_slot> seen;
+  std::set<receiver_id> seen;
   for (std::size_t i = 0; i < b; ++i) {
     const auto& s = w.slots[i];
     if (s.ap.empty()) raise("{}: /slot/{} has no AP name", where, i);
     if (s.tx && (*s.tx < 0 || *s.tx > 255)) raise("{}: /slot/{} tx = {}; must be a TX antenna index 0..255 or -1 (all)", where, i, *s.tx);
-    if (!seen.insert(s).second) raise("{}: /slot/{} ({}) appears twice", where, i, to_string(s));
+    if (!seen.insert(s).second) raise("{}: /slot/{} ({}) appears twice", where, i, label(s));
   }
   for (const auto& [name, values] : {std::pair{"weights", &w.weights}, {"grid_points", &w.grid_points}, {"residual_covariance", &w.residual_covariance}}) {
     for (std::size_t i = 0; i < values->size(); ++i) {
@@ -81,10 +81,6 @@ std::vector<double> read_2d(const H5::H5File& f, const char* name, const std::st
 }
 
 }  // namespace
-
-std::string tx_name(const std::optional<int>& tx) { return tx ? std::to_string(*tx) : std::string("all"); }
-
-std::string to_string(const map_slot& s) { return fmt::format("AP '{}', TX {}", s.ap, tx_name(s.tx)); }
 
 void write_fusion_weights_file(const std::filesystem::path& path, const fusion_weights_file& w) {
   hdf5::silence_library_errors();

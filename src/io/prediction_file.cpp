@@ -26,9 +26,9 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
     hdf5::write_attribute(f, "source_fingerprint", p.source_fingerprint);
     hdf5::write_attribute(f, "fingerprint_version", std::int64_t{p.fingerprint_version});
     hdf5::write_attribute(f, "num_dropped", static_cast<std::int64_t>(p.num_dropped));
-    if (!p.ap.empty()) {
-      hdf5::write_attribute(f, "ap", p.ap);
-      hdf5::write_attribute(f, "tx", std::int64_t{p.tx.value_or(-1)});
+    if (p.receiver) {
+      hdf5::write_attribute(f, "ap", p.receiver->ap);
+      hdf5::write_attribute(f, "tx", std::int64_t{p.receiver->tx.value_or(-1)});
     }
     hdf5::write_2d(f, "positions_est", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE,
              p.positions_est.data(), p.num_rows, d);
@@ -68,10 +68,12 @@ prediction_file read_prediction_file(const std::filesystem::path& path) {
         f.attrExists("fingerprint_version") ? std::optional(hdf5::read_integer_attribute(f, "fingerprint_version", where)) : std::nullopt, where);
     p.num_dropped = static_cast<std::size_t>(hdf5::read_integer_attribute(f, "num_dropped", where));
     if (f.attrExists("ap")) {
-      p.ap = hdf5::read_string_attribute(f, "ap", where);
+      receiver_id r{.ap = hdf5::read_string_attribute(f, "ap", where), .tx = std::nullopt};
       const auto tx = hdf5::read_integer_attribute(f, "tx", where);
       if (tx < -1 || tx > 255) raise("{}: attribute 'tx' = {}; must be a TX antenna index 0..255 or -1 (all)", where, tx);
-      if (tx >= 0) p.tx = static_cast<int>(tx);
+      if (tx >= 0) r.tx = static_cast<int>(tx);
+      if (r.ap.empty()) raise("{}: attribute 'ap' is empty; it names the network's AP", where);
+      p.receiver = std::move(r);
     }
     const H5::DataSet pos = f.openDataSet("positions_est");
     const auto pd = hdf5::dims_of(pos);

@@ -12,9 +12,8 @@
 namespace csipos::live {
 namespace {
 
-// The rows the agent's networks read: one AP - this one - on the models' OFDM grid and antennas.
-// The networks were trained on one AP of a several-AP dataset; they are pointed at AP 0 of
-// these rows (networks_for_one_ap), so no other AP's CSI is kept or copied.
+// The rows the agent's networks read: one AP - the one the networks were trained on, by its
+// name there - on the models' OFDM grid and antennas. No other AP's CSI is kept or copied.
 io::dataset_header one_ap_header(const std::vector<model::inference_model>& models, const std::vector<std::string>& files) {
   if (models.empty()) raise("agent: no networks");
   const auto& m0 = models.front();
@@ -24,30 +23,31 @@ io::dataset_header one_ap_header(const std::vector<model::inference_model>& mode
     if (*m.spec.input.ap != *m0.spec.input.ap || m.num_subcarriers != m0.num_subcarriers ||
         m.used_subcarriers != m0.used_subcarriers || m.num_rx != m0.num_rx || m.num_tx != m0.num_tx ||
         m.grid.num_dims != m0.grid.num_dims) {
-      raise("agent: '{}' (AP {}, W = {}, {} x {} antennas) and '{}' (AP {}, W = {}, {} x {}) are not networks of one AP", files[0],
-            *m0.spec.input.ap + 1, m0.num_subcarriers, m0.num_rx, m0.num_tx, files[k], *m.spec.input.ap + 1, m.num_subcarriers,
-            m.num_rx, m.num_tx);
+      raise("agent: '{}' (AP '{}', W = {}, {} x {} antennas) and '{}' (AP '{}', W = {}, {} x {}) are not networks of one AP",
+            files[0], *m0.spec.input.ap, m0.num_subcarriers, m0.num_rx, m0.num_tx, files[k], *m.spec.input.ap,
+            m.num_subcarriers, m.num_rx, m.num_tx);
     }
   }
   io::dataset_header h;
   h.numerology = vht_numerology(m0.num_subcarriers * 312.5e3);
   h.numerology.used_subcarriers = m0.used_subcarriers;
   h.num_dims = m0.grid.num_dims;
-  h.aps = {io::ap_info{.name = "this", .num_rx = m0.num_rx, .num_tx = m0.num_tx, .position_m = {}}};
+  h.aps = {io::ap_info{.name = *m0.spec.input.ap, .num_rx = m0.num_rx, .num_tx = m0.num_tx, .position_m = {}}};
   return h;
 }
 
-std::vector<int> tx_of(const std::vector<model::inference_model>& models) {
-  std::vector<int> tx;  // each network's TX antenna in the report (all-TX networks: 0)
-  for (const auto& m : models) tx.push_back(m.spec.input.tx.value_or(0));
-  if (std::set<int>(tx.begin(), tx.end()).size() != tx.size()) {
-    raise("agent: two networks of one TX antenna (each report carries one estimate per TX antenna)");
+// Each network's TX antenna in the reports (nullopt: a network of every TX antenna).
+std::vector<std::optional<int>> tx_of(const std::vector<model::inference_model>& models) {
+  std::vector<std::optional<int>> tx;
+  for (const auto& m : models) tx.push_back(m.spec.input.tx);
+  if (std::set<std::optional<int>>(tx.begin(), tx.end()).size() != tx.size()) {
+    raise("agent: two networks of one receiver (each report carries one estimate per TX antenna)");
   }
   return tx;
 }
 
-std::vector<model::inference_model> networks_for_one_ap(std::vector<model::inference_model> models, bool maps,
-                                                        const std::vector<std::string>& files) {
+std::vector<model::inference_model> checked_for_maps(std::vector<model::inference_model> models, bool maps,
+                                                     const std::vector<std::string>& files) {
   if (maps) {
     for (std::size_t b = 0; b < models.size(); ++b) {
       if (models[b].spec.network.output != nn::output_kind::probmap || models[b].grid.points != models[0].grid.points) {
@@ -55,7 +55,6 @@ std::vector<model::inference_model> networks_for_one_ap(std::vector<model::infer
       }
     }
   }
-  for (auto& m : models) m.spec.input.ap = 0;  // the agent's rows hold this AP only
   return models;
 }
 
@@ -97,12 +96,11 @@ agent::agent(agent_config config, std::vector<model::inference_model> models, co
              std::uint64_t model_id, report_publisher& out)
     : config_((validate(config), std::move(config))),
       header_(one_ap_header(models, files)),
-      training_ap_(static_cast<std::size_t>(*models.front().spec.input.ap)),
       tx_(tx_of(models)),
       devices_(macs_of(config_.devices)),
       model_id_(model_id),
       out_(out),
-      locator_(networks_for_one_ap(std::move(models), config_.maps, files), header_, locator_config_of(config_)),
+      locator_(checked_for_maps(std::move(models), config_.maps, files), header_, locator_config_of(config_)),
       grouper_(header_.numerology, header_.aps[0].num_rx, header_.aps[0].num_tx,
                capture::nexmon_options{.chip = config_.chip, .q_before_i = config_.q_before_i}) {}
 

@@ -59,7 +59,7 @@ std::string summary(const fusion_service_counters& c) {
                      c.published);
 }
 
-fusion_service::fusion_service(fusion_service_config config, fusion::fuse_context context, std::vector<nn_slot> nn_slots,
+fusion_service::fusion_service(fusion_service_config config, fusion::fuse_context context, std::vector<receiver_id> nn_slots,
                                position_publisher& out)
     : config_(std::move(config)),
       context_(context),

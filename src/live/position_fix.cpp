@@ -13,17 +13,15 @@ namespace csipos::live {
 
 namespace {
 
-// The slot of (AP, TX) in NN fusion's layer, or nullopt.
-std::optional<std::size_t> slot_of(std::span<const nn_slot> slots, const std::string& ap, int tx) {
-  for (std::size_t b = 0; b < slots.size(); ++b) {
-    if (slots[b].ap == ap && slots[b].tx == tx) return b;
-  }
-  return std::nullopt;
+// The slot of a receiver in NN fusion's layer, or nullopt.
+std::optional<std::size_t> slot_of(std::span<const receiver_id> slots, const receiver_id& r) {
+  const auto it = std::find(slots.begin(), slots.end(), r);
+  return it == slots.end() ? std::nullopt : std::optional(static_cast<std::size_t>(it - slots.begin()));
 }
 
 }  // namespace
 
-position_fix fuse_set(const aligned_set& set, fusion::method m, const fusion::fuse_context& context, std::span<const nn_slot> nn_slots) {
+position_fix fuse_set(const aligned_set& set, fusion::method m, const fusion::fuse_context& context, std::span<const receiver_id> nn_slots) {
   const auto reads = fusion::reads(m);
   const bool nn = m == fusion::method::nn_fusion;
   if (reads.grid && context.grid == nullptr) raise("fuse_set: {} needs the maps' grid", fusion::paper_label(m));
@@ -53,15 +51,16 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, const fusion::fu
   for (const auto& r : set.reports) {
     if (r.dims != fix.dims) raise("device '{}': AP '{}' reports {}-D, another {}-D", set.device, r.ap, r.dims, fix.dims);
     const int maps_before = fix.num_maps;
-    for (const auto& t : r.tx) {
+    for (std::size_t j = 0; j < r.tx.size(); ++j) {
+      const auto& t = r.tx[j];
       fusion::estimate* e = nullptr;
       if (nn) {
-        const auto slot = slot_of(nn_slots, r.ap, t.tx);
+        const auto slot = slot_of(nn_slots, r.receiver(j));
         if (!slot) {
           ++fix.num_unused_maps;
           continue;
         }
-        if (filled[*slot]) raise("AP '{}' sent TX {} twice", r.ap, t.tx);
+        if (filled[*slot]) raise("device '{}': {} sent twice", set.device, label(r.receiver(j)));
         filled[*slot] = true;
         e = &estimates[*slot];
       } else {
@@ -85,9 +84,9 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, const fusion::fu
   if (nn && fix.num_maps == 0) {
     std::string got, want;
     for (const auto& r : set.reports) {
-      for (const auto& t : r.tx) got += fmt::format("{}{} TX {}", got.empty() ? "" : ", ", r.ap, t.tx);
+      for (std::size_t j = 0; j < r.tx.size(); ++j) got += fmt::format("{}{}", got.empty() ? "" : "; ", label(r.receiver(j)));
     }
-    for (const auto& s : nn_slots) want += fmt::format("{}{} TX {}", want.empty() ? "" : ", ", s.ap, s.tx);
+    for (const auto& s : nn_slots) want += fmt::format("{}{}", want.empty() ? "" : "; ", label(s));
     raise("device '{}': the reports' maps ({}) are none of the NN fusion layer's ({})", set.device, got, want);
   }
   // The layer weighs all B' maps; without one of them it would weigh a zero map. Averaging of

@@ -14,6 +14,8 @@ namespace {
 
 constexpr std::uint8_t magic[3] = {'C', 'S', 'R'};
 constexpr std::size_t max_name = 64, max_tx = 8, max_cells = 65536;
+// The TX byte of a network of every TX antenna.
+constexpr std::uint8_t every_tx = 255;
 constexpr std::uint16_t known_flags = 1;
 
 // Positive semi-definite, to rounding: Cholesky of c + eps tr(c) I has every pivot > 0. A map on
@@ -56,9 +58,10 @@ std::string_view invalid(const device_report& r) {
   const std::size_t cells = r.tx.front().map.size();
   std::uint32_t seen = 0;
   for (const auto& t : r.tx) {
-    if (t.tx < 0 || t.tx >= static_cast<int>(max_tx)) return "TX index not 0..7";
-    if ((seen >> t.tx) & 1u) return "TX index repeated";
-    seen |= 1u << t.tx;
+    if (t.tx && (*t.tx < 0 || *t.tx >= static_cast<int>(max_tx))) return "TX index not 0..7";
+    const int bit = t.tx.value_or(static_cast<int>(max_tx));  // every TX antenna: the bit after TX 7
+    if ((seen >> bit) & 1u) return "TX index repeated";
+    seen |= 1u << bit;
     if (t.mean.size() != d || t.covariance.size() != d * d) return "moment sizes do not match dims";
     for (const double v : t.mean)
       if (!std::isfinite(v)) return "mean not finite";
@@ -149,7 +152,7 @@ std::vector<std::uint8_t> encode_report(const device_report& r) {
   w.name(r.site), w.name(r.ap), w.name(r.device);
   const std::size_t d = static_cast<std::size_t>(r.dims);
   for (const auto& t : r.tx) {
-    w.le(static_cast<std::uint8_t>(t.tx));
+    w.le(t.tx ? static_cast<std::uint8_t>(*t.tx) : every_tx);
     for (const double v : t.mean) w.le(v);
     for (std::size_t i = 0; i < d; ++i)
       for (std::size_t j = i; j < d; ++j) w.le(t.covariance[i * d + j]);
@@ -186,7 +189,7 @@ report_decode_result decode_report(std::span<const std::uint8_t> payload) {
   for (auto& t : r.tx) {
     std::uint8_t tx = 0;
     if (!in.le(tx)) return reject("truncated");
-    t.tx = tx;
+    t.tx = tx == every_tx ? std::nullopt : std::optional<int>(tx);
     t.mean.resize(d);
     t.covariance.resize(d * d);
     for (auto& v : t.mean)

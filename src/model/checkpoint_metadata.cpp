@@ -20,8 +20,10 @@ namespace {
 // Version 2: the whole model_spec through its field list (grid counts and margin, every
 // feature option) and the training room; version 1 files are read with the fields they lack at
 // their defaults. Version 3: the data section records its fingerprint's version
-// (io::dataset_fingerprint); older files have version 1 fingerprints.
-constexpr int metadata_version = 3;
+// (io::dataset_fingerprint); older files have version 1 fingerprints. Version 4: "ap" is the
+// AP's name (core/receiver_id.h); older files hold its index, read as that index's text, which
+// io::ap_index resolves against the dataset the model is used on.
+constexpr int metadata_version = 4;
 
 // The grid itself, saved beside its spec in the "grid" section: an irregular grid's points
 // cannot be rebuilt from the spec once the grid file is gone.
@@ -208,6 +210,7 @@ model_card card_from_metadata(const std::string& text, const std::filesystem::pa
   }
   if (version == 1) upgrade_version_1(j);
   if (version < 3) j["data"]["fingerprint_version"] = 1;
+  if (version < 4 && j.contains("ap") && j["ap"].is_number_integer()) j["ap"] = std::to_string(j["ap"].get<std::int64_t>());
   model_card m;
   json_field_reader reader(j, where);
   visit_fields(reader, m.spec);

@@ -25,10 +25,9 @@ void check_compatible(const model_card& m, const io::dataset_reader& reader) {
   if (m.spec.input.stacked() && static_cast<int>(h.aps.size()) != m.num_aps) {
     raise("model stacks {} APs; '{}' has {}", m.num_aps, file, h.aps.size());
   }
-  const std::size_t b = m.spec.input.first_ap();
-  if (b >= h.aps.size()) raise("model reads AP {}; '{}' has APs 0..{}", b, file, h.aps.size() - 1);
+  const std::size_t b = pipeline::first_ap(m.spec.input, h, file);
   if (h.aps[b].num_rx != m.num_rx || h.aps[b].num_tx != m.num_tx) {
-    raise("model expects {} RX x {} TX antennas at AP {}; '{}' has {} x {}", m.num_rx, m.num_tx, b, file,
+    raise("model expects {} RX x {} TX antennas at AP '{}'; '{}' has {} x {}", m.num_rx, m.num_tx, io::ap_name(h, b), file,
           h.aps[b].num_rx, h.aps[b].num_tx);
   }
   if (!m.grid.points.empty() && m.grid.num_dims != h.num_dims) {

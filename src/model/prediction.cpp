@@ -28,10 +28,8 @@ io::prediction_file predict(const trained_model& m, const io::dataset_reader& re
   p.source_rows = data.rows;
   p.source = reader.path().string();
   p.source_fingerprint = io::dataset_fingerprint(reader);
-  if (const auto& in = m.spec.input; !in.stacked()) {
-    p.ap = reader.header().aps[static_cast<std::size_t>(*in.ap)].name;
-    p.tx = in.tx;
-  }
+  // The receiver as this dataset names it (a model from before names held an index).
+  p.receiver = pipeline::named_selection(m.spec.input, reader.header(), p.source).receiver();
   const auto d = static_cast<std::size_t>(p.num_dims);
   std::vector<float> out(data.num_rows * m.model.num_outputs());
   m.model.predict(data.values, data.num_rows, out);

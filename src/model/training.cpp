@@ -19,10 +19,13 @@ std::string fingerprint(const io::dataset_reader& reader) {
 
 }  // namespace
 
-trained_model train_model(const io::dataset_reader& reader, const model_spec& spec,
+trained_model train_model(const io::dataset_reader& reader, const model_spec& spec_as_given,
                           const std::function<void(const nn::epoch_report&)>& progress) {
-  validate(spec);
+  validate(spec_as_given);
   const auto& h = reader.header();
+  // The model names its AP as the dataset does, whichever way the spec named it.
+  model_spec spec = spec_as_given;
+  spec.input = pipeline::named_selection(spec.input, h, reader.path().string());
   auto data = pipeline::extract_features(reader, spec.input, spec.training.threads);
   if (data.num_rows == 0) raise("'{}' has no usable rows for training", reader.path().string());
 
@@ -58,7 +61,7 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
     }
   }
   const std::size_t outputs = spec.network.output == nn::output_kind::probmap ? g.size() : static_cast<std::size_t>(h.num_dims);
-  const auto& ap = h.aps[spec.input.first_ap()];
+  const auto& ap = h.aps[pipeline::first_ap(spec.input, h, reader.path().string())];
   trained_model m{model_card{.spec = spec,
                   .grid = g,
                   .num_subcarriers = h.numerology.num_subcarriers,

@@ -10,21 +10,24 @@
 #include <mutex>
 
 namespace csipos::pipeline {
-namespace {
 
-std::vector<std::size_t> aps_of(const feature_selection& s, const io::dataset_header& h, const std::string& file) {
+std::vector<std::size_t> selected_aps(const feature_selection& s, const io::dataset_header& h, const std::string& file) {
   if (s.stacked()) {
     std::vector<std::size_t> all(h.aps.size());
     for (std::size_t b = 0; b < all.size(); ++b) all[b] = b;
     return all;
   }
-  if (*s.ap < 0 || static_cast<std::size_t>(*s.ap) >= h.aps.size()) {
-    raise("AP {} does not exist: '{}' has APs 0..{}", *s.ap, file, h.aps.size() - 1);
-  }
-  return {static_cast<std::size_t>(*s.ap)};
+  return {io::ap_index(h, *s.ap, file)};
 }
 
-}  // namespace
+std::size_t first_ap(const feature_selection& s, const io::dataset_header& h, const std::string& file) {
+  return s.stacked() ? 0 : io::ap_index(h, *s.ap, file);
+}
+
+feature_selection named_selection(feature_selection s, const io::dataset_header& h, const std::string& file) {
+  if (s.ap) s.ap = io::ap_name(h, io::ap_index(h, *s.ap, file));
+  return s;
+}
 
 features::feature_config extractor_config(const feature_selection& selection) {
   auto c = selection.features;
@@ -34,7 +37,7 @@ features::feature_config extractor_config(const feature_selection& selection) {
 
 chunk_feature_extractor::chunk_feature_extractor(const io::dataset_header& header, const std::string& file,
                                                  const feature_selection& selection, int threads)
-    : header_(&header), aps_(aps_of(selection, header, file)), tx_(selection.tx) {
+    : header_(&header), aps_(selected_aps(selection, header, file)), tx_(selection.tx) {
   const auto config = extractor_config(selection);
   for (auto b : aps_) {
     if (tx_ && (*tx_ < 0 || *tx_ >= header.aps[b].num_tx)) {

@@ -47,8 +47,10 @@ refused 2 "--lr: value -1; must be > 0" "$csipos" train --train "$work/lab/train
 grep -q "training_config\|[0-9]\{40\}" "$work/err.txt" && fail "internals in: $(cat "$work/err.txt")"
 refused 2 "--epochs" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --epochs abc
 refused 2 "--threads -1: must be in [1," "$csipos" features --in "$work/lab/test.h5" --out "$work/x.h5" --threads -1
-refused 2 "--ap: value x; must be a whole number >= 0, or all" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --ap x
-refused 2 "--ap: value 4294967296; must be a whole number >= 0, or all" "$csipos" features --in "$work/lab/test.h5" --out "$work/x.h5" --ap 4294967296
+refused 2 "--tx: value x; must be a whole number >= 0, or all" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --tx x
+refused 1 "AP 'x' does not exist: '$work/lab/train.h5' has APs 'AP1' (or their indices 0..0)" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --ap x
+refused 1 "AP '4294967296' does not exist" "$csipos" features --in "$work/lab/test.h5" --out "$work/x.h5" --ap 4294967296  # not AP 0 wrapped round
+refused 2 "--tx: value 4294967296; must be a whole number >= 0, or all" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --tx 4294967296
 refused 2 "--hidden" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --hidden 1 2
 # Runtime errors: the file and the system's reason.
 refused 1 "cannot read '$work/lab': is a directory, not a file" "$csipos" features --in "$work/lab" --out "$work/x.h5"

@@ -12,6 +12,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 "$csipos" features --in "$work/train.h5" --out "$work/f.h5" > "$work/out.txt" 2>/dev/null
 grep -q "wrote 70 rows x 4096 features (autocorr, delay ls, C = 64)" "$work/out.txt" || fail "summary: $(cat "$work/out.txt")"
 "$csipos" features --in "$work/train.h5" --out "$work/ptx.h5" --per-tx --ap 1 --type autocorr-freq >/dev/null 2>&1
+"$csipos" features --in "$work/train.h5" --out "$work/ptx-named.h5" --per-tx --ap AP2 --type autocorr-freq >/dev/null 2>&1
 "$csipos" features --in "$work/train.h5" --out "$work/all.h5" --ap all --compact >/dev/null 2>&1
 "$csipos" features --in "$work/train.h5" --out "$work/bs.h5" --type beamspace --delay ifft >/dev/null 2>&1
 /usr/bin/python3 - "$work" <<'PY'
@@ -28,6 +29,8 @@ with h5py.File(f"{w}/ptx.h5") as f:
     x = f["features"][:]
     assert x.shape == (70, 2, 2048) and f.attrs["ap"] == 1
     assert np.allclose(np.linalg.norm(x, axis=2), 1, atol=1e-5)
+with h5py.File(f"{w}/ptx-named.h5") as f:  # the AP by its name is the AP at its index
+    assert f.attrs["ap"] == 1 and np.array_equal(f["features"][:], x)
 with h5py.File(f"{w}/all.h5") as f:
     assert f["features"].shape == (70, 2 * 2 * 1024) and f.attrs["ap"] == -1
 with h5py.File(f"{w}/bs.h5") as f:
@@ -39,7 +42,7 @@ PY
 set +e
 "$csipos" features --in "$work/train.h5" --out "$work/x.h5" --ap 5 2> "$work/err.txt"; rc=$?
 set -e
-[[ $rc -ne 0 ]] && grep -q "'$work/train.h5' has APs 0..1" "$work/err.txt" || fail "bad --ap: $(cat "$work/err.txt")"
+[[ $rc -ne 0 ]] && grep -q "'$work/train.h5' has APs 'AP1', 'AP2'" "$work/err.txt" || fail "bad --ap: $(cat "$work/err.txt")"
 set +e
 "$csipos" features --in "$work/train.h5" --out "$work/x.h5" --type beamspace --compact 2> "$work/err.txt"; rc=$?
 set -e

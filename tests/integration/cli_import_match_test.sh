@@ -48,7 +48,7 @@ grep -q "wrote '$work/a.h5': [0-9]* rows, 1 x 1 antennas, W = 256 (241 trained t
 "$csipos" inspect "$work/a.h5" | grep -q "1 RX x 1 TX" || fail "inspect imported"
 
 # The other formats.
-"$csipos" import nexmon --chip 4366c0 --capture "$nex/example_4366c0.pcap" --position 1 2 --out "$work/c.h5" \
+"$csipos" import nexmon --chip 4366c0 --capture "$nex/example_4366c0.pcap" --position 1 2 --ap-name AP3 --out "$work/c.h5" \
   | grep -q "kept 293 rows" || fail "4366c0 import"
 "$csipos" import nexmon --chip 4358 --capture "$nex/example_4358.pcap" --position 1 2 --out "$work/d.h5" \
   | grep -q "1 row, 2 x 2 antennas" || fail "4358 import: 4 packets = 2 cores x 2 streams = one row"
@@ -92,5 +92,6 @@ head -c 100000 "$nex/example_4366c0.pcap" > "$work/cut.pcap"
   || fail "cut capture not counted"
 check_error "no rows to write" "$csipos" import nexmon --chip 4366c0 --capture "$nex/example_4366c0.pcap" --mac 00:00:00:00:00:01 --position 0 0 --out "$work/x.h5"
 check_error "no samples of" "$csipos" match --in "$work/a.h5" --in "$work/c.h5" --out "$work/x.h5"
+check_error "both have an AP named 'AP1'" "$csipos" match --in "$work/a.h5" --in "$work/a.h5" --out "$work/x.h5"
 [[ ! -e "$work/x.h5" ]] || fail "a failed command left an output file"
 echo "cli_import_match: ok"

@@ -47,7 +47,7 @@ PY
 set +e
 "$csipos" predict --model "$work/mp.ckpt" --in "$work/lab/test.h5" --out "$work/x.h5" 2> "$work/err.txt"; rc=$?
 set -e
-[[ $rc -ne 0 ]] && grep -q "model reads AP 1; '$work/lab/test.h5' has APs 0..0" "$work/err.txt" || fail "mismatch: $(cat "$work/err.txt")"
+[[ $rc -ne 0 ]] && grep -q "AP 'AP2' does not exist: '$work/lab/test.h5' has APs 'AP1'" "$work/err.txt" || fail "mismatch: $(cat "$work/err.txt")"
 [[ ! -e "$work/x.h5" ]] || fail "a failed predict wrote output"
 set +e
 "$csipos" predict --model "$work/lab/test.h5" --in "$work/lab/test.h5" --out "$work/x.h5" 2> "$work/err.txt"; rc=$?

@@ -181,7 +181,7 @@ for b in 0 1; do
 done
 "$csipos" fuse --method nn --pred "$work/ap0.h5" --pred "$work/ap1.h5" --fit-pred "$work/ap0-train.h5" --fit-pred "$work/ap1-train.h5" \
   --fit-truth "$work/mp/train.h5" --epochs 5 --save-weights "$work/nn.h5" --out "$work/fused-nn.h5" > "$work/fuse-nn.txt"
-grep -q "wrote the layer (2 maps: AP1 TX 0, AP2 TX 0)" "$work/fuse-nn.txt" || fail "fuse --save-weights: $(cat "$work/fuse-nn.txt")"
+grep -q "wrote the layer (2 maps: AP 'AP1', TX 0; AP 'AP2', TX 0)" "$work/fuse-nn.txt" || fail "fuse --save-weights: $(cat "$work/fuse-nn.txt")"
 # The layer's maps follow --fit-pred: the --pred files in another order, or no held-out rows for
 # its covariance, are refused before anything is written.
 set +e
@@ -191,7 +191,7 @@ set +e
   --fit-truth "$work/mp/train.h5" --val-fraction 0 --save-weights "$work/bad-nn.h5" --out "$work/bad-nn-fused.h5" 2> "$work/nn-val.txt"; rc2=$?
 set -e
 [[ $rc1 -ne 0 && $rc2 -ne 0 && ! -e $work/bad-nn.h5 && ! -e $work/bad-nn-fused.h5 ]] &&
-  grep -q "fit-pred '.*ap0-train.h5' is AP 'AP1' TX 0, its --pred '.*ap1.h5' AP 'AP2' TX 0: give both lists in one order" "$work/nn-order.txt" &&
+  grep -q "fit-pred '.*ap0-train.h5' is AP 'AP1', TX 0, its --pred '.*ap1.h5' AP 'AP2', TX 0: give both lists in one order" "$work/nn-order.txt" &&
   grep -q "needs held-out rows" "$work/nn-val.txt" || fail "bad --save-weights: $rc1 $rc2 $(cat "$work/nn-order.txt" "$work/nn-val.txt")"
 cat > "$work/publish_maps.py" <<'PY'
 # Each test row's maps from both APs as reports; with "partial", one more packet (4000) from AP1 only.

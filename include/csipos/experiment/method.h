@@ -64,5 +64,8 @@ bool beyond_paper(const method& m);
 /// The row's name, e.g. "1 NN, AP1 TX2", "4 NN, prob. conflation, maps refined x4",
 /// "our features, coordinates", "K = 22 (484 points)", "... [offset-invariant features]".
 std::string label(const method& m, int num_dims);
+/// One network's name in the paper's form: "1 NN, AP1 TX2" (the AP by its name, the TX antenna
+/// counted from 1), "1 NN, AP1" (every TX antenna), "1 NN, stacked features".
+std::string network_label(const pipeline::feature_selection& input);
 
 }  // namespace csipos::experiment

@@ -6,12 +6,13 @@
 //   /residual_covariance  float64 [D, D]     E[e e^T] of the layer's errors on its held-out rows [m^2]
 //   /slot/<b>             group, b = 0..B'-1: which map p[b] is - attributes ap (the AP's name
 //                         in the dataset, as the agents name their AP) and tx (its TX antenna,
-//                         -1: a network of every TX antenna, whose reports say TX 0)
+//                         -1: a network of every TX antenna; core/receiver_id.h)
 // Root attributes: format = "csipos-fusion-weights", version = 1, source (the training dataset
 // the layer was fitted on), source_fingerprint, fingerprint_version, num_fit_rows, best_epoch, and the held-out MDE
 // of averaging and of the kept weights [m] (averaging_mde_m, validation_mde_m).
 #pragma once
 
+#include "csipos/core/receiver_id.h"
 #include "csipos/io/fingerprint.h"
 
 #include <cstdint>
@@ -22,22 +23,9 @@
 
 namespace csipos::io {
 
-/// One input map of a fusion: the network of one AP's (name) TX antenna (nullopt: all of them).
-struct map_slot {
-  std::string ap;
-  std::optional<int> tx;
-  friend bool operator==(const map_slot&, const map_slot&) = default;
-  friend auto operator<=>(const map_slot&, const map_slot&) = default;
-};
-
-/// A slot's TX antenna as messages name it: "0", or "all" for a network of every TX antenna.
-std::string tx_name(const std::optional<int>& tx);
-/// "AP 'AP1', TX 0", as errors name a slot.
-std::string to_string(const map_slot& slot);
-
 struct fusion_weights_file {
   int num_dims = 2;
-  std::vector<map_slot> slots;                // [B'], distinct
+  std::vector<receiver_id> slots;             // [B'] the map p[b] is of receiver slots[b]; distinct
   std::vector<double> grid_points;            // [K, D]
   std::vector<double> weights;                // [D, B' K]
   std::vector<double> residual_covariance;    // [D, D]

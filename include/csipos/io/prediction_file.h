@@ -11,6 +11,7 @@
 // for a network of one AP, ap (the dataset's AP name) and tx (its TX antenna, -1: all of them).
 #pragma once
 
+#include "csipos/core/receiver_id.h"
 #include "csipos/io/fingerprint.h"
 
 #include <cstdint>
@@ -27,12 +28,10 @@ struct prediction_file {
   /// (attribute fingerprint_version; 1 in files written before it); empty when unknown.
   std::string source_fingerprint;
   int fingerprint_version = io::fingerprint_version;
-  /// The network's input: the AP's name in the dataset and its TX antenna (nullopt: every TX
-  /// antenna; the file's attribute says -1). ap is empty for a network of every AP, a fused
-  /// file, or a file that predates it. NN fusion's weights name their maps by it
-  /// (io/fusion_weights_file.h).
-  std::string ap;
-  std::optional<int> tx;
+  /// The receiver of a network of one AP (attributes ap and tx, -1 for every TX antenna);
+  /// nullopt for a network of every AP, a fused file, or a file that predates it. NN fusion's
+  /// weights name their maps by it (io/fusion_weights_file.h).
+  std::optional<receiver_id> receiver;
   int num_dims = 2;
   std::size_t num_rows = 0, num_grid_points = 0, num_dropped = 0;
   std::vector<double> positions_est, variance;  // [N, D]; variance empty for coordinate models

@@ -112,17 +112,17 @@ class agent {
 
   const agent_counters& counters() const { return counters_; }
   const capture::import_report& frames() const { return grouper_.report(); }
-  /// The header of the rows the networks read: one AP, this one.
+  /// The header of the rows the networks read: one AP, named as in the networks' training data.
   const io::dataset_header& header() const { return header_; }
-  /// The networks' AP in their training data (0-based), and each one's TX antenna in the reports.
-  std::size_t training_ap() const { return training_ap_; }
-  const std::vector<int>& tx() const { return tx_; }
+  /// The networks' AP as their training data names it (NN fusion's weights name it so too).
+  const std::string& model_ap() const { return header_.aps[0].name; }
+  /// Each network's TX antenna in the reports (nullopt: a network of every TX antenna).
+  const std::vector<std::optional<int>>& tx() const { return tx_; }
 
  private:
   agent_config config_;
   io::dataset_header header_;
-  std::size_t training_ap_ = 0;
-  std::vector<int> tx_;
+  std::vector<std::optional<int>> tx_;
   std::set<std::array<std::uint8_t, 6>> devices_;
   std::uint64_t model_id_;
   report_publisher& out_;

@@ -100,7 +100,7 @@ class fusion_service {
  public:
   /// `context` is the rule's (fusion/fuse.h; its grid or layer outlive the service); `nn_slots`
   /// are NN fusion's slots in its layer's order (empty for the other rules).
-  fusion_service(fusion_service_config config, fusion::fuse_context context, std::vector<nn_slot> nn_slots,
+  fusion_service(fusion_service_config config, fusion::fuse_context context, std::vector<receiver_id> nn_slots,
                  position_publisher& out);
 
   /// One message as it arrived at arrived_s [s, the caller's monotonic clock]: decoded, checked
@@ -145,7 +145,7 @@ class fusion_service {
 
   fusion_service_config config_;
   fusion::fuse_context context_;
-  std::vector<nn_slot> nn_slots_;
+  std::vector<receiver_id> nn_slots_;
   position_publisher& out_;
   bool with_maps_ = false;
 

@@ -42,20 +42,13 @@ struct position_fix {
   int num_unused_maps = 0;
 };
 
-/// Which report map feeds slot b of NN fusion's layer: the AP as the agents name it (the
-/// dataset's AP name) and the TX antenna its reports carry (0 for a network of every TX antenna).
-struct nn_slot {
-  std::string ap;
-  int tx = 0;
-  friend bool operator==(const nn_slot&, const nn_slot&) = default;
-};
-
 /// NN fusion's trained layer as the service runs it: x_hat = G_bar [p[1]; ...; p[B']] over the
-/// maps of `slots`. residual_covariance [D, D] is the layer's error covariance on its held-out
+/// maps of `slots` (slot b: the receiver whose map is p[b], as the NN-weights file names it and
+/// the reports carry it). residual_covariance [D, D] is the layer's error covariance on its held-out
 /// rows: the fix's covariance, which the linear layer itself does not give and the tracker needs.
 struct nn_layer {
   fusion::linear_fusion layer;
-  std::vector<nn_slot> slots;
+  std::vector<receiver_id> slots;
   std::vector<double> residual_covariance;
   /// The fusion context that runs this layer (it points into *this).
   fusion::fuse_context context() const {
@@ -74,7 +67,7 @@ struct nn_layer {
 /// (counted). The context's D is the reports'. Throws when the rule's inputs are missing, when
 /// the reports disagree on dims, or a map is missing or of another size.
 position_fix fuse_set(const aligned_set& set, fusion::method m, const fusion::fuse_context& context = {},
-                      std::span<const nn_slot> nn_slots = {});
+                      std::span<const receiver_id> nn_slots = {});
 
 /// The position message: JSON, {"v": 1, "site", "device", "sequence", "time_s", "position",
 /// "covariance" (row-major), "fused", "tracked", "aps", "missing_aps", "maps", "rule"} - rule as

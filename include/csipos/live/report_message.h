@@ -12,12 +12,14 @@
 //   u32 sequence          the packet's 802.11 sequence number (0..4095)
 //   u64 model_id          which trained models produced it (their checkpoints' hash)
 //   u8 len + bytes        site, AP and device names (1..64 bytes each, printable ASCII)
-//   num_tx x { u8 tx; f64 mean[dims]; f64 covariance upper triangle, row-major [dims (dims+1) / 2] }
+//   num_tx x { u8 tx (0..7, or 255: a network of every TX antenna); f64 mean[dims]; f64 covariance upper triangle, row-major [dims (dims+1) / 2] }
 //                         (positive semi-definite to rounding: a map on one point has covariance 0)
 //   if maps: u32 K (1..65536), then num_tx x f32 map[K] (probabilities: >= 0, sum 1 within 1e-3)
 // Anything else - short, long, another version, a non-finite or indefinite moment, a
 // topic that names another site, AP or device - is rejected with a reason the service counts.
 #pragma once
+
+#include "csipos/core/receiver_id.h"
 
 #include <cstdint>
 #include <optional>
@@ -32,8 +34,10 @@ inline constexpr std::uint8_t report_version = 1;
 /// The largest payload accepted (a report with 8 TX maps of 65,536 cells is about 2 MB).
 inline constexpr std::size_t max_report_bytes = 4u << 20;
 
+/// One network's estimate: the report's AP and `tx` are its receiver (core/receiver_id.h).
 struct tx_estimate {
-  int tx = 0;
+  /// Its TX antenna, or nullopt for a network of every TX antenna.
+  std::optional<int> tx = 0;
   /// [dims] metres.
   std::vector<double> mean;
   /// [dims x dims] symmetric positive semi-definite, m^2.
@@ -49,6 +53,9 @@ struct device_report {
   std::uint64_t model_id = 0;
   int dims = 2;
   std::vector<tx_estimate> tx;
+
+  /// The receiver of its `i`-th estimate.
+  receiver_id receiver(std::size_t i) const { return {.ap = ap, .tx = tx[i].tx}; }
 };
 
 /// Throws csipos::error when the report itself is not valid (the same rules as decoding), so a

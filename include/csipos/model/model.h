@@ -23,12 +23,12 @@
 namespace csipos::model {
 
 /// Everything that defines a model. Defaults: the measured recipe (docs/accuracy.md), which
-/// `csipos train` starts from - AP 0, every TX antenna, the offset-invariant autocorr-freq
+/// `csipos train` starts from - the first AP, every TX antenna, the offset-invariant autocorr-freq
 /// features in their compact half; the paper's autocorr features are `--features autocorr`.
 struct model_spec {
   /// The receivers (AP, TX antenna, or stacked) and the features computed from them.
   pipeline::feature_selection input{
-      .features = {.type = features::feature_type::autocorr_freq, .compact = true}, .ap = 0, .tx = std::nullopt};
+      .features = {.type = features::feature_type::autocorr_freq, .compact = true}, .ap = "0", .tx = std::nullopt};
   nn::network_config network;
   nn::training_config training;
   pipeline::grid_spec grid;
@@ -84,12 +84,13 @@ struct trained_model : model_card {
   nn::positioning_model model;
 };
 
-/// Trains a model on `reader`; `progress` gets every epoch.
+/// Trains a model on `reader`; `progress` gets every epoch. The model's spec names its AP by
+/// the dataset's name for it (pipeline::named_selection).
 trained_model train_model(const io::dataset_reader& reader, const model_spec& spec,
                           const std::function<void(const nn::epoch_report&)>& progress = {});
 
 /// Checks that `reader` fits the model (same OFDM grid, antennas, APs); throws csipos::error
-/// naming the mismatch, e.g. "model expects 4 RX antennas at AP 0, 'test.h5' has 3".
+/// naming the mismatch, e.g. "model expects 4 RX x 2 TX antennas at AP 'AP1'; 'test.h5' has 3 x 2".
 void check_compatible(const model_card& m, const io::dataset_reader& reader);
 
 /// Checks that `reader` is the room the model was trained in: the same scenario name and

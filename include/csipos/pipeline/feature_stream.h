@@ -5,6 +5,7 @@
 // locator all read through it.
 #pragma once
 
+#include "csipos/core/receiver_id.h"
 #include "csipos/features/extractor.h"
 #include "csipos/features/feature_config.h"
 #include "csipos/io/dataset.h"
@@ -21,14 +22,18 @@ namespace csipos::pipeline {
 /// The receivers a model reads and the features it computes from them.
 struct feature_selection {
   features::feature_config features;
-  /// One AP's features, or (empty) every AP's stacked ("1 NN, stacked features").
-  std::optional<int> ap = 0;
+  /// One AP's features, by its name (core/receiver_id.h), or (empty) every AP's stacked in the
+  /// dataset's order ("1 NN, stacked features"). `--ap 1` (an index) is accepted and trained
+  /// models store the name (named_selection).
+  std::optional<std::string> ap = "0";
   /// One TX antenna m's own normalised vector f_m, or (empty) every TX antenna of the AP.
   std::optional<int> tx;
 
   bool stacked() const { return !ap.has_value(); }
-  /// The AP whose shape (antennas) the model was built for: the chosen one, AP 0 when stacked.
-  std::size_t first_ap() const { return ap ? static_cast<std::size_t>(*ap) : 0; }
+  /// The receiver a one-AP selection reads; nullopt when stacked.
+  std::optional<receiver_id> receiver() const {
+    return ap ? std::optional<receiver_id>(receiver_id{.ap = *ap, .tx = tx}) : std::nullopt;
+  }
 
   bool operator==(const feature_selection&) const = default;
 };
@@ -39,10 +44,20 @@ template <typename Visitor, typename Config>
   requires std::is_same_v<std::remove_const_t<Config>, feature_selection>
 void visit_fields(Visitor& v, Config& c) {
   v.section("features", c.features);
-  v.field("ap", c.ap, {.flag = "--ap", .help = "AP index, or 'all' for stacked features of every AP", .min = 0, .none = "all"});
+  v.field("ap", c.ap, {.flag = "--ap", .help = "the AP's name (or its index in the dataset), or 'all' for stacked features of every AP", .none = "all"});
   v.field("tx", c.tx,
           {.flag = "--tx", .help = "TX antenna index (its own feature vector), or 'all'", .min = 0, .none = "all"});
 }
+
+/// The dataset's AP indices a selection reads, in the order their features are concatenated:
+/// the named AP (io::ap_index), or every AP when stacked. Throws naming `file`.
+std::vector<std::size_t> selected_aps(const feature_selection& selection, const io::dataset_header& header,
+                                      const std::string& file);
+/// The AP whose shape (antennas) a model is built for: the chosen one, the first when stacked.
+std::size_t first_ap(const feature_selection& selection, const io::dataset_header& header, const std::string& file);
+/// `selection` with its AP named by the dataset's name for it (an index given as `--ap 1`
+/// becomes "AP2"): what a trained model stores.
+feature_selection named_selection(feature_selection selection, const io::dataset_header& header, const std::string& file);
 
 /// The feature configuration the extractors run with: a single TX antenna and stacked (AP, TX)
 /// vectors are normalised per TX antenna (docs/features.md, "Feature vector").

@@ -110,6 +110,7 @@ TEST(match, datasets_become_one_multi_ap_dataset) {
   h.aps.resize(1);  // one 4 x 2 AP per campaign
   h.has_valid = false;
   const auto write_campaign = [&](const std::string& name, const std::vector<double>& xy, float tag) {
+    h.aps[0].name = name == "a.h5" ? "hall" : "desk";  // each campaign its own AP
     io::dataset_writer w(dir / name, h);
     auto c = io::make_chunk(h, xy.size() / 2);
     c.positions = xy;
@@ -129,6 +130,8 @@ TEST(match, datasets_become_one_multi_ap_dataset) {
   EXPECT_NEAR(report.max_distance_m, 0.02, 1e-12);
   const io::dataset_reader m(dir / "ab.h5");
   ASSERT_EQ(m.header().aps.size(), 2u);
+  EXPECT_EQ(m.header().aps[0].name, "hall");
+  EXPECT_EQ(m.header().aps[1].name, "desk");
   const auto rows = m.read(0, 2);
   // Output row 0 = a[0] with b[2]; row 1 = a[2] with b[0]; positions are the means.
   EXPECT_NEAR(rows.positions[1], 0.01, 1e-12);
@@ -139,6 +142,12 @@ TEST(match, datasets_become_one_multi_ap_dataset) {
   EXPECT_EQ(rows.csi[1][64 * 8 + probe], cf32(2.0f, 0.0f));
   EXPECT_EQ(rows.time_s[1], 2.0);
   EXPECT_THROW(match_datasets({dir / "a.h5"}, dir / "x.h5", 0.03), error);
+  // Two campaigns imported with one AP name: refused before any work, nothing written.
+  h.aps[0].name = "hall";
+  { io::dataset_writer w(dir / "c.h5", h); w.append(io::make_chunk(h, 0)); w.commit(); }
+  EXPECT_THAT([&] { match_datasets({dir / "a.h5", dir / "c.h5"}, dir / "ac.h5", 0.03); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("both have an AP named 'hall'; import each campaign with its own --ap-name")));
+  EXPECT_FALSE(std::filesystem::exists(dir / "ac.h5"));
 }
 
 TEST(survey, imports_listed_files_skips_unlisted_and_rejects_missing) {

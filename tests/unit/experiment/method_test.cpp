@@ -14,7 +14,7 @@
 namespace csipos::experiment {
 namespace {
 
-pipeline::feature_selection at(std::optional<int> ap, std::optional<int> tx,
+pipeline::feature_selection at(std::optional<std::string> ap, std::optional<int> tx,
                                features::feature_type type = features::feature_type::autocorr) {
   pipeline::feature_selection s;
   s.features.type = type;
@@ -71,10 +71,12 @@ TEST(experiment_config, config_json_reads_back_into_the_same_configuration) {
 }
 
 TEST(method, labels_of_networks) {
-  method m{.suite = suite::multi_point_multi_antenna, .what = method::kind::single_network, .inputs = {at(1, 0)}};
+  method m{.suite = suite::multi_point_multi_antenna, .what = method::kind::single_network, .inputs = {at("AP2", 0)}};
   EXPECT_EQ(label(m, 2), "1 NN, AP2 TX1");
-  m.inputs = {at(0, std::nullopt)};
+  m.inputs = {at("AP1", std::nullopt)};
   EXPECT_EQ(label(m, 2), "1 NN, AP1");
+  m.inputs = {at("hall", 1)};  // a capture's AP by its own name
+  EXPECT_EQ(label(m, 2), "1 NN, hall TX2");
   m.what = method::kind::stacked_network;
   EXPECT_EQ(label(m, 2), "1 NN, stacked features");
   EXPECT_FALSE(beyond_paper(m));
@@ -84,7 +86,7 @@ TEST(method, labels_of_networks) {
 }
 
 TEST(method, labels_of_fusions_and_their_variants) {
-  method m{.suite = suite::multi_point, .what = method::kind::fused, .inputs = {at(0, 0), at(1, 0)},
+  method m{.suite = suite::multi_point, .what = method::kind::fused, .inputs = {at("AP1", 0), at("AP2", 0)},
            .rule = fusion::method::probability_conflation};
   EXPECT_EQ(label(m, 2), "2 NN, prob. conflation");
   EXPECT_FALSE(beyond_paper(m));
@@ -99,10 +101,10 @@ TEST(method, labels_of_fusions_and_their_variants) {
 }
 
 TEST(method, labels_of_the_compare_and_grid_sweep_suites) {
-  method m{.suite = suite::compare, .inputs = {at(0, std::nullopt, features::feature_type::beamspace)},
+  method m{.suite = suite::compare, .inputs = {at("AP1", std::nullopt, features::feature_type::beamspace)},
            .output = nn::output_kind::coords};
   EXPECT_EQ(label(m, 2), "conventional features, coordinates");
-  m.inputs = {at(0, std::nullopt)};
+  m.inputs = {at("AP1", std::nullopt)};
   m.output = nn::output_kind::probmap;
   EXPECT_EQ(label(m, 2), "our features, probability map");
   m.suite = suite::grid_sweep;
@@ -118,7 +120,7 @@ TEST(method, a_tracked_fusion_is_labelled_and_beyond_the_paper) {
   m.suite = suite::multi_point;
   m.what = method::kind::fused;
   m.inputs.resize(2);
-  m.inputs[0].ap = 0, m.inputs[1].ap = 1;
+  m.inputs[0].ap = "AP1", m.inputs[1].ap = "AP2";
   m.inputs[0].tx = m.inputs[1].tx = 0;
   m.rule = fusion::method::probability_conflation;
   EXPECT_FALSE(beyond_paper(m));

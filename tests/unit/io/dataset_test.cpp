@@ -205,6 +205,34 @@ TEST(dataset, header_validator_names_each_invalid_field) {
   h = good;
   h.numerology.cp_length = 0;
   expect_invalid(h, "cp_length");
+  h = good;
+  h.aps[1].name = "AP1";  // names identify APs
+  expect_invalid(h, "aps[0] and aps[1] are both named 'AP1'");
+  h = good;
+  h.aps[0].name.clear();  // stored as "AP1", which AP 1 is named already
+  h.aps[1].name = "AP1";
+  expect_invalid(h, "both named 'AP1'");
+}
+
+// A receiver's AP is found by name; an index (`--ap 1`, checkpoints before names) where no AP
+// has that name. The one place a name becomes a position in the file's layout.
+TEST(dataset, an_ap_is_found_by_its_name_or_its_index) {
+  auto h = testing_support::small_header();
+  EXPECT_EQ(ap_index(h, "AP2", "d.h5"), 1u);
+  EXPECT_EQ(ap_index(h, "1", "d.h5"), 1u);
+  EXPECT_EQ(ap_index(h, "0", "d.h5"), 0u);
+  EXPECT_THAT([&] { ap_index(h, "2", "d.h5"); },
+              testing::ThrowsMessage<error>(HasSubstr("AP '2' does not exist: 'd.h5' has APs 'AP1', 'AP2' (or their indices 0..1)")));
+  for (const char* bad : {"", "-1", "1x", " 1", "AP3"}) {
+    EXPECT_THAT([&] { ap_index(h, bad, "d.h5"); }, testing::ThrowsMessage<error>(HasSubstr("does not exist"))) << bad;
+  }
+  h.aps[1].name = "0";  // a name wins over an index
+  EXPECT_EQ(ap_index(h, "0", "d.h5"), 1u);
+  h.aps[0].name.clear();  // an AP without a name goes by AP<b+1>, as the file stores it
+  EXPECT_EQ(ap_index(h, "AP1", "d.h5"), 0u);
+  EXPECT_EQ(ap_name(h, 0), "AP1");
+  h.aps[1].name = "AP1";
+  EXPECT_THAT([&] { ap_index(h, "AP1", "d.h5"); }, testing::ThrowsMessage<error>(HasSubstr("ambiguous")));
 }
 
 }  // namespace

@@ -101,25 +101,22 @@ TEST(fusion_weights_file, the_reader_names_the_file_and_the_problem) {
   EXPECT_THAT([&] { read_fusion_weights_file(dir / "none.h5"); }, testing::ThrowsMessage<error>(HasSubstr("none.h5")));
 }
 
-// Predictions say which network made them, so NN fusion's weights can name their maps.
-TEST(prediction_file, records_the_networks_ap_and_tx) {
+// Predictions say which receiver's network made them, so NN fusion's weights can name their maps.
+TEST(prediction_file, records_the_networks_receiver) {
   testing_support::temp_dir dir("weights");
   prediction_file p;
   p.num_rows = 1;
   p.positions_est = {1.0, 2.0};
   p.source_rows = {0};
-  p.ap = "AP2";
-  p.tx = 1;
+  p.receiver = receiver_id{.ap = "AP2", .tx = 1};
   write_prediction_file(dir / "p.h5", p);
-  const auto r = read_prediction_file(dir / "p.h5");
-  EXPECT_EQ(r.ap, "AP2");
-  EXPECT_EQ(r.tx, 1);
-  p.tx = std::nullopt;  // a network of every TX antenna
+  EXPECT_EQ(read_prediction_file(dir / "p.h5").receiver, p.receiver);
+  p.receiver->tx = std::nullopt;  // a network of every TX antenna
   write_prediction_file(dir / "a.h5", p);
-  EXPECT_EQ(read_prediction_file(dir / "a.h5").tx, std::nullopt);
-  p.ap.clear();
+  EXPECT_EQ(read_prediction_file(dir / "a.h5").receiver, p.receiver);
+  p.receiver.reset();  // every AP stacked, or fused
   write_prediction_file(dir / "q.h5", p);
-  EXPECT_EQ(read_prediction_file(dir / "q.h5").ap, "");
+  EXPECT_EQ(read_prediction_file(dir / "q.h5").receiver, std::nullopt);
 }
 
 }  // namespace

@@ -46,7 +46,7 @@ class agent_test : public testing::Test {
     const io::dataset_reader train(dir_ / "train.h5");
     for (int tx = 0; tx < 2; ++tx) {
       model::model_spec s;
-      s.input.ap = 1;
+      s.input.ap = "AP2";
       s.input.tx = tx;
       s.network.hidden = {24, 20, 16, 12, 12};
       s.training.epochs = 1;
@@ -178,11 +178,11 @@ TEST_F(agent_test, refuses_networks_that_are_not_one_aps) {
   stacked[1].spec.input.ap.reset();
   EXPECT_THAT([&] { agent(config(), stacked, files_, 1, out); }, testing::ThrowsMessage<error>(HasSubstr("stacks every AP")));
   auto other_ap = nets_;
-  other_ap[1].spec.input.ap = 0;
+  other_ap[1].spec.input.ap = "AP1";
   EXPECT_THAT([&] { agent(config(), other_ap, files_, 1, out); }, testing::ThrowsMessage<error>(HasSubstr("are not networks of one AP")));
   auto same_tx = nets_;
   same_tx[1].spec.input.tx = 0;
-  EXPECT_THAT([&] { agent(config(), same_tx, files_, 1, out); }, testing::ThrowsMessage<error>(HasSubstr("two networks of one TX")));
+  EXPECT_THAT([&] { agent(config(), same_tx, files_, 1, out); }, testing::ThrowsMessage<error>(HasSubstr("two networks of one receiver")));
   auto c = config();
   c.devices = {"not-a-mac"};
   EXPECT_THAT([&] { agent(c, nets_, files_, 1, out); }, testing::ThrowsMessage<error>(HasSubstr("'not-a-mac'")));

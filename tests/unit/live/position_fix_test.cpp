@@ -179,8 +179,8 @@ TEST(position_fix, nn_fusion_stacks_the_maps_in_the_layers_slot_order) {
     for (auto& t : r.tx) t.tx = 5;
   }
   EXPECT_THAT([&] { fuse_set(strangers, fusion::method::nn_fusion, nn.context(), nn.slots); },
-              testing::ThrowsMessage<error>(HasSubstr("maps (AP1 TX 5, AP2 TX 5, AP2 TX 5) are none of the NN fusion layer's "
-                                                      "(AP1 TX 0, AP2 TX 0, AP2 TX 1)")));
+              testing::ThrowsMessage<error>(HasSubstr("maps (AP 'AP1', TX 5; AP 'AP2', TX 5; AP 'AP2', TX 5) are none of "
+                                                      "the NN fusion layer's (AP 'AP1', TX 0; AP 'AP2', TX 0; AP 'AP2', TX 1)")));
 }
 
 }  // namespace csipos::live

@@ -67,6 +67,19 @@ TEST(report_message, round_trips_exactly_with_and_without_maps_in_2_and_3_dims) 
   }
 }
 
+// A network of every TX antenna is its own receiver (TX byte 255), beside one of TX 0.
+TEST(report_message, a_network_of_every_tx_antenna_is_its_own_receiver) {
+  auto r = sample();
+  r.tx[1].tx = std::nullopt;
+  const auto got = decode_report(encode_report(r));
+  ASSERT_TRUE(got.report) << got.reject_reason;
+  expect_same(*got.report, r);
+  EXPECT_EQ(got.report->receiver(1), (receiver_id{.ap = "AP1", .tx = std::nullopt}));
+  EXPECT_EQ(got.report->receiver(0), (receiver_id{.ap = "AP1", .tx = 0}));
+  r.tx[0].tx = std::nullopt;
+  EXPECT_THAT([&] { encode_report(r); }, testing::ThrowsMessage<error>(testing::HasSubstr("TX index repeated")));
+}
+
 // Compact: 28 bytes of header (magic and version, dims, TX count, flags, time, sequence, model
 // id), the names with their lengths, and 41 bytes per TX antenna in 2-D.
 TEST(report_message, is_compact) {
@@ -133,6 +146,7 @@ TEST(report_message, rejects_each_kind_of_malformed_payload_with_its_reason) {
       {"AP with a space", [](auto& b) { b[site_len_at + 7] = ' '; }, "invalid AP name"},
       {"device with '#'", [](auto& b) { b[site_len_at + 11] = '#'; }, "invalid device name"},
       {"TX index 8", [](auto& b) { b[first_tx_at] = 8; }, "TX index not 0..7"},
+      {"TX index 254", [](auto& b) { b[first_tx_at] = 254; }, "TX index not 0..7"},
       {"TX index repeated", [](auto& b) { b[first_tx_at] = 1; }, "TX index repeated"},
       {"infinite mean", [](auto& b) { put_f64(b, first_mean_at, HUGE_VAL); }, "mean not finite"},
       {"NaN covariance", [&](auto& b) { put_f64(b, first_cov_at + 8, nan); }, "covariance not finite"},

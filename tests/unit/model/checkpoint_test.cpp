@@ -37,7 +37,7 @@ class checkpoint_test : public testing::Test {
                         .first_tap = -1,
                         .per_tx = true,
                         .compact = false};
-    s.input.ap = 1;
+    s.input.ap = "1";  // by index, as `--ap 1`: the model stores the AP's name
     s.input.tx = 0;
     s.network.hidden = {16, 12, 12, 8, 8};
     s.training = {.epochs = 2, .batch_size = 32, .learning_rate = 2e-3, .final_lr_fraction = 0.1,
@@ -69,6 +69,7 @@ class checkpoint_test : public testing::Test {
 
 TEST_F(checkpoint_test, every_spec_field_comes_back) {
   const auto m = load_model(dir_ / "m.ckpt");
+  EXPECT_EQ(model_->spec.input.ap, "AP2");
   EXPECT_EQ(m.spec, model_->spec);
   EXPECT_EQ(m.grid.shape, (std::vector<int>{4, 5}));
   EXPECT_EQ(m.grid.points, model_->grid.points);
@@ -82,7 +83,7 @@ TEST_F(checkpoint_test, every_spec_field_comes_back) {
   EXPECT_DOUBLE_EQ(m.report.best_validation_mean_m, model_->report.best_validation_mean_m);
   ASSERT_EQ(m.report.epochs.size(), 2u);  // the loss curve, epoch by epoch
   EXPECT_EQ(m.report.epochs[1].train_loss, model_->report.epochs[1].train_loss);
-  EXPECT_EQ(metadata()["version"], 3);
+  EXPECT_EQ(metadata()["version"], 4);
   EXPECT_EQ(metadata()["features"]["delay"], "ifft");  // enumerations by name
 }
 
@@ -133,6 +134,25 @@ TEST_F(checkpoint_test, older_metadata_has_version_1_fingerprints) {
               testing::ThrowsMessage<error>(HasSubstr("field 'fingerprint_version' is missing")));
 }
 
+// Before version 4 the AP was its index in the training dataset: it is read as that index,
+// which the dataset a model is used on resolves to the AP's name (io::ap_index).
+TEST_F(checkpoint_test, version_3_metadata_names_the_ap_by_index) {
+  auto j = metadata();
+  j["version"] = 3;
+  j["ap"] = 1;
+  const auto m = load_model(resave(j, "v3.ckpt"));
+  EXPECT_EQ(m.spec.input.ap, "1");
+  const io::dataset_reader test(dir_ / "test.h5");
+  const auto p = predict(m, test, 1);
+  ASSERT_TRUE(p.receiver.has_value());
+  EXPECT_EQ(*p.receiver, (receiver_id{.ap = "AP2", .tx = 0}));
+  EXPECT_EQ(predict(*model_, test, 1).positions_est, p.positions_est);
+  // Version 4 stores the name: an integer there is damage.
+  j["version"] = 4;
+  EXPECT_THAT([&] { load_model(resave(j, "v4-index.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("field 'ap' has the wrong type (text)")));
+}
+
 TEST_F(checkpoint_test, bad_metadata_names_the_field) {
   auto j = metadata();
   j["training"]["epochs"] = 0;
@@ -142,13 +162,12 @@ TEST_F(checkpoint_test, bad_metadata_names_the_field) {
   j["targets"]["outside"] = "clip";
   EXPECT_THAT([&] { load_model(resave(j, "outside.ckpt")); },
               testing::ThrowsMessage<error>(HasSubstr("targets: field 'outside': unknown")));
-  // Numbers of the wrong kind are damage, not values: 0.7 is not AP 0, 2^32 is not 0, true is not 1.
-  for (const auto& [key, bad] : std::vector<std::pair<std::string, nlohmann::json>>{
-           {"ap", 0.7}, {"ap", 4294967296LL}, {"ap", true}}) {
+  // Numbers of the wrong kind are damage, not values: 0.7 is not TX 0, 2^32 is not 0, true is not 1.
+  for (const auto& bad : std::vector<nlohmann::json>{0.7, 4294967296LL, true}) {
     j = metadata();
-    j[key] = bad;
+    j["tx"] = bad;
     EXPECT_THAT([&] { load_model(resave(j, "type.ckpt")); },
-                testing::ThrowsMessage<error>(HasSubstr("field 'ap' = ")))
+                testing::ThrowsMessage<error>(HasSubstr("field 'tx' = ")))
         << bad.dump();
   }
   j = metadata();

@@ -36,7 +36,7 @@ class locator_test : public testing::Test {
     model_spec s;
     s.input.features.type = features::feature_type::autocorr_freq;
     s.input.features.compact = true;
-    s.input.ap = ap;
+    s.input.ap = std::to_string(ap);
     s.input.tx = tx;
     s.network.hidden = {24, 20, 16, 12, 12};
     s.training.epochs = 2;

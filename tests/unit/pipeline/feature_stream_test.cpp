@@ -17,11 +17,12 @@
 namespace csipos::pipeline {
 namespace {
 
+// The selection of AP `ap` by its index, as `--ap 1` gives it.
 feature_selection selection(std::optional<int> ap, std::optional<int> tx, bool per_tx = true) {
   feature_selection s;
   s.features.type = features::feature_type::autocorr_freq;
   s.features.per_tx = per_tx;
-  s.ap = ap;
+  s.ap = ap ? std::optional(std::to_string(*ap)) : std::nullopt;
   s.tx = tx;
   return s;
 }
@@ -66,10 +67,23 @@ TEST(feature_stream, stacked_aps_concatenate_per_tx_vectors_and_keep_rows_every_
   EXPECT_EQ(s.bad, 0u);
 }
 
+// An AP by its name reads what its index reads; a trained model keeps the name.
+TEST(feature_stream, an_ap_by_name_is_the_ap_at_its_index) {
+  const auto h = io::testing_support::small_header();
+  auto by_name = selection(std::nullopt, std::nullopt);
+  by_name.ap = "AP2";
+  EXPECT_EQ(selected_aps(by_name, h, "mem"), (std::vector<std::size_t>{1}));
+  EXPECT_EQ(selected_aps(selection(1, std::nullopt), h, "mem"), (std::vector<std::size_t>{1}));
+  EXPECT_EQ(named_selection(selection(1, 0), h, "mem").receiver(), (receiver_id{.ap = "AP2", .tx = 0}));
+  EXPECT_EQ(named_selection(selection(std::nullopt, 0), h, "mem").receiver(), std::nullopt);
+  EXPECT_EQ(selected_aps(selection(std::nullopt, std::nullopt), h, "mem"), (std::vector<std::size_t>{0, 1}));
+}
+
 TEST(feature_stream, a_receiver_that_does_not_exist_is_named_with_the_file) {
   const auto h = io::testing_support::small_header();
   EXPECT_THAT([&] { chunk_feature_extractor(h, "x.h5", selection(2, std::nullopt), 1); },
-              testing::ThrowsMessage<error>(testing::AllOf(testing::HasSubstr("AP 2"), testing::HasSubstr("'x.h5'"))));
+              testing::ThrowsMessage<error>(testing::AllOf(testing::HasSubstr("AP '2' does not exist"), testing::HasSubstr("'x.h5'"),
+                                                           testing::HasSubstr("'AP1', 'AP2'"))));
   EXPECT_THAT([&] { chunk_feature_extractor(h, "x.h5", selection(1, 1), 1); },
               testing::ThrowsMessage<error>(testing::HasSubstr("TX antenna 1 does not exist")));
 }
