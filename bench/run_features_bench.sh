@@ -56,6 +56,6 @@ for t in ["autocorr_ls", "autocorr_ifft", "autocorr_freq", "beamspace_ls"]:
 print("\nThe limit adds each stage's time at its own measured rate (bench/feature_limits.py); the peer's "
       "figure is its best of 1 and 2 threads. The limit is that of the algorithm csipos runs (its stages and their FLOPs, "
       "the autocorrelation's without the zero padding's redundant FFT work, autocorr-freq's lags 0..MR-1 only, the negative "
-      "ones being their conjugates: features/autocorrelation.h). The rates move between runs on this VM (the cgemm rate "
+      "ones being their conjugates: features/autocorrelation.h). The rates move between runs on a shared VM (the cgemm rate "
       "by up to 1.7x), and with them the limits; the ratios to the peer are measured side by side.")
 PY

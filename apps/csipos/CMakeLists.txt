@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: MIT
-# One command, four executables: csipos (the front end: the batch commands on datasets) and,
+# One command, five executables: csipos (the front end: the batch commands on datasets) and,
 # beside it, the executables for the commands that need a heavy library, which csipos starts in
-# its own place for them: csipos-model (LibTorch), csipos-capture (libpcap), csipos-live (MQTT,
-# HTTP). Each process then maps only the libraries its command uses (docs/architecture.md).
+# its own place for them: csipos-model (LibTorch), csipos-capture (libpcap), csipos-agent (MQTT),
+# csipos-live (MQTT, HTTP). Each process then maps only the libraries its command uses
+# (docs/architecture.md).
 add_library(csipos_cli STATIC run_cli.cpp progress_bar.cpp scenario_options.cpp)
 target_link_libraries(csipos_cli PUBLIC csipos::core csipos::sim CLI11::CLI11 fmt::fmt)
 csipos_target_defaults(csipos_cli)
@@ -16,11 +17,15 @@ add_executable(csipos-capture capture_main.cpp import.cpp match.cpp export_nexmo
 target_link_libraries(csipos-capture PRIVATE csipos_cli csipos::capture csipos::io nlohmann_json::nlohmann_json)
 csipos_target_defaults(csipos-capture)
 
-add_executable(csipos-live live_main.cpp agent.cpp fusion_service.cpp)
-target_link_libraries(csipos-live PRIVATE csipos_cli csipos::live_agent csipos::model csipos::capture csipos::pipeline csipos::io csipos::live
-                                          csipos::live_mqtt csipos::live_http nlohmann_json::nlohmann_json)
+add_executable(csipos-agent agent_main.cpp agent.cpp)
+target_link_libraries(csipos-agent PRIVATE csipos_cli csipos::live_agent csipos::capture csipos::live csipos::live_mqtt)
+csipos_target_defaults(csipos-agent)
+
+add_executable(csipos-live live_main.cpp fusion_service.cpp)
+target_link_libraries(csipos-live PRIVATE csipos_cli csipos::pipeline csipos::io csipos::live csipos::live_mqtt csipos::live_http
+                                          nlohmann_json::nlohmann_json)
 csipos_target_defaults(csipos-live)
-add_dependencies(csipos csipos-capture csipos-live)  # `csipos import` needs them beside csipos
+add_dependencies(csipos csipos-capture csipos-agent csipos-live)  # `csipos import` needs them beside csipos
 
 if(CSIPOS_WITH_TORCH)
   add_executable(csipos-model model_main.cpp train.cpp predict.cpp experiment.cpp upgrade_model.cpp)

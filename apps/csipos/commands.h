@@ -30,7 +30,7 @@ inline constexpr std::array<sibling_command, 9> sibling_commands{{
     {"predict", "apply a trained model to a dataset", "csipos-model"},
     {"experiment", "train, fuse and evaluate the paper's methods; write a report", "csipos-model"},
     {"upgrade-model", "add the Torch-free inference form to a checkpoint of an earlier csipos", "csipos-model"},
-    {"agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT", "csipos-live"},
+    {"agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT", "csipos-agent"},
     {"import", "turn CSI captures (Nexmon pcap, Intel 5300 .dat, ESP32 CSV) into a dataset", "csipos-capture"},
     {"match", "pair separately recorded per-AP datasets by position into one multi-AP dataset", "csipos-capture"},
     {"export-nexmon", "write a dataset as the Nexmon UDP frames its APs would have sent (pcap per AP)", "csipos-capture"},

@@ -3,9 +3,10 @@
 // on datasets run here. The commands that need a heavy library run in an executable of their own
 // beside this one, started in place of this process, so `csipos --version`, `inspect`,
 // `features` or `fuse` never load them (docs/architecture.md):
-//   csipos-model    train, predict, experiment, agent   LibTorch (about a second on 2 cores)
-//   csipos-capture  import, match, export-nexmon        libpcap and its 9 libraries (2.5 ms)
-//   csipos-live     fusion-service                      libmosquitto, cpp-httplib, OpenSSL (3.9 ms)
+//   csipos-model    train, predict, experiment, upgrade-model   LibTorch (about a second on 2 cores)
+//   csipos-capture  import, match, export-nexmon                libpcap and its 9 libraries
+//   csipos-agent    agent                                       libmosquitto (no LibTorch, no HTTP)
+//   csipos-live     fusion-service                              libmosquitto, cpp-httplib, OpenSSL
 #include "commands.h"
 
 #include <fmt/format.h>

@@ -3,6 +3,7 @@
 
 #include "csipos/core/error.h"
 
+#include <dlfcn.h>
 #include <pcap/pcap.h>
 
 #include <cstdio>
@@ -10,6 +11,41 @@
 #include <string>
 
 namespace csipos::capture {
+namespace {
+
+// libpcap, opened by the first capture read through it: linking it would make every process of
+// the capture floor map it and the 8 libraries it brings (libdbus, libsystemd, libgcrypt, ...),
+// the AP agent's included, which reads a capture only with --replay (docs/architecture.md).
+struct libpcap {
+  decltype(&pcap_open_offline_with_tstamp_precision) open_offline;
+  decltype(&pcap_fopen_offline_with_tstamp_precision) fopen_offline;
+  decltype(&pcap_close) close;
+  decltype(&pcap_datalink) datalink;
+  decltype(&pcap_next_ex) next_ex;
+};
+
+const libpcap& pcap() {
+  static const libpcap functions = [] {
+    void* library = ::dlopen(CSIPOS_PCAP_SONAME, RTLD_NOW | RTLD_LOCAL);
+    if (library == nullptr) {
+      const char* why = ::dlerror();
+      raise("cannot load libpcap ('{}'; Debian: apt-get install libpcap0.8): {}", CSIPOS_PCAP_SONAME, why ? why : "unknown reason");
+    }
+    auto symbol = [&](const char* name) {
+      void* f = ::dlsym(library, name);
+      if (f == nullptr) raise("libpcap ('{}') has no {}", CSIPOS_PCAP_SONAME, name);
+      return f;
+    };
+    return libpcap{reinterpret_cast<decltype(&pcap_open_offline_with_tstamp_precision)>(symbol("pcap_open_offline_with_tstamp_precision")),
+                   reinterpret_cast<decltype(&pcap_fopen_offline_with_tstamp_precision)>(symbol("pcap_fopen_offline_with_tstamp_precision")),
+                   reinterpret_cast<decltype(&pcap_close)>(symbol("pcap_close")),
+                   reinterpret_cast<decltype(&pcap_datalink)>(symbol("pcap_datalink")),
+                   reinterpret_cast<decltype(&pcap_next_ex)>(symbol("pcap_next_ex"))};
+  }();
+  return functions;
+}
+
+}  // namespace
 
 struct pcap_reader::impl {
   pcap_t* handle = nullptr;
@@ -22,7 +58,7 @@ struct pcap_reader::impl {
   bool direct = false, swapped = false, nano = false;
   int link = 0;
   ~impl() {
-    if (handle != nullptr) pcap_close(handle);
+    if (handle != nullptr) pcap().close(handle);
   }
   std::uint32_t read32(std::size_t offset) const {
     std::uint32_t v;
@@ -39,7 +75,7 @@ constexpr std::uint32_t max_record_bytes = 262144;
 pcap_reader::pcap_reader(const std::filesystem::path& path) : impl_(std::make_unique<impl>()) {
   char err[PCAP_ERRBUF_SIZE] = {};
   impl_->name = path.string();
-  impl_->handle = pcap_open_offline_with_tstamp_precision(path.c_str(), PCAP_TSTAMP_PRECISION_NANO, err);
+  impl_->handle = pcap().open_offline(path.c_str(), PCAP_TSTAMP_PRECISION_NANO, err);
   if (impl_->handle == nullptr) raise("cannot read '{}': {}", path.string(), err);
 }
 
@@ -67,7 +103,7 @@ pcap_reader::pcap_reader(std::span<const std::uint8_t> bytes, std::string_view n
   // bytes alive while the reader exists (no copy: this is the fuzzing and benchmark path).
   impl_->memory = fmemopen(const_cast<std::uint8_t*>(bytes.data()), bytes.size(), "rb");
   if (impl_->memory == nullptr) raise("cannot read '{}': fmemopen failed", name);
-  impl_->handle = pcap_fopen_offline_with_tstamp_precision(impl_->memory, PCAP_TSTAMP_PRECISION_NANO, err);
+  impl_->handle = pcap().fopen_offline(impl_->memory, PCAP_TSTAMP_PRECISION_NANO, err);
   if (impl_->handle == nullptr) {
     std::fclose(impl_->memory);
     raise("cannot read '{}': {}", name, err);
@@ -76,7 +112,7 @@ pcap_reader::pcap_reader(std::span<const std::uint8_t> bytes, std::string_view n
 
 pcap_reader::~pcap_reader() = default;
 
-int pcap_reader::link_type() const { return impl_->direct ? impl_->link : pcap_datalink(impl_->handle); }
+int pcap_reader::link_type() const { return impl_->direct ? impl_->link : pcap().datalink(impl_->handle); }
 
 std::optional<pcap_packet> pcap_reader::next() {
   if (impl_->direct) {
@@ -99,7 +135,7 @@ std::optional<pcap_packet> pcap_reader::next() {
   }
   pcap_pkthdr* header = nullptr;
   const u_char* data = nullptr;
-  const int rc = pcap_next_ex(impl_->handle, &header, &data);
+  const int rc = pcap().next_ex(impl_->handle, &header, &data);
   if (rc == 1) {
     return pcap_packet{static_cast<double>(header->ts.tv_sec) + 1e-9 * static_cast<double>(header->ts.tv_usec),
                        std::span<const std::uint8_t>(data, header->caplen)};

@@ -7,6 +7,7 @@
 #include <xxhash.h>
 
 #include <array>
+#include <bit>
 #include <cmath>
 #include <fstream>
 #include <span>
@@ -42,6 +43,17 @@ std::uint64_t checksum(const checkpoint_file& c) {
   return h;
 }
 
+// Whether every value is finite: its exponent bits not all set. On the bits, so the loop
+// vectorises (std::isfinite does not): 17 MB of an agent's weights are checked at every start.
+bool all_finite(const std::vector<float>& values) {
+  std::uint32_t all_ones = 0;
+  for (const float v : values) {
+    const auto bits = std::bit_cast<std::uint32_t>(v);
+    all_ones |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return all_ones == 0;
+}
+
 // The rules a file must satisfy, for the writer (never write what the reader refuses) and the
 // reader; `where` names the file.
 void check_layers(const std::vector<checkpoint_layer>& layers, const std::string& where) {
@@ -53,9 +65,7 @@ void check_layers(const std::vector<checkpoint_layer>& layers, const std::string
     }
     if (i > 0 && layers[i - 1].out != l.in) raise("{}: /inference/{} takes {} inputs, layer {} gives {}", where, i, l.in, i - 1, layers[i - 1].out);
     for (const auto* values : {&l.weight, &l.bias}) {
-      for (const float v : *values) {
-        if (!std::isfinite(v)) raise("{}: /inference/{} holds a non-finite value", where, i);
-      }
+      if (!all_finite(*values)) raise("{}: /inference/{} holds a non-finite value", where, i);
     }
   }
 }

@@ -29,13 +29,13 @@ grep -qF "csipos inspect: cannot read '$work/missing.h5'" "$work/stderr" || fail
 
 # A command whose executable is not beside csipos says which one is missing (exit 1).
 mkdir "$work/alone" && cp "$csipos" "$work/alone/csipos"
-for cmd in import:csipos-capture fusion-service:csipos-live train:csipos-model; do
+for cmd in import:csipos-capture agent:csipos-agent fusion-service:csipos-live train:csipos-model; do
   [[ $(exit_code "$work/alone/csipos" "${cmd%%:*}" --help) -eq 1 ]] || fail "${cmd%%:*} without ${cmd##*:}: exit 1"
   grep -qF "csipos ${cmd%%:*}: " "$work/stderr" && grep -qF "$work/alone/${cmd##*:}' is missing" "$work/stderr" ||
     fail "${cmd%%:*} without ${cmd##*:}: $(cat "$work/stderr")"
 done
 # Beside csipos, the same --help as the executable that runs it.
-for cmd in import match export-nexmon fusion-service; do
+for cmd in import match export-nexmon agent fusion-service; do
   "$csipos" "$cmd" --help > /dev/null || fail "csipos $cmd --help"
 done
 

@@ -91,9 +91,12 @@ agent 1 equal; a1=$agent_pid
 agent 2 equal; a2=$agent_pid
 wait_for "$work/agent1-equal.txt" "listening on UDP"
 wait_for "$work/agent2-equal.txt" "listening on UDP"
-# The agent runs its networks' inference form: no LibTorch in the process (csipos execs csipos-live).
-grep -q "csipos-live" "/proc/$a1/maps" || fail "agent 1 is not csipos-live: $(grep -m1 csipos "/proc/$a1/maps")"
-if grep -q "libtorch\|libc10" "/proc/$a1/maps"; then fail "agent 1 maps LibTorch: $(grep -m1 libtorch "/proc/$a1/maps")"; fi
+# The agent runs its networks' inference form: no LibTorch in the process (csipos execs csipos-agent).
+grep -q "csipos-agent" "/proc/$a1/maps" || fail "agent 1 is not csipos-agent: $(grep -m1 csipos "/proc/$a1/maps")"
+# Nor HTTP (the fusion service's map page, csipos-live), nor libpcap (opened by --replay only).
+if grep -q "libtorch\|libc10\|libcpp-httplib\|libpcap" "/proc/$a1/maps"; then
+  fail "agent 1 maps LibTorch, HTTP or libpcap: $(grep -m1 "libtorch\|libc10\|libcpp-httplib\|libpcap" "/proc/$a1/maps")"
+fi
 send 20 >/dev/null   # 300 rows over 54 s of capture: 2.7 s
 finish equal "$a1" "$a2"
 grep -q "0 rejected" "$work/service-equal.txt" || fail "service: $(cat "$work/service-equal.txt")"

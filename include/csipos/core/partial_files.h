@@ -17,7 +17,7 @@ enum class replace_mode {
   /// cheaply reproduce: checkpoints, configurations, reports.
   keep_one,
   /// The two names exchanged atomically (renameat2 RENAME_EXCHANGE), then the old file unlinked:
-  /// no flush (3-4 ms instead of 52-60 ms for 64 MB on this VM), but a power cut before the
+  /// no flush (3-4 ms instead of 52-60 ms for 64 MB on a 2-core VM), but a power cut before the
   /// kernel writes the new file back (within about 30 s) can lose both. For the data files a
   /// rerun reproduces: datasets, features, predictions (docs/safety.md).
   unflushed,

@@ -14,7 +14,10 @@
 
 #include <unistd.h>
 
+#include <fmt/format.h>
+
 #include <cmath>
+#include <limits>
 
 namespace csipos::model {
 namespace {
@@ -156,6 +159,21 @@ TEST_F(locator_test, damaged_and_earlier_checkpoints) {
   }
   EXPECT_THAT([&] { load_inference_model(dir_ / "bad.ckpt"); },
               testing::ThrowsMessage<error>(testing::HasSubstr("do not match their checksum")));
+  // A non-finite weight is never written: NaN, either infinity, in any layer's weights or biases.
+  for (const float bad : {std::nanf(""), HUGE_VALF, -HUGE_VALF}) {
+    for (std::size_t i : {std::size_t{0}, std::size_t{5}}) {
+      auto c = io::read_checkpoint_file(dir_ / "ok.ckpt", true);
+      (i == 0 ? c.layers[i].weight.back() : c.layers[i].bias.front()) = bad;
+      EXPECT_THAT([&] { io::write_checkpoint_file(dir_ / "nan.ckpt", c); },
+                  testing::ThrowsMessage<error>(testing::HasSubstr(fmt::format("/inference/{} holds a non-finite value", i))));
+    }
+  }
+  {
+    auto c = io::read_checkpoint_file(dir_ / "ok.ckpt", true);
+    c.layers[2].weight[7] = std::numeric_limits<float>::max();  // large, and finite
+    c.layers[2].weight[8] = std::numeric_limits<float>::denorm_min();
+    EXPECT_NO_THROW(io::write_checkpoint_file(dir_ / "big.ckpt", c));
+  }
   // As an earlier csipos wrote it: the LibTorch archive alone, with the metadata inside.
   m.model.save(dir_ / "old.ckpt", io::read_checkpoint_file(dir_ / "ok.ckpt", false).metadata);
   EXPECT_TRUE(io::is_torch_archive(dir_ / "old.ckpt"));
