@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: MIT
 // One function per subcommand registers it with the CLI; each lives in its own file. The
-// commands that need a heavy library live in executables of their own (sibling_commands), which
-// the csipos front end runs for them, so every other command starts without loading those
+// commands that need a heavy library live in executables of their own (sibling_commands.h),
+// which the csipos launcher runs for them, so every other command starts without loading those
 // libraries (docs/architecture.md).
 #pragma once
+
+#include "sibling_commands.h"
 
 #include <CLI/CLI.hpp>
 
@@ -20,26 +22,10 @@ class dataset_reader;
 
 namespace csipos::app {
 
-/// The commands that run in an executable beside csipos, which csipos starts in its own place
-/// (main.cpp); `description` is their --help line in both executables.
-struct sibling_command {
-  std::string_view command, description, executable;
-};
-inline constexpr std::array<sibling_command, 9> sibling_commands{{
-    {"train", "train a positioning network on a dataset", "csipos-model"},
-    {"predict", "apply a trained model to a dataset", "csipos-model"},
-    {"experiment", "train, fuse and evaluate the paper's methods; write a report", "csipos-model"},
-    {"upgrade-model", "add the Torch-free inference form to a checkpoint of an earlier csipos", "csipos-model"},
-    {"agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT", "csipos-agent"},
-    {"import", "turn CSI captures (Nexmon pcap, Intel 5300 .dat, ESP32 CSV) into a dataset", "csipos-capture"},
-    {"match", "pair separately recorded per-AP datasets by position into one multi-AP dataset", "csipos-capture"},
-    {"export-nexmon", "write a dataset as the Nexmon UDP frames its APs would have sent (pcap per AP)", "csipos-capture"},
-    {"fusion-service", "the central processor, live: fuse the APs' reports over MQTT into positions", "csipos-live"},
-}};
-/// Registers sibling command `command` with its description from the table above.
+/// Registers sibling command `command` with its description from sibling_commands.h.
 CLI::App* add_sibling_subcommand(CLI::App& app, std::string_view command);
 
-// The front end (csipos): the batch commands on datasets.
+// csipos-batch: the batch commands on datasets.
 void add_simulate_command(CLI::App& app);
 void add_sim_stats_command(CLI::App& app);
 void add_inspect_command(CLI::App& app);
@@ -52,7 +38,8 @@ void add_import_command(CLI::App& app);
 void add_match_command(CLI::App& app);
 void add_export_nexmon_command(CLI::App& app);
 
-// csipos-live: the live system (MQTT, HTTP), Torch-free: the AP agent and the central processor.
+// The live system, Torch-free: the AP agent (csipos-agent: MQTT) and the central processor
+// (csipos-live: MQTT, HTTP).
 void add_agent_command(CLI::App& app);
 void add_fusion_service_command(CLI::App& app);
 
