@@ -4,6 +4,7 @@
 //                [--clock-offset-s S] [--max-gap-s G] | --position X Y [Z]]
 //               [format options] --out ds.h5
 #include "commands.h"
+#include "field_options.h"
 #include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
 #include "csipos/capture/capture_import.h"
@@ -13,13 +14,18 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <charconv>
+#include <optional>
 #include <sstream>
+#include <string_view>
 
 namespace csipos::app {
 namespace {
 
 struct import_options {
-  std::string format, out, survey, coords, gt, gt_columns = "time,x,y", chip = "4366c0", mac, ltf = "lltf", ap_name = "AP1";
+  std::string format, out, survey, coords, gt, gt_columns = "time,x,y", chip = "4366c0", mac, ltf = "lltf", ap_name = "AP1",
+      select_antennas;
+  int select_tones = 0;
   std::vector<std::string> captures;
   std::vector<double> position;
   double gt_time_unit_s = 1.0, gt_unit_m = 1.0, bandwidth_mhz = 0.0;
@@ -31,6 +37,26 @@ struct import_options {
 
 void print_report(const std::string& what, const capture::import_report& r) { fmt::print("{}: {}\n", what, r.summary()); }
 
+// "3x2" -> (3, 2); nullopt unless two whole numbers >= 1 around an 'x'.
+std::optional<std::pair<int, int>> antenna_counts(std::string_view text) {
+  const auto x = text.find_first_of("xX");
+  if (x == std::string_view::npos) return std::nullopt;
+  int rx = 0, tx = 0;
+  const auto a = std::from_chars(text.data(), text.data() + x, rx);
+  const auto b = std::from_chars(text.data() + x + 1, text.data() + text.size(), tx);
+  if (a.ec != std::errc{} || a.ptr != text.data() + x || b.ec != std::errc{} || b.ptr != text.data() + text.size() || rx < 1 || tx < 1) {
+    return std::nullopt;
+  }
+  return std::pair(rx, tx);
+}
+
+// Files left out whole for another grid or antenna count than the one kept.
+void print_other_shapes(const std::vector<std::string>& files, std::size_t used) {
+  if (files.empty()) return;
+  fmt::print("left out {} file{} of another shape than the {} kept (--select-antennas/--select-tones choose): {}\n", files.size(),
+             files.size() == 1 ? "" : "s", used, fmt::join(files, "; "));
+}
+
 void run_import(const import_options& o) {
   const auto format = capture::capture_format_from_string(o.format);
   capture::capture_import_options c;
@@ -41,6 +67,14 @@ void run_import(const import_options& o) {
   if (o.channel > 0) c.nexmon.channel = o.channel;
   if (o.bandwidth_mhz > 0) c.nexmon.bandwidth_hz = o.bandwidth_mhz * 1e6;
   c.nexmon.num_rx = o.num_rx;
+  if (!o.select_antennas.empty()) {
+    const auto counts = antenna_counts(o.select_antennas);
+    if (!counts) usage("--select-antennas '{}': must be RXxTX, e.g. 3x2", o.select_antennas);
+    c.shape.num_rx = counts->first;
+    c.shape.num_tx = counts->second;
+  }
+  if (o.select_tones > 0) c.shape.num_tones = o.select_tones;
+  c.intel5300.shape = c.shape;
   c.nexmon.num_tx = o.num_tx;
   c.intel5300.channel = o.intel_channel;
   c.intel5300.raw = o.raw;
@@ -64,18 +98,22 @@ void run_import(const import_options& o) {
   int num_dims = 2;
   if (survey) {
     auto s = capture::import_survey(format, o.survey, o.coords, c, o.max_per_file);
-    fmt::print("survey '{}': {} files listed in '{}'", o.survey, s.files_used, o.coords);
+    fmt::print("survey '{}': {} files listed in '{}'", o.survey, s.files_used + s.other_shape_files.size(), o.coords);
     if (!s.unlisted_files.empty()) fmt::print("; skipped {} unlisted: {}", s.unlisted_files.size(), fmt::join(s.unlisted_files, ", "));
     fmt::print("\n");
+    print_other_shapes(s.other_shape_files, s.files_used);
     capture = std::move(s.capture);
     positions = std::move(s.positions);
     num_dims = s.num_dims;
   } else {
+    std::vector<std::pair<std::string, capture::csi_capture>> files;
     for (const auto& f : o.captures) {
-      const auto one = capture::import_capture(format, f, c);
-      print_report(f, one.report);
-      capture::append_capture(capture, one, f);
+      files.emplace_back(f, capture::import_capture(format, f, c));
+      print_report(f, files.back().second.report);
     }
+    auto combined = capture::combine_captures(files, c.shape);
+    print_other_shapes(combined.other_shape_files, files.size() - combined.other_shape_files.size());
+    capture = std::move(combined.capture);
     if (!o.gt.empty()) {
       capture::ground_truth_format g;
       std::vector<std::string> cols;
@@ -105,6 +143,10 @@ void run_import(const import_options& o) {
       for (std::size_t i = 0; i < capture.num_rows(); ++i) positions.insert(positions.end(), o.position.begin(), o.position.end());
     }
   }
+  if (capture.num_rows() == 0) {
+    raise("cannot write '{}': no rows to write ({}{})", o.out, capture.report.summary(),
+          c.shape.text() == "any shape" ? "" : "; the selected shape is " + c.shape.text());
+  }
   capture::write_capture_dataset(o.out, capture, positions, num_dims, o.ap_name, "csipos 0.1.0 import " + o.format);
   fmt::print("wrote '{}': {} row{}, {} x {} antennas, W = {} ({} trained tones), {:.0f} MHz at {:.3f} GHz; {}\n", o.out,
              capture.num_rows(), capture.num_rows() == 1 ? "" : "s", capture.num_rx, capture.num_tx,
@@ -133,6 +175,10 @@ void add_import_command(CLI::App& app) {
   cmd->add_option("--position", o->position, "fixed position X Y [Z] of every row (no ground truth)");
   cmd->add_option("--out", o->out, "dataset file to write")->required();
   cmd->add_option("--ap-name", o->ap_name, "name of the receiver in the dataset")->capture_default_str();
+  cmd->add_option("--select-antennas", o->select_antennas,
+                  "of frames or files of several shapes, keep RXxTX (default: the most frequent shape)");
+  cmd->add_option("--select-tones", o->select_tones, "of several shapes, keep the one with this many trained tones")
+      ->check(at_least(1));
   cmd->add_option("--mac", o->mac, "keep only this transmitter (aa:bb:cc:dd:ee:ff)");
   cmd->add_option("--chip", o->chip, "nexmon: 4339, 43455c0, 4358 or 4366c0")->capture_default_str();
   cmd->add_flag("--q-before-i", o->q_before_i, "nexmon: int16 Q before I (43455c0 firmware before mid-2020)");

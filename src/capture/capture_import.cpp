@@ -35,6 +35,43 @@ csi_capture import_capture(capture_format format, const std::filesystem::path& p
   raise("unknown capture format");
 }
 
+combined_captures combine_captures(const std::vector<std::pair<std::string, csi_capture>>& files, const shape_selection& selection) {
+  std::vector<std::pair<capture_shape, std::size_t>> shapes;
+  for (const auto& [name, c] : files) {
+    if (c.num_rows() == 0) continue;  // nothing kept: no shape to speak of
+    const auto s = shape_of(c);
+    const auto it = std::find_if(shapes.begin(), shapes.end(), [&](const auto& e) { return e.first == s; });
+    if (it == shapes.end()) shapes.emplace_back(s, c.num_rows());
+    else it->second += c.num_rows();
+  }
+  combined_captures out;
+  out.used.assign(files.size(), false);
+  if (shapes.empty()) {  // no rows anywhere: keep the counts
+    for (const auto& [name, c] : files) out.capture.report.merge(c.report);
+    return out;
+  }
+  const auto kept = select_shape(shapes, selection);
+  for (std::size_t k = 0; k < files.size(); ++k) {
+    const auto& [name, c] = files[k];
+    if (c.num_rows() == 0) {  // its counts only
+      out.capture.report.merge(c.report);
+      out.used[k] = true;
+      continue;
+    }
+    if (shape_of(c) != kept) {  // also every file when none has the selected shape
+      auto report = c.report;
+      report.rows_kept = 0;
+      report.drop(other_shape_reason(shape_of(c)), c.num_rows());
+      out.capture.report.merge(report);
+      out.other_shape_files.push_back(name + ": " + label(shape_of(c)));
+      continue;
+    }
+    append_capture(out.capture, c, name);
+    out.used[k] = true;
+  }
+  return out;
+}
+
 survey_import import_survey(capture_format format, const std::filesystem::path& folder,
                             const std::filesystem::path& coordinates_csv, const capture_import_options& options,
                             std::size_t max_per_file) {
@@ -45,6 +82,8 @@ survey_import import_survey(capture_format format, const std::filesystem::path& 
   survey_import s;
   s.num_dims = has_z ? 3 : 2;
   std::set<std::string> listed;
+  std::vector<std::pair<std::string, csi_capture>> files;
+  std::vector<std::vector<double>> coordinates;
   for (std::size_t r = 0; r < t.rows.size(); ++r) {
     const auto& name = t.rows[r][c_file];
     const auto path = folder / name;
@@ -64,10 +103,19 @@ survey_import import_survey(capture_format format, const std::filesystem::path& 
       capture = select_rows(capture, keep);
       capture.report.drop("beyond --max-per-file", n - max_per_file);
     }
-    for (std::size_t i = 0; i < capture.num_rows(); ++i) s.positions.insert(s.positions.end(), xyz.begin(), xyz.end());
-    append_capture(s.capture, capture, path.string());
+    files.emplace_back(name, std::move(capture));
+    coordinates.push_back(std::move(xyz));
+  }
+  auto combined = combine_captures(files, options.shape);
+  for (std::size_t k = 0; k < files.size(); ++k) {
+    if (!combined.used[k]) continue;
+    for (std::size_t i = 0; i < files[k].second.num_rows(); ++i) {
+      s.positions.insert(s.positions.end(), coordinates[k].begin(), coordinates[k].end());
+    }
     ++s.files_used;
   }
+  s.capture = std::move(combined.capture);
+  s.other_shape_files = std::move(combined.other_shape_files);
   for (const auto& entry : std::filesystem::directory_iterator(folder)) {
     if (!entry.is_regular_file()) continue;
     const auto name = entry.path().filename().string();

@@ -36,6 +36,44 @@ void import_report::merge(const import_report& o) {
   for (const auto& [reason, count] : o.dropped) dropped[reason] += count;
 }
 
+capture_shape shape_of(const csi_capture& c) {
+  return {.num_subcarriers = c.numerology.num_subcarriers, .used_subcarriers = c.numerology.used_subcarriers,
+          .num_rx = c.num_rx, .num_tx = c.num_tx};
+}
+
+std::string label(const capture_shape& s) {
+  return fmt::format("{} x {} antennas, W = {} ({} trained tones)", s.num_rx, s.num_tx, s.num_subcarriers, s.used_subcarriers.size());
+}
+
+bool shape_selection::matches(const capture_shape& s) const {
+  return (!num_rx || *num_rx == s.num_rx) && (!num_tx || *num_tx == s.num_tx) &&
+         (!num_tones || static_cast<std::size_t>(*num_tones) == s.used_subcarriers.size());
+}
+
+std::string shape_selection::text() const {
+  std::string out;
+  if (num_rx || num_tx) {
+    out = fmt::format("{} x {} antennas", num_rx ? std::to_string(*num_rx) : "any", num_tx ? std::to_string(*num_tx) : "any");
+  }
+  if (num_tones) out += fmt::format("{}{} trained tones", out.empty() ? "" : ", ", *num_tones);
+  return out.empty() ? "any shape" : out;
+}
+
+std::optional<capture_shape> select_shape(const std::vector<std::pair<capture_shape, std::size_t>>& shapes,
+                                          const shape_selection& selection) {
+  // Most rows; of equally many, the most values per row (more antennas or tones); then the first.
+  const auto values = [](const capture_shape& s) { return s.used_subcarriers.size() * static_cast<std::size_t>(s.num_rx * s.num_tx); };
+  const std::pair<capture_shape, std::size_t>* best = nullptr;
+  for (const auto& s : shapes) {
+    if (!selection.matches(s.first)) continue;
+    if (best == nullptr || s.second > best->second || (s.second == best->second && values(s.first) > values(best->first))) best = &s;
+  }
+  if (best == nullptr) return std::nullopt;
+  return best->first;
+}
+
+std::string other_shape_reason(const capture_shape& shape) { return "another shape: " + label(shape); }
+
 void append_capture(csi_capture& a, const csi_capture& b, const std::string& b_name) {
   if (a.csi.empty()) {  // nothing kept yet: take b's grid and antennas, keep a's counts
     auto report = a.report;

@@ -148,8 +148,14 @@ csi_capture import_esp32_text(std::string_view text, const esp32_import_options&
       c.report.drop("malformed field");
       continue;
     }
-    if (i_len < f.size() && static_cast<std::size_t>(len) != values.size()) {
-      c.report.drop("CSI length does not match len");
+    // `len` is the firmware's buffer length; the tool may print fewer values than that (real
+    // logs print the L-LTF's 128 of a 384-byte buffer), never more.
+    if (i_len < f.size() && values.size() > static_cast<std::size_t>(len)) {
+      c.report.drop("more CSI values than len");
+      continue;
+    }
+    if (values.size() % 2 != 0) {  // a line cut or garbled mid-pair (real 100 Hz logs have them)
+      c.report.drop("odd number of CSI values");
       continue;
     }
     if (secondary != 0) {

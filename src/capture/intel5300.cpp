@@ -5,6 +5,7 @@
 #include "csipos/io/text_file.h"
 #include "csipos/capture/nexmon_import.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace csipos::capture {
@@ -147,35 +148,66 @@ std::array<int, 30> intel5300_subcarriers(bool ht40) {
   return s;
 }
 
+namespace {
+
+// The grid of a record: 30 groups of 20 MHz (W = 64) or 40 MHz (W = 128).
+ofdm_numerology intel5300_numerology(bool ht40, int channel) {
+  ofdm_numerology n;
+  const int w = ht40 ? 128 : 64;
+  n.bandwidth_hz = ht40 ? 40e6 : 20e6;
+  n.carrier_hz = wifi_channel_frequency_hz(channel);
+  n.num_subcarriers = w;
+  n.subcarrier_spacing_hz = 312.5e3;
+  for (const int s : intel5300_subcarriers(ht40)) n.used_subcarriers.push_back(subcarrier_index(s, w));
+  // C <= |Omega| (30 trained tones): W/4 = 16 at 20 MHz; 30 instead of 32 at 40 MHz.
+  n.cp_length = std::min(w / 4, 30);
+  return n;
+}
+
+capture_shape shape_of(const intel5300_record& r) {
+  const auto n = intel5300_numerology(r.ht40(), 36);
+  return {.num_subcarriers = n.num_subcarriers, .used_subcarriers = n.used_subcarriers, .num_rx = r.num_rx, .num_tx = r.num_tx};
+}
+
+}  // namespace
+
 csi_capture import_intel5300_bytes(std::span<const std::uint8_t> bytes, const intel5300_import_options& o) {
   auto parsed = parse_intel5300(bytes);
   csi_capture c;
   c.report = parsed.report;
   if (parsed.records.empty()) return c;
-  const auto& first = parsed.records[0];
-  c.num_rx = first.num_rx;
-  c.num_tx = first.num_tx;
-  const bool ht40 = first.ht40();
+  // The shape kept: the most frequent (or the selected) of the log's.
+  std::vector<std::pair<capture_shape, std::size_t>> shapes;
+  for (const auto& r : parsed.records) {
+    const auto s = shape_of(r);
+    const auto it = std::find_if(shapes.begin(), shapes.end(), [&](const auto& e) { return e.first == s; });
+    if (it == shapes.end()) shapes.emplace_back(s, 1);
+    else ++it->second;
+  }
+  const auto kept = select_shape(shapes, o.shape);
+  if (!kept) {
+    for (const auto& [shape, frames] : shapes) c.report.drop(other_shape_reason(shape), frames);
+    return c;
+  }
+  const auto first = std::find_if(parsed.records.begin(), parsed.records.end(), [&](const auto& r) { return shape_of(r) == *kept; });
+  c.num_rx = first->num_rx;
+  c.num_tx = first->num_tx;
+  const bool ht40 = first->ht40();
   const int w = ht40 ? 128 : 64;
-  c.numerology.bandwidth_hz = ht40 ? 40e6 : 20e6;
-  c.numerology.carrier_hz = wifi_channel_frequency_hz(o.channel);
-  c.numerology.num_subcarriers = w;
-  c.numerology.subcarrier_spacing_hz = 312.5e3;
+  c.numerology = intel5300_numerology(ht40, o.channel);
   const auto subs = intel5300_subcarriers(ht40);
-  for (const int s : subs) c.numerology.used_subcarriers.push_back(subcarrier_index(s, w));
-  // C <= |Omega| (30 trained tones): W/4 = 16 at 20 MHz; 30 instead of 32 at 40 MHz.
-  c.numerology.cp_length = std::min(w / 4, 30);
   const std::size_t mr = static_cast<std::size_t>(c.num_rx), mt = static_cast<std::size_t>(c.num_tx);
   double unwrapped = 0.0;
-  std::uint32_t last = first.timestamp_low;
+  std::uint32_t last = first->timestamp_low;
+  const std::uint32_t t0 = first->timestamp_low;
   for (const auto& r : parsed.records) {
     if (r.num_rx != c.num_rx || r.num_tx != c.num_tx || r.ht40() != ht40) {
-      c.report.drop("antennas or bandwidth differ from the first record");
+      c.report.drop(other_shape_reason(shape_of(r)));
       continue;
     }
     unwrapped += static_cast<double>(static_cast<std::uint32_t>(r.timestamp_low - last));  // modulo 2^32
     last = r.timestamp_low;
-    c.time_s.push_back(1e-6 * (static_cast<double>(first.timestamp_low) + unwrapped));
+    c.time_s.push_back(1e-6 * (static_cast<double>(t0) + unwrapped));
     std::vector<std::complex<double>> values;
     if (o.raw) {
       values.assign(r.csi.begin(), r.csi.end());

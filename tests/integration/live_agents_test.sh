@@ -85,7 +85,7 @@ send() {  # send SPEED: every frame to the two agents
 }
 
 # 1. Frames -> agents -> broker -> service equals the offline result.
-service equal --aps AP1 AP2
+service equal --aps AP1 AP2 --wait 2  # a set completes when both APs reported; 2 s only for a lagging agent
 wait_for "$work/service-equal.txt" "listening on"
 agent 1 equal; a1=$agent_pid
 agent 2 equal; a2=$agent_pid

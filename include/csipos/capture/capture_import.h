@@ -24,9 +24,23 @@ struct capture_import_options {
   nexmon_import_options nexmon;
   intel5300_import_options intel5300;
   esp32_import_options esp32;
+  /// Which shape to keep of files of several (a survey's, --capture's list): the same rule as
+  /// for a file's frames (csi_capture.h).
+  shape_selection shape;
 };
 
 csi_capture import_capture(capture_format format, const std::filesystem::path& path, const capture_import_options& options);
+
+/// Captures of several files as one: the rows of the kept shape (the one with the most rows, or
+/// the selected) in file order; a file of another shape is left out whole, its rows counted
+/// under its shape, and named in `other_shape_files` ("name: shape").
+struct combined_captures {
+  csi_capture capture;
+  /// Which of the inputs went in, in order.
+  std::vector<bool> used;
+  std::vector<std::string> other_shape_files;
+};
+combined_captures combine_captures(const std::vector<std::pair<std::string, csi_capture>>& files, const shape_selection& selection);
 
 struct survey_import {
   csi_capture capture;
@@ -36,12 +50,16 @@ struct survey_import {
   std::size_t files_used = 0;
   /// Files in the folder that the CSV does not list (skipped), sorted.
   std::vector<std::string> unlisted_files;
+  /// Listed files left out for another shape than the survey's ("p7.dat: 3 x 1 antennas, ...").
+  std::vector<std::string> other_shape_files;
 };
 
 /// Imports every file the coordinates CSV (header `file,x,y[,z]`; `file` relative to `folder`)
 /// lists, at most `max_per_file` rows each (0: all; evenly spaced when fewer are kept). A listed
 /// file that does not exist is an error naming it and the CSV line; files of the folder that are
-/// not listed are skipped and returned. All files must share one grid and antenna count.
+/// not listed are skipped and returned. Files of another grid or antenna count than the kept
+/// shape (combine_captures) are left out and returned, so a survey with a few files logged with
+/// one TX antenna imports the others.
 survey_import import_survey(capture_format format, const std::filesystem::path& folder,
                             const std::filesystem::path& coordinates_csv, const capture_import_options& options,
                             std::size_t max_per_file = 0);

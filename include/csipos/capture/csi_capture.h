@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -55,6 +56,36 @@ struct csi_capture {
     return static_cast<std::size_t>(numerology.num_subcarriers) * static_cast<std::size_t>(num_rx * num_tx);
   }
 };
+
+/// What a dataset holds one of: the OFDM grid (W and its trained tones) and the antennas. Real
+/// captures mix several - a 5300 log with 1, 2 and 3 TX antennas, an AX200 file with 52- and
+/// 56-tone frames - so an import keeps one (select_shape) and counts the rest.
+struct capture_shape {
+  int num_subcarriers = 0;
+  std::vector<int> used_subcarriers;
+  int num_rx = 0, num_tx = 0;
+  friend bool operator==(const capture_shape&, const capture_shape&) = default;
+  friend auto operator<=>(const capture_shape&, const capture_shape&) = default;
+};
+capture_shape shape_of(const csi_capture& capture);
+/// "3 x 2 antennas, W = 64 (30 trained tones)".
+std::string label(const capture_shape& shape);
+
+/// Which shape an import keeps when its frames (or a survey's files) have several: the one with
+/// the most rows among those matching every field given (`csipos import --select-antennas 3x2
+/// --select-tones 30`); of equally many, the one with more values per row, then the first seen.
+struct shape_selection {
+  std::optional<int> num_rx, num_tx, num_tones;
+  bool matches(const capture_shape& shape) const;
+  /// "3 x 2 antennas, 30 trained tones", or "any shape".
+  std::string text() const;
+};
+/// The kept shape among `shapes` (each with its row count, in the order first seen); nullopt
+/// when none matches `selection` (then nothing is kept, and every row counts under its shape).
+std::optional<capture_shape> select_shape(const std::vector<std::pair<capture_shape, std::size_t>>& shapes,
+                                          const shape_selection& selection);
+/// The drop reason of rows of another shape than the kept one: "another shape: 3 x 1 antennas, ...".
+std::string other_shape_reason(const capture_shape& shape);
 
 /// Appends `b`'s rows to `a` (same grid and antennas, else csipos::error naming `b_name`).
 void append_capture(csi_capture& a, const csi_capture& b, const std::string& b_name);

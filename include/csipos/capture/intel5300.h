@@ -54,6 +54,9 @@ struct intel5300_import_options {
   int channel = 36;
   /// Keep the raw int8 CSI instead of get_scaled_csi's.
   bool raw = false;
+  /// A log may mix antenna counts and bandwidths (the tool logs what each frame had): the rows of
+  /// one shape are kept (the most frequent, or the selected), the others counted by shape.
+  shape_selection shape;
 };
 
 /// Subcarrier numbers of the 30 groups: 20 MHz (Ng = 2) or 40 MHz (Ng = 4).

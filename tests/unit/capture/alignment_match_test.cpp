@@ -182,5 +182,46 @@ TEST(survey, imports_listed_files_skips_unlisted_and_rejects_missing) {
   }
 }
 
+// A real survey has a few files logged with another antenna count: the files of the survey's
+// shape (most rows, or --select-antennas) are imported, the others left out, named and counted.
+TEST(survey, files_of_another_shape_are_left_out_not_fatal) {
+  temp_dir dir("survey-shapes");
+  const auto log_of = [](std::uint8_t num_tx, std::uint32_t n) {
+    std::vector<std::uint8_t> log;
+    testing_support::bfee_record record;
+    record.num_tx = num_tx;
+    record.raw_csi.assign(2 * 30 * 3 * num_tx, 5);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      record.timestamp_low = 1000 + 10'000 * i;
+      testing_support::append_intel5300_record(log, record);
+    }
+    return log;
+  };
+  std::filesystem::create_directories(dir / "caps");
+  const auto put = [&](const char* name, const std::vector<std::uint8_t>& log) {
+    std::ofstream(dir / "caps" / name, std::ios::binary).write(reinterpret_cast<const char*>(log.data()), static_cast<std::streamsize>(log.size()));
+  };
+  put("p1.dat", log_of(2, 6));
+  put("p2.dat", log_of(1, 8));  // one TX antenna: more rows than either other file, fewer than both
+  put("p3.dat", log_of(2, 5));
+  write(dir / "coords.csv", "file,x,y\np1.dat,1,1\np2.dat,2,2\np3.dat,3,3\n");
+  const auto s = import_survey(capture_format::intel5300, dir / "caps", dir / "coords.csv", {});
+  EXPECT_EQ(s.files_used, 2u);
+  EXPECT_EQ(s.capture.num_rows(), 11u);
+  EXPECT_EQ(s.capture.num_tx, 2);
+  EXPECT_EQ(s.other_shape_files, (std::vector<std::string>{"p2.dat: 3 x 1 antennas, W = 64 (30 trained tones)"}));
+  EXPECT_EQ(s.capture.report.dropped.at("another shape: 3 x 1 antennas, W = 64 (30 trained tones)"), 8u);
+  EXPECT_EQ(s.capture.report.packets_read, 19u);
+  ASSERT_EQ(s.positions.size(), 22u);  // p1's six rows at (1, 1), then p3's five at (3, 3)
+  EXPECT_EQ(s.positions[2 * 5], 1.0);
+  EXPECT_EQ(s.positions[2 * 6], 3.0);
+  capture_import_options o;
+  o.shape.num_tx = 1;
+  const auto one = import_survey(capture_format::intel5300, dir / "caps", dir / "coords.csv", o);
+  EXPECT_EQ(one.capture.num_rows(), 8u);
+  EXPECT_EQ(one.other_shape_files.size(), 2u);
+  EXPECT_EQ(one.positions[0], 2.0);
+}
+
 }  // namespace
 }  // namespace csipos::capture

@@ -6,6 +6,7 @@
 #include "unit/io/golden_support.h"
 #include "intel5300_writer.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -77,6 +78,59 @@ TEST(intel5300_fixture, every_record_matches_the_reference_parser) {
       EXPECT_NEAR(std::abs(mine[i] - scaled.values[i]), 0.0, 1e-9 * (1 + std::abs(scaled.values[i]))) << f << " " << i;
     }
   }
+}
+
+// A real log that mixes 1, 2 and 3 TX antennas (29 frames), against CSIKit's decoding: every
+// frame's raw CSI is CSIKit's, in its (subcarrier group, RX, TX) order.
+TEST(intel5300_fixture, a_log_of_mixed_tx_counts_decodes_exactly_frame_by_frame) {
+  CSIPOS_REQUIRE_FIXTURES();
+  const auto parsed = parse_intel5300(io::read_file_bytes(fixtures_dir / "intel5300/log.all_csi.6.7.6.dat"));
+  const auto ref_file = fixtures_dir / "intel5300/log.all_csi.6.7.6.csikit.h5";
+  ASSERT_EQ(parsed.records.size(), 29u);
+  std::size_t frames = 0;
+  for (const auto& group : testing_support::golden_groups(ref_file)) {
+    if (group.rfind("shape_", 0) != 0) continue;
+    const auto csi = testing_support::read_golden_complex(ref_file, group + "/csi");
+    const auto index = testing_support::read_golden_real(ref_file, group + "/frame_index");
+    const std::size_t g_count = csi.dims[1], mr = csi.dims[2], mt = csi.dims[3];
+    for (std::size_t j = 0; j < index.size(); ++j) {
+      const auto& r = parsed.records[static_cast<std::size_t>(index[j])];
+      ASSERT_EQ(static_cast<std::size_t>(r.num_rx), mr);
+      ASSERT_EQ(static_cast<std::size_t>(r.num_tx), mt);
+      for (std::size_t g = 0; g < g_count; ++g) {
+        for (std::size_t rx = 0; rx < mr; ++rx) {
+          for (std::size_t tx = 0; tx < mt; ++tx) {
+            ASSERT_EQ(std::complex<double>(r.csi[(tx * mr + rx) * 30 + g]), csi.values[((j * g_count + g) * mr + rx) * mt + tx])
+                << group << " frame " << j << " group " << g << " rx " << rx << " tx " << tx;
+          }
+        }
+      }
+      ++frames;
+    }
+  }
+  EXPECT_EQ(frames, 29u);
+}
+
+// Its import keeps one shape - 10 frames of 3 x 1 and 10 of 3 x 3: the one with more values
+// per row - and counts the others by shape; --select-antennas picks another.
+TEST(intel5300_fixture, a_log_of_mixed_tx_counts_keeps_one_shape_and_counts_the_others) {
+  CSIPOS_REQUIRE_FIXTURES();
+  const auto path = fixtures_dir / "intel5300/log.all_csi.6.7.6.dat";
+  const auto c = import_intel5300(path, {});
+  EXPECT_EQ(c.num_rows(), 10u);
+  EXPECT_EQ(c.num_tx, 3);
+  EXPECT_EQ(c.report.dropped.at("another shape: 3 x 1 antennas, W = 64 (30 trained tones)"), 10u);
+  EXPECT_EQ(c.report.dropped.at("another shape: 3 x 2 antennas, W = 64 (30 trained tones)"), 9u);
+  intel5300_import_options o;
+  o.shape.num_tx = 2;
+  const auto two = import_intel5300(path, o);
+  EXPECT_EQ(two.num_rows(), 9u);
+  EXPECT_EQ(two.num_tx, 2);
+  o.shape.num_tx = 4;  // none: nothing kept, every frame counted under its shape
+  const auto none = import_intel5300(path, o);
+  EXPECT_EQ(none.num_rows(), 0u);
+  EXPECT_EQ(none.report.num_dropped(), 29u);
+  EXPECT_EQ(none.report.dropped.at("another shape: 3 x 3 antennas, W = 64 (30 trained tones)"), 10u);
 }
 
 TEST(intel5300_import, fixture_becomes_rows_on_the_grouped_tones) {
