@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// csipos import nexmon|intel5300|esp32 (--capture F ... | --survey DIR --coords C.csv)
+// csipos import nexmon|intel5300|esp32|feitcsi (--capture F ... | --survey DIR --coords C.csv)
 //               [--gt GT.csv [--gt-columns t,x,y[,z]] [--gt-time-unit-s U] [--gt-unit-m U]
 //                [--clock-offset-s S] [--max-gap-s G] | --position X Y [Z]]
 //               [format options] --out ds.h5
@@ -26,6 +26,7 @@ struct import_options {
   std::string format, out, survey, coords, gt, gt_columns = "time,x,y", chip = "4366c0", mac, ltf = "lltf", ap_name = "AP1",
       select_antennas;
   int select_tones = 0;
+  double carrier_mhz = 0.0;
   std::vector<std::string> captures;
   std::vector<double> position;
   double gt_time_unit_s = 1.0, gt_unit_m = 1.0, bandwidth_mhz = 0.0;
@@ -75,6 +76,9 @@ void run_import(const import_options& o) {
   }
   if (o.select_tones > 0) c.shape.num_tones = o.select_tones;
   c.intel5300.shape = c.shape;
+  c.feitcsi.shape = c.shape;
+  if (o.carrier_mhz > 0) c.feitcsi.carrier_hz = o.carrier_mhz * 1e6;
+  if (!o.mac.empty()) c.feitcsi.source_mac = capture::mac_from_string(o.mac);
   c.nexmon.num_tx = o.num_tx;
   c.intel5300.channel = o.intel_channel;
   c.intel5300.raw = o.raw;
@@ -160,7 +164,7 @@ void run_import(const import_options& o) {
 void add_import_command(CLI::App& app) {
   auto o = std::make_shared<import_options>();
   auto* cmd = add_sibling_subcommand(app, "import");
-  cmd->add_option("format", o->format, "nexmon, intel5300 or esp32")->required();
+  cmd->add_option("format", o->format, "nexmon, intel5300, esp32 or feitcsi")->required();
   cmd->add_option("--capture", o->captures, "capture file (repeat to concatenate)");
   cmd->add_option("--survey", o->survey, "folder of captures, one per reference point");
   cmd->add_option("--coords", o->coords, "survey coordinates: CSV with header file,x,y[,z]");
@@ -191,6 +195,8 @@ void add_import_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--raw", o->raw, "intel5300: keep raw int8 CSI instead of get_scaled_csi's");
   cmd->add_option("--ltf", o->ltf, "esp32: lltf or htltf")->capture_default_str();
+  cmd->add_option("--carrier-mhz", o->carrier_mhz, "feitcsi: the capture's centre frequency (the file does not record it; default 5180)")
+      ->check(at_least(1));
   cmd->callback([o] { run_import(*o); });
 }
 

@@ -19,7 +19,7 @@ inline constexpr std::array<sibling_command, 9> sibling_commands{{
     {"experiment", "train, fuse and evaluate the paper's methods; write a report", "csipos-model"},
     {"upgrade-model", "add the Torch-free inference form to a checkpoint of an earlier csipos", "csipos-model"},
     {"agent", "one AP, live: its Nexmon CSI frames into per-packet reports over MQTT", "csipos-agent"},
-    {"import", "turn CSI captures (Nexmon pcap, Intel 5300 .dat, ESP32 CSV) into a dataset", "csipos-capture"},
+    {"import", "turn CSI captures (Nexmon pcap, Intel 5300 .dat, ESP32 CSV, FeitCSI .csi) into a dataset", "csipos-capture"},
     {"match", "pair separately recorded per-AP datasets by position into one multi-AP dataset", "csipos-capture"},
     {"export-nexmon", "write a dataset as the Nexmon UDP frames its APs would have sent (pcap per AP)", "csipos-capture"},
     {"fusion-service", "the central processor, live: fuse the APs' reports over MQTT into positions", "csipos-live"},

@@ -14,7 +14,8 @@ capture_format capture_format_from_string(const std::string& name) {
   if (name == "nexmon") return capture_format::nexmon;
   if (name == "intel5300") return capture_format::intel5300;
   if (name == "esp32") return capture_format::esp32;
-  raise("unknown capture format '{}'; must be nexmon, intel5300 or esp32", name);
+  if (name == "feitcsi") return capture_format::feitcsi;
+  raise("unknown capture format '{}'; must be nexmon, intel5300, esp32 or feitcsi", name);
 }
 
 std::string to_string(capture_format f) {
@@ -22,6 +23,7 @@ std::string to_string(capture_format f) {
     case capture_format::nexmon: return "nexmon";
     case capture_format::intel5300: return "intel5300";
     case capture_format::esp32: return "esp32";
+    case capture_format::feitcsi: return "feitcsi";
   }
   return "?";
 }
@@ -31,6 +33,7 @@ csi_capture import_capture(capture_format format, const std::filesystem::path& p
     case capture_format::nexmon: return import_nexmon(path, o.nexmon);
     case capture_format::intel5300: return import_intel5300(path, o.intel5300);
     case capture_format::esp32: return import_esp32(path, o.esp32);
+    case capture_format::feitcsi: return import_feitcsi(path, o.feitcsi);
   }
   raise("unknown capture format");
 }

@@ -54,6 +54,31 @@ ofdm_numerology vht_numerology(double bandwidth_hz, double carrier_hz) {
   return n;
 }
 
+ofdm_numerology he_numerology(double bandwidth_hz, double carrier_hz) {
+  ofdm_numerology n;
+  n.carrier_hz = carrier_hz;
+  n.bandwidth_hz = bandwidth_hz;
+  n.subcarrier_spacing_hz = 78.125e3;
+  const long mhz = std::lround(bandwidth_hz / 1e6);
+  if (std::abs(bandwidth_hz - static_cast<double>(mhz) * 1e6) > 1.0 || (mhz != 20 && mhz != 40 && mhz != 80 && mhz != 160)) {
+    raise("unsupported bandwidth {} Hz; must be 20, 40, 80 or 160 MHz", bandwidth_hz);
+  }
+  n.num_subcarriers = static_cast<int>(256 * (mhz / 20));
+  const int w = n.num_subcarriers;
+  switch (mhz) {
+    case 20: add_symmetric_band(n.used_subcarriers, 2, 122, w); break;
+    case 40: add_symmetric_band(n.used_subcarriers, 3, 244, w); break;
+    case 80: add_symmetric_band(n.used_subcarriers, 3, 500, w); break;
+    default:  // two HE80 segments around their own DC at +-512
+      for (int s = -1012; s <= -515; ++s) n.used_subcarriers.push_back(subcarrier_index(s, w));
+      for (int s = -509; s <= -12; ++s) n.used_subcarriers.push_back(subcarrier_index(s, w));
+      for (int s = 12; s <= 509; ++s) n.used_subcarriers.push_back(subcarrier_index(s, w));
+      for (int s = 515; s <= 1012; ++s) n.used_subcarriers.push_back(subcarrier_index(s, w));
+  }
+  n.cp_length = w / 16;
+  return n;
+}
+
 double subcarrier_frequency_hz(const ofdm_numerology& numerology, int array_index) {
   return numerology.carrier_hz +
          subcarrier_number(array_index, numerology.num_subcarriers) *

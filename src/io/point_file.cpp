@@ -4,7 +4,9 @@
 #include "csipos/core/error.h"
 #include "hdf5_support_impl.h"
 
+#include <algorithm>
 #include <charconv>
+#include <optional>
 #include <fstream>
 #include <string>
 
@@ -40,16 +42,36 @@ point_list read_csv(const std::filesystem::path& path) {
   std::string line;
   std::size_t line_number = 0;
   bool first_content = true;
+  // A header naming x and y (and z) columns selects them: a survey's `file,x,y` reads as its points.
+  std::vector<std::size_t> columns;
   while (std::getline(in, line)) {
     ++line_number;
     if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto fields = split(line);
+    auto fields = split(line);
     double v = 0.0;
     if (first_content && !parse_number(fields[0], v)) {  // a header line
       first_content = false;
+      const auto named = [&](const char* name) {
+        const auto it = std::find(fields.begin(), fields.end(), name);
+        return it == fields.end() ? std::optional<std::size_t>() : std::optional(static_cast<std::size_t>(it - fields.begin()));
+      };
+      const auto x = named("x"), y = named("y"), z = named("z");
+      const std::size_t coordinates = z ? 3 : 2;
+      if (x && y && fields.size() > coordinates) {  // x and y among other columns: read those
+        columns = {*x, *y};
+        if (z) columns.push_back(*z);
+      }
       continue;
     }
     first_content = false;
+    if (!columns.empty()) {
+      std::vector<std::string> picked;
+      for (const auto c : columns) {
+        if (c >= fields.size()) raise("cannot read '{}': line {} has {} fields, the header names {}", path.string(), line_number, fields.size(), c + 1);
+        picked.push_back(fields[c]);
+      }
+      fields = std::move(picked);
+    }
     const int d = static_cast<int>(fields.size());
     if (d != 2 && d != 3) {
       raise("cannot read '{}': line {} has {} fields, expected x,y or x,y,z", path.string(), line_number, d);

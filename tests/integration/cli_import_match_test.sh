@@ -76,6 +76,33 @@ small=(--hidden 32 32 16 16 16 --epochs 2 --batch 32 --grid 4 --threads 2)
   || fail "experiment on matched data: $(tail -3 "$work/e.txt")"
 grep -q '"name": "2 NN, Gaussian conflation"' "$work/exp/results.json" || fail "experiment picked multi-point"
 
+# An AX210 owner's path: FeitCSI captures at reference points (here the fixture's HE-SU 20 MHz
+# file at three points, and a VHT80 file that the survey leaves out for its shape), imported
+# as a survey, trained on and predicted.
+feit=$fixtures/feitcsi
+mkdir "$work/ax"
+for p in p1 p2 p3; do cp "$feit/HESU20_5500.csi" "$work/ax/$p.csi"; done
+cp "$feit/VHT80_5500.csi" "$work/ax/p4.csi"
+printf 'file,x,y\np1.csi,0.5,0.5\np2.csi,1.5,0.5\np3.csi,1.0,1.5\np4.csi,2,2\n' > "$work/ax/coords.csv"
+"$csipos" import feitcsi --survey "$work/ax" --coords "$work/ax/coords.csv" --carrier-mhz 5500 --out "$work/ax.h5" > "$work/ax.txt"
+grep -q "left out 1 file of another shape than the 3 kept .*: p4.csi: 2 x 1 antennas, W = 256 (234 trained tones)" "$work/ax.txt" &&
+  grep -q "wrote '$work/ax.h5': 84 rows, 2 x 1 antennas, W = 256 (234 trained tones), 20 MHz at 5.500 GHz" "$work/ax.txt" ||
+  fail "feitcsi survey: $(cat "$work/ax.txt")"
+"$csipos" inspect "$work/ax.h5" | grep -q "spacing 78.1 kHz" || fail "HE grid: $("$csipos" inspect "$work/ax.h5")"
+"$csipos" train --train "$work/ax.h5" --out "$work/ax.ckpt" --quiet "${small[@]}" --grid-file "$work/ax/coords.csv" >/dev/null 2>&1 ||
+  fail "train on FeitCSI data"
+"$csipos" predict --model "$work/ax.ckpt" --in "$work/ax.h5" --out "$work/ax-p.h5" >/dev/null || fail "predict on FeitCSI data"
+"$csipos" evaluate --pred "$work/ax-p.h5" --truth "$work/ax.h5" | grep -q "mean" || fail "evaluate FeitCSI data"
+# Every FeitCSI fixture imports; the real ESP32 log and the mixed 5300 log too, with the
+# other shapes counted.
+for f in "$feit"/*.csi; do
+  "$csipos" import feitcsi --capture "$f" --position 1 2 --out "$work/feit.h5" | grep -q "dropped none" || fail "import $f"
+done
+"$csipos" import esp32 --capture "$fixtures/esp32/example_data.csv" --position 1 2 --out "$work/esp.h5" | grep -q "kept 60 rows" ||
+  fail "real ESP32 log"
+"$csipos" import intel5300 --capture "$fixtures/intel5300/log.all_csi.6.7.6.dat" --position 1 2 --select-antennas 3x2 \
+  --out "$work/mixed.h5" | grep -q "kept 9 rows; dropped: 10 another shape: 3 x 1 antennas" || fail "mixed 5300 log"
+
 # Bad input.
 check_error() {  # expected-substring, command...
   local want=$1; shift

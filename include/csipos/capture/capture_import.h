@@ -6,6 +6,7 @@
 
 #include "csipos/capture/csi_capture.h"
 #include "csipos/capture/esp32.h"
+#include "csipos/capture/feitcsi.h"
 #include "csipos/capture/intel5300.h"
 #include "csipos/capture/nexmon_import.h"
 
@@ -15,7 +16,7 @@
 
 namespace csipos::capture {
 
-enum class capture_format { nexmon, intel5300, esp32 };
+enum class capture_format { nexmon, intel5300, esp32, feitcsi };
 
 capture_format capture_format_from_string(const std::string& name);
 std::string to_string(capture_format format);
@@ -24,6 +25,7 @@ struct capture_import_options {
   nexmon_import_options nexmon;
   intel5300_import_options intel5300;
   esp32_import_options esp32;
+  feitcsi_import_options feitcsi;
   /// Which shape to keep of files of several (a survey's, --capture's list): the same rule as
   /// for a file's frames (csi_capture.h).
   shape_selection shape;

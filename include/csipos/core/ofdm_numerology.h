@@ -39,6 +39,12 @@ constexpr int subcarrier_index(int subcarrier_number, int num_subcarriers) {
 /// Throws csipos::error for any other bandwidth.
 ofdm_numerology vht_numerology(double bandwidth_hz, double carrier_hz = 5.21e9);
 
+/// The IEEE 802.11ax HE (HE-SU) numerology at `bandwidth_hz`: 4x the tones of VHT, W =
+/// 256/512/1024/2048 at 78.125 kHz spacing; C = W/16, the same 0.8 us of delay taps as VHT's C
+/// at each bandwidth; trained tones HE20 +-2..122 (242), HE40 +-3..244 (484), HE80 +-3..500
+/// (996), HE160 +-12..509 and +-515..1012 (1992). Throws csipos::error for another bandwidth.
+ofdm_numerology he_numerology(double bandwidth_hz, double carrier_hz = 5.21e9);
+
 /// Frequency [Hz] of centred array index i: carrier + (i - W/2) * spacing.
 double subcarrier_frequency_hz(const ofdm_numerology& numerology, int array_index);
 

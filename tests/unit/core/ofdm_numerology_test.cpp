@@ -42,8 +42,32 @@ TEST(ofdm_numerology, vht20_and_vht40_tone_sets) {
   EXPECT_TRUE(is_used(n40, 58));
 }
 
+// HE: 4x the tones of VHT on the same band, the 242/484/996/1992 tones the standard (and an
+// AX210) reports, symmetric, and C covering the same 0.8 us of delay as VHT at each bandwidth.
+TEST(ofdm_numerology, he_tone_plans) {
+  const std::pair<double, std::size_t> plans[] = {{20e6, 242}, {40e6, 484}, {80e6, 996}, {160e6, 1992}};
+  for (const auto& [bw, tones] : plans) {
+    const auto n = he_numerology(bw);
+    EXPECT_NO_THROW(validate(n));
+    EXPECT_EQ(n.num_subcarriers, static_cast<int>(256 * bw / 20e6));
+    EXPECT_DOUBLE_EQ(n.subcarrier_spacing_hz * n.num_subcarriers, bw);  // the same band as VHT's W x 312.5 kHz
+    EXPECT_EQ(n.used_subcarriers.size(), tones) << bw;
+    EXPECT_DOUBLE_EQ(n.cp_length / bw, vht_numerology(bw).cp_length / bw);  // 0.8 us either way
+    for (const int i : n.used_subcarriers) EXPECT_TRUE(is_used(n, -subcarrier_number(i, n.num_subcarriers))) << bw;
+    EXPECT_FALSE(is_used(n, 0));
+  }
+  const auto he20 = he_numerology(20e6);
+  for (int s : {-1, 1, 123, -123}) EXPECT_FALSE(is_used(he20, s)) << s;
+  for (int s : {-122, -2, 2, 122}) EXPECT_TRUE(is_used(he20, s)) << s;
+  const auto he160 = he_numerology(160e6);
+  for (int s : {11, 510, 514, 1013}) EXPECT_FALSE(is_used(he160, s)) << s;
+  for (int s : {12, 509, 515, 1012}) EXPECT_TRUE(is_used(he160, s)) << s;
+}
+
 TEST(ofdm_numerology, unknown_bandwidth_is_an_error) {
   EXPECT_THAT([] { vht_numerology(30e6); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("unsupported bandwidth")));
+  EXPECT_THAT([] { he_numerology(320e6); },
               testing::ThrowsMessage<error>(testing::HasSubstr("unsupported bandwidth")));
 }
 

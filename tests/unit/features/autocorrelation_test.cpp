@@ -151,11 +151,12 @@ TEST(autocorrelation_fft, an_antenna_is_unaffected_by_a_much_stronger_partner) {
 // sum over trained tones s and antennas n of h[s, n] conj(h[s, n + kappa]) e^{+j 2 pi s tau / W},
 // at row kappa mod 2MR (row MR, lag -MR, is 0) and column tau mod 2C, tau = -C..C-1 - negative
 // lags included (the kernel derives them from the positive ones by symmetry).
-class autocorrelation_frequency_sizes : public testing::TestWithParam<std::tuple<int, int, int, double>> {};
+// The last parameter: the HE grid (4x the tones, up to W = 2048) instead of VHT's.
+class autocorrelation_frequency_sizes : public testing::TestWithParam<std::tuple<int, int, int, double, bool>> {};
 
 TEST_P(autocorrelation_frequency_sizes, equals_its_definition_for_every_tx_antenna) {
-  const auto [mr, mt, c, bandwidth_hz] = GetParam();
-  const auto numerology = vht_numerology(bandwidth_hz);
+  const auto [mr, mt, c, bandwidth_hz, he] = GetParam();
+  const auto numerology = he ? he_numerology(bandwidth_hz) : vht_numerology(bandwidth_hz);
   const int w = numerology.num_subcarriers, rows = 2 * mr, cols = 2 * c;
   rng r(static_cast<std::uint64_t>(10 * mr + mt + c));
   // Every tone random, the untrained ones too: the kernel must read the trained tones only.
@@ -196,8 +197,10 @@ TEST_P(autocorrelation_frequency_sizes, equals_its_definition_for_every_tx_anten
 }
 
 INSTANTIATE_TEST_SUITE_P(antennas_taps_and_bandwidths, autocorrelation_frequency_sizes,
-                         testing::Values(std::tuple{4, 2, 64, 80e6}, std::tuple{3, 1, 16, 20e6}, std::tuple{1, 3, 8, 40e6},
-                                         std::tuple{8, 2, 32, 160e6}));
+                         testing::Values(std::tuple{4, 2, 64, 80e6, false}, std::tuple{3, 1, 16, 20e6, false},
+                                         std::tuple{1, 3, 8, 40e6, false}, std::tuple{8, 2, 32, 160e6, false},
+                                         std::tuple{2, 1, 16, 20e6, true}, std::tuple{2, 2, 64, 80e6, true},
+                                         std::tuple{2, 1, 128, 160e6, true}));
 
 INSTANTIATE_TEST_SUITE_P(antennas_and_taps, autocorrelation_sizes,
                          testing::Values(std::tuple{1, 1}, std::tuple{1, 16}, std::tuple{2, 8},

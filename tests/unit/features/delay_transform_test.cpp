@@ -32,6 +32,38 @@ TEST(delay_transform, least_squares_recovers_a_c_tap_channel_from_the_trained_to
   }
 }
 
+// The same on the HE grids up to HE160 (W = 2048, 1992 tones, C = 128: 0.8 us) - and on the 1960
+// tones an AX210 reports there once its 32 zeroed pilots are left out.
+TEST(delay_transform, least_squares_recovers_c_taps_on_the_he_grids) {
+  for (const double bw : {20e6, 80e6, 160e6}) {
+    auto n = he_numerology(bw);
+    if (bw == 160e6) {  // every 62nd tone untrained, as irregular gaps
+      std::vector<int> kept;
+      for (std::size_t k = 0; k < n.used_subcarriers.size(); ++k) {
+        if (k % 62 != 31) kept.push_back(n.used_subcarriers[k]);
+      }
+      n.used_subcarriers = kept;
+    }
+    const int w = n.num_subcarriers, c = n.cp_length;
+    rng r(static_cast<std::uint64_t>(bw / 1e6));
+    std::vector<cf32> taps_true(static_cast<std::size_t>(c));
+    for (auto& t : taps_true) t = cf32(r.complex_normal());
+    std::vector<cf32> h(static_cast<std::size_t>(w));
+    for (int i : n.used_subcarriers) {
+      const double s = subcarrier_number(i, w);
+      cf64 v = 0;
+      for (int k = 0; k < c; ++k) v += cf64(taps_true[static_cast<std::size_t>(k)]) * std::polar(1.0, -two_pi * s * k / w);
+      h[static_cast<std::size_t>(i)] = cf32(v);
+    }
+    const delay_transform t(n, c, 0, delay_method::ls);
+    std::vector<cf32> taps(static_cast<std::size_t>(c)), work;
+    t.apply(h, 1, 1, 1, taps, work);
+    double worst = 0;
+    for (int k = 0; k < c; ++k) worst = std::max(worst, double(std::abs(taps[static_cast<std::size_t>(k)] - taps_true[static_cast<std::size_t>(k)])));
+    EXPECT_LT(worst, 1e-3) << "HE" << bw / 1e6 << ", C = " << c;  // float, ~1e-5 relative per tap
+  }
+}
+
 TEST(delay_transform, window_may_start_before_zero) {
   const auto n = vht_numerology(80e6);
   // A single tap at delay -3 lands in column 5 of the window {-8, ..., 55}.

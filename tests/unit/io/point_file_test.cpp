@@ -23,6 +23,21 @@ TEST(point_file, csv_with_header_comments_and_blank_lines) {
   EXPECT_EQ(p.points, (std::vector<double>{0.5, 1.0, 1.5, 2.25, 3, 4}));
 }
 
+// A survey's coordinates file is its grid: the header's x and y (and z) columns, wherever they are.
+TEST(point_file, a_header_naming_x_and_y_among_other_columns_selects_them) {
+  testing_support::temp_dir dir("points");
+  std::ofstream(dir / "s.csv") << "file,x,y\np1.dat,0.5,1.0\np2.dat,1.5,2.25\n";
+  const auto p = read_point_file(dir / "s.csv");
+  EXPECT_EQ(p.num_dims, 2);
+  EXPECT_EQ(p.points, (std::vector<double>{0.5, 1.0, 1.5, 2.25}));
+  std::ofstream(dir / "t.csv") << "z,label,y,x\n3,a,2,1\n";
+  const auto q = read_point_file(dir / "t.csv");
+  EXPECT_EQ(q.num_dims, 3);
+  EXPECT_EQ(q.points, (std::vector<double>{1, 2, 3}));
+  std::ofstream(dir / "u.csv") << "file,x,y\np1.dat,0.5\n";
+  EXPECT_THROW(read_point_file(dir / "u.csv"), error);
+}
+
 TEST(point_file, csv_errors_name_file_and_line) {
   testing_support::temp_dir dir("points");
   std::ofstream(dir / "a.csv") << "1,2\n3,4,5\n";

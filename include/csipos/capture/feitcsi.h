@@ -1,0 +1,76 @@
+// SPDX-License-Identifier: MIT
+// FeitCSI capture files (Intel AX200/AX210, Wi-Fi 6/6E; feitcsi.kuskosoft.com/csi_format):
+// records of a 272-byte little-endian header - CSI size in bytes (0), FTM clock (8, 320 MHz
+// ticks, wraps at 2^32), host time [us] (12, 0 when not set), RX and TX counts (46, 47), number
+// of subcarriers (52), RSSI per chain (60, 64), source MAC (68), rate flags (92: MCS bits 0-3,
+// format bits 8-10 - legacy OFDM, HT, VHT, HE, EHT - width bits 11-13, 20 to 320 MHz) - then the
+// CSI, int16 (real, imaginary) pairs ordered [RX, TX, subcarrier], the reported tones in
+// ascending subcarrier order. The firmware reports the pilot tones as zero (docs/capture.md).
+#pragma once
+
+#include "csipos/core/complex.h"
+#include "csipos/capture/csi_capture.h"
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <vector>
+
+namespace csipos::capture {
+
+/// What the rate flags call the frame's format.
+enum class feitcsi_format { cck = 0, legacy_ofdm = 1, ht = 2, vht = 3, he = 4, eht = 5 };
+std::string to_string(feitcsi_format format);
+
+struct feitcsi_record {
+  std::uint32_t ftm_clock = 0;     // 320 MHz ticks
+  std::uint64_t host_time_us = 0;  // 0: not recorded
+  int num_rx = 0, num_tx = 0, num_subcarriers = 0;
+  std::uint32_t rssi_1 = 0, rssi_2 = 0;
+  std::array<std::uint8_t, 6> source_mac{};
+  std::uint32_t rate_flags = 0;
+  /// CSI [RX, TX, reported tone] as stored.
+  std::vector<cf32> csi;
+
+  feitcsi_format format() const { return static_cast<feitcsi_format>((rate_flags >> 8) & 7u); }
+  /// 20, 40, 80, 160 or 320.
+  int width_mhz() const { return 20 << ((rate_flags >> 11) & 7u); }
+  int mcs() const { return static_cast<int>(rate_flags & 0xfu); }
+};
+
+struct feitcsi_parse {
+  std::vector<feitcsi_record> records;
+  import_report report;
+};
+
+/// Parses a file held in memory. A record whose sizes disagree is counted and ends the parse
+/// (the next header's place is then unknown); a file cut mid-record keeps the records before.
+feitcsi_parse parse_feitcsi(std::span<const std::uint8_t> bytes);
+
+/// The reported tones of a (format, width) in the order the CSI lists them, as subcarrier
+/// numbers, and which of them are pilots; on the grid the format defines (legacy 52 and HT/VHT
+/// on 312.5 kHz, HE on 78.125 kHz: core/ofdm_numerology.h). nullopt for a combination FeitCSI
+/// does not report or whose tone count differs from `num_subcarriers`.
+struct feitcsi_tone_plan {
+  ofdm_numerology numerology;  // used_subcarriers: the reported tones less the pilots
+  std::vector<int> reported;   // subcarrier numbers, ascending
+  std::vector<int> pilots;     // subcarrier numbers
+};
+std::optional<feitcsi_tone_plan> feitcsi_tones(feitcsi_format format, int width_mhz, int num_subcarriers, double carrier_hz);
+
+struct feitcsi_import_options {
+  /// The capture's carrier [Hz] (the file does not record it); metadata only.
+  double carrier_hz = 5.18e9;
+  /// Keep only this transmitter.
+  std::optional<std::array<std::uint8_t, 6>> source_mac;
+  /// Frames of several formats, widths or antenna counts in one file: one shape is kept.
+  shape_selection shape;
+};
+
+/// Rows on the format's grid, the pilots left untrained (0); time from the FTM clock, unwrapped.
+csi_capture import_feitcsi(const std::filesystem::path& path, const feitcsi_import_options& options);
+csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feitcsi_import_options& options);
+
+}  // namespace csipos::capture

@@ -1,0 +1,210 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/capture/feitcsi.h"
+
+#include "csipos/core/error.h"
+#include "csipos/io/text_file.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstring>
+
+namespace csipos::capture {
+
+std::string to_string(feitcsi_format f) {
+  switch (f) {
+    case feitcsi_format::cck: return "CCK";
+    case feitcsi_format::legacy_ofdm: return "legacy OFDM";
+    case feitcsi_format::ht: return "HT";
+    case feitcsi_format::vht: return "VHT";
+    case feitcsi_format::he: return "HE";
+    case feitcsi_format::eht: return "EHT";
+  }
+  return "unknown format " + std::to_string(static_cast<int>(f));
+}
+
+namespace {
+
+constexpr std::size_t header_bytes = 272;
+
+template <typename T>
+T read_le(std::span<const std::uint8_t> b, std::size_t at) {
+  T v;
+  std::memcpy(&v, b.data() + at, sizeof v);  // x86 and arm64 are little-endian, as the files
+  return v;
+}
+
+// The tones lo..hi and -hi..-lo, ascending.
+void add_band(std::vector<int>& tones, int lo, int hi) {
+  for (int s = -hi; s <= -lo; ++s) tones.push_back(s);
+  for (int s = lo; s <= hi; ++s) tones.push_back(s);
+}
+
+std::vector<int> symmetric(std::initializer_list<int> positive) {
+  std::vector<int> out;
+  for (const int p : positive) out.push_back(-p), out.push_back(p);
+  return out;
+}
+
+}  // namespace
+
+std::optional<feitcsi_tone_plan> feitcsi_tones(feitcsi_format format, int width_mhz, int num_subcarriers, double carrier_hz) {
+  feitcsi_tone_plan p;
+  const double bw = width_mhz * 1e6;
+  if (format == feitcsi_format::legacy_ofdm && width_mhz == 20) {
+    p.numerology = vht_numerology(bw, carrier_hz);
+    add_band(p.reported, 1, 26);
+    p.pilots = symmetric({7, 21});
+  } else if ((format == feitcsi_format::ht || format == feitcsi_format::vht) && (width_mhz == 20 || width_mhz == 40)) {
+    p.numerology = vht_numerology(bw, carrier_hz);
+    if (width_mhz == 20) {
+      add_band(p.reported, 1, 28);
+      p.pilots = symmetric({7, 21});
+    } else {
+      add_band(p.reported, 2, 58);
+      p.pilots = symmetric({11, 25, 53});
+    }
+  } else if (format == feitcsi_format::vht && (width_mhz == 80 || width_mhz == 160)) {
+    p.numerology = vht_numerology(bw, carrier_hz);
+    for (const int i : p.numerology.used_subcarriers) p.reported.push_back(subcarrier_number(i, p.numerology.num_subcarriers));
+    p.pilots = width_mhz == 80 ? symmetric({11, 39, 75, 103}) : symmetric({25, 53, 89, 117, 139, 167, 203, 231});
+  } else if (format == feitcsi_format::he && width_mhz <= 160) {
+    p.numerology = he_numerology(bw, carrier_hz);
+    for (const int i : p.numerology.used_subcarriers) p.reported.push_back(subcarrier_number(i, p.numerology.num_subcarriers));
+    switch (width_mhz) {
+      case 20: p.pilots = symmetric({22, 48, 90, 116}); break;
+      case 40: p.pilots = symmetric({10, 36, 78, 104, 144, 170, 212, 238}); break;
+      case 80: p.pilots = symmetric({24, 92, 158, 226, 266, 334, 400, 468}); break;
+      default:  // each HE80 segment's pilots around its own centre at +-512
+        for (const int q : {24, 92, 158, 226, 266, 334, 400, 468}) {
+          for (const int c : {-512, 512}) p.pilots.push_back(c - q), p.pilots.push_back(c + q);
+        }
+    }
+  } else {
+    return std::nullopt;
+  }
+  if (static_cast<int>(p.reported.size()) != num_subcarriers) return std::nullopt;
+  std::sort(p.pilots.begin(), p.pilots.end());
+  auto& used = p.numerology.used_subcarriers;
+  used.clear();
+  for (const int s : p.reported) {
+    if (!std::binary_search(p.pilots.begin(), p.pilots.end(), s)) used.push_back(subcarrier_index(s, p.numerology.num_subcarriers));
+  }
+  p.numerology.cp_length = std::min(p.numerology.cp_length, static_cast<int>(used.size()));
+  return p;
+}
+
+feitcsi_parse parse_feitcsi(std::span<const std::uint8_t> b) {
+  feitcsi_parse out;
+  std::size_t at = 0;
+  while (at < b.size()) {
+    if (b.size() - at < header_bytes) {
+      out.report.drop("truncated record at the end of the file");
+      break;
+    }
+    const auto h = b.subspan(at, header_bytes);
+    ++out.report.packets_read;
+    feitcsi_record r;
+    const auto size = read_le<std::uint32_t>(h, 0);
+    r.ftm_clock = read_le<std::uint32_t>(h, 8);
+    r.host_time_us = read_le<std::uint64_t>(h, 12);
+    r.num_rx = h[46];
+    r.num_tx = h[47];
+    const auto tones = read_le<std::uint32_t>(h, 52);
+    r.rssi_1 = read_le<std::uint32_t>(h, 60);
+    r.rssi_2 = read_le<std::uint32_t>(h, 64);
+    std::memcpy(r.source_mac.data(), h.data() + 68, 6);
+    r.rate_flags = read_le<std::uint32_t>(h, 92);
+    // Sizes that disagree are a damaged header: where the next record starts is then unknown.
+    if (r.num_rx < 1 || r.num_rx > 8 || r.num_tx < 1 || r.num_tx > 8 || tones < 1 || tones > 4096 ||
+        size != 4u * tones * static_cast<std::uint32_t>(r.num_rx * r.num_tx)) {
+      out.report.drop("damaged header (sizes disagree); the rest of the file is unread");
+      break;
+    }
+    if (b.size() - at - header_bytes < size) {
+      out.report.drop("truncated record at the end of the file");
+      break;
+    }
+    r.num_subcarriers = static_cast<int>(tones);
+    const auto data = b.subspan(at + header_bytes, size);
+    r.csi.resize(size / 4);
+    for (std::size_t k = 0; k < r.csi.size(); ++k) {
+      r.csi[k] = cf32(static_cast<float>(read_le<std::int16_t>(data, 4 * k)), static_cast<float>(read_le<std::int16_t>(data, 4 * k + 2)));
+    }
+    out.records.push_back(std::move(r));
+    at += header_bytes + size;
+  }
+  return out;
+}
+
+csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feitcsi_import_options& o) {
+  auto parsed = parse_feitcsi(bytes);
+  csi_capture c;
+  c.report = parsed.report;
+  // Each record's grid, and the shapes of the file with their frame counts.
+  std::vector<std::optional<feitcsi_tone_plan>> plans;
+  std::vector<std::pair<capture_shape, std::size_t>> shapes;
+  std::vector<capture_shape> shape_of_record;
+  for (const auto& r : parsed.records) {
+    auto plan = feitcsi_tones(r.format(), r.width_mhz(), r.num_subcarriers, o.carrier_hz);
+    capture_shape s;
+    if (plan) {
+      s = {.num_subcarriers = plan->numerology.num_subcarriers, .used_subcarriers = plan->numerology.used_subcarriers,
+           .num_rx = r.num_rx, .num_tx = r.num_tx};
+      const auto it = std::find_if(shapes.begin(), shapes.end(), [&](const auto& e) { return e.first == s; });
+      if (it == shapes.end()) shapes.emplace_back(s, 1);
+      else ++it->second;
+    }
+    plans.push_back(std::move(plan));
+    shape_of_record.push_back(std::move(s));
+  }
+  const auto kept = select_shape(shapes, o.shape);
+  bool have_clock = false;
+  std::uint32_t last = 0;
+  double unwrapped = 0.0;
+  for (std::size_t k = 0; k < parsed.records.size(); ++k) {
+    const auto& r = parsed.records[k];
+    if (!plans[k]) {
+      c.report.drop(fmt::format("{} {} MHz with {} tones (not a tone plan csipos knows)", to_string(r.format()), r.width_mhz(), r.num_subcarriers));
+      continue;
+    }
+    if (o.source_mac && r.source_mac != *o.source_mac) {
+      c.report.drop("other source MAC");
+      continue;
+    }
+    if (!kept || shape_of_record[k] != *kept) {
+      c.report.drop(other_shape_reason(shape_of_record[k]));
+      continue;
+    }
+    if (c.time_s.empty()) {
+      c.numerology = plans[k]->numerology;
+      c.num_rx = r.num_rx;
+      c.num_tx = r.num_tx;
+    }
+    if (have_clock) unwrapped += static_cast<double>(static_cast<std::uint32_t>(r.ftm_clock - last));  // modulo 2^32
+    have_clock = true;
+    last = r.ftm_clock;
+    c.time_s.push_back(unwrapped / 320e6);
+    const auto w = static_cast<std::size_t>(c.numerology.num_subcarriers);
+    const std::size_t mr = static_cast<std::size_t>(r.num_rx), mt = static_cast<std::size_t>(r.num_tx);
+    const std::size_t row0 = c.csi.size(), k_count = plans[k]->reported.size();
+    c.csi.resize(row0 + w * mr * mt);
+    const auto& pilots = plans[k]->pilots;
+    for (std::size_t t = 0; t < k_count; ++t) {
+      const int s = plans[k]->reported[t];
+      if (std::binary_search(pilots.begin(), pilots.end(), s)) continue;  // zero in the file; untrained here
+      const auto i = static_cast<std::size_t>(subcarrier_index(s, static_cast<int>(w)));
+      for (std::size_t rx = 0; rx < mr; ++rx) {
+        for (std::size_t tx = 0; tx < mt; ++tx) c.csi[row0 + (i * mr + rx) * mt + tx] = r.csi[(rx * mt + tx) * k_count + t];
+      }
+    }
+    ++c.report.rows_kept;
+  }
+  return c;
+}
+
+csi_capture import_feitcsi(const std::filesystem::path& path, const feitcsi_import_options& options) {
+  return import_feitcsi_bytes(io::read_file_bytes(path), options);
+}
+
+}  // namespace csipos::capture
