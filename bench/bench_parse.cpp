@@ -4,6 +4,7 @@
 // same byte count, for the limit (bytes in + bytes out at that rate). Peer:
 // bench/peers/parse_peer.py (bench/run_parse_bench.sh runs both).
 #include "csipos/core/heap_policy.h"
+#include "csipos/capture/feitcsi.h"
 #include "csipos/capture/intel5300.h"
 #include "csipos/io/text_file.h"
 #include "csipos/capture/nexmon_import.h"
@@ -59,6 +60,24 @@ void bm_intel5300(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(packets));
 }
 BENCHMARK(bm_intel5300)->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+// FeitCSI (AX210) fixtures: VHT80 (40 frames of 242 tones) and HE-SU 160 (26 frames of 1992
+// tones), frames/s; and bytes/s of the file, for the limit (bytes in + CSI out at the copy rate).
+void bm_feitcsi(benchmark::State& state, const char* name) {
+  const auto bytes = read_file_bytes(fixtures / "feitcsi" / name);
+  std::size_t frames = 0, csi_bytes = 0;
+  for (auto _ : state) {
+    const auto c = import_feitcsi_bytes(bytes, {});
+    frames += c.report.packets_read;
+    csi_bytes = c.csi.size() * sizeof(cf32);
+    benchmark::DoNotOptimize(c.csi.data());
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(frames));
+  state.counters["file_bytes"] = static_cast<double>(bytes.size());
+  state.counters["csi_bytes"] = static_cast<double>(csi_bytes);
+}
+BENCHMARK_CAPTURE(bm_feitcsi, vht80, "VHT80_5500.csi")->UseRealTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(bm_feitcsi, he160, "HESU160_5500.csi")->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 // The parse's limit on one thread: its bytes moved at the rate a memcpy of the capture's size
 // reaches (in cache, as the parse's input and output are). Bytes read + written per second.

@@ -8,6 +8,8 @@
 #     script parsing the capture and writing the CSI and times with h5py;
 #   - the limit: the bytes moved (the capture in, complex64 CSI out) at the rate a memcpy of the
 #     capture's size reaches on one thread (bench_parse bm_copy_capture_size, same run).
+# Then the FeitCSI (AX210) fixtures VHT80 and HE-SU 160, memory to memory, against
+# bench/peers/feitcsi_peer.py (checked to give csipos's CSI exactly), with the same limit.
 # Both sides get csipos's allocator policy (the peer also its huge-page heap), as in every bench.
 # Prints a markdown section (bench/run_all.sh collects it into bench/results.md).
 #   bash bench/run_parse_bench.sh [BUILD_DIR]
@@ -21,7 +23,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
 peer=(env GLIBC_TUNABLES=glibc.malloc.hugetlb=1 /usr/bin/python3 "$here/peers/parse_peer.py" --pcap "$pcap")
-"$build/bench/bench_parse" --benchmark_filter='bm_nexmon|bm_copy' --benchmark_repetitions="$runs" \
+"$build/bench/bench_parse" --benchmark_filter='bm_nexmon|bm_copy|bm_feitcsi' --benchmark_repetitions="$runs" \
   --benchmark_report_aggregates_only=true --benchmark_format=json > "$work/c.json" 2> "$work/c.err" \
   || { cat "$work/c.err" >&2; exit 1; }
 # The peer must produce csipos's CSI before it is timed.
@@ -29,6 +31,14 @@ peer=(env GLIBC_TUNABLES=glibc.malloc.hugetlb=1 /usr/bin/python3 "$here/peers/pa
   || { cat "$work/import.log" >&2; exit 1; }
 "${peer[@]}" --check "$work/ref.h5"
 for ((i = 0; i < runs; i++)); do "${peer[@]}" >> "$work/p.jsonl"; done
+feit=$(dirname "$pcap")/../feitcsi
+feit_peer=(env GLIBC_TUNABLES=glibc.malloc.hugetlb=1 /usr/bin/python3 "$here/peers/feitcsi_peer.py")
+for f in VHT80_5500 HESU160_5500; do
+  "$build/apps/csipos/csipos" import feitcsi --capture "$feit/$f.csi" --position 0 0 --out "$work/$f.h5" >> "$work/import.log" 2>&1 \
+    || { cat "$work/import.log" >&2; exit 1; }
+  "${feit_peer[@]}" --file "$feit/$f.csi" --check "$work/$f.h5" > /dev/null
+  for ((i = 0; i < runs; i++)); do "${feit_peer[@]}" --file "$feit/$f.csi" >> "$work/feit-$f.jsonl"; done
+done
 
 /usr/bin/python3 - "$work" "$build/apps/csipos/csipos" "$pcap" "$runs" "${peer[@]}" <<'PY'
 import json, os, statistics, subprocess, sys, time
@@ -70,4 +80,18 @@ print(f"\nThe limit: the capture's {os.path.getsize(pcap) / 1e3:.0f} kB in and t
       "and groups the whole capture vectorised, and is checked to give csipos's CSI exactly; it keeps no drop report. "
       "The parse is decode-bound, not bandwidth-bound: the copy rate is an upper bound no decoder reaches. Process start to exit includes the interpreter and NumPy/h5py imports, as a user pays them; "
       "csipos writes its full dataset file (positions, metadata), the peer the CSI and times.")
+
+print(f"\n## Capture parsing, FeitCSI (AX210) fixtures, memory to memory (frames/s, 1 thread; medians of {runs})\n")
+print("| capture | csipos | fair peer | csipos speed-up | limit | csipos / limit |\n|---|---|---|---|---|---|")
+for name, label in [("vht80", "VHT80_5500"), ("he160", "HESU160_5500")]:
+    b = med[f"bm_feitcsi/{name}/real_time"]
+    c = b["items_per_second"]
+    frames_per_pass = c * b["real_time"] * 1e-6  # real_time in us per pass
+    moved = b["file_bytes"] + b["csi_bytes"]
+    lim = frames_per_pass * copy / moved
+    pr = statistics.median(json.loads(l)["frames_per_s"] for l in open(f"{work}/feit-{label}.jsonl"))
+    print(f"| {label} | {c:,.0f} | {pr:,.0f} | {c / pr:.1f}x | {lim:,.0f} | {100 * c / lim:.0f} % |")
+print("\nThe peer (bench/peers/feitcsi_peer.py) loops in Python over the record headers only and gathers, drops the pilots and "
+      "scatters every record of a shape at once; it is checked to give csipos's CSI exactly. The limit: the file in and the "
+      "complex64 grid out (zero tones included) at the same memcpy rate.")
 PY

@@ -19,7 +19,7 @@ CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Re
   "-DCSIPOS_SANITIZE=address;undefined;fuzzer-no-link" -DCSIPOS_WITH_TORCH=OFF -DCSIPOS_BUILD_TESTS=OFF \
   -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF -DCSIPOS_BUILD_FUZZERS=ON > "$log" 2>&1 \
   || { cat "$log" >&2; exit 1; }
-cmake --build "$build" --target nexmon_fuzz intel5300_fuzz esp32_fuzz report_fuzz >> "$log" 2>&1 || { tail -30 "$log" >&2; exit 1; }
+cmake --build "$build" --target nexmon_fuzz intel5300_fuzz esp32_fuzz feitcsi_fuzz report_fuzz >> "$log" 2>&1 || { tail -30 "$log" >&2; exit 1; }
 mkdir -p "$build/artifacts"
 run() {  # name, seed files...
   local name=$1; shift
@@ -52,6 +52,22 @@ run nexmon "$seeds/4366c0" "$seeds/43455c0" "$seeds/4358"
 run intel5300 "$seeds/intel5300.dat"
 printf 'CSI_DATA,STA,aa:bb:cc:dd:ee:ff,-43,11,1,0,0,1,0,0,0,0,0,-93,0,6,0,1000,0,100,0,0,0,4,[1 2 3 4]\n' > "$seeds/esp32.csv"
 run esp32 "$seeds/esp32.csv"
+# FeitCSI: a shape byte (7: any), then the first two records of a fixture, or a constructed one.
+if [[ -d $fixtures/feitcsi ]]; then
+  for f in HT20_2452 VHT80_5500 HESU40_5500; do
+    { printf '\x07'; head -c $(( 2 * (272 + $(od -An -tu4 -N4 "$fixtures/feitcsi/$f.csi" | tr -d ' ')) )) "$fixtures/feitcsi/$f.csi"; } > "$seeds/$f"
+  done
+  feit_seeds=("$seeds/HT20_2452" "$seeds/VHT80_5500" "$seeds/HESU40_5500")
+else
+  # One HT20 record: 448 bytes of CSI, 2 x 1 antennas, 56 tones, rate flags HT 20 MHz.
+  /usr/bin/python3 -c "
+import struct, sys
+h = bytearray(272); struct.pack_into('<I', h, 0, 448); h[46], h[47] = 2, 1
+struct.pack_into('<I', h, 52, 56); struct.pack_into('<I', h, 92, 2 << 8)
+sys.stdout.buffer.write(b'\x07' + bytes(h) + bytes(range(256)) * 2)" | head -c $((1 + 272 + 448)) > "$seeds/feitcsi"
+  feit_seeds=("$seeds/feitcsi")
+fi
+MAX_LEN=131072 run feitcsi "${feit_seeds[@]}"
 # A valid report with and without maps, written by the documented format's Python encoder.
 PYTHONPATH="$root/tests/integration" /usr/bin/python3 - "$seeds" <<'PY'
 import sys
@@ -62,4 +78,4 @@ open(f"{s}/report", "wb").write(encode_report("lab", "AP1", "02:00:00:00:00:01",
 open(f"{s}/report-maps", "wb").write(encode_report("lab", "AP1", "dev", 1.0e9, 8, 42, est, maps=[[0.25] * 4, [0.5, 0.5, 0, 0]]))
 PY
 run report "$seeds/report" "$seeds/report-maps"
-echo "fuzz.sh: no crash in 4 targets x $seconds s"
+echo "fuzz.sh: no crash in 5 targets x $seconds s"

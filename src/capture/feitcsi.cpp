@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <map>
 
 namespace csipos::capture {
 
@@ -137,34 +138,67 @@ feitcsi_parse parse_feitcsi(std::span<const std::uint8_t> b) {
   return out;
 }
 
+namespace {
+
+// A record's grid: its tone plan with, per reported tone, where it goes on the grid (-1: a
+// pilot), and its shape. One per (format, width, tones, RX, TX) seen, built once.
+struct record_grid {
+  feitcsi_tone_plan plan;
+  std::vector<int> destination;  // [reported tone] centred index, or -1
+  capture_shape shape;
+};
+
+struct grid_key {
+  std::uint32_t rate_bits;  // format and width
+  int tones, num_rx, num_tx;
+  auto operator<=>(const grid_key&) const = default;
+};
+
+}  // namespace
+
 csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feitcsi_import_options& o) {
   auto parsed = parse_feitcsi(bytes);
   csi_capture c;
   c.report = parsed.report;
-  // Each record's grid, and the shapes of the file with their frame counts.
-  std::vector<std::optional<feitcsi_tone_plan>> plans;
+  std::map<grid_key, std::optional<record_grid>> grids;
+  std::vector<const std::optional<record_grid>*> grid_of;  // [record]
   std::vector<std::pair<capture_shape, std::size_t>> shapes;
-  std::vector<capture_shape> shape_of_record;
   for (const auto& r : parsed.records) {
-    auto plan = feitcsi_tones(r.format(), r.width_mhz(), r.num_subcarriers, o.carrier_hz);
-    capture_shape s;
-    if (plan) {
-      s = {.num_subcarriers = plan->numerology.num_subcarriers, .used_subcarriers = plan->numerology.used_subcarriers,
-           .num_rx = r.num_rx, .num_tx = r.num_tx};
-      const auto it = std::find_if(shapes.begin(), shapes.end(), [&](const auto& e) { return e.first == s; });
-      if (it == shapes.end()) shapes.emplace_back(s, 1);
-      else ++it->second;
+    const grid_key key{.rate_bits = r.rate_flags & 0x3f00u, .tones = r.num_subcarriers, .num_rx = r.num_rx, .num_tx = r.num_tx};
+    auto [it, fresh] = grids.try_emplace(key);
+    if (fresh) {
+      if (auto plan = feitcsi_tones(r.format(), r.width_mhz(), r.num_subcarriers, o.carrier_hz)) {
+        record_grid g;
+        g.shape = {.num_subcarriers = plan->numerology.num_subcarriers, .used_subcarriers = plan->numerology.used_subcarriers,
+                   .num_rx = r.num_rx, .num_tx = r.num_tx};
+        for (const int s : plan->reported) {
+          const bool pilot = std::binary_search(plan->pilots.begin(), plan->pilots.end(), s);
+          g.destination.push_back(pilot ? -1 : subcarrier_index(s, plan->numerology.num_subcarriers));
+        }
+        g.plan = std::move(*plan);
+        it->second = std::move(g);
+      }
     }
-    plans.push_back(std::move(plan));
-    shape_of_record.push_back(std::move(s));
+    grid_of.push_back(&it->second);
+    if (it->second) {
+      const auto& s = it->second->shape;
+      const auto e = std::find_if(shapes.begin(), shapes.end(), [&](const auto& x) { return x.first == s; });
+      if (e == shapes.end()) shapes.emplace_back(s, 1);
+      else ++e->second;
+    }
   }
   const auto kept = select_shape(shapes, o.shape);
+  std::size_t kept_rows = 0;
+  for (std::size_t k = 0; k < parsed.records.size(); ++k) {
+    if (*grid_of[k] && kept && (*grid_of[k])->shape == *kept) ++kept_rows;
+  }
   bool have_clock = false;
   std::uint32_t last = 0;
   double unwrapped = 0.0;
   for (std::size_t k = 0; k < parsed.records.size(); ++k) {
     const auto& r = parsed.records[k];
-    if (!plans[k]) {
+    const auto& grid = *grid_of[k];
+    if (!grid) {
       c.report.drop(fmt::format("{} {} MHz with {} tones (not a tone plan csipos knows)", to_string(r.format()), r.width_mhz(), r.num_subcarriers));
       continue;
     }
@@ -172,30 +206,30 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
       c.report.drop("other source MAC");
       continue;
     }
-    if (!kept || shape_of_record[k] != *kept) {
-      c.report.drop(other_shape_reason(shape_of_record[k]));
+    if (!kept || grid->shape != *kept) {
+      c.report.drop(other_shape_reason(grid->shape));
       continue;
     }
     if (c.time_s.empty()) {
-      c.numerology = plans[k]->numerology;
+      c.numerology = grid->plan.numerology;
       c.num_rx = r.num_rx;
       c.num_tx = r.num_tx;
+      c.csi.reserve(kept_rows * c.row_size());
+      c.time_s.reserve(kept_rows);
     }
     if (have_clock) unwrapped += static_cast<double>(static_cast<std::uint32_t>(r.ftm_clock - last));  // modulo 2^32
     have_clock = true;
     last = r.ftm_clock;
     c.time_s.push_back(unwrapped / 320e6);
-    const auto w = static_cast<std::size_t>(c.numerology.num_subcarriers);
-    const std::size_t mr = static_cast<std::size_t>(r.num_rx), mt = static_cast<std::size_t>(r.num_tx);
-    const std::size_t row0 = c.csi.size(), k_count = plans[k]->reported.size();
-    c.csi.resize(row0 + w * mr * mt);
-    const auto& pilots = plans[k]->pilots;
-    for (std::size_t t = 0; t < k_count; ++t) {
-      const int s = plans[k]->reported[t];
-      if (std::binary_search(pilots.begin(), pilots.end(), s)) continue;  // zero in the file; untrained here
-      const auto i = static_cast<std::size_t>(subcarrier_index(s, static_cast<int>(w)));
-      for (std::size_t rx = 0; rx < mr; ++rx) {
-        for (std::size_t tx = 0; tx < mt; ++tx) c.csi[row0 + (i * mr + rx) * mt + tx] = r.csi[(rx * mt + tx) * k_count + t];
+    const std::size_t mr = static_cast<std::size_t>(r.num_rx), mt = static_cast<std::size_t>(r.num_tx), pairs = mr * mt;
+    const std::size_t row0 = c.csi.size(), k_count = grid->destination.size();
+    c.csi.resize(row0 + c.row_size());
+    cf32* row = c.csi.data() + row0;
+    for (std::size_t p = 0; p < pairs; ++p) {  // pair p = rx * MT + tx, as stored and as the row lays out [W, MR, MT]
+      const cf32* from = r.csi.data() + p * k_count;
+      for (std::size_t t = 0; t < k_count; ++t) {
+        const int i = grid->destination[t];
+        if (i >= 0) row[static_cast<std::size_t>(i) * pairs + p] = from[t];
       }
     }
     ++c.report.rows_kept;
