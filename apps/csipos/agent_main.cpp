@@ -3,7 +3,7 @@
 // restarts with it. It links MQTT and the Torch-free networks and nothing else heavy: no
 // LibTorch (it reads its networks' inference form from their checkpoints) and no HTTP or
 // OpenSSL (the map page is the fusion service's). Each library it maps costs its start-up page
-// faults (docs/architecture.md). Users run it as `csipos agent ...`; the front end (main.cpp)
+// faults (docs/architecture.md). Users run it as `csipos agent ...`; the launcher (launcher.cpp)
 // starts this executable with the same arguments.
 #include "commands.h"
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // csipos-capture: the commands that read or write real captures (import, match, export-nexmon),
-// the only ones that need libpcap. Users run them as `csipos import ...`; the front end
-// (main.cpp) starts this executable with the same arguments.
+// the only ones that use libpcap (opened on the first pcap read). Users run them as `csipos
+// import ...`; the launcher (launcher.cpp) starts this executable with the same arguments.
 #include "commands.h"
 
 int main(int argc, char** argv) {

@@ -29,7 +29,7 @@ using csipos::app::sibling_commands;
 void own_directory(const char* argv0, char (&dir)[PATH_MAX]) {
   dir[0] = '\0';
   const ssize_t n = ::readlink("/proc/self/exe", dir, sizeof dir - 1);
-  if (n > 0) {
+  if (n > 0 && static_cast<std::size_t>(n) < sizeof dir - 1) {  // a full buffer may be a cut path
     dir[n] = '\0';
   } else if (std::strchr(argv0, '/') != nullptr && std::strlen(argv0) < sizeof dir) {
     std::strcpy(dir, argv0);

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // csipos-live: the central processor of the live system (fusion-service), the one command that
 // needs HTTP for its map page (cpp-httplib and its OpenSSL) beside MQTT. It runs without
-// LibTorch. Users run it as `csipos fusion-service ...`; the front end (main.cpp) starts this
+// LibTorch. Users run it as `csipos fusion-service ...`; the launcher (launcher.cpp) starts this
 // executable with the same arguments.
 #include "commands.h"
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // csipos-model: the commands that train or run a LibTorch model (train, predict, experiment,
-// upgrade-model). Users run them as `csipos train ...`; the front end (main.cpp) starts this
+// upgrade-model). Users run them as `csipos train ...`; the launcher (launcher.cpp) starts this
 // executable with the same arguments.
 #include "commands.h"
 

@@ -38,11 +38,12 @@ void import_report::merge(const import_report& o) {
 
 capture_shape shape_of(const csi_capture& c) {
   return {.num_subcarriers = c.numerology.num_subcarriers, .used_subcarriers = c.numerology.used_subcarriers,
-          .num_rx = c.num_rx, .num_tx = c.num_tx};
+          .num_rx = c.num_rx, .num_tx = c.num_tx, .subcarrier_spacing_hz = c.numerology.subcarrier_spacing_hz};
 }
 
 std::string label(const capture_shape& s) {
-  return fmt::format("{} x {} antennas, W = {} ({} trained tones)", s.num_rx, s.num_tx, s.num_subcarriers, s.used_subcarriers.size());
+  const std::string spacing = s.subcarrier_spacing_hz == 312.5e3 ? "" : fmt::format(", {:g} kHz apart", s.subcarrier_spacing_hz / 1e3);
+  return fmt::format("{} x {} antennas, W = {} ({} trained tones{})", s.num_rx, s.num_tx, s.num_subcarriers, s.used_subcarriers.size(), spacing);
 }
 
 bool shape_selection::matches(const capture_shape& s) const {
@@ -82,7 +83,7 @@ void append_capture(csi_capture& a, const csi_capture& b, const std::string& b_n
     return;
   }
   if (a.numerology.num_subcarriers != b.numerology.num_subcarriers || a.numerology.used_subcarriers != b.numerology.used_subcarriers ||
-      a.num_rx != b.num_rx || a.num_tx != b.num_tx) {
+      a.num_rx != b.num_rx || a.num_tx != b.num_tx || a.numerology.subcarrier_spacing_hz != b.numerology.subcarrier_spacing_hz) {
     raise("'{}' has {} subcarriers and {} x {} antennas; the captures before it have {} and {} x {}", b_name,
           b.numerology.num_subcarriers, b.num_rx, b.num_tx, a.numerology.num_subcarriers, a.num_rx, a.num_tx);
   }

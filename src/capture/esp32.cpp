@@ -150,7 +150,7 @@ csi_capture import_esp32_text(std::string_view text, const esp32_import_options&
     }
     // `len` is the firmware's buffer length; the tool may print fewer values than that (real
     // logs print the L-LTF's 128 of a 384-byte buffer), never more.
-    if (i_len < f.size() && values.size() > static_cast<std::size_t>(len)) {
+    if (i_len < f.size() && (len < 0 || values.size() > static_cast<std::size_t>(len))) {
       c.report.drop("more CSI values than len");
       continue;
     }

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <bit>
 #include <cstring>
 #include <map>
 
@@ -30,8 +31,9 @@ constexpr std::size_t header_bytes = 272;
 
 template <typename T>
 T read_le(std::span<const std::uint8_t> b, std::size_t at) {
+  static_assert(std::endian::native == std::endian::little, "the files are little-endian, read in place");
   T v;
-  std::memcpy(&v, b.data() + at, sizeof v);  // x86 and arm64 are little-endian, as the files
+  std::memcpy(&v, b.data() + at, sizeof v);
   return v;
 }
 
@@ -170,7 +172,7 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
       if (auto plan = feitcsi_tones(r.format(), r.width_mhz(), r.num_subcarriers, o.carrier_hz)) {
         record_grid g;
         g.shape = {.num_subcarriers = plan->numerology.num_subcarriers, .used_subcarriers = plan->numerology.used_subcarriers,
-                   .num_rx = r.num_rx, .num_tx = r.num_tx};
+                   .num_rx = r.num_rx, .num_tx = r.num_tx, .subcarrier_spacing_hz = plan->numerology.subcarrier_spacing_hz};
         for (const int s : plan->reported) {
           const bool pilot = std::binary_search(plan->pilots.begin(), plan->pilots.end(), s);
           g.destination.push_back(pilot ? -1 : subcarrier_index(s, plan->numerology.num_subcarriers));
@@ -180,7 +182,8 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
       }
     }
     grid_of.push_back(&it->second);
-    if (it->second) {
+    // The shapes of the frames --mac keeps: another station's frames must not choose it.
+    if (it->second && (!o.source_mac || r.source_mac == *o.source_mac)) {
       const auto& s = it->second->shape;
       const auto e = std::find_if(shapes.begin(), shapes.end(), [&](const auto& x) { return x.first == s; });
       if (e == shapes.end()) shapes.emplace_back(s, 1);
@@ -192,9 +195,14 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
   for (std::size_t k = 0; k < parsed.records.size(); ++k) {
     if (*grid_of[k] && kept && (*grid_of[k])->shape == *kept) ++kept_rows;
   }
-  bool have_clock = false;
-  std::uint32_t last = 0;
-  double unwrapped = 0.0;
+  // The FTM clock unwrapped over every frame (a wrap is 13.4 s: the dropped frames between kept
+  // ones still count them), from the first frame's reading, so consecutive files line up.
+  std::vector<double> time_s(parsed.records.size());
+  double unwrapped = parsed.records.empty() ? 0.0 : static_cast<double>(parsed.records[0].ftm_clock);
+  for (std::size_t k = 0; k < parsed.records.size(); ++k) {
+    if (k > 0) unwrapped += static_cast<double>(static_cast<std::uint32_t>(parsed.records[k].ftm_clock - parsed.records[k - 1].ftm_clock));
+    time_s[k] = unwrapped / 320e6;
+  }
   for (std::size_t k = 0; k < parsed.records.size(); ++k) {
     const auto& r = parsed.records[k];
     const auto& grid = *grid_of[k];
@@ -217,10 +225,7 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
       c.csi.reserve(kept_rows * c.row_size());
       c.time_s.reserve(kept_rows);
     }
-    if (have_clock) unwrapped += static_cast<double>(static_cast<std::uint32_t>(r.ftm_clock - last));  // modulo 2^32
-    have_clock = true;
-    last = r.ftm_clock;
-    c.time_s.push_back(unwrapped / 320e6);
+    c.time_s.push_back(time_s[k]);
     const std::size_t mr = static_cast<std::size_t>(r.num_rx), mt = static_cast<std::size_t>(r.num_tx), pairs = mr * mt;
     const std::size_t row0 = c.csi.size(), k_count = grid->destination.size();
     c.csi.resize(row0 + c.row_size());

@@ -166,7 +166,8 @@ ofdm_numerology intel5300_numerology(bool ht40, int channel) {
 
 capture_shape shape_of(const intel5300_record& r) {
   const auto n = intel5300_numerology(r.ht40(), 36);
-  return {.num_subcarriers = n.num_subcarriers, .used_subcarriers = n.used_subcarriers, .num_rx = r.num_rx, .num_tx = r.num_tx};
+  return {.num_subcarriers = n.num_subcarriers, .used_subcarriers = n.used_subcarriers, .num_rx = r.num_rx, .num_tx = r.num_tx,
+          .subcarrier_spacing_hz = n.subcarrier_spacing_hz};
 }
 
 }  // namespace

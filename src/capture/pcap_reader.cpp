@@ -26,7 +26,11 @@ struct libpcap {
 
 const libpcap& pcap() {
   static const libpcap functions = [] {
-    void* library = ::dlopen(CSIPOS_PCAP_SONAME, RTLD_NOW | RTLD_LOCAL);
+    // Debian's soname first (the one built against), then other distributions'.
+    void* library = nullptr;
+    for (const char* name : {CSIPOS_PCAP_SONAME, "libpcap.so.1", "libpcap.so"}) {
+      if ((library = ::dlopen(name, RTLD_NOW | RTLD_LOCAL)) != nullptr) break;
+    }
     if (library == nullptr) {
       const char* why = ::dlerror();
       raise("cannot load libpcap ('{}'; Debian: apt-get install libpcap0.8): {}", CSIPOS_PCAP_SONAME, why ? why : "unknown reason");
@@ -101,9 +105,10 @@ pcap_reader::pcap_reader(std::span<const std::uint8_t> bytes, std::string_view n
   }
   // fmemopen takes a non-const buffer but never writes to it in "rb" mode; the caller keeps the
   // bytes alive while the reader exists (no copy: this is the fuzzing and benchmark path).
+  const auto& lib = pcap();  // before fmemopen: a failed load must not leak the stream
   impl_->memory = fmemopen(const_cast<std::uint8_t*>(bytes.data()), bytes.size(), "rb");
   if (impl_->memory == nullptr) raise("cannot read '{}': fmemopen failed", name);
-  impl_->handle = pcap().fopen_offline(impl_->memory, PCAP_TSTAMP_PRECISION_NANO, err);
+  impl_->handle = lib.fopen_offline(impl_->memory, PCAP_TSTAMP_PRECISION_NANO, err);
   if (impl_->handle == nullptr) {
     std::fclose(impl_->memory);
     raise("cannot read '{}': {}", name, err);

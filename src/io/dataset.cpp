@@ -67,17 +67,27 @@ std::string ap_name(const dataset_header& h, std::size_t b) {
   return h.aps[b].name.empty() ? fmt::format("AP{}", b + 1) : h.aps[b].name;
 }
 
+bool is_ap_index_text(const std::string& ap) {
+  return !ap.empty() && std::all_of(ap.begin(), ap.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
 std::size_t ap_index(const dataset_header& h, const std::string& ap, const std::string& file) {
-  std::optional<std::size_t> found;
-  for (std::size_t b = 0; b < h.aps.size(); ++b) {
-    if (ap_name(h, b) != ap) continue;
-    if (found) raise("AP '{}' is ambiguous: '{}' has APs {} and {} of that name", ap, file, *found, b);
-    found = b;
+  if (is_ap_index_text(ap)) {  // digits are an index, never a name (names of digits are refused)
+    std::size_t index = 0;
+    const auto [end, ec] = std::from_chars(ap.data(), ap.data() + ap.size(), index);
+    if (ec == std::errc{} && index < h.aps.size()) return index;
+  } else {
+    std::optional<std::size_t> found;
+    for (std::size_t b = 0; b < h.aps.size(); ++b) {
+      if (ap_name(h, b) != ap) continue;
+      if (found) {
+        raise("AP '{}' is ambiguous: '{}' has APs {} and {} of that name; name it by its index (--ap {})", ap, file, *found, b,
+              *found);
+      }
+      found = b;
+    }
+    if (found) return *found;
   }
-  if (found) return *found;
-  std::size_t index = 0;
-  const auto [end, ec] = std::from_chars(ap.data(), ap.data() + ap.size(), index);
-  if (ec == std::errc{} && end == ap.data() + ap.size() && !ap.empty() && index < h.aps.size()) return index;
   std::vector<std::string> names;
   for (std::size_t b = 0; b < h.aps.size(); ++b) names.push_back(fmt::format("'{}'", ap_name(h, b)));
   raise("AP '{}' does not exist: '{}' has APs {} (or their indices 0..{})", ap, file, fmt::join(names, ", "), h.aps.size() - 1);
@@ -96,6 +106,9 @@ void validate(const dataset_header& h) {
     }
     if (ap.num_tx < 1 || ap.num_tx > 64) {
       raise("dataset_header::aps[{}].num_tx = {}; must be in [1, 64]", b, ap.num_tx);
+    }
+    if (is_ap_index_text(ap_name(h, b))) {
+      raise("dataset_header::aps[{}].name = '{}'; a name of digits only would read as an AP index", b, ap_name(h, b));
     }
     for (std::size_t c = 0; c < b; ++c) {
       if (ap_name(h, c) == ap_name(h, b)) raise("dataset_header::aps[{}] and aps[{}] are both named '{}'; names identify APs", c, b, ap_name(h, b));

@@ -43,6 +43,11 @@ std::vector<std::optional<int>> tx_of(const std::vector<model::inference_model>&
   if (std::set<std::optional<int>>(tx.begin(), tx.end()).size() != tx.size()) {
     raise("agent: two networks of one receiver (each report carries one estimate per TX antenna)");
   }
+  // What a report can carry (live/report_message.h): 8 estimates, TX antennas 0..7.
+  if (tx.size() > 8) raise("agent: {} networks; a report carries at most 8", tx.size());
+  for (const auto& t : tx) {
+    if (t && (*t < 0 || *t > 7)) raise("agent: a network of TX antenna {}; reports carry TX antennas 0..7", *t);
+  }
   return tx;
 }
 

@@ -25,7 +25,13 @@ std::size_t first_ap(const feature_selection& s, const io::dataset_header& h, co
 }
 
 feature_selection named_selection(feature_selection s, const io::dataset_header& h, const std::string& file) {
-  if (s.ap) s.ap = io::ap_name(h, io::ap_index(h, *s.ap, file));
+  if (!s.ap) return s;
+  const auto b = io::ap_index(h, *s.ap, file);
+  const auto name = io::ap_name(h, b);
+  std::size_t same = 0;
+  for (std::size_t c = 0; c < h.aps.size(); ++c) same += io::ap_name(h, c) == name ? 1 : 0;
+  // A file of an earlier csipos may name two APs alike (csipos match did not check): keep the index there.
+  s.ap = same == 1 ? name : std::to_string(b);
   return s;
 }
 

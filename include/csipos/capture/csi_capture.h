@@ -64,11 +64,14 @@ struct capture_shape {
   int num_subcarriers = 0;
   std::vector<int> used_subcarriers;
   int num_rx = 0, num_tx = 0;
+  /// HE20 and VHT80 both have W = 256; their tones are 78.125 and 312.5 kHz apart.
+  double subcarrier_spacing_hz = 312.5e3;
   friend bool operator==(const capture_shape&, const capture_shape&) = default;
   friend auto operator<=>(const capture_shape&, const capture_shape&) = default;
 };
 capture_shape shape_of(const csi_capture& capture);
-/// "3 x 2 antennas, W = 64 (30 trained tones)".
+/// "3 x 2 antennas, W = 64 (30 trained tones)", with ", 78.125 kHz apart" inside the brackets
+/// for a spacing other than 312.5 kHz.
 std::string label(const capture_shape& shape);
 
 /// Which shape an import keeps when its frames (or a survey's files) have several: the one with

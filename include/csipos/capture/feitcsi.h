@@ -69,7 +69,9 @@ struct feitcsi_import_options {
   shape_selection shape;
 };
 
-/// Rows on the format's grid, the pilots left untrained (0); time from the FTM clock, unwrapped.
+/// Rows on the format's grid, the pilots left untrained (0); time from the FTM clock [s], unwrapped
+/// over every frame of the file and starting at its first reading (not at 0). The shape kept is
+/// chosen among the frames --mac keeps.
 csi_capture import_feitcsi(const std::filesystem::path& path, const feitcsi_import_options& options);
 csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feitcsi_import_options& options);
 

@@ -67,10 +67,13 @@ void validate(const dataset_header& header);
 /// The name AP b goes by: its own, or "AP<b+1>" when it has none (what the file stores).
 std::string ap_name(const dataset_header& header, std::size_t b);
 
-/// The dataset index of the AP named `ap` (a receiver_id's, core/receiver_id.h): the AP of that
-/// name or, when none has it, `ap` read as a decimal index 0..B-1 - the form `--ap 1` and
-/// checkpoints written before models named their AP use. The one place an AP's name becomes
-/// its position in a dataset's layout. Throws csipos::error naming `file` and its APs.
+/// Whether `ap` is an index (decimal digits only): AP names never are (validate refuses them).
+bool is_ap_index_text(const std::string& ap);
+
+/// The dataset index of the AP `ap` names (a receiver_id's, core/receiver_id.h): digits are the
+/// index 0..B-1 - the form `--ap 1` and checkpoints written before models named their AP use -
+/// anything else the AP of that name. The one place an AP's name becomes its position in a
+/// dataset's layout. Throws csipos::error naming `file` and its APs.
 std::size_t ap_index(const dataset_header& header, const std::string& ap, const std::string& file);
 
 /// A block of consecutive rows.

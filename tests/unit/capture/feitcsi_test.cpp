@@ -137,6 +137,7 @@ TEST(feitcsi_import, rows_on_the_format_grid_pilots_untrained_one_shape_kept) {
   EXPECT_EQ(c.numerology.used_subcarriers.size(), 52u);  // 56 less the 4 pilots
   EXPECT_EQ(c.num_rx, 2);
   EXPECT_NEAR(c.time_s[2] - c.time_s[0], 20e-6, 1e-12);
+  EXPECT_DOUBLE_EQ(c.time_s[0], 1000 / 320e6);  // the clock's own reading: files in sequence line up
   // Tone k = 0 is subcarrier -28 (index 4); k = 7 is the pilot -21: untrained, 0.
   EXPECT_EQ(c.csi[(4 * 2 + 1) * 1 + 0], cf32(1000, 0));
   EXPECT_EQ(c.csi[(11 * 2 + 0) * 1 + 0], cf32{});
@@ -148,6 +149,25 @@ TEST(feitcsi_import, rows_on_the_format_grid_pilots_untrained_one_shape_kept) {
   o = {};
   o.source_mac = std::array<std::uint8_t, 6>{1, 2, 3, 4, 5, 6};
   EXPECT_EQ(import_feitcsi_bytes(file, o).report.dropped.at("other source MAC"), 4u);  // the four of known tone plans
+}
+
+// --mac picks the station first, the shape among its frames: more frames of another station in
+// another format do not make the import keep theirs.
+TEST(feitcsi_import, the_shape_is_chosen_among_the_frames_of_the_selected_station) {
+  std::vector<std::uint8_t> file;
+  constructed_record mine;  // HT 56 tones
+  constructed_record other = mine;
+  other.tones = 52;
+  other.rate_flags = 1u << 8;  // legacy
+  other.mac = {2, 2, 2, 2, 2, 2};
+  for (int i = 0; i < 5; ++i) append(file, other);
+  for (int i = 0; i < 2; ++i) append(file, mine);
+  feitcsi_import_options o;
+  o.source_mac = mine.mac;
+  const auto c = import_feitcsi_bytes(file, o);
+  EXPECT_EQ(c.num_rows(), 2u);
+  EXPECT_EQ(c.report.dropped.at("other source MAC"), 5u);
+  EXPECT_EQ(import_feitcsi_bytes(file, {}).num_rows(), 5u);  // without it, the most frames win
 }
 
 // Every real AX210 capture: every tone of every frame equals CSIKit's decoding, except the

@@ -226,13 +226,15 @@ TEST(dataset, an_ap_is_found_by_its_name_or_its_index) {
   for (const char* bad : {"", "-1", "1x", " 1", "AP3"}) {
     EXPECT_THAT([&] { ap_index(h, bad, "d.h5"); }, testing::ThrowsMessage<error>(HasSubstr("does not exist"))) << bad;
   }
-  h.aps[1].name = "0";  // a name wins over an index
-  EXPECT_EQ(ap_index(h, "0", "d.h5"), 1u);
+  h.aps[1].name = "0";  // digits are an index, even where a file of an earlier csipos has such a name
+  EXPECT_EQ(ap_index(h, "0", "d.h5"), 0u);
+  EXPECT_THAT([&] { validate(h); }, testing::ThrowsMessage<error>(HasSubstr("aps[1].name = '0'; a name of digits only")));
   h.aps[0].name.clear();  // an AP without a name goes by AP<b+1>, as the file stores it
   EXPECT_EQ(ap_index(h, "AP1", "d.h5"), 0u);
   EXPECT_EQ(ap_name(h, 0), "AP1");
   h.aps[1].name = "AP1";
   EXPECT_THAT([&] { ap_index(h, "AP1", "d.h5"); }, testing::ThrowsMessage<error>(HasSubstr("ambiguous")));
+  EXPECT_EQ(ap_index(h, "1", "d.h5"), 1u);  // by index it is still found
 }
 
 }  // namespace

@@ -77,6 +77,11 @@ TEST(feature_stream, an_ap_by_name_is_the_ap_at_its_index) {
   EXPECT_EQ(named_selection(selection(1, 0), h, "mem").receiver(), (receiver_id{.ap = "AP2", .tx = 0}));
   EXPECT_EQ(named_selection(selection(std::nullopt, 0), h, "mem").receiver(), std::nullopt);
   EXPECT_EQ(selected_aps(selection(std::nullopt, std::nullopt), h, "mem"), (std::vector<std::size_t>{0, 1}));
+  // Two APs of one name (csipos match did not check before): the model keeps the index.
+  auto twins = h;
+  twins.aps[1].name = "AP1";
+  EXPECT_EQ(named_selection(selection(1, 0), twins, "mem").ap, "1");
+  EXPECT_EQ(selected_aps(named_selection(selection(1, 0), twins, "mem"), twins, "mem"), (std::vector<std::size_t>{1}));
 }
 
 TEST(feature_stream, a_receiver_that_does_not_exist_is_named_with_the_file) {
