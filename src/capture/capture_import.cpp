@@ -5,6 +5,9 @@
 #include "csipos/capture/csv_table.h"
 #include "csipos/capture/ground_truth.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <set>
 
@@ -56,9 +59,17 @@ combined_captures combine_captures(const std::vector<std::pair<std::string, csi_
   const auto kept = select_shape(shapes, selection);
   for (std::size_t k = 0; k < files.size(); ++k) {
     const auto& [name, c] = files[k];
-    if (c.num_rows() == 0) {  // its counts only
+    if (c.num_rows() == 0) {  // its counts only; named when all its frames were of other shapes
       out.capture.report.merge(c.report);
-      out.used[k] = true;
+      std::vector<std::string> shapes_of_file;
+      for (const auto& [reason, count] : c.report.dropped) {
+        if (reason.starts_with(other_shape_prefix)) shapes_of_file.push_back(reason.substr(other_shape_prefix.size()));
+      }
+      if (shapes_of_file.empty()) {
+        out.used[k] = true;
+      } else {
+        out.other_shape_files.push_back(name + ": " + fmt::format("{}", fmt::join(shapes_of_file, "; ")));
+      }
       continue;
     }
     if (shape_of(c) != kept) {  // also every file when none has the selected shape
@@ -84,6 +95,18 @@ survey_import import_survey(capture_format format, const std::filesystem::path& 
   const bool has_z = std::find(t.columns.begin(), t.columns.end(), "z") != t.columns.end();
   survey_import s;
   s.num_dims = has_z ? 3 : 2;
+  // One file's rows, at most max_per_file of them, evenly spaced.
+  const auto load = [&](const std::filesystem::path& path, const capture_import_options& o) {
+    auto capture = import_capture(format, path, o);
+    if (max_per_file > 0 && capture.num_rows() > max_per_file) {
+      std::vector<std::size_t> keep;
+      const std::size_t n = capture.num_rows();
+      for (std::size_t k = 0; k < max_per_file; ++k) keep.push_back(k * n / max_per_file);
+      capture = select_rows(capture, keep);
+      capture.report.drop("beyond --max-per-file", n - max_per_file);
+    }
+    return capture;
+  };
   std::set<std::string> listed;
   std::vector<std::pair<std::string, csi_capture>> files;
   std::vector<std::vector<double>> coordinates;
@@ -98,18 +121,40 @@ survey_import import_survey(capture_format format, const std::filesystem::path& 
     }
     std::vector<double> xyz{t.number(r, c_x), t.number(r, c_y)};
     if (has_z) xyz.push_back(t.number(r, t.column("z")));
-    auto capture = import_capture(format, path, options);
-    if (max_per_file > 0 && capture.num_rows() > max_per_file) {
-      std::vector<std::size_t> keep;
-      const std::size_t n = capture.num_rows();
-      for (std::size_t k = 0; k < max_per_file; ++k) keep.push_back(k * n / max_per_file);
-      capture = select_rows(capture, keep);
-      capture.report.drop("beyond --max-per-file", n - max_per_file);
-    }
-    files.emplace_back(name, std::move(capture));
+    files.emplace_back(name, load(path, options));
     coordinates.push_back(std::move(xyz));
   }
-  auto combined = combine_captures(files, options.shape);
+  // Each file kept its own most frequent shape; the survey's is the one with the most frames
+  // over all files, counting the frames files dropped for it. A file that kept another shape but
+  // has frames of the survey's is read again for those, so its point is not lost.
+  std::vector<std::pair<capture_shape, std::size_t>> totals;
+  for (const auto& [name, c] : files) {
+    if (c.num_rows() == 0) continue;
+    const auto shape = shape_of(c);
+    if (std::none_of(totals.begin(), totals.end(), [&](const auto& e) { return e.first == shape; })) totals.emplace_back(shape, 0);
+  }
+  for (auto& [shape, count] : totals) {
+    for (const auto& [name, c] : files) {
+      if (c.num_rows() > 0 && shape_of(c) == shape) {
+        count += c.num_rows();
+      } else if (const auto it = c.report.dropped.find(other_shape_reason(shape)); it != c.report.dropped.end()) {
+        count += max_per_file > 0 ? std::min(it->second, max_per_file) : it->second;
+      }
+    }
+  }
+  shape_selection exactly = options.shape;
+  if (const auto kept = select_shape(totals, options.shape)) {
+    exactly = {.num_rx = kept->num_rx, .num_tx = kept->num_tx, .num_tones = static_cast<int>(kept->used_subcarriers.size())};
+    auto again = options;
+    again.intel5300.shape = again.feitcsi.shape = exactly;
+    for (std::size_t k = 0; k < files.size(); ++k) {
+      const auto& c = files[k].second;
+      if ((c.num_rows() == 0 || shape_of(c) != *kept) && c.report.dropped.contains(other_shape_reason(*kept))) {
+        files[k].second = load(folder / files[k].first, again);
+      }
+    }
+  }
+  auto combined = combine_captures(files, exactly);
   for (std::size_t k = 0; k < files.size(); ++k) {
     if (!combined.used[k]) continue;
     for (std::size_t i = 0; i < files[k].second.num_rows(); ++i) {

@@ -73,7 +73,7 @@ std::optional<capture_shape> select_shape(const std::vector<std::pair<capture_sh
   return best->first;
 }
 
-std::string other_shape_reason(const capture_shape& shape) { return "another shape: " + label(shape); }
+std::string other_shape_reason(const capture_shape& shape) { return std::string(other_shape_prefix) + label(shape); }
 
 void append_capture(csi_capture& a, const csi_capture& b, const std::string& b_name) {
   if (a.csi.empty()) {  // nothing kept yet: take b's grid and antennas, keep a's counts

@@ -35,7 +35,8 @@ csi_capture import_capture(capture_format format, const std::filesystem::path& p
 
 /// Captures of several files as one: the rows of the kept shape (the one with the most rows, or
 /// the selected) in file order; a file of another shape is left out whole, its rows counted
-/// under its shape, and named in `other_shape_files` ("name: shape").
+/// under its shape, and named in `other_shape_files` ("name: shape"), as is a file whose frames
+/// were all of other shapes than its import selected.
 struct combined_captures {
   csi_capture capture;
   /// Which of the inputs went in, in order.

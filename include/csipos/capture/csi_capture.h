@@ -88,6 +88,7 @@ struct shape_selection {
 std::optional<capture_shape> select_shape(const std::vector<std::pair<capture_shape, std::size_t>>& shapes,
                                           const shape_selection& selection);
 /// The drop reason of rows of another shape than the kept one: "another shape: 3 x 1 antennas, ...".
+inline constexpr std::string_view other_shape_prefix = "another shape: ";
 std::string other_shape_reason(const capture_shape& shape);
 
 /// Appends `b`'s rows to `a` (same grid and antennas, else csipos::error naming `b_name`).

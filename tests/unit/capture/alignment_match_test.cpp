@@ -217,10 +217,22 @@ TEST(survey, files_of_another_shape_are_left_out_not_fatal) {
   EXPECT_EQ(s.positions[2 * 6], 3.0);
   capture_import_options o;
   o.shape.num_tx = 1;
+  o.intel5300.shape = o.shape;  // as csipos import sets both
   const auto one = import_survey(capture_format::intel5300, dir / "caps", dir / "coords.csv", o);
   EXPECT_EQ(one.capture.num_rows(), 8u);
   EXPECT_EQ(one.other_shape_files.size(), 2u);
   EXPECT_EQ(one.positions[0], 2.0);
+  // A file mostly of another shape still gives the survey its frames of the survey's shape.
+  auto mixed = log_of(1, 6);
+  const auto two_tx = log_of(2, 4);
+  mixed.insert(mixed.end(), two_tx.begin(), two_tx.end());
+  put("p2.dat", mixed);  // 6 frames of 3 x 1, then 4 of 3 x 2: on its own it keeps 3 x 1
+  const auto s2 = import_survey(capture_format::intel5300, dir / "caps", dir / "coords.csv", {});
+  EXPECT_EQ(s2.files_used, 3u);
+  EXPECT_EQ(s2.capture.num_rows(), 6u + 4u + 5u);
+  EXPECT_TRUE(s2.other_shape_files.empty());
+  EXPECT_EQ(s2.positions[2 * 6], 2.0);  // p2's four rows after p1's six
+  EXPECT_EQ(s2.capture.report.dropped.at("another shape: 3 x 1 antennas, W = 64 (30 trained tones)"), 6u);
 }
 
 }  // namespace
