@@ -15,15 +15,21 @@ void add_symmetric_band(std::vector<int>& used, int lo, int hi, int num_subcarri
   for (int s = lo; s <= hi; ++s) used.push_back(subcarrier_index(s, num_subcarriers));
 }
 
+// The bandwidth in whole MHz, one of 20, 40, 80 and 160; else csipos::error.
+long channel_mhz(double bandwidth_hz) {
+  const long mhz = std::lround(bandwidth_hz / 1e6);
+  if (!(std::abs(bandwidth_hz - static_cast<double>(mhz) * 1e6) <= 1.0) || (mhz != 20 && mhz != 40 && mhz != 80 && mhz != 160)) {
+    raise("unsupported bandwidth {} Hz; must be 20, 40, 80 or 160 MHz", bandwidth_hz);
+  }
+  return mhz;
+}
+
 }  // namespace
 
 ofdm_numerology vht_numerology(double bandwidth_hz, double carrier_hz) {
-  ofdm_numerology n;
-  n.carrier_hz = carrier_hz;
-  n.bandwidth_hz = bandwidth_hz;
-  n.subcarrier_spacing_hz = 312.5e3;
-  const long mhz = std::lround(bandwidth_hz / 1e6);
-  switch (mhz) {
+  ofdm_numerology n{.carrier_hz = carrier_hz, .bandwidth_hz = bandwidth_hz, .num_subcarriers = 0, .subcarrier_spacing_hz = 312.5e3,
+                    .cp_length = 0, .used_subcarriers = {}};
+  switch (channel_mhz(bandwidth_hz)) {
     case 20:
       n.num_subcarriers = 64;
       add_symmetric_band(n.used_subcarriers, 1, 28, 64);
@@ -44,25 +50,15 @@ ofdm_numerology vht_numerology(double bandwidth_hz, double carrier_hz) {
       for (int s = 6; s <= 126; ++s) n.used_subcarriers.push_back(subcarrier_index(s, 512));
       for (int s = 130; s <= 250; ++s) n.used_subcarriers.push_back(subcarrier_index(s, 512));
       break;
-    default:
-      raise("unsupported bandwidth {} Hz; must be 20, 40, 80 or 160 MHz", bandwidth_hz);
-  }
-  if (std::abs(bandwidth_hz - static_cast<double>(mhz) * 1e6) > 1.0) {
-    raise("unsupported bandwidth {} Hz; must be 20, 40, 80 or 160 MHz", bandwidth_hz);
   }
   n.cp_length = n.num_subcarriers / 4;
   return n;
 }
 
 ofdm_numerology he_numerology(double bandwidth_hz, double carrier_hz) {
-  ofdm_numerology n;
-  n.carrier_hz = carrier_hz;
-  n.bandwidth_hz = bandwidth_hz;
-  n.subcarrier_spacing_hz = 78.125e3;
-  const long mhz = std::lround(bandwidth_hz / 1e6);
-  if (std::abs(bandwidth_hz - static_cast<double>(mhz) * 1e6) > 1.0 || (mhz != 20 && mhz != 40 && mhz != 80 && mhz != 160)) {
-    raise("unsupported bandwidth {} Hz; must be 20, 40, 80 or 160 MHz", bandwidth_hz);
-  }
+  ofdm_numerology n{.carrier_hz = carrier_hz, .bandwidth_hz = bandwidth_hz, .num_subcarriers = 0, .subcarrier_spacing_hz = 78.125e3,
+                    .cp_length = 0, .used_subcarriers = {}};
+  const long mhz = channel_mhz(bandwidth_hz);
   n.num_subcarriers = static_cast<int>(256 * (mhz / 20));
   const int w = n.num_subcarriers;
   switch (mhz) {
