@@ -108,6 +108,39 @@ TEST(nexmon_fixture, bcm4366c0_decodes_up_to_the_references_per_packet_scale) {
   }
 }
 
+// The BCM4339 (Nexus 5) capture, 2850 frames of 80 MHz, against CSIKit's decoding: csipos groups
+// each packet's 3 frames (spatial streams) into one row of 1 RX x 3 TX, CSIKit into 3 "antennas"
+// of one frame, listed in buffer order (csipos: centred, an fftshift). On the 241 trained tones
+// every value is equal; the guards and DC, which csipos leaves untrained, are 0.
+TEST(nexmon_fixture, bcm4339_equals_the_reference_on_every_trained_tone) {
+  CSIPOS_REQUIRE_FIXTURES();
+  const auto c = import_nexmon(fixtures_dir / "nexmon/example_4339.pcap", options_for(nexmon_chip::bcm4339));
+  const auto ref = testing_support::read_golden_complex(fixtures_dir / "nexmon/example_4339.csikit.h5", "shape_0/csi");
+  ASSERT_EQ(ref.dims, (std::vector<unsigned long long>{950, 256, 3, 1}));
+  ASSERT_EQ(c.num_rows(), 950u);
+  EXPECT_EQ(c.report.packets_read, 2850u);
+  EXPECT_EQ(c.report.num_dropped(), 0u);
+  ASSERT_EQ(c.num_rx, 1);
+  ASSERT_EQ(c.num_tx, 3);
+  ASSERT_EQ(c.numerology.used_subcarriers.size(), 241u);
+  std::vector<bool> trained(256, false);
+  for (const int i : c.numerology.used_subcarriers) trained[static_cast<std::size_t>(i)] = true;
+  for (std::size_t row = 0; row < 950; ++row) {
+    for (std::size_t i = 0; i < 256; ++i) {
+      const std::size_t buffer = (i + 128) % 256;  // centred index i is CSIKit's entry (i + W/2) mod W
+      for (std::size_t stream = 0; stream < 3; ++stream) {
+        const auto got = c.csi[(i * 1 + 0) * 3 + stream + row * 256 * 3];
+        if (!trained[i]) {
+          ASSERT_EQ(got, cf32{}) << "row " << row << " index " << i;
+          continue;
+        }
+        ASSERT_EQ(std::complex<double>(got.real(), got.imag()), ref.values[(row * 256 + buffer) * 3 + stream])
+            << "row " << row << " index " << i << " stream " << stream;
+      }
+    }
+  }
+}
+
 TEST(nexmon_fixture, bcm43455c0_int16_matches_and_padding_is_not_data) {
   CSIPOS_REQUIRE_FIXTURES();
   const auto got = decode_all("example_43455c0.pcap", nexmon_chip::bcm43455c0);
