@@ -143,11 +143,16 @@ feitcsi_parse parse_feitcsi(std::span<const std::uint8_t> b) {
 namespace {
 
 // A record's grid: its tone plan with, per reported tone, where it goes on the grid (-1: a
-// pilot), and its shape. One per (format, width, tones, RX, TX) seen, built once.
+// pilot), its shape, how many frames (of the --mac station) have it, and whether it is the
+// kept shape. One per (format, width, tones, RX, TX) seen, built once: a record then costs a
+// map lookup, not a comparison of tone lists.
 struct record_grid {
   feitcsi_tone_plan plan;
   std::vector<int> destination;  // [reported tone] centred index, or -1
   capture_shape shape;
+  std::size_t frames = 0;
+  bool kept = false;
+  std::string other_shape;  // its drop reason when not kept
 };
 
 struct grid_key {
@@ -163,8 +168,8 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
   csi_capture c;
   c.report = parsed.report;
   std::map<grid_key, std::optional<record_grid>> grids;
-  std::vector<const std::optional<record_grid>*> grid_of;  // [record]
-  std::vector<std::pair<capture_shape, std::size_t>> shapes;
+  std::vector<record_grid*> grid_of;  // [record]; nullptr: no known tone plan
+  std::vector<record_grid*> first_seen;
   for (const auto& r : parsed.records) {
     const grid_key key{.rate_bits = r.rate_flags & 0x3f00u, .tones = r.num_subcarriers, .num_rx = r.num_rx, .num_tx = r.num_tx};
     auto [it, fresh] = grids.try_emplace(key);
@@ -178,23 +183,28 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
           g.destination.push_back(pilot ? -1 : subcarrier_index(s, plan->numerology.num_subcarriers));
         }
         g.plan = std::move(*plan);
+        g.other_shape = other_shape_reason(g.shape);
         it->second = std::move(g);
+        first_seen.push_back(&*it->second);
       }
     }
-    grid_of.push_back(&it->second);
+    record_grid* grid = it->second ? &*it->second : nullptr;
+    grid_of.push_back(grid);
     // The shapes of the frames --mac keeps: another station's frames must not choose it.
-    if (it->second && (!o.source_mac || r.source_mac == *o.source_mac)) {
-      const auto& s = it->second->shape;
-      const auto e = std::find_if(shapes.begin(), shapes.end(), [&](const auto& x) { return x.first == s; });
-      if (e == shapes.end()) shapes.emplace_back(s, 1);
-      else ++e->second;
-    }
+    if (grid != nullptr && (!o.source_mac || r.source_mac == *o.source_mac)) ++grid->frames;
+  }
+  // Grids of one shape (HT20 and VHT20 both have 56 tones) count together.
+  std::vector<std::pair<capture_shape, std::size_t>> shapes;
+  for (const auto* g : first_seen) {
+    if (g->frames == 0) continue;  // only other stations' frames have it
+    const auto e = std::find_if(shapes.begin(), shapes.end(), [&](const auto& x) { return x.first == g->shape; });
+    if (e == shapes.end()) shapes.emplace_back(g->shape, g->frames);
+    else e->second += g->frames;
   }
   const auto kept = select_shape(shapes, o.shape);
+  for (auto* g : first_seen) g->kept = kept && g->shape == *kept;
   std::size_t kept_rows = 0;
-  for (std::size_t k = 0; k < parsed.records.size(); ++k) {
-    if (*grid_of[k] && kept && (*grid_of[k])->shape == *kept) ++kept_rows;
-  }
+  for (const auto* g : grid_of) kept_rows += g != nullptr && g->kept ? 1 : 0;
   // The FTM clock unwrapped over every frame (a wrap is 13.4 s: the dropped frames between kept
   // ones still count them), from the first frame's reading, so consecutive files line up.
   std::vector<double> time_s(parsed.records.size());
@@ -205,8 +215,8 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
   }
   for (std::size_t k = 0; k < parsed.records.size(); ++k) {
     const auto& r = parsed.records[k];
-    const auto& grid = *grid_of[k];
-    if (!grid) {
+    const auto* grid = grid_of[k];
+    if (grid == nullptr) {
       c.report.drop(fmt::format("{} {} MHz with {} tones (not a tone plan csipos knows)", to_string(r.format()), r.width_mhz(), r.num_subcarriers));
       continue;
     }
@@ -214,8 +224,8 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
       c.report.drop("other source MAC");
       continue;
     }
-    if (!kept || grid->shape != *kept) {
-      c.report.drop(other_shape_reason(grid->shape));
+    if (!grid->kept) {
+      c.report.drop(grid->other_shape);
       continue;
     }
     if (c.time_s.empty()) {

@@ -6,6 +6,8 @@
 #include "csipos/capture/nexmon_import.h"
 
 #include <algorithm>
+#include <string>
+#include <tuple>
 #include <cmath>
 
 namespace csipos::capture {
@@ -177,20 +179,35 @@ csi_capture import_intel5300_bytes(std::span<const std::uint8_t> bytes, const in
   csi_capture c;
   c.report = parsed.report;
   if (parsed.records.empty()) return c;
-  // The shape kept: the most frequent (or the selected) of the log's.
-  std::vector<std::pair<capture_shape, std::size_t>> shapes;
+  // The shape kept: the most frequent (or the selected) of the log's. Counted per (RX, TX, 40 MHz),
+  // so a record costs a comparison of three numbers, not a shape's tone list.
+  const auto key_of = [](const intel5300_record& r) { return std::tuple(r.num_rx, r.num_tx, r.ht40()); };
+  std::vector<std::tuple<int, int, bool>> keys;
+  std::vector<std::pair<capture_shape, std::size_t>> shapes;  // [key]
   for (const auto& r : parsed.records) {
-    const auto s = shape_of(r);
-    const auto it = std::find_if(shapes.begin(), shapes.end(), [&](const auto& e) { return e.first == s; });
-    if (it == shapes.end()) shapes.emplace_back(s, 1);
-    else ++it->second;
+    const auto it = std::find(keys.begin(), keys.end(), key_of(r));
+    if (it != keys.end()) {
+      ++shapes[static_cast<std::size_t>(it - keys.begin())].second;
+    } else {
+      keys.push_back(key_of(r));
+      shapes.emplace_back(shape_of(r), 1);
+    }
   }
   const auto kept = select_shape(shapes, o.shape);
   if (!kept) {
     for (const auto& [shape, frames] : shapes) c.report.drop(other_shape_reason(shape), frames);
     return c;
   }
-  const auto first = std::find_if(parsed.records.begin(), parsed.records.end(), [&](const auto& r) { return shape_of(r) == *kept; });
+  const auto index_of = [&](const intel5300_record& r) {
+    return static_cast<std::size_t>(std::find(keys.begin(), keys.end(), key_of(r)) - keys.begin());
+  };
+  std::vector<std::string> reasons;  // [key], formatted once
+  std::size_t kept_key = 0;
+  for (std::size_t k = 0; k < shapes.size(); ++k) {
+    reasons.push_back(other_shape_reason(shapes[k].first));
+    if (shapes[k].first == *kept) kept_key = k;
+  }
+  const auto first = std::find_if(parsed.records.begin(), parsed.records.end(), [&](const auto& r) { return index_of(r) == kept_key; });
   c.num_rx = first->num_rx;
   c.num_tx = first->num_tx;
   const bool ht40 = first->ht40();
@@ -202,8 +219,8 @@ csi_capture import_intel5300_bytes(std::span<const std::uint8_t> bytes, const in
   std::uint32_t last = first->timestamp_low;
   const std::uint32_t t0 = first->timestamp_low;
   for (const auto& r : parsed.records) {
-    if (r.num_rx != c.num_rx || r.num_tx != c.num_tx || r.ht40() != ht40) {
-      c.report.drop(other_shape_reason(shape_of(r)));
+    if (const auto k = index_of(r); k != kept_key) {
+      c.report.drop(reasons[k]);
       continue;
     }
     unwrapped += static_cast<double>(static_cast<std::uint32_t>(r.timestamp_low - last));  // modulo 2^32
