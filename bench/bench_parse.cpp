@@ -5,6 +5,7 @@
 // bench/peers/parse_peer.py (bench/run_parse_bench.sh runs both).
 #include "csipos/core/heap_policy.h"
 #include "csipos/capture/feitcsi.h"
+#include "csipos/capture/picoscenes.h"
 #include "csipos/capture/intel5300.h"
 #include "csipos/io/text_file.h"
 #include "csipos/capture/nexmon_import.h"
@@ -78,6 +79,22 @@ void bm_feitcsi(benchmark::State& state, const char* name) {
 }
 BENCHMARK_CAPTURE(bm_feitcsi, vht80, "VHT80_5500.csi")->UseRealTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(bm_feitcsi, he160, "HESU160_5500.csi")->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+// PicoScenes, the AX200 fixture: 885 frames of 52 and 56 tones, 2 x 1 (778 kept), frames/s.
+void bm_picoscenes(benchmark::State& state) {
+  const auto bytes = read_file_bytes(fixtures / "picoscenes/picoscenes_ax200_example.csi");
+  std::size_t frames = 0, csi_bytes = 0;
+  for (auto _ : state) {
+    const auto c = import_picoscenes_bytes(bytes, {});
+    frames += c.report.packets_read;
+    csi_bytes = c.csi.size() * sizeof(cf32);
+    benchmark::DoNotOptimize(c.csi.data());
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(frames));
+  state.counters["file_bytes"] = static_cast<double>(bytes.size());
+  state.counters["csi_bytes"] = static_cast<double>(csi_bytes);
+}
+BENCHMARK(bm_picoscenes)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 // The parse's limit on one thread: its bytes moved at the rate a memcpy of the capture's size
 // reaches (in cache, as the parse's input and output are). Bytes read + written per second.

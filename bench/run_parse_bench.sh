@@ -10,6 +10,7 @@
 #     capture's size reaches on one thread (bench_parse bm_copy_capture_size, same run).
 # Then the FeitCSI (AX210) fixtures VHT80 and HE-SU 160, memory to memory, against
 # bench/peers/feitcsi_peer.py (checked to give csipos's CSI exactly), with the same limit.
+# And the PicoScenes AX200 fixture against bench/peers/picoscenes_peer.py, the same way.
 # Both sides get csipos's allocator policy (the peer also its huge-page heap), as in every bench.
 # Prints a markdown section (bench/run_all.sh collects it into bench/results.md).
 #   bash bench/run_parse_bench.sh [BUILD_DIR]
@@ -23,7 +24,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export MALLOC_MMAP_THRESHOLD_=268435456 MALLOC_TRIM_THRESHOLD_=536870912
 peer=(env GLIBC_TUNABLES=glibc.malloc.hugetlb=1 /usr/bin/python3 "$here/peers/parse_peer.py" --pcap "$pcap")
-"$build/bench/bench_parse" --benchmark_filter='bm_nexmon|bm_copy|bm_feitcsi' --benchmark_repetitions="$runs" \
+"$build/bench/bench_parse" --benchmark_filter='bm_nexmon|bm_copy|bm_feitcsi|bm_picoscenes' --benchmark_repetitions="$runs" \
   --benchmark_report_aggregates_only=true --benchmark_format=json > "$work/c.json" 2> "$work/c.err" \
   || { cat "$work/c.err" >&2; exit 1; }
 # The peer must produce csipos's CSI before it is timed.
@@ -39,6 +40,12 @@ for f in VHT80_5500 HESU160_5500; do
   "${feit_peer[@]}" --file "$feit/$f.csi" --check "$work/$f.h5" > /dev/null
   for ((i = 0; i < runs; i++)); do "${feit_peer[@]}" --file "$feit/$f.csi" >> "$work/feit-$f.jsonl"; done
 done
+pico=$(dirname "$pcap")/../picoscenes/picoscenes_ax200_example.csi
+pico_peer=(env GLIBC_TUNABLES=glibc.malloc.hugetlb=1 /usr/bin/python3 "$here/peers/picoscenes_peer.py" --file "$pico")
+"$build/apps/csipos/csipos" import picoscenes --capture "$pico" --position 0 0 --out "$work/pico.h5" >> "$work/import.log" 2>&1 \
+  || { cat "$work/import.log" >&2; exit 1; }
+"${pico_peer[@]}" --check "$work/pico.h5" > /dev/null
+for ((i = 0; i < runs; i++)); do "${pico_peer[@]}" >> "$work/pico.jsonl"; done
 
 /usr/bin/python3 - "$work" "$build/apps/csipos/csipos" "$pcap" "$runs" "${peer[@]}" <<'PY'
 import json, os, statistics, subprocess, sys, time
@@ -81,17 +88,19 @@ print(f"\nThe limit: the capture's {os.path.getsize(pcap) / 1e3:.0f} kB in and t
       "The parse is decode-bound, not bandwidth-bound: the copy rate is an upper bound no decoder reaches. Process start to exit includes the interpreter and NumPy/h5py imports, as a user pays them; "
       "csipos writes its full dataset file (positions, metadata), the peer the CSI and times.")
 
-print(f"\n## Capture parsing, FeitCSI (AX210) fixtures, memory to memory (frames/s, 1 thread; medians of {runs})\n")
+print(f"\n## Capture parsing, FeitCSI (AX210) and PicoScenes (AX200) fixtures, memory to memory (frames/s, 1 thread; medians of {runs})\n")
 print("| capture | csipos | fair peer | csipos speed-up | limit | csipos / limit |\n|---|---|---|---|---|---|")
-for name, label in [("vht80", "VHT80_5500"), ("he160", "HESU160_5500")]:
-    b = med[f"bm_feitcsi/{name}/real_time"]
+for name, label, peer_file in [("bm_feitcsi/vht80", "FeitCSI VHT80_5500", "feit-VHT80_5500"),
+                               ("bm_feitcsi/he160", "FeitCSI HESU160_5500", "feit-HESU160_5500"),
+                               ("bm_picoscenes", "PicoScenes AX200 (885 frames, 52 and 56 tones)", "pico")]:
+    b = med[f"{name}/real_time"]
     c = b["items_per_second"]
     frames_per_pass = c * b["real_time"] * 1e-6  # real_time in us per pass
     moved = b["file_bytes"] + b["csi_bytes"]
     lim = frames_per_pass * copy / moved
-    pr = statistics.median(json.loads(l)["frames_per_s"] for l in open(f"{work}/feit-{label}.jsonl"))
+    pr = statistics.median(json.loads(l)["frames_per_s"] for l in open(f"{work}/{peer_file}.jsonl"))
     print(f"| {label} | {c:,.0f} | {pr:,.0f} | {c / pr:.1f}x | {lim:,.0f} | {100 * c / lim:.0f} % |")
-print("\nThe peer (bench/peers/feitcsi_peer.py) loops in Python over the record headers only and gathers, drops the pilots and "
-      "scatters every record of a shape at once; it is checked to give csipos's CSI exactly. The limit: the file in and the "
+print("\nThe peers (bench/peers/feitcsi_peer.py, picoscenes_peer.py) loop in Python over the record headers (PicoScenes: the frames and their segments) only and gather, drop the pilots and "
+      "scatter every record of a shape at once; each is checked to give csipos's CSI exactly. The limit: the file in and the "
       "complex64 grid out (zero tones included) at the same memcpy rate.")
 PY

@@ -19,7 +19,7 @@ CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Re
   "-DCSIPOS_SANITIZE=address;undefined;fuzzer-no-link" -DCSIPOS_WITH_TORCH=OFF -DCSIPOS_BUILD_TESTS=OFF \
   -DCSIPOS_BUILD_BENCH=OFF -DCSIPOS_BUILD_APPS=OFF -DCSIPOS_BUILD_FUZZERS=ON > "$log" 2>&1 \
   || { cat "$log" >&2; exit 1; }
-cmake --build "$build" --target nexmon_fuzz intel5300_fuzz esp32_fuzz feitcsi_fuzz report_fuzz >> "$log" 2>&1 || { tail -30 "$log" >&2; exit 1; }
+cmake --build "$build" --target nexmon_fuzz intel5300_fuzz esp32_fuzz feitcsi_fuzz picoscenes_fuzz report_fuzz >> "$log" 2>&1 || { tail -30 "$log" >&2; exit 1; }
 mkdir -p "$build/artifacts"
 run() {  # name, seed files...
   local name=$1; shift
@@ -68,6 +68,33 @@ sys.stdout.buffer.write(b'\x07' + bytes(h) + bytes(range(256)) * 2)" | head -c $
   feit_seeds=("$seeds/feitcsi")
 fi
 MAX_LEN=131072 run feitcsi "${feit_seeds[@]}"
+# PicoScenes: a shape byte (0: any), then the first frames of each fixture (AX200 HT and legacy,
+# Intel 5300), or one constructed AX210 HT20 frame of RxSBasic, MVMExtra and CSI v4 segments.
+/usr/bin/python3 - "$fixtures/picoscenes" "$seeds" <<'PY'
+import os, struct, sys
+src, out = sys.argv[1], sys.argv[2]
+def frames(path, wanted):
+    b = open(path, "rb").read(); pos, got = 0, []
+    while pos + 4 <= len(b) and len(got) < wanted:
+        n = struct.unpack_from("<I", b, pos)[0] + 4; got.append(b[pos:pos + n]); pos += n
+    return got
+if os.path.isdir(src):
+    ax = frames(f"{src}/picoscenes_ax200_example.csi", 120)
+    open(f"{out}/ax200", "wb").write(b"\x00" + b"".join(ax[:2] + ax[116:117]))
+    open(f"{out}/iwl5300", "wb").write(b"\x00" + b"".join(frames(f"{src}/picoscenes_iwl5300_example.csi", 5)))
+else:
+    def seg(name, version, payload):
+        n = name.encode() + b"\0"
+        return struct.pack("<IB", 1 + len(n) + 2 + len(payload), len(n)) + n + struct.pack("<H", version) + payload
+    basic = struct.pack("<HQHHHBHHBBBBBBbbbbb", 0x2100, 0, 5180, 5180, 20, 1, 20, 800, 4, 1, 0, 2, 1, 0, -90, -40, -41, -42, -128)
+    mvm = struct.pack("<H", 272) + bytes(272)
+    data = bytes(range(224)) * 2
+    csi = struct.pack("<HBbHQQIHBBBHBhI", 0x2100, 67, 1, 20, 5180000000, 20000000, 312500, 56, 1, 2, 0, 1, 0, 0, len(data)) + data
+    body = struct.pack("<IHB", 0x20150315, 1, 3) + seg("RxSBasic", 3, basic) + seg("MVMExtra", 1, mvm) + seg("CSI", 4, csi) + bytes(28)
+    open(f"{out}/ax200", "wb").write(b"\x00" + struct.pack("<I", len(body)) + body)
+    open(f"{out}/iwl5300", "wb").write(b"\x00" + struct.pack("<I", len(body)) + body)
+PY
+MAX_LEN=131072 run picoscenes "$seeds/ax200" "$seeds/iwl5300"
 # A valid report with and without maps, written by the documented format's Python encoder.
 PYTHONPATH="$root/tests/integration" /usr/bin/python3 - "$seeds" <<'PY'
 import sys
@@ -78,4 +105,4 @@ open(f"{s}/report", "wb").write(encode_report("lab", "AP1", "02:00:00:00:00:01",
 open(f"{s}/report-maps", "wb").write(encode_report("lab", "AP1", "dev", 1.0e9, 8, 42, est, maps=[[0.25] * 4, [0.5, 0.5, 0, 0]]))
 PY
 run report "$seeds/report" "$seeds/report-maps"
-echo "fuzz.sh: no crash in 5 targets x $seconds s"
+echo "fuzz.sh: no crash in 6 targets x $seconds s"

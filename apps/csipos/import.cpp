@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// csipos import nexmon|intel5300|esp32|feitcsi (--capture F ... | --survey DIR --coords C.csv)
+// csipos import nexmon|intel5300|esp32|feitcsi|picoscenes (--capture F ... | --survey DIR --coords C.csv)
 //               [--gt GT.csv [--gt-columns t,x,y[,z]] [--gt-time-unit-s U] [--gt-unit-m U]
 //                [--clock-offset-s S] [--max-gap-s G] | --position X Y [Z]]
 //               [format options] --out ds.h5
@@ -79,6 +79,8 @@ void run_import(const import_options& o) {
   c.feitcsi.shape = c.shape;
   if (o.carrier_mhz > 0) c.feitcsi.carrier_hz = o.carrier_mhz * 1e6;
   if (!o.mac.empty()) c.feitcsi.source_mac = capture::mac_from_string(o.mac);
+  c.picoscenes.shape = c.shape;
+  if (!o.mac.empty()) c.picoscenes.source_mac = capture::mac_from_string(o.mac);
   c.nexmon.num_tx = o.num_tx;
   c.intel5300.channel = o.intel_channel;
   c.intel5300.raw = o.raw;
@@ -164,7 +166,7 @@ void run_import(const import_options& o) {
 void add_import_command(CLI::App& app) {
   auto o = std::make_shared<import_options>();
   auto* cmd = add_sibling_subcommand(app, "import");
-  cmd->add_option("format", o->format, "nexmon, intel5300, esp32 or feitcsi")->required();
+  cmd->add_option("format", o->format, "nexmon, intel5300, esp32, feitcsi or picoscenes")->required();
   cmd->add_option("--capture", o->captures, "capture file (repeat to concatenate)");
   cmd->add_option("--survey", o->survey, "folder of captures, one per reference point");
   cmd->add_option("--coords", o->coords, "survey coordinates: CSV with header file,x,y[,z]");

@@ -79,7 +79,7 @@ Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capt
                   "bandwidth_hz: keep only those frames; num_rx, num_tx: a complete packet's RX cores and streams (0: the "
                   "largest seen + 1); phy_status_words: the PHY-status words of post-2020 firmware marked untrained.") + returns).c_str());
   m.def("import_intel5300", [](const std::string& path, int channel, bool raw) {
-    capture::intel5300_import_options o{.channel = channel, .raw = raw};
+    capture::intel5300_import_options o{.channel = channel, .raw = raw, .shape = {}};
     return imported([&] { return capture::import_intel5300(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("channel") = 36, py::arg("raw") = false,
      (std::string("An Intel 5300 CSI Tool log, as `csipos import intel5300` decodes it (docs/capture.md).\n\n"

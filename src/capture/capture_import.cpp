@@ -18,7 +18,8 @@ capture_format capture_format_from_string(const std::string& name) {
   if (name == "intel5300") return capture_format::intel5300;
   if (name == "esp32") return capture_format::esp32;
   if (name == "feitcsi") return capture_format::feitcsi;
-  raise("unknown capture format '{}'; must be nexmon, intel5300, esp32 or feitcsi", name);
+  if (name == "picoscenes") return capture_format::picoscenes;
+  raise("unknown capture format '{}'; must be nexmon, intel5300, esp32, feitcsi or picoscenes", name);
 }
 
 std::string to_string(capture_format f) {
@@ -27,6 +28,7 @@ std::string to_string(capture_format f) {
     case capture_format::intel5300: return "intel5300";
     case capture_format::esp32: return "esp32";
     case capture_format::feitcsi: return "feitcsi";
+    case capture_format::picoscenes: return "picoscenes";
   }
   return "?";
 }
@@ -37,6 +39,7 @@ csi_capture import_capture(capture_format format, const std::filesystem::path& p
     case capture_format::intel5300: return import_intel5300(path, o.intel5300);
     case capture_format::esp32: return import_esp32(path, o.esp32);
     case capture_format::feitcsi: return import_feitcsi(path, o.feitcsi);
+    case capture_format::picoscenes: return import_picoscenes(path, o.picoscenes);
   }
   raise("unknown capture format");
 }

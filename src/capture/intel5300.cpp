@@ -37,31 +37,60 @@ std::optional<intel5300_record> parse_bfee(std::span<const std::uint8_t> b, impo
     report.drop("antenna counts outside 1..3");
     return std::nullopt;
   }
-  const std::size_t pairs = static_cast<std::size_t>(r.num_rx * r.num_tx);
-  const std::size_t calc_len = (30 * (pairs * 8 * 2 + 3) + 7) / 8;
+  const std::size_t calc_len = intel5300_csi_bytes(r.num_rx, r.num_tx);
   if (len != calc_len || b.size() < 20 + calc_len) {
     report.drop("CSI length does not match the antenna counts");
     return std::nullopt;
   }
-  const std::uint8_t* payload = b.data() + 20;
   r.perm = {r.antenna_sel & 0x3, (r.antenna_sel >> 2) & 0x3, (r.antenna_sel >> 4) & 0x3};
+  r.csi = unpack_intel5300_csi(b.subspan(20, calc_len), r.num_rx, r.num_tx, r.antenna_sel);
+  return r;
+}
+
+double dbinv(double x) { return std::pow(10.0, x / 10.0); }
+
+}  // namespace
+
+ofdm_numerology intel5300_numerology(bool ht40, double carrier_hz) {
+  ofdm_numerology n;
+  const int w = ht40 ? 128 : 64;
+  n.bandwidth_hz = ht40 ? 40e6 : 20e6;
+  n.carrier_hz = carrier_hz;
+  n.num_subcarriers = w;
+  n.subcarrier_spacing_hz = 312.5e3;
+  for (const int s : intel5300_subcarriers(ht40)) n.used_subcarriers.push_back(subcarrier_index(s, w));
+  // C <= |Omega| (30 trained tones): W/4 = 16 at 20 MHz; 30 instead of 32 at 40 MHz.
+  n.cp_length = std::min(w / 4, 30);
+  return n;
+}
+
+std::size_t intel5300_csi_bytes(int num_rx, int num_tx) {
+  return (30 * (static_cast<std::size_t>(num_rx * num_tx) * 8 * 2 + 3) + 7) / 8;
+}
+
+std::vector<cf32> unpack_intel5300_csi(std::span<const std::uint8_t> payload, int num_rx, int num_tx, std::uint8_t antenna_sel) {
+  const std::size_t pairs = static_cast<std::size_t>(num_rx * num_tx), calc_len = intel5300_csi_bytes(num_rx, num_tx);
+  if (num_rx < 1 || num_rx > 3 || num_tx < 1 || num_tx > 3 || payload.size() < calc_len) {
+    raise("intel 5300 CSI of {} x {} antennas needs {} bytes; {} given", num_rx, num_tx, calc_len, payload.size());
+  }
+  const std::array<int, 3> perm{antenna_sel & 0x3, (antenna_sel >> 2) & 0x3, (antenna_sel >> 4) & 0x3};
   // read_bf_file.m: csi(:, perm(1:Nrx), :) = csi(:, 1:Nrx, :) - only when perm is a
   // permutation of 0..Nrx-1 (it warns and leaves the CSI alone otherwise).
   bool valid_perm = true;
-  if (r.num_rx > 1) {
+  if (num_rx > 1) {
     std::array<int, 3> seen{};
-    for (int j = 0; j < r.num_rx; ++j) {
-      if (r.perm[static_cast<std::size_t>(j)] >= r.num_rx || seen[static_cast<std::size_t>(r.perm[static_cast<std::size_t>(j)])]++) valid_perm = false;
+    for (int j = 0; j < num_rx; ++j) {
+      if (perm[static_cast<std::size_t>(j)] >= num_rx || seen[static_cast<std::size_t>(perm[static_cast<std::size_t>(j)])]++) valid_perm = false;
     }
   }
-  const auto ntx = static_cast<std::size_t>(r.num_tx), nrx = static_cast<std::size_t>(r.num_rx);
+  const auto ntx = static_cast<std::size_t>(num_tx), nrx = static_cast<std::size_t>(num_rx);
   std::array<std::size_t, 3> to_rx{0, 1, 2};  // raw RX index -> RX index after the permutation
-  if (r.num_rx > 1 && valid_perm) {
-    for (std::size_t rx = 0; rx < nrx; ++rx) to_rx[rx] = static_cast<std::size_t>(r.perm[rx]);
+  if (num_rx > 1 && valid_perm) {
+    for (std::size_t rx = 0; rx < nrx; ++rx) to_rx[rx] = static_cast<std::size_t>(perm[rx]);
   }
   // Decoded straight into place: pair j of group i is (rx, tx) = (j / Ntx, j % Ntx), tx fastest
   // (read_bfee.c order); the output is [Ntx, Nrx, 30] with RX permuted.
-  r.csi.assign(30 * pairs, cf32{});
+  std::vector<cf32> csi(30 * pairs);
   const auto byte = [&](std::size_t at) -> unsigned {
     // The last pair may read one byte past the data: inside the record (calc_len rounds up)
     // except for the very last bit group, so guard the access.
@@ -75,16 +104,12 @@ std::optional<intel5300_record> parse_bfee(std::span<const std::uint8_t> b, impo
       const auto re = static_cast<std::int8_t>(static_cast<std::uint8_t>((byte(index / 8) >> rem) | (byte(index / 8 + 1) << (8 - rem))));
       const auto im = static_cast<std::int8_t>(static_cast<std::uint8_t>((byte(index / 8 + 1) >> rem) | (byte(index / 8 + 2) << (8 - rem))));
       const std::size_t rx = j / ntx, tx = j % ntx;
-      r.csi[(tx * nrx + to_rx[rx]) * 30 + i] = {static_cast<float>(re), static_cast<float>(im)};
+      csi[(tx * nrx + to_rx[rx]) * 30 + i] = {static_cast<float>(re), static_cast<float>(im)};
       index += 16;
     }
   }
-  return r;
+  return csi;
 }
-
-double dbinv(double x) { return std::pow(10.0, x / 10.0); }
-
-}  // namespace
 
 std::vector<std::complex<double>> intel5300_scaled_csi(const intel5300_record& r) {
   double rssi_mag = 0.0;
@@ -153,21 +178,9 @@ std::array<int, 30> intel5300_subcarriers(bool ht40) {
 namespace {
 
 // The grid of a record: 30 groups of 20 MHz (W = 64) or 40 MHz (W = 128).
-ofdm_numerology intel5300_numerology(bool ht40, int channel) {
-  ofdm_numerology n;
-  const int w = ht40 ? 128 : 64;
-  n.bandwidth_hz = ht40 ? 40e6 : 20e6;
-  n.carrier_hz = wifi_channel_frequency_hz(channel);
-  n.num_subcarriers = w;
-  n.subcarrier_spacing_hz = 312.5e3;
-  for (const int s : intel5300_subcarriers(ht40)) n.used_subcarriers.push_back(subcarrier_index(s, w));
-  // C <= |Omega| (30 trained tones): W/4 = 16 at 20 MHz; 30 instead of 32 at 40 MHz.
-  n.cp_length = std::min(w / 4, 30);
-  return n;
-}
 
 capture_shape shape_of(const intel5300_record& r) {
-  const auto n = intel5300_numerology(r.ht40(), 36);
+  const auto n = intel5300_numerology(r.ht40(), 5.18e9);
   return {.num_subcarriers = n.num_subcarriers, .used_subcarriers = n.used_subcarriers, .num_rx = r.num_rx, .num_tx = r.num_tx,
           .subcarrier_spacing_hz = n.subcarrier_spacing_hz};
 }
@@ -212,7 +225,7 @@ csi_capture import_intel5300_bytes(std::span<const std::uint8_t> bytes, const in
   c.num_tx = first->num_tx;
   const bool ht40 = first->ht40();
   const int w = ht40 ? 128 : 64;
-  c.numerology = intel5300_numerology(ht40, o.channel);
+  c.numerology = intel5300_numerology(ht40, wifi_channel_frequency_hz(o.channel));
   const auto subs = intel5300_subcarriers(ht40);
   const std::size_t mr = static_cast<std::size_t>(c.num_rx), mt = static_cast<std::size_t>(c.num_tx);
   double unwrapped = 0.0;

@@ -2,7 +2,7 @@
 # One libFuzzer target per parser - the captures' and the live system's reports (clang only:
 # configure with CC=clang CXX=clang++ and
 # CSIPOS_SANITIZE=address;undefined;fuzzer-no-link; scripts/fuzz.sh does this).
-foreach(name nexmon intel5300 esp32 feitcsi)
+foreach(name nexmon intel5300 esp32 feitcsi picoscenes)
   add_executable(${name}_fuzz ${name}_fuzz.cpp)
   target_link_libraries(${name}_fuzz PRIVATE csipos::capture)
   csipos_target_defaults(${name}_fuzz)

@@ -9,6 +9,7 @@
 #include "csipos/capture/feitcsi.h"
 #include "csipos/capture/intel5300.h"
 #include "csipos/capture/nexmon_import.h"
+#include "csipos/capture/picoscenes.h"
 
 #include <filesystem>
 #include <string>
@@ -16,7 +17,7 @@
 
 namespace csipos::capture {
 
-enum class capture_format { nexmon, intel5300, esp32, feitcsi };
+enum class capture_format { nexmon, intel5300, esp32, feitcsi, picoscenes };
 
 capture_format capture_format_from_string(const std::string& name);
 std::string to_string(capture_format format);
@@ -26,6 +27,7 @@ struct capture_import_options {
   intel5300_import_options intel5300;
   esp32_import_options esp32;
   feitcsi_import_options feitcsi;
+  picoscenes_import_options picoscenes;
   /// Which shape to keep of files of several (a survey's, --capture's list): the same rule as
   /// for a file's frames (csi_capture.h).
   shape_selection shape;

@@ -4,12 +4,14 @@
 // ticks, wraps at 2^32), host time [us] (12, 0 when not set), RX and TX counts (46, 47), number
 // of subcarriers (52), RSSI per chain (60, 64), source MAC (68), rate flags (92: MCS bits 0-3,
 // format bits 8-10 - legacy OFDM, HT, VHT, HE, EHT - width bits 11-13, 20 to 320 MHz) - then the
-// CSI, int16 (real, imaginary) pairs ordered [RX, TX, subcarrier], the reported tones in
-// ascending subcarrier order. The firmware reports the pilot tones as zero (docs/capture.md).
+// CSI in the firmware's layout (intel_mvm.h): int16 pairs [RX, TX, reported tone], the pilots
+// zero (docs/capture.md).
 #pragma once
 
 #include "csipos/core/complex.h"
 #include "csipos/capture/csi_capture.h"
+#include "csipos/capture/frame_assembly.h"
+#include "csipos/capture/intel_mvm.h"
 
 #include <array>
 #include <cstdint>
@@ -19,10 +21,6 @@
 #include <vector>
 
 namespace csipos::capture {
-
-/// What the rate flags call the frame's format.
-enum class feitcsi_format { cck = 0, legacy_ofdm = 1, ht = 2, vht = 3, he = 4, eht = 5 };
-std::string to_string(feitcsi_format format);
 
 struct feitcsi_record {
   std::uint32_t ftm_clock = 0;     // 320 MHz ticks
@@ -34,7 +32,7 @@ struct feitcsi_record {
   /// CSI [RX, TX, reported tone] as stored.
   std::vector<cf32> csi;
 
-  feitcsi_format format() const { return static_cast<feitcsi_format>((rate_flags >> 8) & 7u); }
+  mvm_format format() const { return static_cast<mvm_format>((rate_flags >> 8) & 7u); }
   /// 20, 40, 80, 160 or 320.
   int width_mhz() const { return 20 << ((rate_flags >> 11) & 7u); }
   int mcs() const { return static_cast<int>(rate_flags & 0xfu); }
@@ -49,16 +47,9 @@ struct feitcsi_parse {
 /// (the next header's place is then unknown); a file cut mid-record keeps the records before.
 feitcsi_parse parse_feitcsi(std::span<const std::uint8_t> bytes);
 
-/// The reported tones of a (format, width) in the order the CSI lists them, as subcarrier
-/// numbers, and which of them are pilots; on the grid the format defines (legacy 52 and HT/VHT
-/// on 312.5 kHz, HE on 78.125 kHz: core/ofdm_numerology.h). nullopt for a combination FeitCSI
-/// does not report or whose tone count differs from `num_subcarriers`.
-struct feitcsi_tone_plan {
-  ofdm_numerology numerology;  // used_subcarriers: the reported tones less the pilots
-  std::vector<int> reported;   // subcarrier numbers, ascending
-  std::vector<int> pilots;     // subcarrier numbers
-};
-std::optional<feitcsi_tone_plan> feitcsi_tones(feitcsi_format format, int width_mhz, int num_subcarriers, double carrier_hz);
+/// The grid of a tone plan's frames: pilots and padding entries untrained (PicoScenes' AX200
+/// frames use it too).
+frame_grid mvm_frame_grid(const mvm_tone_plan& plan, int num_rx, int num_tx);
 
 struct feitcsi_import_options {
   /// The capture's carrier [Hz] (the file does not record it); metadata only.

@@ -40,6 +40,18 @@ struct intel5300_record {
 /// sqrt(2) and sqrt(10^0.45)).
 std::vector<std::complex<double>> intel5300_scaled_csi(const intel5300_record& record);
 
+/// The grid of the 30 groups: W = 64 (128 at 40 MHz), the grouped tones trained.
+ofdm_numerology intel5300_numerology(bool ht40, double carrier_hz);
+
+/// Bytes of the packed CSI of Nrx x Ntx antenna pairs: 30 groups of 3 padding bits and 16 bits
+/// per pair.
+std::size_t intel5300_csi_bytes(int num_rx, int num_tx);
+/// The packed CSI (`payload`, at least intel5300_csi_bytes long) as [Ntx, Nrx, 30], RX permuted
+/// by the antenna selection byte when it is a permutation of 0..Nrx-1 (read_bf_file.m). Also the
+/// CSI of PicoScenes' Intel 5300 frames. Throws csipos::error for counts outside 1..3 or short
+/// data.
+std::vector<cf32> unpack_intel5300_csi(std::span<const std::uint8_t> payload, int num_rx, int num_tx, std::uint8_t antenna_sel);
+
 struct intel5300_parse {
   std::vector<intel5300_record> records;
   import_report report;

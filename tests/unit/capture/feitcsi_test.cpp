@@ -51,25 +51,25 @@ void append(std::vector<std::uint8_t>& out, const constructed_record& r) {
 }
 
 // The pilots as FeitCSI's own tables index the reported tones (include/Csi.h there).
-TEST(feitcsi_tones, pilots_sit_where_feitcsi_indexes_them) {
+TEST(mvm_tones, pilots_sit_where_feitcsi_indexes_them) {
   const struct {
-    feitcsi_format format;
+    mvm_format format;
     int width, tones;
     std::vector<std::size_t> pilot_indices;
   } plans[] = {
-      {feitcsi_format::legacy_ofdm, 20, 52, {5, 19, 32, 46}},
-      {feitcsi_format::ht, 20, 56, {7, 21, 34, 48}},
-      {feitcsi_format::vht, 40, 114, {5, 33, 47, 66, 80, 108}},
-      {feitcsi_format::vht, 80, 242, {19, 47, 83, 111, 130, 158, 194, 222}},
-      {feitcsi_format::vht, 160, 484, {19, 47, 83, 111, 130, 158, 194, 222, 261, 289, 325, 353, 372, 400, 436, 464}},
-      {feitcsi_format::he, 20, 242, {6, 32, 74, 100, 141, 167, 209, 235}},
-      {feitcsi_format::he, 40, 484, {6, 32, 74, 100, 140, 166, 208, 234, 249, 275, 317, 343, 383, 409, 451, 477}},
-      {feitcsi_format::he, 80, 996, {32, 100, 166, 234, 274, 342, 408, 476, 519, 587, 653, 721, 761, 829, 895, 963}},
-      {feitcsi_format::he, 160, 1992, {32, 100, 166, 234, 274, 342, 408, 476, 519, 587, 653, 721, 761, 829, 895, 963, 1028,
+      {mvm_format::legacy_ofdm, 20, 52, {5, 19, 32, 46}},
+      {mvm_format::ht, 20, 56, {7, 21, 34, 48}},
+      {mvm_format::vht, 40, 114, {5, 33, 47, 66, 80, 108}},
+      {mvm_format::vht, 80, 242, {19, 47, 83, 111, 130, 158, 194, 222}},
+      {mvm_format::vht, 160, 484, {19, 47, 83, 111, 130, 158, 194, 222, 261, 289, 325, 353, 372, 400, 436, 464}},
+      {mvm_format::he, 20, 242, {6, 32, 74, 100, 141, 167, 209, 235}},
+      {mvm_format::he, 40, 484, {6, 32, 74, 100, 140, 166, 208, 234, 249, 275, 317, 343, 383, 409, 451, 477}},
+      {mvm_format::he, 80, 996, {32, 100, 166, 234, 274, 342, 408, 476, 519, 587, 653, 721, 761, 829, 895, 963}},
+      {mvm_format::he, 160, 1992, {32, 100, 166, 234, 274, 342, 408, 476, 519, 587, 653, 721, 761, 829, 895, 963, 1028,
                                        1096, 1162, 1230, 1270, 1338, 1404, 1472, 1515, 1583, 1649, 1717, 1757, 1825, 1891, 1959}},
   };
   for (const auto& p : plans) {
-    const auto plan = feitcsi_tones(p.format, p.width, p.tones, 5.5e9);
+    const auto plan = mvm_tones(p.format, p.width, p.tones, 5.5e9);
     ASSERT_TRUE(plan) << to_string(p.format) << p.width;
     ASSERT_EQ(plan->reported.size(), static_cast<std::size_t>(p.tones));
     std::vector<std::size_t> at;
@@ -80,8 +80,8 @@ TEST(feitcsi_tones, pilots_sit_where_feitcsi_indexes_them) {
     EXPECT_EQ(plan->numerology.used_subcarriers.size(), p.tones - p.pilot_indices.size());
     EXPECT_NO_THROW(validate(plan->numerology));
   }
-  EXPECT_FALSE(feitcsi_tones(feitcsi_format::ht, 20, 52, 5.5e9));  // a count the format does not have
-  EXPECT_FALSE(feitcsi_tones(feitcsi_format::eht, 320, 3984, 5.5e9));
+  EXPECT_FALSE(mvm_tones(mvm_format::ht, 20, 52, 5.5e9));  // a count the format does not have
+  EXPECT_FALSE(mvm_tones(mvm_format::eht, 320, 3984, 5.5e9));
 }
 
 TEST(feitcsi_parse, constructed_records_come_back_field_by_field) {
@@ -100,7 +100,7 @@ TEST(feitcsi_parse, constructed_records_come_back_field_by_field) {
   EXPECT_EQ(r.num_rx, 2);
   EXPECT_EQ(r.num_tx, 2);
   EXPECT_EQ(r.num_subcarriers, 56);
-  EXPECT_EQ(r.format(), feitcsi_format::ht);
+  EXPECT_EQ(r.format(), mvm_format::ht);
   EXPECT_EQ(r.width_mhz(), 20);
   EXPECT_EQ(r.mcs(), 7);
   EXPECT_EQ(r.rssi_1, 67u);
@@ -188,7 +188,7 @@ TEST(feitcsi_fixture, every_frame_equals_the_reference_but_the_pilots) {
     EXPECT_EQ(parsed.report.num_dropped(), 0u);
     const std::size_t k_count = ref.dims[1], mr = ref.dims[2], mt = ref.dims[3];
     const auto& r0 = parsed.records[0];
-    const auto plan = feitcsi_tones(r0.format(), r0.width_mhz(), r0.num_subcarriers, 5.5e9);
+    const auto plan = mvm_tones(r0.format(), r0.width_mhz(), r0.num_subcarriers, 5.5e9);
     ASSERT_TRUE(plan);
     std::size_t pilots = 0, equal = 0;
     for (std::size_t f = 0; f < parsed.records.size(); ++f) {

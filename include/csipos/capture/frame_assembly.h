@@ -1,0 +1,44 @@
+// SPDX-License-Identifier: MIT
+// Frames decoded by a reader -> one capture. A reader that reports each frame's tones by a tone
+// plan (FeitCSI, PicoScenes) hands over the frames with the plan each one has; assembly counts
+// the frames per shape, keeps one (select_shape: the most frames, or the --select-ed), and lays
+// the kept frames' tones onto the grid. Every frame not kept is counted under its reason.
+#pragma once
+
+#include "csipos/core/complex.h"
+#include "csipos/capture/csi_capture.h"
+
+#include <span>
+#include <string>
+#include <vector>
+
+namespace csipos::capture {
+
+/// One grid frames are reported on: the numerology (its trained tones), where each reported
+/// entry goes on it, and the antennas.
+struct frame_grid {
+  ofdm_numerology numerology;
+  /// [reported entry] centred subcarrier index, or -1 (a pilot, padding: left untrained).
+  std::vector<int> destination;
+  int num_rx = 1, num_tx = 1;
+};
+
+struct decoded_frame {
+  /// Index into the grids; -1: not kept, for `drop_reason`.
+  int grid = -1;
+  /// A frame dropped before the shape is chosen (another station's, an unknown tone plan); a
+  /// frame so dropped does not count towards the choice of shape.
+  std::string drop_reason;
+  double time_s = 0.0;
+  /// [RX, TX, reported entry], as stored by the firmware.
+  std::span<const cf32> csi;
+};
+
+/// The capture of the frames of the kept shape, in frame order. Grids of one shape (HT20 and
+/// VHT20 both report 56 tones) count together; of the kept shape, the frames on the carrier of
+/// most frames are kept and the others counted as "another carrier: ... MHz". `report` holds the
+/// reader's own counts and gains the drops.
+csi_capture assemble_capture(const std::vector<frame_grid>& grids, std::span<const decoded_frame> frames,
+                             const shape_selection& selection, import_report report);
+
+}  // namespace csipos::capture
