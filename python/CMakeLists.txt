@@ -54,5 +54,5 @@ if(CSIPOS_BUILD_TESTS AND CSIPOS_BUILD_APPS)
   add_test(NAME python_bindings
            COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/run.py ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(python_bindings PROPERTIES LABELS "python;integration" TIMEOUT 600 SKIP_RETURN_CODE 77
-                       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CSIPOS_CLI=$<TARGET_FILE:csipos>")
+                       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CSIPOS_CLI=$<TARGET_FILE:csipos>;CSIPOS_FIXTURES_DIR=${CSIPOS_FIXTURES_DIR}")
 endif()

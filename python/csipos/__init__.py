@@ -2,7 +2,7 @@
 """csipos: CSI-based indoor positioning with probability fusion - the C++ kernels on NumPy arrays.
 
 Datasets (Dataset, write_dataset), the simulator (simulate), the capture decoders (import_nexmon,
-import_intel5300, import_esp32), the features (features), grids and targets (Grid, targets), the
+import_intel5300, import_esp32, import_feitcsi, import_picoscenes), the features (features), grids and targets (Grid, targets), the
 fusion rules (fuse) and the metrics (errors, summary) come from csipos._core. Trained networks
 (Model, Locator) come from csipos._model, which reads the checkpoints' Torch-free inference form:
 it is loaded the first time either name is used, so the rest imports without it. Neither loads

@@ -4,6 +4,8 @@
 #include "bindings.h"
 #include "csipos/core/error.h"
 #include "csipos/capture/esp32.h"
+#include "csipos/capture/feitcsi.h"
+#include "csipos/capture/picoscenes.h"
 #include "csipos/capture/intel5300.h"
 #include "csipos/capture/nexmon.h"
 #include "csipos/capture/nexmon_import.h"
@@ -84,6 +86,35 @@ Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capt
   }, py::arg("path"), py::kw_only(), py::arg("channel") = 36, py::arg("raw") = false,
      (std::string("An Intel 5300 CSI Tool log, as `csipos import intel5300` decodes it (docs/capture.md).\n\n"
                   "channel: the Wi-Fi channel (the log does not record it); raw: the int8 CSI instead of get_scaled_csi's.") + returns).c_str());
+  // The shape kept of frames of several (csi_capture.h): RX, TX, trained tones; None = any.
+  const auto shape_of_args = [](std::optional<int> num_rx, std::optional<int> num_tx, std::optional<int> num_tones) {
+    capture::shape_selection s{.num_rx = num_rx, .num_tx = num_tx, .num_tones = num_tones};
+    for (const auto& [name, v] : {std::pair{"num_rx", num_rx}, {"num_tx", num_tx}, {"num_tones", num_tones}}) {
+      if (v && *v < 1) raise("{} = {}; must be at least 1 (or None: any)", name, *v);
+    }
+    return s;
+  };
+  m.def("import_feitcsi", [shape_of_args](const std::string& path, double carrier_hz, std::optional<std::string> source_mac,
+                                          std::optional<int> num_rx, std::optional<int> num_tx, std::optional<int> num_tones) {
+    if (!(carrier_hz > 0)) raise("carrier_hz = {}; must be positive", carrier_hz);
+    capture::feitcsi_import_options o{.carrier_hz = carrier_hz, .source_mac = std::nullopt, .shape = shape_of_args(num_rx, num_tx, num_tones)};
+    if (source_mac) o.source_mac = capture::mac_from_string(*source_mac);
+    return imported([&] { return capture::import_feitcsi(path, o); });
+  }, py::arg("path"), py::kw_only(), py::arg("carrier_hz") = 5.18e9, py::arg("source_mac") = py::none(), py::arg("num_rx") = py::none(),
+     py::arg("num_tx") = py::none(), py::arg("num_tones") = py::none(),
+     (std::string("A FeitCSI capture (Intel AX200/AX210), as `csipos import feitcsi` decodes it (docs/capture.md).\n\n"
+                  "carrier_hz: the capture's centre frequency (the file does not record it); source_mac: keep only this "
+                  "transmitter; num_rx, num_tx, num_tones: of frames of several shapes, keep this one (None: the most frequent).") + returns).c_str());
+  m.def("import_picoscenes", [shape_of_args](const std::string& path, std::optional<std::string> source_mac, std::optional<int> num_rx,
+                                             std::optional<int> num_tx, std::optional<int> num_tones) {
+    capture::picoscenes_import_options o{.source_mac = std::nullopt, .shape = shape_of_args(num_rx, num_tx, num_tones)};
+    if (source_mac) o.source_mac = capture::mac_from_string(*source_mac);
+    return imported([&] { return capture::import_picoscenes(path, o); });
+  }, py::arg("path"), py::kw_only(), py::arg("source_mac") = py::none(), py::arg("num_rx") = py::none(), py::arg("num_tx") = py::none(),
+     py::arg("num_tones") = py::none(),
+     (std::string("A PicoScenes capture (Intel AX200/AX210, Intel 5300), as `csipos import picoscenes` decodes it (docs/capture.md).\n\n"
+                  "source_mac: keep only this transmitter; num_rx, num_tx, num_tones: of frames of several shapes, keep this one "
+                  "(None: the most frequent).") + returns).c_str());
   m.def("import_esp32", [](const std::string& path, const std::string& ltf, const std::string& source_mac) {
     capture::esp32_import_options o{.ltf = capture::esp32_ltf_from_string(ltf), .source_mac = source_mac};
     return imported([&] { return capture::import_esp32(path, o); });

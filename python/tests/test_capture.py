@@ -42,3 +42,40 @@ def test_importers_raise_with_the_file_and_reason(tmp_path):
     assert r["rows_kept"] == 0 and r["dropped"] == {"truncated record at the end of the file": 1}
     with pytest.raises(ValueError, match="ltf"):
         csipos.import_esp32(str(tmp_path / "x.csv"), ltf="vht")
+
+
+FIXTURES = os.environ.get("CSIPOS_FIXTURES_DIR", "")
+
+
+@pytest.mark.parametrize("fmt, capture, options", [
+    ("feitcsi", "feitcsi/HESU40_5500.csi", {"carrier_hz": 5.5e9}),
+    ("picoscenes", "picoscenes/picoscenes_ax200_example.csi", {}),
+    ("picoscenes", "picoscenes/picoscenes_ax200_example.csi", {"num_tones": 48}),
+    ("picoscenes", "picoscenes/picoscenes_iwl5300_example.csi", {"num_rx": 2, "num_tx": 2}),
+])
+def test_ax200_importers_equal_the_command_line_bit_for_bit(tmp_path, fmt, capture, options):
+    path = os.path.join(FIXTURES, capture)
+    if not os.path.isfile(path):
+        pytest.skip(f"the reference captures are not at '{FIXTURES}' (set CSIPOS_FIXTURES_DIR)")
+    flags = []
+    if "carrier_hz" in options:
+        flags += ["--carrier-mhz", str(options["carrier_hz"] / 1e6)]
+    if "num_tones" in options:
+        flags += ["--select-tones", str(options["num_tones"])]
+    if "num_rx" in options:
+        flags += ["--select-antennas", f"{options['num_rx']}x{options['num_tx']}"]
+    out = tmp_path / "ds.h5"
+    subprocess.run([CLI, "import", fmt, "--capture", path, "--position", "1", "2", "--out", str(out)] + flags, check=True, capture_output=True)
+    got = getattr(csipos, f"import_{fmt}")(path, **options)
+    with h5py.File(out) as f:
+        assert np.array_equal(got["csi"], f["ap/0/csi"][:])
+        assert np.array_equal(got["time_s"], f["time_s"][:])
+        assert got["used"] == f["subcarriers_used"][:].tolist() and got["carrier_hz"] == f.attrs["carrier_hz"]
+    assert got["report"]["rows_kept"] == got["csi"].shape[0] > 0
+
+
+def test_shape_selection_is_checked(tmp_path):
+    with pytest.raises(ValueError, match="num_rx = 0"):
+        csipos.import_picoscenes(str(tmp_path / "x.csi"), num_rx=0)
+    with pytest.raises(ValueError, match="missing.csi"):
+        csipos.import_feitcsi(str(tmp_path / "missing.csi"))
