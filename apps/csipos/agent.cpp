@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: MIT
-// csipos agent --site S --ap NAME --model tx0.ckpt [--model tx1.ckpt ...]
-//              [--listen 0.0.0.0:5500 | --replay ap.pcap [--rate 1.0]] [--maps] [MQTT options]
-// One AP of the live system (live/agent.h): its Nexmon CSI frames, from UDP (nexmon_csi) or a
-// capture replayed on its recorded clock, into one report per packet and device on
+// csipos agent --site S --ap NAME --model tx0.ckpt [--model tx1.ckpt ...] [--format nexmon|feitcsi|picoscenes]
+//              [--listen 0.0.0.0:5500 | --replay FILE [--rate 1.0] | --follow FILE | --feitcsi-server HOST:8008]
+//              [--maps] [MQTT options]
+// One AP of the live system (live/agent.h): its CSI frames - Nexmon's from UDP (nexmon_csi) or a
+// pcap; FeitCSI's or PicoScenes' records from UDP, a file being written (--follow), FeitCSI's own
+// UDP server, or a file replayed on its recorded clock - into one report per packet and device on
 // csipos/v1/<site>/reports/<ap>/<device> (QoS 1). This file is the frame sources, the MQTT
 // connection and the loop. SIGTERM or SIGINT (and the end of a replay) waits for the broker's
 // acknowledgements and exits 0. Runs in csipos-live, without LibTorch: it reads its networks'
@@ -11,6 +13,7 @@
 #include "field_options.h"
 #include "csipos/capture/nexmon_import.h"
 #include "csipos/capture/pcap_reader.h"
+#include "csipos/capture/record_stream.h"
 #include "csipos/core/error.h"
 #include "csipos/core/heap_policy.h"
 #include "csipos/core/host_port.h"
@@ -28,6 +31,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <fstream>
 #include <optional>
 #include <thread>
 
@@ -44,6 +48,12 @@ struct agent_input {
   double rate = 1.0;
   /// UDP destination port of the frames in a replayed capture.
   int udp_port = 5500;
+  /// FeitCSI or PicoScenes: a record file being written, read as it grows (live).
+  std::string follow;
+  /// FeitCSI's UDP server (FeitCSI --udp-socket; port 8008): the agent sends it `feitcsi_args`
+  /// (FeitCSI's own options), receives its records and sends "stop" on exit.
+  std::string feitcsi_server;
+  std::string feitcsi_args;
   /// Exit after this long without a frame, once frames came [s] (0: run until SIGTERM).
   double idle_exit_s = 0.0;
 };
@@ -52,9 +62,12 @@ template <typename Visitor, typename Config>
   requires std::is_same_v<std::remove_const_t<Config>, agent_input>
 void visit_fields(Visitor& v, Config& c) {
   v.field("listen", c.listen, {.flag = "--listen", .help = "UDP address of the CSI frames (HOST:PORT)"});
-  v.field("replay", c.replay, {.flag = "--replay", .help = "read the frames from this capture instead (pcap)"});
+  v.field("replay", c.replay, {.flag = "--replay", .help = "read the frames from this capture instead (pcap; feitcsi/picoscenes: their file)"});
   v.field("rate", c.rate, {.flag = "--rate", .help = "--replay: times the recorded speed (0: as fast as possible)", .min = 0.0});
   v.field("udp_port", c.udp_port, {.flag = "--udp-port", .help = "--replay: UDP port of the CSI frames", .min = 1, .max = 65535});
+  v.field("follow", c.follow, {.flag = "--follow", .help = "feitcsi/picoscenes: read records from this file as it grows (live)"});
+  v.field("feitcsi_server", c.feitcsi_server, {.flag = "--feitcsi-server", .help = "feitcsi: FeitCSI's UDP server HOST:PORT (it listens on 8008)"});
+  v.field("feitcsi_args", c.feitcsi_args, {.flag = "--feitcsi-args", .help = "--feitcsi-server: FeitCSI's options, e.g. '--frequency 5500 --channel-width 80 --format HESU'"});
   v.field("idle_exit_s", c.idle_exit_s, {.flag = "--idle-exit", .help = "exit this long after the last frame [s] (0: never)", .min = 0.0});
 }
 
@@ -68,15 +81,49 @@ class frame_source {
     std::span<const std::uint8_t> payload;
     double time_s = 0.0;  // capture time: the pcap's, or arrival (seconds since the epoch)
   };
-  explicit frame_source(const agent_input& c) : config_(c) {
-    if (!c.replay.empty()) {
+  frame_source(const agent_input& c, live::frame_format format) : config_(c) {
+    const bool records = format != live::frame_format::nexmon;
+    const int modes = !c.replay.empty() + !c.follow.empty() + !c.feitcsi_server.empty();
+    if (modes > 1) usage("give one of --replay, --follow and --feitcsi-server");
+    if (!c.follow.empty() && !records) usage("--follow reads FeitCSI or PicoScenes records; give --format feitcsi or picoscenes");
+    if (!c.feitcsi_server.empty() && format != live::frame_format::feitcsi) usage("--feitcsi-server needs --format feitcsi");
+    if (!c.feitcsi_server.empty() && c.feitcsi_args.empty()) usage("--feitcsi-server needs --feitcsi-args (FeitCSI's options)");
+    if (records) record_format_ = format == live::frame_format::feitcsi ? capture::record_format::feitcsi : capture::record_format::picoscenes;
+    if (!c.replay.empty() && !records) {
       pcap_.emplace(c.replay);
       return;
     }
-    const auto address = parse_host_port(c.listen);
+    if (!c.replay.empty() || !c.follow.empty()) {
+      const auto& path = c.replay.empty() ? c.follow : c.replay;
+      file_.open(path, std::ios::binary);
+      if (!file_) raise("agent: cannot read '{}': {}", path, std::strerror(errno));
+      file_path_ = path;
+      follow_ = !c.follow.empty();
+      clock_.emplace(*record_format_);
+      return;
+    }
+    open_socket(c.feitcsi_server.empty() ? c.listen : "0.0.0.0:0");
+    if (!c.feitcsi_server.empty()) {
+      const auto server = parse_host_port(c.feitcsi_server);
+      server_.sin_family = AF_INET;
+      if (!server || server->port < 1 || inet_pton(AF_INET, server->host.c_str(), &server_.sin_addr) != 1) {
+        usage("--feitcsi-server '{}': must be IPV4-ADDRESS:PORT, e.g. 127.0.0.1:8008", c.feitcsi_server);
+      }
+      server_.sin_port = htons(static_cast<std::uint16_t>(server->port));
+      send_to_server(c.feitcsi_args);
+    }
+  }
+  ~frame_source() {
+    if (!config_.feitcsi_server.empty() && fd_ >= 0) send_to_server("stop");  // FeitCSI restores the card's state
+    if (fd_ >= 0) ::close(fd_);
+  }
+
+  void open_socket(const std::string& listen) {
+    const auto& c = config_;
+    const auto address = parse_host_port(listen);
     sockaddr_in addr{};
     addr.sin_family = AF_INET;
-    if (!address || address->port < 1 || inet_pton(AF_INET, address->host.c_str(), &addr.sin_addr) != 1) {
+    if (!address || (address->port < 1 && c.feitcsi_server.empty()) || inet_pton(AF_INET, address->host.c_str(), &addr.sin_addr) != 1) {
       usage("--listen '{}': must be IPV4-ADDRESS:PORT, e.g. 0.0.0.0:5500", c.listen);
     }
     addr.sin_port = htons(static_cast<std::uint16_t>(address->port));
@@ -97,12 +144,15 @@ class frame_source {
     if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
       const int e = errno;
       ::close(fd_);
-      raise("agent: cannot listen on UDP {}: {}", c.listen, std::strerror(e));
+      fd_ = -1;
+      raise("agent: cannot listen on UDP {}: {}", listen, std::strerror(e));
     }
     buffer_.resize(65536);
   }
-  ~frame_source() {
-    if (fd_ >= 0) ::close(fd_);
+  void send_to_server(const std::string& text) {
+    if (::sendto(fd_, text.data(), text.size(), 0, reinterpret_cast<const sockaddr*>(&server_), sizeof server_) < 0) {
+      raise("agent: cannot send to FeitCSI's server {}: {}", config_.feitcsi_server, std::strerror(errno));
+    }
   }
   frame_source(const frame_source&) = delete;
   frame_source& operator=(const frame_source&) = delete;
@@ -111,6 +161,7 @@ class frame_source {
   /// or the capture ended (then ended() is true). The payload is valid until the next call.
   std::optional<frame> next(double timeout_s) {
     if (pcap_) return next_replayed(timeout_s);
+    if (file_.is_open()) return next_record(timeout_s);
     pollfd p{.fd = fd_, .events = POLLIN, .revents = 0};
     if (::poll(&p, 1, static_cast<int>(timeout_s * 1000)) <= 0) return std::nullopt;
     iovec io{.iov_base = buffer_.data(), .iov_len = buffer_.size()};
@@ -135,8 +186,62 @@ class frame_source {
   bool ended() const { return ended_; }
   /// The UDP receive buffer the kernel granted [bytes] (0 for a replay).
   int receive_buffer() const { return receive_buffer_; }
+  /// Live input (frames timed on arrival) or a replay (on the capture's clock).
+  bool replaying() const { return pcap_.has_value() || (file_.is_open() && !follow_); }
 
  private:
+  // The next whole record of a file: replayed on its recorded clock, or followed as it grows
+  // (timed when read: the tool appends each frame as it arrives).
+  std::optional<frame> next_record(double timeout_s) {
+    if (!pending_) {
+      const double give_up = steady_s() + timeout_s;
+      for (;;) {
+        const auto take = capture::record_length(*record_format_, std::span(buffer_).subspan(start_, end_ - start_));
+        if (take > 0) {
+          const auto record = std::span<const std::uint8_t>(buffer_).subspan(start_, take);
+          start_ += take;
+          double t = epoch_s();
+          if (!follow_) {
+            const auto clock = clock_->next(record);
+            if (!clock) continue;  // unreadable: the decoder would only count it
+            t = *clock;
+          }
+          pending_ = frame{record, t};
+          break;
+        }
+        // More bytes: compact what is left, then read what the file has.
+        if (start_ > 0) {
+          std::copy(buffer_.begin() + static_cast<std::ptrdiff_t>(start_), buffer_.begin() + static_cast<std::ptrdiff_t>(end_), buffer_.begin());
+          end_ -= start_;
+          start_ = 0;
+        }
+        if (buffer_.size() - end_ < 65536) buffer_.resize(end_ + (1 << 20));
+        file_.clear();
+        file_.read(reinterpret_cast<char*>(buffer_.data() + end_), static_cast<std::streamsize>(buffer_.size() - end_));
+        const auto got = static_cast<std::size_t>(file_.gcount());
+        end_ += got;
+        if (got > 0) continue;
+        if (!follow_) {
+          if (end_ > 0) fmt::print(stderr, "agent: '{}' ends in an incomplete record ({} bytes); ignored\n", file_path_, end_);
+          ended_ = true;
+          return std::nullopt;
+        }
+        if (steady_s() >= give_up) return std::nullopt;
+        std::this_thread::sleep_for(std::chrono::duration<double>(std::min(0.01, timeout_s)));
+      }
+    }
+    if (!follow_ && config_.rate > 0) {
+      if (!first_) first_ = std::pair{pending_->time_s, steady_s()};
+      const double wait = first_->second + (pending_->time_s - first_->first) / config_.rate - steady_s();
+      if (wait > timeout_s) {
+        std::this_thread::sleep_for(std::chrono::duration<double>(timeout_s));
+        return std::nullopt;
+      }
+      if (wait > 0) std::this_thread::sleep_for(std::chrono::duration<double>(wait));
+    }
+    return std::exchange(pending_, std::nullopt);
+  }
+
   // The next frame once it is due on the recorded clock (scaled), waiting at most timeout_s.
   std::optional<frame> next_replayed(double timeout_s) {
     while (!pending_) {
@@ -163,6 +268,13 @@ class frame_source {
 
   const agent_input& config_;
   std::optional<capture::pcap_reader> pcap_;
+  std::optional<capture::record_format> record_format_;
+  std::ifstream file_;  // --replay / --follow of FeitCSI or PicoScenes records
+  std::string file_path_;
+  bool follow_ = false;
+  std::optional<capture::record_clock> clock_;
+  std::size_t start_ = 0, end_ = 0;  // buffer_[start_, end_): bytes read, not yet cut into records
+  sockaddr_in server_{};             // --feitcsi-server
   std::optional<std::pair<double, double>> first_;  // (capture time, steady time) of the first frame
   std::optional<frame> pending_;                     // read from the capture, not yet due
   int fd_ = -1, receive_buffer_ = 0;
@@ -197,15 +309,17 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   mqtt_reports reports(client);
   const auto model_id = live::models_id(models);
   live::agent agent(c, std::move(models), model_files, model_id, reports);
-  frame_source source(in);
+  frame_source source(in, c.format);
   client.connect();
   install_stop_request_handlers();
   const auto& h = agent.header();
   fmt::print(stderr, "agent {}: site '{}', AP '{}' of the models ({} network{}, {} x {} antennas, W = {}), {}, broker {}:{}\n", c.ap,
              c.site, agent.model_ap(), agent.tx().size(), agent.tx().size() == 1 ? "" : "s", h.aps[0].num_rx, h.aps[0].num_tx,
              h.numerology.num_subcarriers,
-             in.replay.empty() ? fmt::format("listening on UDP {} ({} KiB receive buffer)", in.listen, source.receive_buffer() / 1024)
-                               : fmt::format("replaying '{}' at {}x", in.replay, in.rate),
+             !in.replay.empty()           ? fmt::format("replaying '{}' at {}x", in.replay, in.rate)
+             : !in.follow.empty()         ? fmt::format("following '{}'", in.follow)
+             : !in.feitcsi_server.empty() ? fmt::format("receiving from FeitCSI's server {}", in.feitcsi_server)
+                                          : fmt::format("listening on UDP {} ({} KiB receive buffer)", in.listen, source.receive_buffer() / 1024),
              mqtt.host, mqtt.port);
   if (c.ap != agent.model_ap()) {
     fmt::print(stderr, "agent {}: note: the models call this AP '{}'; an NN fusion layer names its maps so, and must be fitted on "
@@ -235,7 +349,7 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
     // packets on its own clock.
     const double now = steady_s();
     if (now - last_expiry >= 0.01) {
-      agent.expire(in.replay.empty() ? epoch_s() : frames_clock_s);
+      agent.expire(source.replaying() ? frames_clock_s : epoch_s());
       last_expiry = now;
     }
     if (in.idle_exit_s > 0 && frames_seen && now - last_frame >= in.idle_exit_s) break;

@@ -18,6 +18,8 @@ void scenario_options::add_to(CLI::App& command) {
   command.add_option("--config", config_path,
                      "scenario JSON file (see docs/simulator.md); may start from a preset "
                      "with \"preset\": NAME");
+  command.add_option("--bandwidth-mhz", bandwidth_mhz, "override the scenario's bandwidth: 20, 40, 80 or 160");
+  command.add_option("--format", format, "override the scenario's OFDM format: vht (802.11ac) or he (802.11ax, 4x the tones)");
 }
 
 sim::scenario scenario_options::load() const {
@@ -35,6 +37,14 @@ sim::scenario scenario_options::load() const {
     }
   } else {
     s = sim::preset(name);
+  }
+  if (bandwidth_mhz != 0.0) s.bandwidth_hz = bandwidth_mhz * 1e6;
+  if (!format.empty()) {
+    try {
+      s.format = sim::ofdm_format_from_string(format);
+    } catch (const error& e) {
+      usage("--format: {}", e.what());
+    }
   }
   try {
     sim::validate(s);

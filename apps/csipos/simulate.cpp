@@ -38,9 +38,9 @@ void run_simulate(const simulate_options& o) {
   request.out_dir = o.out_dir;
   request.num_threads = thread_count(o.threads);
   request.created_by = "csipos 0.1.0 simulate";
-  fmt::print(stderr, "simulating '{}' ({} AP{}, {}x{} antennas, {:.0f} MHz): {} train + {} test rows, seed {}, {} threads\n",
+  fmt::print(stderr, "simulating '{}' ({} AP{}, {}x{} antennas, {} {:.0f} MHz, W = {}): {} train + {} test rows, seed {}, {} threads\n",
              s.name, s.aps.size(), s.aps.size() == 1 ? "" : "s", s.aps[0].num_rx, s.ue.num_tx,
-             s.bandwidth_hz / 1e6, request.num_train, request.num_test, request.seed,
+             s.format == sim::ofdm_format::he ? "HE" : "VHT", s.bandwidth_hz / 1e6, sim::numerology_of(s).num_subcarriers, request.num_train, request.num_test, request.seed,
              request.num_threads);
   progress_bar bar("simulate", "rows");
   request.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total); };

@@ -8,14 +8,30 @@
 
 namespace csipos::capture {
 
-namespace {
-
 capture_shape shape_of(const frame_grid& g) {
   return {.num_subcarriers = g.numerology.num_subcarriers, .used_subcarriers = g.numerology.used_subcarriers,
           .num_rx = g.num_rx, .num_tx = g.num_tx, .subcarrier_spacing_hz = g.numerology.subcarrier_spacing_hz};
 }
 
-}  // namespace
+void place_on_grid(const frame_grid& g, std::span<const cf32> reported, cf32* row) {
+  const std::size_t pairs = static_cast<std::size_t>(g.num_rx * g.num_tx), entries = g.destination.size();
+  const cf32* from = reported.data();
+  const int* to = g.destination.data();
+  if (pairs == 2) {  // the AX200/AX210's 2 x 1: both pairs of a tone written together
+    for (std::size_t t = 0; t < entries; ++t) {
+      if (const int i = to[t]; i >= 0) {
+        row[2 * static_cast<std::size_t>(i)] = from[t];
+        row[2 * static_cast<std::size_t>(i) + 1] = from[entries + t];
+      }
+    }
+    return;
+  }
+  for (std::size_t p = 0; p < pairs; ++p) {  // pair p = rx * MT + tx, as stored and as the row lays out [W, MR, MT]
+    for (std::size_t t = 0; t < entries; ++t) {
+      if (const int i = to[t]; i >= 0) row[static_cast<std::size_t>(i) * pairs + p] = from[p * entries + t];
+    }
+  }
+}
 
 csi_capture assemble_capture(const std::vector<frame_grid>& grids, std::span<const decoded_frame> frames,
                              const shape_selection& selection, import_report report) {
@@ -74,27 +90,9 @@ csi_capture assemble_capture(const std::vector<frame_grid>& grids, std::span<con
       c.report.drop(reason[gi]);
       continue;
     }
-    const auto& g = grids[gi];
-    const std::size_t pairs = static_cast<std::size_t>(g.num_rx * g.num_tx), entries = g.destination.size();
     const std::size_t row0 = c.csi.size();
     c.csi.resize(row0 + c.row_size());
-    cf32* row = c.csi.data() + row0;
-    const cf32* from = f.csi.data();
-    const int* to = g.destination.data();
-    if (pairs == 2) {  // the AX200/AX210's 2 x 1: both pairs of a tone written together
-      for (std::size_t t = 0; t < entries; ++t) {
-        if (const int i = to[t]; i >= 0) {
-          row[2 * static_cast<std::size_t>(i)] = from[t];
-          row[2 * static_cast<std::size_t>(i) + 1] = from[entries + t];
-        }
-      }
-    } else {
-      for (std::size_t p = 0; p < pairs; ++p) {  // pair p = rx * MT + tx, as stored and as the row lays out [W, MR, MT]
-        for (std::size_t t = 0; t < entries; ++t) {
-          if (const int i = to[t]; i >= 0) row[static_cast<std::size_t>(i) * pairs + p] = from[p * entries + t];
-        }
-      }
-    }
+    place_on_grid(grids[gi], f.csi, c.csi.data() + row0);
     c.time_s.push_back(f.time_s);
     ++c.report.rows_kept;
   }

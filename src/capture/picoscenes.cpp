@@ -129,6 +129,14 @@ std::optional<std::array<std::uint8_t, 6>> transmitter_of(std::span<const std::u
   return mac;
 }
 
+// The sequence number of a data or management frame: bits 4-15 of its sequence control field.
+std::optional<std::uint16_t> sequence_of(std::span<const std::uint8_t> mpdu) {
+  if (mpdu.size() < 24) return std::nullopt;
+  const unsigned type = (mpdu[0] >> 2) & 3u;
+  if (type != 0 && type != 2) return std::nullopt;
+  return static_cast<std::uint16_t>(read_le<std::uint16_t>(mpdu, 22) >> 4);
+}
+
 }  // namespace
 
 picoscenes_parse parse_picoscenes(std::span<const std::uint8_t> b) {
@@ -197,9 +205,29 @@ picoscenes_parse parse_picoscenes(std::span<const std::uint8_t> b) {
       continue;
     }
     f.transmitter = transmitter_of(frame.subspan(pos));
+    f.sequence = sequence_of(frame.subspan(pos));
     out.frames.push_back(std::move(f));
   }
   return out;
+}
+
+picoscenes_frame_grid picoscenes_grid(const picoscenes_frame& r) {
+  const double carrier = static_cast<double>(r.carrier_hz);
+  if (is_mvm(r.device)) {
+    const auto format = picoscenes_format(r.packet_format);
+    if (const auto plan = format ? mvm_tones(*format, r.bandwidth_mhz, r.num_tones, carrier) : std::nullopt) {
+      return {.grid = mvm_frame_grid(*plan, r.num_rx, r.num_tx), .reason = {}};
+    }
+    return {.grid = std::nullopt,
+            .reason = fmt::format("{} {} MHz with {} tones (not a tone plan csipos knows)",
+                                  format ? to_string(*format) : fmt::format("packet format {}", r.packet_format), r.bandwidth_mhz, r.num_tones)};
+  }
+  if (r.bandwidth_mhz != 20 && r.bandwidth_mhz != 40) {
+    return {.grid = std::nullopt, .reason = fmt::format("Intel 5300 at {} MHz (not a tone plan csipos knows)", r.bandwidth_mhz)};
+  }
+  frame_grid g{.numerology = intel5300_numerology(r.bandwidth_mhz == 40, carrier), .destination = {}, .num_rx = r.num_rx, .num_tx = r.num_tx};
+  for (const int s : intel5300_subcarriers(r.bandwidth_mhz == 40)) g.destination.push_back(subcarrier_index(s, g.numerology.num_subcarriers));
+  return {.grid = std::move(g), .reason = {}};
 }
 
 csi_capture import_picoscenes_bytes(std::span<const std::uint8_t> bytes, const picoscenes_import_options& o) {
@@ -229,26 +257,12 @@ csi_capture import_picoscenes_bytes(std::span<const std::uint8_t> bytes, const p
     const grid_key key{is_mvm(r.device), r.packet_format, r.bandwidth_mhz, r.num_tones, r.num_rx, r.num_tx, r.carrier_hz};
     auto [it, fresh] = grid_of.try_emplace(key, -1);
     if (fresh) {
-      const double carrier = static_cast<double>(r.carrier_hz);
-      if (is_mvm(r.device)) {
-        const auto format = picoscenes_format(r.packet_format);
-        const auto plan = format ? mvm_tones(*format, r.bandwidth_mhz, r.num_tones, carrier) : std::nullopt;
-        if (plan) {
-          it->second = static_cast<int>(grids.size());
-          grids.push_back(mvm_frame_grid(*plan, r.num_rx, r.num_tx));
-        } else {
-          no_plan[key] = fmt::format("{} {} MHz with {} tones (not a tone plan csipos knows)",
-                                     format ? to_string(*format) : fmt::format("packet format {}", r.packet_format),
-                                     r.bandwidth_mhz, r.num_tones);
-        }
-      } else if (r.bandwidth_mhz == 20 || r.bandwidth_mhz == 40) {
-        frame_grid g{.numerology = intel5300_numerology(r.bandwidth_mhz == 40, carrier), .destination = {},
-                     .num_rx = r.num_rx, .num_tx = r.num_tx};
-        for (const int s : intel5300_subcarriers(r.bandwidth_mhz == 40)) g.destination.push_back(subcarrier_index(s, g.numerology.num_subcarriers));
+      auto g = picoscenes_grid(r);
+      if (g.grid) {
         it->second = static_cast<int>(grids.size());
-        grids.push_back(std::move(g));
+        grids.push_back(std::move(*g.grid));
       } else {
-        no_plan[key] = fmt::format("Intel 5300 at {} MHz (not a tone plan csipos knows)", r.bandwidth_mhz);
+        no_plan[key] = std::move(g.reason);
       }
     }
     if (it->second < 0) {

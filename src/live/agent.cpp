@@ -21,7 +21,7 @@ io::dataset_header one_ap_header(const std::vector<model::inference_model>& mode
     const auto& m = models[k];
     if (!m.spec.input.ap) raise("agent: '{}' stacks every AP's features; an agent runs one AP's networks", files[k]);
     if (*m.spec.input.ap != *m0.spec.input.ap || m.num_subcarriers != m0.num_subcarriers ||
-        m.used_subcarriers != m0.used_subcarriers || m.num_rx != m0.num_rx || m.num_tx != m0.num_tx ||
+        m.used_subcarriers != m0.used_subcarriers || m.subcarrier_spacing_hz != m0.subcarrier_spacing_hz || m.num_rx != m0.num_rx || m.num_tx != m0.num_tx ||
         m.grid.num_dims != m0.grid.num_dims) {
       raise("agent: '{}' (AP '{}', W = {}, {} x {} antennas) and '{}' (AP '{}', W = {}, {} x {}) are not networks of one AP",
             files[0], *m0.spec.input.ap, m0.num_subcarriers, m0.num_rx, m0.num_tx, files[k], *m.spec.input.ap,
@@ -29,7 +29,10 @@ io::dataset_header one_ap_header(const std::vector<model::inference_model>& mode
     }
   }
   io::dataset_header h;
-  h.numerology = vht_numerology(m0.num_subcarriers * 312.5e3);
+  // The grid the networks were trained on: its W and spacing give the bandwidth (VHT or HE).
+  const double bandwidth = m0.num_subcarriers * m0.subcarrier_spacing_hz;
+  const double carrier = m0.carrier_hz > 0 ? m0.carrier_hz : 5.21e9;
+  h.numerology = m0.subcarrier_spacing_hz < 312.5e3 ? he_numerology(bandwidth, carrier) : vht_numerology(bandwidth, carrier);
   h.numerology.used_subcarriers = m0.used_subcarriers;
   h.num_dims = m0.grid.num_dims;
   h.aps = {io::ap_info{.name = *m0.spec.input.ap, .num_rx = m0.num_rx, .num_tx = m0.num_tx, .position_m = {}}};
@@ -83,6 +86,22 @@ std::set<std::array<std::uint8_t, 6>> macs_of(const std::vector<std::string>& de
 
 }  // namespace
 
+std::string to_string(frame_format f) {
+  switch (f) {
+    case frame_format::nexmon: return "nexmon";
+    case frame_format::feitcsi: return "feitcsi";
+    case frame_format::picoscenes: return "picoscenes";
+  }
+  return "unknown";
+}
+
+frame_format frame_format_from_string(const std::string& name) {
+  if (name == "nexmon") return frame_format::nexmon;
+  if (name == "feitcsi") return frame_format::feitcsi;
+  if (name == "picoscenes") return frame_format::picoscenes;
+  raise("unknown frame format '{}'; must be nexmon, feitcsi or picoscenes", name);
+}
+
 void validate(const agent_config& c) {
   if (!valid_name(c.site)) raise("agent_config::site = '{}'; must be 1..64 printable characters without '/', '+', '#' or spaces", c.site);
   if (!valid_name(c.ap)) raise("agent_config::ap = '{}'; must be 1..64 printable characters without '/', '+', '#' or spaces", c.ap);
@@ -101,16 +120,23 @@ agent::agent(agent_config config, std::vector<model::inference_model> models, co
              std::uint64_t model_id, report_publisher& out)
     : config_((validate(config), std::move(config))),
       header_(one_ap_header(models, files)),
+      carrier_recorded_(models.front().carrier_hz > 0),
       tx_(tx_of(models)),
       devices_(macs_of(config_.devices)),
       model_id_(model_id),
       out_(out),
-      locator_(checked_for_maps(std::move(models), config_.maps, files), header_, locator_config_of(config_)),
-      grouper_(header_.numerology, header_.aps[0].num_rx, header_.aps[0].num_tx,
-               capture::nexmon_options{.chip = config_.chip, .q_before_i = config_.q_before_i}) {}
+      locator_(checked_for_maps(std::move(models), config_.maps, files), header_, locator_config_of(config_)) {
+  if (config_.format == frame_format::nexmon) {
+    grouper_.emplace(header_.numerology, header_.aps[0].num_rx, header_.aps[0].num_tx,
+                     capture::nexmon_options{.chip = config_.chip, .q_before_i = config_.q_before_i});
+  } else {
+    records_.emplace(config_.format == frame_format::feitcsi ? capture::record_format::feitcsi : capture::record_format::picoscenes,
+                     header_.numerology, header_.aps[0].num_rx, header_.aps[0].num_tx, carrier_recorded_);
+  }
+}
 
 void agent::take(std::span<const std::uint8_t> payload, double capture_time_s, double now_s) {
-  auto row = grouper_.add(payload, capture_time_s);
+  auto row = records_ ? records_->decode(payload, capture_time_s) : grouper_->add(payload, capture_time_s);
   if (!row) return;
   if (!devices_.empty() && !devices_.contains(row->source_mac)) {
     ++counters_.other_devices;
@@ -120,7 +146,9 @@ void agent::take(std::span<const std::uint8_t> payload, double capture_time_s, d
   completed_at_.push_back(now_s);
 }
 
-void agent::expire(double capture_time_s) { grouper_.expire(capture_time_s, config_.max_frame_age_s); }
+void agent::expire(double capture_time_s) {
+  if (grouper_) grouper_->expire(capture_time_s, config_.max_frame_age_s);
+}
 
 // The packets in ready_ as one batch through the networks: when packets come faster than one at
 // a time can be computed, the ones waiting share a pass (the weights are read once per batch, the

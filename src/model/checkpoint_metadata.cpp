@@ -23,7 +23,7 @@ namespace {
 // (io::dataset_fingerprint); older files have version 1 fingerprints. Version 4: "ap" is the
 // AP's name (core/receiver_id.h); older files hold its index, read as that index's text, which
 // io::ap_index resolves against the dataset the model is used on.
-constexpr int metadata_version = 4;
+constexpr int metadata_version = 5;
 
 // The grid itself, saved beside its spec in the "grid" section: an irregular grid's points
 // cannot be rebuilt from the spec once the grid file is gone.
@@ -49,6 +49,8 @@ template <typename Visitor, typename Model>
 void visit_data_fields(Visitor& v, Model& m) {
   v.field("num_subcarriers", m.num_subcarriers, {});
   v.field("used_subcarriers", m.used_subcarriers, {});
+  v.field("subcarrier_spacing_hz", m.subcarrier_spacing_hz, {});
+  v.field("carrier_hz", m.carrier_hz, {});
   v.field("num_rx", m.num_rx, {});
   v.field("num_tx", m.num_tx, {});
   v.field("num_aps", m.num_aps, {});
@@ -211,6 +213,10 @@ model_card card_from_metadata(const std::string& text, const std::filesystem::pa
   if (version == 1) upgrade_version_1(j);
   if (version < 3) j["data"]["fingerprint_version"] = 1;
   if (version < 4 && j.contains("ap") && j["ap"].is_number_integer()) j["ap"] = std::to_string(j["ap"].get<std::int64_t>());
+  if (version < 5) {  // VHT only before HE came: its spacing; the carrier was not recorded
+    j["data"]["subcarrier_spacing_hz"] = 312.5e3;
+    j["data"]["carrier_hz"] = 0.0;
+  }
   model_card m;
   json_field_reader reader(j, where);
   visit_fields(reader, m.spec);

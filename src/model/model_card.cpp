@@ -8,6 +8,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <cmath>
+
 namespace csipos::model {
 
 void validate(const model_spec& spec) {
@@ -21,6 +23,10 @@ void check_compatible(const model_card& m, const io::dataset_reader& reader) {
   if (h.numerology.num_subcarriers != m.num_subcarriers || h.numerology.used_subcarriers != m.used_subcarriers) {
     raise("model was trained on W = {} with {} trained tones; '{}' has W = {} with {}", m.num_subcarriers,
           m.used_subcarriers.size(), file, h.numerology.num_subcarriers, h.numerology.used_subcarriers.size());
+  }
+  if (std::abs(h.numerology.subcarrier_spacing_hz - m.subcarrier_spacing_hz) > 1.0) {
+    raise("model was trained on tones {:g} kHz apart; '{}' has them {:g} kHz apart (VHT 312.5, HE 78.125: another bandwidth)",
+          m.subcarrier_spacing_hz / 1e3, file, h.numerology.subcarrier_spacing_hz / 1e3);
   }
   if (m.spec.input.stacked() && static_cast<int>(h.aps.size()) != m.num_aps) {
     raise("model stacks {} APs; '{}' has {}", m.num_aps, file, h.aps.size());

@@ -69,6 +69,8 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
                   .num_tx = ap.num_tx,
                   .num_aps = static_cast<int>(h.aps.size()),
                   .used_subcarriers = h.numerology.used_subcarriers,
+                  .subcarrier_spacing_hz = h.numerology.subcarrier_spacing_hz,
+                  .carrier_hz = h.numerology.carrier_hz,
                   .dataset_fingerprint = fingerprint(reader),
                   .fingerprint_version = io::fingerprint_version,
                   .scenario = h.scenario,

@@ -118,7 +118,17 @@ void validate(const scenario& s) {
   }
 }
 
-ofdm_numerology numerology_of(const scenario& s) { return vht_numerology(s.bandwidth_hz, s.carrier_hz); }
+const char* to_string(ofdm_format f) { return f == ofdm_format::he ? "he" : "vht"; }
+
+ofdm_format ofdm_format_from_string(const std::string& name) {
+  if (name == "vht") return ofdm_format::vht;
+  if (name == "he") return ofdm_format::he;
+  raise("unknown OFDM format '{}'; must be vht or he", name);
+}
+
+ofdm_numerology numerology_of(const scenario& s) {
+  return s.format == ofdm_format::he ? he_numerology(s.bandwidth_hz, s.carrier_hz) : vht_numerology(s.bandwidth_hz, s.carrier_hz);
+}
 
 // ---------------------------------------------------------------------------------------------
 // Presets. Furniture is drawn once from a fixed layout seed and then belongs to the preset, so

@@ -45,6 +45,7 @@ class json_writer {
   static json to_value(const vec3& v) { return json::array({v.x, v.y, v.z}); }
   static json to_value(const trajectory_kind& k) { return to_string(k); }
   static json to_value(const reflection_model& m) { return to_string(m); }
+  static json to_value(const ofdm_format& f) { return to_string(f); }
   template <typename T>
   static json to_value(const T& v) { return v; }
   json& node_;
@@ -120,6 +121,13 @@ class json_reader {
       raise("cannot read scenario '{}': {}: {}", origin_, where, e.what());
     }
   }
+  void from_value(const json& j, ofdm_format& f, const std::string& where) const {
+    try {
+      f = ofdm_format_from_string(j.is_string() ? j.get<std::string>() : std::string(j.dump()));
+    } catch (const error& e) {
+      raise("cannot read scenario '{}': {}: {}", origin_, where, e.what());
+    }
+  }
   void from_value(const json& j, double& v, const std::string& where) const {
     if (!j.is_number()) fail(where, "must be a number");
     v = j.get<double>();
@@ -165,6 +173,7 @@ void describe_fields(V& v, scenario& s) {
   });
   v.field("carrier_hz", s.carrier_hz);
   v.field("bandwidth_hz", s.bandwidth_hz);
+  v.field("format", s.format);
   v.object("area", [&](V& a) {
     a.field("x_min", s.area.x_min);
     a.field("y_min", s.area.y_min);

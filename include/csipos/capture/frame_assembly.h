@@ -23,6 +23,12 @@ struct frame_grid {
   int num_rx = 1, num_tx = 1;
 };
 
+/// The shape (csi_capture.h) of a grid's frames.
+capture_shape shape_of(const frame_grid& grid);
+/// Writes a frame's reported entries ([RX, TX, entry]) onto `row` ([W, MR, MT], zeroed by the
+/// caller: untrained tones stay 0).
+void place_on_grid(const frame_grid& grid, std::span<const cf32> reported, cf32* row);
+
 struct decoded_frame {
   /// Index into the grids; -1: not kept, for `drop_reason`.
   int grid = -1;

@@ -18,6 +18,7 @@
 
 #include "csipos/core/complex.h"
 #include "csipos/capture/csi_capture.h"
+#include "csipos/capture/frame_assembly.h"
 #include "csipos/capture/intel_mvm.h"
 
 #include <array>
@@ -41,6 +42,9 @@ struct picoscenes_frame {
   std::optional<std::uint32_t> mvm_clock_us;
   /// The MPDU's transmitter address (absent for frames without one: ACK, CTS).
   std::optional<std::array<std::uint8_t, 6>> transmitter;
+  /// The MPDU's 802.11 sequence number (data and management frames; every AP hearing the frame
+  /// sees the same one).
+  std::optional<std::uint16_t> sequence;
   /// The CSI segment's description.
   int csi_version = 0;
   int packet_format = 0;  // 0 non-HT, 1 HT, 2 VHT, 3 HE-SU, 4 HE-MU, ...
@@ -68,6 +72,14 @@ picoscenes_parse parse_picoscenes(std::span<const std::uint8_t> bytes);
 
 /// The format of a CSI segment's packet_format, for the tone plan; nullopt for HE-MU and later.
 std::optional<mvm_format> picoscenes_format(int packet_format);
+
+/// The grid a frame's CSI is reported on (MVM: its format's tone plan; 5300: the 30 groups), or
+/// why there is none ("HE-MU ...", "Intel 5300 at 80 MHz ...").
+struct picoscenes_frame_grid {
+  std::optional<frame_grid> grid;
+  std::string reason;
+};
+picoscenes_frame_grid picoscenes_grid(const picoscenes_frame& frame);
 
 struct picoscenes_import_options {
   /// Keep only this transmitter (the MPDU's second address).

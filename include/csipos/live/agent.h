@@ -9,6 +9,7 @@
 
 #include "csipos/capture/nexmon.h"
 #include "csipos/capture/nexmon_grouper.h"
+#include "csipos/capture/record_stream.h"
 #include "csipos/core/fields.h"
 #include "csipos/io/dataset.h"
 #include "csipos/live/report_message.h"
@@ -18,6 +19,7 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <set>
 #include <span>
 #include <string>
@@ -26,10 +28,19 @@
 
 namespace csipos::live {
 
+/// What the agent's input carries: Nexmon CSI frames (UDP payloads, several per packet), or
+/// the AX200/AX210 tools' records, one per packet (capture/record_stream.h).
+enum class frame_format { nexmon, feitcsi, picoscenes };
+std::string to_string(frame_format format);
+frame_format frame_format_from_string(const std::string& name);
+inline void parse(const std::string& name, frame_format& out) { out = frame_format_from_string(name); }
+
 /// What an agent does with its frames (the command adds where they come from and MQTT).
 struct agent_config {
   /// The site and this AP's name in the topics (live::valid_name).
   std::string site, ap;
+  /// What the frames are.
+  frame_format format = frame_format::nexmon;
   /// The chip's number format (capture/nexmon.h).
   capture::nexmon_chip chip = capture::nexmon_chip::bcm4366c0;
   bool q_before_i = false;
@@ -56,6 +67,7 @@ template <typename Visitor, typename Config>
 void visit_fields(Visitor& v, Config& c) {
   v.field("site", c.site, {.flag = "--site", .help = "the site (the topics' <site>)"});
   v.field("ap", c.ap, {.flag = "--ap", .help = "this AP's name in the topics (the broker's ACL names it)"});
+  v.field("format", c.format, {.flag = "--format", .help = "the frames: nexmon (UDP frames), feitcsi or picoscenes (records)"});
   v.field("chip", c.chip, {.flag = "--chip", .help = "Nexmon chip: 4339, 43455c0, 4358 or 4366c0"});
   v.field("q_before_i", c.q_before_i, {.flag = "--q-before-i", .help = "int16 Q before I (43455c0 firmware before mid-2020)"});
   v.field("devices", c.devices, {.flag = "--device", .help = "report only this transmitter (MAC; repeat)"});
@@ -97,9 +109,10 @@ class agent {
   agent(agent_config config, std::vector<model::inference_model> models, const std::vector<std::string>& files,
         std::uint64_t model_id, report_publisher& out);
 
-  /// One frame as it arrived: capture_time_s is its time (the kernel's receive time, or the
-  /// capture's), now_s the caller's monotonic clock (for the latency). A frame that completes a
-  /// packet of a reported device queues the packet.
+  /// One frame as it arrived (Nexmon: a UDP payload; FeitCSI, PicoScenes: one whole record):
+  /// capture_time_s is its time (the kernel's receive time, or the capture's), now_s the caller's
+  /// monotonic clock (for the latency). A frame that completes a packet of a reported device
+  /// queues the packet.
   void take(std::span<const std::uint8_t> payload, double capture_time_s, double now_s);
   /// Packets queued, at most max_batch of them wait for report_ready.
   std::size_t num_ready() const { return ready_.size(); }
@@ -111,7 +124,7 @@ class agent {
   void expire(double capture_time_s);
 
   const agent_counters& counters() const { return counters_; }
-  const capture::import_report& frames() const { return grouper_.report(); }
+  const capture::import_report& frames() const { return records_ ? records_->report() : grouper_->report(); }
   /// The header of the rows the networks read: one AP, named as in the networks' training data.
   const io::dataset_header& header() const { return header_; }
   /// The networks' AP as their training data names it (NN fusion's weights name it so too).
@@ -122,12 +135,14 @@ class agent {
  private:
   agent_config config_;
   io::dataset_header header_;
+  bool carrier_recorded_;  // the networks' checkpoints name their carrier
   std::vector<std::optional<int>> tx_;
   std::set<std::array<std::uint8_t, 6>> devices_;
   std::uint64_t model_id_;
   report_publisher& out_;
   model::locator locator_;
-  capture::nexmon_grouper grouper_;
+  std::optional<capture::nexmon_grouper> grouper_;  // Nexmon input
+  std::optional<capture::record_decoder> records_;  // FeitCSI or PicoScenes input
   io::dataset_chunk chunk_;
   model::locator::estimates estimates_;
   std::vector<capture::nexmon_row> ready_;

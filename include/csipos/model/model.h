@@ -67,6 +67,11 @@ struct model_card {
   /// Structural signature of the training data: predicting on data that differs is an error.
   int num_subcarriers = 0, num_rx = 0, num_tx = 0, num_aps = 0;
   std::vector<int> used_subcarriers;
+  /// The tones' spacing [Hz]: VHT's 312.5 kHz or HE's 78.125 kHz (HE20 and VHT80 both have
+  /// W = 256 and the same tone indices, 4x apart in frequency). And the carrier [Hz] (0: not
+  /// recorded, checkpoints before metadata version 5).
+  double subcarrier_spacing_hz = 312.5e3;
+  double carrier_hz = 0.0;
   /// Identity of the training dataset (file name, rows, hash of its positions), and the version
   /// of that hash (io::dataset_fingerprint).
   std::string dataset_fingerprint;

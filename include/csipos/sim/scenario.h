@@ -73,14 +73,22 @@ struct people_config {
   double rcs_m2 = 1.0;
 };
 
+/// The OFDM numerology the APs measure: VHT (802.11ac, 312.5 kHz, W = 64 ... 512) or HE-SU
+/// (802.11ax, 78.125 kHz, W = 256 ... 2048: core/ofdm_numerology.h).
+enum class ofdm_format { vht, he };
+const char* to_string(ofdm_format f);
+/// "vht" or "he"; throws csipos::error naming the valid ones.
+ofdm_format ofdm_format_from_string(const std::string& name);
+
 /// Everything the simulator needs.
 struct scenario {
   std::string name = "custom";
   std::string description;
   sim::room room;
-  /// Carrier [Hz] and bandwidth [Hz] (20, 40, 80 or 160 MHz, VHT numerology).
+  /// Carrier [Hz], bandwidth [Hz] (20, 40, 80 or 160 MHz) and the numerology at it.
   double carrier_hz = 5.21e9;
   double bandwidth_hz = 80e6;
+  ofdm_format format = ofdm_format::vht;
   /// Where the robot drives; the positioning target area.
   area_rect area{1.0, 1.0, 3.0, 4.0};
   std::vector<ap_config> aps{ap_config{}};
@@ -104,7 +112,7 @@ struct scenario {
 /// "scenario.aps[1].position_m = (7, 1, 1) lies outside the 6 x 7 x 3 m room".
 void validate(const scenario& s);
 
-/// The scenario's OFDM numerology (VHT at its bandwidth and carrier).
+/// The scenario's OFDM numerology (its format at its bandwidth and carrier).
 ofdm_numerology numerology_of(const scenario& s);
 
 /// Names of the built-in presets: lab-los, livingroom-nlos, kitchen-nlos, livingroom-multipoint.

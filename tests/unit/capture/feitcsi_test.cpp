@@ -2,6 +2,7 @@
 // FeitCSI records: constructed files (the layout of feitcsi.kuskosoft.com/csi_format) and the
 // real AX210 captures of the fixtures against CSIKit's decoding.
 #include "csipos/capture/feitcsi.h"
+#include "csipos/capture/record_stream.h"
 #include "csipos/core/error.h"
 #include "csipos/io/text_file.h"
 #include "unit/io/golden_support.h"
@@ -217,6 +218,51 @@ TEST(feitcsi_fixture, every_frame_equals_the_reference_but_the_pilots) {
     EXPECT_EQ(c.numerology.used_subcarriers.size(), k_count - plan->pilots.size());
     EXPECT_GT(equal, 0u);
   }
+}
+
+
+// Live input: records cut from a stream as they arrive, timed on the unwrapped FTM clock, each
+// decoded onto the networks' grid as the importer decodes the file.
+TEST(feitcsi_records, a_stream_cuts_times_and_decodes_like_the_importer) {
+  std::vector<std::uint8_t> file;
+  constructed_record r;
+  for (std::uint32_t i = 0; i < 3; ++i) {
+    r.ftm_clock = 4294967000u + 3200 * i;  // wraps after the first
+    append(file, r);
+  }
+  constructed_record legacy = r;
+  legacy.tones = 52;
+  legacy.rate_flags = 1u << 8;
+  append(file, legacy);
+  const auto imported = import_feitcsi_bytes(file, {});
+  ASSERT_EQ(imported.num_rows(), 3u);
+  const std::size_t one = 272 + 4 * 56 * 2;
+  EXPECT_EQ(record_length(record_format::feitcsi, std::span(file).first(one - 1)), 0u);  // incomplete
+  EXPECT_EQ(record_length(record_format::feitcsi, file), one);
+  record_clock clock(record_format::feitcsi);
+  record_decoder decoder(record_format::feitcsi, imported.numerology, 2, 1);
+  std::size_t at = 0, rows = 0;
+  std::vector<double> times;
+  while (at < file.size()) {
+    const auto n = record_length(record_format::feitcsi, std::span(file).subspan(at));
+    ASSERT_GT(n, 0u);
+    const auto record = std::span(file).subspan(at, n);
+    times.push_back(*clock.next(record));
+    if (const auto row = decoder.decode(record, times.back())) {
+      EXPECT_EQ(row->source_mac, r.mac);
+      ASSERT_EQ(row->csi.size(), imported.row_size());
+      EXPECT_TRUE(std::equal(row->csi.begin(), row->csi.end(), imported.csi.begin() + static_cast<std::ptrdiff_t>(rows * imported.row_size())));
+      EXPECT_DOUBLE_EQ(times.back(), imported.time_s[rows]);
+      ++rows;
+    }
+    at += n;
+  }
+  EXPECT_EQ(rows, 3u);
+  EXPECT_NEAR(times[2] - times[0], 20e-6, 1e-12);
+  EXPECT_EQ(decoder.report().dropped.at("another shape: 2 x 1 antennas, W = 64 (48 trained tones) (the networks': 2 x 1 antennas, W = 64 (52 trained tones))"), 1u);
+  auto damaged = file;
+  damaged[0] ^= 4;  // the first record's size no longer matches its counts
+  EXPECT_THROW(record_length(record_format::feitcsi, damaged), error);
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 // against CSIKit's decoding.
 #include "csipos/capture/picoscenes.h"
 #include "csipos/capture/intel5300.h"
+#include "csipos/capture/record_stream.h"
+#include "csipos/core/error.h"
 #include "csipos/io/text_file.h"
 #include "unit/capture/intel5300_writer.h"
 #include "unit/io/golden_support.h"
@@ -99,6 +101,7 @@ void append(std::vector<std::uint8_t>& out, const constructed_frame& f) {
   for (const auto& s : segments) body.put(s);
   std::vector<std::uint8_t> mpdu(28, 0);  // frame control, duration, three addresses, sequence
   mpdu[0] = f.frame_control;
+  mpdu[22] = 0x30, mpdu[23] = 0x12;  // sequence control: fragment 0, sequence 0x123
   std::memcpy(mpdu.data() + 4, "\xff\xff\xff\xff\xff\xff", 6);
   std::memcpy(mpdu.data() + 10, f.transmitter.data(), 6);
   body.put(mpdu);
@@ -134,6 +137,7 @@ TEST(picoscenes_parse, constructed_frames_come_back_field_by_field) {
     EXPECT_EQ(r.num_tx, 1);
     EXPECT_EQ(r.mvm_clock_us, i == 0 ? 5000u : 6000u + i);
     EXPECT_EQ(r.transmitter, f.transmitter);
+    EXPECT_EQ(r.sequence, 0x0123);
     ASSERT_EQ(r.csi.size(), 112u);
     EXPECT_EQ(r.csi[56 + 3], cf32(1003, -3));  // rx 1, tone 3
   }
@@ -142,6 +146,7 @@ TEST(picoscenes_parse, constructed_frames_come_back_field_by_field) {
   ack.frame_control = 0xd4;
   append(file, ack);
   EXPECT_FALSE(parse_picoscenes(file).frames.back().transmitter);
+  EXPECT_FALSE(parse_picoscenes(file).frames.back().sequence);
   auto cut = file;
   cut.resize(cut.size() - 10);
   const auto q = parse_picoscenes(cut);
@@ -315,6 +320,43 @@ TEST(picoscenes_fixture, every_frame_equals_the_reference) {
   EXPECT_EQ(iwl.num_rows(), 99u);
   EXPECT_EQ(iwl.report.dropped.at("another shape: 2 x 2 antennas, W = 64 (30 trained tones)"), 12u);
   EXPECT_EQ(iwl.report.dropped.at("another shape: 1 x 1 antennas, W = 64 (30 trained tones)"), 1u);
+}
+
+
+// Live input: frames cut from a stream; the decoder keeps the networks' grid and carrier only,
+// and takes each frame's 802.11 sequence number.
+TEST(picoscenes_records, a_stream_decodes_onto_the_networks_grid_only) {
+  std::vector<std::uint8_t> file;
+  constructed_frame f;
+  append(file, f);
+  constructed_frame hop = f;
+  hop.carrier_hz = 5200000000;
+  append(file, hop);
+  constructed_frame legacy = f;
+  legacy.format = 0;
+  legacy.tones = 52;
+  append(file, legacy);
+  const auto imported = import_picoscenes_bytes(std::span(file).first(record_length(record_format::picoscenes, file)), {});
+  ASSERT_EQ(imported.num_rows(), 1u);
+  record_decoder decoder(record_format::picoscenes, imported.numerology, 2, 1);
+  std::size_t at = 0, rows = 0;
+  while (at < file.size()) {
+    const auto n = record_length(record_format::picoscenes, std::span(file).subspan(at));
+    ASSERT_GT(n, 0u);
+    if (const auto row = decoder.decode(std::span(file).subspan(at, n), 1.0)) {
+      EXPECT_EQ(row->sequence, 0x123);
+      EXPECT_TRUE(std::equal(row->csi.begin(), row->csi.end(), imported.csi.begin()));
+      ++rows;
+    }
+    at += n;
+  }
+  EXPECT_EQ(rows, 1u);
+  EXPECT_EQ(decoder.report().dropped.at("another carrier: 5200 MHz (the networks': 5180 MHz)"), 1u);
+  EXPECT_EQ(decoder.report().num_dropped(), 2u);
+  EXPECT_EQ(record_length(record_format::picoscenes, std::span(file).first(10)), 0u);
+  auto bad = file;
+  bad[5] ^= 1;
+  EXPECT_THROW(record_length(record_format::picoscenes, bad), error);
 }
 
 }  // namespace

@@ -83,8 +83,31 @@ TEST_F(checkpoint_test, every_spec_field_comes_back) {
   EXPECT_DOUBLE_EQ(m.report.best_validation_mean_m, model_->report.best_validation_mean_m);
   ASSERT_EQ(m.report.epochs.size(), 2u);  // the loss curve, epoch by epoch
   EXPECT_EQ(m.report.epochs[1].train_loss, model_->report.epochs[1].train_loss);
-  EXPECT_EQ(metadata()["version"], 4);
+  EXPECT_DOUBLE_EQ(m.subcarrier_spacing_hz, 312.5e3);
+  EXPECT_DOUBLE_EQ(m.carrier_hz, model_->carrier_hz);
+  EXPECT_GT(m.carrier_hz, 0.0);
+  EXPECT_EQ(metadata()["version"], 5);
   EXPECT_EQ(metadata()["features"]["delay"], "ifft");  // enumerations by name
+}
+
+// Before version 5 every model was VHT: the spacing is 312.5 kHz, the carrier unknown. A model
+// of another spacing refuses the data (HE20 and VHT80 have one W and tone indices).
+TEST_F(checkpoint_test, version_4_metadata_is_vht_and_the_spacing_is_checked) {
+  auto j = metadata();
+  j["version"] = 4;
+  j["data"].erase("subcarrier_spacing_hz");
+  j["data"].erase("carrier_hz");
+  auto m = load_model(resave(j, "v4.ckpt"));
+  EXPECT_DOUBLE_EQ(m.subcarrier_spacing_hz, 312.5e3);
+  EXPECT_EQ(m.carrier_hz, 0.0);
+  j["version"] = 5;
+  EXPECT_THAT([&] { load_model(resave(j, "v5-missing.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("field 'subcarrier_spacing_hz' is missing")));
+  const io::dataset_reader test(dir_ / "test.h5");
+  EXPECT_NO_THROW(check_compatible(m, test));
+  m.subcarrier_spacing_hz = 78.125e3;
+  EXPECT_THAT([&] { check_compatible(m, test); },
+              testing::ThrowsMessage<error>(HasSubstr("model was trained on tones 78.125 kHz apart; '")));
 }
 
 TEST_F(checkpoint_test, version_1_metadata_still_loads) {

@@ -1,0 +1,161 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/capture/record_stream.h"
+
+#include "csipos/core/error.h"
+#include "csipos/capture/feitcsi.h"
+#include "csipos/capture/picoscenes.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstring>
+
+namespace csipos::capture {
+
+const char* to_string(record_format f) { return f == record_format::feitcsi ? "feitcsi" : "picoscenes"; }
+
+record_format record_format_from_string(const std::string& name) {
+  if (name == "feitcsi") return record_format::feitcsi;
+  if (name == "picoscenes") return record_format::picoscenes;
+  raise("unknown record format '{}'; must be feitcsi or picoscenes", name);
+}
+
+namespace {
+
+std::uint32_t u32_at(std::span<const std::uint8_t> b, std::size_t at) {
+  std::uint32_t v;
+  std::memcpy(&v, b.data() + at, 4);
+  return v;
+}
+
+constexpr std::size_t feitcsi_header = 272;
+
+}  // namespace
+
+std::size_t record_length(record_format format, std::span<const std::uint8_t> b) {
+  if (format == record_format::feitcsi) {
+    if (b.size() < feitcsi_header) return 0;
+    const std::uint32_t size = u32_at(b, 0), tones = u32_at(b, 52);
+    const std::uint32_t pairs = static_cast<std::uint32_t>(b[46]) * b[47];
+    if (pairs < 1 || b[46] > 8 || b[47] > 8 || tones < 1 || tones > 4096 || size != 4u * tones * pairs) {
+      raise("damaged FeitCSI record header (sizes disagree); the rest of the stream is unreadable");
+    }
+    return b.size() - feitcsi_header < size ? 0 : feitcsi_header + size;
+  }
+  if (b.size() < 8) return 0;
+  const std::size_t length = u32_at(b, 0);
+  if (length < 7 || u32_at(b, 4) != 0x20150315) raise("not a PicoScenes frame (wrong magic); the rest of the stream is unreadable");
+  return b.size() - 4 < length ? 0 : 4 + length;
+}
+
+std::optional<double> record_clock::next(std::span<const std::uint8_t> record) {
+  std::optional<std::uint32_t> reading;
+  double scale = 1e-6;
+  if (format_ == record_format::feitcsi) {
+    if (record.size() < feitcsi_header) return std::nullopt;
+    reading = u32_at(record, 8);
+    scale = 1.0 / 320e6;
+  } else {
+    const auto p = parse_picoscenes(record);
+    if (p.frames.empty()) return std::nullopt;
+    const auto& f = p.frames[0];
+    if (!f.mvm_clock_us) return static_cast<double>(f.timestamp) * 1e-6;  // RxSBasic's 64-bit us: no wrap
+    reading = *f.mvm_clock_us;
+  }
+  unwrapped_ = last_ ? unwrapped_ + static_cast<double>(static_cast<std::uint32_t>(*reading - *last_)) : static_cast<double>(*reading);
+  last_ = reading;
+  return unwrapped_ * scale;
+}
+
+record_decoder::record_decoder(record_format format, const ofdm_numerology& grid, int num_rx, int num_tx, bool carrier_known)
+    : format_(format),
+      target_(grid),
+      carrier_known_(carrier_known),
+      target_shape_{.num_subcarriers = grid.num_subcarriers, .used_subcarriers = grid.used_subcarriers, .num_rx = num_rx,
+                    .num_tx = num_tx, .subcarrier_spacing_hz = grid.subcarrier_spacing_hz} {}
+
+const frame_grid* record_decoder::grid_of(int format_key, int width_mhz, int tones, int num_rx, int num_tx, double carrier_hz,
+                                          const std::function<std::optional<frame_grid>(std::string&)>& make, std::string& reason) {
+  auto [it, fresh] = grids_.try_emplace(std::tuple(format_key, width_mhz, tones, num_rx, num_tx, carrier_hz));
+  auto& [grid, why] = it->second;
+  if (fresh) {
+    grid = make(why);
+    if (grid && shape_of(*grid) != target_shape_) {
+      why = other_shape_reason(shape_of(*grid)) + " (the networks': " + label(target_shape_) + ")";
+      grid.reset();
+    } else if (grid && carrier_known_ && std::abs(carrier_hz - target_.carrier_hz) > 1e3) {
+      why = fmt::format("another carrier: {:g} MHz (the networks': {:g} MHz)", carrier_hz / 1e6, target_.carrier_hz / 1e6);
+      grid.reset();
+    }
+  }
+  reason = why;
+  return grid ? &*grid : nullptr;
+}
+
+std::optional<nexmon_row> record_decoder::decode(std::span<const std::uint8_t> record, double time_s) {
+  ++report_.packets_read;
+  ++sequence_;
+  nexmon_row row;
+  row.time_s = time_s;
+  row.sequence = sequence_;
+  std::string reason;
+  const frame_grid* grid = nullptr;
+  std::span<const cf32> reported;
+  // Each parse holds one record; its CSI stays alive to the end of the branch.
+  if (format_ == record_format::feitcsi) {
+    auto p = parse_feitcsi(record);
+    if (p.records.size() != 1) {
+      report_.drop(p.report.dropped.empty() ? std::string("damaged record") : p.report.dropped.begin()->first);
+      return std::nullopt;
+    }
+    const auto& r = p.records[0];
+    row.source_mac = r.source_mac;
+    grid = grid_of(static_cast<int>(r.rate_flags & 0x3f00u), r.width_mhz(), r.num_subcarriers, r.num_rx, r.num_tx, target_.carrier_hz,
+                   [&](std::string& why) -> std::optional<frame_grid> {
+                     if (const auto plan = mvm_tones(r.format(), r.width_mhz(), r.num_subcarriers, target_.carrier_hz)) {
+                       return mvm_frame_grid(*plan, r.num_rx, r.num_tx);
+                     }
+                     why = fmt::format("{} {} MHz with {} tones (not a tone plan csipos knows)", to_string(r.format()), r.width_mhz(),
+                                       r.num_subcarriers);
+                     return std::nullopt;
+                   },
+                   reason);
+    if (grid == nullptr) {
+      report_.drop(reason);
+      return std::nullopt;
+    }
+    row.csi.assign(static_cast<std::size_t>(target_.num_subcarriers * grid->num_rx * grid->num_tx), cf32{});
+    place_on_grid(*grid, r.csi, row.csi.data());
+  } else {
+    auto p = parse_picoscenes(record);
+    if (p.frames.size() != 1) {
+      report_.drop(p.report.dropped.empty() ? std::string("damaged frame") : p.report.dropped.begin()->first);
+      return std::nullopt;
+    }
+    const auto& f = p.frames[0];
+    if (f.subcarrier_offset != 0) {
+      report_.drop("tones shifted by a subcarrier offset (not read)");
+      return std::nullopt;
+    }
+    if (f.transmitter) row.source_mac = *f.transmitter;
+    if (f.sequence) row.sequence = *f.sequence;
+    const bool mvm = f.device == picoscenes_device::ax200 || f.device == picoscenes_device::ax210;
+    grid = grid_of(mvm ? 100 + f.packet_format : -1, f.bandwidth_mhz, f.num_tones, f.num_rx, f.num_tx, static_cast<double>(f.carrier_hz),
+                   [&](std::string& why) {
+                     auto g = picoscenes_grid(f);
+                     why = g.reason;
+                     return g.grid;
+                   },
+                   reason);
+    if (grid == nullptr) {
+      report_.drop(reason);
+      return std::nullopt;
+    }
+    row.csi.assign(static_cast<std::size_t>(target_.num_subcarriers * grid->num_rx * grid->num_tx), cf32{});
+    place_on_grid(*grid, f.csi, row.csi.data());
+  }
+  ++report_.rows_kept;
+  return row;
+}
+
+}  // namespace csipos::capture
