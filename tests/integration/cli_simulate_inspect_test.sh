@@ -32,4 +32,11 @@ cmp "$work/lab-los/train.h5" "$work/from-config/train.h5" || fail "config round 
 echo '{"preset": "lab-los", "impairments": {"snr_db": 10}}' > "$work/noisy.json"
 "$csipos" simulate --config "$work/noisy.json" --out "$work/noisy" --train 120 --test 30 2>/dev/null >/dev/null
 grep -qE "SNR ~ (9|10|11)\.[0-9] dB" <<<"$("$csipos" inspect "$work/noisy/train.h5")" || fail "snr override"
+# Wi-Fi 6: any scenario as HE-SU 160 MHz (W = 2048), and a format nobody has.
+"$csipos" simulate --scenario lab-los --bandwidth-mhz 160 --format he --out "$work/he" --train 20 --test 10 2>/dev/null >/dev/null
+grep -q "bandwidth 160 MHz, W = 2048, spacing 78.1 kHz" <<<"$("$csipos" inspect "$work/he/train.h5")" || fail "HE160: $("$csipos" inspect "$work/he/train.h5")"
+grep -q "trained tones   1992 of 2048" <<<"$("$csipos" inspect "$work/he/train.h5")" || fail "HE160 tones"
+if "$csipos" simulate --scenario lab-los --format eht --out "$work/eht" 2> "$work/eht.txt"; then fail "--format eht accepted"; fi
+grep -q "format: unknown OFDM format 'eht'; must be vht or he" "$work/eht.txt" || fail "--format eht: $(cat "$work/eht.txt")"
+[[ ! -e $work/eht ]] || fail "--format eht left an output folder"
 echo "cli_simulate_inspect: ok"

@@ -5,6 +5,7 @@
 #include "csipos/sim/scenario.h"
 
 #include <gmock/gmock.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 namespace csipos::sim {
@@ -64,6 +65,22 @@ TEST(scenario, json_errors_name_the_file_and_the_field) {
   expect_error(R"({"test_trajectory": {"kind": "zigzag"}})", "unknown trajectory kind 'zigzag'");
   expect_error(R"({"room": )", "invalid JSON");
   expect_error(R"({"room": {"model": "mirror"}})", "scenario.room.model: unknown reflection model 'mirror'; must be fixed or fresnel");
+  expect_error(R"({"format": "eht"})", "scenario.format: unknown OFDM format 'eht'; must be vht or he");
+  expect_error(R"({"format": 2})", "scenario.format: unknown OFDM format '2'");
+}
+
+// The format picks the numerology: HE-SU has 4x the tones of VHT at a quarter of the spacing.
+TEST(scenario, the_format_picks_the_numerology) {
+  for (const double bw : {20e6, 40e6, 80e6, 160e6}) {
+    auto s = scenario_from_json(fmt::format(R"({{"preset": "lab-los", "bandwidth_hz": {}, "format": "he"}})", bw), "he.json");
+    const auto he = numerology_of(s);
+    s.format = ofdm_format::vht;
+    const auto vht = numerology_of(s);
+    EXPECT_EQ(he.num_subcarriers, 4 * vht.num_subcarriers);
+    EXPECT_DOUBLE_EQ(he.subcarrier_spacing_hz * 4, vht.subcarrier_spacing_hz);
+    EXPECT_DOUBLE_EQ(he.num_subcarriers * he.subcarrier_spacing_hz, bw);
+  }
+  EXPECT_EQ(to_json(scenario_from_json(R"({"preset": "lab-los", "format": "he"})", "he.json")).find("\"format\": \"he\"") != std::string::npos, true);
 }
 
 TEST(scenario, validator_names_each_invalid_field) {
