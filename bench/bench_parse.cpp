@@ -62,13 +62,13 @@ void bm_intel5300(benchmark::State& state) {
 }
 BENCHMARK(bm_intel5300)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
-// FeitCSI (AX210) fixtures: VHT80 (40 frames of 242 tones) and HE-SU 160 (26 frames of 1992
-// tones), frames/s; and bytes/s of the file, for the limit (bytes in + CSI out at the copy rate).
-void bm_feitcsi(benchmark::State& state, const char* name) {
-  const auto bytes = read_file_bytes(fixtures / "feitcsi" / name);
+// An importer on a file's bytes in memory, frames/s; and the file's and the CSI's bytes, for the
+// limit (bytes in + CSI out at the copy rate).
+template <typename Import>
+void import_in_memory(benchmark::State& state, const std::vector<std::uint8_t>& bytes, const Import& import) {
   std::size_t frames = 0, csi_bytes = 0;
   for (auto _ : state) {
-    const auto c = import_feitcsi_bytes(bytes, {});
+    const auto c = import(bytes);
     frames += c.report.packets_read;
     csi_bytes = c.csi.size() * sizeof(cf32);
     benchmark::DoNotOptimize(c.csi.data());
@@ -77,22 +77,18 @@ void bm_feitcsi(benchmark::State& state, const char* name) {
   state.counters["file_bytes"] = static_cast<double>(bytes.size());
   state.counters["csi_bytes"] = static_cast<double>(csi_bytes);
 }
+
+// FeitCSI (AX210) fixtures: VHT80 (40 frames of 242 tones) and HE-SU 160 (26 frames of 1992 tones).
+void bm_feitcsi(benchmark::State& state, const char* name) {
+  import_in_memory(state, read_file_bytes(fixtures / "feitcsi" / name), [](const auto& b) { return import_feitcsi_bytes(b, {}); });
+}
 BENCHMARK_CAPTURE(bm_feitcsi, vht80, "VHT80_5500.csi")->UseRealTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(bm_feitcsi, he160, "HESU160_5500.csi")->UseRealTime()->Unit(benchmark::kMicrosecond);
 
-// PicoScenes, the AX200 fixture: 885 frames of 52 and 56 tones, 2 x 1 (778 kept), frames/s.
+// PicoScenes, the AX200 fixture: 885 frames of 52 and 56 tones, 2 x 1 (778 kept).
 void bm_picoscenes(benchmark::State& state) {
-  const auto bytes = read_file_bytes(fixtures / "picoscenes/picoscenes_ax200_example.csi");
-  std::size_t frames = 0, csi_bytes = 0;
-  for (auto _ : state) {
-    const auto c = import_picoscenes_bytes(bytes, {});
-    frames += c.report.packets_read;
-    csi_bytes = c.csi.size() * sizeof(cf32);
-    benchmark::DoNotOptimize(c.csi.data());
-  }
-  state.SetItemsProcessed(static_cast<std::int64_t>(frames));
-  state.counters["file_bytes"] = static_cast<double>(bytes.size());
-  state.counters["csi_bytes"] = static_cast<double>(csi_bytes);
+  import_in_memory(state, read_file_bytes(fixtures / "picoscenes/picoscenes_ax200_example.csi"),
+                   [](const auto& b) { return import_picoscenes_bytes(b, {}); });
 }
 BENCHMARK(bm_picoscenes)->UseRealTime()->Unit(benchmark::kMicrosecond);
 

@@ -230,7 +230,14 @@ class frame_source {
         std::this_thread::sleep_for(std::chrono::duration<double>(std::min(0.01, timeout_s)));
       }
     }
-    if (!follow_ && config_.rate > 0) {
+    if (follow_) return std::exchange(pending_, std::nullopt);  // live: no clock to keep
+    return due(timeout_s);
+  }
+
+  // The pending frame once it is due on the recorded clock, `rate` times as fast (0: now),
+  // waiting at most timeout_s.
+  std::optional<frame> due(double timeout_s) {
+    if (config_.rate > 0) {
       if (!first_) first_ = std::pair{pending_->time_s, steady_s()};
       const double wait = first_->second + (pending_->time_s - first_->first) / config_.rate - steady_s();
       if (wait > timeout_s) {
@@ -254,16 +261,7 @@ class frame_source {
       if (!udp || udp->destination_port != config_.udp_port) continue;
       pending_ = frame{udp->payload, packet->time_s};
     }
-    if (config_.rate > 0) {
-      if (!first_) first_ = std::pair{pending_->time_s, steady_s()};
-      const double wait = first_->second + (pending_->time_s - first_->first) / config_.rate - steady_s();
-      if (wait > timeout_s) {
-        std::this_thread::sleep_for(std::chrono::duration<double>(timeout_s));
-        return std::nullopt;
-      }
-      if (wait > 0) std::this_thread::sleep_for(std::chrono::duration<double>(wait));
-    }
-    return std::exchange(pending_, std::nullopt);
+    return due(timeout_s);
   }
 
   const agent_input& config_;

@@ -2,7 +2,7 @@
 // libFuzzer target: arbitrary bytes as a FeitCSI capture. The first byte selects a shape (its
 // bits 0-2 the tone count to keep, of 52, 56, 114, 242, 484, 996, 1992, or any), the rest is the file.
 #include "csipos/core/error.h"
-#include "csipos/capture/record_stream.h"
+#include "record_stream_fuzz.h"
 #include "csipos/capture/feitcsi.h"
 
 #include <array>
@@ -21,27 +21,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (c.report.rows_kept != c.num_rows()) __builtin_trap();
   } catch (const csipos::error&) {
   }
-  // The same bytes as a live stream: cut into records, each decoded onto a fixed grid (HT20 2 x 1).
-  try {
-    static const auto grid = [] {
-      auto g = csipos::vht_numerology(20e6, 5.18e9);
-      g.used_subcarriers.clear();
-      for (int s = -28; s <= 28; ++s) {
-        if (s != 0 && s != -21 && s != -7 && s != 7 && s != 21) g.used_subcarriers.push_back(s + 32);
-      }
-      return g;
-    }();
-    record_decoder decoder(record_format::feitcsi, grid, 2, 1);
-    record_clock clock(record_format::feitcsi);
-    std::span<const std::uint8_t> rest(data + 1, size - 1);
-    while (!rest.empty()) {
-      const auto n = record_length(record_format::feitcsi, rest);
-      if (n == 0 || n > rest.size()) break;
-      const auto t = clock.next(rest.first(n));
-      if (const auto row = decoder.decode(rest.first(n), t.value_or(0.0)); row && row->csi.size() != 64 * 2) __builtin_trap();
-      rest = rest.subspan(n);
-    }
-  } catch (const csipos::error&) {
-  }
+  fuzz_record_stream(record_format::feitcsi, {data + 1, size - 1});
   return 0;
 }
