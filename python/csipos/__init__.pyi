@@ -71,13 +71,14 @@ def features(
     compact: bool = False,
     used: Sequence[int] | None = None,
     carrier_hz: float = 5.21e9,
+    subcarrier_spacing_hz: float = 312.5e3,
     threads: int = 1,
     out: npt.NDArray[np.float32] | None = None,
 ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]]:
     """CSI features of one AP (Eq. CSIfeatures), as `csipos features` computes them.
 
     csi: complex64 [N, W, MR, MT], C-contiguous (read in place). type: "autocorr" | "autocorr-freq"
-    | "beamspace"; delay: "ls" | "ifft"; taps: C (0: W/4); first_tap [samples]; used: trained
+    | "beamspace"; delay: "ls" | "ifft"; taps: C (0: the cyclic prefix, W/4; HE W/16); first_tap [samples]; used: trained
     tones as array indices 0..W-1 (default: the VHT numerology of W); carrier_hz [Hz]; out: a
     float32 array of the result's shape to write into (reused across a loop's calls).
     Returns (features float32 [N, F] or [N, MT, F/MT] with per_tx, usable bool [N]).

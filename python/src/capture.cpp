@@ -36,6 +36,8 @@ py::dict capture_dict(capture::csi_capture&& c) {
   d["carrier_hz"] = c.numerology.carrier_hz;
   d["bandwidth_hz"] = c.numerology.bandwidth_hz;
   d["num_subcarriers"] = c.numerology.num_subcarriers;
+  d["subcarrier_spacing_hz"] = c.numerology.subcarrier_spacing_hz;
+  d["cp_length"] = c.numerology.cp_length;
   d["report"] = report;
   return d;
 }
@@ -58,6 +60,7 @@ void add_capture(py::module_& m) {
 
 Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capture times [s],
 "used": the trained tones (array indices), "carrier_hz", "bandwidth_hz", "num_subcarriers",
+"subcarrier_spacing_hz" (312.5 kHz; HE: 78.125 kHz), "cp_length" (the delay taps csipos uses),
 "report": {"packets_read", "rows_kept", "dropped": {reason: count}, "summary"}}.)";
   m.def("import_nexmon", [](const std::string& path, const std::string& chip, bool q_before_i, int udp_port, std::optional<std::string> source_mac,
                             std::optional<int> channel, std::optional<double> bandwidth_hz, int num_rx, int num_tx, bool phy_status_words) {

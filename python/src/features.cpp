@@ -32,7 +32,7 @@ namespace {
 struct extractor_key {
   features::feature_config config;
   std::vector<int> used;
-  double carrier_hz;
+  double carrier_hz, spacing_hz;
   int w, mr, mt, threads;
   bool operator==(const extractor_key&) const = default;
 };
@@ -81,8 +81,8 @@ const std::vector<std::pair<std::string, std::string>>& argument_names() {
 }
 
 py::tuple features(const py::array& csi_in, const std::string& type, const std::string& delay, int taps, int first_tap,
-                   bool per_tx, bool compact, std::optional<std::vector<int>> used, double carrier_hz, int threads,
-                   std::optional<py::array> out_in) {
+                   bool per_tx, bool compact, std::optional<std::vector<int>> used, double carrier_hz, double spacing_hz,
+                   int threads, std::optional<py::array> out_in) {
   const auto csi = exact_array<std::complex<float>>(csi_in, "csi", "[N, W, MR, MT]");
   if (csi.ndim() != 4) throw py::value_error(fmt::format("csi: must be [N, W, MR, MT], got {} dimensions", csi.ndim()));
   const auto n = static_cast<std::size_t>(csi.shape(0));
@@ -95,19 +95,30 @@ py::tuple features(const py::array& csi_in, const std::string& type, const std::
   config.first_tap = first_tap;
   config.per_tx = per_tx;
   config.compact = compact;
-  // The VHT numerology of W (W x 312.5 kHz); `used` overrides its trained tones, as a dataset's
-  // /subcarriers_used does.
-  auto numerology = vht_numerology(w * 312.5e3, carrier_hz);
+  // The numerology of W at the spacing (VHT's 312.5 kHz or HE's 78.125 kHz); `used` overrides its
+  // trained tones, as a dataset's /subcarriers_used does, and bounds the cyclic prefix as the
+  // importers do (C <= the trained tones).
+  if (spacing_hz != 312.5e3 && spacing_hz != 78.125e3) {
+    throw py::value_error(fmt::format("subcarrier_spacing_hz = {}; must be 312500 (VHT) or 78125 (HE)", spacing_hz));
+  }
+  const double bandwidth = w * spacing_hz;
+  if (bandwidth != 20e6 && bandwidth != 40e6 && bandwidth != 80e6 && bandwidth != 160e6) {
+    throw py::value_error(fmt::format("csi: W = {} tones {:g} kHz apart span {:g} MHz; W must be {} (subcarrier_spacing_hz = {:g})", w,
+                                      spacing_hz / 1e3, bandwidth / 1e6, spacing_hz == 312.5e3 ? "64, 128, 256 or 512" : "256, 512, 1024 or 2048",
+                                      spacing_hz));
+  }
+  auto numerology = spacing_hz == 312.5e3 ? vht_numerology(bandwidth, carrier_hz) : he_numerology(bandwidth, carrier_hz);
   if (used) {
     for (const int i : *used) {
       if (i < 0 || i >= w) raise("used: subcarrier index {} is outside the W = {} array indices", i, w);
     }
     numerology.used_subcarriers = *used;
+    numerology.cp_length = std::min(numerology.cp_length, static_cast<int>(used->size()));
   }
   validate(numerology);
   std::shared_ptr<const features::feature_extractor> held;
   try {
-    held = cached_extractor({config, numerology.used_subcarriers, carrier_hz, w, mr, mt, threads}, numerology);
+    held = cached_extractor({config, numerology.used_subcarriers, carrier_hz, spacing_hz, w, mr, mt, threads}, numerology);
   } catch (const error& e) {
     // The library names its fields (feature_config::num_taps); here they are arguments.
     std::string text = e.what();
@@ -156,19 +167,23 @@ py::tuple features(const py::array& csi_in, const std::string& type, const std::
 void add_features(py::module_& m) {
   m.def("features", &features, py::arg("csi"), py::arg("type") = "autocorr", py::arg("delay") = "ls", py::kw_only(),
         py::arg("taps") = 0, py::arg("first_tap") = 0, py::arg("per_tx") = false, py::arg("compact") = false,
-        py::arg("used") = py::none(), py::arg("carrier_hz") = 5.21e9, py::arg("threads") = 1, py::arg("out") = py::none(),
+        py::arg("used") = py::none(), py::arg("carrier_hz") = 5.21e9, py::arg("subcarrier_spacing_hz") = 312.5e3, py::arg("threads") = 1,
+        py::arg("out") = py::none(),
         R"(CSI features of one AP (the paper's Eq. CSIfeatures), as `csipos features` computes them.
 
 csi: complex64 [N, W, MR, MT], C-contiguous - N packets, W subcarriers (the FFT size: 64, 128,
-     256 or 512), MR receive and MT transmit antennas. Read in place, never copied.
+     256 or 512; HE: 256 to 2048), MR receive and MT transmit antennas. Read in place, never copied.
 type: "autocorr" (the paper's), "autocorr-freq" (offset-invariant) or "beamspace".
 delay: "ls" (the paper's least-squares delay transform) or "ifft".
-taps: delay taps C (0: the cyclic prefix, W/4); first_tap: first tap of the delay window [samples].
+taps: delay taps C (0: the cyclic prefix - W/4, HE W/16, at most the trained tones - as
+     `csipos features` takes a dataset's); first_tap: first tap of the delay window [samples].
 per_tx: one vector per TX antenna, each normalised on its own; compact: the non-redundant half of
      the Hermitian autocorrelation.
-used: the trained tones as array indices 0..W-1 (a dataset's /subcarriers_used); default: the
-     VHT numerology of W.
-carrier_hz: carrier frequency [Hz]; threads: worker threads (the GIL is released meanwhile).
+used: the trained tones as array indices 0..W-1 (a dataset's /subcarriers_used, an import's
+     "used"); default: the numerology's of W.
+carrier_hz: carrier frequency [Hz]; subcarrier_spacing_hz: 312500 (VHT) or 78125 (HE-SU: an
+     AX200/AX210's HE frames, `csipos simulate --format he`; an import's "subcarrier_spacing_hz");
+threads: worker threads (the GIL is released meanwhile).
 out: a float32 array of the result's shape to write into (a loop's reused buffer), else a new one.
 The extractors of the last 4 option sets are kept, so a loop over batches builds one once.
 

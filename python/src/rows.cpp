@@ -89,8 +89,12 @@ io::dataset_header header_from_dict(const py::dict& d) {
   }
   io::dataset_header h;
   const auto carrier_hz = d.contains("carrier_hz") ? entry<double>(d["carrier_hz"], "header['carrier_hz']") : h.numerology.carrier_hz;
-  // What the dict leaves out is the VHT numerology of its bandwidth (core/ofdm_numerology.h).
-  h.numerology = vht_numerology(entry<double>(d["bandwidth_hz"], "header['bandwidth_hz']"), carrier_hz);
+  // What the dict leaves out is the numerology of its bandwidth (core/ofdm_numerology.h): HE's
+  // when the spacing is HE's 78.125 kHz, else VHT's.
+  const double bandwidth = entry<double>(d["bandwidth_hz"], "header['bandwidth_hz']");
+  const bool he = d.contains("subcarrier_spacing_hz") &&
+                  entry<double>(d["subcarrier_spacing_hz"], "header['subcarrier_spacing_hz']") < 312.5e3;
+  h.numerology = he ? he_numerology(bandwidth, carrier_hz) : vht_numerology(bandwidth, carrier_hz);
   if (d.contains("num_subcarriers")) h.numerology.num_subcarriers = entry<int>(d["num_subcarriers"], "header['num_subcarriers']");
   if (d.contains("subcarrier_spacing_hz")) {
     h.numerology.subcarrier_spacing_hz = entry<double>(d["subcarrier_spacing_hz"], "header['subcarrier_spacing_hz']");

@@ -138,3 +138,45 @@ def test_the_gil_is_released_while_the_kernel_runs():
     quarter = (t1 - t0) / 4
     inside = sum(t0 + quarter < s < t1 - quarter for s in stamps)
     assert inside > 100, f"{inside} readings of the other thread fell inside the call's middle half ({1e3 * (t1 - t0):.0f} ms)"
+
+
+@pytest.mark.parametrize("scenario_args, importer", [
+    (["--bandwidth-mhz", "160", "--format", "he"], None),  # simulated HE-SU 160: W = 2048
+    (None, "feitcsi/HESU80_5500.csi"),                       # a real AX210 capture: HE-SU 80, pilots untrained
+    (None, "feitcsi/HESU40_5500.csi"),
+])
+def test_he_features_equal_the_command_line(tmp_path, scenario_args, importer):
+    if scenario_args:
+        subprocess.run([CLI, "simulate", "--scenario", "lab-los", *scenario_args, "--out", str(tmp_path), "--train", "5", "--test", "12"],
+                       check=True, capture_output=True)
+        ds = tmp_path / "test.h5"
+        with h5py.File(ds) as f:
+            csi, used = f["ap/0/csi"][:], f["subcarriers_used"][:].tolist()
+            carrier, spacing = float(f.attrs["carrier_hz"]), float(f.attrs["subcarrier_spacing_hz"])
+    else:
+        path = os.path.join(os.environ.get("CSIPOS_FIXTURES_DIR", ""), importer)
+        if not os.path.isfile(path):
+            pytest.skip("the reference captures are absent (set CSIPOS_FIXTURES_DIR)")
+        ds = tmp_path / "imported.h5"
+        subprocess.run([CLI, "import", "feitcsi", "--capture", path, "--carrier-mhz", "5500", "--position", "1", "2", "--out", str(ds)],
+                       check=True, capture_output=True)
+        r = csipos.import_feitcsi(path, carrier_hz=5.5e9)
+        csi, used, carrier, spacing = r["csi"], r["used"], r["carrier_hz"], r["subcarrier_spacing_hz"]
+        assert spacing == 78125.0 and r["cp_length"] == r["num_subcarriers"] // 16
+    for options in ([], ["--type", "autocorr-freq", "--compact"]):
+        out = tmp_path / "f.h5"
+        subprocess.run([CLI, "features", "--in", str(ds), "--out", str(out), *options], check=True, capture_output=True)
+        values, usable = csipos.features(csi, type="autocorr-freq" if options else "autocorr", compact=bool(options), used=used,
+                                         carrier_hz=carrier, subcarrier_spacing_hz=spacing)
+        with h5py.File(out) as f:
+            assert np.array_equal(values[usable], f["features"][:]), options
+
+
+def test_he_spacing_is_checked():
+    csi = np.zeros((2, 1024, 2, 1), np.complex64)
+    with pytest.raises(ValueError, match=r"W = 1024 tones 312.5 kHz apart span 320 MHz; W must be 64, 128, 256 or 512"):
+        csipos.features(csi)
+    with pytest.raises(ValueError, match="subcarrier_spacing_hz = 100000; must be 312500"):
+        csipos.features(csi, subcarrier_spacing_hz=1e5)
+    values, _ = csipos.features(csi, subcarrier_spacing_hz=78125)
+    assert values.shape[0] == 2
