@@ -74,9 +74,11 @@ void run_inspect(const std::string& path) {
   std::vector<std::vector<double>> snr(num_aps);
   const std::size_t blocks = std::min(sample_blocks, (rows + sample_block_rows - 1) / sample_block_rows);
   io::dataset_chunk c;
+  // A small file is read whole, block after block (spread blocks would overlap and count rows
+  // twice); a larger one in `blocks` blocks at equal steps through it.
+  const bool whole = rows <= sample_blocks * sample_block_rows;
   for (std::size_t k = 0; k < blocks; ++k) {
-    // Block k starts at the k-th of `blocks` equal steps through the file.
-    const std::size_t first = blocks > 1 ? k * (rows - std::min(rows, sample_block_rows)) / (blocks - 1) : 0;
+    const std::size_t first = whole ? k * sample_block_rows : k * (rows - sample_block_rows) / (blocks - 1);
     reader.read_into(first, sample_block_rows, c);
     for (std::size_t b = 0; b < num_aps; ++b) {
       const int pairs = h.aps[b].num_rx * h.aps[b].num_tx;

@@ -100,8 +100,10 @@ training_report positioning_model::train(const training_data& data, const traini
   const auto num_val = static_cast<std::int64_t>(std::llround(config.validation_fraction * static_cast<double>(n)));
   const auto num_train = n - num_val;
   if (num_train < config.batch_size) {
-    raise("only {} training rows after the validation split; need at least the batch size {}", num_train,
-          config.batch_size);
+    // A small survey (a few reference points) meets this first: say what to change.
+    raise("only {} training rows{}; need at least the batch size {}: a smaller batch (csipos train --batch {}) trains on them",
+          num_train, num_val > 0 ? fmt::format(" after holding {} out for validation", num_val) : std::string(),
+          config.batch_size, std::max<std::int64_t>(2, num_train / 4));
   }
   const auto all_x = as_tensor(data.features, n, s.num_features);
   const auto all_pos = torch::from_blob(const_cast<double*>(data.positions.data()), {n, data.num_dims},
