@@ -14,6 +14,7 @@
 #include "csipos/capture/nexmon_import.h"
 #include "csipos/capture/pcap_reader.h"
 #include "csipos/capture/record_stream.h"
+#include "csipos/core/best_effort_output.h"
 #include "csipos/core/error.h"
 #include "csipos/core/heap_policy.h"
 #include "csipos/core/host_port.h"
@@ -222,7 +223,7 @@ class frame_source {
         end_ += got;
         if (got > 0) continue;
         if (!follow_) {
-          if (end_ > 0) fmt::print(stderr, "agent: '{}' ends in an incomplete record ({} bytes); ignored\n", file_path_, end_);
+          if (end_ > 0) print_best_effort(stderr, "agent: '{}' ends in an incomplete record ({} bytes); ignored\n", file_path_, end_);
           ended_ = true;
           return std::nullopt;
         }
@@ -293,6 +294,7 @@ class mqtt_reports : public live::report_publisher {
 
 void run(const live::agent_config& c, const agent_input& in, live::mqtt_config mqtt, const std::vector<std::string>& model_files) {
   use_reusable_heap();  // the allocator settings measured for batch-1 inference (core/heap_policy.h)
+  ignore_sigpipe();     // a closed stderr loses log lines, not the agent
   try {
     live::validate(c);
   } catch (const error& e) {
@@ -302,7 +304,7 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   for (const auto& f : model_files) models.push_back(model::load_inference_model(f));
   if (mqtt.client_id.empty()) mqtt.client_id = fmt::format("csipos-agent-{}-{}", c.site, c.ap);
   live::mqtt_client client(mqtt, {}, [&](live::mqtt_client::event what, std::string_view reason) {
-    if (what == live::mqtt_client::event::lost) fmt::print(stderr, "agent {}: broker: {}; reconnecting\n", c.ap, reason);
+    if (what == live::mqtt_client::event::lost) print_best_effort(stderr, "agent {}: broker: {}; reconnecting\n", c.ap, reason);
   });
   mqtt_reports reports(client);
   const auto model_id = live::models_id(models);
@@ -311,7 +313,7 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   client.connect();
   install_stop_request_handlers();
   const auto& h = agent.header();
-  fmt::print(stderr, "agent {}: site '{}', AP '{}' of the models ({} network{}, {} x {} antennas, W = {}), {}, broker {}:{}\n", c.ap,
+  print_best_effort(stderr, "agent {}: site '{}', AP '{}' of the models ({} network{}, {} x {} antennas, W = {}), {}, broker {}:{}\n", c.ap,
              c.site, agent.model_ap(), agent.tx().size(), agent.tx().size() == 1 ? "" : "s", h.aps[0].num_rx, h.aps[0].num_tx,
              h.numerology.num_subcarriers,
              !in.replay.empty()           ? fmt::format("replaying '{}' at {}x", in.replay, in.rate)
@@ -320,7 +322,7 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
                                           : fmt::format("listening on UDP {} ({} KiB receive buffer)", in.listen, source.receive_buffer() / 1024),
              mqtt.host, mqtt.port);
   if (c.ap != agent.model_ap()) {
-    fmt::print(stderr, "agent {}: note: the models call this AP '{}'; an NN fusion layer names its maps so, and must be fitted on "
+    print_best_effort(stderr, "agent {}: note: the models call this AP '{}'; an NN fusion layer names its maps so, and must be fitted on "
                "data naming it '{}'\n", c.ap, agent.model_ap(), c.ap);
   }
 
@@ -359,7 +361,7 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   if (client.refused_publishes() > 0) notes += fmt::format("; {} reports refused by the broker (its ACL?)", client.refused_publishes());
   if (counters.queue_full > 0) notes += fmt::format("; {} reports dropped: {} awaited the broker (--max-queued)", counters.queue_full, c.max_queued);
   if (!drained) notes += fmt::format("; {} not acknowledged by the broker", client.in_flight());
-  fmt::print(stderr, "agent {}: {}{}\n", c.ap, live::summary(agent), notes);
+  print_best_effort(stderr, "agent {}: {}{}\n", c.ap, live::summary(agent), notes);
   if (!drained) raise("agent {}: {} reports were not acknowledged by the broker (lost)", c.ap, client.in_flight());
 }
 

@@ -7,6 +7,7 @@
 // or SIGINT flushes the packets in flight, waits for the broker's acknowledgements and exits 0.
 #include "commands.h"
 #include "field_options.h"
+#include "csipos/core/best_effort_output.h"
 #include "csipos/core/error.h"
 #include "csipos/core/stop_request.h"
 #include "csipos/io/output_path.h"
@@ -70,7 +71,7 @@ live::nn_layer load_nn_layer(const std::string& path, const std::vector<std::str
     }
   }
   nn.slots = std::move(w.slots);
-  fmt::print(stderr, "fusion-service: NN fusion layer '{}': {} maps ({}) on {} grid points, fitted on '{}'; held-out MDE {:.2f} cm "
+  print_best_effort(stderr, "fusion-service: NN fusion layer '{}': {} maps ({}) on {} grid points, fitted on '{}'; held-out MDE {:.2f} cm "
              "(averaging: {:.2f} cm)\n", path, nn.slots.size(), fmt::join(nn.slots | std::views::transform([](const receiver_id& s) { return label(s); }), "; "), w.num_grid_points(), w.source, 100 * w.validation_mde_m, 100 * w.averaging_mde_m);
   return nn;
 }
@@ -128,6 +129,7 @@ class service_outputs : public live::position_publisher {
 };
 
 void run(const service_options& o) {
+  ignore_sigpipe();  // a closed stderr loses log lines, not the service
   const auto& sc = o.service;
   if (!live::valid_name(sc.site)) usage("--site '{}': 1..64 printable characters without '/', '+', '#' or spaces", sc.site);
   const auto method = sc.method;
@@ -180,10 +182,10 @@ void run(const service_options& o) {
         if (auto* s = ready.load()) s->receive(topic, payload, t);
       },
       [&](live::mqtt_client::event what, std::string_view reason) {
-        if (what == live::mqtt_client::event::subscription_refused) return void(fmt::print(stderr, "fusion-service: broker: {}\n", reason));
+        if (what == live::mqtt_client::event::subscription_refused) return void(print_best_effort(stderr, "fusion-service: broker: {}\n", reason));
         if (auto* s = ready.load()) s->set_connected(what == live::mqtt_client::event::connected);
         if (what == live::mqtt_client::event::lost) {
-          fmt::print(stderr, "fusion-service: broker: {}; reconnecting (packets wait meanwhile)\n", reason);
+          print_best_effort(stderr, "fusion-service: broker: {}; reconnecting (packets wait meanwhile)\n", reason);
         }
       });
   // The service exists before the connection: a persistent session's queued reports arrive as
@@ -198,10 +200,10 @@ void run(const service_options& o) {
   const auto filter = fmt::format("csipos/v1/{}/reports/#", sc.site);
   client.subscribe(filter, 1);
   install_stop_request_handlers();
-  fmt::print(stderr, "fusion-service: site '{}', {} fusion{}{}, listening on {}:{} ({})\n", sc.site, fusion::paper_label(method),
+  print_best_effort(stderr, "fusion-service: site '{}', {} fusion{}{}, listening on {}:{} ({})\n", sc.site, fusion::paper_label(method),
              sc.no_track ? "" : " + tracking", part.count > 1 ? fmt::format(", devices of partition {} of {}", part.index, part.count) : "",
              mqtt.host, mqtt.port, filter);
-  if (map) fmt::print(stderr, "fusion-service: live map on http://{}:{}/\n", page->host, map->port());
+  if (map) print_best_effort(stderr, "fusion-service: live map on http://{}:{}/\n", page->host, map->port());
 
   std::vector<std::string> expected;
   const double start = now_s();
@@ -213,12 +215,12 @@ void run(const service_options& o) {
     const double now = now_s();
     if (const auto e = service->expected_aps(now); e != expected) {
       if (!expected.empty()) {
-        fmt::print(stderr, "fusion-service: now fusing {} AP(s): {} (was {})\n", e.size(), fmt::join(e, ", "), fmt::join(expected, ", "));
+        print_best_effort(stderr, "fusion-service: now fusing {} AP(s): {} (was {})\n", e.size(), fmt::join(e, ", "), fmt::join(expected, ", "));
       }
       expected = e;
     }
     if (o.stats_every_s > 0 && now - last_stats >= o.stats_every_s) {
-      fmt::print(stderr, "fusion-service: {}\n", live::summary(service->counters()));
+      print_best_effort(stderr, "fusion-service: {}\n", live::summary(service->counters()));
       last_stats = now;
     }
     if (o.idle_exit_s > 0 && now - service->last_activity_s().value_or(start) >= o.idle_exit_s) break;
@@ -240,11 +242,11 @@ void run(const service_options& o) {
   if (!drained) notes += fmt::format("; {} not acknowledged by the broker", client.in_flight());
   if (part.count > 1) notes += fmt::format("; {} reports of other partitions' devices", c.other_partition);
   if (map && map->dropped() > 0) notes += fmt::format("; {} positions a slow map page missed", map->dropped());
-  fmt::print(stderr, "fusion-service: {}{}\n", live::summary(c), notes);
+  print_best_effort(stderr, "fusion-service: {}{}\n", live::summary(c), notes);
   const auto last_position = outputs.last_s();
   if (first_report && last_position && *last_position > *first_report) {
     const double span = *last_position - *first_report;
-    fmt::print(stderr, "fusion-service: first report to last position {:.3f} s: {:.0f} reports/s\n", span,
+    print_best_effort(stderr, "fusion-service: first report to last position {:.3f} s: {:.0f} reports/s\n", span,
                static_cast<double>(c.aligner.reports) / span);
   }
 }

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "commands.h"
+#include "csipos/core/best_effort_output.h"
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/heap_policy.h"
@@ -65,23 +66,23 @@ int run_cli(CLI::App& app, int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
     const auto name = command_name(app);
-    fmt::print(stderr, "{}: {}\nRun '{} --help' for the options.\n", name, e.what(), name);
+    print_best_effort(stderr, "{}: {}\nRun '{} --help' for the options.\n", name, e.what(), name);
     return 2;
   } catch (const usage_error& e) {
     const auto name = command_name(app);
-    fmt::print(stderr, "{}: {}\nRun '{} --help' for the options.\n", name, e.what(), name);
+    print_best_effort(stderr, "{}: {}\nRun '{} --help' for the options.\n", name, e.what(), name);
     return 2;
   } catch (const error& e) {
-    fmt::print(stderr, "{}: {}\n", command_name(app), e.what());
+    print_best_effort(stderr, "{}: {}\n", command_name(app), e.what());
     return 1;
   } catch (const internal_error& e) {
-    fmt::print(stderr, "{}: {} (please report this)\n", command_name(app), e.what());
+    print_best_effort(stderr, "{}: {} (please report this)\n", command_name(app), e.what());
     return 70;
   } catch (const std::bad_alloc&) {
-    fmt::print(stderr, "{}: out of memory (a size too large for this machine?)\n", command_name(app));
+    print_best_effort(stderr, "{}: out of memory (a size too large for this machine?)\n", command_name(app));
     return 1;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "{}: {}\n", command_name(app), e.what());
+    print_best_effort(stderr, "{}: {}\n", command_name(app), e.what());
     return 1;
   }
   return 0;

@@ -40,6 +40,10 @@ extern "C" void remove_partials_and_reraise(int signal_number) {
     copy[max_path - 1] = '\0';
     if (s.generation.load() == before && s.live.load()) ::unlink(copy);
   }
+  if (signal_number == SIGPIPE) {  // the reader of stdout went away (`csipos ... | head`): say why it stopped
+    static constexpr char why[] = "csipos: output pipe closed (SIGPIPE): stopped; unfinished output files removed\n";
+    [[maybe_unused]] const auto n = ::write(STDERR_FILENO, why, sizeof why - 1);
+  }
   struct sigaction defaults {};
   defaults.sa_handler = SIG_DFL;
   sigemptyset(&defaults.sa_mask);
@@ -88,6 +92,7 @@ void install_partial_cleanup() {
   install_for(SIGINT);
   install_for(SIGTERM);
   install_for(SIGHUP);
+  install_for(SIGPIPE);
 }
 
 partial_registration::partial_registration(const std::filesystem::path& path) {

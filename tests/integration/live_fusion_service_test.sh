@@ -264,13 +264,15 @@ set -e
   fail "bad nn options: $rc1 $rc2 $(cat "$work/nn-bad.txt")"
 
 # Scale-out: two instances (--partition 0/2, 1/2) split the devices between them; together they
-# publish exactly what one instance does, beside them on the same reports.
+# publish exactly what one instance does, beside them on the same reports. Each packet waits for
+# both APs (--wait 5: a loaded machine may deliver the second report after the default 50 ms, and
+# a set fused from one AP in one instance and from both in another differs).
 parts=()
 for k in 0 1 all; do
   extra=()
   [[ $k != all ]] && extra=(--partition "$k/2")
   "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --aps AP1 AP2 \
-    --no-track --idle-exit 10 --client-id "fusion-$k" --positions-out "$work/part-$k.jsonl" "${extra[@]}" 2> "$work/part-$k.txt" &
+    --no-track --wait 5 --idle-exit 10 --client-id "fusion-$k" --positions-out "$work/part-$k.jsonl" "${extra[@]}" 2> "$work/part-$k.txt" &
   parts+=($!)
 done
 for k in 0 1 all; do
@@ -315,6 +317,18 @@ assert {**a, **b} == one, "the two instances together differ from one"
 print(f"scale-out: partitions 0/2 and 1/2 fused {len(devices(a))} and {len(devices(b))} of 20 devices, together what one instance did")
 PY
 grep -q "reports of other partitions' devices" "$work/part-0.txt" || fail "$(cat "$work/part-0.txt")"
+# A closed stderr (the log's reader went away: `2>&1 | head`, a collector restarting) loses log
+# lines, not the process: the service and an agent run to their end and exit 0.
+"$csipos" export-nexmon --in "$work/mp/test.h5" --out-dir "$work/closed-frames" >/dev/null
+set +e
+"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --client-id closed \
+  --idle-exit 1 2>&1 | head -c 10 >/dev/null
+rc_service=${PIPESTATUS[0]}
+"$csipos" agent --site lab --ap AP1 --model "$work/ap0.ckpt" --replay "$work/closed-frames/AP1.pcap" --rate 0 --port "$port" \
+  --username ap1 --password-file "$work/ap1.pw" 2>&1 | head -c 10 >/dev/null
+rc_agent=${PIPESTATUS[0]}
+set -e
+[[ $rc_service -eq 0 && $rc_agent -eq 0 ]] || fail "with stderr closed: the service exited $rc_service, the agent $rc_agent"
 # A persistent session: reports published while the service was away reach it when it is back -
 # the broker delivers them as soon as it reconnects, before it subscribes again.
 svc=("$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --aps AP1 AP2

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // Temporary outputs (`<name>.partial`) that an interrupted command must not leave behind. Each
 // writer registers its partial file for as long as it exists. Once install_partial_cleanup()
-// has run, SIGINT, SIGTERM and SIGHUP (unless ignored at start) unlink every registered file,
-// then end the process as the signal would have (the default action, re-raised), so the shell
-// still sees "killed by SIGINT".
+// has run, SIGINT, SIGTERM, SIGHUP and SIGPIPE (unless ignored at start) unlink every registered
+// file, then end the process as the signal would have (the default action, re-raised), so the
+// shell still sees "killed by SIGINT" (SIGPIPE also says so on stderr: stdout's reader left).
 #pragma once
 
 #include <filesystem>
@@ -28,7 +28,7 @@ enum class replace_mode {
 void rename_into_place(const std::filesystem::path& partial, const std::filesystem::path& path,
                        replace_mode mode = replace_mode::keep_one);
 
-/// Installs the SIGINT/SIGTERM handler once per process; later calls do nothing.
+/// Installs the SIGINT/SIGTERM/SIGHUP/SIGPIPE handler once per process; later calls do nothing.
 void install_partial_cleanup();
 
 /// Registers `path` while it lives. The registry holds up to 64 paths of up to 4,095 bytes
