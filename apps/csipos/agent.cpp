@@ -306,6 +306,7 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   live::mqtt_client client(mqtt, {}, [&](live::mqtt_client::event what, std::string_view reason) {
     if (what == live::mqtt_client::event::lost) print_best_effort(stderr, "agent {}: broker: {}; reconnecting\n", c.ap, reason);
   });
+  for (const auto& w : client.warnings()) print_best_effort(stderr, "agent {}: {}\n", c.ap, w);
   mqtt_reports reports(client);
   const auto model_id = live::models_id(models);
   live::agent agent(c, std::move(models), model_files, model_id, reports);
@@ -328,6 +329,7 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
 
   double last_frame = steady_s(), last_expiry = steady_s(), frames_clock_s = 0.0;
   bool frames_seen = false;  // --idle-exit counts from the last frame, once there was one
+  double next_silence_note = steady_s() + 5.0;
   while (!stop_requested()) {
     auto frame = source.next(0.02);
     if (frame) {
@@ -352,6 +354,13 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
       agent.expire(source.replaying() ? frames_clock_s : epoch_s());
       last_expiry = now;
     }
+    // Frames that make no packet (all of another bandwidth, shape or chip) would otherwise say so
+    // only at exit: say it while it happens, every 30 s.
+    if (now >= next_silence_note && agent.frames().packets_read > 0 && agent.frames().rows_kept == 0) {
+      print_best_effort(stderr, "agent {}: {} frames and no packet so far: {}\n", c.ap, agent.frames().packets_read,
+                        agent.frames().summary());
+      next_silence_note = now + 30.0;
+    }
     if (in.idle_exit_s > 0 && frames_seen && now - last_frame >= in.idle_exit_s) break;
   }
   const bool drained = client.drain(10.0);
@@ -363,6 +372,11 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   if (!drained) notes += fmt::format("; {} not acknowledged by the broker", client.in_flight());
   print_best_effort(stderr, "agent {}: {}{}\n", c.ap, live::summary(agent), notes);
   if (!drained) raise("agent {}: {} reports were not acknowledged by the broker (lost)", c.ap, client.in_flight());
+  // A refused report is lost as surely as an unacknowledged one (the broker's ACL for this user?).
+  if (client.refused_publishes() > 0) {
+    raise("agent {}: the broker refused {} of {} reports (lost; does its ACL let this user write csipos/v1/{}/reports/{}/#?)", c.ap,
+          client.refused_publishes(), counters.published, c.site, c.ap);
+  }
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <initializer_list>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -138,5 +139,38 @@ class cli_field_binder {
   CLI::App& command_;
   std::vector<const char*> skip_;
 };
+
+// Collects "<prefix>::<key>" -> its flag for every field with one (validate_as_options).
+struct field_flags {
+  std::string prefix;
+  std::vector<std::pair<std::string, std::string>> names;
+  template <typename T>
+  void field(const char* key, const T&, const field_info& info) {
+    if (info.flag == nullptr) return;
+    const std::string flag = info.flag;
+    names.emplace_back(prefix + "::" + key, flag.substr(0, flag.find(',')));
+  }
+  template <typename C>
+  void section(const char*, const C& c) {
+    visit_fields(*this, c);
+  }
+};
+
+/// Runs `validate(config)` and turns its error into a usage error that names the flags: the
+/// library names fields ("aligner_config::aps: ..."), the user typed options ("--aps: ...").
+template <typename Config>
+void validate_as_options(const Config& config, std::string_view prefix) {
+  try {
+    validate(config);
+  } catch (const error& e) {
+    std::string text = e.what();
+    field_flags f{std::string(prefix), {}};
+    visit_fields(f, config);
+    for (const auto& [field, flag] : f.names) {
+      if (const auto at = text.find(field); at != std::string::npos) text.replace(at, field.size(), flag);
+    }
+    usage("{}", text);
+  }
+}
 
 }  // namespace csipos::app

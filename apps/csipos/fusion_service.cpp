@@ -155,8 +155,8 @@ void run(const service_options& o) {
   auto context = nn ? nn->context() : fusion::fuse_context{};
   if (maps_grid) context.grid = &*maps_grid;
   context.variance_floor_m2 = o.variance_floor_m2;
-  live::validate(sc.align);
-  fusion::validate(sc.track);
+  validate_as_options(sc.align, "aligner_config");
+  validate_as_options(sc.track, "tracker_config");
   if (!o.positions_out.empty()) io::check_output_path(o.positions_out, {});
   auto mqtt = o.mqtt;
   const auto part = sc.part;
@@ -188,6 +188,7 @@ void run(const service_options& o) {
           print_best_effort(stderr, "fusion-service: broker: {}; reconnecting (packets wait meanwhile)\n", reason);
         }
       });
+  for (const auto& w : client.warnings()) print_best_effort(stderr, "fusion-service: {}\n", w);
   // The service exists before the connection: a persistent session's queued reports arrive as
   // soon as the broker has the client back, before any subscription.
   service_outputs outputs(client, !o.positions_out.empty());
@@ -215,7 +216,12 @@ void run(const service_options& o) {
     const double now = now_s();
     if (const auto e = service->expected_aps(now); e != expected) {
       if (!expected.empty()) {
-        print_best_effort(stderr, "fusion-service: now fusing {} AP(s): {} (was {})\n", e.size(), fmt::join(e, ", "), fmt::join(expected, ", "));
+        if (e.empty()) {
+          print_best_effort(stderr, "fusion-service: now fusing no AP: none reported within --ap-timeout {:g} s (was {})\n",
+                            sc.align.ap_timeout_s, fmt::join(expected, ", "));
+        } else {
+          print_best_effort(stderr, "fusion-service: now fusing {} AP(s): {} (was {})\n", e.size(), fmt::join(e, ", "), fmt::join(expected, ", "));
+        }
       }
       expected = e;
     }

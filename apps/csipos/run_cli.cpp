@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "commands.h"
+#include "sibling_commands.h"
 #include "csipos/core/best_effort_output.h"
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
@@ -7,11 +8,14 @@
 #include "csipos/core/partial_files.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <exception>
 #include <new>
 #include <string>
+#include <string_view>
+#include <vector>
 #include <thread>
 
 namespace csipos::app {
@@ -53,6 +57,22 @@ void set_up_app(CLI::App& app) {
   app.set_version_flag("--version", "csipos 0.1.0");
 }
 
+namespace {
+
+// Every command's name: this executable's and its siblings' (the launcher sends an unknown one
+// to the batch executable, whose CLI11 would only say "A subcommand is required").
+std::vector<std::string> command_names(CLI::App& app) {
+  std::vector<std::string> names;
+  for (const auto* sub : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(sub->get_name());
+  for (const auto& c : sibling_commands) {
+    if (std::ranges::find(names, c.command) == names.end()) names.emplace_back(c.command);
+  }
+  std::ranges::sort(names);
+  return names;
+}
+
+}  // namespace
+
 int run_cli(CLI::App& app, int argc, char** argv) {
   // Large training batches and capture rows allocate and free hundreds of MB; keep freed memory
   // for reuse (core/heap_policy.h: ~1.5x training throughput, measured).
@@ -61,6 +81,14 @@ int run_cli(CLI::App& app, int argc, char** argv) {
   install_partial_cleanup();
   // One style: "csipos <command>: <what>: <why>"; exit 2 for usage errors (CLI11's own codes,
   // 101-115, are mapped), 1 for everything that went wrong while running, 70 for a bug.
+  if (argc < 2 || argv[1][0] != '-') {
+    const auto names = command_names(app);
+    if (argc < 2 || std::ranges::find(names, std::string_view(argv[1])) == names.end()) {
+      print_best_effort(stderr, "csipos: {}; the commands: {}\nRun 'csipos --help' for what each does.\n",
+                        argc < 2 ? std::string("give a command") : fmt::format("unknown command '{}'", argv[1]), fmt::join(names, ", "));
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -4,9 +4,14 @@
 #include "csipos/core/error.h"
 
 #include <httplib.h>
+#include <netdb.h>
+#include <sys/socket.h>
+#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -18,6 +23,33 @@
 namespace csipos::live {
 
 namespace {
+
+// Why a bind to host:port fails, as the system says it: httplib's bind only answers yes or no. A
+// plain socket with httplib's SO_REUSEADDR tries the same address.
+std::string bind_failure(const std::string& host, int port) {
+  addrinfo hints{};
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_PASSIVE;
+  addrinfo* found = nullptr;
+  const auto service = std::to_string(port);
+  if (const int rc = ::getaddrinfo(host.c_str(), service.c_str(), &hints, &found); rc != 0) return ::gai_strerror(rc);
+  std::string why = "cannot listen";
+  for (const addrinfo* a = found; a != nullptr; a = a->ai_next) {
+    const int fd = ::socket(a->ai_family, a->ai_socktype, a->ai_protocol);
+    if (fd < 0) {
+      why = std::strerror(errno);
+      continue;
+    }
+    const int one = 1;
+    ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    const bool bound = ::bind(fd, a->ai_addr, a->ai_addrlen) == 0;
+    why = bound ? "cannot listen" : std::strerror(errno);
+    ::close(fd);
+    if (!bound) break;
+  }
+  ::freeaddrinfo(found);
+  return why;
+}
 
 // Devices whose trails are kept for newcomers, at most.
 constexpr std::size_t max_trails = 1024;
@@ -140,7 +172,7 @@ map_server::map_server(const map_server_config& config, map_site site) : impl_(s
   } else {
     s.port = s.server.bind_to_port(config.host, config.port) ? config.port : -1;
   }
-  if (s.port <= 0) raise("map page {}:{}: cannot listen (address taken or invalid)", config.host, config.port);
+  if (s.port <= 0) raise("map page {}:{}: {}", config.host, config.port, bind_failure(config.host, config.port));
   s.thread = std::thread([&s] { s.server.listen_after_bind(); });
   // Serving before the constructor returns: httplib's stop() does nothing until then, and a
   // stop() that comes too early would leave the join in ~map_server waiting for ever.

@@ -5,6 +5,7 @@
 
 #include <mosquitto.h>
 #include <mqtt_protocol.h>
+#include <sys/stat.h>
 
 #include <cerrno>
 #include <chrono>
@@ -27,11 +28,18 @@ namespace {
 
 std::once_flag library_ready;
 
-std::string read_password(const std::string& path) {
+// The password file's first line; a file others may read gets a warning, as ssh gives for a key.
+std::string read_password(const std::string& path, std::vector<std::string>& warnings) {
   std::ifstream in(path);
+  if (!in) raise("cannot read the MQTT password from '{}': {}", path, std::strerror(errno));
   std::string line;
-  if (!in || !std::getline(in, line)) raise("cannot read the MQTT password from '{}'", path);
+  if (!std::getline(in, line)) raise("cannot read the MQTT password from '{}': the file is empty", path);
   if (!line.empty() && line.back() == '\r') line.pop_back();
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && (st.st_mode & 0077) != 0) {
+    warnings.push_back(fmt::format("warning: the password file '{}' is readable by others (mode {:04o}); chmod 600 it", path,
+                                   st.st_mode & 07777));
+  }
   return line;
 }
 
@@ -57,6 +65,8 @@ struct mqtt_client::impl {
   mutable std::mutex mutex;
   std::condition_variable changed;
   std::optional<int> connect_rc;  // the last CONNACK's reason (0: accepted)
+  bool connected_once = false;     // a refusal before that is connect()'s error, not a lost connection
+  std::vector<std::string> warnings;
   std::vector<std::pair<std::string, int>> subscriptions;
   std::set<int> pending;  // QoS > 0 message ids not yet acknowledged
   std::uint64_t refused_publishes = 0, handler_failures = 0;
@@ -84,26 +94,32 @@ struct mqtt_client::impl {
   static void on_connect(mosquitto* m, void* obj, int rc, int, const mosquitto_property*) {
     auto& s = of(obj);
     std::vector<std::pair<std::string, int>> subs;
+    bool first_refusal = false;
     {
       std::lock_guard lock(s.mutex);
       s.connect_rc = rc;
       if (rc == 0) subs = s.subscriptions;
+      first_refusal = rc != 0 && !s.connected_once;
+      if (rc == 0) s.connected_once = true;
     }
     // Again after every reconnection: a broker that lost the session state has none.
     for (const auto& [filter, qos] : subs) mosquitto_subscribe_v5(m, nullptr, filter.c_str(), qos, 0, nullptr);
     s.changed.notify_all();
-    if (s.on_connection) {
+    if (s.on_connection && !first_refusal) {
       s.guarded([&] { s.on_connection(rc == 0 ? event::connected : event::lost, rc == 0 ? std::string() : connect_reason(rc)); });
     }
   }
   static void on_disconnect(mosquitto*, void* obj, int rc, const mosquitto_property*) {
     auto& s = of(obj);
+    bool was_connected = false;
     {
       std::lock_guard lock(s.mutex);
       if (!s.connect_rc) s.connect_rc = closed_before_answer;
+      was_connected = s.connected_once;
     }
     s.changed.notify_all();
-    if (s.on_connection && rc != 0) {
+    // Before the first connection, a closed one is connect()'s error to report, not a loss.
+    if (s.on_connection && rc != 0 && was_connected) {
       s.guarded([&] { s.on_connection(event::lost, fmt::format("connection lost ({})", mosquitto_strerror(rc))); });
     }
   }
@@ -162,7 +178,7 @@ mqtt_client::mqtt_client(const mqtt_config& config, message_handler on_message, 
   mosquitto_log_callback_set(s.mosq, impl::on_log);
   mosquitto_reconnect_delay_set(s.mosq, 1, 8, true);
   if (!config.username.empty()) {
-    const std::string password = config.password_file.empty() ? std::string() : read_password(config.password_file);
+    const std::string password = config.password_file.empty() ? std::string() : read_password(config.password_file, s.warnings);
     if (const int rc = mosquitto_username_pw_set(s.mosq, config.username.c_str(), config.password_file.empty() ? nullptr : password.c_str());
         rc != MOSQ_ERR_SUCCESS) {
       raise("mqtt: cannot set the user: {}", mosquitto_strerror(rc));
@@ -239,6 +255,8 @@ void mqtt_client::publish(const std::string& topic, std::span<const std::uint8_t
   if (rc != MOSQ_ERR_SUCCESS && !(rc == MOSQ_ERR_NO_CONN && qos > 0)) raise("mqtt: cannot publish to '{}': {}", topic, mosquitto_strerror(rc));
   if (qos > 0) s.pending.insert(mid);
 }
+
+const std::vector<std::string>& mqtt_client::warnings() const { return impl_->warnings; }
 
 std::uint64_t mqtt_client::refused_publishes() const {
   std::lock_guard lock(impl_->mutex);

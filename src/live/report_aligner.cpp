@@ -19,8 +19,12 @@ align_key align_key_from_string(const std::string& name) {
 void validate(const aligner_config& config) {
   field_validator v("aligner_config");
   visit_fields(v, config);
-  for (const auto& ap : config.aps) {
+  for (std::size_t i = 0; i < config.aps.size(); ++i) {
+    const auto& ap = config.aps[i];
     if (!valid_name(ap)) raise("aligner_config::aps: '{}' is not a valid AP name", ap);
+    if (std::find(config.aps.begin(), config.aps.begin() + static_cast<std::ptrdiff_t>(i), ap) != config.aps.begin() + static_cast<std::ptrdiff_t>(i)) {
+      raise("aligner_config::aps: '{}' is listed twice (a packet waits for each AP once)", ap);
+    }
   }
 }
 

@@ -41,6 +41,9 @@ if(CSIPOS_BUILD_APPS)
   add_test(NAME live_feitcsi
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_feitcsi_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(live_feitcsi PROPERTIES LABELS "integration;live;torch" TIMEOUT 400 SKIP_RETURN_CODE 77)
+  add_test(NAME live_hardening
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_hardening_test.sh $<TARGET_FILE:csipos>)
+  set_tests_properties(live_hardening PROPERTIES LABELS "integration;live;torch" TIMEOUT 300 SKIP_RETURN_CODE 77)
   add_test(NAME cli_data_safety
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_data_safety_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(cli_data_safety PROPERTIES LABELS "integration;io;torch" TIMEOUT 600)

@@ -45,7 +45,7 @@ restart_mosquitto() {
 #   write_lab_users DIR
 write_lab_users() {
   local dir=$1 u
-  for u in fusion ap1 ap2; do echo "pw-$u" > "$dir/$u.pw"; done
+  for u in fusion ap1 ap2; do echo "pw-$u" > "$dir/$u.pw"; chmod 600 "$dir/$u.pw"; done
   mosquitto_passwd -b -c "$dir/passwd" fusion pw-fusion 2>/dev/null
   mosquitto_passwd -b "$dir/passwd" ap1 pw-ap1 2>/dev/null
   mosquitto_passwd -b "$dir/passwd" ap2 pw-ap2 2>/dev/null

@@ -12,6 +12,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 #include <string_view>
 #include <type_traits>
 
@@ -75,6 +76,8 @@ class mqtt_client {
   void publish(const std::string& topic, std::span<const std::uint8_t> payload, int qos, bool retain = false);
   /// QoS > 0 messages published and not yet acknowledged by the broker.
   std::size_t in_flight() const;
+  /// What the caller should tell the user (a password file others may read).
+  const std::vector<std::string>& warnings() const;
   /// QoS > 0 messages the broker acknowledged with a refusal (reason >= 0x80, e.g. its ACL).
   std::uint64_t refused_publishes() const;
   /// Handler calls that threw (caught on the network thread, counted).

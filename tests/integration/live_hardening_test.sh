@@ -1,0 +1,107 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# The live system's messages when something is wrong around it, each one line naming the flag,
+# file or value and why, with its exit status:
+#   1. credentials the broker refuses: an error, no "reconnecting"; a password file others can
+#      read: a warning; a missing one: the system's reason;
+#   2. --http on a port already taken: the system's reason;
+#   3. an agent whose reports the broker's ACL refuses exits 1 and says so;
+#   4. an agent whose frames make no packet (another bandwidth) says so while it runs;
+#   5. the service whose APs all went silent says so in words;
+#   6. usage errors name the flags (--aps listed twice, --wait 0), and an unknown command lists the
+#      commands.
+set -euo pipefail
+csipos=$1
+here=$(cd "$(dirname "$0")" && pwd)
+fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$here/mosquitto_support.sh"
+for tool in mosquitto mosquitto_passwd; do
+  command -v "$tool" >/dev/null || { echo "skipped: '$tool' is not installed (scripts/setup.sh installs mosquitto)"; exit 77; }
+done
+work=$(mktemp -d)
+broker=
+pids=()
+trap stop_everything EXIT
+write_lab_users "$work"
+start_mosquitto "$work" "allow_anonymous false" "password_file $work/passwd" "acl_file $work/acl" || fail "no broker"
+expect() {  # expect RC LOGFILE TEXT: the last command's status and a line of its output
+  [[ $rc -eq $1 ]] && grep -qF -- "$3" "$2" || fail "expected exit $1 and '$3'; got $rc: $(cat "$2")"
+}
+
+# 1. Credentials.
+echo wrong > "$work/wrong.pw"; chmod 600 "$work/wrong.pw"
+set +e
+"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/wrong.pw" --idle-exit 1 2> "$work/1.txt"; rc=$?
+set -e
+expect 1 "$work/1.txt" "not authorised (user or password refused)"
+! grep -q "reconnecting" "$work/1.txt" || fail "a refused login printed 'reconnecting': $(cat "$work/1.txt")"
+set +e
+"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/none.pw" --idle-exit 1 2> "$work/1b.txt"; rc=$?
+set -e
+expect 1 "$work/1b.txt" "cannot read the MQTT password from '$work/none.pw': No such file or directory"
+cp "$work/fusion.pw" "$work/open.pw"; chmod 644 "$work/open.pw"
+"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/open.pw" --idle-exit 1 2> "$work/1c.txt"
+grep -q "warning: the password file '$work/open.pw' is readable by others (mode 0644); chmod 600 it" "$work/1c.txt" ||
+  fail "no warning for a readable password file: $(cat "$work/1c.txt")"
+! grep -q "warning" "$work/1.txt" || fail "a private password file warned: $(cat "$work/1.txt")"
+
+# 2. --http on a taken port: the system's reason.
+taken=$(/usr/bin/python3 -c "import socket; s = socket.socket(); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
+/usr/bin/python3 -c "import socket, time; s = socket.socket(); s.bind(('127.0.0.1', $taken)); s.listen(); time.sleep(30)" &
+holder=$!
+pids+=("$holder")
+sleep 0.3
+set +e
+"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --http "127.0.0.1:$taken" \
+  --idle-exit 1 2> "$work/2.txt"; rc=$?
+set -e
+expect 1 "$work/2.txt" "map page 127.0.0.1:$taken: Address already in use"
+kill "$holder"
+
+# Small networks of one AP, and its test rows as Nexmon frames at 80 MHz and at 20 MHz.
+"$csipos" simulate --scenario lab-los --out "$work/sim" --train 200 --test 40 >/dev/null 2>&1
+"$csipos" train --train "$work/sim/train.h5" --out "$work/ap1.ckpt" --quiet --hidden 16 16 16 16 16 --epochs 1 --batch 32 --grid 4 \
+  --threads 1 >/dev/null 2>&1
+"$csipos" export-nexmon --in "$work/sim/test.h5" --out-dir "$work/frames" >/dev/null
+"$csipos" simulate --scenario lab-los --bandwidth-mhz 20 --out "$work/sim20" --train 5 --test 120 >/dev/null 2>&1
+"$csipos" export-nexmon --in "$work/sim20/test.h5" --out-dir "$work/frames20" >/dev/null
+
+# 3. Reports the broker refuses (ap2 may write only AP2's topics): lost, exit 1.
+set +e
+"$csipos" agent --site lab --ap AP1 --model "$work/ap1.ckpt" --replay "$work/frames/AP1.pcap" --rate 0 --port "$port" \
+  --username ap2 --password-file "$work/ap2.pw" 2> "$work/3.txt"; rc=$?
+set -e
+expect 1 "$work/3.txt" "agent AP1: the broker refused 40 of 40 reports (lost; does its ACL let this user write csipos/v1/lab/reports/AP1/#?)"
+
+# 4. Frames of another bandwidth: said while it runs (the replay takes ~20 s at --rate 5; the
+#    note comes after 5 s), not only at exit.
+"$csipos" agent --site lab --ap AP1 --model "$work/ap1.ckpt" --replay "$work/frames20/AP1.pcap" --rate 5 --port "$port" \
+  --username ap1 --password-file "$work/ap1.pw" 2> "$work/4.txt" &
+a4=$!
+pids+=("$a4")
+for ((i = 0; i < 150; i++)); do grep -q "no packet so far" "$work/4.txt" && break; sleep 0.1; done
+kill -0 "$a4" 2>/dev/null || fail "the agent ended before its note: $(cat "$work/4.txt")"
+grep -q "agent AP1: .* frames and no packet so far: read .* dropped: .*bandwidth" "$work/4.txt" || fail "no note of frames without packets: $(cat "$work/4.txt")"
+kill -TERM "$a4"; wait "$a4" || true
+
+# 5. Every AP silent: the service says so in words.
+"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --ap-timeout 1 --idle-exit 4 \
+  --no-track 2> "$work/5.txt" &
+s5=$!
+pids+=("$s5")
+for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/5.txt" && break; sleep 0.1; done
+"$csipos" agent --site lab --ap AP1 --model "$work/ap1.ckpt" --replay "$work/frames/AP1.pcap" --rate 0 --port "$port" \
+  --username ap1 --password-file "$work/ap1.pw" 2> "$work/5a.txt" || fail "agent: $(cat "$work/5a.txt")"
+wait "$s5" || fail "service: $(cat "$work/5.txt")"
+grep -q "now fusing no AP: none reported within --ap-timeout 1 s (was AP1)" "$work/5.txt" || fail "silent APs: $(cat "$work/5.txt")"
+
+# 6. Usage errors name the flags; an unknown command lists the commands.
+set +e
+"$csipos" fusion-service --site lab --aps AP1 AP1 2> "$work/6.txt"; rc=$?
+set -e
+expect 2 "$work/6.txt" "csipos fusion-service: --aps: 'AP1' is listed twice"
+set +e
+"$csipos" frobnicate 2> "$work/6b.txt"; rc=$?
+set -e
+expect 2 "$work/6b.txt" "csipos: unknown command 'frobnicate'; the commands: agent, evaluate,"
+echo "live_hardening: ok"
