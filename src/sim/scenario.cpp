@@ -32,6 +32,14 @@ void check_positive(double v, const std::string& field) {
 
 void validate(const scenario& s) {
   for (int a = 0; a < 3; ++a) check_positive(s.room.size_m[a], "scenario.room.size_m");
+  // An indoor room: beyond a kilometre the paths' phases (2 pi f d / c, 10^5 rad per km at 5 GHz)
+  // leave double precision's reach for the tone-to-tone steps, and nothing indoors is that big.
+  for (int a = 0; a < 3; ++a) {
+    if (s.room.size_m[a] > max_room_side_m) {
+      raise("scenario.room.size_m = ({}, {}, {}) m; each side must be at most {} m (an indoor room)", s.room.size_m.x, s.room.size_m.y,
+            s.room.size_m.z, max_room_side_m);
+    }
+  }
   for (std::size_t i = 0; i < 6; ++i) {
     if (!(std::abs(s.room.reflection[i]) <= 1.0)) {
       raise("scenario.room.reflection[{}] = {}; must be in [-1, 1]", i, s.room.reflection[i]);

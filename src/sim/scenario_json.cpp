@@ -7,6 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <limits>
+#include <utility>
+
 #include <set>
 
 namespace csipos::sim {
@@ -134,6 +137,10 @@ class json_reader {
   }
   void from_value(const json& j, int& v, const std::string& where) const {
     if (!j.is_number_integer()) fail(where, "must be an integer");
+    // In the range of its type: 2^32 + 100 is a damaged (or hostile) file, not 100.
+    const bool fits = j.is_number_unsigned() ? std::in_range<int>(j.get<std::uint64_t>()) : std::in_range<int>(j.get<std::int64_t>());
+    if (!fits) raise("cannot read scenario '{}': {} = {} is outside the integers this field takes (up to {})", origin_, where, j.dump(),
+                     std::numeric_limits<int>::max());
     v = j.get<int>();
   }
   void from_value(const json& j, bool& v, const std::string& where) const {
@@ -274,6 +281,10 @@ scenario scenario_from_json(std::string_view json_text, std::string_view origin)
     root = json::parse(json_text);
   } catch (const json::parse_error& e) {
     raise("cannot read scenario '{}': invalid JSON at byte {}", origin, e.byte);
+  } catch (const json::exception& e) {  // e.g. a number beyond a double's range (1e999)
+    std::string what = e.what();
+    if (const auto at = what.find("] "); at != std::string::npos) what = what.substr(at + 2);
+    raise("cannot read scenario '{}': {}", origin, what);
   }
   scenario s;
   if (root.is_object() && root.contains("preset")) {

@@ -75,4 +75,26 @@ set +e; wait "$pid"; rc=$?; set -e
 [[ $rc -eq 143 ]] || fail "SIGTERM: status $rc, not 143"
 [[ -z "$(ls -A "$work/int")" ]] || fail "SIGTERM left files behind: $(ls "$work/int")"
 
+# SIGPIPE (a reader that went away) removes the partial outputs too, and says why (status 141).
+"$csipos" simulate --scenario lab-los --out "$work/pipe" --train 200000 --test 1 > /dev/null 2> "$work/pipe.txt" &
+pid=$!
+for ((i = 0; i < 100; i++)); do compgen -G "$work/pipe/*.partial" > /dev/null && break; sleep 0.05; done
+kill -PIPE "$pid"
+set +e; wait "$pid"; rc=$?; set -e
+[[ $rc -eq 141 ]] || fail "SIGPIPE: status $rc, not 141"
+[[ -z "$(ls -A "$work/pipe")" ]] || fail "SIGPIPE left files behind: $(ls "$work/pipe")"
+grep -q "output pipe closed (SIGPIPE): stopped; unfinished output files removed" "$work/pipe.txt" || fail "SIGPIPE: $(cat "$work/pipe.txt")"
+
+# Numbers checked where they enter: no wrap-around, no overflow, no room beyond indoor sizes, no
+# run the disk cannot hold.
+echo '{"preset": "lab-los", "default_num_train": 4294967396}' > "$work/wrap.json"
+expect_error "cannot read scenario '$work/wrap.json': scenario.default_num_train = 4294967396 is outside the integers" \
+  "$csipos" simulate --config "$work/wrap.json" --out "$work/w"
+echo '{"preset": "lab-los", "carrier_hz": 1e999}' > "$work/inf.json"
+expect_error "cannot read scenario '$work/inf.json': number overflow parsing '1e999'" "$csipos" simulate --config "$work/inf.json" --out "$work/w"
+echo '{"preset": "lab-los", "room": {"size_m": [1e20, 7, 3]}}' > "$work/huge.json"
+expect_error "scenario.room.size_m = (1e+20, 7, 3) m; each side must be at most 1000 m" "$csipos" simulate --config "$work/huge.json" --out "$work/w"
+expect_error "rows of 16.4 kB need about 16.4 PB; its file system has" "$csipos" simulate --scenario lab-los --train 1000000000000 --out "$work/w"
+[[ ! -e $work/w ]] || fail "a refused simulation left '$work/w'"
+
 echo "cli_bad_input: ok"

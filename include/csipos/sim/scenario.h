@@ -108,6 +108,9 @@ struct scenario {
   int default_num_test = 2000;
 };
 
+/// The largest room side validate() accepts [m].
+inline constexpr double max_room_side_m = 1000.0;
+
 /// Checks a scenario; throws csipos::error naming the field, e.g.
 /// "scenario.aps[1].position_m = (7, 1, 1) lies outside the 6 x 7 x 3 m room".
 void validate(const scenario& s);
