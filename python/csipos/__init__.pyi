@@ -3,6 +3,7 @@
 # function's arguments, array shapes and units from this file.
 # The bindings are in python/src/*.cpp: csipos._core, and csipos._model for Model and Locator.
 # docs/python.md describes them.
+import os
 from typing import Iterator, Sequence, TypedDict
 
 import numpy as np
@@ -208,7 +209,7 @@ class Model:
     """A `csipos train` checkpoint (csipos._model: loads LibTorch on first use); predict runs the
     Torch-free inference form, as the deployed locator does."""
     @staticmethod
-    def load(path: str) -> "Model": ...
+    def load(path: str | os.PathLike) -> "Model": ...
     @property
     def path(self) -> str: ...
     @property
@@ -232,6 +233,7 @@ class Model:
         features: npt.NDArray[np.float32] | None = None,
         precision: str = "f32",
         threads: int = 1,
+        allow_mismatch: bool = False,
     ) -> Prediction:
         """Estimates from every AP's CSI rows with their header, or from features float32 [N, F]."""
 
@@ -246,7 +248,8 @@ class Locator:
         temperature: float = 1.0,
         precision: str = "f32",
         threads: int = 2,
-        nn_weights: str | None = None,
+        nn_weights: str | os.PathLike | None = None,
+        allow_mismatch: bool = False,
     ) -> None: ...
     @property
     def num_networks(self) -> int: ...

@@ -12,6 +12,7 @@
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include <optional>
 
@@ -62,7 +63,7 @@ Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capt
 "used": the trained tones (array indices), "carrier_hz", "bandwidth_hz", "num_subcarriers",
 "subcarrier_spacing_hz" (312.5 kHz; HE: 78.125 kHz), "cp_length" (the delay taps csipos uses),
 "report": {"packets_read", "rows_kept", "dropped": {reason: count}, "summary"}}.)";
-  m.def("import_nexmon", [](const std::string& path, const std::string& chip, bool q_before_i, int udp_port, std::optional<std::string> source_mac,
+  m.def("import_nexmon", [](const std::filesystem::path& path, const std::string& chip, bool q_before_i, int udp_port, std::optional<std::string> source_mac,
                             std::optional<int> channel, std::optional<double> bandwidth_hz, int num_rx, int num_tx, bool phy_status_words) {
     capture::nexmon_import_options o;
     o.decode.chip = capture::nexmon_chip_from_string(chip);
@@ -83,7 +84,7 @@ Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capt
                   "chip: 4339, 43455c0, 4358 or 4366c0; q_before_i: 43455c0 firmware before mid-2020; source_mac, channel, "
                   "bandwidth_hz: keep only those frames; num_rx, num_tx: a complete packet's RX cores and streams (0: the "
                   "largest seen + 1); phy_status_words: the PHY-status words of post-2020 firmware marked untrained.") + returns).c_str());
-  m.def("import_intel5300", [](const std::string& path, int channel, bool raw) {
+  m.def("import_intel5300", [](const std::filesystem::path& path, int channel, bool raw) {
     capture::intel5300_import_options o{.channel = channel, .raw = raw, .shape = {}};
     return imported([&] { return capture::import_intel5300(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("channel") = 36, py::arg("raw") = false,
@@ -97,7 +98,7 @@ Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capt
     }
     return s;
   };
-  m.def("import_feitcsi", [shape_of_args](const std::string& path, double carrier_hz, std::optional<std::string> source_mac,
+  m.def("import_feitcsi", [shape_of_args](const std::filesystem::path& path, double carrier_hz, std::optional<std::string> source_mac,
                                           std::optional<int> num_rx, std::optional<int> num_tx, std::optional<int> num_tones) {
     if (!(carrier_hz > 0)) raise("carrier_hz = {}; must be positive", carrier_hz);
     capture::feitcsi_import_options o{.carrier_hz = carrier_hz, .source_mac = std::nullopt, .shape = shape_of_args(num_rx, num_tx, num_tones)};
@@ -108,7 +109,7 @@ Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capt
      (std::string("A FeitCSI capture (Intel AX200/AX210), as `csipos import feitcsi` decodes it (docs/capture.md).\n\n"
                   "carrier_hz: the capture's centre frequency (the file does not record it); source_mac: keep only this "
                   "transmitter; num_rx, num_tx, num_tones: of frames of several shapes, keep this one (None: the most frequent).") + returns).c_str());
-  m.def("import_picoscenes", [shape_of_args](const std::string& path, std::optional<std::string> source_mac, std::optional<int> num_rx,
+  m.def("import_picoscenes", [shape_of_args](const std::filesystem::path& path, std::optional<std::string> source_mac, std::optional<int> num_rx,
                                              std::optional<int> num_tx, std::optional<int> num_tones) {
     capture::picoscenes_import_options o{.source_mac = std::nullopt, .shape = shape_of_args(num_rx, num_tx, num_tones)};
     if (source_mac) o.source_mac = capture::mac_from_string(*source_mac);
@@ -118,7 +119,7 @@ Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capt
      (std::string("A PicoScenes capture (Intel AX200/AX210, Intel 5300), as `csipos import picoscenes` decodes it (docs/capture.md).\n\n"
                   "source_mac: keep only this transmitter; num_rx, num_tx, num_tones: of frames of several shapes, keep this one "
                   "(None: the most frequent).") + returns).c_str());
-  m.def("import_esp32", [](const std::string& path, const std::string& ltf, const std::string& source_mac) {
+  m.def("import_esp32", [](const std::filesystem::path& path, const std::string& ltf, const std::string& source_mac) {
     capture::esp32_import_options o{.ltf = capture::esp32_ltf_from_string(ltf), .source_mac = source_mac};
     return imported([&] { return capture::import_esp32(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("ltf") = "lltf", py::arg("source_mac") = "",

@@ -8,6 +8,7 @@
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include <algorithm>
 #include <memory>
@@ -21,7 +22,7 @@ namespace {
 
 class dataset {
  public:
-  explicit dataset(const std::string& path) : reader_(std::make_shared<io::dataset_reader>(path)) {}
+  explicit dataset(const std::filesystem::path& path) : reader_(std::make_shared<io::dataset_reader>(path)) {}
 
   const io::dataset_reader& reader() const { return *held(); }
   // The reader, shared with the caller: a read that releases the GIL keeps it alive even if
@@ -57,7 +58,7 @@ struct chunk_iterator {
   std::size_t next = 0, rows = 0;
 };
 
-std::size_t write_dataset(const std::string& path, const py::dict& header_dict, const py::dict& rows, std::size_t chunk_rows) {
+std::size_t write_dataset(const std::filesystem::path& path, const py::dict& header_dict, const py::dict& rows, std::size_t chunk_rows) {
   auto h = header_from_dict(header_dict);
   if (h.created_by.empty()) h.created_by = "csipos (Python) write_dataset";
   if (chunk_rows == 0) throw py::value_error("chunk_rows = 0; must be >= 1");
@@ -96,7 +97,7 @@ ds.header: the dict csipos.write_dataset takes (aps with name, num_rx, num_tx, p
 carrier_hz, bandwidth_hz, num_subcarriers, subcarrier_spacing_hz, cp_length, used: the trained
 tones as array indices; num_dims; scenario; area_min_m / area_max_m; created_by).
 len(ds): rows N. Usable as a context manager (closed on exit).)")
-      .def(py::init<const std::string&>(), py::arg("path"))
+      .def(py::init<const std::filesystem::path&>(), py::arg("path"))
       .def_property_readonly("path", [](const dataset& d) { return d.reader().path().string(); })
       .def_property_readonly("header", [](const dataset& d) { return header_to_dict(d.reader().header()); })
       .def("__len__", [](const dataset& d) { return d.reader().num_samples(); })

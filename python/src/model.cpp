@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include <map>
 #include <mutex>
@@ -158,7 +159,7 @@ py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::v
 }
 
 py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optional<py::dict> header_dict, std::optional<py::array> features_in,
-                 const std::string& precision_name, int threads) {
+                 const std::string& precision_name, int threads, bool allow_mismatch) {
   if (threads < 1) throw py::value_error(fmt::format("threads = {}; must be >= 1", threads));
   const auto precision = nn::weight_precision_from_string(precision_name);
   if (features_in) {
@@ -170,7 +171,13 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
     }
     const auto n = static_cast<std::size_t>(x.shape(0));
     std::vector<float> out(n * dense.num_outputs());
+    // A row with a feature that is not finite is not usable (as a packet whose CSI is not finite).
     std::vector<std::uint8_t> usable(n, 1);
+    const std::size_t f = dense.num_features();
+    for (std::size_t i = 0; i < n; ++i) {
+      const float* row = x.data() + i * f;
+      usable[i] = std::all_of(row, row + f, [](float v) { return std::isfinite(v); }) ? 1 : 0;
+    }
     {
       const py::gil_scoped_release unlocked;
       if (n > 0) dense.forward(std::span<const float>(x.data(), n * dense.num_features()), n, out, threads);
@@ -178,6 +185,8 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
     return prediction_dict(h, std::move(out), std::move(usable), n);
   }
   if (!rows || !header_dict) throw py::value_error("give rows (as csipos.Dataset.read returns them) and their header, or features [N, F]");
+  // The room the model was trained in, as csipos predict checks it (its positions' frame).
+  if (!allow_mismatch) model::check_same_room(*h.m, header_from_dict(*header_dict), "the rows' header");
   auto one = h.last_predict;
   if (!one || one->precision != precision || one->threads != threads || !one->header_dict.equal(*header_dict)) {
     // A one-network locator: the features and the inference form the deployed locator runs.
@@ -207,8 +216,9 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
 class locator_handle {
  public:
   locator_handle(const std::vector<model_handle>& models, const py::dict& header_dict, const std::string& method, double temperature,
-                 const std::string& precision, int threads, std::optional<std::string> nn_weights)
-      : held_(make(models, header_from_dict(header_dict), method, temperature, precision, threads, std::move(nn_weights))) {}
+                 const std::string& precision, int threads, std::optional<std::filesystem::path> nn_weights, bool allow_mismatch)
+      : held_(make(models, checked_room(models, header_from_dict(header_dict), allow_mismatch), method, temperature, precision, threads,
+                   std::move(nn_weights))) {}
 
   py::dict locate(const py::dict& rows) {
     const std::size_t d = static_cast<std::size_t>(held_->header().num_dims);
@@ -227,16 +237,24 @@ class locator_handle {
   std::size_t num_networks() const { return held_->num_networks(); }
 
  private:
+  // The header, once every network was trained in its room (unless the caller allows others).
+  static io::dataset_header checked_room(const std::vector<model_handle>& models, io::dataset_header header, bool allow_mismatch) {
+    if (!allow_mismatch) {
+      for (const auto& m : models) model::check_same_room(*m.m, header, "the Locator's header");
+    }
+    return header;
+  }
+
   static std::unique_ptr<held_locator> make(const std::vector<model_handle>& models, io::dataset_header header, const std::string& method,
                                             double temperature, const std::string& precision, int threads,
-                                            std::optional<std::string> nn_weights) {
+                                            std::optional<std::filesystem::path> nn_weights) {
     const auto config = locator_config_of(fusion::method_from_string(method), temperature, nn::weight_precision_from_string(precision), threads);
     std::vector<inference_ptr> shared;
     for (const auto& m : models) shared.push_back(m.m);
     std::optional<fusion::linear_fusion> nn;
     if (config.method == fusion::method::nn_fusion) {
       if (!nn_weights) throw py::value_error("method 'nn' needs nn_weights: the file csipos fuse --method nn --save-weights writes");
-      nn = nn_layer(*nn_weights, models, header);
+      nn = nn_layer(nn_weights->string(), models, header);
     } else if (nn_weights) {
       throw py::value_error(fmt::format("nn_weights is for method 'nn', not '{}'", method));
     }
@@ -283,13 +301,13 @@ metadata: features, ap, tx, network, training, grid, targets, augmentation); m.o
 or "coords"; m.grid: its csipos.Grid (probmap models; None otherwise); m.num_features.)")
       .def_static(
           "load",
-          [](const std::string& path) {
+          [](const std::filesystem::path& path) {
             inference_ptr loaded;
             {
               const py::gil_scoped_release unlocked;
               loaded = std::make_shared<const csipos::model::inference_model>(csipos::model::load_inference_model(path));
             }
-            return model_handle{std::move(loaded), path, {}, {}};
+            return model_handle{std::move(loaded), path.string(), {}, {}};
           },
           py::arg("path"), "Reads a checkpoint written by `csipos train`; ValueError naming the file when it is not one.")
       .def_property_readonly("path", [](const model_handle& h) { return h.path; })
@@ -300,17 +318,19 @@ or "coords"; m.grid: its csipos.Grid (probmap models; None otherwise); m.num_fea
       .def_property_readonly("report", [](const model_handle& h) { return report_dict(*h.m); },
                              "How it was trained: best_epoch, epochs, train_s, num_train, num_validation.")
       .def("predict", &predict, py::arg("rows") = py::none(), py::arg("header") = py::none(), py::kw_only(), py::arg("features") = py::none(),
-           py::arg("precision") = "f32", py::arg("threads") = 1,
+           py::arg("precision") = "f32", py::arg("threads") = 1, py::arg("allow_mismatch") = false,
            R"(The network's estimates, from CSI or from its features.
 
 rows, header: every AP's CSI as csipos.Dataset.read or csipos.simulate gives the rows, with their
 header (the model reads its AP and TX antennas and computes its features, as `csipos predict`
 does); or features: float32 [N, F], C-contiguous, the model's own features (num_features).
 precision: "f32" or "f16" weights (half the memory traffic); threads >= 1 (the GIL is released).
+allow_mismatch: predict on rows whose header names another scenario or target area than the
+model was trained in (refused otherwise, as by csipos predict).
 
 Returns {"positions": [N, D] [m], "variance": [N, D] per-axis [m^2] (0 for coordinate networks),
 "maps": float32 [N, K] (probmap models), "usable": bool [N]}. Rows it cannot use (the AP did not
-hear the packet, zero CSI) are NaN with usable False. Equal to `csipos predict` to within float
+hear the packet, zero CSI, a feature that is not finite) are NaN with usable False. Equal to `csipos predict` to within float
 rounding (the inference form folds BatchNorm into the weights).)")
       .def("__repr__", [](const model_handle& h) {
         return fmt::format("csipos.Model('{}': {}, {} features -> {} outputs)", h.path, csipos::nn::to_string(h.m->spec.network.output),
@@ -326,9 +346,9 @@ nn_weights, the file `csipos fuse --method nn --save-weights` writes; the models
 order); temperature: prob's T. The networks run the Torch-free inference form, as
 model/locator.h does for a central processor.)")
       .def(py::init<const std::vector<model_handle>&, const py::dict&, const std::string&, double, const std::string&, int,
-                    std::optional<std::string>>(),
+                    std::optional<std::filesystem::path>, bool>(),
            py::arg("models"), py::arg("header"), py::kw_only(), py::arg("method") = "gauss", py::arg("temperature") = 1.0,
-           py::arg("precision") = "f32", py::arg("threads") = 2, py::arg("nn_weights") = py::none())
+           py::arg("precision") = "f32", py::arg("threads") = 2, py::arg("nn_weights") = py::none(), py::arg("allow_mismatch") = false)
       .def_property_readonly("num_networks", &locator_handle::num_networks)
       .def("locate", &locator_handle::locate, py::arg("rows"),
            R"(Positions of the rows (the dict csipos.Dataset.read gives: every AP's CSI):

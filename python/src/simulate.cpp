@@ -8,6 +8,7 @@
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include <complex>
 #include <memory>
@@ -19,7 +20,7 @@ namespace csipos::python {
 namespace {
 
 py::dict simulate(const std::string& scenario, std::optional<std::string> config_json, std::size_t train, std::size_t test,
-                  std::uint64_t seed, int threads, std::optional<std::string> out_dir) {
+                  std::uint64_t seed, int threads, std::optional<std::filesystem::path> out_dir) {
   pipeline::campaign_request request;
   request.scenario = config_json ? sim::scenario_from_json(*config_json, "config") : sim::preset(scenario);
   request.seed = seed;

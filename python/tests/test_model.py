@@ -166,6 +166,34 @@ def test_errors_name_what_is_wrong(trained):
         csipos.Locator([m0, m1], dict(ds.header, num_dims=3))
 
 
+def test_python_is_as_strict_as_the_command_line(trained):
+    """Another room is refused as by csipos predict (unless allow_mismatch), a row of non-finite
+    features is never usable, and paths may be os.PathLike."""
+    import pathlib
+    ds = csipos.Dataset(pathlib.Path(trained / "mp/test.h5"))
+    m0, m1 = (csipos.Model.load(pathlib.Path(trained / f"ap{b}.ckpt")) for b in (0, 1))
+    rows = ds.read()
+    other = dict(ds.header, scenario="kitchen-nlos")
+    with pytest.raises(ValueError, match="model was trained on scenario 'livingroom-multipoint', 'the rows' header' is scenario 'kitchen-nlos'"):
+        m0.predict(rows, other)
+    assert m0.predict(rows, other, allow_mismatch=True)["usable"].any()
+    moved = dict(ds.header, area_min_m=[0.0, 0.0])
+    with pytest.raises(ValueError, match="another room or another frame"):
+        csipos.Locator([m0, m1], moved)
+    csipos.Locator([m0, m1], moved, allow_mismatch=True)
+    x = np.ones((3, m0.num_features), np.float32)
+    x[1, 5] = np.nan
+    x[2, 0] = np.inf
+    got = m0.predict(features=x)
+    assert got["usable"].tolist() == [True, False, False] and np.isnan(got["positions"][1:]).all()
+    n = 4
+    header = {"aps": [{"name": "AP1", "num_rx": 1, "num_tx": 1}], "bandwidth_hz": 20e6}
+    rows = {"csi": [np.ones((n, 64, 1, 1), np.complex64)], "positions": np.zeros((n, 2)), "time_s": np.array([0.0, 1.0, np.nan, 3.0])}
+    with pytest.raises(ValueError, match="time of row 2 is not finite"):
+        csipos.write_dataset(pathlib.Path(trained / "nan-time.h5"), header, rows)
+    assert not (trained / "nan-time.h5").exists()
+
+
 def test_models_run_without_libtorch(trained):
     """Model and Locator read the checkpoints' inference form: no LibTorch in the process, before
     or after a model is loaded and run."""

@@ -230,6 +230,9 @@ void dataset_writer::append(const dataset_chunk& chunk) {
   if (h.has_time && chunk.time_s.size() != n) {
     raise("{}: time_s has {} values, expected {}", where(), chunk.time_s.size(), n);
   }
+  for (std::size_t i = 0; h.has_time && i < n; ++i) {  // times order rows and align captures: a NaN silently breaks both
+    if (!std::isfinite(chunk.time_s[i])) raise("{}: time of row {} is not finite", where(), s.rows + i);
+  }
   if (chunk.csi.size() != h.aps.size()) {
     raise("{}: chunk has CSI of {} APs, expected {}", where(), chunk.csi.size(), h.aps.size());
   }

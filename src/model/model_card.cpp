@@ -41,9 +41,7 @@ void check_compatible(const model_card& m, const io::dataset_reader& reader) {
   }
 }
 
-void check_same_room(const model_card& m, const io::dataset_reader& reader) {
-  const auto& h = reader.header();
-  const auto file = reader.path().string();
+void check_same_room(const model_card& m, const io::dataset_header& h, const std::string& file) {
   if (!m.scenario.empty() && !h.scenario.empty() && m.scenario != h.scenario) {
     raise("model was trained on scenario '{}', '{}' is scenario '{}': another room, whose positions are in another frame",
           m.scenario, file, h.scenario);
@@ -53,6 +51,10 @@ void check_same_room(const model_card& m, const io::dataset_reader& reader) {
           fmt::join(m.area_min_m, ", "), fmt::join(m.area_max_m, ", "), file, fmt::join(h.area_min_m, ", "),
           fmt::join(h.area_max_m, ", "));
   }
+}
+
+void check_same_room(const model_card& m, const io::dataset_reader& reader) {
+  check_same_room(m, reader.header(), reader.path().string());
 }
 
 }  // namespace csipos::model

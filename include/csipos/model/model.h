@@ -101,6 +101,8 @@ void check_compatible(const model_card& m, const io::dataset_reader& reader);
 /// Checks that `reader` is the room the model was trained in: the same scenario name and
 /// target area where both datasets record them. Throws csipos::error naming both otherwise.
 void check_same_room(const model_card& m, const io::dataset_reader& reader);
+/// The same for a header (Python's rows); `file` names it in the message.
+void check_same_room(const model_card& m, const io::dataset_header& header, const std::string& file);
 
 /// Predictions for every usable row of `reader` (PMFs, positions, per-axis variance).
 io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads);
