@@ -3,7 +3,6 @@
 #include "commands.h"
 #include "field_options.h"
 #include "csipos/core/error.h"
-#include "csipos/io/output_path.h"
 #include "csipos/pipeline/campaign.h"
 #include "progress_bar.h"
 #include "scenario_options.h"
@@ -40,15 +39,6 @@ void run_simulate(const simulate_options& o) {
   request.out_dir = o.out_dir;
   request.num_threads = thread_count(o.threads);
   request.created_by = "csipos 0.1.0 simulate";
-  {  // What the files will take, before hours of work find out the disk is too small.
-    const auto w = static_cast<std::uintmax_t>(sim::numerology_of(s).num_subcarriers);
-    std::uintmax_t row = 8 * 4;  // positions, time
-    for (const auto& ap : s.aps) row += w * static_cast<std::uintmax_t>(ap.num_rx * s.ue.num_tx) * 8 + 1;
-    const auto rows = static_cast<std::uintmax_t>(request.num_train + request.num_test);
-    const std::uintmax_t most = std::numeric_limits<std::uintmax_t>::max() / row;
-    io::check_free_space(o.out_dir, rows > most ? std::numeric_limits<std::uintmax_t>::max() : rows * row,
-                         fmt::format("{} rows of {}", rows, io::byte_size_text(static_cast<double>(row))));
-  }
   fmt::print(stderr, "simulating '{}' ({} AP{}, {}x{} antennas, {} {:.0f} MHz, W = {}): {} train + {} test rows, seed {}, {} threads\n",
              s.name, s.aps.size(), s.aps.size() == 1 ? "" : "s", s.aps[0].num_rx, s.ue.num_tx,
              s.format == sim::ofdm_format::he ? "HE" : "VHT", s.bandwidth_hz / 1e6, sim::numerology_of(s).num_subcarriers, request.num_train, request.num_test, request.seed,

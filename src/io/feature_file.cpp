@@ -3,10 +3,29 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
+#include "content_digest_impl.h"
 #include "hdf5_support_impl.h"
 
-
 namespace csipos::io {
+
+namespace {
+
+// The file's checksum (attribute xxh3_64): the header's fields and num_dropped, then the digests
+// of the three arrays (each hashed as it streams in, so a writer never holds them).
+std::string digest_of(const feature_file_header& h, std::size_t num_dropped, const content_digest& features,
+                      const content_digest& positions, const content_digest& rows) {
+  content_digest d;
+  for (const auto* text : {&h.type, &h.delay, &h.source, &h.source_fingerprint}) d.add(*text);
+  for (const int v : {h.cp_length, h.first_tap, h.num_rx, h.num_tx, h.ap, h.per_tx ? 1 : 0, h.compact ? 1 : 0, h.fingerprint_version, h.num_dims}) {
+    d.add_int(v);
+  }
+  for (const auto r : h.row_shape) d.add_int(static_cast<std::int64_t>(r));
+  d.add_int(static_cast<std::int64_t>(num_dropped));
+  for (const auto* part : {&features, &positions, &rows}) d.add_int(static_cast<std::int64_t>(part->value()));
+  return d.hex();
+}
+
+}  // namespace
 
 struct feature_writer::impl {
   std::filesystem::path path;
@@ -14,6 +33,7 @@ struct feature_writer::impl {
   std::size_t row_size = 1, rows = 0;
   std::unique_ptr<hdf5::partial_file> out;
   H5::DataSet features, positions, source_rows;
+  content_digest features_digest, positions_digest, rows_digest;
 };
 
 feature_writer::feature_writer(std::filesystem::path path, const feature_file_header& header)
@@ -66,6 +86,9 @@ void feature_writer::append(std::size_t n, std::span<const float> features,
     hdf5::append_rows(s.features, H5::PredType::NATIVE_FLOAT, features.data(), n);
     hdf5::append_rows(s.positions, H5::PredType::NATIVE_DOUBLE, positions.data(), n);
     hdf5::append_rows(s.source_rows, H5::PredType::NATIVE_INT64, source_rows.data(), n);
+    s.features_digest.add_values(features);
+    s.positions_digest.add_values(positions);
+    s.rows_digest.add_values(source_rows);
   } catch (const H5::Exception& e) {
     raise("cannot write '{}': {}", s.path.string(), hdf5::describe(e));
   }
@@ -78,6 +101,7 @@ void feature_writer::commit(std::size_t num_dropped) {
   auto& s = *impl_;
   try {
     hdf5::write_attribute(s.out->file(), "num_dropped", static_cast<std::int64_t>(num_dropped));
+    hdf5::write_attribute(s.out->file(), "xxh3_64", digest_of(s.header, num_dropped, s.features_digest, s.positions_digest, s.rows_digest));
   } catch (const H5::Exception& e) {
     raise("cannot write '{}': {}", s.path.string(), hdf5::describe(e));
   }
@@ -131,6 +155,15 @@ feature_file read_feature_file(const std::filesystem::path& path) {
     hdf5::read_rows(features, H5::PredType::NATIVE_FLOAT, out.features.data(), 0, out.num_rows);
     hdf5::read_rows(positions, H5::PredType::NATIVE_DOUBLE, out.positions.data(), 0, out.num_rows);
     hdf5::read_rows(source_rows, H5::PredType::NATIVE_INT64, out.source_rows.data(), 0, out.num_rows);
+    if (file.attrExists("xxh3_64")) {  // files written before the checksum have none
+      content_digest f, p, r;
+      f.add_values(out.features);
+      p.add_values(out.positions);
+      r.add_values(out.source_rows);
+      if (hdf5::read_string_attribute(file, "xxh3_64", where) != digest_of(h, out.num_dropped, f, p, r)) {
+        raise("{}: its attributes or arrays do not match their checksum (xxh3_64): the file is damaged", where);
+      }
+    }
   } catch (const H5::Exception& e) {
     raise("{}: {}", where, hdf5::describe(e));
   }

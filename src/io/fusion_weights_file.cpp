@@ -2,6 +2,7 @@
 #include "csipos/io/fusion_weights_file.h"
 
 #include "csipos/core/error.h"
+#include "content_digest_impl.h"
 #include "hdf5_support_impl.h"
 
 #include <algorithm>
@@ -80,6 +81,27 @@ std::vector<double> read_2d(const H5::H5File& f, const char* name, const std::st
   return out;
 }
 
+// Every attribute and array, in one order (the xxh3_64 attribute).
+std::string digest_of(const fusion_weights_file& w) {
+  content_digest d;
+  d.add(w.source);
+  d.add(w.source_fingerprint);
+  for (const std::int64_t v : {std::int64_t{w.fingerprint_version}, static_cast<std::int64_t>(w.num_fit_rows), std::int64_t{w.best_epoch},
+                               std::int64_t{w.num_dims}}) {
+    d.add_int(v);
+  }
+  d.add_double(w.averaging_mde_m);
+  d.add_double(w.validation_mde_m);
+  d.add_values(w.weights);
+  d.add_values(w.grid_points);
+  d.add_values(w.residual_covariance);
+  for (const auto& slot : w.slots) {
+    d.add(slot.ap);
+    d.add_int(slot.tx.value_or(-1));
+  }
+  return d.hex();
+}
+
 }  // namespace
 
 void write_fusion_weights_file(const std::filesystem::path& path, const fusion_weights_file& w) {
@@ -98,6 +120,7 @@ void write_fusion_weights_file(const std::filesystem::path& path, const fusion_w
     hdf5::write_attribute(f, "best_epoch", std::int64_t{w.best_epoch});
     hdf5::write_attribute(f, "averaging_mde_m", w.averaging_mde_m);
     hdf5::write_attribute(f, "validation_mde_m", w.validation_mde_m);
+    hdf5::write_attribute(f, "xxh3_64", digest_of(w));
     hdf5::write_2d(f, "weights", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, w.weights.data(), d, w.weights.size() / d);
     hdf5::write_2d(f, "grid_points", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, w.grid_points.data(), w.num_grid_points(), d);
     hdf5::write_2d(f, "residual_covariance", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, w.residual_covariance.data(), d, d);
@@ -150,10 +173,13 @@ fusion_weights_file read_fusion_weights_file(const std::filesystem::path& path) 
       w.slots.push_back({.ap = hdf5::read_string_attribute(g, "ap", where + " /slot/" + name),
                          .tx = tx < 0 ? std::nullopt : std::optional<int>(static_cast<int>(tx))});
     }
+    check_shapes(w, where);  // a file of the wrong shape says which, before it says "damaged"
+    if (f.attrExists("xxh3_64") && hdf5::read_string_attribute(f, "xxh3_64", where) != digest_of(w)) {  // absent before it
+      raise("{}: its attributes or arrays do not match their checksum (xxh3_64): the file is damaged", where);
+    }
   } catch (const H5::Exception& e) {
     raise("{}: {}", where, hdf5::describe(e));
   }
-  check_shapes(w, where);
   return w;
 }
 

@@ -3,10 +3,31 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
+#include "content_digest_impl.h"
 #include "hdf5_support_impl.h"
 
-
 namespace csipos::io {
+
+namespace {
+
+// Every attribute and array a reader uses, in one order (the xxh3_64 attribute).
+std::string digest_of(const prediction_file& p) {
+  content_digest d;
+  for (const auto* text : {&p.method, &p.model, &p.source, &p.source_fingerprint}) d.add(*text);
+  d.add_int(p.fingerprint_version);
+  d.add_int(static_cast<std::int64_t>(p.num_dropped));
+  d.add(p.receiver ? p.receiver->ap : std::string("-"));
+  d.add_int(p.receiver ? p.receiver->tx.value_or(-1) : -2);
+  d.add_int(p.num_dims);
+  d.add_values(p.positions_est);
+  d.add_values(p.variance);
+  d.add_values(p.probmaps);
+  d.add_values(p.grid_points);
+  d.add_values(p.source_rows);
+  return d.hex();
+}
+
+}  // namespace
 
 void write_prediction_file(const std::filesystem::path& path, const prediction_file& p) {
   hdf5::silence_library_errors();
@@ -26,6 +47,7 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
     hdf5::write_attribute(f, "source_fingerprint", p.source_fingerprint);
     hdf5::write_attribute(f, "fingerprint_version", std::int64_t{p.fingerprint_version});
     hdf5::write_attribute(f, "num_dropped", static_cast<std::int64_t>(p.num_dropped));
+    hdf5::write_attribute(f, "xxh3_64", digest_of(p));
     if (p.receiver) {
       hdf5::write_attribute(f, "ap", p.receiver->ap);
       hdf5::write_attribute(f, "tx", std::int64_t{p.receiver->tx.value_or(-1)});
@@ -103,6 +125,10 @@ prediction_file read_prediction_file(const std::filesystem::path& path) {
       p.grid_points.resize(gd[0] * gd[1]);
       if (p.num_rows) m.read(p.probmaps.data(), H5::PredType::NATIVE_FLOAT);
       g.read(p.grid_points.data(), H5::PredType::NATIVE_DOUBLE);
+    }
+    // Files written before the checksum have none: read as they are.
+    if (f.attrExists("xxh3_64") && hdf5::read_string_attribute(f, "xxh3_64", where) != digest_of(p)) {
+      raise("{}: its attributes or arrays do not match their checksum (xxh3_64): the file is damaged", where);
     }
   } catch (const H5::Exception& e) {
     raise("{}: {}", where, hdf5::describe(e));

@@ -85,8 +85,8 @@ set +e; wait "$pid"; rc=$?; set -e
 [[ -z "$(ls -A "$work/pipe")" ]] || fail "SIGPIPE left files behind: $(ls "$work/pipe")"
 grep -q "output pipe closed (SIGPIPE): stopped; unfinished output files removed" "$work/pipe.txt" || fail "SIGPIPE: $(cat "$work/pipe.txt")"
 
-# Numbers checked where they enter: no wrap-around, no overflow, no room beyond indoor sizes, no
-# run the disk cannot hold.
+# Numbers checked where they enter: no wrap-around, no overflow, no room beyond indoor sizes (a run
+# the disk cannot hold: cli_data_safety).
 echo '{"preset": "lab-los", "default_num_train": 4294967396}' > "$work/wrap.json"
 expect_error "cannot read scenario '$work/wrap.json': scenario.default_num_train = 4294967396 is outside the integers" \
   "$csipos" simulate --config "$work/wrap.json" --out "$work/w"
@@ -94,7 +94,5 @@ echo '{"preset": "lab-los", "carrier_hz": 1e999}' > "$work/inf.json"
 expect_error "cannot read scenario '$work/inf.json': number overflow parsing '1e999'" "$csipos" simulate --config "$work/inf.json" --out "$work/w"
 echo '{"preset": "lab-los", "room": {"size_m": [1e20, 7, 3]}}' > "$work/huge.json"
 expect_error "scenario.room.size_m = (1e+20, 7, 3) m; each side must be at most 1000 m" "$csipos" simulate --config "$work/huge.json" --out "$work/w"
-expect_error "rows of 16.4 kB need about 16.4 PB; its file system has" "$csipos" simulate --scenario lab-los --train 1000000000000 --out "$work/w"
-[[ ! -e $work/w ]] || fail "a refused simulation left '$work/w'"
 
 echo "cli_bad_input: ok"

@@ -16,8 +16,8 @@ refused() {
   set +e; "$@" > /dev/null 2> "$work/err.txt"; local rc=$?; set -e
   [[ $rc -eq $want_rc ]] || fail "'$*' exited $rc, not $want_rc: $(cat "$work/err.txt")"
   grep -qF -- "$want" "$work/err.txt" || fail "'$*': expected '$want', got: $(cat "$work/err.txt")"
-  [[ $(grep -c "^csipos [a-z]*: " "$work/err.txt") -eq 1 ]] || fail "'$*': not one error line: $(cat "$work/err.txt")"
-  [[ $(grep -vc "^csipos [a-z]*: \|^Run 'csipos\|^simulating " "$work/err.txt") -eq 0 ]] || fail "'$*': other output: $(cat "$work/err.txt")"
+  [[ $(grep -c "^csipos [a-z-]*: " "$work/err.txt") -eq 1 ]] || fail "'$*': not one error line: $(cat "$work/err.txt")"
+  [[ $(grep -vc "^csipos [a-z-]*: \|^Run 'csipos\|^simulating " "$work/err.txt") -eq 0 ]] || fail "'$*': other output: $(cat "$work/err.txt")"
 }
 sums() { find "$work" -type f -not -name err.txt -print0 | sort -z | xargs -0 md5sum; }
 small=(--hidden 32 32 32 32 32 --epochs 2 --batch 32 --threads 2)
@@ -133,4 +133,35 @@ if command -v gnuplot > /dev/null; then
   (cd / && gnuplot "$work/exp/plots/plots.gp" 2>/dev/null)
   [[ -s "$work/exp/plots/cdf-multi-point.png" ]] || fail "plots.gp did not redraw from /"
 fi
+# Every persisted header is checksummed with its arrays: one digit changed in an attribute or a
+# value of a predictions or NN fusion weights file is a damaged file, not other data (features
+# files: tests/unit/io/feature_file_test.cpp).
+"$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/train.h5" --out "$work/p6-train.h5" >/dev/null
+"$csipos" fuse --method nn --pred "$work/p6.h5" --fit-pred "$work/p6-train.h5" --fit-truth "$work/lab/train.h5" --epochs 1 \
+  --save-weights "$work/nn.h5" --out "$work/fused-nn.h5" >/dev/null
+/usr/bin/python3 - "$work" <<'PY'
+import shutil, sys
+import h5py, numpy as np
+w = sys.argv[1]
+for name, attr, array in [("p6.h5", "method", "positions_est"), ("nn.h5", "source", "weights")]:
+    for part in ("attr", "array"):
+        bad = f"{w}/bad-{part}-{name}"
+        shutil.copy(f"{w}/{name}", bad)
+        with h5py.File(bad, "r+") as f:
+            if part == "attr":
+                v = f.attrs[attr]
+                f.attrs[attr] = (v + 1) if not isinstance(v, (str, bytes)) else (v.decode() if isinstance(v, bytes) else v) + "x"
+            else:
+                d = f[array]
+                x = d[()]
+                x.flat[3] = np.nextafter(x.flat[3], np.inf)  # the smallest change there is
+                d[...] = x
+PY
+refused 1 "bad-attr-p6.h5': its attributes or arrays do not match their checksum (xxh3_64): the file is damaged" \
+  "$csipos" evaluate --pred "$work/bad-attr-p6.h5" --truth "$work/lab/test.h5"
+refused 1 "bad-array-p6.h5': its attributes or arrays do not match their checksum" "$csipos" evaluate --pred "$work/bad-array-p6.h5" --truth "$work/lab/test.h5"
+refused 1 "bad-attr-nn.h5': its attributes or arrays do not match their checksum" \
+  "$csipos" fusion-service --site lab --method nn --nn-weights "$work/bad-attr-nn.h5" --port 1
+refused 1 "bad-array-nn.h5': its attributes or arrays do not match their checksum" \
+  "$csipos" fusion-service --site lab --method nn --nn-weights "$work/bad-array-nn.h5" --port 1
 echo "cli_data_safety: ok"

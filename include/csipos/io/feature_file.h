@@ -3,7 +3,8 @@
 //   /features    float32 [N, F]  (or [N, MT, F_m] for per-TX vectors of one AP)
 //   /positions   float64 [N, D]
 //   /source_row  int64   [N]     row of the dataset each feature row came from
-// with the feature configuration as root attributes. Written streaming and atomically.
+// with the feature configuration as root attributes, and xxh3_64 (XXH3-64 over them and the
+// arrays; checked on read, absent in files written before it). Written streaming and atomically.
 #pragma once
 
 #include "csipos/io/fingerprint.h"

@@ -9,7 +9,8 @@
 //                         -1: a network of every TX antenna; core/receiver_id.h)
 // Root attributes: format = "csipos-fusion-weights", version = 1, source (the training dataset
 // the layer was fitted on), source_fingerprint, fingerprint_version, num_fit_rows, best_epoch, and the held-out MDE
-// of averaging and of the kept weights [m] (averaging_mde_m, validation_mde_m).
+// of averaging and of the kept weights [m] (averaging_mde_m, validation_mde_m), and xxh3_64
+// (XXH3-64 over every attribute and array; checked on read, absent in files written before it).
 #pragma once
 
 #include "csipos/core/receiver_id.h"

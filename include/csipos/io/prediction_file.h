@@ -8,7 +8,9 @@
 // Root attributes: format = "csipos-predictions", version = 1, method, model, source, and
 // source_fingerprint (dataset_fingerprint of the source; files written before it have none) and
 // fingerprint_version (its version; files written before it have version 1);
-// for a network of one AP, ap (the dataset's AP name) and tx (its TX antenna, -1: all of them).
+// for a network of one AP, ap (the dataset's AP name) and tx (its TX antenna, -1: all of them);
+// xxh3_64 (XXH3-64 over every attribute and array, 16 hex digits; checked on read, absent in
+// files written before it).
 #pragma once
 
 #include "csipos/core/receiver_id.h"
@@ -42,7 +44,7 @@ struct prediction_file {
 
 /// Writes atomically (temporary file, then rename).
 void write_prediction_file(const std::filesystem::path& path, const prediction_file& p);
-/// Reads and validates shapes; throws csipos::error naming the file and the problem.
+/// Reads and validates shapes and the checksum; throws csipos::error naming the file and the problem.
 prediction_file read_prediction_file(const std::filesystem::path& path);
 
 }  // namespace csipos::io

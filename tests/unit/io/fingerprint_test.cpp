@@ -49,7 +49,8 @@ TEST(dataset_fingerprint, files_record_their_version_and_older_files_are_version
   EXPECT_EQ(read_prediction_file(dir / "p.h5").fingerprint_version, fingerprint_version);
   {
     H5::H5File f((dir / "p.h5").string(), H5F_ACC_RDWR);
-    f.removeAttr("fingerprint_version");  // as written before fingerprint versions
+    f.removeAttr("fingerprint_version");  // as written before fingerprint versions (and checksums)
+    if (f.attrExists("xxh3_64")) f.removeAttr("xxh3_64");
   }
   EXPECT_EQ(read_prediction_file(dir / "p.h5").fingerprint_version, 1);
   p.fingerprint_version = 7;
