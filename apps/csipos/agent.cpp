@@ -30,6 +30,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <chrono>
 #include <cstring>
 #include <fstream>
@@ -239,7 +240,13 @@ class frame_source {
   // waiting at most timeout_s.
   std::optional<frame> due(double timeout_s) {
     if (config_.rate > 0) {
-      if (!first_) first_ = std::pair{pending_->time_s, steady_s()};
+      if (!first_) {
+        // Start on the next whole 2 s of the wall clock (at least 0.5 s away): agents started
+        // by hand a moment apart (the docs' two replays) then replay in step, and their reports
+        // of one packet reach the service together, as live APs' do.
+        const double epoch = epoch_s(), start = std::floor((epoch + 0.5) / 2.0) * 2.0 + 2.0;
+        first_ = std::pair{pending_->time_s, steady_s() + (start - epoch)};
+      }
       const double wait = first_->second + (pending_->time_s - first_->first) / config_.rate - steady_s();
       if (wait > timeout_s) {
         std::this_thread::sleep_for(std::chrono::duration<double>(timeout_s));

@@ -9,7 +9,9 @@
 #   4. an agent whose frames make no packet (another bandwidth) says so while it runs;
 #   5. the service whose APs all went silent says so in words;
 #   6. usage errors name the flags (--aps listed twice, --wait 0), and an unknown command lists the
-#      commands.
+#      commands;
+#   7. docs/deploy.md's two-agent replay, as written but at --rate 10 (for time) and on this
+#      broker: every packet fused from both APs with the service's default --wait.
 set -euo pipefail
 csipos=$1
 here=$(cd "$(dirname "$0")" && pwd)
@@ -104,4 +106,25 @@ set +e
 "$csipos" frobnicate 2> "$work/6b.txt"; rc=$?
 set -e
 expect 2 "$work/6b.txt" "csipos: unknown command 'frobnicate'; the commands: agent, evaluate,"
+# 7. The docs' replay: two agents started one after the other replay in step.
+"$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 200 --test 60 >/dev/null 2>&1
+for b in 0 1; do for t in 0 1; do
+  "$csipos" train --train "$work/mp/train.h5" --ap $b --tx $t --out "$work/ap$b-tx$t.ckpt" --quiet --hidden 16 16 16 16 16 --epochs 1 \
+    --batch 32 --grid 4 --threads 1 >/dev/null 2>&1
+done; done
+"$csipos" export-nexmon --in "$work/mp/test.h5" --out-dir "$work/mpframes" >/dev/null
+"$csipos" fusion-service --site lab --aps AP1 AP2 --port "$port" --username fusion --password-file "$work/fusion.pw" --no-track \
+  --idle-exit 3 --positions-out "$work/doc.jsonl" 2> "$work/7.txt" &
+s7=$!
+pids+=("$s7")
+for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/7.txt" && break; sleep 0.1; done
+"$csipos" agent --site lab --ap AP1 --model "$work/ap0-tx0.ckpt" --model "$work/ap0-tx1.ckpt" --replay "$work/mpframes/AP1.pcap" --rate 10 \
+  --port "$port" --username ap1 --password-file "$work/ap1.pw" 2> "$work/7a.txt" &
+a7=$!
+pids+=("$a7")
+"$csipos" agent --site lab --ap AP2 --model "$work/ap1-tx0.ckpt" --model "$work/ap1-tx1.ckpt" --replay "$work/mpframes/AP2.pcap" --rate 10 \
+  --port "$port" --username ap2 --password-file "$work/ap2.pw" 2> "$work/7b.txt" || fail "agent AP2: $(cat "$work/7b.txt")"
+wait "$a7" || fail "agent AP1: $(cat "$work/7a.txt")"
+wait "$s7" || fail "service: $(cat "$work/7.txt")"
+grep -q "60 packets (60 with every AP, 0 missing some), 0 late" "$work/7.txt" || fail "the docs' replay: $(cat "$work/7.txt")"
 echo "live_hardening: ok"
