@@ -58,6 +58,8 @@ struct agent_input {
   std::string feitcsi_args;
   /// Exit after this long without a frame, once frames came [s] (0: run until SIGTERM).
   double idle_exit_s = 0.0;
+  /// Run networks trained on another AP than --ap names (a stand-in AP): refused otherwise.
+  bool allow_other_ap = false;
 };
 
 template <typename Visitor, typename Config>
@@ -70,6 +72,8 @@ void visit_fields(Visitor& v, Config& c) {
   v.field("follow", c.follow, {.flag = "--follow", .help = "feitcsi/picoscenes: read records from this file as it grows (live)"});
   v.field("feitcsi_server", c.feitcsi_server, {.flag = "--feitcsi-server", .help = "feitcsi: FeitCSI's UDP server HOST:PORT (it listens on 8008)"});
   v.field("feitcsi_args", c.feitcsi_args, {.flag = "--feitcsi-args", .help = "--feitcsi-server: FeitCSI's options, e.g. '--frequency 5500 --channel-width 80 --format HESU'"});
+  v.field("allow_other_ap", c.allow_other_ap,
+          {.flag = "--allow-other-ap", .help = "run networks trained on another AP than --ap (a stand-in); refused otherwise"});
   v.field("idle_exit_s", c.idle_exit_s, {.flag = "--idle-exit", .help = "exit this long after the last frame [s] (0: never)", .min = 0.0});
 }
 
@@ -317,6 +321,11 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   mqtt_reports reports(client);
   const auto model_id = live::models_id(models);
   live::agent agent(c, std::move(models), model_files, model_id, reports);
+  // Another AP's networks would publish that AP's positions as this one's: only when asked.
+  if (c.ap != agent.model_ap() && !in.allow_other_ap) {
+    usage("--ap {}, but the networks were trained on AP '{}' ('{}'): give --ap {}, or --allow-other-ap for a stand-in", c.ap,
+          agent.model_ap(), model_files.front(), agent.model_ap());
+  }
   frame_source source(in, c.format);
   client.connect();
   install_stop_request_handlers();

@@ -86,6 +86,13 @@ kill -0 "$a4" 2>/dev/null || fail "the agent ended before its note: $(cat "$work
 grep -q "agent AP1: .* frames and no packet so far: read .* dropped: .*bandwidth" "$work/4.txt" || fail "no note of frames without packets: $(cat "$work/4.txt")"
 kill -TERM "$a4"; wait "$a4" || true
 
+# 4b. Networks of another AP: refused unless it is a stand-in, before anything is published.
+set +e
+"$csipos" agent --site lab --ap AP2 --model "$work/ap1.ckpt" --replay "$work/frames/AP1.pcap" --port "$port" \
+  --username ap2 --password-file "$work/ap2.pw" 2> "$work/4b.txt"; rc=$?
+set -e
+expect 2 "$work/4b.txt" "--ap AP2, but the networks were trained on AP 'AP1' ('$work/ap1.ckpt'): give --ap AP1, or --allow-other-ap"
+
 # 5. Every AP silent: the service says so in words.
 "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --ap-timeout 1 --idle-exit 4 \
   --no-track 2> "$work/5.txt" &
