@@ -25,6 +25,8 @@
 #include "csipos/core/host_port.h"
 
 #include <fmt/format.h>
+
+#include <limits>
 #include <fmt/ranges.h>
 
 #include <algorithm>
@@ -130,7 +132,7 @@ class service_outputs : public live::position_publisher {
 
 void run(const service_options& o) {
   ignore_sigpipe();  // a closed stderr loses log lines, not the service
-  const auto& sc = o.service;
+  auto sc = o.service;  // the site's area is added below
   if (!live::valid_name(sc.site)) usage("--site '{}': 1..64 printable characters without '/', '+', '#' or spaces", sc.site);
   const auto method = sc.method;
   const auto reads = fusion::reads(method);
@@ -162,6 +164,19 @@ void run(const service_options& o) {
   const auto part = sc.part;
   const auto page = map_config(o);
   const auto floor = floor_of(sc.site, o.floor);  // read before the broker: a bad file fails at once
+  // The site's area, for the reports' plausibility: the floor's target area, else the maps' grid.
+  if (!floor.area_min_m.empty()) {
+    sc.area_min_m = floor.area_min_m;
+    sc.area_max_m = floor.area_max_m;
+  } else if (const grid::grid* g = maps_grid ? &*maps_grid : nullptr; g != nullptr && !g->points.empty()) {
+    const auto dims = static_cast<std::size_t>(g->num_dims);
+    sc.area_min_m.assign(dims, std::numeric_limits<double>::infinity());
+    sc.area_max_m.assign(dims, -std::numeric_limits<double>::infinity());
+    for (std::size_t k = 0; k < g->points.size(); ++k) {
+      sc.area_min_m[k % dims] = std::min(sc.area_min_m[k % dims], g->points[k]);
+      sc.area_max_m[k % dims] = std::max(sc.area_max_m[k % dims], g->points[k]);
+    }
+  }
   // Each instance its own session (one id would make the broker drop the other).
   if (mqtt.client_id.empty()) {
     mqtt.client_id = part.count > 1 ? fmt::format("csipos-fusion-{}-{}of{}", sc.site, part.index, part.count)

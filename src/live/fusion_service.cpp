@@ -70,6 +70,23 @@ fusion_service::fusion_service(fusion_service_config config, fusion::fuse_contex
   validate(config_);
 }
 
+// Why a decoded report cannot be a network's estimate of this site (empty: it can be).
+std::string fusion_service::implausible(const device_report& r) const {
+  const auto& lo = config_.area_min_m;
+  const auto& hi = config_.area_max_m;
+  if (lo.empty() || lo.size() != hi.size()) return {};
+  const std::size_t d = std::min(lo.size(), static_cast<std::size_t>(r.dims));
+  const double m = config_.area_margin_m;
+  for (const auto& t : r.tx) {
+    for (std::size_t a = 0; a < d; ++a) {
+      if (t.mean[a] < lo[a] - m || t.mean[a] > hi[a] + m) return "mean outside the site's area by more than --area-margin";
+      const double extent = hi[a] - lo[a] + 2 * m;
+      if (t.covariance[a * static_cast<std::size_t>(r.dims) + a] > extent * extent) return "variance wider than the site's area";
+    }
+  }
+  return {};
+}
+
 void fusion_service::receive(std::string_view topic, std::span<const std::uint8_t> payload, double arrived_s) {
   auto got = decode_report_on_topic(topic, payload);
   const std::lock_guard lock(mutex_);
@@ -80,6 +97,10 @@ void fusion_service::receive(std::string_view topic, std::span<const std::uint8_
   auto& r = *got.report;
   if (r.site != config_.site) {
     ++received_.rejected["site differs from the service's"];
+    return;
+  }
+  if (const auto why = implausible(r); !why.empty()) {
+    ++received_.rejected[why];
     return;
   }
   if (config_.part.count > 1 && device_partition(r.device, config_.part.count) != config_.part.index) {

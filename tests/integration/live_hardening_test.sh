@@ -10,6 +10,8 @@
 #   5. the service whose APs all went silent says so in words;
 #   6. usage errors name the flags (--aps listed twice, --wait 0), and an unknown command lists the
 #      commands;
+#   8. reports no network of this site can produce (a mean far outside its area, a variance wider
+#      than it) are rejected and counted;
 #   7. docs/deploy.md's two-agent replay, as written but at --rate 10 (for time) and on this
 #      broker: every packet fused from both APs with the service's default --wait.
 set -euo pipefail
@@ -134,4 +136,32 @@ pids+=("$a7")
 wait "$a7" || fail "agent AP1: $(cat "$work/7a.txt")"
 wait "$s7" || fail "service: $(cat "$work/7.txt")"
 grep -q "60 packets (60 with every AP, 0 missing some), 0 late" "$work/7.txt" || fail "the docs' replay: $(cat "$work/7.txt")"
+# 8. Implausible reports: the site's area from --floor (the target area), 2 m of margin.
+"$csipos" fusion-service --site lab --aps AP1 --port "$port" --username fusion --password-file "$work/fusion.pw" --no-track \
+  --http 127.0.0.1:0 --floor "$work/sim/test.h5" --idle-exit 2 --positions-out "$work/8.jsonl" 2> "$work/8.txt" &
+s8=$!
+pids+=("$s8")
+for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/8.txt" && break; sleep 0.1; done
+PYTHONPATH="$here" /usr/bin/python3 - "$port" "$work/ap1.pw" <<'PY'
+import sys
+import numpy as np
+import paho.mqtt.client as mqtt
+from live_reports import encode_report
+c = mqtt.Client(client_id="implausible", protocol=mqtt.MQTTv5)
+c.username_pw_set("ap1", open(sys.argv[2]).read().strip())
+c.connect("127.0.0.1", int(sys.argv[1]))
+c.loop_start()
+ok = [(0, [2.0, 3.0], np.diag([0.04, 0.04]))]
+far = [(0, [1e6, 3.0], np.diag([0.04, 0.04]))]
+wide = [(0, [2.0, 3.0], np.diag([1e9, 0.04]))]
+infos = [c.publish(f"csipos/v1/lab/reports/AP1/dev", encode_report("lab", "AP1", "dev", 10.0 + s, s, 7, est), qos=1)
+         for s, est in enumerate([ok, far, wide])]
+for i in infos:
+    i.wait_for_publish(10)
+c.loop_stop(); c.disconnect()
+PY
+wait "$s8" || fail "service: $(cat "$work/8.txt")"
+grep -q "1 reports decoded, 2 rejected (mean outside the site's area by more than --area-margin: 1, variance wider than the site's area: 1)" \
+  "$work/8.txt" || fail "implausible reports: $(cat "$work/8.txt")"
+[[ $(wc -l < "$work/8.jsonl") -eq 1 ]] || fail "implausible reports were fused: $(cat "$work/8.jsonl")"
 echo "live_hardening: ok"

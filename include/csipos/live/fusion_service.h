@@ -49,6 +49,11 @@ struct fusion_service_config {
   /// Reports waiting to be fused at most; beyond it they are dropped (counted), >= 1.
   int queue = 10000;
   partition part;
+  /// The site's area [m] (empty: unknown, nothing checked). A report whose mean lies outside it by
+  /// more than area_margin_m, or whose variance is wider than the area (no map over it spreads
+  /// wider), is rejected and counted: it cannot be a network's estimate of this site.
+  std::vector<double> area_min_m, area_max_m;
+  double area_margin_m = 2.0;
 };
 
 template <typename Visitor, typename Config>
@@ -63,6 +68,8 @@ void visit_fields(Visitor& v, Config& c) {
   visit_fields(v, c.track);
   v.field("no_track", c.no_track, {.flag = "--no-track", .help = "publish each packet's fused position without the tracker"});
   v.field("queue", c.queue, {.flag = "--queue", .help = "reports waiting to be fused at most (then dropped, counted)", .min = 1});
+  v.field("area_margin_m", c.area_margin_m,
+          {.flag = "--area-margin", .help = "reject report means this far outside the site's area [m] (the area: --floor or --grid-from)", .min = 0.0});
   // part is not a field: it is one value written K/N (partition_from_string), the command's --partition.
 }
 
@@ -129,6 +136,7 @@ class fusion_service {
   const fusion_service_config& config() const { return config_; }
 
  private:
+  std::string implausible(const device_report& report) const;
   struct queued {
     device_report report;
     double arrived_s;
