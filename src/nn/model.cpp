@@ -380,6 +380,18 @@ std::vector<std::uint8_t> positioning_model::archive_bytes(const std::string& me
   return {text.begin(), text.end()};
 }
 
+namespace {
+
+// The first line of LibTorch's message, at most 200 characters: a TorchScript parser error is a
+// multi-line dump with the source it choked on.
+std::string first_line_of(const std::string& text) {
+  auto line = text.substr(0, text.find('\n'));
+  while (!line.empty() && (line.back() == ':' || line.back() == ' ' || line.back() == '\'' || line.back() == '\r')) line.pop_back();
+  return line.substr(0, 200);
+}
+
+}  // namespace
+
 positioning_model positioning_model::load(const std::filesystem::path& path, std::string& metadata) {
   if (!std::filesystem::exists(path)) raise("cannot read '{}': no such file", path.string());
   try {
@@ -387,9 +399,14 @@ positioning_model positioning_model::load(const std::filesystem::path& path, std
     archive.load_from(path.string());
     return positioning_model(read_archive(archive, path.string(), metadata));
   } catch (const c10::Error& e) {
-    raise("cannot read '{}': not a readable checkpoint ({})", path.string(), std::string(e.what_without_backtrace()).substr(0, 200));
+    raise("cannot read '{}': not a readable checkpoint ({})", path.string(), first_line_of(e.what_without_backtrace()));
+  } catch (const error&) {
+    throw;
+  } catch (const std::exception& e) {
+    raise("cannot read '{}': not a readable checkpoint (its TorchScript code: {})", path.string(), first_line_of(e.what()));
   }
 }
+
 
 positioning_model positioning_model::from_archive(std::span<const std::uint8_t> bytes, const std::string& name, std::string& metadata) {
   try {
@@ -398,7 +415,11 @@ positioning_model positioning_model::from_archive(std::span<const std::uint8_t> 
     archive.load_from(in);
     return positioning_model(read_archive(archive, name, metadata));
   } catch (const c10::Error& e) {
-    raise("cannot read '{}': its LibTorch archive is not readable ({})", name, std::string(e.what_without_backtrace()).substr(0, 200));
+    raise("cannot read '{}': its LibTorch archive is not readable ({})", name, first_line_of(e.what_without_backtrace()));
+  } catch (const error&) {
+    throw;
+  } catch (const std::exception& e) {  // TorchScript's parser reports its own exception type
+    raise("cannot read '{}': its LibTorch archive is not readable (its TorchScript code: {})", name, first_line_of(e.what()));
   }
 }
 

@@ -164,4 +164,17 @@ refused 1 "bad-attr-nn.h5': its attributes or arrays do not match their checksum
   "$csipos" fusion-service --site lab --method nn --nn-weights "$work/bad-attr-nn.h5" --port 1
 refused 1 "bad-array-nn.h5': its attributes or arrays do not match their checksum" \
   "$csipos" fusion-service --site lab --method nn --nn-weights "$work/bad-array-nn.h5" --port 1
+# A damaged TorchScript part of a checkpoint's LibTorch archive: one line, not the parser's dump.
+/usr/bin/python3 - "$work/g6.ckpt" "$work/bad-code.ckpt" <<'PY'
+import shutil, sys
+import h5py
+shutil.copy(sys.argv[1], sys.argv[2])
+with h5py.File(sys.argv[2], "r+") as f:
+    a = f["torch_archive"][()]
+    at = a.tobytes().find(b"archive/code/__torch__.py") + 100
+    a[at:at + 5] = ord("#")
+    f["torch_archive"][...] = a
+PY
+refused 1 "bad-code.ckpt': its LibTorch archive is not readable (" \
+  "$csipos" predict --model "$work/bad-code.ckpt" --in "$work/lab/test.h5" --out "$work/x.h5"
 echo "cli_data_safety: ok"
