@@ -27,6 +27,7 @@
 #include <fmt/format.h>
 
 #include <limits>
+#include <set>
 #include <fmt/ranges.h>
 
 #include <algorithm>
@@ -225,6 +226,8 @@ void run(const service_options& o) {
   const double start = now_s();
   double last_stats = start;
   const double tick = std::min(0.05, std::max(0.001, sc.align.wait_s / 4));
+  double last_reasons = start;
+  std::set<std::string> said;  // reasons already told
   while (!stop_requested()) {
     service->wait_for_reports(tick);
     service->step(now_s());
@@ -243,6 +246,18 @@ void run(const service_options& o) {
     if (o.stats_every_s > 0 && now - last_stats >= o.stats_every_s) {
       print_best_effort(stderr, "fusion-service: {}\n", live::summary(service->counters()));
       last_stats = now;
+    }
+    // Why packets are not fused or reports are rejected, the first time each reason comes up:
+    // a service that fuses nothing must not keep it to its exit line.
+    if (now - last_reasons >= 0.5) {
+      const auto c = service->counters();
+      for (const auto& [why, n] : c.not_fused) {
+        if (said.insert("f" + why).second) print_best_effort(stderr, "fusion-service: cannot fuse {} packet(s) so far: {}\n", n, why);
+      }
+      for (const auto& [why, n] : c.rejected) {
+        if (said.insert("r" + why).second) print_best_effort(stderr, "fusion-service: rejected {} report(s) so far: {}\n", n, why);
+      }
+      last_reasons = now;
     }
     if (o.idle_exit_s > 0 && now - service->last_activity_s().value_or(start) >= o.idle_exit_s) break;
   }

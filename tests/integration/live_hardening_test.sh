@@ -164,4 +164,6 @@ wait "$s8" || fail "service: $(cat "$work/8.txt")"
 grep -q "1 reports decoded, 2 rejected (mean outside the site's area by more than --area-margin: 1, variance wider than the site's area: 1)" \
   "$work/8.txt" || fail "implausible reports: $(cat "$work/8.txt")"
 [[ $(wc -l < "$work/8.jsonl") -eq 1 ]] || fail "implausible reports were fused: $(cat "$work/8.jsonl")"
+grep -q "fusion-service: rejected 1 report(s) so far: mean outside the site's area by more than --area-margin" "$work/8.txt" ||
+  fail "the reason was not said while running: $(cat "$work/8.txt")"
 echo "live_hardening: ok"
