@@ -15,14 +15,8 @@ csipos=$1
 here=$(cd "$(dirname "$0")" && pwd)
 fail() { echo "FAIL: $*" >&2; exit 1; }
 source "$here/mosquitto_support.sh"
-for tool in mosquitto mosquitto_passwd; do
-  command -v "$tool" >/dev/null || { echo "skipped: '$tool' is not installed (scripts/setup.sh installs mosquitto)"; exit 77; }
-done
+begin_live_test
 py=/usr/bin/python3
-work=$(mktemp -d)
-broker=
-pids=()
-trap stop_everything EXIT
 free_port() { $py -c "import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])"; }
 
 # Two APs, two TX antennas each: four small networks; the test rows as frames.

@@ -13,14 +13,8 @@ csipos=$1
 here=$(cd "$(dirname "$0")" && pwd)
 fail() { echo "FAIL: $*" >&2; exit 1; }
 source "$here/mosquitto_support.sh"
-for tool in mosquitto mosquitto_passwd; do
-  command -v "$tool" >/dev/null || { echo "skipped: '$tool' is not installed (scripts/setup.sh installs mosquitto)"; exit 77; }
-done
+begin_live_test
 py=/usr/bin/python3
-work=$(mktemp -d)
-broker=
-pids=()
-trap stop_everything EXIT
 
 "$csipos" simulate --scenario livingroom-multipoint --bandwidth-mhz 160 --format he --out "$work/sim" --train 240 --test 60 \
   >/dev/null 2>&1

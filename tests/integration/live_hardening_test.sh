@@ -10,22 +10,16 @@
 #   5. the service whose APs all went silent says so in words;
 #   6. usage errors name the flags (--aps listed twice, --wait 0), and an unknown command lists the
 #      commands;
-#   8. reports no network of this site can produce (a mean far outside its area, a variance wider
-#      than it) are rejected and counted;
 #   7. docs/deploy.md's two-agent replay, as written but at --rate 10 (for time) and on this
-#      broker: every packet fused from both APs with the service's default --wait.
+#      broker: every packet fused from both APs with the service's default --wait;
+#   8. reports no network of this site can produce (a mean far outside its area, a variance wider
+#      than it) are rejected, counted and said while the service runs.
 set -euo pipefail
 csipos=$1
 here=$(cd "$(dirname "$0")" && pwd)
 fail() { echo "FAIL: $*" >&2; exit 1; }
 source "$here/mosquitto_support.sh"
-for tool in mosquitto mosquitto_passwd; do
-  command -v "$tool" >/dev/null || { echo "skipped: '$tool' is not installed (scripts/setup.sh installs mosquitto)"; exit 77; }
-done
-work=$(mktemp -d)
-broker=
-pids=()
-trap stop_everything EXIT
+begin_live_test
 write_lab_users "$work"
 start_mosquitto "$work" "allow_anonymous false" "password_file $work/passwd" "acl_file $work/acl" || fail "no broker"
 expect() {  # expect RC LOGFILE TEXT: the last command's status and a line of its output

@@ -60,6 +60,20 @@ topic write csipos/v1/lab/reports/AP2/#
 ACL
 }
 
+# The start of a live test: skipped (exit 77) when a tool it needs is missing; then `work`, `broker`,
+# `pids` and the EXIT trap (stop_everything).
+#   begin_live_test [TOOL ...]   (mosquitto and mosquitto_passwd always)
+begin_live_test() {
+  local tool
+  for tool in mosquitto mosquitto_passwd "$@"; do
+    command -v "$tool" >/dev/null || { echo "skipped: '$tool' is not installed (scripts/setup.sh installs it)"; exit 77; }
+  done
+  work=$(mktemp -d)
+  broker=
+  pids=()
+  trap stop_everything EXIT
+}
+
 # An EXIT trap for scripts that start processes: kills those in the `pids` array and the broker,
 # waits for them, removes `work` (kept, and named, when KEEP is set).
 #   work=$(mktemp -d); broker=; pids=(); trap stop_everything EXIT
