@@ -77,9 +77,11 @@ grid make_irregular_grid(std::vector<double> points, int num_dims) {
   for (std::size_t i = 0; i < k; ++i) {
     std::vector<double> p(points.begin() + i * d, points.begin() + (i + 1) * d);
     for (double v : p) {
-      if (!std::isfinite(v)) raise("grid point {} is not finite", i);
+      if (!std::isfinite(v)) raise("grid point {} of {} (counting from 1) is not finite", i + 1, k);
     }
-    if (!seen.insert(p).second) raise("grid point {} duplicates an earlier point", i);
+    if (!seen.insert(p).second) {
+      raise("grid point {} of {} (counting from 1) duplicates an earlier point: ({})", i + 1, k, fmt::join(p, ", "));
+    }
   }
   // Degeneracy: the points must span D dimensions (largest triangle / tetrahedron volume > 0,
   // relative to the extent).

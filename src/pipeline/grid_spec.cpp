@@ -21,7 +21,11 @@ grid::grid make_grid(const grid_spec& spec, const io::dataset_header& header, st
     if (points.num_dims != header.num_dims) {
       raise("grid file '{}' is {}-D but the positions are {}-D", spec.file, points.num_dims, header.num_dims);
     }
-    return grid::make_irregular_grid(std::move(points.points), points.num_dims);
+    try {
+      return grid::make_irregular_grid(std::move(points.points), points.num_dims);
+    } catch (const error& e) {
+      raise("grid file '{}': {}", spec.file, e.what());
+    }
   }
   const auto counts = counts_per_axis(spec, header.num_dims);
   if (!header.area_min_m.empty() && spec.margin_m == 0.0) {

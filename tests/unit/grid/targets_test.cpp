@@ -274,7 +274,7 @@ TEST(grid, construction_errors_name_the_problem) {
     EXPECT_THAT(f, testing::ThrowsMessage<error>(testing::HasSubstr(text)));
   };
   expect_error([] { make_irregular_grid({0, 0, 1, 1, 2, 2, 3, 3}, 2); }, "all lie on a line");
-  expect_error([] { make_irregular_grid({0, 0, 1, 0, 0, 1, 1, 0}, 2); }, "point 3 duplicates");
+  expect_error([] { make_irregular_grid({0, 0, 1, 0, 0, 1, 1, 0}, 2); }, "grid point 4 of 4 (counting from 1) duplicates an earlier point: (1, 0)");
   expect_error([] { make_irregular_grid({0, 0, 1, 0}, 2); }, "needs at least 3 points");
   expect_error([] { make_irregular_grid({0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0}, 3); }, "all lie on a plane");
   const double lo[2] = {0, 0}, hi[2] = {1, 1};
