@@ -4,6 +4,7 @@
 #include "csipos/core/error.h"
 #include "csipos/io/text_file.h"
 #include "csipos/capture/frame_assembly.h"
+#include "little_endian_impl.h"
 
 #include <fmt/format.h>
 
@@ -14,29 +15,15 @@
 
 namespace csipos::capture {
 
-namespace {
-
-constexpr std::size_t header_bytes = 272;
-
-template <typename T>
-T read_le(std::span<const std::uint8_t> b, std::size_t at) {
-  static_assert(std::endian::native == std::endian::little, "the files are little-endian, read in place");
-  T v;
-  std::memcpy(&v, b.data() + at, sizeof v);
-  return v;
-}
-
-}  // namespace
-
 feitcsi_parse parse_feitcsi(std::span<const std::uint8_t> b) {
   feitcsi_parse out;
   std::size_t at = 0;
   while (at < b.size()) {
-    if (b.size() - at < header_bytes) {
+    if (b.size() - at < feitcsi_header_bytes) {
       out.report.drop("truncated record at the end of the file");
       break;
     }
-    const auto h = b.subspan(at, header_bytes);
+    const auto h = b.subspan(at, feitcsi_header_bytes);
     ++out.report.packets_read;
     feitcsi_record r;
     const auto size = read_le<std::uint32_t>(h, 0);
@@ -55,18 +42,16 @@ feitcsi_parse parse_feitcsi(std::span<const std::uint8_t> b) {
       out.report.drop("damaged header (sizes disagree); the rest of the file is unread");
       break;
     }
-    if (b.size() - at - header_bytes < size) {
+    if (b.size() - at - feitcsi_header_bytes < size) {
       out.report.drop("truncated record at the end of the file");
       break;
     }
     r.num_subcarriers = static_cast<int>(tones);
-    const auto data = b.subspan(at + header_bytes, size);
+    const auto data = b.subspan(at + feitcsi_header_bytes, size);
     r.csi.resize(size / 4);
-    for (std::size_t k = 0; k < r.csi.size(); ++k) {
-      r.csi[k] = cf32(static_cast<float>(read_le<std::int16_t>(data, 4 * k)), static_cast<float>(read_le<std::int16_t>(data, 4 * k + 2)));
-    }
+    decode_int16_pairs(data, r.csi);
     out.records.push_back(std::move(r));
-    at += header_bytes + size;
+    at += feitcsi_header_bytes + size;
   }
   return out;
 }

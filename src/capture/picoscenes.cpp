@@ -6,6 +6,7 @@
 #include "csipos/capture/feitcsi.h"
 #include "csipos/capture/frame_assembly.h"
 #include "csipos/capture/intel5300.h"
+#include "little_endian_impl.h"
 
 #include <fmt/format.h>
 
@@ -40,16 +41,6 @@ std::optional<mvm_format> picoscenes_format(int packet_format) {
 }
 
 namespace {
-
-constexpr std::uint32_t frame_magic = 0x20150315;
-
-template <typename T>
-T read_le(std::span<const std::uint8_t> b, std::size_t at) {
-  static_assert(std::endian::native == std::endian::little, "the files are little-endian, read in place");
-  T v;
-  std::memcpy(&v, b.data() + at, sizeof v);
-  return v;
-}
 
 bool is_mvm(picoscenes_device d) { return d == picoscenes_device::ax200 || d == picoscenes_device::ax210; }
 
@@ -93,9 +84,7 @@ std::string read_csi_segment(std::span<const std::uint8_t> p, int version, picos
       return "damaged Intel MVM CSI (sizes disagree)";
     }
     f.csi.resize(length / 4);
-    for (std::size_t k = 0; k < f.csi.size(); ++k) {
-      f.csi[k] = cf32(static_cast<float>(read_le<std::int16_t>(data, 4 * k)), static_cast<float>(read_le<std::int16_t>(data, 4 * k + 2)));
-    }
+    decode_int16_pairs(data, f.csi);
     return {};
   }
   if (f.device == picoscenes_device::iwl5300) {
@@ -154,7 +143,7 @@ picoscenes_parse parse_picoscenes(std::span<const std::uint8_t> b) {
     }
     ++out.report.packets_read;
     const auto frame = b.subspan(at + 4, length);
-    if (length < 7 || read_le<std::uint32_t>(frame, 0) != frame_magic) {
+    if (length < 7 || read_le<std::uint32_t>(frame, 0) != picoscenes_frame_magic) {
       out.report.drop("not a PicoScenes frame (wrong magic); the rest of the file is unread");
       break;
     }

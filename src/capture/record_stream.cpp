@@ -4,6 +4,7 @@
 #include "csipos/core/error.h"
 #include "csipos/capture/feitcsi.h"
 #include "csipos/capture/picoscenes.h"
+#include "little_endian_impl.h"
 
 #include <fmt/format.h>
 
@@ -20,31 +21,19 @@ record_format record_format_from_string(const std::string& name) {
   raise("unknown record format '{}'; must be feitcsi or picoscenes", name);
 }
 
-namespace {
-
-std::uint32_t u32_at(std::span<const std::uint8_t> b, std::size_t at) {
-  std::uint32_t v;
-  std::memcpy(&v, b.data() + at, 4);
-  return v;
-}
-
-constexpr std::size_t feitcsi_header = 272;
-
-}  // namespace
-
 std::size_t record_length(record_format format, std::span<const std::uint8_t> b) {
   if (format == record_format::feitcsi) {
-    if (b.size() < feitcsi_header) return 0;
-    const std::uint32_t size = u32_at(b, 0), tones = u32_at(b, 52);
+    if (b.size() < feitcsi_header_bytes) return 0;
+    const std::uint32_t size = read_le<std::uint32_t>(b, 0), tones = read_le<std::uint32_t>(b, 52);
     const std::uint32_t pairs = static_cast<std::uint32_t>(b[46]) * b[47];
     if (pairs < 1 || b[46] > 8 || b[47] > 8 || tones < 1 || tones > 4096 || size != 4u * tones * pairs) {
       raise("damaged FeitCSI record header (sizes disagree); the rest of the stream is unreadable");
     }
-    return b.size() - feitcsi_header < size ? 0 : feitcsi_header + size;
+    return b.size() - feitcsi_header_bytes < size ? 0 : feitcsi_header_bytes + size;
   }
   if (b.size() < 8) return 0;
-  const std::size_t length = u32_at(b, 0);
-  if (length < 7 || u32_at(b, 4) != 0x20150315) raise("not a PicoScenes frame (wrong magic); the rest of the stream is unreadable");
+  const std::size_t length = read_le<std::uint32_t>(b, 0);
+  if (length < 7 || read_le<std::uint32_t>(b, 4) != picoscenes_frame_magic) raise("not a PicoScenes frame (wrong magic); the rest of the stream is unreadable");
   return b.size() - 4 < length ? 0 : 4 + length;
 }
 
@@ -52,8 +41,8 @@ std::optional<double> record_clock::next(std::span<const std::uint8_t> record) {
   std::optional<std::uint32_t> reading;
   double scale = 1e-6;
   if (format_ == record_format::feitcsi) {
-    if (record.size() < feitcsi_header) return std::nullopt;
-    reading = u32_at(record, 8);
+    if (record.size() < feitcsi_header_bytes) return std::nullopt;
+    reading = read_le<std::uint32_t>(record, 8);
     scale = 1.0 / 320e6;
   } else {
     const auto p = parse_picoscenes(record);

@@ -22,6 +22,9 @@
 
 namespace csipos::capture {
 
+/// Bytes of a record's header; its first u32 is the size of the CSI after it.
+inline constexpr std::size_t feitcsi_header_bytes = 272;
+
 struct feitcsi_record {
   std::uint32_t ftm_clock = 0;     // 320 MHz ticks
   std::uint64_t host_time_us = 0;  // 0: not recorded

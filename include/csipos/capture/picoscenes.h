@@ -30,6 +30,9 @@
 
 namespace csipos::capture {
 
+/// A modular frame's magic number (the u32 after its length).
+inline constexpr std::uint32_t picoscenes_frame_magic = 0x20150315;
+
 /// PicoScenes' device type codes (u16 in RxSBasic and CSI).
 enum class picoscenes_device : std::uint16_t { qca9300 = 0x9300, iwl5300 = 0x5300, ax200 = 0x2000, ax210 = 0x2100, usrp = 0x1234 };
 std::string to_string(picoscenes_device device);

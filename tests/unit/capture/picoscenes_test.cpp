@@ -114,7 +114,7 @@ TEST(picoscenes_parse, constructed_frames_come_back_field_by_field) {
   std::vector<std::uint8_t> file;
   constructed_frame f;
   append(file, f);
-  for (const std::uint16_t version : {1, 2, 3}) {  // every CSI segment layout
+  for (const std::uint16_t version : {std::uint16_t{1}, std::uint16_t{2}, std::uint16_t{3}}) {  // every CSI segment layout
     constructed_frame g = f;
     g.csi_version = version;
     g.mvm_clock_us = 6000u + version;
