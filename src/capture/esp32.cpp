@@ -4,6 +4,7 @@
 #include "csipos/core/error.h"
 #include "csipos/io/text_file.h"
 #include "csipos/capture/intel5300.h"
+#include "csipos/capture/wrapping_clock.h"
 #include "csipos/capture/nexmon_import.h"
 
 #include <algorithm>
@@ -106,9 +107,7 @@ csi_capture import_esp32_text(std::string_view text, const esp32_import_options&
   };
   std::vector<int> values;
   int channel = 0;
-  double unwrapped_us = 0.0;
-  std::uint32_t last_ts = 0;
-  bool have_ts = false;
+  wrapping_clock local_clock;  // local_timestamp [us]
   const std::string want_mac = lower(o.source_mac);
   std::size_t at = 0;
   while (at < text.size()) {
@@ -183,11 +182,7 @@ csi_capture import_esp32_text(std::string_view text, const esp32_import_options&
       const auto re = static_cast<std::int8_t>(values[base + 2 * k + 1]);
       c.csi[row0 + static_cast<std::size_t>(i)] = cf32(static_cast<float>(re), static_cast<float>(im));
     }
-    if (have_ts) unwrapped_us += static_cast<double>(static_cast<std::uint32_t>(ts - last_ts));
-    else unwrapped_us = ts;
-    have_ts = true;
-    last_ts = ts;
-    c.time_s.push_back(1e-6 * unwrapped_us);
+    c.time_s.push_back(1e-6 * local_clock.next(ts));
     ++c.report.rows_kept;
   }
   c.numerology.carrier_hz = wifi_channel_frequency_hz(channel > 0 ? channel : 6);

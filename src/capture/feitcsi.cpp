@@ -4,6 +4,7 @@
 #include "csipos/core/error.h"
 #include "csipos/io/text_file.h"
 #include "csipos/capture/frame_assembly.h"
+#include "csipos/capture/wrapping_clock.h"
 #include "little_endian_impl.h"
 
 #include <fmt/format.h>
@@ -84,12 +85,11 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
   std::vector<decoded_frame> frames(parsed.records.size());
   // The FTM clock unwrapped over every frame (a wrap is 13.4 s: the dropped frames between kept
   // ones still count them), from the first frame's reading, so consecutive files line up.
-  double unwrapped = parsed.records.empty() ? 0.0 : static_cast<double>(parsed.records[0].ftm_clock);
+  wrapping_clock ftm;
   for (std::size_t k = 0; k < parsed.records.size(); ++k) {
     const auto& r = parsed.records[k];
     auto& f = frames[k];
-    if (k > 0) unwrapped += static_cast<double>(static_cast<std::uint32_t>(r.ftm_clock - parsed.records[k - 1].ftm_clock));
-    f.time_s = unwrapped / 320e6;
+    f.time_s = ftm.next(r.ftm_clock) / 320e6;
     f.csi = r.csi;
     const grid_key key{.rate_bits = r.rate_flags & 0x3f00u, .tones = r.num_subcarriers, .num_rx = r.num_rx, .num_tx = r.num_tx};
     auto [it, fresh] = grid_of.try_emplace(key, -1);

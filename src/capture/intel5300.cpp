@@ -4,6 +4,7 @@
 #include "csipos/core/error.h"
 #include "csipos/io/text_file.h"
 #include "csipos/capture/nexmon_import.h"
+#include "csipos/capture/wrapping_clock.h"
 
 #include <algorithm>
 #include <string>
@@ -228,17 +229,13 @@ csi_capture import_intel5300_bytes(std::span<const std::uint8_t> bytes, const in
   c.numerology = intel5300_numerology(ht40, wifi_channel_frequency_hz(o.channel));
   const auto subs = intel5300_subcarriers(ht40);
   const std::size_t mr = static_cast<std::size_t>(c.num_rx), mt = static_cast<std::size_t>(c.num_tx);
-  double unwrapped = 0.0;
-  std::uint32_t last = first->timestamp_low;
-  const std::uint32_t t0 = first->timestamp_low;
+  wrapping_clock nic_clock;
   for (const auto& r : parsed.records) {
     if (const auto k = index_of(r); k != kept_key) {
       c.report.drop(reasons[k]);
       continue;
     }
-    unwrapped += static_cast<double>(static_cast<std::uint32_t>(r.timestamp_low - last));  // modulo 2^32
-    last = r.timestamp_low;
-    c.time_s.push_back(1e-6 * (static_cast<double>(t0) + unwrapped));
+    c.time_s.push_back(1e-6 * nic_clock.next(r.timestamp_low));
     std::vector<std::complex<double>> values;
     if (o.raw) {
       values.assign(r.csi.begin(), r.csi.end());

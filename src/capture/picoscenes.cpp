@@ -6,6 +6,7 @@
 #include "csipos/capture/feitcsi.h"
 #include "csipos/capture/frame_assembly.h"
 #include "csipos/capture/intel5300.h"
+#include "csipos/capture/wrapping_clock.h"
 #include "little_endian_impl.h"
 
 #include <fmt/format.h>
@@ -229,16 +230,12 @@ csi_capture import_picoscenes_bytes(std::span<const std::uint8_t> bytes, const p
   std::vector<decoded_frame> frames(parsed.frames.size());
   // The MVM clock unwrapped over the file's frames that have one (a wrap is 71.6 min), from its
   // first reading.
-  std::optional<std::uint32_t> last_clock;
-  double unwrapped_us = 0.0;
+  wrapping_clock mvm_clock;
   for (std::size_t k = 0; k < parsed.frames.size(); ++k) {
     const auto& r = parsed.frames[k];
     auto& f = frames[k];
     if (r.mvm_clock_us && is_mvm(r.device)) {
-      unwrapped_us = last_clock ? unwrapped_us + static_cast<double>(static_cast<std::uint32_t>(*r.mvm_clock_us - *last_clock))
-                                : static_cast<double>(*r.mvm_clock_us);
-      last_clock = r.mvm_clock_us;
-      f.time_s = unwrapped_us * 1e-6;
+      f.time_s = mvm_clock.next(*r.mvm_clock_us) * 1e-6;
     } else {
       f.time_s = static_cast<double>(r.timestamp) * 1e-6;
     }

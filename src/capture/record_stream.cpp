@@ -51,9 +51,7 @@ std::optional<double> record_clock::next(std::span<const std::uint8_t> record) {
     if (!f.mvm_clock_us) return static_cast<double>(f.timestamp) * 1e-6;  // RxSBasic's 64-bit us: no wrap
     reading = *f.mvm_clock_us;
   }
-  unwrapped_ = last_ ? unwrapped_ + static_cast<double>(static_cast<std::uint32_t>(*reading - *last_)) : static_cast<double>(*reading);
-  last_ = reading;
-  return unwrapped_ * scale;
+  return clock_.next(*reading) * scale;
 }
 
 record_decoder::record_decoder(record_format format, const ofdm_numerology& grid, int num_rx, int num_tx, bool carrier_known)

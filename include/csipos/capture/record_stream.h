@@ -11,6 +11,7 @@
 #include "csipos/capture/csi_capture.h"
 #include "csipos/capture/frame_assembly.h"
 #include "csipos/capture/nexmon_grouper.h"
+#include "csipos/capture/wrapping_clock.h"
 
 #include <cstdint>
 #include <functional>
@@ -42,8 +43,7 @@ class record_clock {
 
  private:
   record_format format_;
-  std::optional<std::uint32_t> last_;
-  double unwrapped_ = 0.0;
+  wrapping_clock clock_;
 };
 
 /// Records -> rows on one grid and antenna count (the networks'): a record of another shape or
