@@ -76,12 +76,21 @@ frame_grid mvm_frame_grid(const mvm_tone_plan& plan, int num_rx, int num_tx) {
   return g;
 }
 
+planned_grid feitcsi_grid(const feitcsi_record& r, double carrier_hz) {
+  if (const auto plan = mvm_tones(r.format(), r.width_mhz(), r.num_subcarriers, carrier_hz)) {
+    return {.grid = mvm_frame_grid(*plan, r.num_rx, r.num_tx), .reason = {}};
+  }
+  return {.grid = std::nullopt,
+          .reason = fmt::format("{} {} MHz with {} tones (not a tone plan csipos knows)", to_string(r.format()), r.width_mhz(), r.num_subcarriers)};
+}
+
 csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feitcsi_import_options& o) {
   const auto parsed = parse_feitcsi(bytes);
   // One grid per (format, width, tones, RX, TX) seen, built once: a record then costs a map
   // lookup, not a comparison of tone lists.
   std::vector<frame_grid> grids;
   std::map<grid_key, int> grid_of;
+  std::map<grid_key, std::string> no_plan;
   std::vector<decoded_frame> frames(parsed.records.size());
   // The FTM clock unwrapped over every frame (a wrap is 13.4 s: the dropped frames between kept
   // ones still count them), from the first frame's reading, so consecutive files line up.
@@ -94,13 +103,15 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
     const grid_key key{.rate_bits = r.rate_flags & 0x3f00u, .tones = r.num_subcarriers, .num_rx = r.num_rx, .num_tx = r.num_tx};
     auto [it, fresh] = grid_of.try_emplace(key, -1);
     if (fresh) {
-      if (const auto plan = mvm_tones(r.format(), r.width_mhz(), r.num_subcarriers, o.carrier_hz)) {
+      if (auto g = feitcsi_grid(r, o.carrier_hz); g.grid) {
         it->second = static_cast<int>(grids.size());
-        grids.push_back(mvm_frame_grid(*plan, r.num_rx, r.num_tx));
+        grids.push_back(std::move(*g.grid));
+      } else {
+        no_plan[key] = std::move(g.reason);
       }
     }
     if (it->second < 0) {
-      f.drop_reason = fmt::format("{} {} MHz with {} tones (not a tone plan csipos knows)", to_string(r.format()), r.width_mhz(), r.num_subcarriers);
+      f.drop_reason = no_plan.at(key);
     } else if (o.source_mac && r.source_mac != *o.source_mac) {
       f.drop_reason = "other source MAC";  // counted before the shape is chosen: another station's frames must not choose it
     } else {

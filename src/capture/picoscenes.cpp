@@ -201,7 +201,7 @@ picoscenes_parse parse_picoscenes(std::span<const std::uint8_t> b) {
   return out;
 }
 
-picoscenes_frame_grid picoscenes_grid(const picoscenes_frame& r) {
+planned_grid picoscenes_grid(const picoscenes_frame& r) {
   const double carrier = static_cast<double>(r.carrier_hz);
   if (is_mvm(r.device)) {
     const auto format = picoscenes_format(r.packet_format);

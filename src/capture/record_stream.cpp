@@ -61,22 +61,25 @@ record_decoder::record_decoder(record_format format, const ofdm_numerology& grid
       target_shape_{.num_subcarriers = grid.num_subcarriers, .used_subcarriers = grid.used_subcarriers, .num_rx = num_rx,
                     .num_tx = num_tx, .subcarrier_spacing_hz = grid.subcarrier_spacing_hz} {}
 
-const frame_grid* record_decoder::grid_of(int format_key, int width_mhz, int tones, int num_rx, int num_tx, double carrier_hz,
-                                          const std::function<std::optional<frame_grid>(std::string&)>& make, std::string& reason) {
-  auto [it, fresh] = grids_.try_emplace(std::tuple(format_key, width_mhz, tones, num_rx, num_tx, carrier_hz));
-  auto& [grid, why] = it->second;
+const planned_grid& record_decoder::grid_of(const grid_key& key, const std::function<planned_grid()>& make) {
+  auto [it, fresh] = grids_.try_emplace(key);
+  auto& g = it->second;
   if (fresh) {
-    grid = make(why);
-    if (grid && shape_of(*grid) != target_shape_) {
-      why = other_shape_reason(shape_of(*grid)) + " (the networks': " + label(target_shape_) + ")";
-      grid.reset();
-    } else if (grid && carrier_known_ && std::abs(carrier_hz - target_.carrier_hz) > 1e3) {
-      why = fmt::format("another carrier: {:g} MHz (the networks': {:g} MHz)", carrier_hz / 1e6, target_.carrier_hz / 1e6);
-      grid.reset();
+    g = make();
+    const double carrier_hz = std::get<5>(key);
+    if (g.grid && shape_of(*g.grid) != target_shape_) {
+      g = {.grid = std::nullopt, .reason = other_shape_reason(shape_of(*g.grid)) + " (the networks': " + label(target_shape_) + ")"};
+    } else if (g.grid && carrier_known_ && std::abs(carrier_hz - target_.carrier_hz) > 1e3) {
+      g = {.grid = std::nullopt,
+           .reason = fmt::format("another carrier: {:g} MHz (the networks': {:g} MHz)", carrier_hz / 1e6, target_.carrier_hz / 1e6)};
     }
   }
-  reason = why;
-  return grid ? &*grid : nullptr;
+  return g;
+}
+
+std::nullopt_t record_decoder::dropped(std::string_view reason) {
+  report_.drop(reason);
+  return std::nullopt;
 }
 
 std::optional<nexmon_row> record_decoder::decode(std::span<const std::uint8_t> record, double time_s) {
@@ -85,62 +88,35 @@ std::optional<nexmon_row> record_decoder::decode(std::span<const std::uint8_t> r
   nexmon_row row;
   row.time_s = time_s;
   row.sequence = sequence_;
-  std::string reason;
-  const frame_grid* grid = nullptr;
+  // The parse holds the record's CSI until it is placed on the grid.
+  feitcsi_parse feit;
+  picoscenes_parse pico;
   std::span<const cf32> reported;
-  // Each parse holds one record; its CSI stays alive to the end of the branch.
+  const planned_grid* grid = nullptr;
   if (format_ == record_format::feitcsi) {
-    auto p = parse_feitcsi(record);
-    if (p.records.size() != 1) {
-      report_.drop(p.report.dropped.empty() ? std::string("damaged record") : p.report.dropped.begin()->first);
-      return std::nullopt;
-    }
-    const auto& r = p.records[0];
+    feit = parse_feitcsi(record);
+    if (feit.records.size() != 1) return dropped(feit.report.dropped.empty() ? "damaged record" : feit.report.dropped.begin()->first);
+    const auto& r = feit.records[0];
     row.source_mac = r.source_mac;
-    grid = grid_of(static_cast<int>(r.rate_flags & 0x3f00u), r.width_mhz(), r.num_subcarriers, r.num_rx, r.num_tx, target_.carrier_hz,
-                   [&](std::string& why) -> std::optional<frame_grid> {
-                     if (const auto plan = mvm_tones(r.format(), r.width_mhz(), r.num_subcarriers, target_.carrier_hz)) {
-                       return mvm_frame_grid(*plan, r.num_rx, r.num_tx);
-                     }
-                     why = fmt::format("{} {} MHz with {} tones (not a tone plan csipos knows)", to_string(r.format()), r.width_mhz(),
-                                       r.num_subcarriers);
-                     return std::nullopt;
-                   },
-                   reason);
-    if (grid == nullptr) {
-      report_.drop(reason);
-      return std::nullopt;
-    }
-    row.csi.assign(static_cast<std::size_t>(target_.num_subcarriers * grid->num_rx * grid->num_tx), cf32{});
-    place_on_grid(*grid, r.csi, row.csi.data());
+    reported = r.csi;
+    grid = &grid_of({static_cast<int>(r.rate_flags & 0x3f00u), r.width_mhz(), r.num_subcarriers, r.num_rx, r.num_tx, target_.carrier_hz},
+                    [&] { return feitcsi_grid(r, target_.carrier_hz); });
   } else {
-    auto p = parse_picoscenes(record);
-    if (p.frames.size() != 1) {
-      report_.drop(p.report.dropped.empty() ? std::string("damaged frame") : p.report.dropped.begin()->first);
-      return std::nullopt;
-    }
-    const auto& f = p.frames[0];
-    if (f.subcarrier_offset != 0) {
-      report_.drop("tones shifted by a subcarrier offset (not read)");
-      return std::nullopt;
-    }
+    pico = parse_picoscenes(record);
+    if (pico.frames.size() != 1) return dropped(pico.report.dropped.empty() ? "damaged frame" : pico.report.dropped.begin()->first);
+    const auto& f = pico.frames[0];
+    if (f.subcarrier_offset != 0) return dropped("tones shifted by a subcarrier offset (not read)");
     if (f.transmitter) row.source_mac = *f.transmitter;
     if (f.sequence) row.sequence = *f.sequence;
+    reported = f.csi;
     const bool mvm = f.device == picoscenes_device::ax200 || f.device == picoscenes_device::ax210;
-    grid = grid_of(mvm ? 100 + f.packet_format : -1, f.bandwidth_mhz, f.num_tones, f.num_rx, f.num_tx, static_cast<double>(f.carrier_hz),
-                   [&](std::string& why) {
-                     auto g = picoscenes_grid(f);
-                     why = g.reason;
-                     return g.grid;
-                   },
-                   reason);
-    if (grid == nullptr) {
-      report_.drop(reason);
-      return std::nullopt;
-    }
-    row.csi.assign(static_cast<std::size_t>(target_.num_subcarriers * grid->num_rx * grid->num_tx), cf32{});
-    place_on_grid(*grid, f.csi, row.csi.data());
+    grid = &grid_of({mvm ? 100 + f.packet_format : -1, f.bandwidth_mhz, f.num_tones, f.num_rx, f.num_tx, static_cast<double>(f.carrier_hz)},
+                    [&] { return picoscenes_grid(f); });
   }
+  if (!grid->grid) return dropped(grid->reason);
+  const auto& g = *grid->grid;
+  row.csi.assign(static_cast<std::size_t>(target_.num_subcarriers * g.num_rx * g.num_tx), cf32{});
+  place_on_grid(g, reported, row.csi.data());
   ++report_.rows_kept;
   return row;
 }

@@ -54,6 +54,10 @@ feitcsi_parse parse_feitcsi(std::span<const std::uint8_t> bytes);
 /// frames use it too).
 frame_grid mvm_frame_grid(const mvm_tone_plan& plan, int num_rx, int num_tx);
 
+/// The grid of a record's tones (its format's tone plan, at `carrier_hz`: the file records none),
+/// or why it has none.
+planned_grid feitcsi_grid(const feitcsi_record& record, double carrier_hz);
+
 struct feitcsi_import_options {
   /// The capture's carrier [Hz] (the file does not record it); metadata only.
   double carrier_hz = 5.18e9;

@@ -8,6 +8,7 @@
 #include "csipos/core/complex.h"
 #include "csipos/capture/csi_capture.h"
 
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -21,6 +22,13 @@ struct frame_grid {
   /// [reported entry] centred subcarrier index, or -1 (a pilot, padding: left untrained).
   std::vector<int> destination;
   int num_rx = 1, num_tx = 1;
+};
+
+/// The grid a frame's tones go on, or why it has none ("HE-MU 20 MHz with 242 tones (not a tone
+/// plan csipos knows)"): what each reader's tone plan lookup gives.
+struct planned_grid {
+  std::optional<frame_grid> grid;
+  std::string reason;
 };
 
 /// The shape (csi_capture.h) of a grid's frames.

@@ -77,12 +77,8 @@ picoscenes_parse parse_picoscenes(std::span<const std::uint8_t> bytes);
 std::optional<mvm_format> picoscenes_format(int packet_format);
 
 /// The grid a frame's CSI is reported on (MVM: its format's tone plan; 5300: the 30 groups), or
-/// why there is none ("HE-MU ...", "Intel 5300 at 80 MHz ...").
-struct picoscenes_frame_grid {
-  std::optional<frame_grid> grid;
-  std::string reason;
-};
-picoscenes_frame_grid picoscenes_grid(const picoscenes_frame& frame);
+/// why there is none ("packet format 4 ...", "Intel 5300 at 80 MHz ...").
+planned_grid picoscenes_grid(const picoscenes_frame& frame);
 
 struct picoscenes_import_options {
   /// Keep only this transmitter (the MPDU's second address).

@@ -19,6 +19,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <tuple>
 
 namespace csipos::capture {
@@ -62,14 +63,17 @@ class record_decoder {
   const import_report& report() const { return report_; }
 
  private:
-  const frame_grid* grid_of(int format_key, int width_mhz, int tones, int num_rx, int num_tx, double carrier_hz,
-                            const std::function<std::optional<frame_grid>(std::string&)>& make, std::string& reason);
+  using grid_key = std::tuple<int, int, int, int, int, double>;  // format, width, tones, RX, TX, carrier
+  /// The record's grid, made once per key by `make` and checked against the networks' shape
+  /// and carrier (no grid then, and the reason).
+  const planned_grid& grid_of(const grid_key& key, const std::function<planned_grid()>& make);
+  std::nullopt_t dropped(std::string_view reason);
 
   record_format format_;
   ofdm_numerology target_;
   bool carrier_known_;
   capture_shape target_shape_;
-  std::map<std::tuple<int, int, int, int, int, double>, std::pair<std::optional<frame_grid>, std::string>> grids_;
+  std::map<grid_key, planned_grid> grids_;
   import_report report_;
   std::uint16_t sequence_ = 0;
 };
