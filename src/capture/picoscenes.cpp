@@ -49,7 +49,7 @@ bool is_mvm(picoscenes_device d) { return d == picoscenes_device::ax200 || d == 
 // v1 ... antenna selection, buffer length; v2 adds the subcarrier offset (u16) before the
 // length; v3 the CSI count (u16) before the antenna selection; v4 the firmware version (u8)
 // after the device type. Returns the drop reason, or empty.
-std::string read_csi_segment(std::span<const std::uint8_t> p, int version, picoscenes_frame& f) {
+std::string read_csi_segment(std::span<const std::uint8_t> p, int version, bool with_csi, picoscenes_frame& f) {
   if (version < 1 || version > 4) return fmt::format("CSI segment version {} (not read)", version);
   const std::size_t fw = version >= 4 ? 1 : 0;
   const std::size_t header = version == 1 ? 35 : version == 2 ? 37 : version == 3 ? 39 : 40;
@@ -84,8 +84,10 @@ std::string read_csi_segment(std::span<const std::uint8_t> p, int version, picos
         length != 4u * static_cast<std::size_t>(f.num_tones * f.num_rx * f.num_tx)) {
       return "damaged Intel MVM CSI (sizes disagree)";
     }
-    f.csi.resize(length / 4);
-    decode_int16_pairs(data, f.csi);
+    if (with_csi) {
+      f.csi.resize(length / 4);
+      decode_int16_pairs(data, f.csi);
+    }
     return {};
   }
   if (f.device == picoscenes_device::iwl5300) {
@@ -95,6 +97,7 @@ std::string read_csi_segment(std::span<const std::uint8_t> p, int version, picos
     if (num_tx < 1 || num_tx > 3 || length != intel5300_csi_bytes(f.num_rx, num_tx)) return "damaged Intel 5300 CSI (sizes disagree)";
     f.num_tx = num_tx;
     f.num_tones = 30;
+    if (!with_csi) return {};
     const auto by_tx = unpack_intel5300_csi(data, f.num_rx, num_tx, f.antenna_sel);  // [Ntx, Nrx, 30]
     f.csi.resize(by_tx.size());
     const auto nrx = static_cast<std::size_t>(f.num_rx), ntx = static_cast<std::size_t>(num_tx);
@@ -129,7 +132,7 @@ std::optional<std::uint16_t> sequence_of(std::span<const std::uint8_t> mpdu) {
 
 }  // namespace
 
-picoscenes_parse parse_picoscenes(std::span<const std::uint8_t> b) {
+picoscenes_parse parse_picoscenes(std::span<const std::uint8_t> b, bool with_csi) {
   picoscenes_parse out;
   std::size_t at = 0;
   while (at < b.size()) {
@@ -184,7 +187,7 @@ picoscenes_parse parse_picoscenes(std::span<const std::uint8_t> b) {
       } else if (name == "MVMExtra") {
         if (version == 1 && payload.size() >= 2 + 92) f.mvm_clock_us = read_le<std::uint32_t>(payload, 2 + 88);
       } else if (name == "CSI") {
-        reason = read_csi_segment(payload, version, f);
+        reason = read_csi_segment(payload, version, with_csi, f);
         have_csi = reason.empty();
       }
     }

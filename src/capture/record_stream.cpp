@@ -45,7 +45,7 @@ std::optional<double> record_clock::next(std::span<const std::uint8_t> record) {
     reading = read_le<std::uint32_t>(record, 8);
     scale = 1.0 / 320e6;
   } else {
-    const auto p = parse_picoscenes(record);
+    const auto p = parse_picoscenes(record, /*with_csi=*/false);  // the clock only: the decoder reads the CSI
     if (p.frames.empty()) return std::nullopt;
     const auto& f = p.frames[0];
     if (!f.mvm_clock_us) return static_cast<double>(f.timestamp) * 1e-6;  // RxSBasic's 64-bit us: no wrap

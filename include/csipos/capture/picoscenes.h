@@ -70,8 +70,9 @@ struct picoscenes_parse {
 /// Parses a file held in memory. A frame whose CSI cannot be read (another device, a version
 /// or count csipos does not know, sizes that disagree) is counted by reason and skipped; a frame
 /// length that leaves the file, or a wrong magic, ends the parse (where the next frame starts is
-/// then unknown) and is counted.
-picoscenes_parse parse_picoscenes(std::span<const std::uint8_t> bytes);
+/// then unknown) and is counted. Without `with_csi` the frames' CSI stays empty (its sizes are
+/// still checked): what a reader of their clocks or fields alone needs.
+picoscenes_parse parse_picoscenes(std::span<const std::uint8_t> bytes, bool with_csi = true);
 
 /// The format of a CSI segment's packet_format, for the tone plan; nullopt for HE-MU and later.
 std::optional<mvm_format> picoscenes_format(int packet_format);
