@@ -4,7 +4,7 @@
 #include "csipos/core/error.h"
 #include "hdf5_support_impl.h"
 
-#include <xxhash.h>
+#include "content_digest_impl.h"
 
 #include <array>
 #include <bit>
@@ -18,29 +18,19 @@ namespace {
 constexpr const char* format_name = "csipos-model";
 constexpr std::int64_t container_version = 2;
 
-template <typename T>
-std::span<const std::uint8_t> bytes_of(const std::vector<T>& v) {
-  return {reinterpret_cast<const std::uint8_t*>(v.data()), v.size() * sizeof(T)};
-}
-
 // XXH3-64 over the metadata and every layer, the part the deployed path trusts: at ~10 GB/s
 // it checks a paper-sized network's 8 MB in about a millisecond, where FNV-1a byte by byte took
 // 15 ms of the agent's start-up.
 std::uint64_t checksum(const checkpoint_file& c) {
-  XXH3_state_t* state = XXH3_createState();
-  if (state == nullptr) throw std::bad_alloc();
-  XXH3_64bits_reset(state);
-  const auto add = [state](std::span<const std::uint8_t> bytes) { XXH3_64bits_update(state, bytes.data(), bytes.size()); };
-  add({reinterpret_cast<const std::uint8_t*>(c.metadata.data()), c.metadata.size()});
+  content_digest d;  // the raw bytes in order, no length prefixes: the layout files since version 2 hold
+  d.add_values(std::span<const char>(c.metadata));
   for (const auto& l : c.layers) {
-    add(bytes_of(l.weight));
-    add(bytes_of(l.bias));
+    d.add_values(l.weight);
+    d.add_values(l.bias);
     const std::uint8_t relu = l.relu ? 1 : 0;
-    add({&relu, 1});
+    d.add_values(std::span<const std::uint8_t>(&relu, 1));
   }
-  const std::uint64_t h = XXH3_64bits_digest(state);
-  XXH3_freeState(state);
-  return h;
+  return d.value();
 }
 
 // Whether every value is finite: its exponent bits not all set. On the bits, so the loop
