@@ -107,7 +107,7 @@ py::tuple features(const py::array& csi_in, const std::string& type, const std::
                                       spacing_hz / 1e3, bandwidth / 1e6, spacing_hz == 312.5e3 ? "64, 128, 256 or 512" : "256, 512, 1024 or 2048",
                                       spacing_hz));
   }
-  auto numerology = spacing_hz == 312.5e3 ? vht_numerology(bandwidth, carrier_hz) : he_numerology(bandwidth, carrier_hz);
+  auto numerology = numerology_at_spacing(bandwidth, spacing_hz, carrier_hz);
   if (used) {
     for (const int i : *used) {
       if (i < 0 || i >= w) raise("used: subcarrier index {} is outside the W = {} array indices", i, w);

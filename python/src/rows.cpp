@@ -94,7 +94,7 @@ io::dataset_header header_from_dict(const py::dict& d) {
   const double bandwidth = entry<double>(d["bandwidth_hz"], "header['bandwidth_hz']");
   const bool he = d.contains("subcarrier_spacing_hz") &&
                   entry<double>(d["subcarrier_spacing_hz"], "header['subcarrier_spacing_hz']") < 312.5e3;
-  h.numerology = he ? he_numerology(bandwidth, carrier_hz) : vht_numerology(bandwidth, carrier_hz);
+  h.numerology = numerology_at_spacing(bandwidth, he ? 78.125e3 : 312.5e3, carrier_hz);
   if (d.contains("num_subcarriers")) h.numerology.num_subcarriers = entry<int>(d["num_subcarriers"], "header['num_subcarriers']");
   if (d.contains("subcarrier_spacing_hz")) {
     h.numerology.subcarrier_spacing_hz = entry<double>(d["subcarrier_spacing_hz"], "header['subcarrier_spacing_hz']");

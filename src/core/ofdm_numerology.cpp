@@ -75,6 +75,12 @@ ofdm_numerology he_numerology(double bandwidth_hz, double carrier_hz) {
   return n;
 }
 
+ofdm_numerology numerology_at_spacing(double bandwidth_hz, double subcarrier_spacing_hz, double carrier_hz) {
+  if (subcarrier_spacing_hz == 312.5e3) return vht_numerology(bandwidth_hz, carrier_hz);
+  if (subcarrier_spacing_hz == 78.125e3) return he_numerology(bandwidth_hz, carrier_hz);
+  raise("subcarrier spacing {} Hz; must be 312500 (VHT) or 78125 (HE)", subcarrier_spacing_hz);
+}
+
 double subcarrier_frequency_hz(const ofdm_numerology& numerology, int array_index) {
   return numerology.carrier_hz +
          subcarrier_number(array_index, numerology.num_subcarriers) *

@@ -32,7 +32,7 @@ io::dataset_header one_ap_header(const std::vector<model::inference_model>& mode
   // The grid the networks were trained on: its W and spacing give the bandwidth (VHT or HE).
   const double bandwidth = m0.num_subcarriers * m0.subcarrier_spacing_hz;
   const double carrier = m0.carrier_hz > 0 ? m0.carrier_hz : 5.21e9;
-  h.numerology = m0.subcarrier_spacing_hz < 312.5e3 ? he_numerology(bandwidth, carrier) : vht_numerology(bandwidth, carrier);
+  h.numerology = numerology_at_spacing(bandwidth, m0.subcarrier_spacing_hz, carrier);
   h.numerology.used_subcarriers = m0.used_subcarriers;
   h.num_dims = m0.grid.num_dims;
   h.aps = {io::ap_info{.name = *m0.spec.input.ap, .num_rx = m0.num_rx, .num_tx = m0.num_tx, .position_m = {}}};

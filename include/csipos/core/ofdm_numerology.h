@@ -45,6 +45,11 @@ ofdm_numerology vht_numerology(double bandwidth_hz, double carrier_hz = 5.21e9);
 /// (996), HE160 +-12..509 and +-515..1012 (1992). Throws csipos::error for another bandwidth.
 ofdm_numerology he_numerology(double bandwidth_hz, double carrier_hz = 5.21e9);
 
+/// The numerology of tones `subcarrier_spacing_hz` apart at `bandwidth_hz`: VHT's (312.5 kHz)
+/// or HE's (78.125 kHz) - what a dataset, a checkpoint or a caller that records only the spacing
+/// means. Throws csipos::error for another spacing or bandwidth.
+ofdm_numerology numerology_at_spacing(double bandwidth_hz, double subcarrier_spacing_hz, double carrier_hz = 5.21e9);
+
 /// Frequency [Hz] of centred array index i: carrier + (i - W/2) * spacing.
 double subcarrier_frequency_hz(const ofdm_numerology& numerology, int array_index);
 
