@@ -75,15 +75,12 @@ void run_import(const import_options& o) {
     c.shape.num_tx = counts->second;
   }
   if (o.select_tones > 0) c.shape.num_tones = o.select_tones;
-  c.intel5300.shape = c.shape;
-  c.feitcsi.shape = c.shape;
   if (o.carrier_mhz > 0) c.feitcsi.carrier_hz = o.carrier_mhz * 1e6;
   if (format == capture::capture_format::feitcsi && o.carrier_mhz <= 0) {
     fmt::print("note: FeitCSI files do not record the carrier; {:g} MHz assumed (give --carrier-mhz, the --frequency it recorded at)\n",
                c.feitcsi.carrier_hz / 1e6);
   }
   if (!o.mac.empty()) c.feitcsi.source_mac = capture::mac_from_string(o.mac);
-  c.picoscenes.shape = c.shape;
   if (!o.mac.empty()) c.picoscenes.source_mac = capture::mac_from_string(o.mac);
   c.nexmon.num_tx = o.num_tx;
   c.intel5300.channel = o.intel_channel;

@@ -33,13 +33,24 @@ std::string to_string(capture_format f) {
   return "?";
 }
 
+namespace {
+
+// An importer's options with the shape to keep of its frames: the one selection of every format.
+template <typename Options>
+Options with_shape(Options options, const shape_selection& shape) {
+  options.shape = shape;
+  return options;
+}
+
+}  // namespace
+
 csi_capture import_capture(capture_format format, const std::filesystem::path& path, const capture_import_options& o) {
   switch (format) {
     case capture_format::nexmon: return import_nexmon(path, o.nexmon);
-    case capture_format::intel5300: return import_intel5300(path, o.intel5300);
+    case capture_format::intel5300: return import_intel5300(path, with_shape(o.intel5300, o.shape));
     case capture_format::esp32: return import_esp32(path, o.esp32);
-    case capture_format::feitcsi: return import_feitcsi(path, o.feitcsi);
-    case capture_format::picoscenes: return import_picoscenes(path, o.picoscenes);
+    case capture_format::feitcsi: return import_feitcsi(path, with_shape(o.feitcsi, o.shape));
+    case capture_format::picoscenes: return import_picoscenes(path, with_shape(o.picoscenes, o.shape));
   }
   raise("unknown capture format");
 }
@@ -149,7 +160,7 @@ survey_import import_survey(capture_format format, const std::filesystem::path& 
   if (const auto kept = select_shape(totals, options.shape)) {
     exactly = {.num_rx = kept->num_rx, .num_tx = kept->num_tx, .num_tones = static_cast<int>(kept->used_subcarriers.size())};
     auto again = options;
-    again.intel5300.shape = again.feitcsi.shape = exactly;
+    again.shape = exactly;
     for (std::size_t k = 0; k < files.size(); ++k) {
       const auto& c = files[k].second;
       if ((c.num_rows() == 0 || shape_of(c) != *kept) && c.report.dropped.contains(other_shape_reason(*kept))) {

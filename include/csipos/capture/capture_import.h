@@ -28,8 +28,8 @@ struct capture_import_options {
   esp32_import_options esp32;
   feitcsi_import_options feitcsi;
   picoscenes_import_options picoscenes;
-  /// Which shape to keep of files of several (a survey's, --capture's list): the same rule as
-  /// for a file's frames (csi_capture.h).
+  /// Which shape to keep, of a file's frames and of files of several (a survey's, --capture's
+  /// list): import_capture gives it to the importers that choose one (5300, FeitCSI, PicoScenes).
   shape_selection shape;
 };
 
