@@ -11,6 +11,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace csipos::capture {
@@ -41,8 +42,9 @@ struct decoded_frame {
   /// Index into the grids; -1: not kept, for `drop_reason`.
   int grid = -1;
   /// A frame dropped before the shape is chosen (another station's, an unknown tone plan); a
-  /// frame so dropped does not count towards the choice of shape.
-  std::string drop_reason;
+  /// frame so dropped does not count towards the choice of shape. A view: the reader keeps each
+  /// reason once (a literal, or its per-grid text) instead of a copy per frame.
+  std::string_view drop_reason;
   double time_s = 0.0;
   /// [RX, TX, reported entry], as stored by the firmware.
   std::span<const cf32> csi;
