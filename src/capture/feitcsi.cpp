@@ -86,11 +86,7 @@ planned_grid feitcsi_grid(const feitcsi_record& r, double carrier_hz) {
 
 csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feitcsi_import_options& o) {
   const auto parsed = parse_feitcsi(bytes);
-  // One grid per (format, width, tones, RX, TX) seen, built once: a record then costs a map
-  // lookup, not a comparison of tone lists.
-  std::vector<frame_grid> grids;
-  std::map<grid_key, int> grid_of;
-  std::map<grid_key, std::string> no_plan;
+  grid_cache<grid_key> grids;  // one per (format, width, tones, RX, TX) seen
   std::vector<decoded_frame> frames(parsed.records.size());
   // The FTM clock unwrapped over every frame (a wrap is 13.4 s: the dropped frames between kept
   // ones still count them), from the first frame's reading, so consecutive files line up.
@@ -101,24 +97,16 @@ csi_capture import_feitcsi_bytes(std::span<const std::uint8_t> bytes, const feit
     f.time_s = ftm.next(r.ftm_clock) / 320e6;
     f.csi = r.csi;
     const grid_key key{.rate_bits = r.rate_flags & 0x3f00u, .tones = r.num_subcarriers, .num_rx = r.num_rx, .num_tx = r.num_tx};
-    auto [it, fresh] = grid_of.try_emplace(key, -1);
-    if (fresh) {
-      if (auto g = feitcsi_grid(r, o.carrier_hz); g.grid) {
-        it->second = static_cast<int>(grids.size());
-        grids.push_back(std::move(*g.grid));
-      } else {
-        no_plan[key] = std::move(g.reason);
-      }
-    }
-    if (it->second < 0) {
-      f.drop_reason = no_plan.at(key);
+    const auto& g = grids.of(key, [&] { return feitcsi_grid(r, o.carrier_hz); });
+    if (g.index < 0) {
+      f.drop_reason = g.reason;
     } else if (o.source_mac && r.source_mac != *o.source_mac) {
       f.drop_reason = "other source MAC";  // counted before the shape is chosen: another station's frames must not choose it
     } else {
-      f.grid = it->second;
+      f.grid = g.index;
     }
   }
-  return assemble_capture(grids, frames, o.shape, parsed.report);
+  return assemble_capture(grids.grids(), frames, o.shape, parsed.report);
 }
 
 csi_capture import_feitcsi(const std::filesystem::path& path, const feitcsi_import_options& options) {

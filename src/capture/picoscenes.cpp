@@ -225,11 +225,8 @@ planned_grid picoscenes_grid(const picoscenes_frame& r) {
 
 csi_capture import_picoscenes_bytes(std::span<const std::uint8_t> bytes, const picoscenes_import_options& o) {
   const auto parsed = parse_picoscenes(bytes);
-  // One grid per (device, format, width, tones, RX, TX, carrier) seen, built once.
-  using grid_key = std::tuple<bool, int, int, int, int, int, std::uint64_t>;
-  std::vector<frame_grid> grids;
-  std::map<grid_key, int> grid_of;
-  std::map<grid_key, std::string> no_plan;
+  using grid_key = std::tuple<bool, int, int, int, int, int, std::uint64_t>;  // device, format, width, tones, RX, TX, carrier
+  grid_cache<grid_key> grids;
   std::vector<decoded_frame> frames(parsed.frames.size());
   // The MVM clock unwrapped over the file's frames that have one (a wrap is 71.6 min), from its
   // first reading.
@@ -244,27 +241,18 @@ csi_capture import_picoscenes_bytes(std::span<const std::uint8_t> bytes, const p
     }
     f.csi = r.csi;
     const grid_key key{is_mvm(r.device), r.packet_format, r.bandwidth_mhz, r.num_tones, r.num_rx, r.num_tx, r.carrier_hz};
-    auto [it, fresh] = grid_of.try_emplace(key, -1);
-    if (fresh) {
-      auto g = picoscenes_grid(r);
-      if (g.grid) {
-        it->second = static_cast<int>(grids.size());
-        grids.push_back(std::move(*g.grid));
-      } else {
-        no_plan[key] = std::move(g.reason);
-      }
-    }
-    if (it->second < 0) {
-      f.drop_reason = no_plan.at(key);
+    const auto& g = grids.of(key, [&] { return picoscenes_grid(r); });
+    if (g.index < 0) {
+      f.drop_reason = g.reason;
     } else if (r.subcarrier_offset != 0) {
       f.drop_reason = "tones shifted by a subcarrier offset (not read)";
     } else if (o.source_mac && r.transmitter != o.source_mac) {
       f.drop_reason = "other source MAC";  // before the shape is chosen: another station's frames must not choose it
     } else {
-      f.grid = it->second;
+      f.grid = g.index;
     }
   }
-  return assemble_capture(grids, frames, o.shape, parsed.report);
+  return assemble_capture(grids.grids(), frames, o.shape, parsed.report);
 }
 
 csi_capture import_picoscenes(const std::filesystem::path& path, const picoscenes_import_options& options) {

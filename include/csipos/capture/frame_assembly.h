@@ -8,6 +8,7 @@
 #include "csipos/core/complex.h"
 #include "csipos/capture/csi_capture.h"
 
+#include <map>
 #include <optional>
 #include <span>
 #include <string>
@@ -30,6 +31,37 @@ struct frame_grid {
 struct planned_grid {
   std::optional<frame_grid> grid;
   std::string reason;
+};
+
+/// A reader's grids, one per key (format, width, tones, antennas, ...), each made once: a frame
+/// then costs a map lookup, not a tone plan. grids() is what assemble_capture takes.
+template <typename Key>
+class grid_cache {
+ public:
+  struct entry {
+    int index = -1;      // into grids(); -1: no grid, for `reason`
+    std::string reason;  // stays put while the cache lives (decoded_frame views it)
+  };
+  /// Key's entry, made by `make()` (a planned_grid) the first time the key is seen.
+  template <typename Make>
+  const entry& of(const Key& key, Make&& make) {
+    auto [it, fresh] = entries_.try_emplace(key);
+    if (fresh) {
+      auto g = make();
+      if (g.grid) {
+        it->second.index = static_cast<int>(grids_.size());
+        grids_.push_back(std::move(*g.grid));
+      } else {
+        it->second.reason = std::move(g.reason);
+      }
+    }
+    return it->second;
+  }
+  const std::vector<frame_grid>& grids() const { return grids_; }
+
+ private:
+  std::vector<frame_grid> grids_;
+  std::map<Key, entry> entries_;
 };
 
 /// The shape (csi_capture.h) of a grid's frames.
