@@ -95,14 +95,17 @@ else:
     open(f"{out}/iwl5300", "wb").write(b"\x00" + struct.pack("<I", len(body)) + body)
 PY
 MAX_LEN=131072 run picoscenes "$seeds/ax200" "$seeds/iwl5300"
-# A valid report with and without maps, written by the documented format's Python encoder.
+# Valid reports with and without maps, and one of version 1, written by the documented format's
+# Python encoder.
 PYTHONPATH="$root/tests/integration" /usr/bin/python3 - "$seeds" <<'PY'
 import sys
 from live_reports import encode_report
 s = sys.argv[1]
 est = [(0, [1.5, -2.0], [[0.04, 0.01], [0.01, 0.09]]), (1, [1.0, 2.0], [[0.02, 0.0], [0.0, 0.02]])]
 open(f"{s}/report", "wb").write(encode_report("lab", "AP1", "02:00:00:00:00:01", 1.0e9, 7, 42, est))
-open(f"{s}/report-maps", "wb").write(encode_report("lab", "AP1", "dev", 1.0e9, 8, 42, est, maps=[[0.25] * 4, [0.5, 0.5, 0, 0]]))
+open(f"{s}/report-maps", "wb").write(encode_report("lab", "AP1", "dev", 1.0e9, 8, 42, est, maps=[[0.25] * 4, [0.5, 0.5, 0, 0]],
+                                                   grid_id=0x0123456789abcdef))
+open(f"{s}/report-v1", "wb").write(encode_report("lab", "AP1", "dev", 1.0e9, 9, 42, est, version=1))
 PY
-run report "$seeds/report" "$seeds/report-maps"
+run report "$seeds/report" "$seeds/report-maps" "$seeds/report-v1"
 echo "fuzz.sh: no crash in 6 targets x $seconds s"

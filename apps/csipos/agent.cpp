@@ -330,9 +330,10 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   client.connect();
   install_stop_request_handlers();
   const auto& h = agent.header();
-  print_best_effort(stderr, "agent {}: site '{}', AP '{}' of the models ({} network{}, {} x {} antennas, W = {}), {}, broker {}:{}\n", c.ap,
+  print_best_effort(stderr, "agent {}: site '{}', AP '{}' of the models ({} network{}, {} x {} antennas, W = {}, {}), {}, broker {}:{}\n", c.ap,
              c.site, agent.model_ap(), agent.tx().size(), agent.tx().size() == 1 ? "" : "s", h.aps[0].num_rx, h.aps[0].num_tx,
              h.numerology.num_subcarriers,
+             agent.grid_id() != 0 ? fmt::format("grid id {:016x}", agent.grid_id()) : std::string("no one grid: moments only"),
              !in.replay.empty()           ? fmt::format("replaying '{}' at {}x", in.replay, in.rate)
              : !in.follow.empty()         ? fmt::format("following '{}'", in.follow)
              : !in.feitcsi_server.empty() ? fmt::format("receiving from FeitCSI's server {}", in.feitcsi_server)

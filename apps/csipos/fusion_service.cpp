@@ -14,6 +14,7 @@
 #include "csipos/io/text_file.h"
 #include "csipos/io/dataset.h"
 #include "csipos/io/fusion_weights_file.h"
+#include "csipos/grid/grid_fingerprint.h"
 #include "csipos/pipeline/grid_spec.h"
 #include "csipos/live/map_server.h"
 #include "csipos/live/mqtt_client.h"
@@ -65,7 +66,8 @@ live::nn_layer load_nn_layer(const std::string& path, const std::vector<std::str
   auto w = io::read_fusion_weights_file(path);
   live::nn_layer nn{.layer = fusion::linear_fusion::from_weights(std::move(w.weights), w.num_dims, w.slots.size(), w.num_grid_points()),
                     .slots = {},
-                    .residual_covariance = std::move(w.residual_covariance)};
+                    .residual_covariance = std::move(w.residual_covariance),
+                    .grid_id = grid::grid_fingerprint(w.num_dims, w.grid_points)};
   for (const auto& s : w.slots) {
     if (!live::valid_name(s.ap)) raise("'{}': AP name '{}' cannot be an agent's (1..64 printable characters without '/', '+', '#')", path, s.ap);
     if (s.tx && *s.tx > 7) raise("'{}': {}: the reports carry TX antennas 0..7", path, label(s));
@@ -74,8 +76,8 @@ live::nn_layer load_nn_layer(const std::string& path, const std::vector<std::str
     }
   }
   nn.slots = std::move(w.slots);
-  print_best_effort(stderr, "fusion-service: NN fusion layer '{}': {} maps ({}) on {} grid points, fitted on '{}'; held-out MDE {:.2f} cm "
-             "(averaging: {:.2f} cm)\n", path, nn.slots.size(), fmt::join(nn.slots | std::views::transform([](const receiver_id& s) { return label(s); }), "; "), w.num_grid_points(), w.source, 100 * w.validation_mde_m, 100 * w.averaging_mde_m);
+  print_best_effort(stderr, "fusion-service: NN fusion layer '{}': {} maps ({}) on {} grid points (grid id {:016x}), fitted on '{}'; held-out MDE {:.2f} cm "
+             "(averaging: {:.2f} cm)\n", path, nn.slots.size(), fmt::join(nn.slots | std::views::transform([](const receiver_id& s) { return label(s); }), "; "), w.num_grid_points(), nn.grid_id, w.source, 100 * w.validation_mde_m, 100 * w.averaging_mde_m);
   return nn;
 }
 
@@ -154,6 +156,14 @@ void run(const service_options& o) {
     nn = load_nn_layer(o.nn_weights, sc.align.aps);
   } else if (!o.nn_weights.empty()) {
     usage("--nn-weights is for --method nn");
+  }
+  // The grid the maps are fused on, by its id: the agents' reports must carry the same.
+  if (maps_grid) {
+    sc.maps_grid_id = grid::grid_fingerprint(*maps_grid);
+    print_best_effort(stderr, "fusion-service: {} fusion on the maps' grid of {} points (grid id {:016x}, from '{}' and the --grid options)\n",
+                      fusion::to_string(method), maps_grid->size(), sc.maps_grid_id, o.grid_from);
+  } else if (nn) {
+    sc.maps_grid_id = nn->grid_id;
   }
   auto context = nn ? nn->context() : fusion::fuse_context{};
   if (maps_grid) context.grid = &*maps_grid;

@@ -4,6 +4,7 @@
 #include "csipos/core/error.h"
 #include "csipos/core/fnv1a.h"
 #include "csipos/eval/metrics.h"
+#include "csipos/grid/grid_fingerprint.h"
 
 #include <fmt/format.h>
 
@@ -66,6 +67,14 @@ std::vector<model::inference_model> checked_for_maps(std::vector<model::inferenc
   return models;
 }
 
+// The networks' one grid, by its id; 0 when they have several.
+std::uint64_t shared_grid_id(const std::vector<model::inference_model>& models) {
+  for (const auto& m : models) {
+    if (m.grid.num_dims != models.front().grid.num_dims || m.grid.points != models.front().grid.points) return 0;
+  }
+  return grid::grid_fingerprint(models.front().grid);
+}
+
 model::locator_config locator_config_of(const agent_config& c) {
   model::locator_config lc;
   lc.method = fusion::method::averaging;  // the agent never fuses (estimate() only): no fusion precondition
@@ -124,6 +133,7 @@ agent::agent(agent_config config, std::vector<model::inference_model> models, co
       tx_(tx_of(models)),
       devices_(macs_of(config_.devices)),
       model_id_(model_id),
+      grid_id_(shared_grid_id(models)),
       out_(out),
       locator_(checked_for_maps(std::move(models), config_.maps, files), header_, locator_config_of(config_)) {
   if (config_.format == frame_format::nexmon) {
@@ -188,7 +198,7 @@ void agent::report_ready(double now_s) {
       continue;
     }
     device_report r{.site = config_.site, .ap = config_.ap, .device = device_name(ready_[i].source_mac), .time_s = ready_[i].time_s,
-                    .sequence = ready_[i].sequence, .model_id = model_id_, .dims = static_cast<int>(d), .tx = {}};
+                    .sequence = ready_[i].sequence, .model_id = model_id_, .grid_id = grid_id_, .dims = static_cast<int>(d), .tx = {}};
     for (std::size_t b = 0; b < b_count; ++b) {
       const auto m = est.means.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * d);
       const auto v = est.covariances.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * d * d);

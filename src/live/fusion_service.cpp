@@ -99,6 +99,11 @@ void fusion_service::receive(std::string_view topic, std::span<const std::uint8_
     ++received_.rejected["site differs from the service's"];
     return;
   }
+  if (with_maps_ && config_.maps_grid_id != 0 && r.grid_id != config_.maps_grid_id) {
+    ++received_.rejected[r.grid_id == 0 ? "maps without a grid id (an agent before report version 2)"
+                                        : "maps on another grid than the service's"];
+    return;
+  }
   if (const auto why = implausible(r); !why.empty()) {
     ++received_.rejected[why];
     return;

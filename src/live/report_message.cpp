@@ -149,6 +149,7 @@ std::vector<std::uint8_t> encode_report(const device_report& r) {
   w.le(r.time_s);
   w.le(r.sequence);
   w.le(r.model_id);
+  w.le(r.grid_id);
   w.name(r.site), w.name(r.ap), w.name(r.device);
   const std::size_t d = static_cast<std::size_t>(r.dims);
   for (const auto& t : r.tx) {
@@ -172,12 +173,14 @@ report_decode_result decode_report(std::span<const std::uint8_t> payload) {
   };
   if (payload.size() > max_report_bytes) return reject("oversized");
   if (payload.size() < 4 || std::memcmp(payload.data(), magic, 3) != 0) return reject("not a csipos report");
-  if (payload[3] != report_version) return reject("unsupported version");
+  const std::uint8_t version = payload[3];
+  if (version != 1 && version != report_version) return reject("unsupported version");
   reader in(payload.subspan(4));
   device_report r;
   std::uint8_t dims = 0, num_tx = 0;
   std::uint16_t flags = 0;
-  if (!in.le(dims) || !in.le(num_tx) || !in.le(flags) || !in.le(r.time_s) || !in.le(r.sequence) || !in.le(r.model_id))
+  if (!in.le(dims) || !in.le(num_tx) || !in.le(flags) || !in.le(r.time_s) || !in.le(r.sequence) || !in.le(r.model_id) ||
+      (version >= 2 && !in.le(r.grid_id)))
     return reject("truncated");
   if (flags & ~known_flags) return reject("unknown flags");
   if (dims != 2 && dims != 3) return reject("dims not 2 or 3");

@@ -89,7 +89,7 @@ def damaged(k):
     b = bytearray(base)
     if k == 0: return b""
     if k == 1: return b"{\"x\": 1}"
-    if k == 2: b[3] = 2; return bytes(b)
+    if k == 2: b[3] = 3; return bytes(b)
     if k == 3: return bytes(b[:10])
     if k == 4: return bytes(b) + b"\0"
     if k == 5: b[4] = 4; return bytes(b)
@@ -99,7 +99,7 @@ def damaged(k):
     if k == 9: b[8:16] = np.float64(np.nan).tobytes(); return bytes(b)
     if k == 10: b[8:16] = np.float64(-1).tobytes(); return bytes(b)
     if k == 11: b[16:20] = (5000).to_bytes(4, "little"); return bytes(b)
-    if k == 12: b[29 + 2] = ord("/"); return bytes(b)
+    if k == 12: b[37 + 2] = ord("/"); return bytes(b)
     if k == 13: return encode_report("lab", "AP1", "bad", 3000.0, 5, 7, [(0, [np.inf, 2.0], np.eye(2))])
     if k == 14: return encode_report("lab", "AP1", "bad", 3000.0, 5, 7, [(0, [1.0, 2.0], -np.eye(2))])
     if k == 15: return encode_report("lab", "AP1", "bad", 3000.0, 5, 7, [(0, [1.0, 2.0], [[1, 2], [2, 1]])])
@@ -194,11 +194,12 @@ set -e
   grep -q "fit-pred '.*ap0-train.h5' is AP 'AP1', TX 0, its --pred '.*ap1.h5' AP 'AP2', TX 0: give both lists in one order" "$work/nn-order.txt" &&
   grep -q "needs held-out rows" "$work/nn-val.txt" || fail "bad --save-weights: $rc1 $rc2 $(cat "$work/nn-order.txt" "$work/nn-val.txt")"
 cat > "$work/publish_maps.py" <<'PY'
-# Each test row's maps from both APs as reports; with "partial", one more packet (4000) from AP1 only.
+# Each test row's maps from both APs as reports; with "partial", one more packet (4000) from AP1 only;
+# without, two from AP1 the service must refuse: maps on another grid, and an agent of report version 1.
 import sys
 import h5py, numpy as np
 import paho.mqtt.client as mqtt
-from live_reports import encode_report, map_covariance
+from live_reports import encode_report, grid_fingerprint, map_covariance
 w, port, partial = sys.argv[1], int(sys.argv[2]), len(sys.argv) > 3
 infos, pubs = [], {}
 for b, ap in enumerate(("AP1", "AP2")):
@@ -210,10 +211,16 @@ for b, ap in enumerate(("AP1", "AP2")):
     with h5py.File(f"{w}/ap{b}.h5") as f:
         mu, maps, grid, rows = f["positions_est"][:], f["probmaps"][:], f["grid_points"][:], f["source_row"][:]
     packets = [(i, int(rows[i])) for i in range(len(rows))] + ([(0, 4000)] if partial and b == 0 else [])
+    gid = grid_fingerprint(grid)
     for i, seq in packets:
         payload = encode_report("lab", ap, "dev", 1000.0 + 0.01 * seq, seq, 7,
-                                [(0, mu[i], map_covariance(maps[i], grid))], maps=[maps[i]])
+                                [(0, mu[i], map_covariance(maps[i], grid))], maps=[maps[i]], grid_id=gid)
         infos.append(c.publish(f"csipos/v1/lab/reports/{ap}/dev", payload, qos=1))
+    if not partial and b == 0:
+        for seq, kw in ((4001, {"grid_id": grid_fingerprint(grid + 0.1)}), (4002, {"version": 1})):
+            payload = encode_report("lab", ap, "dev", 1000.0 + 0.01 * seq, seq, 7,
+                                    [(0, mu[0], map_covariance(maps[0], grid))], maps=[maps[0]], **kw)
+            infos.append(c.publish(f"csipos/v1/lab/reports/{ap}/dev", payload, qos=1))
 for i in infos:
     i.wait_for_publish(10)
 for c in pubs.values():
@@ -233,6 +240,10 @@ for m in prob nn; do
   service=
 done
 grep -q "1 packets averaged (NN fusion lacked one of its maps)" "$work/nn.txt" || fail "nn: $(cat "$work/nn.txt")"
+grep -q "fusion-service: prob fusion on the maps' grid of 36 points (grid id [0-9a-f]\{16\}, from '.*train.h5' and the --grid options)" "$work/prob.txt" &&
+  grep -q "fusion-service: rejected 1 report(s) so far: maps on another grid than the service.s" "$work/prob.txt" &&
+  grep -q "rejected (maps on another grid than the service's: 1, maps without a grid id (an agent before report version 2): 1)" "$work/prob.txt" ||
+  fail "the prob service's grid check: $(cat "$work/prob.txt")"
 /usr/bin/python3 - "$work" <<'PY'
 import json, sys
 import h5py, numpy as np

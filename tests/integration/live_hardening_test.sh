@@ -13,7 +13,10 @@
 #   7. docs/deploy.md's two-agent replay, as written but at --rate 10 (for time) and on this
 #      broker: every packet fused from both APs with the service's default --wait;
 #   8. reports no network of this site can produce (a mean far outside its area, a variance wider
-#      than it) are rejected, counted and said while the service runs.
+#      than it) are rejected, counted and said while the service runs;
+#   9. maps on another grid than the one the service fuses on (another room's, of the same cell
+#      count) are rejected by the grid id the agents' reports carry; on the networks' own grid
+#      every packet is fused.
 set -euo pipefail
 csipos=$1
 here=$(cd "$(dirname "$0")" && pwd)
@@ -160,4 +163,22 @@ grep -q "1 reports decoded, 2 rejected (mean outside the site's area by more tha
 [[ $(wc -l < "$work/8.jsonl") -eq 1 ]] || fail "implausible reports were fused: $(cat "$work/8.jsonl")"
 grep -q "fusion-service: rejected 1 report(s) so far: mean outside the site's area by more than --area-margin" "$work/8.txt" ||
   fail "the reason was not said while running: $(cat "$work/8.txt")"
+# 9. The grid of probability conflation: the networks' (mp, 4 x 4) or another room's (sim, 4 x 4).
+for room in sim mp; do
+  "$csipos" fusion-service --site lab --aps AP1 --port "$port" --username fusion --password-file "$work/fusion.pw" --no-track \
+    --method prob --grid-from "$work/$room/train.h5" --grid 4 --idle-exit 2 --positions-out "$work/9-$room.jsonl" 2> "$work/9-$room.txt" &
+  s9=$!
+  pids+=("$s9")
+  for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/9-$room.txt" && break; sleep 0.1; done
+  "$csipos" agent --site lab --ap AP1 --model "$work/ap0-tx0.ckpt" --model "$work/ap0-tx1.ckpt" --maps --replay "$work/mpframes/AP1.pcap" \
+    --rate 0 --port "$port" --username ap1 --password-file "$work/ap1.pw" 2> "$work/9a-$room.txt" || fail "agent: $(cat "$work/9a-$room.txt")"
+  wait "$s9" || fail "service: $(cat "$work/9-$room.txt")"
+done
+id=$(grep -o "grid id [0-9a-f]*" "$work/9a-mp.txt")
+grep -q "prob fusion on the maps' grid of 16 points ($id, from '$work/mp/train.h5'" "$work/9-mp.txt" &&
+  grep -q "0 reports decoded, 60 rejected (maps on another grid than the service's: 60)" "$work/9-sim.txt" &&
+  grep -q "fusion-service: rejected [0-9]* report(s) so far: maps on another grid than the service's" "$work/9-sim.txt" &&
+  ! grep -q "$id" "$work/9-sim.txt" &&
+  grep -q "60 reports decoded, 0 rejected; 60 packets (60 with every AP" "$work/9-mp.txt" ||
+  fail "the maps' grid: $id; $(cat "$work/9-sim.txt" "$work/9-mp.txt")"
 echo "live_hardening: ok"

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""The csipos report wire format, version 1 (include/csipos/live/report_message.h,
+"""The csipos report wire format, version 2 (include/csipos/live/report_message.h,
 docs/deploy.md), written a second time in Python from the documentation: the integration tests
 publish with it, so the format is checked against its description, not only against itself."""
 import struct
@@ -7,11 +7,23 @@ import struct
 import numpy as np
 
 
-def encode_report(site, ap, device, time_s, sequence, model_id, estimates, maps=None):
-    """estimates: [(tx, mean [D], covariance [D, D])]; maps: None or [K] float32 per estimate."""
+def grid_fingerprint(points):
+    """The grid id of points [K, D] (grid/grid_fingerprint.h): FNV-1a over D and the float64 points."""
+    points = np.ascontiguousarray(points, "<f8")
+    h = 14695981039346656037
+    for b in bytes([points.shape[1]]) + points.tobytes():
+        h = ((h ^ b) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
+    return h or 1
+
+
+def encode_report(site, ap, device, time_s, sequence, model_id, estimates, maps=None, grid_id=0, version=2):
+    """estimates: [(tx, mean [D], covariance [D, D])]; maps: None or [K] float32 per estimate;
+    version 1 has no grid id."""
     dims = len(estimates[0][1])
-    out = bytearray(b"CSR\x01")
+    out = bytearray(b"CSR" + bytes([version]))
     out += struct.pack("<BBHdIQ", dims, len(estimates), 1 if maps is not None else 0, time_s, sequence, model_id)
+    if version >= 2:
+        out += struct.pack("<Q", grid_id)
     for name in (site, ap, device):
         raw = name.encode("ascii")
         out += struct.pack("<B", len(raw)) + raw

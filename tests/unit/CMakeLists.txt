@@ -27,7 +27,7 @@ csipos_add_test(test_features
           features/features_test.cpp
   DEPS csipos::features LABELS features)
 csipos_add_test(test_grid
-  SOURCES grid/targets_test.cpp grid/refine_test.cpp
+  SOURCES grid/targets_test.cpp grid/refine_test.cpp grid/grid_fingerprint_test.cpp
   DEPS csipos::grid glpk LABELS grid)
 if(CSIPOS_WITH_TORCH)
   find_package(Torch REQUIRED)

@@ -131,6 +131,9 @@ class agent {
   const std::string& model_ap() const { return header_.aps[0].name; }
   /// Each network's TX antenna in the reports (nullopt: a network of every TX antenna).
   const std::vector<std::optional<int>>& tx() const { return tx_; }
+  /// The reports' grid id: the networks' grid (grid/grid_fingerprint.h), or 0 when they were
+  /// trained on different grids (then the service can fuse only their moments).
+  std::uint64_t grid_id() const { return grid_id_; }
 
  private:
   agent_config config_;
@@ -139,6 +142,7 @@ class agent {
   std::vector<std::optional<int>> tx_;
   std::set<std::array<std::uint8_t, 6>> devices_;
   std::uint64_t model_id_;
+  std::uint64_t grid_id_;
   report_publisher& out_;
   model::locator locator_;
   std::optional<capture::nexmon_grouper> grouper_;  // Nexmon input

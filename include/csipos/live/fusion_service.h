@@ -54,6 +54,11 @@ struct fusion_service_config {
   /// wider), is rejected and counted: it cannot be a network's estimate of this site.
   std::vector<double> area_min_m, area_max_m;
   double area_margin_m = 2.0;
+  /// The grid the rule fuses maps on (grid/grid_fingerprint.h; 0: none, nothing checked). Where
+  /// the rule reads maps, a report whose grid id differs - or is 0, from an agent of report
+  /// version 1 - is rejected and counted: its maps' cells are other points, even when their
+  /// count matches.
+  std::uint64_t maps_grid_id = 0;
 };
 
 template <typename Visitor, typename Config>

@@ -50,6 +50,8 @@ struct nn_layer {
   fusion::linear_fusion layer;
   std::vector<receiver_id> slots;
   std::vector<double> residual_covariance;
+  /// Its grid's id (grid/grid_fingerprint.h): the reports' grid_id must equal it.
+  std::uint64_t grid_id = 0;
   /// The fusion context that runs this layer (it points into *this).
   fusion::fuse_context context() const {
     fusion::fuse_context c;

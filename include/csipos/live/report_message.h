@@ -3,18 +3,21 @@
 // the fusion service reads: what one AP concluded about one packet of one device - per TX
 // antenna the mean and covariance of its probability map, optionally the map itself.
 //
-// Wire format, version 1 (little-endian, no padding; docs/deploy.md):
-//   "CSR" 0x01            magic and version
+// Wire format, version 2 (little-endian, no padding; docs/deploy.md):
+//   "CSR" 0x02            magic and version
 //   u8  dims              2 or 3 (the grid's dimensions)
 //   u8  num_tx            1..8
 //   u16 flags             bit 0: maps follow; other bits must be 0
 //   f64 time_s            the packet's capture time [s since the epoch]
 //   u32 sequence          the packet's 802.11 sequence number (0..4095)
 //   u64 model_id          which trained models produced it (their checkpoints' hash)
+//   u64 grid_id           the networks' grid (grid/grid_fingerprint.h; 0: they have no one grid)
 //   u8 len + bytes        site, AP and device names (1..64 bytes each, printable ASCII)
 //   num_tx x { u8 tx (0..7, or 255: a network of every TX antenna); f64 mean[dims]; f64 covariance upper triangle, row-major [dims (dims+1) / 2] }
 //                         (positive semi-definite to rounding: a map on one point has covariance 0)
 //   if maps: u32 K (1..65536), then num_tx x f32 map[K] (probabilities: >= 0, sum 1 within 1e-3)
+// Version 1 is version 2 without grid_id: it decodes with grid_id 0, so a service upgraded before
+// its agents still reads them (and refuses their maps where it fuses maps: their grid is unknown).
 // Anything else - short, long, another version, a non-finite or indefinite moment, a
 // topic that names another site, AP or device - is rejected with a reason the service counts.
 #pragma once
@@ -30,7 +33,8 @@
 
 namespace csipos::live {
 
-inline constexpr std::uint8_t report_version = 1;
+/// The version encode_report writes; decode_report reads it and version 1.
+inline constexpr std::uint8_t report_version = 2;
 /// The largest payload accepted (a report with 8 TX maps of 65,536 cells is about 2 MB).
 inline constexpr std::size_t max_report_bytes = 4u << 20;
 
@@ -51,6 +55,9 @@ struct device_report {
   double time_s = 0.0;
   std::uint32_t sequence = 0;
   std::uint64_t model_id = 0;
+  /// grid/grid_fingerprint.h of the networks' grid; 0 when they have no one grid (or a version 1
+  /// report, which has no field for it).
+  std::uint64_t grid_id = 0;
   int dims = 2;
   std::vector<tx_estimate> tx;
 

@@ -6,6 +6,7 @@
 // checks on the networks it is given.
 #include "csipos/capture/nexmon_encode.h"
 #include "csipos/core/error.h"
+#include "csipos/grid/grid_fingerprint.h"
 #include "csipos/live/agent.h"
 #include "csipos/model/checkpoint.h"
 #include "csipos/pipeline/campaign.h"
@@ -115,6 +116,7 @@ TEST_F(agent_test, one_report_per_packet_with_the_networks_estimates) {
     const auto& r = out.reports[i];
     EXPECT_EQ(r.sequence, i);
     EXPECT_EQ(r.model_id, 77u);
+    EXPECT_EQ(r.grid_id, grid::grid_fingerprint(nets_[0].grid));  // both networks' one grid
     ASSERT_EQ(r.tx.size(), 2u);
     for (std::size_t b = 0; b < 2; ++b) {
       EXPECT_EQ(r.tx[b].tx, static_cast<int>(b));

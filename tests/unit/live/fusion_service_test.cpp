@@ -4,6 +4,7 @@
 // reason, an outage that stops the aligner's clock, the tracker and the flush at shutdown. Each
 // case runs in well under a millisecond of its own time: the times are the test's.
 #include "csipos/core/error.h"
+#include "csipos/grid/grid_fingerprint.h"
 #include "csipos/live/fusion_service.h"
 #include "csipos/live/report_message.h"
 
@@ -208,6 +209,44 @@ TEST(fusion_service, a_packet_that_cannot_be_fused_is_counted_not_fatal) {
   ASSERT_EQ(c.not_fused.size(), 1u);
   EXPECT_THAT(c.not_fused.begin()->first, HasSubstr("reports 3-D"));
   EXPECT_THAT(summary(c), HasSubstr("2 reports decoded, 0 rejected; 1 packets (1 with every AP"));
+}
+
+// Where the rule fuses maps, only maps on the service's grid go in: another grid of the same cell
+// count (another room, other --grid options) is refused, and so are maps whose grid is unknown (a
+// version 1 agent). Fusing moments, the grid id is not looked at.
+TEST(fusion_service, fuses_maps_only_of_its_own_grid) {
+  const auto g = grid::make_regular_grid(std::vector<double>{0, 0}, std::vector<double>{3, 3}, std::vector<int>{2, 2});
+  const auto other = grid::make_regular_grid(std::vector<double>{0, 0}, std::vector<double>{4, 3}, std::vector<int>{2, 2});
+  const auto with_map = [&](const std::string& ap, std::uint64_t grid_id) {
+    auto r = report(ap, "dev", 1, 1.5, 1.5);
+    r.tx[0].map = {0.25f, 0.25f, 0.25f, 0.25f};
+    r.grid_id = grid_id;
+    return r;
+  };
+  recorded out;
+  auto c = two_aps();
+  c.method = fusion::method::probability_conflation;
+  c.maps_grid_id = grid::grid_fingerprint(g);
+  fusion::fuse_context context;
+  context.grid = &g;
+  fusion_service s(c, context, {}, out);
+  deliver(s, with_map("AP1", grid::grid_fingerprint(g)), 10.0);
+  deliver(s, with_map("AP2", grid::grid_fingerprint(other)), 10.0);
+  deliver(s, with_map("AP2", 0), 10.0);
+  s.step(10.01);
+  const auto k = s.counters();
+  EXPECT_EQ(k.decoded, 1u);
+  EXPECT_EQ(k.rejected.at("maps on another grid than the service's"), 1u);
+  EXPECT_EQ(k.rejected.at("maps without a grid id (an agent before report version 2)"), 1u);
+
+  recorded moments_out;
+  auto m = two_aps();
+  m.maps_grid_id = grid::grid_fingerprint(g);  // set, but gauss reads no map
+  fusion_service moments(m, {}, {}, moments_out);
+  deliver(moments, with_map("AP1", grid::grid_fingerprint(other)), 10.0);
+  deliver(moments, with_map("AP2", 0), 10.0);
+  EXPECT_EQ(moments.step(10.01), 1u);
+  EXPECT_TRUE(moments.counters().rejected.empty());
 }
 
 TEST(fusion_service, its_config_is_checked) {

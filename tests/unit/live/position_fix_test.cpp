@@ -59,17 +59,29 @@ TEST(position_fix, averaging_is_the_mean_of_the_means) {
   EXPECT_NEAR(f.covariance[0], (0.01 + 0.04 + 0.02) / 9, 1e-15);
 }
 
+fusion::fuse_context with_floor(double variance_floor_m2) {
+  fusion::fuse_context c;
+  c.variance_floor_m2 = variance_floor_m2;
+  return c;
+}
+
+fusion::fuse_context on_grid(const grid::grid& g) {
+  fusion::fuse_context c;
+  c.grid = &g;
+  return c;
+}
+
 // With diagonal covariances the full form equals the per-axis one; with correlated ones it
 // keeps the correlation (two ridges crossing).
 TEST(position_fix, full_covariance_conflation_keeps_the_correlation) {
-  const auto diag = fuse_set(two_aps(), fusion::method::gaussian_conflation_full, {.variance_floor_m2 = 1e-12});
-  const auto axis = fuse_set(two_aps(), fusion::method::gaussian_conflation, {.variance_floor_m2 = 1e-12});
+  const auto diag = fuse_set(two_aps(), fusion::method::gaussian_conflation_full, with_floor(1e-12));
+  const auto axis = fuse_set(two_aps(), fusion::method::gaussian_conflation, with_floor(1e-12));
   EXPECT_NEAR(diag.position[0], axis.position[0], 1e-9);
   EXPECT_NEAR(diag.position[1], axis.position[1], 1e-9);
   auto s = two_aps();
   s.reports[0].tx = {estimate(0.0, 0.0, 1.0, 1.0, 0.99)};   // a ridge along x = y through 0
   s.reports[1].tx = {estimate(2.0, 0.0, 1.0, 1.0, -0.99)};  // a ridge along x + y = 2
-  const auto cross = fuse_set(s, fusion::method::gaussian_conflation_full, {.variance_floor_m2 = 1e-12});
+  const auto cross = fuse_set(s, fusion::method::gaussian_conflation_full, with_floor(1e-12));
   // (A1 + A2)^-1 A2 mu2 with A = C^-1: A1 + A2 = 2 I / (1 - rho^2), A2 mu2 = 2 (1, rho) / (1 - rho^2),
   // so x = (1, rho): next to where the ridges cross, (1, 1).
   EXPECT_NEAR(cross.position[0], 1.0, 1e-9);
@@ -113,12 +125,12 @@ TEST(position_fix, probability_conflation_multiplies_the_maps) {
   std::array<double, 3> p{};
   double sum = 0;
   for (int k = 0; k < 3; ++k) sum += p[k] = double(maps[0][k]) * maps[1][k] * maps[2][k];
-  const auto f = fuse_set(set, fusion::method::probability_conflation, {.grid = &g});
+  const auto f = fuse_set(set, fusion::method::probability_conflation, on_grid(g));
   EXPECT_NEAR(f.position[0], 2 * p[1] / sum, 1e-6);
   EXPECT_NEAR(f.position[1], 1 * p[2] / sum, 1e-6);
   EXPECT_EQ(f.num_maps, 3);
   set.reports[1].tx[0].map.clear();
-  EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation, {.grid = &g}); },
+  EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation, on_grid(g)); },
               testing::ThrowsMessage<error>(HasSubstr("needs maps of 3 points; AP 'AP1' sent 0")));
   EXPECT_THAT([&] { fuse_set(set, fusion::method::probability_conflation); },
               testing::ThrowsMessage<error>(HasSubstr("needs the maps' grid")));

@@ -25,6 +25,7 @@ device_report sample(bool maps = false, int dims = 2) {
   r.time_s = 1765000000.25;
   r.sequence = 4095;
   r.model_id = 0x0123456789abcdefull;
+  r.grid_id = 0xfedcba9876543210ull;
   r.dims = dims;
   for (int m = 0; m < 2; ++m) {
     tx_estimate t;
@@ -45,6 +46,7 @@ void expect_same(const device_report& a, const device_report& b) {
   EXPECT_EQ(std::bit_cast<std::uint64_t>(a.time_s), std::bit_cast<std::uint64_t>(b.time_s));
   EXPECT_EQ(a.sequence, b.sequence);
   EXPECT_EQ(a.model_id, b.model_id);
+  EXPECT_EQ(a.grid_id, b.grid_id);
   EXPECT_EQ(a.dims, b.dims);
   ASSERT_EQ(a.tx.size(), b.tx.size());
   for (std::size_t i = 0; i < a.tx.size(); ++i) {
@@ -80,11 +82,26 @@ TEST(report_message, a_network_of_every_tx_antenna_is_its_own_receiver) {
   EXPECT_THAT([&] { encode_report(r); }, testing::ThrowsMessage<error>(testing::HasSubstr("TX index repeated")));
 }
 
-// Compact: 28 bytes of header (magic and version, dims, TX count, flags, time, sequence, model
-// id), the names with their lengths, and 41 bytes per TX antenna in 2-D.
+// Compact: 36 bytes of header (magic and version, dims, TX count, flags, time, sequence, model
+// id, grid id), the names with their lengths, and 41 bytes per TX antenna in 2-D.
 TEST(report_message, is_compact) {
   const auto r = sample();
-  EXPECT_EQ(encode_report(r).size(), 4 + 4 + 8 + 4 + 8 + (1 + 5) + (1 + 3) + (1 + 17) + 2 * (1 + 16 + 24));
+  EXPECT_EQ(encode_report(r).size(), 4 + 4 + 8 + 4 + 8 + 8 + (1 + 5) + (1 + 3) + (1 + 17) + 2 * (1 + 16 + 24));
+}
+
+// A version 1 report (an agent not yet upgraded) is version 2 without the grid id: it still
+// decodes, with grid id 0 ("no one grid"), every other field as sent.
+TEST(report_message, a_version_1_report_decodes_without_its_grid) {
+  for (const bool maps : {false, true}) {
+    auto r = sample(maps);
+    auto v1 = encode_report(r);
+    v1[3] = 1;
+    v1.erase(v1.begin() + 28, v1.begin() + 36);
+    const auto got = decode_report(v1);
+    ASSERT_TRUE(got.report) << got.reject_reason;
+    r.grid_id = 0;
+    expect_same(*got.report, r);
+  }
 }
 
 TEST(report_message, the_encoder_refuses_what_the_decoder_would_reject) {
@@ -108,8 +125,8 @@ TEST(report_message, accepts_zero_and_singular_covariances) {
 }
 
 // Byte offsets in sample()'s encoding.
-constexpr std::size_t dims_at = 4, num_tx_at = 5, flags_at = 6, time_at = 8, sequence_at = 16, site_len_at = 28;
-constexpr std::size_t first_tx_at = 28 + 6 + 4 + 18, first_mean_at = first_tx_at + 1, first_cov_at = first_mean_at + 16;
+constexpr std::size_t dims_at = 4, num_tx_at = 5, flags_at = 6, time_at = 8, sequence_at = 16, site_len_at = 36;
+constexpr std::size_t first_tx_at = 36 + 6 + 4 + 18, first_mean_at = first_tx_at + 1, first_cov_at = first_mean_at + 16;
 
 void put_f64(std::vector<std::uint8_t>& b, std::size_t at, double v) { std::memcpy(b.data() + at, &v, 8); }
 
@@ -128,7 +145,7 @@ TEST(report_message, rejects_each_kind_of_malformed_payload_with_its_reason) {
   const std::vector<kind> kinds = {
       {"empty", [](auto& b) { b.clear(); }, "not a csipos report"},
       {"other magic", [](auto& b) { b[0] = '{'; }, "not a csipos report"},
-      {"version 2", [](auto& b) { b[3] = 2; }, "unsupported version"},
+      {"version 3", [](auto& b) { b[3] = 3; }, "unsupported version"},
       {"version 0", [](auto& b) { b[3] = 0; }, "unsupported version"},
       {"header cut", [](auto& b) { b.resize(12); }, "truncated"},
       {"cut in the names", [](auto& b) { b.resize(site_len_at + 3); }, "truncated"},
