@@ -22,9 +22,9 @@ HEAD = struct.Struct("<3sBBBHdIQ")
 
 def decode(payload):
     magic, version, dims, num_tx, flags, time_s, sequence, model_id = HEAD.unpack_from(payload, 0)
-    if magic != b"CSR" or version != 1 or dims not in (2, 3) or not 1 <= num_tx <= 8:
+    if magic != b"CSR" or version not in (1, 2) or dims not in (2, 3) or not 1 <= num_tx <= 8:
         return None
-    at = HEAD.size
+    at = HEAD.size + (8 if version == 2 else 0)  # version 2: the grid id follows the model id
     names = []
     for _ in range(3):
         n = payload[at]
