@@ -15,6 +15,7 @@
 #include <mutex>
 #include <optional>
 #include <set>
+#include <thread>
 #include <vector>
 
 namespace csipos::live {
@@ -54,6 +55,8 @@ std::string connect_reason(int rc) {
 
 // The connection closed before the broker answered (e.g. a TLS or protocol mismatch).
 constexpr int closed_before_answer = 0x10000;
+// Between tries of a refused TCP connection at start [s].
+constexpr double refused_retry_s = 0.1;
 
 struct mqtt_client::impl {
   mqtt_config config;
@@ -199,11 +202,23 @@ void mqtt_client::connect() {
   mosquitto_property* props = nullptr;
   // MQTT 5: the broker keeps the session (subscriptions, queued QoS 1 messages) for an hour.
   mosquitto_property_add_int32(&props, MQTT_PROP_SESSION_EXPIRY_INTERVAL, 3600);
-  // The TCP connection here (a refused or unreachable broker fails at once); the broker's
-  // CONNACK arrives on the network thread.
-  const int rc = mosquitto_connect_bind_v5(s.mosq, s.config.host.c_str(), s.config.port, s.config.keepalive_s, nullptr, props);
-  const int saved_errno = errno;
+  // The TCP connection here; the broker's CONNACK arrives on the network thread. A refused
+  // connection is tried again until connect_timeout_s: a broker started a moment before (as
+  // `mosquitto &` before the service, or by its init system) is not listening yet. Any other
+  // error (an unknown host, an unreachable network) fails at once.
+  const auto start = std::chrono::steady_clock::now();
+  int rc = MOSQ_ERR_SUCCESS, saved_errno = 0;
+  for (;;) {
+    rc = mosquitto_connect_bind_v5(s.mosq, s.config.host.c_str(), s.config.port, s.config.keepalive_s, nullptr, props);
+    saved_errno = errno;
+    const double waited_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (rc != MOSQ_ERR_ERRNO || saved_errno != ECONNREFUSED || waited_s + refused_retry_s > s.config.connect_timeout_s) break;
+    std::this_thread::sleep_for(std::chrono::duration<double>(refused_retry_s));
+  }
   mosquitto_property_free_all(&props);
+  if (rc == MOSQ_ERR_ERRNO && saved_errno == ECONNREFUSED) {
+    raise("{}: {} for {:g} s (--connect-timeout; is the broker running?)", where, std::strerror(saved_errno), s.config.connect_timeout_s);
+  }
   if (rc == MOSQ_ERR_ERRNO) raise("{}: {}", where, std::strerror(saved_errno));
   if (rc != MOSQ_ERR_SUCCESS) {
     std::lock_guard error_lock(s.error_mutex);  // a TLS handshake that failed says why in the log only

@@ -44,6 +44,11 @@ if(CSIPOS_BUILD_APPS)
   add_test(NAME live_hardening
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/live_hardening_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(live_hardening PROPERTIES LABELS "integration;live;torch" TIMEOUT 300 SKIP_RETURN_CODE 77)
+  # Every shell block of README.md and docs/*.md, run as written at test sizes (markers in the
+  # Markdown skip what needs hardware or a site, with the reason printed).
+  add_test(NAME doc_commands
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands_test.py $<TARGET_FILE:csipos> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(doc_commands PROPERTIES LABELS "integration;docs;live;torch" TIMEOUT 900)
   add_test(NAME cli_data_safety
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_data_safety_test.sh $<TARGET_FILE:csipos>)
   set_tests_properties(cli_data_safety PROPERTIES LABELS "integration;io;torch" TIMEOUT 600)

@@ -31,7 +31,8 @@ struct mqtt_config {
   std::string tls_ca_file;
   /// Seconds between keep-alive pings, 5..3600.
   int keepalive_s = 30;
-  /// Seconds to wait for the first connection before giving up, > 0.
+  /// Seconds to wait for the first connection before giving up (a refused one is tried again
+  /// meanwhile), > 0.
   double connect_timeout_s = 10.0;
 };
 
@@ -67,7 +68,9 @@ class mqtt_client {
   mqtt_client& operator=(const mqtt_client&) = delete;
 
   /// Connects and starts the network thread; throws csipos::error "mqtt <host>:<port>: <reason>"
-  /// (refused, not authorised, unreachable, timed out).
+  /// (refused for all of connect_timeout_s, not authorised, unreachable, timed out). A broker
+  /// that refuses the TCP connection is tried again every 0.1 s until connect_timeout_s: one
+  /// starting a moment before is not listening yet.
   void connect();
   /// Subscribes (also after every reconnection); `filter` may be a shared subscription
   /// "$share/<group>/<filter>" (MQTT 5): the broker then splits the messages between the group.
