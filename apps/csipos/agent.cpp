@@ -11,6 +11,7 @@
 // inference form from the checkpoints (model/inference_model.h).
 #include "commands.h"
 #include "field_options.h"
+#include "repeat_limiter.h"
 #include "csipos/capture/nexmon_import.h"
 #include "csipos/capture/pcap_reader.h"
 #include "csipos/capture/record_stream.h"
@@ -34,6 +35,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <thread>
 
@@ -56,7 +58,8 @@ struct agent_input {
   /// (FeitCSI's own options), receives its records and sends "stop" on exit.
   std::string feitcsi_server;
   std::string feitcsi_args;
-  /// Exit after this long without a frame, once frames came [s] (0: run until SIGTERM).
+  /// Exit after this long without a frame (counted from the start until the first) [s] (0: run
+  /// until SIGTERM).
   double idle_exit_s = 0.0;
   /// Run networks trained on another AP than --ap names (a stand-in AP): refused otherwise.
   bool allow_other_ap = false;
@@ -74,7 +77,8 @@ void visit_fields(Visitor& v, Config& c) {
   v.field("feitcsi_args", c.feitcsi_args, {.flag = "--feitcsi-args", .help = "--feitcsi-server: FeitCSI's options, e.g. '--frequency 5500 --channel-width 80 --format HESU'"});
   v.field("allow_other_ap", c.allow_other_ap,
           {.flag = "--allow-other-ap", .help = "run networks trained on another AP than --ap (a stand-in); refused otherwise"});
-  v.field("idle_exit_s", c.idle_exit_s, {.flag = "--idle-exit", .help = "exit this long after the last frame [s] (0: never)", .min = 0.0});
+  v.field("idle_exit_s", c.idle_exit_s,
+          {.flag = "--idle-exit", .help = "exit after this long without a frame, from the start until the first [s] (0: never)", .min = 0.0});
 }
 
 double steady_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
@@ -190,6 +194,13 @@ class frame_source {
     return frame{std::span<const std::uint8_t>(buffer_.data(), static_cast<std::size_t>(got)), arrived};
   }
   bool ended() const { return ended_; }
+  /// What a replayed capture held besides the frames it gave: "; ..." clauses for the exit line.
+  std::string notes() const {
+    std::string n;
+    if (other_port_ > 0) n += fmt::format("; {} packets of the capture not to UDP port {} (--udp-port)", other_port_, config_.udp_port);
+    if (pcap_ && pcap_->truncated()) n += "; the capture ends in a truncated record (ignored)";
+    return n;
+  }
   /// The UDP receive buffer the kernel granted [bytes] (0 for a replay).
   int receive_buffer() const { return receive_buffer_; }
   /// Live input (frames timed on arrival) or a replay (on the capture's clock).
@@ -270,7 +281,10 @@ class frame_source {
         return std::nullopt;
       }
       const auto udp = capture::udp_in_packet(pcap_->link_type(), packet->bytes);
-      if (!udp || udp->destination_port != config_.udp_port) continue;
+      if (!udp || udp->destination_port != config_.udp_port) {
+        ++other_port_;
+        continue;
+      }
       pending_ = frame{udp->payload, packet->time_s};
     }
     return due(timeout_s);
@@ -288,6 +302,7 @@ class frame_source {
   std::optional<std::pair<double, double>> first_;  // (capture time, steady time) of the first frame
   std::optional<frame> pending_;                     // read from the capture, not yet due
   int fd_ = -1, receive_buffer_ = 0;
+  std::uint64_t other_port_ = 0;  // replayed packets that are no UDP frame to --udp-port
   std::vector<std::uint8_t> buffer_;
   bool ended_ = false;
 };
@@ -311,11 +326,14 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   } catch (const error& e) {
     usage("{}", e.what());
   }
+  validate_as_options(mqtt, "mqtt_config");
   std::vector<model::inference_model> models;  // their inference form: no LibTorch
   for (const auto& f : model_files) models.push_back(model::load_inference_model(f));
   if (mqtt.client_id.empty()) mqtt.client_id = fmt::format("csipos-agent-{}-{}", c.site, c.ap);
+  repeat_limiter repeats;  // a connection lost every second is said every 30 s
   live::mqtt_client client(mqtt, {}, [&](live::mqtt_client::event what, std::string_view reason) {
-    if (what == live::mqtt_client::event::lost) print_best_effort(stderr, "agent {}: broker: {}; reconnecting\n", c.ap, reason);
+    if (what != live::mqtt_client::event::lost) return;
+    if (auto line = fmt::format("agent {}: broker: {}; reconnecting", c.ap, reason); repeats.admit(line)) print_best_effort(stderr, "{}\n", line);
   });
   for (const auto& w : client.warnings()) print_best_effort(stderr, "agent {}: {}\n", c.ap, w);
   mqtt_reports reports(client);
@@ -345,13 +363,11 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   }
 
   double last_frame = steady_s(), last_expiry = steady_s(), frames_clock_s = 0.0;
-  bool frames_seen = false;  // --idle-exit counts from the last frame, once there was one
   double next_silence_note = steady_s() + 5.0;
   while (!stop_requested()) {
     auto frame = source.next(0.02);
     if (frame) {
       last_frame = steady_s();
-      frames_seen = true;
       frames_clock_s = frame->time_s;
       agent.take(frame->payload, frame->time_s, steady_s());
       // Whatever else has already arrived (never waiting), up to a batch of packets.
@@ -378,12 +394,14 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
                         agent.frames().summary());
       next_silence_note = now + 30.0;
     }
-    if (in.idle_exit_s > 0 && frames_seen && now - last_frame >= in.idle_exit_s) break;
+    if (in.idle_exit_s > 0 && now - last_frame >= in.idle_exit_s) break;  // from the start, until a first frame
   }
+  // At the end of a capture the packets still missing frames are incomplete: counted, not kept open.
+  if (source.ended()) agent.expire(std::numeric_limits<double>::infinity());
   const bool drained = client.drain(10.0);
   client.disconnect();
   const auto& counters = agent.counters();
-  std::string notes;
+  std::string notes = source.notes();
   if (client.refused_publishes() > 0) notes += fmt::format("; {} reports refused by the broker (its ACL?)", client.refused_publishes());
   if (counters.queue_full > 0) notes += fmt::format("; {} reports dropped: {} awaited the broker (--max-queued)", counters.queue_full, c.max_queued);
   if (!drained) notes += fmt::format("; {} not acknowledged by the broker", client.in_flight());
@@ -414,7 +432,17 @@ void add_agent_command(CLI::App& app) {
   cmd->add_option("--model", o->models, "a checkpoint of this AP's networks (repeat: one per TX antenna)")->required();
   visit_fields(fields, o->input);
   visit_fields(fields, o->mqtt);
-  cmd->callback([o] { run(o->agent, o->input, o->mqtt, o->models); });
+  cmd->callback([o, cmd] {
+    // Flags of one input that another would ignore.
+    const auto& in = o->input;
+    if (cmd->count("--listen") > 0 && (!in.replay.empty() || !in.follow.empty() || !in.feitcsi_server.empty())) {
+      usage("--listen is the live UDP input: give it, or one of --replay, --follow and --feitcsi-server");
+    }
+    if (cmd->count("--rate") > 0 && in.replay.empty()) usage("--rate is the speed of --replay");
+    if (cmd->count("--udp-port") > 0 && in.replay.empty()) usage("--udp-port picks a replayed pcap's frames (live: --listen HOST:PORT)");
+    if (!in.feitcsi_args.empty() && in.feitcsi_server.empty()) usage("--feitcsi-args are sent to --feitcsi-server: give it too");
+    run(o->agent, o->input, o->mqtt, o->models);
+  });
 }
 
 }  // namespace csipos::app

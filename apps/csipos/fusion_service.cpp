@@ -7,6 +7,7 @@
 // or SIGINT flushes the packets in flight, waits for the broker's acknowledgements and exits 0.
 #include "commands.h"
 #include "field_options.h"
+#include "repeat_limiter.h"
 #include "csipos/core/best_effort_output.h"
 #include "csipos/core/error.h"
 #include "csipos/core/stop_request.h"
@@ -26,21 +27,21 @@
 #include "csipos/core/host_port.h"
 
 #include <fmt/format.h>
-
-#include <limits>
-#include <set>
 #include <fmt/ranges.h>
 
 #include <algorithm>
 #include <atomic>
-#include <cstdio>
 #include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <deque>
+#include <filesystem>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <optional>
 #include <ranges>
+#include <set>
 
 namespace csipos::app {
 
@@ -101,6 +102,7 @@ std::optional<live::map_server_config> map_config(const service_options& o) {
   }
   const auto address = parse_host_port(o.http);
   if (!address) usage("--http '{}': must be HOST:PORT, e.g. 0.0.0.0:8080", o.http);
+  if (address->host.empty()) usage("--http '{}': give the host too: 0.0.0.0:{} (every interface) or 127.0.0.1:{} (this machine)", o.http, address->port, address->port);
   live::map_server_config c;
   c.host = address->host;
   c.port = address->port;
@@ -170,8 +172,16 @@ void run(const service_options& o) {
   context.variance_floor_m2 = o.variance_floor_m2;
   validate_as_options(sc.align, "aligner_config");
   validate_as_options(sc.track, "tracker_config");
-  if (!o.positions_out.empty()) io::check_output_path(o.positions_out, {});
+  // Written at exit: never over a file the service reads.
+  if (!o.positions_out.empty()) {
+    std::vector<std::filesystem::path> inputs;
+    for (const auto& f : {o.floor, o.grid_from, o.grid.file, o.nn_weights, o.mqtt.password_file, o.mqtt.tls_ca_file}) {
+      if (!f.empty()) inputs.emplace_back(f);
+    }
+    io::check_output_path(o.positions_out, inputs);
+  }
   auto mqtt = o.mqtt;
+  validate_as_options(mqtt, "mqtt_config");
   const auto part = sc.part;
   const auto page = map_config(o);
   const auto floor = floor_of(sc.site, o.floor);  // read before the broker: a bad file fails at once
@@ -197,6 +207,7 @@ void run(const service_options& o) {
   std::atomic<live::fusion_service*> ready{nullptr};
   std::optional<double> first_report;
   std::mutex first_mutex;
+  repeat_limiter repeats;  // a connection lost every second is said every 30 s
   live::mqtt_client client(
       mqtt,
       [&](std::string_view topic, std::span<const std::uint8_t> payload) {
@@ -211,7 +222,9 @@ void run(const service_options& o) {
         if (what == live::mqtt_client::event::subscription_refused) return void(print_best_effort(stderr, "fusion-service: broker: {}\n", reason));
         if (auto* s = ready.load()) s->set_connected(what == live::mqtt_client::event::connected);
         if (what == live::mqtt_client::event::lost) {
-          print_best_effort(stderr, "fusion-service: broker: {}; reconnecting (packets wait meanwhile)\n", reason);
+          if (auto line = fmt::format("fusion-service: broker: {}; reconnecting (packets wait meanwhile)", reason); repeats.admit(line)) {
+            print_best_effort(stderr, "{}\n", line);
+          }
         }
       });
   for (const auto& w : client.warnings()) print_best_effort(stderr, "fusion-service: {}\n", w);

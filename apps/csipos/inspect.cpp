@@ -110,11 +110,13 @@ void run_inspect(const std::string& path) {
     if (ap.position_m) where = fmt::format(" at ({:.2f}, {:.2f}, {:.2f}) m", (*ap.position_m)[0],
                                            (*ap.position_m)[1], (*ap.position_m)[2]);
     const double mean_power = sampled[b] > 0 ? power[b] / static_cast<double>(sampled[b]) : 0.0;
+    if (sampled[b] == 0 || snr[b].empty() || !(mean_power > 0)) {  // no row, or none heard: no power to state
+      fmt::print("    /ap/{} {:<8} {} RX x {} TX{}: heard {} of {}\n", b, ap.name, ap.num_rx, ap.num_tx, where, heard[b], rows);
+      continue;
+    }
     fmt::print("    /ap/{} {:<8} {} RX x {} TX{}: heard {} of {}, mean power {:.1f} dB per tone and "
                "antenna pair, SNR ~ {:.1f} dB (median; both over {} sampled rows)\n",
-               b, ap.name, ap.num_rx, ap.num_tx, where, heard[b], rows,
-               mean_power > 0 ? power_to_db(mean_power) : -std::numeric_limits<double>::infinity(),
-               median(snr[b]), snr[b].size());
+               b, ap.name, ap.num_rx, ap.num_tx, where, heard[b], rows, power_to_db(mean_power), median(snr[b]), snr[b].size());
   }
 }
 

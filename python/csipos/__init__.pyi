@@ -149,7 +149,7 @@ def summary(estimates: npt.ArrayLike, truth: npt.ArrayLike) -> dict[str, float |
     ...
 
 def simulate(
-    scenario: str = "lab-los",
+    scenario: str | None = None,
     *,
     config: str | None = None,
     train: int = 1000,

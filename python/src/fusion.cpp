@@ -2,6 +2,7 @@
 // csipos.fuse: the paper's fusion rules (section IV) on NumPy arrays of B' maps per sample, the
 // same function `csipos fuse` runs row by row (fusion/fuse.h).
 #include "bindings.h"
+#include "csipos/core/covariance_check.h"
 #include "csipos/core/error.h"
 #include "csipos/fusion/fuse.h"
 #include "csipos/fusion/linear_fusion.h"
@@ -12,6 +13,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 
 namespace py = pybind11;
@@ -22,6 +25,52 @@ namespace {
 void expect_shape(const py::array& a, const char* name, const std::vector<py::ssize_t>& shape) {
   if (shape_of(a) != shape) {
     throw py::value_error(fmt::format("{}: must have shape ({}), got ({})", name, fmt::join(shape, ", "), shape_text(a)));
+  }
+}
+
+// The estimates as the service checks a report's (live/report_message.h), so what no network
+// produces is refused rather than fused into a plausible number. A NaN mean marks an unusable
+// row (Model.predict gives one): its estimate is not checked and the fused row is NaN.
+void check_estimates(const f64_array& means, const std::optional<f64_array>& variances, const std::optional<f64_array>& covariances,
+                     const std::optional<py::array_t<float, py::array::c_style>>& maps, std::size_t n, std::size_t b, std::size_t d,
+                     std::size_t k) {
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t e = 0; e < b; ++e) {
+      const std::size_t at = i * b + e;
+      const double* mean = means.data() + at * d;
+      if (std::any_of(mean, mean + d, [](double v) { return std::isnan(v); })) continue;
+      if (!std::all_of(mean, mean + d, [](double v) { return std::isfinite(v); })) {
+        throw py::value_error(fmt::format("means[{}, {}]: not finite (a NaN mean marks an unusable row; an infinite one is no estimate)", i, e));
+      }
+      if (variances) {
+        const double* v = variances->data() + at * d;
+        double scale = 1.0;  // a variance computed as E[x^2] - E[x]^2 may come out a rounding below 0
+        for (std::size_t j = 0; j < d; ++j) scale += mean[j] * mean[j];
+        for (std::size_t j = 0; j < d; ++j) {
+          if (!(v[j] >= -1e-9 * scale) || !std::isfinite(v[j])) {
+            throw py::value_error(fmt::format("variances[{}, {}, {}]: {}; a variance is finite and >= 0", i, e, j, v[j]));
+          }
+        }
+      }
+      if (covariances) {
+        const std::span<const double> c(covariances->data() + at * d * d, d * d);
+        if (!symmetric(c, static_cast<int>(d))) throw py::value_error(fmt::format("covariances[{}, {}]: not symmetric", i, e));
+        if (!positive_semidefinite(c, static_cast<int>(d))) {
+          throw py::value_error(fmt::format("covariances[{}, {}]: not finite and positive semi-definite: no covariance", i, e));
+        }
+      }
+      if (maps) {
+        const float* p = maps->data() + at * k;
+        double sum = 0.0;
+        for (std::size_t c = 0; c < k; ++c) {
+          if (!(p[c] >= 0.0f) || !std::isfinite(p[c])) {
+            throw py::value_error(fmt::format("maps[{}, {}, {}]: {}; probabilities are finite and >= 0", i, e, c, p[c]));
+          }
+          sum += p[c];
+        }
+        if (std::abs(sum - 1.0) > 1e-3) throw py::value_error(fmt::format("maps[{}, {}]: sums to {:.6g}; a probability map sums to 1", i, e, sum));
+      }
+    }
   }
 }
 
@@ -96,6 +145,7 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
     context.grid = &g;
   }
   const auto nu = static_cast<std::size_t>(n), bu = static_cast<std::size_t>(b), du = static_cast<std::size_t>(d), ku = static_cast<std::size_t>(k);
+  check_estimates(means, variances, covariances, maps, nu, bu, du, ku);
   py::array_t<double> positions({n, d}), variance({n, d});
   py::array_t<double> covariance({n, d, d});
   const bool keeps_map = fusion::gives_map(rule);

@@ -10,6 +10,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
+
 namespace py = pybind11;
 
 namespace csipos::python {
@@ -53,6 +55,12 @@ py::tuple targets(const f64_array& positions, const grid::grid& g, double epsilo
   const std::size_t n = rows_of(positions, "positions", g.num_dims);
   grid::target_config config{.epsilon_m = epsilon_m, .outside = grid::outside_policy_from_string(outside)};
   if (!(epsilon_m >= 0)) raise("epsilon = {}; must be >= 0", epsilon_m);
+  for (std::size_t i = 0; i < n * static_cast<std::size_t>(g.num_dims); ++i) {
+    if (!std::isfinite(positions.data()[i])) {
+      throw py::value_error(fmt::format("positions[{}]: {} is not a position (every coordinate must be finite)", i / static_cast<std::size_t>(g.num_dims),
+                                        positions.data()[i]));
+    }
+  }
   py::array_t<float> pmfs({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(g.size())});
   py::array_t<bool> kept(static_cast<py::ssize_t>(n));
   grid::target_counts counts;

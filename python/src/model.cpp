@@ -79,10 +79,10 @@ model::locator_config locator_config_of(fusion::method method, double temperatur
 // header and options: building one (the LS operator, FFT plans, the folded weights) costs
 // milliseconds, a notebook's loop may call predict packet by packet.
 struct predict_locator {
-  predict_locator(const inference_ptr& m, const py::dict& dict, nn::weight_precision p, int t)
-      : header_dict(py::module_::import("copy").attr("deepcopy")(dict)), precision(p), threads(t),
-        one({m}, header_from_dict(dict), locator_config_of(fusion::method::averaging, 1.0, p, t)) {}
-  py::object header_dict;  // compared with the next call's (Python ==)
+  predict_locator(const inference_ptr& m, io::dataset_header h, nn::weight_precision p, int t)
+      : header(h), precision(p), threads(t), one({m}, std::move(h), locator_config_of(fusion::method::averaging, 1.0, p, t)) {}
+  // Compared with the next call's, as read from its dict (NumPy arrays or lists alike).
+  io::dataset_header header;
   nn::weight_precision precision;
   int threads;
   held_locator one;
@@ -185,12 +185,15 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
     return prediction_dict(h, std::move(out), std::move(usable), n);
   }
   if (!rows || !header_dict) throw py::value_error("give rows (as csipos.Dataset.read returns them) and their header, or features [N, F]");
-  // The room the model was trained in, as csipos predict checks it (its positions' frame).
-  if (!allow_mismatch) model::check_same_room(*h.m, header_from_dict(*header_dict), "the rows' header");
+  // As csipos predict checks them: the model's OFDM grid and antennas (never allowed to differ),
+  // and the room it was trained in (its positions' frame).
+  auto header = header_from_dict(*header_dict);
+  model::check_compatible(*h.m, header, "the rows' header");
+  if (!allow_mismatch) model::check_same_room(*h.m, header, "the rows' header");
   auto one = h.last_predict;
-  if (!one || one->precision != precision || one->threads != threads || !one->header_dict.equal(*header_dict)) {
+  if (!one || one->precision != precision || one->threads != threads || !(one->header == header)) {
     // A one-network locator: the features and the inference form the deployed locator runs.
-    one = std::make_shared<predict_locator>(h.m, *header_dict, precision, threads);
+    one = std::make_shared<predict_locator>(h.m, std::move(header), precision, threads);
     h.last_predict = one;
   }
   model::locator::estimates e;
@@ -239,8 +242,14 @@ class locator_handle {
  private:
   // The header, once every network was trained in its room (unless the caller allows others).
   static io::dataset_header checked_room(const std::vector<model_handle>& models, io::dataset_header header, bool allow_mismatch) {
-    if (!allow_mismatch) {
-      for (const auto& m : models) model::check_same_room(*m.m, header, "the Locator's header");
+    for (std::size_t i = 0; i < models.size(); ++i) {
+      model::check_compatible(*models[i].m, header, "the Locator's header");
+      if (!allow_mismatch) model::check_same_room(*models[i].m, header, "the Locator's header");
+      for (std::size_t j = 0; j < i; ++j) {
+        if (models[j].m == models[i].m || (models[i].m->content_checksum != 0 && models[j].m->content_checksum == models[i].m->content_checksum)) {
+          throw py::value_error(fmt::format("models {} and {} are the same network ('{}'): each is one receiver's, once", j, i, models[i].path));
+        }
+      }
     }
     return header;
   }

@@ -176,9 +176,22 @@ row_arrays row_arrays_of(const py::dict& rows, io::dataset_header& h, bool posit
     const auto valid = entry<py::sequence>(rows["valid"], "rows['valid']");
     if (valid.size() != h.aps.size()) throw py::value_error(fmt::format("rows['valid']: one [N] array per AP ({}), got {}", h.aps.size(), valid.size()));
     for (std::size_t b = 0; b < valid.size(); ++b) {
+      // Flags, not numbers: a float (0.5) or -1 would be cast to a flag silently.
+      const auto given = py::array::ensure(valid[b]);
+      if (given && given.dtype().kind() != 'b' && given.dtype().kind() != 'i' && given.dtype().kind() != 'u') {
+        throw py::value_error(fmt::format("rows['valid'][{}]: must be bool (or 0/1 integers), got dtype {}", b, py::str(given.dtype()).cast<std::string>()));
+      }
       a.valid.push_back(decltype(a.valid)::value_type::ensure(valid[b]));
       if (!a.valid.back() || shape_of(a.valid.back()) != std::vector<py::ssize_t>{n}) {
         throw py::value_error(fmt::format("rows['valid'][{}]: must have shape ({}), 1 where the AP heard the packet", b, n));
+      }
+      if (given.dtype().kind() != 'b') {
+        const auto as_i64 = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(valid[b]);
+        for (py::ssize_t i = 0; i < n; ++i) {
+          if (as_i64.data()[i] != 0 && as_i64.data()[i] != 1) {
+            throw py::value_error(fmt::format("rows['valid'][{}][{}] = {}; must be 0 or 1", b, i, as_i64.data()[i]));
+          }
+        }
       }
     }
   }

@@ -19,10 +19,12 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-py::dict simulate(const std::string& scenario, std::optional<std::string> config_json, std::size_t train, std::size_t test,
+py::dict simulate(std::optional<std::string> scenario, std::optional<std::string> config_json, std::size_t train, std::size_t test,
                   std::uint64_t seed, int threads, std::optional<std::filesystem::path> out_dir) {
+  // One room: a preset or a JSON scenario (which names its own preset), never both.
+  if (scenario && config_json) throw py::value_error(fmt::format("give scenario ('{}') or config, not both (a config names its preset)", *scenario));
   pipeline::campaign_request request;
-  request.scenario = config_json ? sim::scenario_from_json(*config_json, "config") : sim::preset(scenario);
+  request.scenario = config_json ? sim::scenario_from_json(*config_json, "config") : sim::preset(scenario.value_or("lab-los"));
   request.seed = seed;
   request.num_train = train;
   request.num_test = test;
@@ -69,12 +71,12 @@ py::dict simulate(const std::string& scenario, std::optional<std::string> config
 }  // namespace
 
 void add_simulate(py::module_& m) {
-  m.def("simulate", &simulate, py::arg("scenario") = "lab-los", py::kw_only(), py::arg("config") = py::none(), py::arg("train") = 1000,
+  m.def("simulate", &simulate, py::arg("scenario") = py::none(), py::kw_only(), py::arg("config") = py::none(), py::arg("train") = 1000,
         py::arg("test") = 200, py::arg("seed") = 1, py::arg("threads") = 2, py::arg("out") = py::none(),
         R"(A simulated measurement campaign, as `csipos simulate` makes it (docs/simulator.md).
 
-scenario: a preset (lab-los, livingroom-nlos, kitchen-nlos, livingroom-multipoint); config: a
-scenario as JSON text instead (`csipos simulate --dump-config` prints one); train, test: rows;
+scenario: a preset (lab-los, the default; livingroom-nlos, kitchen-nlos, livingroom-multipoint); config: a
+scenario as JSON text instead, not with scenario (`csipos simulate --dump-config` prints one); train, test: rows;
 seed; threads (the GIL is released meanwhile).
 
 Returns {"header": the room (aps with names and positions [m], carrier_hz, num_subcarriers,

@@ -153,6 +153,11 @@ def test_write_a_capture_with_valid_flags_and_a_minimal_header(tmp_path):
     assert np.array_equal(got["time_s"], rows["time_s"])
     inspect = subprocess.run([CLI, "inspect", str(tmp_path / "cap.h5")], check=True, capture_output=True, text=True).stdout
     assert "W = 64" in inspect
+    # No rows: nothing to state a power or an SNR of (not "-inf dB" and "nan dB").
+    empty = {"csi": [csi[:0], csi[:0]], "positions": rows["positions"][:0]}
+    csipos.write_dataset(str(tmp_path / "empty.h5"), header, empty)
+    inspect = subprocess.run([CLI, "inspect", str(tmp_path / "empty.h5")], check=True, capture_output=True, text=True).stdout
+    assert "heard 0 of 0" in inspect and "inf" not in inspect and "nan" not in inspect, inspect
 
 
 def test_bad_headers_rows_and_files_raise_and_write_nothing(campaign, tmp_path):
@@ -170,6 +175,10 @@ def test_bad_headers_rows_and_files_raise_and_write_nothing(campaign, tmp_path):
         (header, dict(rows, csi=[rows["csi"][0][:, :, :2], rows["csi"][1]]), TypeError, "not contiguous"),
         (header, dict(rows, positions=rows["positions"][:5]), ValueError, r"rows\['positions'\]: must have shape \(10, 2\)"),
         (dict(header, bandwidth_hz=30e6), rows, ValueError, "30"),
+        (dict(header, aps=[dict(header["aps"][0], name="a/b"), header["aps"][1]]), rows, ValueError,
+         r"aps\[0\].name = 'a/b'; must be 1..64 printable characters without '/'"),
+        (header, dict(rows, positions=np.where(np.arange(20).reshape(10, 2) == 3, 1e300, rows["positions"])), ValueError,
+         "position of row 1 has a coordinate of 1e\\+300 m; beyond 1e\\+07 m it is no place on a floor plan"),
     ]
     for h, r, error, message in cases:
         with pytest.raises(error, match=message):

@@ -94,3 +94,42 @@ def test_gauss_full_takes_covariances_or_computes_them_from_the_maps(two_network
         csipos.fuse("gauss-full", means)
     with pytest.raises(ValueError, match="not both"):
         csipos.fuse("gauss", means, variances=variances, covariances=covariances)
+
+
+def test_estimates_no_network_produces_are_refused_and_unusable_rows_stay_nan():
+    """As the service checks a report: negative variances, indefinite or asymmetric covariances,
+    maps with NaN, negative entries or another sum raise; a row whose mean is NaN (Model.predict's
+    unusable row) is no estimate and fuses to NaN."""
+    grid = csipos.Grid.regular([0, 0], [1, 1], [3, 3]).points
+    means = np.array([[[0.2, 0.2], [0.8, 0.8]]])
+    ok_var = np.full((1, 2, 2), 0.1)
+    bad_var = np.array([[[0.1, 0.1], [-0.05, -0.05]]])
+    with pytest.raises(ValueError, match=r"variances\[0, 1, 0\]: -0.05; a variance is finite and >= 0"):
+        csipos.fuse("gauss", means, variances=bad_var)
+    eye = np.broadcast_to(np.eye(2) * 0.1, (1, 2, 2, 2)).copy()
+    indefinite, asymmetric = eye.copy(), eye.copy()
+    indefinite[0, 1] = -0.05 * np.eye(2)
+    asymmetric[0, 1, 0, 1] = 0.05
+    with pytest.raises(ValueError, match=r"covariances\[0, 1\]: not finite and positive semi-definite"):
+        csipos.fuse("gauss-full", means, covariances=indefinite)
+    with pytest.raises(ValueError, match=r"covariances\[0, 1\]: not symmetric"):
+        csipos.fuse("gauss-full", means, covariances=asymmetric)
+    flat = np.full((1, 2, 9), 1 / 9, np.float32)
+    for damage, reason in ((lambda m: m.__setitem__((0, 1), np.nan), r"maps\[0, 1, 0\]: nan; probabilities are finite and >= 0"),
+                           (lambda m: m.__setitem__((0, 1, 0), -1.0), r"maps\[0, 1, 0\]: -1; probabilities"),
+                           (lambda m: m.__setitem__((0, 1), 5.0), r"maps\[0, 1\]: sums to 45; a probability map sums to 1")):
+        m = flat.copy()
+        damage(m)
+        with pytest.raises(ValueError, match=reason):
+            csipos.fuse("prob", means, maps=m, grid=grid)
+    # A variance computed as E[x^2] - E[x]^2 of a one-cell map is 0 to rounding, maybe just below.
+    tiny = ok_var.copy()
+    tiny[0, 1, 0] = -1e-17
+    assert np.isfinite(csipos.fuse("gauss", means, variances=tiny)["positions"]).all()
+    unusable = np.concatenate([means, [[[np.nan, np.nan], [0.8, 0.8]]]])
+    got = csipos.fuse("gauss", unusable, variances=np.concatenate([ok_var, [[[np.nan, np.nan], [0.1, 0.1]]]]))["positions"]
+    assert np.isfinite(got[0]).all() and np.isnan(got[1]).all()
+    with pytest.raises(ValueError, match=r"means\[0, 0\]: not finite"):
+        csipos.fuse("gauss", np.array([[[np.inf, 0.2], [0.8, 0.8]]]), variances=ok_var)
+    with pytest.raises(ValueError, match=r"positions\[0\]: nan is not a position"):
+        csipos.targets(np.array([[np.nan, 0.5]]), csipos.Grid.regular([0, 0], [1, 1], [3, 3]))

@@ -160,9 +160,9 @@ def test_errors_name_what_is_wrong(trained):
     with pytest.raises(ValueError, match="needs nn_weights"):
         csipos.Locator([m0, m1], ds.header, method="nn")
     one_ap = dict(ds.header, aps=ds.header["aps"][:1])
-    with pytest.raises(ValueError, match=r"AP 'AP2' does not exist: 'the locator's input' has APs 'AP1' \(or their indices 0..0\)"):
+    with pytest.raises(ValueError, match=r"AP 'AP2' does not exist: 'the Locator's header' has APs 'AP1' \(or their indices 0..0\)"):
         csipos.Locator([m0, m1], one_ap)
-    with pytest.raises(ValueError, match=r"positions are 2-D, the data's 3-D"):
+    with pytest.raises(ValueError, match=r"model grid is 2-D; 'the Locator's header' has 3-D positions"):
         csipos.Locator([m0, m1], dict(ds.header, num_dims=3))
 
 
@@ -192,6 +192,37 @@ def test_python_is_as_strict_as_the_command_line(trained):
     with pytest.raises(ValueError, match="time of row 2 is not finite"):
         csipos.write_dataset(pathlib.Path(trained / "nan-time.h5"), header, rows)
     assert not (trained / "nan-time.h5").exists()
+
+
+def test_the_ofdm_grid_is_checked_and_headers_compare_by_value(trained):
+    """Rows of another tone set are refused as by csipos predict (allow_mismatch does not lift it:
+    the features would be of other tones); a header holding NumPy arrays or lists is the same
+    header, call after call; one network twice in a Locator is refused; valid flags are flags."""
+    import copy
+    ds = csipos.Dataset(trained / "mp/test.h5")
+    m0, m1 = (csipos.Model.load(trained / f"ap{b}.ckpt") for b in (0, 1))
+    rows = ds.read()
+    fewer = copy.deepcopy(ds.header)
+    fewer["used"] = list(ds.header["used"][:100])
+    for allow in (False, True):
+        with pytest.raises(ValueError, match=r"model was trained on W = 256 with 242 trained tones; 'the rows' header' has W = 256 with 100"):
+            m0.predict(rows, fewer, allow_mismatch=allow)
+    with pytest.raises(ValueError, match="with 100"):
+        csipos.Locator([m0, m1], fewer)
+    first = m0.predict(rows, ds.header)["positions"]
+    for form in (np.array, list, np.array):
+        h = copy.deepcopy(ds.header)
+        h["used"] = form(ds.header["used"])
+        h["aps"][0]["position_m"] = form(ds.header["aps"][0]["position_m"])
+        assert np.array_equal(m0.predict(rows, h)["positions"], first)
+    with pytest.raises(ValueError, match="models 0 and 1 are the same network"):
+        csipos.Locator([m0, csipos.Model.load(trained / "ap0.ckpt")], ds.header)
+    flags = dict(rows, valid=[np.full(len(rows["positions"]), 0.5), np.ones(len(rows["positions"]), bool)])
+    with pytest.raises(ValueError, match=r"rows\['valid'\]\[0\]: must be bool \(or 0/1 integers\), got dtype float64"):
+        csipos.Locator([m0, m1], ds.header).locate(flags)
+    flags["valid"][0] = np.full(len(rows["positions"]), 2)
+    with pytest.raises(ValueError, match=r"rows\['valid'\]\[0\]\[0\] = 2; must be 0 or 1"):
+        csipos.Locator([m0, m1], ds.header).locate(flags)
 
 
 def test_models_run_without_libtorch(trained):

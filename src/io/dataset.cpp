@@ -3,6 +3,7 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
+#include "csipos/core/names.h"
 #include "csipos/core/vector_clones.h"
 #include "hdf5_support_impl.h"
 #include "raw_rows_impl.h"
@@ -38,6 +39,10 @@ hsize_t default_chunk_rows(const dataset_header& h) {
   }
   return std::clamp<hsize_t>((1u << 20) / row_bytes, 1, 4096);
 }
+
+// The largest coordinate a position may have [m]: projected map frames (UTM) reach 10^7 m; a
+// larger value is a unit or parsing error, which would otherwise stretch every grid over it.
+constexpr double max_position_m = 1e7;
 
 // The first value of `v` that is NaN or infinite, if any. Blocks of 1,024 are screened with
 // a branch-free test that vectorises - an exponent of all ones, exactly NaN and +-Inf, compared
@@ -106,6 +111,10 @@ void validate(const dataset_header& h) {
     }
     if (ap.num_tx < 1 || ap.num_tx > 64) {
       raise("dataset_header::aps[{}].num_tx = {}; must be in [1, 64]", b, ap.num_tx);
+    }
+    if (!ap.name.empty() && !valid_name(ap.name)) {
+      raise("dataset_header::aps[{}].name = '{}'; must be 1..64 printable characters without '/', '+', '#' or spaces (the name an agent "
+            "publishes under)", b, ap.name);
     }
     if (is_ap_index_text(ap_name(h, b))) {
       raise("dataset_header::aps[{}].name = '{}'; a name of digits only would read as an AP index", b, ap_name(h, b));
@@ -225,6 +234,10 @@ void dataset_writer::append(const dataset_chunk& chunk) {
   for (std::size_t i = 0; i < chunk.positions.size(); ++i) {
     if (!std::isfinite(chunk.positions[i])) {
       raise("{}: position of row {} is not finite", where(), s.rows + i / h.num_dims);
+    }
+    if (std::abs(chunk.positions[i]) > max_position_m) {
+      raise("{}: position of row {} has a coordinate of {:g} m; beyond {:g} m it is no place on a floor plan", where(), s.rows + i / h.num_dims,
+            chunk.positions[i], max_position_m);
     }
   }
   if (h.has_time && chunk.time_s.size() != n) {
@@ -395,6 +408,9 @@ dataset_reader::dataset_reader(std::filesystem::path path) : impl_(std::make_uni
       const std::string ap_where = fmt::format("{}: /ap/{}", where, b);
       ap_info ap;
       ap.name = hdf5::read_string_attribute(g, "name", ap_where);
+      if (!ap.name.empty() && !valid_name(ap.name)) {
+        raise("{}: name '{}' is not 1..64 printable characters without '/', '+', '#' or spaces", ap_where, ap.name);
+      }
       ap.num_rx = static_cast<int>(hdf5::read_integer_attribute(g, "num_rx", ap_where));
       ap.num_tx = static_cast<int>(hdf5::read_integer_attribute(g, "num_tx", ap_where));
       if (g.attrExists("position_m")) {
@@ -503,6 +519,10 @@ void dataset_reader::read_into(std::size_t first, std::size_t count, dataset_chu
   for (std::size_t i = 0; i < c.positions.size(); ++i) {
     if (!std::isfinite(c.positions[i])) {
       raise("{}: /positions row {} is not finite", s.where(), first + i / h.num_dims);
+    }
+    if (std::abs(c.positions[i]) > max_position_m) {
+      raise("{}: /positions row {} has a coordinate of {:g} m; beyond {:g} m it is no place on a floor plan", s.where(), first + i / h.num_dims,
+            c.positions[i], max_position_m);
     }
   }
   for (std::size_t b = 0; b < h.aps.size(); ++b) {

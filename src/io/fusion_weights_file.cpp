@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/io/fusion_weights_file.h"
 
+#include "csipos/core/covariance_check.h"
 #include "csipos/core/error.h"
 #include "content_digest_impl.h"
 #include "hdf5_support_impl.h"
@@ -14,31 +15,6 @@ namespace {
 
 constexpr const char* format_name = "csipos-fusion-weights";
 
-// Whether the symmetric D x D matrix c is positive semi-definite: a Cholesky factorisation that
-// allows a zero pivot (to rounding) where the rest of its column is zero too.
-bool positive_semi_definite(const std::vector<double>& c, std::size_t d) {
-  std::vector<double> l(d * d, 0.0);
-  double scale = 0.0;
-  for (std::size_t j = 0; j < d; ++j) scale = std::max(scale, std::abs(c[j * d + j]));
-  const double tol = 1e-12 * (scale > 0 ? scale : 1.0);
-  for (std::size_t j = 0; j < d; ++j) {
-    double pivot = c[j * d + j];
-    for (std::size_t k = 0; k < j; ++k) pivot -= l[j * d + k] * l[j * d + k];
-    if (pivot < -tol) return false;
-    const double root = pivot > tol ? std::sqrt(pivot) : 0.0;
-    l[j * d + j] = root;
-    for (std::size_t i = j + 1; i < d; ++i) {
-      double v = c[i * d + j];
-      for (std::size_t k = 0; k < j; ++k) v -= l[i * d + k] * l[j * d + k];
-      if (root == 0.0) {
-        if (std::abs(v) > std::sqrt(tol * scale) + tol) return false;
-      } else {
-        l[i * d + j] = v / root;
-      }
-    }
-  }
-  return true;
-}
 
 // The rules a file must satisfy, for the writer (a bug: never write a file the reader refuses)
 // and the reader (a damaged or hand-made file); `where` names the file.
@@ -63,12 +39,8 @@ void check_shapes(const fusion_weights_file& w, const std::string& where) {
     }
   }
   const auto& c = w.residual_covariance;
-  for (std::size_t j = 0; j < d; ++j) {
-    for (std::size_t l = 0; l < j; ++l) {
-      if (std::abs(c[j * d + l] - c[l * d + j]) > 1e-12 * (1 + std::abs(c[j * d + l]))) raise("{}: /residual_covariance is not symmetric", where);
-    }
-  }
-  if (!positive_semi_definite(c, d)) raise("{}: /residual_covariance is not positive semi-definite", where);
+  if (!symmetric(c, w.num_dims)) raise("{}: /residual_covariance is not symmetric", where);
+  if (!positive_semidefinite(c, w.num_dims)) raise("{}: /residual_covariance is not positive semi-definite", where);
 }
 
 std::vector<double> read_2d(const H5::H5File& f, const char* name, const std::string& where, std::vector<hsize_t>& dims) {

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstring>
 #include <condition_variable>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <optional>
@@ -23,6 +24,11 @@ namespace csipos::live {
 void validate(const mqtt_config& config) {
   field_validator v("mqtt_config");
   visit_fields(v, config);
+  // A password goes with a user: without one libmosquitto sends neither, and the broker's
+  // "not authorised" would not say which was missing.
+  if (!config.password_file.empty() && config.username.empty()) {
+    raise("mqtt_config::password_file = '{}' without a username; give the user too (--username)", config.password_file);
+  }
 }
 
 namespace {
@@ -31,6 +37,8 @@ std::once_flag library_ready;
 
 // The password file's first line; a file others may read gets a warning, as ssh gives for a key.
 std::string read_password(const std::string& path, std::vector<std::string>& warnings) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) raise("cannot read the MQTT password from '{}': it is a directory", path);
   std::ifstream in(path);
   if (!in) raise("cannot read the MQTT password from '{}': {}", path, std::strerror(errno));
   std::string line;
@@ -55,6 +63,8 @@ std::string connect_reason(int rc) {
 
 // The connection closed before the broker answered (e.g. a TLS or protocol mismatch).
 constexpr int closed_before_answer = 0x10000;
+// A connection closed sooner than this after it opened counts as short-lived (on_disconnect).
+constexpr std::chrono::seconds short_connection{3};
 // Between tries of a refused TCP connection at start [s].
 constexpr double refused_retry_s = 0.1;
 
@@ -69,6 +79,10 @@ struct mqtt_client::impl {
   std::condition_variable changed;
   std::optional<int> connect_rc;  // the last CONNACK's reason (0: accepted)
   bool connected_once = false;     // a refusal before that is connect()'s error, not a lost connection
+  // When the connection last came up, and how many in a row were closed soon after: a broker
+  // that hands the session to another client of the same id (mosquitto does) just closes this one.
+  std::chrono::steady_clock::time_point connected_at{};
+  int short_lived = 0;
   std::vector<std::string> warnings;
   std::vector<std::pair<std::string, int>> subscriptions;
   std::set<int> pending;  // QoS > 0 message ids not yet acknowledged
@@ -104,6 +118,7 @@ struct mqtt_client::impl {
       if (rc == 0) subs = s.subscriptions;
       first_refusal = rc != 0 && !s.connected_once;
       if (rc == 0) s.connected_once = true;
+      if (rc == 0) s.connected_at = std::chrono::steady_clock::now();
     }
     // Again after every reconnection: a broker that lost the session state has none.
     for (const auto& [filter, qos] : subs) mosquitto_subscribe_v5(m, nullptr, filter.c_str(), qos, 0, nullptr);
@@ -115,15 +130,24 @@ struct mqtt_client::impl {
   static void on_disconnect(mosquitto*, void* obj, int rc, const mosquitto_property*) {
     auto& s = of(obj);
     bool was_connected = false;
+    int short_lived = 0;
     {
       std::lock_guard lock(s.mutex);
       if (!s.connect_rc) s.connect_rc = closed_before_answer;
       was_connected = s.connected_once;
+      const bool brief = std::chrono::steady_clock::now() - s.connected_at < short_connection;
+      s.short_lived = rc != 0 && brief ? s.short_lived + 1 : 0;
+      short_lived = s.short_lived;
     }
     s.changed.notify_all();
     // Before the first connection, a closed one is connect()'s error to report, not a loss.
     if (s.on_connection && rc != 0 && was_connected) {
-      s.guarded([&] { s.on_connection(event::lost, fmt::format("connection lost ({})", mosquitto_strerror(rc))); });
+      auto why = fmt::format("connection lost ({})", mosquitto_strerror(rc));
+      if (short_lived >= 2) {
+        why += fmt::format("; the broker closes it each time soon after it opens: is another client connected as '{}'? "
+                           "Each instance needs its own --client-id", s.config.client_id);
+      }
+      s.guarded([&] { s.on_connection(event::lost, why); });
     }
   }
   static void on_log(mosquitto*, void* obj, int level, const char* text) {
@@ -188,6 +212,10 @@ mqtt_client::mqtt_client(const mqtt_config& config, message_handler on_message, 
     }
   }
   if (!config.tls_ca_file.empty()) {
+    // libmosquitto says only "invalid function arguments" for a CA file it cannot open.
+    std::error_code ec;
+    if (std::filesystem::is_directory(config.tls_ca_file, ec)) raise("mqtt: cannot use the CA file '{}': it is a directory", config.tls_ca_file);
+    if (std::ifstream ca(config.tls_ca_file); !ca) raise("mqtt: cannot use the CA file '{}': {}", config.tls_ca_file, std::strerror(errno));
     if (const int rc = mosquitto_tls_set(s.mosq, config.tls_ca_file.c_str(), nullptr, nullptr, nullptr, nullptr); rc != MOSQ_ERR_SUCCESS) {
       raise("mqtt: cannot use the CA file '{}': {}", config.tls_ca_file, mosquitto_strerror(rc));
     }

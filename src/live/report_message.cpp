@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/live/report_message.h"
 
+#include "csipos/core/covariance_check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/fnv1a.h"
 
@@ -13,37 +14,11 @@ namespace csipos::live {
 namespace {
 
 constexpr std::uint8_t magic[3] = {'C', 'S', 'R'};
-constexpr std::size_t max_name = 64, max_tx = 8, max_cells = 65536;
+constexpr std::size_t max_tx = 8, max_cells = 65536;
 // The TX byte of a network of every TX antenna.
 constexpr std::uint8_t every_tx = 255;
 constexpr std::uint16_t known_flags = 1;
 
-// Positive semi-definite, to rounding: Cholesky of c + eps tr(c) I has every pivot > 0. A map on
-// one grid point has c = 0 and a map on a line of points a singular c; both are valid (the
-// fusion floors and regularises them), and so is a tiny negative eigenvalue from rounding.
-bool positive_semidefinite(const std::vector<double>& c, int d) {
-  double trace = 0.0;
-  for (int i = 0; i < d; ++i) {
-    if (c[static_cast<std::size_t>(i * d + i)] < 0.0) return false;
-    trace += c[static_cast<std::size_t>(i * d + i)];
-  }
-  if (trace == 0.0) return std::all_of(c.begin(), c.end(), [](double v) { return v == 0.0; });
-  const double eps = 1e-9 * trace;
-  double l[3][3] = {};
-  for (int i = 0; i < d; ++i) {
-    for (int j = 0; j <= i; ++j) {
-      double s = c[static_cast<std::size_t>(i * d + j)] + (i == j ? eps : 0.0);
-      for (int k = 0; k < j; ++k) s -= l[i][k] * l[j][k];
-      if (i == j) {
-        if (!(s > 0.0)) return false;
-        l[i][i] = std::sqrt(s);
-      } else {
-        l[i][j] = s / l[j][j];
-      }
-    }
-  }
-  return true;
-}
 
 // The checks shared by the encoder (throws) and the decoder (counts): empty when valid.
 std::string_view invalid(const device_report& r) {
@@ -128,14 +103,6 @@ class reader {
 };
 
 }  // namespace
-
-bool valid_name(std::string_view name) {
-  if (name.empty() || name.size() > max_name) return false;
-  for (const char c : name) {
-    if (c <= ' ' || c > '~' || c == '/' || c == '+' || c == '#') return false;
-  }
-  return true;
-}
 
 std::vector<std::uint8_t> encode_report(const device_report& r) {
   if (const auto why = invalid(r); !why.empty()) raise("report of device '{}' from AP '{}': {}", r.device, r.ap, why);

@@ -18,8 +18,10 @@ void validate(const model_spec& spec) {
 }
 
 void check_compatible(const model_card& m, const io::dataset_reader& reader) {
-  const auto& h = reader.header();
-  const auto file = reader.path().string();
+  check_compatible(m, reader.header(), reader.path().string());
+}
+
+void check_compatible(const model_card& m, const io::dataset_header& h, const std::string& file) {
   if (h.numerology.num_subcarriers != m.num_subcarriers || h.numerology.used_subcarriers != m.used_subcarriers) {
     raise("model was trained on W = {} with {} trained tones; '{}' has W = {} with {}", m.num_subcarriers,
           m.used_subcarriers.size(), file, h.numerology.num_subcarriers, h.numerology.used_subcarriers.size());

@@ -16,7 +16,12 @@
 #      than it) are rejected, counted and said while the service runs;
 #   9. maps on another grid than the one the service fuses on (another room's, of the same cell
 #      count) are rejected by the grid id the agents' reports carry; on the networks' own grid
-#      every packet is fused.
+#      every packet is fused;
+#  10. a new user's slips: --positions-out over one of the service's inputs, a password file that
+#      is a directory or has no user, a missing CA file, an absurd --connect-timeout, flags of one
+#      agent input given with another, --http without a host; an agent with no frame honours
+#      --idle-exit; a replayed capture cut short or sent to another port says so; two services of
+#      one client id are told why the broker keeps closing them.
 set -euo pipefail
 csipos=$1
 here=$(cd "$(dirname "$0")" && pwd)
@@ -181,4 +186,78 @@ grep -q "prob fusion on the maps' grid of 16 points ($id, from '$work/mp/train.h
   ! grep -q "$id" "$work/9-sim.txt" &&
   grep -q "60 reports decoded, 0 rejected; 60 packets (60 with every AP" "$work/9-mp.txt" ||
   fail "the maps' grid: $id; $(cat "$work/9-sim.txt" "$work/9-mp.txt")"
+# 10. A new user's slips.
+cp "$work/mp/test.h5" "$work/floor.h5"
+sum=$(md5sum < "$work/floor.h5")
+for input in "--floor $work/floor.h5 --http 127.0.0.1:0" "--password-file $work/floor.h5"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$csipos" fusion-service --site lab --port "$port" --username fusion $input --positions-out "$work/floor.h5" --idle-exit 1 2> "$work/10.txt"; rc=$?
+  set -e
+  expect 1 "$work/10.txt" "'$work/floor.h5' is also an input"
+done
+[[ $(md5sum < "$work/floor.h5") == "$sum" ]] || fail "--positions-out changed an input"
+mkdir -p "$work/pwdir"
+set +e
+"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/pwdir" 2> "$work/10b.txt"; rc=$?
+set -e
+expect 1 "$work/10b.txt" "cannot read the MQTT password from '$work/pwdir': it is a directory"
+set +e
+"$csipos" fusion-service --site lab --port "$port" --password-file "$work/fusion.pw" 2> "$work/10c.txt"; rc=$?
+set -e
+expect 2 "$work/10c.txt" "--password-file = '$work/fusion.pw' without a username; give the user too (--username)"
+set +e
+"$csipos" fusion-service --site lab --port "$port" --tls-ca "$work/none.crt" 2> "$work/10d.txt"; rc=$?
+set -e
+expect 1 "$work/10d.txt" "cannot use the CA file '$work/none.crt': No such file or directory"
+set +e
+"$csipos" fusion-service --site lab --port "$port" --connect-timeout 1e10 2> "$work/10e.txt"; rc=$?
+set -e
+expect 2 "$work/10e.txt" "--connect-timeout"
+grep -q "86400" "$work/10e.txt" || fail "--connect-timeout 1e10: $(cat "$work/10e.txt")"
+set +e
+"$csipos" fusion-service --site lab --port "$port" --http :18882 2> "$work/10f.txt"; rc=$?
+set -e
+expect 2 "$work/10f.txt" "--http ':18882': give the host too: 0.0.0.0:18882 (every interface) or 127.0.0.1:18882 (this machine)"
+agent_flags=(--site lab --ap AP1 --model "$work/ap0-tx0.ckpt" --port "$port" --username ap1 --password-file "$work/ap1.pw")
+for mix in "--replay $work/mpframes/AP1.pcap --listen 127.0.0.1:5599|--listen is the live UDP input" \
+           "--rate 2|--rate is the speed of --replay" "--udp-port 5501|--udp-port picks a replayed pcap's frames" \
+           "--feitcsi-args x|--feitcsi-args are sent to --feitcsi-server"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$csipos" agent "${agent_flags[@]}" ${mix%%|*} 2> "$work/10g.txt"; rc=$?
+  set -e
+  expect 2 "$work/10g.txt" "${mix#*|}"
+done
+udp=$(/usr/bin/python3 -c "import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
+timeout 20 "$csipos" agent "${agent_flags[@]}" --listen "127.0.0.1:$udp" --idle-exit 1 2> "$work/10h.txt" ||
+  fail "an agent without frames did not end at --idle-exit: $(cat "$work/10h.txt")"
+# The capture cut 30 bytes into its 101st record: 12 whole packets, one incomplete, and the cut said.
+/usr/bin/python3 - "$work/mpframes/AP1.pcap" "$work/cut.pcap" <<'PY'
+import struct, sys
+b = open(sys.argv[1], "rb").read()
+at = 24
+for _ in range(100):
+    at += 16 + struct.unpack_from("<I", b, at + 8)[0]
+open(sys.argv[2], "wb").write(b[:at + 30])
+PY
+"$csipos" agent "${agent_flags[@]}" --model "$work/ap0-tx1.ckpt" --replay "$work/cut.pcap" --rate 0 2> "$work/10i.txt"
+grep -q "100 frames, 12 packets (dropped: 1 incomplete (core, stream) group); 12 reports published" "$work/10i.txt" &&
+  grep -q "; the capture ends in a truncated record (ignored)" "$work/10i.txt" || fail "a cut capture: $(cat "$work/10i.txt")"
+"$csipos" agent "${agent_flags[@]}" --model "$work/ap0-tx1.ckpt" --replay "$work/mpframes/AP1.pcap" --rate 0 --udp-port 5501 2> "$work/10j.txt"
+grep -q "0 frames, 0 packets; .*; 480 packets of the capture not to UDP port 5501 (--udp-port)" "$work/10j.txt" ||
+  fail "another port: $(cat "$work/10j.txt")"
+# Two services of one client id: the broker hands the session back and forth, about once a second
+# (an outage is not idleness: neither ends at --idle-exit). Said, and once, not every second.
+for s in a b; do
+  "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --client-id twin 2> "$work/10k-$s.txt" &
+  pids+=("$!")
+  sleep 0.3
+done
+sleep 8
+kill -TERM "${pids[-1]}" "${pids[-2]}"
+wait "${pids[-1]}" "${pids[-2]}" || true
+grep -q "the broker closes it each time soon after it opens: is another client connected as 'twin'? Each instance needs its own --client-id" \
+  "$work/10k-a.txt" "$work/10k-b.txt" || fail "a client id taken over: $(cat "$work/10k-a.txt" "$work/10k-b.txt")"
+[[ $(grep -c "another client connected as" "$work/10k-a.txt") -eq 1 ]] || fail "the takeover was said more than once: $(cat "$work/10k-a.txt")"
 echo "live_hardening: ok"

@@ -22,6 +22,8 @@ struct ofdm_numerology {
   int cp_length = 64;
   /// Centred array indices i of the trained tones, ascending.
   std::vector<int> used_subcarriers;
+
+  friend bool operator==(const ofdm_numerology&, const ofdm_numerology&) = default;
 };
 
 /// Subcarrier number s of centred array index i: s = i - W/2.

@@ -37,6 +37,8 @@ struct ap_info {
   int num_tx = 2;
   /// AP array centre [m] in the dataset's frame, if known.
   std::optional<std::array<double, 3>> position_m;
+
+  friend bool operator==(const ap_info&, const ap_info&) = default;
 };
 
 /// Everything about a dataset except its rows.
@@ -58,6 +60,8 @@ struct dataset_header {
   /// Optional target area [m] (attributes area_min_m / area_max_m, D values each): the region
   /// positioning is meant for, e.g. the scenario's robot area. Grids default to it.
   std::vector<double> area_min_m, area_max_m;
+
+  friend bool operator==(const dataset_header&, const dataset_header&) = default;
 };
 
 /// Checks a header before writing it (AP names distinct among those given); throws

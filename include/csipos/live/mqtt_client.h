@@ -32,7 +32,7 @@ struct mqtt_config {
   /// Seconds between keep-alive pings, 5..3600.
   int keepalive_s = 30;
   /// Seconds to wait for the first connection before giving up (a refused one is tried again
-  /// meanwhile), > 0.
+  /// meanwhile), > 0 and at most a day.
   double connect_timeout_s = 10.0;
 };
 
@@ -47,7 +47,8 @@ void visit_fields(Visitor& v, Config& c) {
   v.field("tls_ca_file", c.tls_ca_file, {.flag = "--tls-ca", .help = "CA certificate: connect with TLS"});
   v.field("keepalive_s", c.keepalive_s, {.flag = "--keepalive", .help = "MQTT keep-alive [s]", .min = 5, .max = 3600});
   v.field("connect_timeout_s", c.connect_timeout_s,
-          {.flag = "--connect-timeout", .help = "give up when the broker does not answer in this long [s]", .min = 0.0, .min_open = true});
+          {.flag = "--connect-timeout", .help = "give up when the broker does not answer in this long [s]", .min = 0.0, .max = 86400.0,
+           .min_open = true});
 }
 
 void validate(const mqtt_config& config);

@@ -22,6 +22,7 @@
 // topic that names another site, AP or device - is rejected with a reason the service counts.
 #pragma once
 
+#include "csipos/core/names.h"
 #include "csipos/core/receiver_id.h"
 
 #include <cstdint>
@@ -94,8 +95,7 @@ report_decode_result decode_report_on_topic(std::string_view topic, std::span<co
 /// mod parts - the same on every machine, so instances agree without talking.
 std::uint32_t device_partition(std::string_view device, std::uint32_t parts);
 
-/// Names (site, AP, device): 1..64 printable ASCII bytes without '/', '+', '#' or spaces - the
-/// characters MQTT gives a meaning in topics.
-bool valid_name(std::string_view name);
+/// Names (site, AP, device): core/names.h.
+using csipos::valid_name;
 
 }  // namespace csipos::live

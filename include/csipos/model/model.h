@@ -97,6 +97,8 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
 /// Checks that `reader` fits the model (same OFDM grid, antennas, APs); throws csipos::error
 /// naming the mismatch, e.g. "model expects 4 RX x 2 TX antennas at AP 'AP1'; 'test.h5' has 3 x 2".
 void check_compatible(const model_card& m, const io::dataset_reader& reader);
+/// The same for a header (Python's rows); `file` names it in the message.
+void check_compatible(const model_card& m, const io::dataset_header& header, const std::string& file);
 
 /// Checks that `reader` is the room the model was trained in: the same scenario name and
 /// target area where both datasets record them. Throws csipos::error naming both otherwise.
