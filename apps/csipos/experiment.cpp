@@ -181,6 +181,7 @@ void add_experiment_command(CLI::App& app) {
   // list: the same options as `csipos train`, less those each method sets itself.
   cli_field_binder fields(*cmd, {"type", "per_tx", "output"});
   experiment::visit_fields(fields, o->config);
+  alternatives(*cmd, "--grid", "--grid-file");
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
   cmd->add_flag("--cdf-log", o->plots.cdf_log_x, "error CDFs on a log axis (default: linear, up to 1.15 x the largest p95)");
   cmd->callback([o] { run_experiment_command(*o); });

@@ -156,6 +156,14 @@ struct field_flags {
   }
 };
 
+/// Options that are alternatives (`--grid N | --grid-file F`): given together, a usage error
+/// rather than one of them silently ignored. Either may be absent from `command`.
+inline void alternatives(CLI::App& command, const char* a, const char* b) {
+  auto* first = command.get_option_no_throw(a);
+  auto* second = command.get_option_no_throw(b);
+  if (first != nullptr && second != nullptr) first->excludes(second);
+}
+
 /// Runs `validate(config)` and turns its error into a usage error that names the flags: the
 /// library names fields ("aligner_config::aps: ..."), the user typed options ("--aps: ...").
 template <typename Config>

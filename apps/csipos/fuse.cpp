@@ -151,7 +151,8 @@ void add_fuse_command(CLI::App& app) {
   cmd->add_option("--save-weights", o->save_weights,
                   "nn: also write the trained layer, for csipos fusion-service --method nn --nn-weights");
   cmd->add_flag("--allow-mismatch", o->allow_mismatch, "fuse even predictions made on different datasets");
-  cmd->callback([o] {
+  cmd->callback([o, cmd] {
+    if (cmd->count("--temperature") > 0 && o->method != "prob") usage("--temperature tempers probability conflation: it is for --method prob");
     std::vector<std::filesystem::path> all_inputs(o->preds.begin(), o->preds.end());
     all_inputs.insert(all_inputs.end(), o->fit_preds.begin(), o->fit_preds.end());
     if (!o->fit_truth.empty()) all_inputs.emplace_back(o->fit_truth);

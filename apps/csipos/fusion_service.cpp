@@ -162,8 +162,9 @@ void run(const service_options& o) {
   // The grid the maps are fused on, by its id: the agents' reports must carry the same.
   if (maps_grid) {
     sc.maps_grid_id = grid::grid_fingerprint(*maps_grid);
-    print_best_effort(stderr, "fusion-service: {} fusion on the maps' grid of {} points (grid id {:016x}, from '{}' and the --grid options)\n",
-                      fusion::to_string(method), maps_grid->size(), sc.maps_grid_id, o.grid_from);
+    print_best_effort(stderr, "fusion-service: {} fusion on the maps' grid of {} points (grid id {:016x}, from '{}' and {})\n",
+                      fusion::to_string(method), maps_grid->size(), sc.maps_grid_id, o.grid_from,
+                      o.grid.file.empty() ? std::string("the --grid options") : fmt::format("--grid-file '{}'", o.grid.file));
   } else if (nn) {
     sc.maps_grid_id = nn->grid_id;
   }
@@ -240,7 +241,7 @@ void run(const service_options& o) {
   const auto filter = fmt::format("csipos/v1/{}/reports/#", sc.site);
   client.subscribe(filter, 1);
   install_stop_request_handlers();
-  print_best_effort(stderr, "fusion-service: site '{}', {} fusion{}{}, listening on {}:{} ({})\n", sc.site, fusion::paper_label(method),
+  print_best_effort(stderr, "fusion-service: site '{}', rule: {}{}{}, listening on {}:{} ({})\n", sc.site, fusion::paper_label(method),
              sc.no_track ? "" : " + tracking", part.count > 1 ? fmt::format(", devices of partition {} of {}", part.index, part.count) : "",
              mqtt.host, mqtt.port, filter);
   if (map) print_best_effort(stderr, "fusion-service: live map on http://{}:{}/\n", page->host, map->port());
@@ -335,6 +336,7 @@ void add_fusion_service_command(CLI::App& app) {
   cmd->add_option("--grid-from", o->grid_from, "--method prob: the dataset the networks were trained on (their grid is made from it)")
       ->check(CLI::ExistingFile);
   visit_fields(fields, o->grid);
+  alternatives(*cmd, "--grid", "--grid-file");
   cmd->add_option("--nn-weights", o->nn_weights, "--method nn: the layer csipos fuse --method nn --save-weights wrote")
       ->check(CLI::ExistingFile);
   cmd->add_option("--variance-floor", o->variance_floor_m2, "Gaussian conflation's variance floor [m^2]")
@@ -347,7 +349,21 @@ void add_fusion_service_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--stats-every", o->stats_every_s, "print the counters this often [s] (0: at exit only)")
       ->capture_default_str()->check(range_check({.min = 0.0}));
-  cmd->callback([o] { run(*o); });
+  cmd->callback([o, cmd] {
+    // Options of a feature not in use: refused rather than silently without effect.
+    const auto given = [&](const char* flag) { return cmd->count(flag) > 0; };
+    if (!fusion::reads(o->service.method).grid && (given("--grid") || given("--grid-margin") || given("--grid-file"))) {
+      usage("--grid, --grid-margin and --grid-file make the grid of --method prob (with --grid-from)");
+    }
+    if (o->service.align.key != live::align_key::time && given("--time-window")) usage("--time-window is for --align time");
+    if (o->service.no_track && (given("--track-q") || given("--track-initial-speed") || given("--track-max-gap"))) {
+      usage("--track-q, --track-initial-speed and --track-max-gap tune the tracker, which --no-track turns off");
+    }
+    if (given("--area-margin") && o->floor.empty() && o->grid_from.empty()) {
+      usage("--area-margin widens the site's area, which --floor (or --grid-from) gives: give one");
+    }
+    run(*o);
+  });
 }
 
 }  // namespace csipos::app

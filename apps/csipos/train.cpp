@@ -82,6 +82,7 @@ void add_train_command(CLI::App& app) {
   // network, recipe, grid, targets and augmentation - the same ones `csipos experiment` has.
   cli_field_binder fields(*cmd);
   model::visit_fields(fields, o->spec);
+  alternatives(*cmd, "--grid", "--grid-file");
   cmd->add_flag("--quiet", o->quiet, "no per-epoch lines");
   cmd->callback([o] { run_train(*o); });
 }

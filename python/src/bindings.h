@@ -104,6 +104,14 @@ row_arrays row_arrays_of(const pybind11::dict& rows, io::dataset_header& header,
 void copy_rows(const row_arrays& a, const io::dataset_header& header, std::size_t first, std::size_t count, io::dataset_chunk& chunk);
 
 /// csipos.Dataset, csipos.write_dataset: dataset files to and from arrays (io/dataset.h).
+/// Raises ValueError unless p [k] is a probability map: every entry finite and >= 0, the sum 1
+/// within 1e-3 (the rule a live report's maps obey). `where` is its index without the closing
+/// bracket ("maps[3, 1"): the message names the map ("maps[3, 1]") or its cell ("maps[3, 1, 7]").
+void check_probability_map(const float* p, std::size_t k, const std::string& where);
+
+/// Raises ValueError unless every grid coordinate of points [K, D] is finite; `name` names them.
+void check_finite_points(const double* points, std::size_t k, std::size_t d, const char* name);
+
 void add_dataset(pybind11::module_& m);
 /// csipos.features: CSI [N, W, MR, MT] complex64 -> features (features/extractor.h).
 void add_features(pybind11::module_& m);

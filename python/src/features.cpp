@@ -109,6 +109,11 @@ py::tuple features(const py::array& csi_in, const std::string& type, const std::
   }
   auto numerology = numerology_at_spacing(bandwidth, spacing_hz, carrier_hz);
   if (used) {
+    // A bool mask arrives as 0s and 1s: no index list repeats a tone, so say what it is.
+    if (used->size() > 2 && std::all_of(used->begin(), used->end(), [](int i) { return i == 0 || i == 1; })) {
+      throw py::value_error(fmt::format("used: {} values of 0 and 1 look like a mask of the tones; give their indices (numpy.flatnonzero(mask))",
+                                        used->size()));
+    }
     for (const int i : *used) {
       if (i < 0 || i >= w) raise("used: subcarrier index {} is outside the W = {} array indices", i, w);
     }

@@ -54,22 +54,15 @@ void check_estimates(const f64_array& means, const std::optional<f64_array>& var
       }
       if (covariances) {
         const std::span<const double> c(covariances->data() + at * d * d, d * d);
+        if (!std::all_of(c.begin(), c.end(), [](double v) { return std::isfinite(v); })) {
+          throw py::value_error(fmt::format("covariances[{}, {}]: not finite", i, e));
+        }
         if (!symmetric(c, static_cast<int>(d))) throw py::value_error(fmt::format("covariances[{}, {}]: not symmetric", i, e));
         if (!positive_semidefinite(c, static_cast<int>(d))) {
-          throw py::value_error(fmt::format("covariances[{}, {}]: not finite and positive semi-definite: no covariance", i, e));
+          throw py::value_error(fmt::format("covariances[{}, {}]: not positive semi-definite: no covariance", i, e));
         }
       }
-      if (maps) {
-        const float* p = maps->data() + at * k;
-        double sum = 0.0;
-        for (std::size_t c = 0; c < k; ++c) {
-          if (!(p[c] >= 0.0f) || !std::isfinite(p[c])) {
-            throw py::value_error(fmt::format("maps[{}, {}, {}]: {}; probabilities are finite and >= 0", i, e, c, p[c]));
-          }
-          sum += p[c];
-        }
-        if (std::abs(sum - 1.0) > 1e-3) throw py::value_error(fmt::format("maps[{}, {}]: sums to {:.6g}; a probability map sums to 1", i, e, sum));
-      }
+      if (maps) check_probability_map(maps->data() + at * k, k, fmt::format("maps[{}, {}", i, e));
     }
   }
 }
@@ -109,6 +102,9 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   } else if (weights) {
     throw py::value_error(fmt::format("weights is for method 'nn', not '{}'", method_name));
   }
+  if (rule != fusion::method::probability_conflation && temperature != 1.0) {
+    throw py::value_error(fmt::format("temperature tempers probability conflation: it is for method 'prob', not '{}'", method_name));
+  }
   context.conflation.temperature = temperature;
   context.variance_floor_m2 = variance_floor_m2;
   fusion::validate(context.conflation);
@@ -141,6 +137,7 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
     k = maps->shape(2);
     if (!grid_points) throw py::value_error("maps need their grid [K, D]");
     expect_shape(*grid_points, "grid", {k, d});
+    check_finite_points(grid_points->data(), static_cast<std::size_t>(k), static_cast<std::size_t>(d), "grid");
     g.points.assign(grid_points->data(), grid_points->data() + k * d);
     context.grid = &g;
   }

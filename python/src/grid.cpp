@@ -40,6 +40,8 @@ py::tuple moments(const grid::grid& g, const py::array& maps_in) {
   const auto maps = maps_on(g, maps_in, "maps");
   const auto n = maps.shape(0), d = static_cast<py::ssize_t>(g.num_dims);
   const std::size_t k = g.size(), du = static_cast<std::size_t>(d);
+  // Moments of something that is no map (a negative cell, NaN) would be a negative variance.
+  for (py::ssize_t i = 0; i < n; ++i) check_probability_map(maps.data() + static_cast<std::size_t>(i) * k, k, fmt::format("maps[{}", i));
   py::array_t<double> mean({n, d}), covariance({n, d, d});
   {
     const py::gil_scoped_release unlocked;
@@ -79,6 +81,21 @@ py::tuple targets(const f64_array& positions, const grid::grid& g, double epsilo
 }
 
 }  // namespace
+
+void check_probability_map(const float* p, std::size_t k, const std::string& where) {
+  double sum = 0.0;
+  for (std::size_t c = 0; c < k; ++c) {
+    if (!(p[c] >= 0.0f) || !std::isfinite(p[c])) throw py::value_error(fmt::format("{}, {}]: {}; probabilities are finite and >= 0", where, c, p[c]));
+    sum += p[c];
+  }
+  if (std::abs(sum - 1.0) > 1e-3) throw py::value_error(fmt::format("{}]: sums to {:.6g}; a probability map sums to 1", where, sum));
+}
+
+void check_finite_points(const double* points, std::size_t k, std::size_t d, const char* name) {
+  for (std::size_t i = 0; i < k * d; ++i) {
+    if (!std::isfinite(points[i])) throw py::value_error(fmt::format("{}[{}]: {} is not a grid point (every coordinate must be finite)", name, i / d, points[i]));
+  }
+}
 
 void add_grid(py::module_& m) {
   py::class_<grid::grid>(m, "Grid", R"(The grid G [K, D] of a probability map (metres).

@@ -258,6 +258,9 @@ class locator_handle {
                                             double temperature, const std::string& precision, int threads,
                                             std::optional<std::filesystem::path> nn_weights) {
     const auto config = locator_config_of(fusion::method_from_string(method), temperature, nn::weight_precision_from_string(precision), threads);
+    if (config.method != fusion::method::probability_conflation && temperature != 1.0) {
+      throw py::value_error(fmt::format("temperature tempers probability conflation: it is for method 'prob', not '{}'", method));
+    }
     std::vector<inference_ptr> shared;
     for (const auto& m : models) shared.push_back(m.m);
     std::optional<fusion::linear_fusion> nn;

@@ -10,6 +10,8 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <unistd.h>
+
 #include <complex>
 #include <memory>
 #include <optional>
@@ -45,6 +47,17 @@ py::dict simulate(std::optional<std::string> scenario, std::optional<std::string
     return out;
   }
   pipeline::validate(request);
+  // In memory, the rows must fit it (the command line checks the disk the same way).
+  std::size_t row_bytes = static_cast<std::size_t>(header.num_dims) * sizeof(double) + sizeof(double);
+  for (const auto& ap : header.aps) {
+    row_bytes += static_cast<std::size_t>(header.numerology.num_subcarriers * ap.num_rx * ap.num_tx) * sizeof(std::complex<float>);
+  }
+  const double need = static_cast<double>(row_bytes) * (static_cast<double>(train) + static_cast<double>(test));
+  const double memory = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * static_cast<double>(::sysconf(_SC_PAGESIZE));
+  if (memory > 0 && need > memory) {
+    throw py::value_error(fmt::format("simulate: {} + {} rows need {:.3g} GB in memory, and this machine has {:.3g} GB: fewer rows, or out= "
+                                      "to write them to files", train, test, need / 1e9, memory / 1e9));
+  }
   // Each split's rows as they come, chunk after chunk, gathered into one chunk of all of them.
   std::array<io::dataset_chunk, 2> rows;
   for (std::size_t s = 0; s < 2; ++s) {

@@ -86,6 +86,10 @@ def test_bad_arrays_and_options_raise_with_the_reason():
         csipos.features(good, taps=300)
     with pytest.raises(ValueError, match="subcarrier index 256"):
         csipos.features(good, used=[1, 256])
+    mask = np.zeros(256, bool)
+    mask[10:200] = True
+    with pytest.raises(ValueError, match=r"used: 256 values of 0 and 1 look like a mask of the tones; give their indices \(numpy.flatnonzero\(mask\)\)"):
+        csipos.features(good, used=mask)
     with pytest.raises(ValueError, match="threads = 0"):
         csipos.features(good, threads=0)
 

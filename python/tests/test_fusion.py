@@ -110,7 +110,7 @@ def test_estimates_no_network_produces_are_refused_and_unusable_rows_stay_nan():
     indefinite, asymmetric = eye.copy(), eye.copy()
     indefinite[0, 1] = -0.05 * np.eye(2)
     asymmetric[0, 1, 0, 1] = 0.05
-    with pytest.raises(ValueError, match=r"covariances\[0, 1\]: not finite and positive semi-definite"):
+    with pytest.raises(ValueError, match=r"covariances\[0, 1\]: not positive semi-definite"):
         csipos.fuse("gauss-full", means, covariances=indefinite)
     with pytest.raises(ValueError, match=r"covariances\[0, 1\]: not symmetric"):
         csipos.fuse("gauss-full", means, covariances=asymmetric)
@@ -133,3 +133,29 @@ def test_estimates_no_network_produces_are_refused_and_unusable_rows_stay_nan():
         csipos.fuse("gauss", np.array([[[np.inf, 0.2], [0.8, 0.8]]]), variances=ok_var)
     with pytest.raises(ValueError, match=r"positions\[0\]: nan is not a position"):
         csipos.targets(np.array([[np.nan, 0.5]]), csipos.Grid.regular([0, 0], [1, 1], [3, 3]))
+
+
+def test_grids_and_maps_that_are_none_are_refused():
+    """A grid over NaN positions or with a negative margin, a grid point that is NaN, moments of a
+    map that is none, a covariance that is NaN (said so), temperature for a rule without it."""
+    ok = np.array([[0.0, 0.0], [1.0, 1.0]])
+    with pytest.raises(ValueError, match="position 0 is not finite"):
+        csipos.Grid.over(np.array([[np.nan, 0.0], [1.0, 1.0]]), [3, 3])
+    with pytest.raises(ValueError, match="grid margin = -0.6 m; must be finite and >= 0"):
+        csipos.Grid.over(ok, [3, 3], margin=-0.6)
+    g = csipos.Grid.regular([0, 0], [3, 3], [4, 4]).points.copy()
+    g[0, 0] = np.nan
+    maps = np.full((1, 2, 16), 1 / 16, np.float32)
+    with pytest.raises(ValueError, match=r"grid\[0\]: nan is not a grid point"):
+        csipos.fuse("prob", np.array([[[1.0, 1.0], [2.0, 2.0]]]), maps=maps, grid=g)
+    small = csipos.Grid.regular([0, 0], [1, 1], [3, 3])
+    with pytest.raises(ValueError, match=r"maps\[0, 0\]: -1; probabilities are finite and >= 0"):
+        small.moments(np.array([[-1, 2, 0, 0, 0, 0, 0, 0, 0]], np.float32))
+    with pytest.raises(ValueError, match=r"maps\[0, 0\]: nan"):
+        small.moments(np.full((1, 9), np.nan, np.float32))
+    cov = np.broadcast_to(np.eye(2) * 0.1, (1, 2, 2, 2)).copy()
+    cov[0, 0, 0, 0] = np.nan
+    with pytest.raises(ValueError, match=r"covariances\[0, 0\]: not finite"):
+        csipos.fuse("gauss-full", np.array([[[0.2, 0.2], [0.8, 0.8]]]), covariances=cov)
+    with pytest.raises(ValueError, match="temperature tempers probability conflation: it is for method 'prob', not 'gauss'"):
+        csipos.fuse("gauss", np.array([[[0.2, 0.2], [0.8, 0.8]]]), variances=np.full((1, 2, 2), 0.1), temperature=3.0)

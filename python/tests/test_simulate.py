@@ -44,5 +44,7 @@ def test_a_scenario_as_json_and_bad_requests():
         csipos.simulate(train=0, test=5)
     with pytest.raises(ValueError, match="config"):
         csipos.simulate(config="{not json", train=5, test=5)
+    with pytest.raises(ValueError, match=r"simulate: 1000000000000 \+ 5 rows need .* GB in memory, and this machine has .* GB"):
+        csipos.simulate("lab-los", train=10**12, test=5)
     with pytest.raises(ValueError, match=r"give scenario \('kitchen-nlos'\) or config, not both"):
         csipos.simulate("kitchen-nlos", config=json.dumps(config), train=5, test=5)

@@ -52,6 +52,10 @@ grid regular_grid_over(std::span<const double> positions, int num_dims, std::spa
                        double margin_m) {
   CSIPOS_CHECK(static_cast<int>(counts.size()) == num_dims);
   if (positions.empty()) raise("cannot fit a grid to zero positions");
+  if (!(margin_m >= 0.0) || !std::isfinite(margin_m)) raise("grid margin = {} m; must be finite and >= 0", margin_m);
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    if (!std::isfinite(positions[i])) raise("position {} is not finite ({}): no grid spans it", i / static_cast<std::size_t>(num_dims), positions[i]);
+  }
   std::vector<double> lo(num_dims, std::numeric_limits<double>::infinity());
   std::vector<double> hi(num_dims, -std::numeric_limits<double>::infinity());
   for (std::size_t i = 0; i < positions.size(); ++i) {

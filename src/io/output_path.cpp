@@ -3,7 +3,12 @@
 
 #include "csipos/core/error.h"
 
+#include <fcntl.h>
+#include <fmt/format.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 namespace csipos::io {
 
@@ -20,6 +25,13 @@ void check_output_path(const std::filesystem::path& output, std::span<const std:
   const auto dir = output.has_parent_path() ? output.parent_path() : fs::path(".");
   if (!fs::is_directory(dir, ec)) raise("cannot write '{}': directory '{}' does not exist", output.string(), dir.string());
   if (::access(dir.c_str(), W_OK) != 0) raise("cannot write '{}': directory '{}' is not writable", output.string(), dir.string());
+  // What access() cannot tell (a read-only or special file system, /proc): a file created there
+  // and removed again, as the real output's temporary file will be.
+  const auto probe = fs::path(output.string() + fmt::format(".probe-{}", ::getpid()));
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0) raise("cannot write '{}': {}", output.string(), std::strerror(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
 }
 
 }  // namespace csipos::io

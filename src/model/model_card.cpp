@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace csipos::model {
@@ -22,9 +23,16 @@ void check_compatible(const model_card& m, const io::dataset_reader& reader) {
 }
 
 void check_compatible(const model_card& m, const io::dataset_header& h, const std::string& file) {
-  if (h.numerology.num_subcarriers != m.num_subcarriers || h.numerology.used_subcarriers != m.used_subcarriers) {
+  const auto& used = h.numerology.used_subcarriers;
+  if (h.numerology.num_subcarriers != m.num_subcarriers || used.size() != m.used_subcarriers.size()) {
     raise("model was trained on W = {} with {} trained tones; '{}' has W = {} with {}", m.num_subcarriers,
-          m.used_subcarriers.size(), file, h.numerology.num_subcarriers, h.numerology.used_subcarriers.size());
+          m.used_subcarriers.size(), file, h.numerology.num_subcarriers, used.size());
+  }
+  if (used != m.used_subcarriers) {  // as many tones, not the same ones: name the first that differs
+    const auto at = static_cast<std::size_t>(std::mismatch(used.begin(), used.end(), m.used_subcarriers.begin()).first - used.begin());
+    raise("model was trained on other tones than '{}' has (both {} of W = {}): its trained tone {} is subcarrier {}, the file's {}", file,
+          used.size(), m.num_subcarriers, at, subcarrier_number(m.used_subcarriers[at], m.num_subcarriers),
+          subcarrier_number(used[at], m.num_subcarriers));
   }
   if (std::abs(h.numerology.subcarrier_spacing_hz - m.subcarrier_spacing_hz) > 1.0) {
     raise("model was trained on tones {:g} kHz apart; '{}' has them {:g} kHz apart (VHT 312.5, HE 78.125: another bandwidth)",

@@ -29,6 +29,16 @@ small=(--hidden 32 32 32 32 32 --epochs 2 --batch 32 --threads 2)
 "$csipos" train --train "$work/lab/train.h5" --out "$work/g4.ckpt" --grid 4 "${small[@]}" >/dev/null 2>&1
 "$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/test.h5" --out "$work/p6.h5" >/dev/null
 "$csipos" predict --model "$work/g4.ckpt" --in "$work/lab/test.h5" --out "$work/p4.h5" >/dev/null
+# A dataset of as many trained tones as the models', one of them another.
+/usr/bin/python3 - "$work/lab/test.h5" "$work/shifted.h5" <<'PY'
+import shutil, sys, h5py
+shutil.copy(sys.argv[1], sys.argv[2])
+with h5py.File(sys.argv[2], "r+") as f:
+    used = f["subcarriers_used"][:]
+    used[-1] += 1
+    del f["subcarriers_used"]
+    f["subcarriers_used"] = used
+PY
 before=$(sums)
 
 # Outputs that name an input.
@@ -56,8 +66,15 @@ refused 2 "--hidden" "$csipos" train --train "$work/lab/train.h5" --out "$work/x
 refused 1 "cannot read '$work/lab': is a directory, not a file" "$csipos" features --in "$work/lab" --out "$work/x.h5"
 refused 1 "cannot read '$work/lab': is a directory, not a file" "$csipos" inspect "$work/lab"
 if [[ -d /proc/self ]]; then  # a directory where nothing can be created, even by root
-  refused 1 "cannot create '/proc/x.h5.partial': No such file or directory" "$csipos" features --in "$work/lab/test.h5" --out /proc/x.h5
+  refused 1 "cannot write '/proc/x.h5': No such file or directory" "$csipos" features --in "$work/lab/test.h5" --out /proc/x.h5
 fi
+# Alternatives given together; an option of another rule.
+refused 2 "--grid excludes --grid-file" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --grid 5 --grid-file "$work/g.csv"
+refused 2 "--temperature tempers probability conflation: it is for --method prob" \
+  "$csipos" fuse --method gauss --temperature 2 --pred "$work/p6.h5" --out "$work/f.h5"
+# As many trained tones as the model's, one of them another: the message names it.
+refused 1 "model was trained on other tones than '$work/shifted.h5' has (both 242 of W = 256): its trained tone 241 is subcarrier 122, the file's 123" \
+  "$csipos" predict --model "$work/g6.ckpt" --in "$work/shifted.h5" --out "$work/x.h5"
 refused 1 "rows need about 16.4 PB in '$work/huge'" "$csipos" simulate --scenario lab-los --out "$work/huge" --train 1000000000000
 [[ ! -e "$work/huge" ]] || fail "a refused simulate created its directory"
 [[ "$(sums)" == "$before" ]] || fail "a refused command changed a file"
@@ -115,7 +132,8 @@ echo "my notes" > "$work/exp/notes.txt"  # added to a report: the report is no l
 refused 1 "holds 'notes.txt'" "$csipos" experiment "${exp[@]}" --epochs 2 --out "$work/exp"
 rm "$work/exp/notes.txt"
 printf '1,1\n2,2\n1,2\n' > "$work/exp/grid.csv"
-refused 1 "grid.csv' lies inside" "$csipos" experiment "${exp[@]}" --epochs 2 --grid-file "$work/exp/grid.csv" --out "$work/exp"
+exp_grid_file=("${exp[@]:0:8}" "${exp[@]:10}")  # without --grid 6: the file is the grid
+refused 1 "grid.csv' lies inside" "$csipos" experiment "${exp_grid_file[@]}" --epochs 2 --grid-file "$work/exp/grid.csv" --out "$work/exp"
 rm "$work/exp/grid.csv"
 # An input inside the report directory (its own simulated data) would be deleted by the swap.
 "$csipos" experiment --scenario livingroom-multipoint --train-rows 200 --test-rows 40 --suite multi-point --grid 6 \

@@ -89,7 +89,7 @@ grep -q "left out 1 file of another shape than the 3 kept .*: p4.csi: 2 x 1 ante
   grep -q "wrote '$work/ax.h5': 84 rows, 2 x 1 antennas, W = 256 (234 trained tones), 20 MHz at 5.500 GHz" "$work/ax.txt" ||
   fail "feitcsi survey: $(cat "$work/ax.txt")"
 "$csipos" inspect "$work/ax.h5" | grep -q "spacing 78.1 kHz" || fail "HE grid: $("$csipos" inspect "$work/ax.h5")"
-"$csipos" train --train "$work/ax.h5" --out "$work/ax.ckpt" --quiet "${small[@]}" --grid-file "$work/ax/coords.csv" >/dev/null 2>&1 ||
+"$csipos" train --train "$work/ax.h5" --out "$work/ax.ckpt" --quiet --hidden 32 32 16 16 16 --epochs 2 --batch 32 --threads 2 --grid-file "$work/ax/coords.csv" >/dev/null 2>&1 ||
   fail "train on FeitCSI data"
 "$csipos" predict --model "$work/ax.ckpt" --in "$work/ax.h5" --out "$work/ax-p.h5" >/dev/null || fail "predict on FeitCSI data"
 "$csipos" evaluate --pred "$work/ax-p.h5" --truth "$work/ax.h5" | grep -q "mean" || fail "evaluate FeitCSI data"

@@ -219,6 +219,22 @@ set +e
 "$csipos" fusion-service --site lab --port "$port" --http :18882 2> "$work/10f.txt"; rc=$?
 set -e
 expect 2 "$work/10f.txt" "--http ':18882': give the host too: 0.0.0.0:18882 (every interface) or 127.0.0.1:18882 (this machine)"
+for mix in "--grid 7|--grid, --grid-margin and --grid-file make the grid of --method prob" \
+           "--time-window 0.1|--time-window is for --align time" \
+           "--no-track --track-q 3|--track-q, --track-initial-speed and --track-max-gap tune the tracker, which --no-track turns off" \
+           "--area-margin 5|--area-margin widens the site's area, which --floor (or --grid-from) gives"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$csipos" fusion-service --site lab --port "$port" ${mix%%|*} 2> "$work/10m.txt"; rc=$?
+  set -e
+  expect 2 "$work/10m.txt" "${mix#*|}"
+done
+if [[ -d /proc/self ]]; then  # checked at start, not lost at exit
+  set +e
+  "$csipos" fusion-service --site lab --port "$port" --positions-out /proc/x.jsonl 2> "$work/10n.txt"; rc=$?
+  set -e
+  expect 1 "$work/10n.txt" "cannot write '/proc/x.jsonl': No such file or directory"
+fi
 agent_flags=(--site lab --ap AP1 --model "$work/ap0-tx0.ckpt" --port "$port" --username ap1 --password-file "$work/ap1.pw")
 for mix in "--replay $work/mpframes/AP1.pcap --listen 127.0.0.1:5599|--listen is the live UDP input" \
            "--rate 2|--rate is the speed of --replay" "--udp-port 5501|--udp-port picks a replayed pcap's frames" \
