@@ -57,6 +57,15 @@ loaded_maps load_maps(const std::vector<std::string>& paths, int members, int re
   if (paths.size() % m != 0) usage("--members {}: {} --pred files do not form groups of {}", members, paths.size(), members);
   auto all = read_all(paths);
   if (!allow_mismatch) check_one_source(all, paths);
+  // One network's maps twice (the same file, a copy) would count its evidence twice. Ensemble
+  // members are other networks: their maps differ.
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (all[i].positions_est == all[j].positions_est && all[i].variance == all[j].variance && all[i].probmaps == all[j].probmaps) {
+        usage("--pred '{}' and '{}' hold the same predictions: one network's evidence would count twice", paths[j], paths[i]);
+      }
+    }
+  }
   loaded_maps out;
   for (std::size_t g = 0; g < all.size(); g += m) {
     if (m == 1) {

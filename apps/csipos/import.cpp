@@ -29,10 +29,12 @@ struct import_options {
   double carrier_mhz = 0.0;
   std::vector<std::string> captures;
   std::vector<double> position;
-  double gt_time_unit_s = 1.0, gt_unit_m = 1.0, bandwidth_mhz = 0.0;
+  double gt_time_unit_s = 1.0, gt_unit_m = 1.0;
   capture::alignment_config alignment;
   std::size_t max_per_file = 0;
-  int channel = 0, num_rx = 0, num_tx = 0, intel_channel = 36;
+  std::optional<int> channel;
+  std::optional<double> bandwidth_mhz;
+  int num_rx = 0, num_tx = 0, intel_channel = 36;
   bool q_before_i = false, keep_phy_status = false, raw = false;
 };
 
@@ -65,8 +67,8 @@ void run_import(const import_options& o) {
   c.nexmon.decode.q_before_i = o.q_before_i;
   c.nexmon.phy_status_words = !o.keep_phy_status;
   if (!o.mac.empty()) c.nexmon.source_mac = capture::mac_from_string(o.mac);
-  if (o.channel > 0) c.nexmon.channel = o.channel;
-  if (o.bandwidth_mhz > 0) c.nexmon.bandwidth_hz = o.bandwidth_mhz * 1e6;
+  if (o.channel) c.nexmon.channel = *o.channel;  // any value given, checked by the importer
+  if (o.bandwidth_mhz) c.nexmon.bandwidth_hz = *o.bandwidth_mhz * 1e6;
   c.nexmon.num_rx = o.num_rx;
   if (!o.select_antennas.empty()) {
     const auto counts = antenna_counts(o.select_antennas);

@@ -4,6 +4,7 @@
 #include "bindings.h"
 #include "csipos/core/covariance_check.h"
 #include "csipos/core/error.h"
+#include "csipos/core/units.h"
 #include "csipos/fusion/fuse.h"
 #include "csipos/fusion/linear_fusion.h"
 #include "csipos/grid/grid.h"
@@ -42,12 +43,15 @@ void check_estimates(const f64_array& means, const std::optional<f64_array>& var
       if (!std::all_of(mean, mean + d, [](double v) { return std::isfinite(v); })) {
         throw py::value_error(fmt::format("means[{}, {}]: not finite (a NaN mean marks an unusable row; an infinite one is no estimate)", i, e));
       }
+      if (!std::all_of(mean, mean + d, [](double v) { return std::abs(v) <= max_position_m; })) {
+        throw py::value_error(fmt::format("means[{}, {}]: a coordinate beyond {:g} m (a unit error?): no position", i, e, max_position_m));
+      }
       if (variances) {
         const double* v = variances->data() + at * d;
         double scale = 1.0;  // a variance computed as E[x^2] - E[x]^2 may come out a rounding below 0
         for (std::size_t j = 0; j < d; ++j) scale += mean[j] * mean[j];
         for (std::size_t j = 0; j < d; ++j) {
-          if (!(v[j] >= -1e-9 * scale) || !std::isfinite(v[j])) {
+          if (!(v[j] >= -1e-9 * scale) || !(v[j] <= max_position_m * max_position_m)) {
             throw py::value_error(fmt::format("variances[{}, {}, {}]: {}; a variance is finite and >= 0", i, e, j, v[j]));
           }
         }

@@ -139,7 +139,11 @@ py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::v
   const std::size_t d = static_cast<std::size_t>(h.probmap() ? g.num_dims : static_cast<int>(h.m->num_outputs()));
   const std::size_t k = h.probmap() ? g.size() : 0;
   std::vector<double> positions(n * d, std::nan("")), variance(n * d, std::nan(""));
+  const std::size_t outputs = h.probmap() ? k : d;
   for (std::size_t i = 0; i < n; ++i) {
+    // Features finite but so large the network's outputs overflow: no estimate either.
+    const float* o = out.data() + i * outputs;
+    if (usable[i] && !std::all_of(o, o + outputs, [](float v) { return std::isfinite(v); })) usable[i] = 0;
     if (!usable[i]) continue;
     const std::span<double> x(positions.data() + i * d, d), v(variance.data() + i * d, d);
     if (h.probmap()) {

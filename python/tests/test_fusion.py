@@ -129,6 +129,8 @@ def test_estimates_no_network_produces_are_refused_and_unusable_rows_stay_nan():
     unusable = np.concatenate([means, [[[np.nan, np.nan], [0.8, 0.8]]]])
     got = csipos.fuse("gauss", unusable, variances=np.concatenate([ok_var, [[[np.nan, np.nan], [0.1, 0.1]]]]))["positions"]
     assert np.isfinite(got[0]).all() and np.isnan(got[1]).all()
+    with pytest.raises(ValueError, match=r"means\[0, 0\]: a coordinate beyond 1e\+07 m"):
+        csipos.fuse("gauss", np.array([[[1e308, 3.0], [0.8, 0.8]]]), variances=ok_var)
     with pytest.raises(ValueError, match=r"means\[0, 0\]: not finite"):
         csipos.fuse("gauss", np.array([[[np.inf, 0.2], [0.8, 0.8]]]), variances=ok_var)
     with pytest.raises(ValueError, match=r"positions\[0\]: nan is not a position"):

@@ -186,6 +186,8 @@ def test_python_is_as_strict_as_the_command_line(trained):
     x[2, 0] = np.inf
     got = m0.predict(features=x)
     assert got["usable"].tolist() == [True, False, False] and np.isnan(got["positions"][1:]).all()
+    huge = m0.predict(features=np.full((1, m0.num_features), 3e38, np.float32))  # finite, but the outputs overflow
+    assert huge["usable"].tolist() == [False] and np.isnan(huge["positions"]).all()
     n = 4
     header = {"aps": [{"name": "AP1", "num_rx": 1, "num_tx": 1}], "bandwidth_hz": 20e6}
     rows = {"csi": [np.ones((n, 64, 1, 1), np.complex64)], "positions": np.zeros((n, 2)), "time_s": np.array([0.0, 1.0, np.nan, 3.0])}

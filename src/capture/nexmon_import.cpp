@@ -199,9 +199,18 @@ csi_capture import(const std::function<std::unique_ptr<pcap_reader>()>& open_cap
   return c;
 }
 
+// Filters no frame can pass are a mistake, not a request for an empty capture.
+void check_filters(const nexmon_import_options& o) {
+  if (o.channel && (*o.channel < 1 || *o.channel > 196)) raise("nexmon channel filter = {}; must be a Wi-Fi channel, 1..196", *o.channel);
+  if (o.bandwidth_hz && *o.bandwidth_hz != 20e6 && *o.bandwidth_hz != 40e6 && *o.bandwidth_hz != 80e6 && *o.bandwidth_hz != 160e6) {
+    raise("nexmon bandwidth filter = {:g} MHz; must be 20, 40, 80 or 160", *o.bandwidth_hz / 1e6);
+  }
+}
+
 }  // namespace
 
 csi_capture import_nexmon(const std::filesystem::path& path, const nexmon_import_options& options) {
+  check_filters(options);
   // Both passes read from memory when the capture fits comfortably (one read of the file
   // instead of two small stdio reads per packet per pass: ~4x faster); huge captures stream.
   std::error_code ec;
@@ -215,6 +224,7 @@ csi_capture import_nexmon(const std::filesystem::path& path, const nexmon_import
 }
 
 csi_capture import_nexmon_bytes(std::span<const std::uint8_t> bytes, const nexmon_import_options& options) {
+  check_filters(options);
   return import([&] { return std::make_unique<pcap_reader>(bytes, "capture in memory"); }, "capture in memory", options);
 }
 

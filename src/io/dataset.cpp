@@ -4,6 +4,7 @@
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/names.h"
+#include "csipos/core/units.h"
 #include "csipos/core/vector_clones.h"
 #include "hdf5_support_impl.h"
 #include "raw_rows_impl.h"
@@ -39,10 +40,6 @@ hsize_t default_chunk_rows(const dataset_header& h) {
   }
   return std::clamp<hsize_t>((1u << 20) / row_bytes, 1, 4096);
 }
-
-// The largest coordinate a position may have [m]: projected map frames (UTM) reach 10^7 m; a
-// larger value is a unit or parsing error, which would otherwise stretch every grid over it.
-constexpr double max_position_m = 1e7;
 
 // The first value of `v` that is NaN or infinite, if any. Blocks of 1,024 are screened with
 // a branch-free test that vectorises - an exponent of all ones, exactly NaN and +-Inf, compared

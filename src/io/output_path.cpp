@@ -22,6 +22,14 @@ void check_output_path(const std::filesystem::path& output, std::span<const std:
     }
   }
   if (fs::is_directory(output, ec)) raise("'{}' is a directory; name a file to write", output.string());
+  // The output is written beside itself and renamed over: that would replace a link (and leave
+  // its target stale) or a device or pipe (and never write to it).
+  if (fs::is_symlink(fs::symlink_status(output, ec))) {
+    raise("'{}' is a symbolic link (to '{}'); name the file to write itself", output.string(), fs::read_symlink(output, ec).string());
+  }
+  if (fs::exists(fs::symlink_status(output, ec)) && !fs::is_regular_file(fs::symlink_status(output, ec))) {
+    raise("'{}' is not a regular file (a device, pipe or socket); name a file to write", output.string());
+  }
   const auto dir = output.has_parent_path() ? output.parent_path() : fs::path(".");
   if (!fs::is_directory(dir, ec)) raise("cannot write '{}': directory '{}' does not exist", output.string(), dir.string());
   if (::access(dir.c_str(), W_OK) != 0) raise("cannot write '{}': directory '{}' is not writable", output.string(), dir.string());

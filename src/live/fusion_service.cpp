@@ -7,7 +7,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <chrono>
 
 namespace csipos::live {
@@ -187,6 +189,14 @@ void fusion_service::publish_sets(std::vector<aligned_set>& sets, double clock_s
       auto fix = fuse_set(set, config_.method, context_, nn_slots_);
       fused_.averaged += fix.rule != config_.method;
       fused_.unused_maps += static_cast<std::uint64_t>(fix.num_unused_maps);
+      // A fix that is not finite would poison the device's track for good: never fed to it.
+      const auto d = static_cast<std::size_t>(fix.dims);
+      const auto finite = [](double v) { return std::isfinite(v); };
+      if (!std::all_of(fix.fused.begin(), fix.fused.begin() + static_cast<std::ptrdiff_t>(d), finite) ||
+          !std::all_of(fix.covariance.begin(), fix.covariance.begin() + static_cast<std::ptrdiff_t>(d * d), finite)) {
+        ++fused_.not_fused["the fused position or covariance is not finite"];
+        continue;
+      }
       if (!config_.no_track) {
         // One clock per device: capture times with --align time (the APs' clocks agree), else
         // when the packet's first report arrived here (the APs' clocks may not).
@@ -196,7 +206,6 @@ void fusion_service::publish_sets(std::vector<aligned_set>& sets, double clock_s
           it = trackers_.insert_or_assign(set.device, track{fusion::position_tracker(config_.track, fix.dims), 0.0}).first;
         }
         it->second.last_update_s = clock_s;
-        const auto d = static_cast<std::size_t>(fix.dims);
         const auto step = it->second.tracker.update(t, std::span<const double>(fix.fused.data(), d),
                                                     std::span<const double>(fix.covariance.data(), d * d),
                                                     std::span<double>(fix.position.data(), d), std::span<double>(fix.covariance.data(), d * d));

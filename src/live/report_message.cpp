@@ -4,6 +4,7 @@
 #include "csipos/core/covariance_check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/fnv1a.h"
+#include "csipos/core/units.h"
 
 #include <algorithm>
 #include <bit>
@@ -40,8 +41,12 @@ std::string_view invalid(const device_report& r) {
     if (t.mean.size() != d || t.covariance.size() != d * d) return "moment sizes do not match dims";
     for (const double v : t.mean)
       if (!std::isfinite(v)) return "mean not finite";
+    for (const double v : t.mean)
+      if (std::abs(v) > max_position_m) return "mean beyond 1e7 m";
     for (const double v : t.covariance)
       if (!std::isfinite(v)) return "covariance not finite";
+    for (std::size_t i = 0; i < d; ++i)
+      if (t.covariance[i * d + i] > max_position_m * max_position_m) return "variance beyond (1e7 m)^2";
     for (std::size_t i = 0; i < d; ++i)
       for (std::size_t j = 0; j < i; ++j)
         if (t.covariance[i * d + j] != t.covariance[j * d + i]) return "covariance not symmetric";

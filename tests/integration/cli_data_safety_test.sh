@@ -68,6 +68,22 @@ refused 1 "cannot read '$work/lab': is a directory, not a file" "$csipos" inspec
 if [[ -d /proc/self ]]; then  # a directory where nothing can be created, even by root
   refused 1 "cannot write '/proc/x.h5': No such file or directory" "$csipos" features --in "$work/lab/test.h5" --out /proc/x.h5
 fi
+# One network's predictions twice; outputs that are links or devices; filters no frame passes.
+cp "$work/p6.h5" "$work/p6-copy.h5"
+refused 2 "hold the same predictions: one network's evidence would count twice" \
+  "$csipos" fuse --method prob --pred "$work/p6.h5" --pred "$work/p6-copy.h5" --out "$work/f.h5"
+rm "$work/p6-copy.h5"
+ln -s "$work/p6.h5" "$work/link.h5"
+refused 1 "'$work/link.h5' is a symbolic link (to '$work/p6.h5'); name the file to write itself" \
+  "$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/test.h5" --out "$work/link.h5"
+rm "$work/link.h5"
+refused 1 "'/dev/null' is not a regular file" "$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/test.h5" --out /dev/null
+"$csipos" export-nexmon --in "$work/lab/test.h5" --out-dir "$work/frames" >/dev/null
+refused 1 "nexmon channel filter = -5; must be a Wi-Fi channel, 1..196" \
+  "$csipos" import nexmon --chip 4366c0 --capture "$work/frames/AP1.pcap" --position 1 1 --channel -5 --out "$work/imp.h5"
+refused 1 "nexmon bandwidth filter = 0 MHz; must be 20, 40, 80 or 160" \
+  "$csipos" import nexmon --chip 4366c0 --capture "$work/frames/AP1.pcap" --position 1 1 --bandwidth-mhz 0 --out "$work/imp.h5"
+rm -r "$work/frames" "$work"/.frames.lock 2>/dev/null || true
 # Alternatives given together; an option of another rule.
 refused 2 "--grid excludes --grid-file" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --grid 5 --grid-file "$work/g.csv"
 refused 2 "--temperature tempers probability conflation: it is for --method prob" \

@@ -20,6 +20,11 @@ inline double db_to_amplitude(double db) { return std::pow(10.0, db / 20.0); }
 /// Decibels from a linear power ratio.
 inline double power_to_db(double power) { return 10.0 * std::log10(power); }
 
+/// The largest coordinate a position may have [m], in a dataset, a report or a fusion's input:
+/// projected map frames (UTM) reach 10^7 m; a larger value is a unit or parsing error, and its
+/// square (a variance, a fusion's weights) can overflow to infinity.
+inline constexpr double max_position_m = 1e7;
+
 /// Wavelength [m] of a carrier [Hz].
 inline double wavelength_m(double frequency_hz) { return speed_of_light_m_per_s / frequency_hz; }
 

@@ -18,7 +18,8 @@
 //   if maps: u32 K (1..65536), then num_tx x f32 map[K] (probabilities: >= 0, sum 1 within 1e-3)
 // Version 1 is version 2 without grid_id: it decodes with grid_id 0, so a service upgraded before
 // its agents still reads them (and refuses their maps where it fuses maps: their grid is unknown).
-// Anything else - short, long, another version, a non-finite or indefinite moment, a
+// Anything else - short, long, another version, a non-finite or indefinite moment, a mean beyond
+// 1e7 m (core/units.h max_position_m) or a variance beyond its square, a
 // topic that names another site, AP or device - is rejected with a reason the service counts.
 #pragma once
 

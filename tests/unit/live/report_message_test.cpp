@@ -178,6 +178,9 @@ TEST(report_message, rejects_each_kind_of_malformed_payload_with_its_reason) {
       {"map sums to 1.5", [&](auto& b) { const float v = 0.625f; std::memcpy(b.data() + maps_at, &v, 4); },
        "map does not sum to 1", true},
       {"oversized", [](auto& b) { b.resize(max_report_bytes + 1); }, "oversized"},
+      // Finite, but no place: squared in the fusion, 1e308 overflows and poisons a track.
+      {"mean 1e308", [](auto& b) { put_f64(b, first_mean_at, 1e308); }, "mean beyond 1e7 m"},
+      {"variance 1e20", [](auto& b) { put_f64(b, first_cov_at, 1e20); }, "variance beyond (1e7 m)^2"},
   };
   ASSERT_GE(kinds.size(), 20u);
   for (const auto& k : kinds) {
