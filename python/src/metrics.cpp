@@ -7,6 +7,8 @@
 #include <fmt/ranges.h>
 #include <pybind11/numpy.h>
 
+#include <limits>
+
 namespace py = pybind11;
 
 namespace csipos::python {
@@ -32,9 +34,11 @@ void add_metrics(py::module_& m) {
     const auto s = eval::summarise(errors_of(estimates, truth));
     py::dict d;
     d["n"] = s.n;
-    d["mean_m"] = s.mean_m;
-    d["median_m"] = s.median_m;
-    d["p95_m"] = s.p95_m;
+    // No rows, no error to state: NaN, not a perfect 0.
+    const double none = std::numeric_limits<double>::quiet_NaN();
+    d["mean_m"] = s.n > 0 ? s.mean_m : none;
+    d["median_m"] = s.n > 0 ? s.median_m : none;
+    d["p95_m"] = s.n > 0 ? s.p95_m : none;
     return d;
   }, py::arg("estimates"), py::arg("truth"),
         "{n, mean_m, median_m, p95_m} of the distance errors, as csipos evaluate reports them (percentiles as NumPy's linear)");

@@ -3,6 +3,7 @@
 // rows `csipos simulate` writes to train.h5 and test.h5, bit for bit.
 #include "bindings.h"
 #include "csipos/core/error.h"
+#include "csipos/io/dataset.h"
 #include "csipos/pipeline/campaign.h"
 #include "csipos/sim/scenario.h"
 
@@ -47,6 +48,7 @@ py::dict simulate(std::optional<std::string> scenario, std::optional<std::string
     return out;
   }
   pipeline::validate(request);
+  io::validate(header);  // as the files' writer checks it (two APs of one name, ...)
   // In memory, the rows must fit it (the command line checks the disk the same way).
   std::size_t row_bytes = static_cast<std::size_t>(header.num_dims) * sizeof(double) + sizeof(double);
   for (const auto& ap : header.aps) {

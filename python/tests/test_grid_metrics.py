@@ -71,3 +71,8 @@ def test_summary_equals_csipos_evaluate(tmp_path):
     assert np.array_equal(csipos.errors(est, truth[rows]), np.linalg.norm(est - truth[rows], axis=1))
     with pytest.raises(ValueError, match="must both be"):
         csipos.summary(est, truth)
+
+
+def test_a_summary_of_no_rows_states_no_error():
+    s = csipos.summary(np.zeros((0, 2)), np.zeros((0, 2)))
+    assert s["n"] == 0 and all(np.isnan(s[k]) for k in ("mean_m", "median_m", "p95_m")), s

@@ -46,5 +46,13 @@ def test_a_scenario_as_json_and_bad_requests():
         csipos.simulate(config="{not json", train=5, test=5)
     with pytest.raises(ValueError, match=r"simulate: 1000000000000 \+ 5 rows need .* GB in memory, and this machine has .* GB"):
         csipos.simulate("lab-los", train=10**12, test=5)
+    slow = json.loads(json.dumps(config))
+    slow["train_trajectory"]["packet_rate_hz"] = 1e-7
+    with pytest.raises(ValueError, match=r"packet_rate_hz = 1e-07; must be in \[0.01, 1e5\]"):
+        csipos.simulate(config=json.dumps(slow), train=20, test=5)
+    twins = json.loads(json.dumps(config))
+    twins["aps"].append(dict(twins["aps"][0], name="NorthWall"))
+    with pytest.raises(ValueError, match="are both named 'NorthWall'"):
+        csipos.simulate(config=json.dumps(twins), train=5, test=5)
     with pytest.raises(ValueError, match=r"give scenario \('kitchen-nlos'\) or config, not both"):
         csipos.simulate("kitchen-nlos", config=json.dumps(config), train=5, test=5)

@@ -99,6 +99,10 @@ training_report positioning_model::train(const training_data& data, const traini
   for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[split_engine.uniform_index(i)]);
   const auto num_val = static_cast<std::int64_t>(std::llround(config.validation_fraction * static_cast<double>(n)));
   const auto num_train = n - num_val;
+  if (num_train < 2) {  // batches of one are refused (BatchNorm needs two): no batch size helps
+    raise("only {} training row{}{}; training needs at least 2", num_train, num_train == 1 ? "" : "s",
+          num_val > 0 ? fmt::format(" after holding {} out for validation", num_val) : std::string());
+  }
   if (num_train < config.batch_size) {
     // A small survey (a few reference points) meets this first: say what to change.
     raise("only {} training rows{}; need at least the batch size {}: a smaller batch (csipos train --batch {}) trains on them",

@@ -44,7 +44,7 @@ void check_fusable(std::span<const io::prediction_file> inputs, std::span<const 
       raise("'{}' has {}-D positions but '{}' has {}-D", names[b], p.num_dims, names[0], first.num_dims);
     }
     if (p.probmaps.empty()) {
-      raise("'{}' has no probability maps (a coordinate model); {} fusion needs maps", names[b],
+      raise("'{}' has no probability maps (a coordinate model's, or a fusion's output); {} fusion needs maps", names[b],
             fusion::paper_label(method));
     }
     if (method != fusion::method::averaging && p.grid_points != first.grid_points) {

@@ -37,6 +37,11 @@ void validate(const trajectory_config& c, const area_rect& area) {
   };
   positive(c.speed_m_per_s, "speed_m_per_s");
   positive(c.packet_rate_hz, "packet_rate_hz");
+  // The campaign's clock (people, blockers) is sampled over rows / rate seconds: below one packet
+  // per 100 s its arrays would outgrow the machine for any useful row count.
+  if (c.packet_rate_hz < 0.01 || c.packet_rate_hz > 1e5) {
+    raise("trajectory_config::packet_rate_hz = {}; must be in [0.01, 1e5] packets per second", c.packet_rate_hz);
+  }
   positive(c.turn_rate_rad_per_s, "turn_rate_rad_per_s");
   positive(c.mean_leg_m, "mean_leg_m");
   if (!(c.inset_m >= 0.0) || 2.0 * c.inset_m >= std::min(area.width(), area.depth())) {

@@ -24,6 +24,7 @@ small=(--hidden 32 32 32 32 32 --epochs 2 --batch 32 --threads 2)
 
 "$csipos" simulate --scenario lab-los --out "$work/lab" --train 300 --test 60 >/dev/null 2>&1
 "$csipos" simulate --scenario kitchen-nlos --out "$work/kitchen" --train 40 --test 30 >/dev/null 2>&1
+"$csipos" simulate --scenario lab-los --out "$work/one" --train 1 --test 1 >/dev/null 2>&1
 "$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 300 --test 60 >/dev/null 2>&1
 "$csipos" train --train "$work/lab/train.h5" --out "$work/g6.ckpt" --grid 6 "${small[@]}" >/dev/null 2>&1
 "$csipos" train --train "$work/lab/train.h5" --out "$work/g4.ckpt" --grid 4 "${small[@]}" >/dev/null 2>&1
@@ -84,6 +85,9 @@ refused 1 "nexmon channel filter = -5; must be a Wi-Fi channel, 1..196" \
 refused 1 "nexmon bandwidth filter = 0 MHz; must be 20, 40, 80 or 160" \
   "$csipos" import nexmon --chip 4366c0 --capture "$work/frames/AP1.pcap" --position 1 1 --bandwidth-mhz 0 --out "$work/imp.h5"
 rm -r "$work/frames" "$work"/.frames.lock 2>/dev/null || true
+set +e; "$csipos" train --train "$work/one/train.h5" --out "$work/x.ckpt" --batch 2 > /dev/null 2> "$work/err.txt"; rc=$?; set -e
+[[ $rc -eq 1 ]] && grep -q "csipos train: only 1 training row; training needs at least 2" "$work/err.txt" && [[ ! -e "$work/x.ckpt" ]] ||
+  fail "train on 1 row: $rc $(cat "$work/err.txt")"
 # Alternatives given together; an option of another rule.
 refused 2 "--grid excludes --grid-file" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --grid 5 --grid-file "$work/g.csv"
 refused 2 "--temperature tempers probability conflation: it is for --method prob" \
