@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 # One static library per pipeline stage; DEPS are each module's dependency contract.
 csipos_add_module(core
-  SOURCES core/check.cpp core/rng.cpp core/ofdm_numerology.cpp core/heap_policy.cpp core/partial_files.cpp core/best_effort_output.cpp core/covariance_check.cpp core/names.cpp
+  SOURCES core/check.cpp core/rng.cpp core/ofdm_numerology.cpp core/heap_policy.cpp core/partial_files.cpp core/best_effort_output.cpp core/covariance_check.cpp core/names.cpp core/probability_map_check.cpp
           core/stop_request.cpp core/host_port.cpp core/receiver_id.cpp
   DEPS fmt::fmt)
 

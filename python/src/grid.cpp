@@ -3,6 +3,7 @@
 // covariancematrix) and the training targets on it (grid/targets.h), on NumPy arrays.
 #include "bindings.h"
 #include "csipos/core/error.h"
+#include "csipos/core/probability_map_check.h"
 #include "csipos/grid/grid.h"
 #include "csipos/grid/targets.h"
 
@@ -83,12 +84,13 @@ py::tuple targets(const f64_array& positions, const grid::grid& g, double epsilo
 }  // namespace
 
 void check_probability_map(const float* p, std::size_t k, const std::string& where) {
-  double sum = 0.0;
-  for (std::size_t c = 0; c < k; ++c) {
-    if (!(p[c] >= 0.0f) || !std::isfinite(p[c])) throw py::value_error(fmt::format("{}, {}]: {}; probabilities are finite and >= 0", where, c, p[c]));
-    sum += p[c];
+  const auto problem = probability_map_problem(std::span<const float>(p, k));
+  if (problem.what == map_problem::kind::bad_entry) {
+    throw py::value_error(fmt::format("{}, {}]: {}; probabilities are finite and >= 0", where, problem.cell, p[problem.cell]));
   }
-  if (std::abs(sum - 1.0) > 1e-3) throw py::value_error(fmt::format("{}]: sums to {:.6g}; a probability map sums to 1", where, sum));
+  if (problem.what == map_problem::kind::bad_sum) {
+    throw py::value_error(fmt::format("{}]: sums to {:.6g}; a probability map sums to 1", where, problem.sum));
+  }
 }
 
 void check_finite_points(const double* points, std::size_t k, std::size_t d, const char* name) {

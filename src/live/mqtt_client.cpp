@@ -59,14 +59,14 @@ std::string connect_reason(int rc) {
   return text ? text : fmt::format("reason code {}", rc);
 }
 
-}  // namespace
-
 // The connection closed before the broker answered (e.g. a TLS or protocol mismatch).
 constexpr int closed_before_answer = 0x10000;
 // A connection closed sooner than this after it opened counts as short-lived (on_disconnect).
 constexpr std::chrono::seconds short_connection{3};
 // Between tries of a refused TCP connection at start [s].
 constexpr double refused_retry_s = 0.1;
+
+}  // namespace
 
 struct mqtt_client::impl {
   mqtt_config config;

@@ -4,6 +4,7 @@
 #include "csipos/core/covariance_check.h"
 #include "csipos/core/error.h"
 #include "csipos/core/fnv1a.h"
+#include "csipos/core/probability_map_check.h"
 #include "csipos/core/units.h"
 
 #include <algorithm>
@@ -54,12 +55,11 @@ std::string_view invalid(const device_report& r) {
     if (t.map.size() != cells) return "maps of different sizes";
     if (!t.map.empty()) {
       if (cells > max_cells) return "map larger than 65536 cells";
-      double sum = 0.0;
-      for (const float p : t.map) {
-        if (!(p >= 0.0f) || !std::isfinite(p)) return "map entry not finite and >= 0";
-        sum += p;
+      switch (probability_map_problem(t.map).what) {
+        case map_problem::kind::bad_entry: return "map entry not finite and >= 0";
+        case map_problem::kind::bad_sum: return "map does not sum to 1";
+        case map_problem::kind::none: break;
       }
-      if (std::abs(sum - 1.0) > 1e-3) return "map does not sum to 1";
     }
   }
   return {};
