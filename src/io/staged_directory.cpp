@@ -32,6 +32,27 @@ bool inside(const fs::path& path, const fs::path& dir) {
   return true;
 }
 
+// Opens and locks `lock`, the lock file of `target`. The lock counts only on the file that is
+// still at that path once locked: a run that opened it just before its holder removed it (see
+// release_lock) has locked a removed file, and tries again.
+int lock_file(const fs::path& lock, const fs::path& target) {
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd < 0) raise("cannot create '{}': {}", lock.string(), std::strerror(errno));
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd);
+      raise("another csipos run is writing '{}' (it holds '{}')", target.string(), lock.string());
+    }
+    struct stat held{}, there{};
+    if (::fstat(fd, &held) == 0 && ::lstat(lock.c_str(), &there) == 0 && held.st_dev == there.st_dev &&
+        held.st_ino == there.st_ino) {
+      return fd;
+    }
+    ::close(fd);
+  }
+  raise("cannot lock '{}': it is replaced as fast as it is made", lock.string());
+}
+
 // `name` matches the shell pattern `pattern`, where '*' does not cross a '/'.
 bool matches(const std::string& name, const std::string& pattern) {
   return ::fnmatch(pattern.c_str(), name.c_str(), FNM_PATHNAME | FNM_PERIOD) == 0;
@@ -138,14 +159,8 @@ staged_directory::staged_directory(const fs::path& target, std::span<const fs::p
       }
     }
   }
-  const auto lock = parent / hidden_name(target_, ".lock");
-  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
-  if (lock_fd_ < 0) raise("cannot create '{}': {}", lock.string(), std::strerror(errno));
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    ::close(lock_fd_);
-    lock_fd_ = -1;
-    raise("another csipos run is writing '{}' (it holds '{}')", target.string(), lock.string());
-  }
+  lock_ = parent / hidden_name(target_, ".lock");
+  lock_fd_ = lock_file(lock_, target);
   try {  // the lock is released when the constructor fails (no destructor runs then)
     check_target();
     // What an earlier run left beside the target: a killed run's staging directory is removed; a
@@ -162,8 +177,7 @@ staged_directory::staged_directory(const fs::path& target, std::span<const fs::p
       raise("cannot create '{}': {}", staging_.string(), ec ? ec.message() : std::string("it already exists"));
     }
   } catch (...) {
-    ::close(lock_fd_);
-    lock_fd_ = -1;
+    release_lock();
     throw;
   }
 }
@@ -194,7 +208,14 @@ staged_directory::~staged_directory() {
       // Nothing to report from a destructor; the next run clears it.
     }
   }
-  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock; the empty lock file stays for the next run
+  release_lock();
+}
+
+void staged_directory::release_lock() {
+  if (lock_fd_ < 0) return;
+  ::unlink(lock_.c_str());  // before the unlock: a run that waits for it finds it gone (lock_file)
+  ::close(lock_fd_);
+  lock_fd_ = -1;
 }
 
 void staged_directory::commit() {

@@ -16,7 +16,7 @@ csipos_add_module(live_mqtt
 # The live map page's HTTP server apart too (cpp-httplib).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 csipos_add_module(live_http
-  SOURCES map_server.cpp map_page.cpp
+  SOURCES map_server.cpp bounded_http_server.cpp map_page.cpp
   DEPS csipos::core
   PRIVATE_DEPS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 

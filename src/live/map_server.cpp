@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/live/map_server.h"
 
+#include "bounded_http_server.h"
 #include "csipos/core/error.h"
 
 #include <httplib.h>
@@ -51,6 +52,9 @@ std::string bind_failure(const std::string& host, int port) {
   return why;
 }
 
+// Connections besides the event streams at once, at most: page loads, /site, keep-alive.
+constexpr int max_other_connections = 64;
+
 // Devices whose trails are kept for newcomers, at most.
 constexpr std::size_t max_trails = 1024;
 
@@ -79,7 +83,7 @@ struct stream {
 struct map_server::impl {
   map_server_config config;
   std::string site_json;
-  httplib::Server server;
+  bounded_http_server server;
   std::thread thread;
   int port = 0;
 
@@ -89,11 +93,13 @@ struct map_server::impl {
   std::map<std::string, std::deque<std::string>> trails;  // device -> its recent positions
   std::uint64_t dropped = 0;
   bool stopping = false;
+
+  explicit impl(const map_server_config& c)
+      : config(c), server(connection_limits{.max_connections = c.max_clients + max_other_connections}) {}
 };
 
-map_server::map_server(const map_server_config& config, map_site site) : impl_(std::make_unique<impl>()) {
+map_server::map_server(const map_server_config& config, map_site site) : impl_(std::make_unique<impl>(config)) {
   auto& s = *impl_;
-  s.config = config;
   if (config.max_clients < 1 || config.queue_length < 1 || config.trail_length < 1) {
     raise("map page: max_clients, queue_length and trail_length must be >= 1");
   }
@@ -161,10 +167,14 @@ map_server::map_server(const map_server_config& config, map_site site) : impl_(s
           s.streams.erase(mine);
         });
   });
-  // One worker per open page and a few for the page itself: an event stream holds its worker for
-  // its whole life, so the pool (not httplib's default of 8) decides how many pages can be open;
-  // the 503 above answers the rest.
-  s.server.new_task_queue = [n = static_cast<std::size_t>(config.max_clients) + 4] { return new httplib::ThreadPool(n); };
+  // The page takes nothing: every other method is answered at once (bounded_http_server reads no
+  // body, so a POST that never ends its body holds nothing).
+  const httplib::Server::Handler not_allowed = [](const httplib::Request&, httplib::Response& res) {
+    res.status = 405;
+    res.set_header("Allow", "GET, HEAD");
+    res.set_content("the map page only answers GET\n", "text/plain");
+  };
+  s.server.Post(".*", not_allowed).Put(".*", not_allowed).Patch(".*", not_allowed).Delete(".*", not_allowed);
   s.server.set_keep_alive_max_count(10);
   s.server.set_keep_alive_timeout(1);
   if (config.port == 0) {
@@ -219,6 +229,7 @@ void map_server::stop() {
     s.stopping = true;
   }
   s.changed.notify_all();
+  s.server.begin_stopping();
   s.server.stop();
   if (s.thread.joinable()) s.thread.join();
 }

@@ -80,11 +80,12 @@ refused 1 "'$work/link.h5' is a symbolic link (to '$work/p6.h5'); name the file 
 rm "$work/link.h5"
 refused 1 "'/dev/null' is not a regular file" "$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/test.h5" --out /dev/null
 "$csipos" export-nexmon --in "$work/lab/test.h5" --out-dir "$work/frames" >/dev/null
+[[ ! -e "$work/.frames.lock" && ! -e "$work/.frames.partial" ]] || fail "export-nexmon left files beside its directory: $(ls -a "$work")"
 refused 1 "nexmon channel filter = -5; must be a Wi-Fi channel, 1..196" \
   "$csipos" import nexmon --chip 4366c0 --capture "$work/frames/AP1.pcap" --position 1 1 --channel -5 --out "$work/imp.h5"
 refused 1 "nexmon bandwidth filter = 0 MHz; must be 20, 40, 80 or 160" \
   "$csipos" import nexmon --chip 4366c0 --capture "$work/frames/AP1.pcap" --position 1 1 --bandwidth-mhz 0 --out "$work/imp.h5"
-rm -r "$work/frames" "$work"/.frames.lock 2>/dev/null || true
+rm -r "$work/frames"
 set +e; "$csipos" train --train "$work/one/train.h5" --out "$work/x.ckpt" --batch 2 > /dev/null 2> "$work/err.txt"; rc=$?; set -e
 [[ $rc -eq 1 ]] && grep -q "csipos train: only 1 training row; training needs at least 2" "$work/err.txt" && [[ ! -e "$work/x.ckpt" ]] ||
   fail "train on 1 row: $rc $(cat "$work/err.txt")"

@@ -3,7 +3,8 @@
 # The live map page: `csipos fusion-service --http` on a free loopback port, two
 # devices' reports published over MQTT while headless Chromium opens the page. Checks: the page
 # and /site serve what they should, /events streams the published positions, the rendered page
-# counts both devices, and its screenshot shows both devices' colours, the APs and the floor.
+# counts both devices, and its screenshot shows both devices' colours, the APs and the floor; slow
+# or hostile clients (slow headers, many ranges, bodies) do not keep the page from anyone else.
 # The screenshot is kept as live_map.png in the working directory (the build's test folder).
 set -euo pipefail
 csipos=$1
@@ -103,6 +104,84 @@ else:
 for s in streams:
     s.close()
 print("16 event streams served at once, a 17th refused with 503 until one closed")
+PY
+
+# Hostile clients (bounded_http_server.h): slow headers from another address, 200 overlapping
+# ranges, a POST that never sends its body.
+$py - "$url" <<'PY'
+import socket, sys, threading, time, urllib.parse, urllib.request
+url = sys.argv[1]
+host, port = urllib.parse.urlparse(url).hostname, urllib.parse.urlparse(url).port
+
+def raw(request, source="127.0.0.1", timeout=5):
+    """Sends bytes, returns (seconds to the answer's end, the answer)."""
+    s = socket.create_connection((host, port), timeout=timeout, source_address=(source, 0))
+    t0 = time.monotonic()
+    s.sendall(request)
+    answer = b""
+    try:
+        while chunk := s.recv(65536):
+            answer += chunk
+    except socket.timeout:
+        pass
+    s.close()
+    return time.monotonic() - t0, answer
+
+# Slow clients: 64 connections from another loopback address, each sending a header line every
+# 0.5 s and never ending its headers. At most 8 are kept reading (the others closed at once), and
+# those are cut 10 s after their first byte; meanwhile /site answers at once from 127.0.0.1.
+closed_at = [None] * 64
+def slow(i):
+    try:
+        s = socket.create_connection((host, port), timeout=30, source_address=("127.0.0.2", 0))
+    except OSError:
+        closed_at[i] = 0.0
+        return
+    t0 = time.monotonic()
+    try:
+        s.sendall(b"GET /site HTTP/1.1\r\n")
+        for k in range(60):
+            s.settimeout(0.5)
+            try:
+                if s.recv(4096) == b"":
+                    break
+            except socket.timeout:
+                pass
+            s.sendall(b"X-Slow-%d: 1\r\n" % k)
+    except OSError:
+        pass
+    closed_at[i] = time.monotonic() - t0
+    s.close()
+threads = [threading.Thread(target=slow, args=(i,)) for i in range(64)]
+for t in threads:
+    t.start()
+time.sleep(1.5)
+answers = []
+for _ in range(5):
+    t0 = time.monotonic()
+    body = urllib.request.urlopen(url + "site", timeout=10).read()
+    answers.append(time.monotonic() - t0)
+    assert body.startswith(b'{"aps"'), body[:40]
+for t in threads:
+    t.join()
+early = sum(1 for c in closed_at if c < 2)
+kept = sorted(c for c in closed_at if c >= 2)
+assert max(answers) < 1.0, answers
+assert early >= 56 and len(kept) <= 8 and all(9 <= c <= 13 for c in kept), closed_at
+print(f"64 slow clients: {early} closed at once, {len(kept)} cut after {min(kept):.1f}-{max(kept):.1f} s; "
+      f"/site answered meanwhile in at most {1000 * max(answers):.0f} ms")
+
+# Range is ignored: 200 overlapping ranges get the page once, with 200.
+t, plain = raw(b"GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+t, ranged = raw(b"GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\nRange: bytes=" + b",".join([b"0-15000"] * 200) + b"\r\n\r\n")
+assert ranged.startswith(b"HTTP/1.1 200") and b"multipart" not in ranged and len(ranged) < 2 * len(plain), (ranged[:80], len(ranged), len(plain))
+# Other methods get 405 at once, with a body or without one, and their connection closes.
+for request, status in ((b"POST / HTTP/1.1\r\nHost: x\r\n\r\n", b"405"),
+                        (b"POST /events HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n", b"40"),
+                        (b"DELETE /site HTTP/1.1\r\nHost: x\r\n\r\n", b"405")):
+    t, answer = raw(request)
+    assert answer.startswith(b"HTTP/1.1 " + status) and t < 2, (request, t, answer[:60])
+print(f"Range ignored ({len(ranged)} bytes for 200 ranges, {len(plain)} without); POST, DELETE answered at once")
 PY
 
 # Headless Chromium: the rendered page's own count, and a screenshot.

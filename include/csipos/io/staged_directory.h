@@ -7,7 +7,8 @@
 // The target is replaced only when everything in it was written by an earlier run: commit()
 // records every file it swaps in, in the manifest ".csipos-report", and a later run refuses a
 // target holding anything else (a user's notes, someone else's results.json). A lock file
-// ".<name>.lock" beside the target keeps two runs from building into one staging directory.
+// ".<name>.lock" beside the target keeps two runs from building into one staging directory; it
+// is removed when the run ends.
 #pragma once
 
 #include <filesystem>
@@ -56,8 +57,10 @@ class staged_directory {
  private:
   /// The checks on the target that commit() repeats.
   void check_target() const;
+  /// Removes the lock file (while still holding it) and releases the lock.
+  void release_lock();
 
-  std::filesystem::path target_, staging_, old_;
+  std::filesystem::path target_, staging_, old_, lock_;
   std::vector<std::string> legacy_;
   int lock_fd_ = -1;
   bool keep_staging_ = false;

@@ -10,7 +10,10 @@
 //                then every new one; each event's data is the position message (live/position_fix.h)
 // Bounded: at most max_clients event streams (more get 503), each with a queue of at most
 // queue_length messages (a slow browser loses its oldest, counted); trail_length positions kept
-// per device (of at most 1,024 devices) for newcomers.
+// per device (of at most 1,024 devices) for newcomers. Hostile clients hold nothing for long
+// (src/live/bounded_http_server.h): a thread per connection, at most max_clients + 64 at once;
+// a request's headers due within 10 s of its first byte; at most 8 connections of one address
+// reading a request at once; no body read (other methods get 405); Range ignored.
 #pragma once
 
 #include <array>

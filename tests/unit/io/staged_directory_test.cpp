@@ -189,5 +189,22 @@ TEST_F(staged_directory_test, two_runs_into_one_directory_exclude_each_other) {
   EXPECT_TRUE(fs::exists(first.staging()));  // the second did not clear the first's staging
 }
 
+TEST_F(staged_directory_test, leaves_nothing_beside_the_target) {
+  const auto lock = root_ / ".report.lock";
+  {
+    staged_directory run(root_ / "report", {});
+    EXPECT_TRUE(fs::exists(lock));
+    write(run.staging() / "results.json", "{}");
+    run.commit();
+  }
+  {
+    staged_directory abandoned(root_ / "report", {});  // ends without commit()
+  }
+  EXPECT_THAT([&] { staged_directory(root_ / "report" / "results.json", {}); }, testing::Throws<error>());
+  std::vector<std::string> beside;
+  for (const auto& entry : fs::directory_iterator(root_)) beside.push_back(entry.path().filename().string());
+  EXPECT_THAT(beside, testing::ElementsAre("report"));
+}
+
 }  // namespace
 }  // namespace csipos::io
