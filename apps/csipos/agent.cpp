@@ -28,6 +28,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -109,6 +110,7 @@ class frame_source {
       if (!file_) raise("agent: cannot read '{}': {}", path, std::strerror(errno));
       file_path_ = path;
       follow_ = !c.follow.empty();
+      file_id_ = identity_of(path);
       clock_.emplace(*record_format_);
       return;
     }
@@ -194,11 +196,17 @@ class frame_source {
     return frame{std::span<const std::uint8_t>(buffer_.data(), static_cast<std::size_t>(got)), arrived};
   }
   bool ended() const { return ended_; }
+  /// A replayed frame read and waiting for its time: the input is not idle.
+  bool holding() const { return pending_.has_value(); }
   /// What a replayed capture held besides the frames it gave: "; ..." clauses for the exit line.
   std::string notes() const {
     std::string n;
     if (other_port_ > 0) n += fmt::format("; {} packets of the capture not to UDP port {} (--udp-port)", other_port_, config_.udp_port);
     if (pcap_ && pcap_->truncated()) n += "; the capture ends in a truncated record (ignored)";
+    if (reopened_ > 0) {
+      n += fmt::format("; '{}' reopened {} times (truncated or replaced; {} bytes of a record cut short)", file_path_, reopened_,
+                       dropped_bytes_);
+    }
     return n;
   }
   /// The UDP receive buffer the kernel granted [bytes] (0 for a replay).
@@ -243,12 +251,41 @@ class frame_source {
           ended_ = true;
           return std::nullopt;
         }
+        if (reopen_if_rotated()) continue;
         if (steady_s() >= give_up) return std::nullopt;
         std::this_thread::sleep_for(std::chrono::duration<double>(std::min(0.01, timeout_s)));
       }
     }
     if (follow_) return std::exchange(pending_, std::nullopt);  // live: no clock to keep
     return due(timeout_s);
+  }
+
+  // The followed file, once read to its end, truncated (the tool restarted with the same
+  // --output-file) or replaced (a log rotated): reopened from its start, said and counted, or the
+  // records written since would be lost - read at the old offset, or from the old file.
+  bool reopen_if_rotated() {
+    const auto now = identity_of(file_path_);
+    if (!now) return false;  // gone for the moment (renamed, not yet made again): wait
+    file_.clear();  // the read that found nothing set eof and fail: tellg() would say -1
+    const auto offset = static_cast<std::uintmax_t>(std::max<std::streamoff>(file_.tellg(), 0));
+    const bool replaced = !file_id_ || now->first != file_id_->first;
+    if (!replaced && now->second >= offset) return false;
+    std::ifstream again(file_path_, std::ios::binary);
+    if (!again) return false;
+    file_ = std::move(again);
+    file_id_ = now;
+    if (end_ > start_) dropped_bytes_ += end_ - start_;  // a record cut short by the change
+    start_ = end_ = 0;
+    ++reopened_;
+    print_best_effort(stderr, "agent: '{}' was {}; reading it again from its start\n", file_path_,
+                      replaced ? "replaced by another file" : "truncated");
+    return true;
+  }
+  // A file's identity (device and inode) and size, or nothing when it cannot be read.
+  static std::optional<std::pair<std::pair<dev_t, ino_t>, std::uintmax_t>> identity_of(const std::string& path) {
+    struct stat st{};
+    if (::stat(path.c_str(), &st) != 0) return std::nullopt;
+    return std::pair{std::pair{st.st_dev, st.st_ino}, static_cast<std::uintmax_t>(st.st_size)};
   }
 
   // The pending frame once it is due on the recorded clock, `rate` times as fast (0: now),
@@ -296,6 +333,8 @@ class frame_source {
   std::ifstream file_;  // --replay / --follow of FeitCSI or PicoScenes records
   std::string file_path_;
   bool follow_ = false;
+  std::optional<std::pair<std::pair<dev_t, ino_t>, std::uintmax_t>> file_id_;  // --follow: the file being read
+  std::size_t reopened_ = 0, dropped_bytes_ = 0;
   std::optional<capture::record_clock> clock_;
   std::size_t start_ = 0, end_ = 0;  // buffer_[start_, end_): bytes read, not yet cut into records
   sockaddr_in server_{};             // --feitcsi-server
@@ -394,7 +433,10 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
                         agent.frames().summary());
       next_silence_note = now + 30.0;
     }
-    if (in.idle_exit_s > 0 && now - last_frame >= in.idle_exit_s) break;  // from the start, until a first frame
+    // From the start, until a first frame; a replay's frame waiting for its time (the start on
+    // the next whole 2 s, a gap in the capture) is input to come, not idleness.
+    if (source.holding()) last_frame = now;
+    if (in.idle_exit_s > 0 && now - last_frame >= in.idle_exit_s) break;
   }
   // At the end of a capture the packets still missing frames are incomplete: counted, not kept open.
   if (source.ended()) agent.expire(std::numeric_limits<double>::infinity());

@@ -5,6 +5,7 @@
 #include "bindings.h"
 #include "csipos/core/error.h"
 #include "csipos/io/dataset.h"
+#include "csipos/io/output_path.h"
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
@@ -33,16 +34,19 @@ class dataset {
   }
   void close() { reader_.reset(); }
 
-  py::dict read(std::size_t first, std::optional<std::size_t> count) const {
+  py::dict read(std::int64_t first_row, std::optional<std::int64_t> count) const {
     const auto keep = held();
     const auto& r = *keep;
-    if (first > r.num_samples()) {
-      throw py::index_error(fmt::format("first = {}: the dataset has {} rows", first, r.num_samples()));
+    if (first_row < 0 || static_cast<std::uint64_t>(first_row) > r.num_samples()) {
+      throw py::index_error(fmt::format("first = {}: the dataset has {} rows{}", first_row, r.num_samples(),
+                                        first_row < 0 ? " (counted from 0; no negative index)" : ""));
     }
+    if (count && *count < 0) throw py::value_error(fmt::format("count = {}; must be >= 0", *count));
+    const auto first = static_cast<std::size_t>(first_row);
     io::dataset_chunk c;
     {
       const py::gil_scoped_release unlocked;
-      c = r.read(first, count.value_or(r.num_samples() - first));
+      c = r.read(first, count ? static_cast<std::size_t>(*count) : r.num_samples() - first);
     }
     return rows_to_dict(std::move(c), r.header());
   }
@@ -68,6 +72,7 @@ std::size_t write_dataset(const std::filesystem::path& path, const py::dict& hea
   }
   const auto a = row_arrays_of(rows, h, true);
   const py::gil_scoped_release unlocked;
+  io::check_output_path(path, {});  // as the CLI: no directory, link, device or unwritable place
   io::dataset_writer writer(path, h);
   io::dataset_chunk chunk;
   for (std::size_t first = 0; first < a.n; first += chunk_rows) {

@@ -15,6 +15,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <optional>
 
@@ -48,10 +49,10 @@ void check_estimates(const f64_array& means, const std::optional<f64_array>& var
       }
       if (variances) {
         const double* v = variances->data() + at * d;
-        double scale = 1.0;  // a variance computed as E[x^2] - E[x]^2 may come out a rounding below 0
-        for (std::size_t j = 0; j < d; ++j) scale += mean[j] * mean[j];
+        // A variance computed as E[x^2] - E[x]^2 of a float32 map may come out a rounding below 0.
+        const double rounding = moment_rounding_m2({mean, d});
         for (std::size_t j = 0; j < d; ++j) {
-          if (!(v[j] >= -1e-9 * scale) || !(v[j] <= max_position_m * max_position_m)) {
+          if (!(v[j] >= -rounding) || !(v[j] <= max_position_m * max_position_m)) {
             throw py::value_error(fmt::format("variances[{}, {}, {}]: {}; a variance is finite and >= 0", i, e, j, v[j]));
           }
         }
@@ -61,8 +62,9 @@ void check_estimates(const f64_array& means, const std::optional<f64_array>& var
         if (!std::all_of(c.begin(), c.end(), [](double v) { return std::isfinite(v); })) {
           throw py::value_error(fmt::format("covariances[{}, {}]: not finite", i, e));
         }
-        if (!symmetric(c, static_cast<int>(d))) throw py::value_error(fmt::format("covariances[{}, {}]: not symmetric", i, e));
-        if (!positive_semidefinite(c, static_cast<int>(d))) {
+        const double rounding = moment_rounding_m2({mean, d});  // of moments from a float32 map
+        if (!symmetric(c, static_cast<int>(d), rounding)) throw py::value_error(fmt::format("covariances[{}, {}]: not symmetric", i, e));
+        if (!positive_semidefinite(c, static_cast<int>(d), rounding)) {
           throw py::value_error(fmt::format("covariances[{}, {}]: not positive semi-definite: no covariance", i, e));
         }
       }
@@ -160,6 +162,9 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
         auto& est = estimates[e];
         const std::size_t at = i * bu + e;
         std::copy_n(means.data() + at * du, du, est.mean.begin());
+        if (std::any_of(est.mean.begin(), est.mean.begin() + du, [](double v) { return std::isnan(v); })) {
+          std::fill_n(est.mean.begin(), du, std::numeric_limits<double>::quiet_NaN());  // unusable as a whole
+        }
         if (covariances) {
           std::copy_n(covariances->data() + at * du * du, du * du, est.covariance.begin());
           est.full_covariance = true;

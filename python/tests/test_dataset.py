@@ -2,6 +2,7 @@
 """csipos.Dataset and csipos.write_dataset against the command line's files (the same values, the
 same file) and their errors; csipos.simulate(out=) against `csipos simulate`."""
 import os
+import stat
 import subprocess
 
 import h5py
@@ -61,6 +62,10 @@ def test_read_equals_h5py_and_chunks_cover_the_rows(campaign):
     assert np.array_equal(np.concatenate([c["csi"][0] for c in chunks]), rows["csi"][0])
     with pytest.raises(IndexError, match="first = 31: the dataset has 30 rows"):
         ds.read(31)
+    with pytest.raises(IndexError, match=r"first = -1: the dataset has 30 rows \(counted from 0; no negative index\)"):
+        ds.read(-1)
+    with pytest.raises(ValueError, match="count = -2; must be >= 0"):
+        ds.read(0, -2)
     ds.close()
     with pytest.raises(ValueError, match="closed"):
         ds.read()
@@ -179,6 +184,8 @@ def test_bad_headers_rows_and_files_raise_and_write_nothing(campaign, tmp_path):
          r"aps\[0\].name = 'a/b'; must be 1..64 printable characters without '/'"),
         (header, dict(rows, positions=np.where(np.arange(20).reshape(10, 2) == 3, 1e300, rows["positions"])), ValueError,
          "position of row 1 has a coordinate of 1e\\+300 m; beyond 1e\\+07 m it is no place on a floor plan"),
+        (dict(header, aps=[dict(header["aps"][0], position_m=[np.nan, 0.0, 0.0]), header["aps"][1]]), rows, ValueError,
+         r"aps\[0\].position_m = \[nan, 0, 0\]; coordinates are finite and within 1e\+07 m"),
     ]
     for h, r, error, message in cases:
         with pytest.raises(error, match=message):
@@ -189,6 +196,27 @@ def test_bad_headers_rows_and_files_raise_and_write_nothing(campaign, tmp_path):
     assert list(tmp_path.iterdir()) == [], "a failed write left a file"
     with pytest.raises(ValueError, match="cannot read"):
         csipos.Dataset(str(tmp_path / "missing.h5"))
+
+
+def test_write_dataset_replaces_no_link_device_pipe_or_directory(campaign, tmp_path):
+    """As the command line's outputs: the write would rename a file over what is there."""
+    ds = csipos.Dataset(str(campaign / "test.h5"))
+    rows, header = ds.read(), ds.header
+    target = tmp_path / "kept.h5"
+    target.write_bytes(b"not yours")
+    (tmp_path / "link.h5").symlink_to(target)
+    os.mkfifo(tmp_path / "fifo")
+    for path, message in ((tmp_path / "link.h5", "is a symbolic link"), (tmp_path / "fifo", "is not a regular file"),
+                          (tmp_path, "is a directory")):
+        with pytest.raises(ValueError, match=message):
+            csipos.write_dataset(str(path), header, rows)
+    assert target.read_bytes() == b"not yours" and (tmp_path / "link.h5").is_symlink()
+    assert stat.S_ISFIFO(os.stat(tmp_path / "fifo").st_mode)
+    (tmp_path / "sim").mkdir()
+    (tmp_path / "sim" / "train.h5").symlink_to(target)
+    with pytest.raises(ValueError, match="is a symbolic link"):
+        csipos.simulate("lab-los", train=4, test=2, out=str(tmp_path / "sim"))
+    assert target.read_bytes() == b"not yours"
 
 
 def test_simulate_to_files_equals_the_command_line(tmp_path):

@@ -126,9 +126,31 @@ def test_estimates_no_network_produces_are_refused_and_unusable_rows_stay_nan():
     tiny = ok_var.copy()
     tiny[0, 1, 0] = -1e-17
     assert np.isfinite(csipos.fuse("gauss", means, variances=tiny)["positions"]).all()
+    # ... and of sharp float32 maps as docs/python.md computes them, a float32 rounding below 0:
+    # accepted as variances and as covariances alike, as the live service accepts such reports.
+    room = csipos.Grid.regular([1.2, 1.0], [4.2, 5.5], [22, 22]).points
+    rng = np.random.default_rng(1)
+    logits = rng.normal(size=(400, 2, 484)) * 3
+    logits[np.arange(400)[:, None], np.arange(2), rng.integers(484, size=(400, 2))] += rng.uniform(10, 40, size=(400, 2))
+    e = np.exp(logits - logits.max(-1, keepdims=True))
+    sharp = (e / e.sum(-1, keepdims=True)).astype(np.float32)
+    mu = sharp.astype(np.float64) @ room
+    var = sharp.astype(np.float64) @ room**2 - mu**2
+    cov = np.einsum("nbk,kd,ke->nbde", sharp.astype(np.float64), room, room) - np.einsum("nbd,nbe->nbde", mu, mu)
+    assert var.min() < 0
+    assert np.isfinite(csipos.fuse("gauss", mu, variances=var)["positions"]).all()
+    assert np.isfinite(csipos.fuse("gauss-full", mu, covariances=cov)["positions"]).all()
+    below = var.copy()
+    below[0, 0, 0] = -1e-3  # beyond float32 rounding at these coordinates
+    with pytest.raises(ValueError, match=r"variances\[0, 0, 0\]: -0.001; a variance is finite and >= 0"):
+        csipos.fuse("gauss", mu, variances=below)
     unusable = np.concatenate([means, [[[np.nan, np.nan], [0.8, 0.8]]]])
     got = csipos.fuse("gauss", unusable, variances=np.concatenate([ok_var, [[[np.nan, np.nan], [0.1, 0.1]]]]))["positions"]
     assert np.isfinite(got[0]).all() and np.isnan(got[1]).all()
+    half = unusable.copy()
+    half[1, 0, 1] = 0.5  # a mean NaN in one coordinate only is unusable as a whole
+    half_var = np.concatenate([ok_var, ok_var])
+    assert np.isnan(csipos.fuse("avg", half, variances=half_var)["positions"][1]).all()
     with pytest.raises(ValueError, match=r"means\[0, 0\]: a coordinate beyond 1e\+07 m"):
         csipos.fuse("gauss", np.array([[[1e308, 3.0], [0.8, 0.8]]]), variances=ok_var)
     with pytest.raises(ValueError, match=r"means\[0, 0\]: not finite"):

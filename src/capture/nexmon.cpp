@@ -8,6 +8,7 @@
 #include <immintrin.h>
 
 #include <bit>
+#include <cctype>
 #include <cstring>
 #include <cmath>
 #include <cstring>
@@ -220,13 +221,13 @@ std::string mac_to_string(const std::array<std::uint8_t, 6>& mac) {
 }
 
 std::array<std::uint8_t, 6> mac_from_string(const std::string& text) {
+  // Exactly aa:bb:cc:dd:ee:ff: sscanf's %2x would take one digit ("...:0" as 00), a sign or spaces.
+  const auto hex = [](char c) { return std::isxdigit(static_cast<unsigned char>(c)) != 0; };
+  bool ok = text.size() == 17;
+  for (std::size_t i = 0; ok && i < 17; ++i) ok = i % 3 == 2 ? text[i] == ':' : hex(text[i]);
+  if (!ok) raise("MAC address '{}': must be six hex bytes like aa:bb:cc:dd:ee:ff", text);
   std::array<std::uint8_t, 6> mac{};
-  unsigned v[6];
-  char tail = 0;
-  if (std::sscanf(text.c_str(), "%2x:%2x:%2x:%2x:%2x:%2x%c", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &tail) != 6) {
-    raise("MAC address '{}': must be six hex bytes like aa:bb:cc:dd:ee:ff", text);
-  }
-  for (int i = 0; i < 6; ++i) mac[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v[i]);
+  for (std::size_t i = 0; i < 6; ++i) mac[i] = static_cast<std::uint8_t>(std::stoul(text.substr(3 * i, 2), nullptr, 16));
   return mac;
 }
 

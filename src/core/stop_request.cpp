@@ -21,6 +21,7 @@ void install_stop_request_handlers() {
   sigemptyset(&stop.sa_mask);
   sigaction(SIGTERM, &stop, nullptr);
   sigaction(SIGINT, &stop, nullptr);
+  sigaction(SIGHUP, &stop, nullptr);  // the terminal closed: a stop, not a death that loses the counters
 }
 
 bool stop_requested() { return requested.load(); }

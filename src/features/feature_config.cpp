@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/features/feature_config.h"
 
+#include <fmt/format.h>
+
 #include "csipos/core/error.h"
 
 namespace csipos::features {
@@ -31,6 +33,12 @@ delay_method delay_method_from_string(const std::string& name) {
 
 int resolved_num_taps(const feature_config& config, const ofdm_numerology& numerology) {
   return config.num_taps > 0 ? config.num_taps : numerology.cp_length;
+}
+
+std::string taps_hint(const feature_config& config, const ofdm_numerology& numerology) {
+  if (config.num_taps > 0) return {};  // every feature type has taps; fixed ones cannot differ
+  return fmt::format("; the delay taps follow the dataset's cp_length ({}): was the training data's another?",
+                     numerology.cp_length);
 }
 
 void validate(const feature_config& c, const ofdm_numerology& n, int num_rx, int num_tx) {

@@ -119,6 +119,14 @@ void validate(const dataset_header& h) {
     for (std::size_t c = 0; c < b; ++c) {
       if (ap_name(h, c) == ap_name(h, b)) raise("dataset_header::aps[{}] and aps[{}] are both named '{}'; names identify APs", c, b, ap_name(h, b));
     }
+    if (ap.position_m) {
+      for (const double v : *ap.position_m) {
+        if (!(std::abs(v) <= max_position_m)) {
+          raise("dataset_header::aps[{}].position_m = [{}]; coordinates are finite and within {:g} m (leave it out when unknown)", b,
+                fmt::join(*ap.position_m, ", "), max_position_m);
+        }
+      }
+    }
   }
   const bool has_area = !h.area_min_m.empty() || !h.area_max_m.empty();
   if (has_area) {

@@ -41,11 +41,18 @@ io::dataset_header one_ap_header(const std::vector<model::inference_model>& mode
 }
 
 // Each network's TX antenna in the reports (nullopt: a network of every TX antenna).
-std::vector<std::optional<int>> tx_of(const std::vector<model::inference_model>& models) {
+std::vector<std::optional<int>> tx_of(const std::vector<model::inference_model>& models, const std::vector<std::string>& files) {
   std::vector<std::optional<int>> tx;
-  for (const auto& m : models) tx.push_back(m.spec.input.tx);
-  if (std::set<std::optional<int>>(tx.begin(), tx.end()).size() != tx.size()) {
-    raise("agent: two networks of one receiver (each report carries one estimate per TX antenna)");
+  for (std::size_t k = 0; k < models.size(); ++k) {
+    const auto t = models[k].spec.input.tx;
+    if (const auto at = std::find(tx.begin(), tx.end(), t); at != tx.end()) {
+      const auto j = static_cast<std::size_t>(at - tx.begin());
+      const auto which = t ? fmt::format("TX antenna {}", *t + 1) : std::string("every TX antenna");
+      raise("agent: '{}' and '{}' are both networks of {} (each report carries one estimate per TX antenna){}",
+            j < files.size() ? files[j] : "?", k < files.size() ? files[k] : "?", which,
+            j < files.size() && k < files.size() && files[j] == files[k] ? ": one --model given twice" : "");
+    }
+    tx.push_back(t);
   }
   // What a report can carry (live/report_message.h): 8 estimates, TX antennas 0..7.
   if (tx.size() > 8) raise("agent: {} networks; a report carries at most 8", tx.size());
@@ -130,7 +137,7 @@ agent::agent(agent_config config, std::vector<model::inference_model> models, co
     : config_((validate(config), std::move(config))),
       header_(one_ap_header(models, files)),
       carrier_recorded_(models.front().carrier_hz > 0),
-      tx_(tx_of(models)),
+      tx_(tx_of(models, files)),
       devices_(macs_of(config_.devices)),
       model_id_(model_id),
       grid_id_(shared_grid_id(models)),

@@ -7,6 +7,7 @@
 #include <mqtt_protocol.h>
 #include <sys/stat.h>
 
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -16,6 +17,7 @@
 #include <mutex>
 #include <optional>
 #include <set>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -92,6 +94,10 @@ struct mqtt_client::impl {
   // class's mutex is held, so taking `mutex` here would invert the order.
   std::mutex error_mutex;
   std::string last_error;
+  // The TLS handshake failed (the log line says why): the broker's certificate, or TLS against a
+  // plain port, does not change by trying again. Set without `mutex` (see above), so connect()
+  // looks at it between slices of its wait.
+  std::atomic<bool> tls_failed{false};
 
   ~impl() {
     if (mosq) mosquitto_destroy(mosq);
@@ -155,6 +161,7 @@ struct mqtt_client::impl {
     auto& s = of(obj);
     std::lock_guard lock(s.error_mutex);
     s.last_error = text;
+    if (std::string_view(text).starts_with("OpenSSL Error")) s.tls_failed = true;
   }
   static void on_publish(mosquitto*, void* obj, int mid, int reason, const mosquitto_property*) {
     auto& s = of(obj);
@@ -255,8 +262,11 @@ void mqtt_client::connect() {
   if (const int lr = mosquitto_loop_start(s.mosq); lr != MOSQ_ERR_SUCCESS) raise("{}: cannot start the network thread: {}", where, mosquitto_strerror(lr));
   s.loop_running = true;
   std::unique_lock lock(s.mutex);
-  const bool answered = s.changed.wait_for(lock, std::chrono::duration<double>(s.config.connect_timeout_s),
-                                           [&] { return s.connect_rc.has_value(); });
+  bool answered = false;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(s.config.connect_timeout_s);
+  while (!answered && !s.tls_failed && std::chrono::steady_clock::now() < give_up) {
+    answered = s.changed.wait_for(lock, std::chrono::milliseconds(100), [&] { return s.connect_rc.has_value(); });
+  }
   const int answer = s.connect_rc.value_or(0);
   lock.unlock();
   std::string last_error;
@@ -266,6 +276,7 @@ void mqtt_client::connect() {
   }
   if (!answered || answer != 0) {
     disconnect();
+    if (!answered && s.tls_failed) raise("{}: the TLS handshake failed: {}", where, last_error);
     if (!answered && !last_error.empty()) raise("{}: no answer within {} s: {}", where, s.config.connect_timeout_s, last_error);
     if (!answered) raise("{}: no answer within {} s (is a broker listening there?)", where, s.config.connect_timeout_s);
     if (answer == closed_before_answer) {

@@ -19,6 +19,12 @@ align_key align_key_from_string(const std::string& name) {
 void validate(const aligner_config& config) {
   field_validator v("aligner_config");
   visit_fields(v, config);
+  // A device's open packets are keyed by their 12-bit sequence number: more cannot be open.
+  if (config.key == align_key::sequence && config.max_open_sets > 4096) {
+    raise("aligner_config::max_open_sets = {}; grouped by sequence number at most 4096 packets of a device can be open (the number "
+          "has 12 bits); for a replay of more packets at --rate 0, group by capture time (--align time)",
+          config.max_open_sets);
+  }
   for (std::size_t i = 0; i < config.aps.size(); ++i) {
     const auto& ap = config.aps[i];
     if (!valid_name(ap)) raise("aligner_config::aps: '{}' is not a valid AP name", ap);

@@ -51,7 +51,7 @@ std::string_view invalid(const device_report& r) {
     for (std::size_t i = 0; i < d; ++i)
       for (std::size_t j = 0; j < i; ++j)
         if (t.covariance[i * d + j] != t.covariance[j * d + i]) return "covariance not symmetric";
-    if (!positive_semidefinite(t.covariance, r.dims)) return "covariance not positive semi-definite";
+    if (!positive_semidefinite(t.covariance, r.dims, moment_rounding_m2(t.mean))) return "covariance not positive semi-definite";
     if (t.map.size() != cells) return "maps of different sizes";
     if (!t.map.empty()) {
       if (cells > max_cells) return "map larger than 65536 cells";

@@ -99,7 +99,8 @@ void locator::init(std::vector<std::shared_ptr<const inference_model>> models, s
       features = n->extractor->num_features();
     }
     if (features != n->dense.num_features()) {
-      raise("locator: a network expects {} features, the data gives {}", n->dense.num_features(), features);
+      raise("locator: a network expects {} features, the data gives {}{}", n->dense.num_features(), features,
+            features::taps_hint(in.features, header.numerology));
     }
     const bool probmap = spec.network.output == nn::output_kind::probmap;
     const auto dims = probmap ? static_cast<std::size_t>(n->model->grid.num_dims) : n->dense.num_outputs();

@@ -18,8 +18,8 @@ io::prediction_file predict(const trained_model& m, const io::dataset_reader& re
           reader.num_samples() == 0 ? std::string() : fmt::format(" with usable CSI ({} dropped)", data.num_dropped));
   }
   if (data.num_features != m.model.num_features()) {
-    raise("model expects {} features per row, '{}' gives {}", m.model.num_features(), reader.path().string(),
-          data.num_features);
+    raise("model expects {} features per row, '{}' gives {}{}", m.model.num_features(), reader.path().string(),
+          data.num_features, features::taps_hint(m.spec.input.features, reader.header().numerology));
   }
   io::prediction_file p;
   p.num_dims = reader.header().num_dims;

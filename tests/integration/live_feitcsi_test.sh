@@ -121,3 +121,33 @@ published = int(re.search(r"(\d+) reports published", text).group(1))
 assert published >= 57, text
 print(f"FeitCSI's UDP server -> agent: {published} of 60 records reported; stop sent")
 PY
+
+# 3. A followed file truncated (FeitCSI restarted with the same --output-file) and then replaced
+#    (a log rotated): the agent reads each again from its start, says so, and loses no record.
+: > "$work/rotated.csi"
+agent 2 agent-rotated --follow "$work/rotated.csi"
+wait_for "$work/agent-rotated.txt" "following"
+$py - "$work/test/AP2.csi" "$work/rotated.csi" <<'PY'
+import os, struct, sys, time
+data = open(sys.argv[1], "rb").read()
+ends = [0]
+while ends[-1] < len(data):
+    ends.append(ends[-1] + 272 + struct.unpack_from("<I", data, ends[-1])[0])
+third = [data[ends[20 * k]:ends[20 * k + 20]] for k in range(3)]
+path = sys.argv[2]
+open(path, "ab").write(third[0])
+time.sleep(0.5)
+open(path, "wb").close()  # truncated: the tool starts again
+time.sleep(0.5)
+open(path, "ab").write(third[1])
+time.sleep(0.5)
+os.rename(path, path + ".1")  # rotated: a new file under the name
+time.sleep(0.3)
+open(path, "ab").write(third[2])
+PY
+wait "$agent_pid" || fail "agent following a rotated file: $(cat "$work/agent-rotated.txt")"
+grep -q "'.*rotated.csi' was truncated; reading it again from its start" "$work/agent-rotated.txt" &&
+  grep -q "'.*rotated.csi' was replaced by another file; reading it again from its start" "$work/agent-rotated.txt" &&
+  grep -q "60 reports published.*; '.*rotated.csi' reopened 2 times (truncated or replaced; 0 bytes of a record cut short)" \
+    "$work/agent-rotated.txt" || fail "a rotated file: $(cat "$work/agent-rotated.txt")"
+echo "a followed file truncated, then replaced: read again from its start each time, 60 of 60 records reported"

@@ -384,10 +384,20 @@ if command -v openssl >/dev/null; then
   kill "$broker" && wait "$broker" 2>/dev/null || true
   start_mosquitto "$t" "allow_anonymous true" "cafile $t/ca.crt" "certfile $t/server.crt" "keyfile $t/server.key" || fail "no TLS broker"
   set +e
-  "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/other.crt" --connect-timeout 3 --idle-exit 1 2> "$t/wrong-ca.txt"; rc=$?
+  # A failed handshake is final: said at once, not retried for --connect-timeout (here 10 min).
+  # With a user name libmosquitto shakes hands on its network thread, without one in connect().
+  printf 'secret\n' > "$t/any.pw"
+  chmod 600 "$t/any.pw"
+  timeout 60 "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/other.crt" --username any --password-file "$t/any.pw" \
+    --connect-timeout 600 --idle-exit 1 2> "$t/wrong-ca-user.txt"; rc=$?
+  [[ $rc -eq 1 ]] && grep -q "mqtt 127.0.0.1:$port: the TLS handshake failed: .*certificate verify failed" "$t/wrong-ca-user.txt" ||
+    fail "a client with a user name trusting another CA: rc $rc, $(cat "$t/wrong-ca-user.txt")"
+  timeout 60 "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/other.crt" --connect-timeout 600 --idle-exit 1 \
+    2> "$t/wrong-ca.txt"; rc=$?
   set -e
   # The reason is OpenSSL's when libmosquitto logged it in time, else libmosquitto's own.
-  [[ $rc -eq 1 ]] && grep -Eq "mqtt 127.0.0.1:$port: .*(certificate verify failed|TLS error)" "$t/wrong-ca.txt" || fail "a client trusting another CA: rc $rc, $(cat "$t/wrong-ca.txt")"
+  [[ $rc -eq 1 ]] && grep -Eq "mqtt 127.0.0.1:$port: .*(the TLS handshake failed: .*certificate verify failed|TLS error)" "$t/wrong-ca.txt" ||
+    fail "a client trusting another CA: rc $rc, $(cat "$t/wrong-ca.txt")"
   "$csipos" export-nexmon --in "$work/mp/test.h5" --out-dir "$t/frames" >/dev/null
   "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/ca.crt" --aps AP1 AP2 --wait 10 --no-track --idle-exit 15 \
     --method prob --grid-from "$work/mp/train.h5" --grid 6 \

@@ -222,7 +222,8 @@ expect 2 "$work/10f.txt" "--http ':18882': give the host too: 0.0.0.0:18882 (eve
 for mix in "--grid 7|--grid, --grid-margin and --grid-file make the grid of --method prob" \
            "--time-window 0.1|--time-window is for --align time" \
            "--no-track --track-q 3|--track-q, --track-initial-speed and --track-max-gap tune the tracker, which --no-track turns off" \
-           "--area-margin 5|--area-margin widens the site's area, which --floor (or --grid-from) gives"; do
+           "--area-margin 5|--area-margin widens the site's area, which --floor (or --grid-from) gives" \
+           "--max-open 10000|at most 4096 packets of a device can be open (the number has 12 bits)"; do
   set +e
   # shellcheck disable=SC2086
   "$csipos" fusion-service --site lab --port "$port" ${mix%%|*} 2> "$work/10m.txt"; rc=$?
@@ -263,6 +264,12 @@ grep -q "100 frames, 12 packets (dropped: 1 incomplete (core, stream) group); 12
 "$csipos" agent "${agent_flags[@]}" --model "$work/ap0-tx1.ckpt" --replay "$work/mpframes/AP1.pcap" --rate 0 --udp-port 5501 2> "$work/10j.txt"
 grep -q "0 frames, 0 packets; .*; 480 packets of the capture not to UDP port 5501 (--udp-port)" "$work/10j.txt" ||
   fail "another port: $(cat "$work/10j.txt")"
+# A replay's start on the next whole 2 s is no idleness: --idle-exit 1 still replays everything.
+for try in 1 2 3; do
+  "$csipos" agent "${agent_flags[@]}" --model "$work/ap0-tx1.ckpt" --replay "$work/mpframes/AP1.pcap" --rate 100 --idle-exit 1 \
+    2> "$work/10l.txt"
+  grep -q "60 reports published" "$work/10l.txt" || fail "--idle-exit 1 with a replay (try $try): $(cat "$work/10l.txt")"
+done
 # Two services of one client id: the broker hands the session back and forth, about once a second
 # (an outage is not idleness: neither ends at --idle-exit). Said, and once, not every second.
 for s in a b; do
@@ -276,4 +283,17 @@ wait "${pids[-1]}" "${pids[-2]}" || true
 grep -q "the broker closes it each time soon after it opens: is another client connected as 'twin'? Each instance needs its own --client-id" \
   "$work/10k-a.txt" "$work/10k-b.txt" || fail "a client id taken over: $(cat "$work/10k-a.txt" "$work/10k-b.txt")"
 [[ $(grep -c "another client connected as" "$work/10k-a.txt") -eq 1 ]] || fail "the takeover was said more than once: $(cat "$work/10k-a.txt")"
+# SIGHUP (its terminal closed) stops the service as SIGTERM does: what was fused is published and
+# written, the counters printed, exit 0.
+"$csipos" fusion-service --site lab --aps AP1 --port "$port" --username fusion --password-file "$work/fusion.pw" --no-track \
+  --positions-out "$work/hup.jsonl" 2> "$work/hup.txt" &
+pids+=("$!")
+for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/hup.txt" && break; sleep 0.1; done
+"$csipos" agent "${agent_flags[@]}" --model "$work/ap0-tx1.ckpt" --replay "$work/mpframes/AP1.pcap" --rate 0 2> "$work/hup-agent.txt" ||
+  fail "agent: $(cat "$work/hup-agent.txt")"
+sleep 1  # the last packet fused once its --wait passed
+kill -HUP "${pids[-1]}"
+wait "${pids[-1]}" || fail "SIGHUP: the service exited $?: $(cat "$work/hup.txt")"
+grep -q "60 positions published" "$work/hup.txt" && [[ $(wc -l < "$work/hup.jsonl") -eq 60 ]] ||
+  fail "SIGHUP: $(cat "$work/hup.txt")"
 echo "live_hardening: ok"

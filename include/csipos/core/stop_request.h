@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: MIT
-// A stop asked for by a signal: SIGTERM or SIGINT sets a flag that the live programs' loops poll,
+// A stop asked for by a signal: SIGTERM, SIGINT or SIGHUP sets a flag that the live programs' loops poll,
 // so they finish what is in flight (flush, wait for the broker's acknowledgements) and exit 0.
 #pragma once
 
 namespace csipos {
 
-/// Installs the SIGTERM and SIGINT handlers that set the flag (again: no effect).
+/// Installs the SIGTERM, SIGINT and SIGHUP handlers that set the flag (again: no effect).
 void install_stop_request_handlers();
 /// Whether a stop was asked for since the start (or the last clear_stop_request).
 bool stop_requested();

@@ -77,6 +77,10 @@ void visit_fields(Visitor& v, Config& c) {
 
 /// The tap count actually used: config.num_taps, or the dataset's C when 0.
 int resolved_num_taps(const feature_config& config, const ofdm_numerology& numerology);
+/// For a feature count that differs from a model's: "; the delay taps follow the dataset's
+/// cp_length (16) ..." when the taps come from cp_length (num_taps 0),
+/// else "" - another cp_length than the training data's is the likely cause.
+std::string taps_hint(const feature_config& config, const ofdm_numerology& numerology);
 
 /// Checks the configuration for a link with num_rx x num_tx antennas; throws csipos::error
 /// naming the field, e.g. "feature_config::num_taps = 300; must be in [1, 242]".

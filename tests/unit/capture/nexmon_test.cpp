@@ -327,6 +327,11 @@ TEST(nexmon_import, filters_and_q_before_i) {
   ASSERT_EQ(swapped.num_rows(), 1u);
   EXPECT_EQ(swapped.csi[32 + 5], cf32(-5.0f, 5.0f));
   EXPECT_THROW(mac_from_string("aa:bb:cc"), error);
+  for (const char* almost : {"02:00:00:00:00:0", "02:00:00:00:00:0x", " 2:00:00:00:00:00", "+2:00:00:00:00:00", "02-00-00-00-00-00",
+                             "02:00:00:00:00:000"}) {
+    EXPECT_THROW(mac_from_string(almost), error) << almost;
+  }
+  EXPECT_EQ(mac_from_string("0A:bB:00:ff:10:09"), (std::array<std::uint8_t, 6>{0x0a, 0xbb, 0x00, 0xff, 0x10, 0x09}));
   EXPECT_THROW(nexmon_chip_from_string("4360"), error);
 }
 

@@ -80,6 +80,15 @@ INSTANTIATE_TEST_SUITE_P(types, every_feature_type,
                                          type_case{feature_type::autocorr_freq, delay_method::ls},
                                          type_case{feature_type::beamspace, delay_method::ls}));
 
+// A dataset of another cp_length gives another feature count when the taps follow it: the
+// mismatch message then names the cause.
+TEST(features, the_taps_hint_names_the_cp_length_only_when_the_taps_follow_it) {
+  ofdm_numerology n;
+  n.cp_length = 16;
+  EXPECT_THAT(taps_hint(feature_config{}, n), testing::HasSubstr("the delay taps follow the dataset's cp_length (16)"));
+  EXPECT_EQ(taps_hint(feature_config{.num_taps = 8}, n), "");
+}
+
 TEST(features, autocorr_is_exactly_invariant_to_an_integer_timing_offset) {
   // Sparse channel with taps well inside the window, every tone trained: shifting by an integer
   // number of samples moves the taps inside the window, and the linear autocorrelation of

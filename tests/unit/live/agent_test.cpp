@@ -184,7 +184,10 @@ TEST_F(agent_test, refuses_networks_that_are_not_one_aps) {
   EXPECT_THAT([&] { agent(config(), other_ap, files_, 1, out); }, testing::ThrowsMessage<error>(HasSubstr("are not networks of one AP")));
   auto same_tx = nets_;
   same_tx[1].spec.input.tx = 0;
-  EXPECT_THAT([&] { agent(config(), same_tx, files_, 1, out); }, testing::ThrowsMessage<error>(HasSubstr("two networks of one receiver")));
+  EXPECT_THAT([&] { agent(config(), same_tx, files_, 1, out); },
+              testing::ThrowsMessage<error>(HasSubstr("'tx0.ckpt' and 'tx1.ckpt' are both networks of TX antenna 1")));
+  const std::vector<std::string> twice{"tx0.ckpt", "tx0.ckpt"};
+  EXPECT_THAT([&] { agent(config(), same_tx, twice, 1, out); }, testing::ThrowsMessage<error>(HasSubstr(": one --model given twice")));
   auto c = config();
   c.devices = {"not-a-mac"};
   EXPECT_THAT([&] { agent(c, nets_, files_, 1, out); }, testing::ThrowsMessage<error>(HasSubstr("'not-a-mac'")));

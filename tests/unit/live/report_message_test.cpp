@@ -120,7 +120,11 @@ TEST(report_message, accepts_zero_and_singular_covariances) {
   r.tx[1].covariance = {0.04, 0.02, 0.02, 0.01};  // rank 1: a ridge along (2, 1)
   const auto got = decode_report(encode_report(r));
   ASSERT_TRUE(got.report) << got.reject_reason;
-  r.tx[1].covariance = {0.04, 0.02 + 1e-6, 0.02 + 1e-6, 0.01};  // beyond rounding: indefinite
+  // A float32 map's moments round by ~1e-6 (1 + |mean|^2) m^2 (moment_rounding_m2): a variance
+  // that rounding put just below 0 is a map's, a larger negative one is no covariance.
+  r.tx[1].covariance = {-3e-7, 0.0, 0.0, 0.01};
+  ASSERT_TRUE(decode_report(encode_report(r)).report);
+  r.tx[1].covariance = {0.04, 0.021, 0.021, 0.01};  // beyond rounding: indefinite
   EXPECT_THAT([&] { encode_report(r); }, testing::ThrowsMessage<error>(HasSubstr("not positive semi-definite")));
 }
 
