@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/experiment/report.h"
 
+#include "csipos/experiment/paper_figures.h"
+
 #include "csipos/core/error.h"
 #include "csipos/core/partial_files.h"
 #include "csipos/io/text_file.h"
@@ -29,6 +31,9 @@ std::vector<const method_result*> methods_of(const experiment_report& r, suite i
   }
   return out;
 }
+
+// Curves in the plot of the rows beyond the paper: its best few by mean, legible at a glance.
+constexpr std::size_t max_beyond_curves = 6;
 
 std::string slug(const std::string& s) {
   std::string out;
@@ -87,30 +92,68 @@ std::string results_json(const experiment_report& r) {
   return j.dump(2) + "\n";
 }
 
+namespace {
+
+// Why this run's figures differ from the paper's, under a table that has the paper's column: each
+// of the paper's rows against its figure, then what the repository measured about the gap.
+std::string beside_the_paper(const experiment_report& r, const std::vector<const method_result*>& rows) {
+  std::string md = "\n**Beside the paper.**";
+  const method_result* best = nullptr;
+  for (const auto* m : rows) {
+    if (!best || m->summary.mean_m < best->summary.mean_m) best = m;
+    if (const auto f = paper_figure_of(m->method)) {
+      md += fmt::format(" {}: {:.1f} cm mean here, {:.1f} cm in the paper ({}; {:.1f}x).", m->name, 100 * m->summary.mean_m,
+                        f->mean_cm, f->where, 100 * m->summary.mean_m / f->mean_cm);
+    }
+  }
+  if (best) md += fmt::format(" The best row here: {}, {:.1f} cm.", best->name, 100 * best->summary.mean_m);
+  md += fmt::format(
+      " Why they differ, as measured in the repository: (1) *campaign length* - each network here trained on {} rows; the "
+      "networks are sample-limited on the simulator (docs/training.md: tripling the campaign from 16,000 to 48,000 rows "
+      "took the preset's mean from 33.8 to 24.4 cm, and 26.0 to 11.8 cm on the clean channel), while the paper's "
+      "campaigns ran over two days; docs/accuracy.md gives the error against rows and training time. (2) *the paper's "
+      "features* - its LS delay-domain autocorrelation is not invariant to fractional timing offsets, which every "
+      "simulated packet carries (docs/features.md); the offset-invariant rows (*) are. (3) *the room* - the simulated "
+      "one is the room the paper describes (§V-B) with channel statistics from published tables (TR 38.901, ITU-R P.2040; "
+      "docs/simulator.md), people walking and the robot's antennas turning, not the paper's measured channels.\n",
+      r.num_train);
+  return md;
+}
+
+}  // namespace
+
 std::string results_markdown(const experiment_report& r, const std::vector<std::string>& plots) {
   std::string md = fmt::format("# csipos experiment: {}\n\n{} training rows (`{}`), {} test rows (`{}`), "
                                "{} grid; {:.0f} s in total.\n",
                                r.scenario, r.num_train, r.train_file, r.num_test, r.test_file,
                                fmt::join(r.grid, " x "), r.elapsed_s);
   for (const auto in_suite : r.suites) {
-    md += fmt::format("\n## {}\n\n| method | features | mean [cm] | median [cm] | p95 [cm] | reals sent | train [s] | "
-                      "infer [us/sample] |\n|---|---|---:|---:|---:|---:|---:|---:|\n",
-                      to_string(in_suite));
-    for (const auto* m : methods_of(r, in_suite)) {
-      md += fmt::format("| {}{} | {} | {:.2f} | {:.2f} | {:.2f} | {} | {:.1f} | {:.0f} |\n", m->name, m->extra ? " *" : "",
-                        m->features, 100 * m->summary.mean_m, 100 * m->summary.median_m, 100 * m->summary.p95_m,
+    const auto rows = methods_of(r, in_suite);
+    const bool with_paper = std::any_of(rows.begin(), rows.end(), [](const auto* m) { return paper_figure_of(m->method).has_value(); });
+    md += fmt::format("\n## {}\n\n| method | features | mean [cm] | median [cm] | p95 [cm] |{} reals sent | train [s] | "
+                      "infer [us/sample] |\n|---|---|---:|---:|---:|{}---:|---:|---:|\n",
+                      to_string(in_suite), with_paper ? " the paper: mean [cm] |" : "", with_paper ? "---:|" : "");
+    for (const auto* m : rows) {
+      std::string paper;
+      if (with_paper) {
+        const auto f = paper_figure_of(m->method);
+        paper = f ? fmt::format(" {:.1f} |", f->mean_cm) : " |";
+      }
+      md += fmt::format("| {}{} | {} | {:.2f} | {:.2f} | {:.2f} |{} {} | {:.1f} | {:.0f} |\n", m->name, m->extra ? " *" : "",
+                        m->features, 100 * m->summary.mean_m, 100 * m->summary.median_m, 100 * m->summary.p95_m, paper,
                         m->transfer_reals, m->train_s, m->infer_us_per_sample);
     }
     bool any_extra = false;
-    for (const auto* m : methods_of(r, in_suite)) any_extra = any_extra || m->extra;
+    for (const auto* m : rows) any_extra = any_extra || m->extra;
     if (any_extra) {
       md += "\n\\* beyond the paper: the offset-invariant features (autocorr-freq), or a fusion rule the paper does not "
             "have (tempered or refined conflation, full-covariance Gaussian conflation).\n";
     }
+    if (with_paper) md += beside_the_paper(r, rows);
     // This suite's plots only: "multi-antenna" is also the tail of "multi-point-multi-antenna".
     const auto own = slug(to_string(in_suite)) + ".png";
     for (const auto& p : plots) {
-      for (const char* kind : {"plots/bars-", "plots/cdf-", "plots/scatter-", "plots/maps-"}) {
+      for (const char* kind : {"plots/bars-", "plots/cdf-", "plots/cdf-beyond-", "plots/scatter-", "plots/maps-"}) {
         if (p == kind + own) md += fmt::format("\n![{}]({})\n", p, p);
       }
       if (in_suite == suite::grid_sweep && p == "plots/grid-size.png") md += fmt::format("\n![{}]({})\n", p, p);
@@ -175,29 +218,52 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
         quoted(to_string(in_suite) + ": distance errors on the test set"), ms.size() - 1, bars_file);
     // CDFs on a linear axis up to 1.15 x the largest 95th percentile, where the worst method
     // reaches 0.95 (the longest tails would squeeze the curves into the left edge); cdf_log = 1
-    // shows the whole range on a log axis.
-    std::string cdf_plot;
-    double x95 = 0.0, x_min = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < ms.size(); ++i) {
-      auto e = ms[i]->errors;
-      std::sort(e.begin(), e.end());
-      std::string rows;
-      for (std::size_t k = 0; k < e.size(); ++k) {
-        rows += fmt::format("{:.5f}\t{:.5f}\n", 100 * e[k], static_cast<double>(k + 1) / static_cast<double>(e.size()));
-        if (e[k] > 0) x_min = std::min(x_min, 100 * e[k]);
+    // shows the whole range on a log axis. The paper's rows in one plot, as its figures show
+    // them; the rows beyond the paper in another (its best few, by mean, and the paper's best
+    // row dashed for reference), so that neither is a tangle of twenty curves.
+    const auto draw_cdf = [&](const std::string& name, const std::string& title, const std::vector<const method_result*>& rows_of,
+                              const method_result* reference) {
+      std::vector<const method_result*> curves = rows_of;
+      if (reference) curves.push_back(reference);
+      std::string cdf_plot;
+      double x95 = 0.0, x_min = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0; i < curves.size(); ++i) {
+        auto e = curves[i]->errors;
+        std::sort(e.begin(), e.end());
+        std::string rows;
+        for (std::size_t k = 0; k < e.size(); ++k) {
+          rows += fmt::format("{:.5f}\t{:.5f}\n", 100 * e[k], static_cast<double>(k + 1) / static_cast<double>(e.size()));
+          if (e[k] > 0) x_min = std::min(x_min, 100 * e[k]);
+        }
+        x95 = std::max(x95, 100 * curves[i]->summary.p95_m);
+        const bool is_reference = reference && i + 1 == curves.size();
+        // gnuplot cycles 8 colours: later methods get dashes so no two lines look alike.
+        cdf_plot += fmt::format("{}{} using 1:2 with lines lw {} dt {} {}title {}", i ? ", " : "",
+                                data_file(fmt::format("{}-{}.dat", name, i), rows), is_reference ? 3 : 2,
+                                is_reference ? 2 : 1 + static_cast<int>(i / 8), is_reference ? "lc rgb '#444444' " : "",
+                                quoted(curves[i]->name + (is_reference ? " (the paper's best here)" : "")));
       }
-      x95 = std::max(x95, 100 * ms[i]->summary.p95_m);
-      // gnuplot cycles 8 colours: later methods get dashes so no two lines look alike.
-      cdf_plot += fmt::format("{}{} using 1:2 with lines lw 2 dt {} title {}", i ? ", " : "",
-                              data_file(fmt::format("cdf-{}-{}.dat", s, i), rows), 1 + i / 8, quoted(ms[i]->name));
+      output(name + ".png", 1300, 560 + 22 * static_cast<int>((curves.size() + 1) / 2));
+      script += fmt::format(
+          "set title {}\nset xlabel 'distance error [cm]'\nset ylabel 'share of test samples'\n"
+          "set key below maxrows {} noenhanced\nset yrange [0:1]\nset ytics 0.1\n"
+          "if (cdf_log) {{ set logscale x; set xrange [{:.4g}:*] }} else {{ set xrange [0:{:.4g}] }}\n"
+          "plot {}\nunset logscale x\nset xrange [*:*]\nunset yrange\nset ytics autofreq\nunset xlabel\nunset ylabel\nset key default\n",
+          quoted(title), (curves.size() + 1) / 2, std::isfinite(x_min) ? x_min : 0.1, x95 > 0 ? 1.15 * x95 : 1.0, cdf_plot);
+    };
+    std::vector<const method_result*> paper_rows, beyond_rows;
+    for (const auto* m : ms) (m->extra ? beyond_rows : paper_rows).push_back(m);
+    if (paper_rows.empty() || beyond_rows.empty()) {
+      draw_cdf("cdf-" + s, to_string(in_suite) + ": error CDF", ms, nullptr);
+    } else {
+      const auto by_mean = [](const method_result* a, const method_result* b) { return a->summary.mean_m < b->summary.mean_m; };
+      std::sort(beyond_rows.begin(), beyond_rows.end(), by_mean);
+      if (beyond_rows.size() > max_beyond_curves) beyond_rows.resize(max_beyond_curves);
+      const auto* best_paper = *std::min_element(paper_rows.begin(), paper_rows.end(), by_mean);
+      draw_cdf("cdf-" + s, to_string(in_suite) + ": error CDF of the paper's methods", paper_rows, nullptr);
+      draw_cdf("cdf-beyond-" + s, fmt::format("{}: error CDF of the best rows beyond the paper (* in the table)", to_string(in_suite)),
+               beyond_rows, best_paper);
     }
-    output("cdf-" + s + ".png", 1500, 650);
-    script += fmt::format(
-        "set title {}\nset xlabel 'distance error [cm]'\nset ylabel 'share of test samples'\n"
-        "set key outside right top noenhanced\nset yrange [0:1]\nset ytics 0.1\n"
-        "if (cdf_log) {{ set logscale x; set xrange [{:.4g}:*] }} else {{ set xrange [0:{:.4g}] }}\n"
-        "plot {}\nunset logscale x\nset xrange [*:*]\nunset yrange\nset ytics autofreq\nunset xlabel\nunset ylabel\nset key default\n",
-        quoted(to_string(in_suite) + ": error CDF"), std::isfinite(x_min) ? x_min : 0.1, x95 > 0 ? 1.15 * x95 : 1.0, cdf_plot);
     // Ground truth vs. estimates (Fig. 12): the first single map, the stacked net, Gaussian conflation.
     if (d >= 2 && in_suite != suite::grid_sweep) {
       std::vector<const method_result*> picks;

@@ -109,6 +109,16 @@ for f in results.json results.md config.json plots/bars-multi-point-multi-antenn
   [[ -s "$work/exp/$f" ]] || fail "experiment did not write $f"
 done
 ls "$work/exp" "$work/exp/plots" | grep -q partial && fail "partial files left behind"
+# The paper's stated figures beside their rows, the gap explained; the paper's methods and the
+# rows beyond it in CDFs of their own.
+grep -q "| the paper: mean \[cm\] |" "$work/exp/results.md" && grep -q "^| 4 NN, Gaussian conflation | autocorr | .* | 3.7 |" "$work/exp/results.md" &&
+  grep -q "^\*\*Beside the paper.\*\* .*4 NN, Gaussian conflation: .* cm mean here, 3.7 cm in the paper (§V-D, fusion figure (d);" \
+    "$work/exp/results.md" && grep -q "each network here trained on 400 rows" "$work/exp/results.md" ||
+  fail "the paper's figures in results.md: $(grep -n "paper" "$work/exp/results.md")"
+if grep -q " \* |" "$work/exp/results.md"; then
+  [[ -s "$work/exp/plots/cdf-beyond-multi-point-multi-antenna.png" ]] && grep -q "plots/cdf-beyond-multi-point-multi-antenna.png" "$work/exp/results.md" ||
+    fail "no CDF of the rows beyond the paper"
+fi
 /usr/bin/python3 - "$work/exp" <<'PY'
 import json, math, sys
 d = sys.argv[1]

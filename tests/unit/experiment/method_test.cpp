@@ -4,6 +4,7 @@
 #include "csipos/core/error.h"
 #include "csipos/experiment/experiment.h"
 #include "csipos/experiment/method.h"
+#include "csipos/experiment/paper_figures.h"
 
 #include "csipos/core/fields.h"
 
@@ -113,20 +114,26 @@ TEST(method, labels_of_the_compare_and_grid_sweep_suites) {
   EXPECT_EQ(label(m, 3), "K = 12 (1728 points)");
 }
 
-}  // namespace
-// The tracked row: named after its fusion, marked beyond the paper.
-TEST(method, a_tracked_fusion_is_labelled_and_beyond_the_paper) {
-  method m;
-  m.suite = suite::multi_point;
-  m.what = method::kind::fused;
-  m.inputs.resize(2);
-  m.inputs[0].ap = "AP1", m.inputs[1].ap = "AP2";
-  m.inputs[0].tx = m.inputs[1].tx = 0;
-  m.rule = fusion::method::probability_conflation;
-  EXPECT_FALSE(beyond_paper(m));
-  m.tracked = true;
-  EXPECT_TRUE(beyond_paper(m));
-  EXPECT_EQ(label(m, 2), "2 NN, prob. conflation + tracking");
+// The paper states three figures in its text, all for the two-AP, two-TX suite (§V-D); each
+// belongs to that row on the paper's features and rules, and to no variant beyond the paper.
+TEST(method, the_papers_stated_figures_belong_to_their_rows_only) {
+  const auto mp = suite::multi_point_multi_antenna;
+  const method ap2_tx1{.suite = mp, .inputs = {at("AP2", 0)}};
+  const method stacked{.suite = mp, .what = method::kind::stacked_network, .inputs = {at(std::nullopt, std::nullopt)}};
+  const method gauss{.suite = mp, .what = method::kind::fused, .inputs = {at("AP1", 0), at("AP1", 1), at("AP2", 0), at("AP2", 1)},
+                     .rule = fusion::method::gaussian_conflation};
+  EXPECT_DOUBLE_EQ(paper_figure_of(ap2_tx1).value().mean_cm, 11.0);
+  EXPECT_DOUBLE_EQ(paper_figure_of(stacked).value().mean_cm, 4.9);
+  EXPECT_DOUBLE_EQ(paper_figure_of(gauss).value().mean_cm, 3.7);
+  auto tempered = gauss, tracked = gauss, invariant = gauss, prob = gauss, other_suite = ap2_tx1, ap1 = ap2_tx1;
+  tempered.temperature = 2.0;
+  tracked.tracked = true;
+  for (auto& in : invariant.inputs) in.features.type = features::feature_type::autocorr_freq;
+  prob.rule = fusion::method::probability_conflation;
+  other_suite.suite = suite::multi_point;
+  ap1.inputs = {at("AP1", 0)};
+  for (const auto& m : {tempered, tracked, invariant, prob, other_suite, ap1}) EXPECT_FALSE(paper_figure_of(m)) << label(m, 2);
 }
 
+}  // namespace
 }  // namespace csipos::experiment
