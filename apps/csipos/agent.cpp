@@ -35,6 +35,7 @@
 #include <cmath>
 #include <chrono>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <optional>
@@ -106,8 +107,10 @@ class frame_source {
     }
     if (!c.replay.empty() || !c.follow.empty()) {
       const auto& path = c.replay.empty() ? c.follow : c.replay;
+      std::error_code ec;
+      if (std::filesystem::is_directory(path, ec)) raise("cannot read '{}': it is a directory; give the record file", path);
       file_.open(path, std::ios::binary);
-      if (!file_) raise("agent: cannot read '{}': {}", path, std::strerror(errno));
+      if (!file_) raise("cannot read '{}': {}", path, std::strerror(errno));
       file_path_ = path;
       follow_ = !c.follow.empty();
       file_id_ = identity_of(path);
@@ -140,7 +143,7 @@ class frame_source {
     }
     addr.sin_port = htons(static_cast<std::uint16_t>(address->port));
     fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    if (fd_ < 0) raise("agent: cannot open a UDP socket: {}", std::strerror(errno));
+    if (fd_ < 0) raise("cannot open a UDP socket: {}", std::strerror(errno));
     // No SO_REUSEADDR: a second agent on the port must fail, not share the frames.
     const int one = 1, buffer = 8 << 20;
     ::setsockopt(fd_, SOL_SOCKET, SO_BROADCAST, &one, sizeof one);
@@ -157,13 +160,13 @@ class frame_source {
       const int e = errno;
       ::close(fd_);
       fd_ = -1;
-      raise("agent: cannot listen on UDP {}: {}", listen, std::strerror(e));
+      raise("cannot listen on UDP {}: {}", listen, std::strerror(e));
     }
     buffer_.resize(65536);
   }
   void send_to_server(const std::string& text) {
     if (::sendto(fd_, text.data(), text.size(), 0, reinterpret_cast<const sockaddr*>(&server_), sizeof server_) < 0) {
-      raise("agent: cannot send to FeitCSI's server {}: {}", config_.feitcsi_server, std::strerror(errno));
+      raise("cannot send to FeitCSI's server {}: {}", config_.feitcsi_server, std::strerror(errno));
     }
   }
   frame_source(const frame_source&) = delete;
@@ -203,6 +206,7 @@ class frame_source {
     std::string n;
     if (other_port_ > 0) n += fmt::format("; {} packets of the capture not to UDP port {} (--udp-port)", other_port_, config_.udp_port);
     if (pcap_ && pcap_->truncated()) n += "; the capture ends in a truncated record (ignored)";
+    if (follow_ && end_ > start_) n += fmt::format("; '{}' ends in an incomplete record ({} bytes; not reported)", file_path_, end_ - start_);
     if (reopened_ > 0) {
       n += fmt::format("; '{}' reopened {} times (truncated or replaced; {} bytes of a record cut short)", file_path_, reopened_,
                        dropped_bytes_);
@@ -221,7 +225,12 @@ class frame_source {
     if (!pending_) {
       const double give_up = steady_s() + timeout_s;
       for (;;) {
-        const auto take = capture::record_length(*record_format_, std::span(buffer_).subspan(start_, end_ - start_));
+        std::size_t take = 0;
+        try {
+          take = capture::record_length(*record_format_, std::span(buffer_).subspan(start_, end_ - start_));
+        } catch (const error& e) {
+          raise("'{}': {} (is it a {} record file?)", file_path_, e.what(), capture::to_string(*record_format_));
+        }
         if (take > 0) {
           const auto record = std::span<const std::uint8_t>(buffer_).subspan(start_, take);
           start_ += take;

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // csipos evaluate --pred pred.h5 --truth test.h5 [--json out.json]
 #include "commands.h"
+#include "field_options.h"
 #include "provenance.h"
 #include "csipos/core/error.h"
 #include "csipos/eval/metrics.h"
@@ -26,7 +27,8 @@ void add_evaluate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("evaluate", "distance errors of predictions against ground truth");
   cmd->add_option("--pred", o->pred, "predictions file")->required();
   cmd->add_option("--truth", o->truth, "the dataset the predictions are for")->required();
-  cmd->add_option("--json", o->json, "also write the summary as JSON");
+  cmd->add_option("--json", o->json, "also write the summary as JSON")
+      ->check(output_file_name());
   cmd->add_flag("--allow-mismatch", o->allow_mismatch,
                 "evaluate even when the predictions were made on another dataset than --truth");
   cmd->callback([o] {

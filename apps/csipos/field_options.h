@@ -39,6 +39,13 @@ inline CLI::Validator range_check(const field_info& info) {
 /// The same for options outside field lists.
 inline CLI::Validator at_least(double min) { return range_check(field_info{.min = min}); }
 
+/// An optional output file's flag: given, it names a file (an empty name, as from an unset shell
+/// variable, is a usage error, not "no output").
+inline CLI::Validator output_file_name() {
+  return CLI::Validator([](std::string& value) { return value.empty() ? std::string("an output file name is empty") : std::string(); },
+                        "FILE");
+}
+
 /// The check of an enumeration's name: the parser's own message ("unknown output 'x'; must be
 /// probmap or coords").
 template <typename E>

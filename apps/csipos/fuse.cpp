@@ -2,6 +2,7 @@
 // csipos fuse --method avg|prob|gauss|gauss-full|nn --pred a.h5 --pred b.h5 ... --out fused.h5
 //             [--temperature T] [--refine R] [--fit-pred ta.h5 --fit-pred tb.h5 ... --fit-truth train.h5 [--save-weights W.h5]]
 #include "commands.h"
+#include "field_options.h"
 #include "provenance.h"
 #include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
@@ -158,7 +159,8 @@ void add_fuse_command(CLI::App& app) {
                   "nn: share of the --fit rows held out to pick the epoch (averaging included)")
       ->capture_default_str();
   cmd->add_option("--save-weights", o->save_weights,
-                  "nn: also write the trained layer, for csipos fusion-service --method nn --nn-weights");
+                  "nn: also write the trained layer, for csipos fusion-service --method nn --nn-weights")
+      ->check(output_file_name());
   cmd->add_flag("--allow-mismatch", o->allow_mismatch, "fuse even predictions made on different datasets");
   cmd->callback([o, cmd] {
     if (cmd->count("--temperature") > 0 && o->method != "prob") usage("--temperature tempers probability conflation: it is for --method prob");

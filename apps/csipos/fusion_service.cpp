@@ -341,7 +341,8 @@ void add_fusion_service_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--variance-floor", o->variance_floor_m2, "Gaussian conflation's variance floor [m^2]")
       ->capture_default_str()->check(range_check({.min = 0.0, .min_open = true}));
-  cmd->add_option("--positions-out", o->positions_out, "also write every published position to this file (JSON lines, at exit)");
+  cmd->add_option("--positions-out", o->positions_out, "also write every published position to this file (JSON lines, at exit)")
+      ->check(output_file_name());
   cmd->add_option("--idle-exit", o->idle_exit_s, "exit after this long without a report [s] (0: run until SIGTERM)")
       ->capture_default_str()->check(range_check({.min = 0.0}));
   cmd->add_option("--http", o->http, "serve the live map page on HOST:PORT (port 0: any free one, printed)");

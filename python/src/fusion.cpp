@@ -52,8 +52,12 @@ void check_estimates(const f64_array& means, const std::optional<f64_array>& var
         // A variance computed as E[x^2] - E[x]^2 of a float32 map may come out a rounding below 0.
         const double rounding = moment_rounding_m2({mean, d});
         for (std::size_t j = 0; j < d; ++j) {
-          if (!(v[j] >= -rounding) || !(v[j] <= max_position_m * max_position_m)) {
+          if (!(v[j] >= -rounding) || !std::isfinite(v[j])) {
             throw py::value_error(fmt::format("variances[{}, {}, {}]: {}; a variance is finite and >= 0", i, e, j, v[j]));
+          }
+          if (v[j] > max_position_m * max_position_m) {
+            throw py::value_error(fmt::format("variances[{}, {}, {}]: {:g} m^2, beyond ({:g} m)^2: no network's (a unit error?)", i, e, j,
+                                              v[j], max_position_m));
           }
         }
       }
@@ -61,6 +65,12 @@ void check_estimates(const f64_array& means, const std::optional<f64_array>& var
         const std::span<const double> c(covariances->data() + at * d * d, d * d);
         if (!std::all_of(c.begin(), c.end(), [](double v) { return std::isfinite(v); })) {
           throw py::value_error(fmt::format("covariances[{}, {}]: not finite", i, e));
+        }
+        for (std::size_t j = 0; j < d; ++j) {
+          if (c[j * d + j] > max_position_m * max_position_m) {
+            throw py::value_error(fmt::format("covariances[{}, {}]: a variance of {:g} m^2, beyond ({:g} m)^2: no network's (a unit error?)",
+                                              i, e, c[j * d + j], max_position_m));
+          }
         }
         const double rounding = moment_rounding_m2({mean, d});  // of moments from a float32 map
         if (!symmetric(c, static_cast<int>(d), rounding)) throw py::value_error(fmt::format("covariances[{}, {}]: not symmetric", i, e));

@@ -153,6 +153,10 @@ def test_estimates_no_network_produces_are_refused_and_unusable_rows_stay_nan():
     assert np.isnan(csipos.fuse("avg", half, variances=half_var)["positions"][1]).all()
     with pytest.raises(ValueError, match=r"means\[0, 0\]: a coordinate beyond 1e\+07 m"):
         csipos.fuse("gauss", np.array([[[1e308, 3.0], [0.8, 0.8]]]), variances=ok_var)
+    with pytest.raises(ValueError, match=r"variances\[0, 0, 0\]: 1e\+15 m\^2, beyond \(1e\+07 m\)\^2"):
+        csipos.fuse("gauss", means, variances=np.full((1, 2, 2), 1e15))
+    with pytest.raises(ValueError, match=r"covariances\[0, 0\]: a variance of 1e\+200 m\^2, beyond \(1e\+07 m\)\^2"):
+        csipos.fuse("gauss-full", means, covariances=np.tile(np.eye(2) * 1e200, (1, 2, 1, 1)))
     with pytest.raises(ValueError, match=r"means\[0, 0\]: not finite"):
         csipos.fuse("gauss", np.array([[[np.inf, 0.2], [0.8, 0.8]]]), variances=ok_var)
     with pytest.raises(ValueError, match=r"positions\[0\]: nan is not a position"):

@@ -42,7 +42,12 @@ alignment align_to_ground_truth(const std::vector<double>& csi_time_s, const gro
   const auto d = static_cast<std::size_t>(g.num_dims);
   alignment a;
   for (std::size_t i = 0; i < csi_time_s.size(); ++i) {
-    const double t = csi_time_s[i] + c.clock_offset_s;
+    double t = csi_time_s[i] + c.clock_offset_s;
+    // A capture's clock has a resolution: pcap keeps microseconds, so a frame logged at the
+    // ground truth's first or last instant may read up to 1 us outside it. Still covered.
+    constexpr double clock_resolution_s = 1e-6;
+    if (t < g.time_s.front() && t >= g.time_s.front() - clock_resolution_s) t = g.time_s.front();
+    if (t > g.time_s.back() && t <= g.time_s.back() + clock_resolution_s) t = g.time_s.back();
     if (!(t >= g.time_s.front() && t <= g.time_s.back())) {
       ++a.outside_coverage;
       continue;

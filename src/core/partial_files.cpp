@@ -6,15 +6,28 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
+#include <dirent.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <array>
 #include <atomic>
+#include <cerrno>
+#include <cstdint>
 #include <cstring>
 
 namespace csipos {
 namespace {
+
+// The record getdents64 fills (linux_dirent64 of getdents(2)); glibc declares no type for it.
+struct linux_dirent64_view {
+  std::uint64_t d_ino;
+  std::int64_t d_off;
+  unsigned short d_reclen;
+  unsigned char d_type;
+  char d_name[1];
+};
 
 constexpr int max_slots = 64;
 constexpr std::size_t max_path = 4096;
@@ -31,6 +44,31 @@ struct slot {
 std::array<slot, max_slots> slots;
 std::atomic<bool> installed{false};
 
+// Removes the directory `name` (relative to `parent`) and everything below it, with system calls
+// only (getdents64, unlinkat): what a signal handler may do. Depth-limited: a staging directory
+// holds a report's few levels.
+void remove_tree_at(int parent, const char* name, int depth) {
+  if (depth > 16) return;
+  const int dir = ::openat(parent, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+  if (dir < 0) return;
+  alignas(8) char buffer[4096];
+  for (;;) {
+    const long got = ::syscall(SYS_getdents64, dir, buffer, sizeof buffer);
+    if (got <= 0) break;
+    for (long at = 0; at < got;) {
+      const auto* entry = reinterpret_cast<const struct linux_dirent64_view*>(buffer + at);
+      at += entry->d_reclen;
+      const char* entry_name = entry->d_name;
+      if (entry_name[0] == '.' && (entry_name[1] == '\0' || (entry_name[1] == '.' && entry_name[2] == '\0'))) continue;
+      if (entry->d_type == DT_DIR || (::unlinkat(dir, entry_name, 0) != 0 && errno == EISDIR)) {
+        remove_tree_at(dir, entry_name, depth + 1);
+      }
+    }
+  }
+  ::close(dir);
+  ::unlinkat(parent, name, AT_REMOVEDIR);
+}
+
 extern "C" void remove_partials_and_reraise(int signal_number) {
   char copy[max_path];
   for (auto& s : slots) {
@@ -38,7 +76,9 @@ extern "C" void remove_partials_and_reraise(int signal_number) {
     if (before % 2 != 0 || !s.live.load()) continue;
     for (std::size_t i = 0; i < max_path; ++i) copy[i] = s.path[i];  // a plain loop: nothing unsafe in a handler
     copy[max_path - 1] = '\0';
-    if (s.generation.load() == before && s.live.load()) ::unlink(copy);
+    if (s.generation.load() == before && s.live.load() && ::unlink(copy) != 0 && errno == EISDIR) {
+      remove_tree_at(AT_FDCWD, copy, 0);  // a staging directory (io/staged_directory.h)
+    }
   }
   if (signal_number == SIGPIPE) {  // the reader of stdout went away (`csipos ... | head`): say why it stopped
     static constexpr char why[] = "csipos: output pipe closed (SIGPIPE): stopped; unfinished output files removed\n";

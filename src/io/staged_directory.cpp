@@ -161,6 +161,7 @@ staged_directory::staged_directory(const fs::path& target, std::span<const fs::p
   }
   lock_ = parent / hidden_name(target_, ".lock");
   lock_fd_ = lock_file(lock_, target);
+  lock_registration_.emplace(lock_);
   try {  // the lock is released when the constructor fails (no destructor runs then)
     check_target();
     // What an earlier run left beside the target: a killed run's staging directory is removed; a
@@ -176,6 +177,7 @@ staged_directory::staged_directory(const fs::path& target, std::span<const fs::p
     if (!fs::create_directory(staging_, ec)) {
       raise("cannot create '{}': {}", staging_.string(), ec ? ec.message() : std::string("it already exists"));
     }
+    staging_registration_.emplace(staging_);
   } catch (...) {
     release_lock();
     throw;
@@ -213,6 +215,7 @@ staged_directory::~staged_directory() {
 
 void staged_directory::release_lock() {
   if (lock_fd_ < 0) return;
+  lock_registration_.reset();  // first: a handler must never unlink a lock another run made since
   ::unlink(lock_.c_str());  // before the unlock: a run that waits for it finds it gone (lock_file)
   ::close(lock_fd_);
   lock_fd_ = -1;
@@ -220,6 +223,7 @@ void staged_directory::release_lock() {
 
 void staged_directory::commit() {
   keep_staging_ = true;  // from here on, a failure keeps the finished report where the error says
+  staging_registration_.reset();  // and so does a signal: the report is finished
   std::error_code ec;
   {
     std::ofstream manifest(staging_ / manifest_name);

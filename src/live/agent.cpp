@@ -7,6 +7,7 @@
 #include "csipos/grid/grid_fingerprint.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 
@@ -27,6 +28,15 @@ io::dataset_header one_ap_header(const std::vector<model::inference_model>& mode
       raise("agent: '{}' (AP '{}', W = {}, {} x {} antennas) and '{}' (AP '{}', W = {}, {} x {}) are not networks of one AP",
             files[0], *m0.spec.input.ap, m0.num_subcarriers, m0.num_rx, m0.num_tx, files[k], *m.spec.input.ap,
             m.num_subcarriers, m.num_rx, m.num_tx);
+    }
+    // As model::check_same_room: where both record their room, it is one (positions share a frame).
+    const bool other_scenario = !m.scenario.empty() && !m0.scenario.empty() && m.scenario != m0.scenario;
+    const bool other_area = !m.area_min_m.empty() && !m0.area_min_m.empty() && (m.area_min_m != m0.area_min_m || m.area_max_m != m0.area_max_m);
+    if (other_scenario || other_area) {
+      raise("agent: '{}' (room '{}', area [{}] to [{}] m) and '{}' (room '{}', area [{}] to [{}] m) were trained in different rooms: "
+            "their positions are in different frames",
+            files[0], m0.scenario, fmt::join(m0.area_min_m, ", "), fmt::join(m0.area_max_m, ", "), files[k], m.scenario,
+            fmt::join(m.area_min_m, ", "), fmt::join(m.area_max_m, ", "));
     }
   }
   io::dataset_header h;

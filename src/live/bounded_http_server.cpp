@@ -147,6 +147,13 @@ clock::duration seconds_and_micros(Rep seconds, Rep micros) {
 
 bounded_http_server::bounded_http_server(const connection_limits& limits) : limits_(limits) {
   new_task_queue = [] { return new thread_per_connection; };
+  // httplib's default adds SO_REUSEPORT, with which a second service binds the same port and the
+  // kernel splits the visitors between the two pages. SO_REUSEADDR alone: a restart still binds
+  // at once (TIME_WAIT), a second server on a taken port is refused.
+  set_socket_options([](socket_t sock) {
+    const int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
 }
 
 bool bounded_http_server::admit(const std::string& address) {
@@ -189,7 +196,11 @@ bool bounded_http_server::process_and_close_socket(socket_t sock) {
       stream.end_reading();
       set_reading(address, reading = false);
       request.ranges.clear();
-      if (request.method != "GET" && request.method != "HEAD") closed = true;  // its body is unread
+      // A body is never read: after a request that announces one the connection ends, or its
+      // bytes would be taken for the next request.
+      const bool announces_body = request.has_header("Transfer-Encoding") ||
+                                  (request.has_header("Content-Length") && request.get_header_value("Content-Length") != "0");
+      if ((request.method != "GET" && request.method != "HEAD") || announces_body) closed = true;
     });
     if (!ok || closed || reading) break;  // reading: the request never parsed (or came too slowly)
   }

@@ -10,8 +10,9 @@
 //     the connection is closed;
 //   - one address may have at most max_reading_per_address connections reading a request at
 //     once (more are closed at once); the page's own event streams are bounded apart (503);
-//   - no body is read (the page takes none): a request other than GET or HEAD is answered at
-//     once and its connection closed;
+//   - no body is read (the page takes none): a request other than GET or HEAD, or one that
+//     announces a body, is answered at once and its connection closed;
+//   - the port is not shared (no SO_REUSEPORT): a second server on it is refused;
 //   - a Range header is ignored (the page is small; 200 overlapping ranges made 1.3 MB of 15 kB).
 // Private to live_http: only map_server.cpp includes it.
 #pragma once

@@ -14,6 +14,7 @@
 #include <condition_variable>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -222,7 +223,13 @@ mqtt_client::mqtt_client(const mqtt_config& config, message_handler on_message, 
     // libmosquitto says only "invalid function arguments" for a CA file it cannot open.
     std::error_code ec;
     if (std::filesystem::is_directory(config.tls_ca_file, ec)) raise("mqtt: cannot use the CA file '{}': it is a directory", config.tls_ca_file);
-    if (std::ifstream ca(config.tls_ca_file); !ca) raise("mqtt: cannot use the CA file '{}': {}", config.tls_ca_file, std::strerror(errno));
+    std::ifstream ca(config.tls_ca_file);
+    if (!ca) raise("mqtt: cannot use the CA file '{}': {}", config.tls_ca_file, std::strerror(errno));
+    // OpenSSL would say "no certificate or crl found" at the handshake, as if the broker were wrong.
+    const std::string text((std::istreambuf_iterator<char>(ca)), std::istreambuf_iterator<char>());
+    if (text.find("-----BEGIN CERTIFICATE-----") == std::string::npos) {
+      raise("mqtt: cannot use the CA file '{}': it holds no PEM certificate (-----BEGIN CERTIFICATE-----)", config.tls_ca_file);
+    }
     if (const int rc = mosquitto_tls_set(s.mosq, config.tls_ca_file.c_str(), nullptr, nullptr, nullptr, nullptr); rc != MOSQ_ERR_SUCCESS) {
       raise("mqtt: cannot use the CA file '{}': {}", config.tls_ca_file, mosquitto_strerror(rc));
     }

@@ -74,6 +74,10 @@ cp "$work/p6.h5" "$work/p6-copy.h5"
 refused 2 "hold the same predictions: one network's evidence would count twice" \
   "$csipos" fuse --method prob --pred "$work/p6.h5" --pred "$work/p6-copy.h5" --out "$work/f.h5"
 rm "$work/p6-copy.h5"
+# An optional output named by an empty word (an unset shell variable) is a usage error, not "none".
+refused 2 "--json: an output file name is empty" "$csipos" evaluate --pred "$work/p6.h5" --truth "$work/lab/test.h5" --json ""
+refused 2 "--save-weights: an output file name is empty" \
+  "$csipos" fuse --method nn --pred "$work/p6.h5" --pred "$work/p4.h5" --out "$work/f.h5" --save-weights ""
 ln -s "$work/p6.h5" "$work/link.h5"
 refused 1 "'$work/link.h5' is a symbolic link (to '$work/p6.h5'); name the file to write itself" \
   "$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/test.h5" --out "$work/link.h5"
@@ -140,7 +144,13 @@ kill -TERM "$pid"
 set +e; wait "$pid"; rc=$?; set -e
 [[ $rc -eq 143 ]] || fail "SIGTERM: status $rc"
 [[ "$(cd "$work/exp" && find . -type f -print0 | sort -z | xargs -0 md5sum)" == "$report" ]] || fail "an interrupted experiment changed the report"
-# The next run clears what the killed one left and replaces the report whole.
+[[ ! -e "$work/.exp.partial" && ! -e "$work/.exp.lock" ]] || fail "SIGTERM left files beside the report: $(ls -a "$work")"
+# The next run clears what a killed one (SIGKILL: no handler) left and replaces the report whole.
+"$csipos" experiment "${exp[@]}" --epochs 200 --out "$work/exp" > /dev/null 2>&1 &
+pid=$!
+for _ in $(seq 400); do [[ -e "$work/.exp.partial/config.json" ]] && break; sleep 0.05; done
+kill -KILL "$pid"
+wait "$pid" || true
 "$csipos" experiment "${exp[@]}" --epochs 2 --seed 2 --out "$work/exp" >/dev/null 2>&1 || fail "experiment after a kill"
 [[ ! -e "$work/.exp.partial" ]] || fail "the staging directory was left"
 grep -q '"seed": 2' "$work/exp/config.json" || fail "the new run's config"

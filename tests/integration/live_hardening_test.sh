@@ -211,6 +211,10 @@ set +e
 set -e
 expect 1 "$work/10d.txt" "cannot use the CA file '$work/none.crt': No such file or directory"
 set +e
+"$csipos" fusion-service --site lab --port "$port" --tls-ca "$work/fusion.pw" 2> "$work/10d2.txt"; rc=$?
+set -e
+expect 1 "$work/10d2.txt" "cannot use the CA file '$work/fusion.pw': it holds no PEM certificate"
+set +e
 "$csipos" fusion-service --site lab --port "$port" --connect-timeout 1e10 2> "$work/10e.txt"; rc=$?
 set -e
 expect 2 "$work/10e.txt" "--connect-timeout"
@@ -264,6 +268,20 @@ grep -q "100 frames, 12 packets (dropped: 1 incomplete (core, stream) group); 12
 "$csipos" agent "${agent_flags[@]}" --model "$work/ap0-tx1.ckpt" --replay "$work/mpframes/AP1.pcap" --rate 0 --udp-port 5501 2> "$work/10j.txt"
 grep -q "0 frames, 0 packets; .*; 480 packets of the capture not to UDP port 5501 (--udp-port)" "$work/10j.txt" ||
   fail "another port: $(cat "$work/10j.txt")"
+# A directory where a record file belongs; an empty --positions-out.
+mkdir -p "$work/adir"
+for input in "--follow $work/adir" "--replay $work/adir --rate 0"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$csipos" agent --format feitcsi --site lab --ap AP1 --model "$work/ap0-tx0.ckpt" --port "$port" --idle-exit 1 $input 2> "$work/10o.txt"
+  rc=$?
+  set -e
+  expect 1 "$work/10o.txt" "cannot read '$work/adir': it is a directory; give the record file"
+done
+set +e
+"$csipos" fusion-service --site lab --port "$port" --positions-out "" 2> "$work/10p.txt"; rc=$?
+set -e
+expect 2 "$work/10p.txt" "--positions-out: an output file name is empty"
 # A replay's start on the next whole 2 s is no idleness: --idle-exit 1 still replays everything.
 for try in 1 2 3; do
   "$csipos" agent "${agent_flags[@]}" --model "$work/ap0-tx1.ckpt" --replay "$work/mpframes/AP1.pcap" --rate 100 --idle-exit 1 \

@@ -181,8 +181,21 @@ for request, status in ((b"POST / HTTP/1.1\r\nHost: x\r\n\r\n", b"405"),
                         (b"DELETE /site HTTP/1.1\r\nHost: x\r\n\r\n", b"405")):
     t, answer = raw(request)
     assert answer.startswith(b"HTTP/1.1 " + status) and t < 2, (request, t, answer[:60])
-print(f"Range ignored ({len(ranged)} bytes for 200 ranges, {len(plain)} without); POST, DELETE answered at once")
+# A GET announcing a body: answered, then closed; its bytes are no second request.
+t, answer = raw(b"GET /site HTTP/1.1\r\nHost: x\r\nContent-Length: 40\r\n\r\nGET /nonexistent HTTP/1.1\r\nHost: x\r\n\r\n")
+assert answer.startswith(b"HTTP/1.1 200") and answer.count(b"HTTP/1.1 ") == 1, answer[:200]
+print(f"Range ignored ({len(ranged)} bytes for 200 ranges, {len(plain)} without); POST, DELETE answered at once; "
+      "a GET's body is no request")
 PY
+# A second service on the page's port is refused, not given half the visitors (SO_REUSEPORT).
+http_port=${url#http://127.0.0.1:}
+http_port=${http_port%/}
+set +e
+"$csipos" fusion-service --site other --port "$port" --client-id second --http "127.0.0.1:$http_port" --idle-exit 2 2> "$work/second.txt"
+rc=$?
+set -e
+[[ $rc -eq 1 ]] && grep -q "map page 127.0.0.1:$http_port: Address already in use" "$work/second.txt" ||
+  fail "a second service on the map page's port: rc $rc, $(cat "$work/second.txt")"
 
 # Headless Chromium: the rendered page's own count, and a screenshot.
 # The page is drawn as it loads (the server writes the recent positions in); a profile of its own

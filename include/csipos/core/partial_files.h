@@ -2,7 +2,7 @@
 // Temporary outputs (`<name>.partial`) that an interrupted command must not leave behind. Each
 // writer registers its partial file for as long as it exists. Once install_partial_cleanup()
 // has run, SIGINT, SIGTERM, SIGHUP and SIGPIPE (unless ignored at start) unlink every registered
-// file, then end the process as the signal would have (the default action, re-raised), so the
+// file (a registered directory is removed with everything in it), then end the process as the signal would have (the default action, re-raised), so the
 // shell still sees "killed by SIGINT" (SIGPIPE also says so on stderr: stdout's reader left).
 #pragma once
 

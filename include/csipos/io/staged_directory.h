@@ -8,10 +8,14 @@
 // records every file it swaps in, in the manifest ".csipos-report", and a later run refuses a
 // target holding anything else (a user's notes, someone else's results.json). A lock file
 // ".<name>.lock" beside the target keeps two runs from building into one staging directory; it
-// is removed when the run ends.
+// is removed when the run ends, as is the staging directory of a run that did not commit (also
+// on SIGINT, SIGTERM, SIGHUP and SIGPIPE).
 #pragma once
 
+#include "csipos/core/partial_files.h"
+
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -64,6 +68,8 @@ class staged_directory {
   std::vector<std::string> legacy_;
   int lock_fd_ = -1;
   bool keep_staging_ = false;
+  // Removed by the signal handler too (core/partial_files.h): SIGTERM mid-run leaves nothing.
+  std::optional<partial_registration> lock_registration_, staging_registration_;
 };
 
 }  // namespace csipos::io

@@ -58,6 +58,13 @@ TEST(ground_truth, interpolates_with_clock_offset_and_drops_gaps_and_uncovered_r
   const auto b = align_to_ground_truth(csi, g, c);
   ASSERT_EQ(b.rows.size(), 4u);
   EXPECT_NEAR(b.positions[4], 0.45, 1e-12);  // interpolated across the gap, still linear
+  // Frames logged at the ground truth's first and last instants, as a pcap's microseconds
+  // round them: covered; 2 us beyond is not.
+  c.clock_offset_s = 0.0;
+  const auto ends = align_to_ground_truth({1.0 - 0.9e-6, 2.1 + 0.9e-6, 2.1 + 2e-6}, g, c);
+  EXPECT_EQ(ends.rows, (std::vector<std::size_t>{0, 1}));
+  EXPECT_NEAR(ends.positions[2], 1.1, 1e-12);
+  EXPECT_EQ(ends.outside_coverage, 1u);
   write(dir / "dup.csv", "time,x,y\n1,0,0\n1,1,1\n");
   try {
     read_ground_truth(dir / "dup.csv", {});

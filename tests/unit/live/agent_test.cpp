@@ -182,6 +182,11 @@ TEST_F(agent_test, refuses_networks_that_are_not_one_aps) {
   auto other_ap = nets_;
   other_ap[1].spec.input.ap = "AP1";
   EXPECT_THAT([&] { agent(config(), other_ap, files_, 1, out); }, testing::ThrowsMessage<error>(HasSubstr("are not networks of one AP")));
+  auto other_room = nets_;
+  other_room[0].scenario = "livingroom-multipoint";
+  other_room[1].scenario = "lab-los";
+  EXPECT_THAT([&] { agent(config(), other_room, files_, 1, out); },
+              testing::ThrowsMessage<error>(HasSubstr("'tx0.ckpt' (room 'livingroom-multipoint', area")));
   auto same_tx = nets_;
   same_tx[1].spec.input.tx = 0;
   EXPECT_THAT([&] { agent(config(), same_tx, files_, 1, out); },
