@@ -184,7 +184,15 @@ void add_experiment_command(CLI::App& app) {
   alternatives(*cmd, "--grid", "--grid-file");
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
   cmd->add_flag("--cdf-log", o->plots.cdf_log_x, "error CDFs on a log axis (default: linear, up to 1.15 x the largest p95)");
-  cmd->callback([o] { run_experiment_command(*o); });
+  cmd->callback([o, cmd] {
+    // What only a simulated campaign uses is refused with files, not ignored (and recorded).
+    if (!o->train.empty() || !o->test.empty()) {
+      for (const char* flag : {"--bandwidth-mhz", "--format", "--train-rows", "--test-rows", "--sim-seed"}) {
+        if (cmd->count(flag) > 0) usage("{} shapes the simulated campaign of --scenario; with --train and --test it would do nothing", flag);
+      }
+    }
+    run_experiment_command(*o);
+  });
 }
 
 }  // namespace csipos::app

@@ -17,6 +17,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -72,6 +73,7 @@ void run(const export_options& o) {
   io::dataset_writer rows((out.staging() / "rows.h5").string(), rows_header);
   std::size_t frames = 0;
   double max_error = 0.0, max_value = 0.0;
+  const bool int16_chip = decode.chip == capture::nexmon_chip::bcm4339 || decode.chip == capture::nexmon_chip::bcm43455c0;
   constexpr std::size_t block = 256;
   for (std::size_t first = 0; first < n; first += block) {
     auto chunk = reader.read(first, std::min(block, n - first));
@@ -85,6 +87,17 @@ void run(const export_options& o) {
         const auto per_row = chunk.csi[b].size() / chunk.num_samples;
         const std::span<cf32> row(chunk.csi[b].data() + i * per_row, per_row);
         if (!chunk.valid.empty() && !chunk.valid[b][i]) continue;  // the AP did not hear it: no frames
+        if (int16_chip) {
+          // The chip's CSI is 16-bit integers: the row, scaled by a power of two (exact) so that its
+          // largest component is near 2^14, keeps its shape. Unscaled, simulated CSI (|h| ~ 1e-2)
+          // would round to zeros. A row's gain does not move its position (features are normalised).
+          float largest = 0.0f;
+          for (const cf32 v : row) largest = std::max({largest, std::abs(v.real()), std::abs(v.imag())});
+          if (largest > 0.0f) {
+            const float gain = std::exp2(std::floor(std::log2(16384.0f / largest)));
+            for (auto& v : row) v *= gain;
+          }
+        }
         std::optional<capture::nexmon_row> back;
         for (const auto& payload : capture::encode_nexmon_row(row, h.aps[b].num_rx, h.aps[b].num_tx, frame, decode)) {
           pcaps[b].add(chunk.time_s[i], capture::nexmon_udp_frame(payload));
@@ -105,8 +118,9 @@ void run(const export_options& o) {
   rows.commit();
   out.commit();
   fmt::print("wrote '{}': {} rows as {} Nexmon {} frames ({} AP capture{}, rows.h5); the chip's format moved CSI by at most "
-             "{:.2e} (largest |CSI| {:.2e})\n",
-             o.out_dir, n, frames, to_string(decode.chip), num_aps, num_aps == 1 ? "" : "s", max_error, max_value);
+             "{:.2e} (largest |CSI| {:.2e}){}\n",
+             o.out_dir, n, frames, to_string(decode.chip), num_aps, num_aps == 1 ? "" : "s", max_error, max_value,
+             int16_chip ? "; its 16-bit integers: each row scaled by a power of two first (rows.h5 holds the scaled CSI)" : "");
 }
 
 }  // namespace

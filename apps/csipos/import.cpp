@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <charconv>
 #include <optional>
 #include <sstream>
@@ -60,7 +61,29 @@ void print_other_shapes(const std::vector<std::string>& files, std::size_t used)
              files.size() == 1 ? "" : "s", used, fmt::join(files, "; "));
 }
 
+// --gt-columns and the units as the ground truth's format; checked before any capture is read.
+capture::ground_truth_format gt_format(const import_options& o) {
+  capture::ground_truth_format g;
+  std::vector<std::string> cols;
+  std::stringstream ss(o.gt_columns);
+  for (std::string part; std::getline(ss, part, ',');) cols.push_back(part);
+  if (cols.size() != 3 && cols.size() != 4) usage("--gt-columns '{}': must be time,x,y or time,x,y,z", o.gt_columns);
+  for (std::size_t i = 0; i < cols.size(); ++i) {
+    if (std::find(cols.begin(), cols.begin() + static_cast<std::ptrdiff_t>(i), cols[i]) != cols.begin() + static_cast<std::ptrdiff_t>(i)) {
+      usage("--gt-columns '{}': column '{}' is named twice (each of time, x, y[, z] has its own)", o.gt_columns, cols[i]);
+    }
+  }
+  g.time_column = cols[0];
+  g.x_column = cols[1];
+  g.y_column = cols[2];
+  if (cols.size() == 4) g.z_column = cols[3];
+  g.time_unit_s = o.gt_time_unit_s;
+  g.position_unit_m = o.gt_unit_m;
+  return g;
+}
+
 void run_import(const import_options& o) {
+  if (!o.gt.empty()) gt_format(o);  // a usage error before the captures are read
   const auto format = capture::capture_format_from_string(o.format);
   capture::capture_import_options c;
   c.nexmon.decode.chip = capture::nexmon_chip_from_string(o.chip);
@@ -124,17 +147,7 @@ void run_import(const import_options& o) {
     print_other_shapes(combined.other_shape_files, files.size() - combined.other_shape_files.size());
     capture = std::move(combined.capture);
     if (!o.gt.empty()) {
-      capture::ground_truth_format g;
-      std::vector<std::string> cols;
-      std::stringstream ss(o.gt_columns);
-      for (std::string part; std::getline(ss, part, ',');) cols.push_back(part);
-      if (cols.size() != 3 && cols.size() != 4) usage("--gt-columns '{}': must be time,x,y or time,x,y,z", o.gt_columns);
-      g.time_column = cols[0];
-      g.x_column = cols[1];
-      g.y_column = cols[2];
-      if (cols.size() == 4) g.z_column = cols[3];
-      g.time_unit_s = o.gt_time_unit_s;
-      g.position_unit_m = o.gt_unit_m;
+      const auto g = gt_format(o);
       const auto truth = capture::read_ground_truth(o.gt, g);
       const auto a = capture::align_to_ground_truth(capture.time_s, truth, o.alignment);
       fmt::print("ground truth '{}': {} samples over {:.1f} s; aligned {} of {} CSI rows (clock offset {} s), dropped {} "

@@ -62,6 +62,8 @@ def main():
     ap.add_argument("--tx", type=int, default=None,
                     help="per-TX feature files ([N, MT, F], `csipos features --per-tx`): train on TX m")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--time-budget-s", type=float, default=None,
+                    help="train for about this long: the epochs the first epoch's pace allows (overrides --epochs after epoch 1)")
     ap.add_argument("--save-maps", default=None,
                     help="write the test maps, grid and true positions to this .npz (for fuse_peer.py)")
     args = ap.parse_args()
@@ -92,7 +94,9 @@ def main():
              if args.schedule == "cosine" else None)
     start = time.perf_counter()
     n = len(x_train)
-    for _ in range(args.epochs):
+    epochs = args.epochs
+    epoch = 0
+    while epoch < epochs:
         net.train()
         order = torch.randperm(n)
         for b in range(0, n - args.batch + 1, args.batch):
@@ -102,6 +106,15 @@ def main():
             opt.step()
             if sched is not None:
                 sched.step()
+        epoch += 1
+        if epoch == 1 and args.time_budget_s:
+            # As many epochs as the budget holds at the first epoch's pace, the cosine replanned
+            # over them (fast-forwarded past the steps taken).
+            epochs = max(1, int(args.time_budget_s / (time.perf_counter() - start)))
+            if sched is not None:
+                sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, epochs * steps_per_epoch, eta_min=args.lr_floor * args.lr)
+                for _ in range(steps_per_epoch):
+                    sched.step()
     train_s = time.perf_counter() - start
     net.eval()
     with torch.no_grad():
@@ -110,7 +123,7 @@ def main():
     if args.save_maps:
         np.savez(args.save_maps, maps=maps.numpy(), grid=grid.numpy(), positions=pos_test, shape=[k, k])
     err = np.linalg.norm(est.numpy() - pos_test, axis=1)
-    print(json.dumps({"epochs": args.epochs, "train_s": train_s, "n": len(err),
+    print(json.dumps({"epochs": epochs, "train_s": train_s, "n": len(err),
                       "mean_m": float(err.mean()), "median_m": float(np.median(err)),
                       "p95_m": float(np.percentile(err, 95))}))
 

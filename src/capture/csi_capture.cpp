@@ -87,6 +87,10 @@ void append_capture(csi_capture& a, const csi_capture& b, const std::string& b_n
     raise("'{}' has {} subcarriers and {} x {} antennas; the captures before it have {} and {} x {}", b_name,
           b.numerology.num_subcarriers, b.num_rx, b.num_tx, a.numerology.num_subcarriers, a.num_rx, a.num_tx);
   }
+  if (a.numerology.carrier_hz != b.numerology.carrier_hz) {  // one dataset, one carrier: the other's would be mislabelled
+    raise("'{}' was captured at {:.3f} GHz, the captures before it at {:.3f} GHz; import each channel on its own", b_name,
+          b.numerology.carrier_hz / 1e9, a.numerology.carrier_hz / 1e9);
+  }
   a.time_s.insert(a.time_s.end(), b.time_s.begin(), b.time_s.end());
   a.csi.insert(a.csi.end(), b.csi.begin(), b.csi.end());
   a.report.merge(b.report);

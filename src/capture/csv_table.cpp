@@ -2,6 +2,7 @@
 #include "csipos/capture/csv_table.h"
 
 #include "csipos/core/error.h"
+#include "csipos/io/text_file.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -60,6 +61,7 @@ double csv_table::number(std::size_t r, std::size_t c) const {
 }
 
 csv_table read_csv_table(const std::filesystem::path& path, char delimiter) {
+  io::check_regular_input(path);
   std::ifstream in(path);
   if (!in) raise("cannot read '{}': no such file or not readable", path.string());
   csv_table t;

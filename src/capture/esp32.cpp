@@ -170,7 +170,15 @@ csi_capture import_esp32_text(std::string_view text, const esp32_import_options&
       c.report.drop("CSI shorter than the training field");
       continue;
     }
-    if (channel == 0 && i_ch < f.size()) parse_number(f[i_ch], channel);
+    // One carrier per dataset: the first frame's channel; frames of another are counted, not mislabelled.
+    if (int ch = 0; i_ch < f.size() && parse_number(f[i_ch], ch) && ch > 0) {
+      if (channel == 0) {
+        channel = ch;
+      } else if (ch != channel) {
+        c.report.drop("another channel than the first frame's");
+        continue;
+      }
+    }
     const std::size_t base = o.ltf == esp32_ltf::lltf ? 0 : 128;
     const std::size_t row0 = c.csi.size();
     c.csi.resize(row0 + static_cast<std::size_t>(w));

@@ -235,6 +235,11 @@ csi_capture import_intel5300_bytes(std::span<const std::uint8_t> bytes, const in
       c.report.drop(reasons[k]);
       continue;
     }
+    // A record of zeros has no channel, and get_scaled_csi's scale divides by its power (NaN).
+    if (std::all_of(r.csi.begin(), r.csi.end(), [](const cf32 v) { return v == cf32{}; })) {
+      c.report.drop("zero CSI (every value 0)");
+      continue;
+    }
     c.time_s.push_back(1e-6 * nic_clock.next(r.timestamp_low));
     std::vector<std::complex<double>> values;
     if (o.raw) {

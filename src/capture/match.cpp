@@ -80,6 +80,19 @@ match_report match_datasets(const std::vector<std::filesystem::path>& inputs, co
             inputs[k].string(), inputs[0].string(), h.numerology.num_subcarriers, h0.numerology.num_subcarriers,
             h.numerology.used_subcarriers.size(), h0.numerology.used_subcarriers.size(), h.num_dims, h0.num_dims);
     }
+    // The output has one header: what differs here would be lost, and the other campaign's
+    // difference with it (another room, another channel).
+    if (h.numerology.subcarrier_spacing_hz != h0.numerology.subcarrier_spacing_hz || h.numerology.carrier_hz != h0.numerology.carrier_hz) {
+      raise("'{}' does not fit '{}': {:.3f} vs {:.3f} GHz, tones {:g} vs {:g} kHz apart (another channel or format)", inputs[k].string(),
+            inputs[0].string(), h.numerology.carrier_hz / 1e9, h0.numerology.carrier_hz / 1e9, h.numerology.subcarrier_spacing_hz / 1e3,
+            h0.numerology.subcarrier_spacing_hz / 1e3);
+    }
+    if (!h.scenario.empty() && !h0.scenario.empty() && h.scenario != h0.scenario) {
+      raise("'{}' is scenario '{}', '{}' is '{}': another room", inputs[k].string(), h.scenario, inputs[0].string(), h0.scenario);
+    }
+    if (!h.area_min_m.empty() && !h0.area_min_m.empty() && (h.area_min_m != h0.area_min_m || h.area_max_m != h0.area_max_m)) {
+      raise("'{}' and '{}' have different target areas: another room or another frame", inputs[k].string(), inputs[0].string());
+    }
   }
   // The output's APs are the inputs' in order; their names identify them from here on (models,
   // predictions, live reports), so two inputs may not share one.

@@ -95,6 +95,8 @@ csi_capture import(const std::function<std::unique_ptr<pcap_reader>()>& open_cap
       } else if (f.header.bandwidth_hz != bw) {
         raise("'{}' mixes {:.0f} and {:.0f} MHz frames; choose one (the import's bandwidth_hz)", name, bw / 1e6,
               f.header.bandwidth_hz / 1e6);
+      } else if (f.header.channel != channel) {  // one carrier per dataset: the other's would be mislabelled
+        raise("'{}' mixes frames of channels {} and {}; choose one (the import's channel, --channel)", name, channel, f.header.channel);
       }
       max_core = std::max(max_core, f.header.core);
       max_stream = std::max(max_stream, f.header.stream);

@@ -8,6 +8,7 @@
 #include "csipos/pipeline/prediction_fusion.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <chrono>
@@ -442,6 +443,32 @@ experiment_report run_experiment(const io::dataset_reader& train, const io::data
   if (test.header().num_dims != h.num_dims || test.header().aps.size() != h.aps.size()) {
     raise("'{}' and '{}' do not match: {} and {} APs, {}-D and {}-D positions", train.path().string(),
           test.path().string(), h.aps.size(), test.header().aps.size(), h.num_dims, test.header().num_dims);
+  }
+  // Before any training (as predict would refuse each network's test file afterwards): one room,
+  // one OFDM grid, the same antennas.
+  const auto& th = test.header();
+  if (!h.scenario.empty() && !th.scenario.empty() && h.scenario != th.scenario) {
+    raise("'{}' is scenario '{}', '{}' is '{}': another room, whose positions are in another frame", train.path().string(),
+          h.scenario, test.path().string(), th.scenario);
+  }
+  if (!h.area_min_m.empty() && !th.area_min_m.empty() && (h.area_min_m != th.area_min_m || h.area_max_m != th.area_max_m)) {
+    raise("'{}' has the target area [{}] to [{}] m, '{}' [{}] to [{}] m: another room or another frame", train.path().string(),
+          fmt::join(h.area_min_m, ", "), fmt::join(h.area_max_m, ", "), test.path().string(), fmt::join(th.area_min_m, ", "),
+          fmt::join(th.area_max_m, ", "));
+  }
+  const auto& n = h.numerology;
+  const auto& tn = th.numerology;
+  if (n.num_subcarriers != tn.num_subcarriers || n.used_subcarriers != tn.used_subcarriers ||
+      n.subcarrier_spacing_hz != tn.subcarrier_spacing_hz) {
+    raise("'{}' has W = {} ({} trained tones, {:g} kHz apart), '{}' W = {} ({}, {:g} kHz): another OFDM grid", train.path().string(),
+          n.num_subcarriers, n.used_subcarriers.size(), n.subcarrier_spacing_hz / 1e3, test.path().string(), tn.num_subcarriers,
+          tn.used_subcarriers.size(), tn.subcarrier_spacing_hz / 1e3);
+  }
+  for (std::size_t b = 0; b < h.aps.size(); ++b) {
+    if (h.aps[b].num_rx != th.aps[b].num_rx || h.aps[b].num_tx != th.aps[b].num_tx) {
+      raise("AP {} has {} x {} antennas in '{}', {} x {} in '{}'", b + 1, h.aps[b].num_rx, h.aps[b].num_tx, train.path().string(),
+            th.aps[b].num_rx, th.aps[b].num_tx, test.path().string());
+    }
   }
   runner r(train, test, config, progress);
   auto& rep = r.report();

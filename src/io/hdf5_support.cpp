@@ -52,6 +52,8 @@ void check_input_file(const std::filesystem::path& path, const std::string& wher
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) raise("{}: no such file", where);
   if (std::filesystem::is_directory(path, ec)) raise("{}: is a directory, not a file", where);
+  // Before anything opens it: opening a FIFO blocks until a writer comes.
+  if (!std::filesystem::is_regular_file(path, ec)) raise("{}: not a regular file (a device, pipe or socket)", where);
   if (::access(path.c_str(), R_OK) != 0) raise("{}: {}", where, std::strerror(errno));
   if (H5::H5File::isHdf5(path.string()) <= 0) raise("{}: not an HDF5 file", where);
 }

@@ -25,7 +25,16 @@ void write_text_file(const std::filesystem::path& path, const std::string& text)
   rename_into_place(partial, path);
 }
 
+void check_regular_input(const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) raise("cannot read '{}': no such file", path.string());
+  if (std::filesystem::is_directory(status)) raise("cannot read '{}': it is a directory, not a file", path.string());
+  if (!std::filesystem::is_regular_file(status)) raise("cannot read '{}': not a regular file (a device, pipe or socket)", path.string());
+}
+
 std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path) {
+  check_regular_input(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) raise("cannot read '{}': no such file or not readable", path.string());
   in.seekg(0, std::ios::end);

@@ -90,6 +90,41 @@ refused 1 "nexmon channel filter = -5; must be a Wi-Fi channel, 1..196" \
 refused 1 "nexmon bandwidth filter = 0 MHz; must be 20, 40, 80 or 160" \
   "$csipos" import nexmon --chip 4366c0 --capture "$work/frames/AP1.pcap" --position 1 1 --bandwidth-mhz 0 --out "$work/imp.h5"
 rm -r "$work/frames"
+# A 16-bit chip's export carries the CSI (each row scaled into its integers), not rounded zeros.
+"$csipos" export-nexmon --in "$work/lab/test.h5" --chip 4339 --out-dir "$work/frames16" >/dev/null
+"$csipos" import nexmon --chip 4339 --capture "$work/frames16/AP1.pcap" --position 1 1 --out "$work/imp16.h5" >/dev/null
+/usr/bin/python3 - "$work/imp16.h5" "$work/lab/test.h5" <<'PY' || fail "a 4339 export lost its CSI"
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1]) as a, h5py.File(sys.argv[2]) as b:
+    got, want = a["ap/0/csi"][()], b["ap/0/csi"][()]
+got = got["r"] + 1j * got["i"] if got.dtype.names else got
+want = want["r"] + 1j * want["i"] if want.dtype.names else want
+g, w = got.reshape(len(got), -1), want.reshape(len(want), -1)
+cos = np.abs(np.sum(g * np.conj(w), 1)) / (np.linalg.norm(g, axis=1) * np.linalg.norm(w, axis=1))
+assert np.abs(got).max() > 1000 and cos.min() > 0.99, (np.abs(got).max(), cos.min())  # 16-bit rounding
+PY
+rm -r "$work/frames16" "$work/imp16.h5"
+# experiment: train and test of two rooms, and simulation options given with files, refused at start.
+set +e
+"$csipos" experiment --train "$work/lab/train.h5" --test "$work/kitchen/test.h5" --out "$work/exp-rooms" --suite compare \
+  > /dev/null 2> "$work/err.txt"
+rc=$?
+set -e
+[[ $rc -eq 1 ]] && grep -qF "is scenario 'lab-los', '$work/kitchen/test.h5' is 'kitchen-nlos': another room" "$work/err.txt" &&
+  ! grep -q "1 NN" "$work/err.txt" || fail "experiment on two rooms: rc $rc, $(cat "$work/err.txt")"
+refused 2 "--sim-seed shapes the simulated campaign of --scenario; with --train and --test it would do nothing" \
+  "$csipos" experiment --train "$work/lab/train.h5" --test "$work/lab/test.h5" --out "$work/exp-rooms" --sim-seed 5
+[[ ! -e "$work/exp-rooms" && ! -e "$work/.exp-rooms.lock" ]] || fail "a refused experiment left files"
+# A FIFO or a directory as an input is refused at once (opening a FIFO would wait for a writer).
+mkfifo "$work/fifo"
+refused 1 "not a regular file" timeout 20 "$csipos" inspect "$work/fifo"
+refused 1 "cannot read '$work/fifo': not a regular file (a device, pipe or socket)" \
+  timeout 20 "$csipos" import feitcsi --capture "$work/fifo" --position 1 1 --out "$work/x.h5"
+mkdir -p "$work/capdir"
+refused 1 "cannot read '$work/capdir': it is a directory, not a file" \
+  "$csipos" import intel5300 --capture "$work/capdir" --position 1 1 --out "$work/x.h5"
+rm "$work/fifo"
+rmdir "$work/capdir"
 set +e; "$csipos" train --train "$work/one/train.h5" --out "$work/x.ckpt" --batch 2 > /dev/null 2> "$work/err.txt"; rc=$?; set -e
 [[ $rc -eq 1 ]] && grep -q "csipos train: only 1 training row; training needs at least 2" "$work/err.txt" && [[ ! -e "$work/x.ckpt" ]] ||
   fail "train on 1 row: $rc $(cat "$work/err.txt")"

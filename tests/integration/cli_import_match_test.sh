@@ -118,7 +118,9 @@ head -c 100000 "$nex/example_4366c0.pcap" > "$work/cut.pcap"
 "$csipos" import nexmon --capture "$work/cut.pcap" --position 0 0 --out "$work/cut.h5" | grep -q "1 truncated record at the end of the capture" \
   || fail "cut capture not counted"
 check_error "no rows to write" "$csipos" import nexmon --chip 4366c0 --capture "$nex/example_4366c0.pcap" --mac 00:00:00:00:00:01 --position 0 0 --out "$work/x.h5"
-check_error "no samples of" "$csipos" match --in "$work/a.h5" --in "$work/c.h5" --out "$work/x.h5"
+check_error "'$work/c.h5' does not fit '$work/a.h5': 5.530 vs 5.210 GHz" "$csipos" match --in "$work/a.h5" --in "$work/c.h5" --out "$work/x.h5"
+"$csipos" import nexmon --chip 43455c0 --capture "$nex/example_43455c0.pcap" --position 50 50 --ap-name AP5 --out "$work/far.h5" >/dev/null
+check_error "no samples of" "$csipos" match --in "$work/a.h5" --in "$work/far.h5" --out "$work/x.h5"
 check_error "both have an AP named 'AP1'" "$csipos" match --in "$work/a.h5" --in "$work/a.h5" --out "$work/x.h5"
 [[ ! -e "$work/x.h5" ]] || fail "a failed command left an output file"
 echo "cli_import_match: ok"

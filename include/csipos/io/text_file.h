@@ -18,4 +18,9 @@ void write_text_file(const std::filesystem::path& path, const std::string& text)
 /// The whole file; throws csipos::error naming an unreadable file.
 std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path);
 
+/// Throws csipos::error "cannot read '<path>': no such file" / "it is a directory, not a file" /
+/// "not a regular file (a device, pipe or socket)" - checked before opening, which would block
+/// on a FIFO until a writer came.
+void check_regular_input(const std::filesystem::path& path);
+
 }  // namespace csipos::io
