@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // csipos match --in a.h5 --in b.h5 [...] [--max-dist-m 0.03] --out ds.h5
 #include "commands.h"
+#include "field_options.h"
 #include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
 #include "csipos/capture/match.h"
@@ -18,7 +19,9 @@ void add_match_command(CLI::App& app) {
   auto o = std::make_shared<options>();
   auto* cmd = add_sibling_subcommand(app, "match");
   cmd->add_option("--in", o->inputs, "per-AP dataset (repeat; the first is the reference)")->required();
-  cmd->add_option("--max-dist-m", o->max_dist_m, "largest ground-truth distance of a pair [m]")->capture_default_str();
+  cmd->add_option("--max-dist-m", o->max_dist_m, "largest ground-truth distance of a pair [m]")
+      ->capture_default_str()
+      ->check(range_check({.min = 0.0, .min_open = true}));
   cmd->add_option("--out", o->out, "dataset to write")->required();
   cmd->callback([o] {
     if (o->inputs.size() < 2) usage("--in: give at least two datasets (--in a.h5 --in b.h5), got {}", o->inputs.size());

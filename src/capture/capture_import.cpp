@@ -128,7 +128,13 @@ survey_import import_survey(capture_format format, const std::filesystem::path& 
     const auto& name = t.rows[r][c_file];
     const auto path = folder / name;
     if (!std::filesystem::is_regular_file(path)) {
-      raise("'{}' line {}: '{}' does not exist in '{}'", coordinates_csv.string(), t.line_numbers[r], name, folder.string());
+      std::error_code ec;
+      const auto status = std::filesystem::status(path, ec);
+      raise("'{}' line {}: '{}' {} in '{}'", coordinates_csv.string(), t.line_numbers[r], name,
+            !std::filesystem::exists(status)     ? "does not exist"
+            : std::filesystem::is_directory(status) ? "is a directory, not a capture file"
+                                                    : "is not a regular file (a device, pipe or socket)",
+            folder.string());
     }
     if (!listed.insert(name).second) {
       raise("'{}' line {}: '{}' is listed twice", coordinates_csv.string(), t.line_numbers[r], name);

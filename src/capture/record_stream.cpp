@@ -26,7 +26,10 @@ std::size_t record_length(record_format format, std::span<const std::uint8_t> b)
     if (b.size() < feitcsi_header_bytes) return 0;
     const std::uint32_t size = read_le<std::uint32_t>(b, 0), tones = read_le<std::uint32_t>(b, 52);
     const std::uint32_t pairs = static_cast<std::uint32_t>(b[46]) * b[47];
-    if (pairs < 1 || b[46] > 8 || b[47] > 8 || tones < 1 || tones > 4096 || size != 4u * tones * pairs) {
+    if (b[46] < 1 || b[47] < 1 || b[46] > 8 || b[47] > 8) {
+      raise("FeitCSI record header: {} RX x {} TX antennas; a record has 1..8 of each; the rest of the stream is unreadable", b[46], b[47]);
+    }
+    if (tones < 1 || tones > 4096 || size != 4u * tones * pairs) {
       raise("damaged FeitCSI record header (sizes disagree); the rest of the stream is unreadable");
     }
     return b.size() - feitcsi_header_bytes < size ? 0 : feitcsi_header_bytes + size;
