@@ -38,7 +38,14 @@ void run_features(const features_options& o) {
   const auto config = pipeline::extractor_config(selection);
   const int threads = thread_count(o.threads);
   // One thread per chunk: stream_features shares the chunks out to `threads` workers.
-  const pipeline::chunk_feature_extractor extractor(h, o.in, selection, 1);
+  // Checked against the dataset (the taps against its tones): said with the flags, still exit 1.
+  const auto extractor = [&] {
+    try {
+      return pipeline::chunk_feature_extractor(h, o.in, selection, 1);
+    } catch (const error& e) {
+      raise("{}", with_flags(e.what(), config, "feature_config"));
+    }
+  }();
   const auto& aps = extractor.aps();
   const std::size_t row_features = extractor.num_features();
 

@@ -171,6 +171,18 @@ inline void alternatives(CLI::App& command, const char* a, const char* b) {
   if (first != nullptr && second != nullptr) first->excludes(second);
 }
 
+/// A library message with `config`'s field names ("feature_config::num_taps = 300") written as the
+/// flags the user typed ("--taps = 300").
+template <typename Config>
+std::string with_flags(std::string text, const Config& config, std::string_view prefix) {
+  field_flags f{std::string(prefix), {}};
+  visit_fields(f, config);
+  for (const auto& [field, flag] : f.names) {
+    if (const auto at = text.find(field); at != std::string::npos) text.replace(at, field.size(), flag);
+  }
+  return text;
+}
+
 /// Runs `validate(config)` and turns its error into a usage error that names the flags: the
 /// library names fields ("aligner_config::aps: ..."), the user typed options ("--aps: ...").
 template <typename Config>
@@ -178,13 +190,7 @@ void validate_as_options(const Config& config, std::string_view prefix) {
   try {
     validate(config);
   } catch (const error& e) {
-    std::string text = e.what();
-    field_flags f{std::string(prefix), {}};
-    visit_fields(f, config);
-    for (const auto& [field, flag] : f.names) {
-      if (const auto at = text.find(field); at != std::string::npos) text.replace(at, field.size(), flag);
-    }
-    usage("{}", text);
+    usage("{}", with_flags(e.what(), config, prefix));
   }
 }
 

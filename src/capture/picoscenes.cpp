@@ -244,6 +244,8 @@ csi_capture import_picoscenes_bytes(std::span<const std::uint8_t> bytes, const p
     const auto& g = grids.of(key, [&] { return picoscenes_grid(r); });
     if (g.index < 0) {
       f.drop_reason = g.reason;
+    } else if (r.carrier_hz == 0) {
+      f.drop_reason = "no carrier frequency (0 Hz) recorded";  // a dataset names its carrier
     } else if (r.subcarrier_offset != 0) {
       f.drop_reason = "tones shifted by a subcarrier offset (not read)";
     } else if (o.source_mac && r.transmitter != o.source_mac) {

@@ -116,6 +116,7 @@ refused 2 "--sim-seed shapes the simulated campaign of --scenario; with --train 
   "$csipos" experiment --train "$work/lab/train.h5" --test "$work/lab/test.h5" --out "$work/exp-rooms" --sim-seed 5
 [[ ! -e "$work/exp-rooms" && ! -e "$work/.exp-rooms.lock" ]] || fail "a refused experiment left files"
 refused 2 "--max-dist-m: value 0; must be > 0" "$csipos" match --in "$work/lab/test.h5" --in "$work/kitchen/test.h5" --max-dist-m 0 --out "$work/x.h5"
+refused 1 "--taps = 300; must be in [1, " "$csipos" features --in "$work/lab/test.h5" --taps 300 --out "$work/x.h5"
 # A FIFO or a directory as an input is refused at once (opening a FIFO would wait for a writer).
 mkfifo "$work/fifo"
 refused 1 "not a regular file" timeout 20 "$csipos" inspect "$work/fifo"

@@ -261,6 +261,14 @@ TEST(picoscenes_import, rows_on_the_format_grid_one_shape_one_carrier_kept) {
   o = {};
   o.source_mac = std::array<std::uint8_t, 6>{1, 2, 3, 4, 5, 6};
   EXPECT_EQ(import_picoscenes_bytes(file, o).report.dropped.at("other source MAC"), 6u);
+  // A frame that records no carrier names no channel: counted, never a dataset at 0 Hz.
+  std::vector<std::uint8_t> no_carrier;
+  constructed_frame zero = f;
+  zero.carrier_hz = 0;
+  append(no_carrier, zero);
+  const auto z = import_picoscenes_bytes(no_carrier, {});
+  EXPECT_EQ(z.num_rows(), 0u);
+  EXPECT_EQ(z.report.dropped.at("no carrier frequency (0 Hz) recorded"), 1u);
 }
 
 // The real AX200 capture (885 frames, two stations, 52-tone legacy and 56-tone HT frames mixed)
