@@ -40,6 +40,12 @@ def test_importers_raise_with_the_file_and_reason(tmp_path):
     (tmp_path / "x.dat").write_bytes(b"\x00\x01")  # a damaged log is read and its damage counted, as by the CLI
     r = csipos.import_intel5300(str(tmp_path / "x.dat"))["report"]
     assert r["rows_kept"] == 0 and r["dropped"] == {"truncated record at the end of the file": 1}
+    # With no record the grid is still the 5300's at the channel given (36: 5.18 GHz, 20 MHz).
+    empty = csipos.import_intel5300(str(tmp_path / "x.dat"))
+    assert empty["carrier_hz"] == 5.18e9 and empty["num_subcarriers"] == 64
+    (tmp_path / "d").mkdir()
+    with pytest.raises(ValueError, match="it is a directory, not a file"):
+        csipos.import_feitcsi(str(tmp_path / "d"))
     with pytest.raises(ValueError, match="ltf"):
         csipos.import_esp32(str(tmp_path / "x.csv"), ltf="vht")
 

@@ -192,6 +192,9 @@ csi_capture import_intel5300_bytes(std::span<const std::uint8_t> bytes, const in
   auto parsed = parse_intel5300(bytes);
   csi_capture c;
   c.report = parsed.report;
+  // Even with no record, the log's grid and carrier as far as the options say (20 MHz, --channel),
+  // not another format's defaults.
+  c.numerology = intel5300_numerology(false, wifi_channel_frequency_hz(o.channel));
   if (parsed.records.empty()) return c;
   // The shape kept: the most frequent (or the selected) of the log's. Counted per (RX, TX, 40 MHz),
   // so a record costs a comparison of three numbers, not a shape's tone list.
