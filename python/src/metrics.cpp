@@ -7,6 +7,7 @@
 #include <fmt/ranges.h>
 #include <pybind11/numpy.h>
 
+#include <cmath>
 #include <limits>
 
 namespace py = pybind11;
@@ -31,9 +32,22 @@ void add_metrics(py::module_& m) {
     return py::array_t<double>(static_cast<py::ssize_t>(e.size()), e.data());
   }, py::arg("estimates"), py::arg("truth"), "distance errors |estimate - truth| [m], [N], of positions [N, D]");
   m.def("summary", [](const f64_array& estimates, const f64_array& truth) {
-    const auto s = eval::summarise(errors_of(estimates, truth));
+    for (py::ssize_t i = 0; i < truth.size(); ++i) {
+      if (!std::isfinite(truth.data()[i])) {
+        throw py::value_error(fmt::format("truth[{}, {}]: {}; true positions are finite", i / truth.shape(1), i % truth.shape(1),
+                                          truth.data()[i]));
+      }
+    }
+    // A NaN estimate is an unusable row (Model.predict's, Locator's): left out and counted, as
+    // csipos evaluate leaves out the rows predict could not use; sorting NaNs would give wrong
+    // percentiles.
+    auto e = errors_of(estimates, truth);
+    const auto all = e.size();
+    std::erase_if(e, [](double v) { return std::isnan(v); });
+    const auto s = eval::summarise(e);
     py::dict d;
     d["n"] = s.n;
+    d["unusable"] = all - e.size();
     // No rows, no error to state: NaN, not a perfect 0.
     const double none = std::numeric_limits<double>::quiet_NaN();
     d["mean_m"] = s.n > 0 ? s.mean_m : none;
@@ -41,7 +55,8 @@ void add_metrics(py::module_& m) {
     d["p95_m"] = s.n > 0 ? s.p95_m : none;
     return d;
   }, py::arg("estimates"), py::arg("truth"),
-        "{n, mean_m, median_m, p95_m} of the distance errors, as csipos evaluate reports them (percentiles as NumPy's linear)");
+        "{n, unusable, mean_m, median_m, p95_m} of the distance errors, as csipos evaluate reports them (percentiles as NumPy's "
+        "linear); rows whose estimate is NaN are unusable: left out of n and counted");
 }
 
 }  // namespace csipos::python

@@ -76,3 +76,18 @@ def test_summary_equals_csipos_evaluate(tmp_path):
 def test_a_summary_of_no_rows_states_no_error():
     s = csipos.summary(np.zeros((0, 2)), np.zeros((0, 2)))
     assert s["n"] == 0 and all(np.isnan(s[k]) for k in ("mean_m", "median_m", "p95_m")), s
+
+
+def test_unusable_rows_are_left_out_of_the_summary_and_counted():
+    """Model.predict marks rows it cannot use NaN: the summary is the usable rows' (sorting NaNs in
+    gave wrong percentiles), as NumPy's nan-aware statistics give them."""
+    rng = np.random.default_rng(0)
+    est, truth = rng.normal(size=(100, 2)), np.zeros((100, 2))
+    est[::7] = np.nan
+    s = csipos.summary(est, truth)
+    e = csipos.errors(est, truth)
+    assert s["n"] == 85 and s["unusable"] == 15
+    assert np.isclose(s["mean_m"], np.nanmean(e)) and np.isclose(s["median_m"], np.nanmedian(e))
+    assert np.isclose(s["p95_m"], np.nanpercentile(e, 95))
+    with pytest.raises(ValueError, match=r"truth\[0, 1\]: nan; true positions are finite"):
+        csipos.summary(np.zeros((2, 2)), np.array([[0.0, np.nan], [0.0, 0.0]]))

@@ -57,7 +57,7 @@ alignment align_to_ground_truth(const std::vector<double>& csi_time_s, const gro
     if (hi == 0) hi = 1;
     const std::size_t lo = hi - 1;
     const double span = g.time_s[hi] - g.time_s[lo];
-    if (span > c.max_gap_s) {
+    if (span > c.max_gap_s + clock_resolution_s) {  // samples exactly --max-gap-s apart, as rounded, are no gap
       ++a.in_gaps;
       continue;
     }

@@ -57,9 +57,11 @@ point_list read_csv(const std::filesystem::path& path) {
       };
       const auto x = named("x"), y = named("y"), z = named("z");
       const std::size_t coordinates = z ? 3 : 2;
-      if (x && y && fields.size() > coordinates) {  // x and y among other columns: read those
+      if (x && y) {  // read by name, in any order ("y,x" too) and among other columns
         columns = {*x, *y};
         if (z) columns.push_back(*z);
+      } else if (x || y || z) {
+        raise("cannot read '{}': its header names {}; a header names x and y (and z)", path.string(), line);
       }
       continue;
     }

@@ -2,6 +2,7 @@
 #include "csipos/sim/scenario.h"
 
 #include "csipos/core/error.h"
+#include "csipos/core/names.h"
 #include "csipos/core/rng.h"
 #include "csipos/core/units.h"
 
@@ -56,6 +57,12 @@ void validate(const scenario& s) {
     raise("scenario.bandwidth_hz: {}", e.what());
   }
   check_positive(s.carrier_hz, "scenario.carrier_hz");
+  // A radio carrier: every tone above 0 Hz, and at most 100 GHz (the phase model's double
+  // precision and every Wi-Fi band lie well inside).
+  if (!(s.carrier_hz >= s.bandwidth_hz && s.carrier_hz <= 100e9)) {
+    raise("scenario.carrier_hz = {:g}; must be in [{:g}, 1e11] Hz (the bandwidth, so every tone is above 0 Hz, to 100 GHz)",
+          s.carrier_hz, s.bandwidth_hz);
+  }
   const auto& a = s.area;
   if (!(a.x_min < a.x_max && a.y_min < a.y_max) || a.x_min < 0.0 || a.y_min < 0.0 ||
       a.x_max > s.room.size_m.x || a.y_max > s.room.size_m.y) {
@@ -66,6 +73,11 @@ void validate(const scenario& s) {
   for (std::size_t b = 0; b < s.aps.size(); ++b) {
     const auto& ap = s.aps[b];
     const std::string field = fmt::format("scenario.aps[{}]", b);
+    // Checked here, before any directory is made: the dataset and the agents use the name.
+    if (!valid_name(ap.name)) {
+      raise("{}.name = '{}'; must be 1..64 printable characters without '/', '+', '#' or spaces (the name an agent publishes under)",
+            field, ap.name);
+    }
     check_inside(s.room, ap.position_m, field + ".position_m");
     if (ap.num_rx < 1 || ap.num_rx > 16) raise("{}.num_rx = {}; must be in [1, 16]", field, ap.num_rx);
     if (!(std::abs(ap.array_tilt_rad) <= std::numbers::pi / 2)) {

@@ -65,6 +65,20 @@ TEST(ground_truth, interpolates_with_clock_offset_and_drops_gaps_and_uncovered_r
   EXPECT_EQ(ends.rows, (std::vector<std::size_t>{0, 1}));
   EXPECT_NEAR(ends.positions[2], 1.1, 1e-12);
   EXPECT_EQ(ends.outside_coverage, 1u);
+  // Samples exactly --max-gap-s apart (as decimal times round) leave no gap between them.
+  ground_truth every_tenth;
+  every_tenth.num_dims = 2;
+  for (int i = 0; i < 100; ++i) {
+    every_tenth.time_s.push_back(12.5 + i * 0.1);
+    every_tenth.positions.insert(every_tenth.positions.end(), {2.0 + 0.001 * i, 3.0});
+  }
+  std::vector<double> midway;
+  for (int i = 0; i < 99; ++i) midway.push_back(12.55 + i * 0.1);
+  alignment_config tenth;
+  tenth.max_gap_s = 0.1;
+  const auto all = align_to_ground_truth(midway, every_tenth, tenth);
+  EXPECT_EQ(all.rows.size(), 99u);
+  EXPECT_EQ(all.in_gaps, 0u);
   write(dir / "dup.csv", "time,x,y\n1,0,0\n1,1,1\n");
   try {
     read_ground_truth(dir / "dup.csv", {});

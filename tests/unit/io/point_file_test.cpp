@@ -36,6 +36,11 @@ TEST(point_file, a_header_naming_x_and_y_among_other_columns_selects_them) {
   EXPECT_EQ(q.points, (std::vector<double>{1, 2, 3}));
   std::ofstream(dir / "u.csv") << "file,x,y\np1.dat,0.5\n";
   EXPECT_THROW(read_point_file(dir / "u.csv"), error);
+  // Read by name in any order: "y,x" is not "x,y".
+  std::ofstream(dir / "yx.csv") << "y,x\n1.6,4.1\n";
+  EXPECT_EQ(read_point_file(dir / "yx.csv").points, (std::vector<double>{4.1, 1.6}));
+  std::ofstream(dir / "xz.csv") << "x,z\n1,2\n";  // names one axis of two: which is the other?
+  EXPECT_THROW(read_point_file(dir / "xz.csv"), error);
 }
 
 TEST(point_file, csv_errors_name_file_and_line) {

@@ -88,6 +88,14 @@ TEST(scenario, validator_names_each_invalid_field) {
   auto expect_invalid = [](const scenario& s, const char* text) {
     EXPECT_THAT([&] { validate(s); }, testing::ThrowsMessage<error>(HasSubstr(text)));
   };
+  auto radio = good;
+  radio.carrier_hz = 1e24;  // the phase model's precision: an internal check, before this one
+  expect_invalid(radio, "scenario.carrier_hz = 1e+24; must be in [8e+07, 1e11] Hz");
+  radio.carrier_hz = 1.0;  // tones below 0 Hz
+  expect_invalid(radio, "scenario.carrier_hz = 1; must be in");
+  auto named = good;
+  named.aps[0].name = "AP 1";
+  expect_invalid(named, "scenario.aps[0].name = 'AP 1'; must be 1..64 printable characters");
   auto s = good;
   s.room.size_m.z = 0;
   expect_invalid(s, "scenario.room.size_m");
