@@ -54,7 +54,7 @@ refused 1 "was predicted on" "$csipos" evaluate --pred "$work/p6.h5" --truth "$w
 refused 1 "have maps on different grids (36 and 16 points)" "$csipos" fuse --method prob --pred "$work/p6.h5" --pred "$work/p4.h5" --out "$work/f.h5"
 refused 1 "have maps on different grids (16 and 36 points)" "$csipos" fuse --method gauss --pred "$work/p4.h5" --pred "$work/p6.h5" --out "$work/f.h5"
 # Usage errors: exit 2, the flag and its range in user terms (no 309-digit bound, no struct names).
-refused 2 "--lr: value -1; must be > 0" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --lr -1
+refused 2 "--lr: value -1; must be in (0, 1]" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --lr -1
 grep -q "training_config\|[0-9]\{40\}" "$work/err.txt" && fail "internals in: $(cat "$work/err.txt")"
 refused 2 "--epochs" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --epochs abc
 refused 2 "--threads -1: must be in [1," "$csipos" features --in "$work/lab/test.h5" --out "$work/x.h5" --threads -1
@@ -117,6 +117,7 @@ refused 2 "--sim-seed shapes the simulated campaign of --scenario; with --train 
 [[ ! -e "$work/exp-rooms" && ! -e "$work/.exp-rooms.lock" ]] || fail "a refused experiment left files"
 refused 2 "--max-dist-m: value 0; must be > 0" "$csipos" match --in "$work/lab/test.h5" --in "$work/kitchen/test.h5" --max-dist-m 0 --out "$work/x.h5"
 refused 1 "--taps = 300; must be in [1, " "$csipos" features --in "$work/lab/test.h5" --taps 300 --out "$work/x.h5"
+refused 2 "--lr: value inf; must be in (0, 1]" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --lr inf
 # A FIFO or a directory as an input is refused at once (opening a FIFO would wait for a writer).
 mkfifo "$work/fifo"
 refused 1 "not a regular file" timeout 20 "$csipos" inspect "$work/fifo"

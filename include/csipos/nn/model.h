@@ -85,7 +85,7 @@ void visit_fields(Visitor& v, Config& c) {
   v.field("epochs", c.epochs, {.flag = "--epochs", .help = "passes over the training rows", .min = 1});
   v.field("batch_size", c.batch_size, {.flag = "--batch", .help = "rows per step (BatchNorm needs >= 2)", .min = 2});
   v.field("learning_rate", c.learning_rate,
-          {.flag = "--lr", .help = "peak learning rate of Adam (cosine decay)", .min = 0, .min_open = true});
+          {.flag = "--lr", .help = "peak learning rate of Adam (cosine decay)", .min = 0, .max = 1, .min_open = true});
   v.field("final_lr_fraction", c.final_lr_fraction,
           {.flag = "--final-lr-fraction", .help = "the cosine ends at lr times this", .min = 0, .max = 1, .min_open = true});
   v.field("weight_decay", c.weight_decay, {.flag = "--weight-decay", .help = "AdamW weight decay", .min = 0});

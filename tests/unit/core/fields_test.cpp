@@ -202,7 +202,7 @@ TEST(fields, the_validator_names_the_field_and_its_range) {
   t.learning_rate = 0;
   field_validator vt("training_config");
   EXPECT_THAT([&] { nn::visit_fields(vt, t); },
-              testing::ThrowsMessage<error>(testing::HasSubstr("training_config::learning_rate = 0; must be > 0")));
+              testing::ThrowsMessage<error>(testing::HasSubstr("training_config::learning_rate = 0; must be in (0, 1]")));
 }
 
 }  // namespace
