@@ -141,7 +141,8 @@ void add_fuse_command(CLI::App& app) {
   cmd->add_option("--pred", o->preds, "predictions file of one network (repeat: one per AP/TX)")->required();
   cmd->add_option("--out", o->out, "fused predictions file to write")->required();
   cmd->add_option("--temperature", o->temperature, "prob: temper the product, p^(1/T) (1: the paper's conflation)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(range_check({.min = 0.0, .max = 1e6, .min_open = true}));  // conflation_config's own bound, as a flag
   cmd->add_option("--refine", o->refine,
                   "interpolate every map onto a grid R times finer before fusing (beyond the paper; regular grids)")
       ->capture_default_str()

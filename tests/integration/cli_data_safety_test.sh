@@ -117,6 +117,8 @@ refused 2 "--sim-seed shapes the simulated campaign of --scenario; with --train 
 [[ ! -e "$work/exp-rooms" && ! -e "$work/.exp-rooms.lock" ]] || fail "a refused experiment left files"
 refused 2 "--max-dist-m: value 0; must be > 0" "$csipos" match --in "$work/lab/test.h5" --in "$work/kitchen/test.h5" --max-dist-m 0 --out "$work/x.h5"
 refused 1 "--taps = 300; must be in [1, " "$csipos" features --in "$work/lab/test.h5" --taps 300 --out "$work/x.h5"
+refused 2 "--temperature: value 0; must be in (0, 1e+06]" \
+  "$csipos" fuse --method prob --pred "$work/p6.h5" --pred "$work/p4.h5" --out "$work/f.h5" --temperature 0
 refused 2 "--lr: value inf; must be in (0, 1]" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --lr inf
 # A FIFO or a directory as an input is refused at once (opening a FIFO would wait for a writer).
 mkfifo "$work/fifo"
