@@ -87,10 +87,10 @@ match_report match_datasets(const std::vector<std::filesystem::path>& inputs, co
             inputs[0].string(), h.numerology.carrier_hz / 1e9, h0.numerology.carrier_hz / 1e9, h.numerology.subcarrier_spacing_hz / 1e3,
             h0.numerology.subcarrier_spacing_hz / 1e3);
     }
-    if (!h.scenario.empty() && !h0.scenario.empty() && h.scenario != h0.scenario) {
+    if (io::other_scenario(h.scenario, h0.scenario)) {
       raise("'{}' is scenario '{}', '{}' is '{}': another room", inputs[k].string(), h.scenario, inputs[0].string(), h0.scenario);
     }
-    if (!h.area_min_m.empty() && !h0.area_min_m.empty() && (h.area_min_m != h0.area_min_m || h.area_max_m != h0.area_max_m)) {
+    if (io::other_area(h.area_min_m, h.area_max_m, h0.area_min_m, h0.area_max_m)) {
       raise("'{}' and '{}' have different target areas: another room or another frame", inputs[k].string(), inputs[0].string());
     }
   }

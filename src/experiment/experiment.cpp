@@ -447,11 +447,11 @@ experiment_report run_experiment(const io::dataset_reader& train, const io::data
   // Before any training (as predict would refuse each network's test file afterwards): one room,
   // one OFDM grid, the same antennas.
   const auto& th = test.header();
-  if (!h.scenario.empty() && !th.scenario.empty() && h.scenario != th.scenario) {
+  if (io::other_scenario(h.scenario, th.scenario)) {
     raise("'{}' is scenario '{}', '{}' is '{}': another room, whose positions are in another frame", train.path().string(),
           h.scenario, test.path().string(), th.scenario);
   }
-  if (!h.area_min_m.empty() && !th.area_min_m.empty() && (h.area_min_m != th.area_min_m || h.area_max_m != th.area_max_m)) {
+  if (io::other_area(h.area_min_m, h.area_max_m, th.area_min_m, th.area_max_m)) {
     raise("'{}' has the target area [{}] to [{}] m, '{}' [{}] to [{}] m: another room or another frame", train.path().string(),
           fmt::join(h.area_min_m, ", "), fmt::join(h.area_max_m, ", "), test.path().string(), fmt::join(th.area_min_m, ", "),
           fmt::join(th.area_max_m, ", "));

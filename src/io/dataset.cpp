@@ -95,6 +95,13 @@ std::size_t ap_index(const dataset_header& h, const std::string& ap, const std::
   raise("AP '{}' does not exist: '{}' has APs {} (or their indices 0..{})", ap, file, fmt::join(names, ", "), h.aps.size() - 1);
 }
 
+bool other_scenario(const std::string& a, const std::string& b) { return !a.empty() && !b.empty() && a != b; }
+
+bool other_area(const std::vector<double>& min_a_m, const std::vector<double>& max_a_m, const std::vector<double>& min_b_m,
+                const std::vector<double>& max_b_m) {
+  return !min_a_m.empty() && !min_b_m.empty() && (min_a_m != min_b_m || max_a_m != max_b_m);
+}
+
 void validate(const dataset_header& h) {
   validate(h.numerology);
   if (h.num_dims != 2 && h.num_dims != 3) {

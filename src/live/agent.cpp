@@ -30,9 +30,7 @@ io::dataset_header one_ap_header(const std::vector<model::inference_model>& mode
             m.num_subcarriers, m.num_rx, m.num_tx);
     }
     // As model::check_same_room: where both record their room, it is one (positions share a frame).
-    const bool other_scenario = !m.scenario.empty() && !m0.scenario.empty() && m.scenario != m0.scenario;
-    const bool other_area = !m.area_min_m.empty() && !m0.area_min_m.empty() && (m.area_min_m != m0.area_min_m || m.area_max_m != m0.area_max_m);
-    if (other_scenario || other_area) {
+    if (io::other_scenario(m.scenario, m0.scenario) || io::other_area(m.area_min_m, m.area_max_m, m0.area_min_m, m0.area_max_m)) {
       raise("agent: '{}' (room '{}', area [{}] to [{}] m) and '{}' (room '{}', area [{}] to [{}] m) were trained in different rooms: "
             "their positions are in different frames",
             files[0], m0.scenario, fmt::join(m0.area_min_m, ", "), fmt::join(m0.area_max_m, ", "), files[k], m.scenario,

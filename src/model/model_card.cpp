@@ -52,11 +52,11 @@ void check_compatible(const model_card& m, const io::dataset_header& h, const st
 }
 
 void check_same_room(const model_card& m, const io::dataset_header& h, const std::string& file) {
-  if (!m.scenario.empty() && !h.scenario.empty() && m.scenario != h.scenario) {
+  if (io::other_scenario(m.scenario, h.scenario)) {
     raise("model was trained on scenario '{}', '{}' is scenario '{}': another room, whose positions are in another frame",
           m.scenario, file, h.scenario);
   }
-  if (!m.area_min_m.empty() && !h.area_min_m.empty() && (m.area_min_m != h.area_min_m || m.area_max_m != h.area_max_m)) {
+  if (io::other_area(m.area_min_m, m.area_max_m, h.area_min_m, h.area_max_m)) {
     raise("model was trained on the target area [{}] to [{}] m, '{}' has [{}] to [{}] m: another room or another frame",
           fmt::join(m.area_min_m, ", "), fmt::join(m.area_max_m, ", "), file, fmt::join(h.area_min_m, ", "),
           fmt::join(h.area_max_m, ", "));

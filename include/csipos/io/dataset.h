@@ -68,6 +68,12 @@ struct dataset_header {
 /// csipos::error naming the field.
 void validate(const dataset_header& header);
 
+/// The room rule of every check that two files (or a model and a file) are of one room: their
+/// scenario names differ, or their target areas, only where both record one.
+bool other_scenario(const std::string& a, const std::string& b);
+bool other_area(const std::vector<double>& min_a_m, const std::vector<double>& max_a_m, const std::vector<double>& min_b_m,
+                const std::vector<double>& max_b_m);
+
 /// The name AP b goes by: its own, or "AP<b+1>" when it has none (what the file stores).
 std::string ap_name(const dataset_header& header, std::size_t b);
 
