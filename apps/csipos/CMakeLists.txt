@@ -12,7 +12,7 @@ add_executable(csipos launcher.cpp)
 target_link_options(csipos PRIVATE -Wl,--as-needed)
 csipos_target_defaults(csipos)
 
-add_executable(csipos-batch batch_main.cpp provenance.cpp simulate.cpp sim_stats.cpp inspect.cpp features.cpp evaluate.cpp fuse.cpp)
+add_executable(csipos-batch batch_main.cpp provenance.cpp simulate.cpp sim_stats.cpp inspect.cpp features.cpp feature_options.cpp evaluate.cpp fuse.cpp)
 target_link_libraries(csipos-batch PRIVATE csipos_cli csipos::pipeline csipos::eval csipos::io csipos::dsp
                                      nlohmann_json::nlohmann_json)
 csipos_target_defaults(csipos-batch)
@@ -32,7 +32,7 @@ csipos_target_defaults(csipos-live)
 add_dependencies(csipos csipos-batch csipos-capture csipos-agent csipos-live)  # what it starts, beside it
 
 if(CSIPOS_WITH_TORCH)
-  add_executable(csipos-model model_main.cpp train.cpp predict.cpp experiment.cpp upgrade_model.cpp)
+  add_executable(csipos-model model_main.cpp train.cpp predict.cpp experiment.cpp upgrade_model.cpp feature_options.cpp)
   target_link_libraries(csipos-model PRIVATE csipos_cli csipos::experiment csipos::model_torch nlohmann_json::nlohmann_json)
   csipos_target_defaults(csipos-model)
   add_dependencies(csipos csipos-model)  # `csipos train` needs it beside csipos

@@ -369,11 +369,7 @@ class mqtt_reports : public live::report_publisher {
 void run(const live::agent_config& c, const agent_input& in, live::mqtt_config mqtt, const std::vector<std::string>& model_files) {
   use_reusable_heap();  // the allocator settings measured for batch-1 inference (core/heap_policy.h)
   ignore_sigpipe();     // a closed stderr loses log lines, not the agent
-  try {
-    live::validate(c);
-  } catch (const error& e) {
-    usage("{}", e.what());
-  }
+  validate_as_options(c, "agent_config");
   validate_as_options(mqtt, "mqtt_config");
   std::vector<model::inference_model> models;  // their inference form: no LibTorch
   for (const auto& f : model_files) models.push_back(model::load_inference_model(f));

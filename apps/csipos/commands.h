@@ -12,7 +12,11 @@
 namespace csipos::io {
 struct prediction_file;
 class dataset_reader;
+struct dataset_header;
 }  // namespace csipos::io
+namespace csipos::features {
+struct feature_config;
+}  // namespace csipos::features
 #include <fmt/format.h>
 
 #include <array>
@@ -64,6 +68,10 @@ int default_thread_count();
 /// A command's --threads: 0 (not given) is every core; otherwise it must be in [1, 4 x cores]
 /// (usage error naming the flag).
 int thread_count(int requested);
+
+/// Checks the feature options against a dataset's OFDM grid before any work (the taps against
+/// its tones, the first tap against W): the error names the flags and `file`, exit 1.
+void check_features_fit(const features::feature_config& config, const io::dataset_header& header, const std::string& file);
 
 /// The top-level application every csipos executable builds: name, description, --version, and one
 /// subcommand required.

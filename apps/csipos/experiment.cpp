@@ -92,7 +92,7 @@ void run_experiment_command(const experiment_options& o) {
   if (from_files) inputs = {o.train, o.test};
   if (!o.scenario.config_path.empty()) inputs.emplace_back(o.scenario.config_path);
   if (!c.base.grid.file.empty()) inputs.emplace_back(c.base.grid.file);
-  io::staged_directory out(o.out, inputs, earlier_report_files(o.out));
+  io::staged_directory out(o.out, "experiment", inputs, earlier_report_files(o.out));
   const auto& dir = out.staging();
   const int threads = thread_count(o.threads);
   std::string train_path = o.train, test_path = o.test;
@@ -127,6 +127,7 @@ void run_experiment_command(const experiment_options& o) {
     usage("--grid: {}", e.what());
   }
   experiment::validate(c);
+  check_features_fit(c.base.input.features, train.header(), train_path);
   // Where the data will be once the report is in place.
   const std::string train_shown =
       from_scenario ? out.final_path("data/train.h5").string() : std::filesystem::absolute(train_path).lexically_normal().string();
@@ -139,10 +140,16 @@ void run_experiment_command(const experiment_options& o) {
              train.header().scenario, train.num_samples(), test.num_samples(), fmt::join(suite_names, ", "),
              c.skip_unsupported ? " (those the data supports)" : "", c.base.training.epochs, threads);
   const auto start = std::chrono::steady_clock::now();
-  auto report = experiment::run_experiment(train, test, c, [&](const std::string& line) {
-    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    fmt::print(stderr, "[{:6.1f} s] {}\n", t, line);
-  });
+  auto report = [&] {
+    try {
+      return experiment::run_experiment(train, test, c, [&](const std::string& line) {
+        const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        fmt::print(stderr, "[{:6.1f} s] {}\n", t, line);
+      });
+    } catch (const error& e) {  // a library message names fields; the user typed flags
+      raise("{}", with_flags(with_flags(e.what(), c.base.training, "training_config"), c.base.input.features, "feature_config"));
+    }
+  }();
   report.train_file = train_shown;
   report.test_file = test_shown;
   // The numbers first: a plot that fails costs its figures, never the run.
@@ -182,6 +189,7 @@ void add_experiment_command(CLI::App& app) {
   cli_field_binder fields(*cmd, {"type", "per_tx", "output"});
   experiment::visit_fields(fields, o->config);
   alternatives(*cmd, "--grid", "--grid-file");
+  refinements_of(*cmd, "--augment", {"--augment-gain-db", "--augment-snr-db", "--augment-delay"});
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
   cmd->add_flag("--cdf-log", o->plots.cdf_log_x, "error CDFs on a log axis (default: linear, up to 1.15 x the largest p95)");
   cmd->callback([o, cmd] {

@@ -61,7 +61,7 @@ void run(const export_options& o) {
     if (ap.num_rx * ap.num_tx > 32) raise("export-nexmon: AP '{}' has {} x {} antennas; Nexmon frames carry at most 32 pairs", ap.name, ap.num_rx, ap.num_tx);
   }
   const std::filesystem::path inputs[] = {o.in};
-  io::staged_directory out(o.out_dir, inputs);
+  io::staged_directory out(o.out_dir, "export-nexmon", inputs);
 
   const std::size_t n = reader.num_samples(), num_aps = h.aps.size();
   std::vector<capture::pcap_writer> pcaps(num_aps);

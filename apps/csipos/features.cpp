@@ -17,6 +17,7 @@
 #include <chrono>
 
 namespace csipos::app {
+
 namespace {
 
 struct features_options {

@@ -171,6 +171,16 @@ inline void alternatives(CLI::App& command, const char* a, const char* b) {
   if (first != nullptr && second != nullptr) first->excludes(second);
 }
 
+/// Options that only refine another (`--augment-gain-db` of `--augment`): given without it, a
+/// usage error ("--augment-gain-db requires --augment") rather than a setting that does nothing.
+inline void refinements_of(CLI::App& command, const char* base, std::initializer_list<const char*> refinements) {
+  auto* b = command.get_option_no_throw(base);
+  if (b == nullptr) return;
+  for (const char* r : refinements) {
+    if (auto* option = command.get_option_no_throw(r); option != nullptr) option->needs(b);
+  }
+}
+
 /// A library message with `config`'s field names ("feature_config::num_taps = 300") written as the
 /// flags the user typed ("--taps = 300").
 template <typename Config>

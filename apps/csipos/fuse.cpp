@@ -165,6 +165,10 @@ void add_fuse_command(CLI::App& app) {
   cmd->add_flag("--allow-mismatch", o->allow_mismatch, "fuse even predictions made on different datasets");
   cmd->callback([o, cmd] {
     if (cmd->count("--temperature") > 0 && o->method != "prob") usage("--temperature tempers probability conflation: it is for --method prob");
+    // The layer's data and recipe do nothing for the other rules: given, they were meant for nn.
+    for (const char* flag : {"--fit-pred", "--fit-truth", "--epochs", "--lr", "--batch", "--val-fraction"}) {
+      if (cmd->count(flag) > 0 && o->method != "nn") usage("{} trains NN fusion's layer: it is for --method nn, not {}", flag, o->method);
+    }
     std::vector<std::filesystem::path> all_inputs(o->preds.begin(), o->preds.end());
     all_inputs.insert(all_inputs.end(), o->fit_preds.begin(), o->fit_preds.end());
     if (!o->fit_truth.empty()) all_inputs.emplace_back(o->fit_truth);
@@ -221,7 +225,7 @@ void add_fuse_command(CLI::App& app) {
     io::write_prediction_file(o->out, fused.predictions);
     std::size_t fewest = inputs[0].num_rows;
     for (const auto& p : inputs) fewest = std::min(fewest, p.num_rows);
-    fmt::print("fused {} maps with {} on {} shared rows ({} rows in the smallest input){}; {} reals per sample to the "
+    fmt::print("fused {} networks' estimates with {} on {} shared rows ({} rows in the smallest input){}; {} reals per sample to the "
                "central processor; wrote '{}'\n",
                inputs.size(), fusion::paper_label(rule), fused.predictions.num_rows, fewest,
                fusion::gives_map(rule)

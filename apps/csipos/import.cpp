@@ -14,6 +14,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <cmath>
+
 #include <algorithm>
 #include <charconv>
 #include <optional>
@@ -120,6 +122,18 @@ void run_import(const import_options& o) {
   if (!o.position.empty() && o.position.size() != 2 && o.position.size() != 3) {
     usage("--position has {} values; must be X Y or X Y Z", o.position.size());
   }
+  for (const double v : o.position) {
+    if (!std::isfinite(v)) usage("--position {}; every coordinate must be a finite number [m]", fmt::join(o.position, " "));
+  }
+  // One file named twice (or by two names) would import its rows twice, each with its position.
+  for (std::size_t i = 0; i < o.captures.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      std::error_code ec;
+      if (o.captures[i] == o.captures[j] || std::filesystem::equivalent(o.captures[i], o.captures[j], ec)) {
+        usage("--capture '{}' is given twice (as '{}'); its rows would be imported twice", o.captures[i], o.captures[j]);
+      }
+    }
+  }
   std::vector<std::filesystem::path> inputs(o.captures.begin(), o.captures.end());
   for (const auto* f : {&o.gt, &o.coords}) {
     if (!f->empty()) inputs.emplace_back(*f);
@@ -205,12 +219,14 @@ void add_import_command(CLI::App& app) {
   cmd->add_option("--chip", o->chip, "nexmon: 4339, 43455c0, 4358 or 4366c0")->capture_default_str();
   cmd->add_flag("--q-before-i", o->q_before_i, "nexmon: int16 Q before I (43455c0 firmware before mid-2020)");
   cmd->add_flag("--keep-phy-status-words", o->keep_phy_status, "nexmon: trust CSI words 0..2 / 28..30 (pre-2020 firmware)");
-  cmd->add_option("--channel", o->channel, "nexmon: keep only this channel");
+  const field_info wifi_channel{.min = 1, .max = 196};
+  cmd->add_option("--channel", o->channel, "nexmon: keep only this channel")->check(range_check(wifi_channel));
   cmd->add_option("--bandwidth-mhz", o->bandwidth_mhz, "nexmon: keep only this bandwidth");
   cmd->add_option("--rx", o->num_rx, "nexmon: RX cores per frame (default: from the capture)");
   cmd->add_option("--tx", o->num_tx, "nexmon: spatial streams per frame (default: from the capture)");
   cmd->add_option("--intel-channel", o->intel_channel, "intel5300: the capture's Wi-Fi channel (sets the carrier)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(range_check(wifi_channel));
   cmd->add_flag("--raw", o->raw, "intel5300: keep raw int8 CSI instead of get_scaled_csi's");
   cmd->add_option("--ltf", o->ltf, "esp32: lltf or htltf")->capture_default_str();
   cmd->add_option("--carrier-mhz", o->carrier_mhz, "feitcsi: the capture's centre frequency (the file does not record it; default 5180)")

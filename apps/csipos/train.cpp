@@ -41,6 +41,7 @@ void run_train(train_options o) {
     usage("--grid: {}", e.what());
   }
 
+  check_features_fit(spec.input.features, reader.header(), o.train);
   const auto receivers = pipeline::named_selection(spec.input, reader.header(), o.train);
   fmt::print(stderr, "training {} model on '{}' ({} rows): {}, features {} ({}), {} threads\n",
              nn::to_string(spec.network.output), o.train, reader.num_samples(),
@@ -54,7 +55,13 @@ void run_train(train_options o) {
     fmt::print(stderr, "epoch {:3}/{}  loss {:.5f}  {}  lr {:.2e}  {:.0f} samples/s\n", e.epoch, epochs, e.train_loss,
                validation, e.learning_rate, e.samples_per_s);
   };
-  const auto m = model::train_model(reader, spec, progress);
+  const auto m = [&] {
+    try {
+      return model::train_model(reader, spec, progress);
+    } catch (const error& e) {
+      raise("{}", with_flags(e.what(), spec.training, "training_config"));
+    }
+  }();
   model::save_model(m, o.out);
   const std::string kept = m.report.num_validation == 0
                                ? fmt::format("no validation rows, the last epoch ({}) kept", m.report.best_epoch)
@@ -83,6 +90,7 @@ void add_train_command(CLI::App& app) {
   cli_field_binder fields(*cmd);
   model::visit_fields(fields, o->spec);
   alternatives(*cmd, "--grid", "--grid-file");
+  refinements_of(*cmd, "--augment", {"--augment-gain-db", "--augment-snr-db", "--augment-delay"});
   cmd->add_flag("--quiet", o->quiet, "no per-epoch lines");
   cmd->callback([o] { run_train(*o); });
 }

@@ -178,7 +178,9 @@ def import_nexmon(
     phy_status_words: bool = True,
 ) -> dict:
     """A Nexmon CSI pcap decoded as `csipos import nexmon` does: {"csi": complex64 [N, W, MR, MT],
-    "time_s": [N] [s], "used", "carrier_hz", "bandwidth_hz", "num_subcarriers", "report"}."""
+    "time_s": [N] [s], "used", "carrier_hz", "bandwidth_hz", "num_subcarriers", "report"}; with no row
+    kept (here and in import_feitcsi / import_picoscenes, whose frames say the grid) csi is [0, 0, 0, 0]
+    and the grid's keys are None."""
     ...
 
 def import_intel5300(path: str, *, channel: int = 36, raw: bool = False) -> dict:

@@ -43,6 +43,14 @@ def test_importers_raise_with_the_file_and_reason(tmp_path):
     # With no record the grid is still the 5300's at the channel given (36: 5.18 GHz, 20 MHz).
     empty = csipos.import_intel5300(str(tmp_path / "x.dat"))
     assert empty["carrier_hz"] == 5.18e9 and empty["num_subcarriers"] == 64
+    # A format whose frames say the grid has none without a frame: None, not a placeholder grid.
+    (tmp_path / "empty.csi").write_bytes(b"")
+    for read in (csipos.import_feitcsi, csipos.import_picoscenes):
+        nothing = read(str(tmp_path / "empty.csi"))
+        assert nothing["csi"].shape == (0, 0, 0, 0) and nothing["report"]["rows_kept"] == 0
+        assert nothing["num_subcarriers"] is None and nothing["carrier_hz"] is None and nothing["used"] is None
+    with pytest.raises(ValueError, match="channel = 300"):
+        csipos.import_intel5300(str(tmp_path / "x.dat"), channel=300)
     (tmp_path / "d").mkdir()
     with pytest.raises(ValueError, match="it is a directory, not a file"):
         csipos.import_feitcsi(str(tmp_path / "d"))

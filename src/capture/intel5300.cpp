@@ -189,6 +189,9 @@ capture_shape shape_of(const intel5300_record& r) {
 }  // namespace
 
 csi_capture import_intel5300_bytes(std::span<const std::uint8_t> bytes, const intel5300_import_options& o) {
+  // The channel sets the carrier the log does not record: one outside Wi-Fi's would label every
+  // row with a frequency no 5300 tunes to.
+  if (o.channel < 1 || o.channel > 196) raise("intel5300 channel = {}; must be a Wi-Fi channel, 1..196", o.channel);
   auto parsed = parse_intel5300(bytes);
   csi_capture c;
   c.report = parsed.report;

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/io/staged_directory.h"
 
+#include "csipos/core/check.h"
 #include "csipos/core/error.h"
 
 #include <fcntl.h>
@@ -15,6 +16,7 @@
 #include <cstring>
 #include <fstream>
 #include <set>
+#include <sstream>
 
 namespace csipos::io {
 
@@ -70,34 +72,40 @@ std::vector<std::string> entries_below(const fs::path& dir) {
   return out;
 }
 
-// The manifest's entries, or nothing when `dir` has no manifest (a regular file, at most 16 MB:
-// a link or a device in its place is no manifest).
-std::set<std::string> manifest_of(const fs::path& dir, bool& has_manifest) {
-  std::set<std::string> written;
+// What a manifest says: the command that wrote the directory and the entries it wrote.
+struct manifest_contents {
+  /// Whether `dir` has one (a regular file, at most 16 MB: a link or a device in its place is none).
+  bool present = false;
+  /// The writing command ("experiment"); empty in manifests of csipos before it was recorded.
+  std::string writer;
+  std::set<std::string> entries;
+};
+
+manifest_contents manifest_of(const fs::path& dir) {
+  manifest_contents m;
   const auto path = dir / staged_directory::manifest_name;
   std::error_code ec;
   const auto status = fs::symlink_status(path, ec);
-  has_manifest = !ec && status.type() == fs::file_type::regular && fs::file_size(path, ec) < (16u << 20);
-  if (!has_manifest) return written;
+  if (ec || status.type() != fs::file_type::regular || fs::file_size(path, ec) >= (16u << 20)) return m;
   std::ifstream in(path);
   std::string line;
   std::getline(in, line);
-  if (line.rfind("csipos-report ", 0) != 0) {
-    has_manifest = false;
-    return written;
-  }
-  while (std::getline(in, line)) written.insert(line);
-  return written;
+  std::istringstream header(line);
+  std::string magic, version;
+  header >> magic >> version >> m.writer;
+  if (magic != "csipos-report") return m;
+  m.present = true;
+  while (std::getline(in, line)) m.entries.insert(line);
+  return m;
 }
 
 // The first entry below `dir` that no earlier run wrote, or "". Without a manifest, `legacy`
 // lists what a report of an earlier csipos may hold (the caller decides whether `dir` is one).
 std::string foreign_entry(const fs::path& dir, std::span<const std::string> legacy) {
-  bool has_manifest = false;
-  const auto written = manifest_of(dir, has_manifest);
+  const auto written = manifest_of(dir);
   for (const auto& e : entries_below(dir)) {
-    if (e == staged_directory::manifest_name || written.count(e) != 0) continue;
-    if (!has_manifest && std::any_of(legacy.begin(), legacy.end(), [&](const std::string& p) { return matches(e, p); })) {
+    if (e == staged_directory::manifest_name || written.entries.count(e) != 0) continue;
+    if (!written.present && std::any_of(legacy.begin(), legacy.end(), [&](const std::string& p) { return matches(e, p); })) {
       continue;
     }
     return e;
@@ -127,8 +135,10 @@ std::string hidden_name(const fs::path& target, const char* suffix) {
 
 }  // namespace
 
-staged_directory::staged_directory(const fs::path& target, std::span<const fs::path> inputs, std::span<const std::string> legacy)
-    : legacy_(legacy.begin(), legacy.end()) {
+staged_directory::staged_directory(const fs::path& target, std::string_view writer, std::span<const fs::path> inputs,
+                                   std::span<const std::string> legacy)
+    : writer_(writer), legacy_(legacy.begin(), legacy.end()) {
+  CSIPOS_CHECK(!writer_.empty() && writer_.find_first_of(" \n") == std::string::npos);
   if (target.empty()) raise("an output directory name is empty");
   std::error_code ec;
   if (fs::is_symlink(fs::symlink_status(target, ec)) && !fs::exists(target, ec)) {
@@ -167,9 +177,7 @@ staged_directory::staged_directory(const fs::path& target, std::span<const fs::p
     // What an earlier run left beside the target: a killed run's staging directory is removed; a
     // finished report that a failed swap kept (it has its manifest) is not ours to remove.
     for (const auto& leftover : {staging_, old_}) {
-      bool finished = false;
-      if (fs::exists(fs::symlink_status(leftover, ec))) manifest_of(leftover, finished);
-      if (finished) {
+      if (fs::exists(fs::symlink_status(leftover, ec)) && manifest_of(leftover).present) {
         raise("'{}' holds a finished report that an earlier run could not swap in; move it away first", leftover.string());
       }
     }
@@ -194,6 +202,12 @@ void staged_directory::check_target() const {
   struct stat self{}, up{};
   if (::stat(target_.c_str(), &self) == 0 && ::stat(target_.parent_path().c_str(), &up) == 0 && self.st_dev != up.st_dev) {
     raise("'{}' is a mount point, which cannot be replaced; name a directory inside it", target_.string());
+  }
+  // Another command's output is not this one's to replace (an experiment's report named as
+  // export-nexmon's --out-dir, or the other way round).
+  if (const auto earlier = manifest_of(target_); !earlier.writer.empty() && earlier.writer != writer_) {
+    raise("'{}' holds the output of 'csipos {}'; 'csipos {}' would replace it - choose another directory", target_.string(),
+          earlier.writer, writer_);
   }
   if (const auto foreign = foreign_entry(target_, legacy_); !foreign.empty()) {
     raise("'{}' holds '{}', which no csipos report wrote; the directory would be replaced - move it or choose a new "
@@ -227,7 +241,7 @@ void staged_directory::commit() {
   std::error_code ec;
   {
     std::ofstream manifest(staging_ / manifest_name);
-    manifest << "csipos-report 1\n";
+    manifest << "csipos-report 1 " << writer_ << '\n';
     for (const auto& e : entries_below(staging_)) {
       if (e != manifest_name) manifest << e << '\n';
     }

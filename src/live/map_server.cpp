@@ -175,6 +175,12 @@ map_server::map_server(const map_server_config& config, map_site site) : impl_(s
     res.set_content("the map page only answers GET\n", "text/plain");
   };
   s.server.Post(".*", not_allowed).Put(".*", not_allowed).Patch(".*", not_allowed).Delete(".*", not_allowed);
+  // The page ignores Range (bounded_http_server): say so, in place of the "Accept-Ranges: bytes"
+  // cpp-httplib gives every HEAD answer.
+  s.server.set_post_routing_handler([](const httplib::Request&, httplib::Response& res) {
+    res.headers.erase("Accept-Ranges");
+    res.set_header("Accept-Ranges", "none");
+  });
   s.server.set_keep_alive_max_count(10);
   s.server.set_keep_alive_timeout(1);
   if (config.port == 0) {

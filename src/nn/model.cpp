@@ -196,6 +196,12 @@ training_report positioning_model::train(const training_data& data, const traini
     }
     report.epochs.push_back(e);
     if (progress) progress(e);
+    // A loss gone to NaN or Inf has taken the weights with it: no later epoch recovers, and the
+    // checkpoint would hold non-finite values.
+    if (!std::isfinite(e.train_loss)) {
+      raise("training diverged in epoch {}: the loss is {}; lower training_config::learning_rate (now {:g})", epoch,
+            std::isnan(e.train_loss) ? "NaN" : "infinite", config.learning_rate);
+    }
     const bool better = num_val == 0 || e.validation_mean_m < report.best_validation_mean_m;
     if (better) {
       report.best_validation_mean_m = num_val == 0 ? e.validation_mean_m : e.validation_mean_m;

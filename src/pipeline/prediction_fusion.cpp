@@ -33,20 +33,37 @@ aligned_rows align_rows(std::span<const io::prediction_file> inputs) {
   return a;
 }
 
+namespace {
+
+// Whether the rule reads the maps: prob and nn; gauss-full too, whose covariances come from the
+// maps (a predictions file keeps only their diagonal). Averaging and gauss need only the moments.
+bool reads_maps(fusion::method method) {
+  const auto r = fusion::reads(method);
+  return r.maps || r.grid || r.covariances;
+}
+
+}  // namespace
+
 void check_fusable(std::span<const io::prediction_file> inputs, std::span<const std::string> names,
                    fusion::method method) {
   CSIPOS_CHECK(names.size() == inputs.size());
   if (inputs.empty()) raise("fusion needs at least one predictions file");
   const auto& first = inputs[0];
+  const bool maps = reads_maps(method);
   for (std::size_t b = 0; b < inputs.size(); ++b) {
     const auto& p = inputs[b];
     if (p.num_dims != first.num_dims) {
       raise("'{}' has {}-D positions but '{}' has {}-D", names[b], p.num_dims, names[0], first.num_dims);
     }
-    if (p.probmaps.empty()) {
+    if (maps && p.probmaps.empty()) {
       raise("'{}' has no probability maps (a coordinate model's, or a fusion's output); {} fusion needs maps", names[b],
             fusion::paper_label(method));
     }
+    if (method == fusion::method::gaussian_conflation && p.variance.empty()) {
+      raise("'{}' has no variances (a coordinate model's, or NN fusion's output); {} weighs by them", names[b],
+            fusion::paper_label(method));
+    }
+    // The conflations' moments too are of their grid (its extent and spacing): one grid for all.
     if (method != fusion::method::averaging && p.grid_points != first.grid_points) {
       raise("'{}' and '{}' have maps on different grids ({} and {} points); {} needs one grid",
             names[0], names[b], first.num_grid_points, p.num_grid_points, fusion::paper_label(method));
@@ -153,7 +170,10 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs, 
   context.num_dims = inputs[0].num_dims;
   std::vector<fusion::estimate> estimates(b_count);
   std::vector<float> stacked(b_count * k);  // the sample's maps one after the other: fused in place
-  const bool keeps_map = fusion::gives_map(rule);
+  const bool keeps_map = fusion::gives_map(rule), maps = reads_maps(rule);
+  // Averaging's spread sums the inputs' variances: with one unknown (a coordinate model's), the
+  // fused file has none rather than a spread too small.
+  const bool all_variances = std::all_of(inputs.begin(), inputs.end(), [](const auto& p) { return !p.variance.empty(); });
   if (keeps_map) {
     out.num_grid_points = k;
     out.grid_points = inputs[0].grid_points;
@@ -173,7 +193,7 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs, 
       auto& e = estimates[b];
       std::copy_n(inputs[b].positions_est.data() + r * d, d, e.mean.begin());
       for (std::size_t j = 0; j < d; ++j) e.covariance[j * d + j] = inputs[b].variance.empty() ? 0.0 : inputs[b].variance[r * d + j];
-      if (!inputs[b].probmaps.empty()) {
+      if (maps) {
         std::copy_n(inputs[b].probmaps.data() + r * k, k, stacked.data() + b * k);
         e.map = std::span<const float>(stacked.data() + b * k, k);
       }
@@ -183,7 +203,7 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs, 
     fusion::diagonal(fused, out.num_dims, std::span<double>(out.variance.data() + i * d, d));
     f.num_floored += fused.floored;
   }
-  if (rule == fusion::method::nn_fusion) out.variance.clear();
+  if (rule == fusion::method::nn_fusion || !all_variances) out.variance.clear();
   return f;
 }
 

@@ -30,6 +30,11 @@ small=(--hidden 32 32 32 32 32 --epochs 2 --batch 32 --threads 2)
 "$csipos" train --train "$work/lab/train.h5" --out "$work/g4.ckpt" --grid 4 "${small[@]}" >/dev/null 2>&1
 "$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/test.h5" --out "$work/p6.h5" >/dev/null
 "$csipos" predict --model "$work/g4.ckpt" --in "$work/lab/test.h5" --out "$work/p4.h5" >/dev/null
+# Coordinate models of two APs.
+"$csipos" train --train "$work/mp/train.h5" --ap 0 --output coords --out "$work/c0.ckpt" "${small[@]}" >/dev/null 2>&1
+"$csipos" train --train "$work/mp/train.h5" --ap 1 --output coords --out "$work/c1.ckpt" "${small[@]}" >/dev/null 2>&1
+"$csipos" predict --model "$work/c0.ckpt" --in "$work/mp/test.h5" --out "$work/pc0.h5" >/dev/null
+"$csipos" predict --model "$work/c1.ckpt" --in "$work/mp/test.h5" --out "$work/pc1.h5" >/dev/null
 # A dataset of as many trained tones as the models', one of them another.
 /usr/bin/python3 - "$work/lab/test.h5" "$work/shifted.h5" <<'PY'
 import shutil, sys, h5py
@@ -85,8 +90,18 @@ rm "$work/link.h5"
 refused 1 "'/dev/null' is not a regular file" "$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/test.h5" --out /dev/null
 "$csipos" export-nexmon --in "$work/lab/test.h5" --out-dir "$work/frames" >/dev/null
 [[ ! -e "$work/.frames.lock" && ! -e "$work/.frames.partial" ]] || fail "export-nexmon left files beside its directory: $(ls -a "$work")"
-refused 1 "nexmon channel filter = -5; must be a Wi-Fi channel, 1..196" \
-  "$csipos" import nexmon --chip 4366c0 --capture "$work/frames/AP1.pcap" --position 1 1 --channel -5 --out "$work/imp.h5"
+refused 2 "--channel: value 200; must be in [1, 196]" \
+  "$csipos" import nexmon --chip 4366c0 --capture "$work/frames/AP1.pcap" --position 1 1 --channel 200 --out "$work/imp.h5"
+refused 2 "--intel-channel: value 300; must be in [1, 196]" \
+  "$csipos" import intel5300 --capture "$work/frames/AP1.pcap" --position 1 1 --intel-channel 300 --out "$work/imp.h5"
+refused 2 "--position 1 nan; every coordinate must be a finite number" \
+  "$csipos" import nexmon --capture "$work/frames/AP1.pcap" --position 1 nan --out "$work/imp.h5"
+refused 2 "--capture '$work/frames/../frames/AP1.pcap' is given twice (as '$work/frames/AP1.pcap')" \
+  "$csipos" import nexmon --capture "$work/frames/AP1.pcap" --capture "$work/frames/../frames/AP1.pcap" --position 1 1 --out "$work/imp.h5"
+# One command's output directory is not another's to replace (each replaces its own as a whole).
+refused 1 "'$work/frames' holds the output of 'csipos export-nexmon'; 'csipos experiment' would replace it" \
+  "$csipos" experiment --train "$work/lab/train.h5" --test "$work/lab/test.h5" --out "$work/frames" --suite compare
+[[ -f "$work/frames/AP1.pcap" ]] || fail "a refused experiment touched export-nexmon's directory"
 refused 1 "nexmon bandwidth filter = 0 MHz; must be 20, 40, 80 or 160" \
   "$csipos" import nexmon --chip 4366c0 --capture "$work/frames/AP1.pcap" --position 1 1 --bandwidth-mhz 0 --out "$work/imp.h5"
 rm -r "$work/frames"
@@ -120,6 +135,23 @@ refused 1 "--taps = 300; must be in [1, " "$csipos" features --in "$work/lab/tes
 refused 2 "--temperature: value 0; must be in (0, 1e+06]" \
   "$csipos" fuse --method prob --pred "$work/p6.h5" --pred "$work/p4.h5" --out "$work/f.h5" --temperature 0
 refused 2 "--lr: value inf; must be in (0, 1]" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --lr inf
+refused 1 "$work/lab/train.h5: --first-tap = 1000; must be in [-128, 128]" \
+  "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --first-tap 1000
+refused 2 "--augment-gain-db requires --augment" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --augment-gain-db 2
+refused 2 "--epochs trains NN fusion's layer: it is for --method nn, not gauss" \
+  "$csipos" fuse --method gauss --pred "$work/p6.h5" --pred "$work/p4.h5" --out "$work/f.h5" --epochs 3
+# Coordinate models: averaging fuses their positions (and has no spread to report); Gaussian
+# conflation, which weighs by variances, is refused.
+"$csipos" fuse --method avg --pred "$work/pc0.h5" --pred "$work/pc1.h5" --out "$work/fc.h5" >/dev/null
+/usr/bin/python3 - "$work/pc0.h5" "$work/pc1.h5" "$work/fc.h5" <<'PY' || fail "averaging of coordinate models"
+import sys, h5py, numpy as np
+(a, b, f) = (h5py.File(p) for p in sys.argv[1:])
+assert np.allclose(f["positions_est"][()], (a["positions_est"][()] + b["positions_est"][()]) / 2)
+assert "variance" not in f or f["variance"].size == 0, "a spread from unknown variances"
+PY
+refused 1 "'$work/pc0.h5' has no variances (a coordinate model's, or NN fusion's output); Gaussian conflation weighs by them" \
+  "$csipos" fuse --method gauss --pred "$work/pc0.h5" --pred "$work/pc1.h5" --out "$work/f.h5"
+rm "$work/fc.h5"
 # A FIFO or a directory as an input is refused at once (opening a FIFO would wait for a writer).
 mkfifo "$work/fifo"
 refused 1 "not a regular file" timeout 20 "$csipos" inspect "$work/fifo"

@@ -18,6 +18,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 // A finished report is never removed by csipos: a failed swap keeps it in ".<name>.partial"
@@ -32,7 +33,8 @@ class staged_directory {
   /// The manifest's name inside the target.
   static constexpr const char* manifest_name = ".csipos-report";
 
-  /// Checks `target` before any work, takes the lock and creates the staging directory (a
+  /// Checks `target` before any work (`writer`, the command writing it, e.g. "experiment": a
+  /// target another command wrote is refused), takes the lock and creates the staging directory (a
   /// staging directory a killed run left is removed). Throws csipos::error when `target` exists
   /// and is not a writable directory; holds an entry (file, directory or link) no earlier run
   /// wrote - `legacy` lists, for a target without a manifest that the caller has recognised as
@@ -41,7 +43,7 @@ class staged_directory {
   /// directory or one of its parents; it, its staging or its old directory contains one of
   /// `inputs`; its parent is missing or not writable; another run holds the lock; or a finished
   /// report that a failed swap kept is in the way.
-  staged_directory(const std::filesystem::path& target, std::span<const std::filesystem::path> inputs,
+  staged_directory(const std::filesystem::path& target, std::string_view writer, std::span<const std::filesystem::path> inputs,
                    std::span<const std::string> legacy = {});
   staged_directory(const staged_directory&) = delete;
   staged_directory& operator=(const staged_directory&) = delete;
@@ -65,6 +67,7 @@ class staged_directory {
   void release_lock();
 
   std::filesystem::path target_, staging_, old_, lock_;
+  std::string writer_;
   std::vector<std::string> legacy_;
   int lock_fd_ = -1;
   bool keep_staging_ = false;

@@ -312,6 +312,16 @@ TEST(positioning_model, bad_inputs_are_clear_errors) {
   std::filesystem::remove(junk);
   EXPECT_THAT([&] { positioning_model::load(temp_path("absent"), metadata); },
               testing::ThrowsMessage<error>(HasSubstr("no such file")));
+  // A loss gone non-finite (here a NaN feature, as an unchecked input would bring) stops the run
+  // in that epoch, before non-finite weights reach a checkpoint.
+  const auto toy = make_toy(64, 9);
+  std::vector<double> toy_grid;
+  const auto toy_targets = bilinear_targets(toy.positions, toy_grid);
+  auto broken = toy.features;
+  broken[5] = std::nanf("");
+  positioning_model diverging({.hidden = {8, 8, 8, 8, 8}}, 64, 36, toy_grid, 1);
+  EXPECT_THAT([&] { diverging.train({64, 64, broken, toy_targets, toy.positions, 2, {}}, {.epochs = 3, .batch_size = 32}); },
+              testing::ThrowsMessage<error>(HasSubstr("training diverged in epoch 1: the loss is NaN")));
   EXPECT_THAT([] { validate(training_config{.batch_size = 1}); },
               testing::ThrowsMessage<error>(HasSubstr("batch_size = 1")));
   EXPECT_THAT([] { validate(network_config{.hidden = {1, 2}}); },
