@@ -422,7 +422,7 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
         agent.take(frame->payload, frame->time_s, steady_s());
       }
     }
-    if (agent.num_ready() > 0) agent.report_ready(steady_s());
+    if (agent.num_ready() > 0) agent.report_ready(steady_s);
     if (!frame && source.ended()) break;
     // Live frames carry arrival times (epoch); replayed ones the capture's, so a replay expires
     // packets on its own clock.

@@ -8,6 +8,7 @@
 // reads the frames computes on. Replayed with `csipos agent --replay`, or sent as UDP, it drives
 // the live system with simulated rooms; the offline result on rows.h5 is what it must equal.
 #include "commands.h"
+#include "field_options.h"
 #include "csipos/core/error.h"
 #include "csipos/io/dataset.h"
 #include "csipos/capture/nexmon_encode.h"
@@ -43,7 +44,6 @@ int channel_of(double carrier_hz) {
 }
 
 void run(const export_options& o) {
-  if (!(o.interval_s > 0.0)) usage("--interval {}; must be > 0", o.interval_s);
   if (o.channel < 0 || o.channel > 200) usage("--channel {}; must be 1..200 (0: the dataset's carrier)", o.channel);
   const io::dataset_reader reader(o.in);
   const auto& h = reader.header();
@@ -132,7 +132,9 @@ void add_export_nexmon_command(CLI::App& app) {
   cmd->add_option("--out-dir", o->out_dir, "folder for <AP name>.pcap per AP and rows.h5 (replaced as a whole)")->required();
   cmd->add_option("--chip", o->chip, "the number format: 4339, 43455c0, 4358 or 4366c0")->capture_default_str();
   cmd->add_option("--mac", o->mac, "the transmitter's MAC address in every frame")->capture_default_str();
-  cmd->add_option("--interval", o->interval_s, "seconds between rows when the dataset has no times")->capture_default_str();
+  cmd->add_option("--interval", o->interval_s, "seconds between rows when the dataset has no times")
+      ->capture_default_str()
+      ->check(range_check({.min = 0.0, .max = 3600.0, .min_open = true}));
   cmd->add_option("--channel", o->channel, "channel number in the frames' chanspec (default: the dataset's carrier)");
   cmd->callback([o] { run(*o); });
 }

@@ -28,10 +28,10 @@ inline CLI::Validator range_check(const field_info& info) {
         try {
           std::size_t used = 0;
           const double v = std::stod(text, &used);
-          if (used == text.size() && in_range(v, info)) return {};
+          if (used == text.size()) return in_range(v, info) ? std::string() : "value " + text + "; " + range_text_for(v, info);
         } catch (const std::exception&) {
         }
-        return "value " + text + "; " + range_text(info);
+        return "value " + text + "; " + (range_text(info).empty() ? std::string("must be a number") : range_text(info));
       },
       "");
 }
@@ -126,10 +126,11 @@ class cli_field_binder {
       auto* option = command_.add_option(info.flag, value, info.help)->capture_default_str();
       const int most = info.max_count > 1000 ? -1 : static_cast<int>(info.max_count);  // -1: unbounded
       option->expected(static_cast<int>(std::max<std::size_t>(info.min_count, 1)), most);
-      if (!range_text(info).empty()) option->check(range_check(info));
+      if (!range_text(info).empty() || std::is_floating_point_v<typename T::value_type>) option->check(range_check(info));
     } else {
       auto* option = command_.add_option(info.flag, value, info.help)->capture_default_str();
-      if (!range_text(info).empty()) option->check(range_check(info));
+      // Every real is checked: a field without a range still takes no NaN or infinity.
+      if (!range_text(info).empty() || std::is_floating_point_v<T>) option->check(range_check(info));
     }
   }
 

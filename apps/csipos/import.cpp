@@ -203,11 +203,17 @@ void add_import_command(CLI::App& app) {
   cmd->add_option("--max-per-file", o->max_per_file, "survey: keep at most this many rows per file (0: all)");
   cmd->add_option("--gt", o->gt, "ground-truth CSV (motion capture)");
   cmd->add_option("--gt-columns", o->gt_columns, "its time and position columns")->capture_default_str();
-  cmd->add_option("--gt-time-unit-s", o->gt_time_unit_s, "seconds per time unit (0.001: ms)")->capture_default_str();
-  cmd->add_option("--gt-unit-m", o->gt_unit_m, "metres per position unit (0.001: mm)")->capture_default_str();
+  const field_info positive{.min = 0.0, .min_open = true}, finite{};
+  cmd->add_option("--gt-time-unit-s", o->gt_time_unit_s, "seconds per time unit (0.001: ms)")
+      ->capture_default_str()
+      ->check(range_check(positive));
+  cmd->add_option("--gt-unit-m", o->gt_unit_m, "metres per position unit (0.001: mm)")->capture_default_str()->check(range_check(positive));
   cmd->add_option("--clock-offset-s", o->alignment.clock_offset_s, "added to CSI times to get ground-truth time")
-      ->capture_default_str();
-  cmd->add_option("--max-gap-s", o->alignment.max_gap_s, "longest ground-truth gap interpolated over")->capture_default_str();
+      ->capture_default_str()
+      ->check(range_check(finite));
+  cmd->add_option("--max-gap-s", o->alignment.max_gap_s, "longest ground-truth gap interpolated over")
+      ->capture_default_str()
+      ->check(range_check(positive));
   cmd->add_option("--position", o->position, "fixed position X Y [Z] of every row (no ground truth)");
   cmd->add_option("--out", o->out, "dataset file to write")->required();
   cmd->add_option("--ap-name", o->ap_name, "name of the receiver in the dataset")->capture_default_str();

@@ -95,7 +95,7 @@ def fuse(
     maps: npt.NDArray[np.float32] | None = None,
     grid: npt.ArrayLike | None = None,
     temperature: float = 1.0,
-    variance_floor: float = 1e-6,
+    variance_floor: float | None = None,
     weights: str | None = None,
 ) -> dict[str, np.ndarray | int]:
     """Fuses B' estimates per sample with one of the paper's rules (section IV), as `csipos fuse` does.

@@ -13,9 +13,12 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -67,6 +70,32 @@ pybind11::array_t<T, pybind11::array::c_style> exact_array(const pybind11::handl
                                            a.flags() & pybind11::array::c_style ? "contiguous" : "not contiguous", name, want));
   }
   return pybind11::reinterpret_borrow<exact>(a);
+}
+
+/// An integer argument as Python gives it (an int or a NumPy integer; not a bool or a float), in
+/// [min, max]: TypeError / ValueError naming it ("train = -1; must be >= 0"), not pybind11's
+/// "incompatible function arguments", which names no argument.
+inline long long whole_number(const pybind11::handle& value, const char* name, long long min,
+                              long long max = std::numeric_limits<long long>::max()) {
+  if (PyBool_Check(value.ptr()) || !PyIndex_Check(value.ptr())) {
+    throw pybind11::type_error(fmt::format("{}: must be a whole number, got {} ({})", name, std::string(pybind11::repr(value)),
+                                           std::string(pybind11::str(value.get_type().attr("__name__")))));
+  }
+  const auto big = pybind11::reinterpret_steal<pybind11::object>(PyNumber_Index(value.ptr()));
+  int overflow = 0;
+  const long long v = PyLong_AsLongLongAndOverflow(big.ptr(), &overflow);
+  if (overflow != 0 || v < min || v > max) {
+    const std::string range = max == std::numeric_limits<long long>::max() ? fmt::format("must be >= {}", min)
+                                                                           : fmt::format("must be in [{}, {}]", min, max);
+    throw pybind11::value_error(fmt::format("{} = {}; {}", name, std::string(pybind11::str(big)), range));
+  }
+  return v;
+}
+
+/// A `threads` argument: in [1, 4 x the cores], as the CLI's --threads.
+inline int thread_count(const pybind11::handle& value) {
+  const long long cores = std::max(1u, std::thread::hardware_concurrency());
+  return static_cast<int>(whole_number(value, "threads", 1, 4 * cores));
 }
 
 /// A NumPy array that owns `values` (moved into it, not copied), of the given shape: the arrays

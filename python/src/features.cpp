@@ -82,12 +82,16 @@ const std::vector<std::pair<std::string, std::string>>& argument_names() {
 
 py::tuple features(const py::array& csi_in, const std::string& type, const std::string& delay, int taps, int first_tap,
                    bool per_tx, bool compact, std::optional<std::vector<int>> used, double carrier_hz, double spacing_hz,
-                   int threads, std::optional<py::array> out_in) {
+                   const py::object& threads_value, std::optional<py::array> out_in) {
+  // The shape first: a 3-D slice is the wrong shape before it is the wrong layout.
+  if (py::isinstance<py::array>(csi_in) && py::reinterpret_borrow<py::array>(csi_in).ndim() != 4) {
+    throw py::value_error(fmt::format("csi: must be [N, W, MR, MT], got {} dimensions", py::reinterpret_borrow<py::array>(csi_in).ndim()));
+  }
+  const int threads = thread_count(threads_value);
   const auto csi = exact_array<std::complex<float>>(csi_in, "csi", "[N, W, MR, MT]");
   if (csi.ndim() != 4) throw py::value_error(fmt::format("csi: must be [N, W, MR, MT], got {} dimensions", csi.ndim()));
   const auto n = static_cast<std::size_t>(csi.shape(0));
   const auto w = static_cast<int>(csi.shape(1)), mr = static_cast<int>(csi.shape(2)), mt = static_cast<int>(csi.shape(3));
-  if (threads < 1) throw py::value_error(fmt::format("threads = {}; must be >= 1", threads));
   features::feature_config config;
   config.type = features::feature_type_from_string(type);
   config.delay = features::delay_method_from_string(delay);

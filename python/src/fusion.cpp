@@ -85,7 +85,7 @@ void check_estimates(const f64_array& means, const std::optional<f64_array>& var
 
 py::dict fuse(const std::string& method_name, const f64_array& means, std::optional<f64_array> variances,
               std::optional<f64_array> covariances, std::optional<py::array> maps_in, std::optional<f64_array> grid_points,
-              double temperature, double variance_floor_m2, std::optional<std::string> weights) {
+              double temperature, std::optional<double> variance_floor, std::optional<std::string> weights) {
   const auto rule = fusion::method_from_string(method_name);
   const auto reads = fusion::reads(rule);
   fusion::fuse_context context;
@@ -121,10 +121,27 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   if (rule != fusion::method::probability_conflation && temperature != 1.0) {
     throw py::value_error(fmt::format("temperature tempers probability conflation: it is for method 'prob', not '{}'", method_name));
   }
+  // What the rule does not read is refused, not ignored (as `csipos fuse` refuses options that do nothing).
+  const bool floors_variances = rule == fusion::method::gaussian_conflation || rule == fusion::method::gaussian_conflation_full;
+  if (variance_floor && !floors_variances) {
+    throw py::value_error(fmt::format("variance_floor raises the variances Gaussian conflation divides by: it is for 'gauss' and 'gauss-full', not '{}'", method_name));
+  }
+  const bool reads_maps = reads.maps || reads.grid || reads.covariances;  // gauss-full: covariances from the maps
+  if (variances && !reads.variances) {
+    throw py::value_error(fmt::format("variances: method '{}' does not read them (avg and gauss do; gauss-full takes covariances or the maps)", method_name));
+  }
+  if (maps_in && !reads_maps) {
+    throw py::value_error(fmt::format("maps: method '{}' fuses the means and variances, not the maps (leave maps and grid out)", method_name));
+  }
+  if (grid_points && !maps_in && !reads.weights) {
+    throw py::value_error(fmt::format("grid: is the maps' grid; method '{}' is given no maps", method_name));
+  }
   context.conflation.temperature = temperature;
-  context.variance_floor_m2 = variance_floor_m2;
+  context.variance_floor_m2 = variance_floor.value_or(fusion::default_variance_floor_m2);
   fusion::validate(context.conflation);
-  if (!(variance_floor_m2 > 0.0)) throw py::value_error(fmt::format("variance_floor: must be > 0, got {}", variance_floor_m2));
+  if (!(context.variance_floor_m2 > 0.0) || !std::isfinite(context.variance_floor_m2)) {
+    throw py::value_error(fmt::format("variance_floor: must be finite and > 0, got {}", context.variance_floor_m2));
+  }
   if (means.ndim() != 3) throw py::value_error(fmt::format("means: must be [N, B, D], got {} dimensions", means.ndim()));
   const auto n = means.shape(0), b = means.shape(1), d = means.shape(2);
   if (b < 1 || (d != 2 && d != 3)) throw py::value_error(fmt::format("means: [N, B, D] needs B >= 1 and D = 2 or 3, got ({})", shape_text(means)));
@@ -167,14 +184,22 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   {
     const py::gil_scoped_release unlocked;
     std::vector<fusion::estimate> estimates(bu);
+    constexpr double nan = std::numeric_limits<double>::quiet_NaN();
     for (std::size_t i = 0; i < nu; ++i) {
+      // A row with an unusable estimate is unusable fused, whatever the rule reads: prob, which
+      // reads only the maps, would otherwise fuse the other networks' alone (Locator gives NaN).
+      const double* row_means = means.data() + i * bu * du;
+      if (std::any_of(row_means, row_means + bu * du, [](double v) { return std::isnan(v); })) {
+        std::fill_n(positions.mutable_data() + i * du, du, nan);
+        std::fill_n(covariance.mutable_data() + i * du * du, du * du, nan);
+        std::fill_n(variance.mutable_data() + i * du, du, nan);
+        if (keeps_map) std::fill_n(fused_maps.mutable_data() + i * ku, ku, std::numeric_limits<float>::quiet_NaN());
+        continue;
+      }
       for (std::size_t e = 0; e < bu; ++e) {
         auto& est = estimates[e];
         const std::size_t at = i * bu + e;
         std::copy_n(means.data() + at * du, du, est.mean.begin());
-        if (std::any_of(est.mean.begin(), est.mean.begin() + du, [](double v) { return std::isnan(v); })) {
-          std::fill_n(est.mean.begin(), du, std::numeric_limits<double>::quiet_NaN());  // unusable as a whole
-        }
         if (covariances) {
           std::copy_n(covariances->data() + at * du * du, du * du, est.covariance.begin());
           est.full_covariance = true;
@@ -207,7 +232,7 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
 void add_fusion(py::module_& m) {
   m.def("fuse", &fuse, py::arg("method"), py::arg("means"), py::kw_only(), py::arg("variances") = py::none(),
         py::arg("covariances") = py::none(), py::arg("maps") = py::none(), py::arg("grid") = py::none(), py::arg("temperature") = 1.0,
-        py::arg("variance_floor") = fusion::default_variance_floor_m2, py::arg("weights") = py::none(),
+        py::arg("variance_floor") = py::none(), py::arg("weights") = py::none(),
         R"(Fuses B' estimates per sample with one of the paper's rules (section IV), as `csipos fuse` does.
 
 method: "avg" (averaging), "gauss" (Gaussian conflation), "prob" (probability conflation of the
@@ -218,7 +243,9 @@ means: [N, B, D] each map's expected location [m] (Eq. expectedlocation); varian
         per-axis variances [m^2] (avg, gauss), or covariances: [N, B, D, D] full ones (gauss-full;
         their diagonal serves avg and gauss); maps: float32 [N, B, K], C-contiguous, on grid [K, D]
         [m] (prob; gauss-full computes the covariances from them when none are given).
-        temperature: prob's T (1: the paper's); variance_floor [m^2].
+        temperature: prob's T (1: the paper's); variance_floor [m^2]: gauss and gauss-full raise
+        smaller variances to it (default 1e-6). What the rule does not read (maps for avg, a floor
+        for prob) is refused.
 
 Returns a dict: positions [N, D], variance [N, D] and covariance [N, D, D] (diagonal for avg, gauss
 and prob); with prob also the fused maps [N, K] and "floored", the samples whose maps were

@@ -57,7 +57,7 @@ py::tuple moments(const grid::grid& g, const py::array& maps_in) {
 py::tuple targets(const f64_array& positions, const grid::grid& g, double epsilon_m, const std::string& outside) {
   const std::size_t n = rows_of(positions, "positions", g.num_dims);
   grid::target_config config{.epsilon_m = epsilon_m, .outside = grid::outside_policy_from_string(outside)};
-  if (!(epsilon_m >= 0)) raise("epsilon = {}; must be >= 0", epsilon_m);
+  if (!(epsilon_m >= 0) || !std::isfinite(epsilon_m)) raise("epsilon = {}; must be finite and >= 0", epsilon_m);
   for (std::size_t i = 0; i < n * static_cast<std::size_t>(g.num_dims); ++i) {
     if (!std::isfinite(positions.data()[i])) {
       throw py::value_error(fmt::format("positions[{}]: {} is not a position (every coordinate must be finite)", i / static_cast<std::size_t>(g.num_dims),

@@ -32,16 +32,23 @@ void add_metrics(py::module_& m) {
     return py::array_t<double>(static_cast<py::ssize_t>(e.size()), e.data());
   }, py::arg("estimates"), py::arg("truth"), "distance errors |estimate - truth| [m], [N], of positions [N, D]");
   m.def("summary", [](const f64_array& estimates, const f64_array& truth) {
+    auto e = errors_of(estimates, truth);  // shapes checked first
     for (py::ssize_t i = 0; i < truth.size(); ++i) {
       if (!std::isfinite(truth.data()[i])) {
         throw py::value_error(fmt::format("truth[{}, {}]: {}; true positions are finite", i / truth.shape(1), i % truth.shape(1),
                                           truth.data()[i]));
       }
     }
+    // An infinite estimate is no position (csipos evaluate refuses it); a NaN one is an unusable row.
+    for (py::ssize_t i = 0; i < estimates.size(); ++i) {
+      if (std::isinf(estimates.data()[i])) {
+        throw py::value_error(fmt::format("estimates[{}, {}]: {}; an estimate is finite, or NaN for an unusable row",
+                                          i / estimates.shape(1), i % estimates.shape(1), estimates.data()[i]));
+      }
+    }
     // A NaN estimate is an unusable row (Model.predict's, Locator's): left out and counted, as
     // csipos evaluate leaves out the rows predict could not use; sorting NaNs would give wrong
     // percentiles.
-    auto e = errors_of(estimates, truth);
     const auto all = e.size();
     std::erase_if(e, [](double v) { return std::isnan(v); });
     const auto s = eval::summarise(e);

@@ -164,7 +164,7 @@ py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::v
 
 py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optional<py::dict> header_dict, std::optional<py::array> features_in,
                  const std::string& precision_name, int threads, bool allow_mismatch) {
-  if (threads < 1) throw py::value_error(fmt::format("threads = {}; must be >= 1", threads));
+  thread_count(py::int_(threads));  // in [1, 4 x cores], as --threads
   const auto precision = nn::weight_precision_from_string(precision_name);
   if (features_in) {
     if (rows || header_dict) throw py::value_error("give either rows and header, or features, not both");
@@ -261,6 +261,7 @@ class locator_handle {
   static std::unique_ptr<held_locator> make(const std::vector<model_handle>& models, io::dataset_header header, const std::string& method,
                                             double temperature, const std::string& precision, int threads,
                                             std::optional<std::filesystem::path> nn_weights) {
+    thread_count(py::int_(threads));  // in [1, 4 x cores], as --threads
     const auto config = locator_config_of(fusion::method_from_string(method), temperature, nn::weight_precision_from_string(precision), threads);
     if (config.method != fusion::method::probability_conflation && temperature != 1.0) {
       throw py::value_error(fmt::format("temperature tempers probability conflation: it is for method 'prob', not '{}'", method));

@@ -22,8 +22,13 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-py::dict simulate(std::optional<std::string> scenario, std::optional<std::string> config_json, std::size_t train, std::size_t test,
-                  std::uint64_t seed, int threads, std::optional<std::filesystem::path> out_dir) {
+py::dict simulate(std::optional<std::string> scenario, std::optional<std::string> config_json, const py::object& train_rows,
+                  const py::object& test_rows, const py::object& seed_value, const py::object& threads_value,
+                  std::optional<std::filesystem::path> out_dir) {
+  const auto train = static_cast<std::size_t>(whole_number(train_rows, "train", 0));
+  const auto test = static_cast<std::size_t>(whole_number(test_rows, "test", 0));
+  const auto seed = static_cast<std::uint64_t>(whole_number(seed_value, "seed", 0));
+  const int threads = thread_count(threads_value);
   // One room: a preset or a JSON scenario (which names its own preset), never both.
   if (scenario && config_json) throw py::value_error(fmt::format("give scenario ('{}') or config, not both (a config names its preset)", *scenario));
   pipeline::campaign_request request;

@@ -92,6 +92,11 @@ def test_bad_arrays_and_options_raise_with_the_reason():
         csipos.features(good, used=mask)
     with pytest.raises(ValueError, match="threads = 0"):
         csipos.features(good, threads=0)
+    with pytest.raises(ValueError, match=r"threads = 10000; must be in \[1, "):
+        csipos.features(good, threads=10000)
+    # A slice that drops an axis is the wrong shape before it is the wrong layout.
+    with pytest.raises(ValueError, match=r"must be \[N, W, MR, MT\], got 3 dimensions"):
+        csipos.features(good[:, :, :, 0])
 
 
 def test_threads_calling_with_many_option_sets_get_the_serial_results(lab):

@@ -45,7 +45,9 @@ def test_fuse_equals_the_command_line_bit_for_bit(two_networks, tmp_path, method
     subprocess.run([CLI, "fuse", "--method", method, "--pred", str(d / "p0.h5"), "--pred", str(d / "p1.h5"), "--out",
                     str(tmp_path / "f.h5"), *extra], check=True, capture_output=True)
     temperature = float(extra[1]) if extra else 1.0
-    got = csipos.fuse(method, means, variances=variances, maps=maps, grid=grid, temperature=temperature)
+    # Each rule is given what it reads: the others' inputs are refused (test below).
+    given = dict(variances=variances) if method in ("avg", "gauss") else dict(maps=maps, grid=grid)
+    got = csipos.fuse(method, means, temperature=temperature, **given)
     with h5py.File(tmp_path / "f.h5") as f:
         assert np.array_equal(got["positions"], f["positions_est"][:])
         assert np.array_equal(got["variance"], f["variance"][:])
@@ -151,6 +153,13 @@ def test_estimates_no_network_produces_are_refused_and_unusable_rows_stay_nan():
     half[1, 0, 1] = 0.5  # a mean NaN in one coordinate only is unusable as a whole
     half_var = np.concatenate([ok_var, ok_var])
     assert np.isnan(csipos.fuse("avg", half, variances=half_var)["positions"][1]).all()
+    # prob reads only the maps: a row with an unusable network's is unusable fused too, as the
+    # other rules and Locator give it, not the other networks' conflation alone.
+    g = csipos.Grid.regular([0, 0], [1, 1], [3, 3]).points
+    flat = np.full((2, 2, 9), 1 / 9, np.float32)
+    flat[1, 0] = 0  # Model.predict's map of an unusable row
+    fused = csipos.fuse("prob", unusable, maps=flat, grid=g)
+    assert np.isfinite(fused["positions"][0]).all() and np.isnan(fused["positions"][1]).all() and np.isnan(fused["maps"][1]).all()
     with pytest.raises(ValueError, match=r"means\[0, 0\]: a coordinate beyond 1e\+07 m"):
         csipos.fuse("gauss", np.array([[[1e308, 3.0], [0.8, 0.8]]]), variances=ok_var)
     with pytest.raises(ValueError, match=r"variances\[0, 0, 0\]: 1e\+15 m\^2, beyond \(1e\+07 m\)\^2"):
@@ -161,6 +170,24 @@ def test_estimates_no_network_produces_are_refused_and_unusable_rows_stay_nan():
         csipos.fuse("gauss", np.array([[[np.inf, 0.2], [0.8, 0.8]]]), variances=ok_var)
     with pytest.raises(ValueError, match=r"positions\[0\]: nan is not a position"):
         csipos.targets(np.array([[np.nan, 0.5]]), csipos.Grid.regular([0, 0], [1, 1], [3, 3]))
+
+
+def test_what_a_rule_does_not_read_is_refused(two_networks):
+    _, maps, means, variances, grid = two_networks
+    with pytest.raises(ValueError, match="variance_floor raises the variances Gaussian conflation divides by: it is for 'gauss' and 'gauss-full', not 'avg'"):
+        csipos.fuse("avg", means, variances=variances, variance_floor=5.0)
+    with pytest.raises(ValueError, match="not 'prob'"):
+        csipos.fuse("prob", means, maps=maps, grid=grid, variance_floor=1e-6)
+    with pytest.raises(ValueError, match="maps: method 'avg' fuses the means and variances, not the maps"):
+        csipos.fuse("avg", means, variances=variances, maps=maps, grid=grid)
+    with pytest.raises(ValueError, match="grid: is the maps' grid; method 'gauss' is given no maps"):
+        csipos.fuse("gauss", means, variances=variances, grid=grid)
+    with pytest.raises(ValueError, match="variances: method 'prob' does not read them"):
+        csipos.fuse("prob", means, variances=variances, maps=maps, grid=grid)
+    for bad in (np.inf, 0.0, np.nan):
+        with pytest.raises(ValueError, match="variance_floor: must be finite and > 0"):
+            csipos.fuse("gauss", means, variances=variances, variance_floor=bad)
+    assert np.isfinite(csipos.fuse("gauss", means, variances=variances, variance_floor=1e-4)["positions"]).all()
 
 
 def test_grids_and_maps_that_are_none_are_refused():

@@ -44,6 +44,19 @@ def test_a_scenario_as_json_and_bad_requests():
         csipos.simulate(train=0, test=5)
     with pytest.raises(ValueError, match="config"):
         csipos.simulate(config="{not json", train=5, test=5)
+    # Counts and seeds are whole numbers, named when they are not (not pybind11's "incompatible
+    # function arguments", which names none).
+    with pytest.raises(ValueError, match=r"^train = -1; must be >= 0$"):
+        csipos.simulate(train=-1, test=5)
+    with pytest.raises(ValueError, match=r"^seed = -1; must be >= 0$"):
+        csipos.simulate(train=5, test=5, seed=-1)
+    with pytest.raises(TypeError, match=r"^train: must be a whole number, got 2.5 \(float\)$"):
+        csipos.simulate(train=2.5, test=5)
+    with pytest.raises(TypeError, match=r"^test: must be a whole number, got True \(bool\)$"):
+        csipos.simulate(train=5, test=True)
+    with pytest.raises(ValueError, match=r"^threads = 100000; must be in \[1, "):
+        csipos.simulate(train=5, test=5, threads=100000)
+    assert csipos.simulate(train=np.int64(3), test=np.uint8(2))["train"]["csi"][0].shape[0] == 3
     with pytest.raises(ValueError, match=r"simulate: 1000000000000 \+ 5 rows need .* GB in memory, and this machine has .* GB"):
         csipos.simulate("lab-los", train=10**12, test=5)
     slow = json.loads(json.dumps(config))

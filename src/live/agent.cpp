@@ -17,21 +17,21 @@ namespace {
 // The rows the agent's networks read: one AP - the one the networks were trained on, by its
 // name there - on the models' OFDM grid and antennas. No other AP's CSI is kept or copied.
 io::dataset_header one_ap_header(const std::vector<model::inference_model>& models, const std::vector<std::string>& files) {
-  if (models.empty()) raise("agent: no networks");
+  if (models.empty()) raise("no networks");
   const auto& m0 = models.front();
   for (std::size_t k = 0; k < models.size(); ++k) {
     const auto& m = models[k];
-    if (!m.spec.input.ap) raise("agent: '{}' stacks every AP's features; an agent runs one AP's networks", files[k]);
+    if (!m.spec.input.ap) raise("'{}' stacks every AP's features; an agent runs one AP's networks", files[k]);
     if (*m.spec.input.ap != *m0.spec.input.ap || m.num_subcarriers != m0.num_subcarriers ||
         m.used_subcarriers != m0.used_subcarriers || m.subcarrier_spacing_hz != m0.subcarrier_spacing_hz || m.num_rx != m0.num_rx || m.num_tx != m0.num_tx ||
         m.grid.num_dims != m0.grid.num_dims) {
-      raise("agent: '{}' (AP '{}', W = {}, {} x {} antennas) and '{}' (AP '{}', W = {}, {} x {}) are not networks of one AP",
+      raise("'{}' (AP '{}', W = {}, {} x {} antennas) and '{}' (AP '{}', W = {}, {} x {}) are not networks of one AP",
             files[0], *m0.spec.input.ap, m0.num_subcarriers, m0.num_rx, m0.num_tx, files[k], *m.spec.input.ap,
             m.num_subcarriers, m.num_rx, m.num_tx);
     }
     // As model::check_same_room: where both record their room, it is one (positions share a frame).
     if (io::other_scenario(m.scenario, m0.scenario) || io::other_area(m.area_min_m, m.area_max_m, m0.area_min_m, m0.area_max_m)) {
-      raise("agent: '{}' (room '{}', area [{}] to [{}] m) and '{}' (room '{}', area [{}] to [{}] m) were trained in different rooms: "
+      raise("'{}' (room '{}', area [{}] to [{}] m) and '{}' (room '{}', area [{}] to [{}] m) were trained in different rooms: "
             "their positions are in different frames",
             files[0], m0.scenario, fmt::join(m0.area_min_m, ", "), fmt::join(m0.area_max_m, ", "), files[k], m.scenario,
             fmt::join(m.area_min_m, ", "), fmt::join(m.area_max_m, ", "));
@@ -55,17 +55,17 @@ std::vector<std::optional<int>> tx_of(const std::vector<model::inference_model>&
     const auto t = models[k].spec.input.tx;
     if (const auto at = std::find(tx.begin(), tx.end(), t); at != tx.end()) {
       const auto j = static_cast<std::size_t>(at - tx.begin());
-      const auto which = t ? fmt::format("TX antenna {}", *t + 1) : std::string("every TX antenna");
-      raise("agent: '{}' and '{}' are both networks of {} (each report carries one estimate per TX antenna){}",
+      const auto which = t ? fmt::format("TX {}", *t) : std::string("every TX antenna");  // as train --tx counts
+      raise("'{}' and '{}' are both networks of {} (each report carries one estimate per TX antenna){}",
             j < files.size() ? files[j] : "?", k < files.size() ? files[k] : "?", which,
             j < files.size() && k < files.size() && files[j] == files[k] ? ": one --model given twice" : "");
     }
     tx.push_back(t);
   }
   // What a report can carry (live/report_message.h): 8 estimates, TX antennas 0..7.
-  if (tx.size() > 8) raise("agent: {} networks; a report carries at most 8", tx.size());
+  if (tx.size() > 8) raise("{} networks; a report carries at most 8", tx.size());
   for (const auto& t : tx) {
-    if (t && (*t < 0 || *t > 7)) raise("agent: a network of TX antenna {}; reports carry TX antennas 0..7", *t);
+    if (t && (*t < 0 || *t > 7)) raise("a network of TX antenna {}; reports carry TX antennas 0..7", *t);
   }
   return tx;
 }
@@ -75,7 +75,7 @@ std::vector<model::inference_model> checked_for_maps(std::vector<model::inferenc
   if (maps) {
     for (std::size_t b = 0; b < models.size(); ++b) {
       if (models[b].spec.network.output != nn::output_kind::probmap || models[b].grid.points != models[0].grid.points) {
-        raise("agent: --maps: '{}' is not a probability-map network on the first one's grid", files[b]);
+        raise("--maps: '{}' is not a probability-map network on the first one's grid", files[b]);
       }
     }
   }
@@ -179,7 +179,7 @@ void agent::expire(double capture_time_s) {
 // a time can be computed, the ones waiting share a pass (the weights are read once per batch, the
 // cost of a batch-1 pass), so the agent keeps up instead of falling behind; at low rates every
 // batch is one packet.
-void agent::report_ready(double now_s) {
+void agent::report_ready(const std::function<double()>& now_s) {
   const std::size_t n = ready_.size();
   if (n == 0) return;
   const auto d = static_cast<std::size_t>(header_.num_dims), b_count = tx_.size();
@@ -227,7 +227,7 @@ void agent::report_ready(double now_s) {
     try {  // a report that cannot be sent (a non-finite moment) is counted, not fatal
       out_.publish(report_topic(config_.site, config_.ap, r.device), encode_report(r));
       ++counters_.published;
-      if (counters_.latency_s.size() < (1u << 22)) counters_.latency_s.push_back(now_s - completed_at_[i]);
+      if (counters_.latency_s.size() < (1u << 22)) counters_.latency_s.push_back(now_s() - completed_at_[i]);
     } catch (const error& e) {
       // By reason (the message names the device: without a cap, every failing device a key).
       auto& f = counters_.failures;

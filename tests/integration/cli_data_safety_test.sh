@@ -137,6 +137,16 @@ refused 2 "--temperature: value 0; must be in (0, 1e+06]" \
 refused 2 "--lr: value inf; must be in (0, 1]" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --lr inf
 refused 1 "$work/lab/train.h5: --first-tap = 1000; must be in [-128, 128]" \
   "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --first-tap 1000
+# No setting is "unbounded" by inf: an infinite value is refused by its flag (--track-q inf made
+# every tracked position NaN, --interval inf every frame time).
+refused 2 "--track-q: value inf; must be finite and >= 0" "$csipos" fusion-service --site lab --track-q inf
+refused 2 "--variance-floor: value inf; must be finite and" "$csipos" fusion-service --site lab --variance-floor inf
+refused 2 "--track-initial-speed: value inf; must be finite and" \
+  "$csipos" experiment --train "$work/lab/train.h5" --test "$work/lab/test.h5" --out "$work/x-exp" --track-initial-speed inf
+refused 2 "--rate: value inf; must be finite and >= 0" "$csipos" agent --site lab --ap AP1 --model "$work/g6.ckpt" --replay "$work/p6.h5" --rate inf
+refused 2 "--interval: value inf; must be in (0, 3600]" "$csipos" export-nexmon --in "$work/lab/test.h5" --out-dir "$work/x-frames" --interval inf
+refused 2 "--gt-unit-m: value inf; must be finite and > 0" \
+  "$csipos" import esp32 --capture "$work/lab/test.h5" --gt "$work/lab/test.h5" --gt-unit-m inf --out "$work/x.h5"
 refused 2 "--augment-gain-db requires --augment" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --augment-gain-db 2
 refused 2 "--epochs trains NN fusion's layer: it is for --method nn, not gauss" \
   "$csipos" fuse --method gauss --pred "$work/p6.h5" --pred "$work/p4.h5" --out "$work/f.h5" --epochs 3

@@ -175,6 +175,9 @@ print(f"64 slow clients: {early} closed at once, {len(kept)} cut after {min(kept
 t, plain = raw(b"GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
 t, ranged = raw(b"GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\nRange: bytes=" + b",".join([b"0-15000"] * 200) + b"\r\n\r\n")
 assert ranged.startswith(b"HTTP/1.1 200") and b"multipart" not in ranged and len(ranged) < 2 * len(plain), (ranged[:80], len(ranged), len(plain))
+# /events takes since=now or nothing: another value is a bad request, not one for everything.
+t, bogus = raw(b"GET /events?since=bogus HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+assert bogus.startswith(b"HTTP/1.1 400"), bogus[:80]
 # ... and no answer offers ranges (cpp-httplib's HEAD would say "bytes").
 t, head = raw(b"HEAD / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
 assert head.startswith(b"HTTP/1.1 200") and head.count(b"Accept-Ranges") == 1 and b"Accept-Ranges: none" in head, head[:200]

@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include <cstddef>
+#include <cmath>
 #include <limits>
 #include <optional>
 #include <string>
@@ -78,11 +79,23 @@ inline std::string count_text(const field_info& info) {
   return fmt::format("{} to {}", info.min_count, info.max_count);
 }
 
-/// Whether `value` lies in the range of `info` (NaN never does).
+/// Whether `value` lies in the range of `info`. NaN never does, nor an infinity: no setting means
+/// "unbounded" by inf (`--track-q inf` made every tracked position NaN).
 inline bool in_range(double value, const field_info& info) {
+  if (!std::isfinite(value)) return false;
   const bool above = info.min_open ? value > info.min : value >= info.min;
   const bool below = info.max_open ? value < info.max : value <= info.max;
   return above && below;
+}
+
+/// Why `value` is out of the range of `info`: its range, "must be finite" first for an infinity
+/// the range's text would seem to allow ("value inf; must be finite and >= 0").
+inline std::string range_text_for(double value, const field_info& info) {
+  const std::string range = range_text(info);
+  const bool unbounded_side = value > 0 ? info.max == std::numeric_limits<double>::infinity()
+                                        : info.min == -std::numeric_limits<double>::infinity();
+  if (!std::isinf(value) || !unbounded_side) return range.empty() ? "must be a finite number" : range;
+  return range.empty() ? "must be finite" : "must be finite and " + range.substr(8);  // past "must be "
 }
 
 /// The validating visitor: throws csipos::error "<prefix>::<key> = <value>; <range>". A section
@@ -94,7 +107,9 @@ class field_validator {
   template <typename T>
   void field(const char* key, const T& value, const field_info& info) {
     if constexpr (detail::is_number_v<T>) {
-      if (!in_range(static_cast<double>(value), info)) raise("{}::{} = {}; {}", prefix_, key, value, range_text(info));
+      if (!in_range(static_cast<double>(value), info)) {
+        raise("{}::{} = {}; {}", prefix_, key, value, range_text_for(static_cast<double>(value), info));
+      }
     } else if constexpr (detail::is_optional<T>::value) {
       if (value) field(key, *value, info);
     } else if constexpr (detail::is_vector<T>::value) {
@@ -104,7 +119,7 @@ class field_validator {
       if constexpr (detail::is_number_v<typename T::value_type>) {
         for (std::size_t i = 0; i < value.size(); ++i) {
           if (!in_range(static_cast<double>(value[i]), info)) {
-            raise("{}::{}[{}] = {}; {}", prefix_, key, i, value[i], range_text(info));
+            raise("{}::{}[{}] = {}; {}", prefix_, key, i, value[i], range_text_for(static_cast<double>(value[i]), info));
           }
         }
       }

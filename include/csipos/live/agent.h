@@ -18,6 +18,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
@@ -117,9 +118,10 @@ class agent {
   /// Packets queued, at most max_batch of them wait for report_ready.
   std::size_t num_ready() const { return ready_.size(); }
   bool batch_full() const { return ready_.size() >= static_cast<std::size_t>(config_.max_batch); }
-  /// The queued packets through the networks as one batch, one report each handed over; now_s
-  /// as in take().
-  void report_ready(double now_s);
+  /// The queued packets through the networks as one batch, one report each handed over; `now_s`
+  /// is the clock of take(), read as each report is handed over, so the latency holds the
+  /// networks' time and the publishing, not only the wait for the batch.
+  void report_ready(const std::function<double()>& now_s);
   /// Drops packets still missing frames after max_frame_age_s at capture time now_s.
   void expire(double capture_time_s);
 

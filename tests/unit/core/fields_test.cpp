@@ -6,6 +6,7 @@
 #include "csipos/pipeline/augmentation.h"
 
 #include <cmath>
+#include <limits>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -158,6 +159,15 @@ TEST(fields, ranges_read_as_they_check) {
   EXPECT_TRUE(in_range(0.0, unit));
   EXPECT_FALSE(in_range(1.0, unit));
   EXPECT_FALSE(in_range(std::nan(""), any));
+  // No field means "unbounded" by an infinity: it is out of every range, and said so.
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(in_range(inf, positive));
+  EXPECT_FALSE(in_range(-inf, any));
+  EXPECT_EQ(range_text_for(inf, positive), "must be finite and > 0");
+  EXPECT_EQ(range_text_for(inf, any), "must be finite");
+  EXPECT_EQ(range_text_for(inf, unit), "must be in [0, 1)");  // the range itself excludes it
+  EXPECT_EQ(range_text_for(-inf, positive), "must be > 0");
+  EXPECT_EQ(range_text_for(std::nan(""), any), "must be a finite number");
 }
 
 TEST(fields, every_written_training_field_is_read_back) {

@@ -97,11 +97,14 @@ TEST_F(agent_test, one_report_per_packet_with_the_networks_estimates) {
   const std::size_t n = rows.num_samples;
   for (std::size_t i = 0; i < n; ++i) {
     for (const auto& f : frames_of(rows, i, static_cast<std::uint16_t>(i))) a.take(f, 1000.0 + 0.01 * static_cast<double>(i), 5.0);
-    a.report_ready(5.001);
+    a.report_ready([] { return 5.001; });
   }
   ASSERT_EQ(out.reports.size(), n);
   EXPECT_EQ(a.counters().published, n);
   EXPECT_EQ(a.counters().batches, n);
+  // The latency ends when each report is handed over, after the networks: 1 ms here.
+  ASSERT_EQ(a.counters().latency_s.size(), n);
+  EXPECT_NEAR(a.counters().latency_s[0], 0.001, 1e-9);
   EXPECT_EQ(out.topics[0], "csipos/v1/lab/reports/AP2/020000000001");
   // The deployed locator on the dataset's own rows: the agent's differ only by the chip's
   // CSI format (a 12-bit mantissa), well under a millimetre here.
@@ -136,10 +139,10 @@ TEST_F(agent_test, a_batch_reports_what_the_packets_report_one_by_one) {
       a.take(f, 1000.0, 5.0);
       b.take(f, 1000.0, 5.0);
     }
-    a.report_ready(5.0);
+    a.report_ready([] { return 5.0; });
   }
   EXPECT_EQ(b.num_ready(), 4u);
-  b.report_ready(5.0);
+  b.report_ready([] { return 5.0; });
   EXPECT_EQ(b.counters().batches, 1u);
   ASSERT_EQ(many.reports.size(), 4u);
   for (std::size_t i = 0; i < 4; ++i) {
@@ -169,7 +172,7 @@ TEST_F(agent_test, filters_devices_drops_incomplete_packets_and_bounds_the_queue
   EXPECT_EQ(a.counters().other_devices, 1u);
   out.pending = 5;  // the broker is away: five reports await it
   for (const auto& f : frames_of(rows, 2, 3)) a.take(f, 1001.0, 6.0);
-  a.report_ready(6.0);
+  a.report_ready([] { return 6.0; });
   EXPECT_EQ(a.counters().queue_full, 1u);
   EXPECT_TRUE(out.reports.empty());
 }
@@ -190,7 +193,7 @@ TEST_F(agent_test, refuses_networks_that_are_not_one_aps) {
   auto same_tx = nets_;
   same_tx[1].spec.input.tx = 0;
   EXPECT_THAT([&] { agent(config(), same_tx, files_, 1, out); },
-              testing::ThrowsMessage<error>(HasSubstr("'tx0.ckpt' and 'tx1.ckpt' are both networks of TX antenna 1")));
+              testing::ThrowsMessage<error>(HasSubstr("'tx0.ckpt' and 'tx1.ckpt' are both networks of TX 0")));
   const std::vector<std::string> twice{"tx0.ckpt", "tx0.ckpt"};
   EXPECT_THAT([&] { agent(config(), same_tx, twice, 1, out); }, testing::ThrowsMessage<error>(HasSubstr(": one --model given twice")));
   auto c = config();
