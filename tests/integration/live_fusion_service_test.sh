@@ -390,7 +390,9 @@ if command -v openssl >/dev/null; then
   chmod 600 "$t/any.pw"
   timeout 60 "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/other.crt" --username any --password-file "$t/any.pw" \
     --connect-timeout 600 --idle-exit 1 2> "$t/wrong-ca-user.txt"; rc=$?
-  [[ $rc -eq 1 ]] && grep -q "mqtt 127.0.0.1:$port: the TLS handshake failed: .*certificate verify failed" "$t/wrong-ca-user.txt" ||
+  # On a loaded machine the connect call may see the failure first: libmosquitto's words, with
+  # OpenSSL's reason.
+  [[ $rc -eq 1 ]] && grep -Eq "mqtt 127.0.0.1:$port: (the TLS handshake failed|A TLS error occurred).*certificate verify failed" "$t/wrong-ca-user.txt" ||
     fail "a client with a user name trusting another CA: rc $rc, $(cat "$t/wrong-ca-user.txt")"
   timeout 60 "$csipos" fusion-service --site lab --port "$port" --tls-ca "$t/other.crt" --connect-timeout 600 --idle-exit 1 \
     2> "$t/wrong-ca.txt"; rc=$?
