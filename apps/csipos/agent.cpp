@@ -370,6 +370,11 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   use_reusable_heap();  // the allocator settings measured for batch-1 inference (core/heap_policy.h)
   ignore_sigpipe();     // a closed stderr loses log lines, not the agent
   validate_as_options(c, "agent_config");
+  for (std::size_t i = 0; i < model_files.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (model_files[i] == model_files[j]) usage("--model '{}' is given twice (one network per TX antenna)", model_files[i]);
+    }
+  }
   validate_as_options(mqtt, "mqtt_config");
   std::vector<model::inference_model> models;  // their inference form: no LibTorch
   for (const auto& f : model_files) models.push_back(model::load_inference_model(f));

@@ -51,6 +51,7 @@ void run(const export_options& o) {
   capture::nexmon_header frame;
   frame.source_mac = capture::mac_from_string(o.mac);
   frame.chanspec = capture::nexmon_chanspec(o.channel > 0 ? o.channel : channel_of(h.numerology.carrier_hz), h.numerology.bandwidth_hz);
+  frame.chip_id = capture::chip_id_of(decode.chip);  // as the chip's firmware names itself
   std::set<std::string> names;
   for (const auto& ap : h.aps) {
     // The AP's name becomes a file name: one of each, and nothing that leaves the folder.

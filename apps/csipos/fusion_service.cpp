@@ -357,6 +357,11 @@ void add_fusion_service_command(CLI::App& app) {
       usage("--grid, --grid-margin and --grid-file make the grid of --method prob (with --grid-from)");
     }
     if (o->service.align.key != live::align_key::time && given("--time-window")) usage("--time-window is for --align time");
+    const auto m = o->service.method;
+    if (given("--variance-floor") && m != fusion::method::gaussian_conflation && m != fusion::method::gaussian_conflation_full) {
+      usage("--variance-floor raises the variances Gaussian conflation divides by: it is for --method gauss and gauss-full, not {}",
+            fusion::to_string(m));
+    }
     if (o->service.no_track && (given("--track-q") || given("--track-initial-speed") || given("--track-max-gap"))) {
       usage("--track-q, --track-initial-speed and --track-max-gap tune the tracker, which --no-track turns off");
     }

@@ -89,6 +89,9 @@ void run_import(const import_options& o) {
   const auto format = capture::capture_format_from_string(o.format);
   capture::capture_import_options c;
   c.nexmon.decode.chip = capture::nexmon_chip_from_string(o.chip);
+  if (o.q_before_i && c.nexmon.decode.chip != capture::nexmon_chip::bcm4339 && c.nexmon.decode.chip != capture::nexmon_chip::bcm43455c0) {
+    usage("--q-before-i is the int16 order of 4339 and 43455c0 firmware; --chip {} stores no int16 pairs", o.chip);
+  }
   c.nexmon.decode.q_before_i = o.q_before_i;
   c.nexmon.phy_status_words = !o.keep_phy_status;
   if (!o.mac.empty()) c.nexmon.source_mac = capture::mac_from_string(o.mac);

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <exception>
 #include <new>
+#include <regex>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -34,6 +35,12 @@ int thread_count(int requested) {
 }
 
 namespace {
+
+// CLI11's wording where it reads as its own internals: "--ap: At Most 1 required but received 2".
+std::string in_user_terms(const std::string& text) {
+  static const std::regex once(R"(^(\S+): At Most 1 required but received (\d+)$)");
+  return std::regex_replace(text, once, "$1 is given $2 times; give it once");
+}
 
 // "csipos train" for a parsed subcommand, "csipos" before one.
 std::string command_name(const CLI::App& app) {
@@ -94,7 +101,7 @@ int run_cli(CLI::App& app, int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
     const auto name = command_name(app);
-    print_best_effort(stderr, "{}: {}\nRun '{} --help' for the options.\n", name, e.what(), name);
+    print_best_effort(stderr, "{}: {}\nRun '{} --help' for the options.\n", name, in_user_terms(e.what()), name);
     return 2;
   } catch (const usage_error& e) {
     const auto name = command_name(app);

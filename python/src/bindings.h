@@ -92,6 +92,21 @@ inline long long whole_number(const pybind11::handle& value, const char* name, l
   return v;
 }
 
+/// The same for an unsigned 64-bit argument (a seed: every value the CLI's --seed takes).
+inline std::uint64_t unsigned_whole_number(const pybind11::handle& value, const char* name) {
+  if (PyBool_Check(value.ptr()) || !PyIndex_Check(value.ptr())) {
+    throw pybind11::type_error(fmt::format("{}: must be a whole number, got {} ({})", name, std::string(pybind11::repr(value)),
+                                           std::string(pybind11::str(value.get_type().attr("__name__")))));
+  }
+  const auto big = pybind11::reinterpret_steal<pybind11::object>(PyNumber_Index(value.ptr()));
+  const unsigned long long v = PyLong_AsUnsignedLongLong(big.ptr());
+  if (PyErr_Occurred() != nullptr) {
+    PyErr_Clear();
+    throw pybind11::value_error(fmt::format("{} = {}; must be in [0, 2^64 - 1]", name, std::string(pybind11::str(big))));
+  }
+  return v;
+}
+
 /// A `threads` argument: in [1, 4 x the cores], as the CLI's --threads.
 inline int thread_count(const pybind11::handle& value) {
   const long long cores = std::max(1u, std::thread::hardware_concurrency());

@@ -124,7 +124,14 @@ py::tuple features(const py::array& csi_in, const std::string& type, const std::
     numerology.used_subcarriers = *used;
     numerology.cp_length = std::min(numerology.cp_length, static_cast<int>(used->size()));
   }
-  validate(numerology);
+  try {
+    validate(numerology);
+  } catch (const error& e) {  // the tones checked are the argument `used`, not a library field
+    std::string text = e.what();
+    const std::string field = "ofdm_numerology::used_subcarriers";
+    if (const auto at = text.find(field); at != std::string::npos) text.replace(at, field.size(), "used");
+    throw py::value_error(text);
+  }
   std::shared_ptr<const features::feature_extractor> held;
   try {
     held = cached_extractor({config, numerology.used_subcarriers, carrier_hz, spacing_hz, w, mr, mt, threads}, numerology);

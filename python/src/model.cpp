@@ -19,6 +19,7 @@
 #include <map>
 #include <mutex>
 #include <memory>
+#include <cmath>
 #include <optional>
 
 namespace py = pybind11;
@@ -266,6 +267,8 @@ class locator_handle {
     if (config.method != fusion::method::probability_conflation && temperature != 1.0) {
       throw py::value_error(fmt::format("temperature tempers probability conflation: it is for method 'prob', not '{}'", method));
     }
+    // Checked here, named as the argument (the locator would name conflation_config::temperature).
+    if (!(temperature > 0.0) || !std::isfinite(temperature)) throw py::value_error(fmt::format("temperature = {}; must be finite and > 0", temperature));
     std::vector<inference_ptr> shared;
     for (const auto& m : models) shared.push_back(m.m);
     std::optional<fusion::linear_fusion> nn;

@@ -25,9 +25,9 @@ namespace {
 py::dict simulate(std::optional<std::string> scenario, std::optional<std::string> config_json, const py::object& train_rows,
                   const py::object& test_rows, const py::object& seed_value, const py::object& threads_value,
                   std::optional<std::filesystem::path> out_dir) {
-  const auto train = static_cast<std::size_t>(whole_number(train_rows, "train", 0));
-  const auto test = static_cast<std::size_t>(whole_number(test_rows, "test", 0));
-  const auto seed = static_cast<std::uint64_t>(whole_number(seed_value, "seed", 0));
+  const auto train = static_cast<std::size_t>(whole_number(train_rows, "train", 1));
+  const auto test = static_cast<std::size_t>(whole_number(test_rows, "test", 1));
+  const auto seed = unsigned_whole_number(seed_value, "seed");
   const int threads = thread_count(threads_value);
   // One room: a preset or a JSON scenario (which names its own preset), never both.
   if (scenario && config_json) throw py::value_error(fmt::format("give scenario ('{}') or config, not both (a config names its preset)", *scenario));

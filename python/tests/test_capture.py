@@ -49,6 +49,8 @@ def test_importers_raise_with_the_file_and_reason(tmp_path):
         nothing = read(str(tmp_path / "empty.csi"))
         assert nothing["csi"].shape == (0, 0, 0, 0) and nothing["report"]["rows_kept"] == 0
         assert nothing["num_subcarriers"] is None and nothing["carrier_hz"] is None and nothing["used"] is None
+    with pytest.raises(ValueError, match="nexmon Q before I is the int16 order of 4339 and 43455c0 firmware; chip 4366c0"):
+        csipos.import_nexmon(str(tmp_path / "missing.pcap"), q_before_i=True)
     with pytest.raises(ValueError, match="channel = 300"):
         csipos.import_intel5300(str(tmp_path / "x.dat"), channel=300)
     (tmp_path / "d").mkdir()

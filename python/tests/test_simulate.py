@@ -32,7 +32,7 @@ def test_simulate_equals_the_command_line_bit_for_bit(tmp_path, scenario, thread
             assert h["used"] == f["subcarriers_used"][:].tolist() and h["carrier_hz"] == f.attrs["carrier_hz"]
 
 
-def test_a_scenario_as_json_and_bad_requests():
+def test_a_scenario_as_json_and_bad_requests(tmp_path):
     config = json.loads(subprocess.run([CLI, "simulate", "--scenario", "lab-los", "--dump-config"], check=True,
                                        capture_output=True, text=True).stdout)
     config["aps"][0]["name"] = "NorthWall"
@@ -40,16 +40,22 @@ def test_a_scenario_as_json_and_bad_requests():
     assert got["header"]["aps"][0]["name"] == "NorthWall" and got["train"]["csi"][0].shape == (5, 256, 4, 2)
     with pytest.raises(ValueError, match="unknown scenario|no preset|unknown"):
         csipos.simulate("moon-base", train=5, test=5)
-    with pytest.raises(ValueError, match="num_train and num_test must be >= 1"):
+    with pytest.raises(ValueError, match=r"^train = 0; must be >= 1$"):
         csipos.simulate(train=0, test=5)
     with pytest.raises(ValueError, match="config"):
         csipos.simulate(config="{not json", train=5, test=5)
     # Counts and seeds are whole numbers, named when they are not (not pybind11's "incompatible
     # function arguments", which names none).
-    with pytest.raises(ValueError, match=r"^train = -1; must be >= 0$"):
+    with pytest.raises(ValueError, match=r"^train = -1; must be >= 1$"):
         csipos.simulate(train=-1, test=5)
-    with pytest.raises(ValueError, match=r"^seed = -1; must be >= 0$"):
+    with pytest.raises(ValueError, match=r"^seed = -1; must be in \[0, 2\^64 - 1\]$"):
         csipos.simulate(train=5, test=5, seed=-1)
+    # Every seed of the CLI's --seed, so a campaign of any seed is reproduced in Python.
+    big = csipos.simulate(train=2, test=1, seed=2**64 - 1)
+    subprocess.run([CLI, "simulate", "--scenario", "lab-los", "--train", "2", "--test", "1", "--seed", str(2**64 - 1),
+                          "--out", str(tmp_path / "big")], check=True, capture_output=True)
+    with h5py.File(tmp_path / "big" / "train.h5") as f:
+        assert np.array_equal(f["positions"][()], big["train"]["positions"])
     with pytest.raises(TypeError, match=r"^train: must be a whole number, got 2.5 \(float\)$"):
         csipos.simulate(train=2.5, test=5)
     with pytest.raises(TypeError, match=r"^test: must be a whole number, got True \(bool\)$"):

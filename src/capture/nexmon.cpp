@@ -117,6 +117,18 @@ double bandwidth_of(std::uint16_t chanspec) {
 cf32 decode_nexmon_float_4366c0(std::uint32_t word) { return packed_float<29, 18, 17, 6, 11, 6>(word); }
 cf32 decode_nexmon_float_4358(std::uint32_t word) { return packed_float<22, 14, 13, 5, 8, 5>(word); }
 
+std::optional<nexmon_chip> chip_named_by(std::uint16_t chip_id) {
+  if (chip_id == 0x0065) return nexmon_chip::bcm43455c0;
+  if (chip_id == 0x006a) return nexmon_chip::bcm4366c0;
+  return std::nullopt;
+}
+
+std::uint16_t chip_id_of(nexmon_chip chip) {
+  if (chip == nexmon_chip::bcm43455c0) return 0x0065;
+  if (chip == nexmon_chip::bcm4366c0) return 0x006a;
+  return 0xdead;
+}
+
 nexmon_header_result decode_nexmon_header(std::span<const std::uint8_t> payload, const nexmon_options& o) {
   nexmon_header_result r;
   const std::uint8_t* p = payload.data();
@@ -151,6 +163,12 @@ nexmon_header_result decode_nexmon_header(std::span<const std::uint8_t> payload,
   }
   h.chanspec = le16(p + at + 10);
   h.chip_id = le16(p + at + 12);
+  // A frame that names its chip is decoded by that chip's number format or not at all: read as
+  // another's (--chip), its words give noise of the right shape and every row would be kept.
+  if (const auto named = chip_named_by(h.chip_id); named && *named != o.chip) {
+    r.skip_reason = *named == nexmon_chip::bcm43455c0 ? "of chip 43455c0 by its header, not --chip's" : "of chip 4366c0 by its header, not --chip's";
+    return r;
+  }
   h.channel = h.chanspec & 0xff;
   h.bandwidth_hz = bandwidth_of(h.chanspec);
   at += 14;

@@ -203,6 +203,10 @@ csi_capture import(const std::function<std::unique_ptr<pcap_reader>()>& open_cap
 
 // Filters no frame can pass are a mistake, not a request for an empty capture.
 void check_filters(const nexmon_import_options& o) {
+  // An option that would do nothing: the other chips store packed floats, not int16 pairs.
+  if (o.decode.q_before_i && o.decode.chip != nexmon_chip::bcm4339 && o.decode.chip != nexmon_chip::bcm43455c0) {
+    raise("nexmon Q before I is the int16 order of 4339 and 43455c0 firmware; chip {} stores no int16 pairs", to_string(o.decode.chip));
+  }
   if (o.channel && (*o.channel < 1 || *o.channel > 196)) raise("nexmon channel filter = {}; must be a Wi-Fi channel, 1..196", *o.channel);
   if (o.bandwidth_hz && *o.bandwidth_hz != 20e6 && *o.bandwidth_hz != 40e6 && *o.bandwidth_hz != 80e6 && *o.bandwidth_hz != 160e6) {
     raise("nexmon bandwidth filter = {:g} MHz; must be 20, 40, 80 or 160", *o.bandwidth_hz / 1e6);

@@ -11,12 +11,14 @@ namespace csipos::eval {
 std::vector<double> distance_errors(std::span<const double> estimates, std::span<const double> truth,
                                     int num_dims) {
   CSIPOS_CHECK_EQ(estimates.size(), truth.size());
+  CSIPOS_CHECK(num_dims == 2 || num_dims == 3);
   const auto d = static_cast<std::size_t>(num_dims);
   std::vector<double> out(estimates.size() / d);
   for (std::size_t i = 0; i < out.size(); ++i) {
-    double s = 0.0;
-    for (std::size_t a = 0; a < d; ++a) s += std::pow(estimates[i * d + a] - truth[i * d + a], 2);
-    out[i] = std::sqrt(s);
+    // hypot: no overflow of the squares for an absurd but finite estimate (1e200 m is 1.4e200 m
+    // away, not inf).
+    const double dx = estimates[i * d] - truth[i * d], dy = estimates[i * d + 1] - truth[i * d + 1];
+    out[i] = d == 3 ? std::hypot(dx, dy, estimates[i * d + 2] - truth[i * d + 2]) : std::hypot(dx, dy);
   }
   return out;
 }
@@ -27,16 +29,19 @@ double quantile(std::vector<double> v, double q) {
   const double pos = q * static_cast<double>(v.size() - 1);
   const auto lo = static_cast<std::size_t>(std::floor(pos));
   const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+  // At a sample itself that sample, whatever lies beyond it (0 x inf would be NaN).
+  const double frac = pos - static_cast<double>(lo);
+  if (frac == 0.0) return v[lo];
+  return v[lo] + frac * (v[hi] - v[lo]);
 }
 
 error_summary summarise(std::span<const double> errors) {
   error_summary s;
   s.n = errors.size();
   if (errors.empty()) return s;
-  double sum = 0.0;
+  long double sum = 0.0L;  // wide: a few errors near the double range do not overflow the sum
   for (double e : errors) sum += e;
-  s.mean_m = sum / static_cast<double>(errors.size());
+  s.mean_m = static_cast<double>(sum / static_cast<long double>(errors.size()));
   const std::vector<double> v(errors.begin(), errors.end());
   s.median_m = quantile(v, 0.5);
   s.p95_m = quantile(v, 0.95);

@@ -136,6 +136,10 @@ void validate(const agent_config& c) {
       raise("agent_config::devices: '{}': {}", d, e.what());
     }
   }
+  if (c.q_before_i && c.chip != capture::nexmon_chip::bcm4339 && c.chip != capture::nexmon_chip::bcm43455c0) {
+    raise("agent_config::q_before_i is the int16 order of 4339 and 43455c0 firmware; chip {} stores no int16 pairs",
+          capture::to_string(c.chip));
+  }
   field_validator v("agent_config");
   visit_fields(v, c);
 }

@@ -112,6 +112,7 @@ void fusion_service::receive(std::string_view topic, std::span<const std::uint8_
   }
   if (config_.part.count > 1 && device_partition(r.device, config_.part.count) != config_.part.index) {
     ++received_.other_partition;
+    last_activity_s_ = arrived_s;  // the site's reports still flow: --idle-exit is for a silent site
     return;
   }
   ++received_.decoded;

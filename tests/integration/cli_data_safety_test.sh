@@ -104,6 +104,11 @@ refused 1 "'$work/frames' holds the output of 'csipos export-nexmon'; 'csipos ex
 [[ -f "$work/frames/AP1.pcap" ]] || fail "a refused experiment touched export-nexmon's directory"
 refused 1 "nexmon bandwidth filter = 0 MHz; must be 20, 40, 80 or 160" \
   "$csipos" import nexmon --chip 4366c0 --capture "$work/frames/AP1.pcap" --position 1 1 --bandwidth-mhz 0 --out "$work/imp.h5"
+# A frame names its chip (4366c0's exports do too): decoded as another's it is skipped, counted.
+refused 1 "kept 0 rows; dropped: 480 of chip 4366c0 by its header, not --chip's" \
+  "$csipos" import nexmon --chip 4358 --capture "$work/frames/AP1.pcap" --position 1 1 --out "$work/imp.h5"
+refused 2 "--q-before-i is the int16 order of 4339 and 43455c0 firmware; --chip 4366c0 stores no int16 pairs" \
+  "$csipos" import nexmon --q-before-i --capture "$work/frames/AP1.pcap" --position 1 1 --out "$work/imp.h5"
 rm -r "$work/frames"
 # A 16-bit chip's export carries the CSI (each row scaled into its integers), not rounded zeros.
 "$csipos" export-nexmon --in "$work/lab/test.h5" --chip 4339 --out-dir "$work/frames16" >/dev/null
@@ -147,6 +152,11 @@ refused 2 "--rate: value inf; must be finite and >= 0" "$csipos" agent --site la
 refused 2 "--interval: value inf; must be in (0, 3600]" "$csipos" export-nexmon --in "$work/lab/test.h5" --out-dir "$work/x-frames" --interval inf
 refused 2 "--gt-unit-m: value inf; must be finite and > 0" \
   "$csipos" import esp32 --capture "$work/lab/test.h5" --gt "$work/lab/test.h5" --gt-unit-m inf --out "$work/x.h5"
+refused 2 "--variance-floor raises the variances Gaussian conflation divides by: it is for --method gauss and gauss-full, not prob" \
+  "$csipos" fusion-service --site lab --method prob --variance-floor 1
+refused 2 "--model '$work/g6.ckpt' is given twice" \
+  "$csipos" agent --site lab --ap AP1 --model "$work/g6.ckpt" --model "$work/g6.ckpt" --replay "$work/p6.h5"
+refused 2 "--ap is given 2 times; give it once" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --ap 0 --ap 1
 refused 2 "--augment-gain-db requires --augment" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --augment-gain-db 2
 refused 2 "--epochs trains NN fusion's layer: it is for --method nn, not gauss" \
   "$csipos" fuse --method gauss --pred "$work/p6.h5" --pred "$work/p4.h5" --out "$work/f.h5" --epochs 3

@@ -37,6 +37,13 @@ std::string to_string(nexmon_chip chip);
 nexmon_chip nexmon_chip_from_string(const std::string& name);
 inline void parse(const std::string& name, nexmon_chip& out) { out = nexmon_chip_from_string(name); }
 
+/// The chip a frame header's chip id names: 0x0065 43455c0, 0x006a 4366c0 (nexmon_csi since
+/// 2020); nullopt for the ids that name none (0xdead of older builds, 0 of csipos's own exports
+/// before it wrote one, anything else).
+std::optional<nexmon_chip> chip_named_by(std::uint16_t chip_id);
+/// The id a frame of `chip` carries: the inverse of chip_named_by, 0xdead for 4339 and 4358.
+std::uint16_t chip_id_of(nexmon_chip chip);
+
 struct nexmon_header {
   /// 1: old firmware (4-byte magic, no RSSI), 2: new firmware (2-byte magic, RSSI, frame control).
   int generation = 2;

@@ -6,6 +6,7 @@
 #include "csipos/capture/nexmon_import.h"
 #include "csipos/capture/pcap_reader.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -71,6 +72,25 @@ std::vector<cf32> random_csi(std::size_t n, double scale, std::uint64_t seed) {
   std::vector<cf32> v(n);
   for (auto& x : v) x = cf32(static_cast<float>(scale * r.normal()), static_cast<float>(scale * r.normal()));
   return v;
+}
+
+TEST(nexmon_decode, a_frame_that_names_another_chip_is_skipped_with_the_reason) {
+  // The firmware's ids (0x0065 43455c0, 0x006a 4366c0) decide; 0xdead and others name no chip.
+  for (const auto named : {nexmon_chip::bcm43455c0, nexmon_chip::bcm4366c0}) {
+    EXPECT_EQ(chip_named_by(chip_id_of(named)), named);
+    nexmon_header h;
+    h.chanspec = nexmon_chanspec(36, 20e6);
+    h.chip_id = chip_id_of(named);
+    const auto payload = encode_nexmon_payload(h, random_csi(64, 100.0, 5), {.chip = named});
+    for (const auto chip : {nexmon_chip::bcm4339, nexmon_chip::bcm43455c0, nexmon_chip::bcm4358, nexmon_chip::bcm4366c0}) {
+      const auto got = decode_nexmon_payload(payload, {.chip = chip});
+      EXPECT_EQ(got.frame.has_value(), chip == named) << to_string(chip);
+      if (chip != named) EXPECT_EQ(got.skip_reason, fmt::format("of chip {} by its header, not --chip's", to_string(named)));
+    }
+  }
+  EXPECT_FALSE(chip_named_by(0xdead));
+  EXPECT_FALSE(chip_named_by(0));
+  EXPECT_EQ(chip_id_of(nexmon_chip::bcm4358), 0xdead);
 }
 
 TEST(nexmon_encode, payloads_decode_to_their_header_and_csi_for_every_chip) {

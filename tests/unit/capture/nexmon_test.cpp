@@ -236,7 +236,7 @@ void put16be(std::vector<std::uint8_t>& b, std::uint16_t v) {
 
 // A new-firmware payload for chip 43455c0 at 20 MHz: CSI word k = (k + 100 core + 10 stream, -k).
 std::vector<std::uint8_t> payload(int core, int stream, std::uint16_t seq, std::uint16_t chanspec = 0xd024,
-                                  std::size_t words = 64) {
+                                  std::size_t words = 64, std::uint16_t chip_id = 0x0065) {
   std::vector<std::uint8_t> b;
   put16(b, 0x1111);
   b.push_back(0xd0);  // RSSI -48
@@ -245,7 +245,7 @@ std::vector<std::uint8_t> payload(int core, int stream, std::uint16_t seq, std::
   put16(b, static_cast<std::uint16_t>(seq << 4));
   put16(b, static_cast<std::uint16_t>(core | (stream << 3)));
   put16(b, chanspec);
-  put16(b, 0x0065);
+  put16(b, chip_id);
   for (std::size_t k = 0; k < words; ++k) {
     put16(b, static_cast<std::uint16_t>(static_cast<std::int16_t>(k + 100 * core + 10 * stream)));
     put16(b, static_cast<std::uint16_t>(static_cast<std::int16_t>(-static_cast<int>(k))));
@@ -350,9 +350,14 @@ TEST(nexmon_import, broken_captures_are_clear_errors_or_counted) {
   const auto h = import_nexmon_bytes(huge, options_for(nexmon_chip::bcm43455c0));
   EXPECT_EQ(h.num_rows(), 0u);
   EXPECT_EQ(h.report.dropped.at("truncated record at the end of the capture"), 1u);
-  // The 4339 shares the 43455c0's layout.
-  EXPECT_EQ(import_nexmon_bytes(cap, options_for(nexmon_chip::bcm4339)).csi,
-            import_nexmon_bytes(cap, options_for(nexmon_chip::bcm43455c0)).csi);
+  // The 4339 shares the 43455c0's layout (frames that name no chip: 0xdead, as old builds write).
+  auto unnamed = pcap_header();
+  for (int i = 0; i < 3; ++i) record(unnamed, payload(0, 0, static_cast<std::uint16_t>(i), 0xd024, 64, 0xdead), 1.0 + i);
+  EXPECT_EQ(import_nexmon_bytes(unnamed, options_for(nexmon_chip::bcm4339)).csi,
+            import_nexmon_bytes(unnamed, options_for(nexmon_chip::bcm43455c0)).csi);
+  EXPECT_EQ(import_nexmon_bytes(unnamed, options_for(nexmon_chip::bcm4339)).num_rows(), 3u);
+  // Frames that name the 43455c0 are not read as a 4339's.
+  EXPECT_EQ(import_nexmon_bytes(cap, options_for(nexmon_chip::bcm4339)).report.dropped.at("of chip 43455c0 by its header, not --chip's"), 3u);
   // Wrong magic.
   auto bad = cap;
   bad[0] = 0;

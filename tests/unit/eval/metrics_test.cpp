@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace csipos::eval {
 namespace {
 
@@ -22,6 +24,21 @@ TEST(metrics, quantiles_match_numpys_linear_method) {
   EXPECT_EQ(s.n, 5u);
   EXPECT_DOUBLE_EQ(s.mean_m, 4.0);
   EXPECT_DOUBLE_EQ(s.median_m, 3.0);
+}
+
+TEST(metrics, absurd_but_finite_estimates_give_finite_statistics) {
+  // 1e200 m off on both axes is 1.41e200 m away (squaring would give inf); a median at a sample
+  // is that sample even beside an error of 1.4e308 m (0 x inf is NaN); the mean of two such
+  // errors does not overflow.
+  EXPECT_DOUBLE_EQ(distance_errors(std::vector<double>{1e200, 1e200}, std::vector<double>{0, 0}, 2)[0], std::sqrt(2.0) * 1e200);
+  EXPECT_DOUBLE_EQ(distance_errors(std::vector<double>{1, 2, 2}, std::vector<double>{0, 0, 0}, 3)[0], 3.0);
+  const auto e = distance_errors(std::vector<double>{1, 0, 1e308, 1e308, 2, 0, 1e308, 1e308, 3, 0},
+                                 std::vector<double>(10, 0.0), 2);
+  const auto s = summarise(e);
+  EXPECT_TRUE(std::isfinite(e[1]));
+  EXPECT_DOUBLE_EQ(s.median_m, 3.0);
+  EXPECT_TRUE(std::isfinite(s.mean_m));
+  EXPECT_NEAR(s.mean_m / (0.4 * std::sqrt(2.0) * 1e308), 1.0, 1e-12);
 }
 
 TEST(metrics, cdf_rises_from_the_share_of_zero_errors_to_one) {
