@@ -15,10 +15,12 @@ std::vector<double> distance_errors(std::span<const double> estimates, std::span
   const auto d = static_cast<std::size_t>(num_dims);
   std::vector<double> out(estimates.size() / d);
   for (std::size_t i = 0; i < out.size(); ++i) {
-    // hypot: no overflow of the squares for an absurd but finite estimate (1e200 m is 1.4e200 m
-    // away, not inf).
+    // sqrt of the sum of squares, as NumPy's norm (bit for bit); where the squares overflow (an
+    // absurd but finite estimate: 1e200 m off is 1.4e200 m away, not inf) hypot, which scales.
     const double dx = estimates[i * d] - truth[i * d], dy = estimates[i * d + 1] - truth[i * d + 1];
-    out[i] = d == 3 ? std::hypot(dx, dy, estimates[i * d + 2] - truth[i * d + 2]) : std::hypot(dx, dy);
+    const double dz = d == 3 ? estimates[i * d + 2] - truth[i * d + 2] : 0.0;
+    const double squares = dx * dx + dy * dy + dz * dz;
+    out[i] = std::isinf(squares) ? (d == 3 ? std::hypot(dx, dy, dz) : std::hypot(dx, dy)) : std::sqrt(squares);
   }
   return out;
 }
