@@ -94,6 +94,25 @@ live::map_site floor_of(const std::string& site, const std::string& dataset) {
   return m;
 }
 
+// The floor the page draws and whose area judges the reports is the room the networks were
+// trained in: another scenario or area than --grid-from's (the maps' room) is another room.
+// (AP names are not compared: an agent may report under another name than its training data's.)
+void check_one_room(const service_options& o) {
+  if (o.floor.empty()) return;
+  const io::dataset_reader floor(o.floor);
+  const auto& f = floor.header();
+  if (!o.grid_from.empty()) {
+    const io::dataset_reader grid_from(o.grid_from);
+    const auto& g = grid_from.header();
+    if (io::other_scenario(f.scenario, g.scenario) || io::other_area(f.area_min_m, f.area_max_m, g.area_min_m, g.area_max_m)) {
+      raise("--floor '{}' (room '{}', area [{}] to [{}] m) is another room than --grid-from '{}' (room '{}', area [{}] to [{}] m): "
+            "the page and the reports' plausibility would use the wrong floor",
+            o.floor, f.scenario, fmt::join(f.area_min_m, ", "), fmt::join(f.area_max_m, ", "), o.grid_from, g.scenario,
+            fmt::join(g.area_min_m, ", "), fmt::join(g.area_max_m, ", "));
+    }
+  }
+}
+
 // --http HOST:PORT, checked before anything starts; nullopt without --http.
 std::optional<live::map_server_config> map_config(const service_options& o) {
   if (o.http.empty()) {
@@ -139,6 +158,7 @@ void run(const service_options& o) {
   ignore_sigpipe();  // a closed stderr loses log lines, not the service
   auto sc = o.service;  // the site's area is added below
   if (!live::valid_name(sc.site)) usage("--site '{}': 1..64 printable characters without '/', '+', '#' or spaces", sc.site);
+  check_one_room(o);  // before any work: the floor and the maps' grid of one room
   const auto method = sc.method;
   const auto reads = fusion::reads(method);
   // Probability conflation multiplies the maps themselves: the service needs their grid, made

@@ -154,6 +154,9 @@ refused 2 "--gt-unit-m: value inf; must be finite and > 0" \
   "$csipos" import esp32 --capture "$work/lab/test.h5" --gt "$work/lab/test.h5" --gt-unit-m inf --out "$work/x.h5"
 refused 2 "--variance-floor raises the variances Gaussian conflation divides by: it is for --method gauss and gauss-full, not prob" \
   "$csipos" fusion-service --site lab --method prob --variance-floor 1
+# The page's floor and the maps' grid from two rooms: refused before the broker is tried.
+refused 1 "--floor '$work/kitchen/test.h5' (room 'kitchen-nlos', area" \
+  "$csipos" fusion-service --site lab --method prob --grid-from "$work/lab/train.h5" --floor "$work/kitchen/test.h5" --http 127.0.0.1:0
 refused 2 "--model '$work/g6.ckpt' is given twice" \
   "$csipos" agent --site lab --ap AP1 --model "$work/g6.ckpt" --model "$work/g6.ckpt" --replay "$work/p6.h5"
 refused 2 "--ap is given 2 times; give it once" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --ap 0 --ap 1
