@@ -191,7 +191,7 @@ def import_esp32(path: str, *, ltf: str = "lltf", source_mac: str = "") -> dict:
     """An ESP32-CSI-Tool CSV log decoded as `csipos import esp32` does (same dict as import_nexmon)."""
     ...
 
-def import_feitcsi(path: str, *, carrier_hz: float = 5.18e9, source_mac: str | None = None, num_rx: int | None = None,
+def import_feitcsi(path: str, *, carrier_hz: float | None = None, source_mac: str | None = None, num_rx: int | None = None,
                    num_tx: int | None = None, num_tones: int | None = None) -> dict:
     """A FeitCSI capture (AX200/AX210) decoded as `csipos import feitcsi` does (same dict as import_nexmon)."""
     ...

@@ -14,6 +14,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <cmath>
 #include <optional>
 
 namespace py = pybind11;
@@ -111,16 +112,22 @@ None for the grid's keys.)";
     }
     return s;
   };
-  m.def("import_feitcsi", [shape_of_args](const std::filesystem::path& path, double carrier_hz, std::optional<std::string> source_mac,
+  m.def("import_feitcsi", [shape_of_args](const std::filesystem::path& path, std::optional<double> carrier_given, std::optional<std::string> source_mac,
                                           std::optional<int> num_rx, std::optional<int> num_tx, std::optional<int> num_tones) {
-    if (!(carrier_hz > 0)) raise("carrier_hz = {}; must be positive", carrier_hz);
+    // The file does not record the carrier: assumed, it is said, as the CLI's note says it.
+    if (!carrier_given && PyErr_WarnEx(PyExc_UserWarning, "FeitCSI files do not record the carrier; 5180 MHz assumed (give carrier_hz, the "
+                                                          "--frequency the capture was made at)", 1) != 0) {
+      throw py::error_already_set();
+    }
+    const double carrier_hz = carrier_given.value_or(5.18e9);
+    if (!(carrier_hz > 0) || !std::isfinite(carrier_hz)) raise("carrier_hz = {}; must be finite and positive", carrier_hz);
     capture::feitcsi_import_options o{.carrier_hz = carrier_hz, .source_mac = std::nullopt, .shape = shape_of_args(num_rx, num_tx, num_tones)};
     if (source_mac) o.source_mac = capture::mac_from_string(*source_mac);
     return imported(grid_source::frames, [&] { return capture::import_feitcsi(path, o); });
-  }, py::arg("path"), py::kw_only(), py::arg("carrier_hz") = 5.18e9, py::arg("source_mac") = py::none(), py::arg("num_rx") = py::none(),
+  }, py::arg("path"), py::kw_only(), py::arg("carrier_hz") = py::none(), py::arg("source_mac") = py::none(), py::arg("num_rx") = py::none(),
      py::arg("num_tx") = py::none(), py::arg("num_tones") = py::none(),
      (std::string("A FeitCSI capture (Intel AX200/AX210), as `csipos import feitcsi` decodes it (docs/capture.md).\n\n"
-                  "carrier_hz: the capture's centre frequency (the file does not record it); source_mac: keep only this "
+                  "carrier_hz: the capture's centre frequency (the file does not record it: without it 5.18 GHz, with a UserWarning); source_mac: keep only this "
                   "transmitter; num_rx, num_tx, num_tones: of frames of several shapes, keep this one (None: the most frequent).") + returns).c_str());
   m.def("import_picoscenes", [shape_of_args](const std::filesystem::path& path, std::optional<std::string> source_mac, std::optional<int> num_rx,
                                              std::optional<int> num_tx, std::optional<int> num_tones) {

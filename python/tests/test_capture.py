@@ -49,6 +49,9 @@ def test_importers_raise_with_the_file_and_reason(tmp_path):
         nothing = read(str(tmp_path / "empty.csi"))
         assert nothing["csi"].shape == (0, 0, 0, 0) and nothing["report"]["rows_kept"] == 0
         assert nothing["num_subcarriers"] is None and nothing["carrier_hz"] is None and nothing["used"] is None
+    # The carrier a FeitCSI file does not record: assumed, and said.
+    with pytest.warns(UserWarning, match="FeitCSI files do not record the carrier; 5180 MHz assumed"):
+        csipos.import_feitcsi(str(tmp_path / "empty.csi"))
     with pytest.raises(ValueError, match="nexmon Q before I is the int16 order of 4339 and 43455c0 firmware; chip 4366c0"):
         csipos.import_nexmon(str(tmp_path / "missing.pcap"), q_before_i=True)
     with pytest.raises(ValueError, match="channel = 300"):

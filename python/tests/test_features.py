@@ -94,6 +94,11 @@ def test_bad_arrays_and_options_raise_with_the_reason():
         csipos.features(good, threads=0)
     with pytest.raises(ValueError, match=r"threads = 10000; must be in \[1, "):
         csipos.features(good, threads=10000)
+    # The carrier enters no feature (delay and antenna space): recorded, not used.
+    rng = np.random.default_rng(3)
+    varied = (rng.normal(size=good.shape) + 1j * rng.normal(size=good.shape)).astype(np.complex64)
+    for kind in ("autocorr", "autocorr-freq", "beamspace"):
+        assert np.array_equal(csipos.features(varied, kind, carrier_hz=2.4e9)[0], csipos.features(varied, kind, carrier_hz=5.21e9)[0])
     # A slice that drops an axis is the wrong shape before it is the wrong layout.
     with pytest.raises(ValueError, match=r"must be \[N, W, MR, MT\], got 3 dimensions"):
         csipos.features(good[:, :, :, 0])

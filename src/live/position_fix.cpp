@@ -45,6 +45,17 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, const fusion::fu
     raise("fuse_set: the NN fusion layer has {} slots for {} maps and a {}-value residual covariance", nn_slots.size(),
           context.nn->num_maps(), context.nn_covariance.size());
   }
+  // Moments of maps on different grids (another --grid, or another room's networks) are refused
+  // by the rules that weigh them, as csipos fuse refuses them; averaging takes only the means.
+  if (m != fusion::method::averaging) {
+    const auto& first = set.reports.front();
+    for (const auto& r : set.reports) {
+      if (r.grid_id != 0 && first.grid_id != 0 && r.grid_id != first.grid_id) {
+        raise("APs '{}' and '{}' run networks on different grids (grid ids {:016x} and {:016x}); {} needs one grid", first.ap, r.ap,
+              first.grid_id, r.grid_id, fusion::paper_label(m));
+      }
+    }
+  }
   // NN fusion: one estimate per slot, in the layer's order; else one per map, in report order.
   std::vector<fusion::estimate> estimates(nn ? nn_slots.size() : 0);
   std::vector<bool> filled(estimates.size(), false);

@@ -95,6 +95,20 @@ TEST(position_fix, refuses_mixed_dimensions) {
               testing::ThrowsMessage<error>(HasSubstr("AP 'AP1' reports 3-D")));
 }
 
+TEST(position_fix, the_conflations_refuse_aps_on_different_grids_and_averaging_takes_them) {
+  auto s = two_aps();
+  s.reports[0].grid_id = 0x1111;
+  s.reports[1].grid_id = 0x2222;
+  for (const auto m : {fusion::method::gaussian_conflation, fusion::method::gaussian_conflation_full}) {
+    EXPECT_THAT([&] { fuse_set(s, m); },
+                testing::ThrowsMessage<error>(HasSubstr("APs 'AP2' and 'AP1' run networks on different grids (grid ids 0000000000001111 and "
+                                                        "0000000000002222)")));
+  }
+  EXPECT_EQ(fuse_set(s, fusion::method::averaging).num_maps, 3);
+  s.reports[1].grid_id = 0;  // an agent before report version 2: no id to compare
+  EXPECT_EQ(fuse_set(s, fusion::method::gaussian_conflation).num_maps, 3);
+}
+
 TEST(position_fix, the_message_is_versioned_json_on_the_device_topic) {
   auto f = fuse_set(two_aps(), fusion::method::gaussian_conflation);
   f.missing_aps = {"AP3"};
