@@ -491,6 +491,12 @@ void add_agent_command(CLI::App& app) {
       usage("--listen is the live UDP input: give it, or one of --replay, --follow and --feitcsi-server");
     }
     if (cmd->count("--rate") > 0 && in.replay.empty()) usage("--rate is the speed of --replay");
+    // FeitCSI and PicoScenes records carry whole packets: the options of Nexmon's UDP frames do nothing there.
+    if (o->agent.format != live::frame_format::nexmon) {
+      for (const char* flag : {"--chip", "--q-before-i", "--max-frame-age", "--udp-port"}) {
+        if (cmd->count(flag) > 0) usage("{} is for Nexmon frames (--format nexmon); --format {} records carry whole packets", flag, to_string(o->agent.format));
+      }
+    }
     if (cmd->count("--udp-port") > 0 && in.replay.empty()) usage("--udp-port picks a replayed pcap's frames (live: --listen HOST:PORT)");
     if (!in.feitcsi_args.empty() && in.feitcsi_server.empty()) usage("--feitcsi-args are sent to --feitcsi-server: give it too");
     run(o->agent, o->input, o->mqtt, o->models);

@@ -24,28 +24,34 @@ std::vector<double> errors_of(const f64_array& estimates, const f64_array& truth
                                std::span<const double>(truth.data(), static_cast<std::size_t>(truth.size())), static_cast<int>(estimates.shape(1)));
 }
 
+// A true position is finite, and an estimate finite or NaN (an unusable row); an infinite one
+// is no position (csipos evaluate refuses it). Shapes are checked first (errors_of).
+void check_finite_inputs(const f64_array& estimates, const f64_array& truth) {
+  for (py::ssize_t i = 0; i < truth.size(); ++i) {
+    if (!std::isfinite(truth.data()[i])) {
+      throw py::value_error(fmt::format("truth[{}, {}]: {}; true positions are finite", i / truth.shape(1), i % truth.shape(1),
+                                        truth.data()[i]));
+    }
+  }
+  for (py::ssize_t i = 0; i < estimates.size(); ++i) {
+    if (std::isinf(estimates.data()[i])) {
+      throw py::value_error(fmt::format("estimates[{}, {}]: {}; an estimate is finite, or NaN for an unusable row",
+                                        i / estimates.shape(1), i % estimates.shape(1), estimates.data()[i]));
+    }
+  }
+}
+
 }  // namespace
 
 void add_metrics(py::module_& m) {
   m.def("errors", [](const f64_array& estimates, const f64_array& truth) {
     const auto e = errors_of(estimates, truth);
+    check_finite_inputs(estimates, truth);  // as summary: NaN estimates (unusable rows) give NaN
     return py::array_t<double>(static_cast<py::ssize_t>(e.size()), e.data());
   }, py::arg("estimates"), py::arg("truth"), "distance errors |estimate - truth| [m], [N], of positions [N, D]");
   m.def("summary", [](const f64_array& estimates, const f64_array& truth) {
     auto e = errors_of(estimates, truth);  // shapes checked first
-    for (py::ssize_t i = 0; i < truth.size(); ++i) {
-      if (!std::isfinite(truth.data()[i])) {
-        throw py::value_error(fmt::format("truth[{}, {}]: {}; true positions are finite", i / truth.shape(1), i % truth.shape(1),
-                                          truth.data()[i]));
-      }
-    }
-    // An infinite estimate is no position (csipos evaluate refuses it); a NaN one is an unusable row.
-    for (py::ssize_t i = 0; i < estimates.size(); ++i) {
-      if (std::isinf(estimates.data()[i])) {
-        throw py::value_error(fmt::format("estimates[{}, {}]: {}; an estimate is finite, or NaN for an unusable row",
-                                          i / estimates.shape(1), i % estimates.shape(1), estimates.data()[i]));
-      }
-    }
+    check_finite_inputs(estimates, truth);
     // A NaN estimate is an unusable row (Model.predict's, Locator's): left out and counted, as
     // csipos evaluate leaves out the rows predict could not use; sorting NaNs would give wrong
     // percentiles.

@@ -180,6 +180,9 @@ def test_bad_headers_rows_and_files_raise_and_write_nothing(campaign, tmp_path):
         (header, dict(rows, csi=[rows["csi"][0][:, :, :2], rows["csi"][1]]), TypeError, "not contiguous"),
         (header, dict(rows, positions=rows["positions"][:5]), ValueError, r"rows\['positions'\]: must have shape \(10, 2\)"),
         (dict(header, bandwidth_hz=30e6), rows, ValueError, "30"),
+        # A bandwidth (or spacing) the tone grid does not span describes another grid.
+        (dict(header, bandwidth_hz=40e6), rows, ValueError, r"bandwidth_hz = 4e\+07; W = 256 tones 312.5 kHz apart span 80 MHz"),
+        (dict(header, subcarrier_spacing_hz=78125.0), rows, ValueError, r"W = 256 tones 78.125 kHz apart span 20 MHz"),
         (dict(header, aps=[dict(header["aps"][0], name="a/b"), header["aps"][1]]), rows, ValueError,
          r"aps\[0\].name = 'a/b'; must be 1..64 printable characters without '/'"),
         (header, dict(rows, positions=np.where(np.arange(20).reshape(10, 2) == 3, 1e300, rows["positions"])), ValueError,

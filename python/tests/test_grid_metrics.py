@@ -94,5 +94,11 @@ def test_unusable_rows_are_left_out_of_the_summary_and_counted():
     # An infinite estimate is no position (csipos evaluate refuses it), not a usable row of error inf.
     with pytest.raises(ValueError, match=r"estimates\[0, 0\]: inf; an estimate is finite, or NaN for an unusable row"):
         csipos.summary(np.array([[np.inf, 0.0], [1.0, 1.0]]), np.zeros((2, 2)))
+    # errors is as strict as summary: NaN estimates are unusable rows (NaN), the rest raises.
+    assert np.isnan(csipos.errors(np.array([[np.nan, 0.0]]), np.zeros((1, 2)))).all()
+    with pytest.raises(ValueError, match=r"estimates\[0, 0\]: inf"):
+        csipos.errors(np.array([[np.inf, 0.0]]), np.zeros((1, 2)))
+    with pytest.raises(ValueError, match=r"truth\[0, 1\]: nan; true positions are finite"):
+        csipos.errors(np.zeros((1, 2)), np.array([[0.0, np.nan]]))
     with pytest.raises(ValueError, match="epsilon = inf; must be finite and >= 0"):
         csipos.targets(np.zeros((1, 2)), csipos.Grid.regular([0, 0], [1, 1], [3, 3]), epsilon=np.inf)

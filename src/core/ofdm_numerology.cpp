@@ -102,6 +102,11 @@ void validate(const ofdm_numerology& n) {
     raise("ofdm_numerology::subcarrier_spacing_hz = {}; must be finite and > 0",
           n.subcarrier_spacing_hz);
   }
+  // W tones that far apart span the bandwidth: a header saying otherwise describes another grid.
+  if (std::abs(n.num_subcarriers * n.subcarrier_spacing_hz - n.bandwidth_hz) > 1e-6 * n.bandwidth_hz) {
+    raise("ofdm_numerology::bandwidth_hz = {:g}; W = {} tones {:g} kHz apart span {:g} MHz", n.bandwidth_hz, n.num_subcarriers,
+          n.subcarrier_spacing_hz / 1e3, n.num_subcarriers * n.subcarrier_spacing_hz / 1e6);
+  }
   if (n.used_subcarriers.empty()) {
     raise("ofdm_numerology::used_subcarriers is empty; at least one tone must be trained");
   }

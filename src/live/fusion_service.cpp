@@ -77,7 +77,9 @@ std::string fusion_service::implausible(const device_report& r) const {
   const auto& lo = config_.area_min_m;
   const auto& hi = config_.area_max_m;
   if (lo.empty() || lo.size() != hi.size()) return {};
-  const std::size_t d = std::min(lo.size(), static_cast<std::size_t>(r.dims));
+  // A site's positions have its area's dimensions: a 3-D report on a 2-D floor is no position here.
+  if (static_cast<std::size_t>(r.dims) != lo.size()) return "dimensions other than the site's area";
+  const std::size_t d = lo.size();
   const double m = config_.area_margin_m;
   for (const auto& t : r.tx) {
     for (std::size_t a = 0; a < d; ++a) {

@@ -159,6 +159,8 @@ refused 1 "--floor '$work/kitchen/test.h5' (room 'kitchen-nlos', area" \
   "$csipos" fusion-service --site lab --method prob --grid-from "$work/lab/train.h5" --floor "$work/kitchen/test.h5" --http 127.0.0.1:0
 refused 2 "--model '$work/g6.ckpt' is given twice" \
   "$csipos" agent --site lab --ap AP1 --model "$work/g6.ckpt" --model "$work/g6.ckpt" --replay "$work/p6.h5"
+refused 2 "--udp-port is for Nexmon frames (--format nexmon); --format picoscenes records carry whole packets" \
+  "$csipos" agent --site lab --ap AP1 --format picoscenes --model "$work/g6.ckpt" --replay "$work/p6.h5" --udp-port 5000
 refused 2 "--ap is given 2 times; give it once" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --ap 0 --ap 1
 refused 2 "--augment-gain-db requires --augment" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --augment-gain-db 2
 refused 2 "--epochs trains NN fusion's layer: it is for --method nn, not gauss" \

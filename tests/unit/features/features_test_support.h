@@ -16,6 +16,7 @@ inline ofdm_numerology all_tones(int w, int c) {
   ofdm_numerology n = vht_numerology(80e6);
   n.num_subcarriers = w;
   n.cp_length = c;
+  n.bandwidth_hz = w * n.subcarrier_spacing_hz;  // W tones at 312.5 kHz span W x 312.5 kHz
   n.used_subcarriers.clear();
   for (int i = 0; i < w; ++i) n.used_subcarriers.push_back(i);
   return n;

@@ -135,6 +135,19 @@ TEST(fusion_service, rejects_by_reason_and_fuses_only_its_partitions_devices) {
   std::uint64_t rejected = 0;
   for (const auto& [why, n] : k.rejected) rejected += n;
   EXPECT_EQ(rejected, 2u);  // another site (its topic too), and three bytes that are no report
+  // A site's area gives its dimensions: a 3-D report on a 2-D floor is no position there.
+  auto on_floor = two_aps();
+  on_floor.area_min_m = {0.0, 0.0};
+  on_floor.area_max_m = {5.0, 5.0};
+  fusion_service floor(on_floor, {}, {}, out);
+  auto three_d = report("AP1", mine, 2, 1.0, 2.0);
+  three_d.dims = 3;
+  for (auto& t : three_d.tx) {
+    t.mean = {1.0, 2.0, 1.0};
+    t.covariance = {0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.01};
+  }
+  deliver(floor, three_d, 10.0);
+  EXPECT_EQ(floor.counters().rejected.at("dimensions other than the site's area"), 1u);
   ASSERT_EQ(out.fixes.size(), 1u);
   EXPECT_EQ(out.fixes[0].device, mine);
   EXPECT_THAT([] { partition_from_string("2/2"); }, testing::ThrowsMessage<error>(HasSubstr("must be K/N")));
