@@ -400,7 +400,7 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
   print_best_effort(stderr, "agent {}: site '{}', AP '{}' of the models ({} network{}, {} x {} antennas, W = {}, {}), {}, broker {}:{}\n", c.ap,
              c.site, agent.model_ap(), agent.tx().size(), agent.tx().size() == 1 ? "" : "s", h.aps[0].num_rx, h.aps[0].num_tx,
              h.numerology.num_subcarriers,
-             agent.grid_id() != 0 ? fmt::format("grid id {:016x}", agent.grid_id()) : std::string("no one grid: moments only"),
+             fmt::format("grid id {:016x}", agent.grid_id()),
              !in.replay.empty()           ? fmt::format("replaying '{}' {}", in.replay, in.rate > 0 ? fmt::format("at {}x", in.rate) : std::string("as fast as possible"))
              : !in.follow.empty()         ? fmt::format("following '{}'", in.follow)
              : !in.feitcsi_server.empty() ? fmt::format("receiving from FeitCSI's server {}", in.feitcsi_server)

@@ -82,10 +82,16 @@ std::vector<model::inference_model> checked_for_maps(std::vector<model::inferenc
   return models;
 }
 
-// The networks' one grid, by its id; 0 when they have several.
-std::uint64_t shared_grid_id(const std::vector<model::inference_model>& models) {
-  for (const auto& m : models) {
-    if (m.grid.num_dims != models.front().grid.num_dims || m.grid.points != models.front().grid.points) return 0;
+// The networks' one grid, by its id. One AP's networks on several grids are refused: each report
+// carries one grid id, by which the service keeps the conflations to moments of one grid (as
+// csipos fuse does); an id standing for several would pass any check.
+std::uint64_t shared_grid_id(const std::vector<model::inference_model>& models, const std::vector<std::string>& files) {
+  for (std::size_t k = 1; k < models.size(); ++k) {
+    const auto& m = models[k];
+    if (m.grid.num_dims != models.front().grid.num_dims || m.grid.points != models.front().grid.points) {
+      raise("'{}' and '{}' map onto different grids ({} and {} points); one AP's networks share one grid (train them with one --grid)",
+            files.empty() ? "?" : files.front(), k < files.size() ? files[k] : "?", models.front().grid.size(), m.grid.size());
+    }
   }
   return grid::grid_fingerprint(models.front().grid);
 }
@@ -152,7 +158,7 @@ agent::agent(agent_config config, std::vector<model::inference_model> models, co
       tx_(tx_of(models, files)),
       devices_(macs_of(config_.devices)),
       model_id_(model_id),
-      grid_id_(shared_grid_id(models)),
+      grid_id_(shared_grid_id(models, files)),
       out_(out),
       locator_(checked_for_maps(std::move(models), config_.maps, files), header_, locator_config_of(config_)) {
   if (config_.format == frame_format::nexmon) {

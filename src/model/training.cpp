@@ -6,8 +6,12 @@
 #include "csipos/pipeline/augmented_features.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
+#include <limits>
 #include <memory>
+#include <vector>
 
 namespace csipos::model {
 namespace {
@@ -43,6 +47,19 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
     targets.assign(n * g.size(), 0.0f);
     std::vector<std::uint8_t> kept(n);
     counts = builder.targets(positions, targets, kept);
+    // Not one position inside the grid's hull: the grid is of another area than the positions (a
+    // header's target area that is not the room's), and every target would sit on its edge.
+    if (counts.inside == 0) {
+      const auto dims = static_cast<std::size_t>(g.num_dims);
+      std::vector<double> lo(dims, std::numeric_limits<double>::infinity()), hi(dims, -std::numeric_limits<double>::infinity());
+      for (std::size_t k = 0; k < g.points.size(); ++k) {
+        lo[k % dims] = std::min(lo[k % dims], g.points[k]);
+        hi[k % dims] = std::max(hi[k % dims], g.points[k]);
+      }
+      raise("none of the {} positions of '{}' lies inside the grid's hull (the grid spans [{}] to [{}] m): a grid or target area of "
+            "another area than the positions",
+            n, reader.path().string(), fmt::join(lo, ", "), fmt::join(hi, ", "));
+    }
     if (counts.rejected > 0) {  // drop rejected rows
       std::size_t w = 0;
       for (std::size_t i = 0; i < n; ++i) {

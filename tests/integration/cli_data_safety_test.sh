@@ -45,6 +45,13 @@ with h5py.File(sys.argv[2], "r+") as f:
     del f["subcarriers_used"]
     f["subcarriers_used"] = used
 PY
+# A dataset whose target area is not where its positions are (the header of another room).
+/usr/bin/python3 - "$work/lab/train.h5" "$work/far.h5" <<'PY'
+import shutil, sys, h5py
+shutil.copy(sys.argv[1], sys.argv[2])
+with h5py.File(sys.argv[2], "r+") as f:
+    f.attrs["area_min_m"], f.attrs["area_max_m"] = [100.0, 100.0], [101.0, 101.0]
+PY
 before=$(sums)
 
 # Outputs that name an input.
@@ -162,6 +169,13 @@ refused 2 "--model '$work/g6.ckpt' is given twice" \
 refused 2 "--udp-port is for Nexmon frames (--format nexmon); --format picoscenes records carry whole packets" \
   "$csipos" agent --site lab --ap AP1 --format picoscenes --model "$work/g6.ckpt" --replay "$work/p6.h5" --udp-port 5000
 refused 2 "--ap is given 2 times; give it once" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --ap 0 --ap 1
+set +e
+"$csipos" train --train "$work/far.h5" --out "$work/x.ckpt" --epochs 1 > /dev/null 2> "$work/err.txt"
+rc=$?
+set -e
+[[ $rc -eq 1 && ! -e "$work/x.ckpt" ]] &&
+  grep -qF "none of the 300 positions of '$work/far.h5' lies inside the grid's hull (the grid spans [100, 100] to [101, 101] m)" "$work/err.txt" ||
+  fail "a grid of another area than the positions: rc $rc, $(cat "$work/err.txt")"
 refused 2 "--augment-gain-db requires --augment" "$csipos" train --train "$work/lab/train.h5" --out "$work/x.ckpt" --augment-gain-db 2
 refused 2 "--epochs trains NN fusion's layer: it is for --method nn, not gauss" \
   "$csipos" fuse --method gauss --pred "$work/p6.h5" --pred "$work/p4.h5" --out "$work/f.h5" --epochs 3

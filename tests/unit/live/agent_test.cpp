@@ -190,6 +190,10 @@ TEST_F(agent_test, refuses_networks_that_are_not_one_aps) {
   other_room[1].scenario = "lab-los";
   EXPECT_THAT([&] { agent(config(), other_room, files_, 1, out); },
               testing::ThrowsMessage<error>(HasSubstr("'tx0.ckpt' (room 'livingroom-multipoint', area")));
+  auto other_grid = nets_;
+  other_grid[1].grid.points.resize(other_grid[1].grid.points.size() - 2);  // one point fewer
+  EXPECT_THAT([&] { agent(config(), other_grid, files_, 1, out); },
+              testing::ThrowsMessage<error>(HasSubstr("'tx0.ckpt' and 'tx1.ckpt' map onto different grids")));
   auto same_tx = nets_;
   same_tx[1].spec.input.tx = 0;
   EXPECT_THAT([&] { agent(config(), same_tx, files_, 1, out); },
