@@ -117,15 +117,16 @@ set +e
 "$csipos" frobnicate 2> "$work/6b.txt"; rc=$?
 set -e
 expect 2 "$work/6b.txt" "csipos: unknown command 'frobnicate'; the commands: agent, evaluate,"
-# 7. The docs' replay: two agents started one after the other replay in step.
+# 7. The docs' replay: two agents started one after the other, every packet fused from both.
 "$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 200 --test 60 >/dev/null 2>&1
 for b in 0 1; do for t in 0 1; do
   "$csipos" train --train "$work/mp/train.h5" --ap $b --tx $t --out "$work/ap$b-tx$t.ckpt" --quiet --hidden 16 16 16 16 16 --epochs 1 \
     --batch 32 --grid 4 --threads 1 >/dev/null 2>&1
 done; done
 "$csipos" export-nexmon --in "$work/mp/test.h5" --out-dir "$work/mpframes" >/dev/null
-"$csipos" fusion-service --site lab --aps AP1 AP2 --port "$port" --username fusion --password-file "$work/fusion.pw" --no-track \
-  --idle-exit 3 --positions-out "$work/doc.jsonl" 2> "$work/7.txt" &
+# (--wait 3, as the docs: two agents started independently may start their replays 2 s apart.)
+"$csipos" fusion-service --site lab --aps AP1 AP2 --wait 3 --port "$port" --username fusion --password-file "$work/fusion.pw" --no-track \
+  --idle-exit 4 --positions-out "$work/doc.jsonl" 2> "$work/7.txt" &
 s7=$!
 pids+=("$s7")
 for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/7.txt" && break; sleep 0.1; done
