@@ -54,11 +54,12 @@ std::string summary(const fusion_service_counters& c) {
   }
   const auto& a = c.aligner;
   return fmt::format("{} reports decoded, {} rejected{}; {} packets ({} with every AP, {} missing some), {} late, {} duplicates, "
-                     "{} dropped (queue full), {} of devices beyond --max-devices, {} packets handed on early (--max-open); "
+                     "{}{} dropped (queue full), {} of devices beyond --max-devices, {} packets handed on early (--max-open); "
                      "{} positions published",
                      c.decoded, rejected, reasons.empty() ? "" : " (" + reasons + ")", a.complete_sets + a.partial_sets,
-                     a.complete_sets, a.partial_sets, a.late, a.duplicates, c.queue_full, a.dropped_devices, a.evicted_sets,
-                     c.published);
+                     a.complete_sets, a.partial_sets, a.late, a.duplicates,
+                     a.other_aps > 0 ? fmt::format("{} of APs outside --aps, ", a.other_aps) : std::string(), c.queue_full,
+                     a.dropped_devices, a.evicted_sets, c.published);
 }
 
 fusion_service::fusion_service(fusion_service_config config, fusion::fuse_context context, std::vector<receiver_id> nn_slots,

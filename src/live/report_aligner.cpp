@@ -79,6 +79,10 @@ void report_aligner::hand_on(device_state& d, std::size_t index, double now_s, s
 
 void report_aligner::add(device_report r, double now_s, std::vector<aligned_set>& out) {
   ++counters_.reports;
+  if (!config_.aps.empty() && std::find(config_.aps.begin(), config_.aps.end(), r.ap) == config_.aps.end()) {
+    ++counters_.other_aps;
+    return;
+  }
   last_heard_s_[r.ap] = now_s;
   auto it = devices_.find(r.device);
   if (it == devices_.end()) {

@@ -85,6 +85,9 @@ struct aligner_counters {
   std::uint64_t late = 0, duplicates = 0;
   /// Sets handed on early because a device had max_open_sets waiting / reports of devices beyond max_devices.
   std::uint64_t evicted_sets = 0, dropped_devices = 0;
+  /// Reports of APs outside a given `aps` list: dropped (fused into some packets and late for
+  /// others, by arrival order, they would make packets of one device unlike each other).
+  std::uint64_t other_aps = 0;
 };
 
 class report_aligner {

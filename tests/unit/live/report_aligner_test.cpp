@@ -31,6 +31,20 @@ std::vector<std::string> aps_of(const aligned_set& s) {
   return out;
 }
 
+TEST(report_aligner, drops_and_counts_the_reports_of_aps_outside_its_list) {
+  // An AP not in --aps would join the packets it reached first and be late for the others.
+  report_aligner a({.aps = {"AP1"}});
+  std::vector<aligned_set> out;
+  a.add(report("AP2", 7, 100.0), 0.000, out);
+  a.add(report("AP1", 7, 100.0), 0.001, out);
+  a.add(report("AP2", 8, 100.1), 0.100, out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_THAT(aps_of(out[0]), ElementsAre("AP1"));
+  EXPECT_EQ(a.counters().other_aps, 2u);
+  EXPECT_EQ(a.counters().late, 0u);
+  EXPECT_THAT(a.expected_aps(0.2), ElementsAre("AP1"));
+}
+
 TEST(report_aligner, hands_on_a_packet_as_soon_as_every_ap_reported_in_any_order) {
   report_aligner a({.aps = {"AP1", "AP2", "AP3"}});
   std::vector<aligned_set> out;
