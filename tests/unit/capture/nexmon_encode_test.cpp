@@ -85,7 +85,9 @@ TEST(nexmon_decode, a_frame_that_names_another_chip_is_skipped_with_the_reason) 
     for (const auto chip : {nexmon_chip::bcm4339, nexmon_chip::bcm43455c0, nexmon_chip::bcm4358, nexmon_chip::bcm4366c0}) {
       const auto got = decode_nexmon_payload(payload, {.chip = chip});
       EXPECT_EQ(got.frame.has_value(), chip == named) << to_string(chip);
-      if (chip != named) EXPECT_EQ(got.skip_reason, fmt::format("of chip {} by its header, not --chip's", to_string(named)));
+      if (chip != named) {
+        EXPECT_EQ(got.skip_reason, fmt::format("of chip {} by its header, not --chip's", to_string(named)));
+      }
     }
   }
   EXPECT_FALSE(chip_named_by(0xdead));
