@@ -464,6 +464,12 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
     raise("agent {}: the broker refused {} of {} reports (lost; does its ACL let this user write csipos/v1/{}/reports/{}/#?)", c.ap,
           client.refused_publishes(), counters.published, c.site, c.ap);
   }
+  // A whole capture read and not one packet made of it (another chip, port, bandwidth or shape
+  // than the networks'): the replay did nothing, which is an error, not a success.
+  if (source.ended() && agent.frames().packets_read > 0 && agent.frames().rows_kept == 0) {
+    raise("agent {}: {} frames of '{}' and not one packet for the networks: {}", c.ap, agent.frames().packets_read,
+          !in.replay.empty() ? in.replay : in.follow, agent.frames().summary());
+  }
 }
 
 }  // namespace

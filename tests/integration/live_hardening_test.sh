@@ -97,6 +97,14 @@ set +e
 set -e
 expect 2 "$work/4b.txt" "--ap AP2, but the networks were trained on AP 'AP1' ('$work/ap1.ckpt'): give --ap AP1, or --allow-other-ap"
 
+# 4c. A whole capture and not one packet (frames naming another chip than --chip): exit 1, said.
+set +e
+"$csipos" agent --site lab --ap AP1 --model "$work/ap1.ckpt" --replay "$work/frames/AP1.pcap" --chip 4358 --rate 0 --port "$port" \
+  --username ap1 --password-file "$work/ap1.pw" 2> "$work/4c.txt"; rc=$?
+set -e
+expect 1 "$work/4c.txt" "frames of '$work/frames/AP1.pcap' and not one packet for the networks: read"
+grep -q "of chip 4366c0 by its header, not --chip's" "$work/4c.txt" || fail "4c: $(cat "$work/4c.txt")"
+
 # 5. Every AP silent: the service says so in words.
 "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --ap-timeout 1 --idle-exit 4 \
   --no-track 2> "$work/5.txt" &
