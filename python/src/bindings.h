@@ -72,16 +72,22 @@ pybind11::array_t<T, pybind11::array::c_style> exact_array(const pybind11::handl
   return pybind11::reinterpret_borrow<exact>(a);
 }
 
+/// `value` as a Python int, if it is a whole number (an int or a NumPy integer; not a bool or a
+/// float); TypeError naming it otherwise.
+inline pybind11::object as_python_int(const pybind11::handle& value, const char* name) {
+  if (PyBool_Check(value.ptr()) || !PyIndex_Check(value.ptr())) {
+    throw pybind11::type_error(fmt::format("{}: must be a whole number, got {} ({})", name, std::string(pybind11::repr(value)),
+                                           std::string(pybind11::str(value.get_type().attr("__name__")))));
+  }
+  return pybind11::reinterpret_steal<pybind11::object>(PyNumber_Index(value.ptr()));
+}
+
 /// An integer argument as Python gives it (an int or a NumPy integer; not a bool or a float), in
 /// [min, max]: TypeError / ValueError naming it ("train = -1; must be >= 0"), not pybind11's
 /// "incompatible function arguments", which names no argument.
 inline long long whole_number(const pybind11::handle& value, const char* name, long long min,
                               long long max = std::numeric_limits<long long>::max()) {
-  if (PyBool_Check(value.ptr()) || !PyIndex_Check(value.ptr())) {
-    throw pybind11::type_error(fmt::format("{}: must be a whole number, got {} ({})", name, std::string(pybind11::repr(value)),
-                                           std::string(pybind11::str(value.get_type().attr("__name__")))));
-  }
-  const auto big = pybind11::reinterpret_steal<pybind11::object>(PyNumber_Index(value.ptr()));
+  const auto big = as_python_int(value, name);
   int overflow = 0;
   const long long v = PyLong_AsLongLongAndOverflow(big.ptr(), &overflow);
   if (overflow != 0 || v < min || v > max) {
@@ -94,11 +100,7 @@ inline long long whole_number(const pybind11::handle& value, const char* name, l
 
 /// The same for an unsigned 64-bit argument (a seed: every value the CLI's --seed takes).
 inline std::uint64_t unsigned_whole_number(const pybind11::handle& value, const char* name) {
-  if (PyBool_Check(value.ptr()) || !PyIndex_Check(value.ptr())) {
-    throw pybind11::type_error(fmt::format("{}: must be a whole number, got {} ({})", name, std::string(pybind11::repr(value)),
-                                           std::string(pybind11::str(value.get_type().attr("__name__")))));
-  }
-  const auto big = pybind11::reinterpret_steal<pybind11::object>(PyNumber_Index(value.ptr()));
+  const auto big = as_python_int(value, name);
   const unsigned long long v = PyLong_AsUnsignedLongLong(big.ptr());
   if (PyErr_Occurred() != nullptr) {
     PyErr_Clear();

@@ -36,7 +36,8 @@ py::dict capture_dict(capture::csi_capture&& c, grid_source grid) {
   report["dropped"] = dropped;
   report["summary"] = c.report.summary();
   py::dict d;
-  if (n == 0 && grid == grid_source::frames) {  // not the decoder's placeholder grid, as if a frame had said it
+  // No frame, no grid: the decoder's default numerology would read as the capture's own.
+  if (n == 0 && grid == grid_source::frames) {
     d["csi"] = owning_array(std::move(c.csi), {0, 0, 0, 0});
     d["time_s"] = owning_array(std::move(c.time_s), {0});
     for (const char* key : {"used", "carrier_hz", "bandwidth_hz", "num_subcarriers", "subcarrier_spacing_hz", "cp_length"}) d[key] = py::none();

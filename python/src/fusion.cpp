@@ -126,11 +126,10 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   if (variance_floor && !floors_variances) {
     throw py::value_error(fmt::format("variance_floor raises the variances Gaussian conflation divides by: it is for 'gauss' and 'gauss-full', not '{}'", method_name));
   }
-  const bool reads_maps = reads.maps || reads.grid || reads.covariances;  // gauss-full: covariances from the maps
   if (variances && !reads.variances) {
     throw py::value_error(fmt::format("variances: method '{}' does not read them (avg and gauss do; gauss-full takes covariances or the maps)", method_name));
   }
-  if (maps_in && !reads_maps) {
+  if (maps_in && !fusion::reads_maps(rule)) {
     throw py::value_error(fmt::format("maps: method '{}' fuses the means and variances, not the maps (leave maps and grid out)", method_name));
   }
   if (grid_points && !maps_in && !reads.weights) {

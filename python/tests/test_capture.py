@@ -43,7 +43,8 @@ def test_importers_raise_with_the_file_and_reason(tmp_path):
     # With no record the grid is still the 5300's at the channel given (36: 5.18 GHz, 20 MHz).
     empty = csipos.import_intel5300(str(tmp_path / "x.dat"))
     assert empty["carrier_hz"] == 5.18e9 and empty["num_subcarriers"] == 64
-    # A format whose frames say the grid has none without a frame: None, not a placeholder grid.
+    # FeitCSI and PicoScenes learn the grid from the frames: an empty file gives None for it, not
+    # the decoder's default grid.
     (tmp_path / "empty.csi").write_bytes(b"")
     for read in (csipos.import_feitcsi, csipos.import_picoscenes):
         nothing = read(str(tmp_path / "empty.csi"))

@@ -47,6 +47,11 @@ rule_inputs reads(method m) {
   return {};
 }
 
+bool reads_maps(method m) {
+  const auto r = reads(m);
+  return r.maps || r.grid || r.covariances;
+}
+
 bool gives_map(method m) { return m == method::probability_conflation; }
 
 }  // namespace csipos::fusion

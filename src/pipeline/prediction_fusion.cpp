@@ -33,23 +33,12 @@ aligned_rows align_rows(std::span<const io::prediction_file> inputs) {
   return a;
 }
 
-namespace {
-
-// Whether the rule reads the maps: prob and nn; gauss-full too, whose covariances come from the
-// maps (a predictions file keeps only their diagonal). Averaging and gauss need only the moments.
-bool reads_maps(fusion::method method) {
-  const auto r = fusion::reads(method);
-  return r.maps || r.grid || r.covariances;
-}
-
-}  // namespace
-
 void check_fusable(std::span<const io::prediction_file> inputs, std::span<const std::string> names,
                    fusion::method method) {
   CSIPOS_CHECK(names.size() == inputs.size());
   if (inputs.empty()) raise("fusion needs at least one predictions file");
   const auto& first = inputs[0];
-  const bool maps = reads_maps(method);
+  const bool maps = fusion::reads_maps(method);
   for (std::size_t b = 0; b < inputs.size(); ++b) {
     const auto& p = inputs[b];
     if (p.num_dims != first.num_dims) {
@@ -170,7 +159,7 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs, 
   context.num_dims = inputs[0].num_dims;
   std::vector<fusion::estimate> estimates(b_count);
   std::vector<float> stacked(b_count * k);  // the sample's maps one after the other: fused in place
-  const bool keeps_map = fusion::gives_map(rule), maps = reads_maps(rule);
+  const bool keeps_map = fusion::gives_map(rule), maps = fusion::reads_maps(rule);
   // Averaging's spread sums the inputs' variances: with one unknown (a coordinate model's), the
   // fused file has none rather than a spread too small.
   const bool all_variances = std::all_of(inputs.begin(), inputs.end(), [](const auto& p) { return !p.variance.empty(); });

@@ -46,6 +46,10 @@ struct rule_inputs {
   bool weights = false;
 };
 rule_inputs reads(method m);
+/// Whether the rule reads the maps' values when given a file or arrays of moments and maps: prob
+/// and nn, and gauss-full, whose covariances come from the maps (files keep only the diagonal).
+/// Averaging and gauss need only the moments.
+bool reads_maps(method m);
 /// Whether the rule's result is itself a map over the grid (probability conflation): fuse()
 /// writes it to its fused_map, and a prediction file keeps it.
 bool gives_map(method m);
