@@ -93,7 +93,7 @@ class frame_source {
     std::span<const std::uint8_t> payload;
     double time_s = 0.0;  // capture time: the pcap's, or arrival (seconds since the epoch)
   };
-  frame_source(const agent_input& c, live::frame_format format) : config_(c) {
+  frame_source(const agent_input& c, live::frame_format format, std::string ap) : config_(c), ap_(std::move(ap)) {
     const bool records = format != live::frame_format::nexmon;
     const int modes = !c.replay.empty() + !c.follow.empty() + !c.feitcsi_server.empty();
     if (modes > 1) usage("give one of --replay, --follow and --feitcsi-server");
@@ -256,7 +256,7 @@ class frame_source {
         end_ += got;
         if (got > 0) continue;
         if (!follow_) {
-          if (end_ > 0) print_best_effort(stderr, "agent: '{}' ends in an incomplete record ({} bytes); ignored\n", file_path_, end_);
+          if (end_ > 0) print_best_effort(stderr, "agent {}: '{}' ends in an incomplete record ({} bytes); ignored\n", ap_, file_path_, end_);
           ended_ = true;
           return std::nullopt;
         }
@@ -286,7 +286,7 @@ class frame_source {
     if (end_ > start_) dropped_bytes_ += end_ - start_;  // a record cut short by the change
     start_ = end_ = 0;
     ++reopened_;
-    print_best_effort(stderr, "agent: '{}' was {}; reading it again from its start\n", file_path_,
+    print_best_effort(stderr, "agent {}: '{}' was {}; reading it again from its start\n", ap_, file_path_,
                       replaced ? "replaced by another file" : "truncated");
     return true;
   }
@@ -337,6 +337,7 @@ class frame_source {
   }
 
   const agent_input& config_;
+  std::string ap_;  // for its lines: "agent AP1: ..."
   std::optional<capture::pcap_reader> pcap_;
   std::optional<capture::record_format> record_format_;
   std::ifstream file_;  // --replay / --follow of FeitCSI or PicoScenes records
@@ -393,7 +394,7 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
     usage("--ap {}, but the networks were trained on AP '{}' ('{}'): give --ap {}, or --allow-other-ap for a stand-in", c.ap,
           agent.model_ap(), model_files.front(), agent.model_ap());
   }
-  frame_source source(in, c.format);
+  frame_source source(in, c.format, c.ap);
   client.connect();
   install_stop_request_handlers();
   const auto& h = agent.header();
@@ -464,11 +465,14 @@ void run(const live::agent_config& c, const agent_input& in, live::mqtt_config m
     raise("agent {}: the broker refused {} of {} reports (lost; does its ACL let this user write csipos/v1/{}/reports/{}/#?)", c.ap,
           client.refused_publishes(), counters.published, c.site, c.ap);
   }
-  // A whole capture read and not one packet made of it (another chip, port, bandwidth or shape
-  // than the networks'): the replay did nothing, which is an error, not a success.
-  if (source.ended() && agent.frames().packets_read > 0 && agent.frames().rows_kept == 0) {
-    raise("agent {}: {} frames of '{}' and not one packet for the networks: {}", c.ap, agent.frames().packets_read,
-          !in.replay.empty() ? in.replay : in.follow, agent.frames().summary());
+  // A whole capture read and not one packet made of it (no frame to --udp-port; frames of
+  // another chip, bandwidth or shape than the networks'): the replay did nothing, which is an
+  // error, not a success.
+  if (source.ended() && agent.frames().rows_kept == 0) {
+    const auto& file = !in.replay.empty() ? in.replay : in.follow;
+    if (agent.frames().packets_read == 0) raise("agent {}: '{}' holds no CSI frame{}", c.ap, file, source.notes());
+    raise("agent {}: {} frames of '{}' and not one packet for the networks: {}", c.ap, agent.frames().packets_read, file,
+          agent.frames().summary());
   }
 }
 

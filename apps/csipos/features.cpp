@@ -31,7 +31,7 @@ void run_features(const features_options& o) {
   const auto start = std::chrono::steady_clock::now();
   use_one_arena();  // before the workers start (core/heap_policy.h)
   const std::filesystem::path inputs[] = {o.in};
-  io::check_output_path(o.out, inputs);
+  io::check_output_path(o.out, inputs, io::output_kind::features);
   const io::dataset_reader reader(o.in);
   const auto& h = reader.header();
   // Which APs: one, or all stacked (each (AP, TX) vector normalised alone, docs/features.md).

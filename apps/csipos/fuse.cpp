@@ -172,14 +172,14 @@ void add_fuse_command(CLI::App& app) {
     std::vector<std::filesystem::path> all_inputs(o->preds.begin(), o->preds.end());
     all_inputs.insert(all_inputs.end(), o->fit_preds.begin(), o->fit_preds.end());
     if (!o->fit_truth.empty()) all_inputs.emplace_back(o->fit_truth);
-    io::check_output_path(o->out, all_inputs);
+    io::check_output_path(o->out, all_inputs, io::output_kind::predictions);
     if (!o->save_weights.empty()) {
       if (o->method != "nn") usage("--save-weights is for --method nn (the other rules have no weights)");
       // The live service fuses the agents' maps as they come: one network per (AP, TX), unrefined.
       if (o->members != 1 || o->refine != 1) usage("--save-weights: the fusion service fuses single networks' own maps; drop --members / --refine");
       if (o->save_weights == o->out) usage("--save-weights '{}' is also --out", o->save_weights);
       if (o->nn.validation_fraction == 0) usage("--save-weights needs held-out rows (--val-fraction > 0): the service's fixes carry the layer's error covariance on them");
-      io::check_output_path(o->save_weights, all_inputs);
+      io::check_output_path(o->save_weights, all_inputs, io::output_kind::fusion_weights);
     }
     const auto rule = fusion::method_from_string(o->method);
     fusion::fuse_context context;

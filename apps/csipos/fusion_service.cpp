@@ -47,6 +47,11 @@ namespace csipos::app {
 
 namespace {
 
+// Averaging needs only the means, so it runs on networks of different grids; their means are in
+// one frame only if the networks are of one room.
+constexpr const char* mixed_grids_why =
+    "another --grid of this room is fine; another room's network (check each agent's --model) gives means in that room's frame";
+
 struct service_options {
   live::fusion_service_config service;
   live::mqtt_config mqtt;
@@ -115,10 +120,7 @@ void check_one_room(const service_options& o) {
 
 // --http HOST:PORT, checked before anything starts; nullopt without --http.
 std::optional<live::map_server_config> map_config(const service_options& o) {
-  if (o.http.empty()) {
-    if (!o.floor.empty()) usage("--floor draws the live map page: give --http HOST:PORT too");
-    return std::nullopt;
-  }
+  if (o.http.empty()) return std::nullopt;  // --floor alone still gives the reports' plausibility area
   const auto address = parse_host_port(o.http);
   if (!address) usage("--http '{}': must be HOST:PORT, e.g. 0.0.0.0:8080", o.http);
   if (address->host.empty()) usage("--http '{}': give the host too: 0.0.0.0:{} (every interface) or 127.0.0.1:{} (this machine)", o.http, address->port, address->port);
@@ -199,7 +201,7 @@ void run(const service_options& o) {
     for (const auto& f : {o.floor, o.grid_from, o.grid.file, o.nn_weights, o.mqtt.password_file, o.mqtt.tls_ca_file}) {
       if (!f.empty()) inputs.emplace_back(f);
     }
-    io::check_output_path(o.positions_out, inputs);
+    io::check_output_path(o.positions_out, inputs, io::output_kind::json);
   }
   auto mqtt = o.mqtt;
   validate_as_options(mqtt, "mqtt_config");
@@ -301,6 +303,10 @@ void run(const service_options& o) {
       for (const auto& [why, n] : c.rejected) {
         if (said.insert("r" + why).second) print_best_effort(stderr, "fusion-service: rejected {} report(s) so far: {}\n", n, why);
       }
+      if (c.mixed_grids > 0 && said.insert("mixed grids").second) {
+        print_best_effort(stderr, "fusion-service: warning: {} position(s) so far average networks on different grids: {}\n",
+                          c.mixed_grids, mixed_grids_why);
+      }
       last_reasons = now;
     }
     if (o.idle_exit_s > 0 && now - service->last_activity_s().value_or(start) >= o.idle_exit_s) break;
@@ -315,6 +321,7 @@ void run(const service_options& o) {
   std::string notes;
   for (const auto& [why, n] : c.not_fused) notes += fmt::format("; {} packets not fused: {}", n, why);
   if (c.averaged > 0) notes += fmt::format("; {} packets averaged (NN fusion lacked one of its maps)", c.averaged);
+  if (c.mixed_grids > 0) notes += fmt::format("; {} positions averaged networks on different grids", c.mixed_grids);
   if (c.unused_maps > 0) notes += fmt::format("; {} maps of an (AP, TX) the NN fusion layer has no slot for, left out", c.unused_maps);
   if (c.out_of_order > 0) notes += fmt::format("; {} fixes older than their track's last (passed through untracked)", c.out_of_order);
   if (client.refused_publishes() > 0) notes += fmt::format("; {} positions refused by the broker", client.refused_publishes());
@@ -366,7 +373,7 @@ void add_fusion_service_command(CLI::App& app) {
   cmd->add_option("--idle-exit", o->idle_exit_s, "exit after this long without a report [s] (0: run until SIGTERM)")
       ->capture_default_str()->check(range_check({.min = 0.0}));
   cmd->add_option("--http", o->http, "serve the live map page on HOST:PORT (port 0: any free one, printed)");
-  cmd->add_option("--floor", o->floor, "a dataset whose target area and AP positions the map draws (e.g. the training data)")
+  cmd->add_option("--floor", o->floor, "a dataset (the training data, say) whose target area the reports must lie in and which the map page draws, with its APs")
       ->check(CLI::ExistingFile);
   cmd->add_option("--stats-every", o->stats_every_s, "print the counters this often [s] (0: at exit only)")
       ->capture_default_str()->check(range_check({.min = 0.0}));

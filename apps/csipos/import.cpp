@@ -8,6 +8,7 @@
 #include "csipos/io/output_path.h"
 #include "csipos/core/error.h"
 #include "csipos/capture/capture_import.h"
+#include "csipos/capture/format_guess.h"
 #include "csipos/capture/ground_truth.h"
 #include "csipos/capture/nexmon.h"
 
@@ -141,10 +142,11 @@ void run_import(const import_options& o) {
   for (const auto* f : {&o.gt, &o.coords}) {
     if (!f->empty()) inputs.emplace_back(*f);
   }
-  io::check_output_path(o.out, inputs);
+  io::check_output_path(o.out, inputs, io::output_kind::dataset);
   capture::csi_capture capture;
   std::vector<double> positions;
   int num_dims = 2;
+  std::string no_row_hints;  // of files that gave no row and are another format's
   if (survey) {
     auto s = capture::import_survey(format, o.survey, o.coords, c, o.max_per_file);
     fmt::print("survey '{}': {} files listed in '{}'", o.survey, s.files_used + s.other_shape_files.size(), o.coords);
@@ -159,6 +161,7 @@ void run_import(const import_options& o) {
     for (const auto& f : o.captures) {
       files.emplace_back(f, capture::import_capture(format, f, c));
       print_report(f, files.back().second.report);
+      if (files.back().second.num_rows() == 0) no_row_hints += capture::other_format_hint(format, f);
     }
     auto combined = capture::combine_captures(files, c.shape);
     print_other_shapes(combined.other_shape_files, files.size() - combined.other_shape_files.size());
@@ -183,8 +186,8 @@ void run_import(const import_options& o) {
     }
   }
   if (capture.num_rows() == 0) {
-    raise("cannot write '{}': no rows to write ({}{})", o.out, capture.report.summary(),
-          c.shape.text() == "any shape" ? "" : "; the selected shape is " + c.shape.text());
+    raise("cannot write '{}': no rows to write ({}{}){}", o.out, capture.report.summary(),
+          c.shape.text() == "any shape" ? "" : "; the selected shape is " + c.shape.text(), no_row_hints);
   }
   capture::write_capture_dataset(o.out, capture, positions, num_dims, o.ap_name, "csipos 0.1.0 import " + o.format);
   fmt::print("wrote '{}': {} row{}, {} x {} antennas, W = {} ({} trained tones), {:.0f} MHz at {:.3f} GHz; {}\n", o.out,

@@ -26,7 +26,7 @@ void add_match_command(CLI::App& app) {
   cmd->callback([o] {
     if (o->inputs.size() < 2) usage("--in: give at least two datasets (--in a.h5 --in b.h5), got {}", o->inputs.size());
     std::vector<std::filesystem::path> in(o->inputs.begin(), o->inputs.end());
-    io::check_output_path(o->out, in);
+    io::check_output_path(o->out, in, io::output_kind::dataset);
     const auto r = capture::match_datasets(in, o->out, o->max_dist_m);
     for (std::size_t k = 0; k < in.size(); ++k) {
       fmt::print("'{}': {} rows, {} matched, {} dropped\n", o->inputs[k], r.rows_in[k], r.rows_out, r.rows_in[k] - r.rows_out);

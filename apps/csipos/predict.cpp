@@ -29,7 +29,7 @@ void add_predict_command(CLI::App& app) {
   cmd->callback([o] {
     const auto start = std::chrono::steady_clock::now();
     const std::filesystem::path inputs[] = {o->model, o->in};
-    io::check_output_path(o->out, inputs);
+    io::check_output_path(o->out, inputs, io::output_kind::predictions);
     const auto m = model::load_model(o->model);
     const io::dataset_reader reader(o->in);
     model::check_compatible(m, reader);  // a structural mismatch first: it is never allowed

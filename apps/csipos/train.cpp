@@ -29,10 +29,10 @@ void run_train(train_options o) {
   spec.training.threads = thread_count(o.threads);
   // Refused before a single epoch: an output that cannot be written, or the training set itself.
   const std::filesystem::path inputs[] = {o.train};
-  io::check_output_path(o.out, inputs);
+  io::check_output_path(o.out, inputs, io::output_kind::model);
   if (!spec.grid.file.empty()) {
     const std::filesystem::path grid_input[] = {spec.grid.file};
-    io::check_output_path(o.out, grid_input);
+    io::check_output_path(o.out, grid_input, io::output_kind::model);
   }
   const io::dataset_reader reader(o.train);
   try {

@@ -21,7 +21,7 @@ void add_upgrade_model_command(CLI::App& app) {
   cmd->add_option("--out", o->out, "the checkpoint to write (not --in)")->required();
   cmd->callback([o] {
     const std::vector<std::filesystem::path> inputs{o->in};
-    io::check_output_path(o->out, inputs);
+    io::check_output_path(o->out, inputs, io::output_kind::model);
     const auto m = model::load_model(o->in);
     model::save_model(m, o->out);
     fmt::print("wrote '{}': the network of '{}' with its inference form ({} features, {} outputs)\n", o->out, o->in,

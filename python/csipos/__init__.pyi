@@ -57,8 +57,10 @@ class Dataset:
     def __enter__(self) -> "Dataset": ...
     def __exit__(self, *args: object) -> None: ...
 
-def write_dataset(path: str, header: Header, rows: Rows, *, chunk_rows: int = 4096) -> int:
-    """Writes a dataset file (atomically: <path>.partial, then renamed); returns the rows written."""
+def write_dataset(path: str, header: Header, rows: Rows, *, chunk_rows: int = 4096, created_by: str | None = None) -> int:
+    """Writes a dataset file (atomically: <path>.partial, then renamed); returns the rows written.
+    created_by: the file's writer (default "csipos (Python) write_dataset"; the header's is not
+    copied). An existing file at path is replaced only if it is a csipos dataset."""
     ...
 
 def features(
@@ -178,9 +180,8 @@ def import_nexmon(
     phy_status_words: bool = True,
 ) -> dict:
     """A Nexmon CSI pcap decoded as `csipos import nexmon` does: {"csi": complex64 [N, W, MR, MT],
-    "time_s": [N] [s], "used", "carrier_hz", "bandwidth_hz", "num_subcarriers", "report"}; with no row
-    kept (here and in import_feitcsi / import_picoscenes, whose frames say the grid) csi is [0, 0, 0, 0]
-    and the grid's keys are None."""
+    "time_s": [N] [s], "used", "carrier_hz", "bandwidth_hz", "num_subcarriers", "report"}; a file of
+    which no row is kept raises ValueError with the import's account (here and in every importer)."""
     ...
 
 def import_intel5300(path: str, *, channel: int = 36, raw: bool = False) -> dict:

@@ -4,6 +4,7 @@
 #include "bindings.h"
 #include "csipos/core/error.h"
 #include "csipos/capture/esp32.h"
+#include "csipos/capture/format_guess.h"
 #include "csipos/capture/feitcsi.h"
 #include "csipos/capture/picoscenes.h"
 #include "csipos/capture/intel5300.h"
@@ -22,11 +23,7 @@ namespace py = pybind11;
 namespace csipos::python {
 namespace {
 
-// How the import knows the OFDM grid: from the frames (Nexmon, FeitCSI, PicoScenes: a capture
-// with none has no grid), or from the options (Intel 5300's channel, ESP32's LTF).
-enum class grid_source { frames, options };
-
-py::dict capture_dict(capture::csi_capture&& c, grid_source grid) {
+py::dict capture_dict(capture::csi_capture&& c) {
   const auto n = static_cast<py::ssize_t>(c.num_rows());
   py::dict report;
   report["packets_read"] = c.report.packets_read;
@@ -36,14 +33,6 @@ py::dict capture_dict(capture::csi_capture&& c, grid_source grid) {
   report["dropped"] = dropped;
   report["summary"] = c.report.summary();
   py::dict d;
-  // No frame, no grid: the decoder's default numerology would read as the capture's own.
-  if (n == 0 && grid == grid_source::frames) {
-    d["csi"] = owning_array(std::move(c.csi), {0, 0, 0, 0});
-    d["time_s"] = owning_array(std::move(c.time_s), {0});
-    for (const char* key : {"used", "carrier_hz", "bandwidth_hz", "num_subcarriers", "subcarrier_spacing_hz", "cp_length"}) d[key] = py::none();
-    d["report"] = report;
-    return d;
-  }
   d["csi"] = owning_array(std::move(c.csi), {n, c.numerology.num_subcarriers, c.num_rx, c.num_tx});
   d["time_s"] = owning_array(std::move(c.time_s), {n});
   d["used"] = c.numerology.used_subcarriers;
@@ -56,14 +45,24 @@ py::dict capture_dict(capture::csi_capture&& c, grid_source grid) {
   return d;
 }
 
+// An import that keeps no row is an error, as `csipos import`'s: an empty result would be read
+// as an empty capture, and a file of another format as damaged records of this one.
 template <typename Import>
-py::dict imported(grid_source grid, Import&& run) {
+py::dict imported(capture::capture_format format, const std::filesystem::path& path, Import&& run) {
   capture::csi_capture c;
   {
     const py::gil_scoped_release unlocked;
-    c = run();
+    try {
+      c = run();
+    } catch (const error& e) {  // libpcap's "unknown file format": say what the file is
+      if (const auto hint = capture::other_format_hint(format, path); !hint.empty()) raise("{}{}", e.what(), hint);
+      throw;
+    }
+    if (c.num_rows() == 0) {
+      raise("'{}': no rows kept ({}){}", path.string(), c.report.summary(), capture::other_format_hint(format, path));
+    }
   }
-  return capture_dict(std::move(c), grid);
+  return capture_dict(std::move(c));
 }
 
 }  // namespace
@@ -75,9 +74,8 @@ void add_capture(py::module_& m) {
 Returns {"csi": complex64 [N, W, MR, MT] (untrained tones 0), "time_s": [N] capture times [s],
 "used": the trained tones (array indices), "carrier_hz", "bandwidth_hz", "num_subcarriers",
 "subcarrier_spacing_hz" (312.5 kHz; HE: 78.125 kHz), "cp_length" (the delay taps csipos uses),
-"report": {"packets_read", "rows_kept", "dropped": {reason: count}, "summary"}}. With no row kept, a
-format whose frames say the grid (Nexmon, FeitCSI, PicoScenes) gives csi of shape [0, 0, 0, 0] and
-None for the grid's keys.)";
+"report": {"packets_read", "rows_kept", "dropped": {reason: count}, "summary"}}. A file of which no
+row is kept raises ValueError with that account (and the format the file is, when it is another's).)";
   m.def("import_nexmon", [](const std::filesystem::path& path, const std::string& chip, bool q_before_i, int udp_port, std::optional<std::string> source_mac,
                             std::optional<int> channel, std::optional<double> bandwidth_hz, int num_rx, int num_tx, bool phy_status_words) {
     capture::nexmon_import_options o;
@@ -91,7 +89,7 @@ None for the grid's keys.)";
     o.num_rx = num_rx;
     o.num_tx = num_tx;
     o.phy_status_words = phy_status_words;
-    return imported(grid_source::frames, [&] { return capture::import_nexmon(path, o); });
+    return imported(capture::capture_format::nexmon, path, [&] { return capture::import_nexmon(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("chip") = "4366c0", py::arg("q_before_i") = false, py::arg("udp_port") = 5500,
      py::arg("source_mac") = py::none(), py::arg("channel") = py::none(), py::arg("bandwidth_hz") = py::none(), py::arg("num_rx") = 0,
      py::arg("num_tx") = 0, py::arg("phy_status_words") = true,
@@ -101,7 +99,7 @@ None for the grid's keys.)";
                   "largest seen + 1); phy_status_words: the PHY-status words of post-2020 firmware marked untrained.") + returns).c_str());
   m.def("import_intel5300", [](const std::filesystem::path& path, int channel, bool raw) {
     capture::intel5300_import_options o{.channel = channel, .raw = raw, .shape = {}};
-    return imported(grid_source::options, [&] { return capture::import_intel5300(path, o); });
+    return imported(capture::capture_format::intel5300, path, [&] { return capture::import_intel5300(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("channel") = 36, py::arg("raw") = false,
      (std::string("An Intel 5300 CSI Tool log, as `csipos import intel5300` decodes it (docs/capture.md).\n\n"
                   "channel: the Wi-Fi channel (the log does not record it); raw: the int8 CSI instead of get_scaled_csi's.") + returns).c_str());
@@ -124,7 +122,7 @@ None for the grid's keys.)";
     if (!(carrier_hz > 0) || !std::isfinite(carrier_hz)) raise("carrier_hz = {}; must be finite and positive", carrier_hz);
     capture::feitcsi_import_options o{.carrier_hz = carrier_hz, .source_mac = std::nullopt, .shape = shape_of_args(num_rx, num_tx, num_tones)};
     if (source_mac) o.source_mac = capture::mac_from_string(*source_mac);
-    return imported(grid_source::frames, [&] { return capture::import_feitcsi(path, o); });
+    return imported(capture::capture_format::feitcsi, path, [&] { return capture::import_feitcsi(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("carrier_hz") = py::none(), py::arg("source_mac") = py::none(), py::arg("num_rx") = py::none(),
      py::arg("num_tx") = py::none(), py::arg("num_tones") = py::none(),
      (std::string("A FeitCSI capture (Intel AX200/AX210), as `csipos import feitcsi` decodes it (docs/capture.md).\n\n"
@@ -134,7 +132,7 @@ None for the grid's keys.)";
                                              std::optional<int> num_tx, std::optional<int> num_tones) {
     capture::picoscenes_import_options o{.source_mac = std::nullopt, .shape = shape_of_args(num_rx, num_tx, num_tones)};
     if (source_mac) o.source_mac = capture::mac_from_string(*source_mac);
-    return imported(grid_source::frames, [&] { return capture::import_picoscenes(path, o); });
+    return imported(capture::capture_format::picoscenes, path, [&] { return capture::import_picoscenes(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("source_mac") = py::none(), py::arg("num_rx") = py::none(), py::arg("num_tx") = py::none(),
      py::arg("num_tones") = py::none(),
      (std::string("A PicoScenes capture (Intel AX200/AX210, Intel 5300), as `csipos import picoscenes` decodes it (docs/capture.md).\n\n"
@@ -142,7 +140,7 @@ None for the grid's keys.)";
                   "(None: the most frequent).") + returns).c_str());
   m.def("import_esp32", [](const std::filesystem::path& path, const std::string& ltf, const std::string& source_mac) {
     capture::esp32_import_options o{.ltf = capture::esp32_ltf_from_string(ltf), .source_mac = source_mac};
-    return imported(grid_source::options, [&] { return capture::import_esp32(path, o); });
+    return imported(capture::capture_format::esp32, path, [&] { return capture::import_esp32(path, o); });
   }, py::arg("path"), py::kw_only(), py::arg("ltf") = "lltf", py::arg("source_mac") = "",
      (std::string("An ESP32-CSI-Tool CSV log, as `csipos import esp32` decodes it (docs/capture.md).\n\n"
                   "ltf: which training field's CSI; source_mac: keep only this transmitter (empty: all).") + returns).c_str());

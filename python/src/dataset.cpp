@@ -62,9 +62,11 @@ struct chunk_iterator {
   std::size_t next = 0, rows = 0;
 };
 
-std::size_t write_dataset(const std::filesystem::path& path, const py::dict& header_dict, const py::dict& rows, std::size_t chunk_rows) {
+std::size_t write_dataset(const std::filesystem::path& path, const py::dict& header_dict, const py::dict& rows, std::size_t chunk_rows,
+                          const std::optional<std::string>& created_by) {
   auto h = header_from_dict(header_dict);
-  if (h.created_by.empty()) h.created_by = "csipos (Python) write_dataset";
+  // A header read from another file names the tool that wrote that one: this file is written here.
+  h.created_by = created_by.value_or("csipos (Python) write_dataset");
   if (chunk_rows == 0) throw py::value_error("chunk_rows = 0; must be >= 1");
   if (!header_dict.contains("num_dims") && rows.contains("positions")) {  // D from the positions, then
     const auto positions = f64_array::ensure(rows["positions"]);
@@ -72,7 +74,7 @@ std::size_t write_dataset(const std::filesystem::path& path, const py::dict& hea
   }
   const auto a = row_arrays_of(rows, h, true);
   const py::gil_scoped_release unlocked;
-  io::check_output_path(path, {});  // as the CLI: no directory, link, device or unwritable place
+  io::check_output_path(path, {}, io::output_kind::dataset);  // as the CLI: no directory, link, device or unwritable place
   io::dataset_writer writer(path, h);
   io::dataset_chunk chunk;
   for (std::size_t first = 0; first < a.n; first += chunk_rows) {
@@ -130,6 +132,7 @@ it)}. The arrays own the buffers HDF5 read into: no copy. The GIL is released wh
       });
 
   m.def("write_dataset", &write_dataset, py::arg("path"), py::arg("header"), py::arg("rows"), py::kw_only(), py::arg("chunk_rows") = 4096,
+        py::arg("created_by") = py::none(),
         R"(Writes a csipos dataset file from arrays, as csipos simulate and csipos import do.
 
 header: the dict Dataset.header gives (required: aps, each with name, num_rx, num_tx, and
@@ -137,7 +140,10 @@ bandwidth_hz; what else it leaves out is the VHT numerology of that bandwidth); 
 Dataset.read gives - "csi": one complex64 [N, W, MR, MT] array per AP, C-contiguous; "positions"
 [N, D] [m]; optional "time_s" [N] [s] and "valid" (one [N] array per AP). The file appears only
 once complete (written to <path>.partial, then renamed); untrained tones are stored as 0, as the
-format requires. Returns the rows written. The GIL is released while writing.)");
+format requires. The file's created_by is `created_by` (default "csipos (Python) write_dataset"),
+not the header's: that names the tool that wrote the file the header came from. An existing file
+at path is replaced only if it is a csipos dataset (ValueError otherwise: someone's other data).
+Returns the rows written. The GIL is released while writing.)");
 }
 
 }  // namespace csipos::python

@@ -37,22 +37,18 @@ def test_importers_raise_with_the_file_and_reason(tmp_path):
         csipos.import_nexmon(str(tmp_path / "missing.pcap"), chip="4366c1")
     with pytest.raises(ValueError, match="missing.dat"):
         csipos.import_intel5300(str(tmp_path / "missing.dat"))
-    (tmp_path / "x.dat").write_bytes(b"\x00\x01")  # a damaged log is read and its damage counted, as by the CLI
-    r = csipos.import_intel5300(str(tmp_path / "x.dat"))["report"]
-    assert r["rows_kept"] == 0 and r["dropped"] == {"truncated record at the end of the file": 1}
-    # With no record the grid is still the 5300's at the channel given (36: 5.18 GHz, 20 MHz).
-    empty = csipos.import_intel5300(str(tmp_path / "x.dat"))
-    assert empty["carrier_hz"] == 5.18e9 and empty["num_subcarriers"] == 64
-    # FeitCSI and PicoScenes learn the grid from the frames: an empty file gives None for it, not
-    # the decoder's default grid.
+    # A file of which no row is kept raises with the import's account, as `csipos import` exits 1.
+    (tmp_path / "x.dat").write_bytes(b"\x00\x01")
+    with pytest.raises(ValueError, match=r"x.dat': no rows kept \(read 0 packets, kept 0 rows; dropped: 1 truncated record"):
+        csipos.import_intel5300(str(tmp_path / "x.dat"))
     (tmp_path / "empty.csi").write_bytes(b"")
-    for read in (csipos.import_feitcsi, csipos.import_picoscenes):
-        nothing = read(str(tmp_path / "empty.csi"))
-        assert nothing["csi"].shape == (0, 0, 0, 0) and nothing["report"]["rows_kept"] == 0
-        assert nothing["num_subcarriers"] is None and nothing["carrier_hz"] is None and nothing["used"] is None
+    for read in (csipos.import_feitcsi, csipos.import_picoscenes, csipos.import_esp32):
+        with pytest.raises(ValueError, match="no rows kept"):
+            read(str(tmp_path / "empty.csi"))
     # The carrier a FeitCSI file does not record: assumed, and said.
     with pytest.warns(UserWarning, match="FeitCSI files do not record the carrier; 5180 MHz assumed"):
-        csipos.import_feitcsi(str(tmp_path / "empty.csi"))
+        with pytest.raises(ValueError, match="no rows kept"):
+            csipos.import_feitcsi(str(tmp_path / "empty.csi"))
     with pytest.raises(ValueError, match="nexmon Q before I is the int16 order of 4339 and 43455c0 firmware; chip 4366c0"):
         csipos.import_nexmon(str(tmp_path / "missing.pcap"), q_before_i=True)
     with pytest.raises(ValueError, match="channel = 300"):

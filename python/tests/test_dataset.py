@@ -158,11 +158,32 @@ def test_write_a_capture_with_valid_flags_and_a_minimal_header(tmp_path):
     assert np.array_equal(got["time_s"], rows["time_s"])
     inspect = subprocess.run([CLI, "inspect", str(tmp_path / "cap.h5")], check=True, capture_output=True, text=True).stdout
     assert "W = 64" in inspect
+    # A header read from another file does not carry that file's writer into this one.
+    csipos.write_dataset(str(tmp_path / "again.h5"), back.header | {"created_by": "csipos simulate"}, got)
+    assert csipos.Dataset(str(tmp_path / "again.h5")).header["created_by"] == "csipos (Python) write_dataset"
+    csipos.write_dataset(str(tmp_path / "again.h5"), back.header, got, created_by="my converter 1.2")
+    assert csipos.Dataset(str(tmp_path / "again.h5")).header["created_by"] == "my converter 1.2"
     # No rows: nothing to state a power or an SNR of (not "-inf dB" and "nan dB").
     empty = {"csi": [csi[:0], csi[:0]], "positions": rows["positions"][:0]}
     csipos.write_dataset(str(tmp_path / "empty.h5"), header, empty)
     inspect = subprocess.run([CLI, "inspect", str(tmp_path / "empty.h5")], check=True, capture_output=True, text=True).stdout
     assert "heard 0 of 0" in inspect and "inf" not in inspect and "nan" not in inspect, inspect
+
+
+def test_write_dataset_replaces_only_a_dataset(tmp_path):
+    """A path naming someone's other file (a checkpoint, notes, a pcap) is refused, the file kept."""
+    header = {"aps": [{"name": "AP1", "num_rx": 1, "num_tx": 1}], "bandwidth_hz": 20e6}
+    rows = {"csi": [np.ones((2, 64, 1, 1), np.complex64)], "positions": np.zeros((2, 2))}
+    (tmp_path / "notes.txt").write_text("survey notes\n")
+    with pytest.raises(ValueError, match="notes.txt' exists and is not an HDF5 file, so not a csipos dataset: name another output file"):
+        csipos.write_dataset(str(tmp_path / "notes.txt"), header, rows)
+    assert (tmp_path / "notes.txt").read_text() == "survey notes\n"
+    with h5py.File(tmp_path / "other.h5", "w") as f:
+        f["x"] = [1]
+    with pytest.raises(ValueError, match="other.h5' exists and is an HDF5 file csipos did not write, not a csipos dataset"):
+        csipos.write_dataset(str(tmp_path / "other.h5"), header, rows)
+    csipos.write_dataset(str(tmp_path / "d.h5"), header, rows)
+    assert csipos.write_dataset(str(tmp_path / "d.h5"), header, rows) == 2  # a dataset: replaced
 
 
 def test_bad_headers_rows_and_files_raise_and_write_nothing(campaign, tmp_path):

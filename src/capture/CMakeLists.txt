@@ -7,7 +7,7 @@
 pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
 csipos_add_module(capture
   SOURCES nexmon.cpp nexmon_encode.cpp nexmon_grouper.cpp pcap_reader.cpp nexmon_import.cpp csi_capture.cpp
-          capture_dataset.cpp intel5300.cpp esp32.cpp intel_mvm.cpp frame_assembly.cpp feitcsi.cpp picoscenes.cpp record_stream.cpp csv_table.cpp ground_truth.cpp match.cpp capture_import.cpp
+          capture_dataset.cpp intel5300.cpp esp32.cpp intel_mvm.cpp frame_assembly.cpp feitcsi.cpp picoscenes.cpp record_stream.cpp csv_table.cpp ground_truth.cpp match.cpp capture_import.cpp format_guess.cpp
   DEPS csipos::core csipos::io
   PRIVATE_DEPS ${CMAKE_DL_LIBS})
 target_include_directories(csipos_capture PRIVATE ${PCAP_INCLUDE_DIRS})

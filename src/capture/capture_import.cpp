@@ -3,6 +3,7 @@
 
 #include "csipos/core/error.h"
 #include "csipos/capture/csv_table.h"
+#include "csipos/capture/format_guess.h"
 #include "csipos/capture/ground_truth.h"
 
 #include <fmt/format.h>
@@ -46,7 +47,13 @@ Options with_shape(Options options, const shape_selection& shape) {
 
 csi_capture import_capture(capture_format format, const std::filesystem::path& path, const capture_import_options& o) {
   switch (format) {
-    case capture_format::nexmon: return import_nexmon(path, o.nexmon);
+    case capture_format::nexmon:
+      try {  // libpcap refuses a file that is no pcap ("unknown file format"): say what it is
+        return import_nexmon(path, o.nexmon);
+      } catch (const error& e) {
+        if (const auto hint = other_format_hint(format, path); !hint.empty()) raise("{}{}", e.what(), hint);
+        throw;
+      }
     case capture_format::intel5300: return import_intel5300(path, with_shape(o.intel5300, o.shape));
     case capture_format::esp32: return import_esp32(path, o.esp32);
     case capture_format::feitcsi: return import_feitcsi(path, with_shape(o.feitcsi, o.shape));

@@ -3,6 +3,10 @@
 
 #include "csipos/core/error.h"
 
+#include <fmt/format.h>
+
+#include <bit>
+
 namespace csipos::capture {
 
 nexmon_grouper::nexmon_grouper(const ofdm_numerology& numerology, int num_rx, int num_tx, const nexmon_options& decode)
@@ -14,6 +18,10 @@ nexmon_grouper::nexmon_grouper(const ofdm_numerology& numerology, int num_rx, in
   trained_.assign(static_cast<std::size_t>(numerology.num_subcarriers), 0);
   for (const int i : numerology.used_subcarriers) trained_[static_cast<std::size_t>(i)] = 1;
   words_.resize(static_cast<std::size_t>(numerology.num_subcarriers));
+  beyond_reason_ = fmt::format("core or stream beyond the {} x {} (core, stream) pairs expected", num_rx, num_tx);
+  for (int seen = 0; seen <= num_rx * num_tx; ++seen) {
+    incomplete_reasons_.push_back(fmt::format("incomplete (core, stream) group ({} of {} x {} pairs)", seen, num_rx, num_tx));
+  }
 }
 
 std::optional<nexmon_row> nexmon_grouper::add(std::span<const std::uint8_t> payload, double time_s) {
@@ -30,7 +38,7 @@ std::optional<nexmon_row> nexmon_grouper::add(std::span<const std::uint8_t> payl
     return std::nullopt;
   }
   if (h.core >= num_rx_ || h.stream >= num_tx_) {
-    report_.drop("core or stream beyond --rx/--tx");
+    report_.drop(beyond_reason_);
     return std::nullopt;
   }
   const auto mr = static_cast<std::size_t>(num_rx_), mt = static_cast<std::size_t>(num_tx_);
@@ -38,7 +46,7 @@ std::optional<nexmon_row> nexmon_grouper::add(std::span<const std::uint8_t> payl
   auto it = open_.find(h.source_mac);
   // As the importer: a new sequence number, or a pair the open packet already has, starts a new one.
   if (it != open_.end() && (it->second.row.sequence != h.sequence || (it->second.seen >> slot) & 1u)) {
-    report_.drop("incomplete (core, stream) group");
+    drop_incomplete(it->second.seen);
     open_.erase(it);
     it = open_.end();
   }
@@ -65,10 +73,16 @@ std::optional<nexmon_row> nexmon_grouper::add(std::span<const std::uint8_t> payl
   return row;
 }
 
+// How many pairs the packet had: frames of fewer streams (or cores) than the networks take
+// leave every packet short by the same count, which says why.
+void nexmon_grouper::drop_incomplete(std::uint32_t seen) {
+  report_.drop(incomplete_reasons_[static_cast<std::size_t>(std::popcount(seen))]);
+}
+
 void nexmon_grouper::expire(double now_s, double max_age_s) {
   for (auto it = open_.begin(); it != open_.end();) {
     if (now_s - it->second.row.time_s > max_age_s) {
-      report_.drop("incomplete (core, stream) group");
+      drop_incomplete(it->second.seen);
       it = open_.erase(it);
     } else {
       ++it;

@@ -2,6 +2,7 @@
 #include "csipos/io/output_path.h"
 
 #include "csipos/core/error.h"
+#include "hdf5_support_impl.h"
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -9,10 +10,73 @@
 
 #include <cerrno>
 #include <cstring>
+#include <fstream>
+#include <string_view>
 
 namespace csipos::io {
 
-void check_output_path(const std::filesystem::path& output, std::span<const std::filesystem::path> inputs) {
+namespace {
+
+// The "format" attribute each csipos HDF5 writer puts on its file's root.
+std::string_view format_attribute(output_kind kind) {
+  switch (kind) {
+    case output_kind::dataset: return "csipos-dataset";
+    case output_kind::predictions: return "csipos-predictions";
+    case output_kind::model: return "csipos-model";
+    case output_kind::features: return "csipos-features";
+    case output_kind::fusion_weights: return "csipos-fusion-weights";
+    case output_kind::json: return {};
+  }
+  return {};
+}
+
+std::string kind_name(output_kind kind) {
+  switch (kind) {
+    case output_kind::dataset: return "a csipos dataset";
+    case output_kind::predictions: return "a csipos prediction file";
+    case output_kind::model: return "a csipos model checkpoint";
+    case output_kind::features: return "a csipos feature file";
+    case output_kind::fusion_weights: return "a csipos NN-fusion weights file";
+    case output_kind::json: return "a JSON file";
+  }
+  return "?";
+}
+
+// What an existing, non-empty regular file is, as kind_name says it; empty: of `kind`.
+std::string other_kind_of(const std::filesystem::path& path, output_kind kind) {
+  const auto want = format_attribute(kind);
+  hdf5::silence_library_errors();
+  const bool hdf5_file = H5::H5File::isHdf5(path.string()) > 0;
+  if (kind == output_kind::json) {
+    if (hdf5_file) return "an HDF5 file";
+    std::ifstream in(path, std::ios::binary);
+    char c = 0;
+    while (in.get(c) && (c == ' ' || c == '\n' || c == '\r' || c == '\t')) {
+    }
+    if (!in) return {};  // whitespace only
+    return c == '{' || c == '[' ? std::string() : std::string("not a JSON file");
+  }
+  if (!hdf5_file) return "not an HDF5 file";
+  try {
+    const H5::H5File f(path.string(), H5F_ACC_RDONLY);
+    if (!f.attrExists("format")) return "an HDF5 file csipos did not write";
+    const auto format = hdf5::read_string_attribute(f, "format", path.string());
+    if (format == want) return {};
+    for (const auto k : {output_kind::dataset, output_kind::predictions, output_kind::model, output_kind::features,
+                         output_kind::fusion_weights}) {
+      if (format == format_attribute(k)) return kind_name(k);
+    }
+    return fmt::format("an HDF5 file of format '{}'", format);
+  } catch (const H5::Exception& e) {
+    return fmt::format("an HDF5 file that cannot be read ({})", hdf5::describe(e));
+  } catch (const error&) {
+    return "an HDF5 file csipos did not write";
+  }
+}
+
+}  // namespace
+
+void check_output_path(const std::filesystem::path& output, std::span<const std::filesystem::path> inputs, output_kind kind) {
   namespace fs = std::filesystem;
   if (output.empty()) raise("an output file name is empty");
   std::error_code ec;
@@ -29,6 +93,13 @@ void check_output_path(const std::filesystem::path& output, std::span<const std:
   }
   if (fs::exists(fs::symlink_status(output, ec)) && !fs::is_regular_file(fs::symlink_status(output, ec))) {
     raise("'{}' is not a regular file (a device, pipe or socket); name a file to write", output.string());
+  }
+  // A file of another kind is someone's data, not this command's last output.
+  if (fs::is_regular_file(output, ec) && fs::file_size(output, ec) > 0 && !ec) {
+    if (const auto other = other_kind_of(output, kind); !other.empty()) {
+      raise("'{}' exists and is {}{} {}: name another output file, or remove it first", output.string(), other,
+            other.starts_with("not ") ? ", so not" : ", not", kind_name(kind));
+    }
   }
   const auto dir = output.has_parent_path() ? output.parent_path() : fs::path(".");
   if (!fs::is_directory(dir, ec)) raise("cannot write '{}': directory '{}' does not exist", output.string(), dir.string());

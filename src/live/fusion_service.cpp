@@ -193,6 +193,7 @@ void fusion_service::publish_sets(std::vector<aligned_set>& sets, double clock_s
       auto fix = fuse_set(set, config_.method, context_, nn_slots_);
       fused_.averaged += fix.rule != config_.method;
       fused_.unused_maps += static_cast<std::uint64_t>(fix.num_unused_maps);
+      fused_.mixed_grids += fix.mixed_grids;
       // A fix that is not finite would poison the device's track for good: never fed to it.
       const auto d = static_cast<std::size_t>(fix.dims);
       const auto finite = [](double v) { return std::isfinite(v); };

@@ -46,13 +46,15 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, const fusion::fu
           context.nn->num_maps(), context.nn_covariance.size());
   }
   // Moments of maps on different grids (another --grid, or another room's networks) are refused
-  // by the rules that weigh them, as csipos fuse refuses them; averaging takes only the means.
-  if (m != fusion::method::averaging) {
-    const auto& first = set.reports.front();
-    for (const auto& r : set.reports) {
-      if (r.grid_id != 0 && first.grid_id != 0 && r.grid_id != first.grid_id) {
-        raise("APs '{}' and '{}' run networks on different grids (grid ids {:016x} and {:016x}); {} needs one grid", first.ap, r.ap,
-              first.grid_id, r.grid_id, fusion::paper_label(m));
+  // by the rules that weigh them, as csipos fuse refuses them; averaging takes only the means,
+  // and says so (fix.mixed_grids).
+  const auto& first = set.reports.front();
+  for (const auto& r : set.reports) {
+    if (r.grid_id != 0 && first.grid_id != 0 && r.grid_id != first.grid_id) {
+      fix.mixed_grids = true;
+      if (m != fusion::method::averaging) {
+        raise("APs '{}' and '{}' run networks on different grids (grid ids {:016x} and {:016x}); {} needs one grid", first.ap,
+              r.ap, first.grid_id, r.grid_id, fusion::paper_label(m));
       }
     }
   }

@@ -58,11 +58,13 @@ std::vector<std::string> report_aligner::expected_aps(double now_s) const {
   return out;
 }
 
-bool report_aligner::already_handed_on(device_state& d, const device_report& r, double now_s) const {
-  while (!d.recent.empty() && now_s - d.recent.front().second > late_horizon_s()) d.recent.pop_front();
-  return std::any_of(d.recent.begin(), d.recent.end(), [&](const auto& k) {
-    return config_.key == align_key::sequence ? k.first == r.sequence : std::abs(k.first - r.time_s) <= config_.time_window_s;
+const report_aligner::device_state::handed_on* report_aligner::already_handed_on(device_state& d, const device_report& r,
+                                                                                  double now_s) const {
+  while (!d.recent.empty() && now_s - d.recent.front().when_s > late_horizon_s()) d.recent.pop_front();
+  const auto it = std::find_if(d.recent.begin(), d.recent.end(), [&](const auto& k) {
+    return config_.key == align_key::sequence ? k.key == r.sequence : std::abs(k.key - r.time_s) <= config_.time_window_s;
   });
+  return it == d.recent.end() ? nullptr : &*it;
 }
 
 void report_aligner::hand_on(device_state& d, std::size_t index, double now_s, std::vector<aligned_set>& out) {
@@ -73,7 +75,10 @@ void report_aligner::hand_on(device_state& d, std::size_t index, double now_s, s
     return true;
   });
   ++(set.missing_aps.empty() ? counters_.complete_sets : counters_.partial_sets);
-  d.recent.emplace_back(config_.key == align_key::sequence ? static_cast<double>(set.sequence) : set.time_s, now_s);
+  device_state::handed_on h{.key = config_.key == align_key::sequence ? static_cast<double>(set.sequence) : set.time_s,
+                            .when_s = now_s, .aps = {}};
+  for (const auto& r : set.reports) h.aps.push_back(r.ap);
+  d.recent.push_back(std::move(h));
   out.push_back(std::move(set));
 }
 
@@ -109,8 +114,9 @@ void report_aligner::add(device_report r, double now_s, std::vector<aligned_set>
     }
   }
   if (open == d.open.end()) {
-    if (already_handed_on(d, r, now_s)) {
-      ++counters_.late;
+    if (const auto* h = already_handed_on(d, r, now_s)) {
+      const bool again = std::find(h->aps.begin(), h->aps.end(), r.ap) != h->aps.end();
+      ++(again ? counters_.duplicates : counters_.late);
       return;
     }
     if (d.open.size() >= static_cast<std::size_t>(config_.max_open_sets)) {

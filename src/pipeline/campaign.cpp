@@ -57,7 +57,7 @@ campaign_summary simulate_campaign(const campaign_request& request) {
   campaign_summary summary;
   summary.train_path = request.out_dir / "train.h5";
   summary.test_path = request.out_dir / "test.h5";
-  for (const auto& path : {summary.train_path, summary.test_path}) io::check_output_path(path, {});  // no link or device replaced
+  for (const auto& path : {summary.train_path, summary.test_path}) io::check_output_path(path, {}, io::output_kind::dataset);  // no link or device replaced
   // One file at a time: train.h5 is committed before test.h5 is begun, as the rows come.
   std::optional<io::dataset_writer> writer;
   std::optional<campaign_split> writing;

@@ -55,6 +55,16 @@ expect_error "not an HDF5 file" "$csipos" inspect "$work/text.h5"
 head -c 100000 "$work/ok/train.h5" > "$work/cut.h5"
 expect_error "cannot read '$work/cut.h5'" "$csipos" inspect "$work/cut.h5"
 
+# A capture imported as another format: the error says which format the file is.
+"$csipos" export-nexmon --in "$work/ok/test.h5" --out-dir "$work/frames" >/dev/null
+pcap=$work/frames/$(ls "$work/frames" | grep pcap | head -1)
+expect_error "no rows to write (read 6 packets, kept 0 rows; dropped: 5 not a beamforming record, 1 truncated record at the end of the file); '$pcap' reads as a pcap (Nexmon) capture (csipos import nexmon)" \
+  "$csipos" import intel5300 --capture "$pcap" --position 1 1 --out "$work/x.h5"
+printf 'type,role,mac\nCSI_DATA,STA,aa:bb:cc:dd:ee:ff\n' > "$work/esp.csv"
+expect_error "'$work/esp.csv' reads as an ESP32-CSI-Tool capture (csipos import esp32)" \
+  "$csipos" import nexmon --capture "$work/esp.csv" --position 1 1 --out "$work/x.h5"
+[[ ! -e $work/x.h5 ]] || fail "a refused import wrote its output"
+
 # An existing good file survives a failed overwrite attempt.
 cp "$work/ok/train.h5" "$work/keep.h5"
 chmod 500 "$work/ok"

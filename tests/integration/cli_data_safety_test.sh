@@ -56,6 +56,15 @@ before=$(sums)
 
 # Outputs that name an input.
 refused 1 "is also an input" "$csipos" match --in "$work/mp/train.h5" --in "$work/lab/train.h5" --out "$work/lab/train.h5"
+# Outputs that name a file of another kind: someone's data, not the command's last output.
+refused 1 "'$work/lab/train.h5' exists and is a csipos dataset, not a csipos prediction file: name another output file, or remove it first" \
+  "$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/test.h5" --out "$work/lab/train.h5"
+refused 1 "'$work/p6.h5' exists and is a csipos prediction file, not a csipos model checkpoint" \
+  "$csipos" train --train "$work/lab/train.h5" --out "$work/p6.h5" "${small[@]}"
+refused 1 "'$work/lab/train.h5' exists and is an HDF5 file, not a JSON file" \
+  "$csipos" evaluate --pred "$work/p6.h5" --truth "$work/lab/test.h5" --json "$work/lab/train.h5"
+refused 1 "'$work/g6.ckpt' exists and is a csipos model checkpoint, not a csipos dataset" \
+  "$csipos" import nexmon --capture "$work/lab/test.h5" --position 1 1 --out "$work/g6.ckpt"
 # Another room with the same antennas and OFDM grid: its positions are in another frame.
 refused 1 "model was trained on scenario 'lab-los', '$work/kitchen/test.h5' is scenario 'kitchen-nlos'" \
   "$csipos" predict --model "$work/g6.ckpt" --in "$work/kitchen/test.h5" --out "$work/pk.h5"

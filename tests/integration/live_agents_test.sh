@@ -166,7 +166,7 @@ for n in 1 2; do
   grep -q "not acknowledged" "$work/agent$n-restart.txt" && fail "agent $n lost reports: $(cat "$work/agent$n-restart.txt")"
 done
 # What MQTT must not lose: every report an agent published reaches the service once (a QoS 1
-# redelivery of a report whose packet was already fused counts as late, and is dropped). A
+# redelivery of a report whose packet was already fused counts as a duplicate, and is dropped). A
 # frame lost on the UDP side before an agent (a busy 2-core machine) is not the broker's: that
 # packet is fused from the other AP after --wait.
 $py - "$work" <<'PY'

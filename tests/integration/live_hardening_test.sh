@@ -104,7 +104,6 @@ set +e
 set -e
 expect 1 "$work/4c.txt" "frames of '$work/frames/AP1.pcap' and not one packet for the networks: read"
 grep -q "of chip 4366c0 by its header, not --chip's" "$work/4c.txt" || fail "4c: $(cat "$work/4c.txt")"
-
 # 5. Every AP silent: the service says so in words.
 "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --ap-timeout 1 --idle-exit 4 \
   --no-track 2> "$work/5.txt" &
@@ -272,11 +271,15 @@ for _ in range(100):
 open(sys.argv[2], "wb").write(b[:at + 30])
 PY
 "$csipos" agent "${agent_flags[@]}" --model "$work/ap0-tx1.ckpt" --replay "$work/cut.pcap" --rate 0 2> "$work/10i.txt"
-grep -q "100 frames, 12 packets (dropped: 1 incomplete (core, stream) group); 12 reports published" "$work/10i.txt" &&
+grep -q "100 frames, 12 packets (dropped: 1 incomplete (core, stream) group ([1-7] of 4 x 2 pairs)); 12 reports published" "$work/10i.txt" &&
   grep -q "; the capture ends in a truncated record (ignored)" "$work/10i.txt" || fail "a cut capture: $(cat "$work/10i.txt")"
-"$csipos" agent "${agent_flags[@]}" --model "$work/ap0-tx1.ckpt" --replay "$work/mpframes/AP1.pcap" --rate 0 --udp-port 5501 2> "$work/10j.txt"
+# Every frame to another UDP port: the replay did nothing, exit 1, said why.
+set +e
+"$csipos" agent "${agent_flags[@]}" --model "$work/ap0-tx1.ckpt" --replay "$work/mpframes/AP1.pcap" --rate 0 --udp-port 5501 2> "$work/10j.txt"; rc=$?
+set -e
 grep -q "0 frames, 0 packets; .*; 480 packets of the capture not to UDP port 5501 (--udp-port)" "$work/10j.txt" ||
   fail "another port: $(cat "$work/10j.txt")"
+expect 1 "$work/10j.txt" "agent AP1: '$work/mpframes/AP1.pcap' holds no CSI frame; 480 packets of the capture not to UDP port 5501 (--udp-port)"
 # A directory where a record file belongs; an empty --positions-out.
 mkdir -p "$work/adir"
 for input in "--follow $work/adir" "--replay $work/adir --rate 0"; do

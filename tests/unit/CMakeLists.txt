@@ -14,7 +14,7 @@ csipos_add_test(test_io
 target_include_directories(test_io PRIVATE ${HDF5_INCLUDE_DIRS})
 csipos_add_test(test_capture
   SOURCES capture/nexmon_test.cpp capture/nexmon_encode_test.cpp capture/nexmon_grouper_test.cpp capture/intel5300_test.cpp
-          capture/esp32_test.cpp capture/feitcsi_test.cpp capture/picoscenes_test.cpp capture/alignment_match_test.cpp capture/wrapping_clock_test.cpp io/golden_support.cpp io/dataset_test_support.cpp
+          capture/esp32_test.cpp capture/feitcsi_test.cpp capture/picoscenes_test.cpp capture/format_guess_test.cpp capture/alignment_match_test.cpp capture/wrapping_clock_test.cpp io/golden_support.cpp io/dataset_test_support.cpp
   DEPS csipos::capture csipos::io csipos::hdf5 LABELS capture)
 target_include_directories(test_capture PRIVATE ${HDF5_INCLUDE_DIRS})
 csipos_add_test(test_sim

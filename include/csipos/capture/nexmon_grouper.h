@@ -15,6 +15,7 @@
 #include <map>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace csipos::capture {
@@ -56,6 +57,10 @@ class nexmon_grouper {
   std::vector<cf32> words_;            // one frame decoded, raw FFT order
   std::map<std::array<std::uint8_t, 6>, open_row> open_;
   import_report report_;
+  // Drop reasons, made once: they name the pairs expected, and an incomplete packet's count.
+  std::string beyond_reason_;
+  std::vector<std::string> incomplete_reasons_;  // [pairs seen]
+  void drop_incomplete(std::uint32_t seen);
 };
 
 }  // namespace csipos::capture

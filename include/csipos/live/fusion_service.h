@@ -101,6 +101,8 @@ struct fusion_service_counters {
   std::uint64_t published = 0;
   /// NN fusion: packets averaged (one of its maps missing), maps it has no slot for.
   std::uint64_t averaged = 0, unused_maps = 0;
+  /// Positions averaged from networks on different grids (position_fix::mixed_grids).
+  std::uint64_t mixed_grids = 0;
   /// Fixes older than their track's last, passed through untracked.
   std::uint64_t out_of_order = 0;
 };

@@ -40,6 +40,9 @@ struct position_fix {
   fusion::method rule = fusion::method::averaging;
   /// NN fusion: maps of (AP, TX) the layer has no slot for, left out.
   int num_unused_maps = 0;
+  /// Averaging of networks on different grids: another --grid of the room, or another room's
+  /// network (whose means are in that room's frame). Counted and said by the service.
+  bool mixed_grids = false;
 };
 
 /// NN fusion's trained layer as the service runs it: x_hat = G_bar [p[1]; ...; p[B']] over the

@@ -81,7 +81,8 @@ struct aligned_set {
 
 struct aligner_counters {
   std::uint64_t reports = 0, complete_sets = 0, partial_sets = 0;
-  /// A report for a packet already handed on (complete, or after wait_s) / a second report of one AP.
+  /// A report for a packet already handed on (complete, or after wait_s) by an AP not in it / a
+  /// second report of one AP (a QoS 1 redelivery, before or after its packet was handed on).
   std::uint64_t late = 0, duplicates = 0;
   /// Sets handed on early because a device had max_open_sets waiting / reports of devices beyond max_devices.
   std::uint64_t evicted_sets = 0, dropped_devices = 0;
@@ -111,15 +112,21 @@ class report_aligner {
  private:
   struct device_state {
     std::vector<aligned_set> open;  // packets waiting, oldest first
-    // Packets handed on within late_horizon_s: key (sequence or capture time) and when.
-    std::deque<std::pair<double, double>> recent;
+    // Packets handed on within late_horizon_s: key (sequence or capture time), when, and the
+    // APs that were in it (a report of one of them again is a redelivery, not a late report).
+    struct handed_on {
+      double key = 0.0, when_s = 0.0;
+      std::vector<std::string> aps;
+    };
+    std::deque<handed_on> recent;
     double last_heard_s = 0.0;
   };
   void hand_on(device_state& d, std::size_t index, double now_s, std::vector<aligned_set>& out);
   // f(ap) for every expected AP until one returns false; whether all returned true.
   template <typename F>
   bool all_expected_aps(double now_s, F&& f) const;
-  bool already_handed_on(device_state& d, const device_report& r, double now_s) const;
+  // The handed-on packet `r` belongs to, or nullptr.
+  const device_state::handed_on* already_handed_on(device_state& d, const device_report& r, double now_s) const;
   // How long a handed-on packet's key marks its stragglers as late: 10 wait_s (a report later
   // than that is indistinguishable from a new packet with a recycled sequence number).
   double late_horizon_s() const { return 10.0 * config_.wait_s; }

@@ -6,6 +6,7 @@
 #include "csipos/capture/nexmon_import.h"
 #include "csipos/capture/pcap_reader.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -60,7 +61,9 @@ TEST(nexmon_grouper, hands_on_the_rows_the_importer_finds) {
   g.expire(2000.0, 1.0);
   ASSERT_EQ(rows.size(), 11u);
   EXPECT_EQ(g.report().rows_kept, 11u);
-  EXPECT_EQ(g.report().dropped.at("incomplete (core, stream) group"), 1u);
+  EXPECT_EQ(g.report().dropped.size(), 1u);
+  EXPECT_EQ(g.report().dropped.begin()->second, 1u);
+  EXPECT_THAT(g.report().dropped.begin()->first, testing::MatchesRegex("incomplete \\(core, stream\\) group \\([1-3] of 2 x 2 pairs\\)"));
   const std::size_t row_size = 256 * 4;
   for (const auto& row : rows) {
     // The importer's row with the same first-frame time.
@@ -86,14 +89,14 @@ TEST(nexmon_grouper, counts_what_it_cannot_use_and_expires_stale_packets) {
   EXPECT_EQ(g.report().packets_read, 3u);
   EXPECT_EQ(g.report().dropped.at("no Nexmon magic"), 1u);
   EXPECT_EQ(g.report().dropped.at("other bandwidth"), 1u);
-  EXPECT_EQ(g.report().dropped.at("core or stream beyond --rx/--tx"), 1u);
+  EXPECT_EQ(g.report().dropped.at("core or stream beyond the 1 x 1 (core, stream) pairs expected"), 1u);
   nexmon_grouper two(n, 2, 1, {.chip = nexmon_chip::bcm4366c0});
   h.core = 0;
   EXPECT_FALSE(two.add(encode_nexmon_payload(h, std::vector<cf32>(256), {}), 5.0));  // waits for core 1
   two.expire(5.5, 1.0);
   EXPECT_TRUE(two.report().dropped.empty());
   two.expire(6.5, 1.0);
-  EXPECT_EQ(two.report().dropped.at("incomplete (core, stream) group"), 1u);
+  EXPECT_EQ(two.report().dropped.at("incomplete (core, stream) group (1 of 2 x 1 pairs)"), 1u);
 }
 
 // encode_nexmon_row is the grouper's inverse: a row of values the chip can represent (decoded

@@ -260,6 +260,17 @@ TEST(fusion_service, fuses_maps_only_of_its_own_grid) {
   deliver(moments, with_map("AP2", 0), 10.0);
   EXPECT_EQ(moments.step(10.01), 1u);
   EXPECT_TRUE(moments.counters().rejected.empty());
+
+  // Averaging the means of two grids' networks is counted: they may be two rooms'.
+  recorded averaged_out;
+  auto a = two_aps();
+  a.method = fusion::method::averaging;
+  fusion_service averaging(a, {}, {}, averaged_out);
+  deliver(averaging, with_map("AP1", grid::grid_fingerprint(g)), 10.0);
+  deliver(averaging, with_map("AP2", grid::grid_fingerprint(other)), 10.0);
+  EXPECT_EQ(averaging.step(10.01), 1u);
+  EXPECT_EQ(averaging.counters().mixed_grids, 1u);
+  EXPECT_EQ(moments.counters().mixed_grids, 0u);  // gauss with one id unknown: nothing to compare
 }
 
 TEST(fusion_service, its_config_is_checked) {

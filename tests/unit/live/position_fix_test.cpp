@@ -95,7 +95,7 @@ TEST(position_fix, refuses_mixed_dimensions) {
               testing::ThrowsMessage<error>(HasSubstr("AP 'AP1' reports 3-D")));
 }
 
-TEST(position_fix, the_conflations_refuse_aps_on_different_grids_and_averaging_takes_them) {
+TEST(position_fix, the_conflations_refuse_aps_on_different_grids_and_averaging_marks_them) {
   auto s = two_aps();
   s.reports[0].grid_id = 0x1111;
   s.reports[1].grid_id = 0x2222;
@@ -104,9 +104,14 @@ TEST(position_fix, the_conflations_refuse_aps_on_different_grids_and_averaging_t
                 testing::ThrowsMessage<error>(HasSubstr("APs 'AP2' and 'AP1' run networks on different grids (grid ids 0000000000001111 and "
                                                         "0000000000002222)")));
   }
-  EXPECT_EQ(fuse_set(s, fusion::method::averaging).num_maps, 3);
+  const auto averaged = fuse_set(s, fusion::method::averaging);
+  EXPECT_EQ(averaged.num_maps, 3);
+  EXPECT_TRUE(averaged.mixed_grids);  // said: another room's network would be averaged too
   s.reports[1].grid_id = 0;  // an agent before report version 2: no id to compare
   EXPECT_EQ(fuse_set(s, fusion::method::gaussian_conflation).num_maps, 3);
+  EXPECT_FALSE(fuse_set(s, fusion::method::averaging).mixed_grids);
+  s.reports[1].grid_id = 0x1111;
+  EXPECT_FALSE(fuse_set(s, fusion::method::averaging).mixed_grids);
 }
 
 TEST(position_fix, the_message_is_versioned_json_on_the_device_topic) {

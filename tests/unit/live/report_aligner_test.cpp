@@ -83,11 +83,11 @@ TEST(report_aligner, a_redelivered_report_is_counted_once) {
   a.add(report("AP1", 3, 1.0), 0.0, out);
   a.add(report("AP1", 3, 1.0), 0.001, out);  // QoS 1 duplicate while the packet waits
   a.add(report("AP2", 3, 1.0), 0.002, out);
-  a.add(report("AP2", 3, 1.0), 0.003, out);  // and one after it went on
+  a.add(report("AP2", 3, 1.0), 0.003, out);  // and one after it went on: a duplicate too, not late
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(out[0].reports.size(), 2u);
-  EXPECT_EQ(a.counters().duplicates, 1u);
-  EXPECT_EQ(a.counters().late, 1u);
+  EXPECT_EQ(a.counters().duplicates, 2u);
+  EXPECT_EQ(a.counters().late, 0u);
 }
 
 // Sequence numbers are 12 bits: they wrap, and a device's counter comes back to old values. A
@@ -100,13 +100,14 @@ TEST(report_aligner, a_sequence_number_is_a_new_packet_again_after_the_late_hori
     a.add(report("AP2", seq, 0.0), 0.001, out);
   }
   ASSERT_EQ(out.size(), 2u);
-  a.add(report("AP1", 4095, 0.2), 0.2, out);  // 0.2 s after: a straggler of the first packet
-  EXPECT_EQ(a.counters().late, 1u);
+  a.add(report("AP1", 4095, 0.2), 0.2, out);  // 0.2 s after: AP1's report of the first packet again
+  EXPECT_EQ(a.counters().duplicates, 1u);
   a.add(report("AP1", 4095, 0.6), 0.6, out);  // 0.6 s after (> 0.5 s): a new packet
   a.add(report("AP2", 4095, 0.6), 0.601, out);
   ASSERT_EQ(out.size(), 3u);
   EXPECT_EQ(out[2].first_arrival_s, 0.6);
-  EXPECT_EQ(a.counters().late, 1u);
+  EXPECT_EQ(a.counters().duplicates, 1u);
+  EXPECT_EQ(a.counters().late, 0u);
 }
 
 TEST(report_aligner, learns_the_aps_and_stops_waiting_for_a_silent_one) {
