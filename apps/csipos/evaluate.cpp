@@ -34,7 +34,7 @@ void add_evaluate_command(CLI::App& app) {
   cmd->callback([o] {
     if (!o->json.empty()) {
       const std::filesystem::path inputs[] = {o->pred, o->truth};
-      io::check_output_path(o->json, inputs, io::output_kind::json);
+      io::check_output_path(o->json, inputs, io::output_kind::evaluation_json);
     }
     const auto p = io::read_prediction_file(o->pred);
     const io::dataset_reader truth(o->truth);

@@ -187,7 +187,21 @@ void add_fuse_command(CLI::App& app) {
     fusion::validate(context.conflation);
     const auto [inputs, names] = load_maps(o->preds, o->members, o->refine, o->allow_mismatch);
     pipeline::check_fusable(inputs, names, rule);
+    // The conflations multiply or weigh each receiver's evidence: two networks of one (seeds of
+    // one AP and TX antenna) would count it twice, as if another AP agreed. Seeds go in as one
+    // (--members); averaging them, or NN fusion's trained weights, count nothing twice.
+    if (rule != fusion::method::averaging && rule != fusion::method::nn_fusion) {
+      for (std::size_t i = 0; i < inputs.size(); ++i) {
+        for (std::size_t j = 0; j < i; ++j) {
+          if (inputs[i].receiver && inputs[j].receiver && *inputs[i].receiver == *inputs[j].receiver) {
+            usage("--pred '{}' and '{}' are both {}: {} would count one receiver's evidence twice (give seeds of one network with --members)",
+                  names[j], names[i], label(*inputs[i].receiver), fusion::paper_label(rule));
+          }
+        }
+      }
+    }
     std::optional<fusion::linear_fusion> nn;
+    std::vector<double> nn_covariance;  // the fixes' covariance: the layer's error on its held-out rows
     if (rule == fusion::method::nn_fusion) {
       if (o->fit_preds.size() != o->preds.size() || o->fit_truth.empty()) {
         usage("--method nn needs --fit-truth and one --fit-pred per --pred ({} given, {} needed)", o->fit_preds.size(),
@@ -212,8 +226,10 @@ void add_fuse_command(CLI::App& app) {
       fmt::print("nn fusion: trained on {} rows for {} epochs; training MDE {:.2f} cm -> {:.2f} cm; {}\n", r.num_train,
                  o->nn.epochs, 100 * r.train_mde.front(), 100 * r.train_mde.back(), held_out);
       if (!o->save_weights.empty()) save_weights(o->save_weights, *nn, r, fit, fit_names, inputs, names, truth);
+      nn_covariance = r.residual_covariance;
     }
     context.nn = nn ? &*nn : nullptr;
+    context.nn_covariance = nn_covariance;
     auto fused = pipeline::fuse_predictions(inputs, rule, context);
     if (o->members > 1) {
       fused.predictions.method = fmt::format("{} NN ({} seeds each), {}", inputs.size(), o->members, fusion::paper_label(rule));

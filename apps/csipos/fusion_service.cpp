@@ -106,14 +106,43 @@ void check_one_room(const service_options& o) {
   if (o.floor.empty()) return;
   const io::dataset_reader floor(o.floor);
   const auto& f = floor.header();
-  if (!o.grid_from.empty()) {
-    const io::dataset_reader grid_from(o.grid_from);
-    const auto& g = grid_from.header();
+  const auto same_room_as = [&](const std::string& what, const std::string& path) {
+    const io::dataset_reader other(path);
+    const auto& g = other.header();
     if (io::other_scenario(f.scenario, g.scenario) || io::other_area(f.area_min_m, f.area_max_m, g.area_min_m, g.area_max_m)) {
-      raise("--floor '{}' (room '{}', area [{}] to [{}] m) is another room than --grid-from '{}' (room '{}', area [{}] to [{}] m): "
+      raise("--floor '{}' (room '{}', area [{}] to [{}] m) is another room than {} '{}' (room '{}', area [{}] to [{}] m): "
             "the page and the reports' plausibility would use the wrong floor",
-            o.floor, f.scenario, fmt::join(f.area_min_m, ", "), fmt::join(f.area_max_m, ", "), o.grid_from, g.scenario,
+            o.floor, f.scenario, fmt::join(f.area_min_m, ", "), fmt::join(f.area_max_m, ", "), what, path, g.scenario,
             fmt::join(g.area_min_m, ", "), fmt::join(g.area_max_m, ", "));
+    }
+  };
+  if (!o.grid_from.empty()) same_room_as("--grid-from", o.grid_from);
+  if (!o.nn_weights.empty() && o.service.method == fusion::method::nn_fusion) {
+    // The layer's grid lies in its training room's target area (a point outside the floor's by
+    // more than rounding is another room's); its training data, where this machine has it, names
+    // the room.
+    const auto w = io::read_fusion_weights_file(o.nn_weights);
+    const auto d = static_cast<std::size_t>(w.num_dims);
+    if (f.area_min_m.size() == d && f.area_max_m.size() == d) {
+      for (std::size_t i = 0; i < w.num_grid_points(); ++i) {
+        for (std::size_t a = 0; a < d; ++a) {
+          const double x = w.grid_points[i * d + a];
+          if (x < f.area_min_m[a] - 0.01 || x > f.area_max_m[a] + 0.01) {
+            raise("--floor '{}' (room '{}', area [{}] to [{}] m) is another room than the NN fusion layer '{}' (fitted on '{}'; its grid "
+                  "point {} lies at {:.2f} m on axis {}, outside the floor): the page and the reports' plausibility would use the wrong floor",
+                  o.floor, f.scenario, fmt::join(f.area_min_m, ", "), fmt::join(f.area_max_m, ", "), o.nn_weights, w.source, i, x, a);
+          }
+        }
+      }
+    }
+    std::error_code ec;
+    if (!w.source.empty() && std::filesystem::is_regular_file(w.source, ec)) same_room_as("the NN fusion layer's training data", w.source);
+  }
+  // An agent may report under another name than the floor's; the page then draws no AP for it.
+  for (const auto& ap : o.service.align.aps) {
+    if (std::none_of(f.aps.begin(), f.aps.end(), [&](const io::ap_info& a) { return a.name == ap; })) {
+      print_best_effort(stderr, "fusion-service: note: --floor '{}' has no AP '{}' (of --aps; it has {}): the page draws no AP for it\n",
+                        o.floor, ap, fmt::join(f.aps | std::views::transform([](const io::ap_info& a) { return a.name; }), ", "));
     }
   }
 }
@@ -201,7 +230,7 @@ void run(const service_options& o) {
     for (const auto& f : {o.floor, o.grid_from, o.grid.file, o.nn_weights, o.mqtt.password_file, o.mqtt.tls_ca_file}) {
       if (!f.empty()) inputs.emplace_back(f);
     }
-    io::check_output_path(o.positions_out, inputs, io::output_kind::json);
+    io::check_output_path(o.positions_out, inputs, io::output_kind::position_lines);
   }
   auto mqtt = o.mqtt;
   validate_as_options(mqtt, "mqtt_config");
@@ -302,6 +331,11 @@ void run(const service_options& o) {
       }
       for (const auto& [why, n] : c.rejected) {
         if (said.insert("r" + why).second) print_best_effort(stderr, "fusion-service: rejected {} report(s) so far: {}\n", n, why);
+      }
+      if (c.aligner.late_unexpected > 0 && said.insert("late unexpected").second) {
+        print_best_effort(stderr, "fusion-service: warning: {} report(s) so far of an AP not yet heard when their packet was fused "
+                                  "(fused without it, as if every AP had reported){}\n",
+                          c.aligner.late_unexpected, sc.align.aps.empty() ? ": give --aps to wait for every AP from the start" : "");
       }
       if (c.mixed_grids > 0 && said.insert("mixed grids").second) {
         print_best_effort(stderr, "fusion-service: warning: {} position(s) so far average networks on different grids: {}\n",

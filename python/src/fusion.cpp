@@ -92,11 +92,14 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
   // NN fusion's trained layer and the grid it was trained on come from its file.
   std::optional<fusion::linear_fusion> layer;
   std::optional<f64_array> layer_grid;
+  std::vector<double> layer_covariance;  // the fixes' covariance: the layer's error on its held-out rows
   if (reads.weights) {
     if (!weights) throw py::value_error("method 'nn' needs weights: the file csipos fuse --method nn --save-weights writes");
     auto [w, trained] = read_nn_layer(*weights);
     layer = std::move(trained);
     context.nn = &*layer;
+    layer_covariance = w.residual_covariance;
+    context.nn_covariance = layer_covariance;
     layer_grid = f64_array({static_cast<py::ssize_t>(w.num_grid_points()), static_cast<py::ssize_t>(w.num_dims)});
     std::copy(w.grid_points.begin(), w.grid_points.end(), layer_grid->mutable_data());
     if (grid_points && !py::module_::import("numpy").attr("array_equal")(*grid_points, *layer_grid).cast<bool>()) {
@@ -150,6 +153,11 @@ py::dict fuse(const std::string& method_name, const f64_array& means, std::optio
     throw py::value_error(fmt::format("method '{}' needs variances [N, B, D] (or covariances [N, B, D, D])", method_name));
   }
   if (variances && covariances) throw py::value_error("give variances [N, B, D] or covariances [N, B, D, D], not both");
+  // gauss-full reads the maps only to compute covariances it is not given.
+  if (reads.covariances && !reads.maps && covariances && maps_in) {
+    throw py::value_error(fmt::format("maps: method '{}' computes covariances from the maps when none are given; with covariances, leave maps "
+                                      "and grid out", method_name));
+  }
   if (variances) expect_shape(*variances, "variances", {n, b, d});
   if (covariances) expect_shape(*covariances, "covariances", {n, b, d, d});
   if (reads.maps && !maps_in) throw py::value_error(fmt::format("method '{}' fuses the maps: give maps [N, B, K] and grid [K, D]", method_name));

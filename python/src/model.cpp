@@ -37,10 +37,10 @@ using inference_ptr = std::shared_ptr<const model::inference_model>;
 class held_locator {
  public:
   held_locator(std::vector<inference_ptr> models, io::dataset_header header, const model::locator_config& config,
-               std::optional<fusion::linear_fusion> nn = std::nullopt)
+               std::optional<fusion::linear_fusion> nn = std::nullopt, std::vector<double> nn_covariance = {})
       : header_(std::make_unique<io::dataset_header>(std::move(header))) {
     header_->has_valid = true;
-    locator_ = std::make_unique<model::locator>(std::move(models), *header_, config, std::move(nn));
+    locator_ = std::make_unique<model::locator>(std::move(models), *header_, config, std::move(nn), std::move(nn_covariance));
   }
 
   const io::dataset_header& header() const { return *header_; }
@@ -269,21 +269,40 @@ class locator_handle {
     }
     // Checked here, named as the argument (the locator would name conflation_config::temperature).
     if (!(temperature > 0.0) || !std::isfinite(temperature)) throw py::value_error(fmt::format("temperature = {}; must be finite and > 0", temperature));
+    // The conflations multiply or weigh each receiver's evidence: seeds of one (AP, TX) would
+    // count it twice, as if another AP agreed (averaging and NN fusion's weights count nothing twice).
+    if (config.method != fusion::method::averaging && config.method != fusion::method::nn_fusion) {
+      for (std::size_t i = 0; i < models.size(); ++i) {
+        for (std::size_t j = 0; j < i; ++j) {
+          const auto& a = models[j].m->spec.input;
+          const auto& b = models[i].m->spec.input;
+          if (a.stacked() || b.stacked()) continue;
+          const auto ra = pipeline::named_selection(a, header, "the Locator's header").receiver();
+          const auto rb = pipeline::named_selection(b, header, "the Locator's header").receiver();
+          if (ra && rb && *ra == *rb) {
+            throw py::value_error(fmt::format("models {} ('{}') and {} ('{}') are both networks of {}: {} would count one receiver's "
+                                              "evidence twice", j, models[j].path, i, models[i].path, label(*ra), method));
+          }
+        }
+      }
+    }
     std::vector<inference_ptr> shared;
     for (const auto& m : models) shared.push_back(m.m);
     std::optional<fusion::linear_fusion> nn;
+    std::vector<double> nn_covariance;  // the fixes' covariance: the layer's error on its held-out rows
     if (config.method == fusion::method::nn_fusion) {
       if (!nn_weights) throw py::value_error("method 'nn' needs nn_weights: the file csipos fuse --method nn --save-weights writes");
-      nn = nn_layer(nn_weights->string(), models, header);
+      std::tie(nn, nn_covariance) = nn_layer(nn_weights->string(), models, header);
     } else if (nn_weights) {
       throw py::value_error(fmt::format("nn_weights is for method 'nn', not '{}'", method));
     }
-    return std::make_unique<held_locator>(std::move(shared), std::move(header), config, std::move(nn));
+    return std::make_unique<held_locator>(std::move(shared), std::move(header), config, std::move(nn), std::move(nn_covariance));
   }
 
-  // NN fusion's trained layer, its slots checked against the networks' order: map b of the
-  // layer is network b's receiver (its AP as the header names it, its TX antenna).
-  static fusion::linear_fusion nn_layer(const std::string& path, const std::vector<model_handle>& models, const io::dataset_header& header) {
+  // NN fusion's trained layer and its error covariance, its slots checked against the networks'
+  // order: map b of the layer is network b's receiver (its AP as the header names it, its TX antenna).
+  static std::pair<fusion::linear_fusion, std::vector<double>> nn_layer(const std::string& path, const std::vector<model_handle>& models,
+                                                                        const io::dataset_header& header) {
     auto [w, layer] = read_nn_layer(path);
     if (w.slots.size() != models.size()) {
       throw py::value_error(fmt::format("'{}': the NN fusion layer fuses {} maps, the Locator has {} networks", path, w.slots.size(), models.size()));
@@ -297,7 +316,7 @@ class locator_handle {
                                           b, models[b].path, label(slot), b, path, label(w.slots[b])));
       }
     }
-    return std::move(layer);
+    return {std::move(layer), std::move(w.residual_covariance)};
   }
 
   std::unique_ptr<held_locator> held_;

@@ -85,6 +85,8 @@ def test_gauss_full_takes_covariances_or_computes_them_from_the_maps(two_network
     covariances = np.einsum("nbk,nbki,nbkj->nbij", m, centred, centred)       # [N, B, D, D]
     from_maps = csipos.fuse("gauss-full", means, maps=maps, grid=grid)
     given = csipos.fuse("gauss-full", means, covariances=covariances)
+    with pytest.raises(ValueError, match="maps: method 'gauss-full' computes covariances from the maps when none are given; with covariances, leave"):
+        csipos.fuse("gauss-full", means, covariances=covariances, maps=maps, grid=grid)
     np.testing.assert_allclose(given["positions"], from_maps["positions"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(given["covariance"], from_maps["covariance"], rtol=1e-9, atol=1e-15)
     assert np.array_equal(np.diagonal(given["covariance"], axis1=1, axis2=2), given["variance"])

@@ -37,6 +37,7 @@ def trained(tmp_path_factory):
         run("predict", "--model", d / f"ap{b}.ckpt", "--in", d / "mp/test.h5", "--out", d / f"ap{b}.h5")
         run("predict", "--model", d / f"ap{b}.ckpt", "--in", d / "mp/train.h5", "--out", d / f"ap{b}-train.h5")
     run("train", "--train", d / "mp/train.h5", "--out", d / "coords.ckpt", "--ap", 0, "--output", "coords", *small)
+    run("train", "--train", d / "mp/train.h5", "--out", d / "ap0-s2.ckpt", "--ap", 0, "--tx", 0, "--seed", 2, *small)
     run("fuse", "--method", "nn", "--pred", d / "ap0.h5", "--pred", d / "ap1.h5", "--fit-pred", d / "ap0-train.h5",
         "--fit-pred", d / "ap1-train.h5", "--fit-truth", d / "mp/train.h5", "--epochs", 3, "--save-weights", d / "nn.h5",
         "--out", d / "fused-nn.h5")
@@ -104,6 +105,11 @@ def test_locator_equals_csipos_fuse(trained, tmp_path):
         with h5py.File(out) as f:
             src = f["source_row"][:]
             assert np.abs(got["positions"][src] - f["positions_est"][:]).max() < TOL_M, method
+            if method == "nn":  # the spread of NN fusion's fixes: its layer's held-out error, as fuse writes it
+                with h5py.File(trained / "nn.h5") as w:
+                    residual = np.diag(w["residual_covariance"][:])
+                assert (residual > 0).all() and np.array_equal(got["variance"], np.tile(residual, (len(got["variance"]), 1)))
+                assert np.array_equal(f["variance"][:], got["variance"][src])
 
 
 def test_locator_honours_valid_flags_and_takes_turns_across_threads(trained):
@@ -136,6 +142,9 @@ def test_fuse_nn_from_python_equals_csipos_fuse(trained):
     got = csipos.fuse("nn", np.stack(means, 1), maps=np.ascontiguousarray(np.stack(maps, 1)), weights=str(trained / "nn.h5"))
     with h5py.File(trained / "fused-nn.h5") as f:
         assert np.array_equal(got["positions"], f["positions_est"][:])
+        assert np.array_equal(got["variance"], f["variance"][:])  # the layer's error, not a false 0
+    with h5py.File(trained / "nn.h5") as w:
+        assert np.array_equal(got["covariance"][0], w["residual_covariance"][:]) and np.diag(w["residual_covariance"][:]).min() > 0
     with pytest.raises(ValueError, match="method 'nn' needs weights"):
         csipos.fuse("nn", np.stack(means, 1), maps=np.ascontiguousarray(np.stack(maps, 1)))
     with pytest.raises(ValueError, match="fuses 2 maps per sample, got B = 1"):
@@ -159,6 +168,11 @@ def test_errors_name_what_is_wrong(trained):
         csipos.Locator([m1, m0], ds.header, method="nn", nn_weights=str(trained / "nn.h5"))
     with pytest.raises(ValueError, match="needs nn_weights"):
         csipos.Locator([m0, m1], ds.header, method="nn")
+    seed2 = csipos.Model.load(str(trained / "ap0-s2.ckpt"))
+    for method in ("gauss", "prob", "gauss-full"):  # seeds of one receiver: its evidence twice
+        with pytest.raises(ValueError, match=r"models 0 \('.*ap0.ckpt'\) and 1 \('.*ap0-s2.ckpt'\) are both networks of AP 'AP1', TX 0: "):
+            csipos.Locator([m0, seed2], ds.header, method=method)
+    assert csipos.Locator([m0, seed2], ds.header, method="avg").num_networks == 2  # an average counts nothing twice
     one_ap = dict(ds.header, aps=ds.header["aps"][:1])
     with pytest.raises(ValueError, match=r"AP 'AP2' does not exist: 'the Locator's header' has APs 'AP1' \(or their indices 0..0\)"):
         csipos.Locator([m0, m1], one_ap)

@@ -6,8 +6,10 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -25,7 +27,8 @@ std::string_view format_attribute(output_kind kind) {
     case output_kind::model: return "csipos-model";
     case output_kind::features: return "csipos-features";
     case output_kind::fusion_weights: return "csipos-fusion-weights";
-    case output_kind::json: return {};
+    case output_kind::position_lines:
+    case output_kind::evaluation_json: return {};
   }
   return {};
 }
@@ -37,7 +40,8 @@ std::string kind_name(output_kind kind) {
     case output_kind::model: return "a csipos model checkpoint";
     case output_kind::features: return "a csipos feature file";
     case output_kind::fusion_weights: return "a csipos NN-fusion weights file";
-    case output_kind::json: return "a JSON file";
+    case output_kind::position_lines: return "fusion-service positions (JSON lines)";
+    case output_kind::evaluation_json: return "an evaluate summary (JSON)";
   }
   return "?";
 }
@@ -47,14 +51,21 @@ std::string other_kind_of(const std::filesystem::path& path, output_kind kind) {
   const auto want = format_attribute(kind);
   hdf5::silence_library_errors();
   const bool hdf5_file = H5::H5File::isHdf5(path.string()) > 0;
-  if (kind == output_kind::json) {
+  if (kind == output_kind::position_lines || kind == output_kind::evaluation_json) {
     if (hdf5_file) return "an HDF5 file";
+    // Our own output is small (one summary) or begins with a position message: at most 1 MB is read.
     std::ifstream in(path, std::ios::binary);
-    char c = 0;
-    while (in.get(c) && (c == ' ' || c == '\n' || c == '\r' || c == '\t')) {
-    }
-    if (!in) return {};  // whitespace only
-    return c == '{' || c == '[' ? std::string() : std::string("not a JSON file");
+    std::string text(1 << 20, '\0');
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
+    text.resize(static_cast<std::size_t>(in.gcount()));
+    if (text.find_first_not_of(" \t\r\n") == std::string::npos) return {};  // whitespace only
+    const bool lines = kind == output_kind::position_lines;
+    const auto j = nlohmann::json::parse(lines ? text.substr(0, text.find('\n')) : text, nullptr, false);
+    const auto has = [&](std::initializer_list<const char*> keys) {
+      return j.is_object() && std::all_of(keys.begin(), keys.end(), [&](const char* k) { return j.contains(k); });
+    };
+    if (lines ? has({"v", "site", "position"}) : has({"n", "mean_m", "pred"})) return {};
+    return j.is_discarded() ? "not a JSON file" : "another JSON file";
   }
   if (!hdf5_file) return "not an HDF5 file";
   try {

@@ -53,11 +53,14 @@ std::string summary(const fusion_service_counters& c) {
     reasons += fmt::format("{}{}: {}", reasons.empty() ? "" : ", ", why, n);
   }
   const auto& a = c.aligner;
-  return fmt::format("{} reports decoded, {} rejected{}; {} packets ({} with every AP, {} missing some), {} late, {} duplicates, "
+  return fmt::format("{} reports decoded, {} rejected{}; {} packets ({} with every AP, {} missing some), {} late{}, {} duplicates, "
                      "{}{} dropped (queue full), {} of devices beyond --max-devices, {} packets handed on early (--max-open); "
                      "{} positions published",
                      c.decoded, rejected, reasons.empty() ? "" : " (" + reasons + ")", a.complete_sets + a.partial_sets,
-                     a.complete_sets, a.partial_sets, a.late, a.duplicates,
+                     a.complete_sets, a.partial_sets, a.late,
+                     a.late_unexpected > 0 ? fmt::format(" ({} of them of an AP not yet heard when their packet was fused)", a.late_unexpected)
+                                           : std::string(),
+                     a.duplicates,
                      a.other_aps > 0 ? fmt::format("{} of APs outside --aps, ", a.other_aps) : std::string(), c.queue_full,
                      a.dropped_devices, a.evicted_sets, c.published);
 }

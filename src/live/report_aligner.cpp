@@ -76,7 +76,7 @@ void report_aligner::hand_on(device_state& d, std::size_t index, double now_s, s
   });
   ++(set.missing_aps.empty() ? counters_.complete_sets : counters_.partial_sets);
   device_state::handed_on h{.key = config_.key == align_key::sequence ? static_cast<double>(set.sequence) : set.time_s,
-                            .when_s = now_s, .aps = {}};
+                            .when_s = now_s, .aps = {}, .missing_aps = set.missing_aps};
   for (const auto& r : set.reports) h.aps.push_back(r.ap);
   d.recent.push_back(std::move(h));
   out.push_back(std::move(set));
@@ -115,8 +115,13 @@ void report_aligner::add(device_report r, double now_s, std::vector<aligned_set>
   }
   if (open == d.open.end()) {
     if (const auto* h = already_handed_on(d, r, now_s)) {
-      const bool again = std::find(h->aps.begin(), h->aps.end(), r.ap) != h->aps.end();
-      ++(again ? counters_.duplicates : counters_.late);
+      const auto in = [&](const std::vector<std::string>& aps) { return std::find(aps.begin(), aps.end(), r.ap) != aps.end(); };
+      if (in(h->aps)) {
+        ++counters_.duplicates;
+      } else {
+        ++counters_.late;
+        counters_.late_unexpected += !in(h->missing_aps);
+      }
       return;
     }
     if (d.open.size() >= static_cast<std::size_t>(config_.max_open_sets)) {

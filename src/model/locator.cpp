@@ -39,8 +39,8 @@ namespace {
 }  // namespace
 
 locator::locator(std::vector<inference_model> models, const io::dataset_header& header, const locator_config& config,
-                 std::optional<fusion::linear_fusion> nn)
-    : config_(config), nn_(std::move(nn)), num_dims_(header.num_dims) {
+                 std::optional<fusion::linear_fusion> nn, std::vector<double> nn_covariance)
+    : config_(config), nn_(std::move(nn)), nn_covariance_(std::move(nn_covariance)), num_dims_(header.num_dims) {
   // Owned: each network's layers move into its inference form instead of being copied (a
   // paper-sized network is 8 MB of weights, a tenth of the agent's start-up to copy).
   std::vector<std::shared_ptr<const inference_model>> cards;
@@ -55,8 +55,8 @@ locator::locator(std::vector<inference_model> models, const io::dataset_header& 
 }
 
 locator::locator(std::vector<std::shared_ptr<const inference_model>> models, const io::dataset_header& header,
-                 const locator_config& config, std::optional<fusion::linear_fusion> nn)
-    : config_(config), nn_(std::move(nn)), num_dims_(header.num_dims) {
+                 const locator_config& config, std::optional<fusion::linear_fusion> nn, std::vector<double> nn_covariance)
+    : config_(config), nn_(std::move(nn)), nn_covariance_(std::move(nn_covariance)), num_dims_(header.num_dims) {
   std::vector<nn::dense_network> dense;
   for (const auto& m : models) {
     if (!m) raise("locator: a network is missing (null)");
@@ -123,6 +123,10 @@ void locator::init(std::vector<std::shared_ptr<const inference_model>> models, s
   if (fusing && config.method == fusion::method::nn_fusion &&
       (!nn_ || nn_->num_maps() != nets_.size() || nn_->num_grid_points() != nets_[0]->model->grid.size())) {
     raise("locator: NN fusion needs trained weights for {} maps of {} points", nets_.size(), nets_[0]->model->grid.size());
+  }
+  const auto d = static_cast<std::size_t>(num_dims_);
+  if (!nn_covariance_.empty() && nn_covariance_.size() != d * d) {
+    raise("locator: NN fusion's error covariance has {} values; a {}-D fix needs {}", nn_covariance_.size(), d, d * d);
   }
 }
 
@@ -209,7 +213,7 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
   stacked.resize(b_count * k);
   fused_.resize(k);
   fusion::fuse_context context{.num_dims = num_dims_, .grid = &nets_[0]->model->grid, .nn = nn_ ? &*nn_ : nullptr,
-                               .nn_covariance = {}, .conflation = config_.conflation};
+                               .nn_covariance = nn_covariance_, .conflation = config_.conflation};
   for (std::size_t i = 0; i < n; ++i) {
     bool usable = true;
     for (std::size_t b = 0; b < b_count; ++b) usable = usable && nets_[b]->rows.keep[i];

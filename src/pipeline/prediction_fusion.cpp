@@ -49,7 +49,7 @@ void check_fusable(std::span<const io::prediction_file> inputs, std::span<const 
             fusion::paper_label(method));
     }
     if (method == fusion::method::gaussian_conflation && p.variance.empty()) {
-      raise("'{}' has no variances (a coordinate model's, or NN fusion's output); {} weighs by them", names[b],
+      raise("'{}' has no variances (a coordinate model's); {} weighs by them", names[b],
             fusion::paper_label(method));
     }
     // The conflations' moments too are of their grid (its extent and spacing): one grid for all.
@@ -192,7 +192,8 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs, 
     fusion::diagonal(fused, out.num_dims, std::span<double>(out.variance.data() + i * d, d));
     f.num_floored += fused.floored;
   }
-  if (rule == fusion::method::nn_fusion || !all_variances) out.variance.clear();
+  // NN fusion's spread is its layer's error covariance, when the context carries it.
+  if ((rule == fusion::method::nn_fusion && context.nn_covariance.empty()) || !all_variances) out.variance.clear();
   return f;
 }
 

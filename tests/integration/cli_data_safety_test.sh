@@ -29,6 +29,8 @@ small=(--hidden 32 32 32 32 32 --epochs 2 --batch 32 --threads 2)
 "$csipos" train --train "$work/lab/train.h5" --out "$work/g6.ckpt" --grid 6 "${small[@]}" >/dev/null 2>&1
 "$csipos" train --train "$work/lab/train.h5" --out "$work/g4.ckpt" --grid 4 "${small[@]}" >/dev/null 2>&1
 "$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/test.h5" --out "$work/p6.h5" >/dev/null
+"$csipos" train --train "$work/lab/train.h5" --out "$work/g6s2.ckpt" --grid 6 --seed 2 "${small[@]}" >/dev/null 2>&1
+"$csipos" predict --model "$work/g6s2.ckpt" --in "$work/lab/test.h5" --out "$work/p6s2.h5" >/dev/null
 "$csipos" predict --model "$work/g4.ckpt" --in "$work/lab/test.h5" --out "$work/p4.h5" >/dev/null
 # Coordinate models of two APs.
 "$csipos" train --train "$work/mp/train.h5" --ap 0 --output coords --out "$work/c0.ckpt" "${small[@]}" >/dev/null 2>&1
@@ -56,13 +58,27 @@ before=$(sums)
 
 # Outputs that name an input.
 refused 1 "is also an input" "$csipos" match --in "$work/mp/train.h5" --in "$work/lab/train.h5" --out "$work/lab/train.h5"
+# Two seeds of one network: the conflations would count its evidence twice; --members averages them.
+for m in "gauss|Gaussian conflation" "prob|prob. conflation" "gauss-full|Gaussian conflation (full cov.)"; do
+  refused 2 "--pred '$work/p6.h5' and '$work/p6s2.h5' are both AP 'AP1', TX all: ${m#*|} would count one receiver's evidence twice" \
+    "$csipos" fuse --method "${m%%|*}" --pred "$work/p6.h5" --pred "$work/p6s2.h5" --out "$work/f.h5"
+done
+"$csipos" fuse --method avg --pred "$work/p6.h5" --pred "$work/p6s2.h5" --out "$work/seeds-avg.h5" >/dev/null
+"$csipos" fuse --method gauss --members 2 --pred "$work/p6.h5" --pred "$work/p6s2.h5" --out "$work/seeds-gauss.h5" >/dev/null
+rm "$work/seeds-avg.h5" "$work/seeds-gauss.h5"
 # Outputs that name a file of another kind: someone's data, not the command's last output.
 refused 1 "'$work/lab/train.h5' exists and is a csipos dataset, not a csipos prediction file: name another output file, or remove it first" \
   "$csipos" predict --model "$work/g6.ckpt" --in "$work/lab/test.h5" --out "$work/lab/train.h5"
 refused 1 "'$work/p6.h5' exists and is a csipos prediction file, not a csipos model checkpoint" \
   "$csipos" train --train "$work/lab/train.h5" --out "$work/p6.h5" "${small[@]}"
-refused 1 "'$work/lab/train.h5' exists and is an HDF5 file, not a JSON file" \
+refused 1 "'$work/lab/train.h5' exists and is an HDF5 file, not an evaluate summary (JSON)" \
   "$csipos" evaluate --pred "$work/p6.h5" --truth "$work/lab/test.h5" --json "$work/lab/train.h5"
+"$csipos" simulate --scenario lab-los --dump-config > "$work/my-room.json"
+refused 1 "'$work/my-room.json' exists and is another JSON file, not an evaluate summary (JSON)" \
+  "$csipos" evaluate --pred "$work/p6.h5" --truth "$work/lab/test.h5" --json "$work/my-room.json"
+"$csipos" evaluate --pred "$work/p6.h5" --truth "$work/lab/test.h5" --json "$work/summary.json" >/dev/null
+"$csipos" evaluate --pred "$work/p6.h5" --truth "$work/lab/test.h5" --json "$work/summary.json" >/dev/null  # its own kind: replaced
+rm "$work/my-room.json" "$work/summary.json"
 refused 1 "'$work/g6.ckpt' exists and is a csipos model checkpoint, not a csipos dataset" \
   "$csipos" import nexmon --capture "$work/lab/test.h5" --position 1 1 --out "$work/g6.ckpt"
 # Another room with the same antennas and OFDM grid: its positions are in another frame.
@@ -197,7 +213,7 @@ import sys, h5py, numpy as np
 assert np.allclose(f["positions_est"][()], (a["positions_est"][()] + b["positions_est"][()]) / 2)
 assert "variance" not in f or f["variance"].size == 0, "a spread from unknown variances"
 PY
-refused 1 "'$work/pc0.h5' has no variances (a coordinate model's, or NN fusion's output); Gaussian conflation weighs by them" \
+refused 1 "'$work/pc0.h5' has no variances (a coordinate model's); Gaussian conflation weighs by them" \
   "$csipos" fuse --method gauss --pred "$work/pc0.h5" --pred "$work/pc1.h5" --out "$work/f.h5"
 rm "$work/fc.h5"
 # A FIFO or a directory as an input is refused at once (opening a FIFO would wait for a writer).

@@ -273,6 +273,17 @@ set +e
 set -e
 [[ $rc1 -ne 0 && $rc2 -ne 0 ]] && grep -q "needs --nn-weights" "$work/nn-bad.txt" && grep -q "ap0.h5': not a csipos NN fusion weights file" "$work/nn-bad.txt" ||
   fail "bad nn options: $rc1 $rc2 $(cat "$work/nn-bad.txt")"
+# A floor of another room than the layer's (its grid lies outside the floor): refused before
+# the broker; an --aps name the floor lacks is noted.
+"$csipos" simulate --scenario lab-los --out "$work/lab" --train 5 --test 5 >/dev/null 2>&1
+set +e
+"$csipos" fusion-service --site lab --method nn --nn-weights "$work/nn.h5" --floor "$work/lab/train.h5" 2> "$work/nn-floor.txt"; rc1=$?
+"$csipos" fusion-service --site lab --aps AP1 AP9 --floor "$work/mp/train.h5" --port 1 --connect-timeout 0.5 2> "$work/aps-floor.txt"; rc2=$?
+set -e
+[[ $rc1 -eq 1 ]] && grep -q "is another room than the NN fusion layer '$work/nn.h5' (fitted on '$work/mp/train.h5'; its grid point" "$work/nn-floor.txt" ||
+  fail "a floor of another room than the layer's: $rc1 $(cat "$work/nn-floor.txt")"
+grep -q "note: --floor '$work/mp/train.h5' has no AP 'AP9' (of --aps; it has AP1, AP2)" "$work/aps-floor.txt" ||
+  fail "an --aps name the floor lacks: $(cat "$work/aps-floor.txt")"
 
 # Scale-out: two instances (--partition 0/2, 1/2) split the devices between them; together they
 # publish exactly what one instance does, beside them on the same reports. Each packet waits for

@@ -84,6 +84,9 @@ struct aligner_counters {
   /// A report for a packet already handed on (complete, or after wait_s) by an AP not in it / a
   /// second report of one AP (a QoS 1 redelivery, before or after its packet was handed on).
   std::uint64_t late = 0, duplicates = 0;
+  /// Of the late: reports of an AP the packet did not wait for, not yet heard when it was handed
+  /// on (without `aps`, a newly started AP's first packets are fused without it).
+  std::uint64_t late_unexpected = 0;
   /// Sets handed on early because a device had max_open_sets waiting / reports of devices beyond max_devices.
   std::uint64_t evicted_sets = 0, dropped_devices = 0;
   /// Reports of APs outside a given `aps` list: dropped (fused into some packets and late for
@@ -116,7 +119,7 @@ class report_aligner {
     // APs that were in it (a report of one of them again is a redelivery, not a late report).
     struct handed_on {
       double key = 0.0, when_s = 0.0;
-      std::vector<std::string> aps;
+      std::vector<std::string> aps, missing_aps;
     };
     std::deque<handed_on> recent;
     double last_heard_s = 0.0;

@@ -30,13 +30,16 @@ struct locator_config {
 class locator {
  public:
   /// Networks trained on data shaped like `header` (checked); probability-map models must share
-  /// one grid when fused. `nn` holds trained NN-fusion weights for method nn_fusion.
+  /// one grid when fused. `nn` holds trained NN-fusion weights for method nn_fusion, and
+  /// nn_covariance [D, D] their error covariance on held-out rows (the fixes' covariance, which
+  /// the linear layer itself does not give: without it NN fusion's variance is 0).
   locator(std::vector<inference_model> models, const io::dataset_header& header, const locator_config& config,
-          std::optional<fusion::linear_fusion> nn = std::nullopt);
+          std::optional<fusion::linear_fusion> nn = std::nullopt, std::vector<double> nn_covariance = {});
   /// The same with models shared with their owner (the Python module's csipos.Model objects):
   /// the locator only reads them.
   locator(std::vector<std::shared_ptr<const inference_model>> models, const io::dataset_header& header,
-          const locator_config& config, std::optional<fusion::linear_fusion> nn = std::nullopt);
+          const locator_config& config, std::optional<fusion::linear_fusion> nn = std::nullopt,
+          std::vector<double> nn_covariance = {});
   ~locator();
 
   std::size_t num_networks() const { return nets_.size(); }
@@ -75,6 +78,7 @@ class locator {
   std::vector<float> maps_, fused_;
   locator_config config_;
   std::optional<fusion::linear_fusion> nn_;
+  std::vector<double> nn_covariance_;
   int num_dims_ = 2;
 };
 

@@ -75,6 +75,7 @@ TEST(report_aligner, a_packet_missing_an_ap_waits_then_goes_on_with_what_it_has_
   a.add(report("AP2", 1, 5.0), 10.06, out);
   EXPECT_EQ(out.size(), 1u);
   EXPECT_EQ(a.counters().late, 1u);
+  EXPECT_EQ(a.counters().late_unexpected, 0u);  // the packet waited for AP2 and says it is missing
 }
 
 TEST(report_aligner, a_redelivered_report_is_counted_once) {
@@ -116,6 +117,8 @@ TEST(report_aligner, learns_the_aps_and_stops_waiting_for_a_silent_one) {
   a.add(report("AP1", 1, 0.0), 0.0, out);  // only AP1 known yet: complete at once
   ASSERT_EQ(out.size(), 1u);
   a.add(report("AP2", 1, 0.0), 0.01, out);  // late for packet 1, but AP2 is now known
+  EXPECT_EQ(a.counters().late, 1u);
+  EXPECT_EQ(a.counters().late_unexpected, 1u);  // packet 1 did not wait for it: counted apart, said
   a.add(report("AP1", 2, 0.1), 0.1, out);
   EXPECT_EQ(out.size(), 1u);                // waits for AP2
   a.add(report("AP2", 2, 0.1), 0.11, out);
