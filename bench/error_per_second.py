@@ -51,9 +51,10 @@ class per_second(study):
         d = os.path.join(self.out, f"{scenario}-{rows}")
         if not os.path.exists(os.path.join(d, "train.h5")):
             os.makedirs(d, exist_ok=True)
-            self.run([PY, "-c", "import csipos, sys; ds = csipos.Dataset(sys.argv[1]); "
+            python_dir = os.path.join(os.path.dirname(self.csipos), "..", "..", "python")  # the build's package
+            self.run([PY, "-c", "import sys; sys.path.insert(0, sys.argv[4]); import csipos; ds = csipos.Dataset(sys.argv[1]); "
                       "csipos.write_dataset(sys.argv[2], ds.header, ds.read(0, int(sys.argv[3])))",
-                      os.path.join(base, "train.h5"), os.path.join(d, "train.h5"), str(rows)], f"{scenario}-prefix.log")
+                      os.path.join(base, "train.h5"), os.path.join(d, "train.h5"), str(rows), python_dir], f"{scenario}-prefix.log")
             os.symlink(os.path.join(base, "test.h5"), os.path.join(d, "test.h5"))
         return d
 
@@ -157,7 +158,7 @@ def table(out):
             continue
         lever = r["name"][: -len(" csipos")]
         peer = done.get(f"{lever} peer") or done.get(lever.replace(" 4 NN gauss", " 4 NN peer gauss"))
-        print(f"| {lever} | {r['train_s']:.0f} | {cm(r)} | {peer['epochs'] if peer else ''} | {cm(peer) if peer else ''} |")
+        print(f"| {lever} | {r['train_s']:.0f} | {cm(r)} | {peer.get('epochs', '') if peer else ''} | {cm(peer) if peer else ''} |")
     print("\n| campaign | simulate [s] | one AP's features [s] |\n|---|---:|---:|")
     for r in rows:
         if "simulate_s" in r:
