@@ -12,6 +12,7 @@
 #include "commands.h"
 #include "field_options.h"
 #include "repeat_limiter.h"
+#include "csipos/capture/format_guess.h"
 #include "csipos/capture/nexmon_import.h"
 #include "csipos/capture/pcap_reader.h"
 #include "csipos/capture/record_stream.h"
@@ -86,6 +87,20 @@ void visit_fields(Visitor& v, Config& c) {
 double steady_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 double epoch_s() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
+// For a capture the agent cannot read as --format: "; it reads as a FeitCSI capture: give
+// --format feitcsi", or which importer reads it; "" when its first bytes are no known format's.
+std::string format_hint(const std::string& path, live::frame_format asked) {
+  const auto guess = capture::guess_capture_format(path);
+  if (!guess || capture::to_string(*guess) == live::to_string(asked)) return {};
+  const auto name = capture::display_name(*guess);
+  switch (*guess) {
+    case capture::capture_format::nexmon: return fmt::format("; it reads as {} capture: give --format nexmon", name);
+    case capture::capture_format::feitcsi: return fmt::format("; it reads as {} capture: give --format feitcsi", name);
+    case capture::capture_format::picoscenes: return fmt::format("; it reads as {} capture: give --format picoscenes", name);
+    default: return fmt::format("; it reads as {} capture, which the agent does not read (csipos import {} does)", name, capture::to_string(*guess));
+  }
+}
+
 // Where the frames come from: a UDP socket, or a capture replayed on the recorded clock.
 class frame_source {
  public:
@@ -93,7 +108,7 @@ class frame_source {
     std::span<const std::uint8_t> payload;
     double time_s = 0.0;  // capture time: the pcap's, or arrival (seconds since the epoch)
   };
-  frame_source(const agent_input& c, live::frame_format format, std::string ap) : config_(c), ap_(std::move(ap)) {
+  frame_source(const agent_input& c, live::frame_format format, std::string ap) : config_(c), ap_(std::move(ap)), format_(format) {
     const bool records = format != live::frame_format::nexmon;
     const int modes = !c.replay.empty() + !c.follow.empty() + !c.feitcsi_server.empty();
     if (modes > 1) usage("give one of --replay, --follow and --feitcsi-server");
@@ -102,7 +117,11 @@ class frame_source {
     if (!c.feitcsi_server.empty() && c.feitcsi_args.empty()) usage("--feitcsi-server needs --feitcsi-args (FeitCSI's options)");
     if (records) record_format_ = format == live::frame_format::feitcsi ? capture::record_format::feitcsi : capture::record_format::picoscenes;
     if (!c.replay.empty() && !records) {
-      pcap_.emplace(c.replay);
+      try {
+        pcap_.emplace(c.replay);
+      } catch (const error& e) {
+        raise("{}{}", e.what(), format_hint(c.replay, format));
+      }
       return;
     }
     if (!c.replay.empty() || !c.follow.empty()) {
@@ -229,7 +248,9 @@ class frame_source {
         try {
           take = capture::record_length(*record_format_, std::span(buffer_).subspan(start_, end_ - start_));
         } catch (const error& e) {
-          raise("'{}': {} (is it a {} record file?)", file_path_, e.what(), capture::to_string(*record_format_));
+          const auto hint = format_hint(file_path_, format_);
+          raise("'{}': {}{}", file_path_, e.what(),
+                hint.empty() ? fmt::format(" (is it a {} record file?)", capture::to_string(*record_format_)) : hint);
         }
         if (take > 0) {
           const auto record = std::span<const std::uint8_t>(buffer_).subspan(start_, take);
@@ -340,6 +361,7 @@ class frame_source {
   std::string ap_;  // for its lines: "agent AP1: ..."
   std::optional<capture::pcap_reader> pcap_;
   std::optional<capture::record_format> record_format_;
+  live::frame_format format_ = live::frame_format::nexmon;
   std::ifstream file_;  // --replay / --follow of FeitCSI or PicoScenes records
   std::string file_path_;
   bool follow_ = false;

@@ -11,6 +11,7 @@
 #include "csipos/core/best_effort_output.h"
 #include "csipos/core/error.h"
 #include "csipos/core/stop_request.h"
+#include "csipos/io/file_lock.h"
 #include "csipos/io/output_path.h"
 #include "csipos/io/text_file.h"
 #include "csipos/io/dataset.h"
@@ -224,13 +225,16 @@ void run(const service_options& o) {
   context.variance_floor_m2 = o.variance_floor_m2;
   validate_as_options(sc.align, "aligner_config");
   validate_as_options(sc.track, "tracker_config");
-  // Written at exit: never over a file the service reads.
+  // Written at exit: never over a file the service reads, nor one another instance writes (two
+  // partitions given one --positions-out would each replace the other's at exit).
+  std::optional<io::output_lock> positions_lock;
   if (!o.positions_out.empty()) {
     std::vector<std::filesystem::path> inputs;
     for (const auto& f : {o.floor, o.grid_from, o.grid.file, o.nn_weights, o.mqtt.password_file, o.mqtt.tls_ca_file}) {
       if (!f.empty()) inputs.emplace_back(f);
     }
     io::check_output_path(o.positions_out, inputs, io::output_kind::position_lines);
+    positions_lock.emplace(o.positions_out);
   }
   auto mqtt = o.mqtt;
   validate_as_options(mqtt, "mqtt_config");

@@ -67,17 +67,6 @@ bool is_esp32(std::span<const std::uint8_t> b) {
   return text.find("\nCSI_DATA") != std::string_view::npos;
 }
 
-std::string_view display_name(capture_format f) {
-  switch (f) {
-    case capture_format::nexmon: return "a pcap (Nexmon)";
-    case capture_format::intel5300: return "an Intel 5300";
-    case capture_format::esp32: return "an ESP32-CSI-Tool";
-    case capture_format::feitcsi: return "a FeitCSI";
-    case capture_format::picoscenes: return "a PicoScenes";
-  }
-  return "?";
-}
-
 }  // namespace
 
 std::optional<capture_format> guess_capture_format(std::span<const std::uint8_t> head) {
@@ -90,13 +79,28 @@ std::optional<capture_format> guess_capture_format(std::span<const std::uint8_t>
   return std::nullopt;
 }
 
-std::string other_format_hint(capture_format asked, const std::filesystem::path& path) {
+std::string_view display_name(capture_format f) {
+  switch (f) {
+    case capture_format::nexmon: return "a pcap (Nexmon)";
+    case capture_format::intel5300: return "an Intel 5300";
+    case capture_format::esp32: return "an ESP32-CSI-Tool";
+    case capture_format::feitcsi: return "a FeitCSI";
+    case capture_format::picoscenes: return "a PicoScenes";
+  }
+  return "?";
+}
+
+std::optional<capture_format> guess_capture_format(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return {};
+  if (!in) return std::nullopt;
   std::vector<std::uint8_t> head(head_bytes);
   in.read(reinterpret_cast<char*>(head.data()), static_cast<std::streamsize>(head.size()));
   head.resize(static_cast<std::size_t>(in.gcount()));
-  const auto guess = guess_capture_format(head);
+  return guess_capture_format(head);
+}
+
+std::string other_format_hint(capture_format asked, const std::filesystem::path& path) {
+  const auto guess = guess_capture_format(path);
   if (!guess || *guess == asked) return {};
   return fmt::format("; '{}' reads as {} capture (csipos import {})", path.string(), display_name(*guess), to_string(*guess));
 }

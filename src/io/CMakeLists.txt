@@ -3,7 +3,7 @@
 # point files, fingerprints, and the output policy (atomic writes, staged directories).
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 csipos_add_module(io
-  SOURCES dataset.cpp dataset_chunk.cpp raw_rows.cpp output_path.cpp staged_directory.cpp text_file.cpp feature_file.cpp
+  SOURCES dataset.cpp dataset_chunk.cpp raw_rows.cpp output_path.cpp file_lock.cpp staged_directory.cpp text_file.cpp feature_file.cpp
           point_file.cpp prediction_file.cpp fusion_weights_file.cpp checkpoint_file.cpp fingerprint.cpp hdf5_support.cpp
   DEPS csipos::core
   PRIVATE_DEPS csipos::hdf5 PkgConfig::XXHASH)

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/io/staged_directory.h"
 
+#include "csipos/io/file_lock.h"
+
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
 
@@ -32,27 +34,6 @@ bool inside(const fs::path& path, const fs::path& dir) {
     if (p == path.end() || *p != *d) return false;
   }
   return true;
-}
-
-// Opens and locks `lock`, the lock file of `target`. The lock counts only on the file that is
-// still at that path once locked: a run that opened it just before its holder removed it (see
-// release_lock) has locked a removed file, and tries again.
-int lock_file(const fs::path& lock, const fs::path& target) {
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
-    if (fd < 0) raise("cannot create '{}': {}", lock.string(), std::strerror(errno));
-    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-      ::close(fd);
-      raise("another csipos run is writing '{}' (it holds '{}')", target.string(), lock.string());
-    }
-    struct stat held{}, there{};
-    if (::fstat(fd, &held) == 0 && ::lstat(lock.c_str(), &there) == 0 && held.st_dev == there.st_dev &&
-        held.st_ino == there.st_ino) {
-      return fd;
-    }
-    ::close(fd);
-  }
-  raise("cannot lock '{}': it is replaced as fast as it is made", lock.string());
 }
 
 // `name` matches the shell pattern `pattern`, where '*' does not cross a '/'.

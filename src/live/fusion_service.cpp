@@ -55,14 +55,15 @@ std::string summary(const fusion_service_counters& c) {
   const auto& a = c.aligner;
   return fmt::format("{} reports decoded, {} rejected{}; {} packets ({} with every AP, {} missing some), {} late{}, {} duplicates, "
                      "{}{} dropped (queue full), {} of devices beyond --max-devices, {} packets handed on early (--max-open); "
-                     "{} positions published",
+                     "{} positions published{}",
                      c.decoded, rejected, reasons.empty() ? "" : " (" + reasons + ")", a.complete_sets + a.partial_sets,
                      a.complete_sets, a.partial_sets, a.late,
                      a.late_unexpected > 0 ? fmt::format(" ({} of them of an AP not yet heard when their packet was fused)", a.late_unexpected)
                                            : std::string(),
                      a.duplicates,
                      a.other_aps > 0 ? fmt::format("{} of APs outside --aps, ", a.other_aps) : std::string(), c.queue_full,
-                     a.dropped_devices, a.evicted_sets, c.published);
+                     a.dropped_devices, a.evicted_sets, c.published,
+                     c.after_finish > 0 ? fmt::format("; {} reports arrived after shutdown began (not fused)", c.after_finish) : std::string());
 }
 
 fusion_service::fusion_service(fusion_service_config config, fusion::fuse_context context, std::vector<receiver_id> nn_slots,
@@ -100,6 +101,12 @@ void fusion_service::receive(std::string_view topic, std::span<const std::uint8_
   const std::lock_guard lock(mutex_);
   if (!got.report) {
     ++received_.rejected[std::string(got.reject_reason)];
+    return;
+  }
+  // After the last flush a report would wait for nothing, its packet already handed on: counted,
+  // so the decoded reports still add up.
+  if (finished_) {
+    ++received_.after_finish;
     return;
   }
   auto& r = *got.report;
@@ -182,6 +189,10 @@ std::size_t fusion_service::step(double now_s) {
 }
 
 std::size_t fusion_service::finish(double now_s) {
+  {
+    const std::lock_guard lock(mutex_);
+    finished_ = true;
+  }
   std::vector<aligned_set> sets;
   const double clock = align_queued(now_s, sets);
   aligner_.flush(clock, sets);
@@ -243,6 +254,7 @@ fusion_service_counters fusion_service::counters() const {
     c.decoded = received_.decoded;
     c.queue_full = received_.queue_full;
     c.other_partition = received_.other_partition;
+    c.after_finish = received_.after_finish;
     c.rejected = received_.rejected;
   }
   c.aligner = aligner_.counters();

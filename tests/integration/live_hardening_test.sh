@@ -106,14 +106,28 @@ expect 1 "$work/4c.txt" "frames of '$work/frames/AP1.pcap' and not one packet fo
 grep -q "of chip 4366c0 by its header, not --chip's" "$work/4c.txt" || fail "4c: $(cat "$work/4c.txt")"
 # 5. Every AP silent: the service says so in words.
 "$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --ap-timeout 1 --idle-exit 4 \
-  --no-track 2> "$work/5.txt" &
+  --no-track --positions-out "$work/5.jsonl" 2> "$work/5.txt" &
 s5=$!
 pids+=("$s5")
 for ((i = 0; i < 300; i++)); do grep -q "listening on" "$work/5.txt" && break; sleep 0.1; done
+# A second instance given the same --positions-out: refused at start (each would replace the other's).
+set +e
+"$csipos" fusion-service --site lab --port "$port" --username fusion --password-file "$work/fusion.pw" --idle-exit 1 \
+  --positions-out "$work/5.jsonl" 2> "$work/5b.txt"; rc=$?
+set -e
+expect 1 "$work/5b.txt" "another csipos run is writing '$work/5.jsonl' (it holds '$work/.5.jsonl.lock')"
+# A capture of a format the agent cannot read: the error says what it is.
+printf 'type,role,mac\nCSI_DATA,STA,aa:bb:cc:dd:ee:ff\n' > "$work/esp.csv"
+set +e
+"$csipos" agent --site lab --ap AP1 --model "$work/ap1.ckpt" --replay "$work/esp.csv" --port "$port" \
+  --username ap1 --password-file "$work/ap1.pw" 2> "$work/5c.txt"; rc=$?
+set -e
+expect 1 "$work/5c.txt" "it reads as an ESP32-CSI-Tool capture, which the agent does not read (csipos import esp32 does)"
 "$csipos" agent --site lab --ap AP1 --model "$work/ap1.ckpt" --replay "$work/frames/AP1.pcap" --rate 0 --port "$port" \
   --username ap1 --password-file "$work/ap1.pw" 2> "$work/5a.txt" || fail "agent: $(cat "$work/5a.txt")"
 wait "$s5" || fail "service: $(cat "$work/5.txt")"
 grep -q "now fusing no AP: none reported within --ap-timeout 1 s (was AP1)" "$work/5.txt" || fail "silent APs: $(cat "$work/5.txt")"
+[[ ! -e $work/.5.jsonl.lock ]] || fail "the service left its --positions-out lock"
 
 # 6. Usage errors name the flags; an unknown command lists the commands.
 set +e

@@ -11,6 +11,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 
 namespace csipos::capture {
 
@@ -19,6 +20,12 @@ namespace csipos::capture {
 /// among the first records (code 0xbb with consistent antenna counts and CSI length), a FeitCSI
 /// record header whose sizes agree, or an ESP32-CSI-Tool CSI_DATA line. nullopt: none of them.
 std::optional<capture_format> guess_capture_format(std::span<const std::uint8_t> head);
+
+/// The same for a file's first 64 KB; nullopt also when it cannot be read.
+std::optional<capture_format> guess_capture_format(const std::filesystem::path& path);
+
+/// How a message names a format: "a FeitCSI", "a pcap (Nexmon)", ...
+std::string_view display_name(capture_format format);
 
 /// For an import of `path` as `asked` that kept no row: "; 'PATH' reads as a FeitCSI capture
 /// (csipos import feitcsi)" when its first bytes are another format's, else "".

@@ -94,6 +94,8 @@ struct fusion_service_counters {
   aligner_counters aligner;
   /// Decoded and queued, dropped because the queue was full, of other partitions' devices.
   std::uint64_t decoded = 0, queue_full = 0, other_partition = 0;
+  /// Reports that arrived after finish() (while the last positions went out): not fused.
+  std::uint64_t after_finish = 0;
   /// Refused before the queue, by reason.
   std::map<std::string, std::uint64_t> rejected;
   /// Packets that could not be fused, by reason.
@@ -171,6 +173,7 @@ class fusion_service {
   fusion_service_counters received_;  // decoded, queue_full, other_partition, rejected
   std::optional<double> last_activity_s_;
   bool connected_ = true;
+  bool finished_ = false;  // finish() began: later reports are counted, not queued
 
   // The service loop's own.
   report_aligner aligner_;

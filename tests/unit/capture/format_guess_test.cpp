@@ -55,7 +55,7 @@ TEST(format_guess, each_formats_own_layout_is_recognised) {
 }
 
 TEST(format_guess, text_noise_and_nothing_are_no_format) {
-  EXPECT_EQ(guess_capture_format({}), std::nullopt);
+  EXPECT_EQ(guess_capture_format(std::span<const std::uint8_t>()), std::nullopt);
   EXPECT_EQ(guess_capture_format(bytes_of("file,x,y\np1.dat,1,2\n")), std::nullopt);
   EXPECT_EQ(guess_capture_format(bytes_of("\x01\x02")), std::nullopt);
   std::vector<std::uint8_t> zeros(4096, 0);

@@ -273,6 +273,21 @@ TEST(fusion_service, fuses_maps_only_of_its_own_grid) {
   EXPECT_EQ(moments.counters().mixed_grids, 0u);  // gauss with one id unknown: nothing to compare
 }
 
+// Shutdown flushes what waits; a report arriving after that has no packet to join: counted, so
+// every decoded report is in a packet or a counter.
+TEST(fusion_service, a_report_after_finish_is_counted_not_lost) {
+  recorded out;
+  fusion_service s(two_aps(), {}, {}, out);
+  deliver(s, report("AP1", "dev", 7, 1.0, 2.0), 10.0);
+  EXPECT_EQ(s.finish(10.001), 1u);  // AP2's report is still on its way: the packet goes without it
+  EXPECT_THAT(out.fixes[0].missing_aps, ElementsAre("AP2"));
+  deliver(s, report("AP2", "dev", 7, 1.2, 2.4), 10.002);
+  const auto c = s.counters();
+  EXPECT_EQ(c.decoded, 1u);
+  EXPECT_EQ(c.after_finish, 1u);
+  EXPECT_THAT(summary(c), HasSubstr("1 reports arrived after shutdown began (not fused)"));
+}
+
 TEST(fusion_service, its_config_is_checked) {
   recorded out;
   auto c = two_aps();
