@@ -71,18 +71,24 @@ void remove_tree_at(int parent, const char* name, int depth) {
 
 extern "C" void remove_partials_and_reraise(int signal_number) {
   char copy[max_path];
+  bool removed = false;
   for (auto& s : slots) {
     const unsigned before = s.generation.load();
     if (before % 2 != 0 || !s.live.load()) continue;
     for (std::size_t i = 0; i < max_path; ++i) copy[i] = s.path[i];  // a plain loop: nothing unsafe in a handler
     copy[max_path - 1] = '\0';
-    if (s.generation.load() == before && s.live.load() && ::unlink(copy) != 0 && errno == EISDIR) {
-      remove_tree_at(AT_FDCWD, copy, 0);  // a staging directory (io/staged_directory.h)
+    if (s.generation.load() == before && s.live.load()) {
+      removed = true;
+      if (::unlink(copy) != 0 && errno == EISDIR) remove_tree_at(AT_FDCWD, copy, 0);  // a staging directory (io/staged_directory.h)
     }
   }
-  if (signal_number == SIGPIPE) {  // the reader of stdout went away (`csipos ... | head`): say why it stopped
-    static constexpr char why[] = "csipos: output pipe closed (SIGPIPE): stopped; unfinished output files removed\n";
-    [[maybe_unused]] const auto n = ::write(STDERR_FILENO, why, sizeof why - 1);
+  // The reader of stdout went away (`csipos ... | head`): say why it stopped, and whether
+  // anything was lost - a command whose files were complete only lost its last lines.
+  if (signal_number == SIGPIPE) {
+    static constexpr char unfinished[] = "csipos: output pipe closed (SIGPIPE): stopped; unfinished output files removed\n";
+    static constexpr char complete[] = "csipos: output pipe closed (SIGPIPE): stopped; no output file was unfinished (those written are complete)\n";
+    [[maybe_unused]] const auto n = removed ? ::write(STDERR_FILENO, unfinished, sizeof unfinished - 1)
+                                            : ::write(STDERR_FILENO, complete, sizeof complete - 1);
   }
   struct sigaction defaults {};
   defaults.sa_handler = SIG_DFL;

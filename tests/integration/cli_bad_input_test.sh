@@ -94,6 +94,18 @@ set +e; wait "$pid"; rc=$?; set -e
 [[ $rc -eq 141 ]] || fail "SIGPIPE: status $rc, not 141"
 [[ -z "$(ls -A "$work/pipe")" ]] || fail "SIGPIPE left files behind: $(ls "$work/pipe")"
 grep -q "output pipe closed (SIGPIPE): stopped; unfinished output files removed" "$work/pipe.txt" || fail "SIGPIPE: $(cat "$work/pipe.txt")"
+# A command whose output files are complete when stdout closes lost only its last line: said so.
+/usr/bin/python3 - "$csipos" "$work" <<'PY'
+import os, subprocess, sys
+r, w = os.pipe()
+os.close(r)  # the reader is gone before the command writes its first line to stdout
+with open(f"{sys.argv[2]}/piped.txt", "w") as err:
+    rc = subprocess.run([sys.argv[1], "simulate", "--scenario", "lab-los", "--out", f"{sys.argv[2]}/piped", "--train", "20",
+                         "--test", "5"], stdout=w, stderr=err, restore_signals=True).returncode
+assert rc == -13, rc  # SIGPIPE, as for any command whose reader left
+PY
+grep -q "output pipe closed (SIGPIPE): stopped; no output file was unfinished (those written are complete)" "$work/piped.txt" &&
+  "$csipos" inspect "$work/piped/test.h5" > /dev/null || fail "SIGPIPE after the files: $(cat "$work/piped.txt")"
 
 # Numbers checked where they enter: no wrap-around, no overflow, no room beyond indoor sizes (a run
 # the disk cannot hold: cli_data_safety).
