@@ -131,9 +131,9 @@ map_server::map_server(const map_server_config& config, map_site site) : impl_(s
   });
   s.server.Get("/site", [&s](const httplib::Request&, httplib::Response& res) { res.set_content(s.site_json, "application/json"); });
   s.server.Get("/events", [&s](const httplib::Request& req, httplib::Response& res) {
-    // ?since=now: the page has the recent ones already. Any other value is a request this server
-    // cannot answer, not one for everything.
-    if (req.has_param("since") && req.get_param_value("since") != "now") {
+    // ?since=now: the page has the recent ones already. Any other value (or since given twice)
+    // is a request this server cannot answer, not one for everything.
+    if (req.has_param("since") && (req.get_param_value_count("since") != 1 || req.get_param_value("since") != "now")) {
       res.status = 400;
       res.set_content("/events takes since=now (only new positions) or no parameter (the recent ones first)\n", "text/plain");
       return;

@@ -53,8 +53,12 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, const fusion::fu
     if (r.grid_id != 0 && first.grid_id != 0 && r.grid_id != first.grid_id) {
       fix.mixed_grids = true;
       if (m != fusion::method::averaging) {
-        raise("APs '{}' and '{}' run networks on different grids (grid ids {:016x} and {:016x}); {} needs one grid", first.ap,
-              r.ap, first.grid_id, r.grid_id, fusion::paper_label(m));
+        // Named in one order whichever report came first: the service counts packets by reason.
+        const bool swap = r.ap < first.ap;
+        const auto& a = swap ? r : first;
+        const auto& b = swap ? first : r;
+        raise("APs '{}' and '{}' run networks on different grids (grid ids {:016x} and {:016x}); {} needs one grid", a.ap, b.ap,
+              a.grid_id, b.grid_id, fusion::paper_label(m));
       }
     }
   }

@@ -178,6 +178,8 @@ assert ranged.startswith(b"HTTP/1.1 200") and b"multipart" not in ranged and len
 # /events takes since=now or nothing: another value is a bad request, not one for everything.
 t, bogus = raw(b"GET /events?since=bogus HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
 assert bogus.startswith(b"HTTP/1.1 400"), bogus[:80]
+t, twice = raw(b"GET /events?since=now&since=foo HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+assert twice.startswith(b"HTTP/1.1 400"), twice[:80]  # since given twice is not since=now
 # ... and no answer offers ranges (cpp-httplib's HEAD would say "bytes").
 t, head = raw(b"HEAD / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
 assert head.startswith(b"HTTP/1.1 200") and head.count(b"Accept-Ranges") == 1 and b"Accept-Ranges: none" in head, head[:200]

@@ -101,9 +101,14 @@ TEST(position_fix, the_conflations_refuse_aps_on_different_grids_and_averaging_m
   s.reports[1].grid_id = 0x2222;
   for (const auto m : {fusion::method::gaussian_conflation, fusion::method::gaussian_conflation_full}) {
     EXPECT_THAT([&] { fuse_set(s, m); },
-                testing::ThrowsMessage<error>(HasSubstr("APs 'AP2' and 'AP1' run networks on different grids (grid ids 0000000000001111 and "
-                                                        "0000000000002222)")));
+                testing::ThrowsMessage<error>(HasSubstr("APs 'AP1' and 'AP2' run networks on different grids (grid ids 0000000000002222 and "
+                                                        "0000000000001111)")));
   }
+  std::swap(s.reports[0], s.reports[1]);  // either arrival order: one reason, named in AP order
+  EXPECT_THAT([&] { fuse_set(s, fusion::method::gaussian_conflation); },
+              testing::ThrowsMessage<error>(HasSubstr("APs 'AP1' and 'AP2' run networks on different grids (grid ids 0000000000002222 and "
+                                                      "0000000000001111)")));
+  std::swap(s.reports[0], s.reports[1]);
   const auto averaged = fuse_set(s, fusion::method::averaging);
   EXPECT_EQ(averaged.num_maps, 3);
   EXPECT_TRUE(averaged.mixed_grids);  // said: another room's network would be averaged too
