@@ -91,7 +91,10 @@ double epoch_s() { return std::chrono::duration<double>(std::chrono::system_cloc
 // --format feitcsi", or which importer reads it; "" when its first bytes are no known format's.
 std::string format_hint(const std::string& path, live::frame_format asked) {
   const auto guess = capture::guess_capture_format(path);
-  if (!guess || capture::to_string(*guess) == live::to_string(asked)) return {};
+  const auto as_capture = asked == live::frame_format::feitcsi      ? capture::capture_format::feitcsi
+                          : asked == live::frame_format::picoscenes ? capture::capture_format::picoscenes
+                                                                    : capture::capture_format::nexmon;
+  if (!guess || *guess == as_capture) return {};
   const auto name = capture::display_name(*guess);
   switch (*guess) {
     case capture::capture_format::nexmon: return fmt::format("; it reads as {} capture: give --format nexmon", name);

@@ -190,7 +190,7 @@ void add_fuse_command(CLI::App& app) {
     // The conflations multiply or weigh each receiver's evidence: two networks of one (seeds of
     // one AP and TX antenna) would count it twice, as if another AP agreed. Seeds go in as one
     // (--members); averaging them, or NN fusion's trained weights, count nothing twice.
-    if (rule != fusion::method::averaging && rule != fusion::method::nn_fusion) {
+    if (fusion::weighs_evidence(rule)) {
       for (std::size_t i = 0; i < inputs.size(); ++i) {
         for (std::size_t j = 0; j < i; ++j) {
           if (inputs[i].receiver && inputs[j].receiver && *inputs[i].receiver == *inputs[j].receiver) {

@@ -271,7 +271,7 @@ class locator_handle {
     if (!(temperature > 0.0) || !std::isfinite(temperature)) throw py::value_error(fmt::format("temperature = {}; must be finite and > 0", temperature));
     // The conflations multiply or weigh each receiver's evidence: seeds of one (AP, TX) would
     // count it twice, as if another AP agreed (averaging and NN fusion's weights count nothing twice).
-    if (config.method != fusion::method::averaging && config.method != fusion::method::nn_fusion) {
+    if (fusion::weighs_evidence(config.method)) {
       for (std::size_t i = 0; i < models.size(); ++i) {
         for (std::size_t j = 0; j < i; ++j) {
           const auto& a = models[j].m->spec.input;

@@ -4,6 +4,7 @@
 #include "csipos/capture/feitcsi.h"
 #include "csipos/capture/intel5300.h"
 #include "csipos/capture/picoscenes.h"
+#include "little_endian_impl.h"
 
 #include <fmt/format.h>
 
@@ -19,18 +20,13 @@ namespace {
 // How much of a file the guess reads: several 5300 records, one FeitCSI header, text lines.
 constexpr std::size_t head_bytes = 64 * 1024;
 
-std::uint32_t u32_le(std::span<const std::uint8_t> b, std::size_t at) {
-  return static_cast<std::uint32_t>(b[at]) | (static_cast<std::uint32_t>(b[at + 1]) << 8) |
-         (static_cast<std::uint32_t>(b[at + 2]) << 16) | (static_cast<std::uint32_t>(b[at + 3]) << 24);
-}
-
 bool is_pcap(std::span<const std::uint8_t> b) {
   if (b.size() < 4) return false;
-  const auto m = u32_le(b, 0);
+  const auto m = read_le<std::uint32_t>(b, 0);
   return m == 0xa1b2c3d4u || m == 0xa1b23c4du || m == 0xd4c3b2a1u || m == 0x4d3cb2a1u || m == 0x0a0d0d0au;
 }
 
-bool is_picoscenes(std::span<const std::uint8_t> b) { return b.size() >= 8 && u32_le(b, 4) == picoscenes_frame_magic; }
+bool is_picoscenes(std::span<const std::uint8_t> b) { return b.size() >= 8 && read_le<std::uint32_t>(b, 4) == picoscenes_frame_magic; }
 
 // A 5300 log is records of [u16 big-endian length][code][body]; other codes (0xc1) may come
 // first, so the first few records are walked to a beamforming one.
@@ -55,9 +51,9 @@ bool is_intel5300(std::span<const std::uint8_t> b) {
 // FeitCSI's 272-byte header: CSI size, RX and TX counts and tones that agree.
 bool is_feitcsi(std::span<const std::uint8_t> b) {
   if (b.size() < feitcsi_header_bytes) return false;
-  const auto size = u32_le(b, 0);
+  const auto size = read_le<std::uint32_t>(b, 0);
   const unsigned num_rx = b[46], num_tx = b[47];
-  const auto tones = u32_le(b, 52);
+  const auto tones = read_le<std::uint32_t>(b, 52);
   return num_rx >= 1 && num_rx <= 8 && num_tx >= 1 && num_tx <= 8 && tones >= 1 && tones <= 4096 && size == 4u * tones * num_rx * num_tx;
 }
 

@@ -52,6 +52,8 @@ bool reads_maps(method m) {
   return r.maps || r.grid || r.covariances;
 }
 
+bool weighs_evidence(method m) { return m != method::averaging && m != method::nn_fusion; }
+
 bool gives_map(method m) { return m == method::probability_conflation; }
 
 }  // namespace csipos::fusion

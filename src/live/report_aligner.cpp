@@ -76,8 +76,10 @@ void report_aligner::hand_on(device_state& d, std::size_t index, double now_s, s
   });
   ++(set.missing_aps.empty() ? counters_.complete_sets : counters_.partial_sets);
   device_state::handed_on h{.key = config_.key == align_key::sequence ? static_cast<double>(set.sequence) : set.time_s,
-                            .when_s = now_s, .aps = {}, .missing_aps = set.missing_aps};
+                            .when_s = now_s, .aps = {}, .reported = set.reports.size()};
+  h.aps.reserve(set.reports.size() + set.missing_aps.size());
   for (const auto& r : set.reports) h.aps.push_back(r.ap);
+  h.aps.insert(h.aps.end(), set.missing_aps.begin(), set.missing_aps.end());
   d.recent.push_back(std::move(h));
   out.push_back(std::move(set));
 }
@@ -115,12 +117,12 @@ void report_aligner::add(device_report r, double now_s, std::vector<aligned_set>
   }
   if (open == d.open.end()) {
     if (const auto* h = already_handed_on(d, r, now_s)) {
-      const auto in = [&](const std::vector<std::string>& aps) { return std::find(aps.begin(), aps.end(), r.ap) != aps.end(); };
-      if (in(h->aps)) {
+      const auto at = static_cast<std::size_t>(std::find(h->aps.begin(), h->aps.end(), r.ap) - h->aps.begin());
+      if (at < h->reported) {
         ++counters_.duplicates;
       } else {
         ++counters_.late;
-        counters_.late_unexpected += !in(h->missing_aps);
+        counters_.late_unexpected += at == h->aps.size();  // not even missing: the packet did not wait for it
       }
       return;
     }

@@ -50,6 +50,10 @@ rule_inputs reads(method m);
 /// and nn, and gauss-full, whose covariances come from the maps (files keep only the diagonal).
 /// Averaging and gauss need only the moments.
 bool reads_maps(method m);
+/// Whether each estimate weighs the fix as evidence of its own (the conflations: gauss, prob,
+/// gauss-full), so that one receiver's estimate given twice counts twice. Averaging and NN
+/// fusion's trained weights count nothing twice.
+bool weighs_evidence(method m);
 /// Whether the rule's result is itself a map over the grid (probability conflation): fuse()
 /// writes it to its fused_map, and a prediction file keeps it.
 bool gives_map(method m);

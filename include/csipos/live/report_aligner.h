@@ -116,10 +116,12 @@ class report_aligner {
   struct device_state {
     std::vector<aligned_set> open;  // packets waiting, oldest first
     // Packets handed on within late_horizon_s: key (sequence or capture time), when, and the
-    // APs that were in it (a report of one of them again is a redelivery, not a late report).
+    // APs it expected - aps[0, reported) were in it (a report of one of them again is a
+    // redelivery, not a late report), the rest were missing.
     struct handed_on {
       double key = 0.0, when_s = 0.0;
-      std::vector<std::string> aps, missing_aps;
+      std::vector<std::string> aps;
+      std::size_t reported = 0;
     };
     std::deque<handed_on> recent;
     double last_heard_s = 0.0;
