@@ -68,8 +68,9 @@ void run_train(train_options o) {
                                : fmt::format("best epoch {} with validation mean error {:.2f} cm", m.report.best_epoch,
                                              100 * m.report.best_validation_mean_m);
   const std::string grid = m.grid.points.empty() ? std::string() : fmt::format(", a map of {} grid points", m.grid.size());
-  fmt::print("trained {} parameters{} on {} rows ({} for validation) in {:.1f} s; {}; saved '{}'\n",
-             m.model.num_parameters(), grid, m.report.num_train, m.report.num_validation, m.report.elapsed_s, kept, o.out);
+  fmt::print("trained {} parameters{} on {} rows ({} for validation) in {:.1f} s, {} products; {}; saved '{}'\n",
+             m.model.num_parameters(), grid, m.report.num_train, m.report.num_validation, m.report.elapsed_s,
+             nn::to_string(m.report.precision), kept, o.out);
   if (m.target_counts.projected + m.target_counts.rejected > 0) {
     fmt::print("targets: {} inside the grid's hull, {} projected onto it, {} rejected (--outside {})\n",
                m.target_counts.inside, m.target_counts.projected, m.target_counts.rejected,

@@ -62,6 +62,8 @@ def main():
     ap.add_argument("--tx", type=int, default=None,
                     help="per-TX feature files ([N, MT, F], `csipos features --per-tx`): train on TX m")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--bf16", action="store_true",
+                    help="training's forward pass under CPU autocast to bfloat16 (as csipos train --precision bf16)")
     ap.add_argument("--time-budget-s", type=float, default=None,
                     help="train for about this long: the epochs the first epoch's pace allows (overrides --epochs after epoch 1)")
     ap.add_argument("--save-maps", default=None,
@@ -102,7 +104,9 @@ def main():
         for b in range(0, n - args.batch + 1, args.batch):
             idx = order[b:b + args.batch]
             opt.zero_grad()
-            bce(net(x_train[idx]), p_train[idx]).backward()
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=args.bf16):
+                out = net(x_train[idx])
+            bce(out.float(), p_train[idx]).backward()
             opt.step()
             if sched is not None:
                 sched.step()

@@ -130,6 +130,7 @@ py::dict report_dict(const model::model_card& m) {
   r["train_s"] = m.report.elapsed_s;
   r["num_train"] = m.report.num_train;
   r["num_validation"] = m.report.num_validation;
+  r["precision"] = nn::to_string(m.report.precision);
   return r;
 }
 
@@ -355,7 +356,7 @@ or "coords"; m.grid: its csipos.Grid (probmap models; None otherwise); m.num_fea
       .def_property_readonly("grid", [](const model_handle& h) { return grid_object(h.m->grid); })
       .def_property_readonly("num_features", [](const model_handle& h) { return h.m->num_features(); })
       .def_property_readonly("report", [](const model_handle& h) { return report_dict(*h.m); },
-                             "How it was trained: best_epoch, epochs, train_s, num_train, num_validation.")
+                             "How it was trained: best_epoch, epochs, train_s, num_train, num_validation, precision (f32 or bf16).")
       .def("predict", &predict, py::arg("rows") = py::none(), py::arg("header") = py::none(), py::kw_only(), py::arg("features") = py::none(),
            py::arg("precision") = "f32", py::arg("threads") = 1, py::arg("allow_mismatch") = false,
            R"(The network's estimates, from CSI or from its features.

@@ -22,8 +22,9 @@ namespace {
 // their defaults. Version 3: the data section records its fingerprint's version
 // (io::dataset_fingerprint); older files have version 1 fingerprints. Version 4: "ap" is the
 // AP's name (core/receiver_id.h); older files hold its index, read as that index's text, which
-// io::ap_index resolves against the dataset the model is used on.
-constexpr int metadata_version = 5;
+// io::ap_index resolves against the dataset the model is used on. Version 6: training's
+// precision, asked ("training") and used ("report"); older models trained in float.
+constexpr int metadata_version = 6;
 
 // The grid itself, saved beside its spec in the "grid" section: an irregular grid's points
 // cannot be rebuilt from the spec once the grid file is gone.
@@ -70,6 +71,7 @@ struct saved_report {
   /// The loss curve; null where an epoch's loss was not finite (JSON has no NaN).
   std::vector<std::optional<double>> train_loss;
   std::vector<double> learning_rate;
+  nn::training_precision precision = nn::training_precision::f32;
 };
 
 template <typename Visitor, typename Report>
@@ -81,6 +83,7 @@ void visit_report_fields(Visitor& v, Report& r) {
   v.field("num_validation", r.num_validation, {});
   v.field("train_loss", r.train_loss, {});
   v.field("learning_rate", r.learning_rate, {});
+  v.field("precision", r.precision, {});
 }
 
 saved_report to_saved(const nn::training_report& r) {
@@ -90,7 +93,8 @@ saved_report to_saved(const nn::training_report& r) {
                  .num_train = r.num_train,
                  .num_validation = r.num_validation,
                  .train_loss = {},
-                 .learning_rate = {}};
+                 .learning_rate = {},
+                 .precision = r.precision};
   if (std::isfinite(r.best_validation_mean_m)) s.best_validation_mean_m = r.best_validation_mean_m;
   for (const auto& e : r.epochs) {
     s.train_loss.push_back(std::isfinite(e.train_loss) ? std::optional<double>(e.train_loss) : std::nullopt);
@@ -106,6 +110,7 @@ nn::training_report from_saved(const saved_report& s) {
   r.elapsed_s = s.train_s;
   r.num_train = s.num_train;
   r.num_validation = s.num_validation;
+  r.precision = s.precision;
   for (std::size_t i = 0; i < s.train_loss.size(); ++i) {
     r.epochs.push_back({.epoch = static_cast<int>(i) + 1,
                         .train_loss = s.train_loss[i].value_or(std::nan("")),
@@ -216,6 +221,10 @@ model_card card_from_metadata(const std::string& text, const std::filesystem::pa
   if (version < 5) {  // VHT only before HE came: its spacing; the carrier was not recorded
     j["data"]["subcarrier_spacing_hz"] = 312.5e3;
     j["data"]["carrier_hz"] = 0.0;
+  }
+  if (version < 6) {
+    j["report"]["precision"] = "f32";
+    if (j.contains("training") && j["training"].is_object()) j["training"]["precision"] = "f32";
   }
   model_card m;
   json_field_reader reader(j, where);

@@ -5,7 +5,7 @@
 # (torch_support_impl.h).
 find_package(OpenMP REQUIRED)
 csipos_add_module(nn
-  SOURCES config.cpp dense_network.cpp
+  SOURCES config.cpp dense_network.cpp precision.cpp
   DEPS csipos::core
   PRIVATE_DEPS csipos::dsp OpenMP::OpenMP_CXX)
 

@@ -7,6 +7,8 @@
 #include "csipos/nn/dense_network.h"
 #include "torch_support_impl.h"
 
+#include <ATen/autocast_mode.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -36,6 +38,28 @@ constexpr std::int64_t checkpoint_version = 1;
 torch::Tensor as_tensor(std::span<const float> v, std::int64_t rows, std::int64_t cols) {
   // from_blob does not copy: callers keep the span alive while the tensor is used.
   return torch::from_blob(const_cast<float*>(v.data()), {rows, cols}, torch::kFloat32);
+}
+
+// A training forward pass in `precision`. bf16 is LibTorch's CPU autocast: the linear layers
+// multiply bfloat16 copies of their inputs and weights (oneDNN, float accumulation), the rest
+// stays float, and the output comes back as float for the loss. The cast weights are cached
+// only within the pass: Adam changes the weights in place after it.
+torch::Tensor forward_in(training_precision precision, detail::network& net, const torch::Tensor& x) {
+  if (precision != training_precision::bf16) return net.forward(x);
+  struct autocast_scope {
+    bool was_enabled = at::autocast::is_cpu_enabled();
+    at::ScalarType was_dtype = at::autocast::get_autocast_cpu_dtype();
+    autocast_scope() {
+      at::autocast::set_cpu_enabled(true);
+      at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+    }
+    ~autocast_scope() {
+      at::autocast::set_cpu_enabled(was_enabled);
+      at::autocast::set_autocast_cpu_dtype(was_dtype);
+      at::autocast::clear_cache();
+    }
+  } scope;
+  return net.forward(x).to(torch::kFloat32);
 }
 
 }  // namespace
@@ -137,7 +161,9 @@ training_report positioning_model::train(const training_data& data, const traini
   const double total_steps = static_cast<double>(steps_per_epoch) * config.epochs;
   const double lr_min = config.learning_rate * config.final_lr_fraction;
 
+  const auto precision = resolve(config.precision);
   training_report report;
+  report.precision = precision;
   report.num_train = static_cast<std::size_t>(num_train);
   report.num_validation = static_cast<std::size_t>(num_val);
   report.best_validation_mean_m = std::numeric_limits<double>::infinity();
@@ -173,7 +199,7 @@ training_report positioning_model::train(const training_data& data, const traini
       const auto x = train_x.index_select(0, idx);
       const auto y = train_y.index_select(0, idx);
       optimizer.zero_grad();
-      const auto out = s.net->forward(x);
+      const auto out = forward_in(precision, *s.net, x);
       const auto loss = s.config.output == output_kind::probmap ? detail::bce_softmax_loss(out, y)
                                                                 : torch::mse_loss(out, y);
       loss.backward();

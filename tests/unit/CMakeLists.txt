@@ -2,7 +2,7 @@
 csipos_add_test(test_core
   SOURCES core/rng_test.cpp core/ofdm_numerology_test.cpp core/check_test.cpp core/fields_test.cpp
           core/half_test.cpp core/partial_files_test.cpp
-  DEPS csipos::core nlohmann_json::nlohmann_json LABELS core)
+  DEPS csipos::core csipos::nn nlohmann_json::nlohmann_json LABELS core)
 csipos_add_test(test_dsp
   SOURCES dsp/dft_test.cpp dsp/pseudo_inverse_test.cpp dsp/partial_dft_inverse_test.cpp dsp/snr_estimate_test.cpp
   DEPS csipos::dsp LABELS dsp)

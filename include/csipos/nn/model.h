@@ -48,6 +48,27 @@ void visit_fields(Visitor& v, Config& c) {
 /// Checks the configuration; throws csipos::error naming the field ("network_config::hidden ...").
 void validate(const network_config& config);
 
+/// The number format of training's matrix products. Weights, gradients, BatchNorm, the loss and
+/// Adam stay in float either way; bf16 rounds the inputs of the linear layers' products
+/// (forward and backward) to bfloat16 and accumulates in float - on lab-los as accurate as
+/// float at 1.6x the speed where the CPU multiplies bfloat16 natively (docs/accuracy.md,
+/// "Error per second"). Inference is always float.
+enum class training_precision {
+  /// bf16 where the CPU has native bfloat16 dot products (AVX512-BF16 or AMX-BF16), else f32.
+  automatic,
+  f32,
+  bf16,
+};
+
+std::string to_string(training_precision precision);
+training_precision training_precision_from_string(const std::string& name);
+inline void parse(const std::string& name, training_precision& out) { out = training_precision_from_string(name); }
+/// Whether this CPU multiplies bfloat16 natively; without it bf16 products are emulated and
+/// slower than float.
+bool cpu_has_native_bf16();
+/// `automatic` made concrete for this CPU; f32 and bf16 as given.
+training_precision resolve(training_precision precision);
+
 /// Optimisation recipe (Adam, cosine-decayed learning rate, optional hold-out with early
 /// stopping). Defaults: the measured best in docs/accuracy.md (lab-los, 16,000 rows): batch 128
 /// at 1e-3 and every row trained gave 16.1 cm against 18.0 cm for the former batch 256 at 2e-3
@@ -71,6 +92,8 @@ struct training_config {
   int patience = 15;
   /// Seed of initialisation, shuffling and the validation split.
   std::uint64_t seed = 1;
+  /// Number format of the matrix products (weights stay float).
+  training_precision precision = training_precision::automatic;
   /// Intra-op threads for Torch, >= 1.
   int threads = 2;
 
@@ -94,6 +117,10 @@ void visit_fields(Visitor& v, Config& c) {
            .min = 0, .max = 0.5, .max_open = true});
   v.field("patience", c.patience, {.flag = "--patience", .help = "early-stopping patience in epochs (0: off)", .min = 0});
   v.field("seed", c.seed, {.flag = "--seed", .help = "seed of initialisation, shuffling and the split"});
+  v.field("precision", c.precision,
+          {.flag = "--precision",
+           .help = "matrix products in training: auto (bf16 where the CPU multiplies bfloat16 natively, else f32), f32 or "
+                   "bf16; weights stay float"});
   // Set from the command's --threads (default: every core).
   v.field("threads", c.threads, {.flag = nullptr, .help = "Torch intra-op threads", .min = 1});
 }
@@ -117,6 +144,8 @@ struct training_report {
   double best_validation_mean_m = 0.0;
   double elapsed_s = 0.0;
   std::size_t num_train = 0, num_validation = 0;
+  /// The precision the products ran in: f32 or bf16, never automatic.
+  training_precision precision = training_precision::f32;
 };
 
 /// Training data: features [N, F] with either target PMFs [N, K] (probmap) or positions [N, D]

@@ -180,11 +180,13 @@ TEST(fields, every_written_training_field_is_read_back) {
   a.validation_fraction = 0.25;
   a.patience = 4;
   a.seed = 99;
+  a.precision = nn::training_precision::bf16;
   a.threads = 3;
   nlohmann::ordered_json j;
   json_field_writer w(j);
   nn::visit_fields(w, a);
-  EXPECT_EQ(j.size(), 9u);
+  EXPECT_EQ(j.size(), 10u);
+  EXPECT_EQ(j["precision"], "bf16");
   nn::training_config b;
   json_field_reader r(j, "t");
   nn::visit_fields(r, b);
@@ -196,6 +198,7 @@ TEST(fields, every_written_training_field_is_read_back) {
   EXPECT_EQ(b.validation_fraction, 0.25);
   EXPECT_EQ(b.patience, 4);
   EXPECT_EQ(b.seed, 99u);
+  EXPECT_EQ(b.precision, nn::training_precision::bf16);
   EXPECT_EQ(b.threads, 3);
   j.erase("patience");
   EXPECT_THAT([&] { nn::visit_fields(r, b); },

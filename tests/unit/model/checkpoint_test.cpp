@@ -41,7 +41,8 @@ class checkpoint_test : public testing::Test {
     s.input.tx = 0;
     s.network.hidden = {16, 12, 12, 8, 8};
     s.training = {.epochs = 2, .batch_size = 32, .learning_rate = 2e-3, .final_lr_fraction = 0.1,
-                  .weight_decay = 1e-4, .validation_fraction = 0.2, .patience = 3, .seed = 5, .threads = 1};
+                  .weight_decay = 1e-4, .validation_fraction = 0.2, .patience = 3, .seed = 5,
+                  .precision = nn::training_precision::bf16, .threads = 1};
     s.grid = {.counts = {4, 5}, .margin_m = 0.1, .file = ""};
     s.targets = {.epsilon_m = 0.01, .outside = grid::outside_policy::reject};
     s.augmentation = {.enabled = true, .rx_gain_std_db = 0.5, .snr_db = 25, .delay_max_samples = 0.25};
@@ -86,7 +87,8 @@ TEST_F(checkpoint_test, every_spec_field_comes_back) {
   EXPECT_DOUBLE_EQ(m.subcarrier_spacing_hz, 312.5e3);
   EXPECT_DOUBLE_EQ(m.carrier_hz, model_->carrier_hz);
   EXPECT_GT(m.carrier_hz, 0.0);
-  EXPECT_EQ(metadata()["version"], 5);
+  EXPECT_EQ(m.report.precision, nn::training_precision::bf16);  // asked and used
+  EXPECT_EQ(metadata()["version"], 6);
   EXPECT_EQ(metadata()["features"]["delay"], "ifft");  // enumerations by name
 }
 
@@ -110,6 +112,20 @@ TEST_F(checkpoint_test, version_4_metadata_is_vht_and_the_spacing_is_checked) {
               testing::ThrowsMessage<error>(HasSubstr("model was trained on tones 78.125 kHz apart; '")));
 }
 
+// Before version 6 every model trained in float, and said nothing about it.
+TEST_F(checkpoint_test, version_5_metadata_trained_in_float) {
+  auto j = metadata();
+  j["version"] = 5;
+  j["training"].erase("precision");
+  j["report"].erase("precision");
+  const auto m = load_model(resave(j, "v5.ckpt"));
+  EXPECT_EQ(m.spec.training.precision, nn::training_precision::f32);
+  EXPECT_EQ(m.report.precision, nn::training_precision::f32);
+  j["version"] = 6;
+  EXPECT_THAT([&] { load_model(resave(j, "v6-missing.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("field 'precision' is missing")));
+}
+
 TEST_F(checkpoint_test, version_1_metadata_still_loads) {
   // What version 1 wrote: -1 for every TX antenna, no grid counts or margin, no augmentation,
   // no loss curve.
@@ -127,7 +143,9 @@ TEST_F(checkpoint_test, version_1_metadata_still_loads) {
   EXPECT_EQ(m.spec.grid.counts, (std::vector<int>{4, 5}));  // from the saved grid's shape
   EXPECT_EQ(m.spec.grid.margin_m, 0.0);
   EXPECT_EQ(m.spec.augmentation, pipeline::augmentation_config{});
-  EXPECT_EQ(m.spec.training, model_->spec.training);
+  auto in_float = model_->spec.training;  // before version 6 every model trained in float
+  in_float.precision = nn::training_precision::f32;
+  EXPECT_EQ(m.spec.training, in_float);
   // Only the fields added since version 1 may be missing from it: a version-1 file without its
   // features would otherwise load with today's defaults and compute the wrong features.
   auto no_features = j;

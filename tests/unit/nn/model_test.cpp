@@ -153,6 +153,32 @@ TEST(positioning_model, learns_a_toy_map_to_a_stated_error) {
   }
 }
 
+// bf16 rounds only the products' inputs: it learns the same map to the same stated error, and
+// the report says which precision ran (auto: bf16 exactly where the CPU has it natively).
+TEST(positioning_model, bf16_products_learn_the_toy_map_as_float_does) {
+  EXPECT_EQ(resolve(training_precision::automatic),
+            cpu_has_native_bf16() ? training_precision::bf16 : training_precision::f32);
+  EXPECT_EQ(resolve(training_precision::f32), training_precision::f32);
+  EXPECT_EQ(training_precision_from_string(to_string(training_precision::automatic)), training_precision::automatic);
+  EXPECT_THAT([] { training_precision_from_string("fp16"); },
+              testing::ThrowsMessage<error>(testing::HasSubstr("unknown precision 'fp16'; must be auto, f32 or bf16")));
+  const auto train = make_toy(3000, 1), test = make_toy(500, 2);
+  std::vector<double> grid;
+  const auto targets = bilinear_targets(train.positions, grid);
+  double error_of[2] = {0, 0};
+  for (const auto precision : {training_precision::f32, training_precision::bf16}) {
+    positioning_model m({.hidden = {128, 128, 64, 64, 64}}, 64, 36, grid, 5);
+    const training_data data{3000, 64, train.features, targets, train.positions, 2, {}};
+    const training_config tc{.epochs = 25, .batch_size = 64, .learning_rate = 2e-3, .patience = 0,
+                             .precision = precision, .threads = 2};
+    const auto report = m.train(data, tc);
+    EXPECT_EQ(report.precision, precision);
+    error_of[precision == training_precision::bf16] = mean_error(m, test, grid);
+  }
+  EXPECT_LT(error_of[1], 0.05);
+  EXPECT_LT(error_of[1], 1.5 * error_of[0] + 0.005) << "f32 " << error_of[0] << " m, bf16 " << error_of[1] << " m";
+}
+
 TEST(positioning_model, the_refresh_hook_rewrites_the_training_rows_every_epoch_and_never_sees_validation) {
   const auto train = make_toy(400, 4);
   std::vector<double> grid;
