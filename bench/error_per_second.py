@@ -19,6 +19,8 @@ Results append to OUT/results.jsonl; a run already there is not repeated, so a s
 One training at a time: run it on an otherwise idle machine.
 
   /usr/bin/python3 bench/error_per_second.py --csipos build/apps/csipos/csipos --out /tmp/eps [--only lab mp] [--max-rows 32000]
+  ... --out /tmp/eps64 --only budget --max-rows 64000          # a main job's budget: rows, widths, epochs (bf16)
+  ... --out /tmp/epsmp --only mp-campaign --max-rows 256000    # the main job's recipe against campaign length
   /usr/bin/python3 bench/error_per_second.py --out /tmp/eps --table      # the Markdown tables
 """
 import argparse
@@ -34,11 +36,13 @@ from accuracy import PY, study  # noqa: E402  (the resumable runner of the lever
 
 HALF = ["512", "256", "256", "128", "128"]
 QUARTER = ["256", "128", "128", "64", "64"]
+F32 = ["--precision", "f32"]  # the first study's rows ran before bf16 products existed
 FEATURE_FLAGS = {  # csipos train flags -> csipos features flags of the same values
-    "offset-invariant, compact": (["--features", "autocorr-freq", "--compact"], ["--type", "autocorr-freq", "--compact"]),
-    "offset-invariant, full": (["--features", "autocorr-freq", "--full-features"], ["--type", "autocorr-freq"]),
-    "paper's (LS autocorrelation)": (["--features", "autocorr", "--full-features"], ["--type", "autocorr"]),
+    "offset-invariant, compact": (["--features", "autocorr-freq", "--compact", *F32], ["--type", "autocorr-freq", "--compact"]),
+    "offset-invariant, full": (["--features", "autocorr-freq", "--full-features", *F32], ["--type", "autocorr-freq"]),
+    "paper's (LS autocorrelation)": (["--features", "autocorr", "--full-features", *F32], ["--type", "autocorr"]),
 }
+BF16 = ["--features", "autocorr-freq", "--compact", "--precision", "bf16"]
 
 
 class per_second(study):
@@ -127,6 +131,55 @@ def lab(s, max_rows, test_rows):
             s.pair(f"lab features {label}", d, 0, 0, train_flags, feature_flags)
 
 
+def budget(s, max_rows, test_rows):
+    """One network of lab-los at a main job's budget (about 40 s), bf16 products for both
+    pipelines: how to spend it - rows, widths or epochs. The campaigns are prefixes of one
+    max_rows walk (64,000 by default: its own test rows, so compare these rows only with each other)."""
+    compact = FEATURE_FLAGS["offset-invariant, compact"]
+    peer_bf16 = ["--bf16"]
+    for rows, widths, epochs in ((16000, None, 30), (32000, HALF, 30), (48000, HALF, 20), (64000, HALF, 15),
+                                 (64000, QUARTER, 30), (24000, None, 20)):
+        if rows > max_rows:
+            continue
+        d = s.prefix("lab-los", rows, max_rows, test_rows)
+        label = f"budget {rows} rows, {'paper' if widths is None else ('half' if widths == HALF else 'quarter')} widths, {epochs} epochs"
+        shape = [] if widths is None else ["--hidden", *widths]
+        s.pair(label, d, 0, 0, [*BF16, *shape, "--epochs", str(epochs)], compact[1], [*peer_bf16, *shape])
+
+
+MAIN_JOB = ["--precision", "bf16", "--hidden", *HALF, "--epochs", "15"]  # scripts/demo.sh's recipe (the budget rows)
+CAMPAIGN_FEATURES = {  # the paper's features and the offset-invariant ones, both compact, as the main job uses them
+    "paper's features": (["--features", "autocorr", "--compact"], ["--type", "autocorr", "--compact"]),
+    "offset-invariant": (["--features", "autocorr-freq", "--compact"], ["--type", "autocorr-freq", "--compact"]),
+}
+
+
+def mp_campaign(s, max_rows, test_rows):
+    """The main job's two-AP suite against campaign length, on its recipe: four networks per
+    feature kind, fused by Gaussian conflation (the paper's method) and tempered conflation.
+    Campaigns beyond 128,000 rows (--max-rows 256000) run the paper's features only."""
+    for rows in sorted({32000, 64000, 128000, max_rows}):
+        if rows > max_rows:
+            continue
+        d = s.prefix("livingroom-multipoint", rows, max_rows, test_rows)
+        for label, (train_flags, feature_flags) in CAMPAIGN_FEATURES.items():
+            if rows > 128000 and label != "paper's features":
+                continue  # the offset-invariant features are past the paper's figure by 64,000 rows
+            prefix = f"mp campaign {rows} rows, {label}"
+            preds, maps, cost, peer_cost = [], [], 0.0, 0.0
+            for b in (0, 1):
+                for t in (0, 1):
+                    p, m = s.pair(f"{prefix} ap{b} tx{t}", d, b, t, [*train_flags, *MAIN_JOB], feature_flags,
+                                  ["--bf16", "--hidden", *HALF])
+                    preds.append(p)
+                    maps.append(m)
+                    cost += s.done[f"{prefix} ap{b} tx{t} csipos"]["train_s"]
+                    peer_cost += s.done[f"{prefix} ap{b} tx{t} peer"]["train_s"]
+            s.csipos_fuse(f"{prefix} 4 NN gauss csipos", d, preds, "gauss", [], cost)
+            s.csipos_fuse(f"{prefix} 4 NN prob-t2 csipos", d, preds, "prob", ["--temperature", "2"], cost)
+            s.peer_fuse(f"{prefix} 4 NN peer", maps, ["gauss", "prob-t2"], peer_cost)
+
+
 def mp(s, max_rows, test_rows):
     """Four networks of the two-AP room, fused by Gaussian conflation, against campaign rows."""
     compact = FEATURE_FLAGS["offset-invariant, compact"]
@@ -170,7 +223,7 @@ def main():
     ap.add_argument("--csipos", default=os.path.join(HERE, "..", "build", "apps", "csipos", "csipos"))
     ap.add_argument("--out", required=True)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--only", nargs="*", default=["lab", "mp"], choices=["lab", "mp"])
+    ap.add_argument("--only", nargs="*", default=["lab", "mp"], choices=["lab", "mp", "budget", "mp-campaign"])
     ap.add_argument("--max-rows", type=int, default=32000, help="the longest campaign (the others are its prefixes)")
     ap.add_argument("--test-rows", type=int, default=4000)
     ap.add_argument("--table", action="store_true", help="print the Markdown tables of OUT/results.jsonl and exit")
@@ -183,6 +236,10 @@ def main():
         lab(s, args.max_rows, args.test_rows)
     if "mp" in args.only:
         mp(s, args.max_rows, args.test_rows)
+    if "budget" in args.only:
+        budget(s, args.max_rows, args.test_rows)
+    if "mp-campaign" in args.only:
+        mp_campaign(s, args.max_rows, args.test_rows)
     print(f"error_per_second.py: {time.perf_counter() - start:.0f} s", file=sys.stderr)
 
 

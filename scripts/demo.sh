@@ -9,19 +9,24 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 out=${OUT:-$root/out}
-rows=${DEMO_TRAIN_ROWS:-12000}
-# 20 epochs instead of the runner's 30 keeps the main job to a few minutes on 2 cores (the
-# accuracy figures of docs/accuracy.md are at 30).
-epochs=${DEMO_EPOCHS:-20}
+# The recipe that buys the most accuracy in ten minutes on 2 cores (docs/accuracy.md, "Error per
+# second"): a long campaign - 64,000 rows, 1.8 simulated hours of survey - on networks of half
+# the paper's widths for 15 epochs, beat the paper's widths on a quarter of the rows for 30 at
+# equal training seconds (9.6 against 15.7 cm on lab-los). The compare suite's six networks
+# get half the campaign. bf16 products where the CPU has them (csipos train --precision auto).
+rows=${DEMO_TRAIN_ROWS:-64000}
+compare_rows=${DEMO_COMPARE_ROWS:-$(( rows / 2 ))}
+epochs=${DEMO_EPOCHS:-15}
+read -r -a hidden <<< "${DEMO_HIDDEN:-512 256 256 128 128}"
 bash scripts/setup.sh
 bash scripts/build.sh
 csipos=build/apps/csipos/csipos
 mkdir -p "$out"
 start=$(date +%s)
 "$csipos" experiment --scenario livingroom-multipoint --suite multi-point-multi-antenna \
-  --train-rows "$rows" --test-rows 1500 --epochs "$epochs" --out "$out/multipoint"
-"$csipos" experiment --scenario lab-los --suite compare --train-rows "$rows" --test-rows 1500 --epochs "$epochs" \
-  --out "$out/compare"
+  --train-rows "$rows" --test-rows 1500 --epochs "$epochs" --hidden "${hidden[@]}" --out "$out/multipoint"
+"$csipos" experiment --scenario lab-los --suite compare --train-rows "$compare_rows" --test-rows 1500 \
+  --epochs "$epochs" --hidden "${hidden[@]}" --out "$out/compare"
 "$csipos" sim-stats --all --positions 300 > "$out/channel-stats.md"
 end=$(date +%s)
 cat > "$out/README.md" <<MD
@@ -35,7 +40,8 @@ cat > "$out/README.md" <<MD
   offset-invariant features.
 - [channel-stats.md](channel-stats.md): the simulator's channel statistics per scenario.
 
-$rows training rows per scenario; $(( end - start )) s on $(nproc) cores.
+$rows training rows in the two-AP room, $compare_rows in the LoS lab; $epochs epochs on hidden widths
+${hidden[*]}; $(( end - start )) s on $(nproc) cores.
 MD
 echo
 echo "main job done in $(( end - start )) s. Report: $out/README.md"

@@ -479,6 +479,14 @@ experiment_report run_experiment(const io::dataset_reader& train, const io::data
   rep.test_fingerprint = io::dataset_fingerprint(test);
   rep.num_train = train.num_samples();
   rep.num_test = test.num_samples();
+  if (h.has_time && train.num_samples() > 0) {
+    const auto times = train.read_times();
+    const auto [first, last] = std::minmax_element(times.begin(), times.end());
+    rep.train_survey_s = *last - *first;
+  }
+  rep.network = config.base.network;
+  rep.training = config.base.training;
+  rep.precision = nn::resolve(config.base.training.precision);
   rep.grid = config.base.grid.counts;
   rep.num_dims = h.num_dims;
   rep.test_positions = test.read_positions();

@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/experiment/report.h"
 
+#include "csipos/experiment/campaign_study.h"
 #include "csipos/experiment/paper_figures.h"
 
 #include "csipos/core/error.h"
+#include "csipos/core/fields.h"
 #include "csipos/core/partial_files.h"
 #include "csipos/io/text_file.h"
 
@@ -65,6 +67,12 @@ std::string results_json(const experiment_report& r) {
   j["scenario"] = r.scenario;
   j["n_train"] = r.num_train;
   j["n_test"] = r.num_test;
+  j["train_survey_s"] = std::isfinite(r.train_survey_s) ? nlohmann::ordered_json(r.train_survey_s) : nlohmann::ordered_json();
+  json_field_writer network_writer(j["network"]);
+  visit_fields(network_writer, r.network);
+  json_field_writer training_writer(j["training"]);
+  visit_fields(training_writer, r.training);
+  j["precision"] = nn::to_string(r.precision);
   j["grid"] = r.grid;
   auto methods = nlohmann::ordered_json::array();
   for (const auto& m : r.methods) {
@@ -94,6 +102,76 @@ std::string results_json(const experiment_report& r) {
 
 namespace {
 
+// "about 2.4 h" / "40 min" / "35 s": a survey's length as a reader thinks of it.
+std::string duration_text(double s) {
+  if (s >= 5400) return fmt::format("{:.1f} h", s / 3600);
+  if (s >= 90) return fmt::format("{:.0f} min", s / 60);
+  return fmt::format("{:.0f} s", s);
+}
+
+// "64,000": counts of rows as the docs write them.
+std::string count_text(double n) {
+  auto digits = fmt::format("{:.0f}", n);
+  for (auto i = static_cast<std::ptrdiff_t>(digits.size()) - 3; i > 0; i -= 3) digits.insert(static_cast<std::size_t>(i), ",");
+  return digits;
+}
+
+std::string widths_text(const std::vector<int>& hidden) { return fmt::format("{}", fmt::join(hidden, "-")); }
+
+// The campaign-length item: this run's campaign, then what the repository's study of this room
+// measured for longer ones, and the campaign the paper's method would need (extrapolated).
+std::string campaign_item(const experiment_report& r, const std::vector<const method_result*>& rows) {
+  std::string md = fmt::format("- *Campaign length.* Each network here trained on {} rows", count_text(static_cast<double>(r.num_train)));
+  if (std::isfinite(r.train_survey_s)) md += fmt::format(", {} of survey", duration_text(r.train_survey_s));
+  md += ". The paper states no campaign size for this room (its LoS lab's survey ran over two days, §V-B) and notes that "
+        "larger training sets improve accuracy, with diminishing returns (§V-A). The networks here are sample-limited";
+  const auto study = campaign_study_of(r.scenario);
+  if (!study) {
+    return md + ": docs/accuracy.md (\"Error per second\") measures the error against campaign rows and training seconds "
+                "on the simulated rooms.\n";
+  }
+  const bool same_recipe = study->hidden == r.network.hidden && study->epochs == r.training.epochs;
+  std::vector<std::string> points;
+  for (const auto& p : study->points) {
+    points.push_back(fmt::format("{} rows {:.1f}{} cm ({:.0f} s)", count_text(static_cast<double>(p.rows)), p.paper_method_cm,
+                                 p.invariant_cm ? fmt::format(" and {:.1f}", *p.invariant_cm) : std::string(), p.train_s));
+  }
+  md += fmt::format(
+      ": the repository's study of this room ({}; widths {}, {} epochs{}) measured 4 NN with Gaussian conflation on the "
+      "paper's features and on the offset-invariant ones, with the four networks' training seconds, at {}.",
+      study->where, widths_text(study->hidden), study->epochs, same_recipe ? ", this run's recipe" : "; not this run's recipe",
+      fmt::join(points, "; "));
+  const auto* paper_method = [&]() -> const method_result* {
+    for (const auto* m : rows) {
+      if (m->method.what == method::kind::fused && paper_figure_of(m->method)) return m;
+    }
+    return nullptr;
+  }();
+  if (paper_method) {
+    const double target_cm = 3.0 * paper_figure_of(paper_method->method)->mean_cm;
+    const auto within = std::find_if(study->points.begin(), study->points.end(),
+                                     [&](const campaign_point& p) { return p.paper_method_cm <= target_cm; });
+    if (within != study->points.end()) {
+      md += fmt::format(" The paper's method comes within 3x of the paper's figure ({:.1f} cm) at {} rows: {} of survey, "
+                        "{:.0f} s of training for the four networks (measured).",
+                        target_cm, count_text(static_cast<double>(within->rows)),
+                        duration_text(static_cast<double>(within->rows) / study->packet_rate_hz), within->train_s);
+    } else if (const auto n = rows_for(*study, target_cm)) {
+      const auto& last = study->points.back();
+      const double scale = *n / static_cast<double>(last.rows);
+      md += fmt::format(
+          " At the rate of its last doubling the paper's method would come within 3x of the paper's figure ({:.1f} cm) at "
+          "about {} rows: {} of survey and about {:.0f} s of training for the four networks (extrapolated, not measured).",
+          target_cm, count_text(std::round(*n / 1000) * 1000), duration_text(*n / study->packet_rate_hz), last.train_s * scale);
+    } else {
+      md += fmt::format(" The paper's method did not improve over the study's last doubling: no campaign length reaches {:.1f} cm "
+                        "on these features.",
+                        target_cm);
+    }
+  }
+  return md + "\n";
+}
+
 // Why this run's figures differ from the paper's, under a table that has the paper's column: each
 // of the paper's rows against its figure, then what the repository measured about the gap.
 std::string beside_the_paper(const experiment_report& r, const std::vector<const method_result*>& rows) {
@@ -107,26 +185,29 @@ std::string beside_the_paper(const experiment_report& r, const std::vector<const
     }
   }
   if (best) md += fmt::format(" The best row here: {}, {:.1f} cm.", best->name, 100 * best->summary.mean_m);
-  md += fmt::format(
-      " Why they differ, as measured in the repository: (1) *campaign length* - each network here trained on {} rows; the "
-      "networks are sample-limited on the simulator (docs/training.md: tripling the campaign from 16,000 to 48,000 rows "
-      "took the preset's mean from 33.8 to 24.4 cm, and 26.0 to 11.8 cm on the clean channel), while the paper's "
-      "campaigns ran over two days; docs/accuracy.md gives the error against rows and training time. (2) *the paper's "
-      "features* - its LS delay-domain autocorrelation is not invariant to fractional timing offsets, which every "
-      "simulated packet carries (docs/features.md); the offset-invariant rows (*) are. (3) *the room* - the simulated "
-      "one is the room the paper describes (§V-B) with channel statistics from published tables (TR 38.901, ITU-R P.2040; "
-      "docs/simulator.md), people walking and the robot's antennas turning, not the paper's measured channels.\n",
-      r.num_train);
+  md += " Why they differ, as measured in the repository:\n\n";
+  md += campaign_item(r, rows);
+  md += "- *The paper's features.* Its LS delay-domain autocorrelation is not invariant to fractional timing offsets, which "
+        "every simulated packet carries (docs/features.md); the offset-invariant rows (*) are.\n"
+        "- *The room.* The simulated one is the room the paper describes (§V-B) with channel statistics from published tables "
+        "(TR 38.901, ITU-R P.2040; docs/simulator.md), people walking and the robot's antennas turning, not the paper's "
+        "measured channels.\n";
   return md;
 }
 
 }  // namespace
 
 std::string results_markdown(const experiment_report& r, const std::vector<std::string>& plots) {
-  std::string md = fmt::format("# csipos experiment: {}\n\n{} training rows (`{}`), {} test rows (`{}`), "
-                               "{} grid; {:.0f} s in total.\n",
-                               r.scenario, r.num_train, r.train_file, r.num_test, r.test_file,
-                               fmt::join(r.grid, " x "), r.elapsed_s);
+  const std::string survey = std::isfinite(r.train_survey_s) ? fmt::format(", {} of survey", duration_text(r.train_survey_s)) : "";
+  std::string md = fmt::format("# csipos experiment: {}\n\n{} training rows{} (`{}`), {} test rows (`{}`), "
+                               "{} grid; {:.0f} s in total.\n\nEvery network: hidden widths {}{}, {} epochs, batch {} at "
+                               "learning rate {:g}, {} products.\n",
+                               r.scenario, r.num_train, survey, r.train_file, r.num_test, r.test_file, fmt::join(r.grid, " x "),
+                               r.elapsed_s, widths_text(r.network.hidden),
+                               r.network.hidden == nn::network_config{}.hidden
+                                   ? " (csipos train's default)"
+                                   : fmt::format(" (csipos train's default: {})", widths_text(nn::network_config{}.hidden)),
+                               r.training.epochs, r.training.batch_size, r.training.learning_rate, nn::to_string(r.precision));
   for (const auto in_suite : r.suites) {
     const auto rows = methods_of(r, in_suite);
     const bool with_paper = std::any_of(rows.begin(), rows.end(), [](const auto* m) { return paper_figure_of(m->method).has_value(); });

@@ -113,7 +113,8 @@ ls "$work/exp" "$work/exp/plots" | grep -q partial && fail "partial files left b
 # rows beyond it in CDFs of their own.
 grep -q "| the paper: mean \[cm\] |" "$work/exp/results.md" && grep -q "^| 4 NN, Gaussian conflation | autocorr | .* | 3.7 |" "$work/exp/results.md" &&
   grep -q "^\*\*Beside the paper.\*\* .*4 NN, Gaussian conflation: .* cm mean here, 3.7 cm in the paper (§V-D, fusion figure (d);" \
-    "$work/exp/results.md" && grep -q "each network here trained on 400 rows" "$work/exp/results.md" ||
+    "$work/exp/results.md" && grep -q "^- \*Campaign length.\* Each network here trained on 400 rows, 40 s of survey\." "$work/exp/results.md" &&
+    grep -q "^Every network: hidden widths .*, .* epochs, batch .* products\.$" "$work/exp/results.md" ||
   fail "the paper's figures in results.md: $(grep -n "paper" "$work/exp/results.md")"
 if grep -q " \* |" "$work/exp/results.md"; then
   [[ -s "$work/exp/plots/cdf-beyond-multi-point-multi-antenna.png" ]] && grep -q "plots/cdf-beyond-multi-point-multi-antenna.png" "$work/exp/results.md" ||
@@ -126,6 +127,8 @@ r = json.load(open(f"{d}/results.json"))
 for key, kind in [("scenario", str), ("n_train", int), ("n_test", int), ("grid", list), ("methods", list)]:
     assert isinstance(r[key], kind), key
 assert r["n_train"] == 400 and r["n_test"] == 60 and r["grid"] == [6, 6]
+assert 38 < r["train_survey_s"] < 41, r["train_survey_s"]  # 400 packets at the preset's 10 per second
+assert r["precision"] in ("f32", "bf16") and r["training"]["precision"] == "auto" and len(r["network"]["hidden"]) == 5
 names = {(m["suite"], m["name"]) for m in r["methods"]}
 for m in r["methods"]:
     for k in ["mean_m", "median_m", "p95_m", "train_s", "infer_us_per_sample"]:

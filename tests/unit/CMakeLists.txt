@@ -41,7 +41,7 @@ if(CSIPOS_WITH_TORCH)
   csipos_add_test(test_model SOURCES model/locator_test.cpp model/checkpoint_test.cpp
     DEPS csipos::model_torch csipos::sim csipos::io csipos::hdf5 LABELS "model;torch")
   target_include_directories(test_model PRIVATE ${HDF5_INCLUDE_DIRS})
-  csipos_add_test(test_experiment SOURCES experiment/method_test.cpp
+  csipos_add_test(test_experiment SOURCES experiment/method_test.cpp experiment/campaign_study_test.cpp
     DEPS csipos::experiment LABELS "experiment;torch")
   target_compile_options(test_nn PRIVATE -Wno-conversion -Wno-shadow -Wno-pedantic -Wno-unused-parameter)
 endif()

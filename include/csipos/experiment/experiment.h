@@ -19,6 +19,7 @@
 #include "csipos/io/dataset.h"
 
 #include <functional>
+#include <limits>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -122,6 +123,13 @@ struct experiment_report {
   /// io::dataset_fingerprint of the two files: what the numbers were measured on.
   std::string train_fingerprint, test_fingerprint;
   std::size_t num_train = 0, num_test = 0;
+  /// How long the training campaign took to record [s]: its last time minus its first; NaN
+  /// for data without times.
+  double train_survey_s = std::numeric_limits<double>::quiet_NaN();
+  /// Every network's widths and training recipe, and the precision its products ran in.
+  nn::network_config network;
+  nn::training_config training;
+  nn::training_precision precision = nn::training_precision::f32;
   std::vector<int> grid;
   std::vector<suite> suites;
   std::vector<method_result> methods;
