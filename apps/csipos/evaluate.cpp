@@ -4,6 +4,7 @@
 #include "field_options.h"
 #include "provenance.h"
 #include "csipos/core/error.h"
+#include "csipos/eval/coverage.h"
 #include "csipos/eval/metrics.h"
 #include "csipos/io/dataset.h"
 #include "csipos/io/output_path.h"
@@ -15,6 +16,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <optional>
 
 namespace csipos::app {
 
@@ -60,10 +62,29 @@ void add_evaluate_command(CLI::App& app) {
     const auto s = eval::summarise(errors);
     fmt::print("{}: n = {}  mean {:.2f} cm  median {:.2f} cm  95th percentile {:.2f} cm\n",
                p.method.empty() ? o->pred : p.method, s.n, 100 * s.mean_m, 100 * s.median_m, 100 * s.p95_m);
+    // The covariance the predictions state (per axis), against the errors it should describe.
+    std::optional<eval::coverage_summary> c;
+    if (!p.variance.empty()) {
+      c = eval::summarise_coverage(p.positions_est, matched, p.variance, p.num_dims);
+      fmt::print("covariance: the 50 / 90 / 95 % ellipses hold {:.1f} / {:.1f} / {:.1f} % of the true positions; mean "
+                 "log-likelihood {:.2f}; median 95 % ellipse {} {:.1f} cm{}\n",
+                 100 * c->covered[0], 100 * c->covered[1], 100 * c->covered[2], c->mean_log_likelihood,
+                 p.num_dims == 2 ? "area" : "volume", p.num_dims == 2 ? 1e4 * c->median_area_95 : 1e6 * c->median_area_95,
+                 p.num_dims == 2 ? "²" : "³");
+    }
     if (!o->json.empty()) {
-      const nlohmann::ordered_json j = {{"n", s.n}, {"mean_m", s.mean_m}, {"median_m", s.median_m},
-                                        {"p95_m", s.p95_m}, {"method", p.method}, {"pred", o->pred},
-                                        {"truth", o->truth}};
+      nlohmann::ordered_json j = {{"n", s.n}, {"mean_m", s.mean_m}, {"median_m", s.median_m},
+                                  {"p95_m", s.p95_m}, {"method", p.method}, {"pred", o->pred},
+                                  {"truth", o->truth}};
+      if (c) {
+        j["coverage"] = {{"nominal", eval::nominal_coverages},
+                         {"covered", c->covered},
+                         // JSON has no -inf: a variance of 0 somewhere makes the likelihood null
+                         {"mean_log_likelihood", std::isfinite(c->mean_log_likelihood)
+                                                     ? nlohmann::ordered_json(c->mean_log_likelihood)
+                                                     : nlohmann::ordered_json()},
+                         {"median_area_95", c->median_area_95}};
+      }
       io::write_text_file(o->json, j.dump(2) + "\n");
     }
   });

@@ -2,13 +2,16 @@
 // csipos.errors and csipos.summary: the distance-error metrics of section V-C (eval/metrics.h),
 // as `csipos evaluate` reports them.
 #include "bindings.h"
+#include "csipos/eval/coverage.h"
 #include "csipos/eval/metrics.h"
 
 #include <fmt/ranges.h>
 #include <pybind11/numpy.h>
+#include <pybind11/stl.h>
 
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace py = pybind11;
 
@@ -49,9 +52,22 @@ void add_metrics(py::module_& m) {
     check_finite_inputs(estimates, truth);  // as summary: NaN estimates (unusable rows) give NaN
     return py::array_t<double>(static_cast<py::ssize_t>(e.size()), e.data());
   }, py::arg("estimates"), py::arg("truth"), "distance errors |estimate - truth| [m], [N], of positions [N, D]");
-  m.def("summary", [](const f64_array& estimates, const f64_array& truth) {
+  m.def("summary", [](const f64_array& estimates, const f64_array& truth, const std::optional<f64_array>& variance) {
     auto e = errors_of(estimates, truth);  // shapes checked first
     check_finite_inputs(estimates, truth);
+    if (variance && shape_of(*variance) != shape_of(estimates)) {
+      throw py::value_error(fmt::format("variance: must be [N, D] like estimates ({}), got ({})", shape_text(estimates),
+                                        shape_text(*variance)));
+    }
+    if (variance) {
+      for (py::ssize_t i = 0; i < variance->size(); ++i) {
+        const double v = variance->data()[i];
+        if (!(v >= 0) || std::isinf(v)) {
+          throw py::value_error(fmt::format("variance[{}, {}]: {}; a variance is finite and >= 0", i / variance->shape(1),
+                                            i % variance->shape(1), v));
+        }
+      }
+    }
     // A NaN estimate is an unusable row (Model.predict's, Locator's): left out and counted, as
     // csipos evaluate leaves out the rows predict could not use; sorting NaNs would give wrong
     // percentiles.
@@ -66,10 +82,32 @@ void add_metrics(py::module_& m) {
     d["mean_m"] = s.n > 0 ? s.mean_m : none;
     d["median_m"] = s.n > 0 ? s.median_m : none;
     d["p95_m"] = s.n > 0 ? s.p95_m : none;
+    if (variance) {
+      // The usable rows only, as for the errors.
+      const auto dims = static_cast<std::size_t>(estimates.shape(1));
+      std::vector<double> est, tru, var;
+      for (std::size_t i = 0; i < all; ++i) {
+        if (std::isnan(estimates.data()[i * dims])) continue;
+        for (std::size_t a = 0; a < dims; ++a) {
+          est.push_back(estimates.data()[i * dims + a]);
+          tru.push_back(truth.data()[i * dims + a]);
+          var.push_back(variance->data()[i * dims + a]);
+        }
+      }
+      const auto c = eval::summarise_coverage(est, tru, var, static_cast<int>(dims));
+      py::dict cov;
+      cov["nominal"] = py::make_tuple(eval::nominal_coverages[0], eval::nominal_coverages[1], eval::nominal_coverages[2]);
+      cov["covered"] = s.n > 0 ? py::make_tuple(c.covered[0], c.covered[1], c.covered[2]) : py::make_tuple(none, none, none);
+      cov["mean_log_likelihood"] = s.n > 0 ? c.mean_log_likelihood : none;
+      cov["median_area_95"] = s.n > 0 ? c.median_area_95 : none;
+      d["coverage"] = cov;
+    }
     return d;
-  }, py::arg("estimates"), py::arg("truth"),
+  }, py::arg("estimates"), py::arg("truth"), py::arg("variance") = py::none(),
         "{n, unusable, mean_m, median_m, p95_m} of the distance errors, as csipos evaluate reports them (percentiles as NumPy's "
-        "linear); rows whose estimate is NaN are unusable: left out of n and counted");
+        "linear); rows whose estimate is NaN are unusable: left out of n and counted. With the estimates' per-axis variance "
+        "[N, D] [m^2], also coverage: {nominal (0.5, 0.9, 0.95), covered (the share of truths inside each nominal ellipse), "
+        "mean_log_likelihood [nats], median_area_95 (of the 95 % ellipse, m^2 or m^3 in 3-D)}, as csipos evaluate");
 }
 
 }  // namespace csipos::python

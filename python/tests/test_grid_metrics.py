@@ -61,13 +61,22 @@ def test_summary_equals_csipos_evaluate(tmp_path):
                          source_fingerprint="", num_dropped=0).items():
             f.attrs[k] = v
         f["positions_est"], f["source_row"] = est, rows.astype(np.int64)
+        variance = np.full((len(rows), 2), 0.2 ** 2) * np.random.default_rng(5).uniform(0.5, 2, (len(rows), 1))
+        f["variance"] = variance
     subprocess.run([CLI, "evaluate", "--pred", str(tmp_path / "p.h5"), "--truth", str(tmp_path / "test.h5"), "--json",
                     str(tmp_path / "e.json")], check=True, capture_output=True)
     expected = json.load(open(tmp_path / "e.json"))
-    got = csipos.summary(est, truth[rows])
+    got = csipos.summary(est, truth[rows], variance=variance)
     assert got["n"] == expected["n"] == 30
     for key in ("mean_m", "median_m", "p95_m"):
         assert got[key] == expected[key], key
+    assert list(got["coverage"]["nominal"]) == expected["coverage"]["nominal"] == [0.5, 0.9, 0.95]
+    assert list(got["coverage"]["covered"]) == expected["coverage"]["covered"]
+    for key in ("mean_log_likelihood", "median_area_95"):
+        assert got["coverage"][key] == expected["coverage"][key], key
+    assert "coverage" not in csipos.summary(est, truth[rows])
+    with pytest.raises(ValueError, match=r"variance\[0, 1\]: -1; a variance is finite and >= 0"):
+        csipos.summary(est, truth[rows], variance=np.where(np.arange(2) == 1, -1.0, variance))
     assert np.array_equal(csipos.errors(est, truth[rows]), np.linalg.norm(est - truth[rows], axis=1))
     with pytest.raises(ValueError, match="must both be"):
         csipos.summary(est, truth)

@@ -183,6 +183,7 @@ class runner {
     const auto times = test_.read_times();
     const auto t0 = clock_type::now();
     auto tracked = p;
+    tracked.variance.resize(p.positions_est.size());
     std::vector<std::size_t> order(p.num_rows);
     std::iota(order.begin(), order.end(), std::size_t{0});
     const auto time_of = [&](std::size_t i) { return times[static_cast<std::size_t>(p.source_rows[i])]; };
@@ -196,6 +197,7 @@ class runner {
       for (std::size_t a = 0; a < d_; ++a) r[a * d_ + a] = std::max(p.variance.empty() ? 0.0 : p.variance[i * d_ + a], fusion::default_variance_floor_m2);
       const std::span<double> x(tracked.positions_est.data() + i * d_, d_);
       tracker.update(time_of(i), x, r, x, cov);
+      for (std::size_t a = 0; a < d_; ++a) tracked.variance[i * d_ + a] = cov[a * d_ + a];
     }
     const double track_s = seconds_since(t0);
     auto id = report_.methods[*best].method;
@@ -269,6 +271,10 @@ class runner {
     }
     r.errors = eval::distance_errors(p.positions_est, truth, static_cast<int>(d_));
     r.summary = eval::summarise(r.errors);
+    if (!p.variance.empty()) {
+      r.coverage = eval::summarise_coverage(p.positions_est, truth, p.variance, static_cast<int>(d_));
+      r.mahalanobis2 = eval::mahalanobis_squared(p.positions_est, truth, p.variance, static_cast<int>(d_));
+    }
     return r;
   }
 

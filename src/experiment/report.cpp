@@ -62,6 +62,21 @@ std::string shell_quoted(const std::string& s) {
 
 }  // namespace
 
+namespace {
+
+// {nominal, covered, mean_log_likelihood (null when -inf), median_area_95}, or null.
+nlohmann::ordered_json coverage_json(const method_result& m) {
+  if (!m.coverage) return nullptr;
+  const auto& c = *m.coverage;
+  return {{"nominal", eval::nominal_coverages},
+          {"covered", c.covered},
+          {"mean_log_likelihood", std::isfinite(c.mean_log_likelihood) ? nlohmann::ordered_json(c.mean_log_likelihood)
+                                                                       : nlohmann::ordered_json()},
+          {"median_area_95", c.median_area_95}};
+}
+
+}  // namespace
+
 std::string results_json(const experiment_report& r) {
   nlohmann::ordered_json j;
   j["scenario"] = r.scenario;
@@ -86,7 +101,8 @@ std::string results_json(const experiment_report& r) {
                        {"suite", to_string(m.method.suite)},
                        {"features", m.features},
                        {"n", m.summary.n},
-                       {"extra", m.extra}});
+                       {"extra", m.extra},
+                       {"coverage", coverage_json(m)}});
   }
   j["methods"] = methods;
   auto suites = nlohmann::ordered_json::array();
@@ -172,6 +188,28 @@ std::string campaign_item(const experiment_report& r, const std::vector<const me
   return md + "\n";
 }
 
+// Whether each method's stated covariance describes its errors: the share of true positions in
+// its nominal ellipses, the log-likelihood, the sharpness (eval/coverage.h).
+std::string coverage_table(const std::vector<const method_result*>& rows, int num_dims) {
+  std::string md;
+  for (const auto* m : rows) {
+    if (!m->coverage) continue;
+    const auto& c = *m->coverage;
+    md += fmt::format("| {}{} | {:.1f} | {:.1f} | {:.1f} | {} | {:.1f} |\n", m->name, m->extra ? " *" : "", 100 * c.covered[0],
+                      100 * c.covered[1], 100 * c.covered[2],
+                      std::isfinite(c.mean_log_likelihood) ? fmt::format("{:.2f}", c.mean_log_likelihood) : "-inf",
+                      num_dims == 2 ? 1e4 * c.median_area_95 : 1e6 * c.median_area_95);
+  }
+  if (md.empty()) return md;
+  return fmt::format("\n**Covariances against the errors.** The share of the true positions inside each method's nominal "
+                     "50 / 90 / 95 % ellipse (its per-axis variance; a covariance that describes its errors holds 50 / 90 / "
+                     "95 %), the mean log-likelihood of the truth under its Gaussian, and the median area of its 95 % "
+                     "ellipse.\n\n| method | 50 % [%] | 90 % [%] | 95 % [%] | mean log-likelihood | median 95 % ellipse [{}] "
+                     "|\n|---|---:|---:|---:|---:|---:|\n",
+                     num_dims == 2 ? "cm²" : "cm³") +
+         md;
+}
+
 // Why this run's figures differ from the paper's, under a table that has the paper's column: each
 // of the paper's rows against its figure, then what the repository measured about the gap.
 std::string beside_the_paper(const experiment_report& r, const std::vector<const method_result*>& rows) {
@@ -230,11 +268,12 @@ std::string results_markdown(const experiment_report& r, const std::vector<std::
       md += "\n\\* beyond the paper: the offset-invariant features (autocorr-freq), or a fusion rule the paper does not "
             "have (tempered or refined conflation, full-covariance Gaussian conflation).\n";
     }
+    md += coverage_table(rows, r.num_dims);
     if (with_paper) md += beside_the_paper(r, rows);
     // This suite's plots only: "multi-antenna" is also the tail of "multi-point-multi-antenna".
     const auto own = slug(to_string(in_suite)) + ".png";
     for (const auto& p : plots) {
-      for (const char* kind : {"plots/bars-", "plots/cdf-", "plots/cdf-beyond-", "plots/scatter-", "plots/maps-"}) {
+      for (const char* kind : {"plots/bars-", "plots/cdf-", "plots/cdf-beyond-", "plots/reliability-", "plots/scatter-", "plots/maps-"}) {
         if (p == kind + own) md += fmt::format("\n![{}]({})\n", p, p);
       }
       if (in_suite == suite::grid_sweep && p == "plots/grid-size.png") md += fmt::format("\n![{}]({})\n", p, p);
@@ -344,6 +383,44 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
       draw_cdf("cdf-" + s, to_string(in_suite) + ": error CDF of the paper's methods", paper_rows, nullptr);
       draw_cdf("cdf-beyond-" + s, fmt::format("{}: error CDF of the best rows beyond the paper (* in the table)", to_string(in_suite)),
                beyond_rows, best_paper);
+    }
+    // Reliability: the share of truths inside each nominal ellipse against the nominal share;
+    // on the diagonal a covariance describes its errors, above it is too wide, below too narrow.
+    {
+      std::vector<const method_result*> curves;
+      for (const auto* m : paper_rows) {
+        if (m->coverage) curves.push_back(m);
+      }
+      for (const auto* m : beyond_rows) {
+        if (m->coverage && curves.size() < 12) curves.push_back(m);
+      }
+      if (paper_rows.empty() || beyond_rows.empty()) {
+        curves.clear();
+        for (const auto* m : ms) {
+          if (m->coverage) curves.push_back(m);
+        }
+      }
+      if (!curves.empty()) {
+        std::string plot = "x with lines lw 1 dt 2 lc rgb '#888888' title 'nominal'";
+        for (std::size_t i = 0; i < curves.size(); ++i) {
+          std::string rows = "0\t0\n";
+          for (int k = 1; k < 100; ++k) {
+            const double nominal = k / 100.0, r2 = eval::chi_square_quantile(nominal, r.num_dims);
+            const auto inside = std::count_if(curves[i]->mahalanobis2.begin(), curves[i]->mahalanobis2.end(),
+                                              [&](double m2) { return m2 <= r2; });
+            rows += fmt::format("{:.2f}\t{:.5f}\n", nominal,
+                                static_cast<double>(inside) / static_cast<double>(curves[i]->mahalanobis2.size()));
+          }
+          plot += fmt::format(", {} using 1:2 with lines lw 2 dt {} title {}", data_file(fmt::format("reliability-{}-{}.dat", s, i), rows),
+                              1 + static_cast<int>(i / 8), quoted(curves[i]->name + (curves[i]->extra ? " *" : "")));
+        }
+        output("reliability-" + s + ".png", 1300, 720);
+        script += fmt::format(
+            "set title {}\nset xlabel 'nominal share inside the ellipse'\nset ylabel 'true positions inside'\n"
+            "set key outside right top noenhanced\nset xrange [0:1]\nset yrange [0:1]\nset size ratio -1\nplot {}\n"
+            "set size noratio\nset xrange [*:*]\nset yrange [*:*]\nunset xlabel\nunset ylabel\nset key default\n",
+            quoted(to_string(in_suite) + ": covariance reliability (above the diagonal: too wide, below: too narrow)"), plot);
+      }
     }
     // Ground truth vs. estimates (Fig. 12): the first single map, the stacked net, Gaussian conflation.
     if (d >= 2 && in_suite != suite::grid_sweep) {

@@ -116,6 +116,10 @@ grep -q "| the paper: mean \[cm\] |" "$work/exp/results.md" && grep -q "^| 4 NN,
     "$work/exp/results.md" && grep -q "^- \*Campaign length.\* Each network here trained on 400 rows, 40 s of survey\." "$work/exp/results.md" &&
     grep -q "^Every network: hidden widths .*, .* epochs, batch .* products\.$" "$work/exp/results.md" ||
   fail "the paper's figures in results.md: $(grep -n "paper" "$work/exp/results.md")"
+grep -q "^\*\*Covariances against the errors.\*\*" "$work/exp/results.md" &&
+  grep -q "^| 4 NN, Gaussian conflation | [0-9.]* | [0-9.]* | [0-9.]* | " "$work/exp/results.md" &&
+  [[ -s "$work/exp/plots/reliability-multi-point-multi-antenna.png" ]] ||
+  fail "no coverage table or reliability plot: $(grep -n "Covariances" "$work/exp/results.md")"
 if grep -q " \* |" "$work/exp/results.md"; then
   [[ -s "$work/exp/plots/cdf-beyond-multi-point-multi-antenna.png" ]] && grep -q "plots/cdf-beyond-multi-point-multi-antenna.png" "$work/exp/results.md" ||
     fail "no CDF of the rows beyond the paper"
@@ -130,6 +134,16 @@ assert r["n_train"] == 400 and r["n_test"] == 60 and r["grid"] == [6, 6]
 assert 38 < r["train_survey_s"] < 41, r["train_survey_s"]  # 400 packets at the preset's 10 per second
 assert r["precision"] in ("f32", "bf16") and r["training"]["precision"] == "auto" and len(r["network"]["hidden"]) == 5
 names = {(m["suite"], m["name"]) for m in r["methods"]}
+# Every map-based method states how its covariance covers its errors; coordinate networks none.
+for m in r["methods"]:
+    c = m["coverage"]
+    if m["suite"] == "compare" and "coordinates" in m["name"]:
+        assert c is None, m["name"]
+        continue
+    assert c is not None or "NN fusion" in m["name"], m["name"]
+    if c is not None:
+        assert c["nominal"] == [0.5, 0.9, 0.95] and all(0 <= x <= 1 for x in c["covered"]), (m["name"], c)
+        assert c["covered"] == sorted(c["covered"]) and c["median_area_95"] > 0, (m["name"], c)
 for m in r["methods"]:
     for k in ["mean_m", "median_m", "p95_m", "train_s", "infer_us_per_sample"]:
         assert isinstance(m[k], (int, float)) and math.isfinite(m[k]) and m[k] >= 0, (m["name"], k)

@@ -19,6 +19,8 @@ grep -q "(120 for validation).*best epoch [1-3] with validation mean error" "$wo
 grep -q "predicted 100 rows" "$work/p.txt" || fail "predict: $(cat "$work/p.txt")"
 "$csipos" evaluate --pred "$work/pred.h5" --truth "$work/lab/test.h5" --json "$work/e.json" > "$work/e.txt"
 grep -qE "n = 100  mean [0-9.]+ cm  median [0-9.]+ cm  95th percentile [0-9.]+ cm" "$work/e.txt" || fail "evaluate: $(cat "$work/e.txt")"
+grep -qE "^covariance: the 50 / 90 / 95 % ellipses hold [0-9.]+ / [0-9.]+ / [0-9.]+ % of the true positions; mean log-likelihood -?[0-9.]+; median 95 % ellipse area [0-9.]+ cm²$" \
+  "$work/e.txt" || fail "evaluate's coverage line: $(cat "$work/e.txt")"
 /usr/bin/python3 - "$work" <<'PY'
 import json, sys, h5py, numpy as np
 w = sys.argv[1]
@@ -33,6 +35,19 @@ with h5py.File(f"{w}/pred.h5") as f:
 with h5py.File(f"{w}/lab/test.h5") as t, h5py.File(f"{w}/pred.h5") as f:
     err = np.linalg.norm(t["positions"][:][f["source_row"][:]] - f["positions_est"][:], axis=1)
     assert abs(err.mean() - e["mean_m"]) < 1e-9, (err.mean(), e["mean_m"])
+    # Coverage by NumPy: squared Mahalanobis distances against the chi-square(2) quantiles
+    # -2 ln(1 - p), the log-likelihood of the diagonal Gaussian, the 95 % ellipse's median area.
+    d = t["positions"][:][f["source_row"][:]] - f["positions_est"][:]
+    v = f["variance"][:]
+    m2 = (d * d / v).sum(1)
+    c = e["coverage"]
+    assert c["nominal"] == [0.5, 0.9, 0.95]
+    for p_nominal, got in zip(c["nominal"], c["covered"]):
+        assert abs((m2 <= -2 * np.log(1 - p_nominal)).mean() - got) < 1e-12, (p_nominal, got)
+    ll = (-0.5 * (m2 + np.log(v).sum(1) + 2 * np.log(2 * np.pi))).mean()
+    assert abs(ll - c["mean_log_likelihood"]) < 1e-9 * max(1, abs(ll)), (ll, c["mean_log_likelihood"])
+    area = np.median(np.pi * -2 * np.log(0.05) * np.sqrt(v.prod(1)))
+    assert abs(area - c["median_area_95"]) < 1e-12 + 1e-9 * area, (area, c["median_area_95"])
 print("train/predict/evaluate files ok")
 PY
 

@@ -45,7 +45,7 @@ if(CSIPOS_WITH_TORCH)
     DEPS csipos::experiment LABELS "experiment;torch")
   target_compile_options(test_nn PRIVATE -Wno-conversion -Wno-shadow -Wno-pedantic -Wno-unused-parameter)
 endif()
-csipos_add_test(test_eval SOURCES eval/metrics_test.cpp DEPS csipos::eval LABELS eval)
+csipos_add_test(test_eval SOURCES eval/metrics_test.cpp eval/coverage_test.cpp DEPS csipos::eval LABELS eval)
 csipos_add_test(test_pipeline SOURCES pipeline/augmentation_test.cpp pipeline/campaign_test.cpp
           pipeline/feature_stream_test.cpp io/dataset_test_support.cpp
   DEPS csipos::pipeline csipos::hdf5 LABELS pipeline)

@@ -12,6 +12,7 @@
 // recomputed with the offset-invariant features (autocorr-freq) as an extra, labelled row.
 #pragma once
 
+#include "csipos/eval/coverage.h"
 #include "csipos/eval/metrics.h"
 #include "csipos/experiment/method.h"
 #include "csipos/fusion/position_tracker.h"
@@ -20,6 +21,7 @@
 
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -105,6 +107,11 @@ struct method_result {
   /// Per test sample (aligned with `rows`): estimates [N, D] and distance errors [N].
   std::vector<std::int64_t> rows;
   std::vector<double> estimates, errors;
+  /// How the per-axis variance the method states covers its errors (eval/coverage.h), and each
+  /// sample's squared Mahalanobis distance [N] (for the reliability plot); empty for methods
+  /// without a variance (coordinate networks).
+  std::optional<eval::coverage_summary> coverage;
+  std::vector<double> mahalanobis2;
 };
 
 /// One test sample's maps, for the figure "maps per network next to the fused map".
