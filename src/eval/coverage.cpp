@@ -54,6 +54,13 @@ std::vector<double> mahalanobis_squared(std::span<const double> estimates, std::
   return out;
 }
 
+double variance_scale_for_coverage(std::span<const double> mahalanobis_squared, int num_dims, double target) {
+  CSIPOS_CHECK(target > 0 && target < 1);
+  if (mahalanobis_squared.empty()) return 1.0;
+  const std::vector<double> m2(mahalanobis_squared.begin(), mahalanobis_squared.end());
+  return quantile(m2, target) / chi_square_quantile(target, num_dims);
+}
+
 coverage_summary summarise_coverage(std::span<const double> estimates, std::span<const double> truth,
                                     std::span<const double> variances, int num_dims) {
   const auto m2 = mahalanobis_squared(estimates, truth, variances, num_dims);

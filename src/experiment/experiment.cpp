@@ -329,6 +329,7 @@ class runner {
       infer_s += n.infer_s;
     }
     std::optional<fusion::linear_fusion> weights;
+    std::vector<double> nn_covariance;  // the layer's error on its held-out fit rows, as csipos fuse states it
     auto t0 = clock_type::now();
     if (nn_fusion) {
       const auto rows = pipeline::align_rows(fit);
@@ -339,13 +340,14 @@ class runner {
         positions.insert(positions.end(), begin, begin + static_cast<std::ptrdiff_t>(d_));
       }
       weights = fusion::linear_fusion::averaging(inputs[0].grid_points, inputs[0].num_dims, inputs.size());
-      weights->train(pipeline::stacked_maps(fit, rows), positions, rows.source_rows.size(), {});
+      nn_covariance = weights->train(pipeline::stacked_maps(fit, rows), positions, rows.source_rows.size(), {}).residual_covariance;
       train_s += seconds_since(t0);
     }
     t0 = clock_type::now();
     fusion::fuse_context context;
     context.conflation.temperature = temperature;
     context.nn = weights ? &*weights : nullptr;
+    context.nn_covariance = nn_covariance;
     const auto fused = pipeline::fuse_predictions(inputs, m, context);
     infer_s += seconds_since(t0);
     method id;

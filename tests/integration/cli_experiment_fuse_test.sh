@@ -140,7 +140,7 @@ for m in r["methods"]:
     if m["suite"] == "compare" and "coordinates" in m["name"]:
         assert c is None, m["name"]
         continue
-    assert c is not None or "NN fusion" in m["name"], m["name"]
+    assert c is not None, m["name"]
     if c is not None:
         assert c["nominal"] == [0.5, 0.9, 0.95] and all(0 <= x <= 1 for x in c["covered"]), (m["name"], c)
         assert c["covered"] == sorted(c["covered"]) and c["median_area_95"] > 0, (m["name"], c)
