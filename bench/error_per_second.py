@@ -134,7 +134,8 @@ def lab(s, max_rows, test_rows):
 def budget(s, max_rows, test_rows):
     """One network of lab-los at a main job's budget (about 40 s), bf16 products for both
     pipelines: how to spend it - rows, widths or epochs. The campaigns are prefixes of one
-    max_rows walk (64,000 by default: its own test rows, so compare these rows only with each other)."""
+    max_rows walk (64,000 by default); the test rows do not depend on the campaign's length, so
+    these rows compare with the lab table's too."""
     compact = FEATURE_FLAGS["offset-invariant, compact"]
     peer_bf16 = ["--bf16"]
     for rows, widths, epochs in ((16000, None, 30), (32000, HALF, 30), (48000, HALF, 20), (64000, HALF, 15),

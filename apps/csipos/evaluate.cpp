@@ -65,6 +65,12 @@ void add_evaluate_command(CLI::App& app) {
     // The covariance the predictions state (per axis), against the errors it should describe.
     std::optional<eval::coverage_summary> c;
     if (!p.variance.empty()) {
+      for (std::size_t i = 0; i < p.variance.size(); ++i) {
+        const double v = p.variance[i];
+        if (!(v >= 0) || std::isinf(v)) {
+          raise("'{}' row {} has variance {} on axis {}; a variance is finite and >= 0", o->pred, i / d, v, i % d);
+        }
+      }
       c = eval::summarise_coverage(p.positions_est, matched, p.variance, p.num_dims);
       fmt::print("covariance: the 50 / 90 / 95 % ellipses hold {:.1f} / {:.1f} / {:.1f} % of the true positions; mean "
                  "log-likelihood {:.2f}; median 95 % ellipse {} {:.1f} cm{}\n",

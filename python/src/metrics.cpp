@@ -60,8 +60,10 @@ void add_metrics(py::module_& m) {
                                         shape_text(*variance)));
     }
     if (variance) {
+      // Only the usable rows' variances: an unusable row (a NaN error) has a NaN variance too.
       for (py::ssize_t i = 0; i < variance->size(); ++i) {
         const double v = variance->data()[i];
+        if (std::isnan(e[static_cast<std::size_t>(i / variance->shape(1))])) continue;
         if (!(v >= 0) || std::isinf(v)) {
           throw py::value_error(fmt::format("variance[{}, {}]: {}; a variance is finite and >= 0", i / variance->shape(1),
                                             i % variance->shape(1), v));
@@ -72,6 +74,7 @@ void add_metrics(py::module_& m) {
     // csipos evaluate leaves out the rows predict could not use; sorting NaNs would give wrong
     // percentiles.
     const auto all = e.size();
+    const auto usable_errors = e;  // the row mask of the coverage below: the same rows as the errors'
     std::erase_if(e, [](double v) { return std::isnan(v); });
     const auto s = eval::summarise(e);
     py::dict d;
@@ -87,7 +90,7 @@ void add_metrics(py::module_& m) {
       const auto dims = static_cast<std::size_t>(estimates.shape(1));
       std::vector<double> est, tru, var;
       for (std::size_t i = 0; i < all; ++i) {
-        if (std::isnan(estimates.data()[i * dims])) continue;
+        if (std::isnan(usable_errors[i])) continue;
         for (std::size_t a = 0; a < dims; ++a) {
           est.push_back(estimates.data()[i * dims + a]);
           tru.push_back(truth.data()[i * dims + a]);

@@ -75,6 +75,13 @@ def test_summary_equals_csipos_evaluate(tmp_path):
     for key in ("mean_log_likelihood", "median_area_95"):
         assert got["coverage"][key] == expected["coverage"][key], key
     assert "coverage" not in csipos.summary(est, truth[rows])
+    # Unusable rows (a NaN estimate on any axis, with a NaN variance, as Model.predict marks
+    # them) are left out of the coverage as they are of the errors.
+    est_nan, var_nan = np.vstack([est, [[np.nan, np.nan], [0.5, np.nan]]]), np.vstack([variance, [[np.nan, np.nan]] * 2])
+    truth_nan = np.vstack([truth[rows], [[1.0, 1.0]] * 2])
+    with_nan = csipos.summary(est_nan, truth_nan, variance=var_nan)
+    assert with_nan["n"] == 30 and with_nan["unusable"] == 2
+    assert with_nan["coverage"] == got["coverage"], (with_nan["coverage"], got["coverage"])
     with pytest.raises(ValueError, match=r"variance\[0, 1\]: -1; a variance is finite and >= 0"):
         csipos.summary(est, truth[rows], variance=np.where(np.arange(2) == 1, -1.0, variance))
     assert np.array_equal(csipos.errors(est, truth[rows]), np.linalg.norm(est - truth[rows], axis=1))

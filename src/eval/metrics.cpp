@@ -33,7 +33,7 @@ double quantile(std::vector<double> v, double q) {
   const std::size_t hi = std::min(lo + 1, v.size() - 1);
   // At a sample itself that sample, whatever lies beyond it (0 x inf would be NaN).
   const double frac = pos - static_cast<double>(lo);
-  if (frac == 0.0) return v[lo];
+  if (frac == 0.0 || v[lo] == v[hi]) return v[lo];  // equal neighbours: also inf and inf (inf - inf is NaN)
   return v[lo] + frac * (v[hi] - v[lo]);
 }
 

@@ -7,11 +7,15 @@ namespace csipos::experiment {
 
 std::optional<campaign_study> campaign_study_of(const std::string& scenario) {
   if (scenario != "livingroom-multipoint") return std::nullopt;
-  // bench/error_per_second.py --only mp-campaign --max-rows 256000, 2026-12-21: 2 threads, bf16
+  // bench/error_per_second.py --only mp-campaign --max-rows 128000, then --max-rows 256000 (it
+  // resumes; the walks are prefixes of one another), 2026-12-21: 2 threads, bf16
   // products, prefixes of one walk, 4,000 test rows; the seconds are the paper's features'.
   return campaign_study{.scenario = scenario,
                         .hidden = {512, 256, 256, 128, 128},
                         .epochs = 15,
+                        .batch_size = 128,
+                        .learning_rate = 1e-3,
+                        .precision = nn::training_precision::bf16,
                         .packet_rate_hz = 10.0,
                         .where = "docs/accuracy.md, \"Campaign length\"",
                         .points = {{32000, 72.0, 30.41, 7.56}, {64000, 132.0, 22.57, 4.51}, {128000, 253.0, 15.96, 3.02},

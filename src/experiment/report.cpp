@@ -146,16 +146,19 @@ std::string campaign_item(const experiment_report& r, const std::vector<const me
     return md + ": docs/accuracy.md (\"Error per second\") measures the error against campaign rows and training seconds "
                 "on the simulated rooms.\n";
   }
-  const bool same_recipe = study->hidden == r.network.hidden && study->epochs == r.training.epochs;
+  const bool same_recipe = study->hidden == r.network.hidden && study->epochs == r.training.epochs &&
+                           study->batch_size == r.training.batch_size && study->learning_rate == r.training.learning_rate &&
+                           study->precision == r.precision;
   std::vector<std::string> points;
   for (const auto& p : study->points) {
     points.push_back(fmt::format("{} rows {:.1f}{} cm ({:.0f} s)", count_text(static_cast<double>(p.rows)), p.paper_method_cm,
                                  p.invariant_cm ? fmt::format(" and {:.1f}", *p.invariant_cm) : std::string(), p.train_s));
   }
   md += fmt::format(
-      ": the repository's study of this room ({}; widths {}, {} epochs{}) measured 4 NN with Gaussian conflation on the "
+      ": the repository's study of this room ({}; widths {}, {} epochs, {} products{}) measured 4 NN with Gaussian conflation on the "
       "paper's features and on the offset-invariant ones, with the four networks' training seconds, at {}.",
-      study->where, widths_text(study->hidden), study->epochs, same_recipe ? ", this run's recipe" : "; not this run's recipe",
+      study->where, widths_text(study->hidden), study->epochs, nn::to_string(study->precision),
+      same_recipe ? ", this run's recipe" : "; not this run's recipe",
       fmt::join(points, "; "));
   const auto* paper_method = [&]() -> const method_result* {
     for (const auto* m : rows) {
@@ -197,7 +200,7 @@ std::string coverage_table(const std::vector<const method_result*>& rows, int nu
     const auto& c = *m->coverage;
     md += fmt::format("| {}{} | {:.1f} | {:.1f} | {:.1f} | {} | {:.1f} |\n", m->name, m->extra ? " *" : "", 100 * c.covered[0],
                       100 * c.covered[1], 100 * c.covered[2],
-                      std::isfinite(c.mean_log_likelihood) ? fmt::format("{:.2f}", c.mean_log_likelihood) : "-inf",
+                      fmt::format("{:.2f}", c.mean_log_likelihood),
                       num_dims == 2 ? 1e4 * c.median_area_95 : 1e6 * c.median_area_95);
   }
   if (md.empty()) return md;

@@ -41,8 +41,9 @@ torch::Tensor as_tensor(std::span<const float> v, std::int64_t rows, std::int64_
 }
 
 // A training forward pass in `precision`. bf16 is LibTorch's CPU autocast: the linear layers
-// multiply bfloat16 copies of their inputs and weights (oneDNN, float accumulation), the rest
-// stays float, and the output comes back as float for the loss. The cast weights are cached
+// multiply bfloat16 copies of their inputs and weights (oneDNN, float accumulation) and return
+// bfloat16, so the activations between them are bfloat16; the weights stay float, and the
+// output comes back as float for the loss. The cast weights are cached
 // only within the pass: Adam changes the weights in place after it.
 torch::Tensor forward_in(training_precision precision, detail::network& net, const torch::Tensor& x) {
   if (precision != training_precision::bf16) return net.forward(x);

@@ -141,9 +141,8 @@ for m in r["methods"]:
         assert c is None, m["name"]
         continue
     assert c is not None, m["name"]
-    if c is not None:
-        assert c["nominal"] == [0.5, 0.9, 0.95] and all(0 <= x <= 1 for x in c["covered"]), (m["name"], c)
-        assert c["covered"] == sorted(c["covered"]) and c["median_area_95"] > 0, (m["name"], c)
+    assert c["nominal"] == [0.5, 0.9, 0.95] and all(0 <= x <= 1 for x in c["covered"]), (m["name"], c)
+    assert c["covered"] == sorted(c["covered"]) and c["median_area_95"] > 0, (m["name"], c)
 for m in r["methods"]:
     for k in ["mean_m", "median_m", "p95_m", "train_s", "infer_us_per_sample"]:
         assert isinstance(m[k], (int, float)) and math.isfinite(m[k]) and m[k] >= 0, (m["name"], k)

@@ -50,6 +50,21 @@ with h5py.File(f"{w}/lab/test.h5") as t, h5py.File(f"{w}/pred.h5") as f:
     assert abs(area - c["median_area_95"]) < 1e-12 + 1e-9 * area, (area, c["median_area_95"])
 print("train/predict/evaluate files ok")
 PY
+# A predictions file whose variance is negative states no covariance: refused, naming the row
+# (a file of another tool, without csipos's checksum, which would refuse the edit first).
+/usr/bin/python3 - "$work" <<'PY'
+import shutil, sys, h5py
+w = sys.argv[1]
+shutil.copy(f"{w}/pred.h5", f"{w}/badvar.h5")
+with h5py.File(f"{w}/badvar.h5", "a") as f:
+    v = f["variance"][:]
+    v[3, 1] = -1.0
+    f["variance"][...] = v
+    del f.attrs["xxh3_64"]
+PY
+if out=$("$csipos" evaluate --pred "$work/badvar.h5" --truth "$work/lab/test.h5" 2>&1); then fail "evaluate took a negative variance"; fi
+[[ "$out" == *"'$work/badvar.h5' row 3 has variance -1 on axis 1; a variance is finite and >= 0"* ]] ||
+  fail "negative variance: $out"
 
 # Coordinates model and per-TX features.
 "$csipos" train --train "$work/lab/train.h5" --out "$work/c.ckpt" --output coords --tx 1 --features autocorr "${small[@]}" >/dev/null 2>&1

@@ -5,6 +5,8 @@
 // These are that study's figures, not the run's the report describes; the report says so.
 #pragma once
 
+#include "csipos/nn/model.h"
+
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -28,7 +30,9 @@ struct campaign_study {
   /// The scenario it was measured on, and the recipe: what a run must share to compare.
   std::string scenario;
   std::vector<int> hidden;
-  int epochs = 0;
+  int epochs = 0, batch_size = 0;
+  double learning_rate = 0.0;
+  nn::training_precision precision = nn::training_precision::f32;
   /// Survey packets per second: rows to hours.
   double packet_rate_hz = 0.0;
   /// Where it is written up.

@@ -48,9 +48,10 @@ void visit_fields(Visitor& v, Config& c) {
 /// Checks the configuration; throws csipos::error naming the field ("network_config::hidden ...").
 void validate(const network_config& config);
 
-/// The number format of training's matrix products. Weights, gradients, BatchNorm, the loss and
-/// Adam stay in float either way; bf16 rounds the inputs of the linear layers' products
-/// (forward and backward) to bfloat16 and accumulates in float - on lab-los as accurate as
+/// The number format of training's matrix products. The weights (and so Adam's state), the loss
+/// and BatchNorm's parameters and statistics stay in float either way; bf16 runs the linear
+/// layers on bfloat16 copies of their inputs and weights (float accumulation), so the
+/// activations between the layers are bfloat16 too - on lab-los as accurate as
 /// float at 1.6x the speed where the CPU multiplies bfloat16 natively (docs/accuracy.md,
 /// "Error per second"). Inference is always float.
 enum class training_precision {

@@ -90,6 +90,8 @@ TEST(coverage, the_fitted_scale_restores_nominal_coverage) {
   EXPECT_NEAR(c.covered[1], 0.9, 4 * std::sqrt(0.09 / n));
   EXPECT_NEAR(c.covered[2], 0.95, 4 * std::sqrt(0.0475 / n));
   EXPECT_EQ(variance_scale_for_coverage({}, 2), 1.0);
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(variance_scale_for_coverage(std::vector<double>{1.0, inf, inf, inf}, 2), inf);  // zero variances that missed
 }
 
 }  // namespace

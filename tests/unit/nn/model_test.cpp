@@ -165,7 +165,7 @@ TEST(positioning_model, bf16_products_learn_the_toy_map_as_float_does) {
   const auto train = make_toy(3000, 1), test = make_toy(500, 2);
   std::vector<double> grid;
   const auto targets = bilinear_targets(train.positions, grid);
-  double error_of[2] = {0, 0};
+  double error_of[2] = {0, 0}, loss_of[2] = {0, 0};
   for (const auto precision : {training_precision::f32, training_precision::bf16}) {
     positioning_model m({.hidden = {128, 128, 64, 64, 64}}, 64, 36, grid, 5);
     const training_data data{3000, 64, train.features, targets, train.positions, 2, {}};
@@ -174,7 +174,10 @@ TEST(positioning_model, bf16_products_learn_the_toy_map_as_float_does) {
     const auto report = m.train(data, tc);
     EXPECT_EQ(report.precision, precision);
     error_of[precision == training_precision::bf16] = mean_error(m, test, grid);
+    loss_of[precision == training_precision::bf16] = report.epochs.back().train_loss;
   }
+  // The products really ran in another format: bf16 rounding moves the loss curve.
+  EXPECT_NE(loss_of[0], loss_of[1]);
   EXPECT_LT(error_of[1], 0.05);
   EXPECT_LT(error_of[1], 1.5 * error_of[0] + 0.005) << "f32 " << error_of[0] << " m, bf16 " << error_of[1] << " m";
 }
