@@ -4,7 +4,7 @@
 #include "field_options.h"
 #include "provenance.h"
 #include "csipos/core/error.h"
-#include "csipos/eval/coverage.h"
+#include "csipos/eval/coverage_json.h"
 #include "csipos/eval/metrics.h"
 #include "csipos/io/dataset.h"
 #include "csipos/io/output_path.h"
@@ -65,11 +65,9 @@ void add_evaluate_command(CLI::App& app) {
     // The covariance the predictions state (per axis), against the errors it should describe.
     std::optional<eval::coverage_summary> c;
     if (!p.variance.empty()) {
-      for (std::size_t i = 0; i < p.variance.size(); ++i) {
-        const double v = p.variance[i];
-        if (!(v >= 0) || std::isinf(v)) {
-          raise("'{}' row {} has variance {} on axis {}; a variance is finite and >= 0", o->pred, i / d, v, i % d);
-        }
+      if (const auto bad = eval::first_invalid_variance(p.variance)) {
+        raise("'{}' row {} has variance {} on axis {}; a variance is finite and >= 0", o->pred, *bad / d, p.variance[*bad],
+              *bad % d);
       }
       c = eval::summarise_coverage(p.positions_est, matched, p.variance, p.num_dims);
       fmt::print("covariance: the 50 / 90 / 95 % ellipses hold {:.1f} / {:.1f} / {:.1f} % of the true positions; mean "
@@ -83,13 +81,7 @@ void add_evaluate_command(CLI::App& app) {
                                   {"p95_m", s.p95_m}, {"method", p.method}, {"pred", o->pred},
                                   {"truth", o->truth}};
       if (c) {
-        j["coverage"] = {{"nominal", eval::nominal_coverages},
-                         {"covered", c->covered},
-                         // JSON has no -inf: a variance of 0 somewhere makes the likelihood null
-                         {"mean_log_likelihood", std::isfinite(c->mean_log_likelihood)
-                                                     ? nlohmann::ordered_json(c->mean_log_likelihood)
-                                                     : nlohmann::ordered_json()},
-                         {"median_area_95", c->median_area_95}};
+        j["coverage"] = eval::coverage_json(*c);
       }
       io::write_text_file(o->json, j.dump(2) + "\n");
     }

@@ -64,7 +64,7 @@ void add_metrics(py::module_& m) {
       for (py::ssize_t i = 0; i < variance->size(); ++i) {
         const double v = variance->data()[i];
         if (std::isnan(e[static_cast<std::size_t>(i / variance->shape(1))])) continue;
-        if (!(v >= 0) || std::isinf(v)) {
+        if (eval::first_invalid_variance(std::span<const double>(&v, 1))) {
           throw py::value_error(fmt::format("variance[{}, {}]: {}; a variance is finite and >= 0", i / variance->shape(1),
                                             i % variance->shape(1), v));
         }
@@ -89,6 +89,9 @@ void add_metrics(py::module_& m) {
       // The usable rows only, as for the errors.
       const auto dims = static_cast<std::size_t>(estimates.shape(1));
       std::vector<double> est, tru, var;
+      est.reserve(e.size() * dims);
+      tru.reserve(e.size() * dims);
+      var.reserve(e.size() * dims);
       for (std::size_t i = 0; i < all; ++i) {
         if (std::isnan(usable_errors[i])) continue;
         for (std::size_t a = 0; a < dims; ++a) {

@@ -61,9 +61,20 @@ double variance_scale_for_coverage(std::span<const double> mahalanobis_squared, 
   return quantile(m2, target) / chi_square_quantile(target, num_dims);
 }
 
+std::optional<std::size_t> first_invalid_variance(std::span<const double> variances) {
+  for (std::size_t i = 0; i < variances.size(); ++i) {
+    if (!(variances[i] >= 0) || std::isinf(variances[i])) return i;
+  }
+  return std::nullopt;
+}
+
 coverage_summary summarise_coverage(std::span<const double> estimates, std::span<const double> truth,
                                     std::span<const double> variances, int num_dims) {
-  const auto m2 = mahalanobis_squared(estimates, truth, variances, num_dims);
+  return summarise_coverage(mahalanobis_squared(estimates, truth, variances, num_dims), variances, num_dims);
+}
+
+coverage_summary summarise_coverage(std::span<const double> m2, std::span<const double> variances, int num_dims) {
+  CSIPOS_CHECK_EQ(m2.size() * static_cast<std::size_t>(num_dims), variances.size());
   coverage_summary s;
   s.n = m2.size();
   if (m2.empty()) return s;

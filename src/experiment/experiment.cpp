@@ -272,8 +272,8 @@ class runner {
     r.errors = eval::distance_errors(p.positions_est, truth, static_cast<int>(d_));
     r.summary = eval::summarise(r.errors);
     if (!p.variance.empty()) {
-      r.coverage = eval::summarise_coverage(p.positions_est, truth, p.variance, static_cast<int>(d_));
       r.mahalanobis2 = eval::mahalanobis_squared(p.positions_est, truth, p.variance, static_cast<int>(d_));
+      r.coverage = eval::summarise_coverage(r.mahalanobis2, p.variance, static_cast<int>(d_));
     }
     return r;
   }

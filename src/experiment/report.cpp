@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/experiment/report.h"
 
+#include "csipos/eval/coverage_json.h"
 #include "csipos/experiment/campaign_study.h"
 #include "csipos/experiment/paper_figures.h"
 
@@ -64,15 +65,8 @@ std::string shell_quoted(const std::string& s) {
 
 namespace {
 
-// {nominal, covered, mean_log_likelihood (null when -inf), median_area_95}, or null.
 nlohmann::ordered_json coverage_json(const method_result& m) {
-  if (!m.coverage) return nullptr;
-  const auto& c = *m.coverage;
-  return {{"nominal", eval::nominal_coverages},
-          {"covered", c.covered},
-          {"mean_log_likelihood", std::isfinite(c.mean_log_likelihood) ? nlohmann::ordered_json(c.mean_log_likelihood)
-                                                                       : nlohmann::ordered_json()},
-          {"median_area_95", c.median_area_95}};
+  return m.coverage ? eval::coverage_json(*m.coverage) : nlohmann::ordered_json();
 }
 
 }  // namespace
@@ -404,11 +398,13 @@ std::vector<std::string> write_plots(const experiment_report& r, const std::file
         }
       }
       if (!curves.empty()) {
+        std::vector<double> radius2(100);  // chi-square quantiles of the nominal shares 0.01 ... 0.99
+        for (int k = 1; k < 100; ++k) radius2[static_cast<std::size_t>(k)] = eval::chi_square_quantile(k / 100.0, r.num_dims);
         std::string plot = "x with lines lw 1 dt 2 lc rgb '#888888' title 'nominal'";
         for (std::size_t i = 0; i < curves.size(); ++i) {
           std::string rows = "0\t0\n";
           for (int k = 1; k < 100; ++k) {
-            const double nominal = k / 100.0, r2 = eval::chi_square_quantile(nominal, r.num_dims);
+            const double nominal = k / 100.0, r2 = radius2[static_cast<std::size_t>(k)];
             const auto inside = std::count_if(curves[i]->mahalanobis2.begin(), curves[i]->mahalanobis2.end(),
                                               [&](double m2) { return m2 <= r2; });
             rows += fmt::format("{:.2f}\t{:.5f}\n", nominal,

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstddef>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -44,5 +45,11 @@ double variance_scale_for_coverage(std::span<const double> mahalanobis_squared, 
 /// Coverage, log-likelihood and sharpness of per-axis variances [N, D]; all zero for no rows.
 coverage_summary summarise_coverage(std::span<const double> estimates, std::span<const double> truth,
                                     std::span<const double> variances, int num_dims);
+/// The same from the rows' squared Mahalanobis distances [N] already computed (mahalanobis_squared).
+coverage_summary summarise_coverage(std::span<const double> mahalanobis_squared, std::span<const double> variances,
+                                    int num_dims);
+
+/// The index of the first variance that is negative, infinite or NaN (no variance at all), if any.
+std::optional<std::size_t> first_invalid_variance(std::span<const double> variances);
 
 }  // namespace csipos::eval
