@@ -17,7 +17,7 @@ void add_predict_command(CLI::App& app) {
   struct options {
     std::string model, in, out;
     int threads = 0;
-    bool allow_mismatch = false;
+    bool allow_mismatch = false, raw_covariance = false;
   };
   auto o = std::make_shared<options>();
   auto* cmd = add_sibling_subcommand(app, "predict");
@@ -26,6 +26,8 @@ void add_predict_command(CLI::App& app) {
   cmd->add_option("--out", o->out, "predictions file to write")->required();
   cmd->add_option("--threads", o->threads, "threads (default: all cores)");
   cmd->add_flag("--allow-mismatch", o->allow_mismatch, "predict on a dataset of another scenario or target area");
+  cmd->add_flag("--raw-covariance", o->raw_covariance,
+                "state each map's own variance, not the model's calibrated one (docs/fusion.md, \"Calibrated covariances\")");
   cmd->callback([o] {
     const auto start = std::chrono::steady_clock::now();
     const std::filesystem::path inputs[] = {o->model, o->in};
@@ -40,13 +42,18 @@ void add_predict_command(CLI::App& app) {
         raise("{}; --allow-mismatch to predict anyway", e.what());
       }
     }
-    auto p = model::predict(m, reader, thread_count(o->threads));
+    auto p = model::predict(m, reader, thread_count(o->threads),
+                            o->raw_covariance ? model::stated_covariance::raw : model::stated_covariance::calibrated);
     p.model = o->model;
     p.method = experiment::network_label(pipeline::named_selection(m.spec.input, reader.header(), o->in));
     io::write_prediction_file(o->out, p);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    fmt::print("predicted {} rows of '{}' ({} dropped) with '{}' in {:.2f} s; wrote '{}'\n", p.num_rows, o->in,
-               p.num_dropped, o->model, s, o->out);
+    const std::string covariance = p.variance.empty()                ? std::string()
+                                   : o->raw_covariance               ? std::string(", the maps' raw variances")
+                                   : m.calibration.fitted()          ? fmt::format(", variances calibrated x {:.3g}", p.variance_scale)
+                                                                     : std::string(", variances uncalibrated (the model has no calibration)");
+    fmt::print("predicted {} rows of '{}' ({} dropped) with '{}' in {:.2f} s{}; wrote '{}'\n", p.num_rows, o->in,
+               p.num_dropped, o->model, s, covariance, o->out);
   });
 }
 

@@ -71,6 +71,17 @@ void run_train(train_options o) {
   fmt::print("trained {} parameters{} on {} rows ({} for validation) in {:.1f} s, {} products; {}; saved '{}'\n",
              m.model.num_parameters(), grid, m.report.num_train, m.report.num_validation, m.report.elapsed_s,
              nn::to_string(m.report.precision), kept, o.out);
+  if (m.calibration.fitted()) {
+    const auto& c = m.calibration;
+    fmt::print("calibration: {} held-back rows (dataset rows {} on); the maps' 50 / 90 / 95 % ellipses held {:.1f} / {:.1f} / "
+               "{:.1f} %, x {:.3g} variance: {:.1f} / {:.1f} / {:.1f} %\n",
+               c.num_rows, m.calibration_first_row, 100 * c.raw_covered[0], 100 * c.raw_covered[1], 100 * c.raw_covered[2],
+               c.variance_scale, 100 * c.calibrated_covered[0], 100 * c.calibrated_covered[1], 100 * c.calibrated_covered[2]);
+  } else if (m.spec.network.output == nn::output_kind::probmap && spec.training.calibration_fraction > 0) {
+    fmt::print("calibration: none; {} x {} rows is fewer than {} held-back rows, so every row trained and the maps state their "
+               "own covariance\n",
+               spec.training.calibration_fraction, m.report.num_train + m.report.num_validation, eval::min_calibration_rows);
+  }
   if (m.target_counts.projected + m.target_counts.rejected > 0) {
     fmt::print("targets: {} inside the grid's hull, {} projected onto it, {} rejected (--outside {})\n",
                m.target_counts.inside, m.target_counts.projected, m.target_counts.rejected,

@@ -228,6 +228,9 @@ class Model:
     @property
     def report(self) -> dict:
         """best_epoch, epochs, train_s, num_train, num_validation."""
+    @property
+    def calibration(self) -> dict:
+        """variance_scale, num_rows, first_row, raw_covered, calibrated_covered (held-back rows)."""
     def predict(
         self,
         rows: Rows | None = None,
@@ -237,6 +240,7 @@ class Model:
         precision: str = "f32",
         threads: int = 1,
         allow_mismatch: bool = False,
+        covariance: str = "calibrated",
     ) -> Prediction:
         """Estimates from every AP's CSI rows with their header, or from features float32 [N, F]."""
 
@@ -253,6 +257,7 @@ class Locator:
         threads: int = 2,
         nn_weights: str | os.PathLike | None = None,
         allow_mismatch: bool = False,
+        covariance: str = "calibrated",
     ) -> None: ...
     @property
     def num_networks(self) -> int: ...

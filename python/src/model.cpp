@@ -67,8 +67,10 @@ class held_locator {
   std::mutex mutex_;
 };
 
-model::locator_config locator_config_of(fusion::method method, double temperature, nn::weight_precision precision, int threads) {
+model::locator_config locator_config_of(fusion::method method, double temperature, nn::weight_precision precision, int threads,
+                                        model::stated_covariance covariance) {
   model::locator_config config;
+  config.covariance = covariance;
   config.method = method;
   config.conflation.temperature = temperature;
   config.precision = precision;
@@ -80,12 +82,14 @@ model::locator_config locator_config_of(fusion::method method, double temperatur
 // header and options: building one (the LS operator, FFT plans, the folded weights) costs
 // milliseconds, a notebook's loop may call predict packet by packet.
 struct predict_locator {
-  predict_locator(const inference_ptr& m, io::dataset_header h, nn::weight_precision p, int t)
-      : header(h), precision(p), threads(t), one({m}, std::move(h), locator_config_of(fusion::method::averaging, 1.0, p, t)) {}
+  predict_locator(const inference_ptr& m, io::dataset_header h, nn::weight_precision p, int t, model::stated_covariance c)
+      : header(h), precision(p), threads(t), covariance(c),
+        one({m}, std::move(h), locator_config_of(fusion::method::averaging, 1.0, p, t, c)) {}
   // Compared with the next call's, as read from its dict (NumPy arrays or lists alike).
   io::dataset_header header;
   nn::weight_precision precision;
   int threads;
+  model::stated_covariance covariance;
   held_locator one;
 };
 
@@ -136,7 +140,9 @@ py::dict report_dict(const model::model_card& m) {
 
 // A model's outputs [n, K or D] as the prediction's arrays: PMFs with their moments, or
 // coordinates with zero variance; NaN in rows that are not usable.
-py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::vector<std::uint8_t>&& usable, std::size_t n) {
+py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::vector<std::uint8_t>&& usable, std::size_t n,
+                         model::stated_covariance covariance) {
+  const double scale = covariance == model::stated_covariance::calibrated ? h.m->calibration.variance_scale : 1.0;
   const auto& g = h.m->grid;
   const std::size_t d = static_cast<std::size_t>(h.probmap() ? g.num_dims : static_cast<int>(h.m->num_outputs()));
   const std::size_t k = h.probmap() ? g.size() : 0;
@@ -150,6 +156,7 @@ py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::v
     const std::span<double> x(positions.data() + i * d, d), v(variance.data() + i * d, d);
     if (h.probmap()) {
       grid::map_moments(g, std::span<const float>(out.data() + i * k, k), x, v);
+      for (double& vj : v) vj *= scale;
     } else {
       for (std::size_t j = 0; j < d; ++j) x[j] = out[i * d + j];
       std::fill(v.begin(), v.end(), 0.0);
@@ -165,8 +172,9 @@ py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::v
 }
 
 py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optional<py::dict> header_dict, std::optional<py::array> features_in,
-                 const std::string& precision_name, int threads, bool allow_mismatch) {
+                 const std::string& precision_name, int threads, bool allow_mismatch, const std::string& covariance_name) {
   thread_count(py::int_(threads));  // in [1, 4 x cores], as --threads
+  const auto covariance = model::stated_covariance_from_string(covariance_name);
   const auto precision = nn::weight_precision_from_string(precision_name);
   if (features_in) {
     if (rows || header_dict) throw py::value_error("give either rows and header, or features, not both");
@@ -188,7 +196,7 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
       const py::gil_scoped_release unlocked;
       if (n > 0) dense.forward(std::span<const float>(x.data(), n * dense.num_features()), n, out, threads);
     }
-    return prediction_dict(h, std::move(out), std::move(usable), n);
+    return prediction_dict(h, std::move(out), std::move(usable), n, covariance);
   }
   if (!rows || !header_dict) throw py::value_error("give rows (as csipos.Dataset.read returns them) and their header, or features [N, F]");
   // As csipos predict checks them: the model's OFDM grid and antennas (never allowed to differ),
@@ -197,9 +205,9 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
   model::check_compatible(*h.m, header, "the rows' header");
   if (!allow_mismatch) model::check_same_room(*h.m, header, "the rows' header");
   auto one = h.last_predict;
-  if (!one || one->precision != precision || one->threads != threads || !(one->header == header)) {
+  if (!one || one->precision != precision || one->threads != threads || one->covariance != covariance || !(one->header == header)) {
     // A one-network locator: the features and the inference form the deployed locator runs.
-    one = std::make_shared<predict_locator>(h.m, std::move(header), precision, threads);
+    one = std::make_shared<predict_locator>(h.m, std::move(header), precision, threads, covariance);
     h.last_predict = one;
   }
   model::locator::estimates e;
@@ -225,9 +233,10 @@ py::dict predict(const model_handle& h, std::optional<py::dict> rows, std::optio
 class locator_handle {
  public:
   locator_handle(const std::vector<model_handle>& models, const py::dict& header_dict, const std::string& method, double temperature,
-                 const std::string& precision, int threads, std::optional<std::filesystem::path> nn_weights, bool allow_mismatch)
+                 const std::string& precision, int threads, std::optional<std::filesystem::path> nn_weights, bool allow_mismatch,
+                 const std::string& covariance)
       : held_(make(models, checked_room(models, header_from_dict(header_dict), allow_mismatch), method, temperature, precision, threads,
-                   std::move(nn_weights))) {}
+                   std::move(nn_weights), model::stated_covariance_from_string(covariance))) {}
 
   py::dict locate(const py::dict& rows) {
     const std::size_t d = static_cast<std::size_t>(held_->header().num_dims);
@@ -262,9 +271,10 @@ class locator_handle {
 
   static std::unique_ptr<held_locator> make(const std::vector<model_handle>& models, io::dataset_header header, const std::string& method,
                                             double temperature, const std::string& precision, int threads,
-                                            std::optional<std::filesystem::path> nn_weights) {
+                                            std::optional<std::filesystem::path> nn_weights, model::stated_covariance covariance) {
     thread_count(py::int_(threads));  // in [1, 4 x cores], as --threads
-    const auto config = locator_config_of(fusion::method_from_string(method), temperature, nn::weight_precision_from_string(precision), threads);
+    const auto config = locator_config_of(fusion::method_from_string(method), temperature, nn::weight_precision_from_string(precision), threads,
+                                          covariance);
     if (config.method != fusion::method::probability_conflation && temperature != 1.0) {
       throw py::value_error(fmt::format("temperature tempers probability conflation: it is for method 'prob', not '{}'", method));
     }
@@ -357,8 +367,24 @@ or "coords"; m.grid: its csipos.Grid (probmap models; None otherwise); m.num_fea
       .def_property_readonly("num_features", [](const model_handle& h) { return h.m->num_features(); })
       .def_property_readonly("report", [](const model_handle& h) { return report_dict(*h.m); },
                              "How it was trained: best_epoch, epochs, train_s, num_train, num_validation, precision (f32 or bf16).")
+      .def_property_readonly(
+          "calibration",
+          [](const model_handle& h) {
+            const auto& c = h.m->calibration;
+            py::dict d;
+            d["variance_scale"] = c.variance_scale;
+            d["num_rows"] = c.num_rows;
+            d["first_row"] = h.m->calibration_first_row;
+            d["raw_covered"] = c.raw_covered;
+            d["calibrated_covered"] = c.calibrated_covered;
+            return d;
+          },
+          "The covariance calibration fitted on the rows held back from training: variance_scale (1: none), num_rows (0: none "
+          "fitted), first_row (the first held-back dataset row; -1: none), raw_covered and calibrated_covered (the shares of "
+          "those rows inside the 50 / 90 / 95 % ellipses).")
       .def("predict", &predict, py::arg("rows") = py::none(), py::arg("header") = py::none(), py::kw_only(), py::arg("features") = py::none(),
            py::arg("precision") = "f32", py::arg("threads") = 1, py::arg("allow_mismatch") = false,
+           py::arg("covariance") = "calibrated",
            R"(The network's estimates, from CSI or from its features.
 
 rows, header: every AP's CSI as csipos.Dataset.read or csipos.simulate gives the rows, with their
@@ -367,6 +393,8 @@ does); or features: float32 [N, F], C-contiguous, the model's own features (num_
 precision: "f32" or "f16" weights (half the memory traffic); threads >= 1 (the GIL is released).
 allow_mismatch: predict on rows whose header names another scenario or target area than the
 model was trained in (refused otherwise, as by csipos predict).
+covariance: "calibrated" (the map's variance times the model's calibration, m.calibration) or
+"raw" (the map's own, as `csipos predict --raw-covariance`).
 
 Returns {"positions": [N, D] [m], "variance": [N, D] per-axis [m^2] (0 for coordinate networks),
 "maps": float32 [N, K] (probmap models), "usable": bool [N]}. Rows it cannot use (the AP did not
@@ -383,12 +411,14 @@ Locator(models, header, method="gauss", temperature=1.0, precision="f32", thread
 nn_weights=None): models: csipos.Model objects (shared, not copied); header: the rows' dataset
 header (csipos.Dataset.header); method: "avg", "gauss", "prob", "gauss-full" or "nn" (with
 nn_weights, the file `csipos fuse --method nn --save-weights` writes; the models in its slots'
-order); temperature: prob's T. The networks run the Torch-free inference form, as
+order); temperature: prob's T; covariance: "calibrated" (each network's calibrated covariance,
+what it fuses and states) or "raw" (the maps' own). The networks run the Torch-free inference form, as
 model/locator.h does for a central processor.)")
       .def(py::init<const std::vector<model_handle>&, const py::dict&, const std::string&, double, const std::string&, int,
-                    std::optional<std::filesystem::path>, bool>(),
+                    std::optional<std::filesystem::path>, bool, const std::string&>(),
            py::arg("models"), py::arg("header"), py::kw_only(), py::arg("method") = "gauss", py::arg("temperature") = 1.0,
-           py::arg("precision") = "f32", py::arg("threads") = 2, py::arg("nn_weights") = py::none(), py::arg("allow_mismatch") = false)
+           py::arg("precision") = "f32", py::arg("threads") = 2, py::arg("nn_weights") = py::none(), py::arg("allow_mismatch") = false,
+           py::arg("covariance") = "calibrated")
       .def_property_readonly("num_networks", &locator_handle::num_networks)
       .def("locate", &locator_handle::locate, py::arg("rows"),
            R"(Positions of the rows (the dict csipos.Dataset.read gives: every AP's CSI):

@@ -61,15 +61,60 @@ double seconds_since(clock_type::time_point t0) {
   return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
 
-// One trained network with its predictions on the test set (and, for NN fusion, on the
-// training set).
+// One trained network with its predictions on the test set (its calibrated covariance), on the
+// training rows it held back (its raw covariance: trained_model::held_back) and, for NN fusion
+// without held-back rows, on the training set.
 struct trained_net {
   std::unique_ptr<trained_model> model;
   std::string label;
-  io::prediction_file test, train;
+  io::prediction_file test, held, train;
   bool has_train = false;
   double train_s = 0.0, infer_s = 0.0;
 };
+
+// p with its variances as a calibration of scale `scale` states them (p's own divided out).
+io::prediction_file with_variance_scale(io::prediction_file p, double scale) {
+  for (double& v : p.variance) v *= scale / p.variance_scale;
+  p.variance_scale = scale;
+  return p;
+}
+
+// The positions [N, D] of p's source rows in `positions` [rows, D] (its dataset's).
+std::vector<double> truth_of(const io::prediction_file& p, const std::vector<double>& positions, std::size_t d) {
+  std::vector<double> out(p.num_rows * d);
+  for (std::size_t i = 0; i < p.num_rows; ++i) {
+    std::copy_n(positions.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(p.source_rows[i]) * d), d,
+                out.begin() + static_cast<std::ptrdiff_t>(i * d));
+  }
+  return out;
+}
+
+// The calibration of p's stated variances fitted on its rows (held back from training).
+eval::variance_calibration fit_calibration(const io::prediction_file& p, const std::vector<double>& positions) {
+  if (p.variance.empty() || p.num_rows == 0) return {};
+  const auto d = static_cast<std::size_t>(p.num_dims);
+  return eval::fit_variance_calibration(eval::mahalanobis_squared(p.positions_est, truth_of(p, positions, d), p.variance, p.num_dims),
+                                        p.num_dims);
+}
+
+// The fused estimates of one rule, each network's calibrated covariance in and the rule's own
+// calibration applied (`test`, `held`), and with every covariance raw (`test_raw`): what the
+// tracked row tracks.
+struct fused_moments {
+  io::prediction_file test, test_raw, held;
+  eval::variance_calibration calibration;
+};
+
+// The moments of p, without its maps.
+io::prediction_file moments_of(const io::prediction_file& p) {
+  io::prediction_file m;
+  m.num_rows = p.num_rows;
+  m.num_dims = p.num_dims;
+  m.positions_est = p.positions_est;
+  m.variance = p.variance;
+  m.source_rows = p.source_rows;
+  return m;
+}
 
 // The row measuring one network of `suite`: one receiver's, or (kind stacked_network) the one
 // on every receiver of the suite stacked - all TX antennas of the AP in multi-antenna, every AP
@@ -168,20 +213,10 @@ class runner {
     }
   }
 
-  // Beyond the paper: the suite's best fusion (lowest mean) tracked over time, on test data with
-  // times (the simulator's paths; captures with pcap times). The filter runs forward only, as
-  // the live service does: each estimate uses the packets up to its own.
-  void add_tracked(std::size_t first) {
-    if (!test_.header().has_time) return;
-    std::optional<std::size_t> best;
-    for (std::size_t i = first; i < report_.methods.size(); ++i) {
-      if (report_.methods[i].method.what != method::kind::fused || !fused_.contains(i)) continue;
-      if (!best || report_.methods[i].summary.mean_m < report_.methods[*best].summary.mean_m) best = i;
-    }
-    if (!best) return;
-    const auto& p = fused_.at(*best);
-    const auto times = test_.read_times();
-    const auto t0 = clock_type::now();
+  // p's estimates tracked forward in time (`times` [rows] of its dataset), each update trusting
+  // p's stated variance, floored as the service floors it (a map on one point has variance 0,
+  // which would pin the track to it). The filter's covariance is the tracked variance.
+  io::prediction_file track(const io::prediction_file& p, const std::vector<double>& times) const {
     auto tracked = p;
     tracked.variance.resize(p.positions_est.size());
     std::vector<std::size_t> order(p.num_rows);
@@ -192,19 +227,45 @@ class runner {
     std::vector<double> r(d_ * d_), cov(d_ * d_);
     for (const std::size_t i : order) {
       std::fill(r.begin(), r.end(), 0.0);
-      // The fused per-axis variances, floored as the service floors them (a map on one point
-      // has variance 0, which would pin the track to it).
       for (std::size_t a = 0; a < d_; ++a) r[a * d_ + a] = std::max(p.variance.empty() ? 0.0 : p.variance[i * d_ + a], fusion::default_variance_floor_m2);
       const std::span<double> x(tracked.positions_est.data() + i * d_, d_);
       tracker.update(time_of(i), x, r, x, cov);
       for (std::size_t a = 0; a < d_; ++a) tracked.variance[i * d_ + a] = cov[a * d_ + a];
     }
+    return tracked;
+  }
+
+  // Beyond the paper: the suite's best fusion (lowest mean) tracked over time, on test data with
+  // times (the simulator's paths; captures with pcap times). The filter runs forward only, as
+  // the live service does: each estimate uses the packets up to its own. Its calibration is
+  // fitted on the held-back training rows tracked alike (the end of the survey walk).
+  void add_tracked(std::size_t first) {
+    if (!test_.header().has_time) return;
+    std::optional<std::size_t> best;
+    for (std::size_t i = first; i < report_.methods.size(); ++i) {
+      if (report_.methods[i].method.what != method::kind::fused || !fused_.contains(i)) continue;
+      if (!best || report_.methods[i].summary.mean_m < report_.methods[*best].summary.mean_m) best = i;
+    }
+    if (!best) return;
+    const auto& f = fused_.at(*best);
+    const auto times = test_.read_times();
+    const auto t0 = clock_type::now();
+    auto tracked = track(f.test, times);
     const double track_s = seconds_since(t0);
+    eval::variance_calibration calibration;
+    if (f.held.num_rows > 0 && train_.header().has_time) {
+      calibration = fit_calibration(track(f.held, train_.read_times()), train_truth_);
+      eval::calibrate(calibration, tracked.variance);
+    }
+    const auto tracked_raw = track(f.test_raw, times);
     auto id = report_.methods[*best].method;
     id.tracked = true;
     auto row = measure(id, tracked);
+    row.calibration = calibration;
+    row.raw_coverage = coverage_of(tracked_raw);
+    add_raw_inputs(row, tracked_raw);
     row.train_s = report_.methods[*best].train_s;
-    row.infer_us_per_sample = report_.methods[*best].infer_us_per_sample + 1e6 * track_s / static_cast<double>(std::max<std::size_t>(1, p.num_rows));
+    row.infer_us_per_sample = report_.methods[*best].infer_us_per_sample + 1e6 * track_s / static_cast<double>(std::max<std::size_t>(1, f.test.num_rows));
     row.transfer_reals = report_.methods[*best].transfer_reals;
     keep(std::move(row));
   }
@@ -241,9 +302,15 @@ class runner {
       t0 = clock_type::now();
       n.test = model::predict(*n.model, test_, config_.threads);
       n.infer_s = seconds_since(t0);
+      n.held = std::move(n.model->held_back);
+      report_.num_held_back = std::max(report_.num_held_back, n.held.num_rows);
       const auto& rep = n.model->report;
       say(rep.num_validation == 0
-              ? fmt::format("  trained in {:.1f} s (all rows, last epoch {})", n.train_s, rep.best_epoch)
+              ? fmt::format("  trained in {:.1f} s (last epoch {}{})", n.train_s, rep.best_epoch,
+                            n.model->calibration.fitted()
+                                ? fmt::format(", covariance x {:.3g} on {} held-back rows", n.model->calibration.variance_scale,
+                                              n.model->calibration.num_rows)
+                                : std::string())
               : fmt::format("  trained in {:.1f} s (best epoch {}, validation {:.2f} cm)", n.train_s, rep.best_epoch,
                             100 * rep.best_validation_mean_m));
       nets_.push_back(std::move(n));
@@ -256,6 +323,25 @@ class runner {
     return *it;
   }
 
+  // The coverage of p's variances on the test rows.
+  std::optional<eval::coverage_summary> coverage_of(const io::prediction_file& p) const {
+    if (p.variance.empty()) return std::nullopt;
+    return eval::summarise_coverage(p.positions_est, truth_of(p, truth_, d_), p.variance, static_cast<int>(d_));
+  }
+
+  // For a row whose positions weigh the covariances: the errors with raw covariances in, beside
+  // the row's own (paired over the test rows both have).
+  void add_raw_inputs(method_result& r, const io::prediction_file& raw) const {
+    const auto errors = eval::distance_errors(raw.positions_est, truth_of(raw, truth_, d_), static_cast<int>(d_));
+    r.raw_input_summary = eval::summarise(errors);
+    if (errors.size() != r.errors.size() || errors.size() < 2) return;
+    double mean = 0.0, sq = 0.0;
+    for (std::size_t i = 0; i < errors.size(); ++i) mean += r.errors[i] - errors[i];
+    mean /= static_cast<double>(errors.size());
+    for (std::size_t i = 0; i < errors.size(); ++i) sq += std::pow(r.errors[i] - errors[i] - mean, 2);
+    r.raw_input_difference_se_m = std::sqrt(sq / static_cast<double>(errors.size() - 1) / static_cast<double>(errors.size()));
+  }
+
   method_result measure(const method& id, const io::prediction_file& p) {
     method_result r;
     r.method = id;
@@ -264,11 +350,7 @@ class runner {
     r.extra = beyond_paper(id);
     r.rows = p.source_rows;
     r.estimates = p.positions_est;
-    std::vector<double> truth(p.num_rows * d_);
-    for (std::size_t i = 0; i < p.num_rows; ++i) {
-      std::copy_n(truth_.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(p.source_rows[i]) * d_), d_,
-                  truth.begin() + static_cast<std::ptrdiff_t>(i * d_));
-    }
+    const auto truth = truth_of(p, truth_, d_);
     r.errors = eval::distance_errors(p.positions_est, truth, static_cast<int>(d_));
     r.summary = eval::summarise(r.errors);
     if (!p.variance.empty()) {
@@ -291,6 +373,8 @@ class runner {
     auto id = single_method(in_suite, s, what);
     id.grid_count = grid_count;
     auto r = measure(id, n.test);
+    r.calibration = n.model->calibration;
+    r.raw_coverage = coverage_of(with_variance_scale(n.test, 1.0));
     r.train_s = n.train_s;
     r.infer_us_per_sample = 1e6 * n.infer_s / static_cast<double>(std::max<std::size_t>(1, n.test.num_rows));
     // Features travel to the central processor when one network sees all of them.
@@ -313,18 +397,28 @@ class runner {
   void add_fused(suite in_suite, const std::vector<model_spec>& parts, fusion::method m, double temperature = 1.0,
                  int refine = 1) {
     const bool nn_fusion = m == fusion::method::nn_fusion;
-    std::vector<io::prediction_file> inputs, fit;
+    // Every network held the same last rows of the training file back (or none did): on those,
+    // the rule's own calibration is fitted and NN fusion's layer learns; without them the layer
+    // learns on the networks' training maps, as before calibration existed.
+    bool all_held = true;
+    for (const auto& p : parts) all_held = all_held && net(p, false).held.num_rows > 0;
+    std::vector<io::prediction_file> inputs, inputs_raw, held, fit;
     double train_s = 0.0, infer_s = 0.0;
     // Refinement runs at the central processor on the maps the APs sent: it adds to the fusion's
     // time, not to the reals sent (K per map, the networks' own grid).
     std::size_t sent_k = 0;
     for (const auto& p : parts) {
-      auto& n = net(p, nn_fusion);
+      auto& n = net(p, nn_fusion && !all_held);
       sent_k = n.test.num_grid_points;
       const auto t_refine = clock_type::now();
       inputs.push_back(pipeline::refine_predictions(n.test, refine, n.label));
       infer_s += seconds_since(t_refine);
-      if (nn_fusion) fit.push_back(pipeline::refine_predictions(n.train, refine, n.label));
+      inputs_raw.push_back(with_variance_scale(inputs.back(), 1.0));
+      if (all_held) {
+        held.push_back(pipeline::refine_predictions(with_variance_scale(n.held, n.model->calibration.variance_scale), refine, n.label));
+      } else if (nn_fusion) {
+        fit.push_back(pipeline::refine_predictions(n.train, refine, n.label));
+      }
       train_s += n.train_s;
       infer_s += n.infer_s;
     }
@@ -332,7 +426,8 @@ class runner {
     std::vector<double> nn_covariance;  // the layer's error on its held-out fit rows, as csipos fuse states it
     auto t0 = clock_type::now();
     if (nn_fusion) {
-      const auto rows = pipeline::align_rows(fit);
+      const auto& on = all_held ? held : fit;
+      const auto rows = pipeline::align_rows(on);
       std::vector<double> positions;
       positions.reserve(rows.source_rows.size() * d_);
       for (const auto row : rows.source_rows) {
@@ -340,7 +435,7 @@ class runner {
         positions.insert(positions.end(), begin, begin + static_cast<std::ptrdiff_t>(d_));
       }
       weights = fusion::linear_fusion::averaging(inputs[0].grid_points, inputs[0].num_dims, inputs.size());
-      nn_covariance = weights->train(pipeline::stacked_maps(fit, rows), positions, rows.source_rows.size(), {}).residual_covariance;
+      nn_covariance = weights->train(pipeline::stacked_maps(on, rows), positions, rows.source_rows.size(), {}).residual_covariance;
       train_s += seconds_since(t0);
     }
     t0 = clock_type::now();
@@ -350,6 +445,17 @@ class runner {
     context.nn_covariance = nn_covariance;
     const auto fused = pipeline::fuse_predictions(inputs, m, context);
     infer_s += seconds_since(t0);
+    fused_moments fm;
+    fm.test = moments_of(fused.predictions);
+    fm.test_raw = moments_of(pipeline::fuse_predictions(inputs_raw, m, context).predictions);
+    // NN fusion's covariance is its layer's error on rows it did not learn from already; the
+    // held-back rows taught the layer, so they cannot calibrate it too.
+    if (all_held && !nn_fusion) {
+      fm.held = moments_of(pipeline::fuse_predictions(held, m, context).predictions);
+      fm.calibration = fit_calibration(fm.held, train_truth_);
+      eval::calibrate(fm.calibration, fm.test.variance);
+      eval::calibrate(fm.calibration, fm.held.variance);
+    }
     method id;
     id.suite = in_suite;
     id.what = method::kind::fused;
@@ -357,15 +463,11 @@ class runner {
     id.rule = m;
     id.temperature = temperature;
     id.refine = refine;
-    auto r = measure(id, fused.predictions);
-    {  // for the tracked row (add_tracked): the moments, not the maps
-      auto& kept = fused_[report_.methods.size()];
-      kept.num_rows = fused.predictions.num_rows;
-      kept.num_dims = fused.predictions.num_dims;
-      kept.positions_est = fused.predictions.positions_est;
-      kept.variance = fused.predictions.variance;
-      kept.source_rows = fused.predictions.source_rows;
-    }
+    auto r = measure(id, fm.test);
+    r.calibration = fm.calibration;
+    r.raw_coverage = coverage_of(fm.test_raw);
+    if (fusion::weighs_by_covariance(m)) add_raw_inputs(r, fm.test_raw);
+    fused_[report_.methods.size()] = std::move(fm);  // for the tracked row (add_tracked)
     r.train_s = train_s;
     r.infer_us_per_sample = 1e6 * infer_s / static_cast<double>(std::max<std::size_t>(1, r.rows.size()));
     r.transfer_reals = fusion::transfer_reals(m, sent_k, inputs.size(), inputs[0].num_dims);
@@ -436,7 +538,7 @@ class runner {
   std::vector<double> truth_, train_truth_;
   std::size_t d_ = 2;
   std::deque<trained_net> nets_;  // a deque: references to its elements stay valid as it grows
-  std::map<std::size_t, io::prediction_file> fused_;  // report_.methods index -> its fused moments
+  std::map<std::size_t, fused_moments> fused_;  // report_.methods index -> its fused moments
   experiment_report report_;
 };
 

@@ -65,8 +65,24 @@ std::string shell_quoted(const std::string& s) {
 
 namespace {
 
-nlohmann::ordered_json coverage_json(const method_result& m) {
-  return m.coverage ? eval::coverage_json(*m.coverage) : nlohmann::ordered_json();
+nlohmann::ordered_json coverage_json(const std::optional<eval::coverage_summary>& c) {
+  return c ? eval::coverage_json(*c) : nlohmann::ordered_json();
+}
+
+// The row's calibration and what calibrating moved: null parts where they do not apply.
+nlohmann::ordered_json calibration_json(const method_result& m) {
+  nlohmann::ordered_json j;
+  j["variance_scale"] = m.calibration.variance_scale;
+  j["num_rows"] = m.calibration.num_rows;
+  j["raw_coverage"] = coverage_json(m.raw_coverage);
+  if (m.raw_input_summary) {
+    j["raw_input_mean_m"] = m.raw_input_summary->mean_m;
+    j["raw_input_p95_m"] = m.raw_input_summary->p95_m;
+    j["difference_se_m"] = m.raw_input_difference_se_m;
+  } else {
+    j["raw_input_mean_m"] = nullptr;
+  }
+  return j;
 }
 
 }  // namespace
@@ -76,6 +92,7 @@ std::string results_json(const experiment_report& r) {
   j["scenario"] = r.scenario;
   j["n_train"] = r.num_train;
   j["n_test"] = r.num_test;
+  j["n_held_back"] = r.num_held_back;
   j["train_survey_s"] = std::isfinite(r.train_survey_s) ? nlohmann::ordered_json(r.train_survey_s) : nlohmann::ordered_json();
   json_field_writer network_writer(j["network"]);
   visit_fields(network_writer, r.network);
@@ -96,7 +113,8 @@ std::string results_json(const experiment_report& r) {
                        {"features", m.features},
                        {"n", m.summary.n},
                        {"extra", m.extra},
-                       {"coverage", coverage_json(m)}});
+                       {"coverage", coverage_json(m.coverage)},
+                       {"calibration", calibration_json(m)}});
   }
   j["methods"] = methods;
   auto suites = nlohmann::ordered_json::array();
@@ -131,8 +149,10 @@ std::string widths_text(const std::vector<int>& hidden) { return fmt::format("{}
 // The campaign-length item: this run's campaign, then what the repository's study of this room
 // measured for longer ones, and the campaign the paper's method would need (extrapolated).
 std::string campaign_item(const experiment_report& r, const std::vector<const method_result*>& rows) {
-  std::string md = fmt::format("- *Campaign length.* Each network here trained on {} rows", count_text(static_cast<double>(r.num_train)));
-  if (std::isfinite(r.train_survey_s)) md += fmt::format(", {} of survey", duration_text(r.train_survey_s));
+  std::string md = fmt::format("- *Campaign length.* Each network here trained on {} rows",
+                               count_text(static_cast<double>(r.num_train - std::min(r.num_train, r.num_held_back))));
+  if (std::isfinite(r.train_survey_s)) md += fmt::format(" of {} of survey", duration_text(r.train_survey_s));
+  if (r.num_held_back > 0) md += fmt::format(" (its last {} rows held back to calibrate the covariances)", count_text(static_cast<double>(r.num_held_back)));
   md += ". The paper states no campaign size for this room (its LoS lab's survey ran over two days, §V-B) and notes that "
         "larger training sets improve accuracy, with diminishing returns (§V-A). The networks here are sample-limited";
   const auto study = campaign_study_of(r.scenario);
@@ -186,25 +206,51 @@ std::string campaign_item(const experiment_report& r, const std::vector<const me
 }
 
 // Whether each method's stated covariance describes its errors: the share of true positions in
-// its nominal ellipses, the log-likelihood, the sharpness (eval/coverage.h).
+// its nominal ellipses with the raw covariance and with the calibrated one, the calibration's
+// scale, the log-likelihood and sharpness of the calibrated one (eval/coverage.h,
+// eval/variance_calibration.h); then, for the rows whose positions weigh the covariances, the
+// errors with raw covariances in beside the calibrated ones.
 std::string coverage_table(const std::vector<const method_result*>& rows, int num_dims) {
   std::string md;
+  const auto shares = [](const std::optional<eval::coverage_summary>& c) {
+    return c ? fmt::format("{:.1f} / {:.1f} / {:.1f}", 100 * c->covered[0], 100 * c->covered[1], 100 * c->covered[2])
+             : std::string("-");
+  };
   for (const auto* m : rows) {
     if (!m->coverage) continue;
     const auto& c = *m->coverage;
-    md += fmt::format("| {}{} | {:.1f} | {:.1f} | {:.1f} | {} | {:.1f} |\n", m->name, m->extra ? " *" : "", 100 * c.covered[0],
-                      100 * c.covered[1], 100 * c.covered[2],
-                      fmt::format("{:.2f}", c.mean_log_likelihood),
+    md += fmt::format("| {}{} | {} | {} | {} | {} | {:.1f} |\n", m->name, m->extra ? " *" : "", shares(m->raw_coverage),
+                      m->calibration.fitted() ? fmt::format("{:.3g}", m->calibration.variance_scale) : std::string("-"),
+                      shares(m->coverage), fmt::format("{:.2f}", c.mean_log_likelihood),
                       num_dims == 2 ? 1e4 * c.median_area_95 : 1e6 * c.median_area_95);
   }
   if (md.empty()) return md;
-  return fmt::format("\n**Covariances against the errors.** The share of the true positions inside each method's nominal "
-                     "50 / 90 / 95 % ellipse (its per-axis variance; a covariance that describes its errors holds 50 / 90 / "
-                     "95 %), the mean log-likelihood of the truth under its Gaussian, and the median area of its 95 % "
-                     "ellipse.\n\n| method | 50 % [%] | 90 % [%] | 95 % [%] | mean log-likelihood | median 95 % ellipse [{}] "
-                     "|\n|---|---:|---:|---:|---:|---:|\n",
-                     num_dims == 2 ? "cm²" : "cm³") +
-         md;
+  md = fmt::format("\n**Covariances against the errors.** The share of the true positions inside each method's nominal "
+                   "50 / 90 / 95 % ellipse (a covariance that describes its errors holds 50 / 90 / 95 %): raw (the maps' own "
+                   "covariances, fused as they are) and calibrated (each network's and each rule's covariance times the scale "
+                   "fitted on the training rows every network held back; docs/fusion.md, \"Calibrated covariances\"); then the "
+                   "mean log-likelihood of the truth under the calibrated Gaussian and the median area of its 95 % ellipse.\n\n"
+                   "| method | raw: 50 / 90 / 95 % | scale | calibrated: 50 / 90 / 95 % | mean log-likelihood | median 95 % "
+                   "ellipse [{}] |\n|---|---:|---:|---:|---:|---:|\n",
+                   num_dims == 2 ? "cm²" : "cm³") +
+       md;
+  std::string moved;
+  for (const auto* m : rows) {
+    if (!m->raw_input_summary) continue;
+    moved += fmt::format("| {}{} | {:.2f} | {:.2f} | {:+.2f} ± {:.2f} | {:.2f} | {:.2f} |\n", m->name, m->extra ? " *" : "",
+                         100 * m->raw_input_summary->mean_m, 100 * m->summary.mean_m,
+                         100 * (m->summary.mean_m - m->raw_input_summary->mean_m), 100 * m->raw_input_difference_se_m,
+                         100 * m->raw_input_summary->p95_m, 100 * m->summary.p95_m);
+  }
+  if (!moved.empty()) {
+    md += "\n**Positions on calibrated covariances.** The rules that weigh each estimate by its covariance, and the tracker, "
+          "with every network's raw covariance in and with the calibrated ones (the rows above), on the same networks; the "
+          "difference of the mean errors with its paired standard error over the test rows.\n\n"
+          "| method | raw: mean [cm] | calibrated: mean [cm] | difference [cm] | raw: p95 [cm] | calibrated: p95 [cm] |\n"
+          "|---|---:|---:|---:|---:|---:|\n" +
+          moved;
+  }
+  return md;
 }
 
 // Why this run's figures differ from the paper's, under a table that has the paper's column: each

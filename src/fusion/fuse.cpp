@@ -83,6 +83,7 @@ fused_estimate fuse(method rule, std::span<const estimate> in, const fuse_contex
                 in[b].map.size(), context.grid->size());
         }
         grid::covariance(*context.grid, in[b].map, c);
+        for (double& v : c) v *= in[b].map_covariance_scale;
       }
       gaussian_conflation_full(means, covariances, context.num_dims, x, std::span<double>(out.covariance.data(), d * d),
                                context.variance_floor_m2);

@@ -54,6 +54,8 @@ bool reads_maps(method m) {
 
 bool weighs_evidence(method m) { return m != method::averaging && m != method::nn_fusion; }
 
+bool weighs_by_covariance(method m) { return m == method::gaussian_conflation || m == method::gaussian_conflation_full; }
+
 bool gives_map(method m) { return m == method::probability_conflation; }
 
 }  // namespace csipos::fusion

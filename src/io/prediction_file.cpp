@@ -6,6 +6,9 @@
 #include "content_digest_impl.h"
 #include "hdf5_support_impl.h"
 
+#include <cmath>
+#include <span>
+
 namespace csipos::io {
 
 namespace {
@@ -24,6 +27,8 @@ std::string digest_of(const prediction_file& p) {
   d.add_values(p.probmaps);
   d.add_values(p.grid_points);
   d.add_values(p.source_rows);
+  // Added after the checksum: hashed only when not 1, so files written before it still match.
+  if (p.variance_scale != 1.0) d.add_values(std::span<const double>(&p.variance_scale, 1));
   return d.hex();
 }
 
@@ -48,6 +53,7 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
     hdf5::write_attribute(f, "fingerprint_version", std::int64_t{p.fingerprint_version});
     hdf5::write_attribute(f, "num_dropped", static_cast<std::int64_t>(p.num_dropped));
     hdf5::write_attribute(f, "xxh3_64", digest_of(p));
+    if (p.variance_scale != 1.0) hdf5::write_attribute(f, "variance_scale", p.variance_scale);
     if (p.receiver) {
       hdf5::write_attribute(f, "ap", p.receiver->ap);
       hdf5::write_attribute(f, "tx", std::int64_t{p.receiver->tx.value_or(-1)});
@@ -89,6 +95,12 @@ prediction_file read_prediction_file(const std::filesystem::path& path) {
     p.fingerprint_version = checked_fingerprint_version(
         f.attrExists("fingerprint_version") ? std::optional(hdf5::read_integer_attribute(f, "fingerprint_version", where)) : std::nullopt, where);
     p.num_dropped = static_cast<std::size_t>(hdf5::read_integer_attribute(f, "num_dropped", where));
+    if (f.attrExists("variance_scale")) {
+      p.variance_scale = hdf5::read_double_attribute(f, "variance_scale", where);
+      if (!(p.variance_scale > 0) || !std::isfinite(p.variance_scale)) {
+        raise("{}: attribute 'variance_scale' = {}; must be a finite factor > 0", where, p.variance_scale);
+      }
+    }
     if (f.attrExists("ap")) {
       receiver_id r{.ap = hdf5::read_string_attribute(f, "ap", where), .tx = std::nullopt};
       const auto tx = hdf5::read_integer_attribute(f, "tx", where);

@@ -5,7 +5,7 @@
 find_package(OpenMP REQUIRED)
 csipos_add_module(model
   SOURCES model_card.cpp checkpoint_metadata.cpp inference_model.cpp locator.cpp
-  DEPS csipos::pipeline csipos::nn
+  DEPS csipos::pipeline csipos::nn csipos::eval
   PRIVATE_DEPS csipos::io nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 if(CSIPOS_WITH_TORCH)
   csipos_add_module(model_torch

@@ -42,13 +42,13 @@ trained_model load_model(const std::filesystem::path& path) {
       }
     }
     const auto num_outputs = network.num_outputs();
-    return trained_model{card_from_metadata(text, path, num_outputs), std::move(network)};
+    return trained_model{card_from_metadata(text, path, num_outputs), std::move(network), {}};
   }
   const auto c = io::read_checkpoint_file(path, true);
   std::string archive_metadata;  // empty: the file's own /metadata is the model's
   auto network = nn::positioning_model::from_archive(c.torch_archive, path.string(), archive_metadata);
   const auto num_outputs = network.num_outputs();
-  trained_model m{card_from_metadata(c.metadata, path, num_outputs), std::move(network)};
+  trained_model m{card_from_metadata(c.metadata, path, num_outputs), std::move(network), {}};
   if (c.layers.empty() || c.layers.front().in != m.model.num_features() || c.layers.back().out != num_outputs) {
     raise("cannot read '{}': its inference form does not fit its network ({} features, {} outputs)", path.string(),
           m.model.num_features(), num_outputs);

@@ -23,8 +23,10 @@ namespace {
 // (io::dataset_fingerprint); older files have version 1 fingerprints. Version 4: "ap" is the
 // AP's name (core/receiver_id.h); older files hold its index, read as that index's text, which
 // io::ap_index resolves against the dataset the model is used on. Version 6: training's
-// precision, asked ("training") and used ("report"); older models trained in float.
-constexpr int metadata_version = 6;
+// precision, asked ("training") and used ("report"); older models trained in float. Version 7:
+// the covariance calibration and its held-back rows ("calibration"); older models held none
+// back and state their maps' raw covariance.
+constexpr int metadata_version = 7;
 
 // The grid itself, saved beside its spec in the "grid" section: an irregular grid's points
 // cannot be rebuilt from the spec once the grid file is gone.
@@ -147,6 +149,13 @@ void upgrade_version_1(json& j) {
   if (!r.contains("learning_rate")) r["learning_rate"] = json::array();
 }
 
+// The "calibration" section: where the held-back rows start and what was fitted on them.
+template <typename Visitor, typename Model>
+void visit_calibration_fields(Visitor& v, Model& m) {
+  v.field("first_row", m.calibration_first_row, {.min = -1});
+  visit_fields(v, m.calibration);
+}
+
 // The saved grid is consistent: D in [1, 3], whole points, a regular grid's shape matching.
 void check_grid(const grid::grid& g, nn::output_kind output, const std::string& where) {
   if (output != nn::output_kind::probmap && g.points.empty()) return;  // coordinate models have none
@@ -188,6 +197,8 @@ json metadata_json(const model_card& m) {
   json_field_writer report_writer(j["report"]);
   const saved_report report = to_saved(m.report);
   visit_report_fields(report_writer, report);
+  json_field_writer calibration_writer(j["calibration"]);
+  visit_calibration_fields(calibration_writer, m);
   return j;
 }
 
@@ -226,6 +237,13 @@ model_card card_from_metadata(const std::string& text, const std::filesystem::pa
     j["report"]["precision"] = "f32";
     if (j.contains("training") && j["training"].is_object()) j["training"]["precision"] = "f32";
   }
+  if (version < 7) {
+    if (j.contains("training") && j["training"].is_object()) j["training"]["calibration_fraction"] = 0.0;
+    const model_card uncalibrated;
+    json_field_writer writer(j["calibration"]);
+    visit_calibration_fields(writer, uncalibrated);
+  }
+  if (!j.contains("calibration") || !j["calibration"].is_object()) raise("{}: section 'calibration' is missing", where);
   model_card m;
   json_field_reader reader(j, where);
   visit_fields(reader, m.spec);
@@ -240,7 +258,11 @@ model_card card_from_metadata(const std::string& text, const std::filesystem::pa
   json_field_reader report_reader(j["report"], where + ", report");
   visit_report_fields(report_reader, report);
   m.report = from_saved(report);
+  json_field_reader calibration_reader(j["calibration"], where + ", calibration");
+  visit_calibration_fields(calibration_reader, m);
   try {
+    field_validator check("calibration");
+    visit_calibration_fields(check, m);
     validate(m.spec);
   } catch (const error& e) {
     raise("{}: {}", where, e.what());

@@ -13,6 +13,14 @@
 
 namespace csipos::model {
 
+std::string to_string(stated_covariance covariance) { return covariance == stated_covariance::raw ? "raw" : "calibrated"; }
+
+stated_covariance stated_covariance_from_string(const std::string& name) {
+  if (name == "calibrated") return stated_covariance::calibrated;
+  if (name == "raw") return stated_covariance::raw;
+  raise("unknown covariance '{}'; must be calibrated or raw", name);
+}
+
 void validate(const model_spec& spec) {
   field_validator v("model_spec");
   visit_fields(v, spec);

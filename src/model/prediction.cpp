@@ -10,7 +10,7 @@
 
 namespace csipos::model {
 
-io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads) {
+io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads, stated_covariance covariance) {
   check_compatible(m, reader);
   const auto data = pipeline::extract_features(reader, m.spec.input, threads);
   if (data.num_rows == 0) {
@@ -49,6 +49,10 @@ io::prediction_file predict(const trained_model& m, const io::dataset_reader& re
     for (std::size_t i = 0; i < data.num_rows; ++i) {
       grid::map_moments(m.grid, std::span<const float>(out.data() + i * k, k),
                         std::span<double>(p.positions_est.data() + i * d, d), std::span<double>(p.variance.data() + i * d, d));
+    }
+    if (covariance == stated_covariance::calibrated) {
+      eval::calibrate(m.calibration, p.variance);
+      p.variance_scale = m.calibration.variance_scale;
     }
   } else {
     for (std::size_t i = 0; i < out.size(); ++i) p.positions_est[i] = out[i];

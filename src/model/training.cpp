@@ -9,6 +9,7 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -94,9 +95,26 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
                   .area_min_m = h.area_min_m,
                   .area_max_m = h.area_max_m,
                   .report = {},
-                  .target_counts = counts},
-                  nn::positioning_model(spec.network, data.num_features, outputs, g.points, spec.training.seed)};
-  nn::training_data td{n, data.num_features, values, targets, positions, h.num_dims, {}};
+                  .target_counts = counts,
+                  .calibration = {},
+                  .calibration_first_row = -1},
+                  nn::positioning_model(spec.network, data.num_features, outputs, g.points, spec.training.seed), {}};
+  // The held-back rows: the last of the file (a campaign in time order), so the calibration sees
+  // the network on rows it never trained on, recorded later than any it did. Coordinate models
+  // state no covariance, and too few rows would calibrate on noise: those hold nothing back.
+  const bool probmap = spec.network.output == nn::output_kind::probmap;
+  const auto wanted = static_cast<std::size_t>(std::llround(spec.training.calibration_fraction * static_cast<double>(n)));
+  const std::size_t num_held = probmap && wanted >= eval::min_calibration_rows && wanted < n ? wanted : 0;
+  const std::size_t num_fit = n - num_held;
+  const auto f = data.num_features;
+  const auto d = static_cast<std::size_t>(h.num_dims);
+  nn::training_data td{num_fit,
+                       f,
+                       std::span<const float>(values).first(num_fit * f),
+                       std::span<const float>(targets).first(probmap ? num_fit * g.size() : 0),
+                       std::span<const double>(positions).first(num_fit * d),
+                       h.num_dims,
+                       {}};
   std::unique_ptr<pipeline::augmented_features> augmenter;
   if (spec.augmentation.enabled) {
     augmenter = std::make_unique<pipeline::augmented_features>(reader, spec.input, spec.augmentation, spec.training.seed,
@@ -106,6 +124,36 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
     };
   }
   m.report = m.model.train(td, spec.training, progress);
+  if (num_held > 0) {
+    const std::span<const float> held_features = std::span<const float>(values).subspan(num_fit * f);
+    const std::span<const double> held_truth = std::span<const double>(positions).subspan(num_fit * d);
+    auto& p = m.held_back;
+    p.num_dims = h.num_dims;
+    p.num_rows = num_held;
+    p.source = reader.path().string();
+    p.source_fingerprint = io::dataset_fingerprint(reader);
+    p.receiver = spec.input.receiver();
+    p.source_rows.assign(source_rows.begin() + static_cast<std::ptrdiff_t>(num_fit), source_rows.end());
+    p.num_grid_points = g.size();
+    p.grid_points = g.points;
+    p.probmaps.resize(num_held * g.size());
+    m.model.predict(held_features, num_held, p.probmaps);
+    for (std::size_t i = 0; i < p.probmaps.size(); ++i) {
+      if (!std::isfinite(p.probmaps[i])) {
+        raise("the network trained on '{}' gives a non-finite map for its held-back dataset row {}: the training diverged",
+              reader.path().string(), p.source_rows[i / g.size()]);
+      }
+    }
+    p.positions_est.resize(num_held * d);
+    p.variance.resize(num_held * d);
+    for (std::size_t i = 0; i < num_held; ++i) {
+      grid::map_moments(g, std::span<const float>(p.probmaps).subspan(i * g.size(), g.size()),
+                        std::span<double>(p.positions_est).subspan(i * d, d), std::span<double>(p.variance).subspan(i * d, d));
+    }
+    m.calibration = eval::fit_variance_calibration(eval::mahalanobis_squared(p.positions_est, held_truth, p.variance, h.num_dims),
+                                                   h.num_dims);
+    m.calibration_first_row = p.source_rows.front();
+  }
   return m;
 }
 

@@ -100,6 +100,8 @@ io::prediction_file refine_predictions(const io::prediction_file& p, int factor,
     to_fine.apply(std::span<const float>(p.probmaps.data() + i * k, k), map);
     grid::map_moments(fine, map, std::span<double>(out.positions_est.data() + i * d, d), std::span<double>(out.variance.data() + i * d, d));
   }
+  // The finer map spreads as the coarse one did: its calibration carries over.
+  for (double& v : out.variance) v *= p.variance_scale;
   return out;
 }
 
@@ -135,6 +137,12 @@ io::prediction_file ensemble_mean(std::span<const io::prediction_file> members, 
     for (std::size_t j = 0; j < k; ++j) map[j] = static_cast<float>(sum[j] * inv);
     grid::map_moments(g, map, std::span<double>(out.positions_est.data() + i * d, d), std::span<double>(out.variance.data() + i * d, d));
   }
+  // Seeds of one network are calibrated alike; their mean map is as wide as theirs, or wider by
+  // their disagreement: the members' mean scale, not a fitted one (the mean map has none).
+  double scale = 0.0;
+  for (const auto& m : members) scale += m.variance_scale * inv;
+  out.variance_scale = scale;
+  for (double& v : out.variance) v *= scale;
   return out;
 }
 
@@ -147,6 +155,7 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs, 
   fused_predictions f;
   auto& out = f.predictions;
   out.method = fmt::format("{} NN, {}", b_count, fusion::paper_label(rule));
+  out.variance_scale = 1.0;  // the rule's own spread of calibrated inputs, not a map's scaled
   out.num_dims = inputs[0].num_dims;
   out.num_rows = n;
   out.source_rows = rows.source_rows;
@@ -182,6 +191,7 @@ fused_predictions fuse_predictions(std::span<const io::prediction_file> inputs, 
       auto& e = estimates[b];
       std::copy_n(inputs[b].positions_est.data() + r * d, d, e.mean.begin());
       for (std::size_t j = 0; j < d; ++j) e.covariance[j * d + j] = inputs[b].variance.empty() ? 0.0 : inputs[b].variance[r * d + j];
+      e.map_covariance_scale = inputs[b].variance_scale;
       if (maps) {
         std::copy_n(inputs[b].probmaps.data() + r * k, k, stacked.data() + b * k);
         e.map = std::span<const float>(stacked.data() + b * k, k);

@@ -102,7 +102,7 @@ set -e
 # The experiment runner, every suite, tiny.
 start=$(date +%s)
 "$csipos" experiment --train "$work/mp/train.h5" --test "$work/mp/test.h5" --out "$work/exp" --suite paper \
-  --sweep 4 6 "${small[@]}" > "$work/exp.txt" 2> "$work/exp.err" || fail "experiment: $(tail -5 "$work/exp.err")"
+  --sweep 4 6 --calibration-fraction 0.2 "${small[@]}" > "$work/exp.txt" 2> "$work/exp.err" || fail "experiment: $(tail -5 "$work/exp.err")"
 echo "experiment: $(( $(date +%s) - start )) s"
 for f in results.json results.md config.json plots/bars-multi-point-multi-antenna.png plots/cdf-compare.png \
          plots/scatter-multi-antenna.png plots/grid-size.png plots/maps-multi-point.png; do
@@ -113,11 +113,12 @@ ls "$work/exp" "$work/exp/plots" | grep -q partial && fail "partial files left b
 # rows beyond it in CDFs of their own.
 grep -q "| the paper: mean \[cm\] |" "$work/exp/results.md" && grep -q "^| 4 NN, Gaussian conflation | autocorr | .* | 3.7 |" "$work/exp/results.md" &&
   grep -q "^\*\*Beside the paper.\*\* .*4 NN, Gaussian conflation: .* cm mean here, 3.7 cm in the paper (§V-D, fusion figure (d);" \
-    "$work/exp/results.md" && grep -q "^- \*Campaign length.\* Each network here trained on 400 rows, 40 s of survey\." "$work/exp/results.md" &&
+    "$work/exp/results.md" && grep -q "^- \*Campaign length.\* Each network here trained on 320 rows of 40 s of survey (its last 80 rows held back to calibrate the covariances)\." "$work/exp/results.md" &&
     grep -q "^Every network: hidden widths .*, .* epochs, batch .* products\.$" "$work/exp/results.md" ||
   fail "the paper's figures in results.md: $(grep -n "paper" "$work/exp/results.md")"
 grep -q "^\*\*Covariances against the errors.\*\*" "$work/exp/results.md" &&
-  grep -q "^| 4 NN, Gaussian conflation | [0-9.]* | [0-9.]* | [0-9.]* | " "$work/exp/results.md" &&
+  grep -qE "^\| 4 NN, Gaussian conflation \| [0-9.]+ / [0-9.]+ / [0-9.]+ \| [0-9.e+-]+ \| [0-9.]+ / [0-9.]+ / [0-9.]+ \| " "$work/exp/results.md" &&
+  grep -q "^\*\*Positions on calibrated covariances.\*\*" "$work/exp/results.md" &&
   [[ -s "$work/exp/plots/reliability-multi-point-multi-antenna.png" ]] ||
   fail "no coverage table or reliability plot: $(grep -n "Covariances" "$work/exp/results.md")"
 if grep -q " \* |" "$work/exp/results.md"; then
@@ -143,6 +144,14 @@ for m in r["methods"]:
     assert c is not None, m["name"]
     assert c["nominal"] == [0.5, 0.9, 0.95] and all(0 <= x <= 1 for x in c["covered"]), (m["name"], c)
     assert c["covered"] == sorted(c["covered"]) and c["median_area_95"] > 0, (m["name"], c)
+    # The calibration fitted on the 80 held-back rows, and the raw coverage beside it; positions
+    # that weigh the covariances also with raw ones in.
+    k = m["calibration"]
+    assert k["variance_scale"] > 0 and k["raw_coverage"] is not None, (m["name"], k)
+    if "NN fusion" not in m["name"]:
+        assert k["num_rows"] >= 50, (m["name"], k)
+    assert (k["raw_input_mean_m"] is not None) == ("Gaussian conflation" in m["name"] or "tracking" in m["name"]), (m["name"], k)
+assert r["n_held_back"] == 80, r["n_held_back"]
 for m in r["methods"]:
     for k in ["mean_m", "median_m", "p95_m", "train_s", "infer_us_per_sample"]:
         assert isinstance(m[k], (int, float)) and math.isfinite(m[k]) and m[k] >= 0, (m["name"], k)

@@ -12,11 +12,25 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 small=(--hidden 64 64 32 32 32 --epochs 3 --batch 32 --grid 6 --threads 2 --quiet)
 
 "$csipos" train --train "$work/lab/train.h5" --out "$work/m.ckpt" "${small[@]}" > "$work/train.txt" 2>&1
-grep -q "(0 for validation).*the last epoch (3) kept" "$work/train.txt" || fail "train summary: $(cat "$work/train.txt")"
+grep -q "on 540 rows (0 for validation).*the last epoch (3) kept" "$work/train.txt" || fail "train summary: $(cat "$work/train.txt")"
+# The last tenth of the rows held back, and the map's covariance calibrated on them.
+grep -qE "^calibration: 60 held-back rows \(dataset rows 540 on\); the maps' 50 / 90 / 95 % ellipses held [0-9.]+ / [0-9.]+ / [0-9.]+ %, x [0-9.e+-]+ variance: " \
+  "$work/train.txt" || fail "calibration line: $(cat "$work/train.txt")"
 "$csipos" train --train "$work/lab/train.h5" --out "$work/h.ckpt" --val-fraction 0.2 "${small[@]}" > "$work/h.txt" 2>&1
-grep -q "(120 for validation).*best epoch [1-3] with validation mean error" "$work/h.txt" || fail "hold-out summary: $(cat "$work/h.txt")"
+grep -q "(108 for validation).*best epoch [1-3] with validation mean error" "$work/h.txt" || fail "hold-out summary: $(cat "$work/h.txt")"
 "$csipos" predict --model "$work/m.ckpt" --in "$work/lab/test.h5" --out "$work/pred.h5" > "$work/p.txt"
-grep -q "predicted 100 rows" "$work/p.txt" || fail "predict: $(cat "$work/p.txt")"
+grep -q "predicted 100 rows.*variances calibrated x " "$work/p.txt" || fail "predict: $(cat "$work/p.txt")"
+"$csipos" predict --model "$work/m.ckpt" --in "$work/lab/test.h5" --out "$work/raw.h5" --raw-covariance > "$work/raw.txt"
+grep -q "the maps' raw variances" "$work/raw.txt" || fail "predict --raw-covariance: $(cat "$work/raw.txt")"
+/usr/bin/python3 - "$work" <<'PY'
+import sys, h5py, numpy as np
+w = sys.argv[1]
+with h5py.File(f"{w}/pred.h5") as c, h5py.File(f"{w}/raw.h5") as r:
+    s = c.attrs["variance_scale"]
+    assert "variance_scale" not in r.attrs and s > 0
+    assert np.allclose(c["variance"][:], s * r["variance"][:], rtol=1e-12), "calibrated = scale x raw"
+    assert np.array_equal(c["positions_est"][:], r["positions_est"][:])
+PY
 "$csipos" evaluate --pred "$work/pred.h5" --truth "$work/lab/test.h5" --json "$work/e.json" > "$work/e.txt"
 grep -qE "n = 100  mean [0-9.]+ cm  median [0-9.]+ cm  95th percentile [0-9.]+ cm" "$work/e.txt" || fail "evaluate: $(cat "$work/e.txt")"
 grep -qE "^covariance: the 50 / 90 / 95 % ellipses hold [0-9.]+ / [0-9.]+ / [0-9.]+ % of the true positions; mean log-likelihood -?[0-9.]+; median 95 % ellipse area [0-9.]+ cm²$" \

@@ -38,14 +38,14 @@ if(CSIPOS_WITH_TORCH)
   # The agent class with trained (tiny) networks: the training needs LibTorch, the agent does not.
   csipos_add_test(test_live_agent SOURCES live/agent_test.cpp
     DEPS csipos::live_agent csipos::model_torch csipos::sim LABELS "live;torch")
-  csipos_add_test(test_model SOURCES model/locator_test.cpp model/checkpoint_test.cpp
+  csipos_add_test(test_model SOURCES model/locator_test.cpp model/checkpoint_test.cpp model/calibration_test.cpp
     DEPS csipos::model_torch csipos::sim csipos::io csipos::hdf5 LABELS "model;torch")
   target_include_directories(test_model PRIVATE ${HDF5_INCLUDE_DIRS})
   csipos_add_test(test_experiment SOURCES experiment/method_test.cpp experiment/campaign_study_test.cpp
     DEPS csipos::experiment LABELS "experiment;torch")
   target_compile_options(test_nn PRIVATE -Wno-conversion -Wno-shadow -Wno-pedantic -Wno-unused-parameter)
 endif()
-csipos_add_test(test_eval SOURCES eval/metrics_test.cpp eval/coverage_test.cpp DEPS csipos::eval LABELS eval)
+csipos_add_test(test_eval SOURCES eval/metrics_test.cpp eval/coverage_test.cpp eval/variance_calibration_test.cpp DEPS csipos::eval LABELS eval)
 csipos_add_test(test_pipeline SOURCES pipeline/augmentation_test.cpp pipeline/campaign_test.cpp
           pipeline/feature_stream_test.cpp io/dataset_test_support.cpp
   DEPS csipos::pipeline csipos::hdf5 LABELS pipeline)

@@ -112,6 +112,19 @@ struct method_result {
   /// without a variance (coordinate networks).
   std::optional<eval::coverage_summary> coverage;
   std::vector<double> mahalanobis2;
+  /// The row's covariance calibration, fitted on the training rows held back from every network
+  /// (docs/fusion.md, "Calibrated covariances"): a network's own; for a fusion rule or the tracker,
+  /// the fused (tracked) estimates of those rows, each network's calibrated covariance in. Its
+  /// scale is in the stated variance `coverage` measures; identity without held-back rows.
+  eval::variance_calibration calibration;
+  /// The same estimates' coverage with every covariance raw: the maps' own, fused as they are.
+  std::optional<eval::coverage_summary> raw_coverage;
+  /// For the rules whose positions weigh the covariances (the Gaussian conflations, the tracker):
+  /// the errors with every network's raw covariance in, the paired standard error [m] of the
+  /// difference of the two mean errors over the test rows, and whether the row's own positions
+  /// are the calibrated ones (the default, stated in docs/fusion.md).
+  std::optional<eval::error_summary> raw_input_summary;
+  double raw_input_difference_se_m = 0.0;
 };
 
 /// One test sample's maps, for the figure "maps per network next to the fused map".
@@ -130,6 +143,8 @@ struct experiment_report {
   /// io::dataset_fingerprint of the two files: what the numbers were measured on.
   std::string train_fingerprint, test_fingerprint;
   std::size_t num_train = 0, num_test = 0;
+  /// Training rows the networks held back to calibrate on (the most any network did; 0: none).
+  std::size_t num_held_back = 0;
   /// How long the training campaign took to record [s]: its last time minus its first; NaN
   /// for data without times.
   double train_survey_s = std::numeric_limits<double>::quiet_NaN();

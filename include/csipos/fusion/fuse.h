@@ -27,6 +27,9 @@ struct estimate {
   /// Whether the off-diagonal terms are known; gauss-full otherwise computes the covariance
   /// from the map over fuse_context::grid.
   bool full_covariance = false;
+  /// The calibration of the map's covariance (eval/variance_calibration.h): gauss-full multiplies
+  /// the covariance it computes from the map by this, as `covariance` already is.
+  double map_covariance_scale = 1.0;
   /// The map [K] over the context's grid (prob, gauss-full without full_covariance) or the NN
   /// layer's grid (nn); empty when only the moments travelled. Maps of consecutive estimates
   /// that lie one after the other in memory are read in place; others are gathered first.

@@ -54,6 +54,10 @@ bool reads_maps(method m);
 /// gauss-full), so that one receiver's estimate given twice counts twice. Averaging and NN
 /// fusion's trained weights count nothing twice.
 bool weighs_evidence(method m);
+/// Whether the fused position itself depends on the estimates' covariances (gauss, gauss-full
+/// weigh each mean by its inverse covariance): calibrating the covariances moves these fixes,
+/// the other rules' positions stay.
+bool weighs_by_covariance(method m);
 /// Whether the rule's result is itself a map over the grid (probability conflation): fuse()
 /// writes it to its fused_map, and a prediction file keeps it.
 bool gives_map(method m);

@@ -25,6 +25,8 @@ struct locator_config {
   nn::weight_precision precision = nn::weight_precision::f32;
   /// Threads for features and networks, >= 1.
   int threads = 2;
+  /// Each network's covariance as calibrated (its checkpoint's calibration) or as its map states it.
+  stated_covariance covariance = stated_covariance::calibrated;
 };
 
 class locator {
@@ -63,6 +65,10 @@ class locator {
   void estimate(const io::dataset_chunk& chunk, estimates& out, bool with_maps);
 
  private:
+  /// The factor on model m's map covariance that config.covariance asks for.
+  double covariance_scale(const model_card& m) const {
+    return config_.covariance == stated_covariance::calibrated ? m.calibration.variance_scale : 1.0;
+  }
   /// Features and every network's forward pass on `chunk` (into each slot's out and keep).
   void run_networks(const io::dataset_chunk& chunk);
   /// The constructors' common part: network b runs dense[b], made from models[b].

@@ -6,6 +6,7 @@
 // `csipos train/predict`, the experiment runner and the deployed locator.
 #pragma once
 
+#include "csipos/eval/variance_calibration.h"
 #include "csipos/grid/grid.h"
 #include "csipos/grid/targets.h"
 #include "csipos/io/dataset.h"
@@ -82,11 +83,20 @@ struct model_card {
   std::vector<double> area_min_m, area_max_m;
   nn::training_report report;
   grid::target_counts target_counts;
+  /// The covariance calibration (probmap models): fitted after training on the rows held back
+  /// from it (training::calibration_fraction), the dataset rows from calibration_first_row on
+  /// (-1: none held back). predict, the locator and the agent state calibration.variance_scale
+  /// times each map's covariance.
+  eval::variance_calibration calibration;
+  std::int64_t calibration_first_row = -1;
 };
 
 /// A model with its LibTorch network: what trains, and what a checkpoint stores.
 struct trained_model : model_card {
   nn::positioning_model model;
+  /// The raw predictions on the held-back rows the calibration was fitted on (not saved): what
+  /// the experiment calibrates each fusion rule and fits NN fusion's layer on.
+  io::prediction_file held_back;
 };
 
 /// Trains a model on `reader`; `progress` gets every epoch. The model's spec names its AP by
@@ -106,7 +116,20 @@ void check_same_room(const model_card& m, const io::dataset_reader& reader);
 /// The same for a header (Python's rows); `file` names it in the message.
 void check_same_room(const model_card& m, const io::dataset_header& header, const std::string& file);
 
+/// Which covariance a prediction states.
+enum class stated_covariance {
+  /// The map's own times the model's calibration (its identity for models without one).
+  calibrated,
+  /// The map's own, Eq. (covariancematrix).
+  raw,
+};
+
+/// "calibrated" or "raw".
+std::string to_string(stated_covariance covariance);
+stated_covariance stated_covariance_from_string(const std::string& name);
+
 /// Predictions for every usable row of `reader` (PMFs, positions, per-axis variance).
-io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads);
+io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads,
+                            stated_covariance covariance = stated_covariance::calibrated);
 
 }  // namespace csipos::model

@@ -88,6 +88,11 @@ struct training_config {
   /// epoch), in [0, 0.5). 0 (default): every row trains and the last epoch is kept - the cosine
   /// schedule ends at a small step, and the held-out 10 % cost more than the selection won.
   double validation_fraction = 0.0;
+  /// Share of the rows held back from training to calibrate the maps' covariance on
+  /// (model/model.h, docs/fusion.md "Calibrated covariances"): the last rows of the training
+  /// file, a campaign being stored in time order, in [0, 0.5). 0: none, every row trains.
+  /// Read by model::train_model; the network itself trains on the rows it is given.
+  double calibration_fraction = 0.1;
   /// Stop when the validation mean distance error has not improved for this many epochs
   /// (0: never stop early). The best epoch's weights are kept.
   int patience = 15;
@@ -116,6 +121,10 @@ void visit_fields(Visitor& v, Config& c) {
   v.field("validation_fraction", c.validation_fraction,
           {.flag = "--val-fraction", .help = "share of the rows held out for early stopping (0: every row trains)",
            .min = 0, .max = 0.5, .max_open = true});
+  v.field("calibration_fraction", c.calibration_fraction,
+          {.flag = "--calibration-fraction",
+           .help = "share of the rows, the file's last, held back to calibrate the maps' covariance (0: none)", .min = 0,
+           .max = 0.5, .max_open = true});
   v.field("patience", c.patience, {.flag = "--patience", .help = "early-stopping patience in epochs (0: off)", .min = 0});
   v.field("seed", c.seed, {.flag = "--seed", .help = "seed of initialisation, shuffling and the split"});
   v.field("precision", c.precision,

@@ -41,7 +41,7 @@ class checkpoint_test : public testing::Test {
     s.input.tx = 0;
     s.network.hidden = {16, 12, 12, 8, 8};
     s.training = {.epochs = 2, .batch_size = 32, .learning_rate = 2e-3, .final_lr_fraction = 0.1,
-                  .weight_decay = 1e-4, .validation_fraction = 0.2, .patience = 3, .seed = 5,
+                  .weight_decay = 1e-4, .validation_fraction = 0.2, .calibration_fraction = 0.3, .patience = 3, .seed = 5,
                   .precision = nn::training_precision::bf16, .threads = 1};
     s.grid = {.counts = {4, 5}, .margin_m = 0.1, .file = ""};
     s.targets = {.epsilon_m = 0.01, .outside = grid::outside_policy::reject};
@@ -88,8 +88,34 @@ TEST_F(checkpoint_test, every_spec_field_comes_back) {
   EXPECT_DOUBLE_EQ(m.carrier_hz, model_->carrier_hz);
   EXPECT_GT(m.carrier_hz, 0.0);
   EXPECT_EQ(m.report.precision, nn::training_precision::bf16);  // asked and used
-  EXPECT_EQ(metadata()["version"], 6);
+  EXPECT_EQ(metadata()["version"], 7);
   EXPECT_EQ(metadata()["features"]["delay"], "ifft");  // enumerations by name
+  // The calibration and where its held-back rows start.
+  ASSERT_TRUE(model_->calibration.fitted());
+  EXPECT_EQ(m.calibration, model_->calibration);
+  EXPECT_EQ(m.calibration_first_row, model_->calibration_first_row);
+  EXPECT_GT(m.calibration_first_row, 100);
+}
+
+// Before version 7 no model held rows back: it states its maps' raw covariance. A version-7 file
+// without its calibration, or with a scale that is no factor, is refused.
+TEST_F(checkpoint_test, version_6_metadata_is_uncalibrated) {
+  auto j = metadata();
+  j["version"] = 6;
+  j.erase("calibration");
+  j["training"].erase("calibration_fraction");
+  const auto m = load_model(resave(j, "v6.ckpt"));
+  EXPECT_FALSE(m.calibration.fitted());
+  EXPECT_EQ(m.calibration.variance_scale, 1.0);
+  EXPECT_EQ(m.calibration_first_row, -1);
+  EXPECT_EQ(m.spec.training.calibration_fraction, 0.0);
+  j["version"] = 7;
+  EXPECT_THAT([&] { load_model(resave(j, "v7-missing.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("section 'calibration' is missing")));
+  j = metadata();
+  j["calibration"]["variance_scale"] = -2.0;
+  EXPECT_THAT([&] { load_model(resave(j, "v7-negative.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("calibration::variance_scale = -2")));
 }
 
 // Before version 5 every model was VHT: the spacing is 312.5 kHz, the carrier unknown. A model
@@ -145,6 +171,7 @@ TEST_F(checkpoint_test, version_1_metadata_still_loads) {
   EXPECT_EQ(m.spec.augmentation, pipeline::augmentation_config{});
   auto in_float = model_->spec.training;  // before version 6 every model trained in float
   in_float.precision = nn::training_precision::f32;
+  in_float.calibration_fraction = 0.0;  // and before version 7 held nothing back
   EXPECT_EQ(m.spec.training, in_float);
   // Only the fields added since version 1 may be missing from it: a version-1 file without its
   // features would otherwise load with today's defaults and compute the wrong features.
@@ -229,9 +256,9 @@ TEST_F(checkpoint_test, bad_metadata_names_the_field) {
   j["report"]["train_loss"][0] = nullptr;
   EXPECT_TRUE(std::isnan(load_model(resave(j, "nan-loss.ckpt")).report.epochs[0].train_loss));
   j = metadata();
-  j["version"] = 7;
-  EXPECT_THAT([&] { load_model(resave(j, "v7.ckpt")); },
-              testing::ThrowsMessage<error>(HasSubstr("metadata version 7")));
+  j["version"] = 8;
+  EXPECT_THAT([&] { load_model(resave(j, "v8.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("metadata version 8")));
 }
 
 }  // namespace

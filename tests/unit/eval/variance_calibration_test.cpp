@@ -1,0 +1,72 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/eval/variance_calibration.h"
+
+#include "csipos/core/rng.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace csipos::eval {
+namespace {
+
+// Errors of a Gaussian k^2 times wider than stated: the fitted scale is k^2, within the
+// sampling error of the quantiles, and the calibrated ellipses cover nominally.
+TEST(variance_calibration, recovers_the_factor_by_which_variances_understate) {
+  for (const int d : {2, 3}) {
+    for (const double k2 : {0.04, 1.0, 9.0}) {
+      const std::size_t n = 20000;
+      rng r(11 + static_cast<std::uint64_t>(d));
+      std::vector<double> est(n * d), truth(n * d, 0.0), var(n * d);
+      for (std::size_t i = 0; i < n * d; ++i) {
+        const double sigma = 0.02 + 0.3 * r.uniform(0, 1);  // heteroscedastic, each row honest up to k^2
+        est[i] = std::sqrt(k2) * sigma * r.normal();
+        var[i] = sigma * sigma;
+      }
+      const auto c = fit_variance_calibration(mahalanobis_squared(est, truth, var, d), d);
+      ASSERT_TRUE(c.fitted());
+      EXPECT_EQ(c.num_rows, n);
+      EXPECT_NEAR(c.variance_scale / k2, 1.0, 0.05) << d << "-D, k^2 = " << k2;
+      ASSERT_EQ(c.calibrated_covered.size(), nominal_coverages.size());
+      for (std::size_t l = 0; l < nominal_coverages.size(); ++l) {
+        EXPECT_NEAR(c.calibrated_covered[l], nominal_coverages[l], 0.01);
+      }
+      // The scale applied covers as the fit says it does.
+      calibrate(c, var);
+      const auto s = summarise_coverage(est, truth, var, d);
+      for (std::size_t l = 0; l < nominal_coverages.size(); ++l) EXPECT_DOUBLE_EQ(s.covered[l], c.calibrated_covered[l]);
+    }
+  }
+}
+
+// The fit is the minimax one: no scale has a smaller largest gap, and a smaller scale with the
+// same gap does not exist among the step points.
+TEST(variance_calibration, no_scale_has_a_smaller_largest_gap) {
+  rng r(3);
+  std::vector<double> m2(400);
+  // Heavy-tailed distances (a t-like mixture): no scale matches every level.
+  for (auto& m : m2) m = (r.uniform(0, 1) < 0.85 ? 1.0 : 25.0) * (std::pow(r.normal(), 2) + std::pow(r.normal(), 2));
+  const auto c = fit_variance_calibration(m2, 2);
+  std::sort(m2.begin(), m2.end());
+  const double best = largest_coverage_gap(m2, 2, c.variance_scale);
+  for (double s = 1e-3; s < 1e3; s *= 1.01) EXPECT_GE(largest_coverage_gap(m2, 2, s), best - 1e-12) << s;
+}
+
+TEST(variance_calibration, too_few_rows_or_no_finite_distance_fit_nothing) {
+  std::vector<double> few(min_calibration_rows - 1, 1.0);
+  EXPECT_FALSE(fit_variance_calibration(few, 2).fitted());
+  EXPECT_EQ(fit_variance_calibration(few, 2).variance_scale, 1.0);
+  std::vector<double> all_inf(200, std::numeric_limits<double>::infinity());
+  EXPECT_FALSE(fit_variance_calibration(all_inf, 2).fitted());
+  // Some zero-variance rows (infinite distance) stay uncovered; the rest are fitted.
+  std::vector<double> some(200, 1.0);
+  std::fill(some.begin(), some.begin() + 10, std::numeric_limits<double>::infinity());
+  const auto c = fit_variance_calibration(some, 2);
+  ASSERT_TRUE(c.fitted());
+  EXPECT_LE(c.calibrated_covered.back(), 0.95 + 1e-12);
+}
+
+}  // namespace
+}  // namespace csipos::eval
