@@ -73,10 +73,11 @@ void run_train(train_options o) {
              nn::to_string(m.report.precision), kept, o.out);
   if (m.calibration.fitted()) {
     const auto& c = m.calibration;
-    fmt::print("calibration: {} held-back rows (dataset rows {} on); the maps' 50 / 90 / 95 % ellipses held {:.1f} / {:.1f} / "
-               "{:.1f} %, x {:.3g} variance: {:.1f} / {:.1f} / {:.1f} %\n",
-               c.num_rows, m.calibration_first_row, 100 * c.raw_covered[0], 100 * c.raw_covered[1], 100 * c.raw_covered[2],
-               c.variance_scale, 100 * c.calibrated_covered[0], 100 * c.calibrated_covered[1], 100 * c.calibrated_covered[2]);
+    const auto pct = [](const std::vector<double>& v) { return fmt::format("{:.1f} / {:.1f} / {:.1f} %", 100 * v[0], 100 * v[1], 100 * v[2]); };
+    fmt::print("calibration: {} held-back rows (dataset rows {} on); the maps' 50 / 90 / 95 % ellipses held {}; covariance x {:.3g} "
+               "(its ellipses {}); calibrated ellipses x {:.3g} / {:.3g} / {:.3g} of the map's: {}\n",
+               c.num_rows, m.calibration_first_row, pct(c.raw_covered), c.variance_scale, pct(c.gaussian_covered), c.level_scales[0],
+               c.level_scales[1], c.level_scales[2], pct(c.calibrated_covered));
   } else if (m.spec.network.output == nn::output_kind::probmap && spec.training.calibration_fraction > 0) {
     fmt::print("calibration: none; {} x {} rows is fewer than {} held-back rows, so every row trained and the maps state their "
                "own covariance\n",

@@ -73,14 +73,18 @@ coverage_summary summarise_coverage(std::span<const double> estimates, std::span
   return summarise_coverage(mahalanobis_squared(estimates, truth, variances, num_dims), variances, num_dims);
 }
 
-coverage_summary summarise_coverage(std::span<const double> m2, std::span<const double> variances, int num_dims) {
+coverage_summary summarise_coverage(std::span<const double> m2, std::span<const double> variances, int num_dims,
+                                    std::span<const double> ellipse_scales) {
   CSIPOS_CHECK_EQ(m2.size() * static_cast<std::size_t>(num_dims), variances.size());
+  CSIPOS_CHECK(ellipse_scales.empty() || ellipse_scales.size() == nominal_coverages.size());
   coverage_summary s;
   s.n = m2.size();
   if (m2.empty()) return s;
   const auto d = static_cast<std::size_t>(num_dims);
   std::array<double, nominal_coverages.size()> radius2{};
-  for (std::size_t k = 0; k < radius2.size(); ++k) radius2[k] = chi_square_quantile(nominal_coverages[k], num_dims);
+  for (std::size_t k = 0; k < radius2.size(); ++k) {
+    radius2[k] = chi_square_quantile(nominal_coverages[k], num_dims) * (ellipse_scales.empty() ? 1.0 : ellipse_scales[k]);
+  }
   double log_likelihood = 0.0;
   std::vector<double> areas(m2.size());
   // The unit ball's measure in D dimensions: 2, pi, 4/3 pi.

@@ -67,11 +67,32 @@ variance_calibration fit_variance_calibration(std::span<const double> mahalanobi
     const double g = gap(m2, r2, s);
     if (g < best_gap) best_gap = g, best_s = s;
   }
+  // Split conformal: the ceil((n + 1) p)-th smallest of n exchangeable distances is exceeded by
+  // a new one with probability at most 1 - p.
+  std::vector<double> levels(r2.size());
+  const auto n = static_cast<double>(m2.size());
+  for (std::size_t k = 0; k < r2.size(); ++k) {
+    const auto rank = std::min(m2.size(), static_cast<std::size_t>(std::ceil((n + 1) * nominal_coverages[k])));
+    levels[k] = m2[rank - 1] / r2[k];
+    if (!std::isfinite(levels[k]) || !(levels[k] > 0)) return c;
+  }
   c.variance_scale = best_s;
+  c.level_scales = levels;
   c.num_rows = m2.size();
   c.raw_covered = covered(m2, r2, 1.0);
-  c.calibrated_covered = covered(m2, r2, best_s);
+  c.gaussian_covered = covered(m2, r2, best_s);
+  c.calibrated_covered.resize(r2.size());
+  for (std::size_t k = 0; k < r2.size(); ++k) {
+    c.calibrated_covered[k] = static_cast<double>(std::upper_bound(m2.begin(), m2.end(), levels[k] * r2[k]) - m2.begin()) / n;
+  }
   return c;
+}
+
+std::vector<double> variance_calibration::ellipse_scales() const {
+  std::vector<double> out(nominal_coverages.size(), 1.0);
+  if (level_scales.size() != out.size()) return out;
+  for (std::size_t k = 0; k < out.size(); ++k) out[k] = level_scales[k] / variance_scale;
+  return out;
 }
 
 void calibrate(const variance_calibration& c, std::span<double> variances) {

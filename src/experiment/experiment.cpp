@@ -261,7 +261,7 @@ class runner {
     auto id = report_.methods[*best].method;
     id.tracked = true;
     auto row = measure(id, tracked);
-    row.calibration = calibration;
+    set_calibration(row, calibration, tracked);
     row.raw_coverage = coverage_of(tracked_raw);
     add_raw_inputs(row, tracked_raw);
     row.train_s = report_.methods[*best].train_s;
@@ -342,6 +342,15 @@ class runner {
     r.raw_input_difference_se_m = std::sqrt(sq / static_cast<double>(errors.size() - 1) / static_cast<double>(errors.size()));
   }
 
+  // The row's calibration; its coverage becomes the calibrated ellipses' (each level scaled as
+  // the held-back rows said), the calibrated covariance's Gaussian ones kept beside it.
+  void set_calibration(method_result& r, const eval::variance_calibration& c, const io::prediction_file& p) const {
+    r.calibration = c;
+    if (!r.coverage) return;
+    r.gaussian_coverage = r.coverage;
+    r.coverage = eval::summarise_coverage(r.mahalanobis2, p.variance, static_cast<int>(d_), c.ellipse_scales());
+  }
+
   method_result measure(const method& id, const io::prediction_file& p) {
     method_result r;
     r.method = id;
@@ -373,7 +382,7 @@ class runner {
     auto id = single_method(in_suite, s, what);
     id.grid_count = grid_count;
     auto r = measure(id, n.test);
-    r.calibration = n.model->calibration;
+    set_calibration(r, n.model->calibration, n.test);
     r.raw_coverage = coverage_of(with_variance_scale(n.test, 1.0));
     r.train_s = n.train_s;
     r.infer_us_per_sample = 1e6 * n.infer_s / static_cast<double>(std::max<std::size_t>(1, n.test.num_rows));
@@ -464,7 +473,7 @@ class runner {
     id.temperature = temperature;
     id.refine = refine;
     auto r = measure(id, fm.test);
-    r.calibration = fm.calibration;
+    set_calibration(r, fm.calibration, fm.test);
     r.raw_coverage = coverage_of(fm.test_raw);
     if (fusion::weighs_by_covariance(m)) add_raw_inputs(r, fm.test_raw);
     fused_[report_.methods.size()] = std::move(fm);  // for the tracked row (add_tracked)

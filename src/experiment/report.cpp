@@ -74,7 +74,9 @@ nlohmann::ordered_json calibration_json(const method_result& m) {
   nlohmann::ordered_json j;
   j["variance_scale"] = m.calibration.variance_scale;
   j["num_rows"] = m.calibration.num_rows;
+  j["level_scales"] = m.calibration.level_scales;
   j["raw_coverage"] = coverage_json(m.raw_coverage);
+  j["gaussian_coverage"] = coverage_json(m.gaussian_coverage);
   if (m.raw_input_summary) {
     j["raw_input_mean_m"] = m.raw_input_summary->mean_m;
     j["raw_input_p95_m"] = m.raw_input_summary->p95_m;
@@ -219,19 +221,22 @@ std::string coverage_table(const std::vector<const method_result*>& rows, int nu
   for (const auto* m : rows) {
     if (!m->coverage) continue;
     const auto& c = *m->coverage;
-    md += fmt::format("| {}{} | {} | {} | {} | {} | {:.1f} |\n", m->name, m->extra ? " *" : "", shares(m->raw_coverage),
+    md += fmt::format("| {}{} | {} | {} | {} | {} | {} | {:.1f} |\n", m->name, m->extra ? " *" : "", shares(m->raw_coverage),
                       m->calibration.fitted() ? fmt::format("{:.3g}", m->calibration.variance_scale) : std::string("-"),
-                      shares(m->coverage), fmt::format("{:.2f}", c.mean_log_likelihood),
+                      m->gaussian_coverage ? shares(m->gaussian_coverage) : shares(m->coverage), shares(m->coverage),
+                      fmt::format("{:.2f}", c.mean_log_likelihood),
                       num_dims == 2 ? 1e4 * c.median_area_95 : 1e6 * c.median_area_95);
   }
   if (md.empty()) return md;
   md = fmt::format("\n**Covariances against the errors.** The share of the true positions inside each method's nominal "
                    "50 / 90 / 95 % ellipse (a covariance that describes its errors holds 50 / 90 / 95 %): raw (the maps' own "
-                   "covariances, fused as they are) and calibrated (each network's and each rule's covariance times the scale "
-                   "fitted on the training rows every network held back; docs/fusion.md, \"Calibrated covariances\"); then the "
-                   "mean log-likelihood of the truth under the calibrated Gaussian and the median area of its 95 % ellipse.\n\n"
-                   "| method | raw: 50 / 90 / 95 % | scale | calibrated: 50 / 90 / 95 % | mean log-likelihood | median 95 % "
-                   "ellipse [{}] |\n|---|---:|---:|---:|---:|---:|\n",
+                   "covariances, fused as they are); the Gaussian ellipses of the calibrated covariance (each network's and each "
+                   "rule's covariance times the scale fitted on the training rows every network held back, which the rules and "
+                   "the tracker weigh by); and the calibrated ellipses (each level scaled by the held-back rows' own quantile; "
+                   "docs/fusion.md, \"Calibrated covariances\"). Then the mean log-likelihood of the truth under the calibrated "
+                   "Gaussian and the median area of the calibrated 95 % ellipse.\n\n"
+                   "| method | raw: 50 / 90 / 95 % | scale | calibrated Gaussian: 50 / 90 / 95 % | calibrated ellipses: 50 / 90 / "
+                   "95 % | mean log-likelihood | median 95 % ellipse [{}] |\n|---|---:|---:|---:|---:|---:|---:|\n",
                    num_dims == 2 ? "cm²" : "cm³") +
        md;
   std::string moved;

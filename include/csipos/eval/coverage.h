@@ -46,8 +46,11 @@ double variance_scale_for_coverage(std::span<const double> mahalanobis_squared, 
 coverage_summary summarise_coverage(std::span<const double> estimates, std::span<const double> truth,
                                     std::span<const double> variances, int num_dims);
 /// The same from the rows' squared Mahalanobis distances [N] already computed (mahalanobis_squared).
+/// With `ellipse_scales` [3] the ellipse of nominal_coverages[k] is ellipse_scales[k] times the
+/// variances' (a calibration's ellipses, eval/variance_calibration.h), and so is its area; the
+/// log-likelihood stays the Gaussian's.
 coverage_summary summarise_coverage(std::span<const double> mahalanobis_squared, std::span<const double> variances,
-                                    int num_dims);
+                                    int num_dims, std::span<const double> ellipse_scales = {});
 
 /// The index of the first variance that is negative, infinite or NaN (no variance at all), if any.
 std::optional<std::size_t> first_invalid_variance(std::span<const double> variances);

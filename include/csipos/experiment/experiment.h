@@ -117,8 +117,10 @@ struct method_result {
   /// the fused (tracked) estimates of those rows, each network's calibrated covariance in. Its
   /// scale is in the stated variance `coverage` measures; identity without held-back rows.
   eval::variance_calibration calibration;
-  /// The same estimates' coverage with every covariance raw: the maps' own, fused as they are.
-  std::optional<eval::coverage_summary> raw_coverage;
+  /// The same estimates' coverage with every covariance raw (the maps' own, fused as they are),
+  /// and with the calibrated covariance's Gaussian ellipses (`coverage` is the calibrated
+  /// ellipses', each level its own scale).
+  std::optional<eval::coverage_summary> raw_coverage, gaussian_coverage;
   /// For the rules whose positions weigh the covariances (the Gaussian conflations, the tracker):
   /// the errors with every network's raw covariance in, the paired standard error [m] of the
   /// difference of the two mean errors over the test rows, and whether the row's own positions
