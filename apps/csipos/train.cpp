@@ -78,6 +78,10 @@ void run_train(train_options o) {
                "(its ellipses {}); calibrated ellipses x {:.3g} / {:.3g} / {:.3g} of the map's: {}\n",
                c.num_rows, m.calibration_first_row, pct(c.raw_covered), c.variance_scale, pct(c.gaussian_covered), c.level_scales[0],
                c.level_scales[1], c.level_scales[2], pct(c.calibrated_covered));
+  } else if (m.calibration_first_row >= 0) {
+    fmt::print("calibration: none could be fitted on the {} rows held back from dataset row {} on (a level's quantile of their "
+               "distances is zero: truths exactly on their estimates); the maps state their own covariance\n",
+               m.held_back.num_rows, m.calibration_first_row);
   } else if (m.spec.network.output == nn::output_kind::probmap && spec.training.calibration_fraction > 0) {
     fmt::print("calibration: none; {} x {} rows is fewer than {} held-back rows, so every row trained and the maps state their "
                "own covariance\n",

@@ -142,7 +142,8 @@ py::dict report_dict(const model::model_card& m) {
 // coordinates with zero variance; NaN in rows that are not usable.
 py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::vector<std::uint8_t>&& usable, std::size_t n,
                          model::stated_covariance covariance) {
-  const double scale = covariance == model::stated_covariance::calibrated ? h.m->calibration.variance_scale : 1.0;
+  const eval::variance_calibration none;
+  const auto& calibration = covariance == model::stated_covariance::calibrated ? h.m->calibration : none;
   const auto& g = h.m->grid;
   const std::size_t d = static_cast<std::size_t>(h.probmap() ? g.num_dims : static_cast<int>(h.m->num_outputs()));
   const std::size_t k = h.probmap() ? g.size() : 0;
@@ -156,7 +157,7 @@ py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::v
     const std::span<double> x(positions.data() + i * d, d), v(variance.data() + i * d, d);
     if (h.probmap()) {
       grid::map_moments(g, std::span<const float>(out.data() + i * k, k), x, v);
-      for (double& vj : v) vj *= scale;
+      eval::calibrate(calibration, v);
     } else {
       for (std::size_t j = 0; j < d; ++j) x[j] = out[i * d + j];
       std::fill(v.begin(), v.end(), 0.0);
@@ -375,13 +376,16 @@ or "coords"; m.grid: its csipos.Grid (probmap models; None otherwise); m.num_fea
             d["variance_scale"] = c.variance_scale;
             d["num_rows"] = c.num_rows;
             d["first_row"] = h.m->calibration_first_row;
+            d["level_scales"] = c.level_scales;
             d["raw_covered"] = c.raw_covered;
+            d["gaussian_covered"] = c.gaussian_covered;
             d["calibrated_covered"] = c.calibrated_covered;
             return d;
           },
-          "The covariance calibration fitted on the rows held back from training: variance_scale (1: none), num_rows (0: none "
-          "fitted), first_row (the first held-back dataset row; -1: none), raw_covered and calibrated_covered (the shares of "
-          "those rows inside the 50 / 90 / 95 % ellipses).")
+          "The covariance calibration fitted on the rows held back from training: variance_scale (1: none), level_scales (the "
+          "calibrated 50 / 90 / 95 % ellipses as factors on the map's own; empty: none), num_rows (0: none fitted), first_row "
+          "(the first held-back dataset row; -1: none), raw_covered, gaussian_covered and calibrated_covered (the shares of those "
+          "rows inside the map's, the calibrated covariance's and the calibrated 50 / 90 / 95 % ellipses).")
       .def("predict", &predict, py::arg("rows") = py::none(), py::arg("header") = py::none(), py::kw_only(), py::arg("features") = py::none(),
            py::arg("precision") = "f32", py::arg("threads") = 1, py::arg("allow_mismatch") = false,
            py::arg("covariance") = "calibrated",

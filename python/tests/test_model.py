@@ -33,7 +33,7 @@ def trained(tmp_path_factory):
     run("simulate", "--scenario", "livingroom-multipoint", "--out", d / "mp", "--train", "300", "--test", "40", "--seed", "5")
     small = ["--hidden", 64, 64, 32, 32, 32, "--epochs", 2, "--batch", 32, "--grid", 6, "--threads", 2, "--quiet"]
     for b in (0, 1):
-        run("train", "--train", d / "mp/train.h5", "--out", d / f"ap{b}.ckpt", "--ap", b, "--tx", 0, *small)
+        run("train", "--train", d / "mp/train.h5", "--out", d / f"ap{b}.ckpt", "--ap", b, "--tx", 0, "--calibration-fraction", 0.2, *small)
         run("predict", "--model", d / f"ap{b}.ckpt", "--in", d / "mp/test.h5", "--out", d / f"ap{b}.h5")
         run("predict", "--model", d / f"ap{b}.ckpt", "--in", d / "mp/train.h5", "--out", d / f"ap{b}-train.h5")
     run("train", "--train", d / "mp/train.h5", "--out", d / "coords.ckpt", "--ap", 0, "--output", "coords", *small)
@@ -59,12 +59,24 @@ def test_predict_equals_csipos_predict(trained):
             assert np.abs(got["maps"][src] - f["probmaps"][:]).max() < 1e-6
             assert np.array_equal(m.grid.points, f["grid_points"][:])
         assert m.grid.shape == [6, 6]
+        # Its covariance calibrated on the last 60 of the 300 training rows: the raw variance is
+        # the map's own, the stated one that times the scale, on CSI and on features alike.
+        c = m.calibration
+        assert c["num_rows"] == 60 and c["first_row"] == 240 and c["variance_scale"] > 0 and len(c["level_scales"]) == 3
+        raw = m.predict(rows, ds.header, covariance="raw")
+        assert np.allclose(got["variance"][src], c["variance_scale"] * raw["variance"][src], rtol=1e-12)
+        assert np.array_equal(got["positions"], raw["positions"], equal_nan=True)
         # The same network on its own features (csipos.features of its AP and TX antenna).
         spec = m.spec["features"]
         x, ok = csipos.features(rows["csi"][b], spec["type"], compact=spec["compact"], per_tx=True, used=ds.header["used"],
                                 carrier_hz=ds.header["carrier_hz"])
         on_features = m.predict(features=np.ascontiguousarray(x[:, 0]))
         assert np.abs(on_features["positions"][ok] - got["positions"][ok]).max() < 1e-9
+        assert np.abs(on_features["variance"][ok] - got["variance"][ok]).max() < 1e-9
+        raw_features = m.predict(features=np.ascontiguousarray(x[:, 0]), covariance="raw")
+        assert np.abs(raw_features["variance"][ok] - raw["variance"][ok]).max() < 1e-9
+        with pytest.raises(ValueError, match="unknown covariance 'wide'"):
+            m.predict(features=np.ascontiguousarray(x[:, 0]), covariance="wide")
         # Half-precision weights: the same estimates to within a few millimetres.
         half = m.predict(rows, ds.header, precision="f16", threads=2)
         assert np.nanmax(np.abs(half["positions"] - got["positions"])) < 5e-3

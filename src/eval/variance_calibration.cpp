@@ -18,18 +18,31 @@ std::array<double, nominal_coverages.size()> radii2(int num_dims) {
   return r;
 }
 
-// Shares of the sorted distances inside each nominal ellipse with variances scaled by s.
-std::vector<double> covered(std::span<const double> m2_sorted, const std::array<double, 3>& r2, double s) {
-  std::vector<double> out(r2.size());
-  const auto n = static_cast<double>(m2_sorted.size());
+// Each level's sorted distances over its quantile, m2 / q_p: a row is inside the p-ellipse of
+// variances scaled by s when m2 / q_p <= s. Compared so, a candidate scale m2_i / q_p counts row
+// i itself exactly (s q_p >= m2_i could round the other way).
+using level_ratios = std::array<std::vector<double>, nominal_coverages.size()>;
+level_ratios ratios_of(std::span<const double> m2_sorted, const std::array<double, 3>& r2) {
+  level_ratios out;
   for (std::size_t k = 0; k < r2.size(); ++k) {
-    out[k] = static_cast<double>(std::upper_bound(m2_sorted.begin(), m2_sorted.end(), s * r2[k]) - m2_sorted.begin()) / n;
+    out[k].resize(m2_sorted.size());
+    for (std::size_t i = 0; i < m2_sorted.size(); ++i) out[k][i] = m2_sorted[i] / r2[k];
   }
   return out;
 }
 
-double gap(std::span<const double> m2_sorted, const std::array<double, 3>& r2, double s) {
-  const auto c = covered(m2_sorted, r2, s);
+// Shares of the rows inside each nominal ellipse with variances scaled by s.
+std::vector<double> covered(const level_ratios& ratios, double s) {
+  std::vector<double> out(ratios.size());
+  for (std::size_t k = 0; k < ratios.size(); ++k) {
+    const auto& r = ratios[k];
+    out[k] = static_cast<double>(std::upper_bound(r.begin(), r.end(), s) - r.begin()) / static_cast<double>(r.size());
+  }
+  return out;
+}
+
+double gap(const level_ratios& ratios, double s) {
+  const auto c = covered(ratios, s);
   double g = 0.0;
   for (std::size_t k = 0; k < c.size(); ++k) g = std::max(g, std::abs(c[k] - nominal_coverages[k]));
   return g;
@@ -40,31 +53,32 @@ double gap(std::span<const double> m2_sorted, const std::array<double, 3>& r2, d
 double largest_coverage_gap(std::span<const double> m2_sorted, int num_dims, double variance_scale) {
   CSIPOS_CHECK(std::is_sorted(m2_sorted.begin(), m2_sorted.end()));
   if (m2_sorted.empty()) return 0.0;
-  return gap(m2_sorted, radii2(num_dims), variance_scale);
+  return gap(ratios_of(m2_sorted, radii2(num_dims)), variance_scale);
 }
 
 variance_calibration fit_variance_calibration(std::span<const double> mahalanobis_squared, int num_dims) {
   std::vector<double> m2(mahalanobis_squared.begin(), mahalanobis_squared.end());
+  CSIPOS_CHECK(std::none_of(m2.begin(), m2.end(), [](double m) { return std::isnan(m); }));
   std::sort(m2.begin(), m2.end());
   variance_calibration c;
   if (m2.size() < min_calibration_rows || !std::isfinite(m2.front())) return c;
   const auto r2 = radii2(num_dims);
+  const auto ratios = ratios_of(m2, r2);
   // Each level's coverage steps up where s q_p passes a distance: the gap is a step function of s
   // whose steps sit at m2_i / q_p, so its least value is taken at one of them (ascending: the
   // first one found is the smallest such s).
   std::vector<double> candidates;
   candidates.reserve(m2.size() * r2.size());
-  for (const double m : m2) {
-    if (!std::isfinite(m)) break;
-    for (const double r : r2) {
-      if (m > 0) candidates.push_back(m / r);
+  for (const auto& r : ratios) {
+    for (const double x : r) {
+      if (std::isfinite(x) && x > 0) candidates.push_back(x);
     }
   }
   if (candidates.empty()) return c;  // every truth exactly on its estimate: nothing to scale
   std::sort(candidates.begin(), candidates.end());
-  double best_s = candidates.front(), best_gap = gap(m2, r2, best_s);
+  double best_s = candidates.front(), best_gap = gap(ratios, best_s);
   for (const double s : candidates) {
-    const double g = gap(m2, r2, s);
+    const double g = gap(ratios, s);
     if (g < best_gap) best_gap = g, best_s = s;
   }
   // Split conformal: the ceil((n + 1) p)-th smallest of n exchangeable distances is exceeded by
@@ -73,19 +87,35 @@ variance_calibration fit_variance_calibration(std::span<const double> mahalanobi
   const auto n = static_cast<double>(m2.size());
   for (std::size_t k = 0; k < r2.size(); ++k) {
     const auto rank = std::min(m2.size(), static_cast<std::size_t>(std::ceil((n + 1) * nominal_coverages[k])));
-    levels[k] = m2[rank - 1] / r2[k];
+    levels[k] = ratios[k][rank - 1];
     if (!std::isfinite(levels[k]) || !(levels[k] > 0)) return c;
   }
   c.variance_scale = best_s;
   c.level_scales = levels;
   c.num_rows = m2.size();
-  c.raw_covered = covered(m2, r2, 1.0);
-  c.gaussian_covered = covered(m2, r2, best_s);
+  c.raw_covered = covered(ratios, 1.0);
+  c.gaussian_covered = covered(ratios, best_s);
   c.calibrated_covered.resize(r2.size());
   for (std::size_t k = 0; k < r2.size(); ++k) {
-    c.calibrated_covered[k] = static_cast<double>(std::upper_bound(m2.begin(), m2.end(), levels[k] * r2[k]) - m2.begin()) / n;
+    const auto& r = ratios[k];
+    c.calibrated_covered[k] = static_cast<double>(std::upper_bound(r.begin(), r.end(), levels[k]) - r.begin()) / n;
   }
   return c;
+}
+
+variance_calibration fit_variance_calibration(std::span<const double> estimates, std::span<const double> truth,
+                                              std::span<const double> variances, int num_dims) {
+  std::vector<double> floored(variances.begin(), variances.end());
+  for (double& v : floored) v = std::max(v, variance_floor_m2);
+  return fit_variance_calibration(mahalanobis_squared(estimates, truth, floored, num_dims), num_dims);
+}
+
+void calibrate_covariance(const variance_calibration& c, std::span<double> covariance_dd, int num_dims) {
+  if (!c.fitted()) return;
+  const auto d = static_cast<std::size_t>(num_dims);
+  CSIPOS_CHECK_EQ(covariance_dd.size(), d * d);
+  for (std::size_t a = 0; a < d; ++a) covariance_dd[a * d + a] = std::max(covariance_dd[a * d + a], variance_floor_m2);
+  for (double& v : covariance_dd) v *= c.variance_scale;
 }
 
 std::vector<double> variance_calibration::ellipse_scales() const {
@@ -96,7 +126,8 @@ std::vector<double> variance_calibration::ellipse_scales() const {
 }
 
 void calibrate(const variance_calibration& c, std::span<double> variances) {
-  for (double& v : variances) v *= c.variance_scale;
+  if (!c.fitted()) return;
+  for (double& v : variances) v = c.variance_scale * std::max(v, variance_floor_m2);
 }
 
 }  // namespace csipos::eval

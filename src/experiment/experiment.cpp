@@ -93,8 +93,7 @@ std::vector<double> truth_of(const io::prediction_file& p, const std::vector<dou
 eval::variance_calibration fit_calibration(const io::prediction_file& p, const std::vector<double>& positions) {
   if (p.variance.empty() || p.num_rows == 0) return {};
   const auto d = static_cast<std::size_t>(p.num_dims);
-  return eval::fit_variance_calibration(eval::mahalanobis_squared(p.positions_est, truth_of(p, positions, d), p.variance, p.num_dims),
-                                        p.num_dims);
+  return eval::fit_variance_calibration(p.positions_est, truth_of(p, positions, d), p.variance, p.num_dims);
 }
 
 // The fused estimates of one rule, each network's calibrated covariance in and the rule's own
@@ -406,11 +405,20 @@ class runner {
   void add_fused(suite in_suite, const std::vector<model_spec>& parts, fusion::method m, double temperature = 1.0,
                  int refine = 1) {
     const bool nn_fusion = m == fusion::method::nn_fusion;
-    // Every network held the same last rows of the training file back (or none did): on those,
-    // the rule's own calibration is fitted and NN fusion's layer learns; without them the layer
-    // learns on the networks' training maps, as before calibration existed.
+    // Every network held the last rows of the training file back (their usable ones: a row one
+    // AP did not hear is another network's too few, so the rule fuses the rows all have): on
+    // those, the rule's own calibration is fitted and NN fusion's layer learns. With none, or too
+    // few in common, the layer learns on the networks' training maps, as before calibration.
     bool all_held = true;
-    for (const auto& p : parts) all_held = all_held && net(p, false).held.num_rows > 0;
+    {
+      std::vector<io::prediction_file> moments;
+      for (const auto& p : parts) {
+        const auto& held = net(p, false).held;
+        all_held = all_held && held.num_rows > 0;
+        moments.push_back(moments_of(held));
+      }
+      all_held = all_held && pipeline::align_rows(moments).source_rows.size() >= eval::min_calibration_rows;
+    }
     std::vector<io::prediction_file> inputs, inputs_raw, held, fit;
     double train_s = 0.0, infer_s = 0.0;
     // Refinement runs at the central processor on the maps the APs sent: it adds to the fusion's

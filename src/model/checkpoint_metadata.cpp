@@ -263,6 +263,12 @@ model_card card_from_metadata(const std::string& text, const std::filesystem::pa
   try {
     field_validator check("calibration");
     visit_calibration_fields(check, m);
+    const auto& c = m.calibration;
+    const auto levels = eval::nominal_coverages.size();
+    if (c.fitted() && (c.level_scales.size() != levels || c.raw_covered.size() != levels || c.gaussian_covered.size() != levels ||
+                       c.calibrated_covered.size() != levels)) {
+      raise("calibration fitted on {} rows must have {} level scales and shares of each kind", c.num_rows, levels);
+    }
     validate(m.spec);
   } catch (const error& e) {
     raise("{}: {}", where, e.what());

@@ -196,7 +196,7 @@ void locator::estimate(const io::dataset_chunk& chunk, estimates& out, bool with
       if (slot.model->spec.network.output == nn::output_kind::probmap) {
         const std::span<double> c(out.covariances.data() + (i * b_count + b) * d * d, d * d);
         grid::mean_and_covariance(slot.model->grid, o, mean, c);
-        for (double& v : c) v *= covariance_scale(*slot.model);
+        eval::calibrate_covariance(calibration_of(*slot.model), c, num_dims_);
         if (with_maps) std::copy(o.begin(), o.end(), out.maps.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * k));
       } else {
         for (std::size_t a = 0; a < d; ++a) mean[a] = o[a];
@@ -233,9 +233,10 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
       if (slot.model->spec.network.output == nn::output_kind::probmap) {
         std::array<double, 3> v{};
         grid::map_moments(slot.model->grid, o, std::span<double>(e.mean.data(), d), std::span<double>(v.data(), d));
-        const double scale = covariance_scale(*slot.model);
-        for (std::size_t a = 0; a < d; ++a) e.covariance[a * d + a] = scale * v[a];
-        e.map_covariance_scale = scale;
+        const auto& calibration = calibration_of(*slot.model);
+        eval::calibrate(calibration, std::span<double>(v.data(), d));
+        for (std::size_t a = 0; a < d; ++a) e.covariance[a * d + a] = v[a];
+        e.map_covariance_scale = calibration.variance_scale;
         if (k == outputs) {
           std::copy(o.begin(), o.end(), stacked.begin() + static_cast<std::ptrdiff_t>(b * k));
           e.map = std::span<const float>(stacked.data() + b * k, k);

@@ -41,13 +41,23 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
   std::vector<double> positions = std::move(data.positions);
   std::vector<float> values = std::move(data.values);
   std::vector<std::int64_t> source_rows = std::move(data.rows);
-  std::size_t n = data.num_rows;
-  if (spec.network.output == nn::output_kind::probmap) {
-    g = pipeline::make_grid(spec.grid, h, positions);
+  const std::size_t f = data.num_features, d = static_cast<std::size_t>(h.num_dims);
+  const bool probmap = spec.network.output == nn::output_kind::probmap;
+  // The held-back rows: the file's last usable rows (a campaign in time order), chosen before
+  // anything else looks at the truths, so the calibration sees the network on rows it never
+  // trained on, recorded later than any it did - rows whose truth lies off the grid included
+  // (a test set has them too). Coordinate models state no covariance, and too few rows would
+  // calibrate on noise: those hold nothing back.
+  const auto wanted = static_cast<std::size_t>(std::llround(spec.training.calibration_fraction * static_cast<double>(data.num_rows)));
+  const std::size_t num_held = probmap && wanted >= eval::min_calibration_rows && wanted < data.num_rows ? wanted : 0;
+  std::size_t num_fit = data.num_rows - num_held;
+  if (probmap) {
+    // The grid and the targets from the training part only: the held-back truths stay unseen.
+    g = pipeline::make_grid(spec.grid, h, std::span<const double>(positions).first(num_fit * d));
     const grid::target_builder builder(g, spec.targets);
-    targets.assign(n * g.size(), 0.0f);
-    std::vector<std::uint8_t> kept(n);
-    counts = builder.targets(positions, targets, kept);
+    targets.assign(num_fit * g.size(), 0.0f);
+    std::vector<std::uint8_t> kept(num_fit);
+    counts = builder.targets(std::span<const double>(positions).first(num_fit * d), targets, kept);
     // Not one position inside the grid's hull: the grid is of another area than the positions (a
     // header's target area that is not the room's), and every target would sit on its edge.
     if (counts.inside == 0) {
@@ -59,23 +69,23 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
       }
       raise("none of the {} positions of '{}' lies inside the grid's hull (the grid spans [{}] to [{}] m): a grid or target area of "
             "another area than the positions",
-            n, reader.path().string(), fmt::join(lo, ", "), fmt::join(hi, ", "));
+            num_fit, reader.path().string(), fmt::join(lo, ", "), fmt::join(hi, ", "));
     }
-    if (counts.rejected > 0) {  // drop rejected rows
+    if (counts.rejected > 0) {  // drop rejected training rows; the held-back ones follow them as they are
       std::size_t w = 0;
-      for (std::size_t i = 0; i < n; ++i) {
-        if (!kept[i]) continue;
-        std::copy_n(values.begin() + i * data.num_features, data.num_features, values.begin() + w * data.num_features);
-        std::copy_n(targets.begin() + i * g.size(), g.size(), targets.begin() + w * g.size());
-        std::copy_n(positions.begin() + i * h.num_dims, h.num_dims, positions.begin() + w * h.num_dims);
+      for (std::size_t i = 0; i < num_fit + num_held; ++i) {
+        if (i < num_fit && !kept[i]) continue;
+        std::copy_n(values.begin() + i * f, f, values.begin() + w * f);
+        if (i < num_fit) std::copy_n(targets.begin() + i * g.size(), g.size(), targets.begin() + w * g.size());
+        std::copy_n(positions.begin() + i * d, d, positions.begin() + w * d);
         source_rows[w] = source_rows[i];
         ++w;
       }
-      n = w;
-      values.resize(n * data.num_features);
-      targets.resize(n * g.size());
-      positions.resize(n * h.num_dims);
-      source_rows.resize(n);
+      num_fit = w - num_held;
+      values.resize(w * f);
+      targets.resize(num_fit * g.size());
+      positions.resize(w * d);
+      source_rows.resize(w);
     }
   }
   const std::size_t outputs = spec.network.output == nn::output_kind::probmap ? g.size() : static_cast<std::size_t>(h.num_dims);
@@ -98,20 +108,11 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
                   .target_counts = counts,
                   .calibration = {},
                   .calibration_first_row = -1},
-                  nn::positioning_model(spec.network, data.num_features, outputs, g.points, spec.training.seed), {}};
-  // The held-back rows: the last of the file (a campaign in time order), so the calibration sees
-  // the network on rows it never trained on, recorded later than any it did. Coordinate models
-  // state no covariance, and too few rows would calibrate on noise: those hold nothing back.
-  const bool probmap = spec.network.output == nn::output_kind::probmap;
-  const auto wanted = static_cast<std::size_t>(std::llround(spec.training.calibration_fraction * static_cast<double>(n)));
-  const std::size_t num_held = probmap && wanted >= eval::min_calibration_rows && wanted < n ? wanted : 0;
-  const std::size_t num_fit = n - num_held;
-  const auto f = data.num_features;
-  const auto d = static_cast<std::size_t>(h.num_dims);
+                  nn::positioning_model(spec.network, f, outputs, g.points, spec.training.seed), {}};
   nn::training_data td{num_fit,
                        f,
                        std::span<const float>(values).first(num_fit * f),
-                       std::span<const float>(targets).first(probmap ? num_fit * g.size() : 0),
+                       targets,
                        std::span<const double>(positions).first(num_fit * d),
                        h.num_dims,
                        {}};
@@ -150,8 +151,7 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
       grid::map_moments(g, std::span<const float>(p.probmaps).subspan(i * g.size(), g.size()),
                         std::span<double>(p.positions_est).subspan(i * d, d), std::span<double>(p.variance).subspan(i * d, d));
     }
-    m.calibration = eval::fit_variance_calibration(eval::mahalanobis_squared(p.positions_est, held_truth, p.variance, h.num_dims),
-                                                   h.num_dims);
+    m.calibration = eval::fit_variance_calibration(p.positions_est, held_truth, p.variance, h.num_dims);
     m.calibration_first_row = p.source_rows.front();
   }
   return m;

@@ -3,6 +3,7 @@
 
 #include "csipos/core/check.h"
 #include "csipos/core/error.h"
+#include "csipos/core/units.h"
 #include "csipos/grid/refine.h"
 
 #include <fmt/format.h>
@@ -100,8 +101,11 @@ io::prediction_file refine_predictions(const io::prediction_file& p, int factor,
     to_fine.apply(std::span<const float>(p.probmaps.data() + i * k, k), map);
     grid::map_moments(fine, map, std::span<double>(out.positions_est.data() + i * d, d), std::span<double>(out.variance.data() + i * d, d));
   }
-  // The finer map spreads as the coarse one did: its calibration carries over.
-  for (double& v : out.variance) v *= p.variance_scale;
+  // The finer map spreads as the coarse one did: its calibration carries over (floored as
+  // eval::calibrate floors).
+  if (p.variance_scale != 1.0) {
+    for (double& v : out.variance) v = p.variance_scale * std::max(v, min_variance_m2);
+  }
   return out;
 }
 
@@ -142,7 +146,9 @@ io::prediction_file ensemble_mean(std::span<const io::prediction_file> members, 
   double scale = 0.0;
   for (const auto& m : members) scale += m.variance_scale * inv;
   out.variance_scale = scale;
-  for (double& v : out.variance) v *= scale;
+  if (scale != 1.0) {
+    for (double& v : out.variance) v = scale * std::max(v, min_variance_m2);
+  }
   return out;
 }
 

@@ -149,7 +149,10 @@ for m in r["methods"]:
     k = m["calibration"]
     assert k["variance_scale"] > 0 and k["raw_coverage"] is not None, (m["name"], k)
     if "NN fusion" not in m["name"]:
-        assert k["num_rows"] >= 50, (m["name"], k)
+        assert k["num_rows"] == 80 and len(k["level_scales"]) == 3, (m["name"], k)
+        assert k["gaussian_coverage"] is not None, (m["name"], k)
+    else:  # its layer learned on the held-back rows: no second calibration
+        assert k["num_rows"] == 0 and k["level_scales"] == [], (m["name"], k)
     assert (k["raw_input_mean_m"] is not None) == ("Gaussian conflation" in m["name"] or "tracking" in m["name"]), (m["name"], k)
 assert r["n_held_back"] == 80, r["n_held_back"]
 for m in r["methods"]:

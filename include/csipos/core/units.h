@@ -25,6 +25,12 @@ inline double power_to_db(double power) { return 10.0 * std::log10(power); }
 /// square (a variance, a fusion's weights) can overflow to infinity.
 inline constexpr double max_position_m = 1e7;
 
+/// The least variance any estimate is taken to have [m^2], (1 mm)^2: a map concentrated on one
+/// grid point has variance 0, which would claim certainty (and weigh 1/0). Far below any map's
+/// real uncertainty, so it only guards that case. Gaussian conflation, the tracker and the
+/// covariance calibration all floor at it.
+inline constexpr double min_variance_m2 = 1e-6;
+
 /// Wavelength [m] of a carrier [Hz].
 inline double wavelength_m(double frequency_hz) { return speed_of_light_m_per_s / frequency_hz; }
 

@@ -14,6 +14,7 @@
 //    and the live page state.
 #pragma once
 
+#include "csipos/core/units.h"
 #include "csipos/eval/coverage.h"
 
 #include <cstddef>
@@ -26,6 +27,8 @@ namespace csipos::eval {
 /// Fewer held-back rows than this fit no calibration: the binomial error of a 95 % share on 50
 /// rows is already 3 percentage points.
 inline constexpr std::size_t min_calibration_rows = 50;
+/// The floor every consumer of a variance applies (core/units.h).
+inline constexpr double variance_floor_m2 = min_variance_m2;
 
 /// A fitted (or identity) calibration and how it covered the rows it was fitted on.
 struct variance_calibration {
@@ -70,10 +73,19 @@ double largest_coverage_gap(std::span<const double> m2_sorted, int num_dims, dou
 /// least (minimax, so no level is given up for another, and the sharpest such ellipses); and
 /// each level's scale, the ceil((n + 1) p)-th smallest distance over q_p. Rows with an infinite
 /// distance (a zero variance) stay uncovered at every s. Fewer than min_calibration_rows rows, or
-/// a level's quantile that is infinite or zero: the identity, not fitted.
+/// a level's quantile that is infinite or zero (more than 1 - p of the rows on a zero variance):
+/// the identity, not fitted. A NaN distance is a caller's bug (checked).
 variance_calibration fit_variance_calibration(std::span<const double> mahalanobis_squared, int num_dims);
+/// The same from estimates, truths and per-axis variances [N, D], each variance floored at
+/// variance_floor_m2 first (as calibrate() states them).
+variance_calibration fit_variance_calibration(std::span<const double> estimates, std::span<const double> truth,
+                                              std::span<const double> variances, int num_dims);
 
-/// Multiplies variances (or covariance matrices) in place by the calibration's scale.
+/// Per-axis variances [N, D] in place as the calibration states them: floored at
+/// variance_floor_m2, then times its scale. An identity calibration (not fitted) leaves them raw.
 void calibrate(const variance_calibration& c, std::span<double> variances);
+/// A covariance matrix [D, D] (row-major) in place alike: its diagonal floored, then all of it
+/// times the scale (its diagonal is then what calibrate() gives for the per-axis variances).
+void calibrate_covariance(const variance_calibration& c, std::span<double> covariance_dd, int num_dims);
 
 }  // namespace csipos::eval

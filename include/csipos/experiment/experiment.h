@@ -122,9 +122,9 @@ struct method_result {
   /// ellipses', each level its own scale).
   std::optional<eval::coverage_summary> raw_coverage, gaussian_coverage;
   /// For the rules whose positions weigh the covariances (the Gaussian conflations, the tracker):
-  /// the errors with every network's raw covariance in, the paired standard error [m] of the
-  /// difference of the two mean errors over the test rows, and whether the row's own positions
-  /// are the calibrated ones (the default, stated in docs/fusion.md).
+  /// the errors with every network's raw covariance in (the row's own are with the calibrated
+  /// ones), and the paired standard error [m] of the difference of the two mean errors over the
+  /// test rows.
   std::optional<eval::error_summary> raw_input_summary;
   double raw_input_difference_se_m = 0.0;
 };

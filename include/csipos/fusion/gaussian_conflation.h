@@ -8,6 +8,8 @@
 // to the central processor.
 #pragma once
 
+#include "csipos/core/units.h"
+
 #include <span>
 
 namespace csipos::fusion {
@@ -15,7 +17,7 @@ namespace csipos::fusion {
 /// Variances below `variance_floor_m2` are raised to it: a map concentrated on one grid point
 /// has zero variance, which would give it all the weight (and 1/0). The default, (1 mm)^2, is
 /// far below any map's real uncertainty, so it only guards the degenerate case.
-inline constexpr double default_variance_floor_m2 = 1e-6;
+inline constexpr double default_variance_floor_m2 = min_variance_m2;
 
 /// x_hat [D] and its variance [D] from means [B', D] and variances [B', D] (row-major, m, m^2).
 void gaussian_conflation(std::span<const double> means_bd, std::span<const double> variances_bd,

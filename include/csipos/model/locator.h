@@ -65,9 +65,10 @@ class locator {
   void estimate(const io::dataset_chunk& chunk, estimates& out, bool with_maps);
 
  private:
-  /// The factor on model m's map covariance that config.covariance asks for.
-  double covariance_scale(const model_card& m) const {
-    return config_.covariance == stated_covariance::calibrated ? m.calibration.variance_scale : 1.0;
+  /// The calibration config.covariance asks for on model m's maps: its own, or none (raw).
+  const eval::variance_calibration& calibration_of(const model_card& m) const {
+    static const eval::variance_calibration none;
+    return config_.covariance == stated_covariance::calibrated ? m.calibration : none;
   }
   /// Features and every network's forward pass on `chunk` (into each slot's out and keep).
   void run_networks(const io::dataset_chunk& chunk);

@@ -44,8 +44,7 @@ TEST(variance_calibration, recovers_the_factor_by_which_variances_understate) {
   }
 }
 
-// The fit is the minimax one: no scale has a smaller largest gap, and a smaller scale with the
-// same gap does not exist among the step points.
+// The fit is the minimax one: no scale on a fine sweep has a smaller largest gap.
 TEST(variance_calibration, no_scale_has_a_smaller_largest_gap) {
   rng r(3);
   std::vector<double> m2(400);
@@ -84,11 +83,12 @@ TEST(variance_calibration, each_level_holds_its_share_of_rows_drawn_alike) {
     EXPECT_NEAR(share, p, 4 * std::sqrt(p * (1 - p) / 2000)) << p;
     EXPECT_DOUBLE_EQ(scales[k] * c.variance_scale, c.level_scales[k]);
   }
-  // Their coverage as summarise_coverage states it with the ellipse scales on the calibrated variances.
+  // Their coverage as summarise_coverage states it with the ellipse scales on the calibrated
+  // variances: the same rows, but for the one on the boundary, which rounding may put either side.
   std::vector<double> var(2 * held.size(), c.variance_scale), scaled(held.size());
   for (std::size_t i = 0; i < held.size(); ++i) scaled[i] = held[i] / c.variance_scale;
   const auto s = summarise_coverage(scaled, var, 2, scales);
-  for (std::size_t k = 0; k < nominal_coverages.size(); ++k) EXPECT_NEAR(s.covered[k], c.calibrated_covered[k], 1e-12);
+  for (std::size_t k = 0; k < nominal_coverages.size(); ++k) EXPECT_NEAR(s.covered[k], c.calibrated_covered[k], 1.0 / 2000 + 1e-12);
 }
 
 TEST(variance_calibration, too_few_rows_or_no_finite_distance_fit_nothing) {
@@ -97,7 +97,8 @@ TEST(variance_calibration, too_few_rows_or_no_finite_distance_fit_nothing) {
   EXPECT_EQ(fit_variance_calibration(few, 2).variance_scale, 1.0);
   std::vector<double> all_inf(200, std::numeric_limits<double>::infinity());
   EXPECT_FALSE(fit_variance_calibration(all_inf, 2).fitted());
-  // A few zero-variance rows (infinite distance) stay uncovered; the rest are fitted.
+  // A few zero-variance rows (infinite distance, given as distances: the estimate-based overload
+  // floors variances first) count as uncovered at every scale; the rest are fitted.
   std::vector<double> some(200);
   for (std::size_t i = 0; i < some.size(); ++i) some[i] = 0.01 * static_cast<double>(i + 1);
   std::fill(some.begin() + 195, some.end(), std::numeric_limits<double>::infinity());

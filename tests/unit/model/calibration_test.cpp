@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The covariance calibration is fitted on the training rows held back from training and on
-// nothing else: the held-back rows teach the network nothing, their truths alone move the
-// calibration, and predict states the calibrated variance (or, asked, the raw one).
+// nothing else: the held-back rows teach the network nothing (not even the grid), their truths
+// alone move the calibration, and predict states the calibrated variance (or, asked, the raw one).
 #include "csipos/io/dataset.h"
 #include "csipos/model/model.h"
 #include "csipos/pipeline/campaign.h"
@@ -75,7 +75,7 @@ TEST_F(calibration_test, the_held_back_rows_alone_move_the_calibration) {
   // Truths 3 m from where they were: only far wider ellipses cover them.
   EXPECT_GT(p.calibration.variance_scale, 2 * m.calibration.variance_scale);
 
-  // Poisoned truths on the test rows: no calibration reads them (predict states the model's).
+  // The test rows play no part: predict states the model's calibration, whatever the data.
   const auto calibrated = predict(m, test, 1);
   EXPECT_DOUBLE_EQ(calibrated.variance_scale, m.calibration.variance_scale);
   ASSERT_EQ(calibrated.variance.size(), clean_test.variance.size());
