@@ -59,14 +59,21 @@ void add_metrics(py::module_& m) {
       throw py::value_error(fmt::format("variance: must be [N, D] like estimates ({}), got ({})", shape_text(estimates),
                                         shape_text(*variance)));
     }
+    // The usable rows' estimates, truths and variances, for the coverage below. Only their
+    // variances are checked: an unusable row (a NaN error) has a NaN variance too.
+    std::vector<double> est, tru, var;
     if (variance) {
-      // Only the usable rows' variances: an unusable row (a NaN error) has a NaN variance too.
-      for (py::ssize_t i = 0; i < variance->size(); ++i) {
-        const double v = variance->data()[i];
-        if (std::isnan(e[static_cast<std::size_t>(i / variance->shape(1))])) continue;
-        if (eval::first_invalid_variance(std::span<const double>(&v, 1))) {
-          throw py::value_error(fmt::format("variance[{}, {}]: {}; a variance is finite and >= 0", i / variance->shape(1),
-                                            i % variance->shape(1), v));
+      const auto dims = static_cast<std::size_t>(estimates.shape(1));
+      for (std::size_t i = 0; i < e.size(); ++i) {
+        if (std::isnan(e[i])) continue;
+        for (std::size_t a = 0; a < dims; ++a) {
+          const double v = variance->data()[i * dims + a];
+          if (eval::first_invalid_variance(std::span<const double>(&v, 1))) {
+            throw py::value_error(fmt::format("variance[{}, {}]: {}; a variance is finite and >= 0", i, a, v));
+          }
+          est.push_back(estimates.data()[i * dims + a]);
+          tru.push_back(truth.data()[i * dims + a]);
+          var.push_back(v);
         }
       }
     }
@@ -74,7 +81,6 @@ void add_metrics(py::module_& m) {
     // csipos evaluate leaves out the rows predict could not use; sorting NaNs would give wrong
     // percentiles.
     const auto all = e.size();
-    const auto usable_errors = e;  // the row mask of the coverage below: the same rows as the errors'
     std::erase_if(e, [](double v) { return std::isnan(v); });
     const auto s = eval::summarise(e);
     py::dict d;
@@ -86,21 +92,7 @@ void add_metrics(py::module_& m) {
     d["median_m"] = s.n > 0 ? s.median_m : none;
     d["p95_m"] = s.n > 0 ? s.p95_m : none;
     if (variance) {
-      // The usable rows only, as for the errors.
-      const auto dims = static_cast<std::size_t>(estimates.shape(1));
-      std::vector<double> est, tru, var;
-      est.reserve(e.size() * dims);
-      tru.reserve(e.size() * dims);
-      var.reserve(e.size() * dims);
-      for (std::size_t i = 0; i < all; ++i) {
-        if (std::isnan(usable_errors[i])) continue;
-        for (std::size_t a = 0; a < dims; ++a) {
-          est.push_back(estimates.data()[i * dims + a]);
-          tru.push_back(truth.data()[i * dims + a]);
-          var.push_back(variance->data()[i * dims + a]);
-        }
-      }
-      const auto c = eval::summarise_coverage(est, tru, var, static_cast<int>(dims));
+      const auto c = eval::summarise_coverage(est, tru, var, static_cast<int>(estimates.shape(1)));
       py::dict cov;
       cov["nominal"] = py::make_tuple(eval::nominal_coverages[0], eval::nominal_coverages[1], eval::nominal_coverages[2]);
       cov["covered"] = s.n > 0 ? py::make_tuple(c.covered[0], c.covered[1], c.covered[2]) : py::make_tuple(none, none, none);

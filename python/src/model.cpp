@@ -142,8 +142,7 @@ py::dict report_dict(const model::model_card& m) {
 // coordinates with zero variance; NaN in rows that are not usable.
 py::dict prediction_dict(const model_handle& h, std::vector<float>&& out, std::vector<std::uint8_t>&& usable, std::size_t n,
                          model::stated_covariance covariance) {
-  const eval::variance_calibration none;
-  const auto& calibration = covariance == model::stated_covariance::calibrated ? h.m->calibration : none;
+  const auto& calibration = model::stated_calibration(*h.m, covariance);
   const auto& g = h.m->grid;
   const std::size_t d = static_cast<std::size_t>(h.probmap() ? g.num_dims : static_cast<int>(h.m->num_outputs()));
   const std::size_t k = h.probmap() ? g.size() : 0;

@@ -54,13 +54,6 @@ std::vector<double> mahalanobis_squared(std::span<const double> estimates, std::
   return out;
 }
 
-double variance_scale_for_coverage(std::span<const double> mahalanobis_squared, int num_dims, double target) {
-  CSIPOS_CHECK(target > 0 && target < 1);
-  if (mahalanobis_squared.empty()) return 1.0;
-  const std::vector<double> m2(mahalanobis_squared.begin(), mahalanobis_squared.end());
-  return quantile(m2, target) / chi_square_quantile(target, num_dims);
-}
-
 std::optional<std::size_t> first_invalid_variance(std::span<const double> variances) {
   for (std::size_t i = 0; i < variances.size(); ++i) {
     if (!(variances[i] >= 0) || std::isinf(variances[i])) return i;

@@ -11,6 +11,7 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <iterator>
 #include <chrono>
 #include <deque>
 #include <map>
@@ -79,14 +80,19 @@ io::prediction_file with_variance_scale(io::prediction_file p, double scale) {
   return p;
 }
 
-// The positions [N, D] of p's source rows in `positions` [rows, D] (its dataset's).
-std::vector<double> truth_of(const io::prediction_file& p, const std::vector<double>& positions, std::size_t d) {
-  std::vector<double> out(p.num_rows * d);
-  for (std::size_t i = 0; i < p.num_rows; ++i) {
-    std::copy_n(positions.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(p.source_rows[i]) * d), d,
+// The positions [N, D] of dataset rows `rows` [N] in `positions` [rows, D] (the dataset's).
+std::vector<double> truth_of(std::span<const std::int64_t> rows, const std::vector<double>& positions, std::size_t d) {
+  std::vector<double> out(rows.size() * d);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    std::copy_n(positions.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(rows[i]) * d), d,
                 out.begin() + static_cast<std::ptrdiff_t>(i * d));
   }
   return out;
+}
+
+// The positions [N, D] of p's source rows.
+std::vector<double> truth_of(const io::prediction_file& p, const std::vector<double>& positions, std::size_t d) {
+  return truth_of(p.source_rows, positions, d);
 }
 
 // The calibration of p's stated variances fitted on its rows (held back from training).
@@ -382,7 +388,7 @@ class runner {
     id.grid_count = grid_count;
     auto r = measure(id, n.test);
     set_calibration(r, n.model->calibration, n.test);
-    r.raw_coverage = coverage_of(with_variance_scale(n.test, 1.0));
+    r.raw_coverage = coverage_of(with_variance_scale(moments_of(n.test), 1.0));
     r.train_s = n.train_s;
     r.infer_us_per_sample = 1e6 * n.infer_s / static_cast<double>(std::max<std::size_t>(1, n.test.num_rows));
     // Features travel to the central processor when one network sees all of them.
@@ -409,16 +415,18 @@ class runner {
     // AP did not hear is another network's too few, so the rule fuses the rows all have): on
     // those, the rule's own calibration is fitted and NN fusion's layer learns. With none, or too
     // few in common, the layer learns on the networks' training maps, as before calibration.
-    bool all_held = true;
-    {
-      std::vector<io::prediction_file> moments;
-      for (const auto& p : parts) {
-        const auto& held = net(p, false).held;
-        all_held = all_held && held.num_rows > 0;
-        moments.push_back(moments_of(held));
+    std::vector<std::int64_t> common;  // the held-back rows every network has (source rows ascend)
+    for (std::size_t b = 0; b < parts.size(); ++b) {
+      const auto& rows = net(parts[b], false).held.source_rows;
+      if (b == 0) {
+        common = rows;
+        continue;
       }
-      all_held = all_held && pipeline::align_rows(moments).source_rows.size() >= eval::min_calibration_rows;
+      std::vector<std::int64_t> both;
+      std::set_intersection(common.begin(), common.end(), rows.begin(), rows.end(), std::back_inserter(both));
+      common = std::move(both);
     }
+    const bool all_held = common.size() >= eval::min_calibration_rows;
     std::vector<io::prediction_file> inputs, inputs_raw, held, fit;
     double train_s = 0.0, infer_s = 0.0;
     // Refinement runs at the central processor on the maps the APs sent: it adds to the fusion's
@@ -445,12 +453,7 @@ class runner {
     if (nn_fusion) {
       const auto& on = all_held ? held : fit;
       const auto rows = pipeline::align_rows(on);
-      std::vector<double> positions;
-      positions.reserve(rows.source_rows.size() * d_);
-      for (const auto row : rows.source_rows) {
-        const auto begin = train_truth_.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(row) * d_);
-        positions.insert(positions.end(), begin, begin + static_cast<std::ptrdiff_t>(d_));
-      }
+      const auto positions = truth_of(rows.source_rows, train_truth_, d_);
       weights = fusion::linear_fusion::averaging(inputs[0].grid_points, inputs[0].num_dims, inputs.size());
       nn_covariance = weights->train(pipeline::stacked_maps(on, rows), positions, rows.source_rows.size(), {}).residual_covariance;
       train_s += seconds_since(t0);

@@ -196,7 +196,7 @@ void locator::estimate(const io::dataset_chunk& chunk, estimates& out, bool with
       if (slot.model->spec.network.output == nn::output_kind::probmap) {
         const std::span<double> c(out.covariances.data() + (i * b_count + b) * d * d, d * d);
         grid::mean_and_covariance(slot.model->grid, o, mean, c);
-        eval::calibrate_covariance(calibration_of(*slot.model), c, num_dims_);
+        eval::calibrate_covariance(stated_calibration(*slot.model, config_.covariance), c, num_dims_);
         if (with_maps) std::copy(o.begin(), o.end(), out.maps.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * k));
       } else {
         for (std::size_t a = 0; a < d; ++a) mean[a] = o[a];
@@ -233,7 +233,7 @@ void locator::locate(const io::dataset_chunk& chunk, std::span<double> x, std::s
       if (slot.model->spec.network.output == nn::output_kind::probmap) {
         std::array<double, 3> v{};
         grid::map_moments(slot.model->grid, o, std::span<double>(e.mean.data(), d), std::span<double>(v.data(), d));
-        const auto& calibration = calibration_of(*slot.model);
+        const auto& calibration = stated_calibration(*slot.model, config_.covariance);
         eval::calibrate(calibration, std::span<double>(v.data(), d));
         for (std::size_t a = 0; a < d; ++a) e.covariance[a * d + a] = v[a];
         e.map_covariance_scale = calibration.variance_scale;

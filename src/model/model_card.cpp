@@ -13,6 +13,11 @@
 
 namespace csipos::model {
 
+const eval::variance_calibration& stated_calibration(const model_card& m, stated_covariance covariance) {
+  static const eval::variance_calibration identity;
+  return covariance == stated_covariance::calibrated ? m.calibration : identity;
+}
+
 std::string to_string(stated_covariance covariance) { return covariance == stated_covariance::raw ? "raw" : "calibrated"; }
 
 stated_covariance stated_covariance_from_string(const std::string& name) {

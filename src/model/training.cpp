@@ -4,6 +4,7 @@
 #include "csipos/core/error.h"
 #include "csipos/core/fields.h"
 #include "csipos/pipeline/augmented_features.h"
+#include "predict_rows_impl.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -126,32 +127,14 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
   }
   m.report = m.model.train(td, spec.training, progress);
   if (num_held > 0) {
-    const std::span<const float> held_features = std::span<const float>(values).subspan(num_fit * f);
-    const std::span<const double> held_truth = std::span<const double>(positions).subspan(num_fit * d);
     auto& p = m.held_back;
-    p.num_dims = h.num_dims;
-    p.num_rows = num_held;
     p.source = reader.path().string();
     p.source_fingerprint = io::dataset_fingerprint(reader);
     p.receiver = spec.input.receiver();
-    p.source_rows.assign(source_rows.begin() + static_cast<std::ptrdiff_t>(num_fit), source_rows.end());
-    p.num_grid_points = g.size();
-    p.grid_points = g.points;
-    p.probmaps.resize(num_held * g.size());
-    m.model.predict(held_features, num_held, p.probmaps);
-    for (std::size_t i = 0; i < p.probmaps.size(); ++i) {
-      if (!std::isfinite(p.probmaps[i])) {
-        raise("the network trained on '{}' gives a non-finite map for its held-back dataset row {}: the training diverged",
-              reader.path().string(), p.source_rows[i / g.size()]);
-      }
-    }
-    p.positions_est.resize(num_held * d);
-    p.variance.resize(num_held * d);
-    for (std::size_t i = 0; i < num_held; ++i) {
-      grid::map_moments(g, std::span<const float>(p.probmaps).subspan(i * g.size(), g.size()),
-                        std::span<double>(p.positions_est).subspan(i * d, d), std::span<double>(p.variance).subspan(i * d, d));
-    }
-    m.calibration = eval::fit_variance_calibration(p.positions_est, held_truth, p.variance, h.num_dims);
+    predict_rows(m, std::span<const float>(values).subspan(num_fit * f), std::span<const std::int64_t>(source_rows).subspan(num_fit),
+                 h.num_dims, p.source, p);
+    m.calibration =
+        eval::fit_variance_calibration(p.positions_est, std::span<const double>(positions).subspan(num_fit * d), p.variance, h.num_dims);
     m.calibration_first_row = p.source_rows.front();
   }
   return m;

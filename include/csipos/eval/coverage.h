@@ -35,13 +35,6 @@ double chi_square_quantile(double p, int dof);
 std::vector<double> mahalanobis_squared(std::span<const double> estimates, std::span<const double> truth,
                                         std::span<const double> variances, int num_dims);
 
-/// The factor s by which variances must be multiplied for their nominal `target` ellipse to
-/// hold the share `target` of these rows: the target-quantile of the squared Mahalanobis
-/// distances over the chi-square quantile (a quantile, so the few far misses that drive a
-/// likelihood fit do not drive it). 1 for no rows; +inf when the quantile is (a zero variance
-/// missed). A covariance calibrated on held-back rows is s times the raw one.
-double variance_scale_for_coverage(std::span<const double> mahalanobis_squared, int num_dims, double target = 0.5);
-
 /// Coverage, log-likelihood and sharpness of per-axis variances [N, D]; all zero for no rows.
 coverage_summary summarise_coverage(std::span<const double> estimates, std::span<const double> truth,
                                     std::span<const double> variances, int num_dims);

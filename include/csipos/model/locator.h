@@ -65,11 +65,6 @@ class locator {
   void estimate(const io::dataset_chunk& chunk, estimates& out, bool with_maps);
 
  private:
-  /// The calibration config.covariance asks for on model m's maps: its own, or none (raw).
-  const eval::variance_calibration& calibration_of(const model_card& m) const {
-    static const eval::variance_calibration none;
-    return config_.covariance == stated_covariance::calibrated ? m.calibration : none;
-  }
   /// Features and every network's forward pass on `chunk` (into each slot's out and keep).
   void run_networks(const io::dataset_chunk& chunk);
   /// The constructors' common part: network b runs dense[b], made from models[b].

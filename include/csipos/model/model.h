@@ -124,6 +124,9 @@ enum class stated_covariance {
   raw,
 };
 
+/// The calibration a prediction in `covariance` applies to m's maps: m's own, or the identity.
+const eval::variance_calibration& stated_calibration(const model_card& m, stated_covariance covariance);
+
 /// "calibrated" or "raw".
 std::string to_string(stated_covariance covariance);
 stated_covariance stated_covariance_from_string(const std::string& name);

@@ -71,28 +71,5 @@ TEST(coverage, overconfident_and_missing_variances_cover_less) {
   EXPECT_EQ(summarise_coverage({}, {}, {}, 2).n, 0u);
 }
 
-// Variances stated at a quarter of the truth need a scale of 4: the fitted scale recovers it
-// within the quantile's sampling error, and the scaled variances then cover nominally.
-TEST(coverage, the_fitted_scale_restores_nominal_coverage) {
-  const std::size_t n = 20000;
-  rng r(11);
-  std::vector<double> est(2 * n), truth(2 * n, 0.0), var(2 * n);
-  for (std::size_t i = 0; i < 2 * n; ++i) {
-    const double sigma = 0.02 + 0.2 * static_cast<double>(i % 7) / 7;  // heteroscedastic
-    est[i] = sigma * r.normal();
-    var[i] = 0.25 * sigma * sigma;
-  }
-  const double s = variance_scale_for_coverage(mahalanobis_squared(est, truth, var, 2), 2);
-  EXPECT_NEAR(s, 4.0, 0.1);
-  for (auto& v : var) v *= s;
-  const auto c = summarise_coverage(est, truth, var, 2);
-  EXPECT_NEAR(c.covered[0], 0.5, 1e-3);  // fitted to it
-  EXPECT_NEAR(c.covered[1], 0.9, 4 * std::sqrt(0.09 / n));
-  EXPECT_NEAR(c.covered[2], 0.95, 4 * std::sqrt(0.0475 / n));
-  EXPECT_EQ(variance_scale_for_coverage({}, 2), 1.0);
-  const double inf = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(variance_scale_for_coverage(std::vector<double>{1.0, inf, inf, inf}, 2), inf);  // zero variances that missed
-}
-
 }  // namespace
 }  // namespace csipos::eval
