@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // csipos fuse --method avg|prob|gauss|gauss-full|nn --pred a.h5 --pred b.h5 ... --out fused.h5
 //             [--temperature T] [--refine R] [--fit-pred ta.h5 --fit-pred tb.h5 ... --fit-truth train.h5 [--save-weights W.h5]]
+//             [--calibration-pred ha.h5 --calibration-pred hb.h5 ... --calibration-truth train.h5 [--save-calibration C.json]]
 #include "commands.h"
 #include "field_options.h"
 #include "provenance.h"
@@ -9,6 +10,8 @@
 #include "csipos/fusion/transfer.h"
 #include "csipos/pipeline/prediction_fusion.h"
 #include "csipos/io/dataset.h"
+#include "csipos/eval/variance_calibration.h"
+#include "csipos/io/fusion_calibration_file.h"
 #include "csipos/io/fusion_weights_file.h"
 #include "csipos/io/prediction_file.h"
 
@@ -122,12 +125,59 @@ void save_weights(const std::string& path, const fusion::linear_fusion& nn, cons
              path);
 }
 
+// The rule's calibration: the networks' held-back rows (csipos predict --held-back) fused as the
+// --pred files are, their fixes' variances against the truths. Each calibration file must be of
+// its --pred file's network, stating its covariance alike (the same variance scale): the fit is of
+// the fused covariance the --pred files give.
+fusion::rule_calibration fit_rule_calibration(fusion::method rule, const fusion::fuse_context& context, const loaded_maps& inputs,
+                                              const loaded_maps& held, const std::vector<std::string>& held_paths,
+                                              const io::dataset_reader& truth, bool allow_mismatch, io::fusion_calibration_file& file) {
+  if (held.files.size() != inputs.files.size()) {
+    usage("--calibration-pred: {} files for {} --pred files; give each network's held-back predictions, in the --pred order",
+          held_paths.size(), inputs.names.size() * held_paths.size() / std::max<std::size_t>(held.names.size(), 1));
+  }
+  fusion::rule_calibration c{.rule = rule, .temperature = context.conflation.temperature, .receivers = {}, .inputs_calibrated = true,
+                             .calibration = {}};
+  for (std::size_t b = 0; b < held.files.size(); ++b) {
+    const auto& h = held.files[b];
+    const auto& p = inputs.files[b];
+    if (h.receiver != p.receiver) {
+      raise("--calibration-pred '{}' is {}, its --pred '{}' {}: give both lists in one order", held.names[b],
+            h.receiver ? label(*h.receiver) : std::string("of no one AP"), inputs.names[b],
+            p.receiver ? label(*p.receiver) : std::string("of no one AP"));
+    }
+    if (h.variance_scale != p.variance_scale) {
+      raise("--calibration-pred '{}' states its variances x {:g}, its --pred '{}' x {:g}: predict both with one model and one "
+            "covariance (calibrated, or both --raw-covariance)", held.names[b], h.variance_scale, inputs.names[b], p.variance_scale);
+    }
+    if (h.receiver) c.receivers.push_back(*h.receiver);
+    c.inputs_calibrated = c.inputs_calibrated && h.variance_scale != 1.0;
+  }
+  const auto fused = pipeline::fuse_predictions(held.files, rule, context).predictions;
+  check_same_source(held.files[0], held_paths[0], truth, allow_mismatch);
+  const auto positions = truth_for(truth, fused.source_rows, held_paths[0]);
+  c.calibration = eval::fit_variance_calibration(fused.positions_est, positions, fused.variance, fused.num_dims);
+  if (!c.calibration.fitted()) {
+    raise("--calibration-pred: {} shared held-back rows fit no calibration (at least {} are needed, and a level's distances must "
+          "not all be zero)", fused.num_rows, eval::min_calibration_rows);
+  }
+  file.source = truth.path().string();
+  file.source_fingerprint = io::dataset_fingerprint(truth);
+  const auto pct = [](const std::vector<double>& v) { return fmt::format("{:.1f} / {:.1f} / {:.1f} %", 100 * v[0], 100 * v[1], 100 * v[2]); };
+  const auto& k = c.calibration;
+  fmt::print("calibration: {} held-back rows fused alike; the rule's 50 / 90 / 95 % ellipses held {}; covariance x {:.3g} (its "
+             "ellipses {}); calibrated ellipses x {:.3g} / {:.3g} / {:.3g} of the fused covariance's: {}\n",
+             k.num_rows, pct(k.raw_covered), k.variance_scale, pct(k.gaussian_covered), k.level_scales[0], k.level_scales[1],
+             k.level_scales[2], pct(k.calibrated_covered));
+  return c;
+}
+
 }  // namespace
 
 void add_fuse_command(CLI::App& app) {
   struct options {
-    std::string method = "gauss", out, fit_truth, save_weights;
-    std::vector<std::string> preds, fit_preds;
+    std::string method = "gauss", out, fit_truth, save_weights, calibration_truth, save_calibration;
+    std::vector<std::string> preds, fit_preds, calibration_preds;
     double temperature = 1.0;
     bool allow_mismatch = false;
     int refine = 1, members = 1;
@@ -162,6 +212,13 @@ void add_fuse_command(CLI::App& app) {
   cmd->add_option("--save-weights", o->save_weights,
                   "nn: also write the trained layer, for csipos fusion-service --method nn --nn-weights")
       ->check(output_file_name());
+  cmd->add_option("--calibration-pred", o->calibration_preds,
+                  "the same networks' held-back rows (csipos predict --held-back; same order as --pred): calibrate the rule's "
+                  "covariance on them fused alike, and state it in --out");
+  cmd->add_option("--calibration-truth", o->calibration_truth, "the training dataset (ground truth for --calibration-pred)");
+  cmd->add_option("--save-calibration", o->save_calibration,
+                  "also write the rule's calibration, for csipos fusion-service --calibration")
+      ->check(output_file_name());
   cmd->add_flag("--allow-mismatch", o->allow_mismatch, "fuse even predictions made on different datasets");
   cmd->callback([o, cmd] {
     if (cmd->count("--temperature") > 0 && o->method != "prob") usage("--temperature tempers probability conflation: it is for --method prob");
@@ -172,7 +229,22 @@ void add_fuse_command(CLI::App& app) {
     std::vector<std::filesystem::path> all_inputs(o->preds.begin(), o->preds.end());
     all_inputs.insert(all_inputs.end(), o->fit_preds.begin(), o->fit_preds.end());
     if (!o->fit_truth.empty()) all_inputs.emplace_back(o->fit_truth);
+    all_inputs.insert(all_inputs.end(), o->calibration_preds.begin(), o->calibration_preds.end());
+    if (!o->calibration_truth.empty()) all_inputs.emplace_back(o->calibration_truth);
     io::check_output_path(o->out, all_inputs, io::output_kind::predictions);
+    const bool calibrating = !o->calibration_preds.empty() || !o->calibration_truth.empty() || !o->save_calibration.empty();
+    if (calibrating) {
+      // NN fusion's covariance is its layer's error on the rows held out from its own fit: those
+      // rows are the networks' held-back ones already (give them as --fit-pred).
+      if (o->method == "nn") usage("--calibration-pred is for the rules on the networks' covariances; NN fusion states its layer's error on its held-out --fit-pred rows");
+      if (o->calibration_preds.empty() || o->calibration_truth.empty()) {
+        usage("calibrating the rule needs --calibration-pred (one per --pred) and --calibration-truth");
+      }
+      if (!o->save_calibration.empty()) {
+        if (o->save_calibration == o->out) usage("--save-calibration '{}' is also --out", o->save_calibration);
+        io::check_output_path(o->save_calibration, all_inputs, io::output_kind::fusion_calibration);
+      }
+    }
     if (!o->save_weights.empty()) {
       if (o->method != "nn") usage("--save-weights is for --method nn (the other rules have no weights)");
       // The live service fuses the agents' maps as they come: one network per (AP, TX), unrefined.
@@ -185,7 +257,8 @@ void add_fuse_command(CLI::App& app) {
     fusion::fuse_context context;
     context.conflation.temperature = o->temperature;
     fusion::validate(context.conflation);
-    const auto [inputs, names] = load_maps(o->preds, o->members, o->refine, o->allow_mismatch);
+    const auto loaded = load_maps(o->preds, o->members, o->refine, o->allow_mismatch);
+    const auto& [inputs, names] = loaded;
     pipeline::check_fusable(inputs, names, rule);
     // The conflations multiply or weigh each receiver's evidence: two networks of one (seeds of
     // one AP and TX antenna) would count it twice, as if another AP agreed. Seeds go in as one
@@ -230,7 +303,24 @@ void add_fuse_command(CLI::App& app) {
     }
     context.nn = nn ? &*nn : nullptr;
     context.nn_covariance = nn_covariance;
+    io::fusion_calibration_file calibration_file;
+    if (calibrating) {
+      const auto held = load_maps(o->calibration_preds, o->members, o->refine, o->allow_mismatch);
+      pipeline::check_fusable(held.files, held.names, rule);
+      const io::dataset_reader truth(o->calibration_truth);
+      calibration_file.calibration =
+          fit_rule_calibration(rule, context, loaded, held, o->calibration_preds, truth, o->allow_mismatch, calibration_file);
+    }
     auto fused = pipeline::fuse_predictions(inputs, rule, context);
+    if (calibrating) {
+      const auto& c = calibration_file.calibration.calibration;
+      eval::calibrate(c, fused.predictions.variance);
+      fused.predictions.variance_scale = c.variance_scale;
+      if (!o->save_calibration.empty()) {
+        io::write_fusion_calibration_file(o->save_calibration, calibration_file);
+        fmt::print("calibration: wrote the rule's calibration to '{}'\n", o->save_calibration);
+      }
+    }
     if (o->members > 1) {
       fused.predictions.method = fmt::format("{} NN ({} seeds each), {}", inputs.size(), o->members, fusion::paper_label(rule));
     }

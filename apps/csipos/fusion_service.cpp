@@ -15,6 +15,7 @@
 #include "csipos/io/output_path.h"
 #include "csipos/io/text_file.h"
 #include "csipos/io/dataset.h"
+#include "csipos/io/fusion_calibration_file.h"
 #include "csipos/io/fusion_weights_file.h"
 #include "csipos/grid/grid_fingerprint.h"
 #include "csipos/pipeline/grid_spec.h"
@@ -65,6 +66,7 @@ struct service_options {
   std::string grid_from;   // prob: the training dataset the maps' grid was made on
   pipeline::grid_spec grid;  // prob: the grid, as given to csipos train
   std::string nn_weights;    // nn: csipos fuse --method nn --save-weights's file
+  std::string calibration;   // the rule's calibration: csipos fuse --save-calibration's file
 };
 
 // NN fusion's layer from its file, its slots the receivers the agents' reports name (the file's
@@ -220,6 +222,23 @@ void run(const service_options& o) {
   } else if (nn) {
     sc.maps_grid_id = nn->grid_id;
   }
+  std::optional<fusion::rule_calibration> calibration;
+  if (!o.calibration.empty()) {
+    const auto f = io::read_fusion_calibration_file(o.calibration);
+    if (f.calibration.rule != method) {
+      usage("--calibration '{}' is of {} ({}); this service fuses with {}: fit it with --method {} (csipos fuse --save-calibration)",
+            o.calibration, fusion::paper_label(f.calibration.rule), fusion::to_string(f.calibration.rule), fusion::paper_label(method),
+            fusion::to_string(method));
+    }
+    const auto& c = f.calibration.calibration;
+    print_best_effort(stderr,
+                      "fusion-service: covariances of fixes of {} calibrated by '{}' ({} held-back rows of '{}'; covariance x {:.3g}, "
+                      "calibrated 95 % ellipse x {:.3g} of its Gaussian one){}\n",
+                      fmt::join(f.calibration.receivers | std::views::transform([](const receiver_id& r) { return label(r); }), "; "),
+                      o.calibration, c.num_rows, f.source, c.variance_scale, c.ellipse_scales()[2],
+                      sc.no_track ? "" : "; the tracked positions state the tracker's covariance");
+    calibration = f.calibration;
+  }
   auto context = nn ? nn->context() : fusion::fuse_context{};
   if (maps_grid) context.grid = &*maps_grid;
   context.variance_floor_m2 = o.variance_floor_m2;
@@ -230,7 +249,7 @@ void run(const service_options& o) {
   std::optional<io::output_lock> positions_lock;
   if (!o.positions_out.empty()) {
     std::vector<std::filesystem::path> inputs;
-    for (const auto& f : {o.floor, o.grid_from, o.grid.file, o.nn_weights, o.mqtt.password_file, o.mqtt.tls_ca_file}) {
+    for (const auto& f : {o.floor, o.grid_from, o.grid.file, o.nn_weights, o.calibration, o.mqtt.password_file, o.mqtt.tls_ca_file}) {
       if (!f.empty()) inputs.emplace_back(f);
     }
     io::check_output_path(o.positions_out, inputs, io::output_kind::position_lines);
@@ -287,7 +306,7 @@ void run(const service_options& o) {
   // The service exists before the connection: a persistent session's queued reports arrive as
   // soon as the broker has the client back, before any subscription.
   service_outputs outputs(client, !o.positions_out.empty());
-  service = std::make_unique<live::fusion_service>(sc, context, nn ? nn->slots : std::vector<receiver_id>{}, outputs);
+  service = std::make_unique<live::fusion_service>(sc, context, nn ? nn->slots : std::vector<receiver_id>{}, outputs, calibration);
   ready.store(service.get());
   client.connect();
   // After the broker answered: an error before it leaves no server behind.
@@ -403,6 +422,10 @@ void add_fusion_service_command(CLI::App& app) {
   visit_fields(fields, o->grid);
   alternatives(*cmd, "--grid", "--grid-file");
   cmd->add_option("--nn-weights", o->nn_weights, "--method nn: the layer csipos fuse --method nn --save-weights wrote")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--calibration", o->calibration,
+                  "the rule's covariance calibration (csipos fuse --save-calibration): fixes of its networks state calibrated "
+                  "covariances and ellipses")
       ->check(CLI::ExistingFile);
   cmd->add_option("--variance-floor", o->variance_floor_m2, "Gaussian conflation's variance floor [m^2]")
       ->capture_default_str()->check(range_check({.min = 0.0, .min_open = true}));

@@ -11,7 +11,11 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <optional>
+#include <string>
+#include <vector>
 
 namespace csipos::app {
 namespace {
@@ -23,6 +27,18 @@ struct train_options {
   /// Every model option, declared by model_spec's field list (model/model.h).
   model::model_spec spec;
 };
+
+// Where the held-back rows came from, from the card's ranges: "dataset rows 14400 to 15999",
+// or "the last 80 rows of each of 20 stretches of the file (dataset rows 720 to 15999)".
+std::string held_rows_text(const std::vector<std::int64_t>& ranges, std::size_t num_rows) {
+  if (ranges.empty()) return "no rows";
+  const auto last = ranges.back() == std::numeric_limits<std::int64_t>::max() ? std::string("its end")
+                                                                                : std::to_string(ranges.back() - 1);
+  if (ranges.size() == 2) return fmt::format("dataset rows {} to {}", ranges.front(), last);
+  const std::size_t stretches = ranges.size() / 2;
+  return fmt::format("the last ~{} rows of each of {} stretches of the file (dataset rows {} to {})",
+                     (num_rows + stretches / 2) / stretches, stretches, ranges.front(), last);
+}
 
 void run_train(train_options o) {
   auto& spec = o.spec;
@@ -74,14 +90,14 @@ void run_train(train_options o) {
   if (m.calibration.fitted()) {
     const auto& c = m.calibration;
     const auto pct = [](const std::vector<double>& v) { return fmt::format("{:.1f} / {:.1f} / {:.1f} %", 100 * v[0], 100 * v[1], 100 * v[2]); };
-    fmt::print("calibration: {} held-back rows (dataset rows {} on); the maps' 50 / 90 / 95 % ellipses held {}; covariance x {:.3g} "
+    fmt::print("calibration: {} held-back rows ({}); the maps' 50 / 90 / 95 % ellipses held {}; covariance x {:.3g} "
                "(its ellipses {}); calibrated ellipses x {:.3g} / {:.3g} / {:.3g} of the map's: {}\n",
-               c.num_rows, m.calibration_first_row, pct(c.raw_covered), c.variance_scale, pct(c.gaussian_covered), c.level_scales[0],
+               c.num_rows, held_rows_text(m.calibration_rows, c.num_rows), pct(c.raw_covered), c.variance_scale, pct(c.gaussian_covered), c.level_scales[0],
                c.level_scales[1], c.level_scales[2], pct(c.calibrated_covered));
-  } else if (m.calibration_first_row >= 0) {
-    fmt::print("calibration: none could be fitted on the {} rows held back from dataset row {} on (a level's quantile of their "
-               "distances is zero: truths exactly on their estimates); the maps state their own covariance\n",
-               m.held_back.num_rows, m.calibration_first_row);
+  } else if (!m.calibration_rows.empty()) {
+    fmt::print("calibration: none could be fitted on the {} held-back rows ({}; a level's quantile of their distances is zero: "
+               "truths exactly on their estimates); the maps state their own covariance\n",
+               m.held_back.num_rows, held_rows_text(m.calibration_rows, m.held_back.num_rows));
   } else if (m.spec.network.output == nn::output_kind::probmap && spec.training.calibration_fraction > 0) {
     fmt::print("calibration: none; {} x {} rows is fewer than {} held-back rows, so every row trained and the maps state their "
                "own covariance\n",

@@ -230,7 +230,7 @@ class Model:
         """best_epoch, epochs, train_s, num_train, num_validation."""
     @property
     def calibration(self) -> dict:
-        """variance_scale, level_scales, num_rows, first_row, raw_covered, gaussian_covered, calibrated_covered."""
+        """variance_scale, level_scales, num_rows, rows, raw_covered, gaussian_covered, calibrated_covered."""
     def predict(
         self,
         rows: Rows | None = None,

@@ -374,7 +374,7 @@ or "coords"; m.grid: its csipos.Grid (probmap models; None otherwise); m.num_fea
             py::dict d;
             d["variance_scale"] = c.variance_scale;
             d["num_rows"] = c.num_rows;
-            d["first_row"] = h.m->calibration_first_row;
+            d["rows"] = h.m->calibration_rows;
             d["level_scales"] = c.level_scales;
             d["raw_covered"] = c.raw_covered;
             d["gaussian_covered"] = c.gaussian_covered;
@@ -382,8 +382,8 @@ or "coords"; m.grid: its csipos.Grid (probmap models; None otherwise); m.num_fea
             return d;
           },
           "The covariance calibration fitted on the rows held back from training: variance_scale (1: none), level_scales (the "
-          "calibrated 50 / 90 / 95 % ellipses as factors on the map's own; empty: none), num_rows (0: none fitted), first_row "
-          "(the first held-back dataset row; -1: none), raw_covered, gaussian_covered and calibrated_covered (the shares of those "
+          "calibrated 50 / 90 / 95 % ellipses as factors on the map's own; empty: none), num_rows (0: none fitted), rows "
+          "(the held-back dataset rows as [first, end) ranges, flat; empty: none), raw_covered, gaussian_covered and calibrated_covered (the shares of those "
           "rows inside the map's, the calibrated covariance's and the calibrated 50 / 90 / 95 % ellipses).")
       .def("predict", &predict, py::arg("rows") = py::none(), py::arg("header") = py::none(), py::kw_only(), py::arg("features") = py::none(),
            py::arg("precision") = "f32", py::arg("threads") = 1, py::arg("allow_mismatch") = false,

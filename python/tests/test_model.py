@@ -59,10 +59,10 @@ def test_predict_equals_csipos_predict(trained):
             assert np.abs(got["maps"][src] - f["probmaps"][:]).max() < 1e-6
             assert np.array_equal(m.grid.points, f["grid_points"][:])
         assert m.grid.shape == [6, 6]
-        # Its covariance calibrated on the last 60 of the 300 training rows: the raw variance is
+        # Its covariance calibrated on 60 of the 300 training rows, the last 3 of each of 20 stretches: the raw variance is
         # the map's own, the stated one that times the scale, on CSI and on features alike.
         c = m.calibration
-        assert c["num_rows"] == 60 and c["first_row"] == 240 and c["variance_scale"] > 0 and len(c["level_scales"]) == 3
+        assert c["num_rows"] == 60 and c["rows"][-1] == 300 and len(c["rows"]) == 40 and c["variance_scale"] > 0 and len(c["level_scales"]) == 3
         raw = m.predict(rows, ds.header, covariance="raw")
         assert np.allclose(got["variance"][src], c["variance_scale"] * raw["variance"][src], rtol=1e-12)
         assert np.array_equal(got["positions"], raw["positions"], equal_nan=True)

@@ -117,6 +117,7 @@ io::prediction_file moments_of(const io::prediction_file& p) {
   m.num_dims = p.num_dims;
   m.positions_est = p.positions_est;
   m.variance = p.variance;
+  m.variance_scale = p.variance_scale;
   m.source_rows = p.source_rows;
   return m;
 }

@@ -4,6 +4,6 @@
 # tracker, position_tracker.h), below both the live service and the experiment that use them.
 csipos_add_module(fusion
   SOURCES averaging.cpp probability_conflation.cpp gaussian_conflation.cpp linear_fusion.cpp
-          method.cpp transfer.cpp fuse.cpp position_tracker.cpp
-  DEPS csipos::core csipos::grid
+          method.cpp transfer.cpp fuse.cpp position_tracker.cpp rule_calibration.cpp
+  DEPS csipos::core csipos::grid csipos::eval
   PRIVATE_DEPS Eigen3::Eigen)

@@ -27,6 +27,7 @@ std::string_view format_attribute(output_kind kind) {
     case output_kind::model: return "csipos-model";
     case output_kind::features: return "csipos-features";
     case output_kind::fusion_weights: return "csipos-fusion-weights";
+    case output_kind::fusion_calibration: return "csipos-fusion-calibration";  // a JSON "format" key
     case output_kind::position_lines:
     case output_kind::evaluation_json: return {};
   }
@@ -42,6 +43,7 @@ std::string kind_name(output_kind kind) {
     case output_kind::fusion_weights: return "a csipos NN-fusion weights file";
     case output_kind::position_lines: return "fusion-service positions (JSON lines)";
     case output_kind::evaluation_json: return "an evaluate summary (JSON)";
+    case output_kind::fusion_calibration: return "a csipos fusion calibration (JSON)";
   }
   return "?";
 }
@@ -51,7 +53,7 @@ std::string other_kind_of(const std::filesystem::path& path, output_kind kind) {
   const auto want = format_attribute(kind);
   hdf5::silence_library_errors();
   const bool hdf5_file = H5::H5File::isHdf5(path.string()) > 0;
-  if (kind == output_kind::position_lines || kind == output_kind::evaluation_json) {
+  if (kind == output_kind::position_lines || kind == output_kind::evaluation_json || kind == output_kind::fusion_calibration) {
     if (hdf5_file) return "an HDF5 file";
     // Our own output is small (one summary) or begins with a position message: at most 1 MB is read.
     std::ifstream in(path, std::ios::binary);
@@ -64,7 +66,11 @@ std::string other_kind_of(const std::filesystem::path& path, output_kind kind) {
     const auto has = [&](std::initializer_list<const char*> keys) {
       return j.is_object() && std::all_of(keys.begin(), keys.end(), [&](const char* k) { return j.contains(k); });
     };
-    if (lines ? has({"v", "site", "position"}) : has({"n", "mean_m", "pred"})) return {};
+    if (kind == output_kind::fusion_calibration) {
+      if (has({"format"}) && j["format"] == want) return {};
+    } else if (lines ? has({"v", "site", "position"}) : has({"n", "mean_m", "pred"})) {
+      return {};
+    }
     return j.is_discarded() ? "not a JSON file" : "another JSON file";
   }
   if (!hdf5_file) return "not an HDF5 file";

@@ -159,6 +159,7 @@ agent::agent(agent_config config, std::vector<model::inference_model> models, co
       devices_(macs_of(config_.devices)),
       model_id_(model_id),
       grid_id_(shared_grid_id(models, files)),
+      calibrated_(std::all_of(models.begin(), models.end(), [](const model::inference_model& m) { return m.calibration.fitted(); })),
       out_(out),
       locator_(checked_for_maps(std::move(models), config_.maps, files), header_, locator_config_of(config_)) {
   if (config_.format == frame_format::nexmon) {
@@ -223,7 +224,8 @@ void agent::report_ready(const std::function<double()>& now_s) {
       continue;
     }
     device_report r{.site = config_.site, .ap = config_.ap, .device = device_name(ready_[i].source_mac), .time_s = ready_[i].time_s,
-                    .sequence = ready_[i].sequence, .model_id = model_id_, .grid_id = grid_id_, .dims = static_cast<int>(d), .tx = {}};
+                    .sequence = ready_[i].sequence, .model_id = model_id_, .grid_id = grid_id_, .dims = static_cast<int>(d),
+                    .calibrated = calibrated_, .tx = {}};
     for (std::size_t b = 0; b < b_count; ++b) {
       const auto m = est.means.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * d);
       const auto v = est.covariances.begin() + static_cast<std::ptrdiff_t>((i * b_count + b) * d * d);

@@ -3,6 +3,7 @@
 
 #include "csipos/core/error.h"
 #include "csipos/core/fields.h"
+#include "csipos/eval/variance_calibration.h"
 #include "csipos/live/report_message.h"
 
 #include <fmt/format.h>
@@ -17,6 +18,20 @@ namespace {
 
 // How often the trackers of silent devices are pruned [s].
 constexpr double prune_every_s = 1.0;
+
+// "; 950 covariances calibrated, 50 not (other receivers than it was fitted on: 50)", or nothing
+// without a calibration.
+std::string calibration_text(const fusion_service_counters& c) {
+  std::uint64_t not_calibrated = 0;
+  std::string reasons;
+  for (const auto& [why, n] : c.uncalibrated) {
+    not_calibrated += n;
+    reasons += fmt::format("{}{}: {}", reasons.empty() ? "" : ", ", why, n);
+  }
+  if (c.calibrated + not_calibrated == 0) return {};
+  return fmt::format("; {} covariances calibrated{}", c.calibrated,
+                     not_calibrated > 0 ? fmt::format(", {} not ({})", not_calibrated, reasons) : std::string());
+}
 
 }  // namespace
 
@@ -55,7 +70,7 @@ std::string summary(const fusion_service_counters& c) {
   const auto& a = c.aligner;
   return fmt::format("{} reports decoded, {} rejected{}; {} packets ({} with every AP, {} missing some), {} late{}, {} duplicates, "
                      "{}{} dropped (queue full), {} of devices beyond --max-devices, {} packets handed on early (--max-open); "
-                     "{} positions published{}",
+                     "{} positions published{}{}",
                      c.decoded, rejected, reasons.empty() ? "" : " (" + reasons + ")", a.complete_sets + a.partial_sets,
                      a.complete_sets, a.partial_sets, a.late,
                      a.late_unexpected > 0 ? fmt::format(" ({} of them of an AP not yet heard when their packet was fused)", a.late_unexpected)
@@ -63,18 +78,56 @@ std::string summary(const fusion_service_counters& c) {
                      a.duplicates,
                      a.other_aps > 0 ? fmt::format("{} of APs outside --aps, ", a.other_aps) : std::string(), c.queue_full,
                      a.dropped_devices, a.evicted_sets, c.published,
-                     c.after_finish > 0 ? fmt::format("; {} reports arrived after shutdown began (not fused)", c.after_finish) : std::string());
+                     c.after_finish > 0 ? fmt::format("; {} reports arrived after shutdown began (not fused)", c.after_finish) : std::string(),
+                     calibration_text(c));
 }
 
 fusion_service::fusion_service(fusion_service_config config, fusion::fuse_context context, std::vector<receiver_id> nn_slots,
-                               position_publisher& out)
+                               position_publisher& out, std::optional<fusion::rule_calibration> calibration)
     : config_(std::move(config)),
       context_(context),
       nn_slots_(std::move(nn_slots)),
+      calibration_(std::move(calibration)),
       out_(out),
       with_maps_(fusion::reads(config_.method).maps),
       aligner_(config_.align) {
   validate(config_);
+  if (calibration_) {
+    const auto& c = *calibration_;
+    if (c.rule != config_.method) {
+      raise("the calibration is of {} ({}); the service fuses with {} ({}): fit it with the service's rule (csipos fuse --method {} "
+            "--save-calibration)", fusion::paper_label(c.rule), fusion::to_string(c.rule), fusion::paper_label(config_.method),
+            fusion::to_string(config_.method), fusion::to_string(config_.method));
+    }
+    if (c.rule == fusion::method::probability_conflation && c.temperature != context_.conflation.temperature) {
+      raise("the calibration is of probability conflation at temperature {:g}; the service tempers at {:g}", c.temperature,
+            context_.conflation.temperature);
+    }
+    if (!c.calibration.fitted()) raise("the calibration is not fitted (0 rows)");
+  }
+}
+
+void fusion_service::calibrate(const aligned_set& set, position_fix& fix) {
+  if (!calibration_) return;
+  const auto& c = *calibration_;
+  std::vector<receiver_id> receivers;
+  for (const auto& r : set.reports)
+    for (std::size_t i = 0; i < r.tx.size(); ++i) receivers.push_back(r.receiver(i));
+  const char* why = fix.rule != c.rule                             ? "averaged, not fused with the calibrated rule"
+                    : !fusion::fits_receivers(c, receivers)        ? "other receivers than it was fitted on"
+                    : fix.inputs_calibrated != c.inputs_calibrated ? (c.inputs_calibrated ? "reports of uncalibrated networks"
+                                                                                          : "reports of calibrated networks")
+                                                                   : nullptr;
+  if (why != nullptr) {
+    ++fused_.uncalibrated[why];
+    return;
+  }
+  eval::calibrate_covariance(c.calibration, std::span<double>(fix.covariance.data(), static_cast<std::size_t>(fix.dims * fix.dims)),
+                             fix.dims);
+  const auto scales = c.calibration.ellipse_scales();
+  std::copy(scales.begin(), scales.end(), fix.ellipse_scales.begin());
+  fix.covariance_kind = fix_covariance::calibrated;
+  ++fused_.calibrated;
 }
 
 // Why a decoded report cannot be a network's estimate of this site (empty: it can be).
@@ -205,6 +258,7 @@ void fusion_service::publish_sets(std::vector<aligned_set>& sets, double clock_s
   for (const auto& set : sets) {
     try {  // a packet that cannot be fused (its APs disagree on the dimensions) is counted, not fatal
       auto fix = fuse_set(set, config_.method, context_, nn_slots_);
+      calibrate(set, fix);
       fused_.averaged += fix.rule != config_.method;
       fused_.unused_maps += static_cast<std::uint64_t>(fix.num_unused_maps);
       fused_.mixed_grids += fix.mixed_grids;
@@ -229,6 +283,10 @@ void fusion_service::publish_sets(std::vector<aligned_set>& sets, double clock_s
                                                     std::span<const double>(fix.covariance.data(), d * d),
                                                     std::span<double>(fix.position.data(), d), std::span<double>(fix.covariance.data(), d * d));
         fix.tracked = step == fusion::track_step::continued;
+        if (fix.tracked) {  // the tracker's posterior: no calibration of its own here
+          fix.covariance_kind = fix_covariance::tracked;
+          fix.ellipse_scales = {1.0, 1.0, 1.0};
+        }
         fused_.out_of_order += step == fusion::track_step::out_of_order;
       }
       out_.publish(fix, encode_position(fix));

@@ -2,7 +2,8 @@
 // The live map page: one HTML file, its script and style inline (nothing is fetched from
 // elsewhere, so it works on a building's closed network). The server writes the floor and the
 // recent positions into it (map_server.cpp), then it listens to /events; each device gets a colour, a dot at its position, the 95 % ellipse of its covariance
-// (chi-square 5.991 with 2 degrees of freedom) and a trail of its last 100 positions.
+// (chi-square 5.991 with 2 degrees of freedom, times the message's ellipse scale: the calibrated ellipse where the
+// service calibrates) and a trail of its last 100 positions.
 #include "csipos/live/map_server.h"
 
 namespace csipos::live {
@@ -85,11 +86,13 @@ function draw() {
     d.trail.forEach(([x, y], i) => i ? ctx.lineTo(px(x), py(y)) : ctx.moveTo(px(x), py(y)));
     ctx.stroke(); ctx.globalAlpha = 1;
     const p = d.last, [x, y] = p.position, c = p.covariance, n = p.position.length;
-    // 95 % ellipse of the x-y block of the covariance: eigenvalues and the major axis' angle.
+    // 95 % ellipse of the x-y block of the covariance: eigenvalues and the major axis' angle. The
+    // message's ellipse scale makes it the calibrated one where the service calibrates.
     const a = c[0], b = c[1], e = c[n + 1], mid = (a + e) / 2, r = Math.sqrt(((a - e) / 2) ** 2 + b * b);
     const l1 = Math.max(mid + r, 0), l2 = Math.max(mid - r, 0), angle = 0.5 * Math.atan2(2 * b, a - e);
+    const q = 5.991 * ellipse95(p);
     ctx.fillStyle = d.colour; ctx.globalAlpha = 0.15;
-    ctx.beginPath(); ctx.ellipse(px(x), py(y), Math.sqrt(5.991 * l1) * scale, Math.sqrt(5.991 * l2) * scale, -angle, 0, 2 * Math.PI);
+    ctx.beginPath(); ctx.ellipse(px(x), py(y), Math.sqrt(q * l1) * scale, Math.sqrt(q * l2) * scale, -angle, 0, 2 * Math.PI);
     ctx.fill(); ctx.globalAlpha = 0.6; ctx.lineWidth = 1; ctx.stroke(); ctx.globalAlpha = 1;
     ctx.beginPath(); ctx.arc(px(x), py(y), 6, 0, 2 * Math.PI); ctx.fill();
   }
@@ -99,7 +102,10 @@ function draw() {
     const span = document.createElement("span");
     span.style.color = d.colour;
     span.textContent = `\u25cf ${name}: (${d.last.position.map(v => v.toFixed(2)).join(", ")}) m, ` +
-                       `${d.last.aps.length} AP${d.last.aps.length === 1 ? "" : "s"}`;
+                       `${d.last.aps.length} AP${d.last.aps.length === 1 ? "" : "s"}, ` +
+                       (d.last.covariance_kind === "calibrated" ? "calibrated 95 % ellipse" : "95 % ellipse of its " + (d.last.covariance_kind || "fused") + " covariance");
+    span.dataset.ellipse = d.last.covariance_kind || "fused";
+    span.dataset.ellipse95Scale = ellipse95(d.last);
     return span;
   }));
   document.getElementById("status").textContent = `${devices.size} device${devices.size === 1 ? "" : "s"}, ${received} positions`;
@@ -109,6 +115,10 @@ function draw() {
 
 // At most 20 redraws a second however fast positions come (a timer, not animation frames, so
 // a page in the background or headless is drawn too).
+// The factor on the covariance's Gaussian 95 % ellipse that makes it the stated one (1 where the
+// message has none: an older service).
+function ellipse95(p) { return p.ellipse_scales && p.ellipse_scales.length === 3 ? p.ellipse_scales[2] : 1; }
+
 let scheduled = false;
 function redraw() { if (!scheduled) { scheduled = true; setTimeout(() => { scheduled = false; draw(); }, 50); } }
 

@@ -2,6 +2,7 @@
 #include "csipos/live/position_fix.h"
 
 #include "csipos/core/error.h"
+#include "csipos/eval/coverage.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -35,6 +36,7 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, const fusion::fu
   fix.dims = set.reports.front().dims;
   fix.missing_aps = set.missing_aps;
   fix.rule = m;
+  fix.inputs_calibrated = std::all_of(set.reports.begin(), set.reports.end(), [](const device_report& r) { return r.calibrated; });
   const auto d = static_cast<std::size_t>(fix.dims);
   const std::size_t k = nn ? context.nn->num_grid_points() : context.grid != nullptr ? context.grid->size() : 0;
   const int layer_dims = nn ? context.nn->num_dims() : context.grid != nullptr ? context.grid->num_dims : fix.dims;
@@ -141,7 +143,20 @@ std::string encode_position(const position_fix& f) {
   j["missing_aps"] = f.missing_aps;
   j["maps"] = f.num_maps;
   j["rule"] = fusion::to_string(f.rule);
+  j["covariance_kind"] = to_string(f.covariance_kind);
+  j["inputs_calibrated"] = f.inputs_calibrated;
+  j["ellipse_levels"] = eval::nominal_coverages;
+  j["ellipse_scales"] = f.ellipse_scales;
   return j.dump();
+}
+
+std::string to_string(fix_covariance kind) {
+  switch (kind) {
+    case fix_covariance::fused: return "fused";
+    case fix_covariance::calibrated: return "calibrated";
+    case fix_covariance::tracked: return "tracked";
+  }
+  return "?";
 }
 
 std::string position_topic(std::string_view site, std::string_view device) {

@@ -19,7 +19,7 @@ constexpr std::uint8_t magic[3] = {'C', 'S', 'R'};
 constexpr std::size_t max_tx = 8, max_cells = 65536;
 // The TX byte of a network of every TX antenna.
 constexpr std::uint8_t every_tx = 255;
-constexpr std::uint16_t known_flags = 1;
+constexpr std::uint16_t maps_flag = 1, calibrated_flag = 2, known_flags = maps_flag | calibrated_flag;
 
 
 // The checks shared by the encoder (throws) and the decoder (counts): empty when valid.
@@ -117,7 +117,7 @@ std::vector<std::uint8_t> encode_report(const device_report& r) {
   w.le(static_cast<std::uint8_t>(r.dims));
   w.le(static_cast<std::uint8_t>(r.tx.size()));
   const bool maps = !r.tx.front().map.empty();
-  w.le(static_cast<std::uint16_t>(maps ? 1 : 0));
+  w.le(static_cast<std::uint16_t>((maps ? maps_flag : 0) | (r.calibrated ? calibrated_flag : 0)));
   w.le(r.time_s);
   w.le(r.sequence);
   w.le(r.model_id);
@@ -155,6 +155,7 @@ report_decode_result decode_report(std::span<const std::uint8_t> payload) {
       (version >= 2 && !in.le(r.grid_id)))
     return reject("truncated");
   if (flags & ~known_flags) return reject("unknown flags");
+  r.calibrated = (flags & calibrated_flag) != 0;
   if (dims != 2 && dims != 3) return reject("dims not 2 or 3");
   if (num_tx == 0 || num_tx > max_tx) return reject("TX count not 1..8");
   if (!in.name(r.site) || !in.name(r.ap) || !in.name(r.device)) return reject("truncated");
@@ -176,7 +177,7 @@ report_decode_result decode_report(std::span<const std::uint8_t> payload) {
       }
     }
   }
-  if (flags & 1u) {
+  if (flags & maps_flag) {
     std::uint32_t cells = 0;
     if (!in.le(cells)) return reject("truncated");
     if (cells == 0 || cells > max_cells) return reject("map size not 1..65536");

@@ -4,7 +4,7 @@
 # csipos::model_torch trains, predicts and saves with LibTorch (through nn_torch).
 find_package(OpenMP REQUIRED)
 csipos_add_module(model
-  SOURCES model_card.cpp checkpoint_metadata.cpp inference_model.cpp locator.cpp
+  SOURCES model_card.cpp held_back_rows.cpp checkpoint_metadata.cpp inference_model.cpp locator.cpp
   DEPS csipos::pipeline csipos::nn csipos::eval
   PRIVATE_DEPS csipos::io nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 if(CSIPOS_WITH_TORCH)

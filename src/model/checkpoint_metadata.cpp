@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 namespace csipos::model {
@@ -25,8 +26,9 @@ namespace {
 // io::ap_index resolves against the dataset the model is used on. Version 6: training's
 // precision, asked ("training") and used ("report"); older models trained in float. Version 7:
 // the covariance calibration and its held-back rows ("calibration"); older models held none
-// back and state their maps' raw covariance.
-constexpr int metadata_version = 7;
+// back and state their maps' raw covariance. Version 8: the held-back rows as ranges ("rows",
+// held from stretches of the file); version 7 held back the file's tail from "first_row" on.
+constexpr int metadata_version = 8;
 
 // The grid itself, saved beside its spec in the "grid" section: an irregular grid's points
 // cannot be rebuilt from the spec once the grid file is gone.
@@ -149,10 +151,10 @@ void upgrade_version_1(json& j) {
   if (!r.contains("learning_rate")) r["learning_rate"] = json::array();
 }
 
-// The "calibration" section: where the held-back rows start and what was fitted on them.
+// The "calibration" section: which rows were held back and what was fitted on them.
 template <typename Visitor, typename Model>
 void visit_calibration_fields(Visitor& v, Model& m) {
-  v.field("first_row", m.calibration_first_row, {.min = -1});
+  v.field("rows", m.calibration_rows, {.help = "held-back dataset rows as [first, end) ranges, flat"});
   visit_fields(v, m.calibration);
 }
 
@@ -243,6 +245,13 @@ model_card card_from_metadata(const std::string& text, const std::filesystem::pa
     json_field_writer writer(j["calibration"]);
     visit_calibration_fields(writer, uncalibrated);
   }
+  if (version < 8 && j.contains("training") && j["training"].is_object()) j["training"]["calibration_stretches"] = 1;
+  if (version == 7 && j.contains("calibration") && j["calibration"].is_object()) {  // the tail from first_row on
+    auto& c = j["calibration"];
+    const auto first = c.contains("first_row") && c["first_row"].is_number_integer() ? c["first_row"].get<std::int64_t>() : -1;
+    c["rows"] = first < 0 ? json::array() : json::array({first, std::numeric_limits<std::int64_t>::max()});
+    c.erase("first_row");
+  }
   if (!j.contains("calibration") || !j["calibration"].is_object()) raise("{}: section 'calibration' is missing", where);
   model_card m;
   json_field_reader reader(j, where);
@@ -263,6 +272,12 @@ model_card card_from_metadata(const std::string& text, const std::filesystem::pa
   try {
     field_validator check("calibration");
     visit_calibration_fields(check, m);
+    const auto& rows = m.calibration_rows;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      if (rows.size() % 2 != 0 || rows[i] < 0 || (i > 0 && rows[i] < rows[i - 1]) || (i % 2 == 1 && rows[i] == rows[i - 1])) {
+        raise("calibration rows [{}] are not ascending [first, end) ranges of row numbers", fmt::join(rows, ", "));
+      }
+    }
     const auto& c = m.calibration;
     const auto levels = eval::nominal_coverages.size();
     if (c.fitted() && (c.level_scales.size() != levels || c.raw_covered.size() != levels || c.gaussian_covered.size() != levels ||

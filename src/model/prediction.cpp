@@ -7,6 +7,7 @@
 
 #include "csipos/core/error.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace csipos::model {
@@ -43,9 +44,27 @@ void predict_rows(const trained_model& m, std::span<const float> features, std::
   }
 }
 
-io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads, stated_covariance covariance) {
+namespace {
+
+// predict, on the usable rows that `keep` (a dataset row number) accepts.
+template <typename Keep>
+io::prediction_file predict_kept(const trained_model& m, const io::dataset_reader& reader, int threads, stated_covariance covariance,
+                                 Keep keep) {
   check_compatible(m, reader);
-  const auto data = pipeline::extract_features(reader, m.spec.input, threads);
+  auto data = pipeline::extract_features(reader, m.spec.input, threads);
+  std::size_t w = 0;
+  for (std::size_t i = 0; i < data.num_rows; ++i) {
+    if (!keep(data.rows[i])) continue;
+    if (w != i) {
+      std::copy_n(data.values.begin() + static_cast<std::ptrdiff_t>(i * data.num_features), data.num_features,
+                  data.values.begin() + static_cast<std::ptrdiff_t>(w * data.num_features));
+      data.rows[w] = data.rows[i];
+    }
+    ++w;
+  }
+  data.num_rows = w;
+  data.values.resize(w * data.num_features);
+  data.rows.resize(w);
   if (data.num_rows == 0) {
     raise("'{}' has no rows{}", reader.path().string(),
           reader.num_samples() == 0 ? std::string() : fmt::format(" with usable CSI ({} dropped)", data.num_dropped));
@@ -65,6 +84,33 @@ io::prediction_file predict(const trained_model& m, const io::dataset_reader& re
   eval::calibrate(calibration, p.variance);
   p.variance_scale = calibration.variance_scale;
   return p;
+}
+
+}  // namespace
+
+io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads, stated_covariance covariance) {
+  return predict_kept(m, reader, threads, covariance, [](std::int64_t) { return true; });
+}
+
+io::prediction_file predict_held_back(const trained_model& m, const io::dataset_reader& reader, int threads,
+                                      stated_covariance covariance) {
+  const auto& ranges = m.calibration_rows;
+  if (ranges.empty()) {
+    raise("the model held no rows back from training (trained with --calibration-fraction 0, on too few rows, or before csipos "
+          "held rows back): there are no held-back rows to predict");
+  }
+  const auto hash = io::dataset_fingerprint(reader, m.fingerprint_version);
+  if (!m.dataset_fingerprint.ends_with(": " + hash)) {
+    raise("'{}' is not the dataset the model trained on ({}): its held-back rows are rows of that one", reader.path().string(),
+          m.dataset_fingerprint);
+  }
+  return predict_kept(m, reader, threads, covariance, [&ranges](std::int64_t row) {
+    // The ranges ascend: the first whose end lies past the row is the only one that can hold it.
+    for (std::size_t r = 0; r < ranges.size(); r += 2) {
+      if (row < ranges[r + 1]) return row >= ranges[r];
+    }
+    return false;
+  });
 }
 
 }  // namespace csipos::model

@@ -2,7 +2,9 @@
 #include "csipos/model/model.h"
 
 #include "csipos/core/error.h"
+#include "csipos/core/check.h"
 #include "csipos/core/fields.h"
+#include "csipos/model/held_back_rows.h"
 #include "csipos/pipeline/augmented_features.h"
 #include "predict_rows_impl.h"
 
@@ -17,6 +19,27 @@
 
 namespace csipos::model {
 namespace {
+
+// Moves the rows `held` (ascending) of a row-major array of `width` columns to its end, the
+// other rows keeping their order. Only the held rows are copied aside: the other rows only move
+// forward, in place.
+template <typename T>
+void move_rows_to_end(std::vector<T>& rows, std::size_t width, std::span<const std::size_t> held) {
+  std::vector<T> aside;
+  aside.reserve(held.size() * width);
+  std::size_t kept = 0, next = 0;
+  for (std::size_t i = 0; i * width < rows.size(); ++i) {
+    const auto from = rows.begin() + static_cast<std::ptrdiff_t>(i * width);
+    if (next < held.size() && held[next] == i) {
+      aside.insert(aside.end(), from, from + static_cast<std::ptrdiff_t>(width));
+      ++next;
+      continue;
+    }
+    if (kept != i) std::copy_n(from, width, rows.begin() + static_cast<std::ptrdiff_t>(kept * width));
+    ++kept;
+  }
+  std::copy(aside.begin(), aside.end(), rows.begin() + static_cast<std::ptrdiff_t>(kept * width));
+}
 
 // The training dataset's name and content identity, recorded in the checkpoint.
 std::string fingerprint(const io::dataset_reader& reader) {
@@ -44,14 +67,22 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
   std::vector<std::int64_t> source_rows = std::move(data.rows);
   const std::size_t f = data.num_features, d = static_cast<std::size_t>(h.num_dims);
   const bool probmap = spec.network.output == nn::output_kind::probmap;
-  // The held-back rows: the file's last usable rows (a campaign in time order), chosen before
-  // anything else looks at the truths, so the calibration sees the network on rows it never
-  // trained on, recorded later than any it did - rows whose truth lies off the grid included
-  // (a test set has them too). Coordinate models state no covariance, and too few rows would
-  // calibrate on noise: those hold nothing back.
+  // The held-back rows: the last usable rows of each stretch of the file (a campaign in time
+  // order, held_back_rows.h), chosen before anything else looks at the truths, so the
+  // calibration sees the network on rows it never trained on - rows whose truth lies off the
+  // grid included (a test set has them too). Coordinate models state no covariance, and too few
+  // rows would calibrate on noise: those hold nothing back. They move to the end of the arrays,
+  // the training rows keeping their order.
   const auto wanted = static_cast<std::size_t>(std::llround(spec.training.calibration_fraction * static_cast<double>(data.num_rows)));
   const std::size_t num_held = probmap && wanted >= eval::min_calibration_rows && wanted < data.num_rows ? wanted : 0;
   std::size_t num_fit = data.num_rows - num_held;
+  if (num_held > 0) {
+    const auto held = held_back_rows(data.num_rows, num_held, spec.training.calibration_stretches);
+    CSIPOS_CHECK_EQ(held.size(), num_held);
+    move_rows_to_end(values, data.num_features, held);
+    move_rows_to_end(positions, static_cast<std::size_t>(h.num_dims), held);
+    move_rows_to_end(source_rows, 1, held);
+  }
   if (probmap) {
     // The grid and the targets from the training part only: the held-back truths stay unseen.
     g = pipeline::make_grid(spec.grid, h, std::span<const double>(positions).first(num_fit * d));
@@ -108,7 +139,7 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
                   .report = {},
                   .target_counts = counts,
                   .calibration = {},
-                  .calibration_first_row = -1},
+                  .calibration_rows = {}},
                   nn::positioning_model(spec.network, f, outputs, g.points, spec.training.seed), {}};
   nn::training_data td{num_fit,
                        f,
@@ -135,7 +166,7 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
                  h.num_dims, p.source, p);
     m.calibration =
         eval::fit_variance_calibration(p.positions_est, std::span<const double>(positions).subspan(num_fit * d), p.variance, h.num_dims);
-    m.calibration_first_row = p.source_rows.front();
+    m.calibration_rows = row_ranges(p.source_rows);
   }
   return m;
 }

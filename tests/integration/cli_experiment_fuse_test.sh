@@ -11,7 +11,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 small=(--hidden 32 32 16 16 16 --epochs 2 --batch 32 --grid 6 --threads 2)
 
 for b in 0 1; do
-  "$csipos" train --train "$work/mp/train.h5" --out "$work/ap$b.ckpt" --ap $b --tx 0 --quiet "${small[@]}" >/dev/null 2>&1
+  "$csipos" train --train "$work/mp/train.h5" --out "$work/ap$b.ckpt" --ap $b --tx 0 --calibration-fraction 0.2 --quiet "${small[@]}" >/dev/null 2>&1
   "$csipos" predict --model "$work/ap$b.ckpt" --in "$work/mp/test.h5" --out "$work/ap$b.h5" >/dev/null
   "$csipos" predict --model "$work/ap$b.ckpt" --in "$work/mp/train.h5" --out "$work/ap$b-train.h5" >/dev/null
 done
@@ -51,12 +51,13 @@ with h5py.File(f"{w}/prob.h5") as f:
     assert np.allclose(f["positions_est"][:], p @ a["grid_points"][:], atol=1e-5)
 with h5py.File(f"{w}/nn.h5") as f:
     assert f["positions_est"].shape == mu.shape[1:] and np.isfinite(f["positions_est"][:]).all()
-# Full-covariance Gaussian conflation: each map's covariance from the map, floored by 1e-6 I.
+# Full-covariance Gaussian conflation: each map's covariance from the map times the file's
+# calibration (its variance_scale), floored by 1e-6 I.
 g = a["grid_points"][:]
 def cov(f):
     p = f["probmaps"][:].astype(np.float64)
     e = g[None, :, :] - (p @ g)[:, None, :]
-    return np.einsum("nk,nki,nkj->nij", p, e, e) + 1e-6 * np.eye(2)
+    return f.attrs["variance_scale"] * np.einsum("nk,nki,nkj->nij", p, e, e) + 1e-6 * np.eye(2)
 P = np.linalg.inv(cov(a)) + np.linalg.inv(cov(b))
 h = np.einsum("nij,nj->ni", np.linalg.inv(cov(a)), a["positions_est"][:]) + \
     np.einsum("nij,nj->ni", np.linalg.inv(cov(b)), b["positions_est"][:])
@@ -85,6 +86,62 @@ with h5py.File(f"{w}/prob3.h5") as f:
     assert np.allclose(f["positions_est"][:], p @ f["grid_points"][:], atol=1e-5)
 print("fuse closed forms ok")
 PY
+
+# A rule's calibration for the live service: each network's held-back rows of its training set
+# (80 of 400: the last 4 of each of 20 stretches), fused alike; the fused file states the
+# calibrated covariance, the saved file what the service reads.
+for b in 0 1; do
+  "$csipos" predict --model "$work/ap$b.ckpt" --in "$work/mp/train.h5" --held-back --out "$work/ap$b-held.h5" > "$work/held$b.txt"
+done
+grep -q "predicted 80 held-back rows of '$work/mp/train.h5'" "$work/held0.txt" || fail "predict --held-back: $(cat "$work/held0.txt")"
+set +e
+"$csipos" predict --model "$work/ap0.ckpt" --in "$work/mp/test.h5" --held-back --out "$work/x.h5" 2> "$work/err.txt"; rc=$?
+set -e
+[[ $rc -ne 0 ]] && grep -q "'$work/mp/test.h5' is not the dataset the model trained on" "$work/err.txt" || fail "held-back of the test set: $(cat "$work/err.txt")"
+calibrate=(--calibration-pred "$work/ap0-held.h5" --calibration-pred "$work/ap1-held.h5" --calibration-truth "$work/mp/train.h5")
+"$csipos" fuse --method gauss --pred "$work/ap0.h5" --pred "$work/ap1.h5" --out "$work/gauss-cal.h5" "${calibrate[@]}" \
+  --save-calibration "$work/gauss-cal.json" > "$work/gauss-cal.txt" || fail "fuse --save-calibration: $(cat "$work/gauss-cal.txt")"
+grep -qE "^calibration: 80 held-back rows fused alike; the rule's 50 / 90 / 95 % ellipses held [0-9. /]+%; covariance x [0-9.e+-]+" \
+  "$work/gauss-cal.txt" || fail "fuse calibration line: $(cat "$work/gauss-cal.txt")"
+/usr/bin/python3 - "$work" <<'PY'
+import json, sys, h5py, numpy as np
+w = sys.argv[1]
+c = json.load(open(f"{w}/gauss-cal.json"))
+assert c["format"] == "csipos-fusion-calibration" and c["rule"] == "gauss" and c["inputs_calibrated"] is True, c
+assert c["receivers"] == [{"ap": "AP1", "tx": "0"}, {"ap": "AP2", "tx": "0"}], c["receivers"]
+k = c["calibration"]
+assert k["num_rows"] == 80 and len(k["level_scales"]) == 3 and k["variance_scale"] > 0, k
+# The fit by NumPy: the held-back rows fused by Gaussian conflation (per axis), their squared
+# Mahalanobis distances; the 95 % level's scale is the ceil(81 x 0.95) = 77th smallest over q.
+with h5py.File(f"{w}/ap0-held.h5") as a, h5py.File(f"{w}/ap1-held.h5") as b, h5py.File(f"{w}/mp/train.h5") as t:
+    assert np.array_equal(a["source_row"][:], b["source_row"][:])
+    rows = a["source_row"][:]
+    assert list(rows[:6]) == [16, 17, 18, 19, 36, 37], rows[:6]
+    va, vb = np.maximum(a["variance"][:], 1e-6), np.maximum(b["variance"][:], 1e-6)
+    v = 1 / (1 / va + 1 / vb)
+    x = v * (a["positions_est"][:] / va + b["positions_est"][:] / vb)
+    m2 = np.sort((((t["positions"][:][rows] - x) ** 2) / np.maximum(v, 1e-6)).sum(1))
+    q95 = -2 * np.log(0.05)
+    assert abs(m2[76] / q95 - k["level_scales"][2]) < 1e-9 * k["level_scales"][2], (m2[76] / q95, k["level_scales"])
+with h5py.File(f"{w}/gauss.h5") as u, h5py.File(f"{w}/gauss-cal.h5") as f:
+    assert np.isclose(f.attrs["variance_scale"], k["variance_scale"], rtol=1e-12)
+    assert np.allclose(f["variance"][:], k["variance_scale"] * np.maximum(u["variance"][:], 1e-6), rtol=1e-12)
+    assert np.array_equal(f["positions_est"][:], u["positions_est"][:])
+print("rule calibration ok")
+PY
+for bad in "--method nn|is for the rules on the networks' covariances" \
+           "--method gauss --calibration-pred $work/ap0-held.h5|needs --calibration-pred (one per --pred) and --calibration-truth" \
+           "--method gauss --calibration-pred $work/ap0-held.h5 --calibration-truth $work/mp/train.h5|--calibration-pred: 1 files for 2 --pred files" \
+           "--method gauss --calibration-pred $work/ap1-held.h5 --calibration-pred $work/ap0-held.h5 --calibration-truth $work/mp/train.h5|is AP 'AP2', TX 0, its --pred"; do
+  args=${bad%%|*}
+  want=${bad#*|}
+  set +e
+  # shellcheck disable=SC2086
+  "$csipos" fuse $args --pred "$work/ap0.h5" --pred "$work/ap1.h5" --out "$work/x.h5" --save-calibration "$work/x.json" 2> "$work/err.txt"; rc=$?
+  set -e
+  [[ $rc -ne 0 ]] && grep -qF -- "$want" "$work/err.txt" || fail "fuse $args: rc $rc, $(cat "$work/err.txt")"
+  [[ ! -e "$work/x.h5" && ! -e "$work/x.json" ]] || fail "a refused calibration wrote output ($args)"
+done
 
 # Bad input: a coordinate model's predictions cannot be conflated; unknown methods are named.
 "$csipos" train --train "$work/mp/train.h5" --out "$work/c.ckpt" --output coords --quiet "${small[@]}" >/dev/null 2>&1
@@ -154,6 +211,12 @@ for m in r["methods"]:
     else:  # its layer learned on the held-back rows: no second calibration
         assert k["num_rows"] == 0 and k["level_scales"] == [], (m["name"], k)
     assert (k["raw_input_mean_m"] is not None) == ("Gaussian conflation" in m["name"] or "tracking" in m["name"]), (m["name"], k)
+    # One network: its raw ellipses are its calibrated covariance's over the scale, and its
+    # calibrated 95 % ellipses the raw ones times that level's scale (areas scale as s in 2-D).
+    if m["name"].startswith("1 NN"):
+        raw_area = k["raw_coverage"]["median_area_95"]
+        assert math.isclose(k["gaussian_coverage"]["median_area_95"], k["variance_scale"] * raw_area, rel_tol=1e-6), (m["name"], k)
+        assert math.isclose(c["median_area_95"], k["level_scales"][2] * raw_area, rel_tol=1e-6), (m["name"], c, k)
 assert r["n_held_back"] == 80, r["n_held_back"]
 for m in r["methods"]:
     for k in ["mean_m", "median_m", "p95_m", "train_s", "infer_us_per_sample"]:

@@ -13,8 +13,9 @@ small=(--hidden 64 64 32 32 32 --epochs 3 --batch 32 --grid 6 --threads 2 --quie
 
 "$csipos" train --train "$work/lab/train.h5" --out "$work/m.ckpt" "${small[@]}" > "$work/train.txt" 2>&1
 grep -q "on 540 rows (0 for validation).*the last epoch (3) kept" "$work/train.txt" || fail "train summary: $(cat "$work/train.txt")"
-# The last tenth of the rows held back, and the map's covariance calibrated on them.
-grep -qE "^calibration: 60 held-back rows \(dataset rows 540 on\); the maps' 50 / 90 / 95 % ellipses held [0-9.]+ / [0-9.]+ / [0-9.]+ %; covariance x [0-9.e+-]+ \(its ellipses [0-9. /]+%\); calibrated ellipses x [0-9.e+-]+ / [0-9.e+-]+ / [0-9.e+-]+ of the map's: " \
+# A tenth of the rows held back, the last 3 of each of 20 stretches of 30, and the map's
+# covariance calibrated on them.
+grep -qE "^calibration: 60 held-back rows \(the last ~3 rows of each of 20 stretches of the file \(dataset rows 27 to 599\)\); the maps' 50 / 90 / 95 % ellipses held [0-9.]+ / [0-9.]+ / [0-9.]+ %; covariance x [0-9.e+-]+ \(its ellipses [0-9. /]+%\); calibrated ellipses x [0-9.e+-]+ / [0-9.e+-]+ / [0-9.e+-]+ of the map's: " \
   "$work/train.txt" || fail "calibration line: $(cat "$work/train.txt")"
 "$csipos" train --train "$work/lab/train.h5" --out "$work/h.ckpt" --val-fraction 0.2 "${small[@]}" > "$work/h.txt" 2>&1
 grep -q "(108 for validation).*best epoch [1-3] with validation mean error" "$work/h.txt" || fail "hold-out summary: $(cat "$work/h.txt")"

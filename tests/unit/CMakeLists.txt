@@ -39,6 +39,7 @@ if(CSIPOS_WITH_TORCH)
   csipos_add_test(test_live_agent SOURCES live/agent_test.cpp
     DEPS csipos::live_agent csipos::model_torch csipos::sim LABELS "live;torch")
   csipos_add_test(test_model SOURCES model/locator_test.cpp model/checkpoint_test.cpp model/calibration_test.cpp
+    model/held_back_rows_test.cpp
     DEPS csipos::model_torch csipos::sim csipos::io csipos::hdf5 LABELS "model;torch")
   target_include_directories(test_model PRIVATE ${HDF5_INCLUDE_DIRS})
   csipos_add_test(test_experiment SOURCES experiment/method_test.cpp experiment/campaign_study_test.cpp

@@ -20,6 +20,8 @@ enum class output_kind {
   position_lines,
   /// evaluate --json: one object {"n", "mean_m", "pred", ...}.
   evaluation_json,
+  /// fuse --save-calibration: {"format": "csipos-fusion-calibration", ...} (io/fusion_calibration_file.h).
+  fusion_calibration,
 };
 
 /// Throws csipos::error "'<output>' is also an input ..." / "... directory '<dir>' does not exist"

@@ -136,6 +136,9 @@ class agent {
   /// The reports' grid id: the networks' grid (grid/grid_fingerprint.h), or 0 when they were
   /// trained on different grids (then the service can fuse only their moments).
   std::uint64_t grid_id() const { return grid_id_; }
+  /// Whether the reports state calibrated covariances (report flags bit 1): every network has
+  /// a calibration (model/model.h), which the locator applies.
+  bool calibrated() const { return calibrated_; }
 
  private:
   agent_config config_;
@@ -145,6 +148,7 @@ class agent {
   std::set<std::array<std::uint8_t, 6>> devices_;
   std::uint64_t model_id_;
   std::uint64_t grid_id_;
+  bool calibrated_;
   report_publisher& out_;
   model::locator locator_;
   std::optional<capture::nexmon_grouper> grouper_;  // Nexmon input

@@ -10,6 +10,7 @@
 #include "csipos/core/fields.h"
 #include "csipos/fusion/fuse.h"
 #include "csipos/fusion/position_tracker.h"
+#include "csipos/fusion/rule_calibration.h"
 #include "csipos/live/position_fix.h"
 #include "csipos/live/report_aligner.h"
 
@@ -107,6 +108,10 @@ struct fusion_service_counters {
   std::uint64_t mixed_grids = 0;
   /// Fixes older than their track's last, passed through untracked.
   std::uint64_t out_of_order = 0;
+  /// With a rule calibration: fixes whose covariance it calibrated, and those it could not, by
+  /// reason (another set of receivers than it was fitted on, inputs calibrated otherwise).
+  std::uint64_t calibrated = 0;
+  std::map<std::string, std::uint64_t> uncalibrated;
 };
 
 /// The counters as the service's periodic and exit lines print them.
@@ -116,8 +121,12 @@ class fusion_service {
  public:
   /// `context` is the rule's (fusion/fuse.h; its grid or layer outlive the service); `nn_slots`
   /// are NN fusion's slots in its layer's order (empty for the other rules).
+  /// With `calibration` (fusion-service --calibration: the rule's, io/fusion_calibration_file.h),
+  /// each fix of the receivers it was fitted on has its covariance calibrated before the tracker,
+  /// and states the calibrated ellipses (position_fix::ellipse_scales). Throws csipos::error when
+  /// it is of another rule or temperature.
   fusion_service(fusion_service_config config, fusion::fuse_context context, std::vector<receiver_id> nn_slots,
-                 position_publisher& out);
+                 position_publisher& out, std::optional<fusion::rule_calibration> calibration = std::nullopt);
 
   /// One message as it arrived at arrived_s [s, the caller's monotonic clock]: decoded, checked
   /// (site, partition) and queued, or counted as rejected. Never throws; any thread.
@@ -146,6 +155,8 @@ class fusion_service {
 
  private:
   std::string implausible(const device_report& report) const;
+  // Scales the fix's covariance by the rule's calibration when it is what that was fitted on.
+  void calibrate(const aligned_set& set, position_fix& fix);
   struct queued {
     device_report report;
     double arrived_s;
@@ -163,6 +174,7 @@ class fusion_service {
   fusion_service_config config_;
   fusion::fuse_context context_;
   std::vector<receiver_id> nn_slots_;
+  std::optional<fusion::rule_calibration> calibration_;
   position_publisher& out_;
   bool with_maps_ = false;
 

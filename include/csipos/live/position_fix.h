@@ -19,6 +19,19 @@
 
 namespace csipos::live {
 
+/// What a fix's covariance is (docs/fusion.md, "Calibrated covariances").
+enum class fix_covariance {
+  /// The rule's fusion of the reports' covariances, as they came.
+  fused,
+  /// That, scaled by the rule's calibration (fusion-service --calibration): its ellipses, with
+  /// ellipse_scales, are the calibrated ones.
+  calibrated,
+  /// The tracker's posterior.
+  tracked,
+};
+/// "fused", "calibrated", "tracked".
+std::string to_string(fix_covariance kind);
+
 struct position_fix {
   std::string site, device;
   std::uint32_t sequence = 0;
@@ -43,6 +56,14 @@ struct position_fix {
   /// Averaging of networks on different grids: another --grid of the room, or another room's
   /// network (whose means are in that room's frame). Counted and said by the service.
   bool mixed_grids = false;
+  /// What `covariance` is; and whether every report stated its networks' calibrated covariances
+  /// (report flags bit 1).
+  fix_covariance covariance_kind = fix_covariance::fused;
+  bool inputs_calibrated = false;
+  /// The nominal 50 / 90 / 95 % ellipses are {x : (x - position)' covariance^-1 (x - position)
+  /// <= ellipse_scales[k] q_k}, q_k the chi-square quantile of the dimension: the calibrated
+  /// ellipses for a calibrated fix, the Gaussian ones (ones) otherwise.
+  std::array<double, 3> ellipse_scales{1.0, 1.0, 1.0};
 };
 
 /// NN fusion's trained layer as the service runs it: x_hat = G_bar [p[1]; ...; p[B']] over the
@@ -75,8 +96,9 @@ position_fix fuse_set(const aligned_set& set, fusion::method m, const fusion::fu
                       std::span<const receiver_id> nn_slots = {});
 
 /// The position message: JSON, {"v": 1, "site", "device", "sequence", "time_s", "position",
-/// "covariance" (row-major), "fused", "tracked", "aps", "missing_aps", "maps", "rule"} - rule as
-/// `csipos fuse --method` names it.
+/// "covariance" (row-major), "fused", "tracked", "aps", "missing_aps", "maps", "rule",
+/// "covariance_kind", "inputs_calibrated", "ellipse_levels", "ellipse_scales"} - rule as `csipos
+/// fuse --method` names it.
 std::string encode_position(const position_fix& fix);
 /// csipos/v1/<site>/positions/<device>.
 std::string position_topic(std::string_view site, std::string_view device);

@@ -7,7 +7,8 @@
 //   "CSR" 0x02            magic and version
 //   u8  dims              2 or 3 (the grid's dimensions)
 //   u8  num_tx            1..8
-//   u16 flags             bit 0: maps follow; other bits must be 0
+//   u16 flags             bit 0: maps follow; bit 1: every covariance is its network's
+//                         calibrated one (model/model.h calibration); other bits must be 0
 //   f64 time_s            the packet's capture time [s since the epoch]
 //   u32 sequence          the packet's 802.11 sequence number (0..4095)
 //   u64 model_id          which trained models produced it (their checkpoints' hash)
@@ -18,6 +19,8 @@
 //   if maps: u32 K (1..65536), then num_tx x f32 map[K] (probabilities: >= 0, sum 1 within 1e-3)
 // Version 1 is version 2 without grid_id: it decodes with grid_id 0, so a service upgraded before
 // its agents still reads them (and refuses their maps where it fuses maps: their grid is unknown).
+// Bit 1 came later within version 2: a service from before it rejects such reports ("unknown
+// flags"), so a site upgrades its service before its agents.
 // Anything else - short, long, another version, a non-finite or indefinite moment, a mean beyond
 // 1e7 m (core/units.h max_position_m) or a variance beyond its square, a
 // topic that names another site, AP or device - is rejected with a reason the service counts.
@@ -61,6 +64,9 @@ struct device_report {
   /// report, which has no field for it).
   std::uint64_t grid_id = 0;
   int dims = 2;
+  /// Every estimate's covariance is its network's calibrated one (flags bit 1); false: as the
+  /// maps state it (a network without a calibration, or an agent asked for the raw one).
+  bool calibrated = false;
   std::vector<tx_estimate> tx;
 
   /// The receiver of its `i`-th estimate.

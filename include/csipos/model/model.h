@@ -84,11 +84,13 @@ struct model_card {
   nn::training_report report;
   grid::target_counts target_counts;
   /// The covariance calibration (probmap models): fitted after training on the rows held back
-  /// from it (training::calibration_fraction), the dataset rows from calibration_first_row on
-  /// (-1: none held back). predict, the locator and the agent state calibration.variance_scale
-  /// times each map's covariance.
+  /// from it (training::calibration_fraction and _stretches). predict, the locator and the
+  /// agent state calibration.variance_scale times each map's covariance.
   eval::variance_calibration calibration;
-  std::int64_t calibration_first_row = -1;
+  /// The dataset rows held back, as half-open ranges {first0, end0, first1, end1, ...}
+  /// (held_back_rows.h row_ranges); empty: none held back. A range may hold rows that had no
+  /// usable features: those were not among them.
+  std::vector<std::int64_t> calibration_rows;
 };
 
 /// A model with its LibTorch network: what trains, and what a checkpoint stores.
@@ -134,5 +136,10 @@ stated_covariance stated_covariance_from_string(const std::string& name);
 /// Predictions for every usable row of `reader` (PMFs, positions, per-axis variance).
 io::prediction_file predict(const trained_model& m, const io::dataset_reader& reader, int threads,
                             stated_covariance covariance = stated_covariance::calibrated);
+/// Predictions for the rows m held back from training (calibration_rows) of `reader`, its
+/// training dataset under any name: the rows `csipos fuse --save-calibration` calibrates a
+/// fusion rule on. Throws csipos::error when m held none back or `reader` is another dataset.
+io::prediction_file predict_held_back(const trained_model& m, const io::dataset_reader& reader, int threads,
+                                      stated_covariance covariance = stated_covariance::calibrated);
 
 }  // namespace csipos::model

@@ -89,10 +89,13 @@ struct training_config {
   /// schedule ends at a small step, and the held-out 10 % cost more than the selection won.
   double validation_fraction = 0.0;
   /// Share of the rows held back from training to calibrate the maps' covariance on
-  /// (model/model.h, docs/fusion.md "Calibrated covariances"): the last rows of the training
-  /// file, a campaign being stored in time order, in [0, 0.5). 0: none, every row trains.
-  /// Read by model::train_model; the network itself trains on the rows it is given.
+  /// (model/model.h, docs/fusion.md "Calibrated covariances"), in [0, 0.5). 0: none, every row
+  /// trains. Read by model::train_model; the network itself trains on the rows it is given.
   double calibration_fraction = 0.1;
+  /// Where they come from (model/held_back_rows.h), >= 1: the last rows of each of this many
+  /// equal stretches of the training file, a campaign being stored in time order. 1: the
+  /// file's tail.
+  int calibration_stretches = 20;
   /// Stop when the validation mean distance error has not improved for this many epochs
   /// (0: never stop early). The best epoch's weights are kept.
   int patience = 15;
@@ -123,8 +126,12 @@ void visit_fields(Visitor& v, Config& c) {
            .min = 0, .max = 0.5, .max_open = true});
   v.field("calibration_fraction", c.calibration_fraction,
           {.flag = "--calibration-fraction",
-           .help = "share of the rows, the file's last, held back to calibrate the maps' covariance (0: none)", .min = 0,
-           .max = 0.5, .max_open = true});
+           .help = "share of the rows held back to calibrate the maps' covariance (0: none)", .min = 0, .max = 0.5,
+           .max_open = true});
+  v.field("calibration_stretches", c.calibration_stretches,
+          {.flag = "--calibration-stretches",
+           .help = "the held-back rows are the last of each of this many equal stretches of the file (1: its tail)",
+           .min = 1});
   v.field("patience", c.patience, {.flag = "--patience", .help = "early-stopping patience in epochs (0: off)", .min = 0});
   v.field("seed", c.seed, {.flag = "--seed", .help = "seed of initialisation, shuffling and the split"});
   v.field("precision", c.precision,

@@ -179,6 +179,7 @@ TEST(fields, every_written_training_field_is_read_back) {
   a.weight_decay = 1e-5;
   a.validation_fraction = 0.25;
   a.calibration_fraction = 0.2;
+  a.calibration_stretches = 5;
   a.patience = 4;
   a.seed = 99;
   a.precision = nn::training_precision::bf16;
@@ -186,7 +187,7 @@ TEST(fields, every_written_training_field_is_read_back) {
   nlohmann::ordered_json j;
   json_field_writer w(j);
   nn::visit_fields(w, a);
-  EXPECT_EQ(j.size(), 11u);
+  EXPECT_EQ(j.size(), 12u);
   EXPECT_EQ(j["precision"], "bf16");
   nn::training_config b;
   json_field_reader r(j, "t");
@@ -198,6 +199,7 @@ TEST(fields, every_written_training_field_is_read_back) {
   EXPECT_EQ(b.weight_decay, 1e-5);
   EXPECT_EQ(b.validation_fraction, 0.25);
   EXPECT_EQ(b.calibration_fraction, 0.2);
+  EXPECT_EQ(b.calibration_stretches, 5);
   EXPECT_EQ(b.patience, 4);
   EXPECT_EQ(b.seed, 99u);
   EXPECT_EQ(b.precision, nn::training_precision::bf16);

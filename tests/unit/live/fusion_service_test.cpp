@@ -74,6 +74,77 @@ TEST(fusion_service, fuses_a_packet_once_every_ap_reported_as_fuse_set_does) {
   EXPECT_EQ(c.decoded, 2u);
 }
 
+// A rule calibration fitted on AP1 and AP2's networks: a fix of both, from calibrated reports, has
+// its covariance scaled and states the calibrated ellipses; a fix missing AP2, or of raw reports,
+// keeps the fused covariance and says so; tracked fixes state the tracker's.
+TEST(fusion_service, the_rule_calibration_applies_to_the_fixes_it_was_fitted_on) {
+  fusion::rule_calibration c;
+  c.rule = fusion::method::gaussian_conflation;
+  c.receivers = {{.ap = "AP2", .tx = 0}, {.ap = "AP1", .tx = 0}};
+  c.calibration = {.variance_scale = 2.0, .level_scales = {1.0, 3.0, 5.0}, .num_rows = 100, .raw_covered = {0.3, 0.6, 0.7},
+                   .gaussian_covered = {0.5, 0.85, 0.9}, .calibrated_covered = {0.5, 0.9, 0.95}};
+  recorded out;
+  fusion_service s(two_aps(0.05), {}, {}, out, c);
+  auto a = report("AP1", "dev", 1, 1.0, 2.0), b = report("AP2", "dev", 1, 1.2, 2.4);
+  a.calibrated = b.calibrated = true;
+  deliver(s, a, 10.0);
+  deliver(s, b, 10.001);
+  ASSERT_EQ(s.step(10.002), 1u);
+  aligned_set set{.device = "dev", .sequence = 1, .time_s = 100.0, .first_arrival_s = 10.0, .reports = {a, b}, .missing_aps = {}};
+  const auto fused = fuse_set(set, fusion::method::gaussian_conflation);
+  EXPECT_TRUE(fused.inputs_calibrated);
+  const auto& fix = out.fixes.at(0);
+  EXPECT_EQ(fix.covariance_kind, fix_covariance::calibrated);
+  for (int k : {0, 3}) EXPECT_DOUBLE_EQ(fix.covariance[k], 2.0 * fused.covariance[k]);  // 0.005 and 0.02: above the 1 mm^2 floor
+  EXPECT_THAT(fix.ellipse_scales, ElementsAre(0.5, 1.5, 2.5));
+  const auto message = nlohmann::json::parse(out.messages.at(0));
+  EXPECT_EQ(message["covariance_kind"], "calibrated");
+  EXPECT_EQ(message["inputs_calibrated"], true);
+  EXPECT_EQ(message["ellipse_scales"], nlohmann::json::array({0.5, 1.5, 2.5}));
+  EXPECT_EQ(message["ellipse_levels"], nlohmann::json::array({0.5, 0.9, 0.95}));
+
+  // AP2 missing: not the receivers it was fitted on. Raw reports: not the inputs.
+  a.sequence = 2;
+  deliver(s, a, 10.1);
+  ASSERT_EQ(s.step(10.2), 1u);
+  EXPECT_EQ(out.fixes.at(1).covariance_kind, fix_covariance::fused);
+  EXPECT_THAT(out.fixes.at(1).ellipse_scales, ElementsAre(1.0, 1.0, 1.0));
+  a.sequence = b.sequence = 3;
+  a.calibrated = b.calibrated = false;
+  deliver(s, a, 10.3);
+  deliver(s, b, 10.301);
+  ASSERT_EQ(s.step(10.302), 1u);
+  EXPECT_EQ(out.fixes.at(2).covariance_kind, fix_covariance::fused);
+  EXPECT_FALSE(out.fixes.at(2).inputs_calibrated);
+  const auto counters = s.counters();
+  EXPECT_EQ(counters.calibrated, 1u);
+  EXPECT_EQ(counters.uncalibrated.at("other receivers than it was fitted on"), 1u);
+  EXPECT_EQ(counters.uncalibrated.at("reports of uncalibrated networks"), 1u);
+  EXPECT_THAT(summary(counters), HasSubstr("1 covariances calibrated, 2 not (other receivers than it was fitted on: 1"));
+
+  // Tracked: the first fix starts the track (the calibrated covariance), the next is the tracker's.
+  auto tracked_config = two_aps(0.05);
+  tracked_config.no_track = false;
+  recorded tracked_out;
+  fusion_service t(tracked_config, {}, {}, tracked_out, c);
+  for (std::uint32_t k = 1; k <= 2; ++k) {
+    a.sequence = b.sequence = k;
+    a.calibrated = b.calibrated = true;
+    a.time_s = b.time_s = 100.0 + 0.1 * k;
+    deliver(t, a, 10.0 + k);
+    deliver(t, b, 10.0 + k + 0.001);
+    t.step(10.0 + k + 0.002);
+  }
+  ASSERT_EQ(tracked_out.fixes.size(), 2u);
+  EXPECT_EQ(tracked_out.fixes[1].covariance_kind, fix_covariance::tracked);
+  EXPECT_THAT(tracked_out.fixes[1].ellipse_scales, ElementsAre(1.0, 1.0, 1.0));
+
+  // A calibration of another rule is refused.
+  c.rule = fusion::method::averaging;
+  EXPECT_THAT([&] { fusion_service bad(two_aps(), {}, {}, out, c); },
+              testing::ThrowsMessage<error>(HasSubstr("the calibration is of averaging (avg); the service fuses with Gaussian conflation")));
+}
+
 TEST(fusion_service, a_packet_missing_an_ap_waits_wait_s_then_goes_on_without_it) {
   recorded out;
   fusion_service s(two_aps(0.05), {}, {}, out);

@@ -48,6 +48,7 @@ void expect_same(const device_report& a, const device_report& b) {
   EXPECT_EQ(a.model_id, b.model_id);
   EXPECT_EQ(a.grid_id, b.grid_id);
   EXPECT_EQ(a.dims, b.dims);
+  EXPECT_EQ(a.calibrated, b.calibrated);
   ASSERT_EQ(a.tx.size(), b.tx.size());
   for (std::size_t i = 0; i < a.tx.size(); ++i) {
     EXPECT_EQ(a.tx[i].tx, b.tx[i].tx);
@@ -60,11 +61,16 @@ void expect_same(const device_report& a, const device_report& b) {
 TEST(report_message, round_trips_exactly_with_and_without_maps_in_2_and_3_dims) {
   for (const bool maps : {false, true}) {
     for (const int dims : {2, 3}) {
-      const auto r = sample(maps, dims);
-      const auto got = decode_report(encode_report(r));
-      ASSERT_TRUE(got.report) << got.reject_reason;
-      EXPECT_TRUE(got.reject_reason.empty());
-      expect_same(*got.report, r);
+      for (const bool calibrated : {false, true}) {
+        auto r = sample(maps, dims);
+        r.calibrated = calibrated;
+        const auto bytes = encode_report(r);
+        EXPECT_EQ(bytes[6], (maps ? 1 : 0) | (calibrated ? 2 : 0));  // the flags, as the header comment has them
+        const auto got = decode_report(bytes);
+        ASSERT_TRUE(got.report) << got.reject_reason;
+        EXPECT_TRUE(got.reject_reason.empty());
+        expect_same(*got.report, r);
+      }
     }
   }
 }
@@ -158,7 +164,8 @@ TEST(report_message, rejects_each_kind_of_malformed_payload_with_its_reason) {
       {"dims 4", [](auto& b) { b[dims_at] = 4; }, "dims not 2 or 3"},
       {"no TX", [](auto& b) { b[num_tx_at] = 0; }, "TX count not 1..8"},
       {"9 TX", [](auto& b) { b[num_tx_at] = 9; }, "TX count not 1..8"},
-      {"unknown flag", [](auto& b) { b[flags_at] |= 2; }, "unknown flags"},
+      {"unknown flag", [](auto& b) { b[flags_at] |= 4; }, "unknown flags"},
+      {"unknown high flag", [](auto& b) { b[flags_at + 1] |= 0x80; }, "unknown flags"},
       {"NaN time", [&](auto& b) { put_f64(b, time_at, nan); }, "time not finite and >= 0"},
       {"negative time", [](auto& b) { put_f64(b, time_at, -1.0); }, "time not finite and >= 0"},
       {"sequence 4096", [](auto& b) { b[sequence_at] = 0; b[sequence_at + 1] = 0x10; }, "sequence beyond 4095"},

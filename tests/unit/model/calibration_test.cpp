@@ -35,18 +35,16 @@ class calibration_test : public testing::Test {
   }
   static void TearDownTestSuite() { std::filesystem::remove_all(dir_); }
 
-  // train.h5 with the truths of the rows from `first` on moved 3 m along x: the CSI, and so
-  // every feature, is unchanged.
-  static std::filesystem::path with_moved_truths(std::size_t first, const std::string& name) {
+  // train.h5 with the truths of `rows` moved 3 m along x: the CSI, and so every feature, is
+  // unchanged.
+  static std::filesystem::path with_moved_truths(const std::vector<std::size_t>& rows, const std::string& name) {
     const io::dataset_reader in(dir_ / "train.h5");
     const auto path = dir_ / name;
     io::dataset_writer out(path, in.header());
     const auto& h = in.header();
     auto chunk = in.read(0, in.num_samples());
     const auto d = static_cast<std::size_t>(h.num_dims);
-    for (std::size_t i = first; i < chunk.num_samples; ++i) {
-      chunk.positions[i * d] += 3.0;
-    }
+    for (const auto i : rows) chunk.positions[i * d] += 3.0;
     out.append(chunk);
     out.commit();
     return path;
@@ -60,15 +58,22 @@ TEST_F(calibration_test, the_held_back_rows_alone_move_the_calibration) {
   const io::dataset_reader train(dir_ / "train.h5"), test(dir_ / "test.h5");
   const auto m = train_model(train, spec_);
   ASSERT_TRUE(m.calibration.fitted());
-  EXPECT_EQ(m.calibration.num_rows, 100u);  // the last quarter of the 400 rows
-  EXPECT_EQ(m.calibration_first_row, 300);
+  // A quarter of the 400 rows, the last 5 of each stretch of 20: rows 15-19, 35-39, ...
+  EXPECT_EQ(m.calibration.num_rows, 100u);
+  std::vector<std::size_t> held;
+  std::vector<std::int64_t> ranges;
+  for (std::size_t s = 0; s < 20; ++s) {
+    for (std::size_t r = 20 * s + 15; r < 20 * s + 20; ++r) held.push_back(r);
+    ranges.insert(ranges.end(), {static_cast<std::int64_t>(20 * s + 15), static_cast<std::int64_t>(20 * s + 20)});
+  }
+  EXPECT_EQ(m.calibration_rows, ranges);
   EXPECT_EQ(m.report.num_train, 300u);
-  EXPECT_EQ(m.held_back.num_rows, 100u);
-  EXPECT_EQ(m.held_back.source_rows.front(), 300);
+  ASSERT_EQ(m.held_back.num_rows, 100u);
+  EXPECT_EQ(m.held_back.source_rows, std::vector<std::int64_t>(held.begin(), held.end()));
 
   // Poisoned truths on the held-back rows only: the network is the same to the last bit (those
   // rows never trained), and the calibration is another (it is fitted on them).
-  const io::dataset_reader poisoned(with_moved_truths(300, "poisoned-held.h5"));
+  const io::dataset_reader poisoned(with_moved_truths(held, "poisoned-held.h5"));
   const auto p = train_model(poisoned, spec_);
   const auto clean_test = predict(m, test, 1, stated_covariance::raw), poisoned_test = predict(p, test, 1, stated_covariance::raw);
   EXPECT_EQ(clean_test.probmaps, poisoned_test.probmaps);
@@ -90,7 +95,7 @@ TEST_F(calibration_test, too_few_rows_hold_nothing_back) {
   s.training.calibration_fraction = 0.1;  // 40 rows < 50: every row trains
   const auto m = train_model(io::dataset_reader(dir_ / "train.h5"), s);
   EXPECT_FALSE(m.calibration.fitted());
-  EXPECT_EQ(m.calibration_first_row, -1);
+  EXPECT_TRUE(m.calibration_rows.empty());
   EXPECT_EQ(m.report.num_train, 400u);
   s.training.calibration_fraction = 0.0;
   EXPECT_FALSE(train_model(io::dataset_reader(dir_ / "train.h5"), s).calibration.fitted());

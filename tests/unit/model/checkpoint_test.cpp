@@ -8,6 +8,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include <unistd.h>
@@ -88,13 +90,13 @@ TEST_F(checkpoint_test, every_spec_field_comes_back) {
   EXPECT_DOUBLE_EQ(m.carrier_hz, model_->carrier_hz);
   EXPECT_GT(m.carrier_hz, 0.0);
   EXPECT_EQ(m.report.precision, nn::training_precision::bf16);  // asked and used
-  EXPECT_EQ(metadata()["version"], 7);
+  EXPECT_EQ(metadata()["version"], 8);
   EXPECT_EQ(metadata()["features"]["delay"], "ifft");  // enumerations by name
-  // The calibration and where its held-back rows start.
+  // The calibration and its held-back rows, one range per stretch of the file.
   ASSERT_TRUE(model_->calibration.fitted());
   EXPECT_EQ(m.calibration, model_->calibration);
-  EXPECT_EQ(m.calibration_first_row, model_->calibration_first_row);
-  EXPECT_GT(m.calibration_first_row, 100);
+  EXPECT_EQ(m.calibration_rows, model_->calibration_rows);
+  EXPECT_EQ(m.calibration_rows.size(), 2u * static_cast<std::size_t>(model_->spec.training.calibration_stretches));
 }
 
 // Before version 7 no model held rows back: it states its maps' raw covariance. A version-7 file
@@ -107,15 +109,32 @@ TEST_F(checkpoint_test, version_6_metadata_is_uncalibrated) {
   const auto m = load_model(resave(j, "v6.ckpt"));
   EXPECT_FALSE(m.calibration.fitted());
   EXPECT_EQ(m.calibration.variance_scale, 1.0);
-  EXPECT_EQ(m.calibration_first_row, -1);
+  EXPECT_TRUE(m.calibration_rows.empty());
   EXPECT_EQ(m.spec.training.calibration_fraction, 0.0);
-  j["version"] = 7;
+  j["version"] = 8;
   EXPECT_THAT([&] { load_model(resave(j, "v7-missing.ckpt")); },
               testing::ThrowsMessage<error>(HasSubstr("section 'calibration' is missing")));
   j = metadata();
   j["calibration"]["variance_scale"] = -2.0;
-  EXPECT_THAT([&] { load_model(resave(j, "v7-negative.ckpt")); },
+  EXPECT_THAT([&] { load_model(resave(j, "v8-negative.ckpt")); },
               testing::ThrowsMessage<error>(HasSubstr("calibration::variance_scale = -2")));
+  j = metadata();
+  j["calibration"]["rows"] = {40, 50, 45, 60};
+  EXPECT_THAT([&] { load_model(resave(j, "v8-rows.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("calibration rows [40, 50, 45, 60] are not ascending")));
+}
+
+// Version 7 held back the file's tail, from "first_row" on: one range to the file's end.
+TEST_F(checkpoint_test, version_7_metadata_held_back_the_tail) {
+  auto j = metadata();
+  j["version"] = 7;
+  j["calibration"].erase("rows");
+  j["calibration"]["first_row"] = 123;
+  j["training"].erase("calibration_stretches");
+  const auto m = load_model(resave(j, "v7.ckpt"));
+  EXPECT_EQ(m.calibration_rows, (std::vector<std::int64_t>{123, std::numeric_limits<std::int64_t>::max()}));
+  EXPECT_EQ(m.spec.training.calibration_stretches, 1);
+  EXPECT_EQ(m.calibration, model_->calibration);
 }
 
 // Before version 5 every model was VHT: the spacing is 312.5 kHz, the carrier unknown. A model
@@ -172,6 +191,7 @@ TEST_F(checkpoint_test, version_1_metadata_still_loads) {
   auto in_float = model_->spec.training;  // before version 6 every model trained in float
   in_float.precision = nn::training_precision::f32;
   in_float.calibration_fraction = 0.0;  // and before version 7 held nothing back
+  in_float.calibration_stretches = 1;
   EXPECT_EQ(m.spec.training, in_float);
   // Only the fields added since version 1 may be missing from it: a version-1 file without its
   // features would otherwise load with today's defaults and compute the wrong features.
@@ -256,9 +276,9 @@ TEST_F(checkpoint_test, bad_metadata_names_the_field) {
   j["report"]["train_loss"][0] = nullptr;
   EXPECT_TRUE(std::isnan(load_model(resave(j, "nan-loss.ckpt")).report.epochs[0].train_loss));
   j = metadata();
-  j["version"] = 8;
-  EXPECT_THAT([&] { load_model(resave(j, "v8.ckpt")); },
-              testing::ThrowsMessage<error>(HasSubstr("metadata version 8")));
+  j["version"] = 9;
+  EXPECT_THAT([&] { load_model(resave(j, "v9.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("metadata version 9")));
 }
 
 }  // namespace

@@ -1,0 +1,40 @@
+// SPDX-License-Identifier: MIT
+#include "csipos/model/held_back_rows.h"
+
+#include <algorithm>
+
+#include "csipos/core/check.h"
+
+namespace csipos::model {
+
+std::vector<std::size_t> held_back_rows(std::size_t num_rows, std::size_t num_held, int num_stretches) {
+  CSIPOS_CHECK(num_held <= num_rows && num_stretches >= 1);
+  const auto k = static_cast<std::size_t>(num_stretches);
+  std::vector<std::size_t> rows;
+  rows.reserve(num_held);
+  for (std::size_t s = 0; s < k; ++s) {
+    // Stretch s is [s N / K, (s + 1) N / K); it holds back its last (s + 1) H / K - s H / K rows,
+    // so the counts add up to H exactly and differ by at most one.
+    const std::size_t end = (s + 1) * num_rows / k;
+    const std::size_t held = (s + 1) * num_held / k - s * num_held / k;
+    const std::size_t begin = (s * num_rows) / k;
+    const std::size_t first = end - std::min(held, end - begin);
+    for (std::size_t i = first; i < end; ++i) rows.push_back(i);
+  }
+  return rows;
+}
+
+std::vector<std::int64_t> row_ranges(std::span<const std::int64_t> rows) {
+  std::vector<std::int64_t> out;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (out.empty() || rows[i] != out.back()) {
+      out.push_back(rows[i]);
+      out.push_back(rows[i] + 1);
+    } else {
+      out.back() = rows[i] + 1;
+    }
+  }
+  return out;
+}
+
+}  // namespace csipos::model
