@@ -95,7 +95,7 @@ def damaged(k):
     if k == 5: b[4] = 4; return bytes(b)
     if k == 6: b[5] = 0; return bytes(b)
     if k == 7: b[5] = 9; return bytes(b)
-    if k == 8: b[6] = 2; return bytes(b)
+    if k == 8: b[6] = 4; return bytes(b)
     if k == 9: b[8:16] = np.float64(np.nan).tobytes(); return bytes(b)
     if k == 10: b[8:16] = np.float64(-1).tobytes(); return bytes(b)
     if k == 11: b[16:20] = (5000).to_bytes(4, "little"); return bytes(b)

@@ -28,10 +28,27 @@ set -e
 
 "$csipos" simulate --scenario livingroom-multipoint --out "$work/mp" --train 10 --test 10 >/dev/null 2>&1
 start_mosquitto "$work" "allow_anonymous true" || fail "no broker"
+# The rule's calibration (as csipos fuse --save-calibration writes it) for the four networks the
+# publisher's reports come from: covariance x 2, the calibrated 95 % ellipse 5 x the raw one's,
+# so 2.5 x the calibrated covariance's Gaussian one.
+cat > "$work/calibration.json" <<'JSON'
+{"format": "csipos-fusion-calibration", "version": 1, "rule": "gauss", "temperature": 1.0, "inputs_calibrated": true,
+ "receivers": [{"ap": "AP1", "tx": "0"}, {"ap": "AP1", "tx": "1"}, {"ap": "AP2", "tx": "0"}, {"ap": "AP2", "tx": "1"}],
+ "source": "train.h5", "source_fingerprint": "-",
+ "calibration": {"variance_scale": 2.0, "level_scales": [1.0, 3.0, 5.0], "num_rows": 100, "raw_covered": [0.3, 0.6, 0.7],
+                 "gaussian_covered": [0.5, 0.85, 0.9], "calibrated_covered": [0.5, 0.9, 0.95]}}
+JSON
+# A calibration of another rule is refused before anything starts.
+set +e
+"$csipos" fusion-service --site lab --port "$port" --method avg --calibration "$work/calibration.json" 2> "$work/bad.txt"; rc=$?
+set -e
+[[ $rc -eq 2 ]] && grep -q "is of Gaussian conflation (gauss); this service fuses with averaging" "$work/bad.txt" ||
+  fail "a calibration of another rule: rc $rc, $(cat "$work/bad.txt")"
 # --wait 1: on a loaded machine an AP's report can come later than the default 50 ms, and this test
-# checks the page, not the alignment (every fix from both APs).
+# checks the page, not the alignment (every fix from both APs). --no-track: the page shows the
+# calibrated fixes themselves.
 "$csipos" fusion-service --site lab --port "$port" --aps AP1 AP2 --wait 1 --http 127.0.0.1:0 --floor "$work/mp/test.h5" --idle-exit 20 \
-  2> "$work/service.txt" &
+  --no-track --calibration "$work/calibration.json" 2> "$work/service.txt" &
 service=$!
 pids+=("$service")
 for ((i = 0; i < 300; i++)); do grep -q "live map on" "$work/service.txt" && break; sleep 0.1; done
@@ -51,7 +68,7 @@ for k in range(1500):  # 60 s at most: stopped when the test ends
         x, y = cx + r * math.cos(0.03 * k + d), cy + r * math.sin(0.03 * k + d)
         for ap in ("AP1", "AP2"):
             est = [(0, [x + 0.05, y], np.diag([0.04, 0.01])), (1, [x - 0.05, y], np.diag([0.02, 0.03]))]
-            c.publish(f"csipos/v1/lab/reports/{ap}/dev{d}", encode_report("lab", ap, f"dev{d}", 1e9 + 0.04 * k, k, 1, est), qos=1)
+            c.publish(f"csipos/v1/lab/reports/{ap}/dev{d}", encode_report("lab", ap, f"dev{d}", 1e9 + 0.04 * k, k, 1, est, calibrated=True), qos=1)
     time.sleep(0.04)
 c.loop_stop()
 PY
@@ -77,7 +94,11 @@ with urllib.request.urlopen(url + "events", timeout=10) as events:
         if len({p["device"] for p in got}) == 2 and len(got) >= 20:
             break
 assert {p["device"] for p in got} == {"dev0", "dev1"} and all(p["aps"] == ["AP1", "AP2"] for p in got), got[:2]
-print(f"/, /site and /events serve the page, the floor ({len(site['aps'])} APs) and the positions")
+# Gaussian conflation of the four estimates per axis, times the calibration's 2.
+for p in got:
+    assert p["covariance_kind"] == "calibrated" and p["inputs_calibrated"] and p["ellipse_scales"] == [0.5, 1.5, 2.5], p
+    assert abs(p["covariance"][0] - 2 / (2 / 0.04 + 2 / 0.02)) < 1e-12 and abs(p["covariance"][3] - 2 / (2 / 0.01 + 2 / 0.03)) < 1e-12, p
+print(f"/, /site and /events serve the page, the floor ({len(site['aps'])} APs) and the positions, their covariances calibrated")
 PY
 
 # At most 16 event streams at once: a 17th is refused with 503 while they are open, and served
@@ -212,6 +233,12 @@ set -e
 browser=(timeout 60 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars)
 "${browser[@]}" --user-data-dir="$work/chromium-dom" --dump-dom "$url" > "$work/dom.html" 2> "$work/chromium.log" || fail "chromium: $(tail -3 "$work/chromium.log")"
 grep -q 'data-devices="2"' "$work/dom.html" || fail "the page does not show two devices: $(grep -o '<body[^>]*>' "$work/dom.html")"
+# Both devices drawn with the calibrated 95 % ellipse, and saying so.
+[[ $(grep -ao 'data-ellipse="calibrated" data-ellipse95-scale="2.5"' "$work/dom.html" | wc -l) -eq 2 ]] &&
+  [[ $(grep -ao 'calibrated 95 % ellipse</span>' "$work/dom.html" | wc -l) -eq 2 ]] ||
+  fail "the page does not draw two calibrated ellipses: $(grep -ao 'id="devices".\{0,600\}' "$work/dom.html")"
+grep -q "covariances of fixes of AP 'AP1', TX 0; AP 'AP1', TX 1; AP 'AP2', TX 0; AP 'AP2', TX 1 calibrated by" "$work/service.txt" ||
+  fail "the service does not say it calibrates: $(cat "$work/service.txt")"
 "${browser[@]}" --user-data-dir="$work/chromium-shot" --window-size=900,760 --screenshot="$work/map.png" "$url" 2>> "$work/chromium.log" >/dev/null ||
   fail "chromium: $(tail -3 "$work/chromium.log")"
 cp "$work/map.png" live_map.png 2>/dev/null || true

@@ -16,12 +16,13 @@ def grid_fingerprint(points):
     return h or 1
 
 
-def encode_report(site, ap, device, time_s, sequence, model_id, estimates, maps=None, grid_id=0, version=2):
+def encode_report(site, ap, device, time_s, sequence, model_id, estimates, maps=None, grid_id=0, version=2, calibrated=False):
     """estimates: [(tx, mean [D], covariance [D, D])]; maps: None or [K] float32 per estimate;
-    version 1 has no grid id."""
+    version 1 has no grid id; calibrated: the networks' covariances are calibrated (flags bit 1)."""
     dims = len(estimates[0][1])
     out = bytearray(b"CSR" + bytes([version]))
-    out += struct.pack("<BBHdIQ", dims, len(estimates), 1 if maps is not None else 0, time_s, sequence, model_id)
+    flags = (1 if maps is not None else 0) | (2 if calibrated else 0)
+    out += struct.pack("<BBHdIQ", dims, len(estimates), flags, time_s, sequence, model_id)
     if version >= 2:
         out += struct.pack("<Q", grid_id)
     for name in (site, ap, device):
