@@ -98,6 +98,13 @@ void run_experiment_command(const experiment_options& o) {
   std::string train_path = o.train, test_path = o.test;
   if (from_scenario) {
     const auto s = o.scenario.load();
+    // Test rows dealt out of the survey walk are neighbours of training rows: the calibration
+    // rows are dealt out alike (docs/fusion.md, "Calibrated covariances"), unless asked otherwise.
+    if (s.test_trajectory.kind == sim::trajectory_kind::holdout &&
+        c.base.training.calibration_stretches == nn::training_config{}.calibration_stretches) {
+      c.base.training.calibration_stretches = 0;
+      fmt::print(stderr, "the test rows are dealt out of the survey walk: the calibration rows are too (--calibration-stretches 0)\n");
+    }
     pipeline::campaign_request request;
     request.scenario = s;
     request.seed = o.sim_seed;

@@ -36,6 +36,11 @@ std::string held_rows_text(const std::vector<std::int64_t>& ranges, std::size_t 
                                                                                 : std::to_string(ranges.back() - 1);
   if (ranges.size() == 2) return fmt::format("dataset rows {} to {}", ranges.front(), last);
   const std::size_t stretches = ranges.size() / 2;
+  if (stretches == num_rows) {
+    return fmt::format("one row in every ~{} of the file (dataset rows {} to {})",
+                       (ranges.back() - ranges.front() + static_cast<std::int64_t>(num_rows) / 2) / static_cast<std::int64_t>(num_rows),
+                       ranges.front(), last);
+  }
   return fmt::format("the last ~{} rows of each of {} stretches of the file (dataset rows {} to {})",
                      (num_rows + stretches / 2) / stretches, stretches, ranges.front(), last);
 }

@@ -15,8 +15,9 @@ namespace csipos::model {
 /// as whole rows allow. One stretch holds back the file's tail: rows recorded after every
 /// training row, but of one corner of the room (a walk's last minutes stay near where it
 /// ended). Several spread the held-back rows over the whole walk, so they stand in for a later
-/// recording of the whole area, as a test walk is. Requires num_held <= num_rows and
-/// num_stretches >= 1.
+/// recording of the whole area, as a test walk is. 0 stretches: num_held of them, one row each -
+/// every (num_rows / num_held)-th row, for test rows dealt out of the survey itself (neighbours
+/// of training rows). Requires num_held <= num_rows and num_stretches >= 0.
 std::vector<std::size_t> held_back_rows(std::size_t num_rows, std::size_t num_held, int num_stretches);
 
 /// Ascending row numbers as half-open ranges, flat: {first0, end0, first1, end1, ...}; a run of

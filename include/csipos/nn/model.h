@@ -92,9 +92,10 @@ struct training_config {
   /// (model/model.h, docs/fusion.md "Calibrated covariances"), in [0, 0.5). 0: none, every row
   /// trains. Read by model::train_model; the network itself trains on the rows it is given.
   double calibration_fraction = 0.1;
-  /// Where they come from (model/held_back_rows.h), >= 1: the last rows of each of this many
+  /// Where they come from (model/held_back_rows.h), >= 0: the last rows of each of this many
   /// equal stretches of the training file, a campaign being stored in time order. 1: the
-  /// file's tail.
+  /// file's tail; 0: one row of each stretch, as many stretches as rows held back (every 10th
+  /// row at the default share: a hold-out dealt out of the survey, as some test sets are).
   int calibration_stretches = 20;
   /// Stop when the validation mean distance error has not improved for this many epochs
   /// (0: never stop early). The best epoch's weights are kept.
@@ -130,8 +131,9 @@ void visit_fields(Visitor& v, Config& c) {
            .max_open = true});
   v.field("calibration_stretches", c.calibration_stretches,
           {.flag = "--calibration-stretches",
-           .help = "the held-back rows are the last of each of this many equal stretches of the file (1: its tail)",
-           .min = 1});
+           .help = "the held-back rows are the last of each of this many equal stretches of the file (1: its tail; 0: "
+                   "one row of every stretch, an interleaved hold-out)",
+           .min = 0});
   v.field("patience", c.patience, {.flag = "--patience", .help = "early-stopping patience in epochs (0: off)", .min = 0});
   v.field("seed", c.seed, {.flag = "--seed", .help = "seed of initialisation, shuffling and the split"});
   v.field("precision", c.precision,

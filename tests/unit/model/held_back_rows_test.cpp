@@ -33,6 +33,14 @@ TEST(held_back_rows, each_stretch_gives_its_last_rows_and_the_counts_add_up) {
   }
 }
 
+TEST(held_back_rows, no_stretches_hold_back_one_row_in_every_stretch_of_its_share) {
+  // 100 of 1,000: rows 9, 19, ..., 999; their neighbours all train.
+  const auto rows = held_back_rows(1000, 100, 0);
+  ASSERT_EQ(rows.size(), 100u);
+  for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i], 10 * i + 9);
+  EXPECT_TRUE(held_back_rows(1000, 0, 0).empty());
+}
+
 TEST(held_back_rows, row_ranges_join_consecutive_numbers) {
   const std::vector<std::int64_t> rows{3, 4, 5, 9, 11, 12};
   const std::vector<std::int64_t> ranges{3, 6, 9, 10, 11, 13};
