@@ -11,7 +11,7 @@
 #include "csipos/pipeline/prediction_fusion.h"
 #include "csipos/io/dataset.h"
 #include "csipos/eval/variance_calibration.h"
-#include "csipos/io/fusion_calibration_file.h"
+#include "csipos/pipeline/fusion_calibration_file.h"
 #include "csipos/io/fusion_weights_file.h"
 #include "csipos/io/prediction_file.h"
 
@@ -19,6 +19,7 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <optional>
 #include <ranges>
 
@@ -131,7 +132,7 @@ void save_weights(const std::string& path, const fusion::linear_fusion& nn, cons
 // the fused covariance the --pred files give.
 fusion::rule_calibration fit_rule_calibration(fusion::method rule, const fusion::fuse_context& context, const loaded_maps& inputs,
                                               const loaded_maps& held, const std::vector<std::string>& held_paths,
-                                              const io::dataset_reader& truth, bool allow_mismatch, io::fusion_calibration_file& file) {
+                                              const io::dataset_reader& truth, bool allow_mismatch, pipeline::fusion_calibration_file& file) {
   if (held.files.size() != inputs.files.size()) {
     usage("--calibration-pred: {} files for {} --pred files; give each network's held-back predictions, in the --pred order",
           held_paths.size(), inputs.names.size() * held_paths.size() / std::max<std::size_t>(held.names.size(), 1));
@@ -146,11 +147,19 @@ fusion::rule_calibration fit_rule_calibration(fusion::method rule, const fusion:
             h.receiver ? label(*h.receiver) : std::string("of no one AP"), inputs.names[b],
             p.receiver ? label(*p.receiver) : std::string("of no one AP"));
     }
+    if (!h.held_back) {
+      raise("--calibration-pred '{}' is not of rows a model held back from training: a rule calibrated on rows its networks "
+            "learned would state ellipses far too small (csipos predict --held-back writes them)", held.names[b]);
+    }
+    if (!h.receiver) {
+      raise("--calibration-pred '{}' does not say which AP's network made it (a network of every AP, or written before csipos "
+            "predict recorded it): the calibration names the receivers it holds for", held.names[b]);
+    }
     if (h.variance_scale != p.variance_scale) {
       raise("--calibration-pred '{}' states its variances x {:g}, its --pred '{}' x {:g}: predict both with one model and one "
             "covariance (calibrated, or both --raw-covariance)", held.names[b], h.variance_scale, inputs.names[b], p.variance_scale);
     }
-    if (h.receiver) c.receivers.push_back(*h.receiver);
+    c.receivers.push_back(*h.receiver);
     c.inputs_calibrated = c.inputs_calibrated && h.variance_scale != 1.0;
   }
   const auto fused = pipeline::fuse_predictions(held.files, rule, context).predictions;
@@ -241,8 +250,14 @@ void add_fuse_command(CLI::App& app) {
         usage("calibrating the rule needs --calibration-pred (one per --pred) and --calibration-truth");
       }
       if (!o->save_calibration.empty()) {
-        if (o->save_calibration == o->out) usage("--save-calibration '{}' is also --out", o->save_calibration);
-        io::check_output_path(o->save_calibration, all_inputs, io::output_kind::fusion_calibration);
+        // The live service fuses the agents' maps as they come: one network per (AP, TX), unrefined.
+        if (o->members != 1 || o->refine != 1) usage("--save-calibration: the fusion service fuses single networks' own maps; drop --members / --refine");
+        if (std::filesystem::path(o->save_calibration).lexically_normal() == std::filesystem::path(o->out).lexically_normal()) {
+          usage("--save-calibration '{}' is also --out", o->save_calibration);
+        }
+        auto with_out = all_inputs;
+        with_out.emplace_back(o->out);
+        io::check_output_path(o->save_calibration, with_out, io::output_kind::fusion_calibration);
       }
     }
     if (!o->save_weights.empty()) {
@@ -303,7 +318,7 @@ void add_fuse_command(CLI::App& app) {
     }
     context.nn = nn ? &*nn : nullptr;
     context.nn_covariance = nn_covariance;
-    io::fusion_calibration_file calibration_file;
+    pipeline::fusion_calibration_file calibration_file;
     if (calibrating) {
       const auto held = load_maps(o->calibration_preds, o->members, o->refine, o->allow_mismatch);
       pipeline::check_fusable(held.files, held.names, rule);
@@ -316,10 +331,6 @@ void add_fuse_command(CLI::App& app) {
       const auto& c = calibration_file.calibration.calibration;
       eval::calibrate(c, fused.predictions.variance);
       fused.predictions.variance_scale = c.variance_scale;
-      if (!o->save_calibration.empty()) {
-        io::write_fusion_calibration_file(o->save_calibration, calibration_file);
-        fmt::print("calibration: wrote the rule's calibration to '{}'\n", o->save_calibration);
-      }
     }
     if (o->members > 1) {
       fused.predictions.method = fmt::format("{} NN ({} seeds each), {}", inputs.size(), o->members, fusion::paper_label(rule));
@@ -329,6 +340,10 @@ void add_fuse_command(CLI::App& app) {
     fused.predictions.source_fingerprint = inputs[0].source_fingerprint;
     fused.predictions.fingerprint_version = inputs[0].fingerprint_version;
     io::write_prediction_file(o->out, fused.predictions);
+    if (calibrating && !o->save_calibration.empty()) {  // after --out: a failed --out leaves neither
+      pipeline::write_fusion_calibration_file(o->save_calibration, calibration_file);
+      fmt::print("calibration: wrote the rule's calibration to '{}'\n", o->save_calibration);
+    }
     std::size_t fewest = inputs[0].num_rows;
     for (const auto& p : inputs) fewest = std::min(fewest, p.num_rows);
     fmt::print("fused {} networks' estimates with {} on {} shared rows ({} rows in the smallest input){}; {} reals per sample to the "

@@ -15,7 +15,7 @@
 #include "csipos/io/output_path.h"
 #include "csipos/io/text_file.h"
 #include "csipos/io/dataset.h"
-#include "csipos/io/fusion_calibration_file.h"
+#include "csipos/pipeline/fusion_calibration_file.h"
 #include "csipos/io/fusion_weights_file.h"
 #include "csipos/grid/grid_fingerprint.h"
 #include "csipos/pipeline/grid_spec.h"
@@ -224,11 +224,15 @@ void run(const service_options& o) {
   }
   std::optional<fusion::rule_calibration> calibration;
   if (!o.calibration.empty()) {
-    const auto f = io::read_fusion_calibration_file(o.calibration);
+    const auto f = pipeline::read_fusion_calibration_file(o.calibration);
     if (f.calibration.rule != method) {
       usage("--calibration '{}' is of {} ({}); this service fuses with {}: fit it with --method {} (csipos fuse --save-calibration)",
             o.calibration, fusion::paper_label(f.calibration.rule), fusion::to_string(f.calibration.rule), fusion::paper_label(method),
             fusion::to_string(method));
+    }
+    if (f.calibration.rule == fusion::method::probability_conflation && f.calibration.temperature != 1.0) {
+      usage("--calibration '{}' is of probability conflation tempered at T = {:g}; the service conflates untempered (T = 1)",
+            o.calibration, f.calibration.temperature);
     }
     const auto& c = f.calibration.calibration;
     print_best_effort(stderr,

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: MIT
 """Calibration peer of `csipos train`'s covariance calibration, in NumPy: on the held-back rows of
-a training file (the rows from the checkpoint's calibration.first_row on), the minimax variance
+a training file (the checkpoint's calibration.rows, [first, end) ranges), the minimax variance
 scale and each level's split-conformal scale; then the coverage of the raw, the calibrated
 Gaussian and the calibrated ellipses on a test file. Prints one JSON object with the peer's
 figures beside the checkpoint's.
@@ -23,12 +23,15 @@ def chi2_quantiles(dims):
     return -2.0 * np.log1p(-LEVELS)
 
 
-def m2_of(pred, data, first_row=None):
+def m2_of(pred, data, ranges=None):
     with h5py.File(pred) as f, h5py.File(data) as t:
         rows = f["source_row"][:]
         est, var = f["positions_est"][:], f["variance"][:]
         truth = t["positions"][:][rows][:, : est.shape[1]]
-    keep = rows >= first_row if first_row is not None else np.ones(len(rows), bool)
+    keep = np.ones(len(rows), bool)
+    if ranges is not None:  # the held-back rows: inside one of the ranges
+        r = np.asarray(ranges, np.int64).reshape(-1, 2)
+        keep = ((rows[:, None] >= r[None, :, 0]) & (rows[:, None] < r[None, :, 1])).any(1)
     e = est[keep] - truth[keep]
     with np.errstate(divide="ignore"):
         return np.where(var[keep] > 0, e * e / var[keep], np.inf).sum(1)
@@ -61,7 +64,7 @@ def main():
     if cal["num_rows"] == 0:
         raise SystemExit(f"calibration_peer.py: '{o.model}' has no calibration")
     q = chi2_quantiles(2)
-    held = m2_of(o.train_pred, o.train, cal["first_row"])
+    held = m2_of(o.train_pred, o.train, cal["rows"])
     scale, levels = fit(held, q)
     test = m2_of(o.test_pred, o.test)
     print(json.dumps({

@@ -244,7 +244,8 @@ class runner {
   // Beyond the paper: the suite's best fusion (lowest mean) tracked over time, on test data with
   // times (the simulator's paths; captures with pcap times). The filter runs forward only, as
   // the live service does: each estimate uses the packets up to its own. Its calibration is
-  // fitted on the held-back training rows tracked alike (the end of the survey walk).
+  // fitted on the held-back training rows tracked alike (each stretch of them a track of its own:
+  // the gaps between them exceed max_gap_s).
   void add_tracked(std::size_t first) {
     if (!test_.header().has_time) return;
     std::optional<std::size_t> best;

@@ -29,6 +29,7 @@ std::string digest_of(const prediction_file& p) {
   d.add_values(p.source_rows);
   // Added after the checksum: hashed only when not 1, so files written before it still match.
   if (p.variance_scale != 1.0) d.add_values(std::span<const double>(&p.variance_scale, 1));
+  if (p.held_back) d.add("held_back");
   return d.hex();
 }
 
@@ -54,6 +55,7 @@ void write_prediction_file(const std::filesystem::path& path, const prediction_f
     hdf5::write_attribute(f, "num_dropped", static_cast<std::int64_t>(p.num_dropped));
     hdf5::write_attribute(f, "xxh3_64", digest_of(p));
     if (p.variance_scale != 1.0) hdf5::write_attribute(f, "variance_scale", p.variance_scale);
+    if (p.held_back) hdf5::write_attribute(f, "held_back", std::int64_t{1});
     if (p.receiver) {
       hdf5::write_attribute(f, "ap", p.receiver->ap);
       hdf5::write_attribute(f, "tx", std::int64_t{p.receiver->tx.value_or(-1)});
@@ -100,6 +102,11 @@ prediction_file read_prediction_file(const std::filesystem::path& path) {
       if (!(p.variance_scale > 0) || !std::isfinite(p.variance_scale)) {
         raise("{}: attribute 'variance_scale' = {}; must be a finite factor > 0", where, p.variance_scale);
       }
+    }
+    if (f.attrExists("held_back")) {
+      const auto held = hdf5::read_integer_attribute(f, "held_back", where);
+      if (held != 0 && held != 1) raise("{}: attribute 'held_back' = {}; must be 0 or 1", where, held);
+      p.held_back = held == 1;
     }
     if (f.attrExists("ap")) {
       receiver_id r{.ap = hdf5::read_string_attribute(f, "ap", where), .tx = std::nullopt};

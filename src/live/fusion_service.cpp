@@ -12,6 +12,7 @@
 #include <charconv>
 #include <cmath>
 #include <chrono>
+#include <utility>
 
 namespace csipos::live {
 namespace {
@@ -19,15 +20,21 @@ namespace {
 // How often the trackers of silent devices are pruned [s].
 constexpr double prune_every_s = 1.0;
 
+// The total of counts by reason, and "why: n, why: n".
+std::pair<std::uint64_t, std::string> by_reason(const std::map<std::string, std::uint64_t>& counts) {
+  std::uint64_t total = 0;
+  std::string reasons;
+  for (const auto& [why, n] : counts) {
+    total += n;
+    reasons += fmt::format("{}{}: {}", reasons.empty() ? "" : ", ", why, n);
+  }
+  return {total, reasons};
+}
+
 // "; 950 covariances calibrated, 50 not (other receivers than it was fitted on: 50)", or nothing
 // without a calibration.
 std::string calibration_text(const fusion_service_counters& c) {
-  std::uint64_t not_calibrated = 0;
-  std::string reasons;
-  for (const auto& [why, n] : c.uncalibrated) {
-    not_calibrated += n;
-    reasons += fmt::format("{}{}: {}", reasons.empty() ? "" : ", ", why, n);
-  }
+  const auto [not_calibrated, reasons] = by_reason(c.uncalibrated);
   if (c.calibrated + not_calibrated == 0) return {};
   return fmt::format("; {} covariances calibrated{}", c.calibrated,
                      not_calibrated > 0 ? fmt::format(", {} not ({})", not_calibrated, reasons) : std::string());
@@ -61,12 +68,7 @@ void validate(const fusion_service_config& c) {
 }
 
 std::string summary(const fusion_service_counters& c) {
-  std::uint64_t rejected = 0;
-  std::string reasons;
-  for (const auto& [why, n] : c.rejected) {
-    rejected += n;
-    reasons += fmt::format("{}{}: {}", reasons.empty() ? "" : ", ", why, n);
-  }
+  const auto [rejected, reasons] = by_reason(c.rejected);
   const auto& a = c.aligner;
   return fmt::format("{} reports decoded, {} rejected{}; {} packets ({} with every AP, {} missing some), {} late{}, {} duplicates, "
                      "{}{} dropped (queue full), {} of devices beyond --max-devices, {} packets handed on early (--max-open); "
@@ -113,7 +115,7 @@ void fusion_service::calibrate(const aligned_set& set, position_fix& fix) {
   std::vector<receiver_id> receivers;
   for (const auto& r : set.reports)
     for (std::size_t i = 0; i < r.tx.size(); ++i) receivers.push_back(r.receiver(i));
-  const char* why = fix.rule != c.rule                             ? "averaged, not fused with the calibrated rule"
+  const char* why = fix.rule != c.rule || fix.mixed_grids          ? "averaged, not fused with the calibrated rule"
                     : !fusion::fits_receivers(c, receivers)        ? "other receivers than it was fitted on"
                     : fix.inputs_calibrated != c.inputs_calibrated ? (c.inputs_calibrated ? "reports of uncalibrated networks"
                                                                                           : "reports of calibrated networks")
@@ -258,7 +260,6 @@ void fusion_service::publish_sets(std::vector<aligned_set>& sets, double clock_s
   for (const auto& set : sets) {
     try {  // a packet that cannot be fused (its APs disagree on the dimensions) is counted, not fatal
       auto fix = fuse_set(set, config_.method, context_, nn_slots_);
-      calibrate(set, fix);
       fused_.averaged += fix.rule != config_.method;
       fused_.unused_maps += static_cast<std::uint64_t>(fix.num_unused_maps);
       fused_.mixed_grids += fix.mixed_grids;
@@ -270,6 +271,7 @@ void fusion_service::publish_sets(std::vector<aligned_set>& sets, double clock_s
         ++fused_.not_fused["the fused position or covariance is not finite"];
         continue;
       }
+      calibrate(set, fix);
       if (!config_.no_track) {
         // One clock per device: capture times with --align time (the APs' clocks agree), else
         // when the packet's first report arrived here (the APs' clocks may not).

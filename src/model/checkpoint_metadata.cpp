@@ -248,7 +248,10 @@ model_card card_from_metadata(const std::string& text, const std::filesystem::pa
   if (version < 8 && j.contains("training") && j["training"].is_object()) j["training"]["calibration_stretches"] = 1;
   if (version == 7 && j.contains("calibration") && j["calibration"].is_object()) {  // the tail from first_row on
     auto& c = j["calibration"];
-    const auto first = c.contains("first_row") && c["first_row"].is_number_integer() ? c["first_row"].get<std::int64_t>() : -1;
+    if (!c.contains("first_row") || !c["first_row"].is_number_integer() || c["first_row"].get<std::int64_t>() < -1) {
+      raise("{}, calibration: field 'first_row' is missing or not a row number >= -1", where);
+    }
+    const auto first = c["first_row"].get<std::int64_t>();
     c["rows"] = first < 0 ? json::array() : json::array({first, std::numeric_limits<std::int64_t>::max()});
     c.erase("first_row");
   }
@@ -273,9 +276,10 @@ model_card card_from_metadata(const std::string& text, const std::filesystem::pa
     field_validator check("calibration");
     visit_calibration_fields(check, m);
     const auto& rows = m.calibration_rows;
+    if (rows.size() % 2 != 0) raise("calibration::rows has {} numbers; [first, end) ranges come in pairs", rows.size());
     for (std::size_t i = 0; i < rows.size(); ++i) {
-      if (rows.size() % 2 != 0 || rows[i] < 0 || (i > 0 && rows[i] < rows[i - 1]) || (i % 2 == 1 && rows[i] == rows[i - 1])) {
-        raise("calibration rows [{}] are not ascending [first, end) ranges of row numbers", fmt::join(rows, ", "));
+      if (rows[i] < 0 || (i > 0 && rows[i] < rows[i - 1]) || (i % 2 == 1 && rows[i] == rows[i - 1])) {
+        raise("calibration::rows[{}] = {}; the rows must be ascending, non-empty [first, end) ranges of row numbers", i, rows[i]);
       }
     }
     const auto& c = m.calibration;

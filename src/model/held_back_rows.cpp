@@ -10,7 +10,8 @@ namespace csipos::model {
 std::vector<std::size_t> held_back_rows(std::size_t num_rows, std::size_t num_held, int num_stretches) {
   CSIPOS_CHECK(num_held <= num_rows && num_stretches >= 0);
   if (num_held == 0) return {};
-  const auto k = num_stretches == 0 ? num_held : static_cast<std::size_t>(num_stretches);
+  // More stretches than rows to hold would leave some holding none: no more than one per row.
+  const auto k = num_stretches == 0 ? num_held : std::min(num_held, static_cast<std::size_t>(num_stretches));
   std::vector<std::size_t> rows;
   rows.reserve(num_held);
   for (std::size_t s = 0; s < k; ++s) {

@@ -2,7 +2,6 @@
 #include "csipos/model/model.h"
 
 #include "csipos/core/error.h"
-#include "csipos/core/check.h"
 #include "csipos/core/fields.h"
 #include "csipos/model/held_back_rows.h"
 #include "csipos/pipeline/augmented_features.h"
@@ -73,12 +72,24 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
   // grid included (a test set has them too). Coordinate models state no covariance, and too few
   // rows would calibrate on noise: those hold nothing back. They move to the end of the arrays,
   // the training rows keeping their order.
-  const auto wanted = static_cast<std::size_t>(std::llround(spec.training.calibration_fraction * static_cast<double>(data.num_rows)));
-  const std::size_t num_held = probmap && wanted >= eval::min_calibration_rows && wanted < data.num_rows ? wanted : 0;
+  // The stretches are of the file's rows, not of the usable ones: every network of one survey
+  // (each AP and TX antenna drops its own unusable rows) then holds back the same packets, and
+  // a fusion rule is calibrated on the rows they all held back.
+  std::vector<std::size_t> held, file_held;
+  if (probmap) {
+    const std::size_t file_rows = reader.num_samples();
+    const auto wanted = static_cast<std::size_t>(std::llround(spec.training.calibration_fraction * static_cast<double>(file_rows)));
+    file_held = held_back_rows(file_rows, std::min(wanted, file_rows), spec.training.calibration_stretches);
+    for (std::size_t i = 0, k = 0; i < data.num_rows; ++i) {
+      const auto row = static_cast<std::size_t>(source_rows[i]);
+      while (k < file_held.size() && file_held[k] < row) ++k;
+      if (k < file_held.size() && file_held[k] == row) held.push_back(i);
+    }
+    if (held.size() < eval::min_calibration_rows || held.size() >= data.num_rows) held.clear();
+  }
+  const std::size_t num_held = held.size();
   std::size_t num_fit = data.num_rows - num_held;
   if (num_held > 0) {
-    const auto held = held_back_rows(data.num_rows, num_held, spec.training.calibration_stretches);
-    CSIPOS_CHECK_EQ(held.size(), num_held);
     move_rows_to_end(values, data.num_features, held);
     move_rows_to_end(positions, static_cast<std::size_t>(h.num_dims), held);
     move_rows_to_end(source_rows, 1, held);
@@ -150,8 +161,11 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
                        {}};
   std::unique_ptr<pipeline::augmented_features> augmenter;
   if (spec.augmentation.enabled) {
+    // The training rows only: they ascend (the held-back rows follow them), as the augmenter reads
+    // the rows' CSI in dataset order, and only they are refreshed.
     augmenter = std::make_unique<pipeline::augmented_features>(reader, spec.input, spec.augmentation, spec.training.seed,
-                                                               spec.training.threads, source_rows, values);
+                                                               spec.training.threads, std::span<const std::int64_t>(source_rows).first(num_fit),
+                                                               std::span<const float>(values).first(num_fit * f));
     td.refresh = [&](int epoch, std::span<const std::int64_t> rows, std::span<float> out) {
       augmenter->features(epoch, rows, out);
     };
@@ -166,7 +180,7 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
                  h.num_dims, p.source, p);
     m.calibration =
         eval::fit_variance_calibration(p.positions_est, std::span<const double>(positions).subspan(num_fit * d), p.variance, h.num_dims);
-    m.calibration_rows = row_ranges(p.source_rows);
+    m.calibration_rows = row_ranges(std::vector<std::int64_t>(file_held.begin(), file_held.end()));
   }
   return m;
 }

@@ -4,6 +4,6 @@
 find_package(OpenMP REQUIRED)
 csipos_add_module(pipeline
   SOURCES feature_stream.cpp grid_spec.cpp augmentation.cpp augmented_features.cpp
-          prediction_fusion.cpp campaign.cpp campaign_rows.cpp
+          prediction_fusion.cpp fusion_calibration_file.cpp campaign.cpp campaign_rows.cpp
   DEPS csipos::core csipos::io csipos::sim csipos::features csipos::grid csipos::fusion
-  PRIVATE_DEPS OpenMP::OpenMP_CXX)
+  PRIVATE_DEPS OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)

@@ -114,6 +114,7 @@ assert k["num_rows"] == 80 and len(k["level_scales"]) == 3 and k["variance_scale
 # The fit by NumPy: the held-back rows fused by Gaussian conflation (per axis), their squared
 # Mahalanobis distances; the 95 % level's scale is the ceil(81 x 0.95) = 77th smallest over q.
 with h5py.File(f"{w}/ap0-held.h5") as a, h5py.File(f"{w}/ap1-held.h5") as b, h5py.File(f"{w}/mp/train.h5") as t:
+    assert a.attrs["held_back"] == 1 and b.attrs["held_back"] == 1
     assert np.array_equal(a["source_row"][:], b["source_row"][:])
     rows = a["source_row"][:]
     assert list(rows[:6]) == [16, 17, 18, 19, 36, 37], rows[:6]
@@ -132,7 +133,9 @@ PY
 for bad in "--method nn|is for the rules on the networks' covariances" \
            "--method gauss --calibration-pred $work/ap0-held.h5|needs --calibration-pred (one per --pred) and --calibration-truth" \
            "--method gauss --calibration-pred $work/ap0-held.h5 --calibration-truth $work/mp/train.h5|--calibration-pred: 1 files for 2 --pred files" \
-           "--method gauss --calibration-pred $work/ap1-held.h5 --calibration-pred $work/ap0-held.h5 --calibration-truth $work/mp/train.h5|is AP 'AP2', TX 0, its --pred"; do
+           "--method gauss --calibration-pred $work/ap1-held.h5 --calibration-pred $work/ap0-held.h5 --calibration-truth $work/mp/train.h5|is AP 'AP2', TX 0, its --pred" \
+           "--method gauss --calibration-pred $work/ap0-train.h5 --calibration-pred $work/ap1-train.h5 --calibration-truth $work/mp/train.h5|is not of rows a model held back from training" \
+           "--method gauss --members 2 ${calibrate[*]}|--save-calibration: the fusion service fuses single networks' own maps"; do
   args=${bad%%|*}
   want=${bad#*|}
   set +e

@@ -48,7 +48,7 @@ if(CSIPOS_WITH_TORCH)
 endif()
 csipos_add_test(test_eval SOURCES eval/metrics_test.cpp eval/coverage_test.cpp eval/variance_calibration_test.cpp DEPS csipos::eval LABELS eval)
 csipos_add_test(test_pipeline SOURCES pipeline/augmentation_test.cpp pipeline/campaign_test.cpp
-          pipeline/feature_stream_test.cpp io/dataset_test_support.cpp
+          pipeline/feature_stream_test.cpp pipeline/fusion_calibration_file_test.cpp io/dataset_test_support.cpp
   DEPS csipos::pipeline csipos::hdf5 LABELS pipeline)
 csipos_add_test(test_fusion
   SOURCES fusion/fusion_test.cpp fusion/position_tracker_test.cpp

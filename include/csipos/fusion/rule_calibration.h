@@ -2,7 +2,7 @@
 // A fusion rule's covariance calibration (docs/fusion.md, "Calibrated covariances"): fitted by
 // `csipos fuse --save-calibration` on the networks' held-back rows fused with the rule, read by
 // the fusion service, which scales each fix's covariance by it and states the calibrated
-// ellipses in its position message. Saved as io/fusion_calibration_file.h.
+// ellipses in its position message. Saved as pipeline/fusion_calibration_file.h.
 #pragma once
 
 #include "csipos/core/receiver_id.h"

@@ -20,7 +20,7 @@ enum class output_kind {
   position_lines,
   /// evaluate --json: one object {"n", "mean_m", "pred", ...}.
   evaluation_json,
-  /// fuse --save-calibration: {"format": "csipos-fusion-calibration", ...} (io/fusion_calibration_file.h).
+  /// fuse --save-calibration: {"format": "csipos-fusion-calibration", ...} (pipeline/fusion_calibration_file.h).
   fusion_calibration,
 };
 

@@ -43,6 +43,9 @@ struct prediction_file {
   /// 1 for raw or uncalibrated maps and for fused files. gauss-full scales the covariance it
   /// computes from a map by it.
   double variance_scale = 1.0;
+  /// The rows are those the model held back from training (csipos predict --held-back;
+  /// attribute held_back = 1): what a fusion rule may be calibrated on.
+  bool held_back = false;
   std::vector<float> probmaps;                  // [N, K] or empty
   std::vector<double> grid_points;              // [K, D] or empty
   std::vector<std::int64_t> source_rows;        // [N]

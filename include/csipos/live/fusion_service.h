@@ -121,7 +121,7 @@ class fusion_service {
  public:
   /// `context` is the rule's (fusion/fuse.h; its grid or layer outlive the service); `nn_slots`
   /// are NN fusion's slots in its layer's order (empty for the other rules).
-  /// With `calibration` (fusion-service --calibration: the rule's, io/fusion_calibration_file.h),
+  /// With `calibration` (fusion-service --calibration: the rule's, pipeline/fusion_calibration_file.h),
   /// each fix of the receivers it was fitted on has its covariance calibrated before the tracker,
   /// and states the calibrated ellipses (position_fix::ellipse_scales). Throws csipos::error when
   /// it is of another rule or temperature.

@@ -17,7 +17,8 @@ namespace csipos::model {
 /// ended). Several spread the held-back rows over the whole walk, so they stand in for a later
 /// recording of the whole area, as a test walk is. 0 stretches: num_held of them, one row each -
 /// every (num_rows / num_held)-th row, for test rows dealt out of the survey itself (neighbours
-/// of training rows). Requires num_held <= num_rows and num_stretches >= 0.
+/// of training rows); more stretches than num_held count as num_held. Requires num_held <=
+/// num_rows and num_stretches >= 0.
 std::vector<std::size_t> held_back_rows(std::size_t num_rows, std::size_t num_held, int num_stretches);
 
 /// Ascending row numbers as half-open ranges, flat: {first0, end0, first1, end1, ...}; a run of

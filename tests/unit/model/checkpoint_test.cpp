@@ -121,7 +121,10 @@ TEST_F(checkpoint_test, version_6_metadata_is_uncalibrated) {
   j = metadata();
   j["calibration"]["rows"] = {40, 50, 45, 60};
   EXPECT_THAT([&] { load_model(resave(j, "v8-rows.ckpt")); },
-              testing::ThrowsMessage<error>(HasSubstr("calibration rows [40, 50, 45, 60] are not ascending")));
+              testing::ThrowsMessage<error>(HasSubstr("calibration::rows[2] = 45; the rows must be ascending")));
+  j["calibration"]["rows"] = {40, 50, 60};
+  EXPECT_THAT([&] { load_model(resave(j, "v8-odd.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("calibration::rows has 3 numbers")));
 }
 
 // Version 7 held back the file's tail, from "first_row" on: one range to the file's end.
@@ -135,6 +138,9 @@ TEST_F(checkpoint_test, version_7_metadata_held_back_the_tail) {
   EXPECT_EQ(m.calibration_rows, (std::vector<std::int64_t>{123, std::numeric_limits<std::int64_t>::max()}));
   EXPECT_EQ(m.spec.training.calibration_stretches, 1);
   EXPECT_EQ(m.calibration, model_->calibration);
+  j["calibration"]["first_row"] = "123";
+  EXPECT_THAT([&] { load_model(resave(j, "v7-text.ckpt")); },
+              testing::ThrowsMessage<error>(HasSubstr("calibration: field 'first_row' is missing or not a row number >= -1")));
 }
 
 // Before version 5 every model was VHT: the spacing is 312.5 kHz, the carrier unknown. A model

@@ -39,6 +39,10 @@ TEST(held_back_rows, no_stretches_hold_back_one_row_in_every_stretch_of_its_shar
   ASSERT_EQ(rows.size(), 100u);
   for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i], 10 * i + 9);
   EXPECT_TRUE(held_back_rows(1000, 0, 0).empty());
+  // More stretches than rows to hold: one row each, all of them held.
+  const auto few = held_back_rows(101, 50, 200);
+  ASSERT_EQ(few.size(), 50u);
+  EXPECT_EQ(few, held_back_rows(101, 50, 0));
 }
 
 TEST(held_back_rows, row_ranges_join_consecutive_numbers) {

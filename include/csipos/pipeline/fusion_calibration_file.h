@@ -15,7 +15,7 @@
 #include <filesystem>
 #include <string>
 
-namespace csipos::io {
+namespace csipos::pipeline {
 
 struct fusion_calibration_file {
   fusion::rule_calibration calibration;
@@ -28,4 +28,4 @@ void write_fusion_calibration_file(const std::filesystem::path& path, const fusi
 /// Reads and validates; throws csipos::error "cannot read '<path>': ..." naming the field.
 fusion_calibration_file read_fusion_calibration_file(const std::filesystem::path& path);
 
-}  // namespace csipos::io
+}  // namespace csipos::pipeline

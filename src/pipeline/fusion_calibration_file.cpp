@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "csipos/io/fusion_calibration_file.h"
+#include "csipos/pipeline/fusion_calibration_file.h"
 
 #include "csipos/core/error.h"
 #include "csipos/core/fields.h"
+#include "csipos/core/names.h"
 #include "csipos/io/text_file.h"
 
 #include <nlohmann/json.hpp>
@@ -10,7 +11,7 @@
 #include <fstream>
 #include <iterator>
 
-namespace csipos::io {
+namespace csipos::pipeline {
 namespace {
 
 using json = nlohmann::ordered_json;
@@ -34,6 +35,7 @@ void check_fitted(const eval::variance_calibration& c, const std::string& where)
 void write_fusion_calibration_file(const std::filesystem::path& path, const fusion_calibration_file& f) {
   const auto& c = f.calibration;
   check_fitted(c.calibration, fmt::format("cannot write '{}'", path.string()));
+  if (c.receivers.empty()) raise("cannot write '{}': the calibration names no receivers", path.string());
   json j;
   j["format"] = format_name;
   j["version"] = format_version;
@@ -46,11 +48,11 @@ void write_fusion_calibration_file(const std::filesystem::path& path, const fusi
   j["source_fingerprint"] = f.source_fingerprint;
   json_field_writer writer(j["calibration"]);
   visit_fields(writer, c.calibration);
-  write_text_file(path, j.dump(2) + "\n");
+  io::write_text_file(path, j.dump(2) + "\n");
 }
 
 fusion_calibration_file read_fusion_calibration_file(const std::filesystem::path& path) {
-  check_regular_input(path);
+  io::check_regular_input(path);
   const auto where = fmt::format("cannot read '{}'", path.string());
   std::ifstream in(path, std::ios::binary);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -66,7 +68,14 @@ fusion_calibration_file read_fusion_calibration_file(const std::filesystem::path
     if (!j.contains(key) || !j[key].is_string()) raise("{}: field '{}' is missing or not text", where, key);
     return j[key].get<std::string>();
   };
-  c.rule = fusion::method_from_string(text_field("rule"));
+  try {
+    c.rule = fusion::method_from_string(text_field("rule"));
+  } catch (const error& e) {
+    const std::string what = e.what();
+    raise("{}", what.starts_with(where) ? what : fmt::format("{}: field 'rule': {}", where, what));
+  }
+  // NN fusion states its layer's own error covariance; no rule calibration is fitted for it.
+  if (c.rule == fusion::method::nn_fusion) raise("{}: field 'rule' is 'nn'; NN fusion has no rule calibration", where);
   if (!j.contains("temperature") || !j["temperature"].is_number() || !(j["temperature"].get<double>() > 0)) {
     raise("{}: field 'temperature' is missing or not a positive number", where);
   }
@@ -79,6 +88,7 @@ fusion_calibration_file read_fusion_calibration_file(const std::filesystem::path
       raise("{}: a receiver is not {{\"ap\": NAME, \"tx\": \"0\".. or \"all\"}}: {}", where, r.dump());
     }
     receiver_id id{.ap = r["ap"].get<std::string>(), .tx = std::nullopt};
+    if (!valid_name(id.ap)) raise("{}: receiver AP name '{}' is not 1..64 printable characters without '/', '+', '#'", where, id.ap);
     const auto tx = r["tx"].get<std::string>();
     if (tx != "all") {
       if (tx.empty() || tx.size() > 1 || tx[0] < '0' || tx[0] > '7') raise("{}: receiver of AP '{}' has tx '{}'; must be 0..7 or all", where, id.ap, tx);
@@ -100,4 +110,4 @@ fusion_calibration_file read_fusion_calibration_file(const std::filesystem::path
   return f;
 }
 
-}  // namespace csipos::io
+}  // namespace csipos::pipeline
