@@ -434,8 +434,10 @@ class runner {
     // Refinement runs at the central processor on the maps the APs sent: it adds to the fusion's
     // time, not to the reals sent (K per map, the networks' own grid).
     std::size_t sent_k = 0;
+    std::vector<std::int64_t> stretches;  // the first network's held-back ranges (calibration_rows)
     for (const auto& p : parts) {
       auto& n = net(p, nn_fusion && !all_held);
+      if (stretches.empty()) stretches = n.model->calibration_rows;
       sent_k = n.test.num_grid_points;
       const auto t_refine = clock_type::now();
       inputs.push_back(pipeline::refine_predictions(n.test, refine, n.label));
@@ -451,13 +453,55 @@ class runner {
     }
     std::optional<fusion::linear_fusion> weights;
     std::vector<double> nn_covariance;  // the layer's error on its held-out fit rows, as csipos fuse states it
+    eval::variance_calibration nn_calibration;
     auto t0 = clock_type::now();
     if (nn_fusion) {
       const auto& on = all_held ? held : fit;
       const auto rows = pipeline::align_rows(on);
-      const auto positions = truth_of(rows.source_rows, train_truth_, d_);
+      auto positions = truth_of(rows.source_rows, train_truth_, d_);
+      auto stacked = pipeline::stacked_maps(on, rows);
       weights = fusion::linear_fusion::averaging(inputs[0].grid_points, inputs[0].num_dims, inputs.size());
-      nn_covariance = weights->train(pipeline::stacked_maps(on, rows), positions, rows.source_rows.size(), {}).residual_covariance;
+      // Every fifth stretch of the held-back rows calibrates a layer learned on the others: rows of
+      // one stretch are neighbours, so a random share of them (the layer's own hold-out) would be
+      // near copies of what it learned. The layer that fuses is then learned on all of them and
+      // states the first one's calibrated covariance: at least as accurate, so if anything its
+      // ellipses err wide.
+      const std::size_t n = rows.source_rows.size(), cols = n > 0 ? stacked.size() / n : 0;
+      std::vector<std::size_t> calibrating;
+      if (all_held) {
+        for (std::size_t i = 0; i < n; ++i) {
+          const auto row = rows.source_rows[i];
+          for (std::size_t r = 0; r + 1 < stretches.size(); r += 2) {
+            if (row < stretches[r + 1]) {
+              if (row >= stretches[r] && (r / 2) % 5 == 4) calibrating.push_back(i);
+              break;
+            }
+          }
+        }
+      }
+      if (calibrating.size() >= eval::min_calibration_rows && calibrating.size() < n) {
+        std::vector<float> learn_maps, check_maps;
+        std::vector<double> learn_positions, check_positions;
+        for (std::size_t i = 0, c = 0; i < n; ++i) {
+          const bool check = c < calibrating.size() && calibrating[c] == i;
+          c += check;
+          auto& maps = check ? check_maps : learn_maps;
+          auto& truth = check ? check_positions : learn_positions;
+          maps.insert(maps.end(), stacked.begin() + static_cast<std::ptrdiff_t>(i * cols), stacked.begin() + static_cast<std::ptrdiff_t>((i + 1) * cols));
+          truth.insert(truth.end(), positions.begin() + static_cast<std::ptrdiff_t>(i * d_), positions.begin() + static_cast<std::ptrdiff_t>((i + 1) * d_));
+        }
+        nn_covariance = weights->train(learn_maps, learn_positions, n - calibrating.size(), {}).residual_covariance;
+        std::vector<double> estimates(calibrating.size() * d_), variances(calibrating.size() * d_);
+        for (std::size_t i = 0; i < calibrating.size(); ++i) {
+          weights->apply(std::span<const float>(check_maps).subspan(i * cols, cols), std::span<double>(estimates).subspan(i * d_, d_));
+          for (std::size_t a = 0; a < d_; ++a) variances[i * d_ + a] = nn_covariance[a * d_ + a];
+        }
+        nn_calibration = eval::fit_variance_calibration(estimates, check_positions, variances, static_cast<int>(d_));
+        weights = fusion::linear_fusion::averaging(inputs[0].grid_points, inputs[0].num_dims, inputs.size());
+        weights->train(stacked, positions, n, {});
+      } else {
+        nn_covariance = weights->train(stacked, positions, n, {}).residual_covariance;
+      }
       train_s += seconds_since(t0);
     }
     t0 = clock_type::now();
@@ -477,6 +521,9 @@ class runner {
       fm.calibration = fit_calibration(fm.held, train_truth_);
       eval::calibrate(fm.calibration, fm.test.variance);
       eval::calibrate(fm.calibration, fm.held.variance);
+    } else if (nn_calibration.fitted()) {
+      fm.calibration = nn_calibration;
+      eval::calibrate(fm.calibration, fm.test.variance);
     }
     method id;
     id.suite = in_suite;

@@ -211,7 +211,7 @@ for m in r["methods"]:
     if "NN fusion" not in m["name"]:
         assert k["num_rows"] == 80 and len(k["level_scales"]) == 3, (m["name"], k)
         assert k["gaussian_coverage"] is not None, (m["name"], k)
-    else:  # its layer learned on the held-back rows: no second calibration
+    else:  # calibrated on every fifth stretch of the held-back rows: 16 of 80 here, fewer than 50
         assert k["num_rows"] == 0 and k["level_scales"] == [], (m["name"], k)
     assert (k["raw_input_mean_m"] is not None) == ("Gaussian conflation" in m["name"] or "tracking" in m["name"]), (m["name"], k)
     # One network: its raw ellipses are its calibrated covariance's over the scale, and its
