@@ -5,6 +5,7 @@
 #include "csipos/core/error.h"
 #include "csipos/core/fields.h"
 #include "csipos/fusion/position_tracker.h"
+#include "csipos/model/held_back_rows.h"
 #include "csipos/pipeline/prediction_fusion.h"
 
 #include <fmt/format.h>
@@ -413,8 +414,8 @@ class runner {
   void add_fused(suite in_suite, const std::vector<model_spec>& parts, fusion::method m, double temperature = 1.0,
                  int refine = 1) {
     const bool nn_fusion = m == fusion::method::nn_fusion;
-    // Every network held the last rows of the training file back (their usable ones: a row one
-    // AP did not hear is another network's too few, so the rule fuses the rows all have): on
+    // Every network held rows of the training file back (their usable ones: a row one AP did not
+    // hear is another network's too few, so the rule fuses the rows all have): on
     // those, the rule's own calibration is fitted and NN fusion's layer learns. With none, or too
     // few in common, the layer learns on the networks' training maps, as before calibration.
     std::vector<std::int64_t> common;  // the held-back rows every network has (source rows ascend)
@@ -470,13 +471,7 @@ class runner {
       std::vector<std::size_t> calibrating;
       if (all_held) {
         for (std::size_t i = 0; i < n; ++i) {
-          const auto row = rows.source_rows[i];
-          for (std::size_t r = 0; r + 1 < stretches.size(); r += 2) {
-            if (row < stretches[r + 1]) {
-              if (row >= stretches[r] && (r / 2) % 5 == 4) calibrating.push_back(i);
-              break;
-            }
-          }
+          if (model::range_of(stretches, rows.source_rows[i]) % 5 == 4) calibrating.push_back(i);
         }
       }
       if (calibrating.size() >= eval::min_calibration_rows && calibrating.size() < n) {

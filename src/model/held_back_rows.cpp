@@ -39,4 +39,15 @@ std::vector<std::int64_t> row_ranges(std::span<const std::int64_t> rows) {
   return out;
 }
 
+std::ptrdiff_t range_of(std::span<const std::int64_t> ranges, std::int64_t row) {
+  // The first range whose end lies past the row is the only one that can hold it.
+  std::size_t lo = 0, hi = ranges.size() / 2;
+  while (lo < hi) {
+    const std::size_t mid = (lo + hi) / 2;
+    if (ranges[2 * mid + 1] <= row) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo < ranges.size() / 2 && ranges[2 * lo] <= row ? static_cast<std::ptrdiff_t>(lo) : -1;
+}
+
 }  // namespace csipos::model

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "csipos/model/model.h"
+#include "csipos/model/held_back_rows.h"
 #include "predict_rows_impl.h"
 
 #include <fmt/format.h>
@@ -104,13 +105,7 @@ io::prediction_file predict_held_back(const trained_model& m, const io::dataset_
     raise("'{}' is not the dataset the model trained on ({}): its held-back rows are rows of that one", reader.path().string(),
           m.dataset_fingerprint);
   }
-  auto p = predict_kept(m, reader, threads, covariance, [&ranges](std::int64_t row) {
-    // The ranges ascend: the first whose end lies past the row is the only one that can hold it.
-    for (std::size_t r = 0; r < ranges.size(); r += 2) {
-      if (row < ranges[r + 1]) return row >= ranges[r];
-    }
-    return false;
-  });
+  auto p = predict_kept(m, reader, threads, covariance, [&ranges](std::int64_t row) { return range_of(ranges, row) >= 0; });
   p.held_back = true;
   return p;
 }

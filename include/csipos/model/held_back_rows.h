@@ -4,6 +4,7 @@
 // (docs/fusion.md, "Calibrated covariances").
 
 #include <cstddef>
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -24,5 +25,9 @@ std::vector<std::size_t> held_back_rows(std::size_t num_rows, std::size_t num_he
 /// Ascending row numbers as half-open ranges, flat: {first0, end0, first1, end1, ...}; a run of
 /// consecutive numbers is one range.
 std::vector<std::int64_t> row_ranges(std::span<const std::int64_t> rows);
+
+/// The index of the range of `ranges` (row_ranges' form, ascending) that holds `row`, or -1:
+/// a binary search on the ranges' ends.
+std::ptrdiff_t range_of(std::span<const std::int64_t> ranges, std::int64_t row);
 
 }  // namespace csipos::model

@@ -50,6 +50,9 @@ TEST(held_back_rows, row_ranges_join_consecutive_numbers) {
   const std::vector<std::int64_t> ranges{3, 6, 9, 10, 11, 13};
   EXPECT_EQ(row_ranges(rows), ranges);
   EXPECT_TRUE(row_ranges({}).empty());
+  // And back: each row's range, -1 between and beyond them.
+  const std::pair<std::int64_t, std::ptrdiff_t> where[] = {{2, -1}, {3, 0}, {5, 0}, {6, -1}, {9, 1}, {10, -1}, {12, 2}, {13, -1}};
+  for (const auto& [row, range] : where) EXPECT_EQ(range_of(ranges, row), range) << row;
 }
 
 }  // namespace
