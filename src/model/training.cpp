@@ -66,15 +66,15 @@ trained_model train_model(const io::dataset_reader& reader, const model_spec& sp
   std::vector<std::int64_t> source_rows = std::move(data.rows);
   const std::size_t f = data.num_features, d = static_cast<std::size_t>(h.num_dims);
   const bool probmap = spec.network.output == nn::output_kind::probmap;
-  // The held-back rows: the last usable rows of each stretch of the file (a campaign in time
-  // order, held_back_rows.h), chosen before anything else looks at the truths, so the
-  // calibration sees the network on rows it never trained on - rows whose truth lies off the
-  // grid included (a test set has them too). Coordinate models state no covariance, and too few
-  // rows would calibrate on noise: those hold nothing back. They move to the end of the arrays,
-  // the training rows keeping their order.
-  // The stretches are of the file's rows, not of the usable ones: every network of one survey
-  // (each AP and TX antenna drops its own unusable rows) then holds back the same packets, and
-  // a fusion rule is calibrated on the rows they all held back.
+  // The held-back rows: the usable ones among the last rows of each stretch of the file (a
+  // campaign in time order, held_back_rows.h), chosen before anything else looks at the truths,
+  // so the calibration sees the network on rows it never trained on - rows whose truth lies off
+  // the grid included (a test set has them too). The stretches are of the file's rows, not of
+  // the usable ones: every network of one survey (each AP and TX antenna drops its own unusable
+  // rows) then holds back the same packets, and a fusion rule is calibrated on the rows they all
+  // held back. Coordinate models state no covariance, and too few rows would calibrate on noise:
+  // those hold nothing back. The held rows move to the end of the arrays, the training rows
+  // keeping their order.
   std::vector<std::size_t> held, file_held;
   if (probmap) {
     const std::size_t file_rows = reader.num_samples();
